@@ -1,0 +1,5 @@
+"""``python -m rgbd_rbf`` is the ``rgbd-rbf`` command."""
+
+from rgbd_rbf.cli import main
+
+raise SystemExit(main())

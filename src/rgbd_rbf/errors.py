@@ -1,0 +1,63 @@
+"""The project's exception types.
+
+Every error a user can cause is one of these, so that the CLI can print one clear line and
+exit with code 2, and library users can catch them by kind. They subclass the built-in types
+(``ValueError``, ``OSError``) that callers already expect.
+"""
+
+from __future__ import annotations
+
+from os import PathLike
+
+__all__ = [
+    "FileFormatError",
+    "InputError",
+    "ModelFileError",
+    "NoPlaneFoundError",
+    "RGBDRBFError",
+]
+
+
+class RGBDRBFError(Exception):
+    """Base class of every error raised on purpose by rgbd-rbf."""
+
+
+class InputError(RGBDRBFError, ValueError):
+    """An argument has the wrong shape, type, range or content (arrays, labels, parameters)."""
+
+
+class FileFormatError(RGBDRBFError, OSError):
+    """A file cannot be read as what it claims to be.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file in question; it starts the message.
+    problem : str
+        What is wrong, and where possible what would fix it.
+
+    Examples
+    --------
+    >>> err = FileFormatError("scene.pcd", "truncated: header says 307200 points, data holds 12")
+    >>> str(err)
+    'scene.pcd: truncated: header says 307200 points, data holds 12'
+    """
+
+    def __init__(self, path: str | PathLike[str], problem: str) -> None:
+        self.path = str(path)
+        self.problem = problem
+        super().__init__(f"{self.path}: {problem}")
+
+    def __str__(self) -> str:
+        return f"{self.path}: {self.problem}"
+
+    def __reduce__(self):  # keep the two-argument constructor through copy/pickle
+        return (type(self), (self.path, self.problem))
+
+
+class ModelFileError(FileFormatError):
+    """A saved model is truncated, tampered with, of a newer format, or not a model at all."""
+
+
+class NoPlaneFoundError(InputError):
+    """No dominant support plane was found in a scene where one was asked for."""
