@@ -1,0 +1,160 @@
+"""Baselines in the same harness and split: k-NN and SVM, top-1 and split-conformal sets.
+
+Both see the same 12-number signatures, standardised inside a scikit-learn ``Pipeline`` (the
+signature mixes centimetres, squared centimetres and degrees). Their conformal sets are
+calibrated to the coverage the RBF sets reach, so the mean set sizes compare like with like.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from sklearn.base import clone
+from sklearn.calibration import CalibratedClassifierCV
+from sklearn.neighbors import KNeighborsClassifier
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.evaluation.conformal import SplitConformalClassifier
+from rgbd_rbf.evaluation.metrics import set_metrics, top1_accuracy
+
+__all__ = ["BaselineRow", "compare_baselines", "format_baselines", "make_baselines"]
+
+
+def make_baselines(random_state: int = 0) -> dict[str, tuple[object, object]]:
+    """Return the unfitted baselines by name: ``(point model, probabilistic model)``.
+
+    ``knn``: k = 5, both roles. ``svm``: RBF kernel, C = 10; its probabilities come from
+    Platt scaling on internal 5-fold cross-validation (``CalibratedClassifierCV``).
+
+    Examples
+    --------
+    >>> sorted(make_baselines())
+    ['knn', 'svm']
+    """
+    knn = make_pipeline(StandardScaler(), KNeighborsClassifier(n_neighbors=5))
+    svm = make_pipeline(StandardScaler(), SVC(C=10.0, random_state=random_state))
+    svm_proba = make_pipeline(
+        StandardScaler(),
+        CalibratedClassifierCV(SVC(C=10.0, random_state=random_state), cv=5, ensemble=False),
+    )
+    return {"knn": (knn, knn), "svm": (svm, svm_proba)}
+
+
+@dataclass(frozen=True)
+class BaselineRow:
+    """One method's figures on the test objects.
+
+    Attributes
+    ----------
+    method : str
+    top1_accuracy : float or None
+        Point predictions (None for the RBF sets, which have no single answer here).
+    target_coverage : float or None
+        The coverage the conformal sets were calibrated to (1 - alpha).
+    coverage : float or None
+        Share of test objects whose set holds the true label.
+    mean_labels : float or None
+        Mean set size.
+
+    Examples
+    --------
+    >>> BaselineRow("knn", 0.9, None, None, None).to_dict()["top1_accuracy"]
+    0.9
+    """
+
+    method: str
+    top1_accuracy: float | None
+    target_coverage: float | None
+    coverage: float | None
+    mean_labels: float | None
+
+    def to_dict(self) -> dict[str, object]:
+        """Return the JSON form."""
+        return asdict(self)
+
+
+def compare_baselines(
+    X_train: np.ndarray,
+    y_train: Sequence | np.ndarray,
+    X_test: np.ndarray,
+    y_test: Sequence | np.ndarray,
+    *,
+    target_coverage: float,
+    groups: Sequence | np.ndarray | None = None,
+    random_state: int = 0,
+) -> list[BaselineRow]:
+    """Top-1 accuracy and split-conformal sets of k-NN and SVM on the same split.
+
+    Parameters
+    ----------
+    X_train, y_train, X_test, y_test
+        Signatures ``(n, 12)`` and labels, as given to the RBF classifier. Test objects whose
+        label is not in the training set are left out (they measure rejection, not accuracy).
+    target_coverage : float in (0, 1)
+        Coverage the conformal sets aim at: the RBF sets' coverage, clipped to [0.05, 0.99].
+    groups : (n_train,) hashable, optional
+        Object/video of each training object, so calibration holds out whole groups.
+    random_state : int
+
+    Returns
+    -------
+    list of BaselineRow
+        For each baseline ``name``: a row ``name`` (top-1) and ``name+conformal``
+        (coverage and mean set size at ``target_coverage``).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> X = np.r_[rng.normal(0, 1, (40, 2)), rng.normal(6, 1, (40, 2))]
+    >>> y = np.array(["a"] * 40 + ["b"] * 40)
+    >>> rows = compare_baselines(X[::2], y[::2], X[1::2], y[1::2], target_coverage=0.9)
+    >>> [(r.method, r.top1_accuracy) for r in rows][:1]
+    [('knn', 1.0)]
+    """
+    y_tr, y_te = np.asarray(y_train).astype(str), np.asarray(y_test).astype(str)
+    known = np.isin(y_te, y_tr)
+    if not known.any():
+        raise InputError("no test object has a label seen in training; nothing to compare")
+    X_te, y_te = np.asarray(X_test, float)[known], y_te[known]
+    alpha = 1.0 - float(np.clip(target_coverage, 0.05, 0.99))
+    rows = []
+    for name, (model, proba_model) in make_baselines(random_state).items():
+        fitted = clone(model).fit(X_train, y_tr)
+        rows.append(BaselineRow(name, top1_accuracy(fitted.predict(X_te), y_te), None, None, None))
+        cp = SplitConformalClassifier(proba_model, alpha=alpha, random_state=random_state)
+        cp.fit(X_train, y_tr, groups)
+        overall = set_metrics(cp.predict_set(X_te), y_te, cp.classes_).overall
+        rows.append(
+            BaselineRow(f"{name}+conformal", None, 1 - alpha, overall.coverage, overall.mean_labels)
+        )
+    return rows
+
+
+def format_baselines(rows: Sequence[BaselineRow]) -> str:
+    """Return the rows as a Markdown table (``-`` where a figure does not apply).
+
+    Examples
+    --------
+    >>> print(format_baselines([BaselineRow("knn", 0.95, None, None, None)]).splitlines()[2])
+    | knn | 95.00 | - | - | - |
+    """
+
+    def pct(v: float | None) -> str:
+        return "-" if v is None else f"{100 * v:.2f}"
+
+    lines = [
+        "| method | top-1 (%) | target coverage (%) | coverage (%) | mean labels |",
+        "|---|---|---|---|---|",
+    ]
+    for r in rows:
+        ml = "-" if r.mean_labels is None else f"{r.mean_labels:.2f}"
+        lines.append(
+            f"| {r.method} | {pct(r.top1_accuracy)} | {pct(r.target_coverage)} | "
+            f"{pct(r.coverage)} | {ml} |"
+        )
+    return "\n".join(lines) + "\n"
