@@ -1,0 +1,362 @@
+"""`RBFSetClassifier`: independent RBF networks per class and feature group (paper §V-B)."""
+
+from __future__ import annotations
+
+from numbers import Integral, Real
+from typing import Any
+
+import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.utils import check_random_state
+from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from ..errors import InputError
+from ..rbf import GaussianRBFNetwork, estimate_sigma
+from ._groups import resolve_groups
+from ._labels import check_label_kinds, new_classes
+from ._scores import group_scores
+
+__all__ = ["RBFSetClassifier"]
+
+
+class RBFSetClassifier(ClassifierMixin, BaseEstimator):
+    """Label-set classifier of Gholami Shahbandi & Lucidarme: one RBF network per class and group.
+
+    For each class and each feature group (by default the four 3-column blocks of the
+    signature: size, variance of mass, mean colour, colour variance) a `GaussianRBFNetwork`
+    is trained with Bugmann's algorithm on that class's samples only (no negative examples),
+    its width set by eq. (5). An object gets a class's label when *every* group's network of
+    that class answers ≥ 0.5 (Algorithm 2), so it gets 0, 1 or several labels.
+
+    Defaults are Table III's 2nd configuration.
+
+    Parameters
+    ----------
+    sigma_coef : float, default 2.1
+        Coefficient on eq. (5)'s width, > 0.
+    groups : "auto", list of lists of int, or dict name -> list of int, default "auto"
+        Columns of X seen by each group's networks; every column used exactly once.
+        ``"auto"``: the four signature blocks ``size, mass, colour_mean, colour_var`` when X
+        has 12 columns, else one group ``"all"``.
+    tolerance : float, default 0.15
+        Algorithm 1: absolute errors below this change nothing.
+    epochs : int, default 5
+    learning_rate : float, default 0.51
+        Step of the weight update, eq. (4).
+    threshold : float, default 0.5
+        A node is updated when closer than ``threshold × sigma``, else one is recruited.
+    centre_mix : float, default 0.2
+        Fraction of the way a centre moves toward the point, eq. (3).
+    normalized : bool, default False
+        Bugmann's normalised output instead of eq. (1) (the paper's numbers use eq. (1)).
+    sigma_single : float or None, default None
+        Width (units of the group's columns) for a class with a single distinct sample in a
+        group, where eq. (5) is undefined. ``None``: eq. (5) applied to all the samples of
+        that group passed to the same ``fit``/``partial_fit`` call (every class pooled); if
+        those are a single distinct point too, an `InputError` is raised.
+    shuffle : bool, default False
+        Show each network's points in a new random order each epoch (default: as given).
+    random_state : int, RandomState or None, default None
+        Seed of the shuffling.
+    outlier_label : label or None, default None
+        `predict` returns this label for objects whose best score is below 0.5 (objects that
+        Algorithm 2 gives no label); ``None`` always returns the best class.
+
+    Attributes
+    ----------
+    classes_ : (n_classes,) array
+        Sorted labels; the columns of every output follow this order.
+    sigma_ : (n_classes, n_groups) float64
+        Width of each network, units of the group's columns (the paper's Table II).
+    n_nodes_ : (n_classes, n_groups) int64
+        Hidden nodes of each network.
+    groups_ : list of (n_columns_g,) int64 arrays
+        Columns of each group.
+    group_names_ : list of str
+    networks_ : list of lists of GaussianRBFNetwork
+        ``networks_[k][g]``: network of class ``classes_[k]`` and group ``g``.
+    n_features_in_ : int
+
+    Notes
+    -----
+    `decision_function` combines a class's groups by the minimum of their outputs, so that
+    ``predict_set(X) == (decision_function(X) >= 0.5)`` is exactly Algorithm 2 (the minimum is
+    ≥ 0.5 exactly when every output is); `predict` takes the class of largest combined score
+    (the paper's analog mode). The scores are raw network outputs, not probabilities.
+
+    `partial_fit` only *adds* classes: it trains networks for the classes of ``y``, which
+    must not be known yet, and leaves the existing networks untouched (bit-identical).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.array([[0.0, 0.0], [0.2, 0.0], [5.0, 5.0], [5.2, 5.0]])
+    >>> clf = RBFSetClassifier().fit(X, ["cup", "cup", "box", "box"])
+    >>> clf.classes_.tolist(), clf.n_nodes_.tolist()
+    (['box', 'cup'], [[2], [2]])
+    >>> clf.predict_set([[0.1, 0.0], [2.5, 2.5]]).tolist()
+    [[False, True], [False, False]]
+    >>> clf.predict([[0.1, 0.0]]).tolist()
+    ['cup']
+    """
+
+    _parameter_constraints: dict[str, list[Any]] = {
+        "sigma_coef": [Interval(Real, 0, None, closed="neither")],
+        "groups": [StrOptions({"auto"}), list, tuple, dict],
+        "tolerance": [Interval(Real, 0, None, closed="left")],
+        "epochs": [Interval(Integral, 1, None, closed="left")],
+        "learning_rate": [Interval(Real, 0, None, closed="left")],
+        "threshold": [Interval(Real, 0, None, closed="left")],
+        "centre_mix": [Interval(Real, 0, 1, closed="both")],
+        "normalized": ["boolean"],
+        "sigma_single": [None, Interval(Real, 0, None, closed="neither")],
+        "shuffle": ["boolean"],
+        "random_state": ["random_state"],
+        "outlier_label": [None, Real, str],
+    }
+
+    def __init__(
+        self,
+        *,
+        sigma_coef: float = 2.1,
+        groups: Any = "auto",
+        tolerance: float = 0.15,
+        epochs: int = 5,
+        learning_rate: float = 0.51,
+        threshold: float = 0.5,
+        centre_mix: float = 0.2,
+        normalized: bool = False,
+        sigma_single: float | None = None,
+        shuffle: bool = False,
+        random_state: Any = None,
+        outlier_label: Any = None,
+    ) -> None:
+        self.sigma_coef = sigma_coef
+        self.groups = groups
+        self.tolerance = tolerance
+        self.epochs = epochs
+        self.learning_rate = learning_rate
+        self.threshold = threshold
+        self.centre_mix = centre_mix
+        self.normalized = normalized
+        self.sigma_single = sigma_single
+        self.shuffle = shuffle
+        self.random_state = random_state
+        self.outlier_label = outlier_label
+
+    # ------------------------------------------------------------------ training
+
+    def fit(self, X: Any, y: Any) -> RBFSetClassifier:
+        """Train one network per class and feature group, each on that class's samples only.
+
+        Parameters
+        ----------
+        X : (n_samples, n_features) array-like of float
+            Finite feature vectors (e.g. 12-number signatures), raw units.
+        y : (n_samples,) array-like
+            Labels, all strings or all numbers.
+
+        Returns
+        -------
+        self : RBFSetClassifier
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> clf = RBFSetClassifier().fit(np.arange(24.0).reshape(2, 12), [0, 1])
+        >>> clf.group_names_, clf.sigma_.shape
+        (['size', 'mass', 'colour_mean', 'colour_var'], (2, 4))
+        """
+        self._validate_params()
+        check_label_kinds(y)
+        X, y = validate_data(self, X, y, dtype=np.float64)
+        check_classification_targets(y)
+        self._start(X.shape[1])
+        return self._add_classes(X, y, new_classes(y, None, None))
+
+    def partial_fit(self, X: Any, y: Any, classes: Any = None) -> RBFSetClassifier:
+        """Add classes: train networks for the classes of ``y`` only, keep the others as they are.
+
+        Parameters
+        ----------
+        X : (n_samples, n_features) array-like of float
+            Samples of the new classes (same columns as before).
+        y : (n_samples,) array-like
+            Their labels; none may be a class the model already knows.
+        classes : array-like or None, default None
+            Labels this call trains (default: those in ``y``); each must have samples in ``y``.
+
+        Returns
+        -------
+        self : RBFSetClassifier
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> clf = RBFSetClassifier().fit([[0.0], [0.1]], ["cup", "cup"])
+        >>> clf.partial_fit([[5.0], [5.1]], ["box", "box"]).classes_.tolist()
+        ['box', 'cup']
+        """
+        first = not hasattr(self, "classes_")
+        if first:
+            self._validate_params()
+        check_label_kinds(y)
+        X, y = validate_data(self, X, y, dtype=np.float64, reset=first)
+        check_classification_targets(y)
+        wanted = new_classes(y, classes, None if first else self.classes_)
+        if first:
+            self._start(X.shape[1])
+        return self._add_classes(X, y, wanted)
+
+    def _start(self, n_features: int) -> None:
+        """Forget every class and resolve the feature groups for ``n_features`` columns."""
+        self.groups_, self.group_names_ = resolve_groups(self.groups, n_features)
+        self.networks_: list[list[GaussianRBFNetwork]] = []
+        self.classes_ = np.array([])
+        self._rng = check_random_state(self.random_state)
+
+    def _add_classes(self, X: np.ndarray, y: np.ndarray, labels: np.ndarray) -> RBFSetClassifier:
+        """Train the networks of ``labels`` and merge them, in sorted order, with the known."""
+        pooled: dict[int, float] = {}
+        trained = [self._train_class(X, y == label, label, pooled) for label in labels]
+        classes = np.concatenate([self.classes_, labels]) if len(self.classes_) else labels
+        order = np.argsort(classes, kind="stable")
+        networks = self.networks_ + trained
+        self.classes_ = classes[order]
+        self.networks_ = [networks[k] for k in order]
+        self.sigma_ = np.array([[net.sigma for net in row] for row in self.networks_])
+        self.n_nodes_ = np.array([[net.n_nodes for net in row] for row in self.networks_])
+        return self
+
+    def _train_class(
+        self, X: np.ndarray, mask: np.ndarray, label: Any, pooled: dict[int, float]
+    ) -> list[GaussianRBFNetwork]:
+        """Train one class's network in every group on its rows ``X[mask]``."""
+        row = []
+        for g, cols in enumerate(self.groups_):
+            points = X[mask][:, cols]
+            if (points != points[0]).any():  # two distinct points or more: eq. (5)
+                sigma = estimate_sigma(points, self.sigma_coef)
+            else:
+                sigma = self._single_sigma(X, g, label, pooled)
+            row.append(self._network(sigma).fit(points))
+        return row
+
+    def _single_sigma(self, X: np.ndarray, g: int, label: Any, pooled: dict[int, float]) -> float:
+        """Width for a class with one distinct sample in group ``g`` (see ``sigma_single``)."""
+        if self.sigma_single is not None:
+            return float(self.sigma_single)
+        if g not in pooled:
+            points = X[:, self.groups_[g]]
+            if not (points != points[0]).any():
+                raise InputError(
+                    f"class {label!r} has only one sample (one distinct point) in group "
+                    f"{self.group_names_[g]!r}, and so do all the samples of that group, so "
+                    "eq. (5) cannot set its width; pass sigma_single=<width> or more samples"
+                )
+            pooled[g] = estimate_sigma(points, self.sigma_coef)
+        return pooled[g]
+
+    def _network(self, sigma: float) -> GaussianRBFNetwork:
+        seed = int(self._rng.randint(np.iinfo(np.int32).max)) if self.shuffle else None
+        return GaussianRBFNetwork(
+            sigma,
+            normalized=self.normalized,
+            tolerance=self.tolerance,
+            epochs=self.epochs,
+            learning_rate=self.learning_rate,
+            threshold=self.threshold,
+            centre_mix=self.centre_mix,
+            shuffle=self.shuffle,
+            random_state=seed,
+        )
+
+    # ---------------------------------------------------------------- prediction
+
+    def _check_X(self, X: Any) -> np.ndarray:
+        check_is_fitted(self)
+        return validate_data(self, X, reset=False, dtype=np.float64)
+
+    def decision_function(self, X: Any) -> np.ndarray:
+        """Analog score of each class: the minimum over groups of that class's network outputs.
+
+        Parameters
+        ----------
+        X : (n_samples, n_features) array-like of float
+
+        Returns
+        -------
+        (n_samples, n_classes) float64
+            Columns follow ``classes_``; ≥ 0.5 means every group accepts (Algorithm 2).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> clf = RBFSetClassifier().fit([[0.0], [1.0]], [0, 0])
+        >>> np.round(clf.decision_function([[0.0], [9.0]]), 3).tolist()
+        [[1.034], [0.0]]
+        """
+        X = self._check_X(X)
+        scores = np.full((len(X), len(self.classes_)), np.inf)
+        for g, cols in enumerate(self.groups_):
+            nets = [row[g] for row in self.networks_]
+            np.minimum(scores, group_scores(X[:, cols], nets, self.normalized), out=scores)
+        return scores
+
+    def predict_set(self, X: Any) -> np.ndarray:
+        """Label sets, Algorithm 2: a class is kept when every group's network answers ≥ 0.5.
+
+        Parameters
+        ----------
+        X : (n_samples, n_features) array-like of float
+
+        Returns
+        -------
+        (n_samples, n_classes) bool
+            Columns follow ``classes_``; a row may hold 0, 1 or several True.
+
+        Examples
+        --------
+        >>> clf = RBFSetClassifier().fit([[0.0], [0.1], [0.2], [0.3]], [0, 0, 1, 1])
+        >>> clf.predict_set([[0.15], [9.0]]).tolist()
+        [[True, True], [False, False]]
+        """
+        return self.decision_function(X) >= 0.5
+
+    def predict(self, X: Any) -> np.ndarray:
+        """Most probable label (largest score), or ``outlier_label`` when no class accepts.
+
+        Parameters
+        ----------
+        X : (n_samples, n_features) array-like of float
+
+        Returns
+        -------
+        (n_samples,) array of labels
+
+        Examples
+        --------
+        >>> clf = RBFSetClassifier(outlier_label="unknown")
+        >>> clf.fit([[0.0], [0.1], [5.0], [5.1]], ["cup", "cup", "box", "box"]).predict(
+        ...     [[0.0], [2.5]]
+        ... ).tolist()
+        ['cup', 'unknown']
+        """
+        scores = self.decision_function(X)
+        labels = self.classes_[np.argmax(scores, axis=1)]
+        if self.outlier_label is None:
+            return labels
+        rejected = scores.max(axis=1) < 0.5
+        out = labels.astype(_label_dtype(self.classes_, self.outlier_label))
+        out[rejected] = self.outlier_label
+        return out
+
+
+def _label_dtype(classes: np.ndarray, outlier_label: Any) -> np.dtype:
+    """A dtype that holds both the class labels and the outlier label without truncation."""
+    try:
+        return np.result_type(classes.dtype, np.asarray(outlier_label).dtype)
+    except TypeError:  # e.g. numbers and a string: no common dtype
+        return np.dtype(object)

@@ -1,0 +1,156 @@
+"""Compiled kernel of Bugmann's training loop (Algorithm 1) and vectorised activations.
+
+The training loop is inherently sequential (every point sees the nodes left by the points
+before it), so it is compiled with numba. It is compiled *without* ``fastmath`` and sums in a
+fixed order, so it gives bit for bit the same nodes as the plain-Python reference in
+``_reference.py`` (tested).
+
+Cost of training: for each epoch and each training point the loop evaluates every node once
+(the output, eq. (1), needs them all anyway, and the nearest node comes for free in the same
+pass), so one network costs ``O(epochs × n_points × n_nodes × n_dims)``. Nodes are only
+recruited where no node lies within ``threshold`` of the point, so their number is bounded by a
+covering of the class's points at that scale and stays small for the paper's settings (tens
+to a few hundred); a spatial index would not help, because the output sum visits every node.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["gaussian_activations", "squared_distances", "train_numba"]
+
+_INITIAL_CAPACITY = 16
+
+
+@njit(cache=True)
+def _grow(centers: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Double the node storage, keeping the nodes already there."""
+    n_cap, n_dims = centers.shape
+    new_centers = np.empty((2 * n_cap, n_dims), dtype=np.float64)
+    new_weights = np.empty(2 * n_cap, dtype=np.float64)
+    new_centers[:n_cap] = centers
+    new_weights[:n_cap] = weights
+    return new_centers, new_weights
+
+
+@njit(cache=True)
+def train_numba(
+    X: np.ndarray,
+    order: np.ndarray,
+    sigma: float,
+    tolerance: float,
+    learning_rate: float,
+    threshold: float,
+    centre_mix: float,
+    normalized: bool,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Run Algorithm 1 on one class's points, target output 1.
+
+    Parameters
+    ----------
+    X : (n_points, n_dims) float64
+        Training points, C-contiguous.
+    order : (n_epochs, n_points) int64
+        Row ``e`` lists the indices of ``X`` in the order they are shown in epoch ``e``.
+    sigma : float
+        Width of every Gaussian, eq. (2), in the units of ``X``.
+    tolerance, learning_rate, threshold, centre_mix : float
+        Algorithm 1's parameters; ``threshold`` is an absolute distance (already × sigma).
+    normalized : bool
+        Use ``sum(w*phi)/sum(phi)`` instead of eq. (1) for the output.
+
+    Returns
+    -------
+    centers : (n_nodes, n_dims) float64
+    weights : (n_nodes,) float64
+    """
+    n_dims = X.shape[1]
+    centers = np.empty((_INITIAL_CAPACITY, n_dims), dtype=np.float64)
+    weights = np.empty(_INITIAL_CAPACITY, dtype=np.float64)
+    n_nodes = 0
+    two_s2 = 2.0 * sigma * sigma
+    keep = 1.0 - centre_mix
+    for epoch in range(order.shape[0]):
+        for r in range(order.shape[1]):
+            i = order[epoch, r]
+            # One pass over the nodes: output (eq. 1 and 2) and nearest node together.
+            total = 0.0
+            total_phi = 0.0
+            best_d2 = np.inf
+            best = -1
+            for j in range(n_nodes):
+                d2 = 0.0
+                for k in range(n_dims):
+                    diff = X[i, k] - centers[j, k]
+                    d2 += diff * diff
+                phi = math.exp(-d2 / two_s2)
+                total += weights[j] * phi
+                total_phi += phi
+                if d2 < best_d2:
+                    best_d2 = d2
+                    best = j
+            output = total
+            if normalized:
+                output = total / total_phi if total_phi > 0.0 else 0.0
+            error = 1.0 - output
+            if abs(error) < tolerance:  # Algorithm 1: "error < tolerance", read as |error|
+                continue
+            if best >= 0 and math.sqrt(best_d2) < threshold:
+                for k in range(n_dims):  # eq. (3)
+                    centers[best, k] = keep * centers[best, k] + centre_mix * X[i, k]
+                weights[best] += learning_rate * error  # eq. (4)
+            else:  # recruit a node on the point, output weight 1
+                if n_nodes == centers.shape[0]:
+                    centers, weights = _grow(centers, weights)
+                for k in range(n_dims):
+                    centers[n_nodes, k] = X[i, k]
+                weights[n_nodes] = 1.0
+                n_nodes += 1
+    return centers[:n_nodes].copy(), weights[:n_nodes].copy()
+
+
+def squared_distances(X: np.ndarray, centers: np.ndarray) -> np.ndarray:
+    """Squared Euclidean distances between rows, ``||x||² − 2x·c + ||c||²`` clipped at 0.
+
+    Both sets are first shifted by the mean centre, which removes the cancellation the
+    expansion suffers when the data sit far from the origin compared with their spread.
+
+    Parameters
+    ----------
+    X : (n, d) float64
+    centers : (m, d) float64
+
+    Returns
+    -------
+    (n, m) float64
+    """
+    shift = centers.mean(axis=0) if len(centers) else np.zeros(X.shape[1])
+    Xs = X - shift
+    Cs = centers - shift
+    d2 = Xs @ (-2.0 * Cs.T)
+    d2 += np.einsum("ij,ij->i", Xs, Xs)[:, None]
+    d2 += np.einsum("ij,ij->i", Cs, Cs)[None, :]
+    np.maximum(d2, 0.0, out=d2)
+    return d2
+
+
+def gaussian_activations(X: np.ndarray, centers: np.ndarray, sigma: float) -> np.ndarray:
+    """Gaussian activations phi of eq. (2) for every point and node.
+
+    Parameters
+    ----------
+    X : (n, d) float64
+    centers : (m, d) float64
+    sigma : float
+
+    Returns
+    -------
+    (n, m) float64, values in [0, 1]
+    """
+    phi = squared_distances(X, centers)
+    phi *= -1.0 / (2.0 * sigma * sigma)
+    np.exp(phi, out=phi)
+    return phi

@@ -1,0 +1,254 @@
+"""One Gaussian RBF network trained with Bugmann's algorithm (paper §V, eq. (1)–(4), Alg. 1)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ._kernels import gaussian_activations, train_numba
+
+__all__ = ["GaussianRBFNetwork"]
+
+# Rows per block when evaluating a network, to bound memory to a few MB per call.
+_BATCH_ROWS = 8192
+
+
+def _check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:
+    """Return ``value`` as a float if it is finite and > 0 (or ≥ 0); else raise InputError."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{name} must be a real number; got {value!r}") from err
+    ok = value >= 0.0 if allow_zero else value > 0.0
+    if not (ok and math.isfinite(value)):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise InputError(f"{name} must be finite and {bound}; got {value!r}")
+    return value
+
+
+def _check_points(X: Any, n_dims: int | None = None) -> np.ndarray:
+    """Return ``X`` as a C-contiguous finite ``(n, d)`` float64 array."""
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    if X.ndim != 2:
+        raise InputError(f"X must be a 2-D array (n_points, n_dims); got shape {X.shape}")
+    if n_dims is not None and X.shape[1] != n_dims:
+        raise InputError(f"X must have {n_dims} columns like the training points; got {X.shape[1]}")
+    if not np.isfinite(X).all():
+        raise InputError("X contains NaN or infinity; remove or impute those rows first")
+    return X
+
+
+class GaussianRBFNetwork:
+    """A single-output Gaussian RBF network trained with Bugmann's algorithm.
+
+    The output is eq. (1), ``y(x) = sum_j w_j phi_j(x)``, with the isotropic Gaussians of
+    eq. (2), ``phi_j(x) = exp(-||x - c_j||² / (2 sigma²))``, all sharing one ``sigma``. The
+    paper writes (and its numbers refer to) this unnormalised output; ``normalized=True``
+    gives Bugmann's normalised output ``sum(w phi) / sum(phi)`` (0 where every phi is 0).
+
+    Training is Algorithm 1 with target output 1 on one class's points (no negative examples):
+    for each epoch and each point, ``error = 1 - y(x)``; if ``|error| < tolerance`` nothing
+    happens (we read the paper's "error < tolerance" as the absolute error, so an output
+    overshooting 1 by more than the tolerance also corrects the weight); otherwise the nearest
+    centre is moved toward the point, ``c = (1 - centre_mix) c + centre_mix x`` (eq. (3)), and
+    its weight becomes ``w + learning_rate * error`` (eq. (4)) when that centre is closer than
+    ``threshold * sigma``; else a node is recruited on the point with weight 1.
+
+    Parameters
+    ----------
+    sigma : float
+        Width of the Gaussians, in the units of the points (see `estimate_sigma`), > 0.
+    normalized : bool, default False
+        Normalised output instead of eq. (1).
+    tolerance : float, default 0.15
+        Errors with absolute value below this change nothing (Table III).
+    epochs : int, default 5
+        Passes over the training points (Table III).
+    learning_rate : float, default 0.51
+        Step of the output-weight update, eq. (4) (Table III).
+    threshold : float, default 0.5
+        A node is updated when its centre is closer than ``threshold * sigma`` (Table III).
+    centre_mix : float, default 0.2
+        Fraction of the way a centre moves toward the point, eq. (3) (the paper's 0.2).
+    shuffle : bool, default False
+        Show the points in a new random order each epoch instead of the given order.
+    random_state : int, numpy Generator or None, default None
+        Seed of the shuffling (only used with ``shuffle=True``).
+
+    Attributes
+    ----------
+    centers_ : (n_nodes, n_dims) float64
+        Centres of the Gaussians, in the units of the points.
+    weights_ : (n_nodes,) float64
+        Output weights (amplitudes) of the Gaussians.
+
+    Notes
+    -----
+    Training costs ``O(epochs × n_points × n_nodes × n_dims)`` in a compiled loop; results
+    depend only on the inputs (and the seed when shuffling).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> net = GaussianRBFNetwork(sigma=1.0).fit(np.array([[0.0, 0.0]]))
+    >>> net.centers_.tolist(), net.weights_.tolist()
+    ([[0.0, 0.0]], [1.0])
+    >>> float(net.predict(np.array([[0.0, 0.0]]))[0])
+    1.0
+    """
+
+    def __init__(
+        self,
+        sigma: float,
+        *,
+        normalized: bool = False,
+        tolerance: float = 0.15,
+        epochs: int = 5,
+        learning_rate: float = 0.51,
+        threshold: float = 0.5,
+        centre_mix: float = 0.2,
+        shuffle: bool = False,
+        random_state: int | np.random.Generator | None = None,
+    ) -> None:
+        self.sigma = _check_positive("sigma", sigma)
+        self.normalized = bool(normalized)
+        self.tolerance = _check_positive("tolerance", tolerance, allow_zero=True)
+        if isinstance(epochs, bool) or int(epochs) != epochs or epochs < 1:
+            raise InputError(f"epochs must be an integer >= 1; got {epochs!r}")
+        self.epochs = int(epochs)
+        self.learning_rate = _check_positive("learning_rate", learning_rate, allow_zero=True)
+        self.threshold = _check_positive("threshold", threshold, allow_zero=True)
+        self.centre_mix = _check_positive("centre_mix", centre_mix, allow_zero=True)
+        if self.centre_mix > 1.0:
+            raise InputError(f"centre_mix must lie in [0, 1]; got {centre_mix!r}")
+        self.shuffle = bool(shuffle)
+        self.random_state = random_state
+
+    def _order(self, n_points: int) -> np.ndarray:
+        """Indices shown in each epoch, ``(epochs, n_points)`` int64."""
+        if not self.shuffle:
+            return np.tile(np.arange(n_points, dtype=np.int64), (self.epochs, 1))
+        rng = np.random.default_rng(self.random_state)
+        return np.stack([rng.permutation(n_points) for _ in range(self.epochs)]).astype(np.int64)
+
+    def _kernel_args(self, X: np.ndarray) -> tuple[Any, ...]:
+        """Arguments of the training kernels (numba and reference share them)."""
+        return (
+            X,
+            self._order(len(X)),
+            self.sigma,
+            self.tolerance,
+            self.learning_rate,
+            self.threshold * self.sigma,
+            self.centre_mix,
+            self.normalized,
+        )
+
+    def fit(self, X: Any) -> GaussianRBFNetwork:
+        """Train on one class's points (target output 1), Algorithm 1, from no nodes.
+
+        Parameters
+        ----------
+        X : (n_points, n_dims) array-like of float
+            The class's training points, finite, at least one row.
+
+        Returns
+        -------
+        self : GaussianRBFNetwork
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> net = GaussianRBFNetwork(sigma=0.5).fit(np.array([[0.0], [0.1], [3.0]]))
+        >>> net.n_nodes
+        2
+        """
+        X = _check_points(X)
+        if len(X) == 0:
+            raise InputError("X must hold at least one training point; got 0 rows")
+        self.centers_, self.weights_ = train_numba(*self._kernel_args(X))
+        return self
+
+    @classmethod
+    def from_nodes(
+        cls, centers: Any, weights: Any, sigma: float, **params: Any
+    ) -> GaussianRBFNetwork:
+        """Build a trained network from its nodes (used when loading a saved model).
+
+        Parameters
+        ----------
+        centers : (n_nodes, n_dims) array-like of float
+        weights : (n_nodes,) array-like of float
+        sigma : float
+        **params
+            The other constructor parameters.
+
+        Returns
+        -------
+        GaussianRBFNetwork
+
+        Examples
+        --------
+        >>> net = GaussianRBFNetwork.from_nodes([[0.0]], [2.0], sigma=1.0)
+        >>> float(net.predict([[0.0]])[0])
+        2.0
+        """
+        net = cls(sigma, **params)
+        centers = np.array(centers, dtype=np.float64, ndmin=2)
+        weights = np.array(weights, dtype=np.float64).ravel()
+        if len(centers) != len(weights):
+            raise InputError(
+                f"centers and weights must describe the same nodes; got {len(centers)} "
+                f"centres and {len(weights)} weights"
+            )
+        net.centers_, net.weights_ = centers, weights
+        return net
+
+    @property
+    def n_nodes(self) -> int:
+        """Number of hidden nodes (Gaussians) of the trained network."""
+        return len(self._fitted_weights())
+
+    def _fitted_weights(self) -> np.ndarray:
+        if not hasattr(self, "weights_"):
+            raise InputError("this GaussianRBFNetwork is not trained yet; call fit(X) first")
+        return self.weights_
+
+    def predict(self, X: Any) -> np.ndarray:
+        """Network output at each point, eq. (1) (or the normalised output).
+
+        Parameters
+        ----------
+        X : (n_points, n_dims) array-like of float
+
+        Returns
+        -------
+        (n_points,) float64
+            Analog outputs; the paper thresholds them at 0.5.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> net = GaussianRBFNetwork.from_nodes([[0.0]], [1.0], sigma=1.0)
+        >>> np.round(net.predict([[0.0], [1.0]]), 4).tolist()
+        [1.0, 0.6065]
+        """
+        weights = self._fitted_weights()
+        X = _check_points(X, self.centers_.shape[1])
+        out = np.empty(len(X))
+        for start in range(0, len(X), _BATCH_ROWS):
+            phi = gaussian_activations(X[start : start + _BATCH_ROWS], self.centers_, self.sigma)
+            out[start : start + _BATCH_ROWS] = _outputs(phi, weights, self.normalized)
+        return out
+
+
+def _outputs(phi: np.ndarray, weights: np.ndarray, normalized: bool) -> np.ndarray:
+    """Combine activations ``(n, m)`` with weights ``(m,)`` into ``(n,)`` outputs."""
+    out = phi @ weights
+    if normalized:
+        total = phi.sum(axis=1)
+        out = np.divide(out, total, out=np.zeros_like(out), where=total > 0.0)
+    return out
