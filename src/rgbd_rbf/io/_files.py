@@ -1,0 +1,65 @@
+"""Small file helpers shared by the readers and writers of :mod:`rgbd_rbf.io`."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import BinaryIO
+
+__all__ = ["atomic_write", "check_readable"]
+
+
+def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], None]) -> Path:
+    """Write a file through ``write(handle)`` into a temporary file, then rename it.
+
+    A reader never sees a half-written file: the temporary file lives in the target's folder
+    (so :func:`os.replace` is an atomic rename) and is removed if ``write`` fails.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Destination file.
+    write : callable
+        Called with a binary file handle open for writing.
+
+    Returns
+    -------
+    pathlib.Path
+        The destination path.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> target = pathlib.Path(tempfile.mkdtemp()) / "hello.txt"
+    >>> _ = atomic_write(target, lambda f: f.write(b"hi"))
+    >>> target.read_bytes()
+    b'hi'
+    """
+    target = Path(path)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            write(handle)
+        os.replace(tmp_name, target)
+    except BaseException:
+        Path(tmp_name).unlink(missing_ok=True)
+        raise
+    return target
+
+
+def check_readable(path: str | os.PathLike[str]) -> Path:
+    """Return ``path`` as a :class:`~pathlib.Path`, or raise ``FileNotFoundError`` naming it.
+
+    Examples
+    --------
+    >>> check_readable("/no/such/file.pcd")
+    Traceback (most recent call last):
+    ...
+    FileNotFoundError: /no/such/file.pcd: no such file
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"{p}: no such file")
+    return p

@@ -1,0 +1,204 @@
+"""Pinhole camera intrinsics: a frozen dataclass, the Kinect v1 preset, JSON files.
+
+The pinhole model maps a camera-frame point ``(X, Y, Z)`` (metres, x right, y down, z forward)
+to the pixel ``(u, v) = (fx·X/Z + cx, fy·Y/Z + cy)`` with ``u`` the column and ``v`` the row,
+both 0-based. The paper (§II) uses a Kinect v1; its usual OpenNI calibration is
+:data:`KINECT_V1`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import FileFormatError, InputError
+from ._files import atomic_write, check_readable
+
+__all__ = ["KINECT_V1", "CameraIntrinsics", "read_intrinsics", "write_intrinsics"]
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    """Pinhole intrinsics of a depth (or registered RGB-D) camera.
+
+    Parameters
+    ----------
+    fx, fy : float
+        Focal lengths in pixels (> 0, finite).
+    cx, cy : float
+        Principal point in pixels, 0-based (column, row).
+    width, height : int or None
+        Image size in pixels, when known. :class:`~rgbd_rbf.io.RGBDFrame` checks it against the
+        depth image.
+
+    Examples
+    --------
+    >>> cam = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+    >>> cam.matrix.tolist()
+    [[525.0, 0.0, 319.5], [0.0, 525.0, 239.5], [0.0, 0.0, 1.0]]
+    >>> CameraIntrinsics(-1.0, 525.0, 319.5, 239.5)
+    Traceback (most recent call last):
+    ...
+    rgbd_rbf.errors.InputError: CameraIntrinsics: fx must be a finite number > 0, got -1.0
+    """
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int | None = None
+    height: int | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("fx", "fy"):
+            _check_number(name, getattr(self, name), positive=True)
+        for name in ("cx", "cy"):
+            _check_number(name, getattr(self, name), positive=False)
+        for name in ("width", "height"):
+            value = getattr(self, name)
+            if value is not None and (
+                isinstance(value, bool) or not isinstance(value, int | np.integer) or value <= 0
+            ):
+                raise InputError(
+                    f"CameraIntrinsics: {name} must be a positive integer or None, got {value!r}"
+                )
+
+    @property
+    def matrix(self) -> np.ndarray:
+        """The 3×3 camera matrix ``K`` as float64."""
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the parameters as a plain dict (the JSON layout of :func:`write_intrinsics`)."""
+        out: dict[str, Any] = {k: float(v) for k, v in asdict(self).items() if k[0] in "fc"}
+        out["width"] = None if self.width is None else int(self.width)
+        out["height"] = None if self.height is None else int(self.height)
+        return out
+
+
+def _check_number(name: str, value: object, *, positive: bool) -> None:
+    ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
+    ok = ok and math.isfinite(float(value))  # type: ignore[arg-type]
+    if ok and positive:
+        ok = float(value) > 0  # type: ignore[arg-type]
+    if not ok:
+        need = "a finite number > 0" if positive else "a finite number"
+        raise InputError(f"CameraIntrinsics: {name} must be {need}, got {value!r}")
+
+
+#: Kinect v1 / OpenNI default calibration (PrimeSense), 640×480. mOSD and PCL's scene fit it
+#: exactly (``../shared/data/README.md``).
+KINECT_V1 = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+
+
+def read_intrinsics(path: str | os.PathLike[str]) -> CameraIntrinsics:
+    """Read camera intrinsics from a JSON file.
+
+    Three layouts are understood:
+
+    * ours (:func:`write_intrinsics`): ``{"fx", "fy", "cx", "cy", "width", "height"}``;
+    * Open3D's ``PinholeCameraIntrinsic``: ``{"width", "height", "intrinsic_matrix": [9
+      numbers]}``, the 3×3 matrix stored column-major;
+    * a ``"rig"`` of cameras as in PoseCNN's ``camera.json``: the first camera's
+      ``params = [fu, fv, u0, v0, ...]`` (distortion terms are ignored).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The JSON file.
+
+    Returns
+    -------
+    CameraIntrinsics
+
+    Raises
+    ------
+    FileFormatError
+        The file is not JSON or has none of the layouts above.
+
+    Examples
+    --------
+    >>> import json, tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "cam.json"
+    >>> _ = p.write_text(json.dumps({"width": 640, "height": 480,
+    ...     "intrinsic_matrix": [525, 0, 0, 0, 525, 0, 319.5, 239.5, 1]}))
+    >>> read_intrinsics(p)
+    CameraIntrinsics(fx=525.0, fy=525.0, cx=319.5, cy=239.5, width=640, height=480)
+    """
+    p = check_readable(path)
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise FileFormatError(p, f"not a JSON intrinsics file: {err}") from err
+    if not isinstance(doc, dict):
+        raise FileFormatError(p, f"expected a JSON object, got {type(doc).__name__}")
+    try:
+        return _from_doc(doc)
+    except (KeyError, TypeError, ValueError, IndexError) as err:
+        raise FileFormatError(
+            p,
+            "expected intrinsics as {fx, fy, cx, cy[, width, height]}, Open3D's "
+            f"{{width, height, intrinsic_matrix}} or a camera rig; could not use it ({err})",
+        ) from err
+
+
+def _from_doc(doc: dict[str, Any]) -> CameraIntrinsics:
+    if "intrinsic_matrix" in doc:
+        k = [float(v) for v in doc["intrinsic_matrix"]]
+        if len(k) != 9:
+            raise ValueError(f"intrinsic_matrix has {len(k)} numbers, expected 9")
+        # column-major: K[0,0]=k[0], K[1,1]=k[4], K[0,2]=k[6], K[1,2]=k[7]
+        return CameraIntrinsics(k[0], k[4], k[6], k[7], _size(doc, "width"), _size(doc, "height"))
+    if "rig" in doc:
+        model = doc["rig"]["camera"][0]["camera_model"]
+        fu, fv, u0, v0 = (float(v) for v in model["params"][:4])
+        return CameraIntrinsics(fu, fv, u0, v0, _size(model, "width"), _size(model, "height"))
+    values = [float(doc[k]) for k in ("fx", "fy", "cx", "cy")]
+    return CameraIntrinsics(*values, _size(doc, "width"), _size(doc, "height"))
+
+
+def _size(doc: dict[str, Any], key: str) -> int | None:
+    value = doc.get(key)
+    if value is None:
+        return None
+    if float(value) != int(value):
+        raise ValueError(f"{key} must be an integer, got {value!r}")
+    return int(value)
+
+
+def write_intrinsics(path: str | os.PathLike[str], intrinsics: CameraIntrinsics) -> Path:
+    """Write intrinsics as JSON (our layout), atomically.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Destination ``.json`` file.
+    intrinsics : CameraIntrinsics
+        What to write.
+
+    Returns
+    -------
+    pathlib.Path
+        The written file.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "kinect.json"
+    >>> _ = write_intrinsics(p, KINECT_V1)
+    >>> read_intrinsics(p) == KINECT_V1
+    True
+    """
+    if not isinstance(intrinsics, CameraIntrinsics):
+        raise InputError(
+            f"write_intrinsics: intrinsics must be a CameraIntrinsics, "
+            f"got {type(intrinsics).__name__}"
+        )
+    text = json.dumps(intrinsics.to_dict(), indent=2) + "\n"
+    return atomic_write(path, lambda f: f.write(text.encode("utf-8")))
