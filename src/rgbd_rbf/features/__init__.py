@@ -1,0 +1,42 @@
+"""The global signature of a region (paper §IV): size, variance of mass, mean colour, colour PCA.
+
+Arrays in, arrays out. ``compute_signature`` is the one-region reference;
+``compute_signatures`` and ``signatures_from_labels`` compute many regions in one pass (numba
+kernel, with a numpy twin). ``clean_object_points`` drops flying pixels and background from an
+object's mask first (needed on the UW RGB-D Object crops).
+
+Examples
+--------
+>>> import numpy as np
+>>> from rgbd_rbf.features import SIGNATURE_NAMES, compute_signature
+>>> sig = compute_signature(np.array([[0.0, 0.0, 1.0]]), np.array([[0, 0, 0]], np.uint8))
+>>> dict(zip(SIGNATURE_NAMES, sig.tolist()))["size_1"]
+0.0
+"""
+
+from rgbd_rbf.features.cleaning import clean_object_points, uw_object_points
+from rgbd_rbf.features.colour import circular_mean_hue, hsv_to_cartesian, rgb_to_hsv
+from rgbd_rbf.features.shape import mass_variances, pca_box_extents, principal_axes
+from rgbd_rbf.features.signature import (
+    FEATURE_GROUPS,
+    SIGNATURE_NAMES,
+    compute_signature,
+    compute_signatures,
+    signatures_from_labels,
+)
+
+__all__ = [
+    "FEATURE_GROUPS",
+    "SIGNATURE_NAMES",
+    "circular_mean_hue",
+    "clean_object_points",
+    "compute_signature",
+    "compute_signatures",
+    "hsv_to_cartesian",
+    "mass_variances",
+    "pca_box_extents",
+    "principal_axes",
+    "rgb_to_hsv",
+    "signatures_from_labels",
+    "uw_object_points",
+]
