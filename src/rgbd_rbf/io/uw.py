@@ -96,9 +96,11 @@ class UWCrop:
     def organized_points(self) -> np.ndarray:
         """``(h, w, 3)`` float64 metres, camera frame, NaN where there is no depth reading.
 
-        Every pixel of the crop, masked or not, so that grid neighbours can be compared.
+        Every pixel of the crop, masked or not, so that grid neighbours can be compared. The
+        same numbers as ``points``: UW depth is whole millimetres, so the float32 ``depth`` is
+        rounded back to them before the float64 back-projection.
         """
-        return backproject_crop(self.depth, self.top_left)
+        return backproject_crop(_whole_millimetres(self.depth), self.top_left)
 
 
 def backproject_crop(depth: np.ndarray, top_left: tuple[int, int]) -> np.ndarray:
@@ -197,10 +199,16 @@ def _assemble(
 ) -> UWCrop:
     """Select the object's points (mask & valid depth) and freeze everything in a UWCrop."""
     keep = mask & np.isfinite(depth)
-    points = backproject_crop(depth, top_left)[keep]
-    for array in (color, depth, mask):
+    points = backproject_crop(_whole_millimetres(depth), top_left)[keep]
+    colors = color[keep]
+    for array in (points, colors, color, depth, mask):
         array.setflags(write=False)
-    return UWCrop(points, color[keep], depth, color, mask, top_left, path, mask_from_file)
+    return UWCrop(points, colors, depth, color, mask, top_left, path, mask_from_file)
+
+
+def _whole_millimetres(depth: np.ndarray) -> np.ndarray:
+    """float64 metres from the float32 ones, rounded to the whole millimetres UW stores."""
+    return np.round(depth.astype(np.float64) * 1000.0) / 1000.0
 
 
 def _open_image(path: Path) -> Image.Image:
