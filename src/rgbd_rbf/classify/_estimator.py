@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from numbers import Integral, Real
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
@@ -86,8 +86,11 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
     ≥ 0.5 exactly when every output is); `predict` takes the class of largest combined score
     (the paper's analog mode). The scores are raw network outputs, not probabilities.
 
-    `partial_fit` only *adds* classes: it trains networks for the classes of ``y``, which
-    must not be known yet, and leaves the existing networks untouched (bit-identical).
+    `partial_fit` is Bugmann's algorithm run online: a class of ``y`` not known yet gets new
+    networks (width from eq. (5) on its samples of this call); a known class's networks go
+    on with Algorithm 1 from their current nodes on the new samples, their width kept; the
+    networks of every class absent from ``y`` stay untouched (bit-identical). So adding a
+    class later never changes the other classes.
 
     Examples
     --------
@@ -102,7 +105,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
     ['cup']
     """
 
-    _parameter_constraints: dict[str, list[Any]] = {
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
         "sigma_coef": [Interval(Real, 0, None, closed="neither")],
         "groups": [StrOptions({"auto"}), list, tuple, dict],
         "tolerance": [Interval(Real, 0, None, closed="left")],
@@ -177,14 +180,18 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         return self._add_classes(X, y, new_classes(y, None, None))
 
     def partial_fit(self, X: Any, y: Any, classes: Any = None) -> RBFSetClassifier:
-        """Add classes: train networks for the classes of ``y`` only, keep the others as they are.
+        """Train the classes of ``y`` only: new ones from scratch, known ones further.
+
+        A class not known yet gets new networks (sigma by eq. (5) on these samples); a known
+        class's networks continue Algorithm 1 from their nodes, sigma kept; every other
+        class's networks are left exactly as they are.
 
         Parameters
         ----------
         X : (n_samples, n_features) array-like of float
             Samples of the new classes (same columns as before).
         y : (n_samples,) array-like
-            Their labels; none may be a class the model already knows.
+            Their labels, of the same kind (strings or numbers) as the known classes.
         classes : array-like or None, default None
             Labels this call trains (default: those in ``y``); each must have samples in ``y``.
 
@@ -218,10 +225,18 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         self._rng = check_random_state(self.random_state)
 
     def _add_classes(self, X: np.ndarray, y: np.ndarray, labels: np.ndarray) -> RBFSetClassifier:
-        """Train the networks of ``labels`` and merge them, in sorted order, with the known."""
+        """Train ``labels``' networks (known ones further) and keep ``classes_`` sorted."""
+        known = (
+            np.isin(labels, self.classes_) if len(self.classes_) else np.zeros(len(labels), bool)
+        )
+        for label in labels[known]:
+            k = int(np.flatnonzero(self.classes_ == label)[0])
+            for net, cols in zip(self.networks_[k], self.groups_, strict=True):
+                net.partial_fit(X[y == label][:, cols])
         pooled: dict[int, float] = {}
-        trained = [self._train_class(X, y == label, label, pooled) for label in labels]
-        classes = np.concatenate([self.classes_, labels]) if len(self.classes_) else labels
+        fresh = labels[~known]
+        trained = [self._train_class(X, y == label, label, pooled) for label in fresh]
+        classes = np.concatenate([self.classes_, fresh]) if len(self.classes_) else fresh
         order = np.argsort(classes, kind="stable")
         networks = self.networks_ + trained
         self.classes_ = classes[order]
@@ -355,7 +370,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
 
 
 def _label_dtype(classes: np.ndarray, outlier_label: Any) -> np.dtype:
-    """A dtype that holds both the class labels and the outlier label without truncation."""
+    """Return a dtype that holds both the class labels and the outlier label without truncation."""
     try:
         return np.result_type(classes.dtype, np.asarray(outlier_label).dtype)
     except TypeError:  # e.g. numbers and a string: no common dtype

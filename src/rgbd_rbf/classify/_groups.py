@@ -87,10 +87,7 @@ def resolve_groups(groups: Any, n_features: int) -> tuple[list[np.ndarray], list
     if isinstance(groups, str):
         if groups != "auto":
             raise InputError(f"groups must be 'auto', a list or a dict; got {groups!r}")
-        if n_features == 12:
-            groups = SIGNATURE_GROUPS
-        else:
-            groups = {"all": list(range(n_features))}
+        groups = SIGNATURE_GROUPS if n_features == 12 else {"all": list(range(n_features))}
     if isinstance(groups, Mapping):
         items = [(str(name), cols) for name, cols in groups.items()]
     elif isinstance(groups, Sequence):

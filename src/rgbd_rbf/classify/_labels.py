@@ -46,7 +46,7 @@ def check_label_kinds(y: Any, name: str = "y") -> None:
 
 
 def new_classes(y: np.ndarray, classes: Any, known: np.ndarray | None) -> np.ndarray:
-    """The classes a (partial) fit trains: checked to have samples and not to be known yet.
+    """Return the classes a (partial) fit trains, checked to have samples and to be of one kind.
 
     Parameters
     ----------
@@ -54,7 +54,7 @@ def new_classes(y: np.ndarray, classes: Any, known: np.ndarray | None) -> np.nda
     classes : array-like or None
         Labels to train (default: those of ``y``); each needs samples in ``y``.
     known : array or None
-        ``classes_`` of an already fitted model.
+        ``classes_`` of an already fitted model; the new labels must be of the same kind.
 
     Returns
     -------
@@ -76,20 +76,14 @@ def new_classes(y: np.ndarray, classes: Any, known: np.ndarray | None) -> np.nda
                 "each class needs at least one sample"
             )
     if known is not None:
-        _check_addable(wanted, known)
+        _check_same_kind(wanted, known)
     return wanted
 
 
-def _check_addable(wanted: np.ndarray, known: np.ndarray) -> None:
-    """Raise if new labels are of another kind than the known ones, or already known."""
+def _check_same_kind(wanted: np.ndarray, known: np.ndarray) -> None:
+    """Raise if new labels are of another kind (string / number) than the known ones."""
     if label_kind(wanted) != label_kind(known):
         raise InputError(
             f"the model's classes are {label_kind(known)} labels; the new ones "
             f"{wanted.tolist()} are {label_kind(wanted)} labels; use one kind of label"
-        )
-    again = wanted[np.isin(wanted, known)]
-    if len(again):
-        raise InputError(
-            f"partial_fit only adds new classes, but {again.tolist()} already have networks; "
-            "call fit(X, y) with all the samples to retrain a known class"
         )

@@ -16,8 +16,11 @@ _BLOCK_ELEMENTS = 2**21
 def _stack(
     networks: list[GaussianRBFNetwork],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Stack the nodes of K networks: centres ``(M, d)``, ``-1/(2 sigma²)`` per node ``(M,)``,
-    the weights as an ``(M, K)`` block matrix and the ``(M, K)`` 0/1 node-owner matrix."""
+    """Stack the nodes of K networks into arrays.
+
+    Returns centres ``(M, d)``, ``-1/(2 sigma²)`` per node ``(M,)``, the weights as an
+    ``(M, K)`` block matrix and the ``(M, K)`` 0/1 node-owner matrix.
+    """
     centers = np.concatenate([net.centers_ for net in networks])
     scale = np.concatenate([np.full(net.n_nodes, -0.5 / net.sigma**2) for net in networks])
     owner = np.repeat(np.arange(len(networks)), [net.n_nodes for net in networks])
@@ -29,7 +32,7 @@ def _stack(
 
 
 def group_scores(X: np.ndarray, networks: list[GaussianRBFNetwork], normalized: bool) -> np.ndarray:
-    """Outputs of one group's networks (one per class) for every row of ``X``.
+    """Evaluate the networks of one group's networks (one per class) for every row of ``X``.
 
     Parameters
     ----------

@@ -46,8 +46,10 @@ def train_numba(
     threshold: float,
     centre_mix: float,
     normalized: bool,
+    centers0: np.ndarray,
+    weights0: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Run Algorithm 1 on one class's points, target output 1.
+    """Run Algorithm 1 on one class's points, target output 1, starting from given nodes.
 
     Parameters
     ----------
@@ -61,6 +63,9 @@ def train_numba(
         Algorithm 1's parameters; ``threshold`` is an absolute distance (already × sigma).
     normalized : bool
         Use ``sum(w*phi)/sum(phi)`` instead of eq. (1) for the output.
+    centers0 : (n_nodes0, n_dims) float64
+        Nodes to start from (``n_nodes0 = 0`` for a new network); not modified.
+    weights0 : (n_nodes0,) float64
 
     Returns
     -------
@@ -68,9 +73,12 @@ def train_numba(
     weights : (n_nodes,) float64
     """
     n_dims = X.shape[1]
-    centers = np.empty((_INITIAL_CAPACITY, n_dims), dtype=np.float64)
-    weights = np.empty(_INITIAL_CAPACITY, dtype=np.float64)
-    n_nodes = 0
+    n_nodes = centers0.shape[0]
+    capacity = max(_INITIAL_CAPACITY, 2 * n_nodes)
+    centers = np.empty((capacity, n_dims), dtype=np.float64)
+    weights = np.empty(capacity, dtype=np.float64)
+    centers[:n_nodes] = centers0
+    weights[:n_nodes] = weights0
     two_s2 = 2.0 * sigma * sigma
     keep = 1.0 - centre_mix
     for epoch in range(order.shape[0]):

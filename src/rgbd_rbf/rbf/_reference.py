@@ -41,11 +41,13 @@ def train_reference(
     threshold: float,
     centre_mix: float,
     normalized: bool,
+    centers0: np.ndarray,
+    weights0: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Algorithm 1 in plain Python; same arguments and results as ``train_numba``."""
     points = X.tolist()
-    centers: list[list[float]] = []
-    weights: list[float] = []
+    centers: list[list[float]] = np.asarray(centers0, dtype=np.float64).tolist()
+    weights: list[float] = np.asarray(weights0, dtype=np.float64).tolist()
     two_s2 = 2.0 * sigma * sigma
     keep = 1.0 - centre_mix
     for i in np.asarray(order).ravel().tolist():
@@ -58,7 +60,9 @@ def train_reference(
         if abs(error) < tolerance:
             continue
         if best >= 0 and math.sqrt(best_d2) < threshold:
-            centers[best] = [keep * ck + centre_mix * xk for ck, xk in zip(centers[best], x)]
+            centers[best] = [
+                keep * ck + centre_mix * xk for ck, xk in zip(centers[best], x, strict=True)
+            ]
             weights[best] += learning_rate * error
         else:
             centers.append(list(x))

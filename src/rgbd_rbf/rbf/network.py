@@ -128,14 +128,21 @@ class GaussianRBFNetwork:
         self.random_state = random_state
 
     def _order(self, n_points: int) -> np.ndarray:
-        """Indices shown in each epoch, ``(epochs, n_points)`` int64."""
+        """Return the indices shown in each epoch, ``(epochs, n_points)`` int64."""
         if not self.shuffle:
             return np.tile(np.arange(n_points, dtype=np.int64), (self.epochs, 1))
         rng = np.random.default_rng(self.random_state)
         return np.stack([rng.permutation(n_points) for _ in range(self.epochs)]).astype(np.int64)
 
-    def _kernel_args(self, X: np.ndarray) -> tuple[Any, ...]:
-        """Arguments of the training kernels (numba and reference share them)."""
+    def _kernel_args(self, X: np.ndarray, *, warm: bool = False) -> tuple[Any, ...]:
+        """Arguments of the training kernels (numba and reference share them).
+
+        ``warm`` starts from the current nodes instead of none.
+        """
+        if warm and hasattr(self, "weights_"):
+            centers0, weights0 = self.centers_, self.weights_
+        else:
+            centers0, weights0 = np.empty((0, X.shape[1])), np.empty(0)
         return (
             X,
             self._order(len(X)),
@@ -145,6 +152,8 @@ class GaussianRBFNetwork:
             self.threshold * self.sigma,
             self.centre_mix,
             self.normalized,
+            np.ascontiguousarray(centers0, dtype=np.float64),
+            np.ascontiguousarray(weights0, dtype=np.float64),
         )
 
     def fit(self, X: Any) -> GaussianRBFNetwork:
@@ -170,6 +179,34 @@ class GaussianRBFNetwork:
         if len(X) == 0:
             raise InputError("X must hold at least one training point; got 0 rows")
         self.centers_, self.weights_ = train_numba(*self._kernel_args(X))
+        return self
+
+    def partial_fit(self, X: Any) -> GaussianRBFNetwork:
+        """Continue Algorithm 1 on more points of the class, from the current nodes.
+
+        ``sigma`` is kept. On an untrained network this is the same as `fit`.
+
+        Parameters
+        ----------
+        X : (n_points, n_dims) array-like of float
+            More training points of the class, same columns as before.
+
+        Returns
+        -------
+        self : GaussianRBFNetwork
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> net = GaussianRBFNetwork(sigma=0.5).fit(np.array([[0.0]]))
+        >>> net.partial_fit(np.array([[3.0]])).n_nodes
+        2
+        """
+        n_dims = self.centers_.shape[1] if hasattr(self, "centers_") else None
+        X = _check_points(X, n_dims)
+        if len(X) == 0:
+            raise InputError("X must hold at least one training point; got 0 rows")
+        self.centers_, self.weights_ = train_numba(*self._kernel_args(X, warm=True))
         return self
 
     @classmethod

@@ -1,4 +1,4 @@
-"""Bugmann's width rule, eq. (5): half the largest nearest-neighbour distance, times a coefficient."""
+"""Bugmann's width rule, eq. (5): half the largest nearest-neighbour distance, × a coefficient."""
 
 from __future__ import annotations
 
