@@ -12,6 +12,7 @@ from .images import DEPTH_ENCODINGS, read_color, read_depth, read_rgbd
 from .intrinsics import KINECT_V1, CameraIntrinsics, read_intrinsics, write_intrinsics
 from .pcd import read_pcd, write_pcd
 from .ply import read_ply, write_ply
+from .uw import UWCrop, read_uw_crop
 
 __all__ = [
     "DEPTH_ENCODINGS",
@@ -19,12 +20,14 @@ __all__ = [
     "CameraIntrinsics",
     "PointCloud",
     "RGBDFrame",
+    "UWCrop",
     "read_color",
     "read_depth",
     "read_intrinsics",
     "read_pcd",
     "read_ply",
     "read_rgbd",
+    "read_uw_crop",
     "write_intrinsics",
     "write_pcd",
     "write_ply",
