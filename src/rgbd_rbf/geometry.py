@@ -1,0 +1,453 @@
+"""Geometry: back-projection, rigid frames, and the support plane.
+
+Everything here works on plain arrays in metres. Organized clouds are ``(H, W, 3)`` float32
+with NaN where there is no point; unorganized ones ``(N, 3)``. Frames are named in variable
+names (``points_cam``, ``points_robot``, ``cam2robot``) as the paper calibrates the Kinect in
+the robot's frame (§II).
+
+The plane is written ``normal · p + offset = 0`` with a unit normal oriented so that the
+camera origin lies on its positive side (``offset ≥ 0``): points between the camera and a
+table have a positive signed distance, points behind it a negative one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+
+from rgbd_rbf.errors import InputError, NoPlaneFoundError
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "PlaneFit",
+    "backproject",
+    "fit_plane_ransac",
+    "floor_mask",
+    "plane_inliers",
+    "refine_plane",
+    "transform_points",
+]
+
+
+class _Intrinsics(Protocol):
+    """What ``backproject`` needs of a ``rgbd_rbf.io.CameraIntrinsics``."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+
+@dataclass(frozen=True)
+class PlaneFit:
+    """A fitted plane ``normal · p + offset = 0`` and the points on it.
+
+    Attributes
+    ----------
+    normal : (3,) float64
+        Unit normal, oriented so that the origin (the camera) is on the positive side.
+    offset : float
+        Signed distance of the origin to the plane, metres (``≥ 0`` by the orientation rule).
+    inliers : bool ndarray
+        Points within the fit's distance of the plane; same leading shape as the points fitted.
+    inlier_fraction : float
+        Inliers over the finite points, in [0, 1].
+
+    Examples
+    --------
+    >>> fit = PlaneFit(np.array([0.0, 0.0, -1.0]), 1.0, np.ones(3, bool), 1.0)
+    >>> fit.signed_distance(np.array([[0.0, 0.0, 0.5]]))
+    array([0.5])
+    """
+
+    normal: np.ndarray
+    offset: float
+    inliers: np.ndarray
+    inlier_fraction: float
+
+    def signed_distance(self, points: ArrayLike) -> NDArray[np.float64]:
+        """Signed distance of ``(..., 3)`` points to the plane, metres (NaN stays NaN)."""
+        pts = np.asarray(points, dtype=np.float64)
+        return pts @ self.normal + self.offset
+
+
+# ------------------------------------------------------------------------------------------
+# back-projection and frames
+
+
+def backproject(depth: ArrayLike, intrinsics: _Intrinsics) -> NDArray[np.float32]:
+    """Back-project a depth image to organized camera-frame points.
+
+    Pinhole model with 0-based pixel centres: ``x = (col − cx)·z/fx``, ``y = (row − cy)·z/fy``
+    (x right, y down, z forward).
+
+    Parameters
+    ----------
+    depth : (H, W) float, metres
+        NaN (or ``≤ 0``) = no reading.
+    intrinsics : CameraIntrinsics
+        Anything with ``fx, fy, cx, cy`` in pixels; if it has ``width``/``height`` that are not
+        None they must match the depth image.
+
+    Returns
+    -------
+    points_cam : (H, W, 3) float32, metres
+        NaN in all three coordinates where there is no reading.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> k = SimpleNamespace(fx=500.0, fy=500.0, cx=0.0, cy=0.0)
+    >>> backproject(np.array([[1.0, np.nan]]), k)[0]
+    array([[0.   , 0.   , 1.   ],
+           [  nan,   nan,   nan]], dtype=float32)
+    """
+    z = _check_depth(depth, intrinsics)
+    rows = (np.arange(z.shape[0], dtype=np.float32) - np.float32(intrinsics.cy)) / np.float32(
+        intrinsics.fy
+    )
+    cols = (np.arange(z.shape[1], dtype=np.float32) - np.float32(intrinsics.cx)) / np.float32(
+        intrinsics.fx
+    )
+    points_cam = np.empty((*z.shape, 3), dtype=np.float32)
+    np.multiply(z, cols[None, :], out=points_cam[..., 0])
+    np.multiply(z, rows[:, None], out=points_cam[..., 1])
+    points_cam[..., 2] = z
+    return points_cam
+
+
+def _check_depth(depth: ArrayLike, intrinsics: _Intrinsics) -> NDArray[np.float32]:
+    z = np.asarray(depth)
+    if z.ndim != 2 or not np.issubdtype(z.dtype, np.number):
+        raise InputError(
+            f"depth must be a (H, W) array of metres; got shape {z.shape} dtype {z.dtype}"
+        )
+    for name in ("fx", "fy"):
+        f = float(getattr(intrinsics, name))
+        if not np.isfinite(f) or f <= 0:
+            raise InputError(f"intrinsics.{name} must be a positive focal length; got {f}")
+    width, height = getattr(intrinsics, "width", None), getattr(intrinsics, "height", None)
+    if (width is not None and width != z.shape[1]) or (height is not None and height != z.shape[0]):
+        raise InputError(
+            f"depth is {z.shape[1]}×{z.shape[0]} but the intrinsics are for {width}×{height}; "
+            "pass intrinsics of the depth camera's resolution"
+        )
+    z = z.astype(np.float32, copy=True)
+    z[~(z > 0)] = np.nan  # NaN, 0 and negative readings are "no reading"
+    return z
+
+
+def transform_points(points: ArrayLike, cam2robot: ArrayLike) -> NDArray[np.floating]:
+    """Apply a 4×4 rigid transform to ``(..., 3)`` points.
+
+    Parameters
+    ----------
+    points : (..., 3) float, metres
+        Points in the source frame (e.g. ``points_cam``); NaN stays NaN.
+    cam2robot : (4, 4) float
+        Homogeneous rigid transform source → target: a rotation (orthonormal, det +1) and a
+        translation in metres, last row ``[0, 0, 0, 1]``.
+
+    Returns
+    -------
+    points_robot : (..., 3)
+        Same dtype as ``points`` when floating (float32 stays float32), else float64.
+
+    Examples
+    --------
+    >>> cam2robot = np.eye(4)
+    >>> cam2robot[:3, 3] = [0.0, 0.0, 1.0]
+    >>> transform_points(np.array([[1.0, 2.0, 3.0]]), cam2robot)
+    array([[1., 2., 4.]])
+    """
+    pts = np.asarray(points)
+    if pts.shape[-1:] != (3,) or not np.issubdtype(pts.dtype, np.number):
+        raise InputError(f"points must be an (..., 3) array; got shape {pts.shape}")
+    matrix = _check_rigid(cam2robot)
+    dtype = pts.dtype if np.issubdtype(pts.dtype, np.floating) else np.float64
+    rotation, translation = matrix[:3, :3].astype(dtype), matrix[:3, 3].astype(dtype)
+    return (pts.astype(dtype, copy=False) @ rotation.T + translation).astype(dtype, copy=False)
+
+
+def _check_rigid(transform: ArrayLike, atol: float = 1e-5) -> NDArray[np.float64]:
+    matrix = np.asarray(transform, dtype=np.float64)
+    if matrix.shape != (4, 4) or not np.all(np.isfinite(matrix)):
+        raise InputError(
+            f"cam2robot must be a finite 4×4 homogeneous transform; got shape {matrix.shape}"
+        )
+    if not np.allclose(matrix[3], [0.0, 0.0, 0.0, 1.0], atol=atol):
+        raise InputError(f"cam2robot's last row must be [0, 0, 0, 1]; got {matrix[3].tolist()}")
+    rotation = matrix[:3, :3]
+    if not np.allclose(rotation @ rotation.T, np.eye(3), atol=atol) or np.linalg.det(rotation) < 0:
+        raise InputError(
+            "cam2robot's upper-left 3×3 must be a rotation (orthonormal, det +1); "
+            f"got det {np.linalg.det(rotation):.6g}. Scale or reflection is not a rigid transform"
+        )
+    return matrix
+
+
+def floor_mask(
+    points_robot: ArrayLike, floor_height: float, tolerance: float = 0.01, *, up_axis: int = 2
+) -> NDArray[np.bool_]:
+    """Points on (or under) a floor of known height in the robot frame.
+
+    The alternative to RANSAC when the robot knows where its floor is: a point is floor when
+    its height along ``up_axis`` is at most ``floor_height + tolerance``. Points below the floor
+    are sensor noise or reflections and are dropped with it.
+
+    Parameters
+    ----------
+    points_robot : (..., 3) float, metres
+        Points in the robot frame (after ``transform_points``).
+    floor_height : float
+        Height of the floor along ``up_axis``, metres.
+    tolerance : float, default 0.01
+        Band above the floor still counted as floor, metres (≥ 0).
+    up_axis : {0, 1, 2}, default 2
+        Which robot-frame axis points up.
+
+    Returns
+    -------
+    mask : (...) bool
+        True on the floor; False above it and at NaN points.
+
+    Examples
+    --------
+    >>> floor_mask(np.array([[0.0, 0.0, 0.005], [0.0, 0.0, 0.3]]), 0.0)
+    array([ True, False])
+    """
+    pts = np.asarray(points_robot, dtype=np.float64)
+    if pts.shape[-1:] != (3,):
+        raise InputError(f"points_robot must be an (..., 3) array; got shape {pts.shape}")
+    if up_axis not in (0, 1, 2):
+        raise InputError(f"up_axis must be 0, 1 or 2; got {up_axis!r}")
+    if not np.isfinite(tolerance) or tolerance < 0:
+        raise InputError(f"tolerance must be a non-negative distance in metres; got {tolerance}")
+    return pts[..., up_axis] <= floor_height + tolerance
+
+
+# ------------------------------------------------------------------------------------------
+# RANSAC plane
+
+
+def fit_plane_ransac(
+    points: ArrayLike,
+    *,
+    distance: float = 0.01,
+    n_iter: int = 100,
+    max_samples: int = 4000,
+    min_inlier_fraction: float = 0.1,
+    random_state: int | np.random.Generator | None = 0,
+) -> PlaneFit:
+    """Fit the dominant plane with RANSAC, then refit it by least squares.
+
+    Bounded cost whatever the cloud size: candidates are planes through 3 random points,
+    scored on one random subsample of at most ``max_samples`` finite points (not on every point
+    at every iteration); the best one is refit by total least squares (SVD) on its subsample
+    inliers; only the final inlier mask touches every point.
+
+    Parameters
+    ----------
+    points : (..., 3) float, metres
+        Organized ``(H, W, 3)`` or ``(N, 3)``; NaN points are ignored.
+    distance : float, default 0.01
+        Inlier band half-width, metres.
+    n_iter : int, default 100
+        Candidate planes tried.
+    max_samples : int, default 4000
+        Size of the scoring subsample.
+    min_inlier_fraction : float, default 0.1
+        Fewer inliers than this fraction of the finite points → `NoPlaneFoundError`: a scene
+        without a dominant plane is reported, not forced.
+    random_state : int, Generator or None, default 0
+        Seed; the same seed gives the same plane.
+
+    Returns
+    -------
+    PlaneFit
+        ``inliers`` has the leading shape of ``points``.
+
+    Raises
+    ------
+    NoPlaneFoundError
+        Fewer than 3 finite points, or no plane holds ``min_inlier_fraction`` of them.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> table = np.c_[rng.uniform(-1, 1, (500, 2)), np.full(500, 1.0)]
+    >>> fit = fit_plane_ransac(table)
+    >>> np.round(fit.normal, 6).tolist(), round(fit.offset, 6), bool(fit.inliers.all())
+    ([0.0, 0.0, -1.0], 1.0, True)
+    """
+    pts, finite = _check_points(points)
+    _check_ransac_params(distance, n_iter, max_samples, min_inlier_fraction)
+    rng = np.random.default_rng(random_state)
+    sample = _subsample(pts, finite, max_samples, rng)
+    normal, offset = _best_candidate(sample, distance, n_iter, rng)
+    if normal is None:
+        raise NoPlaneFoundError(f"no plane found: the {len(sample)} sampled points are degenerate")
+    near = np.abs(sample @ normal + offset) <= distance
+    if near.mean() < min_inlier_fraction:
+        raise NoPlaneFoundError(
+            f"no dominant plane: the best plane holds {near.mean():.1%} of the sampled points, "
+            f"below min_inlier_fraction={min_inlier_fraction}"
+        )
+    normal, offset = _lstsq_plane(sample[near])
+    return _finish(pts, finite, normal, offset, distance)
+
+
+def refine_plane(
+    points: ArrayLike,
+    previous_plane: PlaneFit,
+    *,
+    distance: float = 0.01,
+    min_inlier_fraction: float = 0.1,
+    keep_fraction: float = 0.8,
+    max_samples: int = 4000,
+    n_iter: int = 100,
+    random_state: int | np.random.Generator | None = 0,
+) -> PlaneFit:
+    """Reuse the previous frame's plane on a stream when it still fits, else refit.
+
+    The previous plane is kept (only its inlier mask recomputed) when, on a random subsample,
+    it holds at least ``max(min_inlier_fraction, keep_fraction × previous inlier fraction)``
+    of the finite points; otherwise `fit_plane_ransac` runs afresh.
+
+    Parameters
+    ----------
+    points : (..., 3) float, metres
+        The new frame.
+    previous_plane : PlaneFit
+        The plane of an earlier frame.
+    distance, min_inlier_fraction, max_samples, n_iter, random_state
+        As in `fit_plane_ransac`.
+    keep_fraction : float, default 0.8
+        How much of its previous support the old plane may lose and still be kept.
+
+    Returns
+    -------
+    PlaneFit
+
+    Raises
+    ------
+    NoPlaneFoundError
+        When the old plane no longer fits and no new dominant plane is found.
+
+    Examples
+    --------
+    >>> table = np.c_[np.random.default_rng(0).uniform(-1, 1, (500, 2)), np.ones(500)]
+    >>> first = fit_plane_ransac(table)
+    >>> refine_plane(table + [0.0, 0.0, 0.002], first).normal is first.normal
+    True
+    """
+    pts, finite = _check_points(points)
+    _check_ransac_params(distance, n_iter, max_samples, min_inlier_fraction)
+    rng = np.random.default_rng(random_state)
+    sample = _subsample(pts, finite, max_samples, rng)
+    held = float(
+        np.mean(np.abs(sample @ previous_plane.normal + previous_plane.offset) <= distance)
+    )
+    if held >= max(min_inlier_fraction, keep_fraction * previous_plane.inlier_fraction):
+        return _finish(pts, finite, previous_plane.normal, previous_plane.offset, distance)
+    return fit_plane_ransac(
+        pts,
+        distance=distance,
+        n_iter=n_iter,
+        max_samples=max_samples,
+        min_inlier_fraction=min_inlier_fraction,
+        random_state=rng,
+    )
+
+
+def plane_inliers(points: ArrayLike, plane: PlaneFit, distance: float) -> NDArray[np.bool_]:
+    """Points within ``distance`` of ``plane`` (False at NaN points).
+
+    Examples
+    --------
+    >>> plane = PlaneFit(np.array([0.0, 0.0, -1.0]), 1.0, np.ones(1, bool), 1.0)
+    >>> plane_inliers(np.array([[0.0, 0.0, 1.004], [0.0, 0.0, 0.9]]), plane, 0.01)
+    array([ True, False])
+    """
+    pts = np.asarray(points, dtype=np.float32)
+    normal = plane.normal.astype(np.float32)
+    return np.abs(pts @ normal + np.float32(plane.offset)) <= distance
+
+
+def _check_points(points: ArrayLike) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
+    pts = np.asarray(points)
+    if pts.ndim < 2 or pts.shape[-1] != 3 or not np.issubdtype(pts.dtype, np.number):
+        raise InputError(
+            f"points must be an (N, 3) or (H, W, 3) array of metres; got shape {pts.shape}"
+        )
+    pts = pts.astype(np.float32, copy=False)
+    return pts, np.isfinite(pts).all(axis=-1)
+
+
+def _check_ransac_params(
+    distance: float, n_iter: int, max_samples: int, min_inlier_fraction: float
+) -> None:
+    if not np.isfinite(distance) or distance <= 0:
+        raise InputError(f"distance must be a positive distance in metres; got {distance}")
+    if int(n_iter) != n_iter or n_iter < 1:
+        raise InputError(f"n_iter must be a positive integer; got {n_iter!r}")
+    if int(max_samples) != max_samples or max_samples < 3:
+        raise InputError(f"max_samples must be an integer ≥ 3; got {max_samples!r}")
+    if not 0.0 <= min_inlier_fraction <= 1.0:
+        raise InputError(f"min_inlier_fraction must be in [0, 1]; got {min_inlier_fraction}")
+
+
+def _subsample(
+    pts: NDArray[np.float32], finite: NDArray[np.bool_], max_samples: int, rng: np.random.Generator
+) -> NDArray[np.float64]:
+    flat_idx = np.flatnonzero(finite)
+    if flat_idx.size < 3:
+        raise NoPlaneFoundError(f"no plane: only {flat_idx.size} finite points (need ≥ 3)")
+    if flat_idx.size > max_samples:  # with replacement: O(max_samples), not O(N)
+        flat_idx = flat_idx[rng.integers(0, flat_idx.size, max_samples)]
+    return pts.reshape(-1, 3)[flat_idx].astype(np.float64)
+
+
+def _best_candidate(
+    sample: NDArray[np.float64], distance: float, n_iter: int, rng: np.random.Generator
+) -> tuple[NDArray[np.float64] | None, float]:
+    """All candidates at once: (n_iter, 3) normals scored on the (S, 3) subsample."""
+    tri = sample[rng.integers(0, len(sample), (n_iter, 3))]
+    normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    norms = np.linalg.norm(normals, axis=1)
+    ok = norms > 1e-12  # collinear or repeated points give no plane
+    if not ok.any():
+        return None, 0.0
+    normals = normals[ok] / norms[ok, None]
+    offsets = -np.einsum("ij,ij->i", normals, tri[ok, 0])
+    scores = (np.abs(sample @ normals.T + offsets) <= distance).sum(axis=0)
+    best = int(np.argmax(scores))  # first of the best: deterministic
+    return normals[best], float(offsets[best])
+
+
+def _lstsq_plane(inlier_points: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
+    """Total least squares: the normal is the smallest right-singular vector."""
+    centroid = inlier_points.mean(axis=0)
+    _, _, vt = np.linalg.svd(inlier_points - centroid, full_matrices=False)
+    normal = vt[-1]
+    return normal, float(-normal @ centroid)
+
+
+def _finish(
+    pts: NDArray[np.float32],
+    finite: NDArray[np.bool_],
+    normal: NDArray[np.float64],
+    offset: float,
+    distance: float,
+) -> PlaneFit:
+    if offset < 0:  # orient: the camera (origin) on the positive side
+        normal, offset = -normal, -offset
+    normal = np.asarray(normal, dtype=np.float64)
+    dist = np.abs(pts @ normal.astype(np.float32) + np.float32(offset))
+    inliers = dist <= distance  # NaN compares False
+    n_finite = int(finite.sum())
+    return PlaneFit(normal, float(offset), inliers, float(inliers.sum()) / max(n_finite, 1))

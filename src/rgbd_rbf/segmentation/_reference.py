@@ -1,0 +1,82 @@
+"""Plain numpy/scipy reference of the depth-gap segmentation, for testing the fast path.
+
+Obvious rather than fast: build every joined neighbour pair as an edge of a sparse graph
+(same float32 test as PCL's ``EuclideanClusterComparator``), take
+``scipy.sparse.csgraph.connected_components``, then renumber the components in raster order
+of their first pixel and apply the size limits.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+__all__ = ["region_indices_reference", "segment_points_reference"]
+
+# (row, col) offsets of the neighbours already visited in a raster scan
+_OFFSETS = {4: ((0, -1), (-1, 0)), 8: ((0, -1), (-1, 0), (-1, -1), (-1, 1))}
+
+
+def _edges(xyz, ok, dr, dc, gap, depth_only):
+    """Flat index pairs (p, q) with q = p + (dr, dc) joined."""
+    height, width = ok.shape
+    r0, r1 = max(0, -dr), height - max(0, dr)
+    c0, c1 = max(0, -dc), width - max(0, dc)
+    a = xyz[r0:r1, c0:c1]
+    b = xyz[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
+    d = a - b
+    if depth_only:
+        joined = np.abs(d[..., 2]) < gap
+    else:
+        joined = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
+        joined = joined < gap
+    joined &= ok[r0:r1, c0:c1] & ok[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
+    rows, cols = np.nonzero(joined)
+    p = (rows + r0) * width + cols + c0
+    return p, p + dr * width + dc
+
+
+def segment_points_reference(
+    xyz: np.ndarray,
+    ok: np.ndarray,
+    max_gap: float,
+    *,
+    connectivity: int = 4,
+    min_size: int = 1,
+    max_size: int | None = None,
+    depth_only: bool = False,
+) -> np.ndarray:
+    """Label checked inputs the obvious way: (H, W) int32 as `segment_points` gives."""
+    xyz = np.asarray(xyz, dtype=np.float32)
+    gap = np.float32(max_gap)
+    pairs = [_edges(xyz, ok, dr, dc, gap, depth_only) for dr, dc in _OFFSETS[connectivity]]
+    src = np.concatenate([p for p, _ in pairs])
+    dst = np.concatenate([q for _, q in pairs])
+    n = ok.size
+    graph = coo_matrix((np.ones(src.size, np.int8), (src, dst)), shape=(n, n)).tocsr()
+    _, comp = connected_components(graph, directed=False)
+    comp = np.where(ok.ravel(), comp, -1)
+    labels = np.zeros(n, dtype=np.int32)
+    valid_idx = np.flatnonzero(comp >= 0)
+    _, first, inverse, counts = np.unique(
+        comp[valid_idx], return_index=True, return_inverse=True, return_counts=True
+    )
+    rank = np.empty(first.size, dtype=np.int32)
+    rank[np.argsort(first)] = np.arange(1, first.size + 1, dtype=np.int32)
+    keep = counts >= min_size
+    if max_size is not None:
+        keep &= counts <= max_size
+    renumber = np.zeros(first.size + 1, dtype=np.int32)  # by raster rank
+    renumber[np.sort(rank[keep])] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
+    labels[valid_idx] = renumber[rank[inverse]]
+    return labels.reshape(ok.shape)
+
+
+def region_indices_reference(labels: np.ndarray) -> list[np.ndarray]:
+    """Flat pixel indices of each label 1..max, by a stable argsort."""
+    flat = np.asarray(labels).ravel()
+    n = int(flat.max(initial=0))
+    order = np.argsort(flat, kind="stable")
+    counts = np.bincount(flat, minlength=n + 1)
+    return np.split(order[counts[0] :], np.cumsum(counts[1:])[:-1]) if n else []

@@ -1,0 +1,172 @@
+"""Depth-gap connected components on the organized grid — the compiled fast path (paper §III).
+
+Two-pass raster scan with provisional labels and a union-find (the classic Rosenfeld–Pfaltz
+scheme, as in PCL's ``OrganizedConnectedComponentSegmentation``): the first pass gives each
+pixel the label of a connected left or upper neighbour, uniting two labels only where they
+differ; the second pass resolves every label to its root. Roots are always the smallest
+provisional label of a region, so the final labels come out in raster order of each region's
+first pixel.
+
+The neighbour test is PCL's ``EuclideanClusterComparator``: float32 arithmetic,
+``sqrtf(dx² + dy² + dz²) < max_gap`` (strict, not squared), false when either point is
+invalid. No ``fastmath``: it lets LLVM assume no NaN and breaks the validity tests.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["label_components", "region_order"]
+
+
+@njit(cache=True, nogil=True)
+def _find(parent: np.ndarray, x: int) -> int:
+    while parent[x] != x:  # path halving
+        parent[x] = parent[parent[x]]
+        x = parent[x]
+    return x
+
+
+@njit(cache=True, nogil=True)
+def _unite(parent: np.ndarray, a: int, b: int) -> int:
+    ra = _find(parent, a)
+    rb = _find(parent, b)
+    if ra == rb:
+        return ra
+    if ra < rb:  # the smaller label stays root: keeps raster order
+        parent[rb] = ra
+        return ra
+    parent[ra] = rb
+    return rb
+
+
+@njit(cache=True, nogil=True)
+def _close(x, y, z, xyz, j, gap, depth_only):
+    """PCL's comparator between the centre point (x, y, z) and flat point ``j``."""
+    dz = z - xyz[3 * j + 2]
+    if depth_only:
+        return abs(dz) < gap
+    dx = x - xyz[3 * j]
+    dy = y - xyz[3 * j + 1]
+    return np.sqrt(dx * dx + dy * dy + dz * dz) < gap
+
+
+@njit(cache=True, nogil=True)
+def _join(lf, parent, lab, j, x, y, z, xyz, gap, depth_only):
+    """Join earlier pixel ``j`` when close: take its label, or unite; return the label."""
+    other = lf[j]
+    if other == 0 or other == lab or not _close(x, y, z, xyz, j, gap, depth_only):
+        return lab
+    if lab == 0:
+        return other
+    return _unite(parent, lab, other)
+
+
+@njit(cache=True, nogil=True)
+def _first_pass(xyz3, mask, use_mask, gap, depth_only, eight, labels, parent):
+    """Provisional labels in raster order; returns how many were issued.
+
+    An earlier pixel is valid exactly when it holds a label (≥ 1), so no validity image is
+    needed; a neighbour with the pixel's current label needs neither distance nor union.
+    The 4-neighbour body is written out: moving it into a helper called per pixel made this
+    loop 5-7× slower under numba.
+    """
+    height, width = labels.shape
+    xyz, lf, mf = xyz3.ravel(), labels.ravel(), mask.ravel()
+    n = 0
+    for r in range(height):
+        for c in range(width):
+            i = r * width + c
+            x, y, z = xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]
+            if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)) or (
+                use_mask and not mf[i]
+            ):
+                lf[i] = 0
+                continue
+            lab = 0  # int64: an np.int32 here makes numba 5× slower (type unification)
+            if c > 0 and lf[i - 1] != 0 and _close(x, y, z, xyz, i - 1, gap, depth_only):
+                lab = lf[i - 1]
+            up = lf[i - width] if r > 0 else 0
+            if up != 0 and up != lab and _close(x, y, z, xyz, i - width, gap, depth_only):
+                lab = up if lab == 0 else _unite(parent, lab, up)
+            if eight and r > 0:
+                if c > 0:
+                    lab = _join(lf, parent, lab, i - width - 1, x, y, z, xyz, gap, depth_only)
+                if c + 1 < width:
+                    lab = _join(lf, parent, lab, i - width + 1, x, y, z, xyz, gap, depth_only)
+            if lab == 0:
+                n += 1
+                parent[n] = n
+                lab = n
+            lf[i] = lab
+    return n
+
+
+@njit(cache=True, nogil=True)
+def _resolve(labels, parent, n, min_size, max_size):
+    """Roots → 1..R in raster order, count, drop sizes outside limits, renumber 1..R'."""
+    final = np.zeros(n + 1, dtype=np.int32)
+    n_regions = 0
+    for lab in range(1, n + 1):
+        if parent[lab] == lab:
+            n_regions += 1
+            final[lab] = n_regions
+        else:  # the root is smaller, so already numbered
+            final[lab] = final[_find(parent, lab)]
+    flat = labels.ravel()
+    if min_size <= 1 and max_size < 0:
+        for i in range(flat.size):
+            flat[i] = final[flat[i]]
+        return n_regions
+    counts = np.zeros(n_regions + 1, dtype=np.int64)
+    for i in range(flat.size):
+        flat[i] = final[flat[i]]
+        counts[flat[i]] += 1
+    keep = np.zeros(n_regions + 1, dtype=np.int32)
+    kept = 0
+    for lab in range(1, n_regions + 1):
+        if counts[lab] >= min_size and (max_size < 0 or counts[lab] <= max_size):
+            kept += 1
+            keep[lab] = kept
+    for i in range(flat.size):
+        flat[i] = keep[flat[i]]
+    return kept
+
+
+@njit(cache=True, nogil=True)
+def label_components(
+    xyz: np.ndarray,
+    mask: np.ndarray,
+    use_mask: bool,
+    gap: np.float32,
+    depth_only: bool,
+    eight: bool,
+    min_size: int,
+    max_size: int,
+    labels: np.ndarray,
+) -> int:
+    """Label ``labels`` (H, W) int32 in place; return the number of regions R.
+
+    ``xyz`` (H, W, 3) float32 C-contiguous; ``mask`` (H, W) bool pixels allowed when
+    ``use_mask``; ``max_size < 0`` for no upper limit. Checked by the caller, `segment_points`.
+    """
+    parent = np.empty(labels.size + 1, np.int32)  # worst case: every pixel its own label
+    n = _first_pass(xyz, mask, use_mask, gap, depth_only, eight, labels, parent)
+    return _resolve(labels, parent, n, min_size, max_size)
+
+
+@njit(cache=True, nogil=True)
+def region_order(flat_labels: np.ndarray, n_regions: int) -> tuple[np.ndarray, np.ndarray]:
+    """Sort pixel indices by label in O(N): (order of labelled pixels, starts (R + 1,))."""
+    counts = np.zeros(n_regions + 2, dtype=np.int64)
+    for i in range(flat_labels.size):
+        counts[flat_labels[i] + 1] += 1
+    starts = np.cumsum(counts)  # starts[k] = first slot of label k; label 0 first
+    fill = starts[:-1].copy()
+    order = np.empty(flat_labels.size, dtype=np.int64)
+    for i in range(flat_labels.size):
+        lab = flat_labels[i]
+        order[fill[lab]] = i
+        fill[lab] += 1
+    return order[starts[1] :], starts[1:] - starts[1]
