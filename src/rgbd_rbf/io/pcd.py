@@ -542,7 +542,8 @@ def write_pcd(path: str | os.PathLike[str], cloud: PointCloud, *, data: str = "b
     flat: list[np.ndarray] = []
     for name, values in _columns_to_write(cloud).items():
         code, size, values = _type_code(name, values)
-        values = values.reshape(int(np.prod(lead)), -1)
+        per_point = int(np.prod(values.shape[len(lead) :]))  # COUNT
+        values = values.reshape(int(np.prod(lead)), per_point)
         specs.append((name, code, size, values.shape[1]))
         flat.append(values)
     payload = _header_text(cloud, specs, data) + _body(specs, flat, data)
