@@ -97,7 +97,15 @@ def test_padding_fields_are_skipped_and_uint_rgba_unpacked(tmp_path):
     body = struct.pack("<fffIIfffII", 1, 2, 3, 0xDEAD, 0x00FF8000, 4, 5, 6, 0xBEEF, 0x000102)
     p = tmp_path / "pad.pcd"
     p.write_bytes(
-        _header("x y z _ rgba".split(), [4] * 5, "F F F U U".split(), [1] * 5, 2, 1, "binary")
+        _header(
+            ["x", "y", "z", "_", "rgba"],
+            [4] * 5,
+            ["F", "F", "F", "U", "U"],
+            [1] * 5,
+            2,
+            1,
+            "binary",
+        )
         + body
     )
     cloud = read_pcd(p)
@@ -258,7 +266,7 @@ def test_unknown_data_kind(tmp_path):
     )
     with pytest.raises(
         FileFormatError,
-        match="unknown PCD DATA kind 'binary_lz4'; expected one of ascii, binary, binary_compressed",
+        match="unknown PCD DATA kind 'binary_lz4'; expected one of ascii, binary, binary_comp",
     ):
         read_pcd(p)
 
@@ -298,7 +306,7 @@ def test_header_without_fields(tmp_path):
 def test_bad_ascii_value(tmp_path):
     p = tmp_path / "val.pcd"
     p.write_bytes(
-        _header(["x", "y", "z", "label"], [4] * 4, "F F F U".split(), [1] * 4, 1, 1, "ascii")
+        _header(["x", "y", "z", "label"], [4] * 4, ["F", "F", "F", "U"], [1] * 4, 1, 1, "ascii")
         + b"0 0 1 abc\n"
     )
     with pytest.raises(FileFormatError, match="ASCII value of field 'label' is not a valid uint32"):
@@ -325,5 +333,5 @@ def test_zero_point_cloud(tmp_path):
 
 
 def test_missing_file(tmp_path):
-    with pytest.raises(FileNotFoundError, match="nothere.pcd: no such file"):
+    with pytest.raises(FileNotFoundError, match=r"nothere\.pcd: no such file"):
         read_pcd(tmp_path / "nothere.pcd")
