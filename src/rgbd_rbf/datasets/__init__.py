@@ -1,0 +1,131 @@
+"""Labelled RGB-D objects: manifests, the known real-data layouts, cached signatures, the sample.
+
+Entry points (one per CLI command; no argparse here):
+
+- ``rgbd-rbf manifest DIR --layout L -o OUT``:
+  :func:`write_manifest_for_layout` ``(root, layout, out_path, *, split_rule="default",
+  seed=0) -> rows``; print :func:`format_split_counts` ``(rows)``. ``layout`` is one of
+  :data:`LAYOUTS` (``mosd``, ``uw-objects``, ``uw-pcd``, ``uw-scenes-v1``, ``all``);
+  ``split_rule`` one of :data:`SPLIT_RULES` (``default`` = the honest new-elevation / frame-block
+  split, ``extrapolate``, ``random``). Several manifests into one: :func:`combine_manifests`.
+- ``rgbd-rbf features MANIFEST -o FILE``: :func:`compute_features` ``(manifest, *,
+  settings=DEFAULT_SETTINGS, cache=True, progress=True, strict=False) -> FeatureTable``, then
+  :meth:`FeatureTable.save` ``(FILE)`` (CSV; read back with :func:`read_feature_table`).
+  ``settings=PAPER_SETTINGS`` for the paper-faithful features.
+- ``train`` / ``evaluate MANIFEST --split S``: ``compute_features(...).select(S)`` gives
+  ``X (n, 12)`` and ``labels`` of one split (rule of :func:`select_split`: rows without a split
+  are used by every split only when no row has one).
+- Objects with their points (segmentation overlays, fusion): :func:`load_manifest` then
+  :func:`load_samples` ``(manifest) -> (list[LabelledObject], ManifestReport)``.
+- The shipped sample (``rgbd-rbf demo``): :func:`sample_path`, :func:`load_sample_manifest`.
+
+The manifest format is documented in :mod:`rgbd_rbf.datasets.manifest`, the layouts and their
+split rules in :mod:`rgbd_rbf.datasets.layouts` and :mod:`rgbd_rbf.datasets.splits`, the cache
+in :mod:`rgbd_rbf.datasets.cache`.
+
+Examples
+--------
+>>> from rgbd_rbf.datasets import compute_features, load_sample_manifest
+>>> table = compute_features(load_sample_manifest(), cache=False, progress=False)
+>>> train, test = table.select("train"), table.select("test")
+>>> train.X.shape[1], len(train) + len(test) == len(table)
+(12, True)
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from .cache import (
+    DEFAULT_SETTINGS,
+    PAPER_SETTINGS,
+    FeatureCache,
+    FeatureSettings,
+    FeatureTable,
+    compute_features,
+    default_cache_dir,
+    read_feature_table,
+)
+from .layouts import (
+    LAYOUT_FOLDERS,
+    LAYOUTS,
+    combine_manifests,
+    format_split_counts,
+    layout_rows,
+    split_counts,
+    write_manifest_for_layout,
+)
+from .manifest import (
+    BoxRegion,
+    LabelRegion,
+    Manifest,
+    ManifestReport,
+    ManifestRow,
+    RowProblem,
+    load_manifest,
+    parse_region,
+    select_split,
+    write_manifest,
+)
+from .samples import LabelledObject, load_object, load_samples
+from .splits import SPLIT_RULES, block_split, random_split
+
+__all__ = [
+    "DEFAULT_SETTINGS",
+    "LAYOUTS",
+    "LAYOUT_FOLDERS",
+    "PAPER_SETTINGS",
+    "SPLIT_RULES",
+    "BoxRegion",
+    "FeatureCache",
+    "FeatureSettings",
+    "FeatureTable",
+    "LabelRegion",
+    "LabelledObject",
+    "Manifest",
+    "ManifestReport",
+    "ManifestRow",
+    "RowProblem",
+    "block_split",
+    "combine_manifests",
+    "compute_features",
+    "default_cache_dir",
+    "format_split_counts",
+    "layout_rows",
+    "load_manifest",
+    "load_object",
+    "load_sample_manifest",
+    "load_samples",
+    "parse_region",
+    "random_split",
+    "read_feature_table",
+    "sample_path",
+    "select_split",
+    "split_counts",
+    "write_manifest",
+    "write_manifest_for_layout",
+]
+
+
+def sample_path() -> Path:
+    """Return the folder of the real sample shipped inside the package (see its ``SOURCE.md``).
+
+    Examples
+    --------
+    >>> (sample_path() / "manifest.csv").is_file()
+    True
+    """
+    return Path(str(resources.files("rgbd_rbf.datasets") / "sample"))
+
+
+def load_sample_manifest(*, strict: bool = True) -> Manifest:
+    """Read the shipped sample's manifest (UW turntable crops and desk_1 frames, with splits).
+
+    Examples
+    --------
+    >>> manifest = load_sample_manifest()
+    >>> manifest.labels[:4]
+    ['apple', 'ball', 'banana', 'bowl']
+    """
+    return load_manifest(sample_path() / "manifest.csv", strict=strict)

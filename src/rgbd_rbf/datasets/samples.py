@@ -1,0 +1,365 @@
+"""Manifest rows → labelled objects: the object's points and colours, read from its file.
+
+How each kind of ``path`` (see :func:`~rgbd_rbf.datasets.path_kind`) becomes one object:
+
+``object`` (PCD/PLY)
+    Every finite point of the cloud (``coords=uw`` clouds are turned into the camera frame:
+    ``(x, y, z)_camera = (x, −z, y)_uw``).
+``uw-crop``
+    :func:`rgbd_rbf.io.uw.read_uw_crop`; with ``clean=True`` the largest depth-connected part
+    of the mask (:func:`rgbd_rbf.features.clean_object_points`), which drops the flying pixels
+    and background that UW's automatic masks hold.
+``labelled-frame`` (organized PCD)
+    The finite points whose ``label`` field is one of the region's values. Ground-truth masks:
+    no cleaning (mOSD objects are made of several disjoint labelled parts).
+``rgbd-box`` / ``cloud-box``
+    The frame is back-projected (depth+colour) or read (organized PCD); the support plane of
+    the whole frame is removed (:func:`rgbd_rbf.segmentation.plane.remove_support_plane`;
+    nothing is removed when no dominant plane is found); the box is segmented
+    (:func:`rgbd_rbf.segmentation.segment_points`,
+    ``max_gap`` = :data:`BOX_SEGMENTATION`), and the object is the largest region.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from rgbd_rbf.errors import InputError
+
+from .manifest import BoxRegion, LabelRegion, Manifest, ManifestReport, ManifestRow, RowProblem
+from .manifest import parse_region as _parse_region
+
+__all__ = [
+    "BOX_SEGMENTATION",
+    "LabelledObject",
+    "load_object",
+    "load_samples",
+    "row_intrinsics",
+]
+
+BOX_SEGMENTATION = {"max_gap": 0.01, "plane_distance": 0.015, "min_size": 50}
+"""Parameters for ``box:`` regions (metres, pixels): the gap of
+:func:`rgbd_rbf.segmentation.segment_points` and the plane band of
+:func:`~rgbd_rbf.segmentation.plane.remove_support_plane`, as ``segment_frame``'s defaults
+(tuned on mOSD learn frames); ``min_size`` is lower because a box holds one object."""
+
+
+@dataclass(frozen=True, eq=False)
+class LabelledObject:
+    """One labelled object of a manifest, with its points.
+
+    Attributes
+    ----------
+    label, object, view, split : str
+        From the manifest row (``object`` = physical object id, ``view`` = view id).
+    path : Path
+        The file it was read from.
+    region : str
+        The row's region spec (empty when the file is the object).
+    points : (N, 3) float64
+        Metres, camera frame (x right, y down, z forward).
+    colors : (N, 3) uint8
+        RGB of the points.
+    line : int
+        The manifest line (0 when built in code).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> obj = LabelledObject("cup", "cup_1", "1_1", "train", Path("x.pcd"), "",
+    ...                      np.zeros((3, 3)), np.zeros((3, 3), np.uint8))
+    >>> obj.n_points, obj.signature.shape
+    (3, (12,))
+    """
+
+    label: str
+    object: str
+    view: str
+    split: str
+    path: Path
+    region: str
+    points: np.ndarray = field(repr=False)
+    colors: np.ndarray = field(repr=False)
+    line: int = 0
+
+    @property
+    def n_points(self) -> int:
+        """Number of points."""
+        return len(self.points)
+
+    @functools.cached_property
+    def signature(self) -> np.ndarray:
+        """``(12,)`` float64: the signature with the default settings (computed once)."""
+        from rgbd_rbf.features import compute_signature
+
+        return compute_signature(self.points, self.colors)
+
+
+def row_intrinsics(row: ManifestRow, base: Path | None = None):
+    """Return the :class:`~rgbd_rbf.io.CameraIntrinsics` of a depth+colour row.
+
+    ``kinect_v1`` (or empty) → :data:`rgbd_rbf.io.KINECT_V1`; ``uw`` → f = 570.3 and the
+    centre (319, 239) in 0-based pixels (UW's (320, 240) 1-based); else a JSON file, relative
+    to ``base`` (the manifest's folder).
+
+    Examples
+    --------
+    >>> row_intrinsics(ManifestRow(Path("d.png"), "cup", intrinsics="uw")).fx
+    570.3
+    """
+    from rgbd_rbf.io import KINECT_V1, CameraIntrinsics, read_intrinsics
+
+    name = row.intrinsics.lower()
+    if name in ("", "kinect_v1"):
+        return KINECT_V1
+    if name == "uw":
+        return CameraIntrinsics(570.3, 570.3, 319.0, 239.0, 640, 480)
+    path = Path(row.intrinsics)
+    return read_intrinsics(path if path.is_absolute() or base is None else base / path)
+
+
+def load_object(
+    row: ManifestRow, *, clean: bool = True, base: Path | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Read the points and colours of one manifest row's object.
+
+    Parameters
+    ----------
+    row : ManifestRow
+    clean : bool
+        Drop flying pixels and background from UW crops (see the module docstring).
+    base : Path, optional
+        Folder that relative ``intrinsics`` JSON paths are relative to.
+
+    Returns
+    -------
+    points : (N, 3) float64
+        Metres, camera frame.
+    colors : (N, 3) uint8
+
+    Raises
+    ------
+    InputError
+        The object is empty or the region does not fit the file.
+    FileFormatError
+        A file cannot be read.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.datasets import load_sample_manifest
+    >>> row = load_sample_manifest().rows[0]
+    >>> points, colors = load_object(row)
+    >>> points.shape[1], colors.dtype.name
+    (3, 'uint8')
+    """
+    region = _parse_region(row.region)
+    points, colors = _READERS[row.kind](row, region, clean, base)
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    colors = np.asarray(colors, dtype=np.uint8).reshape(-1, 3)
+    if len(points) == 0:
+        raise InputError(f"{row.path.name}: the object is empty (no point with depth)")
+    return points, colors
+
+
+def _read_cloud(path: Path):
+    from rgbd_rbf.io import read_pcd, read_ply
+
+    return read_ply(path) if path.suffix.lower() == ".ply" else read_pcd(path)
+
+
+def _cloud_colour(cloud, path: Path) -> np.ndarray:
+    if cloud.rgb is None:
+        raise InputError(f"{path.name}: the cloud has no colour (rgb/rgba field)")
+    return np.asarray(cloud.rgb)
+
+
+def _object_points(row: ManifestRow, _region, _clean: bool, _base) -> tuple[np.ndarray, np.ndarray]:
+    cloud = _read_cloud(row.path)
+    xyz = np.asarray(cloud.xyz, dtype=np.float64).reshape(-1, 3)
+    rgb = _cloud_colour(cloud, row.path).reshape(-1, 3)
+    keep = np.isfinite(xyz).all(axis=1)
+    xyz = xyz[keep]
+    if row.coords.lower() == "uw":  # UW PCDs: x right, y forward (depth), z up
+        xyz = np.stack([xyz[:, 0], -xyz[:, 2], xyz[:, 1]], axis=1)
+    return xyz, rgb[keep]
+
+
+def _crop_points(row: ManifestRow, _region, clean: bool, _base) -> tuple[np.ndarray, np.ndarray]:
+    from rgbd_rbf.features import uw_object_points
+    from rgbd_rbf.io.uw import read_uw_crop
+
+    return uw_object_points(read_uw_crop(row.path), clean=clean)
+
+
+def _labelled_points(
+    row: ManifestRow, region: LabelRegion, _clean: bool, _base
+) -> tuple[np.ndarray, np.ndarray]:
+    cloud = _frame_cloud(row.path)
+    if "label" not in cloud.fields:
+        raise InputError(f"{row.path.name}: region {row.region!r} needs a 'label' field")
+    labels = np.asarray(cloud.fields["label"]).astype(np.int64)
+    xyz = np.asarray(cloud.xyz, dtype=np.float64)
+    keep = np.isin(labels, region.values) & np.isfinite(xyz).all(axis=-1)
+    return xyz[keep], _cloud_colour(cloud, row.path)[keep]
+
+
+def _box_points(
+    row: ManifestRow, region: BoxRegion, _clean: bool, base
+) -> tuple[np.ndarray, np.ndarray]:
+    if row.kind == "rgbd-box":
+        xyz, rgb, valid = _rgbd_frame(
+            row.path, row.color, row_intrinsics(row, base), row.depth_encoding or "mm"
+        )
+    else:
+        xyz, rgb, valid = _organized_frame(row.path)
+    keep = _main_region_in_box(xyz, valid, region, row)
+    return np.asarray(xyz, dtype=np.float64)[keep], rgb[keep]
+
+
+def _main_region_in_box(
+    xyz: np.ndarray, valid: np.ndarray, box: BoxRegion, row: ManifestRow
+) -> np.ndarray:
+    """``(H, W)`` bool: the largest segmented region inside ``box`` (all False if none)."""
+    from rgbd_rbf.segmentation import segment_points
+
+    height, width = xyz.shape[:2]
+    if box.bottom > height or box.right > width:
+        raise InputError(f"{row.path.name}: {box} outside the {height}×{width} frame")
+    rows, cols = box.slices
+    labels = segment_points(
+        np.ascontiguousarray(xyz[rows, cols]),
+        valid=np.ascontiguousarray(valid[rows, cols]),
+        max_gap=BOX_SEGMENTATION["max_gap"],
+        min_size=int(BOX_SEGMENTATION["min_size"]),
+    )
+    counts = np.bincount(labels.ravel())
+    counts[0] = 0
+    keep = np.zeros((height, width), dtype=bool)
+    if counts.max() > 0:
+        keep[rows, cols] = labels == counts.argmax()
+    return keep
+
+
+def _stamp(path: Path | None) -> tuple[int, int]:
+    """(mtime, size) so that the frame memo below never serves a file that changed."""
+    if path is None:
+        return (0, 0)
+    stat = path.stat()
+    return (stat.st_mtime_ns, stat.st_size)
+
+
+def _frame_cloud(path: Path):
+    return _frame_cloud_memo(path, _stamp(path))
+
+
+def _organized_frame(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    cloud = _frame_cloud(path)
+    if not cloud.is_organized:
+        raise InputError(f"{path.name}: a box region needs an organized cloud")
+    return _with_plane_removed(path, _stamp(path), None, (0, 0))
+
+
+def _rgbd_frame(depth: Path, color: Path | None, intrinsics, encoding: str):
+    return _with_plane_removed(depth, _stamp(depth), (color, intrinsics, encoding), _stamp(color))
+
+
+# One frame often holds several objects (mOSD: 2–4, desk_1: up to 3): read it once.
+@functools.lru_cache(maxsize=2)
+def _frame_cloud_memo(path: Path, _stamp: tuple[int, int]):
+    return _read_cloud(path)
+
+
+@functools.lru_cache(maxsize=2)
+def _with_plane_removed(path: Path, _stamp, rgbd, _color_stamp):
+    """``(xyz (H, W, 3) float32, rgb (H, W, 3) uint8, valid (H, W) bool)`` of a frame."""
+    from rgbd_rbf.segmentation.plane import remove_support_plane
+
+    if rgbd is None:
+        cloud = _frame_cloud(path)
+        xyz, rgb = np.asarray(cloud.xyz, dtype=np.float32), _cloud_colour(cloud, path)
+    else:
+        xyz, rgb = _read_rgbd_frame(path, *rgbd)
+    # remove_below=False: a box says where the object is, even off the table (desk_1 cap).
+    valid, _ = remove_support_plane(
+        xyz, distance=BOX_SEGMENTATION["plane_distance"], remove_below=False
+    )
+    return xyz, rgb, valid
+
+
+def _read_rgbd_frame(depth: Path, color: Path | None, intrinsics, encoding: str):
+    from rgbd_rbf.geometry import backproject
+    from rgbd_rbf.io import read_rgbd
+
+    frame = read_rgbd(depth, color, intrinsics=intrinsics, depth_encoding=encoding)
+    if frame.color is None:
+        raise InputError(f"{depth.name}: a box region needs the colour image")
+    return backproject(frame.depth, frame.intrinsics), frame.color
+
+
+_READERS: dict[str, Callable[..., tuple[np.ndarray, np.ndarray]]] = {
+    "object": _object_points,
+    "uw-crop": _crop_points,
+    "labelled-frame": _labelled_points,
+    "rgbd-box": _box_points,
+    "cloud-box": _box_points,
+}
+
+
+def load_samples(
+    manifest: Manifest,
+    *,
+    clean: bool = True,
+    strict: bool = False,
+    rows: Iterable[ManifestRow] | None = None,
+) -> tuple[list[LabelledObject], ManifestReport]:
+    """Read every object of a manifest.
+
+    Parameters
+    ----------
+    manifest : Manifest
+        From :func:`~rgbd_rbf.datasets.load_manifest`.
+    clean : bool
+        As :func:`load_object`.
+    strict : bool
+        Raise on the first row whose object cannot be read (empty, unreadable file), naming the
+        manifest and line; otherwise skip it and record it in the report.
+    rows : iterable of ManifestRow, optional
+        A subset of ``manifest.rows`` (e.g. :func:`~rgbd_rbf.datasets.select_split`'s).
+
+    Returns
+    -------
+    objects : list of LabelledObject
+    report : ManifestReport
+        The manifest's report plus the rows skipped here.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.datasets import load_sample_manifest
+    >>> objects, report = load_samples(load_sample_manifest())
+    >>> report.n_skipped, objects[0].points.dtype.name
+    (0, 'float64')
+    """
+    report = ManifestReport(
+        manifest.report.path, manifest.report.n_rows, list(manifest.report.problems)
+    )
+    objects = []
+    for row in manifest.rows if rows is None else rows:
+        try:
+            points, colors = load_object(row, clean=clean, base=manifest.path.parent)
+        except (InputError, OSError) as err:
+            if strict:
+                raise InputError(f"{manifest.path}: line {row.line}: {err}") from err
+            report.problems.append(RowProblem(row.line, str(err)))
+            continue
+        objects.append(
+            LabelledObject(
+                row.label, row.object, row.view, row.split, row.path, row.region,
+                points, colors, row.line,
+            )
+        )  # fmt: skip
+    return objects, report
