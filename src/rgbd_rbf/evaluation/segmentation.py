@@ -213,9 +213,7 @@ class PlaneAgreement:
     object_pixels_removed: float
 
 
-def plane_agreement(
-    removed: ArrayLike, support: ArrayLike, objects: ArrayLike
-) -> PlaneAgreement:
+def plane_agreement(removed: ArrayLike, support: ArrayLike, objects: ArrayLike) -> PlaneAgreement:
     """Agreement of a plane-removal mask with ground-truth support and object pixels.
 
     Parameters
