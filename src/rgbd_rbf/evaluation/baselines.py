@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from sklearn.base import clone
+from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.calibration import CalibratedClassifierCV
 from sklearn.neighbors import KNeighborsClassifier
 from sklearn.pipeline import make_pipeline
@@ -22,10 +22,10 @@ from rgbd_rbf.errors import InputError
 from rgbd_rbf.evaluation.conformal import SplitConformalClassifier
 from rgbd_rbf.evaluation.metrics import set_metrics, top1_accuracy
 
-__all__ = ["BaselineRow", "compare_baselines", "format_baselines", "make_baselines"]
+__all__ = ["BaselineRow", "PlattSVC", "compare_baselines", "format_baselines", "make_baselines"]
 
 
-def make_baselines(random_state: int = 0) -> dict[str, tuple[object, object]]:
+def make_baselines(random_state: int = 0, n_neighbors: int = 5) -> dict[str, tuple[object, object]]:
     """Return the unfitted baselines by name: ``(point model, probabilistic model)``.
 
     ``knn``: k = 5, both roles. ``svm``: RBF kernel, C = 10; its probabilities come from
@@ -36,13 +36,55 @@ def make_baselines(random_state: int = 0) -> dict[str, tuple[object, object]]:
     >>> sorted(make_baselines())
     ['knn', 'svm']
     """
-    knn = make_pipeline(StandardScaler(), KNeighborsClassifier(n_neighbors=5))
+    knn = make_pipeline(StandardScaler(), KNeighborsClassifier(n_neighbors=n_neighbors))
     svm = make_pipeline(StandardScaler(), SVC(C=10.0, random_state=random_state))
-    svm_proba = make_pipeline(
-        StandardScaler(),
-        CalibratedClassifierCV(SVC(C=10.0, random_state=random_state), cv=5, ensemble=False),
-    )
+    svm_proba = make_pipeline(StandardScaler(), PlattSVC(C=10.0, random_state=random_state))
     return {"knn": (knn, knn), "svm": (svm, svm_proba)}
+
+
+class PlattSVC(ClassifierMixin, BaseEstimator):
+    """SVC with probabilities from Platt scaling on internal cross-validation.
+
+    ``CalibratedClassifierCV(SVC(), ensemble=False)`` with as many folds as the rarest class
+    allows (at most 5, at least 2), so it also runs on the small shipped sample.
+
+    Parameters
+    ----------
+    C : float
+    random_state : int
+
+    Examples
+    --------
+    >>> X = np.r_[np.zeros((4, 1)), np.ones((4, 1))] + np.arange(8)[:, None] * 0.01
+    >>> PlattSVC().fit(X, list("aaaabbbb")).predict_proba(X).shape
+    (8, 2)
+    """
+
+    def __init__(self, C: float = 10.0, random_state: int = 0) -> None:
+        self.C = C
+        self.random_state = random_state
+
+    def fit(self, X: np.ndarray, y: Sequence | np.ndarray) -> PlattSVC:
+        """Fit the SVC and its Platt calibration."""
+        _, counts = np.unique(np.asarray(y).astype(str), return_counts=True)
+        folds = int(min(5, counts.min()))
+        svc = SVC(C=self.C, random_state=self.random_state)
+        if folds < 2:  # a class with one object: no fold to calibrate on
+            raise InputError(
+                f"Platt scaling needs at least 2 training objects per class; the rarest "
+                f"class has {counts.min()}"
+            )
+        self.model_ = CalibratedClassifierCV(svc, cv=folds, ensemble=False).fit(X, y)
+        self.classes_ = self.model_.classes_
+        return self
+
+    def predict_proba(self, X: np.ndarray) -> np.ndarray:
+        """Return ``(n, K)`` calibrated probabilities, columns in ``classes_``."""
+        return self.model_.predict_proba(X)
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        """Return the most probable class."""
+        return self.model_.predict(X)
 
 
 @dataclass(frozen=True)
@@ -123,7 +165,9 @@ def compare_baselines(
     X_te, y_te = np.asarray(X_test, float)[known], y_te[known]
     alpha = 1.0 - float(np.clip(target_coverage, 0.05, 0.99))
     rows = []
-    for name, (model, proba_model) in make_baselines(random_state).items():
+    # k-NN's k cannot exceed the objects in the conformal fitting part (about 3/4 of train)
+    k = int(max(1, min(5, 0.7 * len(y_tr))))
+    for name, (model, proba_model) in make_baselines(random_state, k).items():
         fitted = clone(model).fit(X_train, y_tr)
         rows.append(BaselineRow(name, top1_accuracy(fitted.predict(X_te), y_te), None, None, None))
         cp = SplitConformalClassifier(proba_model, alpha=alpha, random_state=random_state)

@@ -68,7 +68,8 @@ def calibration_split(
     groups : (n,) hashable, optional
         Group of each object (physical object, video). Whole groups go to one side; per class
         about ``fraction`` of its groups are held out, always keeping one for fitting. A class
-        with a single group, or no ``groups`` at all, is split at random instead.
+        with a single group, or no ``groups`` at all, is split at random instead, keeping at
+        least 2 objects for fitting (a class with fewer than 3 objects is not held out).
     fraction : float in (0, 1)
         Share held out for calibration.
     random_state : int
@@ -98,8 +99,8 @@ def calibration_split(
         if groups is not None and names.size >= 2:
             k = min(max(1, round(fraction * names.size)), names.size - 1)
             calib[idx[np.isin(grp[idx], rng.choice(names, k, replace=False))]] = True
-        elif idx.size >= 2:
-            k = min(max(1, round(fraction * idx.size)), idx.size - 1)
+        elif idx.size >= 3:  # keep at least 2 objects of the class for fitting
+            k = min(max(1, round(fraction * idx.size)), idx.size - 2)
             calib[rng.choice(idx, k, replace=False)] = True
     return np.flatnonzero(~calib), np.flatnonzero(calib)
 
