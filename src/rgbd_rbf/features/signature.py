@@ -213,6 +213,8 @@ def signatures_from_labels(
     [0.1, 0.0]
     """
     labels, rgb = _check_labels(xyz, rgb, labels)
+    if engine == "numba" and colour == "cartesian":
+        return _signatures_frame_numba(xyz, rgb, labels, units)
     flat = labels.ravel()
     inside = flat > 0
     points = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)[inside]
@@ -222,6 +224,17 @@ def signatures_from_labels(
     n_regions = int(flat.max(initial=0))
     group = flat[inside].astype(np.intp) - 1
     return _signatures_grouped(points, colors, group, n_regions, units, colour, engine)
+
+
+def _signatures_frame_numba(xyz: np.ndarray, rgb: np.ndarray, labels: np.ndarray, units: str):
+    """Fast path of ``signatures_from_labels``: one fused kernel over the frame's pixels."""
+    length, area = _check_options(units, "cartesian")
+    n_regions = int(labels.max(initial=0))
+    moments = _grouped.frame_shape_colour(xyz, rgb, labels, n_regions)
+    extents, mass, colour_mean, colour_var, counts = moments
+    out = np.concatenate([extents * length, mass * area, colour_mean, colour_var], axis=1)
+    out[counts == 0] = np.nan
+    return out
 
 
 def _signatures_grouped(
