@@ -335,3 +335,17 @@ def test_zero_point_cloud(tmp_path):
 def test_missing_file(tmp_path):
     with pytest.raises(FileNotFoundError, match=r"nothere\.pcd: no such file"):
         read_pcd(tmp_path / "nothere.pcd")
+
+
+def test_header_with_two_widths(tmp_path):
+    p = tmp_path / "w.pcd"
+    p.write_bytes(_xyz_file(tmp_path, "ascii").read_bytes().replace(b"WIDTH 4", b"WIDTH 4 4"))
+    with pytest.raises(FileFormatError, match=r"WIDTH must hold one integer, got \['4', '4'\]"):
+        read_pcd(p)
+
+
+def test_header_without_width_or_points(tmp_path):
+    p = tmp_path / "nw.pcd"
+    p.write_text("VERSION 0.7\nFIELDS x y z\nDATA ascii\n0 0 1\n")
+    with pytest.raises(FileFormatError, match="PCD header has neither WIDTH nor POINTS"):
+        read_pcd(p)

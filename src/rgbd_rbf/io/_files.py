@@ -11,7 +11,7 @@ from typing import BinaryIO
 __all__ = ["atomic_write", "check_readable"]
 
 
-def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], None]) -> Path:
+def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], object]) -> Path:
     """Write a file through ``write(handle)`` into a temporary file, then rename it.
 
     A reader never sees a half-written file: the temporary file lives in the target's folder

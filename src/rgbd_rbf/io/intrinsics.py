@@ -159,8 +159,8 @@ def _from_doc(doc: dict[str, Any]) -> CameraIntrinsics:
         model = doc["rig"]["camera"][0]["camera_model"]
         fu, fv, u0, v0 = (float(v) for v in model["params"][:4])
         return CameraIntrinsics(fu, fv, u0, v0, _size(model, "width"), _size(model, "height"))
-    values = [float(doc[k]) for k in ("fx", "fy", "cx", "cy")]
-    return CameraIntrinsics(*values, _size(doc, "width"), _size(doc, "height"))
+    fx, fy, cx, cy = (float(doc[k]) for k in ("fx", "fy", "cx", "cy"))
+    return CameraIntrinsics(fx, fy, cx, cy, _size(doc, "width"), _size(doc, "height"))
 
 
 def _size(doc: dict[str, Any], key: str) -> int | None:

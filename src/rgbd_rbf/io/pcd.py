@@ -194,10 +194,19 @@ def _make_field(path: Path, index: int, name: str, typ: str, size: int, count: i
     return _Field(name, key, np.dtype(f"<{_TYPES[typ]}{size}"), count)
 
 
+def _one(path: Path, entries: dict[str, list[str]], key: str) -> int | None:
+    values = _ints(path, entries, key)
+    if values is not None and len(values) != 1:
+        raise FileFormatError(path, f"PCD header {key} must hold one integer, got {entries[key]}")
+    return None if values is None else values[0]
+
+
 def _grid(path: Path, entries: dict[str, list[str]]) -> tuple[int, int, int]:
-    points = (_ints(path, entries, "POINTS") or [None])[0]
-    width = (_ints(path, entries, "WIDTH") or [points])[0]
-    height = (_ints(path, entries, "HEIGHT") or [1])[0]
+    points = _one(path, entries, "POINTS")
+    width = _one(path, entries, "WIDTH")
+    width = points if width is None else width
+    height = _one(path, entries, "HEIGHT")
+    height = 1 if height is None else height
     if width is None:
         raise FileFormatError(path, "PCD header has neither WIDTH nor POINTS")
     points = width * height if points is None else points
