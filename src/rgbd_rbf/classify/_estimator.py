@@ -15,7 +15,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 from ..errors import InputError
 from ..rbf import GaussianRBFNetwork, estimate_sigma
 from ._groups import resolve_groups
-from ._labels import check_label_kinds, new_classes
+from ._labels import check_label_kinds, label_kind, new_classes
 from ._scores import group_scores
 
 __all__ = ["RBFSetClassifier"]
@@ -267,7 +267,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
             points = X[:, self.groups_[g]]
             if not (points != points[0]).any():
                 raise InputError(
-                    f"class {label!r} has only one sample (one distinct point) in group "
+                    f"class {_plain(label)!r} has only one sample (one distinct point) in group "
                     f"{self.group_names_[g]!r}, and so do all the samples of that group, so "
                     "eq. (5) cannot set its width; pass sigma_single=<width> or more samples"
                 )
@@ -317,7 +317,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         scores = np.full((len(X), len(self.classes_)), np.inf)
         for g, cols in enumerate(self.groups_):
             nets = [row[g] for row in self.networks_]
-            np.minimum(scores, group_scores(X[:, cols], nets, self.normalized), out=scores)
+            np.minimum(scores, group_scores(X[:, cols], nets), out=scores)
         return scores
 
     def predict_set(self, X: Any) -> np.ndarray:
@@ -371,7 +371,12 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
 
 def _label_dtype(classes: np.ndarray, outlier_label: Any) -> np.dtype:
     """Return a dtype that holds both the class labels and the outlier label without truncation."""
-    try:
-        return np.result_type(classes.dtype, np.asarray(outlier_label).dtype)
-    except TypeError:  # e.g. numbers and a string: no common dtype
-        return np.dtype(object)
+    outlier = np.asarray(outlier_label)
+    if label_kind(classes) != label_kind(outlier.reshape(1)) or classes.dtype == object:
+        return np.dtype(object)  # numbers and a string: keep each label as it is
+    return np.result_type(classes.dtype, outlier.dtype)
+
+
+def _plain(label: Any) -> Any:
+    """Return a numpy scalar label as the Python value, for readable messages."""
+    return label.item() if isinstance(label, np.generic) else label

@@ -136,8 +136,10 @@ def squared_distances(X: np.ndarray, centers: np.ndarray) -> np.ndarray:
     (n, m) float64
     """
     shift = centers.mean(axis=0) if len(centers) else np.zeros(X.shape[1])
-    Xs = X - shift
-    Cs = centers - shift
+    # C-contiguous operands: BLAS and numpy pick their code path by memory layout, and the
+    # last bits of the result follow; this makes them depend on the values only.
+    Xs = np.ascontiguousarray(X - shift)
+    Cs = np.ascontiguousarray(centers - shift)
     d2 = Xs @ (-2.0 * Cs.T)
     d2 += np.einsum("ij,ij->i", Xs, Xs)[:, None]
     d2 += np.einsum("ij,ij->i", Cs, Cs)[None, :]

@@ -12,8 +12,8 @@ from ._kernels import gaussian_activations, train_numba
 
 __all__ = ["GaussianRBFNetwork"]
 
-# Rows per block when evaluating a network, to bound memory to a few MB per call.
-_BATCH_ROWS = 8192
+# Elements of the (rows × nodes) activation block evaluated at once: 2**20 float64 = 8 MB.
+_BLOCK_ELEMENTS = 2**20
 
 
 def _check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:
@@ -273,12 +273,18 @@ class GaussianRBFNetwork:
         >>> np.round(net.predict([[0.0], [1.0]]), 4).tolist()
         [1.0, 0.6065]
         """
-        weights = self._fitted_weights()
-        X = _check_points(X, self.centers_.shape[1])
-        out = np.empty(len(X))
-        for start in range(0, len(X), _BATCH_ROWS):
-            phi = gaussian_activations(X[start : start + _BATCH_ROWS], self.centers_, self.sigma)
-            out[start : start + _BATCH_ROWS] = _outputs(phi, weights, self.normalized)
+        self._fitted_weights()
+        return self._evaluate(_check_points(X, self.centers_.shape[1]))
+
+    def _evaluate(self, X: np.ndarray) -> np.ndarray:
+        """Outputs for checked points ``(n, d)`` float64, in blocks of bounded memory."""
+        out = np.zeros(len(X))
+        if self.n_nodes == 0:
+            return out
+        rows = max(1, _BLOCK_ELEMENTS // self.n_nodes)
+        for start in range(0, len(X), rows):
+            phi = gaussian_activations(X[start : start + rows], self.centers_, self.sigma)
+            out[start : start + rows] = _outputs(phi, self.weights_, self.normalized)
         return out
 
 

@@ -1,0 +1,254 @@
+"""RBFSetClassifier: groups, Algorithm 2 set semantics, scores, adding classes, bad input."""
+
+import numpy as np
+import pytest
+from sklearn.datasets import make_blobs
+from sklearn.exceptions import NotFittedError
+from sklearn.preprocessing import StandardScaler
+
+from rgbd_rbf import RBFSetClassifier
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.rbf import estimate_sigma
+
+
+def _signatures(n_per_class=30, n_classes=4, seed=0):
+    """12-column synthetic signatures, one Gaussian cluster per class (paper-like scales)."""
+    rng = np.random.default_rng(seed)
+    means = rng.uniform(0, 300, size=(n_classes, 12))
+    X = np.concatenate([m + rng.normal(size=(n_per_class, 12)) * 15 for m in means])
+    y = np.repeat(
+        np.array(["chair", "box", "ball", "fan", "plant", "cup"][:n_classes]), n_per_class
+    )
+    return X, y
+
+
+@pytest.fixture(scope="module")
+def fitted():
+    X, y = _signatures()
+    return RBFSetClassifier().fit(X, y), X, y
+
+
+def test_defaults_are_table_iii_second_configuration():
+    p = RBFSetClassifier().get_params()
+    assert (p["sigma_coef"], p["tolerance"], p["epochs"]) == (2.1, 0.15, 5)
+    assert (p["learning_rate"], p["threshold"], p["normalized"]) == (0.51, 0.5, False)
+
+
+def test_learned_attributes(fitted):
+    clf, X, y = fitted
+    assert clf.classes_.tolist() == ["ball", "box", "chair", "fan"]
+    assert clf.group_names_ == ["size", "mass", "colour_mean", "colour_var"]
+    assert [g.tolist() for g in clf.groups_] == [[0, 1, 2], [3, 4, 5], [6, 7, 8], [9, 10, 11]]
+    assert clf.sigma_.shape == clf.n_nodes_.shape == (4, 4)
+    assert clf.n_features_in_ == 12
+    for k, label in enumerate(clf.classes_):
+        for g, cols in enumerate(clf.groups_):
+            assert clf.sigma_[k, g] == estimate_sigma(X[y == label][:, cols], 2.1)
+            assert clf.n_nodes_[k, g] == clf.networks_[k][g].n_nodes >= 1
+
+
+def test_decision_function_is_min_over_group_networks(fitted):
+    clf, X, _ = fitted
+    Xq = X + np.random.default_rng(1).normal(size=X.shape) * 10
+    expected = np.stack(
+        [
+            np.min([net.predict(Xq[:, cols]) for net, cols in zip(row, clf.groups_)], axis=0)
+            for row in clf.networks_
+        ],
+        axis=1,
+    )
+    np.testing.assert_array_equal(clf.decision_function(Xq), expected)
+
+
+def test_predict_set_is_algorithm_2(fitted):
+    clf, X, _ = fitted
+    Xq = np.concatenate([X, X.mean(axis=0) + np.random.default_rng(2).normal(size=(50, 12)) * 60])
+    sets = clf.predict_set(Xq)
+    assert sets.dtype == bool and sets.shape == (len(Xq), 4)
+    np.testing.assert_array_equal(sets, clf.decision_function(Xq) >= 0.5)
+    # Algorithm 2 by hand: membership unless some group's network answers < 0.5
+    by_hand = np.ones_like(sets)
+    for k, row in enumerate(clf.networks_):
+        for net, cols in zip(row, clf.groups_):
+            by_hand[:, k] &= ~(net.predict(Xq[:, cols]) < 0.5)
+    np.testing.assert_array_equal(sets, by_hand)
+
+
+def test_sets_can_be_empty_single_or_several():
+    X = np.array([[0.0], [0.1], [0.2], [0.3], [5.0], [5.1]])
+    clf = RBFSetClassifier().fit(X, [0, 0, 1, 1, 2, 2])
+    sets = clf.predict_set([[9.0], [5.05], [0.15]])
+    assert sets.sum(axis=1).tolist() == [0, 1, 2]
+
+
+def test_predict_is_argmax_and_outlier_label():
+    X = np.array([[0.0], [0.1], [5.0], [5.1]])
+    y = ["cup", "cup", "saucepan", "saucepan"]
+    plain = RBFSetClassifier().fit(X, y)
+    assert plain.predict([[0.05], [5.05], [50.0]]).tolist() == ["cup", "saucepan", "cup"]
+    clf = RBFSetClassifier(outlier_label="not-an-object").fit(X, y)
+    assert clf.predict([[0.05], [50.0]]).tolist() == ["cup", "not-an-object"]  # not truncated
+    numeric = RBFSetClassifier(outlier_label=-1).fit(X, [3, 3, 4, 4])
+    assert numeric.predict([[5.0], [50.0]]).tolist() == [4, -1]
+    mixed = RBFSetClassifier(outlier_label="unknown").fit(X, [3, 3, 4, 4])
+    assert mixed.predict([[5.0], [50.0]]).tolist() == [4, "unknown"]
+
+
+def test_sklearn_multiclass_train():
+    # the multiclass half of check_classifiers_train, which stops at its binary half
+    X, y = make_blobs(n_samples=300, random_state=0)
+    X = StandardScaler().fit_transform(X)
+    clf = RBFSetClassifier().fit(X, y)
+    pred = clf.predict(X)
+    assert np.mean(pred == y) > 0.83
+    np.testing.assert_array_equal(np.argmax(clf.decision_function(X), axis=1), pred)
+
+
+def _nodes(clf):
+    return [[(n.centers_.copy(), n.weights_.copy(), n.sigma) for n in row] for row in clf.networks_]
+
+
+def _assert_same_nodes(a, b):
+    assert len(a) == len(b)
+    for row_a, row_b in zip(a, b):
+        for (ca, wa, sa), (cb, wb, sb) in zip(row_a, row_b):
+            np.testing.assert_array_equal(ca, cb)
+            np.testing.assert_array_equal(wa, wb)
+            assert sa == sb
+
+
+def test_adding_a_class_leaves_others_bit_identical():
+    X, y = _signatures(n_classes=5, seed=3)
+    old = np.isin(y, ["box", "chair", "fan"])
+    clf = RBFSetClassifier().fit(X[old], y[old])
+    before = _nodes(clf)
+    scores_before = clf.decision_function(X)
+    clf.partial_fit(X[~old], y[~old])  # adds "ball" and "plant"
+    assert clf.classes_.tolist() == ["ball", "box", "chair", "fan", "plant"]
+    _assert_same_nodes([_nodes(clf)[k] for k in (1, 2, 3)], before)
+    np.testing.assert_array_equal(clf.decision_function(X)[:, [1, 2, 3]], scores_before)
+    # and the result is that of training every class at once
+    _assert_same_nodes(_nodes(clf), _nodes(RBFSetClassifier().fit(X, y)))
+
+
+def test_partial_fit_continues_a_known_class_only():
+    X, y = _signatures(n_classes=3, seed=4)
+    half = np.arange(len(y)) % 2 == 0
+    clf = RBFSetClassifier().partial_fit(X[half], y[half], classes=np.unique(y))
+    before = _nodes(clf)
+    more = ~half & (y == "box")
+    clf.partial_fit(X[more], y[more])
+    after = _nodes(clf)
+    _assert_same_nodes([after[0], after[2]], [before[0], before[2]])  # ball, chair untouched
+    assert clf.sigma_[1].tolist() == [s for _, _, s in before[1]]  # box: width kept
+    # box's networks went on from their nodes: same as the network's own warm start
+    net = RBFSetClassifier().fit(X[half], y[half]).networks_[1][0]
+    net.partial_fit(X[more][:, :3])
+    np.testing.assert_array_equal(clf.networks_[1][0].weights_, net.weights_)
+
+
+def test_groups_by_list_dict_and_auto():
+    X = np.random.default_rng(0).normal(size=(20, 5))
+    y = np.repeat([0, 1], 10)
+    assert RBFSetClassifier().fit(X, y).group_names_ == ["all"]
+    clf = RBFSetClassifier(groups=[[0, 1], [4, 2, 3]]).fit(X, y)
+    assert clf.group_names_ == ["group0", "group1"]
+    assert [g.tolist() for g in clf.groups_] == [[0, 1], [4, 2, 3]]
+    clf = RBFSetClassifier(groups={"shape": [0, 1, 2], "colour": [3, 4]}).fit(X, y)
+    assert clf.group_names_ == ["shape", "colour"] and clf.sigma_.shape == (2, 2)
+
+
+@pytest.mark.parametrize(
+    ("groups", "match"),
+    [
+        ([[0, 1], [2]], r"column\(s\) \[3, 4\] of the 5 are in no group"),
+        ([[0, 1, 2], [2, 3, 4]], r"column\(s\) \[2\] appear in more than one group"),
+        ([[0, 1, 2, 3, 7]], r"group 'group0' holds column 7; X has 5 columns \(0 to 4\)"),
+        ([[0, 1, 2, 3, 4], []], r"group 'group1' is empty"),
+        ({"a": [0, 1.5, 2, 3, 4]}, r"group 'a' holds 1\.5; column indices must be integers"),
+        ({"a": "01234"}, r"group 'a' must be a list of column indices; got str"),
+        ([], r"groups is empty; give at least one group"),
+    ],
+)
+def test_bad_group_spec_raises(groups, match):
+    X = np.random.default_rng(0).normal(size=(6, 5))
+    with pytest.raises(InputError, match=match):
+        RBFSetClassifier(groups=groups).fit(X, [0, 0, 0, 1, 1, 1])
+
+
+def test_single_sample_class_uses_pooled_width_or_sigma_single():
+    X = np.array([[0.0], [1.0], [3.0], [10.0]])
+    y = [0, 0, 0, 1]
+    clf = RBFSetClassifier().fit(X, y)
+    assert clf.sigma_[1, 0] == estimate_sigma(X, 2.1)  # eq. (5) on all samples of the call
+    assert RBFSetClassifier(sigma_single=0.3).fit(X, y).sigma_[1, 0] == 0.3
+    with pytest.raises(InputError, match=r"class 0 has only one sample \(one distinct point\)"):
+        RBFSetClassifier().fit([[1.0, 2.0]], [0])
+    with pytest.raises(InputError, match=r"class 'a' has only one sample .* group 'all'"):
+        RBFSetClassifier().fit(np.ones((3, 2)), ["a", "b", "b"])  # repeated frames only
+
+
+@pytest.mark.parametrize(
+    ("X", "match"),
+    [
+        ([[0.0, np.nan], [1.0, 1.0]], r"Input X contains NaN"),
+        ([[0.0, np.inf], [1.0, 1.0]], r"Input X contains infinity"),
+    ],
+)
+def test_non_finite_X_raises(X, match):
+    with pytest.raises(ValueError, match=match):
+        RBFSetClassifier().fit(X, [0, 0])
+    clf = RBFSetClassifier().fit([[0.0, 0.0], [1.0, 1.0]], [0, 0])
+    with pytest.raises(ValueError, match=match):
+        clf.predict_set(X)
+
+
+def test_wrong_column_count_at_predict_raises(fitted):
+    clf, X, _ = fitted
+    with pytest.raises(
+        ValueError, match=r"X has 11 features, but RBFSetClassifier is expecting 12"
+    ):
+        clf.predict_set(X[:, :11])
+    with pytest.raises(
+        ValueError, match=r"X has 11 features, but RBFSetClassifier is expecting 12"
+    ):
+        clf.partial_fit(X[:, :11], ["new"] * len(X))
+
+
+@pytest.mark.parametrize("method", ["predict", "predict_set", "decision_function"])
+def test_predict_before_fit_raises(method):
+    with pytest.raises(NotFittedError, match=r"This RBFSetClassifier instance is not fitted yet"):
+        getattr(RBFSetClassifier(), method)([[0.0]])
+
+
+def test_empty_class_raises():
+    with pytest.raises(InputError, match=r"class\(es\) \['fan'\] have no training samples in y"):
+        RBFSetClassifier().partial_fit([[0.0], [1.0]], ["box", "box"], classes=["box", "fan"])
+    with pytest.raises(InputError, match=r"y holds label\(s\) \['box'\] that are not in classes"):
+        RBFSetClassifier().partial_fit([[0.0], [1.0]], ["box", "box"], classes=["fan"])
+
+
+@pytest.mark.parametrize(
+    "y", [["cup", 1, "cup", 1], np.array(["cup", 2.5, 1, "box"], dtype=object)]
+)
+def test_labels_mixing_strings_and_numbers_raise(y):
+    with pytest.raises(InputError, match=r"y mixes string labels \(e\.g\. 'cup'\) with numbers"):
+        RBFSetClassifier().fit(np.arange(4.0).reshape(4, 1), y)
+
+
+def test_adding_labels_of_another_kind_raises():
+    clf = RBFSetClassifier().fit([[0.0], [1.0]], ["box", "box"])
+    with pytest.raises(InputError, match=r"classes are str labels; the new ones \[7\] are number"):
+        clf.partial_fit([[5.0], [6.0]], [7, 7])
+
+
+@pytest.mark.parametrize("coef", [0.0, -1.0])
+def test_non_positive_sigma_coef_raises(coef):
+    match = r"The 'sigma_coef' parameter of RBFSetClassifier must be a float in the range \(0\.0, inf\)\. Got"
+    with pytest.raises(ValueError, match=match):
+        RBFSetClassifier(sigma_coef=coef).fit([[0.0], [1.0]], [0, 0])
+
+
+def test_continuous_targets_raise():
+    with pytest.raises(ValueError, match=r"Unknown label type: continuous"):
+        RBFSetClassifier().fit([[0.0], [1.0]], [0.5, 1.7])
