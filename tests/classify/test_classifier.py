@@ -52,7 +52,10 @@ def test_decision_function_is_min_over_group_networks(fitted):
     Xq = X + np.random.default_rng(1).normal(size=X.shape) * 10
     expected = np.stack(
         [
-            np.min([net.predict(Xq[:, cols]) for net, cols in zip(row, clf.groups_)], axis=0)
+            np.min(
+                [net.predict(Xq[:, cols]) for net, cols in zip(row, clf.groups_, strict=True)],
+                axis=0,
+            )
             for row in clf.networks_
         ],
         axis=1,
@@ -69,7 +72,7 @@ def test_predict_set_is_algorithm_2(fitted):
     # Algorithm 2 by hand: membership unless some group's network answers < 0.5
     by_hand = np.ones_like(sets)
     for k, row in enumerate(clf.networks_):
-        for net, cols in zip(row, clf.groups_):
+        for net, cols in zip(row, clf.groups_, strict=True):
             by_hand[:, k] &= ~(net.predict(Xq[:, cols]) < 0.5)
     np.testing.assert_array_equal(sets, by_hand)
 
@@ -110,8 +113,8 @@ def _nodes(clf):
 
 def _assert_same_nodes(a, b):
     assert len(a) == len(b)
-    for row_a, row_b in zip(a, b):
-        for (ca, wa, sa), (cb, wb, sb) in zip(row_a, row_b):
+    for row_a, row_b in zip(a, b, strict=True):
+        for (ca, wa, sa), (cb, wb, sb) in zip(row_a, row_b, strict=True):
             np.testing.assert_array_equal(ca, cb)
             np.testing.assert_array_equal(wa, wb)
             assert sa == sb
@@ -244,7 +247,10 @@ def test_adding_labels_of_another_kind_raises():
 
 @pytest.mark.parametrize("coef", [0.0, -1.0])
 def test_non_positive_sigma_coef_raises(coef):
-    match = r"The 'sigma_coef' parameter of RBFSetClassifier must be a float in the range \(0\.0, inf\)\. Got"
+    match = (
+        r"The 'sigma_coef' parameter of RBFSetClassifier must be a float in the range "
+        r"\(0\.0, inf\)\. Got"
+    )
     with pytest.raises(ValueError, match=match):
         RBFSetClassifier(sigma_coef=coef).fit([[0.0], [1.0]], [0, 0])
 

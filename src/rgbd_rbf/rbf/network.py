@@ -277,7 +277,7 @@ class GaussianRBFNetwork:
         return self._evaluate(_check_points(X, self.centers_.shape[1]))
 
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
-        """Outputs for checked points ``(n, d)`` float64, in blocks of bounded memory."""
+        """Evaluate the outputs at checked points ``(n, d)`` float64, in bounded-memory blocks."""
         out = np.zeros(len(X))
         if self.n_nodes == 0:
             return out
