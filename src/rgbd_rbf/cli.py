@@ -195,7 +195,13 @@ def cmd_segment(args: argparse.Namespace) -> int:
 
 
 def _segment_options(args: argparse.Namespace) -> dict[str, Any]:
-    return {"max_gap": args.max_gap, "min_size": args.min_size, "remove_plane": not args.keep_plane}
+    """Segmentation options given on the command line (the library defaults otherwise)."""
+    opts: dict[str, Any] = {"remove_plane": not args.keep_plane}
+    if args.max_gap is not None:
+        opts["max_gap"] = args.max_gap
+    if args.min_size is not None:
+        opts["min_size"] = args.min_size
+    return opts
 
 
 def cmd_manifest(args: argparse.Namespace) -> int:
@@ -503,8 +509,8 @@ def _add_frame_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--color", help="colour image of a depth frame")
     p.add_argument("--intrinsics", help="preset (kinect_v1, uw) or a JSON file; default kinect_v1")
     p.add_argument("--depth-encoding", default="mm", help="depth PNG encoding (default mm)")
-    p.add_argument("--max-gap", type=float, default=0.02, help="metres (default 0.02)")
-    p.add_argument("--min-size", type=int, default=300, help="pixels (default 300)")
+    p.add_argument("--max-gap", type=float, help="largest gap inside a region, metres")
+    p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
     p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
 
 

@@ -24,19 +24,24 @@ from typing import Any
 
 import numpy as np
 
-from rgbd_rbf.errors import InputError, NoPlaneFoundError
+from rgbd_rbf.errors import InputError
 
 __all__ = ["DetectedObject", "Scene", "frame_arrays", "recognize", "segment"]
 
-#: Defaults a user gets from ``segment`` / ``recognize`` / ``rgbd-rbf segment``.
-SEGMENT_DEFAULTS = {
-    "max_gap": 0.02,  # metres between neighbouring pixels still joined (Kinect at 1–2 m)
-    "min_size": 300,  # pixels: smaller regions are noise or fragments at Kinect resolution
-    "max_size": None,
-    "connectivity": 4,
-    "remove_plane": True,
-    "plane_distance": 0.015,  # metres from the support plane still counted as plane
-}
+#: Segmentation options accepted by ``segment`` / ``recognize`` (those of
+#: ``rgbd_rbf.segmentation.segment_frame``, whose defaults — tuned on the mOSD learn frames —
+#: are the ones a user gets: plane removal on, 1 cm gap, 200-pixel regions at least).
+SEGMENT_OPTIONS = (
+    "max_gap",
+    "remove_plane",
+    "plane_distance",
+    "min_size",
+    "max_size",
+    "connectivity",
+    "mode",
+    "previous_plane",
+    "random_state",
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -155,15 +160,6 @@ def frame_arrays(frame: Any) -> tuple[np.ndarray, np.ndarray | None]:
     return np.asarray(xyz, dtype=np.float32), getattr(frame, "rgb", None)
 
 
-def _plane_mask(xyz: np.ndarray, distance: float) -> np.ndarray | None:
-    from rgbd_rbf.geometry import fit_plane_ransac
-
-    try:
-        return np.asarray(fit_plane_ransac(xyz, distance=distance, random_state=0).inliers)
-    except NoPlaneFoundError:
-        return None  # no dominant support: keep every point
-
-
 def segment(frame: Any, **options: Any) -> Scene:
     """Remove the support plane and cut a frame into depth-gap regions.
 
@@ -171,8 +167,9 @@ def segment(frame: Any, **options: Any) -> Scene:
     ----------
     frame : PointCloud or RGBDFrame
     **options
-        ``max_gap`` (metres, default 0.02), ``min_size`` (pixels, 300), ``max_size`` (None),
-        ``connectivity`` (4), ``remove_plane`` (True), ``plane_distance`` (metres, 0.015).
+        Those of :func:`rgbd_rbf.segmentation.segment_frame` (:data:`SEGMENT_OPTIONS`):
+        ``max_gap`` (metres), ``remove_plane`` (default True), ``plane_distance`` (metres),
+        ``min_size`` / ``max_size`` (pixels), ``connectivity``, ``mode``, ``random_state`` …
 
     Returns
     -------
@@ -190,27 +187,15 @@ def segment(frame: Any, **options: Any) -> Scene:
     >>> segment(PointCloud(xyz=xyz), remove_plane=False, min_size=1).n_regions
     1
     """
-    opts = _check_options(options, SEGMENT_DEFAULTS)
-    xyz, rgb = frame_arrays(frame)
-    plane = _plane_mask(xyz, opts["plane_distance"]) if opts["remove_plane"] else None
-    from rgbd_rbf.segmentation import segment_points
-
-    labels = segment_points(
-        xyz,
-        max_gap=opts["max_gap"],
-        connectivity=opts["connectivity"],
-        min_size=opts["min_size"],
-        max_size=opts["max_size"],
-        valid=None if plane is None else ~plane,
-    )
-    return Scene(labels=labels, xyz=xyz, rgb=rgb, plane_inliers=plane)
-
-
-def _check_options(options: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any]:
-    unknown = sorted(set(options) - set(defaults))
+    unknown = sorted(set(options) - set(SEGMENT_OPTIONS))
     if unknown:
-        raise InputError(f"unknown option(s) {unknown}; expected some of {sorted(defaults)}")
-    return {**defaults, **options}
+        raise InputError(f"unknown option(s) {unknown}; expected some of {list(SEGMENT_OPTIONS)}")
+    xyz, rgb = frame_arrays(frame)
+    from rgbd_rbf.segmentation import segment_frame
+
+    result = segment_frame(xyz, **options)
+    plane = None if result.plane is None else np.asarray(result.plane.inliers)
+    return Scene(labels=result.labels, xyz=xyz, rgb=rgb, plane_inliers=plane)
 
 
 def recognize(frame: Any, model: Any, **options: Any) -> list[DetectedObject]:

@@ -1,0 +1,162 @@
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from rgbd_rbf.cli import main
+from rgbd_rbf.datasets import sample_path
+
+pytestmark = pytest.mark.real
+
+SAMPLE = sample_path()
+MANIFEST = str(SAMPLE / "manifest.csv")
+
+
+def _desk_frame():
+    depth = sorted((SAMPLE / "uw-scenes-v1").rglob("*_depth.png"))[0]
+    return depth, depth.with_name(depth.name.replace("_depth", ""))
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("RGBD_RBF_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
+
+
+@pytest.fixture(scope="module")
+def model_file(tmp_path_factory):
+    out = tmp_path_factory.mktemp("model") / "model.npz"
+    assert main(["train", MANIFEST, "-o", str(out), "--no-cache", "-q"]) == 0
+    return out
+
+
+def _one_line_error(capsys, *needles):
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("rgbd-rbf: error: ")
+    for needle in needles:
+        assert needle in err
+    return err
+
+
+def test_version(capsys):
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.startswith("rgbd-rbf ")
+
+
+def test_no_command_is_usage_error(capsys):
+    assert main([]) == 2
+    _one_line_error(capsys, "command")
+
+
+def test_evaluate_json_is_one_object_with_the_keys(model_file, capsys):
+    capsys.readouterr()
+    assert main(["evaluate", str(model_file), MANIFEST, "--json", "-q"]) == 0
+    out = capsys.readouterr().out
+    doc = json.loads(out)  # exactly one JSON document
+    assert out.strip().count("\n") == 0
+    assert set(doc) == {"overall", "per_class", "unknown", "parameters"}
+    keys = {"n", "correct", "multi_labelled", "false_negatives", "empty", "singleton_correct",
+            "coverage", "mean_labels"}  # fmt: skip
+    assert set(doc["overall"]) == keys
+    assert all(set(m) == keys for m in doc["per_class"].values())
+    assert set(doc["unknown"]) == {"n", "empty", "mean_labels"}
+    o = doc["overall"]
+    assert o["false_negatives"] == o["n"] - o["correct"]
+    assert doc["parameters"]["split"] == "test" and doc["parameters"]["sigma_coef"] == 2.1
+
+
+def test_evaluate_text_table(model_file, capsys):
+    assert main(["evaluate", str(model_file), MANIFEST, "-q"]) == 0
+    assert "OVERALL" in capsys.readouterr().out
+
+
+def test_missing_model_file(capsys, tmp_path):
+    missing = tmp_path / "nope.npz"
+    assert main(["evaluate", str(missing), MANIFEST]) == 2
+    _one_line_error(capsys, "nope.npz")
+
+
+def test_corrupt_model(capsys, tmp_path):
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"this is not a model")
+    assert main(["classify", str(bad), str(_desk_frame()[1])]) == 2
+    _one_line_error(capsys, "bad.npz")
+
+
+def test_missing_manifest(capsys, model_file, tmp_path):
+    assert main(["evaluate", str(model_file), str(tmp_path / "m.csv")]) == 2
+    _one_line_error(capsys, "m.csv")
+
+
+def test_unknown_layout(capsys, tmp_path):
+    assert main(["manifest", str(SAMPLE), "--layout", "kitti", "-o", str(tmp_path / "m.csv")]) == 2
+    _one_line_error(capsys, "kitti")
+
+
+def test_manifest_for_a_layout(capsys, tmp_path):
+    out = tmp_path / "m.csv"
+    root = str(SAMPLE / "uw-objects")
+    assert main(["manifest", root, "--layout", "uw-objects", "-o", str(out)]) == 0
+    header = out.read_text().splitlines()[0]
+    assert header.startswith("path,label") and "split" in header
+    assert "apple" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("name", ["f.csv", "f.npz"])
+def test_features(tmp_path, name):
+    out = tmp_path / name
+    assert main(["features", MANIFEST, "-o", str(out), "-q"]) == 0
+    if name.endswith(".npz"):
+        with np.load(out) as data:
+            assert data["X"].shape[1] == 12 and len(data["labels"]) == len(data["X"])
+    else:
+        assert out.read_text().splitlines()[0].startswith("path,label,object,view,split")
+
+
+def test_segment_depth_colour_frame(tmp_path, capsys):
+    depth, color = _desk_frame()
+    args = ["segment", str(depth), "--color", str(color), "--intrinsics", "uw", "-o", str(tmp_path)]
+    assert main(args) == 0
+    stem = depth.name.split(".")[0]
+    with Image.open(tmp_path / f"{stem}.labels.png") as img:
+        labels = np.asarray(img)
+    regions = json.loads((tmp_path / f"{stem}.regions.json").read_text())
+    assert labels.dtype == np.uint16 and labels.shape == (480, 640)
+    assert regions["n_regions"] == labels.max() == len(regions["regions"]) > 0
+    assert regions["plane_removed"] is True
+    with Image.open(tmp_path / f"{stem}.overlay.png") as img:
+        assert img.size == (640, 480)
+
+
+def test_classify_frame_and_object(model_file, capsys):
+    depth, color = _desk_frame()
+    crop = sorted((SAMPLE / "uw-objects").rglob("*_crop.png"))[0]
+    args = ["classify", str(model_file), str(depth), str(crop), "--color", str(color),
+            "--intrinsics", "uw", "--json"]  # fmt: skip
+    assert main(args) == 0
+    results = json.loads(capsys.readouterr().out)["results"]
+    assert [r["kind"] for r in results] == ["frame", "object"]
+    assert results[0]["objects"] and isinstance(results[1]["labels"], list)
+
+
+def test_sweep_writes_figure_and_tables(tmp_path, capsys):
+    args = ["sweep", MANIFEST, "-o", str(tmp_path), "--coef-num", "3", "-q"]
+    assert main(args) == 0
+    for name in ("sweep.csv", "table_iv.md", "table_iv.csv", "fig10_sigma_sweep.png",
+                 "baselines.md"):  # fmt: skip
+        assert (tmp_path / name).stat().st_size > 0
+    rows = (tmp_path / "sweep.csv").read_text().splitlines()
+    assert len(rows) == 1 + 4  # 3 grid points + 2.1, always run for Table IV
+    assert "Correct recognition (%)" in capsys.readouterr().out
+
+
+def test_demo_end_to_end(tmp_path, capsys):
+    assert main(["demo", "--output", str(tmp_path / "a"), "-q"]) == 0
+    first = capsys.readouterr().out
+    assert "Correct recognition (%)" in first and "knn+conformal" in first
+    for name in ("table_iv.md", "sweep.csv", "fig10_sigma_sweep.png"):
+        assert (tmp_path / "a" / name).is_file()
+    assert list((tmp_path / "a").glob("*.overlay.png"))
+    assert main(["demo", "--output", str(tmp_path / "b"), "-q"]) == 0
+    second = capsys.readouterr().out
+    assert second.replace(str(tmp_path / "b"), "") == first.replace(str(tmp_path / "a"), "")
