@@ -91,8 +91,9 @@ def layout_rows(
     Parameters
     ----------
     root : str or path-like
-        The layout's folder (e.g. ``.../osd-mosd-pcl``) or the data root holding it under its
-        usual name (:data:`LAYOUT_FOLDERS`); for ``layout="all"``, the data root.
+        The layout's folder (e.g. ``.../osd-mosd-pcl``) or a folder holding it under its usual
+        name (:data:`LAYOUT_FOLDERS`) or under the layout's name (the shipped sample's
+        ``uw-objects/``); for ``layout="all"``, the data root.
     layout : {"mosd", "uw-objects", "uw-pcd", "uw-scenes-v1", "all"}
     split_rule : {"default", "extrapolate", "random"}
         See :data:`~rgbd_rbf.datasets.splits.SPLIT_RULES`. ``random`` is stratified over all
@@ -133,7 +134,7 @@ def layout_rows(
 
 def _layout_root(root: Path, layout: str) -> Path:
     marker = _MARKERS[layout]
-    for folder in (root / LAYOUT_FOLDERS[layout], root):
+    for folder in (root / LAYOUT_FOLDERS[layout], root / layout, root):
         if (folder / marker).exists():
             return folder
     raise InputError(

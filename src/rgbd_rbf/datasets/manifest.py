@@ -518,7 +518,8 @@ def _colour_path(depth: Path, cell: str, base: Path) -> Path:
 
 def _resolve(base: Path, cell: str) -> Path:
     path = Path(cell)
-    return path if path.is_absolute() else base / path
+    # normpath: "m/../../data/x.png" reads as ".../data/x.png" in messages and tables
+    return path if path.is_absolute() else Path(os.path.normpath(base / path))
 
 
 def resolve_intrinsics_path(row: ManifestRow, base: Path) -> Path | None:
