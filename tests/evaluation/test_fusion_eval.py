@@ -3,6 +3,10 @@ import doctest
 import numpy as np
 import pytest
 
+from rgbd_rbf.classify import RBFSetClassifier
+from rgbd_rbf.datasets.cache import compute_features
+from rgbd_rbf.datasets.layouts import write_manifest_for_layout
+from rgbd_rbf.datasets.manifest import load_manifest
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.evaluation import fusion as fusion_eval
 from rgbd_rbf.evaluation.fusion import (
@@ -13,6 +17,7 @@ from rgbd_rbf.evaluation.fusion import (
     fusion_curve,
     fusion_table,
 )
+from rgbd_rbf.evaluation.rejection import add_class_check
 
 CLASSES = np.array(["a", "b", "c"])
 
@@ -127,3 +132,40 @@ def test_errors():
         fuse_view_groups(np.array([[0]]), scores=np.ones((1, 2)))
     with pytest.raises(InputError, match="needs scores; got None"):
         fuse_view_groups(np.array([[0]]), sets=np.ones((1, 2), dtype=bool), rule="mean")
+
+
+# Real UW turntable views (a small subset of ../shared/data).
+
+
+@pytest.fixture(scope="module")
+def uw_table(shared_data, tmp_path_factory):
+    out = tmp_path_factory.mktemp("uw") / "uw.csv"
+    write_manifest_for_layout(shared_data, "uw-objects", out)
+    manifest = load_manifest(out)
+    # Every 8th view keeps the test fast; the split (by video) is the honest one.
+    subset = type(manifest)(manifest.path, manifest.rows[::8], manifest.report)
+    return compute_features(subset, cache=False, progress=False)
+
+
+@pytest.mark.shared
+@pytest.mark.real
+def test_fusion_curve_and_evaluate_fused_on_real_views(uw_table):
+    train, test = uw_table.select("train"), uw_table.select("test")
+    model = RBFSetClassifier().fit(train.X, train.y)
+    sets, scores = model.predict_set(test.X), model.decision_function(test.X)
+    rows = fusion_curve(sets, scores, test.y, test.objects, model.classes_, ks=(1, 3))
+    single = [r for r in rows if r["k"] == 1]
+    assert {r["n_groups"] for r in single} == {len(test)}
+    assert len({r["coverage"] for r in single}) == 1  # one view: every rule is the view itself
+    report = evaluate_fused(model, test.X, test.y, test.objects, 3)
+    assert report["overall"]["n"] == sum(len(test.objects[test.objects == o]) // 3
+                                         for o in np.unique(test.objects))  # fmt: skip
+
+
+@pytest.mark.shared
+@pytest.mark.real
+def test_adding_a_real_class_leaves_the_others_untouched(uw_table):
+    train, test = uw_table.select("train"), uw_table.select("test")
+    result = add_class_check(RBFSetClassifier(), train.X, train.y, test.X, test.y, "bowl")
+    assert result["networks_identical"] is True
+    assert result["sets_identical"] is True

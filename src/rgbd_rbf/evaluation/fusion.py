@@ -13,7 +13,7 @@ Also here: :func:`association_report`, which scores a grouping of observations
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
@@ -30,8 +30,6 @@ __all__ = [
     "fusion_curve",
     "fusion_table",
 ]
-
-Rule = Literal["intersection", "product", "mean", "min", "geometric"]
 
 FUSION_COLUMNS = (
     "rule",
@@ -102,7 +100,7 @@ def fuse_view_groups(
     *,
     sets: np.ndarray | None = None,
     scores: np.ndarray | None = None,
-    rule: Rule = "intersection",
+    rule: str = "intersection",
     fallback: str = "union",
     threshold: float = 0.5,
 ) -> np.ndarray:
@@ -167,7 +165,7 @@ def fusion_curve(
     classes: Sequence,
     *,
     ks: Sequence[int] = (1, 2, 3, 5, 10),
-    rules: Sequence[Rule] = ("intersection", "product", "mean"),
+    rules: Sequence[str] = ("intersection", "product", "mean"),
     fallback: str = "union",
     threshold: float = 0.5,
     random_state: int | None = 0,
@@ -262,7 +260,7 @@ def evaluate_fused(
     object_ids: Sequence | np.ndarray,
     k: int,
     *,
-    rule: Rule = "intersection",
+    rule: str = "intersection",
     fallback: str = "union",
     threshold: float = 0.5,
     random_state: int | None = 0,

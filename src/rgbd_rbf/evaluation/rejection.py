@@ -128,9 +128,9 @@ def rejection_at_threshold(
     >>> r["unknown_rejected"], r["known_coverage"]
     (1.0, 0.5)
     """
-    rejected = max_score < threshold
+    rejected = np.asarray(max_score < threshold)
     known = ~is_unknown
-    covered = ~rejected & (true_score >= 0.5)
+    covered = np.asarray(~rejected & (true_score >= 0.5))
     return {
         "threshold": float(threshold),
         "unknown_rejected": float(rejected[is_unknown].mean()) if is_unknown.any() else np.nan,
@@ -153,7 +153,7 @@ def _fold(
     unknown = cols < 0
     true_score = np.where(unknown, -np.inf, scores[np.arange(len(cols)), np.maximum(cols, 0)])
     max_score = scores.max(axis=1)
-    empty = ~sets.any(axis=1)
+    empty = ~np.asarray(sets.any(axis=1))
     hit = ~unknown & sets[np.arange(len(cols)), np.maximum(cols, 0)]
     row = {
         "class": str(left_out),
@@ -324,7 +324,10 @@ def add_class_check(
     before_params = _network_parameters(model)
     model.partial_fit(X_train[y_train == new], y_train[y_train == new])
     after_classes = np.asarray(model.classes_).astype(str)
-    old_cols, new_col = _columns(after_classes, old_classes), _columns(after_classes, [new])[0]
+    old_cols, new_col = (
+        _columns(after_classes, old_classes),
+        _columns(after_classes, np.array([new]))[0],
+    )
     after_scores = np.asarray(model.decision_function(X_test))
     after_sets = np.asarray(model.predict_set(X_test))
     return {
@@ -342,7 +345,9 @@ def _network_parameters(model: Any) -> dict[str, list[np.ndarray]] | None:
     if not hasattr(model, "networks_"):
         return None
     return {
-        str(label): [a.copy() for net in row for a in (net.centers_, net.weights_, [net.sigma])]
+        str(label): [
+            np.array(a, copy=True) for net in row for a in (net.centers_, net.weights_, net.sigma)
+        ]
         for label, row in zip(model.classes_, model.networks_, strict=True)
     }
 

@@ -34,8 +34,6 @@ Which rule to use
 
 from __future__ import annotations
 
-from typing import Literal
-
 import numpy as np
 
 from rgbd_rbf.errors import InputError
@@ -47,9 +45,6 @@ __all__ = [
     "fuse_scores",
     "fuse_sets_intersection",
 ]
-
-Fallback = Literal["union", "majority", "best-score", "empty"]
-ScoreRule = Literal["product", "mean", "min", "geometric"]
 
 FALLBACKS: tuple[str, ...] = ("union", "majority", "best-score", "empty")
 SCORE_RULES: tuple[str, ...] = ("product", "mean", "min", "geometric")
@@ -86,7 +81,7 @@ def _check_threshold(threshold: float) -> float:
 def _fallback_sets(sets: np.ndarray, scores: np.ndarray | None, fallback: str) -> np.ndarray:
     """Label sets ``(n_groups, n_classes)`` to answer when the intersection is empty."""
     if fallback == "union":
-        return sets.any(axis=1)
+        return np.asarray(sets.any(axis=1))
     if fallback == "majority":
         # Plurality vote: the labels accepted by the largest number of views (ties kept);
         # empty only when every view is empty.
@@ -95,6 +90,7 @@ def _fallback_sets(sets: np.ndarray, scores: np.ndarray | None, fallback: str) -
         return (votes == top) & (top > 0)
     if fallback == "best-score":
         # The single class with the best mean analog score (the paper's analog mode, §V-B).
+        assert scores is not None  # checked by fuse_sets_intersection
         best = scores.mean(axis=1).argmax(axis=1)
         out = np.zeros(sets.shape[::2], dtype=bool)
         out[np.arange(len(best)), best] = True
@@ -106,7 +102,7 @@ def fuse_sets_intersection(
     sets: np.ndarray,
     scores: np.ndarray | None = None,
     *,
-    fallback: Fallback = "union",
+    fallback: str = "union",
 ) -> np.ndarray:
     """Intersect the label sets of several views of one object, with a fallback when empty.
 
@@ -158,8 +154,8 @@ def fuse_sets_intersection(
                 f"{np.shape(sets)}; got {None if scores is None else np.shape(scores)}."
             )
         score_stack = _check_stack(scores, "scores", dtype=float)
-    fused = stack.all(axis=1)
-    empty = ~fused.any(axis=1)
+    fused = np.asarray(stack.all(axis=1))
+    empty = ~np.asarray(fused.any(axis=1))
     if empty.any():
         sub_scores = None if score_stack is None else score_stack[empty]
         fused[empty] = _fallback_sets(stack[empty], sub_scores, fallback)
@@ -182,7 +178,7 @@ def _combine(scores: np.ndarray, rule: str) -> np.ndarray:
 
 def fuse_scores(
     scores: np.ndarray,
-    rule: ScoreRule = "product",
+    rule: str = "product",
     threshold: float = 0.5,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Combine the per-view analog scores of each class, then apply the acceptance rule.
@@ -237,8 +233,8 @@ def fuse_groups(
     *,
     sets: np.ndarray | None = None,
     scores: np.ndarray | None = None,
-    rule: Literal["intersection", "product", "mean", "min", "geometric"] = "intersection",
-    fallback: Fallback = "union",
+    rule: str = "intersection",
+    fallback: str = "union",
     threshold: float = 0.5,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Fuse observations grouped by id, groups of any size (one fused set per group).
@@ -302,7 +298,7 @@ def _fuse_one(
     sets: np.ndarray | None,
     scores: np.ndarray | None,
     rule: str,
-    fallback: Fallback,
+    fallback: str,
     threshold: float,
 ) -> np.ndarray:
     """Fuse the observations selected by the boolean mask ``member``."""
