@@ -103,8 +103,8 @@ def backproject(depth: ArrayLike, intrinsics: _Intrinsics) -> NDArray[np.float32
     >>> from types import SimpleNamespace
     >>> k = SimpleNamespace(fx=500.0, fy=500.0, cx=0.0, cy=0.0)
     >>> backproject(np.array([[1.0, np.nan]]), k)[0]
-    array([[0.   , 0.   , 1.   ],
-           [  nan,   nan,   nan]], dtype=float32)
+    array([[ 0.,  0.,  1.],
+           [nan, nan, nan]], dtype=float32)
     """
     z = _check_depth(depth, intrinsics)
     rows = (np.arange(z.shape[0], dtype=np.float32) - np.float32(intrinsics.cy)) / np.float32(
@@ -281,8 +281,8 @@ def fit_plane_ransac(
     >>> rng = np.random.default_rng(0)
     >>> table = np.c_[rng.uniform(-1, 1, (500, 2)), np.full(500, 1.0)]
     >>> fit = fit_plane_ransac(table)
-    >>> np.round(fit.normal, 6).tolist(), round(fit.offset, 6), bool(fit.inliers.all())
-    ([0.0, 0.0, -1.0], 1.0, True)
+    >>> np.round(fit.normal, 6) + 0.0, round(fit.offset, 6), bool(fit.inliers.all())
+    (array([ 0.,  0., -1.]), 1.0, True)
     """
     pts, finite = _check_points(points)
     _check_ransac_params(distance, n_iter, max_samples, min_inlier_fraction)

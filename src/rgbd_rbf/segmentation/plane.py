@@ -63,13 +63,13 @@ def remove_support_plane(
 
     Examples
     --------
-    >>> xyz = np.zeros((2, 50, 3), np.float32)
-    >>> xyz[..., 0] = np.linspace(-0.5, 0.5, 50)
-    >>> xyz[..., 2] = 1.0
-    >>> xyz[0, 0] = [0.0, 0.0, 0.8]  # one point 0.2 m in front of the wall
+    >>> xyz = np.zeros((20, 20, 3), np.float32)
+    >>> xyz[..., 0], xyz[..., 1] = np.meshgrid(np.linspace(-0.5, 0.5, 20), np.linspace(0, 1, 20))
+    >>> xyz[..., 2] = 1.0  # a wall 1 m away ...
+    >>> xyz[0, 0] = [0.0, 0.0, 0.8]  # ... and one point 0.2 m in front of it
     >>> valid, plane = remove_support_plane(xyz)
-    >>> int(valid.sum()), np.round(plane.normal, 6).tolist()
-    (1, [0.0, 0.0, -1.0])
+    >>> int(valid.sum()), np.round(plane.normal, 6) + 0.0
+    (1, array([ 0.,  0., -1.]))
     """
     points = np.asarray(xyz, dtype=np.float32)
     finite = np.isfinite(points).all(axis=-1)
@@ -120,7 +120,7 @@ def segment_frame(
     *,
     max_gap: float = 0.01,
     remove_plane: bool = True,
-    plane_distance: float = 0.015,
+    plane_distance: float = 0.01,
     min_size: int = 200,
     max_size: int | None = None,
     connectivity: int = 4,
@@ -131,8 +131,10 @@ def segment_frame(
     """Segment a whole organized frame into candidate objects with sensible defaults.
 
     Support-plane removal (`remove_support_plane`, points on or below the plane), then
-    `segment_points` on what is left. The defaults were tuned on the mOSD *learn* frames
-    (Kinect-class, objects 0.5–1.5 m away) and reported on the *test* frames.
+    `segment_points` on what is left. The defaults were chosen on the 29 mOSD *learn* frames
+    (Kinect-class, objects 0.5–1.5 m away; max_gap 0.005–0.02 m, plane distance
+    0.0075–0.02 m tried): max_gap 0.01–0.015 m matched the most objects (63 of 76 at
+    IoU ≥ 0.8); the figures on the *test* frames are in `tests/evaluation`.
 
     Parameters
     ----------
@@ -142,11 +144,13 @@ def segment_frame(
         Largest 3-D gap between grid neighbours inside one region, metres.
     remove_plane : bool, default True
         Remove the dominant plane first; when no dominant plane exists, nothing is removed.
-    plane_distance : float, default 0.015
-        Half-width of the plane's inlier band, metres (Kinect depth noise at 1 m is ~3 mm,
-        and a table is rarely flat to better than a centimetre over its extent).
+    plane_distance : float, default 0.01
+        Half-width of the plane's inlier band, metres. On the mOSD learn frames 0.0075 m
+        matched the same objects (mean best IoU 0.901 vs 0.893: fewer object-bottom pixels
+        lost) but left more table remnants; 0.01 m keeps a margin for noisier depth at range.
     min_size : int, default 200
-        Regions with fewer pixels are dropped (flying pixels, plane remnants, edges).
+        Regions with fewer pixels are dropped (flying pixels, plane remnants, edges); the
+        smallest mOSD object has 879 points.
     max_size : int, optional
         Regions with more pixels are dropped (walls).
     connectivity, mode
