@@ -1,0 +1,292 @@
+"""Save and load a trained `RBFSetClassifier` without pickle: one ``.npz`` file.
+
+The file is a plain numpy ``.npz`` (a zip of ``.npy`` arrays, each with a CRC-32) holding
+
+* ``header``: a JSON document stored as a ``uint8`` array: ``format`` ("rgbd-rbf-model"),
+  ``format_version`` (1), ``library_version``, ``estimator`` ("RBFSetClassifier"),
+  ``params`` (``get_params()``), ``classes`` with their ``classes_dtype``, ``groups``,
+  ``group_names``, ``n_features_in``, ``sigma`` and ``n_nodes`` (n_classes × n_groups);
+* ``centers_{k}_{g}`` ``(n_nodes, n_columns_g)`` float64 and ``weights_{k}_{g}``
+  ``(n_nodes,)`` float64: the nodes of the network of class ``k`` and group ``g``.
+
+Loading checks everything against the header, so a truncated, tampered or newer-format file
+gives a `ModelFileError` naming the file instead of a wrong model.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import struct
+import tempfile
+import zipfile
+import zlib
+from os import PathLike
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._version import __version__
+from .errors import InputError, ModelFileError
+
+__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "load_model", "save_model"]
+
+FORMAT_NAME = "rgbd-rbf-model"
+FORMAT_VERSION = 1
+# What zipfile, numpy's .npy reader and json raise on damaged bytes (a flipped bit can land
+# in a size, a compression-method or a flags field as well as in the data, caught by CRC-32).
+_CORRUPT_FILE_ERRORS = (
+    OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, NotImplementedError,
+    RuntimeError, struct.error, zlib.error, OverflowError,
+)  # fmt: skip
+_HEADER_KEYS = {
+    "format", "format_version", "library_version", "estimator", "params", "classes",
+    "classes_dtype", "groups", "group_names", "n_features_in", "sigma", "n_nodes",
+}  # fmt: skip
+
+
+def _json_value(value: Any, name: str) -> Any:
+    """Return ``value`` as plain JSON types, or raise for what JSON cannot hold exactly."""
+    if isinstance(value, dict):
+        return {str(k): _json_value(v, name) for k, v in value.items()}
+    if isinstance(value, list | tuple | np.ndarray):
+        return [_json_value(v, name) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    if value is None or isinstance(value, bool | int | float | str):
+        return value
+    raise InputError(
+        f"parameter {name!r} holds {type(value).__name__}, which a model file cannot store; "
+        "use None, numbers, strings or lists (e.g. an int random_state)"
+    )
+
+
+def _header(model: Any) -> dict[str, Any]:
+    """Return the JSON header of a fitted model."""
+    params = {k: _json_value(v, k) for k, v in model.get_params(deep=False).items()}
+    classes = model.classes_
+    return {
+        "format": FORMAT_NAME,
+        "format_version": FORMAT_VERSION,
+        "library_version": __version__,
+        "estimator": type(model).__name__,
+        "params": params,
+        "classes": _json_value(classes.tolist(), "classes"),
+        "classes_dtype": "object" if classes.dtype == object else classes.dtype.str,
+        "groups": [g.tolist() for g in model.groups_],
+        "group_names": list(model.group_names_),
+        "n_features_in": int(model.n_features_in_),
+        "sigma": model.sigma_.tolist(),
+        "n_nodes": model.n_nodes_.tolist(),
+    }
+
+
+def _arrays(model: Any) -> dict[str, np.ndarray]:
+    """Every network's nodes, by entry name."""
+    arrays = {}
+    for k, row in enumerate(model.networks_):
+        for g, net in enumerate(row):
+            arrays[f"centers_{k}_{g}"] = np.ascontiguousarray(net.centers_, dtype=np.float64)
+            arrays[f"weights_{k}_{g}"] = np.ascontiguousarray(net.weights_, dtype=np.float64)
+    return arrays
+
+
+def save_model(model: Any, path: str | PathLike[str]) -> Path:
+    """Write a fitted `RBFSetClassifier` to one ``.npz`` file, atomically, without pickle.
+
+    The file is written to a temporary file in the same folder, flushed to disk and renamed
+    over ``path``, so ``path`` always holds either the old complete file or the new one.
+
+    Parameters
+    ----------
+    model : RBFSetClassifier
+        A fitted model; its parameters must be JSON values (e.g. an int ``random_state``).
+    path : str or path-like
+        Destination, written exactly as given (no suffix is added).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from rgbd_rbf import RBFSetClassifier, load_model, save_model
+    >>> clf = RBFSetClassifier().fit([[0.0], [1.0], [5.0], [6.0]], ["a", "a", "b", "b"])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = save_model(clf, pathlib.Path(tmp) / "model.npz")
+    ...     load_model(path).predict([[5.5]]).tolist()
+    ['b']
+    """
+    from sklearn.utils.validation import check_is_fitted
+
+    check_is_fitted(model)
+    path = Path(path)
+    header = json.dumps(_header(model)).encode("utf-8")
+    arrays = {"header": np.frombuffer(header, dtype=np.uint8), **_arrays(model)}
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, allow_pickle=False, **arrays)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def load_model(path: str | PathLike[str]) -> Any:
+    """Read a model written by `save_model`, checking it whole.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    RBFSetClassifier
+        Fitted, with the same predictions as the saved model.
+
+    Raises
+    ------
+    ModelFileError
+        The file is missing, truncated, corrupted, tampered with (missing, extra or
+        inconsistent entries, non-finite or non-float64 arrays), of another format, or
+        written by a newer format version.
+
+    Examples
+    --------
+    >>> from rgbd_rbf import load_model
+    >>> try:
+    ...     load_model("no-such-model.npz")
+    ... except OSError as err:
+    ...     print(type(err).__name__)
+    ModelFileError
+    """
+    try:
+        with open(path, "rb") as fh:  # opened here so that it is closed whatever happens
+            header, arrays = _read_entries(path, np.load(fh, allow_pickle=False))
+    except ModelFileError:
+        raise
+    except _CORRUPT_FILE_ERRORS as err:
+        raise ModelFileError(path, f"cannot be read as a model file ({err!r})") from err
+    return _build_model(path, header, arrays)
+
+
+def _read_entries(path: str | PathLike[str], loaded: Any) -> tuple[dict[str, Any], dict]:
+    """Read the header and every array of an opened ``np.load`` result."""
+    if not isinstance(loaded, np.lib.npyio.NpzFile):
+        raise ModelFileError(path, "not an .npz archive: not an rgbd-rbf model file")
+    with loaded as npz:
+        names = set(npz.files)
+        if "header" not in names:
+            raise ModelFileError(path, "no 'header' entry: not an rgbd-rbf model file")
+        header = _read_header(path, npz["header"])
+        return header, {name: npz[name] for name in names - {"header"}}
+
+
+def _read_header(path: str | PathLike[str], raw: np.ndarray) -> dict[str, Any]:
+    """Decode and check the header's format entries."""
+    if raw.dtype != np.uint8 or raw.ndim != 1:
+        raise ModelFileError(path, "the 'header' entry is not a uint8 JSON string")
+    header = json.loads(raw.tobytes().decode("utf-8"))
+    if not isinstance(header, dict) or header.get("format") != FORMAT_NAME:
+        raise ModelFileError(path, f"not an rgbd-rbf model file (format is not {FORMAT_NAME!r})")
+    version = header.get("format_version")
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise ModelFileError(path, f"bad format_version {version!r} in the header")
+    if version > FORMAT_VERSION:
+        raise ModelFileError(
+            path,
+            f"written with model format version {version} (library "
+            f"{header.get('library_version')}); this rgbd-rbf {__version__} reads version "
+            f"{FORMAT_VERSION}: upgrade rgbd-rbf",
+        )
+    if set(header) != _HEADER_KEYS:
+        problems = sorted(set(header) ^ _HEADER_KEYS)
+        raise ModelFileError(path, f"header entries missing or unexpected: {problems}")
+    return header
+
+
+def _build_model(path: str | PathLike[str], header: dict[str, Any], arrays: dict) -> Any:
+    """Rebuild the estimator from a checked header and its arrays."""
+    from .classify import RBFSetClassifier
+
+    if header["estimator"] != RBFSetClassifier.__name__:
+        raise ModelFileError(path, f"holds a {header['estimator']!r}, not an RBFSetClassifier")
+    try:
+        model = RBFSetClassifier(**header["params"])
+        model._validate_params()
+        _set_learned(model, header)
+    except (TypeError, ValueError, KeyError) as err:
+        raise ModelFileError(path, f"inconsistent header ({err})") from err
+    expected = {f"{kind}_{k}_{g}" for kind in ("centers", "weights")
+                for k in range(len(model.classes_)) for g in range(len(model.groups_))}  # fmt: skip
+    if set(arrays) != expected:
+        problems = sorted(set(arrays) ^ expected)
+        raise ModelFileError(path, f"network arrays missing or unexpected: {problems}")
+    model.networks_ = [
+        [_network(path, model, arrays, k, g) for g in range(len(model.groups_))]
+        for k in range(len(model.classes_))
+    ]
+    return model
+
+
+def _set_learned(model: Any, header: dict[str, Any]) -> None:
+    """Set ``classes_``, groups, ``sigma_`` and ``n_nodes_`` from the header, checking them."""
+    from .classify._groups import resolve_groups
+
+    n_features = header["n_features_in"]
+    if not isinstance(n_features, int) or n_features < 1:
+        raise ValueError(f"n_features_in is {n_features!r}")
+    model._start(n_features)
+    model.n_features_in_ = n_features
+    model.groups_, _ = resolve_groups([list(g) for g in header["groups"]], n_features)
+    model.group_names_ = [str(name) for name in header["group_names"]]
+    model.classes_ = _classes(header["classes"], header["classes_dtype"])
+    shape = (len(model.classes_), len(model.groups_))
+    model.sigma_ = np.array(header["sigma"], dtype=np.float64)
+    model.n_nodes_ = np.array(header["n_nodes"], dtype=np.int64)
+    if len(model.group_names_) != shape[1] or model.sigma_.shape != shape:
+        raise ValueError(f"{shape[0]} classes × {shape[1]} groups disagree with names/sigma")
+    if model.n_nodes_.shape != shape or (model.n_nodes_ < 0).any():
+        raise ValueError(f"n_nodes must be {shape} counts >= 0")
+    if not (np.isfinite(model.sigma_).all() and (model.sigma_ > 0).all()):
+        raise ValueError("sigma values must be finite and > 0")
+
+
+def _classes(values: list[Any], dtype: str) -> np.ndarray:
+    """Return the labels with their saved numpy dtype (strings, integers, floats, booleans)."""
+    if dtype == "object":
+        classes = np.empty(len(values), dtype=object)
+        classes[:] = values
+    elif np.dtype(dtype).kind in "biufU":
+        classes = np.array(values, dtype=np.dtype(dtype))
+    else:
+        raise ValueError(f"classes dtype {dtype!r} is not a label dtype")
+    if classes.ndim != 1 or len(classes) == 0 or len(np.unique(classes)) != len(classes):
+        raise ValueError("classes must be a non-empty list of distinct labels")
+    return classes
+
+
+def _network(path: str | PathLike[str], model: Any, arrays: dict, k: int, g: int) -> Any:
+    """Return the network of class ``k``, group ``g``, its arrays checked against the header."""
+    centers, weights = arrays[f"centers_{k}_{g}"], arrays[f"weights_{k}_{g}"]
+    n_nodes, n_cols = int(model.n_nodes_[k, g]), len(model.groups_[g])
+    for name, array, shape in (
+        (f"centers_{k}_{g}", centers, (n_nodes, n_cols)),
+        (f"weights_{k}_{g}", weights, (n_nodes,)),
+    ):
+        if array.dtype != np.float64 or array.shape != shape:
+            raise ModelFileError(
+                path, f"{name} is {array.dtype} {array.shape}; the header says float64 {shape}"
+            )
+        if not np.isfinite(array).all():
+            raise ModelFileError(path, f"{name} holds NaN or infinite values")
+    net = model._network(float(model.sigma_[k, g]))
+    net.centers_, net.weights_ = centers, weights
+    return net
