@@ -382,7 +382,7 @@ def run_experiment(
     table = table_iv((first, 2.1), (rep[first], rep[2.1]))
     rbf_cov = rep[2.1].overall.coverage or 0.0
     rows = compare_baselines(
-        train.X, train.y, test.X, test.y, target_coverage=rbf_cov, groups=groups
+        train.X, train.y, test.X, test.y, target_coverage=(rbf_cov, 0.9), groups=groups
     )
     _write_text(out / "sweep.csv", sweep.to_csv())
     _write_text(out / "table_iv.md", table.to_markdown())
@@ -397,6 +397,14 @@ def run_experiment(
     from rgbd_rbf.plots import plot_sigma_sweep
 
     _save_figure(plot_sigma_sweep(sweep), out / "fig10_sigma_sweep.png")
+    summary = {
+        "n_train": len(train),
+        "n_test": len(test),
+        "table_iv": {f"{c:g}": rep[c].to_dict() for c in (first, 2.1)},
+        "sweep": sweep.rows(),
+        "baselines": [r.to_dict() for r in rows],
+    }
+    _write_text(out / "experiment.json", json.dumps(summary, indent=1) + "\n")
     return {"sweep": sweep, "table": table, "baselines": rows, "coverage_2.1": rbf_cov}
 
 

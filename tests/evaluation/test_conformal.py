@@ -82,3 +82,20 @@ def test_compare_baselines_rows():
     assert format_baselines(rows).count("\n") == 6
     with pytest.raises(InputError, match="no test object has a label seen"):
         compare_baselines(X, y, X[:2], ["q", "q"], target_coverage=0.9)
+
+
+def test_compare_baselines_several_targets():
+    rng = np.random.default_rng(1)
+    X = np.r_[rng.normal(0, 1, (40, 2)), rng.normal(1, 1, (40, 2))]
+    y = np.repeat(["a", "b"], 40)
+    rows = compare_baselines(X[::2], y[::2], X[1::2], y[1::2], target_coverage=(0.5, 0.9))
+    conf = [r for r in rows if r.method == "knn+conformal"]
+    assert [r.target_coverage for r in conf] == pytest.approx([0.5, 0.9])
+    assert conf[0].mean_labels <= conf[1].mean_labels
+
+
+def test_platt_svc_needs_two_per_class():
+    from rgbd_rbf.evaluation.baselines import PlattSVC
+
+    with pytest.raises(InputError, match="at least 2 training objects per class"):
+        PlattSVC().fit(np.arange(5.0)[:, None], ["a", "a", "a", "a", "b"])

@@ -126,7 +126,7 @@ def compare_baselines(
     X_test: np.ndarray,
     y_test: Sequence | np.ndarray,
     *,
-    target_coverage: float,
+    target_coverage: float | Sequence[float],
     groups: Sequence | np.ndarray | None = None,
     random_state: int = 0,
 ) -> list[BaselineRow]:
@@ -137,8 +137,9 @@ def compare_baselines(
     X_train, y_train, X_test, y_test
         Signatures ``(n, 12)`` and labels, as given to the RBF classifier. Test objects whose
         label is not in the training set are left out (they measure rejection, not accuracy).
-    target_coverage : float in (0, 1)
-        Coverage the conformal sets aim at: the RBF sets' coverage, clipped to [0.05, 0.99].
+    target_coverage : float in (0, 1), or a sequence of them
+        Coverage(s) the conformal sets aim at: the RBF sets' coverage (and e.g. the usual
+        0.9), each clipped to [0.05, 0.99].
     groups : (n_train,) hashable, optional
         Object/video of each training object, so calibration holds out whole groups.
     random_state : int
@@ -146,8 +147,9 @@ def compare_baselines(
     Returns
     -------
     list of BaselineRow
-        For each baseline ``name``: a row ``name`` (top-1) and ``name+conformal``
-        (coverage and mean set size at ``target_coverage``).
+        For each baseline ``name``: a row ``name`` (top-1) and one ``name+conformal`` row per
+        target coverage (coverage reached and mean set size). Conformal coverage is a lower
+        bound: with tied scores (k-NN votes) it can lie well above the target.
 
     Examples
     --------
@@ -163,19 +165,30 @@ def compare_baselines(
     if not known.any():
         raise InputError("no test object has a label seen in training; nothing to compare")
     X_te, y_te = np.asarray(X_test, float)[known], y_te[known]
-    alpha = 1.0 - float(np.clip(target_coverage, 0.05, 0.99))
+    targets = np.atleast_1d(np.asarray(target_coverage, dtype=float))
+    alphas = 1.0 - np.clip(targets, 0.05, 0.99)
     rows = []
     # k-NN's k cannot exceed the objects in the conformal fitting part (about 3/4 of train)
     k = int(max(1, min(5, 0.7 * len(y_tr))))
     for name, (model, proba_model) in make_baselines(random_state, k).items():
         fitted = clone(model).fit(X_train, y_tr)
         rows.append(BaselineRow(name, top1_accuracy(fitted.predict(X_te), y_te), None, None, None))
-        cp = SplitConformalClassifier(proba_model, alpha=alpha, random_state=random_state)
-        cp.fit(X_train, y_tr, groups)
-        overall = set_metrics(cp.predict_set(X_te), y_te, cp.classes_).overall
-        rows.append(
-            BaselineRow(f"{name}+conformal", None, 1 - alpha, overall.coverage, overall.mean_labels)
-        )
+        for alpha in alphas:
+            cp = SplitConformalClassifier(
+                proba_model, alpha=float(alpha), random_state=random_state
+            )
+            overall = set_metrics(
+                cp.fit(X_train, y_tr, groups).predict_set(X_te), y_te, cp.classes_
+            ).overall
+            rows.append(
+                BaselineRow(
+                    f"{name}+conformal",
+                    None,
+                    1 - float(alpha),
+                    overall.coverage,
+                    overall.mean_labels,
+                )
+            )
     return rows
 
 
