@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
+from numba import njit
 
 from rgbd_rbf.errors import InputError, NoPlaneFoundError
 
@@ -373,9 +374,7 @@ def plane_inliers(points: ArrayLike, plane: PlaneFit, distance: float) -> NDArra
     >>> plane_inliers(np.array([[0.0, 0.0, 1.004], [0.0, 0.0, 0.9]]), plane, 0.01)
     array([ True, False])
     """
-    pts = np.asarray(points, dtype=np.float32)
-    normal = plane.normal.astype(np.float32)
-    return np.abs(pts @ normal + np.float32(plane.offset)) <= distance
+    return np.abs(signed_distance32(points, plane.normal, plane.offset)) <= distance
 
 
 def _check_points(points: ArrayLike) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
@@ -384,8 +383,9 @@ def _check_points(points: ArrayLike) -> tuple[NDArray[np.float32], NDArray[np.bo
         raise InputError(
             f"points must be an (N, 3) or (H, W, 3) array of metres; got shape {pts.shape}"
         )
-    pts = pts.astype(np.float32, copy=False)
-    return pts, np.isfinite(pts).all(axis=-1)
+    pts = np.ascontiguousarray(pts, dtype=np.float32)
+    # NaN = no point marks z; rows with a NaN elsewhere are dropped from the sample later
+    return pts, np.isfinite(pts[..., 2])
 
 
 def _check_ransac_params(
@@ -409,7 +409,11 @@ def _subsample(
         raise NoPlaneFoundError(f"no plane: only {flat_idx.size} finite points (need ≥ 3)")
     if flat_idx.size > max_samples:  # with replacement: O(max_samples), not O(N)
         flat_idx = flat_idx[rng.integers(0, flat_idx.size, max_samples)]
-    return pts.reshape(-1, 3)[flat_idx].astype(np.float64)
+    sample = pts.reshape(-1, 3)[flat_idx].astype(np.float64)
+    sample = sample[np.isfinite(sample).all(axis=1)]
+    if len(sample) < 3:
+        raise NoPlaneFoundError(f"no plane: only {len(sample)} finite points sampled (need ≥ 3)")
+    return sample
 
 
 def _best_candidate(
@@ -424,9 +428,23 @@ def _best_candidate(
         return None, 0.0
     normals = normals[ok] / norms[ok, None]
     offsets = -np.einsum("ij,ij->i", normals, tri[ok, 0])
-    scores = (np.abs(sample @ normals.T + offsets) <= distance).sum(axis=0)
+    scores = _score_candidates(sample, normals, offsets, distance)
     best = int(np.argmax(scores))  # first of the best: deterministic
     return normals[best], float(offsets[best])
+
+
+@njit(cache=True, nogil=True)
+def _score_candidates(sample, normals, offsets, distance):
+    """Inlier count of each candidate plane on the sample: sequential, no BLAS threads."""
+    scores = np.zeros(normals.shape[0], dtype=np.int64)
+    for k in range(normals.shape[0]):
+        a, b, c, d = normals[k, 0], normals[k, 1], normals[k, 2], offsets[k]
+        count = 0
+        for i in range(sample.shape[0]):
+            if abs(a * sample[i, 0] + b * sample[i, 1] + c * sample[i, 2] + d) <= distance:
+                count += 1
+        scores[k] = count
+    return scores
 
 
 def _lstsq_plane(inlier_points: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
@@ -447,7 +465,31 @@ def _finish(
     if offset < 0:  # orient: the camera (origin) on the positive side
         normal, offset = -normal, -offset
     normal = np.asarray(normal, dtype=np.float64)
-    dist = np.abs(pts @ normal.astype(np.float32) + np.float32(offset))
-    inliers = dist <= distance  # NaN compares False
-    n_finite = int(finite.sum())
+    inliers = np.abs(signed_distance32(pts, normal, offset)) <= distance  # NaN compares False
+    n_finite = int(np.count_nonzero(finite))
     return PlaneFit(normal, float(offset), inliers, float(inliers.sum()) / max(n_finite, 1))
+
+
+def signed_distance32(points: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
+    """Compute ``normal · p + offset`` in float32 for ``(..., 3)`` points in one compiled pass.
+
+    NaN points give NaN. ``points @ normal`` in numpy costs several times more on a VGA
+    frame (strided (N, 3) × (3,) product).
+
+    Examples
+    --------
+    >>> signed_distance32(np.array([[0.0, 0.0, 2.0]], np.float32), np.array([0, 0, -1.0]), 1.0)
+    array([-1.], dtype=float32)
+    """
+    pts = np.ascontiguousarray(points, dtype=np.float32)
+    n32 = np.asarray(normal, dtype=np.float32)
+    out = np.empty(pts.shape[:-1], dtype=np.float32)
+    _signed_distance_kernel(pts.reshape(-1), n32, np.float32(offset), out.reshape(-1))
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _signed_distance_kernel(flat, normal, offset, out):
+    a, b, c = normal[0], normal[1], normal[2]
+    for i in range(out.size):
+        out[i] = a * flat[3 * i] + b * flat[3 * i + 1] + c * flat[3 * i + 2] + offset

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError, NoPlaneFoundError
-from rgbd_rbf.geometry import PlaneFit, fit_plane_ransac, refine_plane
+from rgbd_rbf.geometry import PlaneFit, fit_plane_ransac, refine_plane, signed_distance32
 from rgbd_rbf.segmentation.regions import segment_points
 
 __all__ = ["FrameSegmentation", "remove_support_plane", "segment_frame"]
@@ -71,8 +71,7 @@ def remove_support_plane(
     >>> int(valid.sum()), np.round(plane.normal, 6) + 0.0
     (1, array([ 0.,  0., -1.]))
     """
-    points = np.asarray(xyz, dtype=np.float32)
-    finite = np.isfinite(points).all(axis=-1)
+    points = np.ascontiguousarray(xyz, dtype=np.float32)
     kwargs = dict(
         distance=distance,
         n_iter=n_iter,
@@ -88,11 +87,12 @@ def remove_support_plane(
     except NoPlaneFoundError:
         if require_plane:
             raise
-        return finite, None
-    off_plane = ~plane.inliers
-    if remove_below:
-        off_plane &= plane.signed_distance(points) > 0  # camera side only
-    return finite & off_plane, plane
+        return np.isfinite(points).all(axis=-1), None
+    signed = signed_distance32(points, plane.normal, plane.offset)  # NaN compares False
+    keep = signed > distance  # on the camera side, off the plane
+    if not remove_below:
+        keep |= signed < -distance
+    return keep, plane
 
 
 @dataclass(frozen=True)
