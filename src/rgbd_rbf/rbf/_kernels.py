@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["gaussian_activations", "squared_distances", "train_numba"]
+__all__ = ["network_outputs", "squared_distances", "train_numba"]
 
 _INITIAL_CAPACITY = 16
 
@@ -120,11 +120,37 @@ def train_numba(
     return centers[:n_nodes].copy(), weights[:n_nodes].copy()
 
 
+@njit(cache=True)
+def _exp_arguments(X: np.ndarray, centers: np.ndarray, two_s2: float, out: np.ndarray) -> None:
+    """Fill ``out[i, j] = -||X[i] - centers[j]||² / two_s2`` (the exponent of eq. (2))."""
+    for i in range(X.shape[0]):
+        for j in range(centers.shape[0]):
+            d2 = 0.0
+            for k in range(X.shape[1]):
+                diff = X[i, k] - centers[j, k]
+                d2 += diff * diff
+            out[i, j] = -d2 / two_s2
+
+
+@njit(cache=True)
+def _weighted_sums(phi: np.ndarray, weights: np.ndarray, normalized: bool, out: np.ndarray) -> None:
+    """Fill ``out[i] = sum_j w_j phi[i, j]``, eq. (1), or that sum over ``sum_j phi[i, j]``."""
+    for i in range(phi.shape[0]):
+        total = 0.0
+        total_phi = 0.0
+        for j in range(phi.shape[1]):
+            total += weights[j] * phi[i, j]
+            total_phi += phi[i, j]
+        if normalized:
+            total = total / total_phi if total_phi > 0.0 else 0.0
+        out[i] = total
+
+
 def squared_distances(X: np.ndarray, centers: np.ndarray) -> np.ndarray:
-    """Squared Euclidean distances between rows, ``||x||² − 2x·c + ||c||²`` clipped at 0.
+    """Squared Euclidean distances between the rows of ``X`` and of ``centers``.
 
-    Both sets are first shifted by the mean centre, which removes the cancellation the
-    expansion suffers when the data sit far from the origin compared with their spread.
+    Computed from the coordinate differences (no ``||x||² − 2x·c + ||c||²`` cancellation) in
+    a compiled loop, so each value depends only on its two points, not on the batch.
 
     Parameters
     ----------
@@ -133,34 +159,36 @@ def squared_distances(X: np.ndarray, centers: np.ndarray) -> np.ndarray:
 
     Returns
     -------
-    (n, m) float64
+    (n, m) float64, ≥ 0
     """
-    shift = centers.mean(axis=0) if len(centers) else np.zeros(X.shape[1])
-    # C-contiguous operands: BLAS and numpy pick their code path by memory layout, and the
-    # last bits of the result follow; this makes them depend on the values only.
-    Xs = np.ascontiguousarray(X - shift)
-    Cs = np.ascontiguousarray(centers - shift)
-    d2 = Xs @ (-2.0 * Cs.T)
-    d2 += np.einsum("ij,ij->i", Xs, Xs)[:, None]
-    d2 += np.einsum("ij,ij->i", Cs, Cs)[None, :]
-    np.maximum(d2, 0.0, out=d2)
-    return d2
+    out = np.empty((len(X), len(centers)))
+    _exp_arguments(np.ascontiguousarray(X), np.ascontiguousarray(centers), -1.0, out)
+    return out
 
 
-def gaussian_activations(X: np.ndarray, centers: np.ndarray, sigma: float) -> np.ndarray:
-    """Gaussian activations phi of eq. (2) for every point and node.
+def network_outputs(
+    X: np.ndarray, centers: np.ndarray, weights: np.ndarray, sigma: float, normalized: bool
+) -> np.ndarray:
+    """Evaluate one network at every row of ``X``: eq. (1) with eq. (2), or normalised.
+
+    Distances and sums run in compiled loops; the exponential is numpy's vectorised one
+    (so outputs may differ from the training loop's ``math.exp`` in the last bit).
 
     Parameters
     ----------
-    X : (n, d) float64
+    X : (n, d) float64, C-contiguous
     centers : (m, d) float64
+    weights : (m,) float64
     sigma : float
+    normalized : bool
 
     Returns
     -------
-    (n, m) float64, values in [0, 1]
+    (n,) float64
     """
-    phi = squared_distances(X, centers)
-    phi *= -1.0 / (2.0 * sigma * sigma)
+    phi = np.empty((len(X), len(centers)))
+    _exp_arguments(X, np.ascontiguousarray(centers), 2.0 * sigma * sigma, phi)
     np.exp(phi, out=phi)
-    return phi
+    out = np.empty(len(X))
+    _weighted_sums(phi, np.ascontiguousarray(weights), normalized, out)
+    return out

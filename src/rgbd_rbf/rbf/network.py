@@ -8,12 +8,12 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ._kernels import gaussian_activations, train_numba
+from ._kernels import network_outputs, train_numba
 
 __all__ = ["GaussianRBFNetwork"]
 
-# Elements of the (rows × nodes) activation block evaluated at once: 2**20 float64 = 8 MB.
-_BLOCK_ELEMENTS = 2**20
+# Elements of the (rows × nodes) activation block evaluated at once: 2**18 float64 = 2 MB.
+_BLOCK_ELEMENTS = 2**18
 
 
 def _check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:
@@ -283,15 +283,8 @@ class GaussianRBFNetwork:
             return out
         rows = max(1, _BLOCK_ELEMENTS // self.n_nodes)
         for start in range(0, len(X), rows):
-            phi = gaussian_activations(X[start : start + rows], self.centers_, self.sigma)
-            out[start : start + rows] = _outputs(phi, self.weights_, self.normalized)
+            block = np.ascontiguousarray(X[start : start + rows])
+            out[start : start + rows] = network_outputs(
+                block, self.centers_, self.weights_, self.sigma, self.normalized
+            )
         return out
-
-
-def _outputs(phi: np.ndarray, weights: np.ndarray, normalized: bool) -> np.ndarray:
-    """Combine activations ``(n, m)`` with weights ``(m,)`` into ``(n,)`` outputs."""
-    out = phi @ weights
-    if normalized:
-        total = phi.sum(axis=1)
-        out = np.divide(out, total, out=np.zeros_like(out), where=total > 0.0)
-    return out

@@ -1,0 +1,130 @@
+"""Speed of RBFSetClassifier against scikit-learn's k-NN and SVC, on the same data, same run.
+
+Two problems, both *synthetic* Gaussian clusters (one per class, 12 features in the four
+3-column signature groups, scales like the paper's Table II: sizes in mm, colours in degrees
+and [0, 1]) — fine for timing, says nothing about accuracy on real captures:
+
+* paper-sized: 10 classes with the paper's Table I training counts (561 samples);
+* large: 100,000 training samples (10 classes × 10,000).
+
+Prediction throughput is measured on 100,000 objects drawn from the same clusters. SVC's
+training is quadratic or worse in the samples, so on the large problem it is trained on a
+10,000-sample subsample and predicts 10,000 objects (said in the table).
+
+Run: ``python benchmarks/bench_classifier.py [--threads 1] [--quick]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+PAPER_COUNTS = [31, 116, 86, 65, 39, 50, 42, 50, 39, 43]  # Table I, training column
+
+
+def _limit_threads(n: int) -> None:
+    """Pin numba, BLAS and OpenMP to ``n`` threads (before numpy is imported)."""
+    for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = str(n)
+
+
+def _clusters(counts, seed):
+    """Gaussian clusters with paper-like scales: X (n, 12) float64, y (n,) int labels."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    centre_lo = np.array([50, 50, 20, 5, 2, 1, 0, 0.1, 0.1, 5, 0.01, 0.01] * 1, dtype=float)
+    centre_hi = np.array([600, 500, 400, 150, 80, 40, 360, 0.9, 0.9, 60, 0.1, 0.1], dtype=float)
+    spread = (centre_hi - centre_lo) / 15.0
+    means = rng.uniform(centre_lo, centre_hi, size=(len(counts), 12))
+    X = np.concatenate([m + rng.normal(size=(c, 12)) * spread for m, c in zip(means, counts)])
+    y = np.repeat(np.arange(len(counts)), counts)
+    return X, y
+
+
+def _time(fn):
+    start = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - start, out
+
+
+def _bench_rbf(X, y, Xq):
+    from rgbd_rbf import RBFSetClassifier
+
+    RBFSetClassifier().fit(X[:50], y[:50] % 2)  # load the compiled kernel from numba's cache
+    fit_s, clf = _time(lambda: RBFSetClassifier().fit(X, y))
+    set_s, _ = _time(lambda: clf.predict_set(Xq))
+    pred_s, pred = _time(lambda: clf.predict(Xq))
+    return fit_s, len(Xq) / set_s, len(Xq) / pred_s, pred, clf
+
+
+def _bench_sklearn(make, X, y, Xq):
+    fit_s, clf = _time(lambda: make().fit(X, y))
+    pred_s, pred = _time(lambda: clf.predict(Xq))
+    return fit_s, len(Xq) / pred_s, pred
+
+
+def _run_problem(name, counts, n_query, seed):
+    import numpy as np
+    from sklearn.neighbors import KNeighborsClassifier
+    from sklearn.svm import SVC
+
+    X, y = _clusters(counts, seed)
+    Xq, yq = _clusters([n_query // len(counts)] * len(counts), seed)  # same means (same seed)
+    rbf_fit, rbf_set_rate, rbf_rate, rbf_pred, clf = _bench_rbf(X, y, Xq)
+    rows = [("RBFSetClassifier", len(X), rbf_fit, len(Xq), rbf_rate, np.mean(rbf_pred == yq))]
+    knn_fit, knn_rate, knn_pred = _bench_sklearn(lambda: KNeighborsClassifier(5), X, y, Xq)
+    rows.append(("KNeighborsClassifier(5)", len(X), knn_fit, len(Xq), knn_rate,
+                 np.mean(knn_pred == yq)))  # fmt: skip
+    n_svc = min(len(X), 10_000)
+    pick = np.random.default_rng(0).permutation(len(X))[:n_svc]
+    Xs, ys = X[pick], y[pick]
+    svc = lambda: SVC(gamma="scale")  # noqa: E731
+    Xsq = Xq[:n_svc] if n_svc < len(X) else Xq
+    svc_fit, svc_rate, svc_pred = _bench_sklearn(lambda: _scaled(svc()), Xs, ys, Xsq)
+    rows.append(("SVC (standardised)", n_svc, svc_fit, len(Xsq), svc_rate,
+                 np.mean(svc_pred == yq[: len(Xsq)])))  # fmt: skip
+    _print_table(name, rows, rbf_set_rate, clf)
+
+
+def _scaled(estimator):
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    return make_pipeline(StandardScaler(), estimator)
+
+
+def _print_table(name, rows, rbf_set_rate, clf):
+    rbf_fit, rbf_rate = rows[0][2], rows[0][4]
+    print(f"\n## {name}  (nodes per network: min {clf.n_nodes_.min()}, "
+          f"median {int(sorted(clf.n_nodes_.ravel())[clf.n_nodes_.size // 2])}, "
+          f"max {clf.n_nodes_.max()}, total {clf.n_nodes_.sum()})")  # fmt: skip
+    print(f"RBFSetClassifier.predict_set: {rbf_set_rate:,.0f} objects/s")
+    head = f"{'method':<26}{'n_train':>9}{'train s':>10}{'× RBF':>8}{'n_pred':>9}"
+    print(head + f"{'objects/s':>13}{'RBF ×':>8}{'accuracy':>10}")
+    for method, n_train, fit_s, n_pred, rate, acc in rows:
+        print(f"{method:<26}{n_train:>9,}{fit_s:>10.3f}{fit_s / rbf_fit:>8.1f}{n_pred:>9,}"
+              f"{rate:>13,.0f}{rbf_rate / rate:>8.1f}{acc:>10.3f}")  # fmt: skip
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--threads", type=int, default=1, help="cores to use (default 1)")
+    parser.add_argument("--quick", action="store_true", help="10,000-sample large problem")
+    args = parser.parse_args(argv)
+    _limit_threads(args.threads)
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=args.threads):
+        print(f"threads: {args.threads}; python {sys.version.split()[0]}")
+        print("synthetic Gaussian clusters, 12 features (speed only, not accuracy on real data)")
+        _run_problem("paper-sized: 10 classes, 561 training samples", PAPER_COUNTS, 100_000, 0)
+        n_large = 1_000 if args.quick else 10_000
+        _run_problem(f"large: 10 classes, {10 * n_large:,} training samples", [n_large] * 10,
+                     100_000, 1)  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
