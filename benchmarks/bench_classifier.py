@@ -39,7 +39,9 @@ def _clusters(counts, seed):
     centre_hi = np.array([600, 500, 400, 150, 80, 40, 360, 0.9, 0.9, 60, 0.1, 0.1], dtype=float)
     spread = (centre_hi - centre_lo) / 15.0
     means = rng.uniform(centre_lo, centre_hi, size=(len(counts), 12))
-    X = np.concatenate([m + rng.normal(size=(c, 12)) * spread for m, c in zip(means, counts)])
+    X = np.concatenate(
+        [m + rng.normal(size=(c, 12)) * spread for m, c in zip(means, counts, strict=True)]
+    )
     y = np.repeat(np.arange(len(counts)), counts)
     return X, y
 
