@@ -35,7 +35,7 @@ def _check_columns(name: str, columns: Any, n_features: int) -> np.ndarray:
     for col in cols:
         if isinstance(col, bool) or not isinstance(col, numbers.Integral):
             raise InputError(f"group {name!r} holds {col!r}; column indices must be integers")
-        if not 0 <= col < n_features:
+        if not 0 <= int(col) < n_features:
             raise InputError(
                 f"group {name!r} holds column {col}; X has {n_features} columns (0 to "
                 f"{n_features - 1})"
