@@ -408,10 +408,20 @@ def run_experiment(
     return {"sweep": sweep, "table": table, "baselines": rows, "coverage_2.1": rbf_cov}
 
 
-def _calibration_groups(table: Any) -> np.ndarray:
-    """Object id plus video (``<video>_<frame>`` views): near-duplicate frames stay together."""
-    video = np.array([v.split("_")[0] if "_" in v else "" for v in table.views])
-    return np.char.add(np.char.add(table.objects.astype(str), "/"), video)
+def _calibration_groups(table: Any, block: int = 10) -> np.ndarray:
+    """Conformal calibration groups: object, video and a block of ``block`` consecutive frames.
+
+    Neighbouring frames are near-duplicates, so they go to the same side of the calibration
+    split. Whole videos are not held out: with one instance per class and two training videos,
+    that leaves one camera elevation to fit on and the calibration scores saturate (every
+    class in every set).
+    """
+    out = []
+    for obj, view in zip(table.objects, table.views, strict=True):
+        video, _, frame = str(view).rpartition("_")
+        blk = int(frame) // block if frame.isdigit() else frame
+        out.append(f"{obj}/{video}/{blk}")
+    return np.array(out)
 
 
 def _print_experiment(result: dict[str, Any]) -> None:
