@@ -467,9 +467,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
     found = recognize(frame, model)
     texts = {o.region: f"{o.region}: {_sets_text(o.label_set)}" for o in found}
     _write_scene(segment(frame), out / scene_path.name.split(".")[0], texts)  # same defaults
-    print(f"scene {scene_path.name}: {len(found)} regions")
-    for o in found:
-        print(f"  {texts[o.region]}")
+    named = [o for o in found if o.label_set]
+    print(
+        f"scene {scene_path.name}: {len(found)} regions, {len(found) - len(named)} rejected "
+        f"(empty set), overlay in {out}"
+    )
+    for o in named:
+        print(f"  region {texts[o.region]}")
     print()
     print(_report_text(evaluate_table(model, test)))
     print()
@@ -613,7 +617,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     Examples
     --------
-    >>> main(["manifest"])  # doctest: +SKIP
+    >>> main(["manifest"])  # missing arguments: one line on stderr, exit code 2
     2
     """
     parser = build_parser()

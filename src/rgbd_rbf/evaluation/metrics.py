@@ -159,7 +159,9 @@ def _check_sets(sets: object, n_true: int, n_classes: int) -> np.ndarray:
     return arr
 
 
-def set_metrics(sets: np.ndarray, y_true: Sequence | np.ndarray, classes: Sequence) -> SetReport:
+def set_metrics(
+    sets: np.ndarray, y_true: Sequence | np.ndarray, classes: Sequence | np.ndarray
+) -> SetReport:
     """Count correct, multi-labelled, empty … sets overall and per class.
 
     Parameters

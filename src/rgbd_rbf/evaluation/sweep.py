@@ -12,6 +12,7 @@ import csv
 import io
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -104,7 +105,7 @@ class SweepResult:
         """Return the coefficient whose coverage is nearest ``target`` (a fraction)."""
         return float(self.coefficients[int(np.argmin(np.abs(self.coverage - target)))])
 
-    def rows(self) -> list[dict[str, float | int]]:
+    def rows(self) -> list[dict[str, float | int | None]]:
         """One dict per coefficient with the keys of :data:`SWEEP_COLUMNS`."""
         out = []
         for coef, rep, fnr, mlr in zip(
@@ -145,7 +146,7 @@ class SweepResult:
         return buf.getvalue()
 
 
-def _default_factory(**params: object) -> Callable[[float], object]:
+def _default_factory(**params: Any) -> Callable[[float], Any]:
     from rgbd_rbf.classify import RBFSetClassifier
 
     return lambda coef: RBFSetClassifier(sigma_coef=coef, **params)
@@ -158,9 +159,9 @@ def sigma_sweep(
     y_test: Sequence | np.ndarray,
     coefficients: Sequence[float] | np.ndarray | None = None,
     *,
-    make_model: Callable[[float], object] | None = None,
+    make_model: Callable[[float], Any] | None = None,
     progress: bool = False,
-    **model_params: object,
+    **model_params: Any,
 ) -> SweepResult:
     """Train one classifier per sigma coefficient and measure its label sets on the test objects.
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import io
 from dataclasses import dataclass
+from typing import Any
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.evaluation.metrics import SetReport
@@ -18,7 +19,7 @@ from rgbd_rbf.evaluation.metrics import SetReport
 __all__ = ["PAPER_TABLE_IV", "TableIV", "table_iv"]
 
 #: The paper's Table IV totals (345 test objects, 10 classes).
-PAPER_TABLE_IV = {
+PAPER_TABLE_IV: dict[str, Any] = {
     "correct_pct": (60.57, 88.11),
     "multi_labelled_pct": (65.0, 89.0),  # share of the correct ones with several labels
     "correct": (209, 304),
@@ -172,4 +173,4 @@ def table_iv(coefficients: tuple[float, float], reports: tuple[SetReport, SetRep
             f"Table IV compares the same test objects; the reports count "
             f"{reports[0].overall.n} and {reports[1].overall.n}"
         )
-    return TableIV(tuple(float(c) for c in coefficients), tuple(reports))
+    return TableIV((float(coefficients[0]), float(coefficients[1])), (reports[0], reports[1]))
