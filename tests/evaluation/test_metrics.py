@@ -88,3 +88,11 @@ def test_top1_accuracy():
     assert top1_accuracy(["a", "b", "b", "a"], ["a", "b", "a", "a"]) == 0.75
     with pytest.raises(InputError, match="same length"):
         top1_accuracy(["a"], ["a", "b"])
+
+
+def test_package_serves_sibling_modules_lazily():
+    import rgbd_rbf.evaluation as ev
+
+    assert callable(ev.segmentation_quality) and "segmentation_quality" in dir(ev)
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        _ = ev.nope

@@ -58,9 +58,14 @@ __all__ = [
     "top1_accuracy",
 ]
 
-# Modules written alongside this package (segmentation quality, multi-view fusion curves):
-# their public names are served lazily, so this package imports whether or not they exist yet.
-_LAZY_MODULES = ("rgbd_rbf.evaluation.segmentation", "rgbd_rbf.evaluation.fusion")
+# Modules written alongside this package (segmentation quality, multi-view fusion curves,
+# rejection studies): their public names are served lazily, so importing this package stays
+# cheap and does not depend on them.
+_LAZY_MODULES = (
+    "rgbd_rbf.evaluation.segmentation",
+    "rgbd_rbf.evaluation.fusion",
+    "rgbd_rbf.evaluation.rejection",
+)
 
 
 def __getattr__(name: str) -> Any:
@@ -74,3 +79,13 @@ def __getattr__(name: str) -> Any:
         if name in getattr(module, "__all__", ()):
             return getattr(module, name)
     raise AttributeError(f"module 'rgbd_rbf.evaluation' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    names = list(__all__)
+    for module_name in _LAZY_MODULES:
+        try:
+            names += getattr(importlib.import_module(module_name), "__all__", [])
+        except ModuleNotFoundError:
+            continue
+    return sorted(names)
