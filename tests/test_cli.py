@@ -160,3 +160,18 @@ def test_demo_end_to_end(tmp_path, capsys):
     assert main(["demo", "--output", str(tmp_path / "b"), "-q"]) == 0
     second = capsys.readouterr().out
     assert second.replace(str(tmp_path / "b"), "") == first.replace(str(tmp_path / "a"), "")
+
+
+def test_unorganized_frame_error_names_the_file(capsys, test_data, tmp_path):
+    assert main(["segment", str(test_data / "pcd" / "milk.pcd"), "-o", str(tmp_path)]) == 2
+    _one_line_error(capsys, "milk.pcd: ", "organized")
+
+
+def test_bad_parameter_is_one_line(capsys, tmp_path):
+    assert main(["train", MANIFEST, "-o", str(tmp_path / "m.npz"), "--sigma-coef", "-1"]) == 2
+    _one_line_error(capsys, "sigma_coef")
+
+
+def test_classify_unorganized_cloud_as_object(model_file, capsys, test_data):
+    assert main(["classify", str(model_file), str(test_data / "pcd" / "cap_1_2_61.pcd")]) == 0
+    assert capsys.readouterr().out.startswith(str(test_data / "pcd" / "cap_1_2_61.pcd") + ": {")

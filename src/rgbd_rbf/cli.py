@@ -16,7 +16,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -93,6 +94,19 @@ def _save_figure(fig: Any, path: Path) -> Path:
 
     plt.close(fig)
     return path
+
+
+@contextmanager
+def _about(path: Path) -> Iterator[None]:
+    """Prefix an input error with the file it is about (``<file>: <problem>``)."""
+    from rgbd_rbf.errors import InputError
+
+    try:
+        yield
+    except InputError as err:
+        if str(err).startswith(str(path)):
+            raise
+        raise InputError(f"{path}: {err}") from err
 
 
 def _sets_text(labels: Sequence[str]) -> str:
@@ -187,7 +201,8 @@ def cmd_segment(args: argparse.Namespace) -> int:
     out = Path(args.output)
     for name in args.frames:
         path = Path(name)
-        scene = segment(_read_frame(path, args), **_segment_options(args))
+        with _about(path):
+            scene = segment(_read_frame(path, args), **_segment_options(args))
         stem = path.name.split(".")[0]
         for written in _write_scene(scene, out / stem):
             print(written)
@@ -257,33 +272,32 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_classify(args: argparse.Namespace) -> int:
     """``classify MODEL INPUT...``: objects directly, frames segmented first."""
-    from rgbd_rbf.features import compute_signature
     from rgbd_rbf.persistence import load_model
-    from rgbd_rbf.pipeline import recognize
 
     model = load_model(args.model)
-    s = _settings(args)
     results = []
     for name in args.inputs:
         path = Path(name)
-        obj = _object_points(path)
-        if obj is not None:
-            sig = compute_signature(*obj, units=s.units, colour=s.colour)[None, :]
-            labels = [str(c) for c in np.asarray(model.classes_)[model.predict_set(sig)[0]]]
-            results.append({"input": name, "kind": "object", "labels": labels})
-        else:
-            found = recognize(
-                _read_frame(path, args),
-                model,
-                units=s.units,
-                colour=s.colour,
-                **_segment_options(args),
-            )
-            results.append(
-                {"input": name, "kind": "frame", "objects": [o.to_dict() for o in found]}
-            )
+        with _about(path):
+            results.append(_classify_one(model, path, args))
     _print_classified(results, args.json)
     return 0
+
+
+def _classify_one(model: Any, path: Path, args: argparse.Namespace) -> dict[str, Any]:
+    """Classify one object file directly, or segment one frame and classify its regions."""
+    from rgbd_rbf.features import compute_signature
+    from rgbd_rbf.pipeline import recognize
+
+    s = _settings(args)
+    obj = _object_points(path)
+    if obj is not None:
+        sig = compute_signature(*obj, units=s.units, colour=s.colour)[None, :]
+        labels = [str(c) for c in np.asarray(model.classes_)[model.predict_set(sig)[0]]]
+        return {"input": str(path), "kind": "object", "labels": labels}
+    frame = _read_frame(path, args)
+    found = recognize(frame, model, units=s.units, colour=s.colour, **_segment_options(args))
+    return {"input": str(path), "kind": "frame", "objects": [o.to_dict() for o in found]}
 
 
 def _print_classified(results: list[dict[str, Any]], as_json: bool) -> None:
