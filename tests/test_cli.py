@@ -175,3 +175,51 @@ def test_bad_parameter_is_one_line(capsys, tmp_path):
 def test_classify_unorganized_cloud_as_object(model_file, capsys, test_data):
     assert main(["classify", str(model_file), str(test_data / "pcd" / "cap_1_2_61.pcd")]) == 0
     assert capsys.readouterr().out.startswith(str(test_data / "pcd" / "cap_1_2_61.pcd") + ": {")
+
+
+def _manifest_without(tmp_path, label, *, only=False):
+    """Copy of the sample manifest with ``label``'s rows removed (or only those kept)."""
+    lines = (SAMPLE / "manifest.csv").read_text().splitlines()
+    header, rows = lines[0], lines[1:]
+    col = header.split(",").index("label")
+    keep = [r for r in rows if (r.split(",")[col] == label) == only]
+    out = tmp_path / f"{'only' if only else 'without'}_{label}.csv"
+    # paths in the manifest are relative to its folder: make them absolute
+    path_col = header.split(",").index("path")
+    fixed = []
+    for r in keep:
+        cells = r.split(",")
+        cells[path_col] = str(SAMPLE / cells[path_col])
+        fixed.append(",".join(cells))
+    out.write_text("\n".join([header, *fixed]) + "\n")
+    return str(out)
+
+
+def test_train_add_keeps_other_classes_bit_identical(tmp_path, capsys):
+    from rgbd_rbf import load_model
+
+    base, added = tmp_path / "base.npz", tmp_path / "added.npz"
+    assert main(["train", _manifest_without(tmp_path, "banana"), "-o", str(base), "-q"]) == 0
+    only = _manifest_without(tmp_path, "banana", only=True)
+    assert main(["train", "--add", str(base), only, "-o", str(added), "-q"]) == 0
+    old, new = load_model(base), load_model(added)
+    assert "banana" not in old.classes_ and "banana" in new.classes_
+    X = np.random.default_rng(0).normal(size=(50, 12))
+    cols = np.searchsorted(new.classes_, old.classes_)
+    assert np.array_equal(new.decision_function(X)[:, cols], old.decision_function(X))
+    assert "kept unchanged" in capsys.readouterr().out
+
+
+def test_evaluate_fuse_views_json(model_file, capsys):
+    capsys.readouterr()
+    assert main(["evaluate", str(model_file), MANIFEST, "--json", "-q", "--fuse-views", "2"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert set(doc) == {"overall", "per_class", "unknown", "parameters"}
+    assert doc["parameters"]["fuse_views"] == 2
+    # each entry is one group of 2 views of one object: fewer entries than test views
+    assert 0 < doc["overall"]["n"] <= 13
+
+
+def test_evaluate_fuse_views_below_one_is_an_error(model_file, capsys):
+    assert main(["evaluate", str(model_file), MANIFEST, "--fuse-views", "0", "-q"]) == 2
+    _one_line_error(capsys, "--fuse-views")

@@ -12,9 +12,6 @@ Examples
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
-
 from rgbd_rbf.evaluation.baselines import (
     BaselineRow,
     compare_baselines,
@@ -26,6 +23,16 @@ from rgbd_rbf.evaluation.conformal import (
     calibration_split,
     conformal_quantile,
 )
+from rgbd_rbf.evaluation.experiment import ExperimentResult, calibration_groups, run_experiment
+from rgbd_rbf.evaluation.fusion import (
+    FUSION_COLUMNS,
+    association_report,
+    draw_view_groups,
+    evaluate_fused,
+    fuse_view_groups,
+    fusion_curve,
+    fusion_table,
+)
 from rgbd_rbf.evaluation.metrics import (
     SetMetrics,
     SetReport,
@@ -33,59 +40,61 @@ from rgbd_rbf.evaluation.metrics import (
     set_metrics,
     top1_accuracy,
 )
+from rgbd_rbf.evaluation.rejection import (
+    RejectionStudy,
+    add_class_check,
+    leave_one_class_out,
+    rejection_at_threshold,
+    rejection_table,
+)
+from rgbd_rbf.evaluation.segmentation import (
+    PlaneAgreement,
+    SegmentationQuality,
+    plane_agreement,
+    segmentation_quality,
+    summarize_quality,
+)
 from rgbd_rbf.evaluation.sweep import SWEEP_COLUMNS, SweepResult, default_coefficients, sigma_sweep
 from rgbd_rbf.evaluation.tables import PAPER_TABLE_IV, TableIV, table_iv
 
 __all__ = [
+    "FUSION_COLUMNS",
     "PAPER_TABLE_IV",
     "SWEEP_COLUMNS",
     "BaselineRow",
+    "ExperimentResult",
+    "PlaneAgreement",
+    "RejectionStudy",
+    "SegmentationQuality",
     "SetMetrics",
     "SetReport",
     "SplitConformalClassifier",
     "SweepResult",
     "TableIV",
     "UnknownMetrics",
+    "add_class_check",
+    "association_report",
+    "calibration_groups",
     "calibration_split",
     "compare_baselines",
     "conformal_quantile",
     "default_coefficients",
+    "draw_view_groups",
+    "evaluate_fused",
     "format_baselines",
+    "fuse_view_groups",
+    "fusion_curve",
+    "fusion_table",
+    "leave_one_class_out",
     "make_baselines",
+    "plane_agreement",
+    "rejection_at_threshold",
+    "rejection_table",
+    "run_experiment",
+    "segmentation_quality",
     "set_metrics",
     "sigma_sweep",
+    "summarize_quality",
     "table_iv",
     "top1_accuracy",
 ]
-
-# Modules written alongside this package (segmentation quality, multi-view fusion curves,
-# rejection studies): their public names are served lazily, so importing this package stays
-# cheap and does not depend on them.
-_LAZY_MODULES = (
-    "rgbd_rbf.evaluation.segmentation",
-    "rgbd_rbf.evaluation.fusion",
-    "rgbd_rbf.evaluation.rejection",
-)
-
-
-def __getattr__(name: str) -> Any:
-    for module_name in _LAZY_MODULES:
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError as err:
-            if err.name != module_name:
-                raise
-            continue
-        if name in getattr(module, "__all__", ()):
-            return getattr(module, name)
-    raise AttributeError(f"module 'rgbd_rbf.evaluation' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    names = list(__all__)
-    for module_name in _LAZY_MODULES:
-        try:
-            names += getattr(importlib.import_module(module_name), "__all__", [])
-        except ModuleNotFoundError:
-            continue
-    return sorted(names)

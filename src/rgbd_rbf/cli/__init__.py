@@ -1,0 +1,72 @@
+"""The ``rgbd-rbf`` command (also ``python -m rgbd_rbf``).
+
+Each subcommand parses its arguments and calls library functions; its module only reads and
+writes files around them. A subcommand module has one ``register(subparsers)`` function; the
+modules are listed in ``_COMMAND_MODULES``. User mistakes (a missing file, a bad option, a
+corrupt model) end with one line ``rgbd-rbf: error: <file>: <problem>`` on stderr and exit
+code 2, never a traceback.
+
+Examples
+--------
+>>> main(["--version"]) == 0  # doctest: +ELLIPSIS
+rgbd-rbf ...
+True
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from rgbd_rbf._version import __version__
+from rgbd_rbf.errors import RGBDRBFError
+
+from ._common import PROG, Parser, add_common
+
+__all__ = ["build_parser", "main"]
+
+# one module per group of subcommands, in the order of `rgbd-rbf --help`
+_COMMAND_MODULES = ("frames", "data", "models", "experiment")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the argument parser of ``rgbd-rbf`` (one subparser per subcommand)."""
+    parser = Parser(prog=PROG, description="Object recognition with RBF label sets (RGB-D).")
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    for name in _COMMAND_MODULES:
+        importlib.import_module(f"{__name__}.{name}").register(sub)
+    for action in sub.choices.values():
+        add_common(action)
+    return parser
+
+
+def _error_line(err: BaseException) -> str:
+    if isinstance(err, OSError) and not isinstance(err, RGBDRBFError) and err.filename:
+        return f"{err.filename}: {err.strerror or err}"
+    return str(err)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``rgbd-rbf`` with ``argv`` (default ``sys.argv[1:]``); return the exit code.
+
+    Examples
+    --------
+    >>> main(["manifest"])  # missing arguments: one line on stderr, exit code 2
+    2
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exit_:
+        return int(exit_.code or 0)
+    try:
+        return int(args.func(args))
+    except (RGBDRBFError, OSError, ValueError) as err:
+        print(f"{PROG}: error: {_error_line(err)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130

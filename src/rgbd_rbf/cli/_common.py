@@ -1,0 +1,288 @@
+"""What the subcommands share: one-line errors, progress, feature options, frames, outputs.
+
+Every file the CLI writes goes through a temporary file and a rename, so an interrupted run
+never leaves a half-written output behind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import sys
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+
+PROG = "rgbd-rbf"
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block), exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{PROG}: error: {message} (see '{self.prog} --help')\n")
+
+
+# ---------------------------------------------------------------------------------------------
+# options
+
+
+def add_common(p: argparse.ArgumentParser) -> None:
+    """``-q/--quiet`` on every subcommand."""
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+
+def add_feature_options(p: argparse.ArgumentParser) -> None:
+    """Signature settings, cache and strictness of manifest-reading subcommands."""
+    p.add_argument(
+        "--paper-features",
+        action="store_true",
+        help="the paper's signature: no cleaning, millimetres, hue in degrees",
+    )
+    p.add_argument("--no-cache", action="store_true", help="do not read/write the signature cache")
+    p.add_argument("--strict", action="store_true", help="stop at the first bad manifest row")
+
+
+def add_frame_options(p: argparse.ArgumentParser) -> None:
+    """How to read depth+colour frames and segment them."""
+    p.add_argument("--color", help="colour image of a depth frame")
+    p.add_argument("--intrinsics", help="preset (kinect_v1, uw) or a JSON file; default kinect_v1")
+    p.add_argument("--depth-encoding", default="mm", help="depth PNG encoding (default mm)")
+    p.add_argument("--max-gap", type=float, help="largest gap inside a region, metres")
+    p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
+    p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
+
+
+def progress(args: argparse.Namespace) -> bool:
+    """Show a progress bar: not with ``--quiet``, and only on a terminal."""
+    return not getattr(args, "quiet", False) and sys.stderr.isatty()
+
+
+def settings(args: argparse.Namespace) -> Any:
+    """Return the signature settings chosen on the command line."""
+    from rgbd_rbf.datasets.cache import DEFAULT_SETTINGS, PAPER_SETTINGS
+
+    return PAPER_SETTINGS if getattr(args, "paper_features", False) else DEFAULT_SETTINGS
+
+
+def segment_options(args: argparse.Namespace) -> dict[str, Any]:
+    """Segmentation options given on the command line (the library defaults otherwise)."""
+    opts: dict[str, Any] = {"remove_plane": not args.keep_plane}
+    if args.max_gap is not None:
+        opts["max_gap"] = args.max_gap
+    if args.min_size is not None:
+        opts["min_size"] = args.min_size
+    return opts
+
+
+# ---------------------------------------------------------------------------------------------
+# manifests and feature tables
+
+
+def features(args: argparse.Namespace, manifest: str) -> Any:
+    """Feature table of ``manifest`` with the command line's settings; skipped rows reported."""
+    from rgbd_rbf.datasets.cache import compute_features
+
+    table = compute_features(
+        manifest,
+        settings=settings(args),
+        cache=not args.no_cache,
+        progress=progress(args),
+        strict=args.strict,
+    )
+    if table.report.problems:
+        print(
+            f"{PROG}: {manifest}: {len(table.report.problems)} row(s) skipped "
+            f"(use --strict to stop at the first)",
+            file=sys.stderr,
+        )
+    return table
+
+
+def select(table: Any, split: str | None, manifest: str) -> Any:
+    """Rows of ``split``; an empty selection is a user error naming the manifest."""
+    from rgbd_rbf.errors import InputError
+
+    chosen = table.select(split)
+    if len(chosen) == 0:
+        raise InputError(f"{manifest}: no object in split {split!r}")
+    return chosen
+
+
+# ---------------------------------------------------------------------------------------------
+# outputs (atomic)
+
+
+def write_bytes(path: Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (temporary file, then rename)."""
+    from rgbd_rbf.io._files import atomic_write
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return atomic_write(path, lambda handle: handle.write(data))
+
+
+def write_text(path: Path, text: str) -> Path:
+    """Write UTF-8 ``text`` to ``path`` atomically."""
+    return write_bytes(path, text.encode("utf-8"))
+
+
+def write_png(path: Path, image: np.ndarray) -> Path:
+    """Write an image array (uint8 RGB or uint16 labels) as PNG, atomically."""
+    from PIL import Image
+
+    buffer = io.BytesIO()
+    Image.fromarray(image).save(buffer, format="PNG")
+    return write_bytes(path, buffer.getvalue())
+
+
+def save_figure(fig: Any, path: Path) -> Path:
+    """Save a matplotlib figure as PNG atomically and close it."""
+    import matplotlib.pyplot as plt
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=120)
+    plt.close(fig)
+    return write_bytes(path, buffer.getvalue())
+
+
+@contextmanager
+def about(path: Path) -> Iterator[None]:
+    """Prefix an input error with the file it is about (``<file>: <problem>``)."""
+    from rgbd_rbf.errors import InputError
+
+    try:
+        yield
+    except InputError as err:
+        if str(err).startswith(str(path)):
+            raise
+        raise InputError(f"{path}: {err}") from err
+
+
+def sets_text(labels: Sequence[str]) -> str:
+    """Write a label set as people do: ``{a, b}``."""
+    return "{" + ", ".join(labels) + "}"
+
+
+# ---------------------------------------------------------------------------------------------
+# frames and objects
+
+
+def intrinsics(spec: str | None) -> Any:
+    """Camera intrinsics from a preset name or a JSON file (default ``kinect_v1``)."""
+    from rgbd_rbf.datasets.manifest import ManifestRow
+    from rgbd_rbf.datasets.samples import row_intrinsics
+
+    return row_intrinsics(ManifestRow(Path("frame"), "", intrinsics=spec or ""))
+
+
+def read_frame(path: Path, args: argparse.Namespace) -> Any:
+    """Read a PCD/PLY organized cloud, or depth (+ colour) images with intrinsics."""
+    from rgbd_rbf.io import read_pcd, read_ply, read_rgbd
+
+    suffix = path.suffix.lower()
+    if suffix == ".pcd":
+        return read_pcd(path)
+    if suffix == ".ply":
+        return read_ply(path)
+    return read_rgbd(
+        path,
+        getattr(args, "color", None),
+        intrinsics=intrinsics(getattr(args, "intrinsics", None)),
+        depth_encoding=getattr(args, "depth_encoding", "mm"),
+    )
+
+
+def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> list[Path]:
+    """Write ``<stem>.labels.png`` (uint16), ``<stem>.regions.json``, ``<stem>.overlay.png``."""
+    from rgbd_rbf.plots import overlay_regions
+    from rgbd_rbf.segmentation import region_indices
+
+    regions = []
+    width = scene.labels.shape[1]
+    for k, idx in enumerate(region_indices(scene.labels), start=1):
+        rows, cols = np.divmod(idx, width)
+        pts = scene.xyz.reshape(-1, 3)[idx]
+        regions.append(
+            {
+                "label": k,
+                "n_pixels": int(idx.size),
+                "box": [int(rows.min()), int(cols.min()), int(rows.max()) + 1, int(cols.max()) + 1],
+                "centroid_m": [float(v) for v in np.nanmean(pts, axis=0)],
+                **({"labels_text": texts[k]} if texts and k in texts else {}),
+            }
+        )
+    meta = {"n_regions": scene.n_regions, "plane_removed": scene.plane_inliers is not None}
+    return [
+        write_png(stem.with_name(stem.name + ".labels.png"), scene.labels.astype(np.uint16)),
+        write_text(
+            stem.with_name(stem.name + ".regions.json"),
+            json.dumps({**meta, "regions": regions}, indent=2) + "\n",
+        ),
+        write_png(
+            stem.with_name(stem.name + ".overlay.png"),
+            overlay_regions(scene.rgb, scene.labels, texts),
+        ),
+    ]
+
+
+def object_points(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
+    """Points and colours when ``path`` holds one object (cloud or UW crop), else None."""
+    from rgbd_rbf.datasets.manifest import ManifestRow
+    from rgbd_rbf.datasets.samples import load_object
+
+    if path.name.endswith("_crop.png"):
+        return load_object(ManifestRow(path, ""))
+    if path.suffix.lower() in (".pcd", ".ply"):
+        from rgbd_rbf.io import read_pcd, read_ply
+
+        cloud = (read_pcd if path.suffix.lower() == ".pcd" else read_ply)(path)
+        if not cloud.is_organized:
+            return load_object(ManifestRow(path, ""))
+    return None
+
+
+# ---------------------------------------------------------------------------------------------
+# reports
+
+
+def report_text(report: Any) -> str:
+    """Human-readable table of a set-metrics report (per class, overall, unknown)."""
+
+    def pct(v: float | None) -> str:
+        return "-" if v is None else f"{100 * v:.1f}"
+
+    lines = [
+        f"{'class':<16}{'n':>6}{'correct':>9}{'multi':>7}{'empty':>7}{'cov %':>8}{'labels':>8}"
+    ]
+    for name, m in [*report.per_class.items(), ("OVERALL", report.overall)]:
+        ml = "-" if m.mean_labels is None else f"{m.mean_labels:.2f}"
+        lines.append(
+            f"{name:<16}{m.n:>6}{m.correct:>9}{m.multi_labelled:>7}{m.empty:>7}"
+            f"{pct(m.coverage):>8}{ml:>8}"
+        )
+    u = report.unknown
+    if u.n:
+        lines.append(
+            f"unknown labels: {u.n} objects, {u.empty} rejected (empty set), "
+            f"{u.mean_labels:.2f} labels on average"
+        )
+    return "\n".join(lines)
+
+
+def jsonable(value: Any) -> bool:
+    """Tell whether ``value`` can go into a JSON document as it is."""
+    try:
+        json.dumps(value)
+    except TypeError:
+        return False
+    return True
+
+
+def model_parameters(model: Any) -> dict[str, Any]:
+    """Classes and JSON-able parameters of a fitted model, for reports."""
+    params = {k: v for k, v in model.get_params().items() if jsonable(v)}
+    return {"classes": [str(c) for c in model.classes_], **params}

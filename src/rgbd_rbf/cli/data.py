@@ -1,0 +1,65 @@
+"""``manifest`` and ``features``: describe data, compute its signatures."""
+
+from __future__ import annotations
+
+import argparse
+import io
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _common as c
+
+LAYOUT_CHOICES = ("mosd", "uw-objects", "uw-pcd", "uw-scenes-v1", "all")
+
+
+def register(sub: Any) -> None:
+    """Add the ``manifest`` and ``features`` subcommands."""
+    p = sub.add_parser("manifest", help="write the manifest of a known data layout")
+    p.add_argument("root", metavar="DIR")
+    p.add_argument("--layout", required=True, choices=LAYOUT_CHOICES)
+    p.add_argument("-o", "--output", required=True, metavar="MANIFEST")
+    p.add_argument("--split-rule", default="default", choices=("default", "extrapolate", "random"))
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=cmd_manifest)
+
+    p = sub.add_parser("features", help="signatures of a manifest (CSV or .npz)")
+    p.add_argument("manifest", metavar="MANIFEST")
+    p.add_argument("-o", "--output", required=True, metavar="FILE")
+    c.add_feature_options(p)
+    p.set_defaults(func=cmd_features)
+
+
+def cmd_manifest(args: argparse.Namespace) -> int:
+    """``manifest DIR --layout … -o manifest.csv``."""
+    from rgbd_rbf.datasets.layouts import format_split_counts, write_manifest_for_layout
+
+    rows = write_manifest_for_layout(
+        args.root, args.layout, args.output, split_rule=args.split_rule, seed=args.seed
+    )
+    print(f"{args.output}: {len(rows)} objects")
+    print(format_split_counts(rows), end="")
+    return 0
+
+
+def cmd_features(args: argparse.Namespace) -> int:
+    """``features MANIFEST -o FILE``: CSV, or ``.npz`` with X and the per-object columns."""
+    table = c.features(args, args.manifest)
+    out = Path(args.output)
+    if out.suffix.lower() == ".npz":
+        buffer = io.BytesIO()
+        np.savez(
+            buffer,
+            X=table.X,
+            labels=table.labels,
+            objects=table.objects,
+            views=table.views,
+            splits=table.splits,
+            paths=table.paths,
+        )
+        c.write_bytes(out, buffer.getvalue())
+    else:
+        table.save(out)
+    print(f"{out}: {len(table)} signatures")
+    return 0

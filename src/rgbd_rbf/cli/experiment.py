@@ -1,0 +1,115 @@
+"""``sweep`` and ``demo``: the paper's experiment (Fig. 10, Table IV, baselines)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from . import _common as c
+
+
+def register(sub: Any) -> None:
+    """Add the ``sweep`` and ``demo`` subcommands."""
+    p = sub.add_parser("sweep", help="sigma sweep (Fig. 10), Table IV and baselines")
+    p.add_argument("manifest", metavar="MANIFEST")
+    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    p.add_argument("--train-split", default="train")
+    p.add_argument("--test-split", default="test")
+    p.add_argument("--coef-min", type=float, default=0.2)
+    p.add_argument("--coef-max", type=float, default=8.0)
+    p.add_argument("--coef-num", type=int, default=25)
+    c.add_feature_options(p)
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("demo", help="the shipped real sample, end to end")
+    p.add_argument("--output", default="demo-output", metavar="DIR")
+    p.set_defaults(func=cmd_demo)
+
+
+def _experiment(train: Any, test: Any, out: Path, coefficients: Any, args: Any) -> None:
+    """Run the experiment on one split, write its files under ``out`` and print the tables."""
+    from rgbd_rbf.evaluation.experiment import calibration_groups, run_experiment
+    from rgbd_rbf.plots import plot_sigma_sweep
+
+    result = run_experiment(
+        train.X,
+        train.y,
+        test.X,
+        test.y,
+        coefficients=coefficients,
+        groups=calibration_groups(train.objects, train.views),
+        progress=c.progress(args),
+    )
+    c.write_text(out / "sweep.csv", result.sweep.to_csv())
+    c.write_text(out / "table_iv.md", result.table.to_markdown())
+    c.write_text(out / "table_iv.csv", result.table.to_csv())
+    c.write_text(out / "table_iv.txt", result.table.to_text())
+    c.write_text(out / "baselines.md", result.baselines_text())
+    c.write_text(out / "experiment.json", result.to_json())
+    c.save_figure(plot_sigma_sweep(result.sweep), out / "fig10_sigma_sweep.png")
+    print(result.table.to_text())
+    print(result.baselines_text())
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``sweep MANIFEST -o DIR``: Fig. 10 CSV/PNG, Table IV and the baselines."""
+    from rgbd_rbf.evaluation import default_coefficients
+
+    table = c.features(args, args.manifest)
+    train = c.select(table, args.train_split, args.manifest)
+    test = c.select(table, args.test_split, args.manifest)
+    coefs = default_coefficients(args.coef_min, args.coef_max, args.coef_num)
+    _experiment(train, test, Path(args.output), coefs, args)
+    print(f"written to {args.output}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """``demo [--output DIR]``: the shipped real sample, end to end."""
+    from rgbd_rbf.classify import RBFSetClassifier
+    from rgbd_rbf.datasets import load_sample_manifest, sample_path
+    from rgbd_rbf.datasets.cache import compute_features
+    from rgbd_rbf.evaluation import default_coefficients, set_metrics
+    from rgbd_rbf.pipeline import recognize, segment
+
+    out = Path(args.output)
+    table = compute_features(load_sample_manifest(), cache=False, progress=c.progress(args))
+    train, test = table.select("train"), table.select("test")
+    model = RBFSetClassifier().fit(train.X, train.y)
+    scene_path, frame = _demo_scene(sample_path())
+    found = recognize(frame, model)
+    texts = {o.region: f"{o.region}: {c.sets_text(o.label_set)}" for o in found}
+    c.write_scene(segment(frame), out / scene_path.name.split(".")[0], texts)  # same defaults
+    named = [o for o in found if o.label_set]
+    print(
+        f"scene {scene_path.name}: {len(found)} regions, {len(found) - len(named)} rejected "
+        f"(empty set), overlay in {out}"
+    )
+    for o in named:
+        print(f"  region {texts[o.region]}")
+    print()
+    print(c.report_text(set_metrics(model.predict_set(test.X), test.y, model.classes_)))
+    print()
+    _experiment(train, test, out, default_coefficients(num=13), args)
+    print(f"written to {out}")
+    return 0
+
+
+def _demo_scene(root: Path) -> tuple[Path, Any]:
+    """Return the sample scene: an organized PCD if shipped, else a UW desk depth+colour pair."""
+    from rgbd_rbf.datasets.manifest import ManifestRow
+    from rgbd_rbf.datasets.samples import row_intrinsics
+    from rgbd_rbf.errors import InputError
+    from rgbd_rbf.io import read_pcd, read_rgbd
+
+    for path in sorted(root.rglob("*.pcd")):
+        cloud = read_pcd(path)
+        if cloud.is_organized:
+            return path, cloud
+    for depth in sorted(root.rglob("*_depth.png")):
+        color = depth.with_name(depth.name.replace("_depth.png", ".png"))
+        if color.is_file():
+            k = row_intrinsics(ManifestRow(depth, "", intrinsics="uw"))
+            return depth, read_rgbd(depth, color, intrinsics=k, depth_encoding="mm")
+    raise InputError(f"{root}: the shipped sample holds no scene frame")

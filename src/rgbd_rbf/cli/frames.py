@@ -1,0 +1,86 @@
+"""``segment`` and ``classify``: frames and objects in, regions and label sets out."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _common as c
+
+
+def register(sub: Any) -> None:
+    """Add the ``segment`` and ``classify`` subcommands."""
+    p = sub.add_parser("segment", help="segment frames into regions")
+    p.add_argument("frames", nargs="+", metavar="FRAME")
+    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    c.add_frame_options(p)
+    p.set_defaults(func=cmd_segment)
+
+    p = sub.add_parser("classify", help="label sets of objects or of the regions of frames")
+    p.add_argument("model", metavar="MODEL")
+    p.add_argument("inputs", nargs="+", metavar="INPUT")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.add_argument("--paper-features", action="store_true", help=argparse.SUPPRESS)
+    c.add_frame_options(p)
+    p.set_defaults(func=cmd_classify)
+
+
+def cmd_segment(args: argparse.Namespace) -> int:
+    """``segment FRAME... -o DIR``: label image, regions JSON and overlay per frame."""
+    from rgbd_rbf.pipeline import segment
+
+    out = Path(args.output)
+    for name in args.frames:
+        path = Path(name)
+        with c.about(path):
+            scene = segment(c.read_frame(path, args), **c.segment_options(args))
+        for written in c.write_scene(scene, out / path.name.split(".")[0]):
+            print(written)
+    return 0
+
+
+def cmd_classify(args: argparse.Namespace) -> int:
+    """``classify MODEL INPUT...``: objects directly, frames segmented first."""
+    from rgbd_rbf.persistence import load_model
+
+    model = load_model(args.model)
+    results = []
+    for name in args.inputs:
+        path = Path(name)
+        with c.about(path):
+            results.append(_classify_one(model, path, args))
+    _print_classified(results, args.json)
+    return 0
+
+
+def _classify_one(model: Any, path: Path, args: argparse.Namespace) -> dict[str, Any]:
+    """Classify one object file directly, or segment one frame and classify its regions."""
+    from rgbd_rbf.features import compute_signature
+    from rgbd_rbf.pipeline import recognize
+
+    s = c.settings(args)
+    obj = c.object_points(path)
+    if obj is not None:
+        sig = compute_signature(*obj, units=s.units, colour=s.colour)[None, :]
+        labels = [str(k) for k in np.asarray(model.classes_)[model.predict_set(sig)[0]]]
+        return {"input": str(path), "kind": "object", "labels": labels}
+    frame = c.read_frame(path, args)
+    found = recognize(frame, model, units=s.units, colour=s.colour, **c.segment_options(args))
+    return {"input": str(path), "kind": "frame", "objects": [o.to_dict() for o in found]}
+
+
+def _print_classified(results: list[dict[str, Any]], as_json: bool) -> None:
+    if as_json:
+        print(json.dumps({"results": results}))
+        return
+    for r in results:
+        if r["kind"] == "object":
+            print(f"{r['input']}: {c.sets_text(r['labels'])}")
+            continue
+        print(f"{r['input']}: {len(r['objects'])} region(s)")
+        for o in r["objects"]:
+            print(f"  region {o['region']} ({o['n_points']} px): {c.sets_text(o['labels'])}")
