@@ -149,6 +149,11 @@ def _header_from_entries(path: Path, entries: dict[str, list[str]], offset: int)
         _make_field(path, i, *spec)
         for i, spec in enumerate(zip(names, types, sizes, counts, strict=True))
     )
+    repeated = sorted({f.name for f in fields if f.name != "_" and names.count(f.name) > 1})
+    if repeated:
+        raise FileFormatError(
+            path, f"PCD header FIELDS names {', '.join(map(repr, repeated))} more than once"
+        )
     width, height, points = _grid(path, entries)
     data = entries["DATA"][0].lower() if entries["DATA"] else ""
     if data not in PCD_DATA_KINDS:

@@ -22,10 +22,11 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from PIL import Image, UnidentifiedImageError
+from PIL import Image
 
 from ..errors import FileFormatError, InputError
 from ._files import check_readable
+from ._imagefile import open_image
 from ._types import RGBDFrame
 from .intrinsics import KINECT_V1, CameraIntrinsics
 
@@ -36,16 +37,8 @@ _NYU_NUMERATOR, _NYU_OFFSET = 351.3, 1092.5  # Open3D's NYU conversion, metres
 
 
 def _open(path: Path) -> Image.Image:
-    """Open and decode an image fully (file closed), Pillow's errors as FileFormatError."""
-    try:
-        with Image.open(path) as image:
-            image.load()
-            # keep the format: PGM byte order depends on it; copy() detaches from the file
-            loaded = image.copy()
-            loaded.format = image.format
-    except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as err:
-        raise FileFormatError(path, f"cannot decode the image ({err})") from err
-    return loaded
+    """Open and decode an image fully, every failure as FileFormatError (see ``_imagefile``)."""
+    return open_image(path)
 
 
 def _uint16_pixels(path: Path, image: Image.Image) -> np.ndarray:

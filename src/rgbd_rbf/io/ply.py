@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import os
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -22,15 +23,65 @@ __all__ = ["read_ply", "write_ply"]
 _COLOUR_NAMES = (("red", "green", "blue"), ("r", "g", "b"))
 
 
+_TYPE_SIZES = {
+    "char": 1, "int8": 1, "uchar": 1, "uint8": 1, "short": 2, "int16": 2, "ushort": 2,
+    "uint16": 2, "int": 4, "int32": 4, "uint": 4, "uint32": 4, "float": 4, "float32": 4,
+    "double": 8, "float64": 8,
+}  # fmt: skip
+_HEADER_LIMIT = 1 << 16  # bytes; a longer "header" is not a PLY header
+_PLY_ERRORS = (
+    PlyParseError, ValueError, EOFError, IndexError, MemoryError, OverflowError, TypeError,
+    KeyError, struct.error,
+)  # fmt: skip
+
+
+def _min_element_bytes(props: list[list[str]], text: bool) -> int:
+    """Fewest bytes one element can take: a value + separator in ASCII, its size in binary."""
+    if text:
+        return max(2 * len(props), 1)  # a list takes at least its count; a line its newline
+    return sum(_TYPE_SIZES.get(p[1] if p[0] == "list" else p[0], 1) for p in props)
+
+
+def _check_claims(path: Path, raw: bytes) -> None:
+    """Refuse element counts that cannot fit in the file, before plyfile allocates for them.
+
+    plyfile allocates ``count`` records up front (``numpy.empty``), so ``element vertex
+    1000000000000`` would be an allocation driven by the header alone. Headers this light
+    parser does not understand are left to plyfile, which refuses them.
+    """
+    end = raw.find(b"end_header", 0, _HEADER_LIMIT)
+    if end < 0:
+        raise FileFormatError(path, "no 'end_header' line in the first 64 KiB: not a PLY header")
+    lines = [ln.split() for ln in raw[:end].decode("ascii", "replace").splitlines()]
+    text = any(ln[:2] == ["format", "ascii"] for ln in lines)
+    elements: list[tuple[str, int, list[list[str]]]] = []
+    for ln in lines:
+        if ln[:1] == ["element"] and len(ln) == 3 and ln[2].isdigit():
+            elements.append((ln[1], int(ln[2]), []))
+        elif ln[:1] == ["property"] and elements and len(ln) >= 3:
+            elements[-1][2].append(ln[1:])
+    body = len(raw) - end - len(b"end_header\n")
+    need = sum(count * _min_element_bytes(props, text) for _, count, props in elements)
+    if need > body:
+        claims = ", ".join(f"{name} {count}" for name, count, _ in elements)
+        raise FileFormatError(
+            path,
+            f"cannot parse PLY: truncated or lying header: elements ({claims}) need at least "
+            f"{need} bytes, "
+            f"the file holds {body} after the header",
+        )
+
+
 def _load(path: Path) -> PlyData:
     raw = path.read_bytes()
     if raw[:4] not in (b"ply\n", b"ply\r"):
         raise FileFormatError(path, f"not a PLY file: expected magic b'ply\\n', got {raw[:4]!r}")
+    _check_claims(path, raw)
     # from memory: plyfile re-opens ASCII files by name and leaves that handle open
     with io.BytesIO(raw) as handle:
         try:
             return PlyData.read(handle, mmap=False)
-        except (PlyParseError, ValueError, EOFError, IndexError, MemoryError) as err:
+        except _PLY_ERRORS as err:
             raise FileFormatError(path, f"cannot parse PLY ({type(err).__name__}: {err})") from err
 
 

@@ -30,6 +30,8 @@ from PIL import Image
 
 from rgbd_rbf.errors import FileFormatError, InputError
 
+from ._imagefile import open_image
+
 __all__ = ["UW_CENTER", "UW_FOCAL", "UW_FRAME_SHAPE", "UWCrop", "read_uw_crop"]
 
 UW_FOCAL = 570.3
@@ -212,13 +214,11 @@ def _whole_millimetres(depth: np.ndarray) -> np.ndarray:
 
 
 def _open_image(path: Path) -> Image.Image:
-    """Open an image file, turning Pillow's errors into a FileFormatError naming the file."""
+    """Decode a PNG sibling fully, every failure as a FileFormatError naming the file."""
     try:
-        image = Image.open(path)
-        image.load()
-    except (OSError, SyntaxError, ValueError) as err:
-        raise FileFormatError(path, f"not a readable image ({err})") from err
-    return image
+        return open_image(path, formats=("PNG",))
+    except FileFormatError as err:
+        raise FileFormatError(path, f"not a readable image ({err.problem})") from err
 
 
 def _read_color(path: Path) -> np.ndarray:

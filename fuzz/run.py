@@ -1,0 +1,151 @@
+"""Run the rgbd-rbf fuzz targets: coverage-guided with atheris, or a quick mutation smoke.
+
+Usage (from the repository root)::
+
+    # coverage-guided, 1,000,000 inputs per reader (needs `pip install -e .[fuzz]`)
+    python fuzz/run.py pcd --inputs 1000000
+    python fuzz/run.py all --inputs 1000000          # every reader, one after the other
+
+    # seeded random mutations without coverage feedback (no atheris needed)
+    python fuzz/run.py all --smoke --inputs 2000 --seed 0
+
+Atheris runs with libFuzzer's ``-timeout=1`` (an input that runs longer than a second is a
+crash) and ``-rss_limit_mb`` (default 1024: an allocation driven by a lying header shows as an
+out-of-memory crash). Crashing inputs are written to ``fuzz/crashes/<target>/``; the corpus
+grows in ``fuzz/corpus/<target>/`` (both ignored by git; seeds are rebuilt from real files).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import sys
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import targets  # noqa: E402
+
+
+def smoke(
+    name: str, n_inputs: int, seed: int = 0, extra: bool = False, keep_going: bool = False
+) -> dict[str, float]:
+    """Call target ``name`` on its seeds and ``n_inputs`` seeded mutations; raise on a crash.
+
+    With ``keep_going``, distinct crashes (exception type and raising line) are written to
+    ``fuzz/crashes/<name>/`` and printed instead. Returns ``{"inputs", "seconds", "slowest"}``.
+    """
+    seen: set[tuple[str, str]] = set()
+    target = targets.TARGETS[name]()
+    seeds = target.seeds(extra)
+    rng = np.random.default_rng(seed)
+    slowest, start = 0.0, time.perf_counter()
+    inputs = list(seeds)
+    for i in range(len(seeds) + n_inputs):
+        data = (
+            inputs[i]
+            if i < len(seeds)
+            else targets.mutate(seeds[int(rng.integers(0, len(seeds)))], rng, seeds)
+        )
+        t0 = time.perf_counter()
+        try:
+            target.one_input(data)
+        except BaseException as err:
+            if keep_going:
+                _record(name, data, err, seen)
+                continue
+            raise AssertionError(
+                f"fuzz target {name!r} crashed on input {i} ({len(data)} bytes, "
+                f"first 80: {data[:80]!r}): {type(err).__name__}: {err}"
+            ) from err
+        slowest = max(slowest, time.perf_counter() - t0)
+    return {"inputs": len(seeds) + n_inputs, "seconds": time.perf_counter() - start,
+            "slowest": slowest}  # fmt: skip
+
+
+_INSTRUMENTED = (
+    "rgbd_rbf.io", "rgbd_rbf.datasets.manifest", "rgbd_rbf.persistence", "plyfile", "PIL",
+    "numpy.lib.format", "zipfile", "json", "csv",
+)  # fmt: skip
+
+
+def _record(name: str, data: bytes, err: BaseException, seen: set[tuple[str, str]]) -> None:
+    frame = traceback.extract_tb(err.__traceback__)[-1]
+    key = (type(err).__name__, f"{frame.filename}:{frame.lineno}")
+    if key in seen:
+        return
+    seen.add(key)
+    folder = HERE / "crashes" / name
+    folder.mkdir(parents=True, exist_ok=True)
+    out = folder / f"smoke-{len(seen):03d}"
+    out.write_bytes(data)
+    print(f"CRASH {name} {key[0]} at {key[1]}: {str(err)[:150]} -> {out}", flush=True)
+
+
+def _atheris(name: str, n_inputs: int, rss_limit_mb: int, extra_args: list[str]) -> None:
+    import atheris
+
+    # coverage of our readers and the pure-Python parsers under them (numba code is left
+    # alone: rewritten bytecode would not compile)
+    with atheris.instrument_imports(include=[*_INSTRUMENTED]):
+        for module in _INSTRUMENTED:
+            __import__(module)
+    target = targets.TARGETS[name]()
+    corpus = HERE / "corpus" / name
+    crashes = HERE / "crashes" / name
+    corpus.mkdir(parents=True, exist_ok=True)
+    crashes.mkdir(parents=True, exist_ok=True)
+    for i, data in enumerate(target.seeds(True)):
+        (corpus / f"seed-{i:03d}").write_bytes(data)
+    one_input = target.one_input
+
+    def test_one_input(data: bytes) -> None:
+        one_input(data)
+
+    argv = [sys.argv[0], str(corpus), f"-runs={n_inputs}", "-timeout=1",
+            f"-rss_limit_mb={rss_limit_mb}", f"-artifact_prefix={crashes}/",
+            "-max_len=200000", "-print_final_stats=1", *extra_args]  # fmt: skip
+    atheris.Setup(argv, test_one_input)
+    atheris.Fuzz()
+
+
+def main() -> None:
+    """Parse the command line and run the chosen targets."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("target", choices=[*targets.TARGETS, "all"])
+    parser.add_argument("--inputs", type=int, default=1_000_000)
+    parser.add_argument("--smoke", action="store_true", help="random mutations, no atheris")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--keep-going", action="store_true", help="smoke: record crashes")
+    parser.add_argument("--rss-limit-mb", type=int, default=1024)
+    args, extra = parser.parse_known_args()
+    names = list(targets.TARGETS) if args.target == "all" else [args.target]
+    if args.smoke:
+        for name in names:
+            stats = smoke(name, args.inputs, args.seed, True, args.keep_going)
+            rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+            print(f"{name}: {stats['inputs']} inputs in {stats['seconds']:.1f} s, slowest "
+                  f"{stats['slowest'] * 1e3:.1f} ms, max RSS {rss:.0f} MB")  # fmt: skip
+        return
+    if len(names) > 1:  # libFuzzer exits the process at the end: one child per target
+        for name in names:
+            cmd = [sys.executable, __file__, name, f"--inputs={args.inputs}",
+                   f"--rss-limit-mb={args.rss_limit_mb}", *extra]  # fmt: skip
+            print("+", " ".join(cmd), flush=True)
+            os.spawnv(os.P_WAIT, sys.executable, cmd)
+        return
+    try:
+        _atheris(names[0], args.inputs, args.rss_limit_mb, extra)
+    except ImportError:
+        traceback.print_exc()
+        sys.exit("atheris is not installed: pip install -e '.[fuzz]' (or use --smoke)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,451 @@
+"""One-input fuzz targets for every rgbd-rbf reader, and their seed corpora.
+
+Each target is a function ``one_input(data: bytes) -> None`` that writes ``data`` to a file (in
+a private scratch folder, on ``/dev/shm`` when it exists) and calls a reader on it. The target
+lets through only what the project documents: :class:`rgbd_rbf.errors.RGBDRBFError` (the
+``FileFormatError`` / ``ModelFileError`` / ``InputError`` family) and ``FileNotFoundError``.
+Anything else escapes and is a crash — atheris (``fuzz/run.py``) and the smoke test
+(``tests/reliability/test_fuzz_smoke.py``) both call these same functions.
+
+Seeds are built from the real files shipped in ``tests/data`` (always) and, for the long runs,
+from ``../shared/data`` (``extra=True``): small real files as they are, and crops / point
+subsets of large real captures rewritten in every encoding the reader accepts, so that the
+fuzzer starts from every code path while keeping inputs small (fast executions).
+"""
+
+from __future__ import annotations
+
+import io
+import shutil
+import struct
+import tempfile
+import zipfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+TEST_DATA = REPO / "tests" / "data"
+SHARED_DATA = REPO.parent / "shared" / "data"
+
+# What a reader may raise: the project's documented errors, and a missing file.
+_ALLOWED: tuple[type[BaseException], ...] = ()
+
+
+def allowed_errors() -> tuple[type[BaseException], ...]:
+    """Return the exception types a reader is documented to raise."""
+    global _ALLOWED
+    if not _ALLOWED:
+        from rgbd_rbf.errors import RGBDRBFError
+
+        _ALLOWED = (RGBDRBFError, FileNotFoundError)
+    return _ALLOWED
+
+
+def _scratch() -> Path:
+    root = Path("/dev/shm") if Path("/dev/shm").is_dir() else None
+    return Path(tempfile.mkdtemp(prefix="rgbd-rbf-fuzz-", dir=root))
+
+
+@dataclass
+class Target:
+    """A reader under fuzzing: its name, its one-input function and its seed builder."""
+
+    name: str
+    one_input: Callable[[bytes], None]
+    seeds: Callable[[bool], list[bytes]]
+
+
+# --------------------------------------------------------------------------- PCD
+
+
+class _PCD:
+    def __init__(self) -> None:
+        self.path = _scratch() / "fuzz.pcd"
+
+    def __call__(self, data: bytes) -> None:
+        from rgbd_rbf.io import read_pcd
+
+        self.path.write_bytes(data)
+        try:
+            cloud = read_pcd(self.path, require_points=False)
+        except allowed_errors():
+            return
+        assert cloud.xyz.dtype == np.float32 and cloud.xyz.shape[-1] == 3
+
+
+def _pcd_seeds(extra: bool) -> list[bytes]:
+    from rgbd_rbf.io import PointCloud, read_pcd, write_pcd
+
+    files = sorted((TEST_DATA / "pcd").glob("*.pcd"))
+    if extra and SHARED_DATA.is_dir():
+        files += sorted(SHARED_DATA.glob("pcl-test-kinect/*.pcd"))[:3]
+        files += sorted(SHARED_DATA.glob("osd-mosd-pcl/learn/*.pcd"))[:1]
+        files += sorted(SHARED_DATA.glob("uw-rgbd-object-pcd-cap1-tp2savi/**/*.pcd"))[:2]
+    seeds: list[bytes] = []
+    tmp = _scratch() / "seed.pcd"
+    for f in files:
+        raw = f.read_bytes()
+        if len(raw) < 200_000:
+            seeds.append(raw)  # a real file as it is
+        cloud = read_pcd(f, require_points=False)
+        # real points, small: a 6-row organized block, or the first 40 points
+        if cloud.is_organized:
+            r, c = cloud.height // 2, cloud.width // 2
+            block = (slice(r, r + 6), slice(c, c + 8))
+            fields = {k: v[block] for k, v in cloud.fields.items()}
+            rgb = None if cloud.rgb is None else cloud.rgb[block]
+            small = PointCloud(cloud.xyz[block], rgb, fields, cloud.viewpoint)
+        else:
+            fields = {k: v[:40] for k, v in cloud.fields.items()}
+            rgb = None if cloud.rgb is None else cloud.rgb[:40]
+            small = PointCloud(cloud.xyz[:40], rgb, fields, cloud.viewpoint)
+        for kind in ("ascii", "binary", "binary_compressed"):
+            write_pcd(tmp, small, data=kind)
+            seeds.append(tmp.read_bytes())
+    return seeds
+
+
+# --------------------------------------------------------------------------- PLY
+
+
+class _PLY:
+    def __init__(self) -> None:
+        self.path = _scratch() / "fuzz.ply"
+
+    def __call__(self, data: bytes) -> None:
+        from rgbd_rbf.io import read_ply
+
+        self.path.write_bytes(data)
+        try:
+            cloud = read_ply(self.path, require_points=False)
+        except allowed_errors():
+            return
+        assert cloud.xyz.dtype == np.float32 and cloud.xyz.ndim == 2
+
+
+def _ply_seeds(extra: bool) -> list[bytes]:
+    """Real point subsets (no PLY in ../shared/data) written as ASCII and binary PLY."""
+    from rgbd_rbf.io import PointCloud, read_pcd, write_ply
+
+    tmp = _scratch() / "seed.ply"
+    seeds = []
+    for name in ("milk_color.pcd", "cap_1_2_61.pcd"):
+        cloud = read_pcd(TEST_DATA / "pcd" / name, require_points=False)
+        flat = cloud.xyz.reshape(-1, 3)
+        keep = np.flatnonzero(np.isfinite(flat).all(axis=1))[:30]
+        rgb = None if cloud.rgb is None else cloud.rgb.reshape(-1, 3)[keep]
+        for binary in (False, True):
+            write_ply(tmp, PointCloud(flat[keep], rgb), binary=binary)
+            seeds.append(tmp.read_bytes())
+    # float colours and a face element: paths read_ply handles besides the writer's
+    seeds.append(
+        b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+        b"property float z\nproperty float r\nproperty float g\nproperty float b\n"
+        b"element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+        b"0 0 1 0.5 0.5 0.5\n0.1 0.2 1.5 1 0 0\n2 0 1\n"
+    )
+    return seeds
+
+
+# --------------------------------------------------------------------------- images
+
+
+def _image_call(path: Path, selector: int) -> None:
+    from rgbd_rbf.io import DEPTH_ENCODINGS, read_color, read_depth, read_rgbd
+
+    encodings = list(DEPTH_ENCODINGS)
+    encoding = encodings[selector % len(encodings)]
+    which = (selector // len(encodings)) % 3
+    if which == 0:
+        depth = read_depth(path, encoding)
+        assert depth.dtype == np.float32 and depth.ndim == 2
+    elif which == 1:
+        color = read_color(path)
+        assert color.dtype == np.uint8 and color.ndim == 3 and color.shape[2] == 3
+    else:
+        read_rgbd(path, path, depth_encoding=encoding)
+
+
+class _Image:
+    """First byte: which reader (depth / colour / rgbd) and which depth encoding."""
+
+    def __init__(self) -> None:
+        self.path = _scratch() / "fuzz.img"
+
+    def __call__(self, data: bytes) -> None:
+        if not data:
+            return
+        self.path.write_bytes(data[1:])
+        try:
+            _image_call(self.path, data[0])
+        except allowed_errors():
+            return
+
+
+def _image_seeds(extra: bool) -> list[bytes]:
+    """Small crops of real depth/colour captures in PNG, PGM/PPM, TIFF and JPEG."""
+    from PIL import Image
+
+    from rgbd_rbf.io import DEPTH_ENCODINGS
+
+    n_enc = len(DEPTH_ENCODINGS)
+    enc = {name: i for i, name in enumerate(DEPTH_ENCODINGS)}
+    sources = [
+        ("000002-depth.png", "ycb"), ("TUM_depth.png", "tum"), ("SUN_depth.png", "sun"),
+        ("NYU_depth.pgm", "nyu"), ("frame_20121214T142255.814212_depth.tiff", "mm"),
+    ]  # fmt: skip
+    seeds = []
+    for name, encoding in sources:
+        with Image.open(TEST_DATA / "images" / name) as image:
+            image.load()
+            crop = image.crop((300, 200, 324, 218))
+            fmt = image.format
+        buf = io.BytesIO()
+        crop.save(buf, format=fmt if fmt != "MPO" else "JPEG")
+        seeds.append(bytes([enc[encoding]]) + buf.getvalue())
+    with Image.open(TEST_DATA / "images" / "SUN_color.jpg") as image:
+        image.load()
+        crop = image.convert("RGB").crop((300, 200, 324, 218))
+    for fmt in ("JPEG", "PNG", "PPM", "TIFF"):
+        buf = io.BytesIO()
+        crop.save(buf, format=fmt)
+        seeds.append(bytes([n_enc]) + buf.getvalue())  # read_color
+        seeds.append(bytes([2 * n_enc]) + buf.getvalue())  # read_rgbd (fails: not depth)
+    buf = io.BytesIO()
+    Image.fromarray(np.linspace(0.5, 2.0, 24 * 18, dtype=np.float32).reshape(18, 24)).save(
+        buf, format="TIFF"
+    )
+    seeds.append(bytes([enc["m"]]) + buf.getvalue())
+    if extra:
+        seeds.append(bytes([enc["tum"]]) + (TEST_DATA / "images" / "TUM_depth.png").read_bytes())
+    return seeds
+
+
+# --------------------------------------------------------------------------- UW crops
+
+_UW_VIEW = "apple_1_1_100"
+_UW_KINDS = ("crop.png", "depthcrop.png", "maskcrop.png", "loc.txt")
+
+
+class _UWCrop:
+    """First byte: which of the four sibling files takes the payload, and the mask option."""
+
+    def __init__(self) -> None:
+        self.folder = _scratch()
+        self.originals = {k: (TEST_DATA / "uw" / f"{_UW_VIEW}_{k}").read_bytes() for k in _UW_KINDS}
+        for kind, raw in self.originals.items():
+            (self.folder / f"v_{kind}").write_bytes(raw)
+
+    def __call__(self, data: bytes) -> None:
+        from rgbd_rbf.io import read_uw_crop
+
+        if not data:
+            return
+        kind = _UW_KINDS[data[0] % 4]
+        mask = "optional" if data[0] & 4 else "require"
+        target = self.folder / f"v_{kind}"
+        target.write_bytes(data[1:])
+        try:
+            crop = read_uw_crop(self.folder / "v_crop.png", mask=mask)
+        except allowed_errors():
+            return
+        finally:
+            target.write_bytes(self.originals[kind])
+        assert crop.points.shape == (crop.colors.shape[0], 3)
+
+
+def _uw_seeds(extra: bool) -> list[bytes]:
+    seeds = []
+    for i, kind in enumerate(_UW_KINDS):
+        raw = (TEST_DATA / "uw" / f"{_UW_VIEW}_{kind}").read_bytes()
+        seeds.append(bytes([i]) + raw)
+    seeds.append(bytes([4 + 3]) + b"300,200\n")
+    return seeds
+
+
+# --------------------------------------------------------------------------- manifests
+
+
+class _Manifest:
+    """The payload is a manifest CSV beside a few real files (UW crops, a PCD, a depth image)."""
+
+    def __init__(self) -> None:
+        self.folder = _scratch()
+        for f in (TEST_DATA / "uw").glob("banana_1_1_10_*"):
+            shutil.copy(f, self.folder / f.name)
+        for f in (TEST_DATA / "uw").glob("apple_1_1_22_*"):
+            shutil.copy(f, self.folder / f.name)
+        _small_pcd(self.folder / "milk.pcd")
+        _small_rgbd(self.folder)
+        self.path = self.folder / "manifest.csv"
+
+    def __call__(self, data: bytes) -> None:
+        from rgbd_rbf.datasets import load_manifest, load_samples
+
+        self.path.write_bytes(data)
+        try:
+            manifest = load_manifest(self.path, strict=bool(data[-1:] == b"!"))
+            objects, _ = load_samples(manifest)
+        except allowed_errors():
+            return
+        for obj in objects:
+            assert obj.points.ndim == 2 and obj.points.shape[1] == 3
+
+
+def _small_pcd(path: Path) -> None:
+    from rgbd_rbf.io import PointCloud, read_pcd, write_pcd
+
+    cloud = read_pcd(TEST_DATA / "pcd" / "milk_color.pcd")
+    flat = cloud.xyz.reshape(-1, 3)[:200]
+    rgb = None if cloud.rgb is None else cloud.rgb.reshape(-1, 3)[:200]
+    write_pcd(path, PointCloud(flat, rgb), data="binary")
+
+
+def _small_rgbd(folder: Path) -> None:
+    """Write a 40×32 crop of a real YCB depth frame and a colour image of that size."""
+    from PIL import Image
+
+    with Image.open(TEST_DATA / "images" / "000002-depth.png") as image:
+        image.load()
+        image.crop((300, 220, 340, 252)).save(folder / "scene_depth.png")
+    with Image.open(TEST_DATA / "images" / "SUN_color.jpg") as image:
+        image.load()
+        image.convert("RGB").crop((300, 220, 340, 252)).save(folder / "scene.png")
+
+
+def _manifest_seeds(extra: bool) -> list[bytes]:
+    head = "path,label,object,view,split,region,color,intrinsics,depth_encoding,coords\n"
+    rows = [
+        "banana_1_1_10_crop.png,banana,banana_1,1_10,train,,,,,\n",
+        "apple_1_1_22_crop.png,apple,apple_1,1_22,test,,,,,\n",
+        "milk.pcd,milk,milk_1,0,train,,,,,camera\n",
+        "scene_depth.png,thing,t,0,train,box:2:30:2:38,scene.png,kinect,ycb,\n",
+    ]
+    seeds = [(head + "".join(rows)).encode()]
+    seeds += [(head + r).encode() for r in rows]
+    seeds.append(b"path,label\nmilk.pcd,milk\n!")
+    real = (REPO / "src/rgbd_rbf/datasets/sample/manifest.csv").read_bytes()
+    seeds.append(real[:400])  # the shipped sample's header and rows (files absent here)
+    return seeds
+
+
+# --------------------------------------------------------------------------- model files
+
+
+class _Model:
+    def __init__(self) -> None:
+        self.path = _scratch() / "model.npz"
+
+    def __call__(self, data: bytes) -> None:
+        from rgbd_rbf import load_model
+
+        self.path.write_bytes(data)
+        try:
+            model = load_model(self.path)
+        except allowed_errors():
+            return
+        assert len(model.classes_) >= 1
+
+
+def real_signatures() -> tuple[np.ndarray, np.ndarray]:
+    """Signatures of the shipped real UW crops, and their labels (small training data)."""
+    from rgbd_rbf.features import compute_signature
+    from rgbd_rbf.io import read_uw_crop
+
+    xs, ys = [], []
+    for crop_path in sorted((TEST_DATA / "uw").glob("*_crop.png")):
+        crop = read_uw_crop(crop_path, mask="optional")
+        xs.append(compute_signature(crop.points, crop.colors))
+        ys.append(crop_path.name.split("_")[0])
+    return np.array(xs), np.array(ys)
+
+
+def _model_seeds(extra: bool) -> list[bytes]:
+    from rgbd_rbf import RBFSetClassifier, save_model
+
+    x, y = real_signatures()
+    tmp = _scratch() / "seed.npz"
+    seeds = []
+    variants = ({}, {"groups": [[0, 1, 2], list(range(3, 12))]},
+                {"normalized": True, "outlier_label": "unknown"})  # fmt: skip
+    for params in variants:
+        save_model(RBFSetClassifier(**params).fit(x, y), tmp)
+        seeds.append(tmp.read_bytes())
+    buf = io.BytesIO()
+    np.savez(buf, header=np.array([{"format": "rgbd-rbf-model"}], dtype=object))
+    seeds.append(buf.getvalue())  # a pickle-bearing npz
+    return seeds
+
+
+# --------------------------------------------------------------------------- registry
+
+
+TARGETS: dict[str, Callable[[], Target]] = {
+    "pcd": lambda: Target("pcd", _PCD(), _pcd_seeds),
+    "ply": lambda: Target("ply", _PLY(), _ply_seeds),
+    "image": lambda: Target("image", _Image(), _image_seeds),
+    "uw": lambda: Target("uw", _UWCrop(), _uw_seeds),
+    "manifest": lambda: Target("manifest", _Manifest(), _manifest_seeds),
+    "model": lambda: Target("model", _Model(), _model_seeds),
+}
+
+
+# --------------------------------------------------------------------------- mutations
+
+
+def mutate(data: bytes, rng: np.random.Generator, seeds: list[bytes]) -> bytes:
+    """One random mutation in libFuzzer's spirit (no coverage feedback), for the smoke test."""
+    buf = bytearray(data)
+    for _ in range(int(rng.integers(1, 4))):
+        op = int(rng.integers(0, 8))
+        n = len(buf)
+        if op == 0 and n:  # flip a bit
+            i = int(rng.integers(0, n))
+            buf[i] ^= 1 << int(rng.integers(0, 8))
+        elif op == 1 and n:  # random byte
+            buf[int(rng.integers(0, n))] = int(rng.integers(0, 256))
+        elif op == 2 and n:  # truncate
+            del buf[int(rng.integers(0, n)) :]
+        elif op == 3 and n:  # delete a chunk
+            i = int(rng.integers(0, n))
+            del buf[i : i + int(rng.integers(1, 64))]
+        elif op == 4:  # insert random bytes
+            i = int(rng.integers(0, n + 1))
+            buf[i:i] = rng.integers(0, 256, int(rng.integers(1, 16)), dtype=np.uint8).tobytes()
+        elif op == 5 and n >= 4:  # an interesting 32-bit integer
+            i = int(rng.integers(0, n - 3))
+            value = int(rng.choice([0, 1, 0x7FFFFFFF, 0xFFFFFFFF, 0x80000000, 65535, 1 << 20]))
+            buf[i : i + 4] = struct.pack("<I", value)
+        elif op == 6:  # a number in a text header made huge, negative or odd
+            _mutate_number(buf, rng)
+        elif op == 7 and seeds:  # splice with another seed
+            other = seeds[int(rng.integers(0, len(seeds)))]
+            i, j = int(rng.integers(0, n + 1)), int(rng.integers(0, len(other) + 1))
+            buf = buf[:i] + bytearray(other[j:])
+    return bytes(buf)
+
+
+def _mutate_number(buf: bytearray, rng: np.random.Generator) -> None:
+    head = bytes(buf[:4096])
+    starts = [i for i in range(len(head)) if head[i : i + 1].isdigit()
+              and (i == 0 or not head[i - 1 : i].isdigit())]  # fmt: skip
+    if not starts:
+        return
+    i = starts[int(rng.integers(0, len(starts)))]
+    j = i
+    while j < len(buf) and buf[j : j + 1].isdigit():
+        j += 1
+    choice = [b"1000000000000", b"0", b"-1", b"4294967297", b"99999", b"1e9", b"nan"]
+    buf[i:j] = choice[int(rng.integers(0, len(choice)))]
+
+
+def zip_members(data: bytes) -> list[str]:
+    """Names in a zip archive (helper for the model corpus), [] when not a zip."""
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as zf:
+            return zf.namelist()
+    except zipfile.BadZipFile:
+        return []
