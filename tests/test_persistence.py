@@ -84,7 +84,7 @@ def test_header_content(tmp_path, model_and_data):
         assert "header.npy" in zf.namelist()
     with np.load(path) as npz:
         header = json.loads(npz["header"].tobytes())
-    assert header["format"] == "rgbd-rbf-model" and header["format_version"] == 1
+    assert header["format"] == "rgbd-rbf-model" and header["format_version"] == FORMAT_VERSION
     assert header["estimator"] == "RBFSetClassifier" and header["classes"] == [0, 10, 20]
     assert header["params"]["sigma_coef"] == 1.5
 
@@ -176,7 +176,7 @@ def test_no_single_byte_flip_gives_a_different_model(tmp_path):
     ("change", "match"),
     [
         (lambda a: _set_header(a, format_version=FORMAT_VERSION + 1),
-         r"m2\.npz: written with model format version 2 .* upgrade rgbd-rbf"),
+         rf"m2\.npz: written with model format version {FORMAT_VERSION + 1} .* upgrade rgbd-rbf"),
         (lambda a: _set_header(a, format="something-else"), r"not an rgbd-rbf model file"),
         (lambda a: a.pop("header"), r"no 'header' entry"),
         (lambda a: a.pop("weights_1_2"), r"arrays missing or unexpected: \['weights_1_2'\]"),

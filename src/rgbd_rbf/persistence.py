@@ -7,7 +7,16 @@ The file is a plain numpy ``.npz`` (a zip of ``.npy`` arrays, each with a CRC-32
   ``params`` (``get_params()``), ``classes`` with their ``classes_dtype``, ``groups``,
   ``group_names``, ``n_features_in``, ``sigma`` and ``n_nodes`` (n_classes × n_groups);
 * ``centers_{k}_{g}`` ``(n_nodes, n_columns_g)`` float64 and ``weights_{k}_{g}``
-  ``(n_nodes,)`` float64: the nodes of the network of class ``k`` and group ``g``.
+  ``(n_nodes,)`` float64: the nodes of the network of class ``k`` and group ``g``;
+* since format version 2, the learned state of the options beyond the paper (issue 6):
+  ``learned_input_shift`` / ``learned_input_scale`` ``(n_features,)`` float64 (the frozen
+  global scaling), ``learned_log_columns`` ``(m,)`` int64, ``learned_pooled`` ``(2,)``
+  float64 (pooled conformal threshold, NaN if uncalibrated, and 1.0/0.0 for its exactness),
+  and one ``learned_<name>`` per per-class array of
+  ``rgbd_rbf.classify._robust.LEARNED_ARRAYS`` (``class_shift``, ``class_scale``,
+  ``group_weights``, ``thresholds``, ``calibration_scale``, ``coverage_exact``,
+  ``n_calibration``). Version 1 files (no such entries: paper-faithful models) still load,
+  with the neutral values of those arrays.
 
 Loading checks everything against the header, so a truncated, tampered or newer-format file
 gives a `ModelFileError` naming the file instead of a wrong model.
@@ -33,7 +42,7 @@ from .errors import InputError, ModelFileError
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "load_model", "save_model"]
 
 FORMAT_NAME = "rgbd-rbf-model"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 # What zipfile, numpy's .npy reader and json raise on damaged bytes (a flipped bit can land
 # in a size, a compression-method or a flags field as well as in the data, caught by CRC-32).
 _CORRUPT_FILE_ERRORS = (
@@ -82,9 +91,28 @@ def _header(model: Any) -> dict[str, Any]:
     }
 
 
+def _learned_arrays(model: Any) -> dict[str, np.ndarray]:
+    """Return the state beyond the networks (format version 2), by entry name."""
+    from .classify._robust import LEARNED_ARRAYS
+
+    arrays = {
+        "learned_input_shift": np.asarray(model.input_shift_, dtype=np.float64),
+        "learned_input_scale": np.asarray(model.input_scale_, dtype=np.float64),
+        "learned_log_columns": np.asarray(model.log_columns_, dtype=np.int64),
+        "learned_pooled": np.array(
+            [model.pooled_threshold_, float(model.pooled_exact_)], dtype=np.float64
+        ),
+    }
+    for name in LEARNED_ARRAYS:
+        value = getattr(model, name)
+        kind = np.int64 if name == "n_calibration_" else np.float64
+        arrays["learned_" + name.rstrip("_")] = np.asarray(value, dtype=kind)
+    return arrays
+
+
 def _arrays(model: Any) -> dict[str, np.ndarray]:
     """Every network's nodes, by entry name."""
-    arrays = {}
+    arrays = _learned_arrays(model)
     for k, row in enumerate(model.networks_):
         for g, net in enumerate(row):
             arrays[f"centers_{k}_{g}"] = np.ascontiguousarray(net.centers_, dtype=np.float64)
@@ -226,9 +254,13 @@ def _build_model(path: str | PathLike[str], header: dict[str, Any], arrays: dict
         raise ModelFileError(path, f"inconsistent header ({err})") from err
     expected = {f"{kind}_{k}_{g}" for kind in ("centers", "weights")
                 for k in range(len(model.classes_)) for g in range(len(model.groups_))}  # fmt: skip
+    if header["format_version"] >= 2:
+        expected |= set(_learned_arrays(model))
     if set(arrays) != expected:
         problems = sorted(set(arrays) ^ expected)
         raise ModelFileError(path, f"network arrays missing or unexpected: {problems}")
+    if header["format_version"] >= 2:
+        _set_learned_arrays(path, model, arrays)
     model.networks_ = [
         [_network(path, model, arrays, k, g) for g in range(len(model.groups_))]
         for k in range(len(model.classes_))
@@ -245,6 +277,7 @@ def _set_learned(model: Any, header: dict[str, Any]) -> None:
         raise ValueError(f"n_features_in is {n_features!r}")
     model._start(n_features)
     model.n_features_in_ = n_features
+    _neutral_state(model, len(header["classes"]), len(header["groups"]), n_features)
     model.groups_, _ = resolve_groups([list(g) for g in header["groups"]], n_features)
     model.group_names_ = [str(name) for name in header["group_names"]]
     model.classes_ = _classes(header["classes"], header["classes_dtype"])
@@ -257,6 +290,20 @@ def _set_learned(model: Any, header: dict[str, Any]) -> None:
         raise ValueError(f"n_nodes must be {shape} counts >= 0")
     if not (np.isfinite(model.sigma_).all() and (model.sigma_ > 0).all()):
         raise ValueError("sigma values must be finite and > 0")
+
+
+def _neutral_state(model: Any, n_classes: int, n_groups: int, n_features: int) -> None:
+    """State of a paper-faithful model (all a version-1 file implies), shapes of the header."""
+    import math
+
+    model.pooled_threshold_, model.pooled_exact_ = math.nan, False
+    model.class_shift_ = np.zeros((n_classes, n_features))
+    model.class_scale_ = np.ones((n_classes, n_features))
+    model.group_weights_ = np.ones((n_classes, n_groups))
+    model.thresholds_ = np.full(n_classes, math.log(2.0))
+    model.calibration_scale_ = np.ones(n_classes)
+    model.coverage_exact_ = np.zeros(n_classes, dtype=bool)
+    model.n_calibration_ = np.zeros(n_classes, dtype=np.int64)
 
 
 def _classes(values: list[Any], dtype: str) -> np.ndarray:
@@ -290,3 +337,45 @@ def _network(path: str | PathLike[str], model: Any, arrays: dict, k: int, g: int
     net = model._network(float(model.sigma_[k, g]))
     net.centers_, net.weights_ = centers, weights
     return net
+
+
+def _set_learned_arrays(path: str | PathLike[str], model: Any, arrays: dict) -> None:
+    """Set the version-2 state from its arrays, checking shapes, dtypes and values."""
+    neutral = _learned_arrays(model)  # the arrays of the model as _start left it
+    for name, like in neutral.items():
+        _check_learned(path, name, arrays[name], like)
+    n_features = len(model.input_shift_)
+    columns = arrays["learned_log_columns"]
+    if ((columns < 0) | (columns >= n_features)).any():
+        raise ModelFileError(path, f"learned_log_columns holds columns outside 0..{n_features - 1}")
+    if (arrays["learned_input_scale"] <= 0).any() or (arrays["learned_class_scale"] <= 0).any():
+        raise ModelFileError(path, "a learned scale is not > 0")
+    model.input_shift_ = arrays["learned_input_shift"]
+    model.input_scale_ = arrays["learned_input_scale"]
+    model.log_columns_ = columns
+    model.pooled_threshold_ = float(arrays["learned_pooled"][0])
+    model.pooled_exact_ = bool(arrays["learned_pooled"][1])
+    from .classify._robust import LEARNED_ARRAYS
+
+    for name in LEARNED_ARRAYS:
+        value = arrays["learned_" + name.rstrip("_")]
+        setattr(model, name, value.astype(bool) if name == "coverage_exact_" else value)
+
+
+def _check_learned(
+    path: str | PathLike[str], name: str, array: np.ndarray, like: np.ndarray
+) -> None:
+    """Raise unless ``array`` has the dtype and shape of ``like`` and no stray NaN/inf."""
+    same_shape = array.shape == like.shape or (name == "learned_log_columns" and array.ndim == 1)
+    if array.dtype != like.dtype or not same_shape:
+        raise ModelFileError(
+            path, f"{name} is {array.dtype} {array.shape}; expected {like.dtype} {like.shape}"
+        )
+    if array.dtype.kind != "f":
+        return
+    # thresholds may be inf (a class that accepts everything); the pooled threshold is NaN
+    # for an uncalibrated model
+    values = array[1:] if name == "learned_pooled" else array
+    infinite_ok = name in ("learned_thresholds", "learned_pooled")
+    if np.isnan(values).any() or (not infinite_ok and not np.isfinite(values).all()):
+        raise ModelFileError(path, f"{name} holds NaN or infinite values")

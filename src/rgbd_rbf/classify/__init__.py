@@ -10,5 +10,6 @@ Examples
 
 from ._estimator import RBFSetClassifier
 from ._groups import SIGNATURE_GROUPS
+from ._presets import PRESETS
 
-__all__ = ["SIGNATURE_GROUPS", "RBFSetClassifier"]
+__all__ = ["PRESETS", "SIGNATURE_GROUPS", "RBFSetClassifier"]

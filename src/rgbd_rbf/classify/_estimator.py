@@ -13,10 +13,21 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ..errors import InputError
-from ..rbf import GaussianRBFNetwork, estimate_sigma
+from ..rbf import SIGMA_RULES, GaussianRBFNetwork, estimate_sigma
+from ._calibrate import cross_fit_folds
 from ._groups import resolve_groups
 from ._labels import check_label_kinds, label_kind, new_classes
-from ._scores import group_scores
+from ._presets import PRESETS
+from ._robust import ClassState, check_calibration_options, group_weights, merge_states
+from ._scores import (
+    COMBINES,
+    OUTPUT_COMBINES,
+    class_components,
+    combined_score,
+    group_scores,
+    nonconformity,
+)
+from ._transform import apply_log, class_scaling, log_columns, standard_scaling
 
 __all__ = ["RBFSetClassifier"]
 
@@ -118,6 +129,14 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         "shuffle": ["boolean"],
         "random_state": ["random_state"],
         "outlier_label": [None, Real, str],
+        "shape_transform": [None, StrOptions({"log"})],
+        "scaling": [None, StrOptions({"standard", "class"})],
+        "sigma_rule": [StrOptions(set(SIGMA_RULES))],
+        "combine": [StrOptions(set(COMBINES))],
+        "coverage": [None, Interval(Real, 0, 1, closed="neither")],
+        "calibration": [StrOptions({"pooled", "class"})],
+        "calibration_folds": [Interval(Integral, 2, None, closed="left")],
+        "group_weights": [None, StrOptions({"calibrated"})],
     }
 
     def __init__(
@@ -135,6 +154,14 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         shuffle: bool = False,
         random_state: Any = None,
         outlier_label: Any = None,
+        shape_transform: str | None = None,
+        scaling: str | None = None,
+        sigma_rule: str = "max-nn",
+        combine: str = "and",
+        coverage: float | None = None,
+        calibration: str = "pooled",
+        calibration_folds: int = 5,
+        group_weights: str | None = None,
     ) -> None:
         self.sigma_coef = sigma_coef
         self.groups = groups
@@ -148,10 +175,36 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         self.shuffle = shuffle
         self.random_state = random_state
         self.outlier_label = outlier_label
+        self.shape_transform = shape_transform
+        self.scaling = scaling
+        self.sigma_rule = sigma_rule
+        self.combine = combine
+        self.coverage = coverage
+        self.calibration = calibration
+        self.calibration_folds = calibration_folds
+        self.group_weights = group_weights
+
+    @classmethod
+    def from_preset(cls, name: str, **overrides: Any) -> RBFSetClassifier:
+        """Return a classifier configured by a named preset of `PRESETS`, with overrides.
+
+        ``"paper"`` is Table III's configuration (the same as ``RBFSetClassifier()``);
+        ``"robust"`` is the configuration chosen for views never seen in training.
+
+        Examples
+        --------
+        >>> RBFSetClassifier.from_preset("robust").combine
+        'sum-centre-distance'
+        >>> RBFSetClassifier.from_preset("paper", sigma_coef=1.0).sigma_coef
+        1.0
+        """
+        if name not in PRESETS:
+            raise InputError(f"preset must be one of {sorted(PRESETS)}; got {name!r}")
+        return cls(**{**PRESETS[name], **overrides})
 
     # ------------------------------------------------------------------ training
 
-    def fit(self, X: Any, y: Any) -> RBFSetClassifier:
+    def fit(self, X: Any, y: Any, groups: Any = None) -> RBFSetClassifier:
         """Train one network per class and feature group, each on that class's samples only.
 
         Parameters
@@ -160,6 +213,10 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
             Finite feature vectors (e.g. 12-number signatures), raw units.
         y : (n_samples,) array-like
             Labels, all strings or all numbers.
+        groups : (n_samples,) array-like or None, default None
+            Calibration group of each sample (video, scene, physical object, block of
+            frames), used only with ``coverage``: cross-fitting holds out whole groups.
+            ``None``: contiguous blocks of samples in the order given.
 
         Returns
         -------
@@ -176,10 +233,14 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         check_label_kinds(y)
         X, y = validate_data(self, X, y, dtype=np.float64)
         check_classification_targets(y)
+        groups = _check_groups(groups, len(y))
         self._start(X.shape[1])
-        return self._add_classes(X, y, new_classes(y, None, None))
+        self._freeze_inputs(X)
+        return self._add_classes(X, y, new_classes(y, None, None), groups)
 
-    def partial_fit(self, X: Any, y: Any, classes: Any = None) -> RBFSetClassifier:
+    def partial_fit(
+        self, X: Any, y: Any, classes: Any = None, groups: Any = None
+    ) -> RBFSetClassifier:
         """Train the classes of ``y`` only: new ones from scratch, known ones further.
 
         A class not known yet gets new networks (sigma by eq. (5) on these samples); a known
@@ -194,6 +255,8 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
             Their labels, of the same kind (strings or numbers) as the known classes.
         classes : array-like or None, default None
             Labels this call trains (default: those in ``y``); each must have samples in ``y``.
+        groups : (n_samples,) array-like or None, default None
+            Calibration groups of the new classes' samples (see `fit`).
 
         Returns
         -------
@@ -213,53 +276,131 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         X, y = validate_data(self, X, y, dtype=np.float64, reset=first)
         check_classification_targets(y)
         wanted = new_classes(y, classes, None if first else self.classes_)
+        groups = _check_groups(groups, len(y))
         if first:
             self._start(X.shape[1])
-        return self._add_classes(X, y, wanted)
+            self._freeze_inputs(X)
+        return self._add_classes(X, y, wanted, groups)
 
     def _start(self, n_features: int) -> None:
         """Forget every class and resolve the feature groups for ``n_features`` columns."""
+        check_calibration_options(self)
         self.groups_, self.group_names_ = resolve_groups(self.groups, n_features)
         self.networks_: list[list[GaussianRBFNetwork]] = []
         self.classes_ = np.array([])
         self._rng = check_random_state(self.random_state)
-
-    def _add_classes(self, X: np.ndarray, y: np.ndarray, labels: np.ndarray) -> RBFSetClassifier:
-        """Train ``labels``' networks (known ones further) and keep ``classes_`` sorted."""
-        known = (
-            np.isin(labels, self.classes_) if len(self.classes_) else np.zeros(len(labels), bool)
+        self.log_columns_ = (
+            log_columns(self.groups_, self.group_names_)
+            if self.shape_transform == "log"
+            else np.zeros(0, dtype=np.int64)
         )
+        self.input_shift_ = np.zeros(n_features)
+        self.input_scale_ = np.ones(n_features)
+        for name in ("class_shift_", "class_scale_", "group_weights_", "thresholds_",
+                     "calibration_scale_", "coverage_exact_", "n_calibration_"):  # fmt: skip
+            if hasattr(self, name):
+                delattr(self, name)
+
+    def _freeze_inputs(self, X: np.ndarray) -> None:
+        """Set the global scaling from the first fit's samples; it stays frozen afterwards."""
+        if self.scaling == "standard":
+            self.input_shift_, self.input_scale_ = standard_scaling(self._logged(X))
+
+    def _logged(self, X: np.ndarray) -> np.ndarray:
+        return apply_log(X, self.log_columns_) if len(self.log_columns_) else X
+
+    def _model_space(self, X: np.ndarray) -> np.ndarray:
+        """X in the networks' common coordinates: log of the shape columns, global scaling."""
+        if not len(self.log_columns_) and self.scaling != "standard":
+            return X  # the paper's raw units, untouched (bit-identical to eq. (1) on X)
+        return (self._logged(X) - self.input_shift_) / self.input_scale_
+
+    def _add_classes(
+        self, X: np.ndarray, y: np.ndarray, labels: np.ndarray, groups: np.ndarray | None
+    ) -> RBFSetClassifier:
+        """Train ``labels``' networks (known ones further) and keep ``classes_`` sorted."""
+        first = len(self.classes_) == 0
+        Xm = self._model_space(X)
+        known = np.isin(labels, self.classes_) if not first else np.zeros(len(labels), bool)
         for label in labels[known]:
             k = int(np.flatnonzero(self.classes_ == label)[0])
+            points = (Xm[y == label] - self.class_shift_[k]) / self.class_scale_[k]
             for net, cols in zip(self.networks_[k], self.groups_, strict=True):
-                net.partial_fit(X[y == label][:, cols])
+                net.partial_fit(points[:, cols])
         pooled: dict[int, float] = {}
         fresh = labels[~known]
-        trained = [self._train_class(X, y == label, label, pooled) for label in fresh]
-        classes = np.concatenate([self.classes_, fresh]) if len(self.classes_) else fresh
+        trained, states = [], []
+        for label in fresh:
+            mask = y == label
+            nets, state = self._train_class(Xm, mask, label, pooled)
+            state.scores = self._calibrate(Xm, mask, label, groups, pooled, state)
+            trained.append(nets)
+            states.append(state)
+        classes = np.concatenate([self.classes_, fresh]) if not first else fresh
         order = np.argsort(classes, kind="stable")
         networks = self.networks_ + trained
         self.classes_ = classes[order]
         self.networks_ = [networks[k] for k in order]
         self.sigma_ = np.array([[net.sigma for net in row] for row in self.networks_])
         self.n_nodes_ = np.array([[net.n_nodes for net in row] for row in self.networks_])
+        merge_states(self, states, order, first)
         return self
 
     def _train_class(
-        self, X: np.ndarray, mask: np.ndarray, label: Any, pooled: dict[int, float]
-    ) -> list[GaussianRBFNetwork]:
-        """Train one class's network in every group on its rows ``X[mask]``."""
+        self, Xm: np.ndarray, mask: np.ndarray, label: Any, pooled: dict[int, float]
+    ) -> tuple[list[GaussianRBFNetwork], ClassState]:
+        """Train one class's network in every group on its rows ``Xm[mask]`` (model space)."""
+        points = Xm[mask]
+        n_features = Xm.shape[1]
+        shift, scale = np.zeros(n_features), np.ones(n_features)
+        if self.scaling == "class":  # per-axis widths of this class's Gaussians (§VII)
+            shift, scale = class_scaling(points)
+            points = (points - shift) / scale
         row = []
         for g, cols in enumerate(self.groups_):
-            points = X[mask][:, cols]
-            if (points != points[0]).any():  # two distinct points or more: eq. (5)
-                sigma = estimate_sigma(points, self.sigma_coef)
+            block = points[:, cols]
+            if (block != block[0]).any():  # two distinct points or more: eq. (5)
+                sigma = estimate_sigma(block, self.sigma_coef, rule=self.sigma_rule)
             else:
-                sigma = self._single_sigma(X, g, label, pooled)
-            row.append(self._network(sigma).fit(points))
-        return row
+                sigma = self._single_sigma(Xm, g, label, pooled)
+            row.append(self._network(sigma).fit(block))
+        sigmas = np.array([net.sigma for net in row])
+        ones = np.ones(len(self.groups_))
+        return row, ClassState(shift, scale, ones, None, sigmas)
+
+    def _calibrate(
+        self,
+        Xm: np.ndarray,
+        mask: np.ndarray,
+        label: Any,
+        groups: np.ndarray | None,
+        pooled: dict[int, float],
+        state: ClassState,
+    ) -> np.ndarray | None:
+        """Cross-fitted nonconformity scores of one class (sets ``state.weights``)."""
+        if self.coverage is None:
+            return None
+        index = np.flatnonzero(mask)
+        if len(index) < 2:
+            raise InputError(
+                f"coverage calibration needs at least 2 samples of each class; class "
+                f"{_plain(label)!r} has {len(index)}: pass coverage=None or more samples"
+            )
+        folds = cross_fit_folds(None if groups is None else groups[index], len(index),
+                                self.calibration_folds)  # fmt: skip
+        parts = []
+        for hold in folds:
+            rest = np.zeros(len(mask), bool)
+            rest[index[~hold]] = True
+            nets, fold_state = self._train_class(Xm, rest, label, pooled)
+            held = (Xm[index[hold]] - fold_state.shift) / fold_state.scale
+            parts.append(class_components(held, nets, self.groups_, self.combine))
+        components = np.concatenate(parts)
+        state.weights = group_weights(components, self.group_weights)
+        return nonconformity(components, self.combine, state.weights)
 
     def _single_sigma(self, X: np.ndarray, g: int, label: Any, pooled: dict[int, float]) -> float:
+        # (X in model space; with scaling="class" the pooled width is in global units)
         """Width for a class with one distinct sample in group ``g`` (see ``sigma_single``)."""
         if self.sigma_single is not None:
             return float(self.sigma_single)
@@ -271,7 +412,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
                     f"{self.group_names_[g]!r}, and so do all the samples of that group, so "
                     "eq. (5) cannot set its width; pass sigma_single=<width> or more samples"
                 )
-            pooled[g] = estimate_sigma(points, self.sigma_coef)
+            pooled[g] = estimate_sigma(points, self.sigma_coef, rule=self.sigma_rule)
         return pooled[g]
 
     def _network(self, sigma: float) -> GaussianRBFNetwork:
@@ -314,11 +455,48 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         [[1.034], [0.0]]
         """
         X = self._check_X(X)
-        scores = np.full((len(X), len(self.classes_)), np.inf)
-        for g, cols in enumerate(self.groups_):
-            nets = [row[g] for row in self.networks_]
-            np.minimum(scores, group_scores(X[:, cols], nets), out=scores)
-        return scores
+        if self._is_paper_path():
+            scores = np.full((len(X), len(self.classes_)), np.inf)
+            for g, cols in enumerate(self.groups_):
+                nets = [row[g] for row in self.networks_]
+                np.minimum(scores, group_scores(X[:, cols], nets), out=scores)
+            return scores
+        return self._class_scores(X, nonconforming=False)
+
+    def _is_paper_path(self) -> bool:
+        """Tell whether scores are Algorithm 2's minimum of eq. (1) on the raw columns."""
+        return self.combine == "and" and self.scaling is None and not len(self.log_columns_)
+
+    def _class_scores(self, X: np.ndarray, *, nonconforming: bool) -> np.ndarray:
+        """Each class's combined score (or nonconformity), ``(n, n_classes)`` float64."""
+        Xm = self._model_space(X)
+        out = np.empty((len(X), len(self.classes_)))
+        for k, nets in enumerate(self.networks_):
+            Xk = (
+                Xm
+                if self.scaling != "class"
+                else (Xm - self.class_shift_[k]) / self.class_scale_[k]
+            )
+            comp = class_components(Xk, nets, self.groups_, self.combine)
+            score = nonconformity if nonconforming else combined_score
+            out[:, k] = score(comp, self.combine, self.group_weights_[k])
+        return out
+
+    def nonconformity(self, X: Any) -> np.ndarray:
+        """Distance-like score of each class (smaller = more typical), ``(n, n_classes)``.
+
+        The quantity the coverage calibration thresholds: ``max(0, -ln score)`` for the
+        output combines, the (weighted) sum of group distances for the distance combines.
+        ``predict_set`` keeps a class when it is ``<= thresholds_`` (except in the paper's
+        uncalibrated output mode, which tests ``decision_function >= 0.5`` directly).
+
+        Examples
+        --------
+        >>> clf = RBFSetClassifier(combine="sum-centre-distance").fit([[0.0], [1.0]], [0, 0])
+        >>> clf.nonconformity([[3.0]]).tolist()
+        [[2.0]]
+        """
+        return self._class_scores(self._check_X(X), nonconforming=True)
 
     def predict_set(self, X: Any) -> np.ndarray:
         """Label sets, Algorithm 2: a class is kept when every group's network answers ≥ 0.5.
@@ -338,7 +516,9 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         >>> clf.predict_set([[0.15], [9.0]]).tolist()
         [[True, True], [False, False]]
         """
-        return self.decision_function(X) >= 0.5
+        if self.coverage is None and self.combine in OUTPUT_COMBINES:
+            return self.decision_function(X) >= 0.5
+        return self.nonconformity(X) <= self.thresholds_
 
     def predict(self, X: Any) -> np.ndarray:
         """Most probable label (largest score), or ``outlier_label`` when no class accepts.
@@ -363,7 +543,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         labels = self.classes_[np.argmax(scores, axis=1)]
         if self.outlier_label is None:
             return labels
-        rejected = scores.max(axis=1) < 0.5
+        rejected = ~self.predict_set(X).any(axis=1)
         out = labels.astype(_label_dtype(self.classes_, self.outlier_label))
         out[rejected] = self.outlier_label
         return out
@@ -375,6 +555,18 @@ def _label_dtype(classes: np.ndarray, outlier_label: Any) -> np.dtype:
     if label_kind(classes) != label_kind(outlier.reshape(1)) or classes.dtype == object:
         return np.dtype(object)  # numbers and a string: keep each label as it is
     return np.result_type(classes.dtype, outlier.dtype)
+
+
+def _check_groups(groups: Any, n_samples: int) -> np.ndarray | None:
+    """Return the calibration groups as a ``(n_samples,)`` str array (or None)."""
+    if groups is None:
+        return None
+    out = np.asarray(groups).astype(str).ravel()
+    if len(out) != n_samples:
+        raise InputError(
+            f"groups must give one calibration group per sample ({n_samples}); got {len(out)}"
+        )
+    return out
 
 
 def _plain(label: Any) -> Any:

@@ -6,7 +6,15 @@ import numpy as np
 
 from ..rbf import GaussianRBFNetwork
 
-__all__ = ["group_scores"]
+__all__ = [
+    "COMBINES",
+    "DISTANCE_COMBINES",
+    "OUTPUT_COMBINES",
+    "class_components",
+    "combined_score",
+    "group_scores",
+    "nonconformity",
+]
 
 
 def group_scores(X: np.ndarray, networks: list[GaussianRBFNetwork]) -> np.ndarray:
@@ -30,3 +38,62 @@ def group_scores(X: np.ndarray, networks: list[GaussianRBFNetwork]) -> np.ndarra
     for k, net in enumerate(networks):
         out[:, k] = net._evaluate(X)
     return out
+
+
+# How the groups of one class combine (the ``combine`` parameter of RBFSetClassifier).
+OUTPUT_COMBINES = ("and", "product", "mean")
+DISTANCE_COMBINES = ("sum-distance", "sum-centre-distance")
+COMBINES = OUTPUT_COMBINES + DISTANCE_COMBINES
+# Outputs below this count as this when a log is taken (eq. (1) underflows far away).
+_TINY = 1e-300
+
+
+def class_components(
+    Xk: np.ndarray, networks: list[GaussianRBFNetwork], groups: list[np.ndarray], combine: str
+) -> np.ndarray:
+    """Per-group raw scores of one class's networks, ``(n, n_groups)`` float64.
+
+    ``"and"``/``"mean"``: network outputs, eq. (1); ``"product"``: their natural log (by
+    log-sum-exp, no underflow); ``"sum-distance"``: soft distances
+    ``sigma sqrt(-2 ln y)``; ``"sum-centre-distance"``: distance to the nearest centre.
+    """
+    out = np.empty((len(Xk), len(groups)))
+    for g, (net, cols) in enumerate(zip(networks, groups, strict=True)):
+        points = np.ascontiguousarray(Xk[:, cols])
+        if combine in ("and", "mean"):
+            out[:, g] = net._evaluate(points)
+        elif combine == "product":
+            out[:, g] = net.log_predict(points)
+        else:
+            kind = "soft" if combine == "sum-distance" else "centre"
+            out[:, g] = net.distance(points, kind)
+    return out
+
+
+def combined_score(components: np.ndarray, combine: str, weights: np.ndarray) -> np.ndarray:
+    """Return the class's analog score (larger = more like the class), ``(n,)`` float64.
+
+    ``"and"``: minimum output (≥ 0.5 ⟺ Algorithm 2 accepts); ``"product"``: geometric
+    mean of the outputs; ``"mean"``: arithmetic mean; distances: minus the weighted sum.
+    """
+    if combine == "and":
+        return components.min(axis=1)
+    if combine == "product":
+        return np.exp(components.mean(axis=1))
+    if combine == "mean":
+        return components.mean(axis=1)
+    return -(components @ weights)
+
+
+def nonconformity(components: np.ndarray, combine: str, weights: np.ndarray) -> np.ndarray:
+    """Distance-like score ≥ 0 of one class (smaller = more typical), ``(n,)`` float64.
+
+    Output combines: ``max(0, -ln score)`` (0 inside the class, where the score is ≥ 1);
+    distance combines: the weighted sum of the group distances.
+    """
+    if combine in DISTANCE_COMBINES:
+        return components @ weights
+    if combine == "product":
+        return np.maximum(0.0, -components.mean(axis=1))
+    score = combined_score(components, combine, weights)
+    return np.maximum(0.0, -np.log(np.maximum(score, _TINY)))

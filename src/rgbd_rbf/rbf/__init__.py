@@ -11,6 +11,6 @@ True
 """
 
 from .network import GaussianRBFNetwork
-from .sigma import estimate_sigma
+from .sigma import SIGMA_RULES, estimate_sigma
 
-__all__ = ["GaussianRBFNetwork", "estimate_sigma"]
+__all__ = ["SIGMA_RULES", "GaussianRBFNetwork", "estimate_sigma"]

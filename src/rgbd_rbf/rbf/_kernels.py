@@ -20,7 +20,13 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["network_outputs", "squared_distances", "train_numba"]
+__all__ = [
+    "log_network_outputs",
+    "nearest_center_distances",
+    "network_outputs",
+    "squared_distances",
+    "train_numba",
+]
 
 _INITIAL_CAPACITY = 16
 
@@ -191,4 +197,80 @@ def network_outputs(
     np.exp(phi, out=phi)
     out = np.empty(len(X))
     _weighted_sums(phi, np.ascontiguousarray(weights), normalized, out)
+    return out
+
+
+@njit(cache=True)
+def _log_outputs(
+    X: np.ndarray, centers: np.ndarray, weights: np.ndarray, two_s2: float, out: np.ndarray
+) -> None:
+    """Fill ``out[i] = ln sum_j w_j exp(-||X[i] - c_j||² / two_s2)`` without underflow.
+
+    The largest exponent is factored out (log-sum-exp), so far points keep a finite,
+    ordered value instead of underflowing to ``ln 0``; ``-inf`` only where the weighted sum
+    is not positive (negative weights outweighing the rest).
+    """
+    n_nodes = centers.shape[0]
+    expo = np.empty(n_nodes)
+    for i in range(X.shape[0]):
+        top = -np.inf
+        for j in range(n_nodes):
+            d2 = 0.0
+            for k in range(X.shape[1]):
+                diff = X[i, k] - centers[j, k]
+                d2 += diff * diff
+            expo[j] = -d2 / two_s2
+            top = max(top, expo[j])
+        total = 0.0
+        for j in range(n_nodes):
+            total += weights[j] * math.exp(expo[j] - top)
+        out[i] = top + math.log(total) if total > 0.0 else -np.inf
+
+
+@njit(cache=True)
+def _nearest_distances(X: np.ndarray, centers: np.ndarray, out: np.ndarray) -> None:
+    """Fill ``out[i] = min_j ||X[i] - c_j||`` (Euclidean)."""
+    for i in range(X.shape[0]):
+        best = np.inf
+        for j in range(centers.shape[0]):
+            d2 = 0.0
+            for k in range(X.shape[1]):
+                diff = X[i, k] - centers[j, k]
+                d2 += diff * diff
+            best = min(best, d2)
+        out[i] = math.sqrt(best)
+
+
+def log_network_outputs(
+    X: np.ndarray, centers: np.ndarray, weights: np.ndarray, sigma: float
+) -> np.ndarray:
+    """Natural log of eq. (1) at every row of ``X``, by log-sum-exp (no underflow).
+
+    Parameters
+    ----------
+    X : (n, d) float64
+    centers : (m, d) float64, m ≥ 1
+    weights : (m,) float64
+    sigma : float
+
+    Returns
+    -------
+    (n,) float64
+        ``ln y(x)``; ``-inf`` where ``y(x) <= 0``.
+    """
+    out = np.empty(len(X))
+    _log_outputs(
+        np.ascontiguousarray(X),
+        np.ascontiguousarray(centers),
+        np.ascontiguousarray(weights),
+        2.0 * sigma * sigma,
+        out,
+    )
+    return out
+
+
+def nearest_center_distances(X: np.ndarray, centers: np.ndarray) -> np.ndarray:
+    """Euclidean distance from every row of ``X`` to its nearest centre, ``(n,)`` float64."""
+    out = np.empty(len(X))
+    _nearest_distances(np.ascontiguousarray(X), np.ascontiguousarray(centers), out)
     return out

@@ -8,7 +8,12 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ._kernels import network_outputs, train_numba
+from ._kernels import (
+    log_network_outputs,
+    nearest_center_distances,
+    network_outputs,
+    train_numba,
+)
 
 __all__ = ["GaussianRBFNetwork"]
 
@@ -288,3 +293,63 @@ class GaussianRBFNetwork:
                 block, self.centers_, self.weights_, self.sigma, self.normalized
             )
         return out
+
+    def distance(self, X: Any, kind: str = "soft") -> np.ndarray:
+        """Distance-like score of each point to the network (units of the points, ≥ 0).
+
+        ``kind="soft"``: ``sigma * sqrt(max(0, -2 ln y(x)))``, the distance at which a lone
+        unit-weight Gaussian would give the network's output ``y(x)`` (eq. (1) inverted;
+        0 wherever ``y(x) >= 1``), computed by log-sum-exp so that it does not saturate far
+        from the nodes. ``kind="centre"``: Euclidean distance to the nearest centre.
+
+        Parameters
+        ----------
+        X : (n_points, n_dims) array-like of float
+        kind : {"soft", "centre"}, default "soft"
+
+        Returns
+        -------
+        (n_points,) float64
+            ``inf`` where the soft output is not positive, or for a network without nodes.
+
+        Examples
+        --------
+        >>> net = GaussianRBFNetwork.from_nodes([[0.0]], [1.0], sigma=1.0)
+        >>> net.distance([[2.0]]).tolist(), net.distance([[2.0]], kind="centre").tolist()
+        ([2.0], [2.0])
+        """
+        self._fitted_weights()
+        X = _check_points(X, self.centers_.shape[1])
+        if kind not in ("soft", "centre"):
+            raise InputError(f"kind must be 'soft' or 'centre'; got {kind!r}")
+        if self.n_nodes == 0:
+            return np.full(len(X), np.inf)
+        if kind == "centre":
+            return nearest_center_distances(X, self.centers_)
+        log_y = self.log_predict(X)
+        with np.errstate(invalid="ignore"):
+            return self.sigma * np.sqrt(np.maximum(0.0, -2.0 * log_y))
+
+    def log_predict(self, X: Any) -> np.ndarray:
+        """Natural log of the output, eq. (1), by log-sum-exp (finite far from the nodes).
+
+        Parameters
+        ----------
+        X : (n_points, n_dims) array-like of float
+
+        Returns
+        -------
+        (n_points,) float64
+            ``ln y(x)``; ``-inf`` where ``y(x) <= 0`` or the network has no node.
+
+        Examples
+        --------
+        >>> net = GaussianRBFNetwork.from_nodes([[0.0]], [1.0], sigma=1.0)
+        >>> net.log_predict([[100.0]]).tolist()  # exp(-5000) underflows; its log does not
+        [-5000.0]
+        """
+        self._fitted_weights()
+        X = _check_points(X, self.centers_.shape[1])
+        if self.n_nodes == 0:
+            return np.full(len(X), -np.inf)
+        return log_network_outputs(X, self.centers_, self.weights_, self.sigma)

@@ -10,7 +10,7 @@ from scipy.spatial import cKDTree
 
 from ..errors import InputError
 
-__all__ = ["estimate_sigma"]
+__all__ = ["SIGMA_RULES", "estimate_sigma"]
 
 
 def _distinct_points(X: Any) -> np.ndarray:
@@ -23,11 +23,19 @@ def _distinct_points(X: Any) -> np.ndarray:
     return np.unique(X, axis=0)
 
 
-def estimate_sigma(X: Any, coef: float = 2.1, *, single: float | None = None) -> float:
+SIGMA_RULES = ("max-nn", "median-nn")
+
+
+def estimate_sigma(
+    X: Any, coef: float = 2.1, *, single: float | None = None, rule: str = "max-nn"
+) -> float:
     """Width of the Gaussians of one class's network, eq. (5) scaled by ``coef``.
 
     ``sigma = coef × ½ × max_i min_{j≠i} ||p_i − p_j||`` over the class's training points,
-    with nearest neighbours found by a KD-tree (no n×n matrix).
+    with nearest neighbours found by a KD-tree (no n×n matrix). ``rule="median-nn"`` takes
+    the median instead of the largest nearest-neighbour distance (not the paper's rule: a
+    typical spacing, which ignores one isolated sample but shrinks with dense, near-duplicate
+    views).
 
     Duplicate points: exact repeats (say the same frame stored twice) are counted once, so
     every point's nearest neighbour is its nearest *distinct* point and a class holding
@@ -43,6 +51,8 @@ def estimate_sigma(X: Any, coef: float = 2.1, *, single: float | None = None) ->
         Width returned as is (in the units of ``X``, not multiplied by ``coef``) when the
         points hold fewer than two distinct rows, where eq. (5) is undefined. ``None`` raises
         an `InputError` instead.
+    rule : {"max-nn", "median-nn"}, default "max-nn"
+        ``"max-nn"`` is eq. (5).
 
     Returns
     -------
@@ -64,6 +74,8 @@ def estimate_sigma(X: Any, coef: float = 2.1, *, single: float | None = None) ->
     """
     if not (isinstance(coef, int | float | np.floating | np.integer) and 0 < coef < math.inf):
         raise InputError(f"coef (the sigma coefficient) must be a finite number > 0; got {coef!r}")
+    if rule not in SIGMA_RULES:
+        raise InputError(f"rule must be one of {SIGMA_RULES}; got {rule!r}")
     points = _distinct_points(X)
     if len(points) < 2:
         if single is None:
@@ -73,7 +85,9 @@ def estimate_sigma(X: Any, coef: float = 2.1, *, single: float | None = None) ->
             )
         return float(single)
     distances, _ = cKDTree(points).query(points, k=2)
-    sigma = float(coef) * 0.5 * float(distances[:, 1].max())
+    nearest = distances[:, 1]
+    spacing = nearest.max() if rule == "max-nn" else np.median(nearest)
+    sigma = float(coef) * 0.5 * float(spacing)
     if not (sigma > 0.0 and math.isfinite(sigma)):
         raise InputError(f"eq. (5) gave sigma = {sigma!r}; the points are too close to resolve")
     return sigma

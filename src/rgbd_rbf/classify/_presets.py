@@ -1,0 +1,22 @@
+"""Named configurations of `RBFSetClassifier` (see its docstring)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["PRESETS"]
+
+PRESETS: dict[str, dict[str, Any]] = {
+    # Table III's 2nd configuration, Algorithm 2, raw units: RBFSetClassifier() itself.
+    "paper": {},
+    # For views never seen in training (issue 6): chosen on validation inside the training
+    # split (benchmarks/ablation.py); every entry is a parameter whose default is the paper's.
+    "robust": {
+        "shape_transform": "log",
+        "scaling": "standard",
+        "sigma_rule": "max-nn",
+        "combine": "sum-centre-distance",
+        "coverage": 0.95,
+        "calibration": "pooled",
+    },
+}

@@ -1,0 +1,74 @@
+"""Feature transforms in front of the networks: log of the shape columns and scalings.
+
+None of these is in the paper (which feeds raw millimetres and degrees to the networks);
+each is opt-in through a parameter of `RBFSetClassifier`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["LOG_FLOOR", "apply_log", "class_scaling", "log_columns", "standard_scaling"]
+
+# Values below this are clipped before the log: a variance of exactly 0 (a flat object)
+# would otherwise give -inf. Far below any real size (m) or variance of mass (m²).
+LOG_FLOOR = 1e-12
+# Group names whose columns ``shape_transform="log"`` takes the log of (the signature's
+# size and variance-of-mass blocks, which are positive and spread over decades).
+LOG_GROUPS = ("size", "mass")
+
+
+def log_columns(groups: list[np.ndarray], names: list[str]) -> np.ndarray:
+    """Return the column indices of the groups named ``size`` and ``mass``, ``(m,)`` int64.
+
+    Raises
+    ------
+    InputError
+        If no group has one of those names.
+
+    Examples
+    --------
+    >>> log_columns([np.array([0, 1]), np.array([2])], ["size", "colour"]).tolist()
+    [0, 1]
+    """
+    chosen = [cols for cols, name in zip(groups, names, strict=True) if name in LOG_GROUPS]
+    if not chosen:
+        raise InputError(
+            f"shape_transform='log' takes the log of the groups named {list(LOG_GROUPS)}; "
+            f"the groups are {names}: use the 12-column signature with groups='auto', name "
+            "groups 'size'/'mass' in a dict, or pass shape_transform=None"
+        )
+    return np.concatenate(chosen)
+
+
+def apply_log(X: np.ndarray, columns: np.ndarray) -> np.ndarray:
+    """Return a copy of ``X`` with ``ln(max(x, LOG_FLOOR))`` in ``columns``."""
+    out = X.copy()
+    out[:, columns] = np.log(np.maximum(X[:, columns], LOG_FLOOR))
+    return out
+
+
+def standard_scaling(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-column mean and standard deviation of ``X`` (a constant column gets scale 1).
+
+    Examples
+    --------
+    >>> shift, scale = standard_scaling(np.array([[0.0, 5.0], [2.0, 5.0]]))
+    >>> shift.tolist(), scale.tolist()
+    ([1.0, 5.0], [1.0, 1.0])
+    """
+    shift = X.mean(axis=0)
+    scale = X.std(axis=0)
+    return shift, np.where(scale > 0.0, scale, 1.0)
+
+
+def class_scaling(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-column mean and spread of one class's points: per-axis widths of its Gaussians.
+
+    Dividing a class's coordinates by its own standard deviation per column before an
+    isotropic network is the same as giving that class's Gaussians a diagonal covariance
+    ``diag(scale² sigma²)``: the per-axis widths the paper proposes as future work (§VII).
+    """
+    return standard_scaling(points)
