@@ -14,8 +14,8 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "fuzz"))
 
-import run  # noqa: E402
-import targets  # noqa: E402
+import run
+import targets
 
 MUTATIONS = 400
 

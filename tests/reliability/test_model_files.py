@@ -24,7 +24,7 @@ from rgbd_rbf.errors import ModelFileError
 from rgbd_rbf.persistence import FORMAT_VERSION
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "fuzz"))
-import targets  # noqa: E402
+import targets
 
 pytestmark = pytest.mark.real
 
