@@ -8,6 +8,7 @@ raises :class:`~rgbd_rbf.errors.FileFormatError` naming the file.
 from __future__ import annotations
 
 from ._types import PointCloud, RGBDFrame
+from .bags import BagTopics, bag_topics, read_bag_frames
 from .images import DEPTH_ENCODINGS, read_color, read_depth, read_rgbd
 from .intrinsics import KINECT_V1, CameraIntrinsics, read_intrinsics, write_intrinsics
 from .pcd import read_pcd, write_pcd
@@ -17,10 +18,13 @@ from .uw import UWCrop, read_uw_crop
 __all__ = [
     "DEPTH_ENCODINGS",
     "KINECT_V1",
+    "BagTopics",
     "CameraIntrinsics",
     "PointCloud",
     "RGBDFrame",
     "UWCrop",
+    "bag_topics",
+    "read_bag_frames",
     "read_color",
     "read_depth",
     "read_intrinsics",

@@ -1,0 +1,174 @@
+"""Test helper: write small ROS 1 / ROS 2 (sqlite3, MCAP) bags with rosbags' own writers.
+
+Frames come from the UW desk_1 sweep (../shared/data), depth PNG in millimetres + colour PNG.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+DESK1 = Path("uw-rgbd-scenes-v1-desk1-cv2015/rgbd-dataset/desk/desk_1")
+# UW Kinect: f = 570.3 px, centre (320, 240) 1-based -> ROS/CameraIntrinsics 0-based (319, 239)
+UW_K = (570.3, 570.3, 319.0, 239.0)
+
+ROS_TOPICS = {
+    "depth": "/camera/depth/image_raw",
+    "color": "/camera/rgb/image_raw",
+    "info": "/camera/depth/camera_info",
+    "color_info": "/camera/rgb/camera_info",
+}
+REALSENSE_TOPICS = {
+    "depth": "/device_0/sensor_0/Depth_0/image/data",
+    "color": "/device_0/sensor_1/Color_0/image/data",
+    "info": "/device_0/sensor_0/Depth_0/info/camera_info",
+    "color_info": "/device_0/sensor_1/Color_0/info/camera_info",
+    "units": "/device_0/sensor_0/option/Depth Units/value",
+}
+
+
+@dataclass
+class RawFrame:
+    stamp_ns: int
+    depth_mm: np.ndarray  # (H, W) uint16
+    rgb: np.ndarray  # (H, W, 3) uint8
+    paths: tuple[Path, Path] = field(default=(Path(), Path()))
+
+
+def desk1_frames(shared_data: Path, numbers=(1, 3, 5), period_ns=33_333_333) -> list[RawFrame]:
+    from PIL import Image
+
+    folder = shared_data / DESK1
+    out = []
+    for i, n in enumerate(numbers):
+        depth_path, rgb_path = folder / f"desk_1_{n}_depth.png", folder / f"desk_1_{n}.png"
+        depth = np.asarray(Image.open(depth_path)).astype(np.uint16)
+        rgb = np.asarray(Image.open(rgb_path).convert("RGB"), dtype=np.uint8)
+        out.append(RawFrame(1_000_000_000 + i * period_ns, depth, rgb, (depth_path, rgb_path)))
+    return out
+
+
+def _typestore(ros1: bool):
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+
+
+class _Messages:
+    def __init__(self, ros1: bool) -> None:
+        self.ros1 = ros1
+        self.ts = _typestore(ros1)
+        self.T = self.ts.types
+
+    def header(self, stamp_ns: int):
+        stamp = self.T["builtin_interfaces/msg/Time"](
+            sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000
+        )
+        kw = {"seq": 0} if self.ros1 else {}
+        return self.T["std_msgs/msg/Header"](**kw, stamp=stamp, frame_id="camera")
+
+    def image(self, stamp_ns: int, pixels: np.ndarray, encoding: str):
+        h, w = pixels.shape[:2]
+        data = np.ascontiguousarray(pixels).view(np.uint8).reshape(-1)
+        return self.T["sensor_msgs/msg/Image"](
+            header=self.header(stamp_ns),
+            height=h,
+            width=w,
+            encoding=encoding,
+            is_bigendian=0,
+            step=data.size // h,
+            data=data,
+        )
+
+    def info(self, stamp_ns: int, k: tuple[float, float, float, float], h: int, w: int):
+        fx, fy, cx, cy = k
+        K = np.array([fx, 0, cx, 0, fy, cy, 0, 0, 1], dtype=np.float64)
+        roi = self.T["sensor_msgs/msg/RegionOfInterest"](
+            x_offset=0, y_offset=0, height=0, width=0, do_rectify=False
+        )
+        names = ("D", "K", "R", "P") if self.ros1 else ("d", "k", "r", "p")
+        arrays = (np.zeros(5), K, np.eye(3).ravel(), np.zeros(12))
+        return self.T["sensor_msgs/msg/CameraInfo"](
+            header=self.header(stamp_ns),
+            height=h,
+            width=w,
+            distortion_model="plumb_bob",
+            **dict(zip(names, arrays, strict=True)),
+            binning_x=0,
+            binning_y=0,
+            roi=roi,
+        )
+
+    def float32(self, value: float):
+        return self.T["std_msgs/msg/Float32"](data=value)
+
+    def serialize(self, msg) -> bytes:
+        if self.ros1:
+            return self.ts.serialize_ros1(msg, msg.__msgtype__)
+        return self.ts.serialize_cdr(msg, msg.__msgtype__)
+
+
+def write_bag(
+    path: Path,
+    frames: list[RawFrame],
+    *,
+    storage: str = "ros1",
+    topics: dict[str, str] = ROS_TOPICS,
+    color_encoding: str = "rgb8",
+    depth_encoding: str = "16UC1",
+    color_offset_ns: int = 0,
+    depth_units: float | None = None,
+    extra_color_topics: tuple[str, ...] = (),
+) -> Path:
+    """Write frames as a bag: ``storage`` in {"ros1", "sqlite3", "mcap"}; return its path."""
+    pytest.importorskip("rosbags")
+    ros1 = storage == "ros1"
+    m = _Messages(ros1)
+    writer = _open_writer(path, storage)
+    with writer:
+        conns = {}
+        names = {k: v for k, v in topics.items() if k != "units" or depth_units is not None}
+        kinds = {
+            "depth": "sensor_msgs/msg/Image",
+            "color": "sensor_msgs/msg/Image",
+            "info": "sensor_msgs/msg/CameraInfo",
+            "color_info": "sensor_msgs/msg/CameraInfo",
+            "units": "std_msgs/msg/Float32",
+        }
+        for key, topic in names.items():
+            conns[key] = writer.add_connection(topic, kinds[key], typestore=m.ts)
+        for i, topic in enumerate(extra_color_topics):
+            conns[f"extra{i}"] = writer.add_connection(topic, kinds["color"], typestore=m.ts)
+        h, w = frames[0].depth_mm.shape
+        t0 = frames[0].stamp_ns
+        for key in ("info", "color_info"):
+            if key in conns:
+                writer.write(conns[key], t0, m.serialize(m.info(t0, UW_K, h, w)))
+        if depth_units is not None:
+            writer.write(conns["units"], t0, m.serialize(m.float32(depth_units)))
+        for f in frames:
+            depth = f.depth_mm
+            if depth_encoding == "32FC1":
+                depth = f.depth_mm.astype(np.float32) / np.float32(1000)
+            color = f.rgb[..., ::-1] if color_encoding == "bgr8" else f.rgb
+            tc = f.stamp_ns + color_offset_ns
+            writer.write(
+                conns["depth"], f.stamp_ns, m.serialize(m.image(f.stamp_ns, depth, depth_encoding))
+            )
+            for key in ["color", *(k for k in conns if k.startswith("extra"))]:
+                writer.write(conns[key], tc, m.serialize(m.image(tc, color, color_encoding)))
+    return path
+
+
+def _open_writer(path: Path, storage: str):
+    if storage == "ros1":
+        from rosbags.rosbag1 import Writer
+
+        return Writer(path)
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+    return Writer(path, version=9, storage_plugin=plugin)
