@@ -204,11 +204,12 @@ def network_outputs(
 def _log_outputs(
     X: np.ndarray, centers: np.ndarray, weights: np.ndarray, two_s2: float, out: np.ndarray
 ) -> None:
-    """Fill ``out[i] = ln sum_j w_j exp(-||X[i] - c_j||² / two_s2)`` without underflow.
+    """Fill ``out[i] = ln sum_{j: w_j > 0} w_j exp(-||X[i] - c_j||² / two_s2)``, no underflow.
 
-    The largest exponent is factored out (log-sum-exp), so far points keep a finite,
-    ordered value instead of underflowing to ``ln 0``; ``-inf`` only where the weighted sum
-    is not positive (negative weights outweighing the rest).
+    The largest term is factored out (log-sum-exp), so far points keep a finite, ordered
+    value instead of underflowing to ``ln 0``. Only nodes of positive weight count: Algorithm
+    1 can drive a weight below 0 where outputs overshoot 1, and such a node would make the
+    output negative (its log undefined) far from the class.
     """
     n_nodes = centers.shape[0]
     expo = np.empty(n_nodes)
@@ -219,11 +220,12 @@ def _log_outputs(
             for k in range(X.shape[1]):
                 diff = X[i, k] - centers[j, k]
                 d2 += diff * diff
-            expo[j] = -d2 / two_s2
+            expo[j] = -d2 / two_s2 + math.log(weights[j]) if weights[j] > 0.0 else -np.inf
             top = max(top, expo[j])
         total = 0.0
         for j in range(n_nodes):
-            total += weights[j] * math.exp(expo[j] - top)
+            if weights[j] > 0.0:
+                total += math.exp(expo[j] - top)
         out[i] = top + math.log(total) if total > 0.0 else -np.inf
 
 
@@ -244,7 +246,7 @@ def _nearest_distances(X: np.ndarray, centers: np.ndarray, out: np.ndarray) -> N
 def log_network_outputs(
     X: np.ndarray, centers: np.ndarray, weights: np.ndarray, sigma: float
 ) -> np.ndarray:
-    """Natural log of eq. (1) at every row of ``X``, by log-sum-exp (no underflow).
+    """Natural log of eq. (1) over the positive-weight nodes, by log-sum-exp (no underflow).
 
     Parameters
     ----------
@@ -256,7 +258,7 @@ def log_network_outputs(
     Returns
     -------
     (n,) float64
-        ``ln y(x)``; ``-inf`` where ``y(x) <= 0``.
+        ``ln y(x)`` when every weight is positive; ``-inf`` if no weight is.
     """
     out = np.empty(len(X))
     _log_outputs(

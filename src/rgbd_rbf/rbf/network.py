@@ -333,6 +333,10 @@ class GaussianRBFNetwork:
     def log_predict(self, X: Any) -> np.ndarray:
         """Natural log of the output, eq. (1), by log-sum-exp (finite far from the nodes).
 
+        Only nodes of positive weight count (Algorithm 1 can push a weight below 0 where
+        outputs overshoot 1; such a node would make the output, and its log, undefined far
+        from the class); with every weight positive this is exactly ``ln y(x)``.
+
         Parameters
         ----------
         X : (n_points, n_dims) array-like of float
@@ -340,7 +344,7 @@ class GaussianRBFNetwork:
         Returns
         -------
         (n_points,) float64
-            ``ln y(x)``; ``-inf`` where ``y(x) <= 0`` or the network has no node.
+            ``-inf`` if the network has no node of positive weight.
 
         Examples
         --------
