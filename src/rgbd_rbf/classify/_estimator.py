@@ -41,7 +41,15 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
     its width set by eq. (5). An object gets a class's label when *every* group's network of
     that class answers ≥ 0.5 (Algorithm 2), so it gets 0, 1 or several labels.
 
-    Defaults are Table III's 2nd configuration.
+    Defaults are Table III's 2nd configuration: ``RBFSetClassifier()`` is the paper's
+    classifier, raw units, no scaling. Every option beyond the paper is a parameter whose
+    default is the paper's choice. For views never seen in training (a new camera
+    elevation) use the named preset ``RBFSetClassifier.from_preset("robust")`` (see
+    `rgbd_rbf.classify.PRESETS`; ``"paper"`` gives the defaults): log of the size and mass
+    columns, one global standardization frozen at the first fit, per group the distance to
+    the class's nearest node centre summed over the four groups, and a threshold per class
+    calibrated for 95 % coverage on held-out calibration groups. The networks stay
+    independent per class, trained on their own class only.
 
     Parameters
     ----------
@@ -73,7 +81,41 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         Seed of the shuffling.
     outlier_label : label or None, default None
         `predict` returns this label for objects whose best score is below 0.5 (objects that
-        Algorithm 2 gives no label); ``None`` always returns the best class.
+        Algorithm 2 gives no label); ``None`` always returns the best class. (With the
+        options below: objects whose label set is empty.)
+    shape_transform : None or "log", default None
+        ``"log"``: ``ln(max(x, 1e-12))`` of the columns of the groups named ``size`` and
+        ``mass`` (positive, spread over decades) before anything else.
+    scaling : None, "standard" or "class", default None
+        ``"standard"``: each column minus its mean over the first fit's samples, divided by
+        its standard deviation; frozen at the first ``fit``/``partial_fit`` so that classes
+        added later do not move the others. ``"class"``: each class's columns scaled by that
+        class's own mean and spread, i.e. per-axis (diagonal) widths of its Gaussians, the
+        anisotropic extension the paper names as future work (§VII).
+    sigma_rule : "max-nn" or "median-nn", default "max-nn"
+        Eq. (5)'s largest nearest-neighbour distance, or the median one.
+    combine : {"and", "product", "mean", "sum-distance", "sum-centre-distance"}, default "and"
+        How a class's groups combine. ``"and"``: Algorithm 2 (scores = minimum output);
+        ``"product"``: geometric mean of the outputs; ``"mean"``: their mean;
+        ``"sum-distance"``: sum over groups of ``sigma sqrt(-2 ln y)`` (eq. (1) read as a
+        distance); ``"sum-centre-distance"``: sum of the distances to the nearest node
+        centre of each group's network. Uncalibrated, the output combines accept at ≥ 0.5 and
+        the distance combines at ``sum_g sigma_g sqrt(2 ln 2)``.
+    coverage : float in (0, 1) or None, default None
+        Calibrated coverage: choose each class's acceptance threshold so that its sets hold
+        the true label of a fraction ``coverage`` of held-out objects (see Notes).
+    calibration : "pooled" or "class", default "pooled"
+        ``"pooled"``: each class's calibration scores are divided by their 90th percentile,
+        one threshold is taken on the pooled normalised scores of the *first* fit's classes
+        (frozen afterwards), and class ``k`` accepts at that threshold × its own scale.
+        ``"class"``: each class's own conformal quantile; a class with too few calibration
+        scores (``ceil((n + 1) coverage) > n``) borrows the pooled threshold and is flagged in
+        ``coverage_exact_``.
+    calibration_folds : int ≥ 2, default 5
+        Cross-fitting folds per class (whole calibration groups per fold).
+    group_weights : None or "calibrated", default None
+        ``"calibrated"`` (distance combines with ``coverage`` only): each group's distance
+        is divided by its 90th percentile on the class's calibration objects.
 
     Attributes
     ----------
@@ -89,6 +131,22 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
     networks_ : list of lists of GaussianRBFNetwork
         ``networks_[k][g]``: network of class ``classes_[k]`` and group ``g``.
     n_features_in_ : int
+    thresholds_ : (n_classes,) float64
+        Acceptance threshold on `nonconformity` (used unless the paper's uncalibrated
+        output test applies).
+    input_shift_, input_scale_ : (n_features,) float64
+        Frozen global scaling (0 and 1 without ``scaling="standard"``).
+    class_shift_, class_scale_ : (n_classes, n_features) float64
+        Per-class frames of ``scaling="class"`` (0 and 1 otherwise).
+    group_weights_ : (n_classes, n_groups) float64
+    calibration_scale_ : (n_classes,) float64
+        Each class's 90th-percentile calibration score (1 when uncalibrated).
+    coverage_exact_ : (n_classes,) bool
+        Whether the class's threshold is the finite-sample conformal rank.
+    n_calibration_ : (n_classes,) int64
+        Number of cross-fitted calibration scores of each class.
+    pooled_threshold_ : float
+        Pooled normalised threshold of the first fit (NaN when uncalibrated).
 
     Notes
     -----
@@ -101,7 +159,22 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
     networks (width from eq. (5) on its samples of this call); a known class's networks go
     on with Algorithm 1 from their current nodes on the new samples, their width kept; the
     networks of every class absent from ``y`` stay untouched (bit-identical). So adding a
-    class later never changes the other classes.
+    class later never changes the other classes. A known class trained further keeps its
+    calibrated threshold (recalibrate by fitting again).
+
+    **Calibrated coverage.** With ``coverage`` set, ``fit(X, y, groups)`` cross-fits each
+    class on its own: its calibration groups (videos, scenes, physical objects, blocks of
+    frames; ``groups=None``: contiguous blocks in the order given) are cut into
+    ``calibration_folds`` folds; each fold is scored by networks trained on the class's
+    other folds; the final networks are trained on all the class's samples. If the ``n``
+    scores and a new object's score are exchangeable, the ``ceil((n + 1) coverage)``-th
+    smallest score is a threshold with ``P(true label kept) >= coverage`` (split
+    conformal). Limits, stated plainly: cross-fitting then refitting on all data is the
+    cross-conformal setting, whose guarantee is weaker (down to ``1 - 2 (1 - coverage)``
+    in the worst case); the pooled mode assumes the classes' normalised scores are
+    exchangeable; and objects seen from a viewpoint absent from training are *not*
+    exchangeable with the calibration groups, so the achieved coverage must be measured
+    (``benchmarks/ablation.py``).
 
     Examples
     --------
