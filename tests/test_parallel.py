@@ -140,3 +140,27 @@ def test_strict_and_skipped_rows(sample, tmp_path):
     assert len(table.report.problems) == 1
     with pytest.raises(InputError, match=r"line \d+: "):
         compute_features_parallel(manifest, n_jobs=1, cache=False, progress=False, strict=True)
+
+
+@pytest.mark.real
+def test_cli_features_and_train_with_workers(sample, tmp_path):
+    from rgbd_rbf.cli import main
+    from rgbd_rbf.datasets import read_feature_table
+    from rgbd_rbf.persistence import load_model
+
+    m = str(sample.path)
+    for extra, name in (([], "serial"), (["--workers", "2"], "joblib")):
+        assert main(["features", m, "-o", str(tmp_path / f"{name}.csv"), "--no-cache", *extra]) == 0
+        assert main(["train", m, "-o", str(tmp_path / f"{name}.npz"), "--no-cache", *extra]) == 0
+    a, b = (read_feature_table(tmp_path / f"{n}.csv") for n in ("serial", "joblib"))
+    np.testing.assert_array_equal(a.X, b.X)
+    assert_same_model(load_model(tmp_path / "joblib.npz"), load_model(tmp_path / "serial.npz"))
+
+
+def test_cli_workers_refuse_add(sample, tmp_path, capsys):
+    from rgbd_rbf.cli import main
+
+    code = main(["train", str(sample.path), "-o", str(tmp_path / "m.npz"), "--add",
+                 str(tmp_path / "old.npz"), "--workers", "2"])  # fmt: skip
+    assert code == 2
+    assert "--add extends one serially" in capsys.readouterr().err

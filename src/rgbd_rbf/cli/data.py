@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from . import _common as c
+from . import scale
 
 LAYOUT_CHOICES = ("mosd", "uw-objects", "uw-pcd", "uw-scenes-v1", "all")
 
@@ -28,6 +29,7 @@ def register(sub: Any) -> None:
     p.add_argument("manifest", metavar="MANIFEST")
     p.add_argument("-o", "--output", required=True, metavar="FILE")
     c.add_feature_options(p)
+    scale.add_scale_options(p)
     p.set_defaults(func=cmd_features)
 
 
@@ -45,7 +47,11 @@ def cmd_manifest(args: argparse.Namespace) -> int:
 
 def cmd_features(args: argparse.Namespace) -> int:
     """``features MANIFEST -o FILE``: CSV, or ``.npz`` with X and the per-object columns."""
-    table = c.features(args, args.manifest)
+    if scale.parallel(args):
+        with scale.client(args) as dask:
+            table = scale.features(args, args.manifest, dask)
+    else:
+        table = c.features(args, args.manifest)
     out = Path(args.output)
     if out.suffix.lower() == ".npz":
         buffer = io.BytesIO()

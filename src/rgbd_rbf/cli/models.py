@@ -7,6 +7,7 @@ import json
 from typing import Any
 
 from . import _common as c
+from . import scale
 
 
 def register(sub: Any) -> None:
@@ -22,6 +23,7 @@ def register(sub: Any) -> None:
         help="add the manifest's classes to this saved model; its other classes stay unchanged",
     )
     c.add_feature_options(p)
+    scale.add_scale_options(p)
     p.set_defaults(func=cmd_train)
 
     p = sub.add_parser("evaluate", help="set metrics of a model on a manifest split")
@@ -51,6 +53,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     from rgbd_rbf.classify import RBFSetClassifier
     from rgbd_rbf.persistence import load_model, save_model
 
+    if scale.parallel(args):
+        return scale.train(args)
     table = c.select(c.features(args, args.manifest), args.split, args.manifest)
     if args.add:
         model = load_model(args.add)

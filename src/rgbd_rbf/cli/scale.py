@@ -1,0 +1,90 @@
+"""``--workers N`` / ``--dask local|tcp://HOST:PORT`` for ``features`` and ``train``.
+
+No subcommand of its own (so not in ``_COMMAND_MODULES``): the options and the calls into
+:mod:`rgbd_rbf.parallel` that ``cli/data.py`` and ``cli/models.py`` use.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+from collections.abc import Iterator
+from typing import Any
+
+from . import _common as c
+
+
+def add_scale_options(p: argparse.ArgumentParser) -> None:
+    """``--workers N`` (joblib processes) and ``--dask local|tcp://HOST:PORT``."""
+    p.add_argument(
+        "--workers", type=int, default=1, metavar="N", help="worker processes (joblib; -1: all)"
+    )
+    p.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        help="run on Dask: 'local' (a LocalCluster of --workers processes) or tcp://HOST:PORT",
+    )
+
+
+def parallel(args: argparse.Namespace) -> bool:
+    """Whether the command line asks for workers or Dask."""
+    return bool(getattr(args, "dask", None)) or getattr(args, "workers", 1) != 1
+
+
+@contextlib.contextmanager
+def client(args: argparse.Namespace) -> Iterator[Any]:
+    """Yield the Dask client of ``--dask`` (None without it)."""
+    if not getattr(args, "dask", None):
+        yield None
+        return
+    from rgbd_rbf.parallel import dask_client
+
+    workers = args.workers if args.workers > 1 else None
+    with dask_client(args.dask, n_workers=workers) as dask:
+        yield dask
+
+
+def features(args: argparse.Namespace, manifest: str, dask: Any = None) -> Any:
+    """Feature table of ``manifest`` computed in parallel; skipped rows reported."""
+    from rgbd_rbf.parallel import compute_features_parallel
+
+    table = compute_features_parallel(
+        manifest,
+        n_jobs=args.workers,
+        client=dask,
+        settings=c.settings(args),
+        cache=not args.no_cache,
+        progress=c.progress(args),
+        strict=args.strict,
+    )
+    if table.report.problems:
+        print(
+            f"{c.PROG}: {manifest}: {len(table.report.problems)} row(s) skipped "
+            f"(use --strict to stop at the first)",
+            file=sys.stderr,
+        )
+    return table
+
+
+def table_and_fit(args: argparse.Namespace, manifest: str, **params: Any) -> tuple[Any, Any]:
+    """Feature table (split ``args.split``) and a model fitted on it, both in parallel."""
+    from rgbd_rbf.parallel import fit_parallel
+
+    with client(args) as dask:
+        table = c.select(features(args, manifest, dask), args.split, manifest)
+        model = fit_parallel(table.X, table.y, args.workers, client=dask, **params)
+    return table, model
+
+
+def train(args: argparse.Namespace) -> int:
+    """``train MANIFEST -o MODEL --workers N | --dask ADDRESS``: one class per worker."""
+    from rgbd_rbf.errors import InputError
+    from rgbd_rbf.persistence import save_model
+
+    if args.add:
+        raise InputError("--workers/--dask train a new model; --add extends one serially")
+    table, model = table_and_fit(args, args.manifest, sigma_coef=args.sigma_coef)
+    save_model(model, args.output)
+    print(f"{args.output}: {len(table)} objects; classes {', '.join(map(str, model.classes_))}")
+    return 0
