@@ -18,8 +18,8 @@ grows in ``fuzz/corpus/<target>/`` (both ignored by git; seeds are rebuilt from 
 from __future__ import annotations
 
 import argparse
-import os
 import resource
+import subprocess
 import sys
 import time
 import traceback
@@ -124,6 +124,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--keep-going", action="store_true", help="smoke: record crashes")
     parser.add_argument("--rss-limit-mb", type=int, default=1024)
+    parser.add_argument("--chunk", type=int, default=20_000, help="inputs per child process")
+    parser.add_argument("--in-process", action="store_true", help=argparse.SUPPRESS)
     args, extra = parser.parse_known_args()
     names = list(targets.TARGETS) if args.target == "all" else [args.target]
     if args.smoke:
@@ -133,18 +135,35 @@ def main() -> None:
             print(f"{name}: {stats['inputs']} inputs in {stats['seconds']:.1f} s, slowest "
                   f"{stats['slowest'] * 1e3:.1f} ms, max RSS {rss:.0f} MB")  # fmt: skip
         return
-    if len(names) > 1:  # libFuzzer exits the process at the end: one child per target
-        for name in names:
-            cmd = [sys.executable, __file__, name, f"--inputs={args.inputs}",
-                   f"--rss-limit-mb={args.rss_limit_mb}", *extra]  # fmt: skip
-            print("+", " ".join(cmd), flush=True)
-            os.spawnv(os.P_WAIT, sys.executable, cmd)
-        return
-    try:
-        _atheris(names[0], args.inputs, args.rss_limit_mb, extra)
-    except ImportError:
-        traceback.print_exc()
-        sys.exit("atheris is not installed: pip install -e '.[fuzz]' (or use --smoke)")
+    if args.in_process:
+        try:
+            _atheris(names[0], args.inputs, args.rss_limit_mb, extra)
+        except ImportError:
+            traceback.print_exc()
+            sys.exit("atheris is not installed: pip install -e '.[fuzz]' (or use --smoke)")
+    for name in names:
+        if _chunked(name, args.inputs, args.chunk, args.rss_limit_mb, extra) != 0:
+            sys.exit(f"{name}: crash, see fuzz/crashes/{name}/")
+
+
+def _chunked(name: str, n_inputs: int, chunk: int, rss_limit_mb: int, extra: list[str]) -> int:
+    """Run ``n_inputs`` in child processes of ``chunk`` inputs each, sharing the corpus.
+
+    libFuzzer exits the process at the end of a run, and atheris' comparison tracing keeps
+    the numpy arrays compared (``raw == 0``) alive, ~14 kB per input of the UW reader: fresh
+    processes keep the resident set far under ``-rss_limit_mb``.
+    """
+    done = 0
+    while done < n_inputs:
+        runs = min(chunk, n_inputs - done)
+        cmd = [sys.executable, __file__, name, f"--inputs={runs}", "--in-process",
+               f"--rss-limit-mb={rss_limit_mb}", f"-seed={done + 1}", *extra]  # fmt: skip
+        rc = subprocess.call(cmd)
+        if rc != 0:
+            return rc
+        done += runs
+        print(f"{name}: {done} of {n_inputs} inputs run, no crash", flush=True)
+    return 0
 
 
 if __name__ == "__main__":

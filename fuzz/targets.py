@@ -231,38 +231,48 @@ _UW_KINDS = ("crop.png", "depthcrop.png", "maskcrop.png", "loc.txt")
 
 
 class _UWCrop:
-    """First byte: which of the four sibling files takes the payload, and the mask option."""
+    """The payload replaces one sibling of a real view; its first byte sets the mask option.
 
-    def __init__(self) -> None:
+    One target per sibling (not a selector byte): libFuzzer keeps only seeds that add
+    coverage, and four unchanged real files all take the same path.
+    """
+
+    def __init__(self, kind: str) -> None:
+        self.kind = kind
         self.folder = _scratch()
         self.originals = {k: (TEST_DATA / "uw" / f"{_UW_VIEW}_{k}").read_bytes() for k in _UW_KINDS}
-        for kind, raw in self.originals.items():
-            (self.folder / f"v_{kind}").write_bytes(raw)
+        for name, raw in self.originals.items():
+            (self.folder / f"v_{name}").write_bytes(raw)
 
     def __call__(self, data: bytes) -> None:
         from rgbd_rbf.io import read_uw_crop
 
         if not data:
             return
-        kind = _UW_KINDS[data[0] % 4]
-        mask = "optional" if data[0] & 4 else "require"
-        target = self.folder / f"v_{kind}"
+        mask = "optional" if data[0] & 1 else "require"
+        target = self.folder / f"v_{self.kind}"
         target.write_bytes(data[1:])
         try:
             crop = read_uw_crop(self.folder / "v_crop.png", mask=mask)
         except allowed_errors():
             return
         finally:
-            target.write_bytes(self.originals[kind])
+            target.write_bytes(self.originals[self.kind])
         assert crop.points.shape == (crop.colors.shape[0], 3)
 
 
-def _uw_seeds(extra: bool) -> list[bytes]:
-    seeds = []
-    for i, kind in enumerate(_UW_KINDS):
-        raw = (TEST_DATA / "uw" / f"{_UW_VIEW}_{kind}").read_bytes()
-        seeds.append(bytes([i]) + raw)
-    seeds.append(bytes([4 + 3]) + b"300,200\n")
+def _uw_seeds(kind: str) -> Callable[[bool], list[bytes]]:
+    def seeds(extra: bool) -> list[bytes]:
+        views = [_UW_VIEW, "banana_1_1_10", "bowl_1_2_1"]
+        out = []
+        for view in views:  # other real views' files: same size only for the first
+            path = TEST_DATA / "uw" / f"{view}_{kind}"
+            if path.is_file():
+                out.append(bytes([0]) + path.read_bytes())
+        if kind == "loc.txt":
+            out += [b"\x01300,200\n", b"\x00 1 , 1 "]
+        return out
+
     return seeds
 
 
@@ -380,6 +390,40 @@ def _model_seeds(extra: bool) -> list[bytes]:
     return seeds
 
 
+class _ModelHeader:
+    """The payload is the JSON header of a real saved model, its arrays kept as they are.
+
+    Bytes fuzzed inside a zip rarely get past its CRC-32: this target reaches the header
+    checks and the model rebuilding directly.
+    """
+
+    def __init__(self) -> None:
+        self.path = _scratch() / "model.npz"
+        self.arrays = _real_model_arrays()
+
+    def __call__(self, data: bytes) -> None:
+        from rgbd_rbf import load_model
+
+        np.savez(self.path, **{**self.arrays, "header": np.frombuffer(data, dtype=np.uint8)})
+        try:
+            load_model(self.path)
+        except allowed_errors():
+            return
+
+
+def _real_model_arrays() -> dict[str, np.ndarray]:
+    from rgbd_rbf import RBFSetClassifier, save_model
+
+    tmp = _scratch() / "seed.npz"
+    save_model(RBFSetClassifier().fit(*real_signatures()), tmp)
+    with np.load(tmp) as npz:
+        return {name: npz[name] for name in npz.files}
+
+
+def _model_header_seeds(extra: bool) -> list[bytes]:
+    return [_real_model_arrays()["header"].tobytes()]
+
+
 # --------------------------------------------------------------------------- registry
 
 
@@ -387,9 +431,15 @@ TARGETS: dict[str, Callable[[], Target]] = {
     "pcd": lambda: Target("pcd", _PCD(), _pcd_seeds),
     "ply": lambda: Target("ply", _PLY(), _ply_seeds),
     "image": lambda: Target("image", _Image(), _image_seeds),
-    "uw": lambda: Target("uw", _UWCrop(), _uw_seeds),
+    **{
+        f"uw-{kind.split('.')[0]}": (
+            lambda kind=kind: Target(f"uw-{kind}", _UWCrop(kind), _uw_seeds(kind))
+        )
+        for kind in _UW_KINDS
+    },
     "manifest": lambda: Target("manifest", _Manifest(), _manifest_seeds),
     "model": lambda: Target("model", _Model(), _model_seeds),
+    "model-header": lambda: Target("model-header", _ModelHeader(), _model_header_seeds),
 }
 
 
