@@ -26,10 +26,14 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 __all__ = [
     "PlaneFit",
     "backproject",
+    "backproject_reference",
     "fit_plane_ransac",
     "floor_mask",
     "plane_inliers",
+    "plane_masks",
+    "ransac_plane_params",
     "refine_plane",
+    "refined_plane_params",
     "transform_points",
 ]
 
@@ -80,7 +84,9 @@ class PlaneFit:
 # back-projection and frames
 
 
-def backproject(depth: ArrayLike, intrinsics: _Intrinsics) -> NDArray[np.float32]:
+def backproject(
+    depth: ArrayLike, intrinsics: _Intrinsics, *, out: np.ndarray | None = None
+) -> NDArray[np.float32]:
     """Back-project a depth image to organized camera-frame points.
 
     Pinhole model with 0-based pixel centres: ``x = (col − cx)·z/fx``, ``y = (row − cy)·z/fy``
@@ -93,6 +99,8 @@ def backproject(depth: ArrayLike, intrinsics: _Intrinsics) -> NDArray[np.float32
     intrinsics : CameraIntrinsics
         Anything with ``fx, fy, cx, cy`` in pixels; if it has ``width``/``height`` that are not
         None they must match the depth image.
+    out : (H, W, 3) float32 C-contiguous, optional
+        Written in place and returned (a stream reuses one buffer across frames).
 
     Returns
     -------
@@ -108,12 +116,67 @@ def backproject(depth: ArrayLike, intrinsics: _Intrinsics) -> NDArray[np.float32
            [nan, nan, nan]], dtype=float32)
     """
     z = _check_depth(depth, intrinsics)
-    rows = (np.arange(z.shape[0], dtype=np.float32) - np.float32(intrinsics.cy)) / np.float32(
+    points_cam = _check_out(out, (*z.shape, 3))
+    rows, cols = _pixel_rays(z.shape, intrinsics)
+    _backproject_kernel(z, rows, cols, points_cam)
+    return points_cam
+
+
+def _pixel_rays(
+    shape: tuple[int, ...], intrinsics: _Intrinsics
+) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """``(row − cy)/fy`` and ``(col − cx)/fx`` in float32: the ray slopes of every pixel."""
+    rows = (np.arange(shape[0], dtype=np.float32) - np.float32(intrinsics.cy)) / np.float32(
         intrinsics.fy
     )
-    cols = (np.arange(z.shape[1], dtype=np.float32) - np.float32(intrinsics.cx)) / np.float32(
+    cols = (np.arange(shape[1], dtype=np.float32) - np.float32(intrinsics.cx)) / np.float32(
         intrinsics.fx
     )
+    return rows, cols
+
+
+def _check_out(out: np.ndarray | None, shape: tuple[int, ...]) -> NDArray[np.float32]:
+    if out is None:
+        return np.empty(shape, dtype=np.float32)
+    if out.shape != shape or out.dtype != np.float32 or not out.flags.c_contiguous:
+        raise InputError(
+            f"out must be a C-contiguous float32 array of shape {shape}; "
+            f"got {out.dtype} {out.shape}"
+        )
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _backproject_kernel(z, rows, cols, out):  # pragma: no cover - compiled
+    """One pass: float32 pinhole products; NaN, 0 and negative depth → NaN in x, y, z."""
+    nan = np.float32(np.nan)
+    for r in range(z.shape[0]):
+        for c in range(z.shape[1]):
+            d = np.float32(z[r, c])
+            if d > 0:  # False for NaN
+                out[r, c, 0] = d * cols[c]
+                out[r, c, 1] = d * rows[r]
+                out[r, c, 2] = d
+            else:
+                out[r, c, 0] = nan
+                out[r, c, 1] = nan
+                out[r, c, 2] = nan
+
+
+def backproject_reference(depth: ArrayLike, intrinsics: _Intrinsics) -> NDArray[np.float32]:
+    """Plain numpy `backproject` (the reference the compiled kernel is tested against).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> k = SimpleNamespace(fx=500.0, fy=500.0, cx=0.0, cy=0.0)
+    >>> backproject_reference(np.array([[1.0, 0.0]]), k)[0, 1]
+    array([nan, nan, nan], dtype=float32)
+    """
+    z = np.asarray(depth, dtype=np.float32).copy()
+    _check_depth(z, intrinsics)
+    z[~(z > 0)] = np.nan
+    rows, cols = _pixel_rays(z.shape, intrinsics)
     points_cam = np.empty((*z.shape, 3), dtype=np.float32)
     np.multiply(z, cols[None, :], out=points_cam[..., 0])
     np.multiply(z, rows[:, None], out=points_cam[..., 1])
@@ -121,7 +184,7 @@ def backproject(depth: ArrayLike, intrinsics: _Intrinsics) -> NDArray[np.float32
     return points_cam
 
 
-def _check_depth(depth: ArrayLike, intrinsics: _Intrinsics) -> NDArray[np.float32]:
+def _check_depth(depth: ArrayLike, intrinsics: _Intrinsics) -> NDArray[np.number]:
     z = np.asarray(depth)
     if z.ndim != 2 or not np.issubdtype(z.dtype, np.number):
         raise InputError(
@@ -137,9 +200,8 @@ def _check_depth(depth: ArrayLike, intrinsics: _Intrinsics) -> NDArray[np.float3
             f"depth is {z.shape[1]}×{z.shape[0]} but the intrinsics are for {width}×{height}; "
             "pass intrinsics of the depth camera's resolution"
         )
-    z = z.astype(np.float32, copy=True)
-    z[~(z > 0)] = np.nan  # NaN, 0 and negative readings are "no reading"
-    return z
+    # NaN, 0 and negative readings are "no reading": the kernel makes them NaN
+    return np.ascontiguousarray(z)
 
 
 def transform_points(points: ArrayLike, cam2robot: ArrayLike) -> NDArray[np.floating]:
@@ -285,10 +347,37 @@ def fit_plane_ransac(
     >>> np.round(fit.normal, 6) + 0.0, round(fit.offset, 6), bool(fit.inliers.all())
     (array([ 0.,  0., -1.]), 1.0, True)
     """
-    pts, finite = _check_points(points)
+    pts = _check_points(points)
     _check_ransac_params(distance, n_iter, max_samples, min_inlier_fraction)
     rng = np.random.default_rng(random_state)
-    sample = _subsample(pts, finite, max_samples, rng)
+    normal, offset = ransac_plane_params(
+        pts, distance, n_iter, max_samples, min_inlier_fraction, rng
+    )
+    return _finish(pts, normal, offset, distance)
+
+
+def ransac_plane_params(
+    pts: NDArray[np.float32],
+    distance: float,
+    n_iter: int,
+    max_samples: int,
+    min_inlier_fraction: float,
+    rng: np.random.Generator,
+) -> tuple[NDArray[np.float64], float]:
+    """RANSAC on a subsample, least-squares refit: ``(normal (3,), offset)``, oriented.
+
+    The part of `fit_plane_ransac` whose cost does not grow with the cloud (no full pass);
+    ``pts`` are checked float32 ``(..., 3)`` points.
+
+    Examples
+    --------
+    >>> table = np.c_[np.random.default_rng(0).uniform(-1, 1, (500, 2)), np.ones(500)]
+    >>> n, d = ransac_plane_params(table.astype(np.float32), 0.01, 100, 4000, 0.1,
+    ...                            np.random.default_rng(0))
+    >>> np.round(n, 6) + 0.0, round(d, 6)
+    (array([ 0.,  0., -1.]), 1.0)
+    """
+    sample = _subsample(pts, max_samples, rng)
     normal, offset = _best_candidate(sample, distance, n_iter, rng)
     if normal is None:
         raise NoPlaneFoundError(f"no plane found: the {len(sample)} sampled points are degenerate")
@@ -298,8 +387,14 @@ def fit_plane_ransac(
             f"no dominant plane: the best plane holds {near.mean():.1%} of the sampled points, "
             f"below min_inlier_fraction={min_inlier_fraction}"
         )
-    normal, offset = _lstsq_plane(sample[near])
-    return _finish(pts, finite, normal, offset, distance)
+    return _oriented(*_lstsq_plane(sample[near]))
+
+
+def _oriented(normal: NDArray[np.float64], offset: float) -> tuple[NDArray[np.float64], float]:
+    """Flip the plane so that the camera (origin) is on its positive side."""
+    if offset < 0:
+        return -normal, -offset
+    return normal, offset
 
 
 def refine_plane(
@@ -346,23 +441,43 @@ def refine_plane(
     >>> refine_plane(table + [0.0, 0.0, 0.002], first).normal is first.normal
     True
     """
-    pts, finite = _check_points(points)
+    pts = _check_points(points)
     _check_ransac_params(distance, n_iter, max_samples, min_inlier_fraction)
     rng = np.random.default_rng(random_state)
-    sample = _subsample(pts, finite, max_samples, rng)
+    normal, offset, _ = refined_plane_params(
+        pts, previous_plane, distance, n_iter, max_samples, min_inlier_fraction, keep_fraction, rng
+    )
+    return _finish(pts, normal, offset, distance)
+
+
+def refined_plane_params(
+    pts: NDArray[np.float32],
+    previous_plane: PlaneFit,
+    distance: float,
+    n_iter: int,
+    max_samples: int,
+    min_inlier_fraction: float,
+    keep_fraction: float,
+    rng: np.random.Generator,
+) -> tuple[NDArray[np.float64], float, bool]:
+    """`refine_plane` without the full pass: ``(normal, offset, reused)``.
+
+    Examples
+    --------
+    >>> table = np.c_[np.random.default_rng(0).uniform(-1, 1, (500, 2)), np.ones(500)]
+    >>> first = fit_plane_ransac(table)
+    >>> refined_plane_params(table.astype(np.float32), first, 0.01, 100, 4000, 0.1, 0.8,
+    ...                      np.random.default_rng(0))[2]
+    True
+    """
+    sample = _subsample(pts, max_samples, rng)
     held = float(
         np.mean(np.abs(sample @ previous_plane.normal + previous_plane.offset) <= distance)
     )
     if held >= max(min_inlier_fraction, keep_fraction * previous_plane.inlier_fraction):
-        return _finish(pts, finite, previous_plane.normal, previous_plane.offset, distance)
-    return fit_plane_ransac(
-        pts,
-        distance=distance,
-        n_iter=n_iter,
-        max_samples=max_samples,
-        min_inlier_fraction=min_inlier_fraction,
-        random_state=rng,
-    )
+        return previous_plane.normal, previous_plane.offset, True
+    params = ransac_plane_params(pts, distance, n_iter, max_samples, min_inlier_fraction, rng)
+    return params[0], params[1], False
 
 
 def plane_inliers(points: ArrayLike, plane: PlaneFit, distance: float) -> NDArray[np.bool_]:
@@ -377,15 +492,13 @@ def plane_inliers(points: ArrayLike, plane: PlaneFit, distance: float) -> NDArra
     return np.abs(signed_distance32(points, plane.normal, plane.offset)) <= distance
 
 
-def _check_points(points: ArrayLike) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
+def _check_points(points: ArrayLike) -> NDArray[np.float32]:
     pts = np.asarray(points)
     if pts.ndim < 2 or pts.shape[-1] != 3 or not np.issubdtype(pts.dtype, np.number):
         raise InputError(
             f"points must be an (N, 3) or (H, W, 3) array of metres; got shape {pts.shape}"
         )
-    pts = np.ascontiguousarray(pts, dtype=np.float32)
-    # NaN = no point marks z; rows with a NaN elsewhere are dropped from the sample later
-    return pts, np.isfinite(pts[..., 2])
+    return np.ascontiguousarray(pts, dtype=np.float32)
 
 
 def _check_ransac_params(
@@ -402,18 +515,43 @@ def _check_ransac_params(
 
 
 def _subsample(
-    pts: NDArray[np.float32], finite: NDArray[np.bool_], max_samples: int, rng: np.random.Generator
+    pts: NDArray[np.float32], max_samples: int, rng: np.random.Generator
 ) -> NDArray[np.float64]:
-    flat_idx = np.flatnonzero(finite)
-    if flat_idx.size < 3:
-        raise NoPlaneFoundError(f"no plane: only {flat_idx.size} finite points (need ≥ 3)")
-    if flat_idx.size > max_samples:  # with replacement: O(max_samples), not O(N)
-        flat_idx = flat_idx[rng.integers(0, flat_idx.size, max_samples)]
-    sample = pts.reshape(-1, 3)[flat_idx].astype(np.float64)
-    sample = sample[np.isfinite(sample).all(axis=1)]
-    if len(sample) < 3:
-        raise NoPlaneFoundError(f"no plane: only {len(sample)} finite points sampled (need ≥ 3)")
-    return sample
+    """At most ``max_samples`` finite points drawn uniformly with replacement, float64 (S, 3).
+
+    Rejection sampling: random pixels are drawn and the non-finite ones dropped, so the cost is
+    O(max_samples) and no full-frame index is built. A cloud with no more than
+    ``max_samples`` points, or too sparse for a few rounds of draws to fill the sample, is
+    sampled exactly from its finite points instead.
+    """
+    flat = pts.reshape(-1, 3)
+    if flat.shape[0] > max_samples:
+        sample = np.empty((max_samples, 3))
+        got = 0
+        for _ in range(4):  # ≥ 1/8 of the pixels finite fills the sample almost surely
+            draws = rng.integers(0, flat.shape[0], 2 * max_samples)
+            got = _gather_finite(flat, draws, sample, got)
+            if got == max_samples:
+                return sample
+    idx = np.flatnonzero(np.isfinite(flat).all(axis=1))
+    if idx.size < 3:
+        raise NoPlaneFoundError(f"no plane: only {idx.size} finite points (need ≥ 3)")
+    if idx.size > max_samples:
+        idx = idx[rng.integers(0, idx.size, max_samples)]
+    return flat[idx].astype(np.float64)
+
+
+@njit(cache=True, nogil=True)
+def _gather_finite(flat, candidates, out, got):  # pragma: no cover - compiled
+    """Append the finite ``flat[candidates]`` rows to ``out`` from row ``got``; return the count."""
+    for j in candidates:
+        if got == out.shape[0]:
+            break
+        x, y, z = flat[j, 0], flat[j, 1], flat[j, 2]
+        if np.isfinite(x) and np.isfinite(y) and np.isfinite(z):
+            out[got, 0], out[got, 1], out[got, 2] = x, y, z
+            got += 1
+    return got
 
 
 def _best_candidate(
@@ -448,26 +586,87 @@ def _score_candidates(sample, normals, offsets, distance):
 
 
 def _lstsq_plane(inlier_points: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
-    """Total least squares: the normal is the smallest right-singular vector."""
+    """Total least squares: the normal is the eigenvector of the smallest scatter eigenvalue.
+
+    Same plane as the smallest right-singular vector of the centred points, from a 3×3
+    eigenproblem instead of an (S, 3) SVD.
+    """
     centroid = inlier_points.mean(axis=0)
-    _, _, vt = np.linalg.svd(inlier_points - centroid, full_matrices=False)
-    normal = vt[-1]
+    centred = inlier_points - centroid
+    _, vectors = np.linalg.eigh(centred.T @ centred)
+    normal = vectors[:, 0]
     return normal, float(-normal @ centroid)
 
 
 def _finish(
+    pts: NDArray[np.float32], normal: NDArray[np.float64], offset: float, distance: float
+) -> PlaneFit:
+    inliers = np.empty(pts.shape[:-1], dtype=np.bool_)
+    keep = np.empty(pts.shape[:-1], dtype=np.bool_)
+    n_finite, n_in = plane_masks(pts, normal, offset, distance, True, inliers, keep)
+    return PlaneFit(np.asarray(normal, np.float64), float(offset), inliers, n_in / max(n_finite, 1))
+
+
+def plane_masks(
     pts: NDArray[np.float32],
-    finite: NDArray[np.bool_],
     normal: NDArray[np.float64],
     offset: float,
     distance: float,
-) -> PlaneFit:
-    if offset < 0:  # orient: the camera (origin) on the positive side
-        normal, offset = -normal, -offset
-    normal = np.asarray(normal, dtype=np.float64)
-    inliers = np.abs(signed_distance32(pts, normal, offset)) <= distance  # NaN compares False
-    n_finite = int(np.count_nonzero(finite))
-    return PlaneFit(normal, float(offset), inliers, float(inliers.sum()) / max(n_finite, 1))
+    remove_below: bool,
+    inliers: NDArray[np.bool_],
+    keep: NDArray[np.bool_],
+) -> tuple[int, int]:
+    """Fill the plane's inlier mask and the off-plane mask in one pass; return the counts.
+
+    ``inliers``: finite points with ``|s| ≤ distance``; ``keep``: finite points with
+    ``s > distance`` (and ``s < −distance`` when not ``remove_below``), ``s`` the signed
+    distance in float32. Both have the leading shape of ``pts`` and are written in place.
+
+    Returns
+    -------
+    (n_finite, n_inliers) : (int, int)
+
+    Examples
+    --------
+    >>> pts = np.array([[0, 0, 1.0], [0, 0, 0.5], [np.nan] * 3], np.float32)
+    >>> inl, keep = np.empty(3, bool), np.empty(3, bool)
+    >>> plane_masks(pts, np.array([0, 0, -1.0]), 1.0, 0.01, True, inl, keep)
+    (2, 1)
+    >>> inl.tolist(), keep.tolist()
+    ([True, False, False], [False, True, False])
+    """
+    n32 = np.asarray(normal, dtype=np.float32)
+    n_finite, n_in = _plane_masks_kernel(
+        pts.reshape(-1),
+        n32,
+        np.float32(offset),
+        np.float32(distance),
+        remove_below,
+        inliers.reshape(-1),
+        keep.reshape(-1),
+    )
+    return int(n_finite), int(n_in)
+
+
+@njit(cache=True, nogil=True)
+def _plane_masks_kernel(flat, normal, offset, distance, remove_below, inliers, keep):
+    """Run the full pass of plane removal: float32 arithmetic, no NaN shortcuts (no fastmath)."""
+    a, b, c = normal[0], normal[1], normal[2]
+    n_finite = 0
+    n_in = 0
+    for i in range(inliers.size):
+        x, y, z = flat[3 * i], flat[3 * i + 1], flat[3 * i + 2]
+        if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
+            inliers[i] = False
+            keep[i] = False
+            continue
+        n_finite += 1
+        s = a * x + b * y + c * z + offset
+        on = abs(s) <= distance
+        inliers[i] = on
+        n_in += on
+        keep[i] = s > distance or (not remove_below and s < -distance)
+    return n_finite, n_in
 
 
 def signed_distance32(points: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:

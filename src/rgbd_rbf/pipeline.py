@@ -20,13 +20,35 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
+from time import perf_counter
 from typing import Any
 
 import numpy as np
 
 from rgbd_rbf.errors import InputError
 
-__all__ = ["DetectedObject", "Scene", "frame_arrays", "recognize", "segment"]
+__all__ = [
+    "STAGES",
+    "DetectedObject",
+    "FrameRecognizer",
+    "Scene",
+    "frame_arrays",
+    "recognize",
+    "segment",
+]
+
+#: Stages timed by `FrameRecognizer` (seconds each, in this order; ``"load"`` only on a stream
+#: of files): reading, back-projection (RGB-D frames), support-plane removal, depth-gap
+#: segmentation, the region signatures, one batched classifier call, building the objects.
+STAGES = (
+    "load",
+    "backprojection",
+    "plane",
+    "segmentation",
+    "signatures",
+    "classification",
+    "objects",
+)
 
 #: Segmentation options accepted by ``segment`` / ``recognize`` (those of
 #: ``rgbd_rbf.segmentation.segment_frame``, whose defaults — tuned on the mOSD learn frames —
@@ -42,6 +64,7 @@ SEGMENT_OPTIONS = (
     "previous_plane",
     "random_state",
 )
+SIGNATURE_OPTIONS = ("units", "colour")
 
 
 @dataclass(frozen=True, eq=False)
@@ -187,9 +210,7 @@ def segment(frame: Any, **options: Any) -> Scene:
     >>> segment(PointCloud(xyz=xyz), remove_plane=False, min_size=1).n_regions
     1
     """
-    unknown = sorted(set(options) - set(SEGMENT_OPTIONS))
-    if unknown:
-        raise InputError(f"unknown option(s) {unknown}; expected some of {list(SEGMENT_OPTIONS)}")
+    _check_options(options, SEGMENT_OPTIONS)
     xyz, rgb = frame_arrays(frame)
     from rgbd_rbf.segmentation import segment_frame
 
@@ -198,8 +219,19 @@ def segment(frame: Any, **options: Any) -> Scene:
     return Scene(labels=result.labels, xyz=xyz, rgb=rgb, plane_inliers=plane)
 
 
+def _check_options(options: dict[str, Any], allowed: tuple[str, ...]) -> None:
+    unknown = sorted(set(options) - set(allowed))
+    if unknown:
+        raise InputError(f"unknown option(s) {unknown}; expected some of {list(allowed)}")
+
+
 def recognize(frame: Any, model: Any, **options: Any) -> list[DetectedObject]:
     """Segment a frame and give every region its label set.
+
+    One pass of `FrameRecognizer`: the plane is fitted on a subsample and removed in one
+    compiled pass, the regions labelled by a two-pass raster scan, their pixels sorted once by
+    label (no per-region image scan), all signatures computed in one kernel call and all
+    regions classified in one batched call.
 
     Parameters
     ----------
@@ -209,12 +241,17 @@ def recognize(frame: Any, model: Any, **options: Any) -> list[DetectedObject]:
         Trained on signatures computed with the same ``units`` and ``colour``.
     **options
         Segmentation options of :func:`segment`, plus ``units`` (``"si"``) and ``colour``
-        (``"cartesian"``) of the signature, passed to ``compute_signatures``.
+        (``"cartesian"``) of the signature, as in ``compute_signatures``.
 
     Returns
     -------
     list of DetectedObject
         One per region, in the order of the region labels.
+
+    Raises
+    ------
+    InputError
+        Unknown option, or a frame that is not organized.
 
     Examples
     --------
@@ -229,32 +266,158 @@ def recognize(frame: Any, model: Any, **options: Any) -> list[DetectedObject]:
     >>> len(objs), objs[0].indices.size
     (1, 9)
     """
-    sig_opts = {k: options.pop(k) for k in ("units", "colour") if k in options}
-    scene = segment(frame, **options)
-    if scene.n_regions == 0:
-        return []
-    rgb = scene.rgb if scene.rgb is not None else np.zeros(scene.xyz.shape, np.uint8)
-    from rgbd_rbf.features import compute_signatures
+    return FrameRecognizer(model, **options)(frame)
 
-    flat_xyz, flat_rgb = scene.xyz.reshape(-1, 3), rgb.reshape(-1, 3)
-    pixels = [scene.region_pixels(r) for r in range(1, scene.n_regions + 1)]
-    signatures = compute_signatures(
-        [flat_xyz[p] for p in pixels], [flat_rgb[p] for p in pixels], **sig_opts
-    )
-    sets = np.asarray(model.predict_set(signatures))
-    scores = np.asarray(model.decision_function(signatures), dtype=float)
-    classes = np.asarray(model.classes_)
-    return [
-        DetectedObject(
-            region=r + 1,
-            indices=p,
-            shape=scene.labels.shape,
-            points=flat_xyz[p],
-            colors=flat_rgb[p],
-            signature=signatures[r],
-            label_set=tuple(str(c) for c in classes[sets[r]]),
-            scores=scores[r],
-            classes=classes,
+
+class FrameRecognizer:
+    """`recognize` with its per-pixel buffers kept from one frame to the next.
+
+    Made once for a stream and called on every frame: after the first frame of a given size no
+    allocation proportional to the pixels happens (the label, mask, union-find, sort and
+    back-projection buffers are reused; what a `DetectedObject` holds is proportional to its
+    own pixels). With ``reuse_plane`` (default) the previous frame's plane is kept while it
+    still holds its support on a subsample (`rgbd_rbf.geometry.refine_plane`).
+
+    Parameters
+    ----------
+    model : fitted RBFSetClassifier
+    reuse_plane : bool, default True
+        Pass each frame's plane to the next one.
+    **options
+        As in `recognize` (``previous_plane`` seeds the first frame).
+
+    Attributes
+    ----------
+    timings : dict of str to float
+        Seconds per stage of the last frame (keys from `STAGES`).
+    plane : PlaneFit or None
+        The last frame's support plane; ``plane.inliers`` is a reused buffer.
+    plane_reused : bool
+        Whether the last frame kept the previous frame's plane.
+    labels : (H, W) int32 or None
+        The last frame's label image (a reused buffer: copy it to keep it).
+
+    Raises
+    ------
+    InputError
+        Unknown option.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> from rgbd_rbf.io import PointCloud
+    >>> model = RBFSetClassifier().fit(np.random.default_rng(0).normal(size=(20, 12)),
+    ...                                ["a", "b"] * 10)
+    >>> xyz = np.full((6, 6, 3), np.nan, np.float32); xyz[1:4, 1:4] = [0.0, 0.0, 1.0]
+    >>> run = FrameRecognizer(model, remove_plane=False, min_size=1)
+    >>> [len(run(PointCloud(xyz=xyz))) for _ in range(2)], sorted(run.timings)[:2]
+    ([1, 1], ['backprojection', 'classification'])
+    """
+
+    def __init__(self, model: Any, *, reuse_plane: bool = True, **options: Any) -> None:
+        _check_options(options, SEGMENT_OPTIONS + SIGNATURE_OPTIONS)
+        self.model = model
+        self.reuse_plane = reuse_plane
+        self._signature = {k: options.pop(k) for k in SIGNATURE_OPTIONS if k in options}
+        self.plane = options.pop("previous_plane", None)
+        self._segment = options
+        self.plane_reused = False
+        self.timings: dict[str, float] = {}
+        self.labels: np.ndarray | None = None
+        self._buffers: Any = None
+
+    def __call__(self, frame: Any) -> list[DetectedObject]:
+        """Recognize one frame; return its objects (see `recognize`)."""
+        t0 = perf_counter()
+        buffers = self._buffers_for(frame)
+        xyz, rgb = self._arrays(frame, buffers)
+        t1 = perf_counter()
+        n, plane, self.plane_reused = buffers.segment(
+            xyz, previous_plane=self.plane if self.reuse_plane else None, **self._segment
         )
-        for r, p in enumerate(pixels)
-    ]
+        self.plane = plane if self.reuse_plane else None
+        self.labels = buffers.labels
+        self.timings = {"backprojection": t1 - t0, **buffers.timings}
+        objects = self._objects(xyz, rgb, buffers, n) if n else []
+        return objects
+
+    def _buffers_for(self, frame: Any) -> Any:
+        from rgbd_rbf.segmentation import FrameBuffers
+
+        shape = _frame_shape(frame)
+        if self._buffers is None or self._buffers.shape != shape:
+            self._buffers = FrameBuffers(shape)
+            n = shape[0] * shape[1]
+            self._buffers.order = np.empty(n, dtype=np.int64)
+            self._buffers.cart = np.empty((n, 3))
+            self._buffers.xyz = np.empty((*shape, 3), dtype=np.float32)
+            self._buffers.black = np.zeros((*shape, 3), dtype=np.uint8)
+        return self._buffers
+
+    @staticmethod
+    def _arrays(frame: Any, buffers: Any) -> tuple[np.ndarray, np.ndarray]:
+        """``(xyz (H, W, 3) float32 C-contiguous, rgb (H, W, 3) uint8)`` of the frame."""
+        if hasattr(frame, "depth") and hasattr(frame, "intrinsics"):
+            from rgbd_rbf.geometry import backproject
+
+            xyz = backproject(frame.depth, frame.intrinsics, out=buffers.xyz)
+            rgb = frame.color
+        else:
+            xyz, rgb = frame_arrays(frame)
+            xyz = np.ascontiguousarray(xyz)
+        if rgb is None:
+            return xyz, buffers.black
+        rgb = np.asarray(rgb)
+        if rgb.shape != xyz.shape or rgb.dtype != np.uint8:
+            raise InputError(
+                f"the frame's colour must be (H, W, 3) uint8 like its points {xyz.shape}; "
+                f"got {rgb.dtype} {rgb.shape}"
+            )
+        return xyz, np.ascontiguousarray(rgb)
+
+    def _objects(self, xyz: np.ndarray, rgb: np.ndarray, buffers: Any, n: int) -> list:
+        from rgbd_rbf.features.signature import signatures_from_labels, signatures_from_order
+        from rgbd_rbf.segmentation.components import region_order_into
+
+        t0 = perf_counter()
+        starts = region_order_into(buffers.labels.reshape(-1), n, buffers.order)
+        order = buffers.order[: starts[-1]].copy()  # the objects keep views of this copy
+        flat_xyz, flat_rgb = xyz.reshape(-1, 3), rgb.reshape(-1, 3)
+        if self._signature.get("colour", "cartesian") == "cartesian":
+            units = self._signature.get("units", "si")
+            sigs = signatures_from_order(flat_xyz, flat_rgb, order, starts, units, buffers.cart)
+        else:  # the paper's degrees: the grouped numpy/numba path
+            sigs = signatures_from_labels(xyz, rgb, buffers.labels, **self._signature)
+        t1 = perf_counter()
+        sets = np.asarray(self.model.predict_set(sigs))
+        scores = np.asarray(self.model.decision_function(sigs), dtype=float)
+        t2 = perf_counter()
+        classes = np.asarray(self.model.classes_)
+        names = [str(c) for c in classes]
+        objects = []
+        for r in range(n):
+            idx = order[starts[r] : starts[r + 1]]
+            objects.append(
+                DetectedObject(
+                    region=r + 1,
+                    indices=idx,
+                    shape=buffers.shape,
+                    points=flat_xyz[idx],
+                    colors=flat_rgb[idx],
+                    signature=sigs[r],
+                    label_set=tuple(names[k] for k in np.flatnonzero(sets[r])),
+                    scores=scores[r],
+                    classes=classes,
+                )
+            )
+        self.timings.update(signatures=t1 - t0, classification=t2 - t1, objects=perf_counter() - t2)
+        return objects
+
+
+def _frame_shape(frame: Any) -> tuple[int, int]:
+    """``(H, W)`` of a PointCloud or RGBDFrame (checked later by `frame_arrays`)."""
+    depth = getattr(frame, "depth", None)
+    shape = np.shape(depth) if depth is not None else np.shape(getattr(frame, "xyz", None))
+    if len(shape) != (2 if depth is not None else 3):
+        frame_arrays(frame)  # raises the precise error
+    return int(shape[0]), int(shape[1])

@@ -18,7 +18,12 @@ import numpy as np
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.features.colour import ANGLE_SNAP, HUE_UNDEFINED_TOL
 
-__all__ = ["frame_shape_colour", "grouped_hsv_means", "grouped_shape_colour"]
+__all__ = [
+    "frame_shape_colour",
+    "grouped_hsv_means",
+    "grouped_shape_colour",
+    "ordered_shape_colour",
+]
 
 
 def grouped_shape_colour(
@@ -333,3 +338,169 @@ def _frame_moments_numba(points, colours, group, n_groups):  # pragma: no cover 
                 cov_p[g, b, a] = cov_p[g, a, b]
                 cov_c[g, b, a] = cov_c[g, a, b]
     return counts, mean_p, cov_p, mean_c, cov_c, finite
+
+
+def ordered_shape_colour(
+    points: np.ndarray,
+    colours: np.ndarray,
+    order: np.ndarray,
+    starts: np.ndarray,
+    cart: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``grouped_shape_colour`` of regions given as runs of pixel indices (numba).
+
+    Reads only the labelled pixels, in their own dtype: no full-frame float64 copy, no
+    full-frame colour conversion.
+
+    Parameters
+    ----------
+    points : (N, 3) float32 or float64
+        Flat organized points, metres; finite at every pixel of ``order``.
+    colours : (N, 3) uint8
+        Flat RGB.
+    order : (M,) int64
+        Pixel indices of region ``k`` at ``order[starts[k] : starts[k + 1]]`` (from
+        ``rgbd_rbf.segmentation.components.region_order_into``).
+    starts : (R + 1,) int64
+    cart : (≥ M, 3) float64, optional
+        Scratch for the Cartesian colours (a stream passes one buffer for every frame).
+
+    Returns
+    -------
+    extents, mass, colour_mean, colour_var, counts
+        As ``grouped_shape_colour``.
+
+    Raises
+    ------
+    InputError
+        A pixel of a region has a NaN or infinite coordinate.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> pts = np.array([[0.0, 0, 1], [0.2, 0, 1], [9.0, 9, 9]], np.float32)
+    >>> out = ordered_shape_colour(pts, np.zeros((3, 3), np.uint8), np.array([0, 1]),
+    ...                            np.array([0, 2]))
+    >>> float(out[0][0, 0].round(6)), out[4].tolist()
+    (0.2, [2])
+    """
+    if cart is None:
+        cart = np.empty((order.shape[0], 3))
+    counts, mean_p, cov_p, mean_c, cov_c, finite = _ordered_moments(
+        points, colours, order, starts, cart, _hue_table()
+    )
+    if not finite:
+        raise InputError("xyz must be finite wherever labels > 0; got NaN or inf in a region")
+    mass, axes = _eig_descending(cov_p)
+    colour_var, _ = _eig_descending(cov_c)
+    extents = _ordered_extents(points, order, starts, mean_p, np.ascontiguousarray(axes))
+    return -np.sort(-extents, axis=1), mass, mean_c, colour_var, counts
+
+
+_HUE_TABLE: list[np.ndarray] = []
+
+
+def _hue_table() -> np.ndarray:
+    """``(511, 256, 2)`` float64: cos and sin of ``π/3 · n / c`` for n in −255..255, c in 0..255.
+
+    The hexagonal hue of a uint8 colour is ``π/3 · (offset + n / c)`` with integer ``n`` (a
+    difference of two channels) and ``c`` (the chroma), so a table of the base angle and a
+    rotation by the sector offset give the Cartesian colour without a ``cos``/``sin`` call per
+    pixel (2 MB, built once; entries agree with direct trigonometry to a few ulp).
+    """
+    if not _HUE_TABLE:
+        n = np.arange(-255, 256, dtype=np.float64)[:, None]
+        c = np.maximum(np.arange(256, dtype=np.float64), 1.0)[None, :]
+        angle = np.pi / 3.0 * (n / c)
+        _HUE_TABLE.append(np.ascontiguousarray(np.stack([np.cos(angle), np.sin(angle)], axis=2)))
+    return _HUE_TABLE[0]
+
+
+@numba.njit(cache=True, nogil=True)
+def _cart_table(r8, g8, b8, table, out):  # pragma: no cover - compiled
+    """``_cart_numba`` by table: (s·cos h, s·sin h, v) of one uint8 RGB."""
+    r, g, b = np.int64(r8), np.int64(g8), np.int64(b8)
+    hi = max(r, g, b)
+    chroma = hi - min(r, g, b)
+    out[2] = hi / 255.0
+    if chroma == 0:  # grey: no hue, s = 0 (and black: v = 0)
+        out[0] = 0.0
+        out[1] = 0.0
+        return
+    s = chroma / hi
+    if hi == r:  # sector offset 0 (the "% 6" of the formula is a full turn)
+        cb, sb = table[g - b + 255, chroma, 0], table[g - b + 255, chroma, 1]
+        out[0], out[1] = s * cb, s * sb
+        return
+    if hi == g:  # offset 2: rotate by 2π/3
+        cb, sb = table[b - r + 255, chroma, 0], table[b - r + 255, chroma, 1]
+        co, so = -0.5, 0.8660254037844386
+    else:  # offset 4: rotate by 4π/3
+        cb, sb = table[r - g + 255, chroma, 0], table[r - g + 255, chroma, 1]
+        co, so = -0.5, -0.8660254037844387
+    out[0] = s * (cb * co - sb * so)
+    out[1] = s * (sb * co + cb * so)
+
+
+@numba.njit(cache=True, nogil=True)
+def _ordered_moments(points, colours, order, starts, cart, table):  # pragma: no cover - compiled
+    """Two passes per region (means, then centred covariances), colours converted once."""
+    n_groups = starts.shape[0] - 1
+    counts = np.zeros(n_groups, np.int64)
+    mean_p = np.zeros((n_groups, 3))
+    mean_c = np.zeros((n_groups, 3))
+    cov_p = np.zeros((n_groups, 3, 3))
+    cov_c = np.zeros((n_groups, 3, 3))
+    finite = True
+    for g in range(n_groups):
+        lo, hi = starts[g], starts[g + 1]
+        counts[g] = hi - lo
+        for k in range(lo, hi):
+            i = order[k]
+            _cart_table(colours[i, 0], colours[i, 1], colours[i, 2], table, cart[k])
+            for a in range(3):
+                v = np.float64(points[i, a])
+                if not np.isfinite(v):
+                    finite = False
+                mean_p[g, a] += v
+                mean_c[g, a] += cart[k, a]
+        c = max(hi - lo, 1)
+        for a in range(3):
+            mean_p[g, a] /= c
+            mean_c[g, a] /= c
+        for k in range(lo, hi):
+            i = order[k]
+            for a in range(3):
+                dpa = np.float64(points[i, a]) - mean_p[g, a]
+                dca = cart[k, a] - mean_c[g, a]
+                for b in range(a, 3):
+                    cov_p[g, a, b] += dpa * (np.float64(points[i, b]) - mean_p[g, b])
+                    cov_c[g, a, b] += dca * (cart[k, b] - mean_c[g, b])
+        for a in range(3):
+            for b in range(a, 3):
+                cov_p[g, a, b] /= c
+                cov_c[g, a, b] /= c
+                cov_p[g, b, a] = cov_p[g, a, b]
+                cov_c[g, b, a] = cov_c[g, a, b]
+    return counts, mean_p, cov_p, mean_c, cov_c, finite
+
+
+@numba.njit(cache=True, nogil=True)
+def _ordered_extents(points, order, starts, mean, axes):  # pragma: no cover - compiled
+    """Per region: max − min of the centred points projected on its principal axes."""
+    n_groups = starts.shape[0] - 1
+    extents = np.zeros((n_groups, 3))
+    for g in range(n_groups):
+        if starts[g + 1] == starts[g]:
+            continue
+        for j in range(3):
+            high, low = -np.inf, np.inf
+            for k in range(starts[g], starts[g + 1]):
+                i = order[k]
+                p = 0.0
+                for a in range(3):
+                    p += (np.float64(points[i, a]) - mean[g, a]) * axes[g, a, j]
+                high = max(high, p)
+                low = min(low, p)
+            extents[g, j] = high - low
+    return extents

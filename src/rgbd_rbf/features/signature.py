@@ -227,10 +227,60 @@ def signatures_from_labels(
 
 
 def _signatures_frame_numba(xyz: np.ndarray, rgb: np.ndarray, labels: np.ndarray, units: str):
-    """Fast path of ``signatures_from_labels``: one fused kernel over the frame's pixels."""
-    length, area = _check_options(units, "cartesian")
+    """Fast path of ``signatures_from_labels``: a counting sort, then kernels per region."""
+    from rgbd_rbf.segmentation.components import region_order
+
     n_regions = int(labels.max(initial=0))
-    moments = _grouped.frame_shape_colour(xyz, rgb, labels, n_regions)
+    flat = np.ascontiguousarray(labels).reshape(-1)
+    order, starts = region_order(flat, n_regions)
+    points = np.ascontiguousarray(xyz)
+    if points.dtype not in (np.float32, np.float64):
+        points = points.astype(np.float64)
+    return signatures_from_order(points.reshape(-1, 3), rgb.reshape(-1, 3), order, starts, units)
+
+
+def signatures_from_order(
+    points: np.ndarray,
+    colours: np.ndarray,
+    order: np.ndarray,
+    starts: np.ndarray,
+    units: str = "si",
+    cart: np.ndarray | None = None,
+) -> np.ndarray:
+    """Cartesian-colour signatures of regions given as runs of flat pixel indices.
+
+    The whole-frame pipeline's path: ``order``/``starts`` come from the counting sort of the
+    label image (``rgbd_rbf.segmentation.components.region_order_into``), so no region scans
+    the image.
+
+    Parameters
+    ----------
+    points : (N, 3) float32 or float64, metres
+        Flat organized points, finite at the pixels of ``order``.
+    colours : (N, 3) uint8
+    order : (M,) int64
+        Region ``k`` (0-based) is ``order[starts[k] : starts[k + 1]]``.
+    starts : (R + 1,) int64
+    units : {"si", "paper"}
+    cart : (≥ M, 3) float64, optional
+        Reused scratch.
+
+    Returns
+    -------
+    (R, 12) float64
+        An empty region gets a row of NaN.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> pts = np.array([[0.0, 0, 1], [0.1, 0, 1]], np.float32)
+    >>> sig = signatures_from_order(pts, np.zeros((2, 3), np.uint8), np.array([0, 1]),
+    ...                             np.array([0, 2]))
+    >>> sig.shape, round(float(sig[0, 0]), 6)
+    ((1, 12), 0.1)
+    """
+    length, area = _check_options(units, "cartesian")
+    moments = _grouped.ordered_shape_colour(points, colours, order, starts, cart)
     extents, mass, colour_mean, colour_var, counts = moments
     out = np.concatenate([extents * length, mass * area, colour_mean, colour_var], axis=1)
     out[counts == 0] = np.nan

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["label_components", "region_order"]
+__all__ = ["label_components", "region_order", "region_order_into"]
 
 
 @njit(cache=True, nogil=True)
@@ -145,13 +145,15 @@ def label_components(
     min_size: int,
     max_size: int,
     labels: np.ndarray,
+    parent: np.ndarray,
 ) -> int:
     """Label ``labels`` (H, W) int32 in place; return the number of regions R.
 
     ``xyz`` (H, W, 3) float32 C-contiguous; ``mask`` (H, W) bool pixels allowed when
-    ``use_mask``; ``max_size < 0`` for no upper limit. Checked by the caller, `segment_points`.
+    ``use_mask``; ``max_size < 0`` for no upper limit; ``parent`` (H·W + 1,) int32 scratch
+    (worst case: every pixel its own provisional label), reused across frames by a stream.
+    Checked by the caller, `segment_points`.
     """
-    parent = np.empty(labels.size + 1, np.int32)  # worst case: every pixel its own label
     n = _first_pass(xyz, mask, use_mask, gap, depth_only, eight, labels, parent)
     return _resolve(labels, parent, n, min_size, max_size)
 
@@ -159,14 +161,29 @@ def label_components(
 @njit(cache=True, nogil=True)
 def region_order(flat_labels: np.ndarray, n_regions: int) -> tuple[np.ndarray, np.ndarray]:
     """Sort pixel indices by label in O(N): (order of labelled pixels, starts (R + 1,))."""
-    counts = np.zeros(n_regions + 2, dtype=np.int64)
-    for i in range(flat_labels.size):
-        counts[flat_labels[i] + 1] += 1
-    starts = np.cumsum(counts)  # starts[k] = first slot of label k; label 0 first
-    fill = starts[:-1].copy()
     order = np.empty(flat_labels.size, dtype=np.int64)
+    starts = region_order_into(flat_labels, n_regions, order)
+    return order[: starts[-1]], starts
+
+
+@njit(cache=True, nogil=True)
+def region_order_into(flat_labels: np.ndarray, n_regions: int, order: np.ndarray) -> np.ndarray:
+    """Sort the labelled pixels by label into ``order[:M]``; return starts (R + 1,) int64.
+
+    Region ``k`` (1-based) holds ``order[starts[k - 1] : starts[k]]``, ascending flat indices;
+    ``M = starts[R]`` pixels are labelled. ``order`` has at least as many slots as pixels.
+    """
+    starts = np.zeros(n_regions + 1, dtype=np.int64)
     for i in range(flat_labels.size):
         lab = flat_labels[i]
-        order[fill[lab]] = i
-        fill[lab] += 1
-    return order[starts[1] :], starts[1:] - starts[1]
+        if lab > 0:
+            starts[lab] += 1
+    for k in range(1, n_regions + 1):
+        starts[k] += starts[k - 1]
+    fill = starts[:-1].copy()
+    for i in range(flat_labels.size):
+        lab = flat_labels[i]
+        if lab > 0:
+            order[fill[lab - 1]] = i
+            fill[lab - 1] += 1
+    return starts

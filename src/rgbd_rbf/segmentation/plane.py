@@ -8,15 +8,24 @@ and from the background").
 from __future__ import annotations
 
 from dataclasses import dataclass
+from time import perf_counter
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError, NoPlaneFoundError
-from rgbd_rbf.geometry import PlaneFit, fit_plane_ransac, refine_plane, signed_distance32
-from rgbd_rbf.segmentation.regions import segment_points
+from rgbd_rbf.geometry import (
+    PlaneFit,
+    _check_points,
+    _check_ransac_params,
+    plane_masks,
+    ransac_plane_params,
+    refined_plane_params,
+)
+from rgbd_rbf.segmentation.components import label_components
+from rgbd_rbf.segmentation.regions import _check_cloud, _check_options
 
-__all__ = ["FrameSegmentation", "remove_support_plane", "segment_frame"]
+__all__ = ["FrameBuffers", "FrameSegmentation", "remove_support_plane", "segment_frame"]
 
 
 def remove_support_plane(
@@ -71,28 +80,61 @@ def remove_support_plane(
     >>> int(valid.sum()), np.round(plane.normal, 6) + 0.0
     (1, array([ 0.,  0., -1.]))
     """
-    points = np.ascontiguousarray(xyz, dtype=np.float32)
-    kwargs = dict(
+    points = _check_points(xyz)
+    _check_ransac_params(distance, n_iter, max_samples, min_inlier_fraction)
+    keep = np.empty(points.shape[:-1], dtype=np.bool_)
+    inliers = np.empty(points.shape[:-1], dtype=np.bool_)
+    plane, _ = _remove_plane_into(
+        points,
+        keep,
+        inliers,
         distance=distance,
-        n_iter=n_iter,
-        max_samples=max_samples,
-        min_inlier_fraction=min_inlier_fraction,
-        random_state=random_state,
+        remove_below=remove_below,
+        previous_plane=previous_plane,
+        require_plane=require_plane,
+        ransac=(n_iter, max_samples, min_inlier_fraction),
+        rng=np.random.default_rng(random_state),
     )
+    return keep, plane
+
+
+def _remove_plane_into(
+    points: NDArray[np.float32],
+    keep: NDArray[np.bool_],
+    inliers: NDArray[np.bool_],
+    *,
+    distance: float,
+    remove_below: bool,
+    previous_plane: PlaneFit | None,
+    require_plane: bool,
+    ransac: tuple[int, int, float],
+    rng: np.random.Generator,
+) -> tuple[PlaneFit | None, bool]:
+    """`remove_support_plane` into caller's buffers: ``(plane or None, previous plane reused)``.
+
+    The only full-frame work is one compiled pass (`plane_masks`) writing both masks; the fit
+    itself runs on a subsample of at most ``max_samples`` points. ``plane.inliers`` is the
+    ``inliers`` buffer itself.
+    """
+    n_iter, max_samples, min_fraction = ransac
     try:
         if previous_plane is not None:
-            plane = refine_plane(points, previous_plane, **kwargs)
+            normal, offset, reused = refined_plane_params(
+                points, previous_plane, distance, n_iter, max_samples, min_fraction, 0.8, rng
+            )
         else:
-            plane = fit_plane_ransac(points, **kwargs)
+            normal, offset = ransac_plane_params(
+                points, distance, n_iter, max_samples, min_fraction, rng
+            )
+            reused = False
     except NoPlaneFoundError:
         if require_plane:
             raise
-        return np.isfinite(points).all(axis=-1), None
-    signed = signed_distance32(points, plane.normal, plane.offset)  # NaN compares False
-    keep = signed > distance  # on the camera side, off the plane
-    if not remove_below:
-        keep |= signed < -distance
-    return keep, plane
+        _finite_into(points, keep, inliers)  # no plane: every finite point stays
+        return None, False
+    n_finite, n_in = plane_masks(points, normal, offset, distance, remove_below, inliers, keep)
+    fraction = n_in / max(n_finite, 1)
+    return PlaneFit(np.asarray(normal, np.float64), float(offset), inliers, fraction), reused
 
 
 @dataclass(frozen=True)
@@ -175,25 +217,111 @@ def segment_frame(
     >>> int(result.labels.max()), int((result.labels == 1).sum())
     (1, 225)
     """
-    points = np.asarray(xyz, dtype=np.float32)
-    if points.ndim != 3 or points.shape[2] != 3:
-        raise InputError(f"xyz must be an organized (H, W, 3) cloud; got shape {points.shape}")
-    plane = None
-    valid = np.isfinite(points).all(axis=2)
-    if remove_plane:
-        valid, plane = remove_support_plane(
-            points,
-            distance=plane_distance,
-            previous_plane=previous_plane,
-            random_state=random_state,
-        )
-    labels = segment_points(
+    points, _ = _check_cloud(xyz, None)
+    buffers = FrameBuffers(points.shape[:2])
+    _, plane, _ = buffers.segment(
         points,
         max_gap=max_gap,
-        connectivity=connectivity,
+        remove_plane=remove_plane,
+        plane_distance=plane_distance,
         min_size=min_size,
         max_size=max_size,
+        connectivity=connectivity,
         mode=mode,
-        valid=valid,
+        previous_plane=previous_plane,
+        random_state=random_state,
     )
-    return FrameSegmentation(labels, plane, valid)
+    return FrameSegmentation(buffers.labels, plane, buffers.valid)
+
+
+def _finite_into(points: NDArray[np.float32], finite: np.ndarray, scratch: np.ndarray) -> None:
+    """``finite`` ← points with three finite coordinates (``scratch`` is overwritten)."""
+    # the plane 0·p + 1 = 0 is at infinity: every finite point is off it, on the camera side
+    plane_masks(points, np.zeros(3), 1.0, 0.0, True, scratch, finite)
+
+
+class FrameBuffers:
+    """Preallocated per-pixel arrays for segmenting frames of one size, reused frame after frame.
+
+    A stream makes one and calls `segment` on every frame: no allocation proportional to the
+    pixels happens after construction. The arrays are overwritten by each call: copy what must
+    outlive the next frame.
+
+    Parameters
+    ----------
+    shape : (int, int)
+        ``(H, W)`` of the frames.
+
+    Attributes
+    ----------
+    labels : (H, W) int32
+        The last frame's regions (as `segment_frame`).
+    valid : (H, W) bool
+        Pixels that were segmented (finite, off the plane).
+    inliers : (H, W) bool
+        The last plane's inlier pixels (``PlaneFit.inliers`` is this array).
+    timings : dict of str to float
+        Seconds of the last call's stages ``"plane"`` and ``"segmentation"``.
+
+    Examples
+    --------
+    >>> xyz = np.zeros((4, 4, 3), np.float32); xyz[..., 2] = 1.0
+    >>> buffers = FrameBuffers((4, 4))
+    >>> buffers.segment(xyz, remove_plane=False, min_size=1)[0]
+    1
+    """
+
+    def __init__(self, shape: tuple[int, int]) -> None:
+        self.shape = (int(shape[0]), int(shape[1]))
+        self.labels = np.empty(self.shape, dtype=np.int32)
+        self.valid = np.empty(self.shape, dtype=np.bool_)
+        self.inliers = np.empty(self.shape, dtype=np.bool_)
+        self.parent = np.empty(self.shape[0] * self.shape[1] + 1, dtype=np.int32)
+        self.timings: dict[str, float] = {}
+
+    def segment(
+        self,
+        points: NDArray[np.float32],
+        *,
+        max_gap: float = 0.01,
+        remove_plane: bool = True,
+        plane_distance: float = 0.01,
+        min_size: int = 200,
+        max_size: int | None = None,
+        connectivity: int = 4,
+        mode: str = "euclidean",
+        previous_plane: PlaneFit | None = None,
+        random_state: int | np.random.Generator | None = 0,
+    ) -> tuple[int, PlaneFit | None, bool]:
+        """Segment checked ``(H, W, 3)`` float32 C-contiguous points into the buffers.
+
+        Options as in `segment_frame`. Returns ``(R, plane or None, previous plane reused)``.
+        """
+        if points.shape[:2] != self.shape:
+            raise InputError(f"frame is {points.shape[:2]} but the buffers are for {self.shape}")
+        gap, depth_only, eight, lo, hi = _check_options(
+            max_gap, connectivity, min_size, max_size, mode
+        )
+        t0 = perf_counter()
+        plane, reused = None, False
+        if remove_plane:
+            _check_ransac_params(plane_distance, 100, 4000, 0.1)
+            plane, reused = _remove_plane_into(
+                points,
+                self.valid,
+                self.inliers,
+                distance=plane_distance,
+                remove_below=True,
+                previous_plane=previous_plane,
+                require_plane=False,
+                ransac=(100, 4000, 0.1),
+                rng=np.random.default_rng(random_state),
+            )
+        else:
+            _finite_into(points, self.valid, self.inliers)
+        t1 = perf_counter()
+        n = label_components(
+            points, self.valid, True, gap, depth_only, eight, lo, hi, self.labels, self.parent
+        )
+        self.timings = {"plane": t1 - t0, "segmentation": perf_counter() - t1}
+        return int(n), plane, reused

@@ -69,9 +69,10 @@ def segment_points(
     points, mask = _check_cloud(xyz, valid)
     gap, depth_only, eight, lo, hi = _check_options(max_gap, connectivity, min_size, max_size, mode)
     labels = np.empty(points.shape[:2], dtype=np.int32)
+    parent = np.empty(labels.size + 1, dtype=np.int32)
     use_mask = mask is not None
     mask_arr = mask if mask is not None else np.ones((1, 1), dtype=np.bool_)
-    label_components(points, mask_arr, use_mask, gap, depth_only, eight, lo, hi, labels)
+    label_components(points, mask_arr, use_mask, gap, depth_only, eight, lo, hi, labels, parent)
     return labels
 
 

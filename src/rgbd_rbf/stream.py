@@ -1,0 +1,261 @@
+"""Recognition on a stream of frames: buffers reused, plane reused, time per stage.
+
+``run_stream(frames, model)`` yields one `FrameResult` per frame. Behind it one
+`rgbd_rbf.pipeline.FrameRecognizer` keeps its per-pixel buffers (labels, masks, union-find,
+sort, back-projection) from frame to frame, so after the first frame no allocation grows with
+the pixel count, and each frame starts from the previous frame's support plane, refitted only
+when it no longer holds (`rgbd_rbf.geometry.refine_plane`). A `StreamStats` collects the time
+of every stage of every frame and prints a per-stage summary.
+
+Examples
+--------
+>>> import numpy as np
+>>> from rgbd_rbf.classify import RBFSetClassifier
+>>> from rgbd_rbf.io import PointCloud
+>>> model = RBFSetClassifier().fit(np.random.default_rng(0).normal(size=(20, 12)),
+...                                ["a", "b"] * 10)
+>>> xyz = np.full((6, 6, 3), np.nan, np.float32); xyz[1:4, 1:4] = [0.0, 0.0, 1.0]
+>>> stats = StreamStats()
+>>> results = run_stream([PointCloud(xyz=xyz)] * 3, model, stats=stats,
+...                      remove_plane=False, min_size=1)
+>>> [len(r.objects) for r in results], stats.n_frames
+([1, 1, 1], 3)
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import sys
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from time import perf_counter
+from typing import Any, TextIO
+
+import numpy as np
+
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.pipeline import STAGES, DetectedObject, FrameRecognizer
+
+__all__ = ["FrameResult", "StreamStats", "read_frame", "run_stream"]
+
+
+@dataclass(frozen=True, eq=False)
+class FrameResult:
+    """What one frame of a stream gave.
+
+    Attributes
+    ----------
+    index : int
+        Position in the stream, from 0.
+    source : str or None
+        The file the frame was read from, when the stream gave a path.
+    objects : list of DetectedObject
+        As `rgbd_rbf.pipeline.recognize` returns (they own their arrays).
+    labels : (H, W) int32
+        The frame's label image. **A reused buffer**: the next frame overwrites it; copy it to
+        keep it.
+    plane : PlaneFit or None
+        The support plane removed (``plane.inliers`` is a reused buffer too).
+    plane_reused : bool
+        True when the previous frame's plane still held and was kept.
+    timings : dict of str to float
+        Seconds per stage (keys of `rgbd_rbf.pipeline.STAGES` that ran, plus ``"total"``).
+    """
+
+    index: int
+    source: str | None
+    objects: list[DetectedObject]
+    labels: np.ndarray
+    plane: Any
+    plane_reused: bool
+    timings: dict[str, float]
+
+
+@dataclass
+class StreamStats:
+    """Per-stage times of the frames of a stream.
+
+    Attributes
+    ----------
+    seconds : dict of str to list of float
+        For each stage (and ``"total"``), the seconds of every frame that ran it.
+    plane_reused : int
+        Frames that kept the previous frame's plane.
+
+    Examples
+    --------
+    >>> stats = StreamStats()
+    >>> stats.add({"plane": 0.001, "total": 0.002}, plane_reused=True)
+    >>> stats.n_frames, round(stats.fps), stats.rows()[0]["stage"]
+    (1, 500, 'plane')
+    """
+
+    seconds: dict[str, list[float]] = field(default_factory=dict)
+    plane_reused: int = 0
+
+    def add(self, timings: dict[str, float], *, plane_reused: bool = False) -> None:
+        """Record one frame's ``timings`` (seconds per stage)."""
+        for stage, sec in timings.items():
+            self.seconds.setdefault(stage, []).append(sec)
+        self.plane_reused += bool(plane_reused)
+
+    @property
+    def n_frames(self) -> int:
+        """Frames recorded."""
+        return len(self.seconds.get("total", []))
+
+    @property
+    def fps(self) -> float:
+        """Frames per second sustained (frames over the summed total time; 0 when empty)."""
+        total = sum(self.seconds.get("total", []))
+        return self.n_frames / total if total > 0 else 0.0
+
+    def rows(self) -> list[dict[str, Any]]:
+        """One dict per stage, in pipeline order: ``stage, frames, min_ms, median_ms, mean_ms``."""
+        order = [s for s in (*STAGES, "total") if s in self.seconds]
+        order += sorted(set(self.seconds) - set(order))
+        return [
+            {
+                "stage": s,
+                "frames": len(self.seconds[s]),
+                "min_ms": min(self.seconds[s]) * 1e3,
+                "median_ms": statistics.median(self.seconds[s]) * 1e3,
+                "mean_ms": statistics.fmean(self.seconds[s]) * 1e3,
+            }
+            for s in order
+        ]
+
+    def summary(self) -> str:
+        """Return the per-stage table as text (milliseconds), with frames per second."""
+        lines = [f"{'stage':16s} {'frames':>6s} {'min ms':>8s} {'median ms':>10s} {'mean ms':>8s}"]
+        for row in self.rows():
+            lines.append(
+                f"{row['stage']:16s} {row['frames']:6d} {row['min_ms']:8.2f} "
+                f"{row['median_ms']:10.2f} {row['mean_ms']:8.2f}"
+            )
+        lines.append(
+            f"{self.n_frames} frames, {self.fps:.1f} frames/s, plane reused on {self.plane_reused}"
+        )
+        return "\n".join(lines)
+
+
+def read_frame(path: str | os.PathLike[str]) -> Any:
+    """Read one frame file of a stream: ``.pcd`` (``read_pcd``) or ``.ply`` (``read_ply``).
+
+    Raises
+    ------
+    InputError
+        Any other suffix (depth images need intrinsics: read them with ``read_rgbd``).
+
+    Examples
+    --------
+    >>> read_frame("frame.png")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    rgbd_rbf.errors.InputError: a stream file must be .pcd or .ply; got 'frame.png' ...
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".pcd", ".ply"):
+        raise InputError(
+            f"a stream file must be .pcd or .ply; got {str(path)!r} "
+            "(read depth images with read_rgbd and pass the RGBDFrame)"
+        )
+    from rgbd_rbf.io import read_pcd, read_ply
+
+    return read_pcd(path) if suffix == ".pcd" else read_ply(path)
+
+
+def run_stream(
+    frames: Iterable[Any],
+    model: Any,
+    *,
+    progress: bool = False,
+    stats: StreamStats | None = None,
+    reuse_plane: bool = True,
+    summary_file: TextIO | None = None,
+    **options: Any,
+) -> Iterator[FrameResult]:
+    """Recognize the frames of a stream one after the other, reusing buffers and the plane.
+
+    Parameters
+    ----------
+    frames : iterable of PointCloud, RGBDFrame or path
+        Organized frames, or ``.pcd`` / ``.ply`` files read as they come (timed as ``"load"``).
+        A lazy iterable (a camera, a generator) is consumed one frame at a time.
+    model : fitted RBFSetClassifier
+    progress : bool, default False
+        Show a progress bar (tqdm, on stderr, only when it is a terminal) and print the
+        per-stage summary of ``stats`` at the end (to ``summary_file``, default stderr).
+    stats : StreamStats, optional
+        Filled frame by frame (pass one to read the summary afterwards).
+    reuse_plane : bool, default True
+        Start each frame from the previous frame's plane (kept while it still fits).
+    summary_file : text file, optional
+        Where ``progress`` prints the summary (default ``sys.stderr``).
+    **options
+        As in `rgbd_rbf.pipeline.recognize` (segmentation and signature options).
+
+    Yields
+    ------
+    FrameResult
+        One per frame, in order. Its ``labels`` (and ``plane.inliers``) are buffers that the
+        next frame overwrites.
+
+    Raises
+    ------
+    InputError
+        Unknown option, a frame that is not organized, or a file that is neither PCD nor PLY.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> from rgbd_rbf.io import PointCloud
+    >>> model = RBFSetClassifier().fit(np.random.default_rng(0).normal(size=(20, 12)),
+    ...                                ["a", "b"] * 10)
+    >>> xyz = np.full((6, 6, 3), np.nan, np.float32); xyz[1:4, 1:4] = [0.0, 0.0, 1.0]
+    >>> first = next(run_stream([PointCloud(xyz=xyz)], model, remove_plane=False, min_size=1))
+    >>> first.index, len(first.objects), "segmentation" in first.timings
+    (0, 1, True)
+    """
+    recognizer = FrameRecognizer(model, reuse_plane=reuse_plane, **options)
+    stats = stats if stats is not None else StreamStats()
+    bar = _progress_bar(frames, progress)
+    try:
+        for index, item in enumerate(bar):
+            yield _one_frame(recognizer, index, item, stats)
+    finally:
+        bar.close()
+        if progress:
+            print(stats.summary(), file=summary_file or sys.stderr)
+
+
+def _one_frame(recognizer: FrameRecognizer, index: int, item: Any, stats: StreamStats) -> Any:
+    t0 = perf_counter()
+    source = None
+    if isinstance(item, str | os.PathLike):
+        source = os.fspath(item)
+        item = read_frame(item)
+    t1 = perf_counter()
+    objects = recognizer(item)
+    timings = dict(recognizer.timings)
+    if source is not None:
+        timings = {"load": t1 - t0, **timings}
+    timings["total"] = perf_counter() - t0
+    stats.add(timings, plane_reused=recognizer.plane_reused)
+    labels = recognizer.labels
+    assert labels is not None  # set by every call
+    return FrameResult(
+        index, source, objects, labels, recognizer.plane, recognizer.plane_reused, timings
+    )
+
+
+def _progress_bar(frames: Iterable[Any], progress: bool) -> Any:
+    from tqdm import tqdm
+
+    total = len(frames) if hasattr(frames, "__len__") else None
+    disable = not (progress and sys.stderr.isatty())
+    return tqdm(frames, total=total, unit="frame", disable=disable, file=sys.stderr)
