@@ -1,0 +1,170 @@
+"""``watch SOURCE --model MODEL``: recognize a bag or a folder of frames as a stream."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+from time import perf_counter
+from typing import Any
+
+from . import _common as c
+
+
+def register(sub: Any) -> None:
+    """Add the ``watch`` subcommand."""
+    p = sub.add_parser(
+        "watch", help="recognize a stream (bag or folder of frames), track and fuse objects"
+    )
+    p.add_argument("source", metavar="SOURCE", help="ROS 1/2 or RealSense bag, or a folder")
+    p.add_argument("-m", "--model", required=True, metavar="MODEL")
+    p.add_argument("--json", action="store_true", help="one JSON line per frame, then a summary")
+    p.add_argument("--intrinsics", help="for depth PNGs: preset (kinect_v1, uw) or JSON file")
+    p.add_argument("--depth-encoding", default="mm", help="depth PNG encoding (default mm)")
+    p.add_argument("--depth-topic")
+    p.add_argument("--color-topic")
+    p.add_argument("--info-topic")
+    p.add_argument("--tolerance", type=float, default=0.02, help="colour/depth pairing, s")
+    p.add_argument("--gate", type=float, default=0.1, help="largest move between frames, m")
+    p.add_argument(
+        "--fusion-rule", default="intersection",
+        choices=("intersection", "product", "mean", "min", "geometric"),
+    )  # fmt: skip
+    p.add_argument("--max-gap", type=float, help="largest gap inside a region, metres")
+    p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
+    p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
+    p.add_argument("--limit", type=int, metavar="N", help="stop after N frames")
+    p.add_argument("--rerun", metavar="OUT.rrd|spawn", help="log to Rerun (extra 'viewer')")
+    p.set_defaults(func=cmd_watch)
+
+
+def _natural(path: Path) -> list[Any]:
+    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", path.name)]
+
+
+def _is_bag(path: Path) -> bool:
+    return (path.is_file() and path.suffix in (".bag", ".mcap", ".db3")) or (
+        path.is_dir() and (path / "metadata.yaml").is_file()
+    )
+
+
+def frame_source(path: Path, args: argparse.Namespace) -> Iterator[tuple[str, Any]]:
+    """``(name, frame)`` of a bag, or of a folder's PCD files / depth+colour PNG pairs."""
+    from rgbd_rbf.errors import InputError
+
+    if _is_bag(path):
+        from rgbd_rbf.io import read_bag_frames
+
+        for t, frame in read_bag_frames(
+            path, depth_topic=args.depth_topic, color_topic=args.color_topic,
+            info_topic=args.info_topic, tolerance=args.tolerance,
+        ):  # fmt: skip
+            yield f"t={t:.6f}", frame
+        return
+    if not path.is_dir():
+        raise InputError(f"{path}: expected a bag (.bag, ROS 2 bag folder) or a folder of frames")
+    clouds = sorted(path.glob("*.pcd"), key=_natural)
+    depths = sorted(path.glob("*_depth.png"), key=_natural)
+    if clouds:
+        from rgbd_rbf.io import read_pcd
+
+        for f in clouds:
+            yield f.name, read_pcd(f)
+        return
+    if not depths:
+        raise InputError(f"{path}: no *.pcd files and no *_depth.png + *.png pairs")
+    from rgbd_rbf.io import read_rgbd
+
+    cam = c.intrinsics(args.intrinsics)
+    for d in depths:
+        color = d.with_name(d.name[: -len("_depth.png")] + ".png")
+        yield d.name, read_rgbd(
+            d, color if color.is_file() else None, intrinsics=cam,
+            depth_encoding=args.depth_encoding,
+        )  # fmt: skip
+
+
+def _limited(frames: Iterator[tuple[str, Any]], limit: int | None) -> Iterator[tuple[str, Any]]:
+    for k, item in enumerate(frames):
+        if limit is not None and k >= limit:
+            return
+        yield item
+
+
+def cmd_watch(args: argparse.Namespace) -> int:
+    """Per frame the objects and label sets; at the end the tracks, their sets and the fps."""
+    from rgbd_rbf.persistence import load_model
+    from rgbd_rbf.tracking import Tracker, watch
+
+    model = load_model(args.model)
+    tracker = Tracker(model.classes_, gate=args.gate, rule=args.fusion_rule)
+    logger = _logger(args.rerun)
+    options = c.segment_options(args)
+    options.update(units=c.settings(args).units, colour=c.settings(args).colour)
+    frames = _limited(frame_source(Path(args.source), args), args.limit)
+    bar = _bar(args)
+    n, t0 = 0, perf_counter()
+    try:
+        for watched in watch(frames, model, tracker, **options):
+            n += 1
+            bar.update(1)
+            if logger is not None:
+                logger.log(watched, tracker)
+            _print_frame(watched, tracker, args.json)
+    finally:
+        bar.close()
+        if logger is not None:
+            logger.close()
+    _print_summary(tracker, n, perf_counter() - t0, args.json)
+    return 0
+
+
+def _logger(target: str | None) -> Any:
+    if not target:
+        return None
+    from rgbd_rbf.viewer import RerunLogger
+
+    return RerunLogger(target)
+
+
+def _bar(args: argparse.Namespace) -> Any:
+    from tqdm.auto import tqdm
+
+    return tqdm(desc="frames", unit="frame", disable=not c.progress(args), leave=False)
+
+
+def _print_frame(watched: Any, tracker: Any, as_json: bool) -> None:
+    doc = watched.to_dict(tracker)
+    if as_json:
+        print(json.dumps(doc), flush=True)
+        return
+    parts = [
+        f"#{o['track']} {c.sets_text(o['labels'])}→{c.sets_text(o['fused_labels'])}"
+        for o in doc["objects"]
+    ]
+    print(f"{doc['name']}: {len(parts)} object(s) " + " ".join(parts), flush=True)
+
+
+def _print_summary(tracker: Any, n_frames: int, seconds: float, as_json: bool) -> None:
+    fps = n_frames / seconds if seconds > 0 else 0.0
+    objects = [
+        {
+            "track": t.id,
+            "views": t.n_views,
+            "first_frame": t.first_frame,
+            "last_frame": t.last_frame,
+            "position_m": [round(float(v), 4) for v in t.position],
+            "labels": tracker.labels(t),
+        }
+        for t in tracker.tracks
+    ]
+    summary = {"frames": n_frames, "seconds": round(seconds, 3), "fps": round(fps, 2)}
+    if as_json:
+        print(json.dumps({"summary": {**summary, "objects": objects}}))
+        return
+    print(f"{n_frames} frames in {seconds:.2f} s ({fps:.1f} frames/s); {len(objects)} object(s)")
+    for o in objects:
+        print(f"  #{o['track']} seen {o['views']}×: {c.sets_text(o['labels'])}", file=sys.stdout)

@@ -1,0 +1,102 @@
+"""Frames, regions and label sets logged to `Rerun <https://rerun.io>`_ (extra ``viewer``).
+
+``pip install 'rgbd-rbf[viewer]'`` installs ``rerun-sdk``; it is imported only here. Per frame
+(timeline ``frame``) the logger writes the colour image (``camera/rgb``), the depth in metres
+(``camera/depth``), the region image (``camera/regions``), one box per object with its track,
+label set and fused label set (``camera/objects``), the objects' centroids in metres
+(``world/objects``) and a text line (``log``). Target: an ``.rrd`` file to open later with
+``rerun out.rrd``, or ``"spawn"`` for a live viewer.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+
+__all__ = ["RerunLogger"]
+
+
+def _rerun() -> Any:
+    try:
+        import rerun
+    except ImportError as err:
+        raise ImportError(
+            "--rerun needs the optional extra 'viewer': pip install 'rgbd-rbf[viewer]'"
+        ) from err
+    return rerun
+
+
+class RerunLogger:
+    """Log a stream's frames and objects to Rerun.
+
+    Parameters
+    ----------
+    target : str or path-like
+        An ``.rrd`` file to write, or ``"spawn"`` to start (or reach) a live viewer.
+    application_id : str, default "rgbd-rbf"
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "run.rrd"
+    >>> log = RerunLogger(out)  # doctest: +SKIP
+    >>> log.close(); out.is_file()  # doctest: +SKIP
+    True
+    """
+
+    def __init__(self, target: str | os.PathLike[str], application_id: str = "rgbd-rbf") -> None:
+        self.rr = _rerun()
+        self.rec = self.rr.RecordingStream(application_id)
+        if os.fspath(target) == "spawn":
+            self.rec.spawn()
+        else:
+            self.rec.save(os.fspath(target))
+
+    def log(self, watched: Any, tracker: Any) -> None:
+        """Log one :class:`~rgbd_rbf.tracking.WatchedFrame` (images, regions, objects)."""
+        rr, rec = self.rr, self.rec
+        rec.set_time("frame", sequence=int(watched.index))
+        rgb, depth = _images(watched.frame)
+        if rgb is not None:
+            rec.log("camera/rgb", rr.Image(rgb))
+        rec.log("camera/depth", rr.DepthImage(np.nan_to_num(depth, nan=0.0), meter=1.0))
+        rec.log("camera/regions", rr.SegmentationImage(watched.labels.astype(np.uint16)))
+        texts, boxes, centroids = [], [], []
+        for obj, tid in zip(watched.objects, watched.track_ids, strict=True):
+            fused = tracker.labels(tracker.tracks[tid])
+            texts.append(f"#{tid} {{{', '.join(obj.label_set)}}} fused {{{', '.join(fused)}}}")
+            rows, cols = np.divmod(obj.indices, obj.shape[1])
+            boxes.append(
+                (cols.min(), rows.min(), cols.max() + 1 - cols.min(), rows.max() + 1 - rows.min())
+            )
+            centroids.append(np.nanmean(obj.points, axis=0))
+        if boxes:
+            b = np.array(boxes, dtype=np.float32)
+            ids = list(watched.track_ids)
+            rec.log(
+                "camera/objects",
+                rr.Boxes2D(mins=b[:, :2], sizes=b[:, 2:], labels=texts, class_ids=ids),
+            )
+            rec.log("world/objects", rr.Points3D(np.array(centroids), labels=texts, class_ids=ids))
+        else:
+            rec.log("camera/objects", rr.Clear(recursive=False))
+            rec.log("world/objects", rr.Clear(recursive=False))
+        rec.log(
+            "log",
+            rr.TextLog(f"{watched.name}: {len(watched.objects)} object(s); " + "; ".join(texts)),
+        )
+
+    def close(self) -> None:
+        """Flush everything to the file or viewer."""
+        self.rec.flush()
+        self.rec.disconnect()
+
+
+def _images(frame: Any) -> tuple[np.ndarray | None, np.ndarray]:
+    """``(rgb (H, W, 3) uint8 or None, depth (H, W) float32 metres)`` of a frame."""
+    if hasattr(frame, "depth"):
+        return frame.color, frame.depth
+    xyz = np.asarray(frame.xyz)
+    return getattr(frame, "rgb", None), xyz[..., 2]
