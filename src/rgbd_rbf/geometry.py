@@ -557,7 +557,12 @@ def _gather_finite(flat, candidates, out, got):  # pragma: no cover - compiled
 def _best_candidate(
     sample: NDArray[np.float64], distance: float, n_iter: int, rng: np.random.Generator
 ) -> tuple[NDArray[np.float64] | None, float]:
-    """All candidates at once: (n_iter, 3) normals scored on the (S, 3) subsample."""
+    """All candidates at once: (n_iter, 3) normals, scored preemptively on the subsample.
+
+    Preemptive RANSAC (Nistér 2005): every candidate is scored on the first
+    ``_PREEMPT_POINTS`` sample points (a random subset already), only the ``_PREEMPT_KEEP``
+    best of them on the whole (S, 3) subsample: a quarter of the point-plane tests.
+    """
     tri = sample[rng.integers(0, len(sample), (n_iter, 3))]
     normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     norms = np.linalg.norm(normals, axis=1)
@@ -566,9 +571,17 @@ def _best_candidate(
         return None, 0.0
     normals = normals[ok] / norms[ok, None]
     offsets = -np.einsum("ij,ij->i", normals, tri[ok, 0])
+    if len(sample) > _PREEMPT_POINTS and len(normals) > _PREEMPT_KEEP:
+        first = _score_candidates(sample[:_PREEMPT_POINTS], normals, offsets, distance)
+        keep = np.sort(np.argsort(-first, kind="stable")[:_PREEMPT_KEEP])
+        normals, offsets = normals[keep], offsets[keep]
     scores = _score_candidates(sample, normals, offsets, distance)
     best = int(np.argmax(scores))  # first of the best: deterministic
     return normals[best], float(offsets[best])
+
+
+_PREEMPT_POINTS = 500  # points scoring every candidate
+_PREEMPT_KEEP = 10  # candidates scored on the whole subsample
 
 
 @njit(cache=True, nogil=True)

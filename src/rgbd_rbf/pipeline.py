@@ -349,6 +349,7 @@ class FrameRecognizer:
             self._buffers = FrameBuffers(shape)
             n = shape[0] * shape[1]
             self._buffers.order = np.empty(n, dtype=np.int64)
+            self._buffers.arange = np.arange(n, dtype=np.int64)
             self._buffers.cart = np.empty((n, 3))
             self._buffers.xyz = np.empty((*shape, 3), dtype=np.float32)
             self._buffers.black = np.zeros((*shape, 3), dtype=np.uint8)
@@ -376,16 +377,22 @@ class FrameRecognizer:
         return xyz, np.ascontiguousarray(rgb)
 
     def _objects(self, xyz: np.ndarray, rgb: np.ndarray, buffers: Any, n: int) -> list:
+        from rgbd_rbf.features._grouped import gather_regions
         from rgbd_rbf.features.signature import signatures_from_labels, signatures_from_order
         from rgbd_rbf.segmentation.components import region_order_into
 
         t0 = perf_counter()
         starts = region_order_into(buffers.labels.reshape(-1), n, buffers.order)
-        order = buffers.order[: starts[-1]].copy()  # the objects keep views of this copy
-        flat_xyz, flat_rgb = xyz.reshape(-1, 3), rgb.reshape(-1, 3)
+        m = int(starts[-1])
+        order = buffers.order[:m].copy()  # the objects keep views of these three arrays
+        points = np.empty((m, 3), dtype=np.float32)
+        colors = np.empty((m, 3), dtype=np.uint8)
+        gather_regions(xyz.reshape(-1, 3), rgb.reshape(-1, 3), order, points, colors)
         if self._signature.get("colour", "cartesian") == "cartesian":
             units = self._signature.get("units", "si")
-            sigs = signatures_from_order(flat_xyz, flat_rgb, order, starts, units, buffers.cart)
+            sigs = signatures_from_order(
+                points, colors, buffers.arange[:m], starts, units, buffers.cart
+            )
         else:  # the paper's degrees: the grouped numpy/numba path
             sigs = signatures_from_labels(xyz, rgb, buffers.labels, **self._signature)
         t1 = perf_counter()
@@ -396,14 +403,14 @@ class FrameRecognizer:
         names = [str(c) for c in classes]
         objects = []
         for r in range(n):
-            idx = order[starts[r] : starts[r + 1]]
+            lo, hi = starts[r], starts[r + 1]
             objects.append(
                 DetectedObject(
                     region=r + 1,
-                    indices=idx,
+                    indices=order[lo:hi],
                     shape=buffers.shape,
-                    points=flat_xyz[idx],
-                    colors=flat_rgb[idx],
+                    points=points[lo:hi],
+                    colors=colors[lo:hi],
                     signature=sigs[r],
                     label_set=tuple(names[k] for k in np.flatnonzero(sets[r])),
                     scores=scores[r],

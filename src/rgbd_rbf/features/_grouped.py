@@ -20,6 +20,7 @@ from rgbd_rbf.features.colour import ANGLE_SNAP, HUE_UNDEFINED_TOL
 
 __all__ = [
     "frame_shape_colour",
+    "gather_regions",
     "grouped_hsv_means",
     "grouped_shape_colour",
     "ordered_shape_colour",
@@ -418,33 +419,34 @@ def _hue_table() -> np.ndarray:
 
 @numba.njit(cache=True, nogil=True)
 def _cart_table(r8, g8, b8, table, out):  # pragma: no cover - compiled
-    """``_cart_numba`` by table: (s·cos h, s·sin h, v) of one uint8 RGB."""
+    """``_cart_numba`` by table: (s·cos h, s·sin h, v) of one uint8 RGB.
+
+    Branch-free (selects, not jumps): a noisy image's pixels change hue sector at random, and
+    mispredicted branches cost more than the arithmetic.
+    """
     r, g, b = np.int64(r8), np.int64(g8), np.int64(b8)
     hi = max(r, g, b)
     chroma = hi - min(r, g, b)
-    out[2] = hi / 255.0
-    if chroma == 0:  # grey: no hue, s = 0 (and black: v = 0)
-        out[0] = 0.0
-        out[1] = 0.0
-        return
-    s = chroma / hi
-    if hi == r:  # sector offset 0 (the "% 6" of the formula is a full turn)
-        cb, sb = table[g - b + 255, chroma, 0], table[g - b + 255, chroma, 1]
-        out[0], out[1] = s * cb, s * sb
-        return
-    if hi == g:  # offset 2: rotate by 2π/3
-        cb, sb = table[b - r + 255, chroma, 0], table[b - r + 255, chroma, 1]
-        co, so = -0.5, 0.8660254037844386
-    else:  # offset 4: rotate by 4π/3
-        cb, sb = table[r - g + 255, chroma, 0], table[r - g + 255, chroma, 1]
-        co, so = -0.5, -0.8660254037844387
+    is_r = hi == r
+    is_g = hi == g
+    # sector offset 0 (the "% 6" of the formula is a full turn), 2 (2π/3) or 4 (4π/3)
+    n = g - b if is_r else (b - r if is_g else r - g)
+    co = 1.0 if is_r else -0.5
+    so = 0.0 if is_r else (0.8660254037844386 if is_g else -0.8660254037844387)
+    s = chroma / max(hi, 1)  # 0 for grey and black: no hue
+    cb, sb = table[n + 255, chroma, 0], table[n + 255, chroma, 1]
     out[0] = s * (cb * co - sb * so)
     out[1] = s * (sb * co + cb * so)
+    out[2] = hi / 255.0
 
 
 @numba.njit(cache=True, nogil=True)
 def _ordered_moments(points, colours, order, starts, cart, table):  # pragma: no cover - compiled
-    """Two passes per region (means, then centred covariances), colours converted once."""
+    """Two passes per region (means, then centred covariances), colours converted once.
+
+    Sums live in scalars, not in the output arrays: stores into arrays inside the pixel loop
+    made numba reload them every pixel (3× slower).
+    """
     n_groups = starts.shape[0] - 1
     counts = np.zeros(n_groups, np.int64)
     mean_p = np.zeros((n_groups, 3))
@@ -455,34 +457,54 @@ def _ordered_moments(points, colours, order, starts, cart, table):  # pragma: no
     for g in range(n_groups):
         lo, hi = starts[g], starts[g + 1]
         counts[g] = hi - lo
+        c = max(hi - lo, 1)
+        sx = sy = sz = su = sv = sw = 0.0
         for k in range(lo, hi):
             i = order[k]
             _cart_table(colours[i, 0], colours[i, 1], colours[i, 2], table, cart[k])
-            for a in range(3):
-                v = np.float64(points[i, a])
-                if not np.isfinite(v):
-                    finite = False
-                mean_p[g, a] += v
-                mean_c[g, a] += cart[k, a]
-        c = max(hi - lo, 1)
-        for a in range(3):
-            mean_p[g, a] /= c
-            mean_c[g, a] /= c
+            x, y, z = np.float64(points[i, 0]), np.float64(points[i, 1]), np.float64(points[i, 2])
+            sx += x
+            sy += y
+            sz += z
+            su += cart[k, 0]
+            sv += cart[k, 1]
+            sw += cart[k, 2]
+        if not (np.isfinite(sx) and np.isfinite(sy) and np.isfinite(sz)):
+            finite = False
+        mx, my, mz, mu, mv, mw = sx / c, sy / c, sz / c, su / c, sv / c, sw / c
+        pxx = pxy = pxz = pyy = pyz = pzz = 0.0
+        cuu = cuv = cuw = cvv = cvw = cww = 0.0
         for k in range(lo, hi):
             i = order[k]
-            for a in range(3):
-                dpa = np.float64(points[i, a]) - mean_p[g, a]
-                dca = cart[k, a] - mean_c[g, a]
-                for b in range(a, 3):
-                    cov_p[g, a, b] += dpa * (np.float64(points[i, b]) - mean_p[g, b])
-                    cov_c[g, a, b] += dca * (cart[k, b] - mean_c[g, b])
-        for a in range(3):
-            for b in range(a, 3):
-                cov_p[g, a, b] /= c
-                cov_c[g, a, b] /= c
-                cov_p[g, b, a] = cov_p[g, a, b]
-                cov_c[g, b, a] = cov_c[g, a, b]
+            dx = np.float64(points[i, 0]) - mx
+            dy = np.float64(points[i, 1]) - my
+            dz = np.float64(points[i, 2]) - mz
+            pxx += dx * dx
+            pxy += dx * dy
+            pxz += dx * dz
+            pyy += dy * dy
+            pyz += dy * dz
+            pzz += dz * dz
+            du, dv, dw = cart[k, 0] - mu, cart[k, 1] - mv, cart[k, 2] - mw
+            cuu += du * du
+            cuv += du * dv
+            cuw += du * dw
+            cvv += dv * dv
+            cvw += dv * dw
+            cww += dw * dw
+        mean_p[g, 0], mean_p[g, 1], mean_p[g, 2] = mx, my, mz
+        mean_c[g, 0], mean_c[g, 1], mean_c[g, 2] = mu, mv, mw
+        _store_cov(cov_p[g], pxx / c, pxy / c, pxz / c, pyy / c, pyz / c, pzz / c)
+        _store_cov(cov_c[g], cuu / c, cuv / c, cuw / c, cvv / c, cvw / c, cww / c)
     return counts, mean_p, cov_p, mean_c, cov_c, finite
+
+
+@numba.njit(cache=True, nogil=True)
+def _store_cov(out, xx, xy, xz, yy, yz, zz):  # pragma: no cover - compiled
+    """Write a symmetric 3×3 from its six entries."""
+    out[0, 0], out[0, 1], out[0, 2] = xx, xy, xz
+    out[1, 0], out[1, 1], out[1, 2] = xy, yy, yz
+    out[2, 0], out[2, 1], out[2, 2] = xz, yz, zz
 
 
 @numba.njit(cache=True, nogil=True)
@@ -493,14 +515,34 @@ def _ordered_extents(points, order, starts, mean, axes):  # pragma: no cover - c
     for g in range(n_groups):
         if starts[g + 1] == starts[g]:
             continue
-        for j in range(3):
-            high, low = -np.inf, np.inf
-            for k in range(starts[g], starts[g + 1]):
-                i = order[k]
-                p = 0.0
-                for a in range(3):
-                    p += (np.float64(points[i, a]) - mean[g, a]) * axes[g, a, j]
-                high = max(high, p)
-                low = min(low, p)
-            extents[g, j] = high - low
+        ax = axes[g]
+        mx, my, mz = mean[g, 0], mean[g, 1], mean[g, 2]
+        h0 = h1 = h2 = -np.inf
+        l0 = l1 = l2 = np.inf
+        for k in range(starts[g], starts[g + 1]):
+            i = order[k]
+            dx = np.float64(points[i, 0]) - mx
+            dy = np.float64(points[i, 1]) - my
+            dz = np.float64(points[i, 2]) - mz
+            p0 = dx * ax[0, 0] + dy * ax[1, 0] + dz * ax[2, 0]
+            p1 = dx * ax[0, 1] + dy * ax[1, 1] + dz * ax[2, 1]
+            p2 = dx * ax[0, 2] + dy * ax[1, 2] + dz * ax[2, 2]
+            h0, l0 = max(h0, p0), min(l0, p0)
+            h1, l1 = max(h1, p1), min(l1, p1)
+            h2, l2 = max(h2, p2), min(l2, p2)
+        extents[g, 0], extents[g, 1], extents[g, 2] = h0 - l0, h1 - l1, h2 - l2
     return extents
+
+
+@numba.njit(cache=True, nogil=True)
+def gather_regions(points, colours, order, points_out, colours_out):  # pragma: no cover
+    """``points_out[k] = points[order[k]]`` and the same for colours, for k < len(order).
+
+    One compiled pass that lays every region's pixels out contiguously (the objects' arrays,
+    and sequential reads for the moment kernels).
+    """
+    for k in range(order.shape[0]):
+        i = order[k]
+        for a in range(3):
+            points_out[k, a] = points[i, a]
+            colours_out[k, a] = colours[i, a]
