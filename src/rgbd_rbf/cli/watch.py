@@ -106,10 +106,11 @@ def cmd_watch(args: argparse.Namespace) -> int:
     options.update(units=c.settings(args).units, colour=c.settings(args).colour)
     frames = _limited(frame_source(Path(args.source), args), args.limit)
     bar = _bar(args)
-    n, t0 = 0, perf_counter()
+    n, t0, t_first = 0, perf_counter(), 0.0
     try:
         for watched in watch(frames, model, tracker, **options):
             n += 1
+            t_first = t_first or perf_counter()  # after the first frame (compiled code loads)
             bar.update(1)
             if logger is not None:
                 logger.log(watched, tracker)
@@ -118,7 +119,8 @@ def cmd_watch(args: argparse.Namespace) -> int:
         bar.close()
         if logger is not None:
             logger.close()
-    _print_summary(tracker, n, perf_counter() - t0, args.json)
+    end = perf_counter()
+    _print_summary(tracker, n, end - t0, end - (t_first or end), args.json)
     return 0
 
 
@@ -148,8 +150,11 @@ def _print_frame(watched: Any, tracker: Any, as_json: bool) -> None:
     print(f"{doc['name']}: {len(parts)} object(s) " + " ".join(parts), flush=True)
 
 
-def _print_summary(tracker: Any, n_frames: int, seconds: float, as_json: bool) -> None:
+def _print_summary(
+    tracker: Any, n_frames: int, seconds: float, after_first: float, as_json: bool
+) -> None:
     fps = n_frames / seconds if seconds > 0 else 0.0
+    steady = (n_frames - 1) / after_first if n_frames > 1 and after_first > 0 else fps
     objects = [
         {
             "track": t.id,
@@ -161,10 +166,18 @@ def _print_summary(tracker: Any, n_frames: int, seconds: float, as_json: bool) -
         }
         for t in tracker.tracks
     ]
-    summary = {"frames": n_frames, "seconds": round(seconds, 3), "fps": round(fps, 2)}
+    summary = {
+        "frames": n_frames,
+        "seconds": round(seconds, 3),
+        "fps": round(fps, 2),
+        "fps_after_first": round(steady, 2),
+    }
     if as_json:
         print(json.dumps({"summary": {**summary, "objects": objects}}))
         return
-    print(f"{n_frames} frames in {seconds:.2f} s ({fps:.1f} frames/s); {len(objects)} object(s)")
+    print(
+        f"{n_frames} frames in {seconds:.2f} s ({fps:.1f} frames/s, {steady:.1f} after the "
+        f"first); {len(objects)} object(s)"
+    )
     for o in objects:
         print(f"  #{o['track']} seen {o['views']}×: {c.sets_text(o['labels'])}", file=sys.stdout)
