@@ -16,7 +16,10 @@ The file is a plain numpy ``.npz`` (a zip of ``.npy`` arrays, each with a CRC-32
   ``rgbd_rbf.classify._robust.LEARNED_ARRAYS`` (``class_shift``, ``class_scale``,
   ``group_weights``, ``thresholds``, ``calibration_scale``, ``coverage_exact``,
   ``n_calibration``). Version 1 files (no such entries: paper-faithful models) still load,
-  with the neutral values of those arrays.
+  with the neutral values of those arrays;
+* since format version 3: ``learned_relative_margin`` ``(1,)`` float64, the margin of the
+  relative rule (``inf`` when off, else ``>= 1``). Version 1 and 2 files load with the rule
+  off, which is what they were written with.
 
 Loading checks everything against the header, so a truncated, tampered or newer-format file
 gives a `ModelFileError` naming the file instead of a wrong model.
@@ -42,7 +45,7 @@ from .errors import InputError, ModelFileError
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "load_model", "save_model"]
 
 FORMAT_NAME = "rgbd-rbf-model"
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 # What zipfile, numpy's .npy reader and json raise on damaged bytes (a flipped bit can land
 # in a size, a compression-method or a flags field as well as in the data, caught by CRC-32).
 _CORRUPT_FILE_ERRORS = (
@@ -91,8 +94,8 @@ def _header(model: Any) -> dict[str, Any]:
     }
 
 
-def _learned_arrays(model: Any) -> dict[str, np.ndarray]:
-    """Return the state beyond the networks (format version 2), by entry name."""
+def _learned_arrays(model: Any, version: int = FORMAT_VERSION) -> dict[str, np.ndarray]:
+    """Return the state beyond the networks (format version >= 2), by entry name."""
     from .classify._robust import LEARNED_ARRAYS
 
     arrays = {
@@ -107,6 +110,9 @@ def _learned_arrays(model: Any) -> dict[str, np.ndarray]:
         value = getattr(model, name)
         kind = np.int64 if name == "n_calibration_" else np.float64
         arrays["learned_" + name.rstrip("_")] = np.asarray(value, dtype=kind)
+    if version >= 3:
+        margin = getattr(model, "relative_margin_", np.inf)
+        arrays["learned_relative_margin"] = np.array([margin], dtype=np.float64)
     return arrays
 
 
@@ -255,12 +261,12 @@ def _build_model(path: str | PathLike[str], header: dict[str, Any], arrays: dict
     expected = {f"{kind}_{k}_{g}" for kind in ("centers", "weights")
                 for k in range(len(model.classes_)) for g in range(len(model.groups_))}  # fmt: skip
     if header["format_version"] >= 2:
-        expected |= set(_learned_arrays(model))
+        expected |= set(_learned_arrays(model, header["format_version"]))
     if set(arrays) != expected:
         problems = sorted(set(arrays) ^ expected)
         raise ModelFileError(path, f"network arrays missing or unexpected: {problems}")
     if header["format_version"] >= 2:
-        _set_learned_arrays(path, model, arrays)
+        _set_learned_arrays(path, model, arrays, header["format_version"])
     model.networks_ = [
         [_network(path, model, arrays, k, g) for g in range(len(model.groups_))]
         for k in range(len(model.classes_))
@@ -297,6 +303,7 @@ def _neutral_state(model: Any, n_classes: int, n_groups: int, n_features: int) -
     import math
 
     model.pooled_threshold_, model.pooled_exact_ = math.nan, False
+    model.relative_margin_ = math.inf
     model.class_shift_ = np.zeros((n_classes, n_features))
     model.class_scale_ = np.ones((n_classes, n_features))
     model.group_weights_ = np.ones((n_classes, n_groups))
@@ -339,9 +346,9 @@ def _network(path: str | PathLike[str], model: Any, arrays: dict, k: int, g: int
     return net
 
 
-def _set_learned_arrays(path: str | PathLike[str], model: Any, arrays: dict) -> None:
-    """Set the version-2 state from its arrays, checking shapes, dtypes and values."""
-    neutral = _learned_arrays(model)  # the arrays of the model as _start left it
+def _set_learned_arrays(path: str | PathLike[str], model: Any, arrays: dict, version: int) -> None:
+    """Set the version-2/3 state from its arrays, checking shapes, dtypes and values."""
+    neutral = _learned_arrays(model, version)  # the arrays of the model as _start left it
     for name, like in neutral.items():
         _check_learned(path, name, arrays[name], like)
     n_features = len(model.input_shift_)
@@ -360,6 +367,25 @@ def _set_learned_arrays(path: str | PathLike[str], model: Any, arrays: dict) -> 
     for name in LEARNED_ARRAYS:
         value = arrays["learned_" + name.rstrip("_")]
         setattr(model, name, value.astype(bool) if name == "coverage_exact_" else value)
+    if version >= 3:
+        model.relative_margin_ = _relative_margin(path, model, arrays["learned_relative_margin"])
+
+
+def _relative_margin(path: str | PathLike[str], model: Any, array: np.ndarray) -> float:
+    """Return the saved margin of the relative rule, checked against the parameter."""
+    margin = float(array[0])
+    param = model.relative_margin
+    if np.isnan(margin) or margin < 1.0 or (param is None) != (margin == np.inf):
+        raise ModelFileError(
+            path,
+            f"learned_relative_margin is {margin!r}; expected inf for relative_margin=None, "
+            f"else a number >= 1 (relative_margin={param!r})",
+        )
+    if param not in (None, "auto") and margin != float(param):
+        raise ModelFileError(
+            path, f"learned_relative_margin is {margin!r} but relative_margin={param!r}"
+        )
+    return margin
 
 
 def _check_learned(
@@ -376,6 +402,6 @@ def _check_learned(
     # thresholds may be inf (a class that accepts everything); the pooled threshold is NaN
     # for an uncalibrated model
     values = array[1:] if name == "learned_pooled" else array
-    infinite_ok = name in ("learned_thresholds", "learned_pooled")
+    infinite_ok = name in ("learned_thresholds", "learned_pooled", "learned_relative_margin")
     if np.isnan(values).any() or (not infinite_ok and not np.isfinite(values).all()):
         raise ModelFileError(path, f"{name} holds NaN or infinite values")

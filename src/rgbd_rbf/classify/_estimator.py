@@ -7,32 +7,22 @@ from typing import Any, ClassVar
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
-from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ..errors import InputError
-from ..rbf import SIGMA_RULES, GaussianRBFNetwork, estimate_sigma
-from ._calibrate import cross_fit_folds
-from ._groups import resolve_groups
-from ._labels import check_label_kinds, label_kind, new_classes
+from ..rbf import SIGMA_RULES
+from ._labels import check_label_kinds, new_classes
 from ._presets import PRESETS
-from ._robust import ClassState, check_calibration_options, group_weights, merge_states
-from ._scores import (
-    COMBINES,
-    OUTPUT_COMBINES,
-    class_components,
-    combined_score,
-    group_scores,
-    nonconformity,
-)
-from ._transform import apply_log, class_scaling, log_columns, standard_scaling
+from ._scores import COMBINES
+from ._scoring import ScoringMixin, label_dtype
+from ._training import TrainingMixin, check_groups
 
 __all__ = ["RBFSetClassifier"]
 
 
-class RBFSetClassifier(ClassifierMixin, BaseEstimator):
+class RBFSetClassifier(TrainingMixin, ScoringMixin, ClassifierMixin, BaseEstimator):
     """Label-set classifier of Gholami Shahbandi & Lucidarme: one RBF network per class and group.
 
     For each class and each feature group (by default the four 3-column blocks of the
@@ -116,6 +106,13 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
     group_weights : None or "calibrated", default None
         ``"calibrated"`` (distance combines with ``coverage`` only): each group's distance
         is divided by its 90th percentile on the class's calibration objects.
+    relative_margin : None, float ≥ 1 or "auto", default None
+        The relative rule (not in the paper): a class is kept only when its normalised
+        nonconformity ``r_c = nonconformity_c / thresholds_c`` is also within
+        ``relative_margin × min_k r_k`` (the best class's). ``"auto"`` (needs ``coverage``):
+        the margin is the conformal 99 % quantile of ``r_c / min_k r_k`` over the
+        cross-fitted calibration samples (see Notes), frozen at the first fit. ``None``: off
+        (the paper). With the margin, a set depends on which other classes exist.
 
     Attributes
     ----------
@@ -147,6 +144,9 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         Number of cross-fitted calibration scores of each class.
     pooled_threshold_ : float
         Pooled normalised threshold of the first fit (NaN when uncalibrated).
+    relative_margin_ : float
+        Margin of the relative rule (``inf`` when ``relative_margin=None``), frozen at the
+        first fit.
 
     Notes
     -----
@@ -175,6 +175,18 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
     exchangeable; and objects seen from a viewpoint absent from training are *not*
     exchangeable with the calibration groups, so the achieved coverage must be measured
     (``benchmarks/ablation.py``).
+
+    **Relative rule.** With ``relative_margin`` a label within its class's threshold is
+    still dropped when another class fits far better (``r_c > margin × min_k r_k``). The
+    networks, thresholds and `nonconformity` of every class still depend on its own samples
+    only (adding a class leaves them bit-identical), but the *set* does not: a new class
+    that fits an object much better removes the others' labels from its set. ``"auto"``
+    takes, for each cross-fitted calibration sample of class ``c``, ``r_c`` from the networks
+    of ``c`` that did not see it and ``r_k`` of every other class from its final networks
+    (trained on their own samples only, which never contain it), and sets the margin to the
+    ``ceil((n + 1) · 0.99)``-th smallest ratio ``r_c / min_k r_k``: by the union bound the
+    true label is then lost with probability at most ``1 - coverage + 0.01`` under the same
+    exchangeability assumption (and the same caveats) as the thresholds.
 
     Examples
     --------
@@ -210,6 +222,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         "calibration": [StrOptions({"pooled", "class"})],
         "calibration_folds": [Interval(Integral, 2, None, closed="left")],
         "group_weights": [None, StrOptions({"calibrated"})],
+        "relative_margin": [None, Interval(Real, 1, None, closed="left"), StrOptions({"auto"})],
     }
 
     def __init__(
@@ -235,6 +248,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         calibration: str = "pooled",
         calibration_folds: int = 5,
         group_weights: str | None = None,
+        relative_margin: float | str | None = None,
     ) -> None:
         self.sigma_coef = sigma_coef
         self.groups = groups
@@ -256,6 +270,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         self.calibration = calibration
         self.calibration_folds = calibration_folds
         self.group_weights = group_weights
+        self.relative_margin = relative_margin
 
     @classmethod
     def from_preset(cls, name: str, **overrides: Any) -> RBFSetClassifier:
@@ -306,7 +321,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         check_label_kinds(y)
         X, y = validate_data(self, X, y, dtype=np.float64)
         check_classification_targets(y)
-        groups = _check_groups(groups, len(y))
+        groups = check_groups(groups, len(y))
         self._start(X.shape[1])
         self._freeze_inputs(X)
         return self._add_classes(X, y, new_classes(y, None, None), groups)
@@ -349,158 +364,11 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         X, y = validate_data(self, X, y, dtype=np.float64, reset=first)
         check_classification_targets(y)
         wanted = new_classes(y, classes, None if first else self.classes_)
-        groups = _check_groups(groups, len(y))
+        groups = check_groups(groups, len(y))
         if first:
             self._start(X.shape[1])
             self._freeze_inputs(X)
         return self._add_classes(X, y, wanted, groups)
-
-    def _start(self, n_features: int) -> None:
-        """Forget every class and resolve the feature groups for ``n_features`` columns."""
-        check_calibration_options(self)
-        self.groups_, self.group_names_ = resolve_groups(self.groups, n_features)
-        self.networks_: list[list[GaussianRBFNetwork]] = []
-        self.classes_ = np.array([])
-        self._rng = check_random_state(self.random_state)
-        self.log_columns_ = (
-            log_columns(self.groups_, self.group_names_)
-            if self.shape_transform == "log"
-            else np.zeros(0, dtype=np.int64)
-        )
-        self.input_shift_ = np.zeros(n_features)
-        self.input_scale_ = np.ones(n_features)
-        for name in ("class_shift_", "class_scale_", "group_weights_", "thresholds_",
-                     "calibration_scale_", "coverage_exact_", "n_calibration_"):  # fmt: skip
-            if hasattr(self, name):
-                delattr(self, name)
-
-    def _freeze_inputs(self, X: np.ndarray) -> None:
-        """Set the global scaling from the first fit's samples; it stays frozen afterwards."""
-        if self.scaling == "standard":
-            self.input_shift_, self.input_scale_ = standard_scaling(self._logged(X))
-
-    def _logged(self, X: np.ndarray) -> np.ndarray:
-        return apply_log(X, self.log_columns_) if len(self.log_columns_) else X
-
-    def _model_space(self, X: np.ndarray) -> np.ndarray:
-        """X in the networks' common coordinates: log of the shape columns, global scaling."""
-        if not len(self.log_columns_) and self.scaling != "standard":
-            return X  # the paper's raw units, untouched (bit-identical to eq. (1) on X)
-        return (self._logged(X) - self.input_shift_) / self.input_scale_
-
-    def _add_classes(
-        self, X: np.ndarray, y: np.ndarray, labels: np.ndarray, groups: np.ndarray | None
-    ) -> RBFSetClassifier:
-        """Train ``labels``' networks (known ones further) and keep ``classes_`` sorted."""
-        first = len(self.classes_) == 0
-        Xm = self._model_space(X)
-        known = np.isin(labels, self.classes_) if not first else np.zeros(len(labels), bool)
-        for label in labels[known]:
-            k = int(np.flatnonzero(self.classes_ == label)[0])
-            points = (Xm[y == label] - self.class_shift_[k]) / self.class_scale_[k]
-            for net, cols in zip(self.networks_[k], self.groups_, strict=True):
-                net.partial_fit(points[:, cols])
-        pooled: dict[int, float] = {}
-        fresh = labels[~known]
-        trained, states = [], []
-        for label in fresh:
-            mask = y == label
-            nets, state = self._train_class(Xm, mask, label, pooled)
-            state.scores = self._calibrate(Xm, mask, label, groups, pooled, state)
-            trained.append(nets)
-            states.append(state)
-        classes = np.concatenate([self.classes_, fresh]) if not first else fresh
-        order = np.argsort(classes, kind="stable")
-        networks = self.networks_ + trained
-        self.classes_ = classes[order]
-        self.networks_ = [networks[k] for k in order]
-        self.sigma_ = np.array([[net.sigma for net in row] for row in self.networks_])
-        self.n_nodes_ = np.array([[net.n_nodes for net in row] for row in self.networks_])
-        merge_states(self, states, order, first)
-        return self
-
-    def _train_class(
-        self, Xm: np.ndarray, mask: np.ndarray, label: Any, pooled: dict[int, float]
-    ) -> tuple[list[GaussianRBFNetwork], ClassState]:
-        """Train one class's network in every group on its rows ``Xm[mask]`` (model space)."""
-        points = Xm[mask]
-        n_features = Xm.shape[1]
-        shift, scale = np.zeros(n_features), np.ones(n_features)
-        if self.scaling == "class":  # per-axis widths of this class's Gaussians (§VII)
-            shift, scale = class_scaling(points)
-            points = (points - shift) / scale
-        row = []
-        for g, cols in enumerate(self.groups_):
-            block = points[:, cols]
-            if (block != block[0]).any():  # two distinct points or more: eq. (5)
-                sigma = estimate_sigma(block, self.sigma_coef, rule=self.sigma_rule)
-            else:
-                sigma = self._single_sigma(Xm, g, label, pooled)
-            row.append(self._network(sigma).fit(block))
-        sigmas = np.array([net.sigma for net in row])
-        ones = np.ones(len(self.groups_))
-        return row, ClassState(shift, scale, ones, None, sigmas)
-
-    def _calibrate(
-        self,
-        Xm: np.ndarray,
-        mask: np.ndarray,
-        label: Any,
-        groups: np.ndarray | None,
-        pooled: dict[int, float],
-        state: ClassState,
-    ) -> np.ndarray | None:
-        """Cross-fitted nonconformity scores of one class (sets ``state.weights``)."""
-        if self.coverage is None:
-            return None
-        index = np.flatnonzero(mask)
-        if len(index) < 2:
-            raise InputError(
-                f"coverage calibration needs at least 2 samples of each class; class "
-                f"{_plain(label)!r} has {len(index)}: pass coverage=None or more samples"
-            )
-        folds = cross_fit_folds(None if groups is None else groups[index], len(index),
-                                self.calibration_folds)  # fmt: skip
-        parts = []
-        for hold in folds:
-            rest = np.zeros(len(mask), bool)
-            rest[index[~hold]] = True
-            nets, fold_state = self._train_class(Xm, rest, label, pooled)
-            held = (Xm[index[hold]] - fold_state.shift) / fold_state.scale
-            parts.append(class_components(held, nets, self.groups_, self.combine))
-        components = np.concatenate(parts)
-        state.weights = group_weights(components, self.group_weights)
-        return nonconformity(components, self.combine, state.weights)
-
-    def _single_sigma(self, X: np.ndarray, g: int, label: Any, pooled: dict[int, float]) -> float:
-        # (X in model space; with scaling="class" the pooled width is in global units)
-        """Width for a class with one distinct sample in group ``g`` (see ``sigma_single``)."""
-        if self.sigma_single is not None:
-            return float(self.sigma_single)
-        if g not in pooled:
-            points = X[:, self.groups_[g]]
-            if not (points != points[0]).any():
-                raise InputError(
-                    f"class {_plain(label)!r} has only one sample (one distinct point) in group "
-                    f"{self.group_names_[g]!r}, and so do all the samples of that group, so "
-                    "eq. (5) cannot set its width; pass sigma_single=<width> or more samples"
-                )
-            pooled[g] = estimate_sigma(points, self.sigma_coef, rule=self.sigma_rule)
-        return pooled[g]
-
-    def _network(self, sigma: float) -> GaussianRBFNetwork:
-        seed = int(self._rng.randint(np.iinfo(np.int32).max)) if self.shuffle else None
-        return GaussianRBFNetwork(
-            sigma,
-            normalized=self.normalized,
-            tolerance=self.tolerance,
-            epochs=self.epochs,
-            learning_rate=self.learning_rate,
-            threshold=self.threshold,
-            centre_mix=self.centre_mix,
-            shuffle=self.shuffle,
-            random_state=seed,
-        )
 
     # ---------------------------------------------------------------- prediction
 
@@ -509,7 +377,16 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         return validate_data(self, X, reset=False, dtype=np.float64)
 
     def decision_function(self, X: Any) -> np.ndarray:
-        """Analog score of each class: the minimum over groups of that class's network outputs.
+        """Analog score of each class: larger = more typical, ``>= 0.5`` exactly when accepted.
+
+        ``predict_set(X) == (decision_function(X) >= 0.5)`` in every configuration. In the
+        paper's uncalibrated output mode (``coverage=None`` and ``combine`` one of ``"and"``,
+        ``"product"``, ``"mean"``) the score is the combined network output: for ``"and"``
+        the minimum over groups, so that ``>= 0.5`` is Algorithm 2. Otherwise it is
+        ``2 ** -r`` with ``r = nonconformity / thresholds_`` (0.5 exactly at the threshold,
+        1 at nonconformity 0). With ``relative_margin``, a class inside its own threshold but
+        dropped by the margin gets ``min(score, 0.5 - 2**-54)`` (just below 0.5, still above
+        it for classes further out). Scores are not probabilities.
 
         Parameters
         ----------
@@ -518,7 +395,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         Returns
         -------
         (n_samples, n_classes) float64
-            Columns follow ``classes_``; ≥ 0.5 means every group accepts (Algorithm 2).
+            Columns follow ``classes_``.
 
         Examples
         --------
@@ -527,33 +404,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         >>> np.round(clf.decision_function([[0.0], [9.0]]), 3).tolist()
         [[1.034], [0.0]]
         """
-        X = self._check_X(X)
-        if self._is_paper_path():
-            scores = np.full((len(X), len(self.classes_)), np.inf)
-            for g, cols in enumerate(self.groups_):
-                nets = [row[g] for row in self.networks_]
-                np.minimum(scores, group_scores(X[:, cols], nets), out=scores)
-            return scores
-        return self._class_scores(X, nonconforming=False)
-
-    def _is_paper_path(self) -> bool:
-        """Tell whether scores are Algorithm 2's minimum of eq. (1) on the raw columns."""
-        return self.combine == "and" and self.scaling is None and not len(self.log_columns_)
-
-    def _class_scores(self, X: np.ndarray, *, nonconforming: bool) -> np.ndarray:
-        """Each class's combined score (or nonconformity), ``(n, n_classes)`` float64."""
-        Xm = self._model_space(X)
-        out = np.empty((len(X), len(self.classes_)))
-        for k, nets in enumerate(self.networks_):
-            Xk = (
-                Xm
-                if self.scaling != "class"
-                else (Xm - self.class_shift_[k]) / self.class_scale_[k]
-            )
-            comp = class_components(Xk, nets, self.groups_, self.combine)
-            score = nonconformity if nonconforming else combined_score
-            out[:, k] = score(comp, self.combine, self.group_weights_[k])
-        return out
+        return self._decide(self._check_X(X))[1]
 
     def nonconformity(self, X: Any) -> np.ndarray:
         """Distance-like score of each class (smaller = more typical), ``(n, n_classes)``.
@@ -561,7 +412,9 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         The quantity the coverage calibration thresholds: ``max(0, -ln score)`` for the
         output combines, the (weighted) sum of group distances for the distance combines.
         ``predict_set`` keeps a class when it is ``<= thresholds_`` (except in the paper's
-        uncalibrated output mode, which tests ``decision_function >= 0.5`` directly).
+        uncalibrated output mode, which tests the outputs ``>= 0.5`` directly), and, with
+        ``relative_margin``, within the margin of the best class. It depends on the class's
+        own networks only, whatever other classes exist.
 
         Examples
         --------
@@ -573,6 +426,10 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
 
     def predict_set(self, X: Any) -> np.ndarray:
         """Label sets, Algorithm 2: a class is kept when every group's network answers ≥ 0.5.
+
+        With the options beyond the paper: kept when ``nonconformity <= thresholds_`` (and,
+        with ``relative_margin``, when within the margin of the best class). Always equal
+        to ``decision_function(X) >= 0.5``.
 
         Parameters
         ----------
@@ -589,9 +446,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         >>> clf.predict_set([[0.15], [9.0]]).tolist()
         [[True, True], [False, False]]
         """
-        if self.coverage is None and self.combine in OUTPUT_COMBINES:
-            return self.decision_function(X) >= 0.5
-        return self.nonconformity(X) <= self.thresholds_
+        return self._sets(self._check_X(X))[0]
 
     def predict(self, X: Any) -> np.ndarray:
         """Most probable label (largest score), or ``outlier_label`` when no class accepts.
@@ -612,36 +467,10 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):
         ... ).tolist()
         ['cup', 'unknown']
         """
-        scores = self.decision_function(X)
+        sets, scores = self._decide(self._check_X(X))
         labels = self.classes_[np.argmax(scores, axis=1)]
         if self.outlier_label is None:
             return labels
-        rejected = ~self.predict_set(X).any(axis=1)
-        out = labels.astype(_label_dtype(self.classes_, self.outlier_label))
-        out[rejected] = self.outlier_label
+        out = labels.astype(label_dtype(self.classes_, self.outlier_label))
+        out[~sets.any(axis=1)] = self.outlier_label
         return out
-
-
-def _label_dtype(classes: np.ndarray, outlier_label: Any) -> np.dtype:
-    """Return a dtype that holds both the class labels and the outlier label without truncation."""
-    outlier = np.asarray(outlier_label)
-    if label_kind(classes) != label_kind(outlier.reshape(1)) or classes.dtype == object:
-        return np.dtype(object)  # numbers and a string: keep each label as it is
-    return np.result_type(classes.dtype, outlier.dtype)
-
-
-def _check_groups(groups: Any, n_samples: int) -> np.ndarray | None:
-    """Return the calibration groups as a ``(n_samples,)`` str array (or None)."""
-    if groups is None:
-        return None
-    out = np.asarray(groups).astype(str).ravel()
-    if len(out) != n_samples:
-        raise InputError(
-            f"groups must give one calibration group per sample ({n_samples}); got {len(out)}"
-        )
-    return out
-
-
-def _plain(label: Any) -> Any:
-    """Return a numpy scalar label as the Python value, for readable messages."""
-    return label.item() if isinstance(label, np.generic) else label

@@ -42,6 +42,7 @@ class ClassState:
     weights: np.ndarray  # (G,) group weights of the distance sum
     scores: np.ndarray | None  # (n_cal,) cross-fitted nonconformity, None if uncalibrated
     sigma: np.ndarray  # (G,) widths of the final networks
+    index: np.ndarray | None = None  # (n_cal,) rows of fit's X behind ``scores``, in order
 
 
 def group_weights(components: np.ndarray, mode: str | None) -> np.ndarray:
@@ -83,7 +84,9 @@ def _pooled(states: list[ClassState], coverage: float | None) -> tuple[float, bo
     """Threshold on the pooled normalised scores of the first fit's classes, and exactness."""
     if coverage is None:
         return math.nan, False
-    pooled = np.concatenate([s.scores / class_scale(s.scores) for s in states])
+    pooled = np.concatenate(
+        [s.scores / class_scale(s.scores) for s in states if s.scores is not None]
+    )
     return conformal_threshold(pooled, coverage)
 
 
@@ -106,6 +109,11 @@ def _row(m: object, s: ClassState) -> tuple:
 
 def check_calibration_options(m: object) -> None:
     """Raise for option combinations that have no meaning."""
+    if m.relative_margin == "auto" and m.coverage is None:  # type: ignore[attr-defined]
+        raise InputError(
+            "relative_margin='auto' calibrates the margin on the coverage calibration "
+            "scores: it needs coverage=<float>; got coverage=None (or pass a float margin)"
+        )
     weighted = m.group_weights is not None  # type: ignore[attr-defined]
     if weighted and (m.coverage is None or m.combine not in DISTANCE_COMBINES):  # type: ignore[attr-defined]
         raise InputError(
