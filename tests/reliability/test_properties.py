@@ -110,7 +110,7 @@ def test_ransac_finds_an_exact_plane_among_outliers(transform, seed, outlier_sha
     n = 600
     on_plane = np.column_stack([rng.uniform(-1, 1, (n, 2)), np.zeros(n)])  # z = 0 plane
     n_out = int(outlier_share * n)
-    outliers = rng.uniform(-1, 1, (n_out, 3)) + [0, 0, 0.5]
+    outliers = rng.uniform(-1, 1, (n_out, 3)) + np.array([0.0, 0.0, 0.5])
     points = transform_points(np.vstack([on_plane, outliers]), transform)
     fit = fit_plane_ransac(points, distance=0.005, random_state=0)
     normal = transform[:3, :3] @ [0.0, 0.0, 1.0]
