@@ -33,6 +33,7 @@ __all__ = [
     "FrameRecognizer",
     "Scene",
     "frame_arrays",
+    "label_sets",
     "recognize",
     "segment",
 ]
@@ -324,7 +325,7 @@ class FrameRecognizer:
         self.plane_reused = False
         self.timings: dict[str, float] = {}
         self.labels: np.ndarray | None = None
-        self._buffers: Any = None
+        self._buffers: _Scratch | None = None
 
     def __call__(self, frame: Any) -> list[DetectedObject]:
         """Recognize one frame; return its objects (see `recognize`)."""
@@ -341,33 +342,25 @@ class FrameRecognizer:
         objects = self._objects(xyz, rgb, buffers, n) if n else []
         return objects
 
-    def _buffers_for(self, frame: Any) -> Any:
-        from rgbd_rbf.segmentation import FrameBuffers
-
+    def _buffers_for(self, frame: Any) -> _Scratch:
         shape = _frame_shape(frame)
         if self._buffers is None or self._buffers.shape != shape:
-            self._buffers = FrameBuffers(shape)
-            n = shape[0] * shape[1]
-            self._buffers.order = np.empty(n, dtype=np.int64)
-            self._buffers.arange = np.arange(n, dtype=np.int64)
-            self._buffers.cart = np.empty((n, 3))
-            self._buffers.xyz = np.empty((*shape, 3), dtype=np.float32)
-            self._buffers.black = np.zeros((*shape, 3), dtype=np.uint8)
+            self._buffers = _Scratch(shape)
         return self._buffers
 
     @staticmethod
-    def _arrays(frame: Any, buffers: Any) -> tuple[np.ndarray, np.ndarray]:
+    def _arrays(frame: Any, buffers: _Scratch) -> tuple[np.ndarray, np.ndarray]:
         """``(xyz (H, W, 3) float32 C-contiguous, rgb (H, W, 3) uint8)`` of the frame."""
         if hasattr(frame, "depth") and hasattr(frame, "intrinsics"):
             from rgbd_rbf.geometry import backproject
 
-            xyz = backproject(frame.depth, frame.intrinsics, out=buffers.xyz)
+            xyz = backproject(frame.depth, frame.intrinsics, out=buffers.xyz())
             rgb = frame.color
         else:
             xyz, rgb = frame_arrays(frame)
             xyz = np.ascontiguousarray(xyz)
         if rgb is None:
-            return xyz, buffers.black
+            return xyz, buffers.black()
         rgb = np.asarray(rgb)
         if rgb.shape != xyz.shape or rgb.dtype != np.uint8:
             raise InputError(
@@ -376,7 +369,7 @@ class FrameRecognizer:
             )
         return xyz, np.ascontiguousarray(rgb)
 
-    def _objects(self, xyz: np.ndarray, rgb: np.ndarray, buffers: Any, n: int) -> list:
+    def _objects(self, xyz: np.ndarray, rgb: np.ndarray, buffers: _Scratch, n: int) -> list:
         from rgbd_rbf.features._grouped import gather_regions
         from rgbd_rbf.features.signature import signatures_from_labels, signatures_from_order
         from rgbd_rbf.segmentation.components import region_order_into
@@ -391,13 +384,12 @@ class FrameRecognizer:
         if self._signature.get("colour", "cartesian") == "cartesian":
             units = self._signature.get("units", "si")
             sigs = signatures_from_order(
-                points, colors, buffers.arange[:m], starts, units, buffers.cart
+                points, colors, buffers.arange(m), starts, units, buffers.cart(m)
             )
         else:  # the paper's degrees: the grouped numpy/numba path
             sigs = signatures_from_labels(xyz, rgb, buffers.labels, **self._signature)
         t1 = perf_counter()
-        sets = np.asarray(self.model.predict_set(sigs))
-        scores = np.asarray(self.model.decision_function(sigs), dtype=float)
+        scores, sets = label_sets(self.model, sigs)
         t2 = perf_counter()
         classes = np.asarray(self.model.classes_)
         names = [str(c) for c in classes]
@@ -419,6 +411,96 @@ class FrameRecognizer:
             )
         self.timings.update(signatures=t1 - t0, classification=t2 - t1, objects=perf_counter() - t2)
         return objects
+
+
+def label_sets(model: Any, signatures: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """All regions' scores and label sets in one batched pass of the networks.
+
+    For the paper's rule (``combine="and"`` without calibrated ``coverage``: Algorithm 2, a
+    class is kept when its minimum group output is ≥ 0.5) the sets follow from the scores, so
+    the networks are evaluated once; any other model is asked ``predict_set`` as well.
+
+    Parameters
+    ----------
+    model : fitted RBFSetClassifier
+    signatures : (R, 12) float64
+
+    Returns
+    -------
+    scores : (R, K) float64
+        ``model.decision_function``, columns in the order of ``model.classes_``.
+    sets : (R, K) bool
+        ``model.predict_set``.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> model = RBFSetClassifier().fit([[0.0], [0.1], [0.2], [0.3]], [0, 0, 1, 1])
+    >>> label_sets(model, np.array([[0.15], [9.0]]))[1].tolist()
+    [[True, True], [False, False]]
+    """
+    scores = np.asarray(model.decision_function(signatures), dtype=float)
+    if getattr(model, "combine", None) == "and" and getattr(model, "coverage", 0) is None:
+        return scores, scores >= 0.5
+    return scores, np.asarray(model.predict_set(signatures), dtype=bool)
+
+
+class _Scratch:
+    """A recognizer's per-pixel buffers for one frame size (segmentation's plus its own).
+
+    The back-projection and black-colour buffers are made on first need; the signature
+    scratch grows with the labelled pixel count (doubling), so a frame costs no allocation
+    proportional to the pixels once the stream has seen its largest regions.
+    """
+
+    def __init__(self, shape: tuple[int, int]) -> None:
+        from rgbd_rbf.segmentation import FrameBuffers
+
+        self.shape = shape
+        self.segmentation = FrameBuffers(shape)
+        self.order = np.empty(shape[0] * shape[1], dtype=np.int64)
+        self._xyz: np.ndarray | None = None
+        self._black: np.ndarray | None = None
+        self._arange = np.arange(0, dtype=np.int64)
+        self._cart = np.empty((0, 3))
+
+    @property
+    def labels(self) -> np.ndarray:
+        """``(H, W) int32`` labels of the last frame."""
+        return self.segmentation.labels
+
+    def segment(self, xyz: np.ndarray, **options: Any) -> tuple[int, Any, bool]:
+        """`FrameBuffers.segment` into these buffers."""
+        return self.segmentation.segment(xyz, **options)
+
+    @property
+    def timings(self) -> dict[str, float]:
+        """Seconds of the last segmentation's stages."""
+        return self.segmentation.timings
+
+    def xyz(self) -> np.ndarray:
+        """``(H, W, 3) float32`` back-projection buffer."""
+        if self._xyz is None:
+            self._xyz = np.empty((*self.shape, 3), dtype=np.float32)
+        return self._xyz
+
+    def black(self) -> np.ndarray:
+        """``(H, W, 3) uint8`` zeros: the colour of a frame without one."""
+        if self._black is None:
+            self._black = np.zeros((*self.shape, 3), dtype=np.uint8)
+        return self._black
+
+    def arange(self, m: int) -> np.ndarray:
+        """``0..m−1`` int64 (a view of a buffer that grows by doubling)."""
+        if len(self._arange) < m:
+            self._arange = np.arange(max(m, 2 * len(self._arange)), dtype=np.int64)
+        return self._arange[:m]
+
+    def cart(self, m: int) -> np.ndarray:
+        """``(≥ m, 3) float64`` scratch for Cartesian colours (grows by doubling)."""
+        if len(self._cart) < m:
+            self._cart = np.empty((max(m, 2 * len(self._cart)), 3))
+        return self._cart
 
 
 def _frame_shape(frame: Any) -> tuple[int, int]:

@@ -12,7 +12,11 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-__all__ = ["region_indices_reference", "segment_points_reference"]
+__all__ = [
+    "region_indices_reference",
+    "remove_support_plane_reference",
+    "segment_points_reference",
+]
 
 # (row, col) offsets of the neighbours already visited in a raster scan
 _OFFSETS = {4: ((0, -1), (-1, 0)), 8: ((0, -1), (-1, 0), (-1, -1), (-1, 1))}
@@ -80,3 +84,42 @@ def region_indices_reference(labels: np.ndarray) -> list[np.ndarray]:
     order = np.argsort(flat, kind="stable")
     counts = np.bincount(flat, minlength=n + 1)
     return np.split(order[counts[0] :], np.cumsum(counts[1:])[:-1]) if n else []
+
+
+def remove_support_plane_reference(
+    xyz: np.ndarray,
+    *,
+    distance: float = 0.01,
+    n_iter: int = 100,
+    max_samples: int = 4000,
+    random_state: int = 0,
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Plain numpy support-plane removal: ``(valid (H, W) bool, normal (3,), offset)``.
+
+    The obvious way: index every finite point, subsample it, score all candidate planes by one
+    matrix product, refit the best by SVD, then the off-plane mask by numpy over the frame
+    (float32, like the fast path). Random like the fast path, so the two agree in plane and
+    masks up to the sampling, not bit for bit.
+    """
+    pts = np.asarray(xyz, dtype=np.float32)
+    flat = pts.reshape(-1, 3)
+    idx = np.flatnonzero(np.isfinite(flat).all(axis=1))
+    rng = np.random.default_rng(random_state)
+    if idx.size > max_samples:
+        idx = idx[rng.integers(0, idx.size, max_samples)]
+    sample = flat[idx].astype(np.float64)
+    tri = sample[rng.integers(0, len(sample), (n_iter, 3))]
+    normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    norms = np.linalg.norm(normals, axis=1)
+    normals, tri = normals[norms > 1e-12] / norms[norms > 1e-12, None], tri[norms > 1e-12]
+    offsets = -np.einsum("ij,ij->i", normals, tri[:, 0])
+    scores = (np.abs(sample @ normals.T + offsets) <= distance).sum(axis=0)
+    best = int(np.argmax(scores))
+    near = sample[np.abs(sample @ normals[best] + offsets[best]) <= distance]
+    centroid = near.mean(axis=0)
+    normal = np.linalg.svd(near - centroid, full_matrices=False)[2][-1]
+    offset = float(-normal @ centroid)
+    if offset < 0:
+        normal, offset = -normal, -offset
+    signed = flat @ normal.astype(np.float32) + np.float32(offset)
+    return (signed > np.float32(distance)).reshape(pts.shape[:-1]), normal, offset

@@ -119,10 +119,15 @@ def _resolve(labels, parent, n, min_size, max_size):
         for i in range(flat.size):
             flat[i] = final[flat[i]]
         return n_regions
+    # Label-0 pixels are skipped, not counted: incrementing one counter for most of the
+    # frame serialises on store-to-load forwarding (this pass ran as long as the first one).
     counts = np.zeros(n_regions + 1, dtype=np.int64)
     for i in range(flat.size):
-        flat[i] = final[flat[i]]
-        counts[flat[i]] += 1
+        lab = flat[i]
+        if lab != 0:
+            lab = final[lab]
+            flat[i] = lab
+            counts[lab] += 1
     keep = np.zeros(n_regions + 1, dtype=np.int32)
     kept = 0
     for lab in range(1, n_regions + 1):
@@ -130,7 +135,8 @@ def _resolve(labels, parent, n, min_size, max_size):
             kept += 1
             keep[lab] = kept
     for i in range(flat.size):
-        flat[i] = keep[flat[i]]
+        if flat[i] != 0:
+            flat[i] = keep[flat[i]]
     return kept
 
 
