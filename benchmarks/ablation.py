@@ -32,7 +32,7 @@ import numpy as np
 from rgbd_rbf import RBFSetClassifier
 from rgbd_rbf.datasets import PAPER_SETTINGS, compute_features, write_manifest_for_layout
 from rgbd_rbf.evaluation.baselines import make_baselines
-from rgbd_rbf.evaluation.conformal import SplitConformalClassifier, calibration_split
+from rgbd_rbf.evaluation.conformal import SplitConformalClassifier
 
 ROBUST = RBFSetClassifier.from_preset("robust").get_params()
 STEPS: list[tuple[str, dict[str, Any] | None]] = [
@@ -44,19 +44,32 @@ STEPS: list[tuple[str, dict[str, Any] | None]] = [
     ("+ coverage=0.95 (pooled), sum-distance",
      {"shape_transform": "log", "scaling": "standard", "combine": "sum-distance",
       "coverage": 0.95}),
-    ("+ combine='sum-centre-distance' = robust preset", None),
+    ("+ combine='sum-centre-distance'",
+     {"shape_transform": "log", "scaling": "standard", "combine": "sum-centre-distance",
+      "coverage": 0.95}),
+    ("+ group_weights='calibrated'",
+     {"shape_transform": "log", "scaling": "standard", "combine": "sum-centre-distance",
+      "coverage": 0.95, "group_weights": "calibrated"}),
+    ("+ relative_margin=1.25 = robust preset (chosen on validation)", None),
 ]  # fmt: skip
 ALTERNATIVES: list[tuple[str, dict[str, Any]]] = [
-    ("robust, combine='and' (Algorithm 2) calibrated", {"combine": "and"}),
-    ("robust, combine='product' calibrated", {"combine": "product"}),
-    ("robust, combine='mean' calibrated", {"combine": "mean"}),
+    ("robust, relative_margin=None", {"relative_margin": None}),
+    ("robust, relative_margin='auto'", {"relative_margin": "auto"}),
+    ("robust, relative_margin=1.5", {"relative_margin": 1.5}),
+    ("robust, relative_margin=1.0 (top-1 with rejection)", {"relative_margin": 1.0}),
+    ("robust, group_weights=None", {"group_weights": None}),
+    ("robust, combine='sum-distance'", {"combine": "sum-distance"}),
+    ("robust, combine='and' (Algorithm 2) calibrated",
+     {"combine": "and", "group_weights": None}),
+    ("robust, combine='product' calibrated", {"combine": "product", "group_weights": None}),
+    ("robust, combine='mean' calibrated", {"combine": "mean", "group_weights": None}),
     ("robust, sigma_rule='median-nn'", {"sigma_rule": "median-nn"}),
     ("robust, scaling='class' (per-axis widths)", {"scaling": "class"}),
-    ("robust, group_weights='calibrated'", {"group_weights": "calibrated"}),
     ("robust, calibration='class'", {"calibration": "class"}),
     ("robust, coverage=0.9", {"coverage": 0.9}),
+    ("robust, coverage=0.98", {"coverage": 0.98}),
     ("robust, sigma_coef=1.0", {"sigma_coef": 1.0}),
-]
+]  # fmt: skip
 
 
 def calibration_group(obj: str, view: str) -> str:
@@ -83,7 +96,10 @@ def load(data: Path, rule: str, tmp: Path, paper: bool = False) -> dict[str, np.
     kwargs = {"settings": PAPER_SETTINGS} if paper else {}
     t = compute_features(manifest, progress=False, **kwargs)
     groups = np.array([calibration_group(o, v) for o, v in zip(t.objects, t.views, strict=True)])
-    return {"X": t.X, "y": t.y.astype(str), "split": t.splits, "groups": groups}
+    names = {"objects": np.asarray(t.objects, dtype=str), "views": np.asarray(t.views, dtype=str)}
+    d = {"X": t.X, "y": t.y.astype(str), "split": t.splits, "groups": groups, **names}
+    d["side"] = validation_sides(d)
+    return d
 
 
 def set_figures(sets: np.ndarray, classes: np.ndarray, y: np.ndarray) -> dict[str, Any]:
@@ -112,14 +128,113 @@ def throughput(clf: Any, X: np.ndarray, n: int = 20000) -> float:
     return n / (time.perf_counter() - start)
 
 
+def validation_side(view: str, frame: int, median: float) -> str:
+    """Side ("A" or "B") of one training object in the validation split (training data only).
+
+    mOSD (one scene per frame): learn frames 0–8 and 33–38 vs 9–16 and 39–44. Every video
+    (UW turntable videos, banana, the desk_1 sweep): frames up to the median training frame
+    of that object's video vs the later ones, i.e. the first vs the second half of the
+    turntable's turn. Both sides keep both training elevations of the UW objects, so that
+    the calibration inside a side still holds out whole videos (elevations), as in the
+    final fit. (Video 1 vs video 4 was tried first and is uninformative: trained on one
+    elevation, apple and bowl get 0 % top-1 on the other, so no option can be ranked.)
+    """
+    if view.startswith("learn"):
+        return "A" if frame <= 8 or 33 <= frame <= 38 else "B"
+    return "A" if frame <= median else "B"
+
+
+def validation_sides(d: dict[str, np.ndarray]) -> np.ndarray:
+    """Validation side of every training row ("" for test rows)."""
+    tr = d["split"] == "train"
+    frames = np.array([_frame(v) for v in d["views"]])
+    video = np.array([f"{o}:{_video(v)}" for o, v in zip(d["objects"], d["views"], strict=True)])
+    median = {g: float(np.median(frames[tr & (video == g)])) for g in np.unique(video[tr])}
+    sides = [
+        validation_side(v, f, median[g]) if t else ""
+        for v, f, g, t in zip(d["views"], frames, video, tr, strict=True)
+    ]
+    return np.array(sides)
+
+
+def _frame(view: str) -> int:
+    """Frame number of a view name: ``learn12`` → 12, ``desk_1_25`` → 25, ``4_121`` → 121."""
+    if view.startswith(("learn", "test")):
+        return int(view.removeprefix("learn").removeprefix("test"))
+    return int(view.split("_")[-1] if view.startswith("desk_1_") else view.split("_")[1])
+
+
+def _video(view: str) -> str:
+    """Video of a view name (mOSD frames and the desk sweep count as one video each)."""
+    if view.startswith(("learn", "test", "desk_1_")):
+        return view.rstrip("0123456789")
+    return view.split("_")[0]
+
+
 def validation(d: dict[str, np.ndarray], params: dict[str, Any]) -> dict[str, Any]:
-    """Figures on held-out training groups (a quarter of each class's groups)."""
-    tr = np.flatnonzero(d["split"] == "train")
-    fit, val = calibration_split(d["y"][tr], d["groups"][tr], fraction=0.25, random_state=0)
-    fit, val = tr[fit], tr[val]
-    clf = RBFSetClassifier(**params).fit(d["X"][fit], d["y"][fit], groups=d["groups"][fit])
-    known = np.isin(d["y"][val], clf.classes_)
-    return set_figures(clf.predict_set(d["X"][val][known]), clf.classes_, d["y"][val][known])
+    """Figures of ``params`` on the validation split, averaged over both directions.
+
+    Fit on side A of the training split (calibration groups as usual inside it), measure on
+    the known-class objects of side B, and the other way round; the test split is not used.
+    """
+    runs = []
+    for fit_side, val_side in (("A", "B"), ("B", "A")):
+        fit, val = d["side"] == fit_side, d["side"] == val_side
+        clf = RBFSetClassifier(**params).fit(d["X"][fit], d["y"][fit], groups=d["groups"][fit])
+        val &= np.isin(d["y"], clf.classes_)
+        runs.append(set_figures(clf.predict_set(d["X"][val]), clf.classes_, d["y"][val]))
+    out = {
+        k: float(np.mean([r[k] for r in runs])) for k in ("coverage", "labels", "single", "empty")
+    }
+    out["worst"] = min(min(r["per_class"].values()) for r in runs)
+    return out
+
+
+def candidates() -> list[dict[str, Any]]:
+    """The configurations the selection protocol chooses among (nominal coverage 0.95)."""
+    base = {"shape_transform": "log", "scaling": "standard", "coverage": 0.95}
+    out = []
+    for combine in ("sum-centre-distance", "sum-distance"):
+        for weights in (None, "calibrated"):
+            for margin in (None, "auto", 3.0, 2.0, 1.5, 1.25):
+                out.append({**base, "combine": combine, "group_weights": weights,
+                            "relative_margin": margin})  # fmt: skip
+    return out
+
+
+def select(d: dict[str, np.ndarray]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The selection protocol: validation figures of every candidate and the chosen one.
+
+    Rule (fixed before any test figure is computed): among the candidates whose validation
+    coverage is at most 1 point below that of the same ``combine`` without margin and
+    weights, take the one with the largest validation singleton-correct rate.
+    """
+    rows = [{"params": c, "val": validation(d, c)} for c in candidates()]
+    plain = {
+        r["params"]["combine"]: r["val"]["coverage"]
+        for r in rows
+        if r["params"]["relative_margin"] is None and r["params"]["group_weights"] is None
+    }
+    ok = [r for r in rows if r["val"]["coverage"] >= plain[r["params"]["combine"]] - 0.01]
+    best = max(ok, key=lambda r: r["val"]["single"])
+    return best["params"], rows
+
+
+def selection_table(rows: list[dict[str, Any]], chosen: dict[str, Any]) -> str:
+    """Markdown table of the candidates' validation figures (no test figures)."""
+    lines = [
+        "| combine | group_weights | relative_margin | val. coverage | val. labels | "
+        "val. singleton-correct | val. worst class | chosen |",
+        "|" + "---|" * 8,
+    ]
+    for r in rows:
+        p, v = r["params"], r["val"]
+        lines.append(
+            f"| {p['combine']} | {p['group_weights']} | {p['relative_margin']} | "
+            f"{100 * v['coverage']:.1f} | {v['labels']:.3f} | {100 * v['single']:.1f} | "
+            f"{v['worst']:.2f} | {'**yes**' if p == chosen else ''} |"
+        )
+    return "\n".join(lines) + "\n"
 
 
 def rbf_row(name: str, d: dict[str, np.ndarray], params: dict[str, Any]) -> dict[str, Any]:
@@ -189,9 +304,19 @@ def table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run(data: Path, rule: str, tmp: Path) -> str:
-    """The whole ablation on one split rule, as Markdown."""
+def run(data: Path, rule: str, tmp: Path, protocol: bool) -> str:
+    """The whole ablation on one split rule, as Markdown (with the selection protocol)."""
     d, dp = load(data, rule, tmp), load(data, rule, tmp, paper=True)
+    text = f"### split rule `{rule}`\n\n"
+    if protocol:
+        chosen, candidates_rows = select(d)
+        same = all(ROBUST[k] == v for k, v in chosen.items())
+        text += (
+            "Selection protocol (validation inside the training split only, see "
+            "`validation_side`):\n\n" + selection_table(candidates_rows, chosen) + "\n"
+            f"Chosen: `{chosen}`; the `robust` preset "
+            f"{'is this configuration' if same else 'DIFFERS from it: update _presets.py'}.\n\n"
+        )
     rows = [rbf_row("faithful (Table III), paper features (raw, mm, degrees)", dp, {})]
     for name, params in STEPS:
         rows.append(rbf_row(name, d, ROBUST if params is None else params))
@@ -199,12 +324,11 @@ def run(data: Path, rule: str, tmp: Path) -> str:
     for name, change in ALTERNATIVES:
         rows.append(rbf_row(name, d, {**ROBUST, **change}))
     rows += baseline_rows(d, [robust["coverage"], 0.95, 0.9])
-    n_test = int(
-        ((d["split"] == "test") & np.isin(d["y"], np.unique(d["y"][d["split"] == "train"]))).sum()
-    )
+    known = np.isin(d["y"], np.unique(d["y"][d["split"] == "train"]))
+    n_test = int(((d["split"] == "test") & known).sum())
     per_class = ", ".join(f"{c} {v:.2f}" for c, v in robust["per_class"].items())
     return (
-        f"### split rule `{rule}` ({n_test} test objects of known classes)\n\n{table(rows)}\n"
+        f"{text}Test figures ({n_test} test objects of known classes):\n\n{table(rows)}\n"
         f"Robust preset, coverage per class on the test side: {per_class}.\n"
     )
 
@@ -216,7 +340,9 @@ def main() -> None:
     parser.add_argument("--rules", nargs="+", default=["default", "random"])
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        text = "\n".join(run(args.data, rule, Path(tmp)) for rule in args.rules)
+        text = "\n".join(
+            run(args.data, rule, Path(tmp), protocol=rule == "default") for rule in args.rules
+        )
     args.out.write_text(text)
     print(text)
 

@@ -9,8 +9,9 @@ __all__ = ["PRESETS"]
 PRESETS: dict[str, dict[str, Any]] = {
     # Table III's 2nd configuration, Algorithm 2, raw units: RBFSetClassifier() itself.
     "paper": {},
-    # For views never seen in training (issue 6): chosen on validation inside the training
-    # split (benchmarks/ablation.py); every entry is a parameter whose default is the paper's.
+    # For views never seen in training (issue 6): chosen by the selection protocol of
+    # benchmarks/ablation.py (validation on two halves of the training split, never the test
+    # split); every entry is a parameter whose default is the paper's.
     "robust": {
         "shape_transform": "log",
         "scaling": "standard",
@@ -18,5 +19,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "combine": "sum-centre-distance",
         "coverage": 0.95,
         "calibration": "pooled",
+        "group_weights": "calibrated",
+        "relative_margin": 1.25,
     },
 }
