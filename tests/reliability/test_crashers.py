@@ -147,3 +147,25 @@ def test_uw_depth_sibling_bomb(tmp_path, test_data):
     (tmp_path / f"{stem}_depthcrop.png").write_bytes(_png(1 << 17, 1 << 17))
     with pytest.raises(FileFormatError, match=r"apple_1_1_100_depthcrop\.png: not a readable"):
         read_uw_crop(tmp_path / f"{stem}_crop.png")
+
+
+# ------------------------------------------------------------------ feature tables
+
+
+@pytest.mark.parametrize(
+    "body",
+    [
+        b"a.png,apple,o,v,train,2," + b"x," * 11 + b"1\n",  # a non-number
+        b"a.png,apple,o,v,train,2,1,2\n",  # too few columns
+        b"a.png,apple,o,v,train,two," + b"1," * 11 + b"1\n",  # a non-integer line number
+        b"\xff\xfe\x00garbage\n",  # not UTF-8
+    ],
+)
+def test_damaged_feature_table(tmp_path, body):
+    from rgbd_rbf.datasets import read_feature_table
+    from rgbd_rbf.errors import InputError
+
+    p = tmp_path / "features.csv"
+    p.write_bytes(b"path,label,object,view,split,line," + b"f," * 11 + b"f\n" + body)
+    with pytest.raises(InputError, match=r"features\.csv"):
+        read_feature_table(p)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import io
 import json
 import os
 import sys
@@ -27,6 +28,7 @@ import numpy as np
 
 from rgbd_rbf._version import __version__
 from rgbd_rbf.errors import InputError
+from rgbd_rbf.io._files import atomic_write
 
 from .manifest import (
     Manifest,
@@ -146,6 +148,8 @@ class FeatureCache:
         try:
             with os.fdopen(handle, "wb") as out:
                 np.save(out, np.asarray(value, dtype=np.float64), allow_pickle=False)
+                out.flush()
+                os.fsync(out.fileno())
             os.replace(tmp, entry)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
@@ -294,17 +298,17 @@ class FeatureTable:
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
         meta = zip(
             self.paths, self.labels, self.objects, self.views, self.splits, self.lines, strict=True
         )
-        with tmp.open("w", newline="", encoding="utf-8") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(["path", "label", "object", "view", "split", "line", *SIGNATURE_NAMES])
-            for cells, x in zip(meta, self.X, strict=True):
-                writer.writerow([*cells, *(f"{v:.17g}" for v in x)])
-        os.replace(tmp, path)
-        return path
+        text = io.StringIO(newline="")
+        writer = csv.writer(text)
+        writer.writerow(["path", "label", "object", "view", "split", "line", *SIGNATURE_NAMES])
+        for cells, x in zip(meta, self.X, strict=True):
+            writer.writerow([*cells, *(f"{v:.17g}" for v in x)])
+        payload = text.getvalue().encode("utf-8")
+        # temporary file + fsync + rename: a killed writer never leaves a partial table
+        return atomic_write(path, lambda handle: handle.write(payload))
 
 
 @dataclass(frozen=True)
@@ -333,16 +337,23 @@ def read_feature_table(path: str | os.PathLike[str]) -> FeatureTable:
     try:
         with path.open(newline="", encoding="utf-8") as handle:
             records = list(csv.reader(handle))
-    except OSError as err:
+    except (OSError, UnicodeDecodeError, csv.Error) as err:
         raise InputError(f"feature table {path} cannot be read: {err}") from err
     if not records or records[0][:6] != ["path", "label", "object", "view", "split", "line"]:
         raise InputError(f"{path}: expected a feature table written by FeatureTable.save")
     body = records[1:]
-    meta = np.array([r[:6] for r in body], dtype=str).reshape(-1, 6)
-    X = np.array([[float(v) for v in r[6:]] for r in body], dtype=np.float64).reshape(-1, 12)
+    try:
+        meta = np.array([r[:6] for r in body], dtype=str).reshape(-1, 6)
+        X = np.array([[float(v) for v in r[6:]] for r in body], dtype=np.float64).reshape(-1, 12)
+        lines = meta[:, 5].astype(np.int64)
+    except (ValueError, OverflowError) as err:
+        raise InputError(
+            f"{path}: expected rows of 6 names and 12 numbers (a table written by "
+            f"FeatureTable.save); got a damaged row ({err})"
+        ) from err
     return FeatureTable(
         X, meta[:, 1], meta[:, 2], meta[:, 3], meta[:, 4], meta[:, 0],
-        meta[:, 5].astype(np.int64), ManifestReport(str(path), len(body)),
+        lines, ManifestReport(str(path), len(body)),
     )  # fmt: skip
 
 

@@ -15,7 +15,8 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], objec
     """Write a file through ``write(handle)`` into a temporary file, then rename it.
 
     A reader never sees a half-written file: the temporary file lives in the target's folder
-    (so :func:`os.replace` is an atomic rename) and is removed if ``write`` fails.
+    (so :func:`os.replace` is an atomic rename), is flushed to disk before the rename, and is
+    removed if ``write`` fails. A process killed mid-write leaves only a ``.<name>.*.tmp``.
 
     Parameters
     ----------
@@ -42,6 +43,9 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], objec
     try:
         with os.fdopen(fd, "wb") as handle:
             write(handle)
+            handle.flush()
+            # on disk before the rename: after a power cut the name holds old or new bytes
+            os.fsync(handle.fileno())
         os.replace(tmp_name, target)
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)
