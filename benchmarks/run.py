@@ -33,8 +33,16 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
 PCL_SCENE = "pcl-test-kinect/milk_cartoon_all_small_clorox.pcd"
-MOSD = [f"osd-mosd-pcl/{f}" for f in ("learn/learn0.pcd", "learn/learn10.pcd",
-        "test/test0.pcd", "test/test33.pcd", "test/test40.pcd")]  # fmt: skip
+MOSD = [
+    f"osd-mosd-pcl/{f}"
+    for f in (
+        "learn/learn0.pcd",
+        "learn/learn10.pcd",
+        "test/test0.pcd",
+        "test/test33.pcd",
+        "test/test40.pcd",
+    )
+]
 TARGETS_MS = {"whole pipeline": 4.0, "segmentation": 1.5, "signatures": 1.0}
 
 
@@ -104,16 +112,25 @@ def _ours(frame, model, repeats):
     cart, arange = np.empty((n_pix, 3)), np.arange(n_pix)
 
     def plane(previous=None):
-        return _remove_plane_into(xyz, buf.valid, buf.inliers, distance=0.01, remove_below=True,
-                                  previous_plane=previous, require_plane=False,
-                                  ransac=(100, 4000, 0.1), rng=np.random.default_rng(0))  # fmt: skip
+        return _remove_plane_into(
+            xyz,
+            buf.valid,
+            buf.inliers,
+            distance=0.01,
+            remove_below=True,
+            previous_plane=previous,
+            require_plane=False,
+            ransac=(100, 4000, 0.1),
+            rng=np.random.default_rng(0),
+        )
 
     fitted, _ = plane()
     valid = buf.valid.copy()
 
     def segmentation():
-        return label_components(xyz, valid, True, np.float32(0.01), False, False, 200, -1,
-                                buf.labels, buf.parent)  # fmt: skip
+        return label_components(
+            xyz, valid, True, np.float32(0.01), False, False, 200, -1, buf.labels, buf.parent
+        )
 
     n = segmentation()
     labels = buf.labels.copy()
@@ -122,8 +139,7 @@ def _ours(frame, model, repeats):
         starts = region_order_into(labels.reshape(-1), n, order_buf)
         m = int(starts[-1])
         points, colors = np.empty((m, 3), np.float32), np.empty((m, 3), np.uint8)
-        gather_regions(xyz.reshape(-1, 3), frame.rgb.reshape(-1, 3), order_buf[:m], points,
-                       colors)  # fmt: skip
+        gather_regions(xyz.reshape(-1, 3), frame.rgb.reshape(-1, 3), order_buf[:m], points, colors)
         return signatures_from_order(points, colors, arange[:m], starts, "si", cart)
 
     sigs = signatures()
@@ -138,7 +154,7 @@ def _ours(frame, model, repeats):
         "classification": (
             lambda: (model.predict_set(sigs), model.decision_function(sigs)),
             repeats,
-        ),  # fmt: skip
+        ),
         "whole pipeline": (lambda: fresh(frame.cloud), repeats),
         "whole pipeline (stream)": (lambda: stream(frame.cloud), repeats),
     }
@@ -160,8 +176,9 @@ def _reference(frame, model, valid, repeats):
 
     def whole():
         keep = remove_support_plane_reference(frame.xyz)[0]
-        sigs = signatures_from_labels(frame.xyz, frame.rgb, seg(keep & frame.finite),
-                                      engine="numpy")  # fmt: skip
+        sigs = signatures_from_labels(
+            frame.xyz, frame.rgb, seg(keep & frame.finite), engine="numpy"
+        )
         return model.predict_set(sigs), model.decision_function(sigs)
 
     labels = seg(valid)
@@ -170,9 +187,7 @@ def _reference(frame, model, valid, repeats):
         "back-projection": lambda: backproject_reference(frame.depth, KINECT_V1),
         "plane removal (fit)": lambda: remove_support_plane_reference(frame.xyz),
         "segmentation": lambda: seg(valid),
-        "signatures": lambda: signatures_from_labels(
-            frame.xyz, frame.rgb, labels, engine="numpy"
-        ),  # fmt: skip
+        "signatures": lambda: signatures_from_labels(frame.xyz, frame.rgb, labels, engine="numpy"),
         "whole pipeline": whole,
     }
     return {k: _timed(f, reps) for k, f in stages.items()}, labels
@@ -198,11 +213,9 @@ def _open3d(frame, valid, repeats, dbscan_repeats):
                 image, intrinsic, depth_scale=1.0, depth_trunc=100.0
             ),
             reps,
-        ),  # fmt: skip
+        ),
         "plane removal (fit)": _timed(lambda: cloud.segment_plane(0.01, 3, 1000), reps),
-        "segmentation": _timed(
-            lambda: rest.cluster_dbscan(eps=0.01, min_points=1), dbscan_repeats
-        ),  # fmt: skip
+        "segmentation": _timed(lambda: rest.cluster_dbscan(eps=0.01, min_points=1), dbscan_repeats),
     }
     out["whole pipeline"] = tuple(sum(out[k][i] for k in out) for i in (0, 1))
     return out
@@ -216,11 +229,17 @@ def _print_frame(name, n, same, ours, ref, o3d):
     for stage, (lo, med) in ours.items():
         base = stage.replace(" (stream)", "")
         cells = f"| {stage:24s} | {lo:7.2f} | {med:9.2f} | "
-        cells += f"{ref[base][1]:9.2f} | {ref[base][1] / med:6.1f}" if base in ref else (
-            f"{'':9s} | {'':6s}")  # fmt: skip
+        cells += (
+            f"{ref[base][1]:9.2f} | {ref[base][1] / med:6.1f}"
+            if base in ref
+            else (f"{'':9s} | {'':6s}")
+        )
         if o3d:
-            cells += f" | {o3d[base][1]:9.1f} | {o3d[base][1] / med:7.0f}" if base in o3d else (
-                f" | {'':9s} | {'':7s}")  # fmt: skip
+            cells += (
+                f" | {o3d[base][1]:9.1f} | {o3d[base][1] / med:7.0f}"
+                if base in o3d
+                else (f" | {'':9s} | {'':7s}")
+            )
         print(cells + " |")
 
 
@@ -298,10 +317,14 @@ def main(argv=None) -> int:
     frames = [Frame(args.data / n) for n in names]
     first_ms = _first_call(frames[0], model)
     have_o3d = not args.no_open3d and _has_open3d()
-    print(f"# rgbd-rbf frame pipeline — one core (CPU 0), {repeats} repeats, "
-          f"load average {os.getloadavg()[0]:.1f} at start")  # fmt: skip
-    print(f"python {sys.version.split()[0]}, numpy {np.__version__}; Open3D: "
-          f"{_o3d_version() if have_o3d else 'not installed (pip install -e .[bench])'}")  # fmt: skip
+    print(
+        f"# rgbd-rbf frame pipeline — one core (CPU 0), {repeats} repeats, "
+        f"load average {os.getloadavg()[0]:.1f} at start"
+    )
+    print(
+        f"python {sys.version.split()[0]}, numpy {np.__version__}; Open3D: "
+        f"{_o3d_version() if have_o3d else 'not installed (pip install -e .[bench])'}"
+    )
     print("ours: min and median ms; baselines: median ms, × = baseline median / ours median")
     summary = {}
     for frame, name in zip(frames, names, strict=True):
@@ -330,7 +353,7 @@ def _o3d_version() -> str:
 
 
 def _print_targets(pcl):
-    print(f"\n### targets (issue 5), PCL scene, median ms")
+    print("\n### targets (issue 5), PCL scene, median ms")
     for stage, target in TARGETS_MS.items():
         med = pcl[stage][1]
         print(f"- {stage}: {med:.2f} (target ≤ {target}) {'met' if med <= target else 'NOT met'}")
@@ -338,16 +361,22 @@ def _print_targets(pcl):
 
 
 def _print_extras(frames, model, names, import_ms, first_ms, args):
-    print(f"\n### first call, memory, stream")
-    print(f"- import rgbd_rbf.pipeline: {import_ms:.0f} ms; first recognize call (numba cache "
-          f"load, or compile on a fresh clone): {first_ms:.0f} ms")  # fmt: skip
-    print(f"- peak traced memory of one recognize call (PCL scene): "
-          f"{_memory(frames[0], model):.1f} MiB")  # fmt: skip
+    print("\n### first call, memory, stream")
+    print(
+        f"- import rgbd_rbf.pipeline: {import_ms:.0f} ms; first recognize call (numba cache "
+        f"load, or compile on a fresh clone): {first_ms:.0f} ms"
+    )
+    print(
+        f"- peak traced memory of one recognize call (PCL scene): "
+        f"{_memory(frames[0], model):.1f} MiB"
+    )
     paths = sorted((args.data / "osd-mosd-pcl" / "test").glob("*.pcd"))[: 5 if args.quick else 28]
     stats, from_disk = _stream_fps(paths, model, 2 if args.quick else 4)
-    print(f"- stream of {stats.n_frames} mOSD test frames in memory: {stats.fps:.0f} frames/s "
-          f"on one core (plane reused on {stats.plane_reused}); read from disk: "
-          f"{from_disk.fps:.0f} frames/s")  # fmt: skip
+    print(
+        f"- stream of {stats.n_frames} mOSD test frames in memory: {stats.fps:.0f} frames/s "
+        f"on one core (plane reused on {stats.plane_reused}); read from disk: "
+        f"{from_disk.fps:.0f} frames/s"
+    )
     print("\nper-stage summary of the in-memory stream (StreamStats.summary):")
     print(stats.summary())
     if not args.quick:

@@ -7,10 +7,13 @@ from rgbd_rbf.errors import InputError, NoPlaneFoundError
 from rgbd_rbf.geometry import (
     PlaneFit,
     backproject,
+    backproject_reference,
     fit_plane_ransac,
     floor_mask,
     plane_inliers,
+    ransac_plane_params,
     refine_plane,
+    refined_plane_params,
     transform_points,
 )
 from rgbd_rbf.io import KINECT_V1, CameraIntrinsics
@@ -216,3 +219,48 @@ def test_plane_inliers_measures_distance_to_the_plane():
     plane = PlaneFit(np.array([0.0, 0.0, -1.0]), 1.0, np.ones(1, bool), 1.0)
     mask = plane_inliers(np.array([[0, 0, 0.995], [0, 0, 1.02], [np.nan] * 3]), plane, 0.01)
     np.testing.assert_array_equal(mask, [True, False, False])
+
+
+# ------------------------------------------------------------------------------------------
+# compiled paths against their numpy references
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_backproject_kernel_equals_the_numpy_reference_on_a_real_depth(shared_data):
+    from rgbd_rbf.io import read_pcd
+
+    xyz = read_pcd(shared_data / "pcl-test-kinect/milk_cartoon_all_small_clorox.pcd").xyz
+    depth = xyz[..., 2].copy()
+    depth[0, :5] = [0.0, -1.0, np.inf, 2.0, np.nan]  # no reading, negative, inf, valid, NaN
+    out = np.empty((*depth.shape, 3), np.float32)
+    got = backproject(depth, KINECT_V1, out=out)
+    assert got is out
+    np.testing.assert_array_equal(got, backproject_reference(depth, KINECT_V1))
+
+
+def test_backproject_rejects_a_wrong_out_buffer():
+    k = SimpleNamespace(fx=1.0, fy=1.0, cx=0.0, cy=0.0)
+    with pytest.raises(InputError, match=r"out must be a C-contiguous float32 array of shape"):
+        backproject(np.ones((2, 2)), k, out=np.empty((2, 2, 3)))
+
+
+def test_a_sparse_cloud_is_sampled_from_its_finite_points():
+    pts, n = _tilted_table()
+    sparse = np.full((200_000, 3), np.nan)
+    sparse[:: 200_000 // len(pts)][: len(pts)] = pts  # 2 % finite: rejection sampling gives up
+    fit = fit_plane_ransac(sparse)
+    expected = np.array([0.2, -0.1, -1.0]) / np.linalg.norm([0.2, -0.1, -1.0])
+    np.testing.assert_allclose(fit.normal, expected, atol=1e-6)
+    assert fit.inliers.sum() == n
+
+
+def test_plane_params_without_a_full_pass_match_fit_plane_ransac():
+    pts, _ = _tilted_table()
+    pts32 = pts.astype(np.float32)
+    normal, offset = ransac_plane_params(pts32, 0.01, 100, 4000, 0.1, np.random.default_rng(0))
+    fit = fit_plane_ransac(pts32)
+    np.testing.assert_array_equal(normal, fit.normal)
+    assert offset == fit.offset
+    again = refined_plane_params(pts32, fit, 0.01, 100, 4000, 0.1, 0.8, np.random.default_rng(0))
+    assert again[0] is fit.normal and again[2]

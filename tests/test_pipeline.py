@@ -71,3 +71,110 @@ def test_errors():
         segment(PointCloud(xyz=np.zeros((5, 3), np.float32)))
     with pytest.raises(InputError, match=r"PointCloud .* or an RGBDFrame"):
         segment(np.zeros((4, 4, 3)))
+
+
+# ------------------------------------------------------------------------------------------
+# the fast whole-frame path against the obvious one, and buffer reuse
+
+
+def _reference_objects(cloud, **options):
+    """The plain route: segment_frame's valid mask, the numpy/scipy components, one
+    compute_signature per region (pixels found by a stable argsort)."""
+    from rgbd_rbf.segmentation import segment_frame
+    from rgbd_rbf.segmentation._reference import (
+        region_indices_reference,
+        segment_points_reference,
+    )
+
+    valid = segment_frame(cloud.xyz, **options).valid
+    labels = segment_points_reference(cloud.xyz, valid, 0.01, min_size=200)
+    pixels = region_indices_reference(labels)
+    flat_xyz, flat_rgb = cloud.xyz.reshape(-1, 3), cloud.rgb.reshape(-1, 3)
+    return pixels, [compute_signature(flat_xyz[p], flat_rgb[p]) for p in pixels]
+
+
+@pytest.fixture(scope="module")
+def pcl_scene(shared_data):
+    from rgbd_rbf.io import read_pcd
+
+    return read_pcd(shared_data / "pcl-test-kinect/milk_cartoon_all_small_clorox.pcd")
+
+
+def _model_for(signatures):
+    rng = np.random.default_rng(0)
+    X = np.vstack([s + rng.normal(0, 1e-4, (5, 12)) for s in signatures])
+    return RBFSetClassifier().fit(X, np.repeat([f"r{i}" for i in range(len(signatures))], 5))
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_recognize_equals_the_reference_route_on_the_pcl_scene(pcl_scene):
+    pixels, signatures = _reference_objects(pcl_scene)
+    model = _model_for(signatures)
+    objects = recognize(pcl_scene, model)
+    assert len(objects) == len(pixels) >= 5
+    sets = model.predict_set(np.array(signatures))
+    for obj, p, sig, row in zip(objects, pixels, signatures, sets, strict=True):
+        np.testing.assert_array_equal(obj.indices, p)
+        np.testing.assert_array_equal(obj.points, pcl_scene.xyz.reshape(-1, 3)[p])
+        np.testing.assert_array_equal(obj.colors, pcl_scene.rgb.reshape(-1, 3)[p])
+        np.testing.assert_allclose(obj.signature, sig, rtol=1e-8, atol=1e-12)
+        assert obj.label_set == tuple(model.classes_[row])
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_a_recognizer_reuses_its_buffers_and_the_plane(pcl_scene):
+    from rgbd_rbf.pipeline import STAGES, FrameRecognizer
+
+    model = _model_for(_reference_objects(pcl_scene)[1])
+    run = FrameRecognizer(model)
+    first = run(pcl_scene)
+    labels, plane = run.labels, run.plane
+    second = run(pcl_scene)
+    assert run.labels is labels and run.plane_reused
+    assert run.plane.normal is plane.normal  # the previous frame's plane still holds
+    assert [o.label_set for o in first] == [o.label_set for o in second]
+    for a, b in zip(first, second, strict=True):
+        np.testing.assert_array_equal(a.indices, b.indices)
+    assert set(run.timings) == set(STAGES) - {"load"}
+    assert all(v >= 0 for v in run.timings.values())
+
+
+def test_label_sets_follow_predict_set_for_every_combine():
+    from rgbd_rbf.pipeline import label_sets
+
+    rng = np.random.default_rng(0)
+    X, y = rng.normal(size=(40, 12)), ["a", "b"] * 20
+    Xq = np.vstack([X[:5], rng.normal(size=(5, 12)) * 3])
+    for model in (RBFSetClassifier().fit(X, y), RBFSetClassifier(combine="mean").fit(X, y)):
+        scores, sets = label_sets(model, Xq)
+        np.testing.assert_array_equal(sets, model.predict_set(Xq))
+        np.testing.assert_array_equal(scores, model.decision_function(Xq))
+
+
+def test_a_recognizer_follows_a_change_of_frame_size_and_rgbd_frames():
+    from rgbd_rbf.pipeline import FrameRecognizer
+
+    frame = _table_with_box()
+    run = FrameRecognizer(_box_model(frame), min_size=50)
+    assert [o.label_set for o in run(frame)] == [("box",)]
+    small = RGBDFrame(frame.depth[:40, :60], None, CameraIntrinsics(100.0, 100.0, 29.5, 19.5))
+    (obj,) = run(small)
+    assert run.labels.shape == (40, 60) and obj.colors.max() == 0  # no colour: black
+
+
+def test_recognizer_errors():
+    from rgbd_rbf.pipeline import FrameRecognizer
+
+    frame = _table_with_box()
+    with pytest.raises(InputError, match="unknown option"):
+        FrameRecognizer(_box_model(frame), gap=0.1)
+    from types import SimpleNamespace
+
+    from rgbd_rbf.geometry import backproject
+
+    xyz = backproject(frame.depth, K)
+    bad = SimpleNamespace(xyz=xyz, rgb=np.zeros(xyz.shape, np.float32))
+    with pytest.raises(InputError, match=r"colour must be \(H, W, 3\) uint8 like its points"):
+        FrameRecognizer(_box_model(frame))(bad)
