@@ -64,11 +64,16 @@ def test_adding_a_class_leaves_the_others_bit_identical(params):
     first = y != "c"
     clf = RBFSetClassifier(**params).fit(X[first], y[first], groups=groups[first])
     before = clf.decision_function(X).copy(), clf.predict_set(X).copy(), clf.thresholds_.copy()
+    nonconformity = clf.nonconformity(X).copy()
     clf.partial_fit(X[~first], y[~first], groups=groups[~first])
     assert clf.classes_.tolist() == ["a", "b", "c"]
-    np.testing.assert_array_equal(clf.decision_function(X)[:, :2], before[0])
-    np.testing.assert_array_equal(clf.predict_set(X)[:, :2], before[1])
+    np.testing.assert_array_equal(clf.nonconformity(X)[:, :2], nonconformity)
     np.testing.assert_array_equal(clf.thresholds_[:2], before[2])
+    if params.get("relative_margin") is None:
+        np.testing.assert_array_equal(clf.decision_function(X)[:, :2], before[0])
+        np.testing.assert_array_equal(clf.predict_set(X)[:, :2], before[1])
+    else:  # the relative rule: a better new class can only remove old labels from a set
+        assert not (clf.predict_set(X)[:, :2] & ~before[1]).any()
 
 
 @pytest.mark.parametrize("params", ROBUST_OPTIONS)
