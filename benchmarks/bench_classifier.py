@@ -52,11 +52,11 @@ def _time(fn):
     return time.perf_counter() - start, out
 
 
-def _bench_rbf(X, y, Xq):
+def _bench_rbf(X, y, Xq, params=None):
     from rgbd_rbf import RBFSetClassifier
 
     RBFSetClassifier().fit(X[:50], y[:50] % 2)  # load the compiled kernel from numba's cache
-    fit_s, clf = _time(lambda: RBFSetClassifier().fit(X, y))
+    fit_s, clf = _time(lambda: RBFSetClassifier(**(params or {})).fit(X, y))
     set_s, _ = _time(lambda: clf.predict_set(Xq))
     pred_s, pred = _time(lambda: clf.predict(Xq))
     return fit_s, len(Xq) / set_s, len(Xq) / pred_s, pred, clf
@@ -76,6 +76,12 @@ def _run_problem(name, counts, n_query, seed):
     X, y = _clusters(counts, seed)
     Xq, yq = _clusters([n_query // len(counts)] * len(counts), seed)  # same means (same seed)
     rbf_fit, rbf_set_rate, rbf_rate, rbf_pred, clf = _bench_rbf(X, y, Xq)
+    for preset in ("robust",):  # the preset for new viewpoints (calibrated, relative rule)
+        from rgbd_rbf.classify import PRESETS
+
+        fit_s, set_rate, rate, _, _ = _bench_rbf(X, y, Xq, PRESETS[preset])
+        print(f"\n{name}: preset {preset!r}: train {fit_s:.3f} s, predict_set "
+              f"{set_rate:,.0f} objects/s, predict {rate:,.0f} objects/s")  # fmt: skip
     rows = [("RBFSetClassifier", len(X), rbf_fit, len(Xq), rbf_rate, np.mean(rbf_pred == yq))]
     knn_fit, knn_rate, knn_pred = _bench_sklearn(lambda: KNeighborsClassifier(5), X, y, Xq)
     rows.append(("KNeighborsClassifier(5)", len(X), knn_fit, len(Xq), knn_rate,

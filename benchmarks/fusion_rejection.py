@@ -29,10 +29,11 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any, ClassVar
 
 import numpy as np
 
-from rgbd_rbf.classify import RBFSetClassifier
+from rgbd_rbf.classify import PRESETS, RBFSetClassifier
 from rgbd_rbf.datasets.cache import (
     DEFAULT_SETTINGS,
     PAPER_SETTINGS,
@@ -54,6 +55,30 @@ from rgbd_rbf.evaluation.rejection import (
 from rgbd_rbf.fusion import associate
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "benchmarks"))
+from ablation import calibration_group  # noqa: E402  (whole videos / frame blocks / scenes)
+
+
+class GroupedRBF(RBFSetClassifier):
+    """`RBFSetClassifier` that looks up each training row's calibration group itself.
+
+    The evaluation helpers call ``fit(X, y)`` / ``partial_fit(X, y)`` on clones; a
+    calibrated preset needs whole-video calibration groups, which are found here from the
+    rows' bytes (``GROUPS`` is filled by `main`).
+    """
+
+    GROUPS: ClassVar[dict[bytes, str]] = {}
+
+    def _groups(self, X: Any) -> list[str]:
+        return [self.GROUPS.get(np.asarray(r, float).tobytes(), "") for r in np.asarray(X)]
+
+    def fit(self, X: Any, y: Any, groups: Any = None) -> GroupedRBF:
+        return super().fit(X, y, self._groups(X) if groups is None else groups)
+
+    def partial_fit(self, X: Any, y: Any, classes: Any = None, groups: Any = None) -> GroupedRBF:
+        return super().partial_fit(X, y, classes, self._groups(X) if groups is None else groups)
+
+
 LAYOUTS = ("uw-objects", "uw-pcd", "mosd", "uw-scenes-v1")
 RULES = ("intersection", "product", "mean", "min")
 KS = (1, 2, 3, 5, 10)
@@ -63,7 +88,18 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=REPO.parent / "shared" / "data")
     parser.add_argument("-o", "--output", type=Path, default=REPO / "fusion-rejection-output")
-    parser.add_argument("--sigma-coef", type=float, default=2.1)
+    parser.add_argument(
+        "--sigma-coef",
+        type=float,
+        default=None,
+        help="sigma coefficient (default: the preset's, 2.1)",
+    )
+    parser.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        default="paper",
+        help="RBFSetClassifier preset (calibrated ones get calibration groups)",
+    )
     parser.add_argument("--features", choices=("default", "paper"), default="default")
     parser.add_argument("--cache", type=Path, default=None, help="signature cache folder")
     parser.add_argument("--fallback", default="union", help="intersection fallback")
@@ -154,7 +190,7 @@ def rejection_study(model_params: dict, train: FeatureTable, test: FeatureTable)
     """Leave-one-class-out over the training classes (test classes unknown to all: apart)."""
     known = np.isin(test.labels, train.labels)
     study = leave_one_class_out(
-        RBFSetClassifier(**model_params), train.X, train.labels, test.X[known], test.labels[known]
+        GroupedRBF(**model_params), train.X, train.labels, test.X[known], test.labels[known]
     )
     print("\n### Rejection, leave-one-class-out (threshold 0.5 = empty label set)\n")
     print(rejection_table(study))
@@ -197,7 +233,7 @@ def add_class_study(model_params: dict, train: FeatureTable, test: FeatureTable)
     print("|---|---|---|---|---|---|---|")
     for label in np.unique(train.labels):
         r = add_class_check(
-            RBFSetClassifier(**model_params), train.X, train.labels,
+            GroupedRBF(**model_params), train.X, train.labels,
             test.X[known], test.labels[known], label,
         )  # fmt: skip
         cov = "–" if r["new_class_coverage"] is None else f"{100 * r['new_class_coverage']:.1f}"
@@ -251,10 +287,16 @@ def main(argv: list[str] | None = None) -> int:
         table, extra = load_benchmark(args, Path(tmp))
         train_mask, test_mask = table.splits == "train", table.splits == "test"
         train, test = table.take(np.flatnonzero(train_mask)), table.take(np.flatnonzero(test_mask))
-        params = {"sigma_coef": args.sigma_coef}
-        model = RBFSetClassifier(**params).fit(train.X, train.labels)
+        params = dict(PRESETS[args.preset])
+        if args.sigma_coef is not None:
+            params["sigma_coef"] = args.sigma_coef
+        GroupedRBF.GROUPS.update(
+            (np.asarray(x, float).tobytes(), calibration_group(str(o), str(v)))
+            for x, o, v in zip(train.X, train.objects, train.views, strict=True)
+        )
+        model = GroupedRBF(**params).fit(train.X, train.labels)
         print(f"\nclasses {model.classes_.tolist()}; train {len(train)}, test {len(test)};"
-              f" features {args.features}, sigma coefficient {args.sigma_coef},"
+              f" features {args.features}, preset {args.preset} {params},"
               f" split rule {args.split_rule}")  # fmt: skip
         results = {
             "parameters": vars(args) | {"data": str(args.data), "output": str(args.output)},
