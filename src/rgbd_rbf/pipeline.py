@@ -372,10 +372,9 @@ class FrameRecognizer:
     def _objects(self, xyz: np.ndarray, rgb: np.ndarray, buffers: _Scratch, n: int) -> list:
         from rgbd_rbf.features._grouped import gather_regions
         from rgbd_rbf.features.signature import signatures_from_labels, signatures_from_order
-        from rgbd_rbf.segmentation.components import region_order_into
 
         t0 = perf_counter()
-        starts = region_order_into(buffers.labels.reshape(-1), n, buffers.order)
+        starts = buffers.segmentation.starts
         m = int(starts[-1])
         order = buffers.order[:m].copy()  # the objects keep views of these three arrays
         points = np.empty((m, 3), dtype=np.float32)
@@ -470,8 +469,8 @@ class _Scratch:
         return self.segmentation.labels
 
     def segment(self, xyz: np.ndarray, **options: Any) -> tuple[int, Any, bool]:
-        """`FrameBuffers.segment` into these buffers."""
-        return self.segmentation.segment(xyz, **options)
+        """`FrameBuffers.segment` into these buffers, sorting the regions' pixels too."""
+        return self.segmentation.segment(xyz, order=self.order, **options)
 
     @property
     def timings(self) -> dict[str, float]:

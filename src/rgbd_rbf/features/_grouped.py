@@ -402,24 +402,32 @@ _HUE_TABLE: list[np.ndarray] = []
 
 
 def _hue_table() -> np.ndarray:
-    """``(511, 256, 2)`` float64: cos and sin of ``π/3 · n / c`` for n in −255..255, c in 0..255.
+    """``(511, 256, 3)`` float64: cos and sin of ``π/3 · n / c`` for n in −255..255, c in 0..255.
+
+    The third plane holds ``1 / v`` at ``[v, 0, 2]`` and ``v / 255`` at ``[v, 1, 2]`` for
+    v in 0..255 (divisions were a third of the conversion's time).
 
     The hexagonal hue of a uint8 colour is ``π/3 · (offset + n / c)`` with integer ``n`` (a
     difference of two channels) and ``c`` (the chroma), so a table of the base angle and a
     rotation by the sector offset give the Cartesian colour without a ``cos``/``sin`` call per
-    pixel (2 MB, built once; entries agree with direct trigonometry to a few ulp).
+    pixel (3 MB, built once; entries agree with direct trigonometry to a few ulp).
     """
     if not _HUE_TABLE:
         n = np.arange(-255, 256, dtype=np.float64)[:, None]
         c = np.maximum(np.arange(256, dtype=np.float64), 1.0)[None, :]
         angle = np.pi / 3.0 * (n / c)
-        _HUE_TABLE.append(np.ascontiguousarray(np.stack([np.cos(angle), np.sin(angle)], axis=2)))
+        table = np.zeros((511, 256, 3))
+        table[..., 0], table[..., 1] = np.cos(angle), np.sin(angle)
+        v = np.arange(256, dtype=np.float64)
+        table[:256, 0, 2] = 1.0 / np.maximum(v, 1.0)
+        table[:256, 1, 2] = v / 255.0
+        _HUE_TABLE.append(table)
     return _HUE_TABLE[0]
 
 
 @numba.njit(cache=True, nogil=True)
-def _cart_table(r8, g8, b8, table, out):  # pragma: no cover - compiled
-    """``_cart_numba`` by table: (s·cos h, s·sin h, v) of one uint8 RGB.
+def _cart_table(r8, g8, b8, table):  # pragma: no cover - compiled
+    """``_cart_numba`` by table: return (s·cos h, s·sin h, v) of one uint8 RGB.
 
     Branch-free (selects, not jumps): a noisy image's pixels change hue sector at random, and
     mispredicted branches cost more than the arithmetic.
@@ -433,11 +441,9 @@ def _cart_table(r8, g8, b8, table, out):  # pragma: no cover - compiled
     n = g - b if is_r else (b - r if is_g else r - g)
     co = 1.0 if is_r else -0.5
     so = 0.0 if is_r else (0.8660254037844386 if is_g else -0.8660254037844387)
-    s = chroma / max(hi, 1)  # 0 for grey and black: no hue
+    s = chroma * table[hi, 0, 2]  # chroma / hi (0 for grey and black: no hue), by table
     cb, sb = table[n + 255, chroma, 0], table[n + 255, chroma, 1]
-    out[0] = s * (cb * co - sb * so)
-    out[1] = s * (sb * co + cb * so)
-    out[2] = hi / 255.0
+    return s * (cb * co - sb * so), s * (sb * co + cb * so), table[hi, 1, 2]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -461,14 +467,14 @@ def _ordered_moments(points, colours, order, starts, cart, table):  # pragma: no
         sx = sy = sz = su = sv = sw = 0.0
         for k in range(lo, hi):
             i = order[k]
-            _cart_table(colours[i, 0], colours[i, 1], colours[i, 2], table, cart[k])
-            x, y, z = np.float64(points[i, 0]), np.float64(points[i, 1]), np.float64(points[i, 2])
-            sx += x
-            sy += y
-            sz += z
-            su += cart[k, 0]
-            sv += cart[k, 1]
-            sw += cart[k, 2]
+            u, v, w = _cart_table(colours[i, 0], colours[i, 1], colours[i, 2], table)
+            cart[k, 0], cart[k, 1], cart[k, 2] = u, v, w
+            sx += np.float64(points[i, 0])
+            sy += np.float64(points[i, 1])
+            sz += np.float64(points[i, 2])
+            su += u
+            sv += v
+            sw += w
         if not (np.isfinite(sx) and np.isfinite(sy) and np.isfinite(sz)):
             finite = False
         mx, my, mz, mu, mv, mw = sx / c, sy / c, sz / c, su / c, sv / c, sw / c

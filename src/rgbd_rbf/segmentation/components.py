@@ -17,7 +17,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["label_components", "region_order", "region_order_into"]
+__all__ = [
+    "label_components",
+    "label_components_ordered",
+    "region_order",
+    "region_order_into",
+]
 
 
 @njit(cache=True, nogil=True)
@@ -162,6 +167,67 @@ def label_components(
     """
     n = _first_pass(xyz, mask, use_mask, gap, depth_only, eight, labels, parent)
     return _resolve(labels, parent, n, min_size, max_size)
+
+
+@njit(cache=True, nogil=True)
+def label_components_ordered(
+    xyz: np.ndarray,
+    mask: np.ndarray,
+    use_mask: bool,
+    gap: np.float32,
+    depth_only: bool,
+    eight: bool,
+    min_size: int,
+    max_size: int,
+    labels: np.ndarray,
+    parent: np.ndarray,
+    order: np.ndarray,
+) -> np.ndarray:
+    """`label_components`, also sorting the labelled pixels by region; return starts (R + 1,).
+
+    The final relabelling pass scatters each pixel into ``order`` as well (the counting sort
+    of `region_order_into` without its two extra passes over the image): region ``k``
+    (1-based) is ``order[starts[k - 1] : starts[k]]``, ascending flat indices.
+    """
+    n = _first_pass(xyz, mask, use_mask, gap, depth_only, eight, labels, parent)
+    final = np.zeros(n + 1, dtype=np.int32)
+    n_roots = 0
+    for lab in range(1, n + 1):
+        if parent[lab] == lab:
+            n_roots += 1
+            final[lab] = n_roots
+        else:
+            final[lab] = final[_find(parent, lab)]
+    flat = labels.ravel()
+    counts = np.zeros(n_roots + 1, dtype=np.int64)
+    for i in range(flat.size):
+        lab = flat[i]
+        if lab != 0:
+            lab = final[lab]
+            flat[i] = lab
+            counts[lab] += 1
+    keep = np.zeros(n_roots + 1, dtype=np.int32)
+    kept = 0
+    for lab in range(1, n_roots + 1):
+        if counts[lab] >= min_size and (max_size < 0 or counts[lab] <= max_size):
+            kept += 1
+            keep[lab] = kept
+    starts = np.zeros(kept + 1, dtype=np.int64)
+    for lab in range(1, n_roots + 1):
+        if keep[lab]:
+            starts[keep[lab]] = counts[lab]
+    for k in range(1, kept + 1):
+        starts[k] += starts[k - 1]
+    fill = starts[:-1].copy()
+    for i in range(flat.size):
+        lab = flat[i]
+        if lab != 0:
+            lab = keep[lab]
+            flat[i] = lab
+            if lab != 0:
+                order[fill[lab - 1]] = i
+                fill[lab - 1] += 1
+    return starts
 
 
 @njit(cache=True, nogil=True)

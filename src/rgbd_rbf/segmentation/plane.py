@@ -22,7 +22,7 @@ from rgbd_rbf.geometry import (
     ransac_plane_params,
     refined_plane_params,
 )
-from rgbd_rbf.segmentation.components import label_components
+from rgbd_rbf.segmentation.components import label_components, label_components_ordered
 from rgbd_rbf.segmentation.regions import _check_cloud, _check_options
 
 __all__ = ["FrameBuffers", "FrameSegmentation", "remove_support_plane", "segment_frame"]
@@ -277,6 +277,7 @@ class FrameBuffers:
         self.valid = np.empty(self.shape, dtype=np.bool_)
         self.inliers = np.empty(self.shape, dtype=np.bool_)
         self.parent = np.empty(self.shape[0] * self.shape[1] + 1, dtype=np.int32)
+        self.starts = np.zeros(1, dtype=np.int64)
         self.timings: dict[str, float] = {}
 
     def segment(
@@ -292,10 +293,13 @@ class FrameBuffers:
         mode: str = "euclidean",
         previous_plane: PlaneFit | None = None,
         random_state: int | np.random.Generator | None = 0,
+        order: np.ndarray | None = None,
     ) -> tuple[int, PlaneFit | None, bool]:
         """Segment checked ``(H, W, 3)`` float32 C-contiguous points into the buffers.
 
         Options as in `segment_frame`. Returns ``(R, plane or None, previous plane reused)``.
+        With ``order`` (an int64 buffer of H·W slots) the labelled pixels are also sorted by
+        region into it, in the same pass, and ``self.starts`` (R + 1,) delimits the regions.
         """
         if points.shape[:2] != self.shape:
             raise InputError(f"frame is {points.shape[:2]} but the buffers are for {self.shape}")
@@ -320,8 +324,11 @@ class FrameBuffers:
         else:
             _finite_into(points, self.valid, self.inliers)
         t1 = perf_counter()
-        n = label_components(
-            points, self.valid, True, gap, depth_only, eight, lo, hi, self.labels, self.parent
-        )
+        args = (points, self.valid, True, gap, depth_only, eight, lo, hi, self.labels, self.parent)
+        if order is None:
+            n = label_components(*args)
+        else:
+            self.starts = label_components_ordered(*args, order)
+            n = len(self.starts) - 1
         self.timings = {"plane": t1 - t0, "segmentation": perf_counter() - t1}
         return int(n), plane, reused

@@ -1,0 +1,75 @@
+"""``stream``: recognize a sequence of frame files with reused buffers and plane, timed."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from . import _common as c
+
+
+def register(sub: Any) -> None:
+    """Add the ``stream`` subcommand."""
+    p = sub.add_parser(
+        "stream",
+        help="recognize a sequence of PCD/PLY frames; per-frame sets, per-stage timing summary",
+    )
+    p.add_argument("model", metavar="MODEL")
+    p.add_argument("frames", nargs="+", metavar="FRAME", help=".pcd or .ply frames, in order")
+    p.add_argument("--json", action="store_true", help="one JSON line per frame on stdout")
+    p.add_argument("--paper-features", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--max-gap", type=float, help="largest gap inside a region, metres")
+    p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
+    p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
+    p.set_defaults(func=cmd_stream)
+
+
+def cmd_stream(args: argparse.Namespace) -> int:
+    """``stream MODEL FRAME...``: label sets per frame, then the timing summary on stderr."""
+    from rgbd_rbf.persistence import load_model
+    from rgbd_rbf.stream import StreamStats, run_stream
+
+    model = load_model(args.model)
+    s = c.settings(args)
+    stats = StreamStats()
+    frames = [Path(f) for f in args.frames]
+    results = run_stream(
+        frames,
+        model,
+        progress=c.progress(args),
+        stats=stats,
+        units=s.units,
+        colour=s.colour,
+        **c.segment_options(args),
+    )
+    done = 0
+    with c.about(_Current(frames, lambda: done)):  # an input error names the frame it is in
+        for result in results:
+            _print_frame(result, args.json)
+            done += 1
+    if not c.progress(args):  # run_stream printed it already with a progress bar
+        print(stats.summary(), file=sys.stderr)
+    return 0
+
+
+class _Current:
+    """The path of the frame being processed, for error messages (``str`` is evaluated late)."""
+
+    def __init__(self, frames: list[Path], done: Any) -> None:
+        self.frames, self.done = frames, done
+
+    def __str__(self) -> str:
+        return str(self.frames[min(self.done(), len(self.frames) - 1)])
+
+
+def _print_frame(result: Any, as_json: bool) -> None:
+    objects = [o.to_dict() for o in result.objects]
+    if as_json:
+        print(json.dumps({"input": result.source, "objects": objects}))
+        return
+    print(f"{result.source}: {len(objects)} region(s)")
+    for o in objects:
+        print(f"  region {o['region']} ({o['n_points']} px): {c.sets_text(o['labels'])}")
