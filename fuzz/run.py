@@ -70,7 +70,8 @@ def smoke(
 
 
 _INSTRUMENTED = (
-    "rgbd_rbf.io", "rgbd_rbf.datasets.manifest", "rgbd_rbf.persistence", "plyfile", "PIL",
+    "rgbd_rbf.io", "rgbd_rbf.datasets.manifest", "rgbd_rbf.datasets.cache", "rgbd_rbf.persistence",
+    "plyfile", "PIL",
     "numpy.lib.format", "zipfile", "json", "csv",
 )  # fmt: skip
 

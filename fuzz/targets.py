@@ -424,6 +424,50 @@ def _model_header_seeds(extra: bool) -> list[bytes]:
     return [_real_model_arrays()["header"].tobytes()]
 
 
+class _TextFile:
+    """The payload is a text file given to ``reader`` (intrinsics JSON, feature tables)."""
+
+    def __init__(self, name: str, reader: Callable[[Path], object]) -> None:
+        self.path = _scratch() / name
+        self.reader = reader
+
+    def __call__(self, data: bytes) -> None:
+        self.path.write_bytes(data)
+        try:
+            self.reader(self.path)
+        except allowed_errors():
+            return
+
+
+def _read_intrinsics(path: Path) -> object:
+    from rgbd_rbf.io import read_intrinsics
+
+    return read_intrinsics(path)
+
+
+def _read_table(path: Path) -> object:
+    from rgbd_rbf.datasets import read_feature_table
+
+    return read_feature_table(path)
+
+
+def _intrinsics_seeds(extra: bool) -> list[bytes]:
+    from rgbd_rbf.io import KINECT_V1, write_intrinsics
+
+    tmp = _scratch() / "cam.json"
+    write_intrinsics(tmp, KINECT_V1)
+    return [(TEST_DATA / "images" / "camera_LOV.json").read_bytes(), tmp.read_bytes()]
+
+
+def _table_seeds(extra: bool) -> list[bytes]:
+    from rgbd_rbf.datasets import compute_features, load_sample_manifest
+
+    table = compute_features(load_sample_manifest(), cache=False, progress=False)
+    tmp = _scratch() / "features.csv"
+    table.take(np.arange(min(len(table), 6))).save(tmp)
+    return [tmp.read_bytes()]
+
+
 # --------------------------------------------------------------------------- registry
 
 
@@ -440,6 +484,12 @@ TARGETS: dict[str, Callable[[], Target]] = {
     "manifest": lambda: Target("manifest", _Manifest(), _manifest_seeds),
     "model": lambda: Target("model", _Model(), _model_seeds),
     "model-header": lambda: Target("model-header", _ModelHeader(), _model_header_seeds),
+    "intrinsics": lambda: Target(
+        "intrinsics", _TextFile("cam.json", _read_intrinsics), _intrinsics_seeds
+    ),
+    "feature-table": lambda: Target(
+        "feature-table", _TextFile("features.csv", _read_table), _table_seeds
+    ),
 }
 
 
