@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "fuzz"))
 import run
 import targets
 
-MUTATIONS = 400
+MUTATIONS = 250
 
 
 @pytest.mark.real

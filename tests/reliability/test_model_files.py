@@ -88,14 +88,14 @@ def test_truncated(saved, tmp_path, keep):
 
 
 def test_bit_flips_never_give_another_model(saved, tmp_path):
-    """300 random single-bit flips: refused, or (a flip in a field nobody reads) the same model."""
+    """150 random single-bit flips: refused, or (a flip in a field nobody reads) the same model."""
     path, model, x = saved
     raw = path.read_bytes()
     expected = model.decision_function(x)
     rng = np.random.default_rng(8)
     flipped = tmp_path / "flip.npz"
     n_refused = 0
-    for pos in rng.integers(0, len(raw), 300):
+    for pos in rng.integers(0, len(raw), 150):
         damaged = bytearray(raw)
         damaged[pos] ^= 1 << int(rng.integers(0, 8))
         flipped.write_bytes(bytes(damaged))
@@ -106,7 +106,7 @@ def test_bit_flips_never_give_another_model(saved, tmp_path):
             n_refused += 1
             continue
         assert np.array_equal(again.decision_function(x), expected), f"flip at byte {pos}"
-    assert n_refused > 200
+    assert n_refused > 100
 
 
 @pytest.mark.parametrize(

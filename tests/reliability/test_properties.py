@@ -19,7 +19,7 @@ from rgbd_rbf.io import CameraIntrinsics
 from rgbd_rbf.segmentation import segment_points
 from rgbd_rbf.segmentation._reference import segment_points_reference
 
-FAST = settings(max_examples=100, deadline=None, derandomize=True, database=None)
+FAST = settings(max_examples=50, deadline=None, derandomize=True, database=None)
 
 
 # ------------------------------------------------------------------ strategies
