@@ -100,9 +100,9 @@ def _ours(frame, model, repeats):
     from rgbd_rbf.features.signature import signatures_from_order
     from rgbd_rbf.geometry import backproject
     from rgbd_rbf.io import KINECT_V1, read_pcd
-    from rgbd_rbf.pipeline import FrameRecognizer
+    from rgbd_rbf.pipeline import FrameRecognizer, label_sets
     from rgbd_rbf.segmentation import FrameBuffers
-    from rgbd_rbf.segmentation.components import label_components, region_order_into
+    from rgbd_rbf.segmentation.components import label_components_ordered
     from rgbd_rbf.segmentation.plane import _remove_plane_into
 
     xyz, shape = frame.xyz, frame.xyz.shape[:2]
@@ -127,19 +127,29 @@ def _ours(frame, model, repeats):
     fitted, _ = plane()
     valid = buf.valid.copy()
 
-    def segmentation():
-        return label_components(
-            xyz, valid, True, np.float32(0.01), False, False, 200, -1, buf.labels, buf.parent
+    def segmentation():  # labels, and the region pixels counting-sorted in the same pass
+        return label_components_ordered(
+            xyz,
+            valid,
+            True,
+            np.float32(0.01),
+            False,
+            False,
+            200,
+            -1,
+            buf.labels,
+            buf.parent,
+            order_buf,
         )
 
-    n = segmentation()
+    starts = segmentation()
+    n, m = len(starts) - 1, int(starts[-1])
     labels = buf.labels.copy()
 
-    def signatures():
-        starts = region_order_into(labels.reshape(-1), n, order_buf)
-        m = int(starts[-1])
+    def signatures():  # as FrameRecognizer: gather the region pixels, then the kernels
+        order = order_buf[:m].copy()
         points, colors = np.empty((m, 3), np.float32), np.empty((m, 3), np.uint8)
-        gather_regions(xyz.reshape(-1, 3), frame.rgb.reshape(-1, 3), order_buf[:m], points, colors)
+        gather_regions(xyz.reshape(-1, 3), frame.rgb.reshape(-1, 3), order, points, colors)
         return signatures_from_order(points, colors, arange[:m], starts, "si", cart)
 
     sigs = signatures()
@@ -151,10 +161,7 @@ def _ours(frame, model, repeats):
         "plane removal (reuse)": (lambda: plane(fitted), repeats),
         "segmentation": (segmentation, repeats),
         "signatures": (signatures, repeats),
-        "classification": (
-            lambda: (model.predict_set(sigs), model.decision_function(sigs)),
-            repeats,
-        ),
+        "classification": (lambda: label_sets(model, sigs), repeats),
         "whole pipeline": (lambda: fresh(frame.cloud), repeats),
         "whole pipeline (stream)": (lambda: stream(frame.cloud), repeats),
     }
@@ -252,6 +259,33 @@ def _first_call(frame, model):
     return (time.perf_counter() - t0) * 1e3
 
 
+_COLD = """
+import sys, time
+sys.path.insert(0, {bench!r})
+from run import _model
+from rgbd_rbf.io import read_pcd
+model = _model()
+cloud = read_pcd({path!r})
+t0 = time.perf_counter()
+from rgbd_rbf.pipeline import recognize
+recognize(cloud, model)
+print((time.perf_counter() - t0) * 1e3)
+"""
+
+
+def _cold_first_call(path):
+    """Milliseconds of the first recognize call with an empty numba cache (a fresh clone)."""
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        code = _COLD.format(bench=str(Path(__file__).resolve().parent), path=str(path))
+        done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                              text=True, check=True)  # fmt: skip
+    return float(done.stdout.split()[-1])
+
+
 def _memory(frame, model):
     """Peak Python-traced allocation (MiB) of one warm recognize call."""
     from rgbd_rbf.pipeline import recognize
@@ -326,6 +360,9 @@ def main(argv=None) -> int:
         f"{_o3d_version() if have_o3d else 'not installed (pip install -e .[bench])'}"
     )
     print("ours: min and median ms; baselines: median ms, × = baseline median / ours median")
+    print("segmentation includes sorting the region pixels; Open3D's whole pipeline is the sum")
+    print("of its three stages (create_from_depth_image, segment_plane 1000 iterations,")
+    print("cluster_dbscan eps=0.01 min_points=1 on the off-plane points)")
     summary = {}
     for frame, name in zip(frames, names, strict=True):
         ours, n, labels, valid = _ours(frame, model, repeats)
@@ -366,6 +403,9 @@ def _print_extras(frames, model, names, import_ms, first_ms, args):
         f"- import rgbd_rbf.pipeline: {import_ms:.0f} ms; first recognize call (numba cache "
         f"load, or compile on a fresh clone): {first_ms:.0f} ms"
     )
+    if not args.quick:
+        cold = _cold_first_call(frames[0].path)
+        print(f"- first recognize call with an empty numba cache (compile): {cold:.0f} ms")
     print(
         f"- peak traced memory of one recognize call (PCL scene): "
         f"{_memory(frames[0], model):.1f} MiB"
