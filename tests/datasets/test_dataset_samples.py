@@ -118,7 +118,7 @@ def test_intrinsics_json_column(tmp_path):
 
 def test_load_samples_on_the_sample():
     objects, report = load_samples(load_sample_manifest())
-    assert report.n_skipped == 0 and len(objects) == 64
+    assert report.n_skipped == 0 and len(objects) == 88
     first = objects[0]
     assert isinstance(first, LabelledObject)
     assert (first.label, first.object, first.split) == ("apple", "apple_1", "train")

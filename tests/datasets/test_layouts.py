@@ -131,13 +131,13 @@ def test_layout_writer_on_the_sample(tmp_path):
     out = tmp_path / "m.csv"
     rows = write_manifest_for_layout(sample_path(), "uw-objects", out)
     manifest = load_manifest(out, strict=True)
-    assert len(manifest) == len(rows) == 52
+    assert len(manifest) == len(rows) == 76  # apple, ball, bowl 21 views, banana 13
     assert not manifest.rows[0].path.is_relative_to(tmp_path)
     assert "../" in out.read_text().splitlines()[1]  # relative to the manifest's folder
     text = format_split_counts(rows)
-    assert text.splitlines()[-1].split() == ["all", "32", "20", "0", "52"]
+    assert text.splitlines()[-1].split() == ["all", "56", "20", "0", "76"]
     both = combine_manifests([out, sample_path() / "manifest.csv"], tmp_path / "both.csv")
-    assert len(both) == 52 + 64
+    assert len(both) == 76 + 88
 
 
 def test_layout_errors(tmp_path):

@@ -91,7 +91,7 @@ def test_path_kind_rejects(name, region, match):
 def test_sample_manifest_reads_every_row():
     manifest = load_sample_manifest()
     assert manifest.report.n_skipped == 0
-    assert len(manifest) == manifest.report.n_rows == 64
+    assert len(manifest) == manifest.report.n_rows == 88
     kinds = {row.kind for row in manifest}
     assert kinds == {"uw-crop", "rgbd-box"}
     assert all(row.path.is_absolute() and row.path.is_file() for row in manifest)
