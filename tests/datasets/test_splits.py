@@ -40,3 +40,31 @@ def test_random_split_is_stratified_seeded_and_puts_singletons_in_test():
     assert split[:50].count("test") == 19  # round(0.38 · 50)
     assert split[50:60].count("test") == 4
     assert split[60] == "test"
+
+
+def test_calibration_groups_hold_out_videos_blocks_and_scenes():
+    from rgbd_rbf.datasets import calibration_groups
+
+    objects = ["apple_1", "apple_1", "banana_1", "banana_1", "mug_5", "mug_5", "x", "x"]
+    views = ["1_3", "4_3", "1_3", "1_25", "desk_1_3", "desk_1_41", "learn3", "test40"]
+    groups = calibration_groups(objects, views, block=20).tolist()
+    assert groups == [
+        "apple_1:1",  # two videos: a whole elevation per group
+        "apple_1:4",
+        "banana_1:1:0",  # one video: blocks of 20 frames
+        "banana_1:1:1",
+        "mug_5:0",  # sweep frames: blocks
+        "mug_5:2",
+        "learn3",  # a scene: the view itself
+        "test40",
+    ]
+
+
+def test_calibration_groups_errors():
+    from rgbd_rbf.datasets import calibration_groups
+    from rgbd_rbf.errors import InputError
+
+    with pytest.raises(InputError, match="same length"):
+        calibration_groups(["a"], ["1_1", "1_2"])
+    with pytest.raises(InputError, match="block must be >= 1"):
+        calibration_groups(["a"], ["1_1"], block=0)

@@ -69,7 +69,7 @@ from .manifest import (
     write_manifest,
 )
 from .samples import LabelledObject, load_object, load_samples
-from .splits import SPLIT_RULES, block_split, random_split
+from .splits import SPLIT_RULES, block_split, calibration_groups, random_split
 
 __all__ = [
     "DEFAULT_SETTINGS",
@@ -88,6 +88,7 @@ __all__ = [
     "ManifestRow",
     "RowProblem",
     "block_split",
+    "calibration_groups",
     "combine_manifests",
     "compute_features",
     "default_cache_dir",

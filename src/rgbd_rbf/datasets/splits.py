@@ -20,6 +20,7 @@ __all__ = [
     "SPLIT_RULES",
     "VIDEO_SPLITS",
     "block_split",
+    "calibration_groups",
     "random_split",
     "video_split",
 ]
@@ -156,3 +157,66 @@ def random_split(
         for i in rng.permutation(index)[:n_test]:
             out[int(i)] = "test"
     return out
+
+
+def calibration_groups(
+    objects: Sequence[Hashable], views: Sequence[Hashable], *, block: int = 20
+) -> np.ndarray:
+    """Calibration groups for ``RBFSetClassifier(coverage=...).fit(X, y, groups=...)``.
+
+    Coverage is calibrated on groups held out from fitting, so a group must gather what a
+    new viewpoint would *not* share with training: near-duplicate neighbours stay together.
+
+    - a turntable view ``<video>_<frame>``: ``object:video`` — a whole camera elevation is
+      held out, as the honest split does; an object seen in one video only gets blocks of
+      ``block`` frames instead (``object:video:frame // block``);
+    - a sweep frame ``<name>_<number>`` (UW desk_1): ``object:number // block``;
+    - anything else (an mOSD frame, a scene): the view itself.
+
+    Parameters
+    ----------
+    objects, views : (n,) sequences
+        The ``object`` and ``view`` columns of a feature table.
+    block : int, default 20
+        Frames per block where a sequence has no second video.
+
+    Returns
+    -------
+    (n,) str array
+
+    Examples
+    --------
+    >>> calibration_groups(["apple_1"] * 3 + ["banana_1"] * 2 + ["box#2"],
+    ...                    ["1_5", "4_9", "1_80", "1_3", "1_45", "learn3"]).tolist()
+    ['apple_1:1', 'apple_1:4', 'apple_1:1', 'banana_1:1:0', 'banana_1:1:2', 'learn3']
+    """
+    if len(objects) != len(views):
+        raise InputError(
+            f"objects and views must have the same length; got {len(objects)} and {len(views)}"
+        )
+    if block < 1:
+        raise InputError(f"block must be >= 1 frame; got {block}")
+    parsed = [_view_parts(str(v)) for v in views]
+    videos: dict[str, set[str]] = defaultdict(set)
+    for obj, (video, _frame) in zip(objects, parsed, strict=True):
+        if video is not None:
+            videos[str(obj)].add(video)
+    out = []
+    for obj, view, (video, frame) in zip(objects, views, parsed, strict=True):
+        if frame is None:
+            out.append(str(view))
+        elif video is None:
+            out.append(f"{obj}:{frame // block}")
+        elif len(videos[str(obj)]) > 1:
+            out.append(f"{obj}:{video}")
+        else:
+            out.append(f"{obj}:{video}:{frame // block}")
+    return np.array(out, dtype=str)
+
+
+def _view_parts(view: str) -> tuple[str | None, int | None]:
+    """``"2_41"`` → ("2", 41); ``"desk_1_33"`` → (None, 33); ``"learn3"`` → (None, None)."""
+    head, _, tail = view.rpartition("_")
+    if not tail.isdigit() or not head:
+        return None, None
+    return (head, int(tail)) if head.isdigit() else (None, int(tail))
