@@ -208,3 +208,29 @@ def test_file_like_bytes_are_not_unpickled(tmp_path):
     (tmp_path / "p.npz").write_bytes(buf.getvalue())
     with pytest.raises(ModelFileError, match=r"p\.npz: cannot be read.*allow_pickle"):
         load_model(tmp_path / "p.npz")
+
+
+def test_metadata_round_trip(tmp_path, model_and_data):
+    from rgbd_rbf.persistence import read_model_metadata
+
+    model, X = model_and_data
+    meta = {"features": {"units": "si", "colour": "cartesian", "clean": True}, "preset": "robust"}
+    path = save_model(model, tmp_path / "m.npz", metadata=meta)
+    assert read_model_metadata(path) == meta
+    assert np.array_equal(load_model(path).predict_set(X), model.predict_set(X))
+    assert read_model_metadata(save_model(model, tmp_path / "plain.npz")) == {}
+
+
+def test_bad_metadata_is_refused(tmp_path, model_and_data):
+    from rgbd_rbf.persistence import read_model_metadata
+
+    model, _ = model_and_data
+    with pytest.raises(InputError, match="metadata must be a dict"):
+        save_model(model, tmp_path / "m.npz", metadata=["not", "a", "dict"])
+    with pytest.raises(InputError, match="cannot store"):
+        save_model(model, tmp_path / "m.npz", metadata={"x": object()})
+    good = save_model(model, tmp_path / "good.npz", metadata={"a": 1})
+    bad = tmp_path / "bad.npz"
+    _rewrite(good, bad, lambda arrays: _set_header(arrays, metadata=[1, 2]))
+    with pytest.raises(ModelFileError, match="'metadata' entry is not a JSON object"):
+        read_model_metadata(bad)

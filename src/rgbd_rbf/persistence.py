@@ -42,7 +42,7 @@ import numpy as np
 from ._version import __version__
 from .errors import InputError, ModelFileError
 
-__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "load_model", "save_model"]
+__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "load_model", "read_model_metadata", "save_model"]
 
 FORMAT_NAME = "rgbd-rbf-model"
 FORMAT_VERSION = 3
@@ -126,7 +126,9 @@ def _arrays(model: Any) -> dict[str, np.ndarray]:
     return arrays
 
 
-def save_model(model: Any, path: str | PathLike[str]) -> Path:
+def save_model(
+    model: Any, path: str | PathLike[str], *, metadata: dict[str, Any] | None = None
+) -> Path:
     """Write a fitted `RBFSetClassifier` to one ``.npz`` file, atomically, without pickle.
 
     The file is written to a temporary file in the same folder, flushed to disk and renamed
@@ -138,6 +140,10 @@ def save_model(model: Any, path: str | PathLike[str]) -> Path:
         A fitted model; its parameters must be JSON values (e.g. an int ``random_state``).
     path : str or path-like
         Destination, written exactly as given (no suffix is added).
+    metadata : dict or None
+        JSON values stored beside the model (say, the signature settings it was trained
+        on, so that ``classify`` computes the same signature); read back with
+        `read_model_metadata`.
 
     Returns
     -------
@@ -158,7 +164,14 @@ def save_model(model: Any, path: str | PathLike[str]) -> Path:
 
     check_is_fitted(model)
     path = Path(path)
-    header = json.dumps(_header(model)).encode("utf-8")
+    header_doc = _header(model)
+    if metadata is not None:
+        if not isinstance(metadata, dict):
+            raise InputError(
+                f"metadata must be a dict of JSON values; got {type(metadata).__name__}"
+            )
+        header_doc["metadata"] = _json_value(metadata, "metadata")
+    header = json.dumps(header_doc).encode("utf-8")
     arrays = {"header": np.frombuffer(header, dtype=np.uint8), **_arrays(model)}
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
@@ -240,10 +253,51 @@ def _read_header(path: str | PathLike[str], raw: np.ndarray) -> dict[str, Any]:
             f"{header.get('library_version')}); this rgbd-rbf {__version__} reads version "
             f"{FORMAT_VERSION}: upgrade rgbd-rbf",
         )
-    if set(header) != _HEADER_KEYS:
-        problems = sorted(set(header) ^ _HEADER_KEYS)
+    if set(header) - {"metadata"} != _HEADER_KEYS:
+        problems = sorted((set(header) - {"metadata"}) ^ _HEADER_KEYS)
         raise ModelFileError(path, f"header entries missing or unexpected: {problems}")
+    if not isinstance(header.get("metadata", {}), dict):
+        raise ModelFileError(path, "the header's 'metadata' entry is not a JSON object")
     return header
+
+
+def read_model_metadata(path: str | PathLike[str]) -> dict[str, Any]:
+    """Return the metadata stored by ``save_model(..., metadata=...)`` (``{}`` when none).
+
+    The whole file is checked as by `load_model` first, so a damaged file is refused.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ModelFileError
+        As `load_model`.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from rgbd_rbf import RBFSetClassifier, save_model
+    >>> clf = RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = save_model(clf, pathlib.Path(tmp) / "m.npz", metadata={"units": "si"})
+    ...     read_model_metadata(path)
+    {'units': 'si'}
+    """
+    load_model(path)
+    try:
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as npz:
+            header = _read_header(path, npz["header"])
+    except ModelFileError:
+        raise
+    except _CORRUPT_FILE_ERRORS as err:
+        raise ModelFileError(path, f"cannot be read as a model file ({err!r})") from err
+    return dict(header.get("metadata", {}))
 
 
 def _build_model(path: str | PathLike[str], header: dict[str, Any], arrays: dict) -> Any:
