@@ -223,3 +223,44 @@ def test_evaluate_fuse_views_json(model_file, capsys):
 def test_evaluate_fuse_views_below_one_is_an_error(model_file, capsys):
     assert main(["evaluate", str(model_file), MANIFEST, "--fuse-views", "0", "-q"]) == 2
     _one_line_error(capsys, "--fuse-views")
+
+
+def test_train_presets_and_metadata(tmp_path):
+    from rgbd_rbf import load_model
+    from rgbd_rbf.persistence import read_model_metadata
+
+    robust, paper, paper_feat = (tmp_path / n for n in ("r.npz", "p.npz", "pf.npz"))
+    assert main(["train", MANIFEST, "-o", str(robust), "-q"]) == 0
+    assert main(["train", MANIFEST, "-o", str(paper), "--preset", "paper", "-q"]) == 0
+    assert main(["train", MANIFEST, "-o", str(paper_feat), "--preset", "paper",
+                 "--paper-features", "-q"]) == 0  # fmt: skip
+    assert load_model(robust).coverage == 0.95  # the robust preset is the default
+    assert load_model(paper).get_params() == load_model(paper_feat).get_params()
+    assert load_model(paper).coverage is None and load_model(paper).combine == "and"
+    assert read_model_metadata(robust)["preset"] == "robust"
+    assert read_model_metadata(paper_feat)["features"] == {
+        "clean": False, "units": "paper", "colour": "degrees"}  # fmt: skip
+
+
+def test_train_coverage_option(tmp_path, capsys):
+    from rgbd_rbf import load_model
+
+    out = tmp_path / "m.npz"
+    assert main(["train", MANIFEST, "-o", str(out), "--coverage", "0.9", "-q"]) == 0
+    assert load_model(out).coverage == 0.9
+    assert main(["train", MANIFEST, "-o", str(out), "--coverage", "none", "-q"]) == 2
+    _one_line_error(capsys, "--coverage none needs --preset paper")
+    assert main(["train", MANIFEST, "-o", str(out), "--coverage", "0.8", "--preset", "paper",
+                 "-q"]) == 0  # fmt: skip
+    assert load_model(out).coverage == 0.8
+    assert main(["train", MANIFEST, "-o", str(out), "--coverage", "1.5", "-q"]) == 2
+    _one_line_error(capsys, "coverage must lie in (0, 1)")
+
+
+def test_evaluate_uses_the_models_signature_settings(tmp_path, capsys):
+    out = tmp_path / "pf.npz"
+    assert main(["train", MANIFEST, "-o", str(out), "--paper-features", "-q"]) == 0
+    capsys.readouterr()
+    assert main(["evaluate", str(out), MANIFEST, "--json", "-q"]) == 0  # no flag repeated
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["parameters"]["features"]["units"] == "paper"

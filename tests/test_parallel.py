@@ -157,10 +157,12 @@ def test_cli_features_and_train_with_workers(sample, tmp_path):
     assert_same_model(load_model(tmp_path / "joblib.npz"), load_model(tmp_path / "serial.npz"))
 
 
-def test_cli_workers_refuse_add(sample, tmp_path, capsys):
+def test_cli_workers_with_add_needs_the_old_model(sample, tmp_path, capsys):
     from rgbd_rbf.cli import main
 
+    # --add with --workers computes the features in parallel and adds the classes serially;
+    # a missing old model is one clear error naming it
     code = main(["train", str(sample.path), "-o", str(tmp_path / "m.npz"), "--add",
                  str(tmp_path / "old.npz"), "--workers", "2"])  # fmt: skip
     assert code == 2
-    assert "--add extends one serially" in capsys.readouterr().err
+    assert "old.npz" in capsys.readouterr().err

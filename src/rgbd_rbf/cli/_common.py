@@ -62,11 +62,19 @@ def progress(args: argparse.Namespace) -> bool:
     return not getattr(args, "quiet", False) and sys.stderr.isatty()
 
 
-def settings(args: argparse.Namespace) -> Any:
-    """Return the signature settings chosen on the command line."""
-    from rgbd_rbf.datasets.cache import DEFAULT_SETTINGS, PAPER_SETTINGS
+def settings(args: argparse.Namespace, metadata: dict[str, Any] | None = None) -> Any:
+    """Return the signature settings: ``--paper-features``, else a model's, else the default.
 
-    return PAPER_SETTINGS if getattr(args, "paper_features", False) else DEFAULT_SETTINGS
+    ``metadata`` is what `rgbd_rbf.persistence.read_model_metadata` returns for the model
+    in use: a model is applied to the signature it was trained on.
+    """
+    from rgbd_rbf.datasets.cache import DEFAULT_SETTINGS, PAPER_SETTINGS, FeatureSettings
+
+    if getattr(args, "paper_features", False):
+        return PAPER_SETTINGS
+    if metadata and isinstance(metadata.get("features"), dict):
+        return FeatureSettings(**metadata["features"])
+    return DEFAULT_SETTINGS
 
 
 def segment_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -83,13 +91,13 @@ def segment_options(args: argparse.Namespace) -> dict[str, Any]:
 # manifests and feature tables
 
 
-def features(args: argparse.Namespace, manifest: str) -> Any:
-    """Feature table of ``manifest`` with the command line's settings; skipped rows reported."""
+def features(args: argparse.Namespace, manifest: str, metadata: dict | None = None) -> Any:
+    """Feature table of ``manifest`` with the settings of `settings`; skipped rows reported."""
     from rgbd_rbf.datasets.cache import compute_features
 
     table = compute_features(
         manifest,
-        settings=settings(args),
+        settings=settings(args, metadata),
         cache=not args.no_cache,
         progress=progress(args),
         strict=args.strict,

@@ -68,7 +68,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     """``demo [--output DIR]``: the shipped real sample, end to end."""
     from rgbd_rbf.classify import RBFSetClassifier
-    from rgbd_rbf.datasets import load_sample_manifest, sample_path
+    from rgbd_rbf.datasets import calibration_groups, load_sample_manifest, sample_path
     from rgbd_rbf.datasets.cache import compute_features
     from rgbd_rbf.evaluation import default_coefficients, set_metrics
     from rgbd_rbf.pipeline import recognize, segment
@@ -76,7 +76,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     out = Path(args.output)
     table = compute_features(load_sample_manifest(), cache=False, progress=c.progress(args))
     train, test = table.select("train"), table.select("test")
-    model = RBFSetClassifier().fit(train.X, train.y)
+    groups = calibration_groups(train.objects, train.views)
+    model = RBFSetClassifier.from_preset("robust").fit(train.X, train.y, groups=groups)
+    paper = RBFSetClassifier().fit(train.X, train.y)
     scene_path, frame = _demo_scene(sample_path())
     found = recognize(frame, model)
     texts = {o.region: f"{o.region}: {c.sets_text(o.label_set)}" for o in found}
@@ -88,9 +90,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
     )
     for o in named:
         print(f"  region {texts[o.region]}")
-    print()
-    print(c.report_text(set_metrics(model.predict_set(test.X), test.y, model.classes_)))
-    print()
+    for name, clf in (("robust preset (the default)", model), ("the paper's classifier", paper)):
+        print(f"\ntest split, {name}:")
+        print(c.report_text(set_metrics(clf.predict_set(test.X), test.y, clf.classes_)))
+    print("\nthe paper's experiment (Table IV, Fig. 10) on the sample:")
     _experiment(train, test, out, default_coefficients(num=13), args)
     print(f"written to {out}")
     return 0

@@ -45,24 +45,27 @@ def cmd_segment(args: argparse.Namespace) -> int:
 
 def cmd_classify(args: argparse.Namespace) -> int:
     """``classify MODEL INPUT...``: objects directly, frames segmented first."""
-    from rgbd_rbf.persistence import load_model
+    from rgbd_rbf.persistence import load_model, read_model_metadata
 
     model = load_model(args.model)
+    settings = c.settings(args, read_model_metadata(args.model))
     results = []
     for name in args.inputs:
         path = Path(name)
         with c.about(path):
-            results.append(_classify_one(model, path, args))
+            results.append(_classify_one(model, path, args, settings))
     _print_classified(results, args.json)
     return 0
 
 
-def _classify_one(model: Any, path: Path, args: argparse.Namespace) -> dict[str, Any]:
-    """Classify one object file directly, or segment one frame and classify its regions."""
+def _classify_one(model: Any, path: Path, args: argparse.Namespace, s: Any) -> dict[str, Any]:
+    """Classify one object file directly, or segment one frame and classify its regions.
+
+    ``s`` holds the signature settings the model was trained on.
+    """
     from rgbd_rbf.features import compute_signature
     from rgbd_rbf.pipeline import recognize
 
-    s = c.settings(args)
     obj = c.object_points(path)
     if obj is not None:
         sig = compute_signature(*obj, units=s.units, colour=s.colour)[None, :]

@@ -16,7 +16,23 @@ def register(sub: Any) -> None:
     p.add_argument("manifest", metavar="MANIFEST")
     p.add_argument("-o", "--output", required=True, metavar="MODEL")
     p.add_argument("--split", default="train")
-    p.add_argument("--sigma-coef", type=float, default=2.1)
+    p.add_argument(
+        "--preset",
+        default="robust",
+        choices=("robust", "paper"),
+        help="robust: calibrated sets that hold on new viewpoints (default); "
+        "paper: the paper's classifier, Table III's 2nd configuration",
+    )
+    p.add_argument(
+        "--coverage",
+        type=_coverage,
+        metavar="FLOAT|none",
+        help="target share of objects whose set holds the true label, calibrated on "
+        "held-out videos/scenes (the robust preset uses 0.95; 'none': uncalibrated)",
+    )
+    p.add_argument(
+        "--sigma-coef", type=float, help="sigma coefficient (default: the preset's, 2.1)"
+    )
     p.add_argument(
         "--add",
         metavar="MODEL",
@@ -48,25 +64,90 @@ def register(sub: Any) -> None:
     p.set_defaults(func=cmd_evaluate)
 
 
+def _coverage(text: str) -> float | str:
+    """``--coverage``: a share in (0, 1), or ``"none"`` (no calibration)."""
+    if text.lower() == "none":
+        return "none"
+    value = float(text)
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"coverage must lie in (0, 1) or be 'none'; got {text}")
+    return value
+
+
+def _classifier_params(args: argparse.Namespace) -> dict[str, Any]:
+    """Return the overrides of the preset given on the command line."""
+    params: dict[str, Any] = {}
+    if args.sigma_coef is not None:
+        params["sigma_coef"] = args.sigma_coef
+    if args.coverage == "none" and args.preset != "paper":
+        from rgbd_rbf.errors import InputError
+
+        raise InputError(
+            f"--coverage none needs --preset paper: the {args.preset} preset's group weights "
+            "and relative margin are calibrated"
+        )
+    if args.coverage is not None:
+        params["coverage"] = None if args.coverage == "none" else args.coverage
+    return params
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     """``train MANIFEST -o MODEL`` (or ``train --add OLD MANIFEST -o NEW``)."""
-    from rgbd_rbf.classify import RBFSetClassifier
-    from rgbd_rbf.persistence import load_model, save_model
+    from rgbd_rbf.persistence import save_model
 
-    if scale.parallel(args):
-        return scale.train(args)
-    table = c.select(c.features(args, args.manifest), args.split, args.manifest)
-    if args.add:
-        model = load_model(args.add)
-        before = [str(k) for k in model.classes_]
-        model.partial_fit(table.X, table.y)
-        note = f"classes {', '.join(before)} kept unchanged"
-    else:
-        model = RBFSetClassifier(sigma_coef=args.sigma_coef).fit(table.X, table.y)
-        note = f"{len(table)} objects"
-    save_model(model, args.output)
+    # a model grows with the signature it was trained on
+    metadata = _read_metadata(args.add) if args.add else {}
+    with scale.client(args) as dask:
+        if scale.parallel(args):
+            table = scale.features(args, args.manifest, dask, metadata)
+        else:
+            table = c.features(args, args.manifest, metadata)
+        table = c.select(table, args.split, args.manifest)
+        if args.add:
+            model, note = _add_classes(args, table)
+        else:
+            model = _fit(args, table, dask)
+            note = f"{len(table)} objects, preset {args.preset}"
+            metadata = {"features": vars(c.settings(args)), "preset": args.preset}
+    save_model(model, args.output, metadata={**metadata, "manifest": str(args.manifest)})
     print(f"{args.output}: {note}; classes {', '.join(map(str, model.classes_))}")
     return 0
+
+
+def _fit(args: argparse.Namespace, table: Any, dask: Any) -> Any:
+    """Fit the preset on ``table``.
+
+    Classes train in parallel when asked and when they are independent (uncalibrated,
+    unscaled); otherwise serially, with the calibration groups of the table's views.
+    """
+    from rgbd_rbf.classify import PRESETS, RBFSetClassifier
+    from rgbd_rbf.datasets import calibration_groups
+
+    params = {**PRESETS[args.preset], **_classifier_params(args)}
+    coupled = params.get("coverage") is not None or params.get("scaling") == "standard"
+    if scale.parallel(args) and not coupled:
+        from rgbd_rbf.parallel import fit_parallel
+
+        return fit_parallel(table.X, table.y, args.workers, client=dask, **params)
+    groups = calibration_groups(table.objects, table.views)
+    return RBFSetClassifier(**params).fit(table.X, table.y, groups=groups)
+
+
+def _add_classes(args: argparse.Namespace, table: Any) -> tuple[Any, str]:
+    """``--add``: train the manifest's classes into a saved model, the others untouched."""
+    from rgbd_rbf.datasets import calibration_groups
+    from rgbd_rbf.persistence import load_model
+
+    model = load_model(args.add)
+    before = [str(k) for k in model.classes_]
+    model.partial_fit(table.X, table.y, groups=calibration_groups(table.objects, table.views))
+    return model, f"classes {', '.join(before)} kept unchanged"
+
+
+def _read_metadata(path: str) -> dict[str, Any]:
+    from rgbd_rbf.persistence import read_model_metadata
+
+    return read_model_metadata(path)
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
@@ -78,12 +159,13 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.fuse_views < 1:
         raise InputError(f"--fuse-views must be >= 1; got {args.fuse_views}")
     model = load_model(args.model)
-    table = c.select(c.features(args, args.manifest), args.split, args.manifest)
+    metadata = _read_metadata(args.model)
+    table = c.select(c.features(args, args.manifest, metadata), args.split, args.manifest)
     params = {
         "model": str(args.model),
         "manifest": str(args.manifest),
         "split": args.split,
-        "features": vars(c.settings(args)),
+        "features": vars(c.settings(args, metadata)),
         **c.model_parameters(model),
     }
     if args.fuse_views > 1:

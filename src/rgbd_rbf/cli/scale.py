@@ -45,7 +45,9 @@ def client(args: argparse.Namespace) -> Iterator[Any]:
         yield dask
 
 
-def features(args: argparse.Namespace, manifest: str, dask: Any = None) -> Any:
+def features(
+    args: argparse.Namespace, manifest: str, dask: Any = None, metadata: dict | None = None
+) -> Any:
     """Feature table of ``manifest`` computed in parallel; skipped rows reported."""
     from rgbd_rbf.parallel import compute_features_parallel
 
@@ -53,7 +55,7 @@ def features(args: argparse.Namespace, manifest: str, dask: Any = None) -> Any:
         manifest,
         n_jobs=args.workers,
         client=dask,
-        settings=c.settings(args),
+        settings=c.settings(args, metadata),
         cache=not args.no_cache,
         progress=c.progress(args),
         strict=args.strict,
@@ -65,26 +67,3 @@ def features(args: argparse.Namespace, manifest: str, dask: Any = None) -> Any:
             file=sys.stderr,
         )
     return table
-
-
-def table_and_fit(args: argparse.Namespace, manifest: str, **params: Any) -> tuple[Any, Any]:
-    """Feature table (split ``args.split``) and a model fitted on it, both in parallel."""
-    from rgbd_rbf.parallel import fit_parallel
-
-    with client(args) as dask:
-        table = c.select(features(args, manifest, dask), args.split, manifest)
-        model = fit_parallel(table.X, table.y, args.workers, client=dask, **params)
-    return table, model
-
-
-def train(args: argparse.Namespace) -> int:
-    """``train MANIFEST -o MODEL --workers N | --dask ADDRESS``: one class per worker."""
-    from rgbd_rbf.errors import InputError
-    from rgbd_rbf.persistence import save_model
-
-    if args.add:
-        raise InputError("--workers/--dask train a new model; --add extends one serially")
-    table, model = table_and_fit(args, args.manifest, sigma_coef=args.sigma_coef)
-    save_model(model, args.output)
-    print(f"{args.output}: {len(table)} objects; classes {', '.join(map(str, model.classes_))}")
-    return 0

@@ -96,14 +96,15 @@ def _limited(frames: Iterator[tuple[str, Any]], limit: int | None) -> Iterator[t
 
 def cmd_watch(args: argparse.Namespace) -> int:
     """Per frame the objects and label sets; at the end the tracks, their sets and the fps."""
-    from rgbd_rbf.persistence import load_model
+    from rgbd_rbf.persistence import load_model, read_model_metadata
     from rgbd_rbf.tracking import Tracker, watch
 
     model = load_model(args.model)
+    settings = c.settings(args, read_model_metadata(args.model))
     tracker = Tracker(model.classes_, gate=args.gate, rule=args.fusion_rule)
     logger = _logger(args.rerun)
     options = c.segment_options(args)
-    options.update(units=c.settings(args).units, colour=c.settings(args).colour)
+    options.update(units=settings.units, colour=settings.colour)
     frames = _limited(frame_source(Path(args.source), args), args.limit)
     bar = _bar(args)
     n, t0, t_first = 0, perf_counter(), 0.0
