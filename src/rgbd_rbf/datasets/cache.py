@@ -23,6 +23,7 @@ import sys
 import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -76,8 +77,8 @@ class FeatureSettings:
     """
 
     clean: bool = True
-    units: str = "si"
-    colour: str = "cartesian"
+    units: Literal["si", "paper"] = "si"
+    colour: Literal["cartesian", "degrees"] = "cartesian"
 
     def __post_init__(self) -> None:
         if self.units not in ("si", "paper"):

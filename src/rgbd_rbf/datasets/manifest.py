@@ -576,7 +576,8 @@ def write_manifest(rows: Iterable[ManifestRow], out_path: str | os.PathLike[str]
 
 
 class _HasSplit(Protocol):
-    split: str
+    @property
+    def split(self) -> str: ...  # read-only: frozen dataclasses match
 
 
 T = TypeVar("T", bound=_HasSplit)
