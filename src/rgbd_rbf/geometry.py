@@ -308,10 +308,11 @@ def fit_plane_ransac(
 ) -> PlaneFit:
     """Fit the dominant plane with RANSAC, then refit it by least squares.
 
-    Bounded cost whatever the cloud size: candidates are planes through 3 random points,
-    scored on one random subsample of at most ``max_samples`` finite points (not on every point
-    at every iteration); the best one is refit by total least squares (SVD) on its subsample
-    inliers; only the final inlier mask touches every point.
+    Candidates are planes through 3 random points, scored (preemptively) on one random
+    subsample of at most ``max_samples`` finite points, never on every point at every
+    iteration; the best one is refit by total least squares on its subsample inliers, then
+    once more on all its inliers in the frame (one compiled pass of moments, which makes the
+    plane independent of the seed); the inlier mask is the other full pass.
 
     Parameters
     ----------
@@ -387,7 +388,68 @@ def ransac_plane_params(
             f"no dominant plane: the best plane holds {near.mean():.1%} of the sampled points, "
             f"below min_inlier_fraction={min_inlier_fraction}"
         )
-    return _oriented(*_lstsq_plane(sample[near]))
+    normal, offset = _lstsq_plane(sample[near])
+    return _oriented(*_refit_on_frame(pts, normal, offset, distance, sample[near].mean(axis=0)))
+
+
+def _refit_on_frame(
+    pts: NDArray[np.float32],
+    normal: NDArray[np.float64],
+    offset: float,
+    distance: float,
+    centre: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], float]:
+    """Least-squares plane of every inlier of the frame (one compiled pass of moments).
+
+    The subsample's refit moves with the seed (on the mOSD frames the mean best IoU of the
+    segmentation varied by ±1e-4 with it); the refit on all inliers does not. A large
+    organized cloud is read on every 4th row and column (a fixed lattice of 1/16 of the
+    pixels, not a random draw: still seed-independent; ~19,000 points of a VGA frame).
+    Moments are taken about ``centre`` (a point near the plane) so that one pass keeps its
+    precision.
+    """
+    grid = pts.reshape(-1, pts.shape[-2], 3)  # (rows, cols, 3); an (N, 3) cloud is one row
+    rows, cols = (4, 4) if grid.shape[0] > 1 else (1, 16)  # a sixteenth of the points ...
+    if grid.shape[0] * grid.shape[1] <= _REFIT_ALL:  # ... of a large cloud only
+        rows, cols = 1, 1
+    count, shifted_sum, scatter = _inlier_moments(
+        grid, normal, offset, distance, centre, rows, cols
+    )
+    if count < 3:
+        return normal, offset
+    mean = shifted_sum / count
+    cov = scatter / count - np.outer(mean, mean)
+    refit = np.linalg.eigh(cov)[1][:, 0]
+    return refit, float(-refit @ (centre + mean))
+
+
+@njit(cache=True, nogil=True)
+def _inlier_moments(grid, normal, offset, distance, centre, rows, cols):  # pragma: no cover
+    """Count, sum, scatter of ``p − centre`` over the lattice points within ``distance``."""
+    a, b, c = normal[0], normal[1], normal[2]
+    cx, cy, cz = centre[0], centre[1], centre[2]
+    n = 0
+    sx = sy = sz = 0.0
+    xx = xy = xz = yy = yz = zz = 0.0
+    for r in range(0, grid.shape[0], rows):
+        for k in range(0, grid.shape[1], cols):
+            x = np.float64(grid[r, k, 0])
+            y = np.float64(grid[r, k, 1])
+            z = np.float64(grid[r, k, 2])
+            if abs(a * x + b * y + c * z + offset) <= distance:  # False for NaN
+                n += 1
+                x, y, z = x - cx, y - cy, z - cz
+                sx += x
+                sy += y
+                sz += z
+                xx += x * x
+                xy += x * y
+                xz += x * z
+                yy += y * y
+                yz += y * z
+                zz += z * z
+    scatter = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    return n, np.array([sx, sy, sz]), scatter
 
 
 def _oriented(normal: NDArray[np.float64], offset: float) -> tuple[NDArray[np.float64], float]:
@@ -581,6 +643,7 @@ def _best_candidate(
 
 
 _PREEMPT_POINTS = 500  # points scoring every candidate
+_REFIT_ALL = 20_000  # clouds up to this many points are refit on every point
 _PREEMPT_KEEP = 10  # candidates scored on the whole subsample
 
 
