@@ -6,7 +6,9 @@ documented error naming the file, raised before any allocation the file cannot b
 
 from __future__ import annotations
 
+import contextlib
 import struct
+import tracemalloc
 import zlib
 
 import numpy as np
@@ -28,6 +30,18 @@ def _png(width: int, height: int, bit_depth: int = 16, colour_type: int = 0) -> 
     ihdr = struct.pack(">IIBBBBB", width, height, bit_depth, colour_type, 0, 0, 0)
     return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr)
             + chunk(b"IDAT", zlib.compress(b"\x00" * 64)) + chunk(b"IEND", b""))  # fmt: skip
+
+
+@contextlib.contextmanager
+def _allocates_at_most(limit_bytes: int):
+    """Fail if the block's traced peak allocation (numpy's included) exceeds ``limit_bytes``."""
+    tracemalloc.start()
+    try:
+        yield
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < limit_bytes, f"peak allocation {peak} bytes"
 
 
 # ------------------------------------------------------------------ PCD
@@ -57,13 +71,18 @@ def test_ply_value_out_of_range(tmp_path):
         read_ply(p)
 
 
+@pytest.mark.parametrize("count", [10**8, 10**12])
 @pytest.mark.parametrize("fmt", [b"ascii", b"binary_little_endian"])
-def test_ply_vertex_count_beyond_the_file(tmp_path, fmt):
-    # plyfile allocates `count` records before reading: refuse the claim first
+def test_ply_vertex_count_beyond_the_file(tmp_path, fmt, count):
+    # plyfile allocates `count` records before reading (10**8 × 15 bytes would succeed,
+    # lazily): refuse the claim first
     p = tmp_path / "liar.ply"
-    p.write_bytes(_PLY_HEAD.replace(b"ascii", fmt).replace(b"vertex 1", b"vertex 1000000000000")
-                  + b"\x00" * 15)  # fmt: skip
-    with pytest.raises(FileFormatError, match=r"liar\.ply: .*vertex 1000000000000\) need at least"):
+    claim = b"vertex %d" % count
+    p.write_bytes(_PLY_HEAD.replace(b"ascii", fmt).replace(b"vertex 1", claim) + b"\x00" * 15)
+    with (
+        _allocates_at_most(4 << 20),
+        pytest.raises(FileFormatError, match=rf"liar\.ply: .*vertex {count}\) need at least"),
+    ):
         read_ply(p)
 
 
@@ -89,7 +108,10 @@ def test_png_pillow_decompression_bomb_warning(tmp_path):
     # 10^8 pixels: Pillow only warns; the warning is our error, the pixels never allocated
     p = tmp_path / "warn.png"
     p.write_bytes(_png(10_000, 10_000))
-    with pytest.raises(FileFormatError, match=r"warn\.png: .*(DecompressionBomb|claims)"):
+    with (
+        _allocates_at_most(4 << 20),
+        pytest.raises(FileFormatError, match=r"warn\.png: .*(DecompressionBomb|claims)"),
+    ):
         read_depth(p)
 
 
@@ -103,7 +125,10 @@ def test_png_beyond_our_pixel_cap(tmp_path):
 def test_png_size_beyond_what_the_file_holds(tmp_path):
     p = tmp_path / "tiny.png"
     p.write_bytes(_png(6_000, 6_000, bit_depth=8, colour_type=2))  # 36 Mpx RGB in 100 bytes
-    with pytest.raises(FileFormatError, match=r"tiny\.png: .*more than the file can hold"):
+    with (
+        _allocates_at_most(4 << 20),
+        pytest.raises(FileFormatError, match=r"tiny\.png: .*more than the file can hold"),
+    ):
         read_color(p)
 
 
