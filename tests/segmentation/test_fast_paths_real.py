@@ -83,3 +83,11 @@ def test_region_order_equals_the_argsort_reference(xyz):
     assert len(got) == len(expected)
     for a, b in zip(got, expected, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_the_fresh_plane_hardly_depends_on_the_seed(xyz):
+    # the final refit reads a fixed lattice of the frame's inliers, not the random subsample
+    planes = [remove_support_plane(xyz, random_state=seed)[1] for seed in (0, 1, 2)]
+    for plane in planes[1:]:
+        angle = np.degrees(np.arccos(min(1.0, abs(float(plane.normal @ planes[0].normal)))))
+        assert angle < 0.05 and abs(plane.offset - planes[0].offset) < 5e-4
