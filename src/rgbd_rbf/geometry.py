@@ -551,7 +551,7 @@ def plane_inliers(points: ArrayLike, plane: PlaneFit, distance: float) -> NDArra
     >>> plane_inliers(np.array([[0.0, 0.0, 1.004], [0.0, 0.0, 0.9]]), plane, 0.01)
     array([ True, False])
     """
-    return np.abs(signed_distance32(points, plane.normal, plane.offset)) <= distance
+    return np.abs(signed_distance32(np.asarray(points), plane.normal, plane.offset)) <= distance
 
 
 def _check_points(points: ArrayLike) -> NDArray[np.float32]:

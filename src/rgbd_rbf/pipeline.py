@@ -505,7 +505,9 @@ class _Scratch:
 def _frame_shape(frame: Any) -> tuple[int, int]:
     """``(H, W)`` of a PointCloud or RGBDFrame (checked later by `frame_arrays`)."""
     depth = getattr(frame, "depth", None)
-    shape = np.shape(depth) if depth is not None else np.shape(getattr(frame, "xyz", None))
+    xyz = getattr(frame, "xyz", None)
+    arr: Any = depth if depth is not None else xyz
+    shape: tuple[int, ...] = np.shape(arr) if arr is not None else ()
     if len(shape) != (2 if depth is not None else 3):
         frame_arrays(frame)  # raises the precise error
     return int(shape[0]), int(shape[1])

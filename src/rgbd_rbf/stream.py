@@ -27,7 +27,7 @@ from __future__ import annotations
 import os
 import statistics
 import sys
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sized
 from dataclasses import dataclass, field
 from pathlib import Path
 from time import perf_counter
@@ -256,6 +256,6 @@ def _one_frame(recognizer: FrameRecognizer, index: int, item: Any, stats: Stream
 def _progress_bar(frames: Iterable[Any], progress: bool) -> Any:
     from tqdm import tqdm
 
-    total = len(frames) if hasattr(frames, "__len__") else None
+    total = len(frames) if isinstance(frames, Sized) else None
     disable = not (progress and sys.stderr.isatty())
     return tqdm(frames, total=total, unit="frame", disable=disable, file=sys.stderr)

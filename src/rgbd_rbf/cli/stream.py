@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from rgbd_rbf.errors import InputError
+
 from . import _common as c
 
 
@@ -46,23 +48,16 @@ def cmd_stream(args: argparse.Namespace) -> int:
         **c.segment_options(args),
     )
     done = 0
-    with c.about(_Current(frames, lambda: done)):  # an input error names the frame it is in
+    try:
         for result in results:
             _print_frame(result, args.json)
             done += 1
+    except InputError as err:  # name the frame it is about, as c.about does
+        with c.about(frames[min(done, len(frames) - 1)]):
+            raise err from err.__cause__
     if not c.progress(args):  # run_stream printed it already with a progress bar
         print(stats.summary(), file=sys.stderr)
     return 0
-
-
-class _Current:
-    """The path of the frame being processed, for error messages (``str`` is evaluated late)."""
-
-    def __init__(self, frames: list[Path], done: Any) -> None:
-        self.frames, self.done = frames, done
-
-    def __str__(self) -> str:
-        return str(self.frames[min(self.done(), len(self.frames) - 1)])
 
 
 def _print_frame(result: Any, as_json: bool) -> None:

@@ -195,8 +195,8 @@ def region_stats(labels: ArrayLike, xyz: ArrayLike) -> RegionStats:
     sel = flat > 0
     lab = flat[sel] - 1
     size = np.bincount(lab, minlength=n)
-    centroid = np.stack([np.bincount(lab, pts[sel, i], minlength=n) for i in range(3)], axis=1)
-    centroid /= np.maximum(size, 1)[:, None]
+    sums = np.stack([np.bincount(lab, pts[sel, i], minlength=n) for i in range(3)], axis=1)
+    centroid = sums / np.maximum(size, 1)[:, None]
     rows, cols = np.divmod(np.flatnonzero(sel), np.asarray(labels).shape[1])
     bbox = np.zeros((n, 4), dtype=np.int64)
     bbox[:, :2] = np.iinfo(np.int64).max
