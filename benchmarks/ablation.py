@@ -50,7 +50,10 @@ STEPS: list[tuple[str, dict[str, Any] | None]] = [
     ("+ group_weights='calibrated'",
      {"shape_transform": "log", "scaling": "standard", "combine": "sum-centre-distance",
       "coverage": 0.95, "group_weights": "calibrated"}),
-    ("+ relative_margin=1.25 = robust preset (chosen on validation)", None),
+    ("+ relative_margin=1.25, coverage=0.95 (chosen on validation)",
+     {"shape_transform": "log", "scaling": "standard", "combine": "sum-centre-distance",
+      "coverage": 0.95, "group_weights": "calibrated", "relative_margin": 1.25}),
+    ("+ coverage=0.97 = robust preset (nominal level chosen on validation)", None),
 ]  # fmt: skip
 ALTERNATIVES: list[tuple[str, dict[str, Any]]] = [
     ("robust, relative_margin=None", {"relative_margin": None}),
@@ -67,6 +70,7 @@ ALTERNATIVES: list[tuple[str, dict[str, Any]]] = [
     ("robust, scaling='class' (per-axis widths)", {"scaling": "class"}),
     ("robust, calibration='class'", {"calibration": "class"}),
     ("robust, coverage=0.9", {"coverage": 0.9}),
+    ("robust, coverage=0.95", {"coverage": 0.95}),
     ("robust, coverage=0.98", {"coverage": 0.98}),
     ("robust, sigma_coef=1.0", {"sigma_coef": 1.0}),
 ]  # fmt: skip
@@ -202,12 +206,20 @@ def candidates() -> list[dict[str, Any]]:
     return out
 
 
+#: The project's coverage target (issue 6) and the nominal levels the protocol may pick.
+TARGET_COVERAGE = 0.97
+NOMINAL_LEVELS = (0.95, 0.96, 0.97, 0.98, 0.99)
+
+
 def select(d: dict[str, np.ndarray]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The selection protocol: validation figures of every candidate and the chosen one.
 
     Rule (fixed before any test figure is computed): among the candidates whose validation
     coverage is at most 1 point below that of the same ``combine`` without margin and
-    weights, take the one with the largest validation singleton-correct rate.
+    weights, take the one with the largest validation singleton-correct rate; then, for that
+    configuration, the smallest nominal coverage of `NOMINAL_LEVELS` whose validation
+    coverage reaches `TARGET_COVERAGE` (the level a user asks for is a choice of the
+    target, not of the test split).
     """
     rows = [{"params": c, "val": validation(d, c)} for c in candidates()]
     plain = {
@@ -217,21 +229,30 @@ def select(d: dict[str, np.ndarray]) -> tuple[dict[str, Any], list[dict[str, Any
     }
     ok = [r for r in rows if r["val"]["coverage"] >= plain[r["params"]["combine"]] - 0.01]
     best = max(ok, key=lambda r: r["val"]["single"])
-    return best["params"], rows
+    chosen = best["params"]
+    for level in NOMINAL_LEVELS:
+        row = {"params": {**chosen, "coverage": level}}
+        row["val"] = best["val"] if level == chosen["coverage"] else validation(d, row["params"])
+        if level != chosen["coverage"]:
+            rows.append(row)
+        if row["val"]["coverage"] >= TARGET_COVERAGE:
+            return row["params"], rows
+    return chosen, rows
 
 
 def selection_table(rows: list[dict[str, Any]], chosen: dict[str, Any]) -> str:
     """Markdown table of the candidates' validation figures (no test figures)."""
     lines = [
-        "| combine | group_weights | relative_margin | val. coverage | val. labels | "
-        "val. singleton-correct | val. worst class | chosen |",
-        "|" + "---|" * 8,
+        "| combine | group_weights | relative_margin | coverage (nominal) | val. coverage | "
+        "val. labels | val. singleton-correct | val. worst class | chosen |",
+        "|" + "---|" * 9,
     ]
     for r in rows:
         p, v = r["params"], r["val"]
         lines.append(
             f"| {p['combine']} | {p['group_weights']} | {p['relative_margin']} | "
-            f"{100 * v['coverage']:.1f} | {v['labels']:.3f} | {100 * v['single']:.1f} | "
+            f"{p['coverage']} | {100 * v['coverage']:.1f} | {v['labels']:.3f} | "
+            f"{100 * v['single']:.1f} | "
             f"{v['worst']:.2f} | {'**yes**' if p == chosen else ''} |"
         )
     return "\n".join(lines) + "\n"

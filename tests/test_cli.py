@@ -234,7 +234,7 @@ def test_train_presets_and_metadata(tmp_path):
     assert main(["train", MANIFEST, "-o", str(paper), "--preset", "paper", "-q"]) == 0
     assert main(["train", MANIFEST, "-o", str(paper_feat), "--preset", "paper",
                  "--paper-features", "-q"]) == 0  # fmt: skip
-    assert load_model(robust).coverage == 0.95  # the robust preset is the default
+    assert load_model(robust).coverage == 0.97  # the robust preset is the default
     assert load_model(paper).get_params() == load_model(paper_feat).get_params()
     assert load_model(paper).coverage is None and load_model(paper).combine == "and"
     assert read_model_metadata(robust)["preset"] == "robust"

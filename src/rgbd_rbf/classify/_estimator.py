@@ -38,7 +38,7 @@ class RBFSetClassifier(TrainingMixin, ScoringMixin, ClassifierMixin, BaseEstimat
     `rgbd_rbf.classify.PRESETS`; ``"paper"`` gives the defaults): log of the size and mass
     columns, one global standardization frozen at the first fit, per group the distance to
     the class's nearest node centre summed over the four groups (each group weighted by its
-    calibration spread), a threshold per class calibrated for 95 % coverage on held-out
+    calibration spread), a threshold per class calibrated for 97 % coverage on held-out
     calibration groups, and the relative rule with margin 1.25 (a label 1.25 times further
     out than the best class's is dropped). The networks stay independent per class, trained
     on their own class only.
