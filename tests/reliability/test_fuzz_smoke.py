@@ -56,3 +56,25 @@ def test_smoke_reports_the_crashing_input(monkeypatch):
     monkeypatch.setattr(rgbd_rbf.io, "read_ply", broken)
     with pytest.raises(AssertionError, match=r"fuzz target 'ply' crashed on input 0 .*KeyError"):
         run.smoke("ply", 1)
+
+
+CRASHERS = Path(__file__).resolve().parent / "crashers"
+# inputs that still crash, in code this module does not own (reported; strict: fixed → XPASS)
+_UNFIXED = {
+    "model/crash-1cfb514c24feb0e377781e56f3eb734b5ae5bf2f": "persistence: member lacks npy magic",
+    "model-header/smoke-001": "classify._groups: MemoryError on n_features_in 10**12",
+}
+
+
+def _crasher_params():
+    for path in sorted(CRASHERS.glob("*/*")):
+        key = f"{path.parent.name}/{path.name}"
+        marks = [pytest.mark.xfail(strict=True, reason=_UNFIXED[key])] if key in _UNFIXED else []
+        yield pytest.param(path, id=key, marks=marks)
+
+
+@pytest.mark.parametrize("path", list(_crasher_params()))
+def test_saved_crashers_no_longer_crash(path):
+    """Every input a fuzzer found crashing, replayed through its target (fuzz/crashes → here)."""
+    target = targets.TARGETS[path.parent.name]()
+    target.one_input(path.read_bytes())

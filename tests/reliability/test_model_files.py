@@ -211,6 +211,17 @@ def test_zip_bomb_member_is_not_inflated(saved, tmp_path):
     assert peak < 16 << 20
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="persistence: a member without the .npy magic comes back as bytes (AttributeError)",
+)
+def test_member_that_is_not_npy(saved, tmp_path):
+    # found by atheris (fuzz/run.py model, 118,312th input): NpzFile returns raw bytes for a
+    # member whose content lacks the .npy magic, and _network asks it for .dtype
+    path = _replace_member(saved[0], tmp_path / "raw.npz", "centers_0_0.npy", b"\x00" * 64)
+    _refused(path)
+
+
 @pytest.mark.parametrize(
     ("change", "match"),
     [
