@@ -28,7 +28,7 @@ from ._common import PROG, Parser, add_common
 __all__ = ["build_parser", "main"]
 
 # one module per group of subcommands, in the order of `rgbd-rbf --help`
-_COMMAND_MODULES = ("frames", "data", "models", "experiment", "watch")
+_COMMAND_MODULES = ("frames", "data", "models", "experiment", "stream", "watch")
 
 
 def build_parser() -> argparse.ArgumentParser:
