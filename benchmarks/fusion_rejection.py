@@ -102,7 +102,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     )
     parser.add_argument("--features", choices=("default", "paper"), default="default")
     parser.add_argument("--cache", type=Path, default=None, help="signature cache folder")
-    parser.add_argument("--fallback", default="union", help="intersection fallback")
+    parser.add_argument("--fallback", default="majority", help="intersection fallback")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
         "--split-rule", choices=("default", "extrapolate", "random"), default="default",

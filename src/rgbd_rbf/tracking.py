@@ -59,7 +59,7 @@ class Track:
         """Return the ``(K,)`` bool label set fused over the views."""
         sets, scores = np.array(self.sets), np.array(self.scores)
         if rule == "intersection":
-            return fuse_sets_intersection(sets, scores, fallback="union")
+            return fuse_sets_intersection(sets, scores, fallback="majority")
         return fuse_scores(scores, rule=rule)[1]
 
 
@@ -267,9 +267,9 @@ def watch(
         centroids = np.array([_centroid(o) for o in objects]).reshape(-1, 3)
         keep = np.isfinite(centroids).all(axis=1)
         objects = [o for o, k in zip(objects, keep, strict=True) if k]
-        sets = np.array([np.isin(np.asarray(model.classes_).astype(str), o.label_set) for o in objects]).reshape(
-            len(objects), -1
-        )
+        sets = np.array(
+            [np.isin(np.asarray(model.classes_).astype(str), o.label_set) for o in objects]
+        ).reshape(len(objects), -1)
         scores = np.array([o.scores for o in objects]).reshape(len(objects), -1)
         ids = tracker.update(index, centroids[keep], sets, scores)
         yield WatchedFrame(index, name, objects, ids, labels, frame)

@@ -58,7 +58,13 @@ def register(sub: Any) -> None:
         "--fusion-rule",
         default="intersection",
         choices=("intersection", "product", "mean", "min", "geometric"),
-        help="how K views are fused (default intersection, union when it empties)",
+        help="how K views are fused (default intersection)",
+    )
+    p.add_argument(
+        "--fallback",
+        default="majority",
+        choices=("majority", "union", "best-score", "empty"),
+        help="answer of the intersection when the views disagree (default majority)",
     )
     c.add_feature_options(p)
     p.set_defaults(func=cmd_evaluate)
@@ -170,7 +176,13 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     }
     if args.fuse_views > 1:
         fused = evaluate_fused(
-            model, table.X, table.y, table.objects, args.fuse_views, rule=args.fusion_rule
+            model,
+            table.X,
+            table.y,
+            table.objects,
+            args.fuse_views,
+            rule=args.fusion_rule,
+            fallback=args.fallback,
         )
         fused["parameters"] = {**params, **fused["parameters"]}
         print(json.dumps(fused) if args.json else _fused_text(fused))

@@ -102,7 +102,7 @@ def fuse_sets_intersection(
     sets: np.ndarray,
     scores: np.ndarray | None = None,
     *,
-    fallback: str = "union",
+    fallback: str = "majority",
 ) -> np.ndarray:
     """Intersect the label sets of several views of one object, with a fallback when empty.
 
@@ -114,12 +114,14 @@ def fuse_sets_intersection(
     scores : array of the same shape as ``sets``, float, optional
         Analog scores (:meth:`RBFSetClassifier.decision_function`) of the same views; needed
         only by ``fallback="best-score"``.
-    fallback : {"union", "majority", "best-score", "empty"}
+    fallback : {"majority", "union", "best-score", "empty"}, default "majority"
         What to answer for a group whose intersection is empty (the views disagree):
 
-        * ``"union"`` — every label some view accepted (keeps coverage, loses precision);
         * ``"majority"`` — the labels accepted by the most views, ties kept (empty only when
-          every view is empty);
+          every view is empty). The default: one stray view cannot add labels, and the set
+          does not grow with the number of views;
+        * ``"union"`` — every label some view accepted (keeps coverage, loses precision: on
+          the desk_1 sweep it took the sets from 1.04 to 2.0 labels at 10 views);
         * ``"best-score"`` — the single class with the highest mean score over the views;
         * ``"empty"`` — keep the empty set: treat disagreement as rejection.
 
@@ -234,7 +236,7 @@ def fuse_groups(
     sets: np.ndarray | None = None,
     scores: np.ndarray | None = None,
     rule: str = "intersection",
-    fallback: str = "union",
+    fallback: str = "majority",
     threshold: float = 0.5,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Fuse observations grouped by id, groups of any size (one fused set per group).
