@@ -109,36 +109,57 @@ def _first_pass(xyz3, mask, use_mask, gap, depth_only, eight, labels, parent):
 
 
 @njit(cache=True, nogil=True)
-def _resolve(labels, parent, n, min_size, max_size):
-    """Roots → 1..R in raster order, count, drop sizes outside limits, renumber 1..R'."""
+def _number_roots(parent, n):
+    """Map provisional labels to their root's number, roots numbered 1..R in raster order."""
     final = np.zeros(n + 1, dtype=np.int32)
-    n_regions = 0
+    n_roots = 0
     for lab in range(1, n + 1):
         if parent[lab] == lab:
-            n_regions += 1
-            final[lab] = n_regions
+            n_roots += 1
+            final[lab] = n_roots
         else:  # the root is smaller, so already numbered
             final[lab] = final[_find(parent, lab)]
-    flat = labels.ravel()
-    if min_size <= 1 and max_size < 0:
-        for i in range(flat.size):
-            flat[i] = final[flat[i]]
-        return n_regions
+    return final, n_roots
+
+
+@njit(cache=True, nogil=True)
+def _relabel_and_count(flat, final, n_roots):
+    """Relabel ``flat`` to root numbers in place; return the pixel count of each (R + 1,)."""
     # Label-0 pixels are skipped, not counted: incrementing one counter for most of the
     # frame serialises on store-to-load forwarding (this pass ran as long as the first one).
-    counts = np.zeros(n_regions + 1, dtype=np.int64)
+    counts = np.zeros(n_roots + 1, dtype=np.int64)
     for i in range(flat.size):
         lab = flat[i]
         if lab != 0:
             lab = final[lab]
             flat[i] = lab
             counts[lab] += 1
-    keep = np.zeros(n_regions + 1, dtype=np.int32)
+    return counts
+
+
+@njit(cache=True, nogil=True)
+def _size_filter(counts, n_roots, min_size, max_size):
+    """Give the regions within the size limits the numbers 1..R' (others 0): (keep, R')."""
+    keep = np.zeros(n_roots + 1, dtype=np.int32)
     kept = 0
-    for lab in range(1, n_regions + 1):
+    for lab in range(1, n_roots + 1):
         if counts[lab] >= min_size and (max_size < 0 or counts[lab] <= max_size):
             kept += 1
             keep[lab] = kept
+    return keep, kept
+
+
+@njit(cache=True, nogil=True)
+def _resolve(labels, parent, n, min_size, max_size):
+    """Roots → 1..R in raster order, count, drop sizes outside limits, renumber 1..R'."""
+    final, n_regions = _number_roots(parent, n)
+    flat = labels.ravel()
+    if min_size <= 1 and max_size < 0:
+        for i in range(flat.size):
+            flat[i] = final[flat[i]]
+        return n_regions
+    counts = _relabel_and_count(flat, final, n_regions)
+    keep, kept = _size_filter(counts, n_regions, min_size, max_size)
     for i in range(flat.size):
         if flat[i] != 0:
             flat[i] = keep[flat[i]]
@@ -190,28 +211,10 @@ def label_components_ordered(
     (1-based) is ``order[starts[k - 1] : starts[k]]``, ascending flat indices.
     """
     n = _first_pass(xyz, mask, use_mask, gap, depth_only, eight, labels, parent)
-    final = np.zeros(n + 1, dtype=np.int32)
-    n_roots = 0
-    for lab in range(1, n + 1):
-        if parent[lab] == lab:
-            n_roots += 1
-            final[lab] = n_roots
-        else:
-            final[lab] = final[_find(parent, lab)]
+    final, n_roots = _number_roots(parent, n)
     flat = labels.ravel()
-    counts = np.zeros(n_roots + 1, dtype=np.int64)
-    for i in range(flat.size):
-        lab = flat[i]
-        if lab != 0:
-            lab = final[lab]
-            flat[i] = lab
-            counts[lab] += 1
-    keep = np.zeros(n_roots + 1, dtype=np.int32)
-    kept = 0
-    for lab in range(1, n_roots + 1):
-        if counts[lab] >= min_size and (max_size < 0 or counts[lab] <= max_size):
-            kept += 1
-            keep[lab] = kept
+    counts = _relabel_and_count(flat, final, n_roots)
+    keep, kept = _size_filter(counts, n_roots, min_size, max_size)
     starts = np.zeros(kept + 1, dtype=np.int64)
     for lab in range(1, n_roots + 1):
         if keep[lab]:
