@@ -163,6 +163,19 @@ def _extents_numpy(
 
 
 @numba.njit(cache=True)
+def _normalise_covariances(cov_p, cov_c, counts):
+    """Divide the upper-triangle sums by each group's count and mirror them (in place)."""
+    for g in range(cov_p.shape[0]):
+        c = max(counts[g], 1)
+        for a in range(3):
+            for b in range(a, 3):
+                cov_p[g, a, b] /= c
+                cov_c[g, a, b] /= c
+                cov_p[g, b, a] = cov_p[g, a, b]
+                cov_c[g, b, a] = cov_c[g, a, b]
+
+
+@numba.njit(cache=True)
 def _moments_numba(points, cart, group, n_groups):  # pragma: no cover - compiled
     """Numba twin of ``_moments_numpy``: two passes over the points, no temporaries."""
     counts = np.zeros(n_groups, np.int64)
@@ -192,14 +205,7 @@ def _moments_numba(points, cart, group, n_groups):  # pragma: no cover - compile
             for j in range(i, 3):
                 cov_p[g, i, j] += dp[i] * dp[j]
                 cov_c[g, i, j] += dc[i] * dc[j]
-    for g in range(n_groups):
-        c = max(counts[g], 1)
-        for i in range(3):
-            for j in range(i, 3):
-                cov_p[g, i, j] /= c
-                cov_c[g, i, j] /= c
-                cov_p[g, j, i] = cov_p[g, i, j]
-                cov_c[g, j, i] = cov_c[g, i, j]
+    _normalise_covariances(cov_p, cov_c, counts)
     return counts, mean_p, cov_p, mean_c, cov_c
 
 
@@ -330,14 +336,7 @@ def _frame_moments_numba(points, colours, group, n_groups):  # pragma: no cover 
             for b in range(a, 3):
                 cov_p[g, a, b] += dpa * (points[i, b] - mean_p[g, b])
                 cov_c[g, a, b] += dca * (cart[i, b] - mean_c[g, b])
-    for g in range(n_groups):
-        c = max(counts[g], 1)
-        for a in range(3):
-            for b in range(a, 3):
-                cov_p[g, a, b] /= c
-                cov_c[g, a, b] /= c
-                cov_p[g, b, a] = cov_p[g, a, b]
-                cov_c[g, b, a] = cov_c[g, a, b]
+    _normalise_covariances(cov_p, cov_c, counts)
     return counts, mean_p, cov_p, mean_c, cov_c, finite
 
 
