@@ -126,38 +126,54 @@ def perturb(frame: Any, rng: np.random.Generator) -> Any:
 
 
 def run(
-    frames: list[Any], model: Any, n_frames: int, seed: int = 0, progress: int = 0
+    frames: list[Any],
+    model: Any,
+    n_frames: int,
+    seed: int = 0,
+    progress: int = 0,
+    report: Any = None,
 ) -> dict[str, Any]:
-    """Recognize ``n_frames`` perturbed frames; return the figures (see the module docstring)."""
+    """Recognize ``n_frames`` perturbed frames; return the figures (see the module docstring).
+
+    Every ``progress`` frames, the figures so far are printed (and passed to ``report``).
+    """
     from rgbd_rbf import recognize
     from rgbd_rbf.errors import RGBDRBFError
 
     rng = np.random.default_rng(seed)
     warmup = min(max(n_frames // 20, 20), n_frames // 2)
     times = np.empty(n_frames)
-    errors: dict[str, int] = {}
-    n_objects = 0
-    rss_warm = rss_peak = rss_bytes()
+    state: dict[str, Any] = {"errors": {}, "objects": 0, "rss_warm": rss_bytes()}
+    state["rss_peak"] = state["rss_warm"]
     for i in range(n_frames):
         frame = perturb(frames[i % len(frames)], rng)
         start = time.perf_counter()
         try:
-            n_objects += len(recognize(frame, model))
+            state["objects"] += len(recognize(frame, model))
         except RGBDRBFError as err:  # documented refusals are counted; anything else stops
-            errors[type(err).__name__] = errors.get(type(err).__name__, 0) + 1
+            name = type(err).__name__
+            state["errors"][name] = state["errors"].get(name, 0) + 1
         times[i] = time.perf_counter() - start
         if i + 1 == warmup:
-            rss_warm = rss_bytes()
+            state["rss_warm"] = rss_bytes()
         if i >= warmup and i % 50 == 0:
-            rss_peak = max(rss_peak, rss_bytes())
-        if progress and (i + 1) % progress == 0:
-            print(f"{i + 1} frames, RSS {rss_bytes() / 2**20:.1f} MB", file=sys.stderr, flush=True)
+            state["rss_peak"] = max(state["rss_peak"], rss_bytes())
+        if progress and (i + 1) % progress == 0 and i + 1 > warmup:
+            partial = _figures(times[: i + 1], warmup, state)
+            print(json.dumps(partial), file=sys.stderr, flush=True)
+            if report is not None:
+                report(partial)
+    return _figures(times, warmup, state)
+
+
+def _figures(times: np.ndarray, warmup: int, state: dict[str, Any]) -> dict[str, Any]:
     rss_end = rss_bytes()
-    rss_peak = max(rss_peak, rss_end)
-    tenth = max((n_frames - warmup) // 10, 1)
+    rss_warm, rss_peak = state["rss_warm"], max(state["rss_peak"], rss_end)
     after = times[warmup:]
+    tenth = max(len(after) // 10, 1)
     return {
-        "frames": n_frames, "warmup_frames": warmup, "objects": n_objects, "errors": errors,
+        "frames": len(times), "warmup_frames": warmup, "objects": state["objects"],
+        "errors": dict(state["errors"]),
         "p50_s": float(np.percentile(after, 50)), "p99_s": float(np.percentile(after, 99)),
         "max_s": float(after.max()),
         "first_tenth_p50_s": float(np.median(after[:tenth])),
@@ -176,15 +192,19 @@ def main() -> None:
     parser.add_argument("--source", choices=["shared", "tests"], default="shared")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="also write the figures here")
+    parser.add_argument("--progress", type=int, default=2000, help="report every N frames")
     args = parser.parse_args()
     frames = load_frames(args.source)
     model = train_model()
     print(f"{len(frames)} real frames, {args.frames} to run", file=sys.stderr, flush=True)
-    stats = run(frames, model, args.frames, args.seed, progress=5000)
-    text = json.dumps(stats, indent=2)
-    print(text)
-    if args.json:
-        args.json.write_text(text + "\n")
+
+    def save(stats: dict[str, Any]) -> None:
+        if args.json:
+            args.json.write_text(json.dumps(stats, indent=2) + "\n")
+
+    stats = run(frames, model, args.frames, args.seed, progress=args.progress, report=save)
+    save(stats)
+    print(json.dumps(stats, indent=2))
 
 
 if __name__ == "__main__":
