@@ -131,7 +131,7 @@ def test_truncated_file_is_refused(tmp_path, model_and_data):
 def test_random_bytes_and_missing_file_are_refused(tmp_path):
     path = tmp_path / "noise.npz"
     path.write_bytes(np.random.default_rng(0).bytes(2000))
-    with pytest.raises(ModelFileError, match=r"noise\.npz: cannot be read as a model file"):
+    with pytest.raises(ModelFileError, match=r"noise\.npz: not an \.npz archive"):
         load_model(path)
     np.save(tmp_path / "array.npy", np.zeros(3))
     with pytest.raises(ModelFileError, match=r"array\.npy: not an \.npz archive"):

@@ -22,7 +22,11 @@ The file is a plain numpy ``.npz`` (a zip of ``.npy`` arrays, each with a CRC-32
   off, which is what they were written with.
 
 Loading checks everything against the header, so a truncated, tampered or newer-format file
-gives a `ModelFileError` naming the file instead of a wrong model.
+gives a `ModelFileError` naming the file instead of a wrong model. It reads the zip members
+itself with numpy's ``.npy`` header parser rather than ``numpy.load``, so that sizes are
+checked before anything is inflated or allocated (the members' declared sizes against the
+file's, each array's shape against its member's size): a header that lies, a zip bomb or an
+object array (which would need unpickling) is refused unread. Nothing is ever unpickled.
 """
 
 from __future__ import annotations
@@ -52,6 +56,10 @@ _CORRUPT_FILE_ERRORS = (
     OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, NotImplementedError,
     RuntimeError, struct.error, zlib.error, OverflowError,
 )  # fmt: skip
+# A model's members unpack to about the file's size (np.savez stores them); compressed
+# arrays of real nodes shrink a little. More than this is a damaged size or a zip bomb.
+_MAX_INFLATION = 16
+_INFLATION_SLACK = 4 << 20
 _HEADER_KEYS = {
     "format", "format_version", "library_version", "estimator", "params", "classes",
     "classes_dtype", "groups", "group_names", "n_features_in", "sigma", "n_nodes",
@@ -214,26 +222,83 @@ def load_model(path: str | PathLike[str]) -> Any:
     ...     print(type(err).__name__)
     ModelFileError
     """
+    header, arrays = _read_file(path)
+    return _build_model(path, header, arrays)
+
+
+def _read_file(path: str | PathLike[str]) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """Read and check the header, then every array of a model file."""
     try:
         with open(path, "rb") as fh:  # opened here so that it is closed whatever happens
-            header, arrays = _read_entries(path, np.load(fh, allow_pickle=False))
+            size = os.fstat(fh.fileno()).st_size
+            if size >= 4 and fh.read(4) != b"PK\x03\x04":
+                raise ModelFileError(path, "not an .npz archive: not an rgbd-rbf model file")
+            fh.seek(0)
+            with zipfile.ZipFile(fh) as zf:
+                return _read_entries(path, zf, size)
     except ModelFileError:
         raise
     except _CORRUPT_FILE_ERRORS as err:
         raise ModelFileError(path, f"cannot be read as a model file ({err!r})") from err
-    return _build_model(path, header, arrays)
 
 
-def _read_entries(path: str | PathLike[str], loaded: Any) -> tuple[dict[str, Any], dict]:
-    """Read the header and every array of an opened ``np.load`` result."""
-    if not isinstance(loaded, np.lib.npyio.NpzFile):
-        raise ModelFileError(path, "not an .npz archive: not an rgbd-rbf model file")
-    with loaded as npz:
-        names = set(npz.files)
-        if "header" not in names:
-            raise ModelFileError(path, "no 'header' entry: not an rgbd-rbf model file")
-        header = _read_header(path, npz["header"])
-        return header, {name: npz[name] for name in names - {"header"}}
+def _read_entries(
+    path: str | PathLike[str], zf: zipfile.ZipFile, file_size: int
+) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """Read the header and every array of an open ``.npz`` zip, sizes checked first.
+
+    Nothing is inflated or allocated beyond what the file can hold: the members' declared
+    sizes are bounded by the file's size before reading (a zip bomb is refused unread), and
+    each array's ``.npy`` header is checked against its member's size before its data is
+    read. Object arrays are refused: nothing is ever unpickled.
+    """
+    infos = {info.filename: info for info in zf.infolist()}
+    if len(infos) != len(zf.infolist()) or not all(n.endswith(".npy") for n in infos):
+        raise ModelFileError(path, "not an .npz archive of distinct .npy members")
+    declared = sum(info.file_size for info in infos.values())
+    if declared > _MAX_INFLATION * file_size + _INFLATION_SLACK:
+        raise ModelFileError(
+            path,
+            f"its members claim {declared} bytes unpacked from a {file_size}-byte file: "
+            "refused unread (damaged, or a zip bomb)",
+        )
+    if "header.npy" not in infos:
+        raise ModelFileError(path, "no 'header' entry: not an rgbd-rbf model file")
+    header = _read_header(path, _read_npy(zf, infos["header.npy"]))
+    arrays = {
+        name[: -len(".npy")]: _read_npy(zf, info)
+        for name, info in infos.items()
+        if name != "header.npy"
+    }
+    return header, arrays
+
+
+def _read_npy(zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
+    """One ``.npy`` member: header parsed, size checked, data read (CRC checked at the end)."""
+    with zf.open(info) as fh:
+        version = np.lib.format.read_magic(fh)  # ValueError without the .npy magic
+        read_header = (
+            np.lib.format.read_array_header_1_0
+            if version == (1, 0)
+            else np.lib.format.read_array_header_2_0
+        )
+        shape, fortran, dtype = read_header(fh)
+        if dtype.hasobject:
+            raise ValueError(
+                f"member {info.filename!r} holds Python objects, which are never unpickled "
+                "(allow_pickle=False)"
+            )
+        n_bytes = int(np.prod(shape, dtype=object)) * dtype.itemsize
+        if n_bytes > info.file_size:
+            raise ValueError(
+                f"member {info.filename!r} claims {n_bytes} bytes of data but holds at most "
+                f"{info.file_size}"
+            )
+        data = fh.read(n_bytes)
+        if len(data) != n_bytes or fh.read(1):  # also reaches EOF, where the CRC is checked
+            raise ValueError(f"member {info.filename!r} does not hold exactly its array")
+    array = np.frombuffer(data, dtype=dtype).reshape(shape, order="F" if fortran else "C")
+    return array.copy()
 
 
 def _read_header(path: str | PathLike[str], raw: np.ndarray) -> dict[str, Any]:
@@ -289,14 +354,8 @@ def read_model_metadata(path: str | PathLike[str]) -> dict[str, Any]:
     ...     read_model_metadata(path)
     {'units': 'si'}
     """
-    load_model(path)
-    try:
-        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as npz:
-            header = _read_header(path, npz["header"])
-    except ModelFileError:
-        raise
-    except _CORRUPT_FILE_ERRORS as err:
-        raise ModelFileError(path, f"cannot be read as a model file ({err!r})") from err
+    header, arrays = _read_file(path)
+    _build_model(path, header, arrays)  # the whole file is checked, as by load_model
     return dict(header.get("metadata", {}))
 
 
@@ -335,6 +394,11 @@ def _set_learned(model: Any, header: dict[str, Any]) -> None:
     n_features = header["n_features_in"]
     if not isinstance(n_features, int) or n_features < 1:
         raise ValueError(f"n_features_in is {n_features!r}")
+    groups = header["groups"]
+    if not isinstance(groups, list) or not all(isinstance(g, list) for g in groups):
+        raise ValueError("groups must be a list of column lists")
+    if sum(len(g) for g in groups) != n_features:  # every column in exactly one group
+        raise ValueError(f"the groups list {sum(len(g) for g in groups)} columns, not {n_features}")
     model._start(n_features)
     model.n_features_in_ = n_features
     _neutral_state(model, len(header["classes"]), len(header["groups"]), n_features)

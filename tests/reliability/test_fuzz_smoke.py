@@ -66,10 +66,7 @@ def test_smoke_reports_the_crashing_input(monkeypatch):
 
 CRASHERS = Path(__file__).resolve().parent / "crashers"
 # inputs that still crash, in code this module does not own (reported; strict: fixed → XPASS)
-_UNFIXED = {
-    "model/crash-1cfb514c24feb0e377781e56f3eb734b5ae5bf2f": "persistence: member lacks npy magic",
-    "model-header/smoke-001": "classify._groups: MemoryError on n_features_in 10**12",
-}
+_UNFIXED: dict[str, str] = {}  # crasher -> reason, for a crash found but not yet fixed
 
 
 def _crasher_params():

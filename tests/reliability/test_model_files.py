@@ -64,18 +64,24 @@ def test_the_good_file_loads(saved):
     assert np.array_equal(load_model(path).predict(x), model.predict(x))
 
 
-def test_loading_never_unpickles(saved, monkeypatch):
-    path = saved[0]
+def test_loading_never_unpickles(saved, tmp_path, monkeypatch):
+    import pickle
+
     calls = []
-    real_load = np.load
 
     def spy(*args, **kwargs):
-        calls.append(kwargs.get("allow_pickle"))
-        return real_load(*args, **kwargs)
+        calls.append(args)
+        raise AssertionError("unpickling attempted")
 
-    monkeypatch.setattr(np, "load", spy)
-    load_model(path)
-    assert calls == [False]
+    monkeypatch.setattr(pickle, "load", spy)
+    monkeypatch.setattr(pickle, "loads", spy)
+    monkeypatch.setattr(pickle, "Unpickler", spy)
+    load_model(saved[0])
+    evil = io.BytesIO()
+    np.savez(evil, header=np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    (tmp_path / "evil.npz").write_bytes(evil.getvalue())
+    _refused(tmp_path / "evil.npz", "never unpickled")
+    assert calls == []
 
 
 @pytest.mark.parametrize("keep", [0, 1, 4, 22, 100, 0.25, 0.5, 0.9, 0.999, -1])
@@ -134,12 +140,7 @@ def test_header_not_json(saved, tmp_path):
     "entries",
     [
         {"n_nodes": [[10**9] * 1] * 4},  # node counts the arrays do not hold
-        pytest.param(
-            {"n_features_in": 10**12},
-            marks=pytest.mark.xfail(
-                strict=True, reason="MemoryError in classify._groups.resolve_groups (reported)"
-            ),
-        ),
+        {"n_features_in": 10**12},
         {"classes": [f"c{i}" for i in range(20_000)]},
         {"sigma": [[-1.0]] * 4},
         {"groups": [list(range(10**5))]},
@@ -174,15 +175,11 @@ def _replace_member(src: Path, dst: Path, name: str, payload: bytes, deflate=Fal
     return dst
 
 
-@pytest.mark.xfail(strict=True, reason="persistence: numpy's MemoryError is not caught (reported)")
 def test_array_header_claiming_terabytes(saved, tmp_path):
     big = _npy_member((10**12,), b"\x00" * 64)
     _refused(_replace_member(saved[0], tmp_path / "tb.npz", "weights_0_0.npy", big))
 
 
-@pytest.mark.xfail(
-    strict=True, reason="persistence: arrays are decoded before their size is checked (reported)"
-)
 def test_array_header_claiming_more_than_the_file_allocates_nothing(saved, tmp_path):
     lying = _npy_member((10**8,), b"\x00" * 64)  # 800 MB claimed, 64 bytes present
     path = _replace_member(saved[0], tmp_path / "lie.npz", "weights_0_0.npy", lying)
@@ -195,9 +192,6 @@ def test_array_header_claiming_more_than_the_file_allocates_nothing(saved, tmp_p
     assert peak < 64 << 20
 
 
-@pytest.mark.xfail(
-    strict=True, reason="persistence: members are inflated before names/sizes are checked"
-)
 def test_zip_bomb_member_is_not_inflated(saved, tmp_path):
     bomb = _npy_member((8 << 20,), bytes(64 << 20))  # 64 MiB of zeros, ~64 KiB deflated
     path = _replace_member(saved[0], tmp_path / "bomb.npz", "zzz.npy", bomb, deflate=True)
@@ -211,10 +205,6 @@ def test_zip_bomb_member_is_not_inflated(saved, tmp_path):
     assert peak < 16 << 20
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="persistence: a member without the .npy magic comes back as bytes (AttributeError)",
-)
 def test_member_that_is_not_npy(saved, tmp_path):
     # found by atheris (fuzz/run.py model, 118,312th input): NpzFile returns raw bytes for a
     # member whose content lacks the .npy magic, and _network asks it for .dtype
