@@ -37,13 +37,14 @@ pytestmark = pytest.mark.skipif(
 )
 
 
-def _writer(save, versions, path: Path, ready) -> None:
-    """Child: save A, B, A, B… over ``path`` forever (until killed)."""
+def _writer(save, versions, path: Path, ready, done) -> None:
+    """Child: save A, B, A, B… over ``path`` forever (until killed), counting saves in ``done``."""
     i = 0
     ready.set()
     while True:
         save(path, versions[i % 2])
         i += 1
+        done.value = i
 
 
 def _kill_loop(save, versions, path: Path, check, seed: int) -> dict[str, int]:
@@ -53,16 +54,24 @@ def _kill_loop(save, versions, path: Path, check, seed: int) -> dict[str, int]:
     start = time.perf_counter()
     save(path, versions[1])
     save(path, versions[0])  # the old file
-    # kill within ~3 saves of the child's start: before, during and between writes
-    window = 1.5 * (time.perf_counter() - start)
+    one_save = (time.perf_counter() - start) / 2
     seen = [0, 0]
-    delays = rng.permutation(np.linspace(0, window, KILLS))  # random order, even spread
-    for delay in delays:
-        ready = ctx.Event()
-        child = ctx.Process(target=_writer, args=(save, versions, path, ready), daemon=True)
+    # Each kill lands after a random number of the child's completed saves (0-3, counted by
+    # the child itself, so a slow start cannot shift them) plus a random part of one more
+    # save: before, during and between writes, whatever the machine's load.
+    k = 0
+    # go on past KILLS (up to 5×) until a kill has landed inside a write (a temporary file
+    # left behind), so that a fast writer cannot make the test pass without ever being hit
+    while k < KILLS or (k < 5 * KILLS and len(list(path.parent.iterdir())) < 2):
+        k += 1
+        ready, done = ctx.Event(), ctx.Value("i", 0)
+        child = ctx.Process(target=_writer, args=(save, versions, path, ready, done), daemon=True)
         child.start()
         ready.wait(5)
-        time.sleep(float(delay))
+        target, deadline = k % 4, time.perf_counter() + 10
+        while done.value < target and time.perf_counter() < deadline:
+            time.sleep(one_save / 20)
+        time.sleep(float(rng.uniform(0, one_save)))
         os.kill(child.pid, signal.SIGKILL)
         child.join()
         assert child.exitcode == -signal.SIGKILL
