@@ -34,7 +34,6 @@ from __future__ import annotations
 import json
 import os
 import struct
-import tempfile
 import zipfile
 import zlib
 from os import PathLike
@@ -181,17 +180,9 @@ def save_model(
         header_doc["metadata"] = _json_value(metadata, "metadata")
     header = json.dumps(header_doc).encode("utf-8")
     arrays = {"header": np.frombuffer(header, dtype=np.uint8), **_arrays(model)}
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, allow_pickle=False, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    from .io._files import atomic_write
+
+    return atomic_write(path, lambda fh: np.savez(fh, allow_pickle=False, **arrays))
 
 
 def load_model(path: str | PathLike[str]) -> Any:

@@ -20,7 +20,6 @@ import io
 import json
 import os
 import sys
-import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -145,16 +144,8 @@ class FeatureCache:
         """Store a ``(12,)`` signature (temporary file + rename)."""
         entry = self._entry(key)
         entry.parent.mkdir(parents=True, exist_ok=True)
-        handle, tmp = tempfile.mkstemp(dir=entry.parent, prefix=".tmp-", suffix=".npy")
-        try:
-            with os.fdopen(handle, "wb") as out:
-                np.save(out, np.asarray(value, dtype=np.float64), allow_pickle=False)
-                out.flush()
-                os.fsync(out.fileno())
-            os.replace(tmp, entry)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        array = np.asarray(value, dtype=np.float64)
+        atomic_write(entry, lambda out: np.save(out, array, allow_pickle=False))
 
 
 _DIGESTS: dict[tuple[str, int, int], bytes] = {}

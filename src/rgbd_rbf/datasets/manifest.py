@@ -41,6 +41,7 @@ manifest and the line; otherwise it is skipped and counted in :class:`ManifestRe
 from __future__ import annotations
 
 import csv
+import io
 import os
 import re
 from collections.abc import Iterable, Sequence
@@ -49,6 +50,7 @@ from pathlib import Path
 from typing import Protocol, TypeVar
 
 from rgbd_rbf.errors import InputError
+from rgbd_rbf.io._files import atomic_write
 
 __all__ = [
     "COLUMNS",
@@ -566,13 +568,12 @@ def write_manifest(rows: Iterable[ManifestRow], out_path: str | os.PathLike[str]
     table = [row.cells(base) for row in rows]
     columns = [c for c in COLUMNS if c in ("path", "label") or any(t[c] for t in table)]
     out_path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out_path.with_name(f".{out_path.name}.{os.getpid()}.tmp")
-    with tmp.open("w", newline="", encoding="utf-8") as handle:
-        writer = csv.DictWriter(handle, fieldnames=columns, extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(table)
-    os.replace(tmp, out_path)
-    return out_path
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, fieldnames=columns, extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows(table)
+    payload = text.getvalue().encode("utf-8")
+    return atomic_write(out_path, lambda handle: handle.write(payload))
 
 
 class _HasSplit(Protocol):
