@@ -66,7 +66,11 @@ def test_smoke_reports_the_crashing_input(monkeypatch):
 
 CRASHERS = Path(__file__).resolve().parent / "crashers"
 # inputs that still crash, in code this module does not own (reported; strict: fixed → XPASS)
-_UNFIXED: dict[str, str] = {}  # crasher -> reason, for a crash found but not yet fixed
+_UNFIXED: dict[str, str] = {  # crasher -> reason, for a crash found but not yet fixed
+    # atheris, 97,011th input after the persistence rewrite: numpy's .npy header parser raises
+    # tokenize.TokenError (not a ValueError) on a damaged header dict (reported)
+    "model/crash-be343c99a391cbcec44ab480194565da4a022423": "persistence: TokenError escapes",
+}
 
 
 def _crasher_params():
