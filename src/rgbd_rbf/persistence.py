@@ -34,6 +34,7 @@ from __future__ import annotations
 import json
 import os
 import struct
+import tokenize
 import zipfile
 import zlib
 from os import PathLike
@@ -51,9 +52,12 @@ FORMAT_NAME = "rgbd-rbf-model"
 FORMAT_VERSION = 3
 # What zipfile, numpy's .npy reader and json raise on damaged bytes (a flipped bit can land
 # in a size, a compression-method or a flags field as well as in the data, caught by CRC-32).
+# numpy parses an .npy header dict with the tokenizer: a damaged one raises TokenError or
+# SyntaxError (found by atheris).
 _CORRUPT_FILE_ERRORS = (
     OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, NotImplementedError,
-    RuntimeError, struct.error, zlib.error, OverflowError,
+    RuntimeError, struct.error, zlib.error, OverflowError, tokenize.TokenError, SyntaxError,
+    MemoryError,
 )  # fmt: skip
 # A model's members unpack to about the file's size (np.savez stores them); compressed
 # arrays of real nodes shrink a little. More than this is a damaged size or a zip bomb.

@@ -66,11 +66,9 @@ def test_smoke_reports_the_crashing_input(monkeypatch):
 
 CRASHERS = Path(__file__).resolve().parent / "crashers"
 # inputs that still crash, in code this module does not own (reported; strict: fixed → XPASS)
-_UNFIXED: dict[str, str] = {  # crasher -> reason, for a crash found but not yet fixed
-    # atheris, 97,011th input after the persistence rewrite: numpy's .npy header parser raises
-    # tokenize.TokenError (not a ValueError) on a damaged header dict (reported)
-    "model/crash-be343c99a391cbcec44ab480194565da4a022423": "persistence: TokenError escapes",
-}
+# crasher -> reason, for a crash found but not yet fixed (none now: the last one, atheris'
+# 97,011th model input, a damaged .npy header dict raising tokenize.TokenError, is caught)
+_UNFIXED: dict[str, str] = {}
 
 
 def _crasher_params():
