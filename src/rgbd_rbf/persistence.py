@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import struct
 import tokenize
 import zipfile
@@ -63,6 +64,8 @@ _CORRUPT_FILE_ERRORS = (
 # arrays of real nodes shrink a little. More than this is a damaged size or a zip bomb.
 _MAX_INFLATION = 16
 _INFLATION_SLACK = 4 << 20
+# what save_model writes for label arrays: numpy's dtype.str of bool, int, uint, float, str
+_LABEL_DTYPE = re.compile(r"[<>|=]?[biufU][0-9]{1,4}")
 _HEADER_KEYS = {
     "format", "format_version", "library_version", "estimator", "params", "classes",
     "classes_dtype", "groups", "group_names", "n_features_in", "sigma", "n_nodes",
@@ -364,7 +367,7 @@ def _build_model(path: str | PathLike[str], header: dict[str, Any], arrays: dict
         model = RBFSetClassifier(**header["params"])
         model._validate_params()
         _set_learned(model, header)
-    except (TypeError, ValueError, KeyError) as err:
+    except (TypeError, ValueError, KeyError, SyntaxError, OverflowError) as err:
         raise ModelFileError(path, f"inconsistent header ({err})") from err
     expected = {f"{kind}_{k}_{g}" for kind in ("centers", "weights")
                 for k in range(len(model.classes_)) for g in range(len(model.groups_))}  # fmt: skip
@@ -431,6 +434,9 @@ def _classes(values: list[Any], dtype: str) -> np.ndarray:
     if dtype == "object":
         classes = np.empty(len(values), dtype=object)
         classes[:] = values
+    elif not isinstance(dtype, str) or not _LABEL_DTYPE.fullmatch(dtype):
+        # checked before numpy parses it: np.dtype() evaluates parts of the string
+        raise ValueError(f"classes dtype {dtype!r} is not a label dtype")
     elif np.dtype(dtype).kind in "biufU":
         classes = np.array(values, dtype=np.dtype(dtype))
     else:
