@@ -39,12 +39,16 @@ __all__ = [
 
 
 class _Intrinsics(Protocol):
-    """What ``backproject`` needs of a ``rgbd_rbf.io.CameraIntrinsics``."""
+    """What ``backproject`` needs of a ``rgbd_rbf.io.CameraIntrinsics`` (read-only)."""
 
-    fx: float
-    fy: float
-    cx: float
-    cy: float
+    @property
+    def fx(self) -> float: ...
+    @property
+    def fy(self) -> float: ...
+    @property
+    def cx(self) -> float: ...
+    @property
+    def cy(self) -> float: ...
 
 
 @dataclass(frozen=True)

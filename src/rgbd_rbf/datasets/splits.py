@@ -160,7 +160,10 @@ def random_split(
 
 
 def calibration_groups(
-    objects: Sequence[Hashable], views: Sequence[Hashable], *, block: int = 20
+    objects: Sequence[Hashable] | np.ndarray,
+    views: Sequence[Hashable] | np.ndarray,
+    *,
+    block: int = 20,
 ) -> np.ndarray:
     """Calibration groups for ``RBFSetClassifier(coverage=...).fit(X, y, groups=...)``.
 
