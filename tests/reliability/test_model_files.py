@@ -59,6 +59,16 @@ def _refused(path: Path, match: str = "") -> ModelFileError:
     return info.value
 
 
+def _peak_while_refused(path: Path) -> int:
+    """Bytes traced at the peak while `load_model` refuses ``path``."""
+    tracemalloc.start()
+    try:
+        _refused(path)
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
 def test_the_good_file_loads(saved):
     path, model, x = saved
     assert np.array_equal(load_model(path).predict(x), model.predict(x))
@@ -148,12 +158,7 @@ def test_header_not_json(saved, tmp_path):
 )
 def test_oversized_or_inconsistent_header_claims(saved, tmp_path, entries):
     path = _write(tmp_path / "claim.npz", _with_header(_arrays(saved[0]), **entries))
-    tracemalloc.start()
-    try:
-        _refused(path)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
+    peak = _peak_while_refused(path)
     assert peak < 64 << 20
 
 
@@ -183,12 +188,7 @@ def test_array_header_claiming_terabytes(saved, tmp_path):
 def test_array_header_claiming_more_than_the_file_allocates_nothing(saved, tmp_path):
     lying = _npy_member((10**8,), b"\x00" * 64)  # 800 MB claimed, 64 bytes present
     path = _replace_member(saved[0], tmp_path / "lie.npz", "weights_0_0.npy", lying)
-    tracemalloc.start()
-    try:
-        _refused(path)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
+    peak = _peak_while_refused(path)
     assert peak < 64 << 20
 
 
@@ -196,12 +196,7 @@ def test_zip_bomb_member_is_not_inflated(saved, tmp_path):
     bomb = _npy_member((8 << 20,), bytes(64 << 20))  # 64 MiB of zeros, ~64 KiB deflated
     path = _replace_member(saved[0], tmp_path / "bomb.npz", "zzz.npy", bomb, deflate=True)
     assert path.stat().st_size < 1 << 20
-    tracemalloc.start()
-    try:
-        _refused(path)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
+    peak = _peak_while_refused(path)
     assert peak < 16 << 20
 
 
