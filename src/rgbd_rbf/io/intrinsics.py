@@ -167,9 +167,10 @@ def _size(doc: dict[str, Any], key: str) -> int | None:
     value = doc.get(key)
     if value is None:
         return None
-    if float(value) != int(value):
+    number = float(value)
+    if not math.isfinite(number) or number != int(number):  # int(inf) would overflow
         raise ValueError(f"{key} must be an integer, got {value!r}")
-    return int(value)
+    return int(number)
 
 
 def write_intrinsics(path: str | os.PathLike[str], intrinsics: CameraIntrinsics) -> Path:
