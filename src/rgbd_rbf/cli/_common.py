@@ -102,6 +102,11 @@ def features(args: argparse.Namespace, manifest: str, metadata: dict | None = No
         progress=progress(args),
         strict=args.strict,
     )
+    return report_skipped(table, manifest)
+
+
+def report_skipped(table: Any, manifest: str) -> Any:
+    """Say on stderr how many manifest rows were skipped (bad rows); return ``table``."""
     if table.report.problems:
         print(
             f"{PROG}: {manifest}: {len(table.report.problems)} row(s) skipped "

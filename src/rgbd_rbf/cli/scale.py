@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import sys
 from collections.abc import Iterator
 from typing import Any
 
@@ -60,10 +59,4 @@ def features(
         progress=c.progress(args),
         strict=args.strict,
     )
-    if table.report.problems:
-        print(
-            f"{c.PROG}: {manifest}: {len(table.report.problems)} row(s) skipped "
-            f"(use --strict to stop at the first)",
-            file=sys.stderr,
-        )
-    return table
+    return c.report_skipped(table, manifest)
