@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from .classify._robust import LEARNED_ARRAYS
 from .datasets.cache import (
     DEFAULT_SETTINGS,
     FeatureCache,
@@ -39,20 +40,10 @@ from .errors import InputError
 
 __all__ = ["compute_features_parallel", "dask_client", "fit_parallel", "merge_class_models"]
 
-# fitted attributes of RBFSetClassifier with one row per class (the rest is shared)
-_PER_CLASS = (
-    "classes_",
-    "networks_",
-    "sigma_",
-    "n_nodes_",
-    "class_shift_",
-    "class_scale_",
-    "group_weights_",
-    "thresholds_",
-    "calibration_scale_",
-    "coverage_exact_",
-    "n_calibration_",
-)
+# fitted attributes of RBFSetClassifier with one row per class (the rest is shared): the
+# networks and their sizes, and the classifier's own list of learned per-class arrays, so
+# that a new per-class attribute there is merged here too
+_PER_CLASS = ("classes_", "networks_", "sigma_", "n_nodes_", *LEARNED_ARRAYS)
 
 
 # ----------------------------------------------------------------------------- back ends
