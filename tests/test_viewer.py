@@ -3,31 +3,10 @@
 from __future__ import annotations
 
 import json
-import shutil
 
 import pytest
 
 from rgbd_rbf.cli import main
-
-DESK = "uw-rgbd-scenes-v1-desk1-cv2015/rgbd-dataset/desk/desk_1"
-
-
-@pytest.fixture(scope="module")
-def model_path(tmp_path_factory):
-    from rgbd_rbf.datasets import load_sample_manifest
-
-    out = tmp_path_factory.mktemp("model") / "m.npz"
-    assert main(["train", str(load_sample_manifest().path), "-o", str(out), "-q"]) == 0
-    return out
-
-
-@pytest.fixture(scope="module")
-def desk_folder(shared_data, tmp_path_factory):
-    folder = tmp_path_factory.mktemp("desk")
-    for n in (1, 3):
-        for suffix in ("_depth.png", ".png"):
-            shutil.copy(shared_data / DESK / f"desk_1_{n}{suffix}", folder)
-    return folder
 
 
 def _json_lines(out: str) -> list[dict]:
@@ -36,12 +15,12 @@ def _json_lines(out: str) -> list[dict]:
 
 @pytest.mark.shared
 @pytest.mark.real
-def test_watch_rerun_file_reads_back(model_path, desk_folder, tmp_path, capsys):
+def test_watch_rerun_file_reads_back(sample_model_path, desk_folder, tmp_path, capsys):
     pytest.importorskip("rerun")
     from rerun.chunk import RrdReader
 
     out = tmp_path / "run.rrd"
-    args = ["watch", str(desk_folder), "--model", str(model_path), "--intrinsics", "uw"]
+    args = ["watch", str(desk_folder), "--model", str(sample_model_path), "--intrinsics", "uw"]
     assert main([*args, "--rerun", str(out), "--limit", "2", "--json", "-q"]) == 0
     frames = _json_lines(capsys.readouterr().out)[:-1]
     chunks = RrdReader(out).stream().to_chunks()

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import shutil
 
 import numpy as np
 import pytest
@@ -12,26 +11,6 @@ from rgbd_rbf.cli import main
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.tracking import Tracker
 
-DESK = "uw-rgbd-scenes-v1-desk1-cv2015/rgbd-dataset/desk/desk_1"
-
-
-@pytest.fixture(scope="module")
-def model_path(tmp_path_factory):
-    from rgbd_rbf.datasets import load_sample_manifest
-
-    out = tmp_path_factory.mktemp("model") / "m.npz"
-    assert main(["train", str(load_sample_manifest().path), "-o", str(out), "-q"]) == 0
-    return out
-
-
-@pytest.fixture(scope="module")
-def desk_folder(shared_data, tmp_path_factory):
-    folder = tmp_path_factory.mktemp("desk")
-    for n in (1, 3, 5):
-        for suffix in ("_depth.png", ".png"):
-            shutil.copy(shared_data / DESK / f"desk_1_{n}{suffix}", folder)
-    return folder
-
 
 def _json_lines(out: str) -> list[dict]:
     return [json.loads(line) for line in out.splitlines() if line.strip()]
@@ -39,8 +18,8 @@ def _json_lines(out: str) -> list[dict]:
 
 @pytest.mark.shared
 @pytest.mark.real
-def test_watch_folder_json(model_path, desk_folder, capsys):
-    args = ["watch", str(desk_folder), "--model", str(model_path), "--intrinsics", "uw"]
+def test_watch_folder_json(sample_model_path, desk_folder, capsys):
+    args = ["watch", str(desk_folder), "--model", str(sample_model_path), "--intrinsics", "uw"]
     assert main([*args, "--json", "-q"]) == 0
     docs = _json_lines(capsys.readouterr().out)
     frames, summary = docs[:-1], docs[-1]["summary"]
@@ -57,14 +36,24 @@ def test_watch_folder_json(model_path, desk_folder, capsys):
 
 @pytest.mark.shared
 @pytest.mark.real
-def test_watch_bag_equals_folder(model_path, desk_folder, shared_data, tmp_path, capsys):
+def test_watch_bag_equals_folder(sample_model_path, desk_folder, shared_data, tmp_path, capsys):
     pytest.importorskip("rosbags")
     from _bag_writer import desk1_frames, write_bag
 
     bag = write_bag(tmp_path / "desk.bag", desk1_frames(shared_data))
-    assert main(["watch", str(bag), "--model", str(model_path), "--json", "-q"]) == 0
+    assert main(["watch", str(bag), "--model", str(sample_model_path), "--json", "-q"]) == 0
     from_bag = _json_lines(capsys.readouterr().out)[:-1]
-    main(["watch", str(desk_folder), "--model", str(model_path), "--intrinsics", "uw", "--json"])
+    main(
+        [
+            "watch",
+            str(desk_folder),
+            "--model",
+            str(sample_model_path),
+            "--intrinsics",
+            "uw",
+            "--json",
+        ]
+    )
     from_folder = _json_lines(capsys.readouterr().out)[:-1]
     for a, b in zip(from_bag, from_folder, strict=True):
         assert a["objects"] == b["objects"]  # same frames, same intrinsics: same result
@@ -88,9 +77,9 @@ def test_tracker_follows_and_fuses():
         Tracker(["a"], rule="vote")
 
 
-def test_watch_bad_source(model_path, tmp_path, capsys):
-    assert main(["watch", str(tmp_path), "--model", str(model_path)]) == 2
+def test_watch_bad_source(sample_model_path, tmp_path, capsys):
+    assert main(["watch", str(tmp_path), "--model", str(sample_model_path)]) == 2
     assert "no *.pcd files and no *_depth.png" in capsys.readouterr().err
     (tmp_path / "x.txt").write_text("")
-    assert main(["watch", str(tmp_path / "x.txt"), "--model", str(model_path)]) == 2
+    assert main(["watch", str(tmp_path / "x.txt"), "--model", str(sample_model_path)]) == 2
     assert "expected a bag" in capsys.readouterr().err
