@@ -38,7 +38,13 @@ from .datasets.cache import (
 from .datasets.manifest import Manifest, ManifestReport, ManifestRow, RowProblem, load_manifest
 from .errors import InputError
 
-__all__ = ["compute_features_parallel", "dask_client", "fit_parallel", "merge_class_models"]
+__all__ = [
+    "compute_features_parallel",
+    "coupled_options",
+    "dask_client",
+    "fit_parallel",
+    "merge_class_models",
+]
 
 # fitted attributes of RBFSetClassifier with one row per class (the rest is shared): the
 # networks and their sizes, and the classifier's own list of learned per-class arrays, so
@@ -295,15 +301,28 @@ def _fit_class(label: Any, X: np.ndarray, y: np.ndarray, params: dict[str, Any])
     return RBFSetClassifier(**params).fit(X[mask], y[mask])
 
 
-def _check_parallel_params(params: dict[str, Any]) -> None:
-    """Refuse the options whose serial result depends on several classes at once."""
+def coupled_options(params: dict[str, Any]) -> list[str]:
+    """Name the `RBFSetClassifier` parameters that make classes depend on each other.
+
+    With none of them, each class trains alone and `fit_parallel` gives the serial model.
+
+    Examples
+    --------
+    >>> coupled_options({"sigma_coef": 1.0}), coupled_options({"coverage": 0.9})
+    ([], ['coverage'])
+    """
     coupled = {
         "shuffle": params.get("shuffle", False) is not False,
         "coverage": params.get("coverage") is not None,
         "scaling": params.get("scaling") == "standard",
     }
-    if any(coupled.values()):
-        names = [k for k, v in coupled.items() if v]
+    return [k for k, v in coupled.items() if v]
+
+
+def _check_parallel_params(params: dict[str, Any]) -> None:
+    """Refuse the options whose serial result depends on several classes at once."""
+    names = coupled_options(params)
+    if names:
         raise InputError(
             f"fit_parallel trains each class alone, but {names} couple the classes (shuffle "
             "draws one seed sequence for all networks; coverage pools every class's "

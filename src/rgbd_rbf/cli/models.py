@@ -128,12 +128,10 @@ def _fit(args: argparse.Namespace, table: Any, dask: Any) -> Any:
     """
     from rgbd_rbf.classify import PRESETS, RBFSetClassifier
     from rgbd_rbf.datasets import calibration_groups
+    from rgbd_rbf.parallel import coupled_options, fit_parallel
 
     params = {**PRESETS[args.preset], **_classifier_params(args)}
-    coupled = params.get("coverage") is not None or params.get("scaling") == "standard"
-    if scale.parallel(args) and not coupled:
-        from rgbd_rbf.parallel import fit_parallel
-
+    if scale.parallel(args) and not coupled_options(params):
         return fit_parallel(table.X, table.y, args.workers, client=dask, **params)
     groups = calibration_groups(table.objects, table.views)
     return RBFSetClassifier(**params).fit(table.X, table.y, groups=groups)
