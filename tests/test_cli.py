@@ -265,3 +265,16 @@ def test_evaluate_uses_the_models_signature_settings(tmp_path, capsys):
     assert main(["evaluate", str(out), MANIFEST, "--json", "-q"]) == 0  # no flag repeated
     doc = json.loads(capsys.readouterr().out)
     assert doc["parameters"]["features"]["units"] == "paper"
+
+
+def test_every_model_reading_command_uses_the_models_signature(tmp_path):
+    import argparse
+
+    from rgbd_rbf.cli import _common as c
+    from rgbd_rbf.datasets.cache import PAPER_SETTINGS
+
+    out = tmp_path / "pf.npz"
+    assert main(["train", MANIFEST, "-o", str(out), "--paper-features", "-q"]) == 0
+    model, metadata, settings = c.model_and_settings(argparse.Namespace(), str(out))
+    assert settings == PAPER_SETTINGS and metadata["preset"] == "robust"
+    assert model.coverage == 0.97

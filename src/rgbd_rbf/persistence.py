@@ -47,7 +47,14 @@ import numpy as np
 from ._version import __version__
 from .errors import InputError, ModelFileError
 
-__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "load_model", "read_model_metadata", "save_model"]
+__all__ = [
+    "FORMAT_NAME",
+    "FORMAT_VERSION",
+    "load_model",
+    "load_model_and_metadata",
+    "read_model_metadata",
+    "save_model",
+]
 
 FORMAT_NAME = "rgbd-rbf-model"
 FORMAT_VERSION = 3
@@ -352,9 +359,38 @@ def read_model_metadata(path: str | PathLike[str]) -> dict[str, Any]:
     ...     read_model_metadata(path)
     {'units': 'si'}
     """
+    return load_model_and_metadata(path)[1]
+
+
+def load_model_and_metadata(path: str | PathLike[str]) -> tuple[Any, dict[str, Any]]:
+    """Read a model and its metadata in one pass (`load_model` + `read_model_metadata`).
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    (RBFSetClassifier, dict)
+
+    Raises
+    ------
+    ModelFileError
+        As `load_model`.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from rgbd_rbf import RBFSetClassifier, save_model
+    >>> clf = RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = save_model(clf, pathlib.Path(tmp) / "m.npz", metadata={"units": "si"})
+    ...     model, meta = load_model_and_metadata(path)
+    >>> model.classes_.tolist(), meta
+    (['a'], {'units': 'si'})
+    """
     header, arrays = _read_file(path)
-    _build_model(path, header, arrays)  # the whole file is checked, as by load_model
-    return dict(header.get("metadata", {}))
+    return _build_model(path, header, arrays), dict(header.get("metadata", {}))
 
 
 def _build_model(path: str | PathLike[str], header: dict[str, Any], arrays: dict) -> Any:

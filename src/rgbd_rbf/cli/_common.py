@@ -77,6 +77,14 @@ def settings(args: argparse.Namespace, metadata: dict[str, Any] | None = None) -
     return DEFAULT_SETTINGS
 
 
+def model_and_settings(args: argparse.Namespace, path: str) -> tuple[Any, dict[str, Any], Any]:
+    """Load the model at ``path`` once: (model, its metadata, the signature settings to use)."""
+    from rgbd_rbf.persistence import load_model_and_metadata
+
+    model, metadata = load_model_and_metadata(path)
+    return model, metadata, settings(args, metadata)
+
+
 def segment_options(args: argparse.Namespace) -> dict[str, Any]:
     """Segmentation options given on the command line (the library defaults otherwise)."""
     opts: dict[str, Any] = {"remove_plane": not args.keep_plane}

@@ -45,10 +45,7 @@ def cmd_segment(args: argparse.Namespace) -> int:
 
 def cmd_classify(args: argparse.Namespace) -> int:
     """``classify MODEL INPUT...``: objects directly, frames segmented first."""
-    from rgbd_rbf.persistence import load_model, read_model_metadata
-
-    model = load_model(args.model)
-    settings = c.settings(args, read_model_metadata(args.model))
+    model, _, settings = c.model_and_settings(args, args.model)
     results = []
     for name in args.inputs:
         path = Path(name)

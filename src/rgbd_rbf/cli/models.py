@@ -102,7 +102,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     from rgbd_rbf.persistence import save_model
 
     # a model grows with the signature it was trained on
-    metadata = _read_metadata(args.add) if args.add else {}
+    base, metadata, _ = c.model_and_settings(args, args.add) if args.add else (None, {}, None)
     with scale.client(args) as dask:
         if scale.parallel(args):
             table = scale.features(args, args.manifest, dask, metadata)
@@ -110,7 +110,7 @@ def cmd_train(args: argparse.Namespace) -> int:
             table = c.features(args, args.manifest, metadata)
         table = c.select(table, args.split, args.manifest)
         if args.add:
-            model, note = _add_classes(args, table)
+            model, note = _add_classes(base, table)
         else:
             model = _fit(args, table, dask)
             note = f"{len(table)} objects, preset {args.preset}"
@@ -137,33 +137,23 @@ def _fit(args: argparse.Namespace, table: Any, dask: Any) -> Any:
     return RBFSetClassifier(**params).fit(table.X, table.y, groups=groups)
 
 
-def _add_classes(args: argparse.Namespace, table: Any) -> tuple[Any, str]:
-    """``--add``: train the manifest's classes into a saved model, the others untouched."""
+def _add_classes(model: Any, table: Any) -> tuple[Any, str]:
+    """``--add``: train the manifest's classes into a loaded model, the others untouched."""
     from rgbd_rbf.datasets import calibration_groups
-    from rgbd_rbf.persistence import load_model
 
-    model = load_model(args.add)
     before = [str(k) for k in model.classes_]
     model.partial_fit(table.X, table.y, groups=calibration_groups(table.objects, table.views))
     return model, f"classes {', '.join(before)} kept unchanged"
-
-
-def _read_metadata(path: str) -> dict[str, Any]:
-    from rgbd_rbf.persistence import read_model_metadata
-
-    return read_model_metadata(path)
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     """``evaluate MODEL MANIFEST [--split test] [--json] [--fuse-views K]``."""
     from rgbd_rbf.errors import InputError
     from rgbd_rbf.evaluation import evaluate_fused, set_metrics
-    from rgbd_rbf.persistence import load_model
 
     if args.fuse_views < 1:
         raise InputError(f"--fuse-views must be >= 1; got {args.fuse_views}")
-    model = load_model(args.model)
-    metadata = _read_metadata(args.model)
+    model, metadata, _ = c.model_and_settings(args, args.model)
     table = c.select(c.features(args, args.manifest, metadata), args.split, args.manifest)
     params = {
         "model": str(args.model),

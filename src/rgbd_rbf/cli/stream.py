@@ -31,11 +31,9 @@ def register(sub: Any) -> None:
 
 def cmd_stream(args: argparse.Namespace) -> int:
     """``stream MODEL FRAME...``: label sets per frame, then the timing summary on stderr."""
-    from rgbd_rbf.persistence import load_model
     from rgbd_rbf.stream import StreamStats, run_stream
 
-    model = load_model(args.model)
-    s = c.settings(args)
+    model, _, s = c.model_and_settings(args, args.model)  # the model's signature settings
     stats = StreamStats()
     frames = [Path(f) for f in args.frames]
     results = run_stream(

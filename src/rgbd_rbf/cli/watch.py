@@ -96,11 +96,9 @@ def _limited(frames: Iterator[tuple[str, Any]], limit: int | None) -> Iterator[t
 
 def cmd_watch(args: argparse.Namespace) -> int:
     """Per frame the objects and label sets; at the end the tracks, their sets and the fps."""
-    from rgbd_rbf.persistence import load_model, read_model_metadata
     from rgbd_rbf.tracking import Tracker, watch
 
-    model = load_model(args.model)
-    settings = c.settings(args, read_model_metadata(args.model))
+    model, _, settings = c.model_and_settings(args, args.model)
     tracker = Tracker(model.classes_, gate=args.gate, rule=args.fusion_rule)
     logger = _logger(args.rerun)
     options = c.segment_options(args)
