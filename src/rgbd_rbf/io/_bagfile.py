@@ -1,0 +1,255 @@
+"""Opening a recording with rosbags and choosing its depth, colour and camera-info topics.
+
+See :mod:`rgbd_rbf.io.bags` for the rules; :func:`bag_topics` is public there.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+from ..errors import FileFormatError, InputError
+from ._rosmsg import CAMERA_INFO, COLOR_ENCODINGS, DEPTH_ENCODINGS, FLOAT32, IMAGE
+
+__all__ = ["Bag", "BagTopics", "bag_topics", "find_topics"]
+
+_DEPTH_UNITS_SUFFIX = "Depth Units/value"  # RealSense option topic, metres per 16-bit unit
+
+
+@dataclass(frozen=True)
+class BagTopics:
+    """The topics a recording's frames are read from.
+
+    Attributes
+    ----------
+    depth : str
+        ``sensor_msgs/Image`` depth topic.
+    color : str or None
+        ``sensor_msgs/Image`` colour topic (None: depth only).
+    info : str or None
+        ``sensor_msgs/CameraInfo`` of the depth camera (None: intrinsics passed by hand).
+    depth_units : str or None
+        RealSense ``Depth Units`` option topic, if the recording has one.
+
+    Examples
+    --------
+    >>> BagTopics("/camera/depth/image_raw", None, None).color is None
+    True
+    """
+
+    depth: str
+    color: str | None
+    info: str | None
+    depth_units: str | None = None
+
+
+def _rosbags() -> Any:
+    try:
+        import rosbags.highlevel
+        import rosbags.typesys
+    except ImportError as err:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "reading ROS bags needs the optional extra 'bags': pip install 'rgbd-rbf[bags]'"
+        ) from err
+    return rosbags
+
+
+def _bag_paths(path: Path) -> list[Path]:
+    """Return what ``AnyReader`` opens: a ROS 1 ``.bag`` file or a ROS 2 bag folder."""
+    if (
+        path.is_file()
+        and path.suffix in (".mcap", ".db3")
+        and (path.parent / "metadata.yaml").is_file()
+    ):
+        path = path.parent  # a ROS 2 storage file: open its bag folder
+    if path.is_file() and path.suffix == ".bag":
+        return [path]
+    if path.is_dir() and (path / "metadata.yaml").is_file():
+        return [path]
+    if not path.exists():
+        raise FileNotFoundError(2, "No such file or directory", str(path))
+    raise FileFormatError(
+        path,
+        "expected a ROS 1 bag (a '.bag' file, RealSense recordings too) or a ROS 2 bag "
+        "(a folder with metadata.yaml and .db3/.mcap storage)",
+    )
+
+
+class Bag:
+    """An open recording: its topics by message type, and first/all messages of a topic."""
+
+    def __init__(self, path: Path) -> None:
+        rb = _rosbags()
+        self.path = path
+        paths = _bag_paths(path)
+        store = (
+            rb.typesys.Stores.ROS1_NOETIC
+            if paths[0].suffix == ".bag"
+            else rb.typesys.Stores.ROS2_HUMBLE
+        )
+        self.errors = (rb.highlevel.AnyReaderError, *_reader_errors())
+        try:
+            self.reader = rb.highlevel.AnyReader(
+                paths, default_typestore=rb.typesys.get_typestore(store)
+            )
+            self.reader.open()
+        except self.errors as err:
+            raise FileFormatError(path, f"cannot be read as a ROS bag: {err}") from err
+
+    def close(self) -> None:
+        self.reader.close()
+
+    def topics_of(self, msgtype: str) -> list[str]:
+        return sorted(t for t, info in self.reader.topics.items() if info.msgtype == msgtype)
+
+    def messages(self, topics: list[str]) -> Iterator[tuple[str, int, Any]]:
+        """Yield ``(topic, bag time ns, message)`` of ``topics`` in bag-time order."""
+        conns = [c for c in self.reader.connections if c.topic in topics]
+        try:
+            for conn, t_ns, raw in self.reader.messages(connections=conns):
+                yield conn.topic, int(t_ns), self.reader.deserialize(raw, conn.msgtype)
+        except self.errors as err:
+            raise FileFormatError(self.path, f"damaged message: {err}") from err
+
+    def first(self, topic: str) -> Any:
+        for _, _, msg in self.messages([topic]):
+            return msg
+        raise FileFormatError(self.path, f"topic {topic!r} holds no message")
+
+
+def _reader_errors() -> tuple[type[BaseException], ...]:
+    from rosbags.rosbag1 import ReaderError as Reader1Error
+    from rosbags.rosbag2 import ReaderError as Reader2Error
+
+    return (Reader1Error, Reader2Error, KeyError, ValueError)
+
+
+# ------------------------------------------------------------------------------ topic choice
+
+
+def _choose(kind: str, given: str | None, candidates: list[str], option: str, path: Path) -> str:
+    """Return the given topic (checked) or the only candidate; else raise listing them."""
+    if given is not None:
+        if given not in candidates:
+            raise InputError(
+                f"{path}: {option}={given!r} is not a {kind} topic of this bag; "
+                f"{kind} topics: {candidates or 'none'}"
+            )
+        return given
+    if len(candidates) == 1:
+        return candidates[0]
+    if not candidates:
+        raise InputError(f"{path}: the bag has no {kind} topic")
+    raise InputError(
+        f"{path}: several {kind} topics, pass one with {option}=: {', '.join(candidates)}"
+    )
+
+
+def _image_kinds(bag: Bag) -> tuple[list[str], list[str]]:
+    """Image topics split by the encoding of their first message: (depth, colour)."""
+    depth, color = [], []
+    for topic in bag.topics_of(IMAGE):
+        encoding = bag.first(topic).encoding
+        if encoding in DEPTH_ENCODINGS:
+            depth.append(topic)
+        elif encoding in COLOR_ENCODINGS:
+            color.append(topic)
+    return depth, color
+
+
+def _common_prefix(a: str, b: str) -> int:
+    """Count the leading topic-name components ``a`` and ``b`` share."""
+    n = 0
+    for x, y in zip(a.split("/"), b.split("/"), strict=False):
+        if x != y:
+            break
+        n += 1
+    return n
+
+
+def _info_for(depth: str, infos: list[str], path: Path) -> str:
+    """Return the camera-info topic sharing the longest prefix with the depth topic."""
+    if not infos:
+        raise InputError(
+            f"{path}: the bag has no sensor_msgs/CameraInfo topic; pass intrinsics= (a "
+            "CameraIntrinsics) or info_topic="
+        )
+    best = max(_common_prefix(depth, t) for t in infos)
+    chosen = [t for t in infos if _common_prefix(depth, t) == best]
+    return _choose("camera-info", None, chosen, "info_topic", path)
+
+
+def _depth_units_topic(bag: Bag, depth: str) -> str | None:
+    units = [t for t in bag.topics_of(FLOAT32) if t.endswith(_DEPTH_UNITS_SUFFIX)]
+    if not units:
+        return None
+    best = max(_common_prefix(depth, t) for t in units)
+    return next(t for t in units if _common_prefix(depth, t) == best)
+
+
+def find_topics(
+    bag: Bag,
+    depth_topic: str | None,
+    color_topic: str | Literal[False] | None,
+    info_topic: str | Literal[False] | None,
+) -> BagTopics:
+    depths, colors = _image_kinds(bag)
+    if depth_topic is not None and depth_topic in colors:
+        depths = [*depths, depth_topic]  # let the decoder name the wrong encoding
+    depth = _choose("depth image", depth_topic, depths, "depth_topic", bag.path)
+    color = None
+    if color_topic is not False:
+        color = _choose("colour image", color_topic, colors, "color_topic", bag.path)
+    infos = bag.topics_of(CAMERA_INFO)
+    info = None
+    if info_topic is not False:
+        info = (
+            _choose("camera-info", info_topic, infos, "info_topic", bag.path)
+            if info_topic is not None
+            else _info_for(depth, infos, bag.path)
+        )
+    return BagTopics(depth, color, info, _depth_units_topic(bag, depth))
+
+
+def bag_topics(
+    path: str | os.PathLike[str],
+    *,
+    depth_topic: str | None = None,
+    color_topic: str | Literal[False] | None = None,
+    info_topic: str | Literal[False] | None = None,
+) -> BagTopics:
+    """Find (or check) the depth, colour and camera-info topics of a recording.
+
+    Parameters
+    ----------
+    path : str or path-like
+        ROS 1 ``.bag`` file (RealSense recordings too) or ROS 2 bag folder.
+    depth_topic, color_topic, info_topic : str, False or None
+        A topic name, None to find it, or False (colour, info) for none.
+
+    Returns
+    -------
+    BagTopics
+
+    Raises
+    ------
+    InputError
+        A topic is missing, ambiguous (the message lists the candidates) or not of its kind.
+    FileFormatError
+        The file is not a readable bag.
+
+    Examples
+    --------
+    >>> bag_topics("missing.bag")
+    Traceback (most recent call last):
+    ...
+    FileNotFoundError: [Errno 2] No such file or directory: 'missing.bag'
+    """
+    bag = Bag(Path(path))
+    try:
+        return find_topics(bag, depth_topic, color_topic, info_topic)
+    finally:
+        bag.close()
