@@ -26,12 +26,22 @@ def test_watch_folder_json(sample_model_path, desk_folder, capsys):
     assert [f["name"] for f in frames] == [f"desk_1_{n}_depth.png" for n in (1, 3, 5)]
     assert summary["frames"] == 3 and summary["fps"] > 0
     tracks = {o["track"] for f in frames for o in f["objects"]}
-    assert {o["track"] for o in summary["objects"]} == tracks
+    closed = {o["track"] for f in frames for o in f.get("closed", [])}
+    assert {o["track"] for o in summary["objects"]} | closed == tracks
+    assert summary["closed_tracks"] == len(closed)
     # a track seen in several frames: the same object, followed
     assert max(o["views"] for o in summary["objects"]) >= 2
     assert main(args) == 0
     text = capsys.readouterr().out
     assert "3 frames in" in text and "frames/s" in text
+    # max_missed 0: a track not seen in the very next frame is closed and reported
+    assert main([*args, "--json", "-q", "--max-missed", "0"]) == 0
+    docs = _json_lines(capsys.readouterr().out)
+    closed = [o for f in docs[:-1] for o in f.get("closed", [])]
+    assert docs[-1]["summary"]["closed_tracks"] == len(closed)
+    open_ids = {o["track"] for o in docs[-1]["summary"]["objects"]}
+    assert not open_ids & {o["track"] for o in closed}
+    assert all(o["last_frame"] < o["first_frame"] + o["views"] + 1 for o in closed)
 
 
 @pytest.mark.shared

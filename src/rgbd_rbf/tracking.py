@@ -8,63 +8,119 @@ when the frame comes with a pose (``cam2world``). **A camera-frame gate assumes 
 slowly moving) camera**: with a hand-held sweep the objects move in the camera frame between
 frames, and the gate must cover that motion. A track's label set is the fusion of every view
 it was seen in (:func:`~rgbd_rbf.fusion.fuse_sets_intersection`, the paper's crossing, or a
-score rule of :func:`~rgbd_rbf.fusion.fuse_scores`).
+score rule of :func:`~rgbd_rbf.fusion.fuse_scores`), kept as running counts and sums so that a
+frame costs the same at frame 100,000 as at frame 10; a track not seen for ``max_missed``
+frames is closed, reported once and forgotten (memory stays flat on an endless stream).
 """
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from .errors import InputError
-from .fusion import associate, centroids_to_world, fuse_scores, fuse_sets_intersection
+from .fusion import associate, centroids_to_world
 
-__all__ = ["FUSION_RULES", "Track", "Tracker", "WatchedFrame", "watch"]
+__all__ = [
+    "FUSION_RULES",
+    "FrameHeader",
+    "Track",
+    "Tracker",
+    "WatchedFrame",
+    "track_summary",
+    "watch",
+]
 
 FUSION_RULES = ("intersection", "product", "mean", "min", "geometric")
 
 
 @dataclass
 class Track:
-    """One physical object followed over frames.
+    """One physical object followed over frames, its label-set fusion kept as running sums.
+
+    The state does not grow with the number of views: per class a count of the views whose set
+    holds it, the sum and the minimum of its scores and the sum of their logarithms, so that
+    :meth:`fused` costs the same after 100,000 views as after 10 and gives what the batch rules
+    of `rgbd_rbf.fusion` give on the stacked views.
 
     Attributes
     ----------
     id : int
         From 0, in order of first appearance.
     position : (3,) float64, metres
-        Last centroid seen (camera or world frame).
-    sets : list of (K,) bool
-        Label set of each view (columns follow ``classes``).
-    scores : list of (K,) float64
-        ``decision_function`` of each view.
+        Last centroid seen (camera frame, or the fixed frame when the frames have poses).
     first_frame, last_frame : int
+        Indices of the first and the last frame the object was seen in.
+    n_views : int
+        Frames the object was seen in.
+    votes : (K,) int64
+        Views whose label set holds each class (columns follow ``classes``).
+    score_sum, score_min : (K,) float64
+        Sum and minimum of each class's ``decision_function`` over the views.
+    log_sum : (K,) float64
+        Sum over the views of ``log(max(score, 0) + tiny)`` (product and geometric rules).
+    positive : (K,) bool
+        Whether every view scored the class above 0 (a view scoring ≤ 0 vetoes it).
     """
 
     id: int
     position: np.ndarray
-    sets: list[np.ndarray] = field(default_factory=list)
-    scores: list[np.ndarray] = field(default_factory=list)
     first_frame: int = 0
     last_frame: int = 0
+    n_views: int = 0
+    votes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    score_sum: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    score_min: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    log_sum: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    positive: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
 
-    @property
-    def n_views(self) -> int:
-        """Frames the object was seen in."""
-        return len(self.sets)
+    def add_view(self, label_set: np.ndarray, scores: np.ndarray) -> None:
+        """Add one view: ``label_set (K,) bool`` and ``scores (K,) float64``."""
+        if self.n_views == 0:
+            k = len(scores)
+            self.votes, self.score_sum = np.zeros(k, np.int64), np.zeros(k)
+            self.score_min, self.log_sum = np.full(k, np.inf), np.zeros(k)
+            self.positive = np.ones(k, bool)
+        clipped = np.clip(scores, 0.0, None)
+        self.n_views += 1
+        self.votes += label_set
+        self.score_sum += scores
+        np.minimum(self.score_min, scores, out=self.score_min)
+        self.log_sum += np.log(clipped + np.finfo(float).tiny)  # as fusion.rules._combine
+        self.positive &= clipped > 0
 
-    def fused(self, rule: str = "intersection") -> np.ndarray:
-        """Return the ``(K,)`` bool label set fused over the views."""
-        sets, scores = np.array(self.sets), np.array(self.scores)
+    def fused(self, rule: str = "intersection", threshold: float = 0.5) -> np.ndarray:
+        """Return the ``(K,)`` bool label set fused over the views.
+
+        ``"intersection"`` is `rgbd_rbf.fusion.fuse_sets_intersection` with the majority
+        fallback; the score rules are those of `rgbd_rbf.fusion.fuse_scores` (``"product"``
+        compared with ``threshold ** n_views``, which is the geometric mean against
+        ``threshold``).
+        """
         if rule == "intersection":
-            return fuse_sets_intersection(sets, scores, fallback="majority")
-        return fuse_scores(scores, rule=rule)[1]
+            every = self.votes == self.n_views
+            if every.any():
+                return every
+            top = self.votes.max(initial=0)
+            return (self.votes == top) & (top > 0)  # the majority fallback
+        if rule == "mean":
+            return self.score_sum / self.n_views >= threshold
+        if rule == "min":
+            return self.score_min >= threshold
+        if rule == "product":
+            return self.log_sum >= self.n_views * np.log(threshold)
+        return np.exp(self.log_sum / self.n_views) * self.positive >= threshold
 
 
 class Tracker:
-    """Follow detected objects frame to frame and fuse their label sets.
+    """Follow detected objects frame to frame and fuse their label sets (bounded state).
+
+    Only the tracks seen within the last ``max_missed`` frames are kept: an object not seen for
+    ``max_missed`` frames is closed, listed once in `closed` after the update that closed it and
+    then forgotten, so memory and the cost of a frame do not grow with the length of the stream.
 
     Parameters
     ----------
@@ -75,18 +131,29 @@ class Tracker:
     rule : {"intersection", "product", "mean", "min", "geometric"}
         Fusion over time.
     max_missed : int, default 30
-        Frames a track may go unseen and still be matched again.
+        Frames a track may go unseen and still be matched again; one more and it is closed.
+
+    Attributes
+    ----------
+    tracks : dict of int to Track
+        The open tracks by id.
+    closed : list of Track
+        The tracks closed by the last `update` (or by `close_all`).
+    n_closed : int
+        Tracks closed since the start.
 
     Examples
     --------
     >>> import numpy as np
-    >>> t = Tracker(["a", "b"], gate=0.1)
+    >>> t = Tracker(["a", "b"], gate=0.1, max_missed=1)
     >>> t.update(0, [[0, 0, 1]], [[True, True]], [[0.9, 0.6]])
     [0]
     >>> t.update(1, [[0.01, 0, 1], [1, 0, 1]], [[True, False], [False, True]], [[0.8, 0.4], [0, 1]])
     [0, 1]
     >>> t.labels(t.tracks[0])
     ['a']
+    >>> t.update(2, [], [], []), t.update(3, [], [], []), [c.id for c in t.closed]
+    ([], [], [0, 1])
     """
 
     def __init__(
@@ -95,11 +162,12 @@ class Tracker:
         if rule not in FUSION_RULES:
             raise InputError(f"fusion rule must be one of {list(FUSION_RULES)}; got {rule!r}")
         self.classes = np.asarray(classes)
-        self.gate, self.rule, self.max_missed = float(gate), rule, int(max_missed)
-        self.tracks: list[Track] = []
-
-    def _live(self, frame: int) -> list[Track]:
-        return [t for t in self.tracks if frame - t.last_frame <= self.max_missed]
+        self.gate, self.rule = float(gate), rule
+        self.max_missed = _check_max_missed(max_missed)
+        self.tracks: dict[int, Track] = {}
+        self.closed: list[Track] = []
+        self.n_closed = 0
+        self._next_id = 0
 
     def update(
         self,
@@ -111,6 +179,9 @@ class Tracker:
     ) -> list[int]:
         """Match one frame's objects to the tracks; return each object's track id.
 
+        Tracks last seen more than ``max_missed`` frames before ``frame`` are closed first
+        (listed in `closed`).
+
         Parameters
         ----------
         frame : int
@@ -119,24 +190,39 @@ class Tracker:
         sets : (n, K) bool
         scores : (n, K) float
         cam2world : (4, 4) float, optional
-            Pose of the camera: positions are compared in the world frame.
+            Pose of the camera in the fixed frame: positions are compared there.
         """
         points = np.asarray(centroids, dtype=np.float64).reshape(-1, 3)
         if cam2world is not None and len(points):
             points = centroids_to_world(points, cam2world)
-        live = self._live(frame)
+        self.closed = self._close_older_than(frame)
+        live = list(self.tracks.values())
         track_of = self._match(points, live)
         ids = []
         for i, point in enumerate(points):
             track = track_of.get(i)
             if track is None:
-                track = Track(len(self.tracks), point, first_frame=frame)
-                self.tracks.append(track)
+                track = Track(self._next_id, point, first_frame=frame)
+                self.tracks[track.id] = track
+                self._next_id += 1
             track.position, track.last_frame = point, frame
-            track.sets.append(np.asarray(sets[i], dtype=bool))
-            track.scores.append(np.asarray(scores[i], dtype=np.float64))
+            track.add_view(np.asarray(sets[i], dtype=bool), np.asarray(scores[i], np.float64))
             ids.append(track.id)
         return ids
+
+    def _close_older_than(self, frame: int) -> list[Track]:
+        old = [t for t in self.tracks.values() if frame - t.last_frame > self.max_missed]
+        for track in old:
+            del self.tracks[track.id]
+        self.n_closed += len(old)
+        return old
+
+    def close_all(self) -> list[Track]:
+        """Close every open track (end of the stream); return them, also in `closed`."""
+        self.closed = list(self.tracks.values())
+        self.tracks = {}
+        self.n_closed += len(self.closed)
+        return self.closed
 
     def _match(self, points: np.ndarray, live: list[Track]) -> dict[int, Track]:
         """Observation index → live track within the gate (one each way)."""
@@ -155,6 +241,41 @@ class Tracker:
         return [str(c) for c in self.classes[track.fused(self.rule)]]
 
 
+def _check_max_missed(max_missed: Any) -> int:
+    if isinstance(max_missed, bool) or not isinstance(max_missed, int | np.integer):
+        raise InputError(f"max_missed must be an int ≥ 0 (frames); got {max_missed!r}")
+    if max_missed < 0:
+        raise InputError(f"max_missed must be an int ≥ 0 (frames); got {max_missed}")
+    return int(max_missed)
+
+
+@dataclass(frozen=True)
+class FrameHeader:
+    """Where and when a frame was taken: what a recording's message header and ``/tf`` give.
+
+    Attributes
+    ----------
+    stamp_ns : int
+        Header stamp of the depth image, nanoseconds since the epoch.
+    frame_id : str
+        The camera's frame (``header.frame_id`` of the depth image).
+    cam2world : (4, 4) float64 or None
+        Pose of the camera in the fixed frame (``--fixed-frame``), None when not asked.
+    world_frame : str or None
+        Name of that fixed frame.
+
+    Examples
+    --------
+    >>> FrameHeader(1_000_000_000, "camera").cam2world is None
+    True
+    """
+
+    stamp_ns: int
+    frame_id: str
+    cam2world: np.ndarray | None = None
+    world_frame: str | None = None
+
+
 @dataclass(frozen=True, eq=False)
 class WatchedFrame:
     """One frame of :func:`watch`: its objects, their tracks and fused label sets.
@@ -170,6 +291,12 @@ class WatchedFrame:
     labels : (H, W) int32
         Region image (may be a buffer the next frame overwrites: copy to keep).
     frame : PointCloud or RGBDFrame
+    fused_labels : list of tuple of str
+        Each object's track's label set fused over the views so far (this frame included).
+    closed : list of Track
+        Tracks closed at this frame (not seen for ``max_missed`` frames).
+    header : FrameHeader or None
+        Stamp, camera frame and pose, when the source gave them.
     """
 
     index: int
@@ -178,11 +305,17 @@ class WatchedFrame:
     track_ids: list[int]
     labels: np.ndarray
     frame: Any
+    fused_labels: list[tuple[str, ...]] = field(default_factory=list)
+    closed: list[Track] = field(default_factory=list)
+    header: FrameHeader | None = None
 
-    def to_dict(self, tracker: Tracker) -> dict[str, Any]:
-        """JSON form: per object region, size, centroid, labels, track and fused labels."""
+    def to_dict(self, tracker: Tracker | None = None) -> dict[str, Any]:
+        """JSON form: per object region, size, centroid, labels, track and fused labels.
+
+        Tracks closed at this frame are listed under ``"closed"`` (`track_summary`).
+        """
         objs = []
-        for obj, tid in zip(self.objects, self.track_ids, strict=True):
+        for obj, tid, fused in zip(self.objects, self.track_ids, self.fused_labels, strict=True):
             objs.append(
                 {
                     "track": tid,
@@ -190,10 +323,33 @@ class WatchedFrame:
                     "n_points": int(obj.indices.size),
                     "centroid_m": [round(float(v), 4) for v in _centroid(obj)],
                     "labels": list(obj.label_set),
-                    "fused_labels": tracker.labels(tracker.tracks[tid]),
+                    "fused_labels": list(fused),
                 }
             )
-        return {"frame": self.index, "name": self.name, "objects": objs}
+        doc: dict[str, Any] = {"frame": self.index, "name": self.name, "objects": objs}
+        if self.closed and tracker is not None:
+            doc["closed"] = [track_summary(t, tracker) for t in self.closed]
+        return doc
+
+
+def track_summary(track: Track, tracker: Tracker) -> dict[str, Any]:
+    """JSON form of one track: id, views, first and last frame, position, fused labels.
+
+    Examples
+    --------
+    >>> t = Tracker(["a", "b"])
+    >>> _ = t.update(0, [[0, 0, 1]], [[True, False]], [[0.9, 0.1]])
+    >>> track_summary(t.tracks[0], t)["labels"]
+    ['a']
+    """
+    return {
+        "track": track.id,
+        "views": track.n_views,
+        "first_frame": track.first_frame,
+        "last_frame": track.last_frame,
+        "position_m": [round(float(v), 4) for v in track.position],
+        "labels": tracker.labels(track),
+    }
 
 
 def _centroid(obj: Any) -> np.ndarray:
@@ -201,26 +357,23 @@ def _centroid(obj: Any) -> np.ndarray:
     return np.nanmean(points, axis=0) if len(points) else np.full(3, np.nan)
 
 
+class _NoStats:
+    """A `rgbd_rbf.stream.StreamStats` that keeps nothing.
+
+    StreamStats keeps every frame's times; a stream watched for hours must not grow, and
+    watch reports no per-stage table.
+    """
+
+    def add(self, timings: dict[str, float], *, plane_reused: bool = False) -> None:
+        """Forget the frame's timings."""
+
+
 def _recognized(frames: Any, model: Any, options: dict[str, Any]) -> Any:
-    """``(objects, labels)`` per frame: `rgbd_rbf.stream.run_stream` when present."""
-    try:
-        from .stream import run_stream
-    except ImportError:  # before the stream module: one recognize call per frame
-        from .pipeline import recognize
+    """``(objects, labels)`` per frame: `rgbd_rbf.stream.run_stream`."""
+    from .stream import run_stream
 
-        for frame in frames:
-            objects = recognize(frame, model, **options)
-            labels = np.zeros(_shape(frame), np.int32)
-            for obj in objects:
-                labels.reshape(-1)[obj.indices] = obj.region
-            yield objects, labels
-        return
-    for result in run_stream(frames, model, **options):
+    for result in run_stream(frames, model, stats=_NoStats(), **options):
         yield result.objects, result.labels
-
-
-def _shape(frame: Any) -> tuple[int, int]:
-    return tuple(frame.depth.shape) if hasattr(frame, "depth") else tuple(frame.xyz.shape[:2])
 
 
 def watch(
@@ -233,7 +386,8 @@ def watch(
 
     Parameters
     ----------
-    frames : iterable of (str, PointCloud or RGBDFrame)
+    frames : iterable of (str, PointCloud or RGBDFrame) or (str, frame, FrameHeader)
+        With a `FrameHeader` holding a pose, objects are tracked in its fixed frame.
     model : fitted RBFSetClassifier
     tracker : Tracker
         Filled as frames go (its tracks hold the fused label sets).
@@ -254,22 +408,25 @@ def watch(
     >>> [w.track_ids for w in out], len(tracker.tracks)
     ([[0], [0]], 1)
     """
-    seen: list[tuple[str, Any]] = []
+    pending: deque[tuple[str, Any, FrameHeader | None]] = deque()  # pulled, not yet recognized
 
     def pull() -> Any:
-        for name, frame in frames:
-            seen.append((name, frame))
+        for item in frames:
+            name, frame, header = item if len(item) == 3 else (*item, None)
+            pending.append((name, frame, header))
             yield frame
 
+    classes = np.asarray(model.classes_).astype(str)
     for index, (objects, labels) in enumerate(_recognized(pull(), model, options)):
-        name, frame = seen[index]
-        seen[index] = ("", None)  # let the frame go once used
+        name, frame, header = pending.popleft()
         centroids = np.array([_centroid(o) for o in objects]).reshape(-1, 3)
         keep = np.isfinite(centroids).all(axis=1)
         objects = [o for o, k in zip(objects, keep, strict=True) if k]
-        sets = np.array(
-            [np.isin(np.asarray(model.classes_).astype(str), o.label_set) for o in objects]
-        ).reshape(len(objects), -1)
+        sets = np.array([np.isin(classes, o.label_set) for o in objects]).reshape(len(objects), -1)
         scores = np.array([o.scores for o in objects]).reshape(len(objects), -1)
-        ids = tracker.update(index, centroids[keep], sets, scores)
-        yield WatchedFrame(index, name, objects, ids, labels, frame)
+        pose = None if header is None else header.cam2world
+        ids = tracker.update(index, centroids[keep], sets, scores, cam2world=pose)
+        fused = [tuple(tracker.labels(tracker.tracks[i])) for i in ids]
+        yield WatchedFrame(
+            index, name, objects, ids, labels, frame, fused, list(tracker.closed), header
+        )

@@ -30,6 +30,10 @@ def register(sub: Any) -> None:
     p.add_argument("--tolerance", type=float, default=0.02, help="colour/depth pairing, s")
     p.add_argument("--gate", type=float, default=0.1, help="largest move between frames, m")
     p.add_argument(
+        "--max-missed", type=int, default=30, metavar="N",
+        help="frames an object may go unseen before its track is closed (default 30)",
+    )  # fmt: skip
+    p.add_argument(
         "--fusion-rule", default="intersection",
         choices=("intersection", "product", "mean", "min", "geometric"),
     )  # fmt: skip
@@ -99,7 +103,9 @@ def cmd_watch(args: argparse.Namespace) -> int:
     from rgbd_rbf.tracking import Tracker, watch
 
     model, _, settings = c.model_and_settings(args, args.model)
-    tracker = Tracker(model.classes_, gate=args.gate, rule=args.fusion_rule)
+    tracker = Tracker(
+        model.classes_, gate=args.gate, rule=args.fusion_rule, max_missed=args.max_missed
+    )
     logger = _logger(args.rerun)
     options = c.segment_options(args)
     options.update(units=settings.units, colour=settings.colour)
@@ -119,7 +125,8 @@ def cmd_watch(args: argparse.Namespace) -> int:
         if logger is not None:
             logger.close()
     end = perf_counter()
-    _print_summary(tracker, n, end - t0, end - (t_first or end), args.json)
+    open_tracks = list(tracker.tracks.values())
+    _print_summary(tracker, open_tracks, n, end - t0, end - (t_first or end), args.json)
     return 0
 
 
@@ -146,37 +153,39 @@ def _print_frame(watched: Any, tracker: Any, as_json: bool) -> None:
         f"#{o['track']} {c.sets_text(o['labels'])}→{c.sets_text(o['fused_labels'])}"
         for o in doc["objects"]
     ]
-    print(f"{doc['name']}: {len(parts)} object(s) " + " ".join(parts), flush=True)
+    closed = [f"#{o['track']} ({o['views']}×)" for o in doc.get("closed", [])]
+    tail = f"; closed {' '.join(closed)}" if closed else ""
+    print(f"{doc['name']}: {len(parts)} object(s) " + " ".join(parts) + tail, flush=True)
 
 
 def _print_summary(
-    tracker: Any, n_frames: int, seconds: float, after_first: float, as_json: bool
+    tracker: Any,
+    open_tracks: list[Any],
+    n_frames: int,
+    seconds: float,
+    after_first: float,
+    as_json: bool,
 ) -> None:
+    """Print the fps and the tracks still open (closed ones were reported as they closed)."""
+    from rgbd_rbf.tracking import track_summary
+
     fps = n_frames / seconds if seconds > 0 else 0.0
     steady = (n_frames - 1) / after_first if n_frames > 1 and after_first > 0 else fps
-    objects = [
-        {
-            "track": t.id,
-            "views": t.n_views,
-            "first_frame": t.first_frame,
-            "last_frame": t.last_frame,
-            "position_m": [round(float(v), 4) for v in t.position],
-            "labels": tracker.labels(t),
-        }
-        for t in tracker.tracks
-    ]
+    objects = [track_summary(t, tracker) for t in open_tracks]
     summary = {
         "frames": n_frames,
         "seconds": round(seconds, 3),
         "fps": round(fps, 2),
         "fps_after_first": round(steady, 2),
+        "closed_tracks": tracker.n_closed,
     }
     if as_json:
         print(json.dumps({"summary": {**summary, "objects": objects}}))
         return
+    closed = f", {tracker.n_closed} closed before" if tracker.n_closed else ""
     print(
         f"{n_frames} frames in {seconds:.2f} s ({fps:.1f} frames/s, {steady:.1f} after the "
-        f"first); {len(objects)} object(s)"
+        f"first); {len(objects)} object(s) open at the end{closed}"
     )
     for o in objects:
         print(f"  #{o['track']} seen {o['views']}×: {c.sets_text(o['labels'])}", file=sys.stdout)

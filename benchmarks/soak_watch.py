@@ -1,0 +1,150 @@
+"""Soak of ``rgbd-rbf watch`` itself: the CLI on a long stream of real frames, time and memory.
+
+    python benchmarks/soak_watch.py --frames 100000 --json soak_watch.json   # the documented run
+    python benchmarks/soak_watch.py --frames 2000                            # a short look
+
+The stream is a folder of symbolic links to real organized Kinect PCDs (``../shared/data``):
+the PCL test frame ``milk_cartoon_all_small_clorox.pcd`` and four mOSD test frames, in blocks of
+``--block`` frames per scene, so that objects disappear for longer than ``--max-missed`` frames
+and their tracks are closed (the bounded tracker's closing path runs all along, not only its
+matching). The CLI runs as a child process (``watch FOLDER --model M --json -q``, one core:
+``NUMBA_NUM_THREADS=1``); the parent timestamps every JSON line as it arrives and samples the
+child's resident set (``/proc/PID/status`` VmRSS) every ``--rss-every`` frames.
+
+Reported: per-frame seconds (time between consecutive output lines) p50 / p99 over the first
+and the last ``--window`` frames after ``--warmup``, their ratio, the RSS after warm-up and at
+the end and its growth, and the RSS samples over the run. The model is an ``RBFSetClassifier``
+trained on the real UW crops in ``tests/data/uw`` (as in ``soak.py``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared" / "data"
+SCENES = (
+    SHARED / "pcl-test-kinect/milk_cartoon_all_small_clorox.pcd",
+    *(SHARED / f"osd-mosd-pcl/test/test{n}.pcd" for n in (1, 5, 13, 35)),
+)
+
+
+def make_stream(folder: Path, n_frames: int, block: int) -> None:
+    """``frame_000000.pcd`` … links, ``block`` frames per scene, scenes in turn."""
+    for i in range(n_frames):
+        scene = SCENES[(i // block) % len(SCENES)]
+        (folder / f"frame_{i:06d}.pcd").symlink_to(scene)
+
+
+def make_model(path: Path) -> None:
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    from soak import train_model
+
+    from rgbd_rbf.persistence import save_model
+
+    save_model(train_model(), path)
+
+
+def rss_bytes(pid: int) -> int:
+    """Resident set of process ``pid``, bytes (``VmRSS`` of ``/proc/PID/status``)."""
+    with open(f"/proc/{pid}/status") as handle:
+        for line in handle:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) * 1024
+    return 0
+
+
+def run_cli(folder: Path, model: Path, args: argparse.Namespace) -> dict[str, Any]:
+    """Run ``watch`` and collect the arrival time of each frame line and RSS samples."""
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    cmd = [sys.executable, "-m", "rgbd_rbf", "watch", str(folder), "--model", str(model)]
+    cmd += ["--json", "-q", "--max-missed", str(args.max_missed)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=env)
+    assert proc.stdout is not None
+    arrivals, rss, closed, summary = [], [], 0, None
+    for line in proc.stdout:
+        doc = json.loads(line)
+        if "summary" in doc:
+            summary = doc["summary"]
+            continue
+        arrivals.append(time.perf_counter())
+        closed += len(doc.get("closed", []))
+        n = len(arrivals)
+        if n % args.rss_every == 0 or n == args.warmup:
+            rss.append((n, rss_bytes(proc.pid)))
+        if n % args.progress == 0:
+            print(f"{n} frames, rss {rss[-1][1] / 2**20:.1f} MiB", file=sys.stderr, flush=True)
+    if proc.wait() != 0:
+        raise SystemExit(f"watch exited with {proc.returncode}")
+    return {"arrivals": np.array(arrivals), "rss": rss, "closed": closed, "summary": summary}
+
+
+def figures(run: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
+    """p50/p99 at the start and the end, RSS growth."""
+    per = np.diff(run["arrivals"])  # per[i]: seconds of frame i + 1
+    start = per[args.warmup : args.warmup + args.window]
+    end = per[-args.window :]
+    rss = dict(run["rss"])
+    first = rss.get(args.warmup, run["rss"][0][1])
+    last = run["rss"][-1][1]
+
+    def ms(values: np.ndarray, q: float) -> float:
+        return round(float(np.percentile(values, q)) * 1e3, 2)
+
+    return {
+        "frames": len(run["arrivals"]),
+        "start_frames": [args.warmup + 1, args.warmup + len(start)],
+        "end_frames": [len(per) - len(end) + 1, len(per)],
+        "start_p50_ms": ms(start, 50),
+        "start_p99_ms": ms(start, 99),
+        "end_p50_ms": ms(end, 50),
+        "end_p99_ms": ms(end, 99),
+        "p50_ratio_end_over_start": round(ms(end, 50) / ms(start, 50), 3),
+        "rss_after_warmup_mib": round(first / 2**20, 1),
+        "rss_end_mib": round(last / 2**20, 1),
+        "rss_growth_mib": round((last - first) / 2**20, 1),
+        "rss_samples_mib": [[n, round(b / 2**20, 1)] for n, b in run["rss"]],
+        "tracks_closed": run["closed"],
+        "open_at_end": len(run["summary"]["objects"]) if run["summary"] else None,
+    }
+
+
+def main() -> None:
+    """Parse the options, build the stream and the model, run the CLI, print the figures."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=100_000)
+    parser.add_argument("--block", type=int, default=200, help="frames per scene in turn")
+    parser.add_argument("--max-missed", type=int, default=30)
+    parser.add_argument("--warmup", type=int, default=100)
+    parser.add_argument("--window", type=int, default=1000, help="frames of each p50/p99")
+    parser.add_argument("--rss-every", type=int, default=1000)
+    parser.add_argument("--progress", type=int, default=5000)
+    parser.add_argument("--json", type=Path, help="also write the figures here")
+    args = parser.parse_args()
+    if args.frames < args.warmup + 2 * args.window:
+        parser.error("--frames must be at least --warmup + 2 × --window")
+    with tempfile.TemporaryDirectory(prefix="soak-watch-") as tmp:
+        folder = Path(tmp) / "frames"
+        folder.mkdir()
+        make_stream(folder, args.frames, args.block)
+        model = Path(tmp) / "model.npz"
+        make_model(model)
+        result = figures(run_cli(folder, model, args), args)
+    text = json.dumps(result)
+    print(text)
+    if args.json:
+        args.json.write_text(text + "\n")
+
+
+if __name__ == "__main__":
+    main()
