@@ -69,7 +69,17 @@ from .manifest import (
     write_manifest,
 )
 from .samples import LabelledObject, load_object, load_samples
-from .splits import SPLIT_RULES, block_split, calibration_groups, random_split
+from .splits import (
+    SPLIT_RULES,
+    Fold,
+    Rotation,
+    block_split,
+    calibration_groups,
+    leave_one_class_out,
+    leave_one_instance_out,
+    random_split,
+    shift_rotations,
+)
 
 __all__ = [
     "DEFAULT_SETTINGS",
@@ -81,11 +91,13 @@ __all__ = [
     "FeatureCache",
     "FeatureSettings",
     "FeatureTable",
+    "Fold",
     "LabelRegion",
     "LabelledObject",
     "Manifest",
     "ManifestReport",
     "ManifestRow",
+    "Rotation",
     "RowProblem",
     "block_split",
     "calibration_groups",
@@ -94,6 +106,8 @@ __all__ = [
     "default_cache_dir",
     "format_split_counts",
     "layout_rows",
+    "leave_one_class_out",
+    "leave_one_instance_out",
     "load_manifest",
     "load_object",
     "load_sample_manifest",
@@ -103,6 +117,7 @@ __all__ = [
     "read_feature_table",
     "sample_path",
     "select_split",
+    "shift_rotations",
     "split_counts",
     "write_manifest",
     "write_manifest_for_layout",

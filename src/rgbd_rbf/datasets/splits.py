@@ -16,12 +16,26 @@ import numpy as np
 
 from rgbd_rbf.errors import InputError
 
+from .rotations import (
+    Fold,
+    Rotation,
+    leave_one_class_out,
+    leave_one_instance_out,
+    shift_rotations,
+)
+
+# The rotations of the honest split are defined in rotations.py and re-exported here.
 __all__ = [
     "SPLIT_RULES",
     "VIDEO_SPLITS",
+    "Fold",
+    "Rotation",
     "block_split",
     "calibration_groups",
+    "leave_one_class_out",
+    "leave_one_instance_out",
     "random_split",
+    "shift_rotations",
     "video_split",
 ]
 
