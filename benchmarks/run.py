@@ -96,14 +96,14 @@ def _ours(frame, model, repeats):
     """Our stages on one frame: {stage: (min, median)}, plus region count and labels."""
     import numpy as np
 
-    from rgbd_rbf.features._grouped import gather_regions
-    from rgbd_rbf.features.signature import signatures_from_order
+    from rgbd_rbf.features.signature import gather_regions, signatures_from_order
     from rgbd_rbf.geometry import backproject
     from rgbd_rbf.io import KINECT_V1, read_pcd
     from rgbd_rbf.pipeline import FrameRecognizer, label_sets
     from rgbd_rbf.segmentation import FrameBuffers
-    from rgbd_rbf.segmentation.components import label_components_ordered
-    from rgbd_rbf.segmentation.plane import _remove_plane_into
+    from rgbd_rbf.segmentation._components import label_components_ordered
+    from rgbd_rbf.segmentation._ransac import DEFAULTS
+    from rgbd_rbf.segmentation.planes import _remove_plane_into
 
     xyz, shape = frame.xyz, frame.xyz.shape[:2]
     buf = FrameBuffers(shape)
@@ -116,11 +116,10 @@ def _ours(frame, model, repeats):
             xyz,
             buf.valid,
             buf.inliers,
-            distance=0.01,
+            settings=DEFAULTS,
             remove_below=True,
             previous_plane=previous,
             require_plane=False,
-            ransac=(100, 4000, 0.1),
             rng=np.random.default_rng(0),
         )
 

@@ -370,8 +370,11 @@ class FrameRecognizer:
         return xyz, np.ascontiguousarray(rgb)
 
     def _objects(self, xyz: np.ndarray, rgb: np.ndarray, buffers: _Scratch, n: int) -> list:
-        from rgbd_rbf.features._grouped import gather_regions
-        from rgbd_rbf.features.signature import signatures_from_labels, signatures_from_order
+        from rgbd_rbf.features.signature import (
+            gather_regions,
+            signatures_from_labels,
+            signatures_from_order,
+        )
 
         t0 = perf_counter()
         starts = buffers.segmentation.starts

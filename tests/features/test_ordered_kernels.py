@@ -9,7 +9,7 @@ from rgbd_rbf.features.colour import hsv_to_cartesian, rgb_to_hsv
 from rgbd_rbf.features.signature import signatures_from_order
 from rgbd_rbf.io import read_pcd
 from rgbd_rbf.segmentation import segment_frame
-from rgbd_rbf.segmentation.components import region_order
+from rgbd_rbf.segmentation._components import region_order
 
 
 def _cart_by_table(rgb):

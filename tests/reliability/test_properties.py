@@ -14,9 +14,9 @@ from hypothesis.extra.numpy import arrays
 
 from rgbd_rbf.features import compute_signature
 from rgbd_rbf.features.signature import signatures_from_labels
-from rgbd_rbf.geometry import backproject, fit_plane_ransac, transform_points
+from rgbd_rbf.geometry import backproject, transform_points
 from rgbd_rbf.io import CameraIntrinsics
-from rgbd_rbf.segmentation import segment_points
+from rgbd_rbf.segmentation import fit_plane_ransac, segment_points
 from rgbd_rbf.segmentation._reference import segment_points_reference
 
 FAST = settings(max_examples=50, deadline=None, derandomize=True, database=None)

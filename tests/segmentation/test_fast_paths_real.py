@@ -4,15 +4,15 @@ real frames (the PCL Kinect scene and mOSD frames)."""
 import numpy as np
 import pytest
 
-from rgbd_rbf.geometry import plane_masks
 from rgbd_rbf.io import read_pcd
 from rgbd_rbf.segmentation import FrameBuffers, remove_support_plane, segment_frame
+from rgbd_rbf.segmentation._components import region_order_into
+from rgbd_rbf.segmentation._masks import plane_masks
 from rgbd_rbf.segmentation._reference import (
     region_indices_reference,
     remove_support_plane_reference,
     segment_points_reference,
 )
-from rgbd_rbf.segmentation.components import region_order_into
 
 pytestmark = [pytest.mark.real, pytest.mark.shared]
 

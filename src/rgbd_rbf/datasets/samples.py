@@ -14,7 +14,7 @@ How each kind of ``path`` (see :func:`~rgbd_rbf.datasets.path_kind`) becomes one
     no cleaning (mOSD objects are made of several disjoint labelled parts).
 ``rgbd-box`` / ``cloud-box``
     The frame is back-projected (depth+colour) or read (organized PCD); the support plane of
-    the whole frame is removed (:func:`rgbd_rbf.segmentation.plane.remove_support_plane`;
+    the whole frame is removed (:func:`rgbd_rbf.segmentation.remove_support_plane`;
     nothing is removed when no dominant plane is found); the box is segmented
     (:func:`rgbd_rbf.segmentation.segment_points`,
     ``max_gap`` = :data:`BOX_SEGMENTATION`), and the object is the largest region.
@@ -45,7 +45,7 @@ __all__ = [
 BOX_SEGMENTATION = {"max_gap": 0.01, "plane_distance": 0.015, "min_size": 50}
 """Parameters for ``box:`` regions (metres, pixels): the gap of
 :func:`rgbd_rbf.segmentation.segment_points` and the plane band of
-:func:`~rgbd_rbf.segmentation.plane.remove_support_plane`, as ``segment_frame``'s defaults
+:func:`~rgbd_rbf.segmentation.remove_support_plane`, as ``segment_frame``'s defaults
 (tuned on mOSD learn frames); ``min_size`` is lower because a box holds one object."""
 
 
@@ -277,7 +277,7 @@ def _frame_cloud_memo(path: Path, _stamp: tuple[int, int]):
 @functools.lru_cache(maxsize=2)
 def _with_plane_removed(path: Path, _stamp, rgbd, _color_stamp):
     """``(xyz (H, W, 3) float32, rgb (H, W, 3) uint8, valid (H, W) bool)`` of a frame."""
-    from rgbd_rbf.segmentation.plane import remove_support_plane
+    from rgbd_rbf.segmentation import remove_support_plane
 
     if rgbd is None:
         cloud = _frame_cloud(path)

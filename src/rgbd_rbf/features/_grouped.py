@@ -19,7 +19,6 @@ from rgbd_rbf.errors import InputError
 from rgbd_rbf.features.colour import ANGLE_SNAP, HUE_UNDEFINED_TOL
 
 __all__ = [
-    "frame_shape_colour",
     "gather_regions",
     "grouped_hsv_means",
     "grouped_shape_colour",
@@ -217,8 +216,6 @@ def _extents_numba(points, group, mean, axes, counts):  # pragma: no cover - com
     low = np.full((n_groups, 3), np.inf)
     for n in range(points.shape[0]):
         g = group[n]
-        if g < 0:  # unlabelled pixel of a frame (label 0)
-            continue
         for j in range(3):
             p = 0.0
             for i in range(3):
@@ -231,113 +228,6 @@ def _extents_numba(points, group, mean, axes, counts):  # pragma: no cover - com
             for j in range(3):
                 extents[g, j] = high[g, j] - low[g, j]
     return extents
-
-
-def frame_shape_colour(
-    xyz: np.ndarray, rgb: np.ndarray, labels: np.ndarray, n_groups: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``grouped_shape_colour`` straight from a label image, colour conversion fused in (numba).
-
-    Parameters
-    ----------
-    xyz : (H, W, 3) float
-        Organized points, metres.
-    rgb : (H, W, 3) uint8
-    labels : (H, W) int
-        0 = no region, 1..n_groups regions.
-    n_groups : int
-
-    Returns
-    -------
-    extents, mass, colour_mean, colour_var, counts
-        As ``grouped_shape_colour``.
-
-    Raises
-    ------
-    InputError
-        A labelled pixel has a NaN or infinite coordinate.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> xyz = np.zeros((1, 3, 3)); xyz[0, :, 0] = [0.0, 0.2, 5.0]
-    >>> out = frame_shape_colour(xyz, np.zeros((1, 3, 3), np.uint8), np.array([[1, 1, 0]]), 1)
-    >>> float(out[0][0, 0].round(6)), out[4].tolist()
-    (0.2, [2])
-    """
-    points = np.ascontiguousarray(xyz, dtype=np.float64).reshape(-1, 3)
-    colours = np.ascontiguousarray(rgb, dtype=np.uint8).reshape(-1, 3)
-    group = np.ascontiguousarray(labels, dtype=np.int64).reshape(-1) - 1
-    counts, mean_p, cov_p, mean_c, cov_c, finite = _frame_moments_numba(
-        points, colours, group, n_groups
-    )
-    if not finite:
-        raise InputError("xyz must be finite wherever labels > 0; got NaN or inf in a region")
-    mass, axes = _eig_descending(cov_p)
-    colour_var, _ = _eig_descending(cov_c)
-    extents = _extents_numba(points, group, mean_p, np.ascontiguousarray(axes), counts)
-    return -np.sort(-extents, axis=1), mass, mean_c, colour_var, counts
-
-
-@numba.njit(cache=True)
-def _cart_numba(r8, g8, b8, out):  # pragma: no cover - compiled
-    """One uint8 RGB → (s·cos h, s·sin h, v) in ``out``; same formulas as ``rgb_to_hsv``."""
-    r, g, b = r8 / 255.0, g8 / 255.0, b8 / 255.0
-    v = max(r, g, b)
-    chroma = v - min(r, g, b)
-    s = chroma / v if v > 0 else 0.0
-    h = 0.0
-    if chroma > 0:
-        if v == r:
-            h = ((g - b) / chroma) % 6.0
-        elif v == g:
-            h = (b - r) / chroma + 2.0
-        else:
-            h = (r - g) / chroma + 4.0
-        h *= np.pi / 3.0
-    out[0] = s * np.cos(h)
-    out[1] = s * np.sin(h)
-    out[2] = v
-
-
-@numba.njit(cache=True)
-def _frame_moments_numba(points, colours, group, n_groups):  # pragma: no cover - compiled
-    """``_moments_numba`` over a whole frame: skips label 0, converts colours on the fly."""
-    n = points.shape[0]
-    cart = np.empty((n, 3))
-    counts = np.zeros(n_groups, np.int64)
-    mean_p = np.zeros((n_groups, 3))
-    mean_c = np.zeros((n_groups, 3))
-    finite = True
-    for i in range(n):
-        g = group[i]
-        if g < 0:
-            continue
-        _cart_numba(colours[i, 0], colours[i, 1], colours[i, 2], cart[i])
-        counts[g] += 1
-        for k in range(3):
-            if not np.isfinite(points[i, k]):
-                finite = False
-            mean_p[g, k] += points[i, k]
-            mean_c[g, k] += cart[i, k]
-    for g in range(n_groups):
-        for k in range(3):
-            mean_p[g, k] /= max(counts[g], 1)
-            mean_c[g, k] /= max(counts[g], 1)
-    cov_p = np.zeros((n_groups, 3, 3))
-    cov_c = np.zeros((n_groups, 3, 3))
-    for i in range(n):
-        g = group[i]
-        if g < 0:
-            continue
-        for a in range(3):
-            dpa = points[i, a] - mean_p[g, a]
-            dca = cart[i, a] - mean_c[g, a]
-            for b in range(a, 3):
-                cov_p[g, a, b] += dpa * (points[i, b] - mean_p[g, b])
-                cov_c[g, a, b] += dca * (cart[i, b] - mean_c[g, b])
-    _normalise_covariances(cov_p, cov_c, counts)
-    return counts, mean_p, cov_p, mean_c, cov_c, finite
 
 
 def ordered_shape_colour(
@@ -360,7 +250,7 @@ def ordered_shape_colour(
         Flat RGB.
     order : (M,) int64
         Pixel indices of region ``k`` at ``order[starts[k] : starts[k + 1]]`` (from
-        ``rgbd_rbf.segmentation.components.region_order_into``).
+        `rgbd_rbf.segmentation.region_order`).
     starts : (R + 1,) int64
     cart : (≥ M, 3) float64, optional
         Scratch for the Cartesian colours (a stream passes one buffer for every frame).
@@ -426,7 +316,7 @@ def _hue_table() -> np.ndarray:
 
 @numba.njit(cache=True, nogil=True)
 def _cart_table(r8, g8, b8, table):  # pragma: no cover - compiled
-    """``_cart_numba`` by table: return (s·cos h, s·sin h, v) of one uint8 RGB.
+    """Return (s·cos h, s·sin h, v) of one uint8 RGB, by table (the formulas of ``rgb_to_hsv``).
 
     Branch-free (selects, not jumps): a noisy image's pixels change hue sector at random, and
     mispredicted branches cost more than the arithmetic.

@@ -34,13 +34,16 @@ from rgbd_rbf.errors import InputError
 from rgbd_rbf.features import _grouped
 from rgbd_rbf.features.colour import circular_mean_hue, hsv_to_cartesian, rgb_to_hsv
 from rgbd_rbf.features.shape import mass_variances, pca_box_extents, principal_axes
+from rgbd_rbf.segmentation import region_order
 
 __all__ = [
     "FEATURE_GROUPS",
     "SIGNATURE_NAMES",
     "compute_signature",
     "compute_signatures",
+    "gather_regions",
     "signatures_from_labels",
+    "signatures_from_order",
 ]
 
 SIGNATURE_NAMES: tuple[str, ...] = (
@@ -228,11 +231,7 @@ def signatures_from_labels(
 
 def _signatures_frame_numba(xyz: np.ndarray, rgb: np.ndarray, labels: np.ndarray, units: str):
     """Fast path of ``signatures_from_labels``: a counting sort, then kernels per region."""
-    from rgbd_rbf.segmentation.components import region_order
-
-    n_regions = int(labels.max(initial=0))
-    flat = np.ascontiguousarray(labels).reshape(-1)
-    order, starts = region_order(flat, n_regions)
+    order, starts = region_order(labels)
     points = np.ascontiguousarray(xyz)
     if points.dtype not in (np.float32, np.float64):
         points = points.astype(np.float64)
@@ -250,7 +249,8 @@ def signatures_from_order(
     """Cartesian-colour signatures of regions given as runs of flat pixel indices.
 
     The whole-frame pipeline's path: ``order``/``starts`` come from the counting sort of the
-    label image (``rgbd_rbf.segmentation.components.region_order_into``), so no region scans
+    label image (`rgbd_rbf.segmentation.region_order`, or `FrameBuffers.segment` with
+    ``order=``), so no region scans
     the image.
 
     Parameters
@@ -285,6 +285,54 @@ def signatures_from_order(
     out = np.concatenate([extents * length, mass * area, colour_mean, colour_var], axis=1)
     out[counts == 0] = np.nan
     return out
+
+
+def gather_regions(
+    points: np.ndarray,
+    colours: np.ndarray,
+    order: np.ndarray,
+    points_out: np.ndarray | None = None,
+    colours_out: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lay the regions' pixels out contiguously: ``points[order]``, ``colours[order]``.
+
+    One compiled pass (the objects' own arrays, and sequential reads for the moment kernels
+    of `signatures_from_order`, which then takes ``order = arange(M)``).
+
+    Parameters
+    ----------
+    points : (N, 3) float32, metres
+        Flat organized points.
+    colours : (N, 3) uint8
+        Flat RGB.
+    order : (M,) int64
+        Pixel indices, region after region (from `rgbd_rbf.segmentation.region_order`).
+    points_out : (≥ M, 3) float32, optional
+        Written in place (a stream reuses its buffers); default a new array.
+    colours_out : (≥ M, 3) uint8, optional
+        Written in place; default a new array.
+
+    Returns
+    -------
+    points_out, colours_out
+        Rows ``k < M`` hold pixel ``order[k]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> pts = np.arange(15, dtype=np.float32).reshape(5, 3)
+    >>> rgb = np.arange(15, dtype=np.uint8).reshape(5, 3)
+    >>> p, c = gather_regions(pts, rgb, np.array([4, 0]))
+    >>> p[:, 0].tolist(), c[:, 0].tolist()
+    ([12.0, 0.0], [12, 0])
+    """
+    m = order.shape[0]
+    if points_out is None:
+        points_out = np.empty((m, 3), dtype=points.dtype)
+    if colours_out is None:
+        colours_out = np.empty((m, 3), dtype=colours.dtype)
+    _grouped.gather_regions(points, colours, order, points_out, colours_out)
+    return points_out, colours_out
 
 
 def _signatures_grouped(

@@ -1,25 +1,54 @@
-"""Depth-gap segmentation of organized clouds and support-plane removal (paper §III).
+"""Support-plane removal and depth-gap segmentation of organized clouds (paper §III).
 
-- `segment_points`: regions of grid neighbours closer than a gap (PCL-identical, numba).
-- `remove_support_plane`: the floor or table, so it does not glue objects together.
-- `segment_frame`: both, with the defaults a user should get; `FrameBuffers` the same
-  into buffers reused frame after frame (streams).
-- `region_indices`, `region_stats`: per-region pixels and summaries.
+- `planes`: the support plane — `fit_plane_ransac` (RANSAC on a subsample, least-squares
+  refit) → `PlaneFit`, `refine_plane` (a stream reuses its previous plane), `plane_inliers`,
+  `floor_mask` (a floor of known height instead), and `remove_support_plane`, so that the
+  floor or table does not glue objects together.
+- `regions`: `segment_points`, regions of grid neighbours closer than a gap (PCL-identical,
+  compiled); `region_indices` / `region_order`, `region_stats`: per-region pixels and summaries.
+- `frame`: `segment_frame`, both steps with the defaults a user should get; `FrameBuffers`
+  the same into buffers reused frame after frame (streams).
+
+The compiled kernels are private (`_components`, `_masks`, `_ransac`), each beside a plain
+numpy reference (`_reference`) it is tested against.
+
+Examples
+--------
+>>> import numpy as np
+>>> xyz = np.zeros((1, 4, 3), np.float32)
+>>> xyz[0, :, 2] = [1.0, 1.005, 1.5, np.nan]
+>>> segment_points(xyz, max_gap=0.01)
+array([[1, 1, 2, 0]], dtype=int32)
 """
 
-from rgbd_rbf.segmentation.plane import (
-    FrameBuffers,
-    FrameSegmentation,
+from rgbd_rbf.segmentation.frame import FrameBuffers, FrameSegmentation, segment_frame
+from rgbd_rbf.segmentation.planes import (
+    PlaneFit,
+    fit_plane_ransac,
+    floor_mask,
+    plane_inliers,
+    refine_plane,
     remove_support_plane,
-    segment_frame,
 )
-from rgbd_rbf.segmentation.regions import RegionStats, region_indices, region_stats, segment_points
+from rgbd_rbf.segmentation.regions import (
+    RegionStats,
+    region_indices,
+    region_order,
+    region_stats,
+    segment_points,
+)
 
 __all__ = [
     "FrameBuffers",
     "FrameSegmentation",
+    "PlaneFit",
     "RegionStats",
+    "fit_plane_ransac",
+    "floor_mask",
+    "plane_inliers",
+    "refine_plane",
     "region_indices",
+    "region_order",
     "region_stats",
     "remove_support_plane",
     "segment_frame",

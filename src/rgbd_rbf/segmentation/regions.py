@@ -13,9 +13,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.segmentation.components import label_components, region_order
+from rgbd_rbf.segmentation import _components
 
-__all__ = ["RegionStats", "region_indices", "region_stats", "segment_points"]
+__all__ = ["RegionStats", "region_indices", "region_order", "region_stats", "segment_points"]
 
 
 def segment_points(
@@ -72,7 +72,9 @@ def segment_points(
     parent = np.empty(labels.size + 1, dtype=np.int32)
     use_mask = mask is not None
     mask_arr = mask if mask is not None else np.ones((1, 1), dtype=np.bool_)
-    label_components(points, mask_arr, use_mask, gap, depth_only, eight, lo, hi, labels, parent)
+    _components.label_components(
+        points, mask_arr, use_mask, gap, depth_only, eight, lo, hi, labels, parent
+    )
     return labels
 
 
@@ -133,10 +135,36 @@ def region_indices(labels: ArrayLike) -> list[NDArray[np.int64]]:
     >>> region_indices(np.array([[1, 0], [2, 1]]))
     [array([0, 3]), array([2])]
     """
+    order, starts = region_order(labels)
+    return [order[starts[k] : starts[k + 1]] for k in range(len(starts) - 1)]
+
+
+def region_order(labels: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Flat pixel indices of every region, sorted by region in one counting sort (O(H·W)).
+
+    The array form of `region_indices`, for code that reads the regions' pixels in one pass.
+
+    Parameters
+    ----------
+    labels : (H, W) int
+        From `segment_points`; 0 = no region, regions 1..R.
+
+    Returns
+    -------
+    order : (M,) int64
+        The M labelled pixels' flat indices (``row * W + col``), region by region, ascending
+        within a region.
+    starts : (R + 1,) int64
+        Region ``k`` (1-based) is ``order[starts[k - 1] : starts[k]]``; ``starts[R] == M``.
+
+    Examples
+    --------
+    >>> order, starts = region_order(np.array([[1, 0], [2, 1]]))
+    >>> order.tolist(), starts.tolist()
+    ([0, 3, 2], [0, 2, 3])
+    """
     flat = _check_labels(labels)
-    n = int(flat.max(initial=0))
-    order, starts = region_order(flat, n)
-    return [order[starts[k] : starts[k + 1]] for k in range(n)]
+    return _components.region_order(flat, int(flat.max(initial=0)))
 
 
 def _check_labels(labels: ArrayLike) -> NDArray[np.int64]:

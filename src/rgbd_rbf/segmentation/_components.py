@@ -1,4 +1,7 @@
-"""Depth-gap connected components on the organized grid — the compiled fast path (paper §III).
+"""Depth-gap connected components on the organized grid — the compiled kernels (paper §III).
+
+Private: `segment_points`, `region_order` and `FrameBuffers` are the public, checked side
+(as scikit-image keeps ``measure.label`` public and its kernels in ``_ccomp``).
 
 Two-pass raster scan with provisional labels and a union-find (the classic Rosenfeld–Pfaltz
 scheme, as in PCL's ``OrganizedConnectedComponentSegmentation``): the first pass gives each

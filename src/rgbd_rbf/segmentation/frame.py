@@ -1,140 +1,32 @@
-"""Support-plane removal and the whole-frame segmentation defaults.
+"""A whole frame segmented with the defaults a user should get, once or frame after frame.
 
-The floor or table joins every object standing on it into one depth-gap region, so its
-points are excluded before `segment_points` (paper §III, "separates objects from each other
-and from the background").
+`segment_frame` removes the support plane (`remove_support_plane`) and labels the depth-gap
+regions of what is left (`segment_points`); `FrameBuffers` does the same into arrays
+preallocated once for a stream.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from time import perf_counter
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rgbd_rbf.errors import InputError, NoPlaneFoundError
-from rgbd_rbf.geometry import (
-    PlaneFit,
-    _check_points,
-    _check_ransac_params,
-    plane_masks,
-    ransac_plane_params,
-    refined_plane_params,
-)
-from rgbd_rbf.segmentation.components import label_components, label_components_ordered
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.segmentation._components import label_components, label_components_ordered
+from rgbd_rbf.segmentation._masks import finite_into
+from rgbd_rbf.segmentation._ransac import DEFAULTS
+from rgbd_rbf.segmentation.planes import PlaneFit, _remove_plane_into
 from rgbd_rbf.segmentation.regions import _check_cloud, _check_options
 
-__all__ = ["FrameBuffers", "FrameSegmentation", "remove_support_plane", "segment_frame"]
+__all__ = ["FrameBuffers", "FrameSegmentation", "segment_frame"]
 
-
-def remove_support_plane(
-    xyz: ArrayLike,
-    *,
-    distance: float = 0.01,
-    remove_below: bool = True,
-    previous_plane: PlaneFit | None = None,
-    require_plane: bool = False,
-    n_iter: int = 100,
-    max_samples: int = 4000,
-    min_inlier_fraction: float = 0.1,
-    random_state: int | np.random.Generator | None = 0,
-) -> tuple[NDArray[np.bool_], PlaneFit | None]:
-    """Find the dominant plane (RANSAC) and the pixels that remain once it is removed.
-
-    Parameters
-    ----------
-    xyz : (H, W, 3) or (N, 3) float, metres, camera frame
-        NaN = no point.
-    distance : float, default 0.01
-        Points within this distance of the plane are the plane, metres.
-    remove_below : bool, default True
-        Also remove points on the far side of the plane from the camera (under a table,
-        below a floor): no object stands there.
-    previous_plane : PlaneFit, optional
-        Plane of the previous frame of a stream; reused when it still fits (`refine_plane`).
-    require_plane : bool, default False
-        Raise `NoPlaneFoundError` when there is no dominant plane, instead of returning None.
-    n_iter, max_samples, min_inlier_fraction, random_state
-        As in `rgbd_rbf.geometry.fit_plane_ransac`.
-
-    Returns
-    -------
-    valid : bool ndarray, leading shape of ``xyz``
-        Finite points not on (or below) the plane; pass it as ``valid`` to `segment_points`.
-    plane : PlaneFit or None
-        None when no dominant plane was found (then ``valid`` is every finite point).
-
-    Raises
-    ------
-    NoPlaneFoundError
-        Only with ``require_plane=True``.
-
-    Examples
-    --------
-    >>> xyz = np.zeros((20, 20, 3), np.float32)
-    >>> xyz[..., 0], xyz[..., 1] = np.meshgrid(np.linspace(-0.5, 0.5, 20), np.linspace(0, 1, 20))
-    >>> xyz[..., 2] = 1.0  # a wall 1 m away ...
-    >>> xyz[0, 0] = [0.0, 0.0, 0.8]  # ... and one point 0.2 m in front of it
-    >>> valid, plane = remove_support_plane(xyz)
-    >>> int(valid.sum()), np.round(plane.normal, 6) + 0.0
-    (1, array([ 0.,  0., -1.]))
-    """
-    points = _check_points(xyz)
-    _check_ransac_params(distance, n_iter, max_samples, min_inlier_fraction)
-    keep = np.empty(points.shape[:-1], dtype=np.bool_)
-    inliers = np.empty(points.shape[:-1], dtype=np.bool_)
-    plane, _ = _remove_plane_into(
-        points,
-        keep,
-        inliers,
-        distance=distance,
-        remove_below=remove_below,
-        previous_plane=previous_plane,
-        require_plane=require_plane,
-        ransac=(n_iter, max_samples, min_inlier_fraction),
-        rng=np.random.default_rng(random_state),
-    )
-    return keep, plane
-
-
-def _remove_plane_into(
-    points: NDArray[np.float32],
-    keep: NDArray[np.bool_],
-    inliers: NDArray[np.bool_],
-    *,
-    distance: float,
-    remove_below: bool,
-    previous_plane: PlaneFit | None,
-    require_plane: bool,
-    ransac: tuple[int, int, float],
-    rng: np.random.Generator,
-) -> tuple[PlaneFit | None, bool]:
-    """`remove_support_plane` into caller's buffers: ``(plane or None, previous plane reused)``.
-
-    The only full-frame work is one compiled pass (`plane_masks`) writing both masks; the fit
-    itself runs on a subsample of at most ``max_samples`` points. ``plane.inliers`` is the
-    ``inliers`` buffer itself.
-    """
-    n_iter, max_samples, min_fraction = ransac
-    try:
-        if previous_plane is not None:
-            normal, offset, reused = refined_plane_params(
-                points, previous_plane, distance, n_iter, max_samples, min_fraction, 0.8, rng
-            )
-        else:
-            normal, offset = ransac_plane_params(
-                points, distance, n_iter, max_samples, min_fraction, rng
-            )
-            reused = False
-    except NoPlaneFoundError:
-        if require_plane:
-            raise
-        _finite_into(points, keep, inliers)  # no plane: every finite point stays
-        return None, False
-    n_finite, n_in = plane_masks(points, normal, offset, distance, remove_below, inliers, keep)
-    fraction = n_in / max(n_finite, 1)
-    return PlaneFit(np.asarray(normal, np.float64), float(offset), inliers, fraction), reused
+# the defaults of `segment_frame` and `FrameBuffers.segment`, chosen on the mOSD learn frames
+# (see `segment_frame`)
+MAX_GAP = 0.01
+PLANE_DISTANCE = 0.01
+MIN_SIZE = 200
 
 
 @dataclass(frozen=True)
@@ -160,10 +52,10 @@ class FrameSegmentation:
 def segment_frame(
     xyz: ArrayLike,
     *,
-    max_gap: float = 0.01,
+    max_gap: float = MAX_GAP,
     remove_plane: bool = True,
-    plane_distance: float = 0.01,
-    min_size: int = 200,
+    plane_distance: float = PLANE_DISTANCE,
+    min_size: int = MIN_SIZE,
     max_size: int | None = None,
     connectivity: int = 4,
     mode: str = "euclidean",
@@ -234,12 +126,6 @@ def segment_frame(
     return FrameSegmentation(buffers.labels, plane, buffers.valid)
 
 
-def _finite_into(points: NDArray[np.float32], finite: np.ndarray, scratch: np.ndarray) -> None:
-    """``finite`` ← points with three finite coordinates (``scratch`` is overwritten)."""
-    # the plane 0·p + 1 = 0 is at infinity: every finite point is off it, on the camera side
-    plane_masks(points, np.zeros(3), 1.0, 0.0, True, scratch, finite)
-
-
 class FrameBuffers:
     """Preallocated per-pixel arrays for segmenting frames of one size, reused frame after frame.
 
@@ -284,10 +170,10 @@ class FrameBuffers:
         self,
         points: NDArray[np.float32],
         *,
-        max_gap: float = 0.01,
+        max_gap: float = MAX_GAP,
         remove_plane: bool = True,
-        plane_distance: float = 0.01,
-        min_size: int = 200,
+        plane_distance: float = PLANE_DISTANCE,
+        min_size: int = MIN_SIZE,
         max_size: int | None = None,
         connectivity: int = 4,
         mode: str = "euclidean",
@@ -309,20 +195,18 @@ class FrameBuffers:
         t0 = perf_counter()
         plane, reused = None, False
         if remove_plane:
-            _check_ransac_params(plane_distance, 100, 4000, 0.1)
             plane, reused = _remove_plane_into(
                 points,
                 self.valid,
                 self.inliers,
-                distance=plane_distance,
+                settings=replace(DEFAULTS, distance=plane_distance),
                 remove_below=True,
                 previous_plane=previous_plane,
                 require_plane=False,
-                ransac=(100, 4000, 0.1),
                 rng=np.random.default_rng(random_state),
             )
         else:
-            _finite_into(points, self.valid, self.inliers)
+            finite_into(points, self.valid, self.inliers)
         t1 = perf_counter()
         args = (points, self.valid, True, gap, depth_only, eight, lo, hi, self.labels, self.parent)
         if order is None:

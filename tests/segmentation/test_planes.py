@@ -1,106 +1,15 @@
-from types import SimpleNamespace
-
 import numpy as np
 import pytest
 
 from rgbd_rbf.errors import InputError, NoPlaneFoundError
-from rgbd_rbf.geometry import (
+from rgbd_rbf.segmentation import (
     PlaneFit,
-    backproject,
-    backproject_reference,
     fit_plane_ransac,
     floor_mask,
     plane_inliers,
-    ransac_plane_params,
     refine_plane,
-    refined_plane_params,
-    transform_points,
 )
-from rgbd_rbf.io import KINECT_V1, CameraIntrinsics
-
-K = SimpleNamespace(fx=500.0, fy=400.0, cx=1.0, cy=0.5)
-
-
-def test_backproject_follows_the_pinhole_formula_with_zero_based_pixels():
-    depth = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]], np.float32)
-    pts = backproject(depth, K)
-    rows, cols = np.mgrid[0:2, 0:3]
-    assert pts.dtype == np.float32 and pts.shape == (2, 3, 3)
-    np.testing.assert_allclose(pts[..., 0], (cols - 1.0) * depth / 500.0, rtol=1e-6)
-    np.testing.assert_allclose(pts[..., 1], (rows - 0.5) * depth / 400.0, rtol=1e-6)
-    np.testing.assert_array_equal(pts[..., 2], depth)
-
-
-def test_backproject_no_reading_is_nan_in_all_coordinates():
-    depth = np.array([[np.nan, 0.0, -1.0, 1.0]])
-    pts = backproject(depth, K)
-    assert np.isnan(pts[0, :3]).all() and np.isfinite(pts[0, 3]).all()
-    assert depth[0, 1] == 0.0  # input untouched
-
-
-def test_backproject_with_the_kinect_preset_centre_pixel():
-    depth = np.full((480, 640), 2.0, np.float32)
-    pts = backproject(depth, KINECT_V1)
-    np.testing.assert_allclose(pts[239, 319], [-0.5 * 2 / 525, -0.5 * 2 / 525, 2.0], rtol=1e-6)
-
-
-def test_backproject_rejects_intrinsics_of_another_resolution():
-    k = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, width=640, height=480)
-    with pytest.raises(InputError, match=r"depth is 4×2 but the intrinsics are for 640×480"):
-        backproject(np.ones((2, 4)), k)
-
-
-@pytest.mark.parametrize(
-    ("depth", "k", "match"),
-    [
-        (np.ones((2, 2, 2)), K, r"depth must be a \(H, W\) array"),
-        (np.ones((2, 2)), SimpleNamespace(fx=0.0, fy=1.0, cx=0, cy=0), r"intrinsics.fx must be"),
-    ],
-)
-def test_backproject_rejects_bad_input(depth, k, match):
-    with pytest.raises(InputError, match=match):
-        backproject(depth, k)
-
-
-def _rigid(angle=0.3, t=(0.1, -0.2, 0.5)):
-    c, s = np.cos(angle), np.sin(angle)
-    m = np.eye(4)
-    m[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
-    m[:3, 3] = t
-    return m
-
-
-def test_transform_points_rotates_then_translates_and_keeps_float32_and_nan():
-    pts = np.array([[[1.0, 0.0, 0.0], [np.nan, np.nan, np.nan]]], np.float32)
-    out = transform_points(pts, _rigid(np.pi / 2))
-    assert out.dtype == np.float32 and out.shape == pts.shape
-    np.testing.assert_allclose(out[0, 0], [0.1, 0.8, 0.5], atol=1e-6)
-    assert np.isnan(out[0, 1]).all()
-
-
-def test_transform_points_round_trip_with_the_inverse():
-    m = _rigid()
-    pts = np.random.default_rng(0).normal(size=(10, 3))
-    np.testing.assert_allclose(transform_points(transform_points(pts, m), np.linalg.inv(m)), pts)
-
-
-@pytest.mark.parametrize(
-    ("matrix", "match"),
-    [
-        (np.eye(3), r"finite 4×4 homogeneous transform; got shape \(3, 3\)"),
-        (np.diag([1.0, 1.0, 1.0, 2.0]), r"last row must be \[0, 0, 0, 1\]"),
-        (np.diag([2.0, 1.0, 1.0, 1.0]), r"must be a rotation"),
-        (np.diag([-1.0, 1.0, 1.0, 1.0]), r"det -1"),
-    ],
-)
-def test_transform_points_rejects_non_rigid_matrices(matrix, match):
-    with pytest.raises(InputError, match=match):
-        transform_points(np.zeros((1, 3)), matrix)
-
-
-def test_transform_points_rejects_points_of_the_wrong_shape():
-    with pytest.raises(InputError, match=r"points must be an \(\.\.\., 3\) array"):
-        transform_points(np.zeros((4, 2)), np.eye(4))
+from rgbd_rbf.segmentation._ransac import DEFAULTS, fit_params, refine_params
 
 
 def test_floor_mask_keeps_what_stands_above_the_band():
@@ -222,27 +131,6 @@ def test_plane_inliers_measures_distance_to_the_plane():
 
 
 # ------------------------------------------------------------------------------------------
-# compiled paths against their numpy references
-
-
-@pytest.mark.real
-@pytest.mark.shared
-def test_backproject_kernel_equals_the_numpy_reference_on_a_real_depth(shared_data):
-    from rgbd_rbf.io import read_pcd
-
-    xyz = read_pcd(shared_data / "pcl-test-kinect/milk_cartoon_all_small_clorox.pcd").xyz
-    depth = xyz[..., 2].copy()
-    depth[0, :5] = [0.0, -1.0, np.inf, 2.0, np.nan]  # no reading, negative, inf, valid, NaN
-    out = np.empty((*depth.shape, 3), np.float32)
-    got = backproject(depth, KINECT_V1, out=out)
-    assert got is out
-    np.testing.assert_array_equal(got, backproject_reference(depth, KINECT_V1))
-
-
-def test_backproject_rejects_a_wrong_out_buffer():
-    k = SimpleNamespace(fx=1.0, fy=1.0, cx=0.0, cy=0.0)
-    with pytest.raises(InputError, match=r"out must be a C-contiguous float32 array of shape"):
-        backproject(np.ones((2, 2)), k, out=np.empty((2, 2, 3)))
 
 
 def test_a_sparse_cloud_is_sampled_from_its_finite_points():
@@ -258,9 +146,30 @@ def test_a_sparse_cloud_is_sampled_from_its_finite_points():
 def test_plane_params_without_a_full_pass_match_fit_plane_ransac():
     pts, _ = _tilted_table()
     pts32 = pts.astype(np.float32)
-    normal, offset = ransac_plane_params(pts32, 0.01, 100, 4000, 0.1, np.random.default_rng(0))
+    normal, offset = fit_params(pts32, DEFAULTS, np.random.default_rng(0))
     fit = fit_plane_ransac(pts32)
     np.testing.assert_array_equal(normal, fit.normal)
     assert offset == fit.offset
-    again = refined_plane_params(pts32, fit, 0.01, 100, 4000, 0.1, 0.8, np.random.default_rng(0))
+    again = refine_params(pts32, fit, DEFAULTS, np.random.default_rng(0))
     assert again[0] is fit.normal and again[2]
+
+
+def test_the_ransac_defaults_are_those_of_every_plane_fit():
+    import inspect
+
+    from rgbd_rbf.segmentation import remove_support_plane
+
+    for func in (fit_plane_ransac, refine_plane, remove_support_plane):
+        params = inspect.signature(func).parameters
+        for name in ("distance", "n_iter", "max_samples", "min_inlier_fraction"):
+            assert params[name].default == getattr(DEFAULTS, name), (func.__name__, name)
+    assert inspect.signature(refine_plane).parameters["keep_fraction"].default == 0.8
+    assert (DEFAULTS.distance, DEFAULTS.n_iter, DEFAULTS.max_samples) == (0.01, 100, 4000)
+
+
+def test_the_moved_plane_names_still_import_from_geometry():
+    import rgbd_rbf.geometry as geometry
+
+    assert geometry.fit_plane_ransac is fit_plane_ransac and geometry.PlaneFit is PlaneFit
+    with pytest.raises(AttributeError, match="has no attribute 'ransac_plane_params'"):
+        geometry.ransac_plane_params  # noqa: B018 - the buffer-level twin is private now
