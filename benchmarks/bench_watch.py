@@ -2,7 +2,7 @@
 
     NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1 taskset -c 0 python benchmarks/bench_watch.py MODEL
 
-Reports: decode (PNG → RGBDFrame), recognition + tracking on frames already in memory, and
+Reports: decode (PNG → Frame), recognition + tracking on frames already in memory, and
 the two together (what `rgbd-rbf watch FOLDER` does), first frame (compilation) excluded.
 """
 
@@ -12,9 +12,7 @@ import sys
 from pathlib import Path
 from time import perf_counter
 
-from rgbd_rbf.datasets.manifest import ManifestRow
-from rgbd_rbf.datasets.samples import row_intrinsics
-from rgbd_rbf.io import read_rgbd
+from rgbd_rbf.io import UW_KINECT, read_frame
 from rgbd_rbf.persistence import load_model
 from rgbd_rbf.tracking import Tracker, watch
 
@@ -24,11 +22,10 @@ FOLDER = DESK / "rgbd-dataset/desk/desk_1"
 
 def main() -> None:
     model = load_model(sys.argv[1])
-    cam = row_intrinsics(ManifestRow(Path("f"), "", intrinsics="uw"))
     depths = sorted(FOLDER.glob("*_depth.png"), key=lambda p: int(p.name.split("_")[2]))
     t0 = perf_counter()
     frames = [
-        (d.name, read_rgbd(d, d.with_name(d.name[:-10] + ".png"), intrinsics=cam)) for d in depths
+        (d.name, read_frame(d, d.with_name(d.name[:-10] + ".png"), UW_KINECT)) for d in depths
     ]
     decode = (perf_counter() - t0) / len(frames)
     list(watch(frames[:1], model, Tracker(model.classes_)))  # compile / warm up

@@ -12,15 +12,14 @@ import numpy as np
 
 from rgbd_rbf.datasets import sample_path
 from rgbd_rbf.features import SIGNATURE_NAMES, compute_signature
-from rgbd_rbf.io import CameraIntrinsics, read_pcd, read_rgbd
+from rgbd_rbf.io import read_frame
 from rgbd_rbf.pipeline import segment
 
 if len(sys.argv) > 1:
-    frame = read_pcd(sys.argv[1])
-else:
+    frame = read_frame(sys.argv[1])
+else:  # a depth + colour pair of the UW Scenes, taken with UW's Kinect (the "uw" preset)
     depth = sorted(sample_path().rglob("desk_1_25_depth.png"))[0]
-    uw = CameraIntrinsics(fx=570.3, fy=570.3, cx=319.0, cy=239.0, width=640, height=480)
-    frame = read_rgbd(depth, depth.with_name("desk_1_25.png"), intrinsics=uw)
+    frame = read_frame(depth, depth.with_name("desk_1_25.png"), intrinsics="uw")
 
 scene = segment(frame)  # support plane removed, 1 cm depth gaps, regions of >= 200 pixels
 print(f"{scene.n_regions} regions")

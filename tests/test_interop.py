@@ -131,3 +131,11 @@ def test_missing_open3d_names_the_package(monkeypatch):
     monkeypatch.setitem(sys.modules, "open3d", None)  # import open3d -> ImportError
     with pytest.raises(ImportError, match=r"pip install open3d"):
         to_open3d(np.zeros((1, 3)))
+
+
+def test_frame_to_open3d_refuses_a_cloud_frame():
+    from rgbd_rbf.io import Frame
+
+    cloud = Frame(xyz=np.ones((2, 3, 3), np.float32))
+    with pytest.raises(InputError, match=r"frame_to_open3d takes a depth frame .* to_open3d"):
+        frame_to_open3d(cloud)

@@ -4,7 +4,7 @@ import pytest
 from rgbd_rbf.classify import RBFSetClassifier
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.features import compute_signature
-from rgbd_rbf.io import CameraIntrinsics, PointCloud, RGBDFrame
+from rgbd_rbf.io import CameraIntrinsics, Frame, PointCloud, RGBDFrame
 from rgbd_rbf.pipeline import recognize, segment
 
 K = CameraIntrinsics(100.0, 100.0, 39.5, 29.5, 80, 60)
@@ -175,6 +175,10 @@ def test_recognizer_errors():
     from rgbd_rbf.geometry import backproject
 
     xyz = backproject(frame.depth, K)
-    bad = SimpleNamespace(xyz=xyz, rgb=np.zeros(xyz.shape, np.float32))
-    with pytest.raises(InputError, match=r"colour must be \(H, W, 3\) uint8 like its points"):
-        FrameRecognizer(_box_model(frame))(bad)
+    # a frame is a Frame (or a PointCloud): a look-alike is refused at the boundary, and a
+    # frame with a wrong colour cannot be made
+    duck = SimpleNamespace(xyz=xyz, rgb=np.zeros(xyz.shape, np.uint8))
+    with pytest.raises(InputError, match=r"a frame must be a Frame .* got SimpleNamespace"):
+        FrameRecognizer(_box_model(frame))(duck)
+    with pytest.raises(InputError, match=r"color must be \(H, W, 3\) uint8 RGB, got float32"):
+        Frame(xyz=xyz, color=np.zeros(xyz.shape, np.float32))

@@ -7,7 +7,7 @@ from rgbd_rbf.classify import RBFSetClassifier
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import CameraIntrinsics, PointCloud, RGBDFrame, write_pcd
 from rgbd_rbf.pipeline import recognize
-from rgbd_rbf.stream import FrameResult, StreamStats, read_frame, run_stream
+from rgbd_rbf.stream import FrameResult, StreamStats, run_stream
 
 K = CameraIntrinsics(100.0, 100.0, 39.5, 29.5, 80, 60)
 
@@ -93,6 +93,6 @@ def test_stream_errors(model):
     with pytest.raises(InputError, match="unknown option"):
         list(run_stream([_frame()], model, gap=0.1))
     with pytest.raises(InputError, match=r"a stream file must be \.pcd or \.ply; got"):
-        read_frame("depth.png")
+        list(run_stream(["depth.png"], model))
     with pytest.raises(InputError, match="organized cloud"):
         list(run_stream([PointCloud(xyz=np.zeros((5, 3), np.float32))], model))

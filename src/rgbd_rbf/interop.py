@@ -171,8 +171,13 @@ def frame_to_open3d(frame: RGBDFrame) -> tuple[Any, Any]:
     >>> intrinsic.width  # doctest: +SKIP
     640
     """
+    if frame.xyz is not None:
+        raise InputError(
+            "frame_to_open3d takes a depth frame (read_frame of a depth image); a cloud "
+            "frame's points go to Open3D with to_open3d"
+        )
     o3d = _open3d()
-    depth = np.nan_to_num(frame.depth, nan=0.0).astype(np.float32)
+    depth = np.nan_to_num(frame.z, nan=0.0).astype(np.float32)
     h, w = frame.shape
     color = frame.color if frame.color is not None else np.zeros((h, w, 3), np.uint8)
     rgbd = o3d.geometry.RGBDImage.create_from_color_and_depth(
@@ -183,6 +188,7 @@ def frame_to_open3d(frame: RGBDFrame) -> tuple[Any, Any]:
         convert_rgb_to_intensity=False,
     )
     cam = frame.intrinsics
+    assert cam is not None  # a depth frame always has intrinsics
     intrinsic = o3d.camera.PinholeCameraIntrinsic(w, h, cam.fx, cam.fy, cam.cx, cam.cy)
     return rgbd, intrinsic
 

@@ -194,7 +194,7 @@ def save_model(
         header_doc["metadata"] = _json_value(metadata, "metadata")
     header = json.dumps(header_doc).encode("utf-8")
     arrays = {"header": np.frombuffer(header, dtype=np.uint8), **_arrays(model)}
-    from .io._files import atomic_write
+    from .io import atomic_write
 
     return atomic_write(path, lambda fh: np.savez(fh, allow_pickle=False, **arrays))
 

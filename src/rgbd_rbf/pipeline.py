@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from rgbd_rbf.errors import InputError
+from rgbd_rbf.io import Frame, PointCloud, as_frame
 
 __all__ = [
     "STAGES",
@@ -147,13 +148,14 @@ class DetectedObject:
         }
 
 
-def frame_arrays(frame: Any) -> tuple[np.ndarray, np.ndarray | None]:
+def frame_arrays(frame: Frame | PointCloud) -> tuple[np.ndarray, np.ndarray | None]:
     """Return ``(xyz (H, W, 3) float32 metres, rgb (H, W, 3) uint8 or None)`` of a frame.
 
     Parameters
     ----------
-    frame : PointCloud or RGBDFrame
-        An organized cloud (``read_pcd``) or a depth + colour frame (``read_rgbd``).
+    frame : Frame or PointCloud
+        What ``read_frame`` returns (a depth frame is back-projected with its intrinsics), or
+        an organized cloud (``read_pcd``).
 
     Raises
     ------
@@ -166,30 +168,26 @@ def frame_arrays(frame: Any) -> tuple[np.ndarray, np.ndarray | None]:
     >>> frame_arrays(PointCloud(xyz=np.zeros((2, 2, 3), np.float32)))[0].shape
     (2, 2, 3)
     """
-    if hasattr(frame, "depth") and hasattr(frame, "intrinsics"):
-        from rgbd_rbf.geometry import backproject
-
-        return backproject(frame.depth, frame.intrinsics), frame.color
-    xyz = getattr(frame, "xyz", None)
-    if xyz is None:
-        raise InputError(
-            f"a frame must be a PointCloud (read_pcd) or an RGBDFrame (read_rgbd); "
-            f"got {type(frame).__name__}"
-        )
-    if np.ndim(xyz) != 3:
-        raise InputError(
-            f"segmentation needs an organized cloud (H, W, 3); got points of shape "
-            f"{np.shape(xyz)} (an unorganized cloud is one object: classify it directly)"
-        )
-    return np.asarray(xyz, dtype=np.float32), getattr(frame, "rgb", None)
+    frame = as_frame(frame)
+    return _points(frame), frame.color
 
 
-def segment(frame: Any, **options: Any) -> Scene:
+def _points(frame: Frame, out: np.ndarray | None = None) -> np.ndarray:
+    """``(H, W, 3)`` float32 metres: a cloud frame's points, or the depth back-projected."""
+    if frame.xyz is not None:
+        return frame.xyz
+    from rgbd_rbf.geometry import backproject
+
+    return backproject(frame.depth, frame.intrinsics, out=out)
+
+
+def segment(frame: Frame | PointCloud, **options: Any) -> Scene:
     """Remove the support plane and cut a frame into depth-gap regions.
 
     Parameters
     ----------
-    frame : PointCloud or RGBDFrame
+    frame : Frame or PointCloud
+        What ``read_frame`` returns, or an organized cloud (``read_pcd``).
     **options
         Those of :func:`rgbd_rbf.segmentation.segment_frame` (:data:`SEGMENT_OPTIONS`):
         ``max_gap`` (metres), ``remove_plane`` (default True), ``plane_distance`` (metres),
@@ -226,7 +224,7 @@ def _check_options(options: dict[str, Any], allowed: tuple[str, ...]) -> None:
         raise InputError(f"unknown option(s) {unknown}; expected some of {list(allowed)}")
 
 
-def recognize(frame: Any, model: Any, **options: Any) -> list[DetectedObject]:
+def recognize(frame: Frame | PointCloud, model: Any, **options: Any) -> list[DetectedObject]:
     """Segment a frame and give every region its label set.
 
     One pass of `FrameRecognizer`: the plane is fitted on a subsample and removed in one
@@ -236,8 +234,8 @@ def recognize(frame: Any, model: Any, **options: Any) -> list[DetectedObject]:
 
     Parameters
     ----------
-    frame : PointCloud or RGBDFrame
-        What ``read_pcd`` or ``read_rgbd`` returns (organized).
+    frame : Frame or PointCloud
+        What ``read_frame`` returns, or an organized cloud (``read_pcd``).
     model : fitted RBFSetClassifier
         Trained on signatures computed with the same ``units`` and ``colour``.
     **options
@@ -327,9 +325,10 @@ class FrameRecognizer:
         self.labels: np.ndarray | None = None
         self._buffers: _Scratch | None = None
 
-    def __call__(self, frame: Any) -> list[DetectedObject]:
+    def __call__(self, frame: Frame | PointCloud) -> list[DetectedObject]:
         """Recognize one frame; return its objects (see `recognize`)."""
         t0 = perf_counter()
+        frame = as_frame(frame)
         buffers = self._buffers_for(frame)
         xyz, rgb = self._arrays(frame, buffers)
         t1 = perf_counter()
@@ -342,32 +341,24 @@ class FrameRecognizer:
         objects = self._objects(xyz, rgb, buffers, n) if n else []
         return objects
 
-    def _buffers_for(self, frame: Any) -> _Scratch:
-        shape = _frame_shape(frame)
+    def _buffers_for(self, frame: Frame) -> _Scratch:
+        shape = frame.shape
         if self._buffers is None or self._buffers.shape != shape:
             self._buffers = _Scratch(shape)
         return self._buffers
 
     @staticmethod
-    def _arrays(frame: Any, buffers: _Scratch) -> tuple[np.ndarray, np.ndarray]:
-        """``(xyz (H, W, 3) float32 C-contiguous, rgb (H, W, 3) uint8)`` of the frame."""
-        if hasattr(frame, "depth") and hasattr(frame, "intrinsics"):
-            from rgbd_rbf.geometry import backproject
+    def _arrays(frame: Frame, buffers: _Scratch) -> tuple[np.ndarray, np.ndarray]:
+        """``(xyz (H, W, 3) float32 C-contiguous, rgb (H, W, 3) uint8)`` of the frame.
 
-            xyz = backproject(frame.depth, frame.intrinsics, out=buffers.xyz())
-            rgb = frame.color
-        else:
-            xyz, rgb = frame_arrays(frame)
-            xyz = np.ascontiguousarray(xyz)
-        if rgb is None:
+        A depth frame is back-projected into the buffers; the colour's shape was checked when
+        the frame was made.
+        """
+        out = None if frame.xyz is not None else buffers.xyz()
+        xyz = np.ascontiguousarray(_points(frame, out))
+        if frame.color is None:
             return xyz, buffers.black()
-        rgb = np.asarray(rgb)
-        if rgb.shape != xyz.shape or rgb.dtype != np.uint8:
-            raise InputError(
-                f"the frame's colour must be (H, W, 3) uint8 like its points {xyz.shape}; "
-                f"got {rgb.dtype} {rgb.shape}"
-            )
-        return xyz, np.ascontiguousarray(rgb)
+        return xyz, np.ascontiguousarray(frame.color)
 
     def _objects(self, xyz: np.ndarray, rgb: np.ndarray, buffers: _Scratch, n: int) -> list:
         from rgbd_rbf.features.signature import (
@@ -503,14 +494,3 @@ class _Scratch:
         if len(self._cart) < m:
             self._cart = np.empty((max(m, 2 * len(self._cart)), 3))
         return self._cart
-
-
-def _frame_shape(frame: Any) -> tuple[int, int]:
-    """``(H, W)`` of a PointCloud or RGBDFrame (checked later by `frame_arrays`)."""
-    depth = getattr(frame, "depth", None)
-    xyz = getattr(frame, "xyz", None)
-    arr: Any = depth if depth is not None else xyz
-    shape: tuple[int, ...] = np.shape(arr) if arr is not None else ()
-    if len(shape) != (2 if depth is not None else 3):
-        frame_arrays(frame)  # raises the precise error
-    return int(shape[0]), int(shape[1])

@@ -36,9 +36,11 @@ from typing import Any, TextIO
 import numpy as np
 
 from rgbd_rbf.errors import InputError
+from rgbd_rbf.io import Frame, PointCloud, read_frame
+from rgbd_rbf.io.frame import CLOUD_SUFFIXES
 from rgbd_rbf.pipeline import STAGES, DetectedObject, FrameRecognizer
 
-__all__ = ["FrameResult", "StreamStats", "read_frame", "run_stream"]
+__all__ = ["FrameResult", "StreamStats", "run_stream"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,35 +143,26 @@ class StreamStats:
         return "\n".join(lines)
 
 
-def read_frame(path: str | os.PathLike[str]) -> Any:
-    """Read one frame file of a stream: ``.pcd`` (``read_pcd``) or ``.ply`` (``read_ply``).
+def _read_file(path: str | os.PathLike[str]) -> Frame:
+    """Read one frame file of a stream: ``.pcd`` or ``.ply``, with `rgbd_rbf.io.read_frame`.
 
     Raises
     ------
     InputError
-        Any other suffix (depth images need intrinsics: read them with ``read_rgbd``).
-
-    Examples
-    --------
-    >>> read_frame("frame.png")  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    rgbd_rbf.errors.InputError: a stream file must be .pcd or .ply; got 'frame.png' ...
+        Any other suffix: depth images need intrinsics (read them with ``read_frame`` and pass
+        the frames).
     """
     path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in (".pcd", ".ply"):
+    if path.suffix.lower() not in CLOUD_SUFFIXES:
         raise InputError(
             f"a stream file must be .pcd or .ply; got {str(path)!r} "
-            "(read depth images with read_rgbd and pass the RGBDFrame)"
+            "(read depth images with read_frame(path, color=, intrinsics=) and pass the Frame)"
         )
-    from rgbd_rbf.io import read_pcd, read_ply
-
-    return read_pcd(path) if suffix == ".pcd" else read_ply(path)
+    return read_frame(path)
 
 
 def run_stream(
-    frames: Iterable[Any],
+    frames: Iterable[Frame | PointCloud | str | os.PathLike[str]],
     model: Any,
     *,
     progress: bool = False,
@@ -182,8 +175,9 @@ def run_stream(
 
     Parameters
     ----------
-    frames : iterable of PointCloud, RGBDFrame or path
-        Organized frames, or ``.pcd`` / ``.ply`` files read as they come (timed as ``"load"``).
+    frames : iterable of Frame, PointCloud or path
+        Frames (``read_frame``), organized clouds, or ``.pcd`` / ``.ply`` files read as they
+        come (timed as ``"load"``).
         A lazy iterable (a camera, a generator) is consumed one frame at a time.
     model : fitted RBFSetClassifier
     progress : bool, default False
@@ -238,7 +232,7 @@ def _one_frame(recognizer: FrameRecognizer, index: int, item: Any, stats: Stream
     source = None
     if isinstance(item, str | os.PathLike):
         source = os.fspath(item)
-        item = read_frame(item)
+        item = _read_file(item)
     t1 = perf_counter()
     objects = recognizer(item)
     timings = dict(recognizer.timings)

@@ -290,7 +290,7 @@ class WatchedFrame:
         Track of each object.
     labels : (H, W) int32
         Region image (may be a buffer the next frame overwrites: copy to keep).
-    frame : PointCloud or RGBDFrame
+    frame : Frame or PointCloud
     fused_labels : list of tuple of str
         Each object's track's label set fused over the views so far (this frame included).
     closed : list of Track
@@ -386,7 +386,7 @@ def watch(
 
     Parameters
     ----------
-    frames : iterable of (str, PointCloud or RGBDFrame) or (str, frame, FrameHeader)
+    frames : iterable of (str, Frame or PointCloud) or (str, frame, FrameHeader)
         With a `FrameHeader` holding a pose, objects are tracked in its fixed frame.
     model : fitted RBFSetClassifier
     tracker : Tracker

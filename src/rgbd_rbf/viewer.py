@@ -95,8 +95,11 @@ class RerunLogger:
 
 
 def _images(frame: Any) -> tuple[np.ndarray | None, np.ndarray]:
-    """``(rgb (H, W, 3) uint8 or None, depth (H, W) float32 metres)`` of a frame."""
-    if hasattr(frame, "depth"):
-        return frame.color, frame.depth
-    xyz = np.asarray(frame.xyz)
-    return getattr(frame, "rgb", None), xyz[..., 2]
+    """``(rgb (H, W, 3) uint8 or None, depth (H, W) float32 metres)`` of a frame.
+
+    The depth of a cloud frame is its points' z (distance along the optical axis).
+    """
+    from .io import as_frame
+
+    frame = as_frame(frame)
+    return frame.color, frame.z

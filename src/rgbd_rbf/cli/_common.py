@@ -140,7 +140,7 @@ def select(table: Any, split: str | None, manifest: str) -> Any:
 
 def write_bytes(path: Path, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically (temporary file, then rename)."""
-    from rgbd_rbf.io._files import atomic_write
+    from rgbd_rbf.io import atomic_write
 
     path.parent.mkdir(parents=True, exist_ok=True)
     return atomic_write(path, lambda handle: handle.write(data))
@@ -190,31 +190,6 @@ def sets_text(labels: Sequence[str]) -> str:
 
 # ---------------------------------------------------------------------------------------------
 # frames and objects
-
-
-def intrinsics(spec: str | None) -> Any:
-    """Camera intrinsics from a preset name or a JSON file (default ``kinect_v1``)."""
-    from rgbd_rbf.datasets.manifest import ManifestRow
-    from rgbd_rbf.datasets.samples import row_intrinsics
-
-    return row_intrinsics(ManifestRow(Path("frame"), "", intrinsics=spec or ""))
-
-
-def read_frame(path: Path, args: argparse.Namespace) -> Any:
-    """Read a PCD/PLY organized cloud, or depth (+ colour) images with intrinsics."""
-    from rgbd_rbf.io import read_pcd, read_ply, read_rgbd
-
-    suffix = path.suffix.lower()
-    if suffix == ".pcd":
-        return read_pcd(path)
-    if suffix == ".ply":
-        return read_ply(path)
-    return read_rgbd(
-        path,
-        getattr(args, "color", None),
-        intrinsics=intrinsics(getattr(args, "intrinsics", None)),
-        depth_encoding=getattr(args, "depth_encoding", "mm"),
-    )
 
 
 def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> list[Path]:

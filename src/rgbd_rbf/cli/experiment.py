@@ -101,10 +101,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def _demo_scene(root: Path) -> tuple[Path, Any]:
     """Return the sample scene: an organized PCD if shipped, else a UW desk depth+colour pair."""
-    from rgbd_rbf.datasets.manifest import ManifestRow
-    from rgbd_rbf.datasets.samples import row_intrinsics
     from rgbd_rbf.errors import InputError
-    from rgbd_rbf.io import read_pcd, read_rgbd
+    from rgbd_rbf.io import read_frame, read_pcd
 
     for path in sorted(root.rglob("*.pcd")):
         cloud = read_pcd(path)
@@ -113,6 +111,5 @@ def _demo_scene(root: Path) -> tuple[Path, Any]:
     for depth in sorted(root.rglob("*_depth.png")):
         color = depth.with_name(depth.name.replace("_depth.png", ".png"))
         if color.is_file():
-            k = row_intrinsics(ManifestRow(depth, "", intrinsics="uw"))
-            return depth, read_rgbd(depth, color, intrinsics=k, depth_encoding="mm")
+            return depth, read_frame(depth, color, "uw", depth_encoding="mm")
     raise InputError(f"{root}: the shipped sample holds no scene frame")

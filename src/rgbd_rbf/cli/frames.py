@@ -37,10 +37,17 @@ def cmd_segment(args: argparse.Namespace) -> int:
     for name in args.frames:
         path = Path(name)
         with c.about(path):
-            scene = segment(c.read_frame(path, args), **c.segment_options(args))
+            scene = segment(_read_frame(path, args), **c.segment_options(args))
         for written in c.write_scene(scene, out / path.name.split(".")[0]):
             print(written)
     return 0
+
+
+def _read_frame(path: Path, args: argparse.Namespace) -> Any:
+    """`rgbd_rbf.io.read_frame` with ``--color``, ``--intrinsics`` and ``--depth-encoding``."""
+    from rgbd_rbf.io import read_frame
+
+    return read_frame(path, args.color, args.intrinsics, depth_encoding=args.depth_encoding)
 
 
 def cmd_classify(args: argparse.Namespace) -> int:
@@ -68,7 +75,7 @@ def _classify_one(model: Any, path: Path, args: argparse.Namespace, s: Any) -> d
         sig = compute_signature(*obj, units=s.units, colour=s.colour)[None, :]
         labels = [str(k) for k in np.asarray(model.classes_)[model.predict_set(sig)[0]]]
         return {"input": str(path), "kind": "object", "labels": labels}
-    frame = c.read_frame(path, args)
+    frame = _read_frame(path, args)
     found = recognize(frame, model, units=s.units, colour=s.colour, **c.segment_options(args))
     return {"input": str(path), "kind": "frame", "objects": [o.to_dict() for o in found]}
 

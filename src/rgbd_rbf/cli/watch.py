@@ -70,25 +70,25 @@ def frame_source(path: Path, args: argparse.Namespace) -> Iterator[tuple[str, An
         return
     if not path.is_dir():
         raise InputError(f"{path}: expected a bag (.bag, ROS 2 bag folder) or a folder of frames")
+    from rgbd_rbf.io import read_frame, resolve_intrinsics
+
     clouds = sorted(path.glob("*.pcd"), key=_natural)
     depths = sorted(path.glob("*_depth.png"), key=_natural)
     if clouds:
-        from rgbd_rbf.io import read_pcd
-
         for f in clouds:
-            yield f.name, read_pcd(f)
+            yield f.name, read_frame(f)
         return
     if not depths:
         raise InputError(f"{path}: no *.pcd files and no *_depth.png + *.png pairs")
-    from rgbd_rbf.io import read_rgbd
-
-    cam = c.intrinsics(args.intrinsics)
+    cam = resolve_intrinsics(args.intrinsics)  # once, not a JSON read per frame
     for d in depths:
         color = d.with_name(d.name[: -len("_depth.png")] + ".png")
-        yield d.name, read_rgbd(
-            d, color if color.is_file() else None, intrinsics=cam,
-            depth_encoding=args.depth_encoding,
-        )  # fmt: skip
+        yield (
+            d.name,
+            read_frame(
+                d, color if color.is_file() else None, cam, depth_encoding=args.depth_encoding
+            ),
+        )
 
 
 def _limited(frames: Iterator[tuple[str, Any]], limit: int | None) -> Iterator[tuple[str, Any]]:

@@ -28,7 +28,7 @@ import numpy as np
 
 from rgbd_rbf._version import __version__
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.io._files import atomic_write
+from rgbd_rbf.io import atomic_write
 
 from .manifest import (
     Manifest,

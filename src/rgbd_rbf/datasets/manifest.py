@@ -24,9 +24,9 @@ A manifest is a CSV file with a header. Columns:
     The colour image. When empty and ``path`` is ``<stem>_depth.<ext>``, ``<stem>.<ext>`` is used
     when it exists (the UW Scenes naming); otherwise the frame has no colour and is a bad row.
 ``intrinsics`` (optional, depth+colour frames)
-    A preset name (``kinect_v1``: fx = fy = 525, centre (319.5, 239.5); ``uw``: UW's Kinect,
-    f = 570.3, centre (320, 240) 1-based) or a JSON file read with
-    :func:`rgbd_rbf.io.read_intrinsics`. Empty = ``kinect_v1``.
+    A name of :data:`rgbd_rbf.io.INTRINSICS_PRESETS` (``kinect_v1``: fx = fy = 525, centre
+    (319.5, 239.5); ``uw``: UW's Kinect, f = 570.3, centre (320, 240) 1-based) or a JSON file,
+    as :func:`rgbd_rbf.io.resolve_intrinsics` reads them. Empty = ``kinect_v1``.
 ``depth_encoding`` (optional, depth+colour frames)
     As :func:`rgbd_rbf.io.read_rgbd`; empty = ``mm``.
 ``coords`` (optional, point-cloud files)
@@ -50,7 +50,7 @@ from pathlib import Path
 from typing import Protocol, TypeVar
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.io._files import atomic_write
+from rgbd_rbf.io import DEPTH_ENCODINGS, INTRINSICS_PRESETS, atomic_write
 
 __all__ = [
     "COLUMNS",
@@ -82,13 +82,10 @@ COLUMNS = (
 )
 """Every column a manifest may have, in the order :func:`write_manifest` writes them."""
 
-INTRINSICS_PRESETS = ("kinect_v1", "uw")
-"""Names accepted in the ``intrinsics`` column besides a JSON file."""
-
 _CLOUD_SUFFIXES = (".pcd", ".ply")
 _IMAGE_SUFFIXES = (".png", ".tif", ".tiff")
 _COORDS = ("", "camera", "uw")
-_DEPTH_ENCODINGS = ("", "mm", "tum", "ycb", "sun", "nyu", "m")
+_DEPTH_ENCODINGS = ("", *DEPTH_ENCODINGS)  # empty = mm
 _LABEL_ITEM = re.compile(r"^\s*(\d+)\s*(?:-\s*(\d+)\s*)?$")
 
 

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from rgbd_rbf.errors import InputError
+from rgbd_rbf.io import CameraIntrinsics, resolve_intrinsics
 
 from .manifest import BoxRegion, LabelRegion, Manifest, ManifestReport, ManifestRow, RowProblem
 from .manifest import parse_region as _parse_region
@@ -100,27 +101,19 @@ class LabelledObject:
         return compute_signature(self.points, self.colors)
 
 
-def row_intrinsics(row: ManifestRow, base: Path | None = None):
+def row_intrinsics(row: ManifestRow, base: Path | None = None) -> CameraIntrinsics:
     """Return the :class:`~rgbd_rbf.io.CameraIntrinsics` of a depth+colour row.
 
-    ``kinect_v1`` (or empty) → :data:`rgbd_rbf.io.KINECT_V1`; ``uw`` → f = 570.3 and the
-    centre (319, 239) in 0-based pixels (UW's (320, 240) 1-based); else a JSON file, relative
-    to ``base`` (the manifest's folder).
+    The row's ``intrinsics`` cell through :func:`rgbd_rbf.io.resolve_intrinsics`: ``kinect_v1``
+    (or empty) → :data:`rgbd_rbf.io.KINECT_V1`; ``uw`` → :data:`rgbd_rbf.io.UW_KINECT`; else a
+    JSON file, relative to ``base`` (the manifest's folder).
 
     Examples
     --------
     >>> row_intrinsics(ManifestRow(Path("d.png"), "cup", intrinsics="uw")).fx
     570.3
     """
-    from rgbd_rbf.io import KINECT_V1, CameraIntrinsics, read_intrinsics
-
-    name = row.intrinsics.lower()
-    if name in ("", "kinect_v1"):
-        return KINECT_V1
-    if name == "uw":
-        return CameraIntrinsics(570.3, 570.3, 319.0, 239.0, 640, 480)
-    path = Path(row.intrinsics)
-    return read_intrinsics(path if path.is_absolute() or base is None else base / path)
+    return resolve_intrinsics(row.intrinsics, base)
 
 
 def load_object(

@@ -5,7 +5,7 @@ optional extra ``rgbd-rbf[bags]``. A recording holds ``sensor_msgs/Image`` messa
 (``16UC1`` / ``mono16`` millimetres, or ``32FC1`` metres) and colour (``rgb8``, ``bgr8``,
 ``rgba8``, ``bgra8``), and ``sensor_msgs/CameraInfo`` for the depth camera's intrinsics.
 :func:`read_bag_frames` pairs each depth image with the colour image nearest in time (header
-stamps, within a tolerance) and yields :class:`~rgbd_rbf.io.RGBDFrame` objects: depth float32
+stamps, within a tolerance) and yields depth :class:`~rgbd_rbf.io.Frame` objects: depth float32
 metres with NaN where the sensor gave nothing, colour uint8 RGB registered to the depth.
 
 Topics are found automatically when the recording has one depth stream, one colour stream and
@@ -29,7 +29,7 @@ import numpy as np
 from ..errors import InputError
 from ._bagfile import Bag, BagTopics, bag_topics, find_topics
 from ._rosmsg import color_rgb, depth_metres, image_to_array, intrinsics_from_camera_info
-from ._types import RGBDFrame
+from ._types import Frame
 from .intrinsics import CameraIntrinsics
 
 __all__ = [
@@ -99,8 +99,8 @@ def read_bag_frames(
     info_topic: str | Literal[False] | None = None,
     tolerance: float = 0.02,
     intrinsics: CameraIntrinsics | None = None,
-) -> Iterator[tuple[float, RGBDFrame]]:
-    """Yield ``(timestamp, RGBDFrame)`` for every depth image of a recording, in time order.
+) -> Iterator[tuple[float, Frame]]:
+    """Yield ``(timestamp, Frame)`` for every depth image of a recording, in time order.
 
     Parameters
     ----------
@@ -120,7 +120,7 @@ def read_bag_frames(
     ------
     timestamp : float
         Header stamp of the depth image, seconds (bag time when the stamp is zero).
-    frame : RGBDFrame
+    frame : Frame
         ``depth (H, W)`` float32 metres (NaN = none), ``color (H, W, 3)`` uint8 RGB or None.
 
     Raises
@@ -154,7 +154,7 @@ def _frames(
     info_topic: str | Literal[False] | None,
     tol_ns: int,
     intrinsics: CameraIntrinsics | None,
-) -> Iterator[tuple[float, RGBDFrame]]:
+) -> Iterator[tuple[float, Frame]]:
     if intrinsics is not None and info_topic is None:
         info_topic = False
     topics = find_topics(bag, depth_topic, color_topic, info_topic)
@@ -188,11 +188,11 @@ def _frame(
     color: np.ndarray | None,
     intrinsics: CameraIntrinsics,
     topics: BagTopics,
-) -> RGBDFrame:
+) -> Frame:
     if color is not None and color.shape[:2] != depth.shape:
         raise InputError(
             f"{path}: colour {topics.color} is {color.shape[:2]} (H, W) but depth "
             f"{topics.depth} is {depth.shape}: they are not registered; pass the depth topic "
             "aligned to colour (e.g. .../aligned_depth_to_color/image_raw) or color_topic=False"
         )
-    return RGBDFrame(depth, color, intrinsics)
+    return Frame(depth, color, intrinsics)

@@ -1,4 +1,4 @@
-"""Depth and colour images → :class:`~rgbd_rbf.io.RGBDFrame`.
+"""Depth and colour images → a :class:`~rgbd_rbf.io.Frame`.
 
 Depth images store integers whose meaning depends on the dataset; :data:`DEPTH_ENCODINGS`
 names each and :func:`read_depth` turns them into float32 metres with NaN where the sensor gave
@@ -27,7 +27,7 @@ from PIL import Image
 from ..errors import FileFormatError, InputError
 from ._files import check_readable
 from ._imagefile import open_image
-from ._types import RGBDFrame
+from ._types import Frame
 from .intrinsics import KINECT_V1, CameraIntrinsics
 
 __all__ = ["DEPTH_ENCODINGS", "read_color", "read_depth", "read_rgbd"]
@@ -203,8 +203,11 @@ def read_rgbd(
     *,
     intrinsics: CameraIntrinsics = KINECT_V1,
     depth_encoding: str = "mm",
-) -> RGBDFrame:
-    """Read a depth image (and a registered colour image) into an :class:`RGBDFrame`.
+) -> Frame:
+    """Read a depth image (and a registered colour image) into a depth :class:`Frame`.
+
+    :func:`~rgbd_rbf.io.read_frame` does the same and reads clouds too, and takes a preset
+    name or a JSON file for the intrinsics.
 
     Parameters
     ----------
@@ -219,7 +222,7 @@ def read_rgbd(
 
     Returns
     -------
-    RGBDFrame
+    Frame
         ``depth`` (H, W) float32 metres (NaN = none), ``color`` (H, W, 3) uint8 or None.
 
     Raises
@@ -249,4 +252,4 @@ def read_rgbd(
             f"read_rgbd: colour image {color_path} is {color.shape[:2]} (H, W) but depth image "
             f"{depth_path} is {depth.shape}; they must be registered images of the same size"
         )
-    return RGBDFrame(depth, color, intrinsics)
+    return Frame(depth, color, intrinsics)

@@ -1,9 +1,12 @@
-"""Pinhole camera intrinsics: a frozen dataclass, the Kinect v1 preset, JSON files.
+"""Pinhole camera intrinsics: a frozen dataclass, the named presets, JSON files.
 
 The pinhole model maps a camera-frame point ``(X, Y, Z)`` (metres, x right, y down, z forward)
 to the pixel ``(u, v) = (fx·X/Z + cx, fy·Y/Z + cy)`` with ``u`` the column and ``v`` the row,
 both 0-based. The paper (§II) uses a Kinect v1; its usual OpenNI calibration is
-:data:`KINECT_V1`.
+:data:`KINECT_V1`. The Washington RGB-D datasets use their own Kinect model,
+:data:`UW_KINECT`. :data:`INTRINSICS_PRESETS` names both, and :func:`resolve_intrinsics` turns
+a preset name, a JSON file or a :class:`CameraIntrinsics` into intrinsics: the one rule of the
+CLI's ``--intrinsics`` and of a manifest's ``intrinsics`` column.
 """
 
 from __future__ import annotations
@@ -11,8 +14,10 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -20,7 +25,15 @@ import numpy as np
 from ..errors import FileFormatError, InputError
 from ._files import atomic_write, check_readable
 
-__all__ = ["KINECT_V1", "CameraIntrinsics", "read_intrinsics", "write_intrinsics"]
+__all__ = [
+    "INTRINSICS_PRESETS",
+    "KINECT_V1",
+    "UW_KINECT",
+    "CameraIntrinsics",
+    "read_intrinsics",
+    "resolve_intrinsics",
+    "write_intrinsics",
+]
 
 
 @dataclass(frozen=True)
@@ -34,7 +47,7 @@ class CameraIntrinsics:
     cx, cy : float
         Principal point in pixels, 0-based (column, row).
     width, height : int or None
-        Image size in pixels, when known. :class:`~rgbd_rbf.io.RGBDFrame` checks it against the
+        Image size in pixels, when known. :class:`~rgbd_rbf.io.Frame` checks it against the
         depth image.
 
     Examples
@@ -95,6 +108,70 @@ def _check_number(name: str, value: object, *, positive: bool) -> None:
 #: Kinect v1 / OpenNI default calibration (PrimeSense), 640×480. mOSD and PCL's scene fit it
 #: exactly (``../shared/data/README.md``).
 KINECT_V1 = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+
+#: The Kinect model of the Washington RGB-D Object and Scenes datasets (UW's ``depthToCloud.m``):
+#: f = 570.3 px, optical centre (320, 240) in UW's 1-based pixels, i.e. (319, 239) 0-based.
+#: :mod:`rgbd_rbf.io.uw` back-projects its crops with these numbers.
+UW_KINECT = CameraIntrinsics(570.3, 570.3, 319.0, 239.0, 640, 480)
+
+#: Preset name → intrinsics: the names ``--intrinsics`` and a manifest's ``intrinsics``
+#: column accept besides a JSON file (matched without regard to case).
+INTRINSICS_PRESETS: Mapping[str, CameraIntrinsics] = MappingProxyType(
+    {"kinect_v1": KINECT_V1, "uw": UW_KINECT}
+)
+
+
+def resolve_intrinsics(
+    spec: CameraIntrinsics | str | os.PathLike[str] | None, base: Path | None = None
+) -> CameraIntrinsics:
+    """Return the intrinsics a preset name, a JSON file or a `CameraIntrinsics` stands for.
+
+    Parameters
+    ----------
+    spec : CameraIntrinsics, str, path-like or None
+        Intrinsics (returned as they are); a name of :data:`INTRINSICS_PRESETS` (any case);
+        a JSON file read with :func:`read_intrinsics`; None or ``""`` for :data:`KINECT_V1`.
+    base : Path, optional
+        Folder a relative JSON path is relative to (a manifest's folder); default the current
+        folder.
+
+    Returns
+    -------
+    CameraIntrinsics
+
+    Raises
+    ------
+    FileNotFoundError
+        ``spec`` is neither a preset nor an existing file (the message lists the presets).
+    FileFormatError
+        The JSON file holds no intrinsics.
+
+    Examples
+    --------
+    >>> resolve_intrinsics("uw")
+    CameraIntrinsics(fx=570.3, fy=570.3, cx=319.0, cy=239.0, width=640, height=480)
+    >>> resolve_intrinsics(None) == KINECT_V1
+    True
+    >>> resolve_intrinsics("kinect_v2")
+    Traceback (most recent call last):
+    ...
+    FileNotFoundError: kinect_v2: no such file (intrinsics are a preset: kinect_v1, uw; ...
+    """
+    if isinstance(spec, CameraIntrinsics):
+        return spec
+    if spec is None or os.fspath(spec) == "":
+        return KINECT_V1
+    preset = INTRINSICS_PRESETS.get(os.fspath(spec).lower())
+    if preset is not None:
+        return preset
+    path = Path(spec)
+    path = path if path.is_absolute() or base is None else base / path
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"{path}: no such file (intrinsics are a preset: {', '.join(INTRINSICS_PRESETS)}; "
+            "or a JSON file)"
+        )
+    return read_intrinsics(path)
 
 
 def read_intrinsics(path: str | os.PathLike[str]) -> CameraIntrinsics:

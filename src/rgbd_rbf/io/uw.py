@@ -10,7 +10,8 @@ A UW view is four files that share a stem (``apple_1_1_100``):
 Back-projection follows UW's ``depthToCloud.m`` (Kinect v1, depth registered to RGB): for a crop
 pixel ``(u, v)`` (1-based) of depth ``d`` (mm), ``X = (u + x0 − 1 − 320)·d / 570.3``,
 ``Y = (v + y0 − 1 − 240)·d / 570.3``, ``Z = d`` (converted to metres; X right, Y down, Z forward).
-In 0-based frame coordinates ``(row, col)`` this is a centre of (239, 319).
+In 0-based frame coordinates ``(row, col)`` this is a centre of (239, 319): the preset
+:data:`rgbd_rbf.io.UW_KINECT`, which holds these numbers once.
 
 The reader returns the raw masked points. The UW masks hold a few per cent of far-background and
 flying pixels; drop them with :func:`rgbd_rbf.features.clean_object_points` (or
@@ -31,14 +32,15 @@ from PIL import Image
 from rgbd_rbf.errors import FileFormatError, InputError
 
 from ._imagefile import open_image
+from .intrinsics import UW_KINECT
 
 __all__ = ["UW_CENTER", "UW_FOCAL", "UW_FRAME_SHAPE", "UWCrop", "read_uw_crop"]
 
-UW_FOCAL = 570.3
-"""Focal length of UW's Kinect in pixels (``depthToCloud.m``), both axes."""
+UW_FOCAL = UW_KINECT.fx
+"""Focal length of UW's Kinect in pixels (``depthToCloud.m``), both axes: 570.3."""
 
-UW_CENTER = (320.0, 240.0)
-"""Optical centre ``(x, y)`` in UW's **1-based** pixel convention."""
+UW_CENTER = (UW_KINECT.cx + 1.0, UW_KINECT.cy + 1.0)
+"""Optical centre ``(x, y)`` in UW's **1-based** pixel convention: (320, 240)."""
 
 UW_FRAME_SHAPE = (480, 640)
 """``(rows, cols)`` of the full Kinect frame the crops are cut from."""
