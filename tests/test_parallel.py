@@ -56,10 +56,16 @@ def _same_table(a, b):
 
 @pytest.mark.real
 def test_joblib_features_equal_serial(sample, serial_table, tmp_path):
-    table = compute_features_parallel(sample, n_jobs=2, cache=tmp_path, progress=False)
+    table = compute_features(sample, n_jobs=2, cache=tmp_path, progress=False)
     _same_table(table, serial_table)
-    again = compute_features_parallel(sample, n_jobs=2, cache=tmp_path, progress=False)
+    again = compute_features(sample, n_jobs=2, cache=tmp_path, progress=False)
     _same_table(again, serial_table)  # from the cache the workers wrote
+
+
+def test_the_deprecated_alias_warns_and_gives_the_same_table(sample, serial_table):
+    with pytest.warns(FutureWarning, match=r"use rgbd_rbf\.datasets\.compute_features"):
+        table = compute_features_parallel(sample, n_jobs=1, cache=False, progress=False)
+    _same_table(table, serial_table)
 
 
 def test_joblib_fit_equals_serial(serial_table):
@@ -95,7 +101,7 @@ def test_dask_local_cluster_equals_serial(sample, serial_table, tmp_path):
         ) as cluster,
         distributed.Client(cluster) as client,
     ):
-        table = compute_features_parallel(subset, client=client, cache=False, progress=False)
+        table = compute_features(subset, client=client, cache=False, progress=False)
         model = fit_parallel(want.X, want.y, client=client)
     _same_table(table, want)
     assert_same_model(model, RBFSetClassifier().fit(want.X, want.y))
@@ -121,6 +127,8 @@ def test_coupled_options_and_bad_jobs_are_refused():
         fit_parallel(X, y, 2, shuffle=True)
     with pytest.raises(InputError, match=r"n_jobs must be a positive number"):
         fit_parallel(X, y, 0)
+    with pytest.raises(InputError, match=r"n_jobs must be a positive number.*got True"):
+        compute_features(load_sample_manifest(), n_jobs=True, cache=False, progress=False)
     with (
         pytest.raises(InputError, match=r"--dask must be 'local' or a scheduler address"),
         dask_client("nowhere:1"),
@@ -134,12 +142,13 @@ def test_strict_and_skipped_rows(sample, tmp_path):
 
     broken = replace(sample.rows[0], path=tmp_path / "missing_crop.png")
     manifest = Manifest(sample.path, (broken, *sample.rows[1:3]), sample.report)
-    table = compute_features_parallel(manifest, n_jobs=1, cache=False, progress=False)
+    table = compute_features(manifest, n_jobs=2, cache=False, progress=False)
     serial = compute_features(manifest, cache=False, progress=False)
     _same_table(table, serial)
     assert len(table.report.problems) == 1
-    with pytest.raises(InputError, match=r"line \d+: "):
-        compute_features_parallel(manifest, n_jobs=1, cache=False, progress=False, strict=True)
+    for n_jobs in (None, 2):  # this process stops at the row; workers report it after
+        with pytest.raises(InputError, match=r"line \d+: "):
+            compute_features(manifest, n_jobs=n_jobs, cache=False, progress=False, strict=True)
 
 
 @pytest.mark.real

@@ -1,6 +1,7 @@
-"""Scale-out: a manifest's signatures and the per-class networks on several cores or a cluster.
+"""Scale-out: the per-class networks on several cores or a cluster (and the feature alias).
 
-Two back ends, one interface:
+Two back ends, one interface (`rgbd_rbf._workers`, shared with
+:func:`rgbd_rbf.datasets.compute_features`, which takes ``n_jobs=`` / ``client=`` itself):
 
 * **joblib** (installed with scikit-learn): ``n_jobs`` worker processes on this machine;
 * **Dask** (optional extra ``rgbd-rbf[dask]``): a ``distributed.Client`` — a
@@ -8,34 +9,27 @@ Two back ends, one interface:
   (``dask_client("tcp://HOST:PORT")``). Workers must see the manifest's files at the same
   paths (a shared file system) and have rgbd-rbf installed.
 
-Both give results identical to the serial functions: signatures are computed row by row with
-:func:`rgbd_rbf.datasets.cache.row_signature` (the same code as
-:func:`~rgbd_rbf.datasets.compute_features`), and the paper's networks are independent per
+Both give results identical to the serial functions: the paper's networks are independent per
 class (§V-B: each class's networks see only that class's samples), so one class per task and a
 merge of the fitted classes gives back the serial model exactly.
 """
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import os
-from collections.abc import Callable, Iterator, Sequence
-from pathlib import Path
+import warnings
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from ._workers import check_jobs as _check_jobs
+from ._workers import dask_client
+from ._workers import map_tasks as _map
 from .classify._robust import LEARNED_ARRAYS
-from .datasets.cache import (
-    DEFAULT_SETTINGS,
-    FeatureCache,
-    FeatureSettings,
-    FeatureTable,
-    cache_key,
-    row_signature,
-)
-from .datasets.manifest import Manifest, ManifestReport, ManifestRow, RowProblem, load_manifest
+from .datasets.cache import FeatureTable, compute_features
+from .datasets.manifest import Manifest
 from .errors import InputError
 
 __all__ = [
@@ -52,132 +46,7 @@ __all__ = [
 _PER_CLASS = ("classes_", "networks_", "sigma_", "n_nodes_", *LEARNED_ARRAYS)
 
 
-# ----------------------------------------------------------------------------- back ends
-
-
-@contextlib.contextmanager
-def dask_client(address: str, n_workers: int | None = None) -> Iterator[Any]:
-    """Open a ``distributed.Client``: ``"local"`` starts a LocalCluster, else connect.
-
-    Parameters
-    ----------
-    address : str
-        ``"local"``, or a scheduler address ``"tcp://HOST:PORT"``.
-    n_workers : int, optional
-        Workers of the local cluster (one thread each; default: the number of cores).
-
-    Raises
-    ------
-    ImportError
-        Dask is not installed (names the extra).
-
-    Examples
-    --------
-    >>> with dask_client("local", n_workers=1) as client:  # doctest: +SKIP
-    ...     client.submit(sum, [1, 2]).result()
-    3
-    """
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError as err:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "--dask needs the optional extra 'dask': pip install 'rgbd-rbf[dask]'"
-        ) from err
-    if address == "local":
-        cluster = LocalCluster(
-            n_workers=n_workers or os.cpu_count() or 1,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-        )
-        with cluster, Client(cluster) as client:
-            yield client
-        return
-    if not address.startswith(("tcp://", "tls://", "ucx://", "inproc://")):
-        raise InputError(
-            f"--dask must be 'local' or a scheduler address tcp://HOST:PORT; got {address!r}"
-        )
-    with Client(address) as client:
-        yield client
-
-
-def _check_jobs(n_jobs: int) -> int:
-    if isinstance(n_jobs, bool) or not isinstance(n_jobs, int | np.integer) or n_jobs == 0:
-        raise InputError(
-            f"n_jobs must be a positive number of workers (or -1: all cores); got {n_jobs!r}"
-        )
-    return int(os.cpu_count() or 1) if n_jobs < 0 else int(n_jobs)
-
-
-def _map(
-    func: Callable[..., Any],
-    items: Sequence[Any],
-    shared: tuple[Any, ...],
-    n_jobs: int,
-    client: Any,
-    on_done: Callable[[], None] = lambda: None,
-) -> list[Any]:
-    """``[func(item, *shared) for item in items]`` on joblib processes or a Dask client."""
-    if client is not None:
-        scattered = client.scatter(list(shared), broadcast=True) if shared else []
-        futures = client.map(func, list(items), *[[s] * len(items) for s in scattered], pure=False)
-        from distributed import as_completed
-
-        for _ in as_completed(futures):
-            on_done()
-        return client.gather(futures)
-    if n_jobs == 1:
-        out = []
-        for item in items:
-            out.append(func(item, *shared))
-            on_done()
-        return out
-    from joblib import Parallel, delayed
-
-    results = Parallel(n_jobs=n_jobs, return_as="generator")(
-        delayed(func)(item, *shared) for item in items
-    )
-    out = []
-    for r in results:
-        out.append(r)
-        on_done()
-    return out
-
-
 # ---------------------------------------------------------------------------- signatures
-
-
-def _signature_chunk(
-    rows: list[ManifestRow], settings: FeatureSettings, base: Path, cache: str | None
-) -> list[tuple[np.ndarray | None, str | None]]:
-    """Signatures of some rows (from/to the cache): ``(value, None)`` or ``(None, error)``."""
-    store = FeatureCache(cache) if cache is not None else None
-    out: list[tuple[np.ndarray | None, str | None]] = []
-    for row in rows:
-        try:
-            key = cache_key(row, settings, base) if store is not None else ""
-            value = store.get(key) if store is not None else None
-            if value is None:
-                value = row_signature(row, settings, base)
-                if store is not None:
-                    store.put(key, value)
-            out.append((value, None))
-        except (InputError, OSError) as err:
-            out.append((None, str(err)))
-    return out
-
-
-def _cache_folder(cache: bool | str | os.PathLike[str] | FeatureCache | None) -> str | None:
-    if cache is None or cache is False:
-        return None
-    if cache is True:
-        return str(FeatureCache().folder)
-    return str(cache.folder if isinstance(cache, FeatureCache) else cache)
-
-
-def _chunks(rows: list[ManifestRow], n_chunks: int) -> list[list[ManifestRow]]:
-    size = max(1, -(-len(rows) // max(1, n_chunks)))
-    return [rows[i : i + size] for i in range(0, len(rows), size)]
 
 
 def compute_features_parallel(
@@ -185,109 +54,33 @@ def compute_features_parallel(
     *,
     n_jobs: int = 2,
     client: Any = None,
-    settings: FeatureSettings = DEFAULT_SETTINGS,
-    cache: bool | str | os.PathLike[str] | FeatureCache | None = True,
-    progress: bool = True,
-    strict: bool = False,
-    chunks_per_worker: int = 4,
+    **options: Any,
 ) -> FeatureTable:
-    """:func:`~rgbd_rbf.datasets.compute_features` on ``n_jobs`` processes or a Dask cluster.
+    """Compute a feature table: a deprecated alias of `compute_features` with ``n_jobs=2``.
 
-    Rows are cut into ``chunks_per_worker × workers`` chunks, each computed by one task (cache
-    read and written by the workers; entries are written atomically, so workers never clash).
-    The table is the serial one: same rows, same order, same numbers, same skipped rows.
-
-    Parameters
-    ----------
-    manifest : Manifest or path-like
-    n_jobs : int, default 2
-        joblib worker processes (-1: every core; 1: in this process). Ignored with ``client``.
-    client : distributed.Client, optional
-        Run the tasks on this Dask cluster (see :func:`dask_client`).
-    settings, cache, progress, strict
-        As in :func:`~rgbd_rbf.datasets.compute_features`.
-    chunks_per_worker : int, default 4
-        More chunks balance the load better, fewer cost less overhead.
-
-    Returns
-    -------
-    FeatureTable
-
-    Raises
-    ------
-    InputError
-        ``strict`` and a bad row (manifest and line named), a bad manifest, bad ``n_jobs``.
+    Call ``rgbd_rbf.datasets.compute_features(manifest, n_jobs=..., client=...)``: the one
+    path for feature tables takes both itself. This alias forwards ``options``
+    (``settings``, ``cache``, ``progress``, ``strict``) to it and will be removed in a later
+    release.
 
     Examples
     --------
+    >>> import warnings
     >>> from rgbd_rbf.datasets import compute_features, load_sample_manifest
     >>> m = load_sample_manifest()
-    >>> table = compute_features_parallel(m, n_jobs=1, cache=False, progress=False)
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", FutureWarning)
+    ...     table = compute_features_parallel(m, n_jobs=1, cache=False, progress=False)
     >>> bool((table.X == compute_features(m, cache=False, progress=False).X).all())
     True
     """
-    workers = (
-        _check_jobs(n_jobs) if client is None else max(1, len(client.scheduler_info()["workers"]))
+    warnings.warn(
+        "rgbd_rbf.parallel.compute_features_parallel is deprecated; use "
+        "rgbd_rbf.datasets.compute_features(manifest, n_jobs=..., client=...)",
+        FutureWarning,
+        stacklevel=2,
     )
-    if not isinstance(manifest, Manifest):
-        manifest = load_manifest(manifest, strict=strict)
-    base = manifest.path.parent
-    chunks = _chunks(list(manifest.rows), workers * chunks_per_worker)
-    with _progress(len(chunks), progress) as bar:
-        parts = _map(
-            _signature_chunk, chunks, (settings, base, _cache_folder(cache)), workers, client,
-            lambda: bar.update(1),
-        )  # fmt: skip
-    results = [r for part in parts for r in part]
-    return _table(manifest, results, settings, strict)
-
-
-def _progress(total: int, enabled: bool) -> Any:
-    import sys
-
-    from tqdm.auto import tqdm
-
-    return tqdm(
-        total=total, desc="signatures (chunks)", disable=not (enabled and sys.stderr.isatty()),
-        leave=False,
-    )  # fmt: skip
-
-
-def _table(
-    manifest: Manifest,
-    results: list[tuple[np.ndarray | None, str | None]],
-    settings: FeatureSettings,
-    strict: bool,
-) -> FeatureTable:
-    """Build the table of the rows that gave a signature; report (or raise) the others."""
-    base = manifest.path.parent
-    report = ManifestReport(
-        manifest.report.path, manifest.report.n_rows, list(manifest.report.problems)
-    )
-    kept, values = [], []
-    for row, (value, error) in zip(manifest.rows, results, strict=True):
-        if error is not None:
-            if strict:
-                raise InputError(f"{manifest.path}: line {row.line}: {error}")
-            report.problems.append(RowProblem(row.line, error))
-            continue
-        kept.append(row)
-        values.append(value)
-
-    def column(get: Callable[[ManifestRow], Any]) -> np.ndarray:
-        return np.array([get(r) for r in kept], dtype=str)
-
-    return FeatureTable(
-        np.array(values, dtype=np.float64).reshape(-1, 12),
-        column(lambda r: r.label),
-        column(lambda r: r.object),
-        column(lambda r: r.view),
-        column(lambda r: r.split),
-        column(lambda r: r.cells(base)["path"]),
-        np.array([r.line for r in kept], dtype=np.int64),
-        report,
-        settings,
-    )
+    return compute_features(manifest, n_jobs=n_jobs, client=client, **options)
 
 
 # ------------------------------------------------------------------------------ training

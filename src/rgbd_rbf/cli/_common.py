@@ -99,8 +99,19 @@ def segment_options(args: argparse.Namespace) -> dict[str, Any]:
 # manifests and feature tables
 
 
-def features(args: argparse.Namespace, manifest: str, metadata: dict | None = None) -> Any:
-    """Feature table of ``manifest`` with the settings of `settings`; skipped rows reported."""
+def features(
+    args: argparse.Namespace,
+    manifest: str,
+    metadata: dict | None = None,
+    *,
+    n_jobs: int | None = None,
+    client: Any = None,
+) -> Any:
+    """Feature table of ``manifest`` with the settings of `settings`; skipped rows reported.
+
+    ``n_jobs`` / ``client``: where the rows are computed (`compute_features`; ``--workers`` /
+    ``--dask`` of `scale`).
+    """
     from rgbd_rbf.datasets.cache import compute_features
 
     table = compute_features(
@@ -109,6 +120,8 @@ def features(args: argparse.Namespace, manifest: str, metadata: dict | None = No
         cache=not args.no_cache,
         progress=progress(args),
         strict=args.strict,
+        n_jobs=n_jobs,
+        client=client,
     )
     return report_skipped(table, manifest)
 

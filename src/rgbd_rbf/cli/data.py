@@ -47,11 +47,8 @@ def cmd_manifest(args: argparse.Namespace) -> int:
 
 def cmd_features(args: argparse.Namespace) -> int:
     """``features MANIFEST -o FILE``: CSV, or ``.npz`` with X and the per-object columns."""
-    if scale.parallel(args):
-        with scale.client(args) as dask:
-            table = scale.features(args, args.manifest, dask)
-    else:
-        table = c.features(args, args.manifest)
+    with scale.client(args) as dask:
+        table = scale.features(args, args.manifest, dask)
     out = Path(args.output)
     if out.suffix.lower() == ".npz":
         buffer = io.BytesIO()

@@ -1,7 +1,8 @@
 """``--workers N`` / ``--dask local|tcp://HOST:PORT`` for ``features`` and ``train``.
 
-No subcommand of its own (so not in ``_COMMAND_MODULES``): the options and the calls into
-:mod:`rgbd_rbf.parallel` that ``cli/data.py`` and ``cli/models.py`` use.
+No subcommand of its own (so not in ``_COMMAND_MODULES``): the options, the Dask client and
+the ``n_jobs=`` / ``client=`` of the one feature path that ``cli/data.py`` and
+``cli/models.py`` use (``--workers 1`` without ``--dask`` runs in this process).
 """
 
 from __future__ import annotations
@@ -47,16 +48,5 @@ def client(args: argparse.Namespace) -> Iterator[Any]:
 def features(
     args: argparse.Namespace, manifest: str, dask: Any = None, metadata: dict | None = None
 ) -> Any:
-    """Feature table of ``manifest`` computed in parallel; skipped rows reported."""
-    from rgbd_rbf.parallel import compute_features_parallel
-
-    table = compute_features_parallel(
-        manifest,
-        n_jobs=args.workers,
-        client=dask,
-        settings=c.settings(args, metadata),
-        cache=not args.no_cache,
-        progress=c.progress(args),
-        strict=args.strict,
-    )
-    return c.report_skipped(table, manifest)
+    """Feature table of ``manifest`` on ``--workers`` processes or the ``--dask`` client."""
+    return c.features(args, manifest, metadata, n_jobs=args.workers, client=dask)

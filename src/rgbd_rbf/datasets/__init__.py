@@ -8,10 +8,12 @@ Entry points (one per CLI command; no argparse here):
   :data:`LAYOUTS` (``mosd``, ``uw-objects``, ``uw-pcd``, ``uw-scenes-v1``, ``all``);
   ``split_rule`` one of :data:`SPLIT_RULES` (``default`` = the honest new-elevation / frame-block
   split, ``extrapolate``, ``random``). Several manifests into one: :func:`combine_manifests`.
-- ``rgbd-rbf features MANIFEST -o FILE``: :func:`compute_features` ``(manifest, *,
-  settings=DEFAULT_SETTINGS, cache=True, progress=True, strict=False) -> FeatureTable``, then
-  :meth:`FeatureTable.save` ``(FILE)`` (CSV; read back with :func:`read_feature_table`).
-  ``settings=PAPER_SETTINGS`` for the paper-faithful features.
+- ``rgbd-rbf features MANIFEST -o FILE [--workers N | --dask ADDRESS]``:
+  :func:`compute_features` ``(manifest, *, settings=DEFAULT_SETTINGS, cache=True,
+  progress=True, strict=False, n_jobs=None, client=None) -> FeatureTable`` (``n_jobs`` joblib
+  processes or a Dask ``client``: the same table), then :meth:`FeatureTable.save` ``(FILE)``
+  (CSV; read back with :func:`read_feature_table`). ``settings=PAPER_SETTINGS`` for the
+  paper-faithful features.
 - ``train`` / ``evaluate MANIFEST --split S``: ``compute_features(...).select(S)`` gives
   ``X (n, 12)`` and ``labels`` of one split (rule of :func:`select_split`: rows without a split
   are used by every split only when no row has one).
@@ -21,7 +23,7 @@ Entry points (one per CLI command; no argparse here):
 
 The manifest format is documented in :mod:`rgbd_rbf.datasets.manifest`, the layouts and their
 split rules in :mod:`rgbd_rbf.datasets.layouts` and :mod:`rgbd_rbf.datasets.splits`, the cache
-in :mod:`rgbd_rbf.datasets.cache`.
+in :mod:`rgbd_rbf.datasets.cache`, the table in :mod:`rgbd_rbf.datasets.table`.
 
 Examples
 --------

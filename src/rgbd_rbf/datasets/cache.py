@@ -10,23 +10,29 @@ concurrent writers never leave a half-written entry; a corrupt entry is recomput
 
 Cache folder: ``$RGBD_RBF_CACHE`` if set, else ``$XDG_CACHE_HOME/rgbd-rbf``, else
 ``~/.cache/rgbd-rbf``; or pass ``cache=`` a folder.
+
+`compute_features` is the one path for a table, in this process (``n_jobs=None``), on joblib
+worker processes (``n_jobs=N``) or on a Dask cluster (``client=``): the rows are computed by the
+same function (`row_signature`, through the cache) and the table is the same, row for row, bit
+for bit. `FeatureTable` and `FeatureSettings` live in `rgbd_rbf.datasets.table` (and are
+importable from here too).
 """
 
 from __future__ import annotations
 
-import csv
 import hashlib
-import io
 import json
 import os
 import sys
-from dataclasses import asdict, dataclass, field
+from collections.abc import Callable
+from dataclasses import asdict
 from pathlib import Path
-from typing import Literal
+from typing import Any
 
 import numpy as np
 
 from rgbd_rbf._version import __version__
+from rgbd_rbf._workers import map_tasks, n_workers
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import atomic_write
 
@@ -37,9 +43,15 @@ from .manifest import (
     RowProblem,
     load_manifest,
     resolve_intrinsics_path,
-    select_split,
 )
 from .samples import BOX_SEGMENTATION, load_object
+from .table import (
+    DEFAULT_SETTINGS,
+    PAPER_SETTINGS,
+    FeatureSettings,
+    FeatureTable,
+    read_feature_table,
+)
 
 __all__ = [
     "DEFAULT_SETTINGS",
@@ -55,42 +67,8 @@ __all__ = [
 
 CACHE_FORMAT = 1
 
-
-@dataclass(frozen=True)
-class FeatureSettings:
-    """How signatures are computed.
-
-    Attributes
-    ----------
-    clean : bool
-        Drop flying pixels/background from UW crops before the signature.
-    units : {"si", "paper"}
-        Metres (default) or the paper's millimetres (Table II).
-    colour : {"cartesian", "degrees"}
-        Mean colour in the Cartesian HSV cylinder (default) or the paper's (H°, S, V).
-
-    Examples
-    --------
-    >>> PAPER_SETTINGS
-    FeatureSettings(clean=False, units='paper', colour='degrees')
-    """
-
-    clean: bool = True
-    units: Literal["si", "paper"] = "si"
-    colour: Literal["cartesian", "degrees"] = "cartesian"
-
-    def __post_init__(self) -> None:
-        if self.units not in ("si", "paper"):
-            raise InputError(f"units must be 'si' or 'paper'; got {self.units!r}")
-        if self.colour not in ("cartesian", "degrees"):
-            raise InputError(f"colour must be 'cartesian' or 'degrees'; got {self.colour!r}")
-
-
-DEFAULT_SETTINGS = FeatureSettings()
-"""The project's defaults: cleaning on, SI units, Cartesian colour."""
-
-PAPER_SETTINGS = FeatureSettings(clean=False, units="paper", colour="degrees")
-"""The paper-faithful settings: no cleaning, millimetres, hue in degrees."""
+# tasks per worker when the rows run on several: more balance the load, fewer cost less overhead
+_CHUNKS_PER_WORKER = 4
 
 
 def default_cache_dir() -> Path:
@@ -218,137 +196,6 @@ def row_signature(row: ManifestRow, settings: FeatureSettings, base: Path) -> np
     return np.asarray(signature, dtype=np.float64)
 
 
-@dataclass(frozen=True, eq=False)
-class FeatureTable:
-    """Signatures of a manifest's objects and what is known about each.
-
-    Attributes
-    ----------
-    X : (n, 12) float64
-        Signatures, columns in the order of :data:`rgbd_rbf.features.SIGNATURE_NAMES`.
-    labels, objects, views, splits, paths : (n,) str arrays
-        Per object, from the manifest (``paths`` as written in it, relative or absolute).
-    lines : (n,) int64
-        Manifest line of each object.
-    report : ManifestReport
-        Rows skipped (manifest problems and objects that could not be read).
-    settings : FeatureSettings
-
-    Examples
-    --------
-    >>> from rgbd_rbf.datasets import compute_features, load_sample_manifest
-    >>> table = compute_features(load_sample_manifest(), cache=False, progress=False)
-    >>> train = table.select("train")
-    >>> train.X.shape[1], set(train.splits) == {"train"}
-    (12, True)
-    """
-
-    X: np.ndarray
-    labels: np.ndarray
-    objects: np.ndarray
-    views: np.ndarray
-    splits: np.ndarray
-    paths: np.ndarray
-    lines: np.ndarray
-    report: ManifestReport = field(default_factory=lambda: ManifestReport(""))
-    settings: FeatureSettings = DEFAULT_SETTINGS
-
-    def __len__(self) -> int:
-        return len(self.X)
-
-    @property
-    def y(self) -> np.ndarray:
-        """``(n,)`` str: the labels (an alias for scikit-learn style code)."""
-        return self.labels
-
-    def select(self, split: str | None) -> FeatureTable:
-        """Return the objects of one split (the rule of :func:`~rgbd_rbf.datasets.select_split`)."""
-        chosen = [s.index for s in select_split(_Split.of(self.splits), split)]
-        return self.take(np.array(chosen, dtype=np.int64))
-
-    def take(self, index: np.ndarray) -> FeatureTable:
-        """Return the objects at ``index`` (int array), same report and settings."""
-        return FeatureTable(
-            self.X[index],
-            self.labels[index],
-            self.objects[index],
-            self.views[index],
-            self.splits[index],
-            self.paths[index],
-            self.lines[index],
-            self.report,
-            self.settings,
-        )
-
-    def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the table as CSV (``path,label,object,view,split,line`` + 12 signature columns).
-
-        Floats are written with 17 significant digits, so :func:`read_feature_table` gives
-        back the same numbers.
-        """
-        from rgbd_rbf.features import SIGNATURE_NAMES
-
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        meta = zip(
-            self.paths, self.labels, self.objects, self.views, self.splits, self.lines, strict=True
-        )
-        text = io.StringIO(newline="")
-        writer = csv.writer(text)
-        writer.writerow(["path", "label", "object", "view", "split", "line", *SIGNATURE_NAMES])
-        for cells, x in zip(meta, self.X, strict=True):
-            writer.writerow([*cells, *(f"{v:.17g}" for v in x)])
-        payload = text.getvalue().encode("utf-8")
-        # temporary file + fsync + rename: a killed writer never leaves a partial table
-        return atomic_write(path, lambda handle: handle.write(payload))
-
-
-@dataclass(frozen=True)
-class _Split:
-    index: int
-    split: str
-
-    @staticmethod
-    def of(splits: np.ndarray) -> list[_Split]:
-        return [_Split(i, str(s)) for i, s in enumerate(splits)]
-
-
-def read_feature_table(path: str | os.PathLike[str]) -> FeatureTable:
-    """Read a table written by :meth:`FeatureTable.save`.
-
-    Examples
-    --------
-    >>> import tempfile
-    >>> from rgbd_rbf.datasets import compute_features, load_sample_manifest
-    >>> table = compute_features(load_sample_manifest(), cache=False, progress=False)
-    >>> out = table.save(Path(tempfile.mkdtemp()) / "f.csv")
-    >>> bool((read_feature_table(out).X == table.X).all())
-    True
-    """
-    path = Path(path)
-    try:
-        with path.open(newline="", encoding="utf-8") as handle:
-            records = list(csv.reader(handle))
-    except (OSError, UnicodeDecodeError, csv.Error) as err:
-        raise InputError(f"feature table {path} cannot be read: {err}") from err
-    if not records or records[0][:6] != ["path", "label", "object", "view", "split", "line"]:
-        raise InputError(f"{path}: expected a feature table written by FeatureTable.save")
-    body = records[1:]
-    try:
-        meta = np.array([r[:6] for r in body], dtype=str).reshape(-1, 6)
-        X = np.array([[float(v) for v in r[6:]] for r in body], dtype=np.float64).reshape(-1, 12)
-        lines = meta[:, 5].astype(np.int64)
-    except (ValueError, OverflowError) as err:
-        raise InputError(
-            f"{path}: expected rows of 6 names and 12 numbers (a table written by "
-            f"FeatureTable.save); got a damaged row ({err})"
-        ) from err
-    return FeatureTable(
-        X, meta[:, 1], meta[:, 2], meta[:, 3], meta[:, 4], meta[:, 0],
-        lines, ManifestReport(str(path), len(body)),
-    )  # fmt: skip
-
-
 def _as_cache(cache: bool | str | os.PathLike[str] | FeatureCache | None) -> FeatureCache | None:
     if cache is None or cache is False:
         return None
@@ -357,7 +204,7 @@ def _as_cache(cache: bool | str | os.PathLike[str] | FeatureCache | None) -> Fea
     return cache if isinstance(cache, FeatureCache) else FeatureCache(cache)
 
 
-def _progress(total: int, enabled: bool):
+def _progress(total: int, enabled: bool) -> Any:
     from tqdm.auto import tqdm
 
     return tqdm(
@@ -376,6 +223,8 @@ def compute_features(
     cache: bool | str | os.PathLike[str] | FeatureCache | None = True,
     progress: bool = True,
     strict: bool = False,
+    n_jobs: int | None = None,
+    client: Any = None,
 ) -> FeatureTable:
     """Compute the signatures of every object of a manifest, from the cache where possible.
 
@@ -388,18 +237,29 @@ def compute_features(
     cache : bool, path-like or FeatureCache
         True: the default cache folder; False/None: no cache; a folder or a cache object.
     progress : bool
-        Show a progress bar (only when stderr is a terminal).
+        Show a progress bar of the objects done (only when stderr is a terminal).
     strict : bool
         Bad rows (manifest or unreadable object) raise instead of being skipped and counted.
+    n_jobs : int, optional
+        joblib worker processes (``-1``: every core). None or 1: in this process. The rows are
+        cut into a few chunks per worker; the workers read and write the cache themselves
+        (entries are written atomically, so they never clash).
+    client : distributed.Client, optional
+        Compute on this Dask cluster instead (see :func:`rgbd_rbf.parallel.dask_client`;
+        needs the extra ``rgbd-rbf[dask]``; workers must see the manifest's files at the same
+        paths). ``n_jobs`` is then ignored.
 
     Returns
     -------
     FeatureTable
+        The same table whichever ``n_jobs``/``client``: same rows, order, numbers and
+        skipped rows.
 
     Raises
     ------
     InputError
-        ``strict`` and a bad row (message names manifest and line), or a bad manifest.
+        ``strict`` and a bad row (message names manifest and line), a bad manifest, or a bad
+        ``n_jobs``.
 
     Examples
     --------
@@ -407,69 +267,128 @@ def compute_features(
     >>> table = compute_features(load_sample_manifest(), cache=False, progress=False)
     >>> table.X.shape[1], len(table) == len(load_sample_manifest())
     (12, True)
+    >>> again = compute_features(load_sample_manifest(), cache=False, progress=False, n_jobs=1)
+    >>> bool((again.X == table.X).all())
+    True
     """
+    workers = n_workers(n_jobs, client)
     if not isinstance(manifest, Manifest):
         manifest = load_manifest(manifest, strict=strict)
-    store = _as_cache(cache)
-    base = manifest.path.parent
-    report = ManifestReport(
-        manifest.report.path, manifest.report.n_rows, list(manifest.report.problems)
-    )
-    kept: list[ManifestRow] = []
-    signatures: list[np.ndarray] = []
-    with _progress(len(manifest.rows), progress) as bar:
-        for row in manifest.rows:
-            value = _cached_signature(row, settings, base, store, strict, manifest.path, report)
-            if value is not None:
-                kept.append(row)
-                signatures.append(value)
-            bar.update(1)
-    return _table(kept, signatures, base, report, settings)
+    rows, base, store = list(manifest.rows), manifest.path.parent, _as_cache(cache)
+    with _progress(len(rows), progress) as bar:
+        if workers == 1 and client is None:
+            results = [
+                _serial_row(row, settings, base, store, strict, manifest.path, bar) for row in rows
+            ]
+        else:
+            results = _worker_rows(rows, (settings, base, store), workers, client, bar)
+    return _table(manifest, results, settings, strict)
+
+
+_Result = tuple[np.ndarray | None, str | None]  # a signature, or why the row has none
 
 
 def _cached_signature(
+    row: ManifestRow, settings: FeatureSettings, base: Path, store: FeatureCache | None
+) -> np.ndarray:
+    """One row's signature: from the cache when there, else computed (and stored)."""
+    key = cache_key(row, settings, base) if store is not None else ""
+    value = store.get(key) if store is not None else None
+    if value is None:
+        value = row_signature(row, settings, base)
+        if store is not None:
+            store.put(key, value)
+    return value
+
+
+def _serial_row(
     row: ManifestRow,
     settings: FeatureSettings,
     base: Path,
     store: FeatureCache | None,
     strict: bool,
     manifest_path: Path,
-    report: ManifestReport,
-) -> np.ndarray | None:
+    bar: Any,
+) -> _Result:
+    """`_cached_signature` in this process; with ``strict`` the first bad row stops the run."""
     try:
-        key = cache_key(row, settings, base) if store is not None else ""
-        value = store.get(key) if store is not None else None
-        if value is None:
-            value = row_signature(row, settings, base)
-            if store is not None:
-                store.put(key, value)
+        result: _Result = (_cached_signature(row, settings, base, store), None)
     except (InputError, OSError) as err:
         if strict:
             raise InputError(f"{manifest_path}: line {row.line}: {err}") from err
-        report.problems.append(RowProblem(row.line, str(err)))
-        return None
-    return value
+        result = (None, str(err))
+    bar.update(1)
+    return result
+
+
+def _signature_chunk(
+    rows: list[ManifestRow], settings: FeatureSettings, base: Path, folder: str | None
+) -> list[_Result]:
+    """Run a worker's task: some rows' `_cached_signature` (errors as text, to travel)."""
+    store = FeatureCache(folder) if folder is not None else None
+    out: list[_Result] = []
+    for row in rows:
+        try:
+            out.append((_cached_signature(row, settings, base, store), None))
+        except (InputError, OSError) as err:
+            out.append((None, str(err)))
+    return out
+
+
+def _worker_rows(
+    rows: list[ManifestRow],
+    job: tuple[FeatureSettings, Path, FeatureCache | None],
+    workers: int,
+    client: Any,
+    bar: Any,
+) -> list[_Result]:
+    """Every row's result from tasks of a few rows each, on joblib processes or Dask."""
+    settings, base, store = job
+    chunks = _chunks(rows, workers * _CHUNKS_PER_WORKER)
+    shared = (settings, base, None if store is None else str(store.folder))
+
+    def done(part: list[_Result]) -> None:
+        bar.update(len(part))
+
+    parts = map_tasks(_signature_chunk, chunks, shared, workers, client, done)
+    return [r for part in parts for r in part]
+
+
+def _chunks(rows: list[ManifestRow], n_chunks: int) -> list[list[ManifestRow]]:
+    size = max(1, -(-len(rows) // max(1, n_chunks)))
+    return [rows[i : i + size] for i in range(0, len(rows), size)]
 
 
 def _table(
-    rows: list[ManifestRow],
-    signatures: list[np.ndarray],
-    base: Path,
-    report: ManifestReport,
-    settings: FeatureSettings,
+    manifest: Manifest, results: list[_Result], settings: FeatureSettings, strict: bool
 ) -> FeatureTable:
-    def column(values) -> np.ndarray:
-        return np.array(list(values), dtype=str)
+    """Build the table of the rows that gave a signature; report (or raise) the others."""
+    base = manifest.path.parent
+    report = ManifestReport(
+        manifest.report.path, manifest.report.n_rows, list(manifest.report.problems)
+    )
+    kept: list[ManifestRow] = []
+    values: list[np.ndarray] = []
+    for row, (value, error) in zip(manifest.rows, results, strict=True):
+        if value is None:
+            if strict:
+                raise InputError(f"{manifest.path}: line {row.line}: {error}")
+            report.problems.append(RowProblem(row.line, str(error)))
+            continue
+        kept.append(row)
+        values.append(value)
 
-    X = np.array(signatures, dtype=np.float64).reshape(-1, 12)
+    def column(get: Callable[[ManifestRow], Any]) -> np.ndarray:
+        return np.array([get(r) for r in kept], dtype=str)
+
     return FeatureTable(
-        X,
-        column(r.label for r in rows),
-        column(r.object for r in rows),
-        column(r.view for r in rows),
-        column(r.split for r in rows),
-        column(r.cells(base)["path"] for r in rows),
-        np.array([r.line for r in rows], dtype=np.int64),
+        np.array(values, dtype=np.float64).reshape(-1, 12),
+        column(lambda r: r.label),
+        column(lambda r: r.object),
+        column(lambda r: r.view),
+        column(lambda r: r.split),
+        column(lambda r: r.cells(base)["path"]),
+        np.array([r.line for r in kept], dtype=np.int64),
         report,
         settings,
     )

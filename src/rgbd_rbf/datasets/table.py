@@ -1,0 +1,197 @@
+"""A manifest's signatures as one table, the settings they were computed with, and its CSV.
+
+`FeatureTable` is what `compute_features` returns (and `FeatureTable.save` /
+`read_feature_table` write and read); `FeatureSettings` says how its signatures were computed.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.io._files import atomic_write
+
+from .manifest import ManifestReport, select_split
+
+__all__ = [
+    "DEFAULT_SETTINGS",
+    "PAPER_SETTINGS",
+    "FeatureSettings",
+    "FeatureTable",
+    "read_feature_table",
+]
+
+
+@dataclass(frozen=True)
+class FeatureSettings:
+    """How signatures are computed.
+
+    Attributes
+    ----------
+    clean : bool
+        Drop flying pixels/background from UW crops before the signature.
+    units : {"si", "paper"}
+        Metres (default) or the paper's millimetres (Table II).
+    colour : {"cartesian", "degrees"}
+        Mean colour in the Cartesian HSV cylinder (default) or the paper's (H°, S, V).
+
+    Examples
+    --------
+    >>> PAPER_SETTINGS
+    FeatureSettings(clean=False, units='paper', colour='degrees')
+    """
+
+    clean: bool = True
+    units: Literal["si", "paper"] = "si"
+    colour: Literal["cartesian", "degrees"] = "cartesian"
+
+    def __post_init__(self) -> None:
+        if self.units not in ("si", "paper"):
+            raise InputError(f"units must be 'si' or 'paper'; got {self.units!r}")
+        if self.colour not in ("cartesian", "degrees"):
+            raise InputError(f"colour must be 'cartesian' or 'degrees'; got {self.colour!r}")
+
+
+DEFAULT_SETTINGS = FeatureSettings()
+"""The project's defaults: cleaning on, SI units, Cartesian colour."""
+
+PAPER_SETTINGS = FeatureSettings(clean=False, units="paper", colour="degrees")
+"""The paper-faithful settings: no cleaning, millimetres, hue in degrees."""
+
+
+@dataclass(frozen=True, eq=False)
+class FeatureTable:
+    """Signatures of a manifest's objects and what is known about each.
+
+    Attributes
+    ----------
+    X : (n, 12) float64
+        Signatures, columns in the order of :data:`rgbd_rbf.features.SIGNATURE_NAMES`.
+    labels, objects, views, splits, paths : (n,) str arrays
+        Per object, from the manifest (``paths`` as written in it, relative or absolute).
+    lines : (n,) int64
+        Manifest line of each object.
+    report : ManifestReport
+        Rows skipped (manifest problems and objects that could not be read).
+    settings : FeatureSettings
+
+    Examples
+    --------
+    >>> from rgbd_rbf.datasets import compute_features, load_sample_manifest
+    >>> table = compute_features(load_sample_manifest(), cache=False, progress=False)
+    >>> train = table.select("train")
+    >>> train.X.shape[1], set(train.splits) == {"train"}
+    (12, True)
+    """
+
+    X: np.ndarray
+    labels: np.ndarray
+    objects: np.ndarray
+    views: np.ndarray
+    splits: np.ndarray
+    paths: np.ndarray
+    lines: np.ndarray
+    report: ManifestReport = field(default_factory=lambda: ManifestReport(""))
+    settings: FeatureSettings = DEFAULT_SETTINGS
+
+    def __len__(self) -> int:
+        return len(self.X)
+
+    @property
+    def y(self) -> np.ndarray:
+        """``(n,)`` str: the labels (an alias for scikit-learn style code)."""
+        return self.labels
+
+    def select(self, split: str | None) -> FeatureTable:
+        """Return the objects of one split (the rule of :func:`~rgbd_rbf.datasets.select_split`)."""
+        chosen = [s.index for s in select_split(_Split.of(self.splits), split)]
+        return self.take(np.array(chosen, dtype=np.int64))
+
+    def take(self, index: np.ndarray) -> FeatureTable:
+        """Return the objects at ``index`` (int array), same report and settings."""
+        return FeatureTable(
+            self.X[index],
+            self.labels[index],
+            self.objects[index],
+            self.views[index],
+            self.splits[index],
+            self.paths[index],
+            self.lines[index],
+            self.report,
+            self.settings,
+        )
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the table as CSV (``path,label,object,view,split,line`` + 12 signature columns).
+
+        Floats are written with 17 significant digits, so :func:`read_feature_table` gives
+        back the same numbers.
+        """
+        from rgbd_rbf.features import SIGNATURE_NAMES
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        meta = zip(
+            self.paths, self.labels, self.objects, self.views, self.splits, self.lines, strict=True
+        )
+        text = io.StringIO(newline="")
+        writer = csv.writer(text)
+        writer.writerow(["path", "label", "object", "view", "split", "line", *SIGNATURE_NAMES])
+        for cells, x in zip(meta, self.X, strict=True):
+            writer.writerow([*cells, *(f"{v:.17g}" for v in x)])
+        payload = text.getvalue().encode("utf-8")
+        # temporary file + fsync + rename: a killed writer never leaves a partial table
+        return atomic_write(path, lambda handle: handle.write(payload))
+
+
+@dataclass(frozen=True)
+class _Split:
+    index: int
+    split: str
+
+    @staticmethod
+    def of(splits: np.ndarray) -> list[_Split]:
+        return [_Split(i, str(s)) for i, s in enumerate(splits)]
+
+
+def read_feature_table(path: str | os.PathLike[str]) -> FeatureTable:
+    """Read a table written by :meth:`FeatureTable.save`.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from rgbd_rbf.datasets import compute_features, load_sample_manifest
+    >>> table = compute_features(load_sample_manifest(), cache=False, progress=False)
+    >>> out = table.save(Path(tempfile.mkdtemp()) / "f.csv")
+    >>> bool((read_feature_table(out).X == table.X).all())
+    True
+    """
+    path = Path(path)
+    try:
+        with path.open(newline="", encoding="utf-8") as handle:
+            records = list(csv.reader(handle))
+    except (OSError, UnicodeDecodeError, csv.Error) as err:
+        raise InputError(f"feature table {path} cannot be read: {err}") from err
+    if not records or records[0][:6] != ["path", "label", "object", "view", "split", "line"]:
+        raise InputError(f"{path}: expected a feature table written by FeatureTable.save")
+    body = records[1:]
+    try:
+        meta = np.array([r[:6] for r in body], dtype=str).reshape(-1, 6)
+        X = np.array([[float(v) for v in r[6:]] for r in body], dtype=np.float64).reshape(-1, 12)
+        lines = meta[:, 5].astype(np.int64)
+    except (ValueError, OverflowError) as err:
+        raise InputError(
+            f"{path}: expected rows of 6 names and 12 numbers (a table written by "
+            f"FeatureTable.save); got a damaged row ({err})"
+        ) from err
+    return FeatureTable(
+        X, meta[:, 1], meta[:, 2], meta[:, 3], meta[:, 4], meta[:, 0],
+        lines, ManifestReport(str(path), len(body)),
+    )  # fmt: skip
