@@ -65,7 +65,11 @@ def rss_bytes(pid: int) -> int:
 
 
 def run_cli(folder: Path, model: Path, args: argparse.Namespace) -> dict[str, Any]:
-    """Run ``watch`` and collect the arrival time of each frame line and RSS samples."""
+    """Run ``watch`` and collect the arrival time of each frame line and RSS samples.
+
+    Every ``--progress`` frames the figures so far are printed (stderr) and written to
+    ``--json``, so that a run stopped early still reports what it reached.
+    """
     env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
     cmd = [sys.executable, "-m", "rgbd_rbf", "watch", str(folder), "--model", str(model)]
     cmd += ["--json", "-q", "--max-missed", str(args.max_missed)]
@@ -82,8 +86,10 @@ def run_cli(folder: Path, model: Path, args: argparse.Namespace) -> dict[str, An
         n = len(arrivals)
         if n % args.rss_every == 0 or n == args.warmup:
             rss.append((n, rss_bytes(proc.pid)))
-        if n % args.progress == 0:
-            print(f"{n} frames, rss {rss[-1][1] / 2**20:.1f} MiB", file=sys.stderr, flush=True)
+        if n % args.progress == 0 and n >= args.warmup + 2 * args.window:
+            partial = {"arrivals": np.array(arrivals), "rss": rss, "closed": closed,
+                       "summary": None}  # fmt: skip
+            _report(figures(partial, args), args, sys.stderr)
     if proc.wait() != 0:
         raise SystemExit(f"watch exited with {proc.returncode}")
     return {"arrivals": np.array(arrivals), "rss": rss, "closed": closed, "summary": summary}
@@ -119,6 +125,13 @@ def figures(run: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
+def _report(result: dict[str, Any], args: argparse.Namespace, stream: Any) -> None:
+    text = json.dumps(result)
+    print(text, file=stream, flush=True)
+    if args.json:
+        args.json.write_text(text + "\n")
+
+
 def main() -> None:
     """Parse the options, build the stream and the model, run the CLI, print the figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -128,7 +141,7 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=100)
     parser.add_argument("--window", type=int, default=1000, help="frames of each p50/p99")
     parser.add_argument("--rss-every", type=int, default=1000)
-    parser.add_argument("--progress", type=int, default=5000)
+    parser.add_argument("--progress", type=int, default=2000, help="report every N frames")
     parser.add_argument("--json", type=Path, help="also write the figures here")
     args = parser.parse_args()
     if args.frames < args.warmup + 2 * args.window:
@@ -140,10 +153,7 @@ def main() -> None:
         model = Path(tmp) / "model.npz"
         make_model(model)
         result = figures(run_cli(folder, model, args), args)
-    text = json.dumps(result)
-    print(text)
-    if args.json:
-        args.json.write_text(text + "\n")
+    _report(result, args, sys.stdout)
 
 
 if __name__ == "__main__":

@@ -58,8 +58,9 @@ def _typestore(ros1: bool):
 
 
 class _Messages:
-    def __init__(self, ros1: bool) -> None:
+    def __init__(self, ros1: bool, frame_id: str = "camera") -> None:
         self.ros1 = ros1
+        self.frame_id = frame_id
         self.ts = _typestore(ros1)
         self.T = self.ts.types
 
@@ -68,7 +69,7 @@ class _Messages:
             sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000
         )
         kw = {"seq": 0} if self.ros1 else {}
-        return self.T["std_msgs/msg/Header"](**kw, stamp=stamp, frame_id="camera")
+        return self.T["std_msgs/msg/Header"](**kw, stamp=stamp, frame_id=self.frame_id)
 
     def image(self, stamp_ns: int, pixels: np.ndarray, encoding: str):
         h, w = pixels.shape[:2]
@@ -102,6 +103,30 @@ class _Messages:
             roi=roi,
         )
 
+    def tf_message(self, stamp_ns: int, transforms: list[tuple[str, str, np.ndarray]]):
+        """``tf2_msgs/TFMessage`` of ``(parent, child, child2parent (4, 4))`` at one stamp."""
+        from rgbd_rbf.rotations import matrix_to_quaternion
+
+        T = self.T
+        out = []
+        for parent, child, pose in transforms:
+            q = matrix_to_quaternion(pose[:3, :3])
+            tx, ty, tz = (float(v) for v in pose[:3, 3])
+            transform = T["geometry_msgs/msg/Transform"](
+                translation=T["geometry_msgs/msg/Vector3"](x=tx, y=ty, z=tz),
+                rotation=T["geometry_msgs/msg/Quaternion"](
+                    x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])
+                ),
+            )
+            head = self.header(stamp_ns)
+            head.frame_id = parent
+            out.append(
+                T["geometry_msgs/msg/TransformStamped"](
+                    header=head, child_frame_id=child, transform=transform
+                )
+            )
+        return T["tf2_msgs/msg/TFMessage"](transforms=out)
+
     def float32(self, value: float):
         return self.T["std_msgs/msg/Float32"](data=value)
 
@@ -122,11 +147,19 @@ def write_bag(
     color_offset_ns: int = 0,
     depth_units: float | None = None,
     extra_color_topics: tuple[str, ...] = (),
+    poses: list[np.ndarray] | None = None,
+    static_tf: list[tuple[str, str, np.ndarray]] = (),
+    pose_frames: tuple[str, str] = ("odom", "camera"),
+    frame_id: str = "camera",
 ) -> Path:
-    """Write frames as a bag: ``storage`` in {"ros1", "sqlite3", "mcap"}; return its path."""
+    """Write frames as a bag: ``storage`` in {"ros1", "sqlite3", "mcap"}; return its path.
+
+    ``poses``: one ``(4, 4)`` pose per frame of ``pose_frames[1]`` in ``pose_frames[0]``,
+    written on ``/tf`` at the frame's stamp; ``static_tf`` once on ``/tf_static``.
+    """
     pytest.importorskip("rosbags")
     ros1 = storage == "ros1"
-    m = _Messages(ros1)
+    m = _Messages(ros1, frame_id)
     writer = _open_writer(path, storage)
     with writer:
         conns = {}
@@ -142,6 +175,11 @@ def write_bag(
             conns[key] = writer.add_connection(topic, kinds[key], typestore=m.ts)
         for i, topic in enumerate(extra_color_topics):
             conns[f"extra{i}"] = writer.add_connection(topic, kinds["color"], typestore=m.ts)
+        tf_type = "tf2_msgs/msg/TFMessage"
+        if poses is not None:
+            conns["tf"] = writer.add_connection("/tf", tf_type, typestore=m.ts)
+        if static_tf:
+            conns["tf_static"] = writer.add_connection("/tf_static", tf_type, typestore=m.ts)
         h, w = frames[0].depth_mm.shape
         t0 = frames[0].stamp_ns
         for key in ("info", "color_info"):
@@ -149,7 +187,12 @@ def write_bag(
                 writer.write(conns[key], t0, m.serialize(m.info(t0, UW_K, h, w)))
         if depth_units is not None:
             writer.write(conns["units"], t0, m.serialize(m.float32(depth_units)))
-        for f in frames:
+        if static_tf:
+            writer.write(conns["tf_static"], t0, m.serialize(m.tf_message(t0, list(static_tf))))
+        for k, f in enumerate(frames):
+            if poses is not None:
+                tf = m.tf_message(f.stamp_ns, [(*pose_frames, poses[k])])
+                writer.write(conns["tf"], f.stamp_ns, m.serialize(tf))
             depth = f.depth_mm
             if depth_encoding == "32FC1":
                 depth = f.depth_mm.astype(np.float32) / np.float32(1000)

@@ -137,14 +137,23 @@ class DetectedObject:
         out[self.indices] = True
         return out.reshape(self.shape)
 
+    def box(self) -> Any:
+        """Return the `rgbd_rbf.features.OrientedBox` of the points (camera frame, metres)."""
+        from rgbd_rbf.features.box import oriented_box
+
+        return oriented_box(self.points)
+
     def to_dict(self) -> dict[str, Any]:
-        """Return the JSON form (without the pixel arrays)."""
+        """Return the JSON form (without the pixel arrays); centroid and box in metres."""
+        box = self.box()
         return {
             "region": self.region,
             "n_points": int(self.indices.size),
             "labels": list(self.label_set),
             "scores": {str(c): float(s) for c, s in zip(self.classes, self.scores, strict=True)},
             "signature": [float(v) for v in self.signature],
+            "centroid_m": [round(float(v), 5) for v in box.centroid],
+            "box_m": box.to_dict(),
         }
 
 

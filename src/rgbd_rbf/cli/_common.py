@@ -207,6 +207,7 @@ def sets_text(labels: Sequence[str]) -> str:
 
 def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> list[Path]:
     """Write ``<stem>.labels.png`` (uint16), ``<stem>.regions.json``, ``<stem>.overlay.png``."""
+    from rgbd_rbf.features import oriented_box
     from rgbd_rbf.plots import overlay_regions
     from rgbd_rbf.segmentation import region_indices
 
@@ -221,6 +222,7 @@ def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> 
                 "n_pixels": int(idx.size),
                 "box": [int(rows.min()), int(cols.min()), int(rows.max()) + 1, int(cols.max()) + 1],
                 "centroid_m": [float(v) for v in np.nanmean(pts, axis=0)],
+                "box_m": oriented_box(pts).to_dict(),
                 **({"labels_text": texts[k]} if texts and k in texts else {}),
             }
         )

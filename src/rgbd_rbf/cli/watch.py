@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import heapq
 import json
 import re
 import sys
@@ -19,7 +20,10 @@ def register(sub: Any) -> None:
     p = sub.add_parser(
         "watch", help="recognize a stream (bag or folder of frames), track and fuse objects"
     )
-    p.add_argument("source", metavar="SOURCE", help="ROS 1/2 or RealSense bag, or a folder")
+    p.add_argument(
+        "source", metavar="SOURCE", nargs="+",
+        help="ROS 1/2 or RealSense bag, or a folder; several bags are merged by time",
+    )  # fmt: skip
     p.add_argument("-m", "--model", required=True, metavar="MODEL")
     p.add_argument("--json", action="store_true", help="one JSON line per frame, then a summary")
     p.add_argument("--intrinsics", help="for depth PNGs: preset (kinect_v1, uw) or JSON file")
@@ -41,6 +45,18 @@ def register(sub: Any) -> None:
     p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
     p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
     p.add_argument("--limit", type=int, metavar="N", help="stop after N frames")
+    p.add_argument(
+        "--fixed-frame", metavar="FRAME",
+        help="track objects in this /tf frame of the bags (odom, map …): a moving camera",
+    )  # fmt: skip
+    p.add_argument(
+        "--record", metavar="OUT",
+        help="write a ROS 2 bag of Detection3DArray + MarkerArray per frame (extra 'bags')",
+    )  # fmt: skip
+    p.add_argument(
+        "--record-storage", choices=("mcap", "sqlite3"), default="mcap",
+        help="storage of the --record bag (default mcap, schemas inside)",
+    )  # fmt: skip
     p.add_argument("--rerun", metavar="OUT.rrd|spawn", help="log to Rerun (extra 'viewer')")
     p.set_defaults(func=cmd_watch)
 
@@ -55,19 +71,50 @@ def _is_bag(path: Path) -> bool:
     )
 
 
-def frame_source(path: Path, args: argparse.Namespace) -> Iterator[tuple[str, Any]]:
-    """``(name, frame)`` of a bag, or of a folder's PCD files / depth+colour PNG pairs."""
+def frame_source(path: Path, args: argparse.Namespace) -> Iterator[tuple[str, Any, Any]]:
+    """``(name, frame, FrameHeader or None)`` of a bag, or of a folder's frame files."""
     from rgbd_rbf.errors import InputError
 
     if _is_bag(path):
-        from rgbd_rbf.io import read_bag_frames
+        yield from _bag_frames(path, args)
+        return
+    if args.fixed_frame:
+        raise InputError(f"{path}: --fixed-frame needs a bag with /tf, not a folder of frames")
+    for name, frame in _folder_frames(path, args):
+        yield name, frame, None
 
-        for t, frame in read_bag_frames(
+
+def _bag_frames(path: Path, args: argparse.Namespace) -> Iterator[tuple[str, Any, Any]]:
+    from rgbd_rbf.io import BagPoses, read_bag_stamped
+    from rgbd_rbf.tracking import FrameHeader
+
+    poses = BagPoses(path, args.fixed_frame) if args.fixed_frame else None
+    try:
+        for stamp, frame_id, frame in read_bag_stamped(
             path, depth_topic=args.depth_topic, color_topic=args.color_topic,
             info_topic=args.info_topic, tolerance=args.tolerance,
         ):  # fmt: skip
-            yield f"t={t:.6f}", frame
+            pose = None if poses is None else poses.cam2world(frame_id, stamp)
+            header = FrameHeader(stamp, frame_id, pose, args.fixed_frame)
+            yield f"t={stamp / 1e9:.6f}", frame, header
+    finally:
+        if poses is not None:
+            poses.close()
+
+
+def _sources(paths: list[Path], args: argparse.Namespace) -> Iterator[tuple[str, Any, Any]]:
+    """Every source's frames: bags merged by stamp (robots recording at once), else in turn."""
+    if len(paths) > 1 and all(_is_bag(p) for p in paths):
+        streams = [frame_source(p, args) for p in paths]
+        yield from heapq.merge(*streams, key=lambda item: item[2].stamp_ns)
         return
+    for path in paths:
+        yield from frame_source(path, args)
+
+
+def _folder_frames(path: Path, args: argparse.Namespace) -> Iterator[tuple[str, Any]]:
+    from rgbd_rbf.errors import InputError
+
     if not path.is_dir():
         raise InputError(f"{path}: expected a bag (.bag, ROS 2 bag folder) or a folder of frames")
     from rgbd_rbf.io import read_frame, resolve_intrinsics
@@ -91,7 +138,7 @@ def frame_source(path: Path, args: argparse.Namespace) -> Iterator[tuple[str, An
         )
 
 
-def _limited(frames: Iterator[tuple[str, Any]], limit: int | None) -> Iterator[tuple[str, Any]]:
+def _limited(frames: Iterator[Any], limit: int | None) -> Iterator[Any]:
     for k, item in enumerate(frames):
         if limit is not None and k >= limit:
             return
@@ -109,7 +156,8 @@ def cmd_watch(args: argparse.Namespace) -> int:
     logger = _logger(args.rerun)
     options = c.segment_options(args)
     options.update(units=settings.units, colour=settings.colour)
-    frames = _limited(frame_source(Path(args.source), args), args.limit)
+    frames = _limited(_sources([Path(s) for s in args.source], args), args.limit)
+    recorder = _recorder(args)
     bar = _bar(args)
     n, t0, t_first = 0, perf_counter(), 0.0
     try:
@@ -119,15 +167,27 @@ def cmd_watch(args: argparse.Namespace) -> int:
             bar.update(1)
             if logger is not None:
                 logger.log(watched, tracker)
+            if recorder is not None:
+                recorder.write(watched)
             _print_frame(watched, tracker, args.json)
     finally:
         bar.close()
         if logger is not None:
             logger.close()
+        if recorder is not None:
+            recorder.__exit__(None, None, None)
     end = perf_counter()
     open_tracks = list(tracker.tracks.values())
     _print_summary(tracker, open_tracks, n, end - t0, end - (t_first or end), args.json)
     return 0
+
+
+def _recorder(args: argparse.Namespace) -> Any:
+    if not args.record:
+        return None
+    from rgbd_rbf.ros import DetectionRecorder
+
+    return DetectionRecorder(args.record, storage=args.record_storage).__enter__()
 
 
 def _logger(target: str | None) -> Any:

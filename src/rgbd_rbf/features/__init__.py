@@ -14,6 +14,7 @@ Examples
 0.0
 """
 
+from rgbd_rbf.features.box import OrientedBox, oriented_box
 from rgbd_rbf.features.cleaning import clean_object_points, uw_object_points
 from rgbd_rbf.features.colour import circular_mean_hue, hsv_to_cartesian, rgb_to_hsv
 from rgbd_rbf.features.shape import mass_variances, pca_box_extents, principal_axes
@@ -28,12 +29,14 @@ from rgbd_rbf.features.signature import (
 __all__ = [
     "FEATURE_GROUPS",
     "SIGNATURE_NAMES",
+    "OrientedBox",
     "circular_mean_hue",
     "clean_object_points",
     "compute_signature",
     "compute_signatures",
     "hsv_to_cartesian",
     "mass_variances",
+    "oriented_box",
     "pca_box_extents",
     "principal_axes",
     "rgb_to_hsv",

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from ._files import atomic_write
 from ._types import Frame, PointCloud, RGBDFrame, as_frame
-from .bags import BagTopics, bag_topics, read_bag_frames
+from .bags import BagTopics, bag_topics, read_bag_frames, read_bag_stamped
 from .frame import read_frame
 from .images import DEPTH_ENCODINGS, read_color, read_depth, read_rgbd
 from .intrinsics import (
@@ -25,6 +25,7 @@ from .intrinsics import (
 )
 from .pcd import read_pcd, write_pcd
 from .ply import read_ply, write_ply
+from .tf import BagPoses, TransformBuffer
 from .uw import UWCrop, read_uw_crop
 
 __all__ = [
@@ -32,16 +33,19 @@ __all__ = [
     "INTRINSICS_PRESETS",
     "KINECT_V1",
     "UW_KINECT",
+    "BagPoses",
     "BagTopics",
     "CameraIntrinsics",
     "Frame",
     "PointCloud",
     "RGBDFrame",
+    "TransformBuffer",
     "UWCrop",
     "as_frame",
     "atomic_write",
     "bag_topics",
     "read_bag_frames",
+    "read_bag_stamped",
     "read_color",
     "read_depth",
     "read_frame",

@@ -38,6 +38,7 @@ __all__ = [
     "image_to_array",
     "intrinsics_from_camera_info",
     "read_bag_frames",
+    "read_bag_stamped",
 ]
 
 
@@ -139,6 +140,35 @@ def read_bag_frames(
     ...
     FileNotFoundError: [Errno 2] No such file or directory: 'missing.bag'
     """
+    for stamp_ns, _, frame in read_bag_stamped(
+        path, depth_topic=depth_topic, color_topic=color_topic, info_topic=info_topic,
+        tolerance=tolerance, intrinsics=intrinsics,
+    ):  # fmt: skip
+        yield stamp_ns / 1e9, frame
+
+
+def read_bag_stamped(
+    path: str | os.PathLike[str],
+    *,
+    depth_topic: str | None = None,
+    color_topic: str | Literal[False] | None = None,
+    info_topic: str | Literal[False] | None = None,
+    tolerance: float = 0.02,
+    intrinsics: CameraIntrinsics | None = None,
+) -> Iterator[tuple[int, str, Frame]]:
+    """`read_bag_frames` with each depth image's exact header: ``(stamp_ns, frame_id, frame)``.
+
+    What a node answering the recording needs to stamp its own messages like the input (and
+    to look the camera's pose up in ``/tf``): the stamp in integer nanoseconds (bag time when
+    the header stamp is zero) and the depth image's ``header.frame_id``.
+
+    Examples
+    --------
+    >>> next(read_bag_stamped("missing.bag"))
+    Traceback (most recent call last):
+    ...
+    FileNotFoundError: [Errno 2] No such file or directory: 'missing.bag'
+    """
     tol_ns = _check_tolerance(tolerance)
     bag = Bag(Path(path))
     try:
@@ -154,7 +184,7 @@ def _frames(
     info_topic: str | Literal[False] | None,
     tol_ns: int,
     intrinsics: CameraIntrinsics | None,
-) -> Iterator[tuple[float, Frame]]:
+) -> Iterator[tuple[int, str, Frame]]:
     if intrinsics is not None and info_topic is None:
         info_topic = False
     topics = find_topics(bag, depth_topic, color_topic, info_topic)
@@ -166,7 +196,7 @@ def _frames(
     for stamp, depth_msg, color_msg in _paired(bag, topics, tol_ns):
         color = None if color_msg is None else color_rgb(color_msg)
         frame = _frame(bag.path, depth_metres(depth_msg, scale), color, intrinsics, topics)
-        yield stamp / 1e9, frame
+        yield stamp, str(depth_msg.header.frame_id), frame
 
 
 def _paired(bag: Bag, topics: BagTopics, tol_ns: int) -> Iterator[tuple[int, Any, Any]]:

@@ -1,0 +1,96 @@
+"""``watch --record OUT``: a ROS 2 bag of one Detection3DArray and one MarkerArray per frame."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.ros.messages import DETECTIONS, MARKERS, detection_array, marker_array
+from rgbd_rbf.ros.typestore import detection_typestore
+
+__all__ = ["DETECTIONS_TOPIC", "MARKERS_TOPIC", "STORAGES", "DetectionRecorder"]
+
+DETECTIONS_TOPIC = "/rgbd_rbf/detections"
+MARKERS_TOPIC = "/rgbd_rbf/markers"
+STORAGES = ("mcap", "sqlite3")
+#: Stamp step for frames that come without one (a folder of files): 30 frames per second.
+FOLDER_PERIOD_NS = 33_333_333
+
+
+class DetectionRecorder:
+    """Write watched frames as a ROS 2 bag, the message definitions inside.
+
+    Each frame gives one ``vision_msgs/msg/Detection3DArray`` on ``/rgbd_rbf/detections`` and
+    one ``visualization_msgs/msg/MarkerArray`` on ``/rgbd_rbf/markers``, stamped (header and
+    bag time) with the frame's `rgbd_rbf.tracking.FrameHeader` — the input depth image's
+    header stamp and frame id. A frame without a header (a folder of files) is stamped
+    ``index × 1/30 s`` in frame ``camera``.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The bag folder to create (must not exist).
+    storage : {"mcap", "sqlite3"}, default "mcap"
+        MCAP stores each type's definition as its schema, so any reader decodes the bag; the
+        sqlite3 storage (rosbag2 ``.db3``) stores them in the bag's metadata.
+
+    Raises
+    ------
+    InputError
+        If ``path`` exists or ``storage`` is unknown.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "detections"
+    >>> with DetectionRecorder(out) as rec:
+    ...     pass
+    >>> sorted(p.suffix for p in out.iterdir())
+    ['.mcap', '.yaml']
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, storage: str = "mcap") -> None:
+        self.path = Path(path)
+        if storage not in STORAGES:
+            raise InputError(f"record storage must be one of {list(STORAGES)}; got {storage!r}")
+        if self.path.exists():
+            raise InputError(f"{self.path}: exists; --record writes a new bag folder")
+        from rosbags.rosbag2 import StoragePlugin, Writer
+
+        plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+        self.store = detection_typestore()
+        self._writer = Writer(self.path, version=9, storage_plugin=plugin)
+        self._conns: dict[str, Any] = {}
+        self.n_frames = 0
+
+    def __enter__(self) -> DetectionRecorder:
+        """Open the bag and add the two topics."""
+        self._writer.open()
+        for topic, msgtype in ((DETECTIONS_TOPIC, DETECTIONS), (MARKERS_TOPIC, MARKERS)):
+            self._conns[topic] = self._writer.add_connection(topic, msgtype, typestore=self.store)
+        return self
+
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        value: BaseException | None,
+        trace: TracebackType | None,
+    ) -> None:
+        """Close the bag (its metadata is written then)."""
+        self._writer.close()
+
+    def write(self, watched: Any) -> None:
+        """Write one `rgbd_rbf.tracking.WatchedFrame`."""
+        head = watched.header
+        stamp = head.stamp_ns if head is not None else watched.index * FOLDER_PERIOD_NS
+        frame_id = head.frame_id if head is not None else "camera"
+        boxes = [obj.box() for obj in watched.objects]
+        detections = detection_array(stamp, frame_id, watched.objects, watched.track_ids, boxes)
+        markers = marker_array(stamp, frame_id, watched.track_ids, boxes, watched.fused_labels)
+        for topic, msg in ((DETECTIONS_TOPIC, detections), (MARKERS_TOPIC, markers)):
+            data = self.store.serialize_cdr(msg, msg.__msgtype__)
+            self._writer.write(self._conns[topic], stamp, data)
+        self.n_frames += 1
