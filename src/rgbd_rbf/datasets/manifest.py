@@ -10,7 +10,8 @@ A manifest is a CSV file with a header. Columns:
     The physical object's id (several views of one object share it), the view's id, and the
     split (``train``, ``test``, …; empty = no split, see :func:`select_split`).
 ``region`` (optional)
-    Where the object is in ``path`` when the file holds more than the object:
+    Where the object is in ``path`` when the file holds more than the object
+    (:mod:`rgbd_rbf.datasets.regions`):
 
     - empty: the file is the object (a segmented PCD/PLY cloud, or a UW ``*_crop.png``);
     - raw label values of the object's points in a labelled organized PCD frame (its ``label``
@@ -43,7 +44,6 @@ from __future__ import annotations
 import csv
 import io
 import os
-import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -51,6 +51,8 @@ from typing import Protocol, TypeVar
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import DEPTH_ENCODINGS, INTRINSICS_PRESETS, atomic_write
+
+from .regions import BoxRegion, LabelRegion, parse_region, path_kind
 
 __all__ = [
     "COLUMNS",
@@ -82,120 +84,8 @@ COLUMNS = (
 )
 """Every column a manifest may have, in the order :func:`write_manifest` writes them."""
 
-_CLOUD_SUFFIXES = (".pcd", ".ply")
-_IMAGE_SUFFIXES = (".png", ".tif", ".tiff")
 _COORDS = ("", "camera", "uw")
 _DEPTH_ENCODINGS = ("", *DEPTH_ENCODINGS)  # empty = mm
-_LABEL_ITEM = re.compile(r"^\s*(\d+)\s*(?:-\s*(\d+)\s*)?$")
-
-
-@dataclass(frozen=True)
-class LabelRegion:
-    """Raw label values of an object's points in a labelled organized PCD frame.
-
-    Examples
-    --------
-    >>> parse_region("20-22;40").values
-    (20, 21, 22, 40)
-    """
-
-    values: tuple[int, ...]
-
-
-@dataclass(frozen=True)
-class BoxRegion:
-    """A bounding box: 0-based rows/columns, ``bottom`` and ``right`` exclusive.
-
-    Examples
-    --------
-    >>> box = parse_region("box:10,20,30,60")
-    >>> box.slices
-    (slice(10, 30, None), slice(20, 60, None))
-    """
-
-    top: int
-    left: int
-    bottom: int
-    right: int
-
-    @property
-    def slices(self) -> tuple[slice, slice]:
-        """``(rows, cols)`` slices selecting the box in an ``(H, W, ...)`` array."""
-        return slice(self.top, self.bottom), slice(self.left, self.right)
-
-    def __str__(self) -> str:
-        return f"box:{self.top},{self.left},{self.bottom},{self.right}"
-
-
-Region = LabelRegion | BoxRegion
-
-
-def parse_region(spec: str) -> Region | None:
-    """Parse a manifest ``region`` cell.
-
-    Parameters
-    ----------
-    spec : str
-        ``""`` (the file is the object), label values (``"20-29"``, ``"20;21"``) or
-        ``"box:top,left,bottom,right"`` (0-based, bottom/right exclusive).
-
-    Returns
-    -------
-    LabelRegion, BoxRegion or None
-
-    Raises
-    ------
-    InputError
-        For any other syntax, an empty range or an empty box.
-
-    Examples
-    --------
-    >>> parse_region("") is None
-    True
-    >>> parse_region("30-31")
-    LabelRegion(values=(30, 31))
-    >>> parse_region("box:0,0,5,5")
-    BoxRegion(top=0, left=0, bottom=5, right=5)
-    """
-    spec = spec.strip()
-    if not spec:
-        return None
-    if spec.lower().startswith("box:"):
-        return _parse_box(spec)
-    return _parse_labels(spec)
-
-
-def _parse_box(spec: str) -> BoxRegion:
-    parts = spec[4:].split(",")
-    try:
-        top, left, bottom, right = (int(p) for p in parts)
-    except ValueError:
-        raise InputError(
-            f"region {spec!r}: expected box:top,left,bottom,right with four integers"
-        ) from None
-    if min(top, left) < 0 or bottom <= top or right <= left:
-        raise InputError(
-            f"region {spec!r}: expected 0 <= top < bottom and 0 <= left < right "
-            "(0-based, bottom/right exclusive)"
-        )
-    return BoxRegion(top, left, bottom, right)
-
-
-def _parse_labels(spec: str) -> LabelRegion:
-    values: list[int] = []
-    for item in spec.split(";"):
-        match = _LABEL_ITEM.match(item)
-        if match is None:
-            raise InputError(
-                f"region {spec!r}: expected label values like '20-29' or '20;21', "
-                "or a box 'box:top,left,bottom,right'"
-            )
-        low = int(match.group(1))
-        high = int(match.group(2) or low)
-        if high < low:
-            raise InputError(f"region {spec!r}: range {low}-{high} is empty")
-        values.extend(range(low, high + 1))
-    return LabelRegion(tuple(sorted(set(values))))
 
 
 @dataclass(frozen=True)
@@ -261,50 +151,6 @@ class ManifestRow:
             "depth_encoding": self.depth_encoding,
             "coords": self.coords,
         }
-
-
-def path_kind(path: Path, region: Region | None) -> str:
-    """Classify a manifest path by its name and region.
-
-    Returns
-    -------
-    str
-        ``"uw-crop"`` (``*_crop.png``), ``"object"`` (a PCD/PLY holding one object),
-        ``"labelled-frame"`` (organized PCD + label values), ``"cloud-box"`` (organized PCD +
-        box), ``"rgbd-box"`` (depth image + box).
-
-    Raises
-    ------
-    InputError
-        When the combination makes no sense (e.g. a depth image without a box).
-
-    Examples
-    --------
-    >>> path_kind(Path("apple_1_1_1_crop.png"), None)
-    'uw-crop'
-    >>> path_kind(Path("learn0.pcd"), LabelRegion((20,)))
-    'labelled-frame'
-    """
-    name = path.name.lower()
-    suffix = path.suffix.lower()
-    if name.endswith("_crop.png"):
-        if region is not None:
-            raise InputError(f"{path.name}: a UW crop is one object; its region must be empty")
-        return "uw-crop"
-    if suffix in _CLOUD_SUFFIXES:
-        if region is None:
-            return "object"
-        return "labelled-frame" if isinstance(region, LabelRegion) else "cloud-box"
-    if suffix in _IMAGE_SUFFIXES:
-        if not isinstance(region, BoxRegion):
-            raise InputError(
-                f"{path.name}: a depth image needs a region 'box:top,left,bottom,right'"
-            )
-        return "rgbd-box"
-    raise InputError(
-        f"{path.name}: unknown kind of file {suffix!r}; expected .pcd, .ply, *_crop.png "
-        "or a depth image (.png/.tif) with a box region"
-    )
 
 
 @dataclass(frozen=True)
