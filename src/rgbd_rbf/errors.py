@@ -51,7 +51,8 @@ class FileFormatError(RGBDRBFError, OSError):
     def __str__(self) -> str:
         return f"{self.path}: {self.problem}"
 
-    def __reduce__(self):  # keep the two-argument constructor through copy/pickle
+    # keep the two-argument constructor through copy/pickle
+    def __reduce__(self) -> tuple[type, tuple[object, str]]:
         return (type(self), (self.path, self.problem))
 
 

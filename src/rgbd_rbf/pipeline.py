@@ -187,6 +187,7 @@ def _points(frame: Frame, out: np.ndarray | None = None) -> np.ndarray:
         return frame.xyz
     from rgbd_rbf.geometry import backproject
 
+    assert frame.depth is not None and frame.intrinsics is not None  # a depth frame has both
     return backproject(frame.depth, frame.intrinsics, out=out)
 
 
@@ -369,7 +370,9 @@ class FrameRecognizer:
             return xyz, buffers.black()
         return xyz, np.ascontiguousarray(frame.color)
 
-    def _objects(self, xyz: np.ndarray, rgb: np.ndarray, buffers: _Scratch, n: int) -> list:
+    def _objects(
+        self, xyz: np.ndarray, rgb: np.ndarray, buffers: _Scratch, n: int
+    ) -> list[DetectedObject]:
         from rgbd_rbf.features.signature import (
             gather_regions,
             signatures_from_labels,

@@ -102,7 +102,7 @@ def segment_options(args: argparse.Namespace) -> dict[str, Any]:
 def features(
     args: argparse.Namespace,
     manifest: str,
-    metadata: dict | None = None,
+    metadata: dict[str, Any] | None = None,
     *,
     n_jobs: int | None = None,
     client: Any = None,

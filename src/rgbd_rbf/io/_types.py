@@ -121,8 +121,15 @@ class PointCloud:
 
     @property
     def valid(self) -> np.ndarray:
-        """Boolean mask, leading shape of ``xyz``: True where x, y and z are all finite."""
-        return np.isfinite(self.xyz).all(axis=-1)
+        """Boolean mask, leading shape of ``xyz``: True where x, y and z are all finite.
+
+        Examples
+        --------
+        >>> PointCloud(np.array([[0, 0, 1], [0, np.nan, 1]], np.float32)).valid.tolist()
+        [True, False]
+        """
+        finite: np.ndarray = np.isfinite(self.xyz).all(axis=-1)
+        return finite
 
     @property
     def n_valid(self) -> int:

@@ -74,7 +74,7 @@ def _check_compressed_sizes(path: Path, hdr: _Header, body_size: int, sizes: byt
             f"header claims {uncompressed} bytes from a {compressed}-byte LZF block, "
             "more than LZF can expand",
         )
-    return compressed
+    return int(compressed)
 
 
 def _decode_compressed(path: Path, hdr: _Header, body: bytes) -> dict[str, np.ndarray]:

@@ -93,8 +93,16 @@ class UWCrop:
 
     @property
     def object_mask(self) -> np.ndarray:
-        """``(h, w)`` bool: inside the mask and with a depth reading (the pixels of ``points``)."""
-        return self.mask & np.isfinite(self.depth)
+        """``(h, w)`` bool: inside the mask and with a depth reading (the pixels of ``points``).
+
+        Examples
+        --------
+        >>> crop = read_uw_crop("tests/data/uw/apple_1_1_100_crop.png")
+        >>> int(crop.object_mask.sum()) == len(crop.points)
+        True
+        """
+        inside: np.ndarray = self.mask & np.isfinite(self.depth)
+        return inside
 
     @property
     def organized_points(self) -> np.ndarray:
