@@ -16,7 +16,7 @@ from typing import Literal
 import numpy as np
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.io._files import atomic_write
+from rgbd_rbf.io import atomic_write
 
 from .manifest import ManifestReport, select_split
 
