@@ -20,9 +20,14 @@ from rgbd_rbf.parallel import (
 def assert_same_model(a, b):
     """Every fitted attribute equal, networks included (nodes, weights, widths)."""
     assert a.get_params() == b.get_params()
-    fitted = sorted(k for k in vars(b) if k.endswith("_") and not k.startswith("_"))
-    assert sorted(k for k in vars(a) if k.endswith("_") and not k.startswith("_")) == fitted
-    for name in fitted:
+
+    def names(model):  # learned attributes: set by the fit, or read-only views of state_
+        views = [k for k, v in vars(type(model)).items() if isinstance(v, property)]
+        return sorted(k for k in [*vars(model), *views] if k.endswith("_") and k[0] != "_")
+
+    fitted = names(b)
+    assert names(a) == fitted
+    for name in (k for k in fitted if k != "state_"):  # state_: by its views
         va, vb = getattr(a, name), getattr(b, name)
         if name == "networks_":
             for ra, rb in zip(va, vb, strict=True):

@@ -234,3 +234,17 @@ def test_bad_metadata_is_refused(tmp_path, model_and_data):
     _rewrite(good, bad, lambda arrays: _set_header(arrays, metadata=[1, 2]))
     with pytest.raises(ModelFileError, match="'metadata' entry is not a JSON object"):
         read_model_metadata(bad)
+
+
+@pytest.mark.parametrize("name", ["paper", "robust", "class_auto"])
+def test_format_3_files_of_the_old_code_load_and_answer_identically(test_data, name):
+    folder = test_data / "models"
+    model = load_model(folder / f"{name}_v3.npz")
+    with np.load(folder / "expected_v3.npz") as expected:
+        X = expected["X"]
+        np.testing.assert_array_equal(model.decision_function(X), expected[f"{name}_decision"])
+        np.testing.assert_array_equal(model.nonconformity(X), expected[f"{name}_nonconformity"])
+        np.testing.assert_array_equal(model.predict(X).astype(str), expected[f"{name}_predict"])
+        model.partial_fit(expected["X_add"], expected["y_add"])
+        after = expected[f"{name}_after_partial_fit"]
+    np.testing.assert_array_equal(model.decision_function(X), after)

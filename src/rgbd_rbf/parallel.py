@@ -16,7 +16,6 @@ merge of the fitted classes gives back the serial model exactly.
 
 from __future__ import annotations
 
-import copy
 import os
 import warnings
 from collections.abc import Sequence
@@ -27,7 +26,7 @@ import numpy as np
 from ._workers import check_jobs as _check_jobs
 from ._workers import dask_client
 from ._workers import map_tasks as _map
-from .classify._robust import LEARNED_ARRAYS
+from .classify import ClassifierState, Options
 from .datasets.cache import FeatureTable, compute_features
 from .datasets.manifest import Manifest
 from .errors import InputError
@@ -39,11 +38,6 @@ __all__ = [
     "fit_parallel",
     "merge_class_models",
 ]
-
-# fitted attributes of RBFSetClassifier with one row per class (the rest is shared): the
-# networks and their sizes, and the classifier's own list of learned per-class arrays, so
-# that a new per-class attribute there is merged here too
-_PER_CLASS = ("classes_", "networks_", "sigma_", "n_nodes_", *LEARNED_ARRAYS)
 
 
 # ---------------------------------------------------------------------------- signatures
@@ -97,31 +91,15 @@ def _fit_class(label: Any, X: np.ndarray, y: np.ndarray, params: dict[str, Any])
 def coupled_options(params: dict[str, Any]) -> list[str]:
     """Name the `RBFSetClassifier` parameters that make classes depend on each other.
 
-    With none of them, each class trains alone and `fit_parallel` gives the serial model.
+    With none of them, each class trains alone and `fit_parallel` gives the serial model
+    (the rule is `rgbd_rbf.classify.Options.coupled`).
 
     Examples
     --------
     >>> coupled_options({"sigma_coef": 1.0}), coupled_options({"coverage": 0.9})
     ([], ['coverage'])
     """
-    coupled = {
-        "shuffle": params.get("shuffle", False) is not False,
-        "coverage": params.get("coverage") is not None,
-        "scaling": params.get("scaling") == "standard",
-    }
-    return [k for k, v in coupled.items() if v]
-
-
-def _check_parallel_params(params: dict[str, Any]) -> None:
-    """Refuse the options whose serial result depends on several classes at once."""
-    names = coupled_options(params)
-    if names:
-        raise InputError(
-            f"fit_parallel trains each class alone, but {names} couple the classes (shuffle "
-            "draws one seed sequence for all networks; coverage pools every class's "
-            "calibration scores; scaling='standard' uses all samples): use "
-            "RBFSetClassifier(...).fit for these"
-        )
+    return Options(**params).coupled()
 
 
 def _degenerate(X: np.ndarray, y: np.ndarray, classes: np.ndarray, params: dict[str, Any]) -> bool:
@@ -178,7 +156,7 @@ def fit_parallel(X: Any, y: Any, n_jobs: int = 2, *, client: Any = None, **param
     """
     from .classify import RBFSetClassifier
 
-    _check_parallel_params(params)
+    Options(**params).check_independent("fit_parallel")
     workers = _check_jobs(n_jobs) if client is None else 0
     X_arr = np.asarray(X, dtype=np.float64)
     y_arr = np.asarray(y)
@@ -212,6 +190,8 @@ def merge_class_models(parts: Sequence[Any]) -> Any:
     >>> merge_class_models([a, b]).classes_.tolist()
     ['box', 'cup']
     """
+    from .classify import RBFSetClassifier
+
     if not parts:
         raise InputError("merge_class_models needs at least one fitted model")
     first = parts[0]
@@ -221,45 +201,13 @@ def merge_class_models(parts: Sequence[Any]) -> Any:
     classes = np.concatenate([np.asarray(p.classes_) for p in parts])
     if len(np.unique(classes)) != len(classes):
         raise InputError(f"merge_class_models: a class is in several models: {classes.tolist()}")
-    merged = copy.deepcopy(first)
-    order = np.argsort(classes, kind="stable")
-    for name, value in vars(first).items():
-        if not name.endswith("_") or name.startswith("_"):
-            continue
-        if name in _PER_CLASS:
-            setattr(merged, name, _join([getattr(p, name) for p in parts], value, order))
-        else:
-            _check_shared(name, [getattr(p, name) for p in parts])
-    return merged
-
-
-def _join(values: list[Any], sample: Any, order: np.ndarray) -> Any:
-    if isinstance(sample, list):
-        rows = [row for v in values for row in copy.deepcopy(v)]
-        return [rows[k] for k in order]
-    return np.concatenate([np.asarray(v) for v in values])[order]
-
-
-def _check_shared(name: str, values: list[Any]) -> None:
-    ref = values[0]
-    for v in values[1:]:
-        same = (
-            np.array_equal(
-                np.asarray(ref), np.asarray(v), equal_nan=np.asarray(ref).dtype.kind == "f"
-            )
-            if isinstance(ref, np.ndarray | float | int | np.generic)
-            else _same_objects(ref, v)
-        )
-        if not same:
+    for other in parts[1:]:
+        differ = ["n_features_in_"] if other.n_features_in_ != first.n_features_in_ else []
+        differ += [name + "_" for name in first.state_.shared_differences(other.state_)]
+        if differ:
             raise InputError(
-                f"merge_class_models: fitted attribute {name!r} differs between the models; "
-                "it depends on several classes, so they cannot be merged class by class"
+                f"merge_class_models: fitted attribute {differ[0]!r} differs between the "
+                "models; it depends on several classes, so they cannot be merged class by class"
             )
-
-
-def _same_objects(a: Any, b: Any) -> bool:
-    if isinstance(a, list | tuple):
-        return len(a) == len(b) and all(
-            np.array_equal(np.asarray(x), np.asarray(y)) for x, y in zip(a, b, strict=True)
-        )
-    return bool(a == b)
+    state = ClassifierState.merge([p.state_ for p in parts])
+    return RBFSetClassifier.from_state(state, **first.get_params(deep=False))

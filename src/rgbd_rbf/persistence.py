@@ -12,21 +12,24 @@ The file is a plain numpy ``.npz`` (a zip of ``.npy`` arrays, each with a CRC-32
   ``learned_input_shift`` / ``learned_input_scale`` ``(n_features,)`` float64 (the frozen
   global scaling), ``learned_log_columns`` ``(m,)`` int64, ``learned_pooled`` ``(2,)``
   float64 (pooled conformal threshold, NaN if uncalibrated, and 1.0/0.0 for its exactness),
-  and one ``learned_<name>`` per per-class array of
-  ``rgbd_rbf.classify._robust.LEARNED_ARRAYS`` (``class_shift``, ``class_scale``,
+  and one ``learned_<name>`` per per-class value of
+  ``rgbd_rbf.classify.CLASS_VALUES`` (``class_shift``, ``class_scale``,
   ``group_weights``, ``thresholds``, ``calibration_scale``, ``coverage_exact``,
-  ``n_calibration``). Version 1 files (no such entries: paper-faithful models) still load,
-  with the neutral values of those arrays;
+  ``n_calibration``), stacked over the classes. Version 1 files (no such entries:
+  paper-faithful models) still load, with the neutral values of those arrays;
 * since format version 3: ``learned_relative_margin`` ``(1,)`` float64, the margin of the
   relative rule (``inf`` when off, else ``>= 1``). Version 1 and 2 files load with the rule
   off, which is what they were written with.
 
-Loading checks everything against the header, so a truncated, tampered or newer-format file
-gives a `ModelFileError` naming the file instead of a wrong model. It reads the zip members
-itself with numpy's ``.npy`` header parser rather than ``numpy.load``, so that sizes are
-checked before anything is inflated or allocated (the members' declared sizes against the
-file's, each array's shape against its member's size): a header that lies, a zip bomb or an
-object array (which would need unpickling) is refused unread. Nothing is ever unpickled.
+The arrays are those of `rgbd_rbf.classify.ClassifierState.to_arrays`, and loading rebuilds
+the state with `~rgbd_rbf.classify.ClassifierState.from_arrays`: this module knows the file,
+the classifier knows its state. Loading checks everything against the header, so a
+truncated, tampered or newer-format file gives a `ModelFileError` naming the file instead of
+a wrong model. It reads the zip members itself with numpy's ``.npy`` header parser rather
+than ``numpy.load``, so that sizes are checked before anything is inflated or allocated (the
+members' declared sizes against the file's, each array's shape against its member's size): a
+header that lies, a zip bomb or an object array (which would need unpickling) is refused
+unread. Nothing is ever unpickled.
 """
 
 from __future__ import annotations
@@ -40,12 +43,15 @@ import zipfile
 import zlib
 from os import PathLike
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ._version import __version__
 from .errors import InputError, ModelFileError
+
+if TYPE_CHECKING:  # the classifier is imported when a model is read or written
+    from .classify import RBFSetClassifier, StateLayout
 
 __all__ = [
     "FORMAT_NAME",
@@ -95,10 +101,11 @@ def _json_value(value: Any, name: str) -> Any:
     )
 
 
-def _header(model: Any) -> dict[str, Any]:
+def _header(model: RBFSetClassifier) -> dict[str, Any]:
     """Return the JSON header of a fitted model."""
     params = {k: _json_value(v, k) for k, v in model.get_params(deep=False).items()}
-    classes = model.classes_
+    state = model.state_
+    classes = state.classes
     return {
         "format": FORMAT_NAME,
         "format_version": FORMAT_VERSION,
@@ -107,48 +114,16 @@ def _header(model: Any) -> dict[str, Any]:
         "params": params,
         "classes": _json_value(classes.tolist(), "classes"),
         "classes_dtype": "object" if classes.dtype == object else classes.dtype.str,
-        "groups": [g.tolist() for g in model.groups_],
-        "group_names": list(model.group_names_),
+        "groups": [g.tolist() for g in state.groups],
+        "group_names": list(state.group_names),
         "n_features_in": int(model.n_features_in_),
-        "sigma": model.sigma_.tolist(),
-        "n_nodes": model.n_nodes_.tolist(),
+        "sigma": state.sigma.tolist(),
+        "n_nodes": state.n_nodes.tolist(),
     }
-
-
-def _learned_arrays(model: Any, version: int = FORMAT_VERSION) -> dict[str, np.ndarray]:
-    """Return the state beyond the networks (format version >= 2), by entry name."""
-    from .classify._robust import LEARNED_ARRAYS
-
-    arrays = {
-        "learned_input_shift": np.asarray(model.input_shift_, dtype=np.float64),
-        "learned_input_scale": np.asarray(model.input_scale_, dtype=np.float64),
-        "learned_log_columns": np.asarray(model.log_columns_, dtype=np.int64),
-        "learned_pooled": np.array(
-            [model.pooled_threshold_, float(model.pooled_exact_)], dtype=np.float64
-        ),
-    }
-    for name in LEARNED_ARRAYS:
-        value = getattr(model, name)
-        kind = np.int64 if name == "n_calibration_" else np.float64
-        arrays["learned_" + name.rstrip("_")] = np.asarray(value, dtype=kind)
-    if version >= 3:
-        margin = getattr(model, "relative_margin_", np.inf)
-        arrays["learned_relative_margin"] = np.array([margin], dtype=np.float64)
-    return arrays
-
-
-def _arrays(model: Any) -> dict[str, np.ndarray]:
-    """Every network's nodes, by entry name."""
-    arrays = _learned_arrays(model)
-    for k, row in enumerate(model.networks_):
-        for g, net in enumerate(row):
-            arrays[f"centers_{k}_{g}"] = np.ascontiguousarray(net.centers_, dtype=np.float64)
-            arrays[f"weights_{k}_{g}"] = np.ascontiguousarray(net.weights_, dtype=np.float64)
-    return arrays
 
 
 def save_model(
-    model: Any, path: str | PathLike[str], *, metadata: dict[str, Any] | None = None
+    model: RBFSetClassifier, path: str | PathLike[str], *, metadata: dict[str, Any] | None = None
 ) -> Path:
     """Write a fitted `RBFSetClassifier` to one ``.npz`` file, atomically, without pickle.
 
@@ -193,13 +168,13 @@ def save_model(
             )
         header_doc["metadata"] = _json_value(metadata, "metadata")
     header = json.dumps(header_doc).encode("utf-8")
-    arrays = {"header": np.frombuffer(header, dtype=np.uint8), **_arrays(model)}
+    arrays = {"header": np.frombuffer(header, dtype=np.uint8), **model.state_.to_arrays()}
     from .io import atomic_write
 
     return atomic_write(path, lambda fh: np.savez(fh, allow_pickle=False, **arrays))
 
 
-def load_model(path: str | PathLike[str]) -> Any:
+def load_model(path: str | PathLike[str]) -> RBFSetClassifier:
     """Read a model written by `save_model`, checking it whole.
 
     Parameters
@@ -362,7 +337,9 @@ def read_model_metadata(path: str | PathLike[str]) -> dict[str, Any]:
     return load_model_and_metadata(path)[1]
 
 
-def load_model_and_metadata(path: str | PathLike[str]) -> tuple[Any, dict[str, Any]]:
+def load_model_and_metadata(
+    path: str | PathLike[str],
+) -> tuple[RBFSetClassifier, dict[str, Any]]:
     """Read a model and its metadata in one pass (`load_model` + `read_model_metadata`).
 
     Parameters
@@ -393,76 +370,40 @@ def load_model_and_metadata(path: str | PathLike[str]) -> tuple[Any, dict[str, A
     return _build_model(path, header, arrays), dict(header.get("metadata", {}))
 
 
-def _build_model(path: str | PathLike[str], header: dict[str, Any], arrays: dict) -> Any:
+def _build_model(
+    path: str | PathLike[str], header: dict[str, Any], arrays: dict[str, np.ndarray]
+) -> RBFSetClassifier:
     """Rebuild the estimator from a checked header and its arrays."""
-    from .classify import RBFSetClassifier
+    from .classify import ClassifierState, Options, RBFSetClassifier, StateError
 
     if header["estimator"] != RBFSetClassifier.__name__:
         raise ModelFileError(path, f"holds a {header['estimator']!r}, not an RBFSetClassifier")
     try:
-        model = RBFSetClassifier(**header["params"])
-        model._validate_params()
-        _set_learned(model, header)
+        params = RBFSetClassifier(**header["params"]).get_params(deep=False)
+        options = Options.from_params(params)
+        layout = _layout(header)
+        layout.check(options)
     except (TypeError, ValueError, KeyError, SyntaxError, OverflowError) as err:
         raise ModelFileError(path, f"inconsistent header ({err})") from err
-    expected = {f"{kind}_{k}_{g}" for kind in ("centers", "weights")
-                for k in range(len(model.classes_)) for g in range(len(model.groups_))}  # fmt: skip
-    if header["format_version"] >= 2:
-        expected |= set(_learned_arrays(model, header["format_version"]))
-    if set(arrays) != expected:
-        problems = sorted(set(arrays) ^ expected)
-        raise ModelFileError(path, f"network arrays missing or unexpected: {problems}")
-    if header["format_version"] >= 2:
-        _set_learned_arrays(path, model, arrays, header["format_version"])
-    model.networks_ = [
-        [_network(path, model, arrays, k, g) for g in range(len(model.groups_))]
-        for k in range(len(model.classes_))
-    ]
-    return model
+    try:
+        state = ClassifierState.from_arrays(arrays, layout, options, header["format_version"])
+    except StateError as err:
+        raise ModelFileError(path, str(err)) from err
+    return RBFSetClassifier.from_state(state, **options.params())
 
 
-def _set_learned(model: Any, header: dict[str, Any]) -> None:
-    """Set ``classes_``, groups, ``sigma_`` and ``n_nodes_`` from the header, checking them."""
-    from .classify._groups import resolve_groups
+def _layout(header: dict[str, Any]) -> StateLayout:
+    """Return the `StateLayout` the header records (its own checks come after)."""
+    from .classify import StateLayout
 
-    n_features = header["n_features_in"]
-    if not isinstance(n_features, int) or n_features < 1:
-        raise ValueError(f"n_features_in is {n_features!r}")
-    groups = header["groups"]
-    if not isinstance(groups, list) or not all(isinstance(g, list) for g in groups):
-        raise ValueError("groups must be a list of column lists")
-    if sum(len(g) for g in groups) != n_features:  # every column in exactly one group
-        raise ValueError(f"the groups list {sum(len(g) for g in groups)} columns, not {n_features}")
-    model._start(n_features)
-    model.n_features_in_ = n_features
-    _neutral_state(model, len(header["classes"]), len(header["groups"]), n_features)
-    model.groups_, _ = resolve_groups([list(g) for g in header["groups"]], n_features)
-    model.group_names_ = [str(name) for name in header["group_names"]]
-    model.classes_ = _classes(header["classes"], header["classes_dtype"])
-    shape = (len(model.classes_), len(model.groups_))
-    model.sigma_ = np.array(header["sigma"], dtype=np.float64)
-    model.n_nodes_ = np.array(header["n_nodes"], dtype=np.int64)
-    if len(model.group_names_) != shape[1] or model.sigma_.shape != shape:
-        raise ValueError(f"{shape[0]} classes × {shape[1]} groups disagree with names/sigma")
-    if model.n_nodes_.shape != shape or (model.n_nodes_ < 0).any():
-        raise ValueError(f"n_nodes must be {shape} counts >= 0")
-    if not (np.isfinite(model.sigma_).all() and (model.sigma_ > 0).all()):
-        raise ValueError("sigma values must be finite and > 0")
-
-
-def _neutral_state(model: Any, n_classes: int, n_groups: int, n_features: int) -> None:
-    """State of a paper-faithful model (all a version-1 file implies), shapes of the header."""
-    import math
-
-    model.pooled_threshold_, model.pooled_exact_ = math.nan, False
-    model.relative_margin_ = math.inf
-    model.class_shift_ = np.zeros((n_classes, n_features))
-    model.class_scale_ = np.ones((n_classes, n_features))
-    model.group_weights_ = np.ones((n_classes, n_groups))
-    model.thresholds_ = np.full(n_classes, math.log(2.0))
-    model.calibration_scale_ = np.ones(n_classes)
-    model.coverage_exact_ = np.zeros(n_classes, dtype=bool)
-    model.n_calibration_ = np.zeros(n_classes, dtype=np.int64)
+    return StateLayout(
+        classes=_classes(header["classes"], header["classes_dtype"]),
+        groups=header["groups"],
+        group_names=header["group_names"],
+        n_features=header["n_features_in"],
+        sigma=np.array(header["sigma"], dtype=np.float64),
+        n_nodes=np.array(header["n_nodes"], dtype=np.int64),
+    )
 
 
 def _classes(values: list[Any], dtype: str) -> np.ndarray:
@@ -480,83 +421,3 @@ def _classes(values: list[Any], dtype: str) -> np.ndarray:
     if classes.ndim != 1 or len(classes) == 0 or len(np.unique(classes)) != len(classes):
         raise ValueError("classes must be a non-empty list of distinct labels")
     return classes
-
-
-def _network(path: str | PathLike[str], model: Any, arrays: dict, k: int, g: int) -> Any:
-    """Return the network of class ``k``, group ``g``, its arrays checked against the header."""
-    centers, weights = arrays[f"centers_{k}_{g}"], arrays[f"weights_{k}_{g}"]
-    n_nodes, n_cols = int(model.n_nodes_[k, g]), len(model.groups_[g])
-    for name, array, shape in (
-        (f"centers_{k}_{g}", centers, (n_nodes, n_cols)),
-        (f"weights_{k}_{g}", weights, (n_nodes,)),
-    ):
-        if array.dtype != np.float64 or array.shape != shape:
-            raise ModelFileError(
-                path, f"{name} is {array.dtype} {array.shape}; the header says float64 {shape}"
-            )
-        if not np.isfinite(array).all():
-            raise ModelFileError(path, f"{name} holds NaN or infinite values")
-    net = model._network(float(model.sigma_[k, g]))
-    net.centers_, net.weights_ = centers, weights
-    return net
-
-
-def _set_learned_arrays(path: str | PathLike[str], model: Any, arrays: dict, version: int) -> None:
-    """Set the version-2/3 state from its arrays, checking shapes, dtypes and values."""
-    neutral = _learned_arrays(model, version)  # the arrays of the model as _start left it
-    for name, like in neutral.items():
-        _check_learned(path, name, arrays[name], like)
-    n_features = len(model.input_shift_)
-    columns = arrays["learned_log_columns"]
-    if ((columns < 0) | (columns >= n_features)).any():
-        raise ModelFileError(path, f"learned_log_columns holds columns outside 0..{n_features - 1}")
-    if (arrays["learned_input_scale"] <= 0).any() or (arrays["learned_class_scale"] <= 0).any():
-        raise ModelFileError(path, "a learned scale is not > 0")
-    model.input_shift_ = arrays["learned_input_shift"]
-    model.input_scale_ = arrays["learned_input_scale"]
-    model.log_columns_ = columns
-    model.pooled_threshold_ = float(arrays["learned_pooled"][0])
-    model.pooled_exact_ = bool(arrays["learned_pooled"][1])
-    from .classify._robust import LEARNED_ARRAYS
-
-    for name in LEARNED_ARRAYS:
-        value = arrays["learned_" + name.rstrip("_")]
-        setattr(model, name, value.astype(bool) if name == "coverage_exact_" else value)
-    if version >= 3:
-        model.relative_margin_ = _relative_margin(path, model, arrays["learned_relative_margin"])
-
-
-def _relative_margin(path: str | PathLike[str], model: Any, array: np.ndarray) -> float:
-    """Return the saved margin of the relative rule, checked against the parameter."""
-    margin = float(array[0])
-    param = model.relative_margin
-    if np.isnan(margin) or margin < 1.0 or (param is None) != (margin == np.inf):
-        raise ModelFileError(
-            path,
-            f"learned_relative_margin is {margin!r}; expected inf for relative_margin=None, "
-            f"else a number >= 1 (relative_margin={param!r})",
-        )
-    if param not in (None, "auto") and margin != float(param):
-        raise ModelFileError(
-            path, f"learned_relative_margin is {margin!r} but relative_margin={param!r}"
-        )
-    return margin
-
-
-def _check_learned(
-    path: str | PathLike[str], name: str, array: np.ndarray, like: np.ndarray
-) -> None:
-    """Raise unless ``array`` has the dtype and shape of ``like`` and no stray NaN/inf."""
-    same_shape = array.shape == like.shape or (name == "learned_log_columns" and array.ndim == 1)
-    if array.dtype != like.dtype or not same_shape:
-        raise ModelFileError(
-            path, f"{name} is {array.dtype} {array.shape}; expected {like.dtype} {like.shape}"
-        )
-    if array.dtype.kind != "f":
-        return
-    # thresholds may be inf (a class that accepts everything); the pooled threshold is NaN
-    # for an uncalibrated model
-    values = array[1:] if name == "learned_pooled" else array
-    infinite_ok = name in ("learned_thresholds", "learned_pooled", "learned_relative_margin")
-    if np.isnan(values).any() or (not infinite_ok and not np.isfinite(values).all()):
-        raise ModelFileError(path, f"{name} holds NaN or infinite values")

@@ -421,9 +421,8 @@ class FrameRecognizer:
 def label_sets(model: Any, signatures: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """All regions' scores and label sets in one batched pass of the networks.
 
-    For the paper's rule (``combine="and"`` without calibrated ``coverage``: Algorithm 2, a
-    class is kept when its minimum group output is ≥ 0.5) the sets follow from the scores, so
-    the networks are evaluated once; any other model is asked ``predict_set`` as well.
+    The estimator's contract, ``predict_set(X) == (decision_function(X) >= 0.5)`` in every
+    configuration, gives the sets from the scores: the networks are evaluated once.
 
     Parameters
     ----------
@@ -445,9 +444,7 @@ def label_sets(model: Any, signatures: np.ndarray) -> tuple[np.ndarray, np.ndarr
     [[True, True], [False, False]]
     """
     scores = np.asarray(model.decision_function(signatures), dtype=float)
-    if getattr(model, "combine", None) == "and" and getattr(model, "coverage", 0) is None:
-        return scores, scores >= 0.5
-    return scores, np.asarray(model.predict_set(signatures), dtype=bool)
+    return scores, scores >= 0.5
 
 
 class _Scratch:

@@ -109,3 +109,20 @@ def class_scale(scores: np.ndarray) -> float:
     """
     q = float(np.quantile(scores, SCALE_QUANTILE))
     return q if q > 0.0 and math.isfinite(q) else 1.0
+
+
+def pooled_threshold(scores: list[np.ndarray], coverage: float | None) -> tuple[float, bool]:
+    """Threshold on the pooled normalised scores of the first fit's classes, and exactness.
+
+    Each class's scores are divided by their `class_scale` before pooling; NaN when
+    uncalibrated (``coverage=None``).
+
+    Examples
+    --------
+    >>> pooled_threshold([np.arange(11.0), 2 * np.arange(11.0)], 0.5)
+    (0.5555555555555556, True)
+    """
+    if coverage is None:
+        return math.nan, False
+    pooled = np.concatenate([s / class_scale(s) for s in scores])
+    return conformal_threshold(pooled, coverage)

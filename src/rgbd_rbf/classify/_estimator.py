@@ -2,27 +2,32 @@
 
 from __future__ import annotations
 
-from numbers import Integral, Real
+from collections.abc import Callable
 from typing import Any, ClassVar
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
-from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ..errors import InputError
-from ..rbf import SIGMA_RULES
+from ._decision import class_scores, decide, label_dtype, label_sets
 from ._labels import check_label_kinds, new_classes
+from ._params import PARAMETER_CONSTRAINTS, Options
 from ._presets import PRESETS
-from ._scores import COMBINES
-from ._scoring import ScoringMixin, label_dtype
-from ._training import TrainingMixin, check_groups
+from ._state import ClassifierState
+from ._training import Trainer, check_groups
 
 __all__ = ["RBFSetClassifier"]
 
 
-class RBFSetClassifier(TrainingMixin, ScoringMixin, ClassifierMixin, BaseEstimator):
+def _view(get: Callable[[ClassifierState], Any], doc: str) -> Any:
+    """Return a read-only learned attribute computed from ``state_`` (absent before the fit)."""
+    return property(lambda self: get(self.state_), doc=doc)
+
+
+# scikit-learn ships no type information: its base classes are Any to mypy (unavoidable)
+class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     """Label-set classifier of Gholami Shahbandi & Lucidarme: one RBF network per class and group.
 
     For each class and each feature group (by default the four 3-column blocks of the
@@ -118,6 +123,10 @@ class RBFSetClassifier(TrainingMixin, ScoringMixin, ClassifierMixin, BaseEstimat
 
     Attributes
     ----------
+    state_ : ClassifierState
+        Everything the fit learned, one `ClassModel` per class (networks, frame, group
+        weights, threshold, calibration) and what the classes share; the attributes below
+        are read-only views of it.
     classes_ : (n_classes,) array
         Sorted labels; the columns of every output follow this order.
     sigma_ : (n_classes, n_groups) float64
@@ -149,6 +158,8 @@ class RBFSetClassifier(TrainingMixin, ScoringMixin, ClassifierMixin, BaseEstimat
     relative_margin_ : float
         Margin of the relative rule (``inf`` when ``relative_margin=None``), frozen at the
         first fit.
+    log_columns_ : (m,) int64
+        Columns whose log is taken first (``shape_transform="log"``).
 
     Notes
     -----
@@ -164,31 +175,8 @@ class RBFSetClassifier(TrainingMixin, ScoringMixin, ClassifierMixin, BaseEstimat
     class later never changes the other classes. A known class trained further keeps its
     calibrated threshold (recalibrate by fitting again).
 
-    **Calibrated coverage.** With ``coverage`` set, ``fit(X, y, groups)`` cross-fits each
-    class on its own: its calibration groups (videos, scenes, physical objects, blocks of
-    frames; ``groups=None``: contiguous blocks in the order given) are cut into
-    ``calibration_folds`` folds; each fold is scored by networks trained on the class's
-    other folds; the final networks are trained on all the class's samples. If the ``n``
-    scores and a new object's score are exchangeable, the ``ceil((n + 1) coverage)``-th
-    smallest score is a threshold with ``P(true label kept) >= coverage`` (split
-    conformal). Limits, stated plainly: cross-fitting then refitting on all data is the
-    cross-conformal setting, whose guarantee is weaker (down to ``1 - 2 (1 - coverage)``
-    in the worst case); the pooled mode assumes the classes' normalised scores are
-    exchangeable; and objects seen from a viewpoint absent from training are *not*
-    exchangeable with the calibration groups, so the achieved coverage must be measured
-    (``benchmarks/ablation.py``).
-
-    **Relative rule.** With ``relative_margin`` a label within its class's threshold is
-    still dropped when another class fits far better (``r_c > margin × min_k r_k``). The
-    networks, thresholds and `nonconformity` of every class still depend on its own samples
-    only (adding a class leaves them bit-identical), but the *set* does not: a new class
-    that fits an object much better removes the others' labels from its set. ``"auto"``
-    takes, for each cross-fitted calibration sample of class ``c``, ``r_c`` from the networks
-    of ``c`` that did not see it and ``r_k`` of every other class from its final networks
-    (trained on their own samples only, which never contain it), and sets the margin to the
-    ``ceil((n + 1) · 0.99)``-th smallest ratio ``r_c / min_k r_k``: by the union bound the
-    true label is then lost with probability at most ``1 - coverage + 0.01`` under the same
-    exchangeability assumption (and the same caveats) as the thresholds.
+    Calibrated coverage (its guarantee and its limits) and the relative rule are explained
+    in the notes of `rgbd_rbf.classify`.
 
     Examples
     --------
@@ -203,29 +191,8 @@ class RBFSetClassifier(TrainingMixin, ScoringMixin, ClassifierMixin, BaseEstimat
     ['cup']
     """
 
-    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
-        "sigma_coef": [Interval(Real, 0, None, closed="neither")],
-        "groups": [StrOptions({"auto"}), list, tuple, dict],
-        "tolerance": [Interval(Real, 0, None, closed="left")],
-        "epochs": [Interval(Integral, 1, None, closed="left")],
-        "learning_rate": [Interval(Real, 0, None, closed="left")],
-        "threshold": [Interval(Real, 0, None, closed="left")],
-        "centre_mix": [Interval(Real, 0, 1, closed="both")],
-        "normalized": ["boolean"],
-        "sigma_single": [None, Interval(Real, 0, None, closed="neither")],
-        "shuffle": ["boolean"],
-        "random_state": ["random_state"],
-        "outlier_label": [None, Real, str],
-        "shape_transform": [None, StrOptions({"log"})],
-        "scaling": [None, StrOptions({"standard", "class"})],
-        "sigma_rule": [StrOptions(set(SIGMA_RULES))],
-        "combine": [StrOptions(set(COMBINES))],
-        "coverage": [None, Interval(Real, 0, 1, closed="neither")],
-        "calibration": [StrOptions({"pooled", "class"})],
-        "calibration_folds": [Interval(Integral, 2, None, closed="left")],
-        "group_weights": [None, StrOptions({"calibrated"})],
-        "relative_margin": [None, Interval(Real, 1, None, closed="left"), StrOptions({"auto"})],
-    }
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = PARAMETER_CONSTRAINTS
+    state_: ClassifierState  # set by fit / partial_fit / from_state (annotation only)
 
     def __init__(
         self,
@@ -292,8 +259,6 @@ class RBFSetClassifier(TrainingMixin, ScoringMixin, ClassifierMixin, BaseEstimat
             raise InputError(f"preset must be one of {sorted(PRESETS)}; got {name!r}")
         return cls(**{**PRESETS[name], **overrides})
 
-    # ------------------------------------------------------------------ training
-
     def fit(self, X: Any, y: Any, groups: Any = None) -> RBFSetClassifier:
         """Train one network per class and feature group, each on that class's samples only.
 
@@ -319,14 +284,7 @@ class RBFSetClassifier(TrainingMixin, ScoringMixin, ClassifierMixin, BaseEstimat
         >>> clf.group_names_, clf.sigma_.shape
         (['size', 'mass', 'colour_mean', 'colour_var'], (2, 4))
         """
-        self._validate_params()
-        check_label_kinds(y)
-        X, y = validate_data(self, X, y, dtype=np.float64)
-        check_classification_targets(y)
-        groups = check_groups(groups, len(y))
-        self._start(X.shape[1])
-        self._freeze_inputs(X)
-        return self._add_classes(X, y, new_classes(y, None, None), groups)
+        return self._train(X, y, None, groups, first=True)
 
     def partial_fit(
         self, X: Any, y: Any, classes: Any = None, groups: Any = None
@@ -359,24 +317,64 @@ class RBFSetClassifier(TrainingMixin, ScoringMixin, ClassifierMixin, BaseEstimat
         >>> clf.partial_fit([[5.0], [5.1]], ["box", "box"]).classes_.tolist()
         ['box', 'cup']
         """
-        first = not hasattr(self, "classes_")
+        return self._train(X, y, classes, groups, first=not hasattr(self, "state_"))
+
+    def _train(self, X: Any, y: Any, classes: Any, groups: Any, *, first: bool) -> RBFSetClassifier:
+        """Check the input once, then add (or train further) the classes through a `Trainer`."""
         if first:
             self._validate_params()
         check_label_kinds(y)
         X, y = validate_data(self, X, y, dtype=np.float64, reset=first)
         check_classification_targets(y)
-        wanted = new_classes(y, classes, None if first else self.classes_)
+        wanted = new_classes(y, classes, None if first else self.state_.classes)
         groups = check_groups(groups, len(y))
-        if first:
-            self._start(X.shape[1])
-            self._freeze_inputs(X)
-        return self._add_classes(X, y, wanted, groups)
+        if first:  # a new state: groups resolved, the global scaling frozen on these samples
+            options = Options.from_params(self.get_params(deep=False), validated=True)
+            state = ClassifierState.empty(options, X.shape[1])
+            Trainer(options, state).freeze_inputs(X)
+        else:
+            options, state = self._options(), self.state_
+        Trainer(options, state).add_classes(X, y, wanted, groups)
+        self.state_ = state
+        return self
+
+    @classmethod
+    def from_state(cls, state: ClassifierState, **params: Any) -> RBFSetClassifier:
+        """Return a fitted classifier of parameters ``params`` whose learned state is ``state``.
+
+        How a saved model (`rgbd_rbf.load_model`) or classes trained apart
+        (`rgbd_rbf.parallel.merge_class_models`) become an estimator again.
+
+        Raises
+        ------
+        InputError
+            Parameters out of range or without meaning together.
+
+        Examples
+        --------
+        >>> clf = RBFSetClassifier(sigma_coef=1.0).fit([[0.0], [1.0]], ["a", "a"])
+        >>> again = RBFSetClassifier.from_state(clf.state_, sigma_coef=1.0)
+        >>> again.predict([[0.5]]).tolist(), again.n_features_in_
+        (['a'], 1)
+        """
+        model = cls(**params)
+        model._validate_params()
+        Options.from_params(model.get_params(deep=False), validated=True)
+        model.state_ = state
+        model.n_features_in_ = state.n_features
+        return model
+
+    def _options(self) -> Options:
+        """Return the current parameters as `Options` (unchecked: checked at the fit)."""
+        return Options(**{name: getattr(self, name) for name in PARAMETER_CONSTRAINTS})
 
     # ---------------------------------------------------------------- prediction
 
-    def _check_X(self, X: Any) -> np.ndarray:
+    def _ready(self, X: Any) -> tuple[ClassifierState, Options, np.ndarray]:
+        """Return the state, the options and X checked, for prediction (fitted models only)."""
         check_is_fitted(self)
-        return validate_data(self, X, reset=False, dtype=np.float64)
+        X = validate_data(self, X, reset=False, dtype=np.float64)
+        return self.state_, self._options(), X
 
     def decision_function(self, X: Any) -> np.ndarray:
         """Analog score of each class: larger = more typical, ``>= 0.5`` exactly when accepted.
@@ -406,7 +404,7 @@ class RBFSetClassifier(TrainingMixin, ScoringMixin, ClassifierMixin, BaseEstimat
         >>> np.round(clf.decision_function([[0.0], [9.0]]), 3).tolist()
         [[1.034], [0.0]]
         """
-        return self._decide(self._check_X(X))[1]
+        return decide(*self._ready(X))[1]
 
     def nonconformity(self, X: Any) -> np.ndarray:
         """Distance-like score of each class (smaller = more typical), ``(n, n_classes)``.
@@ -424,7 +422,7 @@ class RBFSetClassifier(TrainingMixin, ScoringMixin, ClassifierMixin, BaseEstimat
         >>> clf.nonconformity([[3.0]]).tolist()
         [[2.0]]
         """
-        return self._class_scores(self._check_X(X), nonconforming=True)
+        return class_scores(*self._ready(X), nonconforming=True)
 
     def predict_set(self, X: Any) -> np.ndarray:
         """Label sets, Algorithm 2: a class is kept when every group's network answers ≥ 0.5.
@@ -448,7 +446,7 @@ class RBFSetClassifier(TrainingMixin, ScoringMixin, ClassifierMixin, BaseEstimat
         >>> clf.predict_set([[0.15], [9.0]]).tolist()
         [[True, True], [False, False]]
         """
-        return self._sets(self._check_X(X))[0]
+        return label_sets(*self._ready(X))[0]
 
     def predict(self, X: Any) -> np.ndarray:
         """Most probable label (largest score), or ``outlier_label`` when no class accepts.
@@ -469,10 +467,33 @@ class RBFSetClassifier(TrainingMixin, ScoringMixin, ClassifierMixin, BaseEstimat
         ... ).tolist()
         ['cup', 'unknown']
         """
-        sets, scores = self._decide(self._check_X(X))
-        labels = self.classes_[np.argmax(scores, axis=1)]
+        sets, scores = decide(*self._ready(X))
+        labels: np.ndarray = self.state_.classes[np.argmax(scores, axis=1)]
         if self.outlier_label is None:
             return labels
         out = labels.astype(label_dtype(self.classes_, self.outlier_label))
         out[~sets.any(axis=1)] = self.outlier_label
         return out
+
+    # ------------------------------------------------- learned attributes (views of state_)
+
+    classes_ = _view(lambda s: s.classes, "(n_classes,) sorted labels")
+    networks_ = _view(lambda s: s.networks, "networks_[k][g]: class k, group g")
+    sigma_ = _view(lambda s: s.sigma, "(n_classes, n_groups) float64 widths")
+    n_nodes_ = _view(lambda s: s.n_nodes, "(n_classes, n_groups) int64 hidden nodes")
+    groups_ = _view(lambda s: s.groups, "list of (n_columns_g,) int64 column arrays")
+    group_names_ = _view(lambda s: s.group_names, "list of group names")
+    log_columns_ = _view(lambda s: s.log_columns, "(m,) int64 columns taken the log of")
+    input_shift_ = _view(lambda s: s.input_shift, "(n_features,) float64 global shift")
+    input_scale_ = _view(lambda s: s.input_scale, "(n_features,) float64 global scale")
+    pooled_threshold_ = _view(lambda s: s.pooled_threshold, "pooled threshold (NaN: none)")
+    pooled_exact_ = _view(lambda s: s.pooled_exact, "whether the pooled threshold is exact")
+    relative_margin_ = _view(lambda s: s.relative_margin, "margin of the relative rule")
+
+    class_shift_ = _view(lambda s: s.stacked("shift"), "(n_classes, n_features) float64")
+    class_scale_ = _view(lambda s: s.stacked("scale"), "(n_classes, n_features) float64")
+    group_weights_ = _view(lambda s: s.stacked("group_weights"), "(n_classes, n_groups)")
+    thresholds_ = _view(lambda s: s.stacked("threshold"), "(n_classes,) float64")
+    calibration_scale_ = _view(lambda s: s.stacked("calibration_scale"), "(n_classes,)")
+    coverage_exact_ = _view(lambda s: s.stacked("coverage_exact"), "(n_classes,) bool")
+    n_calibration_ = _view(lambda s: s.stacked("n_calibration"), "(n_classes,) int64")

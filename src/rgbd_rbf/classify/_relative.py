@@ -44,6 +44,7 @@ def normalised(nonconformity: np.ndarray, thresholds: np.ndarray) -> np.ndarray:
     [[0.5, 0.0, inf]]
     """
     thr = np.broadcast_to(thresholds, nonconformity.shape)
+    r: np.ndarray
     with np.errstate(divide="ignore", invalid="ignore"):
         r = nonconformity / thr
     zero = thr == 0
@@ -60,7 +61,8 @@ def relative_keep(r: np.ndarray, margin: float) -> np.ndarray:
     >>> relative_keep(np.array([[0.2, 0.3, 0.5]]), 2.0).tolist()
     [[True, True, False]]
     """
-    return r <= margin * r.min(axis=1, keepdims=True)
+    keep: np.ndarray = r <= margin * r.min(axis=1, keepdims=True)
+    return keep
 
 
 def ratios(r_own: np.ndarray, r_all: np.ndarray, own: np.ndarray) -> np.ndarray:

@@ -76,13 +76,16 @@ def combined_score(components: np.ndarray, combine: str, weights: np.ndarray) ->
     ``"and"``: minimum output (≥ 0.5 ⟺ Algorithm 2 accepts); ``"product"``: geometric
     mean of the outputs; ``"mean"``: arithmetic mean; distances: minus the weighted sum.
     """
+    out: np.ndarray
     if combine == "and":
-        return components.min(axis=1)
-    if combine == "product":
-        return np.exp(components.mean(axis=1))
-    if combine == "mean":
-        return components.mean(axis=1)
-    return -(components @ weights)
+        out = components.min(axis=1)
+    elif combine == "product":
+        out = np.exp(components.mean(axis=1))
+    elif combine == "mean":
+        out = components.mean(axis=1)
+    else:
+        out = -(components @ weights)
+    return out
 
 
 def nonconformity(components: np.ndarray, combine: str, weights: np.ndarray) -> np.ndarray:
@@ -91,9 +94,12 @@ def nonconformity(components: np.ndarray, combine: str, weights: np.ndarray) -> 
     Output combines: ``max(0, -ln score)`` (0 inside the class, where the score is ≥ 1);
     distance combines: the weighted sum of the group distances.
     """
+    out: np.ndarray
     if combine in DISTANCE_COMBINES:
-        return components @ weights
-    if combine == "product":
-        return np.maximum(0.0, -components.mean(axis=1))
-    score = combined_score(components, combine, weights)
-    return np.maximum(0.0, -np.log(np.maximum(score, _TINY)))
+        out = components @ weights
+    elif combine == "product":
+        out = np.maximum(0.0, -components.mean(axis=1))
+    else:
+        score = combined_score(components, combine, weights)
+        out = np.maximum(0.0, -np.log(np.maximum(score, _TINY)))
+    return out

@@ -1,157 +1,145 @@
-"""Training of `RBFSetClassifier`: Bugmann's networks per class and group, and calibration.
+"""Training: Bugmann's networks per class and group, cross-fitted calibration, thresholds.
 
-A mixin kept apart from `_estimator.py` (which holds the public surface and prediction) so
-that each module stays short. Every method works in the *model space*: the input columns
-after the optional log and global scaling (`_model_space`).
+`Trainer` adds classes to a `ClassifierState` (the estimator's ``fit`` and ``partial_fit``
+both go through `Trainer.add_classes`). Everything works in the *model space*: the input
+columns after the optional log and global scaling (`ClassifierState.model_space`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from sklearn.utils import check_random_state
 
 from ..errors import InputError
-from ..rbf import GaussianRBFNetwork, estimate_sigma
-from ._calibrate import cross_fit_folds
-from ._groups import resolve_groups
+from ..rbf import estimate_sigma
+from ._calibrate import class_scale, conformal_threshold, cross_fit_folds, pooled_threshold
+from ._decision import class_scores
+from ._params import Options
 from ._relative import auto_margin, normalised, ratios
-from ._robust import ClassState, check_calibration_options, group_weights, merge_states
-from ._scores import class_components, nonconformity
-from ._transform import apply_log, class_scaling, log_columns, standard_scaling
+from ._scores import DISTANCE_COMBINES, class_components, nonconformity
+from ._state import ClassifierState, ClassModel
+from ._transform import class_scaling, standard_scaling
 
-__all__ = ["TrainingMixin", "check_groups", "plain"]
+__all__ = ["HALF_OUTPUT_DISTANCE", "Trainer", "check_groups", "plain"]
+
+# A lone unit-weight Gaussian answers 0.5 at sigma * sqrt(2 ln 2) from its centre: the
+# uncalibrated distance threshold per group, the analogue of Algorithm 2's 0.5.
+HALF_OUTPUT_DISTANCE = math.sqrt(2.0 * math.log(2.0))
 
 
-class TrainingMixin:
-    """Training half of `RBFSetClassifier` (its parameters are attributes of ``self``)."""
+@dataclass
+class _Fitted:
+    """A new class's model before its threshold, with its cross-fitted calibration."""
 
-    # parameters and learned attributes of RBFSetClassifier used here (for the type checker)
-    sigma_coef: float
-    groups: Any
-    tolerance: float
-    epochs: int
-    learning_rate: float
-    threshold: float
-    centre_mix: float
-    normalized: bool
-    sigma_single: float | None
-    shuffle: bool
-    random_state: Any
-    shape_transform: str | None
-    scaling: str | None
-    sigma_rule: str
-    combine: str
-    coverage: float | None
-    calibration_folds: int
-    group_weights: str | None
-    relative_margin: float | str | None
-    class_shift_: np.ndarray
-    class_scale_: np.ndarray
-    thresholds_: np.ndarray
-    _class_scores: Callable[..., np.ndarray]  # provided by ScoringMixin
+    model: ClassModel
+    scores: np.ndarray | None = None  # (n_cal,) nonconformity, None if uncalibrated
+    index: np.ndarray | None = None  # (n_cal,) rows of fit's X behind ``scores``, in order
 
-    def _start(self, n_features: int) -> None:
-        """Forget every class and resolve the feature groups for ``n_features`` columns."""
-        check_calibration_options(self)
-        self.groups_, self.group_names_ = resolve_groups(self.groups, n_features)
-        self.networks_: list[list[GaussianRBFNetwork]] = []
-        self.classes_ = np.array([])
-        self._rng = check_random_state(self.random_state)
-        self.log_columns_ = (
-            log_columns(self.groups_, self.group_names_)
-            if self.shape_transform == "log"
-            else np.zeros(0, dtype=np.int64)
-        )
-        self.input_shift_ = np.zeros(n_features)
-        self.input_scale_ = np.ones(n_features)
-        for name in ("class_shift_", "class_scale_", "group_weights_", "thresholds_",
-                     "calibration_scale_", "coverage_exact_", "n_calibration_"):  # fmt: skip
-            if hasattr(self, name):
-                delattr(self, name)
 
-    def _freeze_inputs(self, X: np.ndarray) -> None:
+class Trainer:
+    """Trains classes into one `ClassifierState` with the given `Options`.
+
+    Parameters
+    ----------
+    options : Options
+    state : ClassifierState
+        Changed in place: new classes are added, known ones trained further.
+
+    Examples
+    --------
+    >>> opts = Options()
+    >>> state = ClassifierState.empty(opts, 1)
+    >>> X, y = np.array([[0.0], [0.2], [5.0]]), np.array(["a", "a", "b"])
+    >>> Trainer(opts, state).add_classes(X, y, np.array(["a", "b"]), None)
+    >>> state.classes.tolist(), state.n_nodes.tolist()
+    (['a', 'b'], [[2], [1]])
+    """
+
+    def __init__(self, options: Options, state: ClassifierState) -> None:
+        self.options = options
+        self.state = state
+
+    def freeze_inputs(self, X: np.ndarray) -> None:
         """Set the global scaling from the first fit's samples; it stays frozen afterwards."""
-        if self.scaling == "standard":
-            self.input_shift_, self.input_scale_ = standard_scaling(self._logged(X))
+        if self.options.scaling == "standard":
+            self.state.input_shift, self.state.input_scale = standard_scaling(self.state.logged(X))
 
-    def _logged(self, X: np.ndarray) -> np.ndarray:
-        return apply_log(X, self.log_columns_) if len(self.log_columns_) else X
-
-    def _model_space(self, X: np.ndarray) -> np.ndarray:
-        """X in the networks' common coordinates: log of the shape columns, global scaling."""
-        if not len(self.log_columns_) and self.scaling != "standard":
-            return X  # the paper's raw units, untouched (bit-identical to eq. (1) on X)
-        return (self._logged(X) - self.input_shift_) / self.input_scale_
-
-    def _add_classes(
+    def add_classes(
         self, X: np.ndarray, y: np.ndarray, labels: np.ndarray, groups: np.ndarray | None
-    ) -> Any:
-        """Train ``labels``' networks (known ones further) and keep ``classes_`` sorted."""
-        first = len(self.classes_) == 0
-        Xm = self._model_space(X)
-        known = np.isin(labels, self.classes_) if not first else np.zeros(len(labels), bool)
+    ) -> None:
+        """Train ``labels``' networks (known ones further, the others untouched).
+
+        Parameters
+        ----------
+        X : (n, F) float64, raw units
+        y : (n,) labels
+        labels : (m,) the classes this call trains, each with samples in ``y``
+        groups : (n,) str or None
+            Calibration groups (see ``RBFSetClassifier.fit``).
+        """
+        state = self.state
+        first = len(state.classes) == 0
+        Xm = state.model_space(X)
+        known = np.isin(labels, state.classes) if not first else np.zeros(len(labels), bool)
         for label in labels[known]:
-            k = int(np.flatnonzero(self.classes_ == label)[0])
-            points = (Xm[y == label] - self.class_shift_[k]) / self.class_scale_[k]
-            for net, cols in zip(self.networks_[k], self.groups_, strict=True):
-                net.partial_fit(points[:, cols])
+            self._train_further(state.models[state.index_of(label)], Xm[y == label])
         pooled: dict[int, float] = {}
         fresh = labels[~known]
-        trained, states = [], []
-        for label in fresh:
-            mask = y == label
-            nets, state = self._train_class(Xm, mask, label, pooled)
-            state.scores = self._calibrate(Xm, mask, label, groups, pooled, state)
-            trained.append(nets)
-            states.append(state)
-        classes = np.concatenate([self.classes_, fresh]) if not first else fresh
-        order = np.argsort(classes, kind="stable")
-        networks = self.networks_ + trained
-        self.classes_ = classes[order]
-        self.networks_ = [networks[k] for k in order]
-        self.sigma_ = np.array([[net.sigma for net in row] for row in self.networks_])
-        self.n_nodes_ = np.array([[net.n_nodes for net in row] for row in self.networks_])
-        merge_states(self, states, order, first)
+        fitted = [self._fit_class(Xm, y == label, label, groups, pooled) for label in fresh]
         if first:
-            self.relative_margin_ = self._margin(X, y, states)
-        return self
+            scores = [f.scores for f in fitted if f.scores is not None]
+            state.pooled_threshold, state.pooled_exact = pooled_threshold(
+                scores, self.options.coverage
+            )
+        for f in fitted:
+            self._set_threshold(f)
+        state.add(fresh, [f.model for f in fitted])
+        if first:
+            state.relative_margin = self._margin(X, y, fitted)
 
-    def _margin(self, X: np.ndarray, y: np.ndarray, states: list[ClassState]) -> float:
-        """Margin of the relative rule, set at the first fit (see `_relative`)."""
-        if self.relative_margin is None:
-            return np.inf
-        if self.relative_margin != "auto":
-            return float(self.relative_margin)
-        index = np.concatenate([s.index for s in states])
-        own = np.searchsorted(self.classes_, y[index])
-        r_all = normalised(self._class_scores(X[index], nonconforming=True), self.thresholds_)
-        r_own = normalised(np.concatenate([s.scores for s in states]), self.thresholds_[own])
-        return auto_margin(ratios(r_own, r_all, own))
+    def _train_further(self, model: ClassModel, points: np.ndarray) -> None:
+        """Bugmann's algorithm continued on more samples of a known class, sigma kept."""
+        points = model.in_frame(points)
+        for net, cols in zip(model.networks, self.state.groups, strict=True):
+            net.partial_fit(points[:, cols])
+
+    def _fit_class(
+        self,
+        Xm: np.ndarray,
+        mask: np.ndarray,
+        label: Any,
+        groups: np.ndarray | None,
+        pooled: dict[int, float],
+    ) -> _Fitted:
+        """Train a new class on its rows ``Xm[mask]`` and calibrate it (with ``coverage``)."""
+        fitted = _Fitted(self._train_class(Xm, mask, label, pooled))
+        if self.options.coverage is not None:
+            self._calibrate(Xm, mask, label, groups, pooled, fitted)
+        return fitted
 
     def _train_class(
         self, Xm: np.ndarray, mask: np.ndarray, label: Any, pooled: dict[int, float]
-    ) -> tuple[list[GaussianRBFNetwork], ClassState]:
+    ) -> ClassModel:
         """Train one class's network in every group on its rows ``Xm[mask]`` (model space)."""
         points = Xm[mask]
         n_features = Xm.shape[1]
         shift, scale = np.zeros(n_features), np.ones(n_features)
-        if self.scaling == "class":  # per-axis widths of this class's Gaussians (§VII)
+        if self.options.scaling == "class":  # per-axis widths of this class's Gaussians (§VII)
             shift, scale = class_scaling(points)
             points = (points - shift) / scale
         row = []
-        for g, cols in enumerate(self.groups_):
+        for g, cols in enumerate(self.state.groups):
             block = points[:, cols]
             if (block != block[0]).any():  # two distinct points or more: eq. (5)
-                sigma = estimate_sigma(block, self.sigma_coef, rule=self.sigma_rule)
+                sigma = estimate_sigma(block, self.options.sigma_coef, rule=self.options.sigma_rule)
             else:
                 sigma = self._single_sigma(Xm, g, label, pooled)
-            row.append(self._network(sigma).fit(block))
-        sigmas = np.array([net.sigma for net in row])
-        ones = np.ones(len(self.groups_))
-        return row, ClassState(shift, scale, ones, None, sigmas)
+            row.append(self.options.network(sigma, self.state.rng).fit(block))
+        ones = np.ones(len(self.state.groups))
+        return ClassModel(row, shift, scale, ones, math.nan)
 
     def _calibrate(
         self,
@@ -160,11 +148,9 @@ class TrainingMixin:
         label: Any,
         groups: np.ndarray | None,
         pooled: dict[int, float],
-        state: ClassState,
-    ) -> np.ndarray | None:
-        """Cross-fitted nonconformity scores of one class (sets ``state.weights``)."""
-        if self.coverage is None:
-            return None
+        fitted: _Fitted,
+    ) -> None:
+        """Cross-fitted nonconformity scores of one class (and its group weights)."""
         index = np.flatnonzero(mask)
         if len(index) < 2:
             raise InputError(
@@ -172,52 +158,96 @@ class TrainingMixin:
                 f"{plain(label)!r} has {len(index)}: pass coverage=None or more samples"
             )
         folds = cross_fit_folds(None if groups is None else groups[index], len(index),
-                                self.calibration_folds)  # fmt: skip
+                                self.options.calibration_folds)  # fmt: skip
         parts = []
-        state.index = np.concatenate([index[hold] for hold in folds])
+        fitted.index = np.concatenate([index[hold] for hold in folds])
+        combine = self.options.combine
         for hold in folds:
             rest = np.zeros(len(mask), bool)
             rest[index[~hold]] = True
-            nets, fold_state = self._train_class(Xm, rest, label, pooled)
-            held = (Xm[index[hold]] - fold_state.shift) / fold_state.scale
-            parts.append(class_components(held, nets, self.groups_, self.combine))
+            fold = self._train_class(Xm, rest, label, pooled)
+            held = fold.in_frame(Xm[index[hold]])
+            parts.append(class_components(held, fold.networks, self.state.groups, combine))
         components = np.concatenate(parts)
-        state.weights = group_weights(components, self.group_weights)
-        return nonconformity(components, self.combine, state.weights)
+        fitted.model.group_weights = _group_weights(components, self.options.group_weights)
+        fitted.scores = nonconformity(components, combine, fitted.model.group_weights)
+
+    def _set_threshold(self, fitted: _Fitted) -> None:
+        """Set a new class's threshold: calibrated (pooled or its own), else the default."""
+        model, scores, coverage = fitted.model, fitted.scores, self.options.coverage
+        if coverage is None or scores is None:
+            model.threshold = _default_threshold(model, self.options.combine)
+            return
+        model.calibration_scale, model.n_calibration = class_scale(scores), len(scores)
+        model.threshold = self.state.pooled_threshold * model.calibration_scale
+        model.coverage_exact = self.state.pooled_exact
+        if self.options.calibration == "class":
+            own, exact = conformal_threshold(scores, coverage)
+            # too few scores for the finite-sample rank: borrow the pooled threshold
+            model.threshold, model.coverage_exact = (own if exact else model.threshold), exact
+
+    def _margin(self, X: np.ndarray, y: np.ndarray, fitted: list[_Fitted]) -> float:
+        """Margin of the relative rule, set at the first fit (see `_relative`)."""
+        margin = self.options.relative_margin
+        if margin is None:
+            return math.inf
+        if margin != "auto":
+            return float(margin)
+        state = self.state
+        index = np.concatenate([f.index for f in fitted if f.index is not None])
+        own = np.searchsorted(state.classes, y[index])
+        thresholds = state.stacked("threshold")
+        nc = class_scores(state, self.options, X[index], nonconforming=True)
+        r_all = normalised(nc, thresholds)
+        r_own = normalised(
+            np.concatenate([f.scores for f in fitted if f.scores is not None]), thresholds[own]
+        )
+        return auto_margin(ratios(r_own, r_all, own))
 
     def _single_sigma(self, X: np.ndarray, g: int, label: Any, pooled: dict[int, float]) -> float:
-        # (X in model space; with scaling="class" the pooled width is in global units)
-        """Width for a class with one distinct sample in group ``g`` (see ``sigma_single``)."""
-        if self.sigma_single is not None:
-            return float(self.sigma_single)
+        """Width for a class with one distinct sample in group ``g`` (see ``sigma_single``).
+
+        ``X`` is in model space; with ``scaling="class"`` the pooled width is in global units.
+        """
+        if self.options.sigma_single is not None:
+            return float(self.options.sigma_single)
         if g not in pooled:
-            points = X[:, self.groups_[g]]
+            points = X[:, self.state.groups[g]]
             if not (points != points[0]).any():
                 raise InputError(
                     f"class {plain(label)!r} has only one sample (one distinct point) in group "
-                    f"{self.group_names_[g]!r}, and so do all the samples of that group, so "
+                    f"{self.state.group_names[g]!r}, and so do all the samples of that group, so "
                     "eq. (5) cannot set its width; pass sigma_single=<width> or more samples"
                 )
-            pooled[g] = estimate_sigma(points, self.sigma_coef, rule=self.sigma_rule)
+            pooled[g] = estimate_sigma(
+                points, self.options.sigma_coef, rule=self.options.sigma_rule
+            )
         return pooled[g]
 
-    def _network(self, sigma: float) -> GaussianRBFNetwork:
-        seed = int(self._rng.randint(np.iinfo(np.int32).max)) if self.shuffle else None
-        return GaussianRBFNetwork(
-            sigma,
-            normalized=self.normalized,
-            tolerance=self.tolerance,
-            epochs=self.epochs,
-            learning_rate=self.learning_rate,
-            threshold=self.threshold,
-            centre_mix=self.centre_mix,
-            shuffle=self.shuffle,
-            random_state=seed,
-        )
+
+def _group_weights(components: np.ndarray, mode: str | None) -> np.ndarray:
+    """Per-group weights ``(G,)``: ones, or 1 / the 90th percentile of each group's distances."""
+    if mode is None:
+        return np.ones(components.shape[1])
+    q = np.quantile(components, 0.9, axis=0)
+    return 1.0 / np.where((q > 0) & np.isfinite(q), q, 1.0)
+
+
+def _default_threshold(model: ClassModel, combine: str) -> float:
+    """Uncalibrated nonconformity threshold: the analogue of 'every output ≥ 0.5'."""
+    if combine in DISTANCE_COMBINES:
+        return float(HALF_OUTPUT_DISTANCE * (model.group_weights * model.sigma).sum())
+    return math.log(2.0)
 
 
 def check_groups(groups: Any, n_samples: int) -> np.ndarray | None:
-    """Return the calibration groups as a ``(n_samples,)`` str array (or None)."""
+    """Return the calibration groups as a ``(n_samples,)`` str array (or None).
+
+    Examples
+    --------
+    >>> check_groups(["v1", "v2"], 2).tolist()
+    ['v1', 'v2']
+    """
     if groups is None:
         return None
     out = np.asarray(groups).astype(str).ravel()

@@ -1,0 +1,141 @@
+"""Prediction: class scores, label sets and consistent analog scores of a `ClassifierState`.
+
+`decide` is the one place where sets are made, so that
+``predict_set(X) == (decision_function(X) >= 0.5)`` holds in every configuration by
+construction. Every function takes the learned state and the options it was fitted with;
+a new scoring or acceptance rule is one more function here.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ._labels import label_kind
+from ._params import Options
+from ._relative import normalised, relative_keep
+from ._scores import class_components, combined_score, group_scores
+from ._scores import nonconformity as combined_nonconformity
+from ._state import ClassifierState
+
+__all__ = ["class_scores", "decide", "label_dtype", "label_sets", "output_scores"]
+
+# Largest float64 below 0.5: the score of a class dropped by the relative margin.
+_BELOW_HALF = float(np.nextafter(0.5, 0.0))
+
+
+def _is_paper_path(state: ClassifierState, options: Options) -> bool:
+    """Tell whether scores are Algorithm 2's minimum of eq. (1) on the raw columns."""
+    return options.combine == "and" and options.scaling is None and not len(state.log_columns)
+
+
+def output_scores(state: ClassifierState, options: Options, X: np.ndarray) -> np.ndarray:
+    """Return the combined network outputs of every class (accept at ``>= 0.5``), ``(n, K)``.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> clf = RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"])
+    >>> np.round(output_scores(clf.state_, Options(), np.array([[0.0]])), 3).tolist()
+    [[1.034]]
+    """
+    if not _is_paper_path(state, options):
+        return class_scores(state, options, X, nonconforming=False)
+    scores = np.full((len(X), len(state.classes)), np.inf)
+    for g, cols in enumerate(state.groups):
+        nets = [model.networks[g] for model in state.models]
+        np.minimum(scores, group_scores(X[:, cols], nets), out=scores)
+    return scores
+
+
+def class_scores(
+    state: ClassifierState, options: Options, X: np.ndarray, *, nonconforming: bool
+) -> np.ndarray:
+    """Each class's combined score (or nonconformity), ``(n, K)`` float64, X in raw units.
+
+    Column ``k`` depends on the networks and values of class ``k`` only.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> opts = Options(combine="sum-centre-distance")
+    >>> clf = RBFSetClassifier(combine="sum-centre-distance").fit([[0.0], [1.0]], [0, 0])
+    >>> class_scores(clf.state_, opts, np.array([[3.0]]), nonconforming=True).tolist()
+    [[2.0]]
+    """
+    Xm = state.model_space(X)
+    out = np.empty((len(X), len(state.classes)))
+    score = combined_nonconformity if nonconforming else combined_score
+    for k, model in enumerate(state.models):
+        Xk = Xm if options.scaling != "class" else model.in_frame(Xm)
+        comp = class_components(Xk, model.networks, state.groups, options.combine)
+        out[:, k] = score(comp, options.combine, model.group_weights)
+    return out
+
+
+def label_sets(
+    state: ClassifierState, options: Options, X: np.ndarray, *, scores: bool = False
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """Return the sets ``(n, K)`` bool, the normalised nonconformity ``r`` and raw scores.
+
+    ``r`` is None in the paper's output test without a margin; the raw scores are None
+    unless ``scores`` (or the output test, where they are the outputs themselves).
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> clf = RBFSetClassifier().fit([[0.0], [0.1], [0.2], [0.3]], [0, 0, 1, 1])
+    >>> label_sets(clf.state_, Options(), np.array([[0.15]]))[0].tolist()
+    [[True, True]]
+    """
+    margin = state.relative_margin
+    r = out = None
+    if options.is_output_test:
+        out = output_scores(state, options, X)
+        sets = out >= 0.5
+        if np.isfinite(margin):  # -log2(output): 1 at 0.5, as nonconformity / ln 2
+            r = np.maximum(0.0, -np.log2(np.maximum(out, 1e-300)))
+    else:
+        nc = class_scores(state, options, X, nonconforming=True)
+        r = normalised(nc, state.stacked("threshold"))
+        sets = r <= 1.0
+        out = np.exp2(-r) if scores else None
+    if r is not None and np.isfinite(margin):
+        sets &= relative_keep(r, margin)
+    return sets, r, out
+
+
+def decide(
+    state: ClassifierState, options: Options, X: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return the label sets ``(n, K)`` bool and consistent analog scores ``(n, K)``.
+
+    The scores are ``>= 0.5`` exactly on the sets.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> clf = RBFSetClassifier().fit([[0.0], [0.1], [0.2], [0.3]], [0, 0, 1, 1])
+    >>> sets, scores = decide(clf.state_, Options(), np.array([[0.15], [9.0]]))
+    >>> bool(((scores >= 0.5) == sets).all())
+    True
+    """
+    sets, _, out = label_sets(state, options, X, scores=True)
+    assert out is not None
+    # the invariant by construction: >= 0.5 exactly on the sets
+    return sets, np.where(sets, np.maximum(out, 0.5), np.minimum(out, _BELOW_HALF))
+
+
+def label_dtype(classes: np.ndarray, outlier_label: Any) -> np.dtype:
+    """Return a dtype that holds both the class labels and the outlier label without truncation.
+
+    Examples
+    --------
+    >>> label_dtype(np.array(["cup"]), "unknown")
+    dtype('<U7')
+    """
+    outlier = np.asarray(outlier_label)
+    if label_kind(classes) != label_kind(outlier.reshape(1)) or classes.dtype == object:
+        return np.dtype(object)  # numbers and a string: keep each label as it is
+    return np.result_type(classes.dtype, outlier.dtype)

@@ -1,0 +1,396 @@
+"""What a fitted `RBFSetClassifier` has learned: one `ClassModel` per class, one `ClassifierState`.
+
+Every learned value lives here once. `ClassModel` is one class's part — its networks (one
+per feature group), its frame (``scaling="class"``), group weights, threshold and
+calibration results — and depends on that class's samples only (the paper's independence,
+§V-B). `ClassifierState` holds the classes in the order of ``classes_`` and what they share:
+the feature groups, the frozen input transform (log columns, global scaling), the pooled
+threshold and the relative margin. Persistence, `partial_fit` and parallel training all go
+through these two types: `ClassifierState.to_arrays` / `ClassifierState.from_arrays` give and
+take the arrays of a model file, `ClassifierState.merge` joins states of disjoint classes.
+
+Shapes: ``K`` classes, ``G`` groups, ``F`` input columns.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from sklearn.utils import check_random_state
+
+from ..errors import InputError
+from ..rbf import GaussianRBFNetwork
+from ._class_model import CLASS_VALUES, ClassModel, ClassValue, StateError
+from ._groups import resolve_groups
+from ._layout import StateLayout, check_learned, read_network, saved_margin, set_class_value
+from ._params import Options
+from ._transform import apply_log, log_columns
+
+__all__ = [
+    "CLASS_VALUES",
+    "ClassModel",
+    "ClassValue",
+    "ClassifierState",
+    "StateError",
+    "StateLayout",
+]
+
+
+@dataclass(eq=False)
+class ClassifierState:
+    """Everything a fitted `RBFSetClassifier` has learned (its ``state_``).
+
+    Attributes
+    ----------
+    classes : (K,) array
+        Sorted labels, the order of every per-class output.
+    models : list of K ClassModel
+        ``models[k]`` belongs to ``classes[k]``.
+    groups : list of G (n_columns_g,) int64 arrays
+        Input columns of each feature group.
+    group_names : list of G str
+    log_columns : (m,) int64
+        Columns whose log is taken first (``shape_transform="log"``).
+    input_shift, input_scale : (F,) float64
+        The global scaling frozen at the first fit (0 and 1 unless ``scaling="standard"``).
+    pooled_threshold : float
+        Pooled normalised threshold of the first fit (NaN when uncalibrated).
+    pooled_exact : bool
+    relative_margin : float
+        Margin of the relative rule (``inf`` when off), frozen at the first fit.
+    rng : numpy RandomState
+        Seeds of the networks made later (``shuffle``); not a learned value.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> state = RBFSetClassifier().fit([[0.0], [1.0], [5.0], [6.0]], ["a", "a", "b", "b"]).state_
+    >>> state.classes.tolist(), state.n_features, state.stacked("threshold").shape
+    (['a', 'b'], 1, (2,))
+    """
+
+    classes: np.ndarray
+    models: list[ClassModel]
+    groups: list[np.ndarray]
+    group_names: list[str]
+    log_columns: np.ndarray
+    input_shift: np.ndarray
+    input_scale: np.ndarray
+    pooled_threshold: float = math.nan
+    pooled_exact: bool = False
+    relative_margin: float = math.inf
+    rng: Any = None
+
+    # ------------------------------------------------------------------ building
+
+    @classmethod
+    def empty(cls, options: Options, n_features: int) -> ClassifierState:
+        """Return the state of no class for ``n_features`` columns (what a fit starts from).
+
+        Parameters
+        ----------
+        options : Options
+        n_features : int
+
+        Examples
+        --------
+        >>> ClassifierState.empty(Options(), 12).group_names
+        ['size', 'mass', 'colour_mean', 'colour_var']
+        """
+        cols, names = resolve_groups(options.groups, n_features)
+        logged = (
+            log_columns(cols, names)
+            if options.shape_transform == "log"
+            else np.zeros(0, dtype=np.int64)
+        )
+        return cls(
+            classes=np.array([]),
+            models=[],
+            groups=cols,
+            group_names=names,
+            log_columns=logged,
+            input_shift=np.zeros(n_features),
+            input_scale=np.ones(n_features),
+            rng=check_random_state(options.random_state),
+        )
+
+    def add(self, labels: np.ndarray, models: list[ClassModel]) -> None:
+        """Add new classes and keep every per-class list in the sorted order of labels.
+
+        Examples
+        --------
+        >>> s = ClassifierState.empty(Options(), 1)
+        >>> s.add(np.array(["b", "a"]), [ClassModel([], *[np.zeros(1)] * 3, t) for t in (1., 2.)])
+        >>> s.classes.tolist(), s.stacked("threshold").tolist()
+        (['a', 'b'], [2.0, 1.0])
+        """
+        if not len(labels):
+            return
+        classes = np.concatenate([self.classes, labels]) if len(self.classes) else labels
+        order = np.argsort(classes, kind="stable")
+        every = self.models + list(models)
+        self.classes = classes[order]
+        self.models = [every[k] for k in order]
+
+    # ------------------------------------------------------------------- reading
+
+    @property
+    def n_features(self) -> int:
+        """Number of input columns F."""
+        return len(self.input_shift)
+
+    @property
+    def networks(self) -> list[list[GaussianRBFNetwork]]:
+        """``networks[k][g]``: network of class ``k`` and group ``g``."""
+        return [m.networks for m in self.models]
+
+    @property
+    def sigma(self) -> np.ndarray:
+        """Widths ``(K, G)`` float64 (the paper's Table II)."""
+        return np.array([[net.sigma for net in m.networks] for m in self.models])
+
+    @property
+    def n_nodes(self) -> np.ndarray:
+        """Hidden nodes ``(K, G)`` int64."""
+        return np.array([[net.n_nodes for net in m.networks] for m in self.models])
+
+    def stacked(self, field: str) -> np.ndarray:
+        """Return one `CLASS_VALUES` field of every class, stacked, ``(K, ...)``.
+
+        Examples
+        --------
+        >>> s = ClassifierState.empty(Options(), 2)
+        >>> s.stacked("shift").shape
+        (0,)
+        """
+        value = next(v for v in CLASS_VALUES if v.field == field)
+        return np.array([getattr(m, field) for m in self.models], dtype=value.dtype)
+
+    def index_of(self, label: Any) -> int:
+        """Return the column of ``label`` in ``classes``."""
+        return int(np.flatnonzero(self.classes == label)[0])
+
+    def model_space(self, X: np.ndarray) -> np.ndarray:
+        """Return X ``(n, F)`` in the networks' common coordinates (log, global scaling).
+
+        Examples
+        --------
+        >>> s = ClassifierState.empty(Options(), 1)
+        >>> s.model_space(np.array([[3.0]])).tolist()
+        [[3.0]]
+        """
+        if not len(self.log_columns) and not self._scaled:
+            return X  # the paper's raw units, untouched (bit-identical to eq. (1) on X)
+        out: np.ndarray = (self.logged(X) - self.input_shift) / self.input_scale
+        return out
+
+    @property
+    def _scaled(self) -> bool:
+        return bool((self.input_shift != 0).any() or (self.input_scale != 1).any())
+
+    def logged(self, X: np.ndarray) -> np.ndarray:
+        """Return X with the log of `log_columns` taken (X itself when there are none)."""
+        return apply_log(X, self.log_columns) if len(self.log_columns) else X
+
+    # ------------------------------------------------------------------- merging
+
+    def shared_differences(self, other: ClassifierState) -> list[str]:
+        """Name the shared (not per-class) values that differ from ``other``'s.
+
+        Examples
+        --------
+        >>> a, b = ClassifierState.empty(Options(), 2), ClassifierState.empty(Options(), 2)
+        >>> b.input_scale = np.array([1.0, 2.0])
+        >>> a.shared_differences(b)
+        ['input_scale']
+        """
+        out = [] if _same_list(self.groups, other.groups) else ["groups"]
+        if self.group_names != other.group_names:
+            out.append("group_names")
+        for name in _SHARED_ARRAYS:
+            a, b = np.asarray(getattr(self, name)), np.asarray(getattr(other, name))
+            if not np.array_equal(a, b, equal_nan=a.dtype.kind == "f"):
+                out.append(name)
+        return out
+
+    @classmethod
+    def merge(cls, parts: list[ClassifierState]) -> ClassifierState:
+        """Join states of disjoint classes trained apart into one (shared values equal).
+
+        Raises
+        ------
+        InputError
+            A class in two parts, or a shared value that differs.
+
+        Examples
+        --------
+        >>> from rgbd_rbf.classify import RBFSetClassifier
+        >>> a = RBFSetClassifier().fit([[0.0], [0.1]], ["cup", "cup"]).state_
+        >>> b = RBFSetClassifier().fit([[5.0], [5.1]], ["box", "box"]).state_
+        >>> ClassifierState.merge([a, b]).classes.tolist()
+        ['box', 'cup']
+        """
+        import copy
+
+        classes = np.concatenate([p.classes for p in parts])
+        if len(np.unique(classes)) != len(classes):
+            raise InputError(f"a class is in several states: {classes.tolist()}")
+        for other in parts[1:]:
+            differ = parts[0].shared_differences(other)
+            if differ:
+                raise InputError(f"the states differ in their shared values {differ}")
+        merged = copy.deepcopy(parts[0])
+        merged.classes, merged.models = merged.classes[:0], []
+        for part in parts:
+            merged.add(part.classes, copy.deepcopy(part.models))
+        return merged
+
+    # ---------------------------------------------------------------- file arrays
+
+    def layout(self) -> StateLayout:
+        """Return the shape of this state that a model file's header records.
+
+        Examples
+        --------
+        >>> ClassifierState.empty(Options(), 3).layout().n_features
+        3
+        """
+        return StateLayout(
+            self.classes,
+            [g.tolist() for g in self.groups],
+            list(self.group_names),
+            self.n_features,
+            self.sigma,
+            self.n_nodes,
+        )
+
+    @classmethod
+    def neutral(cls, layout: StateLayout, options: Options) -> ClassifierState:
+        """Return the state of a paper-faithful model of ``layout``, its networks not read yet.
+
+        What a version-1 file implies: the log columns a fit with ``options`` gives, the
+        layout's groups and names, and per class a neutral frame, unit group weights and
+        the uncalibrated threshold ``ln 2``.
+
+        Examples
+        --------
+        >>> layout = ClassifierState.empty(Options(), 1).layout()
+        >>> ClassifierState.neutral(layout, Options()).models
+        []
+        """
+        state = cls.empty(options, layout.n_features)
+        state.groups, _ = resolve_groups(layout.groups, layout.n_features)
+        state.group_names = [str(name) for name in layout.group_names]
+        n, n_groups = layout.n_features, len(layout.groups)
+        state.classes = layout.classes
+        state.models = [
+            ClassModel([], np.zeros(n), np.ones(n), np.ones(n_groups), math.log(2.0))
+            for _ in layout.classes
+        ]
+        return state
+
+    def to_arrays(self, version: int = 3) -> dict[str, np.ndarray]:
+        """Return the learned arrays by model-file entry name (format ``version`` ≥ 2).
+
+        ``learned_*`` entries (the shared values, then one per `CLASS_VALUES`, stacked)
+        and ``centers_{k}_{g}`` / ``weights_{k}_{g}``, the nodes of every network.
+
+        Examples
+        --------
+        >>> from rgbd_rbf.classify import RBFSetClassifier
+        >>> state = RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"]).state_
+        >>> sorted(state.to_arrays())[:3]
+        ['centers_0_0', 'learned_calibration_scale', 'learned_class_scale']
+        """
+        arrays = {
+            "learned_input_shift": np.asarray(self.input_shift, dtype=np.float64),
+            "learned_input_scale": np.asarray(self.input_scale, dtype=np.float64),
+            "learned_log_columns": np.asarray(self.log_columns, dtype=np.int64),
+            "learned_pooled": np.array(
+                [self.pooled_threshold, float(self.pooled_exact)], dtype=np.float64
+            ),
+        }
+        for value in CLASS_VALUES:
+            arrays["learned_" + value.name] = self.stacked(value.field).astype(value.file_dtype)
+        if version >= 3:
+            arrays["learned_relative_margin"] = np.array([self.relative_margin], np.float64)
+        for k, model in enumerate(self.models):
+            for g, net in enumerate(model.networks):
+                arrays[f"centers_{k}_{g}"] = np.ascontiguousarray(net.centers_, np.float64)
+                arrays[f"weights_{k}_{g}"] = np.ascontiguousarray(net.weights_, np.float64)
+        return arrays
+
+    @classmethod
+    def from_arrays(
+        cls, arrays: dict[str, np.ndarray], layout: StateLayout, options: Options, version: int
+    ) -> ClassifierState:
+        """Rebuild a state from `to_arrays`'s entries, checking every one against ``layout``.
+
+        Format version 1 holds no ``learned_*`` entries (the neutral values of a
+        paper-faithful model are used); version 2 has no relative margin (off).
+
+        Raises
+        ------
+        StateError
+            An entry missing or unexpected, of another dtype or shape than ``layout``
+            implies, or holding values no fit gives (NaN, scales ≤ 0, columns out of range).
+
+        Examples
+        --------
+        >>> from rgbd_rbf.classify import RBFSetClassifier
+        >>> clf = RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"])
+        >>> layout = clf.state_.layout()
+        >>> again = ClassifierState.from_arrays(clf.state_.to_arrays(), layout, Options(), 3)
+        >>> again.networks[0][0].weights_.tolist() == clf.networks_[0][0].weights_.tolist()
+        True
+        """
+        state = cls.neutral(layout, options)
+        n_classes, n_groups = len(layout.classes), len(layout.groups)
+        nodes = {f"{kind}_{k}_{g}" for kind in ("centers", "weights")
+                 for k in range(n_classes) for g in range(n_groups)}  # fmt: skip
+        expected = nodes | (set(state.to_arrays(version)) - nodes if version >= 2 else set())
+        if set(arrays) != expected:
+            problems = sorted(set(arrays) ^ expected)
+            raise StateError(f"network arrays missing or unexpected: {problems}")
+        if version >= 2:
+            state._read_learned(arrays, options, version)
+        for k, model in enumerate(state.models):
+            model.networks = [
+                read_network(arrays, k, g, layout, options, state.rng)
+                for g in range(len(layout.groups))
+            ]
+        return state
+
+    def _read_learned(self, arrays: dict[str, np.ndarray], options: Options, version: int) -> None:
+        """Set the version-2/3 values from their entries, checked against the neutral ones."""
+        for name, like in self.to_arrays(version).items():
+            if name.startswith("learned_"):
+                check_learned(name, arrays[name], like)
+        columns = arrays["learned_log_columns"]
+        if ((columns < 0) | (columns >= self.n_features)).any():
+            raise StateError(f"learned_log_columns holds columns outside 0..{self.n_features - 1}")
+        if (arrays["learned_input_scale"] <= 0).any() or (arrays["learned_class_scale"] <= 0).any():
+            raise StateError("a learned scale is not > 0")
+        self.input_shift = arrays["learned_input_shift"]
+        self.input_scale = arrays["learned_input_scale"]
+        self.log_columns = columns
+        self.pooled_threshold = float(arrays["learned_pooled"][0])
+        self.pooled_exact = bool(arrays["learned_pooled"][1])
+        for k, model in enumerate(self.models):
+            for value in CLASS_VALUES:
+                set_class_value(model, value, arrays["learned_" + value.name][k])
+        if version >= 3:
+            self.relative_margin = saved_margin(arrays["learned_relative_margin"], options)
+
+
+_SHARED_ARRAYS = (
+    "log_columns", "input_shift", "input_scale", "pooled_threshold", "pooled_exact",
+    "relative_margin",
+)  # fmt: skip
+
+
+def _same_list(a: list[np.ndarray], b: list[np.ndarray]) -> bool:
+    return len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))

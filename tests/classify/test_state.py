@@ -1,0 +1,127 @@
+"""The learned state: one ClassModel per class, one ClassifierState, checked Options."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rgbd_rbf.classify import (
+    CLASS_VALUES,
+    ClassifierState,
+    Options,
+    RBFSetClassifier,
+    StateError,
+)
+from rgbd_rbf.errors import InputError
+
+ROBUST_LIKE = {
+    "shape_transform": "log",
+    "scaling": "standard",
+    "combine": "sum-centre-distance",
+    "coverage": 0.9,
+    "group_weights": "calibrated",
+    "relative_margin": "auto",
+}
+
+
+def _data(seed=0, n=24):
+    rng = np.random.default_rng(seed)
+    means = rng.uniform(1, 50, size=(3, 12))
+    X = np.concatenate([m * rng.uniform(0.8, 1.25, size=(n, 12)) for m in means])
+    return X, np.repeat(["a", "b", "c"], n), np.tile(np.repeat(["v0", "v1", "v2"], n // 3), 3)
+
+
+@pytest.fixture(scope="module")
+def fitted():
+    X, y, groups = _data()
+    return RBFSetClassifier(**ROBUST_LIKE).fit(X, y, groups=groups), X
+
+
+def test_learned_attributes_are_views_of_the_one_state(fitted):
+    clf, _ = fitted
+    state = clf.state_
+    assert [k for k in vars(clf) if k.endswith("_")] == ["n_features_in_", "state_"]
+    for value in CLASS_VALUES:
+        stacked = getattr(clf, value.name + "_")
+        assert stacked.shape[0] == len(state.models) and stacked.dtype == value.dtype
+        np.testing.assert_array_equal(stacked, [getattr(m, value.field) for m in state.models])
+    assert clf.networks_[1][2] is state.models[1].networks[2]
+    np.testing.assert_array_equal(clf.input_shift_, state.input_shift)
+    assert clf.relative_margin_ == state.relative_margin >= 1.0
+
+
+def test_views_are_absent_before_the_fit():
+    clf = RBFSetClassifier()
+    assert not hasattr(clf, "classes_") and not hasattr(clf, "thresholds_")
+
+
+def test_state_round_trips_through_its_arrays(fitted):
+    clf, X = fitted
+    options = Options.from_params(clf.get_params())
+    layout = clf.state_.layout()
+    state = ClassifierState.from_arrays(clf.state_.to_arrays(), layout, options, 3)
+    again = RBFSetClassifier.from_state(state, **clf.get_params())
+    np.testing.assert_array_equal(again.decision_function(X), clf.decision_function(X))
+    np.testing.assert_array_equal(again.thresholds_, clf.thresholds_)
+
+
+def test_from_arrays_refuses_what_no_fit_gives(fitted):
+    clf, _ = fitted
+    options = Options.from_params(clf.get_params())
+    layout = clf.state_.layout()
+    arrays = clf.state_.to_arrays()
+    with pytest.raises(StateError, match=r"missing or unexpected: \['learned_thresholds'\]"):
+        ClassifierState.from_arrays(
+            {k: v for k, v in arrays.items() if k != "learned_thresholds"}, layout, options, 3
+        )
+    bad = {**arrays, "learned_class_scale": -arrays["learned_class_scale"]}
+    with pytest.raises(StateError, match=r"a learned scale is not > 0"):
+        ClassifierState.from_arrays(bad, layout, options, 3)
+
+
+def test_partial_fit_adds_a_class_model_and_leaves_the_others(fitted):
+    clf, X = fitted
+    before = clf.decision_function(X)
+    models = list(clf.state_.models)
+    grown = RBFSetClassifier.from_state(
+        ClassifierState.merge([clf.state_]), **clf.get_params()
+    ).partial_fit(X[:24] + 100.0, ["d"] * 24)
+    assert grown.classes_.tolist() == ["a", "b", "c", "d"]
+    for old, new in zip(models, grown.state_.models[:3], strict=True):
+        for a, b in zip(old.networks, new.networks, strict=True):
+            np.testing.assert_array_equal(a.centers_, b.centers_)
+        assert old.threshold == new.threshold
+    np.testing.assert_array_equal(clf.decision_function(X), before)  # the original untouched
+
+
+def test_merge_joins_disjoint_classes_and_refuses_the_rest():
+    a = RBFSetClassifier().fit([[0.0], [0.1]], ["cup", "cup"]).state_
+    b = RBFSetClassifier().fit([[5.0], [5.1]], ["box", "box"]).state_
+    merged = ClassifierState.merge([a, b])
+    assert merged.classes.tolist() == ["box", "cup"]
+    assert merged.models[1].networks[0] is not a.models[0].networks[0]  # copies
+    with pytest.raises(InputError, match=r"a class is in several states"):
+        ClassifierState.merge([a, a])
+    wide = RBFSetClassifier().fit([[0.0, 1.0], [0.1, 1.0]], ["mug", "mug"]).state_
+    assert a.shared_differences(wide) == ["groups", "input_shift", "input_scale"]
+    with pytest.raises(InputError, match=r"differ in their shared values \['groups'"):
+        ClassifierState.merge([a, wide])
+
+
+def test_options_hold_every_parameter_rule():
+    assert set(Options().params()) == set(RBFSetClassifier().get_params())
+    with pytest.raises(ValueError, match=r"'sigma_coef' parameter of RBFSetClassifier"):
+        Options.from_params({"sigma_coef": -1.0})
+    with pytest.raises(InputError, match=r"relative_margin='auto' .* needs coverage"):
+        Options.from_params({"relative_margin": "auto"})
+    with pytest.raises(InputError, match=r"group_weights='calibrated' .* combine='sum-distance'"):
+        Options.from_params({"group_weights": "calibrated", "coverage": 0.9})
+    assert Options(shuffle=True, scaling="standard").coupled() == ["shuffle", "scaling"]
+    with pytest.raises(InputError, match=r"me trains each class alone, but \['coverage'\]"):
+        Options(coverage=0.9).check_independent("me")
+
+
+def test_from_state_checks_the_parameters(fitted):
+    clf, _ = fitted
+    with pytest.raises(InputError, match=r"relative_margin='auto' .* needs coverage"):
+        RBFSetClassifier.from_state(clf.state_, relative_margin="auto")
