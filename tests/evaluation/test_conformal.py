@@ -99,3 +99,53 @@ def test_platt_svc_needs_two_per_class():
 
     with pytest.raises(InputError, match="at least 2 training objects per class"):
         PlattSVC().fit(np.arange(5.0)[:, None], ["a", "a", "a", "a", "b"])
+
+
+def test_fold_conformal_threshold_is_the_quantile_of_the_pooled_out_of_fold_scores():
+    from rgbd_rbf.evaluation import FoldConformalClassifier
+
+    rng = np.random.default_rng(0)
+    X = np.r_[rng.normal(0, 1, (30, 2)), rng.normal(2, 1, (30, 2))]
+    y = np.array(["a"] * 30 + ["b"] * 30)
+    first = np.r_[0:15, 30:45]
+    second = np.r_[15:30, 45:60]
+    folds = [(first, second), (second, first)]
+    knn = KNeighborsClassifier(5)
+    cp = FoldConformalClassifier(knn, alpha=0.2).fit(X, y, folds)
+    scores = []
+    for fit, val in folds:
+        model = KNeighborsClassifier(5).fit(X[fit], y[fit])
+        p = model.predict_proba(X[val])
+        scores.append(1 - p[np.arange(len(val)), np.searchsorted(model.classes_, y[val])])
+    assert cp.threshold_ == conformal_quantile(np.concatenate(scores), 0.2)
+    assert cp.n_calibration_ == 60
+    proba = KNeighborsClassifier(5).fit(X, y).predict_proba(X)
+    assert np.array_equal(cp.predict_set(X), 1 - proba <= cp.threshold_)
+    assert not hasattr(knn, "classes_")  # the estimator given is cloned, never fitted
+
+
+def test_fold_conformal_refuses_empty_folds_and_predicting_unfitted():
+    from rgbd_rbf.evaluation import FoldConformalClassifier
+
+    X, y = np.zeros((4, 1)), ["a", "a", "b", "b"]
+    cp = FoldConformalClassifier(KNeighborsClassifier(1))
+    with pytest.raises(
+        InputError, match="at least one fold with rows to fit and to validate; got no fold"
+    ):
+        cp.fit(X, y, [])
+    with pytest.raises(InputError, match="got 1 folds"):
+        cp.fit(X, y, [(np.arange(4), np.arange(0))])
+    with pytest.raises(InputError, match="not fitted yet"):
+        cp.predict_set(X)
+
+
+def test_nearest_sample_distance_in_training_standard_deviations():
+    from rgbd_rbf.evaluation import nearest_sample_distance
+
+    X_train = np.array([[0.0, 0.0], [2.0, 20.0]])  # std 1 and 10
+    d = nearest_sample_distance(X_train, np.array([[2.0, 30.0], [0.0, 0.0]]))
+    assert d.tolist() == pytest.approx([1.0, 0.0])
+    with pytest.raises(InputError, match="same columns; got 2 and 3"):
+        nearest_sample_distance(X_train, np.zeros((1, 3)))
+    with pytest.raises(InputError, match=r"non-empty \(n, d\) array"):
+        nearest_sample_distance(np.zeros((0, 2)), np.zeros((1, 2)))

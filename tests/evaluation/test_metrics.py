@@ -96,3 +96,15 @@ def test_package_serves_sibling_modules_lazily():
     assert callable(ev.segmentation_quality) and "segmentation_quality" in dir(ev)
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         _ = ev.nope
+
+
+def test_rates_and_worst_class_exact():
+    sets = np.array([[True, False], [True, True], [False, False], [False, True], [True, False]])
+    r = set_metrics(sets, ["cup", "cup", "cup", "box", "box"], ["cup", "box"])
+    cup, box = r.per_class["cup"], r.per_class["box"]
+    assert (cup.singleton_rate, cup.empty_rate) == (1 / 3, 1 / 3)
+    assert (box.singleton_rate, box.empty_rate) == (0.5, 0.0)
+    assert r.worst_class() == ("box", box)  # box 1/2 < cup 2/3
+    empty = set_metrics(np.zeros((0, 2), bool), [], ["cup", "box"])
+    assert empty.overall.singleton_rate is None and empty.overall.empty_rate is None
+    assert empty.worst_class() is None

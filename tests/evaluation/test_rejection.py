@@ -156,3 +156,32 @@ def test_add_class_with_the_real_classifier_keeps_its_networks():
     assert result["networks_identical"] is True
     assert result["sets_identical"] is True
     assert result["max_abs_score_change"] < 1e-12
+
+
+def test_rejection_curve_counts_empty_sets_as_rejected_at_every_threshold():
+    from rgbd_rbf.evaluation import rejection_curve
+
+    score = np.array([0.9, 0.6, 0.4, 0.2, 0.7, 0.5])
+    unknown = np.array([False, False, False, False, True, True])
+    hit = np.array([True, True, False, True, False, False])
+    empty = np.array([False, False, False, True, False, False])
+    c = rejection_curve(score, unknown, hit, empty)
+    assert c.thresholds.tolist() == [-np.inf, 0.2, 0.4, 0.5, 0.6, 0.7, 0.9, np.inf]
+    assert c.unknown_rejected.tolist() == [0, 0, 0, 0, 0.5, 0.5, 1, 1]
+    assert c.known_coverage.tolist() == [0.5, 0.5, 0.5, 0.5, 0.5, 0.25, 0.25, 0]
+    assert c.known_rejected.tolist() == [0.25, 0.25, 0.25, 0.5, 0.5, 0.75, 0.75, 1]
+    # known scores 0.9 0.6 0.4 0.2 vs unknown 0.7 0.5: 3 of 8 pairs have the unknown lower
+    assert c.auroc == pytest.approx(3 / 8)
+    assert c.best_rejection(0.5) == {
+        "threshold": 0.6, "unknown_rejected": 0.5, "known_coverage": 0.5, "known_rejected": 0.5,
+    }  # fmt: skip
+    assert c.best_rejection(0.6) is None
+
+
+def test_rejection_curve_without_unknown_objects_and_bad_shapes():
+    from rgbd_rbf.evaluation import rejection_curve
+
+    c = rejection_curve(np.array([0.5, 0.8]), np.zeros(2, bool), np.ones(2, bool))
+    assert c.auroc is None and np.isnan(c.unknown_rejected).all()
+    with pytest.raises(InputError, match="non-empty \\(n,\\) arrays of one length"):
+        rejection_curve(np.array([0.5, 0.8]), np.zeros(3, bool), np.ones(2, bool))

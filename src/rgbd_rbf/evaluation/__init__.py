@@ -17,8 +17,10 @@ from rgbd_rbf.evaluation.baselines import (
     compare_baselines,
     format_baselines,
     make_baselines,
+    nearest_sample_distance,
 )
 from rgbd_rbf.evaluation.conformal import (
+    FoldConformalClassifier,
     SplitConformalClassifier,
     calibration_split,
     conformal_quantile,
@@ -41,10 +43,12 @@ from rgbd_rbf.evaluation.metrics import (
     top1_accuracy,
 )
 from rgbd_rbf.evaluation.rejection import (
+    RejectionCurve,
     RejectionStudy,
     add_class_check,
     leave_one_class_out,
     rejection_at_threshold,
+    rejection_curve,
     rejection_table,
 )
 from rgbd_rbf.evaluation.segmentation import (
@@ -63,7 +67,9 @@ __all__ = [
     "SWEEP_COLUMNS",
     "BaselineRow",
     "ExperimentResult",
+    "FoldConformalClassifier",
     "PlaneAgreement",
+    "RejectionCurve",
     "RejectionStudy",
     "SegmentationQuality",
     "SetMetrics",
@@ -87,8 +93,10 @@ __all__ = [
     "fusion_table",
     "leave_one_class_out",
     "make_baselines",
+    "nearest_sample_distance",
     "plane_agreement",
     "rejection_at_threshold",
+    "rejection_curve",
     "rejection_table",
     "run_experiment",
     "segmentation_quality",

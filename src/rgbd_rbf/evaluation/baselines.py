@@ -22,7 +22,14 @@ from rgbd_rbf.errors import InputError
 from rgbd_rbf.evaluation.conformal import SplitConformalClassifier
 from rgbd_rbf.evaluation.metrics import set_metrics, top1_accuracy
 
-__all__ = ["BaselineRow", "PlattSVC", "compare_baselines", "format_baselines", "make_baselines"]
+__all__ = [
+    "BaselineRow",
+    "PlattSVC",
+    "compare_baselines",
+    "format_baselines",
+    "make_baselines",
+    "nearest_sample_distance",
+]
 
 
 def make_baselines(random_state: int = 0, n_neighbors: int = 5) -> dict[str, tuple[object, object]]:
@@ -215,3 +222,47 @@ def format_baselines(rows: Sequence[BaselineRow]) -> str:
             f"{pct(r.coverage)} | {ml} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def nearest_sample_distance(X_train: np.ndarray, X_test: np.ndarray) -> np.ndarray:
+    """Distance of each test object to its nearest training object, standardised signatures.
+
+    A novelty score for rejection that knows nothing of classes: the columns are scaled by
+    the training mean and standard deviation (as the k-NN baseline sees them).
+
+    Parameters
+    ----------
+    X_train : (n_train, d) float
+    X_test : (n_test, d) float
+
+    Returns
+    -------
+    (n_test,) float
+        Euclidean distance in standard deviations of the training columns.
+
+    Raises
+    ------
+    InputError
+        Empty training set or different numbers of columns.
+
+    Examples
+    --------
+    >>> nearest_sample_distance(np.array([[0.0, 0.0], [2.0, 2.0]]), np.array([[2.0, 3.0]]))
+    array([1.])
+    """
+    from sklearn.neighbors import NearestNeighbors
+
+    X_train, X_test = np.asarray(X_train, float), np.asarray(X_test, float)
+    if X_train.ndim != 2 or X_test.ndim != 2 or len(X_train) == 0:
+        raise InputError(
+            f"X_train must be a non-empty (n, d) array and X_test (m, d); got shapes "
+            f"{X_train.shape} and {X_test.shape}"
+        )
+    if X_train.shape[1] != X_test.shape[1]:
+        raise InputError(
+            f"X_train and X_test must have the same columns; got {X_train.shape[1]} and "
+            f"{X_test.shape[1]}"
+        )
+    scaler = StandardScaler().fit(X_train)
+    index = NearestNeighbors(n_neighbors=1).fit(scaler.transform(X_train))
+    return index.kneighbors(scaler.transform(X_test))[0][:, 0]

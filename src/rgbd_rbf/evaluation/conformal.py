@@ -19,7 +19,12 @@ from sklearn.base import clone
 
 from rgbd_rbf.errors import InputError
 
-__all__ = ["SplitConformalClassifier", "calibration_split", "conformal_quantile"]
+__all__ = [
+    "FoldConformalClassifier",
+    "SplitConformalClassifier",
+    "calibration_split",
+    "conformal_quantile",
+]
 
 
 def conformal_quantile(scores: np.ndarray, alpha: float) -> float:
@@ -172,5 +177,88 @@ class SplitConformalClassifier:
         """Return ``(n, K) bool``: every class whose nonconformity is within the threshold."""
         if not hasattr(self, "threshold_"):
             raise InputError("SplitConformalClassifier is not fitted yet; call fit first")
+        proba = self.estimator_.predict_proba(np.asarray(X, dtype=float))
+        return (1.0 - proba) <= self.threshold_
+
+
+def _true_class_scores(model, X: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """``1 - p(true class)`` under a fitted ``model``; a class it never saw has p = 0."""
+    proba = model.predict_proba(X)
+    col = {c: k for k, c in enumerate(np.asarray(model.classes_).astype(str))}
+    p_true = np.array([proba[i, col[c]] if c in col else 0.0 for i, c in enumerate(labels)])
+    return 1.0 - p_true
+
+
+class FoldConformalClassifier:
+    """Label sets calibrated on given folds of the training data (cross-conformal).
+
+    For each fold ``(fit, validation)`` a clone of the estimator is fitted on ``fit`` and
+    scores ``1 - p(true class)`` on ``validation``; the threshold is the conformal quantile
+    (:func:`conformal_quantile`) of the pooled out-of-fold scores, and the final estimator is
+    fitted on every training row. With folds that imitate the shift of the test side (the
+    inner folds of :func:`rgbd_rbf.datasets.shift_rotations`: a held-out elevation, a held-out
+    stretch of a sweep), the threshold is learnt from that shift. The guarantee of split
+    conformal prediction does not carry over exactly (the final model sees more data than the
+    fold models), so the achieved coverage must be measured.
+
+    Parameters
+    ----------
+    estimator : scikit-learn classifier
+        Has ``fit`` and ``predict_proba``; cloned, never modified.
+    alpha : float in (0, 1)
+        Target miscoverage.
+
+    Attributes
+    ----------
+    estimator_ : fitted on all the training rows
+    classes_ : (K,) labels
+    threshold_ : float
+    n_calibration_ : int
+        Out-of-fold scores pooled.
+
+    Examples
+    --------
+    >>> from sklearn.neighbors import KNeighborsClassifier
+    >>> X = np.r_[np.zeros((20, 1)), np.ones((20, 1))] + np.linspace(0, 0.1, 40)[:, None]
+    >>> y = ["a"] * 20 + ["b"] * 20
+    >>> even, odd = np.arange(0, 40, 2), np.arange(1, 40, 2)
+    >>> cp = FoldConformalClassifier(KNeighborsClassifier(3), alpha=0.1)
+    >>> cp.fit(X, y, [(even, odd), (odd, even)]).predict_set(np.array([[0.0], [1.0]])).tolist()
+    [[True, False], [False, True]]
+    """
+
+    def __init__(self, estimator, *, alpha: float = 0.1) -> None:
+        self.estimator = estimator
+        self.alpha = alpha
+
+    def fit(
+        self,
+        X: np.ndarray,
+        y: Sequence | np.ndarray,
+        folds: Sequence[tuple[np.ndarray, np.ndarray]],
+    ) -> FoldConformalClassifier:
+        """Calibrate on ``folds`` (pairs of row indices into ``X``), then fit on every row."""
+        X = np.asarray(X, dtype=float)
+        labels = np.asarray(y).astype(str)
+        if not folds or any(len(val) == 0 or len(fit) == 0 for fit, val in folds):
+            raise InputError(
+                "FoldConformalClassifier needs at least one fold with rows to fit and to "
+                "validate; got " + (f"{len(folds)} folds" if folds else "no fold")
+            )
+        scores = [
+            _true_class_scores(clone(self.estimator).fit(X[fit], labels[fit]), X[val], labels[val])
+            for fit, val in folds
+        ]
+        pooled = np.concatenate(scores)
+        self.threshold_ = conformal_quantile(pooled, self.alpha)
+        self.n_calibration_ = int(pooled.size)
+        self.estimator_ = clone(self.estimator).fit(X, labels)
+        self.classes_ = np.asarray(self.estimator_.classes_)
+        return self
+
+    def predict_set(self, X: np.ndarray) -> np.ndarray:
+        """Return ``(n, K) bool``: every class whose nonconformity is within the threshold."""
+        if not hasattr(self, "threshold_"):
+            raise InputError("FoldConformalClassifier is not fitted yet; call fit first")
         proba = self.estimator_.predict_proba(np.asarray(X, dtype=float))
         return (1.0 - proba) <= self.threshold_

@@ -77,6 +77,30 @@ class SetMetrics:
         )
 
     @property
+    def singleton_rate(self) -> float | None:
+        """``singleton_correct / n``: the set is exactly the true label; None when ``n == 0``.
+
+        Examples
+        --------
+        >>> sets = np.array([[True, False], [True, True]])
+        >>> SetMetrics.from_sets(sets, np.array([0, 0])).singleton_rate
+        0.5
+        """
+        return self.singleton_correct / self.n if self.n else None
+
+    @property
+    def empty_rate(self) -> float | None:
+        """``empty / n``: share of objects rejected (empty set); None when ``n == 0``.
+
+        Examples
+        --------
+        >>> sets = np.array([[False, False], [True, True]])
+        >>> SetMetrics.from_sets(sets, np.array([0, 0])).empty_rate
+        0.5
+        """
+        return self.empty / self.n if self.n else None
+
+    @property
     def multi_label_share(self) -> float | None:
         """``multi_labelled / correct``: the paper's "65 % / 89 % of them have several labels"."""
         return self.multi_labelled / self.correct if self.correct else None
@@ -137,6 +161,26 @@ class SetReport:
     overall: SetMetrics
     per_class: dict[str, SetMetrics]
     unknown: UnknownMetrics
+
+    def worst_class(self) -> tuple[str, SetMetrics] | None:
+        """Return the class with the lowest coverage (first in ``classes_`` order on ties).
+
+        Returns
+        -------
+        (name, SetMetrics) or None
+            None when no class has an object.
+
+        Examples
+        --------
+        >>> sets = np.array([[True, False], [True, False]])
+        >>> r = set_metrics(sets, ["cup", "box"], ["cup", "box"])
+        >>> r.worst_class()[0], r.worst_class()[1].coverage
+        ('box', 0.0)
+        """
+        if not self.per_class:
+            return None
+        name = min(self.per_class, key=lambda k: self.per_class[k].coverage or 0.0)
+        return str(name), self.per_class[name]
 
     def to_dict(self) -> dict[str, object]:
         """Return the JSON form: ``overall``, ``per_class`` (name → counts) and ``unknown``."""
