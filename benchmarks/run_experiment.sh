@@ -6,7 +6,8 @@
 # For the honest split (mOSD learn/test, UW turntable by camera elevation, desk sweep by frame
 # blocks) and the paper's random split, each with the project's default signature and the
 # paper-faithful one (--paper-features: no cleaning, millimetres, hue in degrees):
-#   manifest -> train (coefficient 2.1) -> evaluate --json -> sweep (Fig. 10, Table IV, baselines).
+#   manifest -> train (the paper's classifier, --preset paper, coefficient 2.1) -> evaluate --json
+#   -> sweep (Fig. 10, Table IV, baselines).
 # Signatures are cached (RGBD_RBF_CACHE, default OUT_DIR/cache): the first run reads every
 # file (about half a minute), later runs take seconds.
 set -euo pipefail
@@ -24,7 +25,7 @@ for split in default random; do
     flag=(); [ "$features" = paper ] && flag=(--paper-features)
     run="$OUT/$split-split-$features-features"
     mkdir -p "$run"
-    "$RGBD" train "$manifest" -o "$run/model.npz" --sigma-coef 2.1 "${flag[@]}" -q
+    "$RGBD" train "$manifest" -o "$run/model.npz" --preset paper --sigma-coef 2.1 "${flag[@]}" -q
     "$RGBD" evaluate "$run/model.npz" "$manifest" --json "${flag[@]}" -q > "$run/evaluate.json"
     "$RGBD" sweep "$manifest" -o "$run" "${flag[@]}" -q | tee "$run/summary.txt"
   done

@@ -78,11 +78,40 @@ def settings(args: argparse.Namespace, metadata: dict[str, Any] | None = None) -
 
 
 def model_and_settings(args: argparse.Namespace, path: str) -> tuple[Any, dict[str, Any], Any]:
-    """Load the model at ``path`` once: (model, its metadata, the signature settings to use)."""
+    """Load the model at ``path`` once: (model, its metadata, the signature settings to use).
+
+    The metadata's ``features`` entry (the signature the model was trained on) is checked
+    here, whatever the command line says, so that a damaged or foreign entry is one error
+    naming the file rather than a traceback (or a silent fallback to the defaults).
+    """
     from rgbd_rbf.persistence import load_model_and_metadata
 
     model, metadata = load_model_and_metadata(path)
+    if "features" in metadata:
+        model_settings(metadata["features"], path)
     return model, metadata, settings(args, metadata)
+
+
+def model_settings(features: Any, path: str) -> Any:
+    """Return a model file's recorded signature settings, or raise `ModelFileError` naming it."""
+    from rgbd_rbf.datasets.cache import FeatureSettings
+    from rgbd_rbf.errors import InputError, ModelFileError
+
+    problem = None
+    if not isinstance(features, dict):
+        problem = f"is not a JSON object of signature settings (got {type(features).__name__})"
+    else:
+        try:
+            return FeatureSettings(**features)
+        except TypeError as err:  # an entry FeatureSettings does not have
+            problem = f"holds an unknown setting ({err})"
+        except InputError as err:  # a value out of range
+            problem = f"holds a bad value ({err})"
+    raise ModelFileError(
+        path,
+        f"its metadata 'features' entry {features!r} {problem}; the settings are "
+        "clean/units/colour (retrain the model with this version of rgbd-rbf)",
+    )
 
 
 def segment_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -240,13 +269,17 @@ def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> 
     ]
 
 
-def object_points(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
-    """Points and colours when ``path`` holds one object (cloud or UW crop), else None."""
+def object_points(path: Path, *, clean: bool = True) -> tuple[np.ndarray, np.ndarray] | None:
+    """Points and colours when ``path`` holds one object (cloud or UW crop), else None.
+
+    ``clean``: drop flying pixels and background from a UW crop, as the model's recorded
+    signature settings say (``FeatureSettings.clean``).
+    """
     from rgbd_rbf.datasets.manifest import ManifestRow
     from rgbd_rbf.datasets.samples import load_object
 
     if path.name.endswith("_crop.png"):
-        return load_object(ManifestRow(path, ""))
+        return load_object(ManifestRow(path, ""), clean=clean)
     if path.suffix.lower() in (".pcd", ".ply"):
         from rgbd_rbf.io import read_pcd, read_ply
 

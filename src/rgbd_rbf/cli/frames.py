@@ -70,7 +70,7 @@ def _classify_one(model: Any, path: Path, args: argparse.Namespace, s: Any) -> d
     from rgbd_rbf.features import compute_signature
     from rgbd_rbf.pipeline import recognize
 
-    obj = c.object_points(path)
+    obj = c.object_points(path, clean=s.clean)  # the model's signature, cleaning included
     if obj is not None:
         sig = compute_signature(*obj, units=s.units, colour=s.colour)[None, :]
         labels = [str(k) for k in np.asarray(model.classes_)[model.predict_set(sig)[0]]]

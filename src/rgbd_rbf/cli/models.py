@@ -12,7 +12,9 @@ from . import scale
 
 def register(sub: Any) -> None:
     """Add the ``train`` and ``evaluate`` subcommands."""
-    p = sub.add_parser("train", help="train the RBF networks on a manifest split")
+    p = sub.add_parser(
+        "train", help="train the RBF networks on a manifest split", formatter_class=_PresetHelp
+    )
     p.add_argument("manifest", metavar="MANIFEST")
     p.add_argument("-o", "--output", required=True, metavar="MODEL")
     p.add_argument("--split", default="train")
@@ -28,10 +30,11 @@ def register(sub: Any) -> None:
         type=_coverage,
         metavar="FLOAT|none",
         help="target share of objects whose set holds the true label, calibrated on "
-        "held-out videos/scenes (the robust preset uses 0.95; 'none': uncalibrated)",
+        "held-out videos/scenes (the robust preset uses {robust_coverage}; 'none': "
+        "uncalibrated)",
     )
     p.add_argument(
-        "--sigma-coef", type=float, help="sigma coefficient (default: the preset's, 2.1)"
+        "--sigma-coef", type=float, help="sigma coefficient (default: the preset's, {sigma_coef})"
     )
     p.add_argument(
         "--add",
@@ -68,6 +71,23 @@ def register(sub: Any) -> None:
     )
     c.add_feature_options(p)
     p.set_defaults(func=cmd_evaluate)
+
+
+class _PresetHelp(argparse.HelpFormatter):
+    """Help text with the presets' own values, read only when help is printed.
+
+    (Importing the classifier costs seconds; a number written into the help by hand goes
+    stale when a preset changes.)
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = super()._get_help_string(action)
+        if text is None or "{" not in text:
+            return text
+        from rgbd_rbf.classify import PRESETS, RBFSetClassifier
+
+        robust = {**RBFSetClassifier().get_params(), **PRESETS["robust"]}
+        return text.format(robust_coverage=robust["coverage"], sigma_coef=robust["sigma_coef"])
 
 
 def _coverage(text: str) -> float | str:
