@@ -4,7 +4,7 @@ Open3D is imported only inside the functions that build or read Open3D objects (
 open3d``); everything else here is numpy. Conventions on both sides:
 
 * rgbd-rbf: :class:`~rgbd_rbf.io.PointCloud` ``xyz`` float32 metres (NaN = no point, organized
-  ``(H, W, 3)`` or ``(N, 3)``), ``rgb`` uint8; :class:`~rgbd_rbf.io.RGBDFrame` depth float32
+  ``(H, W, 3)`` or ``(N, 3)``), ``rgb`` uint8; :class:`~rgbd_rbf.io.Frame` depth float32
   metres, NaN = no reading.
 * Open3D: ``geometry.PointCloud`` points float64 ``(N, 3)`` (unorganized, no NaN), colours
   float64 in ``[0, 1]``; ``geometry.RGBDImage`` depth float32 metres with 0 = no reading,
@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
-from .io import CameraIntrinsics, PointCloud, RGBDFrame
+from .io import CameraIntrinsics, Frame, PointCloud
 
 __all__ = [
     "cloud_from_numpy",
@@ -156,7 +156,7 @@ def from_open3d(pcd: Any) -> PointCloud:
     return cloud_from_numpy(points.reshape(-1, 3), colors)
 
 
-def frame_to_open3d(frame: RGBDFrame) -> tuple[Any, Any]:
+def frame_to_open3d(frame: Frame) -> tuple[Any, Any]:
     """Return ``(open3d.geometry.RGBDImage, open3d.camera.PinholeCameraIntrinsic)`` of a frame.
 
     Depth stays in metres (float32, NaN → 0, Open3D's "no reading"); a frame without colour
@@ -166,7 +166,7 @@ def frame_to_open3d(frame: RGBDFrame) -> tuple[Any, Any]:
     Examples
     --------
     >>> from rgbd_rbf.io import KINECT_V1
-    >>> frame = RGBDFrame(np.ones((480, 640), np.float32), None, KINECT_V1)
+    >>> frame = Frame(np.ones((480, 640), np.float32), None, KINECT_V1)
     >>> rgbd, intrinsic = frame_to_open3d(frame)  # doctest: +SKIP
     >>> intrinsic.width  # doctest: +SKIP
     640
@@ -193,8 +193,8 @@ def frame_to_open3d(frame: RGBDFrame) -> tuple[Any, Any]:
     return rgbd, intrinsic
 
 
-def frame_from_open3d(rgbd: Any, intrinsic: Any) -> RGBDFrame:
-    """Return an :class:`~rgbd_rbf.io.RGBDFrame` of an Open3D RGBD image and its intrinsics.
+def frame_from_open3d(rgbd: Any, intrinsic: Any) -> Frame:
+    """Return the depth :class:`~rgbd_rbf.io.Frame` of an Open3D RGBD image and its intrinsics.
 
     ``rgbd.depth`` must be float32 metres (what ``create_from_color_and_depth`` makes); 0 and
     non-finite values become NaN. ``rgbd.color`` must be 8-bit RGB (not intensity).
@@ -221,4 +221,4 @@ def frame_from_open3d(rgbd: Any, intrinsic: Any) -> RGBDFrame:
     depth[~np.isfinite(depth) | (depth <= 0)] = np.nan
     (fx, fy), (cx, cy) = intrinsic.get_focal_length(), intrinsic.get_principal_point()
     cam = CameraIntrinsics(fx, fy, cx, cy, int(intrinsic.width), int(intrinsic.height))
-    return RGBDFrame(depth, color.copy(), cam)
+    return Frame(depth, color.copy(), cam)

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from rgbd_rbf._scratch import FrameScratch
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import Frame, PointCloud, as_frame
 
@@ -333,7 +334,7 @@ class FrameRecognizer:
         self.plane_reused = False
         self.timings: dict[str, float] = {}
         self.labels: np.ndarray | None = None
-        self._buffers: _Scratch | None = None
+        self._buffers: FrameScratch | None = None
 
     def __call__(self, frame: Frame | PointCloud) -> list[DetectedObject]:
         """Recognize one frame; return its objects (see `recognize`)."""
@@ -351,14 +352,14 @@ class FrameRecognizer:
         objects = self._objects(xyz, rgb, buffers, n) if n else []
         return objects
 
-    def _buffers_for(self, frame: Frame) -> _Scratch:
+    def _buffers_for(self, frame: Frame) -> FrameScratch:
         shape = frame.shape
         if self._buffers is None or self._buffers.shape != shape:
-            self._buffers = _Scratch(shape)
+            self._buffers = FrameScratch(shape)
         return self._buffers
 
     @staticmethod
-    def _arrays(frame: Frame, buffers: _Scratch) -> tuple[np.ndarray, np.ndarray]:
+    def _arrays(frame: Frame, buffers: FrameScratch) -> tuple[np.ndarray, np.ndarray]:
         """``(xyz (H, W, 3) float32 C-contiguous, rgb (H, W, 3) uint8)`` of the frame.
 
         A depth frame is back-projected into the buffers; the colour's shape was checked when
@@ -371,7 +372,7 @@ class FrameRecognizer:
         return xyz, np.ascontiguousarray(frame.color)
 
     def _objects(
-        self, xyz: np.ndarray, rgb: np.ndarray, buffers: _Scratch, n: int
+        self, xyz: np.ndarray, rgb: np.ndarray, buffers: FrameScratch, n: int
     ) -> list[DetectedObject]:
         from rgbd_rbf.features.signature import (
             gather_regions,
@@ -445,61 +446,3 @@ def label_sets(model: Any, signatures: np.ndarray) -> tuple[np.ndarray, np.ndarr
     """
     scores = np.asarray(model.decision_function(signatures), dtype=float)
     return scores, scores >= 0.5
-
-
-class _Scratch:
-    """A recognizer's per-pixel buffers for one frame size (segmentation's plus its own).
-
-    The back-projection and black-colour buffers are made on first need; the signature
-    scratch grows with the labelled pixel count (doubling), so a frame costs no allocation
-    proportional to the pixels once the stream has seen its largest regions.
-    """
-
-    def __init__(self, shape: tuple[int, int]) -> None:
-        from rgbd_rbf.segmentation import FrameBuffers
-
-        self.shape = shape
-        self.segmentation = FrameBuffers(shape)
-        self.order = np.empty(shape[0] * shape[1], dtype=np.int64)
-        self._xyz: np.ndarray | None = None
-        self._black: np.ndarray | None = None
-        self._arange = np.arange(0, dtype=np.int64)
-        self._cart = np.empty((0, 3))
-
-    @property
-    def labels(self) -> np.ndarray:
-        """``(H, W) int32`` labels of the last frame."""
-        return self.segmentation.labels
-
-    def segment(self, xyz: np.ndarray, **options: Any) -> tuple[int, Any, bool]:
-        """`FrameBuffers.segment` into these buffers, sorting the regions' pixels too."""
-        return self.segmentation.segment(xyz, order=self.order, **options)
-
-    @property
-    def timings(self) -> dict[str, float]:
-        """Seconds of the last segmentation's stages."""
-        return self.segmentation.timings
-
-    def xyz(self) -> np.ndarray:
-        """``(H, W, 3) float32`` back-projection buffer."""
-        if self._xyz is None:
-            self._xyz = np.empty((*self.shape, 3), dtype=np.float32)
-        return self._xyz
-
-    def black(self) -> np.ndarray:
-        """``(H, W, 3) uint8`` zeros: the colour of a frame without one."""
-        if self._black is None:
-            self._black = np.zeros((*self.shape, 3), dtype=np.uint8)
-        return self._black
-
-    def arange(self, m: int) -> np.ndarray:
-        """``0..m−1`` int64 (a view of a buffer that grows by doubling)."""
-        if len(self._arange) < m:
-            self._arange = np.arange(max(m, 2 * len(self._arange)), dtype=np.int64)
-        return self._arange[:m]
-
-    def cart(self, m: int) -> np.ndarray:
-        """``(≥ m, 3) float64`` scratch for Cartesian colours (grows by doubling)."""
-        if len(self._cart) < m:
-            self._cart = np.empty((max(m, 2 * len(self._cart)), 3))
-        return self._cart

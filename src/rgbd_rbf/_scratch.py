@@ -1,0 +1,67 @@
+"""Per-pixel buffers a `rgbd_rbf.pipeline.FrameRecognizer` keeps from frame to frame."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["FrameScratch"]
+
+
+class FrameScratch:
+    """A recognizer's per-pixel buffers for one frame size (segmentation's plus its own).
+
+    The back-projection and black-colour buffers are made on first need; the signature
+    scratch grows with the labelled pixel count (doubling), so a frame costs no allocation
+    proportional to the pixels once the stream has seen its largest regions.
+    """
+
+    def __init__(self, shape: tuple[int, int]) -> None:
+        from rgbd_rbf.segmentation import FrameBuffers
+
+        self.shape = shape
+        self.segmentation = FrameBuffers(shape)
+        self.order = np.empty(shape[0] * shape[1], dtype=np.int64)
+        self._xyz: np.ndarray | None = None
+        self._black: np.ndarray | None = None
+        self._arange = np.arange(0, dtype=np.int64)
+        self._cart = np.empty((0, 3))
+
+    @property
+    def labels(self) -> np.ndarray:
+        """``(H, W) int32`` labels of the last frame."""
+        return self.segmentation.labels
+
+    def segment(self, xyz: np.ndarray, **options: Any) -> tuple[int, Any, bool]:
+        """`FrameBuffers.segment` into these buffers, sorting the regions' pixels too."""
+        return self.segmentation.segment(xyz, order=self.order, **options)
+
+    @property
+    def timings(self) -> dict[str, float]:
+        """Seconds of the last segmentation's stages."""
+        return self.segmentation.timings
+
+    def xyz(self) -> np.ndarray:
+        """``(H, W, 3) float32`` back-projection buffer."""
+        if self._xyz is None:
+            self._xyz = np.empty((*self.shape, 3), dtype=np.float32)
+        return self._xyz
+
+    def black(self) -> np.ndarray:
+        """``(H, W, 3) uint8`` zeros: the colour of a frame without one."""
+        if self._black is None:
+            self._black = np.zeros((*self.shape, 3), dtype=np.uint8)
+        return self._black
+
+    def arange(self, m: int) -> np.ndarray:
+        """``0..m−1`` int64 (a view of a buffer that grows by doubling)."""
+        if len(self._arange) < m:
+            self._arange = np.arange(max(m, 2 * len(self._arange)), dtype=np.int64)
+        return self._arange[:m]
+
+    def cart(self, m: int) -> np.ndarray:
+        """``(≥ m, 3) float64`` scratch for Cartesian colours (grows by doubling)."""
+        if len(self._cart) < m:
+            self._cart = np.empty((max(m, 2 * len(self._cart)), 3))
+        return self._cart
