@@ -18,7 +18,13 @@ __all__ = ["CLASS_VALUES", "ClassModel", "ClassValue", "StateError"]
 
 
 class StateError(InputError):
-    """Arrays that do not form a `ClassifierState` (missing entries, shapes, dtypes, values)."""
+    """Arrays that do not form a `ClassifierState` (missing entries, shapes, dtypes, values).
+
+    Examples
+    --------
+    >>> issubclass(StateError, ValueError)
+    True
+    """
 
 
 class ClassValue(NamedTuple):
@@ -84,12 +90,28 @@ class ClassModel:
 
     @property
     def sigma(self) -> np.ndarray:
-        """Width of each group's network, ``(G,)`` float64."""
+        """Width of each group's network, ``(G,)`` float64.
+
+        Examples
+        --------
+        >>> from rgbd_rbf.rbf import GaussianRBFNetwork
+        >>> nets = [GaussianRBFNetwork.from_nodes([[0.0]], [1.0], sigma=s) for s in (0.5, 2.0)]
+        >>> ClassModel(nets, np.zeros(2), np.ones(2), np.ones(2), 1.0).sigma.tolist()
+        [0.5, 2.0]
+        """
         return np.array([net.sigma for net in self.networks])
 
     @property
     def n_nodes(self) -> np.ndarray:
-        """Hidden nodes of each group's network, ``(G,)`` int64."""
+        """Hidden nodes of each group's network, ``(G,)`` int64.
+
+        Examples
+        --------
+        >>> from rgbd_rbf.rbf import GaussianRBFNetwork
+        >>> net = GaussianRBFNetwork.from_nodes([[0.0], [1.0]], [1.0, 1.0], sigma=0.5)
+        >>> ClassModel([net], np.zeros(1), np.ones(1), np.ones(1), 1.0).n_nodes.tolist()
+        [2]
+        """
         return np.array([net.n_nodes for net in self.networks], dtype=np.int64)
 
     def in_frame(self, Xm: np.ndarray) -> np.ndarray:

@@ -41,13 +41,6 @@ class StateLayout:
     --------
     >>> layout = StateLayout(np.array(["a"]), [[0]], ["all"], 1, np.ones((1, 1)), np.ones((1, 1)))
     >>> layout.check(Options())
-    >>> try:
-    ...     StateLayout(np.array(["a"]), [[0]], ["all"], 2, np.ones((1, 1)), np.ones((1, 1))).check(
-    ...         Options()
-    ...     )
-    ... except ValueError as err:
-    ...     print(err)
-    the groups list 1 columns, not 2
     """
 
     classes: np.ndarray
@@ -58,7 +51,17 @@ class StateLayout:
     n_nodes: np.ndarray
 
     def check(self, options: Options) -> None:
-        """Raise ``ValueError`` unless the entries agree with each other and ``options``."""
+        """Raise ``ValueError`` unless the entries agree with each other and ``options``.
+
+        Examples
+        --------
+        >>> wide = StateLayout(np.array(["a"]), [[0]], ["all"], 2, np.ones((1, 1)), np.ones((1, 1)))
+        >>> try:
+        ...     wide.check(Options())
+        ... except ValueError as err:
+        ...     print(err)
+        the groups list 1 columns, not 2
+        """
         n = self.n_features
         if not isinstance(n, int) or n < 1:
             raise ValueError(f"n_features_in is {n!r}")

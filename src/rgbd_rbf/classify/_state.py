@@ -139,22 +139,50 @@ class ClassifierState:
 
     @property
     def n_features(self) -> int:
-        """Number of input columns F."""
+        """Number of input columns F.
+
+        Examples
+        --------
+        >>> ClassifierState.empty(Options(), 12).n_features
+        12
+        """
         return len(self.input_shift)
 
     @property
     def networks(self) -> list[list[GaussianRBFNetwork]]:
-        """``networks[k][g]``: network of class ``k`` and group ``g``."""
+        """``networks[k][g]``: network of class ``k`` and group ``g``.
+
+        Examples
+        --------
+        >>> from rgbd_rbf.classify import RBFSetClassifier
+        >>> state = RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"]).state_
+        >>> state.networks[0][0].n_nodes
+        2
+        """
         return [m.networks for m in self.models]
 
     @property
     def sigma(self) -> np.ndarray:
-        """Widths ``(K, G)`` float64 (the paper's Table II)."""
+        """Widths ``(K, G)`` float64 (the paper's Table II).
+
+        Examples
+        --------
+        >>> from rgbd_rbf.classify import RBFSetClassifier
+        >>> RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"]).state_.sigma.tolist()
+        [[1.05]]
+        """
         return np.array([[net.sigma for net in m.networks] for m in self.models])
 
     @property
     def n_nodes(self) -> np.ndarray:
-        """Hidden nodes ``(K, G)`` int64."""
+        """Hidden nodes ``(K, G)`` int64.
+
+        Examples
+        --------
+        >>> from rgbd_rbf.classify import RBFSetClassifier
+        >>> RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"]).state_.n_nodes.tolist()
+        [[2]]
+        """
         return np.array([[net.n_nodes for net in m.networks] for m in self.models])
 
     def stacked(self, field: str) -> np.ndarray:
@@ -170,7 +198,14 @@ class ClassifierState:
         return np.array([getattr(m, field) for m in self.models], dtype=value.dtype)
 
     def index_of(self, label: Any) -> int:
-        """Return the column of ``label`` in ``classes``."""
+        """Return the column of ``label`` in ``classes``.
+
+        Examples
+        --------
+        >>> from rgbd_rbf.classify import RBFSetClassifier
+        >>> RBFSetClassifier().fit([[0.0], [5.0]], ["b", "a"]).state_.index_of("b")
+        1
+        """
         return int(np.flatnonzero(self.classes == label)[0])
 
     def model_space(self, X: np.ndarray) -> np.ndarray:
@@ -192,7 +227,14 @@ class ClassifierState:
         return bool((self.input_shift != 0).any() or (self.input_scale != 1).any())
 
     def logged(self, X: np.ndarray) -> np.ndarray:
-        """Return X with the log of `log_columns` taken (X itself when there are none)."""
+        """Return X with the log of `log_columns` taken (X itself when there are none).
+
+        Examples
+        --------
+        >>> s = ClassifierState.empty(Options(shape_transform="log"), 12)
+        >>> s.logged(np.full((1, 12), np.e))[0, [0, 11]].round(6).tolist()
+        [1.0, 2.718282]
+        """
         return apply_log(X, self.log_columns) if len(self.log_columns) else X
 
     # ------------------------------------------------------------------- merging
