@@ -13,6 +13,7 @@ The package's one back end for ``n_jobs=`` / ``client=`` (scikit-learn's idiom),
 from __future__ import annotations
 
 import contextlib
+import importlib
 import os
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
@@ -46,28 +47,33 @@ def dask_client(address: str, n_workers: int | None = None) -> Iterator[Any]:
     ...     client.submit(sum, [1, 2]).result()
     3
     """
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError as err:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "--dask needs the optional extra 'dask': pip install 'rgbd-rbf[dask]'"
-        ) from err
+    distributed = _distributed()
     if address == "local":
-        cluster = LocalCluster(
+        cluster = distributed.LocalCluster(
             n_workers=n_workers or os.cpu_count() or 1,
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
         )
-        with cluster, Client(cluster) as client:
+        with cluster, distributed.Client(cluster) as client:
             yield client
         return
     if not address.startswith(("tcp://", "tls://", "ucx://", "inproc://")):
         raise InputError(
             f"--dask must be 'local' or a scheduler address tcp://HOST:PORT; got {address!r}"
         )
-    with Client(address) as client:
+    with distributed.Client(address) as client:
         yield client
+
+
+def _distributed() -> Any:
+    """Import ``distributed`` (the extra ``dask``), untyped: its API is called through Any."""
+    try:
+        return importlib.import_module("distributed")
+    except ImportError as err:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "--dask needs the optional extra 'dask': pip install 'rgbd-rbf[dask]'"
+        ) from err
 
 
 def check_jobs(n_jobs: int) -> int:
@@ -122,11 +128,9 @@ def map_tasks(
     ([(1, 3), (2, 1)], [(1, 3), (2, 1)])
     """
     if client is not None:
-        from distributed import as_completed
-
         scattered = client.scatter(list(shared), broadcast=True) if shared else []
         futures = client.map(func, list(items), *[[s] * len(items) for s in scattered], pure=False)
-        for _, result in as_completed(futures, with_results=True):
+        for _, result in _distributed().as_completed(futures, with_results=True):
             on_done(result)
         return list(client.gather(futures))
     if n_jobs == 1:

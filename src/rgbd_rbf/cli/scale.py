@@ -46,7 +46,10 @@ def client(args: argparse.Namespace) -> Iterator[Any]:
 
 
 def features(
-    args: argparse.Namespace, manifest: str, dask: Any = None, metadata: dict | None = None
+    args: argparse.Namespace,
+    manifest: str,
+    dask: Any = None,
+    metadata: dict[str, Any] | None = None,
 ) -> Any:
     """Feature table of ``manifest`` on ``--workers`` processes or the ``--dask`` client."""
     return c.features(args, manifest, metadata, n_jobs=args.workers, client=dask)

@@ -111,7 +111,7 @@ class FeatureCache:
     def get(self, key: str) -> np.ndarray | None:
         """Return the cached ``(12,)`` signature, or None when absent or unreadable."""
         try:
-            value = np.load(self._entry(key), allow_pickle=False)
+            value: np.ndarray = np.load(self._entry(key), allow_pickle=False)
         except (OSError, ValueError, EOFError):
             return None
         if value.shape != (12,) or value.dtype != np.float64:

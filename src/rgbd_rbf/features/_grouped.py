@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from numpy.typing import NDArray
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.features.colour import ANGLE_SNAP, HUE_UNDEFINED_TOL
@@ -162,7 +163,9 @@ def _extents_numpy(
 
 
 @numba.njit(cache=True)
-def _normalise_covariances(cov_p, cov_c, counts):
+def _normalise_covariances(
+    cov_p: NDArray[np.float64], cov_c: NDArray[np.float64], counts: NDArray[np.int64]
+) -> None:
     """Divide the upper-triangle sums by each group's count and mirror them (in place)."""
     for g in range(cov_p.shape[0]):
         c = max(counts[g], 1)
@@ -175,7 +178,15 @@ def _normalise_covariances(cov_p, cov_c, counts):
 
 
 @numba.njit(cache=True)
-def _moments_numba(points, cart, group, n_groups):  # pragma: no cover - compiled
+def _moments_numba(  # pragma: no cover - compiled
+    points: NDArray[np.float64], cart: NDArray[np.float64], group: NDArray[np.int64], n_groups: int
+) -> tuple[
+    NDArray[np.int64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+]:
     """Numba twin of ``_moments_numpy``: two passes over the points, no temporaries."""
     counts = np.zeros(n_groups, np.int64)
     mean_p = np.zeros((n_groups, 3))
@@ -209,7 +220,13 @@ def _moments_numba(points, cart, group, n_groups):  # pragma: no cover - compile
 
 
 @numba.njit(cache=True)
-def _extents_numba(points, group, mean, axes, counts):  # pragma: no cover - compiled
+def _extents_numba(  # pragma: no cover - compiled
+    points: NDArray[np.float64],
+    group: NDArray[np.int64],
+    mean: NDArray[np.float64],
+    axes: NDArray[np.float64],
+    counts: NDArray[np.int64],
+) -> NDArray[np.float64]:
     """Numba twin of ``_extents_numpy``: one pass keeping per-group min and max."""
     n_groups = counts.shape[0]
     high = np.full((n_groups, 3), -np.inf)
@@ -315,7 +332,9 @@ def _hue_table() -> np.ndarray:
 
 
 @numba.njit(cache=True, nogil=True)
-def _cart_table(r8, g8, b8, table):  # pragma: no cover - compiled
+def _cart_table(  # pragma: no cover - compiled
+    r8: np.uint8, g8: np.uint8, b8: np.uint8, table: NDArray[np.float64]
+) -> tuple[float, float, float]:
     """Return (s·cos h, s·sin h, v) of one uint8 RGB, by table (the formulas of ``rgb_to_hsv``).
 
     Branch-free (selects, not jumps): a noisy image's pixels change hue sector at random, and
@@ -336,7 +355,21 @@ def _cart_table(r8, g8, b8, table):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _ordered_moments(points, colours, order, starts, cart, table):  # pragma: no cover - compiled
+def _ordered_moments(  # pragma: no cover - compiled
+    points: NDArray[np.floating],
+    colours: NDArray[np.uint8],
+    order: NDArray[np.int64],
+    starts: NDArray[np.int64],
+    cart: NDArray[np.float64],
+    table: NDArray[np.float64],
+) -> tuple[
+    NDArray[np.int64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    bool,
+]:
     """Two passes per region (means, then centred covariances), colours converted once.
 
     Sums live in scalars, not in the output arrays: stores into arrays inside the pixel loop
@@ -395,7 +428,9 @@ def _ordered_moments(points, colours, order, starts, cart, table):  # pragma: no
 
 
 @numba.njit(cache=True, nogil=True)
-def _store_cov(out, xx, xy, xz, yy, yz, zz):  # pragma: no cover - compiled
+def _store_cov(  # pragma: no cover - compiled
+    out: NDArray[np.float64], xx: float, xy: float, xz: float, yy: float, yz: float, zz: float
+) -> None:
     """Write a symmetric 3×3 from its six entries."""
     out[0, 0], out[0, 1], out[0, 2] = xx, xy, xz
     out[1, 0], out[1, 1], out[1, 2] = xy, yy, yz
@@ -403,7 +438,13 @@ def _store_cov(out, xx, xy, xz, yy, yz, zz):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _ordered_extents(points, order, starts, mean, axes):  # pragma: no cover - compiled
+def _ordered_extents(  # pragma: no cover - compiled
+    points: NDArray[np.floating],
+    order: NDArray[np.int64],
+    starts: NDArray[np.int64],
+    mean: NDArray[np.float64],
+    axes: NDArray[np.float64],
+) -> NDArray[np.float64]:
     """Per region: max − min of the centred points projected on its principal axes."""
     n_groups = starts.shape[0] - 1
     extents = np.zeros((n_groups, 3))
@@ -430,7 +471,13 @@ def _ordered_extents(points, order, starts, mean, axes):  # pragma: no cover - c
 
 
 @numba.njit(cache=True, nogil=True)
-def gather_regions(points, colours, order, points_out, colours_out):  # pragma: no cover
+def gather_regions(  # pragma: no cover - compiled
+    points: NDArray[np.floating],
+    colours: NDArray[np.uint8],
+    order: NDArray[np.int64],
+    points_out: NDArray[np.floating],
+    colours_out: NDArray[np.uint8],
+) -> None:
     """``points_out[k] = points[order[k]]`` and the same for colours, for k < len(order).
 
     One compiled pass that lays every region's pixels out contiguously (the objects' arrays,

@@ -75,7 +75,8 @@ def clean_object_points(
     _, component = connected_components(graph, directed=False)
     component = component.reshape(h, w)
     largest = np.bincount(component[valid]).argmax()  # argmax: first of equal sizes
-    return valid & (component == largest)
+    kept: np.ndarray = valid & (component == largest)
+    return kept
 
 
 def uw_object_points(

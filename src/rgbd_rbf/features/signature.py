@@ -229,7 +229,9 @@ def signatures_from_labels(
     return _signatures_grouped(points, colors, group, n_regions, units, colour, engine)
 
 
-def _signatures_frame_numba(xyz: np.ndarray, rgb: np.ndarray, labels: np.ndarray, units: str):
+def _signatures_frame_numba(
+    xyz: np.ndarray, rgb: np.ndarray, labels: np.ndarray, units: str
+) -> np.ndarray:
     """Fast path of ``signatures_from_labels``: a counting sort, then kernels per region."""
     order, starts = region_order(labels)
     points = np.ascontiguousarray(xyz)

@@ -96,7 +96,12 @@ def _check_out(out: np.ndarray | None, shape: tuple[int, ...]) -> NDArray[np.flo
 
 
 @njit(cache=True, nogil=True)
-def _backproject_kernel(z, rows, cols, out):  # pragma: no cover - compiled
+def _backproject_kernel(  # pragma: no cover - compiled
+    z: NDArray[np.number],
+    rows: NDArray[np.float32],
+    cols: NDArray[np.float32],
+    out: NDArray[np.float32],
+) -> None:
     """One pass: float32 pinhole products; NaN, 0 and negative depth → NaN in x, y, z."""
     nan = np.float32(np.nan)
     for r in range(z.shape[0]):

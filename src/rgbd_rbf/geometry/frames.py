@@ -48,7 +48,8 @@ def transform_points(points: ArrayLike, cam2robot: ArrayLike) -> NDArray[np.floa
     matrix = _check_rigid(cam2robot)
     dtype = pts.dtype if np.issubdtype(pts.dtype, np.floating) else np.float64
     rotation, translation = matrix[:3, :3].astype(dtype), matrix[:3, 3].astype(dtype)
-    return (pts.astype(dtype, copy=False) @ rotation.T + translation).astype(dtype, copy=False)
+    points_out: NDArray[np.floating] = pts.astype(dtype, copy=False) @ rotation.T + translation
+    return points_out.astype(dtype, copy=False)
 
 
 def _check_rigid(transform: ArrayLike, atol: float = 1e-5) -> NDArray[np.float64]:

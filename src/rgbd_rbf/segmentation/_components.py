@@ -17,8 +17,15 @@ invalid. No ``fastmath``: it lets LLVM assume no NaN and breaks the validity tes
 
 from __future__ import annotations
 
+from typing import TypeAlias
+
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
+
+Flat32: TypeAlias = NDArray[np.float32]  # organized points, (H, W, 3) or flattened (3·H·W,)
+Labels: TypeAlias = NDArray[np.int32]  # label image (H, W) or flattened, or label tables
+Index: TypeAlias = NDArray[np.int64]  # pixel indices, counts, region starts
 
 __all__ = [
     "label_components",
@@ -29,7 +36,7 @@ __all__ = [
 
 
 @njit(cache=True, nogil=True)
-def _find(parent: np.ndarray, x: int) -> int:
+def _find(parent: Labels, x: int) -> int:
     while parent[x] != x:  # path halving
         parent[x] = parent[parent[x]]
         x = parent[x]
@@ -37,7 +44,7 @@ def _find(parent: np.ndarray, x: int) -> int:
 
 
 @njit(cache=True, nogil=True)
-def _unite(parent: np.ndarray, a: int, b: int) -> int:
+def _unite(parent: Labels, a: int, b: int) -> int:
     ra = _find(parent, a)
     rb = _find(parent, b)
     if ra == rb:
@@ -50,20 +57,35 @@ def _unite(parent: np.ndarray, a: int, b: int) -> int:
 
 
 @njit(cache=True, nogil=True)
-def _close(x, y, z, xyz, j, gap, depth_only):
+def _close(
+    x: float, y: float, z: float, xyz: Flat32, j: int, gap: np.float32, depth_only: bool
+) -> bool:
     """PCL's comparator between the centre point (x, y, z) and flat point ``j``."""
     dz = z - xyz[3 * j + 2]
     if depth_only:
-        return abs(dz) < gap
+        near: bool = abs(dz) < gap
+        return near
     dx = x - xyz[3 * j]
     dy = y - xyz[3 * j + 1]
-    return np.sqrt(dx * dx + dy * dy + dz * dz) < gap
+    close: bool = np.sqrt(dx * dx + dy * dy + dz * dz) < gap
+    return close
 
 
 @njit(cache=True, nogil=True)
-def _join(lf, parent, lab, j, x, y, z, xyz, gap, depth_only):
+def _join(
+    lf: Labels,
+    parent: Labels,
+    lab: int,
+    j: int,
+    x: float,
+    y: float,
+    z: float,
+    xyz: Flat32,
+    gap: np.float32,
+    depth_only: bool,
+) -> int:
     """Join earlier pixel ``j`` when close: take its label, or unite; return the label."""
-    other = lf[j]
+    other: int = lf[j]
     if other == 0 or other == lab or not _close(x, y, z, xyz, j, gap, depth_only):
         return lab
     if lab == 0:
@@ -72,7 +94,16 @@ def _join(lf, parent, lab, j, x, y, z, xyz, gap, depth_only):
 
 
 @njit(cache=True, nogil=True)
-def _first_pass(xyz3, mask, use_mask, gap, depth_only, eight, labels, parent):
+def _first_pass(
+    xyz3: Flat32,
+    mask: NDArray[np.bool_],
+    use_mask: bool,
+    gap: np.float32,
+    depth_only: bool,
+    eight: bool,
+    labels: Labels,
+    parent: Labels,
+) -> int:
     """Provisional labels in raster order; returns how many were issued.
 
     An earlier pixel is valid exactly when it holds a label (≥ 1), so no validity image is
@@ -112,7 +143,7 @@ def _first_pass(xyz3, mask, use_mask, gap, depth_only, eight, labels, parent):
 
 
 @njit(cache=True, nogil=True)
-def _number_roots(parent, n):
+def _number_roots(parent: Labels, n: int) -> tuple[Labels, int]:
     """Map provisional labels to their root's number, roots numbered 1..R in raster order."""
     final = np.zeros(n + 1, dtype=np.int32)
     n_roots = 0
@@ -126,7 +157,7 @@ def _number_roots(parent, n):
 
 
 @njit(cache=True, nogil=True)
-def _relabel_and_count(flat, final, n_roots):
+def _relabel_and_count(flat: Labels, final: Labels, n_roots: int) -> Index:
     """Relabel ``flat`` to root numbers in place; return the pixel count of each (R + 1,)."""
     # Label-0 pixels are skipped, not counted: incrementing one counter for most of the
     # frame serialises on store-to-load forwarding (this pass ran as long as the first one).
@@ -141,7 +172,7 @@ def _relabel_and_count(flat, final, n_roots):
 
 
 @njit(cache=True, nogil=True)
-def _size_filter(counts, n_roots, min_size, max_size):
+def _size_filter(counts: Index, n_roots: int, min_size: int, max_size: int) -> tuple[Labels, int]:
     """Give the regions within the size limits the numbers 1..R' (others 0): (keep, R')."""
     keep = np.zeros(n_roots + 1, dtype=np.int32)
     kept = 0
@@ -153,7 +184,7 @@ def _size_filter(counts, n_roots, min_size, max_size):
 
 
 @njit(cache=True, nogil=True)
-def _resolve(labels, parent, n, min_size, max_size):
+def _resolve(labels: Labels, parent: Labels, n: int, min_size: int, max_size: int) -> int:
     """Roots → 1..R in raster order, count, drop sizes outside limits, renumber 1..R'."""
     final, n_regions = _number_roots(parent, n)
     flat = labels.ravel()
@@ -171,16 +202,16 @@ def _resolve(labels, parent, n, min_size, max_size):
 
 @njit(cache=True, nogil=True)
 def label_components(
-    xyz: np.ndarray,
-    mask: np.ndarray,
+    xyz: Flat32,
+    mask: NDArray[np.bool_],
     use_mask: bool,
     gap: np.float32,
     depth_only: bool,
     eight: bool,
     min_size: int,
     max_size: int,
-    labels: np.ndarray,
-    parent: np.ndarray,
+    labels: Labels,
+    parent: Labels,
 ) -> int:
     """Label ``labels`` (H, W) int32 in place; return the number of regions R.
 
@@ -190,23 +221,24 @@ def label_components(
     Checked by the caller, `segment_points`.
     """
     n = _first_pass(xyz, mask, use_mask, gap, depth_only, eight, labels, parent)
-    return _resolve(labels, parent, n, min_size, max_size)
+    n_regions: int = _resolve(labels, parent, n, min_size, max_size)
+    return n_regions
 
 
 @njit(cache=True, nogil=True)
 def label_components_ordered(
-    xyz: np.ndarray,
-    mask: np.ndarray,
+    xyz: Flat32,
+    mask: NDArray[np.bool_],
     use_mask: bool,
     gap: np.float32,
     depth_only: bool,
     eight: bool,
     min_size: int,
     max_size: int,
-    labels: np.ndarray,
-    parent: np.ndarray,
-    order: np.ndarray,
-) -> np.ndarray:
+    labels: Labels,
+    parent: Labels,
+    order: Index,
+) -> Index:
     """`label_components`, also sorting the labelled pixels by region; return starts (R + 1,).
 
     The final relabelling pass scatters each pixel into ``order`` as well (the counting sort
@@ -237,7 +269,7 @@ def label_components_ordered(
 
 
 @njit(cache=True, nogil=True)
-def region_order(flat_labels: np.ndarray, n_regions: int) -> tuple[np.ndarray, np.ndarray]:
+def region_order(flat_labels: NDArray[np.integer], n_regions: int) -> tuple[Index, Index]:
     """Sort pixel indices by label in O(N): (order of labelled pixels, starts (R + 1,))."""
     order = np.empty(flat_labels.size, dtype=np.int64)
     starts = region_order_into(flat_labels, n_regions, order)
@@ -245,7 +277,7 @@ def region_order(flat_labels: np.ndarray, n_regions: int) -> tuple[np.ndarray, n
 
 
 @njit(cache=True, nogil=True)
-def region_order_into(flat_labels: np.ndarray, n_regions: int, order: np.ndarray) -> np.ndarray:
+def region_order_into(flat_labels: NDArray[np.integer], n_regions: int, order: Index) -> Index:
     """Sort the labelled pixels by label into ``order[:M]``; return starts (R + 1,) int64.
 
     Region ``k`` (1-based) holds ``order[starts[k - 1] : starts[k]]``, ascending flat indices;

@@ -56,7 +56,15 @@ def plane_masks(
 
 
 @njit(cache=True, nogil=True)
-def _plane_masks_kernel(flat, normal, offset, distance, remove_below, inliers, keep):
+def _plane_masks_kernel(
+    flat: NDArray[np.float32],
+    normal: NDArray[np.float32],
+    offset: np.float32,
+    distance: np.float32,
+    remove_below: bool,
+    inliers: NDArray[np.bool_],
+    keep: NDArray[np.bool_],
+) -> tuple[int, int]:
     """Run the full pass of plane removal: float32 arithmetic, no NaN shortcuts (no fastmath)."""
     a, b, c = normal[0], normal[1], normal[2]
     n_finite = 0
@@ -76,7 +84,9 @@ def _plane_masks_kernel(flat, normal, offset, distance, remove_below, inliers, k
     return n_finite, n_in
 
 
-def signed_distance32(points: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
+def signed_distance32(
+    points: NDArray[np.number], normal: NDArray[np.floating], offset: float
+) -> NDArray[np.float32]:
     """Compute ``normal · p + offset`` in float32 for ``(..., 3)`` points in one compiled pass.
 
     NaN points give NaN. ``points @ normal`` in numpy costs several times more on a VGA
@@ -95,7 +105,13 @@ def signed_distance32(points: np.ndarray, normal: np.ndarray, offset: float) -> 
 
 
 @njit(cache=True, nogil=True)
-def _signed_distance_kernel(flat, normal, offset, out):
+def _signed_distance_kernel(
+    flat: NDArray[np.float32],
+    normal: NDArray[np.float32],
+    offset: np.float32,
+    out: NDArray[np.float32],
+) -> None:
+    """``out[i] = normal · flat[3i : 3i + 3] + offset`` in float32."""
     a, b, c = normal[0], normal[1], normal[2]
     for i in range(out.size):
         out[i] = a * flat[3 * i] + b * flat[3 * i + 1] + c * flat[3 * i + 2] + offset

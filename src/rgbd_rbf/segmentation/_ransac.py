@@ -169,7 +169,15 @@ def _refit_on_frame(
 
 
 @njit(cache=True, nogil=True)
-def _inlier_moments(grid, normal, offset, distance, centre, rows, cols):  # pragma: no cover
+def _inlier_moments(  # pragma: no cover - compiled
+    grid: NDArray[np.float32],
+    normal: NDArray[np.float64],
+    offset: float,
+    distance: float,
+    centre: NDArray[np.float64],
+    rows: int,
+    cols: int,
+) -> tuple[int, NDArray[np.float64], NDArray[np.float64]]:
     """Count, sum, scatter of ``p − centre`` over the lattice points within ``distance``."""
     a, b, c = normal[0], normal[1], normal[2]
     cx, cy, cz = centre[0], centre[1], centre[2]
@@ -232,7 +240,9 @@ def _subsample(
 
 
 @njit(cache=True, nogil=True)
-def _gather_finite(flat, candidates, out, got):  # pragma: no cover - compiled
+def _gather_finite(  # pragma: no cover - compiled
+    flat: NDArray[np.float32], candidates: NDArray[np.int64], out: NDArray[np.float64], got: int
+) -> int:
     """Append the finite ``flat[candidates]`` rows to ``out`` from row ``got``; return the count."""
     for j in candidates:
         if got == out.shape[0]:
@@ -276,7 +286,12 @@ _PREEMPT_KEEP = 10  # candidates scored on the whole subsample
 
 
 @njit(cache=True, nogil=True)
-def _score_candidates(sample, normals, offsets, distance):
+def _score_candidates(
+    sample: NDArray[np.float64],
+    normals: NDArray[np.float64],
+    offsets: NDArray[np.float64],
+    distance: float,
+) -> NDArray[np.int64]:
     """Inlier count of each candidate plane on the sample: sequential, no BLAS threads."""
     scores = np.zeros(normals.shape[0], dtype=np.int64)
     for k in range(normals.shape[0]):

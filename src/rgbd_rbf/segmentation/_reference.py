@@ -9,6 +9,7 @@ of their first pixel and apply the size limits.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
@@ -22,7 +23,14 @@ __all__ = [
 _OFFSETS = {4: ((0, -1), (-1, 0)), 8: ((0, -1), (-1, 0), (-1, -1), (-1, 1))}
 
 
-def _edges(xyz, ok, dr, dc, gap, depth_only):
+def _edges(
+    xyz: NDArray[np.float32],
+    ok: NDArray[np.bool_],
+    dr: int,
+    dc: int,
+    gap: np.float32,
+    depth_only: bool,
+) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     """Flat index pairs (p, q) with q = p + (dr, dc) joined."""
     height, width = ok.shape
     r0, r1 = max(0, -dr), height - max(0, dr)

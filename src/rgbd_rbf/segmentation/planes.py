@@ -54,9 +54,9 @@ class PlaneFit:
     array([0.5])
     """
 
-    normal: np.ndarray
+    normal: NDArray[np.float64]
     offset: float
-    inliers: np.ndarray
+    inliers: NDArray[np.bool_]
     inlier_fraction: float
 
     def signed_distance(self, points: ArrayLike) -> NDArray[np.float64]:
