@@ -109,7 +109,14 @@ class FeatureCache:
         return self.folder / "signatures" / key[:2] / f"{key}.npy"
 
     def get(self, key: str) -> np.ndarray | None:
-        """Return the cached ``(12,)`` signature, or None when absent or unreadable."""
+        """Return the cached ``(12,)`` signature, or None when absent or unreadable.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> FeatureCache(tempfile.mkdtemp()).get("00" * 32) is None
+        True
+        """
         try:
             value: np.ndarray = np.load(self._entry(key), allow_pickle=False)
         except (OSError, ValueError, EOFError):
@@ -119,7 +126,16 @@ class FeatureCache:
         return value
 
     def put(self, key: str, value: np.ndarray) -> None:
-        """Store a ``(12,)`` signature (temporary file + rename)."""
+        """Store a ``(12,)`` signature (temporary file + rename).
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> cache = FeatureCache(tempfile.mkdtemp())
+        >>> cache.put("ef" * 32, np.full(12, 0.5))
+        >>> float(cache.get("ef" * 32)[0])
+        0.5
+        """
         entry = self._entry(key)
         entry.parent.mkdir(parents=True, exist_ok=True)
         array = np.asarray(value, dtype=np.float64)

@@ -106,16 +106,43 @@ class FeatureTable:
 
     @property
     def y(self) -> np.ndarray:
-        """``(n,)`` str: the labels (an alias for scikit-learn style code)."""
+        """``(n,)`` str: the labels (an alias for scikit-learn style code).
+
+        Examples
+        --------
+        >>> table = FeatureTable(np.zeros((2, 12)), *(np.array(c) for c in (
+        ...     ["cup", "box"], ["cup_1", "box_1"], ["1", "1"], ["train", "test"],
+        ...     ["cup.png", "box.png"])), np.array([2, 3]))
+        >>> table.y.tolist()
+        ['cup', 'box']
+        """
         return self.labels
 
     def select(self, split: str | None) -> FeatureTable:
-        """Return the objects of one split (the rule of :func:`~rgbd_rbf.datasets.select_split`)."""
+        """Return the objects of one split (the rule of :func:`~rgbd_rbf.datasets.select_split`).
+
+        Examples
+        --------
+        >>> table = FeatureTable(np.zeros((2, 12)), *(np.array(c) for c in (
+        ...     ["cup", "box"], ["cup_1", "box_1"], ["1", "1"], ["train", "test"],
+        ...     ["cup.png", "box.png"])), np.array([2, 3]))
+        >>> table.select("test").labels.tolist()
+        ['box']
+        """
         chosen = [s.index for s in select_split(_Split.of(self.splits), split)]
         return self.take(np.array(chosen, dtype=np.int64))
 
     def take(self, index: np.ndarray) -> FeatureTable:
-        """Return the objects at ``index`` (int array), same report and settings."""
+        """Return the objects at ``index`` (int array), same report and settings.
+
+        Examples
+        --------
+        >>> table = FeatureTable(np.zeros((2, 12)), *(np.array(c) for c in (
+        ...     ["cup", "box"], ["cup_1", "box_1"], ["1", "1"], ["train", "test"],
+        ...     ["cup.png", "box.png"])), np.array([2, 3]))
+        >>> table.take(np.array([1, 0])).lines.tolist()
+        [3, 2]
+        """
         return FeatureTable(
             self.X[index],
             self.labels[index],
@@ -133,6 +160,16 @@ class FeatureTable:
 
         Floats are written with 17 significant digits, so :func:`read_feature_table` gives
         back the same numbers.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> table = FeatureTable(np.zeros((2, 12)), *(np.array(c) for c in (
+        ...     ["cup", "box"], ["cup_1", "box_1"], ["1", "1"], ["train", "test"],
+        ...     ["cup.png", "box.png"])), np.array([2, 3]))
+        >>> out = table.save(Path(tempfile.mkdtemp()) / "features.csv")
+        >>> out.read_text().splitlines()[0].split(",")[:7]
+        ['path', 'label', 'object', 'view', 'split', 'line', 'size_1']
         """
         from rgbd_rbf.features import SIGNATURE_NAMES
 

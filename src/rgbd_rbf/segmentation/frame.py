@@ -42,6 +42,13 @@ class FrameSegmentation:
         The support plane removed, or None (not asked, or none found).
     valid : (H, W) bool
         The pixels that were segmented (finite and off the plane).
+
+    Examples
+    --------
+    >>> xyz = np.zeros((3, 3, 3), np.float32); xyz[..., 2] = 1.0
+    >>> found = segment_frame(xyz, remove_plane=False, min_size=1)
+    >>> int(found.labels.max()), found.plane, bool(found.valid.all())
+    (1, None, True)
     """
 
     labels: np.ndarray
@@ -186,6 +193,15 @@ class FrameBuffers:
         Options as in `segment_frame`. Returns ``(R, plane or None, previous plane reused)``.
         With ``order`` (an int64 buffer of H·W slots) the labelled pixels are also sorted by
         region into it, in the same pass, and ``self.starts`` (R + 1,) delimits the regions.
+
+        Examples
+        --------
+        >>> xyz = np.zeros((4, 4, 3), np.float32); xyz[..., 2] = 1.0
+        >>> buffers, order = FrameBuffers((4, 4)), np.empty(16, np.int64)
+        >>> buffers.segment(xyz, remove_plane=False, min_size=1, order=order)
+        (1, None, False)
+        >>> buffers.starts.tolist(), order[:3].tolist()
+        ([0, 16], [0, 1, 2])
         """
         if points.shape[:2] != self.shape:
             raise InputError(f"frame is {points.shape[:2]} but the buffers are for {self.shape}")

@@ -60,7 +60,14 @@ class PlaneFit:
     inlier_fraction: float
 
     def signed_distance(self, points: ArrayLike) -> NDArray[np.float64]:
-        """Signed distance of ``(..., 3)`` points to the plane, metres (NaN stays NaN)."""
+        """Signed distance of ``(..., 3)`` points to the plane, metres (NaN stays NaN).
+
+        Examples
+        --------
+        >>> table = PlaneFit(np.array([0.0, 0.0, -1.0]), 1.0, np.ones(1, bool), 1.0)
+        >>> table.signed_distance([[0.0, 0.0, 0.9], [0.0, 0.0, 1.2]])  # camera side > 0
+        array([ 0.1, -0.2])
+        """
         pts = np.asarray(points, dtype=np.float64)
         return pts @ self.normal + self.offset
 

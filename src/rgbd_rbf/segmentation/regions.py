@@ -188,6 +188,12 @@ class RegionStats:
         Mean point.
     bbox : (R, 4) int64
         ``(row_min, col_min, row_max, col_max)`` inclusive, on the grid.
+
+    Examples
+    --------
+    >>> stats = region_stats(np.array([[1, 1, 0], [0, 2, 2]]), np.ones((2, 3, 3)))
+    >>> stats.size.tolist(), stats.bbox.tolist()
+    ([2, 2], [[0, 0, 0, 1], [1, 1, 1, 2]])
     """
 
     size: np.ndarray
