@@ -205,7 +205,7 @@ def row_signature(row: ManifestRow, settings: FeatureSettings, base: Path) -> np
     >>> row_signature(m.rows[0], DEFAULT_SETTINGS, m.path.parent).shape
     (12,)
     """
-    from rgbd_rbf.features import compute_signature
+    from rgbd_rbf.features import compute_signature  # here: features loads numba (~0.8 s)
 
     points, colors = load_object(row, clean=settings.clean, base=base)
     signature = compute_signature(points, colors, units=settings.units, colour=settings.colour)

@@ -171,7 +171,7 @@ class FeatureTable:
         >>> out.read_text().splitlines()[0].split(",")[:7]
         ['path', 'label', 'object', 'view', 'split', 'line', 'size_1']
         """
-        from rgbd_rbf.features import SIGNATURE_NAMES
+        from rgbd_rbf.features import SIGNATURE_NAMES  # here: features loads numba (~0.8 s)
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
