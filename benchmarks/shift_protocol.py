@@ -33,6 +33,9 @@ For every rotation, on the test objects of known classes:
   ``rbf paper, paper features`` on the paper's signatures;
 * ``k-NN top-1`` / ``SVM top-1`` — :func:`rgbd_rbf.evaluation.make_baselines` (standardised
   signatures), as singleton sets;
+* ``1-NN log top-1`` — :func:`rgbd_rbf.evaluation.log_shape_1nn`: one nearest neighbour on
+  standardised signatures with log size and mass (the reference the issue quotes; added
+  after the first run as one more baseline, it changes no selection);
 * ``k-NN conformal`` / ``SVM conformal`` — :class:`FoldConformalClassifier` calibrated on
   the rotation's inner folds, at the preset's nominal coverage (0.95 when it has none).
 
@@ -109,6 +112,7 @@ from rgbd_rbf.datasets import (
 )
 from rgbd_rbf.evaluation import (
     FoldConformalClassifier,
+    log_shape_1nn,
     make_baselines,
     nearest_sample_distance,
     rejection_curve,
@@ -259,6 +263,11 @@ def evaluate_rotation(
         out[f"{label} conformal {target:.2f}"] = figures(
             cp.predict_set(X[te]), cp_classes, y[te], None
         )
+    # the issue's reference: plain 1-NN on standardised signatures with log size and mass
+    nn = log_shape_1nn().fit(X[tr], y[tr])
+    predicted = np.asarray(nn.predict(X[te])).astype(str)
+    classes = np.asarray(nn.classes_).astype(str)
+    out["1-NN log top-1"] = figures(singleton_sets(predicted, classes), classes, y[te], predicted)
     return out, model
 
 

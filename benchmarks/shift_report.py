@@ -95,12 +95,13 @@ def _rotation_lines(result: dict[str, Any], preset: str) -> list[str]:
             name, str(rot["n_train"]), str(rot["n_test"]), _pct(f["coverage"]),
             _num(f["mean_labels"]), _pct(f["singleton_correct"]), _pct(f["empty"]),
             _pct(f["top1"]), _pct(rot["methods"]["k-NN top-1"]["top1"]),
+            _pct(rot["methods"].get("1-NN log top-1", {}).get("top1")),
             f"{f['worst_class'][0]} {_pct(f['worst_class'][1])}", _pct(v["coverage"]),
             _num(v["mean_labels"]), f"{v['worst_class'][0]} {_pct(v['worst_class'][1])}",
         ])  # fmt: skip
     head = ["rotation", "n train", "n test", "coverage", "mean labels", "singleton-correct",
-            "empty", "top-1", "k-NN top-1", "worst class", "val. coverage", "val. labels",
-            "val. worst class"]  # fmt: skip
+            "empty", "top-1", "k-NN top-1", "1-NN log top-1", "worst class", "val. coverage",
+            "val. labels", "val. worst class"]  # fmt: skip
     return lines + _table(head, rows)
 
 

@@ -16,6 +16,7 @@ from rgbd_rbf.evaluation.baselines import (
     BaselineRow,
     compare_baselines,
     format_baselines,
+    log_shape_1nn,
     make_baselines,
     nearest_sample_distance,
 )
@@ -92,6 +93,7 @@ __all__ = [
     "fusion_curve",
     "fusion_table",
     "leave_one_class_out",
+    "log_shape_1nn",
     "make_baselines",
     "nearest_sample_distance",
     "plane_agreement",

@@ -14,19 +14,21 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.calibration import CalibratedClassifierCV
 from sklearn.neighbors import KNeighborsClassifier
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import StandardScaler
+from sklearn.pipeline import Pipeline, make_pipeline
+from sklearn.preprocessing import FunctionTransformer, StandardScaler
 from sklearn.svm import SVC
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.evaluation.conformal import SplitConformalClassifier
 from rgbd_rbf.evaluation.metrics import set_metrics, top1_accuracy
+from rgbd_rbf.features import FEATURE_GROUPS
 
 __all__ = [
     "BaselineRow",
     "PlattSVC",
     "compare_baselines",
     "format_baselines",
+    "log_shape_1nn",
     "make_baselines",
     "nearest_sample_distance",
 ]
@@ -47,6 +49,42 @@ def make_baselines(random_state: int = 0, n_neighbors: int = 5) -> dict[str, tup
     svm = make_pipeline(StandardScaler(), SVC(C=10.0, random_state=random_state))
     svm_proba = make_pipeline(StandardScaler(), PlattSVC(C=10.0, random_state=random_state))
     return {"knn": (knn, knn), "svm": (svm, svm_proba)}
+
+
+# Below any real size (m) or variance of mass (m²): a flat object's variance of exactly 0
+# would otherwise give -inf.
+_LOG_FLOOR = 1e-12
+
+
+def _log_shape_columns(X: np.ndarray) -> np.ndarray:
+    """Return a copy of the 12-column signatures with the log of the size and mass columns."""
+    out = np.array(X, dtype=np.float64, copy=True)
+    columns = [*FEATURE_GROUPS["size"], *FEATURE_GROUPS["mass"]]
+    out[:, columns] = np.log(np.maximum(out[:, columns], _LOG_FLOOR))
+    return out
+
+
+def log_shape_1nn() -> Pipeline:
+    """Return plain 1-NN on standardised signatures whose size and mass are taken in log.
+
+    The strongest simple baseline on a shift of viewpoint (issue 13): the same transform as
+    ``RBFSetClassifier(shape_transform="log", scaling="standard")``, then one nearest
+    neighbour. It needs the 12-column signature of :data:`rgbd_rbf.features.SIGNATURE_NAMES`.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> X = np.abs(rng.normal(1.0, 0.1, (20, 12)))
+    >>> X[10:, :3] *= 3.0
+    >>> y = np.array(["cup"] * 10 + ["box"] * 10)
+    >>> log_shape_1nn().fit(X, y).predict(X[[0, 15]]).tolist()
+    ['cup', 'box']
+    """
+    return make_pipeline(
+        FunctionTransformer(_log_shape_columns),
+        StandardScaler(),
+        KNeighborsClassifier(n_neighbors=1),
+    )
 
 
 class PlattSVC(ClassifierMixin, BaseEstimator):

@@ -1,0 +1,26 @@
+import numpy as np
+
+from rgbd_rbf.evaluation import log_shape_1nn
+
+
+def test_size_compared_in_log_not_linear():
+    # two classes whose sizes differ by a factor (0.01 m vs 0.1 m) and one much larger size
+    # spread: in linear units the big spread of class "b" would dominate standardisation
+    rng = np.random.default_rng(0)
+    a = np.abs(rng.normal(1.0, 0.01, (30, 12)))
+    b = np.abs(rng.normal(1.0, 0.01, (30, 12)))
+    a[:, :3] = 0.01 * rng.uniform(0.9, 1.1, (30, 3))
+    b[:, :3] = 0.1 * rng.uniform(0.9, 1.1, (30, 3))
+    b[:5, :3] = 10.0  # a few huge outliers of class b
+    X = np.r_[a, b]
+    y = np.array(["a"] * 30 + ["b"] * 30)
+    query = np.abs(rng.normal(1.0, 0.01, (2, 12)))
+    query[0, :3], query[1, :3] = 0.012, 0.09
+    assert log_shape_1nn().fit(X, y).predict(query).tolist() == ["a", "b"]
+
+
+def test_zero_variance_is_finite():
+    X = np.ones((4, 12))
+    X[:2, 3:6] = 0.0  # a flat object: variance of mass exactly 0
+    y = np.array(["flat", "flat", "solid", "solid"])
+    assert log_shape_1nn().fit(X, y).predict(X).tolist() == y.tolist()
