@@ -106,7 +106,8 @@ def _uint8_colors(colors: Any) -> np.ndarray:
             "colors must be uint8 or floats in [0, 1] (Open3D's convention); got values in "
             f"[{np.nanmin(values)}, {np.nanmax(values)}]"
         )
-    return np.rint(np.nan_to_num(values) * 255.0).astype(np.uint8)
+    colors_u8: np.ndarray = np.rint(np.nan_to_num(values) * 255.0).astype(np.uint8)
+    return colors_u8
 
 
 def to_open3d(cloud: PointCloud | Any, colors: Any = None) -> Any:

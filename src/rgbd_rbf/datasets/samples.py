@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.io import CameraIntrinsics, resolve_intrinsics
+from rgbd_rbf.io import CameraIntrinsics, PointCloud, resolve_intrinsics
 
 from .manifest import BoxRegion, LabelRegion, Manifest, ManifestReport, ManifestRow, RowProblem
 from .manifest import parse_region as _parse_region
@@ -159,19 +159,21 @@ def load_object(
     return points, colors
 
 
-def _read_cloud(path: Path):
+def _read_cloud(path: Path) -> PointCloud:
     from rgbd_rbf.io import read_pcd, read_ply
 
     return read_ply(path) if path.suffix.lower() == ".ply" else read_pcd(path)
 
 
-def _cloud_colour(cloud, path: Path) -> np.ndarray:
+def _cloud_colour(cloud: PointCloud, path: Path) -> np.ndarray:
     if cloud.rgb is None:
         raise InputError(f"{path.name}: the cloud has no colour (rgb/rgba field)")
     return np.asarray(cloud.rgb)
 
 
-def _object_points(row: ManifestRow, _region, _clean: bool, _base) -> tuple[np.ndarray, np.ndarray]:
+def _object_points(
+    row: ManifestRow, _region: object, _clean: bool, _base: Path | None
+) -> tuple[np.ndarray, np.ndarray]:
     cloud = _read_cloud(row.path)
     xyz = np.asarray(cloud.xyz, dtype=np.float64).reshape(-1, 3)
     rgb = _cloud_colour(cloud, row.path).reshape(-1, 3)
@@ -182,7 +184,9 @@ def _object_points(row: ManifestRow, _region, _clean: bool, _base) -> tuple[np.n
     return xyz, rgb[keep]
 
 
-def _crop_points(row: ManifestRow, _region, clean: bool, _base) -> tuple[np.ndarray, np.ndarray]:
+def _crop_points(
+    row: ManifestRow, _region: object, clean: bool, _base: Path | None
+) -> tuple[np.ndarray, np.ndarray]:
     from rgbd_rbf.features import uw_object_points
     from rgbd_rbf.io.uw import read_uw_crop
 
@@ -190,7 +194,7 @@ def _crop_points(row: ManifestRow, _region, clean: bool, _base) -> tuple[np.ndar
 
 
 def _labelled_points(
-    row: ManifestRow, region: LabelRegion, _clean: bool, _base
+    row: ManifestRow, region: LabelRegion, _clean: bool, _base: Path | None
 ) -> tuple[np.ndarray, np.ndarray]:
     cloud = _frame_cloud(row.path)
     if "label" not in cloud.fields:
@@ -202,7 +206,7 @@ def _labelled_points(
 
 
 def _box_points(
-    row: ManifestRow, region: BoxRegion, _clean: bool, base
+    row: ManifestRow, region: BoxRegion, _clean: bool, base: Path | None
 ) -> tuple[np.ndarray, np.ndarray]:
     if row.kind == "rgbd-box":
         xyz, rgb, valid = _rgbd_frame(
@@ -238,6 +242,10 @@ def _main_region_in_box(
     return keep
 
 
+# a frame's (xyz (H, W, 3) float32, rgb (H, W, 3) uint8, valid (H, W) bool)
+_Arrays = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
 def _stamp(path: Path | None) -> tuple[int, int]:
     """(mtime, size) so that the frame memo below never serves a file that changed."""
     if path is None:
@@ -246,29 +254,36 @@ def _stamp(path: Path | None) -> tuple[int, int]:
     return (stat.st_mtime_ns, stat.st_size)
 
 
-def _frame_cloud(path: Path):
+def _frame_cloud(path: Path) -> PointCloud:
     return _frame_cloud_memo(path, _stamp(path))
 
 
-def _organized_frame(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _organized_frame(path: Path) -> _Arrays:
     cloud = _frame_cloud(path)
     if not cloud.is_organized:
         raise InputError(f"{path.name}: a box region needs an organized cloud")
     return _with_plane_removed(path, _stamp(path), None, (0, 0))
 
 
-def _rgbd_frame(depth: Path, color: Path | None, intrinsics, encoding: str):
+def _rgbd_frame(
+    depth: Path, color: Path | None, intrinsics: CameraIntrinsics, encoding: str
+) -> _Arrays:
     return _with_plane_removed(depth, _stamp(depth), (color, intrinsics, encoding), _stamp(color))
 
 
 # One frame often holds several objects (mOSD: 2–4, desk_1: up to 3): read it once.
 @functools.lru_cache(maxsize=2)
-def _frame_cloud_memo(path: Path, _stamp: tuple[int, int]):
+def _frame_cloud_memo(path: Path, _stamp: tuple[int, int]) -> PointCloud:
     return _read_cloud(path)
 
 
 @functools.lru_cache(maxsize=2)
-def _with_plane_removed(path: Path, _stamp, rgbd, _color_stamp):
+def _with_plane_removed(
+    path: Path,
+    _stamp: tuple[int, int],
+    rgbd: tuple[Path | None, CameraIntrinsics, str] | None,
+    _color_stamp: tuple[int, int],
+) -> _Arrays:
     """``(xyz (H, W, 3) float32, rgb (H, W, 3) uint8, valid (H, W) bool)`` of a frame."""
     from rgbd_rbf.segmentation import remove_support_plane
 
@@ -284,13 +299,16 @@ def _with_plane_removed(path: Path, _stamp, rgbd, _color_stamp):
     return xyz, rgb, valid
 
 
-def _read_rgbd_frame(depth: Path, color: Path | None, intrinsics, encoding: str):
+def _read_rgbd_frame(
+    depth: Path, color: Path | None, intrinsics: CameraIntrinsics, encoding: str
+) -> tuple[np.ndarray, np.ndarray]:
     from rgbd_rbf.geometry import backproject
     from rgbd_rbf.io import read_rgbd
 
     frame = read_rgbd(depth, color, intrinsics=intrinsics, depth_encoding=encoding)
     if frame.color is None:
         raise InputError(f"{depth.name}: a box region needs the colour image")
+    assert frame.depth is not None and frame.intrinsics is not None  # a depth frame has both
     return backproject(frame.depth, frame.intrinsics), frame.color
 
 

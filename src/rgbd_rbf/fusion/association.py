@@ -72,7 +72,9 @@ def centroids_to_world(centroids_cam: np.ndarray, cam2world: np.ndarray) -> np.n
             f"cam2world must have shape (4, 4) or (n, 4, 4) with n = {len(points_cam)}; "
             f"got shape {np.shape(cam2world)}."
         )
-    return np.einsum("nij,nj->ni", poses[:, :3, :3], points_cam) + poses[:, :3, 3]
+    points_world: np.ndarray = np.einsum("nij,nj->ni", poses[:, :3, :3], points_cam)
+    points_world += poses[:, :3, 3]
+    return points_world
 
 
 def _check_gate(gate: float) -> float:

@@ -85,9 +85,10 @@ def _fallback_sets(sets: np.ndarray, scores: np.ndarray | None, fallback: str) -
     if fallback == "majority":
         # Plurality vote: the labels accepted by the largest number of views (ties kept);
         # empty only when every view is empty.
-        votes = sets.sum(axis=1)
+        votes: np.ndarray = sets.sum(axis=1)
         top = votes.max(axis=1, keepdims=True)
-        return (votes == top) & (top > 0)
+        plurality: np.ndarray = (votes == top) & (top > 0)
+        return plurality
     if fallback == "best-score":
         # The single class with the best mean analog score (the paper's analog mode, §V-B).
         assert scores is not None  # checked by fuse_sets_intersection
@@ -166,16 +167,21 @@ def fuse_sets_intersection(
 
 def _combine(scores: np.ndarray, rule: str) -> np.ndarray:
     """Combine ``(n_groups, n_views, n_classes)`` scores over the views axis."""
+    combined: np.ndarray  # (n_groups, n_classes)
     if rule == "mean":
-        return scores.mean(axis=1)
-    if rule == "min":
-        return scores.min(axis=1)
-    # Raw RBF outputs can be slightly negative (eq. 4 lowers weights); a product or a root of
-    # negative numbers has no meaning, so they count as 0 (the class is vetoed).
-    clipped = np.clip(scores, 0.0, None)
-    if rule == "product":
-        return clipped.prod(axis=1)
-    return np.exp(np.log(clipped + np.finfo(float).tiny).mean(axis=1)) * (clipped > 0).all(axis=1)
+        combined = scores.mean(axis=1)
+    elif rule == "min":
+        combined = scores.min(axis=1)
+    else:
+        # Raw RBF outputs can be slightly negative (eq. 4 lowers weights); a product or a root
+        # of negative numbers has no meaning, so they count as 0 (the class is vetoed).
+        clipped = np.clip(scores, 0.0, None)
+        if rule == "product":
+            combined = clipped.prod(axis=1)
+        else:
+            tiny = np.finfo(float).tiny
+            combined = np.exp(np.log(clipped + tiny).mean(axis=1)) * (clipped > 0).all(axis=1)
+    return combined
 
 
 def fuse_scores(

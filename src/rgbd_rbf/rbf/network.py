@@ -36,14 +36,16 @@ def _check_positive(name: str, value: float, *, allow_zero: bool = False) -> flo
 
 def _check_points(X: Any, n_dims: int | None = None) -> np.ndarray:
     """Return ``X`` as a C-contiguous finite ``(n, d)`` float64 array."""
-    X = np.ascontiguousarray(X, dtype=np.float64)
-    if X.ndim != 2:
-        raise InputError(f"X must be a 2-D array (n_points, n_dims); got shape {X.shape}")
-    if n_dims is not None and X.shape[1] != n_dims:
-        raise InputError(f"X must have {n_dims} columns like the training points; got {X.shape[1]}")
-    if not np.isfinite(X).all():
+    points = np.ascontiguousarray(X, dtype=np.float64)
+    if points.ndim != 2:
+        raise InputError(f"X must be a 2-D array (n_points, n_dims); got shape {points.shape}")
+    if n_dims is not None and points.shape[1] != n_dims:
+        raise InputError(
+            f"X must have {n_dims} columns like the training points; got {points.shape[1]}"
+        )
+    if not np.isfinite(points).all():
         raise InputError("X contains NaN or infinity; remove or impute those rows first")
-    return X
+    return points
 
 
 class GaussianRBFNetwork:
