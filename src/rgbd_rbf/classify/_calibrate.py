@@ -111,18 +111,23 @@ def class_scale(scores: np.ndarray) -> float:
     return q if q > 0.0 and math.isfinite(q) else 1.0
 
 
-def pooled_threshold(scores: list[np.ndarray], coverage: float | None) -> tuple[float, bool]:
-    """Threshold on the pooled normalised scores of the first fit's classes, and exactness.
+def pooled_threshold(
+    scores: list[np.ndarray], coverage: float | None, *, raw: bool = False
+) -> tuple[float, bool]:
+    """Threshold on the pooled scores of the first fit's classes, and exactness.
 
-    Each class's scores are divided by their `class_scale` before pooling; NaN when
-    uncalibrated (``coverage=None``).
+    Each class's scores are divided by their `class_scale` before pooling (``"pooled"``
+    calibration), or pooled as they are with ``raw=True`` (``"global"``: one distance for
+    every class); NaN when uncalibrated (``coverage=None``).
 
     Examples
     --------
     >>> pooled_threshold([np.arange(11.0), 2 * np.arange(11.0)], 0.5)
     (0.5555555555555556, True)
+    >>> pooled_threshold([np.arange(11.0), 2 * np.arange(11.0)], 0.5, raw=True)
+    (7.0, True)
     """
     if coverage is None:
         return math.nan, False
-    pooled = np.concatenate([s / class_scale(s) for s in scores])
+    pooled = np.concatenate([s if raw else s / class_scale(s) for s in scores])
     return conformal_threshold(pooled, coverage)

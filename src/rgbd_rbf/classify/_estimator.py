@@ -101,13 +101,18 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     coverage : float in (0, 1) or None, default None
         Calibrated coverage: choose each class's acceptance threshold so that its sets hold
         the true label of a fraction ``coverage`` of held-out objects (see Notes).
-    calibration : "pooled" or "class", default "pooled"
+    calibration : "pooled", "class" or "global", default "pooled"
         ``"pooled"``: each class's calibration scores are divided by their 90th percentile,
         one threshold is taken on the pooled normalised scores of the *first* fit's classes
         (frozen afterwards), and class ``k`` accepts at that threshold × its own scale.
         ``"class"``: each class's own conformal quantile; a class with too few calibration
         scores (``ceil((n + 1) coverage) > n``) borrows the pooled threshold and is flagged in
         ``coverage_exact_``.
+        ``"global"``: one threshold, the conformal quantile of the pooled *raw* calibration
+        scores of the first fit's classes (frozen afterwards), the same distance for every
+        class: the best class stays the nearest one (no class scale reorders them), and the
+        threshold acts as a class-free novelty test while the relative rule decides among
+        the classes. A class added later accepts at the same frozen distance.
     calibration_folds : int ≥ 2, default 5
         Cross-fitting folds per class (whole calibration groups per fold).
     group_weights : None or "calibrated", default None

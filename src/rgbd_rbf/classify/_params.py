@@ -40,7 +40,7 @@ PARAMETER_CONSTRAINTS: dict[str, list[Any]] = {
     "sigma_rule": [StrOptions(set(SIGMA_RULES))],
     "combine": [StrOptions(set(COMBINES))],
     "coverage": [None, Interval(Real, 0, 1, closed="neither")],
-    "calibration": [StrOptions({"pooled", "class"})],
+    "calibration": [StrOptions({"pooled", "class", "global"})],
     "calibration_folds": [Interval(Integral, 2, None, closed="left")],
     "group_weights": [None, StrOptions({"calibrated"})],
     "relative_margin": [None, Interval(Real, 1, None, closed="left"), StrOptions({"auto"})],

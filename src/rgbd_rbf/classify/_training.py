@@ -92,7 +92,7 @@ class Trainer:
         if first:
             scores = [f.scores for f in fitted if f.scores is not None]
             state.pooled_threshold, state.pooled_exact = pooled_threshold(
-                scores, self.options.coverage
+                scores, self.options.coverage, raw=self.options.calibration == "global"
             )
         for f in fitted:
             self._set_threshold(f)
@@ -179,7 +179,9 @@ class Trainer:
             model.threshold = _default_threshold(model, self.options.combine)
             return
         model.calibration_scale, model.n_calibration = class_scale(scores), len(scores)
-        model.threshold = self.state.pooled_threshold * model.calibration_scale
+        # "global": one distance for every class; "pooled"/"class": in the class's own units
+        scale = 1.0 if self.options.calibration == "global" else model.calibration_scale
+        model.threshold = self.state.pooled_threshold * scale
         model.coverage_exact = self.state.pooled_exact
         if self.options.calibration == "class":
             own, exact = conformal_threshold(scores, coverage)

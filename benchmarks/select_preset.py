@@ -1,0 +1,278 @@
+"""Choose the default preset and the fusion fallback by nested validation (issue 13).
+
+Written and committed **before** it was run: the commit that adds this file precedes every
+figure it produces, and no test side of any rotation is read here.
+
+Data and folds
+--------------
+The signatures of every labelled object of ``../shared/data`` (``--layout all``, the
+project's own `compute_features`), cut into the rotations of
+`rgbd_rbf.datasets.rotations.shift_rotations` (3 UW elevations x 2 mOSD directions = 6
+rotations, blocks rotated with them). Only each rotation's **training side** is used: its
+inner folds (`Rotation.inner`, 2 per rotation, each fitting on one training elevation /
+block / mOSD chunk and validating on the other). That is 12 (rotation, inner fold) pairs.
+Calibration groups of a fit are `rgbd_rbf.datasets.calibration_groups` of its rows, as
+``rgbd-rbf train`` uses.
+
+Candidates (`candidates`)
+-------------------------
+0. ``robust-v1``: the preset as it was before this run (calibrated group weights,
+   class-scaled pooled threshold, coverage 0.97, margin 1.25).
+1. ``global``: log shape columns, global standardisation, ``sum-centre-distance``, equal
+   group weights (``group_weights=None``), ``calibration="global"`` (one distance threshold
+   for every class), ``coverage`` in (0.97, 0.99, 0.995, 0.999), ``relative_margin`` in
+   (1.1, 1.25, 1.5, 2.0).
+2. ``pooled``: the same with ``calibration="pooled"`` (class-scaled), coverage in
+   (0.97, 0.99), margin in (1.25, 1.5).
+Listed simplest first (within a family: lower coverage, then smaller margin).
+
+Rule
+----
+For each candidate and each of the 12 pairs: fit on the fold's fit rows, predict the sets
+of its validation rows of known classes, and compute
+
+* ``miss`` = 1 - coverage,
+* ``extra`` = mean labels - coverage (wrong labels per object),
+* ``short`` = max(0, 0.85 - coverage of the worst class),
+* ``accept`` = 1 - empty-set rate of unknown objects, mean over leave-one-class-out: each
+  class of the fit rows in turn is left out of the fit and its validation rows are the
+  unknown objects.
+
+The pair's loss is ``miss + 0.25 extra + short + 0.25 accept``: a missed true label costs
+as much as four wrong extra labels (the paper's view: an extra label is remediable later,
+a missing one is not), a class below 0.85 costs its whole shortfall, an unknown object
+accepted costs as much as one wrong extra label. A candidate's score is its **largest** loss
+over the 12 pairs (the worst rotation decides). The chosen preset is the candidate of
+smallest score; a candidate within 0.005 of the smallest that is listed earlier (simpler)
+wins the tie.
+
+Fusion fallback: with the chosen preset, on each pair, the validation views of every
+object are drawn into groups of 3 (`draw_view_groups`, seed 0) and fused by
+`fuse_sets_intersection` with each fallback of `FALLBACKS`; loss
+``miss + 0.25 extra`` per pair, score = largest loss over the pairs, smallest score wins;
+ties within 0.005 go to the fallback listed first in `FALLBACKS`.
+
+The inner folds fit on one elevation only (a harder shift than the outer rotations, which
+fit on two), so the inner figures are lower than the test figures will be; they rank the
+candidates, they are not the results (those come from ``benchmarks/shift_protocol.py``).
+
+Run (a few minutes on 2 cores)::
+
+    nice .venv/bin/python benchmarks/select_preset.py --data ../shared/data \
+        --out benchmarks/select_preset.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rgbd_rbf import RBFSetClassifier
+from rgbd_rbf.datasets import calibration_groups, compute_features, write_manifest_for_layout
+from rgbd_rbf.datasets.rotations import shift_rotations
+from rgbd_rbf.evaluation.fusion import draw_view_groups, fuse_view_groups
+from rgbd_rbf.fusion import FALLBACKS
+
+#: The preset as it was before this selection (for comparison inside the same rule).
+ROBUST_V1: dict[str, Any] = {
+    "shape_transform": "log",
+    "scaling": "standard",
+    "sigma_rule": "max-nn",
+    "combine": "sum-centre-distance",
+    "coverage": 0.97,
+    "calibration": "pooled",
+    "group_weights": "calibrated",
+    "relative_margin": 1.25,
+}
+BASE: dict[str, Any] = {
+    "shape_transform": "log",
+    "scaling": "standard",
+    "combine": "sum-centre-distance",
+    "group_weights": None,
+}
+EXTRA_WEIGHT = 0.25
+ACCEPT_WEIGHT = 0.25
+CLASS_FLOOR = 0.85
+TIE = 0.005
+FUSED_VIEWS = 3
+
+
+def candidates() -> list[tuple[str, dict[str, Any]]]:
+    """The candidate space, simplest first within each family (see the module docstring)."""
+    out = [("robust-v1", dict(ROBUST_V1))]
+    for coverage in (0.97, 0.99, 0.995, 0.999):
+        for margin in (1.1, 1.25, 1.5, 2.0):
+            params = {**BASE, "calibration": "global", "coverage": coverage,
+                      "relative_margin": margin}  # fmt: skip
+            out.append((f"global q={coverage} m={margin}", params))
+    for coverage in (0.97, 0.99):
+        for margin in (1.25, 1.5):
+            params = {**BASE, "calibration": "pooled", "coverage": coverage,
+                      "relative_margin": margin}  # fmt: skip
+            out.append((f"pooled q={coverage} m={margin}", params))
+    return out
+
+
+@dataclass
+class Table:
+    """The columns the rotations and the fits read."""
+
+    X: np.ndarray
+    labels: np.ndarray
+    objects: np.ndarray
+    views: np.ndarray
+    splits: np.ndarray
+
+
+def load(data: Path, tmp: Path) -> Table:
+    """Signatures of every labelled object of ``data`` (the default split's table)."""
+    manifest = tmp / "manifest_all.csv"
+    write_manifest_for_layout(data, "all", manifest, split_rule="default")
+    t = compute_features(manifest, progress=False)
+    return Table(t.X, *(np.asarray(c).astype(str) for c in (t.labels, t.objects, t.views,
+                                                            t.splits)))  # fmt: skip
+
+
+def fit(table: Table, rows: np.ndarray, params: dict[str, Any]) -> RBFSetClassifier:
+    """Fit ``params`` on ``rows`` with the calibration groups ``rgbd-rbf train`` uses."""
+    groups = calibration_groups(table.objects[rows], table.views[rows])
+    return RBFSetClassifier(**params).fit(table.X[rows], table.labels[rows], groups=groups)
+
+
+def set_rates(sets: np.ndarray, classes: np.ndarray, y: np.ndarray) -> dict[str, float]:
+    """Coverage, mean labels, singleton-correct and the worst class's coverage."""
+    hit = sets[np.arange(len(y)), np.searchsorted(classes, y)]
+    size = sets.sum(axis=1)
+    worst = min(float(hit[y == c].mean()) for c in np.unique(y))
+    return {"coverage": float(hit.mean()), "labels": float(size.mean()),
+            "single": float((hit & (size == 1)).mean()), "worst_class": worst}  # fmt: skip
+
+
+def known_rows(table: Table, rows: np.ndarray, classes: np.ndarray) -> np.ndarray:
+    return rows[np.isin(table.labels[rows], classes)]
+
+
+def accept_rate(table: Table, fit_rows: np.ndarray, val: np.ndarray, params: dict) -> float:
+    """Mean over the fit's classes, left out in turn, of the unknown objects accepted."""
+    rates = []
+    for label in np.unique(table.labels[fit_rows]):
+        unknown = val[table.labels[val] == label]
+        rest = fit_rows[table.labels[fit_rows] != label]
+        if not len(unknown) or len(np.unique(table.labels[rest])) < 1:
+            continue
+        clf = fit(table, rest, params)
+        rates.append(float(clf.predict_set(table.X[unknown]).any(axis=1).mean()))
+    return float(np.mean(rates)) if rates else 0.0
+
+
+def pair_figures(table: Table, fold: Any, params: dict[str, Any]) -> dict[str, float]:
+    """Set rates, rejection and loss of one candidate on one inner fold."""
+    clf = fit(table, fold.fit, params)
+    val = known_rows(table, fold.validation, clf.classes_)
+    out = set_rates(clf.predict_set(table.X[val]), clf.classes_, table.labels[val])
+    out["accept"] = accept_rate(table, fold.fit, fold.validation, params)
+    out["loss"] = (
+        1.0
+        - out["coverage"]
+        + EXTRA_WEIGHT * (out["labels"] - out["coverage"])
+        + max(0.0, CLASS_FLOOR - out["worst_class"])
+        + ACCEPT_WEIGHT * out["accept"]
+    )
+    return out
+
+
+def choose(scores: list[float]) -> int:
+    """Index of the smallest score, ties within `TIE` to the one listed first."""
+    best = min(scores)
+    return next(i for i, s in enumerate(scores) if s <= best + TIE)
+
+
+def fallback_figures(table: Table, fold: Any, params: dict[str, Any]) -> dict[str, float]:
+    """Loss of every fusion fallback on one inner fold (groups of `FUSED_VIEWS` views)."""
+    clf = fit(table, fold.fit, params)
+    val = known_rows(table, fold.validation, clf.classes_)
+    groups, _ = draw_view_groups(table.objects[val], FUSED_VIEWS, random_state=0)
+    sets = clf.predict_set(table.X[val])
+    scores = clf.decision_function(table.X[val])
+    y = table.labels[val][groups[:, 0]]
+    out = {}
+    for fallback in FALLBACKS:
+        fused = fuse_view_groups(groups, sets=sets, scores=scores, fallback=fallback)
+        r = set_rates(fused, clf.classes_, y)
+        out[fallback] = 1.0 - r["coverage"] + EXTRA_WEIGHT * (r["labels"] - r["coverage"])
+    return out
+
+
+def run(table: Table) -> dict[str, Any]:
+    """The whole selection: every candidate on every pair, the choices, the figures."""
+    pairs = [(rot.name, fold) for rot in shift_rotations(table) for fold in rot.inner]
+    rows = []
+    for name, params in candidates():
+        start = time.perf_counter()
+        figs = [pair_figures(table, fold, params) for _, fold in pairs]
+        rows.append({"name": name, "params": params, "pairs": figs,
+                     "score": max(f["loss"] for f in figs)})  # fmt: skip
+        print(f"{name}: score {rows[-1]['score']:.4f} ({time.perf_counter() - start:.0f} s)")
+    chosen = rows[choose([r["score"] for r in rows])]
+    fused = [fallback_figures(table, fold, chosen["params"]) for _, fold in pairs]
+    fb_scores = [max(f[fb] for f in fused) for fb in FALLBACKS]
+    return {
+        "pairs": [f"{rot} / {fold.name}" for rot, fold in pairs],
+        "candidates": rows,
+        "chosen": chosen["name"],
+        "chosen_params": chosen["params"],
+        "fallback_scores": dict(zip(FALLBACKS, fb_scores, strict=True)),
+        "fallback": FALLBACKS[choose(fb_scores)],
+        "fallback_pairs": fused,
+    }
+
+
+def markdown(result: dict[str, Any]) -> str:
+    """The selection as a Markdown report (validation figures only, no test side)."""
+    lines = [
+        "# Preset selection by nested validation (benchmarks/select_preset.py)",
+        "",
+        f"Pairs (rotation / inner fold): {len(result['pairs'])}. Figures are the worst "
+        "over the pairs (inner folds only; no test side was read).",
+        "",
+        "| candidate | score (max loss) | min coverage | max labels | min singleton-correct "
+        "| min worst class | max unknown accepted | chosen |",
+        "|" + "---|" * 8,
+    ]
+    for r in result["candidates"]:
+        p = r["pairs"]
+        lines.append(
+            f"| {r['name']} | {r['score']:.4f} | {min(f['coverage'] for f in p):.3f} | "
+            f"{max(f['labels'] for f in p):.3f} | {min(f['single'] for f in p):.3f} | "
+            f"{min(f['worst_class'] for f in p):.2f} | {max(f['accept'] for f in p):.3f} | "
+            f"{'**yes**' if r['name'] == result['chosen'] else ''} |"
+        )
+    lines += ["", f"Chosen: `{result['chosen']}` = `{result['chosen_params']}`.", "",
+              "Fusion fallback (groups of 3 views, worst pair loss):", ""]  # fmt: skip
+    lines += [f"- `{fb}`: {s:.4f}" for fb, s in result["fallback_scores"].items()]
+    lines += ["", f"Chosen fallback: `{result['fallback']}`.", ""]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", type=Path, default=Path("../shared/data"))
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/select_preset.md"))
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        table = load(args.data, Path(tmp))
+    result = run(table)
+    args.out.write_text(markdown(result))
+    args.out.with_suffix(".json").write_text(json.dumps(result, indent=1, default=str))
+    print(markdown(result))
+
+
+if __name__ == "__main__":
+    main()
