@@ -21,7 +21,7 @@ Candidates (`candidates`)
 1. ``global``: log shape columns, global standardisation, ``sum-centre-distance``, equal
    group weights (``group_weights=None``), ``calibration="global"`` (one distance threshold
    for every class), ``coverage`` in (0.97, 0.99, 0.995, 0.999), ``relative_margin`` in
-   (1.1, 1.25, 1.5, 2.0).
+   (1.1, 1.25, 1.5, 2.0, "auto").
 2. ``pooled``: the same with ``calibration="pooled"`` (class-scaled), coverage in
    (0.97, 0.99), margin in (1.25, 1.5).
 Listed simplest first (within a family: lower coverage, then smaller margin).
@@ -31,26 +31,27 @@ Rule
 For each candidate and each of the 12 pairs: fit on the fold's fit rows, predict the sets
 of its validation rows of known classes, and compute
 
-* ``miss`` = 1 - coverage,
+* ``miss`` = mean over the classes of (1 - the class's coverage): class-balanced, so that a
+  small class counts as much as the ball's 500 views,
 * ``extra`` = mean labels - coverage (wrong labels per object),
-* ``short`` = max(0, 0.85 - coverage of the worst class),
-* ``accept`` = 1 - empty-set rate of unknown objects, mean over leave-one-class-out: each
-  class of the fit rows in turn is left out of the fit and its validation rows are the
+* ``accept`` = the share of unknown objects given a label, mean over leave-one-class-out:
+  each class of the fit rows in turn is left out of the fit and its validation rows are the
   unknown objects.
 
-The pair's loss is ``miss + 0.25 extra + short + 0.25 accept``: a missed true label costs
-as much as four wrong extra labels (the paper's view: an extra label is remediable later,
-a missing one is not), a class below 0.85 costs its whole shortfall, an unknown object
-accepted costs as much as one wrong extra label. A candidate's score is its **largest** loss
-over the 12 pairs (the worst rotation decides). The chosen preset is the candidate of
-smallest score; a candidate within 0.005 of the smallest that is listed earlier (simpler)
-wins the tie.
+The pair's loss is ``miss + 0.5 extra + 0.5 accept``: every wrong label (an extra label of
+a known object, any label of an unknown one) costs half a missed true label (the paper's
+view, §VI-D: an extra label is remediable later, a missing one is not). A rotation's loss
+is the mean over its inner folds (its validation estimate); a candidate's score is its
+**largest** rotation loss (the worst rotation decides). The chosen preset is the candidate
+of smallest score; a candidate within 0.005 of the smallest that is listed earlier
+(simpler) wins the tie.
 
 Fusion fallback: with the chosen preset, on each pair, the validation views of every
 object are drawn into groups of 3 (`draw_view_groups`, seed 0) and fused by
 `fuse_sets_intersection` with each fallback of `FALLBACKS`; loss
-``miss + 0.25 extra`` per pair, score = largest loss over the pairs, smallest score wins;
-ties within 0.005 go to the fallback listed first in `FALLBACKS`.
+``miss + 0.5 extra`` per pair, rotation loss = mean over its folds, score = largest
+rotation loss, smallest score wins; within 0.005 of the smallest, ``majority`` (the
+current default: no change without evidence), then the order of `FALLBACKS`.
 
 The inner folds fit on one elevation only (a harder shift than the outer rotations, which
 fit on two), so the inner figures are lower than the test figures will be; they rank the
@@ -97,9 +98,8 @@ BASE: dict[str, Any] = {
     "combine": "sum-centre-distance",
     "group_weights": None,
 }
-EXTRA_WEIGHT = 0.25
-ACCEPT_WEIGHT = 0.25
-CLASS_FLOOR = 0.85
+EXTRA_WEIGHT = 0.5
+ACCEPT_WEIGHT = 0.5
 TIE = 0.005
 FUSED_VIEWS = 3
 
@@ -108,7 +108,7 @@ def candidates() -> list[tuple[str, dict[str, Any]]]:
     """The candidate space, simplest first within each family (see the module docstring)."""
     out = [("robust-v1", dict(ROBUST_V1))]
     for coverage in (0.97, 0.99, 0.995, 0.999):
-        for margin in (1.1, 1.25, 1.5, 2.0):
+        for margin in (1.1, 1.25, 1.5, 2.0, "auto"):
             params = {**BASE, "calibration": "global", "coverage": coverage,
                       "relative_margin": margin}  # fmt: skip
             out.append((f"global q={coverage} m={margin}", params))
@@ -147,12 +147,13 @@ def fit(table: Table, rows: np.ndarray, params: dict[str, Any]) -> RBFSetClassif
 
 
 def set_rates(sets: np.ndarray, classes: np.ndarray, y: np.ndarray) -> dict[str, float]:
-    """Coverage, mean labels, singleton-correct and the worst class's coverage."""
+    """Coverage, mean labels, singleton-correct, the worst class's and class-balanced coverage."""
     hit = sets[np.arange(len(y)), np.searchsorted(classes, y)]
     size = sets.sum(axis=1)
-    worst = min(float(hit[y == c].mean()) for c in np.unique(y))
+    per_class = [float(hit[y == c].mean()) for c in np.unique(y)]
     return {"coverage": float(hit.mean()), "labels": float(size.mean()),
-            "single": float((hit & (size == 1)).mean()), "worst_class": worst}  # fmt: skip
+            "single": float((hit & (size == 1)).mean()), "worst_class": min(per_class),
+            "balanced": float(np.mean(per_class))}  # fmt: skip
 
 
 def known_rows(table: Table, rows: np.ndarray, classes: np.ndarray) -> np.ndarray:
@@ -188,6 +189,12 @@ def pair_figures(table: Table, fold: Any, params: dict[str, Any]) -> dict[str, f
     return out
 
 
+def rotation_losses(names: list[str], losses: list[float]) -> dict[str, float]:
+    """Mean loss of each rotation over its inner folds (``names[i]``: rotation of pair i)."""
+    return {n: float(np.mean([x for m, x in zip(names, losses, strict=True) if m == n]))
+            for n in dict.fromkeys(names)}  # fmt: skip
+
+
 def choose(scores: list[float]) -> int:
     """Index of the smallest score, ties within `TIE` to the one listed first."""
     best = min(scores)
@@ -206,30 +213,39 @@ def fallback_figures(table: Table, fold: Any, params: dict[str, Any]) -> dict[st
     for fallback in FALLBACKS:
         fused = fuse_view_groups(groups, sets=sets, scores=scores, fallback=fallback)
         r = set_rates(fused, clf.classes_, y)
-        out[fallback] = 1.0 - r["coverage"] + EXTRA_WEIGHT * (r["labels"] - r["coverage"])
+        out[fallback] = 1.0 - r["balanced"] + EXTRA_WEIGHT * (r["labels"] - r["coverage"])
     return out
 
 
 def run(table: Table) -> dict[str, Any]:
     """The whole selection: every candidate on every pair, the choices, the figures."""
     pairs = [(rot.name, fold) for rot in shift_rotations(table) for fold in rot.inner]
+    names = [rot for rot, _ in pairs]
     rows = []
     for name, params in candidates():
         start = time.perf_counter()
         figs = [pair_figures(table, fold, params) for _, fold in pairs]
-        rows.append({"name": name, "params": params, "pairs": figs,
-                     "score": max(f["loss"] for f in figs)})  # fmt: skip
+        rows.append(
+            {
+                "name": name,
+                "params": params,
+                "pairs": figs,
+                "rotation_loss": rotation_losses(names, [f["loss"] for f in figs]),
+            }
+        )
+        rows[-1]["score"] = max(rows[-1]["rotation_loss"].values())  # fmt: skip
         print(f"{name}: score {rows[-1]['score']:.4f} ({time.perf_counter() - start:.0f} s)")
     chosen = rows[choose([r["score"] for r in rows])]
     fused = [fallback_figures(table, fold, chosen["params"]) for _, fold in pairs]
-    fb_scores = [max(f[fb] for f in fused) for fb in FALLBACKS]
+    order = ["majority", *(fb for fb in FALLBACKS if fb != "majority")]
+    fb_scores = [max(rotation_losses(names, [f[fb] for f in fused]).values()) for fb in order]
     return {
         "pairs": [f"{rot} / {fold.name}" for rot, fold in pairs],
         "candidates": rows,
         "chosen": chosen["name"],
         "chosen_params": chosen["params"],
-        "fallback_scores": dict(zip(FALLBACKS, fb_scores, strict=True)),
-        "fallback": FALLBACKS[choose(fb_scores)],
+        "fallback_scores": dict(zip(order, fb_scores, strict=True)),
+        "fallback": order[choose(fb_scores)],
         "fallback_pairs": fused,
     }
 
@@ -239,10 +255,11 @@ def markdown(result: dict[str, Any]) -> str:
     lines = [
         "# Preset selection by nested validation (benchmarks/select_preset.py)",
         "",
-        f"Pairs (rotation / inner fold): {len(result['pairs'])}. Figures are the worst "
-        "over the pairs (inner folds only; no test side was read).",
+        f"Pairs (rotation / inner fold): {len(result['pairs'])}. Score = largest rotation "
+        "loss; the other figures are the worst over the pairs (inner folds only; no test "
+        "side was read).",
         "",
-        "| candidate | score (max loss) | min coverage | max labels | min singleton-correct "
+        "| candidate | score (worst rotation loss) | min coverage | max labels | min singleton-correct "
         "| min worst class | max unknown accepted | chosen |",
         "|" + "---|" * 8,
     ]
