@@ -181,9 +181,8 @@ def pair_figures(table: Table, fold: Any, params: dict[str, Any]) -> dict[str, f
     out["accept"] = accept_rate(table, fold.fit, fold.validation, params)
     out["loss"] = (
         1.0
-        - out["coverage"]
+        - out["balanced"]
         + EXTRA_WEIGHT * (out["labels"] - out["coverage"])
-        + max(0.0, CLASS_FLOOR - out["worst_class"])
         + ACCEPT_WEIGHT * out["accept"]
     )
     return out
