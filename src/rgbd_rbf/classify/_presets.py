@@ -9,19 +9,19 @@ __all__ = ["PRESETS"]
 PRESETS: dict[str, dict[str, Any]] = {
     # Table III's 2nd configuration, Algorithm 2, raw units: RBFSetClassifier() itself.
     "paper": {},
-    # For views never seen in training (issue 6): chosen by the selection protocol of
-    # benchmarks/ablation.py (validation on two halves of the training split, never the test
-    # split): first the configuration at nominal coverage 0.95, then the smallest nominal
-    # coverage whose validation coverage reaches the project's 97 % target. Every entry is a
-    # parameter whose default is the paper's.
+    # For views never seen in training (issue 13): chosen by benchmarks/select_preset.py, a
+    # rule committed before it was run (nested validation: the inner folds of the training
+    # side of every rotation of rgbd_rbf.datasets.shift_rotations, worst rotation decides;
+    # no test side read), among 25 candidates; its figures are in benchmarks/select_preset.md.
+    # Every entry is a parameter whose default is the paper's.
     "robust": {
         "shape_transform": "log",
         "scaling": "standard",
         "sigma_rule": "max-nn",
         "combine": "sum-centre-distance",
         "coverage": 0.97,
-        "calibration": "pooled",
-        "group_weights": "calibrated",
-        "relative_margin": 1.25,
+        "calibration": "global",
+        "group_weights": None,
+        "relative_margin": 1.1,
     },
 }
