@@ -258,8 +258,8 @@ def markdown(result: dict[str, Any]) -> str:
         "loss; the other figures are the worst over the pairs (inner folds only; no test "
         "side was read).",
         "",
-        "| candidate | score (worst rotation loss) | min coverage | max labels | min singleton-correct "
-        "| min worst class | max unknown accepted | chosen |",
+        "| candidate | score (worst rotation loss) | min coverage | max labels "
+        "| min singleton-correct | min worst class | max unknown accepted | chosen |",
         "|" + "---|" * 8,
     ]
     for r in result["candidates"]:
