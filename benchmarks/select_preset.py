@@ -49,9 +49,18 @@ of smallest score; a candidate within 0.005 of the smallest that is listed earli
 Fusion fallback: with the chosen preset, on each pair, the validation views of every
 object are drawn into groups of 3 (`draw_view_groups`, seed 0) and fused by
 `fuse_sets_intersection` with each fallback of `FALLBACKS`; loss
-``miss + 0.5 extra`` per pair, rotation loss = mean over its folds, score = largest
+``miss + 0.5 extra + 0.5 accept`` per pair, where ``accept`` is measured as for the preset
+(each class left out of the fit in turn, its validation views drawn into groups of 3, the
+share of fused groups given a label); rotation loss = mean over its folds, score = largest
 rotation loss, smallest score wins; within 0.005 of the smallest, ``majority`` (the
 current default: no change without evidence), then the order of `FALLBACKS`.
+
+(Revision, said plainly: the first run of this file scored the fallbacks without the
+``accept`` term and chose ``best-score``, which answers a label for every group — a group
+of views that all reject an unknown object included — so it can never reject. The term was
+added after that run, which had shown inner-fold figures only, and the fallback stage rerun
+on its own with ``--fallback-only`` for the preset already chosen; both outcomes are in
+``benchmarks/select_preset.md``.)
 
 The inner folds fit on one elevation only (a harder shift than the outer rotations, which
 fit on two), so the inner figures are lower than the test figures will be; they rank the
@@ -200,20 +209,60 @@ def choose(scores: list[float]) -> int:
     return next(i for i, s in enumerate(scores) if s <= best + TIE)
 
 
+def fused_sets(clf: RBFSetClassifier, table: Table, rows: np.ndarray, fallback: str) -> tuple:
+    """Fused sets of groups of `FUSED_VIEWS` views of each object of ``rows``, and labels."""
+    groups, _ = draw_view_groups(table.objects[rows], FUSED_VIEWS, random_state=0)
+    sets = clf.predict_set(table.X[rows])
+    scores = clf.decision_function(table.X[rows])
+    fused = fuse_view_groups(groups, sets=sets, scores=scores, fallback=fallback)
+    return fused, table.labels[rows][groups[:, 0]]
+
+
+def fused_accept(table: Table, fold: Any, params: dict[str, Any]) -> dict[str, float]:
+    """Per fallback: share of fused groups of unknown objects given a label (class-out)."""
+    rates: dict[str, list[float]] = {fb: [] for fb in FALLBACKS}
+    for label in np.unique(table.labels[fold.fit]):
+        unknown = fold.validation[table.labels[fold.validation] == label]
+        if len(unknown) < FUSED_VIEWS:
+            continue
+        clf = fit(table, fold.fit[table.labels[fold.fit] != label], params)
+        for fb in FALLBACKS:
+            fused, _ = fused_sets(clf, table, unknown, fb)
+            if len(fused):
+                rates[fb].append(float(fused.any(axis=1).mean()))
+    return {fb: float(np.mean(r)) if r else 0.0 for fb, r in rates.items()}
+
+
 def fallback_figures(table: Table, fold: Any, params: dict[str, Any]) -> dict[str, float]:
     """Loss of every fusion fallback on one inner fold (groups of `FUSED_VIEWS` views)."""
     clf = fit(table, fold.fit, params)
     val = known_rows(table, fold.validation, clf.classes_)
-    groups, _ = draw_view_groups(table.objects[val], FUSED_VIEWS, random_state=0)
-    sets = clf.predict_set(table.X[val])
-    scores = clf.decision_function(table.X[val])
-    y = table.labels[val][groups[:, 0]]
+    accept = fused_accept(table, fold, params)
     out = {}
     for fallback in FALLBACKS:
-        fused = fuse_view_groups(groups, sets=sets, scores=scores, fallback=fallback)
+        fused, y = fused_sets(clf, table, val, fallback)
         r = set_rates(fused, clf.classes_, y)
-        out[fallback] = 1.0 - r["balanced"] + EXTRA_WEIGHT * (r["labels"] - r["coverage"])
+        out[fallback] = (
+            1.0
+            - r["balanced"]
+            + EXTRA_WEIGHT * (r["labels"] - r["coverage"])
+            + ACCEPT_WEIGHT * accept[fallback]
+        )
     return out
+
+
+def fallback_stage(table: Table, params: dict[str, Any]) -> dict[str, Any]:
+    """The fallback part of the rule, for the preset ``params``."""
+    pairs = [(rot.name, fold) for rot in shift_rotations(table) for fold in rot.inner]
+    names = [rot for rot, _ in pairs]
+    fused = [fallback_figures(table, fold, params) for _, fold in pairs]
+    order = ["majority", *(fb for fb in FALLBACKS if fb != "majority")]
+    fb_scores = [max(rotation_losses(names, [f[fb] for f in fused]).values()) for fb in order]
+    return {
+        "fallback_scores": dict(zip(order, fb_scores, strict=True)),
+        "fallback": order[choose(fb_scores)],
+        "fallback_pairs": fused,
+    }
 
 
 def run(table: Table) -> dict[str, Any]:
@@ -235,17 +284,12 @@ def run(table: Table) -> dict[str, Any]:
         rows[-1]["score"] = max(rows[-1]["rotation_loss"].values())  # fmt: skip
         print(f"{name}: score {rows[-1]['score']:.4f} ({time.perf_counter() - start:.0f} s)")
     chosen = rows[choose([r["score"] for r in rows])]
-    fused = [fallback_figures(table, fold, chosen["params"]) for _, fold in pairs]
-    order = ["majority", *(fb for fb in FALLBACKS if fb != "majority")]
-    fb_scores = [max(rotation_losses(names, [f[fb] for f in fused]).values()) for fb in order]
     return {
         "pairs": [f"{rot} / {fold.name}" for rot, fold in pairs],
         "candidates": rows,
         "chosen": chosen["name"],
         "chosen_params": chosen["params"],
-        "fallback_scores": dict(zip(order, fb_scores, strict=True)),
-        "fallback": order[choose(fb_scores)],
-        "fallback_pairs": fused,
+        **fallback_stage(table, chosen["params"]),
     }
 
 
@@ -271,9 +315,13 @@ def markdown(result: dict[str, Any]) -> str:
             f"{'**yes**' if r['name'] == result['chosen'] else ''} |"
         )
     lines += ["", f"Chosen: `{result['chosen']}` = `{result['chosen_params']}`.", "",
-              "Fusion fallback (groups of 3 views, worst pair loss):", ""]  # fmt: skip
+              "Fusion fallback (groups of 3 views, worst rotation loss):", ""]  # fmt: skip
     lines += [f"- `{fb}`: {s:.4f}" for fb, s in result["fallback_scores"].items()]
     lines += ["", f"Chosen fallback: `{result['fallback']}`.", ""]
+    if result.get("first_fallback"):
+        lines += ["First run, without the unknown-acceptance term (see the docstring):", ""]
+        lines += [f"- `{fb}`: {s:.4f}" for fb, s in result["first_fallback_scores"].items()]
+        lines += ["", f"It chose `{result['first_fallback']}`.", ""]
     return "\n".join(lines)
 
 
@@ -281,10 +329,21 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=Path("../shared/data"))
     parser.add_argument("--out", type=Path, default=Path("benchmarks/select_preset.md"))
+    parser.add_argument(
+        "--fallback-only",
+        action="store_true",
+        help="rerun the fallback stage for the preset of an earlier run's <out>.json",
+    )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         table = load(args.data, Path(tmp))
-    result = run(table)
+    if args.fallback_only:
+        result = json.loads(args.out.with_suffix(".json").read_text())
+        result["first_fallback_scores"] = result.get("fallback_scores")
+        result["first_fallback"] = result.get("fallback")
+        result.update(fallback_stage(table, result["chosen_params"]))
+    else:
+        result = run(table)
     args.out.write_text(markdown(result))
     args.out.with_suffix(".json").write_text(json.dumps(result, indent=1, default=str))
     print(markdown(result))
