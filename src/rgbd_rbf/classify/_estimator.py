@@ -42,11 +42,12 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     elevation) use the named preset ``RBFSetClassifier.from_preset("robust")`` (see
     `rgbd_rbf.classify.PRESETS`; ``"paper"`` gives the defaults): log of the size and mass
     columns, one global standardization frozen at the first fit, per group the distance to
-    the class's nearest node centre summed over the four groups (each group weighted by its
-    calibration spread), a threshold per class calibrated for 97 % coverage on held-out
-    calibration groups, and the relative rule with margin 1.25 (a label 1.25 times further
-    out than the best class's is dropped). The networks stay independent per class, trained
-    on their own class only.
+    the class's nearest node centre summed over the four groups (equal weights), one
+    distance threshold for every class calibrated for 97 % coverage on held-out
+    calibration groups (``calibration="global"``: beyond it an object is unknown), and the
+    relative rule with margin 1.1 (a label 1.1 times further out than the best class's is
+    dropped); chosen by nested validation, ``benchmarks/select_preset.py``. The networks
+    stay independent per class, trained on their own class only.
 
     Parameters
     ----------
