@@ -84,14 +84,44 @@ class _Messages:
             data=data,
         )
 
-    def info(self, stamp_ns: int, k: tuple[float, float, float, float], h: int, w: int):
+    def compressed(self, stamp_ns: int, pixels: np.ndarray, fmt: str, frame_id: str | None = None):
+        """A CompressedImage: PNG (16-bit depth after the 12-byte header) or JPEG colour."""
+        import io
+        import struct
+
+        from PIL import Image
+
+        buf = io.BytesIO()
+        if pixels.dtype == np.uint16:
+            Image.fromarray(pixels).save(buf, format="PNG")
+            data = struct.pack("<iff", 0, 0.0, 0.0) + buf.getvalue()
+        else:
+            Image.fromarray(pixels).save(buf, format="PNG" if "png" in fmt else "JPEG")
+            data = buf.getvalue()
+        head = self.header(stamp_ns)
+        if frame_id is not None:
+            head.frame_id = frame_id
+        return self.T["sensor_msgs/msg/CompressedImage"](
+            header=head, format=fmt, data=np.frombuffer(data, np.uint8)
+        )
+
+    def info(
+        self,
+        stamp_ns: int,
+        k: tuple[float, float, float, float],
+        h: int,
+        w: int,
+        d=(0.0,) * 5,
+        p=None,
+    ):
         fx, fy, cx, cy = k
         K = np.array([fx, 0, cx, 0, fy, cy, 0, 0, 1], dtype=np.float64)
         roi = self.T["sensor_msgs/msg/RegionOfInterest"](
             x_offset=0, y_offset=0, height=0, width=0, do_rectify=False
         )
         names = ("D", "K", "R", "P") if self.ros1 else ("d", "k", "r", "p")
-        arrays = (np.zeros(5), K, np.eye(3).ravel(), np.zeros(12))
+        P = np.zeros(12) if p is None else np.asarray(p, np.float64)
+        arrays = (np.asarray(d, np.float64), K, np.eye(3).ravel(), P)
         return self.T["sensor_msgs/msg/CameraInfo"](
             header=self.header(stamp_ns),
             height=h,
@@ -151,11 +181,18 @@ def write_bag(
     static_tf: list[tuple[str, str, np.ndarray]] = (),
     pose_frames: tuple[str, str] = ("odom", "camera"),
     frame_id: str = "camera",
+    color_frame_id: str | None = None,
+    compressed: str | None = None,
+    distortion=(0.0,) * 5,
+    projection=None,
 ) -> Path:
     """Write frames as a bag: ``storage`` in {"ros1", "sqlite3", "mcap"}; return its path.
 
     ``poses``: one ``(4, 4)`` pose per frame of ``pose_frames[1]`` in ``pose_frames[0]``,
     written on ``/tf`` at the frame's stamp; ``static_tf`` once on ``/tf_static``.
+    ``compressed`` ("png" or "jpeg"): depth as ``compressedDepth`` and colour as ``compressed``
+    CompressedImage (ROS 2 only). ``color_frame_id``: the colour images' frame (default the
+    depth's). ``distortion`` / ``projection``: the CameraInfo's D and P.
     """
     pytest.importorskip("rosbags")
     ros1 = storage == "ros1"
@@ -164,9 +201,10 @@ def write_bag(
     with writer:
         conns = {}
         names = {k: v for k, v in topics.items() if k != "units" or depth_units is not None}
+        image = "sensor_msgs/msg/Image" if compressed is None else "sensor_msgs/msg/CompressedImage"
         kinds = {
-            "depth": "sensor_msgs/msg/Image",
-            "color": "sensor_msgs/msg/Image",
+            "depth": image,
+            "color": image,
             "info": "sensor_msgs/msg/CameraInfo",
             "color_info": "sensor_msgs/msg/CameraInfo",
             "units": "std_msgs/msg/Float32",
@@ -184,7 +222,8 @@ def write_bag(
         t0 = frames[0].stamp_ns
         for key in ("info", "color_info"):
             if key in conns:
-                writer.write(conns[key], t0, m.serialize(m.info(t0, UW_K, h, w)))
+                info = m.info(t0, UW_K, h, w, distortion, projection)
+                writer.write(conns[key], t0, m.serialize(info))
         if depth_units is not None:
             writer.write(conns["units"], t0, m.serialize(m.float32(depth_units)))
         if static_tf:
@@ -198,11 +237,18 @@ def write_bag(
                 depth = f.depth_mm.astype(np.float32) / np.float32(1000)
             color = f.rgb[..., ::-1] if color_encoding == "bgr8" else f.rgb
             tc = f.stamp_ns + color_offset_ns
-            writer.write(
-                conns["depth"], f.stamp_ns, m.serialize(m.image(f.stamp_ns, depth, depth_encoding))
-            )
+            if compressed is None:
+                depth_msg = m.image(f.stamp_ns, depth, depth_encoding)
+                color_msg = m.image(tc, color, color_encoding)
+                if color_frame_id is not None:
+                    color_msg.header.frame_id = color_frame_id
+            else:
+                depth_msg = m.compressed(f.stamp_ns, f.depth_mm, "16UC1; compressedDepth png")
+                fmt = f"rgb8; {compressed} compressed bgr8"
+                color_msg = m.compressed(tc, f.rgb, fmt, color_frame_id)
+            writer.write(conns["depth"], f.stamp_ns, m.serialize(depth_msg))
             for key in ["color", *(k for k in conns if k.startswith("extra"))]:
-                writer.write(conns[key], tc, m.serialize(m.image(tc, color, color_encoding)))
+                writer.write(conns[key], tc, m.serialize(color_msg))
     return path
 
 

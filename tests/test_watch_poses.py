@@ -131,3 +131,34 @@ def test_moving_camera_keeps_one_track_per_object(recordings, sample_model_path,
     full_fixed = sum(t["views"] == N_FRAMES for t in tracks)
     assert full_loose < full_fixed - 3
     assert len(loose) > len(tracks)
+
+
+@pytest.mark.shared
+@pytest.mark.real
+def test_two_robots_one_set_of_world_objects(recordings, sample_model_path, tmp_path, capsys):
+    """The same views split between two recordings (robots a and b, each its own camera and
+    base frames, odom shared): ``watch a b --fixed-frame odom`` merges them by stamp into the
+    objects one recording gives."""
+    from _bag_writer import write_bag
+
+    moving, _, turns, _, frames = recordings
+    odom = _odom_poses(N_FRAMES)
+    bags = []
+    for robot, picks in (("a", (0, 2)), ("b", (1, 3))):
+        base_poses = [odom[k] @ CAMERA_ON_BASE @ turns[k] @ np.linalg.inv(CAMERA_ON_BASE)
+                      for k in picks]  # fmt: skip
+        bags.append(write_bag(
+            tmp_path / robot, [frames[k] for k in picks], storage="mcap", poses=base_poses,
+            pose_frames=("odom", f"{robot}/base_link"), frame_id=f"{robot}/camera",
+            static_tf=[(f"{robot}/base_link", f"{robot}/camera", CAMERA_ON_BASE)],
+        ))  # fmt: skip
+    scene = _scene_model(frames, turns, sample_model_path, tmp_path / "scene.npz")
+    model = ["--model", str(scene), "--fixed-frame", "odom"]
+    one = _watch([str(moving), *model], capsys)[-1]["summary"]["objects"]
+    docs = _watch([*map(str, bags), *model], capsys)
+    two = docs[-1]["summary"]["objects"]
+    assert [d["name"] for d in docs[:-1]] == sorted(d["name"] for d in docs[:-1])  # by stamp
+    key = sorted((o["views"], tuple(o["labels"]), tuple(np.round(o["position_m"], 3)))
+                 for o in one)  # fmt: skip
+    assert key == sorted((o["views"], tuple(o["labels"]), tuple(np.round(o["position_m"], 3)))
+                         for o in two)  # fmt: skip

@@ -31,6 +31,7 @@ def register(sub: Any) -> None:
     p.add_argument("--depth-topic")
     p.add_argument("--color-topic")
     p.add_argument("--info-topic")
+    p.add_argument("--cloud-topic", help="organized sensor_msgs/PointCloud2 topic to read")
     p.add_argument("--tolerance", type=float, default=0.02, help="colour/depth pairing, s")
     p.add_argument("--gate", type=float, default=0.1, help="largest move between frames, m")
     p.add_argument(
@@ -92,7 +93,7 @@ def _bag_frames(path: Path, args: argparse.Namespace) -> Iterator[tuple[str, Any
     try:
         for stamp, frame_id, frame in read_bag_stamped(
             path, depth_topic=args.depth_topic, color_topic=args.color_topic,
-            info_topic=args.info_topic, tolerance=args.tolerance,
+            info_topic=args.info_topic, tolerance=args.tolerance, cloud_topic=args.cloud_topic,
         ):  # fmt: skip
             pose = None if poses is None else poses.cam2world(frame_id, stamp)
             header = FrameHeader(stamp, frame_id, pose, args.fixed_frame)

@@ -12,11 +12,14 @@ from pathlib import Path
 from typing import Any, Literal
 
 from ..errors import FileFormatError, InputError
-from ._rosmsg import CAMERA_INFO, COLOR_ENCODINGS, DEPTH_ENCODINGS, FLOAT32, IMAGE
+from ._compressed import COMPRESSED_IMAGE, compressed_kind
+from ._db3 import folder_for_bare_db3
+from ._rosmsg import CAMERA_INFO, COLOR_ENCODINGS, DEPTH_ENCODINGS, FLOAT32, IMAGE, STRING
 
-__all__ = ["Bag", "BagTopics", "bag_topics", "find_topics"]
+__all__ = ["Bag", "BagTopics", "bag_topics", "find_topics", "image_kinds", "info_for"]
 
-_DEPTH_UNITS_SUFFIX = "Depth Units/value"  # RealSense option topic, metres per 16-bit unit
+# RealSense option topic, metres per 16-bit unit (librealsense ≥ 2.57 writes "Depth_Units")
+_DEPTH_UNITS_SUFFIXES = ("Depth Units/value", "Depth_Units/value")
 
 
 @dataclass(frozen=True)
@@ -65,16 +68,16 @@ def _bag_paths(path: Path) -> list[Path]:
         and (path.parent / "metadata.yaml").is_file()
     ):
         path = path.parent  # a ROS 2 storage file: open its bag folder
-    if path.is_file() and path.suffix == ".bag":
-        return [path]
+    if path.is_file() and path.suffix in (".bag", ".db3"):
+        return [path]  # a bare .db3 (librealsense) is given a folder by Bag
     if path.is_dir() and (path / "metadata.yaml").is_file():
         return [path]
     if not path.exists():
         raise FileNotFoundError(2, "No such file or directory", str(path))
     raise FileFormatError(
         path,
-        "expected a ROS 1 bag (a '.bag' file, RealSense recordings too) or a ROS 2 bag "
-        "(a folder with metadata.yaml and .db3/.mcap storage)",
+        "expected a ROS 1 bag (a '.bag' file), a ROS 2 bag (a folder with metadata.yaml and "
+        ".db3/.mcap storage) or a RealSense recording (.bag, or .db3 from librealsense ≥ 2.57)",
     )
 
 
@@ -85,6 +88,10 @@ class Bag:
         rb = _rosbags()
         self.path = path
         paths = _bag_paths(path)
+        self._folder = None
+        if paths[0].suffix == ".db3":  # no metadata.yaml beside it
+            self._folder = folder_for_bare_db3(paths[0])
+            paths = [Path(self._folder.name)]
         store = (
             rb.typesys.Stores.ROS1_NOETIC
             if paths[0].suffix == ".bag"
@@ -101,6 +108,8 @@ class Bag:
 
     def close(self) -> None:
         self.reader.close()
+        if self._folder is not None:
+            self._folder.cleanup()
 
     def topics_of(self, msgtype: str) -> list[str]:
         return sorted(t for t, info in self.reader.topics.items() if info.msgtype == msgtype)
@@ -148,8 +157,8 @@ def _choose(kind: str, given: str | None, candidates: list[str], option: str, pa
     )
 
 
-def _image_kinds(bag: Bag) -> tuple[list[str], list[str]]:
-    """Image topics split by the encoding of their first message: (depth, colour)."""
+def image_kinds(bag: Bag) -> tuple[list[str], list[str]]:
+    """Image topics (raw and compressed) split by their first message: (depth, colour)."""
     depth, color = [], []
     for topic in bag.topics_of(IMAGE):
         encoding = bag.first(topic).encoding
@@ -157,7 +166,10 @@ def _image_kinds(bag: Bag) -> tuple[list[str], list[str]]:
             depth.append(topic)
         elif encoding in COLOR_ENCODINGS:
             color.append(topic)
-    return depth, color
+    for topic in bag.topics_of(COMPRESSED_IMAGE):
+        kind = compressed_kind(bag.first(topic).format)
+        (depth if kind == "depth" else color if kind == "color" else []).append(topic)
+    return sorted(depth), sorted(color)
 
 
 def _common_prefix(a: str, b: str) -> int:
@@ -170,7 +182,7 @@ def _common_prefix(a: str, b: str) -> int:
     return n
 
 
-def _info_for(depth: str, infos: list[str], path: Path) -> str:
+def info_for(depth: str, infos: list[str], path: Path) -> str:
     """Return the camera-info topic sharing the longest prefix with the depth topic."""
     if not infos:
         raise InputError(
@@ -183,7 +195,8 @@ def _info_for(depth: str, infos: list[str], path: Path) -> str:
 
 
 def _depth_units_topic(bag: Bag, depth: str) -> str | None:
-    units = [t for t in bag.topics_of(FLOAT32) if t.endswith(_DEPTH_UNITS_SUFFIX)]
+    options = bag.topics_of(FLOAT32) + bag.topics_of(STRING)
+    units = [t for t in options if t.endswith(_DEPTH_UNITS_SUFFIXES)]
     if not units:
         return None
     best = max(_common_prefix(depth, t) for t in units)
@@ -196,7 +209,7 @@ def find_topics(
     color_topic: str | Literal[False] | None,
     info_topic: str | Literal[False] | None,
 ) -> BagTopics:
-    depths, colors = _image_kinds(bag)
+    depths, colors = image_kinds(bag)
     if depth_topic is not None and depth_topic in colors:
         depths = [*depths, depth_topic]  # let the decoder name the wrong encoding
     depth = _choose("depth image", depth_topic, depths, "depth_topic", bag.path)
@@ -209,7 +222,7 @@ def find_topics(
         info = (
             _choose("camera-info", info_topic, infos, "info_topic", bag.path)
             if info_topic is not None
-            else _info_for(depth, infos, bag.path)
+            else info_for(depth, infos, bag.path)
         )
     return BagTopics(depth, color, info, _depth_units_topic(bag, depth))
 

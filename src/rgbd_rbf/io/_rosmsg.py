@@ -20,6 +20,8 @@ __all__ = [
     "DEPTH_ENCODINGS",
     "FLOAT32",
     "IMAGE",
+    "STRING",
+    "camera_from_info",
     "color_rgb",
     "depth_metres",
     "image_to_array",
@@ -29,6 +31,7 @@ __all__ = [
 IMAGE = "sensor_msgs/msg/Image"
 CAMERA_INFO = "sensor_msgs/msg/CameraInfo"
 FLOAT32 = "std_msgs/msg/Float32"
+STRING = "std_msgs/msg/String"  # librealsense ≥ 2.57 writes its options as text
 DEPTH_ENCODINGS = ("16UC1", "mono16", "32FC1")
 COLOR_ENCODINGS = ("rgb8", "bgr8", "rgba8", "bgra8")
 # encoding -> (numpy dtype, channels)
@@ -130,3 +133,45 @@ def intrinsics_from_camera_info(msg: Any) -> CameraIntrinsics:
     return CameraIntrinsics(
         float(k[0]), float(k[4]), float(k[2]), float(k[5]), width or None, height or None
     )
+
+
+def _array(msg: Any, name: str) -> np.ndarray:
+    value = getattr(msg, name.lower(), None)  # ROS 2 spells d, p; ROS 1 D, P
+    return np.asarray(getattr(msg, name) if value is None else value, dtype=np.float64)
+
+
+def camera_from_info(msg: Any, info_topic: str, image_topic: str, path: Any) -> CameraIntrinsics:
+    """`CameraIntrinsics` of an image, from its ``CameraInfo``'s ``K``, ``D`` and ``P``.
+
+    A rectified image (``rect`` in its topic: ``image_rect``, ``image_rect_raw``) is described
+    by ``P`` (its ``fx, fy, cx, cy``), whatever ``D`` says of the raw image. Any other image
+    must have zero distortion: the readers do not undistort, and a distorted image taken as
+    a pinhole one bends every back-projected surface.
+
+    Raises
+    ------
+    InputError
+        Non-zero ``D`` for an image that is not rectified.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> info = SimpleNamespace(k=[570.3, 0, 319, 0, 570.3, 239, 0, 0, 1], d=[0.1, 0, 0, 0, 0],
+    ...                        p=[560.0, 0, 318, 0, 0, 560.0, 238, 0, 0, 0, 1, 0],
+    ...                        distortion_model="plumb_bob", width=640, height=480)
+    >>> camera_from_info(info, "/cam/camera_info", "/cam/image_rect", "x.bag").fx
+    560.0
+    """
+    d, p = _array(msg, "D"), _array(msg, "P")
+    rectified = "rect" in image_topic.lower()
+    if rectified and p.size == 12 and p[0] > 0 and p[5] > 0:
+        w, h = int(msg.width) or None, int(msg.height) or None
+        return CameraIntrinsics(float(p[0]), float(p[5]), float(p[2]), float(p[6]), w, h)
+    if d.size and np.any(d != 0):
+        raise InputError(
+            f"{path}: {info_topic} gives {msg.distortion_model} distortion D={d.tolist()} for "
+            f"{image_topic}, which is not rectified; rgbd-rbf reads undistorted images only: "
+            "record the rectified topic (image_rect, or the driver's rectified/aligned depth) "
+            "or pass intrinsics= for an image known to be undistorted"
+        )
+    return intrinsics_from_camera_info(msg)

@@ -26,10 +26,20 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..errors import InputError
-from ._bagfile import Bag, BagTopics, bag_topics, find_topics
-from ._rosmsg import color_rgb, depth_metres, image_to_array, intrinsics_from_camera_info
-from ._types import Frame
+from ..errors import FileFormatError, InputError
+from ._bagfile import Bag, BagTopics, bag_topics, find_topics, image_kinds, info_for
+from ._cloud2 import POINT_CLOUD2, cloud_from_pointcloud2
+from ._compressed import COMPRESSED_IMAGE, compressed_color, compressed_depth
+from ._registration import color_aligner
+from ._rosmsg import (
+    CAMERA_INFO,
+    camera_from_info,
+    color_rgb,
+    depth_metres,
+    image_to_array,
+    intrinsics_from_camera_info,
+)
+from ._types import Frame, as_frame
 from .intrinsics import CameraIntrinsics
 
 __all__ = [
@@ -46,7 +56,13 @@ def _units_per_metre(bag: Bag, topic: str | None) -> float:
     """1000 for millimetres; RealSense's ``Depth Units`` (metres per unit) inverted."""
     if topic is None:
         return 1000.0
-    metres_per_unit = float(bag.first(topic).data)
+    text = bag.first(topic).data  # Float32, or a String from librealsense ≥ 2.57
+    try:
+        metres_per_unit = float(text)
+    except ValueError as err:
+        raise FileFormatError(bag.path, f"{topic}: depth units {text!r} are not a number") from err
+    if not np.isfinite(metres_per_unit) or metres_per_unit <= 0:
+        raise FileFormatError(bag.path, f"{topic}: depth units {text!r} are not > 0")
     inverse = 1.0 / metres_per_unit
     # float32 0.001 inverts to 999.99995: snap to the integer it stands for
     return float(round(inverse)) if abs(inverse - round(inverse)) < 1e-3 else inverse
@@ -155,12 +171,16 @@ def read_bag_stamped(
     info_topic: str | Literal[False] | None = None,
     tolerance: float = 0.02,
     intrinsics: CameraIntrinsics | None = None,
+    cloud_topic: str | None = None,
 ) -> Iterator[tuple[int, str, Frame]]:
     """`read_bag_frames` with each depth image's exact header: ``(stamp_ns, frame_id, frame)``.
 
     What a node answering the recording needs to stamp its own messages like the input (and
     to look the camera's pose up in ``/tf``): the stamp in integer nanoseconds (bag time when
     the header stamp is zero) and the depth image's ``header.frame_id``.
+
+    A recording of organized ``sensor_msgs/PointCloud2`` clouds (``cloud_topic``, or its only
+    cloud topic when it has no depth image) gives one cloud frame per message instead.
 
     Examples
     --------
@@ -172,9 +192,33 @@ def read_bag_stamped(
     tol_ns = _check_tolerance(tolerance)
     bag = Bag(Path(path))
     try:
-        yield from _frames(bag, depth_topic, color_topic, info_topic, tol_ns, intrinsics)
+        clouds = _cloud_topic(bag, cloud_topic, depth_topic)
+        if clouds is not None:
+            yield from _cloud_frames(bag, clouds)
+        else:
+            yield from _frames(bag, depth_topic, color_topic, info_topic, tol_ns, intrinsics)
     finally:
         bag.close()
+
+
+def _cloud_topic(bag: Bag, cloud_topic: str | None, depth_topic: str | None) -> str | None:
+    clouds = bag.topics_of(POINT_CLOUD2)
+    if cloud_topic is not None:
+        if cloud_topic not in clouds:
+            raise InputError(
+                f"{bag.path}: cloud_topic={cloud_topic!r} is not a PointCloud2 topic of this "
+                f"bag; PointCloud2 topics: {clouds or 'none'}"
+            )
+        return cloud_topic
+    if depth_topic is None and len(clouds) == 1 and not image_kinds(bag)[0]:
+        return clouds[0]
+    return None
+
+
+def _cloud_frames(bag: Bag, topic: str) -> Iterator[tuple[int, str, Frame]]:
+    for _, bag_ns, msg in bag.messages([topic]):
+        cloud = cloud_from_pointcloud2(msg, f"{bag.path}: {topic}")
+        yield _stamp_ns(msg, bag_ns), str(msg.header.frame_id), as_frame(cloud)
 
 
 def _frames(
@@ -191,12 +235,42 @@ def _frames(
     if intrinsics is None:
         if topics.info is None:
             raise InputError(f"{bag.path}: info_topic=False needs intrinsics=")
-        intrinsics = intrinsics_from_camera_info(bag.first(topics.info))
+        intrinsics = camera_from_info(bag.first(topics.info), topics.info, topics.depth, bag.path)
     scale = _units_per_metre(bag, topics.depth_units)
+    align: Any = None
+    checked = False
     for stamp, depth_msg, color_msg in _paired(bag, topics, tol_ns):
-        color = None if color_msg is None else color_rgb(color_msg)
-        frame = _frame(bag.path, depth_metres(depth_msg, scale), color, intrinsics, topics)
+        depth = _depth(depth_msg, scale)
+        color = None
+        if color_msg is not None:
+            color = _color(color_msg)
+            if not checked:  # once: the cameras do not change during a recording
+                align = color_aligner(bag, topics, depth_msg, color_msg, intrinsics,
+                                      lambda: _color_camera(bag, topics))  # fmt: skip
+                checked = True
+            if align is not None:
+                color = align(depth, color)
+        frame = _frame(bag.path, depth, color, intrinsics, topics)
         yield stamp, str(depth_msg.header.frame_id), frame
+
+
+def _depth(msg: Any, units_per_metre: float) -> np.ndarray:
+    if getattr(msg, "__msgtype__", "") == COMPRESSED_IMAGE:
+        return compressed_depth(msg, units_per_metre)
+    return depth_metres(msg, units_per_metre)
+
+
+def _color(msg: Any) -> np.ndarray:
+    if getattr(msg, "__msgtype__", "") == COMPRESSED_IMAGE:
+        return compressed_color(msg)
+    return color_rgb(msg)
+
+
+def _color_camera(bag: Bag, topics: BagTopics) -> CameraIntrinsics:
+    assert topics.color is not None
+    infos = bag.topics_of(CAMERA_INFO)
+    info = info_for(topics.color, [t for t in infos if t != topics.info] or infos, bag.path)
+    return camera_from_info(bag.first(info), info, topics.color, bag.path)
 
 
 def _paired(bag: Bag, topics: BagTopics, tol_ns: int) -> Iterator[tuple[int, Any, Any]]:

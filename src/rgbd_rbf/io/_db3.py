@@ -1,0 +1,70 @@
+"""A bare rosbag2 ``.db3`` (no ``metadata.yaml``, as librealsense ≥ 2.57 records) made readable.
+
+rosbags opens a ROS 2 bag folder through its ``metadata.yaml``. librealsense writes one sqlite3
+file alone; its ``topics`` and ``messages`` tables hold all the metadata needs, so a temporary
+folder with a link to the file and a ``metadata.yaml`` written from those tables is opened
+instead (the file itself is only read).
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import tempfile
+from pathlib import Path
+
+from ..errors import FileFormatError
+
+__all__ = ["folder_for_bare_db3"]
+
+
+def _tables(path: Path) -> tuple[list[tuple[int, str, str, str]], dict[int, int], int, int]:
+    uri = f"file:{path.resolve()}?mode=ro"
+    try:
+        with sqlite3.connect(uri, uri=True) as db:
+            topics = list(db.execute("SELECT id, name, type, serialization_format FROM topics"))
+            counts = dict(db.execute("SELECT topic_id, COUNT(*) FROM messages GROUP BY topic_id"))
+            first, last = db.execute(
+                "SELECT MIN(timestamp), MAX(timestamp) FROM messages"
+            ).fetchone()
+    except sqlite3.DatabaseError as err:
+        raise FileFormatError(path, f"cannot be read as a rosbag2 sqlite3 file: {err}") from err
+    return topics, counts, int(first or 0), int(last or 0)
+
+
+def folder_for_bare_db3(path: Path) -> tempfile.TemporaryDirectory[str]:
+    """Return a temporary bag folder (to clean up) holding ``path`` and its metadata.
+
+    Raises
+    ------
+    FileFormatError
+        The file is not an sqlite3 database with rosbag2's ``topics`` and ``messages`` tables.
+    """
+    topics, counts, first, last = _tables(path)
+    meta = {
+        "rosbag2_bagfile_information": {
+            "version": 4,
+            "storage_identifier": "sqlite3",
+            "relative_file_paths": [path.name],
+            "duration": {"nanoseconds": last - first},
+            "starting_time": {"nanoseconds_since_epoch": first},
+            "message_count": sum(counts.values()),
+            "topics_with_message_count": [
+                {
+                    "topic_metadata": {
+                        "name": name, "type": kind, "serialization_format": fmt,
+                        "offered_qos_profiles": "",
+                    },
+                    "message_count": counts.get(tid, 0),
+                }
+                for tid, name, kind, fmt in topics
+            ],
+            "compression_format": "",
+            "compression_mode": "",
+        }
+    }  # fmt: skip
+    folder = tempfile.TemporaryDirectory(prefix="rgbd-rbf-db3-")
+    (Path(folder.name) / path.name).symlink_to(path.resolve())
+    # JSON is YAML: rosbags' YAML loader reads it
+    (Path(folder.name) / "metadata.yaml").write_text(json.dumps(meta), encoding="utf-8")
+    return folder

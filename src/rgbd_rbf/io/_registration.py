@@ -1,0 +1,111 @@
+"""Is a recording's colour registered to its depth? If not, how to align it, or refuse.
+
+Colour is registered when its image header names the depth image's frame (a driver's
+``depth_registered`` / ``aligned_depth_to_color`` output; the tests' recordings). Otherwise the
+two cameras differ and the colour is aligned to the depth through the extrinsics the recording
+holds — RealSense's per-stream ``…/Color_0/tf/…`` topics (``std_msgs/String``
+``rotation=r0,…,r8;translation=x,y,z`` from librealsense ≥ 2.57, ``geometry_msgs/Transform``
+before), or ``/tf_static`` between the two frames — with the colour camera's ``CameraInfo``.
+Without them the frame is refused, with how to record aligned: colour from another camera
+is never accepted as if it were registered, whatever its size.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..errors import FileFormatError, InputError
+from ..rotations import pose_matrix
+from ._align import align_color_to_depth
+from ._bagfile import Bag, BagTopics
+from .intrinsics import CameraIntrinsics
+
+__all__ = ["color_aligner"]
+
+TRANSFORM = "geometry_msgs/msg/Transform"
+STRING = "std_msgs/msg/String"
+HOW_TO_ALIGN = (
+    "record depth aligned to colour (RealSense: the 'align' processing block before the "
+    "recorder, or the ROS wrapper's align_depth:=true and its aligned_depth_to_color topic), "
+    "or read depth only (color_topic=False)"
+)
+
+
+def _stream(topic: str) -> str:
+    """RealSense stream prefix of an image topic: ``/device_0/sensor_1/Color_0``."""
+    return topic.split("/image/")[0]
+
+
+def _realsense_pose(bag: Bag, topic: str) -> np.ndarray | None:
+    """``ref2stream (4, 4)`` from a stream's ``tf`` topic, None when it has none."""
+    prefix = _stream(topic) + "/tf/"
+    for kind in (STRING, TRANSFORM):
+        found = sorted(t for t in bag.topics_of(kind) if t.startswith(prefix))
+        if found:
+            return _parse_pose(bag.first(found[0]), bag, found[0])
+    return None
+
+
+def _parse_pose(msg: Any, bag: Bag, topic: str) -> np.ndarray:
+    if getattr(msg, "__msgtype__", "") == TRANSFORM:  # RealSense ROS 1 bags
+        t, q = msg.translation, msg.rotation
+        return pose_matrix([t.x, t.y, t.z], [q.x, q.y, q.z, q.w])
+    try:
+        fields = dict(part.split("=", 1) for part in str(msg.data).split(";") if part)
+        rotation = np.array([float(v) for v in fields["rotation"].split(",")])
+        translation = np.array([float(v) for v in fields["translation"].split(",")])
+        pose = np.eye(4)
+        pose[:3, :3] = rotation.reshape(3, 3).T  # librealsense stores it column-major
+        pose[:3, 3] = translation
+    except (KeyError, ValueError) as err:
+        raise FileFormatError(bag.path, f"{topic}: unreadable extrinsics {msg.data!r}") from err
+    if pose.shape != (4, 4) or not np.isfinite(pose).all():
+        raise FileFormatError(bag.path, f"{topic}: unreadable extrinsics {msg.data!r}")
+    return pose
+
+
+def _depth2color(bag: Bag, topics: BagTopics) -> np.ndarray | None:
+    """``p_color = T @ p_depth`` from the recording, None when it holds no extrinsics."""
+    assert topics.color is not None
+    depth_pose, color_pose = _realsense_pose(bag, topics.depth), _realsense_pose(bag, topics.color)
+    if color_pose is not None:
+        # each stream's pose is from the reference stream: p_stream = ref2stream @ p_ref
+        return color_pose @ np.linalg.inv(depth_pose if depth_pose is not None else np.eye(4))
+    return None
+
+
+def color_aligner(
+    bag: Bag,
+    topics: BagTopics,
+    depth_msg: Any,
+    color_msg: Any,
+    depth_cam: CameraIntrinsics,
+    color_cam: Callable[[], CameraIntrinsics],
+) -> Callable[[np.ndarray, np.ndarray], np.ndarray] | None:
+    """None when colour is registered; else ``align(depth, color) -> color on depth pixels``.
+
+    Raises
+    ------
+    InputError
+        The colour is from another camera and the recording holds no extrinsics.
+    """
+    depth_frame = str(depth_msg.header.frame_id).lstrip("/")
+    color_frame = str(color_msg.header.frame_id).lstrip("/")
+    if depth_frame == color_frame:
+        return None
+    depth2color = _depth2color(bag, topics)
+    if depth2color is None:
+        raise InputError(
+            f"{bag.path}: colour {topics.color} (frame {color_frame!r}) is not registered to "
+            f"depth {topics.depth} (frame {depth_frame!r}) and the recording holds no "
+            f"extrinsics between them; {HOW_TO_ALIGN}"
+        )
+    cam = color_cam()
+
+    def align(depth: np.ndarray, color: np.ndarray) -> np.ndarray:
+        return align_color_to_depth(depth, depth_cam, color, cam, depth2color)
+
+    return align
