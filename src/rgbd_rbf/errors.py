@@ -19,11 +19,28 @@ __all__ = [
 
 
 class RGBDRBFError(Exception):
-    """Base class of every error raised on purpose by rgbd-rbf."""
+    """Base class of every error raised on purpose by rgbd-rbf.
+
+    Examples
+    --------
+    >>> issubclass(InputError, RGBDRBFError) and issubclass(FileFormatError, RGBDRBFError)
+    True
+    """
 
 
 class InputError(RGBDRBFError, ValueError):
-    """An argument has the wrong shape, type, range or content (arrays, labels, parameters)."""
+    """An argument has the wrong shape, type, range or content (arrays, labels, parameters).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rgbd_rbf.segmentation import segment_points
+    >>> try:
+    ...     segment_points(np.zeros((4, 3)), max_gap=0.01)
+    ... except ValueError as err:  # InputError is a ValueError
+    ...     print(type(err).__name__, str(err).split(";")[0])
+    InputError xyz must be an organized (H, W, 3) cloud of metres
+    """
 
 
 class FileFormatError(RGBDRBFError, OSError):
@@ -57,8 +74,26 @@ class FileFormatError(RGBDRBFError, OSError):
 
 
 class ModelFileError(FileFormatError):
-    """A saved model is truncated, tampered with, of a newer format, or not a model at all."""
+    """A saved model is truncated, tampered with, of a newer format, or not a model at all.
+
+    Examples
+    --------
+    >>> err = ModelFileError("model.npz", "not a zip archive")
+    >>> isinstance(err, OSError), str(err)
+    (True, 'model.npz: not a zip archive')
+    """
 
 
 class NoPlaneFoundError(InputError):
-    """No dominant support plane was found in a scene where one was asked for."""
+    """No dominant support plane was found in a scene where one was asked for.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rgbd_rbf.segmentation import fit_plane_ransac
+    >>> try:
+    ...     fit_plane_ransac(np.random.default_rng(0).normal(size=(500, 3)))
+    ... except NoPlaneFoundError as err:
+    ...     print(str(err).split(":")[0])
+    no dominant plane
+    """

@@ -64,6 +64,16 @@ class FrameResult:
         True when the previous frame's plane still held and was kept.
     timings : dict of str to float
         Seconds per stage (keys of `rgbd_rbf.pipeline.STAGES` that ran, plus ``"total"``).
+
+    Examples
+    --------
+    >>> from rgbd_rbf.io import Frame
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> model = RBFSetClassifier().fit(np.random.default_rng(0).random((20, 12)), ["a"] * 20)
+    >>> xyz = np.zeros((30, 30, 3), np.float32); xyz[..., 2] = 1.0
+    >>> result = next(run_stream([Frame(xyz=xyz)], model, max_gap=0.05, min_size=10))
+    >>> result.index, result.labels.shape, "total" in result.timings
+    (0, (30, 30), True)
     """
 
     index: int
@@ -98,7 +108,15 @@ class StreamStats:
     plane_reused: int = 0
 
     def add(self, timings: dict[str, float], *, plane_reused: bool = False) -> None:
-        """Record one frame's ``timings`` (seconds per stage)."""
+        """Record one frame's ``timings`` (seconds per stage).
+
+        Examples
+        --------
+        >>> stats = StreamStats()
+        >>> stats.add({"total": 0.01}); stats.add({"total": 0.03}, plane_reused=True)
+        >>> stats.n_frames, stats.plane_reused
+        (2, 1)
+        """
         for stage, sec in timings.items():
             self.seconds.setdefault(stage, []).append(sec)
         self.plane_reused += bool(plane_reused)
@@ -115,7 +133,15 @@ class StreamStats:
         return self.n_frames / total if total > 0 else 0.0
 
     def rows(self) -> list[dict[str, Any]]:
-        """One dict per stage, in pipeline order: ``stage, frames, min_ms, median_ms, mean_ms``."""
+        """One dict per stage, in pipeline order: ``stage, frames, min_ms, median_ms, mean_ms``.
+
+        Examples
+        --------
+        >>> stats = StreamStats()
+        >>> stats.add({"segmentation": 0.001, "total": 0.004})
+        >>> [(r["stage"], round(r["median_ms"], 3)) for r in stats.rows()]
+        [('segmentation', 1.0), ('total', 4.0)]
+        """
         order = [s for s in (*STAGES, "total") if s in self.seconds]
         order += sorted(set(self.seconds) - set(order))
         return [
@@ -130,7 +156,15 @@ class StreamStats:
         ]
 
     def summary(self) -> str:
-        """Return the per-stage table as text (milliseconds), with frames per second."""
+        """Return the per-stage table as text (milliseconds), with frames per second.
+
+        Examples
+        --------
+        >>> stats = StreamStats()
+        >>> stats.add({"total": 0.005})
+        >>> stats.summary().splitlines()[-1]
+        '1 frames, 200.0 frames/s, plane reused on 0'
+        """
         lines = [f"{'stage':16s} {'frames':>6s} {'min ms':>8s} {'median ms':>10s} {'mean ms':>8s}"]
         for row in self.rows():
             lines.append(

@@ -55,7 +55,15 @@ class RerunLogger:
             self.rec.save(os.fspath(target))
 
     def log(self, watched: Any, tracker: Any) -> None:
-        """Log one :class:`~rgbd_rbf.tracking.WatchedFrame` (images, regions, objects)."""
+        """Log one :class:`~rgbd_rbf.tracking.WatchedFrame` (images, regions, objects).
+
+        Examples
+        --------
+        >>> from rgbd_rbf.tracking import Tracker, watch  # doctest: +SKIP
+        >>> log, tracker = RerunLogger("spawn"), Tracker(model.classes_)  # doctest: +SKIP
+        >>> for watched in watch(named_frames, model, tracker):  # doctest: +SKIP
+        ...     log.log(watched, tracker)
+        """
         rr, rec = self.rr, self.rec
         rec.set_time("frame", sequence=int(watched.index))
         rgb, depth = _images(watched.frame)
@@ -89,7 +97,13 @@ class RerunLogger:
         )
 
     def close(self) -> None:
-        """Flush everything to the file or viewer."""
+        """Flush everything to the file or viewer.
+
+        Examples
+        --------
+        >>> log = RerunLogger("run.rrd")  # doctest: +SKIP
+        >>> log.close()  # doctest: +SKIP
+        """
         self.rec.flush()
         self.rec.disconnect()
 

@@ -155,7 +155,13 @@ class ManifestRow:
 
 @dataclass(frozen=True)
 class RowProblem:
-    """A bad manifest row: its line number and what is wrong."""
+    """A bad manifest row: its line number and what is wrong.
+
+    Examples
+    --------
+    >>> str(RowProblem(7, "no such file: a_crop.png"))
+    'line 7: no such file: a_crop.png'
+    """
 
     line: int
     message: str

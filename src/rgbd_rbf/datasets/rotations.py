@@ -66,7 +66,15 @@ _DIRECTIONS = (("learn", "test"), ("test", "learn"))
 
 
 class ObjectMeta(Protocol):
-    """What the rotations read of a table: ``(n,)`` str arrays (a ``FeatureTable`` has them)."""
+    """What the rotations read of a table: ``(n,)`` str arrays (a ``FeatureTable`` has them).
+
+    Examples
+    --------
+    >>> from rgbd_rbf.datasets import compute_features, load_sample_manifest
+    >>> table: ObjectMeta = compute_features(load_sample_manifest(), cache=False, progress=False)
+    >>> len(table.labels) == len(table.objects) == len(table.views) == len(table.splits)
+    True
+    """
 
     labels: np.ndarray
     objects: np.ndarray
@@ -84,6 +92,12 @@ class Fold:
         ``"fold<j>"``, with what it holds out, e.g. ``"fold0:video1"``.
     fit, validation : (m,) int64
         Sorted row indices into the table (both subsets of the rotation's ``train``).
+
+    Examples
+    --------
+    >>> fold = Fold("fold0:video1", np.array([0, 1, 4]), np.array([2, 3]))
+    >>> np.intersect1d(fold.fit, fold.validation).size
+    0
     """
 
     name: str
@@ -115,6 +129,13 @@ class Rotation:
         Labels absent from ``train`` on purpose (:func:`leave_one_class_out`).
     new_objects : tuple of str
         Objects absent from ``train`` on purpose (:func:`leave_one_instance_out`).
+
+    Examples
+    --------
+    >>> fold = Fold("fold0:video1", np.array([0, 1]), np.array([2, 3]))
+    >>> rotation = Rotation("video2", np.arange(4), np.array([5, 6]), (fold,), 2, 1, "")
+    >>> rotation.inner_groups().tolist()
+    ['fit-only', 'fit-only', 'fold0:video1', 'fold0:video1']
     """
 
     name: str
@@ -136,6 +157,12 @@ class Rotation:
             The name of the fold that validates the row; ``"fit-only"`` for a row that no
             fold validates (a row of fixed split). Gap rows cannot be expressed as groups:
             use :attr:`inner` where the gap matters.
+
+        Examples
+        --------
+        >>> fold = Fold("fold0:video1", np.array([1]), np.array([0]))
+        >>> Rotation("video2", np.array([0, 1]), np.array([2]), (fold,), 2, 1, "").inner_groups()
+        array(['fold0:video1', 'fit-only'], dtype='<U12')
         """
         out = np.full(len(self.train), "fit-only", dtype=object)
         for fold in self.inner:

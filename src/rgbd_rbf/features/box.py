@@ -49,13 +49,29 @@ class OrientedBox:
     size: np.ndarray
 
     def quaternion(self) -> np.ndarray:
-        """Return the orientation of the box axes as a quaternion ``(4,) (x, y, z, w)``."""
+        """Return the orientation of the box axes as a quaternion ``(4,) (x, y, z, w)``.
+
+        Examples
+        --------
+        >>> corners = np.array([[x, y, z] for x in (0, 0.4) for y in (0, 0.2) for z in (1, 1.1)])
+        >>> box = oriented_box(corners)
+        >>> float(np.linalg.norm(box.quaternion()))
+        1.0
+        """
         from rgbd_rbf.rotations import matrix_to_quaternion
 
         return matrix_to_quaternion(self.axes)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON form, metres: ``centroid``, ``center``, ``size``, ``orientation_xyzw``."""
+        """JSON form, metres: ``center``, ``size``, ``orientation_xyzw``.
+
+        Examples
+        --------
+        >>> corners = np.array([[x, y, z] for x in (0, 0.4) for y in (0, 0.2) for z in (1, 1.1)])
+        >>> box = oriented_box(corners)
+        >>> box.to_dict()["size"]
+        [0.4, 0.2, 0.1]
+        """
         return {
             "center": [round(float(v), 5) for v in self.center],
             "size": [round(float(v), 5) for v in self.size],

@@ -88,7 +88,13 @@ class CameraIntrinsics:
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
     def to_dict(self) -> dict[str, Any]:
-        """Return the parameters as a plain dict (the JSON layout of :func:`write_intrinsics`)."""
+        """Return the parameters as a plain dict (the JSON layout of :func:`write_intrinsics`).
+
+        Examples
+        --------
+        >>> CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480).to_dict()
+        {'fx': 525.0, 'fy': 525.0, 'cx': 319.5, 'cy': 239.5, 'width': 640, 'height': 480}
+        """
         out: dict[str, Any] = {k: float(v) for k, v in asdict(self).items() if k[0] in "fc"}
         out["width"] = None if self.width is None else int(self.width)
         out["height"] = None if self.height is None else int(self.height)
