@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-import tempfile
+import secrets
 from collections.abc import Callable
 from pathlib import Path
 from typing import BinaryIO
@@ -17,6 +17,8 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], objec
     A reader never sees a half-written file: the temporary file lives in the target's folder
     (so :func:`os.replace` is an atomic rename), is flushed to disk before the rename, and is
     removed if ``write`` fails. A process killed mid-write leaves only a ``.<name>.*.tmp``.
+    The file gets the permissions of any file the user creates (``0o666`` less the umask:
+    ``0o644`` under umask 022), not :func:`tempfile.mkstemp`'s private ``0o600``.
 
     Parameters
     ----------
@@ -39,7 +41,7 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], objec
     b'hi'
     """
     target = Path(path)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    fd, tmp_name = _create_temporary(target)
     try:
         with os.fdopen(fd, "wb") as handle:
             write(handle)
@@ -51,6 +53,23 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], objec
         Path(tmp_name).unlink(missing_ok=True)
         raise
     return target
+
+
+def _create_temporary(target: Path) -> tuple[int, str]:
+    """Create ``.<name>.<random>.tmp`` beside ``target``, exclusively; return (fd, its path).
+
+    As :func:`tempfile.mkstemp` (``O_EXCL``, a fresh random name on a collision), but with mode
+    ``0o666`` so that the kernel applies the umask (and a default ACL) as for any new file.
+    Reading the umask instead (``os.umask`` sets it to read it) would race other threads.
+    """
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
+    for _ in range(100):
+        name = str(target.parent / f".{target.name}.{secrets.token_hex(6)}.tmp")
+        try:
+            return os.open(name, flags, 0o666), name
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"{target.parent}: no free temporary name for {target.name}")
 
 
 def check_readable(path: str | os.PathLike[str]) -> Path:

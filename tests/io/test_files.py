@@ -1,0 +1,128 @@
+"""Atomic writes: files get the user's umask, never mkstemp's private 0600 (issue 15 item 5)."""
+
+from __future__ import annotations
+
+import os
+import stat
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rgbd_rbf import RBFSetClassifier, save_model
+from rgbd_rbf.datasets import FeatureCache
+from rgbd_rbf.datasets.cache import FeatureTable
+from rgbd_rbf.datasets.manifest import ManifestReport, ManifestRow, write_manifest
+from rgbd_rbf.io import CameraIntrinsics, PointCloud, write_pcd, write_ply
+from rgbd_rbf.io._files import atomic_write
+from rgbd_rbf.io.intrinsics import write_intrinsics
+
+pytestmark = pytest.mark.skipif(os.name != "posix", reason="POSIX permission bits")
+
+
+@pytest.fixture
+def umask():
+    """Set the process umask for one test, restoring it after."""
+    saved = os.umask(0o022)
+    os.umask(saved)
+
+    def set_mask(mask: int) -> None:
+        os.umask(mask)
+
+    yield set_mask
+    os.umask(saved)
+
+
+def _cloud() -> PointCloud:
+    xyz = np.array([[0.0, 0.1, 1.0], [0.2, 0.3, 2.0]], dtype=np.float32)
+    return PointCloud(xyz, np.array([[255, 0, 0], [0, 255, 0]], dtype=np.uint8))
+
+
+def _table() -> FeatureTable:
+    n = 2
+    return FeatureTable(
+        X=np.arange(24, dtype=np.float64).reshape(n, 12),
+        labels=np.array(["a", "b"]),
+        objects=np.array(["a_1", "b_1"]),
+        views=np.array(["1", "1"]),
+        splits=np.array(["train", "train"]),
+        paths=np.array(["a.pcd", "b.pcd"]),
+        lines=np.array([2, 3]),
+        report=ManifestReport("m.csv"),
+    )
+
+
+def _model() -> RBFSetClassifier:
+    return RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"])
+
+
+# every writer of the library: each goes through atomic_write
+WRITERS = {
+    "atomic_write": lambda p: atomic_write(p, lambda f: f.write(b"x")),
+    "save_model": lambda p: save_model(_model(), p),
+    "write_pcd binary": lambda p: write_pcd(p, _cloud()),
+    "write_pcd ascii": lambda p: write_pcd(p, _cloud(), data="ascii"),
+    "write_ply": lambda p: write_ply(p, _cloud()),
+    "write_intrinsics": lambda p: write_intrinsics(p, CameraIntrinsics(525.0, 525.0, 2.0, 1.5)),
+    "write_manifest": lambda p: write_manifest([ManifestRow(p.parent / "a.pcd", "cup")], p),
+    "FeatureTable.save": lambda p: _table().save(p),
+}
+
+
+def _mode(path: Path) -> int:
+    return stat.S_IMODE(path.stat().st_mode)
+
+
+@pytest.mark.parametrize("name", sorted(WRITERS))
+@pytest.mark.parametrize(("mask", "expected"), [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
+def test_writers_create_files_with_the_umask(tmp_path, umask, name, mask, expected):
+    umask(mask)
+    path = tmp_path / "out.file"
+    WRITERS[name](path)
+    assert _mode(path) == expected
+    assert [p.name for p in tmp_path.iterdir()] == ["out.file"]  # no temporary left behind
+
+
+def test_cache_entries_follow_the_umask(tmp_path, umask):
+    umask(0o022)
+    cache = FeatureCache(tmp_path / "cache")
+    cache.put("ab" * 32, np.arange(12, dtype=np.float64))
+    (entry,) = (tmp_path / "cache").rglob("*.npy")
+    assert _mode(entry) == 0o644
+    assert np.array_equal(cache.get("ab" * 32), np.arange(12, dtype=np.float64))
+
+
+def test_replacing_a_file_gives_the_new_file_the_umask(tmp_path, umask):
+    path = tmp_path / "old.bin"
+    path.write_bytes(b"old")
+    path.chmod(0o600)
+    umask(0o022)
+    atomic_write(path, lambda f: f.write(b"new"))
+    assert path.read_bytes() == b"new"
+    assert _mode(path) == 0o644
+
+
+def test_a_name_collision_takes_another_name(tmp_path, monkeypatch):
+    names = iter(["taken", "taken", "free"])
+    monkeypatch.setattr("rgbd_rbf.io._files.secrets.token_hex", lambda n: next(names))
+    (tmp_path / ".out.bin.taken.tmp").write_bytes(b"someone else's")
+    atomic_write(tmp_path / "out.bin", lambda f: f.write(b"mine"))
+    assert (tmp_path / "out.bin").read_bytes() == b"mine"
+    assert (tmp_path / ".out.bin.taken.tmp").read_bytes() == b"someone else's"
+
+
+def test_no_free_temporary_name_is_a_clear_error(tmp_path, monkeypatch):
+    monkeypatch.setattr("rgbd_rbf.io._files.secrets.token_hex", lambda n: "taken")
+    (tmp_path / ".out.bin.taken.tmp").write_bytes(b"")
+    with pytest.raises(FileExistsError, match=r"no free temporary name for out\.bin"):
+        atomic_write(tmp_path / "out.bin", lambda f: f.write(b"x"))
+
+
+def test_a_failed_write_leaves_nothing(tmp_path):
+    def fail(handle):
+        handle.write(b"half")
+        raise RuntimeError("disk on fire")
+
+    with pytest.raises(RuntimeError, match="disk on fire"):
+        atomic_write(tmp_path / "out.bin", fail)
+    assert list(tmp_path.iterdir()) == []
