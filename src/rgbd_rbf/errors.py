@@ -12,6 +12,7 @@ from os import PathLike
 __all__ = [
     "FileFormatError",
     "InputError",
+    "MissingExtraError",
     "ModelFileError",
     "NoPlaneFoundError",
     "RGBDRBFError",
@@ -82,6 +83,28 @@ class ModelFileError(FileFormatError):
     >>> isinstance(err, OSError), str(err)
     (True, 'model.npz: not a zip archive')
     """
+
+
+class MissingExtraError(RGBDRBFError, ImportError):
+    """An optional dependency is not installed; the message names the extra that brings it.
+
+    Parameters
+    ----------
+    what : str
+        What needs it ("reading a binary_compressed PCD").
+    extra : str
+        The extra of ``pip install 'rgbd-rbf[extra]'``.
+
+    Examples
+    --------
+    >>> str(MissingExtraError("reading ROS bags", "bags"))
+    "reading ROS bags needs the optional extra 'bags': pip install 'rgbd-rbf[bags]'"
+    """
+
+    def __init__(self, what: str, extra: str) -> None:
+        self.extra = extra
+        install = f"pip install 'rgbd-rbf[{extra}]'"
+        super().__init__(f"{what} needs the optional extra {extra!r}: {install}")
 
 
 class NoPlaneFoundError(InputError):

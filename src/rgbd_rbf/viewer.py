@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from .errors import MissingExtraError
+
 __all__ = ["RerunLogger"]
 
 
@@ -22,9 +24,7 @@ def _rerun() -> Any:
     try:
         import rerun
     except ImportError as err:
-        raise ImportError(
-            "--rerun needs the optional extra 'viewer': pip install 'rgbd-rbf[viewer]'"
-        ) from err
+        raise MissingExtraError("--rerun", "viewer") from err
     return rerun
 
 

@@ -1,13 +1,15 @@
 from __future__ import annotations
 
 import struct
+import subprocess
+import sys
 import tracemalloc
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from rgbd_rbf.errors import FileFormatError, InputError
+from rgbd_rbf.errors import FileFormatError, InputError, MissingExtraError
 from rgbd_rbf.io import PointCloud, read_pcd, write_pcd
 from rgbd_rbf.io._types import pack_rgb, unpack_rgb
 
@@ -349,3 +351,40 @@ def test_header_without_width_or_points(tmp_path):
     p.write_text("VERSION 0.7\nFIELDS x y z\nDATA ascii\n0 0 1\n")
     with pytest.raises(FileFormatError, match="PCD header has neither WIDTH nor POINTS"):
         read_pcd(p)
+
+
+# ----------------------------------------------------------------------------- python-lzf extra
+
+
+@pytest.fixture
+def without_lzf(monkeypatch):
+    """Simulate an install without the 'lzf' extra: ``import lzf`` raises ImportError."""
+    monkeypatch.setitem(sys.modules, "lzf", None)
+
+
+@pytest.mark.real
+def test_reading_compressed_without_lzf_names_the_extra(test_data, without_lzf):
+    path = test_data / "pcd" / "milk.pcd"
+    with pytest.raises(MissingExtraError, match=r"milk\.pcd: reading a binary_compressed .*"
+                       r"pip install 'rgbd-rbf\[lzf\]'"):  # fmt: skip
+        read_pcd(path)
+
+
+def test_writing_compressed_without_lzf_names_the_extra(tmp_path, without_lzf):
+    cloud = PointCloud(np.zeros((2, 3), np.float32))
+    with pytest.raises(MissingExtraError, match=r"writing a binary_compressed .*'lzf'"):
+        write_pcd(tmp_path / "c.pcd", cloud, data="binary_compressed")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("data", ["ascii", "binary"])
+def test_other_encodings_need_no_lzf(tmp_path, without_lzf, data):
+    xyz = np.array([[0.0, 0.1, 1.0]], np.float32)
+    p = write_pcd(tmp_path / "c.pcd", PointCloud(xyz), data=data)
+    assert np.array_equal(read_pcd(p).xyz, xyz)
+
+
+def test_importing_the_reader_does_not_import_lzf():
+    code = "import sys, rgbd_rbf.io.pcd, rgbd_rbf.cli; print('lzf' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

@@ -9,8 +9,9 @@ The layout follows PCL's ``pcd_io.cpp`` (format v0.7; v0.5/0.6 headers without `
   that expands to the fields one after another (struct of arrays: all ``x``, then all ``y``…).
 
 Decoding is vectorised (``numpy.frombuffer`` with a structured dtype, no loop over points);
-LZF is python-lzf, a wrapper of the reference liblzf. Sizes claimed by the header are checked
-against the file's real size before any large buffer is allocated.
+LZF is python-lzf, a wrapper of the reference liblzf, imported only when a ``binary_compressed``
+file is read or written (it is the optional extra ``lzf``: it has no wheels). Sizes claimed by
+the header are checked against the file's real size before any large buffer is allocated.
 """
 
 from __future__ import annotations
@@ -18,11 +19,11 @@ from __future__ import annotations
 import os
 import struct
 from pathlib import Path
+from typing import Any
 
-import lzf
 import numpy as np
 
-from ..errors import FileFormatError, InputError
+from ..errors import FileFormatError, InputError, MissingExtraError
 from ._files import atomic_write, check_readable
 from ._pcd_header import (
     _COLOUR_FIELDS,
@@ -42,6 +43,15 @@ __all__ = ["PCD_DATA_KINDS", "read_pcd", "write_pcd"]
 _LZF_MAX_RATIO = 100
 
 # --------------------------------------------------------------------------- data
+
+
+def _lzf(path: Path, doing: str) -> Any:
+    """Return the ``lzf`` module, or raise naming the extra that installs it."""
+    try:
+        import lzf
+    except ImportError as err:
+        raise MissingExtraError(f"{path}: {doing} a binary_compressed (LZF) PCD", "lzf") from err
+    return lzf
 
 
 def _decode_binary(path: Path, hdr: _Header, body: bytes) -> dict[str, np.ndarray]:
@@ -84,7 +94,7 @@ def _decode_compressed(path: Path, hdr: _Header, body: bytes) -> dict[str, np.nd
         raw = b""
     else:
         try:
-            raw = lzf.decompress(body[8 : 8 + compressed], expected)
+            raw = _lzf(path, "reading").decompress(body[8 : 8 + compressed], expected)
         except ValueError as err:
             raise FileFormatError(
                 path, f"corrupt LZF data in binary_compressed block: {err}"
@@ -303,7 +313,9 @@ def _ascii_column(name: str, code: str, values: np.ndarray) -> list[np.ndarray]:
     return [np.char.mod(fmt, values[:, j]) for j in range(values.shape[1])]
 
 
-def _body(specs: list[tuple[str, str, int, int]], flat: list[np.ndarray], data: str) -> bytes:
+def _body(
+    specs: list[tuple[str, str, int, int]], flat: list[np.ndarray], data: str, path: Path
+) -> bytes:
     n = flat[0].shape[0] if flat else 0
     if data == "ascii":
         cols = [c for s, v in zip(specs, flat, strict=True) for c in _ascii_column(s[0], s[1], v)]
@@ -315,6 +327,7 @@ def _body(specs: list[tuple[str, str, int, int]], flat: list[np.ndarray], data: 
             records[f"f{i}"] = v
         return records.tobytes()
     raw = b"".join(np.ascontiguousarray(v).tobytes() for v in flat)  # struct of arrays
+    lzf = _lzf(path, "writing")
     packed = lzf.compress(raw, len(raw) + len(raw) // 16 + 64) if raw else b""
     return struct.pack("<II", len(packed), len(raw)) + packed
 
@@ -363,5 +376,5 @@ def write_pcd(path: str | os.PathLike[str], cloud: PointCloud, *, data: str = "b
         values = values.reshape(int(np.prod(lead)), per_point)
         specs.append((name, code, size, values.shape[1]))
         flat.append(values)
-    payload = _header_text(cloud, specs, data) + _body(specs, flat, data)
+    payload = _header_text(cloud, specs, data) + _body(specs, flat, data, Path(path))
     return atomic_write(path, lambda f: f.write(payload))

@@ -5,7 +5,7 @@ from __future__ import annotations
 from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
-from rgbd_rbf.errors import RGBDRBFError
+from rgbd_rbf.errors import MissingExtraError
 
 if TYPE_CHECKING:
     from rgbd_rbf.evaluation.sweep import SweepResult
@@ -18,7 +18,7 @@ def require_matplotlib() -> ModuleType:
 
     Raises
     ------
-    RGBDRBFError
+    MissingExtraError
         If matplotlib is not installed; the message names the ``plot`` extra.
 
     Examples
@@ -29,10 +29,7 @@ def require_matplotlib() -> ModuleType:
     try:
         import matplotlib
     except ModuleNotFoundError as err:
-        raise RGBDRBFError(
-            "plots need matplotlib, which is not installed; install the 'plot' extra: "
-            "pip install 'rgbd-rbf[plot]'"
-        ) from err
+        raise MissingExtraError("plots (matplotlib)", "plot") from err
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
