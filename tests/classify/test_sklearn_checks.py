@@ -1,5 +1,6 @@
 """scikit-learn's estimator checks on RBFSetClassifier."""
 
+import pytest
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from rgbd_rbf.classify import RBFSetClassifier
@@ -25,6 +26,12 @@ def _expected_failures(estimator):
     return _EXPECTED
 
 
-@parametrize_with_checks([RBFSetClassifier()], expected_failed_checks=_expected_failures)
+_CHECKS = parametrize_with_checks([RBFSetClassifier()], expected_failed_checks=_expected_failures)
+# scikit-learn 1.7 (the last for Python 3.10) hands pytest a generator, which pytest 9 deprecates
+# (and warnings are errors here): the same parameters as a list
+_CHECKS = pytest.mark.parametrize(_CHECKS.args[0], list(_CHECKS.args[1]), **_CHECKS.kwargs)
+
+
+@_CHECKS
 def test_sklearn_compatible(estimator, check):
     check(estimator)

@@ -161,6 +161,19 @@ def test_missing_manifest_and_bad_header(tmp_path):
         load_manifest(path)
 
 
+def test_a_nul_byte_is_refused_on_every_python(tmp_path):
+    path = tmp_path / "nul.csv"
+    path.write_bytes(b"path,label\nk.pcd,milk\n\x00x.pcd,cup\n")
+    with pytest.raises(InputError, match=r"nul\.csv: line 3: holds a NUL byte, not CSV text"):
+        load_manifest(path)
+
+
+def test_a_field_over_the_csv_limit_is_an_input_error(tmp_path):
+    path = write(tmp_path / "long.csv", "path,label\n" + "x" * 200_000 + ",cup\n")
+    with pytest.raises(InputError, match=r"long\.csv: line \d+: not valid CSV \(field larger"):
+        load_manifest(path)
+
+
 def test_bad_options_are_bad_rows(tmp_path, test_data):
     pcd = test_data / "pcd" / "cap_1_2_61.pcd"
     text = f"path,label,coords,intrinsics,depth_encoding\n{pcd},cap,up,,\n{pcd},cap,,foo,\n"

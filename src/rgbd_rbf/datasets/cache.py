@@ -149,8 +149,12 @@ def _file_digest(path: Path) -> bytes:
     stat = path.stat()
     memo = (str(path.resolve()), stat.st_mtime_ns, stat.st_size)
     if memo not in _DIGESTS:
+        digest = hashlib.sha256()
         with path.open("rb") as handle:
-            _DIGESTS[memo] = hashlib.file_digest(handle, "sha256").digest()
+            # chunked by hand: hashlib.file_digest needs Python 3.11
+            for chunk in iter(lambda: handle.read(1 << 20), b""):
+                digest.update(chunk)
+        _DIGESTS[memo] = digest.digest()
     return _DIGESTS[memo]
 
 

@@ -259,8 +259,14 @@ def load_manifest(path: str | os.PathLike[str], *, strict: bool = False) -> Mani
     ['test', 'train']
     """
     path = Path(path)
-    text = _read_text(path)
-    reader = csv.DictReader(text.splitlines(keepends=True))
+    reader = csv.DictReader(_read_text(path).splitlines(keepends=True))
+    try:
+        return _read_rows(path, reader, strict)
+    except csv.Error as err:  # e.g. a field over csv's size limit
+        raise InputError(f"manifest {path}: line {reader.line_num}: not valid CSV ({err})") from err
+
+
+def _read_rows(path: Path, reader: csv.DictReader, strict: bool) -> Manifest:
     _check_header(path, reader.fieldnames)
     report = ManifestReport(str(path))
     rows: list[ManifestRow] = []
@@ -278,11 +284,16 @@ def load_manifest(path: str | os.PathLike[str], *, strict: bool = False) -> Mani
 
 def _read_text(path: Path) -> str:
     try:
-        return path.read_text(encoding="utf-8-sig")
+        text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise InputError(f"manifest {path} not found") from None
     except (OSError, UnicodeDecodeError) as err:
         raise InputError(f"manifest {path} cannot be read as UTF-8 CSV: {err}") from err
+    if "\0" in text:
+        # refused on every Python: csv raises on NUL before 3.11 and reads it as a character since
+        line = text.count("\n", 0, text.index("\0")) + 1
+        raise InputError(f"manifest {path}: line {line}: holds a NUL byte, not CSV text")
+    return text
 
 
 def _check_header(path: Path, fieldnames: Sequence[str] | None) -> None:
