@@ -4,7 +4,8 @@ Each subcommand parses its arguments and calls library functions; its module onl
 writes files around them. A subcommand module has one ``register(subparsers)`` function; the
 modules are listed in ``_COMMAND_MODULES``. User mistakes (a missing file, a bad option, a
 corrupt model) end with one line ``rgbd-rbf: error: <file>: <problem>`` on stderr and exit
-code 2, never a traceback.
+code 2, never a traceback; failures of a valid command (the system refuses a write, a missing
+optional extra, out of memory) with one such line and exit code 1 (``EXIT_CODES``).
 
 Examples
 --------
@@ -21,11 +22,11 @@ import sys
 from collections.abc import Sequence
 
 from rgbd_rbf._version import __version__
-from rgbd_rbf.errors import RGBDRBFError
+from rgbd_rbf.errors import MissingExtraError, RGBDRBFError
 
-from ._common import PROG, Parser, add_common
+from ._common import EXIT_CODES, EXIT_FAILURE, EXIT_USAGE, PROG, Parser, add_common
 
-__all__ = ["build_parser", "main"]
+__all__ = ["EXIT_CODES", "build_parser", "main"]
 
 # one module per group of subcommands, in the order of `rgbd-rbf --help`
 _COMMAND_MODULES = ("frames", "data", "models", "experiment", "stream", "watch")
@@ -43,7 +44,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+# the project's errors, bad values, a path that names nothing or the wrong kind of thing
+_BAD_INPUT = (RGBDRBFError, ValueError, FileNotFoundError, IsADirectoryError, NotADirectoryError)
+
+
+def _exit_code(err: BaseException) -> int:
+    """2 for bad input (the project's errors, bad values, wrong paths), 1 for runtime failures."""
+    if isinstance(err, MissingExtraError | MemoryError):
+        return EXIT_FAILURE
+    if isinstance(err, _BAD_INPUT):
+        return EXIT_USAGE
+    return EXIT_FAILURE  # any other OSError: permission denied, disk full, I/O error
+
+
 def _error_line(err: BaseException) -> str:
+    if isinstance(err, MemoryError):
+        return f"out of memory{f' ({err})' if str(err) else ''}"
     if isinstance(err, OSError) and not isinstance(err, RGBDRBFError) and err.filename:
         return f"{err.filename}: {err.strerror or err}"
     return str(err)
@@ -51,6 +67,9 @@ def _error_line(err: BaseException) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``rgbd-rbf`` with ``argv`` (default ``sys.argv[1:]``); return the exit code.
+
+    The exit code is 0 on success, 2 for a usage error or bad input, 1 for a runtime failure
+    and 130 when interrupted (`EXIT_CODES`).
 
     Examples
     --------
@@ -64,9 +83,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exit_.code or 0)
     try:
         return int(args.func(args))
-    except (RGBDRBFError, OSError, ValueError) as err:
+    except (RGBDRBFError, OSError, ValueError, MemoryError) as err:
         print(f"{PROG}: error: {_error_line(err)}", file=sys.stderr)
-        return 2
+        return _exit_code(err)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130

@@ -20,11 +20,28 @@ import numpy as np
 PROG = "rgbd-rbf"
 
 
+#: the exit status of every subcommand, as argparse and PCL's tools use them (README, --help)
+EXIT_USAGE = 2
+EXIT_FAILURE = 1
+EXIT_CODES = """exit status:
+  0    success
+  1    runtime failure: the system refused a read or a write (permission denied, disk
+       full, I/O error), an optional extra is missing, out of memory
+  2    usage error or bad input: a wrong option or value (as argparse), a missing,
+       damaged or wrong-kind file
+  130  interrupted (Ctrl-C)"""
+
+
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (no usage block), exit code 2."""
+    """argparse with one-line errors (no usage block), exit code 2, the exit codes in --help."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("epilog", EXIT_CODES)
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{PROG}: error: {message} (see '{self.prog} --help')\n")
+        self.exit(EXIT_USAGE, f"{PROG}: error: {message} (see '{self.prog} --help')\n")
 
 
 # ---------------------------------------------------------------------------------------------
