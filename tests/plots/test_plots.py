@@ -3,7 +3,7 @@ import builtins
 import numpy as np
 import pytest
 
-from rgbd_rbf.errors import InputError, RGBDRBFError
+from rgbd_rbf.errors import InputError, MissingExtraError
 from rgbd_rbf.evaluation import SweepResult, set_metrics
 from rgbd_rbf.plots import overlay_regions, plot_sigma_sweep, region_colours, require_matplotlib
 
@@ -30,7 +30,9 @@ def test_missing_matplotlib_names_the_extra(monkeypatch):
         return real_import(name, *args, **kwargs)
 
     monkeypatch.setattr(builtins, "__import__", no_mpl)
-    with pytest.raises(RGBDRBFError, match=r"install the 'plot' extra"):
+    with pytest.raises(
+        MissingExtraError, match=r"needs the optional extra 'plot': pip install 'rgbd-rbf\[plot\]'"
+    ):
         require_matplotlib()
 
 
