@@ -18,6 +18,7 @@ from __future__ import annotations
 import io
 import shutil
 import struct
+import sys
 import tempfile
 import zipfile
 from collections.abc import Callable
@@ -468,6 +469,73 @@ def _table_seeds(extra: bool) -> list[bytes]:
     return [tmp.read_bytes()]
 
 
+# --------------------------------------------------------------------------- bags
+
+_SAMPLE_DESK = REPO / "src/rgbd_rbf/datasets/sample/uw-scenes-v1/rgbd-dataset/desk/desk_1"
+
+
+class _Bag:
+    """A whole ROS 1 ``.bag`` file (RealSense recordings are ROS 1 bags too)."""
+
+    def __init__(self) -> None:
+        self.path = _scratch() / "fuzz.bag"
+
+    def __call__(self, data: bytes) -> None:
+        from rgbd_rbf.io import read_bag_frames
+
+        self.path.write_bytes(data)
+        try:
+            for stamp, frame in read_bag_frames(self.path):
+                assert isinstance(stamp, float)
+                assert frame.depth.dtype == np.float32 and frame.depth.ndim == 2
+                if frame.color is not None:
+                    assert frame.color.dtype == np.uint8
+                    assert frame.color.shape == (*frame.depth.shape, 3)
+        except allowed_errors():
+            return
+
+
+def _bag_frames(numbers: tuple[int, ...]) -> list:
+    """18 × 24 crops of the shipped sample's real desk_1 frames, as the test bag writer wants."""
+    from PIL import Image
+
+    sys.path.insert(0, str(REPO / "tests"))
+    from _bag_writer import RawFrame
+
+    crop = (slice(200, 218), slice(300, 324))  # the desk top and an object edge: real depth
+    frames = []
+    for i, n in enumerate(numbers):
+        with Image.open(_SAMPLE_DESK / f"desk_1_{n}_depth.png") as image:
+            depth = np.asarray(image).astype(np.uint16)[crop]
+        with Image.open(_SAMPLE_DESK / f"desk_1_{n}.png") as image:
+            rgb = np.asarray(image.convert("RGB"), dtype=np.uint8)[crop]
+        frames.append(RawFrame(1_000_000_000 + i * 33_333_333, depth.copy(), rgb.copy()))
+    return frames
+
+
+def _bag_seeds(extra: bool) -> list[bytes]:
+    """Small ROS 1 bags of real frames: ROS and RealSense topic layouts, every encoding."""
+    sys.path.insert(0, str(REPO / "tests"))
+    from _bag_writer import REALSENSE_TOPICS, write_bag
+
+    frames = _bag_frames((25, 29))
+    variants = [
+        {},
+        {"topics": REALSENSE_TOPICS, "depth_units": 0.001},
+        {"color_encoding": "bgr8", "depth_encoding": "32FC1"},
+        {"color_offset_ns": 5_000_000},
+    ]
+    if extra:
+        frames = _bag_frames((25, 29, 61, 65))
+    seeds = []
+    folder = _scratch()
+    for i, options in enumerate(variants):
+        path = write_bag(folder / f"seed{i}.bag", frames, storage="ros1", **options)
+        seeds.append(path.read_bytes())
+    shutil.rmtree(folder, ignore_errors=True)
+    return seeds
+
+
 # --------------------------------------------------------------------------- registry
 
 
@@ -490,6 +558,7 @@ TARGETS: dict[str, Callable[[], Target]] = {
     "feature-table": lambda: Target(
         "feature-table", _TextFile("features.csv", _read_table), _table_seeds
     ),
+    "bag": lambda: Target("bag", _Bag(), _bag_seeds),
 }
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from ..errors import FileFormatError, InputError
+from ..errors import FileFormatError, InputError, MissingExtraError
 from ._compressed import COMPRESSED_IMAGE, compressed_kind
 from ._db3 import folder_for_bare_db3
 from ._rosmsg import CAMERA_INFO, COLOR_ENCODINGS, DEPTH_ENCODINGS, FLOAT32, IMAGE, STRING
@@ -53,10 +53,8 @@ def _rosbags() -> Any:
     try:
         import rosbags.highlevel
         import rosbags.typesys
-    except ImportError as err:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "reading ROS bags needs the optional extra 'bags': pip install 'rgbd-rbf[bags]'"
-        ) from err
+    except ImportError as err:
+        raise MissingExtraError("reading ROS bags", "bags") from err
     return rosbags
 
 
@@ -130,10 +128,19 @@ class Bag:
 
 
 def _reader_errors() -> tuple[type[BaseException], ...]:
+    """Return what rosbags raises on a damaged recording (caught only around its calls).
+
+    Its documented errors are ``AnyReaderError`` and the storages' ``ReaderError``; its ROS 1
+    reader also checks the format's invariants with ``assert`` (rosbag1/reader.py: the index
+    data header, a message's time against its index entry: found by the ``bag`` fuzz target)
+    and looks connection ids up unchecked (``KeyError``); its deserializers raise
+    ``ValueError`` on short or bad buffers. Only rosbags' calls are inside these ``try``
+    blocks, so none of these can hide an error of rgbd-rbf's own decoding.
+    """
     from rosbags.rosbag1 import ReaderError as Reader1Error
     from rosbags.rosbag2 import ReaderError as Reader2Error
 
-    return (Reader1Error, Reader2Error, KeyError, ValueError)
+    return (Reader1Error, Reader2Error, KeyError, ValueError, AssertionError)
 
 
 # ------------------------------------------------------------------------------ topic choice
