@@ -33,9 +33,16 @@ _SLACK_BYTES = 16 << 20
 
 _BYTES_PER_PIXEL = {"1": 1, "L": 1, "P": 1, "I;16": 2, "I;16L": 2, "I;16B": 2, "I;16N": 2}
 
+# What Pillow documents for a damaged file: Image.open raises UnidentifiedImageError (its
+# plugins' SyntaxError / IndexError / TypeError / struct.error are turned into it) or
+# ValueError, and DecompressionBombError past MAX_IMAGE_PIXELS; load() raises OSError
+# ("image file is truncated", decoder errors), ValueError (a tile outside the image) or
+# EOFError (a seek past the last frame); warnings are made errors above. Pillow's plugins
+# signal a broken file with SyntaxError, which load() passes on from PNG chunks read after the
+# pixels ("broken PNG file", found by the smoke fuzzer). Nothing broader, so that an
+# IndexError or TypeError of our own reaches the fuzzer instead of "bad file".
 _DECODE_ERRORS = (
-    UnidentifiedImageError, OSError, SyntaxError, ValueError, EOFError, IndexError,
-    TypeError, KeyError, OverflowError, MemoryError, ZeroDivisionError,
+    UnidentifiedImageError, OSError, ValueError, EOFError, SyntaxError,
     Image.DecompressionBombError, Warning,
 )  # fmt: skip
 

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import io
 import os
-import struct
 from pathlib import Path
 
 import numpy as np
@@ -29,10 +28,11 @@ _TYPE_SIZES = {
     "double": 8, "float64": 8,
 }  # fmt: skip
 _HEADER_LIMIT = 1 << 16  # bytes; a longer "header" is not a PLY header
-_PLY_ERRORS = (
-    PlyParseError, ValueError, EOFError, IndexError, MemoryError, OverflowError, TypeError,
-    KeyError, struct.error,
-)  # fmt: skip
+# What plyfile documents: PlyParseError (header or element data), ValueError for a header it
+# cannot model (two elements or properties of one name, an unknown type); and numpy's
+# OverflowError for an ASCII value out of its type's range (NumPy 2: "973300352096558" as a
+# uchar, a crasher). Allocation sizes are checked first (_check_claims): no MemoryError here.
+_PLY_ERRORS = (PlyParseError, ValueError, OverflowError)
 
 
 def _min_element_bytes(props: list[list[str]], text: bool) -> int:
