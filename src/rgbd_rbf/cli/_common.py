@@ -13,9 +13,10 @@ import sys
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
-import numpy as np
+if TYPE_CHECKING:  # numpy is imported where used: `rgbd-rbf --help` and argparse errors stay fast
+    import numpy as np
 
 PROG = "rgbd-rbf"
 
@@ -253,6 +254,8 @@ def sets_text(labels: Sequence[str]) -> str:
 
 def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> list[Path]:
     """Write ``<stem>.labels.png`` (uint16), ``<stem>.regions.json``, ``<stem>.overlay.png``."""
+    import numpy as np
+
     from rgbd_rbf.features import oriented_box
     from rgbd_rbf.plots import overlay_regions
     from rgbd_rbf.segmentation import region_indices

@@ -7,8 +7,6 @@ import io
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from . import _common as c
 from . import scale
 
@@ -51,6 +49,8 @@ def cmd_features(args: argparse.Namespace) -> int:
         table = scale.features(args, args.manifest, dask)
     out = Path(args.output)
     if out.suffix.lower() == ".npz":
+        import numpy as np
+
         buffer = io.BytesIO()
         np.savez(
             buffer,

@@ -7,8 +7,6 @@ import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from . import _common as c
 
 
@@ -67,6 +65,8 @@ def _classify_one(model: Any, path: Path, args: argparse.Namespace, s: Any) -> d
 
     ``s`` holds the signature settings the model was trained on.
     """
+    import numpy as np
+
     from rgbd_rbf.features import compute_signature
     from rgbd_rbf.pipeline import recognize
 
