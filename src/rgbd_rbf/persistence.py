@@ -37,7 +37,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import struct
 import tokenize
 import zipfile
 import zlib
@@ -64,14 +63,18 @@ __all__ = [
 
 FORMAT_NAME = "rgbd-rbf-model"
 FORMAT_VERSION = 3
-# What zipfile, numpy's .npy reader and json raise on damaged bytes (a flipped bit can land
-# in a size, a compression-method or a flags field as well as in the data, caught by CRC-32).
-# numpy parses an .npy header dict with the tokenizer: a damaged one raises TokenError or
-# SyntaxError (found by atheris).
+# What zipfile, numpy's .npy reader and json document for damaged bytes (a flipped bit can
+# land in a size, a compression-method or a flags field as well as in the data, caught by
+# CRC-32): zipfile BadZipFile, NotImplementedError (unknown compression method), RuntimeError
+# (an "encrypted" flag), EOFError and zlib.error (a truncated or damaged deflate stream),
+# OSError / ValueError / OverflowError (a seek to a damaged offset); numpy ValueError (magic,
+# header); json ValueError and RecursionError (a RuntimeError). numpy parses an .npy header
+# dict with the tokenizer: a damaged one raises TokenError or SyntaxError (found by atheris).
+# Sizes are checked before anything is allocated, so MemoryError is not among them; nor are
+# KeyError / IndexError / TypeError / struct.error, which would be bugs of this module.
 _CORRUPT_FILE_ERRORS = (
-    OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, NotImplementedError,
-    RuntimeError, struct.error, zlib.error, OverflowError, tokenize.TokenError, SyntaxError,
-    MemoryError,
+    OSError, EOFError, ValueError, zipfile.BadZipFile, NotImplementedError, RuntimeError,
+    zlib.error, OverflowError, tokenize.TokenError, SyntaxError,
 )  # fmt: skip
 # A model's members unpack to about the file's size (np.savez stores them); compressed
 # arrays of real nodes shrink a little. More than this is a damaged size or a zip bomb.
