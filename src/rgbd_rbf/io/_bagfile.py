@@ -134,13 +134,16 @@ def _reader_errors() -> tuple[type[BaseException], ...]:
     reader also checks the format's invariants with ``assert`` (rosbag1/reader.py: the index
     data header, a message's time against its index entry: found by the ``bag`` fuzz target)
     and looks connection ids up unchecked (``KeyError``); its deserializers raise
-    ``ValueError`` on short or bad buffers. Only rosbags' calls are inside these ``try``
-    blocks, so none of these can hide an error of rgbd-rbf's own decoding.
+    ``ValueError`` on short or bad buffers. It turns the message types a bag declares into
+    Python source and ``exec``s it (``Typestore.register``): a type whose package starts with
+    a digit (``9ensor_msgs/Image``, which its grammar accepts) gives a ``SyntaxError`` (found
+    by atheris). Only rosbags' calls are inside these ``try`` blocks, so none of these can
+    hide an error of rgbd-rbf's own decoding.
     """
     from rosbags.rosbag1 import ReaderError as Reader1Error
     from rosbags.rosbag2 import ReaderError as Reader2Error
 
-    return (Reader1Error, Reader2Error, KeyError, ValueError, AssertionError)
+    return (Reader1Error, Reader2Error, KeyError, ValueError, AssertionError, SyntaxError)
 
 
 # ------------------------------------------------------------------------------ topic choice
