@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from rgbd_rbf.errors import InputError
+from rgbd_rbf.errors import InputError, MissingExtraError
 
 __all__ = ["check_jobs", "dask_client", "map_tasks", "n_workers"]
 
@@ -38,8 +38,8 @@ def dask_client(address: str, n_workers: int | None = None) -> Iterator[Any]:
 
     Raises
     ------
-    ImportError
-        Dask is not installed (names the extra).
+    MissingExtraError
+        Dask is not installed (an ImportError naming the extra).
 
     Examples
     --------
@@ -71,9 +71,7 @@ def _distributed() -> Any:
     try:
         return importlib.import_module("distributed")
     except ImportError as err:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "--dask needs the optional extra 'dask': pip install 'rgbd-rbf[dask]'"
-        ) from err
+        raise MissingExtraError("--dask", "dask") from err
 
 
 def check_jobs(n_jobs: int) -> int:

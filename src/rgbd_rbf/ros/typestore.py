@@ -6,6 +6,8 @@ from functools import cache
 from importlib import resources
 from typing import Any
 
+from ..errors import MissingExtraError
+
 __all__ = ["VISION_MSGS", "detection_typestore"]
 
 #: The vision_msgs types whose definitions ship in ``rgbd_rbf/ros/msg/vision_msgs``.
@@ -23,9 +25,7 @@ def rosbags_module() -> Any:
     try:
         import rosbags.typesys
     except ImportError as err:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "writing ROS bags needs the optional extra 'bags': pip install 'rgbd-rbf[bags]'"
-        ) from err
+        raise MissingExtraError("writing ROS bags", "bags") from err
     return rosbags
 
 
