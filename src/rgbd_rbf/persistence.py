@@ -171,7 +171,10 @@ def save_model(
             )
         header_doc["metadata"] = _json_value(metadata, "metadata")
     header = json.dumps(header_doc).encode("utf-8")
-    arrays = {"header": np.frombuffer(header, dtype=np.uint8), **model.state_.to_arrays()}
+    arrays = {
+        "header": np.frombuffer(header, dtype=np.uint8),
+        **model.state_.to_arrays(FORMAT_VERSION),
+    }
     from .io import atomic_write
 
     return atomic_write(path, lambda fh: np.savez(fh, allow_pickle=False, **arrays))

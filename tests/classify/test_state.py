@@ -8,6 +8,7 @@ import pytest
 from rgbd_rbf.classify import (
     CLASS_VALUES,
     ClassifierState,
+    ClassValue,
     Options,
     RBFSetClassifier,
     StateError,
@@ -125,3 +126,18 @@ def test_from_state_checks_the_parameters(fitted):
     clf, _ = fitted
     with pytest.raises(InputError, match=r"relative_margin='auto' .* needs coverage"):
         RBFSetClassifier.from_state(clf.state_, relative_margin="auto")
+
+
+def test_a_value_added_in_a_later_format_is_not_expected_in_older_files(fitted, monkeypatch):
+    import rgbd_rbf.classify._state as state_module
+
+    extra = ClassValue("threshold", "threshold_copy", np.float64, np.float64, since=4)
+    monkeypatch.setattr(state_module, "CLASS_VALUES", (*CLASS_VALUES, extra))
+    clf, _ = fitted
+    v3, v4 = clf.state_.to_arrays(3), clf.state_.to_arrays(4)
+    assert set(v4) - set(v3) == {"learned_threshold_copy"}
+    options, layout = Options.from_params(clf.get_params()), clf.state_.layout()
+    old = ClassifierState.from_arrays(v3, layout, options, 3)
+    np.testing.assert_array_equal(old.stacked("threshold"), clf.thresholds_)
+    with pytest.raises(StateError, match=r"missing or unexpected: \['learned_threshold_copy'\]"):
+        ClassifierState.from_arrays(v3, layout, options, 4)

@@ -39,7 +39,7 @@ Examples
 ['box']
 """
 
-from ._class_model import CLASS_VALUES, ClassModel, StateError
+from ._class_model import CLASS_VALUES, ClassModel, ClassValue, StateError
 from ._estimator import RBFSetClassifier
 from ._groups import SIGNATURE_GROUPS
 from ._layout import StateLayout
@@ -52,6 +52,7 @@ __all__ = [
     "PRESETS",
     "SIGNATURE_GROUPS",
     "ClassModel",
+    "ClassValue",
     "ClassifierState",
     "Options",
     "RBFSetClassifier",

@@ -28,16 +28,24 @@ class StateError(InputError):
 
 
 class ClassValue(NamedTuple):
-    """One learned per-class value of `ClassModel` beside its networks."""
+    """One learned per-class value of `ClassModel` beside its networks (a row of `CLASS_VALUES`).
+
+    Examples
+    --------
+    >>> CLASS_VALUES[3].field, CLASS_VALUES[3].name, CLASS_VALUES[3].since
+    ('threshold', 'thresholds', 2)
+    """
 
     field: str  # attribute of ClassModel
     name: str  # estimator attribute without the trailing "_"; file entry "learned_<name>"
     dtype: type  # dtype of the stacked (K, ...) array
     file_dtype: type  # dtype of the model file's entry
+    since: int = 2  # first model-file format version holding the entry
 
 
 # The one list of learned per-class values (the estimator's stacked attributes and the
-# model file's entries follow it, in this order).
+# model file's entries follow it, in this order). A new value: a ClassModel field with a
+# default (what older files imply) and a row here with ``since`` = the new format version.
 CLASS_VALUES = (
     ClassValue("shift", "class_shift", np.float64, np.float64),
     ClassValue("scale", "class_scale", np.float64, np.float64),

@@ -355,7 +355,7 @@ class ClassifierState:
                 [self.pooled_threshold, float(self.pooled_exact)], dtype=np.float64
             ),
         }
-        for value in CLASS_VALUES:
+        for value in _in_format(version):
             arrays["learned_" + value.name] = self.stacked(value.field).astype(value.file_dtype)
         if version >= 3:
             arrays["learned_relative_margin"] = np.array([self.relative_margin], np.float64)
@@ -422,7 +422,7 @@ class ClassifierState:
         self.pooled_threshold = float(arrays["learned_pooled"][0])
         self.pooled_exact = bool(arrays["learned_pooled"][1])
         for k, model in enumerate(self.models):
-            for value in CLASS_VALUES:
+            for value in _in_format(version):
                 set_class_value(model, value, arrays["learned_" + value.name][k])
         if version >= 3:
             self.relative_margin = saved_margin(arrays["learned_relative_margin"], options)
@@ -432,6 +432,11 @@ _SHARED_ARRAYS = (
     "log_columns", "input_shift", "input_scale", "pooled_threshold", "pooled_exact",
     "relative_margin",
 )  # fmt: skip
+
+
+def _in_format(version: int) -> list[ClassValue]:
+    """Return the per-class values a model file of format ``version`` holds."""
+    return [value for value in CLASS_VALUES if value.since <= version]
 
 
 def _same_list(a: list[np.ndarray], b: list[np.ndarray]) -> bool:
