@@ -284,7 +284,8 @@ def _read_npy(zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
         if len(data) != n_bytes or fh.read(1):  # also reaches EOF, where the CRC is checked
             raise ValueError(f"member {info.filename!r} does not hold exactly its array")
     array = np.frombuffer(data, dtype=dtype).reshape(shape, order="F" if fortran else "C")
-    return array.copy()
+    out: np.ndarray = array.copy()
+    return out
 
 
 def _read_header(path: str | PathLike[str], raw: np.ndarray) -> dict[str, Any]:

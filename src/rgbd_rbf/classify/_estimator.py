@@ -323,7 +323,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         >>> clf.partial_fit([[5.0], [5.1]], ["box", "box"]).classes_.tolist()
         ['box', 'cup']
         """
-        return self._train(X, y, classes, groups, first=not hasattr(self, "state_"))
+        return self._train(X, y, classes, groups, first="state_" not in vars(self))
 
     def _train(self, X: Any, y: Any, classes: Any, groups: Any, *, first: bool) -> RBFSetClassifier:
         """Check the input once, then add (or train further) the classes through a `Trainer`."""

@@ -44,8 +44,14 @@ def log_columns(groups: list[np.ndarray], names: list[str]) -> np.ndarray:
 
 
 def apply_log(X: np.ndarray, columns: np.ndarray) -> np.ndarray:
-    """Return a copy of ``X`` with ``ln(max(x, LOG_FLOOR))`` in ``columns``."""
-    out = X.copy()
+    """Return a copy of ``X`` with ``ln(max(x, LOG_FLOOR))`` in ``columns``.
+
+    Examples
+    --------
+    >>> apply_log(np.array([[1.0, 0.0]]), np.array([0, 1])).tolist()
+    [[0.0, -27.631021115928547]]
+    """
+    out: np.ndarray = X.copy()
     out[:, columns] = np.log(np.maximum(X[:, columns], LOG_FLOOR))
     return out
 
