@@ -1,5 +1,11 @@
 """Ablation of the RBF label-set classifier on views never seen in training (issue 6).
 
+Superseded for choosing defaults (issue 13): this ablation and its selection look at one
+split, and its first figures were made with the test side in view. The preset is now chosen
+by ``benchmarks/select_preset.py`` (nested validation on every rotation) and measured by
+``benchmarks/shift_protocol.py``. Kept to reproduce ``benchmarks/ablation.md``: its rows are
+the *previous* robust preset (``select_preset.ROBUST_V1``) and its variations.
+
 Recomputes (or reads from the feature cache) the signatures of every labelled object of
 ``../shared/data`` for the honest split (UW turntable: train videos 1 + 4, test video 2 = a
 new camera elevation; banana and desk_1 by contiguous blocks; mOSD learn/test) and, for
@@ -22,6 +28,7 @@ Run (about a minute on 2 cores)::
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -34,7 +41,11 @@ from rgbd_rbf.datasets import PAPER_SETTINGS, compute_features, write_manifest_f
 from rgbd_rbf.evaluation.baselines import make_baselines
 from rgbd_rbf.evaluation.conformal import SplitConformalClassifier
 
-ROBUST = RBFSetClassifier.from_preset("robust").get_params()
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from select_preset import ROBUST_V1  # benchmarks/ is not a package
+
+# the previous robust preset, the one this ablation was made for (see the docstring)
+ROBUST = {**RBFSetClassifier().get_params(), **ROBUST_V1}
 STEPS: list[tuple[str, dict[str, Any] | None]] = [
     ("faithful (Table III), cleaned SI features", {}),
     ("+ shape_transform='log'", {"shape_transform": "log"}),
@@ -336,7 +347,7 @@ def run(data: Path, rule: str, tmp: Path, protocol: bool) -> str:
             "Selection protocol (validation inside the training split only, see "
             "`validation_side`):\n\n" + selection_table(candidates_rows, chosen) + "\n"
             f"Chosen: `{chosen}`; the `robust` preset "
-            f"{'is this configuration' if same else 'DIFFERS from it: update _presets.py'}.\n\n"
+            f"{'is this configuration' if same else 'DIFFERS from it'}.\n\n"
         )
     rows = [rbf_row("faithful (Table III), paper features (raw, mm, degrees)", dp, {})]
     for name, params in STEPS:
