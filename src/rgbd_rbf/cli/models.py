@@ -109,8 +109,8 @@ def _classifier_params(args: argparse.Namespace) -> dict[str, Any]:
         from rgbd_rbf.errors import InputError
 
         raise InputError(
-            f"--coverage none needs --preset paper: the {args.preset} preset's group weights "
-            "and relative margin are calibrated"
+            f"--coverage none needs --preset paper: the {args.preset} preset's one distance "
+            "threshold (its rejection of unknown objects) is calibrated on held-out groups"
         )
     if args.coverage is not None:
         params["coverage"] = None if args.coverage == "none" else args.coverage
