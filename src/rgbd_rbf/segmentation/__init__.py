@@ -8,9 +8,14 @@
   compiled); `region_indices` / `region_order`, `region_stats`: per-region pixels and summaries.
 - `frame`: `segment_frame`, both steps with the defaults a user should get; `FrameBuffers`
   the same into buffers reused frame after frame (streams).
+- `supports`: `remove_support_planes`, every support surface facing up (floor, table, shelf,
+  stool top) → `SupportSurfaces` of `SupportPlane` (issue 14).
+- `convexity`: `segment_convex`, regions parted by depth gaps and concave creases (the idea of
+  LCCP on the organized grid), so that touching objects come apart (issue 14).
 
-The compiled kernels are private (`_components`, `_masks`, `_ransac`), each beside a plain
-numpy reference (`_reference`) it is tested against.
+The compiled kernels are private (`_components`, `_masks`, `_ransac`, `_convexity_kernels`,
+`_support_kernels`), each beside a plain
+numpy reference (`_reference`, `_convexity_reference`) it is tested against.
 
 Examples
 --------
@@ -21,6 +26,7 @@ Examples
 array([[1, 1, 2, 0]], dtype=int32)
 """
 
+from rgbd_rbf.segmentation.convexity import segment_convex
 from rgbd_rbf.segmentation.frame import FrameBuffers, FrameSegmentation, segment_frame
 from rgbd_rbf.segmentation.planes import (
     PlaneFit,
@@ -37,12 +43,15 @@ from rgbd_rbf.segmentation.regions import (
     region_stats,
     segment_points,
 )
+from rgbd_rbf.segmentation.supports import SupportPlane, SupportSurfaces, remove_support_planes
 
 __all__ = [
     "FrameBuffers",
     "FrameSegmentation",
     "PlaneFit",
     "RegionStats",
+    "SupportPlane",
+    "SupportSurfaces",
     "fit_plane_ransac",
     "floor_mask",
     "plane_inliers",
@@ -51,6 +60,8 @@ __all__ = [
     "region_order",
     "region_stats",
     "remove_support_plane",
+    "remove_support_planes",
+    "segment_convex",
     "segment_frame",
     "segment_points",
 ]

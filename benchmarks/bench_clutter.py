@@ -1,0 +1,386 @@
+"""Segmentation in clutter (issue 14): depth gap vs convexity vs PCL supervoxels + LCCP.
+
+Run from the repository root: ``python benchmarks/bench_clutter.py`` (``--no-tune`` to skip
+the tuning and use the committed defaults; ``--no-pcl`` to skip PCL).
+
+Data: all 73 mOSD frames in ``../shared/data/osd-mosd-pcl`` (45 learn, 28 test). Ground
+truth per pixel: label ``l ≥ 20`` is object ``l // 10``, everything else is no object (the
+table's pixels count against a region that swallows them). Per ground-truth object: the best
+IoU over all regions; objects matched at IoU ≥ 0.5 and ≥ 0.8; *merges* = objects sharing a
+substantial region with another object, *splits* = objects cut into two or more substantial
+regions (``rgbd_rbf.evaluation.segmentation``, part = 10 % of the object).
+
+Methods, all fed the same frames:
+- ``depth-gap``: `rgbd_rbf.segmentation.segment_frame` defaults (dominant plane out, 1 cm gap,
+  PCL-identical components).
+- ``convexity``: `remove_support_planes` then `segment_convex` (the new default).
+- ``pcl-lccp``: PCL 1.13 supervoxels + LCCP through ``benchmarks/pcl_lccp/lccp_harness.cpp``
+  (built here with g++; skipped with a message when PCL's headers are missing), fed the
+  points left by the same `remove_support_planes`; its labels get the same 200-pixel
+  minimum region size as ours.
+
+SELECTION RULE (written and committed before any run of this benchmark):
+- Tuning frames: the learn frames with an even index (learn0, learn2, …, learn44: 23 frames
+  from all four learn categories). Report frames: the other 50 (learn1, learn3, …, learn43
+  and all 28 test frames). The tables below are of the report frames only; their figures were
+  not looked at while choosing anything.
+- Each grid below is run on the tuning frames. The chosen point matches the most objects at
+  IoU ≥ 0.8; ties go to the higher mean best IoU, then to the earlier point of the grid.
+- Convexity is tuned in two stages: first ``min_area`` of the further supports (grid in
+  ascending order, convexity options at their defaults), then the convexity grid with that
+  ``min_area``. PCL LCCP is tuned on its grid, on the supports found with the chosen
+  ``min_area``.
+- The package defaults are set to the chosen points, citing this run.
+
+Speed, one core (pinned to CPU 0, one thread): per report frame, the min of three runs of
+support removal + segmentation (ours, in-process, compile cached and warmed up) and of
+supervoxels + LCCP (the harness's own clock, same run); the table gives the median over
+frames and the ratio of the medians.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import itertools
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data"
+MOSD = "osd-mosd-pcl"
+HARNESS = Path(__file__).resolve().parent / "pcl_lccp" / "lccp_harness.cpp"
+PCL_INCLUDE = Path("/usr/include/pcl-1.13")
+MIN_SIZE = 200  # pixels, the minimum region size of every method
+
+#: stage 1: smallest support after the dominant one, square metres (ascending: ties → smallest)
+SUPPORT_GRID = [{"min_area": a} for a in (0.02, 0.04, 0.06, 0.08, 0.12)]
+#: stage 2: the convexity options
+CONVEX_GRID = [
+    {"normal_step": s, "crease_reach": r, "crease_angle": a}
+    for s, r, a in itertools.product((2, 3), (4, 5, 7), (10.0, 15.0, 20.0, 30.0))
+    if r > s
+]
+#: PCL LCCP: (voxel, seed, colour, spatial, normal importance, concavity tolerance (deg),
+#: smoothness, min segment (supervoxels), k-factor, sanity) — colour/spatial/normal and
+#: smoothness as PCL's example_lccp_segmentation, the sanity criterion on
+LCCP_GRID = [
+    (v, s, 0.0, 1.0, 4.0, c, 0.1, 0, k, 1)
+    for v, s, c, k in itertools.product((0.005, 0.0075), (0.02, 0.03), (10.0, 15.0, 20.0), (0, 1))
+]
+
+
+def _one_core() -> None:
+    for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = "1"
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {0})
+
+
+@dataclass
+class MosdFrame:
+    """One mOSD frame: points, colours, ground-truth objects, category, tuning or report."""
+
+    name: str
+    category: str
+    tuning: bool
+    xyz: object
+    rgb: object
+    truth: object
+
+
+def _frames(root: Path) -> list[MosdFrame]:
+    import numpy as np
+
+    from rgbd_rbf.io import read_pcd
+
+    rows = []
+    for index in sorted(root.glob("frames_index*.csv")):
+        with index.open() as fh:
+            rows.extend(csv.DictReader(fh))
+    frames = []
+    for row in sorted(rows, key=lambda r: (r["split"], int(r["file"].split("n")[-1][:-4]))):
+        cloud = read_pcd(root / row["file"])
+        label = np.asarray(cloud.fields["label"]).astype(np.int64).reshape(cloud.xyz.shape[:2])
+        stem = Path(row["file"]).stem
+        number = int(stem.removeprefix("learn").removeprefix("test"))
+        tuning = row["split"] == "learn" and number % 2 == 0
+        truth = np.where(label >= 20, label // 10, 0)
+        frames.append(MosdFrame(stem, row["osd_category"], tuning, cloud.xyz, cloud.rgb, truth))
+    return frames
+
+
+def _quality(labels, frame):
+    from rgbd_rbf.evaluation.segmentation import segmentation_quality
+
+    return segmentation_quality(labels, frame.truth)
+
+
+def _score(qualities) -> tuple[int, float]:
+    from rgbd_rbf.evaluation.segmentation import summarize_quality
+
+    s = summarize_quality(qualities)
+    return s["matched_80"], s["mean_best_iou"]
+
+
+def _convexity(frame, supports, options):
+    from rgbd_rbf.segmentation import segment_convex
+
+    return segment_convex(frame.xyz, valid=supports.valid, min_size=MIN_SIZE, **options)
+
+
+def _supports(frame, min_area):
+    from rgbd_rbf.segmentation import remove_support_planes
+
+    return remove_support_planes(frame.xyz, min_area=min_area)
+
+
+def _choose(grid, run) -> tuple[dict, list]:
+    """The grid point of the selection rule: most matched at 0.8, then mean IoU, then first."""
+    scored = []
+    for k, point in enumerate(grid):
+        matched, mean = _score(run(point))
+        scored.append((-matched, -mean, k))
+    best = min(scored)[2]
+    return grid[best], sorted(scored)
+
+
+def _tune_convexity(tuning):
+    support_point, _ = _choose(
+        SUPPORT_GRID,
+        lambda p: [_quality(_convexity(f, _supports(f, p["min_area"]), {}), f) for f in tuning],
+    )
+    supports = [_supports(f, support_point["min_area"]) for f in tuning]
+    convex_point, table = _choose(
+        CONVEX_GRID,
+        lambda p: [_quality(_convexity(f, s, p), f) for f, s in zip(tuning, supports, strict=True)],
+    )
+    return support_point["min_area"], convex_point, table
+
+
+class Lccp:
+    """The PCL harness: built once into a temporary folder, fed frames through files."""
+
+    def __init__(self, workdir: Path) -> None:
+        self.workdir = workdir
+        self.exe = workdir / "lccp_harness"
+        cmd = [
+            shutil.which("g++") or "g++",
+            "-O2",
+            "-std=c++17",
+            f"-I{PCL_INCLUDE}",
+            "-I/usr/include/eigen3",
+            str(HARNESS),
+            "-o",
+            str(self.exe),
+            *(f"-lpcl_{m}" for m in ("segmentation", "octree", "search", "kdtree", "features")),
+            "-lpcl_common",
+        ]
+        subprocess.run(cmd, check=True, capture_output=True)
+
+    def run(self, frames, supports, params) -> tuple[list, list[float]]:
+        """Labels (H, W) int32 per frame (same 200-pixel minimum) and ms per frame."""
+        import numpy as np
+
+        pairs, keep = [], []
+        for k, (frame, sup) in enumerate(zip(frames, supports, strict=True)):
+            ok = sup.valid & np.isfinite(frame.xyz).all(axis=2)
+            idx = np.flatnonzero(ok)
+            rgb = frame.rgb.reshape(-1, 3)[idx].astype(np.uint32)
+            rgba = (rgb[:, 0] << 16) | (rgb[:, 1] << 8) | rgb[:, 2] | np.uint32(255 << 24)
+            rec = np.zeros(idx.size, dtype=[("p", "<f4", 3), ("c", "<u4")])
+            rec["p"], rec["c"] = frame.xyz.reshape(-1, 3)[idx], rgba
+            src = self.workdir / f"in{k}.bin"
+            with src.open("wb") as fh:
+                fh.write(np.int32(idx.size).tobytes())
+                fh.write(rec.tobytes())
+            pairs.append(f"{src} {self.workdir / f'out{k}.bin'}")
+            keep.append(idx)
+        args = [str(self.exe), *map(str, params)]
+        out = subprocess.run(
+            args, input="\n".join(pairs), capture_output=True, text=True, check=True
+        ).stdout
+        ms = [float(line.split()[1]) for line in out.splitlines()]
+        labels = []
+        for k, (frame, idx) in enumerate(zip(frames, keep, strict=True)):
+            lab = np.zeros(frame.truth.size, dtype=np.int32)
+            lab[idx] = np.fromfile(self.workdir / f"out{k}.bin", dtype=np.int32)
+            labels.append(_min_size(lab.reshape(frame.truth.shape)))
+        return labels, ms
+
+
+def _min_size(labels):
+    """Drop regions under MIN_SIZE pixels and renumber 1..R (as our methods' outputs)."""
+    import numpy as np
+
+    ids, inverse, counts = np.unique(labels, return_inverse=True, return_counts=True)
+    number = np.zeros(ids.size, dtype=np.int32)
+    keep = (ids != 0) & (counts >= MIN_SIZE)
+    number[keep] = np.arange(1, keep.sum() + 1, dtype=np.int32)
+    return number[inverse.ravel()].reshape(labels.shape)
+
+
+def _ours_ms(frame, sup_kw, options) -> float:
+    from rgbd_rbf.segmentation import remove_support_planes, segment_convex
+
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        sup = remove_support_planes(frame.xyz, **sup_kw)
+        segment_convex(frame.xyz, valid=sup.valid, min_size=MIN_SIZE, **options)
+        times.append(time.perf_counter() - t0)
+    return min(times) * 1e3
+
+
+def _depth_gap_ms(frame) -> float:
+    from rgbd_rbf.segmentation import segment_frame
+
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        segment_frame(frame.xyz)
+        times.append(time.perf_counter() - t0)
+    return min(times) * 1e3
+
+
+CATEGORIES = ("boxes", "stacked_boxes", "occluded_objects", "cylindric_objects")
+
+
+def _table(results: dict[str, list], frames) -> str:
+    from rgbd_rbf.evaluation.segmentation import summarize_quality
+
+    lines = [
+        "| category | frames | objects | method | IoU≥0.5 | IoU≥0.8 | mean best IoU "
+        "| merged objects | split objects |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    groups = [(c, [f.category == c for f in frames]) for c in CATEGORIES]
+    groups.append(("all", [True] * len(frames)))
+    for cat, sel in groups:
+        for method, qs in results.items():
+            s = summarize_quality([q for q, keep in zip(qs, sel, strict=True) if keep])
+            if not s["frames"]:
+                continue
+            lines.append(
+                f"| {cat} | {s['frames']} | {s['objects']} | {method} "
+                f"| {s['matched_50']} ({s['rate_50']:.0%}) | {s['matched_80']} "
+                f"({s['rate_80']:.0%}) | {s['mean_best_iou']:.3f} "
+                f"| {s['under_segmented_objects']} | {s['over_segmented']} |"
+            )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", type=Path, default=DATA)
+    parser.add_argument("--no-tune", action="store_true", help="use the committed defaults")
+    parser.add_argument("--no-pcl", action="store_true", help="skip PCL supervoxels + LCCP")
+    args = parser.parse_args()
+    _one_core()
+    import numpy as np
+
+    from rgbd_rbf.segmentation import segment_frame
+
+    frames = _frames(args.data / MOSD)
+    tuning = [f for f in frames if f.tuning]
+    report = [f for f in frames if not f.tuning]
+    print(f"{len(frames)} mOSD frames: {len(tuning)} tuning, {len(report)} report")
+    if args.no_tune:
+        min_area, options = None, {}
+    else:
+        t0 = time.perf_counter()
+        min_area, options, table = _tune_convexity(tuning)
+        print(
+            f"convexity chosen on the tuning frames ({time.perf_counter() - t0:.0f} s): "
+            f"min_area={min_area} {options}"
+        )
+        for neg_m, neg_iou, k in table[:5]:
+            print(f"  {CONVEX_GRID[k]}: {-neg_m} matched at 0.8, mean IoU {-neg_iou:.3f}")
+    sup_kw = {} if min_area is None else {"min_area": min_area}
+    from rgbd_rbf.segmentation import remove_support_planes
+
+    supports = {f.name: remove_support_planes(f.xyz, **sup_kw) for f in frames}
+    results = {
+        "depth-gap": [_quality(segment_frame(f.xyz).labels, f) for f in report],
+        "convexity": [_quality(_convexity(f, supports[f.name], options), f) for f in report],
+    }
+    lccp_ms = None
+    have_pcl = PCL_INCLUDE.is_dir() and shutil.which("g++")
+    if args.no_pcl or not have_pcl:
+        print(
+            "PCL LCCP skipped: "
+            + (
+                "--no-pcl"
+                if args.no_pcl
+                else "no PCL headers (apt-get install -y libpcl-dev) or no g++"
+            )
+        )
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            lccp = Lccp(Path(tmp))
+            tune_sup = [supports[f.name] for f in tuning]
+            scored = []
+            for k, params in enumerate(LCCP_GRID):
+                labels, _ = lccp.run(tuning, tune_sup, params)
+                pairs = zip(labels, tuning, strict=True)
+                matched, mean = _score([_quality(lab, f) for lab, f in pairs])
+                scored.append((-matched, -mean, k))
+            best = LCCP_GRID[min(scored)[2]]
+            print(f"PCL LCCP chosen on the tuning frames: {best}")
+            report_sup = [supports[f.name] for f in report]
+            labels, lccp_ms = lccp.run(report, report_sup, best)
+            for _ in range(2):  # min of three runs per frame, as ours
+                lccp_ms = list(map(min, lccp_ms, lccp.run(report, report_sup, best)[1]))
+            results["pcl-lccp"] = [_quality(lab, f) for lab, f in zip(labels, report, strict=True)]
+    print("\nreport frames (not used for any choice):\n")
+    print(_table(results, report))
+    ours = [_ours_ms(f, sup_kw, options) for f in report]
+    gap = [_depth_gap_ms(f) for f in report]
+    print("\ntime per frame, one core, median over report frames (min of 3 runs each):")
+    print(f"  depth-gap (plane + components)         {statistics.median(gap):7.2f} ms")
+    print(f"  convexity (supports + segment_convex)  {statistics.median(ours):7.2f} ms")
+    if lccp_ms is not None:
+        lm = statistics.median(lccp_ms)
+        print(f"  PCL supervoxels + LCCP                 {lm:7.2f} ms")
+        print(f"  convexity / LCCP                       {statistics.median(ours) / lm:7.2f}×")
+    _ycb(args.data, sup_kw, options)
+    del np
+
+
+def _ycb(data: Path, sup_kw, options) -> None:
+    """The YCB frame of the issue: which supports come out, and how many regions remain."""
+    from rgbd_rbf.io import CameraIntrinsics, read_rgbd
+    from rgbd_rbf.segmentation import remove_support_planes, segment_convex, segment_frame
+
+    folder = data / "posecnn-demo-ycb-objects"
+    if not folder.is_dir():
+        print(f"YCB frame skipped: {folder} not found")
+        return
+    cam = CameraIntrinsics(
+        fx=1066.778, fy=1067.487, cx=312.9869, cy=241.3109, width=640, height=480
+    )
+    frame = read_rgbd(
+        folder / "000003-depth.png",
+        folder / "000003-color.png",
+        intrinsics=cam,
+        depth_encoding="ycb",
+    )
+    sup = remove_support_planes(frame.xyz, **sup_kw)
+    labels = segment_convex(frame.xyz, valid=sup.valid, min_size=MIN_SIZE, **options)
+    print(
+        f"\nYCB 000003: depth-gap {int(segment_frame(frame.xyz).labels.max())} regions; "
+        f"convexity {int(labels.max())} regions, supports removed:"
+    )
+    for plane in sup.planes:
+        print(f"  {plane.to_dict()}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

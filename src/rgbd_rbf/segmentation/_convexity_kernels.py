@@ -1,0 +1,208 @@
+"""Compiled kernels of the convexity segmentation (private; see `convexity`).
+
+Every kernel computes in float32 in the same order as `_convexity_reference`, so the two agree
+pixel for pixel. No ``fastmath``: it lets LLVM reorder sums and assume no NaN.
+Thresholds arrive as float32 scalars: a float64 literal in a float32 expression would promote
+it and change the rounding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["crease_mask", "drop_small_seeds", "finish_regions", "grow_regions", "point_normals"]
+
+
+@njit(cache=True, nogil=True)
+def _near(xyz, i, j, lim2):
+    """Squared float32 distance of flat points i and j below ``lim2``."""
+    dx = xyz[i, 0] - xyz[j, 0]
+    dy = xyz[i, 1] - xyz[j, 1]
+    dz = xyz[i, 2] - xyz[j, 2]
+    return dx * dx + dy * dy + dz * dz < lim2
+
+
+@njit(cache=True, nogil=True)
+def _normal_at(xyz, ok, r, c, width, step, lim2, out):
+    """Write the unit normal at (r, c) from points ``step`` pixels away; False if undefined."""
+    i = r * width + c
+    left, right = i - step, i + step
+    up, down = i - step * width, i + step * width
+    for j in (left, right, up, down):
+        if not ok[j] or not _near(xyz, i, j, lim2):
+            return False
+    ux = xyz[right, 0] - xyz[left, 0]
+    uy = xyz[right, 1] - xyz[left, 1]
+    uz = xyz[right, 2] - xyz[left, 2]
+    vx = xyz[down, 0] - xyz[up, 0]
+    vy = xyz[down, 1] - xyz[up, 1]
+    vz = xyz[down, 2] - xyz[up, 2]
+    # v × u: the camera looks along +z with rows going down, so this faces the camera
+    nx = vy * uz - vz * uy
+    ny = vz * ux - vx * uz
+    nz = vx * uy - vy * ux
+    norm = np.float32(np.sqrt(nx * nx + ny * ny + nz * nz))
+    if not norm > 0:
+        return False
+    out[i, 0] = nx / norm
+    out[i, 1] = ny / norm
+    out[i, 2] = nz / norm
+    return True
+
+
+@njit(cache=True, nogil=True)
+def point_normals(xyz, ok, step, lim2, normals, has_normal):
+    """Fill ``normals`` (N, 3) float32 and ``has_normal`` (N,) bool for an (H, W) grid.
+
+    ``xyz`` (N, 3) float32 flat points, ``ok`` (N,) bool usable points; a normal needs the
+    pixel and its four neighbours ``step`` away usable and each within ``sqrt(lim2)`` of it.
+    Returns the number of pixels with a normal.
+    """
+    height, width = has_normal.shape
+    hn = has_normal.ravel()
+    hn[:] = False
+    normals[:] = np.float32(0)
+    n = 0
+    for r in range(step, height - step):
+        for c in range(step, width - step):
+            i = r * width + c
+            if ok[i] and _normal_at(xyz, ok, r, c, width, step, lim2, normals):
+                hn[i] = True
+                n += 1
+    return n
+
+
+@njit(cache=True, nogil=True)
+def _concave(xyz, normals, a, b, cos_max):
+    """Whether the patches at flat a and b meet in a concave crease sharper than the limit."""
+    na0, na1, na2 = normals[a, 0], normals[a, 1], normals[a, 2]
+    nb0, nb1, nb2 = normals[b, 0], normals[b, 1], normals[b, 2]
+    cos = na0 * nb0 + na1 * nb1 + na2 * nb2
+    if not cos < cos_max:
+        return False
+    # LCCP's convexity test (Stein et al. 2014, eq. 3): (n_a − n_b) · (x_a − x_b) > 0 is convex
+    conv = (
+        (na0 - nb0) * (xyz[a, 0] - xyz[b, 0])
+        + (na1 - nb1) * (xyz[a, 1] - xyz[b, 1])
+        + (na2 - nb2) * (xyz[a, 2] - xyz[b, 2])
+    )
+    return conv < np.float32(0)
+
+
+@njit(cache=True, nogil=True)
+def crease_mask(xyz, normals, has_normal, reach, cos_max, crease):
+    """Mark (H, W) ``crease`` pixels between two patches that meet concavely; return the count.
+
+    The patches are ``reach`` pixels away on either side, across the row, the column or
+    either diagonal, tried in that order, each where both patches lie inside the grid.
+    """
+    height, width = crease.shape
+    hn, cf = has_normal.ravel(), crease.ravel()
+    cf[:] = False
+    n = 0
+    for r in range(height):
+        rows_ok = reach <= r < height - reach
+        for c in range(width):
+            cols_ok = reach <= c < width - reach
+            i = r * width + c
+            for d in range(4):
+                if d == 0:
+                    off, inside = reach, cols_ok
+                elif d == 1:
+                    off, inside = reach * width, rows_ok
+                elif d == 2:
+                    off, inside = reach * width + reach, rows_ok and cols_ok
+                else:
+                    off, inside = reach * width - reach, rows_ok and cols_ok
+                if not inside:
+                    continue
+                a, b = i - off, i + off
+                if hn[a] and hn[b] and _concave(xyz, normals, a, b, cos_max):
+                    cf[i] = True
+                    n += 1
+                    break
+    return n
+
+
+@njit(cache=True, nogil=True)
+def drop_small_seeds(labels, n, min_seed):
+    """Give seed regions of fewer than ``min_seed`` pixels label 0 (in place, flat labels).
+
+    Labels keep their numbers (gaps allowed); `finish_regions` renumbers at the end.
+    """
+    counts = np.zeros(n + 1, dtype=np.int64)
+    for i in range(labels.size):
+        counts[labels[i]] += 1
+    for i in range(labels.size):
+        if counts[labels[i]] < min_seed:
+            labels[i] = 0
+
+
+@njit(cache=True, nogil=True)
+def _take(labels, xyz, i, j, lim2):
+    """Return the label of neighbour j when it has one within reach of pixel i, else 0."""
+    lab = labels[j]
+    if lab != 0 and _near(xyz, i, j, lim2):
+        return lab
+    return 0
+
+
+@njit(cache=True, nogil=True)
+def grow_regions(labels, scratch, xyz, ok, width, lim2, iterations):
+    """Grow labelled regions into unlabelled usable pixels, one ring per iteration.
+
+    Synchronous (each ring reads the previous one): an unlabelled pixel takes the label of
+    its first labelled neighbour within ``sqrt(lim2)``, in the order left, up, right, down.
+    ``labels``/``scratch`` flat int32 of H·W; the result is in ``labels``. Returns rings run.
+    """
+    size = labels.size
+    height = size // width
+    for it in range(iterations):
+        scratch[:] = labels
+        changed = False
+        for i in range(size):
+            if labels[i] != 0 or not ok[i]:
+                continue
+            r, c = i // width, i % width
+            lab = 0
+            if c > 0:
+                lab = _take(labels, xyz, i, i - 1, lim2)
+            if lab == 0 and r > 0:
+                lab = _take(labels, xyz, i, i - width, lim2)
+            if lab == 0 and c + 1 < width:
+                lab = _take(labels, xyz, i, i + 1, lim2)
+            if lab == 0 and r + 1 < height:
+                lab = _take(labels, xyz, i, i + width, lim2)
+            if lab != 0:
+                scratch[i] = lab
+                changed = True
+        labels[:] = scratch
+        if not changed:
+            return it
+    return iterations
+
+
+@njit(cache=True, nogil=True)
+def finish_regions(labels, n, min_size):
+    """Drop regions under ``min_size`` pixels, renumber 1..R in raster order of first pixel.
+
+    ``labels`` flat int32 in place, values in 0..n. Returns R.
+    """
+    counts = np.zeros(n + 1, dtype=np.int64)
+    for i in range(labels.size):
+        counts[labels[i]] += 1
+    number = np.zeros(n + 1, dtype=np.int32)
+    kept = 0
+    for i in range(labels.size):
+        lab = labels[i]
+        if lab == 0:
+            continue
+        if number[lab] == 0:
+            if counts[lab] >= min_size:
+                kept += 1
+                number[lab] = kept
+            else:
+                number[lab] = -1
+        labels[i] = max(number[lab], 0)
+    return kept

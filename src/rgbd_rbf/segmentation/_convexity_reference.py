@@ -1,0 +1,134 @@
+"""Plain numpy reference of the convexity segmentation, for testing the fast path.
+
+Each stage is written with whole-array slices instead of loops over pixels, with the same
+float32 arithmetic in the same order as `_convexity_kernels`, so the two agree pixel for
+pixel. The seed components come from the depth-gap reference (`segment_points_reference`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rgbd_rbf.segmentation._reference import segment_points_reference
+
+__all__ = ["segment_convex_reference"]
+
+
+def _shift(a: np.ndarray, dr: int, dc: int, fill) -> np.ndarray:
+    """``out[r, c] = a[r + dr, c + dc]``, ``fill`` outside the grid."""
+    out = np.full_like(a, fill)
+    h, w = a.shape[:2]
+    out[max(0, -dr) : h - max(0, dr), max(0, -dc) : w - max(0, dc)] = a[
+        max(0, dr) : h - max(0, -dr), max(0, dc) : w - max(0, -dc)
+    ]
+    return out
+
+
+def _sqdist(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    d = a - b
+    return d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
+
+
+def normals_reference(xyz, ok, step, lim2):
+    """Return ``(normals (H, W, 3) float32, has_normal (H, W) bool)`` as `point_normals`."""
+    h, w = ok.shape
+    nan = np.float32(np.nan)
+    left, right = _shift(xyz, 0, -step, nan), _shift(xyz, 0, step, nan)
+    up, down = _shift(xyz, -step, 0, nan), _shift(xyz, step, 0, nan)
+    has = ok.copy()
+    for dr, dc, nb in ((0, -step, left), (0, step, right), (-step, 0, up), (step, 0, down)):
+        has &= _shift(ok, dr, dc, False) & (_sqdist(xyz, nb) < lim2)
+    border = np.zeros((h, w), bool)
+    border[step : h - step, step : w - step] = True
+    has &= border
+    u, v = right - left, down - up
+    n = np.stack(
+        [
+            v[..., 1] * u[..., 2] - v[..., 2] * u[..., 1],
+            v[..., 2] * u[..., 0] - v[..., 0] * u[..., 2],
+            v[..., 0] * u[..., 1] - v[..., 1] * u[..., 0],
+        ],
+        axis=-1,
+    )
+    with np.errstate(invalid="ignore", divide="ignore"):
+        norm = np.sqrt(n[..., 0] * n[..., 0] + n[..., 1] * n[..., 1] + n[..., 2] * n[..., 2])
+        has &= norm > 0
+        unit = n / norm[..., None]
+    return np.where(has[..., None], unit, np.float32(0)), has
+
+
+def crease_reference(xyz, normals, has_normal, reach, cos_max):
+    """(H, W) bool as `crease_mask`."""
+    h, w = has_normal.shape
+    crease = np.zeros((h, w), bool)
+    for dr, dc in ((0, reach), (reach, 0), (reach, reach), (reach, -reach)):
+        inside = np.zeros((h, w), bool)  # both patches on the grid
+        inside[abs(dr) : h - abs(dr), abs(dc) : w - abs(dc)] = True
+        na, nb = _shift(normals, -dr, -dc, 0), _shift(normals, dr, dc, 0)
+        xa, xb = _shift(xyz, -dr, -dc, 0), _shift(xyz, dr, dc, 0)
+        both = _shift(has_normal, -dr, -dc, False) & _shift(has_normal, dr, dc, False)
+        cos = na[..., 0] * nb[..., 0] + na[..., 1] * nb[..., 1] + na[..., 2] * nb[..., 2]
+        dn, dx = na - nb, xa - xb
+        with np.errstate(invalid="ignore"):
+            conv = dn[..., 0] * dx[..., 0] + dn[..., 1] * dx[..., 1] + dn[..., 2] * dx[..., 2]
+            crease |= inside & both & (cos < cos_max) & (conv < 0)
+    return crease
+
+
+def grow_reference(labels, xyz, ok, lim2, iterations):
+    """Grow synchronously into unlabelled usable pixels, as `grow_regions`."""
+    lab = labels.copy()
+    nan = np.float32(np.nan)
+    offsets = ((0, -1), (-1, 0), (0, 1), (1, 0))  # left, up, right, down: first one wins
+    near = [_sqdist(xyz, _shift(xyz, dr, dc, nan)) < lim2 for dr, dc in offsets]
+    for _ in range(iterations):
+        new = lab.copy()
+        todo = (lab == 0) & ok
+        for (dr, dc), close in zip(offsets, near, strict=True):
+            other = _shift(lab, dr, dc, 0)
+            take = todo & close & (other != 0)
+            new[take] = other[take]
+            todo &= ~take
+        if np.array_equal(new, lab):
+            break
+        lab = new
+    return lab
+
+
+def finish_reference(labels, min_size):
+    """Size filter and raster-order renumbering, as `finish_regions`."""
+    flat = labels.ravel()
+    ids, first, inverse, counts = np.unique(
+        flat, return_index=True, return_inverse=True, return_counts=True
+    )
+    keep = (ids != 0) & (counts >= min_size)
+    number = np.zeros(ids.size, dtype=np.int32)
+    order = np.argsort(first[keep], kind="stable")
+    number[np.flatnonzero(keep)[order]] = np.arange(1, keep.sum() + 1, dtype=np.int32)
+    return number[inverse.ravel()].reshape(labels.shape)
+
+
+def segment_convex_reference(
+    xyz: np.ndarray,
+    ok: np.ndarray,
+    *,
+    max_gap: float,
+    normal_step: int,
+    crease_reach: int,
+    crease_angle: float,
+    min_seed: int,
+    grow_iterations: int,
+    min_size: int,
+) -> np.ndarray:
+    """(H, W) int32 regions of checked inputs, as `segment_convex` gives them."""
+    pts = np.asarray(xyz, dtype=np.float32)
+    gap2 = np.float32(max_gap) * np.float32(max_gap)
+    lim = np.float32(max_gap) * np.float32(normal_step)
+    normals, has = normals_reference(pts, ok, normal_step, lim * lim)
+    cos_max = np.float32(np.cos(np.radians(crease_angle)))
+    crease = crease_reference(pts, normals, has, crease_reach, cos_max)
+    seeds = segment_points_reference(pts, ok & has & ~crease, max_gap, min_size=1)
+    counts = np.bincount(seeds.ravel())
+    seeds[counts[seeds] < min_seed] = 0
+    grown = grow_reference(seeds, pts, ok, gap2, grow_iterations)
+    return finish_reference(grown, min_size)

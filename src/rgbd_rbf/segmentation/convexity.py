@@ -1,0 +1,148 @@
+"""Regions that part touching objects: depth gaps plus concave creases (issue 14).
+
+Two boxes that touch meet in a concave crease; a box's own edges are convex. This is the
+idea of LCCP (locally convex connected patches, Stein et al., CVPR 2014) on the organized
+grid, where the pixel neighbourhoods are the patches and no supervoxels are needed:
+
+1. A normal per pixel from the cross product of the points ``normal_step`` pixels left/right
+   and up/down (undefined next to holes and depth gaps).
+2. A pixel is on a *crease* when, across its row, column or a diagonal, the two patches
+   ``crease_reach`` pixels away on either side meet concavely, ``(n_a − n_b) · (x_a − x_b) <
+   0`` (LCCP's convexity test), at more than ``crease_angle`` degrees (LCCP's concavity
+   tolerance: flatter bends count as smooth).
+3. Seeds: depth-gap components (`segment_points`) of the pixels with a normal and off every
+   crease; seeds under ``min_seed`` pixels are dropped.
+4. The seeds grow back, one ring per step, into the crease and edge pixels they reach
+   without a depth gap; then regions under ``min_size`` pixels are dropped.
+
+A plain numpy reference (`_convexity_reference`) gives the same labels pixel for pixel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.segmentation import _convexity_kernels as kernels
+from rgbd_rbf.segmentation._components import label_components
+from rgbd_rbf.segmentation.regions import _check_cloud
+
+__all__ = ["segment_convex"]
+
+
+def segment_convex(
+    xyz: ArrayLike,
+    *,
+    valid: ArrayLike | None = None,
+    max_gap: float = 0.01,
+    normal_step: int = 3,
+    crease_reach: int = 5,
+    crease_angle: float = 15.0,
+    min_seed: int = 50,
+    grow_iterations: int = 12,
+    min_size: int = 200,
+) -> NDArray[np.int32]:
+    """Label an organized cloud into regions parted by depth gaps and concave creases.
+
+    Parameters
+    ----------
+    xyz : (H, W, 3) float, metres, camera frame
+        Organized points; NaN = no point. Computed in float32.
+    valid : (H, W) bool, optional
+        Pixels allowed in regions (e.g. off every support plane), combined with finiteness.
+    max_gap : float, default 0.01
+        Largest 3-D gap, metres, between grid neighbours of one region.
+    normal_step : int, default 3
+        Pixels between the points whose cross product gives a pixel's normal.
+    crease_reach : int, default 5
+        Pixels from a crease pixel to the two patches compared (more than ``normal_step``).
+    crease_angle : float, default 15.0
+        Concave bends flatter than this, degrees, do not part regions.
+    min_seed : int, default 50
+        Seed regions with fewer pixels are dropped before growing.
+    grow_iterations : int, default 12
+        Rings grown back into crease and edge pixels.
+    min_size : int, default 200
+        Final regions with fewer pixels get label 0.
+
+    Returns
+    -------
+    labels : (H, W) int32
+        0 = no region; regions 1..R in raster order of their first pixel.
+
+    Raises
+    ------
+    InputError
+        When ``xyz`` is not an organized cloud, ``valid`` does not match it, or an option is
+        out of range.
+
+    Examples
+    --------
+    Two planks meeting in a concave V (a crease) come apart, though no gap separates them:
+
+    >>> cols = np.arange(60)
+    >>> xyz = np.zeros((40, 60, 3), np.float32)
+    >>> xyz[..., 0] = (cols - 30) * 0.004
+    >>> xyz[..., 1] = (np.arange(40)[:, None] - 20) * 0.004
+    >>> xyz[..., 2] = 1.0 - np.abs(cols - 30) * 0.004  # the V opens towards the camera
+    >>> labels = segment_convex(xyz, min_size=10)
+    >>> int(labels.max()), bool(labels[20, 10] != labels[20, 50])
+    (2, True)
+    """
+    points, mask = _check_cloud(xyz, valid)
+    opts = _check_convex_options(
+        max_gap, normal_step, crease_reach, crease_angle, min_seed, grow_iterations, min_size
+    )
+    ok = np.isfinite(points).all(axis=2)
+    if mask is not None:
+        ok &= mask
+    return _segment_checked(points, ok, *opts)
+
+
+def _check_convex_options(max_gap, step, reach, angle, min_seed, iterations, min_size):
+    if not np.isfinite(max_gap) or max_gap <= 0:
+        raise InputError(f"max_gap must be a positive distance in metres; got {max_gap!r}")
+    if int(step) != step or step < 1:
+        raise InputError(f"normal_step must be an integer ≥ 1; got {step!r}")
+    if int(reach) != reach or reach <= step:
+        raise InputError(f"crease_reach must be an integer > normal_step ({step}); got {reach!r}")
+    if not 0 <= angle < 180:
+        raise InputError(f"crease_angle must be in [0, 180) degrees; got {angle!r}")
+    for name, value in (("min_seed", min_seed), ("min_size", min_size)):
+        if int(value) != value or value < 1:
+            raise InputError(f"{name} must be an integer ≥ 1; got {value!r}")
+    if int(iterations) != iterations or iterations < 0:
+        raise InputError(f"grow_iterations must be an integer ≥ 0; got {iterations!r}")
+    return (
+        float(max_gap),
+        int(step),
+        int(reach),
+        float(angle),
+        int(min_seed),
+        int(iterations),
+        int(min_size),
+    )
+
+
+def _segment_checked(points, ok, max_gap, step, reach, angle, min_seed, iterations, min_size):
+    """`segment_convex` on checked float32 points and a usable-pixel mask."""
+    h, w = ok.shape
+    flat, okf = points.reshape(-1, 3), ok.ravel()
+    gap = np.float32(max_gap)
+    lim = gap * np.float32(step)
+    normals = np.empty((h * w, 3), dtype=np.float32)
+    has_normal = np.empty((h, w), dtype=np.bool_)
+    kernels.point_normals(flat, okf, step, lim * lim, normals, has_normal)
+    crease = np.empty((h, w), dtype=np.bool_)
+    cos_max = np.float32(np.cos(np.radians(angle)))
+    kernels.crease_mask(flat, normals, has_normal, reach, cos_max, crease)
+    seeds_ok = ok & has_normal & ~crease
+    labels = np.empty((h, w), dtype=np.int32)
+    parent = np.empty(h * w + 1, dtype=np.int32)
+    n = label_components(points, seeds_ok, True, gap, False, False, 1, -1, labels, parent)
+    lab = labels.ravel()
+    kernels.drop_small_seeds(lab, n, min_seed)
+    kernels.grow_regions(lab, np.empty_like(lab), flat, okf, w, gap * gap, iterations)
+    kernels.finish_regions(lab, n, min_size)
+    return labels

@@ -1,0 +1,300 @@
+"""Every support surface out: the floor or table, and the smaller ones above it (issue 14).
+
+The dominant plane (RANSAC, as `remove_support_plane`) is removed first, with the points
+below it. When it faces the camera's up direction it gives ``up``, the direction all other
+supports face: a table stands on the floor, a stool top or shelf is parallel to both. Each
+further support is then found without sampling: among the remaining pixels whose normal is
+within ``max_tilt`` of ``up``, the heights ``-up · x`` pile up at one value per horizontal
+surface; the fullest height bin is taken, its largest grid-connected patch refitted by least
+squares, and its plane kept when the connected part of its inliers covers ``min_area``
+square metres. Box tops face up too, but are smaller than a table; ``min_area`` is chosen
+so that they stay (see ``benchmarks/bench_clutter.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.segmentation._convexity_kernels import point_normals
+from rgbd_rbf.segmentation._components import label_components
+from rgbd_rbf.segmentation._masks import finite_into
+from rgbd_rbf.segmentation._ransac import DEFAULTS
+from rgbd_rbf.segmentation.planes import _remove_plane_into
+from rgbd_rbf.segmentation.regions import _check_cloud
+
+__all__ = ["SupportPlane", "SupportSurfaces", "remove_support_planes"]
+
+#: The camera's up direction in its own frame (x right, y down, z forward).
+CAMERA_UP = np.array([0.0, -1.0, 0.0])
+
+
+@dataclass(frozen=True, eq=False)
+class SupportPlane:
+    """One removed support surface ``normal · p + offset = 0``.
+
+    Attributes
+    ----------
+    normal : (3,) float64
+        Unit normal, facing the camera's side (the camera is on the positive side).
+    offset : float
+        Signed distance of the camera to the plane, metres.
+    mask : (H, W) bool
+        The pixels removed with it.
+    area : float
+        Area of its removed pixels, square metres (grid cells on the plane).
+    dominant : bool
+        True for the first plane (RANSAC, removed with everything below it).
+
+    Examples
+    --------
+    >>> p = SupportPlane(np.array([0.0, -1.0, 0.0]), 0.5, np.ones((2, 2), bool), 0.01, True)
+    >>> p.to_dict()["n_pixels"]
+    4
+    """
+
+    normal: np.ndarray
+    offset: float
+    mask: np.ndarray
+    area: float
+    dominant: bool
+
+    @property
+    def n_pixels(self) -> int:
+        """Pixels removed with this plane."""
+        return int(self.mask.sum())
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the JSON form (``regions.json``): normal, offset, pixels, area, dominant."""
+        return {
+            "normal": [round(float(v), 6) for v in self.normal],
+            "offset_m": round(float(self.offset), 6),
+            "n_pixels": self.n_pixels,
+            "area_m2": round(float(self.area), 6),
+            "dominant": bool(self.dominant),
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class SupportSurfaces:
+    """What `remove_support_planes` found.
+
+    Attributes
+    ----------
+    valid : (H, W) bool
+        Finite pixels on no support (nor below the dominant one).
+    planes : tuple of SupportPlane
+        The removed surfaces, the dominant one first.
+    up : (3,) float64
+        The up direction used, camera frame.
+    """
+
+    valid: np.ndarray
+    planes: tuple[SupportPlane, ...]
+    up: np.ndarray
+
+
+def remove_support_planes(
+    xyz: ArrayLike,
+    *,
+    distance: float = 0.01,
+    max_planes: int = 4,
+    min_area: float = 0.06,
+    max_tilt: float = 10.0,
+    max_up_angle: float = 60.0,
+    normal_step: int = 3,
+    random_state: int | np.random.Generator | None = 0,
+) -> SupportSurfaces:
+    """Remove the dominant plane and every further support surface facing up.
+
+    Parameters
+    ----------
+    xyz : (H, W, 3) float, metres, camera frame
+        Organized cloud; NaN = no point.
+    distance : float, default 0.01
+        Half-width of a plane's inlier band, metres.
+    max_planes : int, default 4
+        Most surfaces removed, the dominant one included (0 removes none).
+    min_area : float, default 0.06
+        Smallest support after the dominant one, square metres of removed pixels.
+    max_tilt : float, default 10.0
+        Largest angle, degrees, between a further support's normal and ``up``.
+    max_up_angle : float, default 60.0
+        The dominant plane gives ``up`` when its normal is within this angle, degrees, of
+        the camera's up (−y); otherwise ``up`` is the camera's up.
+    normal_step : int, default 3
+        Pixels between the points whose cross product gives a pixel's normal.
+    random_state : int, Generator or None, default 0
+        Seed of the dominant plane's RANSAC.
+
+    Returns
+    -------
+    SupportSurfaces
+
+    Raises
+    ------
+    InputError
+        When ``xyz`` is not an organized cloud or an option is out of range.
+
+    Examples
+    --------
+    >>> xyz = np.zeros((60, 80, 3), np.float32)
+    >>> xyz[..., 0] = np.linspace(-0.2, 0.2, 80)
+    >>> xyz[..., 2] = np.linspace(1.2, 0.9, 60)[:, None]
+    >>> xyz[..., 1] = 0.5  # a floor half a metre below the camera ...
+    >>> xyz[10:40, 10:70, 1] = 0.2  # ... and a table top above it
+    >>> found = remove_support_planes(xyz, min_area=0.01)
+    >>> len(found.planes), int(found.valid.sum())
+    (2, 0)
+    """
+    points, _ = _check_cloud(xyz, None)
+    _check_support_options(distance, max_planes, min_area, max_tilt, max_up_angle, normal_step)
+    shape = points.shape[:2]
+    valid = np.empty(shape, dtype=np.bool_)
+    inliers = np.empty(shape, dtype=np.bool_)
+    if max_planes == 0:
+        finite_into(points, valid, inliers)
+        return SupportSurfaces(valid, (), CAMERA_UP.copy())
+    fit, _ = _remove_plane_into(
+        points,
+        valid,
+        inliers,
+        settings=replace(DEFAULTS, distance=distance),
+        remove_below=True,
+        previous_plane=None,
+        require_plane=False,
+        rng=np.random.default_rng(random_state),
+    )
+    if fit is None:
+        return SupportSurfaces(valid, (), CAMERA_UP.copy())
+    removed = ~valid & np.isfinite(points).all(axis=2)
+    first = SupportPlane(fit.normal, fit.offset, removed, _area(points, removed), True)
+    up = _up_direction(fit.normal, max_up_angle)
+    more = _further_supports(
+        points, valid, up, distance, max_planes - 1, min_area, max_tilt, normal_step
+    )
+    return SupportSurfaces(valid, (first, *more), up)
+
+
+def _check_support_options(distance, max_planes, min_area, max_tilt, max_up_angle, step) -> None:
+    if not np.isfinite(distance) or distance <= 0:
+        raise InputError(f"distance must be a positive distance in metres; got {distance!r}")
+    if int(max_planes) != max_planes or max_planes < 0:
+        raise InputError(f"max_planes must be an integer ≥ 0; got {max_planes!r}")
+    if not np.isfinite(min_area) or min_area < 0:
+        raise InputError(f"min_area must be ≥ 0 square metres; got {min_area!r}")
+    for name, angle in (("max_tilt", max_tilt), ("max_up_angle", max_up_angle)):
+        if not 0 <= angle <= 90:
+            raise InputError(f"{name} must be an angle in [0, 90] degrees; got {angle!r}")
+    if int(step) != step or step < 1:
+        raise InputError(f"normal_step must be an integer ≥ 1; got {step!r}")
+
+
+def _up_direction(normal: NDArray[np.float64], max_up_angle: float) -> NDArray[np.float64]:
+    """Return the dominant plane's normal when it faces up enough, else the camera's up."""
+    if float(normal @ CAMERA_UP) >= np.cos(np.radians(max_up_angle)):
+        return np.asarray(normal, dtype=np.float64)
+    return CAMERA_UP.copy()
+
+
+def _area(points: NDArray[np.float32], mask: NDArray[np.bool_]) -> float:
+    """Square metres of the masked grid cells: |right − here| × |down − here| per pixel."""
+    here = points[:-1, :-1].astype(np.float64)
+    cell = np.cross(points[:-1, 1:] - here, points[1:, :-1] - here)
+    sizes = np.linalg.norm(cell, axis=2)[mask[:-1, :-1]]
+    sizes = sizes[np.isfinite(sizes)]
+    if sizes.size == 0:
+        return 0.0
+    # the median cell stands for the cells with a missing neighbour (edges, holes)
+    return float(np.median(sizes) * mask.sum())
+
+
+def _further_supports(points, valid, up, distance, budget, min_area, max_tilt, step):
+    """Remove up to ``budget`` more supports from ``valid`` (in place); return them."""
+    if budget <= 0:
+        return []
+    h, w = valid.shape
+    flat = points.reshape(-1, 3)
+    normals = np.empty((h * w, 3), dtype=np.float32)
+    has_normal = np.empty((h, w), dtype=np.bool_)
+    lim = np.float32(step) * np.float32(distance)
+    point_normals(flat, valid.ravel(), step, lim * lim, normals, has_normal)
+    facing = (normals.astype(np.float64) @ up).reshape(h, w) >= np.cos(np.radians(max_tilt))
+    candidates = has_normal & facing
+    height = -(points.astype(np.float64) @ up)  # each horizontal surface: one height
+    found = []
+    for _ in range(4 * budget):  # a few rejected peaks (box tops) are tried past
+        if len(found) == budget or candidates.sum() < 50:
+            break
+        plane = _best_height_patch(points, valid, candidates, height, distance, up, max_tilt)
+        candidates &= ~plane[2]  # tried: never again
+        if plane[0] is None:
+            continue
+        mask = plane[2] & valid
+        area = _area(points, mask)
+        if area >= min_area:
+            valid &= ~mask
+            candidates &= valid
+            found.append(SupportPlane(plane[0], plane[1], mask, area, False))
+    return found
+
+
+def _best_height_patch(points, valid, candidates, height, distance, up, max_tilt):
+    """Refit the fullest height bin's largest patch: (normal, offset, patch mask).
+
+    ``normal`` is None when the refit tilts past ``max_tilt``; the mask still holds the
+    pixels tried, so the caller moves on.
+    """
+    heights = height[candidates]
+    lo = heights.min()
+    bins = np.floor((heights - lo) / distance).astype(np.int64)
+    peak = lo + (np.argmax(np.bincount(bins)) + 0.5) * distance
+    near = candidates & (np.abs(height - peak) <= 1.5 * distance)
+    patch = _largest_component(points, near, distance)
+    normal, offset = _refit(points[patch])
+    if float(normal @ up) < np.cos(np.radians(max_tilt)):
+        return None, 0.0, patch
+    signed = points.astype(np.float64) @ normal + offset
+    on_plane = valid & (np.abs(signed) <= distance)
+    support = _component_touching(points, on_plane, patch, distance)
+    return normal, offset, support | patch
+
+
+def _largest_component(points, mask, gap):
+    """Return the largest 4-connected depth-gap component of ``mask``."""
+    labels = _components(points, mask, gap)
+    counts = np.bincount(labels.ravel())
+    counts[0] = 0
+    return labels == int(np.argmax(counts))
+
+
+def _component_touching(points, mask, seed, gap):
+    """Return the component of ``mask`` holding the most ``seed`` pixels."""
+    labels = _components(points, mask, gap)
+    overlap = np.bincount(labels[seed], minlength=int(labels.max()) + 1)
+    overlap[0] = 0
+    if overlap.max() == 0:
+        return np.zeros_like(mask)
+    return labels == int(np.argmax(overlap))
+
+
+def _components(points, mask, gap):
+    labels = np.empty(mask.shape, dtype=np.int32)
+    parent = np.empty(labels.size + 1, dtype=np.int32)
+    label_components(points, mask, True, np.float32(gap), False, False, 1, -1, labels, parent)
+    return labels
+
+
+def _refit(patch_points: NDArray[np.float32]) -> tuple[NDArray[np.float64], float]:
+    """Least-squares plane through points, oriented with the camera on the positive side."""
+    pts = patch_points.astype(np.float64)
+    centroid = pts.mean(axis=0)
+    normal = np.linalg.svd(pts - centroid, full_matrices=False)[2][-1]
+    offset = float(-normal @ centroid)
+    if offset < 0:
+        normal, offset = -normal, -offset
+    return normal, offset
