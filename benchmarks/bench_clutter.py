@@ -31,6 +31,10 @@ SELECTION RULE (written and committed before any run of this benchmark):
   ``min_area``. PCL LCCP is tuned on its grid, on the supports found with the chosen
   ``min_area``.
 - The package defaults are set to the chosen points, citing this run.
+- History, for honesty: the grids were revised once (normal steps of 2–3 pixels gave noisy
+  creases; ``crease_gap`` was added) after development runs on the *tuning* frames only,
+  before this benchmark was first run. During development one report frame (test40) was
+  looked at, twice, as a smoke test of the code.
 
 Speed, one core (pinned to CPU 0, one thread): per report frame, the min of three runs of
 support removal + segmentation (ours, in-process, compile cached and warmed up) and of
@@ -64,9 +68,10 @@ MIN_SIZE = 200  # pixels, the minimum region size of every method
 SUPPORT_GRID = [{"min_area": a} for a in (0.02, 0.04, 0.06, 0.08, 0.12)]
 #: stage 2: the convexity options
 CONVEX_GRID = [
-    {"normal_step": s, "crease_reach": r, "crease_angle": a}
-    for s, r, a in itertools.product((2, 3), (4, 5, 7), (10.0, 15.0, 20.0, 30.0))
-    if r > s
+    {"normal_step": s, "crease_reach": s + e, "crease_angle": a, "crease_gap": g}
+    for s, e, a, g in itertools.product(
+        (4, 6, 8), (3, 4, 6), (10.0, 15.0, 20.0, 30.0), (0.03, 0.05)
+    )
 ]
 #: PCL LCCP: (voxel, seed, colour, spatial, normal importance, concavity tolerance (deg),
 #: smoothness, min segment (supervoxels), k-factor, sanity) — colour/spatial/normal and
@@ -106,15 +111,20 @@ def _frames(root: Path) -> list[MosdFrame]:
         with index.open() as fh:
             rows.extend(csv.DictReader(fh))
     frames = []
-    for row in sorted(rows, key=lambda r: (r["split"], int(r["file"].split("n")[-1][:-4]))):
+    for row in sorted(rows, key=lambda r: (r["split"], _number(r["file"]))):
         cloud = read_pcd(root / row["file"])
         label = np.asarray(cloud.fields["label"]).astype(np.int64).reshape(cloud.xyz.shape[:2])
         stem = Path(row["file"]).stem
-        number = int(stem.removeprefix("learn").removeprefix("test"))
+        number = _number(row["file"])
         tuning = row["split"] == "learn" and number % 2 == 0
         truth = np.where(label >= 20, label // 10, 0)
         frames.append(MosdFrame(stem, row["osd_category"], tuning, cloud.xyz, cloud.rgb, truth))
     return frames
+
+
+def _number(file: str) -> int:
+    """The frame's index: ``learn/learn12.pcd`` → 12."""
+    return int(Path(file).stem.removeprefix("learn").removeprefix("test"))
 
 
 def _quality(labels, frame):

@@ -11,7 +11,26 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["crease_mask", "drop_small_seeds", "finish_regions", "grow_regions", "point_normals"]
+__all__ = [
+    "crease_mask",
+    "drop_small_seeds",
+    "finish_regions",
+    "grow_regions",
+    "point_normals",
+    "usable_points",
+]
+
+
+@njit(cache=True, nogil=True)
+def usable_points(xyz, mask, use_mask, ok):
+    """``ok`` (N,) ← points with three finite coordinates (and ``mask`` when ``use_mask``)."""
+    for i in range(ok.size):
+        ok[i] = (
+            np.isfinite(xyz[i, 0])
+            and np.isfinite(xyz[i, 1])
+            and np.isfinite(xyz[i, 2])
+            and (not use_mask or mask[i])
+        )
 
 
 @njit(cache=True, nogil=True)
@@ -24,14 +43,36 @@ def _near(xyz, i, j, lim2):
 
 
 @njit(cache=True, nogil=True)
-def _normal_at(xyz, ok, r, c, width, step, lim2, out):
-    """Write the unit normal at (r, c) from points ``step`` pixels away; False if undefined."""
+def gap_prefix(xyz, ok, gap2, rows, cols):
+    """Count broken grid links, so that any straight stretch can be tested in O(1).
+
+    A link between two 4-neighbours is broken when either is unusable or they are not closer
+    than ``sqrt(gap2)``. ``rows[r, c]`` (H, W) int32 ← broken links between columns j and j + 1
+    of row r for j < c; ``cols[r, c]`` the same down column c for rows above r. The stretch
+    from (r, c0) to (r, c1) is unbroken when ``rows[r, c1] == rows[r, c0]``.
+    """
+    height, width = rows.shape
+    for r in range(height):
+        rows[r, 0] = 0
+        for c in range(1, width):
+            i = r * width + c
+            link = ok[i - 1] and ok[i] and _near(xyz, i - 1, i, gap2)
+            rows[r, c] = rows[r, c - 1] + (0 if link else 1)
+    for c in range(width):
+        cols[0, c] = 0
+    for r in range(1, height):
+        for c in range(width):
+            i = r * width + c
+            link = ok[i - width] and ok[i] and _near(xyz, i - width, i, gap2)
+            cols[r, c] = cols[r - 1, c] + (0 if link else 1)
+
+
+@njit(cache=True, nogil=True)
+def _normal_at(xyz, r, c, width, step, out):
+    """Write the unit normal at (r, c) from points ``step`` pixels away; False if degenerate."""
     i = r * width + c
     left, right = i - step, i + step
     up, down = i - step * width, i + step * width
-    for j in (left, right, up, down):
-        if not ok[j] or not _near(xyz, i, j, lim2):
-            return False
     ux = xyz[right, 0] - xyz[left, 0]
     uy = xyz[right, 1] - xyz[left, 1]
     uz = xyz[right, 2] - xyz[left, 2]
@@ -52,12 +93,11 @@ def _normal_at(xyz, ok, r, c, width, step, lim2, out):
 
 
 @njit(cache=True, nogil=True)
-def point_normals(xyz, ok, step, lim2, normals, has_normal):
-    """Fill ``normals`` (N, 3) float32 and ``has_normal`` (N,) bool for an (H, W) grid.
+def point_normals(xyz, rows, cols, step, normals, has_normal):
+    """Fill ``normals`` (N, 3) float32 and ``has_normal`` (H, W) bool; return the count.
 
-    ``xyz`` (N, 3) float32 flat points, ``ok`` (N,) bool usable points; a normal needs the
-    pixel and its four neighbours ``step`` away usable and each within ``sqrt(lim2)`` of it.
-    Returns the number of pixels with a normal.
+    ``xyz`` (N, 3) float32 flat points; ``rows``/``cols`` from `gap_prefix`. A pixel has a
+    normal when the stretches ``step`` pixels left to right and up to down are unbroken.
     """
     height, width = has_normal.shape
     hn = has_normal.ravel()
@@ -66,9 +106,10 @@ def point_normals(xyz, ok, step, lim2, normals, has_normal):
     n = 0
     for r in range(step, height - step):
         for c in range(step, width - step):
-            i = r * width + c
-            if ok[i] and _normal_at(xyz, ok, r, c, width, step, lim2, normals):
-                hn[i] = True
+            if rows[r, c + step] != rows[r, c - step] or cols[r + step, c] != cols[r - step, c]:
+                continue
+            if _normal_at(xyz, r, c, width, step, normals):
+                hn[r * width + c] = True
                 n += 1
     return n
 
@@ -91,37 +132,31 @@ def _concave(xyz, normals, a, b, cos_max):
 
 
 @njit(cache=True, nogil=True)
-def crease_mask(xyz, normals, has_normal, reach, cos_max, crease):
+def crease_mask(xyz, normals, has_normal, rows, cols, reach, cos_max, crease):
     """Mark (H, W) ``crease`` pixels between two patches that meet concavely; return the count.
 
-    The patches are ``reach`` pixels away on either side, across the row, the column or
-    either diagonal, tried in that order, each where both patches lie inside the grid.
+    The patches are ``reach`` pixels away on either side across the row, then the column,
+    where that stretch lies on the grid and is unbroken (no depth gap: across a gap the two
+    patches are on different objects anyway, and their bend means nothing).
     """
     height, width = crease.shape
     hn, cf = has_normal.ravel(), crease.ravel()
     cf[:] = False
     n = 0
     for r in range(height):
-        rows_ok = reach <= r < height - reach
         for c in range(width):
-            cols_ok = reach <= c < width - reach
             i = r * width + c
-            for d in range(4):
-                if d == 0:
-                    off, inside = reach, cols_ok
-                elif d == 1:
-                    off, inside = reach * width, rows_ok
-                elif d == 2:
-                    off, inside = reach * width + reach, rows_ok and cols_ok
-                else:
-                    off, inside = reach * width - reach, rows_ok and cols_ok
-                if not inside:
-                    continue
-                a, b = i - off, i + off
+            if reach <= c < width - reach and rows[r, c + reach] == rows[r, c - reach]:
+                a, b = i - reach, i + reach
                 if hn[a] and hn[b] and _concave(xyz, normals, a, b, cos_max):
                     cf[i] = True
                     n += 1
-                    break
+                    continue
+            if reach <= r < height - reach and cols[r + reach, c] == cols[r - reach, c]:
+                a, b = i - reach * width, i + reach * width
+                if hn[a] and hn[b] and _concave(xyz, normals, a, b, cos_max):
+                    cf[i] = True
+                    n += 1
     return n
 
 
@@ -149,37 +184,52 @@ def _take(labels, xyz, i, j, lim2):
 
 
 @njit(cache=True, nogil=True)
-def grow_regions(labels, scratch, xyz, ok, width, lim2, iterations):
+def _first_neighbour_label(labels, xyz, i, width, height, lim2):
+    """Label of pixel i's first labelled neighbour in reach (left, up, right, down), or 0."""
+    r, c = i // width, i % width
+    lab = 0
+    if c > 0:
+        lab = _take(labels, xyz, i, i - 1, lim2)
+    if lab == 0 and r > 0:
+        lab = _take(labels, xyz, i, i - width, lim2)
+    if lab == 0 and c + 1 < width:
+        lab = _take(labels, xyz, i, i + 1, lim2)
+    if lab == 0 and r + 1 < height:
+        lab = _take(labels, xyz, i, i + width, lim2)
+    return lab
+
+
+@njit(cache=True, nogil=True)
+def grow_regions(labels, todo, xyz, ok, width, lim2, iterations):
     """Grow labelled regions into unlabelled usable pixels, one ring per iteration.
 
     Synchronous (each ring reads the previous one): an unlabelled pixel takes the label of
     its first labelled neighbour within ``sqrt(lim2)``, in the order left, up, right, down.
-    ``labels``/``scratch`` flat int32 of H·W; the result is in ``labels``. Returns rings run.
+    ``labels`` flat int32 of H·W, in place; ``todo`` int64 scratch of H·W slots holding the
+    pixels still unlabelled (so a ring costs what is left to grow, not the frame).
+    Returns the rings that changed something.
     """
     size = labels.size
     height = size // width
+    m = 0
+    for i in range(size):
+        if labels[i] == 0 and ok[i]:
+            todo[m] = i
+            m += 1
+    taken = np.empty(m, dtype=np.int32)
     for it in range(iterations):
-        scratch[:] = labels
-        changed = False
-        for i in range(size):
-            if labels[i] != 0 or not ok[i]:
-                continue
-            r, c = i // width, i % width
-            lab = 0
-            if c > 0:
-                lab = _take(labels, xyz, i, i - 1, lim2)
-            if lab == 0 and r > 0:
-                lab = _take(labels, xyz, i, i - width, lim2)
-            if lab == 0 and c + 1 < width:
-                lab = _take(labels, xyz, i, i + 1, lim2)
-            if lab == 0 and r + 1 < height:
-                lab = _take(labels, xyz, i, i + width, lim2)
-            if lab != 0:
-                scratch[i] = lab
-                changed = True
-        labels[:] = scratch
-        if not changed:
+        for k in range(m):  # read the ring before writing any of it
+            taken[k] = _first_neighbour_label(labels, xyz, todo[k], width, height, lim2)
+        left = 0
+        for k in range(m):
+            if taken[k] != 0:
+                labels[todo[k]] = taken[k]
+            else:
+                todo[left] = todo[k]
+                left += 1
+        if left == m:
             return it
+        m = left
     return iterations
 
 

@@ -29,18 +29,37 @@ def _sqdist(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
 
 
-def normals_reference(xyz, ok, step, lim2):
-    """Return ``(normals (H, W, 3) float32, has_normal (H, W) bool)`` as `point_normals`."""
+def gap_prefix_reference(xyz, ok, gap2):
+    """Return ``(rows, cols)`` (H, W) int32 counts of broken links, as `gap_prefix`."""
     h, w = ok.shape
+    d_row = _sqdist(xyz[:, 1:], xyz[:, :-1])
+    with np.errstate(invalid="ignore"):
+        broken_row = ~(ok[:, 1:] & ok[:, :-1] & (d_row < gap2))
+        broken_col = ~(ok[1:] & ok[:-1] & (_sqdist(xyz[1:], xyz[:-1]) < gap2))
+    rows = np.zeros((h, w), np.int32)
+    rows[:, 1:] = np.cumsum(broken_row, axis=1)
+    cols = np.zeros((h, w), np.int32)
+    cols[1:] = np.cumsum(broken_col, axis=0)
+    return rows, cols
+
+
+def _unbroken(rows, cols, reach, axis):
+    """Return (H, W) bool: the stretch ``reach`` pixels either side along ``axis`` is whole."""
+    h, w = rows.shape
+    out = np.zeros((h, w), bool)
+    if axis == 1 and w > 2 * reach:
+        out[:, reach : w - reach] = rows[:, 2 * reach :] == rows[:, : w - 2 * reach]
+    if axis == 0 and h > 2 * reach:
+        out[reach : h - reach] = cols[2 * reach :] == cols[: h - 2 * reach]
+    return out
+
+
+def normals_reference(xyz, rows, cols, step):
+    """Return ``(normals (H, W, 3) float32, has_normal (H, W) bool)`` as `point_normals`."""
     nan = np.float32(np.nan)
     left, right = _shift(xyz, 0, -step, nan), _shift(xyz, 0, step, nan)
     up, down = _shift(xyz, -step, 0, nan), _shift(xyz, step, 0, nan)
-    has = ok.copy()
-    for dr, dc, nb in ((0, -step, left), (0, step, right), (-step, 0, up), (step, 0, down)):
-        has &= _shift(ok, dr, dc, False) & (_sqdist(xyz, nb) < lim2)
-    border = np.zeros((h, w), bool)
-    border[step : h - step, step : w - step] = True
-    has &= border
+    has = _unbroken(rows, cols, step, 1) & _unbroken(rows, cols, step, 0)
     u, v = right - left, down - up
     n = np.stack(
         [
@@ -57,13 +76,10 @@ def normals_reference(xyz, ok, step, lim2):
     return np.where(has[..., None], unit, np.float32(0)), has
 
 
-def crease_reference(xyz, normals, has_normal, reach, cos_max):
-    """(H, W) bool as `crease_mask`."""
-    h, w = has_normal.shape
-    crease = np.zeros((h, w), bool)
-    for dr, dc in ((0, reach), (reach, 0), (reach, reach), (reach, -reach)):
-        inside = np.zeros((h, w), bool)  # both patches on the grid
-        inside[abs(dr) : h - abs(dr), abs(dc) : w - abs(dc)] = True
+def crease_reference(xyz, normals, has_normal, rows, cols, reach, cos_max):
+    """Return the (H, W) bool crease mask, as `crease_mask`."""
+    crease = np.zeros(has_normal.shape, bool)
+    for axis, (dr, dc) in ((1, (0, reach)), (0, (reach, 0))):
         na, nb = _shift(normals, -dr, -dc, 0), _shift(normals, dr, dc, 0)
         xa, xb = _shift(xyz, -dr, -dc, 0), _shift(xyz, dr, dc, 0)
         both = _shift(has_normal, -dr, -dc, False) & _shift(has_normal, dr, dc, False)
@@ -71,7 +87,8 @@ def crease_reference(xyz, normals, has_normal, reach, cos_max):
         dn, dx = na - nb, xa - xb
         with np.errstate(invalid="ignore"):
             conv = dn[..., 0] * dx[..., 0] + dn[..., 1] * dx[..., 1] + dn[..., 2] * dx[..., 2]
-            crease |= inside & both & (cos < cos_max) & (conv < 0)
+            bent = (cos < cos_max) & (conv < 0)
+        crease |= _unbroken(rows, cols, reach, axis) & both & bent
     return crease
 
 
@@ -116,6 +133,7 @@ def segment_convex_reference(
     normal_step: int,
     crease_reach: int,
     crease_angle: float,
+    crease_gap: float,
     min_seed: int,
     grow_iterations: int,
     min_size: int,
@@ -123,10 +141,11 @@ def segment_convex_reference(
     """(H, W) int32 regions of checked inputs, as `segment_convex` gives them."""
     pts = np.asarray(xyz, dtype=np.float32)
     gap2 = np.float32(max_gap) * np.float32(max_gap)
-    lim = np.float32(max_gap) * np.float32(normal_step)
-    normals, has = normals_reference(pts, ok, normal_step, lim * lim)
+    link = np.float32(crease_gap)
+    rows, cols = gap_prefix_reference(pts, ok, link * link)
+    normals, has = normals_reference(pts, rows, cols, normal_step)
     cos_max = np.float32(np.cos(np.radians(crease_angle)))
-    crease = crease_reference(pts, normals, has, crease_reach, cos_max)
+    crease = crease_reference(pts, normals, has, rows, cols, crease_reach, cos_max)
     seeds = segment_points_reference(pts, ok & has & ~crease, max_gap, min_size=1)
     counts = np.bincount(seeds.ravel())
     seeds[counts[seeds] < min_seed] = 0

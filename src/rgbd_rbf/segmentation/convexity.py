@@ -5,11 +5,12 @@ idea of LCCP (locally convex connected patches, Stein et al., CVPR 2014) on the 
 grid, where the pixel neighbourhoods are the patches and no supervoxels are needed:
 
 1. A normal per pixel from the cross product of the points ``normal_step`` pixels left/right
-   and up/down (undefined next to holes and depth gaps).
-2. A pixel is on a *crease* when, across its row, column or a diagonal, the two patches
+   and up/down (undefined next to holes, and where a stretch holds a gap of ``crease_gap``).
+2. A pixel is on a *crease* when, across its row or its column, the two patches
    ``crease_reach`` pixels away on either side meet concavely, ``(n_a − n_b) · (x_a − x_b) <
    0`` (LCCP's convexity test), at more than ``crease_angle`` degrees (LCCP's concavity
-   tolerance: flatter bends count as smooth).
+   tolerance: flatter bends count as smooth), the stretch between them holding no gap of
+   ``crease_gap`` (across a gap they are different objects anyway).
 3. Seeds: depth-gap components (`segment_points`) of the pixels with a normal and off every
    crease; seeds under ``min_seed`` pixels are dropped.
 4. The seeds grow back, one ring per step, into the crease and edge pixels they reach
@@ -36,11 +37,12 @@ def segment_convex(
     *,
     valid: ArrayLike | None = None,
     max_gap: float = 0.01,
-    normal_step: int = 3,
-    crease_reach: int = 5,
+    normal_step: int = 6,
+    crease_reach: int = 10,
     crease_angle: float = 15.0,
+    crease_gap: float = 0.05,
     min_seed: int = 50,
-    grow_iterations: int = 12,
+    grow_iterations: int | None = None,
     min_size: int = 200,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
@@ -53,16 +55,19 @@ def segment_convex(
         Pixels allowed in regions (e.g. off every support plane), combined with finiteness.
     max_gap : float, default 0.01
         Largest 3-D gap, metres, between grid neighbours of one region.
-    normal_step : int, default 3
+    normal_step : int, default 6
         Pixels between the points whose cross product gives a pixel's normal.
-    crease_reach : int, default 5
+    crease_reach : int, default 10
         Pixels from a crease pixel to the two patches compared (more than ``normal_step``).
     crease_angle : float, default 15.0
         Concave bends flatter than this, degrees, do not part regions.
+    crease_gap : float, default 0.05
+        A stretch of grid (for a normal, or between two patches) holding a gap between
+        neighbours this large, metres, or a pixel without a point, is not used.
     min_seed : int, default 50
         Seed regions with fewer pixels are dropped before growing.
-    grow_iterations : int, default 12
-        Rings grown back into crease and edge pixels.
+    grow_iterations : int, optional
+        Rings grown back into crease and edge pixels; default ``2 * crease_reach + 4``.
     min_size : int, default 200
         Final regions with fewer pixels get label 0.
 
@@ -91,27 +96,36 @@ def segment_convex(
     (2, True)
     """
     points, mask = _check_cloud(xyz, valid)
+    if grow_iterations is None:
+        grow_iterations = 2 * crease_reach + 4
     opts = _check_convex_options(
-        max_gap, normal_step, crease_reach, crease_angle, min_seed, grow_iterations, min_size
+        max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed, grow_iterations
     )
-    ok = np.isfinite(points).all(axis=2)
-    if mask is not None:
-        ok &= mask
+    opts = (*opts, _check_count("min_size", min_size))
+    ok = np.empty(points.shape[:2], dtype=np.bool_)
+    use_mask = mask is not None
+    mask_flat = mask.ravel() if use_mask else ok.ravel()
+    kernels.usable_points(points.reshape(-1, 3), mask_flat, use_mask, ok.ravel())
     return _segment_checked(points, ok, *opts)
 
 
-def _check_convex_options(max_gap, step, reach, angle, min_seed, iterations, min_size):
-    if not np.isfinite(max_gap) or max_gap <= 0:
-        raise InputError(f"max_gap must be a positive distance in metres; got {max_gap!r}")
+def _check_count(name, value):
+    if int(value) != value or value < 1:
+        raise InputError(f"{name} must be an integer ≥ 1; got {value!r}")
+    return int(value)
+
+
+def _check_convex_options(max_gap, step, reach, angle, crease_gap, min_seed, iterations):
+    for name, dist in (("max_gap", max_gap), ("crease_gap", crease_gap)):
+        if not np.isfinite(dist) or dist <= 0:
+            raise InputError(f"{name} must be a positive distance in metres; got {dist!r}")
     if int(step) != step or step < 1:
         raise InputError(f"normal_step must be an integer ≥ 1; got {step!r}")
     if int(reach) != reach or reach <= step:
         raise InputError(f"crease_reach must be an integer > normal_step ({step}); got {reach!r}")
     if not 0 <= angle < 180:
         raise InputError(f"crease_angle must be in [0, 180) degrees; got {angle!r}")
-    for name, value in (("min_seed", min_seed), ("min_size", min_size)):
-        if int(value) != value or value < 1:
-            raise InputError(f"{name} must be an integer ≥ 1; got {value!r}")
+    _check_count("min_seed", min_seed)
     if int(iterations) != iterations or iterations < 0:
         raise InputError(f"grow_iterations must be an integer ≥ 0; got {iterations!r}")
     return (
@@ -119,30 +133,37 @@ def _check_convex_options(max_gap, step, reach, angle, min_seed, iterations, min
         int(step),
         int(reach),
         float(angle),
+        float(crease_gap),
         int(min_seed),
         int(iterations),
-        int(min_size),
     )
 
 
-def _segment_checked(points, ok, max_gap, step, reach, angle, min_seed, iterations, min_size):
+def _segment_checked(
+    points, ok, max_gap, step, reach, angle, crease_gap, min_seed, iterations, min_size
+):
     """`segment_convex` on checked float32 points and a usable-pixel mask."""
     h, w = ok.shape
     flat, okf = points.reshape(-1, 3), ok.ravel()
     gap = np.float32(max_gap)
-    lim = gap * np.float32(step)
+    rows = np.empty((h, w), dtype=np.int32)
+    cols = np.empty((h, w), dtype=np.int32)
+    link = np.float32(crease_gap)
+    kernels.gap_prefix(flat, okf, link * link, rows, cols)
     normals = np.empty((h * w, 3), dtype=np.float32)
     has_normal = np.empty((h, w), dtype=np.bool_)
-    kernels.point_normals(flat, okf, step, lim * lim, normals, has_normal)
+    kernels.point_normals(flat, rows, cols, step, normals, has_normal)
     crease = np.empty((h, w), dtype=np.bool_)
     cos_max = np.float32(np.cos(np.radians(angle)))
-    kernels.crease_mask(flat, normals, has_normal, reach, cos_max, crease)
+    kernels.crease_mask(flat, normals, has_normal, rows, cols, reach, cos_max, crease)
+    # pixels without a normal (next to silhouettes, holes, depth gaps) are no seeds: there a
+    # crease cannot be seen, and two touching objects would stay joined around its end
     seeds_ok = ok & has_normal & ~crease
     labels = np.empty((h, w), dtype=np.int32)
     parent = np.empty(h * w + 1, dtype=np.int32)
     n = label_components(points, seeds_ok, True, gap, False, False, 1, -1, labels, parent)
     lab = labels.ravel()
     kernels.drop_small_seeds(lab, n, min_seed)
-    kernels.grow_regions(lab, np.empty_like(lab), flat, okf, w, gap * gap, iterations)
+    kernels.grow_regions(lab, np.empty(h * w, np.int64), flat, okf, w, gap * gap, iterations)
     kernels.finish_regions(lab, n, min_size)
     return labels

@@ -20,10 +20,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.segmentation._convexity_kernels import point_normals
 from rgbd_rbf.segmentation._components import label_components
+from rgbd_rbf.segmentation._convexity_kernels import gap_prefix, point_normals, usable_points
 from rgbd_rbf.segmentation._masks import finite_into
 from rgbd_rbf.segmentation._ransac import DEFAULTS
+from rgbd_rbf.segmentation._support_kernels import cell_areas, plane_band
 from rgbd_rbf.segmentation.planes import _remove_plane_into
 from rgbd_rbf.segmentation.regions import _check_cloud
 
@@ -171,7 +172,9 @@ def remove_support_planes(
     )
     if fit is None:
         return SupportSurfaces(valid, (), CAMERA_UP.copy())
-    removed = ~valid & np.isfinite(points).all(axis=2)
+    removed = np.empty(shape, dtype=np.bool_)
+    usable_points(points.reshape(-1, 3), valid.ravel(), False, removed.ravel())
+    removed &= ~valid
     first = SupportPlane(fit.normal, fit.offset, removed, _area(points, removed), True)
     up = _up_direction(fit.normal, max_up_angle)
     more = _further_supports(
@@ -202,15 +205,25 @@ def _up_direction(normal: NDArray[np.float64], max_up_angle: float) -> NDArray[n
 
 
 def _area(points: NDArray[np.float32], mask: NDArray[np.bool_]) -> float:
-    """Square metres of the masked grid cells: |right − here| × |down − here| per pixel."""
-    here = points[:-1, :-1].astype(np.float64)
-    cell = np.cross(points[:-1, 1:] - here, points[1:, :-1] - here)
-    sizes = np.linalg.norm(cell, axis=2)[mask[:-1, :-1]]
-    sizes = sizes[np.isfinite(sizes)]
-    if sizes.size == 0:
+    """Square metres of the masked grid cells (cells with a missing corner: the median)."""
+    return _areas_sum(points, np.flatnonzero(mask.ravel()))
+
+
+def _cell_areas(points: NDArray[np.float32], idx: NDArray[np.int64]) -> NDArray[np.float64]:
+    h, w = points.shape[:2]
+    out = np.empty(idx.size, dtype=np.float64)
+    cell_areas(points.reshape(-1, 3), idx, w, h, out)
+    return out
+
+
+def _areas_sum(points: NDArray[np.float32], idx: NDArray[np.int64]) -> float:
+    """Pixels × their median cell, the median over at most ~2000 evenly spaced pixels."""
+    cells = _cell_areas(points, idx[:: max(1, idx.size // 2000)])
+    known = cells[np.isfinite(cells)]
+    if known.size == 0:
         return 0.0
-    # the median cell stands for the cells with a missing neighbour (edges, holes)
-    return float(np.median(sizes) * mask.sum())
+    # the median cell: cells spanning a depth edge or a hole would count the gap as area
+    return float(np.median(known) * idx.size)
 
 
 def _further_supports(points, valid, up, distance, budget, min_area, max_tilt, step):
@@ -221,47 +234,62 @@ def _further_supports(points, valid, up, distance, budget, min_area, max_tilt, s
     flat = points.reshape(-1, 3)
     normals = np.empty((h * w, 3), dtype=np.float32)
     has_normal = np.empty((h, w), dtype=np.bool_)
-    lim = np.float32(step) * np.float32(distance)
-    point_normals(flat, valid.ravel(), step, lim * lim, normals, has_normal)
-    facing = (normals.astype(np.float64) @ up).reshape(h, w) >= np.cos(np.radians(max_tilt))
-    candidates = has_normal & facing
-    height = -(points.astype(np.float64) @ up)  # each horizontal surface: one height
+    rows = np.empty((h, w), dtype=np.int32)
+    cols = np.empty((h, w), dtype=np.int32)
+    gap_prefix(flat, valid.ravel(), np.float32(distance) ** 2, rows, cols)
+    point_normals(flat, rows, cols, step, normals, has_normal)
+    cand = np.flatnonzero(has_normal.ravel())
+    cand = cand[normals[cand].astype(np.float64) @ up >= np.cos(np.radians(max_tilt))]
+    heights = -(flat[cand].astype(np.float64) @ up)  # each horizontal surface: one height
+    cells = np.nan_to_num(_cell_areas(points, cand))
     found = []
-    for _ in range(4 * budget):  # a few rejected peaks (box tops) are tried past
-        if len(found) == budget or candidates.sum() < 50:
+    while len(found) < budget and cand.size:
+        peak = _fullest_height(heights, cells, distance, min_area)
+        if peak is None:
             break
-        plane = _best_height_patch(points, valid, candidates, height, distance, up, max_tilt)
-        candidates &= ~plane[2]  # tried: never again
+        near = np.zeros(h * w, dtype=np.bool_)
+        near[cand[np.abs(heights - peak) <= 1.5 * distance]] = True
+        plane = _patch_plane(points, valid, near.reshape(h, w), distance, up, max_tilt)
+        tried = plane[2].ravel()[cand] | (np.abs(heights - peak) <= 0.5 * distance)
+        cand, heights, cells = cand[~tried], heights[~tried], cells[~tried]  # never again
         if plane[0] is None:
             continue
-        mask = plane[2] & valid
-        area = _area(points, mask)
+        area = _area(points, plane[2])
         if area >= min_area:
-            valid &= ~mask
-            candidates &= valid
-            found.append(SupportPlane(plane[0], plane[1], mask, area, False))
+            valid &= ~plane[2]
+            found.append(SupportPlane(plane[0], plane[1], plane[2], area, False))
     return found
 
 
-def _best_height_patch(points, valid, candidates, height, distance, up, max_tilt):
-    """Refit the fullest height bin's largest patch: (normal, offset, patch mask).
+def _fullest_height(heights, cells, distance, min_area):
+    """Return the centre of the height bin holding the most area, or None.
 
-    ``normal`` is None when the refit tilts past ``max_tilt``; the mask still holds the
-    pixels tried, so the caller moves on.
+    None when no bin could hold a support: under half of ``min_area`` (the plane's band
+    later adds the pixels without a normal).
     """
-    heights = height[candidates]
     lo = heights.min()
     bins = np.floor((heights - lo) / distance).astype(np.int64)
-    peak = lo + (np.argmax(np.bincount(bins)) + 0.5) * distance
-    near = candidates & (np.abs(height - peak) <= 1.5 * distance)
+    area = np.bincount(bins, weights=cells)
+    best = int(np.argmax(area))
+    if area[best] < 0.5 * min_area:
+        return None
+    return lo + (best + 0.5) * distance
+
+
+def _patch_plane(points, valid, near, distance, up, max_tilt):
+    """Refit the largest patch of ``near``: (normal, offset, the support's pixels).
+
+    ``normal`` is None when the refit tilts past ``max_tilt`` (then the pixels are the
+    patch's, so the caller moves on).
+    """
     patch = _largest_component(points, near, distance)
     normal, offset = _refit(points[patch])
     if float(normal @ up) < np.cos(np.radians(max_tilt)):
         return None, 0.0, patch
-    signed = points.astype(np.float64) @ normal + offset
-    on_plane = valid & (np.abs(signed) <= distance)
-    support = _component_touching(points, on_plane, patch, distance)
-    return normal, offset, support | patch
+    band = np.empty(valid.size, dtype=np.bool_)
+    plane_band(points.reshape(-1, 3), valid.ravel(), normal, offset, distance, band)
+    support = _component_touching(points, band.reshape(valid.shape), patch, distance)
+    return normal, offset, (support | patch) & valid
 
 
 def _largest_component(points, mask, gap):
