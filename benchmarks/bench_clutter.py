@@ -367,6 +367,7 @@ def main() -> None:
 def _ycb(data: Path, sup_kw, options) -> None:
     """The YCB frame of the issue: which supports come out, and how many regions remain."""
     from rgbd_rbf.io import CameraIntrinsics, read_rgbd
+    from rgbd_rbf.pipeline import frame_arrays
     from rgbd_rbf.segmentation import remove_support_planes, segment_convex, segment_frame
 
     folder = data / "posecnn-demo-ycb-objects"
@@ -382,10 +383,11 @@ def _ycb(data: Path, sup_kw, options) -> None:
         intrinsics=cam,
         depth_encoding="ycb",
     )
-    sup = remove_support_planes(frame.xyz, **sup_kw)
-    labels = segment_convex(frame.xyz, valid=sup.valid, min_size=MIN_SIZE, **options)
+    xyz = frame_arrays(frame)[0]
+    sup = remove_support_planes(xyz, **sup_kw)
+    labels = segment_convex(xyz, valid=sup.valid, min_size=MIN_SIZE, **options)
     print(
-        f"\nYCB 000003: depth-gap {int(segment_frame(frame.xyz).labels.max())} regions; "
+        f"\nYCB 000003: depth-gap {int(segment_frame(xyz).labels.max())} regions; "
         f"convexity {int(labels.max())} regions, supports removed:"
     )
     for plane in sup.planes:

@@ -1,0 +1,139 @@
+"""`segment_convex`: exact synthetic geometry, the numpy reference, and every raise."""
+
+import numpy as np
+import pytest
+
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.io import read_pcd
+from rgbd_rbf.segmentation import remove_support_planes, segment_convex, segment_points
+from rgbd_rbf.segmentation._convexity_reference import segment_convex_reference
+
+DEFAULTS = dict(
+    max_gap=0.01,
+    normal_step=6,
+    crease_reach=10,
+    crease_angle=15.0,
+    crease_gap=0.05,
+    min_seed=50,
+    grow_iterations=24,
+    min_size=200,
+)
+
+
+def _v_shape(height=60, width=90, pitch=0.003, opening=1.0):
+    """Two planks meeting in a crease down column width // 2: concave (opening > 0, the V
+    opens towards the camera) or convex (opening < 0, a ridge)."""
+    cols = np.arange(width) - width // 2
+    xyz = np.zeros((height, width, 3), np.float32)
+    xyz[..., 0] = cols * pitch
+    xyz[..., 1] = (np.arange(height)[:, None] - height // 2) * pitch
+    xyz[..., 2] = 1.0 - opening * np.abs(cols) * pitch
+    return xyz
+
+
+def _reference(xyz, valid=None, **options):
+    ok = np.isfinite(xyz).all(axis=2)
+    if valid is not None:
+        ok &= valid
+    return segment_convex_reference(xyz, ok, **{**DEFAULTS, **options})
+
+
+def test_a_concave_crease_parts_two_touching_planks():
+    labels = segment_convex(_v_shape(), min_size=10)
+    assert labels.max() == 2
+    assert labels[30, 10] != labels[30, 80] and labels[30, 10] and labels[30, 80]
+    # depth gaps alone keep them one region: they touch
+    assert segment_points(_v_shape(), max_gap=0.01).max() == 1
+
+
+def test_a_convex_ridge_stays_one_region():
+    labels = segment_convex(_v_shape(opening=-1.0), min_size=10)
+    assert labels.max() == 1
+    assert (labels[np.isfinite(_v_shape()).all(axis=2)] == 1).mean() > 0.99
+
+
+def test_a_bend_flatter_than_crease_angle_does_not_part():
+    xyz = _v_shape(opening=0.1)  # ~6 degrees either side: a 11-degree bend
+    assert segment_convex(xyz, min_size=10, crease_angle=15.0).max() == 1
+    assert segment_convex(xyz, min_size=10, crease_angle=5.0).max() == 2
+
+
+def test_depth_gap_still_parts_and_valid_mask_excludes():
+    xyz = _v_shape(opening=-1.0)
+    xyz[:, 60:, 2] += 0.2  # the right part moves 20 cm back
+    labels = segment_convex(xyz, min_size=10)
+    assert labels.max() == 2
+    valid = np.ones(xyz.shape[:2], bool)
+    valid[:, 60:] = False
+    only_left = segment_convex(xyz, valid=valid, min_size=10)
+    assert only_left.max() == 1 and not only_left[:, 60:].any()
+
+
+def test_regions_under_min_size_are_dropped_and_labels_are_raster_ordered():
+    labels = segment_convex(_v_shape(), min_size=10)
+    first = [np.flatnonzero(labels.ravel() == k)[0] for k in (1, 2)]
+    assert first[0] < first[1]
+    assert segment_convex(_v_shape(), min_size=10**6).max() == 0
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_equals_the_numpy_reference_on_noisy_synthetic_scenes(seed):
+    rng = np.random.default_rng(seed)
+    xyz = _v_shape(opening=rng.choice([-1.0, 1.0]))
+    xyz[..., 2] += rng.normal(0, 0.001, xyz.shape[:2]).astype(np.float32)
+    xyz[rng.random(xyz.shape[:2]) < 0.02] = np.nan
+    valid = rng.random(xyz.shape[:2]) > 0.01
+    options = dict(min_size=5, normal_step=3, crease_reach=5, grow_iterations=8, min_seed=5)
+    np.testing.assert_array_equal(
+        segment_convex(xyz, valid=valid, **options), _reference(xyz, valid, **options)
+    )
+
+
+@pytest.mark.real
+@pytest.mark.shared
+@pytest.mark.parametrize(
+    "name", ["osd-mosd-pcl/learn/learn20.pcd", "osd-mosd-pcl/learn/learn34.pcd"]
+)
+def test_equals_the_numpy_reference_on_real_frames(shared_data, name):
+    xyz = np.ascontiguousarray(read_pcd(shared_data / name).xyz)
+    valid = remove_support_planes(xyz).valid
+    labels = segment_convex(xyz, valid=valid)
+    assert labels.max() >= 2
+    np.testing.assert_array_equal(labels, _reference(xyz, valid))
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_parts_stacked_boxes_that_the_depth_gap_merges(shared_data):
+    """learn20 (a tuning frame): two stacked boxes, one depth-gap region, two here."""
+    cloud = read_pcd(shared_data / "osd-mosd-pcl/learn/learn20.pcd")
+    truth = np.asarray(cloud.fields["label"]).reshape(cloud.xyz.shape[:2]) // 10
+    sup = remove_support_planes(cloud.xyz)
+    labels = segment_convex(cloud.xyz, valid=sup.valid)
+    owners = [np.bincount(labels[truth == k]).argmax() for k in (2, 3)]
+    assert owners[0] != owners[1] and min(owners) > 0
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"max_gap": 0.0}, "max_gap must be a positive distance"),
+        ({"crease_gap": float("nan")}, "crease_gap must be a positive distance"),
+        ({"normal_step": 0}, "normal_step must be an integer ≥ 1"),
+        ({"crease_reach": 3, "normal_step": 3}, r"crease_reach must be an integer > normal_step"),
+        ({"crease_angle": 180.0}, r"crease_angle must be in \[0, 180\)"),
+        ({"min_seed": 0}, "min_seed must be an integer ≥ 1"),
+        ({"min_size": 1.5}, "min_size must be an integer ≥ 1"),
+        ({"grow_iterations": -1}, "grow_iterations must be an integer ≥ 0"),
+    ],
+)
+def test_bad_options_raise(options, match):
+    with pytest.raises(InputError, match=match):
+        segment_convex(_v_shape(), **options)
+
+
+def test_bad_cloud_and_mask_raise():
+    with pytest.raises(InputError, match=r"xyz must be an organized \(H, W, 3\) cloud"):
+        segment_convex(np.zeros((10, 3)))
+    with pytest.raises(InputError, match="valid must be a bool mask of shape"):
+        segment_convex(_v_shape(), valid=np.ones((2, 2), bool))

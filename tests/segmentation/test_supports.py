@@ -1,0 +1,120 @@
+"""`remove_support_planes`: a floor, a table and a box top on exact synthetic geometry."""
+
+import numpy as np
+import pytest
+
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.io import read_pcd
+from rgbd_rbf.segmentation import SupportPlane, remove_support_planes
+
+
+def _room(table_height=0.3, box_top=None):
+    """A floor 0.6 m below the camera (rows 0–119 seen from above, 3 mm cells), a table top
+    over rows 20–69, cols 20–139 (0.15 × 0.36 m), optionally a box top on it."""
+    xyz = np.zeros((120, 160, 3), np.float32)
+    xyz[..., 0] = (np.arange(160) - 80) * 0.003
+    xyz[..., 2] = 1.4 - np.arange(120)[:, None] * 0.003  # lower rows are nearer
+    xyz[..., 1] = 0.6
+    xyz[20:70, 20:140, 1] = 0.6 - table_height
+    if box_top is not None:
+        r0, r1, c0, c1, h = box_top
+        xyz[r0:r1, c0:c1, 1] = 0.6 - table_height - h
+    return xyz
+
+
+def test_the_floor_and_a_table_come_out():
+    found = remove_support_planes(_room(), min_area=0.02)
+    assert len(found.planes) == 2
+    floor, table = found.planes
+    assert floor.dominant and not table.dominant
+    np.testing.assert_allclose(table.normal, [0, -1, 0], atol=1e-6)
+    assert table.offset == pytest.approx(0.3, abs=1e-5)
+    assert table.n_pixels == 50 * 120
+    assert table.area == pytest.approx(50 * 120 * 0.003**2, rel=1e-3)
+    assert not found.valid.any()
+    np.testing.assert_allclose(found.up, floor.normal)
+
+
+def test_a_box_top_smaller_than_min_area_stays():
+    xyz = _room(box_top=(30, 50, 50, 80, 0.1))  # 20 × 30 cells: 0.0054 m²
+    found = remove_support_planes(xyz, min_area=0.01)
+    assert len(found.planes) == 2
+    assert found.valid[30:50, 50:80].all()
+    smaller = remove_support_planes(xyz, min_area=0.004)
+    assert len(smaller.planes) == 3 and not smaller.valid[30:50, 50:80].any()
+
+
+def test_max_planes_limits_what_is_removed():
+    assert len(remove_support_planes(_room(), min_area=0.02, max_planes=1).planes) == 1
+    none = remove_support_planes(_room(), max_planes=0)
+    assert none.planes == () and none.valid.all()
+
+
+def test_a_tilted_plane_is_no_support():
+    xyz = _room()
+    rows = np.arange(20, 70)[:, None]
+    xyz[20:70, 20:140, 1] = 0.3 + (rows - 20) * 0.003 * np.tan(np.radians(30))
+    found = remove_support_planes(xyz, min_area=0.02, max_tilt=10.0)
+    assert len(found.planes) == 1 and found.valid[20:70, 20:140].all()
+
+
+def test_to_dict_reports_the_plane():
+    table = remove_support_planes(_room(), min_area=0.02).planes[1]
+    d = table.to_dict()
+    assert d["n_pixels"] == 6000 and d["dominant"] is False
+    assert d["area_m2"] == pytest.approx(0.054, rel=1e-3) and len(d["normal"]) == 3
+    assert isinstance(table, SupportPlane)
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_ycb_frame_the_small_table_comes_out(shared_data):
+    """The chair's writing tablet of YCB 000003 (objects on it) is removed besides the floor."""
+    from rgbd_rbf.io import CameraIntrinsics, read_rgbd
+    from rgbd_rbf.pipeline import frame_arrays
+
+    folder = shared_data / "posecnn-demo-ycb-objects"
+    cam = CameraIntrinsics(1066.778, 1067.487, 312.9869, 241.3109, 640, 480)
+    frame = read_rgbd(
+        folder / "000003-depth.png",
+        folder / "000003-color.png",
+        intrinsics=cam,
+        depth_encoding="ycb",
+    )
+    found = remove_support_planes(frame_arrays(frame)[0])
+    assert len(found.planes) >= 2
+    tablet = found.planes[1].mask
+    rows, cols = np.nonzero(tablet)
+    # the tablet is under the can and the bowl (lower half of the image)
+    assert np.median(rows) > 300 and 100 < np.median(cols) < 500
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_mosd_tuning_frame_keeps_box_tops(shared_data):
+    cloud = read_pcd(shared_data / "osd-mosd-pcl/learn/learn22.pcd")
+    truth = np.asarray(cloud.fields["label"]).reshape(cloud.xyz.shape[:2])
+    found = remove_support_planes(cloud.xyz)
+    removed = ~found.valid & (truth >= 20)
+    assert removed.sum() < 0.05 * (truth >= 20).sum()
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"distance": -1.0}, "distance must be a positive distance"),
+        ({"max_planes": -1}, "max_planes must be an integer ≥ 0"),
+        ({"min_area": float("nan")}, "min_area must be ≥ 0 square metres"),
+        ({"max_tilt": 95.0}, r"max_tilt must be an angle in \[0, 90\]"),
+        ({"max_up_angle": -1.0}, r"max_up_angle must be an angle in \[0, 90\]"),
+        ({"normal_step": 0}, "normal_step must be an integer ≥ 1"),
+    ],
+)
+def test_bad_options_raise(options, match):
+    with pytest.raises(InputError, match=match):
+        remove_support_planes(_room(), **options)
+
+
+def test_bad_cloud_raises():
+    with pytest.raises(InputError, match=r"xyz must be an organized \(H, W, 3\) cloud"):
+        remove_support_planes(np.zeros((5, 3)))
