@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit
 
 __all__ = [
+    "add_regions",
     "crease_mask",
     "drop_small_seeds",
     "finish_regions",
@@ -231,6 +232,14 @@ def grow_regions(labels, todo, xyz, ok, width, lim2, iterations):
             return it
         m = left
     return iterations
+
+
+@njit(cache=True, nogil=True)
+def add_regions(labels, extra, n):
+    """``labels[i] ← n + extra[i]`` where ``extra[i] > 0`` (flat int32, in place)."""
+    for i in range(labels.size):
+        if extra[i] > 0:
+            labels[i] = n + extra[i]
 
 
 @njit(cache=True, nogil=True)

@@ -150,4 +150,6 @@ def segment_convex_reference(
     counts = np.bincount(seeds.ravel())
     seeds[counts[seeds] < min_seed] = 0
     grown = grow_reference(seeds, pts, ok, gap2, grow_iterations)
+    left = segment_points_reference(pts, ok & (grown == 0), max_gap, min_size=1)
+    grown = np.where(left > 0, left + seeds.max(initial=0), grown)  # renumbered next
     return finish_reference(grown, min_size)

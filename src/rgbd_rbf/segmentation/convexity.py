@@ -14,7 +14,9 @@ grid, where the pixel neighbourhoods are the patches and no supervoxels are need
 3. Seeds: depth-gap components (`segment_points`) of the pixels with a normal and off every
    crease; seeds under ``min_seed`` pixels are dropped.
 4. The seeds grow back, one ring per step, into the crease and edge pixels they reach
-   without a depth gap; then regions under ``min_size`` pixels are dropped.
+   without a depth gap. What no seed reached keeps its depth-gap regions (so frames or
+   objects too small for a normal still segment as by the depth gap); then regions under
+   ``min_size`` pixels are dropped.
 
 A plain numpy reference (`_convexity_reference`) gives the same labels pixel for pixel.
 """
@@ -165,5 +167,12 @@ def _segment_checked(
     lab = labels.ravel()
     kernels.drop_small_seeds(lab, n, min_seed)
     kernels.grow_regions(lab, np.empty(h * w, np.int64), flat, okf, w, gap * gap, iterations)
-    kernels.finish_regions(lab, n, min_size)
+    # what no seed reached (small frames, objects without a normal anywhere) keeps its
+    # depth-gap regions: where geometry cannot tell, the depth gap decides alone
+    left = np.empty((h, w), dtype=np.int32)
+    n_left = label_components(
+        points, ok & (labels == 0), True, gap, False, False, 1, -1, left, parent
+    )
+    kernels.add_regions(lab, left.ravel(), n)
+    kernels.finish_regions(lab, n + n_left, min_size)
     return labels
