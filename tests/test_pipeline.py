@@ -111,7 +111,7 @@ def _model_for(signatures):
 def test_recognize_equals_the_reference_route_on_the_pcl_scene(pcl_scene):
     pixels, signatures = _reference_objects(pcl_scene)
     model = _model_for(signatures)
-    objects = recognize(pcl_scene, model)
+    objects = recognize(pcl_scene, model, mode="depth-gap")
     assert len(objects) == len(pixels) >= 5
     sets = model.predict_set(np.array(signatures))
     for obj, p, sig, row in zip(objects, pixels, signatures, sets, strict=True):
@@ -124,11 +124,12 @@ def test_recognize_equals_the_reference_route_on_the_pcl_scene(pcl_scene):
 
 @pytest.mark.real
 @pytest.mark.shared
-def test_a_recognizer_reuses_its_buffers_and_the_plane(pcl_scene):
+@pytest.mark.parametrize("mode", ["depth-gap", "convexity"])
+def test_a_recognizer_reuses_its_buffers_and_the_plane(pcl_scene, mode):
     from rgbd_rbf.pipeline import STAGES, FrameRecognizer
 
     model = _model_for(_reference_objects(pcl_scene)[1])
-    run = FrameRecognizer(model)
+    run = FrameRecognizer(model, mode=mode)
     first = run(pcl_scene)
     labels, plane = run.labels, run.plane
     second = run(pcl_scene)
@@ -139,6 +140,56 @@ def test_a_recognizer_reuses_its_buffers_and_the_plane(pcl_scene):
         np.testing.assert_array_equal(a.indices, b.indices)
     assert set(run.timings) == set(STAGES) - {"load"}
     assert all(v >= 0 for v in run.timings.values())
+
+
+def _convex_reference_objects(cloud):
+    """The plain route of the convexity mode: supports' valid mask, the numpy reference of
+    the regions, one compute_signature per region."""
+    from rgbd_rbf.segmentation import remove_support_planes
+    from rgbd_rbf.segmentation._convexity_reference import segment_convex_reference
+    from rgbd_rbf.segmentation._reference import region_indices_reference
+
+    valid = remove_support_planes(cloud.xyz).valid & np.isfinite(cloud.xyz).all(axis=2)
+    options = dict(
+        max_gap=0.01, normal_step=6, crease_reach=10, crease_angle=15.0, crease_gap=0.05,
+        min_seed=50, grow_iterations=24, min_size=200,
+    )  # fmt: skip
+    labels = segment_convex_reference(cloud.xyz, valid, **options)
+    pixels = region_indices_reference(labels)
+    flat_xyz, flat_rgb = cloud.xyz.reshape(-1, 3), cloud.rgb.reshape(-1, 3)
+    return pixels, [compute_signature(flat_xyz[p], flat_rgb[p]) for p in pixels]
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_recognize_convexity_equals_its_reference_route_on_the_pcl_scene(pcl_scene):
+    pixels, signatures = _convex_reference_objects(pcl_scene)
+    model = _model_for(signatures)
+    objects = recognize(pcl_scene, model)  # the default mode
+    assert len(objects) == len(pixels) >= 5
+    for obj, p, sig in zip(objects, pixels, signatures, strict=True):
+        np.testing.assert_array_equal(obj.indices, p)
+        np.testing.assert_allclose(obj.signature, sig, rtol=1e-8, atol=1e-12)
+
+
+def test_segment_modes_and_their_options():
+    frame = _table_with_box()
+    convex, gap = segment(frame, min_size=50), segment(frame, mode="depth-gap", min_size=50)
+    assert convex.planes is not None and convex.planes[0].dominant and gap.planes is None
+    np.testing.assert_array_equal(convex.plane_inliers, convex.planes[0].mask)
+    assert segment(frame, remove_plane=False, min_size=50).planes == ()
+    with pytest.raises(InputError, match=r"mode must be one of \['convexity', 'depth-gap'\]"):
+        segment(frame, mode="lccp")
+    with pytest.raises(InputError, match=r"option\(s\) \['crease_angle'\] do not apply"):
+        segment(frame, mode="depth-gap", crease_angle=10.0)
+    with pytest.raises(InputError, match=r"option\(s\) \['connectivity'\] do not apply"):
+        segment(frame, connectivity=8)
+
+
+def test_top_level_segment_is_the_pipeline_segment():
+    import rgbd_rbf
+
+    assert rgbd_rbf.segment is segment and "segment" in rgbd_rbf.__all__
 
 
 def test_label_sets_follow_predict_set_for_every_combine():

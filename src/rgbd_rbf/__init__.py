@@ -38,6 +38,7 @@ _PUBLIC = {
     "segment_points": "rgbd_rbf.segmentation",
     "compute_signature": "rgbd_rbf.features",
     "recognize": "rgbd_rbf.pipeline",
+    "segment": "rgbd_rbf.pipeline",
 }
 
 __all__ = ["__version__", *sorted(_PUBLIC)]

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from time import perf_counter
 from typing import Any
 
 import numpy as np
+
+from rgbd_rbf._segment_options import supports
 
 __all__ = ["FrameScratch"]
 
@@ -36,6 +39,27 @@ class FrameScratch:
     def segment(self, xyz: np.ndarray, **options: Any) -> tuple[int, Any, bool]:
         """`FrameBuffers.segment` into these buffers, sorting the regions' pixels too."""
         return self.segmentation.segment(xyz, order=self.order, **options)
+
+    def segment_convex(
+        self, xyz: np.ndarray, options: dict[str, Any], previous_plane: Any = None
+    ) -> tuple[int, Any]:
+        """Segment in the convexity mode into these buffers; return ``(R, SupportSurfaces)``.
+
+        The supports' and the regions' own arrays are allocated per frame (a fixed number
+        of frame-sized arrays: the cost per frame does not grow along a stream).
+        """
+        from rgbd_rbf.segmentation import region_order, segment_convex
+
+        t0 = perf_counter()
+        found, opts = supports(xyz, options, previous_plane)
+        t1 = perf_counter()
+        labels = segment_convex(xyz, valid=found.valid, **opts)
+        np.copyto(self.segmentation.labels, labels)
+        order, starts = region_order(labels)
+        self.order[: order.size] = order
+        self.segmentation.starts = starts
+        self.segmentation.timings = {"plane": t1 - t0, "segmentation": perf_counter() - t1}
+        return len(starts) - 1, found
 
     @property
     def timings(self) -> dict[str, float]:

@@ -1,8 +1,10 @@
 """The whole frame in one call: segmentation, signatures, label sets (paper Fig. 1).
 
-``recognize(frame, model)`` removes the dominant support plane, cuts the rest of the organized
-cloud into depth-gap regions (§III), computes each region's 12-number signature (§IV) and asks
-the RBF networks for its label set (§V-B).
+``recognize(frame, model)`` removes every support surface (floor, table, shelf), cuts the rest
+of the organized cloud into regions parted by depth gaps (§III) and concave creases (issue 14:
+touching objects come apart; ``mode="depth-gap"`` keeps the paper's PCL-identical depth-gap
+regions), computes each region's 12-number signature (§IV) and asks the RBF networks for its
+label set (§V-B).
 
 Examples
 --------
@@ -26,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from rgbd_rbf._scratch import FrameScratch
+from rgbd_rbf._segment_options import supports
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import Frame, PointCloud, as_frame
 
@@ -53,19 +56,37 @@ STAGES = (
     "objects",
 )
 
-#: Segmentation options accepted by ``segment`` / ``recognize`` (those of
-#: ``rgbd_rbf.segmentation.segment_frame``, whose defaults — tuned on the mOSD learn frames —
-#: are the ones a user gets: plane removal on, 1 cm gap, 200-pixel regions at least).
+#: The segmentations ``segment`` / ``recognize`` offer: ``"convexity"`` (the default; supports
+#: out, `rgbd_rbf.segmentation.segment_convex`) and ``"depth-gap"`` (the dominant plane out,
+#: `rgbd_rbf.segmentation.segment_frame`, pixel-identical to PCL).
+MODES = ("convexity", "depth-gap")
+#: Options of the convexity mode only (`segment_convex`, then `remove_support_planes`).
+CONVEXITY_OPTIONS = (
+    "normal_step",
+    "crease_reach",
+    "crease_angle",
+    "crease_gap",
+    "min_seed",
+    "grow_iterations",
+    "max_planes",
+    "min_area",
+    "max_tilt",
+)
+#: Options of the depth-gap mode only (``mode`` may also name its comparator directly:
+#: ``"euclidean"``, the default, or ``"depth"``).
+DEPTH_GAP_OPTIONS = ("max_size", "connectivity")
+#: Segmentation options accepted by ``segment`` / ``recognize``; their defaults are those of
+#: the functions named above (tuned on mOSD frames, see each function).
 SEGMENT_OPTIONS = (
+    "mode",
     "max_gap",
     "remove_plane",
     "plane_distance",
     "min_size",
-    "max_size",
-    "connectivity",
-    "mode",
     "previous_plane",
     "random_state",
+    *DEPTH_GAP_OPTIONS,
+    *CONVEXITY_OPTIONS,
 )
 SIGNATURE_OPTIONS = ("units", "colour")
 
@@ -81,13 +102,17 @@ class Scene:
     xyz : (H, W, 3) float32, metres, NaN = no point
     rgb : (H, W, 3) uint8, or None
     plane_inliers : (H, W) bool, or None
-        Pixels removed as the support plane; None when no plane was removed.
+        Pixels removed as support planes; None when no plane was removed.
+    planes : tuple of SupportPlane, or None
+        The support surfaces removed, the dominant one first (convexity mode); None in the
+        depth-gap mode, whose one plane is ``plane_inliers``.
     """
 
     labels: np.ndarray
     xyz: np.ndarray
     rgb: np.ndarray | None
     plane_inliers: np.ndarray | None
+    planes: tuple | None = None
 
     @property
     def n_regions(self) -> int:
@@ -193,25 +218,35 @@ def _points(frame: Frame, out: np.ndarray | None = None) -> np.ndarray:
 
 
 def segment(frame: Frame | PointCloud, **options: Any) -> Scene:
-    """Remove the support plane and cut a frame into depth-gap regions.
+    """Remove the support surfaces and cut a frame into regions, one per object.
+
+    Also ``rgbd_rbf.segment``.
 
     Parameters
     ----------
     frame : Frame or PointCloud
         What ``read_frame`` returns, or an organized cloud (``read_pcd``).
     **options
-        Those of :func:`rgbd_rbf.segmentation.segment_frame` (:data:`SEGMENT_OPTIONS`):
-        ``max_gap`` (metres), ``remove_plane`` (default True), ``plane_distance`` (metres),
-        ``min_size`` / ``max_size`` (pixels), ``connectivity``, ``mode``, ``random_state`` …
+        :data:`SEGMENT_OPTIONS`. ``mode``: ``"convexity"`` (default) removes every support
+        surface (`rgbd_rbf.segmentation.remove_support_planes`: ``plane_distance``,
+        ``max_planes``, ``min_area``, ``max_tilt``, ``random_state``; ``remove_plane=False``
+        removes none) and parts regions at depth gaps and concave creases
+        (`rgbd_rbf.segmentation.segment_convex`: ``max_gap``, ``min_size``,
+        ``normal_step``, ``crease_reach``, ``crease_angle``, ``crease_gap``, ``min_seed``,
+        ``grow_iterations``). ``"depth-gap"`` is the paper's PCL-identical segmentation
+        (`rgbd_rbf.segmentation.segment_frame`: ``max_gap``, ``remove_plane``,
+        ``plane_distance``, ``min_size``, ``max_size``, ``connectivity``, ``random_state``);
+        ``"euclidean"`` and ``"depth"`` are the depth gap with that comparator.
 
     Returns
     -------
     Scene
+        ``labels`` (H, W) int32, 0 = no region; ``planes``: the support surfaces removed.
 
     Raises
     ------
     InputError
-        Unknown option, or a frame that is not organized.
+        Unknown option or mode, an option of the other mode, or a frame that is not organized.
 
     Examples
     --------
@@ -219,14 +254,57 @@ def segment(frame: Frame | PointCloud, **options: Any) -> Scene:
     >>> xyz = np.zeros((3, 3, 3), np.float32); xyz[..., 2] = 1.0
     >>> segment(PointCloud(xyz=xyz), remove_plane=False, min_size=1).n_regions
     1
+    >>> segment(PointCloud(xyz=xyz), mode="depth-gap", remove_plane=False, min_size=1).planes
     """
     _check_options(options, SEGMENT_OPTIONS)
     xyz, rgb = frame_arrays(frame)
+    mode, options = _split_mode(options)
+    if mode == "convexity":
+        labels, planes = _segment_convex(xyz, options)
+        return Scene(labels=labels, xyz=xyz, rgb=rgb, plane_inliers=_removed(planes), planes=planes)
     from rgbd_rbf.segmentation import segment_frame
 
     result = segment_frame(xyz, **options)
     plane = None if result.plane is None else np.asarray(result.plane.inliers)
     return Scene(labels=result.labels, xyz=xyz, rgb=rgb, plane_inliers=plane)
+
+
+def _split_mode(options: dict[str, Any]) -> tuple[str, dict[str, Any]]:
+    """Return ``(mode, the options of that mode)``; raise on an option of the other mode."""
+    opts = dict(options)
+    mode = opts.pop("mode", "convexity")
+    if mode in ("euclidean", "depth"):  # the depth gap's comparator, named directly
+        opts["mode"] = mode
+        mode = "depth-gap"
+    if mode not in MODES:
+        raise InputError(
+            f"mode must be one of {list(MODES)} (or the depth-gap comparators 'euclidean', "
+            f"'depth'); got {mode!r}"
+        )
+    other = CONVEXITY_OPTIONS if mode == "depth-gap" else DEPTH_GAP_OPTIONS
+    wrong = sorted(set(opts) & set(other))
+    if wrong:
+        raise InputError(
+            f"option(s) {wrong} do not apply to mode={mode!r}; "
+            f"{'convexity' if mode == 'depth-gap' else 'depth-gap'} options"
+        )
+    return mode, opts
+
+
+def _segment_convex(xyz: np.ndarray, options: dict[str, Any]) -> tuple[np.ndarray, tuple]:
+    """Supports out, then convexity regions: ``(labels (H, W) int32, planes)``."""
+    from rgbd_rbf.segmentation import segment_convex
+
+    opts = dict(options)
+    found, opts = supports(xyz, opts, opts.pop("previous_plane", None))
+    return segment_convex(xyz, valid=found.valid, **opts), found.planes
+
+
+def _removed(planes: tuple) -> np.ndarray | None:
+    """Union of the planes' masks, or None when none was removed."""
+    if not planes:
+        return None
+    return np.logical_or.reduce([p.mask for p in planes])
 
 
 def _check_options(options: dict[str, Any], allowed: tuple[str, ...]) -> None:
@@ -329,8 +407,10 @@ class FrameRecognizer:
         self.model = model
         self.reuse_plane = reuse_plane
         self._signature = {k: options.pop(k) for k in SIGNATURE_OPTIONS if k in options}
+        self._mode, options = _split_mode(options)
         self.plane = options.pop("previous_plane", None)
         self._segment = options
+        self.planes: tuple = ()
         self.plane_reused = False
         self.timings: dict[str, float] = {}
         self.labels: np.ndarray | None = None
@@ -343,10 +423,16 @@ class FrameRecognizer:
         buffers = self._buffers_for(frame)
         xyz, rgb = self._arrays(frame, buffers)
         t1 = perf_counter()
-        n, plane, self.plane_reused = buffers.segment(
-            xyz, previous_plane=self.plane if self.reuse_plane else None, **self._segment
-        )
-        self.plane = plane if self.reuse_plane else None
+        if self._mode == "convexity":
+            previous = self.plane if self.reuse_plane else None
+            n, found = buffers.segment_convex(xyz, self._segment, previous)
+            self.planes, self.plane_reused = found.planes, found.reused
+            self.plane = found.dominant if self.reuse_plane else None
+        else:
+            n, plane, self.plane_reused = buffers.segment(
+                xyz, previous_plane=self.plane if self.reuse_plane else None, **self._segment
+            )
+            self.plane = plane if self.reuse_plane else None
         self.labels = buffers.labels
         self.timings = {"backprojection": t1 - t0, **buffers.timings}
         objects = self._objects(xyz, rgb, buffers, n) if n else []

@@ -73,6 +73,13 @@ def add_frame_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-gap", type=float, help="largest gap inside a region, metres")
     p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
     p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
+    p.add_argument(
+        "--mode",
+        choices=("convexity", "depth-gap"),
+        default="convexity",
+        help="convexity (default: every support out, touching objects parted at concave "
+        "creases) or depth-gap (the paper's, PCL-identical)",
+    )
 
 
 def progress(args: argparse.Namespace) -> bool:
@@ -135,6 +142,8 @@ def model_settings(features: Any, path: str) -> Any:
 def segment_options(args: argparse.Namespace) -> dict[str, Any]:
     """Segmentation options given on the command line (the library defaults otherwise)."""
     opts: dict[str, Any] = {"remove_plane": not args.keep_plane}
+    if getattr(args, "mode", "convexity") != "convexity":
+        opts["mode"] = args.mode
     if args.max_gap is not None:
         opts["max_gap"] = args.max_gap
     if args.min_size is not None:
@@ -275,7 +284,13 @@ def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> 
                 **({"labels_text": texts[k]} if texts and k in texts else {}),
             }
         )
-    meta = {"n_regions": scene.n_regions, "plane_removed": scene.plane_inliers is not None}
+    meta: dict[str, Any] = {
+        "n_regions": scene.n_regions,
+        "plane_removed": scene.plane_inliers is not None,
+    }
+    planes = getattr(scene, "planes", None)
+    if planes is not None:  # the convexity mode: every support surface removed
+        meta["support_planes"] = [p.to_dict() for p in planes]
     return [
         write_png(stem.with_name(stem.name + ".labels.png"), scene.labels.astype(np.uint16)),
         write_text(
@@ -284,7 +299,9 @@ def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> 
         ),
         write_png(
             stem.with_name(stem.name + ".overlay.png"),
-            overlay_regions(scene.rgb, scene.labels, texts),
+            overlay_regions(
+                scene.rgb, scene.labels, texts, planes=[p.mask for p in planes or ()] or None
+            ),
         ),
     ]
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 from PIL import Image, ImageDraw
@@ -33,6 +33,7 @@ def overlay_regions(
     texts: Mapping[int, str] | None = None,
     *,
     alpha: float = 0.5,
+    planes: Sequence[np.ndarray] | None = None,
 ) -> np.ndarray:
     """Tint each region of ``labels`` over the colour image and write a text at its centre.
 
@@ -46,6 +47,9 @@ def overlay_regions(
         Text per region label (e.g. ``"3: {cup, bowl}"``).
     alpha : float in [0, 1]
         Opacity of the tint.
+    planes : sequence of (H, W) bool, optional
+        Removed support planes, drawn as dark diagonal stripes and named ``P1``, ``P2`` … at
+        their centre (the dominant plane first).
 
     Returns
     -------
@@ -54,7 +58,7 @@ def overlay_regions(
     Raises
     ------
     InputError
-        If ``color`` and ``labels`` disagree in shape.
+        If ``color``, ``labels`` and ``planes`` disagree in shape.
 
     Examples
     --------
@@ -73,7 +77,30 @@ def overlay_regions(
     tint = region_colours(n)[np.clip(lab, 0, n)]
     inside = (lab > 0)[..., None]
     out = np.where(inside, (1 - alpha) * base + alpha * tint, base).astype(np.uint8)
+    if planes:
+        out = _draw_planes(out, lab.shape, planes)
     return _draw_texts(out, lab, texts or {})
+
+
+def _draw_planes(image: np.ndarray, shape: tuple[int, ...], planes: Sequence) -> np.ndarray:
+    """Stripe each removed plane's pixels and write ``P<k>`` at its median pixel."""
+    rows, cols = np.indices(shape)
+    stripes = ((rows + cols) // 4) % 2 == 0
+    out = image.copy()
+    for mask in planes:
+        m = np.asarray(mask, dtype=bool)
+        if m.shape != shape:
+            raise InputError(f"plane masks must have the labels' shape {shape}; got {m.shape}")
+        out[m & stripes] = (0.35 * out[m & stripes]).astype(np.uint8)
+    pil = Image.fromarray(out)
+    draw = ImageDraw.Draw(pil)
+    for k, mask in enumerate(planes, start=1):
+        r, c = np.nonzero(np.asarray(mask, dtype=bool))
+        if r.size:
+            xy = (float(np.median(c)), float(np.median(r)))
+            draw.text(xy, f"P{k}", fill=(255, 255, 0), anchor="mm", stroke_width=2,
+                      stroke_fill=(0, 0, 0))  # fmt: skip
+    return np.asarray(pil)
 
 
 def _draw_texts(image: np.ndarray, labels: np.ndarray, texts: Mapping[int, str]) -> np.ndarray:

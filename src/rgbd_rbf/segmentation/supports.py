@@ -25,7 +25,7 @@ from rgbd_rbf.segmentation._convexity_kernels import gap_prefix, point_normals, 
 from rgbd_rbf.segmentation._masks import finite_into
 from rgbd_rbf.segmentation._ransac import DEFAULTS
 from rgbd_rbf.segmentation._support_kernels import cell_areas, plane_band
-from rgbd_rbf.segmentation.planes import _remove_plane_into
+from rgbd_rbf.segmentation.planes import PlaneFit, _remove_plane_into
 from rgbd_rbf.segmentation.regions import _check_cloud
 
 __all__ = ["SupportPlane", "SupportSurfaces", "remove_support_planes"]
@@ -92,11 +92,17 @@ class SupportSurfaces:
         The removed surfaces, the dominant one first.
     up : (3,) float64
         The up direction used, camera frame.
+    dominant : PlaneFit or None
+        The dominant plane's fit (pass it as ``previous_plane`` on the next frame of a stream).
+    reused : bool
+        Whether the dominant plane is ``previous_plane``, still holding.
     """
 
     valid: np.ndarray
     planes: tuple[SupportPlane, ...]
     up: np.ndarray
+    dominant: PlaneFit | None = None
+    reused: bool = False
 
 
 def remove_support_planes(
@@ -108,6 +114,7 @@ def remove_support_planes(
     max_tilt: float = 10.0,
     max_up_angle: float = 60.0,
     normal_step: int = 3,
+    previous_plane: PlaneFit | None = None,
     random_state: int | np.random.Generator | None = 0,
 ) -> SupportSurfaces:
     """Remove the dominant plane and every further support surface facing up.
@@ -129,6 +136,9 @@ def remove_support_planes(
         the camera's up (−y); otherwise ``up`` is the camera's up.
     normal_step : int, default 3
         Pixels between the points whose cross product gives a pixel's normal.
+    previous_plane : PlaneFit, optional
+        The previous frame's dominant plane on a stream, kept while it still fits
+        (`rgbd_rbf.segmentation.refine_plane`).
     random_state : int, Generator or None, default 0
         Seed of the dominant plane's RANSAC.
 
@@ -160,13 +170,13 @@ def remove_support_planes(
     if max_planes == 0:
         finite_into(points, valid, inliers)
         return SupportSurfaces(valid, (), CAMERA_UP.copy())
-    fit, _ = _remove_plane_into(
+    fit, reused = _remove_plane_into(
         points,
         valid,
         inliers,
         settings=replace(DEFAULTS, distance=distance),
         remove_below=True,
-        previous_plane=None,
+        previous_plane=previous_plane,
         require_plane=False,
         rng=np.random.default_rng(random_state),
     )
@@ -180,7 +190,7 @@ def remove_support_planes(
     more = _further_supports(
         points, valid, up, distance, max_planes - 1, min_area, max_tilt, normal_step
     )
-    return SupportSurfaces(valid, (first, *more), up)
+    return SupportSurfaces(valid, (first, *more), up, fit, reused)
 
 
 def _check_support_options(distance, max_planes, min_area, max_tilt, max_up_angle, step) -> None:
