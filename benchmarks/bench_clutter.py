@@ -36,6 +36,16 @@ SELECTION RULE (written and committed before any run of this benchmark):
   before this benchmark was first run. During development one report frame (test40) was
   looked at, twice, as a smoke test of the code.
 
+Downstream (recognition on the regions): an `RBFSetClassifier` (default preset) is trained on
+the signatures of the ground-truth objects of the tuning frames whose class the dataset gives
+(box in the boxes and stacked-boxes scenes, cylinder in the cylindric ones; occluded scenes
+name no class). `recognize` then runs on every report frame in each mode; a ground-truth object
+of known class counts as *recognized* when its best-IoU region reaches IoU ≥ 0.5 and that
+region's label set holds the true class, *singleton* when the set is exactly the true class.
+The same model applied to the ground-truth masks is the ceiling. (The project's recognition
+benchmark itself takes mOSD objects from their ground-truth label masks and UW Scenes objects
+as the largest depth-gap region in the dataset's box, so segmentation does not enter it.)
+
 Speed, one core (pinned to CPU 0, one thread): per report frame, the min of three runs of
 support removal + segmentation (ours, in-process, compile cached and warmed up) and of
 supervoxels + LCCP (the harness's own clock, same run); the table gives the median over
@@ -76,6 +86,8 @@ CONVEX_GRID = [
 #: PCL LCCP: (voxel, seed, colour, spatial, normal importance, concavity tolerance (deg),
 #: smoothness, min segment (supervoxels), k-factor, sanity) — colour/spatial/normal and
 #: smoothness as PCL's example_lccp_segmentation, the sanity criterion on
+#: the LCCP grid point the rule chose (``--no-tune`` uses it; None until the first run)
+LCCP_CHOSEN = None
 LCCP_GRID = [
     (v, s, 0.0, 1.0, 4.0, c, 0.1, 0, k, 1)
     for v, s, c, k in itertools.product((0.005, 0.0075), (0.02, 0.03), (10.0, 15.0, 20.0), (0, 1))
@@ -226,6 +238,20 @@ class Lccp:
         return labels, ms
 
 
+def _tune_lccp(lccp, tuning, supports):
+    """The LCCP grid point of the selection rule on the tuning frames."""
+    tune_sup = [supports[f.name] for f in tuning]
+    scored = []
+    for k, params in enumerate(LCCP_GRID):
+        labels, _ = lccp.run(tuning, tune_sup, params)
+        pairs = zip(labels, tuning, strict=True)
+        matched, mean = _score([_quality(lab, f) for lab, f in pairs])
+        scored.append((-matched, -mean, k))
+    for neg_m, neg_iou, k in sorted(scored)[:3]:
+        print(f"  LCCP {LCCP_GRID[k]}: {-neg_m} matched at 0.8, mean IoU {-neg_iou:.3f}")
+    return LCCP_GRID[min(scored)[2]]
+
+
 def _min_size(labels):
     """Drop regions under MIN_SIZE pixels and renumber 1..R (as our methods' outputs)."""
     import numpy as np
@@ -335,15 +361,10 @@ def main() -> None:
     else:
         with tempfile.TemporaryDirectory() as tmp:
             lccp = Lccp(Path(tmp))
-            tune_sup = [supports[f.name] for f in tuning]
-            scored = []
-            for k, params in enumerate(LCCP_GRID):
-                labels, _ = lccp.run(tuning, tune_sup, params)
-                pairs = zip(labels, tuning, strict=True)
-                matched, mean = _score([_quality(lab, f) for lab, f in pairs])
-                scored.append((-matched, -mean, k))
-            best = LCCP_GRID[min(scored)[2]]
-            print(f"PCL LCCP chosen on the tuning frames: {best}")
+            best = (
+                LCCP_CHOSEN if args.no_tune and LCCP_CHOSEN else _tune_lccp(lccp, tuning, supports)
+            )
+            print(f"PCL LCCP parameters: {best}")
             report_sup = [supports[f.name] for f in report]
             labels, lccp_ms = lccp.run(report, report_sup, best)
             for _ in range(2):  # min of three runs per frame, as ours
@@ -360,8 +381,73 @@ def main() -> None:
         lm = statistics.median(lccp_ms)
         print(f"  PCL supervoxels + LCCP                 {lm:7.2f} ms")
         print(f"  convexity / LCCP                       {statistics.median(ours) / lm:7.2f}×")
+    _recognition(tuning, report, {**sup_kw, **options})
     _ycb(args.data, sup_kw, options)
     del np
+
+
+CLASS_OF = {"boxes": "box", "stacked_boxes": "box", "cylindric_objects": "cylinder"}
+
+
+def _gt_signatures(frame):
+    import numpy as np
+
+    from rgbd_rbf.features import compute_signature
+
+    flat_xyz, flat_rgb = frame.xyz.reshape(-1, 3), frame.rgb.reshape(-1, 3)
+    ids = [k for k in np.unique(frame.truth) if k > 0]
+    sigs = []
+    for k in ids:
+        idx = np.flatnonzero((frame.truth.ravel() == k) & np.isfinite(flat_xyz).all(axis=1))
+        sigs.append(compute_signature(flat_xyz[idx], flat_rgb[idx]))
+    return ids, sigs
+
+
+def _recognition(tuning, report, convex_options) -> None:
+    """Recognition on the segmented regions of the report frames (see the docstring)."""
+    import numpy as np
+
+    from rgbd_rbf.classify import RBFSetClassifier
+    from rgbd_rbf.io import PointCloud
+    from rgbd_rbf.pipeline import label_sets, recognize
+
+    X, y = [], []
+    for f in (f for f in tuning if f.category in CLASS_OF):
+        sigs = _gt_signatures(f)[1]
+        X.extend(sigs)
+        y.extend([CLASS_OF[f.category]] * len(sigs))
+    model = RBFSetClassifier().fit(np.array(X), y)
+    classes = [str(c) for c in model.classes_]
+    counts = {m: [0, 0, 0] for m in ("ground-truth masks", "depth-gap", "convexity")}
+    for f in (f for f in report if f.category in CLASS_OF):
+        truth_class = CLASS_OF[f.category]
+        sigs = _gt_signatures(f)[1]
+        sets = label_sets(model, np.array(sigs))[1]
+        c = counts["ground-truth masks"]
+        for row in sets:
+            held = [classes[j] for j in np.flatnonzero(row)]
+            c[0] += 1
+            c[1] += truth_class in held
+            c[2] += held == [truth_class]
+        cloud = PointCloud(xyz=f.xyz, rgb=f.rgb)
+        for mode, opts in (("depth-gap", {}), ("convexity", convex_options)):
+            objects = recognize(cloud, model, mode=mode, **opts)
+            labels = np.zeros(f.truth.size, dtype=np.int32)
+            for o in objects:
+                labels[o.indices] = o.region
+            q = _quality(labels.reshape(f.truth.shape), f)
+            by_region = {o.region: list(o.label_set) for o in objects}
+            c = counts[mode]
+            for iou, region in zip(q.best_iou, q.best_region, strict=True):
+                held = by_region.get(int(region), []) if iou >= 0.5 else []
+                c[0] += 1
+                c[1] += truth_class in held
+                c[2] += held == [truth_class]
+    print("\nrecognition on the report frames' objects of known class (box / cylinder):")
+    print("| regions from | objects | true class in the set | singleton, correct |")
+    print("|---|---|---|---|")
+    for mode, (n, held, single) in counts.items():
+        print(f"| {mode} | {n} | {held} ({held / n:.0%}) | {single} ({single / n:.0%}) |")
 
 
 def _ycb(data: Path, sup_kw, options) -> None:
