@@ -43,7 +43,13 @@ MOSD = [
         "test/test40.pcd",
     )
 ]
-TARGETS_MS = {"whole pipeline": 4.0, "segmentation": 1.5, "signatures": 1.0}
+#: issue 5 (the depth-gap pipeline and its stages) and issue 14 (the convexity default, whole)
+TARGETS_MS = {
+    "whole pipeline": 4.0,
+    "segmentation": 1.5,
+    "signatures": 1.0,
+    "whole pipeline (convexity)": 15.0,
+}
 
 
 def _one_core() -> None:
@@ -152,7 +158,10 @@ def _ours(frame, model, repeats):
         return signatures_from_order(points, colors, arange[:m], starts, "si", cart)
 
     sigs = signatures()
-    fresh, stream = FrameRecognizer(model, reuse_plane=False), FrameRecognizer(model)
+    # "whole pipeline" is the depth-gap one, as its baselines; the default mode apart
+    fresh = FrameRecognizer(model, reuse_plane=False, mode="depth-gap")
+    stream = FrameRecognizer(model, mode="depth-gap")
+    convex = FrameRecognizer(model, reuse_plane=False)
     stages = {
         "load": (lambda: read_pcd(frame.path), max(3, repeats // 5)),
         "back-projection": (lambda: backproject(frame.depth, KINECT_V1, out=xyz_out), repeats),
@@ -163,6 +172,7 @@ def _ours(frame, model, repeats):
         "classification": (lambda: label_sets(model, sigs), repeats),
         "whole pipeline": (lambda: fresh(frame.cloud), repeats),
         "whole pipeline (stream)": (lambda: stream(frame.cloud), repeats),
+        "whole pipeline (convexity)": (lambda: convex(frame.cloud), repeats),
     }
     return {k: _timed(f, r) for k, (f, r) in stages.items()}, n, labels, valid
 
@@ -389,7 +399,7 @@ def _o3d_version() -> str:
 
 
 def _print_targets(pcl):
-    print("\n### targets (issue 5), PCL scene, median ms")
+    print("\n### targets (issues 5 and 14), PCL scene, median ms")
     for stage, target in TARGETS_MS.items():
         med = pcl[stage][1]
         print(f"- {stage}: {med:.2f} (target ≤ {target}) {'met' if med <= target else 'NOT met'}")

@@ -201,36 +201,67 @@ def _first_neighbour_label(labels, xyz, i, width, height, lim2):
 
 
 @njit(cache=True, nogil=True)
+def _ring(labels, xyz, cand, m, width, height, lim2, taken, todo):
+    """Label ``cand[:m]`` from the current labels (read all, then write); return the count.
+
+    The pixels labelled are written first in ``todo``.
+    """
+    for k in range(m):
+        taken[k] = _first_neighbour_label(labels, xyz, cand[k], width, height, lim2)
+    got = 0
+    for k in range(m):
+        if taken[k] != 0:
+            labels[cand[k]] = taken[k]
+            todo[got] = cand[k]
+            got += 1
+    return got
+
+
+@njit(cache=True, nogil=True)
+def _next_ring(labels, ok, grown, n_grown, width, height, stamp, it, cand):
+    """Collect the unlabelled usable neighbours of the pixels just grown, each once.
+
+    They are the only pixels whose answer can change in the next ring.
+    """
+    m = 0
+    for k in range(n_grown):
+        i = grown[k]
+        r, c = i // width, i % width
+        for j, inside in ((i - 1, c > 0), (i - width, r > 0), (i + 1, c + 1 < width),
+                          (i + width, r + 1 < height)):  # fmt: skip
+            if inside and labels[j] == 0 and ok[j] and stamp[j] != it:
+                stamp[j] = it
+                cand[m] = j
+                m += 1
+    return m
+
+
+@njit(cache=True, nogil=True)
 def grow_regions(labels, todo, xyz, ok, width, lim2, iterations):
     """Grow labelled regions into unlabelled usable pixels, one ring per iteration.
 
     Synchronous (each ring reads the previous one): an unlabelled pixel takes the label of
     its first labelled neighbour within ``sqrt(lim2)``, in the order left, up, right, down.
-    ``labels`` flat int32 of H·W, in place; ``todo`` int64 scratch of H·W slots holding the
-    pixels still unlabelled (so a ring costs what is left to grow, not the frame).
-    Returns the rings that changed something.
+    ``labels`` flat int32 of H·W, in place; ``todo`` int64 scratch of H·W slots. The first
+    ring looks at every unlabelled usable pixel, each later one only at the neighbours of
+    the pixels the ring before labelled (no other pixel's answer can change), so the rings
+    cost the pixels they grow, not the frame. Returns the rings that changed something.
     """
     size = labels.size
     height = size // width
+    cand = np.empty(size, dtype=np.int64)
     m = 0
     for i in range(size):
         if labels[i] == 0 and ok[i]:
-            todo[m] = i
+            cand[m] = i
             m += 1
-    taken = np.empty(m, dtype=np.int32)
+    taken = np.empty(size, dtype=np.int32)
+    stamp = np.zeros(size, dtype=np.int32)
     for it in range(iterations):
-        for k in range(m):  # read the ring before writing any of it
-            taken[k] = _first_neighbour_label(labels, xyz, todo[k], width, height, lim2)
-        left = 0
-        for k in range(m):
-            if taken[k] != 0:
-                labels[todo[k]] = taken[k]
-            else:
-                todo[left] = todo[k]
-                left += 1
-        if left == m:
+        got = _ring(labels, xyz, cand, m, width, height, lim2, taken, todo)
+        if got == 0:
             return it
-        m = left
+        m = _next_ring(labels, ok, todo, got, width, height, stamp, it + 1, cand)
     return iterations
 
 
