@@ -35,6 +35,12 @@ SELECTION RULE (written and committed before any run of this benchmark):
   creases; ``crease_gap`` was added) after development runs on the *tuning* frames only,
   before this benchmark was first run. During development one report frame (test40) was
   looked at, twice, as a smoke test of the code.
+- First run (2026-12-15): ``min_area`` 0.04; convexity ``normal_step`` 4, ``crease_reach`` 8,
+  ``crease_angle`` 30, ``crease_gap`` 0.05 (47 of 56 tuning objects at IoU ≥ 0.8). After it,
+  the further-support search was changed to read a 5 cm height window and normals 6 pixels
+  apart (the YCB tablet, not a benchmark frame, was missed); on the tuning frames the
+  supports' masks stay identical for every ``min_area`` ≥ 0.04 and stage 1 still picks 0.04
+  (0.02: 35 objects, 0.04: 46), so the choice stands.
 
 Downstream (recognition on the regions): an `RBFSetClassifier` (default preset) is trained on
 the signatures of the ground-truth objects of the tuning frames whose class the dataset gives

@@ -150,10 +150,16 @@ def _convex_reference_objects(cloud):
     from rgbd_rbf.segmentation._reference import region_indices_reference
 
     valid = remove_support_planes(cloud.xyz).valid & np.isfinite(cloud.xyz).all(axis=2)
-    options = dict(
-        max_gap=0.01, normal_step=6, crease_reach=10, crease_angle=15.0, crease_gap=0.05,
-        min_seed=50, grow_iterations=24, min_size=200,
-    )  # fmt: skip
+    import inspect
+
+    from rgbd_rbf.segmentation import segment_convex
+
+    options = {  # segment_convex's defaults, grow_iterations' made explicit
+        k: p.default
+        for k, p in inspect.signature(segment_convex).parameters.items()
+        if p.default is not inspect.Parameter.empty and k != "valid"
+    }
+    options["grow_iterations"] = 2 * options["crease_reach"] + 4
     labels = segment_convex_reference(cloud.xyz, valid, **options)
     pixels = region_indices_reference(labels)
     flat_xyz, flat_rgb = cloud.xyz.reshape(-1, 3), cloud.rgb.reshape(-1, 3)

@@ -55,15 +55,15 @@ def test_region_colours_distinct():
 def test_overlay_stripes_and_names_the_removed_planes():
     from rgbd_rbf.plots import overlay_regions
 
-    color = np.full((20, 20, 3), 200, np.uint8)
-    labels = np.zeros((20, 20), int)
+    color = np.full((60, 60, 3), 200, np.uint8)
+    labels = np.zeros((60, 60), int)
     labels[:5, :5] = 1
-    plane = np.zeros((20, 20), bool)
-    plane[10:, :] = True
+    plane = np.zeros((60, 60), bool)
+    plane[40:, :] = True
     plain = overlay_regions(color, labels)
     drawn = overlay_regions(color, labels, planes=[plane])
-    np.testing.assert_array_equal(drawn[:10], plain[:10])  # off the plane: unchanged
-    assert (drawn[10:] < plain[10:]).any()  # the plane's stripes are darker
+    np.testing.assert_array_equal(drawn[:30], plain[:30])  # off the plane (and its name)
+    assert (drawn[40:] < plain[40:]).any()  # the plane's stripes are darker
     np.testing.assert_array_equal(overlay_regions(color, labels, planes=None), plain)
-    with pytest.raises(InputError, match=r"plane masks must have the labels' shape \(20, 20\)"):
+    with pytest.raises(InputError, match=r"plane masks must have the labels' shape \(60, 60\)"):
         overlay_regions(color, labels, planes=[np.ones((3, 3), bool)])

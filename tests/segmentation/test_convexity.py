@@ -1,5 +1,7 @@
 """`segment_convex`: exact synthetic geometry, the numpy reference, and every raise."""
 
+import inspect
+
 import numpy as np
 import pytest
 
@@ -8,16 +10,12 @@ from rgbd_rbf.io import read_pcd
 from rgbd_rbf.segmentation import remove_support_planes, segment_convex, segment_points
 from rgbd_rbf.segmentation._convexity_reference import segment_convex_reference
 
-DEFAULTS = dict(
-    max_gap=0.01,
-    normal_step=6,
-    crease_reach=10,
-    crease_angle=15.0,
-    crease_gap=0.05,
-    min_seed=50,
-    grow_iterations=24,
-    min_size=200,
-)
+DEFAULTS = {  # the public defaults, with grow_iterations' default made explicit
+    k: p.default
+    for k, p in inspect.signature(segment_convex).parameters.items()
+    if p.default is not inspect.Parameter.empty and k != "valid"
+}
+DEFAULTS["grow_iterations"] = 2 * DEFAULTS["crease_reach"] + 4
 
 
 def _v_shape(height=60, width=90, pitch=0.003, opening=1.0):

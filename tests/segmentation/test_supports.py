@@ -36,12 +36,12 @@ def test_the_floor_and_a_table_come_out():
 
 
 def test_a_box_top_smaller_than_min_area_stays():
-    xyz = _room(box_top=(30, 50, 50, 80, 0.1))  # 20 × 30 cells: 0.0054 m²
-    found = remove_support_planes(xyz, min_area=0.01)
+    xyz = _room(box_top=(30, 60, 40, 90, 0.1))  # 30 × 50 cells: 0.0135 m²
+    found = remove_support_planes(xyz, min_area=0.02)
     assert len(found.planes) == 2
-    assert found.valid[30:50, 50:80].all()
-    smaller = remove_support_planes(xyz, min_area=0.004)
-    assert len(smaller.planes) == 3 and not smaller.valid[30:50, 50:80].any()
+    assert found.valid[30:60, 40:90].all()
+    smaller = remove_support_planes(xyz, min_area=0.008)
+    assert len(smaller.planes) == 3 and not smaller.valid[30:60, 40:90].any()
 
 
 def test_max_planes_limits_what_is_removed():
@@ -82,11 +82,10 @@ def test_ycb_frame_the_small_table_comes_out(shared_data):
         depth_encoding="ycb",
     )
     found = remove_support_planes(frame_arrays(frame)[0])
-    assert len(found.planes) >= 2
-    tablet = found.planes[1].mask
-    rows, cols = np.nonzero(tablet)
-    # the tablet is under the can and the bowl (lower half of the image)
-    assert np.median(rows) > 300 and 100 < np.median(cols) < 500
+    tablet = [p for p in found.planes[1:] if p.mask[440, 130] and p.mask[450, 300]]
+    assert len(tablet) == 1  # two pixels of the tablet, left of the can and under the bowl
+    assert 0.04 <= tablet[0].area < 0.1
+    assert not found.planes[0].mask[440, 130]  # the floor's plane is not the tablet's
 
 
 @pytest.mark.real

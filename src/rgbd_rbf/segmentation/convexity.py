@@ -39,9 +39,9 @@ def segment_convex(
     *,
     valid: ArrayLike | None = None,
     max_gap: float = 0.01,
-    normal_step: int = 6,
-    crease_reach: int = 10,
-    crease_angle: float = 15.0,
+    normal_step: int = 4,
+    crease_reach: int = 8,
+    crease_angle: float = 30.0,
     crease_gap: float = 0.05,
     min_seed: int = 50,
     grow_iterations: int | None = None,
@@ -57,11 +57,11 @@ def segment_convex(
         Pixels allowed in regions (e.g. off every support plane), combined with finiteness.
     max_gap : float, default 0.01
         Largest 3-D gap, metres, between grid neighbours of one region.
-    normal_step : int, default 6
+    normal_step : int, default 4
         Pixels between the points whose cross product gives a pixel's normal.
-    crease_reach : int, default 10
+    crease_reach : int, default 8
         Pixels from a crease pixel to the two patches compared (more than ``normal_step``).
-    crease_angle : float, default 15.0
+    crease_angle : float, default 30.0
         Concave bends flatter than this, degrees, do not part regions.
     crease_gap : float, default 0.05
         A stretch of grid (for a normal, or between two patches) holding a gap between
@@ -77,6 +77,13 @@ def segment_convex(
     -------
     labels : (H, W) int32
         0 = no region; regions 1..R in raster order of their first pixel.
+
+    Notes
+    -----
+    ``normal_step``, ``crease_reach``, ``crease_angle`` and ``crease_gap`` were chosen by the
+    rule of ``benchmarks/bench_clutter.py`` (most objects at IoU ≥ 0.8 on its 23 mOSD tuning
+    frames, 47 of 56; run of 2026-12-15) among 72 combinations; ``max_gap``, ``min_seed``
+    and ``min_size`` are the depth gap's defaults and were not tuned.
 
     Raises
     ------

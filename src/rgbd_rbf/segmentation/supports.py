@@ -110,10 +110,10 @@ def remove_support_planes(
     *,
     distance: float = 0.01,
     max_planes: int = 4,
-    min_area: float = 0.06,
+    min_area: float = 0.04,
     max_tilt: float = 10.0,
     max_up_angle: float = 60.0,
-    normal_step: int = 3,
+    normal_step: int = 6,
     previous_plane: PlaneFit | None = None,
     random_state: int | np.random.Generator | None = 0,
 ) -> SupportSurfaces:
@@ -127,15 +127,19 @@ def remove_support_planes(
         Half-width of a plane's inlier band, metres.
     max_planes : int, default 4
         Most surfaces removed, the dominant one included (0 removes none).
-    min_area : float, default 0.06
-        Smallest support after the dominant one, square metres of removed pixels.
+    min_area : float, default 0.04
+        Smallest support after the dominant one, square metres of removed pixels. Chosen by
+        the rule of ``benchmarks/bench_clutter.py`` among 0.02–0.12 m² (most objects at
+        IoU ≥ 0.8 on its mOSD tuning frames, where box tops face up too, then mean IoU, then
+        the smaller; run of 2026-12-15). The YCB 000003 tablet is 0.044 m².
     max_tilt : float, default 10.0
         Largest angle, degrees, between a further support's normal and ``up``.
     max_up_angle : float, default 60.0
         The dominant plane gives ``up`` when its normal is within this angle, degrees, of
         the camera's up (−y); otherwise ``up`` is the camera's up.
-    normal_step : int, default 3
-        Pixels between the points whose cross product gives a pixel's normal.
+    normal_step : int, default 6
+        Pixels between the points whose cross product gives a pixel's normal (3 gave
+        normals 12° off a flat table on the YCB camera's 1 mm pixels).
     previous_plane : PlaneFit, optional
         The previous frame's dominant plane on a stream, kept while it still fits
         (`rgbd_rbf.segmentation.refine_plane`).
@@ -254,13 +258,14 @@ def _further_supports(points, valid, up, distance, budget, min_area, max_tilt, s
     cells = np.nan_to_num(_cell_areas(points, cand))
     found = []
     while len(found) < budget and cand.size:
-        peak = _fullest_height(heights, cells, distance, min_area)
-        if peak is None:
+        window = _fullest_height(heights, cells, distance, min_area)
+        if window is None:
             break
+        inside = (heights >= window[0]) & (heights < window[1])
         near = np.zeros(h * w, dtype=np.bool_)
-        near[cand[np.abs(heights - peak) <= 1.5 * distance]] = True
+        near[cand[inside]] = True
         plane = _patch_plane(points, valid, near.reshape(h, w), distance, up, max_tilt)
-        tried = plane[2].ravel()[cand] | (np.abs(heights - peak) <= 0.5 * distance)
+        tried = plane[2].ravel()[cand] | inside
         cand, heights, cells = cand[~tried], heights[~tried], cells[~tried]  # never again
         if plane[0] is None:
             continue
@@ -271,19 +276,26 @@ def _further_supports(points, valid, up, distance, budget, min_area, max_tilt, s
     return found
 
 
-def _fullest_height(heights, cells, distance, min_area):
-    """Return the centre of the height bin holding the most area, or None.
+#: Height window, in bins of ``distance``, in which one support's pixels are gathered: a
+#: surface tilted by ``max_tilt`` (10°) from ``up`` spans ~5 cm of height over half a metre.
+WINDOW_BINS = 5
 
-    None when no bin could hold a support: under half of ``min_area`` (the plane's band
-    later adds the pixels without a normal).
+
+def _fullest_height(heights, cells, distance, min_area):
+    """Return the (low, high) heights of the window holding the most area, or None.
+
+    The window is `WINDOW_BINS` bins of ``distance``; None when no window could hold a
+    support (under half of ``min_area``: the plane's band later adds the pixels without a
+    normal).
     """
     lo = heights.min()
     bins = np.floor((heights - lo) / distance).astype(np.int64)
     area = np.bincount(bins, weights=cells)
-    best = int(np.argmax(area))
-    if area[best] < 0.5 * min_area:
+    window = np.convolve(area, np.ones(WINDOW_BINS))[: area.size]  # bins k-4 … k
+    best = int(np.argmax(window))
+    if window[best] < 0.5 * min_area:
         return None
-    return lo + (best + 0.5) * distance
+    return lo + (best + 1 - WINDOW_BINS) * distance, lo + (best + 1) * distance
 
 
 def _patch_plane(points, valid, near, distance, up, max_tilt):
