@@ -92,8 +92,8 @@ CONVEX_GRID = [
 #: PCL LCCP: (voxel, seed, colour, spatial, normal importance, concavity tolerance (deg),
 #: smoothness, min segment (supervoxels), k-factor, sanity) — colour/spatial/normal and
 #: smoothness as PCL's example_lccp_segmentation, the sanity criterion on
-#: the LCCP grid point the rule chose (``--no-tune`` uses it; None until the first run)
-LCCP_CHOSEN = None
+#: the LCCP grid point the rule chose on the tuning frames (``--no-tune`` uses it)
+LCCP_CHOSEN = (0.0075, 0.02, 0.0, 1.0, 4.0, 20.0, 0.1, 0, 0, 1)  # first run, 2026-12-15
 LCCP_GRID = [
     (v, s, 0.0, 1.0, 4.0, c, 0.1, 0, k, 1)
     for v, s, c, k in itertools.product((0.005, 0.0075), (0.02, 0.03), (10.0, 15.0, 20.0), (0, 1))
