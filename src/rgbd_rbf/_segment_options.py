@@ -1,12 +1,35 @@
 """How the convexity mode's options split between its two steps (supports, regions).
 
-Private; used by `rgbd_rbf.pipeline` and `rgbd_rbf._scratch`.
+Private; used by `rgbd_rbf.pipeline` (which exports the constants) and `rgbd_rbf._scratch`.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
+from rgbd_rbf.errors import InputError
+
+#: The segmentations ``segment`` / ``recognize`` offer: ``"convexity"`` (the default; supports
+#: out, `rgbd_rbf.segmentation.segment_convex`) and ``"depth-gap"`` (the dominant plane out,
+#: `rgbd_rbf.segmentation.segment_frame`, pixel-identical to PCL).
+MODES = ("convexity", "depth-gap")
+#: Options of the convexity mode only (`segment_convex`, then `remove_support_planes`).
+CONVEXITY_OPTIONS = (
+    "normal_step",
+    "crease_reach",
+    "crease_angle",
+    "crease_gap",
+    "min_seed",
+    "grow_iterations",
+    "max_planes",
+    "min_area",
+    "max_tilt",
+)
+#: Options of the depth-gap mode only (``mode`` may also name its comparator directly:
+#: ``"euclidean"``, the default, or ``"depth"``).
+DEPTH_GAP_OPTIONS = ("max_size", "connectivity")
 #: option of ``segment`` / ``recognize`` → keyword of `remove_support_planes`
 SUPPORT_KEYS = {
     "max_planes": "max_planes",
@@ -27,3 +50,41 @@ def supports(xyz: Any, options: dict[str, Any], previous_plane: Any = None) -> t
         support["max_planes"] = 0
     found = remove_support_planes(xyz, previous_plane=previous_plane, **support)
     return found, opts
+
+
+def split_mode(options: dict[str, Any]) -> tuple[str, dict[str, Any]]:
+    """Return ``(mode, the options of that mode)``; raise on an option of the other mode."""
+    opts = dict(options)
+    mode = opts.pop("mode", "convexity")
+    if mode in ("euclidean", "depth"):  # the depth gap's comparator, named directly
+        opts["mode"] = mode
+        mode = "depth-gap"
+    if mode not in MODES:
+        raise InputError(
+            f"mode must be one of {list(MODES)} (or the depth-gap comparators 'euclidean', "
+            f"'depth'); got {mode!r}"
+        )
+    other = CONVEXITY_OPTIONS if mode == "depth-gap" else DEPTH_GAP_OPTIONS
+    wrong = sorted(set(opts) & set(other))
+    if wrong:
+        raise InputError(
+            f"option(s) {wrong} do not apply to mode={mode!r}; "
+            f"{'convexity' if mode == 'depth-gap' else 'depth-gap'} options"
+        )
+    return mode, opts
+
+
+def segment_convex_mode(xyz: np.ndarray, options: dict[str, Any]) -> tuple[np.ndarray, tuple]:
+    """Supports out, then convexity regions: ``(labels (H, W) int32, planes)``."""
+    from rgbd_rbf.segmentation import segment_convex
+
+    opts = dict(options)
+    found, opts = supports(xyz, opts, opts.pop("previous_plane", None))
+    return segment_convex(xyz, valid=found.valid, **opts), found.planes
+
+
+def removed_planes(planes: tuple) -> np.ndarray | None:
+    """Union of the planes' masks, or None when none was removed."""
+    if not planes:
+        return None
+    return np.logical_or.reduce([p.mask for p in planes])

@@ -28,11 +28,22 @@ from typing import Any
 import numpy as np
 
 from rgbd_rbf._scratch import FrameScratch
-from rgbd_rbf._segment_options import supports
+from rgbd_rbf._segment_options import (
+    CONVEXITY_OPTIONS,
+    DEPTH_GAP_OPTIONS,
+    MODES,
+    removed_planes,
+    segment_convex_mode,
+    split_mode,
+)
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import Frame, PointCloud, as_frame
 
 __all__ = [
+    "CONVEXITY_OPTIONS",
+    "DEPTH_GAP_OPTIONS",
+    "MODES",
+    "SEGMENT_OPTIONS",
     "STAGES",
     "DetectedObject",
     "FrameRecognizer",
@@ -56,25 +67,6 @@ STAGES = (
     "objects",
 )
 
-#: The segmentations ``segment`` / ``recognize`` offer: ``"convexity"`` (the default; supports
-#: out, `rgbd_rbf.segmentation.segment_convex`) and ``"depth-gap"`` (the dominant plane out,
-#: `rgbd_rbf.segmentation.segment_frame`, pixel-identical to PCL).
-MODES = ("convexity", "depth-gap")
-#: Options of the convexity mode only (`segment_convex`, then `remove_support_planes`).
-CONVEXITY_OPTIONS = (
-    "normal_step",
-    "crease_reach",
-    "crease_angle",
-    "crease_gap",
-    "min_seed",
-    "grow_iterations",
-    "max_planes",
-    "min_area",
-    "max_tilt",
-)
-#: Options of the depth-gap mode only (``mode`` may also name its comparator directly:
-#: ``"euclidean"``, the default, or ``"depth"``).
-DEPTH_GAP_OPTIONS = ("max_size", "connectivity")
 #: Segmentation options accepted by ``segment`` / ``recognize``; their defaults are those of
 #: the functions named above (tuned on mOSD frames, see each function).
 SEGMENT_OPTIONS = (
@@ -258,53 +250,17 @@ def segment(frame: Frame | PointCloud, **options: Any) -> Scene:
     """
     _check_options(options, SEGMENT_OPTIONS)
     xyz, rgb = frame_arrays(frame)
-    mode, options = _split_mode(options)
+    mode, options = split_mode(options)
     if mode == "convexity":
-        labels, planes = _segment_convex(xyz, options)
-        return Scene(labels=labels, xyz=xyz, rgb=rgb, plane_inliers=_removed(planes), planes=planes)
+        labels, planes = segment_convex_mode(xyz, options)
+        return Scene(
+            labels=labels, xyz=xyz, rgb=rgb, plane_inliers=removed_planes(planes), planes=planes
+        )
     from rgbd_rbf.segmentation import segment_frame
 
     result = segment_frame(xyz, **options)
     plane = None if result.plane is None else np.asarray(result.plane.inliers)
     return Scene(labels=result.labels, xyz=xyz, rgb=rgb, plane_inliers=plane)
-
-
-def _split_mode(options: dict[str, Any]) -> tuple[str, dict[str, Any]]:
-    """Return ``(mode, the options of that mode)``; raise on an option of the other mode."""
-    opts = dict(options)
-    mode = opts.pop("mode", "convexity")
-    if mode in ("euclidean", "depth"):  # the depth gap's comparator, named directly
-        opts["mode"] = mode
-        mode = "depth-gap"
-    if mode not in MODES:
-        raise InputError(
-            f"mode must be one of {list(MODES)} (or the depth-gap comparators 'euclidean', "
-            f"'depth'); got {mode!r}"
-        )
-    other = CONVEXITY_OPTIONS if mode == "depth-gap" else DEPTH_GAP_OPTIONS
-    wrong = sorted(set(opts) & set(other))
-    if wrong:
-        raise InputError(
-            f"option(s) {wrong} do not apply to mode={mode!r}; "
-            f"{'convexity' if mode == 'depth-gap' else 'depth-gap'} options"
-        )
-    return mode, opts
-
-
-def _segment_convex(xyz: np.ndarray, options: dict[str, Any]) -> tuple[np.ndarray, tuple]:
-    """Supports out, then convexity regions: ``(labels (H, W) int32, planes)``."""
-    from rgbd_rbf.segmentation import segment_convex
-
-    opts = dict(options)
-    found, opts = supports(xyz, opts, opts.pop("previous_plane", None))
-    return segment_convex(xyz, valid=found.valid, **opts), found.planes
-
-
-def _removed(planes: tuple) -> np.ndarray | None:
-    """Union of the planes' masks, or None when none was removed."""
-    if not planes:
-        return None
-    return np.logical_or.reduce([p.mask for p in planes])
 
 
 def _check_options(options: dict[str, Any], allowed: tuple[str, ...]) -> None:
@@ -407,7 +363,7 @@ class FrameRecognizer:
         self.model = model
         self.reuse_plane = reuse_plane
         self._signature = {k: options.pop(k) for k in SIGNATURE_OPTIONS if k in options}
-        self._mode, options = _split_mode(options)
+        self._mode, options = split_mode(options)
         self.plane = options.pop("previous_plane", None)
         self._segment = options
         self.planes: tuple = ()
