@@ -35,7 +35,9 @@ def _odom_poses(n: int) -> list[np.ndarray]:
 
 
 def _watch(args: list[str], capsys) -> list[dict]:
-    assert main(["watch", *args, "--json", "-q", "--gate", GATE, "--min-size", MIN_SIZE]) == 0
+    # the depth gap's regions: this test is about poses and tracks, not segmentation
+    argv = ["watch", *args, "--json", "-q", "--gate", GATE, "--min-size", MIN_SIZE]
+    assert main([*argv, "--mode", "depth-gap"]) == 0
     return [json.loads(line) for line in capsys.readouterr().out.splitlines() if line.strip()]
 
 
@@ -91,7 +93,7 @@ def _scene_model(frames, turns, sample_model_path, path):
     for raw, turn in zip(frames, turns, strict=True):
         depth = np.where(raw.depth_mm > 0, raw.depth_mm / np.float32(1000), np.nan)
         objs = recognize(RGBDFrame(depth.astype(np.float32), raw.rgb, cam), sample,
-                         min_size=int(MIN_SIZE))  # fmt: skip
+                         min_size=int(MIN_SIZE), mode="depth-gap")  # fmt: skip
         views.append([(o.signature, (turn @ np.r_[o.box().centroid, 1])[:3]) for o in objs])
     names = [p for _, p in views[0] if _in_view(p, turns)]
     xs, ys = [], []

@@ -73,6 +73,11 @@ def add_frame_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-gap", type=float, help="largest gap inside a region, metres")
     p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
     p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
+    add_mode_option(p)
+
+
+def add_mode_option(p: argparse.ArgumentParser) -> None:
+    """``--mode convexity|depth-gap``: the segmentation (``segment_options`` passes it on)."""
     p.add_argument(
         "--mode",
         choices=("convexity", "depth-gap"),

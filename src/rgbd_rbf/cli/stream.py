@@ -26,6 +26,7 @@ def register(sub: Any) -> None:
     p.add_argument("--max-gap", type=float, help="largest gap inside a region, metres")
     p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
     p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
+    c.add_mode_option(p)
     p.set_defaults(func=cmd_stream)
 
 
