@@ -174,13 +174,6 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     ≥ 0.5 exactly when every output is); `predict` takes the class of largest combined score
     (the paper's analog mode). The scores are raw network outputs, not probabilities.
 
-    `partial_fit` is Bugmann's algorithm run online: a class of ``y`` not known yet gets new
-    networks (width from eq. (5) on its samples of this call); a known class's networks go
-    on with Algorithm 1 from their current nodes on the new samples, their width kept; the
-    networks of every class absent from ``y`` stay untouched (bit-identical). So adding a
-    class later never changes the other classes. A known class trained further keeps its
-    calibrated threshold (recalibrate by fitting again).
-
     Calibrated coverage (its guarantee and its limits) and the relative rule are explained
     in the notes of `rgbd_rbf.classify`.
 
@@ -297,9 +290,11 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     ) -> RBFSetClassifier:
         """Train the classes of ``y`` only: new ones from scratch, known ones further.
 
-        A class not known yet gets new networks (sigma by eq. (5) on these samples); a known
-        class's networks continue Algorithm 1 from their nodes, sigma kept; every other
-        class's networks are left exactly as they are.
+        Bugmann's algorithm run online. A class not known yet gets new networks (sigma by
+        eq. (5) on these samples); a known class's networks continue Algorithm 1 from their
+        nodes, sigma kept, and keep their calibrated threshold (recalibrate by fitting
+        again); every other class's networks are left exactly as they are (bit-identical),
+        so adding a class later never changes the other classes.
 
         Parameters
         ----------
