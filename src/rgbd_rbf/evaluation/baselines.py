@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
@@ -87,7 +88,7 @@ def log_shape_1nn() -> Pipeline:
     )
 
 
-class PlattSVC(ClassifierMixin, BaseEstimator):
+class PlattSVC(ClassifierMixin, BaseEstimator):  # type: ignore[misc]  # sklearn: no stubs
     """SVC with probabilities from Platt scaling on internal cross-validation.
 
     ``CalibratedClassifierCV(SVC(), ensemble=False)`` with as many folds as the rarest class
@@ -109,7 +110,7 @@ class PlattSVC(ClassifierMixin, BaseEstimator):
         self.C = C
         self.random_state = random_state
 
-    def fit(self, X: np.ndarray, y: Sequence | np.ndarray) -> PlattSVC:
+    def fit(self, X: np.ndarray, y: Sequence[Any] | np.ndarray) -> PlattSVC:
         """Fit the SVC and its Platt calibration."""
         _, counts = np.unique(np.asarray(y).astype(str), return_counts=True)
         folds = int(min(5, counts.min()))
@@ -125,11 +126,13 @@ class PlattSVC(ClassifierMixin, BaseEstimator):
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Return ``(n, K)`` calibrated probabilities, columns in ``classes_``."""
-        return self.model_.predict_proba(X)
+        proba: np.ndarray = self.model_.predict_proba(X)
+        return proba
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Return the most probable class."""
-        return self.model_.predict(X)
+        labels: np.ndarray = self.model_.predict(X)
+        return labels
 
 
 @dataclass(frozen=True)
@@ -167,12 +170,12 @@ class BaselineRow:
 
 def compare_baselines(
     X_train: np.ndarray,
-    y_train: Sequence | np.ndarray,
+    y_train: Sequence[Any] | np.ndarray,
     X_test: np.ndarray,
-    y_test: Sequence | np.ndarray,
+    y_test: Sequence[Any] | np.ndarray,
     *,
     target_coverage: float | Sequence[float],
-    groups: Sequence | np.ndarray | None = None,
+    groups: Sequence[Any] | np.ndarray | None = None,
     random_state: int = 0,
 ) -> list[BaselineRow]:
     """Top-1 accuracy and split-conformal sets of k-NN and SVM on the same split.
@@ -303,4 +306,5 @@ def nearest_sample_distance(X_train: np.ndarray, X_test: np.ndarray) -> np.ndarr
         )
     scaler = StandardScaler().fit(X_train)
     index = NearestNeighbors(n_neighbors=1).fit(scaler.transform(X_train))
-    return index.kneighbors(scaler.transform(X_test))[0][:, 0]
+    distances: np.ndarray = index.kneighbors(scaler.transform(X_test))[0][:, 0]
+    return distances

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from sklearn.base import clone
@@ -59,8 +60,8 @@ def conformal_quantile(scores: np.ndarray, alpha: float) -> float:
 
 
 def calibration_split(
-    y: Sequence | np.ndarray,
-    groups: Sequence | np.ndarray | None = None,
+    y: Sequence[Any] | np.ndarray,
+    groups: Sequence[Any] | np.ndarray | None = None,
     *,
     fraction: float = 0.25,
     random_state: int = 0,
@@ -142,7 +143,12 @@ class SplitConformalClassifier:
     """
 
     def __init__(
-        self, estimator, *, alpha: float = 0.1, fraction: float = 0.25, random_state: int = 0
+        self,
+        estimator: Any,
+        *,
+        alpha: float = 0.1,
+        fraction: float = 0.25,
+        random_state: int = 0,
     ) -> None:
         self.estimator = estimator
         self.alpha = alpha
@@ -150,7 +156,10 @@ class SplitConformalClassifier:
         self.random_state = random_state
 
     def fit(
-        self, X: np.ndarray, y: Sequence | np.ndarray, groups: Sequence | np.ndarray | None = None
+        self,
+        X: np.ndarray,
+        y: Sequence[Any] | np.ndarray,
+        groups: Sequence[Any] | np.ndarray | None = None,
     ) -> SplitConformalClassifier:
         """Fit the estimator on one part of ``(X, y)`` and calibrate on the rest."""
         X = np.asarray(X, dtype=float)
@@ -178,10 +187,11 @@ class SplitConformalClassifier:
         if not hasattr(self, "threshold_"):
             raise InputError("SplitConformalClassifier is not fitted yet; call fit first")
         proba = self.estimator_.predict_proba(np.asarray(X, dtype=float))
-        return (1.0 - proba) <= self.threshold_
+        sets: np.ndarray = (1.0 - proba) <= self.threshold_
+        return sets
 
 
-def _true_class_scores(model, X: np.ndarray, labels: np.ndarray) -> np.ndarray:
+def _true_class_scores(model: Any, X: np.ndarray, labels: np.ndarray) -> np.ndarray:
     """``1 - p(true class)`` under a fitted ``model``; a class it never saw has p = 0."""
     proba = model.predict_proba(X)
     col = {c: k for k, c in enumerate(np.asarray(model.classes_).astype(str))}
@@ -227,14 +237,14 @@ class FoldConformalClassifier:
     [[True, False], [False, True]]
     """
 
-    def __init__(self, estimator, *, alpha: float = 0.1) -> None:
+    def __init__(self, estimator: Any, *, alpha: float = 0.1) -> None:
         self.estimator = estimator
         self.alpha = alpha
 
     def fit(
         self,
         X: np.ndarray,
-        y: Sequence | np.ndarray,
+        y: Sequence[Any] | np.ndarray,
         folds: Sequence[tuple[np.ndarray, np.ndarray]],
     ) -> FoldConformalClassifier:
         """Calibrate on ``folds`` (pairs of row indices into ``X``), then fit on every row."""
@@ -261,4 +271,5 @@ class FoldConformalClassifier:
         if not hasattr(self, "threshold_"):
             raise InputError("FoldConformalClassifier is not fitted yet; call fit first")
         proba = self.estimator_.predict_proba(np.asarray(X, dtype=float))
-        return (1.0 - proba) <= self.threshold_
+        sets: np.ndarray = (1.0 - proba) <= self.threshold_
+        return sets

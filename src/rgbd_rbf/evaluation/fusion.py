@@ -50,7 +50,7 @@ def _check_k(k: int) -> int:
 
 
 def draw_view_groups(
-    object_ids: Sequence | np.ndarray, k: int, *, random_state: int | None = 0
+    object_ids: Sequence[Any] | np.ndarray, k: int, *, random_state: int | None = 0
 ) -> tuple[np.ndarray, int]:
     """Draw non-overlapping groups of ``k`` views of the same object.
 
@@ -146,7 +146,7 @@ def fuse_view_groups(
     return fuse_scores(np.asarray(scores)[groups], rule=rule, threshold=threshold)[1]
 
 
-def _rates(sets: np.ndarray, y_true: np.ndarray, classes: Sequence) -> dict[str, float | None]:
+def _rates(sets: np.ndarray, y_true: np.ndarray, classes: Sequence[Any]) -> dict[str, float | None]:
     overall = set_metrics(sets, y_true, classes).overall
     n = overall.n
     return {
@@ -160,9 +160,9 @@ def _rates(sets: np.ndarray, y_true: np.ndarray, classes: Sequence) -> dict[str,
 def fusion_curve(
     sets: np.ndarray,
     scores: np.ndarray,
-    y_true: Sequence | np.ndarray,
-    object_ids: Sequence | np.ndarray,
-    classes: Sequence,
+    y_true: Sequence[Any] | np.ndarray,
+    object_ids: Sequence[Any] | np.ndarray,
+    classes: Sequence[Any],
     *,
     ks: Sequence[int] = (1, 2, 3, 5, 10),
     rules: Sequence[str] = ("intersection", "product", "mean"),
@@ -256,8 +256,8 @@ def _cell(name: str, value: Any) -> str:
 def evaluate_fused(
     model: Any,
     X: np.ndarray,
-    y: Sequence | np.ndarray,
-    object_ids: Sequence | np.ndarray,
+    y: Sequence[Any] | np.ndarray,
+    object_ids: Sequence[Any] | np.ndarray,
     k: int,
     *,
     rule: str = "intersection",
@@ -323,7 +323,7 @@ def evaluate_fused(
 
 
 def association_report(
-    group_ids: Sequence | np.ndarray, true_object_ids: Sequence | np.ndarray
+    group_ids: Sequence[Any] | np.ndarray, true_object_ids: Sequence[Any] | np.ndarray
 ) -> dict[str, float | int]:
     """Score a grouping of observations against the true physical objects.
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
@@ -204,7 +205,7 @@ def _check_sets(sets: object, n_true: int, n_classes: int) -> np.ndarray:
 
 
 def set_metrics(
-    sets: np.ndarray, y_true: Sequence | np.ndarray, classes: Sequence | np.ndarray
+    sets: np.ndarray, y_true: Sequence[Any] | np.ndarray, classes: Sequence[Any] | np.ndarray
 ) -> SetReport:
     """Count correct, multi-labelled, empty … sets overall and per class.
 
@@ -255,7 +256,7 @@ def set_metrics(
     )
 
 
-def top1_accuracy(y_pred: Sequence | np.ndarray, y_true: Sequence | np.ndarray) -> float:
+def top1_accuracy(y_pred: Sequence[Any] | np.ndarray, y_true: Sequence[Any] | np.ndarray) -> float:
     """Fraction of point predictions equal to the true label.
 
     Parameters

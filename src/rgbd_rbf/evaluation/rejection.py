@@ -37,7 +37,9 @@ __all__ = [
 ]
 
 
-def _check_xy(X: np.ndarray, y: Sequence | np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:
+def _check_xy(
+    X: np.ndarray, y: Sequence[Any] | np.ndarray, name: str
+) -> tuple[np.ndarray, np.ndarray]:
     X = np.asarray(X, dtype=float)
     y = np.asarray(y).astype(str)
     if X.ndim != 2 or y.shape != (X.shape[0],) or X.shape[0] == 0:
@@ -142,8 +144,13 @@ def rejection_at_threshold(
 
 
 def _fold(
-    estimator: Any, X_train: np.ndarray, y_train: np.ndarray, X_test: np.ndarray, y_test, left_out
-):
+    estimator: Any,
+    X_train: np.ndarray,
+    y_train: np.ndarray,
+    X_test: np.ndarray,
+    y_test: np.ndarray,
+    left_out: Any,
+) -> tuple[Any, ...]:
     """Train without ``left_out``; return the fold's row and its pooled arrays."""
     from sklearn.base import clone
     from sklearn.metrics import roc_auc_score
@@ -172,11 +179,11 @@ def _fold(
 def leave_one_class_out(
     estimator: Any,
     X_train: np.ndarray,
-    y_train: Sequence | np.ndarray,
+    y_train: Sequence[Any] | np.ndarray,
     X_test: np.ndarray,
-    y_test: Sequence | np.ndarray,
+    y_test: Sequence[Any] | np.ndarray,
     *,
-    classes_out: Sequence | None = None,
+    classes_out: Sequence[Any] | None = None,
 ) -> RejectionStudy:
     """Leave each class out of training in turn and measure the rejection of its objects.
 
@@ -266,9 +273,9 @@ def rejection_table(study: RejectionStudy) -> str:
 def add_class_check(
     estimator: Any,
     X_train: np.ndarray,
-    y_train: Sequence | np.ndarray,
+    y_train: Sequence[Any] | np.ndarray,
     X_test: np.ndarray,
-    y_test: Sequence | np.ndarray,
+    y_test: Sequence[Any] | np.ndarray,
     new_class: Any,
 ) -> dict[str, Any]:
     """Train without ``new_class``, add it with ``partial_fit``, compare the other outputs.
@@ -354,7 +361,7 @@ def _network_parameters(model: Any) -> dict[str, list[np.ndarray]] | None:
     }
 
 
-def _same_parameters(before: dict | None, after: dict | None) -> bool | None:
+def _same_parameters(before: dict[str, Any] | None, after: dict[str, Any] | None) -> bool | None:
     """Whether the classes of ``before`` kept bit-identical parameters (None: not inspectable)."""
     if before is None or after is None:
         return None
@@ -507,22 +514,28 @@ def rejection_curve(
     )
 
 
-def _share_rejected(score, empty, group, thresholds) -> np.ndarray:
+def _share_rejected(
+    score: np.ndarray, empty: np.ndarray, group: np.ndarray, thresholds: np.ndarray
+) -> np.ndarray:
     """Share of ``group`` empty or scoring below each threshold."""
     n = int(group.sum())
     if n == 0:
         return np.full(thresholds.shape, np.nan)
     live = np.sort(score[group & ~empty])
-    return (int((group & empty).sum()) + np.searchsorted(live, thresholds, side="left")) / n
+    rejected: np.ndarray = int((group & empty).sum()) + np.searchsorted(live, thresholds, "left")
+    return rejected / n
 
 
-def _share_kept(score, covered, group, thresholds) -> np.ndarray:
+def _share_kept(
+    score: np.ndarray, covered: np.ndarray, group: np.ndarray, thresholds: np.ndarray
+) -> np.ndarray:
     """Share of ``group`` covered and scoring at least each threshold."""
     n = int(group.sum())
     if n == 0:
         return np.full(thresholds.shape, np.nan)
     kept = np.sort(score[covered & group])
-    return (kept.size - np.searchsorted(kept, thresholds, side="left")) / n
+    n_kept: np.ndarray = kept.size - np.searchsorted(kept, thresholds, side="left")
+    return n_kept / n
 
 
 def _auroc(score: np.ndarray, unknown: np.ndarray) -> float | None:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -122,7 +123,7 @@ def segmentation_quality(
     return _from_contingency(table, object_ids, region_ids, part_fraction)
 
 
-def _check_pair(labels: ArrayLike, truth: ArrayLike) -> tuple[NDArray, NDArray]:
+def _check_pair(labels: ArrayLike, truth: ArrayLike) -> tuple[NDArray[Any], NDArray[Any]]:
     pred, true = np.asarray(labels), np.asarray(truth)
     for name, arr in (("labels", pred), ("truth", true)):
         if arr.ndim != 2 or not np.issubdtype(arr.dtype, np.integer):
@@ -135,7 +136,7 @@ def _check_pair(labels: ArrayLike, truth: ArrayLike) -> tuple[NDArray, NDArray]:
 
 
 def _from_contingency(
-    table: NDArray, object_ids: NDArray, region_ids: NDArray, part_fraction: float
+    table: NDArray[Any], object_ids: NDArray[Any], region_ids: NDArray[Any], part_fraction: float
 ) -> SegmentationQuality:
     """Row = region (row 0: none), column = object (column 0: no object)."""
     inter = table[1:, 1:].astype(np.float64)  # regions × objects

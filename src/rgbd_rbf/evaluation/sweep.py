@@ -89,12 +89,14 @@ class SweepResult:
     @property
     def false_negative_rate(self) -> np.ndarray:
         """``(m,)`` false negatives / n."""
-        return self._overall("false_negatives") / self._overall("n")
+        rate: np.ndarray = self._overall("false_negatives") / self._overall("n")
+        return rate
 
     @property
     def multi_label_rate(self) -> np.ndarray:
         """``(m,)`` multi-labelled / n: the paper's false positives, as a share of all objects."""
-        return self._overall("multi_labelled") / self._overall("n")
+        rate: np.ndarray = self._overall("multi_labelled") / self._overall("n")
+        return rate
 
     @property
     def mean_labels(self) -> np.ndarray:
@@ -154,9 +156,9 @@ def _default_factory(**params: Any) -> Callable[[float], Any]:
 
 def sigma_sweep(
     X_train: np.ndarray,
-    y_train: Sequence | np.ndarray,
+    y_train: Sequence[Any] | np.ndarray,
     X_test: np.ndarray,
-    y_test: Sequence | np.ndarray,
+    y_test: Sequence[Any] | np.ndarray,
     coefficients: Sequence[float] | np.ndarray | None = None,
     *,
     make_model: Callable[[float], Any] | None = None,
