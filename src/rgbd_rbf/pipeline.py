@@ -320,7 +320,7 @@ class FrameRecognizer:
     allocation proportional to the pixels happens (the label, mask, union-find, sort and
     back-projection buffers are reused; what a `DetectedObject` holds is proportional to its
     own pixels). With ``reuse_plane`` (default) the previous frame's plane is kept while it
-    still holds its support on a subsample (`rgbd_rbf.geometry.refine_plane`).
+    still holds its support on a subsample (`rgbd_rbf.segmentation.refine_plane`).
 
     Parameters
     ----------

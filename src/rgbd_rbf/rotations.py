@@ -8,13 +8,14 @@ pose ``a2b`` is ``[[R, t], [0, 1]]`` as in `rgbd_rbf.fusion.centroids_to_world`.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rgbd_rbf.errors import InputError
 
 __all__ = ["matrix_to_quaternion", "pose_matrix", "quaternion_to_matrix", "slerp"]
 
 
-def quaternion_to_matrix(xyzw: np.ndarray) -> np.ndarray:
+def quaternion_to_matrix(xyzw: ArrayLike) -> np.ndarray:
     """Return the ``(3, 3)`` rotation of a quaternion ``(x, y, z, w)`` (normalised first).
 
     Raises
@@ -67,7 +68,8 @@ def matrix_to_quaternion(rotation: np.ndarray) -> np.ndarray:
         q[m] = (r[m, i] + r[i, m]) / (4 * q[i])
         q[3] = (r[m, j] - r[j, m]) / (4 * q[i])
     q /= np.linalg.norm(q)
-    return -q if q[3] < 0 else q
+    xyzw: np.ndarray = -q if q[3] < 0 else q
+    return xyzw
 
 
 def slerp(q0: np.ndarray, q1: np.ndarray, fraction: float) -> np.ndarray:
@@ -91,7 +93,7 @@ def slerp(q0: np.ndarray, q1: np.ndarray, fraction: float) -> np.ndarray:
     return out / np.linalg.norm(out)
 
 
-def pose_matrix(translation: np.ndarray, xyzw: np.ndarray) -> np.ndarray:
+def pose_matrix(translation: ArrayLike, xyzw: ArrayLike) -> np.ndarray:
     """Return the ``(4, 4)`` pose ``[[R, t], [0, 1]]`` of a translation and a quaternion.
 
     Examples

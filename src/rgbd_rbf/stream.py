@@ -4,7 +4,7 @@
 `rgbd_rbf.pipeline.FrameRecognizer` keeps its per-pixel buffers (labels, masks, union-find,
 sort, back-projection) from frame to frame, so after the first frame no allocation grows with
 the pixel count, and each frame starts from the previous frame's support plane, refitted only
-when it no longer holds (`rgbd_rbf.geometry.refine_plane`). A `StreamStats` collects the time
+when it no longer holds (`rgbd_rbf.segmentation.refine_plane`). A `StreamStats` collects the time
 of every stage of every frame and prints a per-stage summary.
 
 Examples
@@ -31,7 +31,7 @@ from collections.abc import Iterable, Iterator, Sized
 from dataclasses import dataclass, field
 from pathlib import Path
 from time import perf_counter
-from typing import Any, TextIO
+from typing import Any, Protocol, TextIO
 
 import numpy as np
 
@@ -200,7 +200,7 @@ def run_stream(
     model: Any,
     *,
     progress: bool = False,
-    stats: StreamStats | None = None,
+    stats: _Stats | None = None,
     reuse_plane: bool = True,
     summary_file: TextIO | None = None,
     **options: Any,
@@ -261,7 +261,14 @@ def run_stream(
             print(stats.summary(), file=summary_file or sys.stderr)
 
 
-def _one_frame(recognizer: FrameRecognizer, index: int, item: Any, stats: StreamStats) -> Any:
+class _Stats(Protocol):
+    """What `run_stream` needs of its ``stats``: a `StreamStats`, or one that keeps less."""
+
+    def add(self, timings: dict[str, float], *, plane_reused: bool = False) -> None: ...
+    def summary(self) -> str: ...
+
+
+def _one_frame(recognizer: FrameRecognizer, index: int, item: Any, stats: _Stats) -> Any:
     t0 = perf_counter()
     source = None
     if isinstance(item, str | os.PathLike):

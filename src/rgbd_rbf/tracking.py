@@ -100,19 +100,21 @@ class Track:
         compared with ``threshold ** n_views``, which is the geometric mean against
         ``threshold``).
         """
+        accepted: np.ndarray  # (n_classes,) bool
         if rule == "intersection":
-            every = self.votes == self.n_views
-            if every.any():
-                return every
-            top = self.votes.max(initial=0)
-            return (self.votes == top) & (top > 0)  # the majority fallback
-        if rule == "mean":
-            return self.score_sum / self.n_views >= threshold
-        if rule == "min":
-            return self.score_min >= threshold
-        if rule == "product":
-            return self.log_sum >= self.n_views * np.log(threshold)
-        return np.exp(self.log_sum / self.n_views) * self.positive >= threshold
+            accepted = self.votes == self.n_views
+            if not accepted.any():
+                top = self.votes.max(initial=0)
+                accepted = (self.votes == top) & (top > 0)  # the majority fallback
+        elif rule == "mean":
+            accepted = self.score_sum / self.n_views >= threshold
+        elif rule == "min":
+            accepted = self.score_min >= threshold
+        elif rule == "product":
+            accepted = self.log_sum >= self.n_views * np.log(threshold)
+        else:
+            accepted = np.exp(self.log_sum / self.n_views) * self.positive >= threshold
+        return accepted
 
 
 class Tracker:
@@ -366,6 +368,10 @@ class _NoStats:
 
     def add(self, timings: dict[str, float], *, plane_reused: bool = False) -> None:
         """Forget the frame's timings."""
+
+    def summary(self) -> str:
+        """Say that nothing was kept (watch prints its own report)."""
+        return "per-stage times not kept"
 
 
 def _recognized(frames: Any, model: Any, options: dict[str, Any]) -> Any:

@@ -365,14 +365,16 @@ def _rotation(
 def _held_out(design: _Design, position: int, mosd_part: str) -> np.ndarray:
     """Rows held out at ``position`` (elevation/sequence) or in the mOSD part ``mosd_part``."""
     rotating = np.isin(design.kind, ("elevation", "sequence"))
-    return (rotating & (design.position == position)) | (
+    held: np.ndarray = (rotating & (design.position == position)) | (
         (design.kind == "mosd") & (design.part == mosd_part)
     )
+    return held
 
 
 def _trainable(design: _Design) -> np.ndarray:
     fixed_test = (design.kind == "fixed") & (design.split != "train")
-    return (design.kind != "probe") & ~fixed_test
+    trainable: np.ndarray = (design.kind != "probe") & ~fixed_test
+    return trainable
 
 
 def _drop_neighbours(

@@ -131,7 +131,8 @@ class TransformBuffer:
             )
         source2common = self._to_ancestor(up_source, common, stamp_ns)
         target2common = self._to_ancestor(up_target, common, stamp_ns)
-        return np.linalg.inv(target2common) @ source2common
+        source2target: np.ndarray = np.linalg.inv(target2common) @ source2common
+        return source2target
 
     def _to_ancestor(self, chain: list[str], ancestor: str, stamp_ns: int) -> np.ndarray:
         pose = np.eye(4)

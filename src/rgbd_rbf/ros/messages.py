@@ -27,7 +27,8 @@ _TEXT_HEIGHT = 0.04  # metres, a readable label at a few metres in RViz / Foxglo
 
 
 def _types() -> dict[str, Any]:
-    return detection_typestore().types
+    types: dict[str, Any] = detection_typestore().types
+    return types
 
 
 def header(stamp_ns: int, frame_id: str) -> Any:
@@ -39,7 +40,7 @@ def header(stamp_ns: int, frame_id: str) -> Any:
     return t["std_msgs/msg/Header"](stamp=stamp, frame_id=frame_id)
 
 
-def _pose(position: np.ndarray, xyzw: np.ndarray) -> Any:
+def _pose(position: Sequence[float] | np.ndarray, xyzw: Sequence[float] | np.ndarray) -> Any:
     t = _types()
     x, y, z = (float(v) for v in position)
     qx, qy, qz, qw = (float(v) for v in xyzw)
@@ -49,7 +50,7 @@ def _pose(position: np.ndarray, xyzw: np.ndarray) -> Any:
     )
 
 
-def _vector(v: np.ndarray) -> Any:
+def _vector(v: Sequence[float] | np.ndarray) -> Any:
     x, y, z = (float(c) for c in v)
     return _types()["geometry_msgs/msg/Vector3"](x=x, y=y, z=z)
 
