@@ -40,7 +40,7 @@ SUPPORT_KEYS = {
 }
 
 
-def supports(xyz: Any, options: dict[str, Any], previous_plane: Any = None) -> tuple:
+def supports(xyz: Any, options: dict[str, Any], previous_plane: Any = None) -> tuple[Any, ...]:
     """Remove the supports: ``(SupportSurfaces, the options left for segment_convex)``."""
     from rgbd_rbf.segmentation import remove_support_planes
 
@@ -74,7 +74,9 @@ def split_mode(options: dict[str, Any]) -> tuple[str, dict[str, Any]]:
     return mode, opts
 
 
-def segment_convex_mode(xyz: np.ndarray, options: dict[str, Any]) -> tuple[np.ndarray, tuple]:
+def segment_convex_mode(
+    xyz: np.ndarray, options: dict[str, Any]
+) -> tuple[np.ndarray, tuple[Any, ...]]:
     """Supports out, then convexity regions: ``(labels (H, W) int32, planes)``."""
     from rgbd_rbf.segmentation import segment_convex
 
@@ -83,8 +85,9 @@ def segment_convex_mode(xyz: np.ndarray, options: dict[str, Any]) -> tuple[np.nd
     return segment_convex(xyz, valid=found.valid, **opts), found.planes
 
 
-def removed_planes(planes: tuple) -> np.ndarray | None:
+def removed_planes(planes: tuple[Any, ...]) -> np.ndarray | None:
     """Union of the planes' masks, or None when none was removed."""
     if not planes:
         return None
-    return np.logical_or.reduce([p.mask for p in planes])
+    removed: np.ndarray = np.logical_or.reduce([p.mask for p in planes])
+    return removed

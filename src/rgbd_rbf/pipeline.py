@@ -104,7 +104,7 @@ class Scene:
     xyz: np.ndarray
     rgb: np.ndarray | None
     plane_inliers: np.ndarray | None
-    planes: tuple | None = None
+    planes: tuple[Any, ...] | None = None
 
     @property
     def n_regions(self) -> int:
@@ -366,7 +366,7 @@ class FrameRecognizer:
         self._mode, options = split_mode(options)
         self.plane = options.pop("previous_plane", None)
         self._segment = options
-        self.planes: tuple = ()
+        self.planes: tuple[Any, ...] = ()
         self.plane_reused = False
         self.timings: dict[str, float] = {}
         self.labels: np.ndarray | None = None

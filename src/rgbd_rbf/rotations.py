@@ -86,11 +86,12 @@ def slerp(q0: np.ndarray, q1: np.ndarray, fraction: float) -> np.ndarray:
     if dot < 0:  # the shorter way round
         b, dot = -b, -dot
     if dot > 1 - 1e-9:
-        out = a + fraction * (b - a)
+        out: np.ndarray = a + fraction * (b - a)
     else:
         angle = np.arccos(dot)
         out = (np.sin((1 - fraction) * angle) * a + np.sin(fraction * angle) * b) / np.sin(angle)
-    return out / np.linalg.norm(out)
+    unit: np.ndarray = out / np.linalg.norm(out)
+    return unit
 
 
 def pose_matrix(translation: ArrayLike, xyzw: ArrayLike) -> np.ndarray:

@@ -266,7 +266,7 @@ def load_manifest(path: str | os.PathLike[str], *, strict: bool = False) -> Mani
         raise InputError(f"manifest {path}: line {reader.line_num}: not valid CSV ({err})") from err
 
 
-def _read_rows(path: Path, reader: csv.DictReader, strict: bool) -> Manifest:
+def _read_rows(path: Path, reader: csv.DictReader[str], strict: bool) -> Manifest:
     _check_header(path, reader.fieldnames)
     report = ManifestReport(str(path))
     rows: list[ManifestRow] = []

@@ -381,7 +381,7 @@ def _drop_neighbours(
     design: _Design, keep: np.ndarray, held_positions: Sequence[int], gap: int
 ) -> np.ndarray:
     """``keep`` without the sequence frames within ``gap`` frame numbers of a held block."""
-    out = keep.copy()
+    out: np.ndarray = keep.copy()
     rows = np.flatnonzero(keep & (design.kind == "sequence"))
     for h in held_positions:
         before = design.lows[rows, h] - design.frame[rows]  # > 0: frame is before block h

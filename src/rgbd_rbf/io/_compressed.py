@@ -75,6 +75,7 @@ def compressed_color(msg: Any) -> np.ndarray:
 
 def compressed_depth(msg: Any, units_per_metre: float) -> np.ndarray:
     """Depth ``(H, W)`` float32 metres (NaN = none) of a ``compressedDepth`` image."""
+    depth: np.ndarray
     data = bytes(msg.data)
     header = None
     if not data.startswith(_PNG) and len(data) > _HEADER.size:

@@ -102,7 +102,7 @@ def open_image(path: Path, formats: tuple[str, ...] = IMAGE_FORMATS) -> Image.Im
             with Image.open(path, formats=formats) as image:
                 _check_size(path, image, path.stat().st_size)
                 image.load()
-                loaded = image.copy()
+                loaded: Image.Image = image.copy()
                 loaded.format = image.format
     except FileFormatError:
         raise

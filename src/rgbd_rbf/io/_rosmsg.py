@@ -89,12 +89,14 @@ def image_to_array(msg: Any) -> np.ndarray:
         )
     rows = np.ascontiguousarray(data[: h * step].reshape(h, step)[:, :row_bytes])
     pixels = rows.view(dtype).reshape((h, w) if channels == 1 else (h, w, channels))
-    return pixels.astype(dtype.newbyteorder("="), copy=True)
+    native: np.ndarray = pixels.astype(dtype.newbyteorder("="), copy=True)
+    return native
 
 
 def depth_metres(msg: Any, units_per_metre: float) -> np.ndarray:
     """Depth ``(H, W)`` float32 metres, NaN where the sensor gave nothing."""
     raw = image_to_array(msg)
+    depth: np.ndarray
     if msg.encoding == "32FC1":
         depth = raw.astype(np.float32, copy=False)
         depth[~np.isfinite(depth) | (depth <= 0)] = np.nan

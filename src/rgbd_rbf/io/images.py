@@ -58,7 +58,7 @@ def _scaled(units_per_metre: float) -> Callable[[Path, Image.Image], np.ndarray]
     def decode(path: Path, image: Image.Image) -> np.ndarray:
         raw = _uint16_pixels(path, image)
         # division, not multiplication by 0.001: 1500 / 1000 is exactly 1.5 in float32
-        depth = raw.astype(np.float32) / np.float32(units_per_metre)
+        depth: np.ndarray = raw.astype(np.float32) / np.float32(units_per_metre)
         depth[raw == 0] = np.nan
         return depth
 
@@ -68,7 +68,7 @@ def _scaled(units_per_metre: float) -> Callable[[Path, Image.Image], np.ndarray]
 def _sun(path: Path, image: Image.Image) -> np.ndarray:
     raw = _uint16_pixels(path, image)
     mm = (raw >> 3) | (raw << 13)  # rotate right by 3 bits within 16 bits (uint16 wraps)
-    depth = mm.astype(np.float32) / np.float32(1000)
+    depth: np.ndarray = mm.astype(np.float32) / np.float32(1000)
     depth[mm == 0] = np.nan
     return depth
 
@@ -194,7 +194,8 @@ def read_color(path: str | os.PathLike[str]) -> np.ndarray:
         raise FileFormatError(
             p, f"expected an 8-bit colour image, got Pillow mode {image.mode!r} (a depth image?)"
         )
-    return np.asarray(image.convert("RGB"), dtype=np.uint8).copy()
+    rgb: np.ndarray = np.asarray(image.convert("RGB"), dtype=np.uint8).copy()
+    return rgb
 
 
 def read_rgbd(

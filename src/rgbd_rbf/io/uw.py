@@ -245,7 +245,7 @@ def _read_depth(path: Path, shape: tuple[int, ...]) -> np.ndarray:
     if raw.dtype != np.uint16 and raw.dtype != np.int32:
         raise FileFormatError(path, f"expected 16-bit depth in millimetres; got dtype {raw.dtype}")
     _check_shape(path, raw.shape, shape)
-    depth = raw.astype(np.float32) / np.float32(1000.0)
+    depth: np.ndarray = raw.astype(np.float32) / np.float32(1000.0)
     depth[raw == 0] = np.nan
     return depth
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from PIL import Image, ImageDraw
@@ -82,7 +83,7 @@ def overlay_regions(
     return _draw_texts(out, lab, texts or {})
 
 
-def _draw_planes(image: np.ndarray, shape: tuple[int, ...], planes: Sequence) -> np.ndarray:
+def _draw_planes(image: np.ndarray, shape: tuple[int, ...], planes: Sequence[Any]) -> np.ndarray:
     """Stripe each removed plane's pixels and write ``P<k>`` at its median pixel."""
     rows, cols = np.indices(shape)
     stripes = ((rows + cols) // 4) % 2 == 0
