@@ -12,9 +12,11 @@ matching). The CLI runs as a child process (``watch FOLDER --model M --json -q``
 child's resident set (``/proc/PID/status`` VmRSS) every ``--rss-every`` frames.
 
 Reported: per-frame seconds (time between consecutive output lines) p50 / p99 over the first
-and the last ``--window`` frames after ``--warmup``, their ratio, the RSS after warm-up and at
-the end and its growth, and the RSS samples over the run. The model is an ``RBFSetClassifier``
-trained on the real UW crops in ``tests/data/uw`` (as in ``soak.py``).
+and the last ``--window`` frames after ``--warmup``, their ratio, the child's mean CPU time per
+frame over the same windows (``/proc/PID/stat``: what the frame costs, whatever else the
+machine runs — wall-clock times on a shared machine include waiting for a core), the RSS after
+warm-up and at the end and its growth, and the RSS samples over the run. The model is an
+``RBFSetClassifier`` trained on the real UW crops in ``tests/data/uw`` (as in ``soak.py``).
 """
 
 from __future__ import annotations
@@ -64,6 +66,13 @@ def rss_bytes(pid: int) -> int:
     return 0
 
 
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` so far (``/proc/PID/stat``)."""
+    with open(f"/proc/{pid}/stat") as handle:
+        fields = handle.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def run_cli(folder: Path, model: Path, args: argparse.Namespace) -> dict[str, Any]:
     """Run ``watch`` and collect the arrival time of each frame line and RSS samples.
 
@@ -75,24 +84,26 @@ def run_cli(folder: Path, model: Path, args: argparse.Namespace) -> dict[str, An
     cmd += ["--json", "-q", "--max-missed", str(args.max_missed)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=env)
     assert proc.stdout is not None
-    arrivals, rss, closed, summary = [], [], 0, None
+    arrivals, cpu, rss, closed, summary = [], [], [], 0, None
     for line in proc.stdout:
         doc = json.loads(line)
         if "summary" in doc:
             summary = doc["summary"]
             continue
         arrivals.append(time.perf_counter())
+        cpu.append(cpu_seconds(proc.pid))
         closed += len(doc.get("closed", []))
         n = len(arrivals)
         if n % args.rss_every == 0 or n == args.warmup:
             rss.append((n, rss_bytes(proc.pid)))
         if n % args.progress == 0 and n >= args.warmup + 2 * args.window:
-            partial = {"arrivals": np.array(arrivals), "rss": rss, "closed": closed,
-                       "summary": None}  # fmt: skip
+            partial = {"arrivals": np.array(arrivals), "cpu": np.array(cpu), "rss": rss,
+                       "closed": closed, "summary": None}  # fmt: skip
             _report(figures(partial, args), args, sys.stderr)
     if proc.wait() != 0:
         raise SystemExit(f"watch exited with {proc.returncode}")
-    return {"arrivals": np.array(arrivals), "rss": rss, "closed": closed, "summary": summary}
+    return {"arrivals": np.array(arrivals), "cpu": np.array(cpu), "rss": rss, "closed": closed,
+            "summary": summary}  # fmt: skip
 
 
 def figures(run: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
@@ -107,6 +118,11 @@ def figures(run: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
     def ms(values: np.ndarray, q: float) -> float:
         return round(float(np.percentile(values, q)) * 1e3, 2)
 
+    def cpu_ms(first_frame: int, last_frame: int) -> float:
+        """Mean CPU ms per frame of the child between two frames (clock ticks: a mean)."""
+        spent = run["cpu"][last_frame - 1] - run["cpu"][first_frame - 1]
+        return round(spent / (last_frame - first_frame) * 1e3, 2)
+
     return {
         "frames": len(run["arrivals"]),
         "start_frames": [args.warmup + 1, args.warmup + len(start)],
@@ -116,6 +132,8 @@ def figures(run: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
         "end_p50_ms": ms(end, 50),
         "end_p99_ms": ms(end, 99),
         "p50_ratio_end_over_start": round(ms(end, 50) / ms(start, 50), 3),
+        "start_cpu_ms_per_frame": cpu_ms(args.warmup + 1, args.warmup + len(start)),
+        "end_cpu_ms_per_frame": cpu_ms(len(per) - len(end) + 1, len(per)),
         "rss_after_warmup_mib": round(first / 2**20, 1),
         "rss_end_mib": round(last / 2**20, 1),
         "rss_growth_mib": round((last - first) / 2**20, 1),
