@@ -99,3 +99,20 @@ def test_record_a_folder_of_frames(sample_model_path, desk_folder, tmp_path, cap
     found = [(t, m) for topic, t, m in _read_own_schemas(out) if topic == DETECTIONS_TOPIC]
     assert [t for t, _ in found] == [0, 33_333_333, 66_666_666]
     assert {m.header.frame_id for _, m in found} == {"camera"}
+
+
+@pytest.mark.real
+def test_record_a_librealsense_recording(sample_model_path, tmp_path, capsys):
+    """librealsense's own .db3 in, Detection3DArray + MarkerArray out at its depth stamps."""
+    recording = Path(__file__).resolve().parents[1] / "data/realsense/desk_rs.db3"
+    out = tmp_path / "rs_detections"
+    args = ["watch", str(recording), "--model", str(sample_model_path), "--tolerance", "0.05"]
+    assert main([*args, "--record", str(out), "--json", "-q"]) == 0
+    watched = _frames_json(capsys.readouterr().out)
+    found = [(t, m) for topic, t, m in _read_own_schemas(out) if topic == DETECTIONS_TOPIC]
+    from rgbd_rbf.io import read_bag_stamped
+
+    inputs = [(t, frame_id) for t, frame_id, _ in read_bag_stamped(recording, tolerance=0.05)]
+    assert inputs == [(6440, "Depth"), (3660998982, "Depth")]
+    assert [(t, m.header.frame_id) for t, m in found] == inputs
+    assert [len(m.detections) for _, m in found] == [len(w["objects"]) for w in watched]
