@@ -16,15 +16,11 @@ import numpy as np
 
 from rgbd_rbf.errors import InputError
 
-from .rotations import (
-    Fold,
-    Rotation,
-    leave_one_class_out,
-    leave_one_instance_out,
-    shift_rotations,
-)
+from .holdouts import leave_one_class_out, leave_one_instance_out
+from .rotations import Fold, Rotation, shift_rotations
 
-# The rotations of the honest split are defined in rotations.py and re-exported here.
+# The rotations of the honest split are defined in rotations.py and holdouts.py and
+# re-exported here.
 __all__ = [
     "SPLIT_RULES",
     "VIDEO_SPLITS",
