@@ -70,7 +70,14 @@ class SupportPlane:
         return int(self.mask.sum())
 
     def to_dict(self) -> dict[str, Any]:
-        """Return the JSON form (``regions.json``): normal, offset, pixels, area, dominant."""
+        """Return the JSON form (``regions.json``): normal, offset, pixels, area, dominant.
+
+        Examples
+        --------
+        >>> p = SupportPlane(np.array([0.0, -1.0, 0.0]), 0.5, np.ones((2, 3), bool), 0.02, False)
+        >>> p.to_dict()["normal"], p.to_dict()["n_pixels"], p.to_dict()["area_m2"]
+        ([0.0, -1.0, 0.0], 6, 0.02)
+        """
         return {
             "normal": [round(float(v), 6) for v in self.normal],
             "offset_m": round(float(self.offset), 6),
@@ -96,6 +103,15 @@ class SupportSurfaces:
         The dominant plane's fit (pass it as ``previous_plane`` on the next frame of a stream).
     reused : bool
         Whether the dominant plane is ``previous_plane``, still holding.
+
+    Examples
+    --------
+    >>> xyz = np.zeros((40, 40, 3), np.float32)
+    >>> xyz[..., 0], xyz[..., 2] = np.meshgrid(np.linspace(-0.2, 0.2, 40), np.linspace(1, 1.4, 40))
+    >>> xyz[..., 1] = 0.5  # a floor half a metre below the camera
+    >>> found = remove_support_planes(xyz, min_area=0.01)
+    >>> len(found.planes), found.planes[0].dominant, int(found.valid.sum()), found.reused
+    (1, True, 0, False)
     """
 
     valid: np.ndarray
