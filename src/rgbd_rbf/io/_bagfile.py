@@ -6,6 +6,7 @@ See :mod:`rgbd_rbf.io.bags` for the rules; :func:`bag_topics` is public there.
 from __future__ import annotations
 
 import os
+import struct
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -133,8 +134,9 @@ def _reader_errors() -> tuple[type[BaseException], ...]:
     Its documented errors are ``AnyReaderError`` and the storages' ``ReaderError``; its ROS 1
     reader also checks the format's invariants with ``assert`` (rosbag1/reader.py: the index
     data header, a message's time against its index entry: found by the ``bag`` fuzz target)
-    and looks connection ids up unchecked (``KeyError``); its deserializers raise
-    ``ValueError`` on short or bad buffers. It turns the message types a bag declares into
+    and looks connection ids up unchecked (``KeyError``); it and its deserializers unpack
+    short or bad buffers unchecked (``struct.error``, ``ValueError``: index data past the
+    end of the file, found by atheris). It turns the message types a bag declares into
     Python source and ``exec``s it (``Typestore.register``): a type whose package starts with
     a digit (``9ensor_msgs/Image``, which its grammar accepts) gives a ``SyntaxError`` (found
     by atheris). Only rosbags' calls are inside these ``try`` blocks, so none of these can
@@ -143,7 +145,10 @@ def _reader_errors() -> tuple[type[BaseException], ...]:
     from rosbags.rosbag1 import ReaderError as Reader1Error
     from rosbags.rosbag2 import ReaderError as Reader2Error
 
-    return (Reader1Error, Reader2Error, KeyError, ValueError, AssertionError, SyntaxError)
+    return (
+        Reader1Error, Reader2Error, KeyError, ValueError, AssertionError, SyntaxError,
+        struct.error,
+    )  # fmt: skip
 
 
 # ------------------------------------------------------------------------------ topic choice
