@@ -77,12 +77,13 @@ def _import_costs(argv: list[str], top: int = 12) -> list[tuple[int, str]]:
         text=True,
         check=True,
     )
-    rows = []
+    cumulative: dict[str, int] = {}
     for line in done.stderr.splitlines():
         parts = line.split("|")
         if line.startswith("import time:") and len(parts) == 3 and parts[1].strip().isdigit():
-            rows.append((int(parts[1]), parts[2].rstrip()))
-    return sorted(rows, reverse=True)[:top]
+            name = parts[2].strip()
+            cumulative[name] = max(cumulative.get(name, 0), int(parts[1]))
+    return sorted(((us, name) for name, us in cumulative.items()), reverse=True)[:top]
 
 
 def _summary(times: dict[str, list[float]]) -> dict[str, dict[str, float]]:
