@@ -18,6 +18,7 @@ __all__ = [
     "finish_regions",
     "grow_regions",
     "point_normals",
+    "usable_gap_prefix",
     "usable_points",
 ]
 
@@ -69,6 +70,37 @@ def gap_prefix(xyz, ok, gap2, rows, cols):
 
 
 @njit(cache=True, nogil=True)
+def usable_gap_prefix(xyz, mask, use_mask, gap2, ok, rows, cols):
+    """`usable_points` then `gap_prefix` in one pass over the rows (same results).
+
+    ``ok[i]`` is set when the row pass reaches pixel i, before its left link is tested;
+    the column pass runs after, on the finished ``ok``.
+    """
+    height, width = rows.shape
+    for r in range(height):
+        for c in range(width):
+            i = r * width + c
+            ok[i] = (
+                np.isfinite(xyz[i, 0])
+                and np.isfinite(xyz[i, 1])
+                and np.isfinite(xyz[i, 2])
+                and (not use_mask or mask[i])
+            )
+            if c == 0:
+                rows[r, 0] = 0
+            else:
+                link = ok[i - 1] and ok[i] and _near(xyz, i - 1, i, gap2)
+                rows[r, c] = rows[r, c - 1] + (0 if link else 1)
+    for c in range(width):
+        cols[0, c] = 0
+    for r in range(1, height):
+        for c in range(width):
+            i = r * width + c
+            link = ok[i - width] and ok[i] and _near(xyz, i - width, i, gap2)
+            cols[r, c] = cols[r - 1, c] + (0 if link else 1)
+
+
+@njit(cache=True, nogil=True)
 def _normal_at(xyz, r, c, width, step, out):
     """Write the unit normal at (r, c) from points ``step`` pixels away; False if degenerate."""
     i = r * width + c
@@ -95,15 +127,16 @@ def _normal_at(xyz, r, c, width, step, out):
 
 @njit(cache=True, nogil=True)
 def point_normals(xyz, rows, cols, step, normals, has_normal):
-    """Fill ``normals`` (N, 3) float32 and ``has_normal`` (H, W) bool; return the count.
+    """Fill ``has_normal`` (H, W) bool and ``normals`` (N, 3) float32; return the count.
 
     ``xyz`` (N, 3) float32 flat points; ``rows``/``cols`` from `gap_prefix`. A pixel has a
     normal when the stretches ``step`` pixels left to right and up to down are unbroken.
+    Only the rows of ``normals`` where ``has_normal`` is set are written (every reader
+    looks at those only), so it may come uninitialised.
     """
     height, width = has_normal.shape
     hn = has_normal.ravel()
     hn[:] = False
-    normals[:] = np.float32(0)
     n = 0
     for r in range(step, height - step):
         for c in range(step, width - step):
@@ -218,10 +251,12 @@ def _ring(labels, xyz, cand, m, width, height, lim2, taken, todo):
 
 
 @njit(cache=True, nogil=True)
-def _next_ring(labels, ok, grown, n_grown, width, height, stamp, it, cand):
+def _next_ring(labels, ok, grown, n_grown, width, height, cand):
     """Collect the unlabelled usable neighbours of the pixels just grown, each once.
 
-    They are the only pixels whose answer can change in the next ring.
+    They are the only pixels whose answer can change in the next ring. A pixel collected is
+    marked with label −1 while collecting (so it is taken once), then set back to 0: no
+    frame-sized scratch is needed.
     """
     m = 0
     for k in range(n_grown):
@@ -229,39 +264,47 @@ def _next_ring(labels, ok, grown, n_grown, width, height, stamp, it, cand):
         r, c = i // width, i % width
         for j, inside in ((i - 1, c > 0), (i - width, r > 0), (i + 1, c + 1 < width),
                           (i + width, r + 1 < height)):  # fmt: skip
-            if inside and labels[j] == 0 and ok[j] and stamp[j] != it:
-                stamp[j] = it
+            if inside and labels[j] == 0 and ok[j]:
+                labels[j] = -1
                 cand[m] = j
                 m += 1
+    for k in range(m):
+        labels[cand[k]] = 0
     return m
 
 
 @njit(cache=True, nogil=True)
-def grow_regions(labels, todo, xyz, ok, width, lim2, iterations):
+def grow_regions(labels, xyz, ok, width, lim2, iterations):
     """Grow labelled regions into unlabelled usable pixels, one ring per iteration.
 
     Synchronous (each ring reads the previous one): an unlabelled pixel takes the label of
     its first labelled neighbour within ``sqrt(lim2)``, in the order left, up, right, down.
-    ``labels`` flat int32 of H·W, in place; ``todo`` int64 scratch of H·W slots. The first
-    ring looks at every unlabelled usable pixel, each later one only at the neighbours of
-    the pixels the ring before labelled (no other pixel's answer can change), so the rings
-    cost the pixels they grow, not the frame. Returns the rings that changed something.
+    ``labels`` flat int32 of H·W, in place. The first ring looks at every unlabelled usable
+    pixel, each later one only at the neighbours of the pixels the ring before labelled (no
+    other pixel's answer can change), so the rings cost the pixels they grow, not the frame;
+    the scratch is sized by the unlabelled usable pixels, not the frame. Returns the rings
+    that changed something.
     """
     size = labels.size
     height = size // width
-    cand = np.empty(size, dtype=np.int64)
+    m = 0
+    for i in range(size):
+        if labels[i] == 0 and ok[i]:
+            m += 1
+    # every candidate of every ring is one of these m pixels, each at most once per ring
+    cand = np.empty(m, dtype=np.int64)
+    todo = np.empty(m, dtype=np.int64)
+    taken = np.empty(m, dtype=np.int32)
     m = 0
     for i in range(size):
         if labels[i] == 0 and ok[i]:
             cand[m] = i
             m += 1
-    taken = np.empty(size, dtype=np.int32)
-    stamp = np.zeros(size, dtype=np.int32)
     for it in range(iterations):
         got = _ring(labels, xyz, cand, m, width, height, lim2, taken, todo)
         if got == 0:
             return it
-        m = _next_ring(labels, ok, todo, got, width, height, stamp, it + 1, cand)
+        m = _next_ring(labels, ok, todo, got, width, height, cand)
     return iterations
 
 

@@ -111,11 +111,7 @@ def segment_convex(
         max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed, grow_iterations
     )
     opts = (*opts, _check_count("min_size", min_size))
-    ok = np.empty(points.shape[:2], dtype=np.bool_)
-    use_mask = mask is not None
-    mask_flat = mask.ravel() if use_mask else ok.ravel()
-    kernels.usable_points(points.reshape(-1, 3), mask_flat, use_mask, ok.ravel())
-    return _segment_checked(points, ok, *opts)
+    return _segment_checked(points, mask, *opts)
 
 
 def _check_count(name, value):
@@ -149,16 +145,21 @@ def _check_convex_options(max_gap, step, reach, angle, crease_gap, min_seed, ite
 
 
 def _segment_checked(
-    points, ok, max_gap, step, reach, angle, crease_gap, min_seed, iterations, min_size
+    points, mask, max_gap, step, reach, angle, crease_gap, min_seed, iterations, min_size
 ):
-    """`segment_convex` on checked float32 points and a usable-pixel mask."""
-    h, w = ok.shape
-    flat, okf = points.reshape(-1, 3), ok.ravel()
+    """`segment_convex` on checked float32 points and an optional (H, W) pixel mask."""
+    h, w = points.shape[:2]
+    flat = points.reshape(-1, 3)
+    ok = np.empty((h, w), dtype=np.bool_)
+    okf = ok.ravel()
     gap = np.float32(max_gap)
     rows = np.empty((h, w), dtype=np.int32)
     cols = np.empty((h, w), dtype=np.int32)
     link = np.float32(crease_gap)
-    kernels.gap_prefix(flat, okf, link * link, rows, cols)
+    use_mask = mask is not None
+    mask_flat = mask.ravel() if use_mask else okf
+    # the usable pixels and the broken-link counts in one pass over the frame
+    kernels.usable_gap_prefix(flat, mask_flat, use_mask, link * link, okf, rows, cols)
     normals = np.empty((h * w, 3), dtype=np.float32)
     has_normal = np.empty((h, w), dtype=np.bool_)
     kernels.point_normals(flat, rows, cols, step, normals, has_normal)
@@ -173,7 +174,7 @@ def _segment_checked(
     n = label_components(points, seeds_ok, True, gap, False, False, 1, -1, labels, parent)
     lab = labels.ravel()
     kernels.drop_small_seeds(lab, n, min_seed)
-    kernels.grow_regions(lab, np.empty(h * w, np.int64), flat, okf, w, gap * gap, iterations)
+    kernels.grow_regions(lab, flat, okf, w, gap * gap, iterations)
     # what no seed reached (small frames, objects without a normal anywhere) keeps its
     # depth-gap regions: where geometry cannot tell, the depth gap decides alone
     left = np.empty((h, w), dtype=np.int32)
