@@ -13,11 +13,12 @@ from numba import njit
 
 __all__ = [
     "add_regions",
-    "crease_mask",
     "drop_small_seeds",
     "finish_regions",
     "grow_regions",
+    "listed_normals",
     "point_normals",
+    "seed_mask",
     "usable_gap_prefix",
     "usable_points",
 ]
@@ -101,8 +102,11 @@ def usable_gap_prefix(xyz, mask, use_mask, gap2, ok, rows, cols):
 
 
 @njit(cache=True, nogil=True)
-def _normal_at(xyz, r, c, width, step, out):
-    """Write the unit normal at (r, c) from points ``step`` pixels away; False if degenerate."""
+def _normal_at(xyz, r, c, width, step, out, k):
+    """Write the unit normal at (r, c), from points ``step`` pixels away, to ``out[k]``.
+
+    Returns False (writing nothing) when it is degenerate.
+    """
     i = r * width + c
     left, right = i - step, i + step
     up, down = i - step * width, i + step * width
@@ -119,9 +123,9 @@ def _normal_at(xyz, r, c, width, step, out):
     norm = np.float32(np.sqrt(nx * nx + ny * ny + nz * nz))
     if not norm > 0:
         return False
-    out[i, 0] = nx / norm
-    out[i, 1] = ny / norm
-    out[i, 2] = nz / norm
+    out[k, 0] = nx / norm
+    out[k, 1] = ny / norm
+    out[k, 2] = nz / norm
     return True
 
 
@@ -142,8 +146,28 @@ def point_normals(xyz, rows, cols, step, normals, has_normal):
         for c in range(step, width - step):
             if rows[r, c + step] != rows[r, c - step] or cols[r + step, c] != cols[r - step, c]:
                 continue
-            if _normal_at(xyz, r, c, width, step, normals):
+            if _normal_at(xyz, r, c, width, step, normals, r * width + c):
                 hn[r * width + c] = True
+                n += 1
+    return n
+
+
+@njit(cache=True, nogil=True)
+def listed_normals(xyz, rows, cols, step, width, index, normals):
+    """`point_normals` as a list: the pixels with a normal, in raster order; return the count.
+
+    ``index`` (M,) int64 ← their flat indices, ``normals`` (M, 3) float32 ← their normals
+    (the same values as `point_normals`), M at least the usable pixels (a pixel with a
+    normal is usable: its own links are unbroken). No frame-sized normal array is written.
+    """
+    height = rows.shape[0]
+    n = 0
+    for r in range(step, height - step):
+        for c in range(step, width - step):
+            if rows[r, c + step] != rows[r, c - step] or cols[r + step, c] != cols[r - step, c]:
+                continue
+            if _normal_at(xyz, r, c, width, step, normals, n):
+                index[n] = r * width + c
                 n += 1
     return n
 
@@ -166,31 +190,34 @@ def _concave(xyz, normals, a, b, cos_max):
 
 
 @njit(cache=True, nogil=True)
-def crease_mask(xyz, normals, has_normal, rows, cols, reach, cos_max, crease):
-    """Mark (H, W) ``crease`` pixels between two patches that meet concavely; return the count.
+def seed_mask(xyz, normals, has_normal, rows, cols, reach, cos_max, seeds):
+    """Mark (H, W) ``seeds``: pixels with a normal and on no crease; return the count.
 
-    The patches are ``reach`` pixels away on either side across the row, then the column,
-    where that stretch lies on the grid and is unbroken (no depth gap: across a gap the two
-    patches are on different objects anyway, and their bend means nothing).
+    A pixel is on a crease when the patches ``reach`` pixels away on either side across its
+    row, or its column, meet concavely, where that stretch lies on the grid and is unbroken
+    (no depth gap: across a gap the two patches are on different objects anyway, and their
+    bend means nothing). The test runs only at pixels with a normal (such a pixel is
+    usable): elsewhere its answer could not change the seeds.
     """
-    height, width = crease.shape
-    hn, cf = has_normal.ravel(), crease.ravel()
-    cf[:] = False
+    height, width = seeds.shape
+    hn, sf = has_normal.ravel(), seeds.ravel()
+    sf[:] = False
     n = 0
     for r in range(height):
         for c in range(width):
             i = r * width + c
+            if not hn[i]:
+                continue
             if reach <= c < width - reach and rows[r, c + reach] == rows[r, c - reach]:
                 a, b = i - reach, i + reach
                 if hn[a] and hn[b] and _concave(xyz, normals, a, b, cos_max):
-                    cf[i] = True
-                    n += 1
                     continue
             if reach <= r < height - reach and cols[r + reach, c] == cols[r - reach, c]:
                 a, b = i - reach * width, i + reach * width
                 if hn[a] and hn[b] and _concave(xyz, normals, a, b, cos_max):
-                    cf[i] = True
-                    n += 1
+                    continue
+            sf[i] = True
+            n += 1
     return n
 
 

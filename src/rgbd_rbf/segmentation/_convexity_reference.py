@@ -77,7 +77,7 @@ def normals_reference(xyz, rows, cols, step):
 
 
 def crease_reference(xyz, normals, has_normal, rows, cols, reach, cos_max):
-    """Return the (H, W) bool crease mask, as `crease_mask`."""
+    """Return the (H, W) bool crease mask (`seed_mask` marks the pixels with a normal off it)."""
     crease = np.zeros(has_normal.shape, bool)
     for axis, (dr, dc) in ((1, (0, reach)), (0, (reach, 0))):
         na, nb = _shift(normals, -dr, -dc, 0), _shift(normals, dr, dc, 0)

@@ -163,12 +163,12 @@ def _segment_checked(
     normals = np.empty((h * w, 3), dtype=np.float32)
     has_normal = np.empty((h, w), dtype=np.bool_)
     kernels.point_normals(flat, rows, cols, step, normals, has_normal)
-    crease = np.empty((h, w), dtype=np.bool_)
+    seeds_ok = np.empty((h, w), dtype=np.bool_)
     cos_max = np.float32(np.cos(np.radians(angle)))
-    kernels.crease_mask(flat, normals, has_normal, rows, cols, reach, cos_max, crease)
-    # pixels without a normal (next to silhouettes, holes, depth gaps) are no seeds: there a
+    # seeds: usable pixels with a normal and on no crease (a pixel with a normal is usable).
+    # Pixels without a normal (next to silhouettes, holes, depth gaps) are no seeds: there a
     # crease cannot be seen, and two touching objects would stay joined around its end
-    seeds_ok = ok & has_normal & ~crease
+    kernels.seed_mask(flat, normals, has_normal, rows, cols, reach, cos_max, seeds_ok)
     labels = np.empty((h, w), dtype=np.int32)
     parent = np.empty(h * w + 1, dtype=np.int32)
     n = label_components(points, seeds_ok, True, gap, False, False, 1, -1, labels, parent)

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation._components import label_components
-from rgbd_rbf.segmentation._convexity_kernels import gap_prefix, point_normals, usable_points
+from rgbd_rbf.segmentation._convexity_kernels import gap_prefix, listed_normals, usable_points
 from rgbd_rbf.segmentation._masks import finite_into
 from rgbd_rbf.segmentation._ransac import DEFAULTS
 from rgbd_rbf.segmentation._support_kernels import cell_areas, plane_band
@@ -262,14 +262,15 @@ def _further_supports(points, valid, up, distance, budget, min_area, max_tilt, s
         return []
     h, w = valid.shape
     flat = points.reshape(-1, 3)
-    normals = np.empty((h * w, 3), dtype=np.float32)
-    has_normal = np.empty((h, w), dtype=np.bool_)
     rows = np.empty((h, w), dtype=np.int32)
     cols = np.empty((h, w), dtype=np.int32)
     gap_prefix(flat, valid.ravel(), np.float32(distance) ** 2, rows, cols)
-    point_normals(flat, rows, cols, step, normals, has_normal)
-    cand = np.flatnonzero(has_normal.ravel())
-    cand = cand[normals[cand].astype(np.float64) @ up >= np.cos(np.radians(max_tilt))]
+    # the normals as a list of the pixels that have one (no frame-sized normal array)
+    size = np.count_nonzero(valid)
+    cand = np.empty(size, dtype=np.int64)
+    normals = np.empty((size, 3), dtype=np.float32)
+    m = listed_normals(flat, rows, cols, step, w, cand, normals)
+    cand = cand[:m][normals[:m].astype(np.float64) @ up >= np.cos(np.radians(max_tilt))]
     heights = -(flat[cand].astype(np.float64) @ up)  # each horizontal surface: one height
     cells = np.nan_to_num(_cell_areas(points, cand))
     found = []
