@@ -192,19 +192,23 @@ def test_concurrent_cache_writers_and_readers(tmp_path):
     cache = FeatureCache(tmp_path / "cache")
     rng = np.random.default_rng(6)
     writers = []
-    reads = 0
+    hits = 0
     for round_ in range(max(KILLS // 10, 3)):
         while len(writers) < 4:
             args = (cache.folder, keys, values, round_ * 10 + len(writers))
             w = ctx.Process(target=_cache_writer, args=args, daemon=True)
             w.start()
             writers.append(w)
+        # read for 50 ms and at least 20 times a round: on a loaded machine 50 ms alone may
+        # hold only a few reads (CI saw 27 over a whole run), and the reads are the test
         deadline = time.monotonic() + 0.05
-        while time.monotonic() < deadline:
+        n_round = 0
+        while time.monotonic() < deadline or n_round < 20:
             k = int(rng.integers(0, len(keys)))
             got = cache.get(keys[k])
             assert got is None or np.array_equal(got, values[k])
-            reads += 1
+            n_round += 1
+            hits += got is not None
         victim = writers.pop(int(rng.integers(0, len(writers))))
         os.kill(victim.pid, signal.SIGKILL)
         victim.join()
@@ -213,4 +217,5 @@ def test_concurrent_cache_writers_and_readers(tmp_path):
         w.join()
     for key, value in zip(keys, values, strict=True):
         assert np.array_equal(cache.get(key), value)
-    assert reads > 100
+    # some reads met an entry while writers were replacing it (not only empty misses)
+    assert hits > 0

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import sqlite3
 import tempfile
+from contextlib import closing
 from pathlib import Path
 
 from ..errors import FileFormatError
@@ -21,7 +22,8 @@ __all__ = ["folder_for_bare_db3"]
 def _tables(path: Path) -> tuple[list[tuple[int, str, str, str]], dict[int, int], int, int]:
     uri = f"file:{path.resolve()}?mode=ro"
     try:
-        with sqlite3.connect(uri, uri=True) as db:
+        # closing(): a connection's own context manager commits but does not close it
+        with closing(sqlite3.connect(uri, uri=True)) as db:
             topics = list(db.execute("SELECT id, name, type, serialization_format FROM topics"))
             counts = dict(db.execute("SELECT topic_id, COUNT(*) FROM messages GROUP BY topic_id"))
             first, last = db.execute(
