@@ -19,7 +19,9 @@ The file is a plain numpy ``.npz`` (a zip of ``.npy`` arrays, each with a CRC-32
   paper-faithful models) still load, with the neutral values of those arrays;
 * since format version 3: ``learned_relative_margin`` ``(1,)`` float64, the margin of the
   relative rule (``inf`` when off, else ``>= 1``). Version 1 and 2 files load with the rule
-  off, which is what they were written with.
+  off, which is what they were written with;
+* since format version 4: ``learned_novelty`` ``(1,)`` float64, the frozen threshold of the
+  novelty score of ``novelty="nearest-node"`` (NaN when off). Older files load with it off.
 
 The arrays are those of `rgbd_rbf.classify.ClassifierState.to_arrays`, and loading rebuilds
 the state with `~rgbd_rbf.classify.ClassifierState.from_arrays`: this module knows the file,
@@ -62,7 +64,7 @@ __all__ = [
 ]
 
 FORMAT_NAME = "rgbd-rbf-model"
-FORMAT_VERSION = 3
+FORMAT_VERSION = 4
 # What zipfile, numpy's .npy reader and json document for damaged bytes (a flipped bit can
 # land in a size, a compression-method or a flags field as well as in the data, caught by
 # CRC-32): zipfile BadZipFile, NotImplementedError (unknown compression method), RuntimeError

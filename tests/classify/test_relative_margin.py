@@ -171,6 +171,8 @@ def _rewrite(path, out, *, margin=None, version=None, drop=False):
         arrays["learned_relative_margin"] = np.array([margin])
     if drop:
         del arrays["learned_relative_margin"]
+    if version is not None and version < 4:  # the novelty threshold came with format 4
+        del arrays["learned_novelty"]
     np.savez(out, **arrays)
     return out
 

@@ -13,13 +13,14 @@ from typing import Any
 import numpy as np
 
 from ._labels import label_kind
+from ._novelty import novelty_scores
 from ._params import Options
 from ._relative import normalised, relative_keep
 from ._scores import class_components, combined_score, group_scores
 from ._scores import nonconformity as combined_nonconformity
 from ._state import ClassifierState
 
-__all__ = ["class_scores", "decide", "label_dtype", "label_sets", "output_scores"]
+__all__ = ["class_scores", "decide", "label_dtype", "label_sets", "novelty", "output_scores"]
 
 # Largest float64 below 0.5: the score of a class dropped by the relative margin.
 _BELOW_HALF = float(np.nextafter(0.5, 0.0))
@@ -103,7 +104,22 @@ def label_sets(
         out = np.exp2(-r) if scores else None
     if r is not None and np.isfinite(margin):
         sets &= relative_keep(r, margin)
+    if options.novelty is not None:  # beyond the novelty threshold: unknown, whatever the classes
+        sets &= (novelty(state, X) <= state.novelty_threshold)[:, None]
     return sets, r, out
+
+
+def novelty(state: ClassifierState, X: np.ndarray) -> np.ndarray:
+    """Novelty score ``(n,)`` of raw rows X: summed distance to any class's nearest node.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> clf = RBFSetClassifier().fit([[0.0], [1.0], [5.0]], ["a", "a", "b"])
+    >>> novelty(clf.state_, np.array([[0.5], [9.0]])).tolist()
+    [0.5, 4.0]
+    """
+    return novelty_scores(state.model_space(X), state.models, state.groups)
 
 
 def decide(

@@ -11,7 +11,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ..errors import InputError
-from ._decision import class_scores, decide, label_dtype, label_sets
+from ._decision import class_scores, decide, label_dtype, label_sets, novelty
 from ._labels import check_label_kinds, new_classes
 from ._params import PARAMETER_CONSTRAINTS, Options
 from ._presets import PRESETS
@@ -126,6 +126,20 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         the margin is the conformal 99 % quantile of ``r_c / min_k r_k`` over the
         cross-fitted calibration samples (see Notes), frozen at the first fit. ``None``: off
         (the paper). With the margin, a set depends on which other classes exist.
+    novelty : None or "nearest-node", default None
+        A novelty test kept apart from class membership (needs ``coverage``).
+        ``"nearest-node"``: an object's novelty (`novelty_score`) is, per feature group,
+        its distance to the nearest node centre of *any* class's network of that group,
+        summed over the groups (model space: after the log and global scaling). An object
+        whose novelty exceeds ``novelty_threshold_`` gets the empty set whatever its class
+        scores; an extrapolated view of a known class that is still near some training node
+        keeps its labels. ``None``: no such test (the sets are exactly those without it).
+    novelty_coverage : float in (0, 1), default 0.95
+        With ``novelty``: the threshold is the split-conformal quantile of the cross-fitted
+        novelty of the first fit's calibration objects (each scored against its own class's
+        networks trained without its calibration group and every other class's networks),
+        so that about this fraction of known objects is kept. Frozen at the first fit: a
+        class added by `partial_fit` adds its nodes to the pool, not a new threshold.
 
     Attributes
     ----------
@@ -166,6 +180,8 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         first fit.
     log_columns_ : (m,) int64
         Columns whose log is taken first (``shape_transform="log"``).
+    novelty_threshold_ : float
+        Frozen threshold on `novelty_score` (NaN with ``novelty=None``).
 
     Notes
     -----
@@ -217,6 +233,8 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         calibration_folds: int = 5,
         group_weights: str | None = None,
         relative_margin: float | str | None = None,
+        novelty: str | None = None,
+        novelty_coverage: float = 0.95,
     ) -> None:
         self.sigma_coef = sigma_coef
         self.groups = groups
@@ -239,6 +257,8 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         self.calibration_folds = calibration_folds
         self.group_weights = group_weights
         self.relative_margin = relative_margin
+        self.novelty = novelty
+        self.novelty_coverage = novelty_coverage
 
     @classmethod
     def from_preset(cls, name: str, **overrides: Any) -> RBFSetClassifier:
@@ -425,6 +445,23 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         """
         return class_scores(*self._ready(X), nonconforming=True)
 
+    def novelty_score(self, X: Any) -> np.ndarray:
+        """Class-free novelty of each object, ``(n,)`` float64 (larger = further from training).
+
+        Per feature group, the distance to the nearest node centre of any class's network
+        of that group, summed over the groups, in model space (see the ``novelty``
+        parameter). Defined for every fitted model; with ``novelty="nearest-node"``,
+        ``predict_set`` empties the sets of objects above ``novelty_threshold_``.
+
+        Examples
+        --------
+        >>> clf = RBFSetClassifier().fit([[0.0], [1.0], [5.0]], ["a", "a", "b"])
+        >>> clf.novelty_score([[0.5], [9.0]]).tolist()
+        [0.5, 4.0]
+        """
+        state, _, X = self._ready(X)
+        return novelty(state, X)
+
     def predict_set(self, X: Any) -> np.ndarray:
         """Label sets, Algorithm 2: a class is kept when every group's network answers ≥ 0.5.
 
@@ -490,6 +527,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     pooled_threshold_ = _view(lambda s: s.pooled_threshold, "pooled threshold (NaN: none)")
     pooled_exact_ = _view(lambda s: s.pooled_exact, "whether the pooled threshold is exact")
     relative_margin_ = _view(lambda s: s.relative_margin, "margin of the relative rule")
+    novelty_threshold_ = _view(lambda s: s.novelty_threshold, "novelty threshold (NaN: off)")
 
     class_shift_ = _view(lambda s: s.stacked("shift"), "(n_classes, n_features) float64")
     class_scale_ = _view(lambda s: s.stacked("scale"), "(n_classes, n_features) float64")

@@ -17,7 +17,14 @@ from ._groups import resolve_groups
 from ._params import Options
 from ._transform import log_columns
 
-__all__ = ["StateLayout", "check_learned", "read_network", "saved_margin", "set_class_value"]
+__all__ = [
+    "StateLayout",
+    "check_learned",
+    "read_network",
+    "saved_margin",
+    "saved_novelty",
+    "set_class_value",
+]
 
 # Values a learned entry may hold besides finite numbers: a threshold may be inf (a class
 # that accepts everything), the pooled threshold is NaN when uncalibrated (checked apart)
@@ -104,6 +111,8 @@ def check_learned(name: str, array: np.ndarray, like: np.ndarray) -> None:
         )
     if array.dtype.kind != "f":
         return
+    if name == "learned_novelty":
+        return  # NaN when off, checked against the parameter by `saved_novelty`
     values = array[1:] if name == "learned_pooled" else array
     if np.isnan(values).any() or (name not in _INFINITE_OK and not np.isfinite(values).all()):
         raise StateError(f"{name} holds NaN or infinite values")
@@ -121,6 +130,24 @@ def saved_margin(array: np.ndarray, options: Options) -> float:
     if param not in (None, "auto") and margin != float(param):
         raise StateError(f"learned_relative_margin is {margin!r} but relative_margin={param!r}")
     return margin
+
+
+def saved_novelty(array: np.ndarray, options: Options) -> float:
+    """Return the saved novelty threshold, checked against the ``novelty`` parameter.
+
+    Examples
+    --------
+    >>> saved_novelty(np.array([np.nan]), Options())
+    nan
+    """
+    threshold = float(array[0])
+    on = options.novelty is not None
+    if on != (np.isfinite(threshold) and threshold >= 0.0) or (not on and not np.isnan(threshold)):
+        raise StateError(
+            f"learned_novelty is {threshold!r}; expected NaN for novelty=None, else a finite "
+            f"number >= 0 (novelty={options.novelty!r})"
+        )
+    return threshold
 
 
 def read_network(

@@ -44,12 +44,15 @@ PARAMETER_CONSTRAINTS: dict[str, list[Any]] = {
     "calibration_folds": [Interval(Integral, 2, None, closed="left")],
     "group_weights": [None, StrOptions({"calibrated"})],
     "relative_margin": [None, Interval(Real, 1, None, closed="left"), StrOptions({"auto"})],
+    "novelty": [None, StrOptions({"nearest-node"})],
+    "novelty_coverage": [Interval(Real, 0, 1, closed="neither")],
 }
 
 # Why each coupling option makes a class's result depend on the others (see `coupled`).
 _COUPLING_REASONS = (
     "shuffle draws one seed sequence for all networks; coverage pools every class's "
-    "calibration scores; scaling='standard' uses all samples"
+    "calibration scores; scaling='standard' uses all samples; novelty pools every class's "
+    "nodes"
 )
 
 
@@ -88,6 +91,8 @@ class Options:
     calibration_folds: int = 5
     group_weights: str | None = None
     relative_margin: float | str | None = None
+    novelty: str | None = None
+    novelty_coverage: float = 0.95
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any], *, validated: bool = False) -> Options:
@@ -156,6 +161,11 @@ class Options:
                 f"'sum-centre-distance'; got coverage={self.coverage!r}, "
                 f"combine={self.combine!r}"
             )
+        if self.novelty is not None and self.coverage is None:
+            raise InputError(
+                f"novelty={self.novelty!r} calibrates its threshold on the cross-fitted "
+                "calibration objects: it needs coverage=<float>; got coverage=None"
+            )
 
     def coupled(self) -> list[str]:
         """Name the options that make classes depend on each other when training.
@@ -172,6 +182,7 @@ class Options:
             "shuffle": self.shuffle is not False,
             "coverage": self.coverage is not None,
             "scaling": self.scaling == "standard",
+            "novelty": self.novelty is not None,
         }
         return [k for k, v in coupled.items() if v]
 

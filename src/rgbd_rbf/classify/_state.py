@@ -25,7 +25,14 @@ from ..errors import InputError
 from ..rbf import GaussianRBFNetwork
 from ._class_model import CLASS_VALUES, ClassModel, ClassValue, StateError
 from ._groups import resolve_groups
-from ._layout import StateLayout, check_learned, read_network, saved_margin, set_class_value
+from ._layout import (
+    StateLayout,
+    check_learned,
+    read_network,
+    saved_margin,
+    saved_novelty,
+    set_class_value,
+)
 from ._params import Options
 from ._transform import apply_log, log_columns
 
@@ -61,6 +68,9 @@ class ClassifierState:
     pooled_exact : bool
     relative_margin : float
         Margin of the relative rule (``inf`` when off), frozen at the first fit.
+    novelty_threshold : float
+        Threshold on the novelty score of ``novelty="nearest-node"`` (see `_novelty`), frozen
+        at the first fit; NaN when off.
     rng : numpy RandomState
         Seeds of the networks made later (``shuffle``); not a learned value.
 
@@ -82,6 +92,7 @@ class ClassifierState:
     pooled_threshold: float = math.nan
     pooled_exact: bool = False
     relative_margin: float = math.inf
+    novelty_threshold: float = math.nan
     rng: Any = None
 
     # ------------------------------------------------------------------ building
@@ -334,7 +345,7 @@ class ClassifierState:
         ]
         return state
 
-    def to_arrays(self, version: int = 3) -> dict[str, np.ndarray]:
+    def to_arrays(self, version: int = 4) -> dict[str, np.ndarray]:
         """Return the learned arrays by model-file entry name (format ``version`` ≥ 2).
 
         ``learned_*`` entries (the shared values, then one per `CLASS_VALUES`, stacked)
@@ -359,6 +370,8 @@ class ClassifierState:
             arrays["learned_" + value.name] = self.stacked(value.field).astype(value.file_dtype)
         if version >= 3:
             arrays["learned_relative_margin"] = np.array([self.relative_margin], np.float64)
+        if version >= 4:
+            arrays["learned_novelty"] = np.array([self.novelty_threshold], np.float64)
         for k, model in enumerate(self.models):
             for g, net in enumerate(model.networks):
                 arrays[f"centers_{k}_{g}"] = np.ascontiguousarray(net.centers_, np.float64)
@@ -372,7 +385,8 @@ class ClassifierState:
         """Rebuild a state from `to_arrays`'s entries, checking every one against ``layout``.
 
         Format version 1 holds no ``learned_*`` entries (the neutral values of a
-        paper-faithful model are used); version 2 has no relative margin (off).
+        paper-faithful model are used); version 2 has no relative margin (off); versions
+        before 4 have no novelty threshold (off).
 
         Raises
         ------
@@ -385,7 +399,7 @@ class ClassifierState:
         >>> from rgbd_rbf.classify import RBFSetClassifier
         >>> clf = RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"])
         >>> layout = clf.state_.layout()
-        >>> again = ClassifierState.from_arrays(clf.state_.to_arrays(), layout, Options(), 3)
+        >>> again = ClassifierState.from_arrays(clf.state_.to_arrays(), layout, Options(), 4)
         >>> again.networks[0][0].weights_.tolist() == clf.networks_[0][0].weights_.tolist()
         True
         """
@@ -426,11 +440,13 @@ class ClassifierState:
                 set_class_value(model, value, arrays["learned_" + value.name][k])
         if version >= 3:
             self.relative_margin = saved_margin(arrays["learned_relative_margin"], options)
+        if version >= 4:
+            self.novelty_threshold = saved_novelty(arrays["learned_novelty"], options)
 
 
 _SHARED_ARRAYS = (
     "log_columns", "input_shift", "input_scale", "pooled_threshold", "pooled_exact",
-    "relative_margin",
+    "relative_margin", "novelty_threshold",
 )  # fmt: skip
 
 

@@ -15,8 +15,10 @@ import numpy as np
 
 from ..errors import InputError
 from ..rbf import estimate_sigma
+from ..rbf._kernels import nearest_center_distances
 from ._calibrate import class_scale, conformal_threshold, cross_fit_folds, pooled_threshold
 from ._decision import class_scores
+from ._novelty import calibration_scores, model_centres
 from ._params import Options
 from ._relative import auto_margin, normalised, ratios
 from ._scores import DISTANCE_COMBINES, class_components, nonconformity
@@ -37,6 +39,7 @@ class _Fitted:
     model: ClassModel
     scores: np.ndarray | None = None  # (n_cal,) nonconformity, None if uncalibrated
     index: np.ndarray | None = None  # (n_cal,) rows of fit's X behind ``scores``, in order
+    near: np.ndarray | None = None  # (n_cal, G) own-fold nearest-node distances (novelty)
 
 
 class Trainer:
@@ -99,6 +102,17 @@ class Trainer:
         state.add(fresh, [f.model for f in fitted])
         if first:
             state.relative_margin = self._margin(X, y, fitted)
+            state.novelty_threshold = self._novelty_threshold(Xm, fitted)
+
+    def _novelty_threshold(self, Xm: np.ndarray, fitted: list[_Fitted]) -> float:
+        """Split-conformal threshold of the novelty score (first fit only; NaN when off)."""
+        if self.options.novelty is None:
+            return math.nan
+        near = [f.near for f in fitted if f.near is not None]
+        index = [f.index for f in fitted if f.index is not None]
+        models = [f.model for f in fitted]  # every class is calibrated (coverage is set)
+        scores = calibration_scores(Xm, near, index, models, self.state.groups)
+        return conformal_threshold(scores, self.options.novelty_coverage)[0]
 
     def _train_further(self, model: ClassModel, points: np.ndarray) -> None:
         """Bugmann's algorithm continued on more samples of a known class, sigma kept."""
@@ -159,7 +173,7 @@ class Trainer:
             )
         folds = cross_fit_folds(None if groups is None else groups[index], len(index),
                                 self.options.calibration_folds)  # fmt: skip
-        parts = []
+        parts, near = [], []
         fitted.index = np.concatenate([index[hold] for hold in folds])
         combine = self.options.combine
         for hold in folds:
@@ -168,9 +182,21 @@ class Trainer:
             fold = self._train_class(Xm, rest, label, pooled)
             held = fold.in_frame(Xm[index[hold]])
             parts.append(class_components(held, fold.networks, self.state.groups, combine))
+            if self.options.novelty is not None:
+                near.append(self._fold_near(fold, Xm[index[hold]]))
+        if near:
+            fitted.near = np.concatenate(near)
         components = np.concatenate(parts)
         fitted.model.group_weights = _group_weights(components, self.options.group_weights)
         fitted.scores = nonconformity(components, combine, fitted.model.group_weights)
+
+    def _fold_near(self, fold: ClassModel, held: np.ndarray) -> np.ndarray:
+        """Distance ``(n, G)`` of held-out rows (model space) to a fold's nearest node per group."""
+        out = np.empty((len(held), len(self.state.groups)))
+        for g, cols in enumerate(self.state.groups):
+            centres = model_centres(fold, cols, g)
+            out[:, g] = nearest_center_distances(np.ascontiguousarray(held[:, cols]), centres)
+        return out
 
     def _set_threshold(self, fitted: _Fitted) -> None:
         """Set a new class's threshold: calibrated (pooled or its own), else the default."""
