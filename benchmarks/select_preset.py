@@ -24,7 +24,19 @@ Candidates (`candidates`)
    (1.1, 1.25, 1.5, 2.0, "auto").
 2. ``pooled``: the same with ``calibration="pooled"`` (class-scaled), coverage in
    (0.97, 0.99), margin in (1.25, 1.5).
-Listed simplest first (within a family: lower coverage, then smaller margin).
+3. ``novelty`` (added in a second round, see below): the ``global`` candidates of margin
+   1.1 and ``coverage`` in (0.97, 0.99) with ``novelty="nearest-node"`` (a class-free
+   novelty test: summed distance to the nearest node of any class, its own split-conformal
+   threshold) at ``novelty_coverage`` in (0.9, 0.95, 0.97, 0.99).
+Listed simplest first (within a family: lower coverage, then smaller margin; the
+``novelty`` family after the others, so a tie keeps the candidate without the test).
+
+Second round, said plainly: family 3 was added to the candidate space after the first
+round's choice (``global q=0.97 m=1.1``) had been made by this rule and after that
+preset's **test** figures (``benchmarks/shift_protocol.md``: 29-75 % of left-out-class
+objects rejected) had been seen; that is why a separate novelty test was tried at all. The
+loss, the folds and the rule are unchanged; the whole space (families 0-3) is rerun and
+the rule picks among all of it.
 
 Rule
 ----
@@ -65,6 +77,9 @@ on its own with ``--fallback-only`` for the preset already chosen; both outcomes
 The inner folds fit on one elevation only (a harder shift than the outer rotations, which
 fit on two), so the inner figures are lower than the test figures will be; they rank the
 candidates, they are not the results (those come from ``benchmarks/shift_protocol.py``).
+
+The first round's report (families 0-2 only, and the fallback's first run) is kept as
+``benchmarks/select_preset_round1.md`` / ``.json``.
 
 Run (a few minutes on 2 cores)::
 
@@ -111,6 +126,7 @@ EXTRA_WEIGHT = 0.5
 ACCEPT_WEIGHT = 0.5
 TIE = 0.005
 FUSED_VIEWS = 3
+NOVELTY_COVERAGES = (0.9, 0.95, 0.97, 0.99)  # second round (see the module docstring)
 
 
 def candidates() -> list[tuple[str, dict[str, Any]]]:
@@ -126,6 +142,12 @@ def candidates() -> list[tuple[str, dict[str, Any]]]:
             params = {**BASE, "calibration": "pooled", "coverage": coverage,
                       "relative_margin": margin}  # fmt: skip
             out.append((f"pooled q={coverage} m={margin}", params))
+    for coverage in (0.97, 0.99):
+        for novelty in NOVELTY_COVERAGES:
+            params = {**BASE, "calibration": "global", "coverage": coverage,
+                      "relative_margin": 1.1, "novelty": "nearest-node",
+                      "novelty_coverage": novelty}  # fmt: skip
+            out.append((f"novelty q={coverage} m=1.1 n={novelty}", params))
     return out
 
 
