@@ -28,10 +28,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..rbf._kernels import nearest_center_distances
+from ..rbf import GaussianRBFNetwork
 from ._class_model import ClassModel
 
-__all__ = ["calibration_scores", "group_distances", "node_pool", "novelty_scores"]
+__all__ = ["calibration_scores", "group_distances", "nearest_node", "node_pool", "novelty_scores"]
+
+
+def nearest_node(points: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """Distance ``(n,)`` from each of ``points`` ``(n, d)`` to the nearest of ``centres``.
+
+    Examples
+    --------
+    >>> nearest_node(np.array([[2.0]]), np.array([[0.0], [5.0]])).tolist()
+    [2.0]
+    """
+    net = GaussianRBFNetwork.from_nodes(centres, np.ones(len(centres)), sigma=1.0)
+    return net.distance(np.ascontiguousarray(points), kind="centre")
 
 
 def model_centres(model: ClassModel, cols: np.ndarray, g: int) -> np.ndarray:
@@ -71,7 +83,7 @@ def group_distances(Xm: np.ndarray, pool: list[np.ndarray], groups: list[np.ndar
     out = np.full((len(Xm), len(groups)), np.inf)
     for g, (centres, cols) in enumerate(zip(pool, groups, strict=True)):
         if len(centres):
-            out[:, g] = nearest_center_distances(np.ascontiguousarray(Xm[:, cols]), centres)
+            out[:, g] = nearest_node(Xm[:, cols], centres)
     return out
 
 

@@ -15,10 +15,9 @@ import numpy as np
 
 from ..errors import InputError
 from ..rbf import estimate_sigma
-from ..rbf._kernels import nearest_center_distances
 from ._calibrate import class_scale, conformal_threshold, cross_fit_folds, pooled_threshold
 from ._decision import class_scores
-from ._novelty import calibration_scores, model_centres
+from ._novelty import calibration_scores, model_centres, nearest_node
 from ._params import Options
 from ._relative import auto_margin, normalised, ratios
 from ._scores import DISTANCE_COMBINES, class_components, nonconformity
@@ -194,8 +193,7 @@ class Trainer:
         """Distance ``(n, G)`` of held-out rows (model space) to a fold's nearest node per group."""
         out = np.empty((len(held), len(self.state.groups)))
         for g, cols in enumerate(self.state.groups):
-            centres = model_centres(fold, cols, g)
-            out[:, g] = nearest_center_distances(np.ascontiguousarray(held[:, cols]), centres)
+            out[:, g] = nearest_node(held[:, cols], model_centres(fold, cols, g))
         return out
 
     def _set_threshold(self, fitted: _Fitted) -> None:
