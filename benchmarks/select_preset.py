@@ -35,8 +35,10 @@ Second round, said plainly: family 3 was added to the candidate space after the 
 round's choice (``global q=0.97 m=1.1``) had been made by this rule and after that
 preset's **test** figures (``benchmarks/shift_protocol.md``: 29-75 % of left-out-class
 objects rejected) had been seen; that is why a separate novelty test was tried at all. The
-loss, the folds and the rule are unchanged; the whole space (families 0-3) is rerun and
-the rule picks among all of it.
+loss, the folds and the rule are unchanged and the rule picks among the whole space
+(families 0-3). Families 0-2's figures are those of the first round (same code for them,
+``--reuse benchmarks/select_preset_round1.json``); the first round's chosen candidate is
+recomputed and must reproduce its figures exactly, else the run stops.
 
 Rule
 ----
@@ -72,7 +74,7 @@ current default: no change without evidence), then the order of `FALLBACKS`.
 of views that all reject an unknown object included — so it can never reject. The term was
 added after that run, which had shown inner-fold figures only, and the fallback stage rerun
 on its own with ``--fallback-only`` for the preset already chosen; both outcomes are in
-``benchmarks/select_preset.md``.)
+``benchmarks/select_preset_round1.md``.)
 
 The inner folds fit on one elevation only (a harder shift than the outer rotations, which
 fit on two), so the inner figures are lower than the test figures will be; they rank the
@@ -84,7 +86,7 @@ The first round's report (families 0-2 only, and the fallback's first run) is ke
 Run (a few minutes on 2 cores)::
 
     nice .venv/bin/python benchmarks/select_preset.py --data ../shared/data \
-        --out benchmarks/select_preset.md
+        --out benchmarks/select_preset.md [--reuse benchmarks/select_preset_round1.json]
 """
 
 from __future__ import annotations
@@ -287,14 +289,38 @@ def fallback_stage(table: Table, params: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def run(table: Table) -> dict[str, Any]:
-    """The whole selection: every candidate on every pair, the choices, the figures."""
+def reused_figures(reuse: dict[str, Any] | None, name: str, params: dict) -> list | None:
+    """An earlier run's pair figures of the same candidate (same name and parameters)."""
+    if reuse is None:
+        return None
+    row = next((r for r in reuse["candidates"] if r["name"] == name), None)
+    if row is None or row["params"] != params:
+        return None
+    if name == reuse["chosen"]:
+        return None  # recomputed: the check that the earlier figures are reproduced
+    figures: list = row["pairs"]
+    return figures
+
+
+def run(table: Table, reuse: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The whole selection: every candidate on every pair, the choices, the figures.
+
+    With ``reuse`` (an earlier run's JSON), a candidate of the same name and parameters
+    takes its pair figures from it, except the earlier chosen one, which is recomputed
+    and must match them exactly.
+    """
     pairs = [(rot.name, fold) for rot in shift_rotations(table) for fold in rot.inner]
     names = [rot for rot, _ in pairs]
     rows = []
     for name, params in candidates():
         start = time.perf_counter()
-        figs = [pair_figures(table, fold, params) for _, fold in pairs]
+        figs = reused_figures(reuse, name, params)
+        if figs is None:
+            figs = [pair_figures(table, fold, params) for _, fold in pairs]
+        if reuse is not None and name == reuse["chosen"]:
+            earlier = next(r["pairs"] for r in reuse["candidates"] if r["name"] == name)
+            if json.loads(json.dumps(figs)) != earlier:
+                raise SystemExit(f"{name}: the earlier run's figures are not reproduced")
         rows.append(
             {
                 "name": name,
@@ -352,6 +378,11 @@ def main() -> None:
     parser.add_argument("--data", type=Path, default=Path("../shared/data"))
     parser.add_argument("--out", type=Path, default=Path("benchmarks/select_preset.md"))
     parser.add_argument(
+        "--reuse",
+        type=Path,
+        help="an earlier run's JSON: its candidates' figures are reused (its choice rerun)",
+    )
+    parser.add_argument(
         "--fallback-only",
         action="store_true",
         help="rerun the fallback stage for the preset of an earlier run's <out>.json",
@@ -365,7 +396,7 @@ def main() -> None:
         result["first_fallback"] = result.get("fallback")
         result.update(fallback_stage(table, result["chosen_params"]))
     else:
-        result = run(table)
+        result = run(table, json.loads(args.reuse.read_text()) if args.reuse else None)
     args.out.write_text(markdown(result))
     args.out.with_suffix(".json").write_text(json.dumps(result, indent=1, default=str))
     print(markdown(result))
