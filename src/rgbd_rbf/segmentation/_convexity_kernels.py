@@ -13,7 +13,6 @@ from numba import njit
 
 __all__ = [
     "add_regions",
-    "drop_small_seeds",
     "finish_regions",
     "grow_regions",
     "listed_normals",
@@ -222,20 +221,6 @@ def seed_mask(xyz, normals, has_normal, rows, cols, reach, cos_max, seeds):
 
 
 @njit(cache=True, nogil=True)
-def drop_small_seeds(labels, n, min_seed):
-    """Give seed regions of fewer than ``min_seed`` pixels label 0 (in place, flat labels).
-
-    Labels keep their numbers (gaps allowed); `finish_regions` renumbers at the end.
-    """
-    counts = np.zeros(n + 1, dtype=np.int64)
-    for i in range(labels.size):
-        counts[labels[i]] += 1
-    for i in range(labels.size):
-        if counts[labels[i]] < min_seed:
-            labels[i] = 0
-
-
-@njit(cache=True, nogil=True)
 def _take(labels, xyz, i, j, lim2):
     """Return the label of neighbour j when it has one within reach of pixel i, else 0."""
     lab = labels[j]
@@ -351,7 +336,10 @@ def finish_regions(labels, n, min_size):
     """
     counts = np.zeros(n + 1, dtype=np.int64)
     for i in range(labels.size):
-        counts[labels[i]] += 1
+        # label 0 is not counted: one counter incremented for most of the frame serialises
+        # on store-to-load forwarding
+        if labels[i] != 0:
+            counts[labels[i]] += 1
     number = np.zeros(n + 1, dtype=np.int32)
     kept = 0
     for i in range(labels.size):

@@ -171,9 +171,10 @@ def _segment_checked(
     kernels.seed_mask(flat, normals, has_normal, rows, cols, reach, cos_max, seeds_ok)
     labels = np.empty((h, w), dtype=np.int32)
     parent = np.empty(h * w + 1, dtype=np.int32)
-    n = label_components(points, seeds_ok, True, gap, False, False, 1, -1, labels, parent)
+    # seed components under min_seed pixels get 0, the others 1..n (their numbers do not
+    # matter: growing compares labels only, and `finish_regions` renumbers)
+    n = label_components(points, seeds_ok, True, gap, False, False, min_seed, -1, labels, parent)
     lab = labels.ravel()
-    kernels.drop_small_seeds(lab, n, min_seed)
     kernels.grow_regions(lab, flat, okf, w, gap * gap, iterations)
     # what no seed reached (small frames, objects without a normal anywhere) keeps its
     # depth-gap regions: where geometry cannot tell, the depth gap decides alone
