@@ -27,7 +27,7 @@ def _view(get: Callable[[ClassifierState], Any], doc: str) -> Any:
 
 
 # scikit-learn ships no type information: its base classes are Any to mypy (unavoidable)
-class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
+class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc, unused-ignore]
     """Label-set classifier of Gholami Shahbandi & Lucidarme: one RBF network per class and group.
 
     For each class and each feature group (by default the four 3-column blocks of the

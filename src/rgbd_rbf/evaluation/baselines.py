@@ -88,7 +88,7 @@ def log_shape_1nn() -> Pipeline:
     )
 
 
-class PlattSVC(ClassifierMixin, BaseEstimator):  # type: ignore[misc]  # sklearn: no stubs
+class PlattSVC(ClassifierMixin, BaseEstimator):  # type: ignore[misc, unused-ignore]
     """SVC with probabilities from Platt scaling on internal cross-validation.
 
     ``CalibratedClassifierCV(SVC(), ensemble=False)`` with as many folds as the rarest class

@@ -7,6 +7,8 @@ pixel. The seed components come from the depth-gap reference (`segment_points_re
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from rgbd_rbf.segmentation._reference import segment_points_reference
@@ -14,7 +16,7 @@ from rgbd_rbf.segmentation._reference import segment_points_reference
 __all__ = ["segment_convex_reference"]
 
 
-def _shift(a: np.ndarray, dr: int, dc: int, fill) -> np.ndarray:
+def _shift(a: np.ndarray, dr: int, dc: int, fill: Any) -> np.ndarray:
     """``out[r, c] = a[r + dr, c + dc]``, ``fill`` outside the grid."""
     out = np.full_like(a, fill)
     h, w = a.shape[:2]
@@ -26,10 +28,13 @@ def _shift(a: np.ndarray, dr: int, dc: int, fill) -> np.ndarray:
 
 def _sqdist(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     d = a - b
-    return d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
+    squared: np.ndarray = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
+    return squared
 
 
-def gap_prefix_reference(xyz, ok, gap2):
+def gap_prefix_reference(
+    xyz: np.ndarray, ok: np.ndarray, gap2: np.float32
+) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(rows, cols)`` (H, W) int32 counts of broken links, as `gap_prefix`."""
     h, w = ok.shape
     d_row = _sqdist(xyz[:, 1:], xyz[:, :-1])
@@ -43,7 +48,7 @@ def gap_prefix_reference(xyz, ok, gap2):
     return rows, cols
 
 
-def _unbroken(rows, cols, reach, axis):
+def _unbroken(rows: np.ndarray, cols: np.ndarray, reach: int, axis: int) -> np.ndarray:
     """Return (H, W) bool: the stretch ``reach`` pixels either side along ``axis`` is whole."""
     h, w = rows.shape
     out = np.zeros((h, w), bool)
@@ -54,7 +59,9 @@ def _unbroken(rows, cols, reach, axis):
     return out
 
 
-def normals_reference(xyz, rows, cols, step):
+def normals_reference(
+    xyz: np.ndarray, rows: np.ndarray, cols: np.ndarray, step: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(normals (H, W, 3) float32, has_normal (H, W) bool)`` as `point_normals`."""
     nan = np.float32(np.nan)
     left, right = _shift(xyz, 0, -step, nan), _shift(xyz, 0, step, nan)
@@ -73,10 +80,19 @@ def normals_reference(xyz, rows, cols, step):
         norm = np.sqrt(n[..., 0] * n[..., 0] + n[..., 1] * n[..., 1] + n[..., 2] * n[..., 2])
         has &= norm > 0
         unit = n / norm[..., None]
-    return np.where(has[..., None], unit, np.float32(0)), has
+    normals: np.ndarray = np.where(has[..., None], unit, np.float32(0))
+    return normals, has
 
 
-def crease_reference(xyz, normals, has_normal, rows, cols, reach, cos_max):
+def crease_reference(
+    xyz: np.ndarray,
+    normals: np.ndarray,
+    has_normal: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    reach: int,
+    cos_max: np.float32,
+) -> np.ndarray:
     """Return the (H, W) bool crease mask (`seed_mask` marks the pixels with a normal off it)."""
     crease = np.zeros(has_normal.shape, bool)
     for axis, (dr, dc) in ((1, (0, reach)), (0, (reach, 0))):
@@ -92,9 +108,11 @@ def crease_reference(xyz, normals, has_normal, rows, cols, reach, cos_max):
     return crease
 
 
-def grow_reference(labels, xyz, ok, lim2, iterations):
+def grow_reference(
+    labels: np.ndarray, xyz: np.ndarray, ok: np.ndarray, lim2: np.float32, iterations: int
+) -> np.ndarray:
     """Grow synchronously into unlabelled usable pixels, as `grow_regions`."""
-    lab = labels.copy()
+    lab: np.ndarray = labels.copy()
     nan = np.float32(np.nan)
     offsets = ((0, -1), (-1, 0), (0, 1), (1, 0))  # left, up, right, down: first one wins
     near = [_sqdist(xyz, _shift(xyz, dr, dc, nan)) < lim2 for dr, dc in offsets]
@@ -112,7 +130,7 @@ def grow_reference(labels, xyz, ok, lim2, iterations):
     return lab
 
 
-def finish_reference(labels, min_size):
+def finish_reference(labels: np.ndarray, min_size: int) -> np.ndarray:
     """Size filter and raster-order renumbering, as `finish_regions`."""
     flat = labels.ravel()
     ids, first, inverse, counts = np.unique(
@@ -122,7 +140,8 @@ def finish_reference(labels, min_size):
     number = np.zeros(ids.size, dtype=np.int32)
     order = np.argsort(first[keep], kind="stable")
     number[np.flatnonzero(keep)[order]] = np.arange(1, keep.sum() + 1, dtype=np.int32)
-    return number[inverse.ravel()].reshape(labels.shape)
+    renumbered: np.ndarray = number[inverse.ravel()].reshape(labels.shape)
+    return renumbered
 
 
 def segment_convex_reference(

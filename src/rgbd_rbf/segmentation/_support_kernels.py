@@ -9,7 +9,7 @@ __all__ = ["cell_areas", "plane_band"]
 
 
 @njit(cache=True, nogil=True)
-def cell_areas(xyz, idx, width, height, out):
+def cell_areas(xyz: np.ndarray, idx: np.ndarray, width: int, height: int, out: np.ndarray) -> None:
     """``out[k]`` ← area, m², of the grid cell at flat pixel ``idx[k]`` (NaN at the border).
 
     The cell spans the pixel, its right and its lower neighbour: ``|(p→ − p) × (p↓ − p)|``.
@@ -33,7 +33,14 @@ def cell_areas(xyz, idx, width, height, out):
 
 
 @njit(cache=True, nogil=True)
-def plane_band(xyz, valid, normal, offset, distance, out):
+def plane_band(
+    xyz: np.ndarray,
+    valid: np.ndarray,
+    normal: np.ndarray,
+    offset: float,
+    distance: float,
+    out: np.ndarray,
+) -> None:
     """``out`` (N,) ← valid points within ``distance`` of the plane (float64 arithmetic)."""
     for i in range(valid.size):
         if valid[i]:

@@ -213,7 +213,14 @@ def remove_support_planes(
     return SupportSurfaces(valid, (first, *more), up, fit, reused)
 
 
-def _check_support_options(distance, max_planes, min_area, max_tilt, max_up_angle, step) -> None:
+def _check_support_options(
+    distance: float,
+    max_planes: int,
+    min_area: float,
+    max_tilt: float,
+    max_up_angle: float,
+    step: int,
+) -> None:
     if not np.isfinite(distance) or distance <= 0:
         raise InputError(f"distance must be a positive distance in metres; got {distance!r}")
     if int(max_planes) != max_planes or max_planes < 0:
@@ -231,7 +238,8 @@ def _up_direction(normal: NDArray[np.float64], max_up_angle: float) -> NDArray[n
     """Return the dominant plane's normal when it faces up enough, else the camera's up."""
     if float(normal @ CAMERA_UP) >= np.cos(np.radians(max_up_angle)):
         return np.asarray(normal, dtype=np.float64)
-    return CAMERA_UP.copy()
+    camera_up: NDArray[np.float64] = CAMERA_UP.copy()
+    return camera_up
 
 
 def _area(points: NDArray[np.float32], mask: NDArray[np.bool_]) -> float:
@@ -241,7 +249,7 @@ def _area(points: NDArray[np.float32], mask: NDArray[np.bool_]) -> float:
 
 def _cell_areas(points: NDArray[np.float32], idx: NDArray[np.int64]) -> NDArray[np.float64]:
     h, w = points.shape[:2]
-    out = np.empty(idx.size, dtype=np.float64)
+    out: NDArray[np.float64] = np.empty(idx.size, dtype=np.float64)
     cell_areas(points.reshape(-1, 3), idx, w, h, out)
     return out
 
@@ -256,7 +264,16 @@ def _areas_sum(points: NDArray[np.float32], idx: NDArray[np.int64]) -> float:
     return float(np.median(known) * idx.size)
 
 
-def _further_supports(points, valid, up, distance, budget, min_area, max_tilt, step):
+def _further_supports(
+    points: NDArray[np.float32],
+    valid: NDArray[np.bool_],
+    up: NDArray[np.float64],
+    distance: float,
+    budget: int,
+    min_area: float,
+    max_tilt: float,
+    step: int,
+) -> list[SupportPlane]:
     """Remove up to ``budget`` more supports from ``valid`` (in place); return them."""
     if budget <= 0:
         return []
@@ -273,7 +290,7 @@ def _further_supports(points, valid, up, distance, budget, min_area, max_tilt, s
     cand = cand[:m][normals[:m].astype(np.float64) @ up >= np.cos(np.radians(max_tilt))]
     heights = -(flat[cand].astype(np.float64) @ up)  # each horizontal surface: one height
     cells = np.nan_to_num(_cell_areas(points, cand))
-    found = []
+    found: list[SupportPlane] = []
     while len(found) < budget and cand.size:
         window = _fullest_height(heights, cells, distance, min_area)
         if window is None:
@@ -298,7 +315,9 @@ def _further_supports(points, valid, up, distance, budget, min_area, max_tilt, s
 WINDOW_BINS = 5
 
 
-def _fullest_height(heights, cells, distance, min_area):
+def _fullest_height(
+    heights: NDArray[np.float64], cells: NDArray[np.float64], distance: float, min_area: float
+) -> tuple[float, float] | None:
     """Return the (low, high) heights of the window holding the most area, or None.
 
     The window is `WINDOW_BINS` bins of ``distance``; None when no window could hold a
@@ -312,10 +331,17 @@ def _fullest_height(heights, cells, distance, min_area):
     best = int(np.argmax(window))
     if window[best] < 0.5 * min_area:
         return None
-    return lo + (best + 1 - WINDOW_BINS) * distance, lo + (best + 1) * distance
+    return float(lo + (best + 1 - WINDOW_BINS) * distance), float(lo + (best + 1) * distance)
 
 
-def _patch_plane(points, valid, near, distance, up, max_tilt):
+def _patch_plane(
+    points: NDArray[np.float32],
+    valid: NDArray[np.bool_],
+    near: NDArray[np.bool_],
+    distance: float,
+    up: NDArray[np.float64],
+    max_tilt: float,
+) -> tuple[NDArray[np.float64] | None, float, NDArray[np.bool_]]:
     """Refit the largest patch of ``near``: (normal, offset, the support's pixels).
 
     ``normal`` is None when the refit tilts past ``max_tilt`` (then the pixels are the
@@ -328,28 +354,37 @@ def _patch_plane(points, valid, near, distance, up, max_tilt):
     band = np.empty(valid.size, dtype=np.bool_)
     plane_band(points.reshape(-1, 3), valid.ravel(), normal, offset, distance, band)
     support = _component_touching(points, band.reshape(valid.shape), patch, distance)
-    return normal, offset, (support | patch) & valid
+    pixels: NDArray[np.bool_] = (support | patch) & valid
+    return normal, offset, pixels
 
 
-def _largest_component(points, mask, gap):
+def _largest_component(
+    points: NDArray[np.float32], mask: NDArray[np.bool_], gap: float
+) -> NDArray[np.bool_]:
     """Return the largest 4-connected depth-gap component of ``mask``."""
     labels = _components(points, mask, gap)
     counts = np.bincount(labels.ravel())
     counts[0] = 0
-    return labels == int(np.argmax(counts))
+    largest: NDArray[np.bool_] = labels == int(np.argmax(counts))
+    return largest
 
 
-def _component_touching(points, mask, seed, gap):
+def _component_touching(
+    points: NDArray[np.float32], mask: NDArray[np.bool_], seed: NDArray[np.bool_], gap: float
+) -> NDArray[np.bool_]:
     """Return the component of ``mask`` holding the most ``seed`` pixels."""
     labels = _components(points, mask, gap)
     overlap = np.bincount(labels[seed], minlength=int(labels.max()) + 1)
     overlap[0] = 0
-    if overlap.max() == 0:
-        return np.zeros_like(mask)
-    return labels == int(np.argmax(overlap))
+    touching: NDArray[np.bool_] = (
+        np.zeros_like(mask) if overlap.max() == 0 else labels == int(np.argmax(overlap))
+    )
+    return touching
 
 
-def _components(points, mask, gap):
+def _components(
+    points: NDArray[np.float32], mask: NDArray[np.bool_], gap: float
+) -> NDArray[np.int32]:
     labels = np.empty(mask.shape, dtype=np.int32)
     parent = np.empty(labels.size + 1, dtype=np.int32)
     label_components(points, mask, True, np.float32(gap), False, False, 1, -1, labels, parent)
