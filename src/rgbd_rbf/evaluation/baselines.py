@@ -111,7 +111,15 @@ class PlattSVC(ClassifierMixin, BaseEstimator):  # type: ignore[misc, unused-ign
         self.random_state = random_state
 
     def fit(self, X: np.ndarray, y: Sequence[Any] | np.ndarray) -> PlattSVC:
-        """Fit the SVC and its Platt calibration."""
+        """Fit the SVC and its Platt calibration.
+
+        Examples
+        --------
+        >>> X = np.r_[np.zeros((4, 1)), np.ones((4, 1))] + np.arange(8)[:, None] * 0.01
+        >>> svc = PlattSVC().fit(X, list("aaaabbbb"))
+        >>> svc.classes_.tolist()
+        ['a', 'b']
+        """
         _, counts = np.unique(np.asarray(y).astype(str), return_counts=True)
         folds = int(min(5, counts.min()))
         svc = SVC(C=self.C, random_state=self.random_state)
@@ -125,12 +133,29 @@ class PlattSVC(ClassifierMixin, BaseEstimator):  # type: ignore[misc, unused-ign
         return self
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
-        """Return ``(n, K)`` calibrated probabilities, columns in ``classes_``."""
+        """Return ``(n, K)`` calibrated probabilities, columns in ``classes_``.
+
+        Examples
+        --------
+        >>> X = np.r_[np.zeros((4, 1)), np.ones((4, 1))] + np.arange(8)[:, None] * 0.01
+        >>> svc = PlattSVC().fit(X, list("aaaabbbb"))
+        >>> p = svc.predict_proba(np.array([[0.0], [1.0]]))
+        >>> p.shape, bool(np.allclose(p.sum(axis=1), 1.0)), bool(p[0, 0] > p[0, 1])
+        ((2, 2), True, True)
+        """
         proba: np.ndarray = self.model_.predict_proba(X)
         return proba
 
     def predict(self, X: np.ndarray) -> np.ndarray:
-        """Return the most probable class."""
+        """Return the most probable class.
+
+        Examples
+        --------
+        >>> X = np.r_[np.zeros((4, 1)), np.ones((4, 1))] + np.arange(8)[:, None] * 0.01
+        >>> svc = PlattSVC().fit(X, list("aaaabbbb"))
+        >>> svc.predict(np.array([[0.0], [1.05]])).tolist()
+        ['a', 'b']
+        """
         labels: np.ndarray = self.model_.predict(X)
         return labels
 
@@ -164,7 +189,15 @@ class BaselineRow:
     mean_labels: float | None
 
     def to_dict(self) -> dict[str, object]:
-        """Return the JSON form."""
+        """Return the JSON form.
+
+        Examples
+        --------
+        >>> BaselineRow("split conformal", 0.8, 0.9, 0.91, 1.4).to_dict()
+        ... # doctest: +NORMALIZE_WHITESPACE
+        {'method': 'split conformal', 'top1_accuracy': 0.8, 'target_coverage': 0.9,
+         'coverage': 0.91, 'mean_labels': 1.4}
+        """
         return asdict(self)
 
 

@@ -161,7 +161,17 @@ class SplitConformalClassifier:
         y: Sequence[Any] | np.ndarray,
         groups: Sequence[Any] | np.ndarray | None = None,
     ) -> SplitConformalClassifier:
-        """Fit the estimator on one part of ``(X, y)`` and calibrate on the rest."""
+        """Fit the estimator on one part of ``(X, y)`` and calibrate on the rest.
+
+        Examples
+        --------
+        >>> from sklearn.neighbors import KNeighborsClassifier
+        >>> X = np.r_[np.zeros((20, 1)), np.ones((20, 1))] + np.linspace(0, 0.1, 40)[:, None]
+        >>> y = ["a"] * 20 + ["b"] * 20
+        >>> cp = SplitConformalClassifier(KNeighborsClassifier(3), alpha=0.1).fit(X, y)
+        >>> cp.n_calibration_, cp.threshold_, cp.classes_.tolist()
+        (10, 0.0, ['a', 'b'])
+        """
         X = np.asarray(X, dtype=float)
         labels = np.asarray(y).astype(str)
         fit_idx, cal_idx = calibration_split(
@@ -183,7 +193,17 @@ class SplitConformalClassifier:
         return 1.0 - p_true
 
     def predict_set(self, X: np.ndarray) -> np.ndarray:
-        """Return ``(n, K) bool``: every class whose nonconformity is within the threshold."""
+        """Return ``(n, K) bool``: every class whose nonconformity is within the threshold.
+
+        Examples
+        --------
+        >>> from sklearn.neighbors import KNeighborsClassifier
+        >>> X = np.r_[np.zeros((20, 1)), np.ones((20, 1))] + np.linspace(0, 0.1, 40)[:, None]
+        >>> y = ["a"] * 20 + ["b"] * 20
+        >>> cp = SplitConformalClassifier(KNeighborsClassifier(3), alpha=0.1).fit(X, y)
+        >>> cp.predict_set(np.array([[0.05], [1.05]])).tolist()
+        [[True, False], [False, True]]
+        """
         if not hasattr(self, "threshold_"):
             raise InputError("SplitConformalClassifier is not fitted yet; call fit first")
         proba = self.estimator_.predict_proba(np.asarray(X, dtype=float))
@@ -247,7 +267,18 @@ class FoldConformalClassifier:
         y: Sequence[Any] | np.ndarray,
         folds: Sequence[tuple[np.ndarray, np.ndarray]],
     ) -> FoldConformalClassifier:
-        """Calibrate on ``folds`` (pairs of row indices into ``X``), then fit on every row."""
+        """Calibrate on ``folds`` (pairs of row indices into ``X``), then fit on every row.
+
+        Examples
+        --------
+        >>> from sklearn.neighbors import KNeighborsClassifier
+        >>> X = np.r_[np.zeros((20, 1)), np.ones((20, 1))] + np.linspace(0, 0.1, 40)[:, None]
+        >>> y = ["a"] * 20 + ["b"] * 20
+        >>> even, odd = np.arange(0, 40, 2), np.arange(1, 40, 2)
+        >>> cp = FoldConformalClassifier(KNeighborsClassifier(3), alpha=0.1)
+        >>> cp.fit(X, y, [(even, odd), (odd, even)]).n_calibration_  # every row scored once
+        40
+        """
         X = np.asarray(X, dtype=float)
         labels = np.asarray(y).astype(str)
         if not folds or any(len(val) == 0 or len(fit) == 0 for fit, val in folds):
@@ -267,7 +298,18 @@ class FoldConformalClassifier:
         return self
 
     def predict_set(self, X: np.ndarray) -> np.ndarray:
-        """Return ``(n, K) bool``: every class whose nonconformity is within the threshold."""
+        """Return ``(n, K) bool``: every class whose nonconformity is within the threshold.
+
+        Examples
+        --------
+        >>> from sklearn.neighbors import KNeighborsClassifier
+        >>> X = np.r_[np.zeros((20, 1)), np.ones((20, 1))] + np.linspace(0, 0.1, 40)[:, None]
+        >>> y = ["a"] * 20 + ["b"] * 20
+        >>> even, odd = np.arange(0, 40, 2), np.arange(1, 40, 2)
+        >>> cp = FoldConformalClassifier(KNeighborsClassifier(3)).fit(X, y, [(even, odd)])
+        >>> cp.predict_set(np.array([[0.05], [1.05]])).tolist()
+        [[True, False], [False, True]]
+        """
         if not hasattr(self, "threshold_"):
             raise InputError("FoldConformalClassifier is not fitted yet; call fit first")
         proba = self.estimator_.predict_proba(np.asarray(X, dtype=float))

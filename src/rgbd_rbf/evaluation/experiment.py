@@ -23,7 +23,33 @@ PAPER_FIRST_COVERAGE = 0.6057
 
 @dataclass(frozen=True)
 class ExperimentResult:
-    """Everything the experiment measured on one train/test split."""
+    """Everything the experiment measured on one train/test split.
+
+    Attributes
+    ----------
+    sweep : SweepResult
+        Set metrics for each sigma coefficient (Fig. 10).
+    table : TableIV
+        The two configurations of Table IV.
+    baselines : list of BaselineRow
+        k-NN and SVM figures on the same split.
+    coverage_at_2_1, mean_labels_at_2_1 : float
+        The RBF sets' coverage and mean set size at coefficient 2.1.
+    n_train, n_test : int
+        Objects on each side of the split.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.evaluation.metrics import set_metrics
+    >>> c = ["a", "b"]
+    >>> lo = set_metrics(np.array([[True, False], [False, False]]), c, c)
+    >>> hi = set_metrics(np.ones((2, 2), dtype=bool), c, c)
+    >>> res = ExperimentResult(
+    ...     SweepResult(np.array([0.5, 2.1]), [lo, hi]), table_iv((0.5, 2.1), (lo, hi)),
+    ...     [BaselineRow("knn", 0.95, None, None, None)], 1.0, 2.0, n_train=4, n_test=2)
+    >>> res.table.to_csv().splitlines()[3]
+    'TOTAL,2,1,0,2,2'
+    """
 
     sweep: SweepResult
     table: TableIV
@@ -34,7 +60,20 @@ class ExperimentResult:
     n_test: int
 
     def baselines_text(self) -> str:
-        """Markdown: the RBF sets at 2.1, then the baseline rows."""
+        """Markdown: the RBF sets at 2.1, then the baseline rows.
+
+        Examples
+        --------
+        >>> from rgbd_rbf.evaluation.metrics import set_metrics
+        >>> c = ["a", "b"]
+        >>> lo = set_metrics(np.array([[True, False], [False, False]]), c, c)
+        >>> hi = set_metrics(np.ones((2, 2), dtype=bool), c, c)
+        >>> res = ExperimentResult(
+        ...     SweepResult(np.array([0.5, 2.1]), [lo, hi]), table_iv((0.5, 2.1), (lo, hi)),
+        ...     [BaselineRow("knn", 0.95, None, None, None)], 1.0, 2.0, n_train=4, n_test=2)
+        >>> print(res.baselines_text().splitlines()[0])
+        RBF sets at coefficient 2.1: coverage 100.00 %, 2.00 labels per object
+        """
         return (
             f"RBF sets at coefficient 2.1: coverage {100 * self.coverage_at_2_1:.2f} %, "
             f"{self.mean_labels_at_2_1:.2f} labels per object\n\n"
@@ -42,7 +81,22 @@ class ExperimentResult:
         )
 
     def to_json(self) -> str:
-        """Return the whole result as one JSON document."""
+        """Return the whole result as one JSON document.
+
+        Examples
+        --------
+        >>> from rgbd_rbf.evaluation.metrics import set_metrics
+        >>> c = ["a", "b"]
+        >>> lo = set_metrics(np.array([[True, False], [False, False]]), c, c)
+        >>> hi = set_metrics(np.ones((2, 2), dtype=bool), c, c)
+        >>> res = ExperimentResult(
+        ...     SweepResult(np.array([0.5, 2.1]), [lo, hi]), table_iv((0.5, 2.1), (lo, hi)),
+        ...     [BaselineRow("knn", 0.95, None, None, None)], 1.0, 2.0, n_train=4, n_test=2)
+        >>> import json
+        >>> doc = json.loads(res.to_json())
+        >>> sorted(doc), doc["table_iv"]["2.1"]["overall"]["correct"]
+        (['baselines', 'n_test', 'n_train', 'sweep', 'table_iv'], 2)
+        """
         reports = dict(zip(self.sweep.coefficients, self.sweep.reports, strict=True))
         coefs = [self.table.coefficients[0], 2.1]
         summary = {

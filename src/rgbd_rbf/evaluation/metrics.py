@@ -61,7 +61,15 @@ class SetMetrics:
 
     @classmethod
     def from_sets(cls, sets: np.ndarray, true_index: np.ndarray) -> SetMetrics:
-        """Count from ``sets (n, K) bool`` and the column of each true label ``(n,) int``."""
+        """Count from ``sets (n, K) bool`` and the column of each true label ``(n,) int``.
+
+        Examples
+        --------
+        >>> sets = np.array([[True, False], [False, False], [True, True]])
+        >>> m = SetMetrics.from_sets(sets, np.array([0, 1, 1]))
+        >>> m.n, m.correct, m.empty, m.singleton_correct, m.mean_labels
+        (3, 2, 1, 1, 1.0)
+        """
         n = int(sets.shape[0])
         sizes = sets.sum(axis=1)
         hit = sets[np.arange(n), true_index] if n else np.zeros(0, dtype=bool)
@@ -107,7 +115,14 @@ class SetMetrics:
         return self.multi_labelled / self.correct if self.correct else None
 
     def to_dict(self) -> dict[str, float | int | None]:
-        """Return the JSON form (the keys of ``rgbd-rbf evaluate --json``)."""
+        """Return the JSON form (the keys of ``rgbd-rbf evaluate --json``).
+
+        Examples
+        --------
+        >>> d = SetMetrics.from_sets(np.array([[True, True]]), np.array([1])).to_dict()
+        >>> d["correct"], d["multi_labelled"], d["coverage"]
+        (1, 1, 1.0)
+        """
         return asdict(self)
 
 
@@ -136,7 +151,14 @@ class UnknownMetrics:
 
     @classmethod
     def from_sets(cls, sets: np.ndarray) -> UnknownMetrics:
-        """Count from ``sets (n, K) bool``."""
+        """Count from ``sets (n, K) bool``.
+
+        Examples
+        --------
+        >>> m = UnknownMetrics.from_sets(np.array([[False, False], [True, True]]))
+        >>> m.n, m.empty, m.mean_labels
+        (2, 1, 1.0)
+        """
         sizes = sets.sum(axis=1)
         n = int(sets.shape[0])
         return cls(
@@ -144,7 +166,13 @@ class UnknownMetrics:
         )
 
     def to_dict(self) -> dict[str, float | int | None]:
-        """Return the JSON form."""
+        """Return the JSON form.
+
+        Examples
+        --------
+        >>> UnknownMetrics.from_sets(np.array([[False, False]])).to_dict()
+        {'n': 1, 'empty': 1, 'mean_labels': 0.0}
+        """
         return asdict(self)
 
 
@@ -184,7 +212,15 @@ class SetReport:
         return str(name), self.per_class[name]
 
     def to_dict(self) -> dict[str, object]:
-        """Return the JSON form: ``overall``, ``per_class`` (name → counts) and ``unknown``."""
+        """Return the JSON form: ``overall``, ``per_class`` (name → counts) and ``unknown``.
+
+        Examples
+        --------
+        >>> r = set_metrics(np.array([[True, False], [False, False]]), ["cup", "?"], ["cup", "box"])
+        >>> d = r.to_dict()
+        >>> d["per_class"]["cup"]["correct"], d["unknown"]["n"], d["unknown"]["empty"]
+        (1, 1, 1)
+        """
         return {
             "overall": self.overall.to_dict(),
             "per_class": {name: m.to_dict() for name, m in self.per_class.items()},

@@ -74,6 +74,17 @@ class RejectionStudy:
         Whether the object's class was left out of that fold's training.
     true_score : (n_pooled,) float
         The score of the object's own class (``-inf`` for unknown objects).
+    threshold : float
+        The rejection threshold on ``max_score`` the folds were counted at.
+    summary : dict
+        Pooled figures over the folds (filled by :func:`leave_one_class_out`).
+
+    Examples
+    --------
+    >>> st = RejectionStudy([], np.array([0.2, 0.9, 0.7]), np.array([True, False, False]),
+    ...                     np.array([-np.inf, 0.9, 0.7]))
+    >>> st.auc()  # the unknown object has the lowest max score
+    1.0
     """
 
     folds: list[dict[str, Any]]
@@ -89,6 +100,15 @@ class RejectionStudy:
         ``tpr`` = share of unknown objects rejected, ``fpr`` = share of known objects rejected,
         when objects with ``max_score <= threshold`` are rejected; ``thresholds`` are on the
         score scale and increase (the first is ``-inf``: nothing rejected).
+
+        Examples
+        --------
+        >>> st = RejectionStudy([], np.array([0.2, 0.9, 0.3, 0.6]),
+        ...                     np.array([True, False, False, True]),
+        ...                     np.array([-np.inf, 0.9, 0.3, -np.inf]))
+        >>> fpr, tpr, thresholds = st.roc()
+        >>> fpr.tolist(), tpr.tolist(), thresholds.tolist()
+        ([0.0, 0.0, 0.5, 0.5, 1.0], [0.0, 0.5, 0.5, 1.0, 1.0], [-inf, 0.2, 0.3, 0.6, 0.9])
         """
         from sklearn.metrics import roc_curve
 
@@ -96,7 +116,16 @@ class RejectionStudy:
         return fpr, tpr, -neg_thresholds
 
     def auc(self) -> float:
-        """Pooled ROC AUC of ``-max_score`` for telling unknown from known objects."""
+        """Pooled ROC AUC of ``-max_score`` for telling unknown from known objects.
+
+        Examples
+        --------
+        >>> st = RejectionStudy([], np.array([0.2, 0.9, 0.3, 0.6]),
+        ...                     np.array([True, False, False, True]),
+        ...                     np.array([-np.inf, 0.9, 0.3, -np.inf]))
+        >>> st.auc()  # known 0.3 scores below unknown 0.6: one pair in four misordered
+        0.75
+        """
         from sklearn.metrics import roc_auc_score
 
         return float(roc_auc_score(self.is_unknown, -self.max_score))

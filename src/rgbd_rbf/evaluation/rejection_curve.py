@@ -35,6 +35,13 @@ class RejectionCurve:
     auroc : float or None
         ROC AUC of the score alone for telling known (high) from unknown (low) objects;
         None without both kinds.
+
+    Examples
+    --------
+    >>> c = rejection_curve(np.array([0.9, 0.8, 0.3, 0.7]), np.array([0, 0, 1, 1], bool),
+    ...                     np.array([1, 1, 0, 0], bool))
+    >>> c.thresholds.tolist(), c.unknown_rejected.tolist(), c.auroc
+    ([-inf, 0.3, 0.7, 0.8, 0.9, inf], [0.0, 0.0, 0.5, 1.0, 1.0, 1.0], 1.0)
     """
 
     thresholds: np.ndarray

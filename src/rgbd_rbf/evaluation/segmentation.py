@@ -56,6 +56,12 @@ class SegmentationQuality:
         Regions covering ≥ ``part_fraction`` of two or more objects.
     under_segmented_objects : int
         Objects that are part of such a region.
+
+    Examples
+    --------
+    >>> q = segmentation_quality(np.array([[1, 2, 2, 0]]), np.array([[1, 1, 1, 0]]))
+    >>> q.object_ids.tolist(), q.n_parts.tolist(), q.over_segmented, q.n_regions
+    ([1], [2], 1, 2)
     """
 
     object_ids: np.ndarray
@@ -73,7 +79,14 @@ class SegmentationQuality:
         return int(self.object_ids.size)
 
     def matched(self, threshold: float) -> int:
-        """Objects whose best IoU is ≥ ``threshold``."""
+        """Objects whose best IoU is ≥ ``threshold``.
+
+        Examples
+        --------
+        >>> q = segmentation_quality(np.array([[1, 2, 2, 0]]), np.array([[1, 1, 2, 2]]))
+        >>> q.best_iou.tolist(), q.matched(0.3), q.matched(0.5)
+        ([0.5, 0.3333333333333333], 2, 1)
+        """
         return int(np.sum(self.best_iou >= threshold))
 
     @property
@@ -207,6 +220,13 @@ class PlaneAgreement:
         Support pixels that were removed.
     object_pixels_removed : float
         Share of true object pixels wrongly removed with the plane.
+
+    Examples
+    --------
+    >>> support = np.array([[True, True, False, False]])
+    >>> a = plane_agreement(support, support, ~support)
+    >>> a.precision, a.recall, a.object_pixels_removed
+    (1.0, 1.0, 0.0)
     """
 
     precision: float

@@ -104,11 +104,30 @@ class SweepResult:
         return self._overall("mean_labels")
 
     def nearest_coverage(self, target: float) -> float:
-        """Return the coefficient whose coverage is nearest ``target`` (a fraction)."""
+        """Return the coefficient whose coverage is nearest ``target`` (a fraction).
+
+        Examples
+        --------
+        >>> c = ["a", "b"]
+        >>> lo = set_metrics(np.array([[True, False], [False, False]]), c, c)
+        >>> res = SweepResult(np.array([0.5, 2.1]), [lo, set_metrics(np.ones((2, 2), bool), c, c)])
+        >>> res.nearest_coverage(0.6), res.nearest_coverage(0.9)
+        (0.5, 2.1)
+        """
         return float(self.coefficients[int(np.argmin(np.abs(self.coverage - target)))])
 
     def rows(self) -> list[dict[str, float | int | None]]:
-        """One dict per coefficient with the keys of :data:`SWEEP_COLUMNS`."""
+        """One dict per coefficient with the keys of :data:`SWEEP_COLUMNS`.
+
+        Examples
+        --------
+        >>> c = ["a", "b"]
+        >>> lo = set_metrics(np.array([[True, False], [False, False]]), c, c)
+        >>> res = SweepResult(np.array([0.5, 2.1]), [lo, set_metrics(np.ones((2, 2), bool), c, c)])
+        >>> row = res.rows()[1]
+        >>> row["sigma_coef"], row["coverage"], row["multi_label_rate"], row["mean_labels"]
+        (2.1, 1.0, 1.0, 2.0)
+        """
         out = []
         for coef, rep, fnr, mlr in zip(
             self.coefficients,
@@ -140,7 +159,16 @@ class SweepResult:
         return out
 
     def to_csv(self) -> str:
-        """Return the sweep as CSV text, header :data:`SWEEP_COLUMNS`."""
+        """Return the sweep as CSV text, header :data:`SWEEP_COLUMNS`.
+
+        Examples
+        --------
+        >>> c = ["a", "b"]
+        >>> lo = set_metrics(np.array([[True, False], [False, False]]), c, c)
+        >>> res = SweepResult(np.array([0.5, 2.1]), [lo, set_metrics(np.ones((2, 2), bool), c, c)])
+        >>> print(res.to_csv().splitlines()[1])
+        0.5,2,1,0,1,0.5,0.5,0.0,0.5
+        """
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=SWEEP_COLUMNS, lineterminator="\n")
         writer.writeheader()

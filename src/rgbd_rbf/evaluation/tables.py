@@ -58,12 +58,34 @@ class TableIV:
     reports: tuple[SetReport, SetReport]
 
     def classes(self) -> list[str]:
-        """Class names present in either report, in the first report's order."""
+        """Class names present in either report, in the first report's order.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from rgbd_rbf.evaluation.metrics import set_metrics
+        >>> a = set_metrics(np.array([[True, False], [False, False]]), ["x", "y"], ["x", "y"])
+        >>> b = set_metrics(np.ones((2, 2), dtype=bool), ["x", "y"], ["x", "y"])
+        >>> t = table_iv((0.5, 2.1), (a, b))
+        >>> print(*t.classes())
+        x y
+        """
         names = list(self.reports[0].per_class)
         return names + [c for c in self.reports[1].per_class if c not in names]
 
     def rows(self) -> list[list[str]]:
-        """Rows ``class, items, CR1, FP1, CR2, FP2``, then TOTAL and the percentage rows."""
+        """Rows ``class, items, CR1, FP1, CR2, FP2``, then TOTAL and the percentage rows.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from rgbd_rbf.evaluation.metrics import set_metrics
+        >>> a = set_metrics(np.array([[True, False], [False, False]]), ["x", "y"], ["x", "y"])
+        >>> b = set_metrics(np.ones((2, 2), dtype=bool), ["x", "y"], ["x", "y"])
+        >>> t = table_iv((0.5, 2.1), (a, b))
+        >>> t.rows()[2], t.rows()[3][2]
+        (['TOTAL', '2', '1', '0', '2', '2'], '50.00')
+        """
         out = []
         for name in self.classes():
             ms = [r.per_class.get(name) for r in self.reports]
@@ -86,7 +108,18 @@ class TableIV:
         return out
 
     def header(self) -> list[str]:
-        """Column names, naming each configuration by its sigma coefficient."""
+        """Column names, naming each configuration by its sigma coefficient.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from rgbd_rbf.evaluation.metrics import set_metrics
+        >>> a = set_metrics(np.array([[True, False], [False, False]]), ["x", "y"], ["x", "y"])
+        >>> b = set_metrics(np.ones((2, 2), dtype=bool), ["x", "y"], ["x", "y"])
+        >>> t = table_iv((0.5, 2.1), (a, b))
+        >>> t.header()[2:4]
+        ['CR (coef 0.5)', 'FP (coef 0.5)']
+        """
         c1, c2 = (f"{c:.3g}" for c in self.coefficients)
         return [
             "class",
@@ -98,7 +131,18 @@ class TableIV:
         ]
 
     def paper_line(self) -> str:
-        """One line comparing the overall figures with the paper's."""
+        """One line comparing the overall figures with the paper's.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from rgbd_rbf.evaluation.metrics import set_metrics
+        >>> a = set_metrics(np.array([[True, False], [False, False]]), ["x", "y"], ["x", "y"])
+        >>> b = set_metrics(np.ones((2, 2), dtype=bool), ["x", "y"], ["x", "y"])
+        >>> t = table_iv((0.5, 2.1), (a, b))
+        >>> print(t.paper_line().split(";")[0])
+        measured: 50.00 % / 100.00 % correct, 0.00 % / 100.00 % multi-labelled
+        """
         tot = [r.overall for r in self.reports]
         p = PAPER_TABLE_IV
         return (
@@ -111,7 +155,19 @@ class TableIV:
         )
 
     def to_text(self) -> str:
-        """Return the table as aligned plain text, with the paper's figures below it."""
+        """Return the table as aligned plain text, with the paper's figures below it.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from rgbd_rbf.evaluation.metrics import set_metrics
+        >>> a = set_metrics(np.array([[True, False], [False, False]]), ["x", "y"], ["x", "y"])
+        >>> b = set_metrics(np.ones((2, 2), dtype=bool), ["x", "y"], ["x", "y"])
+        >>> t = table_iv((0.5, 2.1), (a, b))
+        >>> lines = t.to_text().splitlines()
+        >>> lines[1] == "-" * len(lines[0]), lines[4].split()
+        (True, ['TOTAL', '2', '1', '0', '2', '2'])
+        """
         table = [self.header(), *self.rows()]
         widths = [max(len(r[i]) for r in table) for i in range(len(table[0]))]
         lines = [
@@ -125,13 +181,35 @@ class TableIV:
         return "\n".join([*lines, "", self.paper_line()]) + "\n"
 
     def to_markdown(self) -> str:
-        """Return the table as GitHub Markdown, with the paper's figures below it."""
+        """Return the table as GitHub Markdown, with the paper's figures below it.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from rgbd_rbf.evaluation.metrics import set_metrics
+        >>> a = set_metrics(np.array([[True, False], [False, False]]), ["x", "y"], ["x", "y"])
+        >>> b = set_metrics(np.ones((2, 2), dtype=bool), ["x", "y"], ["x", "y"])
+        >>> t = table_iv((0.5, 2.1), (a, b))
+        >>> print(t.to_markdown().splitlines()[4])
+        | TOTAL | 2 | 1 | 0 | 2 | 2 |
+        """
         lines = ["| " + " | ".join(self.header()) + " |", "|" + "---|" * 6]
         lines += ["| " + " | ".join(row) + " |" for row in self.rows()]
         return "\n".join([*lines, "", self.paper_line()]) + "\n"
 
     def to_csv(self) -> str:
-        """Return the table as CSV (same rows as :meth:`rows`, no paper line)."""
+        """Return the table as CSV (same rows as :meth:`rows`, no paper line).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from rgbd_rbf.evaluation.metrics import set_metrics
+        >>> a = set_metrics(np.array([[True, False], [False, False]]), ["x", "y"], ["x", "y"])
+        >>> b = set_metrics(np.ones((2, 2), dtype=bool), ["x", "y"], ["x", "y"])
+        >>> t = table_iv((0.5, 2.1), (a, b))
+        >>> print(t.to_csv().splitlines()[3])
+        TOTAL,2,1,0,2,2
+        """
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
         writer.writerow(self.header())
