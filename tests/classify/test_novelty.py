@@ -157,6 +157,19 @@ def test_model_file_round_trip(tmp_path):
     np.testing.assert_array_equal(loaded.predict_set(Xt), clf.predict_set(Xt))
 
 
+def test_an_old_format_file_claiming_novelty_is_refused(tmp_path):
+    X, y, groups = _data(16)
+    path = save_model(RBFSetClassifier(**PARAMS).fit(X, y, groups=groups), tmp_path / "m.npz")
+    with np.load(path) as npz:
+        arrays = {k: npz[k] for k in npz.files if k != "learned_novelty"}
+    header = json.loads(arrays["header"].tobytes())
+    header["format_version"] = 3
+    arrays["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
+    np.savez(tmp_path / "v3.npz", **arrays)
+    with pytest.raises(ModelFileError, match=r"novelty='nearest-node' but a format-3 file"):
+        load_model(tmp_path / "v3.npz")
+
+
 def test_a_format_3_file_loads_with_novelty_off():
     model = load_model(MODELS / "robust_v3.npz")
     assert model.novelty is None and np.isnan(model.novelty_threshold_)

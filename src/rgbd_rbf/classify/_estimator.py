@@ -43,10 +43,11 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc, un
     `rgbd_rbf.classify.PRESETS`; ``"paper"`` gives the defaults): log of the size and mass
     columns, one global standardization frozen at the first fit, per group the distance to
     the class's nearest node centre summed over the four groups (equal weights), one
-    distance threshold for every class calibrated for 97 % coverage on held-out
-    calibration groups (``calibration="global"``: beyond it an object is unknown), and the
-    relative rule with margin 1.1 (a label 1.1 times further out than the best class's is
-    dropped); chosen by nested validation, ``benchmarks/select_preset.py``. The networks
+    distance threshold for every class calibrated for 99 % coverage on held-out
+    calibration groups (``calibration="global"``), the relative rule with margin 1.1 (a
+    label 1.1 times further out than the best class's is dropped), and a separate novelty
+    test (``novelty="nearest-node"``, 97 % of held-out known objects kept: beyond it an
+    object is unknown); chosen by nested validation, ``benchmarks/select_preset.py``. The networks
     stay independent per class, trained on their own class only.
 
     Parameters

@@ -442,6 +442,11 @@ class ClassifierState:
             self.relative_margin = saved_margin(arrays["learned_relative_margin"], options)
         if version >= 4:
             self.novelty_threshold = saved_novelty(arrays["learned_novelty"], options)
+        elif options.novelty is not None:
+            raise StateError(
+                f"novelty={options.novelty!r} but a format-{version} file holds no novelty "
+                "threshold (it came with format 4)"
+            )
 
 
 _SHARED_ARRAYS = (
