@@ -216,7 +216,7 @@ def test_evaluate_fuse_views_json(model_file, capsys):
     doc = json.loads(capsys.readouterr().out)
     assert set(doc) == {"overall", "per_class", "unknown", "parameters"}
     assert doc["parameters"]["fuse_views"] == 2
-    assert doc["parameters"]["fallback"] == "majority"
+    assert doc["parameters"]["fallback"] == "union"
     # each entry is one group of 2 views of one object: fewer entries than test views
     assert 0 < doc["overall"]["n"] <= 13
 

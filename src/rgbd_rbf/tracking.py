@@ -96,9 +96,10 @@ class Track:
         """Return the ``(K,)`` bool label set fused over the views.
 
         ``"intersection"`` is `rgbd_rbf.fusion.fuse_sets_intersection` with the majority
-        fallback; the score rules are those of `rgbd_rbf.fusion.fuse_scores` (``"product"``
-        compared with ``threshold ** n_views``, which is the geometric mean against
-        ``threshold``).
+        fallback, not the library's union default: that was chosen on groups of 3 views, and a
+        track fuses an unbounded number of views, over which a union only grows. The score
+        rules are those of `rgbd_rbf.fusion.fuse_scores` (``"product"`` compared with
+        ``threshold ** n_views``, which is the geometric mean against ``threshold``).
         """
         accepted: np.ndarray  # (n_classes,) bool
         if rule == "intersection":

@@ -65,9 +65,10 @@ def register(sub: Any) -> None:
     )
     p.add_argument(
         "--fallback",
-        default="majority",
-        choices=("majority", "union", "best-score", "empty"),
-        help="answer of the intersection when the views disagree (default majority)",
+        default="union",
+        choices=("union", "majority", "best-score", "empty"),
+        help="answer of the intersection when the views disagree (default union, chosen by "
+        "benchmarks/select_preset.py)",
     )
     c.add_feature_options(p)
     p.set_defaults(func=cmd_evaluate)

@@ -101,7 +101,7 @@ def fuse_view_groups(
     sets: np.ndarray | None = None,
     scores: np.ndarray | None = None,
     rule: str = "intersection",
-    fallback: str = "majority",
+    fallback: str = "union",
     threshold: float = 0.5,
 ) -> np.ndarray:
     """Fuse the views of each group (rows of ``groups``) into one label set.
@@ -166,7 +166,7 @@ def fusion_curve(
     *,
     ks: Sequence[int] = (1, 2, 3, 5, 10),
     rules: Sequence[str] = ("intersection", "product", "mean"),
-    fallback: str = "majority",
+    fallback: str = "union",
     threshold: float = 0.5,
     random_state: int | None = 0,
 ) -> list[dict[str, Any]]:
@@ -261,7 +261,7 @@ def evaluate_fused(
     k: int,
     *,
     rule: str = "intersection",
-    fallback: str = "majority",
+    fallback: str = "union",
     threshold: float = 0.5,
     random_state: int | None = 0,
 ) -> dict[str, Any]:

@@ -103,7 +103,7 @@ def fuse_sets_intersection(
     sets: np.ndarray,
     scores: np.ndarray | None = None,
     *,
-    fallback: str = "majority",
+    fallback: str = "union",
 ) -> np.ndarray:
     """Intersect the label sets of several views of one object, with a fallback when empty.
 
@@ -115,14 +115,17 @@ def fuse_sets_intersection(
     scores : array of the same shape as ``sets``, float, optional
         Analog scores (:meth:`RBFSetClassifier.decision_function`) of the same views; needed
         only by ``fallback="best-score"``.
-    fallback : {"majority", "union", "best-score", "empty"}, default "majority"
+    fallback : {"union", "majority", "best-score", "empty"}, default "union"
         What to answer for a group whose intersection is empty (the views disagree):
 
+        * ``"union"`` — every label some view accepted. The default, chosen by the committed
+          nested rule of ``benchmarks/select_preset.py`` on groups of 3 views of the inner
+          folds (worst-rotation loss 0.547 against majority's 0.572, with the novelty preset:
+          its empty sets make disagreements common, and the union keeps the true label). It
+          grows with the number of views (on the desk_1 sweep it took the sets from 1.04 to
+          2.0 labels at 10 views): for many views prefer ``"majority"``;
         * ``"majority"`` — the labels accepted by the most views, ties kept (empty only when
-          every view is empty). The default: one stray view cannot add labels, and the set
-          does not grow with the number of views;
-        * ``"union"`` — every label some view accepted (keeps coverage, loses precision: on
-          the desk_1 sweep it took the sets from 1.04 to 2.0 labels at 10 views);
+          every view is empty): one stray view cannot add labels;
         * ``"best-score"`` — the single class with the highest mean score over the views;
         * ``"empty"`` — keep the empty set: treat disagreement as rejection.
 
@@ -143,6 +146,8 @@ def fuse_sets_intersection(
     >>> fuse_sets_intersection(sets)
     array([False,  True, False])
     >>> disagree = np.array([[1, 0, 0], [0, 1, 0], [0, 1, 0]], dtype=bool)
+    >>> fuse_sets_intersection(disagree)
+    array([ True,  True, False])
     >>> fuse_sets_intersection(disagree, fallback="majority")
     array([False,  True, False])
     """
@@ -242,7 +247,7 @@ def fuse_groups(
     sets: np.ndarray | None = None,
     scores: np.ndarray | None = None,
     rule: str = "intersection",
-    fallback: str = "majority",
+    fallback: str = "union",
     threshold: float = 0.5,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Fuse observations grouped by id, groups of any size (one fused set per group).
