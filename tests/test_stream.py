@@ -96,3 +96,20 @@ def test_stream_errors(model):
         list(run_stream(["depth.png"], model))
     with pytest.raises(InputError, match="organized cloud"):
         list(run_stream([PointCloud(xyz=np.zeros((5, 3), np.float32))], model))
+
+
+def test_stream_stats_memory_is_bounded_and_counts_every_frame():
+    from rgbd_rbf.stream import MEDIAN_WINDOW
+
+    stats = StreamStats()
+    n = MEDIAN_WINDOW + 500
+    for i in range(n):
+        # the first frames are slow (a compile), the rest take 1 ms
+        stats.add({"total": 1.0 if i < 500 else 0.001})
+    (row,) = stats.rows()
+    assert stats.n_frames == row["frames"] == n
+    assert len(stats.stages["total"].recent) == MEDIAN_WINDOW
+    assert row["min_ms"] == pytest.approx(1.0)
+    assert row["mean_ms"] == pytest.approx((500 * 1.0 + MEDIAN_WINDOW * 0.001) / n * 1e3)
+    assert row["median_ms"] == pytest.approx(1.0)  # over the recent window only
+    assert stats.fps == pytest.approx(n / (500 * 1.0 + MEDIAN_WINDOW * 0.001))

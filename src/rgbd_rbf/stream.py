@@ -27,6 +27,7 @@ from __future__ import annotations
 import os
 import statistics
 import sys
+from collections import deque
 from collections.abc import Iterable, Iterator, Sized
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -85,14 +86,39 @@ class FrameResult:
     timings: dict[str, float]
 
 
+# Frames whose times the median is taken over: enough for a steady estimate, and a bound on
+# memory however long a stream runs (counts, sums and minima cover every frame).
+MEDIAN_WINDOW = 10_000
+
+
+@dataclass
+class _StageTimes:
+    """Running figures of one stage: every frame's count, sum and minimum, recent values."""
+
+    count: int = 0
+    total: float = 0.0
+    minimum: float = float("inf")
+    recent: deque[float] = field(default_factory=lambda: deque(maxlen=MEDIAN_WINDOW))
+
+    def add(self, sec: float) -> None:
+        self.count += 1
+        self.total += sec
+        self.minimum = min(self.minimum, sec)
+        self.recent.append(sec)
+
+
 @dataclass
 class StreamStats:
-    """Per-stage times of the frames of a stream.
+    """Per-stage times of the frames of a stream, in bounded memory.
+
+    Frame counts, means, minima and frames per second cover every frame; the median is over
+    the last `MEDIAN_WINDOW` frames, so a stream run for hours keeps a fixed amount of state
+    and costs the same per frame at frame 100,000 as at frame 10.
 
     Attributes
     ----------
-    seconds : dict of str to list of float
-        For each stage (and ``"total"``), the seconds of every frame that ran it.
+    stages : dict of str to running figures
+        For each stage (and ``"total"``): frames, summed seconds, minimum, recent values.
     plane_reused : int
         Frames that kept the previous frame's plane.
 
@@ -104,7 +130,7 @@ class StreamStats:
     (1, 500, 'plane')
     """
 
-    seconds: dict[str, list[float]] = field(default_factory=dict)
+    stages: dict[str, _StageTimes] = field(default_factory=dict)
     plane_reused: int = 0
 
     def add(self, timings: dict[str, float], *, plane_reused: bool = False) -> None:
@@ -118,22 +144,28 @@ class StreamStats:
         (2, 1)
         """
         for stage, sec in timings.items():
-            self.seconds.setdefault(stage, []).append(sec)
+            times = self.stages.get(stage)
+            if times is None:
+                times = self.stages[stage] = _StageTimes()
+            times.add(sec)
         self.plane_reused += bool(plane_reused)
 
     @property
     def n_frames(self) -> int:
         """Frames recorded."""
-        return len(self.seconds.get("total", []))
+        total = self.stages.get("total")
+        return total.count if total is not None else 0
 
     @property
     def fps(self) -> float:
         """Frames per second sustained (frames over the summed total time; 0 when empty)."""
-        total = sum(self.seconds.get("total", []))
-        return self.n_frames / total if total > 0 else 0.0
+        total = self.stages.get("total")
+        return total.count / total.total if total is not None and total.total > 0 else 0.0
 
     def rows(self) -> list[dict[str, Any]]:
         """One dict per stage, in pipeline order: ``stage, frames, min_ms, median_ms, mean_ms``.
+
+        ``median_ms`` is over the last `MEDIAN_WINDOW` frames, the others over every frame.
 
         Examples
         --------
@@ -142,15 +174,15 @@ class StreamStats:
         >>> [(r["stage"], round(r["median_ms"], 3)) for r in stats.rows()]
         [('segmentation', 1.0), ('total', 4.0)]
         """
-        order = [s for s in (*STAGES, "total") if s in self.seconds]
-        order += sorted(set(self.seconds) - set(order))
+        order = [s for s in (*STAGES, "total") if s in self.stages]
+        order += sorted(set(self.stages) - set(order))
         return [
             {
                 "stage": s,
-                "frames": len(self.seconds[s]),
-                "min_ms": min(self.seconds[s]) * 1e3,
-                "median_ms": statistics.median(self.seconds[s]) * 1e3,
-                "mean_ms": statistics.fmean(self.seconds[s]) * 1e3,
+                "frames": self.stages[s].count,
+                "min_ms": self.stages[s].minimum * 1e3,
+                "median_ms": statistics.median(self.stages[s].recent) * 1e3,
+                "mean_ms": self.stages[s].total / self.stages[s].count * 1e3,
             }
             for s in order
         ]

@@ -363,8 +363,7 @@ def _centroid(obj: Any) -> np.ndarray:
 class _NoStats:
     """A `rgbd_rbf.stream.StreamStats` that keeps nothing.
 
-    StreamStats keeps every frame's times; a stream watched for hours must not grow, and
-    watch reports no per-stage table.
+    watch reports no per-stage table, so it keeps no per-stage figures at all.
     """
 
     def add(self, timings: dict[str, float], *, plane_reused: bool = False) -> None:
