@@ -21,28 +21,7 @@ from types import ModuleType
 
 import rgbd_rbf
 
-KNOWN_GAPS = frozenset(
-    {
-        "rgbd_rbf.io.BagPoses.cam2world",
-        "rgbd_rbf.io.BagPoses.close",
-        "rgbd_rbf.io.TransformBuffer.add",
-        "rgbd_rbf.io.TransformBuffer.lookup",
-        "rgbd_rbf.pipeline.DetectedObject",
-        "rgbd_rbf.pipeline.DetectedObject.box",
-        "rgbd_rbf.pipeline.DetectedObject.to_dict",
-        "rgbd_rbf.pipeline.Scene",
-        "rgbd_rbf.pipeline.Scene.region_pixels",
-        "rgbd_rbf.ros.DetectionRecorder.write",
-        "rgbd_rbf.tracking.Track",
-        "rgbd_rbf.tracking.Track.add_view",
-        "rgbd_rbf.tracking.Track.fused",
-        "rgbd_rbf.tracking.Tracker.close_all",
-        "rgbd_rbf.tracking.Tracker.labels",
-        "rgbd_rbf.tracking.Tracker.update",
-        "rgbd_rbf.tracking.WatchedFrame",
-        "rgbd_rbf.tracking.WatchedFrame.to_dict",
-    }
-)
+KNOWN_GAPS: frozenset[str] = frozenset()  # none left: keep it so (add examples, not names)
 
 
 def _public_modules() -> Iterator[ModuleType]:

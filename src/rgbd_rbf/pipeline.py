@@ -98,6 +98,13 @@ class Scene:
     planes : tuple of SupportPlane, or None
         The support surfaces removed, the dominant one first (convexity mode); None in the
         depth-gap mode, whose one plane is ``plane_inliers``.
+
+    Examples
+    --------
+    >>> labels = np.array([[1, 1, 0], [0, 2, 2]], np.int32)
+    >>> scene = Scene(labels, np.zeros((2, 3, 3), np.float32), None, None)
+    >>> scene.n_regions, scene.plane_inliers is None
+    (2, True)
     """
 
     labels: np.ndarray
@@ -112,7 +119,14 @@ class Scene:
         return int(self.labels.max(initial=0))
 
     def region_pixels(self, region: int) -> np.ndarray:
-        """Return flat pixel indices ``(n,) int64`` of one region (1-based label)."""
+        """Return flat pixel indices ``(n,) int64`` of one region (1-based label).
+
+        Examples
+        --------
+        >>> labels = np.array([[1, 1, 0], [0, 2, 2]], np.int32)
+        >>> Scene(labels, np.zeros((2, 3, 3), np.float32), None, None).region_pixels(2).tolist()
+        [4, 5]
+        """
         return np.flatnonzero(self.labels.ravel() == region)
 
 
@@ -136,6 +150,15 @@ class DetectedObject:
     scores : (K,) float64
         ``model.decision_function`` for this object, in the order of ``classes``.
     classes : (K,) labels
+
+    Examples
+    --------
+    >>> pts = np.array([[x, y, z] for x in (0, 0.2) for y in (0, 0.1) for z in (1, 1.05)])
+    >>> obj = DetectedObject(1, np.arange(8), (2, 4), pts.astype(np.float32),
+    ...                      np.zeros((8, 3), np.uint8), np.zeros(12), ("cup",),
+    ...                      np.array([0.9, 0.2]), np.array(["cup", "box"]))
+    >>> int(obj.mask.sum()), obj.mask.shape, obj.label_set
+    (8, (2, 4), ('cup',))
     """
 
     region: int
@@ -156,13 +179,35 @@ class DetectedObject:
         return out.reshape(self.shape)
 
     def box(self) -> Any:
-        """Return the `rgbd_rbf.features.OrientedBox` of the points (camera frame, metres)."""
+        """Return the `rgbd_rbf.features.OrientedBox` of the points (camera frame, metres).
+
+        Examples
+        --------
+        >>> pts = np.array([[x, y, z] for x in (0, 0.2) for y in (0, 0.1) for z in (1, 1.05)])
+        >>> obj = DetectedObject(1, np.arange(8), (2, 4), pts.astype(np.float32),
+        ...                      np.zeros((8, 3), np.uint8), np.zeros(12), ("cup",),
+        ...                      np.array([0.9, 0.2]), np.array(["cup", "box"]))
+        >>> box = obj.box()  # the points are the corners of a 20 x 10 x 5 cm box
+        >>> box.size.round(3).tolist(), box.centroid.round(3).tolist()
+        ([0.2, 0.1, 0.05], [0.1, 0.05, 1.025])
+        """
         from rgbd_rbf.features.box import oriented_box
 
         return oriented_box(self.points)
 
     def to_dict(self) -> dict[str, Any]:
-        """Return the JSON form (without the pixel arrays); centroid and box in metres."""
+        """Return the JSON form (without the pixel arrays); centroid and box in metres.
+
+        Examples
+        --------
+        >>> pts = np.array([[x, y, z] for x in (0, 0.2) for y in (0, 0.1) for z in (1, 1.05)])
+        >>> obj = DetectedObject(1, np.arange(8), (2, 4), pts.astype(np.float32),
+        ...                      np.zeros((8, 3), np.uint8), np.zeros(12), ("cup",),
+        ...                      np.array([0.9, 0.2]), np.array(["cup", "box"]))
+        >>> d = obj.to_dict()
+        >>> d["n_points"], d["labels"], d["scores"], d["box_m"]["size"]
+        (8, ['cup'], {'cup': 0.9, 'box': 0.2}, [0.2, 0.1, 0.05])
+        """
         box = self.box()
         return {
             "region": self.region,

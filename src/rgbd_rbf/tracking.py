@@ -64,6 +64,14 @@ class Track:
         Sum over the views of ``log(max(score, 0) + tiny)`` (product and geometric rules).
     positive : (K,) bool
         Whether every view scored the class above 0 (a view scoring ≤ 0 vetoes it).
+
+    Examples
+    --------
+    >>> track = Track(0, np.zeros(3))
+    >>> track.add_view(np.array([True, True]), np.array([0.9, 0.6]))
+    >>> track.add_view(np.array([True, False]), np.array([0.8, 0.3]))
+    >>> track.n_views, track.votes.tolist(), track.fused().tolist()
+    (2, [2, 1], [True, False])
     """
 
     id: int
@@ -78,7 +86,16 @@ class Track:
     positive: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
 
     def add_view(self, label_set: np.ndarray, scores: np.ndarray) -> None:
-        """Add one view: ``label_set (K,) bool`` and ``scores (K,) float64``."""
+        """Add one view: ``label_set (K,) bool`` and ``scores (K,) float64``.
+
+        Examples
+        --------
+        >>> track = Track(0, np.zeros(3))
+        >>> track.add_view(np.array([True, False]), np.array([0.9, -0.2]))
+        >>> track.add_view(np.array([True, True]), np.array([0.7, 0.8]))
+        >>> track.score_sum.tolist(), track.score_min.tolist(), track.positive.tolist()
+        ([1.6, 0.6000000000000001], [0.7, -0.2], [True, False])
+        """
         if self.n_views == 0:
             k = len(scores)
             self.votes, self.score_sum = np.zeros(k, np.int64), np.zeros(k)
@@ -100,6 +117,14 @@ class Track:
         track fuses an unbounded number of views, over which a union only grows. The score
         rules are those of `rgbd_rbf.fusion.fuse_scores` (``"product"`` compared with
         ``threshold ** n_views``, which is the geometric mean against ``threshold``).
+
+        Examples
+        --------
+        >>> track = Track(0, np.zeros(3))
+        >>> track.add_view(np.array([True, True]), np.array([0.9, 0.6]))
+        >>> track.add_view(np.array([True, False]), np.array([0.8, 0.3]))
+        >>> track.fused().tolist(), track.fused("mean").tolist(), track.fused("min", 0.3).tolist()
+        ([True, False], [True, False], [True, True])
         """
         accepted: np.ndarray  # (n_classes,) bool
         if rule == "intersection":
@@ -194,6 +219,19 @@ class Tracker:
         scores : (n, K) float
         cam2world : (4, 4) float, optional
             Pose of the camera in the fixed frame: positions are compared there.
+
+        Returns
+        -------
+        list of int
+            The track id of each object, in the order of ``centroids``.
+
+        Examples
+        --------
+        >>> t = Tracker(["a", "b"], gate=0.1)
+        >>> t.update(0, [[0, 0, 1], [1, 0, 1]], [[True, False], [False, True]], [[0.9, 0], [0, 1]])
+        [0, 1]
+        >>> t.update(1, [[1.02, 0, 1]], [[False, True]], [[0, 0.8]])  # the second object moved
+        [1]
         """
         points = np.asarray(centroids, dtype=np.float64).reshape(-1, 3)
         if cam2world is not None and len(points):
@@ -221,7 +259,16 @@ class Tracker:
         return old
 
     def close_all(self) -> list[Track]:
-        """Close every open track (end of the stream); return them, also in `closed`."""
+        """Close every open track (end of the stream); return them, also in `closed`.
+
+        Examples
+        --------
+        >>> t = Tracker(["a"])
+        >>> t.update(0, [[0, 0, 1], [1, 0, 1]], [[True], [True]], [[0.9], [0.7]])
+        [0, 1]
+        >>> [track.id for track in t.close_all()], t.tracks, t.n_closed
+        ([0, 1], {}, 2)
+        """
         self.closed = list(self.tracks.values())
         self.tracks = {}
         self.n_closed += len(self.closed)
@@ -240,7 +287,18 @@ class Tracker:
         }
 
     def labels(self, track: Track) -> list[str]:
-        """Return the fused label set of a track as strings (order of ``classes``)."""
+        """Return the fused label set of a track as strings (order of ``classes``).
+
+        Examples
+        --------
+        >>> t = Tracker(["a", "b", "c"], rule="mean")
+        >>> t.update(0, [[0, 0, 1]], [[True, True, False]], [[0.9, 0.6, 0.1]])
+        [0]
+        >>> t.update(1, [[0, 0, 1]], [[True, False, False]], [[0.8, 0.3, 0.2]])
+        [0]
+        >>> t.labels(t.tracks[0])  # mean scores 0.85, 0.45, 0.15 against 0.5
+        ['a']
+        """
         return [str(c) for c in self.classes[track.fused(self.rule)]]
 
 
@@ -300,6 +358,12 @@ class WatchedFrame:
         Tracks closed at this frame (not seen for ``max_missed`` frames).
     header : FrameHeader or None
         Stamp, camera frame and pose, when the source gave them.
+
+    Examples
+    --------
+    >>> watched = WatchedFrame(3, "frame3.png", [], [], np.zeros((2, 2), np.int32), None)
+    >>> watched.to_dict(), watched.header is None
+    ({'frame': 3, 'name': 'frame3.png', 'objects': []}, True)
     """
 
     index: int
@@ -316,6 +380,20 @@ class WatchedFrame:
         """JSON form: per object region, size, centroid, labels, track and fused labels.
 
         Tracks closed at this frame are listed under ``"closed"`` (`track_summary`).
+
+        Examples
+        --------
+        >>> from rgbd_rbf.pipeline import DetectedObject
+        >>> pts = np.array([[0, 0, 1], [0.02, 0, 1]], np.float32)
+        >>> obj = DetectedObject(1, np.arange(2), (1, 2), pts, np.zeros((2, 3), np.uint8),
+        ...                      np.zeros(12), ("a",), np.array([0.9]), np.array(["a"]))
+        >>> t = Tracker(["a"])
+        >>> ids = t.update(0, [pts.mean(axis=0)], [[True]], [[0.9]])
+        >>> watched = WatchedFrame(0, "f.png", [obj], ids, np.ones((1, 2), np.int32), None,
+        ...                        [tuple(t.labels(t.tracks[ids[0]]))])
+        >>> watched.to_dict(t)["objects"]  # doctest: +NORMALIZE_WHITESPACE
+        [{'track': 0, 'region': 1, 'n_points': 2, 'centroid_m': [0.01, 0.0, 1.0],
+          'labels': ['a'], 'fused_labels': ['a']}]
         """
         objs = []
         for obj, tid, fused in zip(self.objects, self.track_ids, self.fused_labels, strict=True):

@@ -99,7 +99,19 @@ class TransformBuffer:
         *,
         static: bool = False,
     ) -> None:
-        """Add the pose of ``child`` in ``parent`` at ``stamp_ns`` (translation metres)."""
+        """Add the pose of ``child`` in ``parent`` at ``stamp_ns`` (translation metres).
+
+        ``xyzw`` is the rotation as a unit quaternion; a static edge keeps its last pose for
+        every time, a dynamic one is a time series (older than ``cache`` forgotten).
+
+        Examples
+        --------
+        >>> buf = TransformBuffer(cache=1.0)
+        >>> for k in range(5):  # one sample every 0.5 s: only the last second is kept
+        ...     buf.add("odom", "base", k * 500_000_000, [k, 0, 0], [0, 0, 0, 1])
+        >>> buf.edges["base"].stamps
+        [1000000000, 1500000000, 2000000000]
+        """
         parent, child = parent.lstrip("/"), child.lstrip("/")
         edge = self.edges.get(child)
         if edge is None or edge.parent != parent or edge.static != static:
@@ -116,10 +128,24 @@ class TransformBuffer:
     def lookup(self, target: str, source: str, stamp_ns: int) -> np.ndarray:
         """Return ``source2target (4, 4)``: ``points_target = T @ points_source`` at a time.
 
+        The chain between the frames is composed through their common ancestor, each dynamic
+        edge interpolated at ``stamp_ns`` (no extrapolation).
+
         Raises
         ------
         InputError
             The frames are not connected, or a dynamic edge has no samples around the time.
+
+        Examples
+        --------
+        >>> buf = TransformBuffer()
+        >>> s = np.sqrt(0.5)  # camera turned 90° about z, 1 m along x
+        >>> buf.add("odom", "camera", 0, [1.0, 0, 0], [0, 0, s, s], static=True)
+        >>> (buf.lookup("odom", "camera", 0) @ [1.0, 0, 0, 1]).round(6).tolist()
+        [1.0, 1.0, 0.0, 1.0]
+        >>> back = buf.lookup("camera", "odom", 0)  # the inverse
+        >>> bool(np.allclose(back @ [1.0, 1.0, 0, 1], [1.0, 0, 0, 1]))
+        True
         """
         target, source = target.lstrip("/"), source.lstrip("/")
         up_source, up_target = self._chain(source), self._chain(target)
@@ -194,7 +220,31 @@ class BagPoses:
         self._done = False
 
     def close(self) -> None:
-        """Close the bag."""
+        """Close the bag.
+
+        Examples
+        --------
+        >>> import tempfile, pathlib
+        >>> from rosbags.rosbag2 import Writer
+        >>> from rosbags.typesys import Stores, get_typestore
+        >>> ts = get_typestore(Stores.ROS2_HUMBLE)
+        >>> M = ts.types
+        >>> head = M["std_msgs/msg/Header"](M["builtin_interfaces/msg/Time"](1, 0), "odom")
+        >>> pose = M["geometry_msgs/msg/Transform"](
+        ...     M["geometry_msgs/msg/Vector3"](0.5, 0.0, 1.0),
+        ...     M["geometry_msgs/msg/Quaternion"](0.0, 0.0, 0.0, 1.0))
+        >>> tf = M["tf2_msgs/msg/TFMessage"]([M["geometry_msgs/msg/TransformStamped"](
+        ...     head, "camera", pose)])
+        >>> path = pathlib.Path(tempfile.mkdtemp()) / "tf"
+        >>> with Writer(path, version=9) as bag:  # a bag with one static transform
+        ...     conn = bag.add_connection("/tf_static", tf.__msgtype__, typestore=ts)
+        ...     bag.write(conn, 1_000_000_000, ts.serialize_cdr(tf, tf.__msgtype__))
+        >>> poses = BagPoses(path, "odom")
+        >>> cam2world = poses.cam2world("camera", 2_000_000_000)
+        >>> poses.close()  # the poses already looked up stay valid
+        >>> cam2world[:3, 3].tolist()
+        [0.5, 0.0, 1.0]
+        """
         self.bag.close()
 
     def _feed_until(self, bag_ns: int) -> None:
@@ -223,6 +273,32 @@ class BagPoses:
         ------
         InputError
             No chain between the frames, or no transform around that time.
+
+        Examples
+        --------
+        >>> import tempfile, pathlib
+        >>> from rosbags.rosbag2 import Writer
+        >>> from rosbags.typesys import Stores, get_typestore
+        >>> ts = get_typestore(Stores.ROS2_HUMBLE)
+        >>> M = ts.types
+        >>> head = M["std_msgs/msg/Header"](M["builtin_interfaces/msg/Time"](1, 0), "odom")
+        >>> pose = M["geometry_msgs/msg/Transform"](
+        ...     M["geometry_msgs/msg/Vector3"](0.5, 0.0, 1.0),
+        ...     M["geometry_msgs/msg/Quaternion"](0.0, 0.0, 0.0, 1.0))
+        >>> tf = M["tf2_msgs/msg/TFMessage"]([M["geometry_msgs/msg/TransformStamped"](
+        ...     head, "camera", pose)])
+        >>> path = pathlib.Path(tempfile.mkdtemp()) / "tf"
+        >>> with Writer(path, version=9) as bag:  # a bag with one static transform
+        ...     conn = bag.add_connection("/tf_static", tf.__msgtype__, typestore=ts)
+        ...     bag.write(conn, 1_000_000_000, ts.serialize_cdr(tf, tf.__msgtype__))
+        >>> poses = BagPoses(path, "odom")
+        >>> poses.cam2world("camera", 2_000_000_000)[:3, 3].tolist()  # static: any time
+        [0.5, 0.0, 1.0]
+        >>> poses.cam2world("base", 2_000_000_000)  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        rgbd_rbf.errors.InputError: no /tf chain from 'base' to 'odom'; frames in /tf: [...]
+        >>> poses.close()
         """
         self._feed_until(stamp_ns + _LOOKAHEAD_NS)
         return self.buffer.lookup(self.fixed_frame, camera_frame, stamp_ns)

@@ -83,7 +83,33 @@ class DetectionRecorder:
         self._writer.close()
 
     def write(self, watched: Any) -> None:
-        """Write one `rgbd_rbf.tracking.WatchedFrame`."""
+        """Write one `rgbd_rbf.tracking.WatchedFrame`. (no header: stamped ``index × 1/30 s``).
+
+        Examples
+        --------
+        >>> import tempfile, pathlib
+        >>> import numpy as np
+        >>> from rosbags.rosbag2 import Reader
+        >>> from rgbd_rbf.pipeline import DetectedObject
+        >>> from rgbd_rbf.tracking import WatchedFrame
+        >>> pts = np.array([[0, 0, 1], [0.1, 0, 1], [0, 0.1, 1.02]], np.float32)
+        >>> obj = DetectedObject(1, np.arange(3), (1, 3), pts, np.zeros((3, 3), np.uint8),
+        ...                      np.zeros(12), ("cup",), np.array([0.9]), np.array(["cup"]))
+        >>> labels = np.ones((1, 3), np.int32)
+        >>> watched = WatchedFrame(2, "f.png", [obj], [7], labels, None, [("cup",)])
+        >>> out = pathlib.Path(tempfile.mkdtemp()) / "detections"
+        >>> with DetectionRecorder(out) as rec:
+        ...     rec.write(watched)
+        >>> with Reader(out) as bag:
+        ...     msgs = {c.topic: rec.store.deserialize_cdr(raw, c.msgtype)
+        ...             for c, _, raw in bag.messages()}
+        >>> det = msgs["/rgbd_rbf/detections"].detections[0]
+        >>> det.id, det.results[0].hypothesis.class_id, det.header.frame_id, det.header.stamp
+        ... # doctest: +ELLIPSIS
+        ('7', 'cup', 'camera', builtin_interfaces__msg__Time(sec=0, nanosec=66666666, ...))
+        >>> rec.n_frames, msgs["/rgbd_rbf/markers"].markers[-1].text
+        (1, '#7 {cup}')
+        """
         head = watched.header
         stamp = head.stamp_ns if head is not None else watched.index * FOLDER_PERIOD_NS
         frame_id = head.frame_id if head is not None else "camera"
