@@ -66,16 +66,9 @@ def test_smoke_reports_the_crashing_input(monkeypatch):
 
 CRASHERS = Path(__file__).resolve().parent / "crashers"
 # inputs that still crash, in code this module does not own (reported; strict: fixed → XPASS)
-# crasher -> reason, for a crash found but not yet fixed (none now: the last one, atheris'
-# 97,011th model input, a damaged .npy header dict raising tokenize.TokenError, is caught)
-_UNFIXED: dict[str, str] = {
-    # atheris (bag target): one topic under two connections, Image and CameraInfo; the first
-    # message of the "Image" topic is a CameraInfo and io._bagfile.image_kinds reads its
-    # .encoding: AttributeError (Bag.first(topic) does not select connections by type)
-    "bag/crash-c21c38f103c1af7c0031944c9bdd8720256f0e75": (
-        "io._bagfile.image_kinds: a topic carrying two message types (AttributeError)"
-    ),
-}
+# crasher -> reason, for a crash found but not yet fixed (none now: the last one, a damaged bag
+# index handing back another topic's message, is refused by io._bagfile.Bag.messages)
+_UNFIXED: dict[str, str] = {}
 
 
 def _crasher_params():

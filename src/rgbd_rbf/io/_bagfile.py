@@ -118,6 +118,13 @@ class Bag:
         conns = [c for c in self.reader.connections if c.topic in topics]
         try:
             for conn, t_ns, raw in self.reader.messages(connections=conns):
+                if conn.topic not in topics:
+                    # a damaged ROS 1 index can hand back another connection's record (the
+                    # bag fuzz target: a CameraInfo read where an Image was asked for)
+                    raise FileFormatError(
+                        self.path,
+                        f"damaged index: a message of {conn.topic!r} where {topics} were read",
+                    )
                 yield conn.topic, int(t_ns), self.reader.deserialize(raw, conn.msgtype)
         except self.errors as err:
             raise FileFormatError(self.path, f"damaged message: {err}") from err
