@@ -177,6 +177,9 @@ def test_bad_inputs_raise():
     net = GaussianRBFNetwork(sigma=1.0)
     with pytest.raises(InputError, match=r"not trained yet; call fit\(X\) first"):
         net.predict([[0.0]])
+    for name in ("centers_", "weights_"):  # the learned state is refused before training
+        with pytest.raises(InputError, match=r"not trained yet; call fit\(X\) first"):
+            getattr(net, name)
     with pytest.raises(InputError, match=r"X contains NaN or infinity"):
         net.fit([[0.0], [np.nan]])
     with pytest.raises(InputError, match=r"at least one training point; got 0 rows"):

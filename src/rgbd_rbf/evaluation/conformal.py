@@ -154,6 +154,7 @@ class SplitConformalClassifier:
         self.alpha = alpha
         self.fraction = fraction
         self.random_state = random_state
+        self._fitted = False  # set by fit, with estimator_, classes_, threshold_
 
     def fit(
         self,
@@ -183,6 +184,7 @@ class SplitConformalClassifier:
         self.classes_ = np.asarray(self.estimator_.classes_)
         self.threshold_ = conformal_quantile(self._scores(X[cal_idx], labels[cal_idx]), self.alpha)
         self.n_calibration_ = int(cal_idx.size)
+        self._fitted = True
         return self
 
     def _scores(self, X: np.ndarray, labels: np.ndarray) -> np.ndarray:
@@ -204,8 +206,8 @@ class SplitConformalClassifier:
         >>> cp.predict_set(np.array([[0.05], [1.05]])).tolist()
         [[True, False], [False, True]]
         """
-        if not hasattr(self, "threshold_"):
-            raise InputError("SplitConformalClassifier is not fitted yet; call fit first")
+        if not self._fitted:
+            raise InputError(f"{type(self).__name__} is not fitted yet; call fit first")
         proba = self.estimator_.predict_proba(np.asarray(X, dtype=float))
         sets: np.ndarray = (1.0 - proba) <= self.threshold_
         return sets
@@ -260,6 +262,7 @@ class FoldConformalClassifier:
     def __init__(self, estimator: Any, *, alpha: float = 0.1) -> None:
         self.estimator = estimator
         self.alpha = alpha
+        self._fitted = False  # set by fit, with estimator_, classes_, threshold_
 
     def fit(
         self,
@@ -295,6 +298,7 @@ class FoldConformalClassifier:
         self.n_calibration_ = int(pooled.size)
         self.estimator_ = clone(self.estimator).fit(X, labels)
         self.classes_ = np.asarray(self.estimator_.classes_)
+        self._fitted = True
         return self
 
     def predict_set(self, X: np.ndarray) -> np.ndarray:
@@ -310,8 +314,8 @@ class FoldConformalClassifier:
         >>> cp.predict_set(np.array([[0.05], [1.05]])).tolist()
         [[True, False], [False, True]]
         """
-        if not hasattr(self, "threshold_"):
-            raise InputError("FoldConformalClassifier is not fitted yet; call fit first")
+        if not self._fitted:
+            raise InputError(f"{type(self).__name__} is not fitted yet; call fit first")
         proba = self.estimator_.predict_proba(np.asarray(X, dtype=float))
         sets: np.ndarray = (1.0 - proba) <= self.threshold_
         return sets

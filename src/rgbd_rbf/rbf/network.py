@@ -133,6 +133,33 @@ class GaussianRBFNetwork:
             raise InputError(f"centre_mix must lie in [0, 1]; got {centre_mix!r}")
         self.shuffle = bool(shuffle)
         self.random_state = random_state
+        # The learned nodes: None until fit, partial_fit or from_nodes (read via centers_ and
+        # weights_, which refuse an untrained network).
+        self._centers: np.ndarray | None = None
+        self._weights: np.ndarray | None = None
+
+    @property
+    def centers_(self) -> np.ndarray:
+        """``(n_nodes, n_dims)`` float64: the centres (InputError before training)."""
+        return self._nodes()[0]
+
+    @centers_.setter
+    def centers_(self, centers: np.ndarray) -> None:
+        self._centers = centers
+
+    @property
+    def weights_(self) -> np.ndarray:
+        """``(n_nodes,)`` float64: the output weights (InputError before training)."""
+        return self._nodes()[1]
+
+    @weights_.setter
+    def weights_(self, weights: np.ndarray) -> None:
+        self._weights = weights
+
+    def _nodes(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._centers is None or self._weights is None:
+            raise InputError("this GaussianRBFNetwork is not trained yet; call fit(X) first")
+        return self._centers, self._weights
 
     def _order(self, n_points: int) -> np.ndarray:
         """Return the indices shown in each epoch, ``(epochs, n_points)`` int64."""
@@ -146,8 +173,8 @@ class GaussianRBFNetwork:
 
         ``warm`` starts from the current nodes instead of none.
         """
-        if warm and hasattr(self, "weights_"):
-            centers0, weights0 = self.centers_, self.weights_
+        if warm and self._centers is not None and self._weights is not None:
+            centers0, weights0 = self._centers, self._weights
         else:
             centers0, weights0 = np.empty((0, X.shape[1])), np.empty(0)
         return (
@@ -209,7 +236,7 @@ class GaussianRBFNetwork:
         >>> net.partial_fit(np.array([[3.0]])).n_nodes
         2
         """
-        n_dims = self.centers_.shape[1] if hasattr(self, "centers_") else None
+        n_dims = None if self._centers is None else self._centers.shape[1]
         X = _check_points(X, n_dims)
         if len(X) == 0:
             raise InputError("X must hold at least one training point; got 0 rows")
@@ -257,9 +284,7 @@ class GaussianRBFNetwork:
         return len(self._fitted_weights())
 
     def _fitted_weights(self) -> np.ndarray:
-        if not hasattr(self, "weights_"):
-            raise InputError("this GaussianRBFNetwork is not trained yet; call fit(X) first")
-        return self.weights_
+        return self._nodes()[1]
 
     def predict(self, X: Any) -> np.ndarray:
         """Network output at each point, eq. (1) (or the normalised output).
