@@ -49,7 +49,8 @@ def nearest_node(points: np.ndarray, centres: np.ndarray) -> np.ndarray:
 def model_centres(model: ClassModel, cols: np.ndarray, g: int) -> np.ndarray:
     """Centres ``(n_nodes, len(cols))`` of class ``model``'s group-``g`` network in model space."""
     centres = model.networks[g].centers_
-    return centres * model.scale[cols] + model.shift[cols]  # undo the class frame (or 1, 0)
+    undone: np.ndarray = centres * model.scale[cols] + model.shift[cols]  # the class frame, or 1, 0
+    return undone
 
 
 def node_pool(models: list[ClassModel], groups: list[np.ndarray]) -> list[np.ndarray]:

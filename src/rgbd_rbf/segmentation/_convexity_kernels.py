@@ -24,7 +24,7 @@ __all__ = [
 
 
 @njit(cache=True, nogil=True)
-def usable_points(xyz, mask, use_mask, ok):
+def usable_points(xyz: np.ndarray, mask: np.ndarray, use_mask: bool, ok: np.ndarray) -> None:
     """``ok`` (N,) ← points with three finite coordinates (and ``mask`` when ``use_mask``)."""
     for i in range(ok.size):
         ok[i] = (
@@ -36,16 +36,19 @@ def usable_points(xyz, mask, use_mask, ok):
 
 
 @njit(cache=True, nogil=True)
-def _near(xyz, i, j, lim2):
+def _near(xyz: np.ndarray, i: int, j: int, lim2: np.float32) -> bool:
     """Squared float32 distance of flat points i and j below ``lim2``."""
     dx = xyz[i, 0] - xyz[j, 0]
     dy = xyz[i, 1] - xyz[j, 1]
     dz = xyz[i, 2] - xyz[j, 2]
-    return dx * dx + dy * dy + dz * dz < lim2
+    near: bool = dx * dx + dy * dy + dz * dz < lim2
+    return near
 
 
 @njit(cache=True, nogil=True)
-def gap_prefix(xyz, ok, gap2, rows, cols):
+def gap_prefix(
+    xyz: np.ndarray, ok: np.ndarray, gap2: np.float32, rows: np.ndarray, cols: np.ndarray
+) -> None:
     """Count broken grid links, so that any straight stretch can be tested in O(1).
 
     A link between two 4-neighbours is broken when either is unusable or they are not closer
@@ -70,7 +73,15 @@ def gap_prefix(xyz, ok, gap2, rows, cols):
 
 
 @njit(cache=True, nogil=True)
-def usable_gap_prefix(xyz, mask, use_mask, gap2, ok, rows, cols):
+def usable_gap_prefix(
+    xyz: np.ndarray,
+    mask: np.ndarray,
+    use_mask: bool,
+    gap2: np.float32,
+    ok: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+) -> None:
     """`usable_points` then `gap_prefix` in one pass over the rows (same results).
 
     ``ok[i]`` is set when the row pass reaches pixel i, before its left link is tested;
@@ -101,7 +112,9 @@ def usable_gap_prefix(xyz, mask, use_mask, gap2, ok, rows, cols):
 
 
 @njit(cache=True, nogil=True)
-def _normal_at(xyz, r, c, width, step, out, k):
+def _normal_at(
+    xyz: np.ndarray, r: int, c: int, width: int, step: int, out: np.ndarray, k: int
+) -> bool:
     """Write the unit normal at (r, c), from points ``step`` pixels away, to ``out[k]``.
 
     Returns False (writing nothing) when it is degenerate.
@@ -129,7 +142,14 @@ def _normal_at(xyz, r, c, width, step, out, k):
 
 
 @njit(cache=True, nogil=True)
-def point_normals(xyz, rows, cols, step, normals, has_normal):
+def point_normals(
+    xyz: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    step: int,
+    normals: np.ndarray,
+    has_normal: np.ndarray,
+) -> int:
     """Fill ``has_normal`` (H, W) bool and ``normals`` (N, 3) float32; return the count.
 
     ``xyz`` (N, 3) float32 flat points; ``rows``/``cols`` from `gap_prefix`. A pixel has a
@@ -152,7 +172,15 @@ def point_normals(xyz, rows, cols, step, normals, has_normal):
 
 
 @njit(cache=True, nogil=True)
-def listed_normals(xyz, rows, cols, step, width, index, normals):
+def listed_normals(
+    xyz: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    step: int,
+    width: int,
+    index: np.ndarray,
+    normals: np.ndarray,
+) -> int:
     """`point_normals` as a list: the pixels with a normal, in raster order; return the count.
 
     ``index`` (M,) int64 ← their flat indices, ``normals`` (M, 3) float32 ← their normals
@@ -172,7 +200,7 @@ def listed_normals(xyz, rows, cols, step, width, index, normals):
 
 
 @njit(cache=True, nogil=True)
-def _concave(xyz, normals, a, b, cos_max):
+def _concave(xyz: np.ndarray, normals: np.ndarray, a: int, b: int, cos_max: np.float32) -> bool:
     """Whether the patches at flat a and b meet in a concave crease sharper than the limit."""
     na0, na1, na2 = normals[a, 0], normals[a, 1], normals[a, 2]
     nb0, nb1, nb2 = normals[b, 0], normals[b, 1], normals[b, 2]
@@ -185,11 +213,21 @@ def _concave(xyz, normals, a, b, cos_max):
         + (na1 - nb1) * (xyz[a, 1] - xyz[b, 1])
         + (na2 - nb2) * (xyz[a, 2] - xyz[b, 2])
     )
-    return conv < np.float32(0)
+    concave: bool = conv < np.float32(0)
+    return concave
 
 
 @njit(cache=True, nogil=True)
-def seed_mask(xyz, normals, has_normal, rows, cols, reach, cos_max, seeds):
+def seed_mask(
+    xyz: np.ndarray,
+    normals: np.ndarray,
+    has_normal: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    reach: int,
+    cos_max: np.float32,
+    seeds: np.ndarray,
+) -> int:
     """Mark (H, W) ``seeds``: pixels with a normal and on no crease; return the count.
 
     A pixel is on a crease when the patches ``reach`` pixels away on either side across its
@@ -221,16 +259,18 @@ def seed_mask(xyz, normals, has_normal, rows, cols, reach, cos_max, seeds):
 
 
 @njit(cache=True, nogil=True)
-def _take(labels, xyz, i, j, lim2):
+def _take(labels: np.ndarray, xyz: np.ndarray, i: int, j: int, lim2: np.float32) -> int:
     """Return the label of neighbour j when it has one within reach of pixel i, else 0."""
-    lab = labels[j]
+    lab: int = labels[j]
     if lab != 0 and _near(xyz, i, j, lim2):
         return lab
     return 0
 
 
 @njit(cache=True, nogil=True)
-def _first_neighbour_label(labels, xyz, i, width, height, lim2):
+def _first_neighbour_label(
+    labels: np.ndarray, xyz: np.ndarray, i: int, width: int, height: int, lim2: np.float32
+) -> int:
     """Label of pixel i's first labelled neighbour in reach (left, up, right, down), or 0."""
     r, c = i // width, i % width
     lab = 0
@@ -246,7 +286,17 @@ def _first_neighbour_label(labels, xyz, i, width, height, lim2):
 
 
 @njit(cache=True, nogil=True)
-def _ring(labels, xyz, cand, m, width, height, lim2, taken, todo):
+def _ring(
+    labels: np.ndarray,
+    xyz: np.ndarray,
+    cand: np.ndarray,
+    m: int,
+    width: int,
+    height: int,
+    lim2: np.float32,
+    taken: np.ndarray,
+    todo: np.ndarray,
+) -> int:
     """Label ``cand[:m]`` from the current labels (read all, then write); return the count.
 
     The pixels labelled are written first in ``todo``.
@@ -263,7 +313,15 @@ def _ring(labels, xyz, cand, m, width, height, lim2, taken, todo):
 
 
 @njit(cache=True, nogil=True)
-def _next_ring(labels, ok, grown, n_grown, width, height, cand):
+def _next_ring(
+    labels: np.ndarray,
+    ok: np.ndarray,
+    grown: np.ndarray,
+    n_grown: int,
+    width: int,
+    height: int,
+    cand: np.ndarray,
+) -> int:
     """Collect the unlabelled usable neighbours of the pixels just grown, each once.
 
     They are the only pixels whose answer can change in the next ring. A pixel collected is
@@ -286,7 +344,14 @@ def _next_ring(labels, ok, grown, n_grown, width, height, cand):
 
 
 @njit(cache=True, nogil=True)
-def grow_regions(labels, xyz, ok, width, lim2, iterations):
+def grow_regions(
+    labels: np.ndarray,
+    xyz: np.ndarray,
+    ok: np.ndarray,
+    width: int,
+    lim2: np.float32,
+    iterations: int,
+) -> int:
     """Grow labelled regions into unlabelled usable pixels, one ring per iteration.
 
     Synchronous (each ring reads the previous one): an unlabelled pixel takes the label of
@@ -321,7 +386,7 @@ def grow_regions(labels, xyz, ok, width, lim2, iterations):
 
 
 @njit(cache=True, nogil=True)
-def add_regions(labels, extra, n):
+def add_regions(labels: np.ndarray, extra: np.ndarray, n: int) -> None:
     """``labels[i] ← n + extra[i]`` where ``extra[i] > 0`` (flat int32, in place)."""
     for i in range(labels.size):
         if extra[i] > 0:
@@ -329,7 +394,7 @@ def add_regions(labels, extra, n):
 
 
 @njit(cache=True, nogil=True)
-def finish_regions(labels, n, min_size):
+def finish_regions(labels: np.ndarray, n: int, min_size: int) -> int:
     """Drop regions under ``min_size`` pixels, renumber 1..R in raster order of first pixel.
 
     ``labels`` flat int32 in place, values in 0..n. Returns R.

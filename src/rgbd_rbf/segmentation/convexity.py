@@ -110,17 +110,24 @@ def segment_convex(
     opts = _check_convex_options(
         max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed, grow_iterations
     )
-    opts = (*opts, _check_count("min_size", min_size))
-    return _segment_checked(points, mask, *opts)
+    return _segment_checked(points, mask, *opts, _check_count("min_size", min_size))
 
 
-def _check_count(name, value):
+def _check_count(name: str, value: int) -> int:
     if int(value) != value or value < 1:
         raise InputError(f"{name} must be an integer ≥ 1; got {value!r}")
     return int(value)
 
 
-def _check_convex_options(max_gap, step, reach, angle, crease_gap, min_seed, iterations):
+def _check_convex_options(
+    max_gap: float,
+    step: int,
+    reach: int,
+    angle: float,
+    crease_gap: float,
+    min_seed: int,
+    iterations: int,
+) -> tuple[float, int, int, float, float, int, int]:
     for name, dist in (("max_gap", max_gap), ("crease_gap", crease_gap)):
         if not np.isfinite(dist) or dist <= 0:
             raise InputError(f"{name} must be a positive distance in metres; got {dist!r}")
@@ -145,8 +152,17 @@ def _check_convex_options(max_gap, step, reach, angle, crease_gap, min_seed, ite
 
 
 def _segment_checked(
-    points, mask, max_gap, step, reach, angle, crease_gap, min_seed, iterations, min_size
-):
+    points: NDArray[np.float32],
+    mask: NDArray[np.bool_] | None,
+    max_gap: float,
+    step: int,
+    reach: int,
+    angle: float,
+    crease_gap: float,
+    min_seed: int,
+    iterations: int,
+    min_size: int,
+) -> NDArray[np.int32]:
     """`segment_convex` on checked float32 points and an optional (H, W) pixel mask."""
     h, w = points.shape[:2]
     flat = points.reshape(-1, 3)
@@ -157,7 +173,7 @@ def _segment_checked(
     cols = np.empty((h, w), dtype=np.int32)
     link = np.float32(crease_gap)
     use_mask = mask is not None
-    mask_flat = mask.ravel() if use_mask else okf
+    mask_flat = okf if mask is None else mask.ravel()
     # the usable pixels and the broken-link counts in one pass over the frame
     kernels.usable_gap_prefix(flat, mask_flat, use_mask, link * link, okf, rows, cols)
     normals = np.empty((h * w, 3), dtype=np.float32)
