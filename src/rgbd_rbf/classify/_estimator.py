@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any, ClassVar
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.multiclass import check_classification_targets
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.utils.validation import validate_data
 
 from ..errors import InputError
 from ._decision import class_scores, decide, label_dtype, label_sets, novelty
@@ -17,17 +16,13 @@ from ._params import PARAMETER_CONSTRAINTS, Options
 from ._presets import PRESETS
 from ._state import ClassifierState
 from ._training import Trainer, check_groups
+from ._views import FittedViews
 
 __all__ = ["RBFSetClassifier"]
 
 
-def _view(get: Callable[[ClassifierState], Any], doc: str) -> Any:
-    """Return a read-only learned attribute computed from ``state_`` (absent before the fit)."""
-    return property(lambda self: get(self.state_), doc=doc)
-
-
 # scikit-learn ships no type information: its base classes are Any to mypy (unavoidable)
-class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc, unused-ignore]
+class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ignore[misc, unused-ignore]
     """Label-set classifier of Gholami Shahbandi & Lucidarme: one RBF network per class and group.
 
     For each class and each feature group (by default the four 3-column blocks of the
@@ -208,7 +203,6 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc, un
     """
 
     _parameter_constraints: ClassVar[dict[str, list[Any]]] = PARAMETER_CONSTRAINTS
-    state_: ClassifierState  # set by fit / partial_fit / from_state (annotation only)
 
     def __init__(
         self,
@@ -386,17 +380,7 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc, un
         model.n_features_in_ = state.n_features
         return model
 
-    def _options(self) -> Options:
-        """Return the current parameters as `Options` (unchecked: checked at the fit)."""
-        return Options(**{name: getattr(self, name) for name in PARAMETER_CONSTRAINTS})
-
     # ---------------------------------------------------------------- prediction
-
-    def _ready(self, X: Any) -> tuple[ClassifierState, Options, np.ndarray]:
-        """Return the state, the options and X checked, for prediction (fitted models only)."""
-        check_is_fitted(self)
-        X = validate_data(self, X, reset=False, dtype=np.float64)
-        return self.state_, self._options(), X
 
     def decision_function(self, X: Any) -> np.ndarray:
         """Analog score of each class: larger = more typical, ``>= 0.5`` exactly when accepted.
@@ -513,27 +497,3 @@ class RBFSetClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc, un
         out = labels.astype(label_dtype(self.classes_, self.outlier_label))
         out[~sets.any(axis=1)] = self.outlier_label
         return out
-
-    # ------------------------------------------------- learned attributes (views of state_)
-
-    classes_ = _view(lambda s: s.classes, "(n_classes,) sorted labels")
-    networks_ = _view(lambda s: s.networks, "networks_[k][g]: class k, group g")
-    sigma_ = _view(lambda s: s.sigma, "(n_classes, n_groups) float64 widths")
-    n_nodes_ = _view(lambda s: s.n_nodes, "(n_classes, n_groups) int64 hidden nodes")
-    groups_ = _view(lambda s: s.groups, "list of (n_columns_g,) int64 column arrays")
-    group_names_ = _view(lambda s: s.group_names, "list of group names")
-    log_columns_ = _view(lambda s: s.log_columns, "(m,) int64 columns taken the log of")
-    input_shift_ = _view(lambda s: s.input_shift, "(n_features,) float64 global shift")
-    input_scale_ = _view(lambda s: s.input_scale, "(n_features,) float64 global scale")
-    pooled_threshold_ = _view(lambda s: s.pooled_threshold, "pooled threshold (NaN: none)")
-    pooled_exact_ = _view(lambda s: s.pooled_exact, "whether the pooled threshold is exact")
-    relative_margin_ = _view(lambda s: s.relative_margin, "margin of the relative rule")
-    novelty_threshold_ = _view(lambda s: s.novelty_threshold, "novelty threshold (NaN: off)")
-
-    class_shift_ = _view(lambda s: s.stacked("shift"), "(n_classes, n_features) float64")
-    class_scale_ = _view(lambda s: s.stacked("scale"), "(n_classes, n_features) float64")
-    group_weights_ = _view(lambda s: s.stacked("group_weights"), "(n_classes, n_groups)")
-    thresholds_ = _view(lambda s: s.stacked("threshold"), "(n_classes,) float64")
-    calibration_scale_ = _view(lambda s: s.stacked("calibration_scale"), "(n_classes,)")
-    coverage_exact_ = _view(lambda s: s.stacked("coverage_exact"), "(n_classes,) bool")
-    n_calibration_ = _view(lambda s: s.stacked("n_calibration"), "(n_classes,) int64")
