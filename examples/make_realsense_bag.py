@@ -9,7 +9,7 @@ wheel for CPython 3.11 / manylinux x86_64 made the one in the repository, and li
 
 pyrealsense2's ``software_device`` is given a depth sensor and a colour sensor with the
 streams a D400 camera would have, and ``rs.recorder`` writes what they receive, exactly as it
-records a real camera (its own topics, options, extrinsics, ROS 1 bag format). The frames are
+records a real camera (its own topics, options, extrinsics, file format). The frames are
 desk_1 frames 1 and 3, halved to 320×240 (every second pixel: fx, fy, cx, cy halved):
 
 * depth, z16 with depth units 0.0001 m (100 µm, not the 1 mm a reader might assume);
