@@ -46,6 +46,19 @@ def _near(xyz: np.ndarray, i: int, j: int, lim2: np.float32) -> bool:
 
 
 @njit(cache=True, nogil=True)
+def _column_links(xyz: np.ndarray, ok: np.ndarray, gap2: np.float32, cols: np.ndarray) -> None:
+    """Fill ``cols[r, c]`` with the broken links down column c above row r (both passes')."""
+    height, width = cols.shape
+    for c in range(width):
+        cols[0, c] = 0
+    for r in range(1, height):
+        for c in range(width):
+            i = r * width + c
+            link = ok[i - width] and ok[i] and _near(xyz, i - width, i, gap2)
+            cols[r, c] = cols[r - 1, c] + (0 if link else 1)
+
+
+@njit(cache=True, nogil=True)
 def gap_prefix(
     xyz: np.ndarray, ok: np.ndarray, gap2: np.float32, rows: np.ndarray, cols: np.ndarray
 ) -> None:
@@ -63,13 +76,7 @@ def gap_prefix(
             i = r * width + c
             link = ok[i - 1] and ok[i] and _near(xyz, i - 1, i, gap2)
             rows[r, c] = rows[r, c - 1] + (0 if link else 1)
-    for c in range(width):
-        cols[0, c] = 0
-    for r in range(1, height):
-        for c in range(width):
-            i = r * width + c
-            link = ok[i - width] and ok[i] and _near(xyz, i - width, i, gap2)
-            cols[r, c] = cols[r - 1, c] + (0 if link else 1)
+    _column_links(xyz, ok, gap2, cols)
 
 
 @njit(cache=True, nogil=True)
@@ -102,13 +109,7 @@ def usable_gap_prefix(
             else:
                 link = ok[i - 1] and ok[i] and _near(xyz, i - 1, i, gap2)
                 rows[r, c] = rows[r, c - 1] + (0 if link else 1)
-    for c in range(width):
-        cols[0, c] = 0
-    for r in range(1, height):
-        for c in range(width):
-            i = r * width + c
-            link = ok[i - width] and ok[i] and _near(xyz, i - width, i, gap2)
-            cols[r, c] = cols[r - 1, c] + (0 if link else 1)
+    _column_links(xyz, ok, gap2, cols)
 
 
 @njit(cache=True, nogil=True)
