@@ -182,17 +182,11 @@ class SplitConformalClassifier:
             raise InputError("conformal calibration needs at least 2 objects per class")
         self.estimator_ = clone(self.estimator).fit(X[fit_idx], labels[fit_idx])
         self.classes_ = np.asarray(self.estimator_.classes_)
-        self.threshold_ = conformal_quantile(self._scores(X[cal_idx], labels[cal_idx]), self.alpha)
+        scores = _true_class_scores(self.estimator_, X[cal_idx], labels[cal_idx])
+        self.threshold_ = conformal_quantile(scores, self.alpha)
         self.n_calibration_ = int(cal_idx.size)
         self._fitted = True
         return self
-
-    def _scores(self, X: np.ndarray, labels: np.ndarray) -> np.ndarray:
-        # 1 - p(true class); a class the fitting part never saw has p = 0
-        proba = self.estimator_.predict_proba(X)
-        col = {c: k for k, c in enumerate(self.classes_.astype(str))}
-        p_true = np.array([proba[i, col[c]] if c in col else 0.0 for i, c in enumerate(labels)])
-        return 1.0 - p_true
 
     def predict_set(self, X: np.ndarray) -> np.ndarray:
         """Return ``(n, K) bool``: every class whose nonconformity is within the threshold.
@@ -208,9 +202,14 @@ class SplitConformalClassifier:
         """
         if not self._fitted:
             raise InputError(f"{type(self).__name__} is not fitted yet; call fit first")
-        proba = self.estimator_.predict_proba(np.asarray(X, dtype=float))
-        sets: np.ndarray = (1.0 - proba) <= self.threshold_
-        return sets
+        return _sets_within(self.estimator_, X, self.threshold_)
+
+
+def _sets_within(model: Any, X: np.ndarray, threshold: float) -> np.ndarray:
+    """``(n, K) bool``: the classes whose ``1 - p`` under ``model`` is at most ``threshold``."""
+    proba = model.predict_proba(np.asarray(X, dtype=float))
+    sets: np.ndarray = (1.0 - proba) <= threshold
+    return sets
 
 
 def _true_class_scores(model: Any, X: np.ndarray, labels: np.ndarray) -> np.ndarray:
@@ -316,6 +315,4 @@ class FoldConformalClassifier:
         """
         if not self._fitted:
             raise InputError(f"{type(self).__name__} is not fitted yet; call fit first")
-        proba = self.estimator_.predict_proba(np.asarray(X, dtype=float))
-        sets: np.ndarray = (1.0 - proba) <= self.threshold_
-        return sets
+        return _sets_within(self.estimator_, X, self.threshold_)
