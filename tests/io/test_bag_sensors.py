@@ -181,3 +181,65 @@ def test_damaged_bare_db3(tmp_path):
     bad.write_bytes(b"SQLite format 3\0" + b"\xff" * 200)
     with pytest.raises(FileFormatError, match=r"cannot be read as a rosbag2 sqlite3 file"):
         next(read_bag_frames(bad))
+
+
+def test_bare_db3_keeps_tf_static_whose_qos_differ():
+    """librealsense gives /tf_static a transient-local QoS; the metadata made for the bare file
+    must carry it or rosbags drops the topic's messages (it matches connections by QoS)."""
+    from rgbd_rbf.io._bagfile import Bag
+
+    bag = Bag(REALSENSE)
+    try:
+        msgs = [m for _, _, m in bag.messages(["/tf_static"])]
+    finally:
+        bag.close()
+    pairs = {(t.header.frame_id, t.child_frame_id) for m in msgs for t in m.transforms}
+    assert pairs == {("ref_1", "Depth"), ("ref_1", "Color")}
+
+
+def test_tf_static_extrinsics_equal_the_realsense_topics():
+    from rgbd_rbf.io._bagfile import Bag, bag_topics
+    from rgbd_rbf.io._registration import _realsense_pose, _tf_static_depth2color
+
+    topics = bag_topics(REALSENSE)
+    bag = Bag(REALSENSE)
+    try:
+        from_tf = _tf_static_depth2color(bag, "Depth", "Color")
+        from_strings = _realsense_pose(bag, topics.color)
+        assert _tf_static_depth2color(bag, "Depth", "Infrared") is None  # not in the tree
+    finally:
+        bag.close()
+    assert from_tf is not None and from_strings is not None
+    assert np.allclose(from_tf, from_strings, atol=1e-7)
+    assert from_tf[:3, 3] == pytest.approx([-0.025, 0.0, 0.0], abs=1e-7)  # colour 25 mm to +x
+
+
+def _without_topics(src: Path, dst: Path, suffix: str) -> Path:
+    """Copy of a bare rosbag2 .db3 without the topics whose name ends with ``suffix``."""
+    import shutil
+    import sqlite3
+    from contextlib import closing
+
+    shutil.copy(src, dst)
+    with closing(sqlite3.connect(dst)) as db:
+        ids = [i for i, name in db.execute("SELECT id, name FROM topics") if name.endswith(suffix)]
+        assert ids
+        db.executemany("DELETE FROM messages WHERE topic_id = ?", [(i,) for i in ids])
+        db.executemany("DELETE FROM topics WHERE id = ?", [(i,) for i in ids])
+        db.commit()
+    return dst
+
+
+@pytest.mark.real
+def test_colour_aligned_through_tf_static_alone(tmp_path):
+    """The librealsense file without its String extrinsics (…/tf/ref_1): /tf_static aligns the
+    colour exactly as before; without /tf_static as well, the frame is refused."""
+    full = [f.color for _, f in read_bag_frames(REALSENSE, tolerance=0.05)]
+    tf_only = _without_topics(REALSENSE, tmp_path / "tf_only.db3", "/tf/ref_1")
+    aligned = [f.color for _, f in read_bag_frames(tf_only, tolerance=0.05)]
+    assert len(aligned) == 2
+    for a, b in zip(full, aligned, strict=True):
+        assert np.array_equal(a, b)
+    neither = _without_topics(tf_only, tmp_path / "neither.db3", "/tf_static")
+    with pytest.raises(InputError, match=r"frame 'Color'.* holds no extrinsics"):
+        next(read_bag_frames(neither, tolerance=0.05))

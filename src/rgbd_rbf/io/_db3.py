@@ -4,6 +4,12 @@ rosbags opens a ROS 2 bag folder through its ``metadata.yaml``. librealsense wri
 file alone; its ``topics`` and ``messages`` tables hold all the metadata needs, so a temporary
 folder with a link to the file and a ``metadata.yaml`` written from those tables is opened
 instead (the file itself is only read).
+
+Each topic's ``offered_qos_profiles`` must be copied from the table as it is: rosbags matches
+the metadata's connections to the storage's by topic, type *and* QoS, and silently drops the
+messages of a topic whose QoS differ. librealsense gives ``/tf_static`` a transient-local QoS
+(its other topics have none), so a metadata file with empty QoS lost every ``/tf_static``
+message (the previous session's "rosbags returns nothing for the stamp-0 /tf_static").
 """
 
 from __future__ import annotations
@@ -19,12 +25,18 @@ from ..errors import FileFormatError
 __all__ = ["folder_for_bare_db3"]
 
 
-def _tables(path: Path) -> tuple[list[tuple[int, str, str, str]], dict[int, int], int, int]:
+def _tables(
+    path: Path,
+) -> tuple[list[tuple[int, str, str, str, str]], dict[int, int], int, int]:
     uri = f"file:{path.resolve()}?mode=ro"
     try:
         # closing(): a connection's own context manager commits but does not close it
         with closing(sqlite3.connect(uri, uri=True)) as db:
-            topics = list(db.execute("SELECT id, name, type, serialization_format FROM topics"))
+            columns = {row[1] for row in db.execute("PRAGMA table_info(topics)")}
+            qos = "offered_qos_profiles" if "offered_qos_profiles" in columns else "''"
+            topics = list(
+                db.execute(f"SELECT id, name, type, serialization_format, {qos} FROM topics")
+            )
             counts = dict(db.execute("SELECT topic_id, COUNT(*) FROM messages GROUP BY topic_id"))
             first, last = db.execute(
                 "SELECT MIN(timestamp), MAX(timestamp) FROM messages"
@@ -55,11 +67,11 @@ def folder_for_bare_db3(path: Path) -> tempfile.TemporaryDirectory[str]:
                 {
                     "topic_metadata": {
                         "name": name, "type": kind, "serialization_format": fmt,
-                        "offered_qos_profiles": "",
+                        "offered_qos_profiles": qos,
                     },
                     "message_count": counts.get(tid, 0),
                 }
-                for tid, name, kind, fmt in topics
+                for tid, name, kind, fmt, qos in topics
             ],
             "compression_format": "",
             "compression_mode": "",

@@ -3,11 +3,19 @@
 Colour is registered when its image header names the depth image's frame (a driver's
 ``depth_registered`` / ``aligned_depth_to_color`` output; the tests' recordings). Otherwise the
 two cameras differ and the colour is aligned to the depth through the extrinsics the recording
-holds — RealSense's per-stream ``…/Color_0/tf/…`` topics (``std_msgs/String``
-``rotation=r0,…,r8;translation=x,y,z`` from librealsense ≥ 2.57, ``geometry_msgs/Transform``
-before), or ``/tf_static`` between the two frames — with the colour camera's ``CameraInfo``.
-Without them the frame is refused, with how to record aligned: colour from another camera
-is never accepted as if it were registered, whatever its size.
+holds, looked for in this order:
+
+1. ``/tf_static`` (``tf2_msgs/TFMessage``), when a chain of static transforms joins the depth
+   image's ``frame_id`` to the colour image's — what ROS drivers publish, and what
+   librealsense ≥ 2.57 records beside its own topics (``ref_1 → Depth``, ``ref_1 → Color``);
+2. RealSense's per-stream ``…/Color_0/tf/…`` topics (``std_msgs/String``
+   ``rotation=r0,…,r8;translation=x,y,z`` from librealsense ≥ 2.57, ``geometry_msgs/Transform``
+   in the ROS 1 ``.bag`` files of older versions, whose images have an empty ``frame_id``).
+
+with the colour camera's ``CameraInfo``. Without them the frame is refused, with how to
+record aligned: colour from another, named camera is never accepted as if it were registered,
+whatever its size. Only a recording whose images name no frame at all and that holds no
+extrinsics is read as registered (nothing in it says otherwise).
 """
 
 from __future__ import annotations
@@ -22,6 +30,7 @@ from ..rotations import pose_matrix
 from ._align import align_color_to_depth
 from ._bagfile import Bag, BagTopics
 from .intrinsics import CameraIntrinsics
+from .tf import TF_MESSAGE, TransformBuffer
 
 __all__ = ["color_aligner"]
 
@@ -67,9 +76,27 @@ def _parse_pose(msg: Any, bag: Bag, topic: str) -> np.ndarray:
     return pose
 
 
-def _depth2color(bag: Bag, topics: BagTopics) -> np.ndarray | None:
+def _tf_static_depth2color(bag: Bag, depth_frame: str, color_frame: str) -> np.ndarray | None:
+    """``p_color = T @ p_depth`` from ``/tf_static``, None when no static chain joins them."""
+    static = [t for t in bag.topics_of(TF_MESSAGE) if t.rstrip("/").endswith("tf_static")]
+    if not static or not depth_frame or not color_frame:
+        return None
+    buffer = TransformBuffer()
+    for _, _, msg in bag.messages(static):  # a handful of messages, all at the start
+        buffer.add_message(msg, static=True)
+    if not buffer.connected(color_frame, depth_frame):
+        return None
+    return buffer.lookup(color_frame, depth_frame, 0)
+
+
+def _depth2color(
+    bag: Bag, topics: BagTopics, depth_frame: str, color_frame: str
+) -> np.ndarray | None:
     """``p_color = T @ p_depth`` from the recording, None when it holds no extrinsics."""
     assert topics.color is not None
+    from_tf = _tf_static_depth2color(bag, depth_frame, color_frame)
+    if from_tf is not None:
+        return from_tf
     depth_pose, color_pose = _realsense_pose(bag, topics.depth), _realsense_pose(bag, topics.color)
     if color_pose is not None:
         # each stream's pose is from the reference stream: p_stream = ref2stream @ p_ref
@@ -94,9 +121,11 @@ def color_aligner(
     """
     depth_frame = str(depth_msg.header.frame_id).lstrip("/")
     color_frame = str(color_msg.header.frame_id).lstrip("/")
-    if depth_frame == color_frame:
+    if depth_frame == color_frame and depth_frame:
         return None
-    depth2color = _depth2color(bag, topics)
+    depth2color = _depth2color(bag, topics, depth_frame, color_frame)
+    if depth2color is None and not depth_frame and not color_frame:
+        return None  # no frame names and no extrinsics: nothing says the cameras differ
     if depth2color is None:
         raise InputError(
             f"{bag.path}: colour {topics.color} (frame {color_frame!r}) is not registered to "

@@ -119,6 +119,42 @@ class TransformBuffer:
         t, q = np.asarray(translation, np.float64), np.asarray(xyzw, np.float64)
         edge.add(int(stamp_ns), t, q, self.cache_ns)
 
+    def add_message(self, msg: Any, *, static: bool = False) -> None:
+        """Add every ``TransformStamped`` of a ``tf2_msgs/TFMessage`` (as rosbags decodes it).
+
+        Examples
+        --------
+        >>> from types import SimpleNamespace as NS
+        >>> tr = NS(header=NS(frame_id="ref", stamp=NS(sec=0, nanosec=0)), child_frame_id="rgb",
+        ...         transform=NS(translation=NS(x=0.025, y=0.0, z=0.0),
+        ...                      rotation=NS(x=0.0, y=0.0, z=0.0, w=1.0)))
+        >>> buf = TransformBuffer()
+        >>> buf.add_message(NS(transforms=[tr]), static=True)
+        >>> buf.lookup("ref", "rgb", 0)[:3, 3].tolist()
+        [0.025, 0.0, 0.0]
+        """
+        for tr in msg.transforms:
+            stamp = int(tr.header.stamp.sec) * 1_000_000_000 + int(tr.header.stamp.nanosec)
+            v, r = tr.transform.translation, tr.transform.rotation
+            self.add(
+                tr.header.frame_id, tr.child_frame_id, stamp, [v.x, v.y, v.z],
+                [r.x, r.y, r.z, r.w], static=static,
+            )  # fmt: skip
+
+    def connected(self, target: str, source: str) -> bool:
+        """Whether a chain of edges joins the two frames (at some time).
+
+        Examples
+        --------
+        >>> buf = TransformBuffer()
+        >>> buf.add("ref", "depth", 0, [0, 0, 0], [0, 0, 0, 1], static=True)
+        >>> buf.add("ref", "rgb", 0, [0.025, 0, 0], [0, 0, 0, 1], static=True)
+        >>> buf.connected("rgb", "depth"), buf.connected("rgb", "imu")
+        (True, False)
+        """
+        up_target = self._chain(target.lstrip("/"))
+        return any(f in up_target for f in self._chain(source.lstrip("/")))
+
     def _chain(self, frame: str) -> list[str]:
         chain = [frame]
         while chain[-1] in self.edges and len(chain) <= len(self.edges):
@@ -258,13 +294,7 @@ class BagPoses:
             if t_ns > bag_ns and topic not in self._static:
                 return
             self._next = None
-            for tr in msg.transforms:
-                stamp = int(tr.header.stamp.sec) * 1_000_000_000 + int(tr.header.stamp.nanosec)
-                v, r = tr.transform.translation, tr.transform.rotation
-                self.buffer.add(
-                    tr.header.frame_id, tr.child_frame_id, stamp, [v.x, v.y, v.z],
-                    [r.x, r.y, r.z, r.w], static=topic in self._static,
-                )  # fmt: skip
+            self.buffer.add_message(msg, static=topic in self._static)
 
     def cam2world(self, camera_frame: str, stamp_ns: int) -> np.ndarray:
         """Return the ``(4, 4)`` pose of ``camera_frame`` in the fixed frame at ``stamp_ns``.
