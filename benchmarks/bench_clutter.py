@@ -52,10 +52,15 @@ The same model applied to the ground-truth masks is the ceiling. (The project's 
 benchmark itself takes mOSD objects from their ground-truth label masks and UW Scenes objects
 as the largest depth-gap region in the dataset's box, so segmentation does not enter it.)
 
-Speed, one core (pinned to CPU 0, one thread): per report frame, the min of three runs of
-support removal + segmentation (ours, in-process, compile cached and warmed up) and of
-supervoxels + LCCP (the harness's own clock, same run); the table gives the median over
-frames and the ratio of the medians.
+Speed, one core (pinned to CPU 0, one thread), CPU time so that a loaded machine's waiting
+does not count: per report frame, the min of three runs of our support removal and of our
+segmentation (``time.thread_time``, in-process, compile cached and warmed up), and of PCL's
+supervoxels + LCCP (the harness's process CPU time around the segmentation from the points in
+memory, file I/O outside; same run). LCCP is fed the points our support removal leaves, so two
+like-for-like ratios are printed: both *with* support removal (ours: supports + regions; PCL:
+our supports + supervoxels + LCCP) and both *without* (our regions vs supervoxels + LCCP);
+each is the ratio of the medians over frames. ``benchmarks/bench_convexity.py`` measures the
+same per stage.
 """
 
 from __future__ import annotations
@@ -213,8 +218,12 @@ class Lccp:
         ]
         subprocess.run(cmd, check=True, capture_output=True)
 
-    def run(self, frames, supports, params) -> tuple[list, list[float]]:
-        """Labels (H, W) int32 per frame (same 200-pixel minimum) and ms per frame."""
+    def run(self, frames, supports, params, repeats: int = 1) -> tuple[list, list[float]]:
+        """Labels (H, W) int32 per frame (same 200-pixel minimum) and CPU ms per frame.
+
+        The ms are the harness's process CPU time of supervoxels + LCCP, the min over
+        ``repeats`` runs of each frame.
+        """
         import numpy as np
 
         pairs, keep = [], []
@@ -231,11 +240,11 @@ class Lccp:
                 fh.write(rec.tobytes())
             pairs.append(f"{src} {self.workdir / f'out{k}.bin'}")
             keep.append(idx)
-        args = [str(self.exe), *map(str, params)]
+        args = [str(self.exe), *map(str, params), str(repeats)]
         out = subprocess.run(
             args, input="\n".join(pairs), capture_output=True, text=True, check=True
         ).stdout
-        ms = [float(line.split()[1]) for line in out.splitlines()]
+        ms = [float(line.split()[3]) for line in out.splitlines()]  # "IN wall n cpu"
         labels = []
         for k, (frame, idx) in enumerate(zip(frames, keep, strict=True)):
             lab = np.zeros(frame.truth.size, dtype=np.int32)
@@ -269,16 +278,19 @@ def _min_size(labels):
     return number[inverse.ravel()].reshape(labels.shape)
 
 
-def _ours_ms(frame, sup_kw, options) -> float:
+def _ours_ms(frame, sup_kw, options) -> tuple[float, float]:
+    """CPU ms of our support removal and of our segmentation, each the min of three runs."""
     from rgbd_rbf.segmentation import remove_support_planes, segment_convex
 
-    times = []
+    sup_times, seg_times = [], []
     for _ in range(3):
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         sup = remove_support_planes(frame.xyz, **sup_kw)
+        t1 = time.thread_time()
         segment_convex(frame.xyz, valid=sup.valid, min_size=MIN_SIZE, **options)
-        times.append(time.perf_counter() - t0)
-    return min(times) * 1e3
+        sup_times.append(t1 - t0)
+        seg_times.append(time.thread_time() - t1)
+    return min(sup_times) * 1e3, min(seg_times) * 1e3
 
 
 def _depth_gap_ms(frame) -> float:
@@ -286,9 +298,9 @@ def _depth_gap_ms(frame) -> float:
 
     times = []
     for _ in range(3):
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         segment_frame(frame.xyz)
-        times.append(time.perf_counter() - t0)
+        times.append(time.thread_time() - t0)
     return min(times) * 1e3
 
 
@@ -372,24 +384,39 @@ def main() -> None:
             )
             print(f"PCL LCCP parameters: {best}")
             report_sup = [supports[f.name] for f in report]
-            labels, lccp_ms = lccp.run(report, report_sup, best)
-            for _ in range(2):  # min of three runs per frame, as ours
-                lccp_ms = list(map(min, lccp_ms, lccp.run(report, report_sup, best)[1]))
+            labels, lccp_ms = lccp.run(report, report_sup, best, repeats=3)  # min of 3, as ours
             results["pcl-lccp"] = [_quality(lab, f) for lab, f in zip(labels, report, strict=True)]
     print("\nreport frames (not used for any choice):\n")
     print(_table(results, report))
-    ours = [_ours_ms(f, sup_kw, options) for f in report]
-    gap = [_depth_gap_ms(f) for f in report]
-    print("\ntime per frame, one core, median over report frames (min of 3 runs each):")
-    print(f"  depth-gap (plane + components)         {statistics.median(gap):7.2f} ms")
-    print(f"  convexity (supports + segment_convex)  {statistics.median(ours):7.2f} ms")
-    if lccp_ms is not None:
-        lm = statistics.median(lccp_ms)
-        print(f"  PCL supervoxels + LCCP                 {lm:7.2f} ms")
-        print(f"  convexity / LCCP                       {statistics.median(ours) / lm:7.2f}×")
+    _speed(report, sup_kw, options, lccp_ms)
     _recognition(tuning, report, {**sup_kw, **options})
     _ycb(args.data, sup_kw, options)
     del np
+
+
+def _speed(report, sup_kw, options, lccp_ms) -> None:
+    """Print the CPU time per frame of each method and the like-for-like ratios to LCCP."""
+    ours = [_ours_ms(f, sup_kw, options) for f in report]
+    sup = statistics.median(s for s, _ in ours)
+    seg = statistics.median(r for _, r in ours)
+    both = statistics.median(s + r for s, r in ours)
+    gap = statistics.median(_depth_gap_ms(f) for f in report)
+    print(
+        "\nCPU time per frame, one core, median over report frames (min of 3 runs each; "
+        f"load average {os.getloadavg()[0]:.1f}):"
+    )
+    print(f"  depth-gap (plane + components)         {gap:7.2f} ms")
+    print(f"  support removal (ours)                 {sup:7.2f} ms")
+    print(f"  convexity regions (segment_convex)     {seg:7.2f} ms")
+    print(f"  convexity (supports + regions)         {both:7.2f} ms")
+    if lccp_ms is None:
+        return
+    lm = statistics.median(lccp_ms)
+    with_sup = statistics.median(s + m for (s, _), m in zip(ours, lccp_ms, strict=True))
+    print(f"  PCL supervoxels + LCCP                 {lm:7.2f} ms")
+    print(f"  our supports + PCL supervoxels + LCCP  {with_sup:7.2f} ms")
+    print(f"  with support removal:    convexity / LCCP  {both / with_sup:5.2f}×")
+    print(f"  without support removal: convexity / LCCP  {seg / lm:5.2f}×")
 
 
 CLASS_OF = {"boxes": "box", "stacked_boxes": "box", "cylindric_objects": "cylinder"}

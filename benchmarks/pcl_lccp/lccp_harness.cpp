@@ -2,10 +2,15 @@
 //
 // Reads lines "IN OUT" on stdin. IN: int32 n, then n × (float32 x, y, z, uint32 rgba) — the
 // frame's usable points (finite, off every support plane), in pixel order. OUT: n int32
-// labels (0 = none). Prints "IN ms" per frame: the time of supervoxels + LCCP only, one core.
+// labels (0 = none). Prints "IN wall_ms n cpu_ms" per frame: the time of PCL's segmentation
+// only — supervoxels (voxel cloud, normals, seeds, clustering, adjacency) + LCCP + relabelling,
+// from the points in memory (reading and writing the files are outside the clocks) — as the
+// minimum over `repeats` runs, in wall-clock and in process CPU time (all threads).
 // Parameters on the command line, in the order of PCL's example_lccp_segmentation:
-//   voxel seed color spatial normal concavity smoothness min_segment k_factor sanity
+//   voxel seed color spatial normal concavity smoothness min_segment k_factor sanity [repeats]
+#include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
@@ -42,18 +47,55 @@ static bool read_points(const std::string &path, pcl::PointCloud<PointT> &cloud)
   return static_cast<bool>(in);
 }
 
+static double cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
+
+struct Params {
+  float voxel, seed, color, spatial, normal, concavity, smoothness;
+  unsigned min_segment, k_factor;
+  bool sanity;
+};
+
+// Supervoxels + LCCP on one cloud: the labelled cloud (one point per input point, in order).
+static pcl::PointCloud<pcl::PointXYZL>::Ptr segment(const pcl::PointCloud<PointT>::Ptr &cloud,
+                                                    const Params &p) {
+  pcl::SupervoxelClustering<PointT> super(p.voxel, p.seed);
+  super.setUseSingleCameraTransform(true);  // a Kinect-class camera, as PCL's example
+  super.setInputCloud(cloud);
+  super.setColorImportance(p.color);
+  super.setSpatialImportance(p.spatial);
+  super.setNormalImportance(p.normal);
+  std::map<std::uint32_t, pcl::Supervoxel<PointT>::Ptr> clusters;
+  super.extract(clusters);
+  std::multimap<std::uint32_t, std::uint32_t> adjacency;
+  super.getSupervoxelAdjacency(adjacency);
+  pcl::LCCPSegmentation<PointT> lccp;
+  lccp.setConcavityToleranceThreshold(p.concavity);
+  lccp.setSanityCheck(p.sanity);
+  lccp.setSmoothnessCheck(true, p.voxel, p.seed, p.smoothness);
+  lccp.setKFactor(p.k_factor);
+  lccp.setInputSupervoxels(clusters, adjacency);
+  lccp.setMinSegmentSize(p.min_segment);
+  lccp.segment();
+  pcl::PointCloud<pcl::PointXYZL>::Ptr labeled = super.getLabeledCloud();
+  lccp.relabelCloud(*labeled);
+  return labeled;
+}
+
 int main(int argc, char **argv) {
-  if (argc != 11) {
+  if (argc != 11 && argc != 12) {
     std::cerr << "usage: lccp_harness voxel seed color spatial normal concavity smoothness "
-                 "min_segment k_factor sanity < pairs\n";
+                 "min_segment k_factor sanity [repeats] < pairs\n";
     return 2;
   }
-  const float voxel = std::stof(argv[1]), seed = std::stof(argv[2]);
-  const float color = std::stof(argv[3]), spatial = std::stof(argv[4]);
-  const float normal = std::stof(argv[5]), concavity = std::stof(argv[6]);
-  const float smoothness = std::stof(argv[7]);
-  const unsigned min_segment = std::stoul(argv[8]), k_factor = std::stoul(argv[9]);
-  const bool sanity = std::stoi(argv[10]) != 0;
+  const Params p{std::stof(argv[1]),       std::stof(argv[2]),       std::stof(argv[3]),
+                 std::stof(argv[4]),       std::stof(argv[5]),       std::stof(argv[6]),
+                 std::stof(argv[7]),       static_cast<unsigned>(std::stoul(argv[8])),
+                 static_cast<unsigned>(std::stoul(argv[9])), std::stoi(argv[10]) != 0};
+  const int repeats = argc == 12 ? std::max(1, std::stoi(argv[11])) : 1;
   std::string in_path, out_path;
   while (std::cin >> in_path >> out_path) {
     pcl::PointCloud<PointT>::Ptr cloud(new pcl::PointCloud<PointT>);
@@ -61,36 +103,24 @@ int main(int argc, char **argv) {
       std::cerr << in_path << ": cannot read\n";
       return 1;
     }
-    auto t0 = std::chrono::steady_clock::now();
-    pcl::SupervoxelClustering<PointT> super(voxel, seed);
-    super.setUseSingleCameraTransform(true);  // a Kinect-class camera, as PCL's example
-    super.setInputCloud(cloud);
-    super.setColorImportance(color);
-    super.setSpatialImportance(spatial);
-    super.setNormalImportance(normal);
-    std::map<std::uint32_t, pcl::Supervoxel<PointT>::Ptr> clusters;
-    super.extract(clusters);
-    std::multimap<std::uint32_t, std::uint32_t> adjacency;
-    super.getSupervoxelAdjacency(adjacency);
-    pcl::LCCPSegmentation<PointT> lccp;
-    lccp.setConcavityToleranceThreshold(concavity);
-    lccp.setSanityCheck(sanity);
-    lccp.setSmoothnessCheck(true, voxel, seed, smoothness);
-    lccp.setKFactor(k_factor);
-    lccp.setInputSupervoxels(clusters, adjacency);
-    lccp.setMinSegmentSize(min_segment);
-    lccp.segment();
-    pcl::PointCloud<pcl::PointXYZL>::Ptr labeled = super.getLabeledCloud();
-    lccp.relabelCloud(*labeled);
-    auto t1 = std::chrono::steady_clock::now();
+    double wall = 1e300, cpu = 1e300;
+    pcl::PointCloud<pcl::PointXYZL>::Ptr labeled;
+    for (int k = 0; k < repeats; ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const double c0 = cpu_ms();
+      labeled = segment(cloud, p);
+      const double c1 = cpu_ms();
+      const auto t1 = std::chrono::steady_clock::now();
+      wall = std::min(wall, std::chrono::duration<double, std::milli>(t1 - t0).count());
+      cpu = std::min(cpu, c1 - c0);
+    }
     std::vector<int32_t> labels(cloud->size(), 0);
     // getLabeledCloud keeps the input order (one point per input point)
     for (std::size_t i = 0; i < labeled->size() && i < labels.size(); ++i)
       labels[i] = static_cast<int32_t>((*labeled)[i].label);
     std::ofstream out(out_path, std::ios::binary);
     out.write(reinterpret_cast<const char *>(labels.data()), labels.size() * 4);
-    double ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
-    std::printf("%s %.3f %zu\n", in_path.c_str(), ms, labeled->size());
+    std::printf("%s %.3f %zu %.3f\n", in_path.c_str(), wall, labeled->size(), cpu);
     std::fflush(stdout);
   }
   return 0;
