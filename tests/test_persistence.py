@@ -190,6 +190,16 @@ def test_no_single_byte_flip_gives_a_different_model(tmp_path):
         (lambda a: _set_header(a, groups=[[0, 1, 2]] * 4), r"header.*in more than one group"),
         (lambda a: _set_header(a, params={"sigma_coef": -1}), r"inconsistent header.*sigma_coef"),
         (lambda a: _set_header(a, params={"bogus": 1}), r"inconsistent header.*bogus"),
+        # wrong JSON types are refused by explicit checks, not by catching TypeError
+        (lambda a: _set_header(a, params=[1]), r"inconsistent header \('params' is not a JSON"),
+        (lambda a: _set_header(a, sigma={"a": 1}), r"'sigma' is not a list of number lists"),
+        (lambda a: _set_header(a, sigma=[[True] * 4] * 3), r"'sigma' is not a list of number"),
+        (lambda a: _set_header(a, classes=[{}, 1, 2]), r"'classes' is not a list of labels"),
+        (lambda a: _set_header(a, groups=[[0, "x"]]), r"'groups' is not a list of column lists"),
+        (lambda a: _set_header(a, n_features_in="12"), r"'n_features_in' is not an integer"),
+        (lambda a: _set_header(a, group_names=None), r"'group_names' is not a list of strings"),
+        (lambda a: _set_header(a, n_nodes=[[1.5] * 4] * 3), r"'n_nodes' is not a list of integer"),
+        (lambda a: _set_header(a, sigma=[[1.0] * 4, [1.0]]), r"inconsistent header"),  # ragged
         (lambda a: _set_header(a, estimator="SVC"), r"holds a 'SVC', not an RBFSetClassifier"),
         (lambda a: _set_header(a, extra_entry=1), r"header entries missing or unexpected"),
     ],

@@ -387,18 +387,74 @@ def _build_model(
 
     if header["estimator"] != RBFSetClassifier.__name__:
         raise ModelFileError(path, f"holds a {header['estimator']!r}, not an RBFSetClassifier")
+    _check_header_types(path, header)
     try:
-        params = RBFSetClassifier(**header["params"]).get_params(deep=False)
+        params = _params(header["params"], RBFSetClassifier().get_params(deep=False))
+        # Options documents ValueError (scikit-learn's InvalidParameterError, our InputError);
+        # numpy's array conversions in _layout ValueError / OverflowError (the header's types
+        # are checked above, so nothing else can reach them)
         options = Options.from_params(params)
         layout = _layout(header)
         layout.check(options)
-    except (TypeError, ValueError, KeyError, SyntaxError, OverflowError) as err:
+    except (ValueError, OverflowError) as err:
         raise ModelFileError(path, f"inconsistent header ({err})") from err
     try:
         state = ClassifierState.from_arrays(arrays, layout, options, header["format_version"])
     except StateError as err:
         raise ModelFileError(path, str(err)) from err
     return RBFSetClassifier.from_state(state, **options.params())
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _is_label(value: Any) -> bool:
+    return isinstance(value, str | int | float)  # JSON scalars (bool is an int)
+
+
+def _is_str(value: Any) -> bool:
+    return isinstance(value, str)
+
+
+def _nested(value: Any, leaf: Any, depth: int) -> bool:
+    """Whether ``value`` is a list nested ``depth`` deep whose leaves pass ``leaf``."""
+    if depth == 0:
+        return bool(leaf(value))
+    return isinstance(value, list) and all(_nested(v, leaf, depth - 1) for v in value)
+
+
+# the JSON shape each header entry must have before it is turned into arrays:
+# (what it must be, leaf check, list depth; depth 0 = the value itself)
+_HEADER_TYPES: dict[str, tuple[str, Any, int]] = {
+    "params": ("a JSON object", lambda v: isinstance(v, dict), 0),
+    "classes": ("a list of labels", _is_label, 1),
+    "classes_dtype": ("a string", _is_str, 0),
+    "groups": ("a list of column lists", _is_int, 2),
+    "group_names": ("a list of strings", _is_str, 1),
+    "n_features_in": ("an integer", _is_int, 0),
+    "sigma": ("a list of number lists", _is_number, 2),
+    "n_nodes": ("a list of integer lists", _is_int, 2),
+}
+
+
+def _check_header_types(path: str | PathLike[str], header: dict[str, Any]) -> None:
+    """Refuse a header entry of the wrong JSON type (checked, not caught as TypeError)."""
+    for key, (what, leaf, depth) in _HEADER_TYPES.items():
+        if not _nested(header[key], leaf, depth):
+            raise ModelFileError(path, f"inconsistent header ({key!r} is not {what})")
+
+
+def _params(saved: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any]:
+    """Return the saved estimator parameters over the defaults; refuse unknown names."""
+    unknown = sorted(set(saved) - set(defaults))
+    if unknown:
+        raise ValueError(f"unknown estimator parameters {unknown}")
+    return {**defaults, **saved}
 
 
 def _layout(header: dict[str, Any]) -> StateLayout:

@@ -243,3 +243,26 @@ def test_colour_aligned_through_tf_static_alone(tmp_path):
     neither = _without_topics(tf_only, tmp_path / "neither.db3", "/tf_static")
     with pytest.raises(InputError, match=r"frame 'Color'.* holds no extrinsics"):
         next(read_bag_frames(neither, tolerance=0.05))
+
+
+def test_compressed_depth_with_a_bomb_header_is_one_line_error():
+    """A PNG header claiming 20000 × 20000 pixels: Pillow refuses it inside Image.open with
+    DecompressionBombError, which the bag readers did not catch (a traceback)."""
+    import zlib
+
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(np.zeros((4, 4), np.uint16)).save(buf, format="PNG")
+    png = bytearray(buf.getvalue())
+    ihdr = struct.pack(">II", 20000, 20000) + bytes(png[24:29])
+    png[16:29], png[29:33] = ihdr, struct.pack(">I", zlib.crc32(b"IHDR" + ihdr))
+    msg = SimpleNamespace(data=bytes(png), format="16UC1; compressedDepth png")
+    with pytest.raises(InputError, match=r"^compressedDepth image .*DecompressionBombError"):
+        compressed_depth(msg, 1000.0)
+    small = bytearray(png)  # 9000 × 9000 passes Pillow's check but not ours
+    ihdr = struct.pack(">II", 9000, 9000) + bytes(png[24:29])
+    small[16:29], small[29:33] = ihdr, struct.pack(">I", zlib.crc32(b"IHDR" + ihdr))
+    msg = SimpleNamespace(data=bytes(small), format="16UC1; compressedDepth png")
+    with pytest.raises(InputError, match=r"^compressedDepth image .*: header claims 9000 × 9000"):
+        compressed_depth(msg, 1000.0)

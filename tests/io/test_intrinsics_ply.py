@@ -176,3 +176,48 @@ def test_pointcloud_validation():
         InputError, match=r"field 'label' has shape \(3,\), expected the leading shape \(2,\)"
     ):
         PointCloud(np.zeros((2, 3)), fields={"label": np.zeros(3)})
+
+
+@pytest.mark.real
+def test_ascii_ply_with_empty_lists_reads_without_a_warning(test_data, tmp_path):
+    """A zero-length list ("0": a face with no vertex, valid PLY) made numpy's loadtxt warn
+    "input contained no data" inside plyfile (an error under -W error); it is read, empty."""
+    import warnings
+
+    from rgbd_rbf.io import read_pcd
+
+    cloud = read_pcd(test_data / "pcd" / "milk.pcd")  # real points
+    xyz = cloud.xyz.reshape(-1, 3)[np.isfinite(cloud.xyz.reshape(-1, 3)).all(axis=1)][:200]
+    vertex = np.empty(len(xyz), dtype=[("x", "f4"), ("y", "f4"), ("z", "f4")])
+    for i, c in enumerate("xyz"):
+        vertex[c] = xyz[:, i]
+    faces = np.empty(3, dtype=[("vertex_indices", "O")])
+    faces["vertex_indices"] = [np.array([0, 1, 2], "i4"), np.array([], "i4"), np.array([], "i4")]
+    path = tmp_path / "milk_faces.ply"
+    PlyData(
+        [PlyElement.describe(vertex, "vertex"),
+         PlyElement.describe(faces, "face", val_types={"vertex_indices": "i4"})],
+        text=True,
+    ).write(str(path))  # fmt: skip
+    assert b"\n0\n" in path.read_bytes()  # the empty lists as written
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        read = read_ply(path)
+    np.testing.assert_allclose(read.xyz, xyz, rtol=1e-6)
+    # a list shorter than its count is still a damaged file, not an empty list
+    path.write_bytes(path.read_bytes().replace(b"\n3 0 1 2\n", b"\n3 0\n"))
+    with pytest.raises(FileFormatError, match=r"milk_faces\.ply: cannot parse PLY.*early end"):
+        read_ply(path)
+
+
+def test_ply_coordinate_as_a_list_property_is_refused(tmp_path):
+    """``property list uchar float x`` passed the x, y, z check and then failed with a KeyError."""
+    path = tmp_path / "listx.ply"
+    path.write_bytes(
+        b"ply\nformat ascii 1.0\nelement vertex 2\nproperty list uchar float x\n"
+        b"property float y\nproperty float z\nend_header\n1 0 0 1\n1 0 1 1\n"
+    )
+    with pytest.raises(
+        FileFormatError, match=r"listx\.ply: PLY vertex coordinates \['x'\] are list"
+    ):
+        read_ply(path)

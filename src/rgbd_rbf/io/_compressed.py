@@ -16,18 +16,16 @@ import warnings
 from typing import Any
 
 import numpy as np
-from PIL import Image, UnidentifiedImageError
+from PIL import Image
 
 from ..errors import InputError
-from ._imagefile import MAX_IMAGE_PIXELS
+from ._imagefile import DECODE_ERRORS, MAX_IMAGE_PIXELS
 
 __all__ = ["COMPRESSED_IMAGE", "compressed_color", "compressed_depth", "compressed_kind"]
 
 COMPRESSED_IMAGE = "sensor_msgs/msg/CompressedImage"
 _PNG = b"\x89PNG\r\n\x1a\n"
 _HEADER = struct.Struct("<iff")  # compression format, depthQuantA, depthQuantB
-# what Pillow documents for open/load of a damaged stream, and its warnings made errors
-_DECODE_ERRORS = (UnidentifiedImageError, OSError, ValueError, EOFError, Warning)
 
 
 def compressed_kind(fmt: str) -> str | None:
@@ -58,7 +56,9 @@ def _decode(data: bytes, what: str) -> np.ndarray:
                     raise InputError(f"{what}: header claims {w} × {h} pixels")
                 image.load()
                 return np.asarray(image)
-    except _DECODE_ERRORS as err:
+    except InputError:
+        raise
+    except DECODE_ERRORS as err:  # Pillow's, as for image files (io._imagefile)
         raise InputError(f"{what}: cannot decode ({type(err).__name__}: {err})") from err
 
 

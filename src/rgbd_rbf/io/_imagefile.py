@@ -17,7 +17,7 @@ from PIL import Image, UnidentifiedImageError
 
 from ..errors import FileFormatError
 
-__all__ = ["IMAGE_FORMATS", "MAX_IMAGE_PIXELS", "open_image"]
+__all__ = ["DECODE_ERRORS", "IMAGE_FORMATS", "MAX_IMAGE_PIXELS", "open_image"]
 
 #: the Pillow formats the readers accept (PGM/PPM are Pillow's "PPM"); the others (EPS would
 #: start Ghostscript, for one) are refused without being tried
@@ -40,8 +40,9 @@ _BYTES_PER_PIXEL = {"1": 1, "L": 1, "P": 1, "I;16": 2, "I;16L": 2, "I;16B": 2, "
 # EOFError (a seek past the last frame); warnings are made errors above. Pillow's plugins
 # signal a broken file with SyntaxError, which load() passes on from PNG chunks read after the
 # pixels ("broken PNG file", found by the smoke fuzzer). Nothing broader, so that an
-# IndexError or TypeError of our own reaches the fuzzer instead of "bad file".
-_DECODE_ERRORS = (
+# IndexError or TypeError of our own reaches the fuzzer instead of "bad file". Shared with
+# the bag readers' CompressedImage decoding (io._compressed): same decoder, same errors.
+DECODE_ERRORS = (
     UnidentifiedImageError, OSError, ValueError, EOFError, SyntaxError,
     Image.DecompressionBombError, Warning,
 )  # fmt: skip
@@ -106,7 +107,7 @@ def open_image(path: Path, formats: tuple[str, ...] = IMAGE_FORMATS) -> Image.Im
                 loaded.format = image.format
     except FileFormatError:
         raise
-    except _DECODE_ERRORS as err:
+    except DECODE_ERRORS as err:
         what = f"{type(err).__name__}: {err}"
         raise FileFormatError(path, f"cannot decode the image ({what[:300]})") from err
     return loaded

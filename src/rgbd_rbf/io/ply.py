@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -78,7 +79,13 @@ def _load(path: Path) -> PlyData:
         raise FileFormatError(path, f"not a PLY file: expected magic b'ply\\n', got {raw[:4]!r}")
     _check_claims(path, raw)
     # from memory: plyfile re-opens ASCII files by name and leaves that handle open
-    with io.BytesIO(raw) as handle:
+    with io.BytesIO(raw) as handle, warnings.catch_warnings():
+        # plyfile reads an ASCII list with np.loadtxt, which warns on a list of length 0 (a
+        # face or vertex list "0", valid PLY) and returns it empty, as it should: only that
+        # warning is silenced (a short list is still PlyElementParseError "early end-of-line")
+        warnings.filterwarnings(
+            "ignore", message="loadtxt: input contained no data", category=UserWarning
+        )
         try:
             return PlyData.read(handle, mmap=False)
         except _PLY_ERRORS as err:
@@ -143,6 +150,9 @@ def read_ply(path: str | os.PathLike[str], *, require_points: bool = True) -> Po
     fields = {n: np.array(vertex[n]) for n in names if vertex.dtype[n].shape == ()}
     if any(fields[n].dtype == object for n in fields):
         fields = {n: v for n, v in fields.items() if v.dtype != object}  # list properties
+    if not all(c in fields for c in "xyz"):
+        lists = [c for c in "xyz" if c not in fields]
+        raise FileFormatError(p, f"PLY vertex coordinates {lists} are list properties, not numbers")
     xyz = np.stack([fields[c] for c in "xyz"], axis=-1).astype(np.float32)
     cloud = PointCloud(xyz, _colour(p, vertex), fields)
     if require_points and cloud.n_valid == 0:
