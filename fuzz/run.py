@@ -76,6 +76,19 @@ _INSTRUMENTED = (
 )  # fmt: skip
 
 
+# The bag targets: only rgbd-rbf's modules are instrumented (rosbags, sqlite3's Python side and
+# the image decoders run as they are), so coverage counts paths of our own code and rosbags runs
+# at full speed; its pure code generation is memoized (targets.speed_up_rosbags). Measured
+# uninstrumented on this machine: ~15 seed bags/s and ~110 mutated bags/s before, ~110 and
+# ~700 after memoizing.
+_BAG_TARGETS = ("bag", "bag-mcap", "bag-db3")
+_BAG_INSTRUMENTED = ("rgbd_rbf.io",)
+# libFuzzer flags of the bag targets: a new message type costs rosbags ~0.1 s of code
+# generation, more on a loaded machine; inputs above max_len are not generated (the seeds
+# are 8-18 kB)
+_BAG_FLAGS = ("-timeout=5", "-max_len=24000")
+
+
 def _record(name: str, data: bytes, err: BaseException, seen: set[tuple[str, str]]) -> None:
     frame = traceback.extract_tb(err.__traceback__)[-1]
     key = (type(err).__name__, f"{frame.filename}:{frame.lineno}")
@@ -94,9 +107,13 @@ def _atheris(name: str, n_inputs: int, rss_limit_mb: int, extra_args: list[str])
 
     # coverage of our readers and the pure-Python parsers under them (numba code is left
     # alone: rewritten bytecode would not compile)
-    with atheris.instrument_imports(include=[*_INSTRUMENTED]):
-        for module in _INSTRUMENTED:
+    bag = name in _BAG_TARGETS
+    instrumented = _BAG_INSTRUMENTED if bag else _INSTRUMENTED
+    with atheris.instrument_imports(include=[*instrumented]):
+        for module in instrumented:
             __import__(module)
+    if bag:
+        targets.speed_up_rosbags()
     target = targets.TARGETS[name]()
     corpus = HERE / "corpus" / name
     crashes = HERE / "crashes" / name
@@ -111,7 +128,8 @@ def _atheris(name: str, n_inputs: int, rss_limit_mb: int, extra_args: list[str])
 
     argv = [sys.argv[0], str(corpus), f"-runs={n_inputs}", "-timeout=1",
             f"-rss_limit_mb={rss_limit_mb}", f"-artifact_prefix={crashes}/",
-            "-max_len=200000", "-print_final_stats=1", *extra_args]  # fmt: skip
+            "-max_len=200000", "-print_final_stats=1",
+            *(_BAG_FLAGS if bag else ()), *extra_args]  # fmt: skip
     atheris.Setup(argv, test_one_input)
     atheris.Fuzz()
 

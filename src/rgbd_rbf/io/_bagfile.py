@@ -103,12 +103,17 @@ class Bag:
             )
             self.reader.open()
         except self.errors as err:
-            raise FileFormatError(path, f"cannot be read as a ROS bag: {err}") from err
+            self._remove_folder()  # a damaged bare .db3 must not leave its folder behind
+            raise FileFormatError(path, f"cannot be read as a ROS bag: {_why(err)}") from err
+
+    def _remove_folder(self) -> None:
+        if self._folder is not None:
+            self._folder.cleanup()
+            self._folder = None
 
     def close(self) -> None:
         self.reader.close()
-        if self._folder is not None:
-            self._folder.cleanup()
+        self._remove_folder()
 
     def topics_of(self, msgtype: str) -> list[str]:
         return sorted(t for t, info in self.reader.topics.items() if info.msgtype == msgtype)
@@ -127,7 +132,7 @@ class Bag:
                     )
                 yield conn.topic, int(t_ns), self.reader.deserialize(raw, conn.msgtype)
         except self.errors as err:
-            raise FileFormatError(self.path, f"damaged message: {err}") from err
+            raise FileFormatError(self.path, f"damaged message: {_why(err)}") from err
 
     def first(self, topic: str) -> Any:
         for _, _, msg in self.messages([topic]):
@@ -146,16 +151,27 @@ def _reader_errors() -> tuple[type[BaseException], ...]:
     end of the file, found by atheris). It turns the message types a bag declares into
     Python source and ``exec``s it (``Typestore.register``): a type whose package starts with
     a digit (``9ensor_msgs/Image``, which its grammar accepts) gives a ``SyntaxError`` (found
-    by atheris). Only rosbags' calls are inside these ``try`` blocks, so none of these can
-    hide an error of rgbd-rbf's own decoding.
+    by atheris). Its ROS 2 sqlite3 storage turns apsw's errors into ``ReaderError`` when it
+    opens a file but lets them through while it reads the messages (``apsw.CorruptError``
+    on a damaged page: the ``bag-db3`` fuzz target); ``apsw.Error`` is the base of apsw's
+    errors. Its MCAP storage reads a record's length from the file and then that many bytes,
+    unchecked: a huge length gives ``MemoryError`` or ``OverflowError`` from ``read``
+    (the ``bag-mcap`` fuzz target). Only rosbags' calls are inside these ``try`` blocks, so
+    none of these can hide an error of rgbd-rbf's own decoding.
     """
+    import apsw  # rosbags' sqlite3 driver, installed with it
     from rosbags.rosbag1 import ReaderError as Reader1Error
     from rosbags.rosbag2 import ReaderError as Reader2Error
 
     return (
         Reader1Error, Reader2Error, KeyError, ValueError, AssertionError, SyntaxError,
-        struct.error,
+        struct.error, apsw.Error, MemoryError, OverflowError,
     )  # fmt: skip
+
+
+def _why(err: BaseException) -> str:
+    """Return the error's text, or its type when it has none (``assert``, ``MemoryError``)."""
+    return str(err) or type(err).__name__
 
 
 # ------------------------------------------------------------------------------ topic choice

@@ -43,6 +43,8 @@ def _tables(
             ).fetchone()
     except sqlite3.DatabaseError as err:
         raise FileFormatError(path, f"cannot be read as a rosbag2 sqlite3 file: {err}") from err
+    except UnicodeDecodeError as err:  # sqlite3 decodes TEXT columns as UTF-8
+        raise FileFormatError(path, f"a topic's name or type is not UTF-8 text: {err}") from err
     return topics, counts, int(first or 0), int(last or 0)
 
 

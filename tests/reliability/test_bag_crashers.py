@@ -1,0 +1,118 @@
+"""What the ``bag``, ``bag-mcap`` and ``bag-db3`` fuzz targets found, each as a regression test.
+
+Every damaged recording must give one ``FileFormatError`` naming the file, whichever of
+rosbags' storages (ROS 1, MCAP, sqlite3) or rgbd-rbf's bare-``.db3`` metadata reads it. The
+inputs are small bags of real frames (18 × 24 crops of the shipped UW desk_1 sample) written by
+rosbags' own writer and then damaged the way the fuzzer did.
+"""
+
+from __future__ import annotations
+
+import sqlite3
+import struct
+from contextlib import closing
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rosbags")
+
+from _bag_writer import RawFrame, write_bag
+from rgbd_rbf.errors import FileFormatError
+from rgbd_rbf.io import read_bag_frames
+
+SAMPLE_DESK = (
+    Path(__file__).resolve().parents[2]
+    / "src/rgbd_rbf/datasets/sample/uw-scenes-v1/rgbd-dataset/desk/desk_1"
+)
+CRASHERS = Path(__file__).resolve().parent / "crashers"
+
+
+def _frames() -> list[RawFrame]:
+    from PIL import Image
+
+    out = []
+    for i, n in enumerate((25, 29)):
+        with Image.open(SAMPLE_DESK / f"desk_1_{n}_depth.png") as image:
+            depth = np.asarray(image).astype(np.uint16)[200:218, 300:324].copy()
+        with Image.open(SAMPLE_DESK / f"desk_1_{n}.png") as image:
+            rgb = np.asarray(image.convert("RGB"), dtype=np.uint8)[200:218, 300:324].copy()
+        out.append(RawFrame(1_000_000_000 + i * 33_333_333, depth, rgb))
+    return out
+
+
+def _bare_db3(tmp_path: Path) -> Path:
+    """A rosbag2 sqlite3 storage file alone, as librealsense writes them (no metadata.yaml)."""
+    folder = write_bag(tmp_path / "bag", _frames(), storage="sqlite3")
+    (storage,) = folder.glob("*.db3")
+    bare = tmp_path / "recording.db3"
+    storage.rename(bare)
+    return bare
+
+
+def test_written_bags_read(tmp_path):
+    """The undamaged inputs of the tests below read: the errors come from the damage."""
+    assert len(list(read_bag_frames(_bare_db3(tmp_path)))) == 2
+    folder = write_bag(tmp_path / "m", _frames(), storage="mcap")
+    assert len(list(read_bag_frames(folder))) == 2
+
+
+def test_db3_topic_name_not_utf8(tmp_path):
+    """Ours: io._db3 let a UnicodeDecodeError of Python's sqlite3 out (the fuzzer's input)."""
+    path = tmp_path / "recording.db3"
+    path.write_bytes((CRASHERS / "bag-db3" / "db3-topic-name-not-utf8").read_bytes())
+    with pytest.raises(FileFormatError, match=r"recording\.db3: .*topic's name or type is not UTF"):
+        list(read_bag_frames(path))
+
+
+def test_db3_text_not_utf8_in_a_written_bag(tmp_path):
+    """The same damage made by hand: sqlite3 reports this one as a DatabaseError."""
+    path = _bare_db3(tmp_path)
+    with closing(sqlite3.connect(path)) as db:
+        db.execute("UPDATE topics SET name = CAST(X'2f8380' AS TEXT) WHERE id = 1")
+        db.commit()
+    with pytest.raises(FileFormatError, match=r"recording\.db3: .*decode to UTF-8 column 'name'"):
+        list(read_bag_frames(path))
+
+
+def test_db3_damaged_page_while_reading_messages(tmp_path):
+    """rosbags' sqlite3 storage: apsw's CorruptError escaped from ``messages()`` (not opening)."""
+    path = tmp_path / "recording.db3"
+    path.write_bytes((CRASHERS / "bag-db3" / "rosbags-apsw-corrupt-page").read_bytes())
+    with pytest.raises(FileFormatError, match=r"recording\.db3.*damaged message: database disk"):
+        list(read_bag_frames(path))
+
+
+@pytest.mark.parametrize(
+    ("length", "why"), [(2**62, "MemoryError"), (2**64 - 1, "cannot fit 'int'|too large")]
+)
+def test_mcap_record_length_beyond_memory(tmp_path, length, why):
+    """rosbags' MCAP storage reads a record length from the file, then that many bytes."""
+    folder = write_bag(tmp_path / "m", _frames(), storage="mcap")
+    (storage,) = folder.glob("*.mcap")
+    raw = bytearray(storage.read_bytes())
+    assert raw[8] == 0x01  # the Header record after the magic: opcode, then uint64 length
+    raw[9:17] = struct.pack("<Q", length)
+    storage.write_bytes(bytes(raw))
+    with pytest.raises(FileFormatError, match=rf"m: cannot be read as a ROS bag: .*({why})"):
+        list(read_bag_frames(folder))
+
+
+def test_damaged_bare_db3_leaves_no_folder(tmp_path):
+    """Ours: when rosbags refused a bare .db3, the folder made for its metadata was left to the
+    garbage collector (a ResourceWarning, an error in the smoke test, which found it).
+    """
+    import gc
+    import warnings
+
+    path = _bare_db3(tmp_path)
+    with closing(sqlite3.connect(path)) as db:
+        db.execute("UPDATE topics SET serialization_format = 'ros1'")  # rosbags: not cdr
+        db.commit()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with pytest.raises(FileFormatError, match=r"recording\.db3: cannot be read as a ROS bag"):
+            list(read_bag_frames(path))
+        gc.collect()
+    assert [w for w in caught if issubclass(w.category, ResourceWarning)] == []
