@@ -1,11 +1,22 @@
-"""Compiled helpers of `supports` (private): grid cell areas and a plane's band of pixels."""
+"""Compiled helpers of `supports` (private): grid cell areas and the supports' patches.
+
+`largest_patch` and `band_touching` find one connected component by a breadth-first walk
+from given pixels, so they cost the pixels they reach, not the frame. They give the same
+pixels as `label_components` over the whole frame followed by the choice `supports` made
+with ``np.bincount``/``np.argmax`` (the components' neighbour test is the same
+`_components._close`, symmetric, so a walk reaches exactly a union-find's component; ties go
+to the component whose first pixel in raster order comes first, as ``np.argmax`` over raster
+numbered labels).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-__all__ = ["cell_areas", "plane_band"]
+from rgbd_rbf.segmentation._components import _close
+
+__all__ = ["band_touching", "cell_areas", "largest_patch"]
 
 
 @njit(cache=True, nogil=True)
@@ -33,18 +44,131 @@ def cell_areas(xyz: np.ndarray, idx: np.ndarray, width: int, height: int, out: n
 
 
 @njit(cache=True, nogil=True)
-def plane_band(
+def _walk(
+    xyz: np.ndarray,
+    open_: np.ndarray,
+    start: int,
+    width: int,
+    gap: np.float32,
+    queue: np.ndarray,
+    top: int,
+) -> int:
+    """Append the 4-connected component of ``start`` within ``open_`` to ``queue[top:]``.
+
+    ``xyz`` (3·N,) float32 flat points; ``open_`` (N,) bool, the pixels still to reach (each
+    reached pixel is cleared). A neighbour joins when it is open and `_close` (the depth gap
+    of `label_components`). Returns the new end of the queue.
+    """
+    height = open_.size // width
+    open_[start] = False
+    queue[top] = start
+    head, top = top, top + 1
+    while head < top:
+        i = queue[head]
+        head += 1
+        x, y, z = xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]
+        r, c = i // width, i % width
+        for j, inside in ((i - 1, c > 0), (i - width, r > 0), (i + 1, c + 1 < width),
+                          (i + width, r + 1 < height)):  # fmt: skip
+            if inside and open_[j] and _close(x, y, z, xyz, j, gap, False):
+                open_[j] = False
+                queue[top] = j
+                top += 1
+    return top
+
+
+@njit(cache=True, nogil=True)
+def largest_patch(
+    xyz: np.ndarray,
+    members: np.ndarray,
+    idx: np.ndarray,
+    width: int,
+    gap: np.float32,
+    queue: np.ndarray,
+) -> tuple[int, int]:
+    """Find the largest 4-connected depth-gap component of the pixels ``idx``: (start, size).
+
+    ``idx`` (M,) int64 ascending flat pixels, all finite, also set in ``members`` (N,) bool
+    (cleared as they are reached). Its pixels are ``queue[start:start + size]`` (walk
+    order). Ties go to the component met first, whose first pixel comes first in raster
+    order (``idx`` ascends). ``size`` is 0 when ``idx`` is empty.
+    """
+    best_start, best_size, top = 0, 0, 0
+    for k in range(idx.size):
+        if not members[idx[k]]:
+            continue
+        start = top
+        top = _walk(xyz, members, idx[k], width, gap, queue, top)
+        if top - start > best_size:
+            best_start, best_size = start, top - start
+    return best_start, best_size
+
+
+@njit(cache=True, nogil=True)
+def band_touching(
     xyz: np.ndarray,
     valid: np.ndarray,
     normal: np.ndarray,
     offset: float,
     distance: float,
-    out: np.ndarray,
-) -> None:
-    """``out`` (N,) ← valid points within ``distance`` of the plane (float64 arithmetic)."""
-    for i in range(valid.size):
-        if valid[i]:
-            s = normal[0] * xyz[i, 0] + normal[1] * xyz[i, 1] + normal[2] * xyz[i, 2] + offset
-            out[i] = abs(s) <= distance
-        else:
-            out[i] = False
+    patch: np.ndarray,
+    patch_idx: np.ndarray,
+    width: int,
+    gap: np.float32,
+    queue: np.ndarray,
+) -> tuple[int, int]:
+    """Find the component of a plane's band holding the most ``patch`` pixels: (start, size).
+
+    The band: the ``valid`` (N,) pixels within ``distance`` of the plane
+    ``normal · p + offset`` (`_in_band`); its components are `label_components`'
+    (depth gap ``gap``, 4-connected). ``patch`` (N,) bool with ``patch_idx`` (M,) its pixels
+    ascending. The chosen component's pixels are ``queue[start:start + size]``; ties go to
+    the component whose first pixel in raster order comes first; ``size`` is 0 when no patch
+    pixel is in the band. ``xyz`` (3·N,) float32 flat points.
+    """
+    height = valid.size // width
+    seen = np.zeros(valid.size, dtype=np.bool_)
+    best_start, best_size, best_overlap, best_first = 0, 0, 0, valid.size
+    top = 0
+    for k in range(patch_idx.size):
+        s = patch_idx[k]
+        if seen[s] or not _in_band(xyz, valid, normal, offset, distance, s):
+            continue
+        start = top
+        seen[s] = True
+        queue[top] = s
+        head, top = top, top + 1
+        overlap, first = 0, s
+        while head < top:
+            i = queue[head]
+            head += 1
+            overlap += patch[i]
+            first = min(first, i)
+            x, y, z = xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]
+            r, c = i // width, i % width
+            for j, inside in ((i - 1, c > 0), (i - width, r > 0), (i + 1, c + 1 < width),
+                              (i + width, r + 1 < height)):  # fmt: skip
+                if (
+                    inside
+                    and not seen[j]
+                    and _in_band(xyz, valid, normal, offset, distance, j)
+                    and _close(x, y, z, xyz, j, gap, False)
+                ):
+                    seen[j] = True
+                    queue[top] = j
+                    top += 1
+        if overlap > best_overlap or (overlap == best_overlap and first < best_first):
+            best_start, best_size, best_overlap, best_first = start, top - start, overlap, first
+    return best_start, best_size
+
+
+@njit(cache=True, nogil=True)
+def _in_band(
+    xyz: np.ndarray, valid: np.ndarray, normal: np.ndarray, offset: float, distance: float, i: int
+) -> bool:
+    """Whether pixel i is valid and within ``distance`` of the plane (float64 arithmetic)."""
+    if not valid[i]:
+        return False
+    s = normal[0] * xyz[3 * i] + normal[1] * xyz[3 * i + 1] + normal[2] * xyz[3 * i + 2] + offset
+    inside: bool = abs(s) <= distance
+    return inside

@@ -20,11 +20,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.segmentation._components import label_components
 from rgbd_rbf.segmentation._convexity_kernels import gap_prefix, listed_normals, usable_points
 from rgbd_rbf.segmentation._masks import finite_into
 from rgbd_rbf.segmentation._ransac import DEFAULTS
-from rgbd_rbf.segmentation._support_kernels import cell_areas, plane_band
+from rgbd_rbf.segmentation._support_kernels import band_touching, cell_areas, largest_patch
 from rgbd_rbf.segmentation.planes import PlaneFit, _remove_plane_into
 from rgbd_rbf.segmentation.regions import _check_cloud
 
@@ -291,14 +290,13 @@ def _further_supports(
     heights = -(flat[cand].astype(np.float64) @ up)  # each horizontal surface: one height
     cells = np.nan_to_num(_cell_areas(points, cand))
     found: list[SupportPlane] = []
+    queue = np.empty(h * w, dtype=np.int64)  # the walks' pixels (only what they reach is written)
     while len(found) < budget and cand.size:
         window = _fullest_height(heights, cells, distance, min_area)
         if window is None:
             break
         inside = (heights >= window[0]) & (heights < window[1])
-        near = np.zeros(h * w, dtype=np.bool_)
-        near[cand[inside]] = True
-        plane = _patch_plane(points, valid, near.reshape(h, w), distance, up, max_tilt)
+        plane = _patch_plane(points, valid, cand[inside], distance, up, max_tilt, queue)
         tried = plane[2].ravel()[cand] | inside
         cand, heights, cells = cand[~tried], heights[~tried], cells[~tried]  # never again
         if plane[0] is None:
@@ -337,58 +335,39 @@ def _fullest_height(
 def _patch_plane(
     points: NDArray[np.float32],
     valid: NDArray[np.bool_],
-    near: NDArray[np.bool_],
+    near: NDArray[np.int64],
     distance: float,
     up: NDArray[np.float64],
     max_tilt: float,
+    queue: NDArray[np.int64],
 ) -> tuple[NDArray[np.float64] | None, float, NDArray[np.bool_]]:
-    """Refit the largest patch of ``near``: (normal, offset, the support's pixels).
+    """Refit the largest patch of the pixels ``near``: (normal, offset, the support's pixels).
 
-    ``normal`` is None when the refit tilts past ``max_tilt`` (then the pixels are the
-    patch's, so the caller moves on).
+    ``near`` (M,) ascending flat pixels, all with a point (M ≥ 1: a height window holds
+    area); ``queue`` (H·W,) int64 scratch. ``normal`` is None when the refit tilts past
+    ``max_tilt`` (then the pixels are the patch's, so the caller moves on).
     """
-    patch = _largest_component(points, near, distance)
-    normal, offset = _refit(points[patch])
+    flat = points.reshape(-1)
+    width = valid.shape[1]
+    gap = np.float32(distance)
+    members = np.zeros(valid.size, dtype=np.bool_)
+    members[near] = True
+    start, size = largest_patch(flat, members, near, width, gap, queue)
+    patch_idx = np.sort(queue[start : start + size])  # raster order, as a boolean index gives
+    patch = np.zeros(valid.size, dtype=np.bool_)
+    patch[patch_idx] = True
+    normal, offset = _refit(points.reshape(-1, 3)[patch_idx])
     if float(normal @ up) < np.cos(np.radians(max_tilt)):
-        return None, 0.0, patch
-    band = np.empty(valid.size, dtype=np.bool_)
-    plane_band(points.reshape(-1, 3), valid.ravel(), normal, offset, distance, band)
-    support = _component_touching(points, band.reshape(valid.shape), patch, distance)
-    pixels: NDArray[np.bool_] = (support | patch) & valid
-    return normal, offset, pixels
-
-
-def _largest_component(
-    points: NDArray[np.float32], mask: NDArray[np.bool_], gap: float
-) -> NDArray[np.bool_]:
-    """Return the largest 4-connected depth-gap component of ``mask``."""
-    labels = _components(points, mask, gap)
-    counts = np.bincount(labels.ravel())
-    counts[0] = 0
-    largest: NDArray[np.bool_] = labels == int(np.argmax(counts))
-    return largest
-
-
-def _component_touching(
-    points: NDArray[np.float32], mask: NDArray[np.bool_], seed: NDArray[np.bool_], gap: float
-) -> NDArray[np.bool_]:
-    """Return the component of ``mask`` holding the most ``seed`` pixels."""
-    labels = _components(points, mask, gap)
-    overlap = np.bincount(labels[seed], minlength=int(labels.max()) + 1)
-    overlap[0] = 0
-    touching: NDArray[np.bool_] = (
-        np.zeros_like(mask) if overlap.max() == 0 else labels == int(np.argmax(overlap))
+        return None, 0.0, patch.reshape(valid.shape)
+    # the connected part of the plane's band that holds most of the patch
+    vf = valid.ravel()
+    start, size = band_touching(
+        flat, vf, normal, offset, distance, patch, patch_idx, width, gap, queue
     )
-    return touching
-
-
-def _components(
-    points: NDArray[np.float32], mask: NDArray[np.bool_], gap: float
-) -> NDArray[np.int32]:
-    labels = np.empty(mask.shape, dtype=np.int32)
-    parent = np.empty(labels.size + 1, dtype=np.int32)
-    label_components(points, mask, True, np.float32(gap), False, False, 1, -1, labels, parent)
-    return labels
+    support = np.zeros(valid.size, dtype=np.bool_)
+    support[queue[start : start + size]] = True
+    pixels: NDArray[np.bool_] = ((support | patch) & vf).reshape(valid.shape)
+    return normal, offset, pixels
 
 
 def _refit(patch_points: NDArray[np.float32]) -> tuple[NDArray[np.float64], float]:
