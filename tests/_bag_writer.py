@@ -113,6 +113,7 @@ class _Messages:
         w: int,
         d=(0.0,) * 5,
         p=None,
+        model="plumb_bob",
     ):
         fx, fy, cx, cy = k
         K = np.array([fx, 0, cx, 0, fy, cy, 0, 0, 1], dtype=np.float64)
@@ -126,7 +127,7 @@ class _Messages:
             header=self.header(stamp_ns),
             height=h,
             width=w,
-            distortion_model="plumb_bob",
+            distortion_model=model,
             **dict(zip(names, arrays, strict=True)),
             binning_x=0,
             binning_y=0,
@@ -185,6 +186,7 @@ def write_bag(
     compressed: str | None = None,
     distortion=(0.0,) * 5,
     projection=None,
+    distortion_model: str = "plumb_bob",
 ) -> Path:
     """Write frames as a bag: ``storage`` in {"ros1", "sqlite3", "mcap"}; return its path.
 
@@ -192,7 +194,8 @@ def write_bag(
     written on ``/tf`` at the frame's stamp; ``static_tf`` once on ``/tf_static``.
     ``compressed`` ("png" or "jpeg"): depth as ``compressedDepth`` and colour as ``compressed``
     CompressedImage (ROS 2 only). ``color_frame_id``: the colour images' frame (default the
-    depth's). ``distortion`` / ``projection``: the CameraInfo's D and P.
+    depth's). ``distortion`` / ``projection`` / ``distortion_model``: the CameraInfo's D, P
+    and model name.
     """
     pytest.importorskip("rosbags")
     ros1 = storage == "ros1"
@@ -222,7 +225,7 @@ def write_bag(
         t0 = frames[0].stamp_ns
         for key in ("info", "color_info"):
             if key in conns:
-                info = m.info(t0, UW_K, h, w, distortion, projection)
+                info = m.info(t0, UW_K, h, w, distortion, projection, distortion_model)
                 writer.write(conns[key], t0, m.serialize(info))
         if depth_units is not None:
             writer.write(conns["units"], t0, m.serialize(m.float32(depth_units)))

@@ -157,11 +157,23 @@ def test_organized_pointcloud2_frames(shared_data, tmp_path):
 
 @pytest.mark.real
 @pytest.mark.shared
-def test_camera_info_distortion_refused_rectified_uses_p(shared_data, tmp_path):
+def test_camera_info_distortion_undistorted_or_refused_rectified_uses_p(shared_data, tmp_path):
+    """Non-zero plumb_bob D: read undistorted (tests/io/test_undistort.py checks the pixels);
+    a model rgbd-rbf does not undistort: refused, naming the model, the file and the topic."""
     frames = desk1_frames(shared_data, numbers=(1,))
     bag = write_bag(tmp_path / "d", frames, storage="mcap", distortion=(0.1, -0.2, 0, 0, 0))
-    with pytest.raises(InputError, match=r"plumb_bob distortion D=\[0\.1, -0\.2.*not rectified"):
-        next(read_bag_frames(bag))
+    _, frame = next(read_bag_frames(bag))
+    _, raw = next(read_bag_frames(bag, intrinsics=frame.intrinsics))  # read as pinhole
+    assert frame.depth[239, 319] == raw.depth[239, 319]  # the principal point stays
+    moved = ~((frame.depth == raw.depth) | (np.isnan(frame.depth) & np.isnan(raw.depth)))
+    assert moved.mean() > 0.1  # elsewhere pixels move
+    assert frame.intrinsics.fx == 570.3  # P is empty: the rectified camera is K's
+    odd = write_bag(tmp_path / "e", frames, storage="mcap", distortion=(0.1, 0, 0, 0),
+                    distortion_model="equidistant")  # fmt: skip
+    with pytest.raises(InputError, match=r"e: /camera/depth/camera_info \(for /camera/depth/"
+                       r"image_raw\): distortion model 'equidistant' is not one rgbd-rbf "
+                       r"undistorts"):  # fmt: skip
+        next(read_bag_frames(odd))
     p = (560.0, 0, 318.0, 0, 0, 561.0, 238.0, 0, 0, 0, 1, 0)
     topics = {
         "depth": "/camera/depth/image_rect",

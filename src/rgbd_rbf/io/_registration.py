@@ -29,6 +29,7 @@ from ..errors import FileFormatError, InputError
 from ..rotations import pose_matrix
 from ._align import align_color_to_depth
 from ._bagfile import Bag, BagTopics
+from ._undistort import Undistortion
 from .intrinsics import CameraIntrinsics
 from .tf import TF_MESSAGE, TransformBuffer
 
@@ -110,9 +111,12 @@ def color_aligner(
     depth_msg: Any,
     color_msg: Any,
     depth_cam: CameraIntrinsics,
-    color_cam: Callable[[], CameraIntrinsics],
+    color_cam: Callable[[], tuple[CameraIntrinsics, Undistortion | None]],
 ) -> Callable[[np.ndarray, np.ndarray], np.ndarray] | None:
     """None when colour is registered; else ``align(depth, color) -> color on depth pixels``.
+
+    ``color_cam()`` gives the colour camera's pinhole intrinsics and the map undistorting
+    its images (None when they need none); ``depth`` passed to ``align`` is undistorted.
 
     Raises
     ------
@@ -132,9 +136,11 @@ def color_aligner(
             f"depth {topics.depth} (frame {depth_frame!r}) and the recording holds no "
             f"extrinsics between them; {HOW_TO_ALIGN}"
         )
-    cam = color_cam()
+    cam, undistort = color_cam()
 
     def align(depth: np.ndarray, color: np.ndarray) -> np.ndarray:
+        if undistort is not None:
+            color = undistort.apply(color, 0, f"{bag.path}: colour {topics.color}")
         return align_color_to_depth(depth, depth_cam, color, cam, depth2color)
 
     return align

@@ -21,6 +21,7 @@ __all__ = [
     "FLOAT32",
     "IMAGE",
     "STRING",
+    "camera_field",
     "camera_from_info",
     "color_rgb",
     "depth_metres",
@@ -137,9 +138,17 @@ def intrinsics_from_camera_info(msg: Any) -> CameraIntrinsics:
     )
 
 
-def _array(msg: Any, name: str) -> np.ndarray:
-    value = getattr(msg, name.lower(), None)  # ROS 2 spells d, p; ROS 1 D, P
-    return np.asarray(getattr(msg, name) if value is None else value, dtype=np.float64)
+def camera_field(msg: Any, name: str) -> np.ndarray:
+    """Return a ``CameraInfo`` array (``"D"``, ``"K"``, ``"R"``, ``"P"``), float64, ROS 1 or 2.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> camera_field(SimpleNamespace(d=[0.1, 0.0]), "D").tolist()
+    [0.1, 0.0]
+    """
+    value = getattr(msg, name.lower(), None)  # ROS 2 spells d, k, r, p; ROS 1 D, K, R, P
+    return np.asarray(getattr(msg, name) if value is None else value, dtype=np.float64).ravel()
 
 
 def camera_from_info(msg: Any, info_topic: str, image_topic: str, path: Any) -> CameraIntrinsics:
@@ -147,8 +156,9 @@ def camera_from_info(msg: Any, info_topic: str, image_topic: str, path: Any) -> 
 
     A rectified image (``rect`` in its topic: ``image_rect``, ``image_rect_raw``) is described
     by ``P`` (its ``fx, fy, cx, cy``), whatever ``D`` says of the raw image. Any other image
-    must have zero distortion: the readers do not undistort, and a distorted image taken as
-    a pinhole one bends every back-projected surface.
+    must have zero distortion here: a distorted image taken as a pinhole one bends every
+    back-projected surface (the bag readers undistort it first, with
+    `rgbd_rbf.io._undistort.rectification`).
 
     Raises
     ------
@@ -164,7 +174,7 @@ def camera_from_info(msg: Any, info_topic: str, image_topic: str, path: Any) -> 
     >>> camera_from_info(info, "/cam/camera_info", "/cam/image_rect", "x.bag").fx
     560.0
     """
-    d, p = _array(msg, "D"), _array(msg, "P")
+    d, p = camera_field(msg, "D"), camera_field(msg, "P")
     rectified = "rect" in image_topic.lower()
     if rectified and p.size == 12 and p[0] > 0 and p[5] > 0:
         w, h = int(msg.width) or None, int(msg.height) or None

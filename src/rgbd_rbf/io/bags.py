@@ -33,13 +33,13 @@ from ._compressed import COMPRESSED_IMAGE, compressed_color, compressed_depth
 from ._registration import color_aligner
 from ._rosmsg import (
     CAMERA_INFO,
-    camera_from_info,
     color_rgb,
     depth_metres,
     image_to_array,
     intrinsics_from_camera_info,
 )
 from ._types import Frame, as_frame
+from ._undistort import Undistortion, rectification
 from .intrinsics import CameraIntrinsics
 
 __all__ = [
@@ -232,15 +232,19 @@ def _frames(
     if intrinsics is not None and info_topic is None:
         info_topic = False
     topics = find_topics(bag, depth_topic, color_topic, info_topic)
+    undistort: Undistortion | None = None
     if intrinsics is None:
         if topics.info is None:
             raise InputError(f"{bag.path}: info_topic=False needs intrinsics=")
-        intrinsics = camera_from_info(bag.first(topics.info), topics.info, topics.depth, bag.path)
+        info = bag.first(topics.info)
+        intrinsics, undistort = rectification(info, topics.info, topics.depth, bag.path)
     scale = _units_per_metre(bag, topics.depth_units)
     align: Any = None
     checked = False
     for stamp, depth_msg, color_msg in _paired(bag, topics, tol_ns):
         depth = _depth(depth_msg, scale)
+        if undistort is not None:
+            depth = undistort.apply(depth, np.nan, f"{bag.path}: depth {topics.depth}")
         color = None
         if color_msg is not None:
             color = _color(color_msg)
@@ -248,8 +252,10 @@ def _frames(
                 align = color_aligner(bag, topics, depth_msg, color_msg, intrinsics,
                                       lambda: _color_camera(bag, topics))  # fmt: skip
                 checked = True
-            if align is not None:
+            if align is not None:  # the colour camera's own map, then its extrinsics
                 color = align(depth, color)
+            elif undistort is not None:  # registered: on the depth's (raw) pixels
+                color = undistort.apply(color, 0, f"{bag.path}: colour {topics.color}")
         frame = _frame(bag.path, depth, color, intrinsics, topics)
         yield stamp, str(depth_msg.header.frame_id), frame
 
@@ -266,11 +272,11 @@ def _color(msg: Any) -> np.ndarray:
     return color_rgb(msg)
 
 
-def _color_camera(bag: Bag, topics: BagTopics) -> CameraIntrinsics:
+def _color_camera(bag: Bag, topics: BagTopics) -> tuple[CameraIntrinsics, Undistortion | None]:
     assert topics.color is not None
     infos = bag.topics_of(CAMERA_INFO)
     info = info_for(topics.color, [t for t in infos if t != topics.info] or infos, bag.path)
-    return camera_from_info(bag.first(info), info, topics.color, bag.path)
+    return rectification(bag.first(info), info, topics.color, bag.path)
 
 
 def _paired(bag: Bag, topics: BagTopics, tol_ns: int) -> Iterator[tuple[int, Any, Any]]:
