@@ -21,6 +21,14 @@ def register(sub: Any) -> None:
     p.add_argument("-o", "--output", required=True, metavar="MANIFEST")
     p.add_argument("--split-rule", default="default", choices=("default", "extrapolate", "random"))
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--regions",
+        default="ground-truth",
+        choices=("ground-truth", "segmented"),
+        help="mOSD objects from their ground-truth masks (default) or from the regions of each "
+        "frame's default segmentation, matched to the ground truth at IoU >= 0.5 (unmatched "
+        "regions: label 'background'; objects no region matches are left out and counted)",
+    )
     p.set_defaults(func=cmd_manifest)
 
     p = sub.add_parser("features", help="signatures of a manifest (CSV or .npz)")
@@ -33,13 +41,28 @@ def register(sub: Any) -> None:
 
 def cmd_manifest(args: argparse.Namespace) -> int:
     """``manifest DIR --layout … -o manifest.csv``."""
-    from rgbd_rbf.datasets.layouts import format_split_counts, write_manifest_for_layout
+    from rgbd_rbf.datasets.layouts import (
+        format_split_counts,
+        missed_objects,
+        write_manifest_for_layout,
+    )
 
     rows = write_manifest_for_layout(
-        args.root, args.layout, args.output, split_rule=args.split_rule, seed=args.seed
+        args.root,
+        args.layout,
+        args.output,
+        split_rule=args.split_rule,
+        seed=args.seed,
+        regions=args.regions,
     )
     print(f"{args.output}: {len(rows)} objects")
     print(format_split_counts(rows), end="")
+    if args.regions == "segmented" and args.layout in ("mosd", "all"):
+        missed = missed_objects(args.root)
+        print(
+            f"\nsegmented mOSD regions: {len(missed)} ground-truth objects matched by no region "
+            "at IoU >= 0.5 (not in the manifest)"
+        )
     return 0
 
 

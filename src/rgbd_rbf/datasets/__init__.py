@@ -4,10 +4,14 @@ Entry points (one per CLI command; no argparse here):
 
 - ``rgbd-rbf manifest DIR --layout L -o OUT``:
   :func:`write_manifest_for_layout` ``(root, layout, out_path, *, split_rule="default",
-  seed=0) -> rows``; print :func:`format_split_counts` ``(rows)``. ``layout`` is one of
-  :data:`LAYOUTS` (``mosd``, ``uw-objects``, ``uw-pcd``, ``uw-scenes-v1``, ``all``);
-  ``split_rule`` one of :data:`SPLIT_RULES` (``default`` = the honest new-elevation / frame-block
-  split, ``extrapolate``, ``random``). Several manifests into one: :func:`combine_manifests`.
+  seed=0, regions="ground-truth") -> rows``; print :func:`format_split_counts` ``(rows)``.
+  ``layout`` is one of :data:`LAYOUTS` (``mosd``, ``uw-objects``, ``uw-pcd``, ``uw-scenes-v1``,
+  ``all``); ``split_rule`` one of :data:`SPLIT_RULES` (``default`` = the honest new-elevation /
+  frame-block split, ``extrapolate``, ``random``); ``regions="segmented"`` (``--regions
+  segmented``) takes the mOSD objects from each frame's default segmentation instead of its
+  ground-truth masks (:mod:`rgbd_rbf.datasets.segmented`; :func:`missed_objects` lists the
+  objects no region
+  matches). Several manifests into one: :func:`combine_manifests`.
 - ``rgbd-rbf features MANIFEST -o FILE [--workers N | --dask ADDRESS]``:
   :func:`compute_features` ``(manifest, *, settings=DEFAULT_SETTINGS, cache=True,
   progress=True, strict=False, n_jobs=None, client=None) -> FeatureTable`` (``n_jobs`` joblib
@@ -55,6 +59,7 @@ from .layouts import (
     combine_manifests,
     format_split_counts,
     layout_rows,
+    missed_objects,
     split_counts,
     write_manifest_for_layout,
 )
@@ -70,7 +75,16 @@ from .manifest import (
     select_split,
     write_manifest,
 )
+from .regions import SegmentRegion
 from .samples import LabelledObject, load_object, load_samples
+from .segmented import (
+    BACKGROUND_LABEL,
+    MATCH_IOU,
+    REGION_SOURCES,
+    RegionMatch,
+    match_frame,
+    match_regions,
+)
 from .splits import (
     SPLIT_RULES,
     Fold,
@@ -84,10 +98,13 @@ from .splits import (
 )
 
 __all__ = [
+    "BACKGROUND_LABEL",
     "DEFAULT_SETTINGS",
     "LAYOUTS",
     "LAYOUT_FOLDERS",
+    "MATCH_IOU",
     "PAPER_SETTINGS",
+    "REGION_SOURCES",
     "SPLIT_RULES",
     "BoxRegion",
     "FeatureCache",
@@ -99,8 +116,10 @@ __all__ = [
     "Manifest",
     "ManifestReport",
     "ManifestRow",
+    "RegionMatch",
     "Rotation",
     "RowProblem",
+    "SegmentRegion",
     "block_split",
     "calibration_groups",
     "combine_manifests",
@@ -114,6 +133,9 @@ __all__ = [
     "load_object",
     "load_sample_manifest",
     "load_samples",
+    "match_frame",
+    "match_regions",
+    "missed_objects",
     "parse_region",
     "random_split",
     "read_feature_table",

@@ -3,10 +3,12 @@
 Each cached signature is one small ``.npy`` file named by a SHA-256 key over the content of
 every file the object is read from (the crop and its siblings, the depth and colour images, the
 intrinsics JSON), the row's region/coords/intrinsics/encoding, the feature settings, the box
-segmentation parameters and the library version. A changed file, setting or version is a
-different key, so stale entries are never read; they are only left behind (delete the folder to
-reclaim the space). Entries are written to a temporary file and renamed (``os.replace``), so
-concurrent writers never leave a half-written entry; a corrupt entry is recomputed.
+segmentation parameters, the library version and, for a ``segment:`` region, the frame's whole
+default segmentation (the code can change it without a new version). A changed file, setting,
+version or segmentation is a different key, so stale entries are never read; they are only left
+behind (delete the folder to reclaim the space). Entries are written to a temporary file and
+renamed (``os.replace``), so concurrent writers never leave a half-written entry; a corrupt entry
+is recomputed.
 
 Cache folder: ``$RGBD_RBF_CACHE`` if set, else ``$XDG_CACHE_HOME/rgbd-rbf``, else
 ``~/.cache/rgbd-rbf``; or pass ``cache=`` a folder.
@@ -45,6 +47,7 @@ from .manifest import (
     resolve_intrinsics_path,
 )
 from .samples import BOX_SEGMENTATION, load_object
+from .segmented import segmentation_digest
 from .table import (
     DEFAULT_SETTINGS,
     PAPER_SETTINGS,
@@ -193,6 +196,8 @@ def cache_key(row: ManifestRow, settings: FeatureSettings, base: Path) -> str:
         "encoding": row.depth_encoding.lower(),
         "box": BOX_SEGMENTATION if row.kind.endswith("-box") else None,
     }
+    if row.kind == "segmented-frame":  # the region's points are what the segmentation gives
+        spec["segmentation"] = segmentation_digest(row.path)
     digest = hashlib.sha256(json.dumps(spec, sort_keys=True).encode())
     for path in _row_files(row, base):
         digest.update(_file_digest(path))

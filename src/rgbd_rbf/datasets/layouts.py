@@ -7,7 +7,11 @@ Layouts (name → folder under the data root):
     0–16 and test 0–15 is a ``box``; of learn 33–44 and test 31–42 a ``cylinder``; the other
     scenes are skipped. Split: the dataset's own learn → ``train``, test → ``test``. Object id
     ``<file>#<k>``: mOSD does not say which physical object is which across frames, so every
-    object-in-frame is its own object id.
+    object-in-frame is its own object id. With ``regions="segmented"`` the objects are the
+    regions of each frame's default segmentation instead, matched to the ground truth at
+    IoU ≥ 0.5, the unmatched ones as ``background`` and the ground-truth objects no region
+    matches left out (:func:`missed_objects` lists them): see
+    :mod:`rgbd_rbf.datasets.segmented`.
 ``uw-objects`` → ``uw-rgbd-object-cv2015``
     UW turntable crops of apple, ball, bowl, banana (``extras_depth_only`` skipped, and views
     without a mask file: ``apple_1_1_22``). Object = instance (``apple_1``), view =
@@ -44,6 +48,7 @@ import numpy as np
 from rgbd_rbf.errors import InputError
 
 from .manifest import ManifestRow, load_manifest, write_manifest
+from .segmented import REGION_SOURCES, match_frame, segmented_frame_rows
 from .splits import SPLIT_RULES, block_split, random_split, video_split
 
 __all__ = [
@@ -52,6 +57,7 @@ __all__ = [
     "combine_manifests",
     "format_split_counts",
     "layout_rows",
+    "missed_objects",
     "split_counts",
     "write_manifest_for_layout",
 ]
@@ -85,6 +91,7 @@ def layout_rows(
     *,
     split_rule: str = "default",
     seed: int = 0,
+    regions: str = "ground-truth",
 ) -> list[ManifestRow]:
     """Build the manifest rows of a known layout, with absolute paths and the ``split`` column.
 
@@ -100,6 +107,12 @@ def layout_rows(
         the rows returned.
     seed : int
         Seed of the ``random`` rule.
+    regions : {"ground-truth", "segmented"}
+        Where the mOSD objects come from: their ground-truth label masks (default), or the
+        regions of each frame's default segmentation (:func:`rgbd_rbf.segment`), each
+        labelled with the ground-truth object it matches at IoU ≥ 0.5, unmatched regions as
+        ``background`` (:mod:`rgbd_rbf.datasets.segmented`). The UW layouts have no
+        per-pixel ground truth and are the same either way.
 
     Returns
     -------
@@ -108,7 +121,7 @@ def layout_rows(
     Raises
     ------
     InputError
-        Unknown layout or rule, or a folder that does not hold the layout.
+        Unknown layout, rule or region source, or a folder that does not hold the layout.
 
     Examples
     --------
@@ -116,17 +129,26 @@ def layout_rows(
     >>> rows = layout_rows(sample_path() / "uw-scenes-v1", "uw-scenes-v1")
     >>> rows[0].region, rows[0].intrinsics, rows[0].split
     ('box:237,0,341,41', 'uw', 'train')
+
+    On the real mOSD frames (``../shared/data``), ``layout_rows(data, "mosd",
+    regions="segmented")`` gives rows like ``segment:1,20315`` labelled ``box`` or
+    ``background``.
     """
     if layout not in LAYOUTS:
         raise InputError(f"layout {layout!r}: expected one of {', '.join(LAYOUTS)}")
     if split_rule not in SPLIT_RULES:
         raise InputError(f"split rule {split_rule!r}: expected one of {', '.join(SPLIT_RULES)}")
+    if regions not in REGION_SOURCES:
+        raise InputError(f"regions {regions!r}: expected one of {', '.join(REGION_SOURCES)}")
     names = list(LAYOUT_FOLDERS) if layout == "all" else [layout]
     video_rule = "extrapolate" if split_rule == "extrapolate" else "default"
     rows: list[ManifestRow] = []
     for name in names:
         folder = _layout_root(Path(root), name)
-        rows.extend(_WRITERS[name](folder, video_rule))
+        if name == "mosd":
+            rows.extend(_mosd_rows(folder, video_rule, segmented=regions == "segmented"))
+        else:
+            rows.extend(_WRITERS[name](folder, video_rule))
     if split_rule == "random":
         rows = _random_rows(rows, seed)
     return rows
@@ -146,7 +168,8 @@ def _layout_root(root: Path, layout: str) -> Path:
 def _random_rows(rows: list[ManifestRow], seed: int) -> list[ManifestRow]:
     # A class that the honest rules put in test only (the cereal box kept for rejection)
     # stays in test: it is not part of the training vocabulary.
-    test_only = {r.label for r in rows} - {r.label for r in rows if r.split != "test"}
+    # (Also the segmented regions' ``background``: on test or on no side, never trained.)
+    test_only = {r.label for r in rows} - {r.label for r in rows if r.split == "train"}
     splits = random_split([r.label for r in rows], seed=seed)
     return [
         replace(r, split="test" if r.label in test_only else s)
@@ -154,16 +177,54 @@ def _random_rows(rows: list[ManifestRow], seed: int) -> list[ManifestRow]:
     ]
 
 
-def _mosd_rows(root: Path, _rule: str) -> list[ManifestRow]:
-    rows = []
+def _mosd_rows(root: Path, _rule: str, *, segmented: bool = False) -> list[ManifestRow]:
+    frame_rows = segmented_frame_rows if segmented else _mosd_frame_rows
+    return [row for frame in _mosd_frames(root) for row in frame_rows(*frame)]
+
+
+def _mosd_frames(root: Path) -> list[tuple[Path, str, str]]:
+    """(path, class, split) of every mOSD frame of the layout."""
+    frames = []
     for part, blocks in MOSD_CLASSES.items():
         for indices, label in blocks:
             for i in indices:
                 path = root / part / f"{part}{i}.pcd"
                 if not path.is_file():
                     raise InputError(f"mOSD layout: {path} not found")
-                rows.extend(_mosd_frame_rows(path, label, "train" if part == "learn" else "test"))
-    return rows
+                frames.append((path, label, "train" if part == "learn" else "test"))
+    return frames
+
+
+def missed_objects(root: str | os.PathLike[str]) -> list[ManifestRow]:
+    """List the mOSD objects that ``regions="segmented"`` leaves out: no region matches them.
+
+    Parameters
+    ----------
+    root : str or path-like
+        The mOSD folder or a data root holding it (as :func:`layout_rows`).
+
+    Returns
+    -------
+    list of ManifestRow
+        The ground-truth rows (label-mask regions, as ``regions="ground-truth"`` writes them)
+        of the objects no segmented region matches at IoU ≥ 0.5; a benchmark counts them as
+        errors of every method.
+
+    Examples
+    --------
+    On the real frames: ``len(missed_objects("../shared/data"))`` objects are missed; every
+    other ground-truth object has exactly one segmented row with its object id.
+
+    >>> missed_objects("/no/such/folder")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    rgbd_rbf.errors.InputError: layout 'mosd': /no/such/folder holds neither learn nor ...
+    """
+    missed: list[ManifestRow] = []
+    for path, label, split in _mosd_frames(_layout_root(Path(root), "mosd")):
+        lost = {f"{path.name}#{k}" for k in match_frame(path).missed}
+        missed.extend(r for r in _mosd_frame_rows(path, label, split) if r.object in lost)
+    return missed
 
 
 def _mosd_frame_rows(path: Path, label: str, split: str) -> list[ManifestRow]:
@@ -294,7 +355,7 @@ def _uw_scene_rows(root: Path, _rule: str) -> list[ManifestRow]:
 
 
 _WRITERS: dict[str, Callable[[Path, str], list[ManifestRow]]] = {
-    "mosd": _mosd_rows,
+    "mosd": _mosd_rows,  # layout_rows passes ``segmented`` itself
     "uw-objects": _uw_object_rows,
     "uw-pcd": _uw_pcd_rows,
     "uw-scenes-v1": _uw_scene_rows,
@@ -314,12 +375,13 @@ def write_manifest_for_layout(
     *,
     split_rule: str = "default",
     seed: int = 0,
+    regions: str = "ground-truth",
 ) -> list[ManifestRow]:
     """Write the manifest of a known layout (the ``rgbd-rbf manifest`` command).
 
     Parameters
     ----------
-    root, layout, split_rule, seed
+    root, layout, split_rule, seed, regions
         As :func:`layout_rows`.
     out_path : str or path-like
         The CSV to write (atomically); its paths are relative to its folder.
@@ -338,7 +400,7 @@ def write_manifest_for_layout(
     >>> sorted({r.label for r in rows})
     ['apple', 'ball', 'banana', 'bowl']
     """
-    rows = layout_rows(root, layout, split_rule=split_rule, seed=seed)
+    rows = layout_rows(root, layout, split_rule=split_rule, seed=seed, regions=regions)
     write_manifest(rows, out_path)
     return rows
 

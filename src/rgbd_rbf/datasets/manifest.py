@@ -21,6 +21,10 @@ A manifest is a CSV file with a header. Columns:
       scikit-image's ``bbox``). The object is the largest segmented region inside the box
       after the support plane is removed. (UW Scenes' own boxes are 1-based inclusive; the
       ``uw-scenes-v1`` layout converts them: ``top - 1, left - 1, bottom, right``.)
+    - ``segment:region,pixels``: one region of an organized PCD frame's default segmentation
+      (:func:`rgbd_rbf.segment`, no options), ``pixels`` its size when the row was written;
+      a frame whose region no longer has that size (the segmentation changed) is a bad row
+      (``layout_rows(..., regions="segmented")`` writes these rows).
 ``color`` (optional, depth+colour frames)
     The colour image. When empty and ``path`` is ``<stem>_depth.<ext>``, ``<stem>.<ext>`` is used
     when it exists (the UW Scenes naming); otherwise the frame has no colour and is a bad row.

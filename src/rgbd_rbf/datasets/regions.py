@@ -2,7 +2,10 @@
 
 A ``region`` cell is empty (the file is the object), raw label values of a labelled organized
 PCD frame (``20-29``, ``20;21``, ``20-29;40``) or a box ``box:top,left,bottom,right``
-(0-based rows/columns, bottom and right exclusive). :func:`path_kind` tells from the file's
+(0-based rows/columns, bottom and right exclusive), or a region of the frame's default
+segmentation ``segment:region,pixels`` (written by ``layout_rows(..., regions="segmented")``;
+the pixel count lets a reader notice that the segmentation changed since the manifest was
+written). :func:`path_kind` tells from the file's
 name and its region how a manifest row is read (see :mod:`rgbd_rbf.datasets.manifest`).
 """
 
@@ -14,7 +17,7 @@ from pathlib import Path
 
 from rgbd_rbf.errors import InputError
 
-__all__ = ["BoxRegion", "LabelRegion", "Region", "parse_region", "path_kind"]
+__all__ = ["BoxRegion", "LabelRegion", "Region", "SegmentRegion", "parse_region", "path_kind"]
 
 _CLOUD_SUFFIXES = (".pcd", ".ply")
 _IMAGE_SUFFIXES = (".png", ".tif", ".tiff")
@@ -59,7 +62,32 @@ class BoxRegion:
         return f"box:{self.top},{self.left},{self.bottom},{self.right}"
 
 
-Region = LabelRegion | BoxRegion
+@dataclass(frozen=True)
+class SegmentRegion:
+    """One region of an organized frame's default segmentation (`rgbd_rbf.segment`).
+
+    Attributes
+    ----------
+    label : int
+        The region's value in the segmentation's ``labels`` (≥ 1).
+    pixels : int
+        Its size in pixels when the manifest was written (a check, not a selector).
+
+    Examples
+    --------
+    >>> region = parse_region("segment:3,1523")
+    >>> region.label, region.pixels, str(region)
+    (3, 1523, 'segment:3,1523')
+    """
+
+    label: int
+    pixels: int
+
+    def __str__(self) -> str:
+        return f"segment:{self.label},{self.pixels}"
+
+
+Region = LabelRegion | BoxRegion | SegmentRegion
 
 
 def parse_region(spec: str) -> Region | None:
@@ -69,11 +97,12 @@ def parse_region(spec: str) -> Region | None:
     ----------
     spec : str
         ``""`` (the file is the object), label values (``"20-29"``, ``"20;21"``) or
-        ``"box:top,left,bottom,right"`` (0-based, bottom/right exclusive).
+        ``"box:top,left,bottom,right"`` (0-based, bottom/right exclusive) or
+        ``"segment:region,pixels"`` (a region of the frame's default segmentation).
 
     Returns
     -------
-    LabelRegion, BoxRegion or None
+    LabelRegion, BoxRegion, SegmentRegion or None
 
     Raises
     ------
@@ -94,7 +123,22 @@ def parse_region(spec: str) -> Region | None:
         return None
     if spec.lower().startswith("box:"):
         return _parse_box(spec)
+    if spec.lower().startswith("segment:"):
+        return _parse_segment(spec)
     return _parse_labels(spec)
+
+
+def _parse_segment(spec: str) -> SegmentRegion:
+    parts = spec[len("segment:") :].split(",")
+    try:
+        label, pixels = (int(p) for p in parts)
+    except ValueError:
+        raise InputError(
+            f"region {spec!r}: expected segment:region,pixels with two integers"
+        ) from None
+    if label < 1 or pixels < 1:
+        raise InputError(f"region {spec!r}: the region and its pixel count must be >= 1")
+    return SegmentRegion(label, pixels)
 
 
 def _parse_box(spec: str) -> BoxRegion:
@@ -137,8 +181,9 @@ def path_kind(path: Path, region: Region | None) -> str:
     -------
     str
         ``"uw-crop"`` (``*_crop.png``), ``"object"`` (a PCD/PLY holding one object),
-        ``"labelled-frame"`` (organized PCD + label values), ``"cloud-box"`` (organized PCD +
-        box), ``"rgbd-box"`` (depth image + box).
+        ``"labelled-frame"`` (organized PCD + label values), ``"segmented-frame"`` (organized
+        PCD + a region of its segmentation), ``"cloud-box"`` (organized PCD + box),
+        ``"rgbd-box"`` (depth image + box).
 
     Raises
     ------
@@ -151,6 +196,8 @@ def path_kind(path: Path, region: Region | None) -> str:
     'uw-crop'
     >>> path_kind(Path("learn0.pcd"), LabelRegion((20,)))
     'labelled-frame'
+    >>> path_kind(Path("learn0.pcd"), SegmentRegion(1, 8021))
+    'segmented-frame'
     """
     name = path.name.lower()
     suffix = path.suffix.lower()
@@ -161,6 +208,8 @@ def path_kind(path: Path, region: Region | None) -> str:
     if suffix in _CLOUD_SUFFIXES:
         if region is None:
             return "object"
+        if isinstance(region, SegmentRegion):
+            return "segmented-frame"
         return "labelled-frame" if isinstance(region, LabelRegion) else "cloud-box"
     if suffix in _IMAGE_SUFFIXES:
         if not isinstance(region, BoxRegion):

@@ -12,6 +12,10 @@ How each kind of ``path`` (see :func:`~rgbd_rbf.datasets.path_kind`) becomes one
 ``labelled-frame`` (organized PCD)
     The finite points whose ``label`` field is one of the region's values. Ground-truth masks:
     no cleaning (mOSD objects are made of several disjoint labelled parts).
+``segmented-frame`` (organized PCD, region ``segment:<region>,<pixels>``)
+    The points of one region of the frame's default segmentation
+    (:func:`rgbd_rbf.datasets.segmented.frame_segmentation`); a region whose size is not the
+    row's (the segmentation changed since the manifest was written) is refused.
 ``rgbd-box`` / ``cloud-box``
     The frame is back-projected (depth+colour) or read (organized PCD); the support plane of
     the whole frame is removed (:func:`rgbd_rbf.segmentation.remove_support_plane`;
@@ -34,6 +38,8 @@ from rgbd_rbf.io import CameraIntrinsics, PointCloud, resolve_intrinsics
 
 from .manifest import BoxRegion, LabelRegion, Manifest, ManifestReport, ManifestRow, RowProblem
 from .manifest import parse_region as _parse_region
+from .regions import SegmentRegion
+from .segmented import frame_segmentation
 
 __all__ = [
     "BOX_SEGMENTATION",
@@ -205,6 +211,24 @@ def _labelled_points(
     return xyz[keep], _cloud_colour(cloud, row.path)[keep]
 
 
+def _segment_points(
+    row: ManifestRow, region: SegmentRegion, _clean: bool, _base: Path | None
+) -> tuple[np.ndarray, np.ndarray]:
+    labels = frame_segmentation(row.path)
+    keep = labels == region.label
+    found = int(keep.sum())
+    if found != region.pixels:
+        raise InputError(
+            f"{row.path.name}: region {row.region!r}: the frame's segmentation now gives region "
+            f"{region.label} {found} pixels, not {region.pixels}; the segmentation changed since "
+            "the manifest was written: write it again (rgbd-rbf manifest --regions segmented)"
+        )
+    cloud = _frame_cloud(row.path)
+    xyz = np.asarray(cloud.xyz, dtype=np.float64)
+    keep &= np.isfinite(xyz).all(axis=-1)
+    return xyz[keep], _cloud_colour(cloud, row.path)[keep]
+
+
 def _box_points(
     row: ManifestRow, region: BoxRegion, _clean: bool, base: Path | None
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -316,6 +340,7 @@ _READERS: dict[str, Callable[..., tuple[np.ndarray, np.ndarray]]] = {
     "object": _object_points,
     "uw-crop": _crop_points,
     "labelled-frame": _labelled_points,
+    "segmented-frame": _segment_points,
     "rgbd-box": _box_points,
     "cloud-box": _box_points,
 }
