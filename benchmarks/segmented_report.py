@@ -26,9 +26,11 @@ def markdown(result: dict[str, Any]) -> str:
     lines = [
         "# Recognition on segmented regions (issue 14 item 5) — shift protocol rotations",
         "",
-        f"Command: `{result['command']}` ({result['seconds']:.0f} s), code and default "
-        f"segmentation of commit `{result['commit']}`. Rule and definitions: the script's "
-        "docstring (committed before its first run; nothing tuned). Test sides, looked at once.",
+        f"Command: `{result['command']}` ({result['seconds']:.0f} s), run at commit "
+        f"`{result['commit']}`; the default segmentation's code last changed at "
+        f"`{result.get('segmentation_commit', result['commit'])}`. Rule and definitions: the "
+        "script's docstring (committed before its first run; nothing tuned). Test sides, "
+        "looked at once.",
         "",
         "Objects = ground-truth objects of a trained class on the test side; on segmented test "
         "sides a **missed** object (no region at IoU ≥ 0.5) counts as not covered and wrong. "

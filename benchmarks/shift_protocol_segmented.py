@@ -97,6 +97,8 @@ from shift_protocol import fit_like_train, relative_folds  # benchmarks/ is not 
 CONDITIONS = ("ground-truth", "segmented", "gt-train, seg-test")
 MOSD_CLASSES = ("box", "cylinder")
 MOSD = "osd-mosd-pcl"
+SEGMENTATION_CODE = ("src/rgbd_rbf/_segment_options.py", "src/rgbd_rbf/pipeline.py")
+"""Besides ``segmentation/``: where ``rgbd_rbf.segment``'s defaults live."""
 
 
 # ------------------------------------------------------------------------------------ data
@@ -383,6 +385,7 @@ def run(args: argparse.Namespace, log) -> dict[str, Any]:
     result: dict[str, Any] = {
         "preset": args.preset,
         "commit": _commit(),
+        "segmentation_commit": _commit("src/rgbd_rbf/segmentation", *SEGMENTATION_CODE),
         "command": " ".join(["benchmarks/shift_protocol_segmented.py", *sys.argv[1:]]),
         "segmentation": segmentation_counts(args.data),
         "missed_objects": [r.object for r in missed],
@@ -423,11 +426,11 @@ def run(args: argparse.Namespace, log) -> dict[str, Any]:
     return result
 
 
-def _commit() -> str:
+def _commit(*paths: str) -> str:
+    """The checkout's commit, or (``paths``) the last commit that changed them."""
+    command = ["git", "log", "-1", "--format=%h", *(["--", *paths] if paths else [])]
     try:
-        return subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
-        ).stdout.strip()
+        return subprocess.run(command, capture_output=True, text=True, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
 
