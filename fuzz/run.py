@@ -141,7 +141,14 @@ def main() -> None:
     parser.add_argument("--inputs", type=int, default=1_000_000)
     parser.add_argument("--smoke", action="store_true", help="random mutations, no atheris")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--keep-going", action="store_true", help="smoke: record crashes")
+    parser.add_argument(
+        "--keep-going", action="store_true",
+        help="record crashes and go on (smoke: every distinct one; atheris: the next chunk)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--max-seconds", type=float, default=None,
+        help="atheris: start no chunk after this many seconds, and stop a chunk at them",
+    )  # fmt: skip
     parser.add_argument("--rss-limit-mb", type=int, default=1024)
     parser.add_argument("--chunk", type=int, default=20_000, help="inputs per child process")
     parser.add_argument("--in-process", action="store_true", help=argparse.SUPPRESS)
@@ -161,27 +168,48 @@ def main() -> None:
             traceback.print_exc()
             sys.exit("atheris is not installed: pip install -e '.[fuzz]' (or use --smoke)")
     for name in names:
-        if _chunked(name, args.inputs, args.chunk, args.rss_limit_mb, extra) != 0:
+        rc = _chunked(name, args.inputs, args.chunk, args.rss_limit_mb, extra,
+                      args.max_seconds, args.keep_going)  # fmt: skip
+        if rc != 0:
             sys.exit(f"{name}: crash, see fuzz/crashes/{name}/")
 
 
-def _chunked(name: str, n_inputs: int, chunk: int, rss_limit_mb: int, extra: list[str]) -> int:
+def _chunked(
+    name: str,
+    n_inputs: int,
+    chunk: int,
+    rss_limit_mb: int,
+    extra: list[str],
+    max_seconds: float | None = None,
+    keep_going: bool = False,
+) -> int:
     """Run ``n_inputs`` in child processes of ``chunk`` inputs each, sharing the corpus.
 
     libFuzzer exits the process at the end of a run, and atheris' comparison tracing keeps
     the numpy arrays compared (``raw == 0``) alive, ~14 kB per input of the UW reader: fresh
-    processes keep the resident set far under ``-rss_limit_mb``.
+    processes keep the resident set far under ``-rss_limit_mb``. ``max_seconds`` bounds the
+    whole run (wall clock, libFuzzer's ``-max_total_time`` for the last chunk); with
+    ``keep_going`` a crashing chunk is counted as a whole and the next one starts (its input
+    is in ``fuzz/crashes/<name>/``; the chunk's log says how many inputs it ran).
     """
-    done = 0
+    done, crashes, start = 0, 0, time.monotonic()
     while done < n_inputs:
         runs = min(chunk, n_inputs - done)
+        limit = []
+        if max_seconds is not None:
+            left = int(max_seconds - (time.monotonic() - start))
+            if left < 10:
+                break
+            limit = [f"-max_total_time={left}"]
         cmd = [sys.executable, __file__, name, f"--inputs={runs}", "--in-process",
-               f"--rss-limit-mb={rss_limit_mb}", f"-seed={done + 1}", *extra]  # fmt: skip
+               f"--rss-limit-mb={rss_limit_mb}", f"-seed={done + 1}", *limit, *extra]  # fmt: skip
         rc = subprocess.call(cmd)
-        if rc != 0:
+        if rc != 0 and not keep_going:
             return rc
+        crashes += rc != 0
         done += runs
-        print(f"{name}: {done} of {n_inputs} inputs run, no crash", flush=True)
+        print(f"{name}: {done} of {n_inputs} inputs scheduled, {crashes} crashing chunks, "
+              f"{time.monotonic() - start:.0f} s", flush=True)  # fmt: skip
     return 0
 
 

@@ -702,12 +702,16 @@ def speed_up_rosbags() -> None:
     arguments (successes only: a failing text is parsed again every time), and the ``exec``
     of generated source by the source text (the names it defined are copied into the new
     module). A mutated definition is a new text and takes the real path. Seeds read ~7×
-    faster, mutated inputs ~6×.
+    faster, mutated inputs ~6×. ROS 2 bags: rosbags reads ``metadata.yaml`` with ruamel's
+    pure-Python YAML parser (~30 ms, most of an MCAP input's time); its ``load`` is memoized
+    by the text too (a deep copy is returned each time).
     """
     import builtins
+    import copy
     import functools
 
     import rosbags.highlevel.anyreader as anyreader
+    import rosbags.rosbag2.reader as bag2_reader
     import rosbags.serde.utils as serde_utils
     import rosbags.typesys.store as store
 
@@ -731,6 +735,23 @@ def speed_up_rosbags() -> None:
         else:
             namespace.update(defined)
 
+    class CachedYAML:
+        """rosbags' ``YAML(typ="safe")`` whose ``load`` is memoized by the text (deep copies)."""
+
+        def __init__(self, **options: object) -> None:
+            self.options = options
+
+        def load(self, text: str) -> object:
+            key = (text, tuple(sorted(self.options.items())))
+            if key not in yaml_cache:
+                if len(yaml_cache) >= 4096:
+                    yaml_cache.clear()
+                yaml_cache[key] = real_yaml(**self.options).load(text)
+            return copy.deepcopy(yaml_cache[key])
+
+    real_yaml = bag2_reader.YAML
+    yaml_cache: dict[tuple[str, tuple[tuple[str, object], ...]], object] = {}
+    bag2_reader.YAML = CachedYAML  # type: ignore[attr-defined,misc]
     serde_utils.exec = cached_exec  # type: ignore[attr-defined]
     store.exec = cached_exec  # type: ignore[attr-defined]
     anyreader.get_types_from_msg = functools.lru_cache(4096)(anyreader.get_types_from_msg)

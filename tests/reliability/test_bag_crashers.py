@@ -116,3 +116,14 @@ def test_damaged_bare_db3_leaves_no_folder(tmp_path):
             list(read_bag_frames(path))
         gc.collect()
     assert [w for w in caught if issubclass(w.category, ResourceWarning)] == []
+
+
+def test_db3_message_data_stored_as_text(tmp_path):
+    """rosbags hands a message column holding TEXT to its CDR decoder (``bytes(str)``:
+    TypeError); io._bagfile checks the type first. Made by hand like the fuzzer's input."""
+    path = _bare_db3(tmp_path)
+    with closing(sqlite3.connect(path)) as db:
+        db.execute("UPDATE messages SET data = CAST(data AS TEXT) WHERE topic_id = 1")
+        db.commit()
+    with pytest.raises(FileFormatError, match=r"recording\.db3: damaged message: .* is not bytes"):
+        list(read_bag_frames(path))

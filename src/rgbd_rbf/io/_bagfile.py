@@ -130,6 +130,12 @@ class Bag:
                         self.path,
                         f"damaged index: a message of {conn.topic!r} where {topics} were read",
                     )
+                if not isinstance(raw, bytes | bytearray | memoryview):
+                    # a damaged sqlite3 record can hold TEXT where the message BLOB should be;
+                    # rosbags would fail on it with a TypeError (the bag-db3 fuzz target)
+                    raise FileFormatError(
+                        self.path, f"damaged message: {conn.topic!r} data is not bytes"
+                    )
                 yield conn.topic, int(t_ns), self.reader.deserialize(raw, conn.msgtype)
         except self.errors as err:
             raise FileFormatError(self.path, f"damaged message: {_why(err)}") from err
@@ -156,8 +162,10 @@ def _reader_errors() -> tuple[type[BaseException], ...]:
     on a damaged page: the ``bag-db3`` fuzz target); ``apsw.Error`` is the base of apsw's
     errors. Its MCAP storage reads a record's length from the file and then that many bytes,
     unchecked: a huge length gives ``MemoryError`` or ``OverflowError`` from ``read``
-    (the ``bag-mcap`` fuzz target). Only rosbags' calls are inside these ``try`` blocks, so
-    none of these can hide an error of rgbd-rbf's own decoding.
+    (the ``bag-mcap`` fuzz target); it parses a channel's QoS metadata as YAML and indexes the
+    result without checking its shape (``TypeError`` when it is a list of strings: the same
+    target). Only rosbags' calls are inside these ``try`` blocks, so none of these can hide
+    an error of rgbd-rbf's own decoding.
     """
     import apsw  # rosbags' sqlite3 driver, installed with it
     from rosbags.rosbag1 import ReaderError as Reader1Error
@@ -165,7 +173,7 @@ def _reader_errors() -> tuple[type[BaseException], ...]:
 
     return (
         Reader1Error, Reader2Error, KeyError, ValueError, AssertionError, SyntaxError,
-        struct.error, apsw.Error, MemoryError, OverflowError,
+        struct.error, apsw.Error, MemoryError, OverflowError, TypeError,
     )  # fmt: skip
 
 
