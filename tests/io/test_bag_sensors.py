@@ -278,3 +278,70 @@ def test_compressed_depth_with_a_bomb_header_is_one_line_error():
     msg = SimpleNamespace(data=bytes(small), format="16UC1; compressedDepth png")
     with pytest.raises(InputError, match=r"^compressedDepth image .*: header claims 9000 × 9000"):
         compressed_depth(msg, 1000.0)
+
+
+REALSENSE_V3 = REALSENSE.parent / "desk_rs_v3.bag"
+
+
+def _ros1_without(src: Path, dst: Path, suffix: str) -> Path:
+    """Copy of a ROS 1 bag without the topics ending with ``suffix`` (raw records kept)."""
+    from rosbags.rosbag1 import Reader, Writer
+
+    with Reader(src) as reader, Writer(dst) as writer:
+        conns = {}
+        for c in reader.connections:
+            if not c.topic.endswith(suffix):
+                conns[c.id] = writer.add_connection(
+                    c.topic, c.msgtype, msgdef=c.msgdef.data, md5sum=c.digest
+                )
+        assert len(conns) < len(reader.connections)
+        for c, t_ns, raw in reader.messages():
+            if c.id in conns:
+                writer.write(conns[c.id], t_ns, raw)
+    return dst
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_old_realsense_ros1_layout_read_with_depth_units_and_extrinsics(shared_data):
+    """``desk_rs_v3.bag`` mimics librealsense < 2.55's ROS 1 layout (a mimic, see its SOURCE.md)
+    with the frames of the librealsense-written ``desk_rs.db3``: the same frames come out —
+    depth through ``option/Depth Units/value`` (0.0001 m, not the 1 mm default), colour aligned
+    through ``…/tf/0`` (its images name no frame: empty frame_id)."""
+    from PIL import Image
+
+    assert REALSENSE_V3.stat().st_size < 1_000_000
+    old = list(read_bag_stamped(REALSENSE_V3, tolerance=0.05))
+    new = list(read_bag_stamped(REALSENSE, tolerance=0.05))
+    assert len(old) == len(new) == 2
+    for (stamp, frame_id, frame), (stamp2, _, frame2), n in zip(old, new, (1, 3), strict=True):
+        assert stamp == stamp2 and frame_id == ""
+        depth_mm = np.asarray(Image.open(shared_data / DESK1 / f"desk_1_{n}_depth.png"))[::2, ::2]
+        truth = np.where(depth_mm > 0, depth_mm / 1000.0, np.nan)
+        assert np.allclose(frame.depth, truth, equal_nan=True, atol=1e-6)
+        assert np.array_equal(frame.color, frame2.color)  # aligned as the librealsense file
+        assert (frame.intrinsics.fx, frame.intrinsics.cx) == pytest.approx((285.15, 159.5))
+    raw = _raw_colour(1)  # the colour camera's own image differs from the aligned one
+    assert np.median(np.abs(raw - old[0][2].color.astype(int)).mean(axis=-1)) > 5
+
+
+@pytest.mark.real
+def test_old_realsense_layout_without_extrinsics_is_refused(tmp_path):
+    """Empty frame ids say nothing, but two RealSense streams are two cameras: without their
+    extrinsics the colour is refused (depth alone still reads)."""
+    bag = _ros1_without(REALSENSE_V3, tmp_path / "no_tf.bag", "/tf/0")
+    with pytest.raises(InputError, match=r"no_tf\.bag: colour /device_0/sensor_1/Color_0/image/"
+                       r"data \(frame ''\) is not registered .* record depth aligned"):  # fmt: skip
+        next(read_bag_frames(bag, tolerance=0.05))
+    _, frame = next(read_bag_frames(bag, color_topic=False))
+    assert frame.color is None and np.nanmax(frame.depth) < 10
+
+
+@pytest.mark.real
+def test_old_realsense_layout_without_depth_units_reads_millimetres(tmp_path):
+    """Without its Depth Units option the same z16 values are read as millimetres: 10× too far
+    (the option is what makes the scale right)."""
+    bag = _ros1_without(REALSENSE_V3, tmp_path / "no_units.bag", "Depth Units/value")
+    _, frame = next(read_bag_frames(bag, color_topic=False))
+    _, right = next(read_bag_frames(REALSENSE_V3, color_topic=False))
+    assert np.allclose(frame.depth, right.depth * 10, equal_nan=True, rtol=1e-6)

@@ -14,12 +14,14 @@ holds, looked for in this order:
 
 with the colour camera's ``CameraInfo``. Without them the frame is refused, with how to
 record aligned: colour from another, named camera is never accepted as if it were registered,
-whatever its size. Only a recording whose images name no frame at all and that holds no
-extrinsics is read as registered (nothing in it says otherwise).
+whatever its size. Only a recording whose images name no frame at all, that holds no
+extrinsics and whose topics are not two RealSense streams (``/device_0/sensor_0/Depth_0`` and
+``/device_0/sensor_1/Color_0``: two cameras) is read as registered (nothing says otherwise).
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from typing import Any
 
@@ -42,6 +44,16 @@ HOW_TO_ALIGN = (
     "recorder, or the ROS wrapper's align_depth:=true and its aligned_depth_to_color topic), "
     "or read depth only (color_topic=False)"
 )
+
+
+_REALSENSE_STREAM = re.compile(r"^/device_\d+/sensor_\d+/[A-Za-z]+_\d+/image/")
+
+
+def _two_realsense_streams(topics: BagTopics) -> bool:
+    """Depth and colour are images of two RealSense streams (two cameras, whatever the size)."""
+    assert topics.color is not None
+    ours = [_REALSENSE_STREAM.match(t) for t in (topics.depth, topics.color)]
+    return all(ours) and _stream(topics.depth) != _stream(topics.color)
 
 
 def _stream(topic: str) -> str:
@@ -128,8 +140,9 @@ def color_aligner(
     if depth_frame == color_frame and depth_frame:
         return None
     depth2color = _depth2color(bag, topics, depth_frame, color_frame)
-    if depth2color is None and not depth_frame and not color_frame:
-        return None  # no frame names and no extrinsics: nothing says the cameras differ
+    unnamed = not depth_frame and not color_frame
+    if depth2color is None and unnamed and not _two_realsense_streams(topics):
+        return None  # no frame names, no extrinsics, one stream: nothing says they differ
     if depth2color is None:
         raise InputError(
             f"{bag.path}: colour {topics.color} (frame {color_frame!r}) is not registered to "
