@@ -713,6 +713,7 @@ def speed_up_rosbags() -> None:
     import rosbags.highlevel.anyreader as anyreader
     import rosbags.rosbag2.reader as bag2_reader
     import rosbags.serde.utils as serde_utils
+    import rosbags.typesys as typesys
     import rosbags.typesys.store as store
 
     if getattr(store, "exec", None) is not None:
@@ -754,8 +755,12 @@ def speed_up_rosbags() -> None:
     bag2_reader.YAML = CachedYAML  # type: ignore[attr-defined,misc]
     serde_utils.exec = cached_exec  # type: ignore[attr-defined]
     store.exec = cached_exec  # type: ignore[attr-defined]
-    anyreader.get_types_from_msg = functools.lru_cache(4096)(anyreader.get_types_from_msg)
-    anyreader.get_types_from_idl = functools.lru_cache(4096)(anyreader.get_types_from_idl)
+    # the names AnyReader calls, and rosbags.typesys' own (io._bagfile checks the type names
+    # on rosbags' parse of the definitions before AnyReader parses them again)
+    from_msg = functools.lru_cache(4096)(anyreader.get_types_from_msg)
+    from_idl = functools.lru_cache(4096)(anyreader.get_types_from_idl)
+    anyreader.get_types_from_msg = typesys.get_types_from_msg = from_msg  # type: ignore[assignment]
+    anyreader.get_types_from_idl = typesys.get_types_from_idl = from_idl  # type: ignore[assignment]
 
 
 # --------------------------------------------------------------------------- registry

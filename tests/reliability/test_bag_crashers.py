@@ -127,3 +127,68 @@ def test_db3_message_data_stored_as_text(tmp_path):
         db.commit()
     with pytest.raises(FileFormatError, match=r"recording\.db3: damaged message: .* is not bytes"):
         list(read_bag_frames(path))
+
+
+def _with_definition(tmp_path: Path, encoding: str, text: str) -> Path:
+    """A bare .db3 whose ``sensor_msgs/msg/Image`` definition is replaced by ``text``."""
+    path = _bare_db3(tmp_path)
+    with closing(sqlite3.connect(path)) as db:
+        db.execute(
+            "UPDATE message_definitions SET encoding = ?, encoded_message_definition = ? "
+            "WHERE topic_type = 'sensor_msgs/msg/Image'",
+            (encoding, text),
+        )
+        assert db.total_changes == 1
+        db.commit()
+    return path
+
+
+@pytest.mark.parametrize(
+    ("encoding", "text", "name"),
+    [
+        # a top-level IDL struct named like the generated module's own names: rosbags' exec of
+        # its generated source raised AttributeError ('T' has no attribute 'BASE') ...
+        ("ros2idl", "struct T { long x; };", "T"),
+        # ... or silently replaced the dataclass decorator of every later class
+        ("ros2idl", "struct dataclass { long x; };\nstruct B { long y; };", "B"),
+        # a digit-led package, which rosbags' msg grammar accepts: SyntaxError in its exec
+        ("ros2msg", "uint8 x\n" + "=" * 80 + "\nMSG: 9pkg/Thing\nuint8 y\n", "9pkg/msg/Thing"),
+    ],
+)
+def test_crafted_type_names_refused_before_rosbags_generates_code(tmp_path, encoding, text, name):
+    path = _with_definition(tmp_path, encoding, text)
+    with pytest.raises(
+        FileFormatError, match=rf"recording\.db3: declares message type '{name}', not a ROS type"
+    ):
+        list(read_bag_frames(path))
+
+
+def test_nothing_generated_for_a_refused_name(tmp_path, monkeypatch):
+    """The check runs before rosbags registers anything: its code generator is never called."""
+    import rosbags.typesys.store
+
+    calls = []
+
+    def spy(*args, **kwargs):
+        calls.append(args)
+        raise AssertionError("rosbags generated code for a refused bag")
+
+    monkeypatch.setattr(rosbags.typesys.store, "generate_python_code", spy)
+    path = _with_definition(tmp_path, "ros2idl", "struct T { long x; };")
+    with pytest.raises(FileFormatError, match=r"declares message type 'T'"):
+        list(read_bag_frames(path))
+    assert calls == []
+
+
+def test_ros_type_names_pass(tmp_path):
+    """The real IDL of a message type (one module per level) passes the check."""
+    idl = (
+        "module sensor_msgs { module msg { struct Image { string encoding; "
+        "sequence<uint8> data; }; }; };"
+    )
+    path = _with_definition(tmp_path, "ros2idl", idl)
+    # rosbags then reads the images with this (wrong) definition: a damaged message, or a
+    # hash mismatch, but not a refused name
+    with pytest.raises(FileFormatError) as err:
+        list(read_bag_frames(path))
+    assert "not a ROS type name" not in str(err.value)

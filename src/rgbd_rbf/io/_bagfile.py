@@ -6,6 +6,7 @@ See :mod:`rgbd_rbf.io.bags` for the rules; :func:`bag_topics` is public there.
 from __future__ import annotations
 
 import os
+import re
 import struct
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -96,15 +97,21 @@ class Bag:
             if paths[0].suffix == ".bag"
             else rb.typesys.Stores.ROS2_HUMBLE
         )
-        self.errors = (rb.highlevel.AnyReaderError, *_reader_errors())
+        # TypesysError: rosbags' message-definition grammars, called by _check_type_names
+        self.errors = (rb.highlevel.AnyReaderError, rb.typesys.TypesysError, *_reader_errors())
         try:
             self.reader = rb.highlevel.AnyReader(
                 paths, default_typestore=rb.typesys.get_typestore(store)
             )
+            for reader in self.reader.readers:
+                _check_type_names(type(reader)(reader.path), path)
             self.reader.open()
         except self.errors as err:
             self._remove_folder()  # a damaged bare .db3 must not leave its folder behind
             raise FileFormatError(path, f"cannot be read as a ROS bag: {_why(err)}") from err
+        except FileFormatError:  # a type name refused by _check_type_names
+            self._remove_folder()
+            raise
 
     def _remove_folder(self) -> None:
         if self._folder is not None:
@@ -175,6 +182,61 @@ def _reader_errors() -> tuple[type[BaseException], ...]:
         Reader1Error, Reader2Error, KeyError, ValueError, AssertionError, SyntaxError,
         struct.error, apsw.Error, MemoryError, OverflowError, TypeError,
     )  # fmt: skip
+
+
+# A message type name rosbags may turn into Python: ``package(/subfolder)*/Name``, identifiers of
+# ASCII letters, digits and underscores, packages starting with a lower-case letter. rosbags
+# writes each type it registers into generated Python source as a bare identifier
+# (``class {pkg}__msg__{Name}:``) and into string literals, then ``exec``s it: its grammars
+# keep quotes and brackets out, but they accept a digit-led package (a SyntaxError) and an IDL
+# struct outside any module, whose bare name can rebind the generated module's own names
+# (``struct T`` → AttributeError, ``struct dataclass`` → every later class replaced).
+_TYPE_NAME = re.compile(r"[a-z][a-z0-9_]*(?:/[A-Za-z][A-Za-z0-9_]*)*/[A-Za-z][A-Za-z0-9_]*")
+_IDL_SEPARATOR = "=" * 80 + "\n"
+
+
+def _check_type_names(reader: Any, path: Path) -> None:
+    """Refuse a recording declaring a message type rosbags should not generate code for.
+
+    ``reader`` is an unopened rosbags ROS 1 or ROS 2 reader of the recording (a fresh one:
+    the bag's own reader is opened after this check). Every connection's type, and every
+    type its embedded definition declares or refers to, must match :data:`_TYPE_NAME`,
+    checked on rosbags' own parse of the definitions before any of them is registered.
+    """
+    from rosbags.interfaces import MessageDefinitionFormat
+    from rosbags.typesys import get_types_from_idl, get_types_from_msg
+
+    with reader:
+        connections = list(reader.connections)
+    for conn in connections:
+        names = {conn.msgtype}
+        typs: dict[str, Any] = {}
+        if conn.msgdef.format == MessageDefinitionFormat.MSG:
+            typs = get_types_from_msg(conn.msgdef.data, conn.msgtype)
+        elif conn.msgdef.format == MessageDefinitionFormat.IDL:
+            data = conn.msgdef.data  # one IDL, or several after "IDL: <name>" lines, as rosbags
+            texts = [data]
+            if data.startswith(_IDL_SEPARATOR + "IDL: "):
+                texts = [part.partition("\n")[2] for part in data.split(_IDL_SEPARATOR)[1:]]
+            for text in texts:
+                typs.update(get_types_from_idl(text))
+        for name, (_, fields) in typs.items():
+            names.add(name)
+            names.update(_referenced(desc) for _, desc in fields)
+        names.discard("")
+        if bad := sorted(n for n in names if not _TYPE_NAME.fullmatch(n)):
+            raise FileFormatError(
+                path, f"declares message type {bad[0]!r}, not a ROS type name (package/Name)"
+            )
+
+
+def _referenced(desc: Any) -> str:
+    """Return the message type a field refers to ('' for a base type)."""
+    from rosbags.interfaces import Nodetype
+
+    while desc[0] in (Nodetype.ARRAY, Nodetype.SEQUENCE):
+        desc = desc[1][0]
+    return str(desc[1]) if desc[0] == Nodetype.NAME else ""
 
 
 def _why(err: BaseException) -> str:
