@@ -219,3 +219,30 @@ def test_the_map_is_cached_and_the_cache_bounded():
         _map("plumb_bob", np.eye(3), P * [[fx / 540], [1], [1]])
     info = undistortion.cache_info()
     assert info.currsize <= info.maxsize == 8
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_distorted_colour_camera_undistorted_before_alignment(shared_data, tmp_path):
+    """Colour from its own camera (frame ``rgb``, joined to the depth's ``camera`` by
+    ``/tf_static``, as ROS drivers publish), both cameras recorded through the same plumb_bob
+    lens: the colour is undistorted with its own CameraInfo, then aligned; it lands on the
+    original pixels (or a neighbour's), as when the cameras share a frame."""
+    from _bag_writer import RawFrame, desk1_frames, write_bag
+    from rgbd_rbf.io import read_bag_frames
+
+    d = np.array(DISTORTIONS["plumb_bob"])
+    (real,) = desk1_frames(shared_data, numbers=(1,))
+    raw_depth, raw_rgb = _distorted_frame(real.depth_mm, real.rgb, d)
+    frames = [RawFrame(real.stamp_ns, raw_depth, raw_rgb)]
+    bag = write_bag(tmp_path / "two_cameras", frames, storage="mcap", distortion=tuple(d),
+                    color_frame_id="rgb", static_tf=[("camera", "rgb", np.eye(4))])  # fmt: skip
+    ((_, frame),) = list(read_bag_frames(bag))
+    coloured = np.isfinite(frame.depth) & (frame.color.sum(axis=-1) > 0)
+    assert _near_original(frame.color, real.rgb)[coloured].mean() > 0.99
+    assert coloured.mean() > 0.6
+    # without /tf_static the two cameras are not known to be one: refused
+    alone = write_bag(tmp_path / "no_tf", frames, storage="mcap", distortion=tuple(d),
+                      color_frame_id="rgb")  # fmt: skip
+    with pytest.raises(InputError, match=r"frame 'rgb'.* holds no extrinsics"):
+        next(read_bag_frames(alone))

@@ -117,11 +117,11 @@ class Undistortion:
         InputError
             The image is not the size its ``CameraInfo`` gives.
         """
-        h, w = self.camera.height, self.camera.width
-        if image.shape[:2] != (h, w):
+        h, w = image.shape[:2]
+        if (h, w) != (self.camera.height, self.camera.width):
             raise InputError(
-                f"{what} is {image.shape[:2]} (H, W) but its CameraInfo describes a "
-                f"{(h, w)} image: cannot undistort it"
+                f"{what} is {(h, w)} (H, W) but its CameraInfo describes a "
+                f"{(self.camera.height, self.camera.width)} image: cannot undistort it"
             )
         flat = image.reshape(h * w, *image.shape[2:])
         out = flat[self.source]
