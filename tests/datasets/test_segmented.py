@@ -189,6 +189,15 @@ def test_background_regions_are_never_trained(segmented):
 
 @pytest.mark.shared
 @pytest.mark.real
+def test_the_random_rule_never_trains_background(shared_data, segmented):
+    rows = layout_rows(shared_data, "mosd", regions="segmented", split_rule="random")
+    assert [r.object for r in rows] == [r.object for r in segmented]
+    assert {r.split for r in rows if r.label == BACKGROUND_LABEL} == {"test"}
+    assert {r.split for r in rows if r.label != BACKGROUND_LABEL} == {"train", "test"}
+
+
+@pytest.mark.shared
+@pytest.mark.real
 def test_segmented_manifest_round_trips_and_the_cli_says_what_was_missed(
     shared_data, segmented, tmp_path, capsys
 ):
