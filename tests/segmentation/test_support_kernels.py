@@ -10,7 +10,7 @@ import pytest
 from rgbd_rbf.io import read_pcd
 from rgbd_rbf.segmentation import remove_support_planes
 from rgbd_rbf.segmentation._components import label_components
-from rgbd_rbf.segmentation._support_kernels import band_touching, largest_patch
+from rgbd_rbf.segmentation._support_kernels import band_touching, every_nth, largest_patch
 
 GAP = 0.01
 
@@ -127,3 +127,12 @@ def test_walks_equal_the_frame_labelling_on_real_frames(shared_data, name):
         got = _touching(xyz, finite, table.normal, offset, seed)
         assert got.any()
         assert np.array_equal(got, _touching_reference(xyz, band, seed))
+
+
+@pytest.mark.parametrize("step", [1, 2, 7, 50])
+def test_every_nth_equals_flatnonzero_strided(step):
+    mask = np.random.default_rng(step).random(1000) < 0.3
+    want = np.flatnonzero(mask)[::step]
+    got = np.full(want.size, -1, np.int64)
+    every_nth(mask, step, got)
+    assert np.array_equal(got, want)

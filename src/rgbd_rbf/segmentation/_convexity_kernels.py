@@ -11,10 +11,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from rgbd_rbf.segmentation._components import _close
+
 __all__ = [
-    "add_regions",
     "finish_regions",
     "grow_regions",
+    "label_leftovers",
     "listed_normals",
     "point_normals",
     "seed_mask",
@@ -46,19 +48,6 @@ def _near(xyz: np.ndarray, i: int, j: int, lim2: np.float32) -> bool:
 
 
 @njit(cache=True, nogil=True)
-def _column_links(xyz: np.ndarray, ok: np.ndarray, gap2: np.float32, cols: np.ndarray) -> None:
-    """Fill ``cols[r, c]`` with the broken links down column c above row r (both passes')."""
-    height, width = cols.shape
-    for c in range(width):
-        cols[0, c] = 0
-    for r in range(1, height):
-        for c in range(width):
-            i = r * width + c
-            link = ok[i - width] and ok[i] and _near(xyz, i - width, i, gap2)
-            cols[r, c] = cols[r - 1, c] + (0 if link else 1)
-
-
-@njit(cache=True, nogil=True)
 def gap_prefix(
     xyz: np.ndarray, ok: np.ndarray, gap2: np.float32, rows: np.ndarray, cols: np.ndarray
 ) -> None:
@@ -67,16 +56,24 @@ def gap_prefix(
     A link between two 4-neighbours is broken when either is unusable or they are not closer
     than ``sqrt(gap2)``. ``rows[r, c]`` (H, W) int32 ← broken links between columns j and j + 1
     of row r for j < c; ``cols[r, c]`` the same down column c for rows above r. The stretch
-    from (r, c0) to (r, c1) is unbroken when ``rows[r, c1] == rows[r, c0]``.
+    from (r, c0) to (r, c1) is unbroken when ``rows[r, c1] == rows[r, c0]``. One raster pass
+    writes both (the row above is still in cache when a pixel's upper link is read; the
+    body is written out because a helper called per pixel made the pass 10× slower).
     """
     height, width = rows.shape
     for r in range(height):
-        rows[r, 0] = 0
-        for c in range(1, width):
+        for c in range(width):
             i = r * width + c
-            link = ok[i - 1] and ok[i] and _near(xyz, i - 1, i, gap2)
-            rows[r, c] = rows[r, c - 1] + (0 if link else 1)
-    _column_links(xyz, ok, gap2, cols)
+            if c == 0:
+                rows[r, 0] = 0
+            else:
+                link = ok[i - 1] and ok[i] and _near(xyz, i - 1, i, gap2)
+                rows[r, c] = rows[r, c - 1] + (0 if link else 1)
+            if r == 0:
+                cols[0, c] = 0
+            else:
+                link = ok[i - width] and ok[i] and _near(xyz, i - width, i, gap2)
+                cols[r, c] = cols[r - 1, c] + (0 if link else 1)
 
 
 @njit(cache=True, nogil=True)
@@ -89,10 +86,10 @@ def usable_gap_prefix(
     rows: np.ndarray,
     cols: np.ndarray,
 ) -> None:
-    """`usable_points` then `gap_prefix` in one pass over the rows (same results).
+    """`usable_points` then `gap_prefix` in one raster pass (same results).
 
-    ``ok[i]`` is set when the row pass reaches pixel i, before its left link is tested;
-    the column pass runs after, on the finished ``ok``.
+    ``ok[i]`` is set when the pass reaches pixel i, before its left and upper links (which
+    look only backwards) are counted.
     """
     height, width = rows.shape
     for r in range(height):
@@ -109,7 +106,11 @@ def usable_gap_prefix(
             else:
                 link = ok[i - 1] and ok[i] and _near(xyz, i - 1, i, gap2)
                 rows[r, c] = rows[r, c - 1] + (0 if link else 1)
-    _column_links(xyz, ok, gap2, cols)
+            if r == 0:
+                cols[0, c] = 0
+            else:
+                link = ok[i - width] and ok[i] and _near(xyz, i - width, i, gap2)
+                cols[r, c] = cols[r - 1, c] + (0 if link else 1)
 
 
 @njit(cache=True, nogil=True)
@@ -387,11 +388,44 @@ def grow_regions(
 
 
 @njit(cache=True, nogil=True)
-def add_regions(labels: np.ndarray, extra: np.ndarray, n: int) -> None:
-    """``labels[i] ← n + extra[i]`` where ``extra[i] > 0`` (flat int32, in place)."""
-    for i in range(labels.size):
-        if extra[i] > 0:
-            labels[i] = n + extra[i]
+def label_leftovers(
+    xyz3: np.ndarray,
+    ok: np.ndarray,
+    labels: np.ndarray,
+    width: int,
+    gap: np.float32,
+    n: int,
+    queue: np.ndarray,
+) -> int:
+    """Label the usable pixels still at 0 by their depth-gap components, as ``n + 1, n + 2…``.
+
+    The components and their numbers are `label_components`' on the mask ``ok & (labels ==
+    0)`` (4-connected, its `_close` test, numbered in raster order of their first pixel):
+    a raster scan starts a walk at each such pixel not yet labelled, and the walk labels its
+    component at once. ``xyz3`` (3·N,) float32 flat points, ``ok`` (N,) bool, ``labels``
+    (N,) int32 in place; ``queue`` (N,) int64 scratch. Returns how many were added.
+    """
+    height = labels.size // width
+    k = 0
+    for s in range(labels.size):
+        if labels[s] != 0 or not ok[s]:
+            continue
+        k += 1
+        labels[s] = n + k
+        queue[0] = s
+        head, top = 0, 1
+        while head < top:
+            i = queue[head]
+            head += 1
+            x, y, z = xyz3[3 * i], xyz3[3 * i + 1], xyz3[3 * i + 2]
+            r, c = i // width, i % width
+            for j, inside in ((i - 1, c > 0), (i - width, r > 0), (i + 1, c + 1 < width),
+                              (i + width, r + 1 < height)):  # fmt: skip
+                if inside and labels[j] == 0 and ok[j] and _close(x, y, z, xyz3, j, gap, False):
+                    labels[j] = n + k
+                    queue[top] = j
+                    top += 1
+    return k
 
 
 @njit(cache=True, nogil=True)

@@ -16,7 +16,7 @@ from numba import njit
 
 from rgbd_rbf.segmentation._components import _close
 
-__all__ = ["band_touching", "cell_areas", "largest_patch"]
+__all__ = ["band_touching", "cell_areas", "every_nth", "largest_patch"]
 
 
 @njit(cache=True, nogil=True)
@@ -41,6 +41,23 @@ def cell_areas(xyz: np.ndarray, idx: np.ndarray, width: int, height: int, out: n
         cy = az * bx - ax * bz
         cz = ax * by - ay * bx
         out[k] = np.sqrt(cx * cx + cy * cy + cz * cz)  # NaN when a neighbour is missing
+
+
+@njit(cache=True, nogil=True)
+def every_nth(mask: np.ndarray, step: int, out: np.ndarray) -> None:
+    """``out`` ← the flat indices of every ``step``-th set pixel of ``mask`` (N,), from the first.
+
+    As ``np.flatnonzero(mask)[::step]``; ``out`` holds exactly that many.
+    """
+    left = 0  # set pixels to skip before the next one taken (no modulo per pixel)
+    j = 0
+    for i in range(mask.size):
+        if mask[i]:
+            if left == 0:
+                out[j] = i
+                j += 1
+                left = step
+            left -= 1
 
 
 @njit(cache=True, nogil=True)

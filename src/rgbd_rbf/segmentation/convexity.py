@@ -194,10 +194,7 @@ def _segment_checked(
     kernels.grow_regions(lab, flat, okf, w, gap * gap, iterations)
     # what no seed reached (small frames, objects without a normal anywhere) keeps its
     # depth-gap regions: where geometry cannot tell, the depth gap decides alone
-    left = np.empty((h, w), dtype=np.int32)
-    n_left = label_components(
-        points, ok & (labels == 0), True, gap, False, False, 1, -1, left, parent
-    )
-    kernels.add_regions(lab, left.ravel(), n)
+    queue = np.empty(h * w, dtype=np.int64)  # only the walks' pixels are written
+    n_left = kernels.label_leftovers(points.reshape(-1), okf, lab, w, gap, n, queue)
     kernels.finish_regions(lab, n + n_left, min_size)
     return labels

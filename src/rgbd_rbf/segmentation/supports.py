@@ -23,7 +23,12 @@ from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation._convexity_kernels import gap_prefix, listed_normals, usable_points
 from rgbd_rbf.segmentation._masks import finite_into
 from rgbd_rbf.segmentation._ransac import DEFAULTS
-from rgbd_rbf.segmentation._support_kernels import band_touching, cell_areas, largest_patch
+from rgbd_rbf.segmentation._support_kernels import (
+    band_touching,
+    cell_areas,
+    every_nth,
+    largest_patch,
+)
 from rgbd_rbf.segmentation.planes import PlaneFit, _remove_plane_into
 from rgbd_rbf.segmentation.regions import _check_cloud
 
@@ -242,8 +247,22 @@ def _up_direction(normal: NDArray[np.float64], max_up_angle: float) -> NDArray[n
 
 
 def _area(points: NDArray[np.float32], mask: NDArray[np.bool_]) -> float:
-    """Square metres of the masked grid cells (cells with a missing corner: the median)."""
-    return _areas_sum(points, np.flatnonzero(mask.ravel()))
+    """Square metres of the masked grid cells: pixels × their median cell.
+
+    The median is over every k-th masked pixel in raster order (at most ~2000 of them);
+    cells with a missing corner do not count. No frame-sized index is built.
+    """
+    flat = mask.ravel()
+    count = int(np.count_nonzero(flat))
+    step = max(1, count // 2000)
+    sample = np.empty(-(-count // step), dtype=np.int64)
+    every_nth(flat, step, sample)
+    cells = _cell_areas(points, sample)
+    known = cells[np.isfinite(cells)]
+    if known.size == 0:
+        return 0.0
+    # the median cell: cells spanning a depth edge or a hole would count the gap as area
+    return float(np.median(known) * count)
 
 
 def _cell_areas(points: NDArray[np.float32], idx: NDArray[np.int64]) -> NDArray[np.float64]:
@@ -251,16 +270,6 @@ def _cell_areas(points: NDArray[np.float32], idx: NDArray[np.int64]) -> NDArray[
     out: NDArray[np.float64] = np.empty(idx.size, dtype=np.float64)
     cell_areas(points.reshape(-1, 3), idx, w, h, out)
     return out
-
-
-def _areas_sum(points: NDArray[np.float32], idx: NDArray[np.int64]) -> float:
-    """Pixels × their median cell, the median over at most ~2000 evenly spaced pixels."""
-    cells = _cell_areas(points, idx[:: max(1, idx.size // 2000)])
-    known = cells[np.isfinite(cells)]
-    if known.size == 0:
-        return 0.0
-    # the median cell: cells spanning a depth edge or a hole would count the gap as area
-    return float(np.median(known) * idx.size)
 
 
 def _further_supports(
