@@ -3,15 +3,16 @@
     python benchmarks/bench_convexity.py [--repeats 9] [--data ../shared/data] [--no-pcl]
 
 On the PCL Kinect scene and eight mOSD frames (640×480), all timed in the same run, per frame
-the median thread CPU time (``time.thread_time``) of: `remove_support_planes` (our support
-removal), `segment_convex` (our regions, on the pixels the supports leave), and
-`segment_frame` (the PCL-identical depth gap, dominant plane out); and, when PCL's headers
-are installed, PCL 1.13 supervoxels + LCCP (``benchmarks/pcl_lccp/lccp_harness.cpp``, built
-here; the min over ``--repeats`` runs of its process CPU time around the segmentation from
-the points in memory, file I/O outside), fed the points our supports leave, with the
-parameters ``bench_clutter.py`` chose (``LCCP_CHOSEN``). Then the median over frames and two
-like-for-like ratios: with support removal on both sides (ours: supports + regions; PCL: our
-supports + supervoxels + LCCP) and without (our regions vs supervoxels + LCCP).
+the minimum over ``--repeats`` runs of the thread CPU time (``time.thread_time``) of:
+`remove_support_planes` (our support removal), `segment_convex` (our regions, on the pixels
+the supports leave), and `segment_frame` (the PCL-identical depth gap, dominant plane out);
+and, when PCL's headers are installed, PCL 1.13 supervoxels + LCCP
+(``benchmarks/pcl_lccp/lccp_harness.cpp``, built here; the min over ``--repeats`` runs of its
+process CPU time around the segmentation from the points in memory, file I/O outside), fed
+the points our supports leave, with the parameters ``bench_clutter.py`` chose
+(``LCCP_CHOSEN``). Then the median over frames and two like-for-like ratios: with support
+removal on both sides (ours: supports + regions; PCL: our supports + supervoxels + LCCP) and
+without (our regions vs supervoxels + LCCP).
 
 CPU time, not wall time, because the project's machines are shared: a process waiting for
 the core does not count, so the ratios move much less with the load than `run.py`'s
@@ -43,14 +44,18 @@ FRAMES = [
 
 
 def _cpu_ms(run, repeats: int) -> float:
-    """Median thread CPU time of ``run()``, milliseconds, after one untimed call."""
+    """Minimum thread CPU time of ``run()`` over ``repeats`` calls, ms, after one untimed call.
+
+    The minimum, as the LCCP harness reports: on a shared machine cache contention only ever
+    adds time.
+    """
     run()
     times = []
     for _ in range(repeats):
         start = time.thread_time()
         run()
         times.append(time.thread_time() - start)
-    return 1000 * statistics.median(times)
+    return 1000 * min(times)
 
 
 def _frame_ms(xyz, repeats: int) -> tuple[float, float, float]:

@@ -7,9 +7,11 @@ before numpy is imported (OPENBLAS_CORETYPE is left as the machine has it). On r
 PCL Kinect scene and mOSD frames from ``../shared/data``), for each stage — load,
 back-projection, plane removal (fresh fit and stream reuse), segmentation, signatures of all
 regions, classification of all regions — and for the whole pipeline: min and median over
-repeated runs, the project's plain numpy reference path and Open3D (``create_from_depth_image``,
-``segment_plane``, ``cluster_dbscan(eps=0.01)``; only when ``open3d`` is installed: ``pip
-install -e .[bench]``) timed in the same run, and the ratio ``baseline median / ours median``.
+repeated runs (wall clock; the whole pipelines also in thread CPU time, which does not count
+the time a loaded machine keeps the process waiting), the project's plain numpy reference
+path and Open3D (``create_from_depth_image``, ``segment_plane``, ``cluster_dbscan(eps=0.01)``;
+only when ``open3d`` is installed: ``pip install -e .[bench]``) timed in the same run, and
+the ratio ``baseline median / ours median``.
 Then: first-call time (numba cache load, or compile on a fresh clone), peak memory of one
 frame (tracemalloc) and of the process (ru_maxrss), frames per second on a stream of frames,
 and the training time of 100,000 samples × 10 classes.
@@ -174,7 +176,21 @@ def _ours(frame, model, repeats):
         "whole pipeline (stream)": (lambda: stream(frame.cloud), repeats),
         "whole pipeline (convexity)": (lambda: convex(frame.cloud), repeats),
     }
-    return {k: _timed(f, r) for k, (f, r) in stages.items()}, n, labels, valid
+    timed = {k: _timed(f, r) for k, (f, r) in stages.items()}
+    timed["whole pipeline (convexity), CPU"] = _cpu_timed(lambda: convex(frame.cloud), repeats)
+    timed["whole pipeline, CPU"] = _cpu_timed(lambda: fresh(frame.cloud), repeats)
+    return timed, n, labels, valid
+
+
+def _cpu_timed(fn, repeats):
+    """(min, median) thread CPU ms of ``fn()`` (time waiting for a shared core not counted)."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.thread_time()
+        fn()
+        times.append(time.thread_time() - t0)
+    return min(times) * 1e3, statistics.median(times) * 1e3
 
 
 def _reference(frame, model, valid, repeats):
@@ -404,6 +420,9 @@ def _print_targets(pcl):
         med = pcl[stage][1]
         print(f"- {stage}: {med:.2f} (target ≤ {target}) {'met' if med <= target else 'NOT met'}")
     print(f"- whole pipeline on a stream (plane reused): {pcl['whole pipeline (stream)'][1]:.2f}")
+    for name in ("whole pipeline (convexity)", "whole pipeline"):
+        lo, med = pcl[f"{name}, CPU"]
+        print(f"- {name}, thread CPU time: min {lo:.2f}, median {med:.2f}")
 
 
 def _print_extras(frames, model, names, import_ms, first_ms, args):
