@@ -9,7 +9,7 @@ import pytest
 
 from rgbd_rbf import RBFSetClassifier, load_model, save_model
 from rgbd_rbf.errors import InputError, ModelFileError
-from rgbd_rbf.persistence import FORMAT_VERSION
+from rgbd_rbf.persistence import FORMAT_VERSION, load_predictor
 
 
 def _data(seed=0, n_classes=3, n=15):
@@ -62,6 +62,10 @@ def test_round_trip_gives_identical_predictions(tmp_path, y, kwargs):
     np.testing.assert_array_equal(loaded.predict_set(Xq), clf.predict_set(Xq))
     np.testing.assert_array_equal(loaded.decision_function(Xq), clf.decision_function(Xq))
     np.testing.assert_array_equal(loaded.predict(Xq), clf.predict(Xq))
+    predictor = load_predictor(tmp_path / "model.npz")  # the scikit-learn-free reading
+    np.testing.assert_array_equal(predictor.decision_function(Xq), clf.decision_function(Xq))
+    np.testing.assert_array_equal(predictor.predict(Xq), clf.predict(Xq))
+    assert predictor.classes_.dtype == clf.classes_.dtype
     assert loaded.classes_.dtype == clf.classes_.dtype
     assert loaded.get_params() == clf.get_params()
     np.testing.assert_array_equal(loaded.sigma_, clf.sigma_)
@@ -200,16 +204,19 @@ def test_no_single_byte_flip_gives_a_different_model(tmp_path):
         (lambda a: _set_header(a, group_names=None), r"'group_names' is not a list of strings"),
         (lambda a: _set_header(a, n_nodes=[[1.5] * 4] * 3), r"'n_nodes' is not a list of integer"),
         (lambda a: _set_header(a, sigma=[[1.0] * 4, [1.0]]), r"inconsistent header"),  # ragged
+        (lambda a: _set_header(a, params={"combine": "max"}), r"header.*'combine' parameter"),
+        (lambda a: _set_header(a, params={"epochs": 2.5}), r"header.*'epochs' .* an int"),
         (lambda a: _set_header(a, estimator="SVC"), r"holds a 'SVC', not an RBFSetClassifier"),
         (lambda a: _set_header(a, extra_entry=1), r"header entries missing or unexpected"),
     ],
 )  # fmt: skip
-def test_tampered_file_is_refused(tmp_path, model_and_data, change, match):
+@pytest.mark.parametrize("load", [load_model, load_predictor])
+def test_tampered_file_is_refused(tmp_path, model_and_data, change, match, load):
     clf, _ = model_and_data
     src = save_model(clf, tmp_path / "m.npz")
     _rewrite(src, tmp_path / "m2.npz", change)
     with pytest.raises(ModelFileError, match=match):
-        load_model(tmp_path / "m2.npz")
+        load(tmp_path / "m2.npz")
 
 
 def test_file_like_bytes_are_not_unpickled(tmp_path):
@@ -255,6 +262,9 @@ def test_format_3_files_of_the_old_code_load_and_answer_identically(test_data, n
         np.testing.assert_array_equal(model.decision_function(X), expected[f"{name}_decision"])
         np.testing.assert_array_equal(model.nonconformity(X), expected[f"{name}_nonconformity"])
         np.testing.assert_array_equal(model.predict(X).astype(str), expected[f"{name}_predict"])
+        predictor = load_predictor(folder / f"{name}_v3.npz")
+        np.testing.assert_array_equal(predictor.decision_function(X), expected[f"{name}_decision"])
+        np.testing.assert_array_equal(predictor.novelty_score(X), model.novelty_score(X))
         model.partial_fit(expected["X_add"], expected["y_add"])
         after = expected[f"{name}_after_partial_fit"]
     np.testing.assert_array_equal(model.decision_function(X), after)

@@ -29,6 +29,7 @@ _PUBLIC = {
     "RBFSetClassifier": "rgbd_rbf.classify",
     "save_model": "rgbd_rbf.persistence",
     "load_model": "rgbd_rbf.persistence",
+    "load_predictor": "rgbd_rbf.persistence",
     "read_pcd": "rgbd_rbf.io",
     "read_frame": "rgbd_rbf.io",
     "read_rgbd": "rgbd_rbf.io",

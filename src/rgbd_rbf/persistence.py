@@ -52,13 +52,15 @@ from ._version import __version__
 from .errors import InputError, ModelFileError
 
 if TYPE_CHECKING:  # the classifier is imported when a model is read or written
-    from .classify import RBFSetClassifier, StateLayout
+    from .classify import ClassifierState, Options, RBFSetClassifier, SetPredictor, StateLayout
 
 __all__ = [
     "FORMAT_NAME",
     "FORMAT_VERSION",
     "load_model",
     "load_model_and_metadata",
+    "load_predictor",
+    "load_predictor_and_metadata",
     "read_model_metadata",
     "save_model",
 ]
@@ -383,16 +385,27 @@ def _build_model(
     path: str | PathLike[str], header: dict[str, Any], arrays: dict[str, np.ndarray]
 ) -> RBFSetClassifier:
     """Rebuild the estimator from a checked header and its arrays."""
-    from .classify import ClassifierState, Options, RBFSetClassifier, StateError
+    from .classify import RBFSetClassifier
 
-    if header["estimator"] != RBFSetClassifier.__name__:
+    state, options = _build_state(path, header, arrays)
+    return RBFSetClassifier.from_state(state, **options.params())
+
+
+def _build_state(
+    path: str | PathLike[str], header: dict[str, Any], arrays: dict[str, np.ndarray]
+) -> tuple[ClassifierState, Options]:
+    """Rebuild the learned state and its options from a checked header (no scikit-learn)."""
+    from .classify import ClassifierState, Options, StateError
+
+    if header["estimator"] != "RBFSetClassifier":
         raise ModelFileError(path, f"holds a {header['estimator']!r}, not an RBFSetClassifier")
     _check_header_types(path, header)
     try:
-        params = _params(header["params"], RBFSetClassifier().get_params(deep=False))
-        # Options documents ValueError (scikit-learn's InvalidParameterError, our InputError);
-        # numpy's array conversions in _layout ValueError / OverflowError (the header's types
-        # are checked above, so nothing else can reach them)
+        # the estimator's defaults are the Options' (a test checks they agree)
+        params = _params(header["params"], Options().params())
+        # Options documents ValueError (our InputError, the parameter rules' or a
+        # combination's); numpy's array conversions in _layout ValueError / OverflowError
+        # (the header's types are checked above, so nothing else can reach them)
         options = Options.from_params(params)
         layout = _layout(header)
         layout.check(options)
@@ -402,7 +415,77 @@ def _build_model(
         state = ClassifierState.from_arrays(arrays, layout, options, header["format_version"])
     except StateError as err:
         raise ModelFileError(path, str(err)) from err
-    return RBFSetClassifier.from_state(state, **options.params())
+    return state, options
+
+
+def load_predictor(path: str | PathLike[str]) -> SetPredictor:
+    """Read a model written by `save_model` for prediction only, without scikit-learn.
+
+    The file is checked whole as by `load_model`; the `SetPredictor` answers exactly as
+    the `RBFSetClassifier` that `load_model` returns (same label sets, scores and labels),
+    but reading it imports neither scikit-learn nor SciPy: what ``rgbd-rbf classify`` uses,
+    so that the command starts fast. Use `load_model` to train further or for scikit-learn.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    SetPredictor
+
+    Raises
+    ------
+    ModelFileError
+        As `load_model`.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from rgbd_rbf import RBFSetClassifier, save_model
+    >>> clf = RBFSetClassifier().fit([[0.0], [1.0], [5.0], [6.0]], ["a", "a", "b", "b"])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = save_model(clf, pathlib.Path(tmp) / "model.npz")
+    ...     load_predictor(path).predict_set([[5.5]]).tolist()
+    [[False, True]]
+    """
+    return load_predictor_and_metadata(path)[0]
+
+
+def load_predictor_and_metadata(
+    path: str | PathLike[str],
+) -> tuple[SetPredictor, dict[str, Any]]:
+    """Read a model for prediction and its metadata in one pass (`load_predictor`).
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    (SetPredictor, dict)
+
+    Raises
+    ------
+    ModelFileError
+        As `load_model`.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from rgbd_rbf import RBFSetClassifier, save_model
+    >>> clf = RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = save_model(clf, pathlib.Path(tmp) / "m.npz", metadata={"units": "si"})
+    ...     predictor, meta = load_predictor_and_metadata(path)
+    >>> predictor.classes_.tolist(), meta
+    (['a'], {'units': 'si'})
+    """
+    from .classify import SetPredictor
+
+    header, arrays = _read_file(path)
+    state, options = _build_state(path, header, arrays)
+    return SetPredictor(state, options), dict(header.get("metadata", {}))
 
 
 def _is_number(value: Any) -> bool:

@@ -39,13 +39,18 @@ Examples
 ['box']
 """
 
+from typing import TYPE_CHECKING, Any
+
 from ._class_model import CLASS_VALUES, ClassModel, ClassValue, StateError
-from ._estimator import RBFSetClassifier
 from ._groups import SIGNATURE_GROUPS
 from ._layout import StateLayout
 from ._params import Options
+from ._predictor import SetPredictor
 from ._presets import PRESETS
 from ._state import ClassifierState
+
+if TYPE_CHECKING:
+    from ._estimator import RBFSetClassifier
 
 __all__ = [
     "CLASS_VALUES",
@@ -56,6 +61,17 @@ __all__ = [
     "ClassifierState",
     "Options",
     "RBFSetClassifier",
+    "SetPredictor",
     "StateError",
     "StateLayout",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    # the estimator is imported when first named: it needs scikit-learn (seconds to import),
+    # which predicting from a saved model (`SetPredictor`) does not
+    if name == "RBFSetClassifier":
+        from ._estimator import RBFSetClassifier
+
+        return RBFSetClassifier
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -10,9 +10,8 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import validate_data
 
 from ..errors import InputError
-from ._decision import class_scores, decide, label_dtype, label_sets, novelty
 from ._labels import check_label_kinds, new_classes
-from ._params import PARAMETER_CONSTRAINTS, Options
+from ._params import Options, sklearn_constraints
 from ._presets import PRESETS
 from ._state import ClassifierState
 from ._training import Trainer, check_groups
@@ -202,7 +201,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
     ['cup']
     """
 
-    _parameter_constraints: ClassVar[dict[str, list[Any]]] = PARAMETER_CONSTRAINTS
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = sklearn_constraints()
 
     def __init__(
         self,
@@ -410,7 +409,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         >>> np.round(clf.decision_function([[0.0], [9.0]]), 3).tolist()
         [[1.034], [0.0]]
         """
-        return decide(*self._ready(X))[1]
+        return self._predictor().decision_function(self._checked(X))
 
     def nonconformity(self, X: Any) -> np.ndarray:
         """Distance-like score of each class (smaller = more typical), ``(n, n_classes)``.
@@ -428,7 +427,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         >>> clf.nonconformity([[3.0]]).tolist()
         [[2.0]]
         """
-        return class_scores(*self._ready(X), nonconforming=True)
+        return self._predictor().nonconformity(self._checked(X))
 
     def novelty_score(self, X: Any) -> np.ndarray:
         """Class-free novelty of each object, ``(n,)`` float64 (larger = further from training).
@@ -444,8 +443,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         >>> clf.novelty_score([[0.5], [9.0]]).tolist()
         [0.5, 4.0]
         """
-        state, _, X = self._ready(X)
-        return novelty(state, X)
+        return self._predictor().novelty_score(self._checked(X))
 
     def predict_set(self, X: Any) -> np.ndarray:
         """Label sets, Algorithm 2: a class is kept when every group's network answers ≥ 0.5.
@@ -469,7 +467,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         >>> clf.predict_set([[0.15], [9.0]]).tolist()
         [[True, True], [False, False]]
         """
-        return label_sets(*self._ready(X))[0]
+        return self._predictor().predict_set(self._checked(X))
 
     def predict(self, X: Any) -> np.ndarray:
         """Most probable label (largest score), or ``outlier_label`` when no class accepts.
@@ -490,10 +488,4 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         ... ).tolist()
         ['cup', 'unknown']
         """
-        sets, scores = decide(*self._ready(X))
-        labels: np.ndarray = self.state_.classes[np.argmax(scores, axis=1)]
-        if self.outlier_label is None:
-            return labels
-        out = labels.astype(label_dtype(self.classes_, self.outlier_label))
-        out[~sets.any(axis=1)] = self.outlier_label
-        return out
+        return self._predictor().predict(self._checked(X))

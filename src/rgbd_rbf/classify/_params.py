@@ -1,52 +1,171 @@
 """The parameters of `RBFSetClassifier` and every rule about them, in one place.
 
-`PARAMETER_CONSTRAINTS` is scikit-learn's declaration of each parameter's range;
-`Options` is a validated, read-only copy of the parameters that also answers the questions
-the rest of the package asks about them (which combinations mean nothing, which options
-couple the classes, how a network is built).
+`PARAMETER_RULES` declares each parameter's range once, in scikit-learn's vocabulary
+(`Range` ~ ``Interval``, a frozenset of strings ~ ``StrOptions``, ``"boolean"``,
+``"random_state"``, ``None`` or a type) but without importing scikit-learn, so that a saved
+model is read and checked without it (`check_parameters`); the estimator hands the same
+table to scikit-learn's own validation (`sklearn_constraints`). `Options` is a validated,
+read-only copy of the parameters that also answers the questions the rest of the package
+asks about them (which combinations mean nothing, which options couple the classes, how a
+network is built).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from numbers import Integral, Real
 from typing import Any
 
 import numpy as np
-from sklearn.utils._param_validation import Interval, StrOptions, validate_parameter_constraints
 
 from ..errors import InputError
 from ..rbf import SIGMA_RULES, GaussianRBFNetwork
 from ._scores import COMBINES, DISTANCE_COMBINES, OUTPUT_COMBINES
 
-__all__ = ["PARAMETER_CONSTRAINTS", "Options"]
+__all__ = ["PARAMETER_RULES", "Options", "Range", "check_parameters", "sklearn_constraints"]
 
-PARAMETER_CONSTRAINTS: dict[str, list[Any]] = {
-    "sigma_coef": [Interval(Real, 0, None, closed="neither")],
-    "groups": [StrOptions({"auto"}), list, tuple, dict],
-    "tolerance": [Interval(Real, 0, None, closed="left")],
-    "epochs": [Interval(Integral, 1, None, closed="left")],
-    "learning_rate": [Interval(Real, 0, None, closed="left")],
-    "threshold": [Interval(Real, 0, None, closed="left")],
-    "centre_mix": [Interval(Real, 0, 1, closed="both")],
+
+@dataclass(frozen=True)
+class Range:
+    """Numbers of one kind between two bounds (scikit-learn's ``Interval``).
+
+    ``closed``: which bounds belong to the range, ``"left"``, ``"right"``, ``"both"`` or
+    ``"neither"``; a bound of None is infinite (so ``inf`` is out of ``[0, None)``). NaN is
+    never in a range.
+
+    Examples
+    --------
+    >>> Range(Real, 0, None, "neither").holds(0.5), Range(Integral, 1, None, "left").holds(1.5)
+    (True, False)
+    """
+
+    kind: type
+    low: float | None
+    high: float | None
+    closed: str
+
+    def holds(self, value: Any) -> bool:
+        """Tell whether ``value`` is a number of this kind inside the range."""
+        if not isinstance(value, self.kind):
+            return False
+        if not isinstance(value, Integral) and math.isnan(value):
+            return False
+        # an absent bound is an infinite one, in or out as ``closed`` says (scikit-learn's)
+        low = -math.inf if self.low is None else self.low
+        high = math.inf if self.high is None else self.high
+        above = value >= low if self.closed in ("left", "both") else value > low
+        below = value <= high if self.closed in ("right", "both") else value < high
+        return above and below
+
+    def __str__(self) -> str:
+        kind = "an int" if self.kind is Integral else "a float"
+        left = "[" if self.closed in ("left", "both") else "("
+        right = "]" if self.closed in ("right", "both") else ")"
+        low = "-inf" if self.low is None else self.low
+        high = "inf" if self.high is None else self.high
+        return f"{kind} in the range {left}{low}, {high}{right}"
+
+
+_SEED = Range(Integral, 0, 2**32 - 1, "both")
+
+PARAMETER_RULES: dict[str, list[Any]] = {
+    "sigma_coef": [Range(Real, 0, None, "neither")],
+    "groups": [frozenset({"auto"}), list, tuple, dict],
+    "tolerance": [Range(Real, 0, None, "left")],
+    "epochs": [Range(Integral, 1, None, "left")],
+    "learning_rate": [Range(Real, 0, None, "left")],
+    "threshold": [Range(Real, 0, None, "left")],
+    "centre_mix": [Range(Real, 0, 1, "both")],
     "normalized": ["boolean"],
-    "sigma_single": [None, Interval(Real, 0, None, closed="neither")],
+    "sigma_single": [None, Range(Real, 0, None, "neither")],
     "shuffle": ["boolean"],
     "random_state": ["random_state"],
     "outlier_label": [None, Real, str],
-    "shape_transform": [None, StrOptions({"log"})],
-    "scaling": [None, StrOptions({"standard", "class"})],
-    "sigma_rule": [StrOptions(set(SIGMA_RULES))],
-    "combine": [StrOptions(set(COMBINES))],
-    "coverage": [None, Interval(Real, 0, 1, closed="neither")],
-    "calibration": [StrOptions({"pooled", "class", "global"})],
-    "calibration_folds": [Interval(Integral, 2, None, closed="left")],
-    "group_weights": [None, StrOptions({"calibrated"})],
-    "relative_margin": [None, Interval(Real, 1, None, closed="left"), StrOptions({"auto"})],
-    "novelty": [None, StrOptions({"nearest-node"})],
-    "novelty_coverage": [Interval(Real, 0, 1, closed="neither")],
+    "shape_transform": [None, frozenset({"log"})],
+    "scaling": [None, frozenset({"standard", "class"})],
+    "sigma_rule": [frozenset(SIGMA_RULES)],
+    "combine": [frozenset(COMBINES)],
+    "coverage": [None, Range(Real, 0, 1, "neither")],
+    "calibration": [frozenset({"pooled", "class", "global"})],
+    "calibration_folds": [Range(Integral, 2, None, "left")],
+    "group_weights": [None, frozenset({"calibrated"})],
+    "relative_margin": [None, Range(Real, 1, None, "left"), frozenset({"auto"})],
+    "novelty": [None, frozenset({"nearest-node"})],
+    "novelty_coverage": [Range(Real, 0, 1, "neither")],
 }
+
+
+def _holds(rule: Any, value: Any) -> bool:
+    """Tell whether ``value`` satisfies one entry of a `PARAMETER_RULES` list."""
+    if rule is None:
+        return value is None
+    if isinstance(rule, Range):
+        return rule.holds(value)
+    if isinstance(rule, frozenset):
+        return isinstance(value, str) and value in rule
+    if rule == "boolean":
+        return isinstance(value, bool | np.bool_)
+    if rule == "random_state":
+        return value is None or _SEED.holds(value) or isinstance(value, np.random.RandomState)
+    return isinstance(value, rule)
+
+
+def _described(rule: Any) -> str:
+    if rule is None:
+        return "None"
+    if isinstance(rule, frozenset):
+        return f"a str among {sorted(rule)}"
+    if rule in ("boolean", "random_state"):
+        return {"boolean": "a bool", "random_state": f"{_SEED}, a RandomState or None"}[rule]
+    return str(rule) if isinstance(rule, Range) else f"an instance of {rule.__name__!r}"
+
+
+def check_parameters(params: Mapping[str, Any]) -> None:
+    """Raise `InputError` for a parameter outside its `PARAMETER_RULES` (unknown ones pass).
+
+    The same rules scikit-learn applies in ``RBFSetClassifier._validate_params``, checked
+    without importing it (reading a model file for prediction).
+
+    Examples
+    --------
+    >>> check_parameters({"combine": "and", "epochs": 2})
+    >>> try:
+    ...     check_parameters({"epochs": 0})
+    ... except ValueError as err:
+    ...     print(err)
+    The 'epochs' parameter of RBFSetClassifier must be an int in the range [1, inf). Got 0 instead.
+    """
+    for name, value in params.items():
+        rules = PARAMETER_RULES.get(name)
+        if rules is not None and not any(_holds(rule, value) for rule in rules):
+            allowed = [_described(rule) for rule in rules]
+            text = (
+                allowed[0] if len(allowed) == 1 else ", ".join(allowed[:-1]) + " or " + allowed[-1]
+            )
+            raise InputError(
+                f"The {name!r} parameter of RBFSetClassifier must be {text}. Got {value!r} instead."
+            )
+
+
+def sklearn_constraints() -> dict[str, list[Any]]:
+    """Return `PARAMETER_RULES` as scikit-learn's ``_parameter_constraints`` (imports it).
+
+    Examples
+    --------
+    >>> sklearn_constraints()["combine"][0].options == set(PARAMETER_RULES["combine"][0])
+    True
+    """
+    from sklearn.utils._param_validation import Interval, StrOptions
+
+    def translated(rule: Any) -> Any:
+        if isinstance(rule, Range):
+            return Interval(rule.kind, rule.low, rule.high, closed=rule.closed)
+        return StrOptions(set(rule)) if isinstance(rule, frozenset) else rule
+
+    return {name: [translated(r) for r in rules] for name, rules in PARAMETER_RULES.items()}
+
 
 # Why each coupling option makes a class's result depend on the others (see `coupled`).
 _COUPLING_REASONS = (
@@ -107,12 +226,11 @@ class Options:
 
         Raises
         ------
-        sklearn.utils._param_validation.InvalidParameterError
-            A value out of its range (a ``ValueError``), with scikit-learn's message.
+        InputError
+            A value out of its `PARAMETER_RULES` range (a ``ValueError``), or a combination
+            of options that has no meaning.
         TypeError
             An unknown parameter name.
-        InputError
-            A combination of options that has no meaning.
 
         Examples
         --------
@@ -120,9 +238,7 @@ class Options:
         1.5
         """
         if not validated:
-            validate_parameter_constraints(
-                PARAMETER_CONSTRAINTS, dict(params), caller_name="RBFSetClassifier"
-            )
+            check_parameters(params)
         options = cls(**params)
         options.check()
         return options

@@ -15,11 +15,11 @@ Shapes: ``K`` classes, ``G`` groups, ``F`` input columns.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from sklearn.utils import check_random_state
 
 from ..errors import InputError
 from ..rbf import GaussianRBFNetwork
@@ -125,7 +125,7 @@ class ClassifierState:
             log_columns=logged,
             input_shift=np.zeros(n_features),
             input_scale=np.ones(n_features),
-            rng=check_random_state(options.random_state),
+            rng=random_state(options.random_state),
         )
 
     def add(self, labels: np.ndarray, models: list[ClassModel]) -> None:
@@ -447,6 +447,29 @@ class ClassifierState:
                 f"novelty={options.novelty!r} but a format-{version} file holds no novelty "
                 "threshold (it came with format 4)"
             )
+
+
+def random_state(seed: Any) -> np.random.RandomState:
+    """Return the RandomState of a ``random_state`` parameter, as scikit-learn's estimators do.
+
+    None: numpy's global RandomState; an int: a new RandomState seeded with it; a
+    RandomState: itself. (scikit-learn's ``check_random_state``, here so that reading a saved
+    model needs no scikit-learn; `Options` has checked the value.)
+
+    Examples
+    --------
+    >>> random_state(0).randint(100) == np.random.RandomState(0).randint(100)
+    True
+    >>> random_state(None) is np.random.mtrand._rand
+    True
+    """
+    if seed is None or seed is np.random:
+        return np.random.mtrand._rand
+    if isinstance(seed, np.random.RandomState):
+        return seed
+    if isinstance(seed, numbers.Integral):
+        return np.random.RandomState(seed)
+    raise InputError(f"random_state must be None, an int or a RandomState; got {seed!r}")
 
 
 _SHARED_ARRAYS = (

@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from ._params import PARAMETER_CONSTRAINTS, Options
+from ._params import PARAMETER_RULES, Options
+from ._predictor import SetPredictor
 from ._state import ClassifierState
 
 __all__ = ["FittedViews"]
@@ -40,13 +41,18 @@ class FittedViews:
 
     def _options(self) -> Options:
         """Return the current parameters as `Options` (unchecked: checked at the fit)."""
-        return Options(**{name: getattr(self, name) for name in PARAMETER_CONSTRAINTS})
+        return Options(**{name: getattr(self, name) for name in PARAMETER_RULES})
 
-    def _ready(self, X: Any) -> tuple[ClassifierState, Options, np.ndarray]:
-        """Return the state, the options and X checked, for prediction (fitted models only)."""
+    def _checked(self, X: Any) -> np.ndarray:
+        """Return X checked for prediction the scikit-learn way (fitted models only)."""
         check_is_fitted(self)
-        X = validate_data(self, X, reset=False, dtype=np.float64)
-        return self.state_, self._options(), X
+        checked: np.ndarray = validate_data(self, X, reset=False, dtype=np.float64)
+        return checked
+
+    def _predictor(self) -> SetPredictor:
+        """Return the `SetPredictor` of ``state_`` and the current parameters (it predicts)."""
+        check_is_fitted(self)
+        return SetPredictor(self.state_, self._options())
 
     # ------------------------------------------------- learned attributes (views of state_)
 

@@ -107,16 +107,25 @@ def settings(args: argparse.Namespace, metadata: dict[str, Any] | None = None) -
     return DEFAULT_SETTINGS
 
 
-def model_and_settings(args: argparse.Namespace, path: str) -> tuple[Any, dict[str, Any], Any]:
+def model_and_settings(
+    args: argparse.Namespace, path: str, *, predict_only: bool = False
+) -> tuple[Any, dict[str, Any], Any]:
     """Load the model at ``path`` once: (model, its metadata, the signature settings to use).
 
     The metadata's ``features`` entry (the signature the model was trained on) is checked
     here, whatever the command line says, so that a damaged or foreign entry is one error
     naming the file rather than a traceback (or a silent fallback to the defaults).
+    ``predict_only``: the model is a `rgbd_rbf.classify.SetPredictor` (same answers, read
+    without importing scikit-learn: seconds less start-up) instead of the estimator.
     """
-    from rgbd_rbf.persistence import load_model_and_metadata
+    from rgbd_rbf import persistence
 
-    model, metadata = load_model_and_metadata(path)
+    load = (
+        persistence.load_predictor_and_metadata
+        if predict_only
+        else persistence.load_model_and_metadata
+    )
+    model, metadata = load(path)
     if "features" in metadata:
         model_settings(metadata["features"], path)
     return model, metadata, settings(args, metadata)

@@ -50,7 +50,7 @@ def _read_frame(path: Path, args: argparse.Namespace) -> Any:
 
 def cmd_classify(args: argparse.Namespace) -> int:
     """``classify MODEL INPUT...``: objects directly, frames segmented first."""
-    model, _, settings = c.model_and_settings(args, args.model)
+    model, _, settings = c.model_and_settings(args, args.model, predict_only=True)
     results = []
     for name in args.inputs:
         path = Path(name)

@@ -125,10 +125,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     # a model grows with the signature it was trained on
     base, metadata, _ = c.model_and_settings(args, args.add) if args.add else (None, {}, None)
     with scale.client(args) as dask:
-        if scale.parallel(args):
-            table = scale.features(args, args.manifest, dask, metadata)
-        else:
-            table = c.features(args, args.manifest, metadata)
+        # in this process unless --workers/--dask say otherwise (--workers 1 is serial)
+        table = scale.features(args, args.manifest, dask, metadata)
         table = c.select(table, args.split, args.manifest)
         if args.add:
             model, note = _add_classes(base, table)

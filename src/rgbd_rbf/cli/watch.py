@@ -151,7 +151,7 @@ def cmd_watch(args: argparse.Namespace) -> int:
     """Per frame the objects and label sets; at the end the tracks, their sets and the fps."""
     from rgbd_rbf.tracking import Tracker, watch
 
-    model, _, settings = c.model_and_settings(args, args.model)
+    model, _, settings = c.model_and_settings(args, args.model, predict_only=True)
     tracker = Tracker(
         model.classes_, gate=args.gate, rule=args.fusion_rule, max_missed=args.max_missed
     )

@@ -16,8 +16,6 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from rgbd_rbf.errors import InputError
 
@@ -70,6 +68,9 @@ def clean_object_points(
         linked = valid[a] & valid[b] & (np.abs(z[a] - z[b]) < max_gap)
         rows.append(index[a][linked])
         cols.append(index[b][linked])
+    from scipy.sparse import coo_matrix  # here: reading a frame or a cloud needs no SciPy
+    from scipy.sparse.csgraph import connected_components
+
     i, j = np.concatenate(rows), np.concatenate(cols)
     graph = coo_matrix((np.ones(len(i), np.int8), (i, j)), shape=(h * w, h * w))
     _, component = connected_components(graph, directed=False)

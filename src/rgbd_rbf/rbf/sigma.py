@@ -6,7 +6,6 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..errors import InputError
 
@@ -84,6 +83,8 @@ def estimate_sigma(
                 "(one sample): pass single=<sigma> or give more samples"
             )
         return float(single)
+    from scipy.spatial import cKDTree  # training only: predicting a saved model needs no SciPy
+
     distances, _ = cKDTree(points).query(points, k=2)
     nearest = distances[:, 1]
     spacing = nearest.max() if rule == "max-nn" else np.median(nearest)

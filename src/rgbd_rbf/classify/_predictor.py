@@ -1,0 +1,163 @@
+"""`SetPredictor`: the predictions of a fitted `ClassifierState`, without scikit-learn.
+
+The one implementation of what a fitted classifier answers (label sets, analog scores,
+nonconformity, novelty, the single best label): `RBFSetClassifier`'s prediction methods check
+their input the scikit-learn way and delegate here; `rgbd_rbf.persistence.load_predictor`
+returns one directly, so that ``rgbd-rbf classify`` reads a model and answers without
+importing scikit-learn (seconds of start-up on a robot).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ._decision import class_scores, decide, label_dtype, label_sets, novelty
+from ._params import Options
+from ._state import ClassifierState
+
+__all__ = ["SetPredictor"]
+
+
+class SetPredictor:
+    """Label sets and scores of a fitted `ClassifierState` with the `Options` it was fitted with.
+
+    Answers exactly as the `RBFSetClassifier` of that state and those options (its
+    prediction methods call these), with the same names, so either can be passed where a
+    fitted model is read (`rgbd_rbf.pipeline.recognize`, `rgbd_rbf.tracking`).
+
+    Parameters
+    ----------
+    state : ClassifierState
+    options : Options
+
+    Attributes
+    ----------
+    state : ClassifierState
+    options : Options
+    classes_ : (n_classes,) array
+        Sorted labels; the columns of every output follow this order.
+    n_features_in_ : int
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import Options, RBFSetClassifier
+    >>> clf = RBFSetClassifier().fit([[0.0], [0.1], [5.0], [5.1]], ["cup", "cup", "box", "box"])
+    >>> predictor = SetPredictor(clf.state_, Options())
+    >>> predictor.predict_set([[0.05], [2.5]]).tolist(), predictor.predict([[5.0]]).tolist()
+    ([[False, True], [False, False]], ['box'])
+    """
+
+    def __init__(self, state: ClassifierState, options: Options) -> None:
+        self.state = state
+        self.options = options
+
+    @property
+    def classes_(self) -> np.ndarray:
+        """``(n_classes,)`` sorted labels."""
+        return self.state.classes
+
+    @property
+    def n_features_in_(self) -> int:
+        """Number of input columns."""
+        return self.state.n_features
+
+    def check(self, X: Any) -> np.ndarray:
+        """Return ``X`` as a finite ``(n, n_features_in_)`` float64 array, or raise `InputError`.
+
+        Examples
+        --------
+        >>> from rgbd_rbf.classify import Options, RBFSetClassifier
+        >>> clf = RBFSetClassifier().fit([[0.0, 1.0], [0.1, 1.0]], ["a", "a"])
+        >>> try:
+        ...     SetPredictor(clf.state_, Options()).check([[0.0]])
+        ... except ValueError as err:
+        ...     print(err)
+        X has 1 features, but this model expects 2
+        """
+        points = np.asarray(X, dtype=np.float64)
+        if points.ndim != 2:
+            raise InputError(f"X must be a 2-D array (n_samples, n_features); got {points.shape}")
+        if points.shape[1] != self.n_features_in_:
+            raise InputError(
+                f"X has {points.shape[1]} features, but this model expects {self.n_features_in_}"
+            )
+        if not np.isfinite(points).all():
+            raise InputError("X contains NaN or infinity; remove or impute those rows first")
+        return points
+
+    def decision_function(self, X: Any) -> np.ndarray:
+        """Analog score of each class, ``(n, n_classes)``, ``>= 0.5`` exactly on the sets.
+
+        See `RBFSetClassifier.decision_function`.
+
+        Examples
+        --------
+        >>> from rgbd_rbf.classify import Options, RBFSetClassifier
+        >>> clf = RBFSetClassifier().fit([[0.0], [0.1], [5.0], [5.1]], ["a", "a", "b", "b"])
+        >>> p = SetPredictor(clf.state_, Options())
+        >>> bool((p.decision_function([[0.05]]) == clf.decision_function([[0.05]])).all())
+        True
+        """
+        return decide(self.state, self.options, self.check(X))[1]
+
+    def nonconformity(self, X: Any) -> np.ndarray:
+        """Distance-like score of each class, ``(n, n_classes)`` (see the estimator's).
+
+        Examples
+        --------
+        >>> from rgbd_rbf.classify import Options, RBFSetClassifier
+        >>> clf = RBFSetClassifier().fit([[0.0], [0.1], [5.0], [5.1]], ["a", "a", "b", "b"])
+        >>> p = SetPredictor(clf.state_, Options())
+        >>> p.nonconformity([[0.05]]).round(1).tolist()  # inside a, far out of b
+        [[0.0, 690.8]]
+        """
+        return class_scores(self.state, self.options, self.check(X), nonconforming=True)
+
+    def novelty_score(self, X: Any) -> np.ndarray:
+        """Class-free novelty of each object, ``(n,)`` (see the estimator's).
+
+        Examples
+        --------
+        >>> from rgbd_rbf.classify import Options, RBFSetClassifier
+        >>> clf = RBFSetClassifier().fit([[0.0], [0.1], [5.0], [5.1]], ["a", "a", "b", "b"])
+        >>> p = SetPredictor(clf.state_, Options())
+        >>> p.novelty_score([[2.0]]).round(3).tolist()
+        [1.9]
+        """
+        return novelty(self.state, self.check(X))
+
+    def predict_set(self, X: Any) -> np.ndarray:
+        """Label sets ``(n, n_classes)`` bool (see `RBFSetClassifier.predict_set`).
+
+        Examples
+        --------
+        >>> from rgbd_rbf.classify import Options, RBFSetClassifier
+        >>> clf = RBFSetClassifier().fit([[0.0], [0.1], [5.0], [5.1]], ["a", "a", "b", "b"])
+        >>> p = SetPredictor(clf.state_, Options())
+        >>> p.predict_set([[0.05], [2.5]]).tolist()
+        [[True, False], [False, False]]
+        """
+        return label_sets(self.state, self.options, self.check(X))[0]
+
+    def predict(self, X: Any) -> np.ndarray:
+        """Largest-score label, or ``outlier_label`` when no class accepts, ``(n,)``.
+
+        Examples
+        --------
+        >>> from rgbd_rbf.classify import Options, RBFSetClassifier
+        >>> clf = RBFSetClassifier().fit([[0.0], [0.1], [5.0], [5.1]], ["a", "a", "b", "b"])
+        >>> p = SetPredictor(clf.state_, Options())
+        >>> p.predict([[5.0]]).tolist()
+        ['b']
+        """
+        sets, scores = decide(self.state, self.options, self.check(X))
+        labels: np.ndarray = self.state.classes[np.argmax(scores, axis=1)]
+        outlier = self.options.outlier_label
+        if outlier is None:
+            return labels
+        out = labels.astype(label_dtype(self.state.classes, outlier))
+        out[~sets.any(axis=1)] = outlier
+        return out
