@@ -6,7 +6,9 @@ Issue 15 item 5 asks for `rgbd-rbf classify` of one frame in at most 0.5 s once 
 (the numba kernels already in their on-disk cache). Each case is a fresh subprocess, timed
 from spawn to exit; the cases run interleaved, ``--runs`` times each after one untimed warm-up
 round (which fills numba's cache on a new install), and the report gives the median and the
-90th percentile, and the median as a ratio of ``python -c pass`` timed in the same rounds:
+90th percentile, the median as a ratio of ``python -c pass`` timed in the same rounds, and
+the median CPU time (user + system) of the process, which a loaded machine inflates less
+than the wall time:
 
 * ``python -c pass``: the interpreter alone (the baseline);
 * ``rgbd-rbf --version``: the command's own import (argparse, no subcommand work);
@@ -16,8 +18,9 @@ round (which fills numba's cache on a new install), and the report gives the med
 
 The model is the shipped sample's (trained once, untimed, unless ``--model`` names one). The
 command is the console script beside this interpreter (``rgbd-rbf``), else ``python -m
-rgbd_rbf``. ``--importtime`` adds the modules that cost most in one ``classify frame`` run
-(``python -X importtime``, cumulative microseconds). This is a benchmark, not a test.
+rgbd_rbf``. ``--importtime`` adds where the import time of one ``classify frame`` run
+goes, per package (``python -X importtime``, each module's own time). This is a benchmark,
+not a test.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -55,10 +59,15 @@ def _cases(model: Path) -> dict[str, list[str]]:
     }
 
 
-def _run(argv: list[str]) -> float:
+def _run(argv: list[str]) -> tuple[float, float]:
+    """Wall seconds from spawn to exit, and the CPU seconds (user + system) the child used."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    return time.perf_counter() - start
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
 
 
 def _sample_model(folder: Path) -> Path:
@@ -68,7 +77,13 @@ def _sample_model(folder: Path) -> Path:
     return out
 
 
-def _import_costs(argv: list[str], top: int = 12) -> list[tuple[int, str]]:
+def _import_costs(argv: list[str], top: int = 14) -> list[tuple[int, str]]:
+    """Self import time (microseconds) per package in one run, largest first.
+
+    Each module's own time (``python -X importtime``'s first column, children excluded),
+    summed per top-level package (per subpackage for rgbd_rbf), so the rows add up to the
+    run's whole import time.
+    """
     done = subprocess.run(
         [sys.executable, "-X", "importtime", *argv[argv.index("-m") :]]
         if "-m" in argv
@@ -77,16 +92,20 @@ def _import_costs(argv: list[str], top: int = 12) -> list[tuple[int, str]]:
         text=True,
         check=True,
     )
-    cumulative: dict[str, int] = {}
+    own: dict[str, int] = {}
     for line in done.stderr.splitlines():
         parts = line.split("|")
-        if line.startswith("import time:") and len(parts) == 3 and parts[1].strip().isdigit():
-            name = parts[2].strip()
-            cumulative[name] = max(cumulative.get(name, 0), int(parts[1]))
-    return sorted(((us, name) for name, us in cumulative.items()), reverse=True)[:top]
+        us = parts[0].removeprefix("import time:").strip()
+        if line.startswith("import time:") and len(parts) == 3 and us.isdigit():
+            name = parts[2].strip().split(".")
+            package = ".".join(name[:2]) if name[0] == "rgbd_rbf" else name[0]
+            own[package] = own.get(package, 0) + int(us)
+    return sorted(((us, name) for name, us in own.items()), reverse=True)[:top]
 
 
-def _summary(times: dict[str, list[float]]) -> dict[str, dict[str, float]]:
+def _summary(
+    times: dict[str, list[float]], cpu: dict[str, list[float]]
+) -> dict[str, dict[str, float]]:
     base = statistics.median(times["python -c pass"])
     out = {}
     for name, values in times.items():
@@ -97,6 +116,7 @@ def _summary(times: dict[str, list[float]]) -> dict[str, dict[str, float]]:
             "p90_s": ordered[min(len(ordered) - 1, round(0.9 * (len(ordered) - 1)))],
             "min_s": ordered[0],
             "ratio_to_python": median / base,
+            "median_cpu_s": statistics.median(cpu[name]),
         }
     return out
 
@@ -114,25 +134,36 @@ def main() -> None:
         for argv in cases.values():  # warm-up: numba's cache, the OS file cache
             _run(argv)
         times: dict[str, list[float]] = {name: [] for name in cases}
+        cpu: dict[str, list[float]] = {name: [] for name in cases}
+        load = os.getloadavg()[0]
         for _ in range(args.runs):
             for name, argv in cases.items():
-                times[name].append(_run(argv))
+                wall, used = _run(argv)
+                times[name].append(wall)
+                cpu[name].append(used)
+        load = max(load, os.getloadavg()[0])
         costs = _import_costs(cases["classify frame"]) if args.importtime else []
-    summary = _summary(times)
-    print(f"{args.runs} runs each, interleaved; {os.cpu_count()} cores; {sys.version.split()[0]}")
-    print(f"{'case':<22}{'median s':>10}{'p90 s':>9}{'min s':>8}{'× python':>10}")
+    summary = _summary(times, cpu)
+    print(
+        f"{args.runs} runs each, interleaved; {os.cpu_count()} cores; {sys.version.split()[0]}; "
+        f"load average {load:.1f} (the larger of the 1-min averages at start and end)"
+    )
+    print(f"{'case':<22}{'median s':>10}{'p90 s':>9}{'min s':>8}{'× python':>10}{'cpu s':>8}")
     for name, s in summary.items():
         print(
             f"{name:<22}{s['median_s']:>10.3f}{s['p90_s']:>9.3f}{s['min_s']:>8.3f}"
-            f"{s['ratio_to_python']:>10.1f}"
+            f"{s['ratio_to_python']:>10.1f}{s['median_cpu_s']:>8.3f}"
         )
     frame = summary["classify frame"]["median_s"]
     verdict = "meets" if frame <= TARGET_S else "misses"
     print(f"classify frame: median {frame:.3f} s {verdict} the {TARGET_S} s target")
+    if costs:
+        print("import time of one classify frame run, per package (own time, children apart):")
     for us, module in costs:
-        print(f"  import {module.strip():<40} {us / 1e3:8.1f} ms (cumulative)")
+        print(f"  {module:<40} {us / 1e3:8.1f} ms")
     if args.json:
-        args.json.write_text(json.dumps({"runs": args.runs, "cases": summary}, indent=2) + "\n")
+        doc = {"runs": args.runs, "load_average": load, "cases": summary}
+        args.json.write_text(json.dumps(doc, indent=2) + "\n")
 
 
 if __name__ == "__main__":

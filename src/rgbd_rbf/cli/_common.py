@@ -107,22 +107,21 @@ def settings(args: argparse.Namespace, metadata: dict[str, Any] | None = None) -
     return DEFAULT_SETTINGS
 
 
-def model_and_settings(
-    args: argparse.Namespace, path: str, *, predict_only: bool = False
-) -> tuple[Any, dict[str, Any], Any]:
+def model_and_settings(args: argparse.Namespace, path: str) -> tuple[Any, dict[str, Any], Any]:
     """Load the model at ``path`` once: (model, its metadata, the signature settings to use).
 
     The metadata's ``features`` entry (the signature the model was trained on) is checked
     here, whatever the command line says, so that a damaged or foreign entry is one error
-    naming the file rather than a traceback (or a silent fallback to the defaults).
-    ``predict_only``: the model is a `rgbd_rbf.classify.SetPredictor` (same answers, read
-    without importing scikit-learn: seconds less start-up) instead of the estimator.
+    naming the file rather than a traceback (or a silent fallback to the defaults). A
+    subcommand that only predicts sets ``predict_only`` in its parser's defaults: its model
+    is then a `rgbd_rbf.classify.SetPredictor` (same answers, read without importing
+    scikit-learn: seconds less start-up) instead of the estimator.
     """
     from rgbd_rbf import persistence
 
     load = (
         persistence.load_predictor_and_metadata
-        if predict_only
+        if getattr(args, "predict_only", False)
         else persistence.load_model_and_metadata
     )
     model, metadata = load(path)

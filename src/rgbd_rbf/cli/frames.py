@@ -24,7 +24,7 @@ def register(sub: Any) -> None:
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--paper-features", action="store_true", help=argparse.SUPPRESS)
     c.add_frame_options(p)
-    p.set_defaults(func=cmd_classify)
+    p.set_defaults(func=cmd_classify, predict_only=True)  # reads its model without sklearn
 
 
 def cmd_segment(args: argparse.Namespace) -> int:
@@ -50,7 +50,7 @@ def _read_frame(path: Path, args: argparse.Namespace) -> Any:
 
 def cmd_classify(args: argparse.Namespace) -> int:
     """``classify MODEL INPUT...``: objects directly, frames segmented first."""
-    model, _, settings = c.model_and_settings(args, args.model, predict_only=True)
+    model, _, settings = c.model_and_settings(args, args.model)
     results = []
     for name in args.inputs:
         path = Path(name)

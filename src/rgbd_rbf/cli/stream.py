@@ -27,7 +27,7 @@ def register(sub: Any) -> None:
     p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
     p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
     c.add_mode_option(p)
-    p.set_defaults(func=cmd_stream)
+    p.set_defaults(func=cmd_stream, predict_only=True)  # reads its model without sklearn
 
 
 def cmd_stream(args: argparse.Namespace) -> int:

@@ -60,7 +60,7 @@ def register(sub: Any) -> None:
         help="storage of the --record bag (default mcap, schemas inside)",
     )  # fmt: skip
     p.add_argument("--rerun", metavar="OUT.rrd|spawn", help="log to Rerun (extra 'viewer')")
-    p.set_defaults(func=cmd_watch)
+    p.set_defaults(func=cmd_watch, predict_only=True)  # reads its model without sklearn
 
 
 def _natural(path: Path) -> list[Any]:
@@ -151,7 +151,7 @@ def cmd_watch(args: argparse.Namespace) -> int:
     """Per frame the objects and label sets; at the end the tracks, their sets and the fps."""
     from rgbd_rbf.tracking import Tracker, watch
 
-    model, _, settings = c.model_and_settings(args, args.model, predict_only=True)
+    model, _, settings = c.model_and_settings(args, args.model)
     tracker = Tracker(
         model.classes_, gate=args.gate, rule=args.fusion_rule, max_missed=args.max_missed
     )
