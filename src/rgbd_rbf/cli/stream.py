@@ -34,9 +34,7 @@ def cmd_stream(args: argparse.Namespace) -> int:
     """``stream MODEL FRAME...``: label sets per frame, then the timing summary on stderr."""
     from rgbd_rbf.stream import StreamStats, run_stream
 
-    model, _, s = c.model_and_settings(
-        args, args.model, predict_only=True
-    )  # the model's signature settings
+    model, _, s = c.model_and_settings(args, args.model)  # the model's signature settings
     stats = StreamStats()
     frames = [Path(f) for f in args.frames]
     results = run_stream(
