@@ -42,6 +42,29 @@ SELECTION RULE (written and committed before any run of this benchmark):
   supports' masks stay identical for every ``min_area`` ≥ 0.04 and stage 1 still picks 0.04
   (0.02: 35 objects, 0.04: 46), so the choice stands.
 
+ROUND-2 RULE (written and committed before any benchmark run of the round-2 code):
+- What changed: `segment_convex` gains ``min_bridges`` (`segmentation._occlusion`): two
+  regions that continue one surface behind a region in front of them (rows/columns crossing
+  A, then an occluder C lying ≥ 1 cm in front of the line A→B, then B, the patches either
+  side facing the same way within 10°, the step between them within 10° of their plane) are
+  joined when at least ``min_bridges`` rows plus columns say so (0 = off, the old labels).
+  The 10° and 1 cm are fixed, not tuned. It was developed on the tuning frames of rotation 1
+  only (learn18, learn28, learn30, learn32: the far object cut in two by the one in front).
+- Stage 3 (new), after stages 1 and 2 with their choices: ``min_bridges`` on the grid
+  (0, 40, 20, 10, 5, 2) — in that order, so ties go to "off", then to the most demanding
+  count. Same criterion: most objects at IoU ≥ 0.8, then mean best IoU, then grid order.
+- Stage 1, stage 2 and the LCCP grid are unchanged.
+- Two rotations: rotation 1 tunes on the 23 even learn frames and reports on the other 50
+  (as round 1); rotation 2 swaps the sides: it tunes on those 50 and reports on the 23. Each
+  rotation tunes every method (convexity stages 1–3 and PCL LCCP) on its own tuning side
+  only. The table gives each rotation's report side, their mean and the worst of the two,
+  per category, for the depth gap, convexity and PCL LCCP.
+- The package defaults are set to rotation 1's choice. Rotation 1's report side (the 50)
+  was seen once in round 1 (its figures are in that run's README table); rotation 2's
+  report side (the 23) is rotation 1's tuning side, on which round 2 was developed — so
+  rotation 2's figures are of frames that were in view while building the change, and
+  only its parameters are chosen blind to them.
+
 Downstream (recognition on the regions): an `RBFSetClassifier` (default preset) is trained on
 the signatures of the ground-truth objects of the tuning frames whose class the dataset gives
 (box in the boxes and stacked-boxes scenes, cylinder in the cylindric ones; occluded scenes
@@ -94,6 +117,9 @@ CONVEX_GRID = [
         (4, 6, 8), (3, 4, 6), (10.0, 15.0, 20.0, 30.0), (0.03, 0.05)
     )
 ]
+#: stage 3: bridges needed to join two regions across an occluder (0 = off first: ties → off,
+#: then the most demanding count)
+BRIDGE_GRID = [{"min_bridges": b} for b in (0, 40, 20, 10, 5, 2)]
 #: PCL LCCP: (voxel, seed, colour, spatial, normal importance, concavity tolerance (deg),
 #: smoothness, min segment (supervoxels), k-factor, sanity) — colour/spatial/normal and
 #: smoothness as PCL's example_lccp_segmentation, the sanity criterion on

@@ -23,6 +23,7 @@ CONVEXITY_OPTIONS = (
     "crease_gap",
     "min_seed",
     "grow_iterations",
+    "min_bridges",
     "max_planes",
     "min_area",
     "max_tilt",

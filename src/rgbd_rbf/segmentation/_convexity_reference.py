@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation._reference import segment_points_reference
 
 __all__ = ["segment_convex_reference"]
@@ -156,6 +157,7 @@ def segment_convex_reference(
     min_seed: int,
     grow_iterations: int,
     min_size: int,
+    min_bridges: int = 0,
 ) -> np.ndarray:
     """(H, W) int32 regions of checked inputs, as `segment_convex` gives them."""
     pts = np.asarray(xyz, dtype=np.float32)
@@ -171,4 +173,5 @@ def segment_convex_reference(
     grown = grow_reference(seeds, pts, ok, gap2, grow_iterations)
     left = segment_points_reference(pts, ok & (grown == 0), max_gap, min_size=1)
     grown = np.where(left > 0, left + seeds.max(initial=0), grown)  # renumbered next
-    return finish_reference(grown, min_size)
+    finished = finish_reference(grown, min_size)
+    return join_occluded(finished, pts, normals, has, crease_reach, min_bridges)

@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation import _convexity_kernels as kernels
 from rgbd_rbf.segmentation._components import label_components
+from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation.regions import _check_cloud
 
 __all__ = ["segment_convex"]
@@ -46,6 +47,7 @@ def segment_convex(
     min_seed: int = 50,
     grow_iterations: int | None = None,
     min_size: int = 200,
+    min_bridges: int = 0,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
 
@@ -72,6 +74,11 @@ def segment_convex(
         Rings grown back into crease and edge pixels; default ``2 * crease_reach + 4``.
     min_size : int, default 200
         Final regions with fewer pixels get label 0.
+    min_bridges : int, default 0
+        Two regions that continue one surface behind an occluder (rows and columns crossing
+        from one over a region in front to the other, the patches either side facing the
+        same way, `_occlusion.join_occluded`) are joined when at least this many rows plus
+        columns say so; 0 joins nothing.
 
     Returns
     -------
@@ -110,7 +117,11 @@ def segment_convex(
     opts = _check_convex_options(
         max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed, grow_iterations
     )
-    return _segment_checked(points, mask, *opts, _check_count("min_size", min_size))
+    if int(min_bridges) != min_bridges or min_bridges < 0:
+        raise InputError(f"min_bridges must be an integer ≥ 0; got {min_bridges!r}")
+    return _segment_checked(
+        points, mask, *opts, _check_count("min_size", min_size), int(min_bridges)
+    )
 
 
 def _check_count(name: str, value: int) -> int:
@@ -162,6 +173,7 @@ def _segment_checked(
     min_seed: int,
     iterations: int,
     min_size: int,
+    min_bridges: int = 0,
 ) -> NDArray[np.int32]:
     """`segment_convex` on checked float32 points and an optional (H, W) pixel mask."""
     h, w = points.shape[:2]
@@ -197,4 +209,5 @@ def _segment_checked(
     queue = np.empty(h * w, dtype=np.int64)  # only the walks' pixels are written
     n_left = kernels.label_leftovers(points.reshape(-1), okf, lab, w, gap, n, queue)
     kernels.finish_regions(lab, n + n_left, min_size)
-    return labels
+    normals_grid = normals.reshape(h, w, 3)
+    return join_occluded(labels, points, normals_grid, has_normal, reach, min_bridges)

@@ -1,0 +1,184 @@
+"""Join the pieces of a surface that an object in front of it cuts in two (issue 14).
+
+A box lying across another, or standing in front of it, splits the far box's face into two
+regions that no grid path connects, so neither a depth gap nor a crease test can join them.
+The evidence that they are one surface lies along the rows and columns that cross the
+occluder: a run of region A, then a run of region C whose points all lie in front of the
+line from A's last point to B's first, then a run of region B, where A's and B's patches
+next to the occluder face the same way and the step from one to the other runs along that
+face (it continues the plane). Each such row or column is a *bridge*; two regions joined by
+at least ``min_bridges`` bridges become one.
+
+Plain numpy on whole arrays: the same function serves `segment_convex` and its numpy
+reference, so the two stay equal by construction.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["join_occluded"]
+
+#: the two patches' normals within this angle, and the step between them within this angle
+#: of their plane, degrees (fixed, not tuned: noise of normals 4–6 px apart is a few degrees)
+BRIDGE_ANGLE = 10.0
+#: every point of the occluder's run lies at least this far in front, metres
+IN_FRONT = 0.01
+
+
+def join_occluded(
+    labels: NDArray[np.int32],
+    xyz: NDArray[np.float32],
+    normals: NDArray[np.float32],
+    has_normal: NDArray[np.bool_],
+    reach: int,
+    min_bridges: int,
+) -> NDArray[np.int32]:
+    """Merge regions that continue one surface behind an occluder; raster order is kept.
+
+    Parameters
+    ----------
+    labels : (H, W) int32
+        Regions 1..R in raster order of their first pixel, 0 = none (as `segment_convex`).
+    xyz : (H, W, 3) float32, metres
+        All points of the frame (NaN = none), support pixels included.
+    normals : (H * W, 3) float32
+        Unit normals, read only where ``has_normal``.
+    has_normal : (H, W) bool
+        Pixels with a normal.
+    reach : int
+        A patch next to the occluder is the nearest pixel with a normal at most this many
+        pixels into the region.
+    min_bridges : int
+        Rows plus columns needed to join two regions; 0 joins nothing.
+
+    Returns
+    -------
+    labels : (H, W) int32
+        The same regions with the joined ones under one label, renumbered 1..R' in raster
+        order (a new array when anything was joined, else ``labels`` itself).
+    """
+    if min_bridges < 1 or labels.max(initial=0) < 3:
+        return labels
+    h, w = labels.shape
+    nrm = normals.reshape(h, w, 3)
+    counts: dict[tuple[int, int], int] = {}
+    for lab, pts, nr, has in (
+        (labels, xyz, nrm, has_normal),
+        (labels.T, xyz.transpose(1, 0, 2), nrm.transpose(1, 0, 2), has_normal.T),
+    ):
+        a, b = _bridges(
+            np.ascontiguousarray(lab),
+            np.ascontiguousarray(pts),
+            np.ascontiguousarray(nr),
+            np.ascontiguousarray(has),
+            reach,
+        )
+        for pair in zip(np.minimum(a, b).tolist(), np.maximum(a, b).tolist(), strict=True):
+            counts[pair] = counts.get(pair, 0) + 1
+    joined = [pair for pair, n in counts.items() if n >= min_bridges]
+    if not joined:
+        return labels
+    return _merge(labels, joined)
+
+
+def _bridges(
+    lab: NDArray[np.int32],
+    xyz: NDArray[np.float32],
+    normals: NDArray[np.float32],
+    has: NDArray[np.bool_],
+    reach: int,
+) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
+    """The (A, B) labels of every row bridge (see the module docstring), as two arrays."""
+    h, w = lab.shape
+    flat = lab.ravel()
+    prev = np.zeros_like(lab)
+    prev[:, 1:] = lab[:, :-1]
+    nxt = np.zeros_like(lab)
+    nxt[:, :-1] = lab[:, 1:]
+    starts = np.flatnonzero((lab != 0) & (lab != prev))
+    ends = np.flatnonzero((lab != 0) & (lab != nxt))  # one end per start, in the same order
+    empty = np.zeros(0, np.int32)
+    if starts.size < 3:
+        return empty, empty
+    row, run = starts // w, flat[starts]
+    i = np.arange(starts.size - 2)
+    a_lab, c_lab, b_lab = run[i], run[i + 1], run[i + 2]
+    cand = (row[i] == row[i + 2]) & (a_lab != b_lab) & (a_lab != c_lab) & (b_lab != c_lab)
+    i = i[cand]
+    if i.size == 0:
+        return empty, empty
+    a_start, a_end, b_start, b_end = starts[i], ends[i], starts[i + 2], ends[i + 2]
+    a_lab, c_lab, b_lab = a_lab[cand], c_lab[cand], b_lab[cand]
+    # the nearest pixel with a normal inside each run, at most `reach` pixels from the occluder
+    col = np.broadcast_to(np.arange(w), (h, w))
+    last = np.maximum.accumulate(np.where(has, col, -1), axis=1).ravel()
+    first = np.minimum.accumulate(np.where(has, col, w)[:, ::-1], axis=1)[:, ::-1].ravel()
+    base = row[i] * w
+    pa, pb = base + last[a_end], base + first[b_start]
+    ok = (pa >= np.maximum(a_start, a_end - reach)) & (pb <= np.minimum(b_end, b_start + reach))
+    pts = xyz.reshape(-1, 3)
+    nrm = normals.reshape(-1, 3)
+    pa, pb = np.where(ok, pa, a_end), np.where(ok, pb, b_start)
+    # where ok is already False the normals may be unset memory: zero them before arithmetic
+    na = np.where(ok[:, None], nrm[pa], 0).astype(np.float64)
+    nb = np.where(ok[:, None], nrm[pb], 0).astype(np.float64)
+    step = pts[pb].astype(np.float64) - pts[pa].astype(np.float64)
+    dist = np.sqrt((step * step).sum(axis=1))
+    sin_tol = np.sin(np.radians(BRIDGE_ANGLE))
+    ok &= (na * nb).sum(axis=1) >= np.cos(np.radians(BRIDGE_ANGLE))
+    ok &= np.abs((na * step).sum(axis=1)) <= sin_tol * dist
+    ok &= np.abs((nb * step).sum(axis=1)) <= sin_tol * dist
+    ok &= _occluder_in_front(flat, pts, a_end, b_start, c_lab)
+    return a_lab[ok], b_lab[ok]
+
+
+def _occluder_in_front(
+    flat: NDArray[np.int32],
+    pts: NDArray[np.float32],
+    a_end: NDArray[np.int64],
+    b_start: NDArray[np.int64],
+    c_lab: NDArray[np.int32],
+) -> NDArray[np.bool_]:
+    """Per candidate: the occluder's pixels fill at least half the stretch between A and B,
+    and each lies ``IN_FRONT`` before the surface from A's last point to B's first.
+
+    A plane's inverse depth is linear along an image row, so the surface's depth at a
+    stretch pixel is interpolated in 1 / z.
+    """
+    length = b_start - a_end - 1
+    k = np.repeat(np.arange(length.size), length)
+    offset = np.arange(k.size) - np.repeat(np.cumsum(length) - length, length)
+    pos = a_end[k] + 1 + offset
+    t = (offset + 1) / (length[k] + 1)
+    za, zb = pts[a_end, 2].astype(np.float64), pts[b_start, 2].astype(np.float64)
+    behind = 1.0 / ((1 - t) / za[k] + t / zb[k])
+    occluder = flat[pos] == c_lab[k]
+    with np.errstate(invalid="ignore"):
+        front = pts[pos, 2] < behind - IN_FRONT
+    bad = np.bincount(k, weights=occluder & ~front, minlength=length.size)
+    filled = np.bincount(k, weights=occluder, minlength=length.size)
+    ok: NDArray[np.bool_] = (bad == 0) & (2 * filled >= length) & (za > 0) & (zb > 0)
+    return ok
+
+
+def _merge(labels: NDArray[np.int32], pairs: list[tuple[int, int]]) -> NDArray[np.int32]:
+    """Join the label pairs; each set takes its smallest label, so raster order survives."""
+    n = int(labels.max())
+    root = np.arange(n + 1)
+
+    def find(x: int) -> int:
+        while root[x] != x:
+            x = int(root[x])
+        return x
+
+    for a, b in sorted(pairs):
+        ra, rb = find(a), find(b)
+        root[max(ra, rb)] = min(ra, rb)
+    final = np.array([find(x) for x in range(n + 1)])
+    keep = final == np.arange(n + 1)
+    number = np.cumsum(keep) - 1  # label 0 stays 0: it is its own root
+    table = number[final].astype(np.int32)
+    merged: NDArray[np.int32] = table[labels]
+    return merged
