@@ -212,6 +212,7 @@ def _choose(grid, run) -> tuple[dict, list]:
 
 
 def _tune_convexity(tuning):
+    """Stages 1–3 of the rule on these tuning frames: ``(min_area, options, stage-2 table)``."""
     support_point, _ = _choose(
         SUPPORT_GRID,
         lambda p: [_quality(_convexity(f, _supports(f, p["min_area"]), {}), f) for f in tuning],
@@ -221,7 +222,14 @@ def _tune_convexity(tuning):
         CONVEX_GRID,
         lambda p: [_quality(_convexity(f, s, p), f) for f, s in zip(tuning, supports, strict=True)],
     )
-    return support_point["min_area"], convex_point, table
+    bridge_point, _ = _choose(
+        BRIDGE_GRID,
+        lambda p: [
+            _quality(_convexity(f, s, {**convex_point, **p}), f)
+            for f, s in zip(tuning, supports, strict=True)
+        ],
+    )
+    return support_point["min_area"], {**convex_point, **bridge_point}, table
 
 
 class Lccp:
@@ -357,21 +365,11 @@ def _table(results: dict[str, list], frames) -> str:
     return "\n".join(lines)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--data", type=Path, default=DATA)
-    parser.add_argument("--no-tune", action="store_true", help="use the committed defaults")
-    parser.add_argument("--no-pcl", action="store_true", help="skip PCL supervoxels + LCCP")
-    args = parser.parse_args()
-    _one_core()
-    import numpy as np
+def _rotation(name, tuning, report, args, lccp) -> tuple[dict, dict, dict]:
+    """Tune on ``tuning``, report on ``report``: ``(results, supports kwargs, options)``."""
+    from rgbd_rbf.segmentation import remove_support_planes, segment_frame
 
-    from rgbd_rbf.segmentation import segment_frame
-
-    frames = _frames(args.data / MOSD)
-    tuning = [f for f in frames if f.tuning]
-    report = [f for f in frames if not f.tuning]
-    print(f"{len(frames)} mOSD frames: {len(tuning)} tuning, {len(report)} report")
+    print(f"\n== {name}: tune on {len(tuning)} frames, report on {len(report)} ==")
     if args.no_tune:
         min_area, options = None, {}
     else:
@@ -384,14 +382,61 @@ def main() -> None:
         for neg_m, neg_iou, k in table[:5]:
             print(f"  {CONVEX_GRID[k]}: {-neg_m} matched at 0.8, mean IoU {-neg_iou:.3f}")
     sup_kw = {} if min_area is None else {"min_area": min_area}
-    from rgbd_rbf.segmentation import remove_support_planes
-
-    supports = {f.name: remove_support_planes(f.xyz, **sup_kw) for f in frames}
+    supports = {f.name: remove_support_planes(f.xyz, **sup_kw) for f in tuning + report}
     results = {
         "depth-gap": [_quality(segment_frame(f.xyz).labels, f) for f in report],
         "convexity": [_quality(_convexity(f, supports[f.name], options), f) for f in report],
     }
-    lccp_ms = None
+    if lccp is not None:
+        best = LCCP_CHOSEN if args.no_tune and LCCP_CHOSEN else _tune_lccp(lccp, tuning, supports)
+        print(f"PCL LCCP parameters: {best}")
+        labels, _ = lccp.run(report, [supports[f.name] for f in report], best)
+        results["pcl-lccp"] = [_quality(lab, f) for lab, f in zip(labels, report, strict=True)]
+    print(f"\n{name} report frames (not used for any choice of this rotation):\n")
+    print(_table(results, report))
+    return results, sup_kw, options
+
+
+def _rotations_table(rotations: list[tuple[dict, list]]) -> str:
+    """IoU ≥ 0.8 per category and method: each rotation's report side, mean, worst."""
+    from rgbd_rbf.evaluation.segmentation import summarize_quality
+
+    lines = [
+        "| category | method | rotation 1 | rotation 2 | mean | worst |",
+        "|---|---|---|---|---|---|",
+    ]
+    for cat in (*CATEGORIES, "all"):
+        for method in rotations[0][0]:
+            rates = []
+            for results, report in rotations:
+                qs = [
+                    q
+                    for q, f in zip(results[method], report, strict=True)
+                    if cat == "all" or f.category == cat
+                ]
+                s = summarize_quality(qs)
+                rates.append((s["rate_80"], s["matched_80"], s["objects"]))
+            cells = " | ".join(f"{r:.0%} ({m}/{n})" for r, m, n in rates)
+            mean = statistics.mean(r for r, _, _ in rates)
+            worst = min(r for r, _, _ in rates)
+            lines.append(f"| {cat} | {method} | {cells} | {mean:.0%} | {worst:.0%} |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", type=Path, default=DATA)
+    parser.add_argument("--no-tune", action="store_true", help="use the committed defaults")
+    parser.add_argument("--no-pcl", action="store_true", help="skip PCL supervoxels + LCCP")
+    parser.add_argument(
+        "--rotation", choices=("1", "2", "both"), default="both", help="which rotation(s)"
+    )
+    args = parser.parse_args()
+    _one_core()
+    frames = _frames(args.data / MOSD)
+    even = [f for f in frames if f.tuning]
+    rest = [f for f in frames if not f.tuning]
+    print(f"{len(frames)} mOSD frames: {len(even)} even learn, {len(rest)} others")
     have_pcl = PCL_INCLUDE.is_dir() and shutil.which("g++")
     if args.no_pcl or not have_pcl:
         print(
@@ -402,22 +447,44 @@ def main() -> None:
                 else "no PCL headers (apt-get install -y libpcl-dev) or no g++"
             )
         )
-    else:
-        with tempfile.TemporaryDirectory() as tmp:
-            lccp = Lccp(Path(tmp))
-            best = (
-                LCCP_CHOSEN if args.no_tune and LCCP_CHOSEN else _tune_lccp(lccp, tuning, supports)
-            )
-            print(f"PCL LCCP parameters: {best}")
-            report_sup = [supports[f.name] for f in report]
-            labels, lccp_ms = lccp.run(report, report_sup, best, repeats=3)  # min of 3, as ours
-            results["pcl-lccp"] = [_quality(lab, f) for lab, f in zip(labels, report, strict=True)]
-    print("\nreport frames (not used for any choice):\n")
-    print(_table(results, report))
-    _speed(report, sup_kw, options, lccp_ms)
+    sides = {"1": (even, rest), "2": (rest, even)}
+    wanted = ("1", "2") if args.rotation == "both" else (args.rotation,)
+    with tempfile.TemporaryDirectory() as tmp:
+        lccp = None if args.no_pcl or not have_pcl else Lccp(Path(tmp))
+        done = {}
+        for key in wanted:
+            tuning, report = sides[key]
+            done[key] = (_rotation(f"rotation {key}", tuning, report, args, lccp), report)
+        if len(done) == 2:
+            print("\nIoU ≥ 0.8 on each rotation's report side:\n")
+            print(_rotations_table([(done[k][0][0], done[k][1]) for k in ("1", "2")]))
+        first = wanted[0]
+        (_, sup_kw, options), report = done[first]
+        tuning = sides[first][0]
+        _timed(report, sup_kw, options, lccp, lccp and _lccp_point(args, lccp, tuning, sup_kw))
     _recognition(tuning, report, {**sup_kw, **options})
     _ycb(args.data, sup_kw, options)
-    del np
+
+
+def _lccp_point(args, lccp, tuning, sup_kw):
+    """The LCCP parameters of the speed run (the committed ones, or tuned again here)."""
+    from rgbd_rbf.segmentation import remove_support_planes
+
+    if args.no_tune and LCCP_CHOSEN:
+        return LCCP_CHOSEN
+    supports = {f.name: remove_support_planes(f.xyz, **sup_kw) for f in tuning}
+    return _tune_lccp(lccp, tuning, supports)
+
+
+def _timed(report, sup_kw, options, lccp, lccp_params) -> None:
+    """`_speed` on the first rotation's report side, LCCP timed in the same run."""
+    from rgbd_rbf.segmentation import remove_support_planes
+
+    lccp_ms = None
+    if lccp is not None:
+        sup = [remove_support_planes(f.xyz, **sup_kw) for f in report]
+        lccp_ms = lccp.run(report, sup, lccp_params, repeats=3)[1]  # min of 3, as ours
+    _speed(report, sup_kw, options, lccp_ms)
 
 
 def _speed(report, sup_kw, options, lccp_ms) -> None:

@@ -90,7 +90,7 @@ def _bridges(
     has: NDArray[np.bool_],
     reach: int,
 ) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
-    """The (A, B) labels of every row bridge (see the module docstring), as two arrays."""
+    """Return the (A, B) labels of every row bridge (see the module docstring)."""
     h, w = lab.shape
     flat = lab.ravel()
     prev = np.zeros_like(lab)
@@ -141,8 +141,10 @@ def _occluder_in_front(
     b_start: NDArray[np.int64],
     c_lab: NDArray[np.int32],
 ) -> NDArray[np.bool_]:
-    """Per candidate: the occluder's pixels fill at least half the stretch between A and B,
-    and each lies ``IN_FRONT`` before the surface from A's last point to B's first.
+    """Return per candidate whether the occluder fills half the stretch, all in front.
+
+    Its pixels must fill at least half the stretch between A and B, and each lie
+    ``IN_FRONT`` before the surface from A's last point to B's first.
 
     A plane's inverse depth is linear along an image row, so the surface's depth at a
     stretch pixel is interpolated in 1 / z.
