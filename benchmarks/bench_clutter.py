@@ -50,6 +50,14 @@ ROUND-2 RULE (written and committed before any benchmark run of the round-2 code
   joined when at least ``min_bridges`` rows plus columns say so (0 = off, the old labels).
   The 10° and 1 cm are fixed, not tuned. It was developed on the tuning frames of rotation 1
   only (learn18, learn28, learn30, learn32: the far object cut in two by the one in front).
+  During development ``min_bridges`` 0, 1, 3, 10, 30 were run on those 23 frames only
+  (47, 51, 51, 51, 47 of 56 objects at IoU ≥ 0.8), before this rule was written.
+- Also changed: a further support (not the dominant plane) no longer takes the pieces of
+  its band that an object's rim encloses (joined to the rest only through necks under 5 px,
+  ≥ 90 % of the points around them above the plane: a bowl's flat inner bottom); its band as
+  found still decides ``min_area``. Made for the YCB frame (not a benchmark frame). Checked
+  before this rule without quality figures: on all 73 mOSD frames the supports' masks are
+  identical to round 1's for ``min_area`` 0.02, 0.04 and 0.06.
 - Stage 3 (new), after stages 1 and 2 with their choices: ``min_bridges`` on the grid
   (0, 40, 20, 10, 5, 2) — in that order, so ties go to "off", then to the most demanding
   count. Same criterion: most objects at IoU ≥ 0.8, then mean best IoU, then grid order.

@@ -58,6 +58,41 @@ def test_a_tilted_plane_is_no_support():
     assert len(found.planes) == 1 and found.valid[20:70, 20:140].all()
 
 
+def _bowl_on_table(neck=2, trench=False):
+    """`_room` with a square bowl on the table: a 3-px wall 5 cm high around a flat inner
+    bottom 4 mm above the table (rows 38–51, cols 63–96), joined to the table only through
+    a ``neck`` pixels wide break in the wall's near side; with ``trench`` the wall's far and
+    left sides are a trench 5 cm deep instead (then the bottom is not enclosed)."""
+    xyz = _room()
+    table_y = 0.6 - 0.3
+    xyz[35:55, 60:100, 1] = table_y - 0.05  # the wall
+    xyz[38:52, 63:97, 1] = table_y - 0.004  # the inner bottom
+    xyz[52:55, 80 - neck // 2 : 80 - neck // 2 + neck, 1] = table_y  # the neck, table height
+    if trench:
+        xyz[35:38, 60:100, 1] = xyz[35:52, 60:63, 1] = table_y + 0.05
+    return xyz
+
+
+def test_an_inner_bottom_enclosed_by_a_rim_is_not_the_tables():
+    found = remove_support_planes(_bowl_on_table(), min_area=0.02)
+    table = found.planes[1]
+    assert found.valid[38:52, 63:97].all() and not table.mask[38:52, 63:97].any()
+    assert table.mask[20:30, 20:140].all() and table.mask[60:70, 20:140].all()
+    assert table.area == pytest.approx(table.n_pixels * 0.003**2, rel=1e-3)
+
+
+def test_a_piece_joined_through_a_wide_opening_stays_the_tables():
+    # a break of 6 px in the wall is no neck (NECK = 2 erodes 5 px): bottom and table are one
+    found = remove_support_planes(_bowl_on_table(neck=6), min_area=0.02)
+    assert not found.valid[38:52, 63:97].any()
+
+
+def test_a_piece_behind_a_neck_not_walled_all_round_stays_the_tables():
+    # half the points around the piece lie below the table, not above: nothing encloses it
+    found = remove_support_planes(_bowl_on_table(trench=True), min_area=0.02)
+    assert not found.valid[40:50, 65:95].any()
+
+
 def test_to_dict_reports_the_plane():
     table = remove_support_planes(_room(), min_area=0.02).planes[1]
     d = table.to_dict()
@@ -84,8 +119,12 @@ def test_ycb_frame_the_small_table_comes_out(shared_data):
     found = remove_support_planes(frame_arrays(frame)[0])
     tablet = [p for p in found.planes[1:] if p.mask[440, 130] and p.mask[450, 300]]
     assert len(tablet) == 1  # two pixels of the tablet, left of the can and under the bowl
-    assert 0.04 <= tablet[0].area < 0.1
+    # its band (0.041 m²) passes min_area; the bowl's inner bottom (~0.008 m²) then goes
+    assert 0.025 <= tablet[0].area < 0.1
     assert not found.planes[0].mask[440, 130]  # the floor's plane is not the tablet's
+    # the bowl's flat inner bottom lies within 4 mm of the tablet's plane, yet stays
+    for r, c in ((349, 425), (340, 420), (360, 430)):
+        assert not tablet[0].mask[r, c] and found.valid[r, c]
 
 
 @pytest.mark.real

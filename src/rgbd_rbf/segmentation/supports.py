@@ -8,7 +8,9 @@ within ``max_tilt`` of ``up``, the heights ``-up · x`` pile up at one value per
 surface; the fullest height bin is taken, its largest grid-connected patch refitted by least
 squares, and its plane kept when the connected part of its inliers covers ``min_area``
 square metres. Box tops face up too, but are smaller than a table; ``min_area`` is chosen
-so that they stay (see ``benchmarks/bench_clutter.py``).
+so that they stay (see ``benchmarks/bench_clutter.py``). Pieces of a further support that an
+object's rim encloses (a bowl's flat inner bottom at the tray's height, joined to the tray
+through a few pixels) are given back to the objects (`_without_enclosed`).
 """
 
 from __future__ import annotations
@@ -151,7 +153,9 @@ def remove_support_planes(
         Smallest support after the dominant one, square metres of removed pixels. Chosen by
         the rule of ``benchmarks/bench_clutter.py`` among 0.02–0.12 m² (most objects at
         IoU ≥ 0.8 on its mOSD tuning frames, where box tops face up too, then mean IoU, then
-        the smaller; run of 2026-12-15). The YCB 000003 tablet is 0.044 m².
+        the smaller; run of 2026-12-15). It is tested on a further support's band as found;
+        the removed pixels' area may be smaller (YCB 000003: the tablet's band is 0.041 m²,
+        0.033 m² once the bowl's inner bottom is given back).
     max_tilt : float, default 10.0
         Largest angle, degrees, between a further support's normal and ``up``.
     max_up_angle : float, default 60.0
@@ -310,10 +314,12 @@ def _further_supports(
         cand, heights, cells = cand[~tried], heights[~tried], cells[~tried]  # never again
         if plane[0] is None:
             continue
-        area = _area(points, plane[2])
-        if area >= min_area:
-            valid &= ~plane[2]
-            found.append(SupportPlane(plane[0], plane[1], plane[2], area, False))
+        # the band as found qualifies it (what an object's rim encloses lies at the
+        # support's height, the object covering the support there); then those pieces go
+        if _area(points, plane[2]) >= min_area:
+            pixels = _without_enclosed(points, plane[2], plane[3], plane[0], plane[1], distance)
+            valid &= ~pixels
+            found.append(SupportPlane(plane[0], plane[1], pixels, _area(points, pixels), False))
     return found
 
 
@@ -349,8 +355,8 @@ def _patch_plane(
     up: NDArray[np.float64],
     max_tilt: float,
     queue: NDArray[np.int64],
-) -> tuple[NDArray[np.float64] | None, float, NDArray[np.bool_]]:
-    """Refit the largest patch of the pixels ``near``: (normal, offset, the support's pixels).
+) -> tuple[NDArray[np.float64] | None, float, NDArray[np.bool_], NDArray[np.bool_]]:
+    """Refit the largest patch of ``near``: (normal, offset, the support's pixels, patch).
 
     ``near`` (M,) ascending flat pixels, all with a point (M ≥ 1: a height window holds
     area); ``queue`` (H·W,) int64 scratch. ``normal`` is None when the refit tilts past
@@ -367,7 +373,7 @@ def _patch_plane(
     patch[patch_idx] = True
     normal, offset = _refit(points.reshape(-1, 3)[patch_idx])
     if float(normal @ up) < np.cos(np.radians(max_tilt)):
-        return None, 0.0, patch.reshape(valid.shape)
+        return None, 0.0, patch.reshape(valid.shape), patch.reshape(valid.shape)
     # the connected part of the plane's band that holds most of the patch
     vf = valid.ravel()
     start, size = band_touching(
@@ -376,7 +382,68 @@ def _patch_plane(
     support = np.zeros(valid.size, dtype=np.bool_)
     support[queue[start : start + size]] = True
     pixels: NDArray[np.bool_] = ((support | patch) & vf).reshape(valid.shape)
-    return normal, offset, pixels
+    return normal, offset, pixels, patch.reshape(valid.shape)
+
+
+#: Pixels of a neck: pieces of a support joined to the rest only through strips narrower
+#: than ``2 * NECK + 1`` pixels are tested for being enclosed (`_without_enclosed`).
+NECK = 2
+#: A piece is enclosed when at least this share of the points around it lie more than
+#: ``distance`` above its plane: an object's wall or rim rises all around it.
+ENCLOSED = 0.9
+
+
+def _without_enclosed(
+    points: NDArray[np.float32],
+    pixels: NDArray[np.bool_],
+    patch: NDArray[np.bool_],
+    normal: NDArray[np.float64],
+    offset: float,
+    distance: float,
+) -> NDArray[np.bool_]:
+    """Return the support's pixels without the pieces an object's rim encloses.
+
+    A bowl standing on a tray shows its flat inner bottom at the tray's height: the plane's
+    band takes it, joined to the tray through a few pixels of the bowl's foot. Pieces of the
+    support behind such necks (cores left by an erosion of ``NECK`` pixels, other than the
+    core of the refitted patch, grown back) are dropped from it when points above the plane
+    surround them (`ENCLOSED`): they belong to the object standing there.
+
+    ``pixels`` and ``patch`` are (H, W) bool; the result is a new (H, W) bool mask.
+    """
+    from scipy import ndimage
+
+    rows, cols = np.nonzero(pixels)
+    if rows.size == 0:
+        return pixels
+    r0, r1 = max(rows.min() - NECK - 1, 0), rows.max() + NECK + 2
+    c0, c1 = max(cols.min() - NECK - 1, 0), cols.max() + NECK + 2
+    sub = pixels[r0:r1, c0:c1]
+    box = np.ones((2 * NECK + 1, 2 * NECK + 1), dtype=bool)
+    cores, n = ndimage.label(ndimage.binary_erosion(sub, box))
+    if n < 2:
+        return pixels
+    overlap = np.bincount(cores[patch[r0:r1, c0:c1]], minlength=n + 1)
+    overlap[0] = 0
+    main = cores == int(np.argmax(overlap))
+    others = np.where(main, 0, cores)
+    # each other core grown back over the support's pixels that the main core's zone lacks
+    pieces = np.where(
+        sub & ~ndimage.binary_dilation(main, box), ndimage.maximum_filter(others, 2 * NECK + 1), 0
+    )
+    ring = ndimage.maximum_filter(pieces, 3) * ~sub
+    pts = points[r0:r1, c0:c1].astype(np.float64)
+    height = pts @ normal + offset
+    # pixels without a point (steep walls often have none) neither enclose nor open a piece
+    around = np.bincount(ring[np.isfinite(height)], minlength=n + 1)
+    with np.errstate(invalid="ignore"):
+        above = height > distance
+    high = np.bincount(ring[above], minlength=n + 1)
+    enclosed = (around > 0) & (high >= ENCLOSED * around)
+    enclosed[0] = False
+    out = pixels.copy()
+    out[r0:r1, c0:c1] &= ~enclosed[pieces]
+    return out
 
 
 def _refit(patch_points: NDArray[np.float32]) -> tuple[NDArray[np.float64], float]:
