@@ -134,3 +134,25 @@ def test_equals_the_numpy_reference_with_bridges_on_a_real_frame(shared_data):
     labels = segment_convex(xyz, valid=valid, min_bridges=10)
     assert labels.max() >= 2
     np.testing.assert_array_equal(labels, _reference(xyz, valid, min_bridges=10))
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_compiled_and_numpy_bridges_agree_on_a_real_frame(shared_data):
+    import collections
+
+    from rgbd_rbf.segmentation import _occlusion
+    from rgbd_rbf.segmentation._convexity_reference import gap_prefix_reference, normals_reference
+
+    xyz = np.ascontiguousarray(read_pcd(shared_data / "osd-mosd-pcl/learn/learn28.pcd").xyz)
+    valid = remove_support_planes(xyz).valid
+    labels = segment_convex(xyz, valid=valid)
+    ok = np.isfinite(xyz).all(axis=2) & valid
+    rows, cols = gap_prefix_reference(xyz, ok, np.float32(0.05) ** 2)
+    normals, has = normals_reference(xyz, rows, cols, 4)
+    found = []
+    for find in (_occlusion._compiled_bridges, _occlusion._numpy_bridges):
+        a, b = find(labels, xyz, normals, has, 8)
+        found.append(collections.Counter(zip(a.tolist(), b.tolist(), strict=True)))
+    assert sum(found[0].values()) >= 10
+    assert found[0] == found[1]

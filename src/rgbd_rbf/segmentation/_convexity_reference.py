@@ -174,4 +174,4 @@ def segment_convex_reference(
     left = segment_points_reference(pts, ok & (grown == 0), max_gap, min_size=1)
     grown = np.where(left > 0, left + seeds.max(initial=0), grown)  # renumbered next
     finished = finish_reference(grown, min_size)
-    return join_occluded(finished, pts, normals, has, crease_reach, min_bridges)
+    return join_occluded(finished, pts, normals, has, crease_reach, min_bridges, reference=True)

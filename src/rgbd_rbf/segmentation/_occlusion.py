@@ -9,14 +9,17 @@ next to the occluder face the same way and the step from one to the other runs a
 face (it continues the plane). Each such row or column is a *bridge*; two regions joined by
 at least ``min_bridges`` bridges become one.
 
-Plain numpy on whole arrays: the same function serves `segment_convex` and its numpy
-reference, so the two stay equal by construction.
+The bridges are found by a compiled scan (`_occlusion_kernels.line_bridges`) or, for the
+numpy reference of `segment_convex`, by whole-array numpy (`_row_bridges`); the two are
+tested equal.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
+
+from rgbd_rbf.segmentation._occlusion_kernels import line_bridges
 
 __all__ = ["join_occluded"]
 
@@ -25,6 +28,8 @@ __all__ = ["join_occluded"]
 BRIDGE_ANGLE = 10.0
 #: every point of the occluder's run lies at least this far in front, metres
 IN_FRONT = 0.01
+COS_TOL = float(np.cos(np.radians(BRIDGE_ANGLE)))
+SIN_TOL = float(np.sin(np.radians(BRIDGE_ANGLE)))
 
 
 def join_occluded(
@@ -34,6 +39,7 @@ def join_occluded(
     has_normal: NDArray[np.bool_],
     reach: int,
     min_bridges: int,
+    reference: bool = False,
 ) -> NDArray[np.int32]:
     """Merge regions that continue one surface behind an occluder; raster order is kept.
 
@@ -52,6 +58,8 @@ def join_occluded(
         pixels into the region.
     min_bridges : int
         Rows plus columns needed to join two regions; 0 joins nothing.
+    reference : bool, default False
+        Find the bridges with whole-array numpy instead of the compiled scan.
 
     Returns
     -------
@@ -62,28 +70,62 @@ def join_occluded(
     if min_bridges < 1 or labels.max(initial=0) < 3:
         return labels
     h, w = labels.shape
-    nrm = normals.reshape(h, w, 3)
+    a, b = (_numpy_bridges if reference else _compiled_bridges)(
+        labels, xyz, normals.reshape(h, w, 3), has_normal, reach
+    )
     counts: dict[tuple[int, int], int] = {}
-    for lab, pts, nr, has in (
-        (labels, xyz, nrm, has_normal),
-        (labels.T, xyz.transpose(1, 0, 2), nrm.transpose(1, 0, 2), has_normal.T),
-    ):
-        a, b = _bridges(
-            np.ascontiguousarray(lab),
-            np.ascontiguousarray(pts),
-            np.ascontiguousarray(nr),
-            np.ascontiguousarray(has),
-            reach,
-        )
-        for pair in zip(np.minimum(a, b).tolist(), np.maximum(a, b).tolist(), strict=True):
-            counts[pair] = counts.get(pair, 0) + 1
+    for pair in zip(np.minimum(a, b).tolist(), np.maximum(a, b).tolist(), strict=True):
+        counts[pair] = counts.get(pair, 0) + 1
     joined = [pair for pair, n in counts.items() if n >= min_bridges]
     if not joined:
         return labels
     return _merge(labels, joined)
 
 
-def _bridges(
+def _compiled_bridges(
+    labels: NDArray[np.int32],
+    xyz: NDArray[np.float32],
+    normals: NDArray[np.float32],
+    has: NDArray[np.bool_],
+    reach: int,
+) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
+    """Return the (A, B) labels of every row and column bridge, by `line_bridges`."""
+    h, w = labels.shape
+    flat = (
+        np.ascontiguousarray(labels).ravel(),
+        np.ascontiguousarray(xyz).reshape(-1, 3),
+        np.ascontiguousarray(normals).reshape(-1, 3),
+        np.ascontiguousarray(has).ravel(),
+    )
+    out_a = np.empty(h * w, dtype=np.int32)
+    out_b = np.empty(h * w, dtype=np.int32)
+    found = []
+    for lines, length, stride, step in ((h, w, w, 1), (w, h, 1, w)):
+        n = line_bridges(*flat, lines, length, stride, step, reach, COS_TOL, SIN_TOL, IN_FRONT,
+                         out_a, out_b)  # fmt: skip
+        found.append((out_a[:n].copy(), out_b[:n].copy()))
+    return np.concatenate([f[0] for f in found]), np.concatenate([f[1] for f in found])
+
+
+def _numpy_bridges(
+    labels: NDArray[np.int32],
+    xyz: NDArray[np.float32],
+    normals: NDArray[np.float32],
+    has: NDArray[np.bool_],
+    reach: int,
+) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
+    """Return the (A, B) labels of every row and column bridge, by whole-array numpy."""
+    found = [
+        _row_bridges(*(np.ascontiguousarray(x) for x in arrays), reach)
+        for arrays in (
+            (labels, xyz, normals, has),
+            (labels.T, xyz.transpose(1, 0, 2), normals.transpose(1, 0, 2), has.T),
+        )
+    ]
+    return np.concatenate([f[0] for f in found]), np.concatenate([f[1] for f in found])
+
+
+def _row_bridges(
     lab: NDArray[np.int32],
     xyz: NDArray[np.float32],
     normals: NDArray[np.float32],
@@ -126,10 +168,9 @@ def _bridges(
     nb = np.where(ok[:, None], nrm[pb], 0).astype(np.float64)
     step = pts[pb].astype(np.float64) - pts[pa].astype(np.float64)
     dist = np.sqrt((step * step).sum(axis=1))
-    sin_tol = np.sin(np.radians(BRIDGE_ANGLE))
-    ok &= (na * nb).sum(axis=1) >= np.cos(np.radians(BRIDGE_ANGLE))
-    ok &= np.abs((na * step).sum(axis=1)) <= sin_tol * dist
-    ok &= np.abs((nb * step).sum(axis=1)) <= sin_tol * dist
+    ok &= (na * nb).sum(axis=1) >= COS_TOL
+    ok &= np.abs((na * step).sum(axis=1)) <= SIN_TOL * dist
+    ok &= np.abs((nb * step).sum(axis=1)) <= SIN_TOL * dist
     ok &= _occluder_in_front(flat, pts, a_end, b_start, c_lab)
     return a_lab[ok], b_lab[ok]
 
