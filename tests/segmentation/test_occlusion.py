@@ -32,7 +32,7 @@ def _sides(labels):
 
 def test_the_two_pieces_of_a_plank_behind_an_occluder_become_one_region():
     xyz = _occluded()
-    left, right, front = _sides(segment_convex(xyz, min_size=10))
+    left, right, front = _sides(segment_convex(xyz, min_size=10, min_bridges=0))
     assert left and right and front and left != right  # without bridges: three regions
     labels = segment_convex(xyz, min_size=10, min_bridges=5)
     left, right, front = _sides(labels)
@@ -85,7 +85,15 @@ def test_joins_the_occluded_box_of_a_tuning_frame(shared_data):
     ids = [k for k in (2, 3) if (truth == k).any()]
     assert len(ids) == 2
     parts = {
-        k: len({v for v in np.unique(segment_convex(cloud.xyz, valid=valid)[truth == k]) if v})
+        k: len(
+            {
+                v
+                for v in np.unique(
+                    segment_convex(cloud.xyz, valid=valid, min_bridges=0)[truth == k]
+                )
+                if v
+            }
+        )
         for k in ids
     }
     joined = segment_convex(cloud.xyz, valid=valid, min_bridges=10)
