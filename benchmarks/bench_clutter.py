@@ -139,11 +139,11 @@ LCCP_GRID = [
 ]
 
 
-def _one_core() -> None:
+def _one_core(cpu: int = 0) -> None:
     for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[var] = "1"
     if hasattr(os, "sched_setaffinity"):
-        os.sched_setaffinity(0, {0})
+        os.sched_setaffinity(0, {cpu})
 
 
 @dataclass
@@ -439,8 +439,9 @@ def main() -> None:
     parser.add_argument(
         "--rotation", choices=("1", "2", "both"), default="both", help="which rotation(s)"
     )
+    parser.add_argument("--cpu", type=int, default=0, help="the one core to run on")
     args = parser.parse_args()
-    _one_core()
+    _one_core(args.cpu)
     frames = _frames(args.data / MOSD)
     even = [f for f in frames if f.tuning]
     rest = [f for f in frames if not f.tuning]

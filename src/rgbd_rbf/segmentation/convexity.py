@@ -47,7 +47,7 @@ def segment_convex(
     min_seed: int = 50,
     grow_iterations: int | None = None,
     min_size: int = 200,
-    min_bridges: int = 0,
+    min_bridges: int = 5,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
 
@@ -74,7 +74,7 @@ def segment_convex(
         Rings grown back into crease and edge pixels; default ``2 * crease_reach + 4``.
     min_size : int, default 200
         Final regions with fewer pixels get label 0.
-    min_bridges : int, default 0
+    min_bridges : int, default 5
         Two regions that continue one surface behind an occluder (rows and columns crossing
         from one over a region in front to the other, the patches either side facing the
         same way, `_occlusion.join_occluded`) are joined when at least this many rows plus
@@ -89,7 +89,8 @@ def segment_convex(
     -----
     ``normal_step``, ``crease_reach``, ``crease_angle`` and ``crease_gap`` were chosen by the
     rule of ``benchmarks/bench_clutter.py`` (most objects at IoU ≥ 0.8 on its 23 mOSD tuning
-    frames, 47 of 56; run of 2026-12-15) among 72 combinations; ``max_gap``, ``min_seed``
+    frames, 47 of 56; run of 2026-12-15) among 72 combinations, ``min_bridges`` by its
+    round-2 rule (rotation 1, among 0, 40, 20, 10, 5, 2: 5, 51 of 56); ``max_gap``, ``min_seed``
     and ``min_size`` are the depth gap's defaults and were not tuned.
 
     Raises
