@@ -154,7 +154,7 @@ def test_compiled_and_numpy_bridges_agree_on_a_real_frame(shared_data):
 
     xyz = np.ascontiguousarray(read_pcd(shared_data / "osd-mosd-pcl/learn/learn28.pcd").xyz)
     valid = remove_support_planes(xyz).valid
-    labels = segment_convex(xyz, valid=valid)
+    labels = segment_convex(xyz, valid=valid, min_bridges=0)  # the pieces before joining
     ok = np.isfinite(xyz).all(axis=2) & valid
     rows, cols = gap_prefix_reference(xyz, ok, np.float32(0.05) ** 2)
     normals, has = normals_reference(xyz, rows, cols, 4)
