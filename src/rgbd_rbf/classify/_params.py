@@ -50,13 +50,14 @@ class Range:
         """Tell whether ``value`` is a number of this kind inside the range."""
         if not isinstance(value, self.kind):
             return False
-        if not isinstance(value, Integral) and math.isnan(value):
+        number: Any = value  # a Real or an Integral (the check above; mypy sees an object)
+        if not isinstance(number, Integral) and math.isnan(number):
             return False
         # an absent bound is an infinite one, in or out as ``closed`` says (scikit-learn's)
         low = -math.inf if self.low is None else self.low
         high = math.inf if self.high is None else self.high
-        above = value >= low if self.closed in ("left", "both") else value > low
-        below = value <= high if self.closed in ("right", "both") else value < high
+        above: bool = number >= low if self.closed in ("left", "both") else number > low
+        below: bool = number <= high if self.closed in ("right", "both") else number < high
         return above and below
 
     def __str__(self) -> str:

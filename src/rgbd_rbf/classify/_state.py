@@ -468,7 +468,7 @@ def random_state(seed: Any) -> np.random.RandomState:
     if isinstance(seed, np.random.RandomState):
         return seed
     if isinstance(seed, numbers.Integral):
-        return np.random.RandomState(seed)
+        return np.random.RandomState(int(seed))
     raise InputError(f"random_state must be None, an int or a RandomState; got {seed!r}")
 
 
