@@ -180,7 +180,7 @@ _COUPLING_REASONS = (
 class Options:
     """The parameters of one `RBFSetClassifier`, checked (see its docstring for each).
 
-    Build it with `from_params`, which applies `PARAMETER_CONSTRAINTS` and `check`; the
+    Build it with `from_params`, which applies `PARAMETER_RULES` and `check`; the
     fields are then read-only.
 
     Examples
