@@ -109,6 +109,8 @@ def _atheris(name: str, n_inputs: int, rss_limit_mb: int, extra_args: list[str])
     # alone: rewritten bytecode would not compile)
     bag = name in _BAG_TARGETS
     instrumented = _BAG_INSTRUMENTED if bag else _INSTRUMENTED
+    if name == "rosbags-msgdef":  # rosbags' grammars and code generators are what is examined
+        instrumented = ("rosbags.typesys", "rosbags.serde")
     with atheris.instrument_imports(include=[*instrumented]):
         for module in instrumented:
             __import__(module)
@@ -129,7 +131,9 @@ def _atheris(name: str, n_inputs: int, rss_limit_mb: int, extra_args: list[str])
     argv = [sys.argv[0], str(corpus), f"-runs={n_inputs}", "-timeout=1",
             f"-rss_limit_mb={rss_limit_mb}", f"-artifact_prefix={crashes}/",
             "-max_len=200000", "-print_final_stats=1",
-            *(_BAG_FLAGS if bag else ()), *extra_args]  # fmt: skip
+            *(_BAG_FLAGS if bag else ()),
+            *(("-timeout=5", "-max_len=4096") if name == "rosbags-msgdef" else ()),
+            *extra_args]  # fmt: skip
     atheris.Setup(argv, test_one_input)
     atheris.Fuzz()
 
