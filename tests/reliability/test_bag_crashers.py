@@ -192,3 +192,46 @@ def test_ros_type_names_pass(tmp_path):
     with pytest.raises(FileFormatError) as err:
         list(read_bag_frames(path))
     assert "not a ROS type name" not in str(err.value)
+
+
+def test_db3_topic_name_stored_as_blob(tmp_path):
+    """Ours: sqlite3 columns hold any type; a BLOB name reached json.dumps (TypeError)."""
+    path = _bare_db3(tmp_path)
+    with closing(sqlite3.connect(path)) as db:
+        db.execute("UPDATE topics SET name = CAST(name AS BLOB) WHERE id = 1")
+        db.commit()
+    with pytest.raises(FileFormatError, match=r"recording\.db3: topics table: row \(1, b'/"):
+        list(read_bag_frames(path))
+
+
+def test_db3_sqlite_out_of_memory_is_a_damaged_file(tmp_path):
+    """Ours: Python's sqlite3 raises MemoryError for SQLITE_NOMEM on this damaged page."""
+    path = tmp_path / "recording.db3"
+    path.write_bytes((CRASHERS / "bag-db3" / "db3-sqlite-nomem").read_bytes())
+    with pytest.raises(FileFormatError, match=r"recording\.db3: .*out of memory reading its"):
+        list(read_bag_frames(path))
+
+
+@pytest.mark.parametrize("field", ["width", "k"])
+def test_a_decoded_type_defined_without_a_ros_field(tmp_path, field):
+    """Ours: a bag defining sensor_msgs/msg/CameraInfo without ``width`` (or ``k``) gave an
+    AttributeError in our CameraInfo decoding; such a bag is refused when it is opened."""
+    path = _bare_db3(tmp_path)
+    with closing(sqlite3.connect(path)) as db:
+        (text,) = db.execute(
+            "SELECT encoded_message_definition FROM message_definitions "
+            "WHERE topic_type = 'sensor_msgs/msg/CameraInfo'"
+        ).fetchone()
+        line = {"width": "uint32 width\n", "k": "float64[9] k\n"}[field]
+        assert line in text
+        db.execute(
+            "UPDATE message_definitions SET encoded_message_definition = ?, "
+            "type_description_hash = '' WHERE topic_type = 'sensor_msgs/msg/CameraInfo'",
+            (text.replace(line, line.replace(f" {field}", f" {field}_x"), 1),),
+        )
+        db.execute("UPDATE topics SET type_description_hash = ''")
+        db.commit()
+    with pytest.raises(
+        FileFormatError, match=rf"definition of sensor_msgs/msg/CameraInfo differs .*'{field}'"
+    ):
+        list(read_bag_frames(path))

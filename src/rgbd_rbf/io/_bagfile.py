@@ -106,6 +106,7 @@ class Bag:
             for reader in self.reader.readers:
                 _check_type_names(type(reader)(reader.path), path)
             self.reader.open()
+            _check_decoded_types(self.reader.typestore.fielddefs, path)
         except self.errors as err:
             self._remove_folder()  # a damaged bare .db3 must not leave its folder behind
             raise FileFormatError(path, f"cannot be read as a ROS bag: {_why(err)}") from err
@@ -228,6 +229,41 @@ def _check_type_names(reader: Any, path: Path) -> None:
             raise FileFormatError(
                 path, f"declares message type {bad[0]!r}, not a ROS type name (package/Name)"
             )
+
+
+# the message types rgbd-rbf reads fields of (io.bags, io.tf, io._registration, io._cloud2)
+_DECODED = (
+    IMAGE, COMPRESSED_IMAGE, CAMERA_INFO, FLOAT32, STRING, "sensor_msgs/msg/PointCloud2",
+    "tf2_msgs/msg/TFMessage", "geometry_msgs/msg/Transform",
+)  # fmt: skip
+
+
+def _check_decoded_types(fielddefs: dict[str, Any], path: Path) -> None:
+    """Refuse a bag whose own definition of a type rgbd-rbf decodes lacks one of ROS's fields.
+
+    A bag's embedded definitions decide the fields rosbags gives its messages: a
+    ``sensor_msgs/msg/CameraInfo`` defined without ``width`` (the ``bag-db3`` fuzz target)
+    would otherwise fail in our decoding with an AttributeError. Each type we read, and every
+    type its fields use, must have ROS 2 Humble's fields with the same names (or the name in
+    capitals: ROS 1 spells CameraInfo's matrices ``K``, ``D``...) and types; extra fields, as
+    ROS 1's ``Header.seq``, are allowed.
+    """
+    from rosbags.typesys import Stores, get_typestore
+
+    reference = get_typestore(Stores.ROS2_HUMBLE).fielddefs
+    todo, seen = list(_DECODED), set()
+    while todo:
+        name = todo.pop()
+        if name in seen or name not in fielddefs or name not in reference:
+            continue
+        seen.add(name)
+        have = dict(fielddefs[name][1])
+        for field, desc in reference[name][1]:
+            if desc not in (have.get(field), have.get(field.upper())):
+                raise FileFormatError(
+                    path, f"its definition of {name} differs from ROS's (field {field!r})"
+                )
+            todo.append(_referenced(desc))
 
 
 def _referenced(desc: Any) -> str:

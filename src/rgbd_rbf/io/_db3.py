@@ -45,6 +45,16 @@ def _tables(
         raise FileFormatError(path, f"cannot be read as a rosbag2 sqlite3 file: {err}") from err
     except UnicodeDecodeError as err:  # sqlite3 decodes TEXT columns as UTF-8
         raise FileFormatError(path, f"a topic's name or type is not UTF-8 text: {err}") from err
+    except MemoryError as err:  # sqlite3 reports SQLITE_NOMEM (a damaged page) as MemoryError
+        raise FileFormatError(path, "cannot be read as a rosbag2 sqlite3 file: out of memory "
+                              "reading its tables (a damaged page?)") from err  # fmt: skip
+    # sqlite3 columns hold any type whatever their declaration (the bag-db3 fuzz target put
+    # BLOBs in topics.name): check them before they go into the metadata
+    for row in topics:
+        if not (isinstance(row[0], int) and all(isinstance(v, str) for v in row[1:])):
+            raise FileFormatError(path, f"topics table: row {row[:2]!r} is not (id, text...)")
+    if not all(isinstance(v, int) for v in (*counts, first or 0, last or 0)):
+        raise FileFormatError(path, "messages table: a topic id or timestamp is not an integer")
     return topics, counts, int(first or 0), int(last or 0)
 
 
