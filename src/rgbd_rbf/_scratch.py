@@ -48,15 +48,18 @@ class FrameScratch:
         The supports' and the regions' own arrays are allocated per frame (a fixed number
         of frame-sized arrays: the cost per frame does not grow along a stream).
         """
-        from rgbd_rbf.segmentation import region_order, segment_convex
+        from rgbd_rbf.segmentation import segment_convex
+        from rgbd_rbf.segmentation._components import region_order_into
 
         t0 = perf_counter()
         found, opts = supports(xyz, options, previous_plane)
         t1 = perf_counter()
-        labels = segment_convex(xyz, valid=found.valid, **opts)
-        np.copyto(self.segmentation.labels, labels)
-        order, starts = region_order(labels)
-        self.order[: order.size] = order
+        labels = self.segmentation.labels
+        np.copyto(labels, segment_convex(xyz, valid=found.valid, **opts))
+        flat = labels.ravel()
+        # the regions' pixels counting-sorted straight into the kept buffer (labels are
+        # 0..R from segment_convex: no check, no int64 copy, no frame-sized order per frame)
+        starts = region_order_into(flat, int(flat.max(initial=0)), self.order)
         self.segmentation.starts = starts
         self.segmentation.timings = {"plane": t1 - t0, "segmentation": perf_counter() - t1}
         return len(starts) - 1, found

@@ -28,7 +28,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation import _convexity_kernels as kernels
-from rgbd_rbf.segmentation._components import label_components
 from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation.regions import _check_cloud
 
@@ -199,15 +198,14 @@ def _segment_checked(
     # crease cannot be seen, and two touching objects would stay joined around its end
     kernels.seed_mask(flat, normals, has_normal, rows, cols, reach, cos_max, seeds_ok)
     labels = np.empty((h, w), dtype=np.int32)
-    parent = np.empty(h * w + 1, dtype=np.int32)
+    lab = labels.ravel()
+    queue = np.empty(h * w, dtype=np.int64)  # only the walks' pixels are written
     # seed components under min_seed pixels get 0, the others 1..n (their numbers do not
     # matter: growing compares labels only, and `finish_regions` renumbers)
-    n = label_components(points, seeds_ok, True, gap, False, False, min_seed, -1, labels, parent)
-    lab = labels.ravel()
+    n = kernels.label_seeds(points.reshape(-1), seeds_ok.ravel(), lab, w, gap, min_seed, queue)
     kernels.grow_regions(lab, flat, okf, w, gap * gap, iterations)
     # what no seed reached (small frames, objects without a normal anywhere) keeps its
     # depth-gap regions: where geometry cannot tell, the depth gap decides alone
-    queue = np.empty(h * w, dtype=np.int64)  # only the walks' pixels are written
     n_left = kernels.label_leftovers(points.reshape(-1), okf, lab, w, gap, n, queue)
     kernels.finish_regions(lab, n + n_left, min_size)
     normals_grid = normals.reshape(h, w, 3)
