@@ -72,6 +72,14 @@ ROUND-2 RULE (written and committed before any benchmark run of the round-2 code
   report side (the 23) is rotation 1's tuning side, on which round 2 was developed — so
   rotation 2's figures are of frames that were in view while building the change, and
   only its parameters are chosen blind to them.
+- Round-2 run (2026-12-15), rotation 1: stage 1–3 chose ``min_area`` 0.04, the round-1
+  convexity point and ``min_bridges`` 5 (51 of 56 tuning objects at IoU ≥ 0.8; 47 without);
+  LCCP's point unchanged. Rotation 2 chose ``min_area`` 0.06, ``normal_step`` 4,
+  ``crease_reach`` 7, ``crease_angle`` 30, ``crease_gap`` 0.03, ``min_bridges`` 10 (110 of
+  its 50 frames' objects). Departure from the rule: rotation 2's LCCP grid (24 points on 50
+  frames) would not have ended before the session's deadline on the loaded machine; the run
+  was stopped during it, and rotation 2's report tables were computed with this module's
+  functions from the printed choice, LCCP at rotation 1's point.
 
 Downstream (recognition on the regions): an `RBFSetClassifier` (default preset) is trained on
 the signatures of the ground-truth objects of the tuning frames whose class the dataset gives
