@@ -15,6 +15,7 @@ fuzzer starts from every code path while keeping inputs small (fast executions).
 
 from __future__ import annotations
 
+import atexit
 import io
 import re
 import shutil
@@ -48,7 +49,11 @@ def allowed_errors() -> tuple[type[BaseException], ...]:
 
 def _scratch() -> Path:
     root = Path("/dev/shm") if Path("/dev/shm").is_dir() else None
-    return Path(tempfile.mkdtemp(prefix="rgbd-rbf-fuzz-", dir=root))
+    path = Path(tempfile.mkdtemp(prefix="rgbd-rbf-fuzz-", dir=root))
+    # removed when the process exits normally (the test suite, smoke runs); libFuzzer ends
+    # atheris runs with exit() from C, which may skip this: those leave their folders
+    atexit.register(shutil.rmtree, path, ignore_errors=True)
+    return path
 
 
 @dataclass
