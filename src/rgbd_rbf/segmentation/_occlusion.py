@@ -115,12 +115,11 @@ def _numpy_bridges(
     reach: int,
 ) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
     """Return the (A, B) labels of every row and column bridge, by whole-array numpy."""
+    c = np.ascontiguousarray
+    along_columns = (labels.T, xyz.transpose(1, 0, 2), normals.transpose(1, 0, 2), has.T)
     found = [
-        _row_bridges(*(np.ascontiguousarray(x) for x in arrays), reach)
-        for arrays in (
-            (labels, xyz, normals, has),
-            (labels.T, xyz.transpose(1, 0, 2), normals.transpose(1, 0, 2), has.T),
-        )
+        _row_bridges(c(lab), c(pts), c(nrm), c(ok), reach)
+        for lab, pts, nrm, ok in ((labels, xyz, normals, has), along_columns)
     ]
     return np.concatenate([f[0] for f in found]), np.concatenate([f[1] for f in found])
 

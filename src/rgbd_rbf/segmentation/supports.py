@@ -441,7 +441,7 @@ def _without_enclosed(
     high = np.bincount(ring[above], minlength=n + 1)
     enclosed = (around > 0) & (high >= ENCLOSED * around)
     enclosed[0] = False
-    out = pixels.copy()
+    out: NDArray[np.bool_] = pixels.copy()
     out[r0:r1, c0:c1] &= ~enclosed[pieces]
     return out
 
