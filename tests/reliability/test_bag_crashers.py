@@ -235,3 +235,18 @@ def test_a_decoded_type_defined_without_a_ros_field(tmp_path, field):
         FileFormatError, match=rf"definition of sensor_msgs/msg/CameraInfo differs .*'{field}'"
     ):
         list(read_bag_frames(path))
+
+
+def test_camera_info_size_checked_before_the_undistortion_map(tmp_path):
+    """Atheris (``bag``, ~167,000 inputs in): one bit of a distorted CameraInfo's ``height``.
+
+    The undistortion map was sized by the CameraInfo alone (24 × 8,388,626 pixels: 3 GiB for
+    the pixel grid) before any image confirmed it; the first image's size is checked first now.
+    """
+    from rgbd_rbf.errors import InputError
+
+    path = tmp_path / "recording.bag"
+    path.write_bytes((CRASHERS / "bag" / "oom-camera-info-height").read_bytes())
+    with pytest.raises(InputError, match=r"recording\.bag: .*describes a 24 × 8388626 image but "
+                       r"the image is 24 × 18: cannot undistort it"):  # fmt: skip
+        list(read_bag_frames(path))

@@ -201,18 +201,27 @@ def _distorted(d: np.ndarray) -> bool:
 
 
 def rectification(
-    msg: Any, info_topic: str, image_topic: str, path: Any
+    msg: Any,
+    info_topic: str,
+    image_topic: str,
+    path: Any,
+    image_shape: tuple[int, ...] | None = None,
 ) -> tuple[CameraIntrinsics, Undistortion | None]:
     """Return the pinhole camera an image is read as, and the map undistorting it (or None).
 
     A rectified topic (``rect`` in its name) or a zero ``D`` needs no map (see
     `rgbd_rbf.io._rosmsg.camera_from_info`); a non-zero ``D`` of a known model gets one.
 
+    ``image_shape`` is the (H, W[, C]) of the first image read on ``image_topic``: the map is
+    built only for a CameraInfo of that size, so that a damaged CameraInfo's width × height
+    never sizes an allocation by itself.
+
     Raises
     ------
     InputError
         An unknown distortion model (named, with the file and topics), a ``D`` of the wrong
-        length, or a CameraInfo without an image size or a usable ``K``.
+        length, a CameraInfo without an image size or a usable ``K``, or one whose size is not
+        ``image_shape``'s.
 
     Examples
     --------
@@ -233,6 +242,11 @@ def rectification(
     where = f"{path}: {info_topic} (for {image_topic})"
     if width < 1 or height < 1:
         raise InputError(f"{where} gives no image size ({width} × {height}): cannot undistort")
+    if image_shape is not None and tuple(image_shape[:2]) != (height, width):
+        raise InputError(
+            f"{where} describes a {width} × {height} image but the image is "
+            f"{image_shape[1]} × {image_shape[0]}: cannot undistort it"
+        )
     usable = k.size == 9 and np.isfinite(k).all() and k[0] > 0 and k[4] > 0
     if not usable or r.size not in (0, 9) or p.size not in (0, 12):
         raise InputError(f"{where}: K, R or P are not 3×3, 3×3, 3×4 numbers with fx, fy > 0")

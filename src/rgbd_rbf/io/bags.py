@@ -21,6 +21,7 @@ from __future__ import annotations
 import os
 from collections import deque
 from collections.abc import Iterator
+from functools import partial
 from pathlib import Path
 from typing import Any, Literal
 
@@ -233,16 +234,23 @@ def _frames(
         info_topic = False
     topics = find_topics(bag, depth_topic, color_topic, info_topic)
     undistort: Undistortion | None = None
+    info: Any = None
     if intrinsics is None:
         if topics.info is None:
             raise InputError(f"{bag.path}: info_topic=False needs intrinsics=")
         info = bag.first(topics.info)
-        intrinsics, undistort = rectification(info, topics.info, topics.depth, bag.path)
     scale = _units_per_metre(bag, topics.depth_units)
     align: Any = None
     checked = False
     for stamp, depth_msg, color_msg in _paired(bag, topics, tol_ns):
         depth = _depth(depth_msg, scale)
+        if info is not None:  # at the first image: its size checks the CameraInfo's
+            assert topics.info is not None
+            intrinsics, undistort = rectification(
+                info, topics.info, topics.depth, bag.path, depth.shape
+            )
+            info = None
+        assert intrinsics is not None
         if undistort is not None:
             depth = undistort.apply(depth, np.nan, f"{bag.path}: depth {topics.depth}")
         color = None
@@ -250,7 +258,7 @@ def _frames(
             color = _color(color_msg)
             if not checked:  # once: the cameras do not change during a recording
                 align = color_aligner(bag, topics, depth_msg, color_msg, intrinsics,
-                                      lambda: _color_camera(bag, topics))  # fmt: skip
+                                      partial(_color_camera, bag, topics, color.shape))  # fmt: skip
                 checked = True
             if align is not None:  # the colour camera's own map, then its extrinsics
                 color = align(depth, color)
@@ -272,11 +280,13 @@ def _color(msg: Any) -> np.ndarray:
     return color_rgb(msg)
 
 
-def _color_camera(bag: Bag, topics: BagTopics) -> tuple[CameraIntrinsics, Undistortion | None]:
+def _color_camera(
+    bag: Bag, topics: BagTopics, shape: tuple[int, ...]
+) -> tuple[CameraIntrinsics, Undistortion | None]:
     assert topics.color is not None
     infos = bag.topics_of(CAMERA_INFO)
     info = info_for(topics.color, [t for t in infos if t != topics.info] or infos, bag.path)
-    return rectification(bag.first(info), info, topics.color, bag.path)
+    return rectification(bag.first(info), info, topics.color, bag.path, shape)
 
 
 def _paired(bag: Bag, topics: BagTopics, tol_ns: int) -> Iterator[tuple[int, Any, Any]]:
