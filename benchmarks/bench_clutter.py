@@ -79,7 +79,12 @@ ROUND-2 RULE (written and committed before any benchmark run of the round-2 code
   its 50 frames' objects). Departure from the rule: rotation 2's LCCP grid (24 points on 50
   frames) would not have ended before the session's deadline on the loaded machine; the run
   was stopped during it, and rotation 2's report tables were computed with this module's
-  functions from the printed choice, LCCP at rotation 1's point.
+  functions from the printed choice, LCCP at rotation 1's point. Completed afterwards (same
+  day, quiet machine, 124 s): this module's `_tune_lccp` on rotation 2's 50 tuning frames
+  with the supports of its ``min_area`` 0.06 chose (0.0075, 0.03, 0.0, 1.0, 4.0, 10.0, 0.1,
+  0, 0, 1) (118 tuning objects at IoU ≥ 0.8); on rotation 2's report side it gives the same
+  figures per category as rotation 1's point did (boxes 20/20, stacked 9/10, occluded 5/8,
+  cylinders 13/18, all 47/56), so the rotation-2 table stands as the rule's.
 
 Downstream (recognition on the regions): an `RBFSetClassifier` (default preset) is trained on
 the signatures of the ground-truth objects of the tuning frames whose class the dataset gives
