@@ -59,10 +59,17 @@ def test_written_bags_read(tmp_path):
 
 
 def test_db3_topic_name_not_utf8(tmp_path):
-    """Ours: io._db3 let a UnicodeDecodeError of Python's sqlite3 out (the fuzzer's input)."""
+    """Ours: io._db3 let a UnicodeDecodeError of Python's sqlite3 out (the fuzzer's input).
+
+    The input's schema is damaged and sqlite's error message quotes raw bytes: Python ≥ 3.11
+    fails to decode that message (UnicodeDecodeError), Python 3.10 raises a DatabaseError
+    with an empty message; both are one FileFormatError naming the file and saying why.
+    """
     path = tmp_path / "recording.db3"
     path.write_bytes((CRASHERS / "bag-db3" / "db3-topic-name-not-utf8").read_bytes())
-    with pytest.raises(FileFormatError, match=r"recording\.db3: .*topic's name or type is not UTF"):
+    why = r"(text that is not UTF-8: b'malformed database schema|DatabaseError without a message)"
+    with pytest.raises(FileFormatError, match=rf"recording\.db3: cannot be read as a rosbag2 "
+                       rf"sqlite3 file: {why}"):  # fmt: skip
         list(read_bag_frames(path))
 
 

@@ -42,9 +42,16 @@ def _tables(
                 "SELECT MIN(timestamp), MAX(timestamp) FROM messages"
             ).fetchone()
     except sqlite3.DatabaseError as err:
-        raise FileFormatError(path, f"cannot be read as a rosbag2 sqlite3 file: {err}") from err
-    except UnicodeDecodeError as err:  # sqlite3 decodes TEXT columns as UTF-8
-        raise FileFormatError(path, f"a topic's name or type is not UTF-8 text: {err}") from err
+        # Python 3.10's sqlite3 gives an empty message when sqlite's own text is not UTF-8
+        reason = str(err) or f"{type(err).__name__} without a message (a damaged database?)"
+        raise FileFormatError(path, f"cannot be read as a rosbag2 sqlite3 file: {reason}") from err
+    except UnicodeDecodeError as err:
+        # Python ≥ 3.11 decodes both TEXT cells and sqlite's error messages as UTF-8; a damaged
+        # schema's message can quote raw bytes: show what could not be decoded
+        raise FileFormatError(
+            path, f"cannot be read as a rosbag2 sqlite3 file: text that is not UTF-8: "
+            f"{err.object[:80]!r}"
+        ) from err  # fmt: skip
     except MemoryError as err:  # sqlite3 reports SQLITE_NOMEM (a damaged page) as MemoryError
         raise FileFormatError(path, "cannot be read as a rosbag2 sqlite3 file: out of memory "
                               "reading its tables (a damaged page?)") from err  # fmt: skip
