@@ -14,7 +14,7 @@
   LCCP on the organized grid), so that touching objects come apart (issue 14).
 
 The compiled kernels are private (`_components`, `_masks`, `_ransac`, `_convexity_kernels`,
-`_support_kernels`), each beside a plain
+`_region_kernels`, `_support_kernels`), each beside a plain
 numpy reference (`_reference`, `_convexity_reference`) it is tested against.
 
 Examples

@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation import _convexity_kernels as kernels
+from rgbd_rbf.segmentation import _region_kernels
 from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation.regions import _check_cloud
 
@@ -202,11 +203,13 @@ def _segment_checked(
     queue = np.empty(h * w, dtype=np.int64)  # only the walks' pixels are written
     # seed components under min_seed pixels get 0, the others 1..n (their numbers do not
     # matter: growing compares labels only, and `finish_regions` renumbers)
-    n = kernels.label_seeds(points.reshape(-1), seeds_ok.ravel(), lab, w, gap, min_seed, queue)
+    n = _region_kernels.label_seeds(
+        points.reshape(-1), seeds_ok.ravel(), lab, w, gap, min_seed, queue
+    )
     kernels.grow_regions(lab, flat, okf, w, gap * gap, iterations)
     # what no seed reached (small frames, objects without a normal anywhere) keeps its
     # depth-gap regions: where geometry cannot tell, the depth gap decides alone
-    n_left = kernels.label_leftovers(points.reshape(-1), okf, lab, w, gap, n, queue)
-    kernels.finish_regions(lab, n + n_left, min_size)
+    n_left = _region_kernels.label_leftovers(points.reshape(-1), okf, lab, w, gap, n, queue)
+    _region_kernels.finish_regions(lab, n + n_left, min_size)
     normals_grid = normals.reshape(h, w, 3)
     return join_occluded(labels, points, normals_grid, has_normal, reach, min_bridges)

@@ -5,7 +5,7 @@ import pytest
 
 from rgbd_rbf.io import read_pcd
 from rgbd_rbf.segmentation._components import label_components
-from rgbd_rbf.segmentation._convexity_kernels import label_leftovers, label_seeds
+from rgbd_rbf.segmentation._region_kernels import label_leftovers, label_seeds
 
 GAP = np.float32(0.01)
 

@@ -1,0 +1,145 @@
+"""Compiled region labelling of the convexity segmentation (private; see `convexity`).
+
+Seeds and leftover pixels are labelled by breadth-first walks from a raster scan, so each
+costs the pixels it reaches; a walk joins neighbours by `_components._close` (the depth gap of
+`label_components`, symmetric), so it reaches exactly a union-find's component and the labels
+are `label_components`' (tested). `finish_regions` then drops small regions and renumbers in
+raster order. No ``fastmath``, as every kernel of the package.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from rgbd_rbf.segmentation._components import _close
+
+__all__ = ["finish_regions", "label_leftovers", "label_seeds"]
+
+
+@njit(cache=True, nogil=True)
+def _walk(
+    xyz3: np.ndarray,
+    open_: np.ndarray,
+    labels: np.ndarray,
+    width: int,
+    gap: np.float32,
+    start: int,
+    mark: int,
+    queue: np.ndarray,
+    base: int,
+) -> int:
+    """Give ``mark`` to the 4-connected component of ``start`` among the open pixels.
+
+    A pixel is open when ``open_[i]`` and ``labels[i] == 0``; neighbours join when `_close`
+    (the depth gap of `label_components`, symmetric, so the walk reaches exactly a
+    union-find's component). The component's pixels end in ``queue[base:end]``, walk order;
+    returns ``end``.
+    """
+    height = labels.size // width
+    labels[start] = mark
+    queue[base] = start
+    head, top = base, base + 1
+    while head < top:
+        i = queue[head]
+        head += 1
+        x, y, z = xyz3[3 * i], xyz3[3 * i + 1], xyz3[3 * i + 2]
+        r, c = i // width, i % width
+        for j, inside in ((i - 1, c > 0), (i - width, r > 0), (i + 1, c + 1 < width),
+                          (i + width, r + 1 < height)):  # fmt: skip
+            if inside and labels[j] == 0 and open_[j] and _close(x, y, z, xyz3, j, gap, False):
+                labels[j] = mark
+                queue[top] = j
+                top += 1
+    return top
+
+
+@njit(cache=True, nogil=True)
+def label_seeds(
+    xyz3: np.ndarray,
+    seeds: np.ndarray,
+    labels: np.ndarray,
+    width: int,
+    gap: np.float32,
+    min_size: int,
+    queue: np.ndarray,
+) -> int:
+    """Label the depth-gap components of ``seeds`` with ``min_size`` pixels or more, 1..R.
+
+    The labels are `label_components`' on the mask ``seeds`` with that size filter
+    (4-connected, numbered in raster order of their first pixel): a raster scan starts a
+    walk at each seed pixel not yet reached, so the cost is one scan plus the seed pixels,
+    not a union-find's three passes over the frame. ``xyz3`` (3·N,) float32 flat points,
+    ``seeds`` (N,) bool (pixels with a point), ``labels`` (N,) int32 written whole;
+    ``queue`` (N,) int64 scratch. Returns R.
+    """
+    labels[:] = 0
+    small = 0  # the pixels of small components stay in queue[:small], each walk follows them
+    k = 0
+    for s in range(labels.size):
+        if labels[s] != 0 or not seeds[s]:
+            continue
+        end = _walk(xyz3, seeds, labels, width, gap, s, -1, queue, small)
+        if end - small >= min_size:
+            k += 1
+            for q in range(small, end):
+                labels[queue[q]] = k
+        else:  # stays −1 (never walked again) until the end
+            small = end
+    for q in range(small):
+        labels[queue[q]] = 0
+    return k
+
+
+@njit(cache=True, nogil=True)
+def label_leftovers(
+    xyz3: np.ndarray,
+    ok: np.ndarray,
+    labels: np.ndarray,
+    width: int,
+    gap: np.float32,
+    n: int,
+    queue: np.ndarray,
+) -> int:
+    """Label the usable pixels still at 0 by their depth-gap components, as ``n + 1, n + 2…``.
+
+    The components and their numbers are `label_components`' on the mask ``ok & (labels ==
+    0)`` (4-connected, numbered in raster order of their first pixel): a raster scan starts a
+    walk at each such pixel not yet labelled, and the walk labels its component at once.
+    ``xyz3`` (3·N,) float32 flat points, ``ok`` (N,) bool, ``labels`` (N,) int32 in place;
+    ``queue`` (N,) int64 scratch. Returns how many were added.
+    """
+    k = 0
+    for s in range(labels.size):
+        if labels[s] == 0 and ok[s]:
+            k += 1
+            _walk(xyz3, ok, labels, width, gap, s, n + k, queue, 0)
+    return k
+
+
+@njit(cache=True, nogil=True)
+def finish_regions(labels: np.ndarray, n: int, min_size: int) -> int:
+    """Drop regions under ``min_size`` pixels, renumber 1..R in raster order of first pixel.
+
+    ``labels`` flat int32 in place, values in 0..n. Returns R.
+    """
+    counts = np.zeros(n + 1, dtype=np.int64)
+    for i in range(labels.size):
+        # label 0 is not counted: one counter incremented for most of the frame serialises
+        # on store-to-load forwarding
+        if labels[i] != 0:
+            counts[labels[i]] += 1
+    number = np.zeros(n + 1, dtype=np.int32)
+    kept = 0
+    for i in range(labels.size):
+        lab = labels[i]
+        if lab == 0:
+            continue
+        if number[lab] == 0:
+            if counts[lab] >= min_size:
+                kept += 1
+                number[lab] = kept
+            else:
+                number[lab] = -1
+        labels[i] = max(number[lab], 0)
+    return kept
