@@ -187,6 +187,7 @@ def write_bag(
     distortion=(0.0,) * 5,
     projection=None,
     distortion_model: str = "plumb_bob",
+    camera_k: tuple[float, float, float, float] = UW_K,
 ) -> Path:
     """Write frames as a bag: ``storage`` in {"ros1", "sqlite3", "mcap"}; return its path.
 
@@ -194,8 +195,8 @@ def write_bag(
     written on ``/tf`` at the frame's stamp; ``static_tf`` once on ``/tf_static``.
     ``compressed`` ("png" or "jpeg"): depth as ``compressedDepth`` and colour as ``compressed``
     CompressedImage (ROS 2 only). ``color_frame_id``: the colour images' frame (default the
-    depth's). ``distortion`` / ``projection`` / ``distortion_model``: the CameraInfo's D, P
-    and model name.
+    depth's). ``distortion`` / ``projection`` / ``distortion_model`` / ``camera_k``: the
+    CameraInfo's D, P, model name and K's ``(fx, fy, cx, cy)``.
     """
     pytest.importorskip("rosbags")
     ros1 = storage == "ros1"
@@ -225,7 +226,7 @@ def write_bag(
         t0 = frames[0].stamp_ns
         for key in ("info", "color_info"):
             if key in conns:
-                info = m.info(t0, UW_K, h, w, distortion, projection, distortion_model)
+                info = m.info(t0, camera_k, h, w, distortion, projection, distortion_model)
                 writer.write(conns[key], t0, m.serialize(info))
         if depth_units is not None:
             writer.write(conns["units"], t0, m.serialize(m.float32(depth_units)))

@@ -169,9 +169,9 @@ def test_camera_info_distortion_undistorted_or_refused_rectified_uses_p(shared_d
     assert moved.mean() > 0.1  # elsewhere pixels move
     assert frame.intrinsics.fx == 570.3  # P is empty: the rectified camera is K's
     odd = write_bag(tmp_path / "e", frames, storage="mcap", distortion=(0.1, 0, 0, 0),
-                    distortion_model="equidistant")  # fmt: skip
+                    distortion_model="double_sphere")  # fmt: skip
     with pytest.raises(InputError, match=r"e: /camera/depth/camera_info \(for /camera/depth/"
-                       r"image_raw\): distortion model 'equidistant' is not one rgbd-rbf "
+                       r"image_raw\): distortion model 'double_sphere' is not one rgbd-rbf "
                        r"undistorts"):  # fmt: skip
         next(read_bag_frames(odd))
     p = (560.0, 0, 318.0, 0, 0, 561.0, 238.0, 0, 0, 0, 1, 0)

@@ -15,6 +15,7 @@ P = np.array([[540.0, 0.0, 322.0, 0.0], [0.0, 545.0, 236.0, 0.0], [0.0, 0.0, 1.0
 DISTORTIONS = {
     "plumb_bob": (-0.28, 0.09, 0.001, -0.0005, -0.012),
     "rational_polynomial": (0.9, -0.3, 0.001, -0.0005, 0.02, 1.2, -0.1, 0.05),
+    "Brown Conrady": (-0.28, 0.09, 0.001, -0.0005, -0.012),  # librealsense's name for it
 }
 
 
@@ -45,6 +46,16 @@ def test_map_equals_opencv(model, rotation):
     ours = _map(model, r)
     mx, my = cv2.initUndistortRectifyMap(K, np.array(DISTORTIONS[model]), r, P[:, :3], (W, H),
                                          cv2.CV_32FC1)  # fmt: skip
+    _assert_same_as_opencv(ours, mx, my)
+    assert ours.camera.fx == 540.0 and ours.camera.cy == 236.0  # the rectified camera is P's
+
+
+def _assert_same_as_opencv(ours, mx: np.ndarray, my: np.ndarray) -> None:
+    """Our map equals OpenCV's float32 map remapped INTER_NEAREST on an image of pixel
+    indices, but for rounding ties (OpenCV's map within 1e-3 of a half pixel), where the two
+    pick neighbouring pixels; at most 2 pixels in 10,000 differ."""
+    import cv2
+
     index = np.arange(W * H, dtype=np.float32).reshape(H, W)  # exact in float32 (< 2**24)
     ref = cv2.remap(index, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT,
                     borderValue=-1).ravel().astype(np.int64)  # fmt: skip
@@ -58,7 +69,6 @@ def test_map_equals_opencv(model, rotation):
     rows, cols = np.divmod(got[differ][inside], W)
     rrows, rcols = np.divmod(ref[differ][inside], W)
     assert (np.abs(rows - rrows) <= 1).all() and (np.abs(cols - rcols) <= 1).all()
-    assert ours.camera.fx == 540.0 and ours.camera.cy == 236.0  # the rectified camera is P's
 
 
 def _distort_reference(points: np.ndarray, d: np.ndarray) -> np.ndarray:
@@ -179,9 +189,10 @@ def _info(model: str, d, width=W, height=H, p=None, k=K):
 
 def test_rectification_refusals():
     with pytest.raises(InputError, match=r"^x\.bag: /c/info \(for /c/image_raw\): distortion "
-                       r"model 'equidistant' is not one rgbd-rbf undistorts \(plumb_bob, "
-                       r"rational_polynomial\); record the rectified topic"):  # fmt: skip
-        rectification(_info("equidistant", (0.1, 0, 0, 0)), "/c/info", "/c/image_raw", "x.bag")
+                       r"model 'double_sphere' is not one rgbd-rbf undistorts \(plumb_bob, "
+                       r"rational_polynomial, equidistant, Brown Conrady, .*\); record the "
+                       r"rectified topic"):  # fmt: skip
+        rectification(_info("double_sphere", (0.1, 0, 0, 0)), "/c/info", "/c/image_raw", "x.bag")
     with pytest.raises(InputError, match=r"rational_polynomial distortion needs 8 coefficients; "
                                          r"D has 5"):  # fmt: skip
         rectification(_info("rational_polynomial", (0.1, 0, 0, 0, 0)), "/c/i", "/c/img", "b")
@@ -246,3 +257,214 @@ def test_distorted_colour_camera_undistorted_before_alignment(shared_data, tmp_p
                       color_frame_id="rgb")  # fmt: skip
     with pytest.raises(InputError, match=r"frame 'rgb'.* holds no extrinsics"):
         next(read_bag_frames(alone))
+
+
+# --- fisheye (ROS equidistant, librealsense Kannala Brandt4) and librealsense's own models ---
+
+# a T265-like fisheye lens (k1..k4 of the size librealsense reports), seen through a narrower
+# rectified camera (P) so that the corners of the rectified image see nothing
+K_FISHEYE = np.array([[380.0, 0.0, 321.5], [0.0, 381.0, 239.2], [0.0, 0.0, 1.0]])
+P_FISHEYE = np.array([[300.0, 0.0, 322.0, 0.0], [0.0, 300.0, 236.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
+KB4 = (-0.0036, 0.0379, -0.0357, 0.0059)
+# librealsense's 5 coeffs: k1 k2 p1 p2 k3 (Brown-Conrady family), k1..k4 + unused (KB4), ω +
+# 4 unused (Ftheta); the unused ones are set non-zero to show they play no part
+LIBREALSENSE = {
+    "Modified Brown Conrady": (-0.28, 0.09, 0.004, -0.003, -0.012),
+    "Inverse Brown Conrady": (-0.28, 0.09, 0.004, -0.003, -0.012),
+    "Kannala Brandt4": (*KB4, 0.7),
+    "Ftheta": (0.92, 0.3, -0.2, 0.1, 0.05),
+}
+
+
+def _fisheye_map(model: str, d, r: np.ndarray):
+    return undistortion(model, tuple(d), tuple(K_FISHEYE.ravel()), tuple(r.ravel()),
+                        tuple(P_FISHEYE.ravel()), W, H)  # fmt: skip
+
+
+@pytest.mark.parametrize("model", ["equidistant", "Kannala Brandt4"])
+@pytest.mark.parametrize("rotation", sorted(ROTATIONS))
+def test_fisheye_map_equals_opencv(model, rotation):
+    """cv2.fisheye.initUndistortRectifyMap + remap(INTER_NEAREST): the same raw pixel but for
+    rounding ties; librealsense's Kannala Brandt4 is the same lens (its fifth coefficient,
+    unused by librealsense, changes nothing)."""
+    cv2 = pytest.importorskip("cv2", reason="opencv-python-headless (test extra) not installed")
+    r = ROTATIONS[rotation]
+    d = KB4 if model == "equidistant" else LIBREALSENSE[model]
+    ours = _fisheye_map(model, d, r)
+    mx, my = cv2.fisheye.initUndistortRectifyMap(K_FISHEYE, np.array(KB4), r, P_FISHEYE[:, :3],
+                                                 (W, H), cv2.CV_32FC1)  # fmt: skip
+    _assert_same_as_opencv(ours, mx, my)
+    assert ours.camera.fx == 300.0
+
+
+def _librealsense_reference(points: np.ndarray, model: str, d: np.ndarray) -> np.ndarray:
+    """Raw pixel ``(N, 2)`` of camera-frame points as librealsense's ``rs2_project_point_to_pixel``
+    states each model, written out here independently (angles from the 3-D point itself)."""
+    x, y = points[:, 0] / points[:, 2], points[:, 1] / points[:, 2]
+    if model in ("Modified Brown Conrady", "Inverse Brown Conrady"):
+        k1, k2, p1, p2, k3 = d
+        r2 = x**2 + y**2
+        f = 1 + k1 * r2 + k2 * r2**2 + k3 * r2**3
+        xf, yf = x * f, y * f  # radial first; the tangential terms see the moved point
+        xd = xf + 2 * p1 * xf * yf + p2 * (r2 + 2 * xf**2)
+        yd = yf + 2 * p2 * xf * yf + p1 * (r2 + 2 * yf**2)
+    else:
+        theta = np.arctan2(np.hypot(points[:, 0], points[:, 1]), points[:, 2])  # off the axis
+        azimuth = np.arctan2(points[:, 1], points[:, 0])
+        if model == "Kannala Brandt4":
+            rd = theta * (1 + sum(k * theta ** (2 * i + 2) for i, k in enumerate(d[:4])))
+        else:  # Ftheta: the FOV model, r_d = atan(2 tan(θ) tan(ω / 2)) / ω
+            rd = np.arctan(2 * np.tan(theta) * np.tan(d[0] / 2)) / d[0]
+        xd, yd = rd * np.cos(azimuth), rd * np.sin(azimuth)
+    return np.stack([K_FISHEYE[0, 0] * xd + K_FISHEYE[0, 2],
+                     K_FISHEYE[1, 1] * yd + K_FISHEYE[1, 2]], axis=1)  # fmt: skip
+
+
+@pytest.mark.parametrize("model", sorted(LIBREALSENSE))
+@pytest.mark.parametrize("rotation", sorted(ROTATIONS))
+def test_librealsense_models_exact_geometry(model, rotation):
+    """3-D points seen at integer pixels of the rectified camera land on the rounded raw pixel
+    of librealsense's own projection of each model (no OpenCV equivalent for three of them)."""
+    rng = np.random.default_rng(11)
+    r = ROTATIONS[rotation]
+    ours = _fisheye_map(model, LIBREALSENSE[model], r)
+    u, v = rng.integers(0, W, 2000), rng.integers(0, H, 2000)
+    z = rng.uniform(0.5, 4.0, u.size)
+    pf = P_FISHEYE
+    in_rect = np.stack([(u - pf[0, 2]) / pf[0, 0] * z, (v - pf[1, 2]) / pf[1, 1] * z, z], axis=1)
+    raw = _librealsense_reference(in_rect @ r, model, np.array(LIBREALSENSE[model]))
+    expected_in = (np.rint(raw) >= 0).all(1) & (np.rint(raw) < [W, H]).all(1)
+    inside = ours.inside[v * W + u]
+    assert (inside == expected_in).all()
+    assert 0.5 < inside.mean() < 1
+    expected = np.rint(raw[:, 1]) * W + np.rint(raw[:, 0])
+    assert (ours.source[v * W + u][inside] == expected[inside]).all()
+
+
+def test_modified_brown_conrady_differs_from_brown_conrady_by_the_tangential_terms():
+    """Without tangential terms the three Brown-Conrady names are one map; with them librealsense's
+    modified model moves pixels (the tangential terms see the radially distorted point)."""
+    eye = np.eye(3)
+    radial = (-0.28, 0.09, 0.0, 0.0, -0.012)
+    plain = _fisheye_map("Brown Conrady", radial, eye)
+    for name in ("Modified Brown Conrady", "Inverse Brown Conrady"):
+        same = _fisheye_map(name, radial, eye)
+        assert (same.source == plain.source).all() and (same.inside == plain.inside).all()
+    d = LIBREALSENSE["Modified Brown Conrady"]
+    modified = _fisheye_map("Modified Brown Conrady", d, eye)
+    brown = _fisheye_map("Brown Conrady", d, eye)
+    both = modified.inside & brown.inside
+    moved = (modified.source != brown.source) & both
+    assert moved.mean() > 0.05  # the corners, where the radial factor is far from 1
+    rows, cols = np.divmod(modified.source[moved], W)
+    brows, bcols = np.divmod(brown.source[moved], W)
+    assert np.abs(rows - brows).max() <= 3 and np.abs(cols - bcols).max() <= 3  # a small change
+
+
+def _deproject_librealsense(raw_uv: np.ndarray, model: str, d: np.ndarray) -> np.ndarray:
+    """Normalized undistorted ``(N, 2)`` of raw pixels, as librealsense's
+    ``rs2_deproject_pixel_to_point`` finds them: fixed-point iteration for Inverse Brown
+    Conrady, Newton on θ for Kannala Brandt4; converged (checked by re-projecting)."""
+    xd = (raw_uv[:, 0] - K_FISHEYE[0, 2]) / K_FISHEYE[0, 0]
+    yd = (raw_uv[:, 1] - K_FISHEYE[1, 2]) / K_FISHEYE[1, 1]
+    if model == "Inverse Brown Conrady":
+        k1, k2, p1, p2, k3 = d
+        x, y = xd.copy(), yd.copy()
+        for _ in range(100):
+            r2 = x**2 + y**2
+            f = 1 + k1 * r2 + k2 * r2**2 + k3 * r2**3
+            xq, yq = x * f, y * f
+            dx = 2 * p1 * xq * yq + p2 * (r2 + 2 * xq**2)
+            dy = 2 * p2 * xq * yq + p1 * (r2 + 2 * yq**2)
+            x, y = (xd - dx) / f, (yd - dy) / f
+    else:
+        rd = np.hypot(xd, yd)
+        theta = rd.copy()
+        for _ in range(20):
+            t2 = theta**2
+            g = theta * (1 + t2 * (d[0] + t2 * (d[1] + t2 * (d[2] + t2 * d[3])))) - rd
+            dg = 1 + t2 * (3 * d[0] + t2 * (5 * d[1] + t2 * (7 * d[2] + 9 * t2 * d[3])))
+            theta = theta - g / dg
+        scale = np.divide(np.tan(theta), rd, out=np.ones_like(rd), where=rd > 0)
+        x, y = xd * scale, yd * scale
+    back = _librealsense_reference(np.stack([x, y, np.ones_like(x)], axis=1), model, d)
+    assert np.abs(back - raw_uv).max() < 1e-6  # the iterations converged
+    return np.stack([x, y], axis=1)
+
+
+@pytest.mark.real
+@pytest.mark.shared
+@pytest.mark.parametrize("model", ["Inverse Brown Conrady", "Kannala Brandt4"])
+def test_real_frame_through_a_librealsense_lens_read_back(shared_data, tmp_path, model):
+    """A real UW desk_1 frame re-recorded through a librealsense-described lens (each raw pixel
+    takes the original pixel its ray meets, found by librealsense's own deprojection), in a bag
+    whose CameraInfo says so as librealsense's writer does (5 coeffs, R and P zero): read back,
+    every pixel is its original or one of its 8 neighbours'."""
+    from _bag_writer import RawFrame, desk1_frames, write_bag
+    from rgbd_rbf.io import read_bag_frames
+
+    d = np.array(LIBREALSENSE[model])
+    (real,) = desk1_frames(shared_data, numbers=(1,))
+    rows, cols = np.mgrid[0:H, 0:W]
+    xy = _deproject_librealsense(np.stack([cols.ravel(), rows.ravel()], 1).astype(float), model, d)
+    # the original frame is a pinhole image with K_FISHEYE's focal lengths (the rectified camera
+    # is K when P is zero, as librealsense writes it)
+    u = np.rint(K_FISHEYE[0, 0] * xy[:, 0] + K_FISHEYE[0, 2]).astype(int)
+    v = np.rint(K_FISHEYE[1, 1] * xy[:, 1] + K_FISHEYE[1, 2]).astype(int)
+    seen = (u >= 0) & (u < W) & (v >= 0) & (v < H)
+    raw_depth = np.zeros(H * W, real.depth_mm.dtype)
+    raw_rgb = np.zeros((H * W, 3), np.uint8)
+    raw_depth[seen] = real.depth_mm[v[seen], u[seen]]
+    raw_rgb[seen] = real.rgb[v[seen], u[seen]]
+    frames = [RawFrame(real.stamp_ns, raw_depth.reshape(H, W), raw_rgb.reshape(H, W, 3))]
+    fx, fy, cx, cy = K_FISHEYE[0, 0], K_FISHEYE[1, 1], K_FISHEYE[0, 2], K_FISHEYE[1, 2]
+    bag = write_bag(tmp_path / "lens", frames, storage="mcap", distortion=tuple(d),
+                    distortion_model=model, camera_k=(fx, fy, cx, cy))  # fmt: skip
+    from rgbd_rbf.io import CameraIntrinsics
+
+    pinhole = CameraIntrinsics(fx, fy, cx, cy, W, H)
+    ((_, frame),) = list(read_bag_frames(bag))
+    assert frame.intrinsics == pinhole
+    truth = real.depth_mm.astype(np.float32) / np.float32(1000)
+    truth[real.depth_mm == 0] = np.nan
+    both = np.isfinite(truth) & np.isfinite(frame.depth)
+    assert both.mean() > 0.5
+    assert _near_original(frame.depth, truth)[both].all()
+    assert np.mean(frame.depth[both] == truth[both]) > 0.8
+    coloured = both & (frame.color.sum(axis=-1) > 0)
+    assert _near_original(frame.color, real.rgb)[coloured].all()
+    # read as a pinhole image it is not
+    ((_, plain),) = list(read_bag_frames(bag, intrinsics=pinhole))
+    both = np.isfinite(truth) & np.isfinite(plain.depth)
+    assert _near_original(plain.depth, truth)[both].mean() < 0.6
+
+
+def test_librealsense_and_fisheye_refusals():
+    """Each bad CameraInfo of the new models: one line naming the file, topics and problem."""
+    with pytest.raises(
+        InputError,
+        match=r"^b: /c/i \(for /c/img\): Ftheta distortion needs "
+        r"0 < D\[0\] < π \(the field of view ω, radians\); D\[0\] is 3\.5",
+    ):
+        rectification(_info("Ftheta", (3.5, 0, 0, 0, 0)), "/c/i", "/c/img", "b")
+    with pytest.raises(InputError, match=r"Ftheta distortion needs .*D\[0\] is -0\.2"):
+        rectification(_info("Ftheta", (-0.2, 0.1, 0, 0, 0)), "/c/i", "/c/img", "b")
+    with pytest.raises(
+        InputError,
+        match=r"^b: /c/i \(for /c/img\): Kannala Brandt4 distortion "
+        r"needs 5 coefficients; D has 4",
+    ):
+        rectification(_info("Kannala Brandt4", KB4), "/c/i", "/c/img", "b")
+    with pytest.raises(InputError, match=r"equidistant distortion needs 4 coefficients; D has 5"):
+        rectification(_info("equidistant", (*KB4, 0.0)), "/c/i", "/c/img", "b")
+    with pytest.raises(InputError, match=r"D, R or P hold NaN"):
+        rectification(_info("Inverse Brown Conrady", (0.1, np.nan, 0, 0, 0)), "/c/i", "/c/i", "b")
+    with pytest.raises(
+        InputError,
+        match=r"distortion model 'F-Theta' is not one rgbd-rbf "
+        r"undistorts \(plumb_bob, .*Ftheta, None\)",
+    ):  # librealsense's spelling
+        rectification(_info("F-Theta", (0.9, 0, 0, 0, 0)), "/c/i", "/c/img", "b")
+    # librealsense's "None" is a pinhole image: its coefficients mean nothing
+    cam, none = rectification(_info("None", (0.1, 0.2, 0, 0, 0)), "/c/i", "/c/img", "b")
+    assert none is None and (cam.fx, cam.cx) == (570.3, 319.0)

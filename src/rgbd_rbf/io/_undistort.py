@@ -1,21 +1,45 @@
-"""Undistorting a recording's images with their ``CameraInfo``: plumb_bob, rational_polynomial.
+"""Undistorting a recording's images with their ``CameraInfo``: ROS's and librealsense's models.
 
 A ROS camera publishes the raw, distorted image with ``K`` (its pinhole part), ``D`` (the lens
 distortion) and, for the rectified image the ``image_proc`` node would make, ``R`` (a
 rectification rotation, identity for a monocular camera) and ``P`` (the rectified camera
 matrix). The readers need a pinhole image: for each pixel ``(u, v)`` of the rectified image
 (camera ``P``, or ``K`` when ``P`` is empty) the ray ``R⁻¹ · ((u − cx')/fx', (v − cy')/fy', 1)``
-is distorted with the forward model and projected with ``K``, giving the raw pixel it sees:
+gives normalized coordinates ``(x, y)``; the lens model's **forward** map sends them to the
+distorted ``(x_d, y_d)``, and ``K`` to the raw pixel that sees the ray. The models, by the
+``distortion_model`` string that names them (`DISTORTION_MODELS` is the one table of what is
+accepted), with ``r² = x² + y²``:
 
-``r² = x² + y²``, ``radial = (1 + k1 r² + k2 r⁴ + k3 r⁶) / (1 + k4 r² + k5 r⁴ + k6 r⁶)``,
-``x_d = x · radial + 2 p1 x y + p2 (r² + 2 x²)``, ``y_d = y · radial + p1 (r² + 2 y²) + 2 p2 x y``
+- ``plumb_bob`` (``D = k1 k2 p1 p2 [k3]``), ``rational_polynomial`` (``k1 k2 p1 p2 k3 k4 k5
+  k6``) and librealsense's ``Brown Conrady`` (``k1 k2 p1 p2 k3``, its ``coeffs`` order), the
+  model OpenCV and ``image_proc`` use:
+  ``radial = (1 + k1 r² + k2 r⁴ + k3 r⁶) / (1 + k4 r² + k5 r⁴ + k6 r⁶)``,
+  ``x_d = x · radial + 2 p1 x y + p2 (r² + 2 x²)``,
+  ``y_d = y · radial + p1 (r² + 2 y²) + 2 p2 x y``.
+- librealsense's ``Modified Brown Conrady`` and ``Inverse Brown Conrady`` (``k1 k2 p1 p2
+  k3``): the tangential terms act on the radially distorted point ``(x_r, y_r) = radial ·
+  (x, y)`` (``k4 = k5 = k6 = 0``), with the undistorted ``r²``:
+  ``x_d = x_r + 2 p1 x_r y_r + p2 (r² + 2 x_r²)``, ``y_d = y_r + 2 p2 x_r y_r + p1 (r² + 2 y_r²)``.
+  This is what librealsense's ``rs2_project_point_to_pixel`` does for **both** names (and
+  what its ``align`` block uses to find a point on a colour image); since librealsense 2.43
+  (pull requests 8523 and 8791) its ``rs2_deproject_pixel_to_point`` iterates the inverse of
+  this same map for ``Inverse Brown Conrady``. Its older documentation calls the inverse
+  model's coefficients a distorted → undistorted map; the code, which makes and reads the
+  recordings, does not, so neither do we: the map from a rectified pixel to its raw pixel is
+  this closed form, without iteration.
+- ROS's ``equidistant`` (``D = k1 k2 k3 k4``) and librealsense's ``Kannala Brandt4`` (its five
+  ``coeffs``, the fifth unused), the fisheye model of OpenCV's ``cv2.fisheye``:
+  ``θ = atan r``, ``θ_d = θ (1 + k1 θ² + k2 θ⁴ + k3 θ⁶ + k4 θ⁸)``,
+  ``(x_d, y_d) = θ_d / r · (x, y)``.
+- librealsense's ``Ftheta`` (``D[0] = ω``, the field-of-view parameter, ``0 < ω < π``; the
+  other four unused), the FOV model of Devernay and Faugeras as librealsense projects it:
+  ``r_d = atan(2 r tan(ω / 2)) / ω``, ``(x_d, y_d) = r_d / r · (x, y)``.
+- librealsense's ``None``: a pinhole image; librealsense ignores its coefficients, and so do we.
 
-(``plumb_bob``: ``D = k1 k2 p1 p2 k3``, ``k4 = k5 = k6 = 0``; ``rational_polynomial``:
-``D = k1 k2 p1 p2 k3 k4 k5 k6``; the model OpenCV and ``image_proc`` use). The image is then
-sampled at the **nearest** raw pixel: depth is never interpolated across an edge (a blend of
-a near and a far reading is a point in mid-air); colour is sampled the same way so that it
-stays registered to depth pixel for pixel. Rectified pixels whose ray falls outside the raw
-image get no reading (NaN depth, black colour).
+The image is then sampled at the **nearest** raw pixel: depth is never interpolated across an
+edge (a blend of a near and a far reading is a point in mid-air); colour is sampled the same
+way so that it stays registered to depth pixel for pixel. Rectified pixels whose ray falls
+outside the raw image get no reading (NaN depth, black colour).
 
 The map is computed once per distinct ``CameraInfo`` (a small bounded cache) and applying it
 is one gather per frame, so a stream costs the same per frame however long it runs.
@@ -23,6 +47,7 @@ is one gather per frame, so a stream costs the same per frame however long it ru
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -30,29 +55,30 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ._rosmsg import camera_field, camera_from_info
+from ._rosmsg import camera_field, camera_from_info, intrinsics_from_camera_info
 from .intrinsics import CameraIntrinsics
 
 __all__ = [
     "DISTORTION_MODELS",
+    "LensModel",
     "Undistortion",
+    "distort_fisheye",
+    "distort_ftheta",
+    "distort_modified_brown_conrady",
     "distort_normalized",
     "rectification",
     "undistortion",
 ]
 
-#: distortion model name -> the numbers of coefficients of ``D`` it accepts
-DISTORTION_MODELS: dict[str, tuple[int, ...]] = {
-    "plumb_bob": (4, 5),
-    "rational_polynomial": (8,),
-}
 _CACHE_SIZE = 8  # distinct cameras kept (a rig has a few; more only refills it)
+
+Forward = Callable[[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
 def distort_normalized(
     x: np.ndarray, y: np.ndarray, d: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Apply the forward distortion model to normalized image coordinates.
+    """Apply OpenCV's (``plumb_bob``, ``rational_polynomial``) forward model.
 
     Parameters
     ----------
@@ -80,6 +106,155 @@ def distort_normalized(
     xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
     yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
     return xd, yd
+
+
+def distort_modified_brown_conrady(
+    x: np.ndarray, y: np.ndarray, d: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Apply librealsense's (modified / inverse) Brown-Conrady forward model.
+
+    The tangential terms act on the radially distorted point; ``r²`` stays the undistorted
+    one (as ``rs2_project_point_to_pixel``).
+
+    Parameters
+    ----------
+    x, y : ndarray
+        Undistorted normalized coordinates, any shape.
+    d : (5,) ndarray
+        librealsense's ``coeffs``: ``k1 k2 p1 p2 k3``.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        The distorted normalized coordinates, shaped like ``x``.
+
+    Examples
+    --------
+    >>> x, y = np.array([0.5]), np.array([0.0])
+    >>> xd, _ = distort_modified_brown_conrady(x, y, np.array([0.1, 0, 0, 0.01, 0]))
+    >>> round(float(xd[0]), 6)  # x_r = 0.5125; + 0.01 · (0.25 + 2 · 0.5125²)
+    0.520253
+    """
+    k1, k2, p1, p2, k3 = d[:5]
+    r2 = x * x + y * y
+    radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
+    xr, yr = x * radial, y * radial
+    xd = xr + 2 * p1 * xr * yr + p2 * (r2 + 2 * xr * xr)
+    yd = yr + 2 * p2 * xr * yr + p1 * (r2 + 2 * yr * yr)
+    return xd, yd
+
+
+def _scaled(
+    x: np.ndarray, y: np.ndarray, r: np.ndarray, rd: np.ndarray, centre: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(x, y) · rd / r``, with ``centre`` (the limit of ``rd / r``) where ``r = 0``."""
+    scale = np.divide(rd, r, out=np.full_like(r, centre), where=r > 0)
+    return x * scale, y * scale
+
+
+def distort_fisheye(x: np.ndarray, y: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Apply the equidistant fisheye (Kannala-Brandt, ``cv2.fisheye``) forward model.
+
+    Parameters
+    ----------
+    x, y : ndarray
+        Undistorted normalized coordinates, any shape.
+    d : (4,) or (5,) ndarray
+        ``k1 k2 k3 k4`` (a fifth value, librealsense's unused ``coeffs[4]``, is ignored).
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        The distorted normalized coordinates, shaped like ``x``.
+
+    Examples
+    --------
+    >>> xd, _ = distort_fisheye(np.array([1.0]), np.array([0.0]), np.zeros(4))
+    >>> round(float(xd[0]), 6)  # θ_d = atan 1 = π / 4
+    0.785398
+    """
+    k1, k2, k3, k4 = d[:4]
+    r = np.hypot(x, y)
+    theta = np.arctan(r)
+    t2 = theta * theta
+    theta_d = theta * (1 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4))))
+    return _scaled(x, y, r, theta_d, 1.0)
+
+
+def distort_ftheta(x: np.ndarray, y: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Apply librealsense's F-theta (FOV) forward model, ``r_d = atan(2 r tan(ω/2)) / ω``.
+
+    Parameters
+    ----------
+    x, y : ndarray
+        Undistorted normalized coordinates, any shape.
+    d : (5,) ndarray
+        librealsense's ``coeffs``: ``ω`` (radians, ``0 < ω < π``), then four unused values.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        The distorted normalized coordinates, shaped like ``x``.
+
+    Raises
+    ------
+    InputError
+        ``ω`` is not in ``(0, π)``.
+
+    Examples
+    --------
+    >>> xd, _ = distort_ftheta(np.array([1.0]), np.array([0.0]), np.array([np.pi / 2, 0, 0, 0, 0]))
+    >>> round(float(xd[0]), 6)  # atan(2 · tan(π/4)) / (π/2)
+    0.704833
+    """
+    omega = float(d[0])
+    if not 0 < omega < np.pi:
+        raise InputError(
+            f"Ftheta distortion needs 0 < D[0] < π (the field of view ω, radians); D[0] is {omega}"
+        )
+    two_tan = 2 * np.tan(omega / 2)
+    r = np.hypot(x, y)
+    return _scaled(x, y, r, np.arctan(r * two_tan) / omega, two_tan / omega)
+
+
+@dataclass(frozen=True)
+class LensModel:
+    """What a ``distortion_model`` name means: the ``D`` it takes and its forward map.
+
+    Attributes
+    ----------
+    sizes : tuple of int
+        The numbers of coefficients ``D`` may have.
+    forward : callable or None
+        ``(x, y, d) -> (x_d, y_d)`` on normalized coordinates; None: a pinhole image, ``D``
+        ignored.
+    named_by : str
+        Who spells the name so (``"ROS"`` or ``"librealsense"``).
+
+    Examples
+    --------
+    >>> DISTORTION_MODELS["Kannala Brandt4"].sizes
+    (5,)
+    """
+
+    sizes: tuple[int, ...]
+    forward: Forward | None
+    named_by: str
+
+
+#: ``distortion_model`` -> its `LensModel`: the one table of the models rgbd-rbf undistorts
+#: (librealsense writes its names with ``rs2_distortion_to_string`` and always five ``coeffs``)
+DISTORTION_MODELS: dict[str, LensModel] = {
+    "plumb_bob": LensModel((4, 5), distort_normalized, "ROS"),
+    "rational_polynomial": LensModel((8,), distort_normalized, "ROS"),
+    "equidistant": LensModel((4,), distort_fisheye, "ROS"),
+    "Brown Conrady": LensModel((5,), distort_normalized, "librealsense"),
+    "Modified Brown Conrady": LensModel((5,), distort_modified_brown_conrady, "librealsense"),
+    "Inverse Brown Conrady": LensModel((5,), distort_modified_brown_conrady, "librealsense"),
+    "Kannala Brandt4": LensModel((5,), distort_fisheye, "librealsense"),
+    "Ftheta": LensModel((5,), distort_ftheta, "librealsense"),
+    "None": LensModel((5,), None, "librealsense"),
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,6 +312,26 @@ def _rectified_camera(k: np.ndarray, p: np.ndarray, width: int, height: int) -> 
     return CameraIntrinsics(float(k[0]), float(k[4]), float(k[2]), float(k[5]), width, height)
 
 
+def _pinhole(x: np.ndarray, y: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return x, y
+
+
+def _lens(model: str, size: int) -> LensModel:
+    """Return the model's table entry, checked against the length of ``D``."""
+    lens = DISTORTION_MODELS.get(model)
+    if lens is None:
+        raise InputError(
+            f"distortion model {model!r} is not one rgbd-rbf undistorts "
+            f"({', '.join(DISTORTION_MODELS)})"
+        )
+    if size not in lens.sizes:
+        raise InputError(
+            f"{model} distortion needs {' or '.join(map(str, lens.sizes))} "
+            f"coefficients; D has {size}"
+        )
+    return lens
+
+
 @lru_cache(maxsize=_CACHE_SIZE)
 def undistortion(
     model: str,
@@ -155,7 +350,8 @@ def undistortion(
     Raises
     ------
     InputError
-        An unknown model, or a ``D`` of the wrong length for its model.
+        An unknown model, a ``D`` of the wrong length for its model, or coefficients outside
+        the model's domain (``Ftheta``'s ``ω``).
 
     Examples
     --------
@@ -164,17 +360,10 @@ def undistortion(
     Traceback (most recent call last):
     ...
     rgbd_rbf.errors.InputError: distortion model 'fisheye' is not one rgbd-rbf undistorts (...)
+    >>> undistortion("equidistant", (0.1,) * 4, eye, eye, (0.0,) * 12, 2, 2).source.shape
+    (4,)
     """
-    if model not in DISTORTION_MODELS:
-        raise InputError(
-            f"distortion model {model!r} is not one rgbd-rbf undistorts "
-            f"({', '.join(DISTORTION_MODELS)})"
-        )
-    if len(d) not in DISTORTION_MODELS[model]:
-        raise InputError(
-            f"{model} distortion needs {' or '.join(map(str, DISTORTION_MODELS[model]))} "
-            f"coefficients; D has {len(d)}"
-        )
+    lens = _lens(model, len(d))
     k_m, r_m, p_v = np.array(k).reshape(3, 3), np.array(r).reshape(3, 3), np.array(p)
     if not np.any(r_m):
         r_m = np.eye(3)  # an unset R (all zeros) means no rectification rotation
@@ -187,7 +376,7 @@ def undistortion(
     # a ray parallel to the image plane (z = 0) gives inf / NaN: such a pixel is not inside
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         x, y = rays[..., 0] / rays[..., 2], rays[..., 1] / rays[..., 2]
-        xd, yd = distort_normalized(x, y, np.array(d))
+        xd, yd = (lens.forward or _pinhole)(x, y, np.array(d))
         us = k_m[0, 0] * xd + k_m[0, 1] * yd + k_m[0, 2]
         vs = k_m[1, 1] * yd + k_m[1, 2]
     col, row = np.rint(us), np.rint(vs)  # nearest raw pixel (half to even, as OpenCV)
@@ -209,8 +398,9 @@ def rectification(
 ) -> tuple[CameraIntrinsics, Undistortion | None]:
     """Return the pinhole camera an image is read as, and the map undistorting it (or None).
 
-    A rectified topic (``rect`` in its name) or a zero ``D`` needs no map (see
-    `rgbd_rbf.io._rosmsg.camera_from_info`); a non-zero ``D`` of a known model gets one.
+    A rectified topic (``rect`` in its name), a zero ``D`` or librealsense's ``None`` model
+    needs no map (see `rgbd_rbf.io._rosmsg.camera_from_info`); a non-zero ``D`` of a model in
+    `DISTORTION_MODELS` gets one.
 
     ``image_shape`` is the (H, W[, C]) of the first image read on ``image_topic``: the map is
     built only for a CameraInfo of that size, so that a damaged CameraInfo's width × height
@@ -220,8 +410,8 @@ def rectification(
     ------
     InputError
         An unknown distortion model (named, with the file and topics), a ``D`` of the wrong
-        length, a CameraInfo without an image size or a usable ``K``, or one whose size is not
-        ``image_shape``'s.
+        length or outside its model's domain, a CameraInfo without an image size or a usable
+        ``K``, or one whose size is not ``image_shape``'s.
 
     Examples
     --------
@@ -236,9 +426,12 @@ def rectification(
     d = camera_field(msg, "D")
     if "rect" in image_topic.lower() or not _distorted(d):
         return camera_from_info(msg, info_topic, image_topic, path), None
+    model = str(msg.distortion_model)
+    lens = DISTORTION_MODELS.get(model)
+    if lens is not None and lens.forward is None:  # librealsense's "None": D means nothing
+        return intrinsics_from_camera_info(msg), None
     k, r, p = camera_field(msg, "K"), camera_field(msg, "R"), camera_field(msg, "P")
     width, height = int(msg.width), int(msg.height)
-    model = str(msg.distortion_model)
     where = f"{path}: {info_topic} (for {image_topic})"
     if width < 1 or height < 1:
         raise InputError(f"{where} gives no image size ({width} × {height}): cannot undistort")
