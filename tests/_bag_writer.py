@@ -188,6 +188,8 @@ def write_bag(
     projection=None,
     distortion_model: str = "plumb_bob",
     camera_k: tuple[float, float, float, float] = UW_K,
+    info_changes: dict[int, dict] | None = None,
+    info_every_frame: bool = False,
 ) -> Path:
     """Write frames as a bag: ``storage`` in {"ros1", "sqlite3", "mcap"}; return its path.
 
@@ -196,7 +198,10 @@ def write_bag(
     ``compressed`` ("png" or "jpeg"): depth as ``compressedDepth`` and colour as ``compressed``
     CompressedImage (ROS 2 only). ``color_frame_id``: the colour images' frame (default the
     depth's). ``distortion`` / ``projection`` / ``distortion_model`` / ``camera_k``: the
-    CameraInfo's D, P, model name and K's ``(fx, fy, cx, cy)``.
+    CameraInfo's D, P, model name and K's ``(fx, fy, cx, cy)``. ``info_changes``: frame index
+    -> ``{"camera_k": …, "distortion": …, "topics": ("info", "color_info")}``, a new CameraInfo
+    written on those topics just after that frame's images (as realsense-ros publishes);
+    ``info_every_frame``: the CameraInfo in force written after every frame too.
     """
     pytest.importorskip("rosbags")
     ros1 = storage == "ros1"
@@ -224,10 +229,16 @@ def write_bag(
             conns["tf_static"] = writer.add_connection("/tf_static", tf_type, typestore=m.ts)
         h, w = frames[0].depth_mm.shape
         t0 = frames[0].stamp_ns
-        for key in ("info", "color_info"):
-            if key in conns:
-                info = m.info(t0, camera_k, h, w, distortion, projection, distortion_model)
-                writer.write(conns[key], t0, m.serialize(info))
+        calibration = {key: (camera_k, distortion) for key in ("info", "color_info")}
+
+        def write_infos(stamp_ns: int, keys=("info", "color_info")) -> None:
+            for key in keys:
+                if key in conns:
+                    k, d = calibration[key]
+                    info = m.info(stamp_ns, k, h, w, d, projection, distortion_model)
+                    writer.write(conns[key], stamp_ns, m.serialize(info))
+
+        write_infos(t0)
         if depth_units is not None:
             writer.write(conns["units"], t0, m.serialize(m.float32(depth_units)))
         if static_tf:
@@ -253,6 +264,16 @@ def write_bag(
             writer.write(conns["depth"], f.stamp_ns, m.serialize(depth_msg))
             for key in ["color", *(k for k in conns if k.startswith("extra"))]:
                 writer.write(conns[key], tc, m.serialize(color_msg))
+            change = (info_changes or {}).get(k)
+            if change is not None:
+                keys = change.get("topics", ("info", "color_info"))
+                for key in keys:
+                    old_k, old_d = calibration[key]
+                    calibration[key] = (change.get("camera_k", old_k),
+                                        change.get("distortion", old_d))  # fmt: skip
+                write_infos(f.stamp_ns, keys)
+            elif info_every_frame:
+                write_infos(f.stamp_ns)
     return path
 
 

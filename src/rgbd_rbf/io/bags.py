@@ -14,6 +14,8 @@ depth topic, as RealSense's ``/device_0/sensor_0/Depth_0/info/camera_info`` does
 ``/device_0/sensor_0/Depth_0/image/data``); otherwise pass them by name, and the error lists the
 candidates. RealSense recordings also store the depth scale as the option topic
 ``.../option/Depth Units/value`` (metres per unit); it is used for 16-bit depth when present.
+A ``CameraInfo`` that changes during the recording is followed: each frame is read with the
+one in force at its stamp (see `rgbd_rbf.io._caminfo`).
 """
 
 from __future__ import annotations
@@ -21,17 +23,16 @@ from __future__ import annotations
 import os
 from collections import deque
 from collections.abc import Iterator
-from functools import partial
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
 from ..errors import FileFormatError, InputError
-from ._bagfile import Bag, BagTopics, bag_topics, find_topics, image_kinds, info_for
+from ._bagfile import Bag, BagTopics, bag_topics, find_topics, image_kinds
+from ._caminfo import CameraInfos, Cameras, one_late
 from ._cloud2 import POINT_CLOUD2, cloud_from_pointcloud2
 from ._compressed import COMPRESSED_IMAGE, compressed_color, compressed_depth
-from ._registration import color_aligner
 from ._rosmsg import (
     CAMERA_INFO,
     color_rgb,
@@ -40,7 +41,6 @@ from ._rosmsg import (
     intrinsics_from_camera_info,
 )
 from ._types import Frame, as_frame
-from ._undistort import Undistortion, rectification
 from .intrinsics import CameraIntrinsics
 
 __all__ = [
@@ -233,38 +233,26 @@ def _frames(
     if intrinsics is not None and info_topic is None:
         info_topic = False
     topics = find_topics(bag, depth_topic, color_topic, info_topic)
-    undistort: Undistortion | None = None
-    info: Any = None
-    if intrinsics is None:
-        if topics.info is None:
-            raise InputError(f"{bag.path}: info_topic=False needs intrinsics=")
-        info = bag.first(topics.info)
+    if intrinsics is None and topics.info is None:
+        raise InputError(f"{bag.path}: info_topic=False needs intrinsics=")
     scale = _units_per_metre(bag, topics.depth_units)
-    align: Any = None
-    checked = False
-    for stamp, depth_msg, color_msg in _paired(bag, topics, tol_ns):
+    # every CameraInfo topic is followed: the depth's and (aligning) the colour camera's
+    infos = None if intrinsics is not None else CameraInfos(bag, bag.topics_of(CAMERA_INFO))
+    cameras = Cameras(bag, topics, infos, intrinsics)
+    for stamp, depth_msg, color_msg in one_late(_paired(bag, topics, tol_ns, infos)):
         depth = _depth(depth_msg, scale)
-        if info is not None:  # at the first image: its size checks the CameraInfo's
-            assert topics.info is not None
-            intrinsics, undistort = rectification(
-                info, topics.info, topics.depth, bag.path, depth.shape
-            )
-            info = None
-        assert intrinsics is not None
+        camera, undistort = cameras.depth_camera(stamp, depth.shape)
         if undistort is not None:
             depth = undistort.apply(depth, np.nan, f"{bag.path}: depth {topics.depth}")
         color = None
         if color_msg is not None:
             color = _color(color_msg)
-            if not checked:  # once: the cameras do not change during a recording
-                align = color_aligner(bag, topics, depth_msg, color_msg, intrinsics,
-                                      partial(_color_camera, bag, topics, color.shape))  # fmt: skip
-                checked = True
+            align = cameras.aligner(stamp, depth_msg, color_msg, color.shape)
             if align is not None:  # the colour camera's own map, then its extrinsics
                 color = align(depth, color)
             elif undistort is not None:  # registered: on the depth's (raw) pixels
                 color = undistort.apply(color, 0, f"{bag.path}: colour {topics.color}")
-        frame = _frame(bag.path, depth, color, intrinsics, topics)
+        frame = _frame(bag.path, depth, color, camera, topics)
         yield stamp, str(depth_msg.header.frame_id), frame
 
 
@@ -280,20 +268,18 @@ def _color(msg: Any) -> np.ndarray:
     return color_rgb(msg)
 
 
-def _color_camera(
-    bag: Bag, topics: BagTopics, shape: tuple[int, ...]
-) -> tuple[CameraIntrinsics, Undistortion | None]:
-    assert topics.color is not None
-    infos = bag.topics_of(CAMERA_INFO)
-    info = info_for(topics.color, [t for t in infos if t != topics.info] or infos, bag.path)
-    return rectification(bag.first(info), info, topics.color, bag.path, shape)
-
-
-def _paired(bag: Bag, topics: BagTopics, tol_ns: int) -> Iterator[tuple[int, Any, Any]]:
+def _paired(
+    bag: Bag, topics: BagTopics, tol_ns: int, infos: CameraInfos | None
+) -> Iterator[tuple[int, Any, Any]]:
     wanted = [topics.depth] if topics.color is None else [topics.depth, topics.color]
+    followed = set(infos.topics) if infos is not None else set()
     pairer = _Pairer(tol_ns)
-    for topic, bag_ns, msg in bag.messages(wanted):
+    for topic, bag_ns, msg in bag.messages(wanted + sorted(followed)):
         stamped = (_stamp_ns(msg, bag_ns), msg)
+        if topic in followed:
+            assert infos is not None
+            infos.add(topic, *stamped)
+            continue
         if topics.color is None:
             yield stamped[0], msg, None
             continue
