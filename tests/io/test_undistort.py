@@ -468,3 +468,37 @@ def test_librealsense_and_fisheye_refusals():
     # librealsense's "None" is a pinhole image: its coefficients mean nothing
     cam, none = rectification(_info("None", (0.1, 0.2, 0, 0, 0)), "/c/i", "/c/img", "b")
     assert none is None and (cam.fx, cam.cx) == (570.3, 319.0)
+
+
+def test_rays_beyond_the_fold_of_the_lens_model_get_no_reading():
+    """r_d = r (1 + k1 r²) with k1 = -0.5 turns back at r = 1 / √1.5: seen through a wide
+    rectified camera, rays beyond land on raw pixels that nearer rays already see (OpenCV's
+    map keeps that ghost); ours gives them no reading and keeps the rest as OpenCV does."""
+    cv2 = pytest.importorskip("cv2", reason="opencv-python-headless (test extra) not installed")
+    d = (-0.5, 0.0, 0.0, 0.0)
+    p = np.array([[250.0, 0.0, 320.0, 0.0], [0.0, 250.0, 240.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
+    ours = undistortion("plumb_bob", d, tuple(K.ravel()), tuple(np.eye(3).ravel()),
+                        tuple(p.ravel()), W, H)  # fmt: skip
+    v, u = np.mgrid[0:H, 0:W]
+    r = np.hypot((u - 320.0) / 250.0, (v - 240.0) / 250.0).ravel()
+    fold = 1 / np.sqrt(1.5)
+    mx, my = cv2.initUndistortRectifyMap(K, np.array(d), np.eye(3), p[:, :3], (W, H),
+                                         cv2.CV_32FC1)  # fmt: skip
+    ghost = (r > fold * 1.01) & (np.rint(mx.ravel()) >= 0) & (np.rint(mx.ravel()) < W)
+    ghost &= (np.rint(my.ravel()) >= 0) & (np.rint(my.ravel()) < H)
+    assert ghost.sum() > 10_000  # OpenCV's map reads the raw image again beyond the fold
+    assert not ours.inside[r > fold * 1.01].any()
+    near = r < fold * 0.99  # nearer the axis: as OpenCV, but for its rounding ties
+    col, row = np.rint(mx.ravel()), np.rint(my.ravel())
+    in_raw = (col >= 0) & (col < W) & (row >= 0) & (row < H)
+    assert (ours.inside[near] == in_raw[near]).mean() > 0.9998
+    both = near & ours.inside & in_raw
+    assert both.sum() > 0.3 * W * H
+    assert (ours.source[both] == (row * W + col)[both]).mean() > 0.9998
+    # a model that does not fold (the fisheye of the tests above) loses nothing to the guard
+    fisheye = _fisheye_map("equidistant", KB4, np.eye(3))
+    xd = cv2.fisheye.initUndistortRectifyMap(K_FISHEYE, np.array(KB4), np.eye(3),
+                                             P_FISHEYE[:, :3], (W, H), cv2.CV_32FC1)  # fmt: skip
+    in_raw = (np.rint(xd[0]) >= 0) & (np.rint(xd[0]) < W) & (np.rint(xd[1]) >= 0)
+    in_raw &= np.rint(xd[1]) < H
+    assert (fisheye.inside == in_raw.ravel()).mean() > 0.9999

@@ -39,7 +39,10 @@ accepted), with ``r² = x² + y²``:
 The image is then sampled at the **nearest** raw pixel: depth is never interpolated across an
 edge (a blend of a near and a far reading is a point in mid-air); colour is sampled the same
 way so that it stays registered to depth pixel for pixel. Rectified pixels whose ray falls
-outside the raw image get no reading (NaN depth, black colour).
+outside the raw image get no reading (NaN depth, black colour), and so do those beyond the
+angle where the lens model folds back on itself (a polynomial fitted on the raw field turning
+back outside it would put a ghost copy of the image around its edge: a depth reading on a
+wrong ray).
 
 The map is computed once per distinct ``CameraInfo`` (a small bounded cache) and applying it
 is one gather per frame, so a stream costs the same per frame however long it runs.
@@ -381,8 +384,32 @@ def undistortion(
         vs = k_m[1, 1] * yd + k_m[1, 2]
     col, row = np.rint(us), np.rint(vs)  # nearest raw pixel (half to even, as OpenCV)
     inside = (rays[..., 2] > 0) & (col >= 0) & (col < width) & (row >= 0) & (row < height)
+    inside &= _before_fold(us, vs, rays)
     source = np.where(inside, row * width + col, 0).astype(np.int64).ravel()
     return Undistortion(camera, source, inside.ravel())
+
+
+def _before_fold(us: np.ndarray, vs: np.ndarray, rays: np.ndarray) -> np.ndarray:
+    """``(H, W)`` bool: the ray is nearer the lens axis than where the lens model folds back.
+
+    A polynomial fitted on the raw image's field can turn back beyond it: rays farther out
+    land inside the raw image again, on raw pixels that rays nearer the axis already see (a
+    ghost copy of the image around its edge, which OpenCV's maps keep). Where the map from
+    rectified to raw pixels ``(us, vs)`` stops preserving orientation (the determinant of its
+    Jacobian, by finite differences, is ≤ 0) the model has folded, and rays at that angle
+    from the axis or farther (``rays`` ``(H, W, 3)``) get no reading.
+    """
+    if min(us.shape) < 2:  # no differences to take on a one-pixel-wide image
+        return np.ones(us.shape, bool)
+    with np.errstate(invalid="ignore", over="ignore"):
+        dus_dv, dus_du = np.gradient(us)
+        dvs_dv, dvs_du = np.gradient(vs)
+        folded = dus_du * dvs_dv - dus_dv * dvs_du <= 0  # NaN (rays along the image plane): no
+    angle = np.arctan2(np.hypot(rays[..., 0], rays[..., 1]), rays[..., 2])
+    if not folded.any():
+        return np.ones(us.shape, bool)
+    before: np.ndarray = angle < angle[folded].min()
+    return before
 
 
 def _distorted(d: np.ndarray) -> bool:
