@@ -10,6 +10,7 @@ from __future__ import annotations
 from os import PathLike
 
 __all__ = [
+    "BuildError",
     "FileFormatError",
     "InputError",
     "MissingExtraError",
@@ -105,6 +106,18 @@ class MissingExtraError(RGBDRBFError, ImportError):
         self.extra = extra
         install = f"pip install 'rgbd-rbf[{extra}]'"
         super().__init__(f"{what} needs the optional extra {extra!r}: {install}")
+
+
+class BuildError(RGBDRBFError, RuntimeError):
+    """A build rgbd-rbf runs failed on this machine (no C compiler, a failed link).
+
+    A runtime failure of the environment, not bad input: the CLI exits with code 1.
+
+    Examples
+    --------
+    >>> isinstance(BuildError("no C compiler"), RuntimeError)
+    True
+    """
 
 
 class NoPlaneFoundError(InputError):

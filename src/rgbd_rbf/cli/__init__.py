@@ -22,14 +22,14 @@ import sys
 from collections.abc import Sequence
 
 from rgbd_rbf._version import __version__
-from rgbd_rbf.errors import MissingExtraError, RGBDRBFError
+from rgbd_rbf.errors import BuildError, MissingExtraError, RGBDRBFError
 
 from ._common import EXIT_CODES, EXIT_FAILURE, EXIT_USAGE, PROG, Parser, add_common
 
 __all__ = ["EXIT_CODES", "build_parser", "main"]
 
 # one module per group of subcommands, in the order of `rgbd-rbf --help`
-_COMMAND_MODULES = ("frames", "data", "models", "experiment", "stream", "watch")
+_COMMAND_MODULES = ("frames", "data", "models", "experiment", "stream", "watch", "kernels")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -50,7 +50,7 @@ _BAD_INPUT = (RGBDRBFError, ValueError, FileNotFoundError, IsADirectoryError, No
 
 def _exit_code(err: BaseException) -> int:
     """2 for bad input (the project's errors, bad values, wrong paths), 1 for runtime failures."""
-    if isinstance(err, MissingExtraError | MemoryError):
+    if isinstance(err, MissingExtraError | BuildError | MemoryError):
         return EXIT_FAILURE
     if isinstance(err, _BAD_INPUT):
         return EXIT_USAGE

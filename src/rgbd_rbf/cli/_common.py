@@ -98,7 +98,7 @@ def settings(args: argparse.Namespace, metadata: dict[str, Any] | None = None) -
     ``metadata`` is what `rgbd_rbf.persistence.read_model_metadata` returns for the model
     in use: a model is applied to the signature it was trained on.
     """
-    from rgbd_rbf.datasets.cache import DEFAULT_SETTINGS, PAPER_SETTINGS, FeatureSettings
+    from rgbd_rbf.datasets.table import DEFAULT_SETTINGS, PAPER_SETTINGS, FeatureSettings
 
     if getattr(args, "paper_features", False):
         return PAPER_SETTINGS
@@ -132,7 +132,7 @@ def model_and_settings(args: argparse.Namespace, path: str) -> tuple[Any, dict[s
 
 def model_settings(features: Any, path: str) -> Any:
     """Return a model file's recorded signature settings, or raise `ModelFileError` naming it."""
-    from rgbd_rbf.datasets.cache import FeatureSettings
+    from rgbd_rbf.datasets.table import FeatureSettings
     from rgbd_rbf.errors import InputError, ModelFileError
 
     problem = None

@@ -40,62 +40,133 @@ Examples
 
 from __future__ import annotations
 
+import importlib
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-from .cache import (
-    DEFAULT_SETTINGS,
-    PAPER_SETTINGS,
-    FeatureCache,
-    FeatureSettings,
-    FeatureTable,
-    compute_features,
-    default_cache_dir,
-    read_feature_table,
-)
-from .layouts import (
-    LAYOUT_FOLDERS,
-    LAYOUTS,
-    combine_manifests,
-    format_split_counts,
-    layout_rows,
-    missed_objects,
-    split_counts,
-    write_manifest_for_layout,
-)
-from .manifest import (
-    BoxRegion,
-    LabelRegion,
-    Manifest,
-    ManifestReport,
-    ManifestRow,
-    RowProblem,
-    load_manifest,
-    parse_region,
-    select_split,
-    write_manifest,
-)
-from .regions import SegmentRegion
-from .samples import LabelledObject, load_object, load_samples
-from .segmented import (
-    BACKGROUND_LABEL,
-    MATCH_IOU,
-    REGION_SOURCES,
-    RegionMatch,
-    match_frame,
-    match_regions,
-)
-from .splits import (
-    SPLIT_RULES,
-    Fold,
-    Rotation,
-    block_split,
-    calibration_groups,
-    leave_one_class_out,
-    leave_one_instance_out,
-    random_split,
-    shift_rotations,
-)
+if TYPE_CHECKING:  # the names below are imported on first use (``__getattr__``)
+    from .cache import (
+        DEFAULT_SETTINGS,
+        PAPER_SETTINGS,
+        FeatureCache,
+        FeatureSettings,
+        FeatureTable,
+        compute_features,
+        default_cache_dir,
+        read_feature_table,
+    )
+    from .layouts import (
+        LAYOUT_FOLDERS,
+        LAYOUTS,
+        combine_manifests,
+        format_split_counts,
+        layout_rows,
+        missed_objects,
+        split_counts,
+        write_manifest_for_layout,
+    )
+    from .manifest import (
+        BoxRegion,
+        LabelRegion,
+        Manifest,
+        ManifestReport,
+        ManifestRow,
+        RowProblem,
+        load_manifest,
+        parse_region,
+        select_split,
+        write_manifest,
+    )
+    from .regions import SegmentRegion
+    from .samples import LabelledObject, load_object, load_samples
+    from .segmented import (
+        BACKGROUND_LABEL,
+        MATCH_IOU,
+        REGION_SOURCES,
+        RegionMatch,
+        match_frame,
+        match_regions,
+    )
+    from .splits import (
+        SPLIT_RULES,
+        Fold,
+        Rotation,
+        block_split,
+        calibration_groups,
+        leave_one_class_out,
+        leave_one_instance_out,
+        random_split,
+        shift_rotations,
+    )
+
+# public name -> the submodule defining it; importing the package imports none of them, so a
+# command that needs one class (``classify`` reading a model's FeatureSettings) does not pay
+# for manifests, layouts, splits and the feature cache
+_EXPORTS = {
+    "BACKGROUND_LABEL": "segmented",
+    "BoxRegion": "manifest",
+    "DEFAULT_SETTINGS": "cache",
+    "FeatureCache": "cache",
+    "FeatureSettings": "cache",
+    "FeatureTable": "cache",
+    "Fold": "splits",
+    "LAYOUTS": "layouts",
+    "LAYOUT_FOLDERS": "layouts",
+    "LabelRegion": "manifest",
+    "LabelledObject": "samples",
+    "MATCH_IOU": "segmented",
+    "Manifest": "manifest",
+    "ManifestReport": "manifest",
+    "ManifestRow": "manifest",
+    "PAPER_SETTINGS": "cache",
+    "REGION_SOURCES": "segmented",
+    "RegionMatch": "segmented",
+    "Rotation": "splits",
+    "RowProblem": "manifest",
+    "SPLIT_RULES": "splits",
+    "SegmentRegion": "regions",
+    "block_split": "splits",
+    "calibration_groups": "splits",
+    "combine_manifests": "layouts",
+    "compute_features": "cache",
+    "default_cache_dir": "cache",
+    "format_split_counts": "layouts",
+    "layout_rows": "layouts",
+    "leave_one_class_out": "splits",
+    "leave_one_instance_out": "splits",
+    "load_manifest": "manifest",
+    "load_object": "samples",
+    "load_samples": "samples",
+    "match_frame": "segmented",
+    "match_regions": "segmented",
+    "missed_objects": "layouts",
+    "parse_region": "manifest",
+    "random_split": "splits",
+    "read_feature_table": "cache",
+    "select_split": "manifest",
+    "shift_rotations": "splits",
+    "split_counts": "layouts",
+    "write_manifest": "manifest",
+    "write_manifest_for_layout": "layouts",
+}
+_SUBMODULES = ("cache", "layouts", "manifest", "regions", "samples", "segmented", "splits")
+
+
+def __getattr__(name: str) -> Any:
+    if name in _SUBMODULES:
+        return importlib.import_module(f".{name}", __name__)
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS, *_SUBMODULES})
+
 
 __all__ = [
     "BACKGROUND_LABEL",
@@ -168,4 +239,6 @@ def load_sample_manifest(*, strict: bool = True) -> Manifest:
     >>> manifest.labels[:4]
     ['apple', 'ball', 'banana', 'bowl']
     """
+    from .manifest import load_manifest
+
     return load_manifest(sample_path() / "manifest.csv", strict=strict)

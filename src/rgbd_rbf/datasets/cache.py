@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from rgbd_rbf._cachedir import cache_root
 from rgbd_rbf._version import __version__
 from rgbd_rbf._workers import map_tasks, n_workers
 from rgbd_rbf.errors import InputError
@@ -82,10 +83,7 @@ def default_cache_dir() -> Path:
     >>> default_cache_dir().name in ("rgbd-rbf", os.environ.get("RGBD_RBF_CACHE", "rgbd-rbf"))
     True
     """
-    if os.environ.get("RGBD_RBF_CACHE"):
-        return Path(os.environ["RGBD_RBF_CACHE"]).expanduser()
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "rgbd-rbf"
+    return cache_root()
 
 
 class FeatureCache:

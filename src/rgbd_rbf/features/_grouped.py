@@ -12,10 +12,10 @@ work left in Python is the batched ``np.linalg.eigh`` of the (R, 3, 3) covarianc
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from rgbd_rbf._compiled import kernel
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.features.colour import ANGLE_SNAP, HUE_UNDEFINED_TOL
 
@@ -162,7 +162,7 @@ def _extents_numpy(
     return extents
 
 
-@numba.njit(cache=True)
+@kernel(nogil=False)
 def _normalise_covariances(
     cov_p: NDArray[np.float64], cov_c: NDArray[np.float64], counts: NDArray[np.int64]
 ) -> None:
@@ -177,7 +177,7 @@ def _normalise_covariances(
                 cov_c[g, b, a] = cov_c[g, a, b]
 
 
-@numba.njit(cache=True)
+@kernel(nogil=False)
 def _moments_numba(  # pragma: no cover - compiled
     points: NDArray[np.float64], cart: NDArray[np.float64], group: NDArray[np.int64], n_groups: int
 ) -> tuple[
@@ -219,7 +219,7 @@ def _moments_numba(  # pragma: no cover - compiled
     return counts, mean_p, cov_p, mean_c, cov_c
 
 
-@numba.njit(cache=True)
+@kernel(nogil=False)
 def _extents_numba(  # pragma: no cover - compiled
     points: NDArray[np.float64],
     group: NDArray[np.int64],
@@ -331,7 +331,7 @@ def _hue_table() -> np.ndarray:
     return _HUE_TABLE[0]
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel()
 def _cart_table(  # pragma: no cover - compiled
     r8: np.uint8, g8: np.uint8, b8: np.uint8, table: NDArray[np.float64]
 ) -> tuple[float, float, float]:
@@ -354,7 +354,7 @@ def _cart_table(  # pragma: no cover - compiled
     return s * (cb * co - sb * so), s * (sb * co + cb * so), table[hi, 1, 2]
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel("f4[:, ::1], u1[:, ::1], i8[::1], i8[::1], f8[:, ::1], f8[:, :, ::1]")
 def _ordered_moments(  # pragma: no cover - compiled
     points: NDArray[np.floating],
     colours: NDArray[np.uint8],
@@ -427,7 +427,7 @@ def _ordered_moments(  # pragma: no cover - compiled
     return counts, mean_p, cov_p, mean_c, cov_c, finite
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel()
 def _store_cov(  # pragma: no cover - compiled
     out: NDArray[np.float64], xx: float, xy: float, xz: float, yy: float, yz: float, zz: float
 ) -> None:
@@ -437,7 +437,7 @@ def _store_cov(  # pragma: no cover - compiled
     out[2, 0], out[2, 1], out[2, 2] = xz, yz, zz
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel("f4[:, ::1], i8[::1], i8[::1], f8[:, ::1], f8[:, :, ::1]")
 def _ordered_extents(  # pragma: no cover - compiled
     points: NDArray[np.floating],
     order: NDArray[np.int64],
@@ -470,7 +470,7 @@ def _ordered_extents(  # pragma: no cover - compiled
     return extents
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel("f4[:, ::1], u1[:, ::1], i8[::1], f4[:, ::1], u1[:, ::1]")
 def gather_regions(  # pragma: no cover - compiled
     points: NDArray[np.floating],
     colours: NDArray[np.uint8],

@@ -10,8 +10,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
-from numba import njit
 
+from rgbd_rbf._compiled import kernel
 from rgbd_rbf.errors import InputError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -95,7 +95,7 @@ def _check_out(out: np.ndarray | None, shape: tuple[int, ...]) -> NDArray[np.flo
     return out
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[:, ::1], f4[::1], f4[::1], f4[:, :, ::1]")
 def _backproject_kernel(  # pragma: no cover - compiled
     z: NDArray[np.number],
     rows: NDArray[np.float32],

@@ -18,7 +18,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from rgbd_rbf._compiled import kernel
 
 __all__ = [
     "log_network_outputs",
@@ -31,7 +32,7 @@ __all__ = [
 _INITIAL_CAPACITY = 16
 
 
-@njit(cache=True)
+@kernel(nogil=False)
 def _grow(centers: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Double the node storage, keeping the nodes already there."""
     n_cap, n_dims = centers.shape
@@ -42,7 +43,7 @@ def _grow(centers: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndar
     return new_centers, new_weights
 
 
-@njit(cache=True)
+@kernel("f8[:, ::1], i8[:, ::1], f8, f8, f8, f8, f8, b1, f8[:, ::1], f8[::1]", nogil=False)
 def train_numba(
     X: np.ndarray,
     order: np.ndarray,
@@ -126,7 +127,7 @@ def train_numba(
     return centers[:n_nodes].copy(), weights[:n_nodes].copy()
 
 
-@njit(cache=True)
+@kernel(nogil=False)
 def _exp_arguments(X: np.ndarray, centers: np.ndarray, two_s2: float, out: np.ndarray) -> None:
     """Fill ``out[i, j] = -||X[i] - centers[j]||² / two_s2`` (the exponent of eq. (2))."""
     for i in range(X.shape[0]):
@@ -138,7 +139,7 @@ def _exp_arguments(X: np.ndarray, centers: np.ndarray, two_s2: float, out: np.nd
             out[i, j] = -d2 / two_s2
 
 
-@njit(cache=True)
+@kernel(nogil=False)
 def _weighted_sums(phi: np.ndarray, weights: np.ndarray, normalized: bool, out: np.ndarray) -> None:
     """Fill ``out[i] = sum_j w_j phi[i, j]``, eq. (1), or that sum over ``sum_j phi[i, j]``."""
     for i in range(phi.shape[0]):
@@ -200,7 +201,7 @@ def network_outputs(
     return out
 
 
-@njit(cache=True)
+@kernel(nogil=False)
 def _log_outputs(
     X: np.ndarray, centers: np.ndarray, weights: np.ndarray, two_s2: float, out: np.ndarray
 ) -> None:
@@ -229,7 +230,7 @@ def _log_outputs(
         out[i] = top + math.log(total) if total > 0.0 else -np.inf
 
 
-@njit(cache=True)
+@kernel("f8[:, ::1], f8[:, ::1], f8[::1]", nogil=False)
 def _nearest_distances(X: np.ndarray, centers: np.ndarray, out: np.ndarray) -> None:
     """Fill ``out[i] = min_j ||X[i] - c_j||`` (Euclidean)."""
     for i in range(X.shape[0]):

@@ -20,8 +20,9 @@ from __future__ import annotations
 from typing import TypeAlias
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
+
+from rgbd_rbf._compiled import kernel
 
 Flat32: TypeAlias = NDArray[np.float32]  # organized points, (H, W, 3) or flattened (3·H·W,)
 Labels: TypeAlias = NDArray[np.int32]  # label image (H, W) or flattened, or label tables
@@ -35,7 +36,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _find(parent: Labels, x: int) -> int:
     while parent[x] != x:  # path halving
         parent[x] = parent[parent[x]]
@@ -43,7 +44,7 @@ def _find(parent: Labels, x: int) -> int:
     return x
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _unite(parent: Labels, a: int, b: int) -> int:
     ra = _find(parent, a)
     rb = _find(parent, b)
@@ -56,7 +57,7 @@ def _unite(parent: Labels, a: int, b: int) -> int:
     return rb
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _close(
     x: float, y: float, z: float, xyz: Flat32, j: int, gap: np.float32, depth_only: bool
 ) -> bool:
@@ -71,7 +72,7 @@ def _close(
     return close
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _join(
     lf: Labels,
     parent: Labels,
@@ -93,7 +94,7 @@ def _join(
     return _unite(parent, lab, other)
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _first_pass(
     xyz3: Flat32,
     mask: NDArray[np.bool_],
@@ -142,7 +143,7 @@ def _first_pass(
     return n
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _number_roots(parent: Labels, n: int) -> tuple[Labels, int]:
     """Map provisional labels to their root's number, roots numbered 1..R in raster order."""
     final = np.zeros(n + 1, dtype=np.int32)
@@ -156,7 +157,7 @@ def _number_roots(parent: Labels, n: int) -> tuple[Labels, int]:
     return final, n_roots
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _relabel_and_count(flat: Labels, final: Labels, n_roots: int) -> Index:
     """Relabel ``flat`` to root numbers in place; return the pixel count of each (R + 1,)."""
     # Label-0 pixels are skipped, not counted: incrementing one counter for most of the
@@ -171,7 +172,7 @@ def _relabel_and_count(flat: Labels, final: Labels, n_roots: int) -> Index:
     return counts
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _size_filter(counts: Index, n_roots: int, min_size: int, max_size: int) -> tuple[Labels, int]:
     """Give the regions within the size limits the numbers 1..R' (others 0): (keep, R')."""
     keep = np.zeros(n_roots + 1, dtype=np.int32)
@@ -183,7 +184,7 @@ def _size_filter(counts: Index, n_roots: int, min_size: int, max_size: int) -> t
     return keep, kept
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _resolve(labels: Labels, parent: Labels, n: int, min_size: int, max_size: int) -> int:
     """Roots → 1..R in raster order, count, drop sizes outside limits, renumber 1..R'."""
     final, n_regions = _number_roots(parent, n)
@@ -200,7 +201,7 @@ def _resolve(labels: Labels, parent: Labels, n: int, min_size: int, max_size: in
     return kept
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[:, :, ::1], b1[:, ::1], b1, f4, b1, b1, i8, i8, i4[:, ::1], i4[::1]")
 def label_components(
     xyz: Flat32,
     mask: NDArray[np.bool_],
@@ -225,7 +226,7 @@ def label_components(
     return n_regions
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def label_components_ordered(
     xyz: Flat32,
     mask: NDArray[np.bool_],
@@ -268,7 +269,7 @@ def label_components_ordered(
     return starts
 
 
-@njit(cache=True, nogil=True)
+@kernel("i8[::1], i8")
 def region_order(flat_labels: NDArray[np.integer], n_regions: int) -> tuple[Index, Index]:
     """Sort pixel indices by label in O(N): (order of labelled pixels, starts (R + 1,))."""
     order = np.empty(flat_labels.size, dtype=np.int64)
@@ -276,7 +277,7 @@ def region_order(flat_labels: NDArray[np.integer], n_regions: int) -> tuple[Inde
     return order[: starts[-1]], starts
 
 
-@njit(cache=True, nogil=True)
+@kernel("i4[::1], i8, i8[::1]")
 def region_order_into(flat_labels: NDArray[np.integer], n_regions: int, order: Index) -> Index:
     """Sort the labelled pixels by label into ``order[:M]``; return starts (R + 1,) int64.
 

@@ -9,7 +9,8 @@ it and change the rounding.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from rgbd_rbf._compiled import kernel
 
 __all__ = [
     "grow_regions",
@@ -21,7 +22,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[:, ::1], b1[::1], b1, b1[::1]")
 def usable_points(xyz: np.ndarray, mask: np.ndarray, use_mask: bool, ok: np.ndarray) -> None:
     """``ok`` (N,) ← points with three finite coordinates (and ``mask`` when ``use_mask``)."""
     for i in range(ok.size):
@@ -33,7 +34,7 @@ def usable_points(xyz: np.ndarray, mask: np.ndarray, use_mask: bool, ok: np.ndar
         )
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _near(xyz: np.ndarray, i: int, j: int, lim2: np.float32) -> bool:
     """Squared float32 distance of flat points i and j below ``lim2``."""
     dx = xyz[i, 0] - xyz[j, 0]
@@ -43,7 +44,7 @@ def _near(xyz: np.ndarray, i: int, j: int, lim2: np.float32) -> bool:
     return near
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[:, ::1], b1[::1], f4, i4[:, ::1], i4[:, ::1]")
 def gap_prefix(
     xyz: np.ndarray, ok: np.ndarray, gap2: np.float32, rows: np.ndarray, cols: np.ndarray
 ) -> None:
@@ -72,7 +73,7 @@ def gap_prefix(
                 cols[r, c] = cols[r - 1, c] + (0 if link else 1)
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[:, ::1], b1[::1], b1, f4, b1[::1], i4[:, ::1], i4[:, ::1]")
 def usable_gap_prefix(
     xyz: np.ndarray,
     mask: np.ndarray,
@@ -109,7 +110,7 @@ def usable_gap_prefix(
                 cols[r, c] = cols[r - 1, c] + (0 if link else 1)
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _normal_at(
     xyz: np.ndarray, r: int, c: int, width: int, step: int, out: np.ndarray, k: int
 ) -> bool:
@@ -139,7 +140,7 @@ def _normal_at(
     return True
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[:, ::1], i4[:, ::1], i4[:, ::1], i8, f4[:, ::1], b1[:, ::1]")
 def point_normals(
     xyz: np.ndarray,
     rows: np.ndarray,
@@ -169,7 +170,7 @@ def point_normals(
     return n
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[:, ::1], i4[:, ::1], i4[:, ::1], i8, i8, i8[::1], f4[:, ::1]")
 def listed_normals(
     xyz: np.ndarray,
     rows: np.ndarray,
@@ -197,7 +198,7 @@ def listed_normals(
     return n
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _concave(xyz: np.ndarray, normals: np.ndarray, a: int, b: int, cos_max: np.float32) -> bool:
     """Whether the patches at flat a and b meet in a concave crease sharper than the limit."""
     na0, na1, na2 = normals[a, 0], normals[a, 1], normals[a, 2]
@@ -215,7 +216,7 @@ def _concave(xyz: np.ndarray, normals: np.ndarray, a: int, b: int, cos_max: np.f
     return concave
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[:, ::1], f4[:, ::1], b1[:, ::1], i4[:, ::1], i4[:, ::1], i8, f4, b1[:, ::1]")
 def seed_mask(
     xyz: np.ndarray,
     normals: np.ndarray,
@@ -256,7 +257,7 @@ def seed_mask(
     return n
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _take(labels: np.ndarray, xyz: np.ndarray, i: int, j: int, lim2: np.float32) -> int:
     """Return the label of neighbour j when it has one within reach of pixel i, else 0."""
     lab: int = labels[j]
@@ -265,7 +266,7 @@ def _take(labels: np.ndarray, xyz: np.ndarray, i: int, j: int, lim2: np.float32)
     return 0
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _first_neighbour_label(
     labels: np.ndarray, xyz: np.ndarray, i: int, width: int, height: int, lim2: np.float32
 ) -> int:
@@ -283,7 +284,7 @@ def _first_neighbour_label(
     return lab
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _ring(
     labels: np.ndarray,
     xyz: np.ndarray,
@@ -310,7 +311,7 @@ def _ring(
     return got
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _next_ring(
     labels: np.ndarray,
     ok: np.ndarray,
@@ -341,7 +342,7 @@ def _next_ring(
     return m
 
 
-@njit(cache=True, nogil=True)
+@kernel("i4[::1], f4[:, ::1], b1[::1], i8, f4, i8")
 def grow_regions(
     labels: np.ndarray,
     xyz: np.ndarray,

@@ -8,8 +8,9 @@ allocates nothing per frame. Arithmetic is float32, with no NaN shortcuts (no fa
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
+
+from rgbd_rbf._compiled import kernel
 
 __all__ = ["finite_into", "plane_masks", "signed_distance32"]
 
@@ -55,7 +56,7 @@ def plane_masks(
     return int(n_finite), int(n_in)
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[::1], f4[::1], f4, f4, b1, b1[::1], b1[::1]")
 def _plane_masks_kernel(
     flat: NDArray[np.float32],
     normal: NDArray[np.float32],
@@ -104,7 +105,7 @@ def signed_distance32(
     return out
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _signed_distance_kernel(
     flat: NDArray[np.float32],
     normal: NDArray[np.float32],

@@ -7,12 +7,15 @@ in the same float64 arithmetic and order, so the two find the same bridges.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from rgbd_rbf._compiled import kernel
 
 __all__ = ["line_bridges"]
 
 
-@njit(cache=True, nogil=True)
+@kernel(
+    "i4[::1], f4[:, ::1], f4[:, ::1], b1[::1], i8, i8, i8, i8, i8, f8, f8, f8, i4[::1], i4[::1]"
+)
 def line_bridges(
     labels: np.ndarray,
     xyz: np.ndarray,
@@ -66,7 +69,7 @@ def line_bridges(
     return found
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _bridge(
     labels: np.ndarray,
     xyz: np.ndarray,

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
 
+from rgbd_rbf._compiled import kernel
 from rgbd_rbf.errors import InputError, NoPlaneFoundError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -168,7 +168,7 @@ def _refit_on_frame(
     return refit, float(-refit @ (centre + mean))
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[:, :, ::1], f8[:], f8, f8, f8[::1], i8, i8")
 def _inlier_moments(  # pragma: no cover - compiled
     grid: NDArray[np.float32],
     normal: NDArray[np.float64],
@@ -239,7 +239,7 @@ def _subsample(
     return flat[idx].astype(np.float64)
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[:, ::1], i8[::1], f8[:, ::1], i8")
 def _gather_finite(  # pragma: no cover - compiled
     flat: NDArray[np.float32], candidates: NDArray[np.int64], out: NDArray[np.float64], got: int
 ) -> int:
@@ -285,7 +285,7 @@ _REFIT_ALL = 20_000  # clouds up to this many points are refit on every point
 _PREEMPT_KEEP = 10  # candidates scored on the whole subsample
 
 
-@njit(cache=True, nogil=True)
+@kernel("f8[:, ::1], f8[:, ::1], f8[::1], f8")
 def _score_candidates(
     sample: NDArray[np.float64],
     normals: NDArray[np.float64],

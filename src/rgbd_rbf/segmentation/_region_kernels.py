@@ -10,14 +10,14 @@ raster order. No ``fastmath``, as every kernel of the package.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from rgbd_rbf._compiled import kernel
 from rgbd_rbf.segmentation._components import _close
 
 __all__ = ["finish_regions", "label_leftovers", "label_seeds"]
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _walk(
     xyz3: np.ndarray,
     open_: np.ndarray,
@@ -54,7 +54,7 @@ def _walk(
     return top
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[::1], b1[::1], i4[::1], i8, f4, i8, i8[::1]")
 def label_seeds(
     xyz3: np.ndarray,
     seeds: np.ndarray,
@@ -91,7 +91,7 @@ def label_seeds(
     return k
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[::1], b1[::1], i4[::1], i8, f4, i8, i8[::1]")
 def label_leftovers(
     xyz3: np.ndarray,
     ok: np.ndarray,
@@ -117,7 +117,7 @@ def label_leftovers(
     return k
 
 
-@njit(cache=True, nogil=True)
+@kernel("i4[::1], i8, i8")
 def finish_regions(labels: np.ndarray, n: int, min_size: int) -> int:
     """Drop regions under ``min_size`` pixels, renumber 1..R in raster order of first pixel.
 

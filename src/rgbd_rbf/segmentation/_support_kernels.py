@@ -12,14 +12,14 @@ numbered labels).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from rgbd_rbf._compiled import kernel
 from rgbd_rbf.segmentation._components import _close
 
 __all__ = ["band_touching", "cell_areas", "every_nth", "largest_patch"]
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[:, ::1], i8[::1], i8, i8, f8[::1]")
 def cell_areas(xyz: np.ndarray, idx: np.ndarray, width: int, height: int, out: np.ndarray) -> None:
     """``out[k]`` ← area, m², of the grid cell at flat pixel ``idx[k]`` (NaN at the border).
 
@@ -43,7 +43,7 @@ def cell_areas(xyz: np.ndarray, idx: np.ndarray, width: int, height: int, out: n
         out[k] = np.sqrt(cx * cx + cy * cy + cz * cz)  # NaN when a neighbour is missing
 
 
-@njit(cache=True, nogil=True)
+@kernel("b1[::1], i8, i8[::1]")
 def every_nth(mask: np.ndarray, step: int, out: np.ndarray) -> None:
     """``out`` ← the flat indices of every ``step``-th set pixel of ``mask`` (N,), from the first.
 
@@ -60,7 +60,7 @@ def every_nth(mask: np.ndarray, step: int, out: np.ndarray) -> None:
             left -= 1
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _walk(
     xyz: np.ndarray,
     open_: np.ndarray,
@@ -94,7 +94,7 @@ def _walk(
     return top
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[::1], b1[::1], i8[::1], i8, f4, i8[::1]")
 def largest_patch(
     xyz: np.ndarray,
     members: np.ndarray,
@@ -121,7 +121,7 @@ def largest_patch(
     return best_start, best_size
 
 
-@njit(cache=True, nogil=True)
+@kernel("f4[::1], b1[::1], f8[::1], f8, f8, b1[::1], i8[::1], i8, f4, i8[::1]")
 def band_touching(
     xyz: np.ndarray,
     valid: np.ndarray,
@@ -179,7 +179,7 @@ def band_touching(
     return best_start, best_size
 
 
-@njit(cache=True, nogil=True)
+@kernel()
 def _in_band(
     xyz: np.ndarray, valid: np.ndarray, normal: np.ndarray, offset: float, distance: float, i: int
 ) -> bool:

@@ -1,0 +1,28 @@
+"""The user's cache folder, shared by the feature cache and the compiled kernels.
+
+Its own module because the kernels look it up while the package is still being imported:
+it imports nothing of ours and nothing heavy.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+__all__ = ["cache_root"]
+
+
+def cache_root() -> Path:
+    """Return the cache folder: ``$RGBD_RBF_CACHE``, else ``$XDG_CACHE_HOME/rgbd-rbf``.
+
+    Without either variable it is ``~/.cache/rgbd-rbf``.
+
+    Examples
+    --------
+    >>> cache_root().name in ("rgbd-rbf", os.environ.get("RGBD_RBF_CACHE", "rgbd-rbf"))
+    True
+    """
+    if os.environ.get("RGBD_RBF_CACHE"):
+        return Path(os.environ["RGBD_RBF_CACHE"]).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "rgbd-rbf"

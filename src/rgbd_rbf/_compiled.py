@@ -1,0 +1,456 @@
+"""The package's numba kernels: compiled ahead of time once installed, just in time otherwise.
+
+Every kernel module decorates its functions with :func:`kernel` instead of ``numba.njit``.
+There are two ways to run them, and they give the same results bit for bit: the same numba
+compiles the same functions, without ``fastmath``, so LLVM may not reorder or fuse float
+operations.
+
+* **Just in time** (always available). ``kernel`` returns ``numba.njit(cache=True)`` of the
+  function, and numba's on-disk cache keeps the machine code between runs. Starting numba
+  costs a process about 0.7 s of CPU even when every kernel is cached (its import, SciPy's
+  BLAS check, its typing registries), more than the rest of a ``classify`` run.
+* **Ahead of time** (after ``rgbd-rbf compile``, see :func:`compile_kernels`). Every *entry*
+  kernel, a function that Python code calls, declares its argument types
+  (``@kernel("f4[:, ::1], b1[::1], f4")``, numba's own type syntax). ``numba.pycc`` compiles
+  them all into one extension module in the cache folder, named after a key of the kernel
+  sources, NumPy, Python and the CPU. A process that finds the module of its key loads it in
+  milliseconds and never imports numba. Each call of an entry kernel checks its arguments
+  first: the NumPy dtype, the dimensions, C-contiguity where declared, writeable and aligned
+  arrays, and scalars of exactly the declared kind (a Python ``float`` is ``f8``, a
+  ``np.float32`` is ``f4``, a Python ``int`` is ``i8``, a ``bool`` is ``b1``), which is what
+  would select the same numba specialisation. A call that matches runs the compiled code.
+  Anything else (other types, keyword arguments, a helper called from Python) starts numba
+  and runs the just-in-time dispatcher, exactly as if the module were absent.
+
+A module whose key does not match (changed sources, another NumPy or Python) is never loaded:
+it is stale, not wrong, and ``rgbd-rbf compile`` replaces it. ``RGBD_RBF_KERNELS=jit`` in the
+environment ignores the compiled module altogether.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import importlib.machinery
+import importlib.util
+import os
+import sys
+import tempfile
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from ._cachedir import cache_root
+
+__all__ = [
+    "KERNEL_FILES",
+    "compile_kernels",
+    "compiled_path",
+    "kernel",
+    "kernels_compiled",
+    "up_to_date",
+]
+
+#: every file whose functions go through `kernel`, relative to the package; the key hashes them
+KERNEL_FILES = (
+    "_compiled.py",
+    "features/_grouped.py",
+    "geometry/camera.py",
+    "rbf/_kernels.py",
+    "segmentation/_components.py",
+    "segmentation/_convexity_kernels.py",
+    "segmentation/_masks.py",
+    "segmentation/_occlusion_kernels.py",
+    "segmentation/_ransac.py",
+    "segmentation/_region_kernels.py",
+    "segmentation/_support_kernels.py",
+)
+_PACKAGE = Path(__file__).resolve().parent
+_MODE_VARIABLE = "RGBD_RBF_KERNELS"
+
+# scalar kinds of the signature syntax -> the Python types numba's typeof maps to exactly them
+_SCALARS: dict[str, tuple[type, ...]] = {
+    "b1": (bool, np.bool_),
+    "u1": (np.uint8,),
+    "i4": (np.int32,),
+    "i8": (int, np.int64),
+    "f4": (np.float32,),
+    "f8": (float, np.float64),
+}
+_INT64 = (-(2**63), 2**63)
+
+
+class _Array:
+    """What an array argument must be: dtype, dimensions, C-contiguity."""
+
+    __slots__ = ("contiguous", "dtype", "ndim")
+
+    def __init__(self, code: str, dims: str) -> None:
+        axes = [a.strip() for a in dims.split(",")]
+        if code not in _SCALARS or not axes or any(a not in (":", "::1") for a in axes):
+            raise ValueError(f"not an array type of the kernel syntax: {code}[{dims}]")
+        self.dtype = np.dtype(_SCALARS[code][-1])
+        self.ndim = len(axes)
+        self.contiguous = axes[-1] == "::1"
+
+    def accepts(self, value: object) -> bool:
+        if not isinstance(value, np.ndarray) or value.dtype != self.dtype:
+            return False
+        flags = value.flags
+        return bool(
+            value.ndim == self.ndim
+            and flags.writeable
+            and flags.aligned
+            and (flags.c_contiguous or not self.contiguous)
+        )
+
+
+class _Scalar:
+    """What a scalar argument must be: one of the Python/NumPy types of its kind."""
+
+    __slots__ = ("code", "types")
+
+    def __init__(self, code: str) -> None:
+        if code not in _SCALARS:
+            raise ValueError(f"not a scalar type of the kernel syntax: {code}")
+        self.code = code
+        self.types = _SCALARS[code]
+
+    def accepts(self, value: object) -> bool:
+        if type(value) not in self.types:
+            return False
+        return type(value) is not int or _INT64[0] <= value < _INT64[1]  # type: ignore[operator]
+
+
+def parse_arguments(signature: str) -> tuple[_Array | _Scalar, ...]:
+    """Split a kernel signature (``"f4[:, ::1], b1, i8"``) into one check per argument.
+
+    Examples
+    --------
+    >>> [type(c).__name__ for c in parse_arguments("f4[:, ::1], b1, i8[:]")]
+    ['_Array', '_Scalar', '_Array']
+    """
+    checks: list[_Array | _Scalar] = []
+    depth, start = 0, 0
+    text = signature + ","
+    for i, ch in enumerate(text):
+        depth += (ch == "[") - (ch == "]")
+        if ch == "," and depth == 0:
+            item = text[start:i].strip()
+            start = i + 1
+            if "[" in item:
+                code, _, dims = item.partition("[")
+                checks.append(_Array(code.strip(), dims.rstrip("]")))
+            else:
+                checks.append(_Scalar(item))
+    return tuple(checks)
+
+
+class _Kernel:
+    """A kernel while numba is not started: the compiled entry point, else numba's dispatcher."""
+
+    def __init__(self, func: Callable[..., Any], signature: str | None, nogil: bool) -> None:
+        functools.update_wrapper(self, func)
+        self.py_func = func
+        self.signature = signature
+        self.nogil = nogil
+        self.export_name = f"{func.__module__.replace('.', '_')}__{func.__name__}"
+        self.checks = parse_arguments(signature) if signature else ()
+        self.compiled: Callable[..., Any] | None = None
+        self.dispatcher: Any = None
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        compiled = self.compiled
+        if (
+            compiled is not None
+            and not kwargs
+            and len(args) == len(self.checks)
+            and all(c.accepts(a) for c, a in zip(self.checks, args, strict=True))
+        ):
+            return compiled(*args)
+        if self.dispatcher is None:
+            _start_numba()
+        return self.dispatcher(*args, **kwargs)
+
+
+_KERNELS: list[_Kernel] = []
+_state: dict[str, Any] = {"module": None, "numba": False, "loaded": False}
+
+
+def kernel(
+    signature: str | None = None, *, nogil: bool = True
+) -> Callable[[Callable[..., Any]], Any]:
+    """Decorate a numba kernel: ``signature`` gives an entry kernel's argument types.
+
+    Parameters
+    ----------
+    signature : str, optional
+        The argument types of a function Python code calls, in numba's syntax restricted to
+        ``b1 u1 i4 i8 f4 f8`` scalars and their arrays (``f4[:, ::1]`` is C-contiguous,
+        ``f8[:]`` any layout). Helpers, called only from other kernels, give none.
+    nogil : bool, default True
+        numba's ``nogil`` for the just-in-time dispatcher.
+
+    Returns
+    -------
+    callable
+        A decorator. Without a loaded compiled module (or once numba has started) it returns
+        ``numba.njit(cache=True, nogil=nogil)`` of the function, as before; with one, a
+        callable that runs the compiled code for matching arguments and numba otherwise.
+    """
+
+    def decorate(func: Callable[..., Any]) -> Any:
+        record = _Kernel(func, signature, nogil)
+        _KERNELS.append(record)
+        module = _compiled_module()
+        if module is None or _state["numba"]:
+            return _jit(record)
+        if signature is not None:
+            record.compiled = getattr(module, record.export_name, None)
+        return record
+
+    return decorate
+
+
+def _jit(record: _Kernel) -> Any:
+    import numba
+
+    record.dispatcher = numba.njit(cache=True, nogil=record.nogil)(record.py_func)
+    return record.dispatcher
+
+
+def _start_numba() -> None:
+    """Give every kernel its dispatcher and put the dispatchers in the kernel modules' names.
+
+    numba resolves a kernel's calls of other kernels through its module's globals at compile
+    time, so those globals must hold dispatchers, not the `_Kernel` stand-ins.
+    """
+    _state["numba"] = True
+    for record in _KERNELS:
+        if record.dispatcher is None:
+            _jit(record)
+    by_function = {id(r): r for r in _KERNELS}
+    for name in {r.py_func.__module__ for r in _KERNELS}:
+        namespace = vars(sys.modules[name])
+        for attr, value in list(namespace.items()):
+            record = by_function.get(id(value))
+            if record is not None:
+                namespace[attr] = record.dispatcher
+
+
+def _cpu_flags() -> str:
+    """Return the CPU's feature flags (Linux): a module never runs on a CPU it was not built for."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            for line in f:
+                if line.startswith(("flags", "Features")):
+                    return line.split(":", 1)[-1].strip()
+    except OSError:
+        pass
+    return ""
+
+
+def _numba_version_text() -> bytes:
+    spec = importlib.util.find_spec("numba")
+    if spec is None or not spec.submodule_search_locations:
+        return b""
+    try:
+        return (Path(spec.submodule_search_locations[0]) / "_version.py").read_bytes()
+    except OSError:
+        return b""
+
+
+@functools.lru_cache(maxsize=1)
+def _key() -> str:
+    digest = hashlib.sha256()
+    for relative in KERNEL_FILES:
+        digest.update(relative.encode() + b"\0" + (_PACKAGE / relative).read_bytes())
+    machine = os.uname().machine if hasattr(os, "uname") else ""
+    platform = f"{np.__version__}|{sys.version}|{sys.platform}|{machine}|{_cpu_flags()}"
+    digest.update(platform.encode() + _numba_version_text())
+    return digest.hexdigest()[:20]
+
+
+def _module_name() -> str:
+    return f"_rgbd_rbf_kernels_{_key()}"
+
+
+def compiled_path() -> Path:
+    """Where this installation's compiled kernel module is (or would be) stored.
+
+    Examples
+    --------
+    >>> compiled_path().parent.name
+    'kernels'
+    """
+    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
+    return cache_root() / "kernels" / f"{_module_name()}{suffix}"
+
+
+def _compiled_module() -> ModuleType | None:
+    if not _state["loaded"]:
+        _state["loaded"] = True
+        if os.environ.get(_MODE_VARIABLE, "auto") != "jit":
+            _state["module"] = _load(compiled_path())
+    module: ModuleType | None = _state["module"]
+    return module
+
+
+def _digest_path(path: Path) -> Path:
+    """Return the digest file beside a module: its name without the suffix, then ``.digest``."""
+    return path.with_name(path.name.split(".", 1)[0] + ".digest")
+
+
+def _digest(data: bytes) -> str:
+    return hashlib.blake2b(data, digest_size=32).hexdigest()
+
+
+def up_to_date() -> bool:
+    """Whether this installation's compiled module is there, whole (its digest matches).
+
+    Examples
+    --------
+    >>> isinstance(up_to_date(), bool)
+    True
+    """
+    path = compiled_path()
+    try:
+        return _digest(path.read_bytes()) == _digest_path(path).read_text().strip()
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
+def _load(path: Path) -> ModuleType | None:
+    """Import the compiled module at ``path`` if it is there and whole, else None.
+
+    The file is checked against the digest written beside it at build time (about 2 ms):
+    loading a truncated shared library is not an ImportError but a crash (SIGBUS).
+    """
+    if not path.is_file():
+        return None
+    try:
+        whole = _digest(path.read_bytes()) == _digest_path(path).read_text().strip()
+    except (OSError, UnicodeDecodeError) as exc:
+        return _skip(path, f"no readable digest beside it: {exc}")
+    if not whole:
+        return _skip(path, "its digest does not match: the file is damaged")
+    spec = importlib.util.spec_from_file_location(_module_name(), path)
+    if spec is None or spec.loader is None:
+        return _skip(path, "not an extension module")
+    module = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(module)
+    except ImportError as exc:
+        return _skip(path, str(exc))
+    return module
+
+
+def _skip(path: Path, why: str) -> None:
+    """Run as without the module, and say how to rebuild it."""
+    rebuild = "`rgbd-rbf compile --force` rebuilds them"
+    warnings.warn(f"{path}: compiled kernels not loaded ({why}); {rebuild}", RuntimeWarning, 3)
+
+
+def kernels_compiled() -> bool:
+    """Whether this process runs entry kernels from the compiled module (see the module doc).
+
+    Examples
+    --------
+    >>> isinstance(kernels_compiled(), bool)
+    True
+    """
+    return _compiled_module() is not None and not _state["numba"]
+
+
+def _import_kernel_modules() -> None:
+    for relative in KERNEL_FILES[1:]:
+        importlib.import_module("rgbd_rbf." + relative[: -len(".py")].replace("/", "."))
+
+
+def compile_kernels(*, force: bool = False, verbose: bool = False) -> tuple[Path, bool]:
+    """Compile every entry kernel ahead of time into this installation's module.
+
+    Needs numba's ``pycc`` (with setuptools) and a C compiler and linker; takes a minute or
+    two. The module is written to a temporary name and moved into place, so a running process
+    never sees half a file, and modules of other keys with the same extension suffix (stale)
+    are removed.
+
+    Parameters
+    ----------
+    force : bool, default False
+        Rebuild even when the module of this key exists.
+    verbose : bool, default False
+        Let ``pycc`` print the compiler's commands.
+
+    Returns
+    -------
+    (Path, bool)
+        The module's path, and whether it was built now (False: it was already there).
+
+    Raises
+    ------
+    rgbd_rbf.errors.MissingExtraError
+        When numba's ``pycc`` cannot be imported (it needs setuptools: the ``compile`` extra).
+    rgbd_rbf.errors.BuildError
+        When the C compiler or the linker is missing or fails.
+    """
+    from .errors import BuildError, MissingExtraError
+
+    target = compiled_path()
+    if not force and up_to_date():
+        return target, False
+    _import_kernel_modules()
+    _start_numba()
+    try:
+        import llvmlite.binding as llvm
+        from numba.core.errors import NumbaPendingDeprecationWarning
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", NumbaPendingDeprecationWarning)
+            from numba.pycc import CC
+        from setuptools.errors import CCompilerError, CompileError, LinkError
+    except ImportError:
+        raise MissingExtraError("compiling kernels ahead of time (numba.pycc)", "compile") from None
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
+        cc = CC(_module_name())
+        cc.output_dir = tmp
+        cc.target_cpu = llvm.get_host_cpu_name()
+        cc.verbose = verbose
+        for record in _KERNELS:
+            if record.signature is not None:
+                cc.export(record.export_name, _full_signature(record))(record.py_func)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", NumbaPendingDeprecationWarning)
+                cc.compile()
+        except (OSError, CCompilerError, CompileError, LinkError) as exc:
+            raise BuildError(
+                f"compiling kernels failed (is a C compiler installed?): {exc}"
+            ) from None
+        built = Path(tmp) / target.name
+        if not built.is_file():
+            raise BuildError(f"compiling kernels wrote no {target.name} in {tmp}")
+        digest = Path(tmp) / "digest"
+        digest.write_text(_digest(built.read_bytes()) + "\n")
+        os.replace(digest, _digest_path(target))  # the digest first: no module goes unchecked
+        os.replace(built, target)
+    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
+    for old in target.parent.glob(f"_rgbd_rbf_kernels_*{suffix}"):
+        if old != target:  # another key's: stale
+            old.unlink(missing_ok=True)
+            _digest_path(old).unlink(missing_ok=True)
+    return target, True
+
+
+def _full_signature(record: _Kernel) -> Any:
+    """Numba's signature with the return type numba infers for the declared arguments."""
+    from numba.core import sigutils
+
+    args, _ = sigutils.normalize_signature(f"({record.signature},)")
+    record.dispatcher.compile(args)
+    return record.dispatcher.overloads[args].signature

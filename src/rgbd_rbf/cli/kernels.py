@@ -1,0 +1,46 @@
+"""``compile``: build the numba kernels ahead of time, so that commands start without numba."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from typing import Any
+
+
+def register(sub: Any) -> None:
+    """Add the ``compile`` subcommand."""
+    p = sub.add_parser(
+        "compile",
+        help="compile the kernels ahead of time (once per install; needs a C compiler)",
+        description=(
+            "Compile every entry kernel with numba.pycc into one extension module in the cache "
+            "folder ($RGBD_RBF_CACHE, else ~/.cache/rgbd-rbf), keyed by the kernel sources, "
+            "NumPy, Python and the CPU. Commands that find it never import numba: `classify` "
+            "of one frame starts in well under a second instead of about two. Without it, "
+            "the kernels run just in time as before, with the same results."
+        ),
+    )
+    p.add_argument("--force", action="store_true", help="rebuild even when it is up to date")
+    p.add_argument("--check", action="store_true", help="only say whether it is up to date")
+    p.set_defaults(func=cmd_compile)
+
+
+def cmd_compile(args: argparse.Namespace) -> int:
+    """``compile [--force] [--check]``: the module's path and whether it was built now.
+
+    ``--check`` exits 0 when the module of this installation's key is there, 1 when not.
+    """
+    from rgbd_rbf._compiled import compile_kernels, compiled_path, up_to_date
+
+    if args.check:
+        ready = up_to_date()
+        print(f"{compiled_path()}: {'up to date' if ready else 'not compiled'}")
+        return 0 if ready else 1
+    if not args.quiet:
+        print("compiling the kernels (a minute or two) ...", file=sys.stderr)
+    start = time.perf_counter()
+    path, built = compile_kernels(force=args.force)
+    took = f" in {time.perf_counter() - start:.0f} s" if built else ""
+    print(f"{path}: {'compiled' + took if built else 'up to date'}")
+    return 0

@@ -1,0 +1,159 @@
+"""The kernels' two ways to run (`rgbd_rbf._compiled`): argument checks, registry, errors.
+
+The compiled module itself is built and compared with numba's just-in-time kernels on real
+frames in `test_compiled_build.py`; here are the parts that need no C compiler.
+"""
+
+from __future__ import annotations
+
+import ast
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rgbd_rbf
+from rgbd_rbf import _compiled
+from rgbd_rbf._compiled import KERNEL_FILES, parse_arguments
+from rgbd_rbf.cli import main
+from rgbd_rbf.errors import BuildError, MissingExtraError
+
+PACKAGE = Path(rgbd_rbf.__file__).parent
+
+
+def _accepts(signature: str, *args: object) -> list[bool]:
+    return [c.accepts(a) for c, a in zip(parse_arguments(signature), args, strict=True)]
+
+
+def test_an_array_must_have_the_declared_dtype_dimensions_and_layout():
+    c = np.zeros((4, 3), np.float32)
+    assert _accepts("f4[:, ::1]", c) == [True]
+    assert _accepts("f4[:, ::1]", c.astype(np.float64)) == [False]  # dtype
+    assert _accepts("f4[:, ::1]", c.ravel()) == [False]  # dimensions
+    assert _accepts("f4[:, ::1]", c[:, ::2]) == [False]  # not C-contiguous
+    assert _accepts("f4[:, :]", c[:, ::2]) == [True]  # any layout declared
+    assert _accepts("f4[:, ::1]", c.tolist()) == [False]  # not an array
+    assert _accepts("f4[:, ::1]", c.astype(">f4")) == [False]  # byte order is the dtype's
+
+
+def test_a_read_only_or_unaligned_array_goes_to_numba():
+    ro = np.zeros(8, np.float64)
+    ro.flags.writeable = False
+    assert _accepts("f8[::1]", ro) == [False]
+    raw = np.zeros(8 * 8 + 1, np.uint8)
+    unaligned = raw[1:].view(np.float64)
+    assert not unaligned.flags.aligned
+    assert _accepts("f8[::1]", unaligned) == [False]
+
+
+def test_a_scalar_must_be_what_numba_would_type_as_the_declared_kind():
+    assert _accepts("f4, f8, i8, b1", np.float32(1), 1.0, 3, True) == [True] * 4
+    # a Python float is float64 to numba, a bool is not an integer, an int is not a float
+    assert _accepts("f4, i8, f8", 1.0, True, 1) == [False, False, False]
+    assert _accepts("i8, i8, f8", np.int64(2), 2**63, np.float64(2)) == [True, False, True]
+    assert _accepts("b1, u1, i4", np.bool_(False), np.uint8(3), np.int32(3)) == [True] * 3
+
+
+@pytest.mark.parametrize(
+    ("signature", "problem"),
+    [("f3[:]", "array type"), ("f4[:, 2]", "array type"), ("float", "scalar type")],
+)
+def test_a_signature_outside_the_syntax_is_refused(signature, problem):
+    with pytest.raises(ValueError, match=problem):
+        parse_arguments(signature)
+
+
+def _decorated(path: Path) -> list[tuple[str, ast.expr]]:
+    """(function name, decorator) of every decorated top-level function of a source file."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    return [
+        (node.name, deco)
+        for node in tree.body
+        if isinstance(node, ast.FunctionDef)
+        for deco in node.decorator_list
+    ]
+
+
+def _numba_imports(path: Path) -> list[str]:
+    """The numba modules a source file imports, anywhere in it."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            found += [a.name for a in node.names if a.name.split(".")[0] == "numba"]
+        elif isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "numba":
+            found.append(str(node.module))
+    return found
+
+
+def test_every_kernel_goes_through_the_registry_and_no_module_calls_numba_itself():
+    for path in PACKAGE.rglob("*.py"):
+        if path.name != "_compiled.py":
+            assert _numba_imports(path) == [], path
+    names = {
+        f"{rel[:-3].replace('/', '.')}:{name}"
+        for rel in KERNEL_FILES[1:]
+        for name, deco in _decorated(PACKAGE / rel)
+        if isinstance(deco, ast.Call) and getattr(deco.func, "id", "") == "kernel"
+    }
+    _compiled._import_kernel_modules()
+    registered = {
+        f"{k.py_func.__module__.removeprefix('rgbd_rbf.')}:{k.py_func.__name__}"
+        for k in _compiled._KERNELS
+    }
+    assert names == registered
+    assert len(names) > 50
+    # and every file that declares a kernel is hashed into the key
+    declaring = {n.split(":")[0].replace(".", "/") + ".py" for n in names}
+    assert declaring == set(KERNEL_FILES[1:])
+
+
+def test_every_declared_signature_is_one_numba_accepts():
+    from numba.core import sigutils
+
+    for record in _compiled._KERNELS:
+        if record.signature is not None:
+            args, _ = sigutils.normalize_signature(f"({record.signature},)")
+            assert len(args) == len(parse_arguments(record.signature)), record.export_name
+
+
+def test_the_module_path_is_keyed_and_in_the_cache_folder(monkeypatch, tmp_path):
+    monkeypatch.setenv("RGBD_RBF_CACHE", str(tmp_path))
+    path = _compiled.compiled_path()
+    assert path.parent == tmp_path / "kernels"
+    assert path.name.startswith("_rgbd_rbf_kernels_") and len(_compiled._key()) == 20
+
+
+def test_compile_check_says_when_nothing_is_compiled(monkeypatch, tmp_path, capsys):
+    monkeypatch.setenv("RGBD_RBF_CACHE", str(tmp_path))
+    assert main(["compile", "--check"]) == 1
+    assert capsys.readouterr().out.strip().endswith(": not compiled")
+
+
+def test_a_failing_compiler_is_one_line_and_exit_code_1(monkeypatch, tmp_path, capsys):
+    from numba.core.errors import NumbaPendingDeprecationWarning
+    from setuptools.errors import CompileError
+
+    with warnings.catch_warnings():  # pycc is pending deprecation; compile_kernels hides it too
+        warnings.simplefilter("ignore", NumbaPendingDeprecationWarning)
+        from numba.pycc import CC
+
+    def fail(self):
+        raise CompileError("command 'cc' failed: No such file or directory")
+
+    monkeypatch.setenv("RGBD_RBF_CACHE", str(tmp_path))
+    monkeypatch.setattr(CC, "compile", fail)
+    with pytest.raises(BuildError, match=r"is a C compiler installed.*No such file"):
+        _compiled.compile_kernels()
+    assert main(["compile", "-q"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "rgbd-rbf: error: compiling kernels failed" in err
+    assert not (tmp_path / "kernels").exists() or not list((tmp_path / "kernels").iterdir())
+
+
+def test_without_pycc_the_error_names_the_extra(monkeypatch, tmp_path):
+    monkeypatch.setenv("RGBD_RBF_CACHE", str(tmp_path))
+    monkeypatch.setitem(sys.modules, "numba.pycc", None)
+    with pytest.raises(MissingExtraError, match=r"rgbd-rbf\[compile\]"):
+        _compiled.compile_kernels()

@@ -1,0 +1,192 @@
+"""The compiled kernels, built for real: the same answers as numba's, without importing numba.
+
+One module is built (``rgbd-rbf compile``, about 40 s) into a temporary cache folder; every
+command then runs twice in fresh processes, once with it and once just in time
+(``RGBD_RBF_KERNELS=jit``), on real frames: their outputs must be byte-identical, and the
+compiled run must not have imported numba. Needs a C compiler (skipped, saying so, without).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import pytest
+
+import rgbd_rbf
+
+pytestmark = [pytest.mark.slow, pytest.mark.real]
+
+DATA = Path(__file__).parent / "data"
+SAMPLE = Path(rgbd_rbf.__file__).parent / "datasets/sample"
+DESK = SAMPLE / "uw-scenes-v1/rgbd-dataset/desk/desk_1"
+
+# run CLI commands in one process, then say whether numba was imported
+_RUNNER = """
+import json, sys
+from rgbd_rbf.cli import main
+codes = [main(argv) for argv in json.loads(sys.argv[1])]
+print(json.dumps({"codes": codes, "numba": "numba" in sys.modules}))
+"""
+
+
+def _compiler() -> str | None:
+    """The C compiler numba.pycc would call (Python's own ``CC``), if it is installed."""
+    command = (sysconfig.get_config_var("CC") or "cc").split()
+    return shutil.which(command[0]) if command else None
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory) -> Path:
+    if _compiler() is None:
+        pytest.skip("no C compiler: `rgbd-rbf compile` cannot build here")
+    folder = tmp_path_factory.mktemp("kernel-cache")
+    done = _run(folder, "auto", [["compile", "-q"]])
+    assert done["codes"] == [0]
+    return folder
+
+
+def _run(cache: Path, mode: str, commands: list[list[str]]) -> dict:
+    env = {**os.environ, "RGBD_RBF_CACHE": str(cache), "RGBD_RBF_KERNELS": mode}
+    done = subprocess.run(
+        [sys.executable, "-c", _RUNNER, json.dumps(commands)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=900,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout.splitlines()[-1])
+    result["stdout"] = "\n".join(done.stdout.splitlines()[:-1])
+    result["stderr"] = done.stderr
+    return result
+
+
+def test_compile_check_and_a_second_compile_find_it_up_to_date(cache):
+    result = _run(cache, "auto", [["compile", "--check"], ["compile", "-q"]])
+    assert result["codes"] == [0, 0]
+    assert result["stdout"].count("up to date") == 2
+
+
+def _frames(shared: Path | None) -> list[str]:
+    frames = [str(DATA / "pcd/milk_color.pcd")]
+    if shared is not None:
+        frames += [str(shared / "pcl-test-kinect/milk_cartoon_all_small_clorox.pcd")]
+        frames += [str(shared / f"osd-mosd-pcl/test/test{n}.pcd") for n in (1, 13, 35)]
+        frames += [str(shared / f"osd-mosd-pcl/learn/learn{n}.pcd") for n in (20, 28)]
+    return frames
+
+
+@pytest.fixture(scope="module")
+def shared() -> Path | None:
+    folder = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+    return folder if folder.is_dir() else None
+
+
+def _both(cache: Path, commands: list[list[str]]) -> tuple[dict, dict]:
+    return _run(cache, "auto", commands), _run(cache, "jit", commands)
+
+
+def test_classify_answers_the_same_without_numba(cache, shared):
+    model = str(DATA / "models/robust_v3.npz")
+    frame = [str(DESK / "desk_1_25_depth.png"), "--color", str(DESK / "desk_1_25.png")]
+    commands = [
+        ["classify", model, *frame, "--intrinsics", "uw", "--json"],
+        ["classify", model, *_frames(shared), "--json"],
+    ]
+    compiled, jit = _both(cache, commands)
+    assert compiled["codes"] == jit["codes"] == [0, 0]
+    assert compiled["stdout"] == jit["stdout"] and compiled["stdout"].count("labels") > 20
+    assert compiled["numba"] is False and jit["numba"] is True
+
+
+def test_segment_and_watch_write_the_same_without_numba(cache, shared, tmp_path):
+    frames = _frames(shared)[1:] or [str(DATA / "pcd/cap_1_2_61.pcd")]
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for i, frame in enumerate(frames):
+        (folder / f"{i:03d}.pcd").symlink_to(frame)
+    model = str(DATA / "models/robust_v3.npz")
+    outputs = {}
+    for mode in ("auto", "jit"):
+        out = tmp_path / mode
+        commands = [
+            ["segment", *frames, "-o", str(out / "convexity"), "-q"],
+            ["segment", *frames, "--mode", "depth-gap", "-o", str(out / "gap"), "-q"],
+            ["watch", str(folder), "--model", model, "--json", "-q"],
+        ]
+        outputs[mode] = _run(cache, mode, commands)
+        assert outputs[mode]["codes"] == [0, 0, 0]
+        text = outputs[mode]["stdout"].replace(str(out), "OUT")
+        # watch's summary times itself: the one part that may differ
+        outputs[mode]["stdout"] = re.sub(r'"(seconds|fps|fps_after_first)": [0-9.]+', "", text)
+    assert outputs["auto"]["numba"] is False and outputs["jit"]["numba"] is True
+    assert outputs["auto"]["stdout"] == outputs["jit"]["stdout"]
+    files = sorted(p.relative_to(tmp_path / "auto") for p in (tmp_path / "auto").rglob("*.*"))
+    assert len(files) >= 2 * len(frames)
+    for rel in files:
+        assert (tmp_path / "auto" / rel).read_bytes() == (tmp_path / "jit" / rel).read_bytes(), rel
+
+
+def test_training_gives_the_same_model(cache, tmp_path):
+    import numpy as np
+
+    manifest = str(SAMPLE / "manifest.csv")
+    models = {}
+    for mode in ("auto", "jit"):
+        models[mode] = tmp_path / f"{mode}.npz"
+        commands = [["train", manifest, "-o", str(models[mode]), "-q", "--no-cache"]]
+        assert _run(cache, mode, commands)["codes"] == [0]
+    with np.load(models["auto"]) as a, np.load(models["jit"]) as b:
+        assert a.files == b.files and sum(k.startswith("centers_") for k in a.files) > 10
+        for key in a.files:  # every array, the header's JSON bytes included
+            assert np.array_equal(a[key], b[key]), key
+
+
+_FALLBACK = """
+import sys
+import numpy as np
+from rgbd_rbf._compiled import kernels_compiled
+from rgbd_rbf.geometry.camera import _backproject_kernel
+assert kernels_compiled() and "numba" not in sys.modules
+depth = np.full((2, 3), 2.0)  # float64: not the declared float32, so numba runs it
+out = np.zeros((2, 3, 3), np.float64)
+_backproject_kernel(depth, np.arange(2.0), np.arange(3.0), out)  # rows, cols
+print("numba" in sys.modules, not kernels_compiled(), out[1, 2].tolist())
+"""
+
+
+def test_a_call_with_other_types_runs_numba_as_without_the_module(cache):
+    env = {**os.environ, "RGBD_RBF_CACHE": str(cache)}
+    done = subprocess.run(
+        [sys.executable, "-c", _FALLBACK], capture_output=True, text=True, env=env, check=True
+    )
+    started, switched, point = done.stdout.split(maxsplit=2)
+    assert started == switched == "True"
+    assert json.loads(point) == [4.0, 2.0, 2.0]
+
+
+@pytest.mark.parametrize("damage", ["truncated", "no digest"])
+def test_a_damaged_module_is_skipped_with_a_warning(cache, tmp_path, damage):
+    damaged = tmp_path / "damaged"
+    shutil.copytree(cache, damaged)
+    built = next((damaged / "kernels").glob("_rgbd_rbf_kernels_*.so"))
+    if damage == "truncated":  # loading it would be a crash (SIGBUS), not an ImportError
+        built.write_bytes(built.read_bytes()[:4096])
+    else:
+        next((damaged / "kernels").glob("*.digest")).unlink()
+    argv = [["classify", str(DATA / "models/robust_v3.npz"), str(DATA / "pcd/milk_color.pcd")]]
+    result = _run(damaged, "auto", [*argv, ["compile", "--check"]])
+    assert result["codes"] == [0, 1] and result["numba"] is True
+    assert "compiled kernels not loaded" in result["stderr"] and built.name in result["stderr"]
+    assert result["stdout"].splitlines()[:-1] == _run(cache, "auto", argv)["stdout"].splitlines()
+    if damage == "truncated":  # `compile` rebuilds a damaged module without --force
+        rebuilt = _run(damaged, "auto", [["compile", "-q"], ["compile", "--check"]])
+        assert rebuilt["codes"] == [0, 0] and "compiled in" in rebuilt["stdout"]
