@@ -11,6 +11,9 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	@# the kernels ahead of time: commands then start without numba (about a minute, once);
+	@# without a C compiler they run just in time, with the same results, starting slower
+	$(BIN)/rgbd-rbf compile -q || echo "kernels not compiled ahead of time (no C compiler?): commands start slower" >&2
 	touch $(STAMP)
 
 demo: $(STAMP)

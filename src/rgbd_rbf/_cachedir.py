@@ -19,8 +19,12 @@ def cache_root() -> Path:
 
     Examples
     --------
-    >>> cache_root().name in ("rgbd-rbf", os.environ.get("RGBD_RBF_CACHE", "rgbd-rbf"))
+    >>> saved = os.environ.get("RGBD_RBF_CACHE")
+    >>> os.environ["RGBD_RBF_CACHE"] = "~/robot-cache"
+    >>> cache_root() == Path.home() / "robot-cache"
     True
+    >>> if saved is None: del os.environ["RGBD_RBF_CACHE"]
+    ... else: os.environ["RGBD_RBF_CACHE"] = saved
     """
     if os.environ.get("RGBD_RBF_CACHE"):
         return Path(os.environ["RGBD_RBF_CACHE"]).expanduser()

@@ -80,7 +80,8 @@ def default_cache_dir() -> Path:
 
     Examples
     --------
-    >>> default_cache_dir().name in ("rgbd-rbf", os.environ.get("RGBD_RBF_CACHE", "rgbd-rbf"))
+    >>> from rgbd_rbf._cachedir import cache_root
+    >>> default_cache_dir() == cache_root()
     True
     """
     return cache_root()
