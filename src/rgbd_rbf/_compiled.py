@@ -40,7 +40,7 @@ import warnings
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import Any, TypeVar, cast
 
 import numpy as np
 
@@ -123,7 +123,7 @@ class _Scalar:
     def accepts(self, value: object) -> bool:
         if type(value) not in self.types:
             return False
-        return type(value) is not int or _INT64[0] <= value < _INT64[1]  # type: ignore[operator]
+        return not isinstance(value, int) or _INT64[0] <= value < _INT64[1]
 
 
 def parse_arguments(signature: str) -> tuple[_Array | _Scalar, ...]:
@@ -178,12 +178,11 @@ class _Kernel:
 
 
 _KERNELS: list[_Kernel] = []
+F = TypeVar("F", bound=Callable[..., Any])
 _state: dict[str, Any] = {"module": None, "numba": False, "loaded": False}
 
 
-def kernel(
-    signature: str | None = None, *, nogil: bool = True
-) -> Callable[[Callable[..., Any]], Any]:
+def kernel(signature: str | None = None, *, nogil: bool = True) -> Callable[[F], F]:
     """Decorate a numba kernel: ``signature`` gives an entry kernel's argument types.
 
     Parameters
@@ -203,15 +202,15 @@ def kernel(
         callable that runs the compiled code for matching arguments and numba otherwise.
     """
 
-    def decorate(func: Callable[..., Any]) -> Any:
+    def decorate(func: F) -> F:
         record = _Kernel(func, signature, nogil)
         _KERNELS.append(record)
         module = _compiled_module()
         if module is None or _state["numba"]:
-            return _jit(record)
+            return cast(F, _jit(record))
         if signature is not None:
             record.compiled = getattr(module, record.export_name, None)
-        return record
+        return cast(F, record)  # called like the function it stands for
 
     return decorate
 
@@ -237,9 +236,9 @@ def _start_numba() -> None:
     for name in {r.py_func.__module__ for r in _KERNELS}:
         namespace = vars(sys.modules[name])
         for attr, value in list(namespace.items()):
-            record = by_function.get(id(value))
-            if record is not None:
-                namespace[attr] = record.dispatcher
+            stand_in = by_function.get(id(value))
+            if stand_in is not None:
+                namespace[attr] = stand_in.dispatcher
 
 
 def _cpu_flags() -> str:
@@ -335,17 +334,21 @@ def _load(path: Path) -> ModuleType | None:
     try:
         whole = _digest(path.read_bytes()) == _digest_path(path).read_text().strip()
     except (OSError, UnicodeDecodeError) as exc:
-        return _skip(path, f"no readable digest beside it: {exc}")
+        _skip(path, f"no readable digest beside it: {exc}")
+        return None
     if not whole:
-        return _skip(path, "its digest does not match: the file is damaged")
+        _skip(path, "its digest does not match: the file is damaged")
+        return None
     spec = importlib.util.spec_from_file_location(_module_name(), path)
     if spec is None or spec.loader is None:
-        return _skip(path, "not an extension module")
+        _skip(path, "not an extension module")
+        return None
     module = importlib.util.module_from_spec(spec)
     try:
         spec.loader.exec_module(module)
     except ImportError as exc:
-        return _skip(path, str(exc))
+        _skip(path, str(exc))
+        return None
     return module
 
 
@@ -411,13 +414,13 @@ def compile_kernels(*, force: bool = False, verbose: bool = False) -> tuple[Path
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", NumbaPendingDeprecationWarning)
-            from numba.pycc import CC
+            from numba.pycc import cc as pycc
         from setuptools.errors import CCompilerError, CompileError, LinkError
     except ImportError:
         raise MissingExtraError("compiling kernels ahead of time (numba.pycc)", "compile") from None
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
-        cc = CC(_module_name())
+        cc: Any = cast(Any, pycc).CC(_module_name())
         cc.output_dir = tmp
         cc.target_cpu = llvm.get_host_cpu_name()
         cc.verbose = verbose
@@ -451,6 +454,6 @@ def _full_signature(record: _Kernel) -> Any:
     """Numba's signature with the return type numba infers for the declared arguments."""
     from numba.core import sigutils
 
-    args, _ = sigutils.normalize_signature(f"({record.signature},)")
+    args, _ = cast(Any, sigutils).normalize_signature(f"({record.signature},)")
     record.dispatcher.compile(args)
     return record.dispatcher.overloads[args].signature
