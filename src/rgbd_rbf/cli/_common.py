@@ -27,7 +27,8 @@ EXIT_FAILURE = 1
 EXIT_CODES = """exit status:
   0    success
   1    runtime failure: the system refused a read or a write (permission denied, disk
-       full, I/O error), an optional extra is missing, out of memory
+       full, I/O error), an optional extra is missing, out of memory, the C compiler
+       failed (compile), the kernels are not compiled (compile --check)
   2    usage error or bad input: a wrong option or value (as argparse), a missing,
        damaged or wrong-kind file
   130  interrupted (Ctrl-C)"""
