@@ -7,10 +7,15 @@ tests that need them are marked ``shared`` and skip when the folder is absent.
 
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 
 import pytest
+
+# commands run by the tests never start a background build of the compiled kernels (tests of
+# that set the mode themselves); a module `rgbd-rbf compile` built is still used
+os.environ.setdefault("RGBD_RBF_KERNELS", "manual")
 
 TESTS = Path(__file__).resolve().parent
 REPO = TESTS.parent

@@ -157,3 +157,67 @@ def test_without_pycc_the_error_names_the_extra(monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "numba.pycc", None)
     with pytest.raises(MissingExtraError, match=r"rgbd-rbf\[compile\]"):
         _compiled.compile_kernels()
+
+
+@pytest.fixture
+def would_build(monkeypatch, tmp_path):
+    """A process that ran kernels without a module, on a machine that can build: Popen spied."""
+    from rgbd_rbf import _autocompile
+
+    started: list[list[str]] = []
+    monkeypatch.setenv("RGBD_RBF_CACHE", str(tmp_path))
+    monkeypatch.setenv("RGBD_RBF_KERNELS", "auto")
+    monkeypatch.setattr(_compiled, "ran_without_module", lambda: True)
+    monkeypatch.setattr(_autocompile, "_can_build", lambda: True)
+    monkeypatch.setattr(_autocompile.subprocess, "Popen", lambda argv, **_: started.append(argv))
+    return started, tmp_path / "kernels" / _autocompile.LOCK_FILE
+
+
+def test_a_background_build_starts_once_and_holds_a_lock(would_build):
+    from rgbd_rbf._autocompile import build_in_background
+
+    started, lock = would_build
+    assert build_in_background() is True and lock.is_file()
+    assert started[0][-1] == str(lock) and "_build" in started[0][2]
+    assert build_in_background() is False and len(started) == 1  # the lock is held
+
+
+def test_a_stale_lock_is_taken_over(would_build):
+    import os
+
+    from rgbd_rbf._autocompile import build_in_background
+
+    started, lock = would_build
+    lock.parent.mkdir(parents=True)
+    lock.write_text("12345\n")
+    os.utime(lock, (0, 0))  # left by a build killed long ago
+    assert build_in_background() is True and len(started) == 1
+    assert lock.read_text().strip() == str(os.getpid())
+
+
+@pytest.mark.parametrize("mode", ["manual", "jit"])
+def test_no_background_build_unless_the_mode_is_auto(would_build, monkeypatch, mode):
+    from rgbd_rbf._autocompile import build_in_background
+
+    started, lock = would_build
+    monkeypatch.setenv("RGBD_RBF_KERNELS", mode)
+    assert build_in_background() is False and started == [] and not lock.exists()
+
+
+def test_a_failed_background_build_leaves_its_line_for_compile_check(monkeypatch, tmp_path, capsys):
+    from rgbd_rbf import _autocompile
+
+    def fail(**_):
+        raise BuildError("compiling kernels failed (is a C compiler installed?): no cc")
+
+    monkeypatch.setenv("RGBD_RBF_CACHE", str(tmp_path))
+    monkeypatch.setattr(_compiled, "compile_kernels", fail)
+    monkeypatch.setattr(_autocompile.os, "nice", lambda n: 0)
+    lock = tmp_path / "kernels" / _autocompile.LOCK_FILE
+    lock.parent.mkdir(parents=True)
+    lock.write_text("1\n")
+    _autocompile._build(str(lock))
+    assert not lock.exists()
+    assert main(["compile", "--check"]) == 1
+    out = capsys.readouterr().out
+    assert "the last automatic build failed" in out and "no cc" in out

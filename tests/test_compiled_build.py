@@ -1,6 +1,7 @@
 """The compiled kernels, built for real: the same answers as numba's, without importing numba.
 
-One module is built (``rgbd-rbf compile``, about 40 s) into a temporary cache folder; every
+One module is built (by the CLI itself in the background after a first command, about 40 s)
+into a temporary cache folder; every
 command then runs twice in fresh processes, once with it and once just in time
 (``RGBD_RBF_KERNELS=jit``), on real frames: their outputs must be byte-identical, and the
 compiled run must not have imported numba. Needs a C compiler (skipped, saying so, without).
@@ -15,6 +16,7 @@ import shutil
 import subprocess
 import sys
 import sysconfig
+import time
 from pathlib import Path
 
 import pytest
@@ -44,11 +46,22 @@ def _compiler() -> str | None:
 
 @pytest.fixture(scope="module")
 def cache(tmp_path_factory) -> Path:
+    """A cache folder whose module the CLI built by itself, in the background."""
     if _compiler() is None:
         pytest.skip("no C compiler: `rgbd-rbf compile` cannot build here")
     folder = tmp_path_factory.mktemp("kernel-cache")
-    done = _run(folder, "auto", [["compile", "-q"]])
-    assert done["codes"] == [0]
+    argv = [["classify", str(DATA / "models/robust_v3.npz"), str(DATA / "pcd/milk_color.pcd")]]
+    first = _run(folder, "auto", argv)
+    assert first["codes"] == [0] and first["numba"] is True
+    assert "compiling the kernels in the background" in first["stderr"]
+    deadline = time.monotonic() + 600
+    while (folder / "kernels/.building").exists() and time.monotonic() < deadline:
+        time.sleep(1)
+    assert not (folder / "kernels/.building").exists(), "the background build did not end"
+    assert not (folder / "kernels/last-build-error.txt").exists()
+    again = _run(folder, "auto", argv)  # the second command runs the compiled kernels
+    assert again["numba"] is False and "background" not in again["stderr"]
+    assert again["stdout"] == first["stdout"]
     return folder
 
 
@@ -70,7 +83,7 @@ def _run(cache: Path, mode: str, commands: list[list[str]]) -> dict:
 
 
 def test_compile_check_and_a_second_compile_find_it_up_to_date(cache):
-    result = _run(cache, "auto", [["compile", "--check"], ["compile", "-q"]])
+    result = _run(cache, "manual", [["compile", "--check"], ["compile", "-q"]])
     assert result["codes"] == [0, 0]
     assert result["stdout"].count("up to date") == 2
 
@@ -91,7 +104,7 @@ def shared() -> Path | None:
 
 
 def _both(cache: Path, commands: list[list[str]]) -> tuple[dict, dict]:
-    return _run(cache, "auto", commands), _run(cache, "jit", commands)
+    return _run(cache, "manual", commands), _run(cache, "jit", commands)
 
 
 def test_classify_answers_the_same_without_numba(cache, shared):
@@ -115,7 +128,7 @@ def test_segment_and_watch_write_the_same_without_numba(cache, shared, tmp_path)
         (folder / f"{i:03d}.pcd").symlink_to(frame)
     model = str(DATA / "models/robust_v3.npz")
     outputs = {}
-    for mode in ("auto", "jit"):
+    for mode in ("manual", "jit"):
         out = tmp_path / mode
         commands = [
             ["segment", *frames, "-o", str(out / "convexity"), "-q"],
@@ -127,12 +140,13 @@ def test_segment_and_watch_write_the_same_without_numba(cache, shared, tmp_path)
         text = outputs[mode]["stdout"].replace(str(out), "OUT")
         # watch's summary times itself: the one part that may differ
         outputs[mode]["stdout"] = re.sub(r'"(seconds|fps|fps_after_first)": [0-9.]+', "", text)
-    assert outputs["auto"]["numba"] is False and outputs["jit"]["numba"] is True
-    assert outputs["auto"]["stdout"] == outputs["jit"]["stdout"]
-    files = sorted(p.relative_to(tmp_path / "auto") for p in (tmp_path / "auto").rglob("*.*"))
+    assert outputs["manual"]["numba"] is False and outputs["jit"]["numba"] is True
+    assert outputs["manual"]["stdout"] == outputs["jit"]["stdout"]
+    compiled = tmp_path / "manual"
+    files = sorted(p.relative_to(compiled) for p in compiled.rglob("*.*"))
     assert len(files) >= 2 * len(frames)
     for rel in files:
-        assert (tmp_path / "auto" / rel).read_bytes() == (tmp_path / "jit" / rel).read_bytes(), rel
+        assert (compiled / rel).read_bytes() == (tmp_path / "jit" / rel).read_bytes(), rel
 
 
 def test_training_gives_the_same_model(cache, tmp_path):
@@ -140,11 +154,11 @@ def test_training_gives_the_same_model(cache, tmp_path):
 
     manifest = str(SAMPLE / "manifest.csv")
     models = {}
-    for mode in ("auto", "jit"):
+    for mode in ("manual", "jit"):
         models[mode] = tmp_path / f"{mode}.npz"
         commands = [["train", manifest, "-o", str(models[mode]), "-q", "--no-cache"]]
         assert _run(cache, mode, commands)["codes"] == [0]
-    with np.load(models["auto"]) as a, np.load(models["jit"]) as b:
+    with np.load(models["manual"]) as a, np.load(models["jit"]) as b:
         assert a.files == b.files and sum(k.startswith("centers_") for k in a.files) > 10
         for key in a.files:  # every array, the header's JSON bytes included
             assert np.array_equal(a[key], b[key]), key
@@ -164,7 +178,7 @@ print("numba" in sys.modules, not kernels_compiled(), out[1, 2].tolist())
 
 
 def test_a_call_with_other_types_runs_numba_as_without_the_module(cache):
-    env = {**os.environ, "RGBD_RBF_CACHE": str(cache)}
+    env = {**os.environ, "RGBD_RBF_CACHE": str(cache), "RGBD_RBF_KERNELS": "manual"}
     done = subprocess.run(
         [sys.executable, "-c", _FALLBACK], capture_output=True, text=True, env=env, check=True
     )
@@ -183,10 +197,10 @@ def test_a_damaged_module_is_skipped_with_a_warning(cache, tmp_path, damage):
     else:
         next((damaged / "kernels").glob("*.digest")).unlink()
     argv = [["classify", str(DATA / "models/robust_v3.npz"), str(DATA / "pcd/milk_color.pcd")]]
-    result = _run(damaged, "auto", [*argv, ["compile", "--check"]])
+    result = _run(damaged, "manual", [*argv, ["compile", "--check"]])
     assert result["codes"] == [0, 1] and result["numba"] is True
     assert "compiled kernels not loaded" in result["stderr"] and built.name in result["stderr"]
-    assert result["stdout"].splitlines()[:-1] == _run(cache, "auto", argv)["stdout"].splitlines()
+    assert result["stdout"].splitlines()[:-1] == _run(cache, "manual", argv)["stdout"].splitlines()
     if damage == "truncated":  # `compile` rebuilds a damaged module without --force
-        rebuilt = _run(damaged, "auto", [["compile", "-q"], ["compile", "--check"]])
+        rebuilt = _run(damaged, "manual", [["compile", "-q"], ["compile", "--check"]])
         assert rebuilt["codes"] == [0, 0] and "compiled in" in rebuilt["stdout"]

@@ -24,7 +24,9 @@ operations.
 
 A module whose key does not match (changed sources, another NumPy or Python) is never loaded:
 it is stale, not wrong, and ``rgbd-rbf compile`` replaces it. ``RGBD_RBF_KERNELS=jit`` in the
-environment ignores the compiled module altogether.
+environment ignores the compiled module altogether; ``auto`` (the default) lets the CLI build a
+missing one in the background (`rgbd_rbf._autocompile`), ``manual`` leaves that to
+``rgbd-rbf compile``.
 """
 
 from __future__ import annotations
@@ -293,7 +295,7 @@ def compiled_path() -> Path:
 def _compiled_module() -> ModuleType | None:
     if not _state["loaded"]:
         _state["loaded"] = True
-        if os.environ.get(_MODE_VARIABLE, "auto") != "jit":
+        if _mode() != "jit":
             _state["module"] = _load(compiled_path())
     module: ModuleType | None = _state["module"]
     return module
@@ -356,6 +358,15 @@ def _skip(path: Path, why: str) -> None:
     """Run as without the module, and say how to rebuild it."""
     rebuild = "`rgbd-rbf compile --force` rebuilds them"
     warnings.warn(f"{path}: compiled kernels not loaded ({why}); {rebuild}", RuntimeWarning, 3)
+
+
+def ran_without_module() -> bool:
+    """Whether this process decorated kernels and found no compiled module to run them with."""
+    return bool(_state["loaded"]) and _state["module"] is None and _mode() != "jit"
+
+
+def _mode() -> str:
+    return os.environ.get(_MODE_VARIABLE, "auto")
 
 
 def kernels_compiled() -> bool:

@@ -82,10 +82,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exit_:
         return int(exit_.code or 0)
     try:
-        return int(args.func(args))
+        code = int(args.func(args))
     except (RGBDRBFError, OSError, ValueError, MemoryError) as err:
         print(f"{PROG}: error: {_error_line(err)}", file=sys.stderr)
         return _exit_code(err)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
+    if code == 0 and args.command != "compile":
+        _compile_kernels_later()
+    return code
+
+
+def _compile_kernels_later() -> None:
+    """After a command that ran kernels just in time, build the compiled module (background)."""
+    if "rgbd_rbf._compiled" not in sys.modules:  # ran no kernel: nothing to speed up
+        return
+    from rgbd_rbf._autocompile import build_in_background
+
+    if build_in_background():
+        print(
+            f"{PROG}: note: compiling the kernels in the background, once (about a minute, "
+            f"'{PROG} compile --check'): later commands start without numba",
+            file=sys.stderr,
+        )

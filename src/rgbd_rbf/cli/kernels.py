@@ -35,7 +35,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
 
     if args.check:
         ready = up_to_date()
-        print(f"{compiled_path()}: {'up to date' if ready else 'not compiled'}")
+        print(f"{compiled_path()}: {'up to date' if ready else _why_not()}")
         return 0 if ready else 1
     if not args.quiet:
         print("compiling the kernels (a minute or two) ...", file=sys.stderr)
@@ -44,3 +44,13 @@ def cmd_compile(args: argparse.Namespace) -> int:
     took = f" in {time.perf_counter() - start:.0f} s" if built else ""
     print(f"{path}: {'compiled' + took if built else 'up to date'}")
     return 0
+
+
+def _why_not() -> str:
+    from rgbd_rbf._autocompile import LOCK_FILE, last_build_error
+    from rgbd_rbf._compiled import compiled_path
+
+    if (compiled_path().parent / LOCK_FILE).exists():
+        return "not compiled (a build is running)"
+    error = last_build_error()
+    return f"not compiled (the last automatic build failed: {error})" if error else "not compiled"
