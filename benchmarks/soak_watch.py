@@ -80,6 +80,7 @@ def run_cli(folder: Path, model: Path, args: argparse.Namespace) -> dict[str, An
     ``--json``, so that a run stopped early still reports what it reached.
     """
     env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    env["RGBD_RBF_KERNELS"] = "manual" if args.kernels == "compiled" else "jit"
     cmd = [sys.executable, "-m", "rgbd_rbf", "watch", str(folder), "--model", str(model)]
     cmd += ["--json", "-q", "--max-missed", str(args.max_missed)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=env)
@@ -140,6 +141,7 @@ def figures(run: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
         "rss_samples_mib": [[n, round(b / 2**20, 1)] for n, b in run["rss"]],
         "tracks_closed": run["closed"],
         "open_at_end": len(run["summary"]["objects"]) if run["summary"] else None,
+        "kernels": args.kernels,
     }
 
 
@@ -161,9 +163,19 @@ def main() -> None:
     parser.add_argument("--rss-every", type=int, default=1000)
     parser.add_argument("--progress", type=int, default=2000, help="report every N frames")
     parser.add_argument("--json", type=Path, help="also write the figures here")
+    parser.add_argument(
+        "--kernels",
+        choices=("compiled", "jit"),
+        default="compiled",
+        help="the child's kernels: compiled ahead of time (built first, `rgbd-rbf compile`) "
+        "or numba's just in time",
+    )
     args = parser.parse_args()
     if args.frames < args.warmup + 2 * args.window:
         parser.error("--frames must be at least --warmup + 2 × --window")
+    if args.kernels == "compiled":
+        compile_ = [sys.executable, "-m", "rgbd_rbf", "compile", "-q"]
+        subprocess.run(compile_, check=True, stdout=subprocess.DEVNULL)
     with tempfile.TemporaryDirectory(prefix="soak-watch-") as tmp:
         folder = Path(tmp) / "frames"
         folder.mkdir()
