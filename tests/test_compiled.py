@@ -42,6 +42,7 @@ def test_a_read_only_or_unaligned_array_goes_to_numba():
     ro = np.zeros(8, np.float64)
     ro.flags.writeable = False
     assert _accepts("f8[::1]", ro) == [False]
+    assert _accepts("const f8[::1]", ro) == [True]  # declared as only read by the kernel
     raw = np.zeros(8 * 8 + 1, np.uint8)
     unaligned = raw[1:].view(np.float64)
     assert not unaligned.flags.aligned
@@ -58,7 +59,12 @@ def test_a_scalar_must_be_what_numba_would_type_as_the_declared_kind():
 
 @pytest.mark.parametrize(
     ("signature", "problem"),
-    [("f3[:]", "array type"), ("f4[:, 2]", "array type"), ("float", "scalar type")],
+    [
+        ("f3[:]", "array type"),
+        ("f4[:, 2]", "array type"),
+        ("float", "scalar type"),
+        ("const f8", "only an array"),
+    ],
 )
 def test_a_signature_outside_the_syntax_is_refused(signature, problem):
     with pytest.raises(ValueError, match=problem):
@@ -109,13 +115,52 @@ def test_every_kernel_goes_through_the_registry_and_no_module_calls_numba_itself
     assert declaring == set(KERNEL_FILES[1:])
 
 
-def test_every_declared_signature_is_one_numba_accepts():
+def _numba_types(signature: str, read_only: set[int]) -> tuple:
     from numba.core import sigutils
 
+    args, _ = sigutils.normalize_signature(f"({_compiled.numba_syntax(signature)},)")
+    return tuple(t.copy(readonly=True) if i in read_only else t for i, t in enumerate(args))
+
+
+def _const_positions(signature: str) -> set[int]:
+    checks = parse_arguments(signature)
+    return {i for i, c in enumerate(checks) if getattr(c, "const", False)}
+
+
+def test_every_declared_signature_is_one_numba_accepts():
+    _compiled._import_kernel_modules()
+    declared = 0
     for record in _compiled._KERNELS:
-        if record.signature is not None:
-            args, _ = sigutils.normalize_signature(f"({record.signature},)")
-            assert len(args) == len(parse_arguments(record.signature)), record.export_name
+        for signature in record.signatures:
+            assert len(_numba_types(signature, set())) == len(parse_arguments(signature))
+            declared += 1
+    assert declared >= 30
+
+
+def test_a_const_argument_is_one_the_kernel_never_writes():
+    # numba refuses to compile a write into a read-only array: compiling each kernel with its
+    # const arguments typed read-only proves the compiled code may be handed read-only memory
+    _compiled._import_kernel_modules()
+    checked = 0
+    for record in _compiled._KERNELS:
+        for signature in record.signatures:
+            const = _const_positions(signature)
+            if const:
+                dispatcher = _compiled._jit(record) if record.dispatcher is None else None
+                (dispatcher or record.dispatcher).compile(_numba_types(signature, const))
+                checked += 1
+    assert checked >= 6
+
+
+def test_the_read_only_check_refuses_a_kernel_that_writes():
+    from numba.core.errors import TypingError
+
+    from rgbd_rbf.rbf._kernels import _exp_arguments
+
+    record = next(k for k in _compiled._KERNELS if k.py_func is _exp_arguments.py_func)
+    dispatcher = record.dispatcher if record.dispatcher is not None else _compiled._jit(record)
+    with pytest.raises(TypingError, match="readonly"):  # its output, marked read-only
+        dispatcher.compile(_numba_types(record.signatures[0], {3}))
 
 
 def test_the_module_path_is_keyed_and_in_the_cache_folder(monkeypatch, tmp_path):

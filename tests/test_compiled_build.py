@@ -107,15 +107,19 @@ def _both(cache: Path, commands: list[list[str]]) -> tuple[dict, dict]:
     return _run(cache, "manual", commands), _run(cache, "jit", commands)
 
 
+# every model kind the tests ship: robust (novelty, calibration), paper (plain networks),
+# class-wise automatic σ; they reach different kernels
+MODELS = [str(DATA / f"models/{name}_v3.npz") for name in ("robust", "paper", "class_auto")]
+
+
 def test_classify_answers_the_same_without_numba(cache, shared):
-    model = str(DATA / "models/robust_v3.npz")
     frame = [str(DESK / "desk_1_25_depth.png"), "--color", str(DESK / "desk_1_25.png")]
-    commands = [
-        ["classify", model, *frame, "--intrinsics", "uw", "--json"],
-        ["classify", model, *_frames(shared), "--json"],
-    ]
+    commands = []
+    for model in MODELS:
+        commands.append(["classify", model, *frame, "--intrinsics", "uw", "--json"])
+        commands.append(["classify", model, *_frames(shared), "--json"])
     compiled, jit = _both(cache, commands)
-    assert compiled["codes"] == jit["codes"] == [0, 0]
+    assert compiled["codes"] == jit["codes"] == [0] * len(commands)
     assert compiled["stdout"] == jit["stdout"] and compiled["stdout"].count("labels") > 20
     assert compiled["numba"] is False and jit["numba"] is True
 
@@ -126,7 +130,7 @@ def test_segment_and_watch_write_the_same_without_numba(cache, shared, tmp_path)
     folder.mkdir()
     for i, frame in enumerate(frames):
         (folder / f"{i:03d}.pcd").symlink_to(frame)
-    model = str(DATA / "models/robust_v3.npz")
+    model = MODELS[1]  # the paper's networks: what the soak's model is
     outputs = {}
     for mode in ("manual", "jit"):
         out = tmp_path / mode

@@ -11,7 +11,8 @@ operations.
   BLAS check, its typing registries), more than the rest of a ``classify`` run.
 * **Ahead of time** (after ``rgbd-rbf compile``, see :func:`compile_kernels`). Every *entry*
   kernel, a function that Python code calls, declares its argument types
-  (``@kernel("f4[:, ::1], b1[::1], f4")``, numba's own type syntax). ``numba.pycc`` compiles
+  (``@kernel("f4[:, ::1], b1[::1], f4")``, numba's own type syntax; ``const`` before an array
+  that the kernel only reads accepts read-only arrays there). ``numba.pycc`` compiles
   them all into one extension module in the cache folder, named after a key of the kernel
   sources, NumPy, Python and the CPU. A process that finds the module of its key loads it in
   milliseconds and never imports numba. Each call of an entry kernel checks its arguments
@@ -87,17 +88,18 @@ _INT64 = (-(2**63), 2**63)
 
 
 class _Array:
-    """What an array argument must be: dtype, dimensions, C-contiguity."""
+    """What an array argument must be: dtype, dimensions, C-contiguity, writeable unless const."""
 
-    __slots__ = ("contiguous", "dtype", "ndim")
+    __slots__ = ("const", "contiguous", "dtype", "ndim")
 
-    def __init__(self, code: str, dims: str) -> None:
+    def __init__(self, code: str, dims: str, const: bool = False) -> None:
         axes = [a.strip() for a in dims.split(",")]
         if code not in _SCALARS or not axes or any(a not in (":", "::1") for a in axes):
             raise ValueError(f"not an array type of the kernel syntax: {code}[{dims}]")
         self.dtype = np.dtype(_SCALARS[code][-1])
         self.ndim = len(axes)
         self.contiguous = axes[-1] == "::1"
+        self.const = const
 
     def accepts(self, value: object) -> bool:
         if not isinstance(value, np.ndarray) or value.dtype != self.dtype:
@@ -105,7 +107,7 @@ class _Array:
         flags = value.flags
         return bool(
             value.ndim == self.ndim
-            and flags.writeable
+            and (flags.writeable or self.const)
             and flags.aligned
             and (flags.c_contiguous or not self.contiguous)
         )
@@ -131,9 +133,14 @@ class _Scalar:
 def parse_arguments(signature: str) -> tuple[_Array | _Scalar, ...]:
     """Split a kernel signature (``"f4[:, ::1], b1, i8"``) into one check per argument.
 
+    ``const`` before an array type says the kernel never writes it, so a read-only array (a
+    model's arrays read from its file, a bag's image buffer) is accepted there; a test
+    compiles every such kernel with those arguments typed read-only, which numba refuses for
+    a kernel that writes them.
+
     Examples
     --------
-    >>> [type(c).__name__ for c in parse_arguments("f4[:, ::1], b1, i8[:]")]
+    >>> [type(c).__name__ for c in parse_arguments("const f4[:, ::1], b1, i8[:]")]
     ['_Array', '_Scalar', '_Array']
     """
     checks: list[_Array | _Scalar] = []
@@ -144,36 +151,53 @@ def parse_arguments(signature: str) -> tuple[_Array | _Scalar, ...]:
         if ch == "," and depth == 0:
             item = text[start:i].strip()
             start = i + 1
+            const = item.startswith("const ")
+            item = item.removeprefix("const ").strip()
             if "[" in item:
                 code, _, dims = item.partition("[")
-                checks.append(_Array(code.strip(), dims.rstrip("]")))
+                checks.append(_Array(code.strip(), dims.rstrip("]"), const))
+            elif const:
+                raise ValueError(f"only an array can be const: {item}")
             else:
                 checks.append(_Scalar(item))
     return tuple(checks)
 
 
-class _Kernel:
-    """A kernel while numba is not started: the compiled entry point, else numba's dispatcher."""
+def numba_syntax(signature: str) -> str:
+    """Return a kernel signature as numba reads it: without the ``const`` markers.
 
-    def __init__(self, func: Callable[..., Any], signature: str | None, nogil: bool) -> None:
+    Examples
+    --------
+    >>> numba_syntax("const f8[:, ::1], f8, f8[::1]")
+    'f8[:, ::1], f8, f8[::1]'
+    """
+    return signature.replace("const ", "")
+
+
+class _Kernel:
+    """A kernel while numba is not started: the compiled entry points, else numba's dispatcher."""
+
+    def __init__(self, func: Callable[..., Any], signatures: tuple[str, ...], nogil: bool) -> None:
         functools.update_wrapper(self, func)
         self.py_func = func
-        self.signature = signature
+        self.signatures = signatures
         self.nogil = nogil
-        self.export_name = f"{func.__module__.replace('.', '_')}__{func.__name__}"
-        self.checks = parse_arguments(signature) if signature else ()
-        self.compiled: Callable[..., Any] | None = None
+        base = f"{func.__module__.replace('.', '_')}__{func.__name__}"
+        # one exported entry point per declared signature, tried in the declared order
+        self.export_names = tuple(f"{base}__{i}" for i in range(len(signatures)))
+        self.checks = tuple(parse_arguments(s) for s in signatures)
+        self.compiled: tuple[Callable[..., Any] | None, ...] = ()
         self.dispatcher: Any = None
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
-        compiled = self.compiled
-        if (
-            compiled is not None
-            and not kwargs
-            and len(args) == len(self.checks)
-            and all(c.accepts(a) for c, a in zip(self.checks, args, strict=True))
-        ):
-            return compiled(*args)
+        if not kwargs:
+            for compiled, checks in zip(self.compiled, self.checks, strict=True):
+                if (
+                    compiled is not None
+                    and len(args) == len(checks)
+                    and all(c.accepts(a) for c, a in zip(checks, args, strict=True))
+                ):
+                    return compiled(*args)
         if self.dispatcher is None:
             _start_numba()
         return self.dispatcher(*args, **kwargs)
@@ -184,15 +208,16 @@ F = TypeVar("F", bound=Callable[..., Any])
 _state: dict[str, Any] = {"module": None, "numba": False, "loaded": False}
 
 
-def kernel(signature: str | None = None, *, nogil: bool = True) -> Callable[[F], F]:
-    """Decorate a numba kernel: ``signature`` gives an entry kernel's argument types.
+def kernel(*signatures: str, nogil: bool = True) -> Callable[[F], F]:
+    """Decorate a numba kernel: ``signatures`` give an entry kernel's argument types.
 
     Parameters
     ----------
-    signature : str, optional
+    *signatures : str
         The argument types of a function Python code calls, in numba's syntax restricted to
         ``b1 u1 i4 i8 f4 f8`` scalars and their arrays (``f4[:, ::1]`` is C-contiguous,
-        ``f8[:]`` any layout). Helpers, called only from other kernels, give none.
+        ``f8[:]`` any layout); one string per set of types it is called with. Helpers,
+        called only from other kernels, give none.
     nogil : bool, default True
         numba's ``nogil`` for the just-in-time dispatcher.
 
@@ -205,13 +230,12 @@ def kernel(signature: str | None = None, *, nogil: bool = True) -> Callable[[F],
     """
 
     def decorate(func: F) -> F:
-        record = _Kernel(func, signature, nogil)
+        record = _Kernel(func, signatures, nogil)
         _KERNELS.append(record)
         module = _compiled_module()
         if module is None or _state["numba"]:
             return cast(F, _jit(record))
-        if signature is not None:
-            record.compiled = getattr(module, record.export_name, None)
+        record.compiled = tuple(getattr(module, name, None) for name in record.export_names)
         return cast(F, record)  # called like the function it stands for
 
     return decorate
@@ -436,8 +460,8 @@ def compile_kernels(*, force: bool = False, verbose: bool = False) -> tuple[Path
         cc.target_cpu = llvm.get_host_cpu_name()
         cc.verbose = verbose
         for record in _KERNELS:
-            if record.signature is not None:
-                cc.export(record.export_name, _full_signature(record))(record.py_func)
+            for name, signature in zip(record.export_names, record.signatures, strict=True):
+                cc.export(name, _full_signature(record, signature))(record.py_func)
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", NumbaPendingDeprecationWarning)
@@ -461,10 +485,10 @@ def compile_kernels(*, force: bool = False, verbose: bool = False) -> tuple[Path
     return target, True
 
 
-def _full_signature(record: _Kernel) -> Any:
+def _full_signature(record: _Kernel, signature: str) -> Any:
     """Numba's signature with the return type numba infers for the declared arguments."""
     from numba.core import sigutils
 
-    args, _ = cast(Any, sigutils).normalize_signature(f"({record.signature},)")
+    args, _ = cast(Any, sigutils).normalize_signature(f"({numba_syntax(signature)},)")
     record.dispatcher.compile(args)
     return record.dispatcher.overloads[args].signature

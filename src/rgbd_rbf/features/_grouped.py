@@ -177,7 +177,7 @@ def _normalise_covariances(
                 cov_c[g, b, a] = cov_c[g, a, b]
 
 
-@kernel(nogil=False)
+@kernel("f8[:, ::1], f8[:, ::1], i8[::1], i8", nogil=False)
 def _moments_numba(  # pragma: no cover - compiled
     points: NDArray[np.float64], cart: NDArray[np.float64], group: NDArray[np.int64], n_groups: int
 ) -> tuple[
@@ -219,7 +219,7 @@ def _moments_numba(  # pragma: no cover - compiled
     return counts, mean_p, cov_p, mean_c, cov_c
 
 
-@kernel(nogil=False)
+@kernel("f8[:, ::1], i8[::1], f8[:, ::1], f8[:, :, ::1], i8[::1]", nogil=False)
 def _extents_numba(  # pragma: no cover - compiled
     points: NDArray[np.float64],
     group: NDArray[np.int64],

@@ -95,7 +95,7 @@ def _check_out(out: np.ndarray | None, shape: tuple[int, ...]) -> NDArray[np.flo
     return out
 
 
-@kernel("f4[:, ::1], f4[::1], f4[::1], f4[:, :, ::1]")
+@kernel("const f4[:, ::1], const f4[::1], const f4[::1], f4[:, :, ::1]")
 def _backproject_kernel(  # pragma: no cover - compiled
     z: NDArray[np.number],
     rows: NDArray[np.float32],

@@ -43,7 +43,10 @@ def _grow(centers: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndar
     return new_centers, new_weights
 
 
-@kernel("f8[:, ::1], i8[:, ::1], f8, f8, f8, f8, f8, b1, f8[:, ::1], f8[::1]", nogil=False)
+@kernel(
+    "const f8[:, ::1], const i8[:, ::1], f8, f8, f8, f8, f8, b1, f8[:, ::1], f8[::1]",
+    nogil=False,
+)
 def train_numba(
     X: np.ndarray,
     order: np.ndarray,
@@ -127,7 +130,7 @@ def train_numba(
     return centers[:n_nodes].copy(), weights[:n_nodes].copy()
 
 
-@kernel(nogil=False)
+@kernel("const f8[:, ::1], const f8[:, ::1], f8, f8[:, ::1]", nogil=False)
 def _exp_arguments(X: np.ndarray, centers: np.ndarray, two_s2: float, out: np.ndarray) -> None:
     """Fill ``out[i, j] = -||X[i] - centers[j]||² / two_s2`` (the exponent of eq. (2))."""
     for i in range(X.shape[0]):
@@ -139,7 +142,7 @@ def _exp_arguments(X: np.ndarray, centers: np.ndarray, two_s2: float, out: np.nd
             out[i, j] = -d2 / two_s2
 
 
-@kernel(nogil=False)
+@kernel("const f8[:, ::1], const f8[::1], b1, f8[::1]", nogil=False)
 def _weighted_sums(phi: np.ndarray, weights: np.ndarray, normalized: bool, out: np.ndarray) -> None:
     """Fill ``out[i] = sum_j w_j phi[i, j]``, eq. (1), or that sum over ``sum_j phi[i, j]``."""
     for i in range(phi.shape[0]):
@@ -201,7 +204,7 @@ def network_outputs(
     return out
 
 
-@kernel(nogil=False)
+@kernel("const f8[:, ::1], const f8[:, ::1], const f8[::1], f8, f8[::1]", nogil=False)
 def _log_outputs(
     X: np.ndarray, centers: np.ndarray, weights: np.ndarray, two_s2: float, out: np.ndarray
 ) -> None:
@@ -230,7 +233,7 @@ def _log_outputs(
         out[i] = top + math.log(total) if total > 0.0 else -np.inf
 
 
-@kernel("f8[:, ::1], f8[:, ::1], f8[::1]", nogil=False)
+@kernel("const f8[:, ::1], const f8[:, ::1], f8[::1]", nogil=False)
 def _nearest_distances(X: np.ndarray, centers: np.ndarray, out: np.ndarray) -> None:
     """Fill ``out[i] = min_j ||X[i] - c_j||`` (Euclidean)."""
     for i in range(X.shape[0]):

@@ -226,7 +226,7 @@ def label_components(
     return n_regions
 
 
-@kernel()
+@kernel("f4[:, :, ::1], b1[:, ::1], b1, f4, b1, b1, i8, i8, i4[:, ::1], i4[::1], i8[::1]")
 def label_components_ordered(
     xyz: Flat32,
     mask: NDArray[np.bool_],
@@ -269,7 +269,7 @@ def label_components_ordered(
     return starts
 
 
-@kernel("i8[::1], i8")
+@kernel("i8[::1], i8", "i4[::1], i8")
 def region_order(flat_labels: NDArray[np.integer], n_regions: int) -> tuple[Index, Index]:
     """Sort pixel indices by label in O(N): (order of labelled pixels, starts (R + 1,))."""
     order = np.empty(flat_labels.size, dtype=np.int64)

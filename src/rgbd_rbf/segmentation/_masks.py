@@ -105,7 +105,7 @@ def signed_distance32(
     return out
 
 
-@kernel()
+@kernel("f4[::1], f4[::1], f4, f4[::1]")
 def _signed_distance_kernel(
     flat: NDArray[np.float32],
     normal: NDArray[np.float32],
