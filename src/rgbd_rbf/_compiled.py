@@ -32,6 +32,7 @@ missing one in the background (`rgbd_rbf._autocompile`), ``manual`` leaves that 
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import importlib.machinery
@@ -40,7 +41,7 @@ import os
 import sys
 import tempfile
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from types import ModuleType
 from typing import Any, TypeVar, cast
@@ -463,7 +464,7 @@ def compile_kernels(*, force: bool = False, verbose: bool = False) -> tuple[Path
             for name, signature in zip(record.export_names, record.signatures, strict=True):
                 cc.export(name, _full_signature(record, signature))(record.py_func)
         try:
-            with warnings.catch_warnings():
+            with warnings.catch_warnings(), _host_features():
                 warnings.simplefilter("ignore", NumbaPendingDeprecationWarning)
                 cc.compile()
         except (OSError, CCompilerError, CompileError, LinkError) as exc:
@@ -483,6 +484,30 @@ def compile_kernels(*, force: bool = False, verbose: bool = False) -> tuple[Path
             old.unlink(missing_ok=True)
             _digest_path(old).unlink(missing_ok=True)
     return target, True
+
+
+@contextlib.contextmanager
+def _host_features() -> Iterator[None]:
+    """Compile for the CPU's own features, as numba's just-in-time code is.
+
+    pycc gives LLVM only a CPU model name, whose implied features can differ from what the
+    CPU (or the virtual machine's view of it) has: more would be illegal instructions, fewer
+    slower code. numba's AOT code generator takes its feature string from one method; it
+    returns the host's features for the duration of the build.
+    """
+    from numba.core import codegen
+
+    aot: Any = getattr(codegen, "AOTCPUCodegen", None)
+    if aot is None or not hasattr(aot, "_customize_tm_features"):  # another numba: its default
+        yield
+        return
+    original = aot._customize_tm_features
+    features: Any = codegen.get_host_cpu_features
+    aot._customize_tm_features = lambda self: features()
+    try:
+        yield
+    finally:
+        aot._customize_tm_features = original
 
 
 def _full_signature(record: _Kernel, signature: str) -> Any:
