@@ -266,3 +266,25 @@ def test_a_failed_background_build_leaves_its_line_for_compile_check(monkeypatch
     assert main(["compile", "--check"]) == 1
     out = capsys.readouterr().out
     assert "the last automatic build failed" in out and "no cc" in out
+
+
+def test_compiling_keeps_other_installations_modules_up_to_a_few(tmp_path):
+    import importlib.machinery
+    import os
+
+    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
+    folder = tmp_path / "kernels"
+    folder.mkdir()
+    target = folder / f"_rgbd_rbf_kernels_{'f' * 20}{suffix}"
+    others = []
+    for i in range(10):  # ten other keys, the higher i the newer
+        path = folder / f"_rgbd_rbf_kernels_{i:020d}{suffix}"
+        path.write_bytes(b"x")
+        path.with_name(path.name.split(".", 1)[0] + ".digest").write_text("d\n")
+        os.utime(path, (1000 + i, 1000 + i))
+        others.append(path)
+    target.write_bytes(b"new")
+    _compiled._prune(target)
+    kept = sorted(p.name for p in folder.glob(f"*{suffix}"))
+    assert kept == sorted([target.name, *(p.name for p in others[3:])])  # the 7 newest others
+    assert len(list(folder.glob("*.digest"))) == 7  # removed with their modules

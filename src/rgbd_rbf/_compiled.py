@@ -415,8 +415,8 @@ def compile_kernels(*, force: bool = False, verbose: bool = False) -> tuple[Path
 
     Needs numba's ``pycc`` (with setuptools) and a C compiler and linker; takes a minute or
     two. The module is written to a temporary name and moved into place, so a running process
-    never sees half a file, and modules of other keys with the same extension suffix (stale)
-    are removed.
+    never sees half a file; of the modules of other keys (other installations, or stale) the
+    newest seven of this Python are kept.
 
     Parameters
     ----------
@@ -478,12 +478,25 @@ def compile_kernels(*, force: bool = False, verbose: bool = False) -> tuple[Path
         digest.write_text(_digest(built.read_bytes()) + "\n")
         os.replace(digest, _digest_path(target))  # the digest first: no module goes unchecked
         os.replace(built, target)
-    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
-    for old in target.parent.glob(f"_rgbd_rbf_kernels_*{suffix}"):
-        if old != target:  # another key's: stale
-            old.unlink(missing_ok=True)
-            _digest_path(old).unlink(missing_ok=True)
+    _prune(target)
     return target, True
+
+
+_KEPT_MODULES = 8  # per Python: other installations (venvs, versions) share the cache folder
+
+
+def _prune(target: Path) -> None:
+    """Remove all but the newest few modules of other keys (by modification time).
+
+    Another key's module may be another installation's, in use (a second virtual environment,
+    another release): removing every other one would make two installations rebuild in turn.
+    """
+    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
+    others = [p for p in target.parent.glob(f"_rgbd_rbf_kernels_*{suffix}") if p != target]
+    others.sort(key=lambda p: p.stat().st_mtime, reverse=True)
+    for old in others[_KEPT_MODULES - 1 :]:
+        old.unlink(missing_ok=True)
+        _digest_path(old).unlink(missing_ok=True)
 
 
 @contextlib.contextmanager
