@@ -102,6 +102,12 @@ def test_compressed_depth_32fc1_inverse_quantisation():
                           data=struct.pack("<iff", 0, a, b) + buf.getvalue())  # fmt: skip
     out = compressed_depth(msg, 1000.0)
     assert np.allclose(out[:1], depth[:1], rtol=2e-3) and np.isnan(out[1, 1])
+    # a damaged header: a = 0 makes 0 / 0 where v = b, a huge a overflows float32 (the
+    # bag-mcap fuzz target's RuntimeWarnings): no reading there, no warning (errors here)
+    for a_bad, b_bad in ((0.0, float(v[0, 0])), (3e38, float(v[0, 0]) - 1e-3)):
+        header = struct.pack("<iff", 0, a_bad, b_bad)
+        damaged = SimpleNamespace(format=msg.format, data=header + buf.getvalue())
+        assert np.isnan(compressed_depth(damaged, 1000.0)[0, 0])
     bad = SimpleNamespace(format="16UC1; compressedDepth png", data=b"\0" * 12 + b"not a png")
     with pytest.raises(InputError, match=r"compressedDepth image .* cannot decode"):
         compressed_depth(bad, 1000.0)

@@ -8,6 +8,7 @@ rosbags' own writer and then damaged the way the fuzzer did.
 
 from __future__ import annotations
 
+import re
 import sqlite3
 import struct
 from contextlib import closing
@@ -256,4 +257,28 @@ def test_camera_info_size_checked_before_the_undistortion_map(tmp_path):
     path.write_bytes((CRASHERS / "bag" / "oom-camera-info-height").read_bytes())
     with pytest.raises(InputError, match=r"recording\.bag: .*describes a 24 × 8388626 image but "
                        r"the image is 24 × 18: cannot undistort it"):  # fmt: skip
+        list(read_bag_frames(path))
+
+
+@pytest.mark.parametrize(
+    ("text", "cycle"),
+    [
+        # found by the bag-mcap target: a definition containing itself sent rosbags' type hash
+        # (RIHS01, computed when the reader opens) into endless recursion: RecursionError
+        ("sensor_msgs/Image next\nuint8 x\n", "sensor_msgs/msg/Image -> sensor_msgs/msg/Image"),
+        (
+            "a_pkg/A a\n" + "=" * 80 + "\nMSG: a_pkg/A\nsensor_msgs/Image back\n",
+            "a_pkg/msg/A -> sensor_msgs/msg/Image -> a_pkg/msg/A",
+        ),
+    ],
+)
+def test_a_message_type_containing_itself_is_refused(tmp_path, text, cycle):
+    # refused before rosbags opens the recording; on this bare .db3 rosbags had not recursed
+    # (it has no type hash to check: our field check refused it), on the fuzzer's MCAP it did,
+    # and libFuzzer kept no input (the RecursionError unwound through atheris)
+    path = _with_definition(tmp_path, "ros2msg", text)
+    with pytest.raises(
+        FileFormatError,
+        match=rf"recording\.db3: its message types contain themselves: {re.escape(cycle)}$",
+    ):
         list(read_bag_frames(path))

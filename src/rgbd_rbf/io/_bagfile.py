@@ -209,6 +209,7 @@ def _check_type_names(reader: Any, path: Path) -> None:
 
     with reader:
         connections = list(reader.connections)
+    uses: dict[str, set[str]] = {}  # every type the definitions declare -> the types it uses
     for conn in connections:
         names = {conn.msgtype}
         typs: dict[str, Any] = {}
@@ -224,11 +225,47 @@ def _check_type_names(reader: Any, path: Path) -> None:
         for name, (_, fields) in typs.items():
             names.add(name)
             names.update(_referenced(desc) for _, desc in fields)
+            uses.setdefault(name, set()).update(_referenced(desc) for _, desc in fields)
         names.discard("")
         if bad := sorted(n for n in names if not _TYPE_NAME.fullmatch(n)):
             raise FileFormatError(
                 path, f"declares message type {bad[0]!r}, not a ROS type name (package/Name)"
             )
+    if cycle := _cycle(uses):
+        # a ROS message cannot contain itself; rosbags' type hashing would recurse forever
+        raise FileFormatError(path, f"its message types contain themselves: {' -> '.join(cycle)}")
+
+
+def _cycle(uses: dict[str, set[str]]) -> list[str]:
+    """Return a cycle of the type graph (``[A, B, A]``), or [] when there is none.
+
+    Examples
+    --------
+    >>> _cycle({"a/A": {"a/B"}, "a/B": {"a/A"}}), _cycle({"a/A": {"a/B", ""}, "a/B": set()})
+    (['a/A', 'a/B', 'a/A'], [])
+    """
+    done: set[str] = set()
+    for root in sorted(uses):
+        path: list[str] = []
+        stack: list[tuple[str, list[str]]] = [(root, sorted(uses.get(root, ())))]
+        on_path = {root}
+        path.append(root)
+        while stack:
+            node, todo = stack[-1]
+            if not todo:
+                stack.pop()
+                path.pop()
+                on_path.discard(node)
+                done.add(node)
+                continue
+            child = todo.pop()
+            if child in on_path:
+                return [*path[path.index(child) :], child]
+            if child and child not in done and child in uses:
+                stack.append((child, sorted(uses[child])))
+                path.append(child)
+                on_path.add(child)
+    return []
 
 
 # the message types rgbd-rbf reads fields of (io.bags, io.tf, io._registration, io._cloud2)

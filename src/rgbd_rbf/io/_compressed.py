@@ -87,7 +87,9 @@ def compressed_depth(msg: Any, units_per_metre: float) -> np.ndarray:
             raise InputError("32FC1 compressedDepth image without its quantisation header")
         _, a, b = header
         v = raw.astype(np.float64)
-        with np.errstate(divide="ignore"):
+        # a damaged header (a = 0, v = b: 0 / 0; a huge a: overflow) gives no reading, not a
+        # warning: every non-finite or non-positive depth becomes NaN below
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             depth = np.where(v > 0, a / (v - b), np.nan).astype(np.float32)
         depth[~np.isfinite(depth) | (depth <= 0)] = np.nan
         return depth
