@@ -282,3 +282,27 @@ def test_a_message_type_containing_itself_is_refused(tmp_path, text, cycle):
         match=rf"recording\.db3: its message types contain themselves: {re.escape(cycle)}$",
     ):
         list(read_bag_frames(path))
+
+
+@pytest.mark.parametrize(
+    ("rotation", "ok"),
+    [
+        ("1,0,0,0,1,0,0,0,1", True),
+        ("0,-1,0,1,0,0,0,0,1", True),  # 90° about z, column-major as librealsense writes it
+        ("1,0,0,0,1,0,0,0,0", False),  # singular: np.linalg.inv raised LinAlgError (bag-db3)
+        ("2,0,0,0,2,0,0,0,2", False),  # a scale, not a rotation
+        ("-1,0,0,0,1,0,0,0,1", False),  # a reflection
+    ],
+)
+def test_realsense_extrinsics_must_be_a_rotation(tmp_path, rotation, ok):
+    from types import SimpleNamespace
+
+    from rgbd_rbf.io._registration import _parse_pose
+
+    msg = SimpleNamespace(data=f"rotation={rotation};translation=0.025,0,0")
+    bag = SimpleNamespace(path=tmp_path / "x.db3")
+    if ok:
+        assert _parse_pose(msg, bag, "/tf/0")[0, 3] == 0.025
+    else:
+        with pytest.raises(FileFormatError, match=r"x\.db3: /tf/0: extrinsics whose rotation"):
+            _parse_pose(msg, bag, "/tf/0")

@@ -86,6 +86,11 @@ def _parse_pose(msg: Any, bag: Bag, topic: str) -> np.ndarray:
         raise FileFormatError(bag.path, f"{topic}: unreadable extrinsics {msg.data!r}") from err
     if pose.shape != (4, 4) or not np.isfinite(pose).all():
         raise FileFormatError(bag.path, f"{topic}: unreadable extrinsics {msg.data!r}")
+    rotation = pose[:3, :3]
+    # librealsense writes a rotation (orthonormal to float precision); anything else would be
+    # inverted or applied as if it were one (a singular one: LinAlgError, the bag-db3 fuzzer)
+    if not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-3) or np.linalg.det(rotation) < 0:
+        raise FileFormatError(bag.path, f"{topic}: extrinsics whose rotation is not a rotation")
     return pose
 
 
