@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import rgbd_rbf
-from rgbd_rbf import _compiled
+from rgbd_rbf import _compiled, _compiled_build
 from rgbd_rbf._compiled import KERNEL_FILES, parse_arguments
 from rgbd_rbf.cli import main
 from rgbd_rbf.errors import BuildError, MissingExtraError
@@ -95,11 +95,11 @@ def _numba_imports(path: Path) -> list[str]:
 
 def test_every_kernel_goes_through_the_registry_and_no_module_calls_numba_itself():
     for path in PACKAGE.rglob("*.py"):
-        if path.name != "_compiled.py":
+        if path.name not in ("_compiled.py", "_compiled_build.py"):
             assert _numba_imports(path) == [], path
     names = {
         f"{rel[:-3].replace('/', '.')}:{name}"
-        for rel in KERNEL_FILES[1:]
+        for rel in KERNEL_FILES
         for name, deco in _decorated(PACKAGE / rel)
         if isinstance(deco, ast.Call) and getattr(deco.func, "id", "") == "kernel"
     }
@@ -112,7 +112,7 @@ def test_every_kernel_goes_through_the_registry_and_no_module_calls_numba_itself
     assert len(names) > 50
     # and every file that declares a kernel is hashed into the key
     declaring = {n.split(":")[0].replace(".", "/") + ".py" for n in names}
-    assert declaring == set(KERNEL_FILES[1:])
+    assert declaring == set(KERNEL_FILES)
 
 
 def _numba_types(signature: str, read_only: set[int]) -> tuple:
@@ -284,7 +284,7 @@ def test_compiling_keeps_other_installations_modules_up_to_a_few(tmp_path):
         os.utime(path, (1000 + i, 1000 + i))
         others.append(path)
     target.write_bytes(b"new")
-    _compiled._prune(target)
+    _compiled_build._prune(target)
     kept = sorted(p.name for p in folder.glob(f"*{suffix}"))
     assert kept == sorted([target.name, *(p.name for p in others[3:])])  # the 7 newest others
     assert len(list(folder.glob("*.digest"))) == 7  # removed with their modules

@@ -32,16 +32,14 @@ missing one in the background (`rgbd_rbf._autocompile`), ``manual`` leaves that 
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import hashlib
 import importlib.machinery
 import importlib.util
 import os
 import sys
-import tempfile
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 from typing import Any, TypeVar, cast
@@ -59,9 +57,8 @@ __all__ = [
     "up_to_date",
 ]
 
-#: every file whose functions go through `kernel`, relative to the package; the key hashes them
+#: every file whose functions go through `kernel`, relative to the package
 KERNEL_FILES = (
-    "_compiled.py",
     "features/_grouped.py",
     "geometry/camera.py",
     "rbf/_kernels.py",
@@ -73,6 +70,7 @@ KERNEL_FILES = (
     "segmentation/_region_kernels.py",
     "segmentation/_support_kernels.py",
 )
+_BUILD_FILES = ("_compiled.py", "_compiled_build.py")  # hashed into the key with the kernels
 _PACKAGE = Path(__file__).resolve().parent
 _MODE_VARIABLE = "RGBD_RBF_KERNELS"
 
@@ -293,7 +291,7 @@ def _numba_version_text() -> bytes:
 @functools.lru_cache(maxsize=1)
 def _key() -> str:
     digest = hashlib.sha256()
-    for relative in KERNEL_FILES:
+    for relative in _BUILD_FILES + KERNEL_FILES:  # how the module is built, and what
         digest.update(relative.encode() + b"\0" + (_PACKAGE / relative).read_bytes())
     machine = os.uname().machine if hasattr(os, "uname") else ""
     platform = f"{np.__version__}|{sys.version}|{sys.platform}|{machine}|{_cpu_flags()}"
@@ -406,127 +404,18 @@ def kernels_compiled() -> bool:
 
 
 def _import_kernel_modules() -> None:
-    for relative in KERNEL_FILES[1:]:
+    for relative in KERNEL_FILES:
         importlib.import_module("rgbd_rbf." + relative[: -len(".py")].replace("/", "."))
 
 
 def compile_kernels(*, force: bool = False, verbose: bool = False) -> tuple[Path, bool]:
-    """Compile every entry kernel ahead of time into this installation's module.
-
-    Needs numba's ``pycc`` (with setuptools) and a C compiler and linker; takes a minute or
-    two. The module is written to a temporary name and moved into place, so a running process
-    never sees half a file; of the modules of other keys (other installations, or stale) the
-    newest seven of this Python are kept.
-
-    Parameters
-    ----------
-    force : bool, default False
-        Rebuild even when the module of this key exists.
-    verbose : bool, default False
-        Let ``pycc`` print the compiler's commands.
+    """Compile every entry kernel ahead of time (see `rgbd_rbf._compiled_build.compile_kernels`).
 
     Returns
     -------
     (Path, bool)
         The module's path, and whether it was built now (False: it was already there).
-
-    Raises
-    ------
-    rgbd_rbf.errors.MissingExtraError
-        When numba's ``pycc`` cannot be imported (it needs setuptools: the ``compile`` extra).
-    rgbd_rbf.errors.BuildError
-        When the C compiler or the linker is missing or fails.
     """
-    from .errors import BuildError, MissingExtraError
+    from ._compiled_build import compile_kernels as build
 
-    target = compiled_path()
-    if not force and up_to_date():
-        return target, False
-    _import_kernel_modules()
-    _start_numba()
-    try:
-        import llvmlite.binding as llvm
-        from numba.core.errors import NumbaPendingDeprecationWarning
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", NumbaPendingDeprecationWarning)
-            from numba.pycc import cc as pycc
-        from setuptools.errors import CCompilerError, CompileError, LinkError
-    except ImportError:
-        raise MissingExtraError("compiling kernels ahead of time (numba.pycc)", "compile") from None
-    target.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
-        cc: Any = cast(Any, pycc).CC(_module_name())
-        cc.output_dir = tmp
-        cc.target_cpu = llvm.get_host_cpu_name()
-        cc.verbose = verbose
-        for record in _KERNELS:
-            for name, signature in zip(record.export_names, record.signatures, strict=True):
-                cc.export(name, _full_signature(record, signature))(record.py_func)
-        try:
-            with warnings.catch_warnings(), _host_features():
-                warnings.simplefilter("ignore", NumbaPendingDeprecationWarning)
-                cc.compile()
-        except (OSError, CCompilerError, CompileError, LinkError) as exc:
-            raise BuildError(
-                f"compiling kernels failed (is a C compiler installed?): {exc}"
-            ) from None
-        built = Path(tmp) / target.name
-        if not built.is_file():
-            raise BuildError(f"compiling kernels wrote no {target.name} in {tmp}")
-        digest = Path(tmp) / "digest"
-        digest.write_text(_digest(built.read_bytes()) + "\n")
-        os.replace(digest, _digest_path(target))  # the digest first: no module goes unchecked
-        os.replace(built, target)
-    _prune(target)
-    return target, True
-
-
-_KEPT_MODULES = 8  # per Python: other installations (venvs, versions) share the cache folder
-
-
-def _prune(target: Path) -> None:
-    """Remove all but the newest few modules of other keys (by modification time).
-
-    Another key's module may be another installation's, in use (a second virtual environment,
-    another release): removing every other one would make two installations rebuild in turn.
-    """
-    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
-    others = [p for p in target.parent.glob(f"_rgbd_rbf_kernels_*{suffix}") if p != target]
-    others.sort(key=lambda p: p.stat().st_mtime, reverse=True)
-    for old in others[_KEPT_MODULES - 1 :]:
-        old.unlink(missing_ok=True)
-        _digest_path(old).unlink(missing_ok=True)
-
-
-@contextlib.contextmanager
-def _host_features() -> Iterator[None]:
-    """Compile for the CPU's own features, as numba's just-in-time code is.
-
-    pycc gives LLVM only a CPU model name, whose implied features can differ from what the
-    CPU (or the virtual machine's view of it) has: more would be illegal instructions, fewer
-    slower code. numba's AOT code generator takes its feature string from one method; it
-    returns the host's features for the duration of the build.
-    """
-    from numba.core import codegen
-
-    aot: Any = getattr(codegen, "AOTCPUCodegen", None)
-    if aot is None or not hasattr(aot, "_customize_tm_features"):  # another numba: its default
-        yield
-        return
-    original = aot._customize_tm_features
-    features: Any = codegen.get_host_cpu_features
-    aot._customize_tm_features = lambda self: features()
-    try:
-        yield
-    finally:
-        aot._customize_tm_features = original
-
-
-def _full_signature(record: _Kernel, signature: str) -> Any:
-    """Numba's signature with the return type numba infers for the declared arguments."""
-    from numba.core import sigutils
-
-    args, _ = cast(Any, sigutils).normalize_signature(f"({numba_syntax(signature)},)")
-    record.dispatcher.compile(args)
-    return record.dispatcher.overloads[args].signature
+    return build(force=force, verbose=verbose)
