@@ -138,6 +138,9 @@ class Cameras:
         self.depth_key: tuple[Any, ...] | None = None
         self.color_info: str | None = None  # the colour camera's CameraInfo topic, once used
         self.color_key: tuple[Any, ...] | None = None
+        # the messages those keys were read from: the same message again needs no new key
+        self.depth_msg: Any = None
+        self.color_msg: Any = None
         self.align: Any = None
         self.checked = False
 
@@ -148,11 +151,12 @@ class Cameras:
         if self.infos is not None:
             assert self.topics.info is not None
             msg = self.infos.at(self.topics.info, stamp)
-            key = info_key(msg)
-            if key != self.depth_key:  # the image's size checks the CameraInfo's
-                self.depth = rectification(msg, self.topics.info, self.topics.depth,
-                                           self.bag.path, shape)  # fmt: skip
-                self.depth_key, self.checked = key, False  # the aligner uses the depth camera
+            if msg is not self.depth_msg:  # one CameraInfo per recording: read once
+                self.depth_msg, key = msg, info_key(msg)
+                if key != self.depth_key:  # the image's size checks the CameraInfo's
+                    self.depth = rectification(msg, self.topics.info, self.topics.depth,
+                                               self.bag.path, shape)  # fmt: skip
+                    self.depth_key, self.checked = key, False  # the aligner uses the depth camera
         camera, undistort = self.depth
         assert camera is not None
         return camera, undistort
@@ -160,7 +164,10 @@ class Cameras:
     def aligner(self, stamp: int, depth_msg: Any, color_msg: Any, shape: tuple[int, ...]) -> Any:
         """Return None when the colour is registered, else ``align(depth, color)`` at ``stamp``."""
         if self.checked and self.color_info is not None and self.infos is not None:
-            self.checked = info_key(self.infos.at(self.color_info, stamp)) == self.color_key
+            msg = self.infos.at(self.color_info, stamp)
+            if msg is not self.color_msg:
+                self.color_msg = msg
+                self.checked = info_key(msg) == self.color_key
         if not self.checked:
             camera = self.depth[0]
             assert camera is not None
@@ -180,5 +187,5 @@ class Cameras:
             msg = self.bag.first(topic)
         else:
             msg = self.infos.at(topic, stamp)
-            self.color_info, self.color_key = topic, info_key(msg)
+            self.color_info, self.color_key, self.color_msg = topic, info_key(msg), msg
         return rectification(msg, topic, self.topics.color, self.bag.path, shape)
