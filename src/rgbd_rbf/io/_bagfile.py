@@ -237,34 +237,26 @@ def _check_type_names(reader: Any, path: Path) -> None:
 
 
 def _cycle(uses: dict[str, set[str]]) -> list[str]:
-    """Return a cycle of the type graph (``[A, B, A]``), or [] when there is none.
+    """Return a cycle of the type graph (``[A, B, A]``: A uses B uses A), or [] when none.
+
+    The standard library's `graphlib` finds it; the cycle is turned to read in the direction
+    of use and to start at its smallest name, so that the message is the same every time.
 
     Examples
     --------
     >>> _cycle({"a/A": {"a/B"}, "a/B": {"a/A"}}), _cycle({"a/A": {"a/B", ""}, "a/B": set()})
     (['a/A', 'a/B', 'a/A'], [])
     """
-    done: set[str] = set()
-    for root in sorted(uses):
-        path: list[str] = []
-        stack: list[tuple[str, list[str]]] = [(root, sorted(uses.get(root, ())))]
-        on_path = {root}
-        path.append(root)
-        while stack:
-            node, todo = stack[-1]
-            if not todo:
-                stack.pop()
-                path.pop()
-                on_path.discard(node)
-                done.add(node)
-                continue
-            child = todo.pop()
-            if child in on_path:
-                return [*path[path.index(child) :], child]
-            if child and child not in done and child in uses:
-                stack.append((child, sorted(uses[child])))
-                path.append(child)
-                on_path.add(child)
+    import graphlib
+
+    graph = {name: {u for u in used if u} for name, used in uses.items()}
+    try:
+        graphlib.TopologicalSorter(graph).prepare()
+    except graphlib.CycleError as err:
+        found = list(reversed(err.args[1][:-1]))  # graphlib lists each node's predecessor first
+        start = found.index(min(found))
+        ring = found[start:] + found[:start]
+        return [*ring, ring[0]]
     return []
 
 
