@@ -15,13 +15,13 @@ import re
 import shutil
 import subprocess
 import sys
-import sysconfig
 import time
 from pathlib import Path
 
 import pytest
 
 import rgbd_rbf
+from rgbd_rbf._autocompile import _can_build
 
 pytestmark = [pytest.mark.slow, pytest.mark.real]
 
@@ -38,17 +38,11 @@ print(json.dumps({"codes": codes, "numba": "numba" in sys.modules}))
 """
 
 
-def _compiler() -> str | None:
-    """The C compiler numba.pycc would call (Python's own ``CC``), if it is installed."""
-    command = (sysconfig.get_config_var("CC") or "cc").split()
-    return shutil.which(command[0]) if command else None
-
-
 @pytest.fixture(scope="module")
 def cache(tmp_path_factory) -> Path:
     """A cache folder whose module the CLI built by itself, in the background."""
-    if _compiler() is None:
-        pytest.skip("no C compiler: `rgbd-rbf compile` cannot build here")
+    if not _can_build():  # the CLI's own test: setuptools and the C compiler Python names
+        pytest.skip("no C compiler or setuptools: `rgbd-rbf compile` cannot build here")
     folder = tmp_path_factory.mktemp("kernel-cache")
     argv = [["classify", str(DATA / "models/robust_v3.npz"), str(DATA / "pcd/milk_color.pcd")]]
     first = _run(folder, "auto", argv)
