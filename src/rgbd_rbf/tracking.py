@@ -230,8 +230,10 @@ def watch(
         centroids = np.array([_centroid(o) for o in objects]).reshape(-1, 3)
         keep = np.isfinite(centroids).all(axis=1)
         objects = [o for o, k in zip(objects, keep, strict=True) if k]
-        sets = np.array([np.isin(classes, o.label_set) for o in objects]).reshape(len(objects), -1)
-        scores = np.array([o.scores for o in objects]).reshape(len(objects), -1)
+        # (n, K) even when n = 0: a frame with no object (a blank frame) is a frame like another
+        shape = (len(objects), len(classes))
+        sets = np.array([np.isin(classes, o.label_set) for o in objects], bool).reshape(shape)
+        scores = np.array([o.scores for o in objects], np.float64).reshape(shape)
         pose = None if header is None else header.cam2world
         ids = tracker.update(index, centroids[keep], sets, scores, cam2world=pose)
         fused = [tuple(tracker.labels(tracker.tracks[i])) for i in ids]

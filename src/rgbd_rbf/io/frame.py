@@ -57,7 +57,8 @@ def read_frame(
     ------
     InputError
         Colour given for a cloud; an unorganized cloud (one object, not a frame); colour and
-        depth of different sizes; an unknown depth encoding.
+        depth of different sizes; an unknown depth encoding. A frame without a single valid
+        reading is not an error: it is read, and has no objects.
     FileFormatError
         A file cannot be decoded.
     FileNotFoundError
@@ -95,6 +96,9 @@ def _cloud_frame(
         raise InputError(
             f"{path}: a cloud frame carries its own colour; color= is for depth images"
         )
-    cloud = read_ply(path) if path.suffix.lower() == ".ply" else read_pcd(path)
+    # a frame without a single reading (a sensor's first frames, a covered lens) is still a
+    # frame: it has no objects; an unorganized cloud is refused by `Frame.from_cloud`
+    reader = read_ply if path.suffix.lower() == ".ply" else read_pcd
+    cloud = reader(path, require_points=False)
     cam = None if intrinsics is None else resolve_intrinsics(intrinsics)
     return Frame.from_cloud(cloud, cam)
