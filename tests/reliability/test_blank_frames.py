@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _cli import scene_xyz
 from PIL import Image
 
 from rgbd_rbf.classify import RBFSetClassifier
@@ -22,14 +23,6 @@ from rgbd_rbf.stream import run_stream
 from rgbd_rbf.tracking import Tracker, watch
 
 H, W = 480, 640  # the default camera's (Kinect v1) image size
-
-
-def _scene_xyz() -> np.ndarray:
-    """(H, W, 3) float32 metres: a table plane at z = 1 m with a 10 cm box standing on it."""
-    rows, cols = np.mgrid[0:H, 0:W].astype(np.float32)
-    xyz = np.stack([(cols - W / 2) / 525.0, (rows - H / 2) / 525.0, np.ones_like(rows)], axis=-1)
-    xyz[160:320, 240:400, 2] = 0.9
-    return xyz.astype(np.float32)
 
 
 def _blank_xyz() -> np.ndarray:
@@ -56,7 +49,7 @@ def test_recognize_gives_no_object_on_a_blank_frame(model, kind):
 
 @pytest.mark.parametrize("kind", list(BLANKS))
 def test_stream_and_watch_go_on_after_a_blank_frame(model, kind):
-    frames = [PointCloud(xyz=_scene_xyz()), BLANKS[kind](), PointCloud(xyz=_scene_xyz())]
+    frames = [PointCloud(xyz=scene_xyz()), BLANKS[kind](), PointCloud(xyz=scene_xyz())]
     results = list(run_stream(frames, model))
     assert [len(r.objects) > 0 for r in results] == [True, False, True]
     tracker = Tracker(model.classes_)
@@ -71,7 +64,7 @@ def test_stream_and_watch_go_on_after_a_blank_frame(model, kind):
 def _cloud_folder(folder: Path) -> Path:
     folder.mkdir()
     write_pcd(folder / "frame_0.pcd", PointCloud(xyz=_blank_xyz()))
-    write_pcd(folder / "frame_1.pcd", PointCloud(xyz=_scene_xyz()))
+    write_pcd(folder / "frame_1.pcd", PointCloud(xyz=scene_xyz()))
     write_pcd(folder / "frame_2.pcd", PointCloud(xyz=_blank_xyz()))
     return folder
 
@@ -80,7 +73,7 @@ def _depth_folder(folder: Path) -> Path:
     """Depth PNGs (millimetres) with colour: a blank (all-zero) one, then a scene."""
     folder.mkdir()
     colour = np.full((H, W, 3), 128, np.uint8)
-    depths = {"a_0": np.zeros((H, W), np.uint16), "a_1": (_scene_xyz()[..., 2] * 1000)}
+    depths = {"a_0": np.zeros((H, W), np.uint16), "a_1": (scene_xyz()[..., 2] * 1000)}
     for stem, depth in depths.items():
         Image.fromarray(depth.astype(np.uint16)).save(folder / f"{stem}_depth.png")
         Image.fromarray(colour).save(folder / f"{stem}.png")
@@ -155,7 +148,7 @@ def test_watch_bag_starting_with_blank_depth_goes_on(tmp_path, capsys, model, st
 
     model_file = save_model(model, tmp_path / "m.npz")
     colour = np.full((H, W, 3), 128, np.uint8)
-    scene_mm = (_scene_xyz()[..., 2] * 1000).astype(np.uint16)
+    scene_mm = (scene_xyz()[..., 2] * 1000).astype(np.uint16)
     blank_mm = np.zeros((H, W), np.uint16)  # a RealSense's first frames
     depths = [blank_mm, blank_mm, scene_mm]
     frames = [RawFrame(k * 33_333_333, d, colour) for k, d in enumerate(depths)]

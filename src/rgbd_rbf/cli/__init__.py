@@ -25,6 +25,7 @@ from rgbd_rbf._version import __version__
 from rgbd_rbf.errors import BuildError, MissingExtraError, RGBDRBFError
 
 from ._common import EXIT_CODES, EXIT_FAILURE, EXIT_USAGE, PROG, Parser, add_common
+from ._paths import check_paths
 
 __all__ = ["EXIT_CODES", "build_parser", "main"]
 
@@ -82,6 +83,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exit_:
         return int(exit_.code or 0)
     try:
+        check_paths(args)  # no output replaces an input, before anything is written
         code = int(args.func(args))
     except (RGBDRBFError, OSError, ValueError, MemoryError) as err:
         print(f"{PROG}: error: {_error_line(err)}", file=sys.stderr)

@@ -275,6 +275,20 @@ def sets_text(labels: Sequence[str]) -> str:
 # frames and objects
 
 
+def scene_stem(frame: Path, folder: Path) -> Path:
+    """Return the stem of ``frame``'s outputs in ``folder``: its name up to the first dot."""
+    return folder / frame.name.split(".")[0]
+
+
+def scene_files(stem: Path) -> list[Path]:
+    """Return the files `write_scene` writes for ``stem``, in its order."""
+    return [stem.with_name(stem.name + suffix) for suffix in SCENE_SUFFIXES]
+
+
+#: the files of one segmented frame: label image (uint16 PNG), regions (JSON), overlay (PNG)
+SCENE_SUFFIXES = (".labels.png", ".regions.json", ".overlay.png")
+
+
 def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> list[Path]:
     """Write ``<stem>.labels.png`` (uint16), ``<stem>.regions.json``, ``<stem>.overlay.png``."""
     import numpy as np
@@ -305,14 +319,12 @@ def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> 
     planes = getattr(scene, "planes", None)
     if planes is not None:  # the convexity mode: every support surface removed
         meta["support_planes"] = [p.to_dict() for p in planes]
+    labels_png, regions_json, overlay_png = scene_files(stem)
     return [
-        write_png(stem.with_name(stem.name + ".labels.png"), scene.labels.astype(np.uint16)),
-        write_text(
-            stem.with_name(stem.name + ".regions.json"),
-            json.dumps({**meta, "regions": regions}, indent=2) + "\n",
-        ),
+        write_png(labels_png, scene.labels.astype(np.uint16)),
+        write_text(regions_json, json.dumps({**meta, "regions": regions}, indent=2) + "\n"),
         write_png(
-            stem.with_name(stem.name + ".overlay.png"),
+            overlay_png,
             overlay_regions(
                 scene.rgb, scene.labels, texts, planes=[p.mask for p in planes or ()] or None
             ),

@@ -9,6 +9,7 @@ from typing import Any
 
 from . import _common as c
 from . import scale
+from ._paths import Output, PathRoles
 
 LAYOUT_CHOICES = ("mosd", "uw-objects", "uw-pcd", "uw-scenes-v1", "all")
 
@@ -18,7 +19,10 @@ def register(sub: Any) -> None:
     p = sub.add_parser("manifest", help="write the manifest of a known data layout")
     p.add_argument("root", metavar="DIR")
     p.add_argument("--layout", required=True, choices=LAYOUT_CHOICES)
-    p.add_argument("-o", "--output", required=True, metavar="MANIFEST")
+    p.add_argument(
+        "-o", "--output", required=True, metavar="MANIFEST",
+        help="manifest CSV to write (replaced when it exists)",
+    )  # fmt: skip
     p.add_argument("--split-rule", default="default", choices=("default", "extrapolate", "random"))
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
@@ -29,14 +33,21 @@ def register(sub: Any) -> None:
         "frame's default segmentation, matched to the ground truth at IoU >= 0.5 (unmatched "
         "regions: label 'background'; objects no region matches are left out and counted)",
     )
-    p.set_defaults(func=cmd_manifest)
+    p.set_defaults(func=cmd_manifest, paths=PathRoles(inputs=("root",), outputs=_output_file))
 
     p = sub.add_parser("features", help="signatures of a manifest (CSV or .npz)")
     p.add_argument("manifest", metavar="MANIFEST")
-    p.add_argument("-o", "--output", required=True, metavar="FILE")
+    p.add_argument(
+        "-o", "--output", required=True, metavar="FILE",
+        help="feature table, CSV or .npz (replaced when it exists)",
+    )  # fmt: skip
     c.add_feature_options(p)
     scale.add_scale_options(p)
-    p.set_defaults(func=cmd_features)
+    p.set_defaults(func=cmd_features, paths=PathRoles(inputs=("manifest",), outputs=_output_file))
+
+
+def _output_file(args: argparse.Namespace) -> list[Output]:
+    return [Output(Path(args.output), "-o/--output")]
 
 
 def cmd_manifest(args: argparse.Namespace) -> int:

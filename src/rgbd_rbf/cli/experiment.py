@@ -7,24 +7,49 @@ from pathlib import Path
 from typing import Any
 
 from . import _common as c
+from ._paths import Output, PathRoles
+
+#: the files `sweep` and `demo` write into their output folder (replaced when they exist)
+EXPERIMENT_FILES = (
+    "sweep.csv",
+    "table_iv.md",
+    "table_iv.csv",
+    "table_iv.txt",
+    "baselines.md",
+    "experiment.json",
+    "fig10_sigma_sweep.png",
+)
 
 
 def register(sub: Any) -> None:
     """Add the ``sweep`` and ``demo`` subcommands."""
     p = sub.add_parser("sweep", help="sigma sweep (Fig. 10), Table IV and baselines")
     p.add_argument("manifest", metavar="MANIFEST")
-    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    p.add_argument(
+        "-o", "--output", required=True, metavar="DIR",
+        help=f"folder of the outputs: {', '.join(EXPERIMENT_FILES)} (replaced when they exist)",
+    )  # fmt: skip
     p.add_argument("--train-split", default="train")
     p.add_argument("--test-split", default="test")
     p.add_argument("--coef-min", type=float, default=0.2)
     p.add_argument("--coef-max", type=float, default=8.0)
     p.add_argument("--coef-num", type=int, default=25)
     c.add_feature_options(p)
-    p.set_defaults(func=cmd_sweep)
+    p.set_defaults(func=cmd_sweep, paths=PathRoles(inputs=("manifest",), outputs=_outputs))
 
     p = sub.add_parser("demo", help="the shipped real sample, end to end")
-    p.add_argument("--output", default="demo-output", metavar="DIR")
-    p.set_defaults(func=cmd_demo)
+    p.add_argument(
+        "--output", default="demo-output", metavar="DIR",
+        help="folder of the outputs (default demo-output; files in it are replaced)",
+    )  # fmt: skip
+    p.set_defaults(func=cmd_demo, paths=PathRoles(outputs=_outputs))
+
+
+def _outputs(args: argparse.Namespace) -> list[Output]:
+    """Return the output folder and the experiment's files in it (`rgbd_rbf.cli._paths`)."""
+    out = Path(args.output)
+    option = "--output" if args.command == "demo" else "-o/--output"
+    return [Output(out, option, "dir"), *(Output(out / name, option) for name in EXPERIMENT_FILES)]
 
 
 def _experiment(train: Any, test: Any, out: Path, coefficients: Any, args: Any) -> None:
@@ -41,13 +66,17 @@ def _experiment(train: Any, test: Any, out: Path, coefficients: Any, args: Any) 
         groups=calibration_groups(train.objects, train.views),
         progress=c.progress(args),
     )
-    c.write_text(out / "sweep.csv", result.sweep.to_csv())
-    c.write_text(out / "table_iv.md", result.table.to_markdown())
-    c.write_text(out / "table_iv.csv", result.table.to_csv())
-    c.write_text(out / "table_iv.txt", result.table.to_text())
-    c.write_text(out / "baselines.md", result.baselines_text())
-    c.write_text(out / "experiment.json", result.to_json())
-    c.save_figure(plot_sigma_sweep(result.sweep), out / "fig10_sigma_sweep.png")
+    texts = (
+        result.sweep.to_csv(),
+        result.table.to_markdown(),
+        result.table.to_csv(),
+        result.table.to_text(),
+        result.baselines_text(),
+        result.to_json(),
+    )
+    for name, text in zip(EXPERIMENT_FILES, texts, strict=False):  # the figure is the last
+        c.write_text(out / name, text)
+    c.save_figure(plot_sigma_sweep(result.sweep), out / EXPERIMENT_FILES[-1])
     print(result.table.to_text())
     print(result.baselines_text())
 

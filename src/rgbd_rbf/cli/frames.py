@@ -8,15 +8,23 @@ from pathlib import Path
 from typing import Any
 
 from . import _common as c
+from ._paths import Output, PathRoles
 
 
 def register(sub: Any) -> None:
     """Add the ``segment`` and ``classify`` subcommands."""
     p = sub.add_parser("segment", help="segment frames into regions")
     p.add_argument("frames", nargs="+", metavar="FRAME")
-    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    p.add_argument(
+        "-o", "--output", required=True, metavar="DIR",
+        help="folder of the outputs, per frame <name>.labels.png, .regions.json and "
+        ".overlay.png (replaced when they exist)",
+    )  # fmt: skip
     c.add_frame_options(p)
-    p.set_defaults(func=cmd_segment)
+    p.set_defaults(
+        func=cmd_segment,
+        paths=PathRoles(inputs=("frames", "color", "intrinsics"), outputs=_segment_outputs),
+    )
 
     p = sub.add_parser("classify", help="label sets of objects or of the regions of frames")
     p.add_argument("model", metavar="MODEL")
@@ -24,7 +32,22 @@ def register(sub: Any) -> None:
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--paper-features", action="store_true", help=argparse.SUPPRESS)
     c.add_frame_options(p)
-    p.set_defaults(func=cmd_classify, predict_only=True)  # reads its model without sklearn
+    p.set_defaults(  # reads its model without sklearn
+        func=cmd_classify,
+        predict_only=True,
+        paths=PathRoles(inputs=("model", "inputs", "color", "intrinsics")),
+    )
+
+
+def _segment_outputs(args: argparse.Namespace) -> list[Output]:
+    """Return the folder and the three files of every frame (`rgbd_rbf.cli._paths`)."""
+    out = Path(args.output)
+    files = [
+        Output(f, "-o/--output", source=name)
+        for name in args.frames
+        for f in c.scene_files(c.scene_stem(Path(name), out))
+    ]
+    return [Output(out, "-o/--output", "dir"), *files]
 
 
 def cmd_segment(args: argparse.Namespace) -> int:
@@ -36,7 +59,7 @@ def cmd_segment(args: argparse.Namespace) -> int:
         path = Path(name)
         with c.about(path):
             scene = segment(_read_frame(path, args), **c.segment_options(args))
-        for written in c.write_scene(scene, out / path.name.split(".")[0]):
+        for written in c.write_scene(scene, c.scene_stem(path, out)):
             print(written)
     return 0
 

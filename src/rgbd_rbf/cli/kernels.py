@@ -7,6 +7,8 @@ import sys
 import time
 from typing import Any
 
+from ._paths import PathRoles
+
 
 def register(sub: Any) -> None:
     """Add the ``compile`` subcommand."""
@@ -23,7 +25,7 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--force", action="store_true", help="rebuild even when it is up to date")
     p.add_argument("--check", action="store_true", help="only say whether it is up to date")
-    p.set_defaults(func=cmd_compile)
+    p.set_defaults(func=cmd_compile, paths=PathRoles())  # writes only into the cache folder
 
 
 def cmd_compile(args: argparse.Namespace) -> int:

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 from typing import Any
 
 from . import _common as c
 from . import scale
+from ._paths import Output, PathRoles
 
 
 def register(sub: Any) -> None:
@@ -16,7 +18,10 @@ def register(sub: Any) -> None:
         "train", help="train the RBF networks on a manifest split", formatter_class=_PresetHelp
     )
     p.add_argument("manifest", metavar="MANIFEST")
-    p.add_argument("-o", "--output", required=True, metavar="MODEL")
+    p.add_argument(
+        "-o", "--output", required=True, metavar="MODEL",
+        help="model file to write (replaced when it exists)",
+    )  # fmt: skip
     p.add_argument("--split", default="train")
     p.add_argument(
         "--preset",
@@ -43,7 +48,9 @@ def register(sub: Any) -> None:
     )
     c.add_feature_options(p)
     scale.add_scale_options(p)
-    p.set_defaults(func=cmd_train)
+    p.set_defaults(
+        func=cmd_train, paths=PathRoles(inputs=("manifest", "add"), outputs=_model_output)
+    )
 
     p = sub.add_parser("evaluate", help="set metrics of a model on a manifest split")
     p.add_argument("model", metavar="MODEL")
@@ -71,7 +78,11 @@ def register(sub: Any) -> None:
         "benchmarks/select_preset.py)",
     )
     c.add_feature_options(p)
-    p.set_defaults(func=cmd_evaluate)
+    p.set_defaults(func=cmd_evaluate, paths=PathRoles(inputs=("model", "manifest")))
+
+
+def _model_output(args: argparse.Namespace) -> list[Output]:
+    return [Output(Path(args.output), "-o/--output")]
 
 
 class _PresetHelp(argparse.HelpFormatter):

@@ -11,6 +11,7 @@ from typing import Any
 from rgbd_rbf.errors import InputError
 
 from . import _common as c
+from ._paths import PathRoles
 
 
 def register(sub: Any) -> None:
@@ -27,7 +28,9 @@ def register(sub: Any) -> None:
     p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
     p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
     c.add_mode_option(p)
-    p.set_defaults(func=cmd_stream, predict_only=True)  # reads its model without sklearn
+    p.set_defaults(  # reads its model without sklearn
+        func=cmd_stream, predict_only=True, paths=PathRoles(inputs=("model", "frames"))
+    )
 
 
 def cmd_stream(args: argparse.Namespace) -> int:

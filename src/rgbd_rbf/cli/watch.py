@@ -13,6 +13,7 @@ from time import perf_counter
 from typing import Any
 
 from . import _common as c
+from ._paths import Output, PathRoles
 
 
 def register(sub: Any) -> None:
@@ -53,14 +54,33 @@ def register(sub: Any) -> None:
     )  # fmt: skip
     p.add_argument(
         "--record", metavar="OUT",
-        help="write a ROS 2 bag of Detection3DArray + MarkerArray per frame (extra 'bags')",
+        help="write a ROS 2 bag of Detection3DArray + MarkerArray per frame into this new "
+        "folder (extra 'bags')",
     )  # fmt: skip
     p.add_argument(
         "--record-storage", choices=("mcap", "sqlite3"), default="mcap",
         help="storage of the --record bag (default mcap, schemas inside)",
     )  # fmt: skip
-    p.add_argument("--rerun", metavar="OUT.rrd|spawn", help="log to Rerun (extra 'viewer')")
-    p.set_defaults(func=cmd_watch, predict_only=True)  # reads its model without sklearn
+    p.add_argument(
+        "--rerun", metavar="OUT.rrd|spawn",
+        help="log to Rerun: a recording file (replaced when it exists) or 'spawn', a live "
+        "viewer (extra 'viewer')",
+    )  # fmt: skip
+    p.set_defaults(  # reads its model without sklearn
+        func=cmd_watch,
+        predict_only=True,
+        paths=PathRoles(inputs=("model", "intrinsics"), folders=("source",), outputs=_outputs),
+    )
+
+
+def _outputs(args: argparse.Namespace) -> list[Output]:
+    """Return ``--record``'s new bag folder and ``--rerun``'s file (`rgbd_rbf.cli._paths`)."""
+    outputs = []
+    if args.record:
+        outputs.append(Output(Path(args.record), "--record", "new"))
+    if args.rerun and args.rerun != "spawn":
+        outputs.append(Output(Path(args.rerun), "--rerun"))
+    return outputs
 
 
 def _natural(path: Path) -> list[Any]:
