@@ -109,6 +109,6 @@ def last_build_error() -> str | None:
     """Return the one line a failed automatic build left in the cache folder, if any."""
     path = _compiled.compiled_path().parent / BUILD_ERROR_FILE
     try:
-        return path.read_text(encoding="utf-8", errors="replace").strip() or None
+        return _compiled._read(path).decode("utf-8", errors="replace").strip() or None
     except OSError:
         return None

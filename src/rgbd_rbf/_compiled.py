@@ -343,9 +343,16 @@ def up_to_date() -> bool:
     """
     path = compiled_path()
     try:
-        return _digest(path.read_bytes()) == _digest_path(path).read_text().strip()
+        return _digest(_read(path)) == _read(_digest_path(path)).decode().strip()
     except (OSError, UnicodeDecodeError):
         return False
+
+
+def _read(path: Path) -> bytes:
+    """Return the bytes of a regular file (a named pipe or device in the cache is refused)."""
+    from rgbd_rbf.io._files import check_readable  # when called, every module is imported
+
+    return check_readable(path, what="a compiled kernel file").read_bytes()
 
 
 def _load(path: Path) -> ModuleType | None:
@@ -357,7 +364,7 @@ def _load(path: Path) -> ModuleType | None:
     if not path.is_file():
         return None
     try:
-        whole = _digest(path.read_bytes()) == _digest_path(path).read_text().strip()
+        whole = _digest(_read(path)) == _read(_digest_path(path)).decode().strip()
     except (OSError, UnicodeDecodeError) as exc:
         _skip(path, f"no readable digest beside it: {exc}")
         return None

@@ -50,6 +50,7 @@ import numpy as np
 from ._model_header import build_state
 from ._version import __version__
 from .errors import InputError, ModelFileError
+from .io._files import check_readable
 
 if TYPE_CHECKING:  # the classifier is imported when a model is read or written
     from .classify import RBFSetClassifier, SetPredictor
@@ -83,6 +84,9 @@ _CORRUPT_FILE_ERRORS = (
 # A model's members unpack to about the file's size (np.savez stores them); compressed
 # arrays of real nodes shrink a little. More than this is a damaged size or a zip bomb.
 _MAX_INFLATION = 16
+#: The largest model file read (bytes): a model is read whole, and real ones are kilobytes to
+#: a few megabytes (300 classes of 10,000 nodes would be about 0.3 GB); more is not a model.
+MAX_MODEL_BYTES = 1 << 30
 _INFLATION_SLACK = 4 << 20
 _HEADER_KEYS = {
     "format", "format_version", "library_version", "estimator", "params", "classes",
@@ -217,6 +221,7 @@ def load_model(path: str | PathLike[str]) -> RBFSetClassifier:
 def _read_file(path: str | PathLike[str]) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """Read and check the header, then every array of a model file."""
     try:
+        check_readable(path, what="a model file", max_bytes=MAX_MODEL_BYTES, error=ModelFileError)
         with open(path, "rb") as fh:  # opened here so that it is closed whatever happens
             size = os.fstat(fh.fileno()).st_size
             if size >= 4 and fh.read(4) != b"PK\x03\x04":

@@ -38,6 +38,7 @@ from rgbd_rbf._version import __version__
 from rgbd_rbf._workers import map_tasks, n_workers
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import atomic_write
+from rgbd_rbf.io._files import check_readable
 
 from .manifest import (
     Manifest,
@@ -70,6 +71,7 @@ __all__ = [
 ]
 
 CACHE_FORMAT = 1
+_MAX_ENTRY_BYTES = 1024  # a (12,) float64 .npy file is 224 bytes
 
 # tasks per worker when the rows run on several: more balance the load, fewer cost less overhead
 _CHUNKS_PER_WORKER = 4
@@ -119,8 +121,9 @@ class FeatureCache:
         >>> FeatureCache(tempfile.mkdtemp()).get("00" * 32) is None
         True
         """
-        try:
-            value: np.ndarray = np.load(self._entry(key), allow_pickle=False)
+        try:  # a named pipe or device in the cache folder is unreadable too (an OSError)
+            entry = check_readable(self._entry(key), max_bytes=_MAX_ENTRY_BYTES)
+            value: np.ndarray = np.load(entry, allow_pickle=False)
         except (OSError, ValueError, EOFError):
             return None
         if value.shape != (12,) or value.dtype != np.float64:

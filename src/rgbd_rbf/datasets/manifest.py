@@ -53,8 +53,9 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Protocol, TypeVar
 
-from rgbd_rbf.errors import InputError
+from rgbd_rbf.errors import FileFormatError, InputError
 from rgbd_rbf.io import DEPTH_ENCODINGS, INTRINSICS_PRESETS, atomic_write
+from rgbd_rbf.io._files import check_readable
 
 from .regions import BoxRegion, LabelRegion, parse_region, path_kind
 
@@ -89,6 +90,8 @@ COLUMNS = (
 """Every column a manifest may have, in the order :func:`write_manifest` writes them."""
 
 _COORDS = ("", "camera", "uw")
+#: The largest manifest read (bytes; it is read whole): ten million rows of 100 characters.
+MAX_MANIFEST_BYTES = 1 << 30
 _DEPTH_ENCODINGS = ("", *DEPTH_ENCODINGS)  # empty = mm
 
 
@@ -288,9 +291,12 @@ def _read_rows(path: Path, reader: csv.DictReader[str], strict: bool) -> Manifes
 
 def _read_text(path: Path) -> str:
     try:
+        check_readable(path, what="a manifest", max_bytes=MAX_MANIFEST_BYTES)
         text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise InputError(f"manifest {path} not found") from None
+    except FileFormatError as err:  # not a regular file, or too large
+        raise InputError(f"manifest {err}") from err
     except (OSError, UnicodeDecodeError) as err:
         raise InputError(f"manifest {path} cannot be read as UTF-8 CSV: {err}") from err
     if "\0" in text:

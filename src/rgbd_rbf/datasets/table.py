@@ -15,8 +15,9 @@ from typing import Literal
 
 import numpy as np
 
-from rgbd_rbf.errors import InputError
+from rgbd_rbf.errors import FileFormatError, InputError
 from rgbd_rbf.io import atomic_write
+from rgbd_rbf.io._files import check_readable
 
 from .manifest import ManifestReport, select_split
 
@@ -212,8 +213,11 @@ def read_feature_table(path: str | os.PathLike[str]) -> FeatureTable:
     """
     path = Path(path)
     try:
+        check_readable(path, what="a feature table")
         with path.open(newline="", encoding="utf-8") as handle:
             records = list(csv.reader(handle))
+    except FileFormatError as err:  # not a regular file
+        raise InputError(f"feature table {err}") from err
     except (OSError, UnicodeDecodeError, csv.Error) as err:
         raise InputError(f"feature table {path} cannot be read: {err}") from err
     if not records or records[0][:6] != ["path", "label", "object", "view", "split", "line"]:

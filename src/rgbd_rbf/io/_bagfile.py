@@ -16,6 +16,7 @@ from typing import Any, Literal
 from ..errors import FileFormatError, InputError, MissingExtraError
 from ._compressed import COMPRESSED_IMAGE, compressed_kind
 from ._db3 import folder_for_bare_db3
+from ._files import check_readable
 from ._rosmsg import CAMERA_INFO, COLOR_ENCODINGS, DEPTH_ENCODINGS, FLOAT32, IMAGE, STRING
 
 __all__ = ["Bag", "BagTopics", "bag_topics", "find_topics", "image_kinds", "info_for"]
@@ -70,15 +71,28 @@ def _bag_paths(path: Path) -> list[Path]:
         path = path.parent  # a ROS 2 storage file: open its bag folder
     if path.is_file() and path.suffix in (".bag", ".db3"):
         return [path]  # a bare .db3 (librealsense) is given a folder by Bag
-    if path.is_dir() and (path / "metadata.yaml").is_file():
+    if path.is_dir() and os.path.lexists(path / "metadata.yaml"):
+        _check_bag_folder(path)
         return [path]
     if not path.exists():
         raise FileNotFoundError(2, "No such file or directory", str(path))
+    check_readable(path, what="a ROS bag")  # a named pipe, a device: refused by what it is
     raise FileFormatError(
         path,
         "expected a ROS 1 bag (a '.bag' file), a ROS 2 bag (a folder with metadata.yaml and "
         ".db3/.mcap storage) or a RealSense recording (.bag, or .db3 from librealsense ≥ 2.57)",
     )
+
+
+def _check_bag_folder(folder: Path) -> None:
+    """Refuse a ROS 2 bag folder holding anything but regular files and folders.
+
+    rosbags opens ``metadata.yaml`` and the storage files it names: a named pipe among them
+    would be waited on forever, a device read without end.
+    """
+    for entry in sorted(os.scandir(folder), key=lambda e: e.name):
+        if not entry.is_dir():
+            check_readable(entry.path, what="a file of a ROS bag")
 
 
 class Bag:

@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import os
 import secrets
+import stat
 from collections.abc import Callable
 from pathlib import Path
 from typing import BinaryIO
+
+from ..errors import FileFormatError
 
 __all__ = ["atomic_write", "check_readable"]
 
@@ -72,8 +75,36 @@ def _create_temporary(target: Path) -> tuple[int, str]:
     raise FileExistsError(f"{target.parent}: no free temporary name for {target.name}")
 
 
-def check_readable(path: str | os.PathLike[str]) -> Path:
-    """Return ``path`` as a :class:`~pathlib.Path`, or raise ``FileNotFoundError`` naming it.
+def check_readable(
+    path: str | os.PathLike[str],
+    *,
+    what: str = "a regular file",
+    max_bytes: int | None = None,
+    error: type[FileFormatError] = FileFormatError,
+) -> Path:
+    """Return ``path`` if it names a regular file (of at most ``max_bytes``), else raise.
+
+    The one check every reader of the package makes before opening a file: a folder, a named
+    pipe (reading one waits forever for a writer), a device (``/dev/zero`` never ends) or a
+    socket is refused by what it is, and a file larger than ``max_bytes`` is refused unread.
+    Symbolic links are followed.
+
+    Parameters
+    ----------
+    path : str or path-like
+    what : str, default "a regular file"
+        What the file should be, for the message ("a model file", "a manifest").
+    max_bytes : int, optional
+        The largest file accepted.
+    error : type, default FileFormatError
+        The error raised for a path of the wrong kind or size (`ModelFileError` for models).
+
+    Raises
+    ------
+    FileNotFoundError
+        Nothing at ``path``.
+    FileFormatError
+        Not a regular file, or larger than ``max_bytes`` (of type ``error``).
 
     Examples
     --------
@@ -81,8 +112,32 @@ def check_readable(path: str | os.PathLike[str]) -> Path:
     Traceback (most recent call last):
     ...
     FileNotFoundError: /no/such/file.pcd: no such file
+    >>> check_readable("/dev/zero", what="a model file")
+    Traceback (most recent call last):
+    ...
+    rgbd_rbf.errors.FileFormatError: /dev/zero: is a device, not a model file
     """
     p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"{p}: no such file")
+    try:
+        st = p.stat()
+    except (FileNotFoundError, NotADirectoryError):
+        raise FileNotFoundError(f"{p}: no such file") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise error(p, f"is {_kind(st.st_mode)}, not {what}")
+    if max_bytes is not None and st.st_size > max_bytes:
+        raise error(
+            p, f"is {st.st_size} bytes, more than {what} holds (at most {max_bytes}): not read"
+        )
     return p
+
+
+def _kind(mode: int) -> str:
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if stat.S_ISFIFO(mode):
+        return "a named pipe (FIFO)"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    return "not a file"

@@ -111,6 +111,9 @@ def _check_number(name: str, value: object, *, positive: bool) -> None:
         raise InputError(f"CameraIntrinsics: {name} must be {need}, got {value!r}")
 
 
+#: The largest intrinsics JSON file read (bytes): a camera rig of many cameras is kilobytes.
+MAX_INTRINSICS_BYTES = 16 << 20
+
 #: Kinect v1 / OpenNI default calibration (PrimeSense), 640×480. mOSD and PCL's scene fit it
 #: exactly (``../shared/data/README.md``).
 KINECT_V1 = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
@@ -172,7 +175,7 @@ def resolve_intrinsics(
         return preset
     path = Path(spec)
     path = path if path.is_absolute() or base is None else base / path
-    if not path.is_file():
+    if not os.path.lexists(path):
         raise FileNotFoundError(
             f"{path}: no such file (intrinsics are a preset: {', '.join(INTRINSICS_PRESETS)}; "
             "or a JSON file)"
@@ -214,7 +217,7 @@ def read_intrinsics(path: str | os.PathLike[str]) -> CameraIntrinsics:
     >>> read_intrinsics(p)
     CameraIntrinsics(fx=525.0, fy=525.0, cx=319.5, cy=239.5, width=640, height=480)
     """
-    p = check_readable(path)
+    p = check_readable(path, what="an intrinsics JSON file", max_bytes=MAX_INTRINSICS_BYTES)
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as err:
