@@ -9,7 +9,11 @@ from __future__ import annotations
 import contextlib
 import importlib.machinery
 import os
+import shutil
+import signal
+import sys
 import tempfile
+import threading
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
@@ -76,7 +80,10 @@ def compile_kernels(*, force: bool = False, verbose: bool = False) -> tuple[Path
     except ImportError:
         raise MissingExtraError("compiling kernels ahead of time (numba.pycc)", "compile") from None
     target.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
+    with (
+        tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp,
+        _interrupt_ends_build(tmp),
+    ):
         cc: Any = cast(Any, pycc).CC(_module_name())
         cc.output_dir = tmp
         cc.target_cpu = llvm.get_host_cpu_name()
@@ -101,6 +108,31 @@ def compile_kernels(*, force: bool = False, verbose: bool = False) -> tuple[Path
         os.replace(built, target)
     _prune(target)
     return target, True
+
+
+@contextlib.contextmanager
+def _interrupt_ends_build(tmp: str) -> Iterator[None]:
+    """Make Ctrl-C end the build at once: temporary folder removed, exit code 130.
+
+    numba and LLVM call back into Python while they compile; a KeyboardInterrupt raised in
+    such a callback is printed as "Exception ignored …" and swallowed, and the build went on
+    to exit 0. So while the build runs SIGINT does not raise: it removes the build's folder
+    (nothing was moved into place yet) and ends the process, as the command line does.
+    """
+    if threading.current_thread() is not threading.main_thread():  # no signals there
+        yield
+        return
+
+    def stop(_signum: int, _frame: Any) -> None:
+        shutil.rmtree(tmp, ignore_errors=True)
+        print("rgbd-rbf: interrupted", file=sys.stderr, flush=True)
+        os._exit(130)
+
+    previous = signal.signal(signal.SIGINT, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 _KEPT_MODULES = 8  # per Python: other installations (venvs, versions) share the cache folder

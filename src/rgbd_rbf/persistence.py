@@ -51,6 +51,7 @@ from ._model_header import build_state
 from ._version import __version__
 from .errors import InputError, ModelFileError
 from .io._files import check_readable
+from .io._limits import check_nesting
 
 if TYPE_CHECKING:  # the classifier is imported when a model is read or written
     from .classify import RBFSetClassifier, SetPredictor
@@ -299,7 +300,9 @@ def _read_header(path: str | PathLike[str], raw: np.ndarray) -> dict[str, Any]:
     """Decode and check the header's format entries."""
     if raw.dtype != np.uint8 or raw.ndim != 1:
         raise ModelFileError(path, "the 'header' entry is not a uint8 JSON string")
-    header = json.loads(raw.tobytes().decode("utf-8"))
+    text = raw.tobytes().decode("utf-8")
+    check_nesting(text, path, error=ModelFileError)  # json recurses once per level
+    header = json.loads(text)
     if not isinstance(header, dict) or header.get("format") != FORMAT_NAME:
         raise ModelFileError(path, f"not an rgbd-rbf model file (format is not {FORMAT_NAME!r})")
     version = header.get("format_version")

@@ -11,6 +11,7 @@ label set and fused label set (``camera/objects``), the objects' centroids in me
 from __future__ import annotations
 
 import os
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -34,7 +35,13 @@ class RerunLogger:
     Parameters
     ----------
     target : str or path-like
-        An ``.rrd`` file to write, or ``"spawn"`` to start (or reach) a live viewer.
+        An ``.rrd`` file to write (its folder is created; an existing file is replaced), or
+        ``"spawn"`` to start (or reach) a live viewer.
+
+    Raises
+    ------
+    OSError
+        The file cannot be created (a read-only folder).
     application_id : str, default "rgbd-rbf"
 
     Examples
@@ -51,8 +58,13 @@ class RerunLogger:
         self.rec = self.rr.RecordingStream(application_id)
         if os.fspath(target) == "spawn":
             self.rec.spawn()
-        else:
-            self.rec.save(os.fspath(target))
+            return
+        path = Path(target)
+        path.parent.mkdir(parents=True, exist_ok=True)  # as every output of the package
+        try:
+            self.rec.save(os.fspath(path))
+        except RuntimeError as err:  # what rerun's save raises when the file cannot be made
+            raise OSError(f"{path}: cannot write the Rerun recording ({err})") from err
 
     def log(self, watched: Any, tracker: Any) -> None:
         """Log one :class:`~rgbd_rbf.tracking.WatchedFrame` (images, regions, objects).

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 from rgbd_rbf._version import __version__
 from rgbd_rbf.errors import BuildError, MissingExtraError, RGBDRBFError
 
-from ._common import EXIT_CODES, EXIT_FAILURE, EXIT_USAGE, PROG, Parser, add_common
+from ._common import EXIT_CODES, EXIT_FAILURE, EXIT_USAGE, PROG, Parser, add_common, printable
 from ._paths import check_paths
 
 __all__ = ["EXIT_CODES", "build_parser", "main"]
@@ -86,7 +86,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_paths(args)  # no output replaces an input, before anything is written
         code = int(args.func(args))
     except (RGBDRBFError, OSError, ValueError, MemoryError) as err:
-        print(f"{PROG}: error: {_error_line(err)}", file=sys.stderr)
+        print(f"{PROG}: error: {printable(_error_line(err))}", file=sys.stderr)
         return _exit_code(err)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)

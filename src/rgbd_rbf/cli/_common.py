@@ -10,7 +10,7 @@ import argparse
 import io
 import json
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
@@ -43,11 +43,43 @@ class Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> NoReturn:
-        self.exit(EXIT_USAGE, f"{PROG}: error: {message} (see '{self.prog} --help')\n")
+        self.exit(EXIT_USAGE, f"{PROG}: error: {printable(message)} (see '{self.prog} --help')\n")
 
 
 # ---------------------------------------------------------------------------------------------
 # options
+
+
+def bounded(kind: str, convert: Callable[[str], Any] = float) -> Callable[[str], Any]:
+    """Return an argparse ``type``: a number within `rgbd_rbf.io._limits.RANGES`[kind].
+
+    A value out of range is an argparse error naming the option (exit code 2), before the
+    subcommand runs.
+
+    Examples
+    --------
+    >>> bounded("max_gap")("0.02")
+    0.02
+    """
+
+    def parse(text: str) -> Any:
+        try:
+            value = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected {'an integer' if convert is int else 'a number'}; got {text!r}"
+            ) from None
+        from rgbd_rbf.errors import InputError
+        from rgbd_rbf.io._limits import check_range
+
+        try:
+            check_range(kind, value)
+        except InputError as err:
+            raise argparse.ArgumentTypeError(str(err)) from None
+        return value
+
+    parse.__name__ = kind
+    return parse
 
 
 def add_common(p: argparse.ArgumentParser) -> None:
@@ -71,8 +103,13 @@ def add_frame_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--color", help="colour image of a depth frame")
     p.add_argument("--intrinsics", help="preset (kinect_v1, uw) or a JSON file; default kinect_v1")
     p.add_argument("--depth-encoding", default="mm", help="depth PNG encoding (default mm)")
-    p.add_argument("--max-gap", type=float, help="largest gap inside a region, metres")
-    p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
+    add_region_options(p)
+
+
+def add_region_options(p: argparse.ArgumentParser) -> None:
+    """``--max-gap``, ``--min-size``, ``--keep-plane`` and ``--mode`` of the segmentation."""
+    p.add_argument("--max-gap", type=bounded("max_gap"), help="largest gap inside a region, metres")
+    p.add_argument("--min-size", type=bounded("min_size", int), help="smallest region kept, pixels")
     p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
     add_mode_option(p)
 
@@ -267,8 +304,33 @@ def about(path: Path) -> Iterator[None]:
 
 
 def sets_text(labels: Sequence[str]) -> str:
-    """Write a label set as people do: ``{a, b}``."""
-    return "{" + ", ".join(labels) + "}"
+    """Write a label set as people do: ``{a, b}`` (control characters escaped, `printable`)."""
+    return "{" + ", ".join(printable(str(label)) for label in labels) + "}"
+
+
+def printable(text: str) -> str:
+    r"""Return ``text`` on one line, its control and direction characters escaped.
+
+    A file name or a label may hold a newline (one message would take two lines) or U+202E,
+    which turns what follows around on a terminal; both are shown as escapes.
+
+    Examples
+    --------
+    >>> printable("a\nb.pcd: bad"), printable("cup\u202eevil")
+    ('a\\nb.pcd: bad', 'cup\\u202eevil')
+    """
+    return "".join(_escaped(ch) for ch in text)
+
+
+def _escaped(ch: str) -> str:
+    import unicodedata
+
+    if unicodedata.category(ch) not in ("Cc", "Cf", "Zl", "Zp"):
+        return ch
+    if ch in "\n\r\t":
+        return repr(ch)[1:-1]
+    code = ord(ch)
+    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
 
 
 # ---------------------------------------------------------------------------------------------

@@ -24,7 +24,7 @@ def register(sub: Any) -> None:
         help="manifest CSV to write (replaced when it exists)",
     )  # fmt: skip
     p.add_argument("--split-rule", default="default", choices=("default", "extrapolate", "random"))
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=c.bounded("seed", int), default=0)
     p.add_argument(
         "--regions",
         default="ground-truth",

@@ -31,9 +31,9 @@ def register(sub: Any) -> None:
     )  # fmt: skip
     p.add_argument("--train-split", default="train")
     p.add_argument("--test-split", default="test")
-    p.add_argument("--coef-min", type=float, default=0.2)
-    p.add_argument("--coef-max", type=float, default=8.0)
-    p.add_argument("--coef-num", type=int, default=25)
+    p.add_argument("--coef-min", type=c.bounded("coef"), default=0.2)
+    p.add_argument("--coef-max", type=c.bounded("coef"), default=8.0)
+    p.add_argument("--coef-num", type=c.bounded("coef_num", int), default=25)
     c.add_feature_options(p)
     p.set_defaults(func=cmd_sweep, paths=PathRoles(inputs=("manifest",), outputs=_outputs))
 

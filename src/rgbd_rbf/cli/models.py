@@ -39,7 +39,9 @@ def register(sub: Any) -> None:
         "uncalibrated)",
     )
     p.add_argument(
-        "--sigma-coef", type=float, help="sigma coefficient (default: the preset's, {sigma_coef})"
+        "--sigma-coef",
+        type=c.bounded("sigma_coef"),
+        help="sigma coefficient (default: the preset's, {sigma_coef})",
     )
     p.add_argument(
         "--add",
@@ -59,7 +61,7 @@ def register(sub: Any) -> None:
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument(
         "--fuse-views",
-        type=int,
+        type=c.bounded("fuse_views", int),
         default=1,
         metavar="K",
         help="fuse the label sets of K views of the same object (default 1: no fusion)",

@@ -24,10 +24,7 @@ def register(sub: Any) -> None:
     p.add_argument("frames", nargs="+", metavar="FRAME", help=".pcd or .ply frames, in order")
     p.add_argument("--json", action="store_true", help="one JSON line per frame on stdout")
     p.add_argument("--paper-features", action="store_true", help=argparse.SUPPRESS)
-    p.add_argument("--max-gap", type=float, help="largest gap inside a region, metres")
-    p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
-    p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
-    c.add_mode_option(p)
+    c.add_region_options(p)
     p.set_defaults(  # reads its model without sklearn
         func=cmd_stream, predict_only=True, paths=PathRoles(inputs=("model", "frames"))
     )

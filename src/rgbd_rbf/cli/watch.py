@@ -33,21 +33,22 @@ def register(sub: Any) -> None:
     p.add_argument("--color-topic")
     p.add_argument("--info-topic")
     p.add_argument("--cloud-topic", help="organized sensor_msgs/PointCloud2 topic to read")
-    p.add_argument("--tolerance", type=float, default=0.02, help="colour/depth pairing, s")
-    p.add_argument("--gate", type=float, default=0.1, help="largest move between frames, m")
     p.add_argument(
-        "--max-missed", type=int, default=30, metavar="N",
+        "--tolerance", type=c.bounded("tolerance"), default=0.02, help="colour/depth pairing, s"
+    )
+    p.add_argument(
+        "--gate", type=c.bounded("gate"), default=0.1, help="largest move between frames, m"
+    )
+    p.add_argument(
+        "--max-missed", type=c.bounded("max_missed", int), default=30, metavar="N",
         help="frames an object may go unseen before its track is closed (default 30)",
     )  # fmt: skip
     p.add_argument(
         "--fusion-rule", default="intersection",
         choices=("intersection", "product", "mean", "min", "geometric"),
     )  # fmt: skip
-    p.add_argument("--max-gap", type=float, help="largest gap inside a region, metres")
-    p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
-    p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
-    c.add_mode_option(p)
-    p.add_argument("--limit", type=int, metavar="N", help="stop after N frames")
+    c.add_region_options(p)
+    p.add_argument("--limit", type=c.bounded("limit", int), metavar="N", help="stop after N frames")
     p.add_argument(
         "--fixed-frame", metavar="FRAME",
         help="track objects in this /tf frame of the bags (odom, map …): a moving camera",

@@ -17,9 +17,13 @@ from ..errors import FileFormatError, InputError, MissingExtraError
 from ._compressed import COMPRESSED_IMAGE, compressed_kind
 from ._db3 import folder_for_bare_db3
 from ._files import check_readable
+from ._limits import check_nesting
 from ._rosmsg import CAMERA_INFO, COLOR_ENCODINGS, DEPTH_ENCODINGS, FLOAT32, IMAGE, STRING
 
 __all__ = ["Bag", "BagTopics", "bag_topics", "find_topics", "image_kinds", "info_for"]
+
+#: The largest ``metadata.yaml`` read (bytes): a recording of thousands of files and topics.
+MAX_METADATA_BYTES = 16 << 20
 
 # RealSense option topic, metres per 16-bit unit (librealsense ≥ 2.57 writes "Depth_Units")
 _DEPTH_UNITS_SUFFIXES = ("Depth Units/value", "Depth_Units/value")
@@ -88,11 +92,17 @@ def _check_bag_folder(folder: Path) -> None:
     """Refuse a ROS 2 bag folder holding anything but regular files and folders.
 
     rosbags opens ``metadata.yaml`` and the storage files it names: a named pipe among them
-    would be waited on forever, a device read without end.
+    would be waited on forever, a device read without end. ``metadata.yaml`` is bounded in
+    size and nesting.
     """
     for entry in sorted(os.scandir(folder), key=lambda e: e.name):
         if not entry.is_dir():
             check_readable(entry.path, what="a file of a ROS bag")
+    metadata = check_readable(
+        folder / "metadata.yaml", what="a bag's metadata.yaml", max_bytes=MAX_METADATA_BYTES
+    )
+    # ruamel's parser recurses once per level: a deep document is a RecursionError
+    check_nesting(metadata.read_text(encoding="utf-8", errors="replace"), metadata, "YAML")
 
 
 class Bag:

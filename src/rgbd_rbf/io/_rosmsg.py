@@ -7,6 +7,8 @@ otherwise) and ``32FC1`` (metres); colour ``rgb8``, ``bgr8``, ``rgba8``, ``bgra8
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -178,7 +180,8 @@ def camera_from_info(msg: Any, info_topic: str, image_topic: str, path: Any) -> 
     rectified = "rect" in image_topic.lower()
     if rectified and p.size == 12 and p[0] > 0 and p[5] > 0:
         w, h = int(msg.width) or None, int(msg.height) or None
-        return CameraIntrinsics(float(p[0]), float(p[5]), float(p[2]), float(p[6]), w, h)
+        with _about_info(path, info_topic):
+            return CameraIntrinsics(float(p[0]), float(p[5]), float(p[2]), float(p[6]), w, h)
     if d.size and np.any(d != 0):
         raise InputError(
             f"{path}: {info_topic} gives {msg.distortion_model} distortion D={d.tolist()} for "
@@ -186,4 +189,14 @@ def camera_from_info(msg: Any, info_topic: str, image_topic: str, path: Any) -> 
             "record the rectified topic (image_rect, or the driver's rectified/aligned depth) "
             "or pass intrinsics= for an image known to be undistorted"
         )
-    return intrinsics_from_camera_info(msg)
+    with _about_info(path, info_topic):
+        return intrinsics_from_camera_info(msg)
+
+
+@contextmanager
+def _about_info(path: Any, info_topic: str) -> Iterator[None]:
+    """Name the recording and the topic in a bad camera's error (K = 0, f = 1e300 px)."""
+    try:
+        yield
+    except InputError as err:
+        raise InputError(f"{path}: {info_topic}: {err}") from err

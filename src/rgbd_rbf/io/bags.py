@@ -33,6 +33,7 @@ from ._bagfile import Bag, BagTopics, bag_topics, find_topics, image_kinds
 from ._caminfo import CameraInfos, Cameras, one_late
 from ._cloud2 import POINT_CLOUD2, cloud_from_pointcloud2
 from ._compressed import COMPRESSED_IMAGE, compressed_color, compressed_depth
+from ._limits import check_range
 from ._rosmsg import (
     CAMERA_INFO,
     color_rgb,
@@ -106,7 +107,7 @@ class _Pairer:
 def _check_tolerance(tolerance: float) -> int:
     if not np.isfinite(tolerance) or tolerance < 0:
         raise InputError(f"tolerance must be a time ≥ 0 in seconds; got {tolerance!r}")
-    return round(tolerance * 1e9)
+    return round(check_range("tolerance", tolerance) * 1e9)
 
 
 def read_bag_frames(

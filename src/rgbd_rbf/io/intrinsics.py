@@ -24,6 +24,7 @@ import numpy as np
 
 from ..errors import FileFormatError, InputError
 from ._files import atomic_write, check_readable
+from ._limits import check_nesting, check_range
 
 __all__ = [
     "INTRINSICS_PRESETS",
@@ -71,8 +72,10 @@ class CameraIntrinsics:
     def __post_init__(self) -> None:
         for name in ("fx", "fy"):
             _check_number(name, getattr(self, name), positive=True)
+            check_range("focal length", getattr(self, name), f"CameraIntrinsics: {name}")
         for name in ("cx", "cy"):
             _check_number(name, getattr(self, name), positive=False)
+            check_range("principal point", getattr(self, name), f"CameraIntrinsics: {name}")
         for name in ("width", "height"):
             value = getattr(self, name)
             if value is not None and (
@@ -81,6 +84,8 @@ class CameraIntrinsics:
                 raise InputError(
                     f"CameraIntrinsics: {name} must be a positive integer or None, got {value!r}"
                 )
+            if value is not None:
+                check_range("image size", value, f"CameraIntrinsics: {name}")
 
     @property
     def matrix(self) -> np.ndarray:
@@ -219,7 +224,9 @@ def read_intrinsics(path: str | os.PathLike[str]) -> CameraIntrinsics:
     """
     p = check_readable(path, what="an intrinsics JSON file", max_bytes=MAX_INTRINSICS_BYTES)
     try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
+        text = p.read_text(encoding="utf-8")
+        check_nesting(text, p)  # json recurses once per level: a deep one is a RecursionError
+        doc = json.loads(text)
     except (UnicodeDecodeError, json.JSONDecodeError) as err:
         raise FileFormatError(p, f"not a JSON intrinsics file: {err}") from err
     if not isinstance(doc, dict):
