@@ -557,7 +557,7 @@ def _recognition(tuning, report, convex_options) -> None:
 
     from rgbd_rbf.classify import RBFSetClassifier
     from rgbd_rbf.io import PointCloud
-    from rgbd_rbf.pipeline import label_sets, recognize
+    from rgbd_rbf.recognition.pipeline import label_sets, recognize
 
     X, y = [], []
     for f in (f for f in tuning if f.category in CLASS_OF):
@@ -601,7 +601,7 @@ def _recognition(tuning, report, convex_options) -> None:
 def _ycb(data: Path, sup_kw, options) -> None:
     """The YCB frame of the issue: which supports come out, and how many regions remain."""
     from rgbd_rbf.io import CameraIntrinsics, read_rgbd
-    from rgbd_rbf.pipeline import frame_arrays
+    from rgbd_rbf.recognition.pipeline import frame_arrays
     from rgbd_rbf.segmentation import remove_support_planes, segment_convex, segment_frame
 
     folder = data / "posecnn-demo-ycb-objects"

@@ -35,10 +35,10 @@ DESK = ROOT / "src/rgbd_rbf/datasets/sample/uw-scenes-v1/rgbd-dataset/desk/desk_
 _CHILD = r"""
 import json, statistics, sys, time
 from pathlib import Path
-from rgbd_rbf._compiled import kernels_compiled
+from rgbd_rbf._runtime.kernels import kernels_compiled
 from rgbd_rbf.io import UW_KINECT, read_frame, read_pcd
-from rgbd_rbf.persistence import load_predictor
-from rgbd_rbf.pipeline import FrameRecognizer
+from rgbd_rbf.models.persistence import load_predictor
+from rgbd_rbf.recognition.pipeline import FrameRecognizer
 
 model_path, repeats = sys.argv[1], int(sys.argv[2])
 shared, desk = Path(sys.argv[3]), Path(sys.argv[4])

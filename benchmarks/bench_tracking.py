@@ -2,16 +2,15 @@
 
     python benchmarks/bench_tracking.py --frames 100000
 
-`rgbd_rbf.tracking.Tracker` (running counts and sums, tracks closed after ``max_missed``) is
-timed against a baseline in the same run: the same tracker keeping every view's set and scores
-and fusing them by stacking them on each call (what ``Track.fused`` did before), which is
-what made ``watch`` cost 33 ms a frame over 300 frames and 48 ms over 3,000. The scene: 8
-objects standing still (centroids with 3 mm noise) and one new object every 50 frames that
-stays 20 frames (it is closed 30 frames later), 7 classes, sets and scores drawn per view with
-a fixed seed; per frame ``update`` plus the fused labels of every object seen, as ``watch``
-does. Reported: mean microseconds per frame over frames 10–110 and over the last 100, and
-their ratio, for both; the baseline stops at ``--baseline-frames`` (its cost grows).
-"""
+`rgbd_rbf.recognition.tracking.Tracker` (running counts and sums, tracks closed after
+``max_missed``) is timed against a baseline in the same run: the same tracker keeping every
+view's set and scores and fusing them by stacking them on each call (what ``Track.fused`` did
+before), which is what made ``watch`` cost 33 ms a frame over 300 frames and 48 ms over 3,000.
+The scene: 8 objects standing still (centroids with 3 mm noise) and one new object every 50
+frames that stays 20 frames (it is closed 30 frames later), 7 classes, sets and scores drawn per
+view with a fixed seed; per frame ``update`` plus the fused labels of every object seen, as
+``watch`` does. Reported: mean microseconds per frame over frames 10–110 and over the last 100,
+and their ratio, for both; the baseline stops at ``--baseline-frames`` (its cost grows)."""
 
 from __future__ import annotations
 
@@ -21,7 +20,7 @@ from time import perf_counter
 import numpy as np
 
 from rgbd_rbf.fusion import fuse_scores, fuse_sets_intersection
-from rgbd_rbf.tracking import Track, Tracker
+from rgbd_rbf.recognition.tracking import Track, Tracker
 
 CLASSES = [f"c{k}" for k in range(7)]
 

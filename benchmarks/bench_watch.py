@@ -13,8 +13,8 @@ from pathlib import Path
 from time import perf_counter
 
 from rgbd_rbf.io import UW_KINECT, read_frame
-from rgbd_rbf.persistence import load_model
-from rgbd_rbf.tracking import Tracker, watch
+from rgbd_rbf.models.persistence import load_model
+from rgbd_rbf.recognition.tracking import Tracker, watch
 
 DESK = Path(__file__).resolve().parents[2] / "shared/data/uw-rgbd-scenes-v1-desk1-cv2015"
 FOLDER = DESK / "rgbd-dataset/desk/desk_1"

@@ -107,7 +107,7 @@ def _ours(frame, model, repeats):
     from rgbd_rbf.features.signature import gather_regions, signatures_from_order
     from rgbd_rbf.geometry import backproject
     from rgbd_rbf.io import KINECT_V1, read_pcd
-    from rgbd_rbf.pipeline import FrameRecognizer, label_sets
+    from rgbd_rbf.recognition.pipeline import FrameRecognizer, label_sets
     from rgbd_rbf.segmentation import FrameBuffers
     from rgbd_rbf.segmentation._components import label_components_ordered
     from rgbd_rbf.segmentation._ransac import DEFAULTS
@@ -277,7 +277,7 @@ def _print_frame(name, n, same, ours, ref, o3d):
 
 def _first_call(frame, model):
     """Milliseconds of the first recognize call in this process (numba cache load / compile)."""
-    from rgbd_rbf.pipeline import recognize
+    from rgbd_rbf.recognition.pipeline import recognize
 
     t0 = time.perf_counter()
     recognize(frame.cloud, model)
@@ -292,7 +292,7 @@ from rgbd_rbf.io import read_pcd
 model = _model()
 cloud = read_pcd({path!r})
 t0 = time.perf_counter()
-from rgbd_rbf.pipeline import recognize
+from rgbd_rbf.recognition.pipeline import recognize
 recognize(cloud, model)
 print((time.perf_counter() - t0) * 1e3)
 """
@@ -313,7 +313,7 @@ def _cold_first_call(path):
 
 def _memory(frame, model):
     """Peak Python-traced allocation (MiB) of one warm recognize call."""
-    from rgbd_rbf.pipeline import recognize
+    from rgbd_rbf.recognition.pipeline import recognize
 
     recognize(frame.cloud, model)
     tracemalloc.start()
@@ -326,7 +326,7 @@ def _memory(frame, model):
 def _stream_fps(paths, model, rounds):
     """Frames per second of run_stream on frames in memory, and reading them from disk."""
     from rgbd_rbf.io import read_pcd
-    from rgbd_rbf.stream import StreamStats, run_stream
+    from rgbd_rbf.recognition.stream import StreamStats, run_stream
 
     clouds = [read_pcd(p) for p in paths]
     stats = StreamStats()
@@ -369,7 +369,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     import numpy as np
 
-    import rgbd_rbf.pipeline  # noqa: F401
+    import rgbd_rbf.recognition.pipeline  # noqa: F401
 
     import_ms = (time.perf_counter() - t0) * 1e3
     model = _model()
@@ -428,7 +428,8 @@ def _print_targets(pcl):
 def _print_extras(frames, model, names, import_ms, first_ms, args):
     print("\n### first call, memory, stream")
     print(
-        f"- import rgbd_rbf.pipeline: {import_ms:.0f} ms; first recognize call (numba cache "
+        f"- import rgbd_rbf.recognition.pipeline: {import_ms:.0f} ms; first recognize call "
+        "(numba cache "
         f"load, or compile on a fresh clone): {first_ms:.0f} ms"
     )
     if not args.quick:

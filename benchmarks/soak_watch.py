@@ -52,7 +52,7 @@ def make_model(path: Path) -> None:
     sys.path.insert(0, str(REPO / "benchmarks"))
     from soak import train_model
 
-    from rgbd_rbf.persistence import save_model
+    from rgbd_rbf.models.persistence import save_model
 
     save_model(train_model(), path)
 

@@ -86,7 +86,7 @@ def main() -> None:
     ts = get_typestore(Stores.ROS1_NOETIC)
     ts.register(get_types_from_msg(STREAM_INFO, "realsense_msgs/msg/StreamInfo"))
     T = ts.types
-    from rgbd_rbf.rotations import matrix_to_quaternion
+    from rgbd_rbf.geometry.quaternions import matrix_to_quaternion
 
     OUT.unlink(missing_ok=True)
     writer = Writer(OUT)

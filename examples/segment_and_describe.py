@@ -13,7 +13,7 @@ import numpy as np
 from rgbd_rbf.datasets import sample_path
 from rgbd_rbf.features import SIGNATURE_NAMES, compute_signature
 from rgbd_rbf.io import read_frame
-from rgbd_rbf.pipeline import segment
+from rgbd_rbf.recognition.pipeline import segment
 
 if len(sys.argv) > 1:
     frame = read_frame(sys.argv[1])

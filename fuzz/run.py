@@ -70,8 +70,8 @@ def smoke(
 
 
 _INSTRUMENTED = (
-    "rgbd_rbf.io", "rgbd_rbf.datasets.manifest", "rgbd_rbf.datasets.cache", "rgbd_rbf.persistence",
-    "rgbd_rbf._model_header",
+    "rgbd_rbf.io", "rgbd_rbf.datasets.manifest", "rgbd_rbf.datasets.cache", "rgbd_rbf.models.persistence",
+    "rgbd_rbf.models._header",
     "plyfile", "PIL", "rosbags",
     "numpy.lib.format", "zipfile", "json", "csv",
 )  # fmt: skip

@@ -136,7 +136,7 @@ class _Messages:
 
     def tf_message(self, stamp_ns: int, transforms: list[tuple[str, str, np.ndarray]]):
         """``tf2_msgs/TFMessage`` of ``(parent, child, child2parent (4, 4))`` at one stamp."""
-        from rgbd_rbf.rotations import matrix_to_quaternion
+        from rgbd_rbf.geometry.quaternions import matrix_to_quaternion
 
         T = self.T
         out = []

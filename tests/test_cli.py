@@ -228,7 +228,7 @@ def test_evaluate_fuse_views_below_one_is_an_error(model_file, capsys):
 
 def test_train_presets_and_metadata(tmp_path):
     from rgbd_rbf import load_model
-    from rgbd_rbf.persistence import read_model_metadata
+    from rgbd_rbf.models.persistence import read_model_metadata
 
     robust, paper, paper_feat = (tmp_path / n for n in ("r.npz", "p.npz", "pf.npz"))
     assert main(["train", MANIFEST, "-o", str(robust), "-q"]) == 0

@@ -22,7 +22,7 @@ def _check_box(centroid, box):
     assert np.isclose(np.linalg.norm(q), 1, atol=1e-5) and q[3] >= 0
     assert (size >= 0).all() and size.max() < 3.0
     # the centroid lies inside its box (in the box frame, within the half sizes)
-    from rgbd_rbf.rotations import quaternion_to_matrix
+    from rgbd_rbf.geometry.quaternions import quaternion_to_matrix
 
     local = quaternion_to_matrix(q).T @ (np.array(centroid) - centre)
     assert (np.abs(local) <= size / 2 + 1e-4).all()

@@ -2,7 +2,8 @@
 
 Speed itself is measured in benchmarks/bench_startup.py, not here; this checks what the
 subcommand-independent start imports, which decides `--help`, `--version` and usage errors,
-and that `classify` reads its model without scikit-learn (`rgbd_rbf.persistence.load_predictor`).
+and that `classify` reads its model without scikit-learn
+(`rgbd_rbf.models.persistence.load_predictor`).
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ from rgbd_rbf.cli import stream
 from rgbd_rbf.cli._common import add_common
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import CameraIntrinsics, PointCloud, write_pcd
-from rgbd_rbf.persistence import save_model
+from rgbd_rbf.models.persistence import save_model
 
 
 def _parser():

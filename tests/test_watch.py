@@ -9,7 +9,7 @@ import pytest
 
 from rgbd_rbf.cli import main
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.tracking import Tracker
+from rgbd_rbf.recognition.tracking import Tracker
 
 
 def _json_lines(out: str) -> list[dict]:

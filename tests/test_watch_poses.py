@@ -84,8 +84,8 @@ def _scene_model(frames, turns, sample_model_path, path):
     from _bag_writer import UW_K
     from rgbd_rbf import RBFSetClassifier
     from rgbd_rbf.io import CameraIntrinsics, RGBDFrame
-    from rgbd_rbf.persistence import load_model, save_model
-    from rgbd_rbf.pipeline import recognize
+    from rgbd_rbf.models.persistence import load_model, save_model
+    from rgbd_rbf.recognition.pipeline import recognize
 
     cam = CameraIntrinsics(*UW_K, 640, 480)
     sample = load_model(sample_model_path)

@@ -21,15 +21,18 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from ._runtime.aliases import install as _install_aliases
 from ._version import __version__
+
+_install_aliases()  # the module paths of the previous release (one release)
 
 # public name -> module that defines it
 _PUBLIC = {
     "GaussianRBFNetwork": "rgbd_rbf.rbf",
     "RBFSetClassifier": "rgbd_rbf.classify",
-    "save_model": "rgbd_rbf.persistence",
-    "load_model": "rgbd_rbf.persistence",
-    "load_predictor": "rgbd_rbf.persistence",
+    "save_model": "rgbd_rbf.models.persistence",
+    "load_model": "rgbd_rbf.models.persistence",
+    "load_predictor": "rgbd_rbf.models.persistence",
     "read_pcd": "rgbd_rbf.io",
     "read_frame": "rgbd_rbf.io",
     "read_rgbd": "rgbd_rbf.io",
@@ -38,8 +41,8 @@ _PUBLIC = {
     "CameraIntrinsics": "rgbd_rbf.io",
     "segment_points": "rgbd_rbf.segmentation",
     "compute_signature": "rgbd_rbf.features",
-    "recognize": "rgbd_rbf.pipeline",
-    "segment": "rgbd_rbf.pipeline",
+    "recognize": "rgbd_rbf.recognition.pipeline",
+    "segment": "rgbd_rbf.recognition.pipeline",
 }
 
 __all__ = ["__version__", *sorted(_PUBLIC)]

@@ -7,7 +7,7 @@ import pytest
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.features import oriented_box, pca_box_extents
-from rgbd_rbf.rotations import quaternion_to_matrix
+from rgbd_rbf.geometry.quaternions import quaternion_to_matrix
 
 
 def _cuboid(size, rotation, centre):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from rgbd_rbf.errors import InputError
+from rgbd_rbf.geometry.quaternions import pose_matrix
 from rgbd_rbf.io import BagPoses, TransformBuffer
-from rgbd_rbf.rotations import pose_matrix
 
 S = 1_000_000_000
 

@@ -20,7 +20,7 @@ DISTORTIONS = {
 
 
 def _rotation(rx: float, ry: float, rz: float) -> np.ndarray:
-    from rgbd_rbf.rotations import quaternion_to_matrix
+    from rgbd_rbf.geometry.quaternions import quaternion_to_matrix
 
     angle = np.sqrt(rx * rx + ry * ry + rz * rz)
     axis = np.array([rx, ry, rz]) / angle

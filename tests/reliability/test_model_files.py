@@ -21,7 +21,7 @@ import pytest
 
 from rgbd_rbf import RBFSetClassifier, load_model, save_model
 from rgbd_rbf.errors import ModelFileError
-from rgbd_rbf.persistence import FORMAT_VERSION
+from rgbd_rbf.models.persistence import FORMAT_VERSION
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "fuzz"))
 import targets

@@ -165,11 +165,3 @@ def test_the_ransac_defaults_are_those_of_every_plane_fit():
             assert params[name].default == getattr(DEFAULTS, name), (func.__name__, name)
     assert inspect.signature(refine_plane).parameters["keep_fraction"].default == 0.8
     assert (DEFAULTS.distance, DEFAULTS.n_iter, DEFAULTS.max_samples) == (0.01, 100, 4000)
-
-
-def test_the_moved_plane_names_still_import_from_geometry():
-    import rgbd_rbf.geometry as geometry
-
-    assert geometry.fit_plane_ransac is fit_plane_ransac and geometry.PlaneFit is PlaneFit
-    with pytest.raises(AttributeError, match="has no attribute 'ransac_plane_params'"):
-        geometry.ransac_plane_params  # noqa: B018 - the buffer-level twin is private now

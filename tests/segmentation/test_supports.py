@@ -106,7 +106,7 @@ def test_to_dict_reports_the_plane():
 def test_ycb_frame_the_small_table_comes_out(shared_data):
     """The chair's writing tablet of YCB 000003 (objects on it) is removed besides the floor."""
     from rgbd_rbf.io import CameraIntrinsics, read_rgbd
-    from rgbd_rbf.pipeline import frame_arrays
+    from rgbd_rbf.recognition.pipeline import frame_arrays
 
     folder = shared_data / "posecnn-demo-ycb-objects"
     cam = CameraIntrinsics(1066.778, 1067.487, 312.9869, 241.3109, 640, 480)

@@ -358,7 +358,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         """Return a fitted classifier of parameters ``params`` whose learned state is ``state``.
 
         How a saved model (`rgbd_rbf.load_model`) or classes trained apart
-        (`rgbd_rbf.parallel.merge_class_models`) become an estimator again.
+        (`rgbd_rbf.models.parallel.merge_class_models`) become an estimator again.
 
         Raises
         ------

@@ -1,6 +1,6 @@
 """Reading a state from a model file's arrays: its `StateLayout` and the checks on each entry.
 
-Every check raises `StateError` with a message naming the entry; `rgbd_rbf.persistence`
+Every check raises `StateError` with a message naming the entry; `rgbd_rbf.models.persistence`
 reports it as a `ModelFileError` naming the file.
 """
 

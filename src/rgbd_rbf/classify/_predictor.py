@@ -2,7 +2,7 @@
 
 The one implementation of what a fitted classifier answers (label sets, analog scores,
 nonconformity, novelty, the single best label): `RBFSetClassifier`'s prediction methods check
-their input the scikit-learn way and delegate here; `rgbd_rbf.persistence.load_predictor`
+their input the scikit-learn way and delegate here; `rgbd_rbf.models.persistence.load_predictor`
 returns one directly, so that ``rgbd-rbf classify`` reads a model and answers without
 importing scikit-learn (seconds of start-up on a robot).
 """
@@ -26,7 +26,8 @@ class SetPredictor:
 
     Answers exactly as the `RBFSetClassifier` of that state and those options (its
     prediction methods call these), with the same names, so either can be passed where a
-    fitted model is read (`rgbd_rbf.pipeline.recognize`, `rgbd_rbf.tracking`).
+    fitted model is read (`rgbd_rbf.recognition.pipeline.recognize`,
+    `rgbd_rbf.recognition.tracking`).
 
     Parameters
     ----------

@@ -96,9 +96,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _compile_kernels_later() -> None:
     """After a command that ran kernels just in time, build the compiled module (background)."""
-    if "rgbd_rbf._compiled" not in sys.modules:  # ran no kernel: nothing to speed up
+    if "rgbd_rbf._runtime.kernels" not in sys.modules:  # ran no kernel: nothing to speed up
         return
-    from rgbd_rbf._autocompile import build_in_background
+    from rgbd_rbf._runtime.autocompile import build_in_background
 
     if build_in_background():
         print(

@@ -96,7 +96,7 @@ def progress(args: argparse.Namespace) -> bool:
 def settings(args: argparse.Namespace, metadata: dict[str, Any] | None = None) -> Any:
     """Return the signature settings: ``--paper-features``, else a model's, else the default.
 
-    ``metadata`` is what `rgbd_rbf.persistence.read_model_metadata` returns for the model
+    ``metadata`` is what `rgbd_rbf.models.persistence.read_model_metadata` returns for the model
     in use: a model is applied to the signature it was trained on.
     """
     from rgbd_rbf.datasets.table import DEFAULT_SETTINGS, PAPER_SETTINGS, FeatureSettings
@@ -118,7 +118,7 @@ def model_and_settings(args: argparse.Namespace, path: str) -> tuple[Any, dict[s
     is then a `rgbd_rbf.classify.SetPredictor` (same answers, read without importing
     scikit-learn: seconds less start-up) instead of the estimator.
     """
-    from rgbd_rbf import persistence
+    from rgbd_rbf.models import persistence
 
     load = (
         persistence.load_predictor_and_metadata

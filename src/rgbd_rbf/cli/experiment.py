@@ -71,7 +71,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from rgbd_rbf.datasets import calibration_groups, load_sample_manifest, sample_path
     from rgbd_rbf.datasets.cache import compute_features
     from rgbd_rbf.evaluation import default_coefficients, set_metrics
-    from rgbd_rbf.pipeline import recognize, segment
+    from rgbd_rbf.recognition.pipeline import recognize, segment
 
     out = Path(args.output)
     table = compute_features(load_sample_manifest(), cache=False, progress=c.progress(args))

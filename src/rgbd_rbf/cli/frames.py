@@ -29,7 +29,7 @@ def register(sub: Any) -> None:
 
 def cmd_segment(args: argparse.Namespace) -> int:
     """``segment FRAME... -o DIR``: label image, regions JSON and overlay per frame."""
-    from rgbd_rbf.pipeline import segment
+    from rgbd_rbf.recognition.pipeline import segment
 
     out = Path(args.output)
     for name in args.frames:
@@ -68,7 +68,7 @@ def _classify_one(model: Any, path: Path, args: argparse.Namespace, s: Any) -> d
     import numpy as np
 
     from rgbd_rbf.features import compute_signature
-    from rgbd_rbf.pipeline import recognize
+    from rgbd_rbf.recognition.pipeline import recognize
 
     obj = c.object_points(path, clean=s.clean)  # the model's signature, cleaning included
     if obj is not None:

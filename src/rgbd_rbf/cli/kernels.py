@@ -31,7 +31,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
 
     ``--check`` exits 0 when the module of this installation's key is there, 1 when not.
     """
-    from rgbd_rbf._compiled import compile_kernels, compiled_path, up_to_date
+    from rgbd_rbf._runtime.kernels import compile_kernels, compiled_path, up_to_date
 
     if args.check:
         ready = up_to_date()
@@ -47,8 +47,8 @@ def cmd_compile(args: argparse.Namespace) -> int:
 
 
 def _why_not() -> str:
-    from rgbd_rbf._autocompile import LOCK_FILE, last_build_error
-    from rgbd_rbf._compiled import compiled_path
+    from rgbd_rbf._runtime.autocompile import LOCK_FILE, last_build_error
+    from rgbd_rbf._runtime.kernels import compiled_path
 
     if (compiled_path().parent / LOCK_FILE).exists():
         return "not compiled (a build is running)"

@@ -120,7 +120,7 @@ def _classifier_params(args: argparse.Namespace) -> dict[str, Any]:
 
 def cmd_train(args: argparse.Namespace) -> int:
     """``train MANIFEST -o MODEL`` (or ``train --add OLD MANIFEST -o NEW``)."""
-    from rgbd_rbf.persistence import save_model
+    from rgbd_rbf.models.persistence import save_model
 
     # a model grows with the signature it was trained on
     base, metadata, _ = c.model_and_settings(args, args.add) if args.add else (None, {}, None)
@@ -147,7 +147,7 @@ def _fit(args: argparse.Namespace, table: Any, dask: Any) -> Any:
     """
     from rgbd_rbf.classify import PRESETS, RBFSetClassifier
     from rgbd_rbf.datasets import calibration_groups
-    from rgbd_rbf.parallel import coupled_options, fit_parallel
+    from rgbd_rbf.models.parallel import coupled_options, fit_parallel
 
     params = {**PRESETS[args.preset], **_classifier_params(args)}
     if scale.parallel(args) and not coupled_options(params):

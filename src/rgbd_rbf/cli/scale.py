@@ -38,7 +38,7 @@ def client(args: argparse.Namespace) -> Iterator[Any]:
     if not getattr(args, "dask", None):
         yield None
         return
-    from rgbd_rbf.parallel import dask_client
+    from rgbd_rbf.models.parallel import dask_client
 
     workers = args.workers if args.workers > 1 else None
     with dask_client(args.dask, n_workers=workers) as dask:

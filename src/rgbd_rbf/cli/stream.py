@@ -32,7 +32,7 @@ def register(sub: Any) -> None:
 
 def cmd_stream(args: argparse.Namespace) -> int:
     """``stream MODEL FRAME...``: label sets per frame, then the timing summary on stderr."""
-    from rgbd_rbf.stream import StreamStats, run_stream
+    from rgbd_rbf.recognition.stream import StreamStats, run_stream
 
     model, _, s = c.model_and_settings(args, args.model)  # the model's signature settings
     stats = StreamStats()

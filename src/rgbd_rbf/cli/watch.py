@@ -88,7 +88,7 @@ def frame_source(path: Path, args: argparse.Namespace) -> Iterator[tuple[str, An
 
 def _bag_frames(path: Path, args: argparse.Namespace) -> Iterator[tuple[str, Any, Any]]:
     from rgbd_rbf.io import BagPoses, read_bag_stamped
-    from rgbd_rbf.tracking import FrameHeader
+    from rgbd_rbf.recognition.tracking import FrameHeader
 
     poses = BagPoses(path, args.fixed_frame) if args.fixed_frame else None
     try:
@@ -149,7 +149,7 @@ def _limited(frames: Iterator[Any], limit: int | None) -> Iterator[Any]:
 
 def cmd_watch(args: argparse.Namespace) -> int:
     """Per frame the objects and label sets; at the end the tracks, their sets and the fps."""
-    from rgbd_rbf.tracking import Tracker, watch
+    from rgbd_rbf.recognition.tracking import Tracker, watch
 
     model, _, settings = c.model_and_settings(args, args.model)
     tracker = Tracker(
@@ -229,7 +229,7 @@ def _print_summary(
     as_json: bool,
 ) -> None:
     """Print the fps and the tracks still open (closed ones were reported as they closed)."""
-    from rgbd_rbf.tracking import track_summary
+    from rgbd_rbf.recognition.tracking import track_summary
 
     fps = n_frames / seconds if seconds > 0 else 0.0
     steady = (n_frames - 1) / after_first if n_frames > 1 and after_first > 0 else fps

@@ -78,7 +78,7 @@ if TYPE_CHECKING:  # the names below are imported on first use (``__getattr__``)
         select_split,
         write_manifest,
     )
-    from .regions import SegmentRegion
+    from .region_cells import SegmentRegion
     from .samples import LabelledObject, load_object, load_samples
     from .segmented import (
         BACKGROUND_LABEL,
@@ -125,7 +125,7 @@ _EXPORTS = {
     "Rotation": "splits",
     "RowProblem": "manifest",
     "SPLIT_RULES": "splits",
-    "SegmentRegion": "regions",
+    "SegmentRegion": "region_cells",
     "block_split": "splits",
     "calibration_groups": "splits",
     "combine_manifests": "layouts",
@@ -150,7 +150,7 @@ _EXPORTS = {
     "write_manifest": "manifest",
     "write_manifest_for_layout": "layouts",
 }
-_SUBMODULES = ("cache", "layouts", "manifest", "regions", "samples", "segmented", "splits")
+_SUBMODULES = ("cache", "layouts", "manifest", "region_cells", "samples", "segmented", "splits")
 
 
 def __getattr__(name: str) -> Any:

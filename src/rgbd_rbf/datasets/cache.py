@@ -33,9 +33,9 @@ from typing import Any
 
 import numpy as np
 
-from rgbd_rbf._cachedir import cache_root
+from rgbd_rbf._runtime.cachedir import cache_root
+from rgbd_rbf._runtime.workers import map_tasks, n_workers
 from rgbd_rbf._version import __version__
-from rgbd_rbf._workers import map_tasks, n_workers
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import atomic_write
 
@@ -80,7 +80,7 @@ def default_cache_dir() -> Path:
 
     Examples
     --------
-    >>> from rgbd_rbf._cachedir import cache_root
+    >>> from rgbd_rbf._runtime.cachedir import cache_root
     >>> default_cache_dir() == cache_root()
     True
     """
@@ -269,7 +269,7 @@ def compute_features(
         cut into a few chunks per worker; the workers read and write the cache themselves
         (entries are written atomically, so they never clash).
     client : distributed.Client, optional
-        Compute on this Dask cluster instead (see :func:`rgbd_rbf.parallel.dask_client`;
+        Compute on this Dask cluster instead (see :func:`rgbd_rbf.models.parallel.dask_client`;
         needs the extra ``rgbd-rbf[dask]``; workers must see the manifest's files at the same
         paths). ``n_jobs`` is then ignored.
 

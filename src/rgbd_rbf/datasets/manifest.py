@@ -11,7 +11,7 @@ A manifest is a CSV file with a header. Columns:
     split (``train``, ``test``, …; empty = no split, see :func:`select_split`).
 ``region`` (optional)
     Where the object is in ``path`` when the file holds more than the object
-    (:mod:`rgbd_rbf.datasets.regions`):
+    (:mod:`rgbd_rbf.datasets.region_cells`):
 
     - empty: the file is the object (a segmented PCD/PLY cloud, or a UW ``*_crop.png``);
     - raw label values of the object's points in a labelled organized PCD frame (its ``label``
@@ -56,7 +56,7 @@ from typing import Protocol, TypeVar
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import DEPTH_ENCODINGS, INTRINSICS_PRESETS, atomic_write
 
-from .regions import BoxRegion, LabelRegion, parse_region, path_kind
+from .region_cells import BoxRegion, LabelRegion, parse_region, path_kind
 
 __all__ = [
     "COLUMNS",

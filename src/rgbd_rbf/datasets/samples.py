@@ -38,7 +38,7 @@ from rgbd_rbf.io import CameraIntrinsics, PointCloud, resolve_intrinsics
 
 from .manifest import BoxRegion, LabelRegion, Manifest, ManifestReport, ManifestRow, RowProblem
 from .manifest import parse_region as _parse_region
-from .regions import SegmentRegion
+from .region_cells import SegmentRegion
 from .segmented import frame_segmentation
 
 __all__ = [

@@ -43,7 +43,7 @@ from numpy.typing import ArrayLike
 from rgbd_rbf.errors import InputError
 
 from .manifest import ManifestRow
-from .regions import SegmentRegion
+from .region_cells import SegmentRegion
 
 __all__ = [
     "BACKGROUND_LABEL",
@@ -232,7 +232,9 @@ def frame_segmentation(path: Path) -> np.ndarray:
 @functools.lru_cache(maxsize=2)  # one frame's rows are read one after the other
 def _segmentation_memo(path: Path, _stamp: tuple[int, int]) -> np.ndarray:
     from rgbd_rbf.io import read_pcd
-    from rgbd_rbf.pipeline import segment  # here: the pipeline loads the compiled kernels
+    from rgbd_rbf.recognition.pipeline import (
+        segment,  # here: the pipeline loads the compiled kernels
+    )
 
     cloud = read_pcd(path)
     if not cloud.is_organized:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from rgbd_rbf._compiled import kernel
+from rgbd_rbf._runtime.kernels import kernel
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.features.colour import ANGLE_SNAP, HUE_UNDEFINED_TOL
 

@@ -58,7 +58,7 @@ class OrientedBox:
         >>> float(np.linalg.norm(box.quaternion()))
         1.0
         """
-        from rgbd_rbf.rotations import matrix_to_quaternion
+        from rgbd_rbf.geometry.quaternions import matrix_to_quaternion
 
         return matrix_to_quaternion(self.axes)
 

@@ -4,14 +4,17 @@
   camera-frame points ``(H, W, 3)`` float32, NaN where there is no reading (`camera`).
 - `transform_points`: ``(..., 3)`` points through a 4×4 rigid transform such as ``cam2robot``
   (`frames`).
+- `matrix_to_quaternion`, `quaternion_to_matrix`, `pose_matrix`, `slerp`: rotations as unit
+  quaternions ``(x, y, z, w)``, as ROS and /tf write them (`quaternions`).
 
-The support plane (RANSAC, `PlaneFit`, `refine_plane`, `floor_mask`, `plane_inliers`) lives
-beside plane removal in `rgbd_rbf.segmentation`; importing those names from here still works
-(for code written against earlier releases) but new code imports them from there.
+Nothing here knows files or the stages above: `rgbd_rbf.io` builds on it (poses of /tf), and
+the support plane (RANSAC, `PlaneFit`) lives in `rgbd_rbf.segmentation`. The names are
+imported on first use, so the readers' quaternions do not load the compiled kernels.
 
 Examples
 --------
 >>> import numpy as np
+>>> from rgbd_rbf.geometry import backproject
 >>> from rgbd_rbf.io import KINECT_V1
 >>> points_cam = backproject(np.full((480, 640), 2.0, np.float32), KINECT_V1)
 >>> points_cam[0, 0].round(4)  # the top-left pixel's ray, 2 m away
@@ -20,21 +23,44 @@ array([-1.2171, -0.9124,  2.    ], dtype=float32)
 
 from __future__ import annotations
 
-from typing import Any
+import importlib
+from typing import TYPE_CHECKING, Any
 
-from rgbd_rbf.geometry.camera import backproject, backproject_reference
-from rgbd_rbf.geometry.frames import transform_points
+if TYPE_CHECKING:  # the names below are imported on first use (``__getattr__``)
+    from .camera import backproject, backproject_reference
+    from .frames import transform_points
+    from .quaternions import matrix_to_quaternion, pose_matrix, quaternion_to_matrix, slerp
 
-__all__ = ["backproject", "backproject_reference", "transform_points"]
+# public name -> the submodule defining it
+_EXPORTS = {
+    "backproject": "camera",
+    "backproject_reference": "camera",
+    "transform_points": "frames",
+    "matrix_to_quaternion": "quaternions",
+    "pose_matrix": "quaternions",
+    "quaternion_to_matrix": "quaternions",
+    "slerp": "quaternions",
+}
 
-# names that lived here before the plane fit moved to segmentation (resolved on first use, so
-# that geometry does not import the stage above it)
-_MOVED = ("PlaneFit", "fit_plane_ransac", "floor_mask", "plane_inliers", "refine_plane")
+__all__ = [
+    "backproject",
+    "backproject_reference",
+    "matrix_to_quaternion",
+    "pose_matrix",
+    "quaternion_to_matrix",
+    "slerp",
+    "transform_points",
+]
 
 
 def __getattr__(name: str) -> Any:
-    if name in _MOVED:
-        from rgbd_rbf.segmentation import planes
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
 
-        return getattr(planes, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})

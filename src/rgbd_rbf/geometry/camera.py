@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from rgbd_rbf._compiled import kernel
+from rgbd_rbf._runtime.kernels import kernel
 from rgbd_rbf.errors import InputError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only

@@ -27,8 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from rgbd_rbf.geometry.quaternions import pose_matrix
+
 from ..errors import FileFormatError, InputError
-from ..rotations import pose_matrix
 from ._align import align_color_to_depth
 from ._bagfile import Bag, BagTopics
 from ._undistort import Undistortion

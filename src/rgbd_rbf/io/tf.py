@@ -19,8 +19,9 @@ from typing import Any
 
 import numpy as np
 
+from rgbd_rbf.geometry.quaternions import pose_matrix, slerp
+
 from ..errors import InputError
-from ..rotations import pose_matrix, slerp
 from ._bagfile import Bag
 
 __all__ = ["TF_MESSAGE", "BagPoses", "TransformBuffer"]

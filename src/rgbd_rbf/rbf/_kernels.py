@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from rgbd_rbf._compiled import kernel
+from rgbd_rbf._runtime.kernels import kernel
 
 __all__ = [
     "log_network_outputs",

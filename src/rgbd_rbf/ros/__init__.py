@@ -1,7 +1,7 @@
 """Detections back into ROS, without ROS installed: messages, bags, ``/tf``.
 
-``DetectionRecorder`` writes what `rgbd_rbf.tracking.watch` finds as a ROS 2 bag (MCAP by
-default, message definitions inside) of ``vision_msgs/msg/Detection3DArray`` and
+``DetectionRecorder`` writes what `rgbd_rbf.recognition.tracking.watch` finds as a ROS 2 bag
+(MCAP by default, message definitions inside) of ``vision_msgs/msg/Detection3DArray`` and
 ``visualization_msgs/msg/MarkerArray``, one of each per input frame, stamped with the input
 depth image's header (poses from ``/tf`` are read in `rgbd_rbf.io.tf`). Needs the extra
 ``bags`` (rosbags).

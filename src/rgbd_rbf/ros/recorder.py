@@ -25,7 +25,7 @@ class DetectionRecorder:
 
     Each frame gives one ``vision_msgs/msg/Detection3DArray`` on ``/rgbd_rbf/detections`` and
     one ``visualization_msgs/msg/MarkerArray`` on ``/rgbd_rbf/markers``, stamped (header and
-    bag time) with the frame's `rgbd_rbf.tracking.FrameHeader` — the input depth image's
+    bag time) with the frame's `rgbd_rbf.recognition.tracking.FrameHeader` — the input depth image's
     header stamp and frame id. A frame without a header (a folder of files) is stamped
     ``index × 1/30 s`` in frame ``camera``.
 
@@ -83,15 +83,15 @@ class DetectionRecorder:
         self._writer.close()
 
     def write(self, watched: Any) -> None:
-        """Write one `rgbd_rbf.tracking.WatchedFrame`. (no header: stamped ``index × 1/30 s``).
+        """Write one `~rgbd_rbf.recognition.tracking.WatchedFrame` (no header: ``index × 1/30 s``).
 
         Examples
         --------
         >>> import tempfile, pathlib
         >>> import numpy as np
         >>> from rosbags.rosbag2 import Reader
-        >>> from rgbd_rbf.pipeline import DetectedObject
-        >>> from rgbd_rbf.tracking import WatchedFrame
+        >>> from rgbd_rbf.recognition.pipeline import DetectedObject
+        >>> from rgbd_rbf.recognition.tracking import WatchedFrame
         >>> pts = np.array([[0, 0, 1], [0.1, 0, 1], [0, 0.1, 1.02]], np.float32)
         >>> obj = DetectedObject(1, np.arange(3), (1, 3), pts, np.zeros((3, 3), np.uint8),
         ...                      np.zeros(12), ("cup",), np.array([0.9]), np.array(["cup"]))

@@ -6,12 +6,12 @@
   floor or table does not glue objects together.
 - `regions`: `segment_points`, regions of grid neighbours closer than a gap (PCL-identical,
   compiled); `region_indices` / `region_order`, `region_stats`: per-region pixels and summaries.
-- `frame`: `segment_frame`, both steps with the defaults a user should get; `FrameBuffers`
-  the same into buffers reused frame after frame (streams).
+- `depth_gap_frame`: `segment_frame`, both steps with the defaults a user should get;
+  `FrameBuffers` the same into buffers reused frame after frame (streams).
 - `supports`: `remove_support_planes`, every support surface facing up (floor, table, shelf,
-  stool top) → `SupportSurfaces` of `SupportPlane` (issue 14).
+  stool top) → `SupportSurfaces` of `SupportPlane`.
 - `convexity`: `segment_convex`, regions parted by depth gaps and concave creases (the idea of
-  LCCP on the organized grid), so that touching objects come apart (issue 14).
+  LCCP on the organized grid), so that touching objects come apart.
 
 The compiled kernels are private (`_components`, `_masks`, `_ransac`, `_convexity_kernels`,
 `_region_kernels`, `_support_kernels`), each beside a plain
@@ -27,7 +27,7 @@ array([[1, 1, 2, 0]], dtype=int32)
 """
 
 from rgbd_rbf.segmentation.convexity import segment_convex
-from rgbd_rbf.segmentation.frame import FrameBuffers, FrameSegmentation, segment_frame
+from rgbd_rbf.segmentation.depth_gap_frame import FrameBuffers, FrameSegmentation, segment_frame
 from rgbd_rbf.segmentation.planes import (
     PlaneFit,
     fit_plane_ransac,

@@ -22,7 +22,7 @@ from typing import TypeAlias
 import numpy as np
 from numpy.typing import NDArray
 
-from rgbd_rbf._compiled import kernel
+from rgbd_rbf._runtime.kernels import kernel
 
 Flat32: TypeAlias = NDArray[np.float32]  # organized points, (H, W, 3) or flattened (3·H·W,)
 Labels: TypeAlias = NDArray[np.int32]  # label image (H, W) or flattened, or label tables

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from rgbd_rbf._compiled import kernel
+from rgbd_rbf._runtime.kernels import kernel
 
 __all__ = ["finite_into", "plane_masks", "signed_distance32"]
 

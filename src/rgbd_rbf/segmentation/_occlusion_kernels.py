@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rgbd_rbf._compiled import kernel
+from rgbd_rbf._runtime.kernels import kernel
 
 __all__ = ["line_bridges"]
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rgbd_rbf._compiled import kernel
+from rgbd_rbf._runtime.kernels import kernel
 from rgbd_rbf.segmentation._components import _close
 
 __all__ = ["finish_regions", "label_leftovers", "label_seeds"]

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rgbd_rbf._compiled import kernel
+from rgbd_rbf._runtime.kernels import kernel
 from rgbd_rbf.segmentation._components import _close
 
 __all__ = ["band_touching", "cell_areas", "every_nth", "largest_patch"]

@@ -1,6 +1,6 @@
 """Scale-out: the per-class networks on several cores or a cluster (and the feature alias).
 
-Two back ends, one interface (`rgbd_rbf._workers`, shared with
+Two back ends, one interface (`rgbd_rbf._runtime.workers`, shared with
 :func:`rgbd_rbf.datasets.compute_features`, which takes ``n_jobs=`` / ``client=`` itself):
 
 * **joblib** (installed with scikit-learn): ``n_jobs`` worker processes on this machine;
@@ -23,13 +23,13 @@ from typing import Any
 
 import numpy as np
 
-from ._workers import check_jobs as _check_jobs
-from ._workers import dask_client
-from ._workers import map_tasks as _map
-from .classify import ClassifierState, Options
-from .datasets.cache import FeatureTable, compute_features
-from .datasets.manifest import Manifest
-from .errors import InputError
+from rgbd_rbf._runtime.workers import check_jobs as _check_jobs
+from rgbd_rbf._runtime.workers import dask_client
+from rgbd_rbf._runtime.workers import map_tasks as _map
+from rgbd_rbf.classify import ClassifierState, Options
+from rgbd_rbf.datasets.cache import FeatureTable, compute_features
+from rgbd_rbf.datasets.manifest import Manifest
+from rgbd_rbf.errors import InputError
 
 __all__ = [
     "compute_features_parallel",
@@ -69,7 +69,7 @@ def compute_features_parallel(
     True
     """
     warnings.warn(
-        "rgbd_rbf.parallel.compute_features_parallel is deprecated; use "
+        "rgbd_rbf.models.parallel.compute_features_parallel is deprecated; use "
         "rgbd_rbf.datasets.compute_features(manifest, n_jobs=..., client=...)",
         FutureWarning,
         stacklevel=2,
@@ -82,7 +82,7 @@ def compute_features_parallel(
 
 def _fit_class(label: Any, X: np.ndarray, y: np.ndarray, params: dict[str, Any]) -> Any:
     """Train one class's networks alone (what a serial fit does for that class)."""
-    from .classify import RBFSetClassifier
+    from rgbd_rbf.classify import RBFSetClassifier
 
     mask = y == label
     return RBFSetClassifier(**params).fit(X[mask], y[mask])
@@ -154,7 +154,7 @@ def fit_parallel(X: Any, y: Any, n_jobs: int = 2, *, client: Any = None, **param
     >>> bool((a.decision_function(X) == b.decision_function(X)).all())
     True
     """
-    from .classify import RBFSetClassifier
+    from rgbd_rbf.classify import RBFSetClassifier
 
     Options(**params).check_independent("fit_parallel")
     workers = _check_jobs(n_jobs) if client is None else 0
@@ -190,7 +190,7 @@ def merge_class_models(parts: Sequence[Any]) -> Any:
     >>> merge_class_models([a, b]).classes_.tolist()
     ['box', 'cup']
     """
-    from .classify import RBFSetClassifier
+    from rgbd_rbf.classify import RBFSetClassifier
 
     if not parts:
         raise InputError("merge_class_models needs at least one fitted model")

@@ -9,7 +9,7 @@ import pytest
 
 from rgbd_rbf import RBFSetClassifier, load_model, save_model
 from rgbd_rbf.errors import InputError, ModelFileError
-from rgbd_rbf.persistence import FORMAT_VERSION, load_predictor
+from rgbd_rbf.models.persistence import FORMAT_VERSION, load_predictor
 
 
 def _data(seed=0, n_classes=3, n=15):
@@ -228,7 +228,7 @@ def test_file_like_bytes_are_not_unpickled(tmp_path):
 
 
 def test_metadata_round_trip(tmp_path, model_and_data):
-    from rgbd_rbf.persistence import read_model_metadata
+    from rgbd_rbf.models.persistence import read_model_metadata
 
     model, X = model_and_data
     meta = {"features": {"units": "si", "colour": "cartesian", "clean": True}, "preset": "robust"}
@@ -239,7 +239,7 @@ def test_metadata_round_trip(tmp_path, model_and_data):
 
 
 def test_bad_metadata_is_refused(tmp_path, model_and_data):
-    from rgbd_rbf.persistence import read_model_metadata
+    from rgbd_rbf.models.persistence import read_model_metadata
 
     model, _ = model_and_data
     with pytest.raises(InputError, match="metadata must be a dict"):

@@ -1,4 +1,7 @@
-"""`rgbd_rbf.tracking`: incremental fusion equals the batch rules, tracks closed, state bounded."""
+"""`rgbd_rbf.recognition.tracking`: incremental fusion equals the batch rules, tracks closed.
+
+And the state stays bounded.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +10,7 @@ import pytest
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.fusion import fuse_scores, fuse_sets_intersection
-from rgbd_rbf.tracking import FUSION_RULES, Track, Tracker
+from rgbd_rbf.recognition.tracking import FUSION_RULES, Track, Tracker
 
 
 def _views(seed: int, n_views: int, k: int = 4) -> tuple[np.ndarray, np.ndarray]:

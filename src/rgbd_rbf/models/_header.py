@@ -14,10 +14,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .errors import ModelFileError
+from rgbd_rbf.errors import ModelFileError
 
 if TYPE_CHECKING:  # the classifier is imported when a model is read
-    from .classify import ClassifierState, Options, StateLayout
+    from rgbd_rbf.classify import ClassifierState, Options, StateLayout
 
 __all__ = ["build_state"]
 
@@ -29,7 +29,7 @@ def build_state(
     path: str | PathLike[str], header: dict[str, Any], arrays: dict[str, np.ndarray]
 ) -> tuple[ClassifierState, Options]:
     """Rebuild the learned state and its options from a checked header (no scikit-learn)."""
-    from .classify import ClassifierState, Options, StateError
+    from rgbd_rbf.classify import ClassifierState, Options, StateError
 
     if header["estimator"] != "RBFSetClassifier":
         raise ModelFileError(path, f"holds a {header['estimator']!r}, not an RBFSetClassifier")
@@ -106,7 +106,7 @@ def _params(saved: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any]:
 
 def _layout(header: dict[str, Any]) -> StateLayout:
     """Return the `StateLayout` the header records (its own checks come after)."""
-    from .classify import StateLayout
+    from rgbd_rbf.classify import StateLayout
 
     return StateLayout(
         classes=_classes(header["classes"], header["classes_dtype"]),

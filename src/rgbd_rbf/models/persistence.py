@@ -8,7 +8,7 @@ The file is a plain numpy ``.npz`` (a zip of ``.npy`` arrays, each with a CRC-32
   ``group_names``, ``n_features_in``, ``sigma`` and ``n_nodes`` (n_classes × n_groups);
 * ``centers_{k}_{g}`` ``(n_nodes, n_columns_g)`` float64 and ``weights_{k}_{g}``
   ``(n_nodes,)`` float64: the nodes of the network of class ``k`` and group ``g``;
-* since format version 2, the learned state of the options beyond the paper (issue 6):
+* since format version 2, the learned state of the options beyond the paper:
   ``learned_input_shift`` / ``learned_input_scale`` ``(n_features,)`` float64 (the frozen
   global scaling), ``learned_log_columns`` ``(m,)`` int64, ``learned_pooled`` ``(2,)``
   float64 (pooled conformal threshold, NaN if uncalibrated, and 1.0/0.0 for its exactness),
@@ -47,12 +47,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._model_header import build_state
-from ._version import __version__
-from .errors import InputError, ModelFileError
+from rgbd_rbf._version import __version__
+from rgbd_rbf.errors import InputError, ModelFileError
+from rgbd_rbf.models._header import build_state
 
 if TYPE_CHECKING:  # the classifier is imported when a model is read or written
-    from .classify import RBFSetClassifier, SetPredictor
+    from rgbd_rbf.classify import RBFSetClassifier, SetPredictor
 
 __all__ = [
     "FORMAT_NAME",
@@ -177,7 +177,7 @@ def save_model(
         "header": np.frombuffer(header, dtype=np.uint8),
         **model.state_.to_arrays(FORMAT_VERSION),
     }
-    from .io import atomic_write
+    from rgbd_rbf.io import atomic_write
 
     return atomic_write(path, lambda fh: np.savez(fh, allow_pickle=False, **arrays))
 
@@ -383,7 +383,7 @@ def _build_model(
     path: str | PathLike[str], header: dict[str, Any], arrays: dict[str, np.ndarray]
 ) -> RBFSetClassifier:
     """Rebuild the estimator from a checked header and its arrays."""
-    from .classify import RBFSetClassifier
+    from rgbd_rbf.classify import RBFSetClassifier
 
     state, options = build_state(path, header, arrays)
     return RBFSetClassifier.from_state(state, **options.params())
@@ -452,7 +452,7 @@ def load_predictor_and_metadata(
     >>> predictor.classes_.tolist(), meta
     (['a'], {'units': 'si'})
     """
-    from .classify import SetPredictor
+    from rgbd_rbf.classify import SetPredictor
 
     header, arrays = _read_file(path)
     state, options = build_state(path, header, arrays)

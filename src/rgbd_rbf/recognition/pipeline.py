@@ -1,7 +1,7 @@
 """The whole frame in one call: segmentation, signatures, label sets (paper Fig. 1).
 
 ``recognize(frame, model)`` removes every support surface (floor, table, shelf), cuts the rest
-of the organized cloud into regions parted by depth gaps (§III) and concave creases (issue 14:
+of the organized cloud into regions parted by depth gaps (§III) and concave creases (so that
 touching objects come apart; ``mode="depth-gap"`` keeps the paper's PCL-identical depth-gap
 regions), computes each region's 12-number signature (§IV) and asks the RBF networks for its
 label set (§V-B).
@@ -12,7 +12,7 @@ Examples
 >>> from rgbd_rbf.io import PointCloud
 >>> xyz = np.full((4, 6, 3), np.nan, np.float32)
 >>> xyz[1:3, 1:3] = [0.0, 0.0, 1.0]
->>> from rgbd_rbf.pipeline import segment
+>>> from rgbd_rbf.recognition.pipeline import segment
 >>> scene = segment(PointCloud(xyz=xyz, rgb=np.zeros((4, 6, 3), np.uint8)),
 ...                 remove_plane=False, min_size=1)
 >>> scene.n_regions, scene.region_pixels(1).tolist()
@@ -26,9 +26,11 @@ from typing import Any
 
 import numpy as np
 
-from rgbd_rbf._results import DetectedObject, Scene
-from rgbd_rbf._scratch import FrameScratch
-from rgbd_rbf._segment_options import (
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.io import Frame, PointCloud, as_frame
+from rgbd_rbf.recognition._results import DetectedObject, Scene
+from rgbd_rbf.recognition._scratch import FrameScratch
+from rgbd_rbf.recognition._segment_options import (
     CONVEXITY_OPTIONS,
     DEPTH_GAP_OPTIONS,
     MODES,
@@ -36,8 +38,6 @@ from rgbd_rbf._segment_options import (
     segment_convex_mode,
     split_mode,
 )
-from rgbd_rbf.errors import InputError
-from rgbd_rbf.io import Frame, PointCloud, as_frame
 
 __all__ = [
     "CONVEXITY_OPTIONS",

@@ -9,7 +9,7 @@ from rgbd_rbf.classify import RBFSetClassifier
 from rgbd_rbf.datasets import compute_features, load_sample_manifest
 from rgbd_rbf.datasets.manifest import Manifest
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.parallel import (
+from rgbd_rbf.models.parallel import (
     compute_features_parallel,
     dask_client,
     fit_parallel,
@@ -160,7 +160,7 @@ def test_strict_and_skipped_rows(sample, tmp_path):
 def test_cli_features_and_train_with_workers(sample, tmp_path):
     from rgbd_rbf.cli import main
     from rgbd_rbf.datasets import read_feature_table
-    from rgbd_rbf.persistence import load_model
+    from rgbd_rbf.models.persistence import load_model
 
     m = str(sample.path)
     for extra, name in (([], "serial"), (["--workers", "2"], "joblib")):

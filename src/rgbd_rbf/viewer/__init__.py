@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import MissingExtraError
+from rgbd_rbf.errors import MissingExtraError
 
 __all__ = ["RerunLogger"]
 
@@ -55,11 +55,11 @@ class RerunLogger:
             self.rec.save(os.fspath(target))
 
     def log(self, watched: Any, tracker: Any) -> None:
-        """Log one :class:`~rgbd_rbf.tracking.WatchedFrame` (images, regions, objects).
+        """Log one :class:`~rgbd_rbf.recognition.tracking.WatchedFrame` (images, regions, objects).
 
         Examples
         --------
-        >>> from rgbd_rbf.tracking import Tracker, watch  # doctest: +SKIP
+        >>> from rgbd_rbf.recognition.tracking import Tracker, watch  # doctest: +SKIP
         >>> log, tracker = RerunLogger("spawn"), Tracker(model.classes_)  # doctest: +SKIP
         >>> for watched in watch(named_frames, model, tracker):  # doctest: +SKIP
         ...     log.log(watched, tracker)
@@ -113,7 +113,7 @@ def _images(frame: Any) -> tuple[np.ndarray | None, np.ndarray]:
 
     The depth of a cloud frame is its points' z (distance along the optical axis).
     """
-    from .io import as_frame
+    from rgbd_rbf.io import as_frame
 
     frame = as_frame(frame)
     return frame.color, frame.z

@@ -1,6 +1,6 @@
 """What the pipeline returns: a segmented `Scene` and its `DetectedObject` regions.
 
-Re-exported by `rgbd_rbf.pipeline`, where they are documented for users.
+Re-exported by `rgbd_rbf.recognition.pipeline`, where they are documented for users.
 """
 
 from __future__ import annotations

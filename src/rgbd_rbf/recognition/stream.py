@@ -1,11 +1,11 @@
 """Recognition on a stream of frames: buffers reused, plane reused, time per stage.
 
 ``run_stream(frames, model)`` yields one `FrameResult` per frame. Behind it one
-`rgbd_rbf.pipeline.FrameRecognizer` keeps its per-pixel buffers (labels, masks, union-find,
-sort, back-projection) from frame to frame, so after the first frame no allocation grows with
-the pixel count, and each frame starts from the previous frame's support plane, refitted only
-when it no longer holds (`rgbd_rbf.segmentation.refine_plane`). A `StreamStats` collects the time
-of every stage of every frame and prints a per-stage summary.
+`rgbd_rbf.recognition.pipeline.FrameRecognizer` keeps its per-pixel buffers (labels, masks,
+union-find, sort, back-projection) from frame to frame, so after the first frame no allocation
+grows with the pixel count, and each frame starts from the previous frame's support plane,
+refitted only when it no longer holds (`rgbd_rbf.segmentation.refine_plane`). A `StreamStats`
+collects the time of every stage of every frame and prints a per-stage summary.
 
 Examples
 --------
@@ -39,7 +39,7 @@ import numpy as np
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import Frame, PointCloud, read_frame
 from rgbd_rbf.io.frame import CLOUD_SUFFIXES
-from rgbd_rbf.pipeline import STAGES, DetectedObject, FrameRecognizer
+from rgbd_rbf.recognition.pipeline import STAGES, DetectedObject, FrameRecognizer
 
 __all__ = ["FrameResult", "StreamStats", "run_stream"]
 
@@ -55,7 +55,7 @@ class FrameResult:
     source : str or None
         The file the frame was read from, when the stream gave a path.
     objects : list of DetectedObject
-        As `rgbd_rbf.pipeline.recognize` returns (they own their arrays).
+        As `rgbd_rbf.recognition.pipeline.recognize` returns (they own their arrays).
     labels : (H, W) int32
         The frame's label image. **A reused buffer**: the next frame overwrites it; copy it to
         keep it.
@@ -64,7 +64,8 @@ class FrameResult:
     plane_reused : bool
         True when the previous frame's plane still held and was kept.
     timings : dict of str to float
-        Seconds per stage (keys of `rgbd_rbf.pipeline.STAGES` that ran, plus ``"total"``).
+        Seconds per stage (keys of `rgbd_rbf.recognition.pipeline.STAGES` that ran, plus
+        ``"total"``).
 
     Examples
     --------
@@ -256,7 +257,7 @@ def run_stream(
     summary_file : text file, optional
         Where ``progress`` prints the summary (default ``sys.stderr``).
     **options
-        As in `rgbd_rbf.pipeline.recognize` (segmentation and signature options).
+        As in `rgbd_rbf.recognition.pipeline.recognize` (segmentation and signature options).
 
     Yields
     ------

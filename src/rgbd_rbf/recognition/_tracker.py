@@ -1,6 +1,6 @@
-"""The bounded tracker behind `rgbd_rbf.tracking`: tracks and their running fused state.
+"""The bounded tracker behind `rgbd_rbf.recognition.tracking`: tracks and their running fused state.
 
-Re-exported by `rgbd_rbf.tracking`, where the tracking model is documented.
+Re-exported by `rgbd_rbf.recognition.tracking`, where the tracking model is documented.
 """
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
-from .fusion import associate, centroids_to_world
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.fusion import associate, centroids_to_world
 
 __all__ = ["FUSION_RULES", "Track", "Tracker"]
 

@@ -26,7 +26,7 @@ operations.
 A module whose key does not match (changed sources, another NumPy or Python) is never loaded:
 it is stale, not wrong, and ``rgbd-rbf compile`` replaces it. ``RGBD_RBF_KERNELS=jit`` in the
 environment ignores the compiled module altogether; ``auto`` (the default) lets the CLI build a
-missing one in the background (`rgbd_rbf._autocompile`), ``manual`` leaves that to
+missing one in the background (`rgbd_rbf._runtime.autocompile`), ``manual`` leaves that to
 ``rgbd-rbf compile``.
 """
 
@@ -46,7 +46,7 @@ from typing import Any, TypeVar, cast
 
 import numpy as np
 
-from ._cachedir import cache_root
+from rgbd_rbf._runtime.cachedir import cache_root
 
 __all__ = [
     "KERNEL_FILES",
@@ -70,8 +70,9 @@ KERNEL_FILES = (
     "segmentation/_region_kernels.py",
     "segmentation/_support_kernels.py",
 )
-_BUILD_FILES = ("_compiled.py", "_compiled_build.py")  # hashed into the key with the kernels
-_PACKAGE = Path(__file__).resolve().parent
+# hashed into the key with the kernels
+_BUILD_FILES = ("_runtime/kernels.py", "_runtime/build.py")
+_PACKAGE = Path(__file__).resolve().parent.parent  # the rgbd_rbf package folder
 _MODE_VARIABLE = "RGBD_RBF_KERNELS"
 
 # scalar kinds of the signature syntax -> the Python types numba's typeof maps to exactly them
@@ -409,13 +410,13 @@ def _import_kernel_modules() -> None:
 
 
 def compile_kernels(*, force: bool = False, verbose: bool = False) -> tuple[Path, bool]:
-    """Compile every entry kernel ahead of time (see `rgbd_rbf._compiled_build.compile_kernels`).
+    """Compile every entry kernel ahead of time (see `rgbd_rbf._runtime.build.compile_kernels`).
 
     Returns
     -------
     (Path, bool)
         The module's path, and whether it was built now (False: it was already there).
     """
-    from ._compiled_build import compile_kernels as build
+    from rgbd_rbf._runtime.build import compile_kernels as build
 
     return build(force=force, verbose=verbose)

@@ -1,7 +1,7 @@
-"""The kernels' two ways to run (`rgbd_rbf._compiled`): argument checks, registry, errors.
+"""The kernels' two ways to run (`rgbd_rbf._runtime.kernels`): argument checks, registry, errors.
 
 The compiled module itself is built and compared with numba's just-in-time kernels on real
-frames in `test_compiled_build.py`; here are the parts that need no C compiler.
+frames in `test_build.py`; here are the parts that need no C compiler.
 """
 
 from __future__ import annotations
@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 
 import rgbd_rbf
-from rgbd_rbf import _compiled, _compiled_build
-from rgbd_rbf._compiled import KERNEL_FILES, parse_arguments
+from rgbd_rbf._runtime import build as _compiled_build
+from rgbd_rbf._runtime import kernels as _compiled
+from rgbd_rbf._runtime.kernels import KERNEL_FILES, parse_arguments
 from rgbd_rbf.cli import main
 from rgbd_rbf.errors import BuildError, MissingExtraError
 
@@ -95,7 +96,7 @@ def _numba_imports(path: Path) -> list[str]:
 
 def test_every_kernel_goes_through_the_registry_and_no_module_calls_numba_itself():
     for path in PACKAGE.rglob("*.py"):
-        if path.name not in ("_compiled.py", "_compiled_build.py"):
+        if path.relative_to(PACKAGE).as_posix() not in ("_runtime/kernels.py", "_runtime/build.py"):
             assert _numba_imports(path) == [], path
     names = {
         f"{rel[:-3].replace('/', '.')}:{name}"
@@ -207,7 +208,7 @@ def test_without_pycc_the_error_names_the_extra(monkeypatch, tmp_path):
 @pytest.fixture
 def would_build(monkeypatch, tmp_path):
     """A process that ran kernels without a module, on a machine that can build: Popen spied."""
-    from rgbd_rbf import _autocompile
+    from rgbd_rbf._runtime import autocompile as _autocompile
 
     started: list[list[str]] = []
     monkeypatch.setenv("RGBD_RBF_CACHE", str(tmp_path))
@@ -219,7 +220,7 @@ def would_build(monkeypatch, tmp_path):
 
 
 def test_a_background_build_starts_once_and_holds_a_lock(would_build):
-    from rgbd_rbf._autocompile import build_in_background
+    from rgbd_rbf._runtime.autocompile import build_in_background
 
     started, lock = would_build
     assert build_in_background() is True and lock.is_file()
@@ -230,7 +231,7 @@ def test_a_background_build_starts_once_and_holds_a_lock(would_build):
 def test_a_stale_lock_is_taken_over(would_build):
     import os
 
-    from rgbd_rbf._autocompile import build_in_background
+    from rgbd_rbf._runtime.autocompile import build_in_background
 
     started, lock = would_build
     lock.parent.mkdir(parents=True)
@@ -242,7 +243,7 @@ def test_a_stale_lock_is_taken_over(would_build):
 
 @pytest.mark.parametrize("mode", ["manual", "jit"])
 def test_no_background_build_unless_the_mode_is_auto(would_build, monkeypatch, mode):
-    from rgbd_rbf._autocompile import build_in_background
+    from rgbd_rbf._runtime.autocompile import build_in_background
 
     started, lock = would_build
     monkeypatch.setenv("RGBD_RBF_KERNELS", mode)
@@ -250,7 +251,7 @@ def test_no_background_build_unless_the_mode_is_auto(would_build, monkeypatch, m
 
 
 def test_a_failed_background_build_leaves_its_line_for_compile_check(monkeypatch, tmp_path, capsys):
-    from rgbd_rbf import _autocompile
+    from rgbd_rbf._runtime import autocompile as _autocompile
 
     def fail(**_):
         raise BuildError("compiling kernels failed (is a C compiler installed?): no cc")

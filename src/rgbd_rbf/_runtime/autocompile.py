@@ -1,7 +1,7 @@
 """The first command that runs kernels without a compiled module builds one, in the background.
 
 numba compiles a kernel the first time it is called and keeps it in its cache; this does the
-same for the ahead-of-time module (`rgbd_rbf._compiled`), so that an installation starts fast
+same for the ahead-of-time module (`rgbd_rbf._runtime.kernels`), so that an installation starts fast
 from its second command on without anyone running ``rgbd-rbf compile``: after a command that
 ran kernels just in time because no module of its key was there, the CLI starts one detached
 ``compile`` process at low priority (``nice`` 10) and says so in one line on stderr. The
@@ -25,14 +25,14 @@ import sysconfig
 import time
 from pathlib import Path
 
-from . import _compiled
+from rgbd_rbf._runtime import kernels as _compiled
 
 __all__ = ["BUILD_ERROR_FILE", "LOCK_FILE", "build_in_background", "last_build_error"]
 
 LOCK_FILE = ".building"
 BUILD_ERROR_FILE = "last-build-error.txt"
 _STALE_LOCK_S = 1800.0
-_CHILD = "import sys; from rgbd_rbf._autocompile import _build; _build(sys.argv[1])"
+_CHILD = "import sys; from rgbd_rbf._runtime.autocompile import _build; _build(sys.argv[1])"
 
 
 def _can_build() -> bool:
@@ -92,7 +92,7 @@ def build_in_background() -> bool:
 
 def _build(lock: str) -> None:
     """Run as the detached child: build, leave a failure's one line behind, release the lock."""
-    from .errors import RGBDRBFError
+    from rgbd_rbf.errors import RGBDRBFError
 
     folder = Path(lock).parent
     os.nice(10)

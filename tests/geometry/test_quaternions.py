@@ -1,4 +1,4 @@
-"""`rgbd_rbf.rotations`: quaternions ↔ matrices, slerp, poses."""
+"""`rgbd_rbf.geometry.quaternions`: quaternions ↔ matrices, slerp, poses."""
 
 from __future__ import annotations
 
@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.rotations import matrix_to_quaternion, pose_matrix, quaternion_to_matrix, slerp
+from rgbd_rbf.geometry.quaternions import (
+    matrix_to_quaternion,
+    pose_matrix,
+    quaternion_to_matrix,
+    slerp,
+)
 
 
 def _random_rotations(n: int, seed: int = 0) -> np.ndarray:

@@ -1,6 +1,7 @@
 """How the convexity mode's options split between its two steps (supports, regions).
 
-Private; used by `rgbd_rbf.pipeline` (which exports the constants) and `rgbd_rbf._scratch`.
+Private; used by `rgbd_rbf.recognition.pipeline` (which exports the constants) and
+`rgbd_rbf.recognition._scratch`.
 """
 
 from __future__ import annotations

@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
-from .io import CameraIntrinsics, Frame, PointCloud
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.io import CameraIntrinsics, Frame, PointCloud
 
 __all__ = [
     "cloud_from_numpy",

@@ -107,7 +107,7 @@ class WatchedFrame:
 
         Examples
         --------
-        >>> from rgbd_rbf.pipeline import DetectedObject
+        >>> from rgbd_rbf.recognition.pipeline import DetectedObject
         >>> pts = np.array([[0, 0, 1], [0.02, 0, 1]], np.float32)
         >>> obj = DetectedObject(1, np.arange(2), (1, 2), pts, np.zeros((2, 3), np.uint8),
         ...                      np.zeros(12), ("a",), np.array([0.9]), np.array(["a"]))
@@ -163,7 +163,7 @@ def _centroid(obj: Any) -> np.ndarray:
 
 
 class _NoStats:
-    """A `rgbd_rbf.stream.StreamStats` that keeps nothing.
+    """A `rgbd_rbf.recognition.stream.StreamStats` that keeps nothing.
 
     watch reports no per-stage table, so it keeps no per-stage figures at all.
     """
@@ -177,7 +177,7 @@ class _NoStats:
 
 
 def _recognized(frames: Any, model: Any, options: dict[str, Any]) -> Any:
-    """``(objects, labels)`` per frame: `rgbd_rbf.stream.run_stream`."""
+    """``(objects, labels)`` per frame: `rgbd_rbf.recognition.stream.run_stream`."""
     from .stream import run_stream
 
     for result in run_stream(frames, model, stats=_NoStats(), **options):
@@ -200,7 +200,7 @@ def watch(
     tracker : Tracker
         Filled as frames go (its tracks hold the fused label sets).
     **options
-        Segmentation / signature options of `rgbd_rbf.pipeline.recognize`.
+        Segmentation / signature options of `rgbd_rbf.recognition.pipeline.recognize`.
 
     Examples
     --------

@@ -21,11 +21,11 @@ from pathlib import Path
 import pytest
 
 import rgbd_rbf
-from rgbd_rbf._autocompile import _can_build
+from rgbd_rbf._runtime.autocompile import _can_build
 
 pytestmark = [pytest.mark.slow, pytest.mark.real]
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).parents[1] / "data"
 SAMPLE = Path(rgbd_rbf.__file__).parent / "datasets/sample"
 DESK = SAMPLE / "uw-scenes-v1/rgbd-dataset/desk/desk_1"
 
@@ -93,7 +93,7 @@ def _frames(shared: Path | None) -> list[str]:
 
 @pytest.fixture(scope="module")
 def shared() -> Path | None:
-    folder = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+    folder = Path(__file__).resolve().parents[2].parent / "shared" / "data"
     return folder if folder.is_dir() else None
 
 
@@ -165,7 +165,7 @@ def test_training_gives_the_same_model(cache, tmp_path):
 _FALLBACK = """
 import sys
 import numpy as np
-from rgbd_rbf._compiled import kernels_compiled
+from rgbd_rbf._runtime.kernels import kernels_compiled
 from rgbd_rbf.geometry.camera import _backproject_kernel
 assert kernels_compiled() and "numba" not in sys.modules
 depth = np.full((2, 3), 2.0)  # float64: not the declared float32, so numba runs it

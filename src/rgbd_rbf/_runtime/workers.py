@@ -1,7 +1,7 @@
 """Where work runs: this process, joblib worker processes, or a Dask cluster.
 
 The package's one back end for ``n_jobs=`` / ``client=`` (scikit-learn's idiom), used by
-`rgbd_rbf.datasets.compute_features` and `rgbd_rbf.parallel.fit_parallel`:
+`rgbd_rbf.datasets.compute_features` and `rgbd_rbf.models.parallel.fit_parallel`:
 
 * ``n_jobs=None`` or ``1``: in this process, in order;
 * ``n_jobs=N`` (``-1``: every core): joblib (installed with scikit-learn) worker processes;

@@ -1,7 +1,8 @@
 """Building the compiled kernels' module with ``numba.pycc`` (``rgbd-rbf compile``).
 
 Its own module because only a build needs it: numba, pycc and setuptools are imported here,
-and a command that runs the compiled kernels never imports this file (see `rgbd_rbf._compiled`).
+and a command that runs the compiled kernels never imports this file (see
+`rgbd_rbf._runtime.kernels`).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, cast
 
-from ._compiled import (
+from rgbd_rbf._runtime.kernels import (
     _KERNELS,
     _digest,
     _digest_path,
@@ -58,7 +59,7 @@ def compile_kernels(*, force: bool = False, verbose: bool = False) -> tuple[Path
     rgbd_rbf.errors.BuildError
         When the C compiler or the linker is missing or fails.
     """
-    from .errors import BuildError, MissingExtraError
+    from rgbd_rbf.errors import BuildError, MissingExtraError
 
     target = compiled_path()
     if not force and up_to_date():

@@ -5,7 +5,7 @@ from rgbd_rbf.classify import RBFSetClassifier
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.features import compute_signature
 from rgbd_rbf.io import CameraIntrinsics, Frame, PointCloud, RGBDFrame
-from rgbd_rbf.pipeline import recognize, segment
+from rgbd_rbf.recognition.pipeline import recognize, segment
 
 K = CameraIntrinsics(100.0, 100.0, 39.5, 29.5, 80, 60)
 
@@ -126,7 +126,7 @@ def test_recognize_equals_the_reference_route_on_the_pcl_scene(pcl_scene):
 @pytest.mark.shared
 @pytest.mark.parametrize("mode", ["depth-gap", "convexity"])
 def test_a_recognizer_reuses_its_buffers_and_the_plane(pcl_scene, mode):
-    from rgbd_rbf.pipeline import STAGES, FrameRecognizer
+    from rgbd_rbf.recognition.pipeline import STAGES, FrameRecognizer
 
     model = _model_for(_reference_objects(pcl_scene)[1])
     run = FrameRecognizer(model, mode=mode)
@@ -199,7 +199,7 @@ def test_top_level_segment_is_the_pipeline_segment():
 
 
 def test_label_sets_follow_predict_set_for_every_combine():
-    from rgbd_rbf.pipeline import label_sets
+    from rgbd_rbf.recognition.pipeline import label_sets
 
     rng = np.random.default_rng(0)
     X, y = rng.normal(size=(40, 12)), ["a", "b"] * 20
@@ -211,7 +211,7 @@ def test_label_sets_follow_predict_set_for_every_combine():
 
 
 def test_a_recognizer_follows_a_change_of_frame_size_and_rgbd_frames():
-    from rgbd_rbf.pipeline import FrameRecognizer
+    from rgbd_rbf.recognition.pipeline import FrameRecognizer
 
     frame = _table_with_box()
     run = FrameRecognizer(_box_model(frame), min_size=50)
@@ -222,7 +222,7 @@ def test_a_recognizer_follows_a_change_of_frame_size_and_rgbd_frames():
 
 
 def test_recognizer_errors():
-    from rgbd_rbf.pipeline import FrameRecognizer
+    from rgbd_rbf.recognition.pipeline import FrameRecognizer
 
     frame = _table_with_box()
     with pytest.raises(InputError, match="unknown option"):

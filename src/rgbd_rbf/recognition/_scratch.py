@@ -1,4 +1,4 @@
-"""Per-pixel buffers a `rgbd_rbf.pipeline.FrameRecognizer` keeps from frame to frame."""
+"""Per-pixel buffers a `rgbd_rbf.recognition.pipeline.FrameRecognizer` keeps from frame to frame."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from rgbd_rbf._segment_options import supports
+from rgbd_rbf.recognition._segment_options import supports
 
 __all__ = ["FrameScratch"]
 

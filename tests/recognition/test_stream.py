@@ -6,8 +6,8 @@ import pytest
 from rgbd_rbf.classify import RBFSetClassifier
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import CameraIntrinsics, PointCloud, RGBDFrame, write_pcd
-from rgbd_rbf.pipeline import recognize
-from rgbd_rbf.stream import FrameResult, StreamStats, run_stream
+from rgbd_rbf.recognition.pipeline import recognize
+from rgbd_rbf.recognition.stream import FrameResult, StreamStats, run_stream
 
 K = CameraIntrinsics(100.0, 100.0, 39.5, 29.5, 80, 60)
 
@@ -99,7 +99,7 @@ def test_stream_errors(model):
 
 
 def test_stream_stats_memory_is_bounded_and_counts_every_frame():
-    from rgbd_rbf.stream import MEDIAN_WINDOW
+    from rgbd_rbf.recognition.stream import MEDIAN_WINDOW
 
     stats = StreamStats()
     n = MEDIAN_WINDOW + 500
