@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rgbd_rbf.features import SIGNATURE_NAMES, compute_signature, uw_object_points
+from rgbd_rbf.features import SIGNATURE_NAMES, cleaned_points, compute_signature
 from rgbd_rbf.io.uw import read_uw_crop
 
 DEFAULT_ROOT = Path(__file__).resolve().parents[2] / "shared" / "data" / "uw-rgbd-object-cv2015"
@@ -30,7 +30,7 @@ def view_signatures(path: Path) -> dict[str, np.ndarray] | None:
     if not crop.mask_from_file:
         return None  # apple_1_1_22: no mask, the object is not separated from the table
     raw = compute_signature(crop.points, crop.colors, units="paper")
-    points, colours = uw_object_points(crop)
+    points, colours = cleaned_points(crop.organized_points, crop.color, crop.mask)
     clean = compute_signature(points, colours, units="paper")
     degrees = compute_signature(points, colours, units="paper", colour="degrees")
     return {"raw": raw, "clean": clean, "degrees": degrees}

@@ -46,7 +46,7 @@ def test_the_warning_points_at_the_importing_line():
 
 
 def test_a_name_that_never_existed_is_still_an_import_error():
-    with pytest.raises(ModuleNotFoundError, match="rgbd_rbf.no_such_module"):
+    with pytest.raises(ModuleNotFoundError, match=r"rgbd_rbf\.no_such_module"):
         importlib.import_module("rgbd_rbf.no_such_module")
 
 

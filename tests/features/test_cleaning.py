@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
+from rgbd_rbf.datasets import ManifestRow, load_object
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.features import clean_object_points, pca_box_extents, uw_object_points
+from rgbd_rbf.features import clean_object_points, cleaned_points, pca_box_extents
 from rgbd_rbf.io.uw import read_uw_crop
 
 
@@ -62,6 +63,10 @@ def largest_extent(points):
     return float(pca_box_extents(points)[0])
 
 
+def uw_object_points(crop):
+    return cleaned_points(crop.organized_points, crop.color, crop.mask)
+
+
 @pytest.mark.real
 def test_cleaning_shipped_banana_and_apple_views(test_data):
     figures = {}
@@ -74,10 +79,10 @@ def test_cleaning_shipped_banana_and_apple_views(test_data):
         low, high = (0.07, 0.095) if name.startswith("apple") else (0.17, 0.20)
         assert low < clean < high, (name, clean)
         assert raw > 1.5 * clean
-    raw_points, _ = uw_object_points(
-        read_uw_crop(test_data / "uw" / "ball_1_1_1_crop.png"), clean=False
-    )
-    assert len(raw_points) == len(read_uw_crop(test_data / "uw" / "ball_1_1_1_crop.png").points)
+    # the dataset layer's uncleaned points are the crop's own
+    ball = test_data / "uw" / "ball_1_1_1_crop.png"
+    raw_points, _ = load_object(ManifestRow(ball, ""), clean=False)
+    assert np.array_equal(raw_points, read_uw_crop(ball).points)
 
 
 @pytest.mark.real

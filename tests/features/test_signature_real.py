@@ -4,10 +4,10 @@ import pytest
 from rgbd_rbf.features import (
     FEATURE_GROUPS,
     clean_object_points,
+    cleaned_points,
     compute_signature,
     compute_signatures,
     signatures_from_labels,
-    uw_object_points,
 )
 from rgbd_rbf.io.uw import read_uw_crop
 
@@ -17,7 +17,8 @@ APPLES = ("apple_1_1_100", "apple_1_2_50", "apple_1_4_50")
 
 
 def cleaned(test_data, name):
-    return uw_object_points(read_uw_crop(test_data / "uw" / f"{name}_crop.png"))
+    crop = read_uw_crop(test_data / "uw" / f"{name}_crop.png")
+    return cleaned_points(crop.organized_points, crop.color, crop.mask)
 
 
 def test_red_apple_hue_jumps_in_degrees_but_not_in_cartesian_form(test_data):

@@ -193,10 +193,13 @@ def _object_points(
 def _crop_points(
     row: ManifestRow, _region: object, clean: bool, _base: Path | None
 ) -> tuple[np.ndarray, np.ndarray]:
-    from rgbd_rbf.features import uw_object_points
+    from rgbd_rbf.features import cleaned_points
     from rgbd_rbf.io.uw import read_uw_crop
 
-    return uw_object_points(read_uw_crop(row.path), clean=clean)
+    crop = read_uw_crop(row.path)
+    if not clean:
+        return crop.points, crop.colors
+    return cleaned_points(crop.organized_points, crop.color, crop.mask)
 
 
 def _labelled_points(

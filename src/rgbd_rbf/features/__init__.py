@@ -2,8 +2,8 @@
 
 Arrays in, arrays out. ``compute_signature`` is the one-region reference;
 ``compute_signatures`` and ``signatures_from_labels`` compute many regions in one pass (numba
-kernel, with a numpy twin). ``clean_object_points`` drops flying pixels and background from an
-object's mask first (needed on the UW RGB-D Object crops).
+kernel, with a numpy twin). ``clean_object_points`` / ``cleaned_points`` drop flying pixels
+and background from an object's mask first (needed on the UW RGB-D Object crops).
 
 Examples
 --------
@@ -15,7 +15,7 @@ Examples
 """
 
 from rgbd_rbf.features.box import OrientedBox, oriented_box
-from rgbd_rbf.features.cleaning import clean_object_points, uw_object_points
+from rgbd_rbf.features.cleaning import clean_object_points, cleaned_points
 from rgbd_rbf.features.colour import circular_mean_hue, hsv_to_cartesian, rgb_to_hsv
 from rgbd_rbf.features.shape import mass_variances, pca_box_extents, principal_axes
 from rgbd_rbf.features.signature import (
@@ -32,6 +32,7 @@ __all__ = [
     "OrientedBox",
     "circular_mean_hue",
     "clean_object_points",
+    "cleaned_points",
     "compute_signature",
     "compute_signatures",
     "hsv_to_cartesian",
@@ -41,5 +42,4 @@ __all__ = [
     "principal_axes",
     "rgb_to_hsv",
     "signatures_from_labels",
-    "uw_object_points",
 ]

@@ -13,16 +13,11 @@ segmentation idea (§III: points connected without a gap make a region), applied
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from rgbd_rbf.errors import InputError
 
-if TYPE_CHECKING:
-    from rgbd_rbf.io.uw import UWCrop
-
-__all__ = ["clean_object_points", "uw_object_points"]
+__all__ = ["clean_object_points", "cleaned_points"]
 
 
 def clean_object_points(
@@ -36,7 +31,7 @@ def clean_object_points(
     Parameters
     ----------
     xyz : (h, w, 3) float
-        Organized points, metres, NaN where there is no depth (e.g. ``UWCrop.organized_points``).
+        Organized points, metres, NaN where there is no depth (e.g. a UW crop's grid).
     mask : (h, w) bool, optional
         Pixels that may belong to the object; default every pixel with depth.
     max_gap : float
@@ -80,38 +75,38 @@ def clean_object_points(
     return kept
 
 
-def uw_object_points(
-    crop: UWCrop, *, clean: bool = True, max_gap: float = 0.01
+def cleaned_points(
+    xyz: np.ndarray, color: np.ndarray, mask: np.ndarray | None = None, *, max_gap: float = 0.01
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Return a UW crop's object points and colours, cleaned by :func:`clean_object_points`.
+    """Return an organized object's points and colours, cleaned by :func:`clean_object_points`.
 
     Parameters
     ----------
-    crop : UWCrop
-        From :func:`rgbd_rbf.io.uw.read_uw_crop`.
-    clean : bool
-        False returns ``crop.points, crop.colors`` unchanged.
+    xyz : (h, w, 3) float
+        Organized points, metres, NaN where there is no depth.
+    color : (h, w, 3) uint8
+        RGB of every pixel of the grid.
+    mask : (h, w) bool, optional
+        Pixels that may belong to the object, as in :func:`clean_object_points`.
     max_gap : float
         Metres, as in :func:`clean_object_points`.
 
     Returns
     -------
-    points : (N, 3) float64
-        Metres, camera frame.
+    points : (N, 3)
+        The kept pixels' points, in raster order, same dtype as ``xyz``.
     colors : (N, 3) uint8
 
     Examples
     --------
-    >>> from rgbd_rbf.io.uw import read_uw_crop
-    >>> crop = read_uw_crop("tests/data/uw/banana_1_1_50_crop.png")
-    >>> points, colors = uw_object_points(crop)
-    >>> bool(crop.points[:, 2].max() > 3.0), bool(points[:, 2].max() < 1.0)
-    (True, True)
+    >>> import numpy as np
+    >>> xyz = np.zeros((1, 4, 3)); xyz[0, :, 2] = [0.70, 0.701, 2.5, 0.70]
+    >>> points, colors = cleaned_points(xyz, np.zeros((1, 4, 3), np.uint8))
+    >>> points[:, 2].tolist()
+    [0.7, 0.701]
     """
-    if not clean:
-        return crop.points, crop.colors
-    keep = clean_object_points(crop.organized_points, crop.mask, max_gap=max_gap)
-    return crop.organized_points[keep], crop.color[keep]
+    keep = clean_object_points(xyz, mask, max_gap=max_gap)
+    return xyz[keep], color[keep]
 
 
 def _check_grid(

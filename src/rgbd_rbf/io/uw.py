@@ -15,7 +15,8 @@ In 0-based frame coordinates ``(row, col)`` this is a centre of (239, 319): the 
 
 The reader returns the raw masked points. The UW masks hold a few per cent of far-background and
 flying pixels; drop them with :func:`rgbd_rbf.features.clean_object_points` (or
-:func:`rgbd_rbf.features.uw_object_points`) before computing a signature.
+:func:`rgbd_rbf.features.cleaned_points` on ``organized_points``, ``color`` and ``mask``)
+before computing a signature.
 """
 
 from __future__ import annotations

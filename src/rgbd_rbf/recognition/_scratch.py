@@ -49,7 +49,7 @@ class FrameScratch:
         of frame-sized arrays: the cost per frame does not grow along a stream).
         """
         from rgbd_rbf.segmentation import segment_convex
-        from rgbd_rbf.segmentation._components import region_order_into
+        from rgbd_rbf.segmentation.regions import region_order_into
 
         t0 = perf_counter()
         found, opts = supports(xyz, options, previous_plane)

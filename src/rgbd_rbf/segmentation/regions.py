@@ -15,7 +15,14 @@ from numpy.typing import ArrayLike, NDArray
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation import _components
 
-__all__ = ["RegionStats", "region_indices", "region_order", "region_stats", "segment_points"]
+__all__ = [
+    "RegionStats",
+    "region_indices",
+    "region_order",
+    "region_order_into",
+    "region_stats",
+    "segment_points",
+]
 
 
 def segment_points(
@@ -165,6 +172,40 @@ def region_order(labels: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64
     """
     flat = _check_labels(labels)
     return _components.region_order(flat, int(flat.max(initial=0)))
+
+
+def region_order_into(
+    flat_labels: NDArray[np.int32], n_regions: int, order: NDArray[np.int64]
+) -> NDArray[np.int64]:
+    """`region_order` of trusted labels into a kept buffer: a stream's per-frame sort.
+
+    No check and no copy (the caller's labels come from a segmentation, 0..R): the regions'
+    pixels are counting-sorted straight into ``order``, so the cost per frame does not grow
+    with a frame-sized allocation.
+
+    Parameters
+    ----------
+    flat_labels : (H·W,) int32, C-contiguous
+        Raveled labels, 0 = no region, regions 1..``n_regions``.
+    n_regions : int
+        R, the largest label.
+    order : (≥ H·W,) int64
+        Written: ``order[:M]`` are the M labelled pixels' flat indices, region by region.
+
+    Returns
+    -------
+    starts : (R + 1,) int64
+        As in `region_order`.
+
+    Examples
+    --------
+    >>> order = np.empty(4, np.int64)
+    >>> starts = region_order_into(np.array([1, 0, 2, 1], np.int32), 2, order)
+    >>> order[: starts[-1]].tolist(), starts.tolist()
+    ([0, 3, 2], [0, 2, 3])
+    """
+    starts: NDArray[np.int64] = _components.region_order_into(flat_labels, n_regions, order)
+    return starts
 
 
 def _check_labels(labels: ArrayLike) -> NDArray[np.int64]:
