@@ -17,9 +17,9 @@ from PIL import Image
 from rgbd_rbf.classify import RBFSetClassifier
 from rgbd_rbf.cli import main
 from rgbd_rbf.io import Frame, PointCloud, write_pcd
-from rgbd_rbf.pipeline import recognize
-from rgbd_rbf.stream import run_stream
-from rgbd_rbf.tracking import Tracker, watch
+from rgbd_rbf.recognition.pipeline import recognize
+from rgbd_rbf.recognition.stream import run_stream
+from rgbd_rbf.recognition.tracking import Tracker, watch
 
 H, W = 480, 640  # the default camera's (Kinect v1) image size
 
