@@ -113,7 +113,7 @@ def test_bag_folder_with_a_fifo_metadata(tmp_path, files, capsys):
 
 
 def test_kernel_digest_that_is_a_fifo(tmp_path, monkeypatch, capsys):
-    from rgbd_rbf._compiled import compiled_path
+    from rgbd_rbf._runtime.kernels import compiled_path
 
     monkeypatch.setenv("RGBD_RBF_CACHE", str(tmp_path))
     module = compiled_path()

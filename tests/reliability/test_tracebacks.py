@@ -133,7 +133,7 @@ def test_interrupt_inside_a_callback_ends_the_build(tmp_path):
     script = textwrap.dedent(
         """
         import ctypes, os, signal, sys
-        from rgbd_rbf._compiled_build import _interrupt_ends_build
+        from rgbd_rbf._runtime.build import _interrupt_ends_build
         CMP = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.POINTER(ctypes.c_int),
                                ctypes.POINTER(ctypes.c_int))
         calls = []

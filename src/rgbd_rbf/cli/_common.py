@@ -51,7 +51,7 @@ class Parser(argparse.ArgumentParser):
 
 
 def bounded(kind: str, convert: Callable[[str], Any] = float) -> Callable[[str], Any]:
-    """Return an argparse ``type``: a number within `rgbd_rbf.io._limits.RANGES`[kind].
+    """Return an argparse ``type``: a number within `rgbd_rbf._runtime.limits.RANGES`[kind].
 
     A value out of range is an argparse error naming the option (exit code 2), before the
     subcommand runs.
@@ -69,8 +69,8 @@ def bounded(kind: str, convert: Callable[[str], Any] = float) -> Callable[[str],
             raise argparse.ArgumentTypeError(
                 f"expected {'an integer' if convert is int else 'a number'}; got {text!r}"
             ) from None
+        from rgbd_rbf._runtime.limits import check_range
         from rgbd_rbf.errors import InputError
-        from rgbd_rbf.io._limits import check_range
 
         try:
             check_range(kind, value)
@@ -133,7 +133,7 @@ def progress(args: argparse.Namespace) -> bool:
 def settings(args: argparse.Namespace, metadata: dict[str, Any] | None = None) -> Any:
     """Return the signature settings: ``--paper-features``, else a model's, else the default.
 
-    ``metadata`` is what `rgbd_rbf.persistence.read_model_metadata` returns for the model
+    ``metadata`` is what `rgbd_rbf.models.persistence.read_model_metadata` returns for the model
     in use: a model is applied to the signature it was trained on.
     """
     from rgbd_rbf.datasets.table import DEFAULT_SETTINGS, PAPER_SETTINGS, FeatureSettings
@@ -155,7 +155,7 @@ def model_and_settings(args: argparse.Namespace, path: str) -> tuple[Any, dict[s
     is then a `rgbd_rbf.classify.SetPredictor` (same answers, read without importing
     scikit-learn: seconds less start-up) instead of the estimator.
     """
-    from rgbd_rbf import persistence
+    from rgbd_rbf.models import persistence
 
     load = (
         persistence.load_predictor_and_metadata

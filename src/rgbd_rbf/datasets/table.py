@@ -15,9 +15,9 @@ from typing import Literal
 
 import numpy as np
 
+from rgbd_rbf._runtime.limits import check_readable
 from rgbd_rbf.errors import FileFormatError, InputError
 from rgbd_rbf.io import atomic_write
-from rgbd_rbf.io._files import check_readable
 
 from .manifest import ManifestReport, select_split
 

@@ -13,11 +13,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+from .._runtime.limits import check_nesting, check_readable
 from ..errors import FileFormatError, InputError, MissingExtraError
 from ._compressed import COMPRESSED_IMAGE, compressed_kind
 from ._db3 import folder_for_bare_db3
-from ._files import check_readable
-from ._limits import check_nesting
 from ._rosmsg import CAMERA_INFO, COLOR_ENCODINGS, DEPTH_ENCODINGS, FLOAT32, IMAGE, STRING
 
 __all__ = ["Bag", "BagTopics", "bag_topics", "find_topics", "image_kinds", "info_for"]

@@ -28,12 +28,12 @@ from typing import Any, Literal
 
 import numpy as np
 
+from .._runtime.limits import check_range
 from ..errors import FileFormatError, InputError
 from ._bagfile import Bag, BagTopics, bag_topics, find_topics, image_kinds
 from ._caminfo import CameraInfos, Cameras, one_late
 from ._cloud2 import POINT_CLOUD2, cloud_from_pointcloud2
 from ._compressed import COMPRESSED_IMAGE, compressed_color, compressed_depth
-from ._limits import check_range
 from ._rosmsg import (
     CAMERA_INFO,
     color_rgb,

@@ -22,9 +22,9 @@ from typing import Any
 
 import numpy as np
 
+from .._runtime.limits import check_nesting, check_range
 from ..errors import FileFormatError, InputError
 from ._files import atomic_write, check_readable
-from ._limits import check_nesting, check_range
 
 __all__ = [
     "INTRINSICS_PRESETS",

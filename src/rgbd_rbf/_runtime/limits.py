@@ -1,11 +1,13 @@
-"""The one place that bounds what the package accepts: document nesting and numeric ranges.
+"""The one place that bounds what the package accepts: files, document nesting, numbers.
 
-A JSON or YAML document nested thousands deep makes a recursive parser exhaust the stack
-(``RecursionError``); a number far outside what a camera or a scene can be (a focal length
-of 1e308 pixels, a pairing tolerance of 1e300 seconds, a region gap of 1e300 metres)
-overflows later, silently or with a numpy warning. Both are refused here, by one rule each,
-before the value is used: `check_nesting` for documents, `check_range` with the `RANGES` table
-for numbers (``CameraIntrinsics``, the bag reader and the command line's options all use it).
+Every reader opens only what `check_readable` lets through: a regular file, within a size
+when it is read whole (a named pipe waits forever for a writer, ``/dev/zero`` never ends). A
+JSON or YAML document nested thousands deep makes a recursive parser exhaust the stack
+(``RecursionError``): `check_nesting` refuses it before parsing. A number far outside what a
+camera or a scene can be (a focal length of 1e308 pixels, a pairing tolerance of 1e300
+seconds, a region gap of 1e300 metres) overflows later, silently or with a numpy warning:
+`check_range` refuses it by the `RANGES` table (``CameraIntrinsics``, the bag reader and the
+command line's options use it).
 """
 
 from __future__ import annotations
@@ -14,11 +16,13 @@ import math
 import numbers
 import os
 import re
+import stat
 from dataclasses import dataclass
+from pathlib import Path
 
-from ..errors import FileFormatError, InputError
+from rgbd_rbf.errors import FileFormatError, InputError
 
-__all__ = ["MAX_NESTING", "RANGES", "Range", "check_nesting", "check_range"]
+__all__ = ["MAX_NESTING", "RANGES", "Range", "check_nesting", "check_range", "check_readable"]
 
 #: The deepest JSON or YAML document read. The package's own are 2 to 6 levels deep
 #: (intrinsics, camera rigs, a rosbag2 ``metadata.yaml``); CPython's and ruamel's parsers
@@ -182,3 +186,71 @@ def _yaml_too_deep(text: str) -> bool:
             elif token in "]}":
                 flow -= 1
     return False
+
+
+def check_readable(
+    path: str | os.PathLike[str],
+    *,
+    what: str = "a regular file",
+    max_bytes: int | None = None,
+    error: type[FileFormatError] = FileFormatError,
+) -> Path:
+    """Return ``path`` if it names a regular file (of at most ``max_bytes``), else raise.
+
+    The one check every reader of the package makes before opening a file: a folder, a named
+    pipe (reading one waits forever for a writer), a device (``/dev/zero`` never ends) or a
+    socket is refused by what it is, and a file larger than ``max_bytes`` is refused unread.
+    Symbolic links are followed.
+
+    Parameters
+    ----------
+    path : str or path-like
+    what : str, default "a regular file"
+        What the file should be, for the message ("a model file", "a manifest").
+    max_bytes : int, optional
+        The largest file accepted.
+    error : type, default FileFormatError
+        The error raised for a path of the wrong kind or size (`ModelFileError` for models).
+
+    Raises
+    ------
+    FileNotFoundError
+        Nothing at ``path``.
+    FileFormatError
+        Not a regular file, or larger than ``max_bytes`` (of type ``error``).
+
+    Examples
+    --------
+    >>> check_readable("/no/such/file.pcd")
+    Traceback (most recent call last):
+    ...
+    FileNotFoundError: /no/such/file.pcd: no such file
+    >>> check_readable("/dev/zero", what="a model file")
+    Traceback (most recent call last):
+    ...
+    rgbd_rbf.errors.FileFormatError: /dev/zero: is a device, not a model file
+    """
+    p = Path(path)
+    try:
+        st = p.stat()
+    except (FileNotFoundError, NotADirectoryError):
+        raise FileNotFoundError(f"{p}: no such file") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise error(p, f"is {_kind(st.st_mode)}, not {what}")
+    if max_bytes is not None and st.st_size > max_bytes:
+        raise error(
+            p, f"is {st.st_size} bytes, more than {what} holds (at most {max_bytes}): not read"
+        )
+    return p
+
+
+def _kind(mode: int) -> str:
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if stat.S_ISFIFO(mode):
+        return "a named pipe (FIFO)"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    return "not a file"
