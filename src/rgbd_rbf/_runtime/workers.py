@@ -77,10 +77,15 @@ def _distributed() -> Any:
 def check_jobs(n_jobs: int) -> int:
     """Return the number of worker processes ``n_jobs`` asks for (``-1``: every core).
 
+    At most the CPU count: more processes than cores only compete for them (and each holds
+    its own copy of the data and a few semaphores).
+
     Examples
     --------
-    >>> check_jobs(2)
-    2
+    >>> check_jobs(1)
+    1
+    >>> check_jobs(100_000) == (os.cpu_count() or 1)
+    True
     >>> check_jobs(0)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
@@ -90,7 +95,8 @@ def check_jobs(n_jobs: int) -> int:
         raise InputError(
             f"n_jobs must be a positive number of workers (or -1: all cores); got {n_jobs!r}"
         )
-    return int(os.cpu_count() or 1) if n_jobs < 0 else int(n_jobs)
+    cores = int(os.cpu_count() or 1)
+    return cores if n_jobs < 0 else min(int(n_jobs), cores)
 
 
 def n_workers(n_jobs: int | None, client: Any) -> int:
@@ -98,8 +104,8 @@ def n_workers(n_jobs: int | None, client: Any) -> int:
 
     Examples
     --------
-    >>> n_workers(None, None), n_workers(3, None)
-    (1, 3)
+    >>> n_workers(None, None), n_workers(-1, None) == (os.cpu_count() or 1)
+    (1, True)
     """
     if client is not None:
         return max(1, len(client.scheduler_info()["workers"]))

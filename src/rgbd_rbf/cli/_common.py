@@ -224,13 +224,26 @@ def features(
     table = compute_features(
         manifest,
         settings=settings(args, metadata),
-        cache=not args.no_cache,
+        cache=not args.no_cache and usable_cache(),
         progress=progress(args),
         strict=args.strict,
         n_jobs=n_jobs,
         client=client,
     )
     return report_skipped(table, manifest)
+
+
+def usable_cache() -> bool:
+    """Whether the signature cache can be written; if not, say so once and go without it."""
+    from rgbd_rbf.datasets.cache import FeatureCache
+
+    problem = FeatureCache().problem()
+    if problem is not None:
+        print(
+            f"{PROG}: note: signature cache not usable ({problem}): computing without it",
+            file=sys.stderr,
+        )
+    return problem is None
 
 
 def report_skipped(table: Any, manifest: str) -> Any:

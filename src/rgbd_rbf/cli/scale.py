@@ -18,13 +18,38 @@ from . import _common as c
 def add_scale_options(p: argparse.ArgumentParser) -> None:
     """``--workers N`` (joblib processes) and ``--dask local|tcp://HOST:PORT``."""
     p.add_argument(
-        "--workers", type=int, default=1, metavar="N", help="worker processes (joblib; -1: all)"
+        "--workers",
+        type=_workers,
+        default=1,
+        metavar="N",
+        help="worker processes (joblib; -1: one per CPU; at most one per CPU)",
     )
     p.add_argument(
         "--dask",
         metavar="ADDRESS",
         help="run on Dask: 'local' (a LocalCluster of --workers processes) or tcp://HOST:PORT",
     )
+
+
+def _workers(text: str) -> int:
+    """``--workers``: a count ≥ 1 or -1 (every CPU), capped at the CPU count with a note."""
+    import os
+    import sys
+
+    try:
+        count = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer; got {text!r}") from None
+    if count == 0 or count < -1:
+        raise argparse.ArgumentTypeError(f"must be ≥ 1, or -1 for one per CPU; got {count}")
+    cores = os.cpu_count() or 1
+    if count > cores:
+        print(
+            f"{c.PROG}: note: --workers {count}: this machine has {cores} CPU(s); using {cores}",
+            file=sys.stderr,
+        )
+        return cores
+    return count
 
 
 def parallel(args: argparse.Namespace) -> bool:

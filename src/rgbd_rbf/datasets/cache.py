@@ -22,6 +22,7 @@ importable from here too).
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -129,6 +130,25 @@ class FeatureCache:
         if value.shape != (12,) or value.dtype != np.float64:
             return None
         return value
+
+    def problem(self) -> str | None:
+        """Say why signatures cannot be stored here (None when they can), trying once.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> FeatureCache(tempfile.mkdtemp()).problem() is None
+        True
+        >>> FeatureCache("/dev/null/cache").problem()
+        '/dev/null/cache/signatures: Not a directory'
+        """
+        folder = self.folder / "signatures"
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            atomic_write(folder / ".probe", lambda out: out.write(b""))
+        except OSError as err:
+            return f"{err.filename or folder}: {err.strerror or err}"
+        return None
 
     def put(self, key: str, value: np.ndarray) -> None:
         """Store a ``(12,)`` signature (temporary file + rename).
@@ -324,7 +344,8 @@ def _cached_signature(
     if value is None:
         value = row_signature(row, settings, base)
         if store is not None:
-            store.put(key, value)
+            with contextlib.suppress(OSError):  # the cache saves time; a full disk is no bad row
+                store.put(key, value)
     return value
 
 
