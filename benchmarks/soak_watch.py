@@ -49,12 +49,17 @@ def make_stream(folder: Path, n_frames: int, block: int) -> None:
 
 
 def make_model(path: Path) -> None:
-    sys.path.insert(0, str(REPO / "benchmarks"))
-    from soak import train_model
+    """The paper's RBFSetClassifier on the signatures of the real UW crops in tests/data."""
+    from rgbd_rbf import RBFSetClassifier, save_model
+    from rgbd_rbf.features import compute_signature
+    from rgbd_rbf.io import read_uw_crop
 
-    from rgbd_rbf.models.persistence import save_model
-
-    save_model(train_model(), path)
+    xs, ys = [], []
+    for crop_path in sorted((REPO / "tests/data/uw").glob("*_crop.png")):
+        crop = read_uw_crop(crop_path, mask="optional")
+        xs.append(compute_signature(crop.points, crop.colors))
+        ys.append(crop_path.name.split("_")[0])
+    save_model(RBFSetClassifier().fit(np.array(xs), np.array(ys)), path)
 
 
 def rss_bytes(pid: int) -> int:

@@ -18,19 +18,40 @@ grows in ``fuzz/corpus/<target>/`` (both ignored by git; seeds are rebuilt from 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import resource
 import subprocess
 import sys
 import time
 import traceback
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
 
-import targets  # noqa: E402
+
+def _package() -> ModuleType:
+    """Return the ``fuzz`` package: imported by ``python -m fuzz.run``, else by its path.
+
+    ``python fuzz/run.py`` runs this file as a script; the package it belongs to is loaded
+    from this folder under its own name, without touching ``sys.path``.
+    """
+    if "fuzz" in sys.modules:
+        return sys.modules["fuzz"]
+    spec = importlib.util.spec_from_file_location(
+        "fuzz", HERE / "__init__.py", submodule_search_locations=[str(HERE)]
+    )
+    assert spec is not None and spec.loader is not None
+    package = importlib.util.module_from_spec(spec)
+    sys.modules["fuzz"] = package
+    spec.loader.exec_module(package)
+    return package
+
+
+_package()
+from fuzz import targets  # noqa: E402
 
 
 def smoke(
@@ -70,8 +91,8 @@ def smoke(
 
 
 _INSTRUMENTED = (
-    "rgbd_rbf.io", "rgbd_rbf.datasets.manifest", "rgbd_rbf.datasets.cache", "rgbd_rbf.models.persistence",
-    "rgbd_rbf.models._header",
+    "rgbd_rbf.io", "rgbd_rbf.datasets.manifest", "rgbd_rbf.datasets.cache",
+    "rgbd_rbf.models.persistence", "rgbd_rbf.models._header",
     "plyfile", "PIL", "rosbags",
     "numpy.lib.format", "zipfile", "json", "csv",
 )  # fmt: skip
@@ -109,7 +130,7 @@ def _atheris(name: str, n_inputs: int, rss_limit_mb: int, extra_args: list[str])
     # coverage of our readers and the pure-Python parsers under them (numba code is left
     # alone: rewritten bytecode would not compile)
     bag = name in _BAG_TARGETS
-    instrumented = _BAG_INSTRUMENTED if bag else _INSTRUMENTED
+    instrumented: tuple[str, ...] = _BAG_INSTRUMENTED if bag else _INSTRUMENTED
     if name == "rosbags-msgdef":  # rosbags' grammars and code generators are what is examined
         instrumented = ("rosbags.typesys", "rosbags.serde")
     with atheris.instrument_imports(include=[*instrumented]):

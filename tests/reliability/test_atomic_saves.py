@@ -14,21 +14,18 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from fuzz import targets
 
 from rgbd_rbf import RBFSetClassifier, load_model, save_model
 from rgbd_rbf.datasets import FeatureCache, read_feature_table
 from rgbd_rbf.datasets.cache import FeatureTable
 from rgbd_rbf.datasets.manifest import ManifestReport
 from rgbd_rbf.io import PointCloud, read_pcd, read_ply, write_pcd, write_ply
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "fuzz"))
-import targets
 
 KILLS = int(os.environ.get("RGBD_RBF_KILLS", "30"))
 

@@ -7,17 +7,14 @@ a 60 s alarm). Commands run in-process through ``rgbd_rbf.cli.main``.
 from __future__ import annotations
 
 import signal
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from fuzz import targets
 
 from rgbd_rbf import RBFSetClassifier, save_model
 from rgbd_rbf.cli import main
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "fuzz"))
-import targets
 
 TESTS = Path(__file__).resolve().parents[1]
 FRAME = TESTS / "data/images/frame_20121214T142255.814212_depth.tiff"

@@ -7,21 +7,12 @@ but the project's documented errors (warnings are errors here, as everywhere in 
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import pytest
+from fuzz import run, targets
 
 FUZZ = Path(__file__).resolve().parents[2] / "fuzz"
-sys.path.insert(0, str(FUZZ))
-
-import targets  # noqa: E402
-
-# by file, under its own name: benchmarks/ has a run.py too
-_spec = importlib.util.spec_from_file_location("rgbd_rbf_fuzz_run", FUZZ / "run.py")
-run = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(run)
 
 MUTATIONS = 250
 

@@ -11,20 +11,17 @@ from __future__ import annotations
 import io
 import json
 import pickle
-import sys
 import tracemalloc
 import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
+from fuzz import targets
 
 from rgbd_rbf import RBFSetClassifier, load_model, save_model
 from rgbd_rbf.errors import ModelFileError
 from rgbd_rbf.models.persistence import FORMAT_VERSION
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "fuzz"))
-import targets
 
 pytestmark = pytest.mark.real
 

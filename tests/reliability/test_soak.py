@@ -5,13 +5,8 @@ The documented long run (100,000 frames) is ``python benchmarks/soak.py`` (RELIA
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-import soak
+from benchmarks import soak
 
 
 @pytest.mark.real
