@@ -29,7 +29,8 @@ def register(sub: Any) -> None:
 
 def _experiment(train: Any, test: Any, out: Path, coefficients: Any, args: Any) -> None:
     """Run the experiment on one split, write its files under ``out`` and print the tables."""
-    from rgbd_rbf.evaluation.experiment import calibration_groups, run_experiment
+    from rgbd_rbf.datasets import calibration_groups
+    from rgbd_rbf.evaluation.experiment import run_experiment
     from rgbd_rbf.plots import plot_sigma_sweep
 
     result = run_experiment(

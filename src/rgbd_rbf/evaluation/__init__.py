@@ -26,7 +26,7 @@ from rgbd_rbf.evaluation.conformal import (
     calibration_split,
     conformal_quantile,
 )
-from rgbd_rbf.evaluation.experiment import ExperimentResult, calibration_groups, run_experiment
+from rgbd_rbf.evaluation.experiment import ExperimentResult, run_experiment
 from rgbd_rbf.evaluation.fusion import (
     FUSION_COLUMNS,
     association_report,
@@ -81,7 +81,6 @@ __all__ = [
     "UnknownMetrics",
     "add_class_check",
     "association_report",
-    "calibration_groups",
     "calibration_split",
     "compare_baselines",
     "conformal_quantile",

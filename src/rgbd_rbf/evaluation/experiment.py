@@ -15,7 +15,7 @@ from rgbd_rbf.evaluation.baselines import BaselineRow, compare_baselines, format
 from rgbd_rbf.evaluation.sweep import SweepResult, sigma_sweep
 from rgbd_rbf.evaluation.tables import TableIV, table_iv
 
-__all__ = ["ExperimentResult", "calibration_groups", "run_experiment"]
+__all__ = ["ExperimentResult", "run_experiment"]
 
 #: Correct recognition of the paper's 1st configuration, whose coefficient is lost (Table IV).
 PAPER_FIRST_COVERAGE = 0.6057
@@ -130,7 +130,8 @@ def run_experiment(
     coefficients : (m,) float64
         Sigma coefficients of the sweep; 2.1 (Table III's 2nd configuration) is always added.
     groups : (n_train,) array or None
-        Calibration groups of the conformal baselines (neighbouring frames together).
+        Calibration groups of the conformal baselines (neighbouring frames together), e.g.
+        `rgbd_rbf.datasets.calibration_groups` of the training rows.
     progress : bool
         Progress bar on stderr.
     **classifier_params
@@ -170,35 +171,3 @@ def run_experiment(
         n_train=len(y_train),
         n_test=len(y_test),
     )
-
-
-def calibration_groups(objects: Any, views: Any, block: int = 10) -> np.ndarray:
-    """Conformal calibration groups: object, video and a block of ``block`` consecutive frames.
-
-    Neighbouring frames are near-duplicates, so they go to the same side of the calibration
-    split. Whole videos are not held out: with one instance per class and two training videos,
-    that leaves one camera elevation to fit on and the calibration scores saturate (every
-    class in every set).
-
-    Parameters
-    ----------
-    objects, views : (n,) array-like of str
-        Physical object ids and view ids (``<video>_<frame>`` for turntable views).
-    block : int
-        Frames per group.
-
-    Returns
-    -------
-    (n,) array of str
-
-    Examples
-    --------
-    >>> calibration_groups(["apple_1", "apple_1", "apple_1"], ["1_3", "1_12", "2_3"]).tolist()
-    ['apple_1/1/0', 'apple_1/1/1', 'apple_1/2/0']
-    """
-    out = []
-    for obj, view in zip(objects, views, strict=True):
-        video, _, frame = str(view).rpartition("_")
-        blk = int(frame) // block if frame.isdigit() else frame
-        out.append(f"{obj}/{video}/{blk}")
-    return np.array(out)
