@@ -4,7 +4,7 @@ Run from the repository root (the real captures in ../shared/data):
 
     .venv/bin/python benchmarks/fusion_rejection.py [--data ../shared/data] [-o DIR]
 
-Studies (issue 7), all on the honest split (mOSD learn/test, UW turntable by video, single
+Studies, all on the honest split (mOSD learn/test, UW turntable by video, single
 videos and the desk_1 sweep by contiguous frame blocks), classifier RBFSetClassifier with the
 given sigma coefficient (default 2.1, the paper's Table III 2nd configuration):
 

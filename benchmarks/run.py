@@ -1,4 +1,4 @@
-"""The benchmark of the whole frame pipeline (issue 5), baselines measured in the same run.
+"""The benchmark of the whole frame pipeline, baselines measured in the same run.
 
 Run from the repository root: ``make bench`` or ``python benchmarks/run.py [--quick]``.
 
@@ -45,7 +45,7 @@ MOSD = [
         "test/test40.pcd",
     )
 ]
-#: issue 5 (the depth-gap pipeline and its stages) and issue 14 (the convexity default, whole)
+#: the depth-gap pipeline and its stages, and the convexity default (whole)
 TARGETS_MS = {
     "whole pipeline": 4.0,
     "segmentation": 1.5,
@@ -415,7 +415,7 @@ def _o3d_version() -> str:
 
 
 def _print_targets(pcl):
-    print("\n### targets (issues 5 and 14), PCL scene, median ms")
+    print("\n### targets, PCL scene, median ms")
     for stage, target in TARGETS_MS.items():
         med = pcl[stage][1]
         print(f"- {stage}: {med:.2f} (target ≤ {target}) {'met' if med <= target else 'NOT met'}")

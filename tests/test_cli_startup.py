@@ -1,4 +1,4 @@
-"""The command starts light: parsing arguments imports none of the heavy libraries (issue 15).
+"""The command starts light: parsing arguments imports none of the heavy libraries.
 
 Speed itself is measured in benchmarks/bench_startup.py, not here; this checks what the
 subcommand-independent start imports, which decides `--help`, `--version` and usage errors,

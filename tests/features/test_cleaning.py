@@ -90,7 +90,7 @@ def test_cleaning_shipped_banana_and_apple_views(test_data):
 @pytest.mark.parametrize(
     ("category", "pattern", "raw_range", "clean_range"),
     [
-        # the figures: apple 375 vs 84 mm, banana 2,447 vs 177 mm (median largest extent)
+        # measured: apple 375 vs 84 mm, banana 2,447 vs 177 mm (median largest extent)
         ("apple", "apple/apple_1/*_crop.png", (0.30, 0.45), (0.07, 0.09)),
         ("banana", "banana/*_crop.png", (2.0, 2.8), (0.17, 0.19)),
     ],

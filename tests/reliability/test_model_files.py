@@ -1,9 +1,9 @@
 """A corpus of damaged model files: every one refused with a ModelFileError naming the file.
 
-Complements ``tests/test_persistence.py`` (owned by the persistence module) with the damages
-issue 8 lists: truncation, bit flips, wrong versions, oversized header claims and arrays,
-mismatched shapes, pickle-bearing archives and a zip-bomb-like member. The model is trained on
-signatures of the real UW crops shipped in ``tests/data/uw``.
+Complements ``tests/models/test_persistence.py`` (owned by the persistence module) with the
+damages a model file meets: truncation, bit flips, wrong versions, oversized header claims
+and arrays, mismatched shapes, pickle-bearing archives and a zip-bomb-like member. The model
+is trained on signatures of the real UW crops shipped in ``tests/data/uw``.
 """
 
 from __future__ import annotations
