@@ -2,7 +2,10 @@
 
 ``tests/data`` holds the few small real files the project ships for its tests (each folder with
 its SOURCE note). Larger real captures live in ``../shared/data`` beside the project, as on CI;
-tests that need them are marked ``shared`` and skip when the folder is absent.
+tests that need them are marked ``shared``. Away from CI they skip, saying so, when the folder
+is absent; on CI (the ``CI`` environment variable set, as CI services and ``.ci/run`` set it)
+a missing folder fails them instead: it is there on every CI machine, so its absence is a
+broken set-up that must not pass as green.
 """
 
 from __future__ import annotations
@@ -28,12 +31,37 @@ def test_data() -> Path:
     return TESTS / "data"
 
 
+def _on_ci() -> bool:
+    return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
+
+
+def _missing_shared_data() -> None:
+    """Skip (away from CI) or fail (on CI): the real captures are not there."""
+    message = f"real captures not found at {SHARED_DATA}"
+    if _on_ci():
+        pytest.fail(f"{message}: on CI the folder must exist (CI is set)", pytrace=False)
+    pytest.skip(message)
+
+
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
     """Folder of the real captures beside the project (``../shared/data``)."""
     if not SHARED_DATA.is_dir():
-        pytest.skip(f"real captures not found at {SHARED_DATA}")
+        _missing_shared_data()
     return SHARED_DATA
+
+
+@pytest.fixture(scope="session")
+def shared_data_if_present() -> Path | None:
+    """The same folder, or None away from CI when it is absent (a test that runs without it).
+
+    On CI its absence fails the test, as `shared_data` does.
+    """
+    if SHARED_DATA.is_dir():
+        return SHARED_DATA
+    if _on_ci():
+        _missing_shared_data()
+    return None
 
 
 @pytest.fixture(scope="session")

@@ -92,9 +92,8 @@ def _frames(shared: Path | None) -> list[str]:
 
 
 @pytest.fixture(scope="module")
-def shared() -> Path | None:
-    folder = Path(__file__).resolve().parents[2].parent / "shared" / "data"
-    return folder if folder.is_dir() else None
+def shared(shared_data_if_present) -> Path | None:
+    return shared_data_if_present
 
 
 def _both(cache: Path, commands: list[list[str]]) -> tuple[dict, dict]:

@@ -150,9 +150,10 @@ def test_errors():
 
 
 def test_add_class_with_the_real_classifier_keeps_its_networks():
-    classify = pytest.importorskip("rgbd_rbf.classify")
+    from rgbd_rbf.classify import RBFSetClassifier
+
     X, y = _blobs(n=15)
-    result = add_class_check(classify.RBFSetClassifier(), X, y, X, y, "b")
+    result = add_class_check(RBFSetClassifier(), X, y, X, y, "b")
     assert result["networks_identical"] is True
     assert result["sets_identical"] is True
     assert result["max_abs_score_change"] < 1e-12

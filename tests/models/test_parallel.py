@@ -81,10 +81,7 @@ def test_joblib_fit_equals_serial(serial_table):
 
 def test_fit_parallel_other_options_equal_serial(serial_table):
     for params in ({"combine": "sum-centre-distance"}, {"scaling": "class"}):
-        try:
-            serial = RBFSetClassifier(**params).fit(serial_table.X, serial_table.y)
-        except (TypeError, ValueError):
-            pytest.skip(f"this RBFSetClassifier has no {params}")
+        serial = RBFSetClassifier(**params).fit(serial_table.X, serial_table.y)
         assert_same_model(fit_parallel(serial_table.X, serial_table.y, 1, **params), serial)
 
 
