@@ -1,0 +1,838 @@
+"""Render docs/results.md and the README's headline table from the benchmarks' JSON.
+
+Every figure the docs show comes from a JSON file a benchmark committed in ``benchmarks/``;
+no number is typed into the text of this script. A renderer reads its JSON through
+:class:`Node`, which remembers the file and the path of every value, formats figures only with
+:func:`fig` (or :func:`pct`, :func:`count`, ...) and JSON strings only with :func:`text`. Each
+such piece is emitted inside an invisible mark (file, JSON path, formatting) that
+``tests/test_docs.py`` traces back to the JSON; the marks are stripped from the files written.
+
+Adding a benchmark's section: write ``render_<name>(data: Node) -> str`` (and, if it belongs
+in the README's headline table, ``headline_<name>(data: Node) -> list[Row]``), then add one
+``Section(...)`` line to ``SECTIONS``. A section whose JSON is not committed yet is shown as
+"not yet recorded", with the command that records it.
+
+Usage::
+
+    python benchmarks/make_results.py            # rewrite docs/results.md and the README table
+    python benchmarks/make_results.py --check    # exit 1 when either differs from the JSON
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = Path("docs/results.md")
+README = Path("README.md")
+HEADLINE_OPEN = "<!-- results:headline -->"
+HEADLINE_CLOSE = "<!-- /results:headline -->"
+
+# Private-use characters: they never occur in the docs, so a mark cannot be confused with text.
+MARK_OPEN, MARK_SEP, MARK_CLOSE = "\ue000", "\ue001", "\ue002"
+MARK_RE = re.compile(f"{MARK_OPEN}([^{MARK_SEP}]*){MARK_SEP}([^{MARK_CLOSE}]*){MARK_CLOSE}")
+DERIVED_OPS: dict[str, Callable[[list[float]], float]] = {
+    "min": min,
+    "max": max,
+    "mean": lambda values: sum(values) / len(values),
+}
+#: words with a digit that are names, not figures (the digit scan of the tests allows them)
+LABEL_WORDS = ("top-1", "1-NN", "p90", "p50", "p99")
+
+
+# --- reading JSON with provenance -------------------------------------------------------------
+
+
+class Node:
+    """A read-only view of one JSON value that remembers its file and path.
+
+    Read ``.value`` to decide, sort or compare; show it only through :func:`fig` or :func:`text`.
+    """
+
+    def __init__(self, value: Any, source: str, path: tuple[str | int, ...] = ()) -> None:
+        self.value = value
+        self.source = source
+        self.path = path
+
+    def __getitem__(self, key: str | int) -> Node:
+        try:
+            child = self.value[key]
+        except (KeyError, IndexError, TypeError) as err:
+            where = "/".join(str(part) for part in (*self.path, key))
+            raise KeyError(f"benchmarks/{self.source}: no entry {where!r}") from err
+        return Node(child, self.source, (*self.path, key))
+
+    def get(self, key: str) -> Node | None:
+        """The child ``key`` of an object, or None when it has none."""
+        return self[key] if isinstance(self.value, dict) and key in self.value else None
+
+    def items(self) -> Iterator[tuple[Key, Node]]:
+        """(key, child) pairs of an object, in the file's order."""
+        for key in self.value:
+            yield Key(key, self.source, (*self.path, key)), self[key]
+
+    def __iter__(self) -> Iterator[Node]:
+        """The elements of an array (the values of an object)."""
+        keys = self.value if isinstance(self.value, dict) else range(len(self.value))
+        for key in keys:
+            yield self[key]
+
+    def __len__(self) -> int:
+        return len(self.value)
+
+
+class Key(Node):
+    """An object's key, shown as text (rotation names, class names, ...)."""
+
+
+@dataclass(frozen=True)
+class Derived:
+    """A figure computed from several JSON values (``op`` of :data:`DERIVED_OPS`)."""
+
+    op: str
+    nodes: tuple[Node, ...]
+
+    @property
+    def value(self) -> float:
+        return DERIVED_OPS[self.op]([node.value for node in self.nodes])
+
+
+def derived(op: str, nodes: Iterable[Node]) -> Derived:
+    """The minimum, maximum or mean of several figures of one file, traceable like one."""
+    nodes = tuple(nodes)
+    if op not in DERIVED_OPS or not nodes or len({node.source for node in nodes}) != 1:
+        raise ValueError(f"derived figure: op {op!r} over {len(nodes)} nodes of one file")
+    return Derived(op, nodes)
+
+
+# --- formatting: every shown figure is marked -------------------------------------------------
+
+
+def format_number(value: float, digits: int | None, scale: float) -> str:
+    """``value * scale`` with ``digits`` decimals and thousands commas (no ``-0``).
+
+    ``digits=None`` shows the value as JSON wrote it (a parameter such as ``0.97``).
+    """
+    if digits is None:
+        return repr(value * scale if scale != 1.0 else value)
+    shown = f"{value * scale:,.{digits}f}"
+    return shown[1:] if re.fullmatch(r"-0[.,0]*", shown) else shown
+
+
+def _mark(payload: dict[str, Any], shown: str) -> str:
+    return f"{MARK_OPEN}{json.dumps(payload, sort_keys=True)}{MARK_SEP}{shown}{MARK_CLOSE}"
+
+
+def fig(item: Node | Derived, digits: int | None = 2, scale: float = 1.0) -> str:
+    """One figure, ``digits`` decimals, multiplied by ``scale``; ``–`` for a JSON null."""
+    nodes = item.nodes if isinstance(item, Derived) else (item,)
+    if any(node.value is None for node in nodes):
+        return "–"
+    for node in nodes:
+        if isinstance(node.value, bool) or not isinstance(node.value, int | float):
+            raise TypeError(f"benchmarks/{node.source}: {node.path} is not a number")
+    payload = {
+        "source": nodes[0].source,
+        "paths": [list(node.path) for node in nodes],
+        "op": item.op if isinstance(item, Derived) else None,
+        "digits": digits,
+        "scale": scale,
+    }
+    return _mark(payload, format_number(item.value, digits, scale))
+
+
+def text(node: Node) -> str:
+    """A JSON string (or an object's key) as it is."""
+    if not isinstance(node.value, str):
+        raise TypeError(f"benchmarks/{node.source}: {node.path} is not a string")
+    kind = "key" if isinstance(node, Key) else "string"
+    return _mark({"source": node.source, "paths": [list(node.path)], "kind": kind}, node.value)
+
+
+def pct(item: Node | Derived, digits: int = 1) -> str:
+    """A share in [0, 1] as a percentage."""
+    shown = fig(item, digits, 100.0)
+    return shown if shown == "–" else f"{shown} %"
+
+
+def count(item: Node | Derived) -> str:
+    """A whole number with thousands commas."""
+    return fig(item, 0)
+
+
+def ms(seconds: Node | Derived, digits: int = 1) -> str:
+    """Seconds shown in milliseconds."""
+    return f"{fig(seconds, digits, 1000.0)} ms"
+
+
+def code(node: Node) -> str:
+    """A JSON string shown as inline code."""
+    return f"`{text(node)}`"
+
+
+def strip_marks(marked: str) -> str:
+    """The text as written to the docs: every mark replaced by what it shows."""
+    return MARK_RE.sub(lambda match: match.group(2), marked)
+
+
+def table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> str:
+    """A Markdown table."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+# --- sections ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Row:
+    """One line of the README's headline table."""
+
+    measure: str
+    result: str
+    worst: str
+
+
+@dataclass(frozen=True)
+class Section:
+    """One section of docs/results.md: its JSON files, its renderer, how to record it."""
+
+    title: str
+    sources: tuple[str, ...]
+    command: str
+    render: Callable[..., str] | None = None
+    headline: Callable[..., list[Row]] | None = None
+
+    @property
+    def anchor(self) -> str:
+        """GitHub's anchor of the section's heading."""
+        slug = re.sub(r"[^\w\- ]", "", self.title.lower())
+        return slug.replace(" ", "-")
+
+    def recorded(self, root: Path) -> bool:
+        """Whether every JSON file of the section is committed."""
+        return all((root / "benchmarks" / name).is_file() for name in self.sources)
+
+    def load(self, root: Path) -> list[Node]:
+        """The section's JSON files, one Node each."""
+        nodes = []
+        for name in self.sources:
+            path = root / "benchmarks" / name
+            try:
+                nodes.append(Node(json.loads(path.read_text(encoding="utf-8")), name))
+            except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+                raise SystemExit(f"make_results: {path}: cannot read: {err}") from err
+        return nodes
+
+
+# --- renderers, one per JSON ------------------------------------------------------------------
+
+
+def _with(item: Node, share: Node) -> str:
+    """``name (12.3 %)``."""
+    return f"{text(item)} ({pct(share)})"
+
+
+def render_shift_protocol(data: Node) -> str:
+    rotations = list(data["rotations"].items())
+    parts = [
+        f"Command: {code(data['command'])} (preset {code(data['preset'])}). Every figure is "
+        "of a test side, looked at once to report; the protocol and its selection rule are the "
+        "docstring of `benchmarks/shift_protocol.py`, committed before its first run. "
+        "Coverage: the true label is in the set; singleton-correct: the set is exactly the "
+        "true label.",
+        "### Every method, mean and worst over the rotations",
+        table(
+            [
+                "method",
+                "coverage",
+                "labels",
+                "singleton-correct",
+                "top-1",
+                "worst rotation",
+                "worst class (rotation)",
+            ],
+            (
+                [
+                    text(name),
+                    pct(s["mean"]["coverage"]),
+                    fig(s["mean"]["mean_labels"]),
+                    pct(s["mean"]["singleton_correct"]),
+                    pct(s["mean"]["top1"]),
+                    _with(s["worst_rotation"][0], s["worst_rotation"][1]),
+                    f"{text(s['worst_class'][0])}, {text(s['worst_class'][1])} "
+                    f"({pct(s['worst_class'][2])})",
+                ]
+                for name, s in data["summary"].items()
+            ),
+        ),
+        "### Per rotation: the robust preset beside the top-1 baselines",
+        table(
+            [
+                "rotation",
+                "test objects",
+                "coverage",
+                "labels",
+                "singleton-correct",
+                "empty",
+                "top-1",
+                "k-NN top-1",
+                "1-NN log top-1",
+                "worst class",
+            ],
+            (
+                [
+                    text(name),
+                    count(m["rbf robust"]["n"]),
+                    pct(m["rbf robust"]["coverage"]),
+                    fig(m["rbf robust"]["mean_labels"]),
+                    pct(m["rbf robust"]["singleton_correct"]),
+                    pct(m["rbf robust"]["empty"]),
+                    pct(m["rbf robust"]["top1"]),
+                    pct(m["k-NN top-1"]["top1"]),
+                    pct(m["1-NN log top-1"]["top1"]),
+                    _with(m["rbf robust"]["worst_class"][0], m["rbf robust"]["worst_class"][1]),
+                ]
+                for name, rotation in rotations
+                for m in [rotation["methods"]]
+            ),
+        ),
+        "### Coverage per class, robust preset",
+        _per_class_table(rotations, "rbf robust"),
+        "### Unknown objects: leave-one-class-out, at the preset's own thresholds",
+        table(
+            [
+                "rotation",
+                "hidden classes' objects given the empty set",
+                "known coverage",
+                "AUROC of the max score",
+                "AUROC, nearest-sample distance",
+            ],
+            (
+                [
+                    text(name),
+                    pct(loco["rbf robust"]["unknown_empty"]),
+                    pct(loco["rbf robust"]["known_coverage"]),
+                    fig(loco["rbf robust"]["auroc"]),
+                    fig(loco["nearest-sample distance"]["auroc"]),
+                ]
+                for name, rotation in rotations
+                for loco in [rotation["loco"]]
+            ),
+        ),
+        "### A physical object never seen: leave-one-instance-out",
+        table(
+            ["rotation", "object (class)", "objects", "coverage", "empty"],
+            (
+                [
+                    text(name),
+                    f"{text(held['object'])} ({text(held['label'])})",
+                    count(held["n"]),
+                    pct(held["coverage"]),
+                    pct(held["empty"]),
+                ]
+                for name, rotation in rotations
+                for held in rotation["loio"]
+            ),
+        ),
+        "### Objects from other captures",
+        _other_captures_table(rotations),
+    ]
+    return "\n\n".join(parts)
+
+
+def _per_class_table(rotations: list[tuple[Key, Node]], method: str) -> str:
+    classes = list(rotations[0][1]["methods"][method]["per_class"].items())
+    return table(
+        ["class", *(text(name) for name, _ in rotations)],
+        (
+            [
+                text(label),
+                *(
+                    pct(rotation["methods"][method]["per_class"][label.value]["coverage"])
+                    for _, rotation in rotations
+                ),
+            ]
+            for label, _ in classes
+        ),
+    )
+
+
+def _other_captures_table(rotations: list[tuple[Key, Node]]) -> str:
+    rows = []
+    for name, rotation in rotations:
+        other = list(rotation["other"].items())
+        stacked, occluded, unknown = (node for _, node in other)
+        rows.append(
+            [
+                text(name),
+                f"{pct(stacked['coverage'])} of {count(stacked['n'])}",
+                f"{pct(occluded['empty'])} of {count(occluded['n'])}",
+                f"{pct(unknown['empty'])} of {count(unknown['n'])}",
+            ]
+        )
+    names = [text(key) for key, _ in rotations[0][1]["other"].items()]
+    return table(
+        ["rotation", f"{names[0]}: coverage", f"{names[1]}: empty set", f"{names[2]}: empty set"],
+        rows,
+    )
+
+
+def headline_shift_protocol(data: Node) -> list[Row]:
+    robust, knn = data["summary"]["rbf robust"], data["summary"]["k-NN top-1"]
+    return [
+        Row(
+            "Label sets on viewpoints never trained on (robust preset, every rotation)",
+            f"true label in the set: {pct(robust['mean']['coverage'])} (mean), "
+            f"{fig(robust['mean']['mean_labels'])} labels per object",
+            f"{pct(robust['worst_rotation'][1])} on {text(robust['worst_rotation'][0])}; "
+            f"class {text(robust['worst_class'][0])} {pct(robust['worst_class'][2])}",
+        ),
+        Row(
+            "k-NN top-1 on the same rotations and features",
+            f"{pct(knn['mean']['top1'])} correct (mean)",
+            f"{pct(knn['worst_rotation'][1])} on {text(knn['worst_rotation'][0])}",
+        ),
+    ]
+
+
+def render_segmented(data: Node) -> str:
+    conditions = list(data["conditions"].items())
+    methods = ["k-NN top-1", "1-NN log top-1", "SVM top-1"]
+    robust = [(name, cond["summary"]["rbf robust"]) for name, cond in conditions]
+    rows = [
+        ["robust: coverage", *(pct(s["coverage"]) for _, s in robust)],
+        ["robust: labels per object", *(fig(s["mean_labels"]) for _, s in robust)],
+        ["robust: top-1", *(pct(s["top1"]) for _, s in robust)],
+        [
+            "robust: worst rotation",
+            *(_with(s["worst_rotation"][0], s["worst_rotation"][1]) for _, s in robust),
+        ],
+        [
+            "robust: worst class",
+            *(
+                f"{text(s['worst_class'][0])}, {text(s['worst_class'][1])} "
+                f"({pct(s['worst_class'][2])})"
+                for _, s in robust
+            ),
+        ],
+        ["robust: mOSD objects covered", *(pct(s["mosd_coverage"]) for _, s in robust)],
+        [
+            "robust: background regions rejected",
+            *(f"{pct(s['background_rejected'])} of {count(s['background_n'])}" for _, s in robust),
+        ],
+        ["objects no region matched (all rotations)", *(count(s["missed"]) for _, s in robust)],
+    ]
+    for method in methods:
+        rows.append(
+            [
+                f"{method}: all / mOSD",
+                *(
+                    f"{pct(s['top1'])} / {pct(s['mosd_top1'])}"
+                    for _, c in conditions
+                    for s in [c["summary"][method]]
+                ),
+            ]
+        )
+    segmentation = table(
+        [
+            "frames",
+            "count",
+            "objects",
+            "matched",
+            "missed",
+            "background regions",
+            "mean IoU of the matches",
+        ],
+        (
+            [
+                text(name),
+                count(s["frames"]),
+                count(s["objects"]),
+                count(s["matched"]),
+                count(s["missed"]),
+                count(s["background"]),
+                fig(s["mean_match_iou"]),
+            ]
+            for name, s in data["segmentation"].items()
+        ),
+    )
+    return "\n\n".join(
+        [
+            f"Command: {code(data['command'])}; the default segmentation of commit "
+            f"{code(data['segmentation_commit'])}, code of {code(data['commit'])}. Conditions: "
+            "both sides from ground-truth masks, both from segmented regions, trained on masks and "
+            "tested on regions. Means over the rotations, test sides.",
+            table(["", *(text(name) for name, _ in conditions)], rows),
+            "### How the mOSD frames segment",
+            segmentation,
+        ]
+    )
+
+
+def render_select_preset(data: Node) -> str:
+    chosen = data["chosen"].value
+    rows = []
+    for candidate in data["candidates"]:
+        pairs = list(candidate["pairs"])
+        rows.append(
+            [
+                text(candidate["name"]),
+                fig(candidate["score"], 4),
+                fig(derived("min", (p["coverage"] for p in pairs)), 3),
+                fig(derived("max", (p["labels"] for p in pairs)), 3),
+                fig(derived("min", (p["single"] for p in pairs)), 3),
+                fig(derived("max", (p["accept"] for p in pairs)), 3),
+                "**chosen**" if candidate["name"].value == chosen else "",
+            ]
+        )
+    params = ", ".join(
+        f"`{text(key)}={text(value) if isinstance(value.value, str) else fig(value, None)}`"
+        for key, value in data["chosen_params"].items()
+        if value.value is not None
+    )
+    fallback = table(
+        ["fusion fallback", "worst-rotation loss", ""],
+        (
+            [
+                text(name),
+                fig(score, 4),
+                "**chosen**" if name.value == data["fallback"].value else "",
+            ]
+            for name, score in data["fallback_scores"].items()
+        ),
+    )
+    return "\n\n".join(
+        [
+            "Command: `nice .venv/bin/python benchmarks/select_preset.py --data ../shared/data`. "
+            "Inner folds of the training sides only: no test side was read. Score = the largest "
+            "rotation loss (the rule in the script's docstring); the other columns are the worst "
+            "over the rotation / inner-fold pairs.",
+            table(
+                [
+                    "candidate",
+                    "score",
+                    "min coverage",
+                    "max labels",
+                    "min singleton-correct",
+                    "max unknown accepted",
+                    "",
+                ],
+                rows,
+            ),
+            f"Chosen: {code(data['chosen'])} = {params}.",
+            fallback,
+        ]
+    )
+
+
+def render_startup(data: Node) -> str:
+    return "\n\n".join(
+        [
+            f"Each case a fresh process, {count(data['runs'])} interleaved rounds after a warm-up; "
+            f"load average {fig(data['load_average'], 1)}; `rgbd-rbf compile` took "
+            f"{fig(data['compile_s'], 1)} s in that run. CPU time is the process's user + system "
+            "time; the `(jit)` cases are the same commands with `RGBD_RBF_KERNELS=jit`.",
+            table(
+                ["case", "median wall", "p90", "× `python -c pass`", "median CPU"],
+                (
+                    [
+                        text(name),
+                        f"{fig(c['median_s'], 3)} s",
+                        f"{fig(c['p90_s'], 3)} s",
+                        fig(c["ratio_to_python"], 1),
+                        f"{fig(c['median_cpu_s'], 3)} s",
+                    ]
+                    for name, c in data["cases"].items()
+                ),
+            ),
+        ]
+    )
+
+
+def headline_startup(data: Node) -> list[Row]:
+    frame, jit = data["cases"]["classify frame"], data["cases"]["classify frame (jit)"]
+    return [
+        Row(
+            "`rgbd-rbf classify` of one RGB-D frame, start to finish (compiled kernels)",
+            f"{fig(frame['median_s'], 2)} s median ({fig(jit['median_s'], 2)} s just in time)",
+            f"p90 {fig(frame['p90_s'], 2)} s at load {fig(data['load_average'], 1)}",
+        )
+    ]
+
+
+def render_kernels(data: Node) -> str:
+    return "\n\n".join(
+        [
+            f"CPU time per frame of the frame recogniser, compiled and just-in-time kernels in "
+            f"alternating child processes, {count(data['rounds'])} rounds of "
+            f"{count(data['repeats'])} repeats, answers checked equal; load average "
+            f"{fig(data['load_average'], 1)}.",
+            table(
+                ["frame", "compiled", "just in time", "compiled / just in time"],
+                (
+                    [
+                        text(name),
+                        f"{fig(f['compiled'], 1)} ms",
+                        f"{fig(f['jit'], 1)} ms",
+                        fig(f["ratio"], 2),
+                    ]
+                    for name, f in data["frames_ms"].items()
+                ),
+            ),
+        ]
+    )
+
+
+def headline_kernels(data: Node) -> list[Row]:
+    frames = list(data["frames_ms"])
+    return [
+        Row(
+            "Recognition of a whole frame (segments, signatures, label sets), CPU per frame",
+            f"{fig(derived('min', (f['compiled'] for f in frames)), 1)}–"
+            f"{fig(derived('max', (f['compiled'] for f in frames)), 1)} ms",
+            f"load average {fig(data['load_average'], 1)}",
+        )
+    ]
+
+
+def _soak_rows(data: Node) -> list[list[str]]:
+    return [
+        ["frames", count(data["frames"])],
+        [
+            "median ms per frame, start → end",
+            f"{fig(data['start_p50_ms'], 1)} → {fig(data['end_p50_ms'], 1)}",
+        ],
+        [
+            "p99 ms per frame, start → end",
+            f"{fig(data['start_p99_ms'], 1)} → {fig(data['end_p99_ms'], 1)}",
+        ],
+        [
+            "CPU ms per frame, start → end",
+            f"{fig(data['start_cpu_ms_per_frame'], 1)} → {fig(data['end_cpu_ms_per_frame'], 1)}",
+        ],
+        [
+            "resident MiB after warm-up → end",
+            f"{fig(data['rss_after_warmup_mib'], 1)} → {fig(data['rss_end_mib'], 1)}",
+        ],
+        [
+            "tracks closed / open at the end",
+            f"{count(data['tracks_closed'])} / {count(data['open_at_end'])}",
+        ],
+    ]
+
+
+def render_soak(watch_jit: Node, watch_compiled: Node, library: Node) -> str:
+    watch = table(
+        ["`rgbd-rbf watch` on real Kinect frames", "just in time", "compiled"],
+        (
+            [a[0], a[1], b[1]]
+            for a, b in zip(_soak_rows(watch_jit), _soak_rows(watch_compiled), strict=True)
+        ),
+    )
+    lib = table(
+        ["frame recogniser on noisy real frames (library)", ""],
+        [
+            ["frames / objects", f"{count(library['frames'])} / {count(library['objects'])}"],
+            [
+                "median / p99 / max per frame",
+                f"{ms(library['p50_s'])} / {ms(library['p99_s'])} / {ms(library['max_s'])}",
+            ],
+            [
+                "median, first tenth → last tenth",
+                f"{ms(library['first_tenth_p50_s'])} → {ms(library['last_tenth_p50_s'])}",
+            ],
+            [
+                "resident MB after warm-up → end",
+                f"{fig(library['rss_after_warmup_mb'], 1)} → {fig(library['rss_end_mb'], 1)}",
+            ],
+        ],
+    )
+    return "\n\n".join(
+        [
+            "One process each; memory and time per frame must stay flat (bounded state).",
+            watch,
+            lib,
+        ]
+    )
+
+
+def headline_soak(watch_jit: Node, watch_compiled: Node, library: Node) -> list[Row]:
+    data = watch_compiled
+    return [
+        Row(
+            f"`rgbd-rbf watch`, {count(data['frames'])} real frames in one process",
+            f"median {fig(data['start_p50_ms'], 1)} → {fig(data['end_p50_ms'], 1)} ms per frame, "
+            f"{fig(data['rss_after_warmup_mib'], 0)} → {fig(data['rss_end_mib'], 0)} MiB",
+            f"p99 {fig(data['end_p99_ms'], 1)} ms at the end",
+        )
+    ]
+
+
+SECTIONS: list[Section] = [
+    Section(
+        "Label sets on every rotation of the honest split",
+        ("shift_protocol.json",),
+        "nice .venv/bin/python benchmarks/shift_protocol.py --data ../shared/data",
+        render_shift_protocol,
+        headline_shift_protocol,
+    ),
+    Section(
+        "Recognition on segmented regions",
+        ("shift_protocol_segmented.json",),
+        "nice .venv/bin/python benchmarks/shift_protocol_segmented.py",
+        render_segmented,
+    ),
+    Section(
+        "Segmentation in clutter",
+        ("bench_clutter.json",),
+        "nice .venv/bin/python benchmarks/bench_clutter.py",
+    ),
+    Section(
+        "Speed against a C baseline",
+        ("bench_speed.json",),
+        "nice .venv/bin/python benchmarks/bench_speed.py",
+    ),
+    Section(
+        "Start-up of a command",
+        ("bench_startup.json",),
+        "python benchmarks/bench_startup.py --importtime",
+        render_startup,
+        headline_startup,
+    ),
+    Section(
+        "Compiled and just-in-time kernels per frame",
+        ("bench_kernels.json",),
+        "python benchmarks/bench_kernels.py",
+        render_kernels,
+        headline_kernels,
+    ),
+    Section(
+        "Long runs",
+        ("soak_watch.json", "soak_watch_compiled.json", "soak_100k.json"),
+        "python benchmarks/soak_watch.py; python benchmarks/soak.py",
+        render_soak,
+        headline_soak,
+    ),
+    Section(
+        "How the robust preset was chosen",
+        ("select_preset.json",),
+        "nice .venv/bin/python benchmarks/select_preset.py --data ../shared/data",
+        render_select_preset,
+    ),
+]
+
+UNRECORDED_NOTE = "Not yet recorded: no committed JSON holds these figures yet. Record them with "
+
+
+# --- the page, the README's table, --check ----------------------------------------------------
+
+
+def render_section(section: Section, root: Path) -> str:
+    """One section of docs/results.md, marks included."""
+    files = ", ".join(f"`benchmarks/{name}`" for name in section.sources)
+    head = f"## {section.title}\n\n"
+    if not section.recorded(root):
+        return f"{head}*{UNRECORDED_NOTE}`{section.command}` (it writes {files}).*"
+    if section.render is None:
+        raise SystemExit(f"make_results: {files} committed but no renderer registered")
+    body = section.render(*section.load(root))
+    return f"{head}Record: {files}. Reproduce: `{section.command}`.\n\n{body}"
+
+
+def render_results(root: Path = ROOT) -> str:
+    """docs/results.md, marks included (:func:`strip_marks` gives the file's text)."""
+    contents = "\n".join(f"- [{s.title}](#{s.anchor})" for s in SECTIONS)
+    intro = (
+        "# Results\n\n"
+        "<!-- generated by benchmarks/make_results.py from benchmarks/*.json: edit the "
+        "benchmarks or the script, not this file -->\n\n"
+        "Every figure on this page is read from a JSON file a benchmark wrote and committed in "
+        "`benchmarks/`; `python benchmarks/make_results.py` writes the page again, and the test "
+        "suite fails when the page and the files disagree. How each default was chosen is in "
+        "[defaults.md](defaults.md).\n\n" + contents
+    )
+    return "\n\n".join([intro, *(render_section(s, root) for s in SECTIONS)]) + "\n"
+
+
+def render_headline(root: Path = ROOT) -> str:
+    """The README's headline table (between the markers), marks included."""
+    rows: list[Row] = []
+    for section in SECTIONS:
+        link = f"docs/results.md#{section.anchor}"
+        if not section.recorded(root):
+            rows.append(Row(f"[{section.title}]({link})", "not yet recorded", ""))
+        elif section.headline is not None:
+            for row in section.headline(*section.load(root)):
+                rows.append(Row(f"[{row.measure}]({link})", row.result, row.worst))
+    return table(["", "result", "worst case"], ([r.measure, r.result, r.worst] for r in rows))
+
+
+def replace_headline(readme: str, headline: str) -> str:
+    """The README's text with the table between the markers replaced."""
+    start, end = readme.find(HEADLINE_OPEN), readme.find(HEADLINE_CLOSE)
+    if start < 0 or end < start:
+        raise SystemExit(f"make_results: {README}: no {HEADLINE_OPEN} … {HEADLINE_CLOSE} markers")
+    return f"{readme[: start + len(HEADLINE_OPEN)]}\n{headline}\n{readme[end:]}"
+
+
+def expected_files(root: Path = ROOT) -> dict[Path, str]:
+    """What docs/results.md and README.md should hold, marks stripped."""
+    readme = (root / README).read_text(encoding="utf-8")
+    return {
+        RESULTS: strip_marks(render_results(root)),
+        README: replace_headline(readme, strip_marks(render_headline(root))),
+    }
+
+
+def differences(root: Path = ROOT) -> list[str]:
+    """One line per file that differs from what the JSON gives (empty: all current)."""
+    messages = []
+    for name, expected in expected_files(root).items():
+        path = root / name
+        actual = path.read_text(encoding="utf-8") if path.is_file() else None
+        if actual == expected:
+            continue
+        if actual is None:
+            messages.append(f"{name}: missing")
+            continue
+        lines, wanted = actual.splitlines(), expected.splitlines()
+        line = next(
+            (n for n, (a, b) in enumerate(zip(lines, wanted, strict=False), 1) if a != b),
+            min(len(lines), len(wanted)) + 1,
+        )
+        messages.append(f"{name}: differs from the benchmarks' JSON from line {line}")
+    return messages
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="exit 1 when a file is stale")
+    args = parser.parse_args(argv)
+    if args.check:
+        messages = differences(ROOT)
+        for message in messages:
+            print(
+                f"make_results: {message}; run python benchmarks/make_results.py", file=sys.stderr
+            )
+        return 1 if messages else 0
+    for name, content in expected_files(ROOT).items():
+        path = ROOT / name
+        if not path.is_file() or path.read_text(encoding="utf-8") != content:
+            temporary = path.with_suffix(path.suffix + ".tmp")
+            temporary.write_text(content, encoding="utf-8")
+            temporary.replace(path)
+            print(f"wrote {name}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
