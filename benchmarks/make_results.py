@@ -235,154 +235,152 @@ class Section:
 
 # --- renderers, one per JSON ------------------------------------------------------------------
 
-
-def _with(item: Node, share: Node) -> str:
-    """``name (12.3 %)``."""
-    return f"{text(item)} ({pct(share)})"
+Column = tuple[str, Callable[[Any], str]]
 
 
-def render_shift_protocol(data: Node) -> str:
-    rotations = list(data["rotations"].items())
-    parts = [
-        f"Command: {code(data['command'])} (preset {code(data['preset'])}). Every figure is "
-        "of a test side, looked at once to report; the protocol and its selection rule are the "
-        "docstring of `benchmarks/shift_protocol.py`, committed before its first run. "
-        "Coverage: the true label is in the set; singleton-correct: the set is exactly the "
-        "true label.",
-        "### Every method, mean and worst over the rotations",
-        table(
-            [
-                "method",
-                "coverage",
-                "labels",
-                "singleton-correct",
-                "top-1",
-                "worst rotation",
-                "worst class (rotation)",
-            ],
-            (
-                [
-                    text(name),
-                    pct(s["mean"]["coverage"]),
-                    fig(s["mean"]["mean_labels"]),
-                    pct(s["mean"]["singleton_correct"]),
-                    pct(s["mean"]["top1"]),
-                    _with(s["worst_rotation"][0], s["worst_rotation"][1]),
-                    f"{text(s['worst_class'][0])}, {text(s['worst_class'][1])} "
-                    f"({pct(s['worst_class'][2])})",
-                ]
-                for name, s in data["summary"].items()
-            ),
-        ),
-        "### Per rotation: the robust preset beside the top-1 baselines",
-        table(
-            [
-                "rotation",
-                "test objects",
-                "coverage",
-                "labels",
-                "singleton-correct",
-                "empty",
-                "top-1",
-                "k-NN top-1",
-                "1-NN log top-1",
-                "worst class",
-            ],
-            (
-                [
-                    text(name),
-                    count(m["rbf robust"]["n"]),
-                    pct(m["rbf robust"]["coverage"]),
-                    fig(m["rbf robust"]["mean_labels"]),
-                    pct(m["rbf robust"]["singleton_correct"]),
-                    pct(m["rbf robust"]["empty"]),
-                    pct(m["rbf robust"]["top1"]),
-                    pct(m["k-NN top-1"]["top1"]),
-                    pct(m["1-NN log top-1"]["top1"]),
-                    _with(m["rbf robust"]["worst_class"][0], m["rbf robust"]["worst_class"][1]),
-                ]
-                for name, rotation in rotations
-                for m in [rotation["methods"]]
-            ),
-        ),
-        "### Coverage per class, robust preset",
-        _per_class_table(rotations, "rbf robust"),
-        "### Unknown objects: leave-one-class-out, at the preset's own thresholds",
-        table(
-            [
-                "rotation",
-                "hidden classes' objects given the empty set",
-                "known coverage",
-                "AUROC of the max score",
-                "AUROC, nearest-sample distance",
-            ],
-            (
-                [
-                    text(name),
-                    pct(loco["rbf robust"]["unknown_empty"]),
-                    pct(loco["rbf robust"]["known_coverage"]),
-                    fig(loco["rbf robust"]["auroc"]),
-                    fig(loco["nearest-sample distance"]["auroc"]),
-                ]
-                for name, rotation in rotations
-                for loco in [rotation["loco"]]
-            ),
-        ),
-        "### A physical object never seen: leave-one-instance-out",
-        table(
-            ["rotation", "object (class)", "objects", "coverage", "empty"],
-            (
-                [
-                    text(name),
-                    f"{text(held['object'])} ({text(held['label'])})",
-                    count(held["n"]),
-                    pct(held["coverage"]),
-                    pct(held["empty"]),
-                ]
-                for name, rotation in rotations
-                for held in rotation["loio"]
-            ),
-        ),
-        "### Objects from other captures",
-        _other_captures_table(rotations),
-    ]
+def col(head: str, show: Callable[[Node], str], path: str = "") -> Column:
+    """A table column: ``show`` of the entry at ``path`` ("a/b/c") inside each row's node."""
+    keys = [key for key in path.split("/") if key]
+
+    def cell(node: Node) -> str:
+        for key in keys:
+            node = node[int(key) if isinstance(node.value, list) else key]
+        return show(node)
+
+    return head, cell
+
+
+def table_of(items: Iterable[Any], columns: Sequence[Column]) -> str:
+    """A Markdown table with one row per item and one (header, cell function) per column."""
+    items = list(items)
+    return table([head for head, _ in columns], ([cell(i) for _, cell in columns] for i in items))
+
+
+def by_key(node: Node, key_head: str, columns: Sequence[Column]) -> str:
+    """A table of a JSON object: one row per key (its first cell), columns of its value."""
+    first: Column = (key_head, lambda pair: text(pair[0]))
+    rest = [(head, lambda pair, cell=cell: cell(pair[1])) for head, cell in columns]
+    return table_of(node.items(), [first, *rest])
+
+
+def paragraphs(*parts: str) -> str:
+    """Blocks of Markdown, a blank line apart."""
     return "\n\n".join(parts)
 
 
-def _per_class_table(rotations: list[tuple[Key, Node]], method: str) -> str:
-    classes = list(rotations[0][1]["methods"][method]["per_class"].items())
-    return table(
-        ["class", *(text(name) for name, _ in rotations)],
-        (
+def with_share(pair: Node) -> str:
+    """``name (12.3 %)`` from a ``[name, share]`` entry."""
+    return f"{text(pair[0])} ({pct(pair[1])})"
+
+
+def worst_class(triple: Node) -> str:
+    """``class, rotation (12.3 %)`` from a ``[class, rotation, share]`` entry."""
+    return f"{text(triple[0])}, {text(triple[1])} ({pct(triple[2])})"
+
+
+def share_of(share: str) -> Callable[[Node], str]:
+    """``12.3 % of 45`` from an entry with ``share`` and ``n``."""
+    return lambda node: f"{pct(node[share])} of {count(node['n'])}"
+
+
+def render_shift_protocol(data: Node) -> str:
+    rotations = data["rotations"]
+    first = next(iter(rotations))
+    held_out = [(name, held) for name, rot in rotations.items() for held in rot["loio"]]
+    other = [(key, text(key)) for key, _ in first["other"].items()]
+    return paragraphs(
+        f"Command: {code(data['command'])} (preset {code(data['preset'])}). Every figure is of "
+        "a test side, looked at once to report; the protocol and its selection rule are the "
+        "docstring of `benchmarks/shift_protocol.py`, committed before its first run. "
+        "Coverage: the true label is in the set; singleton-correct: the set is exactly the true "
+        "label.",
+        "### Every method, mean and worst over the rotations",
+        by_key(
+            data["summary"],
+            "method",
             [
-                text(label),
-                *(
-                    pct(rotation["methods"][method]["per_class"][label.value]["coverage"])
-                    for _, rotation in rotations
+                col("coverage", pct, "mean/coverage"),
+                col("labels", fig, "mean/mean_labels"),
+                col("singleton-correct", pct, "mean/singleton_correct"),
+                col("top-1", pct, "mean/top1"),
+                col("worst rotation", with_share, "worst_rotation"),
+                col("worst class", worst_class, "worst_class"),
+            ],
+        ),
+        "### Per rotation: the robust preset beside the top-1 baselines",
+        by_key(
+            rotations,
+            "rotation",
+            [
+                col("test objects", count, "methods/rbf robust/n"),
+                col("coverage", pct, "methods/rbf robust/coverage"),
+                col("labels", fig, "methods/rbf robust/mean_labels"),
+                col("singleton-correct", pct, "methods/rbf robust/singleton_correct"),
+                col("empty", pct, "methods/rbf robust/empty"),
+                col("top-1", pct, "methods/rbf robust/top1"),
+                col("k-NN top-1", pct, "methods/k-NN top-1/top1"),
+                col("1-NN log top-1", pct, "methods/1-NN log top-1/top1"),
+                col("worst class", with_share, "methods/rbf robust/worst_class"),
+            ],
+        ),
+        "### Coverage per class, robust preset",
+        _per_class(rotations, "rbf robust"),
+        "### Unknown objects: leave-one-class-out, at the preset's own thresholds",
+        by_key(
+            rotations,
+            "rotation",
+            [
+                col(
+                    "hidden classes' objects given the empty set",
+                    pct,
+                    "loco/rbf robust/unknown_empty",
                 ),
-            ]
-            for label, _ in classes
+                col("known coverage", pct, "loco/rbf robust/known_coverage"),
+                col("AUROC of the max score", fig, "loco/rbf robust/auroc"),
+                col("AUROC, nearest-sample distance", fig, "loco/nearest-sample distance/auroc"),
+            ],
+        ),
+        "### A physical object never seen: leave-one-instance-out",
+        table_of(
+            held_out,
+            [
+                ("rotation", lambda h: text(h[0])),
+                ("object (class)", lambda h: f"{text(h[1]['object'])} ({text(h[1]['label'])})"),
+                ("objects", lambda h: count(h[1]["n"])),
+                ("coverage", lambda h: pct(h[1]["coverage"])),
+                ("empty set", lambda h: pct(h[1]["empty"])),
+            ],
+        ),
+        "### Objects from other captures",
+        by_key(
+            rotations,
+            "rotation",
+            [
+                col(f"{other[0][1]}: coverage", share_of("coverage"), f"other/{other[0][0].value}"),
+                col(f"{other[1][1]}: empty set", share_of("empty"), f"other/{other[1][0].value}"),
+                col(f"{other[2][1]}: empty set", share_of("empty"), f"other/{other[2][0].value}"),
+            ],
         ),
     )
 
 
-def _other_captures_table(rotations: list[tuple[Key, Node]]) -> str:
-    rows = []
-    for name, rotation in rotations:
-        other = list(rotation["other"].items())
-        stacked, occluded, unknown = (node for _, node in other)
-        rows.append(
-            [
-                text(name),
-                f"{pct(stacked['coverage'])} of {count(stacked['n'])}",
-                f"{pct(occluded['empty'])} of {count(occluded['n'])}",
-                f"{pct(unknown['empty'])} of {count(unknown['n'])}",
-            ]
-        )
-    names = [text(key) for key, _ in rotations[0][1]["other"].items()]
-    return table(
-        ["rotation", f"{names[0]}: coverage", f"{names[1]}: empty set", f"{names[2]}: empty set"],
-        rows,
+def _per_class(rotations: Node, method: str) -> str:
+    """Coverage per class (rows) and rotation (columns)."""
+    first = next(iter(rotations))
+    return table_of(
+        [label for label, _ in first["methods"][method]["per_class"].items()],
+        [
+            ("class", text),
+            *(
+                (
+                    text(name),
+                    lambda label, rot=rot: pct(
+                        rot["methods"][method]["per_class"][label.value]["coverage"]
+                    ),
+                )
+                for name, rot in rotations.items()
+            ),
+        ],
     )
 
 
@@ -405,156 +403,120 @@ def headline_shift_protocol(data: Node) -> list[Row]:
 
 
 def render_segmented(data: Node) -> str:
-    conditions = list(data["conditions"].items())
-    methods = ["k-NN top-1", "1-NN log top-1", "SVM top-1"]
-    robust = [(name, cond["summary"]["rbf robust"]) for name, cond in conditions]
-    rows = [
-        ["robust: coverage", *(pct(s["coverage"]) for _, s in robust)],
-        ["robust: labels per object", *(fig(s["mean_labels"]) for _, s in robust)],
-        ["robust: top-1", *(pct(s["top1"]) for _, s in robust)],
-        [
-            "robust: worst rotation",
-            *(_with(s["worst_rotation"][0], s["worst_rotation"][1]) for _, s in robust),
-        ],
-        [
-            "robust: worst class",
-            *(
-                f"{text(s['worst_class'][0])}, {text(s['worst_class'][1])} "
-                f"({pct(s['worst_class'][2])})"
-                for _, s in robust
-            ),
-        ],
-        ["robust: mOSD objects covered", *(pct(s["mosd_coverage"]) for _, s in robust)],
-        [
-            "robust: background regions rejected",
-            *(f"{pct(s['background_rejected'])} of {count(s['background_n'])}" for _, s in robust),
-        ],
-        ["objects no region matched (all rotations)", *(count(s["missed"]) for _, s in robust)],
-    ]
-    for method in methods:
-        rows.append(
-            [
-                f"{method}: all / mOSD",
-                *(
-                    f"{pct(s['top1'])} / {pct(s['mosd_top1'])}"
-                    for _, c in conditions
-                    for s in [c["summary"][method]]
-                ),
-            ]
+    def robust(head: str, show: Callable[[Node], str], key: str) -> Column:
+        return col(f"robust: {head}", show, f"rbf robust/{key}")
+
+    def top1(method: str) -> Column:
+        return (
+            f"{method}: all / mOSD",
+            lambda s: f"{pct(s[method]['top1'])} / " + pct(s[method]["mosd_top1"]),
         )
-    segmentation = table(
-        [
-            "frames",
-            "count",
-            "objects",
-            "matched",
-            "missed",
-            "background regions",
-            "mean IoU of the matches",
-        ],
-        (
+
+    rows = [
+        robust("coverage", pct, "coverage"),
+        robust("labels per object", fig, "mean_labels"),
+        robust("top-1", pct, "top1"),
+        robust("worst rotation", with_share, "worst_rotation"),
+        robust("worst class", worst_class, "worst_class"),
+        robust("mOSD objects covered", pct, "mosd_coverage"),
+        robust("background regions rejected", pct, "background_rejected"),
+        robust("background regions", count, "background_n"),
+        robust("objects no region matched, all rotations", count, "missed"),
+        *(top1(method) for method in ("k-NN top-1", "1-NN log top-1", "SVM top-1")),
+    ]
+    conditions = data["conditions"]
+    return paragraphs(
+        f"Command: {code(data['command'])}; the default segmentation of commit "
+        f"{code(data['segmentation_commit'])}, code of {code(data['commit'])}. Conditions: both "
+        "sides from ground-truth masks, both from segmented regions, trained on masks and tested "
+        "on regions. Means over the rotations, test sides.",
+        table_of(
+            rows,
             [
-                text(name),
-                count(s["frames"]),
-                count(s["objects"]),
-                count(s["matched"]),
-                count(s["missed"]),
-                count(s["background"]),
-                fig(s["mean_match_iou"]),
-            ]
-            for name, s in data["segmentation"].items()
+                ("", lambda row: row[0]),
+                *(
+                    (text(name), lambda row, c=cond: row[1](c["summary"]))
+                    for name, cond in conditions.items()
+                ),
+            ],
         ),
-    )
-    return "\n\n".join(
-        [
-            f"Command: {code(data['command'])}; the default segmentation of commit "
-            f"{code(data['segmentation_commit'])}, code of {code(data['commit'])}. Conditions: "
-            "both sides from ground-truth masks, both from segmented regions, trained on masks and "
-            "tested on regions. Means over the rotations, test sides.",
-            table(["", *(text(name) for name, _ in conditions)], rows),
-            "### How the mOSD frames segment",
-            segmentation,
-        ]
+        "### How the mOSD frames segment",
+        by_key(
+            data["segmentation"],
+            "frames",
+            [
+                col("count", count, "frames"),
+                col("objects", count, "objects"),
+                col("matched", count, "matched"),
+                col("missed", count, "missed"),
+                col("background regions", count, "background"),
+                col("mean IoU of the matches", fig, "mean_match_iou"),
+            ],
+        ),
     )
 
 
 def render_select_preset(data: Node) -> str:
-    chosen = data["chosen"].value
-    rows = []
-    for candidate in data["candidates"]:
-        pairs = list(candidate["pairs"])
-        rows.append(
-            [
-                text(candidate["name"]),
-                fig(candidate["score"], 4),
-                fig(derived("min", (p["coverage"] for p in pairs)), 3),
-                fig(derived("max", (p["labels"] for p in pairs)), 3),
-                fig(derived("min", (p["single"] for p in pairs)), 3),
-                fig(derived("max", (p["accept"] for p in pairs)), 3),
-                "**chosen**" if candidate["name"].value == chosen else "",
-            ]
-        )
+    def worst(head: str, op: str, key: str) -> Column:
+        return head, lambda c: fig(derived(op, (pair[key] for pair in c["pairs"])), 3)
+
+    def chosen(choice: Node) -> Callable[[Node], str]:
+        return lambda name: "**chosen**" if name.value == choice.value else ""
+
     params = ", ".join(
         f"`{text(key)}={text(value) if isinstance(value.value, str) else fig(value, None)}`"
         for key, value in data["chosen_params"].items()
         if value.value is not None
     )
-    fallback = table(
-        ["fusion fallback", "worst-rotation loss", ""],
-        (
+    return paragraphs(
+        "Inner folds of the training sides only: no test side was read. Score = the largest "
+        "rotation loss (the rule in the script's docstring); the other columns are the worst "
+        "over the rotation / inner-fold pairs.",
+        table_of(
+            data["candidates"],
             [
-                text(name),
-                fig(score, 4),
-                "**chosen**" if name.value == data["fallback"].value else "",
-            ]
-            for name, score in data["fallback_scores"].items()
+                col("candidate", text, "name"),
+                col("score", lambda n: fig(n, 4), "score"),
+                worst("min coverage", "min", "coverage"),
+                worst("max labels", "max", "labels"),
+                worst("min singleton-correct", "min", "single"),
+                worst("max unknown accepted", "max", "accept"),
+                col("", chosen(data["chosen"]), "name"),
+            ],
+        ),
+        f"Chosen: {code(data['chosen'])} = {params}.",
+        table_of(
+            data["fallback_scores"].items(),
+            [
+                ("fusion fallback", lambda f: text(f[0])),
+                ("worst-rotation loss", lambda f: fig(f[1], 4)),
+                ("", lambda f: chosen(data["fallback"])(f[0])),
+            ],
         ),
     )
-    return "\n\n".join(
-        [
-            "Command: `nice .venv/bin/python benchmarks/select_preset.py --data ../shared/data`. "
-            "Inner folds of the training sides only: no test side was read. Score = the largest "
-            "rotation loss (the rule in the script's docstring); the other columns are the worst "
-            "over the rotation / inner-fold pairs.",
-            table(
-                [
-                    "candidate",
-                    "score",
-                    "min coverage",
-                    "max labels",
-                    "min singleton-correct",
-                    "max unknown accepted",
-                    "",
-                ],
-                rows,
-            ),
-            f"Chosen: {code(data['chosen'])} = {params}.",
-            fallback,
-        ]
-    )
+
+
+def seconds(digits: int) -> Callable[[Node], str]:
+    """Seconds with ``digits`` decimals and the unit."""
+    return lambda node: f"{fig(node, digits)} s"
 
 
 def render_startup(data: Node) -> str:
-    return "\n\n".join(
-        [
-            f"Each case a fresh process, {count(data['runs'])} interleaved rounds after a warm-up; "
-            f"load average {fig(data['load_average'], 1)}; `rgbd-rbf compile` took "
-            f"{fig(data['compile_s'], 1)} s in that run. CPU time is the process's user + system "
-            "time; the `(jit)` cases are the same commands with `RGBD_RBF_KERNELS=jit`.",
-            table(
-                ["case", "median wall", "p90", "× `python -c pass`", "median CPU"],
-                (
-                    [
-                        text(name),
-                        f"{fig(c['median_s'], 3)} s",
-                        f"{fig(c['p90_s'], 3)} s",
-                        fig(c["ratio_to_python"], 1),
-                        f"{fig(c['median_cpu_s'], 3)} s",
-                    ]
-                    for name, c in data["cases"].items()
-                ),
-            ),
-        ]
+    return paragraphs(
+        f"Each case a fresh process, {count(data['runs'])} interleaved rounds after a warm-up; "
+        f"load average {fig(data['load_average'], 1)}; `rgbd-rbf compile` took "
+        f"{fig(data['compile_s'], 1)} s in that run. CPU time is the process's user + system "
+        "time; the `(jit)` cases are the same commands with `RGBD_RBF_KERNELS=jit`.",
+        by_key(
+            data["cases"],
+            "case",
+            [
+                col("median wall", seconds(3), "median_s"),
+                col("p90", seconds(3), "p90_s"),
+                col("× `python -c pass`", lambda n: fig(n, 1), "ratio_to_python"),
+                col("median CPU", seconds(3), "median_cpu_s"),
+            ],
+        ),
     )
 
 
@@ -569,26 +531,26 @@ def headline_startup(data: Node) -> list[Row]:
     ]
 
 
+def milliseconds(node: Node) -> str:
+    """Milliseconds (already in ms) with one decimal and the unit."""
+    return f"{fig(node, 1)} ms"
+
+
 def render_kernels(data: Node) -> str:
-    return "\n\n".join(
-        [
-            f"CPU time per frame of the frame recogniser, compiled and just-in-time kernels in "
-            f"alternating child processes, {count(data['rounds'])} rounds of "
-            f"{count(data['repeats'])} repeats, answers checked equal; load average "
-            f"{fig(data['load_average'], 1)}.",
-            table(
-                ["frame", "compiled", "just in time", "compiled / just in time"],
-                (
-                    [
-                        text(name),
-                        f"{fig(f['compiled'], 1)} ms",
-                        f"{fig(f['jit'], 1)} ms",
-                        fig(f["ratio"], 2),
-                    ]
-                    for name, f in data["frames_ms"].items()
-                ),
-            ),
-        ]
+    return paragraphs(
+        f"CPU time per frame of the frame recogniser, compiled and just-in-time kernels in "
+        f"alternating child processes, {count(data['rounds'])} rounds of "
+        f"{count(data['repeats'])} repeats, answers checked equal; load average "
+        f"{fig(data['load_average'], 1)}.",
+        by_key(
+            data["frames_ms"],
+            "frame",
+            [
+                col("compiled", milliseconds, "compiled"),
+                col("just in time", milliseconds, "jit"),
+                col("compiled / just in time", fig, "ratio"),
+            ],
+        ),
     )
 
 
@@ -604,64 +566,53 @@ def headline_kernels(data: Node) -> list[Row]:
     ]
 
 
-def _soak_rows(data: Node) -> list[list[str]]:
-    return [
-        ["frames", count(data["frames"])],
-        [
-            "median ms per frame, start → end",
-            f"{fig(data['start_p50_ms'], 1)} → {fig(data['end_p50_ms'], 1)}",
-        ],
-        [
-            "p99 ms per frame, start → end",
-            f"{fig(data['start_p99_ms'], 1)} → {fig(data['end_p99_ms'], 1)}",
-        ],
-        [
-            "CPU ms per frame, start → end",
-            f"{fig(data['start_cpu_ms_per_frame'], 1)} → {fig(data['end_cpu_ms_per_frame'], 1)}",
-        ],
-        [
-            "resident MiB after warm-up → end",
-            f"{fig(data['rss_after_warmup_mib'], 1)} → {fig(data['rss_end_mib'], 1)}",
-        ],
-        [
-            "tracks closed / open at the end",
-            f"{count(data['tracks_closed'])} / {count(data['open_at_end'])}",
-        ],
-    ]
+def start_end(start: str, end: str, digits: int = 1) -> Callable[[Node], str]:
+    """``a → b`` of two entries of one object."""
+    return lambda node: f"{fig(node[start], digits)} → {fig(node[end], digits)}"
+
+
+WATCH_SOAK_ROWS: list[Column] = [
+    ("frames", lambda d: count(d["frames"])),
+    ("median ms per frame, start → end", start_end("start_p50_ms", "end_p50_ms")),
+    ("p99 ms per frame, start → end", start_end("start_p99_ms", "end_p99_ms")),
+    ("CPU ms per frame, start → end", start_end("start_cpu_ms_per_frame", "end_cpu_ms_per_frame")),
+    ("resident MiB, after warm-up → end", start_end("rss_after_warmup_mib", "rss_end_mib")),
+    ("tracks closed", lambda d: count(d["tracks_closed"])),
+    ("tracks open at the end", lambda d: count(d["open_at_end"])),
+]
 
 
 def render_soak(watch_jit: Node, watch_compiled: Node, library: Node) -> str:
-    watch = table(
-        ["`rgbd-rbf watch` on real Kinect frames", "just in time", "compiled"],
+    library_rows: list[Column] = [
+        ("frames", lambda d: count(d["frames"])),
+        ("objects", lambda d: count(d["objects"])),
         (
-            [a[0], a[1], b[1]]
-            for a, b in zip(_soak_rows(watch_jit), _soak_rows(watch_compiled), strict=True)
+            "median / p99 / max per frame",
+            lambda d: " / ".join(ms(d[key]) for key in ("p50_s", "p99_s", "max_s")),
         ),
-    )
-    lib = table(
-        ["frame recogniser on noisy real frames (library)", ""],
-        [
-            ["frames / objects", f"{count(library['frames'])} / {count(library['objects'])}"],
+        (
+            "median, first tenth → last tenth",
+            lambda d: f"{ms(d['first_tenth_p50_s'])} → {ms(d['last_tenth_p50_s'])}",
+        ),
+        ("resident MB, after warm-up → end", start_end("rss_after_warmup_mb", "rss_end_mb")),
+    ]
+    return paragraphs(
+        "One process each; memory and time per frame must stay flat (bounded state).",
+        table_of(
+            WATCH_SOAK_ROWS,
             [
-                "median / p99 / max per frame",
-                f"{ms(library['p50_s'])} / {ms(library['p99_s'])} / {ms(library['max_s'])}",
+                ("`rgbd-rbf watch` on real Kinect frames", lambda row: row[0]),
+                ("just in time", lambda row: row[1](watch_jit)),
+                ("compiled", lambda row: row[1](watch_compiled)),
             ],
+        ),
+        table_of(
+            library_rows,
             [
-                "median, first tenth → last tenth",
-                f"{ms(library['first_tenth_p50_s'])} → {ms(library['last_tenth_p50_s'])}",
+                ("frame recogniser on noisy real frames (library)", lambda row: row[0]),
+                ("", lambda row: row[1](library)),
             ],
-            [
-                "resident MB after warm-up → end",
-                f"{fig(library['rss_after_warmup_mb'], 1)} → {fig(library['rss_end_mb'], 1)}",
-            ],
-        ],
-    )
-    return "\n\n".join(
-        [
-            "One process each; memory and time per frame must stay flat (bounded state).",
-            watch,
-            lib,
-        ]
+        ),
     )
 
 
@@ -670,8 +621,8 @@ def headline_soak(watch_jit: Node, watch_compiled: Node, library: Node) -> list[
     return [
         Row(
             f"`rgbd-rbf watch`, {count(data['frames'])} real frames in one process",
-            f"median {fig(data['start_p50_ms'], 1)} → {fig(data['end_p50_ms'], 1)} ms per frame, "
-            f"{fig(data['rss_after_warmup_mib'], 0)} → {fig(data['rss_end_mib'], 0)} MiB",
+            f"median {start_end('start_p50_ms', 'end_p50_ms')(data)} ms per frame, "
+            f"{start_end('rss_after_warmup_mib', 'rss_end_mib', 0)(data)} MiB",
             f"p99 {fig(data['end_p99_ms'], 1)} ms at the end",
         )
     ]
