@@ -34,11 +34,11 @@ def test_help_lists_the_exit_codes(capsys, argv):
         assert f"\n  {code}" in out
 
 
-def test_the_codes_are_documented_in_the_readme():
-    readme = (Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8")
-    assert "# Exit codes" in readme
+def test_the_codes_are_documented_in_the_cli_page():
+    page = (Path(__file__).parents[1] / "docs" / "cli.md").read_text(encoding="utf-8")
+    assert "# Exit codes" in page
     for line in ("| 0 |", "| 1 |", "| 2 |", "| 130 |"):
-        assert line in readme
+        assert line in page
 
 
 @pytest.mark.parametrize(

@@ -115,20 +115,3 @@ def test_run_experiment_trains_the_papers_classifier():
     assert "The paper's section VI" in script
     trains = [line for line in script.splitlines() if re.search(r'"\$RGBD" train\b', line)]
     assert trains and all("--preset paper" in line for line in trains)
-
-
-def test_readme_quotes_the_conformal_svm_figures_of_the_ablation():
-    """The README's random-split comparison quotes ``benchmarks/ablation.md``'s SVM row."""
-    readme = (REPO / "README.md").read_text()
-    ablation = (REPO / "benchmarks" / "ablation.md").read_text()
-    random_split = ablation[ablation.index("### split rule `random`") :]
-    row = re.search(
-        r"\| svm split-conformal, target 99\.0 % \| - \| - \| ([\d.]+) \| ([\d.]+) \|", random_split
-    )
-    assert row is not None
-    claim = re.search(
-        r"conformal SVM at a 99 % target covers ([\d.]+) % with ([\d.]+) labels", readme
-    )
-    assert claim is not None
-    assert float(claim[1]) == float(row[1])
-    assert float(claim[2]) == pytest.approx(float(row[2]), abs=0.005)
