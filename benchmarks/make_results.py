@@ -210,6 +210,8 @@ class Section:
     command: str
     render: Callable[..., str] | None = None
     headline: Callable[..., list[Row]] | None = None
+    #: whether the README's headline table names the section while it is not yet recorded
+    in_headline: bool = False
 
     @property
     def anchor(self) -> str:
@@ -646,11 +648,13 @@ SECTIONS: list[Section] = [
         "Segmentation in clutter",
         ("bench_clutter.json",),
         "nice .venv/bin/python benchmarks/bench_clutter.py",
+        in_headline=True,
     ),
     Section(
         "Speed against a C baseline",
         ("bench_speed.json",),
         "nice .venv/bin/python benchmarks/bench_speed.py",
+        in_headline=True,
     ),
     Section(
         "Start-up of a command",
@@ -674,14 +678,27 @@ SECTIONS: list[Section] = [
         headline_soak,
     ),
     Section(
+        "Several views and unknown objects",
+        ("fusion_rejection.json",),
+        "nice .venv/bin/python benchmarks/fusion_rejection.py --data ../shared/data",
+    ),
+    Section(
+        "Prediction speed of the classifier",
+        ("bench_classifier.json",),
+        "python benchmarks/bench_classifier.py",
+    ),
+    Section(
+        "The paper's experiment on one split",
+        ("experiment.json",),
+        "benchmarks/run_experiment.sh",
+    ),
+    Section(
         "How the robust preset was chosen",
         ("select_preset.json",),
         "nice .venv/bin/python benchmarks/select_preset.py --data ../shared/data",
         render_select_preset,
     ),
 ]
-
-UNRECORDED_NOTE = "Not yet recorded: no committed JSON holds these figures yet. Record them with "
 
 
 # --- the page, the README's table, --check ----------------------------------------------------
@@ -692,7 +709,8 @@ def render_section(section: Section, root: Path) -> str:
     files = ", ".join(f"`benchmarks/{name}`" for name in section.sources)
     head = f"## {section.title}\n\n"
     if not section.recorded(root):
-        return f"{head}*{UNRECORDED_NOTE}`{section.command}` (it writes {files}).*"
+        missing = f"no committed {files} holds these figures. Command: `{section.command}`"
+        return f"{head}*Not yet recorded: {missing}.*"
     if section.render is None:
         raise SystemExit(f"make_results: {files} committed but no renderer registered")
     body = section.render(*section.load(root))
@@ -720,7 +738,8 @@ def render_headline(root: Path = ROOT) -> str:
     for section in SECTIONS:
         link = f"docs/results.md#{section.anchor}"
         if not section.recorded(root):
-            rows.append(Row(f"[{section.title}]({link})", "not yet recorded", ""))
+            if section.in_headline or section.headline is not None:
+                rows.append(Row(f"[{section.title}]({link})", "not yet recorded", ""))
         elif section.headline is not None:
             for row in section.headline(*section.load(root)):
                 rows.append(Row(f"[{row.measure}]({link})", row.result, row.worst))

@@ -120,7 +120,7 @@ def test_headline_table_links_to_the_results_page(make_results: ModuleType) -> N
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     assert headline in readme
     for section in make_results.SECTIONS:
-        if section.headline is not None or not section.recorded(ROOT):
+        if section.headline is not None or section.in_headline:
             assert f"(docs/results.md#{section.anchor})" in headline
 
 
