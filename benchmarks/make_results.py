@@ -599,7 +599,13 @@ def render_soak(watch_jit: Node, watch_compiled: Node, library: Node) -> str:
         ("resident MB, after warm-up → end", start_end("rss_after_warmup_mb", "rss_end_mb")),
     ]
     return paragraphs(
-        "One process each; memory and time per frame must stay flat (bounded state).",
+        "One process each; memory and time per frame must stay flat (bounded state). `watch`: a "
+        "folder of real Kinect PCD frames (the PCL scene and mOSD test frames, in blocks so that "
+        "tracks close); start = frames "
+        f"{count(watch_compiled['start_frames'][0])}–{count(watch_compiled['start_frames'][1])}, "
+        f"end = frames {count(watch_compiled['end_frames'][0])}–"
+        f"{count(watch_compiled['end_frames'][1])}. The library run: `recognize` on real frames "
+        "with sensor-like noise, holes and empty frames.",
         table_of(
             WATCH_SOAK_ROWS,
             [
@@ -673,7 +679,8 @@ SECTIONS: list[Section] = [
     Section(
         "Long runs",
         ("soak_watch.json", "soak_watch_compiled.json", "soak_100k.json"),
-        "python benchmarks/soak_watch.py; python benchmarks/soak.py",
+        "python benchmarks/soak_watch.py --frames 100000 --kernels compiled; "
+        "python benchmarks/soak.py --frames 100000 --source shared",
         render_soak,
         headline_soak,
     ),
