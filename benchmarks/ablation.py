@@ -1,6 +1,6 @@
-"""Ablation of the RBF label-set classifier on views never seen in training (issue 6).
+"""Ablation of the RBF label-set classifier on views never seen in training.
 
-Superseded for choosing defaults (issue 13): this ablation and its selection look at one
+Superseded for choosing defaults: this ablation and its selection look at one
 split, and its first figures were made with the test side in view. The preset is now chosen
 by ``benchmarks/select_preset.py`` (nested validation on every rotation) and measured by
 ``benchmarks/shift_protocol.py``. Kept to reproduce ``benchmarks/ablation.md``: its rows are
@@ -217,7 +217,7 @@ def candidates() -> list[dict[str, Any]]:
     return out
 
 
-#: The project's coverage target (issue 6) and the nominal levels the protocol may pick.
+#: The project's coverage target and the nominal levels the protocol may pick.
 TARGET_COVERAGE = 0.97
 NOMINAL_LEVELS = (0.95, 0.96, 0.97, 0.98, 0.99)
 

@@ -2,7 +2,7 @@
 
     python benchmarks/bench_startup.py [--runs 15] [--model MODEL] [--json OUT.json]
 
-Issue 15 item 5 asks for `rgbd-rbf classify` of one frame in at most 0.5 s once installed.
+The target: `rgbd-rbf classify` of one frame in at most 0.5 s once installed.
 "Installed" here means what an installation has after its one set-up step: bytecode written
 (the children run without ``PYTHONDONTWRITEBYTECODE``), numba's on-disk cache filled, and the
 kernels compiled ahead of time by ``rgbd-rbf compile`` (built first, timed, into a temporary

@@ -1,4 +1,4 @@
-"""Per-frame cost of the tracker at the start and the end of a long stream (issue 15 item 3).
+"""Per-frame cost of the tracker at the start and the end of a long stream.
 
     python benchmarks/bench_tracking.py --frames 100000
 

@@ -4,7 +4,7 @@ Run from the repository root (the real captures in ../shared/data):
 
     .venv/bin/python benchmarks/fusion_rejection.py [--data ../shared/data] [-o DIR]
 
-Studies (issue 7), all on the honest split (mOSD learn/test, UW turntable by video, single
+Studies, all on the honest split (mOSD learn/test, UW turntable by video, single
 videos and the desk_1 sweep by contiguous frame blocks), classifier RBFSetClassifier with the
 given sigma coefficient (default 2.1, the paper's Table III 2nd configuration):
 
@@ -62,7 +62,7 @@ from ablation import calibration_group  # noqa: E402  (whole videos / frame bloc
 class GroupedRBF(RBFSetClassifier):
     """`RBFSetClassifier` that looks up each training row's calibration group itself.
 
-    The evaluation helpers call ``fit(X, y)`` / ``partial_fit(X, y)`` on clones; a
+    The evaluation functions call ``fit(X, y)`` / ``partial_fit(X, y)`` on clones; a
     calibrated preset needs whole-video calibration groups, which are found here from the
     rows' bytes (``GROUPS`` is filled by `main`).
     """

@@ -24,7 +24,7 @@ def markdown(result: dict[str, Any]) -> str:
     """The result file a person reads."""
     preset = f"rbf {result['preset']}"
     lines = [
-        "# Recognition on segmented regions (issue 14 item 5) — shift protocol rotations",
+        "# Recognition on segmented regions — shift protocol rotations",
         "",
         f"Command: `{result['command']}` ({result['seconds']:.0f} s), run at commit "
         f"`{result['commit']}`; the default segmentation's code last changed at "

@@ -1,4 +1,4 @@
-"""Recognition on segmented regions (issue 14 item 5): the shift protocol, mOSD objects segmented.
+"""Recognition on segmented regions: the shift protocol, mOSD objects segmented.
 
 Run from the repository root (real captures in ../shared/data; signatures cached)::
 
@@ -53,7 +53,7 @@ The cereal-box probe and other unknown-category objects are left out of the set 
 the shift protocol. Summaries: mean over rotations, worst rotation (lowest coverage), worst
 class (lowest class coverage over every rotation).
 
-Objects from other captures (the touching objects of issue 14): mOSD stacked boxes (learn
+Objects from other captures (touching objects): mOSD stacked boxes (learn
 17–24, class box) and occluded scenes (learn 25–32, no class) scored by each rotation's preset
 model of the ``ground-truth`` and ``segmented`` conditions; on segmented regions missed boxes
 count as not covered, background regions as unknowns. Segmentation alone: per frame category

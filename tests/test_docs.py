@@ -181,3 +181,83 @@ def test_a_section_without_its_json_says_not_yet_recorded(
     rendered = make_results.render_section(section, tmp_path)
     assert "Not yet recorded" in rendered
     assert "`python benchmarks/x.py`" in rendered
+
+
+# --- the project's words ------------------------------------------------------------------------
+
+TEXT_PLACES = [
+    "README.md",
+    "CHANGELOG.md",
+    "RELIABILITY.md",
+    "docs",
+    "src",
+    "benchmarks",
+    "examples",
+]
+FORBIDDEN = re.compile(
+    r"\bsessions?\b|\bhelpers?\b|\bround\s+\d+|\bissues?\s+#?\d+|\bissue\s+#\d+", re.IGNORECASE
+)
+#: files being rewritten in other parts of the project at the moment, cleaned there; a path
+#: that no longer exists is ignored
+PENDING: frozenset[str] = frozenset(
+    {
+        "benchmarks/bench_clutter.py",
+        "benchmarks/bench_convexity.py",
+        "benchmarks/bench_segmentation.py",
+        "benchmarks/run.py",
+        "benchmarks/select_preset.py",
+        "benchmarks/shift_protocol.md",
+        "benchmarks/shift_protocol.py",
+        "benchmarks/shift_protocol_before.md",
+        "benchmarks/shift_report.py",
+        "docs/ARCHITECTURE.md",
+        "src/rgbd_rbf/_compiled.py",
+        "src/rgbd_rbf/classify/_presets.py",
+        "src/rgbd_rbf/datasets/rotations.py",
+        "src/rgbd_rbf/persistence.py",
+        "src/rgbd_rbf/pipeline.py",
+        "src/rgbd_rbf/segmentation/__init__.py",
+        "src/rgbd_rbf/segmentation/_components.py",
+        "src/rgbd_rbf/segmentation/_convexity_kernels.py",
+        "src/rgbd_rbf/segmentation/_occlusion.py",
+        "src/rgbd_rbf/segmentation/_support_kernels.py",
+        "src/rgbd_rbf/segmentation/convexity.py",
+        "src/rgbd_rbf/segmentation/supports.py",
+    }
+)
+
+
+def _project_text_files() -> Iterator[Path]:
+    for place in TEXT_PLACES:
+        path = ROOT / place
+        if path.is_file():
+            yield path
+        else:
+            for suffix in ("*.py", "*.md"):
+                yield from sorted(path.rglob(suffix))
+
+
+def _forbidden_words(path: Path) -> list[str]:
+    lines = path.read_text(encoding="utf-8").splitlines()
+    return [
+        f"{path.relative_to(ROOT)}:{number}: {match.group(0)!r}"
+        for number, line in enumerate(lines, 1)
+        for match in FORBIDDEN.finditer(line)
+    ]
+
+
+def test_the_project_text_speaks_of_the_project() -> None:
+    found = [
+        hit
+        for path in _project_text_files()
+        if str(path.relative_to(ROOT)) not in PENDING
+        for hit in _forbidden_words(path)
+    ]
+    assert found == []
+
+
+def test_the_word_check_finds_the_words_and_spares_code() -> None:
+    for line in ["in this Session", "a helper", "round 2 of the", "issue 14", "Issue #3"]:
+        assert FORBIDDEN.search(line), line
+    for line in ["start_new_session=True", "rounds of timing", "the issues are", "aroundabout"]:
+        assert not FORBIDDEN.search(line), line

@@ -1,4 +1,4 @@
-"""The relative rule: drop a label that is far less typical than the best one (issue 6).
+"""The relative rule: drop a label that is far less typical than the best one.
 
 Not in the paper. A class ``c`` is kept when its *normalised* nonconformity
 ``r_c = nonconformity_c / threshold_c`` is ``<= 1`` (the class's own test) **and**

@@ -1,4 +1,4 @@
-"""mOSD objects from segmented regions instead of ground-truth masks (issue 14, item 5).
+"""mOSD objects from segmented regions instead of ground-truth masks.
 
 By default the benchmark's mOSD objects are the points of each ground-truth label mask, so
 segmentation does not enter recognition. With ``regions="segmented"``

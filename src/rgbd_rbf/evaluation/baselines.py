@@ -68,7 +68,7 @@ def _log_shape_columns(X: np.ndarray) -> np.ndarray:
 def log_shape_1nn() -> Pipeline:
     """Return plain 1-NN on standardised signatures whose size and mass are taken in log.
 
-    The strongest simple baseline on a shift of viewpoint (issue 13): the same transform as
+    The strongest simple baseline on a shift of viewpoint: the same transform as
     ``RBFSetClassifier(shape_transform="log", scaling="standard")``, then one nearest
     neighbour. It needs the 12-column signature of :data:`rgbd_rbf.features.SIGNATURE_NAMES`.
 

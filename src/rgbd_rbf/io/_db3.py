@@ -9,7 +9,7 @@ Each topic's ``offered_qos_profiles`` must be copied from the table as it is: ro
 the metadata's connections to the storage's by topic, type *and* QoS, and silently drops the
 messages of a topic whose QoS differ. librealsense gives ``/tf_static`` a transient-local QoS
 (its other topics have none), so a metadata file with empty QoS lost every ``/tf_static``
-message (the previous session's "rosbags returns nothing for the stamp-0 /tf_static").
+message (which looked like "rosbags returns nothing for the stamp-0 /tf_static").
 """
 
 from __future__ import annotations

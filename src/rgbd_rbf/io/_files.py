@@ -1,4 +1,4 @@
-"""Small file helpers shared by the readers and writers of :mod:`rgbd_rbf.io`."""
+"""Small file functions shared by the readers and writers of :mod:`rgbd_rbf.io`."""
 
 from __future__ import annotations
 
