@@ -261,3 +261,40 @@ def test_the_word_check_finds_the_words_and_spares_code() -> None:
         assert FORBIDDEN.search(line), line
     for line in ["start_new_session=True", "rounds of timing", "the issues are", "aroundabout"]:
         assert not FORBIDDEN.search(line), line
+
+
+# --- the README and the pages it links to -------------------------------------------------------
+
+PAGES = [
+    "README.md",
+    "CHANGELOG.md",
+    "RELIABILITY.md",
+    *(f"docs/{p.name}" for p in (ROOT / "docs").glob("*.md")),
+]
+LINK = re.compile(r"\]\(([^)\s]+)\)")
+
+
+def _anchors(page: Path) -> set[str]:
+    headings = re.findall(r"^#+ (.+)$", page.read_text(encoding="utf-8"), re.MULTILINE)
+    return {re.sub(r"[^\w\- ]", "", h.strip().lower()).replace(" ", "-") for h in headings}
+
+
+def test_the_readme_is_one_page_with_the_two_commands() -> None:
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(readme.splitlines()) <= 250
+    quick = readme.split("## Quick start", 1)[1].split("\n## ", 1)[0]
+    assert re.findall(r"```bash\n(.*?)\n```", quick, re.DOTALL) == ["make demo", "make test"]
+
+
+@pytest.mark.parametrize("name", PAGES)
+def test_links_between_pages_resolve(name: str) -> None:
+    page = ROOT / name
+    broken = []
+    for target in LINK.findall(page.read_text(encoding="utf-8")):
+        if re.match(r"[a-z]+:", target):
+            continue  # a web address
+        path, _, anchor = target.partition("#")
+        linked = (page.parent / path).resolve() if path else page
+        if not linked.exists() or (anchor and anchor not in _anchors(linked)):
+            broken.append(target)
+    assert broken == []
