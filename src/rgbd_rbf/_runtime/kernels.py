@@ -20,7 +20,7 @@ operations.
   arrays, and scalars of exactly the declared kind (a Python ``float`` is ``f8``, a
   ``np.float32`` is ``f4``, a Python ``int`` is ``i8``, a ``bool`` is ``b1``), which is what
   would select the same numba specialisation. A call that matches runs the compiled code.
-  Anything else (other types, keyword arguments, a helper called from Python) starts numba
+  Anything else (other types, keyword arguments, an inner kernel called from Python) starts numba
   and runs the just-in-time dispatcher, exactly as if the module were absent.
 
 A module whose key does not match (changed sources, another NumPy or Python) is never loaded:
@@ -216,7 +216,7 @@ def kernel(*signatures: str, nogil: bool = True) -> Callable[[F], F]:
     *signatures : str
         The argument types of a function Python code calls, in numba's syntax restricted to
         ``b1 u1 i4 i8 f4 f8`` scalars and their arrays (``f4[:, ::1]`` is C-contiguous,
-        ``f8[:]`` any layout); one string per set of types it is called with. Helpers,
+        ``f8[:]`` any layout); one string per set of types it is called with. Inner kernels,
         called only from other kernels, give none.
     nogil : bool, default True
         numba's ``nogil`` for the just-in-time dispatcher.
