@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 from rgbd_rbf._runtime import kernels as _compiled
+from rgbd_rbf._runtime.limits import check_readable
 
 __all__ = ["BUILD_ERROR_FILE", "LOCK_FILE", "build_in_background", "last_build_error"]
 
@@ -109,6 +110,6 @@ def last_build_error() -> str | None:
     """Return the one line a failed automatic build left in the cache folder, if any."""
     path = _compiled.compiled_path().parent / BUILD_ERROR_FILE
     try:
-        return path.read_text(encoding="utf-8", errors="replace").strip() or None
+        return check_readable(path).read_text(encoding="utf-8", errors="replace").strip() or None
     except OSError:
         return None

@@ -47,6 +47,7 @@ from typing import Any, TypeVar, cast
 import numpy as np
 
 from rgbd_rbf._runtime.cachedir import cache_root
+from rgbd_rbf._runtime.limits import check_readable
 
 __all__ = [
     "KERNEL_FILES",
@@ -344,9 +345,14 @@ def up_to_date() -> bool:
     """
     path = compiled_path()
     try:
-        return _digest(path.read_bytes()) == _digest_path(path).read_text().strip()
+        return _digest(_read(path)) == _read(_digest_path(path)).decode().strip()
     except (OSError, UnicodeDecodeError):
         return False
+
+
+def _read(path: Path) -> bytes:
+    """Return the bytes of a regular file (a named pipe or device in the cache is refused)."""
+    return check_readable(path, what="a compiled kernel file").read_bytes()
 
 
 def _load(path: Path) -> ModuleType | None:
@@ -358,7 +364,7 @@ def _load(path: Path) -> ModuleType | None:
     if not path.is_file():
         return None
     try:
-        whole = _digest(path.read_bytes()) == _digest_path(path).read_text().strip()
+        whole = _digest(_read(path)) == _read(_digest_path(path)).decode().strip()
     except (OSError, UnicodeDecodeError) as exc:
         _skip(path, f"no readable digest beside it: {exc}")
         return None

@@ -13,6 +13,7 @@ from time import perf_counter
 from typing import Any
 
 from . import _common as c
+from ._paths import Output, PathRoles
 
 
 def register(sub: Any) -> None:
@@ -32,35 +33,55 @@ def register(sub: Any) -> None:
     p.add_argument("--color-topic")
     p.add_argument("--info-topic")
     p.add_argument("--cloud-topic", help="organized sensor_msgs/PointCloud2 topic to read")
-    p.add_argument("--tolerance", type=float, default=0.02, help="colour/depth pairing, s")
-    p.add_argument("--gate", type=float, default=0.1, help="largest move between frames, m")
     p.add_argument(
-        "--max-missed", type=int, default=30, metavar="N",
+        "--tolerance", type=c.bounded("tolerance"), default=0.02, help="colour/depth pairing, s"
+    )
+    p.add_argument(
+        "--gate", type=c.bounded("gate"), default=0.1, help="largest move between frames, m"
+    )
+    p.add_argument(
+        "--max-missed", type=c.bounded("max_missed", int), default=30, metavar="N",
         help="frames an object may go unseen before its track is closed (default 30)",
     )  # fmt: skip
     p.add_argument(
         "--fusion-rule", default="intersection",
         choices=("intersection", "product", "mean", "min", "geometric"),
     )  # fmt: skip
-    p.add_argument("--max-gap", type=float, help="largest gap inside a region, metres")
-    p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
-    p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
-    c.add_mode_option(p)
-    p.add_argument("--limit", type=int, metavar="N", help="stop after N frames")
+    c.add_region_options(p)
+    p.add_argument("--limit", type=c.bounded("limit", int), metavar="N", help="stop after N frames")
     p.add_argument(
         "--fixed-frame", metavar="FRAME",
         help="track objects in this /tf frame of the bags (odom, map …): a moving camera",
     )  # fmt: skip
     p.add_argument(
         "--record", metavar="OUT",
-        help="write a ROS 2 bag of Detection3DArray + MarkerArray per frame (extra 'bags')",
+        help="write a ROS 2 bag of Detection3DArray + MarkerArray per frame into this new "
+        "folder (extra 'bags')",
     )  # fmt: skip
     p.add_argument(
         "--record-storage", choices=("mcap", "sqlite3"), default="mcap",
         help="storage of the --record bag (default mcap, schemas inside)",
     )  # fmt: skip
-    p.add_argument("--rerun", metavar="OUT.rrd|spawn", help="log to Rerun (extra 'viewer')")
-    p.set_defaults(func=cmd_watch, predict_only=True)  # reads its model without sklearn
+    p.add_argument(
+        "--rerun", metavar="OUT.rrd|spawn",
+        help="log to Rerun: a recording file (replaced when it exists) or 'spawn', a live "
+        "viewer (extra 'viewer')",
+    )  # fmt: skip
+    p.set_defaults(  # reads its model without sklearn
+        func=cmd_watch,
+        predict_only=True,
+        paths=PathRoles(inputs=("model", "intrinsics"), folders=("source",), outputs=_outputs),
+    )
+
+
+def _outputs(args: argparse.Namespace) -> list[Output]:
+    """Return ``--record``'s new bag folder and ``--rerun``'s file (`rgbd_rbf.cli._paths`)."""
+    outputs = []
+    if args.record:
+        outputs.append(Output(Path(args.record), "--record", "new"))
+    if args.rerun and args.rerun != "spawn":
+        outputs.append(Output(Path(args.rerun), "--rerun"))
+    return outputs
 
 
 def _natural(path: Path) -> list[Any]:

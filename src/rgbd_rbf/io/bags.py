@@ -28,6 +28,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from .._runtime.limits import check_range
 from ..errors import FileFormatError, InputError
 from ._bagfile import Bag, BagTopics, bag_topics, find_topics, image_kinds
 from ._caminfo import CameraInfos, Cameras, one_late
@@ -106,7 +107,7 @@ class _Pairer:
 def _check_tolerance(tolerance: float) -> int:
     if not np.isfinite(tolerance) or tolerance < 0:
         raise InputError(f"tolerance must be a time ≥ 0 in seconds; got {tolerance!r}")
-    return round(tolerance * 1e9)
+    return round(check_range("tolerance", tolerance) * 1e9)
 
 
 def read_bag_frames(
