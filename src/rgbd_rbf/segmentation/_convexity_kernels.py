@@ -258,33 +258,6 @@ def seed_mask(
 
 
 @kernel()
-def _take(labels: np.ndarray, xyz: np.ndarray, i: int, j: int, lim2: np.float32) -> int:
-    """Return the label of neighbour j when it has one within reach of pixel i, else 0."""
-    lab: int = labels[j]
-    if lab != 0 and _near(xyz, i, j, lim2):
-        return lab
-    return 0
-
-
-@kernel()
-def _first_neighbour_label(
-    labels: np.ndarray, xyz: np.ndarray, i: int, width: int, height: int, lim2: np.float32
-) -> int:
-    """Label of pixel i's first labelled neighbour in reach (left, up, right, down), or 0."""
-    r, c = i // width, i % width
-    lab = 0
-    if c > 0:
-        lab = _take(labels, xyz, i, i - 1, lim2)
-    if lab == 0 and r > 0:
-        lab = _take(labels, xyz, i, i - width, lim2)
-    if lab == 0 and c + 1 < width:
-        lab = _take(labels, xyz, i, i + 1, lim2)
-    if lab == 0 and r + 1 < height:
-        lab = _take(labels, xyz, i, i + width, lim2)
-    return lab
-
-
-@kernel()
 def _ring(
     labels: np.ndarray,
     xyz: np.ndarray,
@@ -298,10 +271,33 @@ def _ring(
 ) -> int:
     """Label ``cand[:m]`` from the current labels (read all, then write); return the count.
 
-    The pixels labelled are written first in ``todo``.
+    A candidate takes the label of its first labelled neighbour within ``sqrt(lim2)``, in the
+    order left, up, right, down. The pixels labelled are written first in ``todo``. The
+    neighbour tests are written out (a helper called per candidate made the rings 2× slower).
     """
     for k in range(m):
-        taken[k] = _first_neighbour_label(labels, xyz, cand[k], width, height, lim2)
+        i = cand[k]
+        r = i // width
+        c = i - r * width
+        x, y, z = xyz[i, 0], xyz[i, 1], xyz[i, 2]
+        lab = 0
+        for d in range(4):
+            if d == 0:
+                j, inside = i - 1, c > 0
+            elif d == 1:
+                j, inside = i - width, r > 0
+            elif d == 2:
+                j, inside = i + 1, c + 1 < width
+            else:
+                j, inside = i + width, r + 1 < height
+            if inside and labels[j] != 0:
+                dx = x - xyz[j, 0]
+                dy = y - xyz[j, 1]
+                dz = z - xyz[j, 2]
+                if dx * dx + dy * dy + dz * dz < lim2:
+                    lab = labels[j]
+                    break
+        taken[k] = lab
     got = 0
     for k in range(m):
         if taken[k] != 0:
@@ -330,9 +326,17 @@ def _next_ring(
     m = 0
     for k in range(n_grown):
         i = grown[k]
-        r, c = i // width, i % width
-        for j, inside in ((i - 1, c > 0), (i - width, r > 0), (i + 1, c + 1 < width),
-                          (i + width, r + 1 < height)):  # fmt: skip
+        r = i // width
+        c = i - r * width
+        for d in range(4):
+            if d == 0:
+                j, inside = i - 1, c > 0
+            elif d == 1:
+                j, inside = i - width, r > 0
+            elif d == 2:
+                j, inside = i + 1, c + 1 < width
+            else:
+                j, inside = i + width, r + 1 < height
             if inside and labels[j] == 0 and ok[j]:
                 labels[j] = -1
                 cand[m] = j
