@@ -30,6 +30,7 @@ class FrameScratch:
         self._black: np.ndarray | None = None
         self._arange = np.arange(0, dtype=np.int64)
         self._cart = np.empty((0, 3))
+        self._convex: tuple[dict[str, Any], Any] | None = None
 
     @property
     def labels(self) -> np.ndarray:
@@ -45,17 +46,17 @@ class FrameScratch:
     ) -> tuple[int, Any]:
         """Segment in the convexity mode into these buffers; return ``(R, SupportSurfaces)``.
 
-        The supports' and the regions' own arrays are allocated per frame (a fixed number
-        of frame-sized arrays: the cost per frame does not grow along a stream).
+        The regions' arrays are kept from frame to frame (`ConvexSegmenter`); the supports'
+        are allocated per frame (a fixed number of frame-sized arrays: the cost per frame
+        does not grow along a stream).
         """
-        from rgbd_rbf.segmentation import segment_convex
         from rgbd_rbf.segmentation._components import region_order_into
 
         t0 = perf_counter()
         found, opts = supports(xyz, options, previous_plane)
         t1 = perf_counter()
         labels = self.segmentation.labels
-        np.copyto(labels, segment_convex(xyz, valid=found.valid, **opts))
+        self._convex_segmenter(opts)(xyz, found.valid, labels)
         flat = labels.ravel()
         # the regions' pixels counting-sorted straight into the kept buffer (labels are
         # 0..R from segment_convex: no check, no int64 copy, no frame-sized order per frame)
@@ -63,6 +64,17 @@ class FrameScratch:
         self.segmentation.starts = starts
         self.segmentation.timings = {"plane": t1 - t0, "segmentation": perf_counter() - t1}
         return len(starts) - 1, found
+
+    def _convex_segmenter(self, options: dict[str, Any]) -> Any:
+        """Return the regions' `ConvexSegmenter` for these options (kept while they hold)."""
+        from rgbd_rbf.segmentation.convexity import ConvexSegmenter
+
+        if self._convex is None or self._convex[0] != options:
+            self._convex = (
+                dict(options),
+                ConvexSegmenter(self.shape[0] * self.shape[1], **options),
+            )
+        return self._convex[1]
 
     @property
     def timings(self) -> dict[str, float]:

@@ -9,6 +9,7 @@ from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import read_pcd
 from rgbd_rbf.segmentation import remove_support_planes, segment_convex, segment_points
 from rgbd_rbf.segmentation._convexity_reference import segment_convex_reference
+from rgbd_rbf.segmentation.convexity import ConvexSegmenter
 
 DEFAULTS = {  # the public defaults, with grow_iterations' default made explicit
     k: p.default
@@ -85,6 +86,40 @@ def test_equals_the_numpy_reference_on_noisy_synthetic_scenes(seed):
     np.testing.assert_array_equal(
         segment_convex(xyz, valid=valid, **options), _reference(xyz, valid, **options)
     )
+
+
+@pytest.mark.parametrize("box", [(5, 50, 10, 70), (0, 60, 30, 90), (20, 21, 0, 90)])
+def test_a_mask_in_part_of_the_grid_equals_the_reference(box):
+    # the work runs on the box of rows and columns holding the mask: the same labels
+    rng = np.random.default_rng(3)
+    xyz = _v_shape()
+    xyz[..., 2] += rng.normal(0, 0.0005, xyz.shape[:2]).astype(np.float32)
+    valid = np.zeros(xyz.shape[:2], bool)
+    r0, r1, c0, c1 = box
+    valid[r0:r1, c0:c1] = rng.random((r1 - r0, c1 - c0)) > 0.02
+    options = dict(min_size=5, normal_step=3, crease_reach=5, min_seed=5)
+    labels = segment_convex(xyz, valid=valid, **options)
+    np.testing.assert_array_equal(labels, _reference(xyz, valid, **options))
+    assert not labels[~valid].any()
+
+
+def test_the_segmenter_of_a_stream_equals_segment_convex_frame_after_frame():
+    run = ConvexSegmenter(60 * 90, min_size=5, normal_step=3, crease_reach=5, min_seed=5)
+    out = np.full((60, 90), 7, np.int32)  # a dirty buffer: every pixel is written
+    for opening, box in ((1.0, (0, 60, 0, 90)), (-1.0, (10, 30, 40, 80)), (1.0, (0, 0, 0, 0))):
+        xyz = _v_shape(opening=opening)
+        valid = np.zeros(xyz.shape[:2], bool)
+        valid[box[0] : box[1], box[2] : box[3]] = True
+        expected = segment_convex(
+            xyz, valid=valid, min_size=5, normal_step=3, crease_reach=5, min_seed=5
+        )
+        assert run(xyz, valid, out) is out
+        np.testing.assert_array_equal(out, expected)
+
+
+def test_the_segmenter_refuses_an_unknown_option():
+    with pytest.raises(InputError, match=r"segment_convex options: .*crease_angel"):
+        ConvexSegmenter(10, crease_angel=20.0)
 
 
 @pytest.mark.real

@@ -23,12 +23,16 @@ A plain numpy reference (`_convexity_reference`) gives the same labels pixel for
 
 from __future__ import annotations
 
+import inspect
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation import _convexity_kernels as kernels
 from rgbd_rbf.segmentation import _region_kernels
+from rgbd_rbf.segmentation._convexity_buffers import ConvexityBuffers, CropArrays, usable_box
 from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation.regions import _check_cloud
 
@@ -113,6 +117,75 @@ def segment_convex(
     (2, True)
     """
     points, mask = _check_cloud(xyz, valid)
+    settings = _settings(
+        max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed,
+        grow_iterations, min_size, min_bridges,
+    )  # fmt: skip
+    return _segment_checked(points, mask, *settings)
+
+
+class ConvexSegmenter:
+    """`segment_convex` with its options checked once and its buffers kept (a stream's).
+
+    Parameters
+    ----------
+    size : int
+        Pixels of the frames it will see (the buffers' size).
+    **options
+        Keyword options of `segment_convex` other than ``valid``.
+
+    Examples
+    --------
+    >>> xyz = np.zeros((4, 5, 3), np.float32); xyz[..., 2] = 1.0
+    >>> run = ConvexSegmenter(20, min_size=1)
+    >>> out = np.empty((4, 5), np.int32)
+    >>> int(run(xyz, None, out).max()), np.array_equal(out, segment_convex(xyz, min_size=1))
+    (1, True)
+    """
+
+    def __init__(self, size: int, **options: Any) -> None:
+        try:
+            bound = inspect.signature(segment_convex).bind(None, **options)
+        except TypeError as err:
+            raise InputError(f"segment_convex options: {err}") from None
+        bound.apply_defaults()
+        self.settings = _settings(*(bound.arguments[name] for name in _SETTINGS))
+        self.buffers = ConvexityBuffers(size)
+
+    def __call__(
+        self, xyz: ArrayLike, valid: ArrayLike | None, out: NDArray[np.int32]
+    ) -> NDArray[np.int32]:
+        """Label ``xyz`` (H, W, 3) into ``out`` (H, W) int32, as `segment_convex`; return it."""
+        points, mask = _check_cloud(xyz, valid)
+        return _segment_checked(points, mask, *self.settings, buffers=self.buffers, out=out)
+
+
+#: the options of `segment_convex` that `_settings` checks, in its order
+_SETTINGS = (
+    "max_gap",
+    "normal_step",
+    "crease_reach",
+    "crease_angle",
+    "crease_gap",
+    "min_seed",
+    "grow_iterations",
+    "min_size",
+    "min_bridges",
+)
+
+
+def _settings(
+    max_gap: float,
+    normal_step: int,
+    crease_reach: int,
+    crease_angle: float,
+    crease_gap: float,
+    min_seed: int,
+    grow_iterations: int | None,
+    min_size: int,
+    min_bridges: int,
+) -> tuple[float, int, int, float, float, int, int, int, int]:
+    """Check the options; return them in the order of `_segment_checked` (after the mask)."""
     if grow_iterations is None:
         grow_iterations = 2 * crease_reach + 4
     opts = _check_convex_options(
@@ -120,9 +193,7 @@ def segment_convex(
     )
     if int(min_bridges) != min_bridges or min_bridges < 0:
         raise InputError(f"min_bridges must be an integer ≥ 0; got {min_bridges!r}")
-    return _segment_checked(
-        points, mask, *opts, _check_count("min_size", min_size), int(min_bridges)
-    )
+    return (*opts, _check_count("min_size", min_size), int(min_bridges))
 
 
 def _check_count(name: str, value: int) -> int:
@@ -175,36 +246,77 @@ def _segment_checked(
     iterations: int,
     min_size: int,
     min_bridges: int = 0,
+    buffers: ConvexityBuffers | None = None,
+    out: NDArray[np.int32] | None = None,
 ) -> NDArray[np.int32]:
-    """`segment_convex` on checked float32 points and an optional (H, W) pixel mask."""
+    """`segment_convex` on checked float32 points and an optional (H, W) pixel mask.
+
+    The work runs on the box of rows and columns that holds every usable pixel (outside it
+    no pixel can be in a region, have a normal or part one): the labels are the same as on
+    the whole grid, where every stretch reaching out of the box is broken. ``buffers``
+    (reused by a stream) hold the box's arrays; ``out`` (H, W) int32 receives the labels.
+    """
+    h, w = points.shape[:2]
+    labels = np.zeros((h, w), dtype=np.int32) if out is None else out
+    box = usable_box(points, mask)
+    if box is None:
+        labels[:] = 0
+        return labels
+    r0, r1, c0, c1 = box
+    crop = (buffers or ConvexityBuffers((r1 - r0) * (c1 - c0))).crop(r1 - r0, c1 - c0)
+    np.copyto(crop.points, points[r0:r1, c0:c1])
+    if mask is not None:
+        np.copyto(crop.mask, mask[r0:r1, c0:c1])
+    found = _segment_crop(
+        crop, mask is not None, max_gap, step, reach, angle, crease_gap, min_seed,
+        iterations, min_size, min_bridges,
+    )  # fmt: skip
+    if out is not None:  # a new array is zero already
+        labels[:r0] = 0
+        labels[r1:] = 0
+        labels[r0:r1, :c0] = 0
+        labels[r0:r1, c1:] = 0
+    np.copyto(labels[r0:r1, c0:c1], found)
+    return labels
+
+
+def _segment_crop(
+    crop: CropArrays,
+    use_mask: bool,
+    max_gap: float,
+    step: int,
+    reach: int,
+    angle: float,
+    crease_gap: float,
+    min_seed: int,
+    iterations: int,
+    min_size: int,
+    min_bridges: int,
+) -> NDArray[np.int32]:
+    """Label one crop's points into convexity regions (its arrays are written in place)."""
+    points = crop.points
     h, w = points.shape[:2]
     flat = points.reshape(-1, 3)
-    ok = np.empty((h, w), dtype=np.bool_)
-    okf = ok.ravel()
+    okf = crop.ok.ravel()
     gap = np.float32(max_gap)
-    rows = np.empty((h, w), dtype=np.int32)
-    cols = np.empty((h, w), dtype=np.int32)
     link = np.float32(crease_gap)
-    use_mask = mask is not None
-    mask_flat = okf if mask is None else mask.ravel()
+    mask_flat = crop.mask.ravel() if use_mask else okf
     # the usable pixels and the broken-link counts in one pass over the frame
-    kernels.usable_gap_prefix(flat, mask_flat, use_mask, link * link, okf, rows, cols)
-    normals = np.empty((h * w, 3), dtype=np.float32)
-    has_normal = np.empty((h, w), dtype=np.bool_)
-    kernels.point_normals(flat, rows, cols, step, normals, has_normal)
-    seeds_ok = np.empty((h, w), dtype=np.bool_)
+    kernels.usable_gap_prefix(flat, mask_flat, use_mask, link * link, okf, crop.rows, crop.cols)
+    normals, has_normal = crop.normals, crop.has_normal
+    kernels.point_normals(flat, crop.rows, crop.cols, step, normals, has_normal)
     cos_max = np.float32(np.cos(np.radians(angle)))
     # seeds: usable pixels with a normal and on no crease (a pixel with a normal is usable).
     # Pixels without a normal (next to silhouettes, holes, depth gaps) are no seeds: there a
     # crease cannot be seen, and two touching objects would stay joined around its end
-    kernels.seed_mask(flat, normals, has_normal, rows, cols, reach, cos_max, seeds_ok)
-    labels = np.empty((h, w), dtype=np.int32)
+    kernels.seed_mask(flat, normals, has_normal, crop.rows, crop.cols, reach, cos_max, crop.seeds)
+    labels = crop.labels
     lab = labels.ravel()
-    queue = np.empty(h * w, dtype=np.int64)  # only the walks' pixels are written
+    queue = crop.queue  # only the walks' pixels are written
     # seed components under min_seed pixels get 0, the others 1..n (their numbers do not
     # matter: growing compares labels only, and `finish_regions` renumbers)
     n = _region_kernels.label_seeds(
-        points.reshape(-1), seeds_ok.ravel(), lab, w, gap, min_seed, queue
+        points.reshape(-1), crop.seeds.ravel(), lab, w, gap, min_seed, queue
     )
     kernels.grow_regions(lab, flat, okf, w, gap * gap, iterations)
     # what no seed reached (small frames, objects without a normal anywhere) keeps its

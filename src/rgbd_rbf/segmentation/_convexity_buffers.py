@@ -1,0 +1,102 @@
+"""Reused per-pixel buffers of the convexity segmentation (private; see `convexity`).
+
+`segment_convex` works on the smallest box of the grid that holds every usable pixel (the
+rest can neither hold a region nor give a normal), in arrays of that box's shape. A stream
+keeps one `ConvexityBuffers` so that no frame allocates them again: each array is a view of a
+flat buffer made once, at the frame's size.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["ConvexityBuffers", "CropArrays", "usable_box"]
+
+
+@dataclass(frozen=True, eq=False)
+class CropArrays:
+    """The arrays of one crop of ``(h, w)`` pixels, all C-contiguous.
+
+    Attributes
+    ----------
+    points : (h, w, 3) float32
+    mask : (h, w) bool
+    ok, has_normal, seeds : (h, w) bool
+    rows, cols, labels : (h, w) int32
+    normals : (h * w, 3) float32
+    queue : (h * w,) int64
+    """
+
+    points: NDArray[np.float32]
+    mask: NDArray[np.bool_]
+    ok: NDArray[np.bool_]
+    has_normal: NDArray[np.bool_]
+    seeds: NDArray[np.bool_]
+    rows: NDArray[np.int32]
+    cols: NDArray[np.int32]
+    labels: NDArray[np.int32]
+    normals: NDArray[np.float32]
+    queue: NDArray[np.int64]
+
+
+class ConvexityBuffers:
+    """Flat buffers for crops of at most ``size`` pixels, made once.
+
+    Examples
+    --------
+    >>> buffers = ConvexityBuffers(12)
+    >>> a = buffers.crop(3, 4)
+    >>> a.points.shape, a.normals.shape, a.points.flags.c_contiguous
+    ((3, 4, 3), (12, 3), True)
+    """
+
+    def __init__(self, size: int) -> None:
+        self.size = size
+        self._f4 = np.empty(6 * size, dtype=np.float32)  # points, normals
+        self._b1 = np.empty(4 * size, dtype=np.bool_)  # mask, ok, has_normal, seeds
+        self._i4 = np.empty(3 * size, dtype=np.int32)  # rows, cols, labels
+        self._queue = np.empty(size, dtype=np.int64)
+
+    def crop(self, h: int, w: int) -> CropArrays:
+        """Return views of the buffers shaped for an ``(h, w)`` crop (``h * w <= size``)."""
+        n = h * w
+        if n > self.size:
+            raise ValueError(f"a crop of {h}×{w} pixels does not fit buffers of {self.size}")
+        f4, b1, i4 = self._f4, self._b1, self._i4
+        return CropArrays(
+            points=f4[: 3 * n].reshape(h, w, 3),
+            normals=f4[3 * n : 6 * n].reshape(n, 3),
+            mask=b1[:n].reshape(h, w),
+            ok=b1[n : 2 * n].reshape(h, w),
+            has_normal=b1[2 * n : 3 * n].reshape(h, w),
+            seeds=b1[3 * n : 4 * n].reshape(h, w),
+            rows=i4[:n].reshape(h, w),
+            cols=i4[n : 2 * n].reshape(h, w),
+            labels=i4[2 * n : 3 * n].reshape(h, w),
+            queue=self._queue[:n],
+        )
+
+
+def usable_box(
+    points: NDArray[np.float32], mask: NDArray[np.bool_] | None
+) -> tuple[int, int, int, int] | None:
+    """``(r0, r1, c0, c1)``: the rows and columns holding every pixel that may be usable.
+
+    With a mask, its pixels; without, the pixels with a finite depth (a superset of the
+    usable ones is enough: outside the box no pixel is usable). None when there is none.
+
+    Examples
+    --------
+    >>> mask = np.zeros((4, 5), bool); mask[1, 2] = mask[2, 3] = True
+    >>> usable_box(np.zeros((4, 5, 3), np.float32), mask)
+    (1, 3, 2, 4)
+    """
+    inside = mask if mask is not None else np.isfinite(points[..., 2])
+    rows = np.flatnonzero(inside.any(axis=1))
+    if rows.size == 0:
+        return None
+    cols = np.flatnonzero(inside[rows[0] : rows[-1] + 1].any(axis=0))
+    return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1

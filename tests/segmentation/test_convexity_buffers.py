@@ -1,0 +1,33 @@
+"""The convexity segmentation's reused buffers and the box of usable pixels."""
+
+import numpy as np
+import pytest
+
+from rgbd_rbf.segmentation._convexity_buffers import ConvexityBuffers, usable_box
+
+
+def test_crops_are_contiguous_views_of_one_set_of_buffers():
+    buffers = ConvexityBuffers(100)
+    small, large = buffers.crop(2, 3), buffers.crop(10, 10)
+    for arrays in (small, large):
+        for name in ("points", "mask", "ok", "rows", "labels", "normals", "queue"):
+            assert getattr(arrays, name).flags.c_contiguous
+    assert np.shares_memory(small.points, large.points)
+    assert not np.shares_memory(large.points, large.normals)
+    assert not np.shares_memory(large.rows, large.labels)
+
+
+def test_a_crop_larger_than_the_buffers_raises():
+    with pytest.raises(ValueError, match="a crop of 11×10 pixels does not fit buffers of 100"):
+        ConvexityBuffers(100).crop(11, 10)
+
+
+def test_the_box_holds_every_masked_or_finite_pixel():
+    xyz = np.full((6, 8, 3), np.nan, np.float32)
+    assert usable_box(xyz, None) is None
+    xyz[2, 5] = xyz[4, 1] = 1.0
+    assert usable_box(xyz, None) == (2, 5, 1, 6)
+    mask = np.zeros((6, 8), bool)
+    assert usable_box(xyz, mask) is None
+    mask[0, 7] = True
+    assert usable_box(xyz, mask) == (0, 1, 7, 8)
