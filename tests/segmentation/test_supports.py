@@ -156,3 +156,27 @@ def test_bad_options_raise(options, match):
 def test_bad_cloud_raises():
     with pytest.raises(InputError, match=r"xyz must be an organized \(H, W, 3\) cloud"):
         remove_support_planes(np.zeros((5, 3)))
+
+
+def test_the_listed_normals_of_the_valid_box_are_the_whole_grids():
+    from rgbd_rbf.segmentation._convexity_kernels import gap_prefix, listed_normals
+    from rgbd_rbf.segmentation.supports import _listed_normals
+
+    rng = np.random.default_rng(0)
+    h, w = 50, 70
+    xyz = np.zeros((h, w, 3), np.float32)
+    xyz[..., 0], xyz[..., 2] = np.meshgrid(np.linspace(-0.2, 0.2, w), np.linspace(1, 1.3, h))
+    xyz[..., 1] = 0.3 + rng.normal(0, 0.001, (h, w)).astype(np.float32)
+    valid = np.zeros((h, w), bool)
+    valid[8:40, 12:61] = rng.random((32, 49)) > 0.03
+    rows, cols = np.empty((h, w), np.int32), np.empty((h, w), np.int32)
+    gap_prefix(xyz.reshape(-1, 3), valid.ravel(), np.float32(0.01) ** 2, rows, cols)
+    index = np.empty(valid.sum(), np.int64)
+    normals = np.empty((valid.sum(), 3), np.float32)
+    m = listed_normals(xyz.reshape(-1, 3), rows, cols, 3, w, index, normals)
+    got_index, got_normals = _listed_normals(xyz, valid, 0.01, 3)
+    assert m > 100
+    np.testing.assert_array_equal(got_index, index[:m])
+    np.testing.assert_array_equal(got_normals, normals[:m])
+    none = _listed_normals(xyz, np.zeros((h, w), bool), 0.01, 3)
+    assert none[0].shape == (0,) and none[1].shape == (0, 3)

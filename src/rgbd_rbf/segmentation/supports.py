@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError
+from rgbd_rbf.segmentation._convexity_buffers import usable_box
 from rgbd_rbf.segmentation._convexity_kernels import gap_prefix, listed_normals, usable_points
 from rgbd_rbf.segmentation._masks import finite_into
 from rgbd_rbf.segmentation._ransac import DEFAULTS
@@ -291,15 +292,8 @@ def _further_supports(
         return []
     h, w = valid.shape
     flat = points.reshape(-1, 3)
-    rows = np.empty((h, w), dtype=np.int32)
-    cols = np.empty((h, w), dtype=np.int32)
-    gap_prefix(flat, valid.ravel(), np.float32(distance) ** 2, rows, cols)
-    # the normals as a list of the pixels that have one (no frame-sized normal array)
-    size = np.count_nonzero(valid)
-    cand = np.empty(size, dtype=np.int64)
-    normals = np.empty((size, 3), dtype=np.float32)
-    m = listed_normals(flat, rows, cols, step, w, cand, normals)
-    cand = cand[:m][normals[:m].astype(np.float64) @ up >= np.cos(np.radians(max_tilt))]
+    cand, normals = _listed_normals(points, valid, distance, step)
+    cand = cand[normals.astype(np.float64) @ up >= np.cos(np.radians(max_tilt))]
     heights = -(flat[cand].astype(np.float64) @ up)  # each horizontal surface: one height
     cells = np.nan_to_num(_cell_areas(points, cand))
     found: list[SupportPlane] = []
@@ -321,6 +315,35 @@ def _further_supports(
             valid &= ~pixels
             found.append(SupportPlane(plane[0], plane[1], pixels, _area(points, pixels), False))
     return found
+
+
+def _listed_normals(
+    points: NDArray[np.float32], valid: NDArray[np.bool_], distance: float, step: int
+) -> tuple[NDArray[np.int64], NDArray[np.float32]]:
+    """Return the pixels of ``valid`` with a normal (ascending flat indices), and the normals.
+
+    A normal needs the stretches ``step`` pixels either way unbroken (no gap of
+    ``distance``, every pixel valid), so only the box of rows and columns holding the valid
+    pixels is scanned (a copy of it): the normals are those of the whole grid. Returned as a
+    list (M,) int64 and (M, 3) float32, not as frame-sized arrays.
+    """
+    box = usable_box(points, valid)
+    if box is None:
+        return np.empty(0, dtype=np.int64), np.empty((0, 3), dtype=np.float32)
+    r0, r1, c0, c1 = box
+    h, w = r1 - r0, c1 - c0
+    crop = np.ascontiguousarray(points[r0:r1, c0:c1]).reshape(-1, 3)
+    rows = np.empty((h, w), dtype=np.int32)
+    cols = np.empty((h, w), dtype=np.int32)
+    gap_prefix(crop, np.ascontiguousarray(valid[r0:r1, c0:c1]).ravel(), np.float32(distance) ** 2,
+               rows, cols)  # fmt: skip
+    size = np.count_nonzero(valid)
+    index = np.empty(size, dtype=np.int64)
+    normals = np.empty((size, 3), dtype=np.float32)
+    m = listed_normals(crop, rows, cols, step, w, index, normals)
+    # crop pixels back to the frame's flat indices (raster order is kept)
+    full: NDArray[np.int64] = (index[:m] // w + r0) * valid.shape[1] + index[:m] % w + c0
+    return full, normals[:m]
 
 
 #: Height window, in bins of ``distance``, in which one support's pixels are gathered: a
