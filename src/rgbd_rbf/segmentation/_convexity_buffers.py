@@ -80,13 +80,19 @@ class ConvexityBuffers:
         )
 
 
+#: A box whose columns span more than this share of the width takes whole rows: a band of
+#: rows is a view of the frame (no copy), and copying would cost more than it saves.
+WHOLE_ROWS = 0.75
+
+
 def usable_box(
     points: NDArray[np.float32], mask: NDArray[np.bool_] | None
 ) -> tuple[int, int, int, int] | None:
     """``(r0, r1, c0, c1)``: the rows and columns holding every pixel that may be usable.
 
     With a mask, its pixels; without, the pixels with a finite depth (a superset of the
-    usable ones is enough: outside the box no pixel is usable). None when there is none.
+    usable ones is enough: outside the box no pixel is usable). Columns spanning more than
+    `WHOLE_ROWS` of the width widen to the whole width. None when there is no such pixel.
 
     Examples
     --------
@@ -99,4 +105,7 @@ def usable_box(
     if rows.size == 0:
         return None
     cols = np.flatnonzero(inside[rows[0] : rows[-1] + 1].any(axis=0))
-    return int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+    c0, c1 = int(cols[0]), int(cols[-1]) + 1
+    if c1 - c0 > WHOLE_ROWS * inside.shape[1]:
+        c0, c1 = 0, inside.shape[1]
+    return int(rows[0]), int(rows[-1]) + 1, c0, c1

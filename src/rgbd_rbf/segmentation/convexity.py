@@ -24,6 +24,7 @@ A plain numpy reference (`_convexity_reference`) gives the same labels pixel for
 from __future__ import annotations
 
 import inspect
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -264,9 +265,17 @@ def _segment_checked(
         return labels
     r0, r1, c0, c1 = box
     crop = (buffers or ConvexityBuffers((r1 - r0) * (c1 - c0))).crop(r1 - r0, c1 - c0)
-    np.copyto(crop.points, points[r0:r1, c0:c1])
-    if mask is not None:
-        np.copyto(crop.mask, mask[r0:r1, c0:c1])
+    if (c0, c1) == (0, w):  # whole rows: views of the frame's arrays, nothing copied
+        crop = replace(
+            crop,
+            points=points[r0:r1],
+            mask=crop.mask if mask is None else mask[r0:r1],
+            labels=labels[r0:r1],
+        )
+    else:
+        np.copyto(crop.points, points[r0:r1, c0:c1])
+        if mask is not None:
+            np.copyto(crop.mask, mask[r0:r1, c0:c1])
     found = _segment_crop(
         crop, mask is not None, max_gap, step, reach, angle, crease_gap, min_seed,
         iterations, min_size, min_bridges,

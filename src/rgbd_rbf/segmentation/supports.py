@@ -332,11 +332,12 @@ def _listed_normals(
         return np.empty(0, dtype=np.int64), np.empty((0, 3), dtype=np.float32)
     r0, r1, c0, c1 = box
     h, w = r1 - r0, c1 - c0
+    # a band of whole rows is a view; a narrower box is copied
     crop = np.ascontiguousarray(points[r0:r1, c0:c1]).reshape(-1, 3)
+    inside = np.ascontiguousarray(valid[r0:r1, c0:c1]).ravel()
     rows = np.empty((h, w), dtype=np.int32)
     cols = np.empty((h, w), dtype=np.int32)
-    gap_prefix(crop, np.ascontiguousarray(valid[r0:r1, c0:c1]).ravel(), np.float32(distance) ** 2,
-               rows, cols)  # fmt: skip
+    gap_prefix(crop, inside, np.float32(distance) ** 2, rows, cols)
     size = np.count_nonzero(valid)
     index = np.empty(size, dtype=np.int64)
     normals = np.empty((size, 3), dtype=np.float32)
