@@ -221,7 +221,7 @@ def _segmentation(frame, repeats):
 
 
 def frame_points(frame):
-    from rgbd_rbf.pipeline import frame_arrays
+    from rgbd_rbf.recognition import frame_arrays
 
     return frame_arrays(frame)[0]
 
@@ -237,7 +237,7 @@ def _check_single_pass(frame, labels) -> bool:
 
 
 def _measure(frames, model, single, lccp, args) -> dict:
-    from rgbd_rbf.pipeline import FrameRecognizer
+    from rgbd_rbf.recognition import FrameRecognizer
 
     runs = {
         "default": FrameRecognizer(model, reuse_plane=False),
