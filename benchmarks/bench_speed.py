@@ -21,9 +21,19 @@ same depth and back-project it themselves.
 
 Clock: process CPU time (the time a loaded machine keeps us waiting does not count), the
 median over ``rounds × repeats`` calls; the rounds alternate C and ours, so both see the same
-load. Stages are wall-clock medians (``FrameRecognizer.timings``). Ratios: our median over the
-baseline's median on the same frame, in the same run. The model is an `RBFSetClassifier`
-trained on the shipped sample (the demo's).
+load. Ratios: our median over the baseline's median on the same frame, in the same run (LCCP:
+the harness's minimum over its repeats, which favours LCCP). Stages of the default mode: each
+called alone through the public API, CPU medians (back-projection, supports, regions,
+signatures, classification: standalone calls, so they need not add up to the whole call);
+``FrameRecognizer.timings`` (wall clock) are kept beside them. Segmentation = supports
++ regions. The model is an `RBFSetClassifier` trained on the shipped sample (the demo's).
+
+JSON (``bench_speed.json``): ``load_before``/``load_after`` (load averages), ``repeats``,
+``rounds``, ``frames``: per frame ``c_single_pass_ms``, ``c_labels_equal_depth_gap``,
+``default`` and ``depth_gap`` (``cpu_ms`` min/median, ``over_c``, ``regions``,
+``stages_wall_ms``; ``default.stages_cpu_ms``), ``segmentation_cpu_ms``, ``lccp_cpu_ms``,
+``regions_over_lccp``, ``segmentation_over_lccp``; ``targets``: each target, its value on the
+PCL scene and on the worst frame, and whether it is met on the PCL scene.
 """
 
 from __future__ import annotations
@@ -209,15 +219,32 @@ def _summary(times: list[float]) -> dict:
     return {"min": round(min(times), 3), "median": round(statistics.median(times), 3)}
 
 
-def _segmentation(frame, repeats):
-    """Our segmentation's CPU ms: regions on given supports, and supports + regions."""
+def _stages(frame, model, repeats):
+    """CPU ms (median) of the default mode's stages, each called alone through the public API.
+
+    Back-projection, the supports (`remove_support_planes`), the regions on them
+    (`segment_convex`), the signatures of those regions (`signatures_from_labels`), one
+    classifier call (`label_sets`). Also returns what the LCCP comparison needs: the points,
+    the usable pixels, and the regions' CPU ms of every call.
+    """
+    from rgbd_rbf.features import signatures_from_labels
+    from rgbd_rbf.geometry import backproject
+    from rgbd_rbf.recognition import label_sets
     from rgbd_rbf.segmentation import remove_support_planes, segment_convex
 
     xyz = frame_points(frame)
     found = remove_support_planes(xyz)
-    regions = _cpu_calls(lambda: segment_convex(xyz, valid=found.valid), repeats)
-    both = _cpu_calls(lambda: segment_convex(xyz, valid=remove_support_planes(xyz).valid), repeats)
-    return xyz, found.valid, regions, both
+    labels = segment_convex(xyz, valid=found.valid)
+    sigs = signatures_from_labels(xyz, frame.color, labels)
+    calls = {
+        "backprojection": lambda: backproject(frame.depth, frame.intrinsics),
+        "supports": lambda: remove_support_planes(xyz),
+        "regions": lambda: segment_convex(xyz, valid=found.valid),
+        "signatures": lambda: signatures_from_labels(xyz, frame.color, labels),
+        "classification": lambda: label_sets(model, sigs),
+    }
+    times = {name: _cpu_calls(fn, repeats) for name, fn in calls.items()}
+    return xyz, found.valid, times
 
 
 def frame_points(frame):
@@ -269,19 +296,19 @@ def _measure(frames, model, single, lccp, args) -> dict:
             entry[mode] = {
                 "cpu_ms": _summary(whole),
                 "over_c": round(statistics.median(whole) / c_med, 3),
-                "stages_ms": {k: round(statistics.median(v), 3) for k, v in stages.items()},
+                "stages_wall_ms": {k: round(statistics.median(v), 3) for k, v in stages.items()},
                 "regions": len(runs[mode](frame)),
             }
-        xyz, usable, regions, both = _segmentation(frame, args.repeats)
-        entry["segmentation_cpu_ms"] = {
-            "regions": _summary(regions),
-            "with_supports": _summary(both),
-        }
+        xyz, usable, stage_ms = _stages(frame, model, args.repeats)
+        stages = {k: round(statistics.median(v), 3) for k, v in stage_ms.items()}
+        entry["default"]["stages_cpu_ms"] = stages
+        segmentation = stages["supports"] + stages["regions"]
+        entry["segmentation_cpu_ms"] = {"regions": stages["regions"], "with_supports": segmentation}
         if lccp is not None:
             lccp_ms = lccp.cpu_ms(name, xyz, frame.color, usable, args.lccp_repeats)
             entry["lccp_cpu_ms"] = round(lccp_ms, 3)
-            entry["regions_over_lccp"] = round(statistics.median(regions) / lccp_ms, 3)
-            entry["segmentation_over_lccp"] = round(statistics.median(both) / lccp_ms, 3)
+            entry["regions_over_lccp"] = round(stages["regions"] / lccp_ms, 3)
+            entry["segmentation_over_lccp"] = round(segmentation / lccp_ms, 3)
         result[name] = entry
         print(_line(name, entry), flush=True)
     return result
