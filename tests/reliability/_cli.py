@@ -18,6 +18,7 @@ from rgbd_rbf.cli import main
 
 TESTS = Path(__file__).resolve().parents[1]
 SAMPLE = TESTS.parent / "src/rgbd_rbf/datasets/sample"
+PCD_UNORGANIZED = TESTS / "data/pcd/milk.pcd"  # PCL's test cloud, 13,704 points
 TIMEOUT_S = 120
 
 

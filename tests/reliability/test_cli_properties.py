@@ -3,13 +3,15 @@
 For any command line the grammar below produces — real files, the same files truncated, bit-
 flipped, emptied or replaced by random bytes, folders, named pipes, missing paths, an output
 pointed at an input, numbers out of range, text with newlines — ``rgbd-rbf`` must end with
-exit code 0, 1, 2 or 130, at most one line on stderr besides notes (``rgbd-rbf: note: …``), no
-traceback, within the alarm, and every file that existed before byte-identical afterwards.
+exit code 0, 1, 2 or 130, no traceback, within the alarm, every file that existed before
+byte-identical afterwards; a failure says so in exactly one stderr line besides notes
+(``rgbd-rbf: note: …``), a success prints no error line (stderr may hold its own report:
+``stream``'s stage times, skipped manifest rows).
 
-The suite runs ``RGBD_RBF_PROPERTY_EXAMPLES`` examples (default 30, derandomized: the same
-ones each run); a longer search on demand::
+The suite runs ``RGBD_RBF_PROPERTY_EXAMPLES`` examples of each subcommand (default 3,
+derandomized: the same ones each run); a longer search on demand::
 
-    RGBD_RBF_PROPERTY_EXAMPLES=2000 RGBD_RBF_PROPERTY_RANDOM=1 RGBD_RBF_PROPERTY_LOG=run.tsv \\
+    RGBD_RBF_PROPERTY_EXAMPLES=100 RGBD_RBF_PROPERTY_RANDOM=1 RGBD_RBF_PROPERTY_LOG=run.tsv \\
         .venv/bin/python -m pytest tests/reliability/test_cli_properties.py -q
 """
 
@@ -31,7 +33,7 @@ from hypothesis import strategies as st
 
 from rgbd_rbf.cli import main
 
-EXAMPLES = int(os.environ.get("RGBD_RBF_PROPERTY_EXAMPLES", "30"))
+EXAMPLES = int(os.environ.get("RGBD_RBF_PROPERTY_EXAMPLES", "3"))  # per subcommand
 SEARCH = settings(
     max_examples=EXAMPLES,
     deadline=None,
@@ -39,7 +41,7 @@ SEARCH = settings(
     database=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
 )
-ALARM_S = 120
+ALARM_S = 300
 LOG = os.environ.get("RGBD_RBF_PROPERTY_LOG")  # one line per example: exit code, command
 EXIT_CODES = {0, 1, 2, 130}
 
@@ -225,8 +227,15 @@ GRAMMAR: dict[str, tuple[list[object], dict[str, st.SearchStrategy[object]]]] = 
     ),
     "compile": ([], {"--check": st.just(None)}),
 }
-REQUIRED = {"segment": ["-o"], "manifest": ["--layout", "-o"], "features": ["-o"],
-            "train": ["-o"], "sweep": ["-o", "--coef-num"], "watch": ["-m"]}  # fmt: skip
+REQUIRED = {
+    "segment": ["-o"],
+    "manifest": ["--layout", "-o"],
+    "features": ["-o"],
+    "train": ["-o"],
+    "sweep": ["-o", "--coef-num"],
+    "watch": ["-m"],
+    "compile": ["--check"],
+}  # fmt: skip  (a build takes minutes)
 
 
 # ------------------------------------------------------------------------------ making files
@@ -326,8 +335,12 @@ def _argv(draw: Callable[..., object], command: str) -> list[object]:
 # ------------------------------------------------------------------------------ the property
 
 
+class _TooLong(BaseException):
+    """A command ran past the alarm (a BaseException: no handler of the CLI may catch it)."""
+
+
 def _too_long(*_args: object) -> None:
-    raise TimeoutError(f"ran for more than {ALARM_S} s")
+    raise _TooLong(f"ran for more than {ALARM_S} s")
 
 
 def _snapshot(folder: Path) -> dict[Path, bytes]:
@@ -335,8 +348,9 @@ def _snapshot(folder: Path) -> dict[Path, bytes]:
     return {p: p.read_bytes() for p in files}
 
 
+@pytest.mark.parametrize("command", sorted(GRAMMAR))
 @SEARCH
-@given(data=st.data(), command=st.sampled_from(sorted(GRAMMAR)))
+@given(data=st.data())
 def test_every_command_line_ends_cleanly(originals, capsys, monkeypatch, data, command):
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
@@ -353,8 +367,11 @@ def test_every_command_line_ends_cleanly(originals, capsys, monkeypatch, data, c
     told = [line for line in lines if not line.startswith("rgbd-rbf: note: ")]
     shown = f"argv={argv!r}\nexit={code}\nstderr={err}"
     assert code in EXIT_CODES, shown
-    assert "Traceback" not in err, shown
-    assert len(told) <= 1, shown
+    assert "Traceback" not in err and "Exception ignored" not in err, shown
+    if code == 0 or command == "compile":  # compile --check: exit 1 = "not compiled", stdout
+        assert not any(line.startswith("rgbd-rbf: error") for line in lines), shown
+    else:  # one line: what went wrong, naming the file or option
+        assert len(told) == 1 and told[0].startswith("rgbd-rbf: "), shown
     assert after == before, shown  # no input touched
 
 

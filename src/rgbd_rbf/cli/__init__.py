@@ -19,7 +19,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import warnings
 from collections.abc import Sequence
+from typing import TextIO
 
 from rgbd_rbf._version import __version__
 from rgbd_rbf.errors import BuildError, MissingExtraError, RGBDRBFError
@@ -83,8 +85,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exit_:
         return int(exit_.code or 0)
     try:
-        check_paths(args)  # no output replaces an input, before anything is written
-        code = int(args.func(args))
+        with warnings.catch_warnings():  # the filters stay; a warning shows as one line
+            warnings.showwarning = _one_line_warning
+            check_paths(args)  # no output replaces an input, before anything is written
+            code = int(args.func(args))
     except (RGBDRBFError, OSError, ValueError, MemoryError) as err:
         print(f"{PROG}: error: {printable(_error_line(err))}", file=sys.stderr)
         return _exit_code(err)
@@ -94,6 +98,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     if code == 0 and args.command != "compile":
         _compile_kernels_later()
     return code
+
+
+def _one_line_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
+    """Show a warning as ``rgbd-rbf: warning: <message>`` (not file, line and source)."""
+    print(f"{PROG}: warning: {printable(str(message))}", file=file or sys.stderr)
 
 
 def _compile_kernels_later() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from typing import Any
@@ -54,5 +55,7 @@ def _why_not() -> str:
 
     if (compiled_path().parent / LOCK_FILE).exists():
         return "not compiled (a build is running)"
+    if os.path.lexists(compiled_path()):  # there, but not whole: its digest does not match
+        return "damaged (unreadable, or not the file its digest describes): compile --force"
     error = last_build_error()
     return f"not compiled (the last automatic build failed: {error})" if error else "not compiled"

@@ -166,7 +166,8 @@ def _fit(args: argparse.Namespace, table: Any, dask: Any) -> Any:
     if scale.parallel(args) and not coupled_options(params):
         return fit_parallel(table.X, table.y, args.workers, client=dask, **params)
     groups = calibration_groups(table.objects, table.views)
-    return RBFSetClassifier(**params).fit(table.X, table.y, groups=groups)
+    with c.about(Path(args.manifest)):  # too few samples of a class: the manifest's doing
+        return RBFSetClassifier(**params).fit(table.X, table.y, groups=groups)
 
 
 def _add_classes(model: Any, table: Any) -> tuple[Any, str]:

@@ -101,4 +101,7 @@ def _cloud_frame(
     reader = read_ply if path.suffix.lower() == ".ply" else read_pcd
     cloud = reader(path, require_points=False)
     cam = None if intrinsics is None else resolve_intrinsics(intrinsics)
-    return Frame.from_cloud(cloud, cam)
+    try:
+        return Frame.from_cloud(cloud, cam)
+    except InputError as err:  # an unorganized cloud: name the file (a folder of frames)
+        raise InputError(f"{path}: {err}") from err
