@@ -220,8 +220,8 @@ def watch(
 
     def pull() -> Any:
         for item in frames:
-            name, frame, header = item if len(item) == 3 else (*item, None)
-            pending.append((name, frame, header))
+            name, frame, *rest = item  # (name, frame) or (name, frame, header)
+            pending.append((name, frame, rest[0] if rest else None))
             yield frame
 
     classes = np.asarray(model.classes_).astype(str)
