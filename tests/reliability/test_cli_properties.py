@@ -305,10 +305,12 @@ class _Files:
         if where == "input" and self.made:
             return self.made[seed % len(self.made)]
         path = self._fresh({"file": ".npz", "dir": "", "new": "", "taken": ""}[kind], self.outputs)
-        if where == "folder" or (kind == "taken" and seed % 2):
+        if kind == "taken":  # demo: an output it cannot write (a file, a pipe), never a run
+            os.mkfifo(path) if seed % 2 else path.write_text("an existing file")
+        elif where == "folder":
             path.mkdir()
             (path / "keep.txt").write_text("an existing file in an existing folder")
-        elif where == "file" or kind == "taken":
+        elif where == "file":
             path.write_text("an existing file")
         elif where == "fifo":
             os.mkfifo(path)

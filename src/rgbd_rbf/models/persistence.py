@@ -231,6 +231,8 @@ def _read_file(path: str | PathLike[str]) -> tuple[dict[str, Any], dict[str, np.
                 return _read_entries(path, zf, size)
     except ModelFileError:
         raise
+    except FileNotFoundError:
+        raise ModelFileError(path, "no such file") from None
     except _CORRUPT_FILE_ERRORS as err:
         raise ModelFileError(path, f"cannot be read as a model file ({err!r})") from err
 
