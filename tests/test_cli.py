@@ -269,13 +269,11 @@ def test_evaluate_uses_the_models_signature_settings(tmp_path, capsys):
 
 
 def test_every_model_reading_command_uses_the_models_signature(tmp_path):
-    import argparse
-
-    from rgbd_rbf.cli import _common as c
+    from rgbd_rbf import TrainedModel
     from rgbd_rbf.datasets.cache import PAPER_SETTINGS
 
     out = tmp_path / "pf.npz"
     assert main(["train", MANIFEST, "-o", str(out), "--paper-features", "-q"]) == 0
-    model, metadata, settings = c.model_and_settings(argparse.Namespace(), str(out))
-    assert settings == PAPER_SETTINGS and metadata["preset"] == "robust"
-    assert model.coverage == 0.99 and model.novelty_coverage == 0.97
+    model = TrainedModel.load(out)
+    assert model.settings == PAPER_SETTINGS and model.metadata["preset"] == "robust"
+    assert model.estimator.coverage == 0.99 and model.estimator.novelty_coverage == 0.97

@@ -84,7 +84,7 @@ def test_permission_denied_exits_1(capsys, monkeypatch, tmp_path, sample_model_p
     def refuse(args, path):
         raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(path))
 
-    monkeypatch.setattr("rgbd_rbf.cli._common.model_and_settings", refuse)
+    monkeypatch.setattr("rgbd_rbf.cli._common.trained_model", refuse)
     assert main(["classify", str(sample_model_path), str(MILK)]) == 1
     _one_line(capsys, f"{sample_model_path}: Permission denied")
 
@@ -93,7 +93,7 @@ def test_out_of_memory_exits_1(capsys, monkeypatch, sample_model_path):
     def exhaust(args, path):
         raise MemoryError
 
-    monkeypatch.setattr("rgbd_rbf.cli._common.model_and_settings", exhaust)
+    monkeypatch.setattr("rgbd_rbf.cli._common.trained_model", exhaust)
     assert main(["classify", str(sample_model_path), str(MILK)]) == 1
     _one_line(capsys, "out of memory")
 
@@ -102,7 +102,7 @@ def test_interrupt_exits_130(capsys, monkeypatch, sample_model_path):
     def interrupt(args, path):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("rgbd_rbf.cli._common.model_and_settings", interrupt)
+    monkeypatch.setattr("rgbd_rbf.cli._common.trained_model", interrupt)
     assert main(["classify", str(sample_model_path), str(MILK)]) == 130
     assert "interrupted" in capsys.readouterr().err
 

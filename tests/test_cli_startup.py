@@ -49,6 +49,17 @@ _DATA = Path(__file__).parent / "data"
 _DESK = Path(rgbd_rbf.__file__).parent / "datasets/sample/uw-scenes-v1/rgbd-dataset/desk/desk_1"
 
 
+@pytest.fixture(scope="module")
+def model(tmp_path_factory) -> str:
+    """The shipped format-3 robust model, saved again with its signature settings."""
+    from rgbd_rbf import load_model, save_model
+    from rgbd_rbf.datasets import DEFAULT_SETTINGS
+
+    path = tmp_path_factory.mktemp("model") / "robust.npz"
+    save_model(load_model(_DATA / "models/robust_v3.npz"), path, settings=DEFAULT_SETTINGS)
+    return str(path)
+
+
 def _loaded_by(argv: list[str]) -> list[str]:
     code = (
         "import sys\nfrom rgbd_rbf.cli import main\n"
@@ -70,13 +81,12 @@ def _loaded_by(argv: list[str]) -> list[str]:
     ],
     ids=["frame", "object"],
 )  # fmt: skip
-def test_classify_imports_no_scikit_learn(inputs):
-    model = str(_DATA / "models/robust_v3.npz")
+def test_classify_imports_no_scikit_learn(inputs, model):
     assert _loaded_by(["classify", model, *inputs, "--json"]) == []
 
 
-def test_the_classify_probe_sees_scikit_learn():
+def test_the_classify_probe_sees_scikit_learn(model):
     # evaluate needs the estimator: the probe must report what it loads
     manifest = Path(rgbd_rbf.__file__).parent / "datasets/sample/manifest.csv"
-    argv = ["evaluate", str(_DATA / "models/robust_v3.npz"), str(manifest), "--no-cache", "-q"]
+    argv = ["evaluate", model, str(manifest), "--no-cache", "-q"]
     assert "sklearn" in _loaded_by(argv)

@@ -9,6 +9,7 @@ import pytest
 from rgbd_rbf.classify import RBFSetClassifier
 from rgbd_rbf.cli import stream
 from rgbd_rbf.cli._common import add_common
+from rgbd_rbf.datasets import DEFAULT_SETTINGS
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import CameraIntrinsics, PointCloud, write_pcd
 from rgbd_rbf.models.persistence import save_model
@@ -37,7 +38,8 @@ def files(tmp_path):
         write_pcd(frames[-1], PointCloud(xyz=xyz, rgb=rgb), data="binary")
     rng = np.random.default_rng(0)
     model = tmp_path / "model.npz"
-    save_model(RBFSetClassifier().fit(rng.normal(size=(20, 12)), ["a", "b"] * 10), model)
+    clf = RBFSetClassifier().fit(rng.normal(size=(20, 12)), ["a", "b"] * 10)
+    save_model(clf, model, settings=DEFAULT_SETTINGS)
     return model, frames
 
 

@@ -83,6 +83,7 @@ def _scene_model(frames, turns, sample_model_path, path):
     the rendered frames (found at its place through the known poses)."""
     from _bag_writer import UW_K
     from rgbd_rbf import RBFSetClassifier
+    from rgbd_rbf.datasets import DEFAULT_SETTINGS
     from rgbd_rbf.io import CameraIntrinsics, RGBDFrame
     from rgbd_rbf.models.persistence import load_model, save_model
     from rgbd_rbf.recognition.pipeline import recognize
@@ -103,7 +104,8 @@ def _scene_model(frames, turns, sample_model_path, path):
             if min(distance) < 0.02:
                 xs.append(sig)
                 ys.append(f"object{int(np.argmin(distance))}")
-    save_model(RBFSetClassifier().fit(np.array(xs), np.array(ys)), path)
+    # the signatures recognize computed with the default settings: recorded with the model
+    save_model(RBFSetClassifier().fit(np.array(xs), np.array(ys)), path, settings=DEFAULT_SETTINGS)
     return path
 
 

@@ -42,6 +42,9 @@ _PUBLIC = {
     "segment_points": "rgbd_rbf.segmentation",
     "compute_signature": "rgbd_rbf.features",
     "recognize": "rgbd_rbf.recognition.pipeline",
+    "train": "rgbd_rbf.models.training",
+    "TrainedModel": "rgbd_rbf.models.trained",
+    "evaluate": "rgbd_rbf.evaluation.model_evaluation",
     "segment": "rgbd_rbf.recognition.pipeline",
 }
 

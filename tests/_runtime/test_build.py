@@ -38,13 +38,33 @@ print(json.dumps({"codes": codes, "numba": "numba" in sys.modules}))
 """
 
 
+# every model kind the tests ship: robust (novelty, calibration), paper (plain networks),
+# class-wise automatic σ; they reach different kernels
+MODEL_KINDS = ("robust", "paper", "class_auto")
+
+
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory) -> Path:
+def models(tmp_path_factory) -> dict[str, str]:
+    """The shipped format-3 models, saved again with their signature settings (the default)."""
+    from rgbd_rbf import load_model, save_model
+    from rgbd_rbf.datasets import DEFAULT_SETTINGS
+
+    folder = tmp_path_factory.mktemp("models")
+    paths = {}
+    for name in MODEL_KINDS:
+        path = folder / f"{name}.npz"
+        save_model(load_model(DATA / f"models/{name}_v3.npz"), path, settings=DEFAULT_SETTINGS)
+        paths[name] = str(path)
+    return paths
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory, models) -> Path:
     """A cache folder whose module the CLI built by itself, in the background."""
     if not _can_build():  # the CLI's own test: setuptools and the C compiler Python names
         pytest.skip("no C compiler or setuptools: `rgbd-rbf compile` cannot build here")
     folder = tmp_path_factory.mktemp("kernel-cache")
-    argv = [["classify", str(DATA / "models/robust_v3.npz"), str(DATA / "pcd/milk_color.pcd")]]
+    argv = [["classify", models["robust"], str(DATA / "pcd/milk_color.pcd")]]
     first = _run(folder, "auto", argv)
     assert first["codes"] == [0] and first["numba"] is True
     assert "compiling the kernels in the background" in first["stderr"]
@@ -100,15 +120,10 @@ def _both(cache: Path, commands: list[list[str]]) -> tuple[dict, dict]:
     return _run(cache, "manual", commands), _run(cache, "jit", commands)
 
 
-# every model kind the tests ship: robust (novelty, calibration), paper (plain networks),
-# class-wise automatic σ; they reach different kernels
-MODELS = [str(DATA / f"models/{name}_v3.npz") for name in ("robust", "paper", "class_auto")]
-
-
-def test_classify_answers_the_same_without_numba(cache, shared):
+def test_classify_answers_the_same_without_numba(cache, shared, models):
     frame = [str(DESK / "desk_1_25_depth.png"), "--color", str(DESK / "desk_1_25.png")]
     commands = []
-    for model in MODELS:
+    for model in models.values():
         commands.append(["classify", model, *frame, "--intrinsics", "uw", "--json"])
         commands.append(["classify", model, *_frames(shared), "--json"])
     compiled, jit = _both(cache, commands)
@@ -117,13 +132,13 @@ def test_classify_answers_the_same_without_numba(cache, shared):
     assert compiled["numba"] is False and jit["numba"] is True
 
 
-def test_segment_and_watch_write_the_same_without_numba(cache, shared, tmp_path):
+def test_segment_and_watch_write_the_same_without_numba(cache, shared, tmp_path, models):
     frames = _frames(shared)[1:] or [str(DATA / "pcd/cap_1_2_61.pcd")]
     folder = tmp_path / "frames"
     folder.mkdir()
     for i, frame in enumerate(frames):
         (folder / f"{i:03d}.pcd").symlink_to(frame)
-    model = MODELS[1]  # the paper's networks: what the soak's model is
+    model = models["paper"]  # the paper's networks: what the soak's model is
     outputs = {}
     for mode in ("manual", "jit"):
         out = tmp_path / mode
@@ -185,7 +200,7 @@ def test_a_call_with_other_types_runs_numba_as_without_the_module(cache):
 
 
 @pytest.mark.parametrize("damage", ["truncated", "no digest"])
-def test_a_damaged_module_is_skipped_with_a_warning(cache, tmp_path, damage):
+def test_a_damaged_module_is_skipped_with_a_warning(cache, tmp_path, damage, models):
     damaged = tmp_path / "damaged"
     shutil.copytree(cache, damaged)
     built = next((damaged / "kernels").glob("_rgbd_rbf_kernels_*.so"))
@@ -193,7 +208,7 @@ def test_a_damaged_module_is_skipped_with_a_warning(cache, tmp_path, damage):
         built.write_bytes(built.read_bytes()[:4096])
     else:
         next((damaged / "kernels").glob("*.digest")).unlink()
-    argv = [["classify", str(DATA / "models/robust_v3.npz"), str(DATA / "pcd/milk_color.pcd")]]
+    argv = [["classify", models["robust"], str(DATA / "pcd/milk_color.pcd")]]
     result = _run(damaged, "manual", [*argv, ["compile", "--check"]])
     assert result["codes"] == [0, 1] and result["numba"] is True
     assert "compiled kernels not loaded" in result["stderr"] and built.name in result["stderr"]

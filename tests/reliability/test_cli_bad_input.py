@@ -15,6 +15,7 @@ import pytest
 
 from rgbd_rbf import RBFSetClassifier, save_model
 from rgbd_rbf.cli import main
+from rgbd_rbf.datasets import DEFAULT_SETTINGS
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "fuzz"))
 import targets
@@ -49,7 +50,8 @@ SUFFIX = {"frame": ".pcd", "model": ".npz", "manifest": ".csv", "intrinsics": ".
 @pytest.fixture(scope="module")
 def model_path(tmp_path_factory):
     x, y = targets.real_signatures()
-    return save_model(RBFSetClassifier().fit(x, y), tmp_path_factory.mktemp("m") / "model.npz")
+    path = tmp_path_factory.mktemp("m") / "model.npz"
+    return save_model(RBFSetClassifier().fit(x, y), path, settings=DEFAULT_SETTINGS)
 
 
 def _bad_file(folder: Path, kind: str, problem: str, model: Path) -> Path:

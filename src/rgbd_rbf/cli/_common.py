@@ -93,64 +93,38 @@ def progress(args: argparse.Namespace) -> bool:
     return not getattr(args, "quiet", False) and sys.stderr.isatty()
 
 
-def settings(args: argparse.Namespace, metadata: dict[str, Any] | None = None) -> Any:
-    """Return the signature settings: ``--paper-features``, else a model's, else the default.
+def paper_settings(args: argparse.Namespace) -> Any:
+    """``--paper-features``: `PAPER_SETTINGS`, else None (a model's own settings apply)."""
+    if not getattr(args, "paper_features", False):
+        return None
+    from rgbd_rbf.datasets.table import PAPER_SETTINGS
 
-    ``metadata`` is what `rgbd_rbf.models.persistence.read_model_metadata` returns for the model
-    in use: a model is applied to the signature it was trained on.
+    return PAPER_SETTINGS
+
+
+def feature_settings(args: argparse.Namespace) -> Any:
+    """Return the signature of a command without a model: ``--paper-features`` or the default."""
+    from rgbd_rbf.datasets.table import DEFAULT_SETTINGS
+
+    return paper_settings(args) or DEFAULT_SETTINGS
+
+
+def feature_options(args: argparse.Namespace) -> dict[str, Any]:
+    """``cache``, ``progress`` and ``strict`` of `compute_features` from the command line."""
+    return {"cache": not args.no_cache, "progress": progress(args), "strict": args.strict}
+
+
+def trained_model(args: argparse.Namespace, path: str) -> Any:
+    """`TrainedModel.load` of ``path`` (a `SetPredictor` inside for ``predict_only`` parsers).
+
+    A subcommand that only predicts sets ``predict_only`` in its parser's defaults: its model
+    is then read without importing scikit-learn (seconds less start-up). ``--paper-features``
+    is checked against the model's own signature.
     """
-    from rgbd_rbf.datasets.table import DEFAULT_SETTINGS, PAPER_SETTINGS, FeatureSettings
+    from rgbd_rbf.models.trained import TrainedModel
 
-    if getattr(args, "paper_features", False):
-        return PAPER_SETTINGS
-    if metadata and isinstance(metadata.get("features"), dict):
-        return FeatureSettings(**metadata["features"])
-    return DEFAULT_SETTINGS
-
-
-def model_and_settings(args: argparse.Namespace, path: str) -> tuple[Any, dict[str, Any], Any]:
-    """Load the model at ``path`` once: (model, its metadata, the signature settings to use).
-
-    The metadata's ``features`` entry (the signature the model was trained on) is checked
-    here, whatever the command line says, so that a damaged or foreign entry is one error
-    naming the file rather than a traceback (or a silent fallback to the defaults). A
-    subcommand that only predicts sets ``predict_only`` in its parser's defaults: its model
-    is then a `rgbd_rbf.classify.SetPredictor` (same answers, read without importing
-    scikit-learn: seconds less start-up) instead of the estimator.
-    """
-    from rgbd_rbf.models import persistence
-
-    load = (
-        persistence.load_predictor_and_metadata
-        if getattr(args, "predict_only", False)
-        else persistence.load_model_and_metadata
-    )
-    model, metadata = load(path)
-    if "features" in metadata:
-        model_settings(metadata["features"], path)
-    return model, metadata, settings(args, metadata)
-
-
-def model_settings(features: Any, path: str) -> Any:
-    """Return a model file's recorded signature settings, or raise `ModelFileError` naming it."""
-    from rgbd_rbf.datasets.table import FeatureSettings
-    from rgbd_rbf.errors import InputError, ModelFileError
-
-    problem = None
-    if not isinstance(features, dict):
-        problem = f"is not a JSON object of signature settings (got {type(features).__name__})"
-    else:
-        try:
-            return FeatureSettings(**features)
-        except TypeError as err:  # an entry FeatureSettings does not have
-            problem = f"holds an unknown setting ({err})"
-        except InputError as err:  # a value out of range
-            problem = f"holds a bad value ({err})"
-    raise ModelFileError(
-        path,
-        f"its metadata 'features' entry {features!r} {problem}; the settings are "
-        "clean/units/colour (retrain the model with this version of rgbd-rbf)",
-    )
+    predict_only = getattr(args, "predict_only", False)
+    return TrainedModel.load(path, predict_only=predict_only, settings=paper_settings(args))
 
 
 def segment_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -170,14 +144,9 @@ def segment_options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def features(
-    args: argparse.Namespace,
-    manifest: str,
-    metadata: dict[str, Any] | None = None,
-    *,
-    n_jobs: int | None = None,
-    client: Any = None,
+    args: argparse.Namespace, manifest: str, *, n_jobs: int | None = None, client: Any = None
 ) -> Any:
-    """Feature table of ``manifest`` with the settings of `settings`; skipped rows reported.
+    """Feature table of ``manifest`` with the command line's settings; skipped rows reported.
 
     ``n_jobs`` / ``client``: where the rows are computed (`compute_features`; ``--workers`` /
     ``--dask`` of `scale`).
@@ -185,26 +154,21 @@ def features(
     from rgbd_rbf.datasets.cache import compute_features
 
     table = compute_features(
-        manifest,
-        settings=settings(args, metadata),
-        cache=not args.no_cache,
-        progress=progress(args),
-        strict=args.strict,
-        n_jobs=n_jobs,
-        client=client,
-    )
-    return report_skipped(table, manifest)
+        manifest, settings=feature_settings(args), n_jobs=n_jobs, client=client,
+        **feature_options(args),
+    )  # fmt: skip
+    report_skipped(table.report.problems, manifest)
+    return table
 
 
-def report_skipped(table: Any, manifest: str) -> Any:
-    """Say on stderr how many manifest rows were skipped (bad rows); return ``table``."""
-    if table.report.problems:
+def report_skipped(problems: Sequence[Any], manifest: str) -> None:
+    """Say on stderr how many manifest rows were skipped (bad rows)."""
+    if problems:
         print(
-            f"{PROG}: {manifest}: {len(table.report.problems)} row(s) skipped "
+            f"{PROG}: {manifest}: {len(problems)} row(s) skipped "
             f"(use --strict to stop at the first)",
             file=sys.stderr,
         )
-    return table
 
 
 def select(table: Any, split: str | None, manifest: str) -> Any:
@@ -338,46 +302,3 @@ def object_points(path: Path, *, clean: bool = True) -> tuple[np.ndarray, np.nda
         if not cloud.is_organized:
             return load_object(ManifestRow(path, ""))
     return None
-
-
-# ---------------------------------------------------------------------------------------------
-# reports
-
-
-def report_text(report: Any) -> str:
-    """Human-readable table of a set-metrics report (per class, overall, unknown)."""
-
-    def pct(v: float | None) -> str:
-        return "-" if v is None else f"{100 * v:.1f}"
-
-    lines = [
-        f"{'class':<16}{'n':>6}{'correct':>9}{'multi':>7}{'empty':>7}{'cov %':>8}{'labels':>8}"
-    ]
-    for name, m in [*report.per_class.items(), ("OVERALL", report.overall)]:
-        ml = "-" if m.mean_labels is None else f"{m.mean_labels:.2f}"
-        lines.append(
-            f"{name:<16}{m.n:>6}{m.correct:>9}{m.multi_labelled:>7}{m.empty:>7}"
-            f"{pct(m.coverage):>8}{ml:>8}"
-        )
-    u = report.unknown
-    if u.n:
-        lines.append(
-            f"unknown labels: {u.n} objects, {u.empty} rejected (empty set), "
-            f"{u.mean_labels:.2f} labels on average"
-        )
-    return "\n".join(lines)
-
-
-def jsonable(value: Any) -> bool:
-    """Tell whether ``value`` can go into a JSON document as it is."""
-    try:
-        json.dumps(value)
-    except TypeError:
-        return False
-    return True
-
-
-def model_parameters(model: Any) -> dict[str, Any]:
-    """Classes and JSON-able parameters of a fitted model, for reports."""
-    params = {k: v for k, v in model.get_params().items() if jsonable(v)}
-    return {"classes": [str(c) for c in model.classes_], **params}

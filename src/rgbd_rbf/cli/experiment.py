@@ -71,7 +71,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from rgbd_rbf.classify import RBFSetClassifier
     from rgbd_rbf.datasets import calibration_groups, load_sample_manifest, sample_path
     from rgbd_rbf.datasets.cache import compute_features
-    from rgbd_rbf.evaluation import default_coefficients, set_metrics
+    from rgbd_rbf.evaluation import default_coefficients, report_text, set_metrics
     from rgbd_rbf.recognition.pipeline import recognize, segment
 
     out = Path(args.output)
@@ -93,7 +93,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         print(f"  region {texts[o.region]}")
     for name, clf in (("robust preset (the default)", model), ("the paper's classifier", paper)):
         print(f"\ntest split, {name}:")
-        print(c.report_text(set_metrics(clf.predict_set(test.X), test.y, clf.classes_)))
+        print(report_text(set_metrics(clf.predict_set(test.X), test.y, clf.classes_)))
     print("\nthe paper's experiment (Table IV, Fig. 10) on the sample:")
     _experiment(train, test, out, default_coefficients(num=13), args)
     print(f"written to {out}")

@@ -50,33 +50,32 @@ def _read_frame(path: Path, args: argparse.Namespace) -> Any:
 
 def cmd_classify(args: argparse.Namespace) -> int:
     """``classify MODEL INPUT...``: objects directly, frames segmented first."""
-    model, _, settings = c.model_and_settings(args, args.model)
+    model = c.trained_model(args, args.model)  # with the signature settings it records
     results = []
     for name in args.inputs:
         path = Path(name)
         with c.about(path):
-            results.append(_classify_one(model, path, args, settings))
+            results.append(_classify_one(model, path, args))
     _print_classified(results, args.json)
     return 0
 
 
-def _classify_one(model: Any, path: Path, args: argparse.Namespace, s: Any) -> dict[str, Any]:
+def _classify_one(model: Any, path: Path, args: argparse.Namespace) -> dict[str, Any]:
     """Classify one object file directly, or segment one frame and classify its regions.
 
-    ``s`` holds the signature settings the model was trained on.
+    ``model`` is a `TrainedModel`: its signature settings (cleaning included) apply.
     """
     import numpy as np
 
-    from rgbd_rbf.features import compute_signature
     from rgbd_rbf.recognition.pipeline import recognize
 
-    obj = c.object_points(path, clean=s.clean)  # the model's signature, cleaning included
+    obj = c.object_points(path, clean=model.settings.clean)
     if obj is not None:
-        sig = compute_signature(*obj, units=s.units, colour=s.colour)[None, :]
+        sig = model.signature(*obj)[None, :]
         labels = [str(k) for k in np.asarray(model.classes_)[model.predict_set(sig)[0]]]
         return {"input": str(path), "kind": "object", "labels": labels}
     frame = _read_frame(path, args)
-    found = recognize(frame, model, units=s.units, colour=s.colour, **c.segment_options(args))
+    found = recognize(frame, model, **c.segment_options(args))
     return {"input": str(path), "kind": "frame", "objects": [o.to_dict() for o in found]}
 
 

@@ -45,11 +45,6 @@ def client(args: argparse.Namespace) -> Iterator[Any]:
         yield dask
 
 
-def features(
-    args: argparse.Namespace,
-    manifest: str,
-    dask: Any = None,
-    metadata: dict[str, Any] | None = None,
-) -> Any:
+def features(args: argparse.Namespace, manifest: str, dask: Any = None) -> Any:
     """Feature table of ``manifest`` on ``--workers`` processes or the ``--dask`` client."""
-    return c.features(args, manifest, metadata, n_jobs=args.workers, client=dask)
+    return c.features(args, manifest, n_jobs=args.workers, client=dask)

@@ -34,7 +34,7 @@ def cmd_stream(args: argparse.Namespace) -> int:
     """``stream MODEL FRAME...``: label sets per frame, then the timing summary on stderr."""
     from rgbd_rbf.recognition.stream import StreamStats, run_stream
 
-    model, _, s = c.model_and_settings(args, args.model)  # the model's signature settings
+    model = c.trained_model(args, args.model)  # with the signature settings it records
     stats = StreamStats()
     frames = [Path(f) for f in args.frames]
     results = run_stream(
@@ -42,8 +42,6 @@ def cmd_stream(args: argparse.Namespace) -> int:
         model,
         progress=c.progress(args),
         stats=stats,
-        units=s.units,
-        colour=s.colour,
         **c.segment_options(args),
     )
     done = 0

@@ -151,13 +151,12 @@ def cmd_watch(args: argparse.Namespace) -> int:
     """Per frame the objects and label sets; at the end the tracks, their sets and the fps."""
     from rgbd_rbf.recognition.tracking import Tracker, watch
 
-    model, _, settings = c.model_and_settings(args, args.model)
+    model = c.trained_model(args, args.model)  # with the signature settings it records
     tracker = Tracker(
         model.classes_, gate=args.gate, rule=args.fusion_rule, max_missed=args.max_missed
     )
     logger = _logger(args.rerun)
     options = c.segment_options(args)
-    options.update(units=settings.units, colour=settings.colour)
     frames = _limited(_sources([Path(s) for s in args.source], args), args.limit)
     recorder = _recorder(args)
     bar = _bar(args)

@@ -67,6 +67,7 @@ __all__ = [
     "default_cache_dir",
     "read_feature_table",
     "row_signature",
+    "split_features",
 ]
 
 CACHE_FORMAT = 1
@@ -307,6 +308,31 @@ def compute_features(
         else:
             results = _worker_rows(rows, (settings, base, store), workers, client, bar)
     return _table(manifest, results, settings, strict)
+
+
+def split_features(
+    manifest: Manifest | str | os.PathLike[str], split: str | None, **options: Any
+) -> FeatureTable:
+    """`compute_features` of a manifest, then the rows of one split (``train``, ``test``, …).
+
+    ``options`` are those of `compute_features`. An empty split is an `InputError` naming
+    the manifest, so a training or an evaluation never runs on nothing.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.datasets import load_sample_manifest
+    >>> options = {"cache": False, "progress": False}
+    >>> len(split_features(load_sample_manifest(), "test", **options))
+    26
+    >>> split_features(load_sample_manifest(), "dev", **options)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    rgbd_rbf.errors.InputError: ...manifest.csv: no object in split 'dev'
+    """
+    chosen = compute_features(manifest, **options).select(split)
+    if len(chosen) == 0:
+        name = manifest.path if isinstance(manifest, Manifest) else manifest
+        raise InputError(f"{name}: no object in split {split!r}")
+    return chosen
 
 
 _Result = tuple[np.ndarray | None, str | None]  # a signature, or why the row has none

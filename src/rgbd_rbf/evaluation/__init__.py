@@ -43,6 +43,7 @@ from rgbd_rbf.evaluation.metrics import (
     set_metrics,
     top1_accuracy,
 )
+from rgbd_rbf.evaluation.model_evaluation import Evaluation, evaluate, report_text
 from rgbd_rbf.evaluation.rejection import (
     RejectionCurve,
     RejectionStudy,
@@ -67,6 +68,7 @@ __all__ = [
     "PAPER_TABLE_IV",
     "SWEEP_COLUMNS",
     "BaselineRow",
+    "Evaluation",
     "ExperimentResult",
     "FoldConformalClassifier",
     "PlaneAgreement",
@@ -86,6 +88,7 @@ __all__ = [
     "conformal_quantile",
     "default_coefficients",
     "draw_view_groups",
+    "evaluate",
     "evaluate_fused",
     "format_baselines",
     "fuse_view_groups",
@@ -99,6 +102,7 @@ __all__ = [
     "rejection_at_threshold",
     "rejection_curve",
     "rejection_table",
+    "report_text",
     "run_experiment",
     "segmentation_quality",
     "set_metrics",

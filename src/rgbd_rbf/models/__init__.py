@@ -4,6 +4,9 @@
   a JSON header, never unpickled); ``load_predictor`` reads the same file into the small
   predict-only `~rgbd_rbf.classify.SetPredictor` (no scikit-learn import);
   ``read_model_metadata`` reads the header alone.
+- `training`: ``train(manifest)`` → a `TrainedModel` (`trained`): the estimator with the
+  signature settings it was trained on, ``save(path)`` / ``TrainedModel.load(path)``;
+  `fitting`: ``fit_table(table, preset=...)``, the one way a preset is fitted.
 - `parallel`: ``fit_parallel`` trains the classes on joblib workers or a Dask client (the
   same model as a serial fit), ``merge_class_models`` joins models of disjoint classes.
 
@@ -27,6 +30,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # the names below are imported on first use (``__getattr__``)
+    from .fitting import add_to_model, fit_table, preset_parameters
     from .parallel import coupled_options, dask_client, fit_parallel, merge_class_models
     from .persistence import (
         FORMAT_NAME,
@@ -38,9 +42,17 @@ if TYPE_CHECKING:  # the names below are imported on first use (``__getattr__``)
         read_model_metadata,
         save_model,
     )
+    from .trained import TrainedModel, model_settings
+    from .training import train
 
 # public name -> the submodule defining it
 _EXPORTS = {
+    "TrainedModel": "trained",
+    "model_settings": "trained",
+    "train": "training",
+    "add_to_model": "fitting",
+    "fit_table": "fitting",
+    "preset_parameters": "fitting",
     "FORMAT_NAME": "persistence",
     "FORMAT_VERSION": "persistence",
     "load_model": "persistence",
@@ -58,16 +70,22 @@ _EXPORTS = {
 __all__ = [
     "FORMAT_NAME",
     "FORMAT_VERSION",
+    "TrainedModel",
+    "add_to_model",
     "coupled_options",
     "dask_client",
     "fit_parallel",
+    "fit_table",
     "load_model",
     "load_model_and_metadata",
     "load_predictor",
     "load_predictor_and_metadata",
     "merge_class_models",
+    "model_settings",
+    "preset_parameters",
     "read_model_metadata",
     "save_model",
+    "train",
 ]
 
 

@@ -41,6 +41,7 @@ import os
 import tokenize
 import zipfile
 import zlib
+from dataclasses import asdict
 from os import PathLike
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -53,6 +54,7 @@ from rgbd_rbf.models._header import build_state
 
 if TYPE_CHECKING:  # the classifier is imported when a model is read or written
     from rgbd_rbf.classify import RBFSetClassifier, SetPredictor
+    from rgbd_rbf.datasets.table import FeatureSettings
 
 __all__ = [
     "FORMAT_NAME",
@@ -128,7 +130,11 @@ def _header(model: RBFSetClassifier) -> dict[str, Any]:
 
 
 def save_model(
-    model: RBFSetClassifier, path: str | PathLike[str], *, metadata: dict[str, Any] | None = None
+    model: RBFSetClassifier,
+    path: str | PathLike[str],
+    *,
+    settings: FeatureSettings | None = None,
+    metadata: dict[str, Any] | None = None,
 ) -> Path:
     """Write a fitted `RBFSetClassifier` to one ``.npz`` file, atomically, without pickle.
 
@@ -141,9 +147,14 @@ def save_model(
         A fitted model; its parameters must be JSON values (e.g. an int ``random_state``).
     path : str or path-like
         Destination, written exactly as given (no suffix is added).
+    settings : FeatureSettings or None
+        The signature settings the model was trained on, recorded as the metadata's
+        ``features`` entry: `rgbd_rbf.models.TrainedModel.load` and the command line apply
+        the model with them. A file saved without them (and without a ``features`` entry in
+        ``metadata``) records no signature: the command line refuses it, saying so, rather
+        than guess.
     metadata : dict or None
-        JSON values stored beside the model (say, the signature settings it was trained
-        on, so that ``classify`` computes the same signature); read back with
+        JSON values stored beside the model (the preset, the manifest, …); read back with
         `read_model_metadata`.
 
     Returns
@@ -166,11 +177,11 @@ def save_model(
     check_is_fitted(model)
     path = Path(path)
     header_doc = _header(model)
+    if metadata is not None and not isinstance(metadata, dict):
+        raise InputError(f"metadata must be a dict of JSON values; got {type(metadata).__name__}")
+    if settings is not None:
+        metadata = {"features": _settings_entry(settings), **(metadata or {})}
     if metadata is not None:
-        if not isinstance(metadata, dict):
-            raise InputError(
-                f"metadata must be a dict of JSON values; got {type(metadata).__name__}"
-            )
         header_doc["metadata"] = _json_value(metadata, "metadata")
     header = json.dumps(header_doc).encode("utf-8")
     arrays = {
@@ -180,6 +191,17 @@ def save_model(
     from rgbd_rbf.io import atomic_write
 
     return atomic_write(path, lambda fh: np.savez(fh, allow_pickle=False, **arrays))
+
+
+def _settings_entry(settings: FeatureSettings) -> dict[str, Any]:
+    """Return the ``features`` metadata entry of signature settings (clean, units, colour)."""
+    from rgbd_rbf.datasets.table import FeatureSettings
+
+    if not isinstance(settings, FeatureSettings):
+        raise InputError(
+            f"settings must be a rgbd_rbf.datasets.FeatureSettings; got {type(settings).__name__}"
+        )
+    return asdict(settings)
 
 
 def load_model(path: str | PathLike[str]) -> RBFSetClassifier:

@@ -189,11 +189,14 @@ def recognize(frame: Frame | PointCloud, model: Any, **options: Any) -> list[Det
     ----------
     frame : Frame or PointCloud
         What ``read_frame`` returns, or an organized cloud (``read_pcd``).
-    model : fitted RBFSetClassifier
-        Trained on signatures computed with the same ``units`` and ``colour``.
+    model : TrainedModel or fitted RBFSetClassifier
+        A `rgbd_rbf.TrainedModel` brings the ``units`` and ``colour`` of the signatures it was
+        trained on (its ``signature_options``); a bare estimator needs them given in
+        ``options`` when they are not the defaults.
     **options
         Segmentation options of :func:`segment`, plus ``units`` (``"si"``) and ``colour``
-        (``"cartesian"``) of the signature, as in ``compute_signatures``.
+        (``"cartesian"``) of the signature, as in ``compute_signatures`` (given, they must be
+        the model's own).
 
     Returns
     -------
@@ -219,6 +222,24 @@ def recognize(frame: Frame | PointCloud, model: Any, **options: Any) -> list[Det
     (1, 9)
     """
     return FrameRecognizer(model, **options)(frame)
+
+
+def _signature_options(model: Any, options: dict[str, Any]) -> dict[str, Any]:
+    """Pop ``units``/``colour`` from ``options``; a trained model's own fill the rest.
+
+    A `rgbd_rbf.TrainedModel` carries the settings of its training signatures
+    (``signature_options``): an option that contradicts them is refused, since the networks
+    would then be asked about a signature they never saw.
+    """
+    given = {k: options.pop(k) for k in SIGNATURE_OPTIONS if k in options}
+    own: dict[str, Any] = dict(getattr(model, "signature_options", None) or {})
+    for key, value in given.items():
+        if key in own and own[key] != value:
+            raise InputError(
+                f"{key}={value!r}: the model was trained on signatures with {key}="
+                f"{own[key]!r}; leave {key} out (the model brings its own)"
+            )
+    return {**own, **given}
 
 
 class FrameRecognizer:
@@ -270,7 +291,7 @@ class FrameRecognizer:
         _check_options(options, SEGMENT_OPTIONS + SIGNATURE_OPTIONS)
         self.model = model
         self.reuse_plane = reuse_plane
-        self._signature = {k: options.pop(k) for k in SIGNATURE_OPTIONS if k in options}
+        self._signature = _signature_options(model, options)
         self._mode, options = split_mode(options)
         self.plane = options.pop("previous_plane", None)
         self._segment = options

@@ -1,0 +1,113 @@
+"""Fit a preset on a feature table as ``rgbd-rbf train`` does: the one place that says how.
+
+`fit_table` trains an `~rgbd_rbf.classify.RBFSetClassifier` of a preset on a
+`~rgbd_rbf.datasets.FeatureTable`: calibrated presets get the calibration groups of
+`rgbd_rbf.datasets.calibration_groups` (a whole camera elevation held out, frame blocks where an
+object has one video); independent classes train on workers when asked (`fit_parallel`, the
+same model). `add_to_model` trains a table's classes into a fitted model, the others unchanged.
+`rgbd_rbf.train`, the benchmarks and the tests all fit through these two functions.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rgbd_rbf.errors import InputError
+
+__all__ = ["add_to_model", "fit_table", "preset_parameters"]
+
+
+def preset_parameters(preset: str, **overrides: Any) -> dict[str, Any]:
+    """Return the `RBFSetClassifier` parameters of a preset with ``overrides`` on top.
+
+    Examples
+    --------
+    >>> preset_parameters("paper", sigma_coef=1.0)
+    {'sigma_coef': 1.0}
+    >>> preset_parameters("robust")["coverage"]
+    0.99
+    """
+    from rgbd_rbf.classify import PRESETS
+
+    if preset not in PRESETS:
+        raise InputError(f"preset must be one of {', '.join(map(repr, PRESETS))}; got {preset!r}")
+    return {**PRESETS[preset], **overrides}
+
+
+def fit_table(
+    table: Any,
+    *,
+    preset: str = "robust",
+    n_jobs: int | None = None,
+    client: Any = None,
+    **overrides: Any,
+) -> Any:
+    """Fit the preset's `RBFSetClassifier` on a feature table, as ``rgbd-rbf train`` does.
+
+    Parameters
+    ----------
+    table : FeatureTable
+        The training rows (``X (n, 12)``, ``y``, ``objects``, ``views``).
+    preset : {"robust", "paper"}
+        `rgbd_rbf.classify.PRESETS`.
+    n_jobs : int, optional
+        joblib workers for classes that train independently (uncalibrated, unscaled presets);
+        None or 1 trains in this process. Calibrated presets always train here, in one fit.
+    client : distributed.Client, optional
+        Train independent classes on this Dask cluster instead.
+    **overrides
+        `RBFSetClassifier` parameters over the preset's (``coverage``, ``sigma_coef``, …).
+
+    Returns
+    -------
+    RBFSetClassifier
+        Fitted; the same model whichever ``n_jobs`` / ``client``.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.datasets import compute_features, load_sample_manifest
+    >>> table = compute_features(load_sample_manifest(), cache=False, progress=False)
+    >>> model = fit_table(table.select("train"), preset="paper")
+    >>> len(model.classes_)
+    7
+    """
+    from rgbd_rbf.classify import RBFSetClassifier
+    from rgbd_rbf.datasets import calibration_groups
+    from rgbd_rbf.models.parallel import coupled_options, fit_parallel
+
+    params = preset_parameters(preset, **overrides)
+    parallel = client is not None or n_jobs not in (None, 1)
+    if parallel and not coupled_options(params):
+        return fit_parallel(
+            table.X, table.y, 1 if n_jobs is None else n_jobs, client=client, **params
+        )
+    groups = calibration_groups(table.objects, table.views)
+    return RBFSetClassifier(**params).fit(table.X, table.y, groups=groups)
+
+
+def add_to_model(model: Any, table: Any) -> Any:
+    """Train the table's classes into a fitted `RBFSetClassifier`; the other classes stay.
+
+    The new classes get the model's own parameters and the calibration groups of
+    `rgbd_rbf.datasets.calibration_groups` (`RBFSetClassifier.partial_fit`).
+
+    Returns
+    -------
+    RBFSetClassifier
+        ``model`` itself, grown.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rgbd_rbf.datasets import compute_features, load_sample_manifest
+    >>> table = compute_features(load_sample_manifest(), cache=False, progress=False)
+    >>> train = table.select("train")
+    >>> model = fit_table(train.take(np.flatnonzero(train.y != "apple")), preset="paper")
+    >>> apples = train.take(np.flatnonzero(train.y == "apple"))
+    >>> "apple" in add_to_model(model, apples).classes_
+    True
+    """
+    from rgbd_rbf.datasets import calibration_groups
+
+    model.partial_fit(table.X, table.y, groups=calibration_groups(table.objects, table.views))
+    return model
