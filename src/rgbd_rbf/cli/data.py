@@ -41,20 +41,20 @@ def register(sub: Any) -> None:
 
 def cmd_manifest(args: argparse.Namespace) -> int:
     """``manifest DIR --layout … -o manifest.csv``."""
-    from rgbd_rbf.datasets.layouts import (
-        format_split_counts,
-        missed_objects,
-        write_manifest_for_layout,
-    )
+    from rgbd_rbf.datasets.layouts import write_manifest_for_layout
 
     rows = write_manifest_for_layout(
-        args.root,
-        args.layout,
-        args.output,
-        split_rule=args.split_rule,
-        seed=args.seed,
+        args.root, args.layout, args.output, split_rule=args.split_rule, seed=args.seed,
         regions=args.regions,
-    )
+    )  # fmt: skip
+    _print_manifest(args, rows)
+    return 0
+
+
+def _print_manifest(args: argparse.Namespace, rows: Any) -> None:
+    """Print the objects per split (and, for segmented mOSD regions, the objects missed)."""
+    from rgbd_rbf.datasets.layouts import format_split_counts, missed_objects
+
     print(f"{args.output}: {len(rows)} objects")
     print(format_split_counts(rows), end="")
     if args.regions == "segmented" and args.layout in ("mosd", "all"):
@@ -63,7 +63,6 @@ def cmd_manifest(args: argparse.Namespace) -> int:
             f"\nsegmented mOSD regions: {len(missed)} ground-truth objects matched by no region "
             "at IoU >= 0.5 (not in the manifest)"
         )
-    return 0
 
 
 def cmd_features(args: argparse.Namespace) -> int:
@@ -71,21 +70,19 @@ def cmd_features(args: argparse.Namespace) -> int:
     with scale.client(args) as dask:
         table = scale.features(args, args.manifest, dask)
     out = Path(args.output)
-    if out.suffix.lower() == ".npz":
-        import numpy as np
-
-        buffer = io.BytesIO()
-        np.savez(
-            buffer,
-            X=table.X,
-            labels=table.labels,
-            objects=table.objects,
-            views=table.views,
-            splits=table.splits,
-            paths=table.paths,
-        )
-        c.write_bytes(out, buffer.getvalue())
-    else:
-        table.save(out)
+    _write_table(table, out)
     print(f"{out}: {len(table)} signatures")
     return 0
+
+
+def _write_table(table: Any, out: Path) -> None:
+    """Write a feature table as CSV (`FeatureTable.save`) or, for ``.npz``, as arrays."""
+    if out.suffix.lower() != ".npz":
+        table.save(out)
+        return
+    import numpy as np
+
+    buffer = io.BytesIO()
+    columns = ("labels", "objects", "views", "splits", "paths")
+    np.savez(buffer, X=table.X, **{name: getattr(table, name) for name in columns})
+    c.write_bytes(out, buffer.getvalue())

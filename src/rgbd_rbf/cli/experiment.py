@@ -68,18 +68,35 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def cmd_demo(args: argparse.Namespace) -> int:
     """``demo [--output DIR]``: the shipped real sample, end to end."""
-    from rgbd_rbf.classify import RBFSetClassifier
-    from rgbd_rbf.datasets import calibration_groups, load_sample_manifest, sample_path
+    from rgbd_rbf.datasets import load_sample_manifest
     from rgbd_rbf.datasets.cache import compute_features
-    from rgbd_rbf.evaluation import default_coefficients, report_text, set_metrics
-    from rgbd_rbf.recognition.pipeline import recognize, segment
+    from rgbd_rbf.models.fitting import fit_table
 
     out = Path(args.output)
     table = compute_features(load_sample_manifest(), cache=False, progress=c.progress(args))
     train, test = table.select("train"), table.select("test")
-    groups = calibration_groups(train.objects, train.views)
-    model = RBFSetClassifier.from_preset("robust").fit(train.X, train.y, groups=groups)
-    paper = RBFSetClassifier().fit(train.X, train.y)
+    models = {"robust preset (the default)": fit_table(train, preset="robust"),
+              "the paper's classifier": fit_table(train, preset="paper")}  # fmt: skip
+    _demo_scene_outputs(next(iter(models.values())), out)
+    _print_test_reports(models, test)
+    _demo_experiment(train, test, out, args)
+    return 0
+
+
+def _demo_experiment(train: Any, test: Any, out: Path, args: argparse.Namespace) -> None:
+    """Run the paper's experiment (Table IV, Fig. 10) on the sample: files and tables."""
+    from rgbd_rbf.evaluation import default_coefficients
+
+    print("\nthe paper's experiment (Table IV, Fig. 10) on the sample:")
+    _experiment(train, test, out, default_coefficients(num=13), args)
+    print(f"written to {out}")
+
+
+def _demo_scene_outputs(model: Any, out: Path) -> None:
+    """Recognize the sample's desk frame; write its overlay and print its label sets."""
+    from rgbd_rbf.datasets import sample_path
+    from rgbd_rbf.recognition.pipeline import recognize, segment
+
     scene_path, frame = _demo_scene(sample_path())
     found = recognize(frame, model)
     texts = {o.region: f"{o.region}: {c.sets_text(o.label_set)}" for o in found}
@@ -91,13 +108,15 @@ def cmd_demo(args: argparse.Namespace) -> int:
     )
     for o in named:
         print(f"  region {texts[o.region]}")
-    for name, clf in (("robust preset (the default)", model), ("the paper's classifier", paper)):
+
+
+def _print_test_reports(models: dict[str, Any], test: Any) -> None:
+    """Print the set metrics of each model on the test split."""
+    from rgbd_rbf.evaluation import report_text, set_metrics
+
+    for name, clf in models.items():
         print(f"\ntest split, {name}:")
         print(report_text(set_metrics(clf.predict_set(test.X), test.y, clf.classes_)))
-    print("\nthe paper's experiment (Table IV, Fig. 10) on the sample:")
-    _experiment(train, test, out, default_coefficients(num=13), args)
-    print(f"written to {out}")
-    return 0
 
 
 def _demo_scene(root: Path) -> tuple[Path, Any]:

@@ -103,16 +103,25 @@ def cmd_train(args: argparse.Namespace) -> int:
     """``train MANIFEST -o MODEL`` (or ``train --add OLD MANIFEST -o NEW``)."""
     from rgbd_rbf.models.training import train
 
-    model = train(
-        args.manifest, split=args.split, preset=args.preset, add=args.add,
-        coverage=args.coverage, sigma_coef=args.sigma_coef, settings=c.paper_settings(args),
-        n_jobs=args.workers, client=args.dask, **c.feature_options(args),
-    )  # fmt: skip
-    assert model.run is not None  # a model just trained says what its training did
-    c.report_skipped(model.run.problems, args.manifest)
+    model = train(args.manifest, **_train_options(args))
     model.save(args.output)
-    print(f"{args.output}: {model.run.summary()}; classes {', '.join(map(str, model.classes_))}")
+    _print_trained(args, model)
     return 0
+
+
+def _train_options(args: argparse.Namespace) -> dict[str, Any]:
+    """Return the keyword arguments of `rgbd_rbf.train` given on the command line."""
+    return {
+        "split": args.split, "preset": args.preset, "add": args.add, "coverage": args.coverage,
+        "sigma_coef": args.sigma_coef, "settings": c.paper_settings(args),
+        "n_jobs": args.workers, "client": args.dask, **c.feature_options(args),
+    }  # fmt: skip
+
+
+def _print_trained(args: argparse.Namespace, model: Any) -> None:
+    """Print the skipped rows (stderr), then what was trained (one line)."""
+    c.report_skipped(model.run.problems, args.manifest)
+    print(f"{args.output}: {model.run.summary()}; classes {', '.join(map(str, model.classes_))}")
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:

@@ -38,23 +38,24 @@ def cmd_stream(args: argparse.Namespace) -> int:
     stats = StreamStats()
     frames = [Path(f) for f in args.frames]
     results = run_stream(
-        frames,
-        model,
-        progress=c.progress(args),
-        stats=stats,
-        **c.segment_options(args),
+        frames, model, progress=c.progress(args), stats=stats, **c.segment_options(args)
     )
+    _print_results(results, frames, args.json)
+    if not c.progress(args):  # run_stream printed it already with a progress bar
+        print(stats.summary(), file=sys.stderr)
+    return 0
+
+
+def _print_results(results: Any, frames: list[Path], as_json: bool) -> None:
+    """Print each frame's result; an input error names the frame it is about."""
     done = 0
     try:
         for result in results:
-            _print_frame(result, args.json)
+            _print_frame(result, as_json)
             done += 1
     except InputError as err:  # name the frame it is about, as c.about does
         with c.about(frames[min(done, len(frames) - 1)]):
             raise err from err.__cause__
-    if not c.progress(args):  # run_stream printed it already with a progress bar
-        print(stats.summary(), file=sys.stderr)
-    return 0
 
 
 def _print_frame(result: Any, as_json: bool) -> None:

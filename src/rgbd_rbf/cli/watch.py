@@ -155,22 +155,31 @@ def cmd_watch(args: argparse.Namespace) -> int:
     tracker = Tracker(
         model.classes_, gate=args.gate, rule=args.fusion_rule, max_missed=args.max_missed
     )
-    logger = _logger(args.rerun)
-    options = c.segment_options(args)
     frames = _limited(_sources([Path(s) for s in args.source], args), args.limit)
+    n, seconds, after_first = _follow(watch(frames, model, tracker, **c.segment_options(args)),
+                                      tracker, args)  # fmt: skip
+    _print_summary(tracker, list(tracker.tracks.values()), n, seconds, after_first, args.json)
+    return 0
+
+
+def _follow(
+    watched: Iterator[Any], tracker: Any, args: argparse.Namespace
+) -> tuple[int, float, float]:
+    """Print (and log, record) every frame; return (frames, seconds, seconds after the first)."""
+    logger = _logger(args.rerun)
     recorder = _recorder(args)
     bar = _bar(args)
     n, t0, t_first = 0, perf_counter(), 0.0
     try:
-        for watched in watch(frames, model, tracker, **options):
+        for frame in watched:
             n += 1
             t_first = t_first or perf_counter()  # after the first frame (compiled code loads)
             bar.update(1)
             if logger is not None:
-                logger.log(watched, tracker)
+                logger.log(frame, tracker)
             if recorder is not None:
-                recorder.write(watched)
-            _print_frame(watched, tracker, args.json)
+                recorder.write(frame)
+            _print_frame(frame, tracker, args.json)
     finally:
         bar.close()
         if logger is not None:
@@ -178,9 +187,7 @@ def cmd_watch(args: argparse.Namespace) -> int:
         if recorder is not None:
             recorder.__exit__(None, None, None)
     end = perf_counter()
-    open_tracks = list(tracker.tracks.values())
-    _print_summary(tracker, open_tracks, n, end - t0, end - (t_first or end), args.json)
-    return 0
+    return n, end - t0, end - (t_first or end)
 
 
 def _recorder(args: argparse.Namespace) -> Any:

@@ -107,7 +107,7 @@ def train(
             )
     metadata = dict(base.metadata) if base is not None else {"preset": preset}
     metadata["manifest"] = _manifest_name(manifest)
-    run = TrainingRun(len(table), preset, kept, tuple(table.report.problems))
+    run = TrainingRun(table.X.shape[0], preset, kept, tuple(table.report.problems))
     return TrainedModel(estimator, settings, metadata, run=run)
 
 
