@@ -61,7 +61,7 @@ REPO = Path(__file__).resolve().parents[1]
 class GroupedRBF(RBFSetClassifier):
     """`RBFSetClassifier` that looks up each training row's calibration group itself.
 
-    The evaluation helpers call ``fit(X, y)`` / ``partial_fit(X, y)`` on clones; a
+    The evaluation functions call ``fit(X, y)`` / ``partial_fit(X, y)`` on clones; a
     calibrated preset needs whole-video calibration groups, which are found here from the
     rows' bytes (``GROUPS`` is filled by `main`).
     """

@@ -73,9 +73,9 @@ def test_the_trace_sees_a_module_it_should(tmp_path, monkeypatch):
     entered: set[str] = set()
 
     def hook(frame, event, arg):
-        if event == "call" and frame.f_back is not None:
-            if frame.f_back.f_code.co_name == "cmd_train":
-                entered.add(frame.f_globals.get("__name__", ""))
+        caller = frame.f_back
+        if event == "call" and caller is not None and caller.f_code.co_name == "cmd_train":
+            entered.add(frame.f_globals.get("__name__", ""))
 
     sys.setprofile(hook)
     try:

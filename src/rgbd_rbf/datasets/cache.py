@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from rgbd_rbf._runtime.cachedir import cache_root
+from rgbd_rbf._runtime.limits import check_readable
 from rgbd_rbf._runtime.workers import map_tasks, n_workers
 from rgbd_rbf._version import __version__
 from rgbd_rbf.errors import InputError
@@ -71,6 +72,7 @@ __all__ = [
 ]
 
 CACHE_FORMAT = 1
+_MAX_ENTRY_BYTES = 1024  # a (12,) float64 .npy file is 224 bytes
 
 # tasks per worker when the rows run on several: more balance the load, fewer cost less overhead
 _CHUNKS_PER_WORKER = 4
@@ -120,8 +122,9 @@ class FeatureCache:
         >>> FeatureCache(tempfile.mkdtemp()).get("00" * 32) is None
         True
         """
-        try:
-            value: np.ndarray = np.load(self._entry(key), allow_pickle=False)
+        try:  # a named pipe or device in the cache folder is unreadable too (an OSError)
+            entry = check_readable(self._entry(key), max_bytes=_MAX_ENTRY_BYTES)
+            value: np.ndarray = np.load(entry, allow_pickle=False)
         except (OSError, ValueError, EOFError):
             return None
         if value.shape != (12,) or value.dtype != np.float64:
