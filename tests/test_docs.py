@@ -210,7 +210,6 @@ PENDING: frozenset[str] = frozenset(
         "benchmarks/shift_protocol.py",
         "benchmarks/shift_protocol_before.md",
         "benchmarks/shift_report.py",
-        "docs/ARCHITECTURE.md",
         "src/rgbd_rbf/classify/_presets.py",
         "src/rgbd_rbf/datasets/rotations.py",
         "src/rgbd_rbf/segmentation/_components.py",

@@ -1,0 +1,81 @@
+"""`rgbd_rbf.train`: the job of ``rgbd-rbf train`` as one library call."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rgbd_rbf import RBFSetClassifier, TrainedModel, train
+from rgbd_rbf.classify import PRESETS
+from rgbd_rbf.datasets import (
+    DEFAULT_SETTINGS,
+    calibration_groups,
+    compute_features,
+    load_sample_manifest,
+    sample_path,
+)
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.models import fit_table
+
+pytestmark = pytest.mark.real
+
+MANIFEST = sample_path() / "manifest.csv"
+
+
+@pytest.fixture(scope="module")
+def table():
+    return compute_features(load_sample_manifest(), cache=False, progress=False)
+
+
+def test_train_fits_the_robust_preset_as_the_cli_did(table):
+    model = train(MANIFEST, cache=False)
+    assert model.settings == DEFAULT_SETTINGS
+    assert model.metadata == {"preset": "robust", "manifest": str(MANIFEST)}
+    assert model.run.summary() == f"{len(table.select('train'))} objects, preset robust"
+    # the fit written out once: the preset and train's calibration groups
+    part = table.select("train")
+    groups = calibration_groups(part.objects, part.views)
+    by_hand = RBFSetClassifier(**PRESETS["robust"]).fit(part.X, part.y, groups=groups)
+    X = table.select("test").X
+    assert np.array_equal(model.decision_function(X), by_hand.decision_function(X))
+    assert np.array_equal(fit_table(part).decision_function(X), by_hand.decision_function(X))
+
+
+def test_adding_classes_keeps_the_others_and_the_settings(tmp_path, table):
+    part = table.select("train")
+    without = part.take(np.flatnonzero(part.y != "apple"))
+    base = TrainedModel(fit_table(without, preset="paper"), DEFAULT_SETTINGS, {"preset": "paper"})
+    apples = tmp_path / "apples.csv"
+    rows = [line for line in MANIFEST.read_text().splitlines()[1:] if ",apple," in line]
+    apples.write_text(
+        "path,label,object,view,split,region,color,intrinsics\n"
+        + "\n".join(f"{sample_path() / r.split(',', 1)[0]},{r.split(',', 1)[1]}" for r in rows)
+    )
+    grown = train(apples, add=base, preset=None, cache=False)
+    assert "apple" in grown.classes_ and grown.settings == DEFAULT_SETTINGS
+    assert grown.run.summary().endswith("kept unchanged") and grown.run.preset is None
+    assert grown.metadata == {"preset": "paper", "manifest": str(apples)}
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"preset": "robust"}, "trained with the paper preset and --add keeps its parameters"),
+        ({"preset": None, "coverage": 0.9}, "--add keeps the model's parameters"),
+        ({"preset": None, "sigma_coef": 1.0}, "--add keeps the model's parameters"),
+    ],
+)
+def test_add_refuses_what_it_cannot_apply(kwargs, match, table):
+    part = table.select("train")
+    base = TrainedModel(fit_table(part, preset="paper"), DEFAULT_SETTINGS, {"preset": "paper"})
+    with pytest.raises(InputError, match=match):
+        train(MANIFEST, add=base, cache=False, **kwargs)
+
+
+def test_errors_name_what_is_wrong():
+    with pytest.raises(InputError, match=r"manifest\.csv: no object in split 'nope'"):
+        train(MANIFEST, split="nope", cache=False)
+    with pytest.raises(InputError, match="preset must be one of 'paper', 'robust'; got 'fast'"):
+        train(MANIFEST, preset="fast", cache=False)
+    with pytest.raises(InputError, match="--coverage none needs --preset paper"):
+        train(MANIFEST, coverage="none", cache=False)
