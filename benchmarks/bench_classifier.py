@@ -62,6 +62,28 @@ def _bench_rbf(X, y, Xq, params=None):
     return fit_s, len(Xq) / set_s, len(Xq) / pred_s, pred, clf
 
 
+def _bench_preset(X, y, Xq, preset):
+    """A preset fitted as ``rgbd-rbf train`` fits it (`rgbd_rbf.models.fit_table`).
+
+    The synthetic objects are one physical object per class, seen in one video of
+    consecutive frames: the calibration groups are then blocks of frames, as for a real
+    object turned once in front of the camera.
+    """
+    import numpy as np
+
+    from rgbd_rbf.datasets import FeatureTable
+    from rgbd_rbf.models import fit_table
+
+    labels = np.array([f"class{k}" for k in y])
+    views = np.array([f"1_{i}" for i in range(len(y))])
+    paths = np.array([""] * len(y))
+    table = FeatureTable(X, labels, labels, views, paths, paths, np.arange(len(y)))
+    fit_s, clf = _time(lambda: fit_table(table, preset=preset))
+    set_s, _ = _time(lambda: clf.predict_set(Xq))
+    pred_s, _ = _time(lambda: clf.predict(Xq))
+    return fit_s, len(Xq) / set_s, len(Xq) / pred_s
+
+
 def _bench_sklearn(make, X, y, Xq):
     fit_s, clf = _time(lambda: make().fit(X, y))
     pred_s, pred = _time(lambda: clf.predict(Xq))
@@ -77,9 +99,7 @@ def _run_problem(name, counts, n_query, seed):
     Xq, yq = _clusters([n_query // len(counts)] * len(counts), seed)  # same means (same seed)
     rbf_fit, rbf_set_rate, rbf_rate, rbf_pred, clf = _bench_rbf(X, y, Xq)
     for preset in ("robust",):  # the preset for new viewpoints (calibrated, relative rule)
-        from rgbd_rbf.classify import PRESETS
-
-        fit_s, set_rate, rate, _, _ = _bench_rbf(X, y, Xq, PRESETS[preset])
+        fit_s, set_rate, rate = _bench_preset(X, y, Xq, preset)
         print(f"\n{name}: preset {preset!r}: train {fit_s:.3f} s, predict_set "
               f"{set_rate:,.0f} objects/s, predict {rate:,.0f} objects/s")  # fmt: skip
     rows = [("RBFSetClassifier", len(X), rbf_fit, len(Xq), rbf_rate, np.mean(rbf_pred == yq))]

@@ -9,9 +9,9 @@ covered, 0 multi-labelled; paper: 15 of 26); a regression of the preset shows he
 import numpy as np
 import pytest
 
-from rgbd_rbf import RBFSetClassifier
-from rgbd_rbf.datasets import calibration_groups, compute_features, load_sample_manifest
+from rgbd_rbf.datasets import compute_features, load_sample_manifest
 from rgbd_rbf.evaluation import set_metrics
+from rgbd_rbf.models import fit_table
 
 pytestmark = pytest.mark.real
 
@@ -24,9 +24,8 @@ def sample():
 
 def test_robust_preset_covers_a_new_elevation(sample):
     train, test = sample
-    groups = calibration_groups(train.objects, train.views)
-    robust = RBFSetClassifier.from_preset("robust").fit(train.X, train.y, groups=groups)
-    paper = RBFSetClassifier().fit(train.X, train.y)
+    robust = fit_table(train, preset="robust")  # as `rgbd-rbf train` fits it
+    paper = fit_table(train, preset="paper")
     r = set_metrics(robust.predict_set(test.X), test.y, robust.classes_).overall
     p = set_metrics(paper.predict_set(test.X), test.y, paper.classes_).overall
     assert r.n == 26
@@ -40,6 +39,5 @@ def test_robust_preset_covers_a_new_elevation(sample):
 
 def test_robust_predict_set_matches_decision_function_on_real_views(sample):
     train, test = sample
-    groups = calibration_groups(train.objects, train.views)
-    robust = RBFSetClassifier.from_preset("robust").fit(train.X, train.y, groups=groups)
+    robust = fit_table(train, preset="robust")
     assert np.array_equal(robust.predict_set(test.X), robust.decision_function(test.X) >= 0.5)
