@@ -204,7 +204,6 @@ PENDING: frozenset[str] = frozenset(
         "benchmarks/bench_clutter.py",
         "benchmarks/bench_convexity.py",
         "benchmarks/bench_segmentation.py",
-        "benchmarks/run.py",
         "benchmarks/select_preset.py",
         "benchmarks/shift_protocol.md",
         "benchmarks/shift_protocol.py",
