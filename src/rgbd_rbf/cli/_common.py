@@ -148,7 +148,8 @@ def feature_settings(args: argparse.Namespace) -> Any:
 
 def feature_options(args: argparse.Namespace) -> dict[str, Any]:
     """``cache``, ``progress`` and ``strict`` of `compute_features` from the command line."""
-    return {"cache": not args.no_cache, "progress": progress(args), "strict": args.strict}
+    cache = not args.no_cache and usable_cache()
+    return {"cache": cache, "progress": progress(args), "strict": args.strict}
 
 
 def trained_model(args: argparse.Namespace, path: str) -> Any:
@@ -196,6 +197,19 @@ def features(
     )  # fmt: skip
     report_skipped(table.report.problems, manifest)
     return table
+
+
+def usable_cache() -> bool:
+    """Whether the signature cache can be written; if not, say so once and go without it."""
+    from rgbd_rbf.datasets.cache import FeatureCache
+
+    problem = FeatureCache().problem()
+    if problem is not None:
+        print(
+            f"{PROG}: note: signature cache not usable ({problem}): computing without it",
+            file=sys.stderr,
+        )
+    return problem is None
 
 
 def report_skipped(problems: Sequence[Any], manifest: str) -> None:
