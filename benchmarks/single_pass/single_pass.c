@@ -3,8 +3,8 @@
  * What a careful C programmer would write for the job, in one pass per step and with every
  * buffer allocated once per frame size (as a stream would): back-projection with the pinhole
  * model (x = (col - cx) z / fx, y = (row - cy) z / fy, float32), 4-connected components
- * whose neighbours are joined when both have a point closer than MAX_GAP metres (a two-pass
- * raster union-find), components under MIN_SIZE pixels dropped, the others numbered 1..R in
+ * whose neighbours are joined when both have a point closer than MAX_GAP metres (two raster
+ * passes, provisional labels and their equivalence table), components under MIN_SIZE pixels dropped, the others numbered 1..R in
  * raster order of their first pixel, then per region: its centroid and covariance (one pass
  * of sums), the three principal axes (Jacobi sweeps on the 3 x 3 covariance) and the box
  * extents along them (a second pass over the region's pixels).
@@ -96,21 +96,22 @@ static void backproject(Buffers *b, float fx, float fy, float cx, float cy) {
     }
 }
 
-static int32_t find(int32_t *parent, int32_t i) {
-    while (parent[i] != i) {
-        parent[i] = parent[parent[i]]; /* path halving */
-        i = parent[i];
-    }
-    return i;
+static int32_t find(const int32_t *parent, int32_t a) {
+    while (parent[a] != a) a = parent[a];
+    return a;
 }
 
-static void join(int32_t *parent, int32_t a, int32_t b) {
+/* Unite the sets of provisional labels a and b; the smaller root (the label issued first)
+ * stays the root. Returns it. */
+static int32_t unite(int32_t *parent, int32_t a, int32_t b) {
     a = find(parent, a);
     b = find(parent, b);
-    if (a < b)
+    if (a < b) {
         parent[b] = a;
-    else if (b < a)
-        parent[a] = b;
+        return a;
+    }
+    parent[a] = b;
+    return b;
 }
 
 static int near(const float *p, const float *q, float gap2) {
@@ -118,45 +119,53 @@ static int near(const float *p, const float *q, float gap2) {
     return dx * dx + dy * dy + dz * dz < gap2; /* false when either has NaN */
 }
 
-/* Union-find in one raster pass, then one pass that flattens the trees and counts, one that
- * numbers the regions (>= min_size pixels, raster order of their first pixel) and sums
- * their points' moments. Returns R, the regions, labelled 1..R. */
+/* The classic two-pass labelling: provisional labels in raster order with an equivalence
+ * table (union-find over labels, not pixels), then one pass that resolves each pixel's label
+ * and counts the sets, one that numbers the sets of at least min_size pixels 1..R in raster
+ * order of their first pixel (a set's first pixel issued its smallest label) and sums their
+ * points' moments. Returns R. */
 static int components(Buffers *b, float gap, int min_size) {
     int h = b->h, w = b->w;
     float gap2 = gap * gap;
-    int32_t n = h * w;
-    int32_t *parent = b->parent;
+    int32_t n = h * w, issued = 0;
+    int32_t *label = b->label, *parent = b->parent;
     for (int r = 0; r < h; ++r) {
         for (int c = 0; c < w; ++c) {
-            int32_t i = r * w + c;
+            int32_t i = r * w + c, lab = 0;
             const float *p = b->xyz + 3 * (size_t)i;
-            parent[i] = i;
-            if (p[2] != p[2]) continue;
-            if (c > 0 && near(p, p - 3, gap2)) parent[i] = parent[i - 1]; /* joined to the left: its tree */
-            if (r > 0 && near(p, p - 3 * (size_t)w, gap2)) join(parent, i, i - w);
+            if (p[2] == p[2]) {
+                if (c > 0 && label[i - 1] && near(p, p - 3, gap2)) lab = label[i - 1];
+                if (r > 0 && label[i - w] && label[i - w] != lab && near(p, p - 3 * (size_t)w, gap2))
+                    lab = lab ? unite(parent, lab, label[i - w]) : label[i - w];
+                if (!lab) {
+                    lab = ++issued;
+                    parent[lab] = lab;
+                }
+            }
+            label[i] = lab;
         }
     }
-    /* a parent never follows its child in raster order: one pass flattens every tree */
+    /* parents point to smaller labels: one ascending pass flattens the table */
+    for (int32_t l = 1; l <= issued; ++l) {
+        parent[l] = parent[parent[l]];
+        b->size[l] = 0;
+    }
     for (int32_t i = 0; i < n; ++i) {
-        parent[i] = parent[parent[i]];
-        b->size[i] = 0;
-        if (b->xyz[3 * (size_t)i + 2] == b->xyz[3 * (size_t)i + 2]) b->size[parent[i]]++;
+        if (label[i]) b->size[parent[label[i]]]++;
     }
     int regions = 0;
+    b->renumber[0] = 0;
+    for (int32_t l = 1; l <= issued; ++l) {
+        if (parent[l] == l) {
+            b->renumber[l] = b->size[l] >= min_size ? ++regions : 0;
+            if (b->renumber[l]) memset(b->sums + 10 * (size_t)regions, 0, 10 * sizeof(double));
+        }
+    }
     for (int32_t i = 0; i < n; ++i) {
-        const float *p = b->xyz + 3 * (size_t)i;
-        if (p[2] != p[2]) {
-            b->label[i] = 0;
-            continue;
-        }
-        int32_t root = parent[i];
-        if (root == i) {
-            b->renumber[i] = b->size[i] >= min_size ? ++regions : 0;
-            if (b->renumber[i]) memset(b->sums + 10 * (size_t)regions, 0, 10 * sizeof(double));
-        }
-        int32_t l = b->renumber[root];
-        b->label[i] = l;
+        int32_t l = label[i] ? b->renumber[parent[label[i]]] : 0;
+        label[i] = l;
         if (!l) continue;
+        const float *p = b->xyz + 3 * (size_t)i;
         double x = p[0], y = p[1], z = p[2], *s = b->sums + 10 * (size_t)l;
         s[0] += 1.0;
         s[1] += x, s[2] += y, s[3] += z;
