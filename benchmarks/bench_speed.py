@@ -64,7 +64,7 @@ MAX_GAP, MIN_SIZE = 0.01, 200
 MOSD = ["learn0", "learn10", "test0", "test33", "test40", "test44", "test60"]
 #: The PCL Kinect scene: the targets are stated on it.
 PCL_SCENE = "pcl-kinect"
-#: issue 22: default recognize ≤ 3× the C single pass; segmentation ≤ 0.33× LCCP
+#: the targets: default recognize ≤ 3× the C single pass; segmentation ≤ 0.33× LCCP
 TARGETS = {"default_over_c": 3.0, "segmentation_over_lccp": 0.33}
 
 

@@ -568,6 +568,78 @@ def headline_kernels(data: Node) -> list[Row]:
     ]
 
 
+def times_c(node: Node) -> str:
+    """A ratio to the C single pass, ``2.5×``."""
+    return f"{fig(node, 2)}×"
+
+
+def render_speed(data: Node) -> str:
+    frames = data["frames"]
+    rows = [
+        col("C single pass", milliseconds, "c_single_pass_ms"),
+        col("default", milliseconds, "default/cpu_ms/median"),
+        col("default / C", times_c, "default/over_c"),
+        col("depth-gap", milliseconds, "depth_gap/cpu_ms/median"),
+        col("depth-gap / C", times_c, "depth_gap/over_c"),
+        col("regions", count, "default/regions"),
+    ]
+    stages = [
+        col(head, milliseconds, f"default/stages_cpu_ms/{key}")
+        for head, key in (
+            ("back-projection", "backprojection"),
+            ("supports", "supports"),
+            ("regions", "regions"),
+            ("signatures", "signatures"),
+            ("classifier", "classification"),
+        )
+    ]
+    parts = [
+        "CPU time on one core (the process pinned to the first CPU), median of "
+        f"{count(data['rounds'])} rounds × {count(data['repeats'])} calls per frame; the C "
+        "program (back-projection, four-connected depth-gap components, per-region PCA box, "
+        "optimised by the system C compiler without fast-math) and ours alternate round by "
+        "round on the same depth images. Load average "
+        f"{fig(data['load_before']['1min'], 1)} at the start, "
+        f"{fig(data['load_after']['1min'], 1)} at the end. Whole `FrameRecognizer` call, "
+        "depth image to classified regions, a fresh support fit every frame:",
+        by_key(frames, "frame", rows),
+        "The default mode's stages, each called alone (CPU ms, median):",
+        by_key(frames, "frame", stages),
+    ]
+    if data["lccp"].value:
+        parts += [
+            "Segmentation (supports + regions) against PCL supervoxels + LCCP on the points "
+            "our supports leave (LCCP: the minimum of its repeats):",
+            by_key(
+                frames,
+                "frame",
+                [
+                    col("ours", milliseconds, "segmentation_cpu_ms/with_supports"),
+                    col("regions alone", milliseconds, "segmentation_cpu_ms/regions"),
+                    col("PCL LCCP", milliseconds, "lccp_cpu_ms"),
+                    col("ours / LCCP", fig, "segmentation_over_lccp"),
+                ],
+            ),
+        ]
+    return paragraphs(*parts)
+
+
+def headline_speed(data: Node) -> list[Row]:
+    pcl = data["frames"]["pcl-kinect"]
+    target = data["targets"]["default_over_c"]
+    return [
+        Row(
+            "Default recognition of a frame against a single-pass C program, same run, one core "
+            "(PCL Kinect scene)",
+            f"{times_c(pcl['default']['over_c'])} the C program's CPU time "
+            f"({milliseconds(pcl['default']['cpu_ms']['median'])}); target "
+            f"{times_c(target['target'])}",
+            f"worst frame {times_c(target['worst_frame'])}, load "
+            f"{fig(data['load_before']['1min'], 1)}",
+        )
+    ]
+
+
 def start_end(start: str, end: str, digits: int = 1) -> Callable[[Node], str]:
     """``a → b`` of two entries of one object."""
     return lambda node: f"{fig(node[start], digits)} → {fig(node[end], digits)}"
@@ -660,7 +732,8 @@ SECTIONS: list[Section] = [
         "Speed against a C baseline",
         ("bench_speed.json",),
         "nice .venv/bin/python benchmarks/bench_speed.py",
-        in_headline=True,
+        render_speed,
+        headline_speed,
     ),
     Section(
         "Start-up of a command",
