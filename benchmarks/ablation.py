@@ -28,7 +28,6 @@ Run (about a minute on 2 cores)::
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -37,12 +36,26 @@ from typing import Any
 import numpy as np
 
 from rgbd_rbf import RBFSetClassifier
-from rgbd_rbf.datasets import PAPER_SETTINGS, compute_features, write_manifest_for_layout
+from rgbd_rbf.datasets import (
+    PAPER_SETTINGS,
+    calibration_groups,
+    compute_features,
+    write_manifest_for_layout,
+)
 from rgbd_rbf.evaluation.baselines import make_baselines
 from rgbd_rbf.evaluation.conformal import SplitConformalClassifier
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from select_preset import ROBUST_V1  # benchmarks/ is not a package
+# the robust preset before the nested selection of benchmarks/select_preset.py
+ROBUST_V1: dict[str, Any] = {
+    "shape_transform": "log",
+    "scaling": "standard",
+    "sigma_rule": "max-nn",
+    "combine": "sum-centre-distance",
+    "coverage": 0.97,
+    "calibration": "pooled",
+    "group_weights": "calibrated",
+    "relative_margin": 1.25,
+}
 
 # the previous robust preset, the one this ablation was made for (see the docstring)
 ROBUST = {**RBFSetClassifier().get_params(), **ROBUST_V1}
@@ -87,30 +100,13 @@ ALTERNATIVES: list[tuple[str, dict[str, Any]]] = [
 ]  # fmt: skip
 
 
-def calibration_group(obj: str, view: str) -> str:
-    """Calibration group of one object: video, block of frames, or mOSD frame.
-
-    Neighbouring turntable frames are near-duplicates, so whole videos (UW turntable),
-    20-frame blocks (banana, one video), 16-frame blocks (desk_1 sweep) or frames (mOSD,
-    one scene per frame) go to one side of any split.
-    """
-    if view.startswith("desk_1_"):
-        return f"{obj}:{int(view.split('_')[-1]) // 16}"
-    if view.startswith(("learn", "test")):
-        return view
-    video, frame = view.split("_")[:2]
-    if obj.startswith("banana"):
-        return f"{obj}:{int(frame) // 20}"
-    return f"{obj}:{video}"
-
-
 def load(data: Path, rule: str, tmp: Path, paper: bool = False) -> dict[str, np.ndarray]:
     """Features, labels, splits and calibration groups of one split rule."""
     manifest = tmp / f"manifest_{rule}.csv"
     write_manifest_for_layout(data, "all", manifest, split_rule=rule)
     kwargs = {"settings": PAPER_SETTINGS} if paper else {}
     t = compute_features(manifest, progress=False, **kwargs)
-    groups = np.array([calibration_group(o, v) for o, v in zip(t.objects, t.views, strict=True)])
+    groups = calibration_groups(t.objects, t.views)
     names = {"objects": np.asarray(t.objects, dtype=str), "views": np.asarray(t.views, dtype=str)}
     d = {"X": t.X, "y": t.y.astype(str), "split": t.splits, "groups": groups, **names}
     d["side"] = validation_sides(d)

@@ -15,22 +15,31 @@ Run::
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from rgbd_rbf import RBFSetClassifier
-from rgbd_rbf.datasets import calibration_groups, shift_rotations
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from select_preset import Table, load  # benchmarks/ is not a package
+from rgbd_rbf.datasets import (
+    FeatureTable,
+    calibration_groups,
+    compute_features,
+    shift_rotations,
+    write_manifest_for_layout,
+)
 
 LEVELS = (0.8, 0.9, 0.95, 0.97, 0.99)
 
 
-def achieved(table: Table, rotation, coverage: float) -> tuple[float, float, str]:
+def load(data: Path, tmp: Path) -> FeatureTable:
+    """Signatures of every labelled object of ``data`` (the default split's table)."""
+    manifest = tmp / "manifest_all.csv"
+    write_manifest_for_layout(data, "all", manifest, split_rule="default")
+    return compute_features(manifest, progress=False)
+
+
+def achieved(table: FeatureTable, rotation, coverage: float) -> tuple[float, float, str]:
     """Test coverage, worst class coverage and its name for one rotation and level."""
     rows = rotation.train
     groups = calibration_groups(table.objects[rows], table.views[rows])

@@ -34,6 +34,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from rgbd_rbf.classify import PRESETS, RBFSetClassifier
+from rgbd_rbf.datasets import calibration_groups
 from rgbd_rbf.datasets.cache import (
     DEFAULT_SETTINGS,
     PAPER_SETTINGS,
@@ -55,8 +56,6 @@ from rgbd_rbf.evaluation.rejection import (
 from rgbd_rbf.fusion import associate
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "benchmarks"))
-from ablation import calibration_group  # noqa: E402  (whole videos / frame blocks / scenes)
 
 
 class GroupedRBF(RBFSetClassifier):
@@ -290,9 +289,9 @@ def main(argv: list[str] | None = None) -> int:
         params = dict(PRESETS[args.preset])
         if args.sigma_coef is not None:
             params["sigma_coef"] = args.sigma_coef
+        groups = calibration_groups(train.objects, train.views)
         GroupedRBF.GROUPS.update(
-            (np.asarray(x, float).tobytes(), calibration_group(str(o), str(v)))
-            for x, o, v in zip(train.X, train.objects, train.views, strict=True)
+            (np.asarray(x, float).tobytes(), str(g)) for x, g in zip(train.X, groups, strict=True)
         )
         model = GroupedRBF(**params).fit(train.X, train.labels)
         print(f"\nclasses {model.classes_.tolist()}; train {len(train)}, test {len(test)};"

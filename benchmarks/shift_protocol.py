@@ -89,7 +89,6 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -101,7 +100,6 @@ from rgbd_rbf.datasets import (
     FeatureTable,
     ManifestRow,
     Rotation,
-    calibration_groups,
     compute_features,
     leave_one_class_out,
     leave_one_instance_out,
@@ -111,21 +109,25 @@ from rgbd_rbf.datasets import (
     write_manifest_for_layout,
 )
 from rgbd_rbf.evaluation import (
+    KNOWN_FLOOR,
     FoldConformalClassifier,
+    PooledRejection,
+    choose_candidate,
+    fit_like_train,
     log_shape_1nn,
     make_baselines,
+    model_figures,
     nearest_sample_distance,
-    rejection_curve,
-    set_metrics,
+    protocol_markdown,
+    relative_folds,
+    set_figures,
+    shortfall,
+    singleton_sets,
+    summarize_rotations,
+    thin_curve,
+    validation_figures,
 )
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from shift_report import KNOWN_FLOOR, markdown, plot, summary  # benchmarks/ is not a package
-
-TARGETS = {"coverage": 0.97, "worst_class": 0.85, "mean_labels": 1.05}
-"""The issue's targets, used by the selection rule's shortfall."""
-TIE = 0.005
-
+from rgbd_rbf.plots import plot_rejection_curves
 
 # ------------------------------------------------------------------------------------ data
 
@@ -173,64 +175,7 @@ def other_captures(data: Path, tmp: Path) -> FeatureTable:
 # --------------------------------------------------------------------------------- fitting
 
 
-def fit_like_train(params: dict[str, Any], table: FeatureTable, index: np.ndarray) -> Any:
-    """Fit as ``rgbd-rbf train`` does: the preset, calibration groups of the rows' views."""
-    part = table.take(index)
-    groups = calibration_groups(part.objects, part.views)
-    return RBFSetClassifier(**params).fit(part.X, part.y, groups=groups)
-
-
-def relative_folds(rotation: Rotation) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The rotation's inner folds as indices into its training side."""
-    position = {int(r): k for k, r in enumerate(rotation.train)}
-    return [
-        (
-            np.array([position[int(i)] for i in f.fit]),
-            np.array([position[int(i)] for i in f.validation]),
-        )
-        for f in rotation.inner
-    ]
-
-
 # --------------------------------------------------------------------------------- figures
-
-
-def figures(
-    sets: np.ndarray, classes: np.ndarray, y: np.ndarray, top1: np.ndarray | None
-) -> dict[str, Any]:
-    """Set figures overall and per class over the known objects (``top1``: point answers)."""
-    known = np.isin(y, classes)
-    report = set_metrics(sets[known], y[known], classes)
-
-    def row(m: Any) -> dict[str, Any]:
-        return {
-            "n": m.n,
-            "coverage": m.coverage,
-            "mean_labels": m.mean_labels,
-            "singleton_correct": m.singleton_rate,
-            "empty": m.empty_rate,
-        }
-
-    out = row(report.overall)
-    out["top1"] = None if top1 is None else float(np.mean(top1[known] == y[known]))
-    out["per_class"] = {c: row(m) for c, m in report.per_class.items()}
-    worst = report.worst_class()
-    out["worst_class"] = None if worst is None else [worst[0], worst[1].coverage]
-    return out
-
-
-def singleton_sets(labels: np.ndarray, classes: np.ndarray) -> np.ndarray:
-    """Point predictions as ``(n, K)`` one-hot sets."""
-    return labels[:, None] == classes[None, :]
-
-
-def rbf_figures(model: Any, X: np.ndarray, y: np.ndarray) -> dict[str, Any]:
-    return figures(
-        model.predict_set(X),
-        np.asarray(model.classes_).astype(str),
-        y,
-        np.asarray(model.predict(X)).astype(str),
-    )
 
 
 def evaluate_rotation(
@@ -244,10 +189,10 @@ def evaluate_rotation(
     tr, te = rotation.train, rotation.test
     X, y = table.X, table.y.astype(str)
     model = fit_like_train(params, table, tr)
-    out = {f"rbf {preset}": rbf_figures(model, X[te], y[te])}
-    out["rbf paper"] = rbf_figures(RBFSetClassifier().fit(X[tr], y[tr]), X[te], y[te])
+    out = {f"rbf {preset}": model_figures(model, X[te], y[te])}
+    out["rbf paper"] = model_figures(RBFSetClassifier().fit(X[tr], y[tr]), X[te], y[te])
     faithful = RBFSetClassifier().fit(paper.X[tr], y[tr])
-    out["rbf paper, paper features"] = rbf_figures(faithful, paper.X[te], y[te])
+    out["rbf paper, paper features"] = model_figures(faithful, paper.X[te], y[te])
     target = params.get("coverage") or 0.95
     folds = relative_folds(rotation)
     for name, (point, proba) in make_baselines().items():
@@ -255,88 +200,25 @@ def evaluate_rotation(
         fitted = point.fit(X[tr], y[tr])
         predicted = np.asarray(fitted.predict(X[te])).astype(str)
         classes = np.asarray(fitted.classes_).astype(str)
-        out[f"{label} top-1"] = figures(
+        out[f"{label} top-1"] = set_figures(
             singleton_sets(predicted, classes), classes, y[te], predicted
         )
         cp = FoldConformalClassifier(proba, alpha=1.0 - target).fit(X[tr], y[tr], folds)
         cp_classes = np.asarray(cp.classes_).astype(str)
-        out[f"{label} conformal {target:.2f}"] = figures(
+        out[f"{label} conformal {target:.2f}"] = set_figures(
             cp.predict_set(X[te]), cp_classes, y[te], None
         )
     # the issue's reference: plain 1-NN on standardised signatures with log size and mass
     nn = log_shape_1nn().fit(X[tr], y[tr])
     predicted = np.asarray(nn.predict(X[te])).astype(str)
     classes = np.asarray(nn.classes_).astype(str)
-    out["1-NN log top-1"] = figures(singleton_sets(predicted, classes), classes, y[te], predicted)
+    out["1-NN log top-1"] = set_figures(
+        singleton_sets(predicted, classes), classes, y[te], predicted
+    )
     return out, model
 
 
-def validation_figures(
-    params: dict[str, Any], table: FeatureTable, rotation: Rotation
-) -> dict[str, Any]:
-    """A configuration's figures on the rotation's inner folds, pooled (no test row used)."""
-    y = table.y.astype(str)
-    classes = np.unique(y[rotation.train])
-    sets, truth = [], []
-    for fold in rotation.inner:
-        model = fit_like_train(params, table, fold.fit)
-        fold_sets = model.predict_set(table.X[fold.validation])
-        full = np.zeros((len(fold.validation), len(classes)), dtype=bool)
-        for k, c in enumerate(np.asarray(model.classes_).astype(str)):
-            full[:, np.searchsorted(classes, c)] = fold_sets[:, k]  # a class a fold lacks: never
-        sets.append(full)
-        truth.append(y[fold.validation])
-    return figures(np.concatenate(sets), classes, np.concatenate(truth), None)
-
-
-def shortfall(val: dict[str, Any]) -> float:
-    """The selection rule's shortfall of one rotation's validation figures."""
-    worst = val["worst_class"][1] if val["worst_class"] else 0.0
-    return (
-        max(0.0, TARGETS["coverage"] - val["coverage"])
-        + max(0.0, TARGETS["worst_class"] - worst)
-        + max(0.0, val["mean_labels"] - TARGETS["mean_labels"])
-    )
-
-
-def choose(candidates: list[dict[str, Any]], vals: dict[str, list[dict[str, Any]]]) -> str:
-    """The selection rule over validation figures ``vals[name] = [per rotation]``."""
-    worst = {c["name"]: max(shortfall(v) for v in vals[c["name"]]) for c in candidates}
-    best = min(worst.values())
-    near = [c["name"] for c in candidates if worst[c["name"]] <= best + TIE]
-    return max(near, key=lambda n: (min(v["singleton_correct"] for v in vals[n]), -near.index(n)))
-
-
 # ------------------------------------------------------------------------------- rejection
-
-
-@dataclass
-class Pooled:
-    """Per-object arrays pooled over the hidden classes of one rotation."""
-
-    score: list[np.ndarray]
-    unknown: list[np.ndarray]
-    hit: list[np.ndarray]
-    empty: list[np.ndarray]
-
-    @classmethod
-    def new(cls) -> Pooled:
-        return cls([], [], [], [])
-
-    def add(
-        self, score: np.ndarray, unknown: np.ndarray, hit: np.ndarray, empty: np.ndarray
-    ) -> None:
-        for target, value in zip(
-            (self.score, self.unknown, self.hit, self.empty),
-            (score, unknown, hit, empty),
-            strict=True,
-        ):
-            target.append(value)
-
-    def curve(self) -> Any:
-        return rejection_curve(
-            *(np.concatenate(p) for p in (self.score, self.unknown, self.hit, self.empty))
-        )
 
 
 def loco_rotation(
@@ -346,9 +228,9 @@ def loco_rotation(
     y = table.y.astype(str)
     known_labels = set(y[rotation.train])
     pooled = {
-        f"rbf {preset}": Pooled.new(),
-        "rbf paper": Pooled.new(),
-        "nearest-sample distance": Pooled.new(),
+        f"rbf {preset}": PooledRejection(),
+        "rbf paper": PooledRejection(),
+        "nearest-sample distance": PooledRejection(),
     }
     per_class: dict[str, dict[str, float]] = {}
     for derived in leave_one_class_out(table, rotation):
@@ -380,17 +262,11 @@ def loco_rotation(
             "auroc": c.auroc,
             f"best_at_known_{KNOWN_FLOOR}": c.best_rejection(KNOWN_FLOOR),
             "curve": {
-                "known_coverage": _thin(c.known_coverage),
-                "unknown_rejected": _thin(c.unknown_rejected),
+                "known_coverage": thin_curve(c.known_coverage),
+                "unknown_rejected": thin_curve(c.unknown_rejected),
             },
         }
     return out
-
-
-def _thin(values: np.ndarray, n: int = 200) -> list[float]:
-    """At most ``n`` evenly spaced points of a curve (for the JSON and the plot)."""
-    index = np.unique(np.linspace(0, len(values) - 1, min(n, len(values))).round().astype(int))
-    return [float(v) for v in values[index]]
 
 
 def loio_rotation(
@@ -403,7 +279,7 @@ def loio_rotation(
         obj = derived.new_objects[0]
         rows = np.flatnonzero(table.objects == obj)
         model = fit_like_train(params, table, derived.train)
-        f = figures(
+        f = set_figures(
             model.predict_set(table.X[rows]), np.asarray(model.classes_).astype(str), y[rows], None
         )
         out.append(
@@ -430,7 +306,7 @@ def other_rotation(
     classes = np.asarray(model.classes_).astype(str)
     out: dict[str, Any] = {}
     stacked = y == "box"
-    out["stacked boxes (box)"] = figures(sets[stacked], classes, y[stacked], None)
+    out["stacked boxes (box)"] = set_figures(sets[stacked], classes, y[stacked], None)
     occluded = y == "occluded"
     out["occluded (no class given)"] = {
         "n": int(occluded.sum()),
@@ -481,7 +357,9 @@ def run(args: argparse.Namespace, log: Callable[[str], None]) -> dict[str, Any]:
         entry["loio"] = loio_rotation(rotation, table, params)
         entry["other"] = other_rotation(model, other, table, rotation)
         result["rotations"][rotation.name] = entry
-    result["summary"] = summary({n: r["methods"] for n, r in result["rotations"].items()})
+    result["summary"] = summarize_rotations(
+        {n: r["methods"] for n, r in result["rotations"].items()}
+    )
     if args.candidates:
         result["selection"] = select(
             json.loads(args.candidates.read_text()), params, table, rotations, log
@@ -504,14 +382,16 @@ def select(
         vals[c["name"]] = [validation_figures({**base, **c["params"]}, table, r) for r in rotations]
     out: dict[str, Any] = {
         "validation_shortfall": {n: [shortfall(v) for v in vs] for n, vs in vals.items()},
-        "chosen_over_all_rotations": choose(candidates, vals),
+        "chosen_over_all_rotations": choose_candidate([c["name"] for c in candidates], vals),
         "nested": {},
     }
     by_name = {c["name"]: c for c in candidates}
     for k, r in enumerate(rotations):
-        name = choose(candidates, {n: [vs[k]] for n, vs in vals.items()})
+        name = choose_candidate(
+            [c["name"] for c in candidates], {n: [vs[k]] for n, vs in vals.items()}
+        )
         model = fit_like_train({**base, **by_name[name]["params"]}, table, r.train)
-        test = rbf_figures(model, table.X[r.test], table.y.astype(str)[r.test])
+        test = model_figures(model, table.X[r.test], table.y.astype(str)[r.test])
         out["nested"][r.name] = {
             "chosen": name,
             "test": {
@@ -559,8 +439,9 @@ def main() -> None:
     result = run(args, lambda text: print(text, file=sys.stderr, flush=True))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     Path(f"{args.out}.json").write_text(json.dumps(result, indent=1, default=_json) + "\n")
-    Path(f"{args.out}.md").write_text(markdown(result))
-    plot(result, Path(f"{args.out}_rejection.png"), args.preset)
+    Path(f"{args.out}.md").write_text(protocol_markdown(result))
+    methods = [f"rbf {args.preset}", "rbf paper", "nearest-sample distance"]
+    plot_rejection_curves(result, methods).savefig(f"{args.out}_rejection.png", dpi=110)
     print(f"wrote {args.out}.md, {args.out}.json, {args.out}_rejection.png")
 
 

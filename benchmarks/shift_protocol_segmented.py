@@ -89,10 +89,14 @@ from rgbd_rbf.datasets import (
     write_manifest_for_layout,
 )
 from rgbd_rbf.datasets.segmented import segmented_frame_rows
-from rgbd_rbf.evaluation import FoldConformalClassifier, log_shape_1nn, make_baselines
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from shift_protocol import fit_like_train, relative_folds  # benchmarks/ is not a package
+from rgbd_rbf.evaluation import (
+    FoldConformalClassifier,
+    fit_like_train,
+    log_shape_1nn,
+    make_baselines,
+    relative_folds,
+)
+from rgbd_rbf.evaluation.segmented_report import segmented_markdown
 
 CONDITIONS = ("ground-truth", "segmented", "gt-train, seg-test")
 MOSD_CLASSES = ("box", "cylinder")
@@ -442,10 +446,8 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("benchmarks/shift_protocol_segmented"))
     args = parser.parse_args()
     result = run(args, lambda text: print(text, file=sys.stderr, flush=True))
-    from segmented_report import markdown
-
     Path(f"{args.out}.json").write_text(json.dumps(result, indent=1) + "\n")
-    Path(f"{args.out}.md").write_text(markdown(result))
+    Path(f"{args.out}.md").write_text(segmented_markdown(result))
     print(f"wrote {args.out}.md, {args.out}.json")
 
 

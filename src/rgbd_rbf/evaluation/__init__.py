@@ -13,12 +13,15 @@ Examples
 from __future__ import annotations
 
 from rgbd_rbf.evaluation.baselines import (
+    BASELINE_TRANSFORMS,
     BaselineRow,
+    ColumnLog,
     compare_baselines,
     format_baselines,
     log_shape_1nn,
     make_baselines,
     nearest_sample_distance,
+    transformed_baseline,
 )
 from rgbd_rbf.evaluation.conformal import (
     FoldConformalClassifier,
@@ -43,6 +46,22 @@ from rgbd_rbf.evaluation.metrics import (
     set_metrics,
     top1_accuracy,
 )
+from rgbd_rbf.evaluation.protocol import (
+    KNOWN_FLOOR,
+    PooledRejection,
+    choose_candidate,
+    fit_like_train,
+    model_figures,
+    relative_folds,
+    set_errors,
+    set_figures,
+    shortfall,
+    singleton_sets,
+    summarize_rotations,
+    thin_curve,
+    validation_figures,
+)
+from rgbd_rbf.evaluation.protocol_report import protocol_markdown
 from rgbd_rbf.evaluation.rejection import (
     RejectionCurve,
     RejectionStudy,
@@ -63,13 +82,17 @@ from rgbd_rbf.evaluation.sweep import SWEEP_COLUMNS, SweepResult, default_coeffi
 from rgbd_rbf.evaluation.tables import PAPER_TABLE_IV, TableIV, table_iv
 
 __all__ = [
+    "BASELINE_TRANSFORMS",
     "FUSION_COLUMNS",
+    "KNOWN_FLOOR",
     "PAPER_TABLE_IV",
     "SWEEP_COLUMNS",
     "BaselineRow",
+    "ColumnLog",
     "ExperimentResult",
     "FoldConformalClassifier",
     "PlaneAgreement",
+    "PooledRejection",
     "RejectionCurve",
     "RejectionStudy",
     "SegmentationQuality",
@@ -83,11 +106,13 @@ __all__ = [
     "association_report",
     "calibration_groups",
     "calibration_split",
+    "choose_candidate",
     "compare_baselines",
     "conformal_quantile",
     "default_coefficients",
     "draw_view_groups",
     "evaluate_fused",
+    "fit_like_train",
     "format_baselines",
     "fuse_view_groups",
     "fusion_curve",
@@ -95,16 +120,27 @@ __all__ = [
     "leave_one_class_out",
     "log_shape_1nn",
     "make_baselines",
+    "model_figures",
     "nearest_sample_distance",
     "plane_agreement",
+    "protocol_markdown",
     "rejection_at_threshold",
     "rejection_curve",
     "rejection_table",
+    "relative_folds",
     "run_experiment",
     "segmentation_quality",
+    "set_errors",
+    "set_figures",
     "set_metrics",
+    "shortfall",
     "sigma_sweep",
+    "singleton_sets",
     "summarize_quality",
+    "summarize_rotations",
     "table_iv",
+    "thin_curve",
     "top1_accuracy",
+    "transformed_baseline",
+    "validation_figures",
 ]

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from sklearn.base import BaseEstimator, ClassifierMixin, clone
+from sklearn.base import BaseEstimator, ClassifierMixin, TransformerMixin, clone
 from sklearn.calibration import CalibratedClassifierCV
 from sklearn.neighbors import KNeighborsClassifier
 from sklearn.pipeline import Pipeline, make_pipeline
@@ -25,13 +25,16 @@ from rgbd_rbf.evaluation.metrics import set_metrics, top1_accuracy
 from rgbd_rbf.features import FEATURE_GROUPS
 
 __all__ = [
+    "BASELINE_TRANSFORMS",
     "BaselineRow",
+    "ColumnLog",
     "PlattSVC",
     "compare_baselines",
     "format_baselines",
     "log_shape_1nn",
     "make_baselines",
     "nearest_sample_distance",
+    "transformed_baseline",
 ]
 
 
@@ -86,6 +89,82 @@ def log_shape_1nn() -> Pipeline:
         StandardScaler(),
         KNeighborsClassifier(n_neighbors=1),
     )
+
+
+#: The monotone per-column transforms a baseline may use before standardisation (the
+#: classifier's ``shape_transform`` candidates, so that both are compared on the same terms).
+BASELINE_TRANSFORMS = ("none", "log", "log-var", "log-positive")
+_LOGGED_GROUPS = {"none": (), "log": ("size", "mass"), "log-var": ("size", "mass", "colour_var")}
+
+
+class ColumnLog(TransformerMixin, BaseEstimator):  # type: ignore[misc, unused-ignore]
+    """Log of some signature columns: a group list, or the columns positive in ``fit``.
+
+    Parameters
+    ----------
+    kind : {"none", "log", "log-var", "log-positive"}
+        ``"log"``: the size and mass columns; ``"log-var"``: the colour-variance columns too;
+        ``"log-positive"``: every column whose fitted values are all > 0.
+
+    Examples
+    --------
+    >>> X = np.array([[1.0, -1.0], [np.e, 2.0]])
+    >>> ColumnLog("log-positive").fit(X).transform(X).round(3).tolist()
+    [[0.0, -1.0], [1.0, 2.0]]
+    """
+
+    def __init__(self, kind: str = "log") -> None:
+        self.kind = kind
+
+    def fit(self, X: np.ndarray, y: Any = None) -> ColumnLog:
+        """Choose the columns (fitted only for ``"log-positive"``)."""
+        X = np.asarray(X, dtype=np.float64)
+        if self.kind not in BASELINE_TRANSFORMS:
+            raise InputError(f"kind must be one of {list(BASELINE_TRANSFORMS)}; got {self.kind!r}")
+        if self.kind == "log-positive":
+            self.columns_ = np.flatnonzero((X > 0.0).all(axis=0))
+        else:
+            groups = _LOGGED_GROUPS[self.kind]
+            self.columns_ = np.array([c for g in groups for c in FEATURE_GROUPS[g]], dtype=int)
+        return self
+
+    def transform(self, X: np.ndarray) -> np.ndarray:
+        """Return a copy of X with ``ln(max(x, 1e-12))`` in the chosen columns."""
+        out = np.array(X, dtype=np.float64, copy=True)
+        cols = self.columns_
+        out[:, cols] = np.log(np.maximum(out[:, cols], _LOG_FLOOR))
+        return out
+
+
+def transformed_baseline(kind: str, transform: str, random_state: int = 0) -> Pipeline:
+    """Return a baseline on log-transformed, standardised signatures.
+
+    Parameters
+    ----------
+    kind : {"1-nn", "k-nn", "svm", "svm-proba"}
+        One nearest neighbour, k = 5 neighbours, an RBF-kernel SVC (C = 10), or that SVC
+        with Platt probabilities (for conformal sets).
+    transform : str
+        One of `BASELINE_TRANSFORMS` (see `ColumnLog`).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> X = np.abs(rng.normal(1.0, 0.1, (20, 12)))
+    >>> X[10:, :3] *= 3.0
+    >>> y = np.array(["cup"] * 10 + ["box"] * 10)
+    >>> transformed_baseline("1-nn", "log-var").fit(X, y).predict(X[[0, 15]]).tolist()
+    ['cup', 'box']
+    """
+    models: dict[str, Any] = {
+        "1-nn": lambda: KNeighborsClassifier(n_neighbors=1),
+        "k-nn": lambda: KNeighborsClassifier(n_neighbors=5),
+        "svm": lambda: SVC(C=10.0, random_state=random_state),
+        "svm-proba": lambda: PlattSVC(C=10.0, random_state=random_state),
+    }
+    if kind not in models:
+        raise InputError(f"kind must be one of {sorted(models)}; got {kind!r}")
+    return make_pipeline(ColumnLog(transform), StandardScaler(), models[kind]())
 
 
 class PlattSVC(ClassifierMixin, BaseEstimator):  # type: ignore[misc, unused-ignore]

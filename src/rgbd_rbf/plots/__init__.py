@@ -14,6 +14,13 @@ Examples
 from __future__ import annotations
 
 from rgbd_rbf.plots.overlay import overlay_regions, region_colours
+from rgbd_rbf.plots.protocol import plot_rejection_curves
 from rgbd_rbf.plots.sweep import plot_sigma_sweep, require_matplotlib
 
-__all__ = ["overlay_regions", "plot_sigma_sweep", "region_colours", "require_matplotlib"]
+__all__ = [
+    "overlay_regions",
+    "plot_rejection_curves",
+    "plot_sigma_sweep",
+    "region_colours",
+    "require_matplotlib",
+]

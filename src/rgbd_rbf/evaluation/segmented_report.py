@@ -1,8 +1,10 @@
-"""Tables of ``benchmarks/shift_protocol_segmented.py`` (its result dict → Markdown)."""
+"""The segmented shift protocol's report (``benchmarks/shift_protocol_segmented.py``)."""
 
 from __future__ import annotations
 
 from typing import Any
+
+__all__ = ["segmented_markdown"]
 
 CONDITION_SHORT = {"ground-truth": "GT", "segmented": "seg", "gt-train, seg-test": "GT→seg"}
 
@@ -20,11 +22,11 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     return lines + ["| " + " | ".join(r) + " |" for r in rows]
 
 
-def markdown(result: dict[str, Any]) -> str:
-    """The result file a person reads."""
+def segmented_markdown(result: dict[str, Any]) -> str:
+    """Render the segmented protocol's result (its JSON, as a dict) as Markdown."""
     preset = f"rbf {result['preset']}"
     lines = [
-        "# Recognition on segmented regions (issue 14 item 5) — shift protocol rotations",
+        "# Recognition on segmented regions — shift protocol rotations",
         "",
         f"Command: `{result['command']}` ({result['seconds']:.0f} s), run at commit "
         f"`{result['commit']}`; the default segmentation's code last changed at "

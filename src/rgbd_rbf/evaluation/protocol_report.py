@@ -1,36 +1,19 @@
-"""Tables and plot of ``benchmarks/shift_protocol.py`` (its result dict → Markdown, PNG)."""
+"""The shift protocol's report: its result dict (``benchmarks/shift_protocol.py``) as Markdown.
+
+`protocol_markdown` renders the tables a person reads from the JSON the benchmark writes;
+`rgbd_rbf.plots.plot_rejection_curves` draws its leave-one-class-out curves.
+"""
 
 from __future__ import annotations
 
 import json
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-KNOWN_FLOOR = 0.95
-"""Known coverage floor of the "best rejection" point read off the test curve."""
+from rgbd_rbf.evaluation.protocol import KNOWN_FLOOR, summarize_rotations
 
-
-def summary(per_rotation: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
-    """Per method: mean over rotations, worst rotation (coverage) and worst class."""
-    methods = next(iter(per_rotation.values())).keys()
-    keys = ("coverage", "mean_labels", "singleton_correct", "empty", "top1")
-    out = {}
-    for m in methods:
-        rows = {r: v[m] for r, v in per_rotation.items()}
-        worst_rot = min(rows, key=lambda r: rows[r]["coverage"])
-        classes = [
-            (c, r, row["per_class"][c]["coverage"])
-            for r, row in rows.items()
-            for c in row["per_class"]
-        ]
-        out[m] = {
-            "mean": {k: _mean([row[k] for row in rows.values()]) for k in keys},
-            "worst_rotation": [worst_rot, rows[worst_rot]["coverage"]],
-            "worst_class": list(min(classes, key=lambda t: t[2])),
-        }
-    return out
+__all__ = ["protocol_markdown", "summarize_rotations"]
 
 
 def _mean(values: list[float | None]) -> float | None:
@@ -51,11 +34,11 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     return lines + ["| " + " | ".join(r) + " |" for r in rows]
 
 
-def markdown(result: dict[str, Any]) -> str:
-    """The result file a person reads."""
+def protocol_markdown(result: dict[str, Any]) -> str:
+    """Render the shift protocol's result (its JSON, as a dict) as the Markdown a person reads."""
     preset = result["preset"]
     lines = [
-        f"# Shift protocol (issue 13) — preset `{preset}`",
+        f"# Shift protocol — preset `{preset}`",
         "",
         f"Command: `{result['command']}` ({result['seconds']:.0f} s). Protocol and selection "
         "rule: the docstring of `benchmarks/shift_protocol.py`, committed before this file was "
@@ -174,32 +157,3 @@ def _other_lines(result: dict[str, Any]) -> list[str]:
             "occluded (no class): n, empty, labels", "unknown categories: n, empty"]  # fmt: skip
     return ["", "## Objects from other captures (each rotation's preset model)", "",
             *_table(head, rows)]  # fmt: skip
-
-
-def plot(result: dict[str, Any], path: Path, preset: str) -> None:
-    """Leave-one-class-out trade-off curves, one panel per rotation."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    names = list(result["rotations"])
-    cols = (len(names) + 1) // 2
-    fig, axes = plt.subplots(2, cols, figsize=(4.2 * cols, 7.8), squeeze=False)
-    for ax, name in zip(axes.ravel(), names, strict=False):
-        for method in (f"rbf {preset}", "rbf paper", "nearest-sample distance"):
-            r = result["rotations"][name]["loco"][method]
-            line = ax.plot(r["curve"]["known_coverage"], r["curve"]["unknown_rejected"],
-                           label=f"{method} (AUROC {_num(r['auroc'])})")[0]  # fmt: skip
-            ax.plot([r["known_coverage"]], [r["unknown_empty"]], "o", color=line.get_color())
-        ax.axvline(KNOWN_FLOOR, color="grey", lw=0.8, ls=":")
-        ax.axhline(0.85, color="grey", lw=0.8, ls=":")
-        ax.set(title=name, xlabel="known coverage (distance: known kept)",
-               ylabel="unknown rejected", xlim=(0, 1.01), ylim=(0, 1.01))  # fmt: skip
-        ax.legend(fontsize=7, loc="lower left")
-    for ax in axes.ravel()[len(names) :]:
-        ax.axis("off")
-    fig.suptitle("Leave-one-class-out, every rotation (test sides; dot = the sets as they are)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
