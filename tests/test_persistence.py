@@ -253,16 +253,19 @@ def test_bad_metadata_is_refused(tmp_path, model_and_data):
         read_model_metadata(bad)
 
 
-@pytest.mark.parametrize("name", ["paper", "robust", "class_auto"])
-def test_format_3_files_of_the_old_code_load_and_answer_identically(test_data, name):
+@pytest.mark.parametrize(
+    ("name", "tag"),
+    [("paper", "v3"), ("robust", "v3"), ("class_auto", "v3"), ("robust", "v4")],
+)
+def test_files_of_older_formats_load_and_answer_identically(test_data, name, tag):
     folder = test_data / "models"
-    model = load_model(folder / f"{name}_v3.npz")
-    with np.load(folder / "expected_v3.npz") as expected:
+    model = load_model(folder / f"{name}_{tag}.npz")
+    with np.load(folder / f"expected_{tag}.npz") as expected:
         X = expected["X"]
         np.testing.assert_array_equal(model.decision_function(X), expected[f"{name}_decision"])
         np.testing.assert_array_equal(model.nonconformity(X), expected[f"{name}_nonconformity"])
         np.testing.assert_array_equal(model.predict(X).astype(str), expected[f"{name}_predict"])
-        predictor = load_predictor(folder / f"{name}_v3.npz")
+        predictor = load_predictor(folder / f"{name}_{tag}.npz")
         np.testing.assert_array_equal(predictor.decision_function(X), expected[f"{name}_decision"])
         np.testing.assert_array_equal(predictor.novelty_score(X), model.novelty_score(X))
         model.partial_fit(expected["X_add"], expected["y_add"])

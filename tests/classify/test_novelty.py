@@ -161,7 +161,8 @@ def test_an_old_format_file_claiming_novelty_is_refused(tmp_path):
     X, y, groups = _data(16)
     path = save_model(RBFSetClassifier(**PARAMS).fit(X, y, groups=groups), tmp_path / "m.npz")
     with np.load(path) as npz:
-        arrays = {k: npz[k] for k in npz.files if k != "learned_novelty"}
+        arrays = {k: npz[k] for k in npz.files
+                  if k != "learned_novelty" and not k.startswith("exemplars_")}  # fmt: skip
     header = json.loads(arrays["header"].tobytes())
     header["format_version"] = 3
     arrays["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)

@@ -173,6 +173,8 @@ def _rewrite(path, out, *, margin=None, version=None, drop=False):
         del arrays["learned_relative_margin"]
     if version is not None and version < 4:  # the novelty threshold came with format 4
         del arrays["learned_novelty"]
+    if version is not None and version < 5:  # the exemplars came with format 5
+        arrays = {k: v for k, v in arrays.items() if not k.startswith("exemplars_")}
     np.savez(out, **arrays)
     return out
 

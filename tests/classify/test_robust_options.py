@@ -96,7 +96,7 @@ def test_version_1_file_still_loads(tmp_path):
     import json
 
     with np.load(path) as npz:
-        arrays = {k: npz[k] for k in npz.files if not k.startswith("learned_")}
+        arrays = {k: npz[k] for k in npz.files if not k.startswith(("learned_", "exemplars_"))}
     header = json.loads(arrays["header"].tobytes())
     header["format_version"] = 1
     for key in ("shape_transform", "scaling", "sigma_rule", "combine", "coverage",

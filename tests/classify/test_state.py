@@ -60,7 +60,7 @@ def test_state_round_trips_through_its_arrays(fitted):
     clf, X = fitted
     options = Options.from_params(clf.get_params())
     layout = clf.state_.layout()
-    state = ClassifierState.from_arrays(clf.state_.to_arrays(), layout, options, 4)
+    state = ClassifierState.from_arrays(clf.state_.to_arrays(), layout, options, 5)
     again = RBFSetClassifier.from_state(state, **clf.get_params())
     np.testing.assert_array_equal(again.decision_function(X), clf.decision_function(X))
     np.testing.assert_array_equal(again.thresholds_, clf.thresholds_)
@@ -73,11 +73,11 @@ def test_from_arrays_refuses_what_no_fit_gives(fitted):
     arrays = clf.state_.to_arrays()
     with pytest.raises(StateError, match=r"missing or unexpected: \['learned_thresholds'\]"):
         ClassifierState.from_arrays(
-            {k: v for k, v in arrays.items() if k != "learned_thresholds"}, layout, options, 4
+            {k: v for k, v in arrays.items() if k != "learned_thresholds"}, layout, options, 5
         )
     bad = {**arrays, "learned_class_scale": -arrays["learned_class_scale"]}
     with pytest.raises(StateError, match=r"a learned scale is not > 0"):
-        ClassifierState.from_arrays(bad, layout, options, 4)
+        ClassifierState.from_arrays(bad, layout, options, 5)
 
 
 def test_partial_fit_adds_a_class_model_and_leaves_the_others(fitted):
@@ -131,13 +131,13 @@ def test_from_state_checks_the_parameters(fitted):
 def test_a_value_added_in_a_later_format_is_not_expected_in_older_files(fitted, monkeypatch):
     import rgbd_rbf.classify._state as state_module
 
-    extra = ClassValue("threshold", "threshold_copy", np.float64, np.float64, since=5)
+    extra = ClassValue("threshold", "threshold_copy", np.float64, np.float64, since=6)
     monkeypatch.setattr(state_module, "CLASS_VALUES", (*CLASS_VALUES, extra))
     clf, _ = fitted
-    v4, v5 = clf.state_.to_arrays(4), clf.state_.to_arrays(5)
-    assert set(v5) - set(v4) == {"learned_threshold_copy"}
+    v5, v6 = clf.state_.to_arrays(5), clf.state_.to_arrays(6)
+    assert set(v6) - set(v5) == {"learned_threshold_copy"}
     options, layout = Options.from_params(clf.get_params()), clf.state_.layout()
-    old = ClassifierState.from_arrays(v4, layout, options, 4)
+    old = ClassifierState.from_arrays(v5, layout, options, 5)
     np.testing.assert_array_equal(old.stacked("threshold"), clf.thresholds_)
     with pytest.raises(StateError, match=r"missing or unexpected: \['learned_threshold_copy'\]"):
-        ClassifierState.from_arrays(v4, layout, options, 5)
+        ClassifierState.from_arrays(v5, layout, options, 6)

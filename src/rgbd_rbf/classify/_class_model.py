@@ -6,7 +6,7 @@ or training another class never changes it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -77,6 +77,10 @@ class ClassModel:
         Whether the threshold is the finite-sample conformal rank.
     n_calibration : int
         Number of cross-fitted calibration scores.
+    exemplars : (m, F) float64
+        The class's kept training samples in model space (after the log and global scaling,
+        not in the class frame), at most the ``exemplars`` parameter of them; ``(0, F)`` when
+        none are kept. Memory: ``m × F × 8`` bytes.
 
     Examples
     --------
@@ -95,6 +99,7 @@ class ClassModel:
     calibration_scale: float = 1.0
     coverage_exact: bool = False
     n_calibration: int = 0
+    exemplars: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
     @property
     def sigma(self) -> np.ndarray:

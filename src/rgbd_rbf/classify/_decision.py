@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from ._exemplars import membership
 from ._labels import label_kind
 from ._novelty import novelty_scores
 from ._params import Options
@@ -20,7 +21,16 @@ from ._scores import class_components, combined_score, group_scores
 from ._scores import nonconformity as combined_nonconformity
 from ._state import ClassifierState
 
-__all__ = ["class_scores", "decide", "label_dtype", "label_sets", "novelty", "output_scores"]
+__all__ = [
+    "cascade_labels",
+    "class_scores",
+    "decide",
+    "exemplar_distances",
+    "label_dtype",
+    "label_sets",
+    "novelty",
+    "output_scores",
+]
 
 # Largest float64 below 0.5: the score of a class dropped by the relative margin.
 _BELOW_HALF = float(np.nextafter(0.5, 0.0))
@@ -51,11 +61,18 @@ def output_scores(state: ClassifierState, options: Options, X: np.ndarray) -> np
 
 
 def class_scores(
-    state: ClassifierState, options: Options, X: np.ndarray, *, nonconforming: bool
+    state: ClassifierState,
+    options: Options,
+    X: np.ndarray,
+    *,
+    nonconforming: bool,
+    exemplar: np.ndarray | None = None,
 ) -> np.ndarray:
     """Each class's combined score (or nonconformity), ``(n, K)`` float64, X in raw units.
 
-    Column ``k`` depends on the networks and values of class ``k`` only.
+    Column ``k`` depends on the networks, exemplars and values of class ``k`` only. With
+    ``membership`` other than ``"nodes"`` the nearest-exemplar distances enter (``exemplar``:
+    those of `exemplar_distances`, when already computed).
 
     Examples
     --------
@@ -72,7 +89,29 @@ def class_scores(
         Xk = Xm if options.scaling != "class" else model.in_frame(Xm)
         comp = class_components(Xk, model.networks, state.groups, options.combine)
         out[:, k] = score(comp, options.combine, model.group_weights)
+    if options.membership != "nodes":  # a distance combine (checked): score = -distance
+        near = state.exemplar_distances(Xm) if exemplar is None else exemplar
+        nc = membership(out if nonconforming else -out, near, options.membership)
+        out = nc if nonconforming else -nc
     return out
+
+
+def exemplar_distances(
+    state: ClassifierState, options: Options, X: np.ndarray
+) -> np.ndarray | None:
+    """Nearest-exemplar distances ``(n, K)`` of raw rows X, or None when no option reads them.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> clf = RBFSetClassifier(exemplars=2, cascade=True).fit([[0.0], [5.0]], ["a", "b"])
+    >>> exemplar_distances(clf.state_, clf._options(), np.array([[1.0]])).tolist()
+    [[1.0, 4.0]]
+    """
+    reads = options.membership != "nodes" or options.novelty == "nearest-exemplar"
+    if not (reads or options.cascade):
+        return None
+    return state.exemplar_distances(state.model_space(X))
 
 
 def label_sets(
@@ -92,33 +131,44 @@ def label_sets(
     """
     margin = state.relative_margin
     r = out = None
+    near = exemplar_distances(state, options, X)
     if options.is_output_test:
         out = output_scores(state, options, X)
         sets = out >= 0.5
         if np.isfinite(margin):  # -log2(output): 1 at 0.5, as nonconformity / ln 2
             r = np.maximum(0.0, -np.log2(np.maximum(out, 1e-300)))
     else:
-        nc = class_scores(state, options, X, nonconforming=True)
+        nc = class_scores(state, options, X, nonconforming=True, exemplar=near)
         r = normalised(nc, state.stacked("threshold"))
         sets = r <= 1.0
         out = np.exp2(-r) if scores else None
     if r is not None and np.isfinite(margin):
         sets &= relative_keep(r, margin)
     if options.novelty is not None:  # beyond the novelty threshold: unknown, whatever the classes
-        sets &= (novelty(state, X) <= state.novelty_threshold)[:, None]
+        sets &= (novelty(state, options, X, near) <= state.novelty_threshold)[:, None]
     return sets, r, out
 
 
-def novelty(state: ClassifierState, X: np.ndarray) -> np.ndarray:
+def novelty(
+    state: ClassifierState, options: Options, X: np.ndarray, near: np.ndarray | None = None
+) -> np.ndarray:
     """Novelty score ``(n,)`` of raw rows X: summed distance to any class's nearest node.
+
+    With ``novelty="nearest-exemplar"``: the distance to the nearest exemplar of any class
+    (``near``: the rows' `exemplar_distances`, when already computed).
 
     Examples
     --------
     >>> from rgbd_rbf.classify import RBFSetClassifier
     >>> clf = RBFSetClassifier().fit([[0.0], [1.0], [5.0]], ["a", "a", "b"])
-    >>> novelty(clf.state_, np.array([[0.5], [9.0]])).tolist()
+    >>> novelty(clf.state_, Options(), np.array([[0.5], [9.0]])).tolist()
     [0.5, 4.0]
     """
+    if options.novelty == "nearest-exemplar":
+        if near is None:
+            near = state.exemplar_distances(state.model_space(X))
+        out: np.ndarray = near.min(axis=1) if near.shape[1] else np.full(len(X), np.inf)
+        return out
     return novelty_scores(state.model_space(X), state.models, state.groups)
 
 
@@ -141,6 +191,27 @@ def decide(
     assert out is not None
     # the invariant by construction: >= 0.5 exactly on the sets
     return sets, np.where(sets, np.maximum(out, 0.5), np.minimum(out, _BELOW_HALF))
+
+
+def cascade_labels(
+    state: ClassifierState, options: Options, X: np.ndarray, sets: np.ndarray
+) -> np.ndarray:
+    """Column ``(n,)`` of the nearest exemplar's class among each set's labels (the cascade).
+
+    An empty set gives the nearest exemplar's class over every class.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> clf = RBFSetClassifier(exemplars=2, cascade=True).fit([[0.0], [5.0]], ["a", "b"])
+    >>> sets = np.array([[True, True], [False, True], [False, False]])
+    >>> cascade_labels(clf.state_, clf._options(), np.array([[1.0], [1.0], [4.0]]), sets).tolist()
+    [0, 1, 1]
+    """
+    near = state.exemplar_distances(state.model_space(X))
+    among = np.where(sets, near, np.inf)
+    best: np.ndarray = np.where(sets.any(axis=1), np.argmin(among, axis=1), np.argmin(near, axis=1))
+    return best
 
 
 def label_dtype(classes: np.ndarray, outlier_label: Any) -> np.dtype:

@@ -76,9 +76,11 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         `predict` returns this label for objects whose best score is below 0.5 (objects that
         Algorithm 2 gives no label); ``None`` always returns the best class. (With the
         options below: objects whose label set is empty.)
-    shape_transform : None or "log", default None
+    shape_transform : None, "log", "log-var" or "log-positive", default None
         ``"log"``: ``ln(max(x, 1e-12))`` of the columns of the groups named ``size`` and
-        ``mass`` (positive, spread over decades) before anything else.
+        ``mass`` (positive, spread over decades) before anything else; ``"log-var"``: of
+        the ``colour_var`` group's columns too; ``"log-positive"``: of every column whose
+        values are all > 0 in the first fit's samples (fitted, stored in ``log_columns_``).
     scaling : None, "standard" or "class", default None
         ``"standard"``: each column minus its mean over the first fit's samples, divided by
         its standard deviation; frozen at the first ``fit``/``partial_fit`` so that classes
@@ -121,20 +123,41 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         the margin is the conformal 99 % quantile of ``r_c / min_k r_k`` over the
         cross-fitted calibration samples (see Notes), frozen at the first fit. ``None``: off
         (the paper). With the margin, a set depends on which other classes exist.
-    novelty : None or "nearest-node", default None
+    novelty : None, "nearest-node" or "nearest-exemplar", default None
         A novelty test kept apart from class membership (needs ``coverage``).
         ``"nearest-node"``: an object's novelty (`novelty_score`) is, per feature group,
         its distance to the nearest node centre of *any* class's network of that group,
         summed over the groups (model space: after the log and global scaling). An object
         whose novelty exceeds ``novelty_threshold_`` gets the empty set whatever its class
         scores; an extrapolated view of a known class that is still near some training node
-        keeps its labels. ``None``: no such test (the sets are exactly those without it).
+        keeps its labels. ``"nearest-exemplar"`` (needs ``exemplars``): the novelty is the
+        distance to the nearest exemplar of any class (summed group distances): an object
+        far from every class's kept samples is unknown. ``None``: no such test (the sets
+        are exactly those without it).
     novelty_coverage : float in (0, 1), default 0.95
         With ``novelty``: the threshold is the split-conformal quantile of the cross-fitted
         novelty of the first fit's calibration objects (each scored against its own class's
         networks trained without its calibration group and every other class's networks),
         so that about this fraction of known objects is kept. Frozen at the first fit: a
         class added by `partial_fit` adds its nodes to the pool, not a new threshold.
+    exemplars : None or int ≥ 1, default None
+        Keep at most this many training samples of each class beside its nodes (chosen by
+        farthest-point sampling in model space, `rgbd_rbf.rbf.exemplars`): memory at most
+        ``exemplars × n_features × 8`` bytes per class (24 kB per class for 256 exemplars
+        of the 12-number signature). Fixed at the class's first training: `partial_fit`
+        adds the exemplars of new classes only. ``None``: none kept (the paper).
+    membership : {"nodes", "exemplars", "nodes-or-exemplars"}, default "nodes"
+        What a class's nonconformity measures (with ``exemplars``;
+        ``combine="sum-centre-distance"``, no group weights, no class frame): the summed
+        group distance to its nodes, to its nearest exemplar, or the smaller of the two (a
+        view near one of the class's samples but far from its nodes keeps the class).
+        Calibrated the same way (cross-fitted: a held-out group is scored against the
+        exemplars of the fold that never saw it).
+    cascade : bool, default False
+        `predict` picks, among the labels of the set, the class of the nearest exemplar
+        (needs ``exemplars``): the set as a pre-classifier of an exact nearest-sample stage
+        (the paper's Conclusion). An empty set gives the nearest exemplar's class (or
+        ``outlier_label``).
 
     Attributes
     ----------
@@ -177,6 +200,10 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         Columns whose log is taken first (``shape_transform="log"``).
     novelty_threshold_ : float
         Frozen threshold on `novelty_score` (NaN with ``novelty=None``).
+    exemplars_ : list of (m_k, n_features) float64
+        Each class's kept samples in model space (``(0, n_features)`` without
+        ``exemplars``).
+    n_exemplars_ : (n_classes,) int64
 
     Notes
     -----
@@ -229,6 +256,9 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         relative_margin: float | str | None = None,
         novelty: str | None = None,
         novelty_coverage: float = 0.95,
+        exemplars: int | None = None,
+        membership: str = "nodes",
+        cascade: bool = False,
     ) -> None:
         self.sigma_coef = sigma_coef
         self.groups = groups
@@ -253,6 +283,9 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         self.relative_margin = relative_margin
         self.novelty = novelty
         self.novelty_coverage = novelty_coverage
+        self.exemplars = exemplars
+        self.membership = membership
+        self.cascade = cascade
 
     @classmethod
     def from_preset(cls, name: str, **overrides: Any) -> RBFSetClassifier:

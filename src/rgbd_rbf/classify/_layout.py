@@ -20,6 +20,7 @@ from ._transform import log_columns
 __all__ = [
     "StateLayout",
     "check_learned",
+    "read_exemplars",
     "read_network",
     "saved_margin",
     "saved_novelty",
@@ -79,8 +80,8 @@ class StateLayout:
         resolve_groups(self.groups, n)
         # the parameters must fit these columns too (what a fit with them would check)
         cols, names = resolve_groups(options.groups, n)
-        if options.shape_transform == "log":
-            log_columns(cols, names)
+        if options.shape_transform in ("log", "log-var"):
+            log_columns(cols, names, options.shape_transform)
         shape = (len(self.classes), len(self.groups))
         if len(self.group_names) != shape[1] or self.sigma.shape != shape:
             raise ValueError(f"{shape[0]} classes × {shape[1]} groups disagree with names/sigma")
@@ -169,3 +170,26 @@ def read_network(
     net = options.network(float(layout.sigma[k, g]), rng)
     net.centers_, net.weights_ = centers, weights
     return net
+
+
+def read_exemplars(
+    arrays: dict[str, np.ndarray], k: int, layout: StateLayout, options: Options
+) -> np.ndarray:
+    """Return class ``k``'s exemplars ``(m, F)``, checked: finite, ``m`` within the limit."""
+    name = f"exemplars_{k}"
+    array = arrays[name]
+    limit = 0 if options.exemplars is None else int(options.exemplars)
+    if array.dtype != np.float64 or array.ndim != 2 or array.shape[1] != layout.n_features:
+        raise StateError(
+            f"{name} is {array.dtype} {array.shape}; expected float64 (m, {layout.n_features})"
+        )
+    if len(array) > limit or (limit and not len(array)):
+        raise StateError(
+            f"{name} holds {len(array)} exemplars; exemplars={options.exemplars!r} keeps "
+            f"1 to {limit} per class"
+            if limit
+            else f"{name} holds {len(array)} exemplars; exemplars=None keeps none"
+        )
+    if not np.isfinite(array).all():
+        raise StateError(f"{name} holds NaN or infinite values")
+    return array

@@ -24,7 +24,16 @@ from ..errors import InputError
 from ..rbf import SIGMA_RULES, GaussianRBFNetwork
 from ._scores import COMBINES, DISTANCE_COMBINES, OUTPUT_COMBINES
 
-__all__ = ["PARAMETER_RULES", "Options", "Range", "check_parameters", "sklearn_constraints"]
+__all__ = [
+    "MEMBERSHIPS",
+    "NOVELTIES",
+    "PARAMETER_RULES",
+    "SHAPE_TRANSFORMS",
+    "Options",
+    "Range",
+    "check_parameters",
+    "sklearn_constraints",
+]
 
 
 @dataclass(frozen=True)
@@ -71,6 +80,13 @@ class Range:
 
 _SEED = Range(Integral, 0, 2**32 - 1, "both")
 
+# The per-column transforms in front of the networks (see `_transform`).
+SHAPE_TRANSFORMS = ("log", "log-var", "log-positive")
+# What a class's nonconformity measures: distance to its nodes, to its nearest exemplar
+# (a kept training sample), or the smaller of the two.
+MEMBERSHIPS = ("nodes", "exemplars", "nodes-or-exemplars")
+NOVELTIES = ("nearest-node", "nearest-exemplar")
+
 PARAMETER_RULES: dict[str, list[Any]] = {
     "sigma_coef": [Range(Real, 0, None, "neither")],
     "groups": [frozenset({"auto"}), list, tuple, dict],
@@ -84,7 +100,7 @@ PARAMETER_RULES: dict[str, list[Any]] = {
     "shuffle": ["boolean"],
     "random_state": ["random_state"],
     "outlier_label": [None, Real, str],
-    "shape_transform": [None, frozenset({"log"})],
+    "shape_transform": [None, frozenset(SHAPE_TRANSFORMS)],
     "scaling": [None, frozenset({"standard", "class"})],
     "sigma_rule": [frozenset(SIGMA_RULES)],
     "combine": [frozenset(COMBINES)],
@@ -93,8 +109,11 @@ PARAMETER_RULES: dict[str, list[Any]] = {
     "calibration_folds": [Range(Integral, 2, None, "left")],
     "group_weights": [None, frozenset({"calibrated"})],
     "relative_margin": [None, Range(Real, 1, None, "left"), frozenset({"auto"})],
-    "novelty": [None, frozenset({"nearest-node"})],
+    "novelty": [None, frozenset(NOVELTIES)],
     "novelty_coverage": [Range(Real, 0, 1, "neither")],
+    "exemplars": [None, Range(Integral, 1, None, "left")],
+    "membership": [frozenset(MEMBERSHIPS)],
+    "cascade": ["boolean"],
 }
 
 
@@ -213,6 +232,9 @@ class Options:
     relative_margin: float | str | None = None
     novelty: str | None = None
     novelty_coverage: float = 0.95
+    exemplars: int | None = None
+    membership: str = "nodes"
+    cascade: bool = False
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any], *, validated: bool = False) -> Options:
@@ -282,6 +304,30 @@ class Options:
             raise InputError(
                 f"novelty={self.novelty!r} calibrates its threshold on the cross-fitted "
                 "calibration objects: it needs coverage=<float>; got coverage=None"
+            )
+        self._check_exemplar_options()
+
+    def _check_exemplar_options(self) -> None:
+        """Raise for options that read exemplars without keeping any, or mix their units."""
+        users = {
+            "membership": self.membership != "nodes",
+            "novelty": self.novelty == "nearest-exemplar",
+            "cascade": bool(self.cascade),
+        }
+        needing = [name for name, used in users.items() if used]
+        if needing and self.exemplars is None:
+            raise InputError(
+                f"{needing} read the classes' exemplars, but exemplars=None keeps none: "
+                "pass exemplars=<max per class> (e.g. 256)"
+            )
+        mixed = self.combine != "sum-centre-distance" or self.scaling == "class"
+        if self.membership != "nodes" and (mixed or self.group_weights is not None):
+            raise InputError(
+                f"membership={self.membership!r} compares exemplar distances with node "
+                "distances in model space: it needs combine='sum-centre-distance', "
+                "group_weights=None and scaling other than 'class'; got "
+                f"combine={self.combine!r}, group_weights={self.group_weights!r}, "
+                f"scaling={self.scaling!r}"
             )
 
     def coupled(self) -> list[str]:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ._decision import class_scores, decide, label_dtype, label_sets, novelty
+from ._decision import cascade_labels, class_scores, decide, label_dtype, label_sets, novelty
 from ._params import Options
 from ._state import ClassifierState
 
@@ -127,7 +127,7 @@ class SetPredictor:
         >>> p.novelty_score([[2.0]]).round(3).tolist()
         [1.9]
         """
-        return novelty(self.state, self.check(X))
+        return novelty(self.state, self.options, self.check(X))
 
     def predict_set(self, X: Any) -> np.ndarray:
         """Label sets ``(n, n_classes)`` bool (see `RBFSetClassifier.predict_set`).
@@ -145,6 +145,9 @@ class SetPredictor:
     def predict(self, X: Any) -> np.ndarray:
         """Largest-score label, or ``outlier_label`` when no class accepts, ``(n,)``.
 
+        With ``cascade``: among the set's labels, the class of the nearest exemplar (the
+        nearest exemplar of any class for an empty set, unless ``outlier_label``).
+
         Examples
         --------
         >>> from rgbd_rbf.classify import Options, RBFSetClassifier
@@ -153,8 +156,13 @@ class SetPredictor:
         >>> p.predict([[5.0]]).tolist()
         ['b']
         """
-        sets, scores = decide(self.state, self.options, self.check(X))
-        labels: np.ndarray = self.state.classes[np.argmax(scores, axis=1)]
+        points = self.check(X)
+        sets, scores = decide(self.state, self.options, points)
+        if self.options.cascade:  # the exact stage: the nearest exemplar among the set's labels
+            best = cascade_labels(self.state, self.options, points, sets)
+        else:
+            best = np.argmax(scores, axis=1)
+        labels: np.ndarray = self.state.classes[best]
         outlier = self.options.outlier_label
         if outlier is None:
             return labels

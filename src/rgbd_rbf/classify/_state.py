@@ -23,11 +23,13 @@ import numpy as np
 
 from ..errors import InputError
 from ..rbf import GaussianRBFNetwork
+from ..rbf.exemplars import column_groups, nearest_exemplar_distances
 from ._class_model import CLASS_VALUES, ClassModel, ClassValue, StateError
 from ._groups import resolve_groups
 from ._layout import (
     StateLayout,
     check_learned,
+    read_exemplars,
     read_network,
     saved_margin,
     saved_novelty,
@@ -112,9 +114,10 @@ class ClassifierState:
         ['size', 'mass', 'colour_mean', 'colour_var']
         """
         cols, names = resolve_groups(options.groups, n_features)
+        # "log-positive" is fitted on the first fit's samples (`Trainer.freeze_inputs`)
         logged = (
-            log_columns(cols, names)
-            if options.shape_transform == "log"
+            log_columns(cols, names, options.shape_transform)
+            if options.shape_transform in ("log", "log-var")
             else np.zeros(0, dtype=np.int64)
         )
         return cls(
@@ -158,6 +161,33 @@ class ClassifierState:
         12
         """
         return len(self.input_shift)
+
+    @property
+    def column_groups(self) -> np.ndarray:
+        """Group of every input column, ``(F,)`` int64.
+
+        Examples
+        --------
+        >>> ClassifierState.empty(Options(), 12).column_groups.tolist()[:4]
+        [0, 0, 0, 1]
+        """
+        return column_groups(self.groups, self.n_features)
+
+    def exemplar_distances(self, Xm: np.ndarray) -> np.ndarray:
+        """Distance ``(n, K)`` of model-space rows to each class's nearest exemplar.
+
+        ``inf`` for a class that keeps none.
+
+        Examples
+        --------
+        >>> from rgbd_rbf.classify import RBFSetClassifier
+        >>> clf = RBFSetClassifier(exemplars=4).fit([[0.0], [1.0], [5.0]], ["a", "a", "b"])
+        >>> clf.state_.exemplar_distances(np.array([[0.8]])).round(6).tolist()
+        [[0.2, 4.2]]
+        """
+        return nearest_exemplar_distances(
+            Xm, [m.exemplars for m in self.models], self.column_groups
+        )
 
     @property
     def networks(self) -> list[list[GaussianRBFNetwork]]:
@@ -340,16 +370,24 @@ class ClassifierState:
         n, n_groups = layout.n_features, len(layout.groups)
         state.classes = layout.classes
         state.models = [
-            ClassModel([], np.zeros(n), np.ones(n), np.ones(n_groups), math.log(2.0))
+            ClassModel(
+                [],
+                np.zeros(n),
+                np.ones(n),
+                np.ones(n_groups),
+                math.log(2.0),
+                exemplars=np.zeros((0, n)),
+            )
             for _ in layout.classes
         ]
         return state
 
-    def to_arrays(self, version: int = 4) -> dict[str, np.ndarray]:
+    def to_arrays(self, version: int = 5) -> dict[str, np.ndarray]:
         """Return the learned arrays by model-file entry name (format ``version`` ≥ 2).
 
-        ``learned_*`` entries (the shared values, then one per `CLASS_VALUES`, stacked)
-        and ``centers_{k}_{g}`` / ``weights_{k}_{g}``, the nodes of every network.
+        ``learned_*`` entries (the shared values, then one per `CLASS_VALUES`, stacked),
+        ``centers_{k}_{g}`` / ``weights_{k}_{g}``, the nodes of every network, and (format
+        5) ``exemplars_{k}`` ``(m_k, F)``, each class's kept samples.
 
         Examples
         --------
@@ -376,6 +414,9 @@ class ClassifierState:
             for g, net in enumerate(model.networks):
                 arrays[f"centers_{k}_{g}"] = np.ascontiguousarray(net.centers_, np.float64)
                 arrays[f"weights_{k}_{g}"] = np.ascontiguousarray(net.weights_, np.float64)
+            if version >= 5:
+                kept = np.asarray(model.exemplars, np.float64).reshape(-1, self.n_features)
+                arrays[f"exemplars_{k}"] = np.ascontiguousarray(kept)
         return arrays
 
     @classmethod
@@ -386,7 +427,7 @@ class ClassifierState:
 
         Format version 1 holds no ``learned_*`` entries (the neutral values of a
         paper-faithful model are used); version 2 has no relative margin (off); versions
-        before 4 have no novelty threshold (off).
+        before 4 have no novelty threshold (off); before 5 no exemplars (none kept).
 
         Raises
         ------
@@ -407,6 +448,7 @@ class ClassifierState:
         n_classes, n_groups = len(layout.classes), len(layout.groups)
         nodes = {f"{kind}_{k}_{g}" for kind in ("centers", "weights")
                  for k in range(n_classes) for g in range(n_groups)}  # fmt: skip
+        nodes |= {f"exemplars_{k}" for k in range(n_classes)} if version >= 5 else set()
         expected = nodes | (set(state.to_arrays(version)) - nodes if version >= 2 else set())
         if set(arrays) != expected:
             problems = sorted(set(arrays) ^ expected)
@@ -418,6 +460,13 @@ class ClassifierState:
                 read_network(arrays, k, g, layout, options, state.rng)
                 for g in range(len(layout.groups))
             ]
+            if version >= 5:
+                model.exemplars = read_exemplars(arrays, k, layout, options)
+        if version < 5 and options.exemplars is not None:
+            raise StateError(
+                f"exemplars={options.exemplars!r} but a format-{version} file holds no "
+                "exemplars (they came with format 5)"
+            )
         return state
 
     def _read_learned(self, arrays: dict[str, np.ndarray], options: Options, version: int) -> None:

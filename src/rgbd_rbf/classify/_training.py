@@ -15,14 +15,16 @@ import numpy as np
 
 from ..errors import InputError
 from ..rbf import estimate_sigma
+from ..rbf.exemplars import farthest_point_subset, nearest_exemplar_distances
 from ._calibrate import class_scale, conformal_threshold, cross_fit_folds, pooled_threshold
 from ._decision import class_scores
+from ._exemplars import exemplar_calibration_scores, membership
 from ._novelty import calibration_scores, model_centres, nearest_node
 from ._params import Options
 from ._relative import auto_margin, normalised, ratios
 from ._scores import DISTANCE_COMBINES, class_components, nonconformity
 from ._state import ClassifierState, ClassModel
-from ._transform import class_scaling, standard_scaling
+from ._transform import class_scaling, positive_columns, standard_scaling
 
 __all__ = ["HALF_OUTPUT_DISTANCE", "Trainer", "check_groups", "plain"]
 
@@ -39,6 +41,7 @@ class _Fitted:
     scores: np.ndarray | None = None  # (n_cal,) nonconformity, None if uncalibrated
     index: np.ndarray | None = None  # (n_cal,) rows of fit's X behind ``scores``, in order
     near: np.ndarray | None = None  # (n_cal, G) own-fold nearest-node distances (novelty)
+    near_exemplar: np.ndarray | None = None  # (n_cal,) own-fold nearest-exemplar distances
 
 
 class Trainer:
@@ -65,7 +68,9 @@ class Trainer:
         self.state = state
 
     def freeze_inputs(self, X: np.ndarray) -> None:
-        """Set the global scaling from the first fit's samples; it stays frozen afterwards."""
+        """Set the log columns and global scaling from the first fit's samples (then frozen)."""
+        if self.options.shape_transform == "log-positive":
+            self.state.log_columns = positive_columns(X)
         if self.options.scaling == "standard":
             self.state.input_shift, self.state.input_scale = standard_scaling(self.state.logged(X))
 
@@ -107,10 +112,15 @@ class Trainer:
         """Split-conformal threshold of the novelty score (first fit only; NaN when off)."""
         if self.options.novelty is None:
             return math.nan
-        near = [f.near for f in fitted if f.near is not None]
         index = [f.index for f in fitted if f.index is not None]
         models = [f.model for f in fitted]  # every class is calibrated (coverage is set)
-        scores = calibration_scores(Xm, near, index, models, self.state.groups)
+        if self.options.novelty == "nearest-exemplar":
+            own = [f.near_exemplar for f in fitted if f.near_exemplar is not None]
+            group = self.state.column_groups
+            scores = exemplar_calibration_scores(Xm, own, index, models, group)
+        else:
+            near = [f.near for f in fitted if f.near is not None]
+            scores = calibration_scores(Xm, near, index, models, self.state.groups)
         return conformal_threshold(scores, self.options.novelty_coverage)[0]
 
     def _train_further(self, model: ClassModel, points: np.ndarray) -> None:
@@ -152,7 +162,17 @@ class Trainer:
                 sigma = self._single_sigma(Xm, g, label, pooled)
             row.append(self.options.network(sigma, self.state.rng).fit(block))
         ones = np.ones(len(self.state.groups))
-        return ClassModel(row, shift, scale, ones, math.nan)
+        model = ClassModel(row, shift, scale, ones, math.nan)
+        model.exemplars = self._exemplars(Xm[mask])
+        return model
+
+    def _exemplars(self, points: np.ndarray) -> np.ndarray:
+        """Return the class's kept samples ``(m, F)`` (model space), at most ``exemplars``."""
+        limit = self.options.exemplars
+        if limit is None:
+            return np.zeros((0, points.shape[1]))
+        chosen = farthest_point_subset(points, limit, self.state.column_groups)
+        return np.ascontiguousarray(points[chosen])
 
     def _calibrate(
         self,
@@ -172,7 +192,7 @@ class Trainer:
             )
         folds = cross_fit_folds(None if groups is None else groups[index], len(index),
                                 self.options.calibration_folds)  # fmt: skip
-        parts, near = [], []
+        parts, near, near_exemplar = [], [], []
         fitted.index = np.concatenate([index[hold] for hold in folds])
         combine = self.options.combine
         for hold in folds:
@@ -181,13 +201,24 @@ class Trainer:
             fold = self._train_class(Xm, rest, label, pooled)
             held = fold.in_frame(Xm[index[hold]])
             parts.append(class_components(held, fold.networks, self.state.groups, combine))
-            if self.options.novelty is not None:
+            if self.options.novelty == "nearest-node":
                 near.append(self._fold_near(fold, Xm[index[hold]]))
+            if self.options.exemplars is not None:  # the fold's own exemplars never saw these
+                near_exemplar.append(self._nearest_exemplar(fold, Xm[index[hold]]))
         if near:
             fitted.near = np.concatenate(near)
         components = np.concatenate(parts)
         fitted.model.group_weights = _group_weights(components, self.options.group_weights)
-        fitted.scores = nonconformity(components, combine, fitted.model.group_weights)
+        scores = nonconformity(components, combine, fitted.model.group_weights)
+        if near_exemplar:
+            fitted.near_exemplar = np.concatenate(near_exemplar)
+            scores = membership(scores, fitted.near_exemplar, self.options.membership)
+        fitted.scores = scores
+
+    def _nearest_exemplar(self, fold: ClassModel, held: np.ndarray) -> np.ndarray:
+        """Distance ``(n,)`` of held-out rows (model space) to a fold's nearest exemplar."""
+        group = self.state.column_groups
+        return nearest_exemplar_distances(held, [fold.exemplars], group)[:, 0]
 
     def _fold_near(self, fold: ClassModel, held: np.ndarray) -> np.ndarray:
         """Distance ``(n, G)`` of held-out rows (model space) to a fold's nearest node per group."""

@@ -10,18 +10,26 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["LOG_FLOOR", "apply_log", "class_scaling", "log_columns", "standard_scaling"]
+__all__ = [
+    "LOG_FLOOR",
+    "apply_log",
+    "class_scaling",
+    "log_columns",
+    "positive_columns",
+    "standard_scaling",
+]
 
 # Values below this are clipped before the log: a variance of exactly 0 (a flat object)
 # would otherwise give -inf. Far below any real size (m) or variance of mass (m²).
 LOG_FLOOR = 1e-12
-# Group names whose columns ``shape_transform="log"`` takes the log of (the signature's
-# size and variance-of-mass blocks, which are positive and spread over decades).
-LOG_GROUPS = ("size", "mass")
+# Group names whose columns each ``shape_transform`` takes the log of: ``"log"`` the
+# signature's size and variance-of-mass blocks (positive, spread over decades),
+# ``"log-var"`` the colour-variance block too (positive variances, also over decades).
+LOG_GROUPS = {"log": ("size", "mass"), "log-var": ("size", "mass", "colour_var")}
 
 
-def log_columns(groups: list[np.ndarray], names: list[str]) -> np.ndarray:
-    """Return the column indices of the groups named ``size`` and ``mass``, ``(m,)`` int64.
+def log_columns(groups: list[np.ndarray], names: list[str], kind: str = "log") -> np.ndarray:
+    """Return the column indices of the groups ``shape_transform=kind`` logs, ``(m,)`` int64.
 
     Raises
     ------
@@ -32,15 +40,33 @@ def log_columns(groups: list[np.ndarray], names: list[str]) -> np.ndarray:
     --------
     >>> log_columns([np.array([0, 1]), np.array([2])], ["size", "colour"]).tolist()
     [0, 1]
+    >>> log_columns([np.array([0]), np.array([1])], ["size", "colour_var"], "log-var").tolist()
+    [0, 1]
     """
-    chosen = [cols for cols, name in zip(groups, names, strict=True) if name in LOG_GROUPS]
+    wanted = LOG_GROUPS[kind]
+    chosen = [cols for cols, name in zip(groups, names, strict=True) if name in wanted]
     if not chosen:
         raise InputError(
-            f"shape_transform='log' takes the log of the groups named {list(LOG_GROUPS)}; "
+            f"shape_transform={kind!r} takes the log of the groups named {list(wanted)}; "
             f"the groups are {names}: use the 12-column signature with groups='auto', name "
-            "groups 'size'/'mass' in a dict, or pass shape_transform=None"
+            "groups that way in a dict, or pass shape_transform='log-positive' or None"
         )
     return np.concatenate(chosen)
+
+
+def positive_columns(X: np.ndarray) -> np.ndarray:
+    """Columns whose every value is > 0 (``shape_transform="log-positive"``), ``(m,)`` int64.
+
+    Fitted on the first fit's samples and stored in the model: a positive column spread
+    over decades (a size, a variance) is compared on a log scale, a signed one (a colour
+    coordinate) as it is.
+
+    Examples
+    --------
+    >>> positive_columns(np.array([[1.0, -1.0, 0.5], [2.0, 3.0, 0.1]])).tolist()
+    [0, 2]
+    """
+    return np.flatnonzero((X > 0.0).all(axis=0)).astype(np.int64)
 
 
 def apply_log(X: np.ndarray, columns: np.ndarray) -> np.ndarray:

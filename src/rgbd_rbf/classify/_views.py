@@ -69,6 +69,11 @@ class FittedViews:
     pooled_exact_ = _view(lambda s: s.pooled_exact, "whether the pooled threshold is exact")
     relative_margin_ = _view(lambda s: s.relative_margin, "margin of the relative rule")
     novelty_threshold_ = _view(lambda s: s.novelty_threshold, "novelty threshold (NaN: off)")
+    exemplars_ = _view(lambda s: [m.exemplars for m in s.models], "per class (m_k, F) samples")
+    n_exemplars_ = _view(
+        lambda s: np.array([len(m.exemplars) for m in s.models], dtype=np.int64),
+        "(n_classes,) int64 exemplars kept",
+    )
 
     class_shift_ = _view(lambda s: s.stacked("shift"), "(n_classes, n_features) float64")
     class_scale_ = _view(lambda s: s.stacked("scale"), "(n_classes, n_features) float64")

@@ -22,6 +22,7 @@ import numpy as np
 from rgbd_rbf._compiled import kernel
 
 __all__ = [
+    "grouped_nearest_distances",
     "log_network_outputs",
     "nearest_center_distances",
     "network_outputs",
@@ -279,4 +280,50 @@ def nearest_center_distances(X: np.ndarray, centers: np.ndarray) -> np.ndarray:
     """Euclidean distance from every row of ``X`` to its nearest centre, ``(n,)`` float64."""
     out = np.empty(len(X))
     _nearest_distances(np.ascontiguousarray(X), np.ascontiguousarray(centers), out)
+    return out
+
+
+@kernel("const f8[:, ::1], const f8[:, ::1], const i8[::1], const i8[::1], f8[:, ::1]", nogil=False)
+def _grouped_nearest(
+    X: np.ndarray, points: np.ndarray, owner: np.ndarray, group: np.ndarray, out: np.ndarray
+) -> None:
+    """Fill ``out[i, k] = min over points j of owner k of sum_g ||X[i, g] - points[j, g]||``.
+
+    ``group[c]`` is the group of column ``c`` (0..G-1); ``out`` starts at +inf.
+    """
+    n_groups = 0
+    for c in range(group.shape[0]):
+        n_groups = max(n_groups, group[c] + 1)
+    acc = np.empty(n_groups)
+    for i in range(X.shape[0]):
+        for j in range(points.shape[0]):
+            for g in range(n_groups):
+                acc[g] = 0.0
+            for c in range(X.shape[1]):
+                diff = X[i, c] - points[j, c]
+                acc[group[c]] += diff * diff
+            total = 0.0
+            for g in range(n_groups):
+                total += math.sqrt(acc[g])
+            k = owner[j]
+            if total < out[i, k]:
+                out[i, k] = total
+
+
+def grouped_nearest_distances(
+    X: np.ndarray, points: np.ndarray, owner: np.ndarray, group: np.ndarray, n_owners: int
+) -> np.ndarray:
+    """Distance from every row of ``X`` to the nearest point of each owner, ``(n, n_owners)``.
+
+    The distance is the sum over column groups of the Euclidean distance within the group;
+    an owner with no point gets ``inf``.
+    """
+    out = np.full((len(X), n_owners), np.inf)
+    _grouped_nearest(
+        np.ascontiguousarray(X, dtype=np.float64),
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(owner, dtype=np.int64),
+        np.ascontiguousarray(group, dtype=np.int64),
+        out,
+    )
     return out

@@ -1,6 +1,9 @@
-"""Write format-3 model files with the pre-refactor code (commit 42bf393), and their outputs.
+"""Write model files of one format with that format's code, and their outputs.
 
-Usage: ``PYTHONPATH=<that commit>/src python make_models.py OUT_DIR`` (not a test module).
+Usage: ``PYTHONPATH=<that commit>/src python make_models.py OUT_DIR [TAG [NAME ...]]`` (not
+a test module): TAG (default ``v3``) names the files ``<name>_<TAG>.npz`` and
+``expected_<TAG>.npz``; NAMEs (default all) choose among ``paper``, ``robust``,
+``class_auto``.
 """
 
 import sys
@@ -14,6 +17,8 @@ from rgbd_rbf.datasets import calibration_groups, compute_features, load_sample_
 
 def main() -> None:
     out = Path(sys.argv[1])
+    tag = sys.argv[2] if len(sys.argv) > 2 else "v3"
+    names = sys.argv[3:]
     out.mkdir(parents=True, exist_ok=True)
     t = compute_features(load_sample_manifest(), cache=False, progress=False)
     groups = calibration_groups(t.objects, t.views)
@@ -39,14 +44,16 @@ def main() -> None:
     }
     expected = {"X": Xq, "X_add": Xadd, "y_add": yadd}
     for name, m in models.items():
+        if names and name not in names:
+            continue
         m.fit(t.X, t.y, groups=groups)
-        save_model(m, out / f"{name}_v3.npz", metadata={"written_by": "rgbd-rbf format 3"})
+        save_model(m, out / f"{name}_{tag}.npz", metadata={"written_by": f"rgbd-rbf {tag}"})
         expected[f"{name}_decision"] = m.decision_function(Xq)
         expected[f"{name}_nonconformity"] = m.nonconformity(Xq)
         expected[f"{name}_predict"] = m.predict(Xq).astype(str)
-        loaded = load_model(out / f"{name}_v3.npz").partial_fit(Xadd, yadd)
+        loaded = load_model(out / f"{name}_{tag}.npz").partial_fit(Xadd, yadd)
         expected[f"{name}_after_partial_fit"] = loaded.decision_function(Xq)
-    np.savez_compressed(out / "expected_v3.npz", **expected)
+    np.savez_compressed(out / f"expected_{tag}.npz", **expected)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,77 @@
+"""Exemplars beside the nodes: membership by the nearest kept sample, and its novelty test.
+
+A class keeps a bounded subset of its training samples (``exemplars=<m>``, chosen by
+farthest-point sampling, `rgbd_rbf.rbf.exemplars`) in model space. Three options read them:
+
+* ``membership``: a class's nonconformity is the summed group distance to its nodes
+  (``"nodes"``, as before), to its nearest exemplar (``"exemplars"``), or the smaller of
+  the two (``"nodes-or-exemplars"``): a view near one of the class's *samples* but far from
+  its nodes (averages of views) keeps the class;
+* ``novelty="nearest-exemplar"``: an object's novelty is its distance to the nearest
+  exemplar of *any* class; beyond the split-conformal threshold it gets the empty set (far
+  from every class's samples: unknown);
+* ``cascade=True``: `predict` picks, among the labels of the object's set, the class of
+  the nearest exemplar (the paper's Conclusion: the set as a pre-classifier of an exact
+  stage); an empty set falls back to the nearest exemplar of any class (or
+  ``outlier_label``).
+
+Distances are ``sum_g ||x_g - e_g||`` (the units of ``combine="sum-centre-distance"``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..rbf.exemplars import nearest_exemplar_distances
+from ._class_model import ClassModel
+
+__all__ = ["exemplar_calibration_scores", "membership"]
+
+
+def membership(nodes: np.ndarray, exemplars: np.ndarray, mode: str) -> np.ndarray:
+    """Return a class's nonconformity from its node and exemplar distances (same shape).
+
+    Examples
+    --------
+    >>> membership(np.array([1.0, 3.0]), np.array([2.0, 0.5]), "nodes-or-exemplars").tolist()
+    [1.0, 0.5]
+    >>> membership(np.array([1.0]), np.array([2.0]), "exemplars").tolist()
+    [2.0]
+    """
+    if mode == "nodes":
+        return nodes
+    if mode == "exemplars":
+        return exemplars
+    out: np.ndarray = np.minimum(nodes, exemplars)
+    return out
+
+
+def exemplar_calibration_scores(
+    Xm: np.ndarray,
+    own: list[np.ndarray],
+    index: list[np.ndarray],
+    models: list[ClassModel],
+    group: np.ndarray,
+) -> np.ndarray:
+    """Cross-fitted nearest-exemplar novelty of every class's calibration objects, pooled.
+
+    For class ``k``'s held-out rows ``Xm[index[k]]``, ``own[k]`` ``(n_k,)`` is their
+    distance to the nearest exemplar of ``k``'s cross-fitting fold (which never saw them);
+    the other classes' final exemplars never saw them either. The smaller of the two.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.rbf import GaussianRBFNetwork
+    >>> a = ClassModel([], np.zeros(1), np.ones(1), np.ones(1), 1.0, exemplars=np.array([[0.0]]))
+    >>> b = ClassModel([], np.zeros(1), np.ones(1), np.ones(1), 1.0, exemplars=np.array([[5.0]]))
+    >>> exemplar_calibration_scores(np.array([[1.0], [4.0]]), [np.array([9.0]), np.array([9.0])],
+    ...     [np.array([0]), np.array([1])], [a, b], np.array([0])).tolist()
+    [9.0, 4.0]
+    """
+    parts = []
+    for k, (dist, rows) in enumerate(zip(own, index, strict=True)):
+        others = [m.exemplars for j, m in enumerate(models) if j != k]
+        rest = nearest_exemplar_distances(Xm[rows], others, group)
+        nearest_other = rest.min(axis=1) if rest.shape[1] else np.full(len(rows), np.inf)
+        parts.append(np.minimum(dist, nearest_other))
+    return np.concatenate(parts) if parts else np.zeros(0)
