@@ -1,90 +1,70 @@
-"""The evaluation protocol of issue 13: every rotation of the honest split, in one command.
+"""The evaluation protocol: every rotation of the honest split, every baseline, in one command.
 
 Run from the repository root (real captures in ../shared/data; signatures cached)::
 
     nice .venv/bin/python benchmarks/shift_protocol.py [--data ../shared/data]
         [--preset robust] [--out benchmarks/shift_protocol]
 
-writes ``<out>.md`` (tables), ``<out>.json`` (every figure) and ``<out>_rejection.png``
-(leave-one-class-out trade-off curves).
+writes ``<out>.json`` (every figure), ``<out>.md`` (its tables, by
+:func:`rgbd_rbf.evaluation.protocol_markdown`) and ``<out>_rejection.png``.
 
-This file was committed BEFORE it was first run on the real data (the commit order is the
-evidence): the protocol and the selection rule below were fixed without any of its figures.
+Nothing is chosen here: the preset comes from ``PRESETS[--preset]`` (the robust one chosen
+by ``benchmarks/select_robust.py`` on the training sides' inner folds), the baselines'
+transforms from that selection's JSON (``--selection``, stage D). The test sides are looked
+at once, to report.
 
 Protocol
 --------
 Data: every labelled object of the ``all`` layout (mOSD boxes/cylinders, UW turntable apple,
-ball, bowl, banana, UW cap_1 clouds, UW desk_1 mug/can/cap, the one cereal_box view), with
-the project's default signatures (``compute_features``) and, for the paper-faithful row,
-``PAPER_SETTINGS``.
+ball, bowl, banana, UW cap_1 clouds, UW desk_1 mug/can/cap, the one cereal_box view), the
+default signatures (``compute_features``). Rotations: :func:`rgbd_rbf.datasets.shift_rotations`
+— UW leave-one-elevation-out (test video 1, 2, 4 in turn) x mOSD learn→test and
+test→learn = 6 rotations, the banana and desk_1 frame blocks rotated with the elevations.
 
-Rotations: :func:`rgbd_rbf.datasets.shift_rotations` — UW leave-one-elevation-out (test
-video 1, 2, 4 in turn) × mOSD learn→test and test→learn = 6 rotations, the banana and desk_1
-frame blocks rotated with the elevations (5 frame numbers left out beside a tested block).
-Each rotation's training side has 2 inner folds (a training video held out, with a
-training block of each sequence and a chunk of the training mOSD scenes).
+Per rotation, on the test objects of known classes:
 
-For every rotation, on the test objects of known classes:
+* ``rbf <preset>`` — :func:`rgbd_rbf.evaluation.fit_like_train` of the preset (as ``rgbd-rbf
+  train``); ``rbf paper`` — ``RBFSetClassifier()`` (Table III) on the same signatures;
+* ``1-NN`` / ``k-NN`` / ``SVM top-1`` — :func:`rgbd_rbf.evaluation.transformed_baseline` on
+  the transform the selection chose for each (stage D), as singleton sets;
+* ``SVM conformal 0.95`` — split-conformal SVM (Platt probabilities) calibrated on the
+  rotation's inner folds at 95 %; ``SVM conformal @ equal labels`` — the same SVM's sets at
+  the threshold whose mean label count on this test side is the largest not above the
+  preset's (the comparison "coverage at equal labels": read off the test side, a frontier,
+  not a default).
 
-* ``rbf <preset>`` — ``RBFSetClassifier.from_preset(<preset>)`` fitted as ``rgbd-rbf
-  train`` fits it (calibration groups of :func:`rgbd_rbf.datasets.calibration_groups`);
-  ``--preset`` makes the same command evaluate another preset;
-* ``rbf paper`` — ``RBFSetClassifier()`` (Table III) on the default signatures, and
-  ``rbf paper, paper features`` on the paper's signatures;
-* ``k-NN top-1`` / ``SVM top-1`` — :func:`rgbd_rbf.evaluation.make_baselines` (standardised
-  signatures), as singleton sets;
-* ``1-NN log top-1`` — :func:`rgbd_rbf.evaluation.log_shape_1nn`: one nearest neighbour on
-  standardised signatures with log size and mass (the reference the issue quotes; added
-  after the first run as one more baseline, it changes no selection);
-* ``k-NN conformal`` / ``SVM conformal`` — :class:`FoldConformalClassifier` calibrated on
-  the rotation's inner folds, at the preset's nominal coverage (0.95 when it has none).
+Figures (:func:`rgbd_rbf.evaluation.set_figures`): coverage, mean labels, singleton-correct,
+empty, top-1 (``predict``; the cascade when the preset has it), per class; and the three
+errors apart: ``known_emptied`` (known objects given the empty set), ``known_wrong`` (given a
+non-empty set without their label), ``unknown_accepted`` (below). Summary per method: mean
+over rotations, the worst rotation (lowest coverage), the worst class.
 
-Figures: coverage, mean labels, singleton-correct rate, empty rate, top-1 (``predict``), per
-class and overall; for each method the mean over rotations, the **worst rotation** (lowest
-coverage) and the **worst class** (lowest class coverage over every rotation).
+The cascade (the preset's ``predict`` when ``cascade=True``): per rotation the top-1 of the
+cascade and of the exact stage alone (the nearest exemplar over every class), per class,
+and the time of each on the test side (same run, same process).
 
-Beside the test figures, the preset's *validation* figures: fitted on each inner fold's fit
-rows, measured on its validation rows (known classes), pooled over the rotation's folds.
+Leave-one-class-out: each trained class hidden from the fit in turn; its test rows are the
+unknown objects. Per rotation pooled over the hidden classes, at the preset's own
+threshold: unknown objects given the empty set, known coverage, known wrong; the rejection
+curve (max of ``decision_function``) and its AUROC; the same for ``rbf paper`` and the
+class-free nearest-training-sample distance.
 
-Rejection, leave-one-class-out (:func:`rgbd_rbf.datasets.leave_one_class_out`): on every
-rotation, each trained class is hidden from training in turn; all its rows are unknown test
-objects, the rotation's other test objects are the known ones. Per rotation (pooled over the
-hidden classes): empty-set rate of the unknown, known coverage, the whole trade-off curve of
-rejecting on the max analog score (:func:`rgbd_rbf.evaluation.rejection_curve`) and its
-AUROC, for the preset and the paper's classifier; the class-free reference is the distance
-to the nearest training sample (:func:`rgbd_rbf.evaluation.nearest_sample_distance`). The
-"best rejection at known coverage ≥ 0.95" point is READ OFF THE TEST CURVE: it is a frontier
-to report, not a threshold to ship.
+Leave-one-instance-out: the caps (UW cap_1 turntable clouds, desk_1 cap_4), each hidden from
+training in turn (:func:`rgbd_rbf.datasets.leave_one_instance_out`); and the mOSD boxes and
+cylinders of each test side, other physical objects than the training scenes' (the
+rotation's own model). Per object group: coverage, wrong singletons (a single label that is
+not the object's), empty, mean labels.
 
-Leave-one-instance-out (:func:`rgbd_rbf.datasets.leave_one_instance_out`): the cap is two
-physical objects (UW cap_1 turntable clouds, desk_1 cap_4); each is hidden from training in
-turn on every rotation, and its rows are tested (coverage of the class ``cap``).
-
-Objects from other captures, scored by each rotation's preset model: mOSD stacked boxes
-(learn 17–24, class box: coverage), mOSD occluded scenes (learn 25–32, no class given:
-set sizes and empty rate only), objects of categories no model knows (the cereal_box view of
-the table, PCL's milk carton cloud ``milk_color.pcd``: empty rate). Not used: the UW
-depth-only extras (keyboard, mushroom): they have no colour image, and the signature needs
-colour.
-
-Selection rule (binding for every default chosen under this protocol)
----------------------------------------------------------------------
-A candidate configuration is judged only on its validation figures (inner folds of each
-rotation's training side, as above; never a test side). Per rotation its *shortfall* is
-``max(0, 0.97 − coverage) + max(0, 0.85 − worst class coverage) + max(0, mean labels −
-1.05)`` (the issue's targets), and the worst rotation decides: the candidate with the
-smallest maximum shortfall over the rotations wins; candidates within 0.005 of it are
-separated by the larger worst-rotation singleton-correct rate, then by the order given.
-``--candidates FILE.json`` (a list of ``{"name": …, "params": {…}}``; params override the
-preset) runs this rule and reports, per rotation, the candidate its own inner folds choose
-and that candidate's test figures (the nested estimate), and the candidate chosen over all
-rotations' inner folds (what a default would be).
+Objects from other captures (each rotation's preset model): mOSD stacked boxes (learn
+17–24, class box), mOSD occluded scenes (learn 25–32, no class: set sizes), and objects of
+categories no model knows (the cereal_box view, PCL's milk carton): empty rate.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import subprocess
 import sys
 import tempfile
 import time
@@ -94,9 +74,8 @@ from typing import Any
 
 import numpy as np
 
-from rgbd_rbf.classify import RBFSetClassifier
+from rgbd_rbf.classify import PRESETS, RBFSetClassifier
 from rgbd_rbf.datasets import (
-    PAPER_SETTINGS,
     FeatureTable,
     ManifestRow,
     Rotation,
@@ -112,35 +91,29 @@ from rgbd_rbf.evaluation import (
     KNOWN_FLOOR,
     FoldConformalClassifier,
     PooledRejection,
-    choose_candidate,
     fit_like_train,
-    log_shape_1nn,
-    make_baselines,
     model_figures,
     nearest_sample_distance,
     protocol_markdown,
     relative_folds,
     set_figures,
-    shortfall,
     singleton_sets,
     summarize_rotations,
     thin_curve,
-    validation_figures,
+    transformed_baseline,
 )
 from rgbd_rbf.plots import plot_rejection_curves
+
+BASELINES = {"1-NN": "1-nn", "k-NN": "k-nn", "SVM": "svm"}
 
 # ------------------------------------------------------------------------------------ data
 
 
-def load_tables(data: Path, tmp: Path) -> tuple[FeatureTable, FeatureTable]:
-    """The benchmark's feature table, default and paper signatures (same rows, same order)."""
+def load_table(data: Path, tmp: Path) -> FeatureTable:
+    """The benchmark's feature table (every labelled object, default signatures)."""
     manifest = tmp / "bench.csv"
     write_manifest_for_layout(data, "all", manifest)
-    table = compute_features(manifest, progress=False)
-    paper = compute_features(manifest, settings=PAPER_SETTINGS, progress=False)
-    if not np.array_equal(table.lines, paper.lines):
-        sys.exit("the default and paper signatures kept different rows; cannot compare")
-    return table, paper
+    return compute_features(manifest, progress=False)
 
 
 def other_captures(data: Path, tmp: Path) -> FeatureTable:
@@ -172,49 +145,93 @@ def other_captures(data: Path, tmp: Path) -> FeatureTable:
     return compute_features(load_manifest(manifest), progress=False)
 
 
-# --------------------------------------------------------------------------------- fitting
+# --------------------------------------------------------------------------------- methods
 
 
-# --------------------------------------------------------------------------------- figures
+def baseline_methods(
+    table: FeatureTable, rotation: Rotation, transforms: dict[str, str]
+) -> dict[str, dict[str, Any]]:
+    """The point baselines on their chosen transforms, as singleton sets."""
+    tr, te = rotation.train, rotation.test
+    y = table.labels.astype(str)
+    out = {}
+    for label, kind in BASELINES.items():
+        model = transformed_baseline(kind, transforms[label]).fit(table.X[tr], y[tr])
+        predicted = np.asarray(model.predict(table.X[te])).astype(str)
+        classes = np.asarray(model.classes_).astype(str)
+        name = f"{label} top-1 ({transforms[label]})"
+        out[name] = set_figures(singleton_sets(predicted, classes), classes, y[te], predicted)
+    return out
+
+
+def conformal_methods(
+    table: FeatureTable, rotation: Rotation, transform: str, labels: float
+) -> dict[str, dict[str, Any]]:
+    """Split-conformal SVM at 95 % and at the preset's mean label count (``labels``)."""
+    tr, te = rotation.train, rotation.test
+    y = table.labels.astype(str)
+    cp = FoldConformalClassifier(transformed_baseline("svm-proba", transform), alpha=0.05)
+    cp.fit(table.X[tr], y[tr], relative_folds(rotation))
+    classes = np.asarray(cp.classes_).astype(str)
+    out = {"SVM conformal 0.95": set_figures(cp.predict_set(table.X[te]), classes, y[te])}
+    known = np.isin(y[te], classes)
+    scores = 1.0 - np.asarray(cp.estimator_.predict_proba(table.X[te]))
+    best = None
+    for t in np.unique(scores):  # ascending: mean labels grow with the threshold
+        if (scores[known] <= t).sum(axis=1).mean() > labels:
+            break
+        best = t
+    sets = scores <= (best if best is not None else -np.inf)
+    out["SVM conformal @ equal labels"] = set_figures(sets, classes, y[te])
+    return out
+
+
+def cascade_figures(model: Any, X: np.ndarray, y: np.ndarray) -> dict[str, Any] | None:
+    """Top-1 and time of the cascade and of the exact stage alone (nearest exemplar)."""
+    if not model.get_params()["cascade"]:
+        return None
+    classes = np.asarray(model.classes_).astype(str)
+    known = np.isin(y, classes)
+    start = time.perf_counter()
+    cascade = np.asarray(model.predict(X)).astype(str)
+    t_cascade = time.perf_counter() - start
+    start = time.perf_counter()
+    state = model.state_
+    exact = classes[np.argmin(state.exemplar_distances(state.model_space(X)), axis=1)]
+    t_exact = time.perf_counter() - start
+    start = time.perf_counter()
+    model.predict_set(X)
+    t_sets = time.perf_counter() - start
+
+    def per_class(answer: np.ndarray) -> dict[str, float]:
+        return {c: float(np.mean(answer[y == c] == c)) for c in classes if (y == c).any()}
+
+    return {
+        "n": int(known.sum()),
+        "cascade_top1": float(np.mean(cascade[known] == y[known])),
+        "exact_top1": float(np.mean(exact[known] == y[known])),
+        "cascade_per_class": per_class(cascade),
+        "exact_per_class": per_class(exact),
+        "seconds": {"sets": t_sets, "cascade": t_cascade, "exact_stage": t_exact},
+    }
 
 
 def evaluate_rotation(
     rotation: Rotation,
     table: FeatureTable,
-    paper: FeatureTable,
     params: dict[str, Any],
     preset: str,
+    transforms: dict[str, str],
 ) -> tuple[dict[str, Any], Any]:
     """Every method on one rotation; returns the figures and the fitted preset model."""
     tr, te = rotation.train, rotation.test
-    X, y = table.X, table.y.astype(str)
+    X, y = table.X, table.labels.astype(str)
     model = fit_like_train(params, table, tr)
-    out = {f"rbf {preset}": model_figures(model, X[te], y[te])}
+    ours = model_figures(model, X[te], y[te])
+    out = {f"rbf {preset}": ours}
     out["rbf paper"] = model_figures(RBFSetClassifier().fit(X[tr], y[tr]), X[te], y[te])
-    faithful = RBFSetClassifier().fit(paper.X[tr], y[tr])
-    out["rbf paper, paper features"] = model_figures(faithful, paper.X[te], y[te])
-    target = params.get("coverage") or 0.95
-    folds = relative_folds(rotation)
-    for name, (point, proba) in make_baselines().items():
-        label = {"knn": "k-NN", "svm": "SVM"}[name]
-        fitted = point.fit(X[tr], y[tr])
-        predicted = np.asarray(fitted.predict(X[te])).astype(str)
-        classes = np.asarray(fitted.classes_).astype(str)
-        out[f"{label} top-1"] = set_figures(
-            singleton_sets(predicted, classes), classes, y[te], predicted
-        )
-        cp = FoldConformalClassifier(proba, alpha=1.0 - target).fit(X[tr], y[tr], folds)
-        cp_classes = np.asarray(cp.classes_).astype(str)
-        out[f"{label} conformal {target:.2f}"] = set_figures(
-            cp.predict_set(X[te]), cp_classes, y[te], None
-        )
-    # the issue's reference: plain 1-NN on standardised signatures with log size and mass
-    nn = log_shape_1nn().fit(X[tr], y[tr])
-    predicted = np.asarray(nn.predict(X[te])).astype(str)
-    classes = np.asarray(nn.classes_).astype(str)
-    out["1-NN log top-1"] = set_figures(
-        singleton_sets(predicted, classes), classes, y[te], predicted
-    )
+    out.update(baseline_methods(table, rotation, transforms))
+    out.update(conformal_methods(table, rotation, transforms["SVM"], ours["mean_labels"]))
     return out, model
 
 
@@ -224,36 +241,38 @@ def evaluate_rotation(
 def loco_rotation(
     rotation: Rotation, table: FeatureTable, params: dict[str, Any], preset: str
 ) -> dict[str, Any]:
-    """Leave-one-class-out on one rotation: per hidden class, pooled curves and AUROC."""
-    y = table.y.astype(str)
+    """Leave-one-class-out on one rotation: the sets as they are, curves, AUROC."""
+    y = table.labels.astype(str)
     known_labels = set(y[rotation.train])
-    pooled = {
-        f"rbf {preset}": PooledRejection(),
-        "rbf paper": PooledRejection(),
-        "nearest-sample distance": PooledRejection(),
-    }
+    names = [f"rbf {preset}", "rbf paper", "nearest-sample distance"]
+    pooled = {name: PooledRejection() for name in names}
+    at_threshold: dict[str, list[np.ndarray]] = {"unknown_empty": [], "hit": [], "wrong": []}
     per_class: dict[str, dict[str, float]] = {}
     for derived in leave_one_class_out(table, rotation):
         hidden = derived.unknown_labels[0]
         te = derived.test[np.isin(y[derived.test], list(known_labels))]  # no probe rows
         unknown = y[te] == hidden
         models = {
-            f"rbf {preset}": fit_like_train(params, table, derived.train),
-            "rbf paper": RBFSetClassifier().fit(table.X[derived.train], y[derived.train]),
+            names[0]: fit_like_train(params, table, derived.train),
+            names[1]: RBFSetClassifier().fit(table.X[derived.train], y[derived.train]),
         }
         per_class[hidden] = {}
         for name, model in models.items():
-            sets = model.predict_set(table.X[te])
+            sets = np.asarray(model.predict_set(table.X[te]))
             classes = np.asarray(model.classes_).astype(str)
             hit = ~unknown & (sets & (classes[None, :] == y[te][:, None])).any(axis=1)
             empty = ~sets.any(axis=1)
-            pooled[name].add(
-                np.asarray(model.decision_function(table.X[te])).max(axis=1), unknown, hit, empty
-            )
+            score = np.asarray(model.decision_function(table.X[te])).max(axis=1)
+            pooled[name].add(score, unknown, hit, empty)
             per_class[hidden][name] = float(empty[unknown].mean())
+            if name == names[0]:
+                at_threshold["unknown_empty"].append(empty[unknown])
+                at_threshold["hit"].append(hit[~unknown])
+                at_threshold["wrong"].append(~empty[~unknown] & ~hit[~unknown])
         distance = nearest_sample_distance(table.X[derived.train], table.X[te])
-        pooled["nearest-sample distance"].add(-distance, unknown, ~unknown, np.zeros(len(te), bool))
+        pooled[names[2]].add(-distance, unknown, ~unknown, np.zeros(len(te), bool))
     out: dict[str, Any] = {"per_class_unknown_empty": per_class}
+    out["default_threshold"] = {k: float(np.concatenate(v).mean()) for k, v in at_threshold.items()}
     for name, p in pooled.items():
         c = p.curve()
         out[name] = {
@@ -269,30 +288,43 @@ def loco_rotation(
     return out
 
 
+def instance_figures(sets: np.ndarray, classes: np.ndarray, label: str) -> dict[str, Any]:
+    """Coverage, wrong singletons, empty and mean labels of one object group's sets."""
+    size = sets.sum(axis=1)
+    own = sets[:, int(np.searchsorted(classes, label))] if label in classes else np.zeros(
+        len(sets), bool)  # fmt: skip
+    return {
+        "n": len(sets),
+        "coverage": float(own.mean()),
+        "wrong_singletons": float(((size == 1) & ~own).mean()),
+        "empty": float((size == 0).mean()),
+        "mean_labels": float(size.mean()),
+    }
+
+
 def loio_rotation(
-    rotation: Rotation, table: FeatureTable, params: dict[str, Any]
+    rotation: Rotation, table: FeatureTable, params: dict[str, Any], model: Any
 ) -> list[dict[str, Any]]:
-    """Leave-one-instance-out on one rotation: the hidden object's coverage of its class."""
+    """The caps hidden in turn (refitted), and the test side's mOSD objects (same model)."""
+    y = table.labels.astype(str)
     out = []
-    y = table.y.astype(str)
     for derived in leave_one_instance_out(table, rotation):
         obj = derived.new_objects[0]
         rows = np.flatnonzero(table.objects == obj)
-        model = fit_like_train(params, table, derived.train)
-        f = set_figures(
-            model.predict_set(table.X[rows]), np.asarray(model.classes_).astype(str), y[rows], None
-        )
-        out.append(
-            {
-                "object": obj,
-                "label": str(y[rows][0]),
-                "n": f["n"],
-                "coverage": f["coverage"],
-                "mean_labels": f["mean_labels"],
-                "empty": f["empty"],
-                "singleton_correct": f["singleton_correct"],
-            }
-        )
+        hidden = fit_like_train(params, table, derived.train)
+        classes = np.asarray(hidden.classes_).astype(str)
+        sets = np.asarray(hidden.predict_set(table.X[rows]))
+        out.append({"object": obj, "label": str(y[rows][0]),
+                    **instance_figures(sets, classes, str(y[rows][0]))})  # fmt: skip
+    classes = np.asarray(model.classes_).astype(str)
+    mosd = np.array([str(v).startswith(("learn", "test")) for v in table.views[rotation.test]])
+    for label in ("box", "cylinder"):
+        rows = rotation.test[mosd & (y[rotation.test] == label)]
+        if len(rows):
+            sets = np.asarray(model.predict_set(table.X[rows]))
+            out.append({"object": f"mOSD {label}es of the test scenes"
+                        if label == "box" else f"mOSD {label}s of the test scenes",
+                        "label": label, **instance_figures(sets, classes, label)})  # fmt: skip
     return out
 
 
@@ -300,24 +332,23 @@ def other_rotation(
     model: Any, other: FeatureTable, table: FeatureTable, rotation: Rotation
 ) -> dict[str, Any]:
     """The rotation's preset model on objects from other captures."""
-    y = other.y.astype(str)
-    sets = model.predict_set(other.X)
+    y = other.labels.astype(str)
+    sets = np.asarray(model.predict_set(other.X))
     sizes = sets.sum(axis=1)
     classes = np.asarray(model.classes_).astype(str)
     out: dict[str, Any] = {}
     stacked = y == "box"
-    out["stacked boxes (box)"] = set_figures(sets[stacked], classes, y[stacked], None)
+    out["stacked boxes (box)"] = set_figures(sets[stacked], classes, y[stacked])
     occluded = y == "occluded"
     out["occluded (no class given)"] = {
         "n": int(occluded.sum()),
         "empty": float((sizes[occluded] == 0).mean()),
         "mean_labels": float(sizes[occluded].mean()),
     }
-    probes = rotation.test[~np.isin(table.y[rotation.test], classes)]
-    unknown_sets = np.r_[
-        sets[~np.isin(y, [*classes, "occluded"])], model.predict_set(table.X[probes])
-    ]
-    names = [*y[~np.isin(y, [*classes, "occluded"])], *table.y[probes].astype(str)]
+    probes = rotation.test[~np.isin(table.labels[rotation.test], classes)]
+    strange = ~np.isin(y, [*classes, "occluded"])
+    unknown_sets = np.r_[sets[strange], np.asarray(model.predict_set(table.X[probes]))]
+    names = [*y[strange], *table.labels[probes].astype(str)]
     out["unknown categories"] = {
         "n": len(names),
         "objects": names,
@@ -333,84 +364,48 @@ def run(args: argparse.Namespace, log: Callable[[str], None]) -> dict[str, Any]:
     """The whole protocol; returns the result (also the JSON written)."""
     start = time.perf_counter()
     params = RBFSetClassifier.from_preset(args.preset).get_params()
+    transforms = {label: "log" for label in BASELINES}
+    if args.selection.exists():
+        chosen = json.loads(args.selection.read_text())["stage_D"]
+        transforms = {label: chosen[label]["transform"] for label in BASELINES}
     with tempfile.TemporaryDirectory() as tmp:
-        table, paper = load_tables(args.data, Path(tmp))
+        table = load_table(args.data, Path(tmp))
         other = other_captures(args.data, Path(tmp))
     rotations = shift_rotations(table)
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                            text=True, check=False).stdout.strip()  # fmt: skip
     result: dict[str, Any] = {
         "preset": args.preset,
-        "params": {k: v for k, v in params.items()},
+        "params": dict(PRESETS[args.preset]),
+        "baseline_transforms": transforms,
         "command": " ".join(["benchmarks/shift_protocol.py", *sys.argv[1:]]),
+        "commit": commit,
         "rotations": {},
     }
     for rotation in rotations:
         log(f"{rotation.name}: methods")
-        methods, model = evaluate_rotation(rotation, table, paper, params, args.preset)
+        methods, model = evaluate_rotation(rotation, table, params, args.preset, transforms)
+        te = rotation.test
         entry = {
             "n_train": len(rotation.train),
-            "n_test": len(rotation.test),
+            "n_test": len(te),
             "methods": methods,
-            "validation": validation_figures(params, table, rotation),
+            "cascade": cascade_figures(model, table.X[te], table.labels.astype(str)[te]),
         }
         log(f"{rotation.name}: leave-one-class-out")
         entry["loco"] = loco_rotation(rotation, table, params, args.preset)
-        entry["loio"] = loio_rotation(rotation, table, params)
+        entry["loio"] = loio_rotation(rotation, table, params, model)
         entry["other"] = other_rotation(model, other, table, rotation)
         result["rotations"][rotation.name] = entry
     result["summary"] = summarize_rotations(
         {n: r["methods"] for n, r in result["rotations"].items()}
     )
-    if args.candidates:
-        result["selection"] = select(
-            json.loads(args.candidates.read_text()), params, table, rotations, log
-        )
     result["seconds"] = time.perf_counter() - start
     return result
 
 
-def select(
-    candidates: list[dict[str, Any]],
-    base: dict[str, Any],
-    table: FeatureTable,
-    rotations: list[Rotation],
-    log: Callable[[str], None],
-) -> dict[str, Any]:
-    """Run the selection rule: the overall choice, and per rotation the nested choice + test."""
-    vals = {}
-    for c in candidates:
-        log(f"candidate {c['name']}: validation")
-        vals[c["name"]] = [validation_figures({**base, **c["params"]}, table, r) for r in rotations]
-    out: dict[str, Any] = {
-        "validation_shortfall": {n: [shortfall(v) for v in vs] for n, vs in vals.items()},
-        "chosen_over_all_rotations": choose_candidate([c["name"] for c in candidates], vals),
-        "nested": {},
-    }
-    by_name = {c["name"]: c for c in candidates}
-    for k, r in enumerate(rotations):
-        name = choose_candidate(
-            [c["name"] for c in candidates], {n: [vs[k]] for n, vs in vals.items()}
-        )
-        model = fit_like_train({**base, **by_name[name]["params"]}, table, r.train)
-        test = model_figures(model, table.X[r.test], table.y.astype(str)[r.test])
-        out["nested"][r.name] = {
-            "chosen": name,
-            "test": {
-                k2: test[k2]
-                for k2 in (
-                    "coverage",
-                    "mean_labels",
-                    "singleton_correct",
-                    "empty",
-                    "top1",
-                    "worst_class",
-                )
-            },
-        }
-    return out
-
-
 def _json(value: Any) -> Any:
-    """JSON form of numpy scalars (and, for parameters, anything else as text)."""
+    """JSON form of numpy scalars."""
     if isinstance(value, np.integer):
         return int(value)
     if isinstance(value, np.floating):
@@ -421,19 +416,14 @@ def _json(value: Any) -> Any:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=Path("../shared/data"))
+    parser.add_argument("--preset", default="robust", help="the preset evaluated (default robust)")
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/shift_protocol"),
+                        help="writes OUT.md, OUT.json, OUT_rejection.png")  # fmt: skip
     parser.add_argument(
-        "--preset",
-        default="robust",
-        help="the preset evaluated as rbf <preset> (default robust, the train default)",
-    )
-    parser.add_argument(
-        "--out",
+        "--selection",
         type=Path,
-        default=Path("benchmarks/shift_protocol"),
-        help="writes OUT.md, OUT.json, OUT_rejection.png",
-    )
-    parser.add_argument(
-        "--candidates", type=Path, help="JSON list of {name, params}: run the selection rule"
+        default=Path("benchmarks/select_robust.json"),
+        help="the selection whose stage D names the baselines' transforms",
     )
     args = parser.parse_args()
     result = run(args, lambda text: print(text, file=sys.stderr, flush=True))

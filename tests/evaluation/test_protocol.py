@@ -129,33 +129,40 @@ def test_thin_curve_keeps_the_ends() -> None:
     assert len(thin_curve(np.arange(3.0))) == 3
 
 
-def test_protocol_markdown_renders_a_minimal_result() -> None:
-    fig = {"n": 2, "coverage": 1.0, "mean_labels": 1.0, "singleton_correct": 1.0,
-           "empty": 0.0, "top1": 1.0, "per_class": {"a": {"coverage": 1.0}},
-           "worst_class": ["a", 1.0]}  # fmt: skip
-    curve = {
-        "unknown_empty": 0.5,
-        "known_coverage": 0.9,
-        "auroc": 0.7,
-        "best_at_known_0.95": None,
-        "curve": {"known_coverage": [], "unknown_rejected": []},
-    }
-    methods = {"rbf p": fig, "rbf paper": fig, "k-NN top-1": fig, "1-NN log top-1": fig}
-    other = {
-        "stacked boxes (box)": {"n": 1, "coverage": 1.0, "mean_labels": 1.0},
-        "occluded (no class given)": {"n": 1, "empty": 0.0, "mean_labels": 1.0},
-        "unknown categories": {"n": 1, "objects": ["milk"], "empty": 1.0},
-    }
-    rotation = {"n_train": 3, "n_test": 2, "methods": methods, "validation": fig,
-                "loco": {"rbf p": curve, "rbf paper": curve, "nearest-sample distance": curve,
-                         "per_class_unknown_empty": {"a": {"rbf p": 0.5}}},
-                "loio": [], "other": other}  # fmt: skip
+def test_protocol_markdown_renders_every_section() -> None:
+    labels = np.array(["a", "b", "b", "z"])
+    sets = np.array([[True, False], [False, True], [True, False], [False, False]])
+    fig = set_figures(sets, np.array(["a", "b"]), labels, np.array(["a", "b", "a", "a"]))
+    curve = {"unknown_empty": 0.5, "known_coverage": 0.9, "auroc": 0.7,
+             "best_at_known_0.95": None,
+             "curve": {"known_coverage": [], "unknown_rejected": []}}  # fmt: skip
+    methods = {"rbf p": fig, "rbf paper": fig, "1-NN top-1 (log)": fig,
+               "SVM conformal @ equal labels": fig}  # fmt: skip
+    other = {"stacked boxes (box)": {"n": 1, "coverage": 1.0, "mean_labels": 1.0},
+             "occluded (no class given)": {"n": 1, "empty": 0.0, "mean_labels": 1.0},
+             "unknown categories": {"n": 1, "objects": ["milk"], "empty": 1.0}}  # fmt: skip
+    cascade = {"n": 3, "cascade_top1": 1.0, "exact_top1": 0.5,
+               "cascade_per_class": {"a": 1.0}, "exact_per_class": {"a": 0.5},
+               "seconds": {"sets": 1e-3, "cascade": 2e-3, "exact_stage": 1e-3}}  # fmt: skip
+    loco = {"rbf p": curve, "rbf paper": curve, "nearest-sample distance": curve,
+            "per_class_unknown_empty": {"a": {"rbf p": 0.5}},
+            "default_threshold": {"unknown_empty": 0.9, "hit": 0.95, "wrong": 0.01}}  # fmt: skip
+    loio = [{"object": "cap_1", "n": 4, "coverage": 0.5, "wrong_singletons": 0.25,
+             "empty": 0.25, "mean_labels": 0.75}]  # fmt: skip
+    rotation = {"n_train": 3, "n_test": 4, "methods": methods, "cascade": cascade,
+                "loco": loco, "loio": loio, "other": other}  # fmt: skip
     result = {
         "preset": "p",
         "command": "x",
         "seconds": 1.0,
+        "commit": "abc",
         "rotations": {"r1": rotation},
         "summary": summarize_rotations({"r1": methods}),
     }
     text = protocol_markdown(result)
-    assert "# Shift protocol — preset `p`" in text and "| r1 |" in text
+    assert "# Shift protocol — preset `p`" in text and "commit `abc`" in text
+    for section in ("Per rotation", "Coverage per class", "The cascade", "Leave-one-class-out",
+                    "Leave-one-instance-out", "Objects from other captures"):  # fmt: skip
+        assert f"## {section}" in text
+    assert "| r1 | cap_1 | 4 | 50.0 | 25.0 | 25.0 | 0.75 |" in text
+    assert "90.0 / 95.0 / 1.0" in text  # the default threshold's three figures
