@@ -11,7 +11,13 @@ Prediction throughput is measured on 100,000 objects drawn from the same cluster
 training is quadratic or worse in the samples, so on the large problem it is trained on a
 10,000-sample subsample and predicts 10,000 objects (said in the table).
 
-Run: ``python benchmarks/bench_classifier.py [--threads 1] [--quick]``.
+Run: ``python benchmarks/bench_classifier.py [--threads 1] [--quick] [--data ../shared/data]``.
+
+With ``--data``, also the real benchmark (every labelled object of ``--data``, the default
+signatures): the ``robust`` preset trained on all of it (time, as ``rgbd-rbf train`` fits
+it), its model file's size, and ``predict_set`` / ``predict`` throughput on its rows
+repeated to 100,000 objects, beside 1-NN on the same rows; written to ``--json``
+(default ``benchmarks/bench_classifier.json``) with the machine's load.
 """
 
 from __future__ import annotations
@@ -117,16 +123,67 @@ def _print_table(name, rows, rbf_set_rate, clf):
               f"{rate:>13,.0f}{rbf_rate / rate:>8.1f}{acc:>10.3f}")  # fmt: skip
 
 
+def _run_real(data, threads, out):
+    """The robust preset on the real benchmark: train time, file size, throughput (JSON)."""
+    import json
+    import tempfile
+    from pathlib import Path
+
+    import numpy as np
+    from sklearn.neighbors import KNeighborsClassifier
+
+    from rgbd_rbf import save_model
+    from rgbd_rbf.classify import PRESETS
+    from rgbd_rbf.datasets import compute_features, write_manifest_for_layout
+    from rgbd_rbf.evaluation import fit_like_train
+
+    with tempfile.TemporaryDirectory() as tmp:
+        manifest = Path(tmp) / "bench.csv"
+        write_manifest_for_layout(Path(data), "all", manifest)
+        table = compute_features(manifest, progress=False)
+        rows = np.arange(len(table))
+        fit_like_train(PRESETS["robust"], table, rows[:200])  # numba's cache loaded first
+        fit_s, clf = _time(lambda: fit_like_train(PRESETS["robust"], table, rows))
+        size = save_model(clf, Path(tmp) / "model.npz").stat().st_size
+    Xq = np.tile(table.X, (100_000 // len(table) + 1, 1))[:100_000]
+    clf.predict(Xq[:1000])
+    set_s, _ = _time(lambda: clf.predict_set(Xq))
+    pred_s, _ = _time(lambda: clf.predict(Xq))
+    nn = KNeighborsClassifier(1).fit(table.X, table.labels)
+    nn_s, _ = _time(lambda: nn.predict(Xq))
+    figures = {
+        "threads": threads, "load_average": list(os.getloadavg()), "n_train": len(table),
+        "n_classes": len(clf.classes_), "exemplars": clf.n_exemplars_.tolist(),
+        "train_seconds": fit_s, "model_bytes": size, "n_query": len(Xq),
+        "predict_set_per_s": len(Xq) / set_s, "predict_per_s": len(Xq) / pred_s,
+        "one_nn_predict_per_s": len(Xq) / nn_s, "preset": PRESETS["robust"],
+    }  # fmt: skip
+    print(
+        f"\n## real benchmark ({len(table)} objects, {len(clf.classes_)} classes), preset "
+        f"robust: train {fit_s:.2f} s, model file {size / 1e6:.2f} MB, predict_set "
+        f"{figures['predict_set_per_s']:,.0f} /s, predict {figures['predict_per_s']:,.0f} /s, "
+        f"1-NN predict {figures['one_nn_predict_per_s']:,.0f} /s (load {os.getloadavg()})"
+    )
+    Path(out).write_text(json.dumps(figures, indent=1) + "\n")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--threads", type=int, default=1, help="cores to use (default 1)")
     parser.add_argument("--quick", action="store_true", help="10,000-sample large problem")
+    parser.add_argument("--data", help="real captures: also time the preset on the benchmark")
+    parser.add_argument("--json", default="benchmarks/bench_classifier.json")
+    parser.add_argument("--real-only", action="store_true", help="only the real benchmark")
     args = parser.parse_args(argv)
     _limit_threads(args.threads)
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=args.threads):
         print(f"threads: {args.threads}; python {sys.version.split()[0]}")
+        if args.data:
+            _run_real(args.data, args.threads, args.json)
+        if args.real_only:
+            return
         print("synthetic Gaussian clusters, 12 features (speed only, not accuracy on real data)")
         _run_problem("paper-sized: 10 classes, 561 training samples", PAPER_COUNTS, 100_000, 0)
         n_large = 1_000 if args.quick else 10_000

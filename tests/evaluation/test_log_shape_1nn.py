@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from rgbd_rbf.evaluation import log_shape_1nn
 
@@ -24,3 +25,25 @@ def test_zero_variance_is_finite():
     X[:2, 3:6] = 0.0  # a flat object: variance of mass exactly 0
     y = np.array(["flat", "flat", "solid", "solid"])
     assert log_shape_1nn().fit(X, y).predict(X).tolist() == y.tolist()
+
+
+def test_transformed_baseline_refuses_an_unknown_kind() -> None:
+    from rgbd_rbf.evaluation import transformed_baseline
+
+    with pytest.raises(ValueError, match="kind must be one of"):
+        transformed_baseline("forest", "log")
+
+
+def test_column_log_refuses_an_unknown_transform() -> None:
+    from rgbd_rbf.evaluation import ColumnLog
+
+    with pytest.raises(ValueError, match="kind must be one of"):
+        ColumnLog("sqrt").fit(np.ones((2, 12)))
+
+
+def test_column_log_positive_logs_only_positive_columns() -> None:
+    from rgbd_rbf.evaluation import ColumnLog
+
+    X = np.array([[1.0, -1.0, np.e], [np.e, 2.0, 1.0]])
+    out = ColumnLog("log-positive").fit(X).transform(X)
+    np.testing.assert_allclose(out, [[0.0, -1.0, 1.0], [1.0, 2.0, 0.0]])
