@@ -150,3 +150,31 @@ def test_log_transforms_choose_their_columns(transform) -> None:
     )
     assert clf.log_columns_.tolist() == expected
     assert 6 not in clf.log_columns_.tolist()
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {"membership": "exemplars", "novelty": "nearest-exemplar", "cascade": True},
+        {"membership": "nodes-or-exemplars", "novelty": "nearest-exemplar"},
+        {"membership": "nodes-or-exemplars", "cascade": True},
+        {"membership": "exemplars", "relative_margin": 1.1},
+    ],
+)
+def test_capped_searches_give_the_exact_sets_and_answers(options) -> None:
+    # predict_set and predict stop each class's search at its threshold; decision_function
+    # searches exactly: they must agree everywhere, near the classes and far from them
+    X, y, groups = _data()
+    clf = RBFSetClassifier(**BASE, exemplars=20, **options).fit(X, y, groups=groups)
+    rng = np.random.default_rng(5)
+    Q = np.r_[X, rng.uniform(-4.0, 10.0, (300, 2))]
+    np.testing.assert_array_equal(clf.predict_set(Q), clf.decision_function(Q) >= 0.5)
+    sets = clf.decision_function(Q) >= 0.5
+    state = clf.state_
+    near = state.exemplar_distances(state.model_space(Q))
+    if options.get("cascade"):
+        among = np.where(sets, near, np.inf)
+        best = np.where(sets.any(axis=1), np.argmin(among, axis=1), np.argmin(near, axis=1))
+    else:
+        best = np.argmax(clf.decision_function(Q), axis=1)
+    np.testing.assert_array_equal(clf.predict(Q), clf.classes_[best])

@@ -53,7 +53,7 @@ def test_subset_keeps_everything_under_the_limit() -> None:
 def test_subset_is_bounded_and_keeps_the_extremes() -> None:
     pts = np.linspace(0.0, 1.0, 101)[:, None]
     chosen = farthest_point_subset(pts, 3, np.array([0]))
-    assert chosen.tolist() == [0, 50, 100]
+    assert chosen.tolist() == [50, 0, 100]  # the most central first, then the farthest
 
 
 def test_subset_covers_every_sample_within_its_radius() -> None:

@@ -22,6 +22,7 @@ from ._scores import nonconformity as combined_nonconformity
 from ._state import ClassifierState
 
 __all__ = [
+    "can_cap",
     "cascade_labels",
     "class_scores",
     "decide",
@@ -83,6 +84,9 @@ def class_scores(
     [[2.0]]
     """
     Xm = state.model_space(X)
+    if options.membership == "exemplars":  # the nodes do not enter: no need to score them
+        near = state.exemplar_distances(Xm) if exemplar is None else exemplar
+        return near.copy() if nonconforming else -near
     out = np.empty((len(X), len(state.classes)))
     score = combined_nonconformity if nonconforming else combined_score
     for k, model in enumerate(state.models):
@@ -97,9 +101,14 @@ def class_scores(
 
 
 def exemplar_distances(
-    state: ClassifierState, options: Options, X: np.ndarray
+    state: ClassifierState, options: Options, X: np.ndarray, *, for_sets: bool = False
 ) -> np.ndarray | None:
     """Nearest-exemplar distances ``(n, K)`` of raw rows X, or None when no option reads them.
+
+    ``for_sets``: the distances only decide the sets (and the cascade among their labels),
+    so each class's search may stop just beyond the largest threshold it is compared with
+    (its own, the novelty threshold): ``min(distance, cap)``, the same sets, faster. Only
+    where that holds (calibrated thresholds; with the cascade, exemplar membership alone).
 
     Examples
     --------
@@ -111,16 +120,43 @@ def exemplar_distances(
     reads = options.membership != "nodes" or options.novelty == "nearest-exemplar"
     if not (reads or options.cascade):
         return None
-    return state.exemplar_distances(state.model_space(X))
+    Xm = state.model_space(X)
+    if not (for_sets and can_cap(options)):
+        return state.exemplar_distances(Xm)
+    cap = state.stacked("threshold")
+    if options.novelty == "nearest-exemplar":
+        cap = np.maximum(cap, state.novelty_threshold)
+    return state.exemplar_distances(Xm, cap * (1.0 + 1e-9))  # just beyond: r > 1 stays > 1
+
+
+def can_cap(options: Options) -> bool:
+    """Whether capped exemplar distances give the same sets and cascade (see above).
+
+    Examples
+    --------
+    >>> can_cap(Options(coverage=0.9)), can_cap(Options())
+    (True, False)
+    """
+    if options.coverage is None:
+        return False
+    # the cascade compares the set's classes by exemplar distance: exact only when those
+    # classes are in the set because of that distance
+    return not options.cascade or options.membership == "exemplars"
 
 
 def label_sets(
-    state: ClassifierState, options: Options, X: np.ndarray, *, scores: bool = False
+    state: ClassifierState,
+    options: Options,
+    X: np.ndarray,
+    *,
+    scores: bool = False,
+    near: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
     """Return the sets ``(n, K)`` bool, the normalised nonconformity ``r`` and raw scores.
 
     ``r`` is None in the paper's output test without a margin; the raw scores are None
     unless ``scores`` (or the output test, where they are the outputs themselves).
+    ``near``: the rows' `exemplar_distances`, when already computed.
 
     Examples
     --------
@@ -131,7 +167,8 @@ def label_sets(
     """
     margin = state.relative_margin
     r = out = None
-    near = exemplar_distances(state, options, X)
+    if near is None:
+        near = exemplar_distances(state, options, X, for_sets=not scores)
     if options.is_output_test:
         out = output_scores(state, options, X)
         sets = out >= 0.5
@@ -173,7 +210,7 @@ def novelty(
 
 
 def decide(
-    state: ClassifierState, options: Options, X: np.ndarray
+    state: ClassifierState, options: Options, X: np.ndarray, near: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Return the label sets ``(n, K)`` bool and consistent analog scores ``(n, K)``.
 
@@ -187,18 +224,23 @@ def decide(
     >>> bool(((scores >= 0.5) == sets).all())
     True
     """
-    sets, _, out = label_sets(state, options, X, scores=True)
+    sets, _, out = label_sets(state, options, X, scores=True, near=near)
     assert out is not None
     # the invariant by construction: >= 0.5 exactly on the sets
     return sets, np.where(sets, np.maximum(out, 0.5), np.minimum(out, _BELOW_HALF))
 
 
 def cascade_labels(
-    state: ClassifierState, options: Options, X: np.ndarray, sets: np.ndarray
+    state: ClassifierState,
+    options: Options,
+    X: np.ndarray,
+    sets: np.ndarray,
+    near: np.ndarray | None = None,
 ) -> np.ndarray:
     """Column ``(n,)`` of the nearest exemplar's class among each set's labels (the cascade).
 
-    An empty set gives the nearest exemplar's class over every class.
+    An empty set gives the nearest exemplar's class over every class. ``near``: the rows'
+    `exemplar_distances`, when already computed.
 
     Examples
     --------
@@ -208,7 +250,8 @@ def cascade_labels(
     >>> cascade_labels(clf.state_, clf._options(), np.array([[1.0], [1.0], [4.0]]), sets).tolist()
     [0, 1, 1]
     """
-    near = state.exemplar_distances(state.model_space(X))
+    if near is None:
+        near = state.exemplar_distances(state.model_space(X))
     among = np.where(sets, near, np.inf)
     best: np.ndarray = np.where(sets.any(axis=1), np.argmin(among, axis=1), np.argmin(near, axis=1))
     return best

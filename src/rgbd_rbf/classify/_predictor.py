@@ -14,7 +14,16 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ._decision import cascade_labels, class_scores, decide, label_dtype, label_sets, novelty
+from ._decision import (
+    can_cap,
+    cascade_labels,
+    class_scores,
+    decide,
+    exemplar_distances,
+    label_dtype,
+    label_sets,
+    novelty,
+)
 from ._params import Options
 from ._state import ClassifierState
 
@@ -157,9 +166,16 @@ class SetPredictor:
         ['b']
         """
         points = self.check(X)
-        sets, scores = decide(self.state, self.options, points)
-        if self.options.cascade:  # the exact stage: the nearest exemplar among the set's labels
-            best = cascade_labels(self.state, self.options, points, sets)
+        state, options = self.state, self.options
+        # computed once; capped, they are exact on every non-empty set's classes
+        near = exemplar_distances(state, options, points, for_sets=True)
+        sets, scores = decide(state, options, points, near)
+        empty = ~sets.any(axis=1)
+        if near is not None and can_cap(options) and empty.any():  # these need exact ones
+            near[empty] = exemplar_distances(state, options, points[empty])
+            scores[empty] = decide(state, options, points[empty], near[empty])[1]
+        if options.cascade:  # the exact stage: the nearest exemplar among the set's labels
+            best = cascade_labels(state, options, points, sets, near)
         else:
             best = np.argmax(scores, axis=1)
         labels: np.ndarray = self.state.classes[best]

@@ -283,47 +283,96 @@ def nearest_center_distances(X: np.ndarray, centers: np.ndarray) -> np.ndarray:
     return out
 
 
-@kernel("const f8[:, ::1], const f8[:, ::1], const i8[::1], const i8[::1], f8[:, ::1]", nogil=False)
+@kernel(
+    "const f8[:, ::1], const f8[:, ::1], const i8[::1], const i8[::1], const f8[:, ::1], "
+    "const f8[:, ::1], f8[:, ::1]",
+    nogil=False,
+)
 def _grouped_nearest(
-    X: np.ndarray, points: np.ndarray, owner: np.ndarray, group: np.ndarray, out: np.ndarray
+    X: np.ndarray,
+    points: np.ndarray,
+    owner: np.ndarray,
+    bounds: np.ndarray,
+    centres: np.ndarray,
+    radial: np.ndarray,
+    out: np.ndarray,
 ) -> None:
     """Fill ``out[i, k] = min over points j of owner k of sum_g ||X[i, g] - points[j, g]||``.
 
-    ``group[c]`` is the group of column ``c`` (0..G-1); ``out`` starts at +inf.
+    The columns of group ``g`` are ``bounds[g]:bounds[g + 1]`` (contiguous); ``out`` starts
+    at +inf (or a cap). ``centres[k]`` is a point of owner ``k`` space (its mean) and
+    ``radial[j, g] = ||points[j, g] - centres[owner[j], g]||``: by the triangle inequality
+    ``sum_g |  ||X[i, g] - centres[k, g]|| - radial[j, g] |`` is a lower bound of the pair's
+    distance, so a point whose bound reaches the owner's best so far is skipped, and a pair
+    is abandoned as soon as its partial sum reaches it (the sum only grows): every minimum
+    stays exact.
     """
-    n_groups = 0
-    for c in range(group.shape[0]):
-        n_groups = max(n_groups, group[c] + 1)
-    acc = np.empty(n_groups)
+    n_groups = bounds.shape[0] - 1
+    to_centre = np.empty((centres.shape[0], n_groups))
     for i in range(X.shape[0]):
-        for j in range(points.shape[0]):
+        for k in range(centres.shape[0]):
             for g in range(n_groups):
-                acc[g] = 0.0
-            for c in range(X.shape[1]):
-                diff = X[i, c] - points[j, c]
-                acc[group[c]] += diff * diff
+                acc = 0.0
+                for c in range(bounds[g], bounds[g + 1]):
+                    diff = X[i, c] - centres[k, c]
+                    acc += diff * diff
+                to_centre[k, g] = math.sqrt(acc)
+        for j in range(points.shape[0]):
+            k = owner[j]
+            best = out[i, k]
+            bound = 0.0
+            for g in range(n_groups):
+                bound += abs(to_centre[k, g] - radial[j, g])
+            if bound >= best:
+                continue
             total = 0.0
             for g in range(n_groups):
-                total += math.sqrt(acc[g])
-            k = owner[j]
-            if total < out[i, k]:
+                acc = 0.0
+                for c in range(bounds[g], bounds[g + 1]):
+                    diff = X[i, c] - points[j, c]
+                    acc += diff * diff
+                total += math.sqrt(acc)
+                if total >= best:
+                    break
+            if total < best:
                 out[i, k] = total
 
 
 def grouped_nearest_distances(
-    X: np.ndarray, points: np.ndarray, owner: np.ndarray, group: np.ndarray, n_owners: int
+    X: np.ndarray,
+    points: np.ndarray,
+    owner: np.ndarray,
+    group: np.ndarray,
+    n_owners: int,
+    cap: np.ndarray | None = None,
 ) -> np.ndarray:
     """Distance from every row of ``X`` to the nearest point of each owner, ``(n, n_owners)``.
 
-    The distance is the sum over column groups of the Euclidean distance within the group;
-    an owner with no point gets ``inf``.
+    The distance is the sum over column groups (``group[c]``: the group of column ``c``) of
+    the Euclidean distance within the group; an owner with no point gets ``inf``. With
+    ``cap`` ``(n_owners,)``: ``min(distance, cap)`` (pairs are abandoned at the cap: faster).
     """
-    out = np.full((len(X), n_owners), np.inf)
+    order = np.argsort(group, kind="stable")  # each group's columns side by side
+    sorted_group = group[order]
+    bounds = np.searchsorted(sorted_group, np.arange(int(group.max(initial=-1)) + 2))
+    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[:, order])
+    owner = np.ascontiguousarray(owner, dtype=np.int64)
+    centres = np.zeros((n_owners, pts.shape[1]))
+    counts = np.bincount(owner, minlength=n_owners)
+    np.add.at(centres, owner, pts)
+    centres /= np.maximum(counts, 1)[:, None]
+    squared = (pts - centres[owner]) ** 2
+    radial = np.zeros((len(pts), len(bounds) - 1))
+    np.add.at(radial.T, sorted_group, squared.T)
+    start = np.inf if cap is None else np.asarray(cap, dtype=np.float64)
+    out = np.array(np.broadcast_to(start, (len(X), n_owners)), dtype=np.float64, order="C")
     _grouped_nearest(
-        np.ascontiguousarray(X, dtype=np.float64),
-        np.ascontiguousarray(points, dtype=np.float64),
-        np.ascontiguousarray(owner, dtype=np.int64),
-        np.ascontiguousarray(group, dtype=np.int64),
+        np.ascontiguousarray(np.asarray(X, dtype=np.float64)[:, order]),
+        pts,
+        owner,
+        np.ascontiguousarray(bounds, dtype=np.int64),
+        centres,
+        np.sqrt(radial),
         out,
     )
     return out

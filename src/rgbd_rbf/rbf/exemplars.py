@@ -61,14 +61,15 @@ def farthest_point_subset(points: np.ndarray, limit: int, group: np.ndarray) -> 
     Returns
     -------
     (min(n, limit),) int64
-        Sorted row indices; every row when ``n <= limit``. Exact duplicates are kept once
-        only when the subset is cut (a duplicate is at distance 0 from its twin).
+        Row indices in the order chosen (the most central sample first, so that a nearest
+        search meets a close exemplar early); every row, in order, when ``n <= limit``.
+        Exact duplicates are kept once only when the subset is cut.
 
     Examples
     --------
     >>> pts = np.array([[0.0], [0.1], [5.0], [10.0]])
     >>> farthest_point_subset(pts, 2, np.array([0])).tolist()
-    [0, 3]
+    [2, 0]
     """
     n = len(points)
     if n <= limit:
@@ -82,11 +83,11 @@ def farthest_point_subset(points: np.ndarray, limit: int, group: np.ndarray) -> 
             break  # the rest duplicate rows already kept
         chosen.append(far)
         np.minimum(nearest, _grouped_distance(points, points[far], group), out=nearest)
-    return np.sort(np.array(chosen, dtype=np.int64))
+    return np.array(chosen, dtype=np.int64)
 
 
 def nearest_exemplar_distances(
-    X: np.ndarray, exemplars: list[np.ndarray], group: np.ndarray
+    X: np.ndarray, exemplars: list[np.ndarray], group: np.ndarray, cap: np.ndarray | None = None
 ) -> np.ndarray:
     """Distance from every row of X to the nearest exemplar of each class, ``(n, K)`` float64.
 
@@ -98,6 +99,9 @@ def nearest_exemplar_distances(
         Each class's exemplars; a class with none gets ``inf``.
     group : (F,) int64
         Group of each column (`column_groups`).
+    cap : (K,) float64 or None
+        Return ``min(distance, cap)`` per class: searches stop at the cap (faster), for
+        callers that only compare the distances with thresholds below it.
 
     Examples
     --------
@@ -111,4 +115,4 @@ def nearest_exemplar_distances(
     points = np.concatenate([np.asarray(e, dtype=np.float64).reshape(-1, X.shape[1])
                              for e in exemplars])  # fmt: skip
     owner = np.repeat(np.arange(len(exemplars)), [len(e) for e in exemplars])
-    return grouped_nearest_distances(X, points, owner, group, len(exemplars))
+    return grouped_nearest_distances(X, points, owner, group, len(exemplars), cap)
