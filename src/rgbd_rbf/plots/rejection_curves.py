@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from rgbd_rbf.plots.sweep import require_matplotlib
+from rgbd_rbf.plots.sigma_sweep import require_matplotlib
 
 __all__ = ["plot_rejection_curves"]
 
