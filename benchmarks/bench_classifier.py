@@ -141,25 +141,27 @@ def _run_real(data, threads, out):
         manifest = Path(tmp) / "bench.csv"
         write_manifest_for_layout(Path(data), "all", manifest)
         table = compute_features(manifest, progress=False)
-        rows = np.arange(len(table))
+        labels, counts = np.unique(table.labels, return_counts=True)
+        # a class seen once (the one cereal-box view) cannot be calibrated: left out
+        rows = np.flatnonzero(np.isin(table.labels, labels[counts >= 2]))
         fit_like_train(PRESETS["robust"], table, rows[:200])  # numba's cache loaded first
         fit_s, clf = _time(lambda: fit_like_train(PRESETS["robust"], table, rows))
         size = save_model(clf, Path(tmp) / "model.npz").stat().st_size
-    Xq = np.tile(table.X, (100_000 // len(table) + 1, 1))[:100_000]
+    Xq = np.tile(table.X[rows], (100_000 // len(rows) + 1, 1))[:100_000]
     clf.predict(Xq[:1000])
     set_s, _ = _time(lambda: clf.predict_set(Xq))
     pred_s, _ = _time(lambda: clf.predict(Xq))
-    nn = KNeighborsClassifier(1).fit(table.X, table.labels)
+    nn = KNeighborsClassifier(1).fit(table.X[rows], table.labels[rows])
     nn_s, _ = _time(lambda: nn.predict(Xq))
     figures = {
-        "threads": threads, "load_average": list(os.getloadavg()), "n_train": len(table),
+        "threads": threads, "load_average": list(os.getloadavg()), "n_train": len(rows),
         "n_classes": len(clf.classes_), "exemplars": clf.n_exemplars_.tolist(),
         "train_seconds": fit_s, "model_bytes": size, "n_query": len(Xq),
         "predict_set_per_s": len(Xq) / set_s, "predict_per_s": len(Xq) / pred_s,
         "one_nn_predict_per_s": len(Xq) / nn_s, "preset": PRESETS["robust"],
     }  # fmt: skip
     print(
-        f"\n## real benchmark ({len(table)} objects, {len(clf.classes_)} classes), preset "
+        f"\n## real benchmark ({len(rows)} objects, {len(clf.classes_)} classes), preset "
         f"robust: train {fit_s:.2f} s, model file {size / 1e6:.2f} MB, predict_set "
         f"{figures['predict_set_per_s']:,.0f} /s, predict {figures['predict_per_s']:,.0f} /s, "
         f"1-NN predict {figures['one_nn_predict_per_s']:,.0f} /s (load {os.getloadavg()})"
