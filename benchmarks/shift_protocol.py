@@ -53,7 +53,8 @@ Leave-one-instance-out: the caps (UW cap_1 turntable clouds, desk_1 cap_4), each
 training in turn (:func:`rgbd_rbf.datasets.leave_one_instance_out`); and the mOSD boxes and
 cylinders of each test side, other physical objects than the training scenes' (the
 rotation's own model). Per object group: coverage, wrong singletons (a single label that is
-not the object's), empty, mean labels.
+not the object's), empty, mean labels; for the preset and for 1-NN on its transform (fitted
+on the same rows: the method that shows where a frontier is).
 
 Objects from other captures (each rotation's preset model): mOSD stacked boxes (learn
 17–24, class box), mOSD occluded scenes (learn 25–32, no class: set sizes), and objects of
@@ -303,28 +304,42 @@ def instance_figures(sets: np.ndarray, classes: np.ndarray, label: str) -> dict[
 
 
 def loio_rotation(
-    rotation: Rotation, table: FeatureTable, params: dict[str, Any], model: Any
+    rotation: Rotation,
+    table: FeatureTable,
+    params: dict[str, Any],
+    model: Any,
+    transform: str,
 ) -> list[dict[str, Any]]:
-    """The caps hidden in turn (refitted), and the test side's mOSD objects (same model)."""
+    """The caps hidden in turn (refitted), and the test side's mOSD objects (same model).
+
+    Each group's figures for the preset and for 1-NN on its chosen ``transform`` (a top-1
+    answer is a singleton set), fitted on the same rows.
+    """
     y = table.labels.astype(str)
     out = []
+
+    def both(fit_rows: np.ndarray, rows: np.ndarray, preset: Any, name: str) -> None:
+        label = str(y[rows][0])
+        classes = np.asarray(preset.classes_).astype(str)
+        sets = np.asarray(preset.predict_set(table.X[rows]))
+        out.append({"object": name, "label": label, "method": "rbf",
+                    **instance_figures(sets, classes, label)})  # fmt: skip
+        nn = transformed_baseline("1-nn", transform).fit(table.X[fit_rows], y[fit_rows])
+        nn_classes = np.asarray(nn.classes_).astype(str)
+        nn_sets = singleton_sets(np.asarray(nn.predict(table.X[rows])).astype(str), nn_classes)
+        out.append({"object": name, "label": label, "method": f"1-NN ({transform})",
+                    **instance_figures(nn_sets, nn_classes, label)})  # fmt: skip
+
     for derived in leave_one_instance_out(table, rotation):
         obj = derived.new_objects[0]
         rows = np.flatnonzero(table.objects == obj)
-        hidden = fit_like_train(params, table, derived.train)
-        classes = np.asarray(hidden.classes_).astype(str)
-        sets = np.asarray(hidden.predict_set(table.X[rows]))
-        out.append({"object": obj, "label": str(y[rows][0]),
-                    **instance_figures(sets, classes, str(y[rows][0]))})  # fmt: skip
-    classes = np.asarray(model.classes_).astype(str)
+        both(derived.train, rows, fit_like_train(params, table, derived.train), obj)
     mosd = np.array([str(v).startswith(("learn", "test")) for v in table.views[rotation.test]])
-    for label in ("box", "cylinder"):
+    for label, name in (("box", "mOSD boxes of the test scenes"),
+                        ("cylinder", "mOSD cylinders of the test scenes")):  # fmt: skip
         rows = rotation.test[mosd & (y[rotation.test] == label)]
         if len(rows):
-            sets = np.asarray(model.predict_set(table.X[rows]))
-            out.append({"object": f"mOSD {label}es of the test scenes"
-                        if label == "box" else f"mOSD {label}s of the test scenes",
-                        "label": label, **instance_figures(sets, classes, label)})  # fmt: skip
+            both(rotation.train, rows, model, name)
     return out
 
 
@@ -394,7 +409,7 @@ def run(args: argparse.Namespace, log: Callable[[str], None]) -> dict[str, Any]:
         }
         log(f"{rotation.name}: leave-one-class-out")
         entry["loco"] = loco_rotation(rotation, table, params, args.preset)
-        entry["loio"] = loio_rotation(rotation, table, params, model)
+        entry["loio"] = loio_rotation(rotation, table, params, model, transforms["1-NN"])
         entry["other"] = other_rotation(model, other, table, rotation)
         result["rotations"][rotation.name] = entry
     result["summary"] = summarize_rotations(

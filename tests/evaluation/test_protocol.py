@@ -164,5 +164,5 @@ def test_protocol_markdown_renders_every_section() -> None:
     for section in ("Per rotation", "Coverage per class", "The cascade", "Leave-one-class-out",
                     "Leave-one-instance-out", "Objects from other captures"):  # fmt: skip
         assert f"## {section}" in text
-    assert "| r1 | cap_1 | 4 | 50.0 | 25.0 | 25.0 | 0.75 |" in text
+    assert "| r1 | cap_1 | rbf | 4 | 50.0 | 25.0 | 25.0 | 0.75 |" in text
     assert "90.0 / 95.0 / 1.0" in text  # the default threshold's three figures

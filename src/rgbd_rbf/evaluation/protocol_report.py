@@ -166,12 +166,12 @@ def _rejection_lines(result: dict[str, Any], preset: str) -> list[str]:
 
 def _instance_lines(result: dict[str, Any]) -> list[str]:
     rows = [
-        [name, r["object"], str(r["n"]), _pct(r["coverage"]), _pct(r.get("wrong_singletons")),
-         _pct(r["empty"]), _num(r["mean_labels"])]
+        [name, r["object"], r.get("method", "rbf"), str(r["n"]), _pct(r["coverage"]),
+         _pct(r.get("wrong_singletons")), _pct(r["empty"]), _num(r["mean_labels"])]
         for name, rot in result["rotations"].items() for r in rot["loio"]
     ]  # fmt: skip
-    head = ["rotation", "new physical object(s)", "n", "coverage", "wrong singletons",
-            "empty", "mean labels"]  # fmt: skip
+    head = ["rotation", "new physical object(s)", "method", "n", "coverage",
+            "wrong singletons", "empty", "mean labels"]  # fmt: skip
     title = "## Leave-one-instance-out (objects never seen in training; coverage of their class)"
     return ["", title, "", *_table(head, rows)]
 
