@@ -4,7 +4,7 @@ Run from the repository root (the real captures in ../shared/data):
 
     .venv/bin/python benchmarks/fusion_rejection.py [--data ../shared/data] [-o DIR]
 
-Studies (issue 7), all on the honest split (mOSD learn/test, UW turntable by video, single
+Studies, all on the honest split (mOSD learn/test, UW turntable by video, single
 videos and the desk_1 sweep by contiguous frame blocks), classifier RBFSetClassifier with the
 given sigma coefficient (default 2.1, the paper's Table III 2nd configuration):
 
@@ -61,7 +61,7 @@ REPO = Path(__file__).resolve().parents[1]
 class GroupedRBF(RBFSetClassifier):
     """`RBFSetClassifier` that looks up each training row's calibration group itself.
 
-    The evaluation helpers call ``fit(X, y)`` / ``partial_fit(X, y)`` on clones; a
+    The evaluation functions call ``fit(X, y)`` / ``partial_fit(X, y)`` on clones; a
     calibrated preset needs whole-video calibration groups, which are found here from the
     rows' bytes (``GROUPS`` is filled by `main`).
     """
@@ -289,9 +289,9 @@ def main(argv: list[str] | None = None) -> int:
         params = dict(PRESETS[args.preset])
         if args.sigma_coef is not None:
             params["sigma_coef"] = args.sigma_coef
-        groups = calibration_groups(train.objects, train.views)
-        GroupedRBF.GROUPS.update(
-            (np.asarray(x, float).tobytes(), str(g)) for x, g in zip(train.X, groups, strict=True)
+        GroupedRBF.GROUPS.update(  # the calibration groups `rgbd-rbf train` uses
+            (np.asarray(x, float).tobytes(), str(g))
+            for x, g in zip(train.X, calibration_groups(train.objects, train.views), strict=True)
         )
         model = GroupedRBF(**params).fit(train.X, train.labels)
         print(f"\nclasses {model.classes_.tolist()}; train {len(train)}, test {len(test)};"

@@ -20,7 +20,7 @@ operations.
   arrays, and scalars of exactly the declared kind (a Python ``float`` is ``f8``, a
   ``np.float32`` is ``f4``, a Python ``int`` is ``i8``, a ``bool`` is ``b1``), which is what
   would select the same numba specialisation. A call that matches runs the compiled code.
-  Anything else (other types, keyword arguments, a helper called from Python) starts numba
+  Anything else (other types, keyword arguments, an inner kernel called from Python) starts numba
   and runs the just-in-time dispatcher, exactly as if the module were absent.
 
 A module whose key does not match (changed sources, another NumPy or Python) is never loaded:
@@ -47,6 +47,7 @@ from typing import Any, TypeVar, cast
 import numpy as np
 
 from rgbd_rbf._runtime.cachedir import cache_root
+from rgbd_rbf._runtime.limits import check_readable
 
 __all__ = [
     "KERNEL_FILES",
@@ -216,7 +217,7 @@ def kernel(*signatures: str, nogil: bool = True) -> Callable[[F], F]:
     *signatures : str
         The argument types of a function Python code calls, in numba's syntax restricted to
         ``b1 u1 i4 i8 f4 f8`` scalars and their arrays (``f4[:, ::1]`` is C-contiguous,
-        ``f8[:]`` any layout); one string per set of types it is called with. Helpers,
+        ``f8[:]`` any layout); one string per set of types it is called with. Inner kernels,
         called only from other kernels, give none.
     nogil : bool, default True
         numba's ``nogil`` for the just-in-time dispatcher.
@@ -344,9 +345,14 @@ def up_to_date() -> bool:
     """
     path = compiled_path()
     try:
-        return _digest(path.read_bytes()) == _digest_path(path).read_text().strip()
+        return _digest(_read(path)) == _read(_digest_path(path)).decode().strip()
     except (OSError, UnicodeDecodeError):
         return False
+
+
+def _read(path: Path) -> bytes:
+    """Return the bytes of a regular file (a named pipe or device in the cache is refused)."""
+    return check_readable(path, what="a compiled kernel file").read_bytes()
 
 
 def _load(path: Path) -> ModuleType | None:
@@ -358,7 +364,7 @@ def _load(path: Path) -> ModuleType | None:
     if not path.is_file():
         return None
     try:
-        whole = _digest(path.read_bytes()) == _digest_path(path).read_text().strip()
+        whole = _digest(_read(path)) == _read(_digest_path(path)).decode().strip()
     except (OSError, UnicodeDecodeError) as exc:
         _skip(path, f"no readable digest beside it: {exc}")
         return None

@@ -29,7 +29,7 @@ from rgbd_rbf.evaluation.conformal import (
     calibration_split,
     conformal_quantile,
 )
-from rgbd_rbf.evaluation.experiment import ExperimentResult, calibration_groups, run_experiment
+from rgbd_rbf.evaluation.experiment import ExperimentResult, run_experiment
 from rgbd_rbf.evaluation.fusion import (
     FUSION_COLUMNS,
     association_report,
@@ -104,7 +104,6 @@ __all__ = [
     "UnknownMetrics",
     "add_class_check",
     "association_report",
-    "calibration_groups",
     "calibration_split",
     "choose_candidate",
     "compare_baselines",
