@@ -285,17 +285,26 @@ def share_of(share: str) -> Callable[[Node], str]:
     return lambda node: f"{pct(node[share])} of {count(node['n'])}"
 
 
+def _baseline(methods: Node, kind: str) -> str:
+    """The name of the first method of ``kind`` ("1-NN", "SVM conformal", ...) in a row."""
+    return next(key.value for key, _ in methods.items() if key.value.startswith(kind))
+
+
 def render_shift_protocol(data: Node) -> str:
     rotations = data["rotations"]
     first = next(iter(rotations))
+    preset = f"rbf {data['preset'].value}"
+    nn = _baseline(first["methods"], "1-NN top-1")
+    equal = _baseline(first["methods"], "SVM conformal @")
     held_out = [(name, held) for name, rot in rotations.items() for held in rot["loio"]]
     other = [(key, text(key)) for key, _ in first["other"].items()]
     return paragraphs(
-        f"Command: {code(data['command'])} (preset {code(data['preset'])}). Every figure is of "
-        "a test side, looked at once to report; the protocol and its selection rule are the "
-        "docstring of `benchmarks/shift_protocol.py`, committed before its first run. "
-        "Coverage: the true label is in the set; singleton-correct: the set is exactly the true "
-        "label.",
+        f"Command: {code(data['command'])} (preset {code(data['preset'])}, commit "
+        f"{code(data['commit'])}). Every figure is of a test side, looked at once to report; "
+        "the preset and each baseline's transform were chosen on the training sides' inner "
+        "folds (`benchmarks/select_robust.py`). Coverage: the true label is in the set; "
+        "singleton-correct: the set is exactly the true label; known emptied / known wrong: "
+        "known objects given the empty set / a non-empty set without their label.",
         "### Every method, mean and worst over the rotations",
         by_key(
             data["summary"],
@@ -304,41 +313,43 @@ def render_shift_protocol(data: Node) -> str:
                 col("coverage", pct, "mean/coverage"),
                 col("labels", fig, "mean/mean_labels"),
                 col("singleton-correct", pct, "mean/singleton_correct"),
+                col("known emptied", pct, "mean/known_emptied"),
+                col("known wrong", pct, "mean/known_wrong"),
+                col("worst known wrong", pct, "max_known_wrong"),
                 col("top-1", pct, "mean/top1"),
                 col("worst rotation", with_share, "worst_rotation"),
                 col("worst class", worst_class, "worst_class"),
             ],
         ),
-        "### Per rotation: the robust preset beside the top-1 baselines",
+        "### Per rotation: the robust preset beside the best baselines",
         by_key(
             rotations,
             "rotation",
             [
-                col("test objects", count, "methods/rbf robust/n"),
-                col("coverage", pct, "methods/rbf robust/coverage"),
-                col("labels", fig, "methods/rbf robust/mean_labels"),
-                col("singleton-correct", pct, "methods/rbf robust/singleton_correct"),
-                col("empty", pct, "methods/rbf robust/empty"),
-                col("top-1", pct, "methods/rbf robust/top1"),
-                col("k-NN top-1", pct, "methods/k-NN top-1/top1"),
-                col("1-NN log top-1", pct, "methods/1-NN log top-1/top1"),
-                col("worst class", with_share, "methods/rbf robust/worst_class"),
+                col("test objects", count, f"methods/{preset}/n"),
+                col("coverage", pct, f"methods/{preset}/coverage"),
+                col("labels", fig, f"methods/{preset}/mean_labels"),
+                col("known emptied", pct, f"methods/{preset}/known_emptied"),
+                col("known wrong", pct, f"methods/{preset}/known_wrong"),
+                col("top-1", pct, f"methods/{preset}/top1"),
+                col(f"{nn}", pct, f"methods/{nn}/top1"),
+                col("conformal SVM at equal labels", pct, f"methods/{equal}/coverage"),
+                col("worst class", with_share, f"methods/{preset}/worst_class"),
             ],
         ),
         "### Coverage per class, robust preset",
-        _per_class(rotations, "rbf robust"),
+        _per_class(rotations, preset),
         "### Unknown objects: leave-one-class-out, at the preset's own thresholds",
         by_key(
             rotations,
             "rotation",
             [
                 col(
-                    "hidden classes' objects given the empty set",
-                    pct,
-                    "loco/rbf robust/unknown_empty",
+                    "hidden classes' objects rejected", pct, "loco/default_threshold/unknown_empty"
                 ),
-                col("known coverage", pct, "loco/rbf robust/known_coverage"),
-                col("AUROC of the max score", fig, "loco/rbf robust/auroc"),
+                col("known coverage", pct, "loco/default_threshold/hit"),
+                col("known wrong", pct, "loco/default_threshold/wrong"),
+                col("AUROC of the max score", fig, f"loco/{preset}/auroc"),
                 col("AUROC, nearest-sample distance", fig, "loco/nearest-sample distance/auroc"),
             ],
         ),
@@ -348,8 +359,10 @@ def render_shift_protocol(data: Node) -> str:
             [
                 ("rotation", lambda h: text(h[0])),
                 ("object (class)", lambda h: f"{text(h[1]['object'])} ({text(h[1]['label'])})"),
+                ("method", lambda h: text(h[1]["method"])),
                 ("objects", lambda h: count(h[1]["n"])),
                 ("coverage", lambda h: pct(h[1]["coverage"])),
+                ("wrong singletons", lambda h: pct(h[1]["wrong_singletons"])),
                 ("empty set", lambda h: pct(h[1]["empty"])),
             ],
         ),
@@ -387,21 +400,88 @@ def _per_class(rotations: Node, method: str) -> str:
 
 
 def headline_shift_protocol(data: Node) -> list[Row]:
-    robust, knn = data["summary"]["rbf robust"], data["summary"]["k-NN top-1"]
+    robust = data["summary"][f"rbf {data['preset'].value}"]
+    nn_name = _baseline(data["summary"], "1-NN top-1")
+    nn = data["summary"][nn_name]
     return [
         Row(
             "Label sets on viewpoints never trained on (robust preset, every rotation)",
             f"true label in the set: {pct(robust['mean']['coverage'])} (mean), "
-            f"{fig(robust['mean']['mean_labels'])} labels per object",
+            f"{fig(robust['mean']['mean_labels'])} labels per object, wrong non-empty sets "
+            f"{pct(robust['mean']['known_wrong'])}",
             f"{pct(robust['worst_rotation'][1])} on {text(robust['worst_rotation'][0])}; "
             f"class {text(robust['worst_class'][0])} {pct(robust['worst_class'][2])}",
         ),
         Row(
-            "k-NN top-1 on the same rotations and features",
-            f"{pct(knn['mean']['top1'])} correct (mean)",
-            f"{pct(knn['worst_rotation'][1])} on {text(knn['worst_rotation'][0])}",
+            "One nearest neighbour, top-1, same rotations and features (its chosen transform)",
+            f"{pct(nn['mean']['top1'])} correct (mean)",
+            f"{pct(nn['worst_rotation'][1])} on {text(nn['worst_rotation'][0])}",
         ),
     ]
+
+
+def _each(items: Node, key: str) -> list[Node]:
+    """The entry ``key`` of every element of a JSON list."""
+    return [items[i][key] for i in range(len(items.value))]
+
+
+def render_select_robust(data: Node) -> str:
+    stage_a, stage_b = data["stage_A"], data["stage_B"]
+
+    def rows(stage: Node) -> str:
+        return table_of(
+            [stage["candidates"][i] for i in range(len(stage["candidates"].value))],
+            [
+                ("candidate", lambda c: text(c["name"])),
+                ("score (worst rotation loss)", lambda c: fig(c["score"], 4)),
+                ("worst rotation coverage",
+                 lambda c: pct(derived("min", _each(c["validation"], "coverage")))),
+                ("worst known wrong",
+                 lambda c: pct(derived("max", _each(c["validation"], "known_wrong")))),
+            ],
+        )  # fmt: skip
+
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side); the rule and its candidates are the docstring of "
+        "`benchmarks/select_robust.py`, committed before the run.",
+        f"### Representation and membership (chosen: {code(stage_a['chosen'])})",
+        rows(stage_a),
+        f"### Abstention (chosen: {code(stage_b['chosen'])})",
+        rows(stage_b),
+    )
+
+
+def render_bench_cascade(data: Node) -> str:
+    return paragraphs(
+        "Test sides of every rotation, the robust preset; the exact stage is the nearest kept "
+        "sample over every class, the cascade the sets first, then that stage among their "
+        "labels. Times per object in the same process (a shared machine: ratios only).",
+        by_key(
+            data["rotations"],
+            "rotation",
+            [
+                col("objects", count, "n"),
+                col("cascade top-1", pct, "cascade_top1"),
+                col("exact stage top-1", pct, "exact_top1"),
+                col("µs per object: sets", lambda n: fig(n, 1), "us_per_object/sets"),
+                col("cascade", lambda n: fig(n, 1), "us_per_object/cascade"),
+                col("exact stage", lambda n: fig(n, 1), "us_per_object/exact_stage"),
+            ],
+        ),
+    )
+
+
+def render_bench_classifier(data: Node) -> str:
+    return paragraphs(
+        f"The robust preset trained on the whole real benchmark ({count(data['n_train'])} "
+        f"objects, {count(data['n_classes'])} classes) on one core: training "
+        f"{fig(data['train_seconds'], 2)} s, model file {fig(data['model_bytes'], 0)} bytes; "
+        f"on {count(data['n_query'])} objects, `predict_set` {count(data['predict_set_per_s'])} "
+        f"and `predict` {count(data['predict_per_s'])} objects per second, scikit-learn's "
+        f"1-NN {count(data['one_nn_predict_per_s'])} in the same run (load average "
+        f"{fig(data['load_average'][0], 1)} on a shared machine: compare the ratio).",
+    )
 
 
 def render_segmented(data: Node) -> str:
@@ -692,7 +772,15 @@ SECTIONS: list[Section] = [
     Section(
         "Prediction speed of the classifier",
         ("bench_classifier.json",),
-        "python benchmarks/bench_classifier.py",
+        "NUMBA_NUM_THREADS=1 nice python benchmarks/bench_classifier.py --threads 1 "
+        "--data ../shared/data --real-only",
+        render_bench_classifier,
+    ),
+    Section(
+        "The cascade against the exact stage",
+        ("bench_cascade.json",),
+        "nice .venv/bin/python benchmarks/bench_cascade.py --data ../shared/data",
+        render_bench_cascade,
     ),
     Section(
         "The paper's experiment on one split",
@@ -701,6 +789,12 @@ SECTIONS: list[Section] = [
     ),
     Section(
         "How the robust preset was chosen",
+        ("select_robust.json",),
+        "nice .venv/bin/python benchmarks/select_robust.py --data ../shared/data",
+        render_select_robust,
+    ),
+    Section(
+        "How the previous robust preset was chosen",
         ("select_preset.json",),
         "nice .venv/bin/python benchmarks/select_preset.py --data ../shared/data",
         render_select_preset,
