@@ -23,14 +23,15 @@ Tables are anything with ``X``, ``labels``, ``objects`` and ``views`` columns (a
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from rgbd_rbf.classify import RBFSetClassifier
-from rgbd_rbf.datasets.splits import calibration_groups
 from rgbd_rbf.evaluation.metrics import set_metrics
 from rgbd_rbf.evaluation.rejection_curve import RejectionCurve, rejection_curve
+from rgbd_rbf.models.fitting import fit_table
 
 if TYPE_CHECKING:
     from rgbd_rbf.datasets.rotations import Rotation
@@ -76,8 +77,8 @@ def fit_like_train(
 ) -> RBFSetClassifier:
     """Fit ``RBFSetClassifier(**params)`` on ``rows`` as ``rgbd-rbf train`` does.
 
-    The calibration groups are those of :func:`rgbd_rbf.datasets.calibration_groups` of the
-    rows' objects and views.
+    Through `rgbd_rbf.models.fitting.fit_table`: the calibration groups are those of
+    :func:`rgbd_rbf.datasets.calibration_groups` of the rows' objects and views.
 
     Examples
     --------
@@ -89,9 +90,15 @@ def fit_like_train(
     >>> fit_like_train({}, t, np.arange(4)).classes_.tolist()
     ['a', 'b']
     """
-    groups = calibration_groups(table.objects[rows], table.views[rows])
-    y = np.asarray(table.labels[rows]).astype(str)
-    return RBFSetClassifier(**params).fit(table.X[rows], y, groups=groups)
+    # one place says how train fits: models.fitting (the paper preset adds no parameter)
+    chosen = SimpleNamespace(
+        X=table.X[rows],
+        y=np.asarray(table.labels[rows]).astype(str),
+        objects=table.objects[rows],
+        views=table.views[rows],
+    )
+    model: RBFSetClassifier = fit_table(chosen, preset="paper", **params)
+    return model
 
 
 def relative_folds(rotation: Rotation) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -276,8 +283,8 @@ def shortfall(val: dict[str, Any], targets: dict[str, float] = TARGETS) -> float
 
     Examples
     --------
-    >>> shortfall({"coverage": 0.95, "worst_class": ["box", 0.80], "mean_labels": 1.10})
-    0.12000000000000011
+    >>> round(shortfall({"coverage": 0.95, "worst_class": ["box", 0.80], "mean_labels": 1.10}), 6)
+    0.12
     """
     worst = val["worst_class"][1] if val["worst_class"] else 0.0
     return float(
