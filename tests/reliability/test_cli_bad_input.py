@@ -15,6 +15,7 @@ from fuzz import targets
 
 from rgbd_rbf import RBFSetClassifier, save_model
 from rgbd_rbf.cli import main
+from rgbd_rbf.datasets import DEFAULT_SETTINGS
 
 TESTS = Path(__file__).resolve().parents[1]
 FRAME = TESTS / "data/images/frame_20121214T142255.814212_depth.tiff"
@@ -46,7 +47,8 @@ SUFFIX = {"frame": ".pcd", "model": ".npz", "manifest": ".csv", "intrinsics": ".
 @pytest.fixture(scope="module")
 def model_path(tmp_path_factory):
     x, y = targets.real_signatures()
-    return save_model(RBFSetClassifier().fit(x, y), tmp_path_factory.mktemp("m") / "model.npz")
+    path = tmp_path_factory.mktemp("m") / "model.npz"
+    return save_model(RBFSetClassifier().fit(x, y), path, settings=DEFAULT_SETTINGS)
 
 
 def _bad_file(folder: Path, kind: str, problem: str, model: Path) -> Path:

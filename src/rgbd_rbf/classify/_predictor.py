@@ -14,7 +14,16 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ._decision import class_scores, decide, label_dtype, label_sets, novelty
+from ._decision import (
+    can_cap,
+    cascade_labels,
+    class_scores,
+    decide,
+    exemplar_distances,
+    label_dtype,
+    label_sets,
+    novelty,
+)
 from ._params import Options
 from ._state import ClassifierState
 
@@ -128,7 +137,7 @@ class SetPredictor:
         >>> p.novelty_score([[2.0]]).round(3).tolist()
         [1.9]
         """
-        return novelty(self.state, self.check(X))
+        return novelty(self.state, self.options, self.check(X))
 
     def predict_set(self, X: Any) -> np.ndarray:
         """Label sets ``(n, n_classes)`` bool (see `RBFSetClassifier.predict_set`).
@@ -146,6 +155,9 @@ class SetPredictor:
     def predict(self, X: Any) -> np.ndarray:
         """Largest-score label, or ``outlier_label`` when no class accepts, ``(n,)``.
 
+        With ``cascade``: among the set's labels, the class of the nearest exemplar (the
+        nearest exemplar of any class for an empty set, unless ``outlier_label``).
+
         Examples
         --------
         >>> from rgbd_rbf.classify import Options, RBFSetClassifier
@@ -154,8 +166,20 @@ class SetPredictor:
         >>> p.predict([[5.0]]).tolist()
         ['b']
         """
-        sets, scores = decide(self.state, self.options, self.check(X))
-        labels: np.ndarray = self.state.classes[np.argmax(scores, axis=1)]
+        points = self.check(X)
+        state, options = self.state, self.options
+        # computed once; capped, they are exact on every non-empty set's classes
+        near = exemplar_distances(state, options, points, for_sets=True)
+        sets, scores = decide(state, options, points, near)
+        empty = ~sets.any(axis=1)
+        if near is not None and can_cap(options) and empty.any():  # these need exact ones
+            near[empty] = exemplar_distances(state, options, points[empty])
+            scores[empty] = decide(state, options, points[empty], near[empty])[1]
+        if options.cascade:  # the exact stage: the nearest exemplar among the set's labels
+            best = cascade_labels(state, options, points, sets, near)
+        else:
+            best = np.argmax(scores, axis=1)
+        labels: np.ndarray = self.state.classes[best]
         outlier = self.options.outlier_label
         if outlier is None:
             return labels
