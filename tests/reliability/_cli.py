@@ -94,6 +94,11 @@ def organized_pcd(path: Path, xyz: np.ndarray | None = None) -> Path:
 def small_model(path: Path) -> Path:
     """A fitted model file (random 12-number signatures of two classes)."""
     from rgbd_rbf import RBFSetClassifier, save_model
+    from rgbd_rbf.datasets import DEFAULT_SETTINGS
 
     rng = np.random.default_rng(0)
-    return save_model(RBFSetClassifier().fit(rng.normal(size=(20, 12)), ["a", "b"] * 10), path)
+    return save_model(
+        RBFSetClassifier().fit(rng.normal(size=(20, 12)), ["a", "b"] * 10),
+        path,
+        settings=DEFAULT_SETTINGS,  # what the commands read a model with
+    )

@@ -95,8 +95,9 @@ def _run(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str,
 @pytest.mark.parametrize("layout", ["clouds", "depth PNGs"])
 def test_watch_cli_reports_blank_frames_and_goes_on(tmp_path, capsys, model, layout):
     from rgbd_rbf import save_model
+    from rgbd_rbf.datasets import DEFAULT_SETTINGS
 
-    model_file = save_model(model, tmp_path / "m.npz")
+    model_file = save_model(model, tmp_path / "m.npz", settings=DEFAULT_SETTINGS)
     make = _cloud_folder if layout == "clouds" else _depth_folder
     folder = make(tmp_path / "frames")
     before = _snapshot([folder])
@@ -120,9 +121,10 @@ def test_watch_record_and_rerun_keep_blank_frames(tmp_path, capsys, model):
     from rosbags.rosbag2 import Reader
 
     from rgbd_rbf import save_model
+    from rgbd_rbf.datasets import DEFAULT_SETTINGS
     from rgbd_rbf.ros.typestore import detection_typestore
 
-    model_file = save_model(model, tmp_path / "m.npz")
+    model_file = save_model(model, tmp_path / "m.npz", settings=DEFAULT_SETTINGS)
     folder = _cloud_folder(tmp_path / "frames")
     record, rrd = tmp_path / "detections", tmp_path / "run.rrd"
     argv = ["watch", str(folder), "-m", str(model_file), "-q"]
@@ -145,8 +147,9 @@ def test_watch_bag_starting_with_blank_depth_goes_on(tmp_path, capsys, model, st
     pytest.importorskip("rosbags")
     from _bag_writer import RawFrame, write_bag
     from rgbd_rbf import save_model
+    from rgbd_rbf.datasets import DEFAULT_SETTINGS
 
-    model_file = save_model(model, tmp_path / "m.npz")
+    model_file = save_model(model, tmp_path / "m.npz", settings=DEFAULT_SETTINGS)
     colour = np.full((H, W, 3), 128, np.uint8)
     scene_mm = (scene_xyz()[..., 2] * 1000).astype(np.uint16)
     blank_mm = np.zeros((H, W), np.uint16)  # a RealSense's first frames

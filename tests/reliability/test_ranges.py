@@ -92,9 +92,11 @@ def test_a_file_name_with_a_newline_gives_one_line(tmp_path, model, capsys):
 
 def test_labels_with_control_characters_are_escaped(tmp_path, frame, capsys):
     from rgbd_rbf import RBFSetClassifier, save_model
+    from rgbd_rbf.datasets import DEFAULT_SETTINGS
 
     x = np.random.default_rng(0).normal(size=(20, 12))
-    odd = save_model(RBFSetClassifier().fit(x, ["cup\nevil", "mug\u202elive"] * 10), tmp_path / "o")
+    fitted = RBFSetClassifier().fit(x, ["cup\nevil", "mug\u202elive"] * 10)
+    odd = save_model(fitted, tmp_path / "o", settings=DEFAULT_SETTINGS)
     result = run(["classify", odd, frame], capsys)
     assert result.code == 0, result.err
     assert "\u202e" not in result.out
