@@ -235,7 +235,7 @@ def test_train_presets_and_metadata(tmp_path):
     assert main(["train", MANIFEST, "-o", str(paper), "--preset", "paper", "-q"]) == 0
     assert main(["train", MANIFEST, "-o", str(paper_feat), "--preset", "paper",
                  "--paper-features", "-q"]) == 0  # fmt: skip
-    assert load_model(robust).novelty == "nearest-node"  # the robust preset is the default
+    assert load_model(robust).novelty == "nearest-exemplar"  # the robust preset is the default
     assert load_model(robust).coverage == 0.99
     assert load_model(paper).get_params() == load_model(paper_feat).get_params()
     assert load_model(paper).coverage is None and load_model(paper).combine == "and"
@@ -278,4 +278,4 @@ def test_every_model_reading_command_uses_the_models_signature(tmp_path):
     assert main(["train", MANIFEST, "-o", str(out), "--paper-features", "-q"]) == 0
     model, metadata, settings = c.model_and_settings(argparse.Namespace(), str(out))
     assert settings == PAPER_SETTINGS and metadata["preset"] == "robust"
-    assert model.coverage == 0.99 and model.novelty_coverage == 0.97
+    assert model.coverage == 0.99 and model.novelty_coverage == 0.99

@@ -181,8 +181,11 @@ def _rewrite(path, out, *, margin=None, version=None, drop=False):
 
 def test_version_2_file_loads_with_the_rule_off(tmp_path):
     X, y, groups = _blobs()
-    clf = RBFSetClassifier.from_preset("robust", relative_margin=None, novelty=None)
-    clf.fit(X, y, groups=groups)  # (format 2 predates the novelty test too)
+    # format 2 predates the novelty test, the exemplars and the fitted log columns too
+    old = {"relative_margin": None, "novelty": None, "exemplars": None, "membership": "nodes",
+           "shape_transform": "log"}  # fmt: skip
+    clf = RBFSetClassifier.from_preset("robust", **old)
+    clf.fit(X, y, groups=groups)
     path = save_model(clf, tmp_path / "m.npz")
     loaded = load_model(_rewrite(path, tmp_path / "v2.npz", version=2, drop=True))
     assert loaded.relative_margin_ == np.inf

@@ -61,12 +61,11 @@ def exemplar_calibration_scores(
 
     Examples
     --------
-    >>> from rgbd_rbf.rbf import GaussianRBFNetwork
     >>> a = ClassModel([], np.zeros(1), np.ones(1), np.ones(1), 1.0, exemplars=np.array([[0.0]]))
     >>> b = ClassModel([], np.zeros(1), np.ones(1), np.ones(1), 1.0, exemplars=np.array([[5.0]]))
-    >>> exemplar_calibration_scores(np.array([[1.0], [4.0]]), [np.array([9.0]), np.array([9.0])],
+    >>> exemplar_calibration_scores(np.array([[1.0], [4.0]]), [np.array([2.0]), np.array([9.0])],
     ...     [np.array([0]), np.array([1])], [a, b], np.array([0])).tolist()
-    [9.0, 4.0]
+    [2.0, 4.0]
     """
     parts = []
     for k, (dist, rows) in enumerate(zip(own, index, strict=True)):

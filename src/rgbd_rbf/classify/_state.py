@@ -394,7 +394,7 @@ class ClassifierState:
         >>> from rgbd_rbf.classify import RBFSetClassifier
         >>> state = RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"]).state_
         >>> sorted(state.to_arrays())[:3]
-        ['centers_0_0', 'learned_calibration_scale', 'learned_class_scale']
+        ['centers_0_0', 'exemplars_0', 'learned_calibration_scale']
         """
         arrays = {
             "learned_input_shift": np.asarray(self.input_shift, dtype=np.float64),
@@ -440,7 +440,7 @@ class ClassifierState:
         >>> from rgbd_rbf.classify import RBFSetClassifier
         >>> clf = RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"])
         >>> layout = clf.state_.layout()
-        >>> again = ClassifierState.from_arrays(clf.state_.to_arrays(), layout, Options(), 4)
+        >>> again = ClassifierState.from_arrays(clf.state_.to_arrays(), layout, Options(), 5)
         >>> again.networks[0][0].weights_.tolist() == clf.networks_[0][0].weights_.tolist()
         True
         """

@@ -117,7 +117,13 @@ class ColumnLog(TransformerMixin, BaseEstimator):  # type: ignore[misc, unused-i
         self.kind = kind
 
     def fit(self, X: np.ndarray, y: Any = None) -> ColumnLog:
-        """Choose the columns (fitted only for ``"log-positive"``)."""
+        """Choose the columns (fitted only for ``"log-positive"``).
+
+        Examples
+        --------
+        >>> ColumnLog("log-positive").fit(np.array([[1.0, -1.0]])).columns_.tolist()
+        [0]
+        """
         X = np.asarray(X, dtype=np.float64)
         if self.kind not in BASELINE_TRANSFORMS:
             raise InputError(f"kind must be one of {list(BASELINE_TRANSFORMS)}; got {self.kind!r}")
@@ -129,7 +135,14 @@ class ColumnLog(TransformerMixin, BaseEstimator):  # type: ignore[misc, unused-i
         return self
 
     def transform(self, X: np.ndarray) -> np.ndarray:
-        """Return a copy of X with ``ln(max(x, 1e-12))`` in the chosen columns."""
+        """Return a copy of X with ``ln(max(x, 1e-12))`` in the chosen columns.
+
+        Examples
+        --------
+        >>> X = np.array([[np.e, -1.0]])
+        >>> ColumnLog("log-positive").fit(X).transform(X).tolist()
+        [[1.0, -1.0]]
+        """
         out = np.array(X, dtype=np.float64, copy=True)
         cols = self.columns_
         out[:, cols] = np.log(np.maximum(out[:, cols], _LOG_FLOOR))

@@ -63,7 +63,16 @@ KNOWN_FLOOR = 0.95
 
 
 class LabelledTable(Protocol):
-    """What the protocol reads of a table: ``X (n, F)`` float and ``(n,)`` str columns."""
+    """What the protocol reads of a table: ``X (n, F)`` float and ``(n,)`` str columns.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.datasets import compute_features, load_sample_manifest
+    >>> table: LabelledTable = compute_features(load_sample_manifest(), cache=False,
+    ...                                         progress=False)
+    >>> table.X.shape[0] == len(table.labels) == len(table.objects) == len(table.views)
+    True
+    """
 
     X: np.ndarray
     labels: np.ndarray
@@ -276,8 +285,8 @@ def shortfall(val: dict[str, Any], targets: dict[str, float] = TARGETS) -> float
 
     Examples
     --------
-    >>> shortfall({"coverage": 0.95, "worst_class": ["box", 0.80], "mean_labels": 1.10})
-    0.12000000000000011
+    >>> round(shortfall({"coverage": 0.95, "worst_class": ["box", 0.80], "mean_labels": 1.10}), 6)
+    0.12
     """
     worst = val["worst_class"][1] if val["worst_class"] else 0.0
     return float(
@@ -386,14 +395,31 @@ class PooledRejection:
     def add(
         self, score: np.ndarray, unknown: np.ndarray, hit: np.ndarray, empty: np.ndarray
     ) -> None:
-        """Add the ``(n,)`` arrays of one hidden class (see `rejection_curve`)."""
+        """Add the ``(n,)`` arrays of one hidden class (see `rejection_curve`).
+
+        Examples
+        --------
+        >>> p = PooledRejection()
+        >>> p.add(np.array([0.9]), np.array([False]), np.array([True]), np.array([False]))
+        >>> len(p.score)
+        1
+        """
         self.score.append(score)
         self.unknown.append(unknown)
         self.hit.append(hit)
         self.empty.append(empty)
 
     def curve(self) -> RejectionCurve:
-        """Return the trade-off curve of every object added."""
+        """Return the trade-off curve of every object added.
+
+        Examples
+        --------
+        >>> p = PooledRejection()
+        >>> p.add(np.array([0.9, 0.1]), np.array([False, True]), np.array([True, False]),
+        ...       np.array([False, False]))
+        >>> p.curve().auroc
+        1.0
+        """
         parts = (self.score, self.unknown, self.hit, self.empty)
         return rejection_curve(*(np.concatenate(p) for p in parts))
 

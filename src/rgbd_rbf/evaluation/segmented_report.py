@@ -23,7 +23,16 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def segmented_markdown(result: dict[str, Any]) -> str:
-    """Render the segmented protocol's result (its JSON, as a dict) as Markdown."""
+    """Render the segmented protocol's result (its JSON, as a dict) as Markdown.
+
+    Examples
+    --------
+    >>> import json, pathlib, rgbd_rbf
+    >>> repo = pathlib.Path(rgbd_rbf.__file__).parents[2]  # a source checkout
+    >>> result = json.loads((repo / "benchmarks/shift_protocol_segmented.json").read_text())
+    >>> segmented_markdown(result).splitlines()[0]
+    '# Recognition on segmented regions — shift protocol rotations'
+    """
     preset = f"rbf {result['preset']}"
     lines = [
         "# Recognition on segmented regions — shift protocol rotations",
