@@ -46,6 +46,7 @@ from rgbd_rbf.evaluation.metrics import (
     set_metrics,
     top1_accuracy,
 )
+from rgbd_rbf.evaluation.model_evaluation import Evaluation, evaluate, report_text
 from rgbd_rbf.evaluation.protocol import (
     KNOWN_FLOOR,
     PooledRejection,
@@ -89,6 +90,7 @@ __all__ = [
     "SWEEP_COLUMNS",
     "BaselineRow",
     "ColumnLog",
+    "Evaluation",
     "ExperimentResult",
     "FoldConformalClassifier",
     "PlaneAgreement",
@@ -110,6 +112,7 @@ __all__ = [
     "conformal_quantile",
     "default_coefficients",
     "draw_view_groups",
+    "evaluate",
     "evaluate_fused",
     "fit_like_train",
     "format_baselines",
@@ -127,6 +130,7 @@ __all__ = [
     "rejection_curve",
     "rejection_table",
     "relative_folds",
+    "report_text",
     "run_experiment",
     "segmentation_quality",
     "set_errors",

@@ -23,14 +23,15 @@ Tables are anything with ``X``, ``labels``, ``objects`` and ``views`` columns (a
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from rgbd_rbf.classify import RBFSetClassifier
-from rgbd_rbf.datasets.splits import calibration_groups
 from rgbd_rbf.evaluation.metrics import set_metrics
 from rgbd_rbf.evaluation.rejection_curve import RejectionCurve, rejection_curve
+from rgbd_rbf.models.fitting import fit_table
 
 if TYPE_CHECKING:
     from rgbd_rbf.datasets.rotations import Rotation
@@ -85,8 +86,8 @@ def fit_like_train(
 ) -> RBFSetClassifier:
     """Fit ``RBFSetClassifier(**params)`` on ``rows`` as ``rgbd-rbf train`` does.
 
-    The calibration groups are those of :func:`rgbd_rbf.datasets.calibration_groups` of the
-    rows' objects and views.
+    Through `rgbd_rbf.models.fitting.fit_table`: the calibration groups are those of
+    :func:`rgbd_rbf.datasets.calibration_groups` of the rows' objects and views.
 
     Examples
     --------
@@ -98,9 +99,15 @@ def fit_like_train(
     >>> fit_like_train({}, t, np.arange(4)).classes_.tolist()
     ['a', 'b']
     """
-    groups = calibration_groups(table.objects[rows], table.views[rows])
-    y = np.asarray(table.labels[rows]).astype(str)
-    return RBFSetClassifier(**params).fit(table.X[rows], y, groups=groups)
+    # one place says how train fits: models.fitting (the paper preset adds no parameter)
+    chosen = SimpleNamespace(
+        X=table.X[rows],
+        y=np.asarray(table.labels[rows]).astype(str),
+        objects=table.objects[rows],
+        views=table.views[rows],
+    )
+    model: RBFSetClassifier = fit_table(chosen, preset="paper", **params)
+    return model
 
 
 def relative_folds(rotation: Rotation) -> list[tuple[np.ndarray, np.ndarray]]:
