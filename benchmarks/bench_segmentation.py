@@ -1,4 +1,4 @@
-"""Speed of back-projection, support-plane removal and depth-gap segmentation (issue 5).
+"""Speed of back-projection, support-plane removal and depth-gap segmentation.
 
 Run: ``python benchmarks/bench_segmentation.py [--repeats 50]`` from the repository root.
 One core (the process is pinned to CPU 0 where the OS allows). For each frame: min and median

@@ -1,4 +1,4 @@
-"""Choose the default preset and the fusion fallback by nested validation (issue 13).
+"""Choose the default preset and the fusion fallback by nested validation.
 
 Written and committed **before** it was run: the commit that adds this file precedes every
 figure it produces, and no test side of any rotation is read here.

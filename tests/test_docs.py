@@ -197,20 +197,12 @@ TEXT_PLACES = [
 FORBIDDEN = re.compile(
     r"\bsessions?\b|\bhelpers?\b|\bround\s+\d+|\bissues?\s+#?\d+|\bissue\s+#\d+", re.IGNORECASE
 )
-#: files being rewritten in other parts of the project at the moment, cleaned there; a path
+#: the segmentation files being rewritten for the clutter benchmark at the moment; a path
 #: that no longer exists is ignored
 PENDING: frozenset[str] = frozenset(
     {
         "benchmarks/bench_clutter.py",
         "benchmarks/bench_convexity.py",
-        "benchmarks/bench_segmentation.py",
-        "benchmarks/select_preset.py",
-        "benchmarks/shift_protocol.md",
-        "benchmarks/shift_protocol.py",
-        "benchmarks/shift_protocol_before.md",
-        "benchmarks/shift_report.py",
-        "src/rgbd_rbf/classify/_presets.py",
-        "src/rgbd_rbf/datasets/rotations.py",
         "src/rgbd_rbf/segmentation/_components.py",
         "src/rgbd_rbf/segmentation/_convexity_kernels.py",
         "src/rgbd_rbf/segmentation/_occlusion.py",

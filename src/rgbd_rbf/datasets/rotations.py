@@ -1,6 +1,6 @@
 """Rotations of the honest split: every held-out side in turn, with nested inner folds.
 
-One split, looked at and tuned to, flatters whatever was tuned on it (issue 13). The
+One split, looked at and tuned to, flatters whatever was tuned on it. The
 rotations here hold out, in turn, every part of the data that the honest split keeps apart,
 and give each training side its own **inner folds** built by the same rule, so that a
 default can be chosen by validation inside the training side only (nested validation).
