@@ -197,18 +197,12 @@ TEXT_PLACES = [
 FORBIDDEN = re.compile(
     r"\bsessions?\b|\bhelpers?\b|\bround\s+\d+|\bissues?\s+#?\d+|\bissue\s+#\d+", re.IGNORECASE
 )
-#: the segmentation files being rewritten for the clutter benchmark at the moment; a path
+#: the clutter benchmark's scripts, being rewritten at the moment; a path
 #: that no longer exists is ignored
 PENDING: frozenset[str] = frozenset(
     {
         "benchmarks/bench_clutter.py",
         "benchmarks/bench_convexity.py",
-        "src/rgbd_rbf/segmentation/_components.py",
-        "src/rgbd_rbf/segmentation/_convexity_kernels.py",
-        "src/rgbd_rbf/segmentation/_occlusion.py",
-        "src/rgbd_rbf/segmentation/_support_kernels.py",
-        "src/rgbd_rbf/segmentation/convexity.py",
-        "src/rgbd_rbf/segmentation/supports.py",
     }
 )
 

@@ -109,7 +109,7 @@ def _first_pass(
 
     An earlier pixel is valid exactly when it holds a label (≥ 1), so no validity image is
     needed; a neighbour with the pixel's current label needs neither distance nor union.
-    The 4-neighbour body is written out: moving it into a helper called per pixel made this
+    The 4-neighbour body is written out: moving it into a function called per pixel made this
     loop 5-7× slower under numba.
     """
     height, width = labels.shape

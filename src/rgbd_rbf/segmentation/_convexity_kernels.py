@@ -55,7 +55,7 @@ def gap_prefix(
     of row r for j < c; ``cols[r, c]`` the same down column c for rows above r. The stretch
     from (r, c0) to (r, c1) is unbroken when ``rows[r, c1] == rows[r, c0]``. One raster pass
     writes both (the row above is still in cache when a pixel's upper link is read; the
-    body is written out because a helper called per pixel made the pass 10× slower).
+    body is written out because a function called per pixel made the pass 10× slower).
     """
     height, width = rows.shape
     for r in range(height):
@@ -273,7 +273,7 @@ def _ring(
 
     A candidate takes the label of its first labelled neighbour within ``sqrt(lim2)``, in the
     order left, up, right, down. The pixels labelled are written first in ``todo``. The
-    neighbour tests are written out (a helper called per candidate made the rings 2× slower).
+    neighbour tests are written out (a function called per candidate made the rings 2× slower).
     """
     for k in range(m):
         i = cand[k]

@@ -1,4 +1,4 @@
-"""Compiled helpers of `supports` (private): grid cell areas and the supports' patches.
+"""Compiled kernels of `supports` (private): grid cell areas and the supports' patches.
 
 `largest_patch` and `band_touching` find one connected component by a breadth-first walk
 from given pixels, so they cost the pixels they reach, not the frame. They give the same

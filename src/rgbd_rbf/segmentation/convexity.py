@@ -1,4 +1,4 @@
-"""Regions that part touching objects: depth gaps plus concave creases (issue 14).
+"""Regions that part touching objects: depth gaps plus concave creases.
 
 Two boxes that touch meet in a concave crease; a box's own edges are convex. This is the
 idea of LCCP (locally convex connected patches, Stein et al., CVPR 2014) on the organized

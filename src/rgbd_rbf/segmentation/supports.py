@@ -1,4 +1,4 @@
-"""Every support surface out: the floor or table, and the smaller ones above it (issue 14).
+"""Every support surface out: the floor or table, and the smaller ones above it.
 
 The dominant plane (RANSAC, as `remove_support_plane`) is removed first, with the points
 below it. When it faces the camera's up direction it gives ``up``, the direction all other
