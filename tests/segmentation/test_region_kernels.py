@@ -1,11 +1,11 @@
-"""`label_seeds` and `label_leftovers` label components as `label_components` does."""
+"""`label_leftovers` labels components as `label_components` does."""
 
 import numpy as np
 import pytest
 
 from rgbd_rbf.io import read_pcd
 from rgbd_rbf.segmentation._components import label_components
-from rgbd_rbf.segmentation._region_kernels import label_leftovers, label_seeds
+from rgbd_rbf.segmentation._region_kernels import label_leftovers
 
 GAP = np.float32(0.01)
 
@@ -51,42 +51,3 @@ def test_leftovers_equal_label_components_on_real_frames(shared_data, name):
     want, k_want = _reference(xyz, ok, labels, 3)
     assert k == k_want > 100
     assert np.array_equal(got, want)
-
-
-def _seeds(xyz, mask, min_size):
-    labels = np.full(mask.shape, 7, np.int32)  # written whole
-    queue = np.empty(mask.size, np.int64)
-    k = label_seeds(
-        xyz.reshape(-1), mask.ravel(), labels.ravel(), mask.shape[1], GAP, min_size, queue
-    )
-    return labels, k
-
-
-def _seeds_reference(xyz, mask, min_size):
-    labels = np.empty(mask.shape, np.int32)
-    parent = np.empty(mask.size + 1, np.int32)
-    k = label_components(xyz, mask, True, GAP, False, False, min_size, -1, labels, parent)
-    return labels, k
-
-
-@pytest.mark.parametrize("min_size", [1, 3, 50])
-def test_seeds_equal_label_components_with_the_size_filter(shared_data, min_size):
-    xyz = np.ascontiguousarray(read_pcd(shared_data / "osd-mosd-pcl/test/test0.pcd").xyz)
-    mask = np.isfinite(xyz).all(axis=2) & (
-        np.random.default_rng(min_size).random(xyz.shape[:2]) < 0.6
-    )
-    got, k = _seeds(xyz, mask, min_size)
-    want, k_want = _seeds_reference(xyz, mask, min_size)
-    assert k == k_want > 0
-    assert np.array_equal(got, want)
-
-
-def test_seeds_drop_small_components_between_kept_ones():
-    xyz = np.zeros((3, 9, 3), np.float32)
-    mask = np.zeros((3, 9), bool)
-    mask[:, 0:3] = True  # 9 pixels
-    mask[1, 4] = True  # 1 pixel, dropped
-    mask[:, 6:9] = True  # 9 pixels
-    got, k = _seeds(xyz, mask, 2)
-    assert k == 2 and got[1, 4] == 0 and got[0, 0] == 1 and got[0, 8] == 2
-    assert np.array_equal(got, _seeds_reference(xyz, mask, 2)[0])

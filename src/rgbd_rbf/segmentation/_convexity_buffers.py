@@ -28,6 +28,7 @@ class CropArrays:
     rows, cols, labels : (h, w) int32
     normals : (h * w, 3) float32
     queue : (h * w,) int64
+    parent : (h * w + 1,) int32
     """
 
     points: NDArray[np.float32]
@@ -40,6 +41,7 @@ class CropArrays:
     labels: NDArray[np.int32]
     normals: NDArray[np.float32]
     queue: NDArray[np.int64]
+    parent: NDArray[np.int32]
 
 
 class ConvexityBuffers:
@@ -59,6 +61,7 @@ class ConvexityBuffers:
         self._b1 = np.empty(4 * size, dtype=np.bool_)  # mask, ok, has_normal, seeds
         self._i4 = np.empty(3 * size, dtype=np.int32)  # rows, cols, labels
         self._queue = np.empty(size, dtype=np.int64)
+        self._parent = np.empty(size + 1, dtype=np.int32)  # union-find of the seeds' labels
 
     def crop(self, h: int, w: int) -> CropArrays:
         """Return views of the buffers shaped for an ``(h, w)`` crop (``h * w <= size``)."""
@@ -77,6 +80,7 @@ class ConvexityBuffers:
             cols=i4[n : 2 * n].reshape(h, w),
             labels=i4[2 * n : 3 * n].reshape(h, w),
             queue=self._queue[:n],
+            parent=self._parent[: n + 1],
         )
 
 

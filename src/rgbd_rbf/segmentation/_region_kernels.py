@@ -1,10 +1,10 @@
 """Compiled region labelling of the convexity segmentation (private; see `convexity`).
 
-Seeds and leftover pixels are labelled by breadth-first walks from a raster scan, so each
-costs the pixels it reaches; a walk joins neighbours by `_components._close` (the depth gap of
-`label_components`, symmetric), so it reaches exactly a union-find's component and the labels
-are `label_components`' (tested). `finish_regions` then drops small regions and renumbers in
-raster order. No ``fastmath``, as every kernel of the package.
+Leftover pixels (what no seed reached) are labelled by breadth-first walks from a raster
+scan, so each costs the pixels it reaches; a walk joins neighbours by `_components._close`
+(the depth gap of `label_components`, symmetric), so it reaches exactly a union-find's
+component and the labels are `label_components`' (tested). `finish_regions` then drops small
+regions and renumbers in raster order. No ``fastmath``, as every kernel of the package.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 from rgbd_rbf._runtime.kernels import kernel
 from rgbd_rbf.segmentation._components import _close
 
-__all__ = ["finish_regions", "label_leftovers", "label_seeds"]
+__all__ = ["finish_regions", "label_leftovers"]
 
 
 @kernel()
@@ -52,43 +52,6 @@ def _walk(
                 queue[top] = j
                 top += 1
     return top
-
-
-@kernel("f4[::1], b1[::1], i4[::1], i8, f4, i8, i8[::1]")
-def label_seeds(
-    xyz3: np.ndarray,
-    seeds: np.ndarray,
-    labels: np.ndarray,
-    width: int,
-    gap: np.float32,
-    min_size: int,
-    queue: np.ndarray,
-) -> int:
-    """Label the depth-gap components of ``seeds`` with ``min_size`` pixels or more, 1..R.
-
-    The labels are `label_components`' on the mask ``seeds`` with that size filter
-    (4-connected, numbered in raster order of their first pixel): a raster scan starts a
-    walk at each seed pixel not yet reached, so the cost is one scan plus the seed pixels,
-    not a union-find's three passes over the frame. ``xyz3`` (3·N,) float32 flat points,
-    ``seeds`` (N,) bool (pixels with a point), ``labels`` (N,) int32 written whole;
-    ``queue`` (N,) int64 scratch. Returns R.
-    """
-    labels[:] = 0
-    small = 0  # the pixels of small components stay in queue[:small], each walk follows them
-    k = 0
-    for s in range(labels.size):
-        if labels[s] != 0 or not seeds[s]:
-            continue
-        end = _walk(xyz3, seeds, labels, width, gap, s, -1, queue, small)
-        if end - small >= min_size:
-            k += 1
-            for q in range(small, end):
-                labels[queue[q]] = k
-        else:  # stays −1 (never walked again) until the end
-            small = end
-    for q in range(small):
-        labels[queue[q]] = 0
-    return k
 
 
 @kernel("f4[::1], b1[::1], i4[::1], i8, f4, i8, i8[::1]")

@@ -31,8 +31,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError
+from rgbd_rbf.segmentation import _components, _region_kernels
 from rgbd_rbf.segmentation import _convexity_kernels as kernels
-from rgbd_rbf.segmentation import _region_kernels
 from rgbd_rbf.segmentation._convexity_buffers import ConvexityBuffers, CropArrays, usable_box
 from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation.regions import _check_cloud
@@ -321,11 +321,12 @@ def _segment_crop(
     kernels.seed_mask(flat, normals, has_normal, crop.rows, crop.cols, reach, cos_max, crop.seeds)
     labels = crop.labels
     lab = labels.ravel()
-    queue = crop.queue  # only the walks' pixels are written
+    queue = crop.queue  # only the leftovers' walks write it
     # seed components under min_seed pixels get 0, the others 1..n (their numbers do not
-    # matter: growing compares labels only, and `finish_regions` renumbers)
-    n = _region_kernels.label_seeds(
-        points.reshape(-1), crop.seeds.ravel(), lab, w, gap, min_seed, queue
+    # matter: growing compares labels only, and `finish_regions` renumbers); a two-pass
+    # union-find, which on frames full of seeds beat walks from each (1.6× on the desk)
+    n = _components.label_components(
+        points, crop.seeds, True, gap, False, False, min_seed, -1, labels, crop.parent
     )
     kernels.grow_regions(lab, flat, okf, w, gap * gap, iterations)
     # what no seed reached (small frames, objects without a normal anywhere) keeps its
