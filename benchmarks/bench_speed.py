@@ -302,7 +302,7 @@ def _measure(frames, model, single, lccp, args) -> dict:
         xyz, usable, stage_ms = _stages(frame, model, args.repeats)
         stages = {k: round(statistics.median(v), 3) for k, v in stage_ms.items()}
         entry["default"]["stages_cpu_ms"] = stages
-        segmentation = stages["supports"] + stages["regions"]
+        segmentation = round(stages["supports"] + stages["regions"], 3)
         entry["segmentation_cpu_ms"] = {"regions": stages["regions"], "with_supports": segmentation}
         if lccp is not None:
             lccp_ms = lccp.cpu_ms(name, xyz, frame.color, usable, args.lccp_repeats)
