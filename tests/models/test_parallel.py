@@ -99,7 +99,7 @@ def test_dask_local_cluster_equals_serial(sample, serial_table, tmp_path):
     want = compute_features(subset, cache=False, progress=False)
     with (
         distributed.LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
         ) as cluster,
         distributed.Client(cluster) as client,
     ):

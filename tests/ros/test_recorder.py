@@ -83,7 +83,7 @@ def test_record_refuses_an_existing_bag(sample_model_path, tmp_path, capsys):
     (tmp_path / "out").mkdir()
     args = ["watch", str(tmp_path / "frames"), "--model", str(sample_model_path)]
     assert main([*args, "--record", str(tmp_path / "out")]) == 2
-    assert "exists; --record writes a new bag folder" in capsys.readouterr().err
+    assert "exists; --record writes a new folder" in capsys.readouterr().err
     with pytest.raises(InputError, match=r"record storage must be one of \['mcap', 'sqlite3'\]"):
         DetectionRecorder(tmp_path / "new", storage="bag")
 

@@ -53,7 +53,7 @@ def dask_client(address: str, n_workers: int | None = None) -> Iterator[Any]:
             n_workers=n_workers or os.cpu_count() or 1,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            dashboard_address=":0",  # a free port: two clusters never collide
         )
         with cluster, distributed.Client(cluster) as client:
             yield client
