@@ -85,7 +85,7 @@ def combined_score(components: np.ndarray, combine: str, weights: np.ndarray) ->
         out = components.mean(axis=1)
     else:
         out = -(components @ weights)
-    return out
+    return np.asarray(out)
 
 
 def nonconformity(components: np.ndarray, combine: str, weights: np.ndarray) -> np.ndarray:
@@ -102,4 +102,4 @@ def nonconformity(components: np.ndarray, combine: str, weights: np.ndarray) -> 
     else:
         score = combined_score(components, combine, weights)
         out = np.maximum(0.0, -np.log(np.maximum(score, _TINY)))
-    return out
+    return np.asarray(out)

@@ -217,7 +217,7 @@ def _true_class_scores(model: Any, X: np.ndarray, labels: np.ndarray) -> np.ndar
     proba = model.predict_proba(X)
     col = {c: k for k, c in enumerate(np.asarray(model.classes_).astype(str))}
     p_true = np.array([proba[i, col[c]] if c in col else 0.0 for i, c in enumerate(labels)])
-    return 1.0 - p_true
+    return np.asarray(1.0 - p_true)
 
 
 class FoldConformalClassifier:

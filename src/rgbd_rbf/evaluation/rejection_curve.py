@@ -147,7 +147,7 @@ def _share_rejected(
         return np.full(thresholds.shape, np.nan)
     live = np.sort(score[group & ~empty])
     rejected: np.ndarray = int((group & empty).sum()) + np.searchsorted(live, thresholds, "left")
-    return rejected / n
+    return np.asarray(rejected / n)
 
 
 def _share_kept(
@@ -159,7 +159,7 @@ def _share_kept(
         return np.full(thresholds.shape, np.nan)
     kept = np.sort(score[covered & group])
     n_kept: np.ndarray = kept.size - np.searchsorted(kept, thresholds, side="left")
-    return n_kept / n
+    return np.asarray(n_kept / n)
 
 
 def _auroc(score: np.ndarray, unknown: np.ndarray) -> float | None:

@@ -186,7 +186,7 @@ def _combine(scores: np.ndarray, rule: str) -> np.ndarray:
         else:
             tiny = np.finfo(float).tiny
             combined = np.exp(np.log(clipped + tiny).mean(axis=1)) * (clipped > 0).all(axis=1)
-    return combined
+    return np.asarray(combined)
 
 
 def fuse_scores(

@@ -119,7 +119,9 @@ def _depth2color(
     depth_pose, color_pose = _realsense_pose(bag, topics.depth), _realsense_pose(bag, topics.color)
     if color_pose is not None:
         # each stream's pose is from the reference stream: p_stream = ref2stream @ p_ref
-        return color_pose @ np.linalg.inv(depth_pose if depth_pose is not None else np.eye(4))
+        return np.asarray(
+            color_pose @ np.linalg.inv(depth_pose if depth_pose is not None else np.eye(4))
+        )
     return None
 
 

@@ -99,7 +99,7 @@ def _colour(path: Path, vertex: np.ndarray) -> np.ndarray | None:
             channels = np.stack([vertex[n] for n in triple], axis=-1)
             if channels.dtype.kind == "f":
                 # float colours are 0…1 by convention (Open3D, MeshLab)
-                return np.clip(np.rint(channels * 255.0), 0, 255).astype(np.uint8)
+                return np.asarray(np.clip(np.rint(channels * 255.0), 0, 255).astype(np.uint8))
             if channels.dtype != np.uint8:
                 raise FileFormatError(
                     path, f"PLY colour {triple} is {channels.dtype}; expected uint8 or float 0..1"

@@ -355,7 +355,7 @@ class GaussianRBFNetwork:
             return nearest_center_distances(X, self.centers_)
         log_y = self.log_predict(X)
         with np.errstate(invalid="ignore"):
-            return self.sigma * np.sqrt(np.maximum(0.0, -2.0 * log_y))
+            return np.asarray(self.sigma * np.sqrt(np.maximum(0.0, -2.0 * log_y)))
 
     def log_predict(self, X: Any) -> np.ndarray:
         """Natural log of the output, eq. (1), by log-sum-exp (finite far from the nodes).
