@@ -61,7 +61,48 @@ overlaps at IoU ≥ 0.5, one to one):
   the class (``wrong``). Objects of occluded, mixed and complex scenes have no class: their
   regions are counted as objects (neither found nor false).
 
-Figures per rotation, their mean and the worst rotation. Speed is not measured here.
+Figures per rotation, their mean and the worst rotation, twice: with every region classified
+(``background="keep"``, the pipeline before background regions were told apart) and with the
+background regions marked before the classifier (``"mark"``, the default), each frame
+marked by the rule of the filter rotation that did not tune on it (below).
+
+BACKGROUND-REGION RULE (written and committed before any run of this selection)
+-------------------------------------------------------------------------------
+What is chosen: the thresholds of `rgbd_rbf.features.BackgroundRule` (tests ``far``,
+``large``, ``flat``, ``floating``, ``small``; see `rgbd_rbf.features.background`), from the
+grid :data:`GRID` — every combination, each test from off to its most demanding value.
+
+Region roles (the regions of the default segmentation; geometry as the pipeline measures it):
+
+- mOSD: *object* = matches a ground-truth object at IoU ≥ 0.5; *background* = matches none
+  (the issue's definition: regions matching no object are background).
+- desk: *object* = a box's object region (Scoring above); *unlabelled* = belongs to no box
+  (desk, papers, laptop, window, mouse …: nothing the data labels); *part* = another region of
+  a box (neither counted as lost nor as dropped).
+
+Two filter rotations, tuning / report sides:
+
+- ``A`` tunes on the mOSD frames at even positions (0, 2, …) of each (split, scene category)
+  list sorted by frame number — so boxes, stacked, occluded, cylinders, mixed and complex
+  frames are on both sides — and on the desk frames 1–49; it reports on the other mOSD
+  frames and desk frames 51–97. ``B`` swaps the sides.
+- Criterion on the tuning side: *objects lost* = share of object regions (mOSD objects and
+  desk object regions pooled) that the rule marks; the rule must lose ≤ 0.02 of them. Among
+  those, the highest score = mean of (share of mOSD background regions marked, share of desk
+  unlabelled regions marked); ties go to fewer objects lost, then fewer tests on, then the
+  earlier grid point.
+- Report side, looked at once: objects lost (mOSD, desk, pooled), mOSD background marked,
+  desk unlabelled marked, the marks by reason, the unmarked background by kind (fragment /
+  support). Targets (issue): ≥ 0.9 of background marked with ≤ 0.02 of objects lost.
+- The package default (`rgbd_rbf.features.DEFAULT_BACKGROUND_RULE`) is set to rotation A's
+  choice, citing this run. In the scene figures with marking, a frame on A's tuning side is
+  marked with B's choice and the other way round, so no frame is marked by a rule tuned on it.
+- Cost: the pipeline's ``background`` stage (seconds per frame, `FrameRecognizer.timings`),
+  median over all frames, beside the median whole frame, same run, with the load average.
+- History, for honesty: the benchmark's scene figures without marking were run once (all
+  rotations) before this rule was written; during development the candidate region
+  properties were looked at on rotation A's tuning side only (mOSD even positions, desk
+  frames 1–49), which is rotation B's report side.
 """
 
 from __future__ import annotations
@@ -69,9 +110,11 @@ from __future__ import annotations
 import argparse
 import csv
 import datetime
+import itertools
 import json
 import os
 import platform
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -86,6 +129,7 @@ import scipy.io
 
 import rgbd_rbf
 from rgbd_rbf.datasets import ManifestRow, layout_rows, match_regions, write_manifest
+from rgbd_rbf.features import BackgroundRule, RegionGeometry
 from rgbd_rbf.io import read_frame, read_pcd
 from rgbd_rbf.persistence import load_predictor_and_metadata
 from rgbd_rbf.pipeline import FrameRecognizer
@@ -101,8 +145,17 @@ MOSD_INDEXES = (
 )
 DESK_BLOCKS = 3
 GAP = 5  # frame numbers either side of a tested desk block left out of training
+DESK_SIDE_A_LAST = 49  # desk frames 1-49 are on filter rotation A's tuning side
 PROBE_LABELS = ("cereal_box",)  # one view: a class no model can learn
-CLASSLESS = ("occluded_objects", "mixed", "complex")
+MAX_LOST = 0.02
+GRID: dict[str, tuple[float | None, ...]] = {
+    "max_depth": (None, 4.0, 3.0, 2.5, 2.0, 1.5),
+    "max_extent": (None, 0.8, 0.6, 0.5, 0.4),
+    "min_height": (None, 0.02, 0.03, 0.04, 0.05),
+    "max_base": (None, 0.3, 0.25, 0.2, 0.15, 0.1),
+    "min_extent": (None, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08),
+}
+"""The background rule's grid: each test from off to its most demanding threshold, metres."""
 LOG = Callable[[str], None]
 
 
@@ -123,30 +176,32 @@ class Box:
 
 @dataclass(frozen=True)
 class SceneFrame:
-    """One report frame: where it is, its kind and its ground truth."""
+    """One report frame: where it is, its kind, its ground truth and its filter side."""
 
     name: str
     kind: str  # desk, or the mOSD scene category
     path: Path
     color: Path | None = None
-    number: int = 0  # desk frame number
+    number: int = 0  # frame number
     split: str = ""  # mOSD learn/test
     label: str = ""  # the class of every object of a classed mOSD frame
     boxes: tuple[Box, ...] = field(default=())
+    side: str = ""  # the filter rotation that tunes on it: "A" or "B"
+
+    @property
+    def source(self) -> str:
+        return "desk" if self.kind == "desk" else "mosd"
 
 
 def desk_frames(data: Path) -> list[SceneFrame]:
     """The 49 desk_1 frames shipped, in order, with their boxes from ``desk_1.mat``."""
     root = data / DESK / DESK_FRAMES
-    cells = scipy.io.loadmat(root.parent / "desk_1.mat", squeeze_me=True, struct_as_record=False)[
-        "bboxes"
-    ]
+    mat = scipy.io.loadmat(root.parent / "desk_1.mat", squeeze_me=True, struct_as_record=False)
     frames = []
-    for number in range(1, len(cells) + 1):
+    for number, cell in enumerate(mat["bboxes"], start=1):
         depth = root / f"desk_1_{number}_depth.png"
         if not depth.is_file():
             continue  # the folder ships the odd frames
-        cell = cells[number - 1]
         structs = [] if isinstance(cell, np.ndarray) and cell.size == 0 else np.atleast_1d(cell)
         boxes = tuple(
             Box(str(s.category), int(s.top) - 1, int(s.bottom), int(s.left) - 1, int(s.right))
@@ -155,7 +210,7 @@ def desk_frames(data: Path) -> list[SceneFrame]:
         frames.append(
             SceneFrame(
                 f"desk_1_{number}", "desk", depth, depth.with_name(f"desk_1_{number}.png"),
-                number=number, boxes=boxes,
+                number=number, boxes=boxes, side="A" if number <= DESK_SIDE_A_LAST else "B",
             )
         )  # fmt: skip
     return frames
@@ -175,7 +230,11 @@ def mosd_frames(data: Path) -> list[SceneFrame]:
                         label=row["implied_object_class"],
                     )
                 )  # fmt: skip
-    return sorted(frames, key=lambda f: (f.split, f.number))
+    frames.sort(key=lambda f: (f.split, f.kind, f.number))
+    sided = []
+    for _, group in itertools.groupby(frames, key=lambda f: (f.split, f.kind)):
+        sided += [replace(f, side="AB"[i % 2]) for i, f in enumerate(group)]
+    return sorted(sided, key=lambda f: (f.split, f.number))
 
 
 def load_frame(frame: SceneFrame) -> Any:
@@ -184,8 +243,9 @@ def load_frame(frame: SceneFrame) -> Any:
     return read_pcd(frame.path)
 
 
-def mosd_truth(cloud: Any) -> np.ndarray:
-    """``(H, W) int64``: the ground-truth object of every pixel of an mOSD cloud, 0 = none."""
+def mosd_truth(path: Path) -> np.ndarray:
+    """``(H, W) int64``: the ground-truth object of every pixel of an mOSD frame, 0 = none."""
+    cloud = read_pcd(path)
     label = np.asarray(cloud.fields["label"]).astype(np.int64).reshape(cloud.xyz.shape[:2])
     return np.where(label >= 20, label // 10, 0)
 
@@ -260,6 +320,90 @@ def train_model(rows: Sequence[ManifestRow], rotation: SceneRotation, work: Path
 
 
 # ---------------------------------------------------------------------------------------------
+# recognition and region roles
+
+
+@dataclass(frozen=True, eq=False)
+class Recognized:
+    """One recognized frame: every region classified, with its geometry and role."""
+
+    frame: SceneFrame
+    labels: np.ndarray  # (H, W) int32
+    sets: list[tuple[str, ...]]
+    geometry: RegionGeometry
+    roles: np.ndarray  # (R,) str: object, background, unlabelled, part
+    owner: np.ndarray  # (R,) int: desk box / mOSD object index, -1 none
+    main: np.ndarray  # (R,) bool: the object region of its box / object
+    fragment: np.ndarray  # (R,) bool: mOSD, most pixels on ground-truth objects
+    n_truth: int  # labelled objects of the frame: desk boxes, mOSD ground-truth objects
+    background_seconds: float
+    seconds: float
+
+
+def recognize_frames(model_path: Path, frames: Sequence[SceneFrame], log: LOG) -> list[Recognized]:
+    """Recognize every frame with the model file's settings, no region marked."""
+    model, metadata = load_predictor_and_metadata(model_path)
+    features = metadata.get("features", {})
+    settings = {k: features[k] for k in ("units", "colour") if k in features}
+    # every test off: all regions classified, their geometry measured
+    recognizer = FrameRecognizer(model, background_rule=BackgroundRule(), **settings)
+    out = []
+    for frame in frames:
+        objects = recognizer(load_frame(frame))
+        assert recognizer.labels is not None and recognizer.geometry is not None
+        labels = recognizer.labels.copy()
+        n = len(objects)
+        if frame.kind == "desk":
+            roles, n_truth = desk_roles(labels, n, frame.boxes), len(frame.boxes)
+        else:
+            truth = mosd_truth(frame.path)
+            roles, n_truth = mosd_roles(labels, n, truth), int(np.unique(truth).size - 1)
+        out.append(
+            Recognized(
+                frame, labels, [o.label_set for o in objects], recognizer.geometry, *roles,
+                n_truth, recognizer.timings["background"], sum(recognizer.timings.values()),
+            )
+        )  # fmt: skip
+        log(f"  {frame.name}: {n} regions")
+    return out
+
+
+Roles = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def desk_roles(labels: np.ndarray, n: int, boxes: Iterable[Box]) -> Roles:
+    """Roles of a desk frame's regions (Scoring in the module docstring)."""
+    boxes = list(boxes)
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)[1:]
+    inside = np.zeros((n, len(boxes)), np.int64)
+    for j, b in enumerate(boxes):
+        window = labels[b.top : b.bottom, b.left : b.right].ravel()
+        inside[:, j] = np.bincount(window, minlength=n + 1)[1:]
+    owner = np.full(n, -1)
+    if boxes:
+        best = inside.argmax(axis=1)
+        owner = np.where(2 * inside[np.arange(n), best] >= np.maximum(sizes, 1), best, -1)
+    main = np.zeros(n, bool)
+    for j in range(len(boxes)):
+        mine = np.flatnonzero(owner == j)
+        if mine.size:
+            main[mine[np.argmax(inside[mine, j])]] = True
+    roles = np.where(main, "object", np.where(owner >= 0, "part", "unlabelled"))
+    return roles, owner, main, np.zeros(n, bool)
+
+
+def mosd_roles(labels: np.ndarray, n: int, truth: np.ndarray) -> Roles:
+    """Roles of an mOSD frame's regions: matched objects and background."""
+    match = match_regions(labels, truth)
+    index = {int(o): k for k, o in enumerate(match.objects)}
+    owner = np.array([index.get(int(o), -1) if o else -1 for o in match.matched], dtype=int)
+    on_objects = np.bincount(labels.ravel(), weights=(truth > 0).ravel(), minlength=n + 1)[1:]
+    fragment = (owner < 0) & (2 * on_objects >= match.region_pixels)
+    roles = np.where(owner >= 0, "object", "background")
+    return roles, owner, owner >= 0, fragment
+
+
+# ---------------------------------------------------------------------------------------------
 # scoring
 
 
@@ -269,18 +413,17 @@ class Tally:
 
     frames: int = 0
     regions: int = 0
+    marked: int = 0  # regions marked as background (not classified)
     objects: int = 0  # labelled objects that could be found (a classed object)
     found: int = 0
+    lost: int = 0  # labelled objects whose region was marked
     unclassed: int = 0  # objects of classless mOSD scenes
     missed: int = 0  # labelled objects with no region (segmentation)
     false: Counter[str] = field(default_factory=Counter)
 
     def add(self, other: Tally) -> None:
-        self.frames += other.frames
-        self.regions += other.regions
-        self.objects += other.objects
-        self.found += other.found
-        self.unclassed += other.unclassed
+        for name in ("frames", "regions", "marked", "objects", "found", "lost", "unclassed"):
+            setattr(self, name, getattr(self, name) + getattr(other, name))
         self.missed += other.missed
         self.false.update(other.false)
 
@@ -289,9 +432,11 @@ class Tally:
         return {
             "frames": self.frames,
             "regions_per_frame": _ratio(self.regions, self.frames),
+            "classified_per_frame": _ratio(self.regions - self.marked, self.frames),
             "objects": self.objects,
             "found": self.found,
             "found_share": _ratio(self.found, self.objects),
+            "lost_to_marking": self.lost,
             "missed_by_segmentation": self.missed,
             "unclassed_objects": self.unclassed,
             "false_sets": false,
@@ -304,114 +449,41 @@ def _ratio(a: float, b: float) -> float | None:
     return None if b == 0 else round(a / b, 4)
 
 
-def desk_tally(labels: np.ndarray, sets: Sequence[tuple[str, ...]], boxes: Iterable[Box]) -> Tally:
-    """Score one desk frame (see Scoring in the module docstring)."""
-    boxes = list(boxes)
-    n = len(sets)
-    sizes = np.bincount(labels.ravel(), minlength=n + 1)[1:]
-    inside = np.zeros((n, len(boxes)), np.int64)
-    for j, b in enumerate(boxes):
-        inside[:, j] = np.bincount(
-            labels[b.top : b.bottom, b.left : b.right].ravel(), minlength=n + 1
-        )[1:]
-    owner = np.full(n, -1)
-    if boxes:
-        best = inside.argmax(axis=1)
-        held = inside[np.arange(n), best]
-        owner = np.where(2 * held >= np.maximum(sizes, 1), best, -1)
-    tally = Tally(frames=1, regions=n, objects=len(boxes))
-    main = {}
-    for j, b in enumerate(boxes):
-        mine = np.flatnonzero(owner == j)
-        if mine.size == 0:
-            tally.missed += 1
-            continue
-        main[j] = int(mine[np.argmax(inside[mine, j])])
-        tally.found += b.label in sets[main[j]]
-    for r, labels_r in enumerate(sets):
-        if not labels_r:
-            continue
-        j = int(owner[r])
-        if j < 0:
-            tally.false["background"] += 1
-        elif boxes[j].label not in labels_r:
-            tally.false["wrong" if main.get(j) == r else "part"] += 1
-    return tally
-
-
-def mosd_tally(
-    labels: np.ndarray,
-    sets: Sequence[tuple[str, ...]],
-    truth: np.ndarray,
-    label: str,
-) -> Tally:
-    """Score one mOSD frame (see Scoring in the module docstring)."""
-    match = match_regions(labels, truth)
-    n = len(sets)
-    tally = Tally(frames=1, regions=n)
-    n_objects = match.objects.size
-    if label:
-        tally.objects = n_objects
-        tally.missed = match.missed.size
+def tally(rec: Recognized, marked: np.ndarray) -> Tally:
+    """Score one frame, the ``marked`` regions given the empty set (Scoring, docstring)."""
+    frame, n = rec.frame, len(rec.sets)
+    sets = [() if m else s for s, m in zip(rec.sets, marked, strict=True)]
+    out = Tally(frames=1, regions=n, marked=int(marked.sum()))
+    labels = [b.label for b in frame.boxes] if frame.kind == "desk" else None
+    classed = frame.kind == "desk" or bool(frame.label)
+    n_objects = rec.n_truth
+    if classed:
+        out.objects, out.missed = n_objects, n_objects - int(rec.main.sum())
     else:
-        tally.unclassed = n_objects
-    on_objects = np.bincount(labels.ravel(), weights=(truth > 0).ravel(), minlength=n + 1)[1:]
-    for r, (obj, labels_r) in enumerate(zip(match.matched, sets, strict=True)):
-        if obj and label:
-            tally.found += label in labels_r
-        if not labels_r:
+        out.unclassed = n_objects
+    for r in range(n):
+        truth = "" if rec.owner[r] < 0 else (labels[rec.owner[r]] if labels else frame.label)
+        if rec.main[r] and truth:
+            out.found += truth in sets[r]
+            out.lost += bool(marked[r])
+        if not sets[r]:
             continue
-        if not obj:
-            fragment = 2 * on_objects[r] >= match.region_pixels[r]
-            tally.false["fragment" if fragment else "support"] += 1
-        elif label and label not in labels_r:
-            tally.false["wrong"] += 1
-    return tally
-
-
-# ---------------------------------------------------------------------------------------------
-# running
-
-
-def recognize_frames(
-    model_path: Path, frames: Sequence[SceneFrame], log: LOG
-) -> list[tuple[SceneFrame, np.ndarray, list[tuple[str, ...]]]]:
-    """Recognize every frame with the model file's settings; (frame, labels, sets) each."""
-    model, metadata = load_predictor_and_metadata(model_path)
-    features = metadata.get("features", {})
-    settings = {k: features[k] for k in ("units", "colour") if k in features}
-    recognizer = FrameRecognizer(model, **settings)
-    out = []
-    for frame in frames:
-        objects = recognizer(load_frame(frame))
-        assert recognizer.labels is not None
-        out.append((frame, recognizer.labels.copy(), [o.label_set for o in objects]))
-        log(f"  {frame.name}: {len(objects)} regions")
+        if rec.owner[r] < 0:
+            kind = "background" if labels is not None else "support"
+            out.false["fragment" if rec.fragment[r] else kind] += 1
+        elif truth and truth not in sets[r]:
+            out.false["wrong" if rec.main[r] else "part"] += 1
     return out
 
 
-def score(frame: SceneFrame, labels: np.ndarray, sets: Sequence[tuple[str, ...]]) -> Tally:
-    if frame.kind == "desk":
-        return desk_tally(labels, sets, frame.boxes)
-    cloud = read_pcd(frame.path)
-    return mosd_tally(labels, sets, mosd_truth(cloud), frame.label)
-
-
-def group_of(frame: SceneFrame) -> str:
-    return frame.kind
-
-
-def run_rotation(rotation: SceneRotation, rows: Sequence[ManifestRow], work: Path, log: LOG) -> Any:
-    log(f"{rotation.name}: training")
-    model = train_model(rows, rotation, work)
+def score_rotation(name: str, recs: Sequence[Recognized], marks: Sequence[np.ndarray]) -> Any:
     total, groups = Tally(), {}
-    for frame, labels, sets in recognize_frames(model, rotation.frames, log):
-        tally = score(frame, labels, sets)
-        total.add(tally)
-        groups.setdefault(group_of(frame), Tally()).add(tally)
+    for rec, marked in zip(recs, marks, strict=True):
+        t = tally(rec, marked)
+        total.add(t)
+        groups.setdefault(rec.frame.kind, Tally()).add(t)
     return {
-        "name": rotation.name,
-        "frames": [f.name for f in rotation.frames],
+        "name": name,
         "all": total.figures(),
         "groups": {k: g.figures() for k, g in sorted(groups.items())},
     }
@@ -433,13 +505,149 @@ def summary(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+# ---------------------------------------------------------------------------------------------
+# the background rule
+
+
+@dataclass(frozen=True, eq=False)
+class Regions:
+    """The regions of a set of frames, stacked: geometry, source and role, ``(N,)`` each."""
+
+    geometry: RegionGeometry
+    source: np.ndarray
+    role: np.ndarray
+    fragment: np.ndarray
+
+    @classmethod
+    def of(cls, recs: Sequence[Recognized]) -> Regions:
+        def stack(name: str) -> np.ndarray:
+            return np.concatenate([getattr(r.geometry, name) for r in recs])
+
+        geometry = RegionGeometry(*(stack(n) for n in ("depth", "extent", "top", "base")))
+        source = np.concatenate([np.full(len(r.sets), r.frame.source) for r in recs])
+        return cls(
+            geometry,
+            source,
+            np.concatenate([r.roles for r in recs]),
+            np.concatenate([r.fragment for r in recs]),
+        )
+
+
+def filter_figures(regions: Regions, marked: np.ndarray) -> dict[str, Any]:
+    """Objects lost and background marked (the selection's and the report's figures)."""
+    obj = regions.role == "object"
+    mosd, desk = regions.source == "mosd", regions.source == "desk"
+    bg, unl = regions.role == "background", regions.role == "unlabelled"
+
+    def share(mask: np.ndarray) -> float | None:
+        return None if not mask.any() else round(float(marked[mask].mean()), 4)
+
+    kept_bg = bg & ~marked
+    return {
+        "objects": int(obj.sum()),
+        "objects_lost": share(obj),
+        "mosd_objects_lost": share(obj & mosd),
+        "desk_objects_lost": share(obj & desk),
+        "mosd_background": int(bg.sum()),
+        "mosd_background_marked": share(bg),
+        "desk_unlabelled": int(unl.sum()),
+        "desk_unlabelled_marked": share(unl),
+        "desk_parts_marked": share(regions.role == "part"),
+        "kept_background_kinds": {
+            "fragment": int((kept_bg & regions.fragment).sum()),
+            "support": int((kept_bg & ~regions.fragment).sum()),
+        },
+    }
+
+
+def grid_rules() -> list[BackgroundRule]:
+    """Every point of :data:`GRID`, in grid order."""
+    return [
+        BackgroundRule(**dict(zip(GRID, p, strict=True))) for p in itertools.product(*GRID.values())
+    ]
+
+
+def select_rule(regions: Regions) -> tuple[BackgroundRule, dict[str, Any], dict[str, Any]]:
+    """The rule's choice on a tuning side: (rule, its figures, the frontier by loss budget)."""
+    best: tuple[Any, ...] | None = None
+    frontier: dict[float, float] = {}
+    for order, rule in enumerate(grid_rules()):
+        marked = rule.reasons(regions.geometry) != ""
+        fig = filter_figures(regions, marked)
+        score = np.mean(
+            [fig["mosd_background_marked"] or 0.0, fig["desk_unlabelled_marked"] or 0.0]
+        )
+        lost = fig["objects_lost"] or 0.0
+        for budget in (0.0, 0.01, 0.02, 0.05, 0.1):
+            if lost <= budget:
+                frontier[budget] = max(frontier.get(budget, 0.0), float(score))
+        if lost > MAX_LOST:
+            continue
+        key = (-score, lost, len(rule.active()), order)
+        if best is None or key < best[0]:
+            best = (key, rule, fig)
+    assert best is not None  # the all-off point loses nothing
+    return best[1], best[2], {str(k): round(v, 4) for k, v in sorted(frontier.items())}
+
+
+def rule_dict(rule: BackgroundRule) -> dict[str, float | None]:
+    return {name: getattr(rule, name) for name in GRID}
+
+
+def run_filter(recs: Sequence[Recognized]) -> tuple[dict[str, Any], dict[str, BackgroundRule]]:
+    """Both filter rotations: choice on the tuning side, figures on the report side."""
+    out, rules = [], {}
+    for side in ("A", "B"):
+        tune = Regions.of([r for r in recs if r.frame.side == side])
+        report = Regions.of([r for r in recs if r.frame.side != side])
+        rule, tuned, frontier = select_rule(tune)
+        reasons = rule.reasons(report.geometry)
+        figures = filter_figures(report, reasons != "")
+        figures["marked_by_reason"] = dict(sorted(Counter(reasons[reasons != ""]).items()))
+        rules[side] = rule
+        out.append(
+            {
+                "name": side,
+                "tuning_frames": sorted({r.frame.name for r in recs if r.frame.side == side}),
+                "rule": rule_dict(rule),
+                "tuning": tuned,
+                "tuning_frontier": frontier,
+                "report": figures,
+            }
+        )
+    return {"grid": {k: list(v) for k, v in GRID.items()}, "rotations": out}, rules
+
+
+# ---------------------------------------------------------------------------------------------
+# running
+
+
 def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
     rows = layout_rows(args.data, "all")
-    chosen = [r for r in rotations(args.data) if not args.only or r.name in args.only]
+    results: list[tuple[str, list[Recognized]]] = []
     with tempfile.TemporaryDirectory(prefix="bench_scenes_") as tmp:
-        results = [run_rotation(r, rows, Path(tmp), log) for r in chosen]
-    desk = [r for r in results if r["name"].startswith("desk:")]
-    mosd = [r for r in results if r["name"].startswith("mosd:")]
+        for rotation in rotations(args.data):
+            log(f"{rotation.name}: training")
+            model = train_model(rows, rotation, Path(tmp))
+            results.append((rotation.name, recognize_frames(model, rotation.frames, log)))
+    seen: dict[str, Recognized] = {}
+    for _, recs in results:
+        for rec in recs:
+            seen.setdefault(rec.frame.name, rec)  # geometry and roles do not depend on the model
+    background, rules = run_filter(list(seen.values()))
+    scenes = []
+    for name, recs in results:
+        keep = [np.zeros(len(r.sets), bool) for r in recs]
+        blind = [rules["B" if r.frame.side == "A" else "A"] for r in recs]
+        mark = [rule.reasons(r.geometry) != "" for r, rule in zip(recs, blind, strict=True)]
+        scenes.append(
+            {
+                "name": name,
+                "frames": [r.frame.name for r in recs],
+                "keep": score_rotation(name, recs, keep),
+                "mark": score_rotation(name, recs, mark),
+            }
+        )
     return {
         "benchmark": "bench_scenes",
         "date": datetime.date.today().isoformat(),
@@ -448,10 +656,21 @@ def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
         "load_average": [round(v, 2) for v in os.getloadavg()],
         "model": "rgbd-rbf train, default preset",
         "segmentation": "default (convexity)",
-        "rotations": results,
+        "rotations": scenes,
         "summary": {
-            "desk": summary(desk) if desk else None,
-            "mosd": summary(mosd) if mosd else None,
+            mode: {
+                src: summary([s[mode] for s in scenes if s["name"].startswith(src)])
+                for src in ("desk", "mosd")
+            }
+            for mode in ("keep", "mark")
+        },
+        "background_rule": background,
+        "cost": {
+            "background_ms_median": round(
+                1e3 * statistics.median(r.background_seconds for r in seen.values()), 3
+            ),
+            "frame_ms_median": round(1e3 * statistics.median(r.seconds for r in seen.values()), 1),
+            "frames": len(seen),
         },
     }
 
@@ -460,7 +679,6 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=Path("../shared/data"))
     parser.add_argument("--out", type=Path, default=OUT)
-    parser.add_argument("--only", nargs="*", help="run only these rotations (by name)")
     args = parser.parse_args()
     result = run(args, lambda text: print(text, file=sys.stderr, flush=True))
     args.out.write_text(json.dumps(result, indent=1) + "\n")

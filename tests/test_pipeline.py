@@ -239,3 +239,96 @@ def test_recognizer_errors():
         FrameRecognizer(_box_model(frame))(duck)
     with pytest.raises(InputError, match=r"color must be \(H, W, 3\) uint8 RGB, got float32"):
         Frame(xyz=xyz, color=np.zeros(xyz.shape, np.float32))
+
+
+def _table_paper_and_box():
+    """A table 0.5 m below the camera (rows go away from it), a 2 cm slab and a 15 cm block."""
+    rows, cols = np.mgrid[0:60, 0:80]
+    z = 0.6 + rows * 0.004
+    x = (cols - 40) * 0.004
+    y = np.full((60, 80), 0.5)
+    y[10:25, 10:30] = 0.48  # a paper-like slab, 2 cm up
+    y[30:50, 45:70] = 0.35  # the top of a block, 15 cm up
+    xyz = np.stack([x, y, z], axis=-1).astype(np.float32)
+    rgb = np.full((60, 80, 3), 90, np.uint8)
+    rgb[10:25, 10:30] = (240, 240, 230)
+    rgb[30:50, 45:70] = (200, 30, 30)
+    return PointCloud(xyz=xyz, rgb=rgb)
+
+
+def _two_region_model(cloud):
+    (paper, block) = recognize(cloud, _box_model(_table_with_box()), background="keep")
+    rng = np.random.default_rng(0)
+    X = np.r_[
+        paper.signature + rng.normal(0, 1e-3, (10, 12)),
+        block.signature + rng.normal(0, 1e-3, (10, 12)),
+    ]
+    return RBFSetClassifier().fit(X, ["paper"] * 10 + ["block"] * 10)
+
+
+def test_background_regions_are_marked_dropped_or_kept():
+    from rgbd_rbf.features import BackgroundRule
+
+    cloud = _table_paper_and_box()
+    model = _two_region_model(cloud)
+    rule = BackgroundRule(min_height=0.03)
+    paper, block = recognize(cloud, model, background_rule=rule)
+    assert (paper.is_object, paper.background, paper.label_set) == (False, "flat", ())
+    assert np.isnan(paper.scores).all() and paper.to_dict()["scores"] == {}
+    assert (block.is_object, block.background, block.label_set) == (True, "", ("block",))
+    (only,) = recognize(cloud, model, background="drop", background_rule=rule)
+    assert only.region == block.region and only.label_set == ("block",)
+    kept = recognize(cloud, model, background="keep", background_rule=rule)
+    assert [o.label_set for o in kept] == [("paper",), ("block",)]
+    assert all(o.is_object for o in kept)
+
+
+def test_the_recognizer_reports_the_geometry_and_the_cost_of_the_background_tests():
+    from rgbd_rbf.pipeline import FrameRecognizer
+
+    cloud = _table_paper_and_box()
+    run = FrameRecognizer(_two_region_model(cloud))
+    run(cloud)
+    assert run.geometry is not None
+    assert run.geometry.top == pytest.approx([0.02, 0.15], abs=1e-4)
+    assert run.geometry.base == pytest.approx([0.02, 0.15], abs=1e-4)
+    assert run.timings["background"] >= 0.0
+    run = FrameRecognizer(_two_region_model(cloud), background="keep")
+    run(cloud)
+    assert run.geometry is None
+
+
+def test_the_depth_gap_mode_classifies_every_region_by_default():
+    from rgbd_rbf.features import BackgroundRule
+
+    cloud = _table_paper_and_box()
+    model = _two_region_model(cloud)
+    rule = BackgroundRule(min_height=0.03)
+    objs = recognize(cloud, model, mode="depth-gap", background_rule=rule)
+    assert [o.label_set for o in objs] == [("paper",), ("block",)]
+    marked = recognize(cloud, model, mode="depth-gap", background="mark", background_rule=rule)
+    assert [o.background for o in marked] == ["flat", ""]
+
+
+def test_background_option_errors():
+    frame = _table_with_box()
+    model = _box_model(frame)
+    with pytest.raises(InputError, match=r"background must be one of \['mark', 'drop', 'keep'\]"):
+        recognize(frame, model, background="hide")
+    with pytest.raises(
+        InputError, match=r"background_rule must be a rgbd_rbf\.features\.BackgroundRule"
+    ):
+        recognize(frame, model, background_rule={"min_height": 0.03})
+
+
+def test_watch_follows_objects_and_not_background_regions():
+    from rgbd_rbf.features import BackgroundRule
+    from rgbd_rbf.tracking import Tracker, watch
+
+    cloud = _table_paper_and_box()
+    model = _two_region_model(cloud)
+    tracker = Tracker(model.classes_)
+    rule = BackgroundRule(min_height=0.03)
+    out = list(watch([("a", cloud), ("b", cloud)], model, tracker, background_rule=rule))
+    assert [[o.label_set for o in w.objects] for w in out] == [[("block",)], [("block",)]]
+    assert [w.track_ids for w in out] == [[0], [0]] and len(tracker.tracks) == 1

@@ -56,7 +56,7 @@ def test_stats_collect_every_stage_and_print_a_summary(model):
         pass
     assert stats.n_frames == 4 and stats.plane_reused == 3 and stats.fps > 0
     stages = [row["stage"] for row in stats.rows()]
-    assert stages == ["backprojection", "plane", "segmentation", "signatures",
+    assert stages == ["backprojection", "plane", "segmentation", "signatures", "background",
                       "classification", "objects", "total"]  # fmt: skip
     assert all(row["min_ms"] <= row["median_ms"] for row in stats.rows())
     text = out.getvalue()

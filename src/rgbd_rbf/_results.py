@@ -78,8 +78,13 @@ class DetectedObject:
     label_set : tuple of str
         Classes whose network accepts the object (may be empty: rejected).
     scores : (K,) float64
-        ``model.decision_function`` for this object, in the order of ``classes``.
+        ``model.decision_function`` for this object, in the order of ``classes``; NaN for a
+        background region (not classified).
     classes : (K,) labels
+    background : str
+        Why the region is no object (``"far"``, ``"large"``, ``"flat"``, ``"floating"``,
+        ``"small"``: `rgbd_rbf.features.BACKGROUND_REASONS`), or ``""`` for an object-like
+        region, which was classified.
 
     Examples
     --------
@@ -100,6 +105,12 @@ class DetectedObject:
     label_set: tuple[str, ...]
     scores: np.ndarray
     classes: np.ndarray
+    background: str = ""
+
+    @property
+    def is_object(self) -> bool:
+        """Whether the region is object-like (classified), not background."""
+        return not self.background
 
     @property
     def mask(self) -> np.ndarray:
@@ -135,15 +146,26 @@ class DetectedObject:
         ...                      np.zeros((8, 3), np.uint8), np.zeros(12), ("cup",),
         ...                      np.array([0.9, 0.2]), np.array(["cup", "box"]))
         >>> d = obj.to_dict()
-        >>> d["n_points"], d["labels"], d["scores"], d["box_m"]["size"]
-        (8, ['cup'], {'cup': 0.9, 'box': 0.2}, [0.2, 0.1, 0.05])
+        >>> d["n_points"], d["labels"], d["scores"], d["box_m"]["size"], d["is_object"]
+        (8, ['cup'], {'cup': 0.9, 'box': 0.2}, [0.2, 0.1, 0.05], True)
+
+        A background region has no scores (it was not classified) and says why:
+
+        >>> from dataclasses import replace
+        >>> flat = replace(obj, label_set=(), scores=np.full(2, np.nan), background="flat")
+        >>> d = flat.to_dict()
+        >>> d["is_object"], d["background"], d["labels"], d["scores"]
+        (False, 'flat', [], {})
         """
         box = self.box()
+        scores = zip(self.classes, self.scores, strict=True) if self.is_object else ()
         return {
             "region": self.region,
             "n_points": int(self.indices.size),
+            "is_object": self.is_object,
+            "background": self.background or None,
             "labels": list(self.label_set),
-            "scores": {str(c): float(s) for c, s in zip(self.classes, self.scores, strict=True)},
+            "scores": {str(c): float(s) for c, s in scores},
             "signature": [float(v) for v in self.signature],
             "centroid_m": [round(float(v), 5) for v in box.centroid],
             "box_m": box.to_dict(),

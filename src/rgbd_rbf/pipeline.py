@@ -22,7 +22,7 @@ Examples
 from __future__ import annotations
 
 from time import perf_counter
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -39,7 +39,12 @@ from rgbd_rbf._segment_options import (
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import Frame, PointCloud, as_frame
 
+if TYPE_CHECKING:
+    from rgbd_rbf.features import BackgroundRule, RegionGeometry
+
 __all__ = [
+    "BACKGROUND_MODES",
+    "BACKGROUND_OPTIONS",
     "CONVEXITY_OPTIONS",
     "DEPTH_GAP_OPTIONS",
     "MODES",
@@ -56,13 +61,15 @@ __all__ = [
 
 #: Stages timed by `FrameRecognizer` (seconds each, in this order; ``"load"`` only on a stream
 #: of files): reading, back-projection (RGB-D frames), support-plane removal, depth-gap
-#: segmentation, the region signatures, one batched classifier call, building the objects.
+#: segmentation, the region signatures, the background tests, one batched classifier call,
+#: building the objects.
 STAGES = (
     "load",
     "backprojection",
     "plane",
     "segmentation",
     "signatures",
+    "background",
     "classification",
     "objects",
 )
@@ -81,6 +88,12 @@ SEGMENT_OPTIONS = (
     *CONVEXITY_OPTIONS,
 )
 SIGNATURE_OPTIONS = ("units", "colour")
+#: What ``recognize`` does with background regions (`rgbd_rbf.features.background`):
+#: ``"mark"`` returns them unclassified, with their reason (the convexity mode's default);
+#: ``"drop"`` leaves them out; ``"keep"`` classifies every region (the paper's pipeline, the
+#: depth-gap mode's default).
+BACKGROUND_MODES = ("mark", "drop", "keep")
+BACKGROUND_OPTIONS = ("background", "background_rule")
 
 
 def frame_arrays(frame: Frame | PointCloud) -> tuple[np.ndarray, np.ndarray | None]:
@@ -193,12 +206,19 @@ def recognize(frame: Frame | PointCloud, model: Any, **options: Any) -> list[Det
         Trained on signatures computed with the same ``units`` and ``colour``.
     **options
         Segmentation options of :func:`segment`, plus ``units`` (``"si"``) and ``colour``
-        (``"cartesian"``) of the signature, as in ``compute_signatures``.
+        (``"cartesian"``) of the signature, as in ``compute_signatures``, and
+        ``background`` (:data:`BACKGROUND_MODES`; default ``"mark"``, ``"keep"`` in the
+        depth-gap mode) with ``background_rule`` (a
+        `rgbd_rbf.features.BackgroundRule`; default
+        `rgbd_rbf.features.DEFAULT_BACKGROUND_RULE`): regions that are no object (too far,
+        too large, flat on the support, floating above it, too small) are not classified.
 
     Returns
     -------
     list of DetectedObject
-        One per region, in the order of the region labels.
+        One per region, in the order of the region labels (``background="drop"``: the
+        object-like ones only). A background region has ``is_object`` False, its reason in
+        ``background``, an empty set and NaN scores.
 
     Raises
     ------
@@ -248,6 +268,10 @@ class FrameRecognizer:
         Whether the last frame kept the previous frame's plane.
     labels : (H, W) int32 or None
         The last frame's label image (a reused buffer: copy it to keep it).
+    geometry : RegionGeometry or None
+        What the background tests measured of the last frame's regions (one entry per
+        region, in label order; `rgbd_rbf.features.RegionGeometry`); None with
+        ``background="keep"``.
 
     Raises
     ------
@@ -267,11 +291,16 @@ class FrameRecognizer:
     """
 
     def __init__(self, model: Any, *, reuse_plane: bool = True, **options: Any) -> None:
-        _check_options(options, SEGMENT_OPTIONS + SIGNATURE_OPTIONS)
+        _check_options(options, SEGMENT_OPTIONS + SIGNATURE_OPTIONS + BACKGROUND_OPTIONS)
         self.model = model
         self.reuse_plane = reuse_plane
         self._signature = {k: options.pop(k) for k in SIGNATURE_OPTIONS if k in options}
+        background = options.pop("background", None)
+        rule = options.pop("background_rule", None)
         self._mode, options = split_mode(options)
+        self._background, self._rule = _check_background(background, rule, self._mode)
+        self._support: tuple[np.ndarray, float] | None = None
+        self.geometry: RegionGeometry | None = None
         self.plane = options.pop("previous_plane", None)
         self._segment = options
         self.planes: tuple[Any, ...] = ()
@@ -292,13 +321,17 @@ class FrameRecognizer:
             n, found = buffers.segment_convex(xyz, self._segment, previous)
             self.planes, self.plane_reused = found.planes, found.reused
             self.plane = found.dominant if self.reuse_plane else None
+            first = found.planes[0] if found.planes and found.planes[0].dominant else None
         else:
             n, plane, self.plane_reused = buffers.segment(
                 xyz, previous_plane=self.plane if self.reuse_plane else None, **self._segment
             )
             self.plane = plane if self.reuse_plane else None
+            first = plane
+        self._support = _support(first)
         self.labels = buffers.labels
         self.timings = {"backprojection": t1 - t0, **buffers.timings}
+        self.geometry = None
         objects = self._objects(xyz, rgb, buffers, n) if n else []
         return objects
 
@@ -345,12 +378,16 @@ class FrameRecognizer:
         else:  # the paper's degrees: the grouped numpy/numba path
             sigs = signatures_from_labels(xyz, rgb, buffers.labels, **self._signature)
         t1 = perf_counter()
-        scores, sets = label_sets(self.model, sigs)
+        reasons = self._reasons(points, starts, sigs)
         t2 = perf_counter()
         classes = np.asarray(self.model.classes_)
+        scores, sets = _classify_objects(self.model, sigs, reasons == "", classes.size)
+        t3 = perf_counter()
         names = [str(c) for c in classes]
         objects = []
         for r in range(n):
+            if reasons[r] and self._background == "drop":
+                continue
             lo, hi = starts[r], starts[r + 1]
             objects.append(
                 DetectedObject(
@@ -363,10 +400,67 @@ class FrameRecognizer:
                     label_set=tuple(names[k] for k in np.flatnonzero(sets[r])),
                     scores=scores[r],
                     classes=classes,
+                    background=str(reasons[r]),
                 )
             )
-        self.timings.update(signatures=t1 - t0, classification=t2 - t1, objects=perf_counter() - t2)
+        self.timings.update(
+            signatures=t1 - t0,
+            background=t2 - t1,
+            classification=t3 - t2,
+            objects=perf_counter() - t3,
+        )
         return objects
+
+    def _reasons(self, points: np.ndarray, starts: np.ndarray, sigs: np.ndarray) -> np.ndarray:
+        """``(R,)`` str: each region's background reason, ``""`` = object-like."""
+        if self._background == "keep":
+            self.geometry = None
+            return np.full(len(starts) - 1, "", dtype=object)
+        from rgbd_rbf.features import region_geometry
+
+        # the signature's first column is the box's longest side, in its units
+        metres = 1e-3 if self._signature.get("units", "si") == "paper" else 1.0
+        self.geometry = region_geometry(points, starts, sigs[:, 0] * metres, self._support)
+        return self._rule.reasons(self.geometry)
+
+
+def _check_background(background: Any, rule: Any, mode: str) -> tuple[str, BackgroundRule]:
+    """Return the checked ``(background mode, BackgroundRule)`` of `FrameRecognizer`."""
+    from rgbd_rbf.features import DEFAULT_BACKGROUND_RULE, BackgroundRule
+
+    if background is None:
+        background = "mark" if mode == "convexity" else "keep"
+    if background not in BACKGROUND_MODES:
+        raise InputError(f"background must be one of {list(BACKGROUND_MODES)}; got {background!r}")
+    if rule is None:
+        rule = DEFAULT_BACKGROUND_RULE
+    if not isinstance(rule, BackgroundRule):
+        raise InputError(
+            f"background_rule must be a rgbd_rbf.features.BackgroundRule; got {type(rule).__name__}"
+        )
+    return background, rule
+
+
+def _support(plane: Any) -> tuple[np.ndarray, float] | None:
+    """Return the frame's dominant plane as a support to measure heights from, or None."""
+    if plane is None:
+        return None
+    from rgbd_rbf.features import support_from_plane
+
+    return support_from_plane(plane.normal, plane.offset)
+
+
+def _classify_objects(
+    model: Any, sigs: np.ndarray, keep: np.ndarray, n_classes: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Scores and sets of the kept regions; the others get NaN scores and the empty set."""
+    if keep.all():
+        return label_sets(model, sigs)
+    scores = np.full((sigs.shape[0], n_classes), np.nan)
+    sets = np.zeros((sigs.shape[0], n_classes), dtype=bool)
+    if keep.any():
+        scores[keep], sets[keep] = label_sets(model, sigs[keep])
+    return scores, sets
 
 
 def label_sets(model: Any, signatures: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -228,7 +228,9 @@ def watch(
     for index, (objects, labels) in enumerate(_recognized(pull(), model, options)):
         name, frame, header = pending.popleft()
         centroids = np.array([_centroid(o) for o in objects]).reshape(-1, 3)
-        keep = np.isfinite(centroids).all(axis=1)
+        # background regions (walls, papers, fragments) are not followed: no label set
+        objectlike = np.array([o.is_object for o in objects], dtype=bool)
+        keep = np.isfinite(centroids).all(axis=1) & objectlike
         objects = [o for o, k in zip(objects, keep, strict=True) if k]
         sets = np.array([np.isin(classes, o.label_set) for o in objects]).reshape(len(objects), -1)
         scores = np.array([o.scores for o in objects]).reshape(len(objects), -1)

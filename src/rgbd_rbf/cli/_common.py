@@ -88,6 +88,17 @@ def add_mode_option(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_background_option(p: argparse.ArgumentParser) -> None:
+    """``--background mark|drop|keep``: regions that are no object, before the classifier."""
+    p.add_argument(
+        "--background",
+        choices=("mark", "drop", "keep"),
+        help="regions that are no object (too far, too large, flat on the support, floating "
+        "above it, too small): mark = listed, not classified (the default); drop = left out; "
+        "keep = classified like any region (the depth-gap mode's default)",
+    )
+
+
 def progress(args: argparse.Namespace) -> bool:
     """Show a progress bar: not with ``--quiet``, and only on a terminal."""
     return not getattr(args, "quiet", False) and sys.stderr.isatty()
@@ -162,6 +173,8 @@ def segment_options(args: argparse.Namespace) -> dict[str, Any]:
         opts["max_gap"] = args.max_gap
     if args.min_size is not None:
         opts["min_size"] = args.min_size
+    if getattr(args, "background", None) is not None:  # classifying commands only
+        opts["background"] = args.background
     return opts
 
 
@@ -271,12 +284,29 @@ def sets_text(labels: Sequence[str]) -> str:
     return "{" + ", ".join(labels) + "}"
 
 
+def region_text(obj: dict[str, Any]) -> str:
+    """One line of a region (``DetectedObject.to_dict()``): its set, or why it is background."""
+    what = (
+        f"background ({obj['background']})" if obj.get("background") else sets_text(obj["labels"])
+    )
+    return f"region {obj['region']} ({obj['n_points']} px): {what}"
+
+
 # ---------------------------------------------------------------------------------------------
 # frames and objects
 
 
-def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> list[Path]:
-    """Write ``<stem>.labels.png`` (uint16), ``<stem>.regions.json``, ``<stem>.overlay.png``."""
+def write_scene(
+    scene: Any,
+    stem: Path,
+    texts: dict[int, str] | None = None,
+    background: dict[int, str] | None = None,
+) -> list[Path]:
+    """Write ``<stem>.labels.png`` (uint16), ``<stem>.regions.json``, ``<stem>.overlay.png``.
+
+    ``background``: region → why it is no object; listed in the JSON, grey and unnamed in
+    the overlay.
+    """
     import numpy as np
 
     from rgbd_rbf.features import oriented_box
@@ -296,6 +326,7 @@ def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> 
                 "centroid_m": [float(v) for v in np.nanmean(pts, axis=0)],
                 "box_m": oriented_box(pts).to_dict(),
                 **({"labels_text": texts[k]} if texts and k in texts else {}),
+                **({"background": background[k]} if background and k in background else {}),
             }
         )
     meta: dict[str, Any] = {
@@ -314,7 +345,11 @@ def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> 
         write_png(
             stem.with_name(stem.name + ".overlay.png"),
             overlay_regions(
-                scene.rgb, scene.labels, texts, planes=[p.mask for p in planes or ()] or None
+                scene.rgb,
+                scene.labels,
+                texts,
+                planes=[p.mask for p in planes or ()] or None,
+                background=set(background or ()),
             ),
         ),
     ]

@@ -81,12 +81,15 @@ def cmd_demo(args: argparse.Namespace) -> int:
     paper = RBFSetClassifier().fit(train.X, train.y)
     scene_path, frame = _demo_scene(sample_path())
     found = recognize(frame, model)
-    texts = {o.region: f"{o.region}: {c.sets_text(o.label_set)}" for o in found}
-    c.write_scene(segment(frame), out / scene_path.name.split(".")[0], texts)  # same defaults
+    # the overlay names what is recognized: background regions are grey, empty sets unnamed
     named = [o for o in found if o.label_set]
+    texts = {o.region: f"{o.region}: {c.sets_text(o.label_set)}" for o in named}
+    background = {o.region: o.background for o in found if not o.is_object}
+    c.write_scene(segment(frame), out / scene_path.name.split(".")[0], texts, background)
     print(
-        f"scene {scene_path.name}: {len(found)} regions, {len(found) - len(named)} rejected "
-        f"(empty set), overlay in {out}"
+        f"scene {scene_path.name}: {len(found)} regions, {len(background)} background "
+        f"(not classified), {len(found) - len(background) - len(named)} rejected (empty set), "
+        f"overlay in {out}"
     )
     for o in named:
         print(f"  region {texts[o.region]}")

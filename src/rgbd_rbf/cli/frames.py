@@ -24,6 +24,7 @@ def register(sub: Any) -> None:
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--paper-features", action="store_true", help=argparse.SUPPRESS)
     c.add_frame_options(p)
+    c.add_background_option(p)
     p.set_defaults(func=cmd_classify, predict_only=True)  # reads its model without sklearn
 
 
@@ -90,4 +91,4 @@ def _print_classified(results: list[dict[str, Any]], as_json: bool) -> None:
             continue
         print(f"{r['input']}: {len(r['objects'])} region(s)")
         for o in r["objects"]:
-            print(f"  region {o['region']} ({o['n_points']} px): {c.sets_text(o['labels'])}")
+            print(f"  {c.region_text(o)}")

@@ -27,6 +27,7 @@ def register(sub: Any) -> None:
     p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
     p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
     c.add_mode_option(p)
+    c.add_background_option(p)
     p.set_defaults(func=cmd_stream, predict_only=True)  # reads its model without sklearn
 
 
@@ -66,4 +67,4 @@ def _print_frame(result: Any, as_json: bool) -> None:
         return
     print(f"{result.source}: {len(objects)} region(s)")
     for o in objects:
-        print(f"  region {o['region']} ({o['n_points']} px): {c.sets_text(o['labels'])}")
+        print(f"  {c.region_text(o)}")

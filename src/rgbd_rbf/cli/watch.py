@@ -46,6 +46,7 @@ def register(sub: Any) -> None:
     p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
     p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
     c.add_mode_option(p)
+    c.add_background_option(p)
     p.add_argument("--limit", type=int, metavar="N", help="stop after N frames")
     p.add_argument(
         "--fixed-frame", metavar="FRAME",

@@ -14,6 +14,14 @@ Examples
 0.0
 """
 
+from rgbd_rbf.features.background import (
+    BACKGROUND_REASONS,
+    DEFAULT_BACKGROUND_RULE,
+    BackgroundRule,
+    RegionGeometry,
+    region_geometry,
+    support_from_plane,
+)
 from rgbd_rbf.features.box import OrientedBox, oriented_box
 from rgbd_rbf.features.cleaning import clean_object_points, uw_object_points
 from rgbd_rbf.features.colour import circular_mean_hue, hsv_to_cartesian, rgb_to_hsv
@@ -27,9 +35,13 @@ from rgbd_rbf.features.signature import (
 )
 
 __all__ = [
+    "BACKGROUND_REASONS",
+    "DEFAULT_BACKGROUND_RULE",
     "FEATURE_GROUPS",
     "SIGNATURE_NAMES",
+    "BackgroundRule",
     "OrientedBox",
+    "RegionGeometry",
     "circular_mean_hue",
     "clean_object_points",
     "compute_signature",
@@ -39,7 +51,9 @@ __all__ = [
     "oriented_box",
     "pca_box_extents",
     "principal_axes",
+    "region_geometry",
     "rgb_to_hsv",
     "signatures_from_labels",
+    "support_from_plane",
     "uw_object_points",
 ]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -10,7 +10,10 @@ from PIL import Image, ImageDraw
 
 from rgbd_rbf.errors import InputError
 
-__all__ = ["overlay_regions", "region_colours"]
+__all__ = ["BACKGROUND_GREY", "overlay_regions", "region_colours"]
+
+BACKGROUND_GREY = (96, 96, 96)
+"""Tint of the regions that are no object (not classified) in an overlay."""
 
 
 def region_colours(n_regions: int) -> np.ndarray:
@@ -35,6 +38,7 @@ def overlay_regions(
     *,
     alpha: float = 0.5,
     planes: Sequence[np.ndarray] | None = None,
+    background: Collection[int] = (),
 ) -> np.ndarray:
     """Tint each region of ``labels`` over the colour image and write a text at its centre.
 
@@ -51,6 +55,8 @@ def overlay_regions(
     planes : sequence of (H, W) bool, optional
         Removed support planes, drawn as dark diagonal stripes and named ``P1``, ``P2`` … at
         their centre (the dominant plane first).
+    background : collection of int, optional
+        Regions that are no object (not classified): tinted in one grey, never named.
 
     Returns
     -------
@@ -66,6 +72,9 @@ def overlay_regions(
     >>> img = overlay_regions(np.zeros((4, 4, 3), np.uint8), np.eye(4, dtype=int), {1: "a"})
     >>> img.dtype, img.shape
     (dtype('uint8'), (4, 4, 3))
+    >>> grey = overlay_regions(None, np.ones((2, 2), int), {1: "a"}, alpha=1.0, background={1})
+    >>> grey[0, 0].tolist()
+    [96, 96, 96]
     """
     lab = np.asarray(labels)
     base = np.full((*lab.shape, 3), 128, np.uint8) if color is None else np.asarray(color)
@@ -75,12 +84,16 @@ def overlay_regions(
             f"{lab.shape} and {base.shape}"
         )
     n = int(lab.max(initial=0))
-    tint = region_colours(n)[np.clip(lab, 0, n)]
+    colours = region_colours(n)
+    muted = np.array(sorted(r for r in background if 0 < r <= n), dtype=np.int64)
+    colours[muted] = BACKGROUND_GREY
+    tint = colours[np.clip(lab, 0, n)]
     inside = (lab > 0)[..., None]
     out = np.where(inside, (1 - alpha) * base + alpha * tint, base).astype(np.uint8)
     if planes:
         out = _draw_planes(out, lab.shape, planes)
-    return _draw_texts(out, lab, texts or {})
+    named = {r: t for r, t in (texts or {}).items() if r not in set(muted.tolist())}
+    return _draw_texts(out, lab, named)
 
 
 def _draw_planes(image: np.ndarray, shape: tuple[int, ...], planes: Sequence[Any]) -> np.ndarray:

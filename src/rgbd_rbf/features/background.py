@@ -1,0 +1,270 @@
+"""Background regions: which regions of a frame are no object, decided before the classifier.
+
+A frame of a cluttered room gives dozens of regions, most of them not objects a robot could
+pick up: the wall, the window, the desk's far edge, papers and a keyboard lying flat, pieces
+a few centimetres long. Handed to the classifier, each is a chance of a false label set. The
+tests below look only at a region's geometry, in metres, and at the support surface it
+stands on; each has a threshold, ``None`` turning it off, and the first test that holds
+gives the region's reason (:data:`BACKGROUND_REASONS`, in that order):
+
+``far``
+    mean depth beyond ``max_depth``: out of the range where the signature is measured
+    (the window, the far side of a room);
+``large``
+    longest side of the principal-axes box beyond ``max_extent``: a wall, a desk's edge,
+    a laptop with its screen;
+``flat``
+    highest point less than ``min_height`` above the support: papers, a keyboard, what is
+    left of the support itself;
+``floating``
+    lowest point more than ``max_base`` above the support: nothing stands on the table there
+    (a shelf's edge, a monitor, the back wall seen above the desk);
+``small``
+    longest side below ``min_extent``: fragments.
+
+The two height tests need the support: the dominant plane removed by the segmentation when
+it faces the camera's up direction (as `rgbd_rbf.segmentation.remove_support_planes` decides
+``up``); without it they do not apply. The cost is a few passes over the regions' points
+(sums, minima and maxima per region); the box sides come from the signature, which is
+computed for every region anyway.
+
+:data:`DEFAULT_BACKGROUND_RULE` is the point chosen by ``benchmarks/bench_scenes.py`` (its
+docstring holds the rule and the run).
+
+Examples
+--------
+>>> import numpy as np
+>>> points = np.array([[0, 0, 1.0], [0, -0.1, 1.0], [0, 0, 5.0], [0, 0, 5.1]], np.float32)
+>>> geometry = region_geometry(points, np.array([0, 2, 4]), np.array([0.1, 0.1]))
+>>> rule = BackgroundRule(max_depth=3.0)
+>>> rule.reasons(geometry).tolist()
+['', 'far']
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from rgbd_rbf.errors import InputError
+
+__all__ = [
+    "BACKGROUND_REASONS",
+    "DEFAULT_BACKGROUND_RULE",
+    "BackgroundRule",
+    "RegionGeometry",
+    "region_geometry",
+    "support_from_plane",
+]
+
+BACKGROUND_REASONS = ("far", "large", "flat", "floating", "small")
+"""Reasons a region is background, in the order the tests are applied."""
+
+CAMERA_UP = np.array([0.0, -1.0, 0.0])
+"""The camera's up direction in its own frame (x right, y down, z forward)."""
+
+MAX_UP_ANGLE = 60.0
+"""Degrees: a plane whose normal is further from the camera's up is no support to stand on
+(the rule of `rgbd_rbf.segmentation.remove_support_planes`)."""
+
+
+@dataclass(frozen=True, eq=False)
+class RegionGeometry:
+    """What the background tests read of each region, ``(R,)`` float64 arrays.
+
+    Attributes
+    ----------
+    depth : (R,) float64
+        Mean depth (camera z), metres.
+    extent : (R,) float64
+        Longest side of the principal-axes box, metres.
+    top, base : (R,) float64
+        Highest and lowest point above the support, metres (NaN without a support).
+
+    Examples
+    --------
+    >>> g = RegionGeometry(np.array([1.2]), np.array([0.3]), np.array([0.02]), np.array([0.01]))
+    >>> BackgroundRule(min_height=0.03).reasons(g).tolist()  # 2 cm high at most: flat
+    ['flat']
+    """
+
+    depth: np.ndarray
+    extent: np.ndarray
+    top: np.ndarray
+    base: np.ndarray
+
+
+def region_geometry(
+    points: ArrayLike,
+    starts: ArrayLike,
+    extents: ArrayLike,
+    support: tuple[np.ndarray, float] | None = None,
+) -> RegionGeometry:
+    """Measure every region for the background tests.
+
+    Parameters
+    ----------
+    points : (M, 3) float32 or float64, metres, camera frame
+        The regions' points, region after region (as the pipeline gathers them).
+    starts : (R + 1,) int
+        Region *r* is ``points[starts[r]:starts[r + 1]]``; every region non-empty.
+    extents : (R,) float
+        Longest side of each region's principal-axes box, metres (the signature's
+        ``size_1``, in SI units).
+    support : (normal (3,), offset) or None
+        The support plane ``normal · p + offset = 0``, the camera on its positive side, as
+        `support_from_plane` returns; None: no height.
+
+    Returns
+    -------
+    RegionGeometry
+
+    Raises
+    ------
+    InputError
+        Shapes that disagree, or an empty region.
+
+    Examples
+    --------
+    >>> points = np.array([[0, 0.5, 1.0], [0, 0.4, 1.0], [0, 0.3, 2.0]], np.float32)
+    >>> floor = (np.array([0.0, -1.0, 0.0]), 0.55)  # 55 cm below the camera
+    >>> g = region_geometry(points, [0, 2, 3], [0.1, 0.01], floor)
+    >>> g.depth.tolist(), g.top.round(2).tolist(), g.base.round(2).tolist()
+    ([1.0, 2.0], [0.15, 0.25], [0.05, 0.25])
+    """
+    pts, bounds = _check_regions(points, starts)
+    size = np.asarray(extents, dtype=np.float64).reshape(-1)
+    if size.shape != (bounds.size,):
+        raise InputError(f"extents must hold one value per region ({bounds.size}); got {size.size}")
+    count = np.diff(np.append(bounds, pts.shape[0]))
+    depth = np.add.reduceat(pts[:, 2], bounds, dtype=np.float64) / count
+    if support is None:
+        nan = np.full(bounds.size, np.nan)
+        return RegionGeometry(depth, size, nan, nan.copy())
+    normal, offset = support
+    heights = pts @ np.asarray(normal, dtype=pts.dtype) + pts.dtype.type(offset)
+    top = np.maximum.reduceat(heights, bounds).astype(np.float64)
+    base = np.minimum.reduceat(heights, bounds).astype(np.float64)
+    return RegionGeometry(depth, size, top, base)
+
+
+def _check_regions(points: ArrayLike, starts: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(points (M, 3), the first index of each region (R,))``, checked."""
+    pts = np.asarray(points)
+    if pts.ndim != 2 or pts.shape[1] != 3 or not np.issubdtype(pts.dtype, np.floating):
+        raise InputError(f"points must be a (M, 3) float array; got {pts.dtype} {pts.shape}")
+    bounds = np.asarray(starts, dtype=np.int64).reshape(-1)
+    if bounds.size < 1 or bounds[0] != 0 or bounds[-1] != pts.shape[0]:
+        raise InputError(
+            f"starts must run from 0 to the number of points ({pts.shape[0]}); got "
+            f"{bounds[:1].tolist()} … {bounds[-1:].tolist()}"
+        )
+    if np.any(np.diff(bounds) <= 0):
+        raise InputError("every region must hold at least one point (starts strictly rising)")
+    return pts, bounds[:-1]
+
+
+def support_from_plane(normal: ArrayLike, offset: float) -> tuple[np.ndarray, float] | None:
+    """Return the plane as a support ``(normal, offset)``, camera side positive, or None.
+
+    None when the plane does not face the camera's up direction within
+    :data:`MAX_UP_ANGLE` (a wall, or a camera looking straight down: heights would mean
+    nothing).
+
+    Examples
+    --------
+    >>> support_from_plane([0.0, 1.0, 0.0], -0.5)  # a floor, its normal pointing away
+    (array([-0., -1., -0.]), 0.5)
+    >>> support_from_plane([0.0, 0.0, -1.0], 2.0) is None  # a wall in front of the camera
+    True
+    """
+    n = np.asarray(normal, dtype=np.float64).reshape(3)
+    d = float(offset)
+    if d < 0:  # the camera (the origin) on the positive side
+        n, d = -n, -d
+    if float(n @ CAMERA_UP) < np.cos(np.radians(MAX_UP_ANGLE)):
+        return None
+    return n, d
+
+
+@dataclass(frozen=True)
+class BackgroundRule:
+    """Thresholds of the background tests, metres; ``None`` turns a test off.
+
+    Parameters
+    ----------
+    max_depth : float or None
+        ``far`` beyond this mean depth.
+    max_extent : float or None
+        ``large`` beyond this longest box side.
+    min_height : float or None
+        ``flat`` when the highest point is less than this above the support.
+    max_base : float or None
+        ``floating`` when the lowest point is more than this above the support.
+    min_extent : float or None
+        ``small`` below this longest box side.
+
+    Examples
+    --------
+    >>> BackgroundRule(min_height=0.03).active()
+    ('flat',)
+    """
+
+    max_depth: float | None = None
+    max_extent: float | None = None
+    min_height: float | None = None
+    max_base: float | None = None
+    min_extent: float | None = None
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            number = isinstance(value, int | float) and not isinstance(value, bool)
+            if value is not None and not (number and value > 0):
+                raise InputError(
+                    f"BackgroundRule.{f.name} must be a positive number of metres or None; "
+                    f"got {value!r}"
+                )
+
+    def active(self) -> tuple[str, ...]:
+        """Return the reasons whose test is on, in order.
+
+        Examples
+        --------
+        >>> BackgroundRule(min_extent=0.05, max_depth=3.0).active()
+        ('far', 'small')
+        """
+        names = ("max_depth", "max_extent", "min_height", "max_base", "min_extent")
+        on = [getattr(self, n) is not None for n in names]
+        return tuple(r for r, flag in zip(BACKGROUND_REASONS, on, strict=True) if flag)
+
+    def reasons(self, geometry: RegionGeometry) -> np.ndarray:
+        """Return ``(R,)`` str: each region's reason, ``""`` for an object-like region.
+
+        Examples
+        --------
+        >>> g = RegionGeometry(np.array([1.0, 1.0]), np.array([0.1, 0.02]),
+        ...                    np.array([0.1, 0.1]), np.array([0.0, 0.0]))
+        >>> BackgroundRule(min_extent=0.05).reasons(g).tolist()
+        ['', 'small']
+        """
+        g = geometry
+        with np.errstate(invalid="ignore"):  # NaN heights (no support): never true
+            tests = (
+                (self.max_depth, g.depth > (self.max_depth or 0.0)),
+                (self.max_extent, g.extent > (self.max_extent or 0.0)),
+                (self.min_height, g.top < (self.min_height or 0.0)),
+                (self.max_base, g.base > (self.max_base or 0.0)),
+                (self.min_extent, g.extent < (self.min_extent or 0.0)),
+            )
+        out = np.full(g.depth.shape, "", dtype=object)
+        for reason, (threshold, holds) in zip(BACKGROUND_REASONS, tests, strict=True):
+            if threshold is not None:
+                out[(out == "") & holds] = reason
+        return out
+
+
+DEFAULT_BACKGROUND_RULE = BackgroundRule()
+"""The default tests (see the module docstring): set from ``benchmarks/bench_scenes.py``."""

@@ -1,0 +1,86 @@
+import numpy as np
+import pytest
+
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.features import (
+    BACKGROUND_REASONS,
+    BackgroundRule,
+    RegionGeometry,
+    region_geometry,
+    support_from_plane,
+)
+
+FLOOR = (np.array([0.0, -1.0, 0.0]), 0.5)  # a support half a metre below the camera
+
+
+def _geometry(depth=(1.0,), extent=(0.1,), top=(0.1,), base=(0.0,)):
+    return RegionGeometry(*(np.asarray(v, float) for v in (depth, extent, top, base)))
+
+
+def test_region_geometry_measures_each_region_on_its_own():
+    points = np.array(
+        [[0, 0.45, 1.0], [0, 0.40, 1.2], [0, 0.30, 2.0], [0, 0.49, 3.0], [0, 0.48, 3.0]],
+        np.float32,
+    )
+    g = region_geometry(points, [0, 2, 5], [0.3, 0.2], FLOOR)
+    assert g.depth == pytest.approx([1.1, 8 / 3])
+    assert g.extent.tolist() == [0.3, 0.2]
+    assert g.top == pytest.approx([0.10, 0.20], abs=1e-6)
+    assert g.base == pytest.approx([0.05, 0.01], abs=1e-6)
+
+
+def test_without_a_support_no_height_and_no_height_test():
+    points = np.array([[0, 0, 1], [0, 0, 2]], np.float32)
+    g = region_geometry(points, [0, 1, 2], [0.1, 0.1])
+    assert np.isnan(g.top).all() and np.isnan(g.base).all()
+    rule = BackgroundRule(min_height=0.5, max_base=0.01)
+    assert rule.reasons(g).tolist() == ["", ""]
+
+
+def test_each_test_gives_its_reason_and_the_first_one_wins():
+    g = _geometry(
+        depth=[5.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0],
+        extent=[0.1, 1.0, 0.1, 0.1, 0.01, 0.1, 1.0],
+        top=[0.1, 0.1, 0.01, 0.5, 0.1, 0.1, 0.01],
+        base=[0.0, 0.0, 0.0, 0.4, 0.0, 0.0, 0.4],
+    )
+    rule = BackgroundRule(
+        max_depth=3, max_extent=0.5, min_height=0.03, max_base=0.2, min_extent=0.05
+    )
+    assert rule.reasons(g).tolist() == ["far", "large", "flat", "floating", "small", "", "far"]
+    assert rule.active() == BACKGROUND_REASONS
+    assert BackgroundRule().reasons(g).tolist() == [""] * 7
+
+
+def test_thresholds_are_strict_bounds():
+    g = _geometry(depth=[2.0], extent=[0.5], top=[0.03], base=[0.2])
+    rule = BackgroundRule(max_depth=2.0, max_extent=0.5, min_height=0.03, max_base=0.2)
+    assert rule.reasons(g).tolist() == [""]
+    assert BackgroundRule(min_extent=0.5).reasons(g).tolist() == [""]
+
+
+def test_support_from_plane_orients_the_plane_and_refuses_walls():
+    normal, offset = support_from_plane([0.0, 1.0, 0.0], -0.5)
+    assert normal.tolist() == [0.0, -1.0, 0.0] and offset == 0.5
+    tilted = support_from_plane([0.0, -np.cos(0.9), -np.sin(0.9)], 0.8)  # 52° from up
+    assert tilted is not None
+    assert support_from_plane([0.0, -np.cos(1.2), -np.sin(1.2)], 0.8) is None  # 69°
+    assert support_from_plane([1.0, 0.0, 0.0], 0.3) is None
+
+
+@pytest.mark.parametrize("value", [0, -0.1, "1", float("nan"), True])
+def test_rule_thresholds_must_be_positive_metres(value):
+    with pytest.raises(InputError, match=r"BackgroundRule\.min_height must be a positive number"):
+        BackgroundRule(min_height=value)
+
+
+def test_region_geometry_errors():
+    pts = np.zeros((4, 3), np.float32)
+    with pytest.raises(InputError, match=r"points must be a \(M, 3\) float array"):
+        region_geometry(np.zeros((4, 2)), [0, 4], [0.1])
+    with pytest.raises(InputError, match="starts must run from 0 to the number of points"):
+        region_geometry(pts, [0, 3], [0.1])
+    with pytest.raises(InputError, match="every region must hold at least one point"):
+        region_geometry(pts, [0, 2, 2, 4], [0.1, 0.1, 0.1])
+    with pytest.raises(InputError, match="extents must hold one value per region"):
+        region_geometry(pts, [0, 2, 4], [0.1])
