@@ -61,6 +61,10 @@ overlaps at IoU ≥ 0.5, one to one):
   the class (``wrong``). Objects of occluded, mixed and complex scenes have no class: their
   regions are counted as objects (neither found nor false).
 
+Also reported: the share found by *any* region belonging to the box (a looser reading: a
+piece of the mug may hold the label), why the others are not found (``no region``,
+``marked``, ``empty`` set, ``wrong`` set) and the label sets stated falsely.
+
 Figures per rotation, their mean and the worst rotation, twice: with every region classified
 (``background="keep"``, the pipeline before background regions were told apart) and with the
 background regions marked before the classifier (``"mark"``, the default), each frame
@@ -103,6 +107,25 @@ Two filter rotations, tuning / report sides:
   rotations) before this rule was written; during development the candidate region
   properties were looked at on rotation A's tuning side only (mOSD even positions, desk
   frames 1–49), which is rotation B's report side.
+- First run (2026-12-20, load ~9 on 2 cores): A chose ``max_depth`` 1.5, ``max_extent``
+  0.4, ``min_height`` 0.04, ``max_base`` 0.25, ``min_extent`` 0.08 (tuning: 0.012 of objects
+  lost, 0.59 of mOSD background and 0.61 of desk unlabelled regions marked); its report side:
+  0.029 lost (mOSD 0.041, desk 0), 0.70 of mOSD background marked. B chose 1.5, 0.4, 0.03,
+  off, 0.08; report side 0.012 lost, 0.57 marked. Defect seen after that run: ``min_extent``
+  0.08 marks every training view of ``ball`` (longest side 4.5–6.9 cm) and about a fifth of
+  ``apple``'s — classes the models know but no scene frame of the benchmark shows, so no
+  tuning region stood for them. Those choices were not made defaults.
+
+ROUND-2 RULE (written and committed after the first run, before the second)
+---------------------------------------------------------------------------
+- Everything above stands, plus one constraint: the rule must mark ≤ 0.02 of the labelled
+  objects of every class the models are trained on (the ``all`` layout's training rows, each
+  measured by its signature as trained: ``size_1`` is the longest box side; only the two
+  size tests, ``large`` and ``small``, apply to them — crops have no support and no scene
+  depth). A known class is then never hidden by the size tests, whatever the scenes show.
+- The report sides of both rotations were seen once in the first run, so the second run's
+  report figures are of frames already looked at (their choices are still made on the
+  tuning side only).
 """
 
 from __future__ import annotations
@@ -128,7 +151,13 @@ import numpy as np
 import scipy.io
 
 import rgbd_rbf
-from rgbd_rbf.datasets import ManifestRow, layout_rows, match_regions, write_manifest
+from rgbd_rbf.datasets import (
+    ManifestRow,
+    compute_features,
+    layout_rows,
+    match_regions,
+    write_manifest,
+)
 from rgbd_rbf.features import BackgroundRule, RegionGeometry
 from rgbd_rbf.io import read_frame, read_pcd
 from rgbd_rbf.persistence import load_predictor_and_metadata
@@ -419,13 +448,18 @@ class Tally:
     lost: int = 0  # labelled objects whose region was marked
     unclassed: int = 0  # objects of classless mOSD scenes
     missed: int = 0  # labelled objects with no region (segmentation)
+    found_any: int = 0  # desk: some region of the box holds the label
     false: Counter[str] = field(default_factory=Counter)
+    not_found: Counter[str] = field(default_factory=Counter)  # why: marked, empty, wrong
+    false_labels: Counter[str] = field(default_factory=Counter)  # the sets stated falsely
 
     def add(self, other: Tally) -> None:
         for name in ("frames", "regions", "marked", "objects", "found", "lost", "unclassed"):
             setattr(self, name, getattr(self, name) + getattr(other, name))
         self.missed += other.missed
-        self.false.update(other.false)
+        self.found_any += other.found_any
+        for name in ("false", "not_found", "false_labels"):
+            getattr(self, name).update(getattr(other, name))
 
     def figures(self) -> dict[str, Any]:
         false = sum(self.false.values())
@@ -436,12 +470,15 @@ class Tally:
             "objects": self.objects,
             "found": self.found,
             "found_share": _ratio(self.found, self.objects),
+            "found_by_any_region_share": _ratio(self.found_any, self.objects),
+            "not_found_kinds": dict(sorted(self.not_found.items())),
             "lost_to_marking": self.lost,
             "missed_by_segmentation": self.missed,
             "unclassed_objects": self.unclassed,
             "false_sets": false,
             "false_per_frame": _ratio(false, self.frames),
             "false_kinds": dict(sorted(self.false.items())),
+            "false_labels": dict(self.false_labels.most_common()),
         }
 
 
@@ -459,13 +496,20 @@ def tally(rec: Recognized, marked: np.ndarray) -> Tally:
     n_objects = rec.n_truth
     if classed:
         out.objects, out.missed = n_objects, n_objects - int(rec.main.sum())
+        out.not_found["no region"] = out.missed
     else:
         out.unclassed = n_objects
+    held = set()  # boxes / objects some region of which holds the label
     for r in range(n):
         truth = "" if rec.owner[r] < 0 else (labels[rec.owner[r]] if labels else frame.label)
+        if truth and truth in sets[r]:
+            held.add(int(rec.owner[r]))
         if rec.main[r] and truth:
             out.found += truth in sets[r]
             out.lost += bool(marked[r])
+            if truth not in sets[r]:
+                why = "marked" if marked[r] else ("wrong" if sets[r] else "empty")
+                out.not_found[why] += 1
         if not sets[r]:
             continue
         if rec.owner[r] < 0:
@@ -473,6 +517,10 @@ def tally(rec: Recognized, marked: np.ndarray) -> Tally:
             out.false["fragment" if rec.fragment[r] else kind] += 1
         elif truth and truth not in sets[r]:
             out.false["wrong" if rec.main[r] else "part"] += 1
+        else:
+            continue
+        out.false_labels["{" + ", ".join(sets[r]) + "}"] += 1
+    out.found_any = len(held) if classed else 0
     return out
 
 
@@ -567,11 +615,25 @@ def grid_rules() -> list[BackgroundRule]:
     ]
 
 
-def select_rule(regions: Regions) -> tuple[BackgroundRule, dict[str, Any], dict[str, Any]]:
+def class_marked(rule: BackgroundRule, extents: dict[str, np.ndarray]) -> dict[str, float]:
+    """Share of each training class's objects that the rule's size tests mark."""
+    out = {}
+    for label, size in extents.items():
+        large = size > rule.max_extent if rule.max_extent is not None else np.zeros(size.size, bool)
+        small = size < rule.min_extent if rule.min_extent is not None else np.zeros(size.size, bool)
+        out[label] = round(float(np.mean(large | small)), 4)
+    return out
+
+
+def select_rule(
+    regions: Regions, extents: dict[str, np.ndarray]
+) -> tuple[BackgroundRule, dict[str, Any], dict[str, Any]]:
     """The rule's choice on a tuning side: (rule, its figures, the frontier by loss budget)."""
     best: tuple[Any, ...] | None = None
     frontier: dict[float, float] = {}
     for order, rule in enumerate(grid_rules()):
+        if max(class_marked(rule, extents).values()) > MAX_LOST:
+            continue  # a known class hidden by the size tests (round 2)
         marked = rule.reasons(regions.geometry) != ""
         fig = filter_figures(regions, marked)
         score = np.mean(
@@ -594,13 +656,24 @@ def rule_dict(rule: BackgroundRule) -> dict[str, float | None]:
     return {name: getattr(rule, name) for name in GRID}
 
 
-def run_filter(recs: Sequence[Recognized]) -> tuple[dict[str, Any], dict[str, BackgroundRule]]:
+def training_extents(rows: Sequence[ManifestRow], work: Path) -> dict[str, np.ndarray]:
+    """Longest box side (``size_1``, metres) of every training object, per class."""
+    manifest = work / "classes.csv"
+    write_manifest([r for r in rows if r.label not in PROBE_LABELS], manifest)
+    table = compute_features(manifest, progress=False)
+    return {str(c): table.X[table.labels == c, 0] for c in np.unique(table.labels)}
+
+
+def run_filter(
+    recs: Sequence[Recognized], extents: dict[str, np.ndarray]
+) -> tuple[dict[str, Any], dict[str, BackgroundRule]]:
     """Both filter rotations: choice on the tuning side, figures on the report side."""
     out, rules = [], {}
     for side in ("A", "B"):
         tune = Regions.of([r for r in recs if r.frame.side == side])
         report = Regions.of([r for r in recs if r.frame.side != side])
-        rule, tuned, frontier = select_rule(tune)
+        rule, tuned, frontier = select_rule(tune, extents)
+        tuned["class_marked"] = class_marked(rule, extents)
         reasons = rule.reasons(report.geometry)
         figures = filter_figures(report, reasons != "")
         figures["marked_by_reason"] = dict(sorted(Counter(reasons[reasons != ""]).items()))
@@ -630,11 +703,12 @@ def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
             log(f"{rotation.name}: training")
             model = train_model(rows, rotation, Path(tmp))
             results.append((rotation.name, recognize_frames(model, rotation.frames, log)))
+        extents = training_extents(rows, Path(tmp))
     seen: dict[str, Recognized] = {}
     for _, recs in results:
         for rec in recs:
             seen.setdefault(rec.frame.name, rec)  # geometry and roles do not depend on the model
-    background, rules = run_filter(list(seen.values()))
+    background, rules = run_filter(list(seen.values()), extents)
     scenes = []
     for name, recs in results:
         keep = [np.zeros(len(r.sets), bool) for r in recs]
