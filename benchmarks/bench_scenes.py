@@ -65,6 +65,10 @@ Also reported: the share found by *any* region belonging to the box (a looser re
 piece of the mug may hold the label), why the others are not found (``no region``,
 ``marked``, ``empty`` set, ``wrong`` set) and the label sets stated falsely.
 
+The false sets on regions that belong to no labelled object are also described by their
+geometry (report only): ``small`` (longest side under 8 cm), ``low`` (top under 6 cm above
+the support), ``object-sized`` (the rest).
+
 Figures per rotation, their mean and the worst rotation, twice: with every region classified
 (``background="keep"``, the pipeline before background regions were told apart) and with the
 background regions marked before the classifier (``"mark"``, the default), each frame
@@ -177,6 +181,7 @@ GAP = 5  # frame numbers either side of a tested desk block left out of training
 DESK_SIDE_A_LAST = 49  # desk frames 1-49 are on filter rotation A's tuning side
 PROBE_LABELS = ("cereal_box",)  # one view: a class no model can learn
 MAX_LOST = 0.02
+SMALL, LOW = 0.08, 0.06  # metres: how the remaining false sets are described (report only)
 GRID: dict[str, tuple[float | None, ...]] = {
     "max_depth": (None, 4.0, 3.0, 2.5, 2.0, 1.5),
     "max_extent": (None, 0.8, 0.6, 0.5, 0.4),
@@ -452,13 +457,14 @@ class Tally:
     false: Counter[str] = field(default_factory=Counter)
     not_found: Counter[str] = field(default_factory=Counter)  # why: marked, empty, wrong
     false_labels: Counter[str] = field(default_factory=Counter)  # the sets stated falsely
+    false_geometry: Counter[str] = field(default_factory=Counter)  # of the unowned false ones
 
     def add(self, other: Tally) -> None:
         for name in ("frames", "regions", "marked", "objects", "found", "lost", "unclassed"):
             setattr(self, name, getattr(self, name) + getattr(other, name))
         self.missed += other.missed
         self.found_any += other.found_any
-        for name in ("false", "not_found", "false_labels"):
+        for name in ("false", "not_found", "false_labels", "false_geometry"):
             getattr(self, name).update(getattr(other, name))
 
     def figures(self) -> dict[str, Any]:
@@ -479,6 +485,7 @@ class Tally:
             "false_per_frame": _ratio(false, self.frames),
             "false_kinds": dict(sorted(self.false.items())),
             "false_labels": dict(self.false_labels.most_common()),
+            "false_background_geometry": dict(sorted(self.false_geometry.items())),
         }
 
 
@@ -515,6 +522,7 @@ def tally(rec: Recognized, marked: np.ndarray) -> Tally:
         if rec.owner[r] < 0:
             kind = "background" if labels is not None else "support"
             out.false["fragment" if rec.fragment[r] else kind] += 1
+            out.false_geometry[geometry_kind(rec.geometry, r)] += 1
         elif truth and truth not in sets[r]:
             out.false["wrong" if rec.main[r] else "part"] += 1
         else:
@@ -522,6 +530,15 @@ def tally(rec: Recognized, marked: np.ndarray) -> Tally:
         out.false_labels["{" + ", ".join(sets[r]) + "}"] += 1
     out.found_any = len(held) if classed else 0
     return out
+
+
+def geometry_kind(geometry: RegionGeometry, r: int) -> str:
+    """What a falsely named region is like (reported only, never tuned on)."""
+    if geometry.extent[r] < SMALL:
+        return "small"  # longest side under 8 cm: a fragment, or a small object
+    if geometry.top[r] < LOW:
+        return "low"  # less than 6 cm above the support
+    return "object-sized"
 
 
 def score_rotation(name: str, recs: Sequence[Recognized], marks: Sequence[np.ndarray]) -> Any:

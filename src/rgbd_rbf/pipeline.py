@@ -286,8 +286,8 @@ class FrameRecognizer:
     ...                                ["a", "b"] * 10)
     >>> xyz = np.full((6, 6, 3), np.nan, np.float32); xyz[1:4, 1:4] = [0.0, 0.0, 1.0]
     >>> run = FrameRecognizer(model, remove_plane=False, min_size=1)
-    >>> [len(run(PointCloud(xyz=xyz))) for _ in range(2)], sorted(run.timings)[:2]
-    ([1, 1], ['backprojection', 'classification'])
+    >>> [len(run(PointCloud(xyz=xyz))) for _ in range(2)], sorted(run.timings)[:3]
+    ([1, 1], ['background', 'backprojection', 'classification'])
     """
 
     def __init__(self, model: Any, *, reuse_plane: bool = True, **options: Any) -> None:
