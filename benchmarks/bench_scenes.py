@@ -19,7 +19,7 @@ Models: each rotation's model is trained by ``rgbd-rbf train`` with its defaults
 on the branch being measured) on every labelled object of the data folder (the ``all``
 layout: UW turntable crops, UW cap clouds, mOSD box and cylinder objects, UW desk_1 boxes;
 the one cereal-box cloud, a class with one view, is never trained) except the tested frames
-and their neighbours. Frames are recognized by `rgbd_rbf.pipeline.FrameRecognizer` with the
+and their neighbours. Frames are recognized by `rgbd_rbf.recognition.FrameRecognizer` with the
 model's signature settings and the default segmentation.
 
 Rotations
@@ -73,6 +73,16 @@ Figures per rotation, their mean and the worst rotation, twice: with every regio
 (``background="keep"``, the pipeline before background regions were told apart) and with the
 background regions marked before the classifier (``"mark"``, the default), each frame
 marked by the rule of the filter rotation that did not tune on it (below).
+
+Baseline, same regions, same signatures, same training rows (written before its first run):
+split-conformal nearest-neighbour sets (``nearest_keep`` / ``nearest_mark``). Signatures in
+the representation of `rgbd_rbf.evaluation.baselines.log_shape_1nn` (log of the size and mass
+columns, standardised on the training rows); a class enters a region's set when the region's
+distance to that class's nearest training sample is at most one threshold, the split-conformal
+quantile at coverage 0.99 (the robust preset's target) of the training rows' distances to the
+nearest sample of their own class in the *other* calibration groups
+(`rgbd_rbf.datasets.calibration_groups`, as ``train`` calibrates). Empty sets where no class
+is near: the baseline abstains too. Nothing is tuned on the scenes.
 
 BACKGROUND-REGION RULE (written and committed before any run of this selection)
 -------------------------------------------------------------------------------
@@ -153,19 +163,22 @@ from typing import Any
 
 import numpy as np
 import scipy.io
+from sklearn.neighbors import NearestNeighbors
 
 import rgbd_rbf
 from rgbd_rbf.datasets import (
     ManifestRow,
+    calibration_groups,
     compute_features,
     layout_rows,
     match_regions,
     write_manifest,
 )
+from rgbd_rbf.evaluation import conformal_quantile, log_shape_1nn
 from rgbd_rbf.features import BackgroundRule, RegionGeometry
 from rgbd_rbf.io import read_frame, read_pcd
-from rgbd_rbf.persistence import load_predictor_and_metadata
-from rgbd_rbf.pipeline import FrameRecognizer
+from rgbd_rbf.models.persistence import load_predictor_and_metadata
+from rgbd_rbf.recognition import FrameRecognizer
 
 OUT = Path("benchmarks/bench_scenes.json")
 DESK = "uw-rgbd-scenes-v1-desk1-cv2015"
@@ -181,6 +194,7 @@ GAP = 5  # frame numbers either side of a tested desk block left out of training
 DESK_SIDE_A_LAST = 49  # desk frames 1-49 are on filter rotation A's tuning side
 PROBE_LABELS = ("cereal_box",)  # one view: a class no model can learn
 MAX_LOST = 0.02
+BASELINE_COVERAGE = 0.99
 SMALL, LOW = 0.08, 0.06  # metres: how the remaining false sets are described (report only)
 GRID: dict[str, tuple[float | None, ...]] = {
     "max_depth": (None, 4.0, 3.0, 2.5, 2.0, 1.5),
@@ -339,8 +353,10 @@ def rotations(data: Path) -> list[SceneRotation]:
     return out
 
 
-def train_model(rows: Sequence[ManifestRow], rotation: SceneRotation, work: Path) -> Path:
-    """Write the rotation's manifest and train it with ``rgbd-rbf train`` (its defaults)."""
+def train_model(
+    rows: Sequence[ManifestRow], rotation: SceneRotation, work: Path
+) -> tuple[Path, Path]:
+    """Write the rotation's manifest, train it with ``rgbd-rbf train``: (manifest, model)."""
     chosen = [
         replace(r, split="train" if rotation.train(r) and r.label not in PROBE_LABELS else "")
         for r in rows
@@ -350,7 +366,49 @@ def train_model(rows: Sequence[ManifestRow], rotation: SceneRotation, work: Path
     write_manifest(chosen, manifest)
     command = [sys.executable, "-m", "rgbd_rbf", "train", str(manifest), "-o", str(model), "-q"]
     subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
-    return model
+    return manifest, model
+
+
+# ---------------------------------------------------------------------------------------------
+# the baseline: nearest-neighbour label sets, split-conformal
+
+
+@dataclass(frozen=True, eq=False)
+class NearestSets:
+    """1-NN sets on the log-shape standardised signature (see the module docstring)."""
+
+    transform: Any
+    classes: np.ndarray
+    index: dict[str, Any]  # class -> NearestNeighbors on its training rows
+    threshold: float
+
+    @classmethod
+    def fit(cls, manifest: Path) -> NearestSets:
+        table = compute_features(manifest, progress=False).select("train")
+        transform = log_shape_1nn()[:-1].fit(table.X)
+        Z, y = transform.transform(table.X), np.asarray(table.y).astype(str)
+        groups = calibration_groups(table.objects, table.views)
+        classes = np.unique(y)
+        scores = np.empty(len(y))
+        for g in np.unique(groups):  # each group's distance to its class in the other groups
+            held = groups == g
+            for c in np.unique(y[held]):
+                rows, rest = held & (y == c), ~held & (y == c)
+                if not rest.any():
+                    scores[rows] = np.inf
+                    continue
+                d, _ = NearestNeighbors(n_neighbors=1).fit(Z[rest]).kneighbors(Z[rows])
+                scores[rows] = d[:, 0]
+        threshold = conformal_quantile(scores, 1.0 - BASELINE_COVERAGE)
+        index = {c: NearestNeighbors(n_neighbors=1).fit(Z[y == c]) for c in classes}
+        return cls(transform, classes, index, float(threshold))
+
+    def sets(self, X: np.ndarray) -> list[tuple[str, ...]]:
+        if len(X) == 0:
+            return []
+        Z = self.transform.transform(X)
+        near = np.column_stack([self.index[c].kneighbors(Z)[0][:, 0] for c in self.classes])
+        return [tuple(str(c) for c in self.classes[row <= self.threshold]) for row in near]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -364,6 +422,7 @@ class Recognized:
     frame: SceneFrame
     labels: np.ndarray  # (H, W) int32
     sets: list[tuple[str, ...]]
+    signatures: np.ndarray  # (R, 12)
     geometry: RegionGeometry
     roles: np.ndarray  # (R,) str: object, background, unlabelled, part
     owner: np.ndarray  # (R,) int: desk box / mOSD object index, -1 none
@@ -394,7 +453,9 @@ def recognize_frames(model_path: Path, frames: Sequence[SceneFrame], log: LOG) -
             roles, n_truth = mosd_roles(labels, n, truth), int(np.unique(truth).size - 1)
         out.append(
             Recognized(
-                frame, labels, [o.label_set for o in objects], recognizer.geometry, *roles,
+                frame, labels, [o.label_set for o in objects],
+                np.array([o.signature for o in objects]).reshape(n, -1),
+                recognizer.geometry, *roles,
                 n_truth, recognizer.timings["background"], sum(recognizer.timings.values()),
             )
         )  # fmt: skip
@@ -714,20 +775,23 @@ def run_filter(
 
 def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
     rows = layout_rows(args.data, "all")
-    results: list[tuple[str, list[Recognized]]] = []
+    results: list[tuple[str, list[Recognized], list[Recognized], float]] = []
     with tempfile.TemporaryDirectory(prefix="bench_scenes_") as tmp:
         for rotation in rotations(args.data):
             log(f"{rotation.name}: training")
-            model = train_model(rows, rotation, Path(tmp))
-            results.append((rotation.name, recognize_frames(model, rotation.frames, log)))
+            manifest, model = train_model(rows, rotation, Path(tmp))
+            recs = recognize_frames(model, rotation.frames, log)
+            nearest = NearestSets.fit(manifest)
+            baseline = [replace(r, sets=nearest.sets(r.signatures)) for r in recs]
+            results.append((rotation.name, recs, baseline, nearest.threshold))
         extents = training_extents(rows, Path(tmp))
     seen: dict[str, Recognized] = {}
-    for _, recs in results:
+    for _, recs, _, _ in results:
         for rec in recs:
             seen.setdefault(rec.frame.name, rec)  # geometry and roles do not depend on the model
     background, rules = run_filter(list(seen.values()), extents)
     scenes = []
-    for name, recs in results:
+    for name, recs, baseline, threshold in results:
         keep = [np.zeros(len(r.sets), bool) for r in recs]
         blind = [rules["B" if r.frame.side == "A" else "A"] for r in recs]
         mark = [rule.reasons(r.geometry) != "" for r, rule in zip(recs, blind, strict=True)]
@@ -737,6 +801,9 @@ def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
                 "frames": [r.frame.name for r in recs],
                 "keep": score_rotation(name, recs, keep),
                 "mark": score_rotation(name, recs, mark),
+                "nearest_keep": score_rotation(name, baseline, keep),
+                "nearest_mark": score_rotation(name, baseline, mark),
+                "nearest_threshold": round(threshold, 4),
             }
         )
     return {
@@ -753,7 +820,7 @@ def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
                 src: summary([s[mode] for s in scenes if s["name"].startswith(src)])
                 for src in ("desk", "mosd")
             }
-            for mode in ("keep", "mark")
+            for mode in ("keep", "mark", "nearest_keep", "nearest_mark")
         },
         "background_rule": background,
         "cost": {

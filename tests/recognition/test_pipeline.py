@@ -284,7 +284,7 @@ def test_background_regions_are_marked_dropped_or_kept():
 
 
 def test_the_recognizer_reports_the_geometry_and_the_cost_of_the_background_tests():
-    from rgbd_rbf.pipeline import FrameRecognizer
+    from rgbd_rbf.recognition.pipeline import FrameRecognizer
 
     cloud = _table_paper_and_box()
     run = FrameRecognizer(_two_region_model(cloud))
@@ -323,7 +323,7 @@ def test_background_option_errors():
 
 def test_watch_follows_objects_and_not_background_regions():
     from rgbd_rbf.features import BackgroundRule
-    from rgbd_rbf.tracking import Tracker, watch
+    from rgbd_rbf.recognition.tracking import Tracker, watch
 
     cloud = _table_paper_and_box()
     model = _two_region_model(cloud)
