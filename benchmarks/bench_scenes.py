@@ -175,7 +175,7 @@ from rgbd_rbf.datasets import (
     write_manifest,
 )
 from rgbd_rbf.evaluation import conformal_quantile, log_shape_1nn
-from rgbd_rbf.features import BackgroundRule, RegionGeometry
+from rgbd_rbf.features import BACKGROUND_REASONS, BackgroundRule, RegionGeometry
 from rgbd_rbf.io import read_frame, read_pcd
 from rgbd_rbf.models.persistence import load_predictor_and_metadata
 from rgbd_rbf.recognition import FrameRecognizer
@@ -196,6 +196,9 @@ PROBE_LABELS = ("cereal_box",)  # one view: a class no model can learn
 MAX_LOST = 0.02
 BASELINE_COVERAGE = 0.99
 SMALL, LOW = 0.08, 0.06  # metres: how the remaining false sets are described (report only)
+FALSE_KINDS = ("background", "part", "wrong", "fragment", "support")
+NOT_FOUND_KINDS = ("no region", "marked", "empty", "wrong")
+GEOMETRY_KINDS = ("small", "low", "object-sized")
 GRID: dict[str, tuple[float | None, ...]] = {
     "max_depth": (None, 4.0, 3.0, 2.5, 2.0, 1.5),
     "max_extent": (None, 0.8, 0.6, 0.5, 0.4),
@@ -538,15 +541,15 @@ class Tally:
             "found": self.found,
             "found_share": _ratio(self.found, self.objects),
             "found_by_any_region_share": _ratio(self.found_any, self.objects),
-            "not_found_kinds": dict(sorted(self.not_found.items())),
+            "not_found_kinds": {k: self.not_found[k] for k in NOT_FOUND_KINDS},
             "lost_to_marking": self.lost,
             "missed_by_segmentation": self.missed,
             "unclassed_objects": self.unclassed,
             "false_sets": false,
             "false_per_frame": _ratio(false, self.frames),
-            "false_kinds": dict(sorted(self.false.items())),
+            "false_kinds": {k: self.false[k] for k in FALSE_KINDS},
             "false_labels": dict(self.false_labels.most_common()),
-            "false_background_geometry": dict(sorted(self.false_geometry.items())),
+            "false_background_geometry": {k: self.false_geometry[k] for k in GEOMETRY_KINDS},
         }
 
 
@@ -754,7 +757,8 @@ def run_filter(
         tuned["class_marked"] = class_marked(rule, extents)
         reasons = rule.reasons(report.geometry)
         figures = filter_figures(report, reasons != "")
-        figures["marked_by_reason"] = dict(sorted(Counter(reasons[reasons != ""]).items()))
+        marks = Counter(reasons[reasons != ""])
+        figures["marked_by_reason"] = {k: marks[k] for k in BACKGROUND_REASONS}
         rules[side] = rule
         out.append(
             {
