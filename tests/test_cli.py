@@ -279,3 +279,23 @@ def test_every_model_reading_command_uses_the_models_signature(tmp_path):
     model, metadata, settings = c.model_and_settings(argparse.Namespace(), str(out))
     assert settings == PAPER_SETTINGS and metadata["preset"] == "robust"
     assert model.coverage == 0.99 and model.novelty_coverage == 0.97
+
+
+def test_classify_marks_drops_or_keeps_background_regions(model_file, capsys):
+    depth, color = _desk_frame()
+    base = ["classify", str(model_file), str(depth), "--color", str(color), "--intrinsics", "uw"]
+    found = {}
+    for mode in ("mark", "drop", "keep"):
+        assert main([*base, "--json", "--background", mode]) == 0
+        found[mode] = json.loads(capsys.readouterr().out)["results"][0]["objects"]
+    marked = [o for o in found["mark"] if not o["is_object"]]
+    assert marked and all(o["background"] and o["labels"] == [] for o in marked)
+    assert all(o["scores"] == {} for o in marked)
+    assert len(found["keep"]) == len(found["mark"]) == len(found["drop"]) + len(marked)
+    assert all(o["is_object"] and o["background"] is None for o in found["keep"] + found["drop"])
+    assert main(base) == 0  # the default marks, and the text says why
+    text = capsys.readouterr().out
+    assert (
+        f"region {marked[0]['region']} " in text
+        and f"background ({marked[0]['background']})" in text
+    )
