@@ -130,7 +130,7 @@ Two filter rotations, tuning / report sides:
   ``apple``'s — classes the models know but no scene frame of the benchmark shows, so no
   tuning region stood for them. Those choices were not made defaults.
 
-ROUND-2 RULE (written and committed after the first run, before the second)
+SECOND RULE (written and committed after the first run, before the second)
 ---------------------------------------------------------------------------
 - Everything above stands, plus one constraint: the rule must mark ≤ 0.02 of the labelled
   objects of every class the models are trained on (the ``all`` layout's training rows, each
@@ -714,7 +714,7 @@ def select_rule(
     frontier: dict[float, float] = {}
     for order, rule in enumerate(grid_rules()):
         if max(class_marked(rule, extents).values()) > MAX_LOST:
-            continue  # a known class hidden by the size tests (round 2)
+            continue  # a known class hidden by the size tests (second rule)
         marked = rule.reasons(regions.geometry) != ""
         fig = filter_figures(regions, marked)
         score = np.mean(

@@ -636,6 +636,168 @@ def headline_soak(watch_jit: Node, watch_compiled: Node, library: Node) -> list[
     ]
 
 
+def _found_false(mode: str) -> Callable[[Node], str]:
+    """``found · false sets per frame`` of one rotation in one mode."""
+    return lambda rot: (
+        f"{pct(rot[mode]['all']['found_share'])} · {fig(rot[mode]['all']['false_per_frame'])}"
+    )
+
+
+def _mean_worst(data: Node, mode: str, source: str, key: str, show: Callable[..., str]) -> str:
+    """``mean · worst (rotation)`` of one summary figure."""
+    s = data["summary"][mode][source]
+    return (
+        f"{show(s[key + '_mean'])} · {show(s[key + '_worst'])} ({text(s[key + '_worst_rotation'])})"
+    )
+
+
+BACKGROUND_TESTS = ("max_depth", "max_extent", "min_height", "max_base", "min_extent")
+
+
+def render_scenes(data: Node) -> str:
+    rotations = list(data["rotations"])
+    filters = list(data["background_rule"]["rotations"])
+    kinds = [key for key, _ in rotations[0]["mark"]["all"]["false_kinds"].items()]
+    shapes = [key for key, _ in rotations[0]["mark"]["all"]["false_background_geometry"].items()]
+    budgets = [key for key, _ in filters[0]["tuning_frontier"].items()]
+    return paragraphs(
+        "Every region of real frames, recognized by a model that `rgbd-rbf train` (default "
+        "preset) trained without the tested frames and their neighbours: the UW desk sweep in "
+        "three frame blocks, mOSD learn and test both ways (the mixed and complex frames in "
+        "both). *Found*: the labelled object's region's set holds its label; *false*: a "
+        "non-empty set on a region that is no labelled object, or a wrong label. Rotations, "
+        "scoring, the background rule and its history are the docstring of "
+        "`benchmarks/bench_scenes.py`, committed before each run; load average "
+        f"{fig(data['load_average'][0], 1)} on two cores.",
+        "### Found and false label sets per frame",
+        table_of(
+            rotations,
+            [
+                ("rotation", lambda r: text(r["name"])),
+                ("frames", lambda r: count(r["keep"]["all"]["frames"])),
+                ("regions / frame", lambda r: fig(r["keep"]["all"]["regions_per_frame"], 1)),
+                ("classified / frame", lambda r: fig(r["mark"]["all"]["classified_per_frame"], 1)),
+                ("labelled objects", lambda r: count(r["keep"]["all"]["objects"])),
+                ("every region classified: found · false", _found_false("keep")),
+                ("background marked: found · false", _found_false("mark")),
+                ("NN sets, marked: found · false", _found_false("nearest_mark")),
+            ],
+        ),
+        table_of(
+            [
+                (mode, source)
+                for mode in ("keep", "mark", "nearest_mark")
+                for source in ("desk", "mosd")
+            ],
+            [
+                (
+                    "",
+                    lambda p: {
+                        "keep": "every region classified",
+                        "mark": "background marked",
+                        "nearest_mark": "NN sets, background marked",
+                    }[p[0]],
+                ),
+                ("frames", lambda p: {"desk": "UW desk", "mosd": "mOSD"}[p[1]]),
+                (
+                    "found: mean · worst",
+                    lambda p: _mean_worst(data, p[0], p[1], "found_share", pct),
+                ),
+                (
+                    "false / frame: mean · worst",
+                    lambda p: _mean_worst(data, p[0], p[1], "false_per_frame", fig),
+                ),
+            ],
+        ),
+        "NN sets: the baseline on the same regions and training rows (split-conformal "
+        "nearest-neighbour sets on the log-shape standardised signature; docstring).",
+        "### What the remaining false sets are (background marked)",
+        "Kinds: `background` (desk: no labelled object), `part` (another region of a labelled "
+        "object: a mug's inside), `wrong` (the object's region, a wrong label), `fragment` "
+        "(mOSD: a piece of a split object), `support`. The false sets on no labelled object, "
+        "by shape: small, low (close to the support) or object-sized (thresholds: docstring).",
+        table_of(
+            rotations,
+            [
+                ("rotation", lambda r: text(r["name"])),
+                *[
+                    (text(k), lambda r, k=k: count(r["mark"]["all"]["false_kinds"][k.value]))
+                    for k in kinds
+                ],
+                *[
+                    (
+                        text(k),
+                        lambda r, k=k: count(
+                            r["mark"]["all"]["false_background_geometry"][k.value]
+                        ),
+                    )
+                    for k in shapes
+                ],
+            ],
+        ),
+        "### Background regions before the classifier: the rule's two rotations",
+        table_of(
+            filters,
+            [
+                ("rotation", lambda f: text(f["name"])),
+                (
+                    "chosen: far, large, flat, floating, small (m)",
+                    lambda f: ", ".join(fig(f["rule"][k], None) for k in BACKGROUND_TESTS),
+                ),
+                ("tuning: objects lost", lambda f: pct(f["tuning"]["objects_lost"])),
+                (
+                    "report: objects lost (mOSD · desk)",
+                    lambda f: (
+                        f"{pct(f['report']['objects_lost'])} "
+                        f"({pct(f['report']['mosd_objects_lost'])} · "
+                        f"{pct(f['report']['desk_objects_lost'])})"
+                    ),
+                ),
+                (
+                    "report: mOSD background marked",
+                    lambda f: pct(f["report"]["mosd_background_marked"]),
+                ),
+                (
+                    "report: desk regions of no object marked",
+                    lambda f: pct(f["report"]["desk_unlabelled_marked"]),
+                ),
+                (
+                    "report: mOSD background left (fragments)",
+                    lambda f: count(f["report"]["kept_background_kinds"]["fragment"]),
+                ),
+            ],
+        ),
+        "The frontier of these tests: the best score (mean of the two marked shares) that any "
+        "point of the grid reaches on each tuning side within a budget of objects lost.",
+        table_of(
+            filters,
+            [
+                ("rotation", lambda f: text(f["name"])),
+                *[
+                    (f"lost ≤ {text(b)}", lambda f, b=b: pct(f["tuning_frontier"][b.value]))
+                    for b in budgets
+                ],
+            ],
+        ),
+        f"Cost of the background tests: {fig(data['cost']['background_ms_median'], 2)} ms median "
+        f"per frame beside {fig(data['cost']['frame_ms_median'], 1)} ms for the whole frame, "
+        f"same run, {count(data['cost']['frames'])} frames.",
+    )
+
+
+def headline_scenes(data: Node) -> list[Row]:
+    desk = data["summary"]["mark"]["desk"]
+    return [
+        Row(
+            "Cluttered desk frames never trained on: labelled objects found, false label sets",
+            f"found {pct(desk['found_share_mean'])}, {fig(desk['false_per_frame_mean'])} false "
+            "sets per frame (mean)",
+            f"{fig(desk['false_per_frame_worst'])} per frame on "
+            f"{text(desk['false_per_frame_worst_rotation'])}",
+        )
+    ]
+
+
 SECTIONS: list[Section] = [
     Section(
         "Label sets on every rotation of the honest split",
@@ -649,6 +811,13 @@ SECTIONS: list[Section] = [
         ("shift_protocol_segmented.json",),
         "nice .venv/bin/python benchmarks/shift_protocol_segmented.py",
         render_segmented,
+    ),
+    Section(
+        "Scenes: what is stated about every region",
+        ("bench_scenes.json",),
+        "nice .venv/bin/python benchmarks/bench_scenes.py --data ../shared/data",
+        render_scenes,
+        headline_scenes,
     ),
     Section(
         "Segmentation in clutter",

@@ -269,7 +269,7 @@ class BackgroundRule:
 DEFAULT_BACKGROUND_RULE = BackgroundRule(
     max_depth=1.5, max_extent=0.6, min_height=0.04, max_base=0.2, min_extent=None
 )
-"""The default tests: the choice of ``benchmarks/bench_scenes.py``'s rule (round 2, rotation A,
+"""The default tests: what ``benchmarks/bench_scenes.py``'s second rule chose (rotation A,
 2026-12-20) on its tuning frames (mOSD and UW desk_1), under the constraint that no training
 class loses more than 2 % of its objects to the size tests (so ``small`` is off: a ball is
 5–7 cm). The benchmark's labelled objects all lie within 1.2 m of the camera, so nothing was
