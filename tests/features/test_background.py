@@ -84,3 +84,15 @@ def test_region_geometry_errors():
         region_geometry(pts, [0, 2, 2, 4], [0.1, 0.1, 0.1])
     with pytest.raises(InputError, match="extents must hold one value per region"):
         region_geometry(pts, [0, 2, 4], [0.1])
+
+
+def test_region_geometry_uses_the_scratch_buffer_it_is_given():
+    points = np.array([[0, 0.45, 1.0], [0, 0.40, 1.2], [0, 0.30, 2.0]], np.float32)
+    scratch = np.full(8, np.nan, np.float32)
+    g = region_geometry(points, [0, 2, 3], [0.3, 0.2], FLOOR, out=scratch)
+    assert g.top == pytest.approx([0.10, 0.20], abs=1e-6)
+    assert scratch[:3] == pytest.approx([0.05, 0.10, 0.20], abs=1e-6)
+    small = np.zeros(1, np.float32)  # too short, or another dtype: a fresh array instead
+    assert region_geometry(points, [0, 2, 3], [0.3, 0.2], FLOOR, out=small).top[1] == pytest.approx(
+        0.2
+    )

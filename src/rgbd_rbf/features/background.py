@@ -101,6 +101,8 @@ def region_geometry(
     starts: ArrayLike,
     extents: ArrayLike,
     support: tuple[np.ndarray, float] | None = None,
+    *,
+    out: np.ndarray | None = None,
 ) -> RegionGeometry:
     """Measure every region for the background tests.
 
@@ -116,6 +118,8 @@ def region_geometry(
     support : (normal (3,), offset) or None
         The support plane ``normal · p + offset = 0``, the camera on its positive side, as
         `support_from_plane` returns; None: no height.
+    out : (≥ M,) array of the points' dtype, optional
+        Scratch for the points' heights (a stream reuses one buffer frame after frame).
 
     Returns
     -------
@@ -144,7 +148,11 @@ def region_geometry(
         nan = np.full(bounds.size, np.nan)
         return RegionGeometry(depth, size, nan, nan.copy())
     normal, offset = support
-    heights = pts @ np.asarray(normal, dtype=pts.dtype) + pts.dtype.type(offset)
+    if out is None or out.dtype != pts.dtype or out.shape[0] < pts.shape[0]:
+        out = np.empty(pts.shape[0], dtype=pts.dtype)
+    heights = out[: pts.shape[0]]
+    np.dot(pts, np.asarray(normal, dtype=pts.dtype), out=heights)
+    heights += pts.dtype.type(offset)
     top = np.maximum.reduceat(heights, bounds).astype(np.float64)
     base = np.minimum.reduceat(heights, bounds).astype(np.float64)
     return RegionGeometry(depth, size, top, base)

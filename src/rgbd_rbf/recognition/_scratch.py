@@ -30,6 +30,7 @@ class FrameScratch:
         self._black: np.ndarray | None = None
         self._arange = np.arange(0, dtype=np.int64)
         self._cart = np.empty((0, 3))
+        self._heights = np.empty(0, dtype=np.float32)
         self._convex: tuple[dict[str, Any], Any] | None = None
 
     @property
@@ -98,6 +99,12 @@ class FrameScratch:
         if len(self._arange) < m:
             self._arange = np.arange(max(m, 2 * len(self._arange)), dtype=np.int64)
         return self._arange[:m]
+
+    def heights(self, m: int) -> np.ndarray:
+        """``(≥ m,) float32`` scratch for the background tests' heights (grows by doubling)."""
+        if len(self._heights) < m:
+            self._heights = np.empty(max(m, 2 * len(self._heights)), dtype=np.float32)
+        return self._heights
 
     def cart(self, m: int) -> np.ndarray:
         """``(≥ m, 3) float64`` scratch for Cartesian colours (grows by doubling)."""

@@ -378,7 +378,7 @@ class FrameRecognizer:
         else:  # the paper's degrees: the grouped numpy/numba path
             sigs = signatures_from_labels(xyz, rgb, buffers.labels, **self._signature)
         t1 = perf_counter()
-        reasons = self._reasons(points, starts, sigs)
+        reasons = self._reasons(points, starts, sigs, buffers.heights(m))
         t2 = perf_counter()
         classes = np.asarray(self.model.classes_)
         scores, sets = _classify_objects(self.model, sigs, reasons == "", classes.size)
@@ -411,7 +411,9 @@ class FrameRecognizer:
         )
         return objects
 
-    def _reasons(self, points: np.ndarray, starts: np.ndarray, sigs: np.ndarray) -> np.ndarray:
+    def _reasons(
+        self, points: np.ndarray, starts: np.ndarray, sigs: np.ndarray, scratch: np.ndarray
+    ) -> np.ndarray:
         """``(R,)`` str: each region's background reason, ``""`` = object-like."""
         if self._background == "keep":
             self.geometry = None
@@ -420,7 +422,9 @@ class FrameRecognizer:
 
         # the signature's first column is the box's longest side, in its units
         metres = 1e-3 if self._signature.get("units", "si") == "paper" else 1.0
-        self.geometry = region_geometry(points, starts, sigs[:, 0] * metres, self._support)
+        self.geometry = region_geometry(
+            points, starts, sigs[:, 0] * metres, self._support, out=scratch
+        )
         return self._rule.reasons(self.geometry)
 
 
