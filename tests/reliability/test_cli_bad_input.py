@@ -7,17 +7,15 @@ a 60 s alarm). Commands run in-process through ``rgbd_rbf.cli.main``.
 from __future__ import annotations
 
 import signal
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from fuzz import targets
 
 from rgbd_rbf import RBFSetClassifier, save_model
 from rgbd_rbf.cli import main
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "fuzz"))
-import targets
+from rgbd_rbf.datasets import DEFAULT_SETTINGS
 
 TESTS = Path(__file__).resolve().parents[1]
 FRAME = TESTS / "data/images/frame_20121214T142255.814212_depth.tiff"
@@ -49,7 +47,8 @@ SUFFIX = {"frame": ".pcd", "model": ".npz", "manifest": ".csv", "intrinsics": ".
 @pytest.fixture(scope="module")
 def model_path(tmp_path_factory):
     x, y = targets.real_signatures()
-    return save_model(RBFSetClassifier().fit(x, y), tmp_path_factory.mktemp("m") / "model.npz")
+    path = tmp_path_factory.mktemp("m") / "model.npz"
+    return save_model(RBFSetClassifier().fit(x, y), path, settings=DEFAULT_SETTINGS)
 
 
 def _bad_file(folder: Path, kind: str, problem: str, model: Path) -> Path:
