@@ -177,7 +177,6 @@ from rgbd_rbf.datasets import (
 from rgbd_rbf.evaluation import conformal_quantile, log_shape_1nn
 from rgbd_rbf.features import BACKGROUND_REASONS, BackgroundRule, RegionGeometry
 from rgbd_rbf.io import read_frame, read_pcd
-from rgbd_rbf.models.persistence import load_predictor_and_metadata
 from rgbd_rbf.recognition import FrameRecognizer
 
 OUT = Path("benchmarks/bench_scenes.json")
@@ -438,11 +437,9 @@ class Recognized:
 
 def recognize_frames(model_path: Path, frames: Sequence[SceneFrame], log: LOG) -> list[Recognized]:
     """Recognize every frame with the model file's settings, no region marked."""
-    model, metadata = load_predictor_and_metadata(model_path)
-    features = metadata.get("features", {})
-    settings = {k: features[k] for k in ("units", "colour") if k in features}
+    model = rgbd_rbf.TrainedModel.load(model_path, predict_only=True)  # its own settings
     # every test off: all regions classified, their geometry measured
-    recognizer = FrameRecognizer(model, background_rule=BackgroundRule(), **settings)
+    recognizer = FrameRecognizer(model, background_rule=BackgroundRule())
     out = []
     for frame in frames:
         objects = recognizer(load_frame(frame))
