@@ -24,9 +24,13 @@ CONVEXITY_OPTIONS = (
     "min_seed",
     "grow_iterations",
     "min_bridges",
+    "bridge_angle",
+    "bridge_gap",
     "max_planes",
     "min_area",
     "max_tilt",
+    "enclosed",
+    "neck",
 )
 #: Options of the depth-gap mode only (``mode`` may also name its comparator directly:
 #: ``"euclidean"``, the default, or ``"depth"``).
@@ -36,6 +40,8 @@ SUPPORT_KEYS = {
     "max_planes": "max_planes",
     "min_area": "min_area",
     "max_tilt": "max_tilt",
+    "enclosed": "enclosed",
+    "neck": "neck",
     "plane_distance": "distance",
     "random_state": "random_state",
 }

@@ -129,11 +129,12 @@ def segment(frame: Frame | PointCloud, **options: Any) -> Scene:
     **options
         :data:`SEGMENT_OPTIONS`. ``mode``: ``"convexity"`` (default) removes every support
         surface (`rgbd_rbf.segmentation.remove_support_planes`: ``plane_distance``,
-        ``max_planes``, ``min_area``, ``max_tilt``, ``random_state``; ``remove_plane=False``
-        removes none) and parts regions at depth gaps and concave creases
-        (`rgbd_rbf.segmentation.segment_convex`: ``max_gap``, ``min_size``,
-        ``normal_step``, ``crease_reach``, ``crease_angle``, ``crease_gap``, ``min_seed``,
-        ``grow_iterations``). ``"depth-gap"`` is the paper's PCL-identical segmentation
+        ``max_planes``, ``min_area``, ``max_tilt``, ``enclosed``, ``neck``,
+        ``random_state``; ``remove_plane=False`` removes none) and parts regions at depth
+        gaps and concave creases (`rgbd_rbf.segmentation.segment_convex`: ``max_gap``,
+        ``min_size``, ``normal_step``, ``crease_reach``, ``crease_angle``, ``crease_gap``,
+        ``min_seed``, ``grow_iterations``, ``min_bridges``, ``bridge_angle``,
+        ``bridge_gap``). ``"depth-gap"`` is the paper's PCL-identical segmentation
         (`rgbd_rbf.segmentation.segment_frame`: ``max_gap``, ``remove_plane``,
         ``plane_distance``, ``min_size``, ``max_size``, ``connectivity``, ``random_state``);
         ``"euclidean"`` and ``"depth"`` are the depth gap with that comparator.

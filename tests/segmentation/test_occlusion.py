@@ -70,6 +70,36 @@ def test_bad_min_bridges_raises():
         segment_convex(_occluded(), min_bridges=-1)
 
 
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"bridge_angle": 0.0}, r"bridge_angle must be in \(0, 90\) degrees"),
+        ({"bridge_angle": 90.0}, r"bridge_angle must be in \(0, 90\) degrees"),
+        ({"bridge_gap": -0.01}, "bridge_gap must be a distance ≥ 0 in metres"),
+        ({"bridge_gap": float("nan")}, "bridge_gap must be a distance ≥ 0 in metres"),
+    ],
+)
+def test_bad_bridge_tolerances_raise(options, match):
+    with pytest.raises(InputError, match=match):
+        segment_convex(_occluded(), **options)
+
+
+def test_the_occluder_must_lie_bridge_gap_in_front():
+    xyz = _occluded(front_dz=-0.1)  # the occluder 10 cm in front of the plank
+    left, right, _ = _sides(segment_convex(xyz, min_size=10, bridge_gap=0.08))
+    assert left == right != 0
+    left, right, _ = _sides(segment_convex(xyz, min_size=10, bridge_gap=0.12))
+    assert left and right and left != right
+
+
+def test_the_pieces_must_face_the_same_way_within_bridge_angle():
+    xyz = _occluded(tilt_right=np.radians(7))  # the right piece turned by 7°
+    left, right, _ = _sides(segment_convex(xyz, min_size=10, bridge_angle=5.0))
+    assert left and right and left != right
+    left, right, _ = _sides(segment_convex(xyz, min_size=10, bridge_angle=15.0))
+    assert left == right != 0
+
+
 @pytest.mark.real
 @pytest.mark.shared
 def test_joins_the_occluded_box_of_a_tuning_frame(shared_data):
@@ -132,6 +162,10 @@ def test_equals_the_numpy_reference_with_bridges_on_noisy_scenes(seed):
     labels = segment_convex(xyz, valid=valid, **options)
     assert _sides(labels)[0] == _sides(labels)[1] != 0
     np.testing.assert_array_equal(labels, _reference(xyz, valid, **options))
+    options.update(bridge_angle=4.0, bridge_gap=0.05)  # other tolerances: still equal
+    np.testing.assert_array_equal(
+        segment_convex(xyz, valid=valid, **options), _reference(xyz, valid, **options)
+    )
 
 
 @pytest.mark.real

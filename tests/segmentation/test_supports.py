@@ -87,6 +87,13 @@ def test_a_piece_joined_through_a_wide_opening_stays_the_tables():
     assert not found.valid[38:52, 63:97].any()
 
 
+def test_enclosed_above_one_gives_nothing_back_and_a_wider_neck_finds_the_piece():
+    found = remove_support_planes(_bowl_on_table(), min_area=0.02, enclosed=1.01)
+    assert not found.valid[38:52, 63:97].any()  # the rule off: the bottom is the table's
+    found = remove_support_planes(_bowl_on_table(neck=6), min_area=0.02, neck=4)
+    assert found.valid[40:50, 65:95].all()  # a 6 px opening is a neck of 4 px erosions
+
+
 def test_a_piece_behind_a_neck_not_walled_all_round_stays_the_tables():
     # half the points around the piece lie below the table, not above: nothing encloses it
     found = remove_support_planes(_bowl_on_table(trench=True), min_area=0.02)
@@ -146,6 +153,8 @@ def test_mosd_tuning_frame_keeps_box_tops(shared_data):
         ({"max_tilt": 95.0}, r"max_tilt must be an angle in \[0, 90\]"),
         ({"max_up_angle": -1.0}, r"max_up_angle must be an angle in \[0, 90\]"),
         ({"normal_step": 0}, "normal_step must be an integer ≥ 1"),
+        ({"enclosed": -0.5}, r"enclosed must be a share ≥ 0 \(above 1: off\)"),
+        ({"neck": 0}, r"neck must be an integer ≥ 1 \(pixels\)"),
     ],
 )
 def test_bad_options_raise(options, match):

@@ -158,6 +158,8 @@ def segment_convex_reference(
     grow_iterations: int,
     min_size: int,
     min_bridges: int = 0,
+    bridge_angle: float = 10.0,
+    bridge_gap: float = 0.01,
 ) -> np.ndarray:
     """(H, W) int32 regions of checked inputs, as `segment_convex` gives them."""
     pts = np.asarray(xyz, dtype=np.float32)
@@ -174,4 +176,7 @@ def segment_convex_reference(
     left = segment_points_reference(pts, ok & (grown == 0), max_gap, min_size=1)
     grown = np.where(left > 0, left + seeds.max(initial=0), grown)  # renumbered next
     finished = finish_reference(grown, min_size)
-    return join_occluded(finished, pts, normals, has, crease_reach, min_bridges, reference=True)
+    return join_occluded(
+        finished, pts, normals, has, crease_reach, min_bridges, reference=True,
+        angle=bridge_angle, in_front=bridge_gap,
+    )  # fmt: skip

@@ -24,12 +24,11 @@ from rgbd_rbf.segmentation._occlusion_kernels import line_bridges
 __all__ = ["join_occluded"]
 
 #: the two patches' normals within this angle, and the step between them within this angle
-#: of their plane, degrees (fixed, not tuned: noise of normals 4–6 px apart is a few degrees)
+#: of their plane, degrees (the default of `segment_convex`'s ``bridge_angle``)
 BRIDGE_ANGLE = 10.0
-#: every point of the occluder's run lies at least this far in front, metres
+#: every point of the occluder's run lies at least this far in front, metres (the default of
+#: ``bridge_gap``)
 IN_FRONT = 0.01
-COS_TOL = float(np.cos(np.radians(BRIDGE_ANGLE)))
-SIN_TOL = float(np.sin(np.radians(BRIDGE_ANGLE)))
 
 
 def join_occluded(
@@ -40,6 +39,8 @@ def join_occluded(
     reach: int,
     min_bridges: int,
     reference: bool = False,
+    angle: float = BRIDGE_ANGLE,
+    in_front: float = IN_FRONT,
 ) -> NDArray[np.int32]:
     """Merge regions that continue one surface behind an occluder; raster order is kept.
 
@@ -60,6 +61,11 @@ def join_occluded(
         Rows plus columns needed to join two regions; 0 joins nothing.
     reference : bool, default False
         Find the bridges with whole-array numpy instead of the compiled scan.
+    angle : float, default `BRIDGE_ANGLE`
+        The patches' normals agree, and the step between them lies in their plane, within
+        this angle, degrees.
+    in_front : float, default `IN_FRONT`
+        Every point of the occluder's run lies at least this far in front, metres.
 
     Returns
     -------
@@ -71,7 +77,7 @@ def join_occluded(
         return labels
     h, w = labels.shape
     a, b = (_numpy_bridges if reference else _compiled_bridges)(
-        labels, xyz, normals.reshape(h, w, 3), has_normal, reach
+        labels, xyz, normals.reshape(h, w, 3), has_normal, reach, _Tolerances(angle, in_front)
     )
     counts: dict[tuple[int, int], int] = {}
     for pair in zip(np.minimum(a, b).tolist(), np.maximum(a, b).tolist(), strict=True):
@@ -82,14 +88,25 @@ def join_occluded(
     return _merge(labels, joined)
 
 
+class _Tolerances:
+    """The bridge tests' limits: cosine and sine of the angle, the occluder's distance."""
+
+    def __init__(self, angle: float = BRIDGE_ANGLE, in_front: float = IN_FRONT) -> None:
+        self.cos = float(np.cos(np.radians(angle)))
+        self.sin = float(np.sin(np.radians(angle)))
+        self.in_front = float(in_front)
+
+
 def _compiled_bridges(
     labels: NDArray[np.int32],
     xyz: NDArray[np.float32],
     normals: NDArray[np.float32],
     has: NDArray[np.bool_],
     reach: int,
+    tol: _Tolerances | None = None,
 ) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
     """Return the (A, B) labels of every row and column bridge, by `line_bridges`."""
+    tol = tol or _Tolerances()
     h, w = labels.shape
     flat = (
         np.ascontiguousarray(labels).ravel(),
@@ -101,8 +118,8 @@ def _compiled_bridges(
     out_b = np.empty(h * w, dtype=np.int32)
     found = []
     for lines, length, stride, step in ((h, w, w, 1), (w, h, 1, w)):
-        n = line_bridges(*flat, lines, length, stride, step, reach, COS_TOL, SIN_TOL, IN_FRONT,
-                         out_a, out_b)  # fmt: skip
+        n = line_bridges(*flat, lines, length, stride, step, reach, tol.cos, tol.sin,
+                         tol.in_front, out_a, out_b)  # fmt: skip
         found.append((out_a[:n].copy(), out_b[:n].copy()))
     return np.concatenate([f[0] for f in found]), np.concatenate([f[1] for f in found])
 
@@ -113,12 +130,14 @@ def _numpy_bridges(
     normals: NDArray[np.float32],
     has: NDArray[np.bool_],
     reach: int,
+    tol: _Tolerances | None = None,
 ) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
     """Return the (A, B) labels of every row and column bridge, by whole-array numpy."""
+    tol = tol or _Tolerances()
     c = np.ascontiguousarray
     along_columns = (labels.T, xyz.transpose(1, 0, 2), normals.transpose(1, 0, 2), has.T)
     found = [
-        _row_bridges(c(lab), c(pts), c(nrm), c(ok), reach)
+        _row_bridges(c(lab), c(pts), c(nrm), c(ok), reach, tol)
         for lab, pts, nrm, ok in ((labels, xyz, normals, has), along_columns)
     ]
     return np.concatenate([f[0] for f in found]), np.concatenate([f[1] for f in found])
@@ -130,6 +149,7 @@ def _row_bridges(
     normals: NDArray[np.float32],
     has: NDArray[np.bool_],
     reach: int,
+    tol: _Tolerances,
 ) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
     """Return the (A, B) labels of every row bridge (see the module docstring)."""
     h, w = lab.shape
@@ -167,10 +187,10 @@ def _row_bridges(
     nb = np.where(ok[:, None], nrm[pb], 0).astype(np.float64)
     step = pts[pb].astype(np.float64) - pts[pa].astype(np.float64)
     dist = np.sqrt((step * step).sum(axis=1))
-    ok &= (na * nb).sum(axis=1) >= COS_TOL
-    ok &= np.abs((na * step).sum(axis=1)) <= SIN_TOL * dist
-    ok &= np.abs((nb * step).sum(axis=1)) <= SIN_TOL * dist
-    ok &= _occluder_in_front(flat, pts, a_end, b_start, c_lab)
+    ok &= (na * nb).sum(axis=1) >= tol.cos
+    ok &= np.abs((na * step).sum(axis=1)) <= tol.sin * dist
+    ok &= np.abs((nb * step).sum(axis=1)) <= tol.sin * dist
+    ok &= _occluder_in_front(flat, pts, a_end, b_start, c_lab, tol.in_front)
     return a_lab[ok], b_lab[ok]
 
 
@@ -180,11 +200,12 @@ def _occluder_in_front(
     a_end: NDArray[np.int64],
     b_start: NDArray[np.int64],
     c_lab: NDArray[np.int32],
+    in_front: float,
 ) -> NDArray[np.bool_]:
     """Return per candidate whether the occluder fills half the stretch, all in front.
 
     Its pixels must fill at least half the stretch between A and B, and each lie
-    ``IN_FRONT`` before the surface from A's last point to B's first.
+    ``in_front`` metres before the surface from A's last point to B's first.
 
     A plane's inverse depth is linear along an image row, so the surface's depth at a
     stretch pixel is interpolated in 1 / z.
@@ -198,7 +219,7 @@ def _occluder_in_front(
     behind = 1.0 / ((1 - t) / za[k] + t / zb[k])
     occluder = flat[pos] == c_lab[k]
     with np.errstate(invalid="ignore"):
-        front = pts[pos, 2] < behind - IN_FRONT
+        front = pts[pos, 2] < behind - in_front
     bad = np.bincount(k, weights=occluder & ~front, minlength=length.size)
     filled = np.bincount(k, weights=occluder, minlength=length.size)
     ok: NDArray[np.bool_] = (bad == 0) & (2 * filled >= length) & (za > 0) & (zb > 0)

@@ -48,6 +48,8 @@ def segment_convex(
     grow_iterations: int | None = None,
     min_size: int = 200,
     min_bridges: int = 5,
+    bridge_angle: float = 10.0,
+    bridge_gap: float = 0.01,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
 
@@ -79,6 +81,12 @@ def segment_convex(
         from one over a region in front to the other, the patches either side facing the
         same way, `_occlusion.join_occluded`) are joined when at least this many rows plus
         columns say so; 0 joins nothing.
+    bridge_angle : float, default 10.0
+        A bridge's patches face the same way, and the step between them lies in their
+        plane, within this angle, degrees.
+    bridge_gap : float, default 0.01
+        Every point of a bridge's occluder lies at least this far in front of the surface
+        it hides, metres.
 
     Returns
     -------
@@ -118,11 +126,18 @@ def segment_convex(
     opts = _check_convex_options(
         max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed, grow_iterations
     )
-    if int(min_bridges) != min_bridges or min_bridges < 0:
-        raise InputError(f"min_bridges must be an integer ≥ 0; got {min_bridges!r}")
-    return _segment_checked(
-        points, mask, *opts, _check_count("min_size", min_size), int(min_bridges)
-    )
+    bridges = _check_bridges(min_bridges, bridge_angle, bridge_gap)
+    return _segment_checked(points, mask, *opts, _check_count("min_size", min_size), *bridges)
+
+
+def _check_bridges(count: int, angle: float, gap: float) -> tuple[int, float, float]:
+    if int(count) != count or count < 0:
+        raise InputError(f"min_bridges must be an integer ≥ 0; got {count!r}")
+    if not 0 < angle < 90:
+        raise InputError(f"bridge_angle must be in (0, 90) degrees; got {angle!r}")
+    if not np.isfinite(gap) or gap < 0:
+        raise InputError(f"bridge_gap must be a distance ≥ 0 in metres; got {gap!r}")
+    return int(count), float(angle), float(gap)
 
 
 def _check_count(name: str, value: int) -> int:
@@ -175,6 +190,8 @@ def _segment_checked(
     iterations: int,
     min_size: int,
     min_bridges: int = 0,
+    bridge_angle: float = 10.0,
+    bridge_gap: float = 0.01,
 ) -> NDArray[np.int32]:
     """`segment_convex` on checked float32 points and an optional (H, W) pixel mask."""
     h, w = points.shape[:2]
@@ -212,4 +229,7 @@ def _segment_checked(
     n_left = _region_kernels.label_leftovers(points.reshape(-1), okf, lab, w, gap, n, queue)
     _region_kernels.finish_regions(lab, n + n_left, min_size)
     normals_grid = normals.reshape(h, w, 3)
-    return join_occluded(labels, points, normals_grid, has_normal, reach, min_bridges)
+    return join_occluded(
+        labels, points, normals_grid, has_normal, reach, min_bridges,
+        angle=bridge_angle, in_front=bridge_gap,
+    )  # fmt: skip

@@ -138,6 +138,8 @@ def remove_support_planes(
     normal_step: int = 6,
     previous_plane: PlaneFit | None = None,
     random_state: int | np.random.Generator | None = 0,
+    enclosed: float = 0.9,
+    neck: int = 2,
 ) -> SupportSurfaces:
     """Remove the dominant plane and every further support surface facing up.
 
@@ -169,6 +171,13 @@ def remove_support_planes(
         (`rgbd_rbf.segmentation.refine_plane`).
     random_state : int, Generator or None, default 0
         Seed of the dominant plane's RANSAC.
+    enclosed : float, default 0.9
+        A piece of a further support joined to the rest only through necks (see ``neck``)
+        is given back to the objects when at least this share of the points around it lie
+        above the plane (a bowl's flat inner bottom, its wall rising all around); above 1
+        gives nothing back.
+    neck : int, default 2
+        Pieces joined through strips narrower than ``2 * neck + 1`` pixels are tested.
 
     Returns
     -------
@@ -192,6 +201,7 @@ def remove_support_planes(
     """
     points, _ = _check_cloud(xyz, None)
     _check_support_options(distance, max_planes, min_area, max_tilt, max_up_angle, normal_step)
+    enclosure = _check_enclosure(enclosed, neck)
     shape = points.shape[:2]
     valid = np.empty(shape, dtype=np.bool_)
     inliers = np.empty(shape, dtype=np.bool_)
@@ -216,7 +226,7 @@ def remove_support_planes(
     first = SupportPlane(fit.normal, fit.offset, removed, _area(points, removed), True)
     up = _up_direction(fit.normal, max_up_angle)
     more = _further_supports(
-        points, valid, up, distance, max_planes - 1, min_area, max_tilt, normal_step
+        points, valid, up, distance, max_planes - 1, min_area, max_tilt, normal_step, enclosure
     )
     return SupportSurfaces(valid, (first, *more), up, fit, reused)
 
@@ -240,6 +250,14 @@ def _check_support_options(
             raise InputError(f"{name} must be an angle in [0, 90] degrees; got {angle!r}")
     if int(step) != step or step < 1:
         raise InputError(f"normal_step must be an integer ≥ 1; got {step!r}")
+
+
+def _check_enclosure(enclosed: float, neck: int) -> tuple[float, int]:
+    if not np.isfinite(enclosed) or enclosed < 0:
+        raise InputError(f"enclosed must be a share ≥ 0 (above 1: off); got {enclosed!r}")
+    if int(neck) != neck or neck < 1:
+        raise InputError(f"neck must be an integer ≥ 1 (pixels); got {neck!r}")
+    return float(enclosed), int(neck)
 
 
 def _up_direction(normal: NDArray[np.float64], max_up_angle: float) -> NDArray[np.float64]:
@@ -285,6 +303,7 @@ def _further_supports(
     min_area: float,
     max_tilt: float,
     step: int,
+    enclosure: tuple[float, int] = (0.9, 2),
 ) -> list[SupportPlane]:
     """Remove up to ``budget`` more supports from ``valid`` (in place); return them."""
     if budget <= 0:
@@ -317,7 +336,9 @@ def _further_supports(
         # the band as found qualifies it (what an object's rim encloses lies at the
         # support's height, the object covering the support there); then those pieces go
         if _area(points, plane[2]) >= min_area:
-            pixels = _without_enclosed(points, plane[2], plane[3], plane[0], plane[1], distance)
+            pixels = _without_enclosed(
+                points, plane[2], plane[3], plane[0], plane[1], distance, *enclosure
+            )
             valid &= ~pixels
             found.append(SupportPlane(plane[0], plane[1], pixels, _area(points, pixels), False))
     return found
@@ -386,10 +407,12 @@ def _patch_plane(
 
 
 #: Pixels of a neck: pieces of a support joined to the rest only through strips narrower
-#: than ``2 * NECK + 1`` pixels are tested for being enclosed (`_without_enclosed`).
+#: than ``2 * NECK + 1`` pixels are tested for being enclosed (`_without_enclosed`); the
+#: default of `remove_support_planes`' ``neck``.
 NECK = 2
 #: A piece is enclosed when at least this share of the points around it lie more than
-#: ``distance`` above its plane: an object's wall or rim rises all around it.
+#: ``distance`` above its plane: an object's wall or rim rises all around it (the default
+#: of ``enclosed``).
 ENCLOSED = 0.9
 
 
@@ -400,14 +423,17 @@ def _without_enclosed(
     normal: NDArray[np.float64],
     offset: float,
     distance: float,
+    enclosed_share: float = ENCLOSED,
+    neck: int = NECK,
 ) -> NDArray[np.bool_]:
     """Return the support's pixels without the pieces an object's rim encloses.
 
     A bowl standing on a tray shows its flat inner bottom at the tray's height: the plane's
     band takes it, joined to the tray through a few pixels of the bowl's foot. Pieces of the
-    support behind such necks (cores left by an erosion of ``NECK`` pixels, other than the
-    core of the refitted patch, grown back) are dropped from it when points above the plane
-    surround them (`ENCLOSED`): they belong to the object standing there.
+    support behind such necks (cores left by an erosion of ``neck`` pixels, other than the
+    core of the refitted patch, grown back) are dropped from it when at least
+    ``enclosed_share`` of the points around them lie above the plane: they belong to the
+    object standing there.
 
     ``pixels`` and ``patch`` are (H, W) bool; the result is a new (H, W) bool mask.
     """
@@ -416,10 +442,10 @@ def _without_enclosed(
     rows, cols = np.nonzero(pixels)
     if rows.size == 0:
         return pixels
-    r0, r1 = max(rows.min() - NECK - 1, 0), rows.max() + NECK + 2
-    c0, c1 = max(cols.min() - NECK - 1, 0), cols.max() + NECK + 2
+    r0, r1 = max(rows.min() - neck - 1, 0), rows.max() + neck + 2
+    c0, c1 = max(cols.min() - neck - 1, 0), cols.max() + neck + 2
     sub = pixels[r0:r1, c0:c1]
-    box = np.ones((2 * NECK + 1, 2 * NECK + 1), dtype=bool)
+    box = np.ones((2 * neck + 1, 2 * neck + 1), dtype=bool)
     cores, n = ndimage.label(ndimage.binary_erosion(sub, box))
     if n < 2:
         return pixels
@@ -429,7 +455,7 @@ def _without_enclosed(
     others = np.where(main, 0, cores)
     # each other core grown back over the support's pixels that the main core's zone lacks
     pieces = np.where(
-        sub & ~ndimage.binary_dilation(main, box), ndimage.maximum_filter(others, 2 * NECK + 1), 0
+        sub & ~ndimage.binary_dilation(main, box), ndimage.maximum_filter(others, 2 * neck + 1), 0
     )
     ring = ndimage.maximum_filter(pieces, 3) * ~sub
     pts = points[r0:r1, c0:c1].astype(np.float64)
@@ -439,7 +465,7 @@ def _without_enclosed(
     with np.errstate(invalid="ignore"):
         above = height > distance
     high = np.bincount(ring[above], minlength=n + 1)
-    enclosed = (around > 0) & (high >= ENCLOSED * around)
+    enclosed = (around > 0) & (high >= enclosed_share * around)
     enclosed[0] = False
     out: NDArray[np.bool_] = pixels.copy()
     out[r0:r1, c0:c1] &= ~enclosed[pieces]
