@@ -1,110 +1,85 @@
-"""Segmentation in clutter (issue 14): depth gap vs convexity vs PCL supervoxels + LCCP.
+"""Segmentation in clutter: depth gap vs convexity (the default) vs PCL supervoxels + LCCP.
 
-Run from the repository root: ``python benchmarks/bench_clutter.py`` (``--no-tune`` to skip
-the tuning and use the committed defaults; ``--no-pcl`` to skip PCL).
+Run from the repository root: ``python benchmarks/bench_clutter.py`` (``--no-tune`` skips the
+tuning and uses the committed defaults; ``--no-pcl`` skips PCL). Writes its figures to
+``benchmarks/bench_clutter.json`` (``--json`` elsewhere), rendered into the docs by
+``benchmarks/make_results.py``.
 
-Data: all 73 mOSD frames in ``../shared/data/osd-mosd-pcl`` (45 learn, 28 test). Ground
-truth per pixel: label ``l ≥ 20`` is object ``l // 10``, everything else is no object (the
-table's pixels count against a region that swallows them). Per ground-truth object: the best
-IoU over all regions; objects matched at IoU ≥ 0.5 and ≥ 0.8; *merges* = objects sharing a
-substantial region with another object, *splits* = objects cut into two or more substantial
-regions (``rgbd_rbf.evaluation.segmentation``, part = 10 % of the object).
+Data: the 84 mOSD frames in ``../shared/data/osd-mosd-pcl``: 45 learn frames (boxes, stacked
+boxes, occluded objects, cylinders), 28 test frames (boxes, cylinders) and the 11 even test
+frames 44–64 (6 mixed, 5 complex). test56 and test58 ship as unorganized clouds; they are put
+back on the 640 × 480 grid with the OpenNI intrinsics the organized frames have (fx = fy =
+525, cx = 319.5, cy = 239.5): every point lands on its own pixel. Ground truth per pixel:
+label ``l ≥ 20`` is object ``l // 10``, everything else no object (the table's pixels count
+against a region that swallows them). Per ground-truth object: the best IoU over all regions;
+objects matched at IoU ≥ 0.5 and ≥ 0.8; *merged* = objects sharing a substantial region with
+another object, *split* = objects cut into two or more substantial regions
+(``rgbd_rbf.evaluation.segmentation``, part = 10 % of the object). Each object the default
+misses at IoU 0.8 is counted as one failure kind: ``merge`` (its best region holds ≥ 10 % of
+another object), ``split`` (two or more substantial parts), ``merge+split``, or ``other``
+(one region, but too small or too large by pixels of no object).
 
 Methods, all fed the same frames:
 - ``depth-gap``: `rgbd_rbf.segmentation.segment_frame` defaults (dominant plane out, 1 cm gap,
   PCL-identical components).
-- ``convexity``: `remove_support_planes` then `segment_convex` (the new default).
-- ``pcl-lccp``: PCL 1.13 supervoxels + LCCP through ``benchmarks/pcl_lccp/lccp_harness.cpp``
-  (built here with g++; skipped with a message when PCL's headers are missing), fed the
-  points left by the same `remove_support_planes`; its labels get the same 200-pixel
-  minimum region size as ours.
+- ``convexity``: `remove_support_planes` then `segment_convex` (the default).
+- ``pcl-lccp``: PCL 1.13 supervoxels + LCCP (`rgbd_rbf.evaluation.pcl_lccp` building
+  ``benchmarks/pcl_lccp/lccp_harness.cpp``; skipped with a message when PCL's headers are
+  missing), fed the points left by the same `remove_support_planes`; its labels get the same
+  200-pixel minimum region size as ours.
 
-SELECTION RULE (written and committed before any run of this benchmark):
-- Tuning frames: the learn frames with an even index (learn0, learn2, …, learn44: 23 frames
-  from all four learn categories). Report frames: the other 50 (learn1, learn3, …, learn43
-  and all 28 test frames). The tables below are of the report frames only; their figures were
-  not looked at while choosing anything.
-- Each grid below is run on the tuning frames. The chosen point matches the most objects at
-  IoU ≥ 0.8; ties go to the higher mean best IoU, then to the earlier point of the grid.
-- Convexity is tuned in two stages: first ``min_area`` of the further supports (grid in
-  ascending order, convexity options at their defaults), then the convexity grid with that
-  ``min_area``. PCL LCCP is tuned on its grid, on the supports found with the chosen
-  ``min_area``.
-- The package defaults are set to the chosen points, citing this run.
-- History, for honesty: the grids were revised once (normal steps of 2–3 pixels gave noisy
-  creases; ``crease_gap`` was added) after development runs on the *tuning* frames only,
-  before this benchmark was first run. During development one report frame (test40) was
-  looked at, twice, as a smoke test of the code.
-- First run (2026-12-15): ``min_area`` 0.04; convexity ``normal_step`` 4, ``crease_reach`` 8,
-  ``crease_angle`` 30, ``crease_gap`` 0.05 (47 of 56 tuning objects at IoU ≥ 0.8). After it,
-  the further-support search was changed to read a 5 cm height window and normals 6 pixels
-  apart (the YCB tablet, not a benchmark frame, was missed); on the tuning frames the
-  supports' masks stay identical for every ``min_area`` ≥ 0.04 and stage 1 still picks 0.04
-  (0.02: 35 objects, 0.04: 46), so the choice stands.
+SELECTION RULE (this version written and committed on 2026-12-20 before any run of it):
+- Two halves. H1: the even learn frames (learn0, learn2, …, learn44: 23 frames of the four
+  learn kinds) and the mixed/complex frames test44, test48, test52 (mixed), test56, test60,
+  test64 (complex). H2: the other 22 learn frames, the 28 test frames 0–15 and 31–42, and
+  test46, test50, test54 (mixed), test58, test62 (complex). Rotation 1 tunes on H1 and
+  reports on H2; rotation 2 tunes on H2 and reports on H1. Each rotation tunes every method
+  (all convexity stages and PCL LCCP) on its own tuning half only.
+- Criterion of every stage: the grid point matching the most tuning objects at IoU ≥ 0.8;
+  ties go to the higher mean best IoU, then to the earlier point of the grid.
+- Convexity stages, in order, each with the earlier stages' choices and the later stages at
+  the package defaults: (1) ``min_area`` of the further supports (`SUPPORT_GRID`, ascending);
+  (2) the enclosed-piece rule ``enclosed``/``neck`` (`ENCLOSURE_GRID`, the default first,
+  ``enclosed`` 1.01 = off); (3) the crease options (`CONVEX_GRID`); (4) the occlusion
+  bridges: ``min_bridges`` × ``bridge_angle`` × ``bridge_gap`` (`BRIDGE_GRID`: 0 = off
+  first, then the most demanding count; the default angle and gap first). PCL LCCP: its
+  grid (`LCCP_GRID`) on the supports of the rotation's chosen ``min_area`` and enclosure.
+- The package defaults are set to rotation 1's choice, citing this run. The table gives, per
+  scene kind, each rotation's report side for the depth gap, convexity (tuned on that
+  rotation) and PCL LCCP (tuned on that rotation), their mean and the worst of the two.
+- Honesty about what was seen before: all 11 mixed/complex frames were segmented with the
+  defaults of 2026-12-15 and their overlays looked at (the study of the failures this
+  benchmark counts) before this rule was written; H1's mixed/complex frames were also run
+  through development prototypes (colour creases; a convex merge of touching regions) that
+  were not kept. H2's frames were not used in development since 2026-12-15, but the
+  boxes/cylinders test frames and the odd learn frames were report frames of the earlier
+  rule below, whose figures were published.
 
-ROUND-2 RULE (written and committed before any benchmark run of the round-2 code):
-- What changed: `segment_convex` gains ``min_bridges`` (`segmentation._occlusion`): two
-  regions that continue one surface behind a region in front of them (rows/columns crossing
-  A, then an occluder C lying ≥ 1 cm in front of the line A→B, then B, the patches either
-  side facing the same way within 10°, the step between them within 10° of their plane) are
-  joined when at least ``min_bridges`` rows plus columns say so (0 = off, the old labels).
-  The 10° and 1 cm are fixed, not tuned. It was developed on the tuning frames of rotation 1
-  only (learn18, learn28, learn30, learn32: the far object cut in two by the one in front).
-  During development ``min_bridges`` 0, 1, 3, 10, 30 were run on those 23 frames only
-  (47, 51, 51, 51, 47 of 56 objects at IoU ≥ 0.8), before this rule was written.
-- Also changed: a further support (not the dominant plane) no longer takes the pieces of
-  its band that an object's rim encloses (joined to the rest only through necks under 5 px,
-  ≥ 90 % of the points around them above the plane: a bowl's flat inner bottom); its band as
-  found still decides ``min_area``. Made for the YCB frame (not a benchmark frame). Checked
-  before this rule without quality figures: on all 73 mOSD frames the supports' masks are
-  identical to round 1's for ``min_area`` 0.02, 0.04 and 0.06.
-- Stage 3 (new), after stages 1 and 2 with their choices: ``min_bridges`` on the grid
-  (0, 40, 20, 10, 5, 2) — in that order, so ties go to "off", then to the most demanding
-  count. Same criterion: most objects at IoU ≥ 0.8, then mean best IoU, then grid order.
-- Stage 1, stage 2 and the LCCP grid are unchanged.
-- Two rotations: rotation 1 tunes on the 23 even learn frames and reports on the other 50
-  (as round 1); rotation 2 swaps the sides: it tunes on those 50 and reports on the 23. Each
-  rotation tunes every method (convexity stages 1–3 and PCL LCCP) on its own tuning side
-  only. The table gives each rotation's report side, their mean and the worst of the two,
-  per category, for the depth gap, convexity and PCL LCCP.
-- The package defaults are set to rotation 1's choice. Rotation 1's report side (the 50)
-  was seen once in round 1 (its figures are in that run's README table); rotation 2's
-  report side (the 23) is rotation 1's tuning side, on which round 2 was developed — so
-  rotation 2's figures are of frames that were in view while building the change, and
-  only its parameters are chosen blind to them.
-- Round-2 run (2026-12-15), rotation 1: stage 1–3 chose ``min_area`` 0.04, the round-1
-  convexity point and ``min_bridges`` 5 (51 of 56 tuning objects at IoU ≥ 0.8; 47 without);
-  LCCP's point unchanged. Rotation 2 chose ``min_area`` 0.06, ``normal_step`` 4,
-  ``crease_reach`` 7, ``crease_angle`` 30, ``crease_gap`` 0.03, ``min_bridges`` 10 (110 of
-  its 50 frames' objects). Departure from the rule: rotation 2's LCCP grid (24 points on 50
-  frames) would not have ended before the session's deadline on the loaded machine; the run
-  was stopped during it, and rotation 2's report tables were computed with this module's
-  functions from the printed choice, LCCP at rotation 1's point. Completed afterwards (same
-  day, quiet machine, 124 s): this module's `_tune_lccp` on rotation 2's 50 tuning frames
-  with the supports of its ``min_area`` 0.06 chose (0.0075, 0.03, 0.0, 1.0, 4.0, 10.0, 0.1,
-  0, 0, 1) (118 tuning objects at IoU ≥ 0.8); on rotation 2's report side it gives the same
-  figures per category as rotation 1's point did (boxes 20/20, stacked 9/10, occluded 5/8,
-  cylinders 13/18, all 47/56), so the rotation-2 table stands as the rule's.
+Earlier rule (2026-12-15, kept for the record): tuning on the 23 even learn frames, report on
+the 50 others; ``min_area`` 0.04, ``normal_step`` 4, ``crease_reach`` 8, ``crease_angle``
+30, ``crease_gap`` 0.05 (47 of 56 tuning objects at IoU ≥ 0.8), then ``min_bridges`` 5 (51
+of 56) from the grid (0, 40, 20, 10, 5, 2); the bridges' 10° and 1 cm and the enclosed-piece
+rule were fixed by hand. The second rotation (tuning on the 50) chose ``min_area`` 0.06,
+``crease_reach`` 7, ``crease_gap`` 0.03, ``min_bridges`` 10; its LCCP grid ran afterwards on
+a quiet machine and gave the same report figures as the first rotation's point.
 
 Downstream (recognition on the regions): an `RBFSetClassifier` (default preset) is trained on
-the signatures of the ground-truth objects of the tuning frames whose class the dataset gives
-(box in the boxes and stacked-boxes scenes, cylinder in the cylindric ones; occluded scenes
-name no class). `recognize` then runs on every report frame in each mode; a ground-truth object
-of known class counts as *recognized* when its best-IoU region reaches IoU ≥ 0.5 and that
-region's label set holds the true class, *singleton* when the set is exactly the true class.
-The same model applied to the ground-truth masks is the ceiling. (The project's recognition
-benchmark itself takes mOSD objects from their ground-truth label masks and UW Scenes objects
-as the largest depth-gap region in the dataset's box, so segmentation does not enter it.)
+the signatures of the ground-truth objects of rotation 1's tuning frames whose class the
+dataset gives (box in the boxes and stacked-boxes scenes, cylinder in the cylindric ones).
+`recognize` then runs on every report frame of known class in each mode; a ground-truth
+object counts as *recognized* when its best-IoU region reaches IoU ≥ 0.5 and that region's
+label set holds the true class, *singleton* when the set is exactly the true class. The
+same model applied to the ground-truth masks is the ceiling.
 
 Speed, one core (pinned to CPU 0, one thread), CPU time so that a loaded machine's waiting
-does not count: per report frame, the min of three runs of our support removal and of our
-segmentation (``time.thread_time``, in-process, compile cached and warmed up), and of PCL's
-supervoxels + LCCP (the harness's process CPU time around the segmentation from the points in
-memory, file I/O outside; same run). LCCP is fed the points our support removal leaves, so two
-like-for-like ratios are printed: both *with* support removal (ours: supports + regions; PCL:
-our supports + supervoxels + LCCP) and both *without* (our regions vs supervoxels + LCCP);
-each is the ratio of the medians over frames. ``benchmarks/bench_convexity.py`` measures the
-same per stage.
+does not count: per report frame of rotation 1, the min of three runs of our support
+removal and of our segmentation (``time.thread_time``, in-process, compile cached and warmed
+up), and of PCL's supervoxels + LCCP (the harness's process CPU time around the segmentation
+from the points in memory, file I/O outside; same run). LCCP is fed the points our support
+removal leaves, so two like-for-like ratios are given: both *with* support removal (ours:
+supports + regions; PCL: our supports + supervoxels + LCCP) and both *without* (our regions
+vs supervoxels + LCCP); each is the ratio of the medians over frames.
+``benchmarks/bench_convexity.py`` measures the same per stage.
 """
 
 from __future__ import annotations
@@ -112,40 +87,54 @@ from __future__ import annotations
 import argparse
 import csv
 import itertools
+import json
 import os
-import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
 MOSD = "osd-mosd-pcl"
 HARNESS = Path(__file__).resolve().parent / "pcl_lccp" / "lccp_harness.cpp"
-PCL_INCLUDE = Path("/usr/include/pcl-1.13")
+JSON_OUT = Path(__file__).resolve().parent / "bench_clutter.json"
 MIN_SIZE = 200  # pixels, the minimum region size of every method
+#: the unorganized frames and their kind (not in the dataset's index files)
+UNORGANIZED = {"test/test56.pcd": "complex", "test/test58.pcd": "complex"}
+#: mixed/complex frames on H1 (the others of 44–64 are on H2)
+H1_CLUTTER = {44, 48, 52, 56, 60, 64}
+KINDS = ("boxes", "stacked_boxes", "occluded_objects", "cylindric_objects", "mixed", "complex")
 
 #: stage 1: smallest support after the dominant one, square metres (ascending: ties → smallest)
 SUPPORT_GRID = [{"min_area": a} for a in (0.02, 0.04, 0.06, 0.08, 0.12)]
-#: stage 2: the convexity options
+#: stage 2: the enclosed-piece rule (the default first; 1.01 gives nothing back)
+ENCLOSURE_GRID = [
+    {"enclosed": e, "neck": n}
+    for e, n in ((0.9, 2), (1.01, 2), (0.8, 2), (0.95, 2), (0.9, 1), (0.9, 3))
+]
+#: stage 3: the crease options
 CONVEX_GRID = [
     {"normal_step": s, "crease_reach": s + e, "crease_angle": a, "crease_gap": g}
     for s, e, a, g in itertools.product(
         (4, 6, 8), (3, 4, 6), (10.0, 15.0, 20.0, 30.0), (0.03, 0.05)
     )
 ]
-#: stage 3: bridges needed to join two regions across an occluder (0 = off first: ties → off,
-#: then the most demanding count)
-BRIDGE_GRID = [{"min_bridges": b} for b in (0, 40, 20, 10, 5, 2)]
+#: stage 4: bridges needed to join two regions across an occluder (0 = off first: ties → off,
+#: then the most demanding count), their angle (degrees) and the occluder's distance (metres)
+BRIDGE_GRID = [{"min_bridges": 0}] + [
+    {"min_bridges": b, "bridge_angle": a, "bridge_gap": g}
+    for b, a, g in itertools.product((40, 20, 10, 5, 2), (10.0, 5.0, 15.0), (0.01, 0.005, 0.02))
+]
+SUPPORT_KEYS = ("min_area", "enclosed", "neck")
 #: PCL LCCP: (voxel, seed, colour, spatial, normal importance, concavity tolerance (deg),
 #: smoothness, min segment (supervoxels), k-factor, sanity) — colour/spatial/normal and
-#: smoothness as PCL's example_lccp_segmentation, the sanity criterion on
-#: the LCCP grid point the rule chose on the tuning frames (``--no-tune`` uses it)
-LCCP_CHOSEN = (0.0075, 0.02, 0.0, 1.0, 4.0, 20.0, 0.1, 0, 0, 1)  # first run, 2026-12-15
+#: smoothness as PCL's example_lccp_segmentation
+LCCP_CHOSEN = (0.0075, 0.02, 0.0, 1.0, 4.0, 20.0, 0.1, 0, 0, 1)  # rule of 2026-12-15
 LCCP_GRID = [
     (v, s, 0.0, 1.0, 4.0, c, 0.1, 0, k, 1)
     for v, s, c, k in itertools.product((0.005, 0.0075), (0.02, 0.03), (10.0, 15.0, 20.0), (0, 1))
@@ -161,35 +150,56 @@ def _one_core(cpu: int = 0) -> None:
 
 @dataclass
 class MosdFrame:
-    """One mOSD frame: points, colours, ground-truth objects, category, tuning or report."""
+    """One mOSD frame: points, colours, ground-truth objects, scene kind, half (1 or 2)."""
 
     name: str
     category: str
-    tuning: bool
+    half: int
     xyz: object
     rgb: object
     truth: object
 
 
 def _frames(root: Path) -> list[MosdFrame]:
-    import numpy as np
-
-    from rgbd_rbf.io import read_pcd
-
     rows = []
     for index in sorted(root.glob("frames_index*.csv")):
         with index.open() as fh:
             rows.extend(csv.DictReader(fh))
+    rows.extend({"file": f, "split": "test", "osd_category": k} for f, k in UNORGANIZED.items())
     frames = []
     for row in sorted(rows, key=lambda r: (r["split"], _number(r["file"]))):
-        cloud = read_pcd(root / row["file"])
-        label = np.asarray(cloud.fields["label"]).astype(np.int64).reshape(cloud.xyz.shape[:2])
-        stem = Path(row["file"]).stem
+        xyz, rgb, label = _read(root / row["file"])
         number = _number(row["file"])
-        tuning = row["split"] == "learn" and number % 2 == 0
+        if row["split"] == "learn":
+            half = 1 if number % 2 == 0 else 2
+        else:
+            half = 1 if number in H1_CLUTTER else 2
         truth = np.where(label >= 20, label // 10, 0)
-        frames.append(MosdFrame(stem, row["osd_category"], tuning, cloud.xyz, cloud.rgb, truth))
+        frames.append(MosdFrame(Path(row["file"]).stem, row["osd_category"], half, xyz, rgb, truth))
     return frames
+
+
+def _read(path: Path):
+    """``(xyz (480, 640, 3), rgb, label (480, 640) int64)``; unorganized clouds re-gridded."""
+    from rgbd_rbf.io import read_pcd
+
+    cloud = read_pcd(path)
+    label = np.asarray(cloud.fields["label"]).astype(np.int64)
+    if cloud.xyz.ndim == 3 and cloud.xyz.shape[0] > 1:
+        return cloud.xyz, cloud.rgb, label.reshape(cloud.xyz.shape[:2])
+    pts = np.asarray(cloud.xyz, np.float32).reshape(-1, 3)
+    ok = np.isfinite(pts).all(axis=1)
+    pts, col, lab = pts[ok], np.asarray(cloud.rgb).reshape(-1, 3)[ok], label.reshape(-1)[ok]
+    u = np.rint(525.0 * pts[:, 0] / pts[:, 2] + 319.5).astype(np.int64)
+    v = np.rint(525.0 * pts[:, 1] / pts[:, 2] + 239.5).astype(np.int64)
+    flat = v * 640 + u
+    if np.unique(flat).size != flat.size or u.min() < 0 or u.max() > 639 or v.max() > 479:
+        raise SystemExit(f"{path}: the points do not fall on distinct pixels of the grid")
+    xyz = np.full((480 * 640, 3), np.nan, np.float32)
+    rgb = np.zeros((480 * 640, 3), np.uint8)
+    grid_label = np.zeros(480 * 640, np.int64)
+    xyz[flat], rgb[flat], grid_label[flat] = pts, col, lab
+    return xyz.reshape(480, 640, 3), rgb.reshape(480, 640, 3), grid_label.reshape(480, 640)
 
 
 def _number(file: str) -> int:
@@ -210,16 +220,22 @@ def _score(qualities) -> tuple[int, float]:
     return s["matched_80"], s["mean_best_iou"]
 
 
+def _split(options: dict) -> tuple[dict, dict]:
+    """``(support options, segment_convex options)`` of one merged option dict."""
+    sup = {k: v for k, v in options.items() if k in SUPPORT_KEYS}
+    return sup, {k: v for k, v in options.items() if k not in SUPPORT_KEYS}
+
+
 def _convexity(frame, supports, options):
     from rgbd_rbf.segmentation import segment_convex
 
     return segment_convex(frame.xyz, valid=supports.valid, min_size=MIN_SIZE, **options)
 
 
-def _supports(frame, min_area):
+def _supports(frame, options):
     from rgbd_rbf.segmentation import remove_support_planes
 
-    return remove_support_planes(frame.xyz, min_area=min_area)
+    return remove_support_planes(frame.xyz, **options)
 
 
 def _choose(grid, run) -> tuple[dict, list]:
@@ -232,80 +248,51 @@ def _choose(grid, run) -> tuple[dict, list]:
     return grid[best], sorted(scored)
 
 
-def _tune_convexity(tuning):
-    """Stages 1–3 of the rule on these tuning frames: ``(min_area, options, stage-2 table)``."""
-    support_point, _ = _choose(
-        SUPPORT_GRID,
-        lambda p: [_quality(_convexity(f, _supports(f, p["min_area"]), {}), f) for f in tuning],
-    )
-    supports = [_supports(f, support_point["min_area"]) for f in tuning]
-    convex_point, table = _choose(
-        CONVEX_GRID,
-        lambda p: [_quality(_convexity(f, s, p), f) for f, s in zip(tuning, supports, strict=True)],
-    )
-    bridge_point, _ = _choose(
-        BRIDGE_GRID,
-        lambda p: [
-            _quality(_convexity(f, s, {**convex_point, **p}), f)
-            for f, s in zip(tuning, supports, strict=True)
-        ],
-    )
-    return support_point["min_area"], {**convex_point, **bridge_point}, table
+def _tune_convexity(tuning) -> tuple[dict, list]:
+    """Stages 1–4 of the rule on these tuning frames: ``(chosen options, the stage tables)``."""
+    chosen: dict = {}
+    tables = []
+    for grid in (SUPPORT_GRID, ENCLOSURE_GRID):
+        before = dict(chosen)
+        point, table = _choose(
+            grid,
+            lambda p, before=before: [
+                _quality(_convexity(f, _supports(f, {**before, **p}), {}), f) for f in tuning
+            ],
+        )
+        chosen.update(point)
+        tables.append(_top(grid, table))
+        print(f"  stage {len(tables)}: {point}", flush=True)
+    supports = [_supports(f, chosen) for f in tuning]
+    for grid in (CONVEX_GRID, BRIDGE_GRID):
+        conv = _split(chosen)[1]
+        point, table = _choose(
+            grid,
+            lambda p, conv=conv: [
+                _quality(_convexity(f, s, {**conv, **p}), f)
+                for f, s in zip(tuning, supports, strict=True)
+            ],
+        )
+        chosen.update(point)
+        tables.append(_top(grid, table))
+        print(f"  stage {len(tables)}: {point}", flush=True)
+    return chosen, tables
 
 
-class Lccp:
-    """The PCL harness: built once into a temporary folder, fed frames through files."""
+def _top(grid, table, n: int = 5) -> list[dict]:
+    """The best ``n`` points of a stage: options, objects matched at 0.8, mean IoU."""
+    return [
+        {"point": grid[k], "matched_80": -neg_m, "mean_best_iou": round(-neg_iou, 4)}
+        for neg_m, neg_iou, k in table[:n]
+    ]
 
-    def __init__(self, workdir: Path) -> None:
-        self.workdir = workdir
-        self.exe = workdir / "lccp_harness"
-        cmd = [
-            shutil.which("g++") or "g++",
-            "-O2",
-            "-std=c++17",
-            f"-I{PCL_INCLUDE}",
-            "-I/usr/include/eigen3",
-            str(HARNESS),
-            "-o",
-            str(self.exe),
-            *(f"-lpcl_{m}" for m in ("segmentation", "octree", "search", "kdtree", "features")),
-            "-lpcl_common",
-        ]
-        subprocess.run(cmd, check=True, capture_output=True)
 
-    def run(self, frames, supports, params, repeats: int = 1) -> tuple[list, list[float]]:
-        """Labels (H, W) int32 per frame (same 200-pixel minimum) and CPU ms per frame.
-
-        The ms are the harness's process CPU time of supervoxels + LCCP, the min over
-        ``repeats`` runs of each frame.
-        """
-        import numpy as np
-
-        pairs, keep = [], []
-        for k, (frame, sup) in enumerate(zip(frames, supports, strict=True)):
-            ok = sup.valid & np.isfinite(frame.xyz).all(axis=2)
-            idx = np.flatnonzero(ok)
-            rgb = frame.rgb.reshape(-1, 3)[idx].astype(np.uint32)
-            rgba = (rgb[:, 0] << 16) | (rgb[:, 1] << 8) | rgb[:, 2] | np.uint32(255 << 24)
-            rec = np.zeros(idx.size, dtype=[("p", "<f4", 3), ("c", "<u4")])
-            rec["p"], rec["c"] = frame.xyz.reshape(-1, 3)[idx], rgba
-            src = self.workdir / f"in{k}.bin"
-            with src.open("wb") as fh:
-                fh.write(np.int32(idx.size).tobytes())
-                fh.write(rec.tobytes())
-            pairs.append(f"{src} {self.workdir / f'out{k}.bin'}")
-            keep.append(idx)
-        args = [str(self.exe), *map(str, params), str(repeats)]
-        out = subprocess.run(
-            args, input="\n".join(pairs), capture_output=True, text=True, check=True
-        ).stdout
-        ms = [float(line.split()[3]) for line in out.splitlines()]  # "IN wall n cpu"
-        labels = []
-        for k, (frame, idx) in enumerate(zip(frames, keep, strict=True)):
-            lab = np.zeros(frame.truth.size, dtype=np.int32)
-            lab[idx] = np.fromfile(self.workdir / f"out{k}.bin", dtype=np.int32)
-            labels.append(_min_size(lab.reshape(frame.truth.shape)))
-        return labels, ms
+def _lccp_run(lccp, frames, supports, params, repeats=1):
+    labels, ms = lccp.run(
+        [f.xyz for f in frames], [f.rgb for f in frames], [s.valid for s in supports],
+        params, repeats=repeats,
+    )  # fmt: skip
+    return [_min_size(lab) for lab in labels], ms
 
 
 def _tune_lccp(lccp, tuning, supports):
@@ -313,7 +300,7 @@ def _tune_lccp(lccp, tuning, supports):
     tune_sup = [supports[f.name] for f in tuning]
     scored = []
     for k, params in enumerate(LCCP_GRID):
-        labels, _ = lccp.run(tuning, tune_sup, params)
+        labels, _ = _lccp_run(lccp, tuning, tune_sup, params)
         pairs = zip(labels, tuning, strict=True)
         matched, mean = _score([_quality(lab, f) for lab, f in pairs])
         scored.append((-matched, -mean, k))
@@ -324,13 +311,34 @@ def _tune_lccp(lccp, tuning, supports):
 
 def _min_size(labels):
     """Drop regions under MIN_SIZE pixels and renumber 1..R (as our methods' outputs)."""
-    import numpy as np
-
     ids, inverse, counts = np.unique(labels, return_inverse=True, return_counts=True)
     number = np.zeros(ids.size, dtype=np.int32)
     keep = (ids != 0) & (counts >= MIN_SIZE)
     number[keep] = np.arange(1, keep.sum() + 1, dtype=np.int32)
     return number[inverse.ravel()].reshape(labels.shape)
+
+
+def _share(region, obj) -> float:
+    """Share of the object's pixels inside the region."""
+    return np.count_nonzero(region & obj) / max(np.count_nonzero(obj), 1)
+
+
+def _failure_kinds(labels, frame, quality) -> list[str]:
+    """The failure kind of each object missed at IoU 0.8 (see the docstring)."""
+    kinds = []
+    for k, oid in enumerate(quality.object_ids):
+        if quality.best_iou[k] >= 0.8:
+            continue
+        region = labels == quality.best_region[k]
+        others = [
+            o
+            for o in np.unique(frame.truth[region])
+            if o not in (0, oid) and _share(region, frame.truth == o) >= 0.1
+        ]
+        merged, split = bool(others) and quality.best_region[k] > 0, quality.n_parts[k] >= 2
+        kinds.append("merge+split" if merged and split else
+                     "merge" if merged else "split" if split else "other")  # fmt: skip
+    return kinds
 
 
 def _ours_ms(frame, sup_kw, options) -> tuple[float, float]:
@@ -359,26 +367,27 @@ def _depth_gap_ms(frame) -> float:
     return min(times) * 1e3
 
 
-CATEGORIES = ("boxes", "stacked_boxes", "occluded_objects", "cylindric_objects")
+def _summary(qs) -> dict:
+    from rgbd_rbf.evaluation.segmentation import summarize_quality
+
+    s = summarize_quality(qs)
+    return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in s.items()}
 
 
 def _table(results: dict[str, list], frames) -> str:
-    from rgbd_rbf.evaluation.segmentation import summarize_quality
-
     lines = [
-        "| category | frames | objects | method | IoU≥0.5 | IoU≥0.8 | mean best IoU "
+        "| scene kind | frames | objects | method | IoU≥0.5 | IoU≥0.8 | mean best IoU "
         "| merged objects | split objects |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    groups = [(c, [f.category == c for f in frames]) for c in CATEGORIES]
-    groups.append(("all", [True] * len(frames)))
-    for cat, sel in groups:
-        for method, qs in results.items():
-            s = summarize_quality([q for q, keep in zip(qs, sel, strict=True) if keep])
+    for kind in (*KINDS, "all"):
+        for method, runs in results.items():
+            s = _summary([q for (q, _), f in zip(runs, frames, strict=True)
+                          if kind in ("all", f.category)])  # fmt: skip
             if not s["frames"]:
                 continue
             lines.append(
-                f"| {cat} | {s['frames']} | {s['objects']} | {method} "
+                f"| {kind} | {s['frames']} | {s['objects']} | {method} "
                 f"| {s['matched_50']} ({s['rate_50']:.0%}) | {s['matched_80']} "
                 f"({s['rate_80']:.0%}) | {s['mean_best_iou']:.3f} "
                 f"| {s['under_segmented_objects']} | {s['over_segmented']} |"
@@ -386,61 +395,78 @@ def _table(results: dict[str, list], frames) -> str:
     return "\n".join(lines)
 
 
-def _rotation(name, tuning, report, args, lccp) -> tuple[dict, dict, dict]:
-    """Tune on ``tuning``, report on ``report``: ``(results, supports kwargs, options)``."""
-    from rgbd_rbf.segmentation import remove_support_planes, segment_frame
+def _rotation(name, tuning, report, args, lccp) -> dict:
+    """Tune on ``tuning``, report on ``report``: the rotation's JSON record."""
+    from rgbd_rbf.segmentation import segment_frame
 
-    print(f"\n== {name}: tune on {len(tuning)} frames, report on {len(report)} ==")
+    print(f"\n== {name}: tune on {len(tuning)} frames, report on {len(report)} ==", flush=True)
+    record: dict = {"tuning_frames": [f.name for f in tuning],
+                    "report_frames": [f.name for f in report]}  # fmt: skip
     if args.no_tune:
-        min_area, options = None, {}
+        options: dict = {}
     else:
         t0 = time.perf_counter()
-        min_area, options, table = _tune_convexity(tuning)
-        print(
-            f"convexity chosen on the tuning frames ({time.perf_counter() - t0:.0f} s): "
-            f"min_area={min_area} {options}"
-        )
-        for neg_m, neg_iou, k in table[:5]:
-            print(f"  {CONVEX_GRID[k]}: {-neg_m} matched at 0.8, mean IoU {-neg_iou:.3f}")
-    sup_kw = {} if min_area is None else {"min_area": min_area}
-    supports = {f.name: remove_support_planes(f.xyz, **sup_kw) for f in tuning + report}
-    results = {
-        "depth-gap": [_quality(segment_frame(f.xyz).labels, f) for f in report],
-        "convexity": [_quality(_convexity(f, supports[f.name], options), f) for f in report],
-    }
+        options, tables = _tune_convexity(tuning)
+        print(f"convexity chosen ({time.perf_counter() - t0:.0f} s): {options}", flush=True)
+        record["stages"] = tables
+    record["convexity_options"] = options
+    sup_kw, conv_kw = _split(options)
+    supports = {f.name: _supports(f, sup_kw) for f in tuning + report}
+    results = {}
+    labels = [segment_frame(f.xyz).labels for f in report]
+    results["depth-gap"] = [(_quality(lab, f), lab) for lab, f in zip(labels, report, strict=True)]
+    labels = [_convexity(f, supports[f.name], conv_kw) for f in report]
+    results["convexity"] = [(_quality(lab, f), lab) for lab, f in zip(labels, report, strict=True)]
     if lccp is not None:
-        best = LCCP_CHOSEN if args.no_tune and LCCP_CHOSEN else _tune_lccp(lccp, tuning, supports)
-        print(f"PCL LCCP parameters: {best}")
-        labels, _ = lccp.run(report, [supports[f.name] for f in report], best)
-        results["pcl-lccp"] = [_quality(lab, f) for lab, f in zip(labels, report, strict=True)]
+        best = LCCP_CHOSEN if args.no_tune else _tune_lccp(lccp, tuning, supports)
+        print(f"PCL LCCP parameters: {best}", flush=True)
+        record["lccp_params"] = list(best)
+        labels = _lccp_run(lccp, report, [supports[f.name] for f in report], best)[0]
+        results["pcl-lccp"] = [
+            (_quality(lab, f), lab) for lab, f in zip(labels, report, strict=True)
+        ]
     print(f"\n{name} report frames (not used for any choice of this rotation):\n")
-    print(_table(results, report))
-    return results, sup_kw, options
+    print(_table(results, report), flush=True)
+    record["kinds"] = _kind_records(results, report)
+    return record
 
 
-def _rotations_table(rotations: list[tuple[dict, list]]) -> str:
-    """IoU ≥ 0.8 per category and method: each rotation's report side, mean, worst."""
-    from rgbd_rbf.evaluation.segmentation import summarize_quality
+def _kind_records(results, report) -> dict:
+    """Per scene kind and method: the summary, and the default's failure kinds."""
+    out = {}
+    for kind in (*KINDS, "all"):
+        picked = [k for k, f in enumerate(report) if kind in ("all", f.category)]
+        if not picked:
+            continue
+        entry = {m: _summary([runs[k][0] for k in picked]) for m, runs in results.items()}
+        failures: dict[str, int] = {}
+        for k in picked:
+            q, lab = results["convexity"][k]
+            for kind_name in _failure_kinds(lab, report[k], q):
+                failures[kind_name] = failures.get(kind_name, 0) + 1
+        entry["convexity_failures"] = dict(sorted(failures.items()))
+        out[kind] = entry
+    return out
 
+
+def _rotations_table(rotations: dict) -> str:
+    """IoU ≥ 0.8 per scene kind and method: each rotation's report side, mean, worst."""
     lines = [
-        "| category | method | rotation 1 | rotation 2 | mean | worst |",
+        "| scene kind | method | rotation 1 | rotation 2 | mean | worst |",
         "|---|---|---|---|---|---|",
     ]
-    for cat in (*CATEGORIES, "all"):
-        for method in rotations[0][0]:
-            rates = []
-            for results, report in rotations:
-                qs = [
-                    q
-                    for q, f in zip(results[method], report, strict=True)
-                    if cat == "all" or f.category == cat
-                ]
-                s = summarize_quality(qs)
-                rates.append((s["rate_80"], s["matched_80"], s["objects"]))
-            cells = " | ".join(f"{r:.0%} ({m}/{n})" for r, m, n in rates)
-            mean = statistics.mean(r for r, _, _ in rates)
-            worst = min(r for r, _, _ in rates)
-            lines.append(f"| {cat} | {method} | {cells} | {mean:.0%} | {worst:.0%} |")
+    for kind in (*KINDS, "all"):
+        for method in ("depth-gap", "convexity", "pcl-lccp"):
+            cells = [rotations[r]["kinds"].get(kind, {}).get(method) for r in ("1", "2")]
+            if None in cells:
+                continue
+            rates = [c["rate_80"] for c in cells]
+            text = " | ".join(
+                f"{c['rate_80']:.0%} ({c['matched_80']}/{c['objects']})" for c in cells
+            )
+            lines.append(
+                f"| {kind} | {method} | {text} | {statistics.mean(rates):.0%} | {min(rates):.0%} |"
+            )
     return "\n".join(lines)
 
 
@@ -449,98 +475,84 @@ def main() -> None:
     parser.add_argument("--data", type=Path, default=DATA)
     parser.add_argument("--no-tune", action="store_true", help="use the committed defaults")
     parser.add_argument("--no-pcl", action="store_true", help="skip PCL supervoxels + LCCP")
-    parser.add_argument(
-        "--rotation", choices=("1", "2", "both"), default="both", help="which rotation(s)"
-    )
+    parser.add_argument("--json", type=Path, default=JSON_OUT, help="where the figures go")
     parser.add_argument("--cpu", type=int, default=0, help="the one core to run on")
     args = parser.parse_args()
     _one_core(args.cpu)
+    from rgbd_rbf.evaluation.pcl_lccp import LccpHarness, pcl_lccp_available
+
     frames = _frames(args.data / MOSD)
-    even = [f for f in frames if f.tuning]
-    rest = [f for f in frames if not f.tuning]
-    print(f"{len(frames)} mOSD frames: {len(even)} even learn, {len(rest)} others")
-    have_pcl = PCL_INCLUDE.is_dir() and shutil.which("g++")
-    if args.no_pcl or not have_pcl:
-        print(
-            "PCL LCCP skipped: "
-            + (
-                "--no-pcl"
-                if args.no_pcl
-                else "no PCL headers (apt-get install -y libpcl-dev) or no g++"
-            )
-        )
-    sides = {"1": (even, rest), "2": (rest, even)}
-    wanted = ("1", "2") if args.rotation == "both" else (args.rotation,)
+    halves = {h: [f for f in frames if f.half == h] for h in (1, 2)}
+    print(f"{len(frames)} mOSD frames: {len(halves[1])} on H1, {len(halves[2])} on H2")
+    use_pcl = not args.no_pcl and pcl_lccp_available()
+    if not use_pcl:
+        print("PCL LCCP skipped: " + ("--no-pcl" if args.no_pcl else
+              "no PCL headers (apt-get install -y libpcl-dev) or no g++"))  # fmt: skip
+    out: dict = {"load_average_start": round(os.getloadavg()[0], 1), "tuned": not args.no_tune}
     with tempfile.TemporaryDirectory() as tmp:
-        lccp = None if args.no_pcl or not have_pcl else Lccp(Path(tmp))
-        done = {}
-        for key in wanted:
-            tuning, report = sides[key]
-            done[key] = (_rotation(f"rotation {key}", tuning, report, args, lccp), report)
-        if len(done) == 2:
-            print("\nIoU ≥ 0.8 on each rotation's report side:\n")
-            print(_rotations_table([(done[k][0][0], done[k][1]) for k in ("1", "2")]))
-        first = wanted[0]
-        (_, sup_kw, options), report = done[first]
-        tuning = sides[first][0]
-        _timed(report, sup_kw, options, lccp, lccp and _lccp_point(args, lccp, tuning, sup_kw))
-    _recognition(tuning, report, {**sup_kw, **options})
-    _ycb(args.data, sup_kw, options)
+        lccp = LccpHarness(HARNESS, Path(tmp)) if use_pcl else None
+        rotations = {
+            "1": _rotation("rotation 1", halves[1], halves[2], args, lccp),
+            "2": _rotation("rotation 2", halves[2], halves[1], args, lccp),
+        }
+        print("\nIoU ≥ 0.8 on each rotation's report side:\n")
+        print(_rotations_table(rotations))
+        out["rotations"] = rotations
+        first = rotations["1"]
+        sup_kw, conv_kw = _split(first["convexity_options"])
+        out["speed"] = _timed(halves[2], sup_kw, conv_kw, lccp, first.get("lccp_params"))
+    out["recognition"] = _recognition(halves[1], halves[2], first["convexity_options"])
+    out["ycb"] = _ycb(args.data, sup_kw, conv_kw)
+    args.json.write_text(json.dumps(out, indent=1, default=_plain) + "\n")
+    print(f"\nfigures written to {args.json}")
 
 
-def _lccp_point(args, lccp, tuning, sup_kw):
-    """The LCCP parameters of the speed run (the committed ones, or tuned again here)."""
-    from rgbd_rbf.segmentation import remove_support_planes
-
-    if args.no_tune and LCCP_CHOSEN:
-        return LCCP_CHOSEN
-    supports = {f.name: remove_support_planes(f.xyz, **sup_kw) for f in tuning}
-    return _tune_lccp(lccp, tuning, supports)
+def _plain(value):
+    """JSON form of numpy scalars in the records."""
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"not JSON: {type(value)}")
 
 
-def _timed(report, sup_kw, options, lccp, lccp_params) -> None:
-    """`_speed` on the first rotation's report side, LCCP timed in the same run."""
-    from rgbd_rbf.segmentation import remove_support_planes
-
+def _timed(report, sup_kw, options, lccp, lccp_params) -> dict:
+    """`_speed` on rotation 1's report side, LCCP timed in the same run."""
     lccp_ms = None
     if lccp is not None:
-        sup = [remove_support_planes(f.xyz, **sup_kw) for f in report]
-        lccp_ms = lccp.run(report, sup, lccp_params, repeats=3)[1]  # min of 3, as ours
-    _speed(report, sup_kw, options, lccp_ms)
+        sup = [_supports(f, sup_kw) for f in report]
+        lccp_ms = _lccp_run(lccp, report, sup, lccp_params, repeats=3)[1]  # min of 3, as ours
+    return _speed(report, sup_kw, options, lccp_ms)
 
 
-def _speed(report, sup_kw, options, lccp_ms) -> None:
-    """Print the CPU time per frame of each method and the like-for-like ratios to LCCP."""
+def _speed(report, sup_kw, options, lccp_ms) -> dict:
+    """CPU time per frame of each method and the like-for-like ratios to LCCP."""
     ours = [_ours_ms(f, sup_kw, options) for f in report]
-    sup = statistics.median(s for s, _ in ours)
-    seg = statistics.median(r for _, r in ours)
-    both = statistics.median(s + r for s, r in ours)
-    gap = statistics.median(_depth_gap_ms(f) for f in report)
-    print(
-        "\nCPU time per frame, one core, median over report frames (min of 3 runs each; "
-        f"load average {os.getloadavg()[0]:.1f}):"
-    )
-    print(f"  depth-gap (plane + components)         {gap:7.2f} ms")
-    print(f"  support removal (ours)                 {sup:7.2f} ms")
-    print(f"  convexity regions (segment_convex)     {seg:7.2f} ms")
-    print(f"  convexity (supports + regions)         {both:7.2f} ms")
-    if lccp_ms is None:
-        return
-    lm = statistics.median(lccp_ms)
-    with_sup = statistics.median(s + m for (s, _), m in zip(ours, lccp_ms, strict=True))
-    print(f"  PCL supervoxels + LCCP                 {lm:7.2f} ms")
-    print(f"  our supports + PCL supervoxels + LCCP  {with_sup:7.2f} ms")
-    print(f"  with support removal:    convexity / LCCP  {both / with_sup:5.2f}×")
-    print(f"  without support removal: convexity / LCCP  {seg / lm:5.2f}×")
+    figures = {
+        "frames": len(report),
+        "depth_gap_ms": statistics.median(_depth_gap_ms(f) for f in report),
+        "supports_ms": statistics.median(s for s, _ in ours),
+        "regions_ms": statistics.median(r for _, r in ours),
+        "convexity_ms": statistics.median(s + r for s, r in ours),
+        "load_average": round(os.getloadavg()[0], 1),
+    }
+    if lccp_ms is not None:
+        figures["lccp_ms"] = statistics.median(lccp_ms)
+        figures["supports_plus_lccp_ms"] = statistics.median(
+            s + m for (s, _), m in zip(ours, lccp_ms, strict=True)
+        )
+        figures["ratio_with_supports"] = figures["convexity_ms"] / figures["supports_plus_lccp_ms"]
+        figures["ratio_without_supports"] = figures["regions_ms"] / figures["lccp_ms"]
+    figures = {k: round(v, 3) if isinstance(v, float) else v for k, v in figures.items()}
+    print("\nCPU time per frame, one core, median over rotation 1's report frames:")
+    for key, value in figures.items():
+        print(f"  {key:28s} {value}")
+    return figures
 
 
 CLASS_OF = {"boxes": "box", "stacked_boxes": "box", "cylindric_objects": "cylinder"}
 
 
 def _gt_signatures(frame):
-    import numpy as np
-
-    from rgbd_rbf.features import compute_signature
+    from rgbd_rbf import compute_signature
 
     flat_xyz, flat_rgb = frame.xyz.reshape(-1, 3), frame.rgb.reshape(-1, 3)
     ids = [k for k in np.unique(frame.truth) if k > 0]
@@ -551,13 +563,10 @@ def _gt_signatures(frame):
     return ids, sigs
 
 
-def _recognition(tuning, report, convex_options) -> None:
+def _recognition(tuning, report, convex_options) -> dict:
     """Recognition on the segmented regions of the report frames (see the docstring)."""
-    import numpy as np
-
-    from rgbd_rbf.classify import RBFSetClassifier
+    from rgbd_rbf import RBFSetClassifier, recognize
     from rgbd_rbf.io import PointCloud
-    from rgbd_rbf.pipeline import label_sets, recognize
 
     X, y = [], []
     for f in (f for f in tuning if f.category in CLASS_OF):
@@ -569,10 +578,8 @@ def _recognition(tuning, report, convex_options) -> None:
     counts = {m: [0, 0, 0] for m in ("ground-truth masks", "depth-gap", "convexity")}
     for f in (f for f in report if f.category in CLASS_OF):
         truth_class = CLASS_OF[f.category]
-        sigs = _gt_signatures(f)[1]
-        sets = label_sets(model, np.array(sigs))[1]
         c = counts["ground-truth masks"]
-        for row in sets:
+        for row in model.predict_set(np.array(_gt_signatures(f)[1])):
             held = [classes[j] for j in np.flatnonzero(row)]
             c[0] += 1
             c[1] += truth_class in held
@@ -596,36 +603,32 @@ def _recognition(tuning, report, convex_options) -> None:
     print("|---|---|---|---|")
     for mode, (n, held, single) in counts.items():
         print(f"| {mode} | {n} | {held} ({held / n:.0%}) | {single} ({single / n:.0%}) |")
+    return {m: {"objects": n, "true_class_in_set": h, "singleton_correct": s}
+            for m, (n, h, s) in counts.items()}  # fmt: skip
 
 
-def _ycb(data: Path, sup_kw, options) -> None:
-    """The YCB frame of the issue: which supports come out, and how many regions remain."""
-    from rgbd_rbf.io import CameraIntrinsics, read_rgbd
-    from rgbd_rbf.pipeline import frame_arrays
-    from rgbd_rbf.segmentation import remove_support_planes, segment_convex, segment_frame
+def _ycb(data: Path, sup_kw, options) -> dict:
+    """YCB frames 000001–000005: regions per frame of each method, supports removed."""
+    from rgbd_rbf import CameraIntrinsics, read_rgbd, segment
 
     folder = data / "posecnn-demo-ycb-objects"
     if not folder.is_dir():
-        print(f"YCB frame skipped: {folder} not found")
-        return
+        print(f"YCB frames skipped: {folder} not found")
+        return {}
     cam = CameraIntrinsics(
         fx=1066.778, fy=1067.487, cx=312.9869, cy=241.3109, width=640, height=480
     )
-    frame = read_rgbd(
-        folder / "000003-depth.png",
-        folder / "000003-color.png",
-        intrinsics=cam,
-        depth_encoding="ycb",
-    )
-    xyz = frame_arrays(frame)[0]
-    sup = remove_support_planes(xyz, **sup_kw)
-    labels = segment_convex(xyz, valid=sup.valid, min_size=MIN_SIZE, **options)
-    print(
-        f"\nYCB 000003: depth-gap {int(segment_frame(xyz).labels.max())} regions; "
-        f"convexity {int(labels.max())} regions, supports removed:"
-    )
-    for plane in sup.planes:
-        print(f"  {plane.to_dict()}")
+    out = {}
+    for k in range(1, 6):
+        frame = read_rgbd(folder / f"{k:06d}-depth.png", folder / f"{k:06d}-color.png",
+                          intrinsics=cam, depth_encoding="ycb")  # fmt: skip
+        scene = segment(frame, min_size=MIN_SIZE, **sup_kw, **options)
+        gap = segment(frame, mode="depth-gap")
+        out[f"{k:06d}"] = {"depth_gap_regions": gap.n_regions,
+                           "convexity_regions": scene.n_regions,
+                           "supports": [p.to_dict() for p in scene.planes]}  # fmt: skip
+        print(f"YCB {k:06d}: depth-gap {gap.n_regions} regions, convexity {scene.n_regions}")
+    return out
 
 
 if __name__ == "__main__":

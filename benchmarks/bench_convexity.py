@@ -9,10 +9,10 @@ the supports leave), and `segment_frame` (the PCL-identical depth gap, dominant 
 and, when PCL's headers are installed, PCL 1.13 supervoxels + LCCP
 (``benchmarks/pcl_lccp/lccp_harness.cpp``, built here; the min over ``--repeats`` runs of its
 process CPU time around the segmentation from the points in memory, file I/O outside), fed
-the points our supports leave, with the parameters ``bench_clutter.py`` chose
-(``LCCP_CHOSEN``). Then the median over frames and two like-for-like ratios: with support
-removal on both sides (ours: supports + regions; PCL: our supports + supervoxels + LCCP) and
-without (our regions vs supervoxels + LCCP).
+the points our supports leave, with the parameters ``bench_clutter.py`` chose on its first
+rotation (read from ``benchmarks/bench_clutter.json``). Then the median over frames and two
+like-for-like ratios: with support removal on both sides (ours: supports + regions; PCL: our
+supports + supervoxels + LCCP) and without (our regions vs supervoxels + LCCP).
 
 CPU time, not wall time, because the project's machines are shared: a process waiting for
 the core does not count, so the ratios move much less with the load than `run.py`'s
@@ -25,17 +25,17 @@ benchmark, not a test.
 from __future__ import annotations
 
 import argparse
+import json
 import os
-import shutil
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
-from types import SimpleNamespace
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
+HARNESS = Path(__file__).resolve().parent / "pcl_lccp" / "lccp_harness.cpp"
+CLUTTER_JSON = Path(__file__).resolve().parent / "bench_clutter.json"
 FRAMES = [
     "pcl-test-kinect/milk_cartoon_all_small_clorox.pcd",
     *(f"osd-mosd-pcl/test/test{i}.pcd" for i in (0, 10, 13, 33, 40)),
@@ -72,22 +72,20 @@ def _frame_ms(xyz, repeats: int) -> tuple[float, float, float]:
 
 def _lccp_ms(clouds, repeats: int) -> list[float] | None:
     """PCL supervoxels + LCCP CPU ms per cloud (min of ``repeats``), or None without PCL."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
     import numpy as np
-    from bench_clutter import LCCP_CHOSEN, PCL_INCLUDE, Lccp
 
+    from rgbd_rbf.evaluation.pcl_lccp import LccpHarness, pcl_lccp_available
     from rgbd_rbf.segmentation import remove_support_planes
 
-    if not (PCL_INCLUDE.is_dir() and shutil.which("g++")):
+    if not pcl_lccp_available():
         print("PCL LCCP skipped: no PCL headers (apt-get install -y libpcl-dev) or no g++")
         return None
-    frames = [
-        SimpleNamespace(xyz=c.xyz, rgb=c.rgb, truth=np.zeros(c.xyz.shape[:2], np.int32))
-        for c in clouds
-    ]
-    supports = [remove_support_planes(f.xyz) for f in frames]
+    params = json.loads(CLUTTER_JSON.read_text())["rotations"]["1"]["lccp_params"]
+    valid = [remove_support_planes(c.xyz).valid for c in clouds]
+    rgb = [np.zeros(c.xyz.shape, np.uint8) if c.rgb is None else c.rgb for c in clouds]
     with tempfile.TemporaryDirectory() as tmp:
-        return Lccp(Path(tmp)).run(frames, supports, LCCP_CHOSEN, repeats=repeats)[1]
+        harness = LccpHarness(HARNESS, Path(tmp))
+        return harness.run([c.xyz for c in clouds], rgb, valid, params, repeats=repeats)[1]
 
 
 def main() -> None:
