@@ -65,6 +65,7 @@ KERNEL_FILES = (
     "segmentation/_components.py",
     "segmentation/_convexity_kernels.py",
     "segmentation/_masks.py",
+    "segmentation/_merge_kernels.py",
     "segmentation/_occlusion_kernels.py",
     "segmentation/_ransac.py",
     "segmentation/_region_kernels.py",

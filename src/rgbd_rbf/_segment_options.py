@@ -26,6 +26,8 @@ CONVEXITY_OPTIONS = (
     "min_bridges",
     "bridge_angle",
     "bridge_gap",
+    "crease_width",
+    "merge_share",
     "max_planes",
     "min_area",
     "max_tilt",

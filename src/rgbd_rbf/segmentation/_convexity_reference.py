@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from rgbd_rbf.segmentation._merge import join_convex_neighbours, widen_creases_reference
 from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation._reference import segment_points_reference
 
@@ -160,6 +161,8 @@ def segment_convex_reference(
     min_bridges: int = 0,
     bridge_angle: float = 10.0,
     bridge_gap: float = 0.01,
+    crease_width: int = 0,
+    merge_share: float = 0.0,
 ) -> np.ndarray:
     """(H, W) int32 regions of checked inputs, as `segment_convex` gives them."""
     pts = np.asarray(xyz, dtype=np.float32)
@@ -169,12 +172,17 @@ def segment_convex_reference(
     normals, has = normals_reference(pts, rows, cols, normal_step)
     cos_max = np.float32(np.cos(np.radians(crease_angle)))
     crease = crease_reference(pts, normals, has, rows, cols, crease_reach, cos_max)
-    seeds = segment_points_reference(pts, ok & has & ~crease, max_gap, min_size=1)
+    seeds_ok = widen_creases_reference(ok & has & ~crease, has, crease_width)
+    seeds = segment_points_reference(pts, seeds_ok, max_gap, min_size=1)
     counts = np.bincount(seeds.ravel())
     seeds[counts[seeds] < min_seed] = 0
     grown = grow_reference(seeds, pts, ok, gap2, grow_iterations)
     left = segment_points_reference(pts, ok & (grown == 0), max_gap, min_size=1)
     grown = np.where(left > 0, left + seeds.max(initial=0), grown)  # renumbered next
+    stage = (crease_reach, max_gap, crease_angle, merge_share)
+    grown = join_convex_neighbours(
+        grown.astype(np.int32), pts, normals, has, (rows, cols), stage, reference=True
+    )
     finished = finish_reference(grown, min_size)
     return join_occluded(
         finished, pts, normals, has, crease_reach, min_bridges, reference=True,

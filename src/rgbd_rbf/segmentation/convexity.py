@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation import _convexity_kernels as kernels
 from rgbd_rbf.segmentation import _region_kernels
+from rgbd_rbf.segmentation._merge import join_convex_neighbours, wider_creases
 from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation.regions import _check_cloud
 
@@ -50,6 +51,8 @@ def segment_convex(
     min_bridges: int = 5,
     bridge_angle: float = 10.0,
     bridge_gap: float = 0.01,
+    crease_width: int = 0,
+    merge_share: float = 0.0,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
 
@@ -87,6 +90,14 @@ def segment_convex(
     bridge_gap : float, default 0.01
         Every point of a bridge's occluder lies at least this far in front of the surface
         it hides, metres.
+    crease_width : int, default 0
+        Seeds within this many pixels of a crease pixel are dropped (grown back later), so
+        that a crease line reaches the silhouette where the pixels have no normal
+        (`_merge.wider_creases`).
+    merge_share : float, default 0.0
+        Two touching regions join when at least this share (and three) of the links across
+        their boundary meet convexly or continue one smooth surface, as LCCP joins over
+        convex edges (`_merge.join_convex_neighbours`); 0 joins nothing.
 
     Returns
     -------
@@ -127,7 +138,18 @@ def segment_convex(
         max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed, grow_iterations
     )
     bridges = _check_bridges(min_bridges, bridge_angle, bridge_gap)
-    return _segment_checked(points, mask, *opts, _check_count("min_size", min_size), *bridges)
+    regions = _check_region_stages(crease_width, merge_share)
+    return _segment_checked(
+        points, mask, *opts, _check_count("min_size", min_size), *bridges, *regions
+    )
+
+
+def _check_region_stages(width: int, share: float) -> tuple[int, float]:
+    if int(width) != width or width < 0:
+        raise InputError(f"crease_width must be an integer ≥ 0 (pixels); got {width!r}")
+    if not 0 <= share <= 1:
+        raise InputError(f"merge_share must be a share in [0, 1] (0: off); got {share!r}")
+    return int(width), float(share)
 
 
 def _check_bridges(count: int, angle: float, gap: float) -> tuple[int, float, float]:
@@ -192,6 +214,8 @@ def _segment_checked(
     min_bridges: int = 0,
     bridge_angle: float = 10.0,
     bridge_gap: float = 0.01,
+    crease_width: int = 0,
+    merge_share: float = 0.0,
 ) -> NDArray[np.int32]:
     """`segment_convex` on checked float32 points and an optional (H, W) pixel mask."""
     h, w = points.shape[:2]
@@ -215,6 +239,7 @@ def _segment_checked(
     # Pixels without a normal (next to silhouettes, holes, depth gaps) are no seeds: there a
     # crease cannot be seen, and two touching objects would stay joined around its end
     kernels.seed_mask(flat, normals, has_normal, rows, cols, reach, cos_max, seeds_ok)
+    seeds_ok = wider_creases(seeds_ok, has_normal, crease_width)
     labels = np.empty((h, w), dtype=np.int32)
     lab = labels.ravel()
     queue = np.empty(h * w, dtype=np.int64)  # only the walks' pixels are written
@@ -227,7 +252,12 @@ def _segment_checked(
     # what no seed reached (small frames, objects without a normal anywhere) keeps its
     # depth-gap regions: where geometry cannot tell, the depth gap decides alone
     n_left = _region_kernels.label_leftovers(points.reshape(-1), okf, lab, w, gap, n, queue)
-    _region_kernels.finish_regions(lab, n + n_left, min_size)
+    count = n + n_left
+    stage = (reach, max_gap, angle, merge_share)
+    joined = join_convex_neighbours(labels, points, normals, has_normal, (rows, cols), stage)
+    if joined is not labels:  # renumbered 1..R' by the join
+        labels, count = joined, int(joined.max(initial=0))
+    _region_kernels.finish_regions(labels.ravel(), count, min_size)
     normals_grid = normals.reshape(h, w, 3)
     return join_occluded(
         labels, points, normals_grid, has_normal, reach, min_bridges,

@@ -1,0 +1,161 @@
+"""Compiled kernels of the convexity segmentation's region stages (private; see `_merge`).
+
+`widen_creases` widens the crease lines before the seeds are labelled; `boundary_links`
+classifies every grid link between two touching regions as joining or not. Both compute in
+float32 in the same order as their numpy references (`_merge.widen_creases_reference`,
+`_merge.boundary_links_reference`). No ``fastmath``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rgbd_rbf._compiled import kernel
+
+__all__ = ["boundary_links", "widen_creases"]
+
+
+@kernel("b1[:, ::1], b1[:, ::1], i8, b1[:, ::1]")
+def widen_creases(seeds: np.ndarray, has_normal: np.ndarray, width: int, out: np.ndarray) -> int:
+    """``out`` (H, W) ← ``seeds`` without the pixels within ``width`` of a crease pixel.
+
+    A crease pixel has a normal and is no seed (`seed_mask`). Chebyshev distance: the
+    ``(2 width + 1)²`` window around each crease pixel. Returns the crease pixels.
+    """
+    height, w = seeds.shape
+    out[:, :] = seeds
+    n = 0
+    for r in range(height):
+        for c in range(w):
+            if not has_normal[r, c] or seeds[r, c]:
+                continue
+            n += 1
+            for rr in range(max(r - width, 0), min(r + width + 1, height)):
+                for cc in range(max(c - width, 0), min(c + width + 1, w)):
+                    out[rr, cc] = False
+    return n
+
+
+@kernel()
+def _linked(labels: np.ndarray, xyz: np.ndarray, i: int, j: int, gap2: np.float32) -> bool:
+    """Pixels i and j in two different regions, their points closer than ``sqrt(gap2)``."""
+    a, b = labels[i], labels[j]
+    if a == 0 or b == 0 or a == b:
+        return False
+    dx = xyz[i, 0] - xyz[j, 0]
+    dy = xyz[i, 1] - xyz[j, 1]
+    dz = xyz[i, 2] - xyz[j, 2]
+    near: bool = dx * dx + dy * dy + dz * dz < gap2
+    return near
+
+
+@kernel()
+def _patch(
+    labels: np.ndarray, has: np.ndarray, start: int, step: int, steps_left: int, reach: int
+) -> int:
+    """Return start's region's farthest pixel (< ``reach`` steps) with a normal, or −1.
+
+    ``steps_left``: how many steps the grid allows in that direction.
+    """
+    lab = labels[start]
+    for k in range(min(reach - 1, steps_left), -1, -1):
+        p = start + k * step
+        if labels[p] == lab and has[p]:
+            return p
+    return -1
+
+
+@kernel()
+def _joins(
+    xyz: np.ndarray, normals: np.ndarray, a: int, b: int, cos_max: np.float32, sin_tol: np.float32
+) -> bool:
+    """Whether patches a and b meet convexly, or continue one smooth surface."""
+    na0, na1, na2 = normals[a, 0], normals[a, 1], normals[a, 2]
+    nb0, nb1, nb2 = normals[b, 0], normals[b, 1], normals[b, 2]
+    dx, dy, dz = xyz[b, 0] - xyz[a, 0], xyz[b, 1] - xyz[a, 1], xyz[b, 2] - xyz[a, 2]
+    cos = na0 * nb0 + na1 * nb1 + na2 * nb2
+    if cos < cos_max:  # a bend: LCCP's convexity test (Stein et al. 2014, eq. 3)
+        conv = (na0 - nb0) * -dx + (na1 - nb1) * -dy + (na2 - nb2) * -dz
+        convex: bool = conv > np.float32(0)
+        return convex
+    dist = np.float32(np.sqrt(dx * dx + dy * dy + dz * dz))
+    off_a = abs(na0 * dx + na1 * dy + na2 * dz)
+    off_b = abs(nb0 * dx + nb1 * dy + nb2 * dz)
+    smooth: bool = off_a <= sin_tol * dist and off_b <= sin_tol * dist
+    return smooth
+
+
+@kernel(
+    "i4[::1], f4[:, ::1], f4[:, ::1], b1[::1], i4[:, ::1], i4[:, ::1], i8, i8, f4, f4, f4, "
+    "i4[::1], i4[::1], b1[::1]"
+)
+def boundary_links(
+    labels: np.ndarray,
+    xyz: np.ndarray,
+    normals: np.ndarray,
+    has: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    width: int,
+    reach: int,
+    gap2: np.float32,
+    cos_max: np.float32,
+    sin_tol: np.float32,
+    out_a: np.ndarray,
+    out_b: np.ndarray,
+    out_join: np.ndarray,
+) -> int:
+    """Write (A, B, joins) of every evaluated link between two regions; return how many.
+
+    A link joins pixel i to its right or lower neighbour j of another region, their points
+    closer than ``sqrt(gap2)``. It is evaluated when both regions hold a pixel with a normal
+    within ``reach`` steps of the link along its line (the farthest one is taken) and the
+    stretch between them is unbroken (``rows``/``cols`` of `gap_prefix`). The link *joins*
+    when the two patches meet convexly at more than the crease angle, or, bent less, when
+    the step between them lies within the angle of both their planes (``cos_max``,
+    ``sin_tol``). Returns how many links were evaluated; only the first ``out_a.size`` are
+    written (call again with more room when the count is larger).
+    """
+    n = 0
+    height = labels.size // width
+    for r in range(height):
+        for c in range(width):
+            i = r * width + c
+            if labels[i] == 0:
+                continue
+            if c + 1 < width and _linked(labels, xyz, i, i + 1, gap2):
+                a = _patch(labels, has, i, -1, c, reach)
+                b = _patch(labels, has, i + 1, 1, width - 2 - c, reach)
+                if a >= 0 and b >= 0 and rows[r, a % width] == rows[r, b % width]:
+                    n = _record(labels, xyz, normals, i, i + 1, a, b, cos_max, sin_tol, n,
+                                out_a, out_b, out_join)  # fmt: skip
+            if r + 1 < height and _linked(labels, xyz, i, i + width, gap2):
+                a = _patch(labels, has, i, -width, r, reach)
+                b = _patch(labels, has, i + width, width, height - 2 - r, reach)
+                if a >= 0 and b >= 0 and cols[a // width, c] == cols[b // width, c]:
+                    n = _record(labels, xyz, normals, i, i + width, a, b, cos_max, sin_tol, n,
+                                out_a, out_b, out_join)  # fmt: skip
+    return n
+
+
+@kernel()
+def _record(
+    labels: np.ndarray,
+    xyz: np.ndarray,
+    normals: np.ndarray,
+    i: int,
+    j: int,
+    a: int,
+    b: int,
+    cos_max: np.float32,
+    sin_tol: np.float32,
+    n: int,
+    out_a: np.ndarray,
+    out_b: np.ndarray,
+    out_join: np.ndarray,
+) -> int:
+    """Write link n (regions of i and j, patches a and b) when there is room; return n + 1."""
+    if n < out_a.size:
+        out_a[n], out_b[n] = labels[i], labels[j]
+        out_join[n] = _joins(xyz, normals, a, b, cos_max, sin_tol)
+    return n + 1

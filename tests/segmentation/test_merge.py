@@ -1,0 +1,113 @@
+"""`_merge`: wider creases and the join of convex neighbours, against their references."""
+
+import numpy as np
+import pytest
+
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.io import read_pcd
+from rgbd_rbf.segmentation import remove_support_planes, segment_convex
+from rgbd_rbf.segmentation._convexity_reference import gap_prefix_reference, normals_reference
+from rgbd_rbf.segmentation._merge import (
+    join_convex_neighbours,
+    widen_creases_reference,
+    wider_creases,
+)
+
+
+def _planks(opening, height=40, width=60, pitch=0.003):
+    """Two planks meeting down column width // 2: a V (opening > 0), a ridge (< 0), flat (0)."""
+    cols = np.arange(width) - width // 2
+    xyz = np.zeros((height, width, 3), np.float32)
+    xyz[..., 0] = cols * pitch
+    xyz[..., 1] = (np.arange(height)[:, None] - height // 2) * pitch
+    xyz[..., 2] = 1.0 - opening * np.abs(cols) * pitch
+    return xyz
+
+
+def _join(xyz, labels, share, reference=False):
+    ok = np.isfinite(xyz).all(axis=2)
+    rows, cols = gap_prefix_reference(xyz, ok, np.float32(0.05) ** 2)
+    normals, has = normals_reference(xyz, rows, cols, 4)
+    return join_convex_neighbours(
+        labels, xyz, normals, has, (rows, cols), (8, 0.01, 30.0, share), reference=reference
+    )
+
+
+def _halves(shape):
+    labels = np.ones(shape, np.int32)
+    labels[:, shape[1] // 2 :] = 2
+    return labels
+
+
+@pytest.mark.parametrize("reference", [False, True])
+def test_halves_of_a_ridge_or_a_plane_join_but_not_of_a_v(reference):
+    for opening, joined in ((-1.0, True), (0.0, True), (1.0, False)):
+        xyz = _planks(opening)
+        out = _join(xyz, _halves(xyz.shape[:2]), 0.5, reference)
+        assert (out.max() == 1) == joined, opening
+
+
+def test_share_zero_joins_nothing_and_returns_the_labels():
+    xyz = _planks(-1.0)
+    labels = _halves(xyz.shape[:2])
+    assert _join(xyz, labels, 0.0) is labels
+
+
+def test_wider_creases_equal_the_reference_on_random_masks():
+    rng = np.random.default_rng(0)
+    has = rng.random((50, 70)) > 0.2
+    seeds = has & (rng.random((50, 70)) > 0.1)
+    for width in (1, 2, 3):
+        np.testing.assert_array_equal(
+            wider_creases(seeds, has, width), widen_creases_reference(seeds, has, width)
+        )
+    assert wider_creases(seeds, has, 0) is seeds
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_segment_convex_with_both_stages_equals_the_reference(seed):
+    from rgbd_rbf.segmentation._convexity_reference import segment_convex_reference
+
+    rng = np.random.default_rng(seed)
+    xyz = _planks(rng.choice([-1.0, 1.0]), height=60, width=90)
+    xyz[..., 2] += rng.normal(0, 0.001, xyz.shape[:2]).astype(np.float32)
+    xyz[rng.random(xyz.shape[:2]) < 0.02] = np.nan
+    valid = rng.random(xyz.shape[:2]) > 0.01
+    options = dict(min_size=5, normal_step=3, crease_reach=5, grow_iterations=8, min_seed=5,
+                   crease_width=1, merge_share=0.5)  # fmt: skip
+    ok = np.isfinite(xyz).all(axis=2) & valid
+    full = dict(max_gap=0.01, crease_angle=30.0, crease_gap=0.05, min_bridges=5, **options)
+    np.testing.assert_array_equal(
+        segment_convex(xyz, valid=valid, **options), segment_convex_reference(xyz, ok, **full)
+    )
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_both_stages_equal_the_reference_on_a_mixed_scene(shared_data):
+    from rgbd_rbf.segmentation._convexity_reference import segment_convex_reference
+
+    xyz = np.ascontiguousarray(read_pcd(shared_data / "osd-mosd-pcl/test/test48.pcd").xyz)
+    valid = remove_support_planes(xyz).valid
+    options = dict(crease_width=1, merge_share=0.5)
+    labels = segment_convex(xyz, valid=valid, **options)
+    assert labels.max() >= 5
+    full = dict(max_gap=0.01, normal_step=4, crease_reach=8, crease_angle=30.0,
+                crease_gap=0.05, min_seed=50, grow_iterations=20, min_size=200,
+                min_bridges=5, **options)  # fmt: skip
+    ok = np.isfinite(xyz).all(axis=2) & valid
+    np.testing.assert_array_equal(labels, segment_convex_reference(xyz, ok, **full))
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"crease_width": -1}, r"crease_width must be an integer ≥ 0 \(pixels\)"),
+        ({"crease_width": 1.5}, r"crease_width must be an integer ≥ 0 \(pixels\)"),
+        ({"merge_share": 1.5}, r"merge_share must be a share in \[0, 1\] \(0: off\)"),
+        ({"merge_share": float("nan")}, r"merge_share must be a share in \[0, 1\]"),
+    ],
+)
+def test_bad_options_raise(options, match):
+    with pytest.raises(InputError, match=match):
+        segment_convex(_planks(1.0), **options)
