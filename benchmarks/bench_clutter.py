@@ -40,7 +40,8 @@ SELECTION RULE (this version written and committed on 2026-12-20 before any run 
 - Convexity stages, in order, each with the earlier stages' choices and the later stages at
   the package defaults: (1) ``min_area`` of the further supports (`SUPPORT_GRID`, ascending);
   (2) the enclosed-piece rule ``enclosed``/``neck`` (`ENCLOSURE_GRID`, the default first,
-  ``enclosed`` 1.01 = off); (3) the crease options (`CONVEX_GRID`); (4) the occlusion
+  ``enclosed`` 1.01 = off); (3) the crease options (`CONVEX_GRID`); (4) the region stages
+  ``crease_width`` × ``merge_share`` (`REGION_GRID`, both off first); (5) the occlusion
   bridges: ``min_bridges`` × ``bridge_angle`` × ``bridge_gap`` (`BRIDGE_GRID`: 0 = off
   first, then the most demanding count; the default angle and gap first). PCL LCCP: its
   grid (`LCCP_GRID`) on the supports of the rotation's chosen ``min_area`` and enclosure.
@@ -50,10 +51,11 @@ SELECTION RULE (this version written and committed on 2026-12-20 before any run 
 - Honesty about what was seen before: all 11 mixed/complex frames were segmented with the
   defaults of 2026-12-15 and their overlays looked at (the study of the failures this
   benchmark counts) before this rule was written; H1's mixed/complex frames were also run
-  through development prototypes (colour creases; a convex merge of touching regions) that
-  were not kept. H2's frames were not used in development since 2026-12-15, but the
-  boxes/cylinders test frames and the odd learn frames were report frames of the earlier
-  rule below, whose figures were published.
+  through development prototypes (colour creases, step creases: not kept; wider creases and
+  the convex merge: kept as the options of stage 4, with 103 and 104 of H1's 119 objects at
+  IoU ≥ 0.8 against 99 with the defaults). H2's frames were not used in development since
+  2026-12-15 beyond that study, but its boxes/cylinders test frames and odd learn frames were
+  report frames of the earlier rule below, whose figures were published.
 
 Earlier rule (2026-12-15, kept for the record): tuning on the 23 even learn frames, report on
 the 50 others; ``min_area`` 0.04, ``normal_step`` 4, ``crease_reach`` 8, ``crease_angle``
@@ -124,7 +126,12 @@ CONVEX_GRID = [
         (4, 6, 8), (3, 4, 6), (10.0, 15.0, 20.0, 30.0), (0.03, 0.05)
     )
 ]
-#: stage 4: bridges needed to join two regions across an occluder (0 = off first: ties → off,
+#: stage 4: the region stages (both off first)
+REGION_GRID = [
+    {"crease_width": w, "merge_share": m}
+    for m, w in itertools.product((0.0, 0.5, 0.65, 0.8), (0, 1, 2))
+]
+#: stage 5: bridges needed to join two regions across an occluder (0 = off first: ties → off,
 #: then the most demanding count), their angle (degrees) and the occluder's distance (metres)
 BRIDGE_GRID = [{"min_bridges": 0}] + [
     {"min_bridges": b, "bridge_angle": a, "bridge_gap": g}
@@ -249,7 +256,7 @@ def _choose(grid, run) -> tuple[dict, list]:
 
 
 def _tune_convexity(tuning) -> tuple[dict, list]:
-    """Stages 1–4 of the rule on these tuning frames: ``(chosen options, the stage tables)``."""
+    """Stages 1–5 of the rule on these tuning frames: ``(chosen options, the stage tables)``."""
     chosen: dict = {}
     tables = []
     for grid in (SUPPORT_GRID, ENCLOSURE_GRID):
@@ -264,7 +271,7 @@ def _tune_convexity(tuning) -> tuple[dict, list]:
         tables.append(_top(grid, table))
         print(f"  stage {len(tables)}: {point}", flush=True)
     supports = [_supports(f, chosen) for f in tuning]
-    for grid in (CONVEX_GRID, BRIDGE_GRID):
+    for grid in (CONVEX_GRID, REGION_GRID, BRIDGE_GRID):
         conv = _split(chosen)[1]
         point, table = _choose(
             grid,
