@@ -48,6 +48,13 @@ SELECTION RULE (this version written and committed on 2026-12-20 before any run 
 - The package defaults are set to rotation 1's choice, citing this run. The table gives, per
   scene kind, each rotation's report side for the depth gap, convexity (tuned on that
   rotation) and PCL LCCP (tuned on that rotation), their mean and the worst of the two.
+- The two rotations run side by side, one process per core (each step is deterministic: the
+  figures are those of one run after the other). A first launch of this rule's run, one
+  rotation after the other, was stopped during rotation 1's stage 3 because it would not
+  have ended in time (its per-frame quality computed over every pixel, ~50× slower than
+  the same figures from the pixels that count); it had printed only rotation 1's stage 1
+  and 2 choices (``min_area`` 0.04; the enclosed-piece rule at its default), no report
+  figure.
 - Honesty about what was seen before: all 11 mixed/complex frames were segmented with the
   defaults of 2026-12-15 and their overlays looked at (the study of the failures this
   benchmark counts) before this rule was written; H1's mixed/complex frames were also run
@@ -215,9 +222,15 @@ def _number(file: str) -> int:
 
 
 def _quality(labels, frame):
+    """The frame's segmentation quality, from the pixels in a region or an object only.
+
+    Pixels in neither count nowhere in `segmentation_quality` (they are its table's corner),
+    so leaving them out gives the same figures, ~50× faster.
+    """
     from rgbd_rbf.evaluation.segmentation import segmentation_quality
 
-    return segmentation_quality(labels, frame.truth)
+    some = (labels > 0) | (frame.truth > 0)
+    return segmentation_quality(labels[some][None], frame.truth[some][None])
 
 
 def _score(qualities) -> tuple[int, float]:
@@ -496,12 +509,9 @@ def main() -> None:
         print("PCL LCCP skipped: " + ("--no-pcl" if args.no_pcl else
               "no PCL headers (apt-get install -y libpcl-dev) or no g++"))  # fmt: skip
     out: dict = {"load_average_start": round(os.getloadavg()[0], 1), "tuned": not args.no_tune}
+    rotations = _both_rotations(halves, args, use_pcl)
     with tempfile.TemporaryDirectory() as tmp:
         lccp = LccpHarness(HARNESS, Path(tmp)) if use_pcl else None
-        rotations = {
-            "1": _rotation("rotation 1", halves[1], halves[2], args, lccp),
-            "2": _rotation("rotation 2", halves[2], halves[1], args, lccp),
-        }
         print("\nIoU ≥ 0.8 on each rotation's report side:\n")
         print(_rotations_table(rotations))
         out["rotations"] = rotations
@@ -512,6 +522,33 @@ def main() -> None:
     out["ycb"] = _ycb(args.data, sup_kw, conv_kw)
     args.json.write_text(json.dumps(out, indent=1, default=_plain) + "\n")
     print(f"\nfigures written to {args.json}")
+
+
+_HALVES: dict = {}
+
+
+def _both_rotations(halves, args, use_pcl) -> dict:
+    """The two rotations, each in its own process on its own core (the same figures as one
+    after the other: every step is deterministic)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    _HALVES.update(halves)  # the forked workers read the frames from here
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(2, mp_context=context) as pool:
+        jobs = {key: pool.submit(_rotation_job, key, args, use_pcl) for key in ("1", "2")}
+        return {key: job.result() for key, job in jobs.items()}
+
+
+def _rotation_job(key: str, args, use_pcl: bool) -> dict:
+    from rgbd_rbf.evaluation.pcl_lccp import LccpHarness
+
+    if hasattr(os, "sched_setaffinity") and (os.cpu_count() or 1) > 1:
+        os.sched_setaffinity(0, {int(key) - 1})
+    tuning, report = (_HALVES[1], _HALVES[2]) if key == "1" else (_HALVES[2], _HALVES[1])
+    with tempfile.TemporaryDirectory() as tmp:
+        lccp = LccpHarness(HARNESS, Path(tmp)) if use_pcl else None
+        return _rotation(f"rotation {key}", tuning, report, args, lccp)
 
 
 def _plain(value):
