@@ -24,7 +24,8 @@ from collections.abc import Sequence
 from rgbd_rbf._version import __version__
 from rgbd_rbf.errors import BuildError, MissingExtraError, RGBDRBFError
 
-from ._common import EXIT_CODES, EXIT_FAILURE, EXIT_USAGE, PROG, Parser, add_common
+from ._common import EXIT_CODES, EXIT_FAILURE, EXIT_USAGE, PROG, Parser, add_common, printable
+from ._paths import check_paths
 
 __all__ = ["EXIT_CODES", "build_parser", "main"]
 
@@ -82,9 +83,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exit_:
         return int(exit_.code or 0)
     try:
+        check_paths(args)  # no output replaces an input, before anything is written
         code = int(args.func(args))
     except (RGBDRBFError, OSError, ValueError, MemoryError) as err:
-        print(f"{PROG}: error: {_error_line(err)}", file=sys.stderr)
+        print(f"{PROG}: error: {printable(_error_line(err))}", file=sys.stderr)
         return _exit_code(err)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
@@ -96,9 +98,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _compile_kernels_later() -> None:
     """After a command that ran kernels just in time, build the compiled module (background)."""
-    if "rgbd_rbf._compiled" not in sys.modules:  # ran no kernel: nothing to speed up
+    if "rgbd_rbf._runtime.kernels" not in sys.modules:  # ran no kernel: nothing to speed up
         return
-    from rgbd_rbf._autocompile import build_in_background
+    from rgbd_rbf._runtime.autocompile import build_in_background
 
     if build_in_background():
         print(

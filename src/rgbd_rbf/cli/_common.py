@@ -10,7 +10,7 @@ import argparse
 import io
 import json
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
@@ -43,11 +43,43 @@ class Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> NoReturn:
-        self.exit(EXIT_USAGE, f"{PROG}: error: {message} (see '{self.prog} --help')\n")
+        self.exit(EXIT_USAGE, f"{PROG}: error: {printable(message)} (see '{self.prog} --help')\n")
 
 
 # ---------------------------------------------------------------------------------------------
 # options
+
+
+def bounded(kind: str, convert: Callable[[str], Any] = float) -> Callable[[str], Any]:
+    """Return an argparse ``type``: a number within `rgbd_rbf._runtime.limits.RANGES`[kind].
+
+    A value out of range is an argparse error naming the option (exit code 2), before the
+    subcommand runs.
+
+    Examples
+    --------
+    >>> bounded("max_gap")("0.02")
+    0.02
+    """
+
+    def parse(text: str) -> Any:
+        try:
+            value = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected {'an integer' if convert is int else 'a number'}; got {text!r}"
+            ) from None
+        from rgbd_rbf._runtime.limits import check_range
+        from rgbd_rbf.errors import InputError
+
+        try:
+            check_range(kind, value)
+        except InputError as err:
+            raise argparse.ArgumentTypeError(str(err)) from None
+        return value
+
+    parse.__name__ = kind
+    return parse
 
 
 def add_common(p: argparse.ArgumentParser) -> None:
@@ -71,8 +103,13 @@ def add_frame_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--color", help="colour image of a depth frame")
     p.add_argument("--intrinsics", help="preset (kinect_v1, uw) or a JSON file; default kinect_v1")
     p.add_argument("--depth-encoding", default="mm", help="depth PNG encoding (default mm)")
-    p.add_argument("--max-gap", type=float, help="largest gap inside a region, metres")
-    p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
+    add_region_options(p)
+
+
+def add_region_options(p: argparse.ArgumentParser) -> None:
+    """``--max-gap``, ``--min-size``, ``--keep-plane`` and ``--mode`` of the segmentation."""
+    p.add_argument("--max-gap", type=bounded("max_gap"), help="largest gap inside a region, metres")
+    p.add_argument("--min-size", type=bounded("min_size", int), help="smallest region kept, pixels")
     p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
     add_mode_option(p)
 
@@ -96,7 +133,7 @@ def progress(args: argparse.Namespace) -> bool:
 def settings(args: argparse.Namespace, metadata: dict[str, Any] | None = None) -> Any:
     """Return the signature settings: ``--paper-features``, else a model's, else the default.
 
-    ``metadata`` is what `rgbd_rbf.persistence.read_model_metadata` returns for the model
+    ``metadata`` is what `rgbd_rbf.models.persistence.read_model_metadata` returns for the model
     in use: a model is applied to the signature it was trained on.
     """
     from rgbd_rbf.datasets.table import DEFAULT_SETTINGS, PAPER_SETTINGS, FeatureSettings
@@ -118,7 +155,7 @@ def model_and_settings(args: argparse.Namespace, path: str) -> tuple[Any, dict[s
     is then a `rgbd_rbf.classify.SetPredictor` (same answers, read without importing
     scikit-learn: seconds less start-up) instead of the estimator.
     """
-    from rgbd_rbf import persistence
+    from rgbd_rbf.models import persistence
 
     load = (
         persistence.load_predictor_and_metadata
@@ -267,12 +304,51 @@ def about(path: Path) -> Iterator[None]:
 
 
 def sets_text(labels: Sequence[str]) -> str:
-    """Write a label set as people do: ``{a, b}``."""
-    return "{" + ", ".join(labels) + "}"
+    """Write a label set as people do: ``{a, b}`` (control characters escaped, `printable`)."""
+    return "{" + ", ".join(printable(str(label)) for label in labels) + "}"
+
+
+def printable(text: str) -> str:
+    r"""Return ``text`` on one line, its control and direction characters escaped.
+
+    A file name or a label may hold a newline (one message would take two lines) or U+202E,
+    which turns what follows around on a terminal; both are shown as escapes.
+
+    Examples
+    --------
+    >>> printable("a\nb.pcd: bad"), printable("cup\u202eevil")
+    ('a\\nb.pcd: bad', 'cup\\u202eevil')
+    """
+    return "".join(_escaped(ch) for ch in text)
+
+
+def _escaped(ch: str) -> str:
+    import unicodedata
+
+    if unicodedata.category(ch) not in ("Cc", "Cf", "Zl", "Zp"):
+        return ch
+    if ch in "\n\r\t":
+        return repr(ch)[1:-1]
+    code = ord(ch)
+    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
 
 
 # ---------------------------------------------------------------------------------------------
 # frames and objects
+
+
+def scene_stem(frame: Path, folder: Path) -> Path:
+    """Return the stem of ``frame``'s outputs in ``folder``: its name up to the first dot."""
+    return folder / frame.name.split(".")[0]
+
+
+def scene_files(stem: Path) -> list[Path]:
+    """Return the files `write_scene` writes for ``stem``, in its order."""
+    return [stem.with_name(stem.name + suffix) for suffix in SCENE_SUFFIXES]
+
+
+#: the files of one segmented frame: label image (uint16 PNG), regions (JSON), overlay (PNG)
+SCENE_SUFFIXES = (".labels.png", ".regions.json", ".overlay.png")
 
 
 def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> list[Path]:
@@ -305,14 +381,12 @@ def write_scene(scene: Any, stem: Path, texts: dict[int, str] | None = None) -> 
     planes = getattr(scene, "planes", None)
     if planes is not None:  # the convexity mode: every support surface removed
         meta["support_planes"] = [p.to_dict() for p in planes]
+    labels_png, regions_json, overlay_png = scene_files(stem)
     return [
-        write_png(stem.with_name(stem.name + ".labels.png"), scene.labels.astype(np.uint16)),
-        write_text(
-            stem.with_name(stem.name + ".regions.json"),
-            json.dumps({**meta, "regions": regions}, indent=2) + "\n",
-        ),
+        write_png(labels_png, scene.labels.astype(np.uint16)),
+        write_text(regions_json, json.dumps({**meta, "regions": regions}, indent=2) + "\n"),
         write_png(
-            stem.with_name(stem.name + ".overlay.png"),
+            overlay_png,
             overlay_regions(
                 scene.rgb, scene.labels, texts, planes=[p.mask for p in planes or ()] or None
             ),

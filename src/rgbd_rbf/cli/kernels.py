@@ -7,6 +7,8 @@ import sys
 import time
 from typing import Any
 
+from ._paths import PathRoles
+
 
 def register(sub: Any) -> None:
     """Add the ``compile`` subcommand."""
@@ -23,7 +25,7 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--force", action="store_true", help="rebuild even when it is up to date")
     p.add_argument("--check", action="store_true", help="only say whether it is up to date")
-    p.set_defaults(func=cmd_compile)
+    p.set_defaults(func=cmd_compile, paths=PathRoles())  # writes only into the cache folder
 
 
 def cmd_compile(args: argparse.Namespace) -> int:
@@ -31,7 +33,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
 
     ``--check`` exits 0 when the module of this installation's key is there, 1 when not.
     """
-    from rgbd_rbf._compiled import compile_kernels, compiled_path, up_to_date
+    from rgbd_rbf._runtime.kernels import compile_kernels, compiled_path, up_to_date
 
     if args.check:
         ready = up_to_date()
@@ -47,8 +49,8 @@ def cmd_compile(args: argparse.Namespace) -> int:
 
 
 def _why_not() -> str:
-    from rgbd_rbf._autocompile import LOCK_FILE, last_build_error
-    from rgbd_rbf._compiled import compiled_path
+    from rgbd_rbf._runtime.autocompile import LOCK_FILE, last_build_error
+    from rgbd_rbf._runtime.kernels import compiled_path
 
     if (compiled_path().parent / LOCK_FILE).exists():
         return "not compiled (a build is running)"

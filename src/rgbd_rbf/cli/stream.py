@@ -11,6 +11,7 @@ from typing import Any
 from rgbd_rbf.errors import InputError
 
 from . import _common as c
+from ._paths import PathRoles
 
 
 def register(sub: Any) -> None:
@@ -23,16 +24,15 @@ def register(sub: Any) -> None:
     p.add_argument("frames", nargs="+", metavar="FRAME", help=".pcd or .ply frames, in order")
     p.add_argument("--json", action="store_true", help="one JSON line per frame on stdout")
     p.add_argument("--paper-features", action="store_true", help=argparse.SUPPRESS)
-    p.add_argument("--max-gap", type=float, help="largest gap inside a region, metres")
-    p.add_argument("--min-size", type=int, help="smallest region kept, pixels")
-    p.add_argument("--keep-plane", action="store_true", help="do not remove the support plane")
-    c.add_mode_option(p)
-    p.set_defaults(func=cmd_stream, predict_only=True)  # reads its model without sklearn
+    c.add_region_options(p)
+    p.set_defaults(  # reads its model without sklearn
+        func=cmd_stream, predict_only=True, paths=PathRoles(inputs=("model", "frames"))
+    )
 
 
 def cmd_stream(args: argparse.Namespace) -> int:
     """``stream MODEL FRAME...``: label sets per frame, then the timing summary on stderr."""
-    from rgbd_rbf.stream import StreamStats, run_stream
+    from rgbd_rbf.recognition.stream import StreamStats, run_stream
 
     model, _, s = c.model_and_settings(args, args.model)  # the model's signature settings
     stats = StreamStats()

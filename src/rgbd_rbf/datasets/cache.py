@@ -33,9 +33,10 @@ from typing import Any
 
 import numpy as np
 
-from rgbd_rbf._cachedir import cache_root
+from rgbd_rbf._runtime.cachedir import cache_root
+from rgbd_rbf._runtime.limits import check_readable
+from rgbd_rbf._runtime.workers import map_tasks, n_workers
 from rgbd_rbf._version import __version__
-from rgbd_rbf._workers import map_tasks, n_workers
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import atomic_write
 
@@ -70,6 +71,7 @@ __all__ = [
 ]
 
 CACHE_FORMAT = 1
+_MAX_ENTRY_BYTES = 1024  # a (12,) float64 .npy file is 224 bytes
 
 # tasks per worker when the rows run on several: more balance the load, fewer cost less overhead
 _CHUNKS_PER_WORKER = 4
@@ -80,7 +82,7 @@ def default_cache_dir() -> Path:
 
     Examples
     --------
-    >>> from rgbd_rbf._cachedir import cache_root
+    >>> from rgbd_rbf._runtime.cachedir import cache_root
     >>> default_cache_dir() == cache_root()
     True
     """
@@ -119,8 +121,9 @@ class FeatureCache:
         >>> FeatureCache(tempfile.mkdtemp()).get("00" * 32) is None
         True
         """
-        try:
-            value: np.ndarray = np.load(self._entry(key), allow_pickle=False)
+        try:  # a named pipe or device in the cache folder is unreadable too (an OSError)
+            entry = check_readable(self._entry(key), max_bytes=_MAX_ENTRY_BYTES)
+            value: np.ndarray = np.load(entry, allow_pickle=False)
         except (OSError, ValueError, EOFError):
             return None
         if value.shape != (12,) or value.dtype != np.float64:
@@ -269,7 +272,7 @@ def compute_features(
         cut into a few chunks per worker; the workers read and write the cache themselves
         (entries are written atomically, so they never clash).
     client : distributed.Client, optional
-        Compute on this Dask cluster instead (see :func:`rgbd_rbf.parallel.dask_client`;
+        Compute on this Dask cluster instead (see :func:`rgbd_rbf.models.parallel.dask_client`;
         needs the extra ``rgbd-rbf[dask]``; workers must see the manifest's files at the same
         paths). ``n_jobs`` is then ignored.
 

@@ -23,7 +23,12 @@ from numpy.typing import NDArray
 from rgbd_rbf.segmentation._merge_kernels import boundary_links, widen_creases
 from rgbd_rbf.segmentation._occlusion import _merge
 
-__all__ = ["join_convex_neighbours", "widen_creases_reference", "wider_creases"]
+__all__ = [
+    "join_convex_neighbours",
+    "widen_creases_into",
+    "widen_creases_reference",
+    "wider_creases",
+]
 
 #: Evaluated links two regions need before their boundary decides anything (fixed: one or
 #: two links are noise).
@@ -39,9 +44,20 @@ def wider_creases(
     """Return (H, W) bool: ``seeds`` without the pixels within ``width`` of a crease pixel."""
     if width <= 0:
         return seeds
-    out = np.empty_like(seeds)
-    widen_creases(seeds, has_normal, width, out)
+    out = seeds.copy()
+    widen_creases_into(out, has_normal, width, np.empty(seeds.shape, np.int32))
     return out
+
+
+def widen_creases_into(
+    seeds: NDArray[np.bool_],
+    has_normal: NDArray[np.bool_],
+    width: int,
+    scratch: NDArray[np.int32],
+) -> None:
+    """`wider_creases` in place; ``scratch`` (H, W) int32 is overwritten (no allocation)."""
+    if width > 0:
+        widen_creases(seeds, has_normal, width, scratch)
 
 
 def widen_creases_reference(

@@ -10,29 +10,36 @@ from __future__ import annotations
 
 import numpy as np
 
-from rgbd_rbf._compiled import kernel
+from rgbd_rbf._runtime.kernels import kernel
 
 __all__ = ["boundary_links", "widen_creases"]
 
 
-@kernel("b1[:, ::1], b1[:, ::1], i8, b1[:, ::1]")
-def widen_creases(seeds: np.ndarray, has_normal: np.ndarray, width: int, out: np.ndarray) -> int:
-    """``out`` (H, W) ← ``seeds`` without the pixels within ``width`` of a crease pixel.
+@kernel("b1[:, ::1], b1[:, ::1], i8, i4[:, ::1]")
+def widen_creases(
+    seeds: np.ndarray, has_normal: np.ndarray, width: int, scratch: np.ndarray
+) -> int:
+    """Drop, in place, the ``seeds`` (H, W) within ``width`` pixels of a crease pixel.
 
     A crease pixel has a normal and is no seed (`seed_mask`). Chebyshev distance: the
-    ``(2 width + 1)²`` window around each crease pixel. Returns the crease pixels.
+    ``(2 width + 1)²`` window around each crease pixel. ``scratch`` (H, W) int32 first marks
+    the crease pixels (so that a seed dropped here is not taken for one). Returns the crease
+    pixels.
     """
     height, w = seeds.shape
-    out[:, :] = seeds
     n = 0
     for r in range(height):
         for c in range(w):
-            if not has_normal[r, c] or seeds[r, c]:
+            crease = has_normal[r, c] and not seeds[r, c]
+            scratch[r, c] = 1 if crease else 0
+            n += crease
+    for r in range(height):
+        for c in range(w):
+            if scratch[r, c] == 0:
                 continue
-            n += 1
             for rr in range(max(r - width, 0), min(r + width + 1, height)):
                 for cc in range(max(c - width, 0), min(c + width + 1, w)):
-                    out[rr, cc] = False
+                    seeds[rr, cc] = False
     return n
 
 

@@ -1,0 +1,466 @@
+"""Save and load a trained `RBFSetClassifier` without pickle: one ``.npz`` file.
+
+The file is a plain numpy ``.npz`` (a zip of ``.npy`` arrays, each with a CRC-32) holding
+
+* ``header``: a JSON document stored as a ``uint8`` array: ``format`` ("rgbd-rbf-model"),
+  ``format_version`` (1), ``library_version``, ``estimator`` ("RBFSetClassifier"),
+  ``params`` (``get_params()``), ``classes`` with their ``classes_dtype``, ``groups``,
+  ``group_names``, ``n_features_in``, ``sigma`` and ``n_nodes`` (n_classes × n_groups);
+* ``centers_{k}_{g}`` ``(n_nodes, n_columns_g)`` float64 and ``weights_{k}_{g}``
+  ``(n_nodes,)`` float64: the nodes of the network of class ``k`` and group ``g``;
+* since format version 2, the learned state of the options beyond the paper:
+  ``learned_input_shift`` / ``learned_input_scale`` ``(n_features,)`` float64 (the frozen
+  global scaling), ``learned_log_columns`` ``(m,)`` int64, ``learned_pooled`` ``(2,)``
+  float64 (pooled conformal threshold, NaN if uncalibrated, and 1.0/0.0 for its exactness),
+  and one ``learned_<name>`` per per-class value of
+  ``rgbd_rbf.classify.CLASS_VALUES`` (``class_shift``, ``class_scale``,
+  ``group_weights``, ``thresholds``, ``calibration_scale``, ``coverage_exact``,
+  ``n_calibration``), stacked over the classes. Version 1 files (no such entries:
+  paper-faithful models) still load, with the neutral values of those arrays;
+* since format version 3: ``learned_relative_margin`` ``(1,)`` float64, the margin of the
+  relative rule (``inf`` when off, else ``>= 1``). Version 1 and 2 files load with the rule
+  off, which is what they were written with;
+* since format version 4: ``learned_novelty`` ``(1,)`` float64, the frozen threshold of the
+  novelty score of ``novelty="nearest-node"`` (NaN when off). Older files load with it off.
+
+The arrays are those of `rgbd_rbf.classify.ClassifierState.to_arrays`, and loading rebuilds
+the state with `~rgbd_rbf.classify.ClassifierState.from_arrays`: this module knows the file,
+the classifier knows its state. Loading checks everything against the header, so a
+truncated, tampered or newer-format file gives a `ModelFileError` naming the file instead of
+a wrong model. It reads the zip members itself with numpy's ``.npy`` header parser rather
+than ``numpy.load``, so that sizes are checked before anything is inflated or allocated (the
+members' declared sizes against the file's, each array's shape against its member's size): a
+header that lies, a zip bomb or an object array (which would need unpickling) is refused
+unread. Nothing is ever unpickled.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tokenize
+import zipfile
+import zlib
+from os import PathLike
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from rgbd_rbf._runtime.limits import check_nesting, check_readable
+from rgbd_rbf._version import __version__
+from rgbd_rbf.errors import InputError, ModelFileError
+from rgbd_rbf.models._header import build_state
+
+if TYPE_CHECKING:  # the classifier is imported when a model is read or written
+    from rgbd_rbf.classify import RBFSetClassifier, SetPredictor
+
+__all__ = [
+    "FORMAT_NAME",
+    "FORMAT_VERSION",
+    "load_model",
+    "load_model_and_metadata",
+    "load_predictor",
+    "load_predictor_and_metadata",
+    "read_model_metadata",
+    "save_model",
+]
+
+FORMAT_NAME = "rgbd-rbf-model"
+FORMAT_VERSION = 4
+# What zipfile, numpy's .npy reader and json document for damaged bytes (a flipped bit can
+# land in a size, a compression-method or a flags field as well as in the data, caught by
+# CRC-32): zipfile BadZipFile, NotImplementedError (unknown compression method), RuntimeError
+# (an "encrypted" flag), EOFError and zlib.error (a truncated or damaged deflate stream),
+# OSError / ValueError / OverflowError (a seek to a damaged offset); numpy ValueError (magic,
+# header); json ValueError and RecursionError (a RuntimeError). numpy parses an .npy header
+# dict with the tokenizer: a damaged one raises TokenError or SyntaxError (found by atheris).
+# Sizes are checked before anything is allocated, so MemoryError is not among them; nor are
+# KeyError / IndexError / TypeError / struct.error, which would be bugs of this module.
+_CORRUPT_FILE_ERRORS = (
+    OSError, EOFError, ValueError, zipfile.BadZipFile, NotImplementedError, RuntimeError,
+    zlib.error, OverflowError, tokenize.TokenError, SyntaxError,
+)  # fmt: skip
+# A model's members unpack to about the file's size (np.savez stores them); compressed
+# arrays of real nodes shrink a little. More than this is a damaged size or a zip bomb.
+_MAX_INFLATION = 16
+#: The largest model file read (bytes): a model is read whole, and real ones are kilobytes to
+#: a few megabytes (300 classes of 10,000 nodes would be about 0.3 GB); more is not a model.
+MAX_MODEL_BYTES = 1 << 30
+_INFLATION_SLACK = 4 << 20
+_HEADER_KEYS = {
+    "format", "format_version", "library_version", "estimator", "params", "classes",
+    "classes_dtype", "groups", "group_names", "n_features_in", "sigma", "n_nodes",
+}  # fmt: skip
+
+
+def _json_value(value: Any, name: str) -> Any:
+    """Return ``value`` as plain JSON types, or raise for what JSON cannot hold exactly."""
+    if isinstance(value, dict):
+        return {str(k): _json_value(v, name) for k, v in value.items()}
+    if isinstance(value, list | tuple | np.ndarray):
+        return [_json_value(v, name) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    if value is None or isinstance(value, bool | int | float | str):
+        return value
+    raise InputError(
+        f"parameter {name!r} holds {type(value).__name__}, which a model file cannot store; "
+        "use None, numbers, strings or lists (e.g. an int random_state)"
+    )
+
+
+def _header(model: RBFSetClassifier) -> dict[str, Any]:
+    """Return the JSON header of a fitted model."""
+    params = {k: _json_value(v, k) for k, v in model.get_params(deep=False).items()}
+    state = model.state_
+    classes = state.classes
+    return {
+        "format": FORMAT_NAME,
+        "format_version": FORMAT_VERSION,
+        "library_version": __version__,
+        "estimator": type(model).__name__,
+        "params": params,
+        "classes": _json_value(classes.tolist(), "classes"),
+        "classes_dtype": "object" if classes.dtype == object else classes.dtype.str,
+        "groups": [g.tolist() for g in state.groups],
+        "group_names": list(state.group_names),
+        "n_features_in": int(model.n_features_in_),
+        "sigma": state.sigma.tolist(),
+        "n_nodes": state.n_nodes.tolist(),
+    }
+
+
+def save_model(
+    model: RBFSetClassifier, path: str | PathLike[str], *, metadata: dict[str, Any] | None = None
+) -> Path:
+    """Write a fitted `RBFSetClassifier` to one ``.npz`` file, atomically, without pickle.
+
+    The file is written to a temporary file in the same folder, flushed to disk and renamed
+    over ``path``, so ``path`` always holds either the old complete file or the new one.
+
+    Parameters
+    ----------
+    model : RBFSetClassifier
+        A fitted model; its parameters must be JSON values (e.g. an int ``random_state``).
+    path : str or path-like
+        Destination, written exactly as given (no suffix is added).
+    metadata : dict or None
+        JSON values stored beside the model (say, the signature settings it was trained
+        on, so that ``classify`` computes the same signature); read back with
+        `read_model_metadata`.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from rgbd_rbf import RBFSetClassifier, load_model, save_model
+    >>> clf = RBFSetClassifier().fit([[0.0], [1.0], [5.0], [6.0]], ["a", "a", "b", "b"])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = save_model(clf, pathlib.Path(tmp) / "model.npz")
+    ...     load_model(path).predict([[5.5]]).tolist()
+    ['b']
+    """
+    from sklearn.utils.validation import check_is_fitted
+
+    check_is_fitted(model)
+    path = Path(path)
+    header_doc = _header(model)
+    if metadata is not None:
+        if not isinstance(metadata, dict):
+            raise InputError(
+                f"metadata must be a dict of JSON values; got {type(metadata).__name__}"
+            )
+        header_doc["metadata"] = _json_value(metadata, "metadata")
+    header = json.dumps(header_doc).encode("utf-8")
+    arrays = {
+        "header": np.frombuffer(header, dtype=np.uint8),
+        **model.state_.to_arrays(FORMAT_VERSION),
+    }
+    from rgbd_rbf.io import atomic_write
+
+    return atomic_write(path, lambda fh: np.savez(fh, allow_pickle=False, **arrays))
+
+
+def load_model(path: str | PathLike[str]) -> RBFSetClassifier:
+    """Read a model written by `save_model`, checking it whole.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    RBFSetClassifier
+        Fitted, with the same predictions as the saved model.
+
+    Raises
+    ------
+    ModelFileError
+        The file is missing, truncated, corrupted, tampered with (missing, extra or
+        inconsistent entries, non-finite or non-float64 arrays), of another format, or
+        written by a newer format version.
+
+    Examples
+    --------
+    >>> from rgbd_rbf import load_model
+    >>> try:
+    ...     load_model("no-such-model.npz")
+    ... except OSError as err:
+    ...     print(type(err).__name__)
+    ModelFileError
+    """
+    header, arrays = _read_file(path)
+    return _build_model(path, header, arrays)
+
+
+def _read_file(path: str | PathLike[str]) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """Read and check the header, then every array of a model file."""
+    try:
+        check_readable(path, what="a model file", max_bytes=MAX_MODEL_BYTES, error=ModelFileError)
+        with open(path, "rb") as fh:  # opened here so that it is closed whatever happens
+            size = os.fstat(fh.fileno()).st_size
+            if size >= 4 and fh.read(4) != b"PK\x03\x04":
+                raise ModelFileError(path, "not an .npz archive: not an rgbd-rbf model file")
+            fh.seek(0)
+            with zipfile.ZipFile(fh) as zf:
+                return _read_entries(path, zf, size)
+    except ModelFileError:
+        raise
+    except _CORRUPT_FILE_ERRORS as err:
+        raise ModelFileError(path, f"cannot be read as a model file ({err!r})") from err
+
+
+def _read_entries(
+    path: str | PathLike[str], zf: zipfile.ZipFile, file_size: int
+) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """Read the header and every array of an open ``.npz`` zip, sizes checked first.
+
+    Nothing is inflated or allocated beyond what the file can hold: the members' declared
+    sizes are bounded by the file's size before reading (a zip bomb is refused unread), and
+    each array's ``.npy`` header is checked against its member's size before its data is
+    read. Object arrays are refused: nothing is ever unpickled.
+    """
+    infos = {info.filename: info for info in zf.infolist()}
+    if len(infos) != len(zf.infolist()) or not all(n.endswith(".npy") for n in infos):
+        raise ModelFileError(path, "not an .npz archive of distinct .npy members")
+    declared = sum(info.file_size for info in infos.values())
+    if declared > _MAX_INFLATION * file_size + _INFLATION_SLACK:
+        raise ModelFileError(
+            path,
+            f"its members claim {declared} bytes unpacked from a {file_size}-byte file: "
+            "refused unread (damaged, or a zip bomb)",
+        )
+    if "header.npy" not in infos:
+        raise ModelFileError(path, "no 'header' entry: not an rgbd-rbf model file")
+    header = _read_header(path, _read_npy(zf, infos["header.npy"]))
+    arrays = {
+        name[: -len(".npy")]: _read_npy(zf, info)
+        for name, info in infos.items()
+        if name != "header.npy"
+    }
+    return header, arrays
+
+
+def _read_npy(zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
+    """One ``.npy`` member: header parsed, size checked, data read (CRC checked at the end)."""
+    with zf.open(info) as fh:
+        version = np.lib.format.read_magic(fh)  # ValueError without the .npy magic
+        read_header = (
+            np.lib.format.read_array_header_1_0
+            if version == (1, 0)
+            else np.lib.format.read_array_header_2_0
+        )
+        shape, fortran, dtype = read_header(fh)
+        if dtype.hasobject:
+            raise ValueError(
+                f"member {info.filename!r} holds Python objects, which are never unpickled "
+                "(allow_pickle=False)"
+            )
+        n_bytes = int(np.prod(shape, dtype=object)) * dtype.itemsize
+        if n_bytes > info.file_size:
+            raise ValueError(
+                f"member {info.filename!r} claims {n_bytes} bytes of data but holds at most "
+                f"{info.file_size}"
+            )
+        data = fh.read(n_bytes)
+        if len(data) != n_bytes or fh.read(1):  # also reaches EOF, where the CRC is checked
+            raise ValueError(f"member {info.filename!r} does not hold exactly its array")
+    array = np.frombuffer(data, dtype=dtype).reshape(shape, order="F" if fortran else "C")
+    out: np.ndarray = array.copy()
+    return out
+
+
+def _read_header(path: str | PathLike[str], raw: np.ndarray) -> dict[str, Any]:
+    """Decode and check the header's format entries."""
+    if raw.dtype != np.uint8 or raw.ndim != 1:
+        raise ModelFileError(path, "the 'header' entry is not a uint8 JSON string")
+    text = raw.tobytes().decode("utf-8")
+    check_nesting(text, path, error=ModelFileError)  # json recurses once per level
+    header = json.loads(text)
+    if not isinstance(header, dict) or header.get("format") != FORMAT_NAME:
+        raise ModelFileError(path, f"not an rgbd-rbf model file (format is not {FORMAT_NAME!r})")
+    version = header.get("format_version")
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise ModelFileError(path, f"bad format_version {version!r} in the header")
+    if version > FORMAT_VERSION:
+        raise ModelFileError(
+            path,
+            f"written with model format version {version} (library "
+            f"{header.get('library_version')}); this rgbd-rbf {__version__} reads version "
+            f"{FORMAT_VERSION}: upgrade rgbd-rbf",
+        )
+    if set(header) - {"metadata"} != _HEADER_KEYS:
+        problems = sorted((set(header) - {"metadata"}) ^ _HEADER_KEYS)
+        raise ModelFileError(path, f"header entries missing or unexpected: {problems}")
+    if not isinstance(header.get("metadata", {}), dict):
+        raise ModelFileError(path, "the header's 'metadata' entry is not a JSON object")
+    return header
+
+
+def read_model_metadata(path: str | PathLike[str]) -> dict[str, Any]:
+    """Return the metadata stored by ``save_model(..., metadata=...)`` (``{}`` when none).
+
+    The whole file is checked as by `load_model` first, so a damaged file is refused.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ModelFileError
+        As `load_model`.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from rgbd_rbf import RBFSetClassifier, save_model
+    >>> clf = RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = save_model(clf, pathlib.Path(tmp) / "m.npz", metadata={"units": "si"})
+    ...     read_model_metadata(path)
+    {'units': 'si'}
+    """
+    return load_model_and_metadata(path)[1]
+
+
+def load_model_and_metadata(
+    path: str | PathLike[str],
+) -> tuple[RBFSetClassifier, dict[str, Any]]:
+    """Read a model and its metadata in one pass (`load_model` + `read_model_metadata`).
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    (RBFSetClassifier, dict)
+
+    Raises
+    ------
+    ModelFileError
+        As `load_model`.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from rgbd_rbf import RBFSetClassifier, save_model
+    >>> clf = RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = save_model(clf, pathlib.Path(tmp) / "m.npz", metadata={"units": "si"})
+    ...     model, meta = load_model_and_metadata(path)
+    >>> model.classes_.tolist(), meta
+    (['a'], {'units': 'si'})
+    """
+    header, arrays = _read_file(path)
+    return _build_model(path, header, arrays), dict(header.get("metadata", {}))
+
+
+def _build_model(
+    path: str | PathLike[str], header: dict[str, Any], arrays: dict[str, np.ndarray]
+) -> RBFSetClassifier:
+    """Rebuild the estimator from a checked header and its arrays."""
+    from rgbd_rbf.classify import RBFSetClassifier
+
+    state, options = build_state(path, header, arrays)
+    return RBFSetClassifier.from_state(state, **options.params())
+
+
+def load_predictor(path: str | PathLike[str]) -> SetPredictor:
+    """Read a model written by `save_model` for prediction only, without scikit-learn.
+
+    The file is checked whole as by `load_model`; the `SetPredictor` answers exactly as
+    the `RBFSetClassifier` that `load_model` returns (same label sets, scores and labels),
+    but reading it imports neither scikit-learn nor SciPy: what ``rgbd-rbf classify`` uses,
+    so that the command starts fast. Use `load_model` to train further or for scikit-learn.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    SetPredictor
+
+    Raises
+    ------
+    ModelFileError
+        As `load_model`.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from rgbd_rbf import RBFSetClassifier, save_model
+    >>> clf = RBFSetClassifier().fit([[0.0], [1.0], [5.0], [6.0]], ["a", "a", "b", "b"])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = save_model(clf, pathlib.Path(tmp) / "model.npz")
+    ...     load_predictor(path).predict_set([[5.5]]).tolist()
+    [[False, True]]
+    """
+    return load_predictor_and_metadata(path)[0]
+
+
+def load_predictor_and_metadata(
+    path: str | PathLike[str],
+) -> tuple[SetPredictor, dict[str, Any]]:
+    """Read a model for prediction and its metadata in one pass (`load_predictor`).
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    (SetPredictor, dict)
+
+    Raises
+    ------
+    ModelFileError
+        As `load_model`.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from rgbd_rbf import RBFSetClassifier, save_model
+    >>> clf = RBFSetClassifier().fit([[0.0], [1.0]], ["a", "a"])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = save_model(clf, pathlib.Path(tmp) / "m.npz", metadata={"units": "si"})
+    ...     predictor, meta = load_predictor_and_metadata(path)
+    >>> predictor.classes_.tolist(), meta
+    (['a'], {'units': 'si'})
+    """
+    from rgbd_rbf.classify import SetPredictor
+
+    header, arrays = _read_file(path)
+    state, options = build_state(path, header, arrays)
+    return SetPredictor(state, options), dict(header.get("metadata", {}))

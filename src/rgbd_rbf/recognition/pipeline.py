@@ -1,0 +1,399 @@
+"""The whole frame in one call: segmentation, signatures, label sets (paper Fig. 1).
+
+``recognize(frame, model)`` removes every support surface (floor, table, shelf), cuts the rest
+of the organized cloud into regions parted by depth gaps (§III) and concave creases (so that
+touching objects come apart; ``mode="depth-gap"`` keeps the paper's PCL-identical depth-gap
+regions), computes each region's 12-number signature (§IV) and asks the RBF networks for its
+label set (§V-B).
+
+Examples
+--------
+>>> import numpy as np
+>>> from rgbd_rbf.io import PointCloud
+>>> xyz = np.full((4, 6, 3), np.nan, np.float32)
+>>> xyz[1:3, 1:3] = [0.0, 0.0, 1.0]
+>>> from rgbd_rbf.recognition.pipeline import segment
+>>> scene = segment(PointCloud(xyz=xyz, rgb=np.zeros((4, 6, 3), np.uint8)),
+...                 remove_plane=False, min_size=1)
+>>> scene.n_regions, scene.region_pixels(1).tolist()
+(1, [7, 8, 13, 14])
+"""
+
+from __future__ import annotations
+
+from time import perf_counter
+from typing import Any
+
+import numpy as np
+
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.io import Frame, PointCloud, as_frame
+from rgbd_rbf.recognition._results import DetectedObject, Scene
+from rgbd_rbf.recognition._scratch import FrameScratch
+from rgbd_rbf.recognition._segment_options import (
+    CONVEXITY_OPTIONS,
+    DEPTH_GAP_OPTIONS,
+    MODES,
+    removed_planes,
+    segment_convex_mode,
+    split_mode,
+)
+
+__all__ = [
+    "CONVEXITY_OPTIONS",
+    "DEPTH_GAP_OPTIONS",
+    "MODES",
+    "SEGMENT_OPTIONS",
+    "STAGES",
+    "DetectedObject",
+    "FrameRecognizer",
+    "Scene",
+    "frame_arrays",
+    "label_sets",
+    "recognize",
+    "segment",
+]
+
+#: Stages timed by `FrameRecognizer` (seconds each, in this order; ``"load"`` only on a stream
+#: of files): reading, back-projection (RGB-D frames), support-plane removal, depth-gap
+#: segmentation, the region signatures, one batched classifier call, building the objects.
+STAGES = (
+    "load",
+    "backprojection",
+    "plane",
+    "segmentation",
+    "signatures",
+    "classification",
+    "objects",
+)
+
+#: Segmentation options accepted by ``segment`` / ``recognize``; their defaults are those of
+#: the functions named above (tuned on mOSD frames, see each function).
+SEGMENT_OPTIONS = (
+    "mode",
+    "max_gap",
+    "remove_plane",
+    "plane_distance",
+    "min_size",
+    "previous_plane",
+    "random_state",
+    *DEPTH_GAP_OPTIONS,
+    *CONVEXITY_OPTIONS,
+)
+SIGNATURE_OPTIONS = ("units", "colour")
+
+
+def frame_arrays(frame: Frame | PointCloud) -> tuple[np.ndarray, np.ndarray | None]:
+    """Return ``(xyz (H, W, 3) float32 metres, rgb (H, W, 3) uint8 or None)`` of a frame.
+
+    Parameters
+    ----------
+    frame : Frame or PointCloud
+        What ``read_frame`` returns (a depth frame is back-projected with its intrinsics), or
+        an organized cloud (``read_pcd``).
+
+    Raises
+    ------
+    InputError
+        If the cloud is not organized, or ``frame`` is neither kind.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.io import PointCloud
+    >>> frame_arrays(PointCloud(xyz=np.zeros((2, 2, 3), np.float32)))[0].shape
+    (2, 2, 3)
+    """
+    frame = as_frame(frame)
+    return _points(frame), frame.color
+
+
+def _points(frame: Frame, out: np.ndarray | None = None) -> np.ndarray:
+    """``(H, W, 3)`` float32 metres: a cloud frame's points, or the depth back-projected."""
+    if frame.xyz is not None:
+        return frame.xyz
+    from rgbd_rbf.geometry import backproject
+
+    assert frame.depth is not None and frame.intrinsics is not None  # a depth frame has both
+    return backproject(frame.depth, frame.intrinsics, out=out)
+
+
+def segment(frame: Frame | PointCloud, **options: Any) -> Scene:
+    """Remove the support surfaces and cut a frame into regions, one per object.
+
+    Also ``rgbd_rbf.segment``.
+
+    Parameters
+    ----------
+    frame : Frame or PointCloud
+        What ``read_frame`` returns, or an organized cloud (``read_pcd``).
+    **options
+        :data:`SEGMENT_OPTIONS`. ``mode``: ``"convexity"`` (default) removes every support
+        surface (`rgbd_rbf.segmentation.remove_support_planes`: ``plane_distance``,
+        ``max_planes``, ``min_area``, ``max_tilt``, ``enclosed``, ``neck``,
+        ``random_state``; ``remove_plane=False`` removes none) and parts regions at depth
+        gaps and concave creases (`rgbd_rbf.segmentation.segment_convex`: ``max_gap``,
+        ``min_size``, ``normal_step``, ``crease_reach``, ``crease_angle``, ``crease_gap``,
+        ``min_seed``, ``grow_iterations``, ``min_bridges``, ``bridge_angle``,
+        ``bridge_gap``). ``"depth-gap"`` is the paper's PCL-identical segmentation
+        (`rgbd_rbf.segmentation.segment_frame`: ``max_gap``, ``remove_plane``,
+        ``plane_distance``, ``min_size``, ``max_size``, ``connectivity``, ``random_state``);
+        ``"euclidean"`` and ``"depth"`` are the depth gap with that comparator.
+
+    Returns
+    -------
+    Scene
+        ``labels`` (H, W) int32, 0 = no region; ``planes``: the support surfaces removed.
+
+    Raises
+    ------
+    InputError
+        Unknown option or mode, an option of the other mode, or a frame that is not organized.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.io import PointCloud
+    >>> xyz = np.zeros((3, 3, 3), np.float32); xyz[..., 2] = 1.0
+    >>> segment(PointCloud(xyz=xyz), remove_plane=False, min_size=1).n_regions
+    1
+    >>> segment(PointCloud(xyz=xyz), mode="depth-gap", remove_plane=False, min_size=1).planes
+    """
+    _check_options(options, SEGMENT_OPTIONS)
+    xyz, rgb = frame_arrays(frame)
+    mode, options = split_mode(options)
+    if mode == "convexity":
+        labels, planes = segment_convex_mode(xyz, options)
+        return Scene(
+            labels=labels, xyz=xyz, rgb=rgb, plane_inliers=removed_planes(planes), planes=planes
+        )
+    from rgbd_rbf.segmentation import segment_frame
+
+    result = segment_frame(xyz, **options)
+    plane = None if result.plane is None else np.asarray(result.plane.inliers)
+    return Scene(labels=result.labels, xyz=xyz, rgb=rgb, plane_inliers=plane)
+
+
+def _check_options(options: dict[str, Any], allowed: tuple[str, ...]) -> None:
+    unknown = sorted(set(options) - set(allowed))
+    if unknown:
+        raise InputError(f"unknown option(s) {unknown}; expected some of {list(allowed)}")
+
+
+def recognize(frame: Frame | PointCloud, model: Any, **options: Any) -> list[DetectedObject]:
+    """Segment a frame and give every region its label set.
+
+    One pass of `FrameRecognizer`: the plane is fitted on a subsample and removed in one
+    compiled pass, the regions labelled by a two-pass raster scan, their pixels sorted once by
+    label (no per-region image scan), all signatures computed in one kernel call and all
+    regions classified in one batched call.
+
+    Parameters
+    ----------
+    frame : Frame or PointCloud
+        What ``read_frame`` returns, or an organized cloud (``read_pcd``).
+    model : fitted RBFSetClassifier
+        Trained on signatures computed with the same ``units`` and ``colour``.
+    **options
+        Segmentation options of :func:`segment`, plus ``units`` (``"si"``) and ``colour``
+        (``"cartesian"``) of the signature, as in ``compute_signatures``.
+
+    Returns
+    -------
+    list of DetectedObject
+        One per region, in the order of the region labels.
+
+    Raises
+    ------
+    InputError
+        Unknown option, or a frame that is not organized.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> from rgbd_rbf.io import PointCloud
+    >>> rng = np.random.default_rng(0)
+    >>> model = RBFSetClassifier().fit(rng.normal(size=(20, 12)), ["a", "b"] * 10)
+    >>> xyz = np.full((6, 6, 3), np.nan, np.float32)
+    >>> xyz[1:4, 1:4] = [0.0, 0.0, 1.0]
+    >>> objs = recognize(PointCloud(xyz=xyz, rgb=np.zeros((6, 6, 3), np.uint8)), model,
+    ...                  remove_plane=False, min_size=1)
+    >>> len(objs), objs[0].indices.size
+    (1, 9)
+    """
+    return FrameRecognizer(model, **options)(frame)
+
+
+class FrameRecognizer:
+    """`recognize` with its per-pixel buffers kept from one frame to the next.
+
+    Made once for a stream and called on every frame: after the first frame of a given size no
+    allocation proportional to the pixels happens (the label, mask, union-find, sort and
+    back-projection buffers are reused; what a `DetectedObject` holds is proportional to its
+    own pixels). With ``reuse_plane`` (default) the previous frame's plane is kept while it
+    still holds its support on a subsample (`rgbd_rbf.segmentation.refine_plane`).
+
+    Parameters
+    ----------
+    model : fitted RBFSetClassifier
+    reuse_plane : bool, default True
+        Pass each frame's plane to the next one.
+    **options
+        As in `recognize` (``previous_plane`` seeds the first frame).
+
+    Attributes
+    ----------
+    timings : dict of str to float
+        Seconds per stage of the last frame (keys from `STAGES`).
+    plane : PlaneFit or None
+        The last frame's support plane; ``plane.inliers`` is a reused buffer.
+    plane_reused : bool
+        Whether the last frame kept the previous frame's plane.
+    labels : (H, W) int32 or None
+        The last frame's label image (a reused buffer: copy it to keep it).
+
+    Raises
+    ------
+    InputError
+        Unknown option.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> from rgbd_rbf.io import PointCloud
+    >>> model = RBFSetClassifier().fit(np.random.default_rng(0).normal(size=(20, 12)),
+    ...                                ["a", "b"] * 10)
+    >>> xyz = np.full((6, 6, 3), np.nan, np.float32); xyz[1:4, 1:4] = [0.0, 0.0, 1.0]
+    >>> run = FrameRecognizer(model, remove_plane=False, min_size=1)
+    >>> [len(run(PointCloud(xyz=xyz))) for _ in range(2)], sorted(run.timings)[:2]
+    ([1, 1], ['backprojection', 'classification'])
+    """
+
+    def __init__(self, model: Any, *, reuse_plane: bool = True, **options: Any) -> None:
+        _check_options(options, SEGMENT_OPTIONS + SIGNATURE_OPTIONS)
+        self.model = model
+        self.reuse_plane = reuse_plane
+        self._signature = {k: options.pop(k) for k in SIGNATURE_OPTIONS if k in options}
+        self._mode, options = split_mode(options)
+        self.plane = options.pop("previous_plane", None)
+        self._segment = options
+        self.planes: tuple[Any, ...] = ()
+        self.plane_reused = False
+        self.timings: dict[str, float] = {}
+        self.labels: np.ndarray | None = None
+        self._buffers: FrameScratch | None = None
+
+    def __call__(self, frame: Frame | PointCloud) -> list[DetectedObject]:
+        """Recognize one frame; return its objects (see `recognize`)."""
+        t0 = perf_counter()
+        frame = as_frame(frame)
+        buffers = self._buffers_for(frame)
+        xyz, rgb = self._arrays(frame, buffers)
+        t1 = perf_counter()
+        if self._mode == "convexity":
+            previous = self.plane if self.reuse_plane else None
+            n, found = buffers.segment_convex(xyz, self._segment, previous)
+            self.planes, self.plane_reused = found.planes, found.reused
+            self.plane = found.dominant if self.reuse_plane else None
+        else:
+            n, plane, self.plane_reused = buffers.segment(
+                xyz, previous_plane=self.plane if self.reuse_plane else None, **self._segment
+            )
+            self.plane = plane if self.reuse_plane else None
+        self.labels = buffers.labels
+        self.timings = {"backprojection": t1 - t0, **buffers.timings}
+        objects = self._objects(xyz, rgb, buffers, n) if n else []
+        return objects
+
+    def _buffers_for(self, frame: Frame) -> FrameScratch:
+        shape = frame.shape
+        if self._buffers is None or self._buffers.shape != shape:
+            self._buffers = FrameScratch(shape)
+        return self._buffers
+
+    @staticmethod
+    def _arrays(frame: Frame, buffers: FrameScratch) -> tuple[np.ndarray, np.ndarray]:
+        """``(xyz (H, W, 3) float32 C-contiguous, rgb (H, W, 3) uint8)`` of the frame.
+
+        A depth frame is back-projected into the buffers; the colour's shape was checked when
+        the frame was made.
+        """
+        out = None if frame.xyz is not None else buffers.xyz()
+        xyz = np.ascontiguousarray(_points(frame, out))
+        if frame.color is None:
+            return xyz, buffers.black()
+        return xyz, np.ascontiguousarray(frame.color)
+
+    def _objects(
+        self, xyz: np.ndarray, rgb: np.ndarray, buffers: FrameScratch, n: int
+    ) -> list[DetectedObject]:
+        from rgbd_rbf.features.signature import (
+            gather_regions,
+            signatures_from_labels,
+            signatures_from_order,
+        )
+
+        t0 = perf_counter()
+        starts = buffers.segmentation.starts
+        m = int(starts[-1])
+        order = buffers.order[:m].copy()  # the objects keep views of these three arrays
+        points = np.empty((m, 3), dtype=np.float32)
+        colors = np.empty((m, 3), dtype=np.uint8)
+        gather_regions(xyz.reshape(-1, 3), rgb.reshape(-1, 3), order, points, colors)
+        if self._signature.get("colour", "cartesian") == "cartesian":
+            units = self._signature.get("units", "si")
+            sigs = signatures_from_order(
+                points, colors, buffers.arange(m), starts, units, buffers.cart(m)
+            )
+        else:  # the paper's degrees: the grouped numpy/numba path
+            sigs = signatures_from_labels(xyz, rgb, buffers.labels, **self._signature)
+        t1 = perf_counter()
+        scores, sets = label_sets(self.model, sigs)
+        t2 = perf_counter()
+        classes = np.asarray(self.model.classes_)
+        names = [str(c) for c in classes]
+        objects = []
+        for r in range(n):
+            lo, hi = starts[r], starts[r + 1]
+            objects.append(
+                DetectedObject(
+                    region=r + 1,
+                    indices=order[lo:hi],
+                    shape=buffers.shape,
+                    points=points[lo:hi],
+                    colors=colors[lo:hi],
+                    signature=sigs[r],
+                    label_set=tuple(names[k] for k in np.flatnonzero(sets[r])),
+                    scores=scores[r],
+                    classes=classes,
+                )
+            )
+        self.timings.update(signatures=t1 - t0, classification=t2 - t1, objects=perf_counter() - t2)
+        return objects
+
+
+def label_sets(model: Any, signatures: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """All regions' scores and label sets in one batched pass of the networks.
+
+    The estimator's contract, ``predict_set(X) == (decision_function(X) >= 0.5)`` in every
+    configuration, gives the sets from the scores: the networks are evaluated once.
+
+    Parameters
+    ----------
+    model : fitted RBFSetClassifier
+    signatures : (R, 12) float64
+
+    Returns
+    -------
+    scores : (R, K) float64
+        ``model.decision_function``, columns in the order of ``model.classes_``.
+    sets : (R, K) bool
+        ``model.predict_set``.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> model = RBFSetClassifier().fit([[0.0], [0.1], [0.2], [0.3]], [0, 0, 1, 1])
+    >>> label_sets(model, np.array([[0.15], [9.0]]))[1].tolist()
+    [[True, True], [False, False]]
+    """
+    scores = np.asarray(model.decision_function(signatures), dtype=float)
+    return scores, scores >= 0.5

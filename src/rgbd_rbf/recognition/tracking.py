@@ -1,0 +1,242 @@
+"""Objects followed across the frames of a stream, their label sets fused over time.
+
+Each frame's detected objects are matched to the tracks by position with
+:func:`rgbd_rbf.fusion.associate` (distance gate, complete linkage): the tracks' last positions
+form one "view" and the frame's centroids another, so a group holds at most one track and one
+observation. Positions are the objects' centroids in the camera frame, or in the world frame
+when the frame comes with a pose (``cam2world``). **A camera-frame gate assumes a static (or
+slowly moving) camera**: with a hand-held sweep the objects move in the camera frame between
+frames, and the gate must cover that motion. A track's label set is the fusion of every view
+it was seen in (:func:`~rgbd_rbf.fusion.fuse_sets_intersection`, the paper's crossing, or a
+score rule of :func:`~rgbd_rbf.fusion.fuse_scores`), kept as running counts and sums so that a
+frame costs the same at frame 100,000 as at frame 10; a track not seen for ``max_missed``
+frames is closed, reported once and forgotten (memory stays flat on an endless stream).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ._tracker import FUSION_RULES, Track, Tracker
+
+__all__ = [
+    "FUSION_RULES",
+    "FrameHeader",
+    "Track",
+    "Tracker",
+    "WatchedFrame",
+    "track_summary",
+    "watch",
+]
+
+
+@dataclass(frozen=True)
+class FrameHeader:
+    """Where and when a frame was taken: what a recording's message header and ``/tf`` give.
+
+    Attributes
+    ----------
+    stamp_ns : int
+        Header stamp of the depth image, nanoseconds since the epoch.
+    frame_id : str
+        The camera's frame (``header.frame_id`` of the depth image).
+    cam2world : (4, 4) float64 or None
+        Pose of the camera in the fixed frame (``--fixed-frame``), None when not asked.
+    world_frame : str or None
+        Name of that fixed frame.
+
+    Examples
+    --------
+    >>> FrameHeader(1_000_000_000, "camera").cam2world is None
+    True
+    """
+
+    stamp_ns: int
+    frame_id: str
+    cam2world: np.ndarray | None = None
+    world_frame: str | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class WatchedFrame:
+    """One frame of :func:`watch`: its objects, their tracks and fused label sets.
+
+    Attributes
+    ----------
+    index : int
+    name : str
+        File name or ``t=<seconds>`` of a bag frame.
+    objects : list of DetectedObject
+    track_ids : list of int
+        Track of each object.
+    labels : (H, W) int32
+        Region image (may be a buffer the next frame overwrites: copy to keep).
+    frame : Frame or PointCloud
+    fused_labels : list of tuple of str
+        Each object's track's label set fused over the views so far (this frame included).
+    closed : list of Track
+        Tracks closed at this frame (not seen for ``max_missed`` frames).
+    header : FrameHeader or None
+        Stamp, camera frame and pose, when the source gave them.
+
+    Examples
+    --------
+    >>> watched = WatchedFrame(3, "frame3.png", [], [], np.zeros((2, 2), np.int32), None)
+    >>> watched.to_dict(), watched.header is None
+    ({'frame': 3, 'name': 'frame3.png', 'objects': []}, True)
+    """
+
+    index: int
+    name: str
+    objects: list[Any]
+    track_ids: list[int]
+    labels: np.ndarray
+    frame: Any
+    fused_labels: list[tuple[str, ...]] = field(default_factory=list)
+    closed: list[Track] = field(default_factory=list)
+    header: FrameHeader | None = None
+
+    def to_dict(self, tracker: Tracker | None = None) -> dict[str, Any]:
+        """JSON form: per object region, size, centroid, labels, track and fused labels.
+
+        Tracks closed at this frame are listed under ``"closed"`` (`track_summary`).
+
+        Examples
+        --------
+        >>> from rgbd_rbf.recognition.pipeline import DetectedObject
+        >>> pts = np.array([[0, 0, 1], [0.02, 0, 1]], np.float32)
+        >>> obj = DetectedObject(1, np.arange(2), (1, 2), pts, np.zeros((2, 3), np.uint8),
+        ...                      np.zeros(12), ("a",), np.array([0.9]), np.array(["a"]))
+        >>> t = Tracker(["a"])
+        >>> ids = t.update(0, [pts.mean(axis=0)], [[True]], [[0.9]])
+        >>> watched = WatchedFrame(0, "f.png", [obj], ids, np.ones((1, 2), np.int32), None,
+        ...                        [tuple(t.labels(t.tracks[ids[0]]))])
+        >>> watched.to_dict(t)["objects"]  # doctest: +NORMALIZE_WHITESPACE
+        [{'track': 0, 'region': 1, 'n_points': 2, 'centroid_m': [0.01, 0.0, 1.0],
+          'labels': ['a'], 'fused_labels': ['a']}]
+        """
+        objs = []
+        for obj, tid, fused in zip(self.objects, self.track_ids, self.fused_labels, strict=True):
+            objs.append(
+                {
+                    "track": tid,
+                    "region": obj.region,
+                    "n_points": int(obj.indices.size),
+                    "centroid_m": [round(float(v), 4) for v in _centroid(obj)],
+                    "labels": list(obj.label_set),
+                    "fused_labels": list(fused),
+                }
+            )
+        doc: dict[str, Any] = {"frame": self.index, "name": self.name, "objects": objs}
+        if self.closed and tracker is not None:
+            doc["closed"] = [track_summary(t, tracker) for t in self.closed]
+        return doc
+
+
+def track_summary(track: Track, tracker: Tracker) -> dict[str, Any]:
+    """JSON form of one track: id, views, first and last frame, position, fused labels.
+
+    Examples
+    --------
+    >>> t = Tracker(["a", "b"])
+    >>> _ = t.update(0, [[0, 0, 1]], [[True, False]], [[0.9, 0.1]])
+    >>> track_summary(t.tracks[0], t)["labels"]
+    ['a']
+    """
+    return {
+        "track": track.id,
+        "views": track.n_views,
+        "first_frame": track.first_frame,
+        "last_frame": track.last_frame,
+        "position_m": [round(float(v), 4) for v in track.position],
+        "labels": tracker.labels(track),
+    }
+
+
+def _centroid(obj: Any) -> np.ndarray:
+    points = np.asarray(obj.points, dtype=np.float64)
+    return np.nanmean(points, axis=0) if len(points) else np.full(3, np.nan)
+
+
+class _NoStats:
+    """A `rgbd_rbf.recognition.stream.StreamStats` that keeps nothing.
+
+    watch reports no per-stage table, so it keeps no per-stage figures at all.
+    """
+
+    def add(self, timings: dict[str, float], *, plane_reused: bool = False) -> None:
+        """Forget the frame's timings."""
+
+    def summary(self) -> str:
+        """Say that nothing was kept (watch prints its own report)."""
+        return "per-stage times not kept"
+
+
+def _recognized(frames: Any, model: Any, options: dict[str, Any]) -> Any:
+    """``(objects, labels)`` per frame: `rgbd_rbf.recognition.stream.run_stream`."""
+    from .stream import run_stream
+
+    for result in run_stream(frames, model, stats=_NoStats(), **options):
+        yield result.objects, result.labels
+
+
+def watch(
+    frames: Any,
+    model: Any,
+    tracker: Tracker,
+    **options: Any,
+) -> Any:
+    """Recognize a stream of ``(name, frame)`` and follow its objects; yield `WatchedFrame`.
+
+    Parameters
+    ----------
+    frames : iterable of (str, Frame or PointCloud) or (str, frame, FrameHeader)
+        With a `FrameHeader` holding a pose, objects are tracked in its fixed frame.
+    model : fitted RBFSetClassifier
+    tracker : Tracker
+        Filled as frames go (its tracks hold the fused label sets).
+    **options
+        Segmentation / signature options of `rgbd_rbf.recognition.pipeline.recognize`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> from rgbd_rbf.io import PointCloud
+    >>> model = RBFSetClassifier().fit(np.random.default_rng(0).normal(size=(20, 12)),
+    ...                                ["a", "b"] * 10)
+    >>> xyz = np.full((6, 6, 3), np.nan, np.float32); xyz[1:4, 1:4] = [0.0, 0.0, 1.0]
+    >>> tracker = Tracker(model.classes_)
+    >>> out = list(watch([("f0", PointCloud(xyz)), ("f1", PointCloud(xyz))], model, tracker,
+    ...                  remove_plane=False, min_size=1))
+    >>> [w.track_ids for w in out], len(tracker.tracks)
+    ([[0], [0]], 1)
+    """
+    pending: deque[tuple[str, Any, FrameHeader | None]] = deque()  # pulled, not yet recognized
+
+    def pull() -> Any:
+        for item in frames:
+            name, frame, header = item if len(item) == 3 else (*item, None)
+            pending.append((name, frame, header))
+            yield frame
+
+    classes = np.asarray(model.classes_).astype(str)
+    for index, (objects, labels) in enumerate(_recognized(pull(), model, options)):
+        name, frame, header = pending.popleft()
+        centroids = np.array([_centroid(o) for o in objects]).reshape(-1, 3)
+        keep = np.isfinite(centroids).all(axis=1)
+        objects = [o for o, k in zip(objects, keep, strict=True) if k]
+        # (n, K) even when n = 0: a frame with no object (a blank frame) is a frame like another
+        shape = (len(objects), len(classes))
+        sets = np.array([np.isin(classes, o.label_set) for o in objects], bool).reshape(shape)
+        scores = np.array([o.scores for o in objects], np.float64).reshape(shape)
+        pose = None if header is None else header.cam2world
+        ids = tracker.update(index, centroids[keep], sets, scores, cam2world=pose)
+        fused = [tuple(tracker.labels(tracker.tracks[i])) for i in ids]
+        yield WatchedFrame(
+            index, name, objects, ids, labels, frame, fused, list(tracker.closed), header
+        )

@@ -1,0 +1,241 @@
+import numpy as np
+import pytest
+
+from rgbd_rbf.classify import RBFSetClassifier
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.features import compute_signature
+from rgbd_rbf.io import CameraIntrinsics, Frame, PointCloud, RGBDFrame
+from rgbd_rbf.recognition.pipeline import recognize, segment
+
+K = CameraIntrinsics(100.0, 100.0, 39.5, 29.5, 80, 60)
+
+
+def _table_with_box():
+    """Depth of a camera looking down at a table 1 m away, a 0.2 m box block standing on it."""
+    depth = np.full((60, 80), 1.0, np.float32)
+    depth[20:35, 30:50] = 0.8
+    color = np.full((60, 80, 3), 90, np.uint8)
+    color[20:35, 30:50] = (200, 30, 30)
+    return RGBDFrame(depth, color, K)
+
+
+def _box_model(frame):
+    from rgbd_rbf.geometry import backproject
+
+    pts = backproject(frame.depth, frame.intrinsics)[20:35, 30:50].reshape(-1, 3)
+    sig = compute_signature(pts, frame.color[20:35, 30:50].reshape(-1, 3))
+    rng = np.random.default_rng(0)
+    X = np.r_[sig + rng.normal(0, 1e-3, (10, 12)), sig + 5 + rng.normal(0, 1e-3, (10, 12))]
+    return RBFSetClassifier().fit(X, ["box"] * 10 + ["other"] * 10)
+
+
+def test_segment_removes_plane_and_finds_the_box():
+    scene = segment(_table_with_box(), min_size=50)
+    assert scene.n_regions == 1
+    box = np.zeros((60, 80), bool)
+    box[20:35, 30:50] = True
+    assert np.array_equal(scene.labels == 1, box)
+    assert scene.plane_inliers is not None and scene.plane_inliers[0, 0]
+
+
+def test_recognize_gives_each_region_its_set():
+    frame = _table_with_box()
+    (obj,) = recognize(frame, _box_model(frame), min_size=50)
+    assert obj.label_set == ("box",)
+    assert obj.mask.sum() == 300 and obj.points.shape == (300, 3) and obj.colors.shape == (300, 3)
+    assert obj.signature.shape == (12,) and obj.scores.shape == (2,)
+    assert obj.scores[0] > 0.5 > obj.scores[1]
+    d = obj.to_dict()
+    assert d["labels"] == ["box"] and d["n_points"] == 300 and set(d["scores"]) == {"box", "other"}
+
+
+def test_recognize_on_an_organized_cloud():
+    frame = _table_with_box()
+    from rgbd_rbf.geometry import backproject
+
+    cloud = PointCloud(xyz=backproject(frame.depth, K), rgb=frame.color)
+    objs = recognize(cloud, _box_model(frame), min_size=50)
+    assert [o.label_set for o in objs] == [("box",)]
+
+
+def test_no_region_gives_empty_list():
+    frame = _table_with_box()
+    empty = RGBDFrame(np.full((60, 80), np.nan, np.float32), None, K)
+    assert recognize(empty, _box_model(frame)) == []
+
+
+def test_errors():
+    with pytest.raises(InputError, match="unknown option"):
+        segment(_table_with_box(), gap=0.1)
+    with pytest.raises(InputError, match="organized cloud"):
+        segment(PointCloud(xyz=np.zeros((5, 3), np.float32)))
+    with pytest.raises(InputError, match=r"PointCloud .* or an RGBDFrame"):
+        segment(np.zeros((4, 4, 3)))
+
+
+# ------------------------------------------------------------------------------------------
+# the fast whole-frame path against the obvious one, and buffer reuse
+
+
+def _reference_objects(cloud, **options):
+    """The plain route: segment_frame's valid mask, the numpy/scipy components, one
+    compute_signature per region (pixels found by a stable argsort)."""
+    from rgbd_rbf.segmentation import segment_frame
+    from rgbd_rbf.segmentation._reference import (
+        region_indices_reference,
+        segment_points_reference,
+    )
+
+    valid = segment_frame(cloud.xyz, **options).valid
+    labels = segment_points_reference(cloud.xyz, valid, 0.01, min_size=200)
+    pixels = region_indices_reference(labels)
+    flat_xyz, flat_rgb = cloud.xyz.reshape(-1, 3), cloud.rgb.reshape(-1, 3)
+    return pixels, [compute_signature(flat_xyz[p], flat_rgb[p]) for p in pixels]
+
+
+@pytest.fixture(scope="module")
+def pcl_scene(shared_data):
+    from rgbd_rbf.io import read_pcd
+
+    return read_pcd(shared_data / "pcl-test-kinect/milk_cartoon_all_small_clorox.pcd")
+
+
+def _model_for(signatures):
+    rng = np.random.default_rng(0)
+    X = np.vstack([s + rng.normal(0, 1e-4, (5, 12)) for s in signatures])
+    return RBFSetClassifier().fit(X, np.repeat([f"r{i}" for i in range(len(signatures))], 5))
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_recognize_equals_the_reference_route_on_the_pcl_scene(pcl_scene):
+    pixels, signatures = _reference_objects(pcl_scene)
+    model = _model_for(signatures)
+    objects = recognize(pcl_scene, model, mode="depth-gap")
+    assert len(objects) == len(pixels) >= 5
+    sets = model.predict_set(np.array(signatures))
+    for obj, p, sig, row in zip(objects, pixels, signatures, sets, strict=True):
+        np.testing.assert_array_equal(obj.indices, p)
+        np.testing.assert_array_equal(obj.points, pcl_scene.xyz.reshape(-1, 3)[p])
+        np.testing.assert_array_equal(obj.colors, pcl_scene.rgb.reshape(-1, 3)[p])
+        np.testing.assert_allclose(obj.signature, sig, rtol=1e-8, atol=1e-12)
+        assert obj.label_set == tuple(model.classes_[row])
+
+
+@pytest.mark.real
+@pytest.mark.shared
+@pytest.mark.parametrize("mode", ["depth-gap", "convexity"])
+def test_a_recognizer_reuses_its_buffers_and_the_plane(pcl_scene, mode):
+    from rgbd_rbf.recognition.pipeline import STAGES, FrameRecognizer
+
+    model = _model_for(_reference_objects(pcl_scene)[1])
+    run = FrameRecognizer(model, mode=mode)
+    first = run(pcl_scene)
+    labels, plane = run.labels, run.plane
+    second = run(pcl_scene)
+    assert run.labels is labels and run.plane_reused
+    assert run.plane.normal is plane.normal  # the previous frame's plane still holds
+    assert [o.label_set for o in first] == [o.label_set for o in second]
+    for a, b in zip(first, second, strict=True):
+        np.testing.assert_array_equal(a.indices, b.indices)
+    assert set(run.timings) == set(STAGES) - {"load"}
+    assert all(v >= 0 for v in run.timings.values())
+
+
+def _convex_reference_objects(cloud):
+    """The plain route of the convexity mode: supports' valid mask, the numpy reference of
+    the regions, one compute_signature per region."""
+    from rgbd_rbf.segmentation import remove_support_planes
+    from rgbd_rbf.segmentation._convexity_reference import segment_convex_reference
+    from rgbd_rbf.segmentation._reference import region_indices_reference
+
+    valid = remove_support_planes(cloud.xyz).valid & np.isfinite(cloud.xyz).all(axis=2)
+    import inspect
+
+    from rgbd_rbf.segmentation import segment_convex
+
+    options = {  # segment_convex's defaults, grow_iterations' made explicit
+        k: p.default
+        for k, p in inspect.signature(segment_convex).parameters.items()
+        if p.default is not inspect.Parameter.empty and k != "valid"
+    }
+    options["grow_iterations"] = 2 * options["crease_reach"] + 4
+    labels = segment_convex_reference(cloud.xyz, valid, **options)
+    pixels = region_indices_reference(labels)
+    flat_xyz, flat_rgb = cloud.xyz.reshape(-1, 3), cloud.rgb.reshape(-1, 3)
+    return pixels, [compute_signature(flat_xyz[p], flat_rgb[p]) for p in pixels]
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_recognize_convexity_equals_its_reference_route_on_the_pcl_scene(pcl_scene):
+    pixels, signatures = _convex_reference_objects(pcl_scene)
+    model = _model_for(signatures)
+    objects = recognize(pcl_scene, model)  # the default mode
+    assert len(objects) == len(pixels) >= 5
+    for obj, p, sig in zip(objects, pixels, signatures, strict=True):
+        np.testing.assert_array_equal(obj.indices, p)
+        np.testing.assert_allclose(obj.signature, sig, rtol=1e-8, atol=1e-12)
+
+
+def test_segment_modes_and_their_options():
+    frame = _table_with_box()
+    convex, gap = segment(frame, min_size=50), segment(frame, mode="depth-gap", min_size=50)
+    assert convex.planes is not None and convex.planes[0].dominant and gap.planes is None
+    np.testing.assert_array_equal(convex.plane_inliers, convex.planes[0].mask)
+    assert segment(frame, remove_plane=False, min_size=50).planes == ()
+    with pytest.raises(InputError, match=r"mode must be one of \['convexity', 'depth-gap'\]"):
+        segment(frame, mode="lccp")
+    with pytest.raises(InputError, match=r"option\(s\) \['crease_angle'\] do not apply"):
+        segment(frame, mode="depth-gap", crease_angle=10.0)
+    with pytest.raises(InputError, match=r"option\(s\) \['connectivity'\] do not apply"):
+        segment(frame, connectivity=8)
+
+
+def test_top_level_segment_is_the_pipeline_segment():
+    import rgbd_rbf
+
+    assert rgbd_rbf.segment is segment and "segment" in rgbd_rbf.__all__
+
+
+def test_label_sets_follow_predict_set_for_every_combine():
+    from rgbd_rbf.recognition.pipeline import label_sets
+
+    rng = np.random.default_rng(0)
+    X, y = rng.normal(size=(40, 12)), ["a", "b"] * 20
+    Xq = np.vstack([X[:5], rng.normal(size=(5, 12)) * 3])
+    for model in (RBFSetClassifier().fit(X, y), RBFSetClassifier(combine="mean").fit(X, y)):
+        scores, sets = label_sets(model, Xq)
+        np.testing.assert_array_equal(sets, model.predict_set(Xq))
+        np.testing.assert_array_equal(scores, model.decision_function(Xq))
+
+
+def test_a_recognizer_follows_a_change_of_frame_size_and_rgbd_frames():
+    from rgbd_rbf.recognition.pipeline import FrameRecognizer
+
+    frame = _table_with_box()
+    run = FrameRecognizer(_box_model(frame), min_size=50)
+    assert [o.label_set for o in run(frame)] == [("box",)]
+    small = RGBDFrame(frame.depth[:40, :60], None, CameraIntrinsics(100.0, 100.0, 29.5, 19.5))
+    (obj,) = run(small)
+    assert run.labels.shape == (40, 60) and obj.colors.max() == 0  # no colour: black
+
+
+def test_recognizer_errors():
+    from rgbd_rbf.recognition.pipeline import FrameRecognizer
+
+    frame = _table_with_box()
+    with pytest.raises(InputError, match="unknown option"):
+        FrameRecognizer(_box_model(frame), gap=0.1)
+    from types import SimpleNamespace
+
+    from rgbd_rbf.geometry import backproject
+
+    xyz = backproject(frame.depth, K)
+    # a frame is a Frame (or a PointCloud): a look-alike is refused at the boundary, and a
+    # frame with a wrong colour cannot be made
+    duck = SimpleNamespace(xyz=xyz, rgb=np.zeros(xyz.shape, np.uint8))
+    with pytest.raises(InputError, match=r"a frame must be a Frame .* got SimpleNamespace"):
+        FrameRecognizer(_box_model(frame))(duck)
+    with pytest.raises(InputError, match=r"color must be \(H, W, 3\) uint8 RGB, got float32"):
+        Frame(xyz=xyz, color=np.zeros(xyz.shape, np.float32))
