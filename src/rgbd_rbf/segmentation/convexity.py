@@ -1,4 +1,4 @@
-"""Regions that part touching objects: depth gaps plus concave creases (issue 14).
+"""Regions that part touching objects: depth gaps plus concave creases.
 
 Two boxes that touch meet in a concave crease; a box's own edges are convex. This is the
 idea of LCCP (locally convex connected patches, Stein et al., CVPR 2014) on the organized
@@ -13,10 +13,16 @@ grid, where the pixel neighbourhoods are the patches and no supervoxels are need
    ``crease_gap`` (across a gap they are different objects anyway).
 3. Seeds: depth-gap components (`segment_points`) of the pixels with a normal and off every
    crease; seeds under ``min_seed`` pixels are dropped.
+   Each crease line is first widened by ``crease_width`` pixels, so that it reaches the
+   silhouette where the pixels have no normal.
 4. The seeds grow back, one ring per step, into the crease and edge pixels they reach
    without a depth gap. What no seed reached keeps its depth-gap regions (so frames or
-   objects too small for a normal still segment as by the depth gap); then regions under
-   ``min_size`` pixels are dropped.
+   objects too small for a normal still segment as by the depth gap).
+5. Touching regions whose boundary mostly meets convexly, or continues one smooth surface,
+   are joined (``merge_share``; `_merge`), as LCCP joins supervoxels over convex edges; then
+   regions under ``min_size`` pixels are dropped.
+6. Regions that continue one surface behind an occluder are joined (``min_bridges``;
+   `_occlusion`).
 
 A plain numpy reference (`_convexity_reference`) gives the same labels pixel for pixel.
 """
@@ -47,17 +53,17 @@ def segment_convex(
     valid: ArrayLike | None = None,
     max_gap: float = 0.01,
     normal_step: int = 4,
-    crease_reach: int = 8,
-    crease_angle: float = 30.0,
+    crease_reach: int = 10,
+    crease_angle: float = 20.0,
     crease_gap: float = 0.05,
     min_seed: int = 50,
     grow_iterations: int | None = None,
     min_size: int = 200,
-    min_bridges: int = 5,
+    min_bridges: int = 10,
     bridge_angle: float = 10.0,
     bridge_gap: float = 0.01,
-    crease_width: int = 0,
-    merge_share: float = 0.0,
+    crease_width: int = 1,
+    merge_share: float = 0.65,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
 
@@ -71,9 +77,9 @@ def segment_convex(
         Largest 3-D gap, metres, between grid neighbours of one region.
     normal_step : int, default 4
         Pixels between the points whose cross product gives a pixel's normal.
-    crease_reach : int, default 8
+    crease_reach : int, default 10
         Pixels from a crease pixel to the two patches compared (more than ``normal_step``).
-    crease_angle : float, default 30.0
+    crease_angle : float, default 20.0
         Concave bends flatter than this, degrees, do not part regions.
     crease_gap : float, default 0.05
         A stretch of grid (for a normal, or between two patches) holding a gap between
@@ -84,7 +90,7 @@ def segment_convex(
         Rings grown back into crease and edge pixels; default ``2 * crease_reach + 4``.
     min_size : int, default 200
         Final regions with fewer pixels get label 0.
-    min_bridges : int, default 5
+    min_bridges : int, default 10
         Two regions that continue one surface behind an occluder (rows and columns crossing
         from one over a region in front to the other, the patches either side facing the
         same way, `_occlusion.join_occluded`) are joined when at least this many rows plus
@@ -95,11 +101,11 @@ def segment_convex(
     bridge_gap : float, default 0.01
         Every point of a bridge's occluder lies at least this far in front of the surface
         it hides, metres.
-    crease_width : int, default 0
+    crease_width : int, default 1
         Seeds within this many pixels of a crease pixel are dropped (grown back later), so
         that a crease line reaches the silhouette where the pixels have no normal
         (`_merge.wider_creases`).
-    merge_share : float, default 0.0
+    merge_share : float, default 0.65
         Two touching regions join when at least this share (and three) of the links across
         their boundary meet convexly or continue one smooth surface, as LCCP joins over
         convex edges (`_merge.join_convex_neighbours`); 0 joins nothing.
@@ -111,11 +117,13 @@ def segment_convex(
 
     Notes
     -----
-    ``normal_step``, ``crease_reach``, ``crease_angle`` and ``crease_gap`` were chosen by the
-    rule of ``benchmarks/bench_clutter.py`` (most objects at IoU ≥ 0.8 on its 23 mOSD tuning
-    frames, 47 of 56; run of 2026-12-15) among 72 combinations, ``min_bridges`` by its
-    round-2 rule (rotation 1, among 0, 40, 20, 10, 5, 2: 5, 51 of 56); ``max_gap``, ``min_seed``
-    and ``min_size`` are the depth gap's defaults and were not tuned.
+    ``normal_step``, ``crease_reach``, ``crease_angle``, ``crease_gap`` (72 combinations),
+    ``crease_width`` and ``merge_share`` (12), ``min_bridges``, ``bridge_angle`` and
+    ``bridge_gap`` (46) are the choice of the first rotation of the rule in
+    ``benchmarks/bench_clutter.py`` (most objects at IoU ≥ 0.8 on its 29 tuning frames of
+    mOSD, every scene kind among them; run of 2026-12-20, ``benchmarks/bench_clutter.json``);
+    ``max_gap``, ``min_seed`` and ``min_size`` are the depth gap's defaults and were not
+    tuned.
 
     Raises
     ------

@@ -1,4 +1,4 @@
-"""Every support surface out: the floor or table, and the smaller ones above it (issue 14).
+"""Every support surface out: the floor or table, and the smaller ones above it.
 
 The dominant plane (RANSAC, as `remove_support_plane`) is removed first, with the points
 below it. When it faces the camera's up direction it gives ``up``, the direction all other
@@ -156,7 +156,8 @@ def remove_support_planes(
         Smallest support after the dominant one, square metres of removed pixels. Chosen by
         the rule of ``benchmarks/bench_clutter.py`` among 0.02–0.12 m² (most objects at
         IoU ≥ 0.8 on its mOSD tuning frames, where box tops face up too, then mean IoU, then
-        the smaller; run of 2026-12-15). It is tested on a further support's band as found;
+        the smaller; runs of 2026-12-15 and, over two rotations, 2026-12-20). It is tested on
+        a further support's band as found;
         the removed pixels' area may be smaller (YCB 000003: the tablet's band is 0.041 m²,
         0.033 m² once the bowl's inner bottom is given back).
     max_tilt : float, default 10.0
@@ -176,7 +177,8 @@ def remove_support_planes(
         A piece of a further support joined to the rest only through necks (see ``neck``)
         is given back to the objects when at least this share of the points around it lie
         above the plane (a bowl's flat inner bottom, its wall rising all around); above 1
-        gives nothing back.
+        gives nothing back. Kept by the rule of ``benchmarks/bench_clutter.py`` (both
+        rotations of 2026-12-20, among 0.8–0.95 and off, with ``neck`` 1–3).
     neck : int, default 2
         Pieces joined through strips narrower than ``2 * neck + 1`` pixels are tested.
 
