@@ -1,5 +1,7 @@
 """`_merge`: wider creases and the join of convex neighbours, against their references."""
 
+import inspect
+
 import numpy as np
 import pytest
 
@@ -12,6 +14,13 @@ from rgbd_rbf.segmentation._merge import (
     widen_creases_reference,
     wider_creases,
 )
+
+DEFAULTS = {  # the public defaults, with grow_iterations' default made explicit
+    k: p.default
+    for k, p in inspect.signature(segment_convex).parameters.items()
+    if p.default is not inspect.Parameter.empty and k != "valid"
+}
+DEFAULTS["grow_iterations"] = 2 * DEFAULTS["crease_reach"] + 4
 
 
 def _planks(opening, height=40, width=60, pitch=0.003):
@@ -76,7 +85,7 @@ def test_segment_convex_with_both_stages_equals_the_reference(seed):
     options = dict(min_size=5, normal_step=3, crease_reach=5, grow_iterations=8, min_seed=5,
                    crease_width=1, merge_share=0.5)  # fmt: skip
     ok = np.isfinite(xyz).all(axis=2) & valid
-    full = dict(max_gap=0.01, crease_angle=30.0, crease_gap=0.05, min_bridges=5, **options)
+    full = {**DEFAULTS, **options}
     np.testing.assert_array_equal(
         segment_convex(xyz, valid=valid, **options), segment_convex_reference(xyz, ok, **full)
     )
@@ -92,9 +101,7 @@ def test_both_stages_equal_the_reference_on_a_mixed_scene(shared_data):
     options = dict(crease_width=1, merge_share=0.5)
     labels = segment_convex(xyz, valid=valid, **options)
     assert labels.max() >= 5
-    full = dict(max_gap=0.01, normal_step=4, crease_reach=8, crease_angle=30.0,
-                crease_gap=0.05, min_seed=50, grow_iterations=20, min_size=200,
-                min_bridges=5, **options)  # fmt: skip
+    full = {**DEFAULTS, **options}
     ok = np.isfinite(xyz).all(axis=2) & valid
     np.testing.assert_array_equal(labels, segment_convex_reference(xyz, ok, **full))
 
