@@ -636,6 +636,96 @@ def headline_soak(watch_jit: Node, watch_compiled: Node, library: Node) -> list[
     ]
 
 
+CLUTTER_METHODS = (
+    ("depth-gap", "depth gap"),
+    ("convexity", "default (convexity)"),
+    ("pcl-lccp", "PCL supervoxels + LCCP"),
+)
+
+
+def _matched(cell: Node) -> str:
+    return f"{pct(cell['rate_80'], 0)} ({count(cell['matched_80'])} of {count(cell['objects'])})"
+
+
+def _failures(kinds: Node) -> str:
+    return ", ".join(f"{text(kind)} {count(n)}" for kind, n in kinds.items()) or "none"
+
+
+def render_clutter(data: Node) -> str:
+    rotations = list(data["rotations"].items())
+    heads = [f"rotation {text(key)}: report side" for key, _ in rotations]
+    rows, failures = [], []
+    for kind, _ in rotations[0][1]["kinds"].items():
+        cells = [rotation["kinds"][kind.value] for _, rotation in rotations]
+        for method, name in CLUTTER_METHODS:
+            if any(cell.get(method) is None for cell in cells):
+                continue
+            worst = derived("min", (cell[method]["rate_80"] for cell in cells))
+            rows.append([text(kind), name, *(_matched(c[method]) for c in cells), pct(worst, 0)])
+        failures.append([text(kind), *(_failures(c["convexity_failures"]) for c in cells)])
+    chosen = [
+        [f"rotation {text(key)}", ", ".join(f"`{text(k)}` {fig(v, None)}"
+                                            for k, v in rotation["convexity_options"].items())]
+        for key, rotation in rotations
+    ]  # fmt: skip
+    speed = data["speed"]
+    return paragraphs(
+        "Every mOSD frame (boxes, stacked boxes, occluded objects, cylinders, mixed and complex "
+        "scenes) falls in one of two halves, both holding mixed and complex scenes; each "
+        "rotation tunes every method on one half by the rule in `benchmarks/bench_clutter.py` "
+        "and reports on the other. Share of the ground-truth objects whose best region reaches "
+        "the benchmark's match (IoU of four fifths or more):",
+        table(["scene kind", "method", *heads, "worst"], rows),
+        "Objects the default misses, by failure kind (merge: its best region holds another "
+        "object too; split: two or more regions hold a tenth of it each; other: one region, "
+        "too small or too large):",
+        table(["scene kind", *heads], failures),
+        "The options each rotation chose on its tuning half (the package defaults are the "
+        "first rotation's):",
+        table(["rotation", "options"], chosen),
+        f"CPU time per frame on one core, median over the first rotation's report frames "
+        f"(load average {fig(speed['load_average'], 1)}): supports "
+        f"{fig(speed['supports_ms'], 1)} ms + regions {fig(speed['regions_ms'], 1)} ms; the "
+        f"depth gap {fig(speed['depth_gap_ms'], 1)} ms; PCL supervoxels + LCCP "
+        f"{fig(speed['lccp_ms'], 1)} ms on the same points (ours over PCL's, both with our "
+        f"supports: {fig(speed['ratio_with_supports'], 2)}×; regions alone: "
+        f"{fig(speed['ratio_without_supports'], 2)}×).",
+    )
+
+
+def headline_clutter(data: Node) -> list[Row]:
+    rotations = [rotation for _, rotation in data["rotations"].items()]
+    kinds = [kind.value for kind, _ in rotations[0]["kinds"].items() if kind.value != "all"]
+    worst = derived(
+        "min", (r["kinds"][k]["convexity"]["rate_80"] for r in rotations for k in kinds)
+    )
+    every = derived("min", (r["kinds"]["all"]["convexity"]["rate_80"] for r in rotations))
+    lccp = derived("min", (r["kinds"]["all"]["pcl-lccp"]["rate_80"] for r in rotations))
+    return [
+        Row(
+            "Segmentation in clutter (mOSD, unseen half of each rotation), objects matched",
+            f"{pct(every, 0)} of all objects on the worse rotation (PCL LCCP {pct(lccp, 0)})",
+            f"worst scene kind {pct(worst, 0)}",
+        )
+    ]
+
+
+def render_containers(data: Node) -> str:
+    desk = data["desk_mug"]
+    rows = [
+        [f"YCB {text(frame)}", text(obj), count(n)]
+        for frame, entry in data["ycb"].items()
+        for obj, n in entry["pieces"].items()
+    ]
+    return paragraphs(
+        f"The UW desk mug is one region in {count(desk['one_region'])} of "
+        f"{count(desk['frames'])} desk frames with the default segmentation. Regions per "
+        "container or multi-part object on the YCB frames (boxes drawn by hand, see "
+        "`benchmarks/bench_containers.py` and [the overlays](segmentation.md)):",
+        table(["frame", "object", "regions"], rows),
+    )
+
+
 SECTIONS: list[Section] = [
     Section(
         "Label sets on every rotation of the honest split",
@@ -654,7 +744,15 @@ SECTIONS: list[Section] = [
         "Segmentation in clutter",
         ("bench_clutter.json",),
         "nice .venv/bin/python benchmarks/bench_clutter.py",
+        render_clutter,
+        headline_clutter,
         in_headline=True,
+    ),
+    Section(
+        "Containers and objects of several parts",
+        ("bench_containers.json",),
+        "python benchmarks/bench_containers.py",
+        render_containers,
     ),
     Section(
         "Speed against a C baseline",
