@@ -18,7 +18,7 @@ CPU time, not wall time, because the project's machines are shared: a process wa
 the core does not count, so the ratios move much less with the load than `run.py`'s
 wall-clock medians (they still move with cache contention; the load average is printed).
 Compile time is excluded (one untimed call first). To compare two versions, run this file
-with each one's ``src`` first on ``PYTHONPATH``, alternately, in one session. This is a
+with each one's ``src`` first on ``PYTHONPATH``, alternately, in one sitting. This is a
 benchmark, not a test.
 """
 

@@ -201,8 +201,6 @@ FORBIDDEN = re.compile(
 #: that no longer exists is ignored
 PENDING: frozenset[str] = frozenset(
     {
-        "benchmarks/bench_clutter.py",
-        "benchmarks/bench_convexity.py",
         "benchmarks/bench_segmentation.py",
         "benchmarks/run.py",
         "benchmarks/select_preset.py",
@@ -215,10 +213,7 @@ PENDING: frozenset[str] = frozenset(
         "src/rgbd_rbf/datasets/rotations.py",
         "src/rgbd_rbf/segmentation/_components.py",
         "src/rgbd_rbf/segmentation/_convexity_kernels.py",
-        "src/rgbd_rbf/segmentation/_occlusion.py",
         "src/rgbd_rbf/segmentation/_support_kernels.py",
-        "src/rgbd_rbf/segmentation/convexity.py",
-        "src/rgbd_rbf/segmentation/supports.py",
     }
 )
 

@@ -1,4 +1,4 @@
-"""Join the pieces of a surface that an object in front of it cuts in two (issue 14).
+"""Join the pieces of a surface that an object in front of it cuts in two.
 
 A box lying across another, or standing in front of it, splits the far box's face into two
 regions that no grid path connects, so neither a depth gap nor a crease test can join them.
