@@ -44,7 +44,7 @@ def wider_creases(
     """Return (H, W) bool: ``seeds`` without the pixels within ``width`` of a crease pixel."""
     if width <= 0:
         return seeds
-    out = seeds.copy()
+    out: NDArray[np.bool_] = np.array(seeds, dtype=np.bool_, order="C")
     widen_creases_into(out, has_normal, width, np.empty(seeds.shape, np.int32))
     return out
 
