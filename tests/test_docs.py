@@ -202,13 +202,11 @@ FORBIDDEN = re.compile(
 PENDING: frozenset[str] = frozenset(
     {
         "benchmarks/bench_segmentation.py",
-        "benchmarks/run.py",
         "benchmarks/select_preset.py",
         "benchmarks/shift_protocol.md",
         "benchmarks/shift_protocol.py",
         "benchmarks/shift_protocol_before.md",
         "benchmarks/shift_report.py",
-        "docs/ARCHITECTURE.md",
         "src/rgbd_rbf/classify/_presets.py",
         "src/rgbd_rbf/datasets/rotations.py",
         "src/rgbd_rbf/segmentation/_components.py",

@@ -22,6 +22,7 @@ importable from here too).
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -68,6 +69,7 @@ __all__ = [
     "default_cache_dir",
     "read_feature_table",
     "row_signature",
+    "split_features",
 ]
 
 CACHE_FORMAT = 1
@@ -129,6 +131,25 @@ class FeatureCache:
         if value.shape != (12,) or value.dtype != np.float64:
             return None
         return value
+
+    def problem(self) -> str | None:
+        """Say why signatures cannot be stored here (None when they can), trying once.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> FeatureCache(tempfile.mkdtemp()).problem() is None
+        True
+        >>> FeatureCache("/dev/null/cache").problem()
+        '/dev/null/cache/signatures: Not a directory'
+        """
+        folder = self.folder / "signatures"
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            atomic_write(folder / ".probe", lambda out: out.write(b""))
+        except OSError as err:
+            return f"{err.filename or folder}: {err.strerror or err}"
+        return None
 
     def put(self, key: str, value: np.ndarray) -> None:
         """Store a ``(12,)`` signature (temporary file + rename).
@@ -312,6 +333,31 @@ def compute_features(
     return _table(manifest, results, settings, strict)
 
 
+def split_features(
+    manifest: Manifest | str | os.PathLike[str], split: str | None, **options: Any
+) -> FeatureTable:
+    """`compute_features` of a manifest, then the rows of one split (``train``, ``test``, …).
+
+    ``options`` are those of `compute_features`. An empty split is an `InputError` naming
+    the manifest, so a training or an evaluation never runs on nothing.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.datasets import load_sample_manifest
+    >>> options = {"cache": False, "progress": False}
+    >>> len(split_features(load_sample_manifest(), "test", **options))
+    26
+    >>> split_features(load_sample_manifest(), "dev", **options)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    rgbd_rbf.errors.InputError: ...manifest.csv: no object in split 'dev'
+    """
+    chosen = compute_features(manifest, **options).select(split)
+    if len(chosen) == 0:
+        name = manifest.path if isinstance(manifest, Manifest) else manifest
+        raise InputError(f"{name}: no object in split {split!r}")
+    return chosen
+
+
 _Result = tuple[np.ndarray | None, str | None]  # a signature, or why the row has none
 
 
@@ -324,7 +370,8 @@ def _cached_signature(
     if value is None:
         value = row_signature(row, settings, base)
         if store is not None:
-            store.put(key, value)
+            with contextlib.suppress(OSError):  # the cache saves time; a full disk is no bad row
+                store.put(key, value)
     return value
 
 
