@@ -199,12 +199,7 @@ FORBIDDEN = re.compile(
 )
 #: the clutter benchmark's scripts, being rewritten at the moment; a path
 #: that no longer exists is ignored
-PENDING: frozenset[str] = frozenset(
-    {
-        "benchmarks/bench_clutter.py",
-        "benchmarks/bench_convexity.py",
-    }
-)
+PENDING: frozenset[str] = frozenset()
 
 
 def _project_text_files() -> Iterator[Path]:
