@@ -197,9 +197,6 @@ TEXT_PLACES = [
 FORBIDDEN = re.compile(
     r"\bsessions?\b|\bhelpers?\b|\bround\s+\d+|\bissues?\s+#?\d+|\bissue\s+#\d+", re.IGNORECASE
 )
-#: the clutter benchmark's scripts, being rewritten at the moment; a path
-#: that no longer exists is ignored
-PENDING: frozenset[str] = frozenset()
 
 
 def _project_text_files() -> Iterator[Path]:
@@ -222,12 +219,7 @@ def _forbidden_words(path: Path) -> list[str]:
 
 
 def test_the_project_text_speaks_of_the_project() -> None:
-    found = [
-        hit
-        for path in _project_text_files()
-        if str(path.relative_to(ROOT)) not in PENDING
-        for hit in _forbidden_words(path)
-    ]
+    found = [hit for path in _project_text_files() for hit in _forbidden_words(path)]
     assert found == []
 
 
