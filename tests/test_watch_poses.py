@@ -9,7 +9,10 @@ its place in odom, with the fused set the static camera gives.
 
 Objects are the regions of ≥ 600 pixels whose centroid stays ≥ 120 px inside the image in
 every pose: the small far regions (≤ 600 px at ~1.8 m) split and merge when the image is
-resampled, which is the segmentation's doing, not the poses'.
+resampled, which is the segmentation's doing, not the poses'. The default segmentation also
+merges some neighbouring regions of the clutter behind the monitor in one pose and not in the
+next; the tracker takes such a region as the objects it holds seen merged, so their tracks
+keep every view.
 """
 
 from __future__ import annotations
@@ -35,9 +38,9 @@ def _odom_poses(n: int) -> list[np.ndarray]:
 
 
 def _watch(args: list[str], capsys) -> list[dict]:
-    # the depth gap's regions: this test is about poses and tracks, not segmentation
+    # the default segmentation, as a user runs it
     argv = ["watch", *args, "--json", "-q", "--gate", GATE, "--min-size", MIN_SIZE]
-    assert main([*argv, "--mode", "depth-gap"]) == 0
+    assert main(argv) == 0
     return [json.loads(line) for line in capsys.readouterr().out.splitlines() if line.strip()]
 
 
@@ -94,7 +97,7 @@ def _scene_model(frames, turns, sample_model_path, path):
     for raw, turn in zip(frames, turns, strict=True):
         depth = np.where(raw.depth_mm > 0, raw.depth_mm / np.float32(1000), np.nan)
         objs = recognize(RGBDFrame(depth.astype(np.float32), raw.rgb, cam), sample,
-                         min_size=int(MIN_SIZE), mode="depth-gap")  # fmt: skip
+                         min_size=int(MIN_SIZE))  # fmt: skip
         views.append([(o.signature, (turn @ np.r_[o.box().centroid, 1])[:3]) for o in objs])
     names = [p for _, p in views[0] if _in_view(p, turns)]
     xs, ys = [], []

@@ -6,7 +6,7 @@ import pytest
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.evaluation.fusion import association_report
 from rgbd_rbf.fusion import association
-from rgbd_rbf.fusion.association import associate, centroids_to_world
+from rgbd_rbf.fusion.association import associate, centroids_to_world, points_in_boxes
 
 
 def test_docstring_examples_run():
@@ -99,3 +99,30 @@ def test_errors():
         centroids_to_world(np.zeros((2, 3)), np.eye(3))
     with pytest.raises(InputError, match="non-empty 1-D arrays of the same length"):
         association_report([0, 1], ["a"])
+
+
+def test_points_in_boxes_in_the_box_axes():
+    # a 20 x 4 x 4 cm box turned 90° about z: long along y
+    turned = _rotation_z(np.pi / 2)
+    box = dict(centers=[[0.0, 0.0, 1.0]], axes=[turned], sizes=[[0.2, 0.04, 0.04]])
+    points = np.array([[0.0, 0.09, 1.0], [0.09, 0.0, 1.0], [0.0, -0.1, 1.02], [0, 0, 1.03]])
+    assert points_in_boxes(points, **box).ravel().tolist() == [True, False, True, False]
+
+
+def test_points_in_boxes_one_column_per_box():
+    centers = np.array([[0.0, 0, 1], [0.5, 0, 1]])
+    inside = points_in_boxes(
+        np.array([[0.5, 0, 1], [0.0, 0, 1], [2.0, 0, 1]]),
+        centers, np.stack([np.eye(3)] * 2), np.full((2, 3), 0.1),
+    )  # fmt: skip
+    assert inside.tolist() == [[False, True], [True, False], [False, False]]
+
+
+def test_points_in_boxes_errors():
+    one = dict(centers=[[0.0, 0, 1]], axes=[np.eye(3)], sizes=[[0.1, 0.1, 0.1]])
+    with pytest.raises(InputError, match=r"points must have shape \(n, 3\)"):
+        points_in_boxes(np.zeros((2, 2)), **one)
+    with pytest.raises(InputError, match=r"axes must have shape \(1, 3, 3\) and sizes \(1, 3\)"):
+        points_in_boxes(np.zeros((1, 3)), [[0.0, 0, 1]], np.eye(3), [[0.1, 0.1, 0.1]])
+    with pytest.raises(InputError, match="sizes contains NaN"):
+        points_in_boxes(np.zeros((1, 3)), [[0.0, 0, 1]], [np.eye(3)], [[np.nan, 0.1, 0.1]])

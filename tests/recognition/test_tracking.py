@@ -82,3 +82,104 @@ def test_bad_max_missed():
         Tracker(["a"], max_missed=-1)
     with pytest.raises(InputError, match=r"max_missed must be an int ≥ 0 \(frames\); got 1.5"):
         Tracker(["a"], max_missed=1.5)
+
+
+def _box(lo, hi):
+    """The OrientedBox of an axis-aligned block of points from ``lo`` to ``hi`` (metres)."""
+    from rgbd_rbf.features import oriented_box
+
+    grid = np.meshgrid(*[np.linspace(a, b, 4) for a, b in zip(lo, hi, strict=True)])
+    return oriented_box(np.stack([g.ravel() for g in grid], axis=1))
+
+
+# two objects 8 cm apart (gate 5 cm), and the box of a region that holds both
+MUG, CAN = [0.0, 0, 1], [0.08, 0, 1]
+MUG_BOX, CAN_BOX = (
+    _box([-0.03, -0.04, 0.98], [0.03, 0.04, 1.02]),
+    _box([0.05, -0.04, 0.98], [0.11, 0.04, 1.02]),
+)
+BOTH_BOX = _box([-0.03, -0.04, 0.98], [0.11, 0.04, 1.02])
+MERGED = [0.055, 0, 1]  # the merged region's centroid: 2.5 cm from the can's, 5.5 from the mug's
+SETS, SCORES = [[True, False], [False, True]], [[0.9, 0.1], [0.1, 0.9]]
+
+
+def test_a_region_merging_two_tracked_objects_is_a_view_of_both():
+    t = Tracker(["mug", "can"], gate=0.05)
+    assert t.update(0, [MUG, CAN], SETS, SCORES, boxes=[MUG_BOX, CAN_BOX]) == [0, 1]
+    # one region holds both (its centroid matches the can's track): no new track
+    assert t.update(1, [MERGED], [[False, False]], [[0.2, 0.3]], boxes=[BOTH_BOX]) == [1]
+    assert sorted(t.tracks) == [0, 1]
+    for track, where in zip(t.tracks.values(), (MUG, CAN), strict=True):
+        assert (track.n_views, track.n_fused, track.last_frame) == (2, 1, 1)
+        assert track.position.tolist() == where  # the merged centroid is neither's
+    assert [t.labels(k) for k in t.tracks.values()] == [["mug"], ["can"]]
+    # apart again: each to its own track, seen in every frame
+    assert t.update(2, [MUG, CAN], SETS, SCORES, boxes=[MUG_BOX, CAN_BOX]) == [0, 1]
+    assert [(k.n_views, k.n_fused) for k in t.tracks.values()] == [(3, 2), (3, 2)]
+
+
+def test_without_boxes_the_merged_view_is_the_nearest_tracks_alone():
+    t = Tracker(["mug", "can"], gate=0.05)
+    t.update(0, [MUG, CAN], SETS, SCORES)
+    assert t.update(1, [MERGED], [[False, False]], [[0.2, 0.3]]) == [1]
+    assert [(k.n_views, k.n_fused) for k in t.tracks.values()] == [(1, 1), (2, 2)]
+
+
+def test_a_region_beyond_the_gate_holding_a_track_opens_its_own():
+    # the mug's region grows over something not tracked yet: its centroid moves 9 cm
+    t = Tracker(["mug", "can"], gate=0.05)
+    t.update(0, [MUG], SETS[:1], SCORES[:1], boxes=[MUG_BOX])
+    grown = _box([-0.03, -0.04, 0.98], [0.21, 0.04, 1.02])
+    assert t.update(1, [grown.centroid], [[False, True]], [[0.1, 0.8]], boxes=[grown]) == [1]
+    mug, new = t.tracks.values()
+    assert (mug.n_views, mug.n_fused, mug.position.tolist()) == (2, 1, MUG)
+    assert (new.n_views, new.n_fused, t.labels(new)) == (1, 1, ["can"])
+
+
+def test_a_box_holds_only_tracks_no_centroid_matched():
+    # each region matched its own track: touching boxes do not make a merge
+    t = Tracker(["mug", "can"], gate=0.05)
+    t.update(0, [MUG, CAN], SETS, SCORES, boxes=[MUG_BOX, CAN_BOX])
+    assert t.update(1, [MUG, CAN], SETS, SCORES, boxes=[BOTH_BOX, BOTH_BOX]) == [0, 1]
+    assert [(k.n_views, k.n_fused) for k in t.tracks.values()] == [(2, 2), (2, 2)]
+
+
+def test_merged_regions_are_found_in_the_fixed_frame():
+    # the camera turned 60° about its vertical axis and moved: the boxes go into the fixed
+    # frame, axes included (unturned, the 4 cm thin box would miss the mug's centroid)
+    from rgbd_rbf.features import oriented_box
+
+    a = np.deg2rad(60)
+    cam2world = np.eye(4)
+    cam2world[:3, :3] = [[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]]
+    cam2world[:3, 3] = [0.3, 0.0, -0.2]
+    world2cam = np.linalg.inv(cam2world)
+
+    def seen(points_world):
+        return np.asarray(points_world, float) @ world2cam[:3, :3].T + world2cam[:3, 3]
+
+    block = np.stack([g.ravel() for g in np.meshgrid(
+        np.linspace(-0.03, 0.11, 8), np.linspace(-0.04, 0.04, 4), np.linspace(0.98, 1.02, 3)
+    )], axis=1)  # fmt: skip
+    both_cam = oriented_box(seen(block))
+    merged_cam = seen([MERGED])
+    t = Tracker(["mug", "can"], gate=0.05)
+    t.update(0, [MUG, CAN], SETS, SCORES, cam2world=np.eye(4), boxes=[MUG_BOX, CAN_BOX])
+    ids = t.update(1, merged_cam, [[0, 0]], [[0.2, 0.3]], cam2world=cam2world, boxes=[both_cam])
+    assert ids == [1] and [k.n_views for k in t.tracks.values()] == [2, 2]
+    # the same region taken as if the camera had not moved: a new object, no merge
+    t.update(2, merged_cam, [[0, 0]], [[0.2, 0.3]], cam2world=np.eye(4), boxes=[both_cam])
+    assert [k.n_views for k in t.tracks.values()] == [2, 2, 1]
+
+
+def test_a_merged_view_keeps_the_state_bounded():
+    # two objects merged in every other frame for 2000 frames: two tracks, fixed-size state
+    t = Tracker(["mug", "can"], gate=0.05, max_missed=3)
+    for frame in range(2000):
+        if frame % 2:
+            t.update(frame, [MERGED], [[0, 0]], [[0.2, 0.3]], boxes=[BOTH_BOX])
+        else:
+            t.update(frame, [MUG, CAN], SETS, SCORES, boxes=[MUG_BOX, CAN_BOX])
+    assert sorted(t.tracks) == [0, 1] and t.n_closed == 0
+    assert [(k.n_views, k.n_fused) for k in t.tracks.values()] == [(2000, 1000)] * 2
+    assert all(k.votes.shape == (2,) for k in t.tracks.values())

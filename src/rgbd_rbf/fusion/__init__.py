@@ -4,7 +4,7 @@
 frame; :mod:`~rgbd_rbf.fusion.rules` fuses the label sets or analog scores of each group.
 """
 
-from rgbd_rbf.fusion.association import associate, centroids_to_world
+from rgbd_rbf.fusion.association import associate, centroids_to_world, points_in_boxes
 from rgbd_rbf.fusion.rules import (
     FALLBACKS,
     SCORE_RULES,
@@ -21,4 +21,5 @@ __all__ = [
     "fuse_groups",
     "fuse_scores",
     "fuse_sets_intersection",
+    "points_in_boxes",
 ]

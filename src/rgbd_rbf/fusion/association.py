@@ -11,6 +11,11 @@ in order of increasing distance, with that cannot-link constraint. ``linkage="co
 (default) merges two clusters only when *all* their cross pairs are within the gate, so that
 a cluster's diameter never exceeds the gate; ``"single"`` merges on the closest pair and can
 chain neighbouring objects together in clutter.
+
+A centroid alone cannot tell that one view's region holds two objects another view saw apart
+(the segmentation merged them): :func:`points_in_boxes` says which known positions lie inside
+each region's 3-D box. A region's box holds the centroid of every part of the region whole (a
+centroid is a convex combination of its points), so no margin is needed to find a part.
 """
 
 from __future__ import annotations
@@ -22,15 +27,17 @@ from scipy.spatial import cKDTree
 
 from rgbd_rbf.errors import InputError
 
-__all__ = ["associate", "centroids_to_world"]
+__all__ = ["associate", "centroids_to_world", "points_in_boxes"]
 
 
-def _check_points(points: np.ndarray, name: str) -> np.ndarray:
+def _check_points(
+    points: np.ndarray, name: str, fix: str = "drop observations without a centroid"
+) -> np.ndarray:
     arr = np.asarray(points, dtype=float)
     if arr.ndim != 2 or arr.shape[1] != 3:
         raise InputError(f"{name} must have shape (n, 3) in metres; got shape {arr.shape}.")
     if not np.all(np.isfinite(arr)):
-        raise InputError(f"{name} contains NaN or inf; drop observations without a centroid.")
+        raise InputError(f"{name} contains NaN or inf; {fix}.")
     return arr
 
 
@@ -185,3 +192,53 @@ def _first_appearance(labels: np.ndarray) -> np.ndarray:
     _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
     order = np.argsort(np.argsort(first))
     return order[inverse].astype(np.int64)
+
+
+def points_in_boxes(
+    points: np.ndarray, centers: np.ndarray, axes: np.ndarray, sizes: np.ndarray
+) -> np.ndarray:
+    """Which points lie inside which oriented boxes (faces included).
+
+    Parameters
+    ----------
+    points : (m, 3) float
+        Positions, metres, in the frame of the boxes.
+    centers : (n, 3) float
+        Box centres, metres.
+    axes : (n, 3, 3) float
+        Each box's axes as columns (a rotation ``box2frame``, as `rgbd_rbf.features.OrientedBox`).
+    sizes : (n, 3) float
+        Extents along the box axes, metres.
+
+    Returns
+    -------
+    inside : (m, n) bool
+        ``inside[i, j]``: point ``i`` lies in box ``j``.
+
+    Raises
+    ------
+    InputError
+        On bad shapes or non-finite values.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> points = np.array([[0.05, 0.0, 1.0], [0.3, 0.0, 1.0]])
+    >>> box = dict(centers=[[0, 0, 1.0]], axes=[np.eye(3)], sizes=[[0.2, 0.1, 0.1]])
+    >>> points_in_boxes(points, **box).ravel().tolist()
+    [True, False]
+    """
+    pts = _check_points(points, "points", "give finite positions")
+    mids = _check_points(centers, "centers", "give boxes of finite points")
+    extents = _check_points(sizes, "sizes", "give boxes of finite points")
+    frames = np.asarray(axes, dtype=float)
+    if frames.shape != (len(mids), 3, 3) or extents.shape != mids.shape:
+        raise InputError(
+            f"axes must have shape ({len(mids)}, 3, 3) and sizes ({len(mids)}, 3), one per box; "
+            f"got shapes {frames.shape} and {extents.shape}."
+        )
+    # each point in each box's own axes: (m, n, 3)
+    local = np.einsum("nij,mni->mnj", frames, pts[:, None, :] - mids[None, :, :])
+    # a point on a face sits there up to rounding: a micrometre of slack
+    inside: np.ndarray = (np.abs(local) <= extents / 2 + 1e-6).all(axis=2)
+    return inside

@@ -5,13 +5,17 @@ Re-exported by `rgbd_rbf.recognition.tracking`, where the tracking model is docu
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.fusion import associate, centroids_to_world
+from rgbd_rbf.fusion import associate, centroids_to_world, points_in_boxes
+
+if TYPE_CHECKING:
+    from rgbd_rbf.features import OrientedBox
 
 __all__ = ["FUSION_RULES", "Track", "Tracker"]
 
@@ -22,10 +26,10 @@ FUSION_RULES = ("intersection", "product", "mean", "min", "geometric")
 class Track:
     """One physical object followed over frames, its label-set fusion kept as running sums.
 
-    The state does not grow with the number of views: per class a count of the views whose set
-    holds it, the sum and the minimum of its scores and the sum of their logarithms, so that
-    :meth:`fused` costs the same after 100,000 views as after 10 and gives what the batch rules
-    of `rgbd_rbf.fusion` give on the stacked views.
+    The state does not grow with the number of views: per class a count of the fused views
+    whose set holds it, the sum and the minimum of its scores and the sum of their logarithms,
+    so that :meth:`fused` costs the same after 100,000 views as after 10 and gives what the
+    batch rules of `rgbd_rbf.fusion` give on the stacked views.
 
     Attributes
     ----------
@@ -36,7 +40,11 @@ class Track:
     first_frame, last_frame : int
         Indices of the first and the last frame the object was seen in.
     n_views : int
-        Frames the object was seen in.
+        Frames the object was seen in: its own region's views, and those where its region was
+        merged with a neighbour's (`see_merged`).
+    n_fused : int
+        Views whose label sets are fused (its own region's: a merged region's set and centroid
+        are those of several objects, not of this one).
     votes : (K,) int64
         Views whose label set holds each class (columns follow ``classes``).
     score_sum, score_min : (K,) float64
@@ -60,6 +68,7 @@ class Track:
     first_frame: int = 0
     last_frame: int = 0
     n_views: int = 0
+    n_fused: int = 0
     votes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     score_sum: np.ndarray = field(default_factory=lambda: np.zeros(0))
     score_min: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -77,18 +86,36 @@ class Track:
         >>> track.score_sum.tolist(), track.score_min.tolist(), track.positive.tolist()
         ([1.6, 0.6000000000000001], [0.7, -0.2], [True, False])
         """
-        if self.n_views == 0:
+        if self.n_fused == 0:
             k = len(scores)
             self.votes, self.score_sum = np.zeros(k, np.int64), np.zeros(k)
             self.score_min, self.log_sum = np.full(k, np.inf), np.zeros(k)
             self.positive = np.ones(k, bool)
         clipped = np.clip(scores, 0.0, None)
         self.n_views += 1
+        self.n_fused += 1
         self.votes += label_set
         self.score_sum += scores
         np.minimum(self.score_min, scores, out=self.score_min)
         self.log_sum += np.log(clipped + np.finfo(float).tiny)  # as fusion.rules._combine
         self.positive &= clipped > 0
+
+    def see_merged(self, frame: int) -> None:
+        """Count ``frame`` as a view in which the object's region was merged with another's.
+
+        The track stays open and its view is counted; its position and fused set keep what its
+        own regions gave.
+
+        Examples
+        --------
+        >>> track = Track(0, np.zeros(3))
+        >>> track.add_view(np.array([True, False]), np.array([0.9, 0.1]))
+        >>> track.see_merged(1)
+        >>> track.n_views, track.n_fused, track.last_frame, track.fused().tolist()
+        (2, 1, 1, [True, False])
+        """
+        self.n_views += 1
+        self.last_frame = frame
 
     def fused(self, rule: str = "intersection", threshold: float = 0.5) -> np.ndarray:
         """Return the ``(K,)`` bool label set fused over the views.
@@ -97,7 +124,7 @@ class Track:
         fallback, not the library's union default: that was chosen on groups of 3 views, and a
         track fuses an unbounded number of views, over which a union only grows. The score
         rules are those of `rgbd_rbf.fusion.fuse_scores` (``"product"`` compared with
-        ``threshold ** n_views``, which is the geometric mean against ``threshold``).
+        ``threshold ** n_fused``, which is the geometric mean against ``threshold``).
 
         Examples
         --------
@@ -109,18 +136,18 @@ class Track:
         """
         accepted: np.ndarray  # (n_classes,) bool
         if rule == "intersection":
-            accepted = self.votes == self.n_views
+            accepted = self.votes == self.n_fused
             if not accepted.any():
                 top = self.votes.max(initial=0)
                 accepted = (self.votes == top) & (top > 0)  # the majority fallback
         elif rule == "mean":
-            accepted = self.score_sum / self.n_views >= threshold
+            accepted = self.score_sum / self.n_fused >= threshold
         elif rule == "min":
             accepted = self.score_min >= threshold
         elif rule == "product":
-            accepted = self.log_sum >= self.n_views * np.log(threshold)
+            accepted = self.log_sum >= self.n_fused * np.log(threshold)
         else:
-            accepted = np.exp(self.log_sum / self.n_views) * self.positive >= threshold
+            accepted = np.exp(self.log_sum / self.n_fused) * self.positive >= threshold
         return accepted
 
 
@@ -185,11 +212,19 @@ class Tracker:
         sets: Any,
         scores: Any,
         cam2world: np.ndarray | None = None,
+        boxes: Sequence[OrientedBox] | None = None,
     ) -> list[int]:
         """Match one frame's objects to the tracks; return each object's track id.
 
         Tracks last seen more than ``max_missed`` frames before ``frame`` are closed first
-        (listed in `closed`).
+        (listed in `closed`). Objects are matched by centroid within the gate. With ``boxes``,
+        a track no centroid matched whose position lies in an object's box is taken as seen in
+        a region the segmentation merged from several objects: it counts the frame as a view
+        (`Track.see_merged`). When that object matched a track too, the region is that track's
+        object merged with the held ones: its track counts the view likewise, and none of them
+        takes the merged region's centroid or label set, which belong to no one of them. An
+        object that matched no track opens a new one, as without boxes (it may be an object
+        seen for the first time, merged with a known one).
 
         Parameters
         ----------
@@ -200,6 +235,8 @@ class Tracker:
         scores : (n, K) float
         cam2world : (4, 4) float, optional
             Pose of the camera in the fixed frame: positions are compared there.
+        boxes : sequence of n OrientedBox, optional
+            Each object's 3-D box in the camera frame (`rgbd_rbf.features.oriented_box`).
 
         Returns
         -------
@@ -213,6 +250,19 @@ class Tracker:
         [0, 1]
         >>> t.update(1, [[1.02, 0, 1]], [[False, True]], [[0, 0.8]])  # the second object moved
         [1]
+
+        Two objects 8 cm apart seen as one region of 20 cm: both tracks see the frame.
+
+        >>> from rgbd_rbf.features import oriented_box
+        >>> t = Tracker(["a", "b"], gate=0.05)
+        >>> t.update(0, [[0, 0, 1], [0.08, 0, 1]], [[True, False], [False, True]], [[1, 0], [0, 1]])
+        [0, 1]
+        >>> corners = [[x, y, z] for x in (-0.06, 0.14) for y in (-0.03, 0.03) for z in (1, 1.04)]
+        >>> both = oriented_box(np.array(corners))
+        >>> t.update(1, [[0.05, 0, 1]], [[False, False]], [[0, 0]], boxes=[both])
+        [1]
+        >>> [(k.n_views, k.n_fused) for k in t.tracks.values()], t.labels(t.tracks[0])
+        ([(2, 1), (2, 1)], ['a'])
         """
         points = np.asarray(centroids, dtype=np.float64).reshape(-1, 3)
         if cam2world is not None and len(points):
@@ -220,17 +270,26 @@ class Tracker:
         self.closed = self._close_older_than(frame)
         live = list(self.tracks.values())
         track_of = self._match(points, live)
+        held_by = self._held(points, live, track_of, boxes, cam2world)
         ids = []
         for i, point in enumerate(points):
+            for held in held_by.get(i, ()):
+                held.see_merged(frame)
             track = track_of.get(i)
-            if track is None:
-                track = Track(self._next_id, point, first_frame=frame)
-                self.tracks[track.id] = track
-                self._next_id += 1
-            track.position, track.last_frame = point, frame
-            track.add_view(np.asarray(sets[i], dtype=bool), np.asarray(scores[i], np.float64))
+            if track is not None and i in held_by:  # its match merged with the held tracks
+                track.see_merged(frame)
+            else:
+                track = track or self._open(point, frame)
+                track.position, track.last_frame = point, frame
+                track.add_view(np.asarray(sets[i], bool), np.asarray(scores[i], np.float64))
             ids.append(track.id)
         return ids
+
+    def _open(self, point: np.ndarray, frame: int) -> Track:
+        track = Track(self._next_id, point, first_frame=frame)
+        self.tracks[track.id] = track
+        self._next_id += 1
+        return track
 
     def _close_older_than(self, frame: int) -> list[Track]:
         old = [t for t in self.tracks.values() if frame - t.last_frame > self.max_missed]
@@ -267,6 +326,31 @@ class Tracker:
             i: track_in[int(g)] for i, g in enumerate(groups[len(live) :]) if int(g) in track_in
         }
 
+    def _held(
+        self,
+        points: np.ndarray,
+        live: list[Track],
+        track_of: dict[int, Track],
+        boxes: Sequence[OrientedBox] | None,
+        cam2world: np.ndarray | None,
+    ) -> dict[int, list[Track]]:
+        """Object index → the tracks no centroid matched whose positions its box holds.
+
+        A track held by several boxes goes to the one whose object's centroid is nearest.
+        """
+        matched = {t.id for t in track_of.values()}
+        left = [t for t in live if t.id not in matched]
+        if boxes is None or not left or not len(points):
+            return {}
+        inside = _held_by_boxes(np.array([t.position for t in left]), boxes, cam2world)
+        held_by: dict[int, list[Track]] = {}
+        for k, track in enumerate(left):
+            holders = np.flatnonzero(inside[k])
+            if holders.size:
+                gaps = np.linalg.norm(points[holders] - track.position, axis=1)
+                held_by.setdefault(int(holders[np.argmin(gaps)]), []).append(track)
+        return held_by
+
     def labels(self, track: Track) -> list[str]:
         """Return the fused label set of a track as strings (order of ``classes``).
 
@@ -281,6 +365,20 @@ class Tracker:
         ['a']
         """
         return [str(c) for c in self.classes[track.fused(self.rule)]]
+
+
+def _held_by_boxes(
+    positions: np.ndarray, boxes: Sequence[OrientedBox], cam2world: np.ndarray | None
+) -> np.ndarray:
+    """``(m, n) bool``: which track positions (fixed frame) lie in which boxes (camera frame)."""
+    centers = np.array([b.center for b in boxes], np.float64).reshape(-1, 3)
+    axes = np.array([b.axes for b in boxes], np.float64).reshape(-1, 3, 3)
+    sizes = np.array([b.size for b in boxes], np.float64).reshape(-1, 3)
+    if cam2world is not None:  # the boxes into the fixed frame
+        rotation = np.asarray(cam2world, np.float64)[:3, :3]
+        centers = centroids_to_world(centers, cam2world)
+        axes = np.einsum("ij,njk->nik", rotation, axes)
+    return points_in_boxes(positions, centers, axes, sizes)
 
 
 def _check_max_missed(max_missed: Any) -> int:

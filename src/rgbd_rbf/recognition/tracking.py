@@ -3,11 +3,17 @@
 Each frame's detected objects are matched to the tracks by position with
 :func:`rgbd_rbf.fusion.associate` (distance gate, complete linkage): the tracks' last positions
 form one "view" and the frame's centroids another, so a group holds at most one track and one
-observation. Positions are the objects' centroids in the camera frame, or in the world frame
-when the frame comes with a pose (``cam2world``). **A camera-frame gate assumes a static (or
-slowly moving) camera**: with a hand-held sweep the objects move in the camera frame between
-frames, and the gate must cover that motion. A track's label set is the fusion of every view
-it was seen in (:func:`~rgbd_rbf.fusion.fuse_sets_intersection`, the paper's crossing, or a
+observation. The segmentation may merge neighbouring objects into one region in some views and
+not in others, so a centroid is not enough: a track left unmatched whose position lies in a
+region's 3-D box (`rgbd_rbf.features.OrientedBox`) is taken as seen inside that merged region
+(`Tracker.update`). It counts the view, keeps its position and label set, and stays open; so
+does the track the merged region matched, if any (a merged region's centroid and set belong to
+no one object). The price: an object taken away while a region covers its place (a larger
+object put there) stays open as long as that region's box holds its position. Positions are
+the objects' centroids in the camera frame, or in the world frame when the frame comes with a
+pose (``cam2world``). **A camera-frame gate assumes a static (or slowly moving) camera**: with
+a hand-held sweep the objects move in the camera frame between frames, and the gate must cover
+that motion. A track's label set is the fusion of every view of its own region (:func:`~rgbd_rbf.fusion.fuse_sets_intersection`, the paper's crossing, or a
 score rule of :func:`~rgbd_rbf.fusion.fuse_scores`), kept as running counts and sums so that a
 frame costs the same at frame 100,000 as at frame 10; a track not seen for ``max_missed``
 frames is closed, reported once and forgotten (memory stays flat on an endless stream).
@@ -237,7 +243,9 @@ def watch(
         sets = np.array([np.isin(classes, o.label_set) for o in objects], bool).reshape(shape)
         scores = np.array([o.scores for o in objects], np.float64).reshape(shape)
         pose = None if header is None else header.cam2world
-        ids = tracker.update(index, centroids[keep], sets, scores, cam2world=pose)
+        # the boxes tell a region the segmentation merged from two tracked objects
+        boxes = [o.box() for o in objects]
+        ids = tracker.update(index, centroids[keep], sets, scores, cam2world=pose, boxes=boxes)
         fused = [tuple(tracker.labels(tracker.tracks[i])) for i in ids]
         yield WatchedFrame(
             index, name, objects, ids, labels, frame, fused, list(tracker.closed), header
