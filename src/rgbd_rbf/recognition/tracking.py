@@ -13,10 +13,11 @@ object put there) stays open as long as that region's box holds its position. Po
 the objects' centroids in the camera frame, or in the world frame when the frame comes with a
 pose (``cam2world``). **A camera-frame gate assumes a static (or slowly moving) camera**: with
 a hand-held sweep the objects move in the camera frame between frames, and the gate must cover
-that motion. A track's label set is the fusion of every view of its own region (:func:`~rgbd_rbf.fusion.fuse_sets_intersection`, the paper's crossing, or a
-score rule of :func:`~rgbd_rbf.fusion.fuse_scores`), kept as running counts and sums so that a
-frame costs the same at frame 100,000 as at frame 10; a track not seen for ``max_missed``
-frames is closed, reported once and forgotten (memory stays flat on an endless stream).
+that motion. A track's label set is the fusion of every view of its own region
+(:func:`~rgbd_rbf.fusion.fuse_sets_intersection`, the paper's crossing, or a score rule of
+:func:`~rgbd_rbf.fusion.fuse_scores`), kept as running counts and sums so that a frame costs the
+same at frame 100,000 as at frame 10; a track not seen for ``max_missed`` frames is closed,
+reported once and forgotten (memory stays flat on an endless stream).
 """
 
 from __future__ import annotations
