@@ -5,7 +5,17 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+# `make ros`: a second environment, .venv-ros, with ROS 2 Jazzy's wheels and the vision_msgs and
+# tf2_msgs packages built from the shipped definitions (cmake and a C compiler); `make test-ros`
+# runs the tests over real DDS on the loopback only, in a random domain
+ROS_VENV ?= .venv-ros
+ROS_BIN := $(ROS_VENV)/bin
+ROS_STAMP := $(ROS_VENV)/.installed
+ROS_DEFINITIONS := $(wildcard src/rgbd_rbf/ros/msg/*/*)
+ROS_ENV = ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST \
+	ROS_DOMAIN_ID=$$($(ROS_BIN)/python -c 'import random; print(random.randint(1, 101))')
+
+.PHONY: demo test lint bench clean ros test-ros
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -15,6 +25,19 @@ $(STAMP): pyproject.toml
 	@# without a C compiler they run just in time, with the same results, starting slower
 	$(BIN)/rgbd-rbf compile -q || echo "kernels not compiled ahead of time (no C compiler?): commands start slower" >&2
 	touch $(STAMP)
+
+$(ROS_STAMP): pyproject.toml $(ROS_DEFINITIONS)
+	$(PYTHON) -m venv $(ROS_VENV)
+	$(ROS_BIN)/python -m pip install --quiet --upgrade pip
+	$(ROS_BIN)/python -m pip install --quiet -e ".[ros,ros-build]" "pytest>=8.0"
+	$(ROS_BIN)/python -m rgbd_rbf.ros.build_interfaces
+	$(ROS_BIN)/rgbd-rbf compile -q || echo "kernels not compiled ahead of time (no C compiler?): commands start slower" >&2
+	touch $(ROS_STAMP)
+
+ros: $(ROS_STAMP)
+
+test-ros: $(ROS_STAMP)
+	$(ROS_ENV) $(ROS_BIN)/python -m pytest -q -p no:cacheprovider tests/ros_live
 
 demo: $(STAMP)
 	$(BIN)/rgbd-rbf demo --output demo-output
@@ -31,4 +54,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
 
 clean:
-	rm -rf $(VENV) demo-output .pytest_cache .ruff_cache .mypy_cache
+	rm -rf $(VENV) $(ROS_VENV) demo-output .pytest_cache .ruff_cache .mypy_cache

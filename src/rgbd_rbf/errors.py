@@ -95,16 +95,20 @@ class MissingExtraError(RGBDRBFError, ImportError):
         What needs it ("reading a binary_compressed PCD").
     extra : str
         The extra of ``pip install 'rgbd-rbf[extra]'``.
+    install : str, optional
+        What to run instead of that ``pip install``, when pip alone does not bring it.
 
     Examples
     --------
     >>> str(MissingExtraError("reading ROS bags", "bags"))
     "reading ROS bags needs the optional extra 'bags': pip install 'rgbd-rbf[bags]'"
+    >>> str(MissingExtraError("the node", "ros", install="run `make ros`"))
+    "the node needs the optional extra 'ros': run `make ros`"
     """
 
-    def __init__(self, what: str, extra: str) -> None:
+    def __init__(self, what: str, extra: str, *, install: str | None = None) -> None:
         self.extra = extra
-        install = f"pip install 'rgbd-rbf[{extra}]'"
+        install = install or f"pip install 'rgbd-rbf[{extra}]'"
         super().__init__(f"{what} needs the optional extra {extra!r}: {install}")
 
 

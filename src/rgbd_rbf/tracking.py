@@ -29,6 +29,7 @@ __all__ = [
     "Track",
     "Tracker",
     "WatchedFrame",
+    "follow",
     "track_summary",
     "watch",
 ]
@@ -227,14 +228,40 @@ def watch(
     classes = np.asarray(model.classes_).astype(str)
     for index, (objects, labels) in enumerate(_recognized(pull(), model, options)):
         name, frame, header = pending.popleft()
-        centroids = np.array([_centroid(o) for o in objects]).reshape(-1, 3)
-        keep = np.isfinite(centroids).all(axis=1)
-        objects = [o for o, k in zip(objects, keep, strict=True) if k]
-        sets = np.array([np.isin(classes, o.label_set) for o in objects]).reshape(len(objects), -1)
-        scores = np.array([o.scores for o in objects]).reshape(len(objects), -1)
-        pose = None if header is None else header.cam2world
-        ids = tracker.update(index, centroids[keep], sets, scores, cam2world=pose)
-        fused = [tuple(tracker.labels(tracker.tracks[i])) for i in ids]
-        yield WatchedFrame(
-            index, name, objects, ids, labels, frame, fused, list(tracker.closed), header
-        )
+        yield follow(tracker, classes, index, name, objects, labels, frame, header)
+
+
+def follow(
+    tracker: Tracker,
+    classes: np.ndarray,
+    index: int,
+    name: str,
+    objects: list[Any],
+    labels: np.ndarray,
+    frame: Any,
+    header: FrameHeader | None,
+) -> WatchedFrame:
+    """Track one recognized frame's objects: the step of `watch` (and of the live node).
+
+    Objects without a finite centroid are left out; the others update ``tracker`` (in the
+    fixed frame when ``header`` holds a pose), and the `WatchedFrame` carries their tracks
+    and fused label sets. ``classes`` are the model's, as strings.
+
+    Examples
+    --------
+    >>> t = Tracker(["a"])
+    >>> follow(t, np.array(["a"]), 0, "f", [], np.zeros((1, 1), np.int32), None, None).track_ids
+    []
+    """
+    centroids = np.array([_centroid(o) for o in objects]).reshape(-1, 3)
+    keep = np.isfinite(centroids).all(axis=1)
+    objects = [o for o, k in zip(objects, keep, strict=True) if k]
+    shape = (len(objects), len(classes))  # explicit: a frame may have no object
+    sets = np.array([np.isin(classes, o.label_set) for o in objects], bool).reshape(shape)
+    scores = np.array([o.scores for o in objects], np.float64).reshape(shape)
+    pose = None if header is None else header.cam2world
+    ids = tracker.update(index, centroids[keep], sets, scores, cam2world=pose)
+    fused = [tuple(tracker.labels(tracker.tracks[i])) for i in ids]
+    return WatchedFrame(
+        index, name, objects, ids, labels, frame, fused, list(tracker.closed), header
+    )

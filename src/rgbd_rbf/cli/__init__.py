@@ -29,7 +29,10 @@ from ._common import EXIT_CODES, EXIT_FAILURE, EXIT_USAGE, PROG, Parser, add_com
 __all__ = ["EXIT_CODES", "build_parser", "main"]
 
 # one module per group of subcommands, in the order of `rgbd-rbf --help`
-_COMMAND_MODULES = ("frames", "data", "models", "experiment", "stream", "watch", "kernels")
+_COMMAND_MODULES = (
+    "frames", "data", "models", "experiment", "stream", "watch", "ros", "kernels",
+)  # fmt: skip
+_ROS_ARGS = "--ros-args"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -77,10 +80,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     2
     """
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args = argv[argv.index(_ROS_ARGS) + 1 :] if _ROS_ARGS in argv else []
+    argv = argv[: argv.index(_ROS_ARGS)] if _ROS_ARGS in argv else argv
     try:
         args = parser.parse_args(argv)
     except SystemExit as exit_:
         return int(exit_.code or 0)
+    args.ros_args = ros_args  # what follows --ros-args goes to ROS as it is (the live nodes)
     try:
         code = int(args.func(args))
     except (RGBDRBFError, OSError, ValueError, MemoryError) as err:

@@ -19,7 +19,7 @@ import numpy as np
 
 from rgbd_rbf.ros.typestore import detection_typestore
 
-__all__ = ["DETECTIONS", "MARKERS", "detection_array", "marker_array"]
+__all__ = ["DETECTIONS", "MARKERS", "detection_array", "frame_messages", "marker_array"]
 
 DETECTIONS = "vision_msgs/msg/Detection3DArray"
 MARKERS = "visualization_msgs/msg/MarkerArray"
@@ -200,3 +200,28 @@ def marker_array(
             )
         )  # fmt: skip
     return _types()[MARKERS](markers=markers)
+
+
+def frame_messages(watched: Any, period_ns: int = 33_333_333) -> tuple[int, Any, Any]:
+    """``(stamp_ns, Detection3DArray, MarkerArray)`` of one `rgbd_rbf.tracking.WatchedFrame`.
+
+    Stamped with the frame's header (the input depth image's stamp and frame id); a frame
+    without one (a folder of files) is stamped ``index × period_ns`` in frame ``camera``.
+    What ``watch --record`` writes and the live node publishes.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.tracking import FrameHeader, WatchedFrame
+    >>> w = WatchedFrame(0, "t", [], [], np.zeros((1, 1), np.int32), None,
+    ...                  header=FrameHeader(5, "cam"))
+    >>> stamp, det, markers = frame_messages(w)
+    >>> stamp, det.header.frame_id, len(markers.markers)
+    (5, 'cam', 1)
+    """
+    head = watched.header
+    stamp = head.stamp_ns if head is not None else watched.index * period_ns
+    frame_id = head.frame_id if head is not None else "camera"
+    boxes = [obj.box() for obj in watched.objects]
+    detections = detection_array(stamp, frame_id, watched.objects, watched.track_ids, boxes)
+    markers = marker_array(stamp, frame_id, watched.track_ids, boxes, watched.fused_labels)
+    return stamp, detections, markers

@@ -8,7 +8,7 @@ from types import TracebackType
 from typing import Any
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.ros.messages import DETECTIONS, MARKERS, detection_array, marker_array
+from rgbd_rbf.ros.messages import DETECTIONS, MARKERS, frame_messages
 from rgbd_rbf.ros.typestore import detection_typestore
 
 __all__ = ["DETECTIONS_TOPIC", "MARKERS_TOPIC", "STORAGES", "DetectionRecorder"]
@@ -110,12 +110,7 @@ class DetectionRecorder:
         >>> rec.n_frames, msgs["/rgbd_rbf/markers"].markers[-1].text
         (1, '#7 {cup}')
         """
-        head = watched.header
-        stamp = head.stamp_ns if head is not None else watched.index * FOLDER_PERIOD_NS
-        frame_id = head.frame_id if head is not None else "camera"
-        boxes = [obj.box() for obj in watched.objects]
-        detections = detection_array(stamp, frame_id, watched.objects, watched.track_ids, boxes)
-        markers = marker_array(stamp, frame_id, watched.track_ids, boxes, watched.fused_labels)
+        stamp, detections, markers = frame_messages(watched, FOLDER_PERIOD_NS)
         for topic, msg in ((DETECTIONS_TOPIC, detections), (MARKERS_TOPIC, markers)):
             data = self.store.serialize_cdr(msg, msg.__msgtype__)
             self._writer.write(self._conns[topic], stamp, data)
