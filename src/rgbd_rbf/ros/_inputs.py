@@ -20,12 +20,14 @@ import numpy as np
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import CameraIntrinsics, Frame
-from rgbd_rbf.io._compressed import COMPRESSED_IMAGE, compressed_color, compressed_depth
-from rgbd_rbf.io._rosmsg import (
+from rgbd_rbf.io.ros_messages import (
     CAMERA_INFO,
+    COMPRESSED_IMAGE,
     IMAGE,
     camera_field,
     color_rgb,
+    compressed_color,
+    compressed_depth,
     depth_metres,
     intrinsics_from_camera_info,
 )

@@ -14,9 +14,9 @@ import numpy as np
 
 from rgbd_rbf.errors import InputError, ModelFileError
 from rgbd_rbf.io import Frame
-from rgbd_rbf.pipeline import MODES, FrameRecognizer
+from rgbd_rbf.recognition.pipeline import MODES, FrameRecognizer
+from rgbd_rbf.recognition.tracking import FUSION_RULES, FrameHeader, Tracker, WatchedFrame, follow
 from rgbd_rbf.ros.messages import frame_messages
-from rgbd_rbf.tracking import FUSION_RULES, FrameHeader, Tracker, WatchedFrame, follow
 
 __all__ = ["LiveRecognition", "RecognitionSettings", "load_model"]
 
@@ -44,7 +44,7 @@ def load_model(path: str) -> tuple[Any, dict[str, str]]:
             "--ros-args -p model:=M)"
         )
     from rgbd_rbf.datasets.table import FeatureSettings
-    from rgbd_rbf.persistence import load_predictor_and_metadata
+    from rgbd_rbf.models.persistence import load_predictor_and_metadata
 
     model, metadata = load_predictor_and_metadata(path)
     features = metadata.get("features", {})
@@ -76,7 +76,7 @@ class RecognitionSettings:
     max_missed : int
         Frames an object may go unseen before its track closes.
     fusion_rule : str
-        Set fusion over a track's views (`rgbd_rbf.tracking.FUSION_RULES`).
+        Set fusion over a track's views (`rgbd_rbf.recognition.tracking.FUSION_RULES`).
     """
 
     model: str

@@ -16,9 +16,9 @@ from typing import Any
 import numpy as np
 
 from rgbd_rbf.features.box import OrientedBox
+from rgbd_rbf.geometry.quaternions import quaternion_to_matrix
+from rgbd_rbf.recognition.tracking import Tracker
 from rgbd_rbf.ros.messages import detection_array, marker_array
-from rgbd_rbf.rotations import quaternion_to_matrix
-from rgbd_rbf.tracking import Tracker
 
 __all__ = ["WorldFusion", "WorldObject"]
 
@@ -65,7 +65,8 @@ class WorldFusion:
     classes : sequence of str
         The recognizers' model classes (columns of the sets).
     gate, max_missed, rule
-        As `rgbd_rbf.tracking.Tracker` (``max_missed`` counts received arrays, all robots).
+        As `rgbd_rbf.recognition.tracking.Tracker` (``max_missed`` counts the arrays received,
+        of all robots).
 
     Examples
     --------

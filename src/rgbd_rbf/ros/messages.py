@@ -203,7 +203,9 @@ def marker_array(
 
 
 def frame_messages(watched: Any, period_ns: int = 33_333_333) -> tuple[int, Any, Any]:
-    """``(stamp_ns, Detection3DArray, MarkerArray)`` of one `rgbd_rbf.tracking.WatchedFrame`.
+    """Return ``(stamp_ns, Detection3DArray, MarkerArray)`` of one watched frame.
+
+    ``watched`` is a `rgbd_rbf.recognition.tracking.WatchedFrame`.
 
     Stamped with the frame's header (the input depth image's stamp and frame id); a frame
     without one (a folder of files) is stamped ``index × period_ns`` in frame ``camera``.
@@ -211,7 +213,7 @@ def frame_messages(watched: Any, period_ns: int = 33_333_333) -> tuple[int, Any,
 
     Examples
     --------
-    >>> from rgbd_rbf.tracking import FrameHeader, WatchedFrame
+    >>> from rgbd_rbf.recognition.tracking import FrameHeader, WatchedFrame
     >>> w = WatchedFrame(0, "t", [], [], np.zeros((1, 1), np.int32), None,
     ...                  header=FrameHeader(5, "cam"))
     >>> stamp, det, markers = frame_messages(w)

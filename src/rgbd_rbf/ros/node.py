@@ -27,6 +27,7 @@ from typing import Any
 
 from rgbd_rbf.errors import InputError, RGBDRBFError
 from rgbd_rbf.io import TransformBuffer
+from rgbd_rbf.recognition.tracking import FrameHeader
 from rgbd_rbf.ros._inputs import (
     CAMERA_INFO,
     COMPRESSED_IMAGE,
@@ -42,7 +43,6 @@ from rgbd_rbf.ros._rclpy import Ros
 from rgbd_rbf.ros._recognition import LiveRecognition, RecognitionSettings
 from rgbd_rbf.ros.messages import DETECTIONS, MARKERS
 from rgbd_rbf.ros.typestore import detection_typestore
-from rgbd_rbf.tracking import FrameHeader
 
 __all__ = ["NODE_NAME", "PARAMETERS", "RecognizerNode", "run_node"]
 
