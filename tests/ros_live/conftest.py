@@ -18,6 +18,8 @@ from collections.abc import Iterator
 import pytest
 from _live import SKIP_REASON, NodeProcess, Observer
 
+from rgbd_rbf.ros import fastdds_profile
+
 # rclpy's rosidl_generator_py imports lark-parser 0.12, which imports the deprecated sre_parse
 # and sre_constants: imported once here with that one warning silenced (warnings are errors)
 try:
@@ -44,9 +46,12 @@ def pytest_collectreport(report: pytest.CollectReport) -> None:
 @pytest.fixture(scope="module")
 def ros_domain() -> Iterator[dict[str, str]]:
     """The environment of this module's processes: loopback discovery, a random domain."""
-    saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
+    keys = ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE")
+    saved = {k: os.environ.get(k) for k in keys}
     os.environ["ROS_DOMAIN_ID"] = str(random.randint(1, 101))
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    # whole frames in shared memory, quick resends: a loaded machine loses no frame for seconds
+    os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(fastdds_profile())
     yield dict(os.environ)
     for key, value in saved.items():
         if value is None:

@@ -1,8 +1,8 @@
 """``rgbd-rbf node`` given bad messages: it stays up, says so once, and answers the next frame.
 
-Each case sends its bad message three times within a second, then a good frame (the shipped
-desk_1 frame 25): the node logs one line naming the topic and the problem (the warning is
-throttled per topic and problem), and answers the good frame.
+Each case sends its bad message three times within a second, waits a second, then sends a
+good frame (the shipped desk_1 frame 25): the node logs one line naming the topic and the
+problem (the warning is throttled per topic and problem), and answers the good frame.
 """
 
 from __future__ import annotations
@@ -93,6 +93,8 @@ def _send(camera: Camera, bad) -> None:
     for _ in range(REPEATS):
         bad(time.time_ns())
         camera.observer.spin_until(lambda: False, 0.2)
+    # past the node's wait for a late CameraInfo or /tf (tf_timeout, 0.5 s)
+    camera.observer.spin_until(lambda: False, 1.0)
 
 
 def _check(node, camera: Camera, bad, words: tuple[str, ...]) -> None:

@@ -254,6 +254,8 @@ class RecognizerNode:
                 self.warn(self.camera.topics["depth"], _kind(err), err)
 
     def _answer(self, depth: Stamped, color: Stamped, recognition: LiveRecognition) -> None:
+        # a driver's first CameraInfo may come a moment after its first images
+        self._wait_for(lambda: self.camera.intrinsics is not None)
         frame = frame_of(self.camera, depth, color)
         header = FrameHeader(depth.stamp_ns, depth.frame_id)
         fixed = recognition.settings.fixed_frame
@@ -263,6 +265,11 @@ class RecognizerNode:
         self.pub_detections.publish(self._bytes(detections))
         self.pub_markers.publish(self._bytes(markers))
         self.monitor.published(time.time_ns() / 1e9 - depth.stamp_ns / 1e9)
+
+    def _wait_for(self, ready: Any) -> None:
+        deadline = time.monotonic() + float(self.params["tf_timeout"])
+        while not ready() and time.monotonic() < deadline and not self.ros.stop.is_set():
+            time.sleep(0.005)
 
     def _pose(self, fixed: str, depth: Stamped) -> Any:
         """``cam2world`` at the image's stamp, waiting up to ``tf_timeout`` for /tf to come."""
