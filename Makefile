@@ -12,7 +12,7 @@ ROS_VENV ?= .venv-ros
 ROS_BIN := $(ROS_VENV)/bin
 ROS_STAMP := $(ROS_VENV)/.installed
 ROS_DEFINITIONS := $(wildcard src/rgbd_rbf/ros/msg/*/*)
-ROS_ENV = ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST \
+ROS_ENV = ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RGBD_RBF_ROS_TESTS=required \
 	ROS_DOMAIN_ID=$$($(ROS_BIN)/python -c 'import random; print(random.randint(1, 101))')
 
 .PHONY: demo test lint bench clean ros test-ros
