@@ -12,6 +12,7 @@ nearest in time within ``slop`` seconds.
 
 from __future__ import annotations
 
+import struct
 from collections import deque
 from dataclasses import dataclass
 from typing import Any
@@ -42,6 +43,7 @@ __all__ = [
     "Stamped",
     "decode",
     "frame_of",
+    "header_of",
     "stamp_ns",
 ]
 
@@ -82,9 +84,38 @@ def decode(raw: bytes, msgtype: str, topic: str) -> Any:
         ) from err
 
 
-def _stamped(raw: bytes, msgtype: str, topic: str) -> tuple[Stamped, Any]:
-    msg = decode(raw, msgtype, topic)
-    return Stamped(stamp_ns(msg.header), str(msg.header.frame_id), msgtype, raw), msg
+def header_of(raw: bytes) -> tuple[int, str] | None:
+    r"""Return ``(stamp_ns, frame_id)`` of a message that starts with a ``std_msgs/Header``.
+
+    Reads 16 bytes and the frame id instead of deserializing a whole image (twice per frame
+    otherwise). None when the bytes do not hold a plausible header: decode them then.
+
+    Examples
+    --------
+    >>> raw = b"\x00\x01\x00\x00" + (5).to_bytes(4, "little") + (7).to_bytes(4, "little")
+    >>> header_of(raw + (4).to_bytes(4, "little") + b"cam\x00")
+    (5000000007, 'cam')
+    """
+    if len(raw) < 16 or raw[0] != 0 or raw[1] not in (0, 1):
+        return None
+    order = "<" if raw[1] == 1 else ">"  # CDR_LE / CDR_BE encapsulation
+    sec, nanosec, length = struct.unpack_from(f"{order}iII", raw, 4)
+    text = raw[16 : 16 + length]
+    if length == 0 or len(text) != length or text[-1] != 0 or nanosec >= 1_000_000_000:
+        return None
+    try:
+        frame_id = text[:-1].decode("utf-8")
+    except UnicodeDecodeError:
+        return None
+    return sec * 1_000_000_000 + nanosec, frame_id
+
+
+def _stamped(raw: bytes, msgtype: str, topic: str) -> Stamped:
+    head = header_of(raw)
+    if head is None:  # decode the whole message: it says what is wrong with it
+        msg = decode(raw, msgtype, topic)
+        head = stamp_ns(msg.header), str(msg.header.frame_id)
+    return Stamped(head[0], head[1], msgtype, raw)
 
 
 class CameraInput:
@@ -149,7 +180,7 @@ class CameraInput:
 
     def stamped(self, raw: bytes, msgtype: str, kind: str) -> Stamped:
         """Read only the header of a received image (``kind`` "depth" or "color")."""
-        return _stamped(raw, msgtype, self.topics[kind])[0]
+        return _stamped(raw, msgtype, self.topics[kind])
 
 
 def frame_of(cam: CameraInput, depth: Stamped, color: Stamped | None) -> Frame:

@@ -17,7 +17,7 @@ import numpy as np
 from rgbd_rbf.ros.messages import header
 from rgbd_rbf.ros.typestore import detection_typestore
 
-__all__ = ["DIAGNOSTIC_ARRAY", "NodeMonitor", "Throttle", "diagnostic_array"]
+__all__ = ["DIAGNOSTIC_ARRAY", "NodeMonitor", "SequenceGaps", "Throttle", "diagnostic_array"]
 
 DIAGNOSTIC_ARRAY = "diagnostic_msgs/msg/DiagnosticArray"
 
@@ -52,6 +52,32 @@ class Throttle:
         return True
 
 
+class SequenceGaps:
+    """Messages a subscription never saw: gaps in the publisher's sequence numbers.
+
+    With queue depth 1 DDS keeps only the newest message while the node is busy; the ones it
+    overwrote show as gaps in ``publication_sequence_number``. A number that does not grow
+    (another publisher, a restarted driver) starts the count again.
+
+    Examples
+    --------
+    >>> gaps = SequenceGaps()
+    >>> [gaps.add(n) for n in (1, 2, 5, 6, 1, 3)]
+    [0, 0, 2, 0, 0, 1]
+    """
+
+    def __init__(self) -> None:
+        self.last: int | None = None
+
+    def add(self, number: int | None) -> int:
+        """Take a message's sequence number; return how many were missed before it."""
+        if number is None:
+            return 0
+        missed = 0 if self.last is None or number <= self.last else number - self.last - 1
+        self.last = number
+        return missed
+
+
 class NodeMonitor:
     """Counters and a bounded latency window; the per-second rates.
 
@@ -76,13 +102,14 @@ class NodeMonitor:
 
     def __init__(self, window: int = 300) -> None:
         self.latencies: deque[float] = deque(maxlen=window)
+        self.pipeline: deque[float] = deque(maxlen=window)
         self.n_in = self.n_out = self.n_dropped = self.n_bad = 0
         self.since = monotonic()
         self._last = (self.since, 0, 0)
 
-    def received(self) -> None:
-        """Count a colour/depth pair that reached the node."""
-        self.n_in += 1
+    def received(self, n: int = 1) -> None:
+        """Count input frames: pairs that reached the node, or ones DDS dropped before."""
+        self.n_in += n
 
     def dropped(self, n: int = 1) -> None:
         """Count frames dropped unanswered (a newer one arrived first, or no partner came)."""
@@ -92,10 +119,15 @@ class NodeMonitor:
         """Count a bad message, skipped."""
         self.n_bad += 1
 
-    def published(self, latency: float) -> None:
-        """Count detections sent ``latency`` seconds after their input's stamp."""
+    def published(self, latency: float, pipeline: float = np.nan) -> None:
+        """Count detections sent ``latency`` s after their input's stamp, ``pipeline`` s of work.
+
+        ``pipeline`` is the node's own time on the frame: decoding, recognition, tracking and
+        the messages (what the latency cannot go below).
+        """
         self.n_out += 1
         self.latencies.append(latency)
+        self.pipeline.append(pipeline)
 
     def figures(self, now: float | None = None) -> dict[str, float]:
         """Rates since the last call, totals, and latency percentiles (ms) of the window."""
@@ -103,8 +135,8 @@ class NodeMonitor:
         t0, in0, out0 = self._last
         span = max(now - t0, 1e-9)
         self._last = (now, self.n_in, self.n_out)
-        lat = np.asarray(self.latencies, dtype=np.float64) * 1e3
-        p50, p95 = np.percentile(lat, [50, 95]) if lat.size else (np.nan, np.nan)
+        p50, p95 = _percentiles(self.latencies)
+        w50, w95 = _percentiles(self.pipeline)
         return {
             "input_hz": (self.n_in - in0) / span,
             "output_hz": (self.n_out - out0) / span,
@@ -114,7 +146,19 @@ class NodeMonitor:
             "bad_messages": self.n_bad,
             "latency_p50_ms": float(p50),
             "latency_p95_ms": float(p95),
+            "pipeline_p50_ms": float(w50),
+            "pipeline_p95_ms": float(w95),
         }
+
+
+def _percentiles(seconds: deque[float]) -> tuple[float, float]:
+    """p50 and p95 in milliseconds (NaN when empty)."""
+    ms = np.asarray(seconds, dtype=np.float64) * 1e3
+    ms = ms[np.isfinite(ms)]
+    if not ms.size:
+        return np.nan, np.nan
+    p50, p95 = np.percentile(ms, [50, 95])
+    return float(p50), float(p95)
 
 
 def _value(v: float) -> str:

@@ -38,7 +38,13 @@ from rgbd_rbf.ros._inputs import (
     decode,
     frame_of,
 )
-from rgbd_rbf.ros._monitor import DIAGNOSTIC_ARRAY, NodeMonitor, Throttle, diagnostic_array
+from rgbd_rbf.ros._monitor import (
+    DIAGNOSTIC_ARRAY,
+    NodeMonitor,
+    SequenceGaps,
+    Throttle,
+    diagnostic_array,
+)
 from rgbd_rbf.ros._rclpy import Ros
 from rgbd_rbf.ros._recognition import LiveRecognition, RecognitionSettings
 from rgbd_rbf.ros.messages import DETECTIONS, MARKERS
@@ -66,6 +72,7 @@ PARAMETERS: dict[str, Any] = {
     "color_transport": "raw",
     "depth_transport": "raw",
     "tf_timeout": 0.5,
+    "max_age": 0.01,
 }
 _READ_ONLY = (
     "queue_size", "sync_queue_size", "slop", "depth_units_per_metre", "reliability",
@@ -99,6 +106,8 @@ class RecognizerNode:
         self.lock = threading.Lock()
         self.ready = threading.Condition(self.lock)
         self.slot: tuple[Stamped, Stamped] | None = None
+        self.arrived = 0.0  # when the pair in the slot arrived (monotonic seconds)
+        self.period = 0.0  # running estimate of the time between pairs, seconds
         self.pairer = StampPairer(float(p["slop"]), int(p["sync_queue_size"]))
         self.store = detection_typestore()
         self._subscribe(p)
@@ -150,7 +159,14 @@ class RecognizerNode:
             self.ros.node.get_logger().warning(f"skipped: {err}")
 
     def _on_depth(self, msgtype: str) -> Any:
-        def callback(raw: bytes) -> None:
+        gaps = SequenceGaps()
+
+        def callback(raw: bytes, info: dict[str, Any]) -> None:
+            missed = gaps.add(info.get("publication_sequence_number"))
+            if missed:  # overwritten in the queue of depth 1 while the node was busy
+                with self.lock:
+                    self.monitor.received(missed)
+                    self.monitor.dropped(missed)
             try:
                 stamped = self.camera.stamped(raw, msgtype, "depth")
             except InputError as err:
@@ -193,11 +209,15 @@ class RecognizerNode:
         """Put a new pair in the slot; a pair still waiting there is dropped."""
         if pair is None:
             return
+        now = time.monotonic()
         with self.lock:
             self.monitor.received()
             if self.slot is not None:
                 self.monitor.dropped()
-            self.slot = pair
+            if self.arrived:
+                gap = min(now - self.arrived, 1.0)
+                self.period = gap if not self.period else 0.9 * self.period + 0.1 * gap
+            self.slot, self.arrived = pair, now
             self.ready.notify()
 
     def _on_parameters(self, params: Sequence[Any]) -> Any:
@@ -209,14 +229,14 @@ class RecognizerNode:
             return SetParametersResult(
                 successful=False, reason=f"{fixed} are read at start only: restart the node"
             )
-        if not set(changed) & set(_RECOGNITION):
-            return SetParametersResult(successful=True)
         proposed = {**self.params, **changed}
-        try:
-            recognition = LiveRecognition(self._settings(proposed))
-        except (RGBDRBFError, OSError, ValueError, TypeError) as err:
-            self.ros.node.get_logger().error(f"parameters {sorted(changed)} refused: {err}")
-            return SetParametersResult(successful=False, reason=str(err))
+        recognition = self.recognition
+        if set(changed) & set(_RECOGNITION):  # a new model, tracker and recognizer, swapped
+            try:
+                recognition = LiveRecognition(self._settings(proposed))
+            except (RGBDRBFError, OSError, ValueError, TypeError) as err:
+                self.ros.node.get_logger().error(f"parameters {sorted(changed)} refused: {err}")
+                return SetParametersResult(successful=False, reason=str(err))
         with self.lock:
             self.recognition, self.params = recognition, proposed
         self.ros.node.get_logger().info(f"parameters {sorted(changed)} in force")
@@ -234,12 +254,29 @@ class RecognizerNode:
         return bytes(self.store.serialize_cdr(msg, msg.__msgtype__))
 
     def _take(self) -> tuple[tuple[Stamped, Stamped], LiveRecognition] | None:
+        """Return the next pair to answer (a fresh one) and the recognition in force.
+
+        A pair that waited in the slot longer than ``max_age`` while the pipeline was busy is
+        stale: the worker waits up to one input period (at most 0.2 s) for a newer one, which
+        replaces it (the old one is counted as dropped); if none comes, it answers the old one.
+        Latency then stays near the pipeline's own time, at the cost of a little idle time.
+        """
         with self.ready:
             while self.slot is None:
                 if self.ros.stop.is_set():
                     return None
                 self.ready.wait(timeout=0.1)
+            stale = self.slot
+            if time.monotonic() - self.arrived > float(self.params["max_age"]):
+                deadline = time.monotonic() + min(self.period or 0.2, 0.2)
+                while self.slot is stale and not self.ros.stop.is_set():
+                    left = deadline - time.monotonic()
+                    if left <= 0:
+                        break
+                    self.ready.wait(timeout=left)
             pair, self.slot = self.slot, None
+            if pair is None:  # only at shutdown
+                return None
             return pair, self.recognition
 
     def _work(self) -> None:
@@ -256,6 +293,7 @@ class RecognizerNode:
     def _answer(self, depth: Stamped, color: Stamped, recognition: LiveRecognition) -> None:
         # a driver's first CameraInfo may come a moment after its first images
         self._wait_for(lambda: self.camera.intrinsics is not None)
+        started = time.perf_counter()
         frame = frame_of(self.camera, depth, color)
         header = FrameHeader(depth.stamp_ns, depth.frame_id)
         fixed = recognition.settings.fixed_frame
@@ -264,7 +302,9 @@ class RecognizerNode:
         _, detections, markers = recognition.step(frame, header)
         self.pub_detections.publish(self._bytes(detections))
         self.pub_markers.publish(self._bytes(markers))
-        self.monitor.published(time.time_ns() / 1e9 - depth.stamp_ns / 1e9)
+        self.monitor.published(
+            (time.time_ns() - depth.stamp_ns) / 1e9, time.perf_counter() - started
+        )
 
     def _wait_for(self, ready: Any) -> None:
         deadline = time.monotonic() + float(self.params["tf_timeout"])
