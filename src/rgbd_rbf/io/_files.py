@@ -1,4 +1,4 @@
-"""Small file helpers shared by the readers and writers of :mod:`rgbd_rbf.io`."""
+"""Small file functions shared by the readers and writers of :mod:`rgbd_rbf.io`."""
 
 from __future__ import annotations
 
@@ -8,7 +8,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import BinaryIO
 
-__all__ = ["atomic_write", "check_readable"]
+from .._runtime.limits import check_readable
+
+__all__ = ["atomic_write", "check_readable"]  # check_readable: rgbd_rbf._runtime.limits
 
 
 def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], object]) -> Path:
@@ -70,19 +72,3 @@ def _create_temporary(target: Path) -> tuple[int, str]:
         except FileExistsError:
             continue
     raise FileExistsError(f"{target.parent}: no free temporary name for {target.name}")
-
-
-def check_readable(path: str | os.PathLike[str]) -> Path:
-    """Return ``path`` as a :class:`~pathlib.Path`, or raise ``FileNotFoundError`` naming it.
-
-    Examples
-    --------
-    >>> check_readable("/no/such/file.pcd")
-    Traceback (most recent call last):
-    ...
-    FileNotFoundError: /no/such/file.pcd: no such file
-    """
-    p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"{p}: no such file")
-    return p

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from .._runtime.limits import check_nesting, check_range
 from ..errors import FileFormatError, InputError
 from ._files import atomic_write, check_readable
 
@@ -71,8 +72,10 @@ class CameraIntrinsics:
     def __post_init__(self) -> None:
         for name in ("fx", "fy"):
             _check_number(name, getattr(self, name), positive=True)
+            check_range("focal length", getattr(self, name), f"CameraIntrinsics: {name}")
         for name in ("cx", "cy"):
             _check_number(name, getattr(self, name), positive=False)
+            check_range("principal point", getattr(self, name), f"CameraIntrinsics: {name}")
         for name in ("width", "height"):
             value = getattr(self, name)
             if value is not None and (
@@ -81,6 +84,8 @@ class CameraIntrinsics:
                 raise InputError(
                     f"CameraIntrinsics: {name} must be a positive integer or None, got {value!r}"
                 )
+            if value is not None:
+                check_range("image size", value, f"CameraIntrinsics: {name}")
 
     @property
     def matrix(self) -> np.ndarray:
@@ -110,6 +115,9 @@ def _check_number(name: str, value: object, *, positive: bool) -> None:
         need = "a finite number > 0" if positive else "a finite number"
         raise InputError(f"CameraIntrinsics: {name} must be {need}, got {value!r}")
 
+
+#: The largest intrinsics JSON file read (bytes): a camera rig of many cameras is kilobytes.
+MAX_INTRINSICS_BYTES = 16 << 20
 
 #: Kinect v1 / OpenNI default calibration (PrimeSense), 640×480. mOSD and PCL's scene fit it
 #: exactly (``../shared/data/README.md``).
@@ -172,7 +180,7 @@ def resolve_intrinsics(
         return preset
     path = Path(spec)
     path = path if path.is_absolute() or base is None else base / path
-    if not path.is_file():
+    if not os.path.lexists(path):
         raise FileNotFoundError(
             f"{path}: no such file (intrinsics are a preset: {', '.join(INTRINSICS_PRESETS)}; "
             "or a JSON file)"
@@ -214,9 +222,11 @@ def read_intrinsics(path: str | os.PathLike[str]) -> CameraIntrinsics:
     >>> read_intrinsics(p)
     CameraIntrinsics(fx=525.0, fy=525.0, cx=319.5, cy=239.5, width=640, height=480)
     """
-    p = check_readable(path)
+    p = check_readable(path, what="an intrinsics JSON file", max_bytes=MAX_INTRINSICS_BYTES)
     try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
+        text = p.read_text(encoding="utf-8")
+        check_nesting(text, p)  # json recurses once per level: a deep one is a RecursionError
+        doc = json.loads(text)
     except (UnicodeDecodeError, json.JSONDecodeError) as err:
         raise FileFormatError(p, f"not a JSON intrinsics file: {err}") from err
     if not isinstance(doc, dict):

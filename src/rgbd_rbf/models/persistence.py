@@ -47,6 +47,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rgbd_rbf._runtime.limits import check_nesting, check_readable
 from rgbd_rbf._version import __version__
 from rgbd_rbf.errors import InputError, ModelFileError
 from rgbd_rbf.models._header import build_state
@@ -83,6 +84,9 @@ _CORRUPT_FILE_ERRORS = (
 # A model's members unpack to about the file's size (np.savez stores them); compressed
 # arrays of real nodes shrink a little. More than this is a damaged size or a zip bomb.
 _MAX_INFLATION = 16
+#: The largest model file read (bytes): a model is read whole, and real ones are kilobytes to
+#: a few megabytes (300 classes of 10,000 nodes would be about 0.3 GB); more is not a model.
+MAX_MODEL_BYTES = 1 << 30
 _INFLATION_SLACK = 4 << 20
 _HEADER_KEYS = {
     "format", "format_version", "library_version", "estimator", "params", "classes",
@@ -217,6 +221,7 @@ def load_model(path: str | PathLike[str]) -> RBFSetClassifier:
 def _read_file(path: str | PathLike[str]) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """Read and check the header, then every array of a model file."""
     try:
+        check_readable(path, what="a model file", max_bytes=MAX_MODEL_BYTES, error=ModelFileError)
         with open(path, "rb") as fh:  # opened here so that it is closed whatever happens
             size = os.fstat(fh.fileno()).st_size
             if size >= 4 and fh.read(4) != b"PK\x03\x04":
@@ -294,7 +299,9 @@ def _read_header(path: str | PathLike[str], raw: np.ndarray) -> dict[str, Any]:
     """Decode and check the header's format entries."""
     if raw.dtype != np.uint8 or raw.ndim != 1:
         raise ModelFileError(path, "the 'header' entry is not a uint8 JSON string")
-    header = json.loads(raw.tobytes().decode("utf-8"))
+    text = raw.tobytes().decode("utf-8")
+    check_nesting(text, path, error=ModelFileError)  # json recurses once per level
+    header = json.loads(text)
     if not isinstance(header, dict) or header.get("format") != FORMAT_NAME:
         raise ModelFileError(path, f"not an rgbd-rbf model file (format is not {FORMAT_NAME!r})")
     version = header.get("format_version")
