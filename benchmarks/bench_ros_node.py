@@ -47,6 +47,7 @@ DESK = Path("uw-scenes-v1/rgbd-dataset/desk/desk_1")
 FRAMES = (25, 29, 61, 65)
 UW_K = (570.3, 570.3, 319.0, 239.0)
 BLOCK = 5000
+MARGIN_MS = 10.0  # the target: p95 latency ≤ the pipeline's own p95 time + this
 
 
 def _environment() -> dict[str, str]:
@@ -248,8 +249,9 @@ def _write(args: argparse.Namespace, blocks: list[dict], seconds: float) -> None
         "dropped": blocks[-1]["node_dropped_total"],
         "latency_p95_ms_worst_block": latency_p95,
         "pipeline_p95_ms_worst_block": pipeline_p95,
-        "target_latency_p95_ms": round(pipeline_p95 + 10.0, 1),
-        "latency_target_met": bool(latency_p95 <= pipeline_p95 + 10.0),
+        "target_margin_ms": MARGIN_MS,
+        "target_latency_p95_ms": round(pipeline_p95 + MARGIN_MS, 1),
+        "latency_target_met": bool(latency_p95 <= pipeline_p95 + MARGIN_MS),
         "rss_mib_first_last": [rss[0], rss[-1]],
         "rss_growth_mib": round(rss[-1] - rss[0], 1),
         "load_average_at_end": [round(v, 2) for v in os.getloadavg()],

@@ -44,7 +44,7 @@ DERIVED_OPS: dict[str, Callable[[list[float]], float]] = {
     "mean": lambda values: sum(values) / len(values),
 }
 #: words with a digit that are names, not figures (the digit scan of the tests allows them)
-LABEL_WORDS = ("top-1", "1-NN", "p90", "p50", "p99")
+LABEL_WORDS = ("top-1", "1-NN", "p90", "p50", "p95", "p99")
 
 
 # --- reading JSON with provenance -------------------------------------------------------------
@@ -636,6 +636,56 @@ def headline_soak(watch_jit: Node, watch_compiled: Node, library: Node) -> list[
     ]
 
 
+def _p50_p95(node: Node) -> str:
+    return f"{fig(node['p50'], 1)} / {fig(node['p95'], 1)}"
+
+
+ROS_NODE_BLOCKS: list[Column] = [
+    ("input frames from", lambda b: count(b["first_frame"])),
+    ("input frames", lambda b: count(b["frames_in"])),
+    ("answers / s", lambda b: fig(b["output_hz"], 2)),
+    ("latency p50 / p95, ms", lambda b: _p50_p95(b["latency_ms"])),
+    ("node's own time p50 / p95, ms", lambda b: _p50_p95(b["node_pipeline_ms"])),
+    ("dropped so far", lambda b: count(b["node_dropped_total"])),
+    ("node resident MiB", lambda b: fig(b["rss_mib"], 1)),
+]
+
+
+def render_ros_node(data: Node) -> str:
+    met = "met" if data["latency_target_met"].value else "not met"
+    return paragraphs(
+        f"`rgbd-rbf node` pinned to one core, fed {count(data['frames_in'])} real frames (the "
+        f"shipped desk frames in turn) at {fig(data['input_hz'], 0)} Hz over DDS on the "
+        f"loopback: {count(data['answers'])} answered in {fig(data['seconds'], 0)} s "
+        f"({fig(data['output_hz'], 2)} per second), {count(data['dropped'])} dropped, none "
+        "queued. Latency is the arrival of `detections` at a subscriber minus the input's "
+        "stamp; the node's own time per frame (decoding, recognition, tracking, messages) is "
+        "what it reports on `/diagnostics`. Target: p95 latency ≤ the node's own p95 + "
+        f"{fig(data['target_margin_ms'], 0)} ms, here {fig(data['target_latency_p95_ms'], 1)} ms "
+        f"against {fig(data['latency_p95_ms_worst_block'], 1)} ms in the worst block: {met}. "
+        "Resident "
+        f"memory {fig(data['rss_mib_first_last'][0], 1)} → "
+        f"{fig(data['rss_mib_first_last'][1], 1)} MiB; load average at the end "
+        f"{fig(data['load_average_at_end'][0], 1)} on {count(data['cpus'])} cores.",
+        table_of(data["blocks"], ROS_NODE_BLOCKS),
+    )
+
+
+def headline_ros_node(data: Node) -> list[Row]:
+    return [
+        Row(
+            f"`rgbd-rbf node` on one core, {fig(data['input_hz'], 0)} Hz camera, "
+            f"{count(data['frames_in'])} frames",
+            f"{fig(data['output_hz'], 2)} answers/s, p95 latency "
+            f"{fig(data['latency_p95_ms_worst_block'], 1)} ms (own time p95 "
+            f"{fig(data['pipeline_p95_ms_worst_block'], 1)} ms)",
+            f"memory {fig(data['rss_mib_first_last'][0], 0)} → "
+            f"{fig(data['rss_mib_first_last'][1], 0)} MiB, load "
+            f"{fig(data['load_average_at_end'][0], 1)}",
+        )
+    ]
+
+
 SECTIONS: list[Section] = [
     Section(
         "Label sets on every rotation of the honest split",
@@ -683,6 +733,13 @@ SECTIONS: list[Section] = [
         "python benchmarks/soak.py --frames 100000 --source shared",
         render_soak,
         headline_soak,
+    ),
+    Section(
+        "The live node under a camera stream",
+        ("bench_ros_node.json",),
+        "nice -n 10 .venv-ros/bin/python benchmarks/bench_ros_node.py",
+        render_ros_node,
+        headline_ros_node,
     ),
     Section(
         "Several views and unknown objects",
