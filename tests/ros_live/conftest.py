@@ -30,17 +30,30 @@ except ImportError:  # no ROS here: the modules skip
     pass
 
 
+_SKIPPED: list[str] = []
+
+
+def _required() -> bool:
+    return os.environ.get("RGBD_RBF_ROS_TESTS") == "required"
+
+
 def pytest_runtest_logreport(report: pytest.TestReport) -> None:
-    """In the ROS run a skipped test fails: every test here must run there."""
-    if report.skipped and os.environ.get("RGBD_RBF_ROS_TESTS") == "required":
-        report.outcome = "failed"
-        report.longrepr = f"skipped in the ROS run, where nothing may skip: {report.longrepr}"
+    """Note every skipped test: in the ROS run nothing here may skip."""
+    if report.skipped and _required():
+        _SKIPPED.append(report.nodeid)
 
 
 def pytest_collectreport(report: pytest.CollectReport) -> None:
-    """A module skipped at import (no rclpy) fails the ROS run too."""
-    if report.skipped and os.environ.get("RGBD_RBF_ROS_TESTS") == "required":
-        report.outcome = "failed"
+    """Note a module skipped at import (no rclpy)."""
+    if report.skipped and _required():
+        _SKIPPED.append(report.nodeid)
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    """The ROS run fails when anything skipped (`make test-ros` sets RGBD_RBF_ROS_TESTS)."""
+    if _SKIPPED:
+        print(f"\nROS run: {len(_SKIPPED)} skipped, which fails it: {_SKIPPED}")
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
 
 
 @pytest.fixture(scope="module")
