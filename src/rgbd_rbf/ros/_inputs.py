@@ -50,12 +50,17 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Stamped:
-    """One received image: its header stamp (ns), frame id, type and undecoded bytes."""
+    """One received image: header stamp (ns), frame id, type, undecoded bytes, arrival.
+
+    ``received_ns`` is when DDS received it (wall clock, ns; 0 when unknown): while the node's
+    worker holds the interpreter, a message can wait before its callback runs.
+    """
 
     stamp_ns: int
     frame_id: str
     msgtype: str
     raw: bytes
+    received_ns: int = 0
 
 
 def stamp_ns(header: Any) -> int:
@@ -110,12 +115,12 @@ def header_of(raw: bytes) -> tuple[int, str] | None:
     return sec * 1_000_000_000 + nanosec, frame_id
 
 
-def _stamped(raw: bytes, msgtype: str, topic: str) -> Stamped:
+def _stamped(raw: bytes, msgtype: str, topic: str, received_ns: int) -> Stamped:
     head = header_of(raw)
     if head is None:  # decode the whole message: it says what is wrong with it
         msg = decode(raw, msgtype, topic)
         head = stamp_ns(msg.header), str(msg.header.frame_id)
-    return Stamped(head[0], head[1], msgtype, raw)
+    return Stamped(head[0], head[1], msgtype, raw, received_ns)
 
 
 class CameraInput:
@@ -178,9 +183,9 @@ class CameraInput:
         except InputError as err:
             raise InputError(f"{topic}: {err}") from err
 
-    def stamped(self, raw: bytes, msgtype: str, kind: str) -> Stamped:
+    def stamped(self, raw: bytes, msgtype: str, kind: str, received_ns: int = 0) -> Stamped:
         """Read only the header of a received image (``kind`` "depth" or "color")."""
-        return _stamped(raw, msgtype, self.topics[kind])
+        return _stamped(raw, msgtype, self.topics[kind], received_ns)
 
 
 def frame_of(cam: CameraInput, depth: Stamped, color: Stamped | None) -> Frame:

@@ -106,7 +106,7 @@ class RecognizerNode:
         self.lock = threading.Lock()
         self.ready = threading.Condition(self.lock)
         self.slot: tuple[Stamped, Stamped] | None = None
-        self.arrived = 0.0  # when the pair in the slot arrived (monotonic seconds)
+        self.arrived = 0.0  # when the pair in the slot arrived (wall clock, seconds)
         self.period = 0.0  # running estimate of the time between pairs, seconds
         self.pairer = StampPairer(float(p["slop"]), int(p["sync_queue_size"]))
         self.store = detection_typestore()
@@ -168,7 +168,7 @@ class RecognizerNode:
                     self.monitor.received(missed)
                     self.monitor.dropped(missed)
             try:
-                stamped = self.camera.stamped(raw, msgtype, "depth")
+                stamped = self.camera.stamped(raw, msgtype, "depth", _received(info))
             except InputError as err:
                 self.warn(self.camera.topics["depth"], "decode", err)
                 return
@@ -177,9 +177,9 @@ class RecognizerNode:
         return callback
 
     def _on_color(self, msgtype: str) -> Any:
-        def callback(raw: bytes) -> None:
+        def callback(raw: bytes, info: dict[str, Any]) -> None:
             try:
-                stamped = self.camera.stamped(raw, msgtype, "color")
+                stamped = self.camera.stamped(raw, msgtype, "color", _received(info))
             except InputError as err:
                 self.warn(self.camera.topics["color"], "decode", err)
                 return
@@ -209,13 +209,14 @@ class RecognizerNode:
         """Put a new pair in the slot; a pair still waiting there is dropped."""
         if pair is None:
             return
-        now = time.monotonic()
+        # the pair is whole when its later image arrived (DDS's time; now when unknown)
+        now = max(pair[0].received_ns, pair[1].received_ns) / 1e9 or time.time()
         with self.lock:
             self.monitor.received()
             if self.slot is not None:
                 self.monitor.dropped()
             if self.arrived:
-                gap = min(now - self.arrived, 1.0)
+                gap = min(max(now - self.arrived, 0.0), 1.0)
                 self.period = gap if not self.period else 0.9 * self.period + 0.1 * gap
             self.slot, self.arrived = pair, now
             self.ready.notify()
@@ -267,7 +268,7 @@ class RecognizerNode:
                     return None
                 self.ready.wait(timeout=0.1)
             stale = self.slot
-            if time.monotonic() - self.arrived > float(self.params["max_age"]):
+            if time.time() - self.arrived > float(self.params["max_age"]):
                 deadline = time.monotonic() + min(self.period or 0.2, 0.2)
                 while self.slot is stale and not self.ros.stop.is_set():
                     left = deadline - time.monotonic()
@@ -331,6 +332,11 @@ class RecognizerNode:
         with self.ready:
             self.ready.notify_all()
         self.worker.join(timeout=0.8)
+
+
+def _received(info: dict[str, Any]) -> int:
+    """When DDS received a message (wall clock, ns), 0 when the middleware does not say."""
+    return int(info.get("received_timestamp") or 0)
 
 
 def _kind(err: InputError) -> str:
