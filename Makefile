@@ -26,12 +26,17 @@ $(STAMP): pyproject.toml
 	$(BIN)/rgbd-rbf compile -q || echo "kernels not compiled ahead of time (no C compiler?): commands start slower" >&2
 	touch $(STAMP)
 
+# uv installs the ~120 wheels (most of them small ROS packages) with parallel downloads: about
+# 40 s where pip takes minutes; it reads the system's certificates (UV_NATIVE_TLS), as pip does.
+# The message packages and the compiled kernels are then built side by side.
 $(ROS_STAMP): pyproject.toml $(ROS_DEFINITIONS)
 	$(PYTHON) -m venv $(ROS_VENV)
-	$(ROS_BIN)/python -m pip install --quiet --upgrade pip
-	$(ROS_BIN)/python -m pip install --quiet -e ".[ros,ros-build]" "pytest>=8.0"
-	$(ROS_BIN)/python -m rgbd_rbf.ros.build_interfaces
-	$(ROS_BIN)/rgbd-rbf compile -q || echo "kernels not compiled ahead of time (no C compiler?): commands start slower" >&2
+	$(ROS_BIN)/python -m pip install --quiet "uv>=0.4"
+	UV_NATIVE_TLS=1 $(ROS_BIN)/uv pip install --quiet --python $(ROS_BIN)/python \
+		-e ".[ros,ros-build]" "pytest>=8.0"
+	$(ROS_BIN)/python -m rgbd_rbf.ros.build_interfaces & build=$$!; \
+	$(ROS_BIN)/rgbd-rbf compile -q || echo "kernels not compiled ahead of time (no C compiler?): commands start slower" >&2; \
+	wait $$build
 	touch $(ROS_STAMP)
 
 ros: $(ROS_STAMP)
