@@ -28,7 +28,6 @@ Run (about a minute on 2 cores)::
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -46,8 +45,17 @@ from rgbd_rbf.datasets import (
 from rgbd_rbf.evaluation.baselines import make_baselines
 from rgbd_rbf.evaluation.conformal import SplitConformalClassifier
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from select_preset import ROBUST_V1  # benchmarks/ is not a package
+# the robust preset before the nested selection of benchmarks/select_preset.py
+ROBUST_V1: dict[str, Any] = {
+    "shape_transform": "log",
+    "scaling": "standard",
+    "sigma_rule": "max-nn",
+    "combine": "sum-centre-distance",
+    "coverage": 0.97,
+    "calibration": "pooled",
+    "group_weights": "calibrated",
+    "relative_margin": 1.25,
+}
 
 # the previous robust preset, the one this ablation was made for (see the docstring)
 ROBUST = {**RBFSetClassifier().get_params(), **ROBUST_V1}
