@@ -19,9 +19,10 @@ Figures, per block of 5,000 input frames and overall:
   recognition, tracking, messages: "the pipeline's own time"), input and output rates, drops;
 * the node's resident memory (``/proc/<pid>/status`` VmRSS).
 
-Target (issue): p95 latency ≤ the pipeline's own p95 time per frame + 10 ms; the 30 Hz input
-held by dropping (output rate = what one core allows, no queue: latency does not grow); memory
-flat over the soak. Writes ``benchmarks/bench_ros_node.json``.
+Target (issue): p95 latency ≤ the pipeline's own p95 time per frame + 10 ms, judged per block
+(both p95 of the same block; the node's is over its last 300 answers); the 30 Hz input held by
+dropping (output rate = what one core allows, no queue: latency does not grow); memory flat
+over the soak. Writes ``benchmarks/bench_ros_node.json``.
 """
 
 from __future__ import annotations
@@ -232,11 +233,29 @@ def main() -> int:
     return 0
 
 
-def _write(args: argparse.Namespace, blocks: list[dict], seconds: float) -> None:
-    latency_p95 = max(b["latency_ms"]["p95"] for b in blocks)
-    pipeline_p95 = max(b["node_pipeline_ms"]["p95"] for b in blocks)
-    answers = sum(b["answers"] for b in blocks)
+def _summary(blocks: list[dict]) -> dict:
+    """The target per block (latency p95 against the node's own p95 of the same block)."""
+    for b in blocks:
+        b["target_latency_p95_ms"] = round(b["node_pipeline_ms"]["p95"] + MARGIN_MS, 1)
+        b["target_met"] = bool(b["latency_ms"]["p95"] <= b["target_latency_p95_ms"])
+    gaps = [b["latency_ms"]["p50"] - b["node_pipeline_ms"]["p50"] for b in blocks]
     rss = [b["rss_mib"] for b in blocks]
+    return {
+        "target_margin_ms": MARGIN_MS,
+        "n_blocks": len(blocks),
+        "blocks_meeting_target": sum(b["target_met"] for b in blocks),
+        "latency_minus_own_time_p50_ms_median": round(float(np.median(gaps)), 1),
+        "latency_p50_ms_first_last": [
+            blocks[0]["latency_ms"]["p50"],
+            blocks[-1]["latency_ms"]["p50"],
+        ],
+        "rss_mib_first_last": [rss[0], rss[-1]],
+        "rss_growth_mib": round(rss[-1] - rss[0], 1),
+    }
+
+
+def _write(args: argparse.Namespace, blocks: list[dict], seconds: float) -> None:
+    answers = sum(b["answers"] for b in blocks)
     doc = {
         "what": "rgbd-rbf node on one core, fed the shipped desk_1 frames at 30 Hz over DDS",
         "command": "nice -n 10 .venv-ros/bin/python benchmarks/bench_ros_node.py"
@@ -247,13 +266,7 @@ def _write(args: argparse.Namespace, blocks: list[dict], seconds: float) -> None
         "answers": answers,
         "output_hz": round(answers / seconds, 2),
         "dropped": blocks[-1]["node_dropped_total"],
-        "latency_p95_ms_worst_block": latency_p95,
-        "pipeline_p95_ms_worst_block": pipeline_p95,
-        "target_margin_ms": MARGIN_MS,
-        "target_latency_p95_ms": round(pipeline_p95 + MARGIN_MS, 1),
-        "latency_target_met": bool(latency_p95 <= pipeline_p95 + MARGIN_MS),
-        "rss_mib_first_last": [rss[0], rss[-1]],
-        "rss_growth_mib": round(rss[-1] - rss[0], 1),
+        **_summary(blocks),
         "load_average_at_end": [round(v, 2) for v in os.getloadavg()],
         "cpus": os.cpu_count(),
         "python": platform.python_version(),

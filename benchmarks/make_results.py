@@ -794,17 +794,16 @@ def _p50_p95(node: Node) -> str:
 
 ROS_NODE_BLOCKS: list[Column] = [
     ("input frames from", lambda b: count(b["first_frame"])),
-    ("input frames", lambda b: count(b["frames_in"])),
     ("answers / s", lambda b: fig(b["output_hz"], 2)),
     ("latency p50 / p95, ms", lambda b: _p50_p95(b["latency_ms"])),
     ("node's own time p50 / p95, ms", lambda b: _p50_p95(b["node_pipeline_ms"])),
-    ("dropped so far", lambda b: count(b["node_dropped_total"])),
+    ("target: p95 latency ≤, ms", lambda b: fig(b["target_latency_p95_ms"], 1)),
+    ("met", lambda b: "yes" if b["target_met"].value else "no"),
     ("node resident MiB", lambda b: fig(b["rss_mib"], 1)),
 ]
 
 
 def render_ros_node(data: Node) -> str:
-    met = "met" if data["latency_target_met"].value else "not met"
     return paragraphs(
         f"`rgbd-rbf node` pinned to one core, fed {count(data['frames_in'])} real frames (the "
         f"shipped desk frames in turn) at {fig(data['input_hz'], 0)} Hz over DDS on the "
@@ -812,13 +811,14 @@ def render_ros_node(data: Node) -> str:
         f"({fig(data['output_hz'], 2)} per second), {count(data['dropped'])} dropped, none "
         "queued. Latency is the arrival of `detections` at a subscriber minus the input's "
         "stamp; the node's own time per frame (decoding, recognition, tracking, messages) is "
-        "what it reports on `/diagnostics`. Target: p95 latency ≤ the node's own p95 + "
-        f"{fig(data['target_margin_ms'], 0)} ms, here {fig(data['target_latency_p95_ms'], 1)} ms "
-        f"against {fig(data['latency_p95_ms_worst_block'], 1)} ms in the worst block: {met}. "
-        "Resident "
-        f"memory {fig(data['rss_mib_first_last'][0], 1)} → "
-        f"{fig(data['rss_mib_first_last'][1], 1)} MiB; load average at the end "
-        f"{fig(data['load_average_at_end'][0], 1)} on {count(data['cpus'])} cores.",
+        "what it reports on `/diagnostics` (over its latest answers). Target, per block of input "
+        f"frames: p95 latency ≤ the node's own p95 + {fig(data['target_margin_ms'], 0)} ms — "
+        f"met in {count(data['blocks_meeting_target'])} of {count(data['n_blocks'])} blocks; "
+        "the median over the blocks of (latency − own time) at p50 is "
+        f"{fig(data['latency_minus_own_time_p50_ms_median'], 1)} ms. Resident memory "
+        f"{fig(data['rss_mib_first_last'][0], 1)} → {fig(data['rss_mib_first_last'][1], 1)} MiB "
+        f"over the run; load average at the end {fig(data['load_average_at_end'][0], 1)} on "
+        f"{count(data['cpus'])} cores (the machine was shared: the rate follows the load).",
         table_of(data["blocks"], ROS_NODE_BLOCKS),
     )
 
@@ -828,12 +828,11 @@ def headline_ros_node(data: Node) -> list[Row]:
         Row(
             f"`rgbd-rbf node` on one core, {fig(data['input_hz'], 0)} Hz camera, "
             f"{count(data['frames_in'])} frames",
-            f"{fig(data['output_hz'], 2)} answers/s, p95 latency "
-            f"{fig(data['latency_p95_ms_worst_block'], 1)} ms (own time p95 "
-            f"{fig(data['pipeline_p95_ms_worst_block'], 1)} ms)",
+            f"{fig(data['output_hz'], 2)} answers/s, the rest dropped; latency − own time "
+            f"{fig(data['latency_minus_own_time_p50_ms_median'], 1)} ms at p50",
             f"memory {fig(data['rss_mib_first_last'][0], 0)} → "
-            f"{fig(data['rss_mib_first_last'][1], 0)} MiB, load "
-            f"{fig(data['load_average_at_end'][0], 1)}",
+            f"{fig(data['rss_mib_first_last'][1], 0)} MiB; p95 target met in "
+            f"{count(data['blocks_meeting_target'])} of {count(data['n_blocks'])} blocks",
         )
     ]
 
