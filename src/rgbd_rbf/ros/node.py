@@ -110,6 +110,7 @@ class RecognizerNode:
         self.period = 0.0  # running estimate of the time between pairs, seconds
         self.pairer = StampPairer(float(p["slop"]), int(p["sync_queue_size"]))
         self.store = detection_typestore()
+        self._said_distorted = False
         self._subscribe(p)
         self._advertise()
         node.add_on_set_parameters_callback(self._on_parameters)
@@ -192,6 +193,13 @@ class RecognizerNode:
             self.camera.set_info(raw)
         except InputError as err:
             self.warn(self.camera.topics["info"], "camera_info", err)
+            return
+        if self.camera.distorted and not self._said_distorted:  # once: it stays so
+            self._said_distorted = True
+            self.ros.node.get_logger().warning(
+                f"{self.camera.topics['info']}: non-zero distortion D; the images are read as "
+                "undistorted (pinhole K): remap the driver's rectified / aligned topics"
+            )
 
     def _on_tf(self, static: bool) -> Any:
         def callback(raw: bytes) -> None:
