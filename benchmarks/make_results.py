@@ -788,6 +788,258 @@ def headline_soak(watch_jit: Node, watch_compiled: Node, library: Node) -> list[
     ]
 
 
+def _found_false(mode: str) -> Callable[[Node], str]:
+    """``found · false sets per frame`` of one rotation in one mode."""
+    return lambda rot: (
+        f"{pct(rot[mode]['all']['found_share'])} · {fig(rot[mode]['all']['false_per_frame'])}"
+    )
+
+
+def _mean_worst(data: Node, mode: str, source: str, key: str, show: Callable[..., str]) -> str:
+    """``mean · worst (rotation)`` of one summary figure."""
+    s = data["summary"][mode][source]
+    return (
+        f"{show(s[key + '_mean'])} · {show(s[key + '_worst'])} ({text(s[key + '_worst_rotation'])})"
+    )
+
+
+BACKGROUND_TESTS = ("max_depth", "max_extent", "min_height", "max_base", "min_extent")
+
+
+def render_scenes(data: Node) -> str:
+    rotations = list(data["rotations"])
+    filters = list(data["background_rule"]["rotations"])
+    kinds = [key for key, _ in rotations[0]["mark"]["all"]["false_kinds"].items()]
+    shapes = [key for key, _ in rotations[0]["mark"]["all"]["false_background_geometry"].items()]
+    budgets = [key for key, _ in filters[0]["tuning_frontier"].items()]
+    return paragraphs(
+        "Every region of real frames, recognized by a model that `rgbd-rbf train` (default "
+        "preset) trained without the tested frames and their neighbours: the UW desk sweep in "
+        "three frame blocks, mOSD learn and test both ways (the mixed and complex frames in "
+        "both). *Found*: the labelled object's region's set holds its label; *false*: a "
+        "non-empty set on a region that is no labelled object, or a wrong label. Rotations, "
+        "scoring, the background rule and its history are the docstring of "
+        "`benchmarks/bench_scenes.py`, committed before each run; load average "
+        f"{fig(data['load_average'][0], 1)} on two cores.",
+        "### Found and false label sets per frame",
+        table_of(
+            rotations,
+            [
+                ("rotation", lambda r: text(r["name"])),
+                ("frames", lambda r: count(r["keep"]["all"]["frames"])),
+                ("regions / frame", lambda r: fig(r["keep"]["all"]["regions_per_frame"], 1)),
+                ("classified / frame", lambda r: fig(r["mark"]["all"]["classified_per_frame"], 1)),
+                ("labelled objects", lambda r: count(r["keep"]["all"]["objects"])),
+                ("every region classified: found · false", _found_false("keep")),
+                ("background marked: found · false", _found_false("mark")),
+                ("NN sets, marked: found · false", _found_false("nearest_mark")),
+            ],
+        ),
+        table_of(
+            [
+                (mode, source)
+                for mode in ("keep", "mark", "nearest_mark")
+                for source in ("desk", "mosd")
+            ],
+            [
+                (
+                    "",
+                    lambda p: {
+                        "keep": "every region classified",
+                        "mark": "background marked",
+                        "nearest_mark": "NN sets, background marked",
+                    }[p[0]],
+                ),
+                ("frames", lambda p: {"desk": "UW desk", "mosd": "mOSD"}[p[1]]),
+                (
+                    "found: mean · worst",
+                    lambda p: _mean_worst(data, p[0], p[1], "found_share", pct),
+                ),
+                (
+                    "false / frame: mean · worst",
+                    lambda p: _mean_worst(data, p[0], p[1], "false_per_frame", fig),
+                ),
+            ],
+        ),
+        "NN sets: the baseline on the same regions and training rows (split-conformal "
+        "nearest-neighbour sets on the log-shape standardised signature; docstring).",
+        "### What the remaining false sets are (background marked)",
+        "Kinds: `background` (desk: no labelled object), `part` (another region of a labelled "
+        "object: a mug's inside), `wrong` (the object's region, a wrong label), `fragment` "
+        "(mOSD: a piece of a split object), `support`. The false sets on no labelled object, "
+        "by shape: small, low (close to the support) or object-sized (thresholds: docstring).",
+        table_of(
+            rotations,
+            [
+                ("rotation", lambda r: text(r["name"])),
+                *[
+                    (text(k), lambda r, k=k: count(r["mark"]["all"]["false_kinds"][k.value]))
+                    for k in kinds
+                ],
+                *[
+                    (
+                        text(k),
+                        lambda r, k=k: count(
+                            r["mark"]["all"]["false_background_geometry"][k.value]
+                        ),
+                    )
+                    for k in shapes
+                ],
+            ],
+        ),
+        "### Background regions before the classifier: the rule's two rotations",
+        table_of(
+            filters,
+            [
+                ("rotation", lambda f: text(f["name"])),
+                (
+                    "chosen: far, large, flat, floating, small (m)",
+                    lambda f: ", ".join(fig(f["rule"][k], None) for k in BACKGROUND_TESTS),
+                ),
+                ("tuning: objects lost", lambda f: pct(f["tuning"]["objects_lost"])),
+                (
+                    "report: objects lost (mOSD · desk)",
+                    lambda f: (
+                        f"{pct(f['report']['objects_lost'])} "
+                        f"({pct(f['report']['mosd_objects_lost'])} · "
+                        f"{pct(f['report']['desk_objects_lost'])})"
+                    ),
+                ),
+                (
+                    "report: mOSD background marked",
+                    lambda f: pct(f["report"]["mosd_background_marked"]),
+                ),
+                (
+                    "report: desk regions of no object marked",
+                    lambda f: pct(f["report"]["desk_unlabelled_marked"]),
+                ),
+                (
+                    "report: mOSD background left (fragments)",
+                    lambda f: count(f["report"]["kept_background_kinds"]["fragment"]),
+                ),
+            ],
+        ),
+        "The frontier of these tests: the best score (mean of the two marked shares) that any "
+        "point of the grid reaches on each tuning side within a budget of objects lost.",
+        table_of(
+            filters,
+            [
+                ("rotation", lambda f: text(f["name"])),
+                *[
+                    (f"lost ≤ {text(b)}", lambda f, b=b: pct(f["tuning_frontier"][b.value]))
+                    for b in budgets
+                ],
+            ],
+        ),
+        f"Cost of the background tests: {fig(data['cost']['background_ms_median'], 2)} ms median "
+        f"per frame beside {fig(data['cost']['frame_ms_median'], 1)} ms for the whole frame, "
+        f"same run, {count(data['cost']['frames'])} frames.",
+    )
+
+
+def headline_scenes(data: Node) -> list[Row]:
+    desk = data["summary"]["mark"]["desk"]
+    return [
+        Row(
+            "Cluttered desk frames never trained on: labelled objects found, false label sets",
+            f"found {pct(desk['found_share_mean'])}, {fig(desk['false_per_frame_mean'])} false "
+            "sets per frame (mean)",
+            f"{fig(desk['false_per_frame_worst'])} per frame on "
+            f"{text(desk['false_per_frame_worst_rotation'])}",
+        )
+    ]
+
+
+CLUTTER_METHODS = (
+    ("depth-gap", "depth gap"),
+    ("convexity", "default (convexity)"),
+    ("pcl-lccp", "PCL supervoxels + LCCP"),
+)
+
+
+def _matched(cell: Node) -> str:
+    return f"{pct(cell['rate_80'], 0)} ({count(cell['matched_80'])} of {count(cell['objects'])})"
+
+
+def _failures(kinds: Node) -> str:
+    return ", ".join(f"{text(kind)} {count(n)}" for kind, n in kinds.items()) or "none"
+
+
+def render_clutter(data: Node) -> str:
+    rotations = list(data["rotations"].items())
+    heads = [f"rotation {text(key)}: report side" for key, _ in rotations]
+    rows, failures = [], []
+    for kind, _ in rotations[0][1]["kinds"].items():
+        cells = [rotation["kinds"][kind.value] for _, rotation in rotations]
+        for method, name in CLUTTER_METHODS:
+            if any(cell.get(method) is None for cell in cells):
+                continue
+            worst = derived("min", (cell[method]["rate_80"] for cell in cells))
+            rows.append([text(kind), name, *(_matched(c[method]) for c in cells), pct(worst, 0)])
+        failures.append([text(kind), *(_failures(c["convexity_failures"]) for c in cells)])
+    chosen = [
+        [f"rotation {text(key)}", ", ".join(f"`{text(k)}` {fig(v, None)}"
+                                            for k, v in rotation["convexity_options"].items())]
+        for key, rotation in rotations
+    ]  # fmt: skip
+    speed = data["speed"]
+    return paragraphs(
+        "Every mOSD frame (boxes, stacked boxes, occluded objects, cylinders, mixed and complex "
+        "scenes) falls in one of two halves, both holding mixed and complex scenes; each "
+        "rotation tunes every method on one half by the rule in `benchmarks/bench_clutter.py` "
+        "and reports on the other. Share of the ground-truth objects whose best region reaches "
+        "the benchmark's match (IoU of four fifths or more):",
+        table(["scene kind", "method", *heads, "worst"], rows),
+        "Objects the default misses, by failure kind (merge: its best region holds another "
+        "object too; split: two or more regions hold a tenth of it each; other: one region, "
+        "too small or too large):",
+        table(["scene kind", *heads], failures),
+        "The options each rotation chose on its tuning half (the package defaults are the "
+        "first rotation's):",
+        table(["rotation", "options"], chosen),
+        f"CPU time per frame on one core, median over the first rotation's report frames "
+        f"(load average {fig(speed['load_average'], 1)}): supports "
+        f"{fig(speed['supports_ms'], 1)} ms + regions {fig(speed['regions_ms'], 1)} ms; the "
+        f"depth gap {fig(speed['depth_gap_ms'], 1)} ms; PCL supervoxels + LCCP "
+        f"{fig(speed['lccp_ms'], 1)} ms on the same points (ours over PCL's, both with our "
+        f"supports: {fig(speed['ratio_with_supports'], 2)}×; regions alone: "
+        f"{fig(speed['ratio_without_supports'], 2)}×).",
+    )
+
+
+def headline_clutter(data: Node) -> list[Row]:
+    rotations = [rotation for _, rotation in data["rotations"].items()]
+    kinds = [kind.value for kind, _ in rotations[0]["kinds"].items() if kind.value != "all"]
+    worst = derived(
+        "min", (r["kinds"][k]["convexity"]["rate_80"] for r in rotations for k in kinds)
+    )
+    every = derived("min", (r["kinds"]["all"]["convexity"]["rate_80"] for r in rotations))
+    lccp = derived("min", (r["kinds"]["all"]["pcl-lccp"]["rate_80"] for r in rotations))
+    return [
+        Row(
+            "Segmentation in clutter (mOSD, unseen half of each rotation), objects matched",
+            f"{pct(every, 0)} of all objects on the worse rotation (PCL LCCP {pct(lccp, 0)})",
+            f"worst scene kind {pct(worst, 0)}",
+        )
+    ]
+
+
+def render_containers(data: Node) -> str:
+    desk = data["desk_mug"]
+    rows = [
+        [f"YCB {text(frame)}", text(obj), count(n)]
+        for frame, entry in data["ycb"].items()
+        for obj, n in entry["pieces"].items()
+    ]
+    return paragraphs(
+        f"The UW desk mug is one region in {count(desk['one_region'])} of "
+        f"{count(desk['frames'])} desk frames with the default segmentation. Regions per "
+        "container or multi-part object on the YCB frames (boxes drawn by hand, see "
+        "`benchmarks/bench_containers.py` and [the overlays](segmentation.md)):",
+        table(["frame", "object", "regions"], rows),
+    )
+
+
 def _p50_p95(node: Node) -> str:
     return f"{fig(node['p50'], 1)} / {fig(node['p95'], 1)}"
 
@@ -852,10 +1104,25 @@ SECTIONS: list[Section] = [
         render_segmented,
     ),
     Section(
+        "Scenes: what is stated about every region",
+        ("bench_scenes.json",),
+        "nice .venv/bin/python benchmarks/bench_scenes.py --data ../shared/data",
+        render_scenes,
+        headline_scenes,
+    ),
+    Section(
         "Segmentation in clutter",
         ("bench_clutter.json",),
         "nice .venv/bin/python benchmarks/bench_clutter.py",
+        render_clutter,
+        headline_clutter,
         in_headline=True,
+    ),
+    Section(
+        "Containers and objects of several parts",
+        ("bench_containers.json",),
+        "python benchmarks/bench_containers.py",
+        render_containers,
     ),
     Section(
         "Speed against a C baseline",

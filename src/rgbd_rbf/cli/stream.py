@@ -25,6 +25,7 @@ def register(sub: Any) -> None:
     p.add_argument("--json", action="store_true", help="one JSON line per frame on stdout")
     p.add_argument("--paper-features", action="store_true", help=argparse.SUPPRESS)
     c.add_region_options(p)
+    c.add_background_option(p)
     p.set_defaults(  # reads its model without sklearn
         func=cmd_stream, predict_only=True, paths=PathRoles(inputs=("model", "frames"))
     )
@@ -65,4 +66,4 @@ def _print_frame(result: Any, as_json: bool) -> None:
         return
     print(f"{result.source}: {len(objects)} region(s)")
     for o in objects:
-        print(f"  region {o['region']} ({o['n_points']} px): {c.sets_text(o['labels'])}")
+        print(f"  {c.region_text(o)}")

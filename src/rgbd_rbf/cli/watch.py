@@ -48,6 +48,7 @@ def register(sub: Any) -> None:
         choices=("intersection", "product", "mean", "min", "geometric"),
     )  # fmt: skip
     c.add_region_options(p)
+    c.add_background_option(p)
     p.add_argument("--limit", type=c.bounded("limit", int), metavar="N", help="stop after N frames")
     p.add_argument(
         "--fixed-frame", metavar="FRAME",

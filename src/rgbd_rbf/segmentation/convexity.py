@@ -1,4 +1,4 @@
-"""Regions that part touching objects: depth gaps plus concave creases (issue 14).
+"""Regions that part touching objects: depth gaps plus concave creases.
 
 Two boxes that touch meet in a concave crease; a box's own edges are convex. This is the
 idea of LCCP (locally convex connected patches, Stein et al., CVPR 2014) on the organized
@@ -13,10 +13,16 @@ grid, where the pixel neighbourhoods are the patches and no supervoxels are need
    ``crease_gap`` (across a gap they are different objects anyway).
 3. Seeds: depth-gap components (`segment_points`) of the pixels with a normal and off every
    crease; seeds under ``min_seed`` pixels are dropped.
+   Each crease line is first widened by ``crease_width`` pixels, so that it reaches the
+   silhouette where the pixels have no normal.
 4. The seeds grow back, one ring per step, into the crease and edge pixels they reach
    without a depth gap. What no seed reached keeps its depth-gap regions (so frames or
-   objects too small for a normal still segment as by the depth gap); then regions under
-   ``min_size`` pixels are dropped.
+   objects too small for a normal still segment as by the depth gap).
+5. Touching regions whose boundary mostly meets convexly, or continues one smooth surface,
+   are joined (``merge_share``; `_merge`), as LCCP joins supervoxels over convex edges; then
+   regions under ``min_size`` pixels are dropped.
+6. Regions that continue one surface behind an occluder are joined (``min_bridges``;
+   `_occlusion`).
 
 A plain numpy reference (`_convexity_reference`) gives the same labels pixel for pixel.
 """
@@ -31,9 +37,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError
+from rgbd_rbf.segmentation import _components, _region_kernels
 from rgbd_rbf.segmentation import _convexity_kernels as kernels
-from rgbd_rbf.segmentation import _region_kernels
 from rgbd_rbf.segmentation._convexity_buffers import ConvexityBuffers, CropArrays, usable_box
+from rgbd_rbf.segmentation._merge import join_convex_neighbours, widen_creases_into
 from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation.regions import _check_cloud
 
@@ -46,13 +53,17 @@ def segment_convex(
     valid: ArrayLike | None = None,
     max_gap: float = 0.01,
     normal_step: int = 4,
-    crease_reach: int = 8,
-    crease_angle: float = 30.0,
+    crease_reach: int = 10,
+    crease_angle: float = 20.0,
     crease_gap: float = 0.05,
     min_seed: int = 50,
     grow_iterations: int | None = None,
     min_size: int = 200,
-    min_bridges: int = 5,
+    min_bridges: int = 10,
+    bridge_angle: float = 10.0,
+    bridge_gap: float = 0.01,
+    crease_width: int = 1,
+    merge_share: float = 0.65,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
 
@@ -66,9 +77,9 @@ def segment_convex(
         Largest 3-D gap, metres, between grid neighbours of one region.
     normal_step : int, default 4
         Pixels between the points whose cross product gives a pixel's normal.
-    crease_reach : int, default 8
+    crease_reach : int, default 10
         Pixels from a crease pixel to the two patches compared (more than ``normal_step``).
-    crease_angle : float, default 30.0
+    crease_angle : float, default 20.0
         Concave bends flatter than this, degrees, do not part regions.
     crease_gap : float, default 0.05
         A stretch of grid (for a normal, or between two patches) holding a gap between
@@ -79,11 +90,25 @@ def segment_convex(
         Rings grown back into crease and edge pixels; default ``2 * crease_reach + 4``.
     min_size : int, default 200
         Final regions with fewer pixels get label 0.
-    min_bridges : int, default 5
+    min_bridges : int, default 10
         Two regions that continue one surface behind an occluder (rows and columns crossing
         from one over a region in front to the other, the patches either side facing the
         same way, `_occlusion.join_occluded`) are joined when at least this many rows plus
         columns say so; 0 joins nothing.
+    bridge_angle : float, default 10.0
+        A bridge's patches face the same way, and the step between them lies in their
+        plane, within this angle, degrees.
+    bridge_gap : float, default 0.01
+        Every point of a bridge's occluder lies at least this far in front of the surface
+        it hides, metres.
+    crease_width : int, default 1
+        Seeds within this many pixels of a crease pixel are dropped (grown back later), so
+        that a crease line reaches the silhouette where the pixels have no normal
+        (`_merge.wider_creases`).
+    merge_share : float, default 0.65
+        Two touching regions join when at least this share (and three) of the links across
+        their boundary meet convexly or continue one smooth surface, as LCCP joins over
+        convex edges (`_merge.join_convex_neighbours`); 0 joins nothing.
 
     Returns
     -------
@@ -92,11 +117,13 @@ def segment_convex(
 
     Notes
     -----
-    ``normal_step``, ``crease_reach``, ``crease_angle`` and ``crease_gap`` were chosen by the
-    rule of ``benchmarks/bench_clutter.py`` (most objects at IoU ≥ 0.8 on its 23 mOSD tuning
-    frames, 47 of 56; run of 2026-12-15) among 72 combinations, ``min_bridges`` by its
-    round-2 rule (rotation 1, among 0, 40, 20, 10, 5, 2: 5, 51 of 56); ``max_gap``, ``min_seed``
-    and ``min_size`` are the depth gap's defaults and were not tuned.
+    ``normal_step``, ``crease_reach``, ``crease_angle``, ``crease_gap`` (72 combinations),
+    ``crease_width`` and ``merge_share`` (12), ``min_bridges``, ``bridge_angle`` and
+    ``bridge_gap`` (46) are the choice of the first rotation of the rule in
+    ``benchmarks/bench_clutter.py`` (most objects at IoU ≥ 0.8 on its 29 tuning frames of
+    mOSD, every scene kind among them; run of 2026-12-20, ``benchmarks/bench_clutter.json``);
+    ``max_gap``, ``min_seed`` and ``min_size`` are the depth gap's defaults and were not
+    tuned.
 
     Raises
     ------
@@ -120,7 +147,8 @@ def segment_convex(
     points, mask = _check_cloud(xyz, valid)
     settings = _settings(
         max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed,
-        grow_iterations, min_size, min_bridges,
+        grow_iterations, min_size, min_bridges, bridge_angle, bridge_gap, crease_width,
+        merge_share,
     )  # fmt: skip
     return _segment_checked(points, mask, *settings)
 
@@ -172,6 +200,10 @@ _SETTINGS = (
     "grow_iterations",
     "min_size",
     "min_bridges",
+    "bridge_angle",
+    "bridge_gap",
+    "crease_width",
+    "merge_share",
 )
 
 
@@ -185,16 +217,38 @@ def _settings(
     grow_iterations: int | None,
     min_size: int,
     min_bridges: int,
-) -> tuple[float, int, int, float, float, int, int, int, int]:
+    bridge_angle: float,
+    bridge_gap: float,
+    crease_width: int,
+    merge_share: float,
+) -> tuple[float, int, int, float, float, int, int, int, int, float, float, int, float]:
     """Check the options; return them in the order of `_segment_checked` (after the mask)."""
     if grow_iterations is None:
         grow_iterations = 2 * crease_reach + 4
     opts = _check_convex_options(
         max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed, grow_iterations
     )
-    if int(min_bridges) != min_bridges or min_bridges < 0:
-        raise InputError(f"min_bridges must be an integer ≥ 0; got {min_bridges!r}")
-    return (*opts, _check_count("min_size", min_size), int(min_bridges))
+    bridges = _check_bridges(min_bridges, bridge_angle, bridge_gap)
+    regions = _check_region_stages(crease_width, merge_share)
+    return (*opts, _check_count("min_size", min_size), *bridges, *regions)
+
+
+def _check_bridges(count: int, angle: float, gap: float) -> tuple[int, float, float]:
+    if int(count) != count or count < 0:
+        raise InputError(f"min_bridges must be an integer ≥ 0; got {count!r}")
+    if not 0 < angle < 90:
+        raise InputError(f"bridge_angle must be in (0, 90) degrees; got {angle!r}")
+    if not np.isfinite(gap) or gap < 0:
+        raise InputError(f"bridge_gap must be a distance ≥ 0 in metres; got {gap!r}")
+    return int(count), float(angle), float(gap)
+
+
+def _check_region_stages(width: int, share: float) -> tuple[int, float]:
+    if int(width) != width or width < 0:
+        raise InputError(f"crease_width must be an integer ≥ 0 (pixels); got {width!r}")
+    if not 0 <= share <= 1:
+        raise InputError(f"merge_share must be a share in [0, 1] (0: off); got {share!r}")
+    return int(width), float(share)
 
 
 def _check_count(name: str, value: int) -> int:
@@ -247,6 +301,10 @@ def _segment_checked(
     iterations: int,
     min_size: int,
     min_bridges: int = 0,
+    bridge_angle: float = 10.0,
+    bridge_gap: float = 0.01,
+    crease_width: int = 0,
+    merge_share: float = 0.0,
     buffers: ConvexityBuffers | None = None,
     out: NDArray[np.int32] | None = None,
 ) -> NDArray[np.int32]:
@@ -278,7 +336,8 @@ def _segment_checked(
             np.copyto(crop.mask, mask[r0:r1, c0:c1])
     found = _segment_crop(
         crop, mask is not None, max_gap, step, reach, angle, crease_gap, min_seed,
-        iterations, min_size, min_bridges,
+        iterations, min_size, (min_bridges, bridge_angle, bridge_gap),
+        (crease_width, merge_share),
     )  # fmt: skip
     if out is not None:  # a new array is zero already
         labels[:r0] = 0
@@ -300,9 +359,14 @@ def _segment_crop(
     min_seed: int,
     iterations: int,
     min_size: int,
-    min_bridges: int,
+    bridges: tuple[int, float, float],
+    regions: tuple[int, float],
 ) -> NDArray[np.int32]:
-    """Label one crop's points into convexity regions (its arrays are written in place)."""
+    """Label one crop's points into convexity regions (its arrays are written in place).
+
+    ``bridges``: ``(min_bridges, bridge_angle, bridge_gap)``; ``regions``: ``(crease_width,
+    merge_share)``.
+    """
     points = crop.points
     h, w = points.shape[:2]
     flat = points.reshape(-1, 3)
@@ -319,18 +383,31 @@ def _segment_crop(
     # Pixels without a normal (next to silhouettes, holes, depth gaps) are no seeds: there a
     # crease cannot be seen, and two touching objects would stay joined around its end
     kernels.seed_mask(flat, normals, has_normal, crop.rows, crop.cols, reach, cos_max, crop.seeds)
+    # the labels are scratch until the seeds are labelled (`label_seeds` writes them whole)
+    widen_creases_into(crop.seeds, has_normal, regions[0], crop.labels)
     labels = crop.labels
     lab = labels.ravel()
-    queue = crop.queue  # only the walks' pixels are written
+    queue = crop.queue  # only the leftovers' walks write it
     # seed components under min_seed pixels get 0, the others 1..n (their numbers do not
-    # matter: growing compares labels only, and `finish_regions` renumbers)
-    n = _region_kernels.label_seeds(
-        points.reshape(-1), crop.seeds.ravel(), lab, w, gap, min_seed, queue
+    # matter: growing compares labels only, and `finish_regions` renumbers); a two-pass
+    # union-find, which on frames full of seeds beat walks from each (1.6× on the desk)
+    n = _components.label_components(
+        points, crop.seeds, True, gap, False, False, min_seed, -1, labels, crop.parent
     )
     kernels.grow_regions(lab, flat, okf, w, gap * gap, iterations)
     # what no seed reached (small frames, objects without a normal anywhere) keeps its
     # depth-gap regions: where geometry cannot tell, the depth gap decides alone
     n_left = _region_kernels.label_leftovers(points.reshape(-1), okf, lab, w, gap, n, queue)
-    _region_kernels.finish_regions(lab, n + n_left, min_size)
+    count = n + n_left
+    stage = (reach, max_gap, angle, regions[1])
+    prefix = (crop.rows, crop.cols)
+    joined = join_convex_neighbours(labels, points, normals, has_normal, prefix, stage)
+    if joined is not labels:  # renumbered 1..R' by the join
+        labels, count = joined, int(joined.max(initial=0))
+    _region_kernels.finish_regions(labels.ravel(), count, min_size)
     normals_grid = normals.reshape(h, w, 3)
-    return join_occluded(labels, points, normals_grid, has_normal, reach, min_bridges)
+    min_bridges, bridge_angle, bridge_gap = bridges
+    return join_occluded(
+        labels, points, normals_grid, has_normal, reach, min_bridges,
+        angle=bridge_angle, in_front=bridge_gap,
+    )  # fmt: skip
