@@ -11,6 +11,8 @@ import os
 import sys
 from typing import Any, NoReturn
 
+from ._paths import PathRoles
+
 
 def register(sub: Any) -> None:
     """Add the ``node`` and ``fuse-node`` subcommands."""
@@ -21,14 +23,14 @@ def register(sub: Any) -> None:
         "color/image_raw -p fixed_frame:=odom (parameters: see docs/robots.md)",
     )
     p.add_argument("-m", "--model", default="", metavar="MODEL", help="the model parameter")
-    p.set_defaults(func=cmd_node)
+    p.set_defaults(func=cmd_node, paths=PathRoles(inputs=("model",)))
     f = sub.add_parser(
         "fuse-node",
         help="ROS 2 node 'rgbd_rbf_fusion': fuse several robots' detections in one fixed frame",
         epilog="e.g. --ros-args -p robots:=[robot1,robot2] -p fixed_frame:=map",
     )
     f.add_argument("-m", "--model", default="", metavar="MODEL", help="for its class names")
-    f.set_defaults(func=cmd_fuse_node)
+    f.set_defaults(func=cmd_fuse_node, paths=PathRoles(inputs=("model",)))
 
 
 def cmd_node(args: argparse.Namespace) -> int:

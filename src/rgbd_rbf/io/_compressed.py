@@ -63,7 +63,17 @@ def _decode(data: bytes, what: str) -> np.ndarray:
 
 
 def compressed_color(msg: Any) -> np.ndarray:
-    """Colour ``(H, W, 3)`` uint8 RGB of a ``compressed`` image."""
+    """Colour ``(H, W, 3)`` uint8 RGB of a ``compressed`` image.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> buf = io.BytesIO()
+    >>> Image.fromarray(np.full((2, 3, 3), 9, np.uint8)).save(buf, format="PNG")
+    >>> msg = SimpleNamespace(format="rgb8; png compressed rgb8", data=buf.getvalue())
+    >>> compressed_color(msg).shape
+    (2, 3, 3)
+    """
     pixels = _decode(bytes(msg.data), f"compressed colour image ({msg.format!r})")
     if pixels.ndim == 2:
         pixels = np.repeat(pixels[..., None], 3, axis=2)
@@ -74,7 +84,17 @@ def compressed_color(msg: Any) -> np.ndarray:
 
 
 def compressed_depth(msg: Any, units_per_metre: float) -> np.ndarray:
-    """Depth ``(H, W)`` float32 metres (NaN = none) of a ``compressedDepth`` image."""
+    """Depth ``(H, W)`` float32 metres (NaN = none) of a ``compressedDepth`` image.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> buf = io.BytesIO()
+    >>> Image.fromarray(np.array([[1500, 0]], np.uint16)).save(buf, format="PNG")
+    >>> msg = SimpleNamespace(format="16UC1; compressedDepth png", data=buf.getvalue())
+    >>> compressed_depth(msg, 1000.0).tolist()
+    [[1.5, nan]]
+    """
     depth: np.ndarray
     data = bytes(msg.data)
     header = None

@@ -97,7 +97,16 @@ def image_to_array(msg: Any) -> np.ndarray:
 
 
 def depth_metres(msg: Any, units_per_metre: float) -> np.ndarray:
-    """Depth ``(H, W)`` float32 metres, NaN where the sensor gave nothing."""
+    """Depth ``(H, W)`` float32 metres, NaN where the sensor gave nothing.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> msg = SimpleNamespace(height=1, width=2, encoding="16UC1", is_bigendian=0, step=4,
+    ...                       data=np.array([220, 5, 0, 0], np.uint8))
+    >>> depth_metres(msg, 1000.0).tolist()
+    [[1.5, nan]]
+    """
     raw = image_to_array(msg)
     depth: np.ndarray
     if msg.encoding == "32FC1":
@@ -113,7 +122,16 @@ def depth_metres(msg: Any, units_per_metre: float) -> np.ndarray:
 
 
 def color_rgb(msg: Any) -> np.ndarray:
-    """Colour ``(H, W, 3)`` uint8 RGB."""
+    """Colour ``(H, W, 3)`` uint8 RGB.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> msg = SimpleNamespace(height=1, width=1, encoding="bgr8", is_bigendian=0, step=3,
+    ...                       data=np.array([255, 0, 10], np.uint8))
+    >>> color_rgb(msg).tolist()
+    [[[10, 0, 255]]]
+    """
     if msg.encoding not in COLOR_ENCODINGS:
         raise InputError(f"colour topic has encoding {msg.encoding!r}; expected {COLOR_ENCODINGS}")
     pixels = image_to_array(msg)[..., :3]

@@ -25,7 +25,8 @@ from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["PACKAGES", "build_package", "main", "package_digest"]
+# the interface is `python -m rgbd_rbf.ros.build_interfaces` (`make ros`)
+__all__ = ["PACKAGES", "package_digest"]
 
 #: The message packages built, in dependency order.
 PACKAGES = ("vision_msgs", "tf2_msgs")

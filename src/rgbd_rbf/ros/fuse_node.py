@@ -30,7 +30,8 @@ from rgbd_rbf.ros._world import WorldFusion
 from rgbd_rbf.ros.messages import DETECTIONS, MARKERS
 from rgbd_rbf.ros.typestore import detection_typestore
 
-__all__ = ["FUSION_NODE_NAME", "FUSION_PARAMETERS", "FuseNode", "run_fuse_node"]
+# the node's interface is `rgbd-rbf fuse-node`; `run_fuse_node` is what the command calls
+__all__ = ["FUSION_NODE_NAME", "FUSION_PARAMETERS"]
 
 FUSION_NODE_NAME = "rgbd_rbf_fusion"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"

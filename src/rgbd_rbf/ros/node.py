@@ -50,7 +50,9 @@ from rgbd_rbf.ros._recognition import LiveRecognition, RecognitionSettings
 from rgbd_rbf.ros.messages import DETECTIONS, MARKERS
 from rgbd_rbf.ros.typestore import detection_typestore
 
-__all__ = ["NODE_NAME", "PARAMETERS", "RecognizerNode", "run_node"]
+# the node's interface is `rgbd-rbf node` (its topics and parameters); `run_node` is what the
+# command calls
+__all__ = ["NODE_NAME", "PARAMETERS"]
 
 NODE_NAME = "rgbd_rbf"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
