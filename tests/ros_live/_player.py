@@ -137,7 +137,8 @@ def main(spec_path: str) -> int:
     streams = [Stream(node, spec, s) for s in spec["streams"]]
 
     def ready() -> bool:  # every topic matched: a message sent before is lost (volatile)
-        return all(s.ready() for s in streams) and pub_tf.get_subscription_count() > 0
+        tf_readers = spec.get("tf_subscribers", 1)  # every node that reads /tf
+        return all(s.ready() for s in streams) and pub_tf.get_subscription_count() >= tf_readers
 
     if not _spin_until(node, ready, spec.get("wait", 60)):
         print(json.dumps({"error": "the node did not subscribe"}), flush=True)

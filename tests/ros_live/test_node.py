@@ -57,7 +57,8 @@ def _classify(model, folder, i, capsys) -> list[list[str]]:
     assert main(argv) == 0
     doc = json.loads(capsys.readouterr().out)
     (result,) = doc["results"]
-    return [sorted(obj["labels"]) for obj in result["objects"]]
+    # the node follows and reports the object-like regions (background gets no label set)
+    return [sorted(obj["labels"]) for obj in result["objects"] if obj["is_object"]]
 
 
 @pytest.fixture(scope="module")
