@@ -636,18 +636,6 @@ def render_kernels(data: Node) -> str:
     )
 
 
-def headline_kernels(data: Node) -> list[Row]:
-    frames = list(data["frames_ms"])
-    return [
-        Row(
-            "Recognition of a whole frame (segments, signatures, label sets), CPU per frame",
-            f"{fig(derived('min', (f['compiled'] for f in frames)), 1)}–"
-            f"{fig(derived('max', (f['compiled'] for f in frames)), 1)} ms",
-            f"load average {fig(data['load_average'], 1)}",
-        )
-    ]
-
-
 def times_c(node: Node) -> str:
     """A ratio to the C single pass, ``2.5×``."""
     return f"{fig(node, 2)}×"
@@ -1094,7 +1082,6 @@ SECTIONS: list[Section] = [
         ("bench_kernels.json",),
         "python benchmarks/bench_kernels.py",
         render_kernels,
-        headline_kernels,
     ),
     Section(
         "Long runs",
