@@ -140,7 +140,7 @@ def test_random_bytes_and_missing_file_are_refused(tmp_path):
     np.save(tmp_path / "array.npy", np.zeros(3))
     with pytest.raises(ModelFileError, match=r"array\.npy: not an \.npz archive"):
         load_model(tmp_path / "array.npy")
-    with pytest.raises(ModelFileError, match=r"absent\.npz: cannot be read"):
+    with pytest.raises(ModelFileError, match=r"absent\.npz: no such file"):
         load_model(tmp_path / "absent.npz")
 
 
