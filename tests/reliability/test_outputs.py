@@ -112,7 +112,7 @@ def test_watch_record_onto_an_existing_path_writes_nothing(tmp_path, model, caps
     before = snapshot(tmp_path)
     rrd = tmp_path / "run.rrd"
     result = run(["watch", folder, "-m", model, "--record", folder, "--rerun", rrd], capsys)
-    assert_refused(result, 2, folder, problem="exists; --record writes a new bag folder")
+    assert_refused(result, 2, folder, problem="exists; --record writes a new folder")
     assert snapshot(tmp_path) == before and not rrd.exists()
 
 

@@ -43,15 +43,12 @@ class Output:
         exist (a ``--record`` bag).
     source : str or None
         The input it is written for, when there is one per input (``segment``).
-    noun : str
-        What a ``"new"`` output is, for messages ("bag folder").
     """
 
     path: Path
     option: str
     kind: str = "file"
     source: str | None = None
-    noun: str = "folder"
 
 
 @dataclass(frozen=True)
@@ -169,7 +166,7 @@ def _check_kind(out: Output) -> None:
     """Refuse a file to write that is a folder, a folder to write into that is a file, etc."""
     path = out.path
     if out.kind == "new" and os.path.lexists(path):
-        raise InputError(f"{path}: exists; {out.option} writes a new {out.noun} (give a new name)")
+        raise InputError(f"{path}: exists; {out.option} writes a new folder (give a new name)")
     if out.kind == "dir" and path.exists() and not path.is_dir():
         raise InputError(f"{path}: is not a folder; {out.option} names the folder to write into")
     if out.kind == "file" and path.is_dir():

@@ -79,7 +79,7 @@ def _outputs(args: argparse.Namespace) -> list[Output]:
     """Return ``--record``'s new bag folder and ``--rerun``'s file (`rgbd_rbf.cli._paths`)."""
     outputs = []
     if args.record:
-        outputs.append(Output(Path(args.record), "--record", "new", noun="bag folder"))
+        outputs.append(Output(Path(args.record), "--record", "new"))
     if args.rerun and args.rerun != "spawn":
         outputs.append(Output(Path(args.rerun), "--rerun"))
     return outputs
