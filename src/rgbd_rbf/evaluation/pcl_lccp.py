@@ -32,7 +32,13 @@ PCL_LIBRARIES = ("segmentation", "octree", "search", "kdtree", "features", "comm
 
 
 def pcl_lccp_available(include: Path = PCL_INCLUDE) -> bool:
-    """Whether PCL's headers and a C++ compiler are installed."""
+    """Whether PCL's headers and a C++ compiler are installed.
+
+    Examples
+    --------
+    >>> pcl_lccp_available(Path("/nonexistent/pcl"))
+    False
+    """
     return include.is_dir() and shutil.which("g++") is not None
 
 
@@ -54,6 +60,13 @@ class LccpHarness:
         When ``source`` or ``workdir`` does not exist.
     BuildError
         When g++ or PCL is missing, or the build fails (its first error line quoted).
+
+    Examples
+    --------
+    >>> LccpHarness(Path("/no/harness.cpp"), Path("."))
+    Traceback (most recent call last):
+    ...
+    rgbd_rbf.errors.InputError: /no/harness.cpp: the LCCP harness source does not exist
     """
 
     def __init__(self, source: Path, workdir: Path, include: Path = PCL_INCLUDE) -> None:
@@ -115,6 +128,15 @@ class LccpHarness:
             0 = no segment, else PCL's label + 1 (as the harness writes them).
         ms : list of float
             The harness's process CPU time of supervoxels + LCCP per frame, file I/O outside.
+
+        Examples
+        --------
+        Where PCL is installed (building takes about half a minute, so not run here):
+
+        >>> source = Path("benchmarks/pcl_lccp/lccp_harness.cpp")
+        >>> harness = LccpHarness(source, Path("/tmp"))  # doctest: +SKIP
+        >>> params = (0.0075, 0.02, 0.0, 1.0, 4.0, 20.0, 0.1, 0, 0, 1)
+        >>> labels, ms = harness.run([xyz], [rgb], [valid], params)  # doctest: +SKIP
         """
         if len(params) != 10:
             raise InputError(f"params must hold the 10 LCCP parameters; got {len(params)}")
