@@ -235,7 +235,7 @@ def test_train_presets_and_metadata(tmp_path):
     assert main(["train", MANIFEST, "-o", str(paper), "--preset", "paper", "-q"]) == 0
     assert main(["train", MANIFEST, "-o", str(paper_feat), "--preset", "paper",
                  "--paper-features", "-q"]) == 0  # fmt: skip
-    assert load_model(robust).novelty == "nearest-node"  # the robust preset is the default
+    assert load_model(robust).novelty == "nearest-exemplar"  # the robust preset is the default
     assert load_model(robust).coverage == 0.99
     assert load_model(paper).get_params() == load_model(paper_feat).get_params()
     assert load_model(paper).coverage is None and load_model(paper).combine == "and"
@@ -276,4 +276,24 @@ def test_every_model_reading_command_uses_the_models_signature(tmp_path):
     assert main(["train", MANIFEST, "-o", str(out), "--paper-features", "-q"]) == 0
     model = TrainedModel.load(out)
     assert model.settings == PAPER_SETTINGS and model.metadata["preset"] == "robust"
-    assert model.estimator.coverage == 0.99 and model.estimator.novelty_coverage == 0.97
+    assert model.estimator.coverage == 0.99 and model.estimator.novelty_coverage == 0.99
+
+
+def test_classify_marks_drops_or_keeps_background_regions(model_file, capsys):
+    depth, color = _desk_frame()
+    base = ["classify", str(model_file), str(depth), "--color", str(color), "--intrinsics", "uw"]
+    found = {}
+    for mode in ("mark", "drop", "keep"):
+        assert main([*base, "--json", "--background", mode]) == 0
+        found[mode] = json.loads(capsys.readouterr().out)["results"][0]["objects"]
+    marked = [o for o in found["mark"] if not o["is_object"]]
+    assert marked and all(o["background"] and o["labels"] == [] for o in marked)
+    assert all(o["scores"] == {} for o in marked)
+    assert len(found["keep"]) == len(found["mark"]) == len(found["drop"]) + len(marked)
+    assert all(o["is_object"] and o["background"] is None for o in found["keep"] + found["drop"])
+    assert main(base) == 0  # the default marks, and the text says why
+    text = capsys.readouterr().out
+    assert (
+        f"region {marked[0]['region']} " in text
+        and f"background ({marked[0]['background']})" in text
+    )

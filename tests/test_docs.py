@@ -197,28 +197,6 @@ TEXT_PLACES = [
 FORBIDDEN = re.compile(
     r"\bsessions?\b|\bhelpers?\b|\bround\s+\d+|\bissues?\s+#?\d+|\bissue\s+#\d+", re.IGNORECASE
 )
-#: files being rewritten in other parts of the project at the moment, cleaned there; a path
-#: that no longer exists is ignored
-PENDING: frozenset[str] = frozenset(
-    {
-        "benchmarks/bench_clutter.py",
-        "benchmarks/bench_convexity.py",
-        "benchmarks/bench_segmentation.py",
-        "benchmarks/select_preset.py",
-        "benchmarks/shift_protocol.md",
-        "benchmarks/shift_protocol.py",
-        "benchmarks/shift_protocol_before.md",
-        "benchmarks/shift_report.py",
-        "src/rgbd_rbf/classify/_presets.py",
-        "src/rgbd_rbf/datasets/rotations.py",
-        "src/rgbd_rbf/segmentation/_components.py",
-        "src/rgbd_rbf/segmentation/_convexity_kernels.py",
-        "src/rgbd_rbf/segmentation/_occlusion.py",
-        "src/rgbd_rbf/segmentation/_support_kernels.py",
-        "src/rgbd_rbf/segmentation/convexity.py",
-        "src/rgbd_rbf/segmentation/supports.py",
-    }
-)
 
 
 def _project_text_files() -> Iterator[Path]:
@@ -241,12 +219,7 @@ def _forbidden_words(path: Path) -> list[str]:
 
 
 def test_the_project_text_speaks_of_the_project() -> None:
-    found = [
-        hit
-        for path in _project_text_files()
-        if str(path.relative_to(ROOT)) not in PENDING
-        for hit in _forbidden_words(path)
-    ]
+    found = [hit for path in _project_text_files() for hit in _forbidden_words(path)]
     assert found == []
 
 

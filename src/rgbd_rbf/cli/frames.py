@@ -32,6 +32,7 @@ def register(sub: Any) -> None:
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--paper-features", action="store_true", help=argparse.SUPPRESS)
     c.add_frame_options(p)
+    c.add_background_option(p)
     p.set_defaults(  # reads its model without sklearn
         func=cmd_classify,
         predict_only=True,
@@ -112,4 +113,4 @@ def _print_classified(results: list[dict[str, Any]], as_json: bool) -> None:
             continue
         print(f"{r['input']}: {len(r['objects'])} region(s)")
         for o in r["objects"]:
-            print(f"  region {o['region']} ({o['n_points']} px): {c.sets_text(o['labels'])}")
+            print(f"  {c.region_text(o)}")

@@ -88,7 +88,7 @@ def train(
     ('paper', 'si', 7)
     """
     from rgbd_rbf.datasets.cache import split_features
-    from rgbd_rbf.models.fitting import add_to_model, fit_table
+    from rgbd_rbf.models.fitting import add_to_model
     from rgbd_rbf.models.trained import TrainedModel, TrainingRun
 
     base = _base_model(add, preset, coverage, sigma_coef, settings)
@@ -102,13 +102,23 @@ def train(
         if base is not None:
             estimator = add_to_model(base.estimator, table)
         else:
-            estimator = fit_table(
-                table, preset=preset or "robust", n_jobs=n_jobs, client=dask, **overrides
-            )
+            estimator = _fit(table, manifest, preset or "robust", n_jobs, dask, overrides)
     metadata = dict(base.metadata) if base is not None else {"preset": preset}
     metadata["manifest"] = _manifest_name(manifest)
     run = TrainingRun(table.X.shape[0], preset, kept, tuple(table.report.problems))
     return TrainedModel(estimator, settings, metadata, run=run)
+
+
+def _fit(
+    table: Any, manifest: Any, preset: str, n_jobs: Any, dask: Any, overrides: dict[str, Any]
+) -> Any:
+    """`fit_table`; what the rows cannot give (two samples of a class) names the manifest."""
+    from rgbd_rbf.models.fitting import fit_table
+
+    try:
+        return fit_table(table, preset=preset, n_jobs=n_jobs, client=dask, **overrides)
+    except InputError as err:
+        raise InputError(f"{_manifest_name(manifest)}: {err}") from err
 
 
 def _settings(base: TrainedModel | None, settings: FeatureSettings | None) -> FeatureSettings:
