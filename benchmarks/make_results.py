@@ -44,7 +44,7 @@ DERIVED_OPS: dict[str, Callable[[list[float]], float]] = {
     "mean": lambda values: sum(values) / len(values),
 }
 #: words with a digit that are names, not figures (the digit scan of the tests allows them)
-LABEL_WORDS = ("top-1", "1-NN", "p90", "p50", "p99")
+LABEL_WORDS = ("top-1", "1-NN", "p90", "p50", "p95", "p99")
 
 
 # --- reading JSON with provenance -------------------------------------------------------------
@@ -636,18 +636,6 @@ def render_kernels(data: Node) -> str:
     )
 
 
-def headline_kernels(data: Node) -> list[Row]:
-    frames = list(data["frames_ms"])
-    return [
-        Row(
-            "Recognition of a whole frame (segments, signatures, label sets), CPU per frame",
-            f"{fig(derived('min', (f['compiled'] for f in frames)), 1)}–"
-            f"{fig(derived('max', (f['compiled'] for f in frames)), 1)} ms",
-            f"load average {fig(data['load_average'], 1)}",
-        )
-    ]
-
-
 def times_c(node: Node) -> str:
     """A ratio to the C single pass, ``2.5×``."""
     return f"{fig(node, 2)}×"
@@ -1040,6 +1028,55 @@ def render_containers(data: Node) -> str:
     )
 
 
+def _p50_p95(node: Node) -> str:
+    return f"{fig(node['p50'], 1)} / {fig(node['p95'], 1)}"
+
+
+ROS_NODE_BLOCKS: list[Column] = [
+    ("input frames from", lambda b: count(b["first_frame"])),
+    ("answers / s", lambda b: fig(b["output_hz"], 2)),
+    ("latency p50 / p95, ms", lambda b: _p50_p95(b["latency_ms"])),
+    ("node's own time p50 / p95, ms", lambda b: _p50_p95(b["node_pipeline_ms"])),
+    ("target: p95 latency ≤, ms", lambda b: fig(b["target_latency_p95_ms"], 1)),
+    ("met", lambda b: "yes" if b["target_met"].value else "no"),
+    ("node resident MiB", lambda b: fig(b["rss_mib"], 1)),
+]
+
+
+def render_ros_node(data: Node) -> str:
+    return paragraphs(
+        f"`rgbd-rbf node` pinned to one core, fed {count(data['frames_in'])} real frames (the "
+        f"shipped desk frames in turn) at {fig(data['input_hz'], 0)} Hz over DDS on the "
+        f"loopback: {count(data['answers'])} answered in {fig(data['seconds'], 0)} s "
+        f"({fig(data['output_hz'], 2)} per second), {count(data['dropped'])} dropped, none "
+        "queued. Latency is the arrival of `detections` at a subscriber minus the input's "
+        "stamp; the node's own time per frame (decoding, recognition, tracking, messages) is "
+        "what it reports on `/diagnostics` (over its latest answers). Target, per block of input "
+        f"frames: p95 latency ≤ the node's own p95 + {fig(data['target_margin_ms'], 0)} ms — "
+        f"met in {count(data['blocks_meeting_target'])} of {count(data['n_blocks'])} blocks; "
+        "the median over the blocks of (latency − own time) at p50 is "
+        f"{fig(data['latency_minus_own_time_p50_ms_median'], 1)} ms. Resident memory "
+        f"{fig(data['rss_mib_first_last'][0], 1)} → {fig(data['rss_mib_first_last'][1], 1)} MiB "
+        f"over the run; load average at the end {fig(data['load_average_at_end'][0], 1)} on "
+        f"{count(data['cpus'])} cores (the machine was shared: the rate follows the load).",
+        table_of(data["blocks"], ROS_NODE_BLOCKS),
+    )
+
+
+def headline_ros_node(data: Node) -> list[Row]:
+    return [
+        Row(
+            f"`rgbd-rbf node` on one core, {fig(data['input_hz'], 0)} Hz camera, "
+            f"{count(data['frames_in'])} frames",
+            f"{fig(data['output_hz'], 2)} answers/s, the rest dropped; latency − own time "
+            f"{fig(data['latency_minus_own_time_p50_ms_median'], 1)} ms at p50",
+            f"memory {fig(data['rss_mib_first_last'][0], 0)} → "
+            f"{fig(data['rss_mib_first_last'][1], 0)} MiB; p95 target met in "
+            f"{count(data['blocks_meeting_target'])} of {count(data['n_blocks'])} blocks",
+        )
+    ]
+
+
 SECTIONS: list[Section] = [
     Section(
         "Label sets on every rotation of the honest split",
@@ -1094,7 +1131,6 @@ SECTIONS: list[Section] = [
         ("bench_kernels.json",),
         "python benchmarks/bench_kernels.py",
         render_kernels,
-        headline_kernels,
     ),
     Section(
         "Long runs",
@@ -1103,6 +1139,13 @@ SECTIONS: list[Section] = [
         "python benchmarks/soak.py --frames 100000 --source shared",
         render_soak,
         headline_soak,
+    ),
+    Section(
+        "The live node under a camera stream",
+        ("bench_ros_node.json",),
+        "nice -n 10 .venv-ros/bin/python benchmarks/bench_ros_node.py",
+        render_ros_node,
+        headline_ros_node,
     ),
     Section(
         "Several views and unknown objects",

@@ -36,6 +36,7 @@ __all__ = [
     "Track",
     "Tracker",
     "WatchedFrame",
+    "follow",
     "track_summary",
     "watch",
 ]
@@ -234,20 +235,45 @@ def watch(
     classes = np.asarray(model.classes_).astype(str)
     for index, (objects, labels) in enumerate(_recognized(pull(), model, options)):
         name, frame, header = pending.popleft()
-        centroids = np.array([_centroid(o) for o in objects]).reshape(-1, 3)
-        # background regions (walls, papers, fragments) are not followed: no label set
-        objectlike = np.array([o.is_object for o in objects], dtype=bool)
-        keep = np.isfinite(centroids).all(axis=1) & objectlike
-        objects = [o for o, k in zip(objects, keep, strict=True) if k]
-        # (n, K) even when n = 0: a frame with no object (a blank frame) is a frame like another
-        shape = (len(objects), len(classes))
-        sets = np.array([np.isin(classes, o.label_set) for o in objects], bool).reshape(shape)
-        scores = np.array([o.scores for o in objects], np.float64).reshape(shape)
-        pose = None if header is None else header.cam2world
-        # the boxes tell a region the segmentation merged from two tracked objects
-        boxes = [o.box() for o in objects]
-        ids = tracker.update(index, centroids[keep], sets, scores, cam2world=pose, boxes=boxes)
-        fused = [tuple(tracker.labels(tracker.tracks[i])) for i in ids]
-        yield WatchedFrame(
-            index, name, objects, ids, labels, frame, fused, list(tracker.closed), header
-        )
+        yield follow(tracker, classes, index, name, objects, labels, frame, header)
+
+
+def follow(
+    tracker: Tracker,
+    classes: np.ndarray,
+    index: int,
+    name: str,
+    objects: list[Any],
+    labels: np.ndarray,
+    frame: Any,
+    header: FrameHeader | None,
+) -> WatchedFrame:
+    """Track one recognized frame's objects: the step of `watch` (and of the live node).
+
+    Objects without a finite centroid are left out; the others update ``tracker`` (in the
+    fixed frame when ``header`` holds a pose), and the `WatchedFrame` carries their tracks
+    and fused label sets. ``classes`` are the model's, as strings.
+
+    Examples
+    --------
+    >>> t = Tracker(["a"])
+    >>> follow(t, np.array(["a"]), 0, "f", [], np.zeros((1, 1), np.int32), None, None).track_ids
+    []
+    """
+    centroids = np.array([_centroid(o) for o in objects]).reshape(-1, 3)
+    # background regions (walls, papers, fragments) are not followed: no label set
+    objectlike = np.array([o.is_object for o in objects], dtype=bool)
+    keep = np.isfinite(centroids).all(axis=1) & objectlike
+    objects = [o for o, k in zip(objects, keep, strict=True) if k]
+    # (n, K) even when n = 0: a frame with no object (a blank frame) is a frame like another
+    shape = (len(objects), len(classes))
+    sets = np.array([np.isin(classes, o.label_set) for o in objects], bool).reshape(shape)
+    scores = np.array([o.scores for o in objects], np.float64).reshape(shape)
+    pose = None if header is None else header.cam2world
+    # the boxes tell a region the segmentation merged from two tracked objects
+    boxes = [o.box() for o in objects]
+    ids = tracker.update(index, centroids[keep], sets, scores, cam2world=pose, boxes=boxes)
+    fused = [tuple(tracker.labels(tracker.tracks[i])) for i in ids]
+    return WatchedFrame(
+        index, name, objects, ids, labels, frame, fused, list(tracker.closed), header
+    )
