@@ -140,6 +140,11 @@ SECOND RULE (written and committed after the first run, before the second)
 - The report sides of both rotations were seen once in the first run, so the second run's
   report figures are of frames already looked at (their choices are still made on the
   tuning side only).
+- Second rule's runs (2026-12-20): on the segmentation of that morning A chose 1.5, 0.6,
+  0.04, 0.2, off (report side: 0.023 of objects lost, 0.20 of mOSD background marked) and B
+  1.5, 0.6, 0.04, off, off (0.006, 0.15). After the segmentation defaults changed (more,
+  smaller regions per desk frame) the same rule, run again, chose for A 1.5, 0.6, 0.05, 0.25,
+  off and for B 1.5, 0.6, 0.04, 0.25, off; the package default follows A's new choice.
 """
 
 from __future__ import annotations
