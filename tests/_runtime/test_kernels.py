@@ -138,30 +138,47 @@ def test_every_declared_signature_is_one_numba_accepts():
     assert declared >= 30
 
 
-def test_a_const_argument_is_one_the_kernel_never_writes():
+@pytest.fixture
+def numba_started(monkeypatch):
+    """Every kernel with numba's dispatcher, undone after the test.
+
+    numba types a kernel's calls of other kernels through its module's globals, so those must
+    hold dispatchers (numba's on-disk cache can hide this on a machine that compiled before);
+    the rest of the session keeps running the compiled module.
+    """
+    _compiled._import_kernel_modules()
+    monkeypatch.setitem(_compiled._state, "numba", _compiled._state["numba"])
+    for record in _compiled._KERNELS:
+        monkeypatch.setattr(record, "dispatcher", record.dispatcher)
+    for name in {r.py_func.__module__ for r in _compiled._KERNELS}:
+        module = sys.modules[name]
+        for attr, value in list(vars(module).items()):
+            if isinstance(value, _compiled._Kernel):
+                monkeypatch.setattr(module, attr, value)
+    _compiled._start_numba()
+
+
+def test_a_const_argument_is_one_the_kernel_never_writes(numba_started):
     # numba refuses to compile a write into a read-only array: compiling each kernel with its
     # const arguments typed read-only proves the compiled code may be handed read-only memory
-    _compiled._import_kernel_modules()
     checked = 0
     for record in _compiled._KERNELS:
         for signature in record.signatures:
             const = _const_positions(signature)
             if const:
-                dispatcher = _compiled._jit(record) if record.dispatcher is None else None
-                (dispatcher or record.dispatcher).compile(_numba_types(signature, const))
+                record.dispatcher.compile(_numba_types(signature, const))
                 checked += 1
     assert checked >= 6
 
 
-def test_the_read_only_check_refuses_a_kernel_that_writes():
+def test_the_read_only_check_refuses_a_kernel_that_writes(numba_started):
     from numba.core.errors import TypingError
 
     from rgbd_rbf.rbf._kernels import _exp_arguments
 
     record = next(k for k in _compiled._KERNELS if k.py_func is _exp_arguments.py_func)
-    dispatcher = record.dispatcher if record.dispatcher is not None else _compiled._jit(record)
     with pytest.raises(TypingError, match="readonly"):  # its output, marked read-only
-        dispatcher.compile(_numba_types(record.signatures[0], {3}))
+        record.dispatcher.compile(_numba_types(record.signatures[0], {3}))
 
 
 def test_the_module_path_is_keyed_and_in_the_cache_folder(monkeypatch, tmp_path):

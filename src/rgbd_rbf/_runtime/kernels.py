@@ -200,7 +200,7 @@ class _Kernel:
                     and all(c.accepts(a) for c, a in zip(checks, args, strict=True))
                 ):
                     return compiled(*args)
-        if self.dispatcher is None:
+        if not _state["numba"]:  # a dispatcher alone would type inner calls as stand-ins
             _start_numba()
         return self.dispatcher(*args, **kwargs)
 
