@@ -15,9 +15,10 @@ Run: ``python benchmarks/bench_classifier.py [--threads 1] [--quick] [--data ../
 
 With ``--data``, also the real benchmark (every labelled object of ``--data``, the default
 signatures): the ``robust`` preset trained on all of it (time, as ``rgbd-rbf train`` fits
-it), its model file's size, and ``predict_set`` / ``predict`` throughput on its rows
-repeated to 100,000 objects, beside 1-NN on the same rows; written to ``--json``
-(default ``benchmarks/bench_classifier.json``) with the machine's load.
+it), its model file's size, and ``predict_set`` / ``predict`` / ``decision_function``
+throughput on its rows repeated to 100,000 objects, beside 1-NN on the same rows (each
+method's best of ``ROUNDS`` interleaved rounds, wall clock and CPU time); written to
+``--json`` (default ``benchmarks/bench_classifier.json``) with the machine's load.
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ import sys
 import time
 
 PAPER_COUNTS = [31, 116, 86, 65, 39, 50, 42, 50, 39, 43]  # Table I, training column
+ROUNDS = 5  # real benchmark: each method's best of this many interleaved rounds
+RBF_METHODS = ("predict_set", "predict", "decision_function")
 
 
 def _limit_threads(n: int) -> None:
@@ -50,6 +53,23 @@ def _clusters(counts, seed):
     )
     y = np.repeat(np.arange(len(counts)), counts)
     return X, y
+
+
+def _best_of_rounds(methods, Xq, rounds):
+    """Best wall and CPU seconds of each method over ``rounds`` rounds, methods interleaved.
+
+    On a shared machine a single call measures the other jobs as much as the method; taking
+    every method's best of several interleaved rounds compares them under the same load.
+    """
+    wall = dict.fromkeys(methods, float("inf"))
+    cpu = dict.fromkeys(methods, float("inf"))
+    for _ in range(rounds):
+        for name, method in methods.items():
+            start, start_cpu = time.perf_counter(), time.process_time()
+            method(Xq)
+            wall[name] = min(wall[name], time.perf_counter() - start)
+            cpu[name] = min(cpu[name], time.process_time() - start_cpu)
+    return wall, cpu
 
 
 def _time(fn):
@@ -168,23 +188,33 @@ def _run_real(data, threads, out):
         fit_s, clf = _time(lambda: fit_like_train(PRESETS["robust"], table, rows))
         size = save_model(clf, Path(tmp) / "model.npz").stat().st_size
     Xq = np.tile(table.X[rows], (100_000 // len(rows) + 1, 1))[:100_000]
-    clf.predict(Xq[:1000])
-    set_s, _ = _time(lambda: clf.predict_set(Xq))
-    pred_s, _ = _time(lambda: clf.predict(Xq))
     nn = KNeighborsClassifier(1).fit(table.X[rows], table.labels[rows])
-    nn_s, _ = _time(lambda: nn.predict(Xq))
+    methods = {  # the RBF_METHODS, then the baseline
+        "predict_set": clf.predict_set,
+        "predict": clf.predict,
+        "decision_function": clf.decision_function,
+        "one_nn_predict": nn.predict,
+    }
+    clf.predict(Xq[:1000])
+    load_before = list(os.getloadavg())
+    wall, cpu = _best_of_rounds(methods, Xq, ROUNDS)
     figures = {
-        "threads": threads, "load_average": list(os.getloadavg()), "n_train": len(rows),
+        "threads": threads, "load_average_before": load_before,
+        "load_average": list(os.getloadavg()), "n_train": len(rows),
         "n_classes": len(clf.classes_), "exemplars": clf.n_exemplars_.tolist(),
-        "train_seconds": fit_s, "model_bytes": size, "n_query": len(Xq),
-        "predict_set_per_s": len(Xq) / set_s, "predict_per_s": len(Xq) / pred_s,
-        "one_nn_predict_per_s": len(Xq) / nn_s, "preset": PRESETS["robust"],
+        "train_seconds": fit_s, "model_bytes": size, "n_query": len(Xq), "rounds": ROUNDS,
+        **{f"{name}_per_s": len(Xq) / wall[name] for name in methods},
+        **{f"{name}_cpu_per_s": len(Xq) / cpu[name] for name in methods},
+        **{f"{name}_over_one_nn": wall["one_nn_predict"] / wall[name] for name in RBF_METHODS},
+        "preset": PRESETS["robust"],
     }  # fmt: skip
     print(
         f"\n## real benchmark ({len(rows)} objects, {len(clf.classes_)} classes), preset "
         f"robust: train {fit_s:.2f} s, model file {size / 1e6:.2f} MB, predict_set "
         f"{figures['predict_set_per_s']:,.0f} /s, predict {figures['predict_per_s']:,.0f} /s, "
-        f"1-NN predict {figures['one_nn_predict_per_s']:,.0f} /s (load {os.getloadavg()})"
+        f"decision_function {figures['decision_function_per_s']:,.0f} /s, 1-NN predict "
+        f"{figures['one_nn_predict_per_s']:,.0f} /s (best of {ROUNDS} rounds, load "
+        f"{os.getloadavg()})"
     )
     Path(out).write_text(json.dumps(figures, indent=1) + "\n")
 

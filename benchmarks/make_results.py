@@ -473,14 +473,24 @@ def render_bench_cascade(data: Node) -> str:
 
 
 def render_bench_classifier(data: Node) -> str:
+    def speed(name: str) -> str:
+        return (
+            f"`{name}` {count(data[f'{name}_per_s'])} objects/s "
+            f"({fig(data[f'{name}_over_one_nn'], 2)} × 1-NN; "
+            f"{count(data[f'{name}_cpu_per_s'])} per CPU second)"
+        )
+
     return paragraphs(
         f"The robust preset trained on the whole real benchmark ({count(data['n_train'])} "
         f"objects, {count(data['n_classes'])} classes) on one core: training "
-        f"{fig(data['train_seconds'], 2)} s, model file {fig(data['model_bytes'], 0)} bytes; "
-        f"on {count(data['n_query'])} objects, `predict_set` {count(data['predict_set_per_s'])} "
-        f"and `predict` {count(data['predict_per_s'])} objects per second, scikit-learn's "
-        f"1-NN {count(data['one_nn_predict_per_s'])} in the same run (load average "
-        f"{fig(data['load_average'][0], 1)} on a shared machine: compare the ratio).",
+        f"{fig(data['train_seconds'], 2)} s, model file {fig(data['model_bytes'], 0)} bytes.",
+        f"On {count(data['n_query'])} objects (the benchmark's rows repeated), each method's "
+        f"best of {count(data['rounds'])} interleaved rounds: "
+        + "; ".join(speed(name) for name in ("predict_set", "predict", "decision_function"))
+        + f"; scikit-learn's 1-NN {count(data['one_nn_predict_per_s'])} objects/s "
+        f"({count(data['one_nn_predict_cpu_per_s'])} per CPU second) in the same run. Load "
+        f"average {fig(data['load_average'][0], 1)} on a shared two-core machine: compare "
+        "the ratios.",
     )
 
 

@@ -161,9 +161,9 @@ def test_log_transforms_choose_their_columns(transform) -> None:
         {"membership": "exemplars", "relative_margin": 1.1},
     ],
 )
-def test_capped_searches_give_the_exact_sets_and_answers(options) -> None:
-    # predict_set and predict stop each class's search at its threshold; decision_function
-    # searches exactly: they must agree everywhere, near the classes and far from them
+def test_sets_scores_and_labels_agree_near_and_far(options) -> None:
+    # predict_set, predict and decision_function each read the exemplar distances: they
+    # must agree everywhere, near the classes and far from them
     X, y, groups = _data()
     clf = RBFSetClassifier(**BASE, exemplars=20, **options).fit(X, y, groups=groups)
     rng = np.random.default_rng(5)

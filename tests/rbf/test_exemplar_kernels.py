@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from rgbd_rbf.rbf.exemplars import (
@@ -29,6 +31,37 @@ def test_kernel_matches_the_reference() -> None:
     exemplars = [rng.normal(size=(m, 6)) for m in (1, 7, 30)]
     got = nearest_exemplar_distances(X, exemplars, column_groups([np.array(g) for g in groups], 6))
     np.testing.assert_allclose(got, _reference(X, exemplars, groups), rtol=1e-12, atol=0)
+
+
+def _same_order_reference(X: np.ndarray, exemplars: list[np.ndarray], group: np.ndarray):
+    """The triple loop in the kernel's order of operations: columns sorted by group, each
+    group's squares summed in column order, the group norms summed in group order."""
+    columns = np.argsort(group, kind="stable")
+    out = np.full((len(X), len(exemplars)), np.inf)
+    for i, x in enumerate(X[:, columns].tolist()):
+        for k, E in enumerate(exemplars):
+            for e in E[:, columns].tolist():
+                total, acc, previous = 0.0, 0.0, group[columns[0]]
+                for c, (a, b) in zip(columns, zip(x, e, strict=True), strict=True):
+                    if group[c] != previous:
+                        total, acc, previous = total + math.sqrt(acc), 0.0, group[c]
+                    acc += (a - b) * (a - b)
+                total += math.sqrt(acc)
+                out[i, k] = min(out[i, k], total)
+    return out
+
+
+def test_kernel_gives_the_reference_bits() -> None:
+    # the kernel vectorises over the exemplars without fastmath: each distance is summed in
+    # the reference's order, so the values are equal bit for bit, not merely close
+    rng = np.random.default_rng(7)
+    group = np.array([2, 0, 0, 1, 2, 0, 3])  # columns out of group order, a 1-column group
+    X = np.r_[rng.normal(size=(60, 7)), rng.normal(size=(5, 7)) * 1e6]
+    exemplars = [rng.normal(size=(m, 7)) for m in (1, 13, 64, 0, 40)]
+    exemplars[2][:5] = X[:5]  # objects exactly on an exemplar: distance 0
+    got = nearest_exemplar_distances(X, exemplars, group)
+    assert got.tobytes() == _same_order_reference(X, exemplars, group).tobytes()
+    assert (got[:5, 2] == 0.0).all() and np.isinf(got[:, 3]).all()
 
 
 def test_a_class_without_exemplars_is_infinitely_far() -> None:

@@ -22,7 +22,6 @@ from ._scores import nonconformity as combined_nonconformity
 from ._state import ClassifierState
 
 __all__ = [
-    "can_cap",
     "cascade_labels",
     "class_scores",
     "decide",
@@ -83,10 +82,10 @@ def class_scores(
     >>> class_scores(clf.state_, opts, np.array([[3.0]]), nonconforming=True).tolist()
     [[2.0]]
     """
-    Xm = state.model_space(X)
     if options.membership == "exemplars":  # the nodes do not enter: no need to score them
-        near = state.exemplar_distances(Xm) if exemplar is None else exemplar
+        near = state.exemplar_distances(state.model_space(X)) if exemplar is None else exemplar
         return near.copy() if nonconforming else -near
+    Xm = state.model_space(X)
     out = np.empty((len(X), len(state.classes)))
     score = combined_nonconformity if nonconforming else combined_score
     for k, model in enumerate(state.models):
@@ -101,14 +100,13 @@ def class_scores(
 
 
 def exemplar_distances(
-    state: ClassifierState, options: Options, X: np.ndarray, *, for_sets: bool = False
+    state: ClassifierState, options: Options, X: np.ndarray
 ) -> np.ndarray | None:
     """Nearest-exemplar distances ``(n, K)`` of raw rows X, or None when no option reads them.
 
-    ``for_sets``: the distances only decide the sets (and the cascade among their labels),
-    so each class's search may stop just beyond the largest threshold it is compared with
-    (its own, the novelty threshold): ``min(distance, cap)``, the same sets, faster. Only
-    where that holds (calibrated thresholds; with the cascade, exemplar membership alone).
+    Exact for every class: comparing each object with every exemplar costs no more than a
+    search that stops at the thresholds (`rgbd_rbf.rbf.exemplars`), so the sets, the scores
+    and the cascade all read the same distances.
 
     Examples
     --------
@@ -120,28 +118,7 @@ def exemplar_distances(
     reads = options.membership != "nodes" or options.novelty == "nearest-exemplar"
     if not (reads or options.cascade):
         return None
-    Xm = state.model_space(X)
-    if not (for_sets and can_cap(options)):
-        return state.exemplar_distances(Xm)
-    cap = state.stacked("threshold")
-    if options.novelty == "nearest-exemplar":
-        cap = np.maximum(cap, state.novelty_threshold)
-    return state.exemplar_distances(Xm, cap * (1.0 + 1e-9))  # just beyond: r > 1 stays > 1
-
-
-def can_cap(options: Options) -> bool:
-    """Whether capped exemplar distances give the same sets and cascade (see above).
-
-    Examples
-    --------
-    >>> can_cap(Options(coverage=0.9)), can_cap(Options())
-    (True, False)
-    """
-    if options.coverage is None:
-        return False
-    # the cascade compares the set's classes by exemplar distance: exact only when those
-    # classes are in the set because of that distance
-    return not options.cascade or options.membership == "exemplars"
+    return state.exemplar_distances(state.model_space(X))
 
 
 def label_sets(
@@ -168,7 +145,7 @@ def label_sets(
     margin = state.relative_margin
     r = out = None
     if near is None:
-        near = exemplar_distances(state, options, X, for_sets=not scores)
+        near = exemplar_distances(state, options, X)
     if options.is_output_test:
         out = output_scores(state, options, X)
         sets = out >= 0.5

@@ -15,7 +15,6 @@ import numpy as np
 
 from ..errors import InputError
 from ._decision import (
-    can_cap,
     cascade_labels,
     class_scores,
     decide,
@@ -168,13 +167,8 @@ class SetPredictor:
         """
         points = self.check(X)
         state, options = self.state, self.options
-        # computed once; capped, they are exact on every non-empty set's classes
-        near = exemplar_distances(state, options, points, for_sets=True)
+        near = exemplar_distances(state, options, points)  # once, for the sets and the cascade
         sets, scores = decide(state, options, points, near)
-        empty = ~sets.any(axis=1)
-        if near is not None and can_cap(options) and empty.any():  # these need exact ones
-            near[empty] = exemplar_distances(state, options, points[empty])
-            scores[empty] = decide(state, options, points[empty], near[empty])[1]
         if options.cascade:  # the exact stage: the nearest exemplar among the set's labels
             best = cascade_labels(state, options, points, sets, near)
         else:

@@ -173,10 +173,10 @@ class ClassifierState:
         """
         return column_groups(self.groups, self.n_features)
 
-    def exemplar_distances(self, Xm: np.ndarray, cap: np.ndarray | None = None) -> np.ndarray:
+    def exemplar_distances(self, Xm: np.ndarray) -> np.ndarray:
         """Distance ``(n, K)`` of model-space rows to each class's nearest exemplar.
 
-        ``inf`` for a class that keeps none; with ``cap`` ``(K,)``, ``min(distance, cap)``.
+        ``inf`` for a class that keeps none.
 
         Examples
         --------
@@ -186,7 +186,7 @@ class ClassifierState:
         [[0.2, 4.2]]
         """
         return nearest_exemplar_distances(
-            Xm, [m.exemplars for m in self.models], self.column_groups, cap
+            Xm, [m.exemplars for m in self.models], self.column_groups
         )
 
     @property

@@ -283,96 +283,102 @@ def nearest_center_distances(X: np.ndarray, centers: np.ndarray) -> np.ndarray:
     return out
 
 
-@kernel(
-    "const f8[:, ::1], const f8[:, ::1], const i8[::1], const i8[::1], const f8[:, ::1], "
-    "const f8[:, ::1], f8[:, ::1]",
-    nogil=False,
-)
-def _grouped_nearest(
-    X: np.ndarray,
-    points: np.ndarray,
-    owner: np.ndarray,
-    bounds: np.ndarray,
-    centres: np.ndarray,
-    radial: np.ndarray,
-    out: np.ndarray,
+@kernel(nogil=False)
+def _add_group(
+    x: np.ndarray, points_t: np.ndarray, lo: int, hi: int, acc: np.ndarray, total: np.ndarray
 ) -> None:
-    """Fill ``out[i, k] = min over points j of owner k of sum_g ||X[i, g] - points[j, g]||``.
+    """Add ``||x[lo:hi] - points_t[lo:hi, j]||`` to ``total[j]`` for every point ``j``.
 
-    The columns of group ``g`` are ``bounds[g]:bounds[g + 1]`` (contiguous); ``out`` starts
-    at +inf (or a cap). ``centres[k]`` is a point of owner ``k`` space (its mean) and
-    ``radial[j, g] = ||points[j, g] - centres[owner[j], g]||``: by the triangle inequality
-    ``sum_g |  ||X[i, g] - centres[k, g]|| - radial[j, g] |`` is a lower bound of the pair's
-    distance, so a point whose bound reaches the owner's best so far is skipped, and a pair
-    is abandoned as soon as its partial sum reaches it (the sum only grows): every minimum
-    stays exact.
+    The squares are summed column by column in the order of the columns, and the square root
+    is taken in the pass over the group's last column (one pass fewer over ``acc``). Every
+    loop runs over the points, so each point's sum keeps its order and the loop vectorises
+    without ``fastmath``: the same bits as a point-by-point loop. An empty group adds 0.
     """
-    n_groups = bounds.shape[0] - 1
-    to_centre = np.empty((centres.shape[0], n_groups))
+    if hi == lo:
+        return
+    acc[:] = 0.0
+    for c in range(lo, hi - 1):
+        xc = x[c]
+        row = points_t[c]
+        for j in range(acc.shape[0]):
+            diff = xc - row[j]
+            acc[j] += diff * diff
+    xc = x[hi - 1]
+    row = points_t[hi - 1]
+    for j in range(acc.shape[0]):
+        diff = xc - row[j]
+        total[j] += math.sqrt(acc[j] + diff * diff)
+
+
+@kernel(nogil=False)
+def _owner_minima(total: np.ndarray, starts: np.ndarray, out: np.ndarray) -> None:
+    """Fill ``out[k] = min(total[starts[k]:starts[k + 1]])`` (``inf`` for an empty range)."""
+    for k in range(starts.shape[0] - 1):
+        best = np.inf
+        for j in range(starts[k], starts[k + 1]):
+            if total[j] < best:
+                best = total[j]
+        out[k] = best
+
+
+@kernel("const f8[:, ::1], const f8[:, ::1], const i8[::1], const i8[::1], f8[:, ::1]", nogil=False)
+def _grouped_nearest(
+    X: np.ndarray, points_t: np.ndarray, starts: np.ndarray, bounds: np.ndarray, out: np.ndarray
+) -> None:
+    """Fill ``out[i, k] = min over points j of owner k of sum_g ||X[i, g] - points_t[g, j]||``.
+
+    ``points_t`` ``(F, P)`` holds the points as columns, owner by owner (owner ``k``'s are
+    ``starts[k]:starts[k + 1]``); the columns of group ``g`` are ``bounds[g]:bounds[g + 1]``
+    (contiguous) in ``X`` and in ``points_t``. Every object is compared with every point: no
+    search to prune, so a frame costs the same whatever it shows, and the loops over the
+    points vectorise (about four times faster than a pruned search over 64 exemplars of 9
+    classes, where a triangle-inequality bound in 12 dimensions skipped few points).
+    """
+    acc = np.empty(points_t.shape[1])
+    total = np.empty(points_t.shape[1])
     for i in range(X.shape[0]):
-        for k in range(centres.shape[0]):
-            for g in range(n_groups):
-                acc = 0.0
-                for c in range(bounds[g], bounds[g + 1]):
-                    diff = X[i, c] - centres[k, c]
-                    acc += diff * diff
-                to_centre[k, g] = math.sqrt(acc)
-        for j in range(points.shape[0]):
-            k = owner[j]
-            best = out[i, k]
-            bound = 0.0
-            for g in range(n_groups):
-                bound += abs(to_centre[k, g] - radial[j, g])
-            if bound >= best:
-                continue
-            total = 0.0
-            for g in range(n_groups):
-                acc = 0.0
-                for c in range(bounds[g], bounds[g + 1]):
-                    diff = X[i, c] - points[j, c]
-                    acc += diff * diff
-                total += math.sqrt(acc)
-                if total >= best:
-                    break
-            if total < best:
-                out[i, k] = total
+        total[:] = 0.0
+        for g in range(bounds.shape[0] - 1):
+            _add_group(X[i], points_t, bounds[g], bounds[g + 1], acc, total)
+        _owner_minima(total, starts, out[i])
 
 
 def grouped_nearest_distances(
-    X: np.ndarray,
-    points: np.ndarray,
-    owner: np.ndarray,
-    group: np.ndarray,
-    n_owners: int,
-    cap: np.ndarray | None = None,
+    X: np.ndarray, points: np.ndarray, owner: np.ndarray, group: np.ndarray, n_owners: int
 ) -> np.ndarray:
     """Distance from every row of ``X`` to the nearest point of each owner, ``(n, n_owners)``.
 
     The distance is the sum over column groups (``group[c]``: the group of column ``c``) of
-    the Euclidean distance within the group; an owner with no point gets ``inf``. With
-    ``cap`` ``(n_owners,)``: ``min(distance, cap)`` (pairs are abandoned at the cap: faster).
+    the Euclidean distance within the group; an owner with no point gets ``inf``.
+
+    Parameters
+    ----------
+    X : (n, F) float64
+    points : (P, F) float64
+    owner : (P,) int
+        Owner of each point, in ``0 .. n_owners - 1``.
+    group : (F,) int
+        Group of each column.
+    n_owners : int
+
+    Returns
+    -------
+    (n, n_owners) float64
     """
-    order = np.argsort(group, kind="stable")  # each group's columns side by side
-    sorted_group = group[order]
-    bounds = np.searchsorted(sorted_group, np.arange(int(group.max(initial=-1)) + 2))
-    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[:, order])
-    owner = np.ascontiguousarray(owner, dtype=np.int64)
-    centres = np.zeros((n_owners, pts.shape[1]))
-    counts = np.bincount(owner, minlength=n_owners)
-    np.add.at(centres, owner, pts)
-    centres /= np.maximum(counts, 1)[:, None]
-    squared = (pts - centres[owner]) ** 2
-    radial = np.zeros((len(pts), len(bounds) - 1))
-    np.add.at(radial.T, sorted_group, squared.T)
-    start = np.inf if cap is None else np.asarray(cap, dtype=np.float64)
-    out = np.array(np.broadcast_to(start, (len(X), n_owners)), dtype=np.float64, order="C")
+    columns = np.argsort(group, kind="stable")  # each group's columns side by side
+    bounds = np.searchsorted(group[columns], np.arange(int(group.max(initial=-1)) + 2))
+    by_owner = np.argsort(owner, kind="stable")
+    starts = np.searchsorted(np.asarray(owner)[by_owner], np.arange(n_owners + 1))
+    points_t = np.asarray(points, dtype=np.float64)[by_owner][:, columns].T
+    X = np.asarray(X, dtype=np.float64)
+    if not np.array_equal(columns, np.arange(len(columns))):
+        X = X[:, columns]
+    out = np.empty((len(X), n_owners))
     _grouped_nearest(
-        np.ascontiguousarray(np.asarray(X, dtype=np.float64)[:, order]),
-        pts,
-        owner,
+        np.ascontiguousarray(X),
+        np.ascontiguousarray(points_t),
+        np.ascontiguousarray(starts, dtype=np.int64),
         np.ascontiguousarray(bounds, dtype=np.int64),
-        centres,
-        np.sqrt(radial),
         out,
     )
     return out

@@ -87,7 +87,7 @@ def farthest_point_subset(points: np.ndarray, limit: int, group: np.ndarray) -> 
 
 
 def nearest_exemplar_distances(
-    X: np.ndarray, exemplars: list[np.ndarray], group: np.ndarray, cap: np.ndarray | None = None
+    X: np.ndarray, exemplars: list[np.ndarray], group: np.ndarray
 ) -> np.ndarray:
     """Distance from every row of X to the nearest exemplar of each class, ``(n, K)`` float64.
 
@@ -99,9 +99,6 @@ def nearest_exemplar_distances(
         Each class's exemplars; a class with none gets ``inf``.
     group : (F,) int64
         Group of each column (`column_groups`).
-    cap : (K,) float64 or None
-        Return ``min(distance, cap)`` per class: searches stop at the cap (faster), for
-        callers that only compare the distances with thresholds below it.
 
     Examples
     --------
@@ -115,4 +112,4 @@ def nearest_exemplar_distances(
     points = np.concatenate([np.asarray(e, dtype=np.float64).reshape(-1, X.shape[1])
                              for e in exemplars])  # fmt: skip
     owner = np.repeat(np.arange(len(exemplars)), [len(e) for e in exemplars])
-    return grouped_nearest_distances(X, points, owner, group, len(exemplars), cap)
+    return grouped_nearest_distances(X, points, owner, group, len(exemplars))
