@@ -286,3 +286,36 @@ def _open_writer(path: Path, storage: str):
 
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     return Writer(path, version=9, storage_plugin=plugin)
+
+
+def write_images(
+    path: Path,
+    images: list[tuple[int, np.ndarray, np.ndarray | None]],
+    infos: list[tuple[int, tuple[float, float, float, float], int, int]],
+    *,
+    damage=None,
+    storage: str = "ros1",
+) -> Path:
+    """Write ``(stamp_ns, depth_mm, rgb or None)`` images and ``(stamp_ns, K, h, w)`` infos.
+
+    ``damage(k, depth_msg)`` may change the k-th depth message before it is written (its
+    data, step or size), as a faulty driver or a cut recording would.
+    """
+    pytest.importorskip("rosbags")
+    m = _Messages(storage == "ros1")
+    writer = _open_writer(path, storage)
+    with writer:
+        image, info = "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo"
+        depth_conn = writer.add_connection(ROS_TOPICS["depth"], image, typestore=m.ts)
+        color_conn = writer.add_connection(ROS_TOPICS["color"], image, typestore=m.ts)
+        info_conn = writer.add_connection(ROS_TOPICS["info"], info, typestore=m.ts)
+        for stamp_ns, k, h, w in infos:
+            writer.write(info_conn, stamp_ns, m.serialize(m.info(stamp_ns, k, h, w)))
+        for n, (stamp_ns, depth_mm, rgb) in enumerate(images):
+            depth = m.image(stamp_ns, depth_mm, "16UC1")
+            if damage is not None:
+                damage(n, depth)
+            writer.write(depth_conn, stamp_ns, m.serialize(depth))
+            if rgb is not None:
+                writer.write(color_conn, stamp_ns, m.serialize(m.image(stamp_ns, rgb, "rgb8")))
+    return path

@@ -187,15 +187,20 @@ def cmd_watch(args: argparse.Namespace) -> int:
 def _follow(
     watched: Iterator[Any], tracker: Any, args: argparse.Namespace
 ) -> tuple[int, float, float]:
-    """Print (and log, record) every frame; return (frames, seconds, seconds after the first)."""
-    logger = _logger(args.rerun)
-    recorder = _recorder(args)
+    """Print (and log, record) every frame; return (frames, seconds, seconds after the first).
+
+    The ``--rerun`` and ``--record`` outputs are opened at the first frame: a source refused
+    before it (damaged, or giving no frame) leaves no empty recording behind.
+    """
+    logger = recorder = None
     bar = _bar(args)
     n, t0, t_first = 0, perf_counter(), 0.0
     try:
         for frame in watched:
             n += 1
-            t_first = t_first or perf_counter()  # after the first frame (compiled code loads)
+            if n == 1:
+                logger, recorder = _logger(args.rerun), _recorder(args)
+                t_first = perf_counter()  # after the first frame (compiled code loads)
             bar.update(1)
             if logger is not None:
                 logger.log(frame, tracker)

@@ -21,8 +21,8 @@ one in force at its stamp (see `rgbd_rbf.io._caminfo`).
 from __future__ import annotations
 
 import os
-from collections import deque
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Literal
 
@@ -34,6 +34,7 @@ from ._bagfile import Bag, BagTopics, bag_topics, find_topics, image_kinds
 from ._caminfo import CameraInfos, Cameras, one_late
 from ._cloud2 import POINT_CLOUD2, cloud_from_pointcloud2
 from ._compressed import COMPRESSED_IMAGE, compressed_color, compressed_depth
+from ._pairing import Pairer, no_depth_images
 from ._rosmsg import (
     CAMERA_INFO,
     color_rgb,
@@ -79,31 +80,6 @@ def _stamp_ns(msg: Any, bag_ns: int) -> int:
     return ns if ns > 0 else bag_ns  # some recorders leave header stamps at zero
 
 
-class _Pairer:
-    """Pairs each depth message with the nearest colour message within ``tolerance`` ns.
-
-    Messages arrive in bag-time order; a depth image is decided once a colour image later than
-    its stamp + tolerance has arrived (or at the end), so only a few messages are buffered.
-    """
-
-    def __init__(self, tolerance_ns: int) -> None:
-        self.tol = tolerance_ns
-        self.depths: deque[tuple[int, Any]] = deque()
-        self.colors: deque[tuple[int, Any]] = deque()
-
-    def ready(self, final: bool) -> Iterator[tuple[int, Any, Any]]:
-        while self.depths:
-            stamp, depth = self.depths[0]
-            if not final and (not self.colors or self.colors[-1][0] <= stamp + self.tol):
-                return  # a nearer colour image may still come
-            self.depths.popleft()
-            while self.colors and self.colors[0][0] < stamp - self.tol:
-                self.colors.popleft()  # too old for this depth image and every later one
-            near = [(abs(t - stamp), c) for t, c in self.colors if abs(t - stamp) <= self.tol]
-            if near:
-                yield stamp, depth, min(near, key=lambda pair: pair[0])[1]
-
-
 def _check_tolerance(tolerance: float) -> int:
     if not np.isfinite(tolerance) or tolerance < 0:
         raise InputError(f"tolerance must be a time ≥ 0 in seconds; got {tolerance!r}")
@@ -147,7 +123,11 @@ def read_bag_frames(
     InputError
         Missing or ambiguous topics (candidates listed), unsupported encodings, colour and
         depth of different sizes (not registered: pass the aligned depth topic or
-        ``color_topic=False``), a negative tolerance.
+        ``color_topic=False``), a negative tolerance; an image whose data, ``step`` or size
+        disagree (the topic and stamp named); a depth image of another size than its
+        ``CameraInfo`` says; a recording that gives no frame at all: no depth image, or no
+        depth image with a colour image within ``tolerance`` (raised once the recording is
+        read; the message gives the counts and how far apart the nearest were).
     FileFormatError
         The file is not a readable bag, or a message is damaged.
 
@@ -241,20 +221,31 @@ def _frames(
     infos = None if intrinsics is not None else CameraInfos(bag, bag.topics_of(CAMERA_INFO))
     cameras = Cameras(bag, topics, infos, intrinsics)
     for stamp, depth_msg, color_msg in one_late(_paired(bag, topics, tol_ns, infos)):
-        depth = _depth(depth_msg, scale)
+        with _about_message(bag.path, topics.depth, stamp):
+            depth = _depth(depth_msg, scale)
         camera, undistort = cameras.depth_camera(stamp, depth.shape)
         if undistort is not None:
             depth = undistort.apply(depth, np.nan, f"{bag.path}: depth {topics.depth}")
         color = None
         if color_msg is not None:
-            color = _color(color_msg)
+            with _about_message(bag.path, topics.color, stamp):
+                color = _color(color_msg)
             align = cameras.aligner(stamp, depth_msg, color_msg, color.shape)
             if align is not None:  # the colour camera's own map, then its extrinsics
                 color = align(depth, color)
             elif undistort is not None:  # registered: on the depth's (raw) pixels
                 color = undistort.apply(color, 0, f"{bag.path}: colour {topics.color}")
-        frame = _frame(bag.path, depth, color, camera, topics)
+        frame = _frame(bag.path, depth, color, camera, topics, stamp)
         yield stamp, str(depth_msg.header.frame_id), frame
+
+
+@contextmanager
+def _about_message(path: Path, topic: str | None, stamp_ns: int) -> Iterator[None]:
+    """Name the recording, the topic and the stamp in a damaged image's error."""
+    try:
+        yield
+    except InputError as err:
+        raise InputError(f"{path}: {topic} at t={stamp_ns / 1e9:.6f} s: {err}") from err
 
 
 def _depth(msg: Any, units_per_metre: float) -> np.ndarray:
@@ -274,19 +265,27 @@ def _paired(
 ) -> Iterator[tuple[int, Any, Any]]:
     wanted = [topics.depth] if topics.color is None else [topics.depth, topics.color]
     followed = set(infos.topics) if infos is not None else set()
-    pairer = _Pairer(tol_ns)
+    pairer = Pairer(tol_ns)
     for topic, bag_ns, msg in bag.messages(wanted + sorted(followed)):
-        stamped = (_stamp_ns(msg, bag_ns), msg)
+        stamp = _stamp_ns(msg, bag_ns)
         if topic in followed:
             assert infos is not None
-            infos.add(topic, *stamped)
-            continue
-        if topics.color is None:
-            yield stamped[0], msg, None
-            continue
-        (pairer.depths if topic == topics.depth else pairer.colors).append(stamped)
-        yield from pairer.ready(final=False)
+            infos.add(topic, stamp, msg)
+        elif topics.color is None:
+            pairer.n_depth += 1
+            yield stamp, msg, None
+        else:
+            (pairer.add_depth if topic == topics.depth else pairer.add_color)(stamp, msg)
+            yield from pairer.ready(final=False)
     yield from pairer.ready(final=True)
+    # a recording that gives no frame at all says why, rather than ending as if empty
+    if topics.color is None:
+        if not pairer.n_depth:
+            raise no_depth_images(bag.path, topics.depth)
+        return
+    error = pairer.unpaired(bag.path, topics.depth, topics.color)
+    if error is not None:
+        raise error
 
 
 def _frame(
@@ -295,7 +294,9 @@ def _frame(
     color: np.ndarray | None,
     intrinsics: CameraIntrinsics,
     topics: BagTopics,
+    stamp_ns: int,
 ) -> Frame:
+    _check_camera_size(path, depth.shape, intrinsics, topics, stamp_ns)
     if color is not None and color.shape[:2] != depth.shape:
         raise InputError(
             f"{path}: colour {topics.color} is {color.shape[:2]} (H, W) but depth "
@@ -303,3 +304,22 @@ def _frame(
             "aligned to colour (e.g. .../aligned_depth_to_color/image_raw) or color_topic=False"
         )
     return Frame(depth, color, intrinsics)
+
+
+def _check_camera_size(
+    path: Path,
+    shape: tuple[int, ...],
+    camera: CameraIntrinsics,
+    topics: BagTopics,
+    stamp_ns: int,
+) -> None:
+    """Refuse a depth image whose size is not its camera's (a resize without its CameraInfo)."""
+    size = (camera.height, camera.width)
+    if None in size or size == shape[:2]:
+        return
+    source = f"the CameraInfo in force on {topics.info}" if topics.info else "intrinsics="
+    raise InputError(
+        f"{path}: at t={stamp_ns / 1e9:.6f} s the depth image on {topics.depth} is "
+        f"{shape[1]} × {shape[0]} (W × H) but {source} describes {camera.width} × "
+        f"{camera.height}: the image size and its camera changed apart"
+    )
