@@ -27,29 +27,11 @@ import os
 import sys
 import time
 
-PAPER_COUNTS = [31, 116, 86, 65, 39, 50, 42, 50, 39, 43]  # Table I, training column
-
 
 def _limit_threads(n: int) -> None:
     """Pin numba, BLAS and OpenMP to ``n`` threads (before numpy is imported)."""
     for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[var] = str(n)
-
-
-def _clusters(counts, seed):
-    """Gaussian clusters with paper-like scales: X (n, 12) float64, y (n,) int labels."""
-    import numpy as np
-
-    rng = np.random.default_rng(seed)
-    centre_lo = np.array([50, 50, 20, 5, 2, 1, 0, 0.1, 0.1, 5, 0.01, 0.01] * 1, dtype=float)
-    centre_hi = np.array([600, 500, 400, 150, 80, 40, 360, 0.9, 0.9, 60, 0.1, 0.1], dtype=float)
-    spread = (centre_hi - centre_lo) / 15.0
-    means = rng.uniform(centre_lo, centre_hi, size=(len(counts), 12))
-    X = np.concatenate(
-        [m + rng.normal(size=(c, 12)) * spread for m, c in zip(means, counts, strict=True)]
-    )
-    y = np.repeat(np.arange(len(counts)), counts)
-    return X, y
 
 
 def _time(fn):
@@ -101,8 +83,11 @@ def _run_problem(name, counts, n_query, seed):
     from sklearn.neighbors import KNeighborsClassifier
     from sklearn.svm import SVC
 
-    X, y = _clusters(counts, seed)
-    Xq, yq = _clusters([n_query // len(counts)] * len(counts), seed)  # same means (same seed)
+    from rgbd_rbf.datasets import synthetic_clusters
+
+    X, y = synthetic_clusters(counts, seed=seed)
+    # the same seed and number of classes: the same class centres
+    Xq, yq = synthetic_clusters([n_query // len(counts)] * len(counts), seed=seed)
     rbf_fit, rbf_set_rate, rbf_rate, rbf_pred, clf = _bench_rbf(X, y, Xq)
     for preset in ("robust",):  # the preset for new viewpoints (calibrated, relative rule)
         fit_s, set_rate, rate = _bench_preset(X, y, Xq, preset)
@@ -207,7 +192,10 @@ def main(argv=None):
         if args.real_only:
             return
         print("synthetic Gaussian clusters, 12 features (speed only, not accuracy on real data)")
-        _run_problem("paper-sized: 10 classes, 561 training samples", PAPER_COUNTS, 100_000, 0)
+        from rgbd_rbf.datasets import PAPER_TRAINING_COUNTS
+
+        _run_problem("paper-sized: 10 classes, 561 training samples", PAPER_TRAINING_COUNTS,
+                     100_000, 0)  # fmt: skip
         n_large = 1_000 if args.quick else 10_000
         _run_problem(f"large: 10 classes, {10 * n_large:,} training samples", [n_large] * 10,
                      100_000, 1)  # fmt: skip

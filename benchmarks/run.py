@@ -16,9 +16,9 @@ Then: first-call time (numba cache load, or compile on a fresh clone), peak memo
 frame (tracemalloc) and of the process (ru_maxrss), frames per second on a stream of frames,
 and the training time of 100,000 samples × 10 classes.
 
-The classifier is fitted on synthetic paper-sized clusters (10 classes, Table I's counts, from
-``bench_classifier.py``): its scores on these frames mean nothing, its cost is that of a real
-model of the same size.
+The classifier is fitted on synthetic paper-sized clusters (10 classes, Table I's counts:
+``rgbd_rbf.datasets.synthetic_clusters``): its scores on these frames mean nothing, its cost is
+that of a real model of the same size.
 """
 
 from __future__ import annotations
@@ -74,13 +74,11 @@ def _timed(fn, repeats):
 
 
 def _model():
-    """RBFSetClassifier on bench_classifier's paper-sized synthetic clusters (10 classes)."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from bench_classifier import PAPER_COUNTS, _clusters
-
+    """RBFSetClassifier on paper-sized synthetic clusters (10 classes, Table I's counts)."""
     from rgbd_rbf.classify import RBFSetClassifier
+    from rgbd_rbf.datasets import synthetic_clusters
 
-    X, y = _clusters(PAPER_COUNTS, 0)
+    X, y = synthetic_clusters(seed=0)
     return RBFSetClassifier().fit(X, y)
 
 
@@ -284,12 +282,13 @@ def _first_call(frame, model):
     return (time.perf_counter() - t0) * 1e3
 
 
+# the child fits the model of `_model` first; only its first recognize call is timed
 _COLD = """
-import sys, time
-sys.path.insert(0, {bench!r})
-from run import _model
+import time
+from rgbd_rbf.classify import RBFSetClassifier
+from rgbd_rbf.datasets import synthetic_clusters
 from rgbd_rbf.io import read_pcd
-model = _model()
+model = RBFSetClassifier().fit(*synthetic_clusters(seed=0))
 cloud = read_pcd({path!r})
 t0 = time.perf_counter()
 from rgbd_rbf.recognition.pipeline import recognize
@@ -305,7 +304,7 @@ def _cold_first_call(path):
 
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        code = _COLD.format(bench=str(Path(__file__).resolve().parent), path=str(path))
+        code = _COLD.format(path=str(path))
         done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                               text=True, check=True)  # fmt: skip
     return float(done.stdout.split()[-1])
@@ -339,12 +338,10 @@ def _stream_fps(paths, model, rounds):
 
 
 def _training(n_per_class):
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from bench_classifier import _clusters
-
     from rgbd_rbf.classify import RBFSetClassifier
+    from rgbd_rbf.datasets import synthetic_clusters
 
-    X, y = _clusters([n_per_class] * 10, 1)
+    X, y = synthetic_clusters([n_per_class] * 10, seed=1)
     RBFSetClassifier().fit(X[:50], y[:50] % 2)  # compiled kernels loaded first
     t0 = time.perf_counter()
     RBFSetClassifier().fit(X, y)

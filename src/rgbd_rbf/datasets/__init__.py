@@ -24,6 +24,8 @@ Entry points (one per CLI command; no argparse here):
 - Objects with their points (segmentation overlays, fusion): :func:`load_manifest` then
   :func:`load_samples` ``(manifest) -> (list[LabelledObject], ManifestReport)``.
 - The shipped sample (``rgbd-rbf demo``): :func:`sample_path`, :func:`load_sample_manifest`.
+- Synthetic signatures of a real model's size, for timing (no accuracy meaning):
+  :func:`synthetic_clusters` ``(counts=PAPER_TRAINING_COUNTS, *, seed=0) -> (X, y)``.
 
 The manifest format is documented in :mod:`rgbd_rbf.datasets.manifest`, the layouts and their
 split rules in :mod:`rgbd_rbf.datasets.layouts` and :mod:`rgbd_rbf.datasets.splits`, the cache
@@ -99,6 +101,7 @@ if TYPE_CHECKING:  # the names below are imported on first use (``__getattr__``)
         random_split,
         shift_rotations,
     )
+    from .synthetic import PAPER_TRAINING_COUNTS, synthetic_clusters
 
 # public name -> the submodule defining it; importing the package imports none of them, so a
 # command that needs one class (``classify`` reading a model's FeatureSettings) does not pay
@@ -120,6 +123,7 @@ _EXPORTS = {
     "ManifestReport": "manifest",
     "ManifestRow": "manifest",
     "PAPER_SETTINGS": "cache",
+    "PAPER_TRAINING_COUNTS": "synthetic",
     "REGION_SOURCES": "segmented",
     "RegionMatch": "segmented",
     "Rotation": "splits",
@@ -147,10 +151,20 @@ _EXPORTS = {
     "select_split": "manifest",
     "shift_rotations": "splits",
     "split_counts": "layouts",
+    "synthetic_clusters": "synthetic",
     "write_manifest": "manifest",
     "write_manifest_for_layout": "layouts",
 }
-_SUBMODULES = ("cache", "layouts", "manifest", "region_cells", "samples", "segmented", "splits")
+_SUBMODULES = (
+    "cache",
+    "layouts",
+    "manifest",
+    "region_cells",
+    "samples",
+    "segmented",
+    "splits",
+    "synthetic",
+)
 
 
 def __getattr__(name: str) -> Any:
@@ -175,6 +189,7 @@ __all__ = [
     "LAYOUT_FOLDERS",
     "MATCH_IOU",
     "PAPER_SETTINGS",
+    "PAPER_TRAINING_COUNTS",
     "REGION_SOURCES",
     "SPLIT_RULES",
     "BoxRegion",
@@ -214,6 +229,7 @@ __all__ = [
     "select_split",
     "shift_rotations",
     "split_counts",
+    "synthetic_clusters",
     "write_manifest",
     "write_manifest_for_layout",
 ]
