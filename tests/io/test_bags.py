@@ -76,8 +76,11 @@ def test_pairing_tolerance(tmp_path, frames):
     bag = write_bag(tmp_path / "late.bag", frames, color_offset_ns=10_000_000)  # 10 ms late
     assert len(list(read_bag_frames(bag, tolerance=0.02))) == 3
     # no colour close enough: the recording gives no frame, and says why
-    with pytest.raises(InputError, match=r"late.bag: no depth image on .* within ±5 ms .*: "
-                       r"3 depth and 3 colour image\(s\), the nearest 10 ms apart"):
+    with pytest.raises(
+        InputError,
+        match=r"late.bag: no depth image on .* within ±5 ms .*: "
+        r"3 depth and 3 colour image\(s\), the nearest 10 ms apart",
+    ):
         list(read_bag_frames(bag, tolerance=0.005))
 
 
