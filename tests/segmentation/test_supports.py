@@ -167,25 +167,27 @@ def test_bad_cloud_raises():
         remove_support_planes(np.zeros((5, 3)))
 
 
-def test_the_listed_normals_of_the_valid_box_are_the_whole_grids():
-    from rgbd_rbf.segmentation._convexity_kernels import gap_prefix, listed_normals
-    from rgbd_rbf.segmentation.supports import _listed_normals
+def test_the_normals_facing_up_are_the_whole_grids_tested_exactly():
+    from rgbd_rbf.segmentation._convexity_reference import gap_prefix_reference, normals_reference
+    from rgbd_rbf.segmentation.supports import _facing_up
 
     rng = np.random.default_rng(0)
     h, w = 50, 70
     xyz = np.zeros((h, w, 3), np.float32)
     xyz[..., 0], xyz[..., 2] = np.meshgrid(np.linspace(-0.2, 0.2, w), np.linspace(1, 1.3, h))
     xyz[..., 1] = 0.3 + rng.normal(0, 0.001, (h, w)).astype(np.float32)
+    xyz[20:30, 30:45, 1] -= np.linspace(0, 0.02, 15, dtype=np.float32)  # a slope, ~13°
+    xyz[35, 20:50, 1] -= 0.02  # a step: a gap of 2 cm breaks the stretches across it
     valid = np.zeros((h, w), bool)
     valid[8:40, 12:61] = rng.random((32, 49)) > 0.03
-    rows, cols = np.empty((h, w), np.int32), np.empty((h, w), np.int32)
-    gap_prefix(xyz.reshape(-1, 3), valid.ravel(), np.float32(0.01) ** 2, rows, cols)
-    index = np.empty(valid.sum(), np.int64)
-    normals = np.empty((valid.sum(), 3), np.float32)
-    m = listed_normals(xyz.reshape(-1, 3), rows, cols, 3, w, index, normals)
-    got_index, got_normals = _listed_normals(xyz, valid, 0.01, 3)
-    assert m > 100
-    np.testing.assert_array_equal(got_index, index[:m])
-    np.testing.assert_array_equal(got_normals, normals[:m])
-    none = _listed_normals(xyz, np.zeros((h, w), bool), 0.01, 3)
-    assert none[0].shape == (0,) and none[1].shape == (0, 3)
+    up = np.array([0.0, 1.0, 0.1])
+    up /= np.linalg.norm(up)
+    for step, tilt in ((3, 10.0), (2, 16.0), (6, 8.0)):
+        rows, cols = gap_prefix_reference(xyz, valid, np.float32(0.01) ** 2)
+        normals, has = normals_reference(xyz, rows, cols, step)
+        listed = np.flatnonzero(has)
+        want = listed[normals[has].astype(np.float64) @ up >= np.cos(np.radians(tilt))]
+        got = _facing_up(xyz, valid, up, 0.01, step, tilt)
+        assert want.size > 50 and want.size < has.sum()  # some face up, some do not
+        np.testing.assert_array_equal(got, want)
+    assert _facing_up(xyz, np.zeros((h, w), bool), up, 0.01, 3, 10.0).shape == (0,)

@@ -14,7 +14,6 @@ from rgbd_rbf._runtime.kernels import kernel
 
 __all__ = [
     "grow_regions",
-    "listed_normals",
     "point_normals",
     "seed_mask",
     "usable_gap_prefix",
@@ -166,34 +165,6 @@ def point_normals(
                 continue
             if _normal_at(xyz, r, c, width, step, normals, r * width + c):
                 hn[r * width + c] = True
-                n += 1
-    return n
-
-
-@kernel("f4[:, ::1], i4[:, ::1], i4[:, ::1], i8, i8, i8[::1], f4[:, ::1]")
-def listed_normals(
-    xyz: np.ndarray,
-    rows: np.ndarray,
-    cols: np.ndarray,
-    step: int,
-    width: int,
-    index: np.ndarray,
-    normals: np.ndarray,
-) -> int:
-    """`point_normals` as a list: the pixels with a normal, in raster order; return the count.
-
-    ``index`` (M,) int64 ← their flat indices, ``normals`` (M, 3) float32 ← their normals
-    (the same values as `point_normals`), M at least the usable pixels (a pixel with a
-    normal is usable: its own links are unbroken). No frame-sized normal array is written.
-    """
-    height = rows.shape[0]
-    n = 0
-    for r in range(step, height - step):
-        for c in range(step, width - step):
-            if rows[r, c + step] != rows[r, c - step] or cols[r + step, c] != cols[r - step, c]:
-                continue
-            if _normal_at(xyz, r, c, width, step, normals, n):
-                index[n] = r * width + c
                 n += 1
     return n
 

@@ -36,6 +36,9 @@ MIN_LINKS = 3
 #: Links the compiled scan first makes room for (a frame's boundaries between regions hold
 #: a few thousand; more, and it runs again with room for all).
 LINK_ROOM = 16384
+#: Region pairs up to which `_joined_pairs` counts links in a table of every pair (one
+#: bincount) rather than sorting the links' pairs.
+DENSE_PAIRS = 1 << 18
 
 
 def wider_creases(
@@ -129,10 +132,16 @@ def _joined_pairs(
     """Return the region pairs with `MIN_LINKS` links or more, ``share`` of them joining."""
     lo, hi = np.minimum(a, b).astype(np.int64), np.maximum(a, b).astype(np.int64)
     key = lo * (n + 1) + hi
-    keys, inverse = np.unique(key, return_inverse=True)
-    total = np.bincount(inverse, minlength=keys.size)
-    joined = np.bincount(inverse, weights=joins, minlength=keys.size)
-    good = keys[(total >= MIN_LINKS) & (joined >= share * total)]
+    if (n + 1) ** 2 <= max(DENSE_PAIRS, 4 * key.size):
+        # a count per possible pair: no sort (a frame's few hundred regions)
+        total = np.bincount(key, minlength=(n + 1) ** 2)
+        joined = np.bincount(key, weights=joins, minlength=(n + 1) ** 2)
+        good = np.flatnonzero((total >= MIN_LINKS) & (joined >= share * total))
+    else:
+        keys, inverse = np.unique(key, return_inverse=True)
+        total = np.bincount(inverse, minlength=keys.size)
+        joined = np.bincount(inverse, weights=joins, minlength=keys.size)
+        good = keys[(total >= MIN_LINKS) & (joined >= share * total)]
     return [(int(k // (n + 1)), int(k % (n + 1))) for k in good]
 
 

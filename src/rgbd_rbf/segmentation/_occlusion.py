@@ -243,5 +243,6 @@ def _merge(labels: NDArray[np.int32], pairs: list[tuple[int, int]]) -> NDArray[n
     keep = final == np.arange(n + 1)
     number = np.cumsum(keep) - 1  # label 0 stays 0: it is its own root
     table = number[final].astype(np.int32)
-    merged: NDArray[np.int32] = table[labels]
+    # labels are 0..n: ``clip`` never changes one, and skips the bounds checks
+    merged: NDArray[np.int32] = np.take(table, labels, mode="clip")
     return merged

@@ -15,8 +15,9 @@ import numpy as np
 
 from rgbd_rbf._runtime.kernels import kernel
 from rgbd_rbf.segmentation._components import _close
+from rgbd_rbf.segmentation._convexity_kernels import _near, _normal_at
 
-__all__ = ["band_touching", "cell_areas", "every_nth", "largest_patch"]
+__all__ = ["band_touching", "cell_areas", "every_nth", "facing_normals", "largest_patch"]
 
 
 @kernel("f4[:, ::1], i8[::1], i8, i8, f8[::1]")
@@ -189,3 +190,86 @@ def _in_band(
     s = normal[0] * xyz[3 * i] + normal[1] * xyz[3 * i + 1] + normal[2] * xyz[3 * i + 2] + offset
     inside: bool = abs(s) <= distance
     return inside
+
+
+@kernel()
+def _holds(xyz: np.ndarray, valid: np.ndarray, a: int, b: int, gap2: np.float32) -> bool:
+    """Whether the grid link between flat pixels a and b holds (as `gap_prefix` counts it)."""
+    return bool(valid[a] and valid[b] and _near(xyz, a, b, gap2))
+
+
+@kernel("f4[:, ::1], b1[::1], i8, i8, i8, i8, i8, f4, i8, f8[::1], f8, i8[::1], f4[:, ::1]")
+def facing_normals(
+    xyz: np.ndarray,
+    valid: np.ndarray,
+    width: int,
+    r0: int,
+    r1: int,
+    c0: int,
+    c1: int,
+    gap2: np.float32,
+    step: int,
+    up: np.ndarray,
+    cos_min: float,
+    index: np.ndarray,
+    normals: np.ndarray,
+) -> int:
+    """List the pixels with a normal that may face ``up``, in raster order; return the count.
+
+    A pixel has a normal when the stretches ``step`` pixels left to right and up to down
+    hold (every link valid and shorter than ``sqrt(gap2)``, as `point_normals` on the
+    broken-link counts of `gap_prefix`), its value that of `point_normals`. Only pixels
+    whose normal, in float64, lies within ``cos_min`` of ``up`` are listed, and their
+    stretches are tested only then: most pixels of a frame face elsewhere. The links are
+    tested lazily, each at most once: along the row, and per column (the rows go down, so
+    each column's window only moves on), the last broken link seen is kept. ``xyz`` (H·W,
+    3) float32 and ``valid`` (H·W,) bool are the frame's, rows ``r0 ≤ r < r1`` and columns
+    ``c0 ≤ c < c1`` a box holding every valid pixel; ``index`` (M,) int64 ← flat pixels,
+    ``normals`` (M, 3) float32 ← their normals, M at least the valid pixels.
+    """
+    n = 0
+    # per column: links (k, k + 1) down it are tested for k ≤ col_done; the last broken one
+    col_done = np.full(width, r0 - 1, dtype=np.int64)
+    col_break = np.full(width, r0 - 2 * step - 2, dtype=np.int64)
+    for r in range(r0 + step, r1 - step):
+        row_done = c0 - 1
+        row_break = c0 - 2 * step - 2
+        for c in range(c0 + step, c1 - step):
+            i = r * width + c
+            # the stretches' ends and middle must be valid before anything is computed
+            if not (
+                valid[i]
+                and valid[i - step]
+                and valid[i + step]
+                and valid[i - step * width]
+                and valid[i + step * width]
+            ):
+                continue
+            if not _normal_at(xyz, r, c, width, step, normals, n):
+                continue
+            dot = (
+                np.float64(normals[n, 0]) * up[0]
+                + np.float64(normals[n, 1]) * up[1]
+                + np.float64(normals[n, 2]) * up[2]
+            )
+            if dot < cos_min:
+                continue
+            # the row's links j, c − step ≤ j < c + step (earlier ones do not matter)
+            row_done = max(row_done, c - step - 1)
+            while row_done < c + step - 1:
+                row_done += 1
+                if not _holds(xyz, valid, r * width + row_done, r * width + row_done + 1, gap2):
+                    row_break = row_done
+            if row_break >= c - step:
+                continue
+            done = max(col_done[c], r - step - 1)
+            while done < r + step - 1:
+                done += 1
+                if not _holds(xyz, valid, done * width + c, (done + 1) * width + c, gap2):
+                    col_break[c] = done
+            col_done[c] = done
+            if col_break[c] >= r - step:
+                continue
+            index[n] = i
+            n += 1
+    return n

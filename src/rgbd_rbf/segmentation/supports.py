@@ -23,13 +23,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation._convexity_buffers import usable_box
-from rgbd_rbf.segmentation._convexity_kernels import gap_prefix, listed_normals, usable_points
+from rgbd_rbf.segmentation._convexity_kernels import usable_points
 from rgbd_rbf.segmentation._masks import finite_into
 from rgbd_rbf.segmentation._ransac import DEFAULTS
 from rgbd_rbf.segmentation._support_kernels import (
     band_touching,
     cell_areas,
     every_nth,
+    facing_normals,
     largest_patch,
 )
 from rgbd_rbf.segmentation.planes import PlaneFit, _remove_plane_into
@@ -313,8 +314,7 @@ def _further_supports(
         return []
     h, w = valid.shape
     flat = points.reshape(-1, 3)
-    cand, normals = _listed_normals(points, valid, distance, step)
-    cand = cand[normals.astype(np.float64) @ up >= np.cos(np.radians(max_tilt))]
+    cand = _facing_up(points, valid, up, distance, step, max_tilt)
     heights = -(flat[cand].astype(np.float64) @ up)  # each horizontal surface: one height
     cells = np.nan_to_num(_cell_areas(points, cand))
     found: list[SupportPlane] = []
@@ -340,34 +340,44 @@ def _further_supports(
     return found
 
 
-def _listed_normals(
-    points: NDArray[np.float32], valid: NDArray[np.bool_], distance: float, step: int
-) -> tuple[NDArray[np.int64], NDArray[np.float32]]:
-    """Return the pixels of ``valid`` with a normal (ascending flat indices), and the normals.
+#: How far below ``cos(max_tilt)`` the compiled pass still lists a normal (its float64 dot
+#: product may round apart from the exact test's by a few units in the last place).
+FACING_SLACK = 1e-9
 
-    A normal needs the stretches ``step`` pixels either way unbroken (no gap of
-    ``distance``, every pixel valid), so only the box of rows and columns holding the valid
-    pixels is scanned (a copy of it): the normals are those of the whole grid. Returned as a
-    list (M,) int64 and (M, 3) float32, not as frame-sized arrays.
+
+def _facing_up(
+    points: NDArray[np.float32],
+    valid: NDArray[np.bool_],
+    up: NDArray[np.float64],
+    distance: float,
+    step: int,
+    max_tilt: float,
+) -> NDArray[np.int64]:
+    """Return the pixels of ``valid`` whose normal is within ``max_tilt`` of ``up``.
+
+    (M,) int64 ascending flat indices. A normal needs the stretches ``step`` pixels either
+    way unbroken (no gap of ``distance``, every pixel valid); the normals are those of the
+    whole grid. The compiled pass (`facing_normals`) lists the pixels whose normal is within
+    `FACING_SLACK` of the angle, walking only their stretches; the angle is then tested
+    exactly on those, as ``normals @ up`` of every pixel with a normal would. Only the box
+    of rows and columns holding the valid pixels is scanned; no frame-sized array is made.
     """
     box = usable_box(points, valid)
     if box is None:
-        return np.empty(0, dtype=np.int64), np.empty((0, 3), dtype=np.float32)
+        return np.empty(0, dtype=np.int64)
     r0, r1, c0, c1 = box
-    h, w = r1 - r0, c1 - c0
-    # a band of whole rows is a view; a narrower box is copied
-    crop = np.ascontiguousarray(points[r0:r1, c0:c1]).reshape(-1, 3)
-    inside = np.ascontiguousarray(valid[r0:r1, c0:c1]).ravel()
-    rows = np.empty((h, w), dtype=np.int32)
-    cols = np.empty((h, w), dtype=np.int32)
-    gap_prefix(crop, inside, np.float32(distance) ** 2, rows, cols)
     size = np.count_nonzero(valid)
     index = np.empty(size, dtype=np.int64)
     normals = np.empty((size, 3), dtype=np.float32)
-    m = listed_normals(crop, rows, cols, step, w, index, normals)
-    # crop pixels back to the frame's flat indices (raster order is kept)
-    full: NDArray[np.int64] = (index[:m] // w + r0) * valid.shape[1] + index[:m] % w + c0
-    return full, normals[:m]
+    cos_tilt = np.cos(np.radians(max_tilt))
+    toward = np.ascontiguousarray(up, dtype=np.float64)
+    gap2 = np.float32(distance) ** 2
+    m = facing_normals(
+        points.reshape(-1, 3), valid.ravel(), valid.shape[1], r0, r1, c0, c1, gap2, step,
+        toward, float(cos_tilt - FACING_SLACK), index, normals,
+    )  # fmt: skip
+    facing: NDArray[np.int64] = index[:m][normals[:m].astype(np.float64) @ up >= cos_tilt]
+    return facing
 
 
 #: Height window, in bins of ``distance``, in which one support's pixels are gathered: a
