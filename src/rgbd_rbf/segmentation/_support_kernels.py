@@ -198,6 +198,39 @@ def _holds(xyz: np.ndarray, valid: np.ndarray, a: int, b: int, gap2: np.float32)
     return bool(valid[a] and valid[b] and _near(xyz, a, b, gap2))
 
 
+#: How far below ``cos_min`` the unnormalised test of `_may_face` still passes a normal: the
+#: float32 unit normal's direction differs from its cross product's by ~1e-7.
+UNNORMALISED_SLACK = 1e-5
+
+
+@kernel()
+def _may_face(
+    xyz: np.ndarray, i: int, width: int, step: int, up: np.ndarray, cos_min: float
+) -> bool:
+    """Whether the normal at flat pixel i may lie within ``cos_min`` of ``up``.
+
+    The cross product of `_normal_at`, tested unnormalised in float64, with no square root
+    nor division: ``n · up ≥ (cos_min − UNNORMALISED_SLACK) |n|``. Every normal that passes
+    the normalised test passes this one (True whenever the limit is not positive).
+    """
+    left, right = i - step, i + step
+    above, below = i - step * width, i + step * width
+    ux = xyz[right, 0] - xyz[left, 0]
+    uy = xyz[right, 1] - xyz[left, 1]
+    uz = xyz[right, 2] - xyz[left, 2]
+    vx = xyz[below, 0] - xyz[above, 0]
+    vy = xyz[below, 1] - xyz[above, 1]
+    vz = xyz[below, 2] - xyz[above, 2]
+    nx = np.float64(vy * uz - vz * uy)
+    ny = np.float64(vz * ux - vx * uz)
+    nz = np.float64(vx * uy - vy * ux)
+    dot = nx * up[0] + ny * up[1] + nz * up[2]
+    limit = cos_min - UNNORMALISED_SLACK
+    if limit <= 0.0:
+        return True
+    return bool(dot > 0.0 and dot * dot >= limit * limit * (nx * nx + ny * ny + nz * nz))
+
+
 @kernel("f4[:, ::1], b1[::1], i8, i8, i8, i8, i8, f4, i8, f8[::1], f8, i8[::1], f4[:, ::1]")
 def facing_normals(
     xyz: np.ndarray,
@@ -244,6 +277,8 @@ def facing_normals(
                 and valid[i - step * width]
                 and valid[i + step * width]
             ):
+                continue
+            if not _may_face(xyz, i, width, step, up, cos_min):
                 continue
             if not _normal_at(xyz, r, c, width, step, normals, n):
                 continue
