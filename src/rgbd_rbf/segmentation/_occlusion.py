@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rgbd_rbf.segmentation._occlusion_kernels import line_bridges
+from rgbd_rbf.segmentation._region_kernels import relabel
 
 __all__ = ["join_occluded"]
 
@@ -243,6 +244,6 @@ def _merge(labels: NDArray[np.int32], pairs: list[tuple[int, int]]) -> NDArray[n
     keep = final == np.arange(n + 1)
     number = np.cumsum(keep) - 1  # label 0 stays 0: it is its own root
     table = number[final].astype(np.int32)
-    # labels are 0..n: ``clip`` never changes one, and skips the bounds checks
-    merged: NDArray[np.int32] = np.take(table, labels, mode="clip")
+    merged: NDArray[np.int32] = np.empty(labels.shape, dtype=np.int32)
+    relabel(np.ascontiguousarray(labels).ravel(), table, merged.ravel())
     return merged

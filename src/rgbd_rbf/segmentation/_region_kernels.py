@@ -14,7 +14,7 @@ import numpy as np
 from rgbd_rbf._runtime.kernels import kernel
 from rgbd_rbf.segmentation._components import _close
 
-__all__ = ["finish_regions", "label_leftovers"]
+__all__ = ["finish_regions", "label_leftovers", "relabel"]
 
 
 @kernel()
@@ -106,3 +106,10 @@ def finish_regions(labels: np.ndarray, n: int, min_size: int) -> int:
                 number[lab] = -1
         labels[i] = max(number[lab], 0)
     return kept
+
+
+@kernel("i4[::1], i4[::1], i4[::1]")
+def relabel(labels: np.ndarray, table: np.ndarray, out: np.ndarray) -> None:
+    """``out[i] = table[labels[i]]`` (flat int32; every label indexes ``table``)."""
+    for i in range(labels.size):
+        out[i] = table[labels[i]]
