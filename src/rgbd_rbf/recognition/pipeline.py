@@ -21,6 +21,7 @@ Examples
 
 from __future__ import annotations
 
+from itertools import compress
 from time import perf_counter
 from typing import TYPE_CHECKING, Any
 
@@ -405,6 +406,7 @@ class FrameRecognizer:
         scores, sets = _classify_objects(self.model, sigs, reasons == "", classes.size)
         t3 = perf_counter()
         names = [str(c) for c in classes]
+        members = sets.tolist()  # one conversion, not a flatnonzero per region
         objects = []
         for r in range(n):
             if reasons[r] and self._background == "drop":
@@ -418,7 +420,7 @@ class FrameRecognizer:
                     points=points[lo:hi],
                     colors=colors[lo:hi],
                     signature=sigs[r],
-                    label_set=tuple(names[k] for k in np.flatnonzero(sets[r])),
+                    label_set=tuple(compress(names, members[r])),
                     scores=scores[r],
                     classes=classes,
                     background=str(reasons[r]),
