@@ -17,7 +17,14 @@ from rgbd_rbf._runtime.kernels import kernel
 from rgbd_rbf.segmentation._components import _close
 from rgbd_rbf.segmentation._convexity_kernels import _near, _normal_at
 
-__all__ = ["band_touching", "cell_areas", "every_nth", "facing_normals", "largest_patch"]
+__all__ = [
+    "band_touching",
+    "cell_areas",
+    "every_nth",
+    "facing_normals",
+    "gather_rows64",
+    "largest_patch",
+]
 
 
 @kernel("f4[:, ::1], i8[::1], i8, i8, f8[::1]")
@@ -308,3 +315,13 @@ def facing_normals(
             index[n] = i
             n += 1
     return n
+
+
+@kernel("f4[:, ::1], i8[::1], f8[:, ::1]")
+def gather_rows64(xyz: np.ndarray, idx: np.ndarray, out: np.ndarray) -> None:
+    """``out[k] = xyz[idx[k]]`` in float64 (exact: every float32 is a float64)."""
+    for k in range(idx.size):
+        i = idx[k]
+        out[k, 0] = xyz[i, 0]
+        out[k, 1] = xyz[i, 1]
+        out[k, 2] = xyz[i, 2]

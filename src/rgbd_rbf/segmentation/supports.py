@@ -31,6 +31,7 @@ from rgbd_rbf.segmentation._support_kernels import (
     cell_areas,
     every_nth,
     facing_normals,
+    gather_rows64,
     largest_patch,
 )
 from rgbd_rbf.segmentation.planes import PlaneFit, _remove_plane_into
@@ -315,7 +316,7 @@ def _further_supports(
     h, w = valid.shape
     flat = points.reshape(-1, 3)
     cand = _facing_up(points, valid, up, distance, step, max_tilt)
-    heights = -(flat[cand].astype(np.float64) @ up)  # each horizontal surface: one height
+    heights = -(_gathered64(flat, cand) @ up)  # each horizontal surface: one height
     cells = np.nan_to_num(_cell_areas(points, cand))
     found: list[SupportPlane] = []
     queue = np.empty(h * w, dtype=np.int64)  # the walks' pixels (only what they reach is written)
@@ -380,6 +381,13 @@ def _facing_up(
     return facing
 
 
+def _gathered64(flat: NDArray[np.float32], idx: NDArray[np.int64]) -> NDArray[np.float64]:
+    """``flat[idx].astype(np.float64)`` in one compiled pass: (M, 3) float64."""
+    out: NDArray[np.float64] = np.empty((idx.size, 3), dtype=np.float64)
+    gather_rows64(flat, idx, out)
+    return out
+
+
 #: Height window, in bins of ``distance``, in which one support's pixels are gathered: a
 #: surface tilted by ``max_tilt`` (10°) from ``up`` spans ~5 cm of height over half a metre.
 WINDOW_BINS = 5
@@ -425,9 +433,9 @@ def _patch_plane(
     members = np.zeros(valid.size, dtype=np.bool_)
     members[near] = True
     start, size = largest_patch(flat, members, near, width, gap, queue)
-    patch_idx = np.sort(queue[start : start + size])  # raster order, as a boolean index gives
     patch = np.zeros(valid.size, dtype=np.bool_)
-    patch[patch_idx] = True
+    patch[queue[start : start + size]] = True  # the walk reaches each pixel once
+    patch_idx = np.flatnonzero(patch)  # raster order, as a boolean index gives (no sort)
     normal, offset = _refit(points.reshape(-1, 3)[patch_idx])
     if float(normal @ up) < np.cos(np.radians(max_tilt)):
         return None, 0.0, patch.reshape(valid.shape), patch.reshape(valid.shape)
