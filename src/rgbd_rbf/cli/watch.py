@@ -37,7 +37,10 @@ def register(sub: Any) -> None:
         "--tolerance", type=c.bounded("tolerance"), default=0.02, help="colour/depth pairing, s"
     )
     p.add_argument(
-        "--gate", type=c.bounded("gate"), default=0.1, help="largest move between frames, m"
+        "--gate",
+        type=c.bounded("gate"),
+        default=0.1,
+        help="largest move between frames, m (default 0.1)",
     )
     p.add_argument(
         "--max-missed", type=c.bounded("max_missed", int), default=30, metavar="N",
