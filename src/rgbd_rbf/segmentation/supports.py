@@ -10,7 +10,7 @@ squares, and its plane kept when the connected part of its inliers covers ``min_
 square metres. Box tops face up too, but are smaller than a table; ``min_area`` is chosen
 so that they stay (see ``benchmarks/bench_clutter.py``). Pieces of a further support that an
 object's rim encloses (a bowl's flat inner bottom at the tray's height, joined to the tray
-through a few pixels) are given back to the objects (`_without_enclosed`).
+through a few pixels) are given back to the objects (`_enclosed.without_enclosed`).
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation._convexity_buffers import usable_box
 from rgbd_rbf.segmentation._convexity_kernels import usable_points
+from rgbd_rbf.segmentation._enclosed import without_enclosed
 from rgbd_rbf.segmentation._masks import finite_into
 from rgbd_rbf.segmentation._ransac import DEFAULTS
 from rgbd_rbf.segmentation._support_kernels import (
@@ -333,7 +334,7 @@ def _further_supports(
         # the band as found qualifies it (what an object's rim encloses lies at the
         # support's height, the object covering the support there); then those pieces go
         if _area(points, plane[2]) >= min_area:
-            pixels = _without_enclosed(
+            pixels = without_enclosed(
                 points, plane[2], plane[3], plane[0], plane[1], distance, *enclosure
             )
             valid &= ~pixels
@@ -448,72 +449,6 @@ def _patch_plane(
     support[queue[start : start + size]] = True
     pixels: NDArray[np.bool_] = ((support | patch) & vf).reshape(valid.shape)
     return normal, offset, pixels, patch.reshape(valid.shape)
-
-
-#: Pixels of a neck: pieces of a support joined to the rest only through strips narrower
-#: than ``2 * NECK + 1`` pixels are tested for being enclosed (`_without_enclosed`); the
-#: default of `remove_support_planes`' ``neck``.
-NECK = 2
-#: A piece is enclosed when at least this share of the points around it lie more than
-#: ``distance`` above its plane: an object's wall or rim rises all around it (the default
-#: of ``enclosed``).
-ENCLOSED = 0.9
-
-
-def _without_enclosed(
-    points: NDArray[np.float32],
-    pixels: NDArray[np.bool_],
-    patch: NDArray[np.bool_],
-    normal: NDArray[np.float64],
-    offset: float,
-    distance: float,
-    enclosed_share: float = ENCLOSED,
-    neck: int = NECK,
-) -> NDArray[np.bool_]:
-    """Return the support's pixels without the pieces an object's rim encloses.
-
-    A bowl standing on a tray shows its flat inner bottom at the tray's height: the plane's
-    band takes it, joined to the tray through a few pixels of the bowl's foot. Pieces of the
-    support behind such necks (cores left by an erosion of ``neck`` pixels, other than the
-    core of the refitted patch, grown back) are dropped from it when at least
-    ``enclosed_share`` of the points around them lie above the plane: they belong to the
-    object standing there.
-
-    ``pixels`` and ``patch`` are (H, W) bool; the result is a new (H, W) bool mask.
-    """
-    from scipy import ndimage
-
-    rows, cols = np.nonzero(pixels)
-    if rows.size == 0:
-        return pixels
-    r0, r1 = max(rows.min() - neck - 1, 0), rows.max() + neck + 2
-    c0, c1 = max(cols.min() - neck - 1, 0), cols.max() + neck + 2
-    sub = pixels[r0:r1, c0:c1]
-    box = np.ones((2 * neck + 1, 2 * neck + 1), dtype=bool)
-    cores, n = ndimage.label(ndimage.binary_erosion(sub, box))
-    if n < 2:
-        return pixels
-    overlap = np.bincount(cores[patch[r0:r1, c0:c1]], minlength=n + 1)
-    overlap[0] = 0
-    main = cores == int(np.argmax(overlap))
-    others = np.where(main, 0, cores)
-    # each other core grown back over the support's pixels that the main core's zone lacks
-    pieces = np.where(
-        sub & ~ndimage.binary_dilation(main, box), ndimage.maximum_filter(others, 2 * neck + 1), 0
-    )
-    ring = ndimage.maximum_filter(pieces, 3) * ~sub
-    pts = points[r0:r1, c0:c1].astype(np.float64)
-    height = pts @ normal + offset
-    # pixels without a point (steep walls often have none) neither enclose nor open a piece
-    around = np.bincount(ring[np.isfinite(height)], minlength=n + 1)
-    with np.errstate(invalid="ignore"):
-        above = height > distance
-    high = np.bincount(ring[above], minlength=n + 1)
-    enclosed = (around > 0) & (high >= enclosed_share * around)
-    enclosed[0] = False
-    out: NDArray[np.bool_] = pixels.copy()
-    out[r0:r1, c0:c1] &= ~enclosed[pieces]
-    return out
 
 
 def _refit(patch_points: NDArray[np.float32]) -> tuple[NDArray[np.float64], float]:
