@@ -17,6 +17,7 @@ __all__ = [
     "ModelFileError",
     "NoPlaneFoundError",
     "RGBDRBFError",
+    "TooFewSamplesError",
 ]
 
 
@@ -137,3 +138,48 @@ class NoPlaneFoundError(InputError):
     ...     print(str(err).split(":")[0])
     no dominant plane
     """
+
+
+class TooFewSamplesError(InputError):
+    """A class has too few samples for what its training needs.
+
+    Parameters
+    ----------
+    message : str
+        The whole message (what was needed, for which class, and what to pass instead).
+    label : str
+        The class.
+    count : int
+        Its samples (or, for ``need="width"``, its distinct points).
+    need : {"calibration", "width"}
+        What they were too few for: the held-out folds of a calibrated coverage (two samples
+        of each class), or the width of its RBFs (eq. 5: two distinct points of the class, or
+        of some class, in every feature group).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rgbd_rbf import RBFSetClassifier
+    >>> X, y = np.random.default_rng(0).normal(size=(5, 12)), ["a"] * 4 + ["b"]
+    >>> try:
+    ...     RBFSetClassifier(coverage=0.9).fit(X, y)
+    ... except TooFewSamplesError as err:
+    ...     print(err.label, err.count, err.need)
+    b 1 calibration
+    """
+
+    def __init__(self, message: str, *, label: str, count: int, need: str) -> None:
+        super().__init__(message)
+        self.label, self.count, self.need = label, count, need
+
+    def renamed(self, message: str) -> TooFewSamplesError:
+        """Return the same error with another message (a prefix naming the file, ...)."""
+        return TooFewSamplesError(message, label=self.label, count=self.count, need=self.need)
+
+    # keep the keyword-only constructor through copy/pickle (joblib workers)
+    def __reduce__(self) -> tuple[object, ...]:
+        return (_too_few, (str(self), self.label, self.count, self.need))
+
+
+def _too_few(message: str, label: str, count: int, need: str) -> TooFewSamplesError:
+    return TooFewSamplesError(message, label=label, count=count, need=need)

@@ -14,7 +14,7 @@ from rgbd_rbf.datasets import (
     load_sample_manifest,
     sample_path,
 )
-from rgbd_rbf.errors import InputError
+from rgbd_rbf.errors import InputError, TooFewSamplesError
 from rgbd_rbf.models import fit_table
 
 pytestmark = pytest.mark.real
@@ -79,3 +79,37 @@ def test_errors_name_what_is_wrong():
         train(MANIFEST, preset="fast", cache=False)
     with pytest.raises(InputError, match="--coverage none needs --preset paper"):
         train(MANIFEST, coverage="none", cache=False)
+
+
+def _manifest_of(path, counts):
+    """A manifest of the sample's first ``counts[label]`` training rows of each label."""
+    rows = [line for line in MANIFEST.read_text().splitlines()[1:] if ",train," in line]
+    chosen = [r for label, n in counts.items() for r in [r for r in rows if f",{label}," in r][:n]]
+    path.write_text(
+        "path,label,object,view,split,region,color,intrinsics\n"
+        + "\n".join(f"{sample_path() / r.split(',', 1)[0]},{r.split(',', 1)[1]}" for r in chosen)
+    )
+    return path
+
+
+def test_a_class_too_small_is_explained_in_this_calls_terms(tmp_path):
+    few = _manifest_of(tmp_path / "few.csv", {"apple": 1, "ball": 3})
+    with pytest.raises(TooFewSamplesError, match=r"few\.csv: .*class 'apple' has 1: .*"
+                       r"preset='paper'") as caught:  # fmt: skip
+        train(few, cache=False)
+    error = caught.value
+    assert (error.label, error.count, error.need) == ("apple", 1, "calibration")
+    assert "coverage=None" not in str(error)  # train's coverage=None keeps the preset's
+    assert "apple" in train(few, preset="paper", cache=False).classes_  # the advice holds
+    alone = _manifest_of(tmp_path / "alone.csv", {"ball": 1})
+    with pytest.raises(TooFewSamplesError, match=r"alone\.csv: class 'ball' has one distinct"):
+        train(alone, preset="paper", cache=False)
+
+
+def test_a_class_too_small_for_the_model_added_to_names_the_manifest(tmp_path, table):
+    part = table.select("train")
+    others = part.take(np.flatnonzero(~np.isin(part.y, ["apple", "ball"])))
+    base = TrainedModel(fit_table(others), DEFAULT_SETTINGS, {"preset": "robust"})
+    few = _manifest_of(tmp_path / "few.csv", {"ball": 1, "apple": 3})
+    with pytest.raises(TooFewSamplesError, match=r"few\.csv: .*class 'ball' has 1"):
+        train(few, add=base, cache=False)

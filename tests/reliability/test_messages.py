@@ -8,7 +8,15 @@ import subprocess
 import sys
 
 import pytest
-from _cli import PCD_UNORGANIZED, SAMPLE, assert_refused, organized_pcd, run, small_model
+from _cli import (
+    PCD_UNORGANIZED,
+    SAMPLE,
+    assert_refused,
+    organized_pcd,
+    run,
+    small_model,
+    snapshot,
+)
 
 
 def test_watch_folder_with_an_unorganized_cloud_names_it(tmp_path, capsys):
@@ -21,18 +29,67 @@ def test_watch_folder_with_an_unorganized_cloud_names_it(tmp_path, capsys):
     assert_refused(result, 2, unorganized, problem="needs an organized cloud")
 
 
-def test_a_class_with_one_sample_names_the_manifest(tmp_path, capsys):
+def _few(path, counts):
+    """A manifest of the sample's first ``counts[label]`` training rows of each label."""
     with (SAMPLE / "manifest.csv").open(newline="") as handle:
         rows = [r for r in csv.DictReader(handle) if r["split"] == "train"]
-    apple = [r for r in rows if r["label"] == "apple"][:1]
-    balls = [r for r in rows if r["label"] == "ball"][:3]
-    manifest = tmp_path / "few.csv"
-    with manifest.open("w", newline="") as handle:
+    chosen = [
+        r for label, n in counts.items() for r in [r for r in rows if r["label"] == label][:n]
+    ]
+    with path.open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
-        writer.writerows({**r, "path": SAMPLE / r["path"]} for r in apple + balls)
-    result = run(["train", manifest, "-o", tmp_path / "m.npz", "--no-cache", "-q"], capsys)
-    assert_refused(result, 2, manifest, problem="class 'apple' has 1")
+        writer.writerows({**r, "path": SAMPLE / r["path"]} for r in chosen)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("options", "advice"),
+    [
+        ([], "or train with --preset paper (uncalibrated sets)"),
+        (["--coverage", "0.9"], "or train with --preset paper"),
+        (["--preset", "paper", "--coverage", "0.9"], "or leave out --coverage"),
+    ],
+    ids=["robust", "robust-coverage", "paper-coverage"],
+)
+def test_a_class_with_one_sample_gets_a_command_line_answer(tmp_path, capsys, options, advice):
+    manifest = _few(tmp_path / "few.csv", {"apple": 1, "ball": 3})
+    before, model = snapshot(tmp_path), tmp_path / "m.npz"
+    result = run(["train", manifest, "-o", model, "--no-cache", "-q", *options], capsys)
+    line = assert_refused(result, 2, manifest, problem="class 'apple' has 1 sample in split")
+    assert "at least 2 of each class" in line and advice in line
+    assert "coverage=None" not in line and "=" not in line.split("error: ", 1)[1], line
+    assert snapshot(tmp_path) == before and not model.exists()
+
+
+def test_the_advice_for_one_sample_trains(tmp_path, capsys):
+    manifest = _few(tmp_path / "few.csv", {"apple": 1, "ball": 3})
+    result = run(["train", manifest, "-o", tmp_path / "m.npz", "--no-cache", "-q",
+                  "--preset", "paper"], capsys)  # fmt: skip
+    assert result.code == 0 and "apple, ball" in result.out, result.err
+
+
+def test_one_sample_added_to_a_calibrated_model(tmp_path, capsys):
+    base = tmp_path / "base.npz"
+    trained = _few(tmp_path / "base.csv", {"banana": 4, "bowl": 4})
+    assert run(["train", trained, "-o", base, "--no-cache", "-q"], capsys).code == 0
+    manifest = _few(tmp_path / "few.csv", {"ball": 1, "apple": 3})
+    before = snapshot(tmp_path)
+    result = run(["train", manifest, "--add", base, "-o", tmp_path / "m.npz", "--no-cache",
+                  "-q"], capsys)  # fmt: skip
+    line = assert_refused(result, 2, manifest, problem="class 'ball' has 1 sample")
+    assert "the model of --add calibrates" in line and "--preset paper" in line
+    assert snapshot(tmp_path) == before
+
+
+def test_a_lone_sample_whose_width_cannot_be_set(tmp_path, capsys):
+    manifest = _few(tmp_path / "alone.csv", {"ball": 1})
+    before = snapshot(tmp_path)
+    result = run(["train", manifest, "-o", tmp_path / "m.npz", "--no-cache", "-q", "--preset",
+                  "paper"], capsys)  # fmt: skip
+    line = assert_refused(result, 2, manifest, problem="class 'ball' has one distinct signature")
+    assert "sigma_single" not in line and "add views of 'ball'" in line
+    assert snapshot(tmp_path) == before
 
 
 @pytest.fixture

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, TooFewSamplesError
 from ..rbf import estimate_sigma
 from ..rbf.exemplars import farthest_point_subset, nearest_exemplar_distances
 from ._calibrate import class_scale, conformal_threshold, cross_fit_folds, pooled_threshold
@@ -186,9 +186,12 @@ class Trainer:
         """Cross-fitted nonconformity scores of one class (and its group weights)."""
         index = np.flatnonzero(mask)
         if len(index) < 2:
-            raise InputError(
+            raise TooFewSamplesError(
                 f"coverage calibration needs at least 2 samples of each class; class "
-                f"{plain(label)!r} has {len(index)}: pass coverage=None or more samples"
+                f"{plain(label)!r} has {len(index)}: pass coverage=None or more samples",
+                label=str(plain(label)),
+                count=len(index),
+                need="calibration",
             )
         folds = cross_fit_folds(None if groups is None else groups[index], len(index),
                                 self.options.calibration_folds)  # fmt: skip
@@ -271,10 +274,13 @@ class Trainer:
         if g not in pooled:
             points = X[:, self.state.groups[g]]
             if not (points != points[0]).any():
-                raise InputError(
+                raise TooFewSamplesError(
                     f"class {plain(label)!r} has only one sample (one distinct point) in group "
                     f"{self.state.group_names[g]!r}, and so do all the samples of that group, so "
-                    "eq. (5) cannot set its width; pass sigma_single=<width> or more samples"
+                    "eq. (5) cannot set its width; pass sigma_single=<width> or more samples",
+                    label=str(plain(label)),
+                    count=1,
+                    need="width",
                 )
             pooled[g] = estimate_sigma(
                 points, self.options.sigma_coef, rule=self.options.sigma_rule

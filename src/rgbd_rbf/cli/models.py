@@ -114,12 +114,39 @@ def _coverage(text: str) -> float | str:
 
 def cmd_train(args: argparse.Namespace) -> int:
     """``train MANIFEST -o MODEL`` (or ``train --add OLD MANIFEST -o NEW``)."""
+    from rgbd_rbf.errors import InputError, TooFewSamplesError
     from rgbd_rbf.models.training import train
 
-    model = train(args.manifest, **_train_options(args))
+    try:
+        model = train(args.manifest, **_train_options(args))
+    except TooFewSamplesError as err:  # the library's advice names API parameters
+        raise InputError(_too_few_samples(args, err)) from err
     model.save(args.output)
     _print_trained(args, model)
     return 0
+
+
+def _too_few_samples(args: argparse.Namespace, err: Any) -> str:
+    """Answer a class with too few samples in the command line's terms: what to add, or run."""
+    more = f"add views of {err.label!r} to the manifest"
+    if err.need == "width":
+        return (
+            f"{args.manifest}: class {err.label!r} has one distinct signature in split "
+            f"{args.split!r} and no class trained with it has two, so its RBF width (eq. 5) "
+            f"cannot be set: {more}, or rows of a class with two views or more"
+        )
+    had = f"class {err.label!r} has {err.count} sample{'s' * (err.count != 1)}"
+    where = f"{args.manifest}: {had} in split {args.split!r}"
+    if args.add is not None:
+        return (
+            f"{where}; the model of --add calibrates its coverage on held-out views and needs "
+            f"at least 2 of each class: {more}, or train them all anew with --preset paper"
+        )
+    fix = "leave out --coverage" if args.preset == "paper" else "train with --preset paper"
+    return (
+        f"{where}; coverage calibration holds views out and needs at least 2 of each class: "
+        f"{more}, or {fix} (uncalibrated sets)"
+    )
 
 
 def _train_options(args: argparse.Namespace) -> dict[str, Any]:

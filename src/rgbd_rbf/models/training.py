@@ -14,7 +14,7 @@ import os
 from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
-from rgbd_rbf.errors import InputError
+from rgbd_rbf.errors import InputError, TooFewSamplesError
 
 if TYPE_CHECKING:
     from rgbd_rbf.datasets import FeatureSettings, Manifest
@@ -99,26 +99,47 @@ def train(
     options = {"cache": cache, "progress": progress, "strict": strict, "n_jobs": n_jobs}
     with _dask(client, n_jobs) as dask:
         table = split_features(manifest, split, settings=settings, client=dask, **options)
-        if base is not None:
-            estimator = add_to_model(base.estimator, table)
-        else:
-            estimator = _fit(table, manifest, preset or "robust", n_jobs, dask, overrides)
+        with _naming(manifest):
+            if base is not None:
+                estimator = add_to_model(base.estimator, table)
+            else:
+                estimator = _fit(table, preset or "robust", n_jobs, dask, overrides)
     metadata = dict(base.metadata) if base is not None else {"preset": preset}
     metadata["manifest"] = _manifest_name(manifest)
     run = TrainingRun(table.X.shape[0], preset, kept, tuple(table.report.problems))
     return TrainedModel(estimator, settings, metadata, run=run)
 
 
-def _fit(
-    table: Any, manifest: Any, preset: str, n_jobs: Any, dask: Any, overrides: dict[str, Any]
-) -> Any:
-    """`fit_table`; what the rows cannot give (two samples of a class) names the manifest."""
+def _fit(table: Any, preset: str, n_jobs: Any, dask: Any, overrides: dict[str, Any]) -> Any:
     from rgbd_rbf.models.fitting import fit_table
 
+    return fit_table(table, preset=preset, n_jobs=n_jobs, client=dask, **overrides)
+
+
+@contextlib.contextmanager
+def _naming(manifest: Any) -> Iterator[None]:
+    """Name the manifest in what its rows cannot give (two samples of a class, ...)."""
     try:
-        return fit_table(table, preset=preset, n_jobs=n_jobs, client=dask, **overrides)
+        yield
+    except TooFewSamplesError as err:
+        raise err.renamed(_too_few_samples(_manifest_name(manifest), err)) from err
     except InputError as err:
         raise InputError(f"{_manifest_name(manifest)}: {err}") from err
+
+
+def _too_few_samples(manifest: str, err: TooFewSamplesError) -> str:
+    """Word the classifier's message in this call's terms (its parameters are not train's)."""
+    if err.need == "width":
+        return (
+            f"{manifest}: class {err.label!r} has one distinct sample and no class trained "
+            "with it has two, so eq. (5) cannot set its width: add samples of it (or fit "
+            "RBFSetClassifier(sigma_single=<width>) on the signatures)"
+        )
+    return (
+        f"{manifest}: coverage calibration needs at least 2 samples of each class; class "
+        f"{err.label!r} has {err.count}: add samples of it, or train with preset='paper' "
+        "(uncalibrated; with add=, train anew)"
+    )
 
 
 def _settings(base: TrainedModel | None, settings: FeatureSettings | None) -> FeatureSettings:
