@@ -1,7 +1,9 @@
-"""Atomic writes: files get the user's umask, never mkstemp's private 0600 (issue 15 item 5)."""
+"""Atomic writes: the user's umask (not mkstemp's private 0600), nothing half-written on a
+failure, and the file the user named in the error (never the temporary one)."""
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
 from pathlib import Path
@@ -126,3 +128,60 @@ def test_a_failed_write_leaves_nothing(tmp_path):
     with pytest.raises(RuntimeError, match="disk on fire"):
         atomic_write(tmp_path / "out.bin", fail)
     assert list(tmp_path.iterdir()) == []
+
+
+def _disk_full(handle):
+    handle.write(b"half")
+    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+
+def test_disk_full_names_the_file_and_keeps_the_previous_one(tmp_path):
+    path = tmp_path / "model.npz"
+    path.write_bytes(b"the previous model")
+    with pytest.raises(OSError, match=r"not written \(No space left on device\)") as caught:
+        atomic_write(path, _disk_full)
+    assert caught.value.errno == errno.ENOSPC and caught.value.filename == str(path)
+    assert path.read_bytes() == b"the previous model"
+    assert [p.name for p in tmp_path.iterdir()] == ["model.npz"]  # no temporary left
+
+
+def test_disk_full_on_fsync_or_rename_names_the_file(tmp_path, monkeypatch):
+    def full(*_args):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    for where in ("fsync", "replace"):
+        monkeypatch.setattr(f"rgbd_rbf.io._files.os.{where}", full)
+        with pytest.raises(OSError, match="No space left") as caught:
+            atomic_write(tmp_path / "out.bin", lambda f: f.write(b"x"))
+        assert caught.value.filename == str(tmp_path / "out.bin")
+        monkeypatch.undo()
+        assert list(tmp_path.iterdir()) == []
+
+
+def test_onto_a_folder_names_the_folder_not_the_temporary_file(tmp_path):
+    folder = tmp_path / "taken"
+    folder.mkdir()
+    with pytest.raises(IsADirectoryError) as caught:
+        atomic_write(folder, lambda f: f.write(b"x"))
+    assert caught.value.filename == str(folder) and ".tmp" not in str(caught.value)
+    assert list(tmp_path.iterdir()) == [folder] and list(folder.iterdir()) == []
+
+
+def test_a_folder_that_refuses_new_files_is_named_by_the_target(tmp_path, monkeypatch):
+    def refuse(name, *_args):
+        raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), name)
+
+    monkeypatch.setattr("rgbd_rbf.io._files.os.open", refuse)
+    with pytest.raises(PermissionError, match="Permission denied") as caught:
+        atomic_write(tmp_path / "out.bin", lambda f: f.write(b"x"))
+    assert caught.value.filename == str(tmp_path / "out.bin")
+
+
+def test_our_own_errors_pass_unchanged(tmp_path):
+    from rgbd_rbf.errors import FileFormatError
+
+    def bad(_handle):
+        raise FileFormatError("cloud.pcd", "cannot encode")
+
+    with pytest.raises(FileFormatError, match=r"^cloud\.pcd: cannot encode$"):
+        atomic_write(tmp_path / "out.pcd", bad)

@@ -170,7 +170,8 @@ def test_output_file_that_is_a_folder(tmp_path, manifest, capsys, command):
         "manifest": ["manifest", manifest.parent, "--layout", "uw-objects", "-o", folder],
     }[command]
     result = run([*argv, "-q"], capsys)
-    assert_refused(result, 2, folder, problem="is a folder")
+    line = assert_refused(result, 2, folder, problem="is a folder")
+    assert ".tmp" not in line  # the folder named, not a temporary file beside it
     assert list(folder.iterdir()) == []
 
 

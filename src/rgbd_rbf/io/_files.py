@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import BinaryIO
 
 from .._runtime.limits import check_readable
+from ..errors import RGBDRBFError
 
 __all__ = ["atomic_write", "check_readable"]  # check_readable: rgbd_rbf._runtime.limits
 
@@ -43,7 +44,10 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], objec
     b'hi'
     """
     target = Path(path)
-    fd, tmp_name = _create_temporary(target)
+    try:
+        fd, tmp_name = _create_temporary(target)
+    except OSError as err:
+        raise _naming(err, target) from err
     try:
         with os.fdopen(fd, "wb") as handle:
             write(handle)
@@ -51,10 +55,27 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], objec
             # on disk before the rename: after a power cut the name holds old or new bytes
             os.fsync(handle.fileno())
         os.replace(tmp_name, target)
-    except BaseException:
+    except BaseException as err:
         Path(tmp_name).unlink(missing_ok=True)
+        if isinstance(err, OSError):
+            raise _naming(err, target) from err
         raise
     return target
+
+
+def _naming(err: OSError, target: Path) -> OSError:
+    """Return the system's refusal (disk full, permission denied, a folder) naming ``target``.
+
+    Not its temporary file, which is gone, and which the user never named. The errno is kept,
+    and with it the exception's class (``IsADirectoryError``, ...); the project's own errors,
+    and those without an errno, pass unchanged.
+    """
+    if isinstance(err, RGBDRBFError) or err.errno is None:
+        return err
+    reason = err.strerror or str(err)
+    return OSError(
+        err.errno, f"not written ({reason}); any previous file is unchanged", str(target)
+    )
 
 
 def _create_temporary(target: Path) -> tuple[int, str]:
