@@ -133,6 +133,13 @@ def _cloud_msg(xyz: np.ndarray, rgb: np.ndarray):
     )  # fmt: skip
 
 
+def test_pointcloud2_points_at_the_origin_are_no_reading():
+    xyz = np.ones((2, 3, 3), np.float32)
+    xyz[0, 0] = 0.0  # librealsense's point cloud: no NaN, a pixel without depth at the origin
+    cloud = cloud_from_pointcloud2(_cloud_msg(xyz, np.zeros((2, 3, 3), np.uint8)))
+    assert cloud.valid.tolist() == [[False, True, True], [True, True, True]]
+
+
 @pytest.mark.real
 @pytest.mark.shared
 def test_organized_pointcloud2_frames(shared_data, tmp_path):

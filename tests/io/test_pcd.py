@@ -325,6 +325,26 @@ def test_nan_only_cloud_is_refused_unless_asked(tmp_path, data):
     assert cloud.is_organized and cloud.n_valid == 0
 
 
+@pytest.mark.parametrize("data", ["ascii", "binary", "binary_compressed"])
+def test_organized_points_at_the_origin_are_no_reading(tmp_path, data):
+    xyz = np.ones((2, 3, 3), np.float32)
+    xyz[0, 1] = 0.0  # a driver that writes no NaN: the pixel without a reading
+    xyz[1, 2] = (0.0, 0.0, 2.0)  # on the optical axis: a reading
+    back = read_pcd(write_pcd(tmp_path / "c.pcd", PointCloud(xyz), data=data))
+    assert back.valid.tolist() == [[True, False, True], [True, True, True]]
+    assert np.isnan(back.xyz[0, 1]).all() and back.xyz[1, 2].tolist() == [0.0, 0.0, 2.0]
+    assert back.fields["z"][0, 1] == 0.0  # the file's own values stay as stored
+    flat = read_pcd(write_pcd(tmp_path / "f.pcd", PointCloud(xyz.reshape(-1, 3)), data=data))
+    assert flat.n_valid == 6  # an object's cloud: a point at the origin is a point
+
+
+def test_organized_cloud_of_zeros_is_blank(tmp_path):
+    p = write_pcd(tmp_path / "zeros.pcd", PointCloud(np.zeros((2, 3, 3), np.float32)))
+    with pytest.raises(FileFormatError, match=r"zeros\.pcd: .*NaN x, y or z or lie at \(0, 0, 0\)"):
+        read_pcd(p)
+    assert read_pcd(p, require_points=False).n_valid == 0
+
+
 def test_zero_point_cloud(tmp_path):
     p = write_pcd(
         tmp_path / "zero.pcd", PointCloud(np.zeros((0, 3), np.float32)), data="binary_compressed"

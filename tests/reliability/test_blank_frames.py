@@ -8,6 +8,7 @@ CLI, with ``--record`` and ``--rerun``).
 from __future__ import annotations
 
 import json
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,7 @@ from PIL import Image
 
 from rgbd_rbf.classify import RBFSetClassifier
 from rgbd_rbf.cli import main
-from rgbd_rbf.io import Frame, PointCloud, write_pcd
+from rgbd_rbf.io import Frame, PointCloud, read_pcd, write_pcd
 from rgbd_rbf.recognition.pipeline import recognize
 from rgbd_rbf.recognition.stream import run_stream
 from rgbd_rbf.recognition.tracking import Tracker, watch
@@ -35,8 +36,15 @@ def model() -> RBFSetClassifier:
     return RBFSetClassifier().fit(rng.normal(size=(20, 12)), ["a", "b"] * 10)
 
 
+def _zero_cloud(path: Path) -> PointCloud:
+    """An organized cloud with every point at the camera centre, written and read back."""
+    return read_pcd(write_pcd(path, PointCloud(xyz=np.zeros((H, W, 3), np.float32))),
+                    require_points=False)  # fmt: skip
+
+
 BLANKS = {
     "all-NaN cloud": lambda: PointCloud(xyz=_blank_xyz()),
+    "all-zero cloud read": lambda: _zero_cloud(Path(tempfile.mkdtemp()) / "zeros.pcd"),
     "all-zero depth": lambda: Frame(depth=np.zeros((H, W), np.float32)),
     "all-NaN depth": lambda: Frame(depth=np.full((H, W), np.nan, np.float32)),
 }
@@ -61,12 +69,18 @@ def test_stream_and_watch_go_on_after_a_blank_frame(model, kind):
     assert out[2].track_ids == out[0].track_ids  # the track outlived the blank frame
 
 
-def _cloud_folder(folder: Path) -> Path:
+def _cloud_folder(folder: Path, blank: np.ndarray | None = None) -> Path:
     folder.mkdir()
-    write_pcd(folder / "frame_0.pcd", PointCloud(xyz=_blank_xyz()))
+    blank = _blank_xyz() if blank is None else blank
+    write_pcd(folder / "frame_0.pcd", PointCloud(xyz=blank))
     write_pcd(folder / "frame_1.pcd", PointCloud(xyz=scene_xyz()))
-    write_pcd(folder / "frame_2.pcd", PointCloud(xyz=_blank_xyz()))
+    write_pcd(folder / "frame_2.pcd", PointCloud(xyz=blank))
     return folder
+
+
+def _zero_cloud_folder(folder: Path) -> Path:
+    """As `_cloud_folder`, the blank frames with every point at (0, 0, 0) instead of NaN."""
+    return _cloud_folder(folder, np.zeros((H, W, 3), np.float32))
 
 
 def _depth_folder(folder: Path) -> Path:
@@ -92,14 +106,17 @@ def _run(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str,
     return code, out, err
 
 
-@pytest.mark.parametrize("layout", ["clouds", "depth PNGs"])
+FOLDERS = {"clouds": _cloud_folder, "clouds of zeros": _zero_cloud_folder,
+           "depth PNGs": _depth_folder}  # fmt: skip
+
+
+@pytest.mark.parametrize("layout", list(FOLDERS))
 def test_watch_cli_reports_blank_frames_and_goes_on(tmp_path, capsys, model, layout):
     from rgbd_rbf import save_model
     from rgbd_rbf.datasets import DEFAULT_SETTINGS
 
     model_file = save_model(model, tmp_path / "m.npz", settings=DEFAULT_SETTINGS)
-    make = _cloud_folder if layout == "clouds" else _depth_folder
-    folder = make(tmp_path / "frames")
+    folder = FOLDERS[layout](tmp_path / "frames")
     before = _snapshot([folder])
     code, out, err = _run(
         ["watch", str(folder), "-m", str(model_file), "--json", "-q"],
@@ -109,7 +126,7 @@ def test_watch_cli_reports_blank_frames_and_goes_on(tmp_path, capsys, model, lay
     assert "Traceback" not in err
     docs = [json.loads(line) for line in out.splitlines()]
     frames, summary = docs[:-1], docs[-1]["summary"]
-    assert summary["frames"] == len(frames) == (3 if layout == "clouds" else 2)
+    assert summary["frames"] == len(frames) == (2 if layout == "depth PNGs" else 3)
     assert frames[0]["objects"] == []
     assert frames[1]["objects"]  # the scene after the blank frame was recognized
     assert _snapshot([folder]) == before
@@ -168,3 +185,23 @@ def test_watch_bag_starting_with_blank_depth_goes_on(tmp_path, capsys, model, st
     assert docs[-1]["summary"]["frames"] == 3
     assert [bool(d["objects"]) for d in docs[:-1]] == [False, False, True]
     assert _snapshot([bag]) == before
+
+
+def test_segment_gives_no_region_on_a_cloud_of_zeros(tmp_path, capsys):
+    """Points at the camera centre are pixels without a reading, not one region there."""
+    frame = write_pcd(tmp_path / "zeros.pcd", PointCloud(xyz=np.zeros((H, W, 3), np.float32)))
+    partly = scene_xyz()
+    partly[:, : W // 4] = 0.0  # a quarter of the pixels without a reading
+    scene = write_pcd(tmp_path / "partly.pcd", PointCloud(xyz=partly))
+    whole = write_pcd(tmp_path / "whole.pcd", PointCloud(xyz=scene_xyz()))
+    before = _snapshot([frame, scene, whole])
+    out = tmp_path / "out"
+    code, _, err = _run(["segment", str(frame), str(scene), str(whole), "-o", str(out)], capsys)
+    assert code == 0 and "Traceback" not in err, err
+    regions = {p: json.loads((out / f"{p}.regions.json").read_text()) for p in
+               ("zeros", "partly", "whole")}  # fmt: skip
+    assert regions["zeros"]["n_regions"] == 0
+    boxes = [r["box"] for r in regions["partly"]["regions"]]
+    assert regions["partly"]["n_regions"] >= 1 and all(box[1] >= W // 4 for box in boxes), boxes
+    assert regions["partly"]["n_regions"] == regions["whole"]["n_regions"]
+    assert _snapshot([frame, scene, whole]) == before

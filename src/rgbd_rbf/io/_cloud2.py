@@ -2,7 +2,8 @@
 
 Fields ``x, y, z`` (FLOAT32 or FLOAT64, metres) and, when present, ``rgb`` / ``rgba`` (PCL's
 packed ``0x00RRGGBB`` in a FLOAT32 or UINT32). Only organized clouds (``height > 1``: one point
-per pixel) are frames: segmentation works on the pixel grid. NaN marks a pixel without a point.
+per pixel) are frames: segmentation works on the pixel grid. NaN marks a pixel without a point,
+as does a point at exactly (0, 0, 0) (librealsense's point cloud writes no NaN).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ._types import PointCloud, unpack_rgb
+from ._types import PointCloud, origin_as_missing, unpack_rgb
 
 __all__ = ["POINT_CLOUD2", "cloud_from_pointcloud2"]
 
@@ -51,7 +52,7 @@ def cloud_from_pointcloud2(msg: Any, topic: str = "PointCloud2") -> PointCloud:
                       "offsets": [fields[c][0] for c in names], "itemsize": step})  # fmt: skip
     grid = np.ascontiguousarray(data[: h * row].reshape(h, row)[:, : w * step])
     points = grid.view(dtype).reshape(h, w)
-    xyz = np.stack([points[c].astype(np.float32) for c in "xyz"], axis=-1)
+    xyz = origin_as_missing(np.stack([points[c].astype(np.float32) for c in "xyz"], axis=-1))
     colour = next((c for c in ("rgb", "rgba") if c in names), None)
     rgb = None
     if colour is not None:

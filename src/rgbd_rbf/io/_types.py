@@ -9,7 +9,43 @@ import numpy as np
 from ..errors import InputError
 from .intrinsics import KINECT_V1, CameraIntrinsics
 
-__all__ = ["Frame", "PointCloud", "RGBDFrame", "as_frame", "pack_rgb", "unpack_rgb"]
+__all__ = [
+    "Frame",
+    "PointCloud",
+    "RGBDFrame",
+    "as_frame",
+    "origin_as_missing",
+    "pack_rgb",
+    "unpack_rgb",
+]
+
+
+def origin_as_missing(xyz: np.ndarray) -> np.ndarray:
+    """Mark the points of an organized cloud that lie exactly at (0, 0, 0) as NaN, in place.
+
+    The readers of organized clouds call it on the arrays they have just made. Drivers that
+    write no NaN (librealsense's point cloud, some exporters) put a pixel without a reading at
+    the camera centre, where no surface is ever seen: kept as points, such pixels would form
+    one region at the origin, and a frame of them would not be blank.
+
+    Parameters
+    ----------
+    xyz : (H, W, 3) float array, metres
+        Written in place.
+
+    Returns
+    -------
+    (H, W, 3) float array
+        ``xyz`` itself.
+
+    Examples
+    --------
+    >>> xyz = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]], np.float32)
+    >>> origin_as_missing(xyz).tolist()
+    [[[nan, nan, nan], [0.0, 0.0, 1.0]]]
+    """
+    xyz[(xyz == 0).all(axis=-1)] = np.nan
+    return xyz
 
 
 def unpack_rgb(packed: np.ndarray) -> np.ndarray:
@@ -56,7 +92,8 @@ class PointCloud:
     ----------
     xyz : (H, W, 3) or (N, 3) float32 array, metres
         Points; organized clouds keep the sensor's pixel grid (row ``v``, column ``u``).
-        NaN marks a pixel without a point.
+        NaN marks a pixel without a point (the readers of organized clouds also turn a point
+        at exactly (0, 0, 0) into NaN: `origin_as_missing`).
     rgb : same leading shape + (3,) uint8 array, or None
         Colour of each point (also where ``xyz`` is NaN when the file stores it).
     fields : dict of str to ndarray

@@ -34,7 +34,7 @@ from ._pcd_header import (
     _Header,
     parse_header,
 )
-from ._types import PointCloud, pack_rgb, unpack_rgb
+from ._types import PointCloud, origin_as_missing, pack_rgb, unpack_rgb
 
 __all__ = ["PCD_DATA_KINDS", "read_pcd", "write_pcd"]
 
@@ -190,9 +190,11 @@ def read_pcd(path: str | os.PathLike[str], *, require_points: bool = True) -> Po
     -------
     PointCloud
         ``xyz`` float32 ``(H, W, 3)`` if ``HEIGHT`` > 1 (organized), else ``(N, 3)``; NaN =
-        no point. ``rgb`` uint8 from a packed ``rgb``/``rgba`` field (float32 or uint32,
-        ``R = (v >> 16) & 255``), or None. ``fields`` holds every field in its file dtype
-        (padding ``_`` fields dropped); ``viewpoint`` the ``VIEWPOINT`` line.
+        no point (in an organized cloud also a point at exactly (0, 0, 0), which drivers
+        that write no NaN give a pixel without a reading). ``rgb`` uint8 from a packed
+        ``rgb``/``rgba`` field (float32 or uint32, ``R = (v >> 16) & 255``), or None.
+        ``fields`` holds every field in its file dtype, as stored (padding ``_`` fields
+        dropped); ``viewpoint`` the ``VIEWPOINT`` line.
 
     Raises
     ------
@@ -238,11 +240,14 @@ def _to_cloud(
             path, f"PCD has no usable {' '.join(missing)} field(s); fields are {list(fields)}"
         )
     xyz = np.stack([fields[c] for c in "xyz"], axis=-1).astype(np.float32, copy=False)
+    if xyz.ndim == 3:  # a pixel grid: a pixel at the camera centre has no reading
+        origin_as_missing(xyz)
     cloud = PointCloud(xyz, _colour(fields, len(lead)), fields, hdr.viewpoint)
     if require_points and cloud.n_valid == 0:
+        zero = " or lie at (0, 0, 0)" if xyz.ndim == 3 else ""
         raise FileFormatError(
             path,
-            f"holds no valid point: all {hdr.points} points have NaN x, y or z "
+            f"holds no valid point: all {hdr.points} points have NaN x, y or z{zero} "
             "(pass require_points=False to read it anyway)",
         )
     return cloud
