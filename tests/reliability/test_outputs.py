@@ -186,3 +186,40 @@ def test_existing_output_file_is_replaced(tmp_path, manifest, capsys):
     result = run(["features", manifest, "-o", out, "--no-cache", "-q"], capsys)
     assert result.code == 0, result.err
     assert out.read_text() != "old\n"
+
+
+CROP = "uw-objects/rgbd-dataset/apple/apple_1/apple_1_1_104"
+
+
+@pytest.mark.parametrize(
+    ("layout", "output"),
+    [
+        ("uw-objects", f"{CROP}_crop.png"),  # a frame the manifest lists
+        ("uw-objects", f"{CROP}_maskcrop.png"),  # its mask, read with it
+        ("uw-objects", f"{CROP}_loc.txt"),  # its location in the frame
+        ("uw-scenes-v1", "uw-scenes-v1/objects_index.csv"),  # the index of labelled boxes
+        ("uw-objects", "link.png"),  # a link to a listed frame
+    ],
+    ids=["crop", "mask", "loc", "index", "link"],
+)
+def test_manifest_never_writes_over_a_file_of_its_data(tmp_path, capsys, layout, output):
+    data = copy_sample(tmp_path / "data").parent
+    (data / "link.png").symlink_to(data / f"{CROP}_crop.png")
+    before = snapshot(data)
+    result = run(["manifest", data, "--layout", layout, "-o", data / output], capsys)
+    assert_refused(result, 2, data / output, problem=f"is a file the {layout} layout reads")
+    assert snapshot(data) == before
+
+
+def test_manifest_inside_its_data_folder_as_the_docs_say(tmp_path, capsys):
+    """A new name inside the data folder, or an earlier manifest there, is written."""
+    data = copy_sample(tmp_path / "data").parent
+    before = snapshot(data)
+    for output in (data / "uw-objects" / "new.csv", data / "manifest.csv"):
+        result = run(["manifest", data, "--layout", "uw-objects", "-o", output], capsys)
+        assert result.code == 0 and result.out.startswith(f"{output}: 76 objects"), result.err
+        assert output.read_text().startswith("path,label")
+    after = snapshot(data)
+    assert after[data / "manifest.csv"] != before[data / "manifest.csv"]  # replaced, as said
+    changed = {p for p in after if before.get(p) != after[p]}
+    assert changed == {data / "uw-objects" / "new.csv", data / "manifest.csv"}

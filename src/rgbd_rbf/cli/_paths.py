@@ -19,13 +19,13 @@ from __future__ import annotations
 
 import argparse
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 from rgbd_rbf.errors import InputError
 
-__all__ = ["Output", "PathRoles", "check_paths"]
+__all__ = ["Output", "PathRoles", "check_not_read", "check_paths"]
 
 
 @dataclass(frozen=True)
@@ -108,6 +108,40 @@ def check_paths(args: argparse.Namespace) -> None:
                 f"{out.source} (same file name): run them with separate outputs"
             )
         written[key] = out
+
+
+def check_not_read(out: Output, files: Iterable[Path], what: str) -> None:
+    """Refuse ``out`` when it is one of ``files``: those a command lists before it writes.
+
+    For the inputs known only once the command has looked (the frames and index a data
+    layout holds); `check_paths` has checked the rest. A new file is none of them.
+
+    Raises
+    ------
+    InputError
+        Naming the output, what reads it and the file it is.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> frame = Path(tempfile.mkdtemp()) / "frame.pcd"
+    >>> _ = frame.write_bytes(b"")
+    >>> check_not_read(Output(frame.with_name("new.csv"), "-o"), [frame], "the layout")
+    >>> check_not_read(Output(frame, "-o"), [frame], "the layout")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    rgbd_rbf.errors.InputError: .../frame.pcd: -o is a file the layout reads; ...
+    """
+    if not os.path.lexists(out.path):
+        return
+    key = _identity(out.path)
+    for path in files:
+        if _identity(path) == key:
+            same = "" if os.path.abspath(path) == os.path.abspath(out.path) else f" ({path})"
+            raise InputError(
+                f"{out.path}: {out.option} is a file {what} reads{same}; the command would "
+                "replace what it reads: write to another path"
+            )
 
 
 def _same_source(a: Output, b: Output) -> bool:

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import argparse
 import io
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from . import _common as c
 from . import scale
-from ._paths import Output, PathRoles
+from ._paths import Output, PathRoles, check_not_read
 
 LAYOUT_CHOICES = ("mosd", "uw-objects", "uw-pcd", "uw-scenes-v1", "all")
 
@@ -21,7 +22,8 @@ def register(sub: Any) -> None:
     p.add_argument("--layout", required=True, choices=LAYOUT_CHOICES)
     p.add_argument(
         "-o", "--output", required=True, metavar="MANIFEST",
-        help="manifest CSV to write (replaced when it exists)",
+        help="manifest CSV to write (replaced when it exists; inside DIR too, but never "
+        "onto a file the layout reads)",
     )  # fmt: skip
     p.add_argument("--split-rule", default="default", choices=("default", "extrapolate", "random"))
     p.add_argument("--seed", type=c.bounded("seed", int), default=0)
@@ -52,14 +54,26 @@ def _output_file(args: argparse.Namespace) -> list[Output]:
 
 def cmd_manifest(args: argparse.Namespace) -> int:
     """``manifest DIR --layout … -o manifest.csv``."""
-    from rgbd_rbf.datasets.layouts import write_manifest_for_layout
+    from rgbd_rbf.datasets.layouts import layout_rows
+    from rgbd_rbf.datasets.manifest import write_manifest
 
-    rows = write_manifest_for_layout(
-        args.root, args.layout, args.output, split_rule=args.split_rule, seed=args.seed,
-        regions=args.regions,
-    )  # fmt: skip
+    rows = layout_rows(
+        args.root, args.layout, split_rule=args.split_rule, seed=args.seed, regions=args.regions
+    )
+    check_not_read(_output_file(args)[0], _listed(args, rows), f"the {args.layout} layout")
+    write_manifest(rows, args.output)
     _print_manifest(args, rows)
     return 0
+
+
+def _listed(args: argparse.Namespace, rows: Any) -> Iterator[Path]:
+    """Every file the manifest lists (its frames, crops and their siblings), and the index."""
+    from rgbd_rbf.datasets.cache import row_files
+    from rgbd_rbf.datasets.layouts import index_files
+
+    yield from index_files(args.root, args.layout)
+    for row in rows:
+        yield from row_files(row, Path(args.root))
 
 
 def _print_manifest(args: argparse.Namespace, rows: Any) -> None:

@@ -68,6 +68,7 @@ __all__ = [
     "compute_features",
     "default_cache_dir",
     "read_feature_table",
+    "row_files",
     "row_signature",
     "split_features",
 ]
@@ -184,7 +185,12 @@ def _file_digest(path: Path) -> bytes:
     return _DIGESTS[memo]
 
 
-def _row_files(row: ManifestRow, base: Path) -> list[Path]:
+def row_files(row: ManifestRow, base: Path) -> list[Path]:
+    """Return the existing files one row's signature is read from (``base``: the manifest's folder).
+
+    Its path; a UW crop's depth, mask and location siblings; its colour image and intrinsics
+    file. Its cache key digests them, and ``rgbd-rbf manifest`` never writes over one.
+    """
     files = [row.path]
     if row.kind == "uw-crop":
         stem = row.path.name[: -len("_crop.png")]
@@ -222,7 +228,7 @@ def cache_key(row: ManifestRow, settings: FeatureSettings, base: Path) -> str:
     if row.kind == "segmented-frame":  # the region's points are what the segmentation gives
         spec["segmentation"] = segmentation_digest(row.path)
     digest = hashlib.sha256(json.dumps(spec, sort_keys=True).encode())
-    for path in _row_files(row, base):
+    for path in row_files(row, base):
         digest.update(_file_digest(path))
     return digest.hexdigest()
 

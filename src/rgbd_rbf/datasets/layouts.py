@@ -56,6 +56,7 @@ __all__ = [
     "LAYOUT_FOLDERS",
     "combine_manifests",
     "format_split_counts",
+    "index_files",
     "layout_rows",
     "missed_objects",
     "split_counts",
@@ -152,6 +153,20 @@ def layout_rows(
     if split_rule == "random":
         rows = _random_rows(rows, seed)
     return rows
+
+
+def index_files(root: str | os.PathLike[str], layout: str) -> list[Path]:
+    """Return the files besides its rows' own that listing a layout reads (an index of boxes).
+
+    Examples
+    --------
+    >>> from rgbd_rbf.datasets import sample_path
+    >>> [p.name for p in index_files(sample_path() / "uw-scenes-v1", "uw-scenes-v1")]
+    ['objects_index.csv']
+    """
+    names = list(LAYOUT_FOLDERS) if layout == "all" else [layout]
+    found = [_layout_root(Path(root), name) / _MARKERS[name] for name in names]
+    return [path for path in found if path.is_file()]
 
 
 def _layout_root(root: Path, layout: str) -> Path:
