@@ -306,3 +306,25 @@ def test_compiling_keeps_other_installations_modules_up_to_a_few(tmp_path):
     kept = sorted(p.name for p in folder.glob(f"*{suffix}"))
     assert kept == sorted([target.name, *(p.name for p in others[3:])])  # the 7 newest others
     assert len(list(folder.glob("*.digest"))) == 7  # removed with their modules
+
+
+def _double(values):  # a kernel of this file, for numba's cache
+    return values * 2.0
+
+
+def test_a_cache_that_cannot_be_written_costs_only_the_saving(monkeypatch, tmp_path):
+    """A full disk while numba saves a kernel's machine code: the call still answers."""
+    import errno
+    import os
+
+    import numba
+    from numba.core import caching
+
+    def full(*_args):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(caching.IndexDataCacheFile, "save", full)
+    kernel = _compiled._jit(_compiled._Kernel(_double, (), True))
+    assert kernel(np.arange(3.0)).tolist() == [0.0, 2.0, 4.0]
+    assert [p for p in tmp_path.rglob("*") if p.is_file()] == []  # nothing half-written

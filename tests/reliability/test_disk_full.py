@@ -30,10 +30,12 @@ def _full_disk() -> None:
     resource.setrlimit(resource.RLIMIT_FSIZE, (LIMIT_BYTES, LIMIT_BYTES))
 
 
-def _cli(argv: list[object], cwd: Path, *, full: bool) -> subprocess.CompletedProcess[str]:
+def _cli(
+    argv: list[object], cwd: Path, *, full: bool, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "rgbd_rbf", *map(str, argv), "-q"],
-        cwd=cwd, capture_output=True, text=True, timeout=300,
+        cwd=cwd, capture_output=True, text=True, timeout=300, env=env,
         preexec_fn=_full_disk if full else None,
     )  # fmt: skip
 
@@ -72,3 +74,16 @@ def test_a_full_disk_names_the_output_and_keeps_the_previous_one(tmp_path, sampl
     assert "not written (File too large); any previous file is unchanged" in lines[0]
     assert snapshot(out) == previous  # the old outputs whole, no temporary file beside them
     assert snapshot(sample.parent, pcd) == inputs
+
+
+def test_a_full_disk_while_numba_compiles_fails_no_row(tmp_path, sample):
+    """A cold numba cache cannot be saved either: the kernels still run, and no row is lost."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba"),
+           "RGBD_RBF_CACHE": str(tmp_path / "cache")}  # fmt: skip
+    out = tmp_path / "f.csv"
+    result = _cli(["features", sample, "--strict", "-o", out], tmp_path, full=True, env=env)
+    assert result.returncode == 1, result.stderr
+    assert result.stderr.strip() == (
+        f"rgbd-rbf: error: {out}: not written (File too large); any previous file is unchanged"
+    )
+    assert not out.exists() and list(tmp_path.glob(".f.csv*")) == []

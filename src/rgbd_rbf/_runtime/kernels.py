@@ -32,6 +32,7 @@ missing one in the background (`rgbd_rbf._runtime.autocompile`), ``manual`` leav
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import importlib.machinery
@@ -247,7 +248,27 @@ def _jit(record: _Kernel) -> Any:
     import numba
 
     record.dispatcher = numba.njit(cache=True, nogil=record.nogil)(record.py_func)
+    _unsaved_when_refused(record.dispatcher)
     return record.dispatcher
+
+
+def _unsaved_when_refused(dispatcher: Any) -> None:
+    """Let a dispatcher's machine code go unsaved when numba's cache cannot be written.
+
+    The cache only spares the next process a compilation, but numba raises a refused write
+    (a full disk) from the kernel's first call of a signature, where it would fail a frame or
+    a manifest row that has nothing wrong with it. numba removes its temporary file first.
+    """
+    cache: Any = getattr(dispatcher, "_cache", None)  # numba's FunctionCache (cache=True)
+    save = getattr(cache, "save_overload", None)
+    if save is None:
+        return
+
+    def save_overload(signature: Any, data: Any) -> None:
+        with contextlib.suppress(OSError):
+            save(signature, data)
+
+    cache.save_overload = save_overload
 
 
 def _start_numba() -> None:
