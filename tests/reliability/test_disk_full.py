@@ -15,28 +15,37 @@ import resource
 import signal
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from _cli import copy_sample, organized_pcd, snapshot
+from _cli import copy_sample, organized_pcd, small_model, snapshot
 
 LIMIT_BYTES = 512  # every output below is larger: the sample's model, table, manifest, labels
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="RLIMIT_FSIZE is POSIX")
 
 
-def _full_disk() -> None:
-    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # inherited through exec: EFBIG, not a kill
-    resource.setrlimit(resource.RLIMIT_FSIZE, (LIMIT_BYTES, LIMIT_BYTES))
+def _full_disk(limit: int) -> Callable[[], None]:
+    def fill() -> None:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # inherited through exec: EFBIG, no kill
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    return fill
 
 
 def _cli(
-    argv: list[object], cwd: Path, *, full: bool, env: dict[str, str] | None = None
+    argv: list[object],
+    cwd: Path,
+    *,
+    full: bool,
+    env: dict[str, str] | None = None,
+    limit: int = LIMIT_BYTES,
 ) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "rgbd_rbf", *map(str, argv), "-q"],
         cwd=cwd, capture_output=True, text=True, timeout=300, env=env,
-        preexec_fn=_full_disk if full else None,
+        preexec_fn=_full_disk(limit) if full else None,
     )  # fmt: skip
 
 
@@ -87,3 +96,45 @@ def test_a_full_disk_while_numba_compiles_fails_no_row(tmp_path, sample):
         f"rgbd-rbf: error: {out}: not written (File too large); any previous file is unchanged"
     )
     assert not out.exists() and list(tmp_path.glob(".f.csv*")) == []
+
+
+@pytest.fixture
+def frames(tmp_path) -> tuple[Path, Path]:
+    """A folder of five organized frames and a model: what ``watch`` follows."""
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for k in range(5):
+        organized_pcd(folder / f"frame_{k}.pcd")
+    return folder, small_model(tmp_path / "m.npz")
+
+
+def test_a_full_disk_while_recording_names_the_bag(tmp_path, frames):
+    pytest.importorskip("rosbags")
+    folder, model = frames
+    inputs = snapshot(folder, model)
+    bag = tmp_path / "detections"
+    result = _cli(["watch", folder, "-m", model, "--record", bag], tmp_path, full=True)
+    assert result.returncode == 1, result.stderr
+    assert result.stderr.strip() == (
+        f"rgbd-rbf: error: {bag}: cannot write the recording (File too large); the bag is "
+        "incomplete"
+    )
+    assert snapshot(folder, model) == inputs
+
+
+def test_a_full_disk_while_logging_to_rerun_names_the_file(tmp_path, frames):
+    """The disk fills once the recording has begun (rerun 0.47's ``save`` itself never returns
+    when not even its first bytes can be written). rerun's writer thread logs the failure too,
+    in its own lines; ours names the file."""
+    pytest.importorskip("rerun")
+    folder, model = frames
+    inputs = snapshot(folder, model)
+    rrd = tmp_path / "run.rrd"
+    argv = ["watch", folder, "-m", model, "--rerun", rrd]
+    result = _cli(argv, tmp_path, full=True, limit=4 * LIMIT_BYTES)
+    assert result.returncode == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    ours = [line for line in result.stderr.splitlines() if line.startswith("rgbd-rbf:")]
+    assert ours == [f"rgbd-rbf: error: {rrd}: cannot write the Rerun recording (File-writer "
+                    "thread shut down prematurely)"]  # fmt: skip
+    assert snapshot(folder, model) == inputs

@@ -209,10 +209,12 @@ def _follow(
             _print_frame(frame, tracker, args.json)
     finally:
         bar.close()
-        if logger is not None:
-            logger.close()
-        if recorder is not None:
-            recorder.__exit__(None, None, None)
+        try:
+            if logger is not None:
+                logger.close()
+        finally:  # the bag is closed (its metadata written) even when the Rerun file failed
+            if recorder is not None:
+                recorder.__exit__(None, None, None)
     end = perf_counter()
     return n, end - t0, end - (t_first or end)
 

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+from collections.abc import Iterator
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -80,7 +82,19 @@ class DetectionRecorder:
         trace: TracebackType | None,
     ) -> None:
         """Close the bag (its metadata is written then)."""
-        self._writer.close()
+        with self._refused():
+            self._writer.close()
+
+    @contextlib.contextmanager
+    def _refused(self) -> Iterator[None]:
+        """Name the bag in a write the system refuses (a full disk), not a file rosbags opened."""
+        try:
+            yield
+        except OSError as err:
+            if err.errno is None:
+                raise
+            problem = f"cannot write the recording ({err.strerror}); the bag is incomplete"
+            raise OSError(err.errno, problem, str(self.path)) from err
 
     def write(self, watched: Any) -> None:
         """Write one `~rgbd_rbf.recognition.tracking.WatchedFrame` (no header: ``index × 1/30 s``).
@@ -113,5 +127,6 @@ class DetectionRecorder:
         stamp, detections, markers = frame_messages(watched, FOLDER_PERIOD_NS)
         for topic, msg in ((DETECTIONS_TOPIC, detections), (MARKERS_TOPIC, markers)):
             data = self.store.serialize_cdr(msg, msg.__msgtype__)
-            self._writer.write(self._conns[topic], stamp, data)
+            with self._refused():
+                self._writer.write(self._conns[topic], stamp, data)
         self.n_frames += 1

@@ -38,11 +38,13 @@ class RerunLogger:
         An ``.rrd`` file to write (its folder is created; an existing file is replaced), or
         ``"spawn"`` to start (or reach) a live viewer.
 
+    application_id : str, default "rgbd-rbf"
+
     Raises
     ------
     OSError
-        The file cannot be created (a read-only folder).
-    application_id : str, default "rgbd-rbf"
+        The file cannot be created (a read-only folder); from `close`, the file could not be
+        written whole (a full disk).
 
     Examples
     --------
@@ -56,10 +58,11 @@ class RerunLogger:
     def __init__(self, target: str | os.PathLike[str], application_id: str = "rgbd-rbf") -> None:
         self.rr = _rerun()
         self.rec = self.rr.RecordingStream(application_id)
+        self.path: Path | None = None
         if os.fspath(target) == "spawn":
             self.rec.spawn()
             return
-        path = Path(target)
+        path = self.path = Path(target)
         path.parent.mkdir(parents=True, exist_ok=True)  # as every output of the package
         try:
             self.rec.save(os.fspath(path))
@@ -116,8 +119,14 @@ class RerunLogger:
         >>> log = RerunLogger("run.rrd")  # doctest: +SKIP
         >>> log.close()  # doctest: +SKIP
         """
-        self.rec.flush()
-        self.rec.disconnect()
+        try:
+            self.rec.flush()
+        except RuntimeError as err:  # rerun's writer thread stopped: the file took no more
+            if self.path is None:
+                raise
+            raise OSError(f"{self.path}: cannot write the Rerun recording ({err})") from err
+        finally:
+            self.rec.disconnect()
 
 
 def _images(frame: Any) -> tuple[np.ndarray | None, np.ndarray]:
