@@ -148,8 +148,9 @@ class FeatureCache:
         try:
             folder.mkdir(parents=True, exist_ok=True)
             atomic_write(folder / ".probe", lambda out: out.write(b""))
-        except OSError as err:
-            return f"{err.filename or folder}: {err.strerror or err}"
+        except OSError as err:  # the system's own words, not the writer's "not written (…)"
+            reason = os.strerror(err.errno) if err.errno else str(err)
+            return f"{err.filename or folder}: {reason}"
         return None
 
     def put(self, key: str, value: np.ndarray) -> None:
