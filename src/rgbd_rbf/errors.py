@@ -173,7 +173,15 @@ class TooFewSamplesError(InputError):
         self.label, self.count, self.need = label, count, need
 
     def renamed(self, message: str) -> TooFewSamplesError:
-        """Return the same error with another message (a prefix naming the file, ...)."""
+        """Return the same error with another message (a prefix naming the file, ...).
+
+        Examples
+        --------
+        >>> err = TooFewSamplesError("class 'b' has 1", label="b", count=1, need="calibration")
+        >>> moved = err.renamed(f"few.csv: {err}")
+        >>> str(moved), moved.label
+        ("few.csv: class 'b' has 1", 'b')
+        """
         return TooFewSamplesError(message, label=self.label, count=self.count, need=self.need)
 
     # keep the keyword-only constructor through copy/pickle (joblib workers)

@@ -191,6 +191,13 @@ def row_files(row: ManifestRow, base: Path) -> list[Path]:
 
     Its path; a UW crop's depth, mask and location siblings; its colour image and intrinsics
     file. Its cache key digests them, and ``rgbd-rbf manifest`` never writes over one.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.datasets import load_sample_manifest
+    >>> m = load_sample_manifest()
+    >>> [p.name.split("_")[-1] for p in row_files(m.rows[0], m.path.parent)]
+    ['crop.png', 'depthcrop.png', 'maskcrop.png', 'loc.txt']
     """
     files = [row.path]
     if row.kind == "uw-crop":
