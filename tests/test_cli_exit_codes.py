@@ -25,8 +25,13 @@ def _one_line(capsys, *needles: str) -> str:
     return lines[0]
 
 
-@pytest.mark.parametrize("argv", [["--help"], ["classify", "--help"], ["watch", "--help"]])
+COMMANDS = ("segment", "classify", "manifest", "features", "train", "evaluate", "sweep", "demo",
+            "stream", "watch", "node", "fuse-node", "compile")  # fmt: skip
+
+
+@pytest.mark.parametrize("argv", [["--help"]] + [[command, "--help"] for command in COMMANDS])
 def test_help_lists_the_exit_codes(capsys, argv):
+    # the table keeps its lines in every command's help (a formatter that reflows it does not)
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert EXIT_CODES in out

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import warnings
 from collections.abc import Sequence
@@ -96,6 +97,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             warnings.showwarning = _one_line_warning
             check_paths(args)  # no output replaces an input, before anything is written
             code = int(args.func(args))
+    except BrokenPipeError:  # `rgbd-rbf ... | head`: the reader has what it wanted
+        _stdout_to_null()
+        return EXIT_FAILURE
     except (RGBDRBFError, OSError, ValueError, MemoryError) as err:
         print(f"{PROG}: error: {printable(_error_line(err))}", file=sys.stderr)
         return _exit_code(err)
@@ -105,6 +109,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     if code == 0 and args.command != "compile":
         _compile_kernels_later()
     return code
+
+
+def _stdout_to_null() -> None:
+    """Point standard output at the null device, its reader gone.
+
+    The interpreter flushes stdout once more on exit: into the closed pipe, that would print a
+    second error (as the Python documentation of SIGPIPE advises).
+    """
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
 
 
 def _one_line_warning(

@@ -85,7 +85,7 @@ def _model_output(args: argparse.Namespace) -> list[Output]:
     return [Output(Path(args.output), "-o/--output")]
 
 
-class _PresetHelp(argparse.HelpFormatter):
+class _PresetHelp(argparse.RawDescriptionHelpFormatter):
     """Help text with the presets' own values, read only when help is printed.
 
     (Importing the classifier costs seconds; a number written into the help by hand goes

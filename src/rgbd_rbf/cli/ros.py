@@ -11,6 +11,7 @@ import os
 import sys
 from typing import Any, NoReturn
 
+from ._common import EXIT_CODES
 from ._paths import PathRoles
 
 
@@ -19,15 +20,16 @@ def register(sub: Any) -> None:
     p = sub.add_parser(
         "node",
         help="ROS 2 node 'rgbd_rbf': recognize color/image + depth/image, publish detections",
-        epilog="ROS arguments follow --ros-args, e.g. --ros-args -r color/image:=/camera/"
-        "color/image_raw -p fixed_frame:=odom (parameters: see docs/robots.md)",
+        epilog="ROS arguments follow --ros-args, e.g.\n"
+        "  --ros-args -r color/image:=/camera/color/image_raw -p fixed_frame:=odom\n"
+        "(parameters: see docs/robots.md)\n\n" + EXIT_CODES,
     )
     p.add_argument("-m", "--model", default="", metavar="MODEL", help="the model parameter")
     p.set_defaults(func=cmd_node, paths=PathRoles(inputs=("model",)))
     f = sub.add_parser(
         "fuse-node",
         help="ROS 2 node 'rgbd_rbf_fusion': fuse several robots' detections in one fixed frame",
-        epilog="e.g. --ros-args -p robots:=[robot1,robot2] -p fixed_frame:=map",
+        epilog="e.g. --ros-args -p robots:=[robot1,robot2] -p fixed_frame:=map\n\n" + EXIT_CODES,
     )
     f.add_argument("-m", "--model", default="", metavar="MODEL", help="for its class names")
     f.set_defaults(func=cmd_fuse_node, paths=PathRoles(inputs=("model",)))
