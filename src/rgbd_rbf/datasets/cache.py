@@ -68,6 +68,7 @@ __all__ = [
     "compute_features",
     "default_cache_dir",
     "read_feature_table",
+    "row_files",
     "row_signature",
     "split_features",
 ]
@@ -147,8 +148,9 @@ class FeatureCache:
         try:
             folder.mkdir(parents=True, exist_ok=True)
             atomic_write(folder / ".probe", lambda out: out.write(b""))
-        except OSError as err:
-            return f"{err.filename or folder}: {err.strerror or err}"
+        except OSError as err:  # the system's own words, not the writer's "not written (…)"
+            reason = os.strerror(err.errno) if err.errno else str(err)
+            return f"{err.filename or folder}: {reason}"
         return None
 
     def put(self, key: str, value: np.ndarray) -> None:
@@ -184,7 +186,19 @@ def _file_digest(path: Path) -> bytes:
     return _DIGESTS[memo]
 
 
-def _row_files(row: ManifestRow, base: Path) -> list[Path]:
+def row_files(row: ManifestRow, base: Path) -> list[Path]:
+    """Return the existing files one row's signature is read from (``base``: the manifest's folder).
+
+    Its path; a UW crop's depth, mask and location siblings; its colour image and intrinsics
+    file. Its cache key digests them, and ``rgbd-rbf manifest`` never writes over one.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.datasets import load_sample_manifest
+    >>> m = load_sample_manifest()
+    >>> [p.name.split("_")[-1] for p in row_files(m.rows[0], m.path.parent)]
+    ['crop.png', 'depthcrop.png', 'maskcrop.png', 'loc.txt']
+    """
     files = [row.path]
     if row.kind == "uw-crop":
         stem = row.path.name[: -len("_crop.png")]
@@ -222,7 +236,7 @@ def cache_key(row: ManifestRow, settings: FeatureSettings, base: Path) -> str:
     if row.kind == "segmented-frame":  # the region's points are what the segmentation gives
         spec["segmentation"] = segmentation_digest(row.path)
     digest = hashlib.sha256(json.dumps(spec, sort_keys=True).encode())
-    for path in _row_files(row, base):
+    for path in row_files(row, base):
         digest.update(_file_digest(path))
     return digest.hexdigest()
 
