@@ -133,3 +133,18 @@ def test_a_damaged_module_is_one_warning_line(damaged_kernels, tmp_path):
         f"rgbd-rbf: warning: {path}: compiled kernels not loaded (its digest does not match: "
         "the file is damaged); `rgbd-rbf compile --force` rebuilds them"
     ]
+
+
+def test_sweep_on_a_class_too_small_for_a_baseline_names_the_manifest(tmp_path, capsys):
+    manifest = _few(tmp_path / "few.csv", {"apple": 1, "ball": 3})
+    with (SAMPLE / "manifest.csv").open(newline="") as handle:
+        tests = [r for r in csv.DictReader(handle) if r["split"] == "test"]
+    with manifest.open("a", newline="") as handle:  # the sample's test views of both classes
+        writer = csv.DictWriter(handle, fieldnames=list(tests[0]))
+        writer.writerows({**r, "path": SAMPLE / r["path"]} for r in tests
+                         if r["label"] in ("apple", "ball"))  # fmt: skip
+    before = snapshot(tmp_path)
+    result = run(["sweep", manifest, "-o", tmp_path / "out", "--coef-num", "2", "--no-cache",
+                  "-q"], capsys)  # fmt: skip
+    assert_refused(result, 2, manifest, problem="split 'train': ")
+    assert snapshot(tmp_path) == before

@@ -229,7 +229,7 @@ def report_skipped(problems: Sequence[Any], manifest: str) -> None:
     """Say on stderr how many manifest rows were skipped (bad rows)."""
     if problems:
         print(
-            f"{PROG}: {manifest}: {len(problems)} row(s) skipped "
+            f"{PROG}: note: {manifest}: {len(problems)} row(s) skipped "
             f"(use --strict to stop at the first)",
             file=sys.stderr,
         )

@@ -6,6 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from rgbd_rbf.errors import InputError
+
 from . import _common as c
 from ._paths import Output, PathRoles
 
@@ -58,15 +60,21 @@ def _experiment(train: Any, test: Any, out: Path, coefficients: Any, args: Any) 
     from rgbd_rbf.evaluation.experiment import run_experiment
     from rgbd_rbf.plots import plot_sigma_sweep
 
-    result = run_experiment(
-        train.X,
-        train.y,
-        test.X,
-        test.y,
-        coefficients=coefficients,
-        groups=calibration_groups(train.objects, train.views),
-        progress=c.progress(args),
-    )
+    try:
+        result = run_experiment(
+            train.X,
+            train.y,
+            test.X,
+            test.y,
+            coefficients=coefficients,
+            groups=calibration_groups(train.objects, train.views),
+            progress=c.progress(args),
+        )
+    except InputError as err:  # a split too small for the experiment: name where it came from
+        manifest = getattr(args, "manifest", None)
+        if manifest is None or str(err).startswith(str(manifest)):
+            raise
+        raise InputError(f"{manifest}: split {args.train_split!r}: {err}") from err
     texts = (
         result.sweep.to_csv(),
         result.table.to_markdown(),
@@ -153,7 +161,6 @@ def _print_test_reports(models: dict[str, Any], test: Any) -> None:
 
 def _demo_scene(root: Path) -> tuple[Path, Any]:
     """Return the sample scene: an organized PCD if shipped, else a UW desk depth+colour pair."""
-    from rgbd_rbf.errors import InputError
     from rgbd_rbf.io import read_frame, read_pcd
 
     for path in sorted(root.rglob("*.pcd")):
