@@ -472,6 +472,19 @@ def render_bench_cascade(data: Node) -> str:
     )
 
 
+def headline_bench_classifier(data: Node) -> list[Row]:
+    return [
+        Row(
+            f"Label sets of the robust preset, one core ({count(data['n_train'])} real objects "
+            f"trained, {count(data['n_query'])} queried)",
+            f"`predict_set` {count(data['predict_set_per_s'])} objects/s, "
+            f"{fig(data['predict_set_over_one_nn'], 2)} × scikit-learn's 1-NN in the same run",
+            f"`predict` {fig(data['predict_over_one_nn'], 2)} × 1-NN; training "
+            f"{fig(data['train_seconds'], 2)} s, load {fig(data['load_average'][0], 1)}",
+        )
+    ]
+
+
 def render_bench_classifier(data: Node) -> str:
     def speed(name: str) -> str:
         return (
@@ -1168,6 +1181,7 @@ SECTIONS: list[Section] = [
         "NUMBA_NUM_THREADS=1 nice python benchmarks/bench_classifier.py --threads 1 "
         "--data ../shared/data --real-only",
         render_bench_classifier,
+        headline_bench_classifier,
     ),
     Section(
         "The cascade against the exact stage",
