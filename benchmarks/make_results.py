@@ -1086,6 +1086,26 @@ def render_ros_node(data: Node) -> str:
     )
 
 
+NODE_STOP_RUNS: list[Column] = [
+    ("signal", lambda r: text(r["signal"])),
+    ("signal → exit, s", lambda r: fig(r["seconds"], 3)),
+    ("exit code", lambda r: count(r["exit_code"])),
+]
+
+
+def render_node_stop(data: Node) -> str:
+    return paragraphs(
+        "`rgbd-rbf node` stopped by a signal while a camera streams the shipped desk frame "
+        "into it over DDS on the loopback (rate and protocol: the benchmark's docstring; a "
+        "row per run): at most "
+        f"{fig(data['max_seconds'], 3)} s from the signal to the process's exit (median "
+        f"{fig(data['median_seconds'], 3)} s; target {fig(data['target_seconds'], 0)} s), "
+        f"every run exited cleanly: {'yes' if data['all_exit_0'].value else 'no'}. Load "
+        f"average {fig(data['load_average_before'][0], 1)} on {count(data['cpus'])} cores.",
+        table_of(data["runs"], NODE_STOP_RUNS),
+    )
+
+
 def headline_ros_node(data: Node) -> list[Row]:
     return [
         Row(
@@ -1169,6 +1189,12 @@ SECTIONS: list[Section] = [
         "nice -n 10 .venv-ros/bin/python benchmarks/bench_ros_node.py",
         render_ros_node,
         headline_ros_node,
+    ),
+    Section(
+        "Stopping the live node",
+        ("bench_node_stop.json",),
+        "nice -n 10 .venv-ros/bin/python benchmarks/bench_node_stop.py",
+        render_node_stop,
     ),
     Section(
         "Several views and unknown objects",

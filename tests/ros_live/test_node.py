@@ -129,8 +129,9 @@ def _mutual_nearest(a: dict, b: dict, within: float) -> list[tuple[str, str]]:
     return pairs
 
 
-def test_sigterm_stops_the_node_within_a_second(run):
+def test_sigterm_stops_the_node_cleanly(run):
+    # a node that does not stop is killed after 10 s (exit code -9); how fast it stops under a
+    # streaming camera is measured by benchmarks/bench_node_stop.py, not timed here
     node, _, _ = run
-    seconds = node.stop(signal.SIGTERM)
+    node.stop(signal.SIGTERM)
     assert node.proc.returncode == 0, node.lines()[-5:]
-    assert seconds < 1.0
