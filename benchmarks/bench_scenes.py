@@ -145,6 +145,37 @@ SECOND RULE (written and committed after the first run, before the second)
   1.5, 0.6, 0.04, off, off (0.006, 0.15). After the segmentation defaults changed (more,
   smaller regions per desk frame) the same rule, run again, chose for A 1.5, 0.6, 0.05, 0.25,
   off and for B 1.5, 0.6, 0.04, 0.25, off; the package default follows A's new choice.
+
+THIRD RULE (written and committed before its run)
+-------------------------------------------------
+- Three more tests of `rgbd_rbf.features.BackgroundRule` join the grid (see
+  `rgbd_rbf.features.outline` for the two outline measurements): ``cut`` (``max_cut``: more
+  than that share of the region's bounding-box side on the frame's border, the border of the
+  readings widened by `rgbd_rbf.features.outline.BORDER_BAND` pixels), ``thin``
+  (``min_thickness``: the principal-axes box's shortest side below that share of its
+  longest) and ``attached`` (``max_attached``: more than that share of the region's outline
+  running into other regions with less than `rgbd_rbf.features.outline.ATTACHED_GAP` of
+  depth between them). :data:`GRID` holds their values, each from off to its most
+  demanding; the five earlier tests keep their values.
+- Everything of the first and second rules stands: the two filter rotations A / B and their
+  sides, the criterion and its tie-breaks, ≤ 0.02 of the tuning side's objects lost, and the
+  per-class constraint, which now covers every test a training row can be measured by
+  (``large``, ``small`` and ``thin``, from its signature's box sides; crops have no frame
+  border, no neighbouring regions, no support and no scene depth).
+- ``max_depth`` keeps its values: every labelled object of these frames lies within 1.2 m of
+  the camera, so a lower threshold would be chosen for this data's sake, not for a robot's.
+- History, for honesty: the report sides of both rotations were seen by the first and
+  second rules' runs, so this run's report figures are of frames already looked at. The
+  three new tests, the definition of the cut (the most cut side, relative to the bounding
+  box), the band of 6 pixels and the attached gap of 2 cm (among 1, 2 and 4 cm) were chosen
+  while looking at the region properties of rotation A's tuning side only (mOSD even
+  positions, desk frames 1–49: rotation B's report side) and at the training rows' box-side
+  ratios per class; other candidates looked at there and left out: the box's middle side
+  over its longest (little beyond ``thin``), the share of the region's pixels in the band,
+  the cut length over the whole bounding-box perimeter, the share of the outline behind a
+  nearer surface (weaker than ``attached``). While the selection's code was written, it was
+  tried on that same side's cached geometry (rotation A's tuning side, never a report
+  side).
 """
 
 from __future__ import annotations
@@ -162,7 +193,7 @@ import sys
 import tempfile
 from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -180,7 +211,7 @@ from rgbd_rbf.datasets import (
     write_manifest,
 )
 from rgbd_rbf.evaluation import conformal_quantile, log_shape_1nn
-from rgbd_rbf.features import BACKGROUND_REASONS, BackgroundRule, RegionGeometry
+from rgbd_rbf.features import BACKGROUND_REASONS, BackgroundRule, RegionGeometry, box_thickness
 from rgbd_rbf.io import read_frame, read_pcd
 from rgbd_rbf.recognition import FrameRecognizer
 
@@ -209,8 +240,12 @@ GRID: dict[str, tuple[float | None, ...]] = {
     "min_height": (None, 0.02, 0.03, 0.04, 0.05),
     "max_base": (None, 0.3, 0.25, 0.2, 0.15, 0.1),
     "min_extent": (None, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08),
+    "max_cut": (None, 0.95, 0.85, 0.7, 0.5),
+    "min_thickness": (None, 0.04, 0.08, 0.12, 0.16),
+    "max_attached": (None, 0.7, 0.6, 0.5, 0.4, 0.3),
 }
-"""The background rule's grid: each test from off to its most demanding threshold, metres."""
+"""The background rule's grid: each test from off to its most demanding threshold (metres;
+``max_cut``, ``min_thickness`` and ``max_attached`` are shares)."""
 LOG = Callable[[str], None]
 
 
@@ -654,7 +689,7 @@ class Regions:
         def stack(name: str) -> np.ndarray:
             return np.concatenate([getattr(r.geometry, name) for r in recs])
 
-        geometry = RegionGeometry(*(stack(n) for n in ("depth", "extent", "top", "base")))
+        geometry = RegionGeometry(**{f.name: stack(f.name) for f in fields(RegionGeometry)})
         source = np.concatenate([np.full(len(r.sets), r.frame.source) for r in recs])
         return cls(
             geometry,
@@ -698,65 +733,111 @@ def grid_rules() -> list[BackgroundRule]:
     ]
 
 
-def class_marked(rule: BackgroundRule, extents: dict[str, np.ndarray]) -> dict[str, float]:
-    """Share of each training class's objects that the rule's size tests mark."""
-    out = {}
-    for label, size in extents.items():
-        large = size > rule.max_extent if rule.max_extent is not None else np.zeros(size.size, bool)
-        small = size < rule.min_extent if rule.min_extent is not None else np.zeros(size.size, bool)
-        out[label] = round(float(np.mean(large | small)), 4)
-    return out
+def class_marked(rule: BackgroundRule, sizes: dict[str, np.ndarray]) -> dict[str, float]:
+    """Share of each training class's objects that the tests measurable on its rows mark.
+
+    ``sizes``: each class's ``(n, 3)`` box sides in metres (``size_1..3`` of its signatures);
+    the size tests (``large``, ``small``) and ``thin`` apply.
+    """
+    return {label: round(float(_class_marks(rule, s).mean()), 4) for label, s in sizes.items()}
+
+
+def _class_marks(rule: BackgroundRule, sizes: np.ndarray) -> np.ndarray:
+    n = len(sizes)
+    geometry = RegionGeometry(
+        np.zeros(n), sizes[:, 0], np.full(n, np.nan), np.full(n, np.nan),
+        thickness=box_thickness(sizes),
+    )  # fmt: skip
+    sized = BackgroundRule(
+        max_extent=rule.max_extent, min_extent=rule.min_extent, min_thickness=rule.min_thickness
+    )
+    return sized.reasons(geometry) != ""
+
+
+def _test_masks(
+    geometry: RegionGeometry, sizes: dict[str, np.ndarray]
+) -> tuple[list[list[np.ndarray]], list[list[np.ndarray]]]:
+    """Each grid value's marks, per test in grid order: (on the regions, on the classes' rows).
+
+    A rule marks a region when any of its tests holds (`BackgroundRule.reasons`), so a grid
+    point's marks are the union of its values' masks.
+    """
+    rows = np.concatenate(list(sizes.values()))
+    regions, classes = [], []
+    for name, values in GRID.items():
+        rules = [BackgroundRule(**{name: v}) for v in values]
+        regions.append([r.reasons(geometry) != "" for r in rules])
+        classes.append([_class_marks(r, rows) for r in rules])
+    return regions, classes
 
 
 def select_rule(
-    regions: Regions, extents: dict[str, np.ndarray]
+    regions: Regions, sizes: dict[str, np.ndarray]
 ) -> tuple[BackgroundRule, dict[str, Any], dict[str, Any]]:
     """The rule's choice on a tuning side: (rule, its figures, the frontier by loss budget)."""
     best: tuple[Any, ...] | None = None
     frontier: dict[float, float] = {}
-    for order, rule in enumerate(grid_rules()):
-        if max(class_marked(rule, extents).values()) > MAX_LOST:
-            continue  # a known class hidden by the size tests (second rule)
-        marked = rule.reasons(regions.geometry) != ""
-        fig = filter_figures(regions, marked)
-        score = np.mean(
-            [fig["mosd_background_marked"] or 0.0, fig["desk_unlabelled_marked"] or 0.0]
-        )
-        lost = fig["objects_lost"] or 0.0
+    region_masks, class_masks = _test_masks(regions.geometry, sizes)
+    per_class = np.cumsum([0] + [len(s) for s in sizes.values()])
+    roles = [regions.role == r for r in ("object", "background", "unlabelled")]
+    obj = roles[0]
+
+    def share(marked: np.ndarray, mask: np.ndarray) -> float:  # as filter_figures rounds it
+        return round(float(marked[mask].mean()), 4) if mask.any() else 0.0
+
+    for order, point in enumerate(itertools.product(*(range(len(v)) for v in GRID.values()))):
+        on = [k for k, i in enumerate(point) if i]
+        hidden = _union([class_masks[k][point[k]] for k in on], int(per_class[-1]))
+        marked_share = np.add.reduceat(hidden, per_class[:-1], dtype=float) / np.diff(per_class)
+        if np.round(marked_share, 4).max() > MAX_LOST:
+            continue  # a known class hidden by the tests its rows are measured by
+        marked = _union([region_masks[k][point[k]] for k in on], obj.size)
+        lost, bg, unl = (share(marked, m) for m in roles)
+        score = float(np.mean([bg, unl]))
         for budget in (0.0, 0.01, 0.02, 0.05, 0.1):
             if lost <= budget:
                 frontier[budget] = max(frontier.get(budget, 0.0), float(score))
         if lost > MAX_LOST:
             continue
-        key = (-score, lost, len(rule.active()), order)
+        key = (-score, lost, len(on), order)
         if best is None or key < best[0]:
-            best = (key, rule, fig)
+            best = (key, point)
     assert best is not None  # the all-off point loses nothing
-    return best[1], best[2], {str(k): round(v, 4) for k, v in sorted(frontier.items())}
+    rule = BackgroundRule(**{name: GRID[name][i] for name, i in zip(GRID, best[1], strict=True)})
+    fig = filter_figures(regions, rule.reasons(regions.geometry) != "")
+    return rule, fig, {str(k): round(v, 4) for k, v in sorted(frontier.items())}
+
+
+def _union(masks: Sequence[np.ndarray], n: int) -> np.ndarray:
+    """``(n,)`` bool: where any of ``masks`` holds (none: nowhere)."""
+    out = np.zeros(n, bool)
+    for mask in masks:
+        out |= mask
+    return out
 
 
 def rule_dict(rule: BackgroundRule) -> dict[str, float | None]:
     return {name: getattr(rule, name) for name in GRID}
 
 
-def training_extents(rows: Sequence[ManifestRow], work: Path) -> dict[str, np.ndarray]:
-    """Longest box side (``size_1``, metres) of every training object, per class."""
+def training_sizes(rows: Sequence[ManifestRow], work: Path) -> dict[str, np.ndarray]:
+    """Box sides (``size_1..3``, metres, ``(n, 3)``) of every training object, per class."""
     manifest = work / "classes.csv"
     write_manifest([r for r in rows if r.label not in PROBE_LABELS], manifest)
     table = compute_features(manifest, progress=False)
-    return {str(c): table.X[table.labels == c, 0] for c in np.unique(table.labels)}
+    return {str(c): table.X[table.labels == c, :3] for c in np.unique(table.labels)}
 
 
 def run_filter(
-    recs: Sequence[Recognized], extents: dict[str, np.ndarray]
+    recs: Sequence[Recognized], sizes: dict[str, np.ndarray]
 ) -> tuple[dict[str, Any], dict[str, BackgroundRule]]:
     """Both filter rotations: choice on the tuning side, figures on the report side."""
     out, rules = [], {}
     for side in ("A", "B"):
         tune = Regions.of([r for r in recs if r.frame.side == side])
         report = Regions.of([r for r in recs if r.frame.side != side])
-        rule, tuned, frontier = select_rule(tune, extents)
-        tuned["class_marked"] = class_marked(rule, extents)
+        rule, tuned, frontier = select_rule(tune, sizes)
+        tuned["class_marked"] = class_marked(rule, sizes)
         reasons = rule.reasons(report.geometry)
         figures = filter_figures(report, reasons != "")
         marks = Counter(reasons[reasons != ""])
@@ -790,12 +871,12 @@ def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
             nearest = NearestSets.fit(manifest)
             baseline = [replace(r, sets=nearest.sets(r.signatures)) for r in recs]
             results.append((rotation.name, recs, baseline, nearest.threshold))
-        extents = training_extents(rows, Path(tmp))
+        sizes = training_sizes(rows, Path(tmp))
     seen: dict[str, Recognized] = {}
     for _, recs, _, _ in results:
         for rec in recs:
             seen.setdefault(rec.frame.name, rec)  # geometry and roles do not depend on the model
-    background, rules = run_filter(list(seen.values()), extents)
+    background, rules = run_filter(list(seen.values()), sizes)
     scenes = []
     for name, recs, baseline, threshold in results:
         keep = [np.zeros(len(r.sets), bool) for r in recs]

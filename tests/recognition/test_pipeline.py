@@ -288,14 +288,34 @@ def test_the_recognizer_reports_the_geometry_and_the_cost_of_the_background_test
 
     cloud = _table_paper_and_box()
     run = FrameRecognizer(_two_region_model(cloud))
-    run(cloud)
+    paper, block = run(cloud)
     assert run.geometry is not None
+    assert run.geometry.thickness == pytest.approx(
+        [o.signature[2] / o.signature[0] for o in (paper, block)]
+    )
+    assert run.geometry.border is not None and run.geometry.border.tolist() == [0.0, 0.0]
+    assert run.geometry.attached is not None and run.geometry.attached.tolist() == [0.0, 0.0]
     assert run.geometry.top == pytest.approx([0.02, 0.15], abs=1e-4)
     assert run.geometry.base == pytest.approx([0.02, 0.15], abs=1e-4)
     assert run.timings["background"] >= 0.0
     run = FrameRecognizer(_two_region_model(cloud), background="keep")
     run(cloud)
     assert run.geometry is None
+
+
+def test_a_region_the_frame_cuts_is_marked_cut_and_a_sheet_thin():
+    from rgbd_rbf.features import BackgroundRule
+
+    cloud = _table_paper_and_box()
+    xyz = cloud.xyz.copy()
+    xyz[2:26, 62:, 1] = 0.35  # a block running out of the frame on the right
+    xyz[30:50, 45:70, 1] -= 0.06 * np.sin(np.linspace(0, np.pi, 25))  # the block's top: a ridge
+    cloud = PointCloud(xyz=xyz, rgb=cloud.rgb)
+    model = _two_region_model(_table_paper_and_box())
+    objs = recognize(cloud, model, background_rule=BackgroundRule(max_cut=0.8))
+    assert [o.background for o in objs] == ["cut", "", ""]  # the cut block, paper, block
+    thin = recognize(cloud, model, background_rule=BackgroundRule(min_thickness=0.05))
+    assert [o.background for o in thin] == ["thin", "thin", ""]  # flat faces are sheets
 
 
 def test_the_depth_gap_mode_classifies_every_region_by_default():

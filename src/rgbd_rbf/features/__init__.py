@@ -19,12 +19,14 @@ from rgbd_rbf.features.background import (
     DEFAULT_BACKGROUND_RULE,
     BackgroundRule,
     RegionGeometry,
+    box_thickness,
     region_geometry,
     support_from_plane,
 )
 from rgbd_rbf.features.box import OrientedBox, oriented_box
 from rgbd_rbf.features.cleaning import clean_object_points, cleaned_points
 from rgbd_rbf.features.colour import circular_mean_hue, hsv_to_cartesian, rgb_to_hsv
+from rgbd_rbf.features.outline import attached_share, border_cut, frame_bounds
 from rgbd_rbf.features.shape import mass_variances, pca_box_extents, principal_axes
 from rgbd_rbf.features.signature import (
     FEATURE_GROUPS,
@@ -42,11 +44,15 @@ __all__ = [
     "BackgroundRule",
     "OrientedBox",
     "RegionGeometry",
+    "attached_share",
+    "border_cut",
+    "box_thickness",
     "circular_mean_hue",
     "clean_object_points",
     "cleaned_points",
     "compute_signature",
     "compute_signatures",
+    "frame_bounds",
     "hsv_to_cartesian",
     "mass_variances",
     "oriented_box",

@@ -20,13 +20,28 @@ gives the region's reason (:data:`BACKGROUND_REASONS`, in that order):
     lowest point more than ``max_base`` above the support: nothing stands on the table there
     (a shelf's edge, a monitor, the back wall seen above the desk);
 ``small``
-    longest side below ``min_extent``: fragments.
+    longest side below ``min_extent``: fragments;
+``cut``
+    more than ``max_cut`` of its bounding box's side on the frame's border (the share of
+    `rgbd_rbf.features.outline.border_cut`): the frame cuts it, so it is no whole object
+    seen (a window strip, the part of a laptop left in view); an object that only touches
+    the border keeps a short stretch there;
+``thin``
+    shortest side of the principal-axes box below ``min_thickness`` times its longest: a
+    plane (a sheet, a screen, a wall piece) rather than a solid;
+``attached``
+    more than ``max_attached`` of its outline running into other regions without a depth
+    gap (`rgbd_rbf.features.outline.attached_share`): a piece of a larger surface parted
+    from the rest by a crease (a part of a screen or a wall, a face split off a box), where
+    an object is parted from its surroundings by depth gaps.
 
 The two height tests need the support: the dominant plane removed by the segmentation when
 it faces the camera's up direction (as `rgbd_rbf.segmentation.remove_support_planes` decides
 ``up``); without it they do not apply. The cost is a few passes over the regions' points
-(sums, minima and maxima per region); the box sides come from the signature, which is
-computed for every region anyway.
+(sums, minima and maxima per region); the box sides (``large``, ``small``, ``thin``) come
+from the signature, which is computed for every region anyway; ``cut`` reads the label image's
+border bands and the pixels of the regions that reach them; ``attached`` two comparisons of
+the label image with itself shifted by a pixel and a gather over the outlines.
 
 :data:`DEFAULT_BACKGROUND_RULE` is the point chosen by ``benchmarks/bench_scenes.py`` (its
 docstring holds the rule and the run).
@@ -55,12 +70,15 @@ __all__ = [
     "DEFAULT_BACKGROUND_RULE",
     "BackgroundRule",
     "RegionGeometry",
+    "box_thickness",
     "region_geometry",
     "support_from_plane",
 ]
 
-BACKGROUND_REASONS = ("far", "large", "flat", "floating", "small")
+BACKGROUND_REASONS = ("far", "large", "flat", "floating", "small", "cut", "thin", "attached")
 """Reasons a region is background, in the order the tests are applied."""
+
+_SHARES = ("max_cut", "min_thickness", "max_attached")  # thresholds that are shares, not metres
 
 CAMERA_UP = np.array([0.0, -1.0, 0.0])
 """The camera's up direction in its own frame (x right, y down, z forward)."""
@@ -82,6 +100,16 @@ class RegionGeometry:
         Longest side of the principal-axes box, metres.
     top, base : (R,) float64
         Highest and lowest point above the support, metres (NaN without a support).
+    border : (R,) float64 or None
+        Share of the bounding box's side on the frame's border, in ``[0, 1]``
+        (`rgbd_rbf.features.outline.border_cut`); None: not measured, ``cut`` never holds.
+    thickness : (R,) float64 or None
+        Shortest side of the principal-axes box over its longest (NaN for a box without
+        sides); None: not measured, ``thin`` never holds.
+    attached : (R,) float64 or None
+        Share of the outline running into other regions without a depth gap, in ``[0, 1]``
+        (`rgbd_rbf.features.outline.attached_share`); None: not measured, ``attached``
+        never holds.
 
     Examples
     --------
@@ -94,6 +122,9 @@ class RegionGeometry:
     extent: np.ndarray
     top: np.ndarray
     base: np.ndarray
+    border: np.ndarray | None = None
+    thickness: np.ndarray | None = None
+    attached: np.ndarray | None = None
 
 
 def region_geometry(
@@ -103,6 +134,9 @@ def region_geometry(
     support: tuple[np.ndarray, float] | None = None,
     *,
     out: np.ndarray | None = None,
+    border: ArrayLike | None = None,
+    thickness: ArrayLike | None = None,
+    attached: ArrayLike | None = None,
 ) -> RegionGeometry:
     """Measure every region for the background tests.
 
@@ -120,6 +154,10 @@ def region_geometry(
         `support_from_plane` returns; None: no height.
     out : (≥ M,) array of the points' dtype, optional
         Scratch for the points' heights (a stream reuses one buffer frame after frame).
+    border, thickness, attached : (R,) float, optional
+        Measured elsewhere and kept as given (`rgbd_rbf.features.outline.border_cut`,
+        `box_thickness`, `rgbd_rbf.features.outline.attached_share`); left out, the
+        ``cut``, ``thin`` and ``attached`` tests do not apply.
 
     Returns
     -------
@@ -139,14 +177,14 @@ def region_geometry(
     ([1.0, 2.0], [0.15, 0.25], [0.05, 0.25])
     """
     pts, bounds = _check_regions(points, starts)
-    size = np.asarray(extents, dtype=np.float64).reshape(-1)
-    if size.shape != (bounds.size,):
-        raise InputError(f"extents must hold one value per region ({bounds.size}); got {size.size}")
+    size = _per_region("extents", extents, bounds.size)
+    given = {"border": border, "thickness": thickness, "attached": attached}
+    shares = {k: None if v is None else _per_region(k, v, bounds.size) for k, v in given.items()}
     count = np.diff(np.append(bounds, pts.shape[0]))
     depth = np.add.reduceat(pts[:, 2], bounds, dtype=np.float64) / count
     if support is None:
         nan = np.full(bounds.size, np.nan)
-        return RegionGeometry(depth, size, nan, nan.copy())
+        return RegionGeometry(depth, size, nan, nan.copy(), **shares)
     normal, offset = support
     if out is None or out.dtype != pts.dtype or out.shape[0] < pts.shape[0]:
         out = np.empty(pts.shape[0], dtype=pts.dtype)
@@ -155,7 +193,36 @@ def region_geometry(
     heights += pts.dtype.type(offset)
     top = np.maximum.reduceat(heights, bounds).astype(np.float64)
     base = np.minimum.reduceat(heights, bounds).astype(np.float64)
-    return RegionGeometry(depth, size, top, base)
+    return RegionGeometry(depth, size, top, base, **shares)
+
+
+def _per_region(name: str, values: ArrayLike, n: int) -> np.ndarray:
+    """Return ``(R,)`` float64 ``values``, checked to hold one value per region."""
+    out = np.asarray(values, dtype=np.float64).reshape(-1)
+    if out.shape != (n,):
+        raise InputError(f"{name} must hold one value per region ({n}); got {out.size}")
+    return out
+
+
+def box_thickness(sizes: ArrayLike) -> np.ndarray:
+    """Return ``(R,)`` float64: each box's shortest side over its longest (NaN: no sides).
+
+    Parameters
+    ----------
+    sizes : (R, 3) float
+        The principal-axes box's sides, longest first (the signature's ``size_1..3``, any
+        unit).
+
+    Examples
+    --------
+    >>> box_thickness([[0.30, 0.20, 0.003], [0.1, 0.1, 0.1], [0.0, 0.0, 0.0]]).round(2).tolist()
+    [0.01, 1.0, nan]
+    """
+    s = np.asarray(sizes, dtype=np.float64)
+    if s.ndim != 2 or s.shape[1] != 3:
+        raise InputError(f"sizes must be an (R, 3) array of box sides; got shape {s.shape}")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(s[:, 0] > 0, s[:, 2] / np.where(s[:, 0] > 0, s[:, 0], 1.0), np.nan)
 
 
 def _check_regions(points: ArrayLike, starts: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
@@ -213,6 +280,14 @@ class BackgroundRule:
         ``floating`` when the lowest point is more than this above the support.
     min_extent : float or None
         ``small`` below this longest box side.
+    max_cut : float in (0, 1] or None
+        ``cut`` when more than this share of the bounding box's side lies on the frame's
+        border.
+    min_thickness : float in (0, 1] or None
+        ``thin`` when the box's shortest side is below this share of its longest.
+    max_attached : float in (0, 1] or None
+        ``attached`` when more than this share of the outline runs into other regions
+        without a depth gap.
 
     Examples
     --------
@@ -225,16 +300,19 @@ class BackgroundRule:
     min_height: float | None = None
     max_base: float | None = None
     min_extent: float | None = None
+    max_cut: float | None = None
+    min_thickness: float | None = None
+    max_attached: float | None = None
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
             number = isinstance(value, int | float) and not isinstance(value, bool)
-            if value is not None and not (number and value > 0):
-                raise InputError(
-                    f"BackgroundRule.{f.name} must be a positive number of metres or None; "
-                    f"got {value!r}"
-                )
+            share = f.name in _SHARES
+            if value is None or (number and 0 < value <= (1 if share else np.inf)):
+                continue
+            what = "a share in (0, 1]" if share else "a positive number of metres"
+            raise InputError(f"BackgroundRule.{f.name} must be {what} or None; got {value!r}")
 
     def active(self) -> tuple[str, ...]:
         """Return the reasons whose test is on, in order.
@@ -244,8 +322,7 @@ class BackgroundRule:
         >>> BackgroundRule(min_extent=0.05, max_depth=3.0).active()
         ('far', 'small')
         """
-        names = ("max_depth", "max_extent", "min_height", "max_base", "min_extent")
-        on = [getattr(self, n) is not None for n in names]
+        on = [getattr(self, f.name) is not None for f in fields(self)]
         return tuple(r for r, flag in zip(BACKGROUND_REASONS, on, strict=True) if flag)
 
     def reasons(self, geometry: RegionGeometry) -> np.ndarray:
@@ -258,20 +335,38 @@ class BackgroundRule:
         >>> BackgroundRule(min_extent=0.05).reasons(g).tolist()
         ['', 'small']
         """
-        g = geometry
-        with np.errstate(invalid="ignore"):  # NaN heights (no support): never true
-            tests = (
-                (self.max_depth, g.depth > (self.max_depth or 0.0)),
-                (self.max_extent, g.extent > (self.max_extent or 0.0)),
-                (self.min_height, g.top < (self.min_height or 0.0)),
-                (self.max_base, g.base > (self.max_base or 0.0)),
-                (self.min_extent, g.extent < (self.min_extent or 0.0)),
-            )
-        out = np.full(g.depth.shape, "", dtype=object)
-        for reason, (threshold, holds) in zip(BACKGROUND_REASONS, tests, strict=True):
-            if threshold is not None:
+        out = np.full(geometry.depth.shape, "", dtype=object)
+        for reason, holds in zip(BACKGROUND_REASONS, self.tests(geometry), strict=True):
+            if holds is not None:
                 out[(out == "") & holds] = reason
         return out
+
+    def tests(self, geometry: RegionGeometry) -> tuple[np.ndarray | None, ...]:
+        """Return each test's ``(R,)`` bool outcome in the order of the reasons; None = off.
+
+        A test whose measurement is missing (no support, no border or thickness given)
+        holds for no region.
+
+        Examples
+        --------
+        >>> g = RegionGeometry(np.array([1.0, 4.0]), np.array([0.1, 0.1]),
+        ...                    np.array([0.1, 0.1]), np.array([0.0, 0.0]))
+        >>> [None if t is None else t.tolist() for t in BackgroundRule(max_depth=3.0).tests(g)]
+        [[False, True], None, None, None, None, None, None, None]
+        """
+        g, never = geometry, np.full(geometry.depth.shape, np.nan)
+        measured = (
+            (self.max_depth, g.depth, np.greater),
+            (self.max_extent, g.extent, np.greater),
+            (self.min_height, g.top, np.less),
+            (self.max_base, g.base, np.greater),
+            (self.min_extent, g.extent, np.less),
+            (self.max_cut, never if g.border is None else g.border, np.greater),
+            (self.min_thickness, never if g.thickness is None else g.thickness, np.less),
+            (self.max_attached, never if g.attached is None else g.attached, np.greater),
+        )
+        with np.errstate(invalid="ignore"):  # NaN (not measured): never true
+            return tuple(None if t is None else compare(v, t) for t, v, compare in measured)
 
 
 DEFAULT_BACKGROUND_RULE = BackgroundRule(

@@ -1,0 +1,152 @@
+import numpy as np
+import pytest
+
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.features import attached_share, border_cut, frame_bounds
+
+
+def _regions(labels):
+    """``(pixels, starts)`` of labels ``1..R``, raster order within each region."""
+    flat = labels.ravel()
+    n = int(flat.max())
+    pixels = [np.flatnonzero(flat == r) for r in range(1, n + 1)]
+    return np.concatenate(pixels), np.cumsum([0] + [p.size for p in pixels])
+
+
+def _reference_cut(labels, bounds, band):
+    """The definition, one region at a time over the whole image."""
+    top, bottom, left, right = bounds
+    rows, cols = np.indices(labels.shape)
+    out = []
+    for r in range(1, int(labels.max()) + 1):
+        mine = labels == r
+        rr, cc = rows[mine], cols[mine]
+        height, width = np.ptp(rr) + 1, np.ptp(cc) + 1
+        sides = (
+            np.unique(cc[(rr >= top) & (rr <= top + band)]).size / width,
+            np.unique(cc[(rr <= bottom) & (rr >= bottom - band)]).size / width,
+            np.unique(rr[(cc >= left) & (cc <= left + band)]).size / height,
+            np.unique(rr[(cc <= right) & (cc >= right - band)]).size / height,
+        )
+        out.append(max(sides))
+    return np.array(out)
+
+
+def test_a_strip_along_the_border_is_cut_whole_and_a_blob_inside_not_at_all():
+    labels = np.zeros((20, 30), np.int32)
+    labels[0:3, 5:25] = 1  # a window strip along the top
+    labels[8:12, 10:14] = 2  # an object in the middle
+    labels[10:18, 26:30] = 3  # cut by the right border over its whole height
+    pixels, starts = _regions(labels)
+    assert border_cut(labels, pixels, starts, band=1).tolist() == [1.0, 0.0, 1.0]
+
+
+def test_an_object_touching_the_border_keeps_a_short_stretch_there():
+    labels = np.zeros((40, 40), np.int32)
+    yy, xx = np.indices(labels.shape)
+    labels[(yy - 20) ** 2 + (xx - 10) ** 2 <= 100] = 1  # a disc of radius 10 touching x = 0
+    pixels, starts = _regions(labels)
+    (cut,) = border_cut(labels, pixels, starts, band=0)
+    assert cut == pytest.approx(1 / 21)  # one row of its 21 on the left border
+
+
+def test_the_border_is_that_of_the_readings():
+    depth = np.full((20, 30), 1.0)
+    depth[:, 26:] = np.nan  # a registered frame: the last columns hold no reading
+    depth[0, :] = np.nan
+    assert frame_bounds(depth) == (1, 19, 0, 25)
+    labels = np.zeros((20, 30), np.int32)
+    labels[5:15, 22:26] = 1  # against the last column with readings
+    pixels, starts = _regions(labels)
+    assert border_cut(labels, pixels, starts, band=0).tolist() == [0.0]
+    assert border_cut(labels, pixels, starts, frame_bounds(depth), band=0).tolist() == [1.0]
+
+
+def test_frame_bounds_scans_past_its_first_block_and_handles_an_empty_frame():
+    depth = np.full((30, 40), np.nan)
+    depth[12:20, 3:31] = 2.0
+    assert frame_bounds(depth) == (12, 19, 3, 30)
+    assert frame_bounds(np.full((4, 5), np.nan)) == (0, 3, 0, 4)
+    with pytest.raises(InputError, match=r"depth must be a non-empty \(H, W\) array"):
+        frame_bounds(np.zeros(5))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_border_cut_equals_the_plain_reference(seed):
+    rng = np.random.default_rng(seed)
+    labels = np.zeros((48, 64), np.int32)
+    for r in range(1, 13):  # overlapping random rectangles, later ones on top
+        top, left = rng.integers(-5, 44), rng.integers(-5, 60)
+        h, w = rng.integers(2, 20, size=2)
+        labels[max(top, 0) : top + h, max(left, 0) : left + w] = r
+    present = np.unique(labels[labels > 0])
+    labels = np.searchsorted(present, labels).astype(np.int32) + (labels > 0)  # 1..R again
+    bounds = (
+        int(rng.integers(0, 3)),
+        47 - int(rng.integers(0, 3)),
+        0,
+        63 - int(rng.integers(0, 5)),
+    )
+    pixels, starts = _regions(labels)
+    for band in (0, 2, 6):
+        got = border_cut(labels, pixels, starts, bounds, band=band)
+        assert got == pytest.approx(_reference_cut(labels, bounds, band))
+
+
+def test_border_cut_errors():
+    with pytest.raises(InputError, match=r"labels must be an \(H, W\) array"):
+        border_cut(np.zeros(4, np.int32), [], [0])
+
+
+def _reference_attached(labels, depth, gap):
+    """The definition, pixel by pixel: every 4-neighbour pair across a region's outline."""
+    h, w = labels.shape
+    n = int(labels.max())
+    total, attached = np.zeros(n + 1), np.zeros(n + 1)
+    for y in range(h):
+        for x in range(w):
+            for qy, qx in ((y, x + 1), (y + 1, x)):
+                if qy >= h or qx >= w or labels[y, x] == labels[qy, qx]:
+                    continue
+                a, b = labels[y, x], labels[qy, qx]
+                near = abs(depth[y, x] - depth[qy, qx]) < gap  # False with NaN
+                for r in (a, b):
+                    total[r] += 1
+                    attached[r] += bool(a and b and near)
+    return attached[1:] / np.maximum(total[1:], 1)
+
+
+def test_a_piece_cut_off_by_a_crease_is_attached_and_an_object_apart_is_not():
+    depth = np.full((20, 30), 1.5)  # a wall
+    labels = np.zeros((20, 30), np.int32)
+    labels[2:18, 2:14], labels[2:18, 14:28] = 1, 2  # the wall in two pieces, side by side
+    depth[6:12, 18:24], labels[6:12, 18:24] = 0.8, 3  # an object well in front of piece 2
+    share = attached_share(labels, depth)
+    assert share[2] == 0.0
+    assert share[0] == pytest.approx(16 / (2 * 16 + 2 * 12))  # its right side of 16 rows
+    assert 0 < share[1] < share[0]
+
+
+def test_no_reading_across_the_outline_is_no_attachment():
+    labels = np.array([[1, 2]])
+    assert attached_share(labels, np.array([[1.0, np.nan]])).tolist() == [0.0, 0.0]
+    assert attached_share(labels, np.array([[1.0, 1.01]])).tolist() == [1.0, 1.0]
+    assert attached_share(labels, np.array([[1.0, 1.03]])).tolist() == [0.0, 0.0]
+    assert attached_share(labels, np.array([[1.0, 1.03]]), gap=0.05).tolist() == [1.0, 1.0]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_attached_share_equals_the_plain_reference(seed):
+    rng = np.random.default_rng(seed)
+    labels = rng.integers(0, 6, size=(12, 16)).astype(np.int32)
+    labels[labels == 5] = 4  # larger patches of region 4
+    depth = rng.choice([1.0, 1.005, 1.3, np.nan], size=labels.shape)
+    scratch = (np.zeros((12, 15), bool), np.zeros((11, 16), bool))
+    got = attached_share(labels, depth, 4, out=scratch)
+    assert got == pytest.approx(_reference_attached(labels, depth, 0.02))
+    assert attached_share(labels, depth, 6).tolist()[:4] == pytest.approx(got.tolist())
+
+
+def test_attached_share_errors():
+    with pytest.raises(InputError, match=r"labels and depth must be \(H, W\) arrays of one shape"):
+        attached_share(np.zeros((3, 4), np.int32), np.zeros((4, 3)))
