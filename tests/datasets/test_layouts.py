@@ -147,3 +147,24 @@ def test_layout_errors(tmp_path):
         layout_rows(tmp_path, "mosd", split_rule="bogus")
     with pytest.raises(InputError, match="holds neither learn nor osd-mosd-pcl/learn"):
         layout_rows(tmp_path, "mosd")
+
+
+@pytest.mark.parametrize(
+    "listed",
+    ["uw-objects/rgbd-dataset/apple/apple_1/apple_1_1_104_maskcrop.png", "link.png"],
+    ids=["mask", "link"],
+)
+def test_layout_writer_never_writes_over_its_own_data(tmp_path, listed):
+    """The library call refuses as the command does: a file the layout reads stays intact."""
+    import shutil
+
+    data = tmp_path / "data"
+    shutil.copytree(sample_path(), data)
+    mask = data / "uw-objects/rgbd-dataset/apple/apple_1/apple_1_1_104_maskcrop.png"
+    (data / "link.png").symlink_to(mask)
+    before = mask.read_bytes()
+    with pytest.raises(InputError, match="is a file the uw-objects layout reads"):
+        write_manifest_for_layout(data, "uw-objects", data / listed)
+    assert mask.read_bytes() == before
+    rows = write_manifest_for_layout(data, "uw-objects", data / "manifest_new.csv")
+    assert len(rows) == 76  # a new file next to the data is written

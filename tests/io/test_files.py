@@ -185,3 +185,21 @@ def test_our_own_errors_pass_unchanged(tmp_path):
 
     with pytest.raises(FileFormatError, match=r"^cloud\.pcd: cannot encode$"):
         atomic_write(tmp_path / "out.pcd", bad)
+
+
+def test_same_file_finds_links_and_other_spellings(tmp_path):
+    from rgbd_rbf.io import same_file
+
+    frame = tmp_path / "frame.pcd"
+    frame.write_bytes(b"x")
+    (tmp_path / "hard.pcd").hardlink_to(frame)
+    (tmp_path / "soft.pcd").symlink_to(frame)
+    (tmp_path / "dangling.pcd").symlink_to(tmp_path / "gone.pcd")
+    listed = [tmp_path / "missing.pcd", frame]
+    for spelling in ("hard.pcd", "soft.pcd", "./frame.pcd"):
+        assert same_file(tmp_path / spelling, listed) == frame
+    assert same_file(tmp_path / "dangling.pcd", listed) is None
+    assert same_file(tmp_path / "new.csv", listed) is None
+    other = tmp_path / "other.pcd"
+    other.write_bytes(b"x")  # same bytes, another file
+    assert same_file(other, listed) is None

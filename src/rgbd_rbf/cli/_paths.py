@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rgbd_rbf.errors import InputError
+from rgbd_rbf.io import same_file
 
 __all__ = ["Output", "PathRoles", "check_not_read", "check_paths"]
 
@@ -132,16 +133,13 @@ def check_not_read(out: Output, files: Iterable[Path], what: str) -> None:
     ...
     rgbd_rbf.errors.InputError: .../frame.pcd: -o is a file the layout reads; ...
     """
-    if not os.path.lexists(out.path):
-        return
-    key = _identity(out.path)
-    for path in files:
-        if _identity(path) == key:
-            same = "" if os.path.abspath(path) == os.path.abspath(out.path) else f" ({path})"
-            raise InputError(
-                f"{out.path}: {out.option} is a file {what} reads{same}; the command would "
-                "replace what it reads: write to another path"
-            )
+    path = same_file(out.path, files)
+    if path is not None:
+        same = "" if os.path.abspath(path) == os.path.abspath(out.path) else f" ({path})"
+        raise InputError(
+            f"{out.path}: {out.option} is a file {what} reads{same}; the command would "
+            "replace what it reads: write to another path"
+        )
 
 
 def _same_source(a: Output, b: Output) -> bool:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import io
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -54,26 +53,17 @@ def _output_file(args: argparse.Namespace) -> list[Output]:
 
 def cmd_manifest(args: argparse.Namespace) -> int:
     """``manifest DIR --layout … -o manifest.csv``."""
-    from rgbd_rbf.datasets.layouts import layout_rows
+    from rgbd_rbf.datasets.layouts import layout_files, layout_rows
     from rgbd_rbf.datasets.manifest import write_manifest
 
     rows = layout_rows(
         args.root, args.layout, split_rule=args.split_rule, seed=args.seed, regions=args.regions
     )
-    check_not_read(_output_file(args)[0], _listed(args, rows), f"the {args.layout} layout")
+    listed = layout_files(args.root, args.layout, rows)
+    check_not_read(_output_file(args)[0], listed, f"the {args.layout} layout")
     write_manifest(rows, args.output)
     _print_manifest(args, rows)
     return 0
-
-
-def _listed(args: argparse.Namespace, rows: Any) -> Iterator[Path]:
-    """Every file the manifest lists (its frames, crops and their siblings), and the index."""
-    from rgbd_rbf.datasets.cache import row_files
-    from rgbd_rbf.datasets.layouts import index_files
-
-    yield from index_files(args.root, args.layout)
-    for row in rows:
-        yield from row_files(row, Path(args.root))
 
 
 def _print_manifest(args: argparse.Namespace, rows: Any) -> None:

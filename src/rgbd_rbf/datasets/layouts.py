@@ -39,14 +39,16 @@ import csv
 import os
 import re
 from collections import Counter
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from rgbd_rbf.errors import InputError
+from rgbd_rbf.io import same_file
 
+from .cache import row_files
 from .manifest import ManifestRow, load_manifest, write_manifest
 from .segmented import REGION_SOURCES, match_frame, segmented_frame_rows
 from .splits import SPLIT_RULES, block_split, random_split, video_split
@@ -57,6 +59,7 @@ __all__ = [
     "combine_manifests",
     "format_split_counts",
     "index_files",
+    "layout_files",
     "layout_rows",
     "missed_objects",
     "split_counts",
@@ -399,7 +402,8 @@ def write_manifest_for_layout(
     root, layout, split_rule, seed, regions
         As :func:`layout_rows`.
     out_path : str or path-like
-        The CSV to write (atomically); its paths are relative to its folder.
+        The CSV to write (atomically); its paths are relative to its folder. It must not be
+        one of the files the layout reads (a frame, a crop, an index).
 
     Returns
     -------
@@ -416,8 +420,39 @@ def write_manifest_for_layout(
     ['apple', 'ball', 'banana', 'bowl']
     """
     rows = layout_rows(root, layout, split_rule=split_rule, seed=seed, regions=regions)
+    read = same_file(out_path, layout_files(root, layout, rows))
+    if read is not None:
+        raise InputError(
+            f"{out_path}: is a file the {layout} layout reads ({read}); writing the manifest "
+            "there would replace it: write to another path"
+        )
     write_manifest(rows, out_path)
     return rows
+
+
+def layout_files(
+    root: str | os.PathLike[str], layout: str, rows: Iterable[ManifestRow]
+) -> Iterator[Path]:
+    """Yield every file a layout's manifest is made from: its index and its rows' files.
+
+    Parameters
+    ----------
+    root, layout
+        As :func:`layout_rows`.
+    rows : iterable of ManifestRow
+        The layout's rows (their paths relative to ``root`` or absolute).
+
+    Examples
+    --------
+    >>> from rgbd_rbf.datasets import sample_path
+    >>> root = sample_path() / "uw-scenes-v1"
+    >>> rows = layout_rows(root, "uw-scenes-v1")
+    >>> any(p.name == "objects_index.csv" for p in layout_files(root, "uw-scenes-v1", rows))
+    True
+    """
+    yield from index_files(root, layout)
+    for row in rows:
+        yield from row_files(row, Path(root))
 
 
 def combine_manifests(

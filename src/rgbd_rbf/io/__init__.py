@@ -9,7 +9,7 @@ reads one from any of the files it can come in.
 
 from __future__ import annotations
 
-from ._files import atomic_write
+from ._files import atomic_write, same_file
 from ._types import Frame, PointCloud, RGBDFrame, as_frame
 from .bags import BagTopics, bag_topics, read_bag_frames, read_bag_stamped
 from .frame import read_frame
@@ -55,6 +55,7 @@ __all__ = [
     "read_rgbd",
     "read_uw_crop",
     "resolve_intrinsics",
+    "same_file",
     "write_intrinsics",
     "write_pcd",
     "write_ply",

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import os
 import secrets
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import BinaryIO
 
 from .._runtime.limits import check_readable
 from ..errors import RGBDRBFError
 
-__all__ = ["atomic_write", "check_readable"]  # check_readable: rgbd_rbf._runtime.limits
+# check_readable is rgbd_rbf._runtime.limits's, offered here to the readers
+__all__ = ["atomic_write", "check_readable", "same_file"]
 
 
 def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], object]) -> Path:
@@ -61,6 +62,49 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], objec
             raise _naming(err, target) from err
         raise
     return target
+
+
+def same_file(path: str | os.PathLike[str], candidates: Iterable[Path]) -> Path | None:
+    """Return the first of ``candidates`` that is the file ``path`` names on disk, else None.
+
+    Compared by device and inode, so a symbolic link, a hard link or another spelling of the
+    same path is found too. A ``path`` that does not exist is none of them (a writer that
+    creates it replaces nothing).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file about to be written.
+    candidates : iterable of Path
+        Files something reads; those that do not exist are skipped.
+
+    Returns
+    -------
+    pathlib.Path or None
+        The candidate that is ``path``'s file.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (folder / "frame.pcd").write_bytes(b"")
+    >>> same_file(folder / "." / "frame.pcd", [folder / "frame.pcd"]).name
+    'frame.pcd'
+    >>> same_file(folder / "new.csv", [folder / "frame.pcd"]) is None
+    True
+    """
+    try:
+        target = os.stat(path)
+    except FileNotFoundError:
+        return None
+    for candidate in candidates:
+        try:
+            st = candidate.stat()
+        except FileNotFoundError:
+            continue
+        if (st.st_dev, st.st_ino) == (target.st_dev, target.st_ino):
+            return candidate
+    return None
 
 
 def _naming(err: OSError, target: Path) -> OSError:
