@@ -41,10 +41,11 @@ def _cli(
     full: bool,
     env: dict[str, str] | None = None,
     limit: int = LIMIT_BYTES,
+    timeout: float = 300,
 ) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "rgbd_rbf", *map(str, argv), "-q"],
-        cwd=cwd, capture_output=True, text=True, timeout=300, env=env,
+        cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env,
         preexec_fn=_full_disk(limit) if full else None,
     )  # fmt: skip
 
@@ -123,18 +124,38 @@ def test_a_full_disk_while_recording_names_the_bag(tmp_path, frames):
 
 
 def test_a_full_disk_while_logging_to_rerun_names_the_file(tmp_path, frames):
-    """The disk fills once the recording has begun (rerun 0.47's ``save`` itself never returns
-    when not even its first bytes can be written). rerun's writer thread logs the failure too,
-    in its own lines; ours names the file."""
+    """The disk fills once the recording has begun. rerun's writer thread logs the failure
+    too, in its own lines; ours names the file."""
     pytest.importorskip("rerun")
+    from rgbd_rbf.viewer import PROBE_BYTES
+
     folder, model = frames
     inputs = snapshot(folder, model)
     rrd = tmp_path / "run.rrd"
     argv = ["watch", folder, "-m", model, "--rerun", rrd]
-    result = _cli(argv, tmp_path, full=True, limit=4 * LIMIT_BYTES)
+    result = _cli(argv, tmp_path, full=True, limit=2 * PROBE_BYTES)  # the whole run: ~70 kB
     assert result.returncode == 1, result.stderr
     assert "Traceback" not in result.stderr
     ours = [line for line in result.stderr.splitlines() if line.startswith("rgbd-rbf:")]
     assert ours == [f"rgbd-rbf: error: {rrd}: cannot write the Rerun recording (File-writer "
                     "thread shut down prematurely)"]  # fmt: skip
+    assert snapshot(folder, model) == inputs
+
+
+def test_an_already_full_disk_under_rerun_is_told_before_recording(tmp_path, frames):
+    """rerun 0.47's ``save`` never returns when it fails within its first bytes; the folder's
+    room is probed first, and an earlier recording there stays whole."""
+    pytest.importorskip("rerun")
+    folder, model = frames
+    rrd = tmp_path / "run.rrd"
+    rrd.write_bytes(b"an earlier recording")
+    inputs = snapshot(folder, model)
+    argv = ["watch", folder, "-m", model, "--rerun", rrd]
+    result = _cli(argv, tmp_path, full=True, timeout=120)
+    assert result.returncode == 1, result.stderr
+    assert result.stderr.splitlines() == [
+        f"rgbd-rbf: error: {rrd}: cannot write the Rerun recording (File too large)"
+    ]
+    assert rrd.read_bytes() == b"an earlier recording"
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []
     assert snapshot(folder, model) == inputs

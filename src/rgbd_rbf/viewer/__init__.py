@@ -11,6 +11,7 @@ label set and fused label set (``camera/objects``), the objects' centroids in me
 from __future__ import annotations
 
 import os
+import secrets
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +20,11 @@ import numpy as np
 from rgbd_rbf.errors import MissingExtraError
 
 __all__ = ["RerunLogger"]
+
+PROBE_BYTES = 16 * 1024
+"""Room the recording's folder must have before rerun starts writing (a file's header and
+first frame need more): rerun 0.47's ``save`` never returns when it fails within its first
+bytes, so a disk that is already full is told before it is handed the file."""
 
 
 def _rerun() -> Any:
@@ -64,6 +70,7 @@ class RerunLogger:
             return
         path = self.path = Path(target)
         path.parent.mkdir(parents=True, exist_ok=True)  # as every output of the package
+        _check_room(path)
         try:
             self.rec.save(os.fspath(path))
         except RuntimeError as err:  # what rerun's save raises when the file cannot be made
@@ -127,6 +134,25 @@ class RerunLogger:
             raise OSError(f"{self.path}: cannot write the Rerun recording ({err})") from err
         finally:
             self.rec.disconnect()
+
+
+def _check_room(path: Path) -> None:
+    """Raise OSError naming ``path`` unless its folder takes `PROBE_BYTES` more.
+
+    Probed with a temporary sibling (same file system), so an earlier recording at ``path``
+    stays whole when the disk is full.
+    """
+    probe = path.with_name(f".{path.name}.{secrets.token_hex(4)}.probe")
+    try:
+        with probe.open("xb") as handle:
+            handle.write(bytes(PROBE_BYTES))
+            handle.flush()
+            os.fsync(handle.fileno())
+    except OSError as err:
+        reason = err.strerror or str(err)
+        raise OSError(f"{path}: cannot write the Rerun recording ({reason})") from err
+    finally:
+        probe.unlink(missing_ok=True)
 
 
 def _images(frame: Any) -> tuple[np.ndarray | None, np.ndarray]:
