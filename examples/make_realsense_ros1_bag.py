@@ -1,6 +1,7 @@
 """Write ``tests/data/realsense/desk_rs_v3.bag``: a MIMIC of an old RealSense ROS 1 recording.
 
-    python examples/make_realsense_ros1_bag.py      (needs rgbd-rbf[bags]: rosbags)
+    .venv/bin/python examples/make_realsense_ros1_bag.py   (the package installed with
+                                                           its extra ``bags``: rosbags)
 
 librealsense before 2.55 recorded ROS 1 ``.bag`` files (its "file version 3" layout, written by
 ``src/media/ros/ros_writer.cpp``); no such version can be installed here (pip has only
@@ -29,7 +30,7 @@ Chunks are LZ4-compressed, as librealsense's recorder does with compression on.
 
 from __future__ import annotations
 
-import sys
+import io
 from pathlib import Path
 
 import numpy as np
@@ -46,29 +47,26 @@ DEPTH, COLOR = "/device_0/sensor_0/Depth_0", "/device_0/sensor_1/Color_0"
 
 def _source() -> dict[str, list]:
     """The librealsense-written recording's messages by topic (its images decoded)."""
-    sys.path.insert(0, str(ROOT / "src"))
-    from rgbd_rbf.io._compressed import compressed_color
-    from rgbd_rbf.io._db3 import folder_for_bare_db3
-
-    folder = folder_for_bare_db3(SOURCE)
     out: dict[str, list] = {}
-    try:
-        store = get_typestore(Stores.ROS2_HUMBLE)
-        with AnyReader([Path(folder.name)], default_typestore=store) as reader:
-            for conn, t_ns, raw in reader.messages():
-                msg = reader.deserialize(raw, conn.msgtype)
-                if conn.topic.endswith("compressed"):
-                    msg = (msg, compressed_color(msg))
-                out.setdefault(conn.topic, []).append((t_ns, msg))
-    finally:
-        folder.cleanup()
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    with AnyReader([SOURCE], default_typestore=store) as reader:  # rosbags reads a bare .db3
+        for conn, t_ns, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic.endswith("compressed"):
+                msg = (msg, _png_color(msg))
+            out.setdefault(conn.topic, []).append((t_ns, msg))
     return out
+
+
+def _png_color(msg) -> np.ndarray:
+    """The RGB pixels of a librealsense ``compressed`` colour message."""
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(bytes(msg.data))).convert("RGB"))
 
 
 def _png_depth(msg) -> np.ndarray:
     """The z16 units of a librealsense ``compressedDepth png`` message."""
-    import io
-
     from PIL import Image
 
     data = bytes(msg.data)
