@@ -176,6 +176,15 @@ THIRD RULE (written and committed before its run)
   nearer surface (weaker than ``attached``). While the selection's code was written, it was
   tried on that same side's cached geometry (rotation A's tuning side, never a report
   side).
+- Third rule's run (2026-12-20, load ~2–3 on 2 cores): A chose ``max_depth`` 1.5,
+  ``max_extent`` 0.6, ``min_height`` 0.05, ``max_base`` 0.25, ``max_cut`` 0.85,
+  ``max_attached`` 0.5 (``small`` and ``thin`` off; tuning: 0.017 of objects lost, 0.38 of
+  mOSD background and 0.71 of desk unlabelled regions marked); its report side: 0.040 lost
+  (mOSD 0.041, desk 0.04), 0.33 of mOSD background and 0.65 of desk unlabelled marked. B
+  chose 1.5, 0.6, 0.03, off, off, 0.5, off, 0.4; report side 0.070 lost, 0.36 and 0.72
+  marked. ``thin`` could not be on in either: one of the 33 soda-can training views has a
+  box 0.036 as thick as it is long (the per-class constraint). The package default follows
+  A's choice.
 """
 
 from __future__ import annotations

@@ -815,6 +815,17 @@ def _mean_worst(data: Node, mode: str, source: str, key: str, show: Callable[...
 
 
 BACKGROUND_TESTS = ("max_depth", "max_extent", "min_height", "max_base", "min_extent")
+OUTLINE_TESTS = ("max_cut", "min_thickness", "max_attached")
+
+
+def _marks_by_reason(report: Node) -> str:
+    return ", ".join(
+        f"{text(k)} {count(n)}" for k, n in report["marked_by_reason"].items() if n.value
+    )
+
+
+def _shares(rule: Node) -> str:
+    return ", ".join("–" if rule.get(k) is None else fig(rule[k], None) for k in OUTLINE_TESTS)
 
 
 def render_scenes(data: Node) -> str:
@@ -907,6 +918,10 @@ def render_scenes(data: Node) -> str:
                     "chosen: far, large, flat, floating, small (m)",
                     lambda f: ", ".join(fig(f["rule"][k], None) for k in BACKGROUND_TESTS),
                 ),
+                (
+                    "cut, thin, attached (shares)",
+                    lambda f: _shares(f["rule"]),
+                ),
                 ("tuning: objects lost", lambda f: pct(f["tuning"]["objects_lost"])),
                 (
                     "report: objects lost (mOSD · desk)",
@@ -928,6 +943,7 @@ def render_scenes(data: Node) -> str:
                     "report: mOSD background left (fragments)",
                     lambda f: count(f["report"]["kept_background_kinds"]["fragment"]),
                 ),
+                ("report: marked by reason", lambda f: _marks_by_reason(f["report"])),
             ],
         ),
         "The frontier of these tests: the best score (mean of the two marked shares) that any "

@@ -131,7 +131,8 @@ def add_background_option(p: argparse.ArgumentParser) -> None:
         "--background",
         choices=("mark", "drop", "keep"),
         help="regions that are no object (too far, too large, flat on the support, floating "
-        "above it, too small): mark = listed, not classified (the default); drop = left out; "
+        "above it, too small, cut by the frame's border, thin, attached to other regions "
+        "without a depth gap): mark = listed, not classified (the default); drop = left out; "
         "keep = classified like any region (the depth-gap mode's default)",
     )
 

@@ -83,7 +83,8 @@ class DetectedObject:
     classes : (K,) labels
     background : str
         Why the region is no object (``"far"``, ``"large"``, ``"flat"``, ``"floating"``,
-        ``"small"``: `rgbd_rbf.features.BACKGROUND_REASONS`), or ``""`` for an object-like
+        ``"small"``, ``"cut"``, ``"thin"``, ``"attached"``:
+        `rgbd_rbf.features.BACKGROUND_REASONS`), or ``""`` for an object-like
         region, which was classified.
 
     Examples

@@ -215,7 +215,8 @@ def recognize(frame: Frame | PointCloud, model: Any, **options: Any) -> list[Det
         ``"keep"`` in the depth-gap mode) with ``background_rule`` (a
         `rgbd_rbf.features.BackgroundRule`; default
         `rgbd_rbf.features.DEFAULT_BACKGROUND_RULE`): regions that are no object (too far,
-        too large, flat on the support, floating above it, too small) are not classified.
+        too large, flat on the support, floating above it, too small, cut by the frame's
+        border, thin, attached to other regions without a depth gap) are not classified.
 
     Returns
     -------
