@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.io import same_file
 
 __all__ = ["Output", "PathRoles", "check_not_read", "check_paths"]
 
@@ -133,6 +132,8 @@ def check_not_read(out: Output, files: Iterable[Path], what: str) -> None:
     ...
     rgbd_rbf.errors.InputError: .../frame.pcd: -o is a file the layout reads; ...
     """
+    from rgbd_rbf.io import same_file  # here: building the parser imports no numpy
+
     path = same_file(out.path, files)
     if path is not None:
         same = "" if os.path.abspath(path) == os.path.abspath(out.path) else f" ({path})"
