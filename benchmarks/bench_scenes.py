@@ -151,7 +151,8 @@ THIRD RULE (written and committed before its run)
 - Three more tests of `rgbd_rbf.features.BackgroundRule` join the grid (see
   `rgbd_rbf.features.outline` for the two outline measurements): ``cut`` (``max_cut``: more
   than that share of the region's bounding-box side on the frame's border, the border of the
-  readings widened by `rgbd_rbf.features.outline.BORDER_BAND` pixels), ``thin``
+  readings widened by a band of 6 pixels on these 640 × 480 frames, the
+  `rgbd_rbf.features.outline.BORDER_BAND` share of the larger side), ``thin``
   (``min_thickness``: the principal-axes box's shortest side below that share of its
   longest) and ``attached`` (``max_attached``: more than that share of the region's outline
   running into other regions with less than `rgbd_rbf.features.outline.ATTACHED_GAP` of

@@ -150,3 +150,35 @@ def test_attached_share_equals_the_plain_reference(seed):
 def test_attached_share_errors():
     with pytest.raises(InputError, match=r"labels and depth must be \(H, W\) arrays of one shape"):
         attached_share(np.zeros((3, 4), np.int32), np.zeros((4, 3)))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_outline_shares_equal_the_numpy_functions(seed):
+    from rgbd_rbf.features import outline_shares
+
+    rng = np.random.default_rng(seed)
+    labels = np.zeros((40, 56), np.int32)
+    for r in range(1, 10):
+        top, left = rng.integers(-4, 36), rng.integers(-4, 52)
+        h, w = rng.integers(2, 18, size=2)
+        labels[max(top, 0) : top + h, max(left, 0) : left + w] = r
+    present = np.unique(labels[labels > 0])
+    labels = (np.searchsorted(present, labels) + (labels > 0)).astype(np.int32)
+    xyz = np.zeros((40, 56, 3), np.float32)
+    xyz[..., 2] = rng.choice([1.0, 1.01, 1.5], size=labels.shape)
+    xyz[:, 50:, 2] = np.nan  # columns without a reading: the border moves in
+    xyz[rng.random(labels.shape) < 0.05, 2] = np.nan
+    n = int(labels.max())
+    pixels, starts = _regions(labels)
+    for band in (0, 3):
+        cut, attached = outline_shares(labels, xyz, n, band=band)
+        bounds = frame_bounds(xyz[..., 2])
+        assert cut == pytest.approx(border_cut(labels, pixels, starts, bounds, band=band))
+        assert attached == pytest.approx(attached_share(labels, xyz[..., 2], n))
+
+
+def test_outline_shares_errors():
+    from rgbd_rbf.features import outline_shares
+
+    with pytest.raises(InputError, match=r"labels must be \(H, W\) and xyz \(H, W, 3\)"):
+        outline_shares(np.zeros((3, 4), np.int32), np.zeros((4, 3, 3), np.float32), 0)

@@ -26,7 +26,7 @@ from rgbd_rbf.features.background import (
 from rgbd_rbf.features.box import OrientedBox, oriented_box
 from rgbd_rbf.features.cleaning import clean_object_points, cleaned_points
 from rgbd_rbf.features.colour import circular_mean_hue, hsv_to_cartesian, rgb_to_hsv
-from rgbd_rbf.features.outline import attached_share, border_cut, frame_bounds
+from rgbd_rbf.features.outline import attached_share, border_cut, frame_bounds, outline_shares
 from rgbd_rbf.features.shape import mass_variances, pca_box_extents, principal_axes
 from rgbd_rbf.features.signature import (
     FEATURE_GROUPS,
@@ -56,6 +56,7 @@ __all__ = [
     "hsv_to_cartesian",
     "mass_variances",
     "oriented_box",
+    "outline_shares",
     "pca_box_extents",
     "principal_axes",
     "region_geometry",

@@ -11,14 +11,18 @@ Cut by the border (:func:`border_cut`)
     the border, on its most cut side:
 
     - the border is that of the area holding readings (`frame_bounds`: a registered Kinect
-      frame has columns without depth on one side), widened by :data:`BORDER_BAND` pixels;
+      frame has columns without depth on one side, a filtered cloud rows beyond its range),
+      widened by a band of :data:`BORDER_BAND` of the frame's larger side (6 pixels on a
+      640 × 480 frame);
     - a region's *cut* along the top border is the number of image columns in which it has
       a pixel in that band, divided by its bounding box's width (the same for the bottom;
       rows and height for the left and right borders); its ``border_cut`` is the largest of
       the four, in ``[0, 1]``: 0 for a region away from the border, 1 for a strip along it.
 
     Cost: the four bands of the label image (a few thousand pixels) and the pixels of the
-    regions that reach them.
+    regions that reach them. The measure is meant for whole camera frames: in a cloud
+    cropped to one object (no reading around it) the object lies on the border of the
+    readings and counts as cut.
 
 Attached to other regions (:func:`attached_share`)
     An object standing on a table is parted from what is around it by depth gaps (or stands
@@ -26,8 +30,10 @@ Attached to other regions (:func:`attached_share`)
     screen, of a wall, a face split off a box — continues into its neighbours without a
     gap, parted only by a crease. The share of the region's outline (pairs of 4-neighbour
     pixels across it) whose other side is another region less than :data:`ATTACHED_GAP`
-    nearer or farther. Cost: two comparisons of the label image with itself shifted by one
-    pixel (into kept buffers) and a gather over the outline's pixels.
+    nearer or farther.
+
+:func:`outline_shares` gives both in one compiled pass over the frame (the recognizer's path;
+the two numpy functions are its reference, and the tests check they agree).
 
 Examples
 --------
@@ -48,16 +54,37 @@ from numpy.typing import ArrayLike
 
 from rgbd_rbf.errors import InputError
 
-__all__ = ["ATTACHED_GAP", "BORDER_BAND", "attached_share", "border_cut", "frame_bounds"]
+__all__ = [
+    "ATTACHED_GAP",
+    "BORDER_BAND",
+    "attached_share",
+    "band_pixels",
+    "border_cut",
+    "frame_bounds",
+    "outline_shares",
+]
 
 ATTACHED_GAP = 0.02
 """Metres: across an outline pixel pair closer than this in depth, the surface goes on
 (twice the segmentation's default depth gap, so that sensor noise at 1–1.5 m is no gap)."""
 
-BORDER_BAND = 6
-"""Pixels: a region's pixel this close to the border of the readings lies on it (a Kinect
-frame's outermost rows and columns hold few readings, so a region cut by the frame often
-stops a few pixels short of the last one)."""
+BORDER_BAND = 0.01
+"""Share of the frame's larger side, rounded down to whole pixels (6 on a 640 × 480 frame): a
+region's pixel this close to the border of the readings lies on it (a Kinect frame's
+outermost rows and columns hold few readings, so a region cut by the frame often stops a few
+pixels short of the last one)."""
+
+
+def band_pixels(shape: tuple[int, ...]) -> int:
+    """Return the border band of a frame of this ``(H, W)`` shape, pixels.
+
+    Examples
+    --------
+    >>> band_pixels((480, 640)), band_pixels((6, 6))
+    (6, 0)
+    """
+    return int(BORDER_BAND * max(shape[:2]))
+
 
 _SCAN = 8  # lines looked at together when scanning for the first reading from an edge
 
@@ -107,7 +134,7 @@ def border_cut(
     starts: ArrayLike,
     bounds: tuple[int, int, int, int] | None = None,
     *,
-    band: int = BORDER_BAND,
+    band: int | None = None,
 ) -> np.ndarray:
     """Return ``(R,)`` float64: the share of each region's bounding-box side the border cuts.
 
@@ -122,8 +149,8 @@ def border_cut(
         Region *r* (label ``r + 1``) is ``pixels[starts[r]:starts[r + 1]]``.
     bounds : (top, bottom, left, right) or None
         The outermost rows and columns with readings (`frame_bounds`); None: the image's.
-    band : int, default :data:`BORDER_BAND`
-        Pixels within this distance of a bound lie on the border.
+    band : int, optional
+        Pixels within this distance of a bound lie on the border (default: `band_pixels`).
 
     Returns
     -------
@@ -142,7 +169,8 @@ def border_cut(
     flat = np.asarray(pixels, dtype=np.int64).reshape(-1)
     first = np.asarray(starts, dtype=np.int64).reshape(-1)
     n, (h, w) = first.size - 1, image.shape
-    cut = _cut_lengths(image, n, (0, h - 1, 0, w - 1) if bounds is None else bounds, band)
+    b = band_pixels(image.shape) if band is None else band
+    cut = _cut_lengths(image, n, (0, h - 1, 0, w - 1) if bounds is None else bounds, b)
     out = np.zeros(n)
     reach = np.flatnonzero(cut.any(axis=1))
     if reach.size == 0:
@@ -251,3 +279,65 @@ def _outline_pairs(
     left = k // (w - 1) * w + k % (w - 1)  # the pair's left pixel
     above = np.flatnonzero(down)  # a (H - 1, W) index is the upper pixel's own
     return np.concatenate([left, above]), np.concatenate([left + 1, above + w])
+
+
+def outline_shares(
+    labels: ArrayLike,
+    xyz: ArrayLike,
+    n_regions: int,
+    *,
+    band: int | None = None,
+    gap: float = ATTACHED_GAP,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(border_cut, attached_share)`` of every region, ``(R,)`` float64 each.
+
+    One compiled pass over the label image and the border bands: the same figures as
+    `border_cut` (with the bounds of `frame_bounds`) and `attached_share`.
+
+    Parameters
+    ----------
+    labels : (H, W) int32
+        Region labels ``1..R``, 0 = no region.
+    xyz : (H, W, 3) float32, metres, NaN = no reading
+        The organized cloud (its z is the depth).
+    n_regions : int
+        ``R``.
+    band, gap
+        As in `border_cut` and `attached_share`.
+
+    Examples
+    --------
+    >>> labels = np.array([[1, 1, 2, 2, 0, 3]], np.int32)
+    >>> xyz = np.zeros((1, 6, 3), np.float32); xyz[..., 2] = [1.0, 1.0, 1.005, 1.0, 1.0, 1.0]
+    >>> cut, attached = outline_shares(labels, xyz, 3, band=0)
+    >>> cut.tolist(), attached.tolist()
+    ([1.0, 1.0, 1.0], [1.0, 0.5, 0.0])
+    """
+    from rgbd_rbf.features._outline_kernels import outline_counts
+
+    image = np.ascontiguousarray(labels, dtype=np.int32)
+    points = np.ascontiguousarray(xyz, dtype=np.float32)
+    if image.ndim != 2 or points.shape != (*image.shape, 3):
+        raise InputError(
+            f"labels must be (H, W) and xyz (H, W, 3) of the same frame; got {image.shape}, "
+            f"{points.shape}"
+        )
+    n = int(n_regions)
+    top, bottom, left, right = frame_bounds(points[..., 2])
+    total, attached, box, cut = outline_counts(
+        image,
+        points,
+        n,
+        float(gap),
+        top,
+        bottom,
+        left,
+        right,
+        max(band_pixels(image.shape) if band is None else int(band), 0),
+    )
+    mine = slice(1, n + 1)
+    height = np.maximum(box[mine, 1] - box[mine, 0] + 1, 1)
+    width = np.maximum(box[mine, 3] - box[mine, 2] + 1, 1)
+    border = np.minimum(np.maximum(cut[mine, 0] / width, cut[mine, 1] / height), 1.0)
+    share: np.ndarray = attached[mine] / np.maximum(total[mine], 1)
+    return border, share

@@ -32,7 +32,6 @@ class FrameScratch:
         self._cart = np.empty((0, 3))
         self._heights = np.empty(0, dtype=np.float32)
         self._convex: tuple[dict[str, Any], Any] | None = None
-        self._outline: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def labels(self) -> np.ndarray:
@@ -100,13 +99,6 @@ class FrameScratch:
         if len(self._arange) < m:
             self._arange = np.arange(max(m, 2 * len(self._arange)), dtype=np.int64)
         return self._arange[:m]
-
-    def outline(self) -> tuple[np.ndarray, np.ndarray]:
-        """``((H, W - 1) bool, (H - 1, W) bool)``: the outline comparisons' buffers."""
-        if self._outline is None:
-            h, w = self.shape
-            self._outline = (np.empty((h, w - 1), bool), np.empty((h - 1, w), bool))
-        return self._outline
 
     def heights(self, m: int) -> np.ndarray:
         """``(≥ m,) float32`` scratch for the background tests' heights (grows by doubling)."""

@@ -401,7 +401,7 @@ class FrameRecognizer:
         else:  # the paper's degrees: the grouped numpy/numba path
             sigs = signatures_from_labels(xyz, rgb, buffers.labels, **self._signature)
         t1 = perf_counter()
-        reasons = self._reasons(xyz, points, order, starts, sigs, buffers)
+        reasons = self._reasons(xyz, points, starts, sigs, buffers)
         t2 = perf_counter()
         classes = np.asarray(self.model.classes_)
         scores, sets = _classify_objects(self.model, sigs, reasons == "", classes.size)
@@ -436,30 +436,23 @@ class FrameRecognizer:
         return objects
 
     def _reasons(
-        self,
-        xyz: np.ndarray,
-        points: np.ndarray,
-        order: np.ndarray,
-        starts: np.ndarray,
-        sigs: np.ndarray,
+        self, xyz: np.ndarray, points: np.ndarray, starts: np.ndarray, sigs: np.ndarray,
         buffers: FrameScratch,
-    ) -> np.ndarray:
+    ) -> np.ndarray:  # fmt: skip
         """``(R,)`` str: each region's background reason, ``""`` = object-like."""
         if self._background == "keep":
             self.geometry = None
             return np.full(len(starts) - 1, "", dtype=object)
         from rgbd_rbf.features import region_geometry
         from rgbd_rbf.features.background import box_thickness
-        from rgbd_rbf.features.outline import attached_share, border_cut, frame_bounds
+        from rgbd_rbf.features.outline import outline_shares
 
         # the signature's first column is the box's longest side, in its units
         metres = 1e-3 if self._signature.get("units", "si") == "paper" else 1.0
-        z, n = xyz[..., 2], len(starts) - 1
+        border, attached = outline_shares(buffers.labels, xyz, len(starts) - 1)
         self.geometry = region_geometry(
-            points, starts, sigs[:, 0] * metres, self._support, out=buffers.heights(len(order)),
-            border=border_cut(buffers.labels, order, starts, frame_bounds(z)),
-            thickness=box_thickness(sigs[:, :3]),
-            attached=attached_share(buffers.labels, z, n, out=buffers.outline()),
+            points, starts, sigs[:, 0] * metres, self._support, out=buffers.heights(len(points)),
+            border=border, thickness=box_thickness(sigs[:, :3]), attached=attached,
         )  # fmt: skip
         return self._rule.reasons(self.geometry)
 

@@ -217,7 +217,8 @@ def watch(
     >>> from rgbd_rbf.io import PointCloud
     >>> model = RBFSetClassifier().fit(np.random.default_rng(0).normal(size=(20, 12)),
     ...                                ["a", "b"] * 10)
-    >>> xyz = np.full((6, 6, 3), np.nan, np.float32); xyz[1:4, 1:4] = [0.0, 0.0, 1.0]
+    >>> xyz = np.full((6, 6, 3), [0.0, 0.0, 4.0], np.float32)  # a wall 4 m away: background
+    >>> xyz[1:4, 1:4] = [0.0, 0.0, 1.0]
     >>> tracker = Tracker(model.classes_)
     >>> out = list(watch([("f0", PointCloud(xyz)), ("f1", PointCloud(xyz))], model, tracker,
     ...                  remove_plane=False, min_size=1))

@@ -1,0 +1,130 @@
+"""The outline measurements of `rgbd_rbf.features.outline` in one compiled pass over a frame.
+
+:func:`outline_counts` counts, per region, what `rgbd_rbf.features.outline.attached_share`
+and `rgbd_rbf.features.outline.border_cut` compute with numpy (they are its reference; the
+tests check that the shares agree): the outline pairs and the attached ones, the bounding box,
+and the lines of each border band the region occupies.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rgbd_rbf._runtime.kernels import kernel
+
+__all__ = ["outline_counts"]
+
+
+@kernel("const i4[:, ::1], const f4[:, :, ::1], i8, f8, i8, i8, i8, i8, i8")
+def outline_counts(  # pragma: no cover - compiled
+    labels: NDArray[np.int32],
+    xyz: NDArray[np.float32],
+    n: int,
+    gap: float,
+    top: int,
+    bottom: int,
+    left: int,
+    right: int,
+    band: int,
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """Return ``(total, attached, box, cut)``, indexed by label ``0..n`` (labels above n ignored).
+
+    ``total`` / ``attached`` (n + 1,): outline pairs of each region, and those whose other
+    side is a region within ``gap`` in depth (camera z, ``xyz[..., 2]``). ``box`` (n + 1, 4):
+    min row, max row, min column, max column. ``cut`` (n + 1, 2): the longest stretch, in
+    lines, on the top or bottom band (columns) and on the left or right band (rows); the bands
+    are ``band`` pixels inside the bounds ``top``, ``bottom``, ``left``, ``right``.
+    """
+    h, w = labels.shape
+    total = np.zeros(n + 1, np.int64)
+    attached = np.zeros(n + 1, np.int64)
+    box = np.empty((n + 1, 4), np.int64)
+    box[:, 0], box[:, 1], box[:, 2], box[:, 3] = h, -1, w, -1
+    for y in range(h):
+        prev = -1  # the label on the left; a run of one label starts where it changes
+        for x in range(w):
+            a = labels[y, x]
+            if a != prev:
+                if 0 < a <= n:  # rows come in order: the first one seen is the top one
+                    if box[a, 1] < 0:
+                        box[a, 0] = y
+                    box[a, 1] = y
+                    box[a, 2] = min(box[a, 2], x)
+                if 0 < prev <= n:
+                    box[prev, 3] = max(box[prev, 3], x - 1)
+                if x > 0:
+                    _count(xyz, prev, a, y, x - 1, y, x, n, gap, total, attached)
+            if y + 1 < h and labels[y + 1, x] != a:
+                _count(xyz, a, labels[y + 1, x], y, x, y + 1, x, n, gap, total, attached)
+            prev = a
+        if 0 < prev <= n:
+            box[prev, 3] = max(box[prev, 3], w - 1)
+    cut = np.zeros((n + 1, 2), np.int64)
+    lo_top, hi_top = top, min(top + band, h - 1)
+    lo_bottom, hi_bottom = max(bottom - band, 0), bottom
+    lo_left, hi_left = left, min(left + band, w - 1)
+    lo_right, hi_right = max(right - band, 0), right
+    _band_rows(labels, lo_top, hi_top, n, cut)
+    _band_rows(labels, lo_bottom, hi_bottom, n, cut)
+    _band_columns(labels, lo_left, hi_left, n, cut)
+    _band_columns(labels, lo_right, hi_right, n, cut)
+    return total, attached, box, cut
+
+
+@kernel()
+def _count(  # pragma: no cover - compiled
+    xyz: NDArray[np.float32],
+    a: int,
+    b: int,
+    y: int,
+    x: int,
+    qy: int,
+    qx: int,
+    n: int,
+    gap: float,
+    total: NDArray[np.int64],
+    attached: NDArray[np.int64],
+) -> None:
+    """Count a 4-neighbour pair of different labels ``a``, ``b`` for both its sides."""
+    if a < 0 or a > n or b < 0 or b > n:
+        return
+    total[a] += 1
+    total[b] += 1
+    if a > 0 and b > 0 and abs(xyz[y, x, 2] - xyz[qy, qx, 2]) < gap:  # NaN: not attached
+        attached[a] += 1
+        attached[b] += 1
+
+
+@kernel()
+def _band_rows(  # pragma: no cover - compiled
+    labels: NDArray[np.int32], lo: int, hi: int, n: int, cut: NDArray[np.int64]
+) -> None:
+    """Count the columns each region occupies in a top or bottom band (rows ``lo..hi``)."""
+    seen = np.full(n + 1, -1, np.int64)
+    count = np.zeros(n + 1, np.int64)
+    for x in range(labels.shape[1]):
+        for y in range(lo, hi + 1):
+            a = labels[y, x]
+            if 0 < a <= n and seen[a] != x:
+                seen[a] = x
+                count[a] += 1
+    for a in range(n + 1):
+        cut[a, 0] = max(cut[a, 0], count[a])
+
+
+@kernel()
+def _band_columns(  # pragma: no cover - compiled
+    labels: NDArray[np.int32], lo: int, hi: int, n: int, cut: NDArray[np.int64]
+) -> None:
+    """Count the rows each region occupies in a left or right band (columns ``lo..hi``)."""
+    seen = np.full(n + 1, -1, np.int64)
+    count = np.zeros(n + 1, np.int64)
+    for y in range(labels.shape[0]):
+        for x in range(lo, hi + 1):
+            a = labels[y, x]
+            if 0 < a <= n and seen[a] != y:
+                seen[a] = y
+                count[a] += 1
+    for a in range(n + 1):
+        cut[a, 1] = max(cut[a, 1], count[a])
