@@ -161,3 +161,18 @@ def test_region_geometry_uses_the_scratch_buffer_it_is_given():
     assert region_geometry(points, [0, 2, 3], [0.3, 0.2], FLOOR, out=small).top[1] == pytest.approx(
         0.2
     )
+
+
+def test_the_default_rule_is_the_scene_benchmarks_choice_for_rotation_a():
+    import json
+    from dataclasses import fields
+    from pathlib import Path
+
+    from rgbd_rbf.features import DEFAULT_BACKGROUND_RULE
+
+    run = Path(__file__).parents[2] / "benchmarks" / "bench_scenes.json"
+    rotations = json.loads(run.read_text(encoding="utf-8"))["background_rule"]["rotations"]
+    (chosen,) = [r["rule"] for r in rotations if r["name"] == "A"]
+    assert {f.name: getattr(DEFAULT_BACKGROUND_RULE, f.name) for f in fields(BackgroundRule)} == {
+        f.name: chosen.get(f.name) for f in fields(BackgroundRule)
+    }
