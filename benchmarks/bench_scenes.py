@@ -186,6 +186,18 @@ THIRD RULE (written and committed before its run)
   marked. ``thin`` could not be on in either: one of the 33 soda-can training views has a
   box 0.036 as thick as it is long (the per-class constraint). The package default follows
   A's choice.
+- Seen after that run (geometry only, each frame under the rule that did not tune on it):
+  of the 19 objects marked on the report sides, 9 are ``cut`` — mostly mOSD objects at the
+  far end of the table, where mOSD's clouds hold no readings beyond it (the top 65–155 rows
+  of every frame), so the border of the readings is not the camera's, and the desk cap at
+  the left edge of frames 25 and 27 — 6 ``flat`` (tops 3–5 cm above the support), 3
+  ``attached`` (a box stacked on a box, a complex scene's neighbours) and 1 ``floating``.
+  A next rule could bound how far inside the image the border of the readings may lie.
+  The desk's remaining false sets (most named ``{coffee_mug}``, ``{cylinder}`` or
+  ``{ball}``) lie mostly in the upper quarter of the image: objects the data does not
+  label (a tissue box, a tape roll), the cables and sockets on the wall behind the desk
+  (10–20 cm above it), paper stacks; object-like geometry, which only the classifier's
+  rejection of unknown objects can leave unnamed.
 """
 
 from __future__ import annotations
