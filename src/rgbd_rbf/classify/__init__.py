@@ -42,6 +42,7 @@ Examples
 from typing import TYPE_CHECKING, Any
 
 from ._class_model import CLASS_VALUES, ClassModel, ClassValue, StateError
+from ._cues import FORM_CUE_NAMES
 from ._groups import SIGNATURE_GROUPS
 from ._layout import StateLayout
 from ._params import Options
@@ -54,6 +55,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CLASS_VALUES",
+    "FORM_CUE_NAMES",
     "PRESETS",
     "SIGNATURE_GROUPS",
     "ClassModel",

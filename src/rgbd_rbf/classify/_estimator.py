@@ -77,11 +77,13 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         `predict` returns this label for objects whose best score is below 0.5 (objects that
         Algorithm 2 gives no label); ``None`` always returns the best class. (With the
         options below: objects whose label set is empty.)
-    shape_transform : None, "log", "log-var" or "log-positive", default None
+    shape_transform : None, "log", "log-var", "log-positive" or "log-skew", default None
         ``"log"``: ``ln(max(x, 1e-12))`` of the columns of the groups named ``size`` and
         ``mass`` (positive, spread over decades) before anything else; ``"log-var"``: of
         the ``colour_var`` group's columns too; ``"log-positive"``: of every column whose
-        values are all > 0 in the first fit's samples (fitted, stored in ``log_columns_``).
+        values are all > 0 in the first fit's samples (fitted, stored in ``log_columns_``);
+        ``"log-skew"``: of every such column whose log is less skewed than the column on
+        the first fit's samples (fitted and stored the same way).
     scaling : None, "standard" or "class", default None
         ``"standard"``: each column minus its mean over the first fit's samples, divided by
         its standard deviation; frozen at the first ``fit``/``partial_fit`` so that classes
@@ -141,12 +143,14 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         networks trained without its calibration group and every other class's networks),
         so that about this fraction of known objects is kept. Frozen at the first fit: a
         class added by `partial_fit` adds its nodes to the pool, not a new threshold.
-    exemplars : None or int ≥ 1, default None
+    exemplars : None, int ≥ 1 or "all", default None
         Keep at most this many training samples of each class beside its nodes (chosen by
         farthest-point sampling in model space, `rgbd_rbf.rbf.exemplars`): memory at most
         ``exemplars × n_features × 8`` bytes per class (24 kB per class for 256 exemplars
-        of the 12-number signature). Fixed at the class's first training: `partial_fit`
-        adds the exemplars of new classes only. ``None``: none kept (the paper).
+        of the 12-number signature). ``"all"``: every training sample of the class
+        (``n_k × F × 8`` bytes: 96 B per sample of the signature, 152 B with the form
+        cues). Fixed at the class's first training: `partial_fit` adds the exemplars of
+        new classes only. ``None``: none kept (the paper).
     membership : {"nodes", "exemplars", "nodes-or-exemplars"}, default "nodes"
         What a class's nonconformity measures (with ``exemplars``;
         ``combine="sum-centre-distance"``, no group weights, no class frame): the summed
@@ -159,6 +163,14 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         (needs ``exemplars``): the set as a pre-classifier of an exact nearest-sample stage
         (the paper's Conclusion). An empty set gives the nearest exemplar's class (or
         ``outlier_label``).
+    form_cues : bool, default False
+        Append seven scale-free form cues computed from the signature's own size and
+        variance-of-mass blocks (box side ratios, eigenvalue ratios, fill ratios; see
+        `rgbd_rbf.classify.FORM_CUE_NAMES`) as a fifth feature group ``"form"`` with its
+        own networks, before the log and the scaling (needs the 12-column signature).
+        They do not change with an object's size or colour: cues shared by other
+        instances of a category. The model columns are then ``n_features_in_ + 7``
+        (``exemplars_``, ``input_shift_``, ``groups_`` count them).
 
     Attributes
     ----------
@@ -260,6 +272,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         exemplars: int | None = None,
         membership: str = "nodes",
         cascade: bool = False,
+        form_cues: bool = False,
     ) -> None:
         self.sigma_coef = sigma_coef
         self.groups = groups
@@ -287,6 +300,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         self.exemplars = exemplars
         self.membership = membership
         self.cascade = cascade
+        self.form_cues = form_cues
 
     @classmethod
     def from_preset(cls, name: str, **overrides: Any) -> RBFSetClassifier:
@@ -410,7 +424,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         model._validate_params()
         Options.from_params(model.get_params(deep=False), validated=True)
         model.state_ = state
-        model.n_features_in_ = state.n_features
+        model.n_features_in_ = state.n_inputs
         return model
 
     # ---------------------------------------------------------------- prediction

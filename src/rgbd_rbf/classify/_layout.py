@@ -13,6 +13,7 @@ import numpy as np
 
 from ..rbf import GaussianRBFNetwork
 from ._class_model import ClassModel, ClassValue, StateError
+from ._cues import FORM_CUE_NAMES, model_groups
 from ._groups import resolve_groups
 from ._params import Options
 from ._transform import log_columns
@@ -73,13 +74,14 @@ class StateLayout:
         n = self.n_features
         if not isinstance(n, int) or n < 1:
             raise ValueError(f"n_features_in is {n!r}")
+        cues = len(FORM_CUE_NAMES) if options.form_cues else 0
         if not isinstance(self.groups, list) or not all(isinstance(g, list) for g in self.groups):
             raise ValueError("groups must be a list of column lists")
         if sum(len(g) for g in self.groups) != n:  # every column in exactly one group
             raise ValueError(f"the groups list {sum(len(g) for g in self.groups)} columns, not {n}")
         resolve_groups(self.groups, n)
         # the parameters must fit these columns too (what a fit with them would check)
-        cols, names = resolve_groups(options.groups, n)
+        cols, names = model_groups(options, n - cues)
         if options.shape_transform in ("log", "log-var"):
             log_columns(cols, names, options.shape_transform)
         shape = (len(self.classes), len(self.groups))
@@ -172,13 +174,20 @@ def read_network(
     return net
 
 
+def _exemplar_limit(exemplars: int | str | None, array: np.ndarray) -> int:
+    """Return the most exemplars a class may hold under the ``exemplars`` parameter."""
+    if exemplars is None:
+        return 0
+    return max(len(array), 1) if exemplars == "all" else int(exemplars)
+
+
 def read_exemplars(
     arrays: dict[str, np.ndarray], k: int, layout: StateLayout, options: Options
 ) -> np.ndarray:
     """Return class ``k``'s exemplars ``(m, F)``, checked: finite, ``m`` within the limit."""
     name = f"exemplars_{k}"
     array = arrays[name]
-    limit = 0 if options.exemplars is None else int(options.exemplars)
+    limit = _exemplar_limit(options.exemplars, array)
     if array.dtype != np.float64 or array.ndim != 2 or array.shape[1] != layout.n_features:
         raise StateError(
             f"{name} is {array.dtype} {array.shape}; expected float64 (m, {layout.n_features})"

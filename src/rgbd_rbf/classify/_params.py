@@ -81,7 +81,7 @@ class Range:
 _SEED = Range(Integral, 0, 2**32 - 1, "both")
 
 # The per-column transforms in front of the networks (see `_transform`).
-SHAPE_TRANSFORMS = ("log", "log-var", "log-positive")
+SHAPE_TRANSFORMS = ("log", "log-var", "log-positive", "log-skew")
 # What a class's nonconformity measures: distance to its nodes, to its nearest exemplar
 # (a kept training sample), or the smaller of the two.
 MEMBERSHIPS = ("nodes", "exemplars", "nodes-or-exemplars")
@@ -111,9 +111,10 @@ PARAMETER_RULES: dict[str, list[Any]] = {
     "relative_margin": [None, Range(Real, 1, None, "left"), frozenset({"auto"})],
     "novelty": [None, frozenset(NOVELTIES)],
     "novelty_coverage": [Range(Real, 0, 1, "neither")],
-    "exemplars": [None, Range(Integral, 1, None, "left")],
+    "exemplars": [None, Range(Integral, 1, None, "left"), frozenset({"all"})],
     "membership": [frozenset(MEMBERSHIPS)],
     "cascade": ["boolean"],
+    "form_cues": ["boolean"],
 }
 
 
@@ -232,9 +233,10 @@ class Options:
     relative_margin: float | str | None = None
     novelty: str | None = None
     novelty_coverage: float = 0.95
-    exemplars: int | None = None
+    exemplars: int | str | None = None
     membership: str = "nodes"
     cascade: bool = False
+    form_cues: bool = False
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any], *, validated: bool = False) -> Options:

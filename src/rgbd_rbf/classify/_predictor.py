@@ -71,7 +71,7 @@ class SetPredictor:
     @property
     def n_features_in_(self) -> int:
         """Number of input columns."""
-        return self.state.n_features
+        return self.state.n_inputs
 
     def check(self, X: Any) -> np.ndarray:
         """Return ``X`` as a finite ``(n, n_features_in_)`` float64 array, or raise `InputError`.

@@ -25,6 +25,7 @@ from ..errors import InputError
 from ..rbf import GaussianRBFNetwork
 from ..rbf.exemplars import column_groups, nearest_exemplar_distances
 from ._class_model import CLASS_VALUES, ClassModel, ClassValue, StateError
+from ._cues import FORM_CUE_NAMES, append_form_cues, model_groups
 from ._groups import resolve_groups
 from ._layout import (
     StateLayout,
@@ -73,6 +74,10 @@ class ClassifierState:
     novelty_threshold : float
         Threshold on the novelty score of ``novelty="nearest-node"`` (see `_novelty`), frozen
         at the first fit; NaN when off.
+    form_cues : bool
+        Whether the seven scale-free form cues (`_cues`) are appended to the input columns
+        before anything else (``form_cues=True``): then ``F = n_inputs + 7`` model columns,
+        the last group named ``"form"``.
     rng : numpy RandomState
         Seeds of the networks made later (``shuffle``); not a learned value.
 
@@ -95,25 +100,30 @@ class ClassifierState:
     pooled_exact: bool = False
     relative_margin: float = math.inf
     novelty_threshold: float = math.nan
+    form_cues: bool = False
     rng: Any = None
 
     # ------------------------------------------------------------------ building
 
     @classmethod
     def empty(cls, options: Options, n_features: int) -> ClassifierState:
-        """Return the state of no class for ``n_features`` columns (what a fit starts from).
+        """Return the state of no class for ``n_features`` input columns (a fit's start).
 
         Parameters
         ----------
         options : Options
         n_features : int
+            Columns of the input X (with ``form_cues``, the model has 7 more).
 
         Examples
         --------
         >>> ClassifierState.empty(Options(), 12).group_names
         ['size', 'mass', 'colour_mean', 'colour_var']
+        >>> ClassifierState.empty(Options(form_cues=True), 12).group_names[-1]
+        'form'
         """
-        cols, names = resolve_groups(options.groups, n_features)
+        cols, names = model_groups(options, n_features)
+        width = n_features + (len(FORM_CUE_NAMES) if options.form_cues else 0)
         # "log-positive" is fitted on the first fit's samples (`Trainer.freeze_inputs`)
         logged = (
             log_columns(cols, names, options.shape_transform)
@@ -126,8 +136,9 @@ class ClassifierState:
             groups=cols,
             group_names=names,
             log_columns=logged,
-            input_shift=np.zeros(n_features),
-            input_scale=np.ones(n_features),
+            input_shift=np.zeros(width),
+            input_scale=np.ones(width),
+            form_cues=bool(options.form_cues),
             rng=random_state(options.random_state),
         )
 
@@ -153,14 +164,37 @@ class ClassifierState:
 
     @property
     def n_features(self) -> int:
-        """Number of input columns F.
+        """Number of model columns F (the input columns, then any form cues).
 
         Examples
         --------
         >>> ClassifierState.empty(Options(), 12).n_features
         12
+        >>> ClassifierState.empty(Options(form_cues=True), 12).n_features
+        19
         """
         return len(self.input_shift)
+
+    @property
+    def n_inputs(self) -> int:
+        """Number of columns of the input X (``n_features_in_``).
+
+        Examples
+        --------
+        >>> ClassifierState.empty(Options(form_cues=True), 12).n_inputs
+        12
+        """
+        return self.n_features - (len(FORM_CUE_NAMES) if self.form_cues else 0)
+
+    def expanded(self, X: np.ndarray) -> np.ndarray:
+        """Return the input X ``(n, n_inputs)`` with the form cues appended when on, ``(n, F)``.
+
+        Examples
+        --------
+        >>> ClassifierState.empty(Options(form_cues=True), 12).expanded(np.ones((2, 12))).shape
+        (2, 19)
+        """
+        return append_form_cues(X) if self.form_cues else X
 
     @property
     def column_groups(self) -> np.ndarray:
@@ -258,6 +292,7 @@ class ClassifierState:
         >>> s.model_space(np.array([[3.0]])).tolist()
         [[3.0]]
         """
+        X = self.expanded(X)
         if not len(self.log_columns) and not self._scaled:
             return X  # the paper's raw units, untouched (bit-identical to eq. (1) on X)
         out: np.ndarray = (self.logged(X) - self.input_shift) / self.input_scale
@@ -364,7 +399,8 @@ class ClassifierState:
         >>> ClassifierState.neutral(layout, Options()).models
         []
         """
-        state = cls.empty(options, layout.n_features)
+        cues = len(FORM_CUE_NAMES) if options.form_cues else 0
+        state = cls.empty(options, layout.n_features - cues)
         state.groups, _ = resolve_groups(layout.groups, layout.n_features)
         state.group_names = [str(name) for name in layout.group_names]
         n, n_groups = layout.n_features, len(layout.groups)
@@ -467,6 +503,11 @@ class ClassifierState:
                 f"exemplars={options.exemplars!r} but a format-{version} file holds no "
                 "exemplars (they came with format 5)"
             )
+        if version < 6 and (options.form_cues or options.exemplars == "all"):
+            raise StateError(
+                f"form_cues={options.form_cues!r}, exemplars={options.exemplars!r} in a "
+                f"format-{version} file (form cues and exemplars='all' came with format 6)"
+            )
         return state
 
     def _read_learned(self, arrays: dict[str, np.ndarray], options: Options, version: int) -> None:
@@ -523,7 +564,7 @@ def random_state(seed: Any) -> np.random.RandomState:
 
 _SHARED_ARRAYS = (
     "log_columns", "input_shift", "input_scale", "pooled_threshold", "pooled_exact",
-    "relative_margin", "novelty_threshold",
+    "relative_margin", "novelty_threshold", "form_cues",
 )  # fmt: skip
 
 

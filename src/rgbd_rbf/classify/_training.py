@@ -24,7 +24,12 @@ from ._params import Options
 from ._relative import auto_margin, normalised, ratios
 from ._scores import DISTANCE_COMBINES, class_components, nonconformity
 from ._state import ClassifierState, ClassModel
-from ._transform import class_scaling, positive_columns, standard_scaling
+from ._transform import (
+    class_scaling,
+    positive_columns,
+    skew_reducing_columns,
+    standard_scaling,
+)
 
 __all__ = ["HALF_OUTPUT_DISTANCE", "Trainer", "check_groups", "plain"]
 
@@ -69,8 +74,11 @@ class Trainer:
 
     def freeze_inputs(self, X: np.ndarray) -> None:
         """Set the log columns and global scaling from the first fit's samples (then frozen)."""
+        X = self.state.expanded(X)
         if self.options.shape_transform == "log-positive":
             self.state.log_columns = positive_columns(X)
+        elif self.options.shape_transform == "log-skew":
+            self.state.log_columns = skew_reducing_columns(X)
         if self.options.scaling == "standard":
             self.state.input_shift, self.state.input_scale = standard_scaling(self.state.logged(X))
 
@@ -171,7 +179,9 @@ class Trainer:
         limit = self.options.exemplars
         if limit is None:
             return np.zeros((0, points.shape[1]))
-        chosen = farthest_point_subset(points, limit, self.state.column_groups)
+        if limit == "all":
+            return np.ascontiguousarray(points)
+        chosen = farthest_point_subset(points, int(limit), self.state.column_groups)
         return np.ascontiguousarray(points[chosen])
 
     def _calibrate(

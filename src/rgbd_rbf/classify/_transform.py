@@ -16,6 +16,7 @@ __all__ = [
     "class_scaling",
     "log_columns",
     "positive_columns",
+    "skew_reducing_columns",
     "standard_scaling",
 ]
 
@@ -67,6 +68,35 @@ def positive_columns(X: np.ndarray) -> np.ndarray:
     [0, 2]
     """
     return np.flatnonzero((X > 0.0).all(axis=0)).astype(np.int64)
+
+
+def skew_reducing_columns(X: np.ndarray) -> np.ndarray:
+    """Positive columns whose log is less skewed than the column (``"log-skew"``), ``(m,)``.
+
+    A per-column choice fitted on the first fit's samples and stored in the model: a
+    column all > 0 is logged when the absolute sample skewness of ``ln x`` is smaller than
+    that of ``x`` (a size or variance spread over decades becomes symmetric on a log scale;
+    a positive column already symmetric, such as a mean brightness, stays as it is).
+
+    Examples
+    --------
+    >>> X = np.array([[1.0, 0.2, -1.0], [10.0, 0.5, 1.0], [100.0, 0.8, 2.0], [1000.0, 0.9, 3.0]])
+    >>> skew_reducing_columns(X).tolist()
+    [0]
+    """
+    positive = positive_columns(X)
+    raw, logged = _skewness(X[:, positive]), _skewness(np.log(X[:, positive]))
+    out: np.ndarray = positive[np.abs(logged) < np.abs(raw)]
+    return out
+
+
+def _skewness(X: np.ndarray) -> np.ndarray:
+    """Sample skewness of each column (0 for a constant column)."""
+    centred = X - X.mean(axis=0)
+    spread = np.sqrt((centred**2).mean(axis=0))
+    safe = np.where(spread > 0.0, spread, 1.0)
+    out: np.ndarray = np.where(spread > 0.0, (centred**3).mean(axis=0) / safe**3, 0.0)
+    return out
 
 
 def apply_log(X: np.ndarray, columns: np.ndarray) -> np.ndarray:

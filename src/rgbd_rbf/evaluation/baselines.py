@@ -19,6 +19,7 @@ from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import FunctionTransformer, StandardScaler
 from sklearn.svm import SVC
 
+from rgbd_rbf.classify._transform import skew_reducing_columns
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.evaluation.conformal import SplitConformalClassifier
 from rgbd_rbf.evaluation.metrics import set_metrics, top1_accuracy
@@ -93,7 +94,7 @@ def log_shape_1nn() -> Pipeline:
 
 #: The monotone per-column transforms a baseline may use before standardisation (the
 #: classifier's ``shape_transform`` candidates, so that both are compared on the same terms).
-BASELINE_TRANSFORMS = ("none", "log", "log-var", "log-positive")
+BASELINE_TRANSFORMS = ("none", "log", "log-var", "log-positive", "log-skew")
 _LOGGED_GROUPS = {"none": (), "log": ("size", "mass"), "log-var": ("size", "mass", "colour_var")}
 
 
@@ -102,9 +103,11 @@ class ColumnLog(TransformerMixin, BaseEstimator):  # type: ignore[misc, unused-i
 
     Parameters
     ----------
-    kind : {"none", "log", "log-var", "log-positive"}
+    kind : {"none", "log", "log-var", "log-positive", "log-skew"}
         ``"log"``: the size and mass columns; ``"log-var"``: the colour-variance columns too;
-        ``"log-positive"``: every column whose fitted values are all > 0.
+        ``"log-positive"``: every column whose fitted values are all > 0; ``"log-skew"``:
+        those of them whose log is less skewed than the column (the classifier's
+        ``shape_transform="log-skew"``).
 
     Examples
     --------
@@ -129,6 +132,8 @@ class ColumnLog(TransformerMixin, BaseEstimator):  # type: ignore[misc, unused-i
             raise InputError(f"kind must be one of {list(BASELINE_TRANSFORMS)}; got {self.kind!r}")
         if self.kind == "log-positive":
             self.columns_ = np.flatnonzero((X > 0.0).all(axis=0))
+        elif self.kind == "log-skew":
+            self.columns_ = skew_reducing_columns(np.asarray(X, dtype=np.float64))
         else:
             groups = _LOGGED_GROUPS[self.kind]
             self.columns_ = np.array([c for g in groups for c in FEATURE_GROUPS[g]], dtype=int)

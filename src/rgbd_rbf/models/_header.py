@@ -41,7 +41,7 @@ def build_state(
         # combination's); numpy's array conversions in _layout ValueError / OverflowError
         # (the header's types are checked above, so nothing else can reach them)
         options = Options.from_params(params)
-        layout = _layout(header)
+        layout = _layout(header, options)
         layout.check(options)
     except (ValueError, OverflowError) as err:
         raise ModelFileError(path, f"inconsistent header ({err})") from err
@@ -104,15 +104,21 @@ def _params(saved: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any]:
     return {**defaults, **saved}
 
 
-def _layout(header: dict[str, Any]) -> StateLayout:
-    """Return the `StateLayout` the header records (its own checks come after)."""
-    from rgbd_rbf.classify import StateLayout
+def _layout(header: dict[str, Any], options: Options) -> StateLayout:
+    """Return the `StateLayout` the header records (its own checks come after).
+
+    The header's ``n_features_in`` counts the input columns; the model columns are those
+    and, with ``form_cues`` (format 6), the seven form cues appended to them.
+    """
+    from rgbd_rbf.classify import FORM_CUE_NAMES, StateLayout
+
+    cues = len(FORM_CUE_NAMES) if options.form_cues else 0
 
     return StateLayout(
         classes=_classes(header["classes"], header["classes_dtype"]),
         groups=header["groups"],
         group_names=header["group_names"],
-        n_features=header["n_features_in"],
+        n_features=header["n_features_in"] + cues,
         sigma=np.array(header["sigma"], dtype=np.float64),
         n_nodes=np.array(header["n_nodes"], dtype=np.int64),
     )

@@ -24,7 +24,11 @@ The file is a plain numpy ``.npz`` (a zip of ``.npy`` arrays, each with a CRC-32
   novelty score of ``novelty="nearest-node"`` (NaN when off). Older files load with it off;
 * since format version 5: ``exemplars_{k}`` ``(m_k, n_features)`` float64, the training
   samples class ``k`` keeps beside its nodes (``exemplars=<m>``; ``m_k = 0`` when none are
-  kept). Older files load with none kept, which is what they were written with.
+  kept). Older files load with none kept, which is what they were written with;
+* since format version 6 (same entries): the parameters ``form_cues`` (then the model's
+  arrays have ``n_features_in + 7`` columns, the seven form cues appended, and a last
+  group ``"form"``) and ``exemplars="all"``. Older files have neither, and answer as
+  they did.
 
 The arrays are those of `rgbd_rbf.classify.ClassifierState.to_arrays`, and loading rebuilds
 the state with `~rgbd_rbf.classify.ClassifierState.from_arrays`: this module knows the file,
@@ -72,7 +76,7 @@ __all__ = [
 ]
 
 FORMAT_NAME = "rgbd-rbf-model"
-FORMAT_VERSION = 5
+FORMAT_VERSION = 6
 # What zipfile, numpy's .npy reader and json document for damaged bytes (a flipped bit can
 # land in a size, a compression-method or a flags field as well as in the data, caught by
 # CRC-32): zipfile BadZipFile, NotImplementedError (unknown compression method), RuntimeError
