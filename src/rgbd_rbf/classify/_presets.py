@@ -10,16 +10,19 @@ PRESETS: dict[str, dict[str, Any]] = {
     # Table III's 2nd configuration, Algorithm 2, raw units: RBFSetClassifier() itself.
     "paper": {},
     # For views never seen in training: chosen by benchmarks/select_robust.py (commit
-    # 31d6df4, written before it was run; nested validation on the inner folds of the
-    # training side of every rotation of rgbd_rbf.datasets.shift_rotations, the worst
-    # rotation decides, no test side read): stage A picked the log of every positive column
-    # and membership by the nearest of 64 kept samples per class, stage B the global
-    # threshold with a nearest-exemplar novelty test at 99 %, stage C no separate cascade
-    # (with one global threshold predict already answers the nearest exemplar's class).
-    # Figures: benchmarks/select_robust.md. Every entry is a parameter whose default is the
-    # paper's.
+    # 31d6df4: membership by the nearest kept sample, the global threshold, the
+    # nearest-exemplar novelty test, no separate cascade), then re-chosen by
+    # benchmarks/select_robust2.py (commit 6a86106, written before it was run; nested
+    # validation on the inner folds of the training side of every rotation of
+    # rgbd_rbf.datasets.shift_rotations, the worst rotation decides, no test side read)
+    # among 24 candidates: the log of the size, variance-of-mass and colour-variance
+    # columns ("log-var") over "log-positive" and "log-skew", 64 exemplars per class (128,
+    # 256 and every sample scored the same within the tie), no form cues (they scored
+    # worse), the novelty test at 99 % (99.5 % scored worse). Figures:
+    # benchmarks/select_robust.md and benchmarks/select_robust2.md. Every entry is a
+    # parameter whose default is the paper's.
     "robust": {
-        "shape_transform": "log-positive",
+        "shape_transform": "log-var",
         "scaling": "standard",
         "sigma_rule": "max-nn",
         "combine": "sum-centre-distance",
