@@ -302,7 +302,9 @@ def render_shift_protocol(data: Node) -> str:
         f"Command: {code(data['command'])} (preset {code(data['preset'])}, commit "
         f"{code(data['commit'])}). Every figure is of a test side, looked at once to report; "
         "the preset and each baseline's transform were chosen on the training sides' inner "
-        "folds (`benchmarks/select_robust.py`). Coverage: the true label is in the set; "
+        "folds (`benchmarks/select_robust.py`, then `benchmarks/select_robust2.py`); earlier "
+        "runs of the protocol saw the same test sides, no choice read them. Coverage: the "
+        "true label is in the set; "
         "singleton-correct: the set is exactly the true label; known emptied / known wrong: "
         "known objects given the empty set / a non-empty set without their label.",
         "### Every method, mean and worst over the rotations",
@@ -450,6 +452,36 @@ def render_select_robust(data: Node) -> str:
         f"### Abstention (chosen: {code(stage_b['chosen'])})",
         rows(stage_b),
     )
+
+
+def render_select_robust2(data: Node) -> str:
+    part = data["selection"]
+    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    rows += [part["novelty"][i] for i in range(len(part["novelty"].value))]
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side; the test sides were seen by earlier protocol runs and are "
+        "not read); the rule and its 24 candidates (exemplar bound, representation, form "
+        "cues; then the novelty level) are the docstring of `benchmarks/select_robust2.py`, "
+        f"committed before the run. Chosen: {code(part['chosen'])}.",
+        table_of(
+            rows,
+            [
+                ("candidate", lambda c: text(c["name"])),
+                ("score (worst rotation loss)", lambda c: fig(c["score_B"], 4)),
+                ("worst rotation coverage",
+                 lambda c: pct(derived("min", _each(c["validation"], "coverage")))),
+                ("worst known wrong",
+                 lambda c: pct(derived("max", _each(c["validation"], "known_wrong")))),
+                ("worst unknown accepted", lambda c: pct(derived("max", _each_value(c)))),
+            ],
+        ),
+    )  # fmt: skip
+
+
+def _each_value(row: Node) -> list[Node]:
+    """The leave-one-class-out acceptance of every rotation of a candidate row."""
+    return [row["accepted"][i] for i in range(len(row["accepted"].value))]
 
 
 def render_bench_cascade(data: Node) -> str:
@@ -1219,6 +1251,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the robust preset was re-chosen: exemplars, representation, form cues",
+        ("select_robust2.json",),
+        "nice .venv/bin/python benchmarks/select_robust2.py --data ../shared/data",
+        render_select_robust2,
     ),
     Section(
         "How the robust preset was chosen",

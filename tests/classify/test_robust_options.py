@@ -41,7 +41,7 @@ def _blobs(seed=0, n=30, n_classes=3):
 def test_default_is_the_paper_and_presets():
     assert RBFSetClassifier().get_params() == RBFSetClassifier.from_preset("paper").get_params()
     robust = RBFSetClassifier.from_preset("robust", coverage=0.9)
-    assert robust.coverage == 0.9 and robust.shape_transform == "log-positive"
+    assert robust.coverage == 0.9 and robust.shape_transform == "log-var"
     with pytest.raises(InputError, match=r"preset must be one of \['paper', 'robust'\]"):
         RBFSetClassifier.from_preset("fast")
 
