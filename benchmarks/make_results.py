@@ -461,7 +461,7 @@ def render_select_robust2(data: Node) -> str:
     return paragraphs(
         f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
         "rotation's training side; the test sides were seen by earlier protocol runs and are "
-        "not read); the rule and its 24 candidates (exemplar bound, representation, form "
+        "not read); the rule and its candidates (exemplar bound, representation, form "
         "cues; then the novelty level) are the docstring of `benchmarks/select_robust2.py`, "
         f"committed before the run. Chosen: {code(part['chosen'])}.",
         table_of(

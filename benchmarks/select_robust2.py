@@ -4,7 +4,7 @@ Written and committed **before** it was run: the commit that adds this file prec
 figure it produces. The test sides of the 6 rotations were already seen, by earlier runs of
 ``benchmarks/shift_protocol.py`` (the report of today's preset): this selection does not
 read them. It reads only the inner folds of each rotation's training side, the same folds,
-fits and figures as ``benchmarks/select_robust.py`` (whose helpers it reuses).
+fits and figures as ``benchmarks/select_robust.py`` (whose functions it reuses).
 
 Run (from the repository root; signatures cached)::
 

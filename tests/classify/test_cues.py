@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 from rgbd_rbf import load_model, load_predictor, save_model
-from rgbd_rbf.classify import FORM_CUE_NAMES, RBFSetClassifier
+from rgbd_rbf.classify import FORM_CUE_NAMES, RBFSetClassifier, skew_reducing_columns
 from rgbd_rbf.classify._cues import append_form_cues
-from rgbd_rbf.classify._transform import skew_reducing_columns
 from rgbd_rbf.errors import InputError, ModelFileError
 from rgbd_rbf.evaluation import ColumnLog
 

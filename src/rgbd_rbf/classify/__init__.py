@@ -49,6 +49,7 @@ from ._params import Options
 from ._predictor import SetPredictor
 from ._presets import PRESETS
 from ._state import ClassifierState
+from ._transform import skew_reducing_columns
 
 if TYPE_CHECKING:
     from ._estimator import RBFSetClassifier
@@ -66,6 +67,7 @@ __all__ = [
     "SetPredictor",
     "StateError",
     "StateLayout",
+    "skew_reducing_columns",
 ]
 
 

@@ -19,7 +19,7 @@ from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import FunctionTransformer, StandardScaler
 from sklearn.svm import SVC
 
-from rgbd_rbf.classify._transform import skew_reducing_columns
+from rgbd_rbf.classify import skew_reducing_columns
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.evaluation.conformal import SplitConformalClassifier
 from rgbd_rbf.evaluation.metrics import set_metrics, top1_accuracy
