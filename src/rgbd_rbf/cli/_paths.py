@@ -132,16 +132,15 @@ def check_not_read(out: Output, files: Iterable[Path], what: str) -> None:
     ...
     rgbd_rbf.errors.InputError: .../frame.pcd: -o is a file the layout reads; ...
     """
-    if not os.path.lexists(out.path):
-        return
-    key = _identity(out.path)
-    for path in files:
-        if _identity(path) == key:
-            same = "" if os.path.abspath(path) == os.path.abspath(out.path) else f" ({path})"
-            raise InputError(
-                f"{out.path}: {out.option} is a file {what} reads{same}; the command would "
-                "replace what it reads: write to another path"
-            )
+    from rgbd_rbf.io import same_file  # here: building the parser imports no numpy
+
+    path = same_file(out.path, files)
+    if path is not None:
+        same = "" if os.path.abspath(path) == os.path.abspath(out.path) else f" ({path})"
+        raise InputError(
+            f"{out.path}: {out.option} is a file {what} reads{same}; the command would "
+            "replace what it reads: write to another path"
+        )
 
 
 def _same_source(a: Output, b: Output) -> bool:
