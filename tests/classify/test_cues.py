@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from rgbd_rbf import load_model, load_predictor, save_model
-from rgbd_rbf.classify import FORM_CUE_NAMES, RBFSetClassifier, skew_reducing_columns
+from rgbd_rbf.classify import FORM_CUE_NAMES, Options, RBFSetClassifier, skew_reducing_columns
 from rgbd_rbf.classify._cues import append_form_cues
 from rgbd_rbf.errors import InputError, ModelFileError
 from rgbd_rbf.evaluation import ColumnLog
+from rgbd_rbf.models.parallel import fit_parallel
 
 ROBUST = {"scaling": "standard", "combine": "sum-centre-distance", "coverage": 0.9,
           "calibration": "global", "membership": "exemplars", "novelty": "nearest-exemplar",
@@ -150,3 +151,21 @@ def test_log_skew_logs_the_columns_a_log_makes_symmetric() -> None:
     clf.fit(X, np.repeat(["a", "b"], 100))
     assert clf.log_columns_.tolist() == [0]
     assert ColumnLog("log-skew").fit(X).columns_.tolist() == [0]
+
+
+def test_cues_train_class_by_class_as_in_one_fit() -> None:
+    # the cues are a function of each row alone: classes trained apart merge into the same model
+    X, y, _ = _signatures()
+    serial = RBFSetClassifier(form_cues=True, combine="sum-centre-distance").fit(X, y)
+    merged = fit_parallel(X, y, 1, form_cues=True, combine="sum-centre-distance")
+    np.testing.assert_array_equal(merged.decision_function(X), serial.decision_function(X))
+    assert merged.n_features_in_ == 12
+
+
+@pytest.mark.parametrize("transform", ["log-positive", "log-skew"])
+def test_fitted_log_columns_couple_the_classes(transform) -> None:
+    assert Options(shape_transform=transform).coupled() == ["shape_transform"]
+    assert Options(shape_transform="log-var").coupled() == []
+    X, y, _ = _signatures()
+    with pytest.raises(InputError, match="shape_transform"):
+        fit_parallel(X, y, 1, shape_transform=transform)

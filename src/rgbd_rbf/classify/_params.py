@@ -348,6 +348,8 @@ class Options:
             "coverage": self.coverage is not None,
             "scaling": self.scaling == "standard",
             "novelty": self.novelty is not None,
+            # the log columns of these are fitted on the first fit's samples of every class
+            "shape_transform": self.shape_transform in ("log-positive", "log-skew"),
         }
         return [k for k, v in coupled.items() if v]
 
