@@ -169,3 +169,19 @@ def test_fitted_log_columns_couple_the_classes(transform) -> None:
     X, y, _ = _signatures()
     with pytest.raises(InputError, match="shape_transform"):
         fit_parallel(X, y, 1, shape_transform=transform)
+
+
+@pytest.mark.parametrize(
+    ("params", "match"),
+    [
+        ({"exemplars": "some"}, "The 'exemplars' parameter .* among .*all"),
+        ({"form_cues": "yes"}, "The 'form_cues' parameter"),
+        ({"shape_transform": "log-skews"}, "The 'shape_transform' parameter"),
+    ],
+)
+def test_new_option_values_out_of_range_are_refused(params, match) -> None:
+    X, y, groups = _signatures()
+    with pytest.raises(ValueError, match=match):  # scikit-learn's check at fit
+        RBFSetClassifier(**params).fit(X, y, groups=groups)
+    with pytest.raises(InputError, match=match):  # the same rule when a model file is read
+        Options.from_params(params)
