@@ -42,18 +42,21 @@ Examples
 from typing import TYPE_CHECKING, Any
 
 from ._class_model import CLASS_VALUES, ClassModel, ClassValue, StateError
+from ._cues import FORM_CUE_NAMES
 from ._groups import SIGNATURE_GROUPS
 from ._layout import StateLayout
 from ._params import Options
 from ._predictor import SetPredictor
 from ._presets import PRESETS
 from ._state import ClassifierState
+from ._transform import skew_reducing_columns
 
 if TYPE_CHECKING:
     from ._estimator import RBFSetClassifier
 
 __all__ = [
     "CLASS_VALUES",
+    "FORM_CUE_NAMES",
     "PRESETS",
     "SIGNATURE_GROUPS",
     "ClassModel",
@@ -64,6 +67,7 @@ __all__ = [
     "SetPredictor",
     "StateError",
     "StateLayout",
+    "skew_reducing_columns",
 ]
 
 
