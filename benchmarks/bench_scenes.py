@@ -198,6 +198,10 @@ THIRD RULE (written and committed before its run)
   label (a tissue box, a tape roll), the cables and sockets on the wall behind the desk
   (10–20 cm above it), paper stacks; object-like geometry, which only the classifier's
   rejection of unknown objects can leave unnamed.
+- Run again (2026-12-20, load ~1) after the robust preset was re-chosen (``log-var``), same
+  rule and code: the same choices for A and B (the rule reads geometry only); the scene
+  figures in the JSON are this run's (desk: 0.826 of labelled objects found, worst block
+  0.630; 0.89 false sets per frame, worst block 1.06).
 """
 
 from __future__ import annotations

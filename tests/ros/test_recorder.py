@@ -40,6 +40,8 @@ def test_record_detections_of_a_real_bag(storage, shared_data, sample_model_path
     bag = write_bag(tmp_path / "in.bag", frames)
     out = tmp_path / "detections"
     args = ["watch", str(bag), "--model", str(sample_model_path), "--record", str(out)]
+    # every region classified, so that rejected and accepted detections are both written
+    args += ["--background", "keep"]
     assert main([*args, "--record-storage", storage, "--json", "-q"]) == 0
     watched = _frames_json(capsys.readouterr().out)
     if storage == "mcap":
