@@ -129,10 +129,10 @@ def test_from_state_checks_the_parameters(fitted):
 
 
 def test_a_value_added_in_a_later_format_is_not_expected_in_older_files(fitted, monkeypatch):
-    import rgbd_rbf.classify._state as state_module
+    import rgbd_rbf.classify._layout as layout_module
 
     extra = ClassValue("threshold", "threshold_copy", np.float64, np.float64, since=6)
-    monkeypatch.setattr(state_module, "CLASS_VALUES", (*CLASS_VALUES, extra))
+    monkeypatch.setattr(layout_module, "CLASS_VALUES", (*CLASS_VALUES, extra))
     clf, _ = fitted
     v5, v6 = clf.state_.to_arrays(5), clf.state_.to_arrays(6)
     assert set(v6) - set(v5) == {"learned_threshold_copy"}

@@ -1,4 +1,4 @@
-"""Reading a state from a model file's arrays: its `StateLayout` and the checks on each entry.
+"""A state in a model file's arrays: writing them, reading them back, and the checks on each entry.
 
 Every check raises `StateError` with a message naming the entry; `rgbd_rbf.models.persistence`
 reports it as a `ModelFileError` naming the file.
@@ -7,25 +7,31 @@ reports it as a `ModelFileError` naming the file.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..rbf import GaussianRBFNetwork
-from ._class_model import ClassModel, ClassValue, StateError
+from ._class_model import CLASS_VALUES, ClassModel, ClassValue, StateError
 from ._cues import FORM_CUE_NAMES, model_groups
 from ._groups import resolve_groups
 from ._params import Options
 from ._transform import log_columns
 
+if TYPE_CHECKING:
+    from ._state import ClassifierState
+
 __all__ = [
     "StateLayout",
     "check_learned",
+    "in_format",
     "read_exemplars",
     "read_network",
+    "read_state_arrays",
     "saved_margin",
     "saved_novelty",
     "set_class_value",
+    "state_arrays",
 ]
 
 # Values a learned entry may hold besides finite numbers: a threshold may be inf (a class
@@ -202,3 +208,109 @@ def read_exemplars(
     if not np.isfinite(array).all():
         raise StateError(f"{name} holds NaN or infinite values")
     return array
+
+
+def state_arrays(state: ClassifierState, version: int) -> dict[str, np.ndarray]:
+    """Return a state's learned arrays by model-file entry name (`ClassifierState.to_arrays`)."""
+    arrays = {
+        "learned_input_shift": np.asarray(state.input_shift, dtype=np.float64),
+        "learned_input_scale": np.asarray(state.input_scale, dtype=np.float64),
+        "learned_log_columns": np.asarray(state.log_columns, dtype=np.int64),
+        "learned_pooled": np.array(
+            [state.pooled_threshold, float(state.pooled_exact)], dtype=np.float64
+        ),
+    }
+    for value in in_format(version):
+        arrays["learned_" + value.name] = state.stacked(value.field).astype(value.file_dtype)
+    if version >= 3:
+        arrays["learned_relative_margin"] = np.array([state.relative_margin], np.float64)
+    if version >= 4:
+        arrays["learned_novelty"] = np.array([state.novelty_threshold], np.float64)
+    for k, model in enumerate(state.models):
+        for g, net in enumerate(model.networks):
+            arrays[f"centers_{k}_{g}"] = np.ascontiguousarray(net.centers_, np.float64)
+            arrays[f"weights_{k}_{g}"] = np.ascontiguousarray(net.weights_, np.float64)
+        if version >= 5:
+            kept = np.asarray(model.exemplars, np.float64).reshape(-1, state.n_features)
+            arrays[f"exemplars_{k}"] = np.ascontiguousarray(kept)
+    return arrays
+
+
+def read_state_arrays(
+    state: ClassifierState,
+    arrays: dict[str, np.ndarray],
+    layout: StateLayout,
+    options: Options,
+    version: int,
+) -> None:
+    """Fill a neutral ``state`` from a model file's ``arrays`` (`ClassifierState.from_arrays`).
+
+    Raises
+    ------
+    StateError
+        An entry missing or unexpected, of another dtype or shape than ``layout`` implies,
+        or holding values no fit gives.
+    """
+    n_classes, n_groups = len(layout.classes), len(layout.groups)
+    nodes = {f"{kind}_{k}_{g}" for kind in ("centers", "weights")
+             for k in range(n_classes) for g in range(n_groups)}  # fmt: skip
+    nodes |= {f"exemplars_{k}" for k in range(n_classes)} if version >= 5 else set()
+    expected = nodes | (set(state_arrays(state, version)) - nodes if version >= 2 else set())
+    if set(arrays) != expected:
+        problems = sorted(set(arrays) ^ expected)
+        raise StateError(f"network arrays missing or unexpected: {problems}")
+    if version >= 2:
+        _read_learned(state, arrays, options, version)
+    for k, model in enumerate(state.models):
+        model.networks = [
+            read_network(arrays, k, g, layout, options, state.rng)
+            for g in range(len(layout.groups))
+        ]
+        if version >= 5:
+            model.exemplars = read_exemplars(arrays, k, layout, options)
+    if version < 5 and options.exemplars is not None:
+        raise StateError(
+            f"exemplars={options.exemplars!r} but a format-{version} file holds no "
+            "exemplars (they came with format 5)"
+        )
+    if version < 6 and (options.form_cues or options.exemplars == "all"):
+        raise StateError(
+            f"form_cues={options.form_cues!r}, exemplars={options.exemplars!r} in a "
+            f"format-{version} file (form cues and exemplars='all' came with format 6)"
+        )
+
+
+def _read_learned(
+    state: ClassifierState, arrays: dict[str, np.ndarray], options: Options, version: int
+) -> None:
+    """Set the version-2/3 values from their entries, checked against the neutral ones."""
+    for name, like in state_arrays(state, version).items():
+        if name.startswith("learned_"):
+            check_learned(name, arrays[name], like)
+    columns = arrays["learned_log_columns"]
+    if ((columns < 0) | (columns >= state.n_features)).any():
+        raise StateError(f"learned_log_columns holds columns outside 0..{state.n_features - 1}")
+    if (arrays["learned_input_scale"] <= 0).any() or (arrays["learned_class_scale"] <= 0).any():
+        raise StateError("a learned scale is not > 0")
+    state.input_shift = arrays["learned_input_shift"]
+    state.input_scale = arrays["learned_input_scale"]
+    state.log_columns = columns
+    state.pooled_threshold = float(arrays["learned_pooled"][0])
+    state.pooled_exact = bool(arrays["learned_pooled"][1])
+    for k, model in enumerate(state.models):
+        for value in in_format(version):
+            set_class_value(model, value, arrays["learned_" + value.name][k])
+    if version >= 3:
+        state.relative_margin = saved_margin(arrays["learned_relative_margin"], options)
+    if version >= 4:
+        state.novelty_threshold = saved_novelty(arrays["learned_novelty"], options)
+    elif options.novelty is not None:
+        raise StateError(
+            f"novelty={options.novelty!r} but a format-{version} file holds no novelty "
+            "threshold (it came with format 4)"
+        )
+
+
+def in_format(version: int) -> list[ClassValue]:
+    """Return the per-class values a model file of format ``version`` holds."""
+    return [value for value in CLASS_VALUES if value.since <= version]

@@ -27,15 +27,7 @@ from ..rbf.exemplars import column_groups, nearest_exemplar_distances
 from ._class_model import CLASS_VALUES, ClassModel, ClassValue, StateError
 from ._cues import FORM_CUE_NAMES, append_form_cues, model_groups
 from ._groups import resolve_groups
-from ._layout import (
-    StateLayout,
-    check_learned,
-    read_exemplars,
-    read_network,
-    saved_margin,
-    saved_novelty,
-    set_class_value,
-)
+from ._layout import StateLayout, read_state_arrays, state_arrays
 from ._params import Options
 from ._transform import apply_log, log_columns
 
@@ -432,28 +424,7 @@ class ClassifierState:
         >>> sorted(state.to_arrays())[:3]
         ['centers_0_0', 'exemplars_0', 'learned_calibration_scale']
         """
-        arrays = {
-            "learned_input_shift": np.asarray(self.input_shift, dtype=np.float64),
-            "learned_input_scale": np.asarray(self.input_scale, dtype=np.float64),
-            "learned_log_columns": np.asarray(self.log_columns, dtype=np.int64),
-            "learned_pooled": np.array(
-                [self.pooled_threshold, float(self.pooled_exact)], dtype=np.float64
-            ),
-        }
-        for value in _in_format(version):
-            arrays["learned_" + value.name] = self.stacked(value.field).astype(value.file_dtype)
-        if version >= 3:
-            arrays["learned_relative_margin"] = np.array([self.relative_margin], np.float64)
-        if version >= 4:
-            arrays["learned_novelty"] = np.array([self.novelty_threshold], np.float64)
-        for k, model in enumerate(self.models):
-            for g, net in enumerate(model.networks):
-                arrays[f"centers_{k}_{g}"] = np.ascontiguousarray(net.centers_, np.float64)
-                arrays[f"weights_{k}_{g}"] = np.ascontiguousarray(net.weights_, np.float64)
-            if version >= 5:
-                kept = np.asarray(model.exemplars, np.float64).reshape(-1, self.n_features)
-                arrays[f"exemplars_{k}"] = np.ascontiguousarray(kept)
-        return arrays
+        return state_arrays(self, version)
 
     @classmethod
     def from_arrays(
@@ -481,62 +452,8 @@ class ClassifierState:
         True
         """
         state = cls.neutral(layout, options)
-        n_classes, n_groups = len(layout.classes), len(layout.groups)
-        nodes = {f"{kind}_{k}_{g}" for kind in ("centers", "weights")
-                 for k in range(n_classes) for g in range(n_groups)}  # fmt: skip
-        nodes |= {f"exemplars_{k}" for k in range(n_classes)} if version >= 5 else set()
-        expected = nodes | (set(state.to_arrays(version)) - nodes if version >= 2 else set())
-        if set(arrays) != expected:
-            problems = sorted(set(arrays) ^ expected)
-            raise StateError(f"network arrays missing or unexpected: {problems}")
-        if version >= 2:
-            state._read_learned(arrays, options, version)
-        for k, model in enumerate(state.models):
-            model.networks = [
-                read_network(arrays, k, g, layout, options, state.rng)
-                for g in range(len(layout.groups))
-            ]
-            if version >= 5:
-                model.exemplars = read_exemplars(arrays, k, layout, options)
-        if version < 5 and options.exemplars is not None:
-            raise StateError(
-                f"exemplars={options.exemplars!r} but a format-{version} file holds no "
-                "exemplars (they came with format 5)"
-            )
-        if version < 6 and (options.form_cues or options.exemplars == "all"):
-            raise StateError(
-                f"form_cues={options.form_cues!r}, exemplars={options.exemplars!r} in a "
-                f"format-{version} file (form cues and exemplars='all' came with format 6)"
-            )
+        read_state_arrays(state, arrays, layout, options, version)
         return state
-
-    def _read_learned(self, arrays: dict[str, np.ndarray], options: Options, version: int) -> None:
-        """Set the version-2/3 values from their entries, checked against the neutral ones."""
-        for name, like in self.to_arrays(version).items():
-            if name.startswith("learned_"):
-                check_learned(name, arrays[name], like)
-        columns = arrays["learned_log_columns"]
-        if ((columns < 0) | (columns >= self.n_features)).any():
-            raise StateError(f"learned_log_columns holds columns outside 0..{self.n_features - 1}")
-        if (arrays["learned_input_scale"] <= 0).any() or (arrays["learned_class_scale"] <= 0).any():
-            raise StateError("a learned scale is not > 0")
-        self.input_shift = arrays["learned_input_shift"]
-        self.input_scale = arrays["learned_input_scale"]
-        self.log_columns = columns
-        self.pooled_threshold = float(arrays["learned_pooled"][0])
-        self.pooled_exact = bool(arrays["learned_pooled"][1])
-        for k, model in enumerate(self.models):
-            for value in _in_format(version):
-                set_class_value(model, value, arrays["learned_" + value.name][k])
-        if version >= 3:
-            self.relative_margin = saved_margin(arrays["learned_relative_margin"], options)
-        if version >= 4:
-            self.novelty_threshold = saved_novelty(arrays["learned_novelty"], options)
-        elif options.novelty is not None:
-            raise StateError(
-                f"novelty={options.novelty!r} but a format-{version} file holds no novelty "
-                "threshold (it came with format 4)"
-            )
 
 
 def random_state(seed: Any) -> np.random.RandomState:
@@ -566,11 +483,6 @@ _SHARED_ARRAYS = (
     "log_columns", "input_shift", "input_scale", "pooled_threshold", "pooled_exact",
     "relative_margin", "novelty_threshold", "form_cues",
 )  # fmt: skip
-
-
-def _in_format(version: int) -> list[ClassValue]:
-    """Return the per-class values a model file of format ``version`` holds."""
-    return [value for value in CLASS_VALUES if value.since <= version]
 
 
 def _same_list(a: list[np.ndarray], b: list[np.ndarray]) -> bool:
