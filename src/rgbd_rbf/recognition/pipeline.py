@@ -29,6 +29,12 @@ import numpy as np
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import Frame, PointCloud, as_frame
+from rgbd_rbf.recognition._background import (
+    BACKGROUND_MODES,
+    BACKGROUND_OPTIONS,
+    check_background,
+    support_of,
+)
 from rgbd_rbf.recognition._results import DetectedObject, Scene
 from rgbd_rbf.recognition._scratch import FrameScratch
 from rgbd_rbf.recognition._segment_options import (
@@ -41,7 +47,7 @@ from rgbd_rbf.recognition._segment_options import (
 )
 
 if TYPE_CHECKING:
-    from rgbd_rbf.features import BackgroundRule, RegionGeometry
+    from rgbd_rbf.features import RegionGeometry
 
 __all__ = [
     "BACKGROUND_MODES",
@@ -89,12 +95,6 @@ SEGMENT_OPTIONS = (
     *CONVEXITY_OPTIONS,
 )
 SIGNATURE_OPTIONS = ("units", "colour")
-#: What ``recognize`` does with background regions (`rgbd_rbf.features.background`):
-#: ``"mark"`` returns them unclassified, with their reason (the convexity mode's default);
-#: ``"drop"`` leaves them out; ``"keep"`` classifies every region (the paper's pipeline, the
-#: depth-gap mode's default).
-BACKGROUND_MODES = ("mark", "drop", "keep")
-BACKGROUND_OPTIONS = ("background", "background_rule")
 
 
 def frame_arrays(frame: Frame | PointCloud) -> tuple[np.ndarray, np.ndarray | None]:
@@ -321,7 +321,7 @@ class FrameRecognizer:
         background = options.pop("background", None)
         rule = options.pop("background_rule", None)
         self._mode, options = split_mode(options)
-        self._background, self._rule = _check_background(background, rule, self._mode)
+        self._background, self._rule = check_background(background, rule, self._mode)
         self._support: tuple[np.ndarray, float] | None = None
         self.geometry: RegionGeometry | None = None
         self.plane = options.pop("previous_plane", None)
@@ -351,7 +351,7 @@ class FrameRecognizer:
             )
             self.plane = plane if self.reuse_plane else None
             first = plane
-        self._support = _support(first)
+        self._support = support_of(first)
         self.labels = buffers.labels
         self.timings = {"backprojection": t1 - t0, **buffers.timings}
         self.geometry = None
@@ -455,32 +455,6 @@ class FrameRecognizer:
             border=border, thickness=box_thickness(sigs[:, :3]), attached=attached,
         )  # fmt: skip
         return self._rule.reasons(self.geometry)
-
-
-def _check_background(background: Any, rule: Any, mode: str) -> tuple[str, BackgroundRule]:
-    """Return the checked ``(background mode, BackgroundRule)`` of `FrameRecognizer`."""
-    from rgbd_rbf.features import DEFAULT_BACKGROUND_RULE, BackgroundRule
-
-    if background is None:
-        background = "mark" if mode == "convexity" else "keep"
-    if background not in BACKGROUND_MODES:
-        raise InputError(f"background must be one of {list(BACKGROUND_MODES)}; got {background!r}")
-    if rule is None:
-        rule = DEFAULT_BACKGROUND_RULE
-    if not isinstance(rule, BackgroundRule):
-        raise InputError(
-            f"background_rule must be a rgbd_rbf.features.BackgroundRule; got {type(rule).__name__}"
-        )
-    return background, rule
-
-
-def _support(plane: Any) -> tuple[np.ndarray, float] | None:
-    """Return the frame's dominant plane as a support to measure heights from, or None."""
-    if plane is None:
-        return None
-    from rgbd_rbf.features import support_from_plane
-
-    return support_from_plane(plane.normal, plane.offset)
 
 
 def _classify_objects(
