@@ -38,7 +38,6 @@ from __future__ import annotations
 import csv
 import os
 import re
-from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -49,6 +48,7 @@ from rgbd_rbf.errors import InputError
 from rgbd_rbf.io import same_file
 
 from .cache import row_files
+from .counts import format_split_counts, split_counts
 from .manifest import ManifestRow, load_manifest, write_manifest
 from .segmented import REGION_SOURCES, match_frame, segmented_frame_rows
 from .splits import SPLIT_RULES, block_split, random_split, video_split
@@ -490,43 +490,3 @@ def combine_manifests(
         rows.extend(load_manifest(path, strict=strict).rows)
     write_manifest(rows, out_path)
     return rows
-
-
-def split_counts(rows: Iterable[ManifestRow]) -> dict[str, Counter[str]]:
-    """Rows per label and split: ``{label: Counter({split: n})}`` (``""`` = no split).
-
-    Examples
-    --------
-    >>> rows = [ManifestRow(Path("a.pcd"), "cup", split="train")] * 2
-    >>> split_counts(rows)["cup"]["train"]
-    2
-    """
-    out: dict[str, Counter[str]] = {}
-    for row in rows:
-        out.setdefault(row.label, Counter())[row.split] += 1
-    return dict(sorted(out.items()))
-
-
-def format_split_counts(rows: Iterable[ManifestRow]) -> str:
-    """Format a plain-text table of rows per label and split (the CLI prints it).
-
-    Examples
-    --------
-    >>> rows = [ManifestRow(Path("a.pcd"), "cup", split="train")]
-    >>> print(format_split_counts(rows))
-    label  train  test  none  total
-    cup        1     0     0      1
-    all        1     0     0      1
-    """
-    counts = split_counts(rows)
-    total: Counter[str] = Counter()
-    for c in counts.values():
-        total.update(c)
-    width = max([5, *(len(k) for k in counts)])
-    lines = [f"{'label':<{width}}  train  test  none  total"]
-    for label, c in [*counts.items(), ("all", total)]:
-        other = sum(n for s, n in c.items() if s not in ("train", "test"))
-        lines.append(
-            f"{label:<{width}}  {c['train']:>5}  {c['test']:>4}  {other:>4}  {sum(c.values()):>5}"
-        )
-    return "\n".join(lines)
