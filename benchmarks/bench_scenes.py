@@ -202,6 +202,28 @@ THIRD RULE (written and committed before its run)
   rule and code: the same choices for A and B (the rule reads geometry only); the scene
   figures in the JSON are this run's (desk: 0.826 of labelled objects found, worst block
   0.630; 0.89 false sets per frame, worst block 1.06).
+
+FOURTH RULE (written and committed before its run)
+--------------------------------------------------
+- Only the ``cut`` measurement changes: the border is the camera's
+  (`rgbd_rbf.features.frame_bounds`): on each side the image's edge, or the first line
+  holding a reading when it lies within `rgbd_rbf.features.outline.BORDER_MARGIN` of the
+  edge (35 pixels on these 640 × 480 frames). Rows and columns without readings farther in
+  (mOSD's clouds hold none in their top 65–155 rows and right 62–86 columns, beyond the
+  table) are no border, and a region ending there is not cut; the desk frames' 5–24 unread
+  columns on the right stay the border, as before. The band (6 pixels), the attached gap and
+  every other measurement are unchanged.
+- The margin is set from the sensor before this run, not from any region's outcome: a
+  Kinect-class camera's disparity image leaves about 8 columns unread, and registering depth
+  onto the colour camera shifts it by ``f * b / z`` (525 px × 2.5 cm / 0.5 m ≈ 26 px at the
+  near limit), so at most about 34 px of a side lack readings for the camera's sake.
+- Everything else of the third rule stands: the same :data:`GRID`, the same filter rotations
+  A / B and their sides, the criterion and its tie-breaks, ≤ 0.02 of the tuning side's
+  objects lost, the per-class constraint; the package default follows A's choice (a test
+  checks it).
+- History, for honesty: the defect was found by looking at the objects the third rule marked
+  on the report sides (their reasons, where they stand), so this run's report figures are of
+  frames already looked at — by that look and by the three earlier runs.
 """
 
 from __future__ import annotations

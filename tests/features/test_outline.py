@@ -1,8 +1,10 @@
+import itertools
+
 import numpy as np
 import pytest
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.features import attached_share, border_cut, frame_bounds
+from rgbd_rbf.features import attached_share, border_cut, frame_bounds, outline_shares
 
 
 def _regions(labels):
@@ -50,22 +52,55 @@ def test_an_object_touching_the_border_keeps_a_short_stretch_there():
     assert cut == pytest.approx(1 / 21)  # one row of its 21 on the left border
 
 
-def test_the_border_is_that_of_the_readings():
+def test_the_border_is_that_of_the_readings_within_the_margin():
     depth = np.full((20, 30), 1.0)
     depth[:, 26:] = np.nan  # a registered frame: the last columns hold no reading
     depth[0, :] = np.nan
-    assert frame_bounds(depth) == (1, 19, 0, 25)
+    assert frame_bounds(depth, margin=4) == (1, 19, 0, 25)
     labels = np.zeros((20, 30), np.int32)
     labels[5:15, 22:26] = 1  # against the last column with readings
     pixels, starts = _regions(labels)
     assert border_cut(labels, pixels, starts, band=0).tolist() == [0.0]
-    assert border_cut(labels, pixels, starts, frame_bounds(depth), band=0).tolist() == [1.0]
+    bounds = frame_bounds(depth, margin=4)
+    assert border_cut(labels, pixels, starts, bounds, band=0).tolist() == [1.0]
+
+
+def test_rows_without_readings_beyond_the_margin_are_no_border():
+    depth = np.full((20, 30), 1.0)
+    depth[:6, :] = np.nan  # a cloud cropped to a table: nothing beyond its far end
+    labels = np.zeros((20, 30), np.int32)
+    labels[6:10, 10:20] = 1  # an object standing at the far end of the table
+    labels[10:20, 0:3] = 2  # cut by the left edge of the image
+    pixels, starts = _regions(labels)
+    for margin in (0, 5):
+        bounds = frame_bounds(depth, margin=margin)
+        assert bounds == (0, 19, 0, 29)
+        assert border_cut(labels, pixels, starts, bounds, band=1).tolist() == [0.0, 1.0]
+        xyz = np.zeros((20, 30, 3), np.float32)
+        xyz[..., 2] = depth
+        cut, _ = outline_shares(labels, xyz, 2, band=1, margin=margin)
+        assert cut.tolist() == [0.0, 1.0]
+    assert frame_bounds(depth, margin=6) == (6, 19, 0, 29)  # within the margin: the border
+    cut, _ = outline_shares(labels, xyz, 2, band=1, margin=6)
+    assert cut.tolist() == [1.0, 1.0]
+
+
+def test_the_default_margin_is_the_sensors():
+    from rgbd_rbf.features.outline import margin_pixels
+
+    assert margin_pixels((480, 640)) == 35
+    depth = np.full((480, 640), 1.0)
+    depth[:, -24:] = np.nan  # a registered Kinect frame's unread columns (at most ~34)
+    depth[:96] = np.nan  # an mOSD cloud: no reading beyond the table's far end
+    assert frame_bounds(depth) == (0, 479, 0, 615)
 
 
 def test_frame_bounds_scans_past_its_first_block_and_handles_an_empty_frame():
     depth = np.full((30, 40), np.nan)
     depth[12:20, 3:31] = 2.0
-    assert frame_bounds(depth) == (12, 19, 3, 30)
+    assert frame_bounds(depth, margin=20) == (12, 19, 3, 30)
+    assert frame_bounds(depth, margin=10) == (0, 19, 3, 30)  # 12 empty rows: beyond
+    assert frame_bounds(depth) == (0, 29, 0, 39)  # default margin: 2 lines on 30 x 40
     assert frame_bounds(np.full((4, 5), np.nan)) == (0, 3, 0, 4)
     with pytest.raises(InputError, match=r"depth must be a non-empty \(H, W\) array"):
         frame_bounds(np.zeros(5))
@@ -154,8 +189,6 @@ def test_attached_share_errors():
 
 @pytest.mark.parametrize("seed", range(4))
 def test_outline_shares_equal_the_numpy_functions(seed):
-    from rgbd_rbf.features import outline_shares
-
     rng = np.random.default_rng(seed)
     labels = np.zeros((40, 56), np.int32)
     for r in range(1, 10):
@@ -166,19 +199,18 @@ def test_outline_shares_equal_the_numpy_functions(seed):
     labels = (np.searchsorted(present, labels) + (labels > 0)).astype(np.int32)
     xyz = np.zeros((40, 56, 3), np.float32)
     xyz[..., 2] = rng.choice([1.0, 1.01, 1.5], size=labels.shape)
-    xyz[:, 50:, 2] = np.nan  # columns without a reading: the border moves in
+    xyz[:, 50:, 2] = np.nan  # columns without a reading: the border moves in (margin 6)
+    xyz[:9, :, 2] = np.nan  # rows without a reading: beyond the margin but for margin 9
     xyz[rng.random(labels.shape) < 0.05, 2] = np.nan
     n = int(labels.max())
     pixels, starts = _regions(labels)
-    for band in (0, 3):
-        cut, attached = outline_shares(labels, xyz, n, band=band)
-        bounds = frame_bounds(xyz[..., 2])
+    for band, margin in itertools.product((0, 3), (None, 5, 6, 9)):
+        cut, attached = outline_shares(labels, xyz, n, band=band, margin=margin)
+        bounds = frame_bounds(xyz[..., 2], margin=margin)
         assert cut == pytest.approx(border_cut(labels, pixels, starts, bounds, band=band))
         assert attached == pytest.approx(attached_share(labels, xyz[..., 2], n))
 
 
 def test_outline_shares_errors():
-    from rgbd_rbf.features import outline_shares
-
     with pytest.raises(InputError, match=r"labels must be \(H, W\) and xyz \(H, W, 3\)"):
         outline_shares(np.zeros((3, 4), np.int32), np.zeros((4, 3, 3), np.float32), 0)

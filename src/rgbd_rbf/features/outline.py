@@ -10,10 +10,13 @@ Cut by the border (:func:`border_cut`)
     keeps a short stretch there. The share of the region's bounding-box side that lies on
     the border, on its most cut side:
 
-    - the border is that of the area holding readings (`frame_bounds`: a registered Kinect
-      frame has columns without depth on one side, a filtered cloud rows beyond its range),
-      widened by a band of :data:`BORDER_BAND` of the frame's larger side (6 pixels on a
-      640 × 480 frame);
+    - the border is the camera's (`frame_bounds`): on each side the image's edge, or the
+      first line holding a reading when it lies within :data:`BORDER_MARGIN` of the edge (a
+      registered Kinect frame has a few columns without depth on one side); lines without
+      readings farther in are not the camera's border but the scene's or a filter's (a cloud
+      cropped to a table holds no reading beyond its far end), and a region ending there is
+      not cut. The border is widened by a band of :data:`BORDER_BAND` of the frame's larger
+      side (6 pixels on a 640 × 480 frame);
     - a region's *cut* along the top border is the number of image columns in which it has
       a pixel in that band, divided by its bounding box's width (the same for the bottom;
       rows and height for the left and right borders); its ``border_cut`` is the largest of
@@ -57,10 +60,12 @@ from rgbd_rbf.errors import InputError
 __all__ = [
     "ATTACHED_GAP",
     "BORDER_BAND",
+    "BORDER_MARGIN",
     "attached_share",
     "band_pixels",
     "border_cut",
     "frame_bounds",
+    "margin_pixels",
     "outline_shares",
 ]
 
@@ -86,46 +91,80 @@ def band_pixels(shape: tuple[int, ...]) -> int:
     return int(BORDER_BAND * max(shape[:2]))
 
 
+BORDER_MARGIN = 0.055
+"""Share of the frame's larger side, rounded down to whole pixels (35 on a 640 × 480 frame):
+the farthest from the image's edge that the first line with readings may lie and still be
+the camera's border (`frame_bounds`).
+
+Set from the sensor, not from any region: a Kinect-class structured-light camera's disparity
+image leaves about 8 columns on one side without depth (its correlation window), and
+registering depth onto the colour camera shifts it by ``f * b / z`` pixels (``f`` ≈ 525 px at
+640 × 480, ``b`` ≈ 2.5 cm between the infrared and colour cameras): 26 px at the sensor's
+near limit of 0.5 m. At most about 34 px of a side thus lack readings for the camera's sake;
+a wider band without readings was removed by a filter (range, crop) or holds nothing the
+sensor can measure, and the image's edge is the border there."""
+
+
+def margin_pixels(shape: tuple[int, ...]) -> int:
+    """Return the border margin of a frame of this ``(H, W)`` shape, pixels.
+
+    Examples
+    --------
+    >>> margin_pixels((480, 640)), margin_pixels((6, 6))
+    (35, 0)
+    """
+    return int(BORDER_MARGIN * max(shape[:2]))
+
+
 _SCAN = 8  # lines looked at together when scanning for the first reading from an edge
 
 
-def frame_bounds(depth: ArrayLike) -> tuple[int, int, int, int]:
-    """Return ``(top, bottom, left, right)``: the outermost rows and columns holding a reading.
+def frame_bounds(depth: ArrayLike, *, margin: int | None = None) -> tuple[int, int, int, int]:
+    """Return ``(top, bottom, left, right)``: the camera's border, the outermost rows and columns.
+
+    On each side the first line (row or column, from that edge) holding a reading, when it
+    lies at most ``margin`` lines inside the image; otherwise the image's edge (module
+    docstring).
 
     Parameters
     ----------
     depth : (H, W) float, NaN = no reading
         The frame's depth (or the camera z of its organized cloud).
+    margin : int, optional
+        Lines (default: `margin_pixels`, 35 on a 640 × 480 frame).
 
     Returns
     -------
     tuple of int
-        Inclusive bounds; a frame without any reading gives ``(0, H - 1, 0, W - 1)``.
+        Inclusive bounds; a frame without any reading near an edge gives that edge, one
+        without any reading ``(0, H - 1, 0, W - 1)``.
 
     Examples
     --------
-    >>> z = np.full((4, 5), np.nan); z[1:3, 0:3] = 1.0
-    >>> frame_bounds(z)
-    (1, 2, 0, 2)
+    >>> z = np.full((10, 12), np.nan); z[1:, 0:9] = 1.0  # 1 empty row, 3 empty columns
+    >>> frame_bounds(z, margin=2)  # the empty columns lie beyond the margin: the edge counts
+    (1, 9, 0, 11)
+    >>> frame_bounds(z, margin=3)
+    (1, 9, 0, 8)
     """
     z = np.asarray(depth)
     if z.ndim != 2 or z.size == 0:
         raise InputError(f"depth must be a non-empty (H, W) array; got shape {z.shape}")
     h, w = z.shape
-    top, bottom = _first_reading(z), _first_reading(z[::-1])
-    left, right = _first_reading(z.T), _first_reading(z.T[::-1])
-    if top == h:  # no reading at all
-        return 0, h - 1, 0, w - 1
+    m = max(margin_pixels(z.shape) if margin is None else int(margin), 0)
+    top, bottom = _first_reading(z, m), _first_reading(z[::-1], m)
+    left, right = _first_reading(z.T, m), _first_reading(z.T[::-1], m)
     return top, h - 1 - bottom, left, w - 1 - right
 
 
-def _first_reading(lines: np.ndarray) -> int:
-    """Index of the first line (along axis 0) holding a finite value; ``len(lines)`` if none."""
-    for lo in range(0, lines.shape[0], _SCAN):
-        hit = np.isfinite(lines[lo : lo + _SCAN]).any(axis=1)
+def _first_reading(lines: np.ndarray, margin: int) -> int:
+    """Index of the first line (axis 0) holding a finite value if at most ``margin``; else 0."""
+    stop = min(margin + 1, lines.shape[0])
+    for lo in range(0, stop, _SCAN):
+        hit = np.isfinite(lines[lo : min(lo + _SCAN, stop)]).any(axis=1)
         if hit.any():
             return lo + int(hit.argmax())
-    return int(lines.shape[0])
+    return 0
 
 
 def border_cut(
@@ -148,7 +187,7 @@ def border_cut(
     starts : (R + 1,) int
         Region *r* (label ``r + 1``) is ``pixels[starts[r]:starts[r + 1]]``.
     bounds : (top, bottom, left, right) or None
-        The outermost rows and columns with readings (`frame_bounds`); None: the image's.
+        The camera's border (`frame_bounds`); None: the image's edges.
     band : int, optional
         Pixels within this distance of a bound lie on the border (default: `band_pixels`).
 
@@ -288,6 +327,7 @@ def outline_shares(
     *,
     band: int | None = None,
     gap: float = ATTACHED_GAP,
+    margin: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(border_cut, attached_share)`` of every region, ``(R,)`` float64 each.
 
@@ -304,6 +344,8 @@ def outline_shares(
         ``R``.
     band, gap
         As in `border_cut` and `attached_share`.
+    margin : int, optional
+        As in `frame_bounds`.
 
     Examples
     --------
@@ -323,7 +365,7 @@ def outline_shares(
             f"{points.shape}"
         )
     n = int(n_regions)
-    top, bottom, left, right = frame_bounds(points[..., 2])
+    top, bottom, left, right = frame_bounds(points[..., 2], margin=margin)
     total, attached, box, cut = outline_counts(
         image,
         points,
