@@ -380,7 +380,8 @@ DEFAULT_BACKGROUND_RULE = BackgroundRule(
     max_attached=0.5,
 )
 """The default tests: what ``benchmarks/bench_scenes.py``'s third rule chose (rotation A,
-2026-12-20) on its tuning frames (mOSD and UW desk_1), under the constraint that no training
+2026-12-20), and its fourth again (the ``cut`` test measured against the camera's border), on
+its tuning frames (mOSD and UW desk_1), under the constraint that no training
 class loses more than 2 % of its objects to the tests its training rows can be measured by
 (so ``small`` is off: a ball is 5–7 cm; and ``thin`` is off: one of the 33 soda-can training
 views has a box only 0.036 as thick as it is long). On the tuning side it lost 1.7 % of the

@@ -24,8 +24,8 @@ Cut by the border (:func:`border_cut`)
 
     Cost: the four bands of the label image (a few thousand pixels) and the pixels of the
     regions that reach them. The measure is meant for whole camera frames: in a cloud
-    cropped to one object (no reading around it) the object lies on the border of the
-    readings and counts as cut.
+    cropped close around one object (readings up to within the margin of the edges) the
+    object lies on the border and counts as cut.
 
 Attached to other regions (:func:`attached_share`)
     An object standing on a table is parted from what is around it by depth gaps (or stands
