@@ -229,10 +229,10 @@ FOURTH RULE (written and committed before its run)
   0.5, off, 0.4) and the same tuning figures; the desk frames' border did not move (their
   unread columns lie within the margin), so every desk figure is as before. A's report side
   is unchanged (0.040 of objects lost, 0.33 of mOSD background and 0.65 of desk unlabelled
-  marked: at ``max_cut`` 0.85 no region at the far end of mOSD's table was cut). B's report
-  side: 0.041 lost (mOSD 0.038, desk 0.05; third rule 0.070), 0.31 of mOSD background and
-  0.72 of desk unlabelled marked (third rule 0.36, 0.72). The target, ≤ 0.02 lost with
-  ≥ 0.9 of background marked, is still far on both report sides.
+  marked, the same counts of marks by reason, at ``max_cut`` 0.85). B's report side
+  (``max_cut`` 0.5): 0.041 lost (mOSD 0.038, desk 0.05; third rule 0.070), 0.31 of mOSD
+  background and 0.72 of desk unlabelled marked (third rule 0.36, 0.72). The target,
+  ≤ 0.02 lost with ≥ 0.9 of background marked, is still far on both report sides.
 """
 
 from __future__ import annotations
