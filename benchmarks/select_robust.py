@@ -77,6 +77,9 @@ fitted the same way").
 
 The chosen parameters become ``PRESETS["robust"]`` (``rgbd-rbf train``'s default) without
 any change; the test sides are then looked at once, by ``benchmarks/shift_protocol.py``.
+The loss, the tie rule, the leave-one-class-out term, stage D and the table are
+`rgbd_rbf.evaluation.selection`'s (moved there unchanged after the run, when a second
+selection script came to apply them too).
 """
 
 from __future__ import annotations
@@ -92,17 +95,17 @@ from typing import Any
 
 import numpy as np
 
-from rgbd_rbf.datasets import (
-    FeatureTable,
-    Rotation,
-    compute_features,
-    shift_rotations,
-    write_manifest_for_layout,
-)
+from rgbd_rbf.datasets import FeatureTable, Rotation, shift_rotations
 from rgbd_rbf.evaluation import (
-    BASELINE_TRANSFORMS,
+    ACCEPT_TARGET,
+    SELECTION_TIE,
+    benchmark_table,
+    choose_baseline_transforms,
+    earliest_best,
     fit_like_train,
-    transformed_baseline,
+    report_figures,
+    selection_loss,
+    unknown_accepted,
     validation_figures,
 )
 
@@ -118,10 +121,6 @@ EXEMPLARS = 64
 TRANSFORMS = ("log", "log-var", "log-positive")
 MEMBERSHIPS = ("nodes", "nodes-or-exemplars", "exemplars")
 NOVELTY_LEVELS = (0.97, 0.99, 0.995)
-TARGET = {"coverage": 0.97, "worst_class": 0.90, "mean_labels": 1.05, "known_wrong": 0.02}
-ACCEPT_TARGET = 0.15
-TIE = 0.005
-BASELINE_KINDS = {"1-NN": "1-nn", "k-NN": "k-nn", "SVM": "svm"}
 
 
 # ------------------------------------------------------------------------------ candidates
@@ -161,58 +160,16 @@ def stage_b(base: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
 # ------------------------------------------------------------------------------- the rule
 
 
-def loss_a(val: dict[str, Any]) -> float:
-    """Stage A's loss of one rotation's validation figures."""
-    worst = val["worst_class"][1] if val["worst_class"] else 0.0
-    wrong = val["known_wrong"] or 0.0
-    return float(
-        max(0.0, TARGET["coverage"] - val["coverage"])
-        + max(0.0, TARGET["worst_class"] - worst)
-        + max(0.0, val["mean_labels"] - TARGET["mean_labels"])
-        + max(0.0, wrong - TARGET["known_wrong"])
-    )
-
-
-def pick(scores: list[float]) -> int:
-    """Index of the smallest score; within `TIE` of it, the earliest."""
-    best = min(scores)
-    return next(i for i, s in enumerate(scores) if s <= best + TIE)
-
-
-def accepted(params: dict[str, Any], table: FeatureTable, rotation: Rotation) -> float:
-    """Unknown objects given a label, leave-one-class-out on the rotation's first inner fold."""
-    fold = rotation.inner[0]
-    y = table.labels.astype(str)
-    rates = []
-    for label in np.unique(y[fold.fit]):
-        unknown = fold.validation[y[fold.validation] == label]
-        rest = fold.fit[y[fold.fit] != label]
-        if not len(unknown) or not len(rest):
-            continue
-        model = fit_like_train(params, table, rest)
-        rates.append(float(np.asarray(model.predict_set(table.X[unknown])).any(axis=1).mean()))
-    return float(np.mean(rates)) if rates else 0.0
-
-
-def _slim(val: dict[str, Any]) -> dict[str, Any]:
-    """The figures a report shows (per class coverage kept)."""
-    keys = ("n", "coverage", "mean_labels", "singleton_correct", "empty", "known_emptied",
-            "known_wrong", "worst_class")  # fmt: skip
-    out = {k: val[k] for k in keys}
-    out["per_class"] = {c: m["coverage"] for c, m in val["per_class"].items()}
-    return out
-
-
 def run_stage_a(table: FeatureTable, rotations: list[Rotation], log: Callable[[str], None]) -> dict:
     rows = []
     for name, params in stage_a():
         start = time.perf_counter()
         vals = [validation_figures(params, table, r) for r in rotations]
-        losses = [loss_a(v) for v in vals]
+        losses = [selection_loss(v) for v in vals]
         rows.append({"name": name, "params": params, "loss": losses, "score": max(losses),
-                     "validation": [_slim(v) for v in vals]})  # fmt: skip
+                     "validation": [report_figures(v) for v in vals]})  # fmt: skip
         log(f"A {name}: score {max(losses):.4f} ({time.perf_counter() - start:.0f} s)")
-    chosen = rows[pick([r["score"] for r in rows])]
+    chosen = rows[earliest_best([r["score"] for r in rows])]
     return {"candidates": rows, "chosen": chosen["name"], "chosen_params": chosen["params"]}
 
 
@@ -223,12 +180,14 @@ def run_stage_b(
     for name, params in stage_b(base):
         start = time.perf_counter()
         vals = [validation_figures(params, table, r) for r in rotations]
-        acc = [accepted(params, table, r) for r in rotations]
-        losses = [loss_a(v) + max(0.0, a - ACCEPT_TARGET) for v, a in zip(vals, acc, strict=True)]
+        acc = [unknown_accepted(params, table, r) for r in rotations]
+        losses = [
+            selection_loss(v) + max(0.0, a - ACCEPT_TARGET) for v, a in zip(vals, acc, strict=True)
+        ]
         rows.append({"name": name, "params": params, "loss": losses, "score": max(losses),
-                     "accepted": acc, "validation": [_slim(v) for v in vals]})  # fmt: skip
+                     "accepted": acc, "validation": [report_figures(v) for v in vals]})  # fmt: skip
         log(f"B {name}: score {max(losses):.4f} ({time.perf_counter() - start:.0f} s)")
-    chosen = rows[pick([r["score"] for r in rows])]
+    chosen = rows[earliest_best([r["score"] for r in rows])]
     return {"candidates": rows, "chosen": chosen["name"], "chosen_params": chosen["params"]}
 
 
@@ -250,42 +209,8 @@ def run_stage_c(base: dict[str, Any], table: FeatureTable, rotations: list[Rotat
         "without": [validation_top1(without, table, r) for r in rotations],
         "with": [validation_top1(with_, table, r) for r in rotations],
     }
-    keep = min(top["with"]) > min(top["without"]) + TIE
+    keep = min(top["with"]) > min(top["without"]) + SELECTION_TIE
     return {"top1": top, "cascade": keep, "chosen_params": with_ if keep else without}
-
-
-def run_stage_d(table: FeatureTable, rotations: list[Rotation]) -> dict:
-    y = table.labels.astype(str)
-    out: dict[str, Any] = {}
-    for label, kind in BASELINE_KINDS.items():
-        worst = []
-        for transform in BASELINE_TRANSFORMS:
-            tops = []
-            for r in rotations:
-                hits = []
-                for fold in r.inner:
-                    model = transformed_baseline(kind, transform).fit(
-                        table.X[fold.fit], y[fold.fit]
-                    )
-                    val = fold.validation[np.isin(y[fold.validation], model.classes_)]
-                    hits.append(np.asarray(model.predict(table.X[val])).astype(str) == y[val])
-                tops.append(float(np.concatenate(hits).mean()))
-            worst.append(min(tops))
-        best = max(worst)
-        index = next(i for i, w in enumerate(worst) if w >= best - TIE)
-        out[label] = {"worst_rotation_top1": dict(zip(BASELINE_TRANSFORMS, worst, strict=True)),
-                      "transform": BASELINE_TRANSFORMS[index]}  # fmt: skip
-    return out
-
-
-# ------------------------------------------------------------------------------------ main
-
-
-def load(data: Path, tmp: Path) -> FeatureTable:
-    """The benchmark's feature table (every labelled object, default signatures)."""
-    manifest = tmp / "bench.csv"
-    write_manifest_for_layout(data, "all", manifest)
-    return compute_features(manifest, progress=False)
 
 
 def markdown(result: dict[str, Any]) -> str:
@@ -333,14 +258,14 @@ def main() -> None:
 
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        table = load(args.data, Path(tmp))
+        table = benchmark_table(args.data, tmp)
     rotations = shift_rotations(table)
     result: dict[str, Any] = {"command": " ".join(["benchmarks/select_robust.py", *sys.argv[1:]])}
     result["stage_A"] = run_stage_a(table, rotations, log)
     result["stage_B"] = run_stage_b(result["stage_A"]["chosen_params"], table, rotations, log)
     result["stage_C"] = run_stage_c(result["stage_B"]["chosen_params"], table, rotations)
     log(f"C cascade {result['stage_C']['cascade']}")
-    result["stage_D"] = run_stage_d(table, rotations)
+    result["stage_D"] = choose_baseline_transforms(table, rotations)
     result["preset"] = result["stage_C"]["chosen_params"]
     result["seconds"] = time.perf_counter() - start
     Path(f"{args.out}.json").write_text(json.dumps(result, indent=1, default=str) + "\n")

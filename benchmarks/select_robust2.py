@@ -4,7 +4,8 @@ Written and committed **before** it was run: the commit that adds this file prec
 figure it produces. The test sides of the 6 rotations were already seen, by earlier runs of
 ``benchmarks/shift_protocol.py`` (the report of today's preset): this selection does not
 read them. It reads only the inner folds of each rotation's training side, the same folds,
-fits and figures as ``benchmarks/select_robust.py`` (whose functions it reuses).
+fits and figures as ``benchmarks/select_robust.py`` (the functions both apply are
+`rgbd_rbf.evaluation.selection`'s).
 
 Run (from the repository root; signatures cached)::
 
@@ -84,18 +85,25 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from select_robust import TIE, _slim, accepted, load, loss_a, pick, run_stage_d
-
 from rgbd_rbf.classify import PRESETS
 from rgbd_rbf.datasets import FeatureTable, Rotation, shift_rotations
-from rgbd_rbf.evaluation import validation_figures
+from rgbd_rbf.evaluation import (
+    ACCEPT_TARGET,
+    SELECTION_TIE,
+    benchmark_table,
+    choose_baseline_transforms,
+    earliest_best,
+    report_figures,
+    selection_loss,
+    unknown_accepted,
+    validation_figures,
+)
 
 BASE: dict[str, Any] = {**PRESETS["robust"], "novelty_coverage": 0.99}
 CUES = (False, True)
 TRANSFORMS = ("log-positive", "log-var", "log-skew")
 BOUNDS: tuple[int | str, ...] = (64, 128, 256, "all")
 NOVELTY_LEVELS = (0.99, 0.995)
-ACCEPT_TARGET = 0.15
 
 
 def candidates() -> list[tuple[str, dict[str, Any]]]:
@@ -116,14 +124,14 @@ def screened(
 ) -> dict[str, Any]:
     """One candidate's row: validation figures and loss_A per rotation."""
     vals = [validation_figures(params, table, r) for r in rotations]
-    losses = [loss_a(v) for v in vals]
+    losses = [selection_loss(v) for v in vals]
     return {"name": name, "params": params, "loss_A": losses, "score_A": max(losses),
-            "validation": [_slim(v) for v in vals]}  # fmt: skip
+            "validation": [report_figures(v) for v in vals]}  # fmt: skip
 
 
 def with_rejection(row: dict[str, Any], table: FeatureTable, rotations: list[Rotation]) -> None:
     """Add leave-one-class-out acceptance and loss_B to a candidate row (in place)."""
-    acc = [accepted(row["params"], table, r) for r in rotations]
+    acc = [unknown_accepted(row["params"], table, r) for r in rotations]
     row["accepted"] = acc
     pairs = zip(row["loss_A"], acc, strict=True)
     row["loss_B"] = [a + max(0.0, u - ACCEPT_TARGET) for a, u in pairs]
@@ -139,7 +147,7 @@ def run_stages(
         rows.append(screened(name, params, table, rotations))
         with_rejection(rows[-1], table, rotations)
         log(f"2 {name}: {rows[-1]['score_B']:.4f} ({time.perf_counter() - start:.0f} s)")
-    winner = rows[pick([r["score_B"] for r in rows])]
+    winner = rows[earliest_best([r["score_B"] for r in rows])]
     levels = [winner]
     for level in NOVELTY_LEVELS[1:]:
         params = {**winner["params"], "novelty_coverage": level}
@@ -147,7 +155,7 @@ def run_stages(
         with_rejection(row, table, rotations)
         log(f"3 {row['name']}: {row['score_B']:.4f}")
         levels.append(row)
-    chosen = levels[pick([r["score_B"] for r in levels])]
+    chosen = levels[earliest_best([r["score_B"] for r in levels])]
     return {"candidates": rows, "stage_2_winner": winner["name"], "novelty": levels[1:],
             "chosen": chosen["name"], "chosen_params": chosen["params"]}  # fmt: skip
 
@@ -192,12 +200,12 @@ def main() -> None:
 
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        table = load(args.data, Path(tmp))
+        table = benchmark_table(args.data, tmp)
     rotations = shift_rotations(table)
     result: dict[str, Any] = {"command": " ".join(["benchmarks/select_robust2.py", *sys.argv[1:]]),
-                              "tie": TIE}  # fmt: skip
+                              "tie": SELECTION_TIE}  # fmt: skip
     result["selection"] = run_stages(table, rotations, log)
-    result["stage_D"] = run_stage_d(table, rotations)
+    result["stage_D"] = choose_baseline_transforms(table, rotations)
     result["preset"] = result["selection"]["chosen_params"]
     result["seconds"] = time.perf_counter() - start
     Path(f"{args.out}.json").write_text(json.dumps(result, indent=1, default=str) + "\n")

@@ -1,0 +1,214 @@
+"""The pieces of the robust preset's selection rule that its selection scripts share.
+
+``benchmarks/select_robust.py`` and ``benchmarks/select_robust2.py`` choose the ``robust``
+preset on the inner folds of every rotation's training side; their docstrings state the rule.
+What both apply — the loss of one rotation, the tie rule, the unknown objects accepted
+leave-one-class-out, the baselines' transform, the benchmark's table — is here once, tested.
+
+Validation figures are those of :func:`rgbd_rbf.evaluation.validation_figures`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from rgbd_rbf.evaluation.baselines import BASELINE_TRANSFORMS, transformed_baseline
+from rgbd_rbf.evaluation.protocol import LabelledTable, fit_like_train
+
+if TYPE_CHECKING:
+    from rgbd_rbf.datasets import FeatureTable, Rotation
+
+__all__ = [
+    "ACCEPT_TARGET",
+    "BASELINE_KINDS",
+    "SELECTION_TARGETS",
+    "SELECTION_TIE",
+    "benchmark_table",
+    "choose_baseline_transforms",
+    "earliest_best",
+    "report_figures",
+    "selection_loss",
+    "unknown_accepted",
+]
+
+SELECTION_TARGETS = {
+    "coverage": 0.97,
+    "worst_class": 0.90,
+    "mean_labels": 1.05,
+    "known_wrong": 0.02,
+}
+"""The issue's targets the loss measures shortfalls from (fractions; labels per object)."""
+
+ACCEPT_TARGET = 0.15
+"""Largest share of a hidden class's objects given a label (">= 0.85 rejected")."""
+
+SELECTION_TIE = 0.005
+"""Scores within this of the best are a tie, won by the candidate listed first."""
+
+BASELINE_KINDS = {"1-NN": "1-nn", "k-NN": "k-nn", "SVM": "svm"}
+"""Baseline label → its kind in :func:`rgbd_rbf.evaluation.transformed_baseline`."""
+
+
+def selection_loss(val: dict[str, Any], targets: dict[str, float] = SELECTION_TARGETS) -> float:
+    """Return one rotation's loss: the sum of its shortfalls from every target.
+
+    ``max(0, coverage target − coverage) + max(0, worst-class target − worst class coverage)
+    + max(0, mean labels − labels target) + max(0, known wrong − its target)``, where
+    *known wrong* is the share of known objects given a non-empty set without their label.
+
+    Examples
+    --------
+    >>> val = {"coverage": 0.95, "worst_class": ["box", 0.8], "mean_labels": 1.0,
+    ...        "known_wrong": 0.03}
+    >>> round(selection_loss(val), 6)
+    0.13
+    """
+    worst = val["worst_class"][1] if val["worst_class"] else 0.0
+    wrong = val["known_wrong"] or 0.0
+    return float(
+        max(0.0, targets["coverage"] - val["coverage"])
+        + max(0.0, targets["worst_class"] - worst)
+        + max(0.0, val["mean_labels"] - targets["mean_labels"])
+        + max(0.0, wrong - targets["known_wrong"])
+    )
+
+
+def earliest_best(scores: list[float], tie: float = SELECTION_TIE) -> int:
+    """Return the index of the smallest score; within ``tie`` of it, the earliest one.
+
+    Examples
+    --------
+    >>> earliest_best([0.30, 0.203, 0.2])
+    1
+    """
+    best = min(scores)
+    return next(i for i, s in enumerate(scores) if s <= best + tie)
+
+
+def unknown_accepted(params: dict[str, Any], table: LabelledTable, rotation: Rotation) -> float:
+    """Return the share of unknown objects given a label, leave-one-class-out.
+
+    On the rotation's FIRST inner fold only: each class of the fold's fit rows is left out of
+    the fit in turn (fitted as ``rgbd-rbf train`` does, `fit_like_train`), the fold's
+    validation rows of that class are the unknown objects; the mean over the classes (0 when
+    no class can be left out).
+
+    Examples
+    --------
+    Two far-apart classes: left out, each one's objects are far from the other's networks.
+
+    >>> from types import SimpleNamespace
+    >>> from rgbd_rbf.datasets.rotations import Fold, Rotation
+    >>> table = SimpleNamespace(X=np.array([[0.0], [0.1], [0.2], [9.0], [9.1], [9.2]]),
+    ...                         labels=np.array(["a"] * 3 + ["b"] * 3),
+    ...                         objects=np.array(["a_1"] * 3 + ["b_1"] * 3),
+    ...                         views=np.array(["1_1", "1_2", "1_3"] * 2))
+    >>> fold = Fold("fold0", np.array([0, 1, 3, 4]), np.array([2, 5]))
+    >>> rotation = Rotation("r", np.arange(6), np.array([], np.int64), (fold,), None, 0, "")
+    >>> unknown_accepted({}, table, rotation)
+    0.0
+    """
+    fold = rotation.inner[0]
+    y = table.labels.astype(str)
+    rates = []
+    for label in np.unique(y[fold.fit]):
+        unknown = fold.validation[y[fold.validation] == label]
+        rest = fold.fit[y[fold.fit] != label]
+        if not len(unknown) or not len(rest):
+            continue
+        model = fit_like_train(params, table, rest)
+        rates.append(float(np.asarray(model.predict_set(table.X[unknown])).any(axis=1).mean()))
+    return float(np.mean(rates)) if rates else 0.0
+
+
+def report_figures(val: dict[str, Any]) -> dict[str, Any]:
+    """Return the validation figures a selection's report keeps (coverage per class too).
+
+    Examples
+    --------
+    >>> val = {"n": 2, "coverage": 1.0, "mean_labels": 1.0, "singleton_correct": 1.0,
+    ...        "empty": 0.0, "known_emptied": 0.0, "known_wrong": 0.0,
+    ...        "worst_class": ["a", 1.0], "per_class": {"a": {"coverage": 1.0, "n": 2}}}
+    >>> report_figures(val)["per_class"]
+    {'a': 1.0}
+    """
+    keys = ("n", "coverage", "mean_labels", "singleton_correct", "empty", "known_emptied",
+            "known_wrong", "worst_class")  # fmt: skip
+    out = {k: val[k] for k in keys}
+    out["per_class"] = {c: m["coverage"] for c, m in val["per_class"].items()}
+    return out
+
+
+def choose_baseline_transforms(
+    table: LabelledTable, rotations: list[Rotation], tie: float = SELECTION_TIE
+) -> dict[str, Any]:
+    """Return, per baseline kind, the transform of largest worst-rotation validation top-1.
+
+    Every transform of `BASELINE_TRANSFORMS` is fitted on each inner fold's fit rows and
+    scored on its validation rows of known classes (the folds of a rotation pooled); ties
+    within ``tie`` go to the transform listed first.
+
+    Returns
+    -------
+    dict
+        ``{label: {"worst_rotation_top1": {transform: top-1}, "transform": chosen}}`` for each
+        label of `BASELINE_KINDS`.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from rgbd_rbf.datasets.rotations import Fold, Rotation
+    >>> X = np.array([[1.0, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0]]).repeat(16, axis=0)
+    >>> X[8:, :3] = 3.0
+    >>> X[:, 3] += np.arange(16) / 100
+    >>> table = SimpleNamespace(X=X, labels=np.array(["a"] * 8 + ["b"] * 8))
+    >>> fold = Fold("fold0", np.r_[0:6, 8:14], np.r_[6:8, 14:16])
+    >>> rotation = Rotation("r", np.arange(16), np.array([], np.int64), (fold,), None, 0, "")
+    >>> chosen = choose_baseline_transforms(table, [rotation])
+    >>> chosen["1-NN"]["transform"], chosen["1-NN"]["worst_rotation_top1"]["none"]
+    ('none', 1.0)
+    """
+    y = table.labels.astype(str)
+    out: dict[str, Any] = {}
+    for label, kind in BASELINE_KINDS.items():
+        worst = []
+        for transform in BASELINE_TRANSFORMS:
+            tops = []
+            for r in rotations:
+                hits = []
+                for fold in r.inner:
+                    model = transformed_baseline(kind, transform).fit(
+                        table.X[fold.fit], y[fold.fit]
+                    )
+                    val = fold.validation[np.isin(y[fold.validation], model.classes_)]
+                    hits.append(np.asarray(model.predict(table.X[val])).astype(str) == y[val])
+                tops.append(float(np.concatenate(hits).mean()))
+            worst.append(min(tops))
+        best = max(worst)
+        index = next(i for i, w in enumerate(worst) if w >= best - tie)
+        out[label] = {"worst_rotation_top1": dict(zip(BASELINE_TRANSFORMS, worst, strict=True)),
+                      "transform": BASELINE_TRANSFORMS[index]}  # fmt: skip
+    return out
+
+
+def benchmark_table(data: str | Path, folder: str | Path) -> FeatureTable:
+    """Return the benchmark's feature table: every labelled object of ``data``, default signatures.
+
+    The manifest of the ``all`` layout is written into ``folder`` (a scratch folder); the
+    signatures come from the feature cache.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> table = benchmark_table("../shared/data", tempfile.mkdtemp())  # doctest: +SKIP
+    >>> len(table.X)  # doctest: +SKIP
+    2173
+    """
+    from rgbd_rbf.datasets import compute_features, write_manifest_for_layout
+
+    manifest = Path(folder) / "bench.csv"
+    write_manifest_for_layout(data, "all", manifest)
+    return compute_features(manifest, progress=False)
