@@ -23,7 +23,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation._convexity_buffers import usable_box
-from rgbd_rbf.segmentation._convexity_kernels import usable_points
 from rgbd_rbf.segmentation._enclosed import without_enclosed
 from rgbd_rbf.segmentation._masks import finite_into
 from rgbd_rbf.segmentation._ransac import DEFAULTS
@@ -34,6 +33,7 @@ from rgbd_rbf.segmentation._support_kernels import (
     facing_normals,
     gather_rows64,
     largest_patch,
+    removed_points,
 )
 from rgbd_rbf.segmentation.planes import PlaneFit, _remove_plane_into
 from rgbd_rbf.segmentation.regions import _check_cloud
@@ -227,8 +227,7 @@ def remove_support_planes(
     if fit is None:
         return SupportSurfaces(valid, (), CAMERA_UP.copy())
     removed = np.empty(shape, dtype=np.bool_)
-    usable_points(points.reshape(-1, 3), valid.ravel(), False, removed.ravel())
-    removed &= ~valid
+    removed_points(points.reshape(-1, 3), valid.ravel(), removed.ravel())  # finite, not valid
     first = SupportPlane(fit.normal, fit.offset, removed, _area(points, removed), True)
     up = _up_direction(fit.normal, max_up_angle)
     more = _further_supports(
