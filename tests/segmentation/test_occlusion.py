@@ -198,3 +198,23 @@ def test_compiled_and_numpy_bridges_agree_on_a_real_frame(shared_data):
         found.append(collections.Counter(zip(a.tolist(), b.tolist(), strict=True)))
     assert sum(found[0].values()) >= 10
     assert found[0] == found[1]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_roots_by_pointer_jumping_equal_a_walk_per_label(seed):
+    from rgbd_rbf.segmentation._occlusion import _merge, _roots
+
+    rng = np.random.default_rng(seed)
+    parent = np.arange(300)
+    for x in rng.choice(np.arange(1, 300), 200, replace=False):
+        parent[x] = rng.integers(0, x)  # a forest: every link goes to a smaller label
+    want = []
+    for x in range(300):
+        while parent[x] != x:
+            x = parent[x]
+        want.append(x)
+    assert np.array_equal(_roots(parent), want)
+    assert len(set(want)) > 1
+    labels = np.arange(12, dtype=np.int32).reshape(3, 4)
+    merged = _merge(labels, [(2, 5), (5, 9), (1, 11)])
+    assert merged.tolist() == [[0, 1, 2, 3], [4, 2, 5, 6], [7, 2, 8, 1]]

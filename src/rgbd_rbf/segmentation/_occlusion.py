@@ -240,10 +240,24 @@ def _merge(labels: NDArray[np.int32], pairs: list[tuple[int, int]]) -> NDArray[n
     for a, b in sorted(pairs):
         ra, rb = find(a), find(b)
         root[max(ra, rb)] = min(ra, rb)
-    final = np.array([find(x) for x in range(n + 1)])
+    final = _roots(root)
     keep = final == np.arange(n + 1)
     number = np.cumsum(keep) - 1  # label 0 stays 0: it is its own root
     table = number[final].astype(np.int32)
     merged: NDArray[np.int32] = np.empty(labels.shape, dtype=np.int32)
     relabel(np.ascontiguousarray(labels).ravel(), table, merged.ravel())
     return merged
+
+
+def _roots(parent: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Every label's root in a forest of ``parent`` links (each ≤ its label, roots their own).
+
+    Pointer jumping, a whole-array step at a time, instead of a walk per label: the trees
+    are shallow, so a few steps reach every root.
+    """
+    final = parent
+    while True:
+        jumped = final[final]
+        if np.array_equal(jumped, final):
+            return final
+        final = jumped
