@@ -106,7 +106,10 @@ class _Array:
         self.const = const
 
     def accepts(self, value: object) -> bool:
-        if not isinstance(value, np.ndarray) or value.dtype != self.dtype:
+        if not isinstance(value, np.ndarray):
+            return False
+        dtype = value.dtype
+        if dtype is not self.dtype and dtype != self.dtype:  # builtin dtypes are singletons
             return False
         flags = value.flags
         return bool(
@@ -191,16 +194,28 @@ class _Kernel:
         self.export_names = tuple(f"{base}__{i}" for i in range(len(signatures)))
         self.checks = tuple(parse_arguments(s) for s in signatures)
         self.compiled: tuple[Callable[..., Any] | None, ...] = ()
+        # what a call tries, in the declared order: the entry points found, with their checks
+        self.entries: tuple[tuple[Callable[..., Any], tuple[_Array | _Scalar, ...]], ...] = ()
         self.dispatcher: Any = None
+
+    def load(self, module: ModuleType) -> None:
+        """Take this kernel's entry points from a compiled module (absent ones stay None)."""
+        self.compiled = tuple(getattr(module, name, None) for name in self.export_names)
+        self.entries = tuple(
+            (c, checks) for c, checks in zip(self.compiled, self.checks, strict=True) if c
+        )
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
         if not kwargs:
-            for compiled, checks in zip(self.compiled, self.checks, strict=True):
-                if (
-                    compiled is not None
-                    and len(args) == len(checks)
-                    and all(c.accepts(a) for c, a in zip(checks, args, strict=True))
-                ):
+            # a loop, not all() over a generator: a frame makes ~90 calls, and the checks
+            # were most of a small kernel's cost
+            for compiled, checks in self.entries:
+                if len(args) != len(checks):
+                    continue
+                for check, arg in zip(checks, args):  # noqa: B905 - lengths are equal
+                    if not check.accepts(arg):
+                        break
+                else:
                     return compiled(*args)
         if not _state["numba"]:  # a dispatcher alone would type inner calls as stand-ins
             _start_numba()
@@ -239,7 +254,7 @@ def kernel(*signatures: str, nogil: bool = True) -> Callable[[F], F]:
         module = _compiled_module()
         if module is None or _state["numba"]:
             return cast(F, _jit(record))
-        record.compiled = tuple(getattr(module, name, None) for name in record.export_names)
+        record.load(module)
         return cast(F, record)  # called like the function it stands for
 
     return decorate
