@@ -211,6 +211,24 @@ def test_outline_shares_equal_the_numpy_functions(seed):
         assert attached == pytest.approx(attached_share(labels, xyz[..., 2], n))
 
 
+@pytest.mark.parametrize("rows", [(10, 14, 25, 31), (0, 3, 36, 40), (0, 1, 39, 40)])
+def test_outline_shares_skip_empty_rows_exactly(rows):
+    # rows without labels (above, between and below the regions) are skipped by the pass
+    a0, a1, b0, b1 = rows
+    labels = np.zeros((40, 30), np.int32)
+    labels[a0:a1, 3:12], labels[a0:a1, 12:20] = 1, 2
+    labels[b0:b1, 0:30] = 3
+    xyz = np.zeros((40, 30, 3), np.float32)
+    xyz[..., 2] = np.random.default_rng(a0).choice([1.0, 1.005, 1.5], size=labels.shape)
+    xyz[a0:a1, :, 2] = 1.0  # regions 1 and 2 attached to each other
+    pixels, starts = _regions(labels)
+    cut, attached = outline_shares(labels, xyz, 3, band=2, margin=0)
+    bounds = frame_bounds(xyz[..., 2], margin=0)
+    assert cut == pytest.approx(border_cut(labels, pixels, starts, bounds, band=2))
+    assert attached == pytest.approx(attached_share(labels, xyz[..., 2], 3))
+    assert 0 < attached[0] < 1
+
+
 def test_outline_shares_errors():
     with pytest.raises(InputError, match=r"labels must be \(H, W\) and xyz \(H, W, 3\)"):
         outline_shares(np.zeros((3, 4), np.int32), np.zeros((4, 3, 3), np.float32), 0)

@@ -41,7 +41,13 @@ def outline_counts(  # pragma: no cover - compiled
     attached = np.zeros(n + 1, np.int64)
     box = np.empty((n + 1, 4), np.int64)
     box[:, 0], box[:, 1], box[:, 2], box[:, 3] = h, -1, w, -1
+    below_empty = h == 0 or _empty_row(labels, 0)
     for y in range(h):
+        # a row without labels whose next row has none either adds no pair and no box
+        here_empty = below_empty
+        below_empty = y + 1 >= h or _empty_row(labels, y + 1)
+        if here_empty and below_empty:
+            continue
         prev = -1  # the label on the left; a run of one label starts where it changes
         for x in range(w):
             a = labels[y, x]
@@ -70,6 +76,15 @@ def outline_counts(  # pragma: no cover - compiled
     _band_columns(labels, lo_left, hi_left, n, cut)
     _band_columns(labels, lo_right, hi_right, n, cut)
     return total, attached, box, cut
+
+
+@kernel()
+def _empty_row(labels: NDArray[np.int32], y: int) -> bool:  # pragma: no cover - compiled
+    """Whether row ``y`` holds label 0 only."""
+    for x in range(labels.shape[1]):  # noqa: SIM110 (a generator does not compile in numba)
+        if labels[y, x] != 0:
+            return False
+    return True
 
 
 @kernel()
