@@ -37,6 +37,14 @@ def test_plane_masks_equal_numpy_for_the_same_plane(xyz):
     np.testing.assert_array_equal(inliers, (np.abs(signed) <= np.float32(0.01)) & finite)
     np.testing.assert_array_equal(keep, signed > np.float32(0.01))
     assert (n_finite, n_in) == (finite.sum(), inliers.sum())
+    # the same pass also gives the finite points it does not keep, and the same masks
+    again, kept, removed = (np.ones(xyz.shape[:2], bool) for _ in range(3))
+    counts = plane_masks(xyz, plane.normal, plane.offset, 0.01, True, again, kept, removed)
+    assert counts == (n_finite, n_in)
+    np.testing.assert_array_equal(again, inliers)
+    np.testing.assert_array_equal(kept, keep)
+    np.testing.assert_array_equal(removed, finite & ~keep)
+    assert removed.any() and (~finite).any()
 
 
 def test_plane_removal_agrees_with_the_numpy_reference(xyz):

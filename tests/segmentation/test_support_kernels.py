@@ -10,12 +10,7 @@ import pytest
 from rgbd_rbf.io import read_pcd
 from rgbd_rbf.segmentation import remove_support_planes
 from rgbd_rbf.segmentation._components import label_components
-from rgbd_rbf.segmentation._support_kernels import (
-    band_touching,
-    every_nth,
-    largest_patch,
-    removed_points,
-)
+from rgbd_rbf.segmentation._support_kernels import band_touching, every_nth, largest_patch
 
 GAP = 0.01
 
@@ -142,15 +137,3 @@ def test_every_nth_equals_flatnonzero_strided(step):
     every_nth(mask, step, got)
     assert np.array_equal(got, want)
 
-
-def test_removed_points_are_the_finite_points_left_out():
-    rng = np.random.default_rng(3)
-    xyz = rng.normal(size=(500, 3)).astype(np.float32)
-    xyz[rng.random(500) < 0.2, rng.integers(0, 3)] = np.nan
-    xyz[rng.random(500) < 0.05, 2] = np.inf
-    finite = np.isfinite(xyz).all(axis=1)
-    keep = finite & (rng.random(500) < 0.5)
-    got = np.ones(500, bool)
-    removed_points(xyz, keep, got)
-    assert np.array_equal(got, finite & ~keep)
-    assert got.any() and (finite & ~got).any()

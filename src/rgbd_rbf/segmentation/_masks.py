@@ -23,12 +23,15 @@ def plane_masks(
     remove_below: bool,
     inliers: NDArray[np.bool_],
     keep: NDArray[np.bool_],
+    removed: NDArray[np.bool_] | None = None,
 ) -> tuple[int, int]:
     """Fill the plane's inlier mask and the off-plane mask in one pass; return the counts.
 
     ``inliers``: finite points with ``|s| ≤ distance``; ``keep``: finite points with
     ``s > distance`` (and ``s < −distance`` when not ``remove_below``), ``s`` the signed
-    distance in float32. Both have the leading shape of ``pts`` and are written in place.
+    distance in float32. Both have the leading shape of ``pts`` and are written in place;
+    so is ``removed`` when given: the finite points not kept (the same pass, so that the
+    points are not read again for it).
 
     Returns
     -------
@@ -52,11 +55,13 @@ def plane_masks(
         remove_below,
         inliers.reshape(-1),
         keep.reshape(-1),
+        keep.reshape(-1) if removed is None else removed.reshape(-1),  # not written if None
+        removed is not None,
     )
     return int(n_finite), int(n_in)
 
 
-@kernel("f4[::1], f4[::1], f4, f4, b1, b1[::1], b1[::1]")
+@kernel("f4[::1], f4[::1], f4, f4, b1, b1[::1], b1[::1], b1[::1], b1")
 def _plane_masks_kernel(
     flat: NDArray[np.float32],
     normal: NDArray[np.float32],
@@ -65,8 +70,13 @@ def _plane_masks_kernel(
     remove_below: bool,
     inliers: NDArray[np.bool_],
     keep: NDArray[np.bool_],
+    removed: NDArray[np.bool_],
+    with_removed: bool,
 ) -> tuple[int, int]:
-    """Run the full pass of plane removal: float32 arithmetic, no NaN shortcuts (no fastmath)."""
+    """Run the full pass of plane removal: float32 arithmetic, no NaN shortcuts (no fastmath).
+
+    ``removed`` is written only ``with_removed`` (else it may be any array of the size).
+    """
     a, b, c = normal[0], normal[1], normal[2]
     n_finite = 0
     n_in = 0
@@ -75,13 +85,18 @@ def _plane_masks_kernel(
         if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
             inliers[i] = False
             keep[i] = False
+            if with_removed:
+                removed[i] = False
             continue
         n_finite += 1
         s = a * x + b * y + c * z + offset
         on = abs(s) <= distance
         inliers[i] = on
         n_in += on
-        keep[i] = s > distance or (not remove_below and s < -distance)
+        kept = s > distance or (not remove_below and s < -distance)
+        keep[i] = kept
+        if with_removed:
+            removed[i] = not kept
     return n_finite, n_in
 
 

@@ -24,7 +24,6 @@ __all__ = [
     "facing_normals",
     "gather_rows64",
     "largest_patch",
-    "removed_points",
 ]
 
 
@@ -50,22 +49,6 @@ def cell_areas(xyz: np.ndarray, idx: np.ndarray, width: int, height: int, out: n
         cy = az * bx - ax * bz
         cz = ax * by - ay * bx
         out[k] = np.sqrt(cx * cx + cy * cy + cz * cz)  # NaN when a neighbour is missing
-
-
-@kernel("f4[:, ::1], b1[::1], b1[::1]")
-def removed_points(xyz: np.ndarray, keep: np.ndarray, out: np.ndarray) -> None:
-    """``out`` (N,) ← the points with three finite coordinates that ``keep`` (N,) leaves out.
-
-    As ``finite & ~keep``; ``keep`` is read first (a kept pixel is finite, and then its
-    coordinates need no reading).
-    """
-    for i in range(out.size):
-        out[i] = (
-            not keep[i]
-            and np.isfinite(xyz[i, 0])
-            and np.isfinite(xyz[i, 1])
-            and np.isfinite(xyz[i, 2])
-        )
 
 
 @kernel("b1[::1], i8, i8[::1]")

@@ -311,12 +311,14 @@ def _remove_plane_into(
     previous_plane: PlaneFit | None,
     require_plane: bool,
     rng: np.random.Generator,
+    removed: NDArray[np.bool_] | None = None,
 ) -> tuple[PlaneFit | None, bool]:
     """`remove_support_plane` into caller's buffers: ``(plane or None, previous plane reused)``.
 
-    The only full-frame work is one compiled pass (`plane_masks`) writing both masks; the fit
-    itself runs on a subsample of at most ``settings.max_samples`` points. ``plane.inliers`` is
-    the ``inliers`` buffer itself.
+    The only full-frame work is one compiled pass (`plane_masks`) writing both masks (and
+    ``removed``, the finite points not kept, when given and a plane is found); the fit itself
+    runs on a subsample of at most ``settings.max_samples`` points. ``plane.inliers`` is the
+    ``inliers`` buffer itself.
     """
     try:
         if previous_plane is not None:
@@ -330,7 +332,7 @@ def _remove_plane_into(
         finite_into(points, keep, inliers)  # no plane: every finite point stays
         return None, False
     n_finite, n_in = plane_masks(
-        points, normal, offset, settings.distance, remove_below, inliers, keep
+        points, normal, offset, settings.distance, remove_below, inliers, keep, removed
     )
     fraction = n_in / max(n_finite, 1)
     return PlaneFit(np.asarray(normal, np.float64), float(offset), inliers, fraction), reused

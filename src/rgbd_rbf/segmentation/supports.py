@@ -33,7 +33,6 @@ from rgbd_rbf.segmentation._support_kernels import (
     facing_normals,
     gather_rows64,
     largest_patch,
-    removed_points,
 )
 from rgbd_rbf.segmentation.planes import PlaneFit, _remove_plane_into
 from rgbd_rbf.segmentation.regions import _check_cloud
@@ -214,6 +213,7 @@ def remove_support_planes(
     if max_planes == 0:
         finite_into(points, valid, inliers)
         return SupportSurfaces(valid, (), CAMERA_UP.copy())
+    removed = np.empty(shape, dtype=np.bool_)  # finite and not valid: the plane's pixels
     fit, reused = _remove_plane_into(
         points,
         valid,
@@ -223,11 +223,10 @@ def remove_support_planes(
         previous_plane=previous_plane,
         require_plane=False,
         rng=np.random.default_rng(random_state),
+        removed=removed,
     )
     if fit is None:
         return SupportSurfaces(valid, (), CAMERA_UP.copy())
-    removed = np.empty(shape, dtype=np.bool_)
-    removed_points(points.reshape(-1, 3), valid.ravel(), removed.ravel())  # finite, not valid
     first = SupportPlane(fit.normal, fit.offset, removed, _area(points, removed), True)
     up = _up_direction(fit.normal, max_up_angle)
     more = _further_supports(
