@@ -136,4 +136,3 @@ def test_every_nth_equals_flatnonzero_strided(step):
     got = np.full(want.size, -1, np.int64)
     every_nth(mask, step, got)
     assert np.array_equal(got, want)
-
