@@ -136,3 +136,15 @@ def test_every_nth_equals_flatnonzero_strided(step):
     got = np.full(want.size, -1, np.int64)
     every_nth(mask, step, got)
     assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("size", [0, 5, 8, 1003])
+@pytest.mark.parametrize("step", [1, 3, 8, 9, 64])
+def test_every_nth_equals_flatnonzero_strided_on_runs_and_ragged_ends(size, step):
+    # long runs of set and unset pixels (a support's mask), a size that is no multiple of 8
+    rng = np.random.default_rng(size + step)
+    mask = np.repeat(rng.random(size) < 0.5, rng.integers(1, 40, size))[:size]
+    want = np.flatnonzero(mask)[::step]
+    got = np.full(want.size, -1, np.int64)
+    every_nth(mask, step, got)
+    assert np.array_equal(got, want)
