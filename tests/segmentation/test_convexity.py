@@ -115,6 +115,10 @@ def test_the_segmenter_of_a_stream_equals_segment_convex_frame_after_frame():
         )
         assert run(xyz, valid, out) is out
         np.testing.assert_array_equal(out, expected)
+        # the rows it reports hold every label, and its count is the number of regions
+        r0, r1 = run.rows
+        assert not out[:r0].any() and not out[r1:].any()
+        assert run.count == expected.max() and (run.count > 0) == (r1 > r0)
 
 
 def test_the_segmenter_refuses_an_unknown_option():

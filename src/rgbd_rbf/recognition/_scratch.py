@@ -57,11 +57,15 @@ class FrameScratch:
         found, opts = supports(xyz, options, previous_plane)
         t1 = perf_counter()
         labels = self.segmentation.labels
-        self._convex_segmenter(opts)(xyz, found.valid, labels)
-        flat = labels.ravel()
+        segmenter = self._convex_segmenter(opts)
+        segmenter(xyz, found.valid, labels)
         # the regions' pixels counting-sorted straight into the kept buffer (labels are
-        # 0..R from segment_convex: no check, no int64 copy, no frame-sized order per frame)
-        starts = region_order_into(flat, int(flat.max(initial=0)), self.order)
+        # 0..R from segment_convex: no check, no int64 copy, no frame-sized order per frame),
+        # scanning only the rows that may hold a label, then shifted to frame indices
+        (r0, r1), width = segmenter.rows, self.shape[1]
+        starts = region_order_into(labels[r0:r1].ravel(), segmenter.count, self.order)
+        if r0 > 0:
+            self.order[: starts[-1]] += r0 * width
         self.segmentation.starts = starts
         self.segmentation.timings = {"plane": t1 - t0, "segmentation": perf_counter() - t1}
         return len(starts) - 1, found

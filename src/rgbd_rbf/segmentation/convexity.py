@@ -180,13 +180,18 @@ class ConvexSegmenter:
         bound.apply_defaults()
         self.settings = _settings(*(bound.arguments[name] for name in _SETTINGS))
         self.buffers = ConvexityBuffers(size)
+        #: the last frame's rows ``(r0, r1)`` outside which every label is 0, and its regions
+        self.rows, self.count = (0, 0), 0
 
     def __call__(
         self, xyz: ArrayLike, valid: ArrayLike | None, out: NDArray[np.int32]
     ) -> NDArray[np.int32]:
         """Label ``xyz`` (H, W, 3) into ``out`` (H, W) int32, as `segment_convex`; return it."""
         points, mask = _check_cloud(xyz, valid)
-        return _segment_checked(points, mask, *self.settings, buffers=self.buffers, out=out)
+        labels, self.rows, self.count = _segment_band(
+            points, mask, *self.settings, buffers=self.buffers, out=out
+        )
+        return labels
 
 
 #: the options of `segment_convex` that `_settings` checks, in its order
@@ -290,6 +295,13 @@ def _check_convex_options(
 
 
 def _segment_checked(
+    points: NDArray[np.float32], mask: NDArray[np.bool_] | None, *settings: Any
+) -> NDArray[np.int32]:
+    """`segment_convex` on checked float32 points and an optional (H, W) pixel mask."""
+    return _segment_band(points, mask, *settings)[0]
+
+
+def _segment_band(
     points: NDArray[np.float32],
     mask: NDArray[np.bool_] | None,
     max_gap: float,
@@ -307,20 +319,21 @@ def _segment_checked(
     merge_share: float = 0.0,
     buffers: ConvexityBuffers | None = None,
     out: NDArray[np.int32] | None = None,
-) -> NDArray[np.int32]:
-    """`segment_convex` on checked float32 points and an optional (H, W) pixel mask.
+) -> tuple[NDArray[np.int32], tuple[int, int], int]:
+    """`_segment_checked`, also returning the rows ``(r0, r1)`` and the count of regions.
 
     The work runs on the box of rows and columns that holds every usable pixel (outside it
     no pixel can be in a region, have a normal or part one): the labels are the same as on
     the whole grid, where every stretch reaching out of the box is broken. ``buffers``
     (reused by a stream) hold the box's arrays; ``out`` (H, W) int32 receives the labels.
+    Every label outside rows ``r0 ≤ r < r1`` is 0 (a caller may scan those rows only).
     """
     h, w = points.shape[:2]
     labels = np.zeros((h, w), dtype=np.int32) if out is None else out
     box = usable_box(points, mask)
     if box is None:
         labels[:] = 0
-        return labels
+        return labels, (0, 0), 0
     r0, r1, c0, c1 = box
     crop = (buffers or ConvexityBuffers((r1 - r0) * (c1 - c0))).crop(r1 - r0, c1 - c0)
     if (c0, c1) == (0, w):  # whole rows: views of the frame's arrays, nothing copied
@@ -334,7 +347,7 @@ def _segment_checked(
         np.copyto(crop.points, points[r0:r1, c0:c1])
         if mask is not None:
             np.copyto(crop.mask, mask[r0:r1, c0:c1])
-    found = _segment_crop(
+    found, count = _segment_crop(
         crop, mask is not None, max_gap, step, reach, angle, crease_gap, min_seed,
         iterations, min_size, (min_bridges, bridge_angle, bridge_gap),
         (crease_width, merge_share),
@@ -345,7 +358,7 @@ def _segment_checked(
         labels[r0:r1, :c0] = 0
         labels[r0:r1, c1:] = 0
     np.copyto(labels[r0:r1, c0:c1], found)
-    return labels
+    return labels, (r0, r1), count
 
 
 def _segment_crop(
@@ -361,11 +374,11 @@ def _segment_crop(
     min_size: int,
     bridges: tuple[int, float, float],
     regions: tuple[int, float],
-) -> NDArray[np.int32]:
-    """Label one crop's points into convexity regions (its arrays are written in place).
+) -> tuple[NDArray[np.int32], int]:
+    """Label one crop's points into convexity regions: ``(labels 1..R, R)``.
 
-    ``bridges``: ``(min_bridges, bridge_angle, bridge_gap)``; ``regions``: ``(crease_width,
-    merge_share)``.
+    Its arrays are written in place. ``bridges``: ``(min_bridges, bridge_angle,
+    bridge_gap)``; ``regions``: ``(crease_width, merge_share)``.
     """
     points = crop.points
     h, w = points.shape[:2]
@@ -404,10 +417,13 @@ def _segment_crop(
     joined = join_convex_neighbours(labels, points, normals, has_normal, prefix, stage)
     if joined is not labels:  # renumbered 1..R' by the join
         labels, count = joined, int(joined.max(initial=0))
-    _region_kernels.finish_regions(labels.ravel(), count, min_size)
+    kept = _region_kernels.finish_regions(labels.ravel(), count, min_size)
     normals_grid = normals.reshape(h, w, 3)
     min_bridges, bridge_angle, bridge_gap = bridges
-    return join_occluded(
+    bridged = join_occluded(
         labels, points, normals_grid, has_normal, reach, min_bridges,
         angle=bridge_angle, in_front=bridge_gap,
     )  # fmt: skip
+    if bridged is not labels:  # renumbered 1..R' by the join
+        kept = int(bridged.max(initial=0))
+    return bridged, kept
