@@ -118,10 +118,13 @@ def _first_pass(
     for r in range(height):
         for c in range(width):
             i = r * width + c
+            # the mask first: a masked-out pixel's point is never read (the seeds of the
+            # convexity regions are a small part of the frame)
+            if use_mask and not mf[i]:
+                lf[i] = 0
+                continue
             x, y, z = xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]
-            if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)) or (
-                use_mask and not mf[i]
-            ):
+            if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
                 lf[i] = 0
                 continue
             lab = 0  # int64: an np.int32 here makes numba 5× slower (type unification)
