@@ -118,3 +118,18 @@ def test_both_stages_equal_the_reference_on_a_mixed_scene(shared_data):
 def test_bad_options_raise(options, match):
     with pytest.raises(InputError, match=match):
         segment_convex(_planks(1.0), **options)
+
+
+@pytest.mark.parametrize("count", [2, 5])
+def test_a_known_label_count_gives_the_same_join(count):
+    # the caller's count (at least the largest label) spares the scan, not the result
+    for opening in (-1.0, 1.0):
+        xyz = _planks(opening)
+        ok = np.isfinite(xyz).all(axis=2)
+        rows, cols = gap_prefix_reference(xyz, ok, np.float32(0.05) ** 2)
+        normals, has = normals_reference(xyz, rows, cols, 4)
+        args = (_halves(xyz.shape[:2]), xyz, normals, has, (rows, cols), (8, 0.01, 30.0, 0.5))
+        want = join_convex_neighbours(*args)
+        got = join_convex_neighbours(*args, count=count)
+        np.testing.assert_array_equal(got, want)
+        assert (want.max() == 1) == (opening < 0)

@@ -218,3 +218,20 @@ def test_roots_by_pointer_jumping_equal_a_walk_per_label(seed):
     labels = np.arange(12, dtype=np.int32).reshape(3, 4)
     merged = _merge(labels, [(2, 5), (5, 9), (1, 11)])
     assert merged.tolist() == [[0, 1, 2, 3], [4, 2, 5, 6], [7, 2, 8, 1]]
+
+
+def test_a_known_region_count_gives_the_same_bridges():
+    from rgbd_rbf.segmentation._occlusion import join_occluded
+
+    xyz = _occluded()
+    labels = segment_convex(xyz, min_bridges=0, min_size=10)
+    assert labels.max() == 3
+    valid = np.isfinite(xyz).all(axis=2)
+    from rgbd_rbf.segmentation._convexity_reference import gap_prefix_reference, normals_reference
+
+    rows, cols = gap_prefix_reference(xyz, valid, np.float32(0.05) ** 2)
+    normals, has = normals_reference(xyz, rows, cols, 4)
+    args = (labels, xyz, normals, has, 10, 1)
+    want = join_occluded(*args)
+    assert want.max() == 2  # the far plank's halves joined
+    np.testing.assert_array_equal(join_occluded(*args, count=3), want)

@@ -85,6 +85,7 @@ def join_convex_neighbours(
     prefix: tuple[NDArray[np.int32], NDArray[np.int32]],
     options: tuple[int, float, float, float],
     reference: bool = False,
+    count: int | None = None,
 ) -> NDArray[np.int32]:
     """Join touching regions whose boundary links mostly join (see the module docstring).
 
@@ -106,6 +107,8 @@ def join_convex_neighbours(
         share of joining links a pair needs (0 joins nothing).
     reference : bool, default False
         Classify the links with whole-array numpy instead of the compiled kernel.
+    count : int, optional
+        The largest label, when the caller knows it (spares a pass over the labels).
 
     Returns
     -------
@@ -113,7 +116,8 @@ def join_convex_neighbours(
         The joined regions under their smallest label (``labels`` itself when none join).
     """
     reach, max_gap, angle, share = options
-    if share <= 0 or labels.max(initial=0) < 2:
+    n = int(labels.max(initial=0)) if count is None else count
+    if share <= 0 or n < 2:
         return labels
     tol = (
         np.float32(max_gap) * np.float32(max_gap),
@@ -122,8 +126,8 @@ def join_convex_neighbours(
     )
     find = boundary_links_reference if reference else _compiled_links
     a, b, joins = find(labels, xyz, normals.reshape(-1, 3), has_normal, prefix, reach, tol)
-    pairs = _joined_pairs(a, b, joins, int(labels.max()), share)
-    return _merge(labels, pairs) if pairs else labels
+    pairs = _joined_pairs(a, b, joins, n, share)
+    return _merge(labels, pairs, n) if pairs else labels
 
 
 def _joined_pairs(

@@ -42,6 +42,7 @@ def join_occluded(
     reference: bool = False,
     angle: float = BRIDGE_ANGLE,
     in_front: float = IN_FRONT,
+    count: int | None = None,
 ) -> NDArray[np.int32]:
     """Merge regions that continue one surface behind an occluder; raster order is kept.
 
@@ -67,6 +68,8 @@ def join_occluded(
         this angle, degrees.
     in_front : float, default `IN_FRONT`
         Every point of the occluder's run lies at least this far in front, metres.
+    count : int, optional
+        R, when the caller knows it (spares a pass over the labels).
 
     Returns
     -------
@@ -74,7 +77,8 @@ def join_occluded(
         The same regions with the joined ones under one label, renumbered 1..R' in raster
         order (a new array when anything was joined, else ``labels`` itself).
     """
-    if min_bridges < 1 or labels.max(initial=0) < 3:
+    n = int(labels.max(initial=0)) if count is None else count
+    if min_bridges < 1 or n < 3:
         return labels
     h, w = labels.shape
     a, b = (_numpy_bridges if reference else _compiled_bridges)(
@@ -86,7 +90,7 @@ def join_occluded(
     joined = [pair for pair, n in counts.items() if n >= min_bridges]
     if not joined:
         return labels
-    return _merge(labels, joined)
+    return _merge(labels, joined, n)
 
 
 class _Tolerances:
@@ -227,9 +231,14 @@ def _occluder_in_front(
     return ok
 
 
-def _merge(labels: NDArray[np.int32], pairs: list[tuple[int, int]]) -> NDArray[np.int32]:
-    """Join the label pairs; each set takes its smallest label, so raster order survives."""
-    n = int(labels.max())
+def _merge(
+    labels: NDArray[np.int32], pairs: list[tuple[int, int]], count: int | None = None
+) -> NDArray[np.int32]:
+    """Join the label pairs; each set takes its smallest label, so raster order survives.
+
+    ``count``: the largest label, when the caller knows it.
+    """
+    n = int(labels.max()) if count is None else count
     root = np.arange(n + 1)
 
     def find(x: int) -> int:

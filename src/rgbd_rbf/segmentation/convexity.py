@@ -414,7 +414,9 @@ def _segment_crop(
     count = n + n_left
     stage = (reach, max_gap, angle, regions[1])
     prefix = (crop.rows, crop.cols)
-    joined = join_convex_neighbours(labels, points, normals, has_normal, prefix, stage)
+    # labels 1..count, each present: the seeds' components numbered densely, then the
+    # leftovers' (growing adds no label and removes none)
+    joined = join_convex_neighbours(labels, points, normals, has_normal, prefix, stage, count=count)
     if joined is not labels:  # renumbered 1..R' by the join
         labels, count = joined, int(joined.max(initial=0))
     kept = _region_kernels.finish_regions(labels.ravel(), count, min_size)
@@ -422,7 +424,7 @@ def _segment_crop(
     min_bridges, bridge_angle, bridge_gap = bridges
     bridged = join_occluded(
         labels, points, normals_grid, has_normal, reach, min_bridges,
-        angle=bridge_angle, in_front=bridge_gap,
+        angle=bridge_angle, in_front=bridge_gap, count=kept,
     )  # fmt: skip
     if bridged is not labels:  # renumbered 1..R' by the join
         kept = int(bridged.max(initial=0))
