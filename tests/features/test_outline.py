@@ -232,3 +232,19 @@ def test_outline_shares_skip_empty_rows_exactly(rows):
 def test_outline_shares_errors():
     with pytest.raises(InputError, match=r"labels must be \(H, W\) and xyz \(H, W, 3\)"):
         outline_shares(np.zeros((3, 4), np.int32), np.zeros((4, 3, 3), np.float32), 0)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_compiled_frame_bounds_equal_frame_bounds(seed):
+    from rgbd_rbf.features._outline_kernels import frame_bounds_z
+
+    rng = np.random.default_rng(seed)
+    h, w = rng.integers(1, 40, size=2)
+    z = np.where(rng.random((h, w)) < 0.3, 1.0, np.nan).astype(np.float32)
+    z[: rng.integers(0, h + 1)] = np.nan  # rows and columns without a reading at the edges
+    z[:, w - rng.integers(0, w + 1) :] = np.nan
+    xyz = np.zeros((h, w, 3), np.float32)
+    xyz[..., 2] = z
+    for margin in (0, 1, 3, 10, 50):
+        want = frame_bounds(z, margin=margin)
+        assert frame_bounds_z(xyz[..., 2], margin) == want, margin

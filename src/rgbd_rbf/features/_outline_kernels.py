@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from rgbd_rbf._runtime.kernels import kernel
 
-__all__ = ["outline_counts"]
+__all__ = ["frame_bounds_z", "outline_counts"]
 
 
 @kernel("const i4[:, ::1], const f4[:, :, ::1], i8, f8, i8, i8, i8, i8, i8")
@@ -143,3 +143,50 @@ def _band_columns(  # pragma: no cover - compiled
                 count[a] += 1
     for a in range(n + 1):
         cut[a, 1] = max(cut[a, 1], count[a])
+
+
+@kernel("const f4[:, :], i8")
+def frame_bounds_z(z: NDArray[np.float32], margin: int) -> tuple[int, int, int, int]:
+    """`rgbd_rbf.features.outline.frame_bounds` of a float32 (H, W) depth, in one kernel.
+
+    ``(top, bottom, left, right)``: on each side the first line from that edge holding a
+    finite value when it lies at most ``margin`` lines inside, else the edge. Reads only
+    the lines up to the first reading of each side.
+    """
+    h, w = z.shape
+    top, bottom, left, right = 0, h - 1, 0, w - 1
+    for k in range(min(margin + 1, h)):
+        if _row_reads(z, k):
+            top = k
+            break
+    for k in range(min(margin + 1, h)):
+        if _row_reads(z, h - 1 - k):
+            bottom = h - 1 - k
+            break
+    for k in range(min(margin + 1, w)):
+        if _column_reads(z, k):
+            left = k
+            break
+    for k in range(min(margin + 1, w)):
+        if _column_reads(z, w - 1 - k):
+            right = w - 1 - k
+            break
+    return top, bottom, left, right
+
+
+@kernel()
+def _row_reads(z: NDArray[np.float32], y: int) -> bool:  # pragma: no cover - compiled
+    """Whether row ``y`` holds a finite value."""
+    for x in range(z.shape[1]):  # noqa: SIM110 (a generator does not compile in numba)
+        if np.isfinite(z[y, x]):
+            return True
+    return False
+
+
+@kernel()
+def _column_reads(z: NDArray[np.float32], x: int) -> bool:  # pragma: no cover - compiled
+    """Whether column ``x`` holds a finite value."""
+    for y in range(z.shape[0]):  # noqa: SIM110 (a generator does not compile in numba)
+        if np.isfinite(z[y, x]):
+            return True
+    return False

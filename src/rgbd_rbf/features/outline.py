@@ -355,7 +355,7 @@ def outline_shares(
     >>> cut.tolist(), attached.tolist()
     ([1.0, 1.0, 1.0], [1.0, 0.5, 0.0])
     """
-    from rgbd_rbf.features._outline_kernels import outline_counts
+    from rgbd_rbf.features._outline_kernels import frame_bounds_z, outline_counts
 
     image = np.ascontiguousarray(labels, dtype=np.int32)
     points = np.ascontiguousarray(xyz, dtype=np.float32)
@@ -365,7 +365,13 @@ def outline_shares(
             f"{points.shape}"
         )
     n = int(n_regions)
-    top, bottom, left, right = frame_bounds(points[..., 2], margin=margin)
+    lines = margin_pixels(image.shape) if margin is None else int(margin)
+    # `frame_bounds` in one kernel (the same bounds: tested); it needs a pixel
+    top, bottom, left, right = (
+        frame_bounds_z(points[..., 2], max(lines, 0))
+        if image.size
+        else frame_bounds(points[..., 2], margin=margin)
+    )
     total, attached, box, cut = outline_counts(
         image,
         points,
