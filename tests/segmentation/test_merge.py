@@ -73,6 +73,21 @@ def test_wider_creases_equal_the_reference_on_random_masks():
     assert wider_creases(seeds, has, 0) is seeds
 
 
+def test_wider_creases_from_the_listed_crease_pixels_equal_the_reference():
+    from rgbd_rbf.segmentation._merge import widen_listed_into
+
+    rng = np.random.default_rng(1)
+    has = rng.random((50, 70)) > 0.2
+    seeds = has & (rng.random((50, 70)) > 0.1)
+    creases = np.flatnonzero(has & ~seeds)
+    room = np.full(seeds.size, -7, np.int64)  # a kept buffer: only the first n are read
+    room[: creases.size] = creases
+    for width in (0, 1, 2, 3):
+        got = seeds.copy()
+        widen_listed_into(got, room, creases.size, width)
+        np.testing.assert_array_equal(got, widen_creases_reference(seeds, has, width))
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_segment_convex_with_both_stages_equals_the_reference(seed):
     from rgbd_rbf.segmentation._convexity_reference import segment_convex_reference

@@ -190,7 +190,7 @@ def _concave(xyz: np.ndarray, normals: np.ndarray, a: int, b: int, cos_max: np.f
     return concave
 
 
-@kernel("f4[:, ::1], f4[:, ::1], b1[:, ::1], i4[:, ::1], i4[:, ::1], i8, f4, b1[:, ::1]")
+@kernel("f4[:, ::1], f4[:, ::1], b1[:, ::1], i4[:, ::1], i4[:, ::1], i8, f4, b1[:, ::1], i8[::1]")
 def seed_mask(
     xyz: np.ndarray,
     normals: np.ndarray,
@@ -200,8 +200,13 @@ def seed_mask(
     reach: int,
     cos_max: np.float32,
     seeds: np.ndarray,
+    creases: np.ndarray,
 ) -> int:
-    """Mark (H, W) ``seeds``: pixels with a normal and on no crease; return the count.
+    """Mark (H, W) ``seeds``: pixels with a normal and on no crease; list the crease pixels.
+
+    ``creases`` (≥ H·W,) int64 ← the flat pixels with a normal that are no seed, in raster
+    order (what widening the creases reads: no pass over the frame to find them again);
+    returns how many.
 
     A pixel is on a crease when the patches ``reach`` pixels away on either side across its
     row, or its column, meet concavely, where that stretch lies on the grid and is unbroken
@@ -221,13 +226,16 @@ def seed_mask(
             if reach <= c < width - reach and rows[r, c + reach] == rows[r, c - reach]:
                 a, b = i - reach, i + reach
                 if hn[a] and hn[b] and _concave(xyz, normals, a, b, cos_max):
+                    creases[n] = i
+                    n += 1
                     continue
             if reach <= r < height - reach and cols[r + reach, c] == cols[r - reach, c]:
                 a, b = i - reach * width, i + reach * width
                 if hn[a] and hn[b] and _concave(xyz, normals, a, b, cos_max):
+                    creases[n] = i
+                    n += 1
                     continue
             sf[i] = True
-            n += 1
     return n
 
 

@@ -20,13 +20,18 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from rgbd_rbf.segmentation._merge_kernels import boundary_links, widen_creases
+from rgbd_rbf.segmentation._merge_kernels import (
+    boundary_links,
+    widen_creases,
+    widen_listed_creases,
+)
 from rgbd_rbf.segmentation._occlusion import _merge
 
 __all__ = [
     "join_convex_neighbours",
     "widen_creases_into",
     "widen_creases_reference",
+    "widen_listed_into",
     "wider_creases",
 ]
 
@@ -61,6 +66,14 @@ def widen_creases_into(
     """`wider_creases` in place; ``scratch`` (H, W) int32 is overwritten (no allocation)."""
     if width > 0:
         widen_creases(seeds, has_normal, width, scratch)
+
+
+def widen_listed_into(
+    seeds: NDArray[np.bool_], creases: NDArray[np.int64], n: int, width: int
+) -> None:
+    """`wider_creases` in place, the crease pixels given: ``creases[:n]`` flat indices."""
+    if width > 0:
+        widen_listed_creases(seeds, creases, n, width)
 
 
 def widen_creases_reference(

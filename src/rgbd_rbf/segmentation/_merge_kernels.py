@@ -12,7 +12,7 @@ import numpy as np
 
 from rgbd_rbf._runtime.kernels import kernel
 
-__all__ = ["boundary_links", "widen_creases"]
+__all__ = ["boundary_links", "widen_creases", "widen_listed_creases"]
 
 
 @kernel("b1[:, ::1], b1[:, ::1], i8, i4[:, ::1]")
@@ -41,6 +41,21 @@ def widen_creases(
                 for cc in range(max(c - width, 0), min(c + width + 1, w)):
                     seeds[rr, cc] = False
     return n
+
+
+@kernel("b1[:, ::1], i8[::1], i8, i8")
+def widen_listed_creases(seeds: np.ndarray, creases: np.ndarray, n: int, width: int) -> None:
+    """`widen_creases` given the crease pixels: ``creases[:n]`` flat indices (as `seed_mask`).
+
+    Drops, in place, the ``seeds`` (H, W) within ``width`` pixels (Chebyshev) of each; the
+    pixels are given, so the frame is not scanned for them.
+    """
+    height, w = seeds.shape
+    for k in range(n):
+        r, c = divmod(creases[k], w)
+        for rr in range(max(r - width, 0), min(r + width + 1, height)):
+            for cc in range(max(c - width, 0), min(c + width + 1, w)):
+                seeds[rr, cc] = False
 
 
 @kernel()

@@ -40,7 +40,7 @@ from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation import _components, _region_kernels
 from rgbd_rbf.segmentation import _convexity_kernels as kernels
 from rgbd_rbf.segmentation._convexity_buffers import ConvexityBuffers, CropArrays, usable_box
-from rgbd_rbf.segmentation._merge import join_convex_neighbours, widen_creases_into
+from rgbd_rbf.segmentation._merge import join_convex_neighbours, widen_listed_into
 from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation.regions import _check_cloud
 
@@ -395,12 +395,14 @@ def _segment_crop(
     # seeds: usable pixels with a normal and on no crease (a pixel with a normal is usable).
     # Pixels without a normal (next to silhouettes, holes, depth gaps) are no seeds: there a
     # crease cannot be seen, and two touching objects would stay joined around its end
-    kernels.seed_mask(flat, normals, has_normal, crop.rows, crop.cols, reach, cos_max, crop.seeds)
-    # the labels are scratch until the seeds are labelled (`label_seeds` writes them whole)
-    widen_creases_into(crop.seeds, has_normal, regions[0], crop.labels)
+    # the crease pixels are listed in the queue (only the leftovers' walks use it, later)
+    n_creases = kernels.seed_mask(
+        flat, normals, has_normal, crop.rows, crop.cols, reach, cos_max, crop.seeds, crop.queue
+    )
+    widen_listed_into(crop.seeds, crop.queue, n_creases, regions[0])
     labels = crop.labels
     lab = labels.ravel()
-    queue = crop.queue  # only the leftovers' walks write it
+    queue = crop.queue  # free again: the leftovers' walks reuse it
     # seed components under min_seed pixels get 0, the others 1..n (their numbers do not
     # matter: growing compares labels only, and `finish_regions` renumbers); a two-pass
     # union-find, which on frames full of seeds beat walks from each (1.6× on the desk)
