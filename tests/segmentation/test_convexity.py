@@ -174,3 +174,25 @@ def test_bad_cloud_and_mask_raise():
         segment_convex(np.zeros((10, 3)))
     with pytest.raises(InputError, match="valid must be a bool mask of shape"):
         segment_convex(_v_shape(), valid=np.ones((2, 2), bool))
+
+
+def test_growing_lists_the_pixels_it_may_leave_unlabelled():
+    from rgbd_rbf.segmentation._convexity_kernels import grow_regions
+
+    rng = np.random.default_rng(4)
+    xyz = np.zeros((20, 30, 3), np.float32)
+    xyz[..., 0] = np.arange(30) * 0.002
+    xyz[..., 2] = 1.0
+    xyz[:, 15:, 2] = 1.5  # out of reach of the left half's seeds
+    ok = rng.random((20, 30)) > 0.1
+    labels = np.zeros((20, 30), np.int32)
+    labels[5, 3], labels[12, 8] = 1, 2
+    unlabelled = np.full(labels.size + 1, -1, np.int32)
+    before = np.flatnonzero(ok & (labels == 0))
+    flat = labels.ravel()
+    rings, m = grow_regions(
+        flat, xyz.reshape(-1, 3), ok.ravel(), 30, np.float32(1e-4), 50, unlabelled
+    )
+    assert m == before.size and np.array_equal(unlabelled[:m], before)
+    assert rings > 0 and (labels[:, :15] > 0).sum() > 200 and not labels[:, 15:].any()
+    assert np.isin(np.flatnonzero(ok & (labels == 0)), before).all()  # still 0: listed

@@ -51,3 +51,25 @@ def test_leftovers_equal_label_components_on_real_frames(shared_data, name):
     want, k_want = _reference(xyz, ok, labels, 3)
     assert k == k_want > 100
     assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_leftovers_from_a_list_equal_the_scan(seed):
+    from rgbd_rbf.segmentation._region_kernels import label_leftovers_listed
+
+    rng = np.random.default_rng(seed)
+    xyz = rng.normal(0, 0.004, (30, 40, 3)).astype(np.float32)
+    xyz[..., 2] += 1.0
+    xyz[:, 20, 2] = 2.0  # a far column parts the left and right halves
+    ok = rng.random((30, 40)) > 0.1
+    labels = np.where(rng.random(ok.shape) < 0.3, rng.integers(1, 4, ok.shape), 0).astype(np.int32)
+    # the list holds every usable pixel at 0, and some already labelled (skipped), in order
+    listed = np.flatnonzero(ok & ((labels == 0) | (rng.random(ok.shape) < 0.5))).astype(np.int32)
+    got = labels.copy()
+    queue = np.empty(labels.size, np.int64)
+    k = label_leftovers_listed(
+        xyz.reshape(-1), ok.ravel(), got.ravel(), 40, GAP, 3, queue, listed, listed.size
+    )
+    want, k_want = _leftovers(xyz, ok, labels, 3)
+    assert k == k_want > 1
+    assert np.array_equal(got, want)

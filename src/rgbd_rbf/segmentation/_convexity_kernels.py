@@ -328,7 +328,7 @@ def _next_ring(
     return m
 
 
-@kernel("i4[::1], f4[:, ::1], b1[::1], i8, f4, i8")
+@kernel("i4[::1], f4[:, ::1], b1[::1], i8, f4, i8, i4[::1]")
 def grow_regions(
     labels: np.ndarray,
     xyz: np.ndarray,
@@ -336,7 +336,8 @@ def grow_regions(
     width: int,
     lim2: np.float32,
     iterations: int,
-) -> int:
+    unlabelled: np.ndarray,
+) -> tuple[int, int]:
     """Grow labelled regions into unlabelled usable pixels, one ring per iteration.
 
     Synchronous (each ring reads the previous one): an unlabelled pixel takes the label of
@@ -344,27 +345,28 @@ def grow_regions(
     ``labels`` flat int32 of H·W, in place. The first ring looks at every unlabelled usable
     pixel, each later one only at the neighbours of the pixels the ring before labelled (no
     other pixel's answer can change), so the rings cost the pixels they grow, not the frame;
-    the scratch is sized by the unlabelled usable pixels, not the frame. Returns the rings
-    that changed something.
+    the scratch is sized by the unlabelled usable pixels, not the frame. ``unlabelled``
+    (≥ H·W,) int32 ← the pixels that were unlabelled and usable before growing, in raster
+    order (the only ones that may still be unlabelled after it: `label_leftovers_listed`
+    reads them). Returns ``(rings that changed something, how many were listed)``.
     """
     size = labels.size
     height = size // width
     m = 0
     for i in range(size):
         if labels[i] == 0 and ok[i]:
+            unlabelled[m] = i
             m += 1
+    listed = m
     # every candidate of every ring is one of these m pixels, each at most once per ring
     cand = np.empty(m, dtype=np.int64)
     todo = np.empty(m, dtype=np.int64)
     taken = np.empty(m, dtype=np.int32)
-    m = 0
-    for i in range(size):
-        if labels[i] == 0 and ok[i]:
-            cand[m] = i
-            m += 1
+    for k in range(m):
+        cand[k] = unlabelled[k]
     for it in range(iterations):
         got = _ring(labels, xyz, cand, m, width, height, lim2, taken, todo)
         if got == 0:
-            return it
+            return it, listed
         m = _next_ring(labels, ok, todo, got, width, height, cand)
-    return iterations
+    return iterations, listed

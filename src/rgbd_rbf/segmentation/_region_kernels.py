@@ -14,7 +14,7 @@ import numpy as np
 from rgbd_rbf._runtime.kernels import kernel
 from rgbd_rbf.segmentation._components import _close
 
-__all__ = ["finish_regions", "label_leftovers", "relabel"]
+__all__ = ["finish_regions", "label_leftovers", "label_leftovers_listed", "relabel"]
 
 
 @kernel()
@@ -75,6 +75,32 @@ def label_leftovers(
     k = 0
     for s in range(labels.size):
         if labels[s] == 0 and ok[s]:
+            k += 1
+            _walk(xyz3, ok, labels, width, gap, s, n + k, queue, 0)
+    return k
+
+
+@kernel("f4[::1], b1[::1], i4[::1], i8, f4, i8, i8[::1], i4[::1], i8")
+def label_leftovers_listed(
+    xyz3: np.ndarray,
+    ok: np.ndarray,
+    labels: np.ndarray,
+    width: int,
+    gap: np.float32,
+    n: int,
+    queue: np.ndarray,
+    listed: np.ndarray,
+    m: int,
+) -> int:
+    """`label_leftovers` when every usable pixel still at 0 is among ``listed[:m]``.
+
+    ``listed`` (int32 flat pixels, raster order, all usable) is what `grow_regions` lists:
+    the walks start from the same pixels in the same order, without a scan of the frame.
+    """
+    k = 0
+    for t in range(m):
+        s = listed[t]
+        if labels[s] == 0:
             k += 1
             _walk(xyz3, ok, labels, width, gap, s, n + k, queue, 0)
     return k

@@ -409,10 +409,13 @@ def _segment_crop(
     n = _components.label_components(
         points, crop.seeds, True, gap, False, False, min_seed, -1, labels, crop.parent
     )
-    kernels.grow_regions(lab, flat, okf, w, gap * gap, iterations)
+    # the pixels left to grow into are listed in the union-find's buffer (done with)
+    listed = kernels.grow_regions(lab, flat, okf, w, gap * gap, iterations, crop.parent)[1]
     # what no seed reached (small frames, objects without a normal anywhere) keeps its
     # depth-gap regions: where geometry cannot tell, the depth gap decides alone
-    n_left = _region_kernels.label_leftovers(points.reshape(-1), okf, lab, w, gap, n, queue)
+    n_left = _region_kernels.label_leftovers_listed(
+        points.reshape(-1), okf, lab, w, gap, n, queue, crop.parent, listed
+    )
     count = n + n_left
     stage = (reach, max_gap, angle, regions[1])
     prefix = (crop.rows, crop.cols)
