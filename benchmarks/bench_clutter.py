@@ -64,6 +64,27 @@ SELECTION RULE (this version written and committed on 2026-12-20 before any run 
   2026-12-15 beyond that study, but its boxes/cylinders test frames and odd learn frames were
   report frames of the earlier rule below, whose figures were published.
 
+CONTAINER RULE (``--containers``; written and committed on 2026-12-20 before any run of it): a
+sixth convexity stage, the container join (``container_depth`` × ``container_share``,
+`CONTAINER_GRID`, off first), added after the rule above had run.
+- The same two rotations. Stages 1–5 and LCCP's parameters of each rotation are those the
+  rule's run of 2026-12-20 chose, read from ``benchmarks/bench_clutter.json``: the join runs
+  after every earlier stage and the rule ran those stages with it at its package default
+  (off), so they would choose the same again. A check prints each rotation's tuning score
+  with the join off beside the recorded stage-5 score (they must be equal: the code since
+  that run gives the same labels).
+- On each rotation's tuning half, a grid point is *admissible* when on every scene kind of
+  that half it matches at IoU ≥ 0.8 at least as many objects as the join off (no object
+  lost; the tie is zero objects); among the admissible points (off always is) the criterion
+  of every stage: most tuning objects at IoU ≥ 0.8, then the higher mean best IoU, then the
+  earlier point.
+- The package default becomes rotation 1's choice (off stays the default when it chooses
+  off); the report side of each rotation (seen by the run above: only the join's effect is
+  new) gives, per scene kind, the depth gap, convexity without the join (the previous
+  default of that rotation), convexity with the rotation's choice, and PCL LCCP with the
+  recorded parameters, rerun. Written to ``benchmarks/bench_clutter.json`` under
+  ``containers``; nothing else in that file changes.
+
 Earlier rule (2026-12-15, kept for the record): tuning on the 23 even learn frames, report on
 the 50 others; ``min_area`` 0.04, ``normal_step`` 4, ``crease_reach`` 8, ``crease_angle``
 30, ``crease_gap`` 0.05 (47 of 56 tuning objects at IoU ≥ 0.8), then ``min_bridges`` 5 (51
@@ -143,6 +164,11 @@ REGION_GRID = [
 BRIDGE_GRID = [{"min_bridges": 0}] + [
     {"min_bridges": b, "bridge_angle": a, "bridge_gap": g}
     for b, a, g in itertools.product((40, 20, 10, 5, 2), (10.0, 5.0, 15.0), (0.01, 0.005, 0.02))
+]
+#: stage 6 (``--containers``): the container join, off first
+CONTAINER_GRID = [{"container_depth": 0.0}] + [
+    {"container_depth": d, "container_share": s}
+    for d, s in itertools.product((0.04, 0.08, 0.12, 0.16), (0.9, 0.7))
 ]
 SUPPORT_KEYS = ("min_area", "enclosed", "neck")
 #: PCL LCCP: (voxel, seed, colour, spatial, normal importance, concavity tolerance (deg),
@@ -497,8 +523,11 @@ def main() -> None:
     parser.add_argument("--no-pcl", action="store_true", help="skip PCL supervoxels + LCCP")
     parser.add_argument("--json", type=Path, default=JSON_OUT, help="where the figures go")
     parser.add_argument("--cpu", type=int, default=0, help="the one core to run on")
+    parser.add_argument("--containers", action="store_true", help="the container rule only")
     args = parser.parse_args()
     _one_core(args.cpu)
+    if args.containers:
+        return _containers_rule(args)
     from rgbd_rbf.evaluation.pcl_lccp import LccpHarness, pcl_lccp_available
 
     frames = _frames(args.data / MOSD)
@@ -522,6 +551,100 @@ def main() -> None:
     out["ycb"] = _ycb(args.data, sup_kw, conv_kw)
     args.json.write_text(json.dumps(out, indent=1, default=_plain) + "\n")
     print(f"\nfigures written to {args.json}")
+
+
+def _kind_counts(qualities, frames) -> dict[str, int]:
+    """Objects matched at IoU ≥ 0.8 per scene kind."""
+    return {kind: _score([q for q, f in zip(qualities, frames, strict=True)
+                          if f.category == kind])[0]
+            for kind in sorted({f.category for f in frames})}  # fmt: skip
+
+
+def _containers_rule(args) -> None:
+    """The container rule of the docstring: stage 6 per rotation, then its report side."""
+    from rgbd_rbf.evaluation.pcl_lccp import LccpHarness, pcl_lccp_available
+    from rgbd_rbf.segmentation import segment_frame
+
+    out = json.loads(args.json.read_text())
+    frames = _frames(args.data / MOSD)
+    halves = {h: [f for f in frames if f.half == h] for h in (1, 2)}
+    record: dict = {"load_average_start": round(os.getloadavg()[0], 1), "rotations": {}}
+    use_pcl = not args.no_pcl and pcl_lccp_available()
+    with tempfile.TemporaryDirectory() as tmp:
+        lccp = LccpHarness(HARNESS, Path(tmp)) if use_pcl else None
+        for key, (tune, report) in {"1": (1, 2), "2": (2, 1)}.items():
+            t0 = time.perf_counter()
+            recorded = out["rotations"][key]
+            entry = _container_stage(halves[tune], recorded)
+            sup_kw, conv_kw = _split(recorded["convexity_options"])
+            chosen = {**conv_kw, **entry["choice"]}
+            supports = {f.name: _supports(f, sup_kw) for f in halves[report]}
+            results = {"depth-gap": [], "convexity-before": [], "convexity": []}
+            for f in halves[report]:
+                results["depth-gap"].append(_quality(segment_frame(f.xyz).labels, f))
+                results["convexity-before"].append(
+                    _quality(_convexity(f, supports[f.name], {**conv_kw, **CONTAINER_GRID[0]}), f)
+                )
+                results["convexity"].append(_quality(_convexity(f, supports[f.name], chosen), f))
+            if lccp is not None:
+                sups = [supports[f.name] for f in halves[report]]
+                labels = _lccp_run(lccp, halves[report], sups, tuple(recorded["lccp_params"]))[0]
+                results["pcl-lccp"] = [
+                    _quality(lab, f) for lab, f in zip(labels, halves[report], strict=True)
+                ]
+            entry["report"] = {
+                kind: {m: _summary([q for q, f in zip(qs, halves[report], strict=True)
+                                    if kind in ("all", f.category)])
+                       for m, qs in results.items()}
+                for kind in (*KINDS, "all")
+                if any(kind in ("all", f.category) for f in halves[report])
+            }  # fmt: skip
+            entry["seconds"] = round(time.perf_counter() - t0, 1)
+            record["rotations"][key] = entry
+            _print_container_report(key, entry)
+    out["containers"] = record
+    args.json.write_text(json.dumps(out, indent=1, default=_plain) + "\n")
+    print(f"\nfigures written to {args.json}")
+
+
+def _container_stage(tuning, recorded) -> dict:
+    """Stage 6 on one rotation's tuning half: the table, the admissible points, the choice."""
+    sup_kw, conv_kw = _split(recorded["convexity_options"])
+    supports = [_supports(f, sup_kw) for f in tuning]
+    rows = []
+    for k, point in enumerate(CONTAINER_GRID):
+        qs = [_quality(_convexity(f, s, {**conv_kw, **point}), f)
+              for f, s in zip(tuning, supports, strict=True)]  # fmt: skip
+        matched, mean = _score(qs)
+        rows.append({"point": point, "matched_80": matched, "mean_best_iou": round(mean, 4),
+                     "per_kind": _kind_counts(qs, tuning), "order": k})  # fmt: skip
+    off = rows[0]["per_kind"]
+    for row in rows:
+        row["admissible"] = all(row["per_kind"][k] >= off[k] for k in off)
+    best = min((r for r in rows if r["admissible"]),
+               key=lambda r: (-r["matched_80"], -r["mean_best_iou"], r["order"]))  # fmt: skip
+    stage5 = recorded["stages"][4][0]
+    print(f"  join off: {rows[0]['matched_80']} matched at 0.8, mean IoU "
+          f"{rows[0]['mean_best_iou']}; recorded stage 5: {stage5['matched_80']}, "
+          f"{stage5['mean_best_iou']}", flush=True)  # fmt: skip
+    for row in rows:
+        print(
+            f"  {row['point']}: {row['matched_80']} at 0.8, mean IoU {row['mean_best_iou']}, "
+            f"per kind {row['per_kind']}, admissible {row['admissible']}",
+            flush=True,
+        )
+    return {"stage": rows, "choice": best["point"],
+            "recorded_stage5": {k: stage5[k] for k in ("matched_80", "mean_best_iou")}}  # fmt: skip
+
+
+def _print_container_report(key: str, entry: dict) -> None:
+    print(
+        f"\nrotation {key}: chose {entry['choice']} ({entry['seconds']} s); report side, "
+        "objects at IoU ≥ 0.8:"
+    )
+    for kind, methods in entry["report"].items():
+        cells = ", ".join(f"{m} {s['matched_80']}/{s['objects']}" for m, s in methods.items())
+        print(f"  {kind}: {cells}", flush=True)
 
 
 _HALVES: dict = {}

@@ -66,6 +66,7 @@ KERNEL_FILES = (
     "geometry/camera.py",
     "rbf/_kernels.py",
     "segmentation/_components.py",
+    "segmentation/_container_kernels.py",
     "segmentation/_convexity_kernels.py",
     "segmentation/_masks.py",
     "segmentation/_merge_kernels.py",

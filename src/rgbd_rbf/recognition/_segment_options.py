@@ -29,6 +29,8 @@ CONVEXITY_OPTIONS = (
     "bridge_gap",
     "crease_width",
     "merge_share",
+    "container_depth",
+    "container_share",
     "max_planes",
     "min_area",
     "max_tilt",

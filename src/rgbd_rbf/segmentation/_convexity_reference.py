@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from rgbd_rbf.segmentation._containers import join_containers
 from rgbd_rbf.segmentation._merge import join_convex_neighbours, widen_creases_reference
 from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation._reference import segment_points_reference
@@ -163,6 +164,8 @@ def segment_convex_reference(
     bridge_gap: float = 0.01,
     crease_width: int = 0,
     merge_share: float = 0.0,
+    container_depth: float = 0.0,
+    container_share: float = 0.9,
 ) -> np.ndarray:
     """(H, W) int32 regions of checked inputs, as `segment_convex` gives them."""
     pts = np.asarray(xyz, dtype=np.float32)
@@ -184,7 +187,8 @@ def segment_convex_reference(
         grown.astype(np.int32), pts, normals, has, (rows, cols), stage, reference=True
     )
     finished = finish_reference(grown, min_size)
-    return join_occluded(
+    bridged = join_occluded(
         finished, pts, normals, has, crease_reach, min_bridges, reference=True,
         angle=bridge_angle, in_front=bridge_gap,
     )  # fmt: skip
+    return join_containers(bridged, pts, max_gap, container_depth, container_share, reference=True)

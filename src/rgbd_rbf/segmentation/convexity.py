@@ -23,6 +23,8 @@ grid, where the pixel neighbourhoods are the patches and no supervoxels are need
    regions under ``min_size`` pixels are dropped.
 6. Regions that continue one surface behind an occluder are joined (``min_bridges``;
    `_occlusion`).
+7. A region seen over another's rim (a container's inside behind its near rim) joins it
+   (``container_depth``, ``container_share``; `_containers`).
 
 A plain numpy reference (`_convexity_reference`) gives the same labels pixel for pixel.
 """
@@ -39,6 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation import _components, _region_kernels
 from rgbd_rbf.segmentation import _convexity_kernels as kernels
+from rgbd_rbf.segmentation._containers import join_containers
 from rgbd_rbf.segmentation._convexity_buffers import ConvexityBuffers, CropArrays, usable_box
 from rgbd_rbf.segmentation._merge import join_convex_neighbours, widen_creases_into
 from rgbd_rbf.segmentation._occlusion import join_occluded
@@ -64,6 +67,8 @@ def segment_convex(
     bridge_gap: float = 0.01,
     crease_width: int = 1,
     merge_share: float = 0.65,
+    container_depth: float = 0.0,
+    container_share: float = 0.9,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
 
@@ -109,6 +114,13 @@ def segment_convex(
         Two touching regions join when at least this share (and three) of the links across
         their boundary meet convexly or continue one smooth surface, as LCCP joins over
         convex edges (`_merge.join_convex_neighbours`); 0 joins nothing.
+    container_depth : float, default 0.0
+        A region A lying behind a region B, across steps of at most this depth, metres,
+        joins B when B hides ``container_share`` of what hides A and A lies within B's
+        columns: a mug's inside seen over its near rim (`_containers.join_containers`);
+        0 joins nothing.
+    container_share : float, default 0.9
+        The share, in (0, 1], of the steps behind which A lies that must lead to B.
 
     Returns
     -------
@@ -148,7 +160,7 @@ def segment_convex(
     settings = _settings(
         max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed,
         grow_iterations, min_size, min_bridges, bridge_angle, bridge_gap, crease_width,
-        merge_share,
+        merge_share, container_depth, container_share,
     )  # fmt: skip
     return _segment_checked(points, mask, *settings)
 
@@ -204,6 +216,8 @@ _SETTINGS = (
     "bridge_gap",
     "crease_width",
     "merge_share",
+    "container_depth",
+    "container_share",
 )
 
 
@@ -221,7 +235,11 @@ def _settings(
     bridge_gap: float,
     crease_width: int,
     merge_share: float,
-) -> tuple[float, int, int, float, float, int, int, int, int, float, float, int, float]:
+    container_depth: float,
+    container_share: float,
+) -> tuple[
+    float, int, int, float, float, int, int, int, int, float, float, int, float, float, float
+]:
     """Check the options; return them in the order of `_segment_checked` (after the mask)."""
     if grow_iterations is None:
         grow_iterations = 2 * crease_reach + 4
@@ -230,7 +248,18 @@ def _settings(
     )
     bridges = _check_bridges(min_bridges, bridge_angle, bridge_gap)
     regions = _check_region_stages(crease_width, merge_share)
-    return (*opts, _check_count("min_size", min_size), *bridges, *regions)
+    containers = _check_containers(container_depth, container_share)
+    return (*opts, _check_count("min_size", min_size), *bridges, *regions, *containers)
+
+
+def _check_containers(depth: float, share: float) -> tuple[float, float]:
+    if not np.isfinite(depth) or depth < 0:
+        raise InputError(
+            f"container_depth must be a distance ≥ 0 in metres (0: off); got {depth!r}"
+        )
+    if not 0 < share <= 1:
+        raise InputError(f"container_share must be a share in (0, 1]; got {share!r}")
+    return float(depth), float(share)
 
 
 def _check_bridges(count: int, angle: float, gap: float) -> tuple[int, float, float]:
@@ -305,6 +334,8 @@ def _segment_checked(
     bridge_gap: float = 0.01,
     crease_width: int = 0,
     merge_share: float = 0.0,
+    container_depth: float = 0.0,
+    container_share: float = 0.9,
     buffers: ConvexityBuffers | None = None,
     out: NDArray[np.int32] | None = None,
 ) -> NDArray[np.int32]:
@@ -337,7 +368,7 @@ def _segment_checked(
     found = _segment_crop(
         crop, mask is not None, max_gap, step, reach, angle, crease_gap, min_seed,
         iterations, min_size, (min_bridges, bridge_angle, bridge_gap),
-        (crease_width, merge_share),
+        (crease_width, merge_share, container_depth, container_share),
     )  # fmt: skip
     if out is not None:  # a new array is zero already
         labels[:r0] = 0
@@ -360,12 +391,12 @@ def _segment_crop(
     iterations: int,
     min_size: int,
     bridges: tuple[int, float, float],
-    regions: tuple[int, float],
+    regions: tuple[int, float, float, float],
 ) -> NDArray[np.int32]:
     """Label one crop's points into convexity regions (its arrays are written in place).
 
     ``bridges``: ``(min_bridges, bridge_angle, bridge_gap)``; ``regions``: ``(crease_width,
-    merge_share)``.
+    merge_share, container_depth, container_share)``.
     """
     points = crop.points
     h, w = points.shape[:2]
@@ -407,7 +438,8 @@ def _segment_crop(
     _region_kernels.finish_regions(labels.ravel(), count, min_size)
     normals_grid = normals.reshape(h, w, 3)
     min_bridges, bridge_angle, bridge_gap = bridges
-    return join_occluded(
+    labels = join_occluded(
         labels, points, normals_grid, has_normal, reach, min_bridges,
         angle=bridge_angle, in_front=bridge_gap,
     )  # fmt: skip
+    return join_containers(labels, points, max_gap, regions[2], regions[3])

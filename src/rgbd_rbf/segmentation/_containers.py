@@ -1,0 +1,150 @@
+"""A container's inside, seen over its near rim, joined to its outside (private).
+
+Seen from above the side, a mug's or a pot's inner far wall shows over its near rim: the
+two meet across a *depth step* (the inside lies a few centimetres behind the rim), not a
+touching boundary, so neither the creases, the convex join (`_merge`) nor the bridges
+(`_occlusion`) can join them; the inside also splits at its concave bottom. A region A
+joins the region B when
+
+1. B is what hides A: of all the step links where A lies behind another region (depths
+   more than ``max_gap`` apart), at least ``share`` (and `MIN_LINKS`) lead to B, over a
+   step of at most ``depth`` metres;
+2. A lies within B from side to side: A's columns are inside B's columns (the rim's sides
+   rise either side of the opening).
+
+An object standing behind a wider one meets the same two tests; how often that costs an
+object is what the clutter benchmark's rule measures before this join is used.
+
+The compiled scan (`_container_kernels.rim_links`) and the numpy reference here
+(`rim_links_reference`) give the same links (in another order) and hence the same labels.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rgbd_rbf.segmentation._container_kernels import rim_links
+from rgbd_rbf.segmentation._occlusion import _merge
+
+__all__ = ["MIN_LINKS", "join_containers", "rim_links_reference"]
+
+#: step links from a region to the one hiding it before the pair decides anything
+MIN_LINKS = 5
+#: links the compiled scan first makes room for (more, and it runs again with room for all)
+LINK_ROOM = 8192
+
+#: (far, near, within) per step link, then each region's first and last column
+Links = tuple[
+    NDArray[np.int32], NDArray[np.int32], NDArray[np.bool_], NDArray[np.int32], NDArray[np.int32]
+]
+
+
+def join_containers(
+    labels: NDArray[np.int32],
+    xyz: NDArray[np.float32],
+    max_gap: float,
+    depth: float,
+    share: float,
+    reference: bool = False,
+) -> NDArray[np.int32]:
+    """Join each region seen over another's rim to it (see the module docstring).
+
+    Parameters
+    ----------
+    labels : (H, W) int32
+        Regions 1..R in raster order of their first pixel, 0 = none.
+    xyz : (H, W, 3) float32, metres
+        The frame's points (NaN = none).
+    max_gap : float
+        Depths further apart than this, metres, make a step.
+    depth : float
+        The largest step, metres, from a rim to the inside it hides; 0 joins nothing.
+    share : float
+        Share of the steps that hide A which must lead to B within ``depth``.
+    reference : bool, default False
+        Find the links with whole-array numpy instead of the compiled scan.
+
+    Returns
+    -------
+    labels : (H, W) int32
+        The joined regions under their smallest label, raster order kept (``labels`` itself
+        when none join).
+    """
+    n = int(labels.max(initial=0))
+    if depth <= 0 or n < 2:
+        return labels
+    find = rim_links_reference if reference else _compiled_links
+    links = find(labels, xyz, np.float32(max_gap), np.float32(depth), n)
+    pairs = _container_pairs(links, n, share)
+    return _merge(labels, pairs) if pairs else labels
+
+
+def _container_pairs(links: Links, n: int, share: float) -> list[tuple[int, int]]:
+    """Return the (A, B) pairs of the two tests, from the step links and the column extents."""
+    far, near, within, col_min, col_max = links
+    hidden = np.bincount(far, minlength=n + 1)
+    keys, counts = np.unique(far[within].astype(np.int64) * (n + 1) + near[within],
+                             return_counts=True)  # fmt: skip
+    # per A, the region that hides most of it (ties: the smaller label)
+    order = np.lexsort((keys % (n + 1), -counts, keys // (n + 1)))
+    keys, counts = keys[order], counts[order]
+    first = np.ones(keys.size, bool)
+    first[1:] = keys[1:] // (n + 1) != keys[:-1] // (n + 1)
+    a, b, top = keys[first] // (n + 1), keys[first] % (n + 1), counts[first]
+    good = (top >= MIN_LINKS) & (top >= share * hidden[a])
+    a, b = a[good], b[good]
+    inside = (col_min[b] <= col_min[a]) & (col_max[a] <= col_max[b])
+    return [(int(x), int(y)) for x, y in zip(a[inside], b[inside], strict=True)]
+
+
+def _compiled_links(
+    labels: NDArray[np.int32], xyz: NDArray[np.float32], gap: np.float32, depth: np.float32, n: int
+) -> Links:
+    flat = np.ascontiguousarray(labels).ravel()
+    pts = np.ascontiguousarray(xyz).reshape(-1, 3)
+    col_min, col_max = np.empty(n + 1, np.int32), np.empty(n + 1, np.int32)
+    room = LINK_ROOM
+    while True:
+        far, near = np.empty(room, np.int32), np.empty(room, np.int32)
+        within = np.empty(room, np.bool_)
+        count = rim_links(
+            flat, pts, labels.shape[1], gap, depth, far, near, within, col_min, col_max
+        )
+        if count <= room:
+            return far[:count], near[:count], within[:count], col_min, col_max
+        room = count
+
+
+def rim_links_reference(
+    labels: NDArray[np.int32], xyz: NDArray[np.float32], gap: np.float32, depth: np.float32, n: int
+) -> Links:
+    """`rim_links` by whole-array numpy: ``(far, near, within, col_min, col_max)``.
+
+    The links come in another order than the scan's.
+    """
+    w = labels.shape[1]
+    grid = xyz[..., 2]
+    found = []
+    for here, there, zh, zt in (
+        (labels[:, :-1], labels[:, 1:], grid[:, :-1], grid[:, 1:]),
+        (labels[:-1], labels[1:], grid[:-1], grid[1:]),
+    ):
+        dz = zt - zh
+        with np.errstate(invalid="ignore"):
+            step = (here != 0) & (there != 0) & (here != there) & ((dz > gap) | (-dz > gap))
+            behind = dz[step] > gap
+        a, b = here[step], there[step]
+        found.append((np.where(behind, b, a), np.where(behind, a, b), np.abs(dz[step]) <= depth))
+    rows, cols = np.nonzero(labels)
+    col_min = np.full(n + 1, w, np.int32)
+    col_max = np.full(n + 1, -1, np.int32)
+    np.minimum.at(col_min, labels[rows, cols], cols.astype(np.int32))
+    np.maximum.at(col_max, labels[rows, cols], cols.astype(np.int32))
+    return (
+        np.concatenate([f[0] for f in found]).astype(np.int32),
+        np.concatenate([f[1] for f in found]).astype(np.int32),
+        np.concatenate([f[2] for f in found]),
+        col_min,
+        col_max,
+    )

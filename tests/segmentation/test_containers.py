@@ -1,0 +1,138 @@
+"""`_containers`: a region seen over another's rim joins it; compiled scan = numpy reference."""
+
+import inspect
+
+import numpy as np
+import pytest
+
+from rgbd_rbf.errors import InputError
+from rgbd_rbf.segmentation import segment_convex
+from rgbd_rbf.segmentation._containers import (
+    _compiled_links,
+    join_containers,
+    rim_links_reference,
+)
+from rgbd_rbf.segmentation._convexity_reference import segment_convex_reference
+
+DEFAULTS = {
+    k: p.default
+    for k, p in inspect.signature(segment_convex).parameters.items()
+    if p.default is not inspect.Parameter.empty and k != "valid"
+}
+DEFAULTS["grow_iterations"] = 2 * DEFAULTS["crease_reach"] + 4
+
+
+def _mug(inside_cols=(15, 45), step=0.05, height=50, width=60):
+    """Labels and points: an outside wall (2) at 1 m below an inside (1) ``step`` behind."""
+    xyz = np.full((height, width, 3), np.nan, np.float32)
+    rows, cols = np.mgrid[0:height, 0:width]
+    xyz[..., 0] = (cols - width / 2) * 0.002
+    xyz[..., 1] = (rows - height / 2) * 0.002
+    labels = np.zeros((height, width), np.int32)
+    labels[10:20, inside_cols[0] : inside_cols[1]] = 1
+    labels[20:40, 10:50] = 2
+    xyz[..., 2] = np.where(labels == 1, 1.0 + step, np.where(labels == 2, 1.0, np.nan))
+    xyz[labels == 0] = np.nan
+    return labels, xyz
+
+
+@pytest.mark.parametrize("reference", [False, True])
+def test_an_inside_over_the_rim_joins_its_outside(reference):
+    labels, xyz = _mug()
+    out = join_containers(labels, xyz, 0.01, 0.08, 0.9, reference=reference)
+    assert out.max() == 1
+    assert np.array_equal(out > 0, labels > 0)
+
+
+@pytest.mark.parametrize("reference", [False, True])
+@pytest.mark.parametrize(
+    ("inside_cols", "step", "depth"),
+    [((5, 45), 0.05, 0.08), ((15, 55), 0.05, 0.08), ((15, 45), 0.1, 0.08), ((15, 45), 0.005, 1.0)],
+    ids=["wider-left", "wider-right", "too-deep", "touching"],
+)
+def test_no_join_when_wider_deeper_or_touching(inside_cols, step, depth, reference):
+    labels, xyz = _mug(inside_cols, step)
+    out = join_containers(labels, xyz, 0.01, depth, 0.9, reference=reference)
+    assert out is labels
+
+
+@pytest.mark.parametrize("reference", [False, True])
+def test_an_inside_hidden_by_two_regions_in_halves_stays_apart(reference):
+    labels, xyz = _mug()
+    labels[20:40, 30:50] = 3  # the wall in front is two regions, each hiding half the inside
+    out = join_containers(labels, xyz, 0.01, 0.08, 0.9, reference=reference)
+    assert out is labels
+    # at share 0.5 neither hides enough columns of it: the inside is wider than each
+    assert join_containers(labels, xyz, 0.01, 0.08, 0.5, reference=reference) is labels
+
+
+def test_depth_zero_joins_nothing():
+    labels, xyz = _mug()
+    assert join_containers(labels, xyz, 0.01, 0.0, 0.9) is labels
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_the_scan_finds_the_reference_links_and_joins(seed):
+    rng = np.random.default_rng(seed)
+    labels = rng.integers(0, 6, (40, 50)).astype(np.int32)
+    labels = np.repeat(np.repeat(labels[::4, ::5], 4, axis=0), 5, axis=1)
+    xyz = rng.normal(0, 0.01, (40, 50, 3)).astype(np.float32)
+    xyz[..., 2] += 1.0 + 0.03 * labels
+    xyz[rng.random((40, 50)) < 0.05] = np.nan
+    gap, depth = np.float32(0.01), np.float32(0.08)
+    fast = _compiled_links(labels, xyz, gap, depth, int(labels.max()))
+    slow = rim_links_reference(labels, xyz, gap, depth, int(labels.max()))
+    assert fast[0].size > 20
+
+    def key(links):
+        return sorted(zip(links[0].tolist(), links[1].tolist(), links[2].tolist(), strict=True))
+
+    assert key(fast) == key(slow)
+    np.testing.assert_array_equal(fast[3], slow[3])
+    np.testing.assert_array_equal(fast[4], slow[4])
+    for share in (0.3, 0.6, 0.9):
+        np.testing.assert_array_equal(
+            join_containers(labels, xyz, 0.01, 0.08, share),
+            join_containers(labels, xyz, 0.01, 0.08, share, reference=True),
+        )
+
+
+def test_the_scan_makes_more_room_when_the_links_overflow(monkeypatch):
+    from rgbd_rbf.segmentation import _containers
+
+    labels, xyz = _mug()
+    monkeypatch.setattr(_containers, "LINK_ROOM", 4)
+    far, near, within, _, _ = _compiled_links(labels, xyz, np.float32(0.01), np.float32(0.08), 2)
+    assert far.size == 30 and set(far.tolist()) == {1} and set(near.tolist()) == {2}
+    assert within.all()
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_segment_convex_with_the_join_equals_the_reference(seed):
+    rng = np.random.default_rng(seed)
+    _, xyz = _mug()
+    xyz = np.where(np.isfinite(xyz), xyz, np.float32(1.3))  # a wall far behind
+    xyz[..., 2] += rng.normal(0, 0.0005, xyz.shape[:2]).astype(np.float32)
+    options = dict(min_size=5, normal_step=3, crease_reach=5, grow_iterations=8, min_seed=5,
+                   container_depth=0.08, container_share=0.9)  # fmt: skip
+    ok = np.isfinite(xyz).all(axis=2)
+    labels = segment_convex(xyz, **options)
+    np.testing.assert_array_equal(
+        labels, segment_convex_reference(xyz, ok, **{**DEFAULTS, **options})
+    )
+    off = segment_convex(xyz, **{**options, "container_depth": 0.0})
+    assert labels.max() < off.max()
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"container_depth": -0.1}, r"container_depth must be a distance ≥ 0 in metres"),
+        ({"container_depth": float("nan")}, r"container_depth must be a distance ≥ 0"),
+        ({"container_share": 0.0}, r"container_share must be a share in \(0, 1\]"),
+        ({"container_share": 1.5}, r"container_share must be a share in \(0, 1\]"),
+    ],
+)
+def test_bad_container_options_are_refused(options, match):
+    with pytest.raises(InputError, match=match):
+        segment_convex(np.zeros((4, 5, 3), np.float32), **options)
