@@ -65,8 +65,10 @@ SELECTION RULE (this version written and committed on 2026-12-20 before any run 
   report frames of the earlier rule below, whose figures were published.
 
 CONTAINER RULE (``--containers``; written and committed on 2026-12-20 before any run of it): a
-sixth convexity stage, the container join (``container_depth`` × ``container_share``,
-`CONTAINER_GRID`, off first), added after the rule above had run.
+sixth convexity stage, the container join (``container_depth`` × ``container_width`` ×
+``container_share``, `CONTAINER_GRID`, off first), added after the rule above had run. (A
+first version of this rule, with a two-option join, was committed and never run: the join
+changed before any run.)
 - The same two rotations. Stages 1–5 and LCCP's parameters of each rotation are those the
   rule's run of 2026-12-20 chose, read from ``benchmarks/bench_clutter.json``: the join runs
   after every earlier stage and the rule ran those stages with it at its package default
@@ -167,8 +169,8 @@ BRIDGE_GRID = [{"min_bridges": 0}] + [
 ]
 #: stage 6 (``--containers``): the container join, off first
 CONTAINER_GRID = [{"container_depth": 0.0}] + [
-    {"container_depth": d, "container_share": s}
-    for d, s in itertools.product((0.04, 0.08, 0.12, 0.16), (0.9, 0.7))
+    {"container_depth": d, "container_width": w, "container_share": s}
+    for d, w, s in itertools.product((0.08, 0.12, 0.2), (1.0, 1.25, 1.5), (0.9, 0.7))
 ]
 SUPPORT_KEYS = ("min_area", "enclosed", "neck")
 #: PCL LCCP: (voxel, seed, colour, spatial, normal importance, concavity tolerance (deg),

@@ -39,7 +39,7 @@ def _mug(inside_cols=(15, 45), step=0.05, height=50, width=60):
 @pytest.mark.parametrize("reference", [False, True])
 def test_an_inside_over_the_rim_joins_its_outside(reference):
     labels, xyz = _mug()
-    out = join_containers(labels, xyz, 0.01, 0.08, 0.9, reference=reference)
+    out = join_containers(labels, xyz, 0.01, (0.08, 1.25, 0.9), reference=reference)
     assert out.max() == 1
     assert np.array_equal(out > 0, labels > 0)
 
@@ -47,28 +47,37 @@ def test_an_inside_over_the_rim_joins_its_outside(reference):
 @pytest.mark.parametrize("reference", [False, True])
 @pytest.mark.parametrize(
     ("inside_cols", "step", "depth"),
-    [((5, 45), 0.05, 0.08), ((15, 55), 0.05, 0.08), ((15, 45), 0.1, 0.08), ((15, 45), 0.005, 1.0)],
+    [((1, 45), 0.05, 0.08), ((15, 60), 0.05, 0.08), ((15, 45), 0.1, 0.08), ((15, 45), 0.005, 1.0)],
     ids=["wider-left", "wider-right", "too-deep", "touching"],
 )
 def test_no_join_when_wider_deeper_or_touching(inside_cols, step, depth, reference):
+    # the outside spans columns 10-49: the inside may reach 8 columns past either side
     labels, xyz = _mug(inside_cols, step)
-    out = join_containers(labels, xyz, 0.01, depth, 0.9, reference=reference)
+    out = join_containers(labels, xyz, 0.01, (depth, 10.0, 0.9), reference=reference)
     assert out is labels
+
+
+@pytest.mark.parametrize("reference", [False, True])
+def test_a_step_deeper_than_the_rim_is_wide_does_not_join(reference):
+    labels, xyz = _mug(step=0.05)  # the wall in front is 40 px × 2 mm = 7.8 cm wide
+    assert join_containers(labels, xyz, 0.01, (1.0, 0.5, 0.9), reference=reference) is labels
+    out = join_containers(labels, xyz, 0.01, (1.0, 0.7, 0.9), reference=reference)
+    assert out.max() == 1
 
 
 @pytest.mark.parametrize("reference", [False, True])
 def test_an_inside_hidden_by_two_regions_in_halves_stays_apart(reference):
     labels, xyz = _mug()
     labels[20:40, 30:50] = 3  # the wall in front is two regions, each hiding half the inside
-    out = join_containers(labels, xyz, 0.01, 0.08, 0.9, reference=reference)
+    out = join_containers(labels, xyz, 0.01, (0.08, 1.25, 0.9), reference=reference)
     assert out is labels
     # at share 0.5 neither hides enough columns of it: the inside is wider than each
-    assert join_containers(labels, xyz, 0.01, 0.08, 0.5, reference=reference) is labels
+    assert join_containers(labels, xyz, 0.01, (0.08, 1.25, 0.5), reference=reference) is labels
 
 
 def test_depth_zero_joins_nothing():
     labels, xyz = _mug()
-    assert join_containers(labels, xyz, 0.01, 0.0, 0.9) is labels
+    assert join_containers(labels, xyz, 0.01, (0.0, 1.25, 0.9)) is labels
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
@@ -79,9 +88,10 @@ def test_the_scan_finds_the_reference_links_and_joins(seed):
     xyz = rng.normal(0, 0.01, (40, 50, 3)).astype(np.float32)
     xyz[..., 2] += 1.0 + 0.03 * labels
     xyz[rng.random((40, 50)) < 0.05] = np.nan
-    gap, depth = np.float32(0.01), np.float32(0.08)
-    fast = _compiled_links(labels, xyz, gap, depth, int(labels.max()))
-    slow = rim_links_reference(labels, xyz, gap, depth, int(labels.max()))
+    xyz[:, 0] = np.nan  # labelled pixels without a point at a region's first column
+    gap = np.float32(0.01)
+    fast = _compiled_links(labels, xyz, gap, int(labels.max()))
+    slow = rim_links_reference(labels, xyz, gap, int(labels.max()))
     assert fast[0].size > 20
 
     def key(links):
@@ -89,12 +99,14 @@ def test_the_scan_finds_the_reference_links_and_joins(seed):
 
     assert key(fast) == key(slow)
     np.testing.assert_array_equal(fast[3], slow[3])
-    np.testing.assert_array_equal(fast[4], slow[4])
-    for share in (0.3, 0.6, 0.9):
+    joined = 0
+    for options in ((0.08, 1.25, 0.3), (0.08, 1.25, 0.6), (0.2, 0.5, 0.9), (0.05, 3.0, 0.5)):
+        fast_labels = join_containers(labels, xyz, 0.01, options)
         np.testing.assert_array_equal(
-            join_containers(labels, xyz, 0.01, 0.08, share),
-            join_containers(labels, xyz, 0.01, 0.08, share, reference=True),
+            fast_labels, join_containers(labels, xyz, 0.01, options, reference=True)
         )
+        joined += fast_labels is not labels
+    assert joined >= 1
 
 
 def test_the_scan_makes_more_room_when_the_links_overflow(monkeypatch):
@@ -102,9 +114,10 @@ def test_the_scan_makes_more_room_when_the_links_overflow(monkeypatch):
 
     labels, xyz = _mug()
     monkeypatch.setattr(_containers, "LINK_ROOM", 4)
-    far, near, within, _, _ = _compiled_links(labels, xyz, np.float32(0.01), np.float32(0.08), 2)
+    far, near, step, extents = _compiled_links(labels, xyz, np.float32(0.01), 2)
     assert far.size == 30 and set(far.tolist()) == {1} and set(near.tolist()) == {2}
-    assert within.all()
+    np.testing.assert_allclose(step, 0.05, atol=1e-6)
+    np.testing.assert_array_equal(extents[1:, :2], [[15, 44], [10, 49]])
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -129,6 +142,7 @@ def test_segment_convex_with_the_join_equals_the_reference(seed):
     [
         ({"container_depth": -0.1}, r"container_depth must be a distance ≥ 0 in metres"),
         ({"container_depth": float("nan")}, r"container_depth must be a distance ≥ 0"),
+        ({"container_width": 0.0}, r"container_width must be a positive multiple"),
         ({"container_share": 0.0}, r"container_share must be a share in \(0, 1\]"),
         ({"container_share": 1.5}, r"container_share must be a share in \(0, 1\]"),
     ],

@@ -30,6 +30,7 @@ CONVEXITY_OPTIONS = (
     "crease_width",
     "merge_share",
     "container_depth",
+    "container_width",
     "container_share",
     "max_planes",
     "min_area",

@@ -1,7 +1,7 @@
 """Compiled kernel of the container join (private; see `_containers`).
 
-`rim_links` lists every grid link across which one region lies behind another, and each
-region's column extent, in one raster pass. Its numpy reference is
+`rim_links` lists every grid link across which one region lies behind another, with each
+region's column and x extents, in one raster pass. Its numpy reference is
 `_containers.rim_links_reference` (tested equal). No ``fastmath``.
 """
 
@@ -21,11 +21,10 @@ def _step(
     i: int,
     j: int,
     gap: np.float32,
-    depth: np.float32,
     n: int,
     out_far: np.ndarray,
     out_near: np.ndarray,
-    out_within: np.ndarray,
+    out_step: np.ndarray,
 ) -> int:
     """Record link (i, j) when its two regions differ and lie over ``gap`` apart in depth."""
     a, b = labels[i], labels[j]
@@ -39,36 +38,45 @@ def _step(
             out_far[n], out_near[n] = b, a
         else:
             out_far[n], out_near[n] = a, b
-        out_within[n] = abs(dz) <= depth
+        out_step[n] = abs(dz)
     return n + 1
 
 
-@kernel("i4[::1], f4[:, ::1], i8, f4, f4, i4[::1], i4[::1], b1[::1], i4[::1], i4[::1]")
+@kernel()
+def _extend(extents: np.ndarray, a: int, c: int, x: np.float32) -> None:
+    """Widen region a's (first column, last column) and (least x, greatest x)."""
+    extents[a, 0] = min(extents[a, 0], c)
+    extents[a, 1] = max(extents[a, 1], c)
+    if x < extents[a, 2]:  # False for NaN: only points count
+        extents[a, 2] = x
+    if x > extents[a, 3]:
+        extents[a, 3] = x
+
+
+@kernel("i4[::1], f4[:, ::1], i8, f4, i4[::1], i4[::1], f4[::1], f4[:, ::1]")
 def rim_links(
     labels: np.ndarray,
     xyz: np.ndarray,
     width: int,
     gap: np.float32,
-    depth: np.float32,
     out_far: np.ndarray,
     out_near: np.ndarray,
-    out_within: np.ndarray,
-    col_min: np.ndarray,
-    col_max: np.ndarray,
+    out_step: np.ndarray,
+    extents: np.ndarray,
 ) -> int:
-    """Write the (far, near, within) region pairs of every step link; return how many.
+    """Write the (far, near, step) of every step link; return how many.
 
     ``labels`` (H * W,) int32 regions 1..R, 0 = none; ``xyz`` (H * W, 3) float32 points,
-    metres (z: depth).
-    A *step link* joins a pixel to its right or lower neighbour of another region, their
-    depths more than ``gap`` apart: ``far`` is the region behind, ``near`` the one in front,
-    ``within`` whether the step is at most ``depth``. Only the first ``out_far.size`` are
-    written (call again with more room when the count is larger). ``col_min`` / ``col_max``
-    (R + 1,) int32 receive each region's first and last column (``width`` and −1 when
-    absent).
+    metres (z: depth). A *step link* joins a pixel to its right or lower neighbour of
+    another region, their depths more than ``gap`` apart: ``far`` is the region behind,
+    ``near`` the one in front, ``step`` the depth between them, metres. Only the first
+    ``out_far.size`` are written (call again with more room when the count is larger).
+    ``extents`` (R + 1, 4) float32 receives each region's first and last column and the
+    least and greatest x of its points, metres (``width``, −1, +inf, −inf when absent).
     """
-    for k in range(col_min.size):
-        col_min[k], col_max[k] = width, -1
+    for k in range(extents.shape[0]):
+        extents[k, 0], extents[k, 1] = width, -1
+        extents[k, 2], extents[k, 3] = np.inf, -np.inf
     height = labels.size // width
     n = 0
     for r in range(height):
@@ -77,10 +85,9 @@ def rim_links(
             a = labels[i]
             if a == 0:
                 continue
-            col_min[a] = min(col_min[a], c)
-            col_max[a] = max(col_max[a], c)
+            _extend(extents, a, c, xyz[i, 0])
             if c + 1 < width:
-                n = _step(labels, xyz, i, i + 1, gap, depth, n, out_far, out_near, out_within)
+                n = _step(labels, xyz, i, i + 1, gap, n, out_far, out_near, out_step)
             if r + 1 < height:
-                n = _step(labels, xyz, i, i + width, gap, depth, n, out_far, out_near, out_within)
+                n = _step(labels, xyz, i, i + width, gap, n, out_far, out_near, out_step)
     return n

@@ -6,13 +6,15 @@ touching boundary, so neither the creases, the convex join (`_merge`) nor the br
 (`_occlusion`) can join them; the inside also splits at its concave bottom. A region A
 joins the region B when
 
-1. B is what hides A: of all the step links where A lies behind another region (depths
-   more than ``max_gap`` apart), at least ``share`` (and `MIN_LINKS`) lead to B, over a
-   step of at most ``depth`` metres;
-2. A lies within B from side to side: A's columns are inside B's columns (the rim's sides
-   rise either side of the opening).
+1. B is what hides A, from close behind: of all the step links where A lies behind
+   another region (depths more than ``max_gap`` apart), at least ``share`` (and
+   `MIN_LINKS`) lead to B over a step of at most ``depth`` metres and at most ``width``
+   times B's width (its extent in x, metres): an inside lies no deeper behind its rim than
+   the container is wide, seen at a slant;
+2. A lies within B from side to side: A's columns are inside B's, widened by `SIDE_SLACK`
+   of B's columns on either side (the rim's sides rise either side of the opening).
 
-An object standing behind a wider one meets the same two tests; how often that costs an
+An object standing close behind a wider one meets the same tests; how often that costs an
 object is what the clutter benchmark's rule measures before this join is used.
 
 The compiled scan (`_container_kernels.rim_links`) and the numpy reference here
@@ -31,21 +33,23 @@ __all__ = ["MIN_LINKS", "join_containers", "rim_links_reference"]
 
 #: step links from a region to the one hiding it before the pair decides anything
 MIN_LINKS = 5
+#: share of B's columns by which A may reach past B's sides (a rim's side seen a few pixels
+#: narrower than the inside's edge). Fixed, not tuned: set on the desk mug's frames of
+#: ``benchmarks/bench_containers.py``, where insides reach up to a tenth past
+SIDE_SLACK = 0.2
 #: links the compiled scan first makes room for (more, and it runs again with room for all)
 LINK_ROOM = 8192
 
-#: (far, near, within) per step link, then each region's first and last column
-Links = tuple[
-    NDArray[np.int32], NDArray[np.int32], NDArray[np.bool_], NDArray[np.int32], NDArray[np.int32]
-]
+#: (far, near, step) per step link, then (R + 1, 4) float32 extents per region: first and
+#: last column, least and greatest x (metres)
+Links = tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.float32], NDArray[np.float32]]
 
 
 def join_containers(
     labels: NDArray[np.int32],
     xyz: NDArray[np.float32],
     max_gap: float,
-    depth: float,
-    share: float,
+    options: tuple[float, float, float],
     reference: bool = False,
 ) -> NDArray[np.int32]:
     """Join each region seen over another's rim to it (see the module docstring).
@@ -58,10 +62,10 @@ def join_containers(
         The frame's points (NaN = none).
     max_gap : float
         Depths further apart than this, metres, make a step.
-    depth : float
-        The largest step, metres, from a rim to the inside it hides; 0 joins nothing.
-    share : float
-        Share of the steps that hide A which must lead to B within ``depth``.
+    options : (depth, width, share)
+        The largest step from a rim to the inside it hides, metres (0 joins nothing), and
+        as a multiple of the rim's region's width; the share of the steps hiding A that
+        must lead to B within both.
     reference : bool, default False
         Find the links with whole-array numpy instead of the compiled scan.
 
@@ -71,21 +75,28 @@ def join_containers(
         The joined regions under their smallest label, raster order kept (``labels`` itself
         when none join).
     """
+    depth, width, share = options
     n = int(labels.max(initial=0))
     if depth <= 0 or n < 2:
         return labels
     find = rim_links_reference if reference else _compiled_links
-    links = find(labels, xyz, np.float32(max_gap), np.float32(depth), n)
-    pairs = _container_pairs(links, n, share)
+    links = find(labels, xyz, np.float32(max_gap), n)
+    pairs = _container_pairs(links, n, (np.float32(depth), np.float32(width), share))
     return _merge(labels, pairs) if pairs else labels
 
 
-def _container_pairs(links: Links, n: int, share: float) -> list[tuple[int, int]]:
-    """Return the (A, B) pairs of the two tests, from the step links and the column extents."""
-    far, near, within, col_min, col_max = links
+def _container_pairs(
+    links: Links, n: int, options: tuple[np.float32, np.float32, float]
+) -> list[tuple[int, int]]:
+    """Return the (A, B) pairs of the two tests, from the step links and the extents."""
+    far, near, step, extents = links
+    depth, width, share = options
     hidden = np.bincount(far, minlength=n + 1)
-    keys, counts = np.unique(far[within].astype(np.int64) * (n + 1) + near[within],
-                             return_counts=True)  # fmt: skip
+    wide = extents[:, 3] - extents[:, 2]  # float32, metres (−inf for an absent region)
+    within = (step <= depth) & (step <= width * wide[near])
+    keys, counts = np.unique(
+        far[within].astype(np.int64) * (n + 1) + near[within], return_counts=True
+    )
     # per A, the region that hides most of it (ties: the smaller label)
     order = np.lexsort((keys % (n + 1), -counts, keys // (n + 1)))
     keys, counts = keys[order], counts[order]
@@ -94,32 +105,31 @@ def _container_pairs(links: Links, n: int, share: float) -> list[tuple[int, int]
     a, b, top = keys[first] // (n + 1), keys[first] % (n + 1), counts[first]
     good = (top >= MIN_LINKS) & (top >= share * hidden[a])
     a, b = a[good], b[good]
-    inside = (col_min[b] <= col_min[a]) & (col_max[a] <= col_max[b])
+    slack = np.float32(SIDE_SLACK) * (extents[b, 1] - extents[b, 0] + 1)
+    inside = (extents[b, 0] - slack <= extents[a, 0]) & (extents[a, 1] <= extents[b, 1] + slack)
     return [(int(x), int(y)) for x, y in zip(a[inside], b[inside], strict=True)]
 
 
 def _compiled_links(
-    labels: NDArray[np.int32], xyz: NDArray[np.float32], gap: np.float32, depth: np.float32, n: int
+    labels: NDArray[np.int32], xyz: NDArray[np.float32], gap: np.float32, n: int
 ) -> Links:
     flat = np.ascontiguousarray(labels).ravel()
     pts = np.ascontiguousarray(xyz).reshape(-1, 3)
-    col_min, col_max = np.empty(n + 1, np.int32), np.empty(n + 1, np.int32)
+    extents = np.empty((n + 1, 4), np.float32)
     room = LINK_ROOM
     while True:
         far, near = np.empty(room, np.int32), np.empty(room, np.int32)
-        within = np.empty(room, np.bool_)
-        count = rim_links(
-            flat, pts, labels.shape[1], gap, depth, far, near, within, col_min, col_max
-        )
+        step = np.empty(room, np.float32)
+        count = rim_links(flat, pts, labels.shape[1], gap, far, near, step, extents)
         if count <= room:
-            return far[:count], near[:count], within[:count], col_min, col_max
+            return far[:count], near[:count], step[:count], extents
         room = count
 
 
 def rim_links_reference(
-    labels: NDArray[np.int32], xyz: NDArray[np.float32], gap: np.float32, depth: np.float32, n: int
+    labels: NDArray[np.int32], xyz: NDArray[np.float32], gap: np.float32, n: int
 ) -> Links:
-    """`rim_links` by whole-array numpy: ``(far, near, within, col_min, col_max)``.
+    """`rim_links` by whole-array numpy: ``(far, near, step, extents)``.
 
     The links come in another order than the scan's.
     """
@@ -135,16 +145,19 @@ def rim_links_reference(
             step = (here != 0) & (there != 0) & (here != there) & ((dz > gap) | (-dz > gap))
             behind = dz[step] > gap
         a, b = here[step], there[step]
-        found.append((np.where(behind, b, a), np.where(behind, a, b), np.abs(dz[step]) <= depth))
+        found.append((np.where(behind, b, a), np.where(behind, a, b), np.abs(dz[step])))
     rows, cols = np.nonzero(labels)
-    col_min = np.full(n + 1, w, np.int32)
-    col_max = np.full(n + 1, -1, np.int32)
-    np.minimum.at(col_min, labels[rows, cols], cols.astype(np.int32))
-    np.maximum.at(col_max, labels[rows, cols], cols.astype(np.int32))
+    which, x = labels[rows, cols], xyz[rows, cols, 0]
+    extents = np.empty((n + 1, 4), np.float32)
+    extents[:] = (w, -1, np.inf, -np.inf)
+    np.minimum.at(extents[:, 0], which, cols.astype(np.float32))
+    np.maximum.at(extents[:, 1], which, cols.astype(np.float32))
+    seen = np.isfinite(x)  # only points count for the width
+    np.minimum.at(extents[:, 2], which[seen], x[seen])
+    np.maximum.at(extents[:, 3], which[seen], x[seen])
     return (
         np.concatenate([f[0] for f in found]).astype(np.int32),
         np.concatenate([f[1] for f in found]).astype(np.int32),
-        np.concatenate([f[2] for f in found]),
-        col_min,
-        col_max,
+        np.concatenate([f[2] for f in found]).astype(np.float32),
+        extents,
     )

@@ -165,6 +165,7 @@ def segment_convex_reference(
     crease_width: int = 0,
     merge_share: float = 0.0,
     container_depth: float = 0.0,
+    container_width: float = 1.25,
     container_share: float = 0.9,
 ) -> np.ndarray:
     """(H, W) int32 regions of checked inputs, as `segment_convex` gives them."""
@@ -191,4 +192,5 @@ def segment_convex_reference(
         finished, pts, normals, has, crease_reach, min_bridges, reference=True,
         angle=bridge_angle, in_front=bridge_gap,
     )  # fmt: skip
-    return join_containers(bridged, pts, max_gap, container_depth, container_share, reference=True)
+    containers = (container_depth, container_width, container_share)
+    return join_containers(bridged, pts, max_gap, containers, reference=True)

@@ -24,7 +24,7 @@ grid, where the pixel neighbourhoods are the patches and no supervoxels are need
 6. Regions that continue one surface behind an occluder are joined (``min_bridges``;
    `_occlusion`).
 7. A region seen over another's rim (a container's inside behind its near rim) joins it
-   (``container_depth``, ``container_share``; `_containers`).
+   (``container_depth``, ``container_width``, ``container_share``; `_containers`).
 
 A plain numpy reference (`_convexity_reference`) gives the same labels pixel for pixel.
 """
@@ -68,6 +68,7 @@ def segment_convex(
     crease_width: int = 1,
     merge_share: float = 0.65,
     container_depth: float = 0.0,
+    container_width: float = 1.25,
     container_share: float = 0.9,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
@@ -116,9 +117,11 @@ def segment_convex(
         convex edges (`_merge.join_convex_neighbours`); 0 joins nothing.
     container_depth : float, default 0.0
         A region A lying behind a region B, across steps of at most this depth, metres,
-        joins B when B hides ``container_share`` of what hides A and A lies within B's
-        columns: a mug's inside seen over its near rim (`_containers.join_containers`);
-        0 joins nothing.
+        and at most ``container_width`` times B's width, joins B when B hides
+        ``container_share`` of what hides A that way and A lies within B's columns: a mug's
+        inside seen over its near rim (`_containers.join_containers`); 0 joins nothing.
+    container_width : float, default 1.25
+        The largest step from B to A as a multiple of B's width (x extent), > 0.
     container_share : float, default 0.9
         The share, in (0, 1], of the steps behind which A lies that must lead to B.
 
@@ -160,7 +163,7 @@ def segment_convex(
     settings = _settings(
         max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed,
         grow_iterations, min_size, min_bridges, bridge_angle, bridge_gap, crease_width,
-        merge_share, container_depth, container_share,
+        merge_share, container_depth, container_width, container_share,
     )  # fmt: skip
     return _segment_checked(points, mask, *settings)
 
@@ -217,6 +220,7 @@ _SETTINGS = (
     "crease_width",
     "merge_share",
     "container_depth",
+    "container_width",
     "container_share",
 )
 
@@ -236,9 +240,10 @@ def _settings(
     crease_width: int,
     merge_share: float,
     container_depth: float,
+    container_width: float,
     container_share: float,
 ) -> tuple[
-    float, int, int, float, float, int, int, int, int, float, float, int, float, float, float
+    float, int, int, float, float, int, int, int, int, float, float, int, float, float, float, float
 ]:
     """Check the options; return them in the order of `_segment_checked` (after the mask)."""
     if grow_iterations is None:
@@ -248,18 +253,20 @@ def _settings(
     )
     bridges = _check_bridges(min_bridges, bridge_angle, bridge_gap)
     regions = _check_region_stages(crease_width, merge_share)
-    containers = _check_containers(container_depth, container_share)
+    containers = _check_containers(container_depth, container_width, container_share)
     return (*opts, _check_count("min_size", min_size), *bridges, *regions, *containers)
 
 
-def _check_containers(depth: float, share: float) -> tuple[float, float]:
+def _check_containers(depth: float, width: float, share: float) -> tuple[float, float, float]:
     if not np.isfinite(depth) or depth < 0:
         raise InputError(
             f"container_depth must be a distance ≥ 0 in metres (0: off); got {depth!r}"
         )
+    if not np.isfinite(width) or width <= 0:
+        raise InputError(f"container_width must be a positive multiple; got {width!r}")
     if not 0 < share <= 1:
         raise InputError(f"container_share must be a share in (0, 1]; got {share!r}")
-    return float(depth), float(share)
+    return float(depth), float(width), float(share)
 
 
 def _check_bridges(count: int, angle: float, gap: float) -> tuple[int, float, float]:
@@ -335,6 +342,7 @@ def _segment_checked(
     crease_width: int = 0,
     merge_share: float = 0.0,
     container_depth: float = 0.0,
+    container_width: float = 1.25,
     container_share: float = 0.9,
     buffers: ConvexityBuffers | None = None,
     out: NDArray[np.int32] | None = None,
@@ -368,7 +376,7 @@ def _segment_checked(
     found = _segment_crop(
         crop, mask is not None, max_gap, step, reach, angle, crease_gap, min_seed,
         iterations, min_size, (min_bridges, bridge_angle, bridge_gap),
-        (crease_width, merge_share, container_depth, container_share),
+        (crease_width, merge_share), (container_depth, container_width, container_share),
     )  # fmt: skip
     if out is not None:  # a new array is zero already
         labels[:r0] = 0
@@ -391,12 +399,13 @@ def _segment_crop(
     iterations: int,
     min_size: int,
     bridges: tuple[int, float, float],
-    regions: tuple[int, float, float, float],
+    regions: tuple[int, float],
+    containers: tuple[float, float, float],
 ) -> NDArray[np.int32]:
     """Label one crop's points into convexity regions (its arrays are written in place).
 
     ``bridges``: ``(min_bridges, bridge_angle, bridge_gap)``; ``regions``: ``(crease_width,
-    merge_share, container_depth, container_share)``.
+    merge_share)``; ``containers``: ``(container_depth, container_width, container_share)``.
     """
     points = crop.points
     h, w = points.shape[:2]
@@ -442,4 +451,4 @@ def _segment_crop(
         labels, points, normals_grid, has_normal, reach, min_bridges,
         angle=bridge_angle, in_front=bridge_gap,
     )  # fmt: skip
-    return join_containers(labels, points, max_gap, regions[2], regions[3])
+    return join_containers(labels, points, max_gap, containers)
