@@ -64,11 +64,11 @@ SELECTION RULE (this version written and committed on 2026-12-20 before any run 
   2026-12-15 beyond that study, but its boxes/cylinders test frames and odd learn frames were
   report frames of the earlier rule below, whose figures were published.
 
-CONTAINER RULE (``--containers``; written and committed on 2026-12-20 before any run of it): a
-sixth convexity stage, the container join (``container_depth`` × ``container_width`` ×
-``container_share``, `CONTAINER_GRID`, off first), added after the rule above had run. (A
-first version of this rule, with a two-option join, was committed and never run: the join
-changed before any run.)
+CONTAINER RULE, second version (``--containers``; written and committed on 2026-12-20 before
+any run of it): a sixth convexity stage, the container join (``container_depth`` ×
+``container_width`` × ``container_share`` × ``container_rim``, `CONTAINER_GRID`, off first),
+added after the rule above had run; `segment_convex` gets the dominant support plane
+(``support``), as `rgbd_rbf.segment` passes it.
 - The same two rotations. Stages 1–5 and LCCP's parameters of each rotation are those the
   rule's run of 2026-12-20 chose, read from ``benchmarks/bench_clutter.json``: the join runs
   after every earlier stage and the rule ran those stages with it at its package default
@@ -81,11 +81,20 @@ changed before any run.)
   of every stage: most tuning objects at IoU ≥ 0.8, then the higher mean best IoU, then the
   earlier point.
 - The package default becomes rotation 1's choice (off stays the default when it chooses
-  off); the report side of each rotation (seen by the run above: only the join's effect is
-  new) gives, per scene kind, the depth gap, convexity without the join (the previous
-  default of that rotation), convexity with the rotation's choice, and PCL LCCP with the
-  recorded parameters, rerun. Written to ``benchmarks/bench_clutter.json`` under
-  ``containers``; nothing else in that file changes.
+  off); the report side of each rotation gives, per scene kind, the depth gap, convexity
+  without the join (the previous default of that rotation), convexity with the rotation's
+  choice, and PCL LCCP with the recorded parameters, rerun. Written to
+  ``benchmarks/bench_clutter.json`` under ``containers``; nothing else in that file changes.
+- What was seen before: the first version of this rule (the join without the rim test,
+  `CONTAINER_GRID` without ``container_rim``; a version before it, never run) ran on
+  2026-12-20 and chose off on both rotations: every grid point lost boxes and stacked boxes
+  on the tuning side (rotation 1: boxes 20 → 15–18, stacked 10 → 5–8; rotation 2: boxes 54
+  → 44–52, stacked 10 → 5–6). The rim test (the far rim level with the near rim) was then
+  designed on the desk mug's frames of ``benchmarks/bench_containers.py`` (there the mug's
+  handle, seen behind a can, tops out 3.6 cm below the can's rim, the insides within
+  0.5 cm of their mug's) without looking at any mOSD frame;
+  but those per-kind counts of both halves were seen, and each half is the other
+  rotation's report side.
 
 Earlier rule (2026-12-15, kept for the record): tuning on the 23 even learn frames, report on
 the 50 others; ``min_area`` 0.04, ``normal_step`` 4, ``crease_reach`` 8, ``crease_angle``
@@ -169,8 +178,10 @@ BRIDGE_GRID = [{"min_bridges": 0}] + [
 ]
 #: stage 6 (``--containers``): the container join, off first
 CONTAINER_GRID = [{"container_depth": 0.0}] + [
-    {"container_depth": d, "container_width": w, "container_share": s}
-    for d, w, s in itertools.product((0.08, 0.12, 0.2), (1.0, 1.25, 1.5), (0.9, 0.7))
+    {"container_depth": d, "container_width": w, "container_share": s, "container_rim": r}
+    for d, w, s, r in itertools.product(
+        (0.08, 0.12, 0.2), (1.0, 1.25, 1.5), (0.9, 0.7), (0.01, 0.02)
+    )
 ]
 SUPPORT_KEYS = ("min_area", "enclosed", "neck")
 #: PCL LCCP: (voxel, seed, colour, spatial, normal importance, concavity tolerance (deg),
@@ -277,7 +288,10 @@ def _split(options: dict) -> tuple[dict, dict]:
 def _convexity(frame, supports, options):
     from rgbd_rbf.segmentation import segment_convex
 
-    return segment_convex(frame.xyz, valid=supports.valid, min_size=MIN_SIZE, **options)
+    support = next((p for p in supports.planes if p.dominant), None)
+    return segment_convex(
+        frame.xyz, valid=supports.valid, support=support, min_size=MIN_SIZE, **options
+    )
 
 
 def _supports(frame, options):

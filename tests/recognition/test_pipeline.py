@@ -157,7 +157,7 @@ def _convex_reference_objects(cloud):
     options = {  # segment_convex's defaults, grow_iterations' made explicit
         k: p.default
         for k, p in inspect.signature(segment_convex).parameters.items()
-        if p.default is not inspect.Parameter.empty and k != "valid"
+        if p.default is not inspect.Parameter.empty and k not in ("valid", "support")
     }
     options["grow_iterations"] = 2 * options["crease_reach"] + 4
     labels = segment_convex_reference(cloud.xyz, valid, **options)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.segmentation import segment_convex
+from rgbd_rbf.segmentation import SupportPlane, segment_convex
 from rgbd_rbf.segmentation._containers import (
     _compiled_links,
     join_containers,
@@ -17,13 +17,21 @@ from rgbd_rbf.segmentation._convexity_reference import segment_convex_reference
 DEFAULTS = {
     k: p.default
     for k, p in inspect.signature(segment_convex).parameters.items()
-    if p.default is not inspect.Parameter.empty and k != "valid"
+    if p.default is not inspect.Parameter.empty and k not in ("valid", "support")
 }
 DEFAULTS["grow_iterations"] = 2 * DEFAULTS["crease_reach"] + 4
 
 
-def _mug(inside_cols=(15, 45), step=0.05, height=50, width=60):
-    """Labels and points: an outside wall (2) at 1 m below an inside (1) ``step`` behind."""
+#: the support: camera y points down, heights are −y + 0.1 (metres)
+PLANE = np.array([0.0, -1.0, 0.0, 0.1], np.float32)
+
+
+def _mug(inside_cols=(15, 45), step=0.05, height=50, width=60, far_rim=0.0):
+    """Labels and points: an outside wall (2) at 1 m below an inside (1) ``step`` behind.
+
+    The inside's top row (the far rim) is level with the wall's top row (the near rim), plus
+    ``far_rim`` metres; its lower rows go down into the container.
+    """
     xyz = np.full((height, width, 3), np.nan, np.float32)
     rows, cols = np.mgrid[0:height, 0:width]
     xyz[..., 0] = (cols - width / 2) * 0.002
@@ -31,15 +39,21 @@ def _mug(inside_cols=(15, 45), step=0.05, height=50, width=60):
     labels = np.zeros((height, width), np.int32)
     labels[10:20, inside_cols[0] : inside_cols[1]] = 1
     labels[20:40, 10:50] = 2
+    rim_y = (20 - height / 2) * 0.002
+    xyz[..., 1] = np.where(labels == 1, rim_y - far_rim + (rows - 10) * 0.002, xyz[..., 1])
     xyz[..., 2] = np.where(labels == 1, 1.0 + step, np.where(labels == 2, 1.0, np.nan))
     xyz[labels == 0] = np.nan
     return labels, xyz
 
 
+def _join(labels, xyz, options, reference=False, plane=PLANE):
+    return join_containers(labels, xyz, 0.01, (*options, 0.01), plane, reference=reference)
+
+
 @pytest.mark.parametrize("reference", [False, True])
 def test_an_inside_over_the_rim_joins_its_outside(reference):
     labels, xyz = _mug()
-    out = join_containers(labels, xyz, 0.01, (0.08, 1.25, 0.9), reference=reference)
+    out = _join(labels, xyz, (0.08, 1.25, 0.9), reference)
     assert out.max() == 1
     assert np.array_equal(out > 0, labels > 0)
 
@@ -53,15 +67,15 @@ def test_an_inside_over_the_rim_joins_its_outside(reference):
 def test_no_join_when_wider_deeper_or_touching(inside_cols, step, depth, reference):
     # the outside spans columns 10-49: the inside may reach 8 columns past either side
     labels, xyz = _mug(inside_cols, step)
-    out = join_containers(labels, xyz, 0.01, (depth, 10.0, 0.9), reference=reference)
+    out = _join(labels, xyz, (depth, 10.0, 0.9), reference)
     assert out is labels
 
 
 @pytest.mark.parametrize("reference", [False, True])
 def test_a_step_deeper_than_the_rim_is_wide_does_not_join(reference):
     labels, xyz = _mug(step=0.05)  # the wall in front is 40 px × 2 mm = 7.8 cm wide
-    assert join_containers(labels, xyz, 0.01, (1.0, 0.5, 0.9), reference=reference) is labels
-    out = join_containers(labels, xyz, 0.01, (1.0, 0.7, 0.9), reference=reference)
+    assert _join(labels, xyz, (1.0, 0.5, 0.9), reference) is labels
+    out = _join(labels, xyz, (1.0, 0.7, 0.9), reference)
     assert out.max() == 1
 
 
@@ -69,15 +83,24 @@ def test_a_step_deeper_than_the_rim_is_wide_does_not_join(reference):
 def test_an_inside_hidden_by_two_regions_in_halves_stays_apart(reference):
     labels, xyz = _mug()
     labels[20:40, 30:50] = 3  # the wall in front is two regions, each hiding half the inside
-    out = join_containers(labels, xyz, 0.01, (0.08, 1.25, 0.9), reference=reference)
+    out = _join(labels, xyz, (0.08, 1.25, 0.9), reference)
     assert out is labels
     # at share 0.5 neither hides enough columns of it: the inside is wider than each
-    assert join_containers(labels, xyz, 0.01, (0.08, 1.25, 0.5), reference=reference) is labels
+    assert _join(labels, xyz, (0.08, 1.25, 0.5), reference) is labels
 
 
-def test_depth_zero_joins_nothing():
+def test_depth_zero_or_no_support_joins_nothing():
     labels, xyz = _mug()
-    assert join_containers(labels, xyz, 0.01, (0.0, 1.25, 0.9)) is labels
+    assert _join(labels, xyz, (0.0, 1.25, 0.9)) is labels
+    assert _join(labels, xyz, (0.08, 1.25, 0.9), plane=None) is labels
+
+
+@pytest.mark.parametrize("reference", [False, True])
+def test_a_far_rim_higher_or_lower_than_the_near_rim_does_not_join(reference):
+    for far_rim, joined in ((0.0, True), (0.008, True), (0.02, False), (-0.02, False)):
+        labels, xyz = _mug(far_rim=far_rim)
+        out = _join(labels, xyz, (0.08, 1.25, 0.9), reference)
+        assert (out is not labels) == joined, far_rim
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
@@ -90,20 +113,23 @@ def test_the_scan_finds_the_reference_links_and_joins(seed):
     xyz[rng.random((40, 50)) < 0.05] = np.nan
     xyz[:, 0] = np.nan  # labelled pixels without a point at a region's first column
     gap = np.float32(0.01)
-    fast = _compiled_links(labels, xyz, gap, int(labels.max()))
-    slow = rim_links_reference(labels, xyz, gap, int(labels.max()))
+    plane = np.array([0.1, -0.9, -0.3, 1.0], np.float32)
+    plane[:3] /= np.linalg.norm(plane[:3])
+    fast = _compiled_links(labels, xyz, gap, plane, int(labels.max()))
+    slow = rim_links_reference(labels, xyz, gap, plane, int(labels.max()))
     assert fast[0].size > 20
 
     def key(links):
-        return sorted(zip(links[0].tolist(), links[1].tolist(), links[2].tolist(), strict=True))
+        return sorted(zip(*(column.tolist() for column in links[:4]), strict=True))
 
     assert key(fast) == key(slow)
-    np.testing.assert_array_equal(fast[3], slow[3])
+    np.testing.assert_array_equal(fast[4], slow[4])
     joined = 0
-    for options in ((0.08, 1.25, 0.3), (0.08, 1.25, 0.6), (0.2, 0.5, 0.9), (0.05, 3.0, 0.5)):
-        fast_labels = join_containers(labels, xyz, 0.01, options)
+    for options in ((0.08, 1.25, 0.3, 0.05), (0.08, 1.25, 0.6, 0.02), (0.2, 0.5, 0.9, 0.1),
+                    (0.05, 3.0, 0.5, 0.5), (0.2, 3.0, 0.3, 1.0)):  # fmt: skip
+        fast_labels = join_containers(labels, xyz, 0.01, options, plane)
         np.testing.assert_array_equal(
-            fast_labels, join_containers(labels, xyz, 0.01, options, reference=True)
+            fast_labels, join_containers(labels, xyz, 0.01, options, plane, reference=True)
         )
         joined += fast_labels is not labels
     assert joined >= 1
@@ -114,10 +140,12 @@ def test_the_scan_makes_more_room_when_the_links_overflow(monkeypatch):
 
     labels, xyz = _mug()
     monkeypatch.setattr(_containers, "LINK_ROOM", 4)
-    far, near, step, extents = _compiled_links(labels, xyz, np.float32(0.01), 2)
+    far, near, step, rim, extents = _compiled_links(labels, xyz, np.float32(0.01), PLANE, 2)
     assert far.size == 30 and set(far.tolist()) == {1} and set(near.tolist()) == {2}
     np.testing.assert_allclose(step, 0.05, atol=1e-6)
+    np.testing.assert_allclose(rim, 0.11, atol=1e-6)  # the wall's top row, 11 cm up
     np.testing.assert_array_equal(extents[1:, :2], [[15, 44], [10, 49]])
+    np.testing.assert_allclose(extents[1:, 4], [0.11, 0.11], atol=1e-6)
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -127,14 +155,15 @@ def test_segment_convex_with_the_join_equals_the_reference(seed):
     xyz = np.where(np.isfinite(xyz), xyz, np.float32(1.3))  # a wall far behind
     xyz[..., 2] += rng.normal(0, 0.0005, xyz.shape[:2]).astype(np.float32)
     options = dict(min_size=5, normal_step=3, crease_reach=5, grow_iterations=8, min_seed=5,
-                   container_depth=0.08, container_share=0.9)  # fmt: skip
+                   container_depth=0.08, container_share=0.9, container_rim=0.02)  # fmt: skip
     ok = np.isfinite(xyz).all(axis=2)
-    labels = segment_convex(xyz, **options)
-    np.testing.assert_array_equal(
-        labels, segment_convex_reference(xyz, ok, **{**DEFAULTS, **options})
-    )
-    off = segment_convex(xyz, **{**options, "container_depth": 0.0})
+    support = SupportPlane(PLANE[:3].astype(np.float64), 0.1, np.zeros(ok.shape, bool), 0.0, True)
+    labels = segment_convex(xyz, support=support, **options)
+    full = {**DEFAULTS, **options}
+    np.testing.assert_array_equal(labels, segment_convex_reference(xyz, ok, **full, plane=PLANE))
+    off = segment_convex(xyz, support=support, **{**options, "container_depth": 0.0})
     assert labels.max() < off.max()
+    np.testing.assert_array_equal(segment_convex(xyz, **options), off)  # no support: no join
 
 
 @pytest.mark.parametrize(
@@ -145,8 +174,15 @@ def test_segment_convex_with_the_join_equals_the_reference(seed):
         ({"container_width": 0.0}, r"container_width must be a positive multiple"),
         ({"container_share": 0.0}, r"container_share must be a share in \(0, 1\]"),
         ({"container_share": 1.5}, r"container_share must be a share in \(0, 1\]"),
+        ({"container_rim": -0.01}, r"container_rim must be a height ≥ 0 in metres"),
     ],
 )
 def test_bad_container_options_are_refused(options, match):
     with pytest.raises(InputError, match=match):
         segment_convex(np.zeros((4, 5, 3), np.float32), **options)
+
+
+def test_a_support_without_a_finite_normal_is_refused():
+    bad = SupportPlane(np.array([0.0, np.nan, 0.0]), 0.1, np.zeros((4, 5), bool), 0.0, True)
+    with pytest.raises(InputError, match=r"support must be a plane with a finite \(3,\) normal"):
+        segment_convex(np.zeros((4, 5, 3), np.float32), support=bad)

@@ -18,7 +18,7 @@ from rgbd_rbf.segmentation._merge import (
 DEFAULTS = {  # the public defaults, with grow_iterations' default made explicit
     k: p.default
     for k, p in inspect.signature(segment_convex).parameters.items()
-    if p.default is not inspect.Parameter.empty and k != "valid"
+    if p.default is not inspect.Parameter.empty and k not in ("valid", "support")
 }
 DEFAULTS["grow_iterations"] = 2 * DEFAULTS["crease_reach"] + 4
 

@@ -141,7 +141,7 @@ def _reference(xyz, valid, **options):
     defaults = {
         k: p.default
         for k, p in inspect.signature(segment_convex).parameters.items()
-        if p.default is not inspect.Parameter.empty and k != "valid"
+        if p.default is not inspect.Parameter.empty and k not in ("valid", "support")
     }
     merged = {**defaults, **options}
     merged.setdefault("grow_iterations", None)

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from rgbd_rbf.recognition._segment_options import supports
+from rgbd_rbf.recognition._segment_options import dominant, supports
 
 __all__ = ["FrameScratch"]
 
@@ -57,7 +57,7 @@ class FrameScratch:
         found, opts = supports(xyz, options, previous_plane)
         t1 = perf_counter()
         labels = self.segmentation.labels
-        self._convex_segmenter(opts)(xyz, found.valid, labels)
+        self._convex_segmenter(opts)(xyz, found.valid, labels, dominant(found.planes))
         flat = labels.ravel()
         # the regions' pixels counting-sorted straight into the kept buffer (labels are
         # 0..R from segment_convex: no check, no int64 copy, no frame-sized order per frame)

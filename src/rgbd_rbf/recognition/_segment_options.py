@@ -32,6 +32,7 @@ CONVEXITY_OPTIONS = (
     "container_depth",
     "container_width",
     "container_share",
+    "container_rim",
     "max_planes",
     "min_area",
     "max_tilt",
@@ -95,7 +96,13 @@ def segment_convex_mode(
 
     opts = dict(options)
     found, opts = supports(xyz, opts, opts.pop("previous_plane", None))
-    return segment_convex(xyz, valid=found.valid, **opts), found.planes
+    labels = segment_convex(xyz, valid=found.valid, support=dominant(found.planes), **opts)
+    return labels, found.planes
+
+
+def dominant(planes: tuple[Any, ...]) -> Any:
+    """Return the dominant support plane (the one objects stand on), or None."""
+    return next((p for p in planes if p.dominant), None)
 
 
 def removed_planes(planes: tuple[Any, ...]) -> np.ndarray | None:

@@ -1,7 +1,8 @@
 """Compiled kernel of the container join (private; see `_containers`).
 
-`rim_links` lists every grid link across which one region lies behind another, with each
-region's column and x extents, in one raster pass. Its numpy reference is
+`rim_links` lists every grid link across which one region lies behind another (with the
+height of the near pixel above the support), and each region's column and x extents and
+its highest point, in one raster pass. Its numpy reference is
 `_containers.rim_links_reference` (tested equal). No ``fastmath``.
 """
 
@@ -21,10 +22,12 @@ def _step(
     i: int,
     j: int,
     gap: np.float32,
+    plane: np.ndarray,
     n: int,
     out_far: np.ndarray,
     out_near: np.ndarray,
     out_step: np.ndarray,
+    out_rim: np.ndarray,
 ) -> int:
     """Record link (i, j) when its two regions differ and lie over ``gap`` apart in depth."""
     a, b = labels[i], labels[j]
@@ -34,49 +37,61 @@ def _step(
     if not (dz > gap or -dz > gap):  # NaN-safe: no point, no step
         return n
     if n < out_far.size:
-        if dz > gap:  # j lies behind i
-            out_far[n], out_near[n] = b, a
-        else:
-            out_far[n], out_near[n] = a, b
+        near = i if dz > gap else j  # j lies behind i, or i behind j
+        out_far[n], out_near[n] = (b, a) if dz > gap else (a, b)
         out_step[n] = abs(dz)
+        out_rim[n] = _height(xyz, near, plane)
     return n + 1
 
 
 @kernel()
-def _extend(extents: np.ndarray, a: int, c: int, x: np.float32) -> None:
-    """Widen region a's (first column, last column) and (least x, greatest x)."""
+def _height(xyz: np.ndarray, i: int, plane: np.ndarray) -> np.float32:
+    """Height of point i above the plane (normal, offset), float32 in a fixed order."""
+    h: np.float32 = (plane[0] * xyz[i, 0] + plane[1] * xyz[i, 1] + plane[2] * xyz[i, 2]) + plane[3]
+    return h
+
+
+@kernel()
+def _extend(extents: np.ndarray, a: int, c: int, x: np.float32, h: np.float32) -> None:
+    """Widen region a's columns, its x (least, greatest) and its greatest height."""
     extents[a, 0] = min(extents[a, 0], c)
     extents[a, 1] = max(extents[a, 1], c)
     if x < extents[a, 2]:  # False for NaN: only points count
         extents[a, 2] = x
     if x > extents[a, 3]:
         extents[a, 3] = x
+    if h > extents[a, 4]:
+        extents[a, 4] = h
 
 
-@kernel("i4[::1], f4[:, ::1], i8, f4, i4[::1], i4[::1], f4[::1], f4[:, ::1]")
+@kernel("i4[::1], f4[:, ::1], i8, f4, f4[::1], i4[::1], i4[::1], f4[::1], f4[::1], f4[:, ::1]")
 def rim_links(
     labels: np.ndarray,
     xyz: np.ndarray,
     width: int,
     gap: np.float32,
+    plane: np.ndarray,
     out_far: np.ndarray,
     out_near: np.ndarray,
     out_step: np.ndarray,
+    out_rim: np.ndarray,
     extents: np.ndarray,
 ) -> int:
-    """Write the (far, near, step) of every step link; return how many.
+    """Write the (far, near, step, rim) of every step link; return how many.
 
     ``labels`` (H * W,) int32 regions 1..R, 0 = none; ``xyz`` (H * W, 3) float32 points,
     metres (z: depth). A *step link* joins a pixel to its right or lower neighbour of
     another region, their depths more than ``gap`` apart: ``far`` is the region behind,
-    ``near`` the one in front, ``step`` the depth between them, metres. Only the first
+    ``near`` the one in front, ``step`` the depth between them, ``rim`` the near pixel's
+    height above ``plane`` (4,) float32 (unit normal, offset), metres. Only the first
     ``out_far.size`` are written (call again with more room when the count is larger).
-    ``extents`` (R + 1, 4) float32 receives each region's first and last column and the
-    least and greatest x of its points, metres (``width``, −1, +inf, −inf when absent).
+    ``extents`` (R + 1, 5) float32 receives each region's first and last column, the least
+    and greatest x of its points and its greatest height, metres (``width``, −1, +inf, −inf,
+    −inf when absent).
     """
     for k in range(extents.shape[0]):
         extents[k, 0], extents[k, 1] = width, -1
-        extents[k, 2], extents[k, 3] = np.inf, -np.inf
+        extents[k, 2], extents[k, 3], extents[k, 4] = np.inf, -np.inf, -np.inf
     height = labels.size // width
     n = 0
     for r in range(height):
@@ -85,9 +100,11 @@ def rim_links(
             a = labels[i]
             if a == 0:
                 continue
-            _extend(extents, a, c, xyz[i, 0])
+            _extend(extents, a, c, xyz[i, 0], _height(xyz, i, plane))
             if c + 1 < width:
-                n = _step(labels, xyz, i, i + 1, gap, n, out_far, out_near, out_step)
+                n = _step(labels, xyz, i, i + 1, gap, plane, n, out_far, out_near, out_step,
+                          out_rim)  # fmt: skip
             if r + 1 < height:
-                n = _step(labels, xyz, i, i + width, gap, n, out_far, out_near, out_step)
+                n = _step(labels, xyz, i, i + width, gap, plane, n, out_far, out_near, out_step,
+                          out_rim)  # fmt: skip
     return n

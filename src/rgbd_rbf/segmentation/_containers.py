@@ -12,10 +12,13 @@ joins the region B when
    times B's width (its extent in x, metres): an inside lies no deeper behind its rim than
    the container is wide, seen at a slant;
 2. A lies within B from side to side: A's columns are inside B's, widened by `SIDE_SLACK`
-   of B's columns on either side (the rim's sides rise either side of the opening).
+   of B's columns on either side (the rim's sides rise either side of the opening);
+3. the rim is level: A's highest point above the support (the far rim) lies within ``rim``
+   metres of the near rim's height (the median height of B's pixels at those links).
 
-An object standing close behind a wider one meets the same tests; how often that costs an
-object is what the clutter benchmark's rule measures before this join is used.
+An object standing close behind a wider one of the same height meets the same tests; how
+often that costs an object is what the clutter benchmark's rule measures before this join
+is used. Without a support plane there are no heights, and nothing joins.
 
 The compiled scan (`_container_kernels.rim_links`) and the numpy reference here
 (`rim_links_reference`) give the same links (in another order) and hence the same labels.
@@ -40,16 +43,20 @@ SIDE_SLACK = 0.2
 #: links the compiled scan first makes room for (more, and it runs again with room for all)
 LINK_ROOM = 8192
 
-#: (far, near, step) per step link, then (R + 1, 4) float32 extents per region: first and
-#: last column, least and greatest x (metres)
-Links = tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.float32], NDArray[np.float32]]
+#: (far, near, step, rim height) per step link, then (R + 1, 5) float32 extents per region:
+#: first and last column, least and greatest x, greatest height (metres)
+Links = tuple[
+    NDArray[np.int32], NDArray[np.int32], NDArray[np.float32], NDArray[np.float32],
+    NDArray[np.float32],
+]  # fmt: skip
 
 
 def join_containers(
     labels: NDArray[np.int32],
     xyz: NDArray[np.float32],
     max_gap: float,
-    options: tuple[float, float, float],
+    options: tuple[float, float, float, float],
+    plane: NDArray[np.float32] | None,
     reference: bool = False,
 ) -> NDArray[np.int32]:
     """Join each region seen over another's rim to it (see the module docstring).
@@ -62,10 +69,13 @@ def join_containers(
         The frame's points (NaN = none).
     max_gap : float
         Depths further apart than this, metres, make a step.
-    options : (depth, width, share)
+    options : (depth, width, share, rim)
         The largest step from a rim to the inside it hides, metres (0 joins nothing), and
         as a multiple of the rim's region's width; the share of the steps hiding A that
-        must lead to B within both.
+        must lead to B within both; the rim's tolerance, metres.
+    plane : (4,) float32 or None
+        The support: unit normal facing the camera and offset (height = n · p + offset);
+        None joins nothing.
     reference : bool, default False
         Find the links with whole-array numpy instead of the compiled scan.
 
@@ -75,22 +85,23 @@ def join_containers(
         The joined regions under their smallest label, raster order kept (``labels`` itself
         when none join).
     """
-    depth, width, share = options
+    depth, width, share, rim = options
     n = int(labels.max(initial=0))
-    if depth <= 0 or n < 2:
+    if depth <= 0 or n < 2 or plane is None:
         return labels
     find = rim_links_reference if reference else _compiled_links
-    links = find(labels, xyz, np.float32(max_gap), n)
-    pairs = _container_pairs(links, n, (np.float32(depth), np.float32(width), share))
+    links = find(labels, xyz, np.float32(max_gap), plane, n)
+    limits = (np.float32(depth), np.float32(width), share, np.float32(rim))
+    pairs = _container_pairs(links, n, limits)
     return _merge(labels, pairs) if pairs else labels
 
 
 def _container_pairs(
-    links: Links, n: int, options: tuple[np.float32, np.float32, float]
+    links: Links, n: int, options: tuple[np.float32, np.float32, float, np.float32]
 ) -> list[tuple[int, int]]:
-    """Return the (A, B) pairs of the two tests, from the step links and the extents."""
-    far, near, step, extents = links
-    depth, width, share = options
+    """Return the (A, B) pairs of the three tests, from the step links and the extents."""
+    far, near, step, rim, extents = links
+    depth, width, share, level = options
     hidden = np.bincount(far, minlength=n + 1)
     wide = extents[:, 3] - extents[:, 2]  # float32, metres (−inf for an absent region)
     within = (step <= depth) & (step <= width * wide[near])
@@ -107,57 +118,79 @@ def _container_pairs(
     a, b = a[good], b[good]
     slack = np.float32(SIDE_SLACK) * (extents[b, 1] - extents[b, 0] + 1)
     inside = (extents[b, 0] - slack <= extents[a, 0]) & (extents[a, 1] <= extents[b, 1] + slack)
-    return [(int(x), int(y)) for x, y in zip(a[inside], b[inside], strict=True)]
+    pairs = []
+    for x, y in zip(a[inside], b[inside], strict=True):
+        heights = rim[within & (far == x) & (near == y)]
+        if abs(extents[x, 4] - np.median(heights)) <= level:  # the same multiset: any order
+            pairs.append((int(x), int(y)))
+    return pairs
 
 
 def _compiled_links(
-    labels: NDArray[np.int32], xyz: NDArray[np.float32], gap: np.float32, n: int
+    labels: NDArray[np.int32],
+    xyz: NDArray[np.float32],
+    gap: np.float32,
+    plane: NDArray[np.float32],
+    n: int,
 ) -> Links:
     flat = np.ascontiguousarray(labels).ravel()
     pts = np.ascontiguousarray(xyz).reshape(-1, 3)
-    extents = np.empty((n + 1, 4), np.float32)
+    extents = np.empty((n + 1, 5), np.float32)
     room = LINK_ROOM
     while True:
         far, near = np.empty(room, np.int32), np.empty(room, np.int32)
-        step = np.empty(room, np.float32)
-        count = rim_links(flat, pts, labels.shape[1], gap, far, near, step, extents)
+        step, rim = np.empty(room, np.float32), np.empty(room, np.float32)
+        count = rim_links(flat, pts, labels.shape[1], gap, plane, far, near, step, rim, extents)
         if count <= room:
-            return far[:count], near[:count], step[:count], extents
+            return far[:count], near[:count], step[:count], rim[:count], extents
         room = count
 
 
 def rim_links_reference(
-    labels: NDArray[np.int32], xyz: NDArray[np.float32], gap: np.float32, n: int
+    labels: NDArray[np.int32],
+    xyz: NDArray[np.float32],
+    gap: np.float32,
+    plane: NDArray[np.float32],
+    n: int,
 ) -> Links:
-    """`rim_links` by whole-array numpy: ``(far, near, step, extents)``.
+    """`rim_links` by whole-array numpy: ``(far, near, step, rim, extents)``.
 
     The links come in another order than the scan's.
     """
     w = labels.shape[1]
     grid = xyz[..., 2]
+    with np.errstate(invalid="ignore"):  # float32, in the kernel's order
+        height = (plane[0] * xyz[..., 0] + plane[1] * xyz[..., 1] + plane[2] * xyz[..., 2]) + plane[
+            3
+        ]
     found = []
-    for here, there, zh, zt in (
-        (labels[:, :-1], labels[:, 1:], grid[:, :-1], grid[:, 1:]),
-        (labels[:-1], labels[1:], grid[:-1], grid[1:]),
+    for here, there, zh, zt, hh, ht in (
+        (labels[:, :-1], labels[:, 1:], grid[:, :-1], grid[:, 1:], height[:, :-1], height[:, 1:]),
+        (labels[:-1], labels[1:], grid[:-1], grid[1:], height[:-1], height[1:]),
     ):
         dz = zt - zh
         with np.errstate(invalid="ignore"):
             step = (here != 0) & (there != 0) & (here != there) & ((dz > gap) | (-dz > gap))
             behind = dz[step] > gap
         a, b = here[step], there[step]
-        found.append((np.where(behind, b, a), np.where(behind, a, b), np.abs(dz[step])))
+        found.append((
+            np.where(behind, b, a), np.where(behind, a, b), np.abs(dz[step]),
+            np.where(behind, hh[step], ht[step]),
+        ))  # fmt: skip
     rows, cols = np.nonzero(labels)
-    which, x = labels[rows, cols], xyz[rows, cols, 0]
-    extents = np.empty((n + 1, 4), np.float32)
-    extents[:] = (w, -1, np.inf, -np.inf)
+    which, x, h = labels[rows, cols], xyz[rows, cols, 0], height[rows, cols]
+    extents = np.empty((n + 1, 5), np.float32)
+    extents[:] = (w, -1, np.inf, -np.inf, -np.inf)
     np.minimum.at(extents[:, 0], which, cols.astype(np.float32))
     np.maximum.at(extents[:, 1], which, cols.astype(np.float32))
-    seen = np.isfinite(x)  # only points count for the width
+    seen = np.isfinite(x)  # only points count for the width and the height
     np.minimum.at(extents[:, 2], which[seen], x[seen])
     np.maximum.at(extents[:, 3], which[seen], x[seen])
+    np.maximum.at(extents[:, 4], which[seen], h[seen])
     return (
         np.concatenate([f[0] for f in found]).astype(np.int32),
         np.concatenate([f[1] for f in found]).astype(np.int32),
         np.concatenate([f[2] for f in found]).astype(np.float32),
+        np.concatenate([f[3] for f in found]).astype(np.float32),
         extents,
     )

@@ -167,8 +167,13 @@ def segment_convex_reference(
     container_depth: float = 0.0,
     container_width: float = 1.25,
     container_share: float = 0.9,
+    container_rim: float = 0.01,
+    plane: np.ndarray | None = None,
 ) -> np.ndarray:
-    """(H, W) int32 regions of checked inputs, as `segment_convex` gives them."""
+    """(H, W) int32 regions of checked inputs, as `segment_convex` gives them.
+
+    ``plane`` (4,) float32: the support's normal and offset (`segment_convex`'s ``support``).
+    """
     pts = np.asarray(xyz, dtype=np.float32)
     gap2 = np.float32(max_gap) * np.float32(max_gap)
     link = np.float32(crease_gap)
@@ -192,5 +197,5 @@ def segment_convex_reference(
         finished, pts, normals, has, crease_reach, min_bridges, reference=True,
         angle=bridge_angle, in_front=bridge_gap,
     )  # fmt: skip
-    containers = (container_depth, container_width, container_share)
-    return join_containers(bridged, pts, max_gap, containers, reference=True)
+    containers = (container_depth, container_width, container_share, container_rim)
+    return join_containers(bridged, pts, max_gap, containers, plane, reference=True)

@@ -24,7 +24,8 @@ grid, where the pixel neighbourhoods are the patches and no supervoxels are need
 6. Regions that continue one surface behind an occluder are joined (``min_bridges``;
    `_occlusion`).
 7. A region seen over another's rim (a container's inside behind its near rim) joins it
-   (``container_depth``, ``container_width``, ``container_share``; `_containers`).
+   (``container_depth``, ``container_width``, ``container_share``, ``container_rim``;
+   `_containers`), when the support it stands on is given (``support``).
 
 A plain numpy reference (`_convexity_reference`) gives the same labels pixel for pixel.
 """
@@ -43,9 +44,12 @@ from rgbd_rbf.segmentation import _components, _region_kernels
 from rgbd_rbf.segmentation import _convexity_kernels as kernels
 from rgbd_rbf.segmentation._containers import join_containers
 from rgbd_rbf.segmentation._convexity_buffers import ConvexityBuffers, CropArrays, usable_box
+from rgbd_rbf.segmentation._convexity_options import SETTINGS, plane_of
+from rgbd_rbf.segmentation._convexity_options import settings as settings_of
 from rgbd_rbf.segmentation._merge import join_convex_neighbours, widen_creases_into
 from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation.regions import _check_cloud
+from rgbd_rbf.segmentation.supports import SupportPlane
 
 __all__ = ["segment_convex"]
 
@@ -54,6 +58,7 @@ def segment_convex(
     xyz: ArrayLike,
     *,
     valid: ArrayLike | None = None,
+    support: SupportPlane | None = None,
     max_gap: float = 0.01,
     normal_step: int = 4,
     crease_reach: int = 10,
@@ -70,6 +75,7 @@ def segment_convex(
     container_depth: float = 0.0,
     container_width: float = 1.25,
     container_share: float = 0.9,
+    container_rim: float = 0.01,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
 
@@ -79,6 +85,9 @@ def segment_convex(
         Organized points; NaN = no point. Computed in float32.
     valid : (H, W) bool, optional
         Pixels allowed in regions (e.g. off every support plane), combined with finiteness.
+    support : SupportPlane, optional
+        The plane the objects stand on (`remove_support_planes`' dominant one): the
+        container join measures heights above it, and joins nothing without it.
     max_gap : float, default 0.01
         Largest 3-D gap, metres, between grid neighbours of one region.
     normal_step : int, default 4
@@ -124,6 +133,9 @@ def segment_convex(
         The largest step from B to A as a multiple of B's width (x extent), > 0.
     container_share : float, default 0.9
         The share, in (0, 1], of the steps behind which A lies that must lead to B.
+    container_rim : float, default 0.01
+        A's highest point lies within this height, metres, of the near rim's (B's pixels at
+        those steps, their median height above ``support``): the rim is level.
 
     Returns
     -------
@@ -160,12 +172,12 @@ def segment_convex(
     (2, True)
     """
     points, mask = _check_cloud(xyz, valid)
-    settings = _settings(
+    settings = settings_of(
         max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed,
         grow_iterations, min_size, min_bridges, bridge_angle, bridge_gap, crease_width,
-        merge_share, container_depth, container_width, container_share,
+        merge_share, container_depth, container_width, container_share, container_rim,
     )  # fmt: skip
-    return _segment_checked(points, mask, *settings)
+    return _segment_checked(points, mask, *settings, plane=plane_of(support))
 
 
 class ConvexSegmenter:
@@ -193,136 +205,21 @@ class ConvexSegmenter:
         except TypeError as err:
             raise InputError(f"segment_convex options: {err}") from None
         bound.apply_defaults()
-        self.settings = _settings(*(bound.arguments[name] for name in _SETTINGS))
+        self.settings = settings_of(*(bound.arguments[name] for name in SETTINGS))
         self.buffers = ConvexityBuffers(size)
 
     def __call__(
-        self, xyz: ArrayLike, valid: ArrayLike | None, out: NDArray[np.int32]
+        self,
+        xyz: ArrayLike,
+        valid: ArrayLike | None,
+        out: NDArray[np.int32],
+        support: SupportPlane | None = None,
     ) -> NDArray[np.int32]:
         """Label ``xyz`` (H, W, 3) into ``out`` (H, W) int32, as `segment_convex`; return it."""
         points, mask = _check_cloud(xyz, valid)
-        return _segment_checked(points, mask, *self.settings, buffers=self.buffers, out=out)
-
-
-#: the options of `segment_convex` that `_settings` checks, in its order
-_SETTINGS = (
-    "max_gap",
-    "normal_step",
-    "crease_reach",
-    "crease_angle",
-    "crease_gap",
-    "min_seed",
-    "grow_iterations",
-    "min_size",
-    "min_bridges",
-    "bridge_angle",
-    "bridge_gap",
-    "crease_width",
-    "merge_share",
-    "container_depth",
-    "container_width",
-    "container_share",
-)
-
-
-def _settings(
-    max_gap: float,
-    normal_step: int,
-    crease_reach: int,
-    crease_angle: float,
-    crease_gap: float,
-    min_seed: int,
-    grow_iterations: int | None,
-    min_size: int,
-    min_bridges: int,
-    bridge_angle: float,
-    bridge_gap: float,
-    crease_width: int,
-    merge_share: float,
-    container_depth: float,
-    container_width: float,
-    container_share: float,
-) -> tuple[
-    float, int, int, float, float, int, int, int, int, float, float, int, float, float, float, float
-]:
-    """Check the options; return them in the order of `_segment_checked` (after the mask)."""
-    if grow_iterations is None:
-        grow_iterations = 2 * crease_reach + 4
-    opts = _check_convex_options(
-        max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed, grow_iterations
-    )
-    bridges = _check_bridges(min_bridges, bridge_angle, bridge_gap)
-    regions = _check_region_stages(crease_width, merge_share)
-    containers = _check_containers(container_depth, container_width, container_share)
-    return (*opts, _check_count("min_size", min_size), *bridges, *regions, *containers)
-
-
-def _check_containers(depth: float, width: float, share: float) -> tuple[float, float, float]:
-    if not np.isfinite(depth) or depth < 0:
-        raise InputError(
-            f"container_depth must be a distance ≥ 0 in metres (0: off); got {depth!r}"
+        return _segment_checked(
+            points, mask, *self.settings, plane=plane_of(support), buffers=self.buffers, out=out
         )
-    if not np.isfinite(width) or width <= 0:
-        raise InputError(f"container_width must be a positive multiple; got {width!r}")
-    if not 0 < share <= 1:
-        raise InputError(f"container_share must be a share in (0, 1]; got {share!r}")
-    return float(depth), float(width), float(share)
-
-
-def _check_bridges(count: int, angle: float, gap: float) -> tuple[int, float, float]:
-    if int(count) != count or count < 0:
-        raise InputError(f"min_bridges must be an integer ≥ 0; got {count!r}")
-    if not 0 < angle < 90:
-        raise InputError(f"bridge_angle must be in (0, 90) degrees; got {angle!r}")
-    if not np.isfinite(gap) or gap < 0:
-        raise InputError(f"bridge_gap must be a distance ≥ 0 in metres; got {gap!r}")
-    return int(count), float(angle), float(gap)
-
-
-def _check_region_stages(width: int, share: float) -> tuple[int, float]:
-    if int(width) != width or width < 0:
-        raise InputError(f"crease_width must be an integer ≥ 0 (pixels); got {width!r}")
-    if not 0 <= share <= 1:
-        raise InputError(f"merge_share must be a share in [0, 1] (0: off); got {share!r}")
-    return int(width), float(share)
-
-
-def _check_count(name: str, value: int) -> int:
-    if int(value) != value or value < 1:
-        raise InputError(f"{name} must be an integer ≥ 1; got {value!r}")
-    return int(value)
-
-
-def _check_convex_options(
-    max_gap: float,
-    step: int,
-    reach: int,
-    angle: float,
-    crease_gap: float,
-    min_seed: int,
-    iterations: int,
-) -> tuple[float, int, int, float, float, int, int]:
-    for name, dist in (("max_gap", max_gap), ("crease_gap", crease_gap)):
-        if not np.isfinite(dist) or dist <= 0:
-            raise InputError(f"{name} must be a positive distance in metres; got {dist!r}")
-    if int(step) != step or step < 1:
-        raise InputError(f"normal_step must be an integer ≥ 1; got {step!r}")
-    if int(reach) != reach or reach <= step:
-        raise InputError(f"crease_reach must be an integer > normal_step ({step}); got {reach!r}")
-    if not 0 <= angle < 180:
-        raise InputError(f"crease_angle must be in [0, 180) degrees; got {angle!r}")
-    _check_count("min_seed", min_seed)
-    if int(iterations) != iterations or iterations < 0:
-        raise InputError(f"grow_iterations must be an integer ≥ 0; got {iterations!r}")
-    return (
-        float(max_gap),
-        int(step),
-        int(reach),
-        float(angle),
-        float(crease_gap),
-        int(min_seed),
-        int(iterations),
-    )
 
 
 def _segment_checked(
@@ -344,6 +241,8 @@ def _segment_checked(
     container_depth: float = 0.0,
     container_width: float = 1.25,
     container_share: float = 0.9,
+    container_rim: float = 0.01,
+    plane: NDArray[np.float32] | None = None,
     buffers: ConvexityBuffers | None = None,
     out: NDArray[np.int32] | None = None,
 ) -> NDArray[np.int32]:
@@ -376,7 +275,8 @@ def _segment_checked(
     found = _segment_crop(
         crop, mask is not None, max_gap, step, reach, angle, crease_gap, min_seed,
         iterations, min_size, (min_bridges, bridge_angle, bridge_gap),
-        (crease_width, merge_share), (container_depth, container_width, container_share),
+        (crease_width, merge_share),
+        (container_depth, container_width, container_share, container_rim), plane,
     )  # fmt: skip
     if out is not None:  # a new array is zero already
         labels[:r0] = 0
@@ -400,12 +300,14 @@ def _segment_crop(
     min_size: int,
     bridges: tuple[int, float, float],
     regions: tuple[int, float],
-    containers: tuple[float, float, float],
+    containers: tuple[float, float, float, float],
+    plane: NDArray[np.float32] | None,
 ) -> NDArray[np.int32]:
     """Label one crop's points into convexity regions (its arrays are written in place).
 
     ``bridges``: ``(min_bridges, bridge_angle, bridge_gap)``; ``regions``: ``(crease_width,
-    merge_share)``; ``containers``: ``(container_depth, container_width, container_share)``.
+    merge_share)``; ``containers``: ``(container_depth, container_width, container_share,
+    container_rim)``; ``plane`` (4,) float32 the support's normal and offset, or None.
     """
     points = crop.points
     h, w = points.shape[:2]
@@ -451,4 +353,4 @@ def _segment_crop(
         labels, points, normals_grid, has_normal, reach, min_bridges,
         angle=bridge_angle, in_front=bridge_gap,
     )  # fmt: skip
-    return join_containers(labels, points, max_gap, containers)
+    return join_containers(labels, points, max_gap, containers, plane)
