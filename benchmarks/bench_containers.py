@@ -16,7 +16,10 @@ Writes ``benchmarks/bench_containers.json`` and the overlays ``docs/figures/segm
   the 640 × 480 frame), and are counted the same way. The overlays are described in
   ``docs/segmentation.md``.
 
-Nothing here is tuned: it runs the package defaults. It is a benchmark, not a test.
+Nothing here is tuned: it runs the package defaults. It is a benchmark, not a test. Beside
+the defaults it counts the same pieces with the container join on (`JOIN_SHOWN`, an option
+that is off by default: the container rule of ``benchmarks/bench_clutter.py`` left it off),
+and draws the desk overlay with it too (``segment_desk_1_25_join.png``).
 """
 
 from __future__ import annotations
@@ -46,6 +49,14 @@ UW_K = (570.3, 570.3, 319.0, 239.0)
 YCB_K = (1066.778, 1067.487, 312.9869, 241.3109)
 #: the desk frame of the package's demo, drawn as the desk overlay
 DEMO_DESK_FRAME = "desk_1_25"
+#: the container join's options shown beside the defaults: not chosen by any rule (the rule
+#: left the join off); the middle depth and width of the rule's grid, its first share and rim
+JOIN_SHOWN = {
+    "container_depth": 0.12,
+    "container_width": 1.25,
+    "container_share": 0.9,
+    "container_rim": 0.01,
+}
 
 
 def _pieces(labels: np.ndarray, box: tuple[int, int, int, int], valid: np.ndarray) -> int:
@@ -80,7 +91,7 @@ def _overlay(scene, path: Path) -> None:
     small.convert("P", palette=Image.Palette.ADAPTIVE, colors=64).save(path, optimize=True)
 
 
-def _desk(data: Path, figures: Path) -> dict:
+def _desk(data: Path, figures: Path, options: dict, suffix: str) -> dict:
     from rgbd_rbf import segment
 
     folder = data / DESK
@@ -89,18 +100,18 @@ def _desk(data: Path, figures: Path) -> dict:
     counts = {}
     for row in rows:
         frame = _frame(folder / row["depth_file"], folder / row["file"], UW_K, None)
-        scene = segment(frame)
+        scene = segment(frame, **options)
         box = tuple(int(row[k]) for k in ("top", "bottom", "left", "right"))
         valid = np.isfinite(scene.xyz).all(axis=2)
         counts[Path(row["file"]).stem] = _pieces(scene.labels, box, valid)  # type: ignore[arg-type]
         if Path(row["file"]).stem == DEMO_DESK_FRAME:
-            _overlay(scene, figures / "segment_desk_1_25.png")
+            _overlay(scene, figures / f"segment_desk_1_25{suffix}.png")
     one = sum(n == 1 for n in counts.values())
-    print(f"desk_1 mug: one region in {one} of {len(counts)} frames; pieces {counts}")
+    print(f"desk_1 mug {options}: one region in {one} of {len(counts)} frames; pieces {counts}")
     return {"frames": len(counts), "one_region": one, "pieces": counts}
 
 
-def _ycb(data: Path, figures: Path) -> dict:
+def _ycb(data: Path, figures: Path | None, options: dict) -> dict:
     from rgbd_rbf import segment
 
     out = {}
@@ -108,14 +119,15 @@ def _ycb(data: Path, figures: Path) -> dict:
         name = f"{k:06d}"
         frame = _frame(data / YCB / f"{name}-depth.png", data / YCB / f"{name}-color.png",
                        YCB_K, "ycb")  # fmt: skip
-        scene = segment(frame)
+        scene = segment(frame, **options)
         valid = np.isfinite(scene.xyz).all(axis=2)
         pieces = {
             obj: _pieces(scene.labels, box, valid)
             for (frame_name, obj), box in HAND_BOXES.items()
             if frame_name == name
         }
-        _overlay(scene, figures / f"segment_ycb_{name}.png")
+        if figures is not None:
+            _overlay(scene, figures / f"segment_ycb_{name}.png")
         out[name] = {"regions": scene.n_regions, "planes": len(scene.planes), "pieces": pieces}
         print(f"YCB {name}: {scene.n_regions} regions, {len(scene.planes)} supports, {pieces}")
     return out
@@ -128,7 +140,13 @@ def main() -> None:
     parser.add_argument("--json", type=Path, default=JSON_OUT, help="where the figures go")
     args = parser.parse_args()
     args.figures.mkdir(parents=True, exist_ok=True)
-    result = {"desk_mug": _desk(args.data, args.figures), "ycb": _ycb(args.data, args.figures)}
+    result = {
+        "desk_mug": _desk(args.data, args.figures, {}, ""),
+        "ycb": _ycb(args.data, args.figures, {}),
+        "join_shown": JOIN_SHOWN,
+        "desk_mug_join": _desk(args.data, args.figures, JOIN_SHOWN, "_join"),
+        "ycb_join": _ycb(args.data, None, JOIN_SHOWN),
+    }
     args.json.write_text(json.dumps(result, indent=1) + "\n")
     print(f"figures written to {args.json} and {args.figures}")
 

@@ -1063,6 +1063,7 @@ def render_clutter(data: Node) -> str:
         f"{fig(speed['lccp_ms'], 1)} ms on the same points (ours over PCL's, both with our "
         f"supports: {fig(speed['ratio_with_supports'], 2)}×; regions alone: "
         f"{fig(speed['ratio_without_supports'], 2)}×).",
+        *([_container_rule(data["containers"])] if data.get("containers") else []),
     )
 
 
@@ -1084,18 +1085,52 @@ def headline_clutter(data: Node) -> list[Row]:
 
 
 def render_containers(data: Node) -> str:
-    desk = data["desk_mug"]
+    desk, joined = data["desk_mug"], data["desk_mug_join"]
     rows = [
-        [f"YCB {text(frame)}", text(obj), count(n)]
+        [f"YCB {text(frame)}", text(obj), count(n),
+         count(data["ycb_join"][frame.value]["pieces"][obj.value])]
         for frame, entry in data["ycb"].items()
         for obj, n in entry["pieces"].items()
-    ]
+    ]  # fmt: skip
+    shown = ", ".join(f"`{text(k)}` {fig(v, None)}" for k, v in data["join_shown"].items())
     return paragraphs(
         f"The UW desk mug is one region in {count(desk['one_region'])} of "
-        f"{count(desk['frames'])} desk frames with the default segmentation. Regions per "
-        "container or multi-part object on the YCB frames (boxes drawn by hand, see "
-        "`benchmarks/bench_containers.py` and [the overlays](segmentation.md)):",
-        table(["frame", "object", "regions"], rows),
+        f"{count(desk['frames'])} desk frames with the default segmentation, and in "
+        f"{count(joined['one_region'])} with the container join on ({shown}; an option, off "
+        "by default: see the container rule under [segmentation in clutter]"
+        "(#segmentation-in-clutter)). Regions per container or multi-part object on the YCB "
+        "frames (boxes drawn by hand, see `benchmarks/bench_containers.py` and "
+        "[the overlays](segmentation.md)):",
+        table(["frame", "object", "regions (default)", "regions (join on)"], rows),
+    )
+
+
+def _container_rule(rule: Node) -> str:
+    rows = []
+    for key, rotation in rule["rotations"].items():
+        stage = list(rotation["stage"])
+        off, best = stage[0], min(stage[1:], key=lambda r: (-r["matched_80"].value,
+                                                           -r["mean_best_iou"].value))  # fmt: skip
+        lost = ", ".join(
+            f"{text(kind)} {count(off['per_kind'][kind.value])} → {count(n)}"
+            for kind, n in best["per_kind"].items()
+            if n.value < off["per_kind"][kind.value].value
+        )
+        admissible = sum(1 for r in stage[1:] if r["admissible"].value)
+        rows.append([
+            f"rotation {text(key)}", count(off["matched_80"]), count(best["matched_80"]),
+            lost or "none", f"{admissible} of {len(stage) - 1}",
+            "off" if rotation["choice"]["container_depth"].value == 0 else "on",
+        ])  # fmt: skip
+    heads = ["rotation", "off", "best point", "lost at the best point",
+             "points without a loss", "chosen"]  # fmt: skip
+    return paragraphs(
+        "The container join (a region seen over another's rim joins it: a mug's inside) was "
+        "put to the container rule of `benchmarks/bench_clutter.py`: each rotation may turn "
+        "it on only at a grid point that loses no object at IoU 0.8 on any scene kind of its "
+        "tuning half. Tuning-half objects matched with it off, at its best grid point, what "
+        "that point loses, and how many points qualify:",
+        table(heads, rows),
     )
 
 

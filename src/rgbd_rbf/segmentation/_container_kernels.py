@@ -51,19 +51,6 @@ def _height(xyz: np.ndarray, i: int, plane: np.ndarray) -> np.float32:
     return h
 
 
-@kernel()
-def _extend(extents: np.ndarray, a: int, c: int, x: np.float32, h: np.float32) -> None:
-    """Widen region a's columns, its x (least, greatest) and its greatest height."""
-    extents[a, 0] = min(extents[a, 0], c)
-    extents[a, 1] = max(extents[a, 1], c)
-    if x < extents[a, 2]:  # False for NaN: only points count
-        extents[a, 2] = x
-    if x > extents[a, 3]:
-        extents[a, 3] = x
-    if h > extents[a, 4]:
-        extents[a, 4] = h
-
-
 @kernel("i4[::1], f4[:, ::1], i8, f4, f4[::1], i4[::1], i4[::1], f4[::1], f4[::1], f4[:, ::1]")
 def rim_links(
     labels: np.ndarray,
@@ -100,11 +87,25 @@ def rim_links(
             a = labels[i]
             if a == 0:
                 continue
-            _extend(extents, a, c, xyz[i, 0], _height(xyz, i, plane))
-            if c + 1 < width:
+            # the extents inline, and a link looked at only where the labels differ: most
+            # labelled pixels have their own region right and below
+            col = np.float32(c)
+            if col < extents[a, 0]:
+                extents[a, 0] = col
+            if col > extents[a, 1]:
+                extents[a, 1] = col
+            x = xyz[i, 0]
+            if x < extents[a, 2]:  # False for NaN: only points count
+                extents[a, 2] = x
+            if x > extents[a, 3]:
+                extents[a, 3] = x
+            h = _height(xyz, i, plane)
+            if h > extents[a, 4]:
+                extents[a, 4] = h
+            if c + 1 < width and labels[i + 1] != a and labels[i + 1] != 0:
                 n = _step(labels, xyz, i, i + 1, gap, plane, n, out_far, out_near, out_step,
                           out_rim)  # fmt: skip
-            if r + 1 < height:
+            if r + 1 < height and labels[i + width] != a and labels[i + width] != 0:
                 n = _step(labels, xyz, i, i + width, gap, plane, n, out_far, out_near, out_step,
                           out_rim)  # fmt: skip
     return n
