@@ -255,7 +255,14 @@ def test_bad_metadata_is_refused(tmp_path, model_and_data):
 
 @pytest.mark.parametrize(
     ("name", "tag"),
-    [("paper", "v3"), ("robust", "v3"), ("class_auto", "v3"), ("robust", "v4"), ("robust", "v5")],
+    [
+        ("paper", "v3"),
+        ("robust", "v3"),
+        ("class_auto", "v3"),
+        ("robust", "v4"),
+        ("robust", "v5"),
+        ("robust", "v6"),
+    ],
 )
 def test_files_of_older_formats_load_and_answer_identically(test_data, name, tag):
     folder = test_data / "models"

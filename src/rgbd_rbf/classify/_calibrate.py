@@ -19,11 +19,47 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["SCALE_QUANTILE", "class_scale", "conformal_threshold", "cross_fit_folds"]
+__all__ = [
+    "SCALE_QUANTILE",
+    "class_balanced_quantile",
+    "class_scale",
+    "conformal_threshold",
+    "cross_fit_folds",
+]
 
 # Each class's calibration scores are divided by their 90th percentile before pooling, so
 # that one pooled threshold means "this far out, in units of the class's own spread".
 SCALE_QUANTILE = 0.9
+
+
+def class_balanced_quantile(parts: list[np.ndarray], level: float) -> float:
+    """Return the ``level`` quantile of the pooled scores, each class weighing the same.
+
+    The smallest score ``t`` such that the classes' mean share of scores ``<= t`` reaches
+    ``level`` (the inverted empirical distribution, each of class ``k``'s ``n_k`` scores
+    weighing ``1 / (K n_k)``); ``inf`` when no class has a score.
+
+    Parameters
+    ----------
+    parts : list of (n_k,) float64
+        The scores of each class (empty ones are skipped).
+    level : float in (0, 1)
+
+    Examples
+    --------
+    >>> class_balanced_quantile([np.array([1.0, 2.0]), np.array([10.0])], 0.25)
+    1.0
+    >>> class_balanced_quantile([np.array([1.0, 2.0]), np.array([10.0])], 0.5)
+    2.0
+    """
+    kept = [np.asarray(p, dtype=np.float64).ravel() for p in parts if len(p)]
+    if not kept:
+        return math.inf
+    scores = np.concatenate(kept)
+    weights = np.concatenate([np.full(len(p), 1.0 / (len(kept) * len(p))) for p in kept])
+    order = np.argsort(scores, kind="stable")
+    reached = np.cumsum(weights[order]) >= level - 1e-12  # 1e-12: sums of exact shares
+    return float(scores[order][np.argmax(reached)])
 
 
 def conformal_threshold(scores: np.ndarray, coverage: float) -> tuple[float, bool]:

@@ -145,6 +145,13 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         networks trained without its calibration group and every other class's networks),
         so that about this fraction of known objects is kept. Frozen at the first fit: a
         class added by `partial_fit` adds its nodes to the pool, not a new threshold.
+    novelty_accept : None or float in (0, 1), default None
+        With ``novelty``: also bound the threshold by the unknown objects it would accept.
+        Each class of the first fit plays the unknown in turn: its samples' novelty against
+        the *other* classes only (their nodes or exemplars never saw them). The threshold
+        becomes the smaller of the conformal one and the ``novelty_accept`` quantile of
+        those novelties (each class weighing the same), so that about this fraction of a
+        class never trained on keeps a label. ``None``: the conformal threshold alone.
     exemplars : None, int ≥ 1 or "all", default None
         Keep at most this many training samples of each class beside its nodes (chosen by
         farthest-point sampling in model space, `rgbd_rbf.rbf.exemplars`): memory at most
@@ -271,6 +278,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         relative_margin: float | str | None = None,
         novelty: str | None = None,
         novelty_coverage: float = 0.95,
+        novelty_accept: float | None = None,
         exemplars: int | None = None,
         membership: str = "nodes",
         cascade: bool = False,
@@ -299,6 +307,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         self.relative_margin = relative_margin
         self.novelty = novelty
         self.novelty_coverage = novelty_coverage
+        self.novelty_accept = novelty_accept
         self.exemplars = exemplars
         self.membership = membership
         self.cascade = cascade

@@ -25,7 +25,7 @@ import numpy as np
 from ..rbf.exemplars import nearest_exemplar_distances
 from ._class_model import ClassModel
 
-__all__ = ["exemplar_calibration_scores", "membership"]
+__all__ = ["exemplar_calibration_scores", "membership", "other_class_distances"]
 
 
 def membership(nodes: np.ndarray, exemplars: np.ndarray, mode: str) -> np.ndarray:
@@ -43,6 +43,31 @@ def membership(nodes: np.ndarray, exemplars: np.ndarray, mode: str) -> np.ndarra
     if mode == "exemplars":
         return exemplars
     out: np.ndarray = np.minimum(nodes, exemplars)
+    return out
+
+
+def other_class_distances(
+    Xm: np.ndarray, index: list[np.ndarray], models: list[ClassModel], group: np.ndarray
+) -> list[np.ndarray]:
+    """Per class, its rows' distance to the nearest exemplar of every *other* class.
+
+    Class ``k``'s entry is ``(n_k,)`` for its rows ``Xm[index[k]]`` (``inf`` with no other
+    exemplar): the novelty class ``k``'s objects would have had ``k`` never been trained
+    (the other classes never saw them).
+
+    Examples
+    --------
+    >>> a = ClassModel([], np.zeros(1), np.ones(1), np.ones(1), 1.0, exemplars=np.array([[0.0]]))
+    >>> b = ClassModel([], np.zeros(1), np.ones(1), np.ones(1), 1.0, exemplars=np.array([[5.0]]))
+    >>> [d.tolist() for d in other_class_distances(np.array([[1.0], [4.0]]),
+    ...     [np.array([0]), np.array([1])], [a, b], np.array([0]))]
+    [[4.0], [4.0]]
+    """
+    out = []
+    for k, rows in enumerate(index):
+        others = [m.exemplars for j, m in enumerate(models) if j != k]
+        rest = nearest_exemplar_distances(Xm[rows], others, group)
+        out.append(rest.min(axis=1) if rest.shape[1] else np.full(len(rows), np.inf))
     return out
 
 
@@ -67,10 +92,6 @@ def exemplar_calibration_scores(
     ...     [np.array([0]), np.array([1])], [a, b], np.array([0])).tolist()
     [2.0, 4.0]
     """
-    parts = []
-    for k, (dist, rows) in enumerate(zip(own, index, strict=True)):
-        others = [m.exemplars for j, m in enumerate(models) if j != k]
-        rest = nearest_exemplar_distances(Xm[rows], others, group)
-        nearest_other = rest.min(axis=1) if rest.shape[1] else np.full(len(rows), np.inf)
-        parts.append(np.minimum(dist, nearest_other))
+    others = other_class_distances(Xm, index, models, group)
+    parts = [np.minimum(dist, rest) for dist, rest in zip(own, others, strict=True)]
     return np.concatenate(parts) if parts else np.zeros(0)

@@ -278,6 +278,11 @@ def read_state_arrays(
             f"form_cues={options.form_cues!r}, exemplars={options.exemplars!r} in a "
             f"format-{version} file (form cues and exemplars='all' came with format 6)"
         )
+    if version < 7 and options.novelty_accept is not None:
+        raise StateError(
+            f"novelty_accept={options.novelty_accept!r} in a format-{version} file (the "
+            "novelty bound came with format 7)"
+        )
 
 
 def _read_learned(

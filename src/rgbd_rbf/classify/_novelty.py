@@ -31,7 +31,14 @@ import numpy as np
 from ..rbf import GaussianRBFNetwork
 from ._class_model import ClassModel
 
-__all__ = ["calibration_scores", "group_distances", "nearest_node", "node_pool", "novelty_scores"]
+__all__ = [
+    "calibration_scores",
+    "group_distances",
+    "nearest_node",
+    "node_pool",
+    "novelty_scores",
+    "other_class_node_distances",
+]
 
 
 def nearest_node(points: np.ndarray, centres: np.ndarray) -> np.ndarray:
@@ -104,6 +111,30 @@ def novelty_scores(
     return out
 
 
+def other_class_node_distances(
+    Xm: np.ndarray, index: list[np.ndarray], models: list[ClassModel], groups: list[np.ndarray]
+) -> list[np.ndarray]:
+    """Per class, its rows' distance to the nearest node of every *other* class, per group.
+
+    Class ``k``'s entry is ``(n_k, G)`` for its rows ``Xm[index[k]]`` (``inf`` where no
+    other class has a node): summed over the groups, the novelty class ``k``'s objects
+    would have had ``k`` never been trained.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> state = RBFSetClassifier().fit([[0.0], [1.0], [5.0]], ["a", "a", "b"]).state_
+    >>> [d.tolist() for d in other_class_node_distances(np.array([[0.0], [1.0], [5.0]]),
+    ...     [np.array([0, 1]), np.array([2])], state.models, state.groups)]
+    [[[5.0], [4.0]], [[4.0]]]
+    """
+    out = []
+    for k, rows in enumerate(index):
+        others = [m for j, m in enumerate(models) if j != k]
+        out.append(group_distances(Xm[rows], node_pool(others, groups), groups))
+    return out
+
+
 def calibration_scores(
     Xm: np.ndarray,
     own: list[np.ndarray],
@@ -128,9 +159,6 @@ def calibration_scores(
     ...                    state.groups).tolist()
     [3.0, 4.0]
     """
-    parts = []
-    for k, (dist, rows) in enumerate(zip(own, index, strict=True)):
-        others = [m for j, m in enumerate(models) if j != k]
-        rest = group_distances(Xm[rows], node_pool(others, groups), groups)
-        parts.append(np.minimum(dist, rest).sum(axis=1))
+    others = other_class_node_distances(Xm, index, models, groups)
+    parts = [np.minimum(d, r).sum(axis=1) for d, r in zip(own, others, strict=True)]
     return np.concatenate(parts) if parts else np.zeros(0)

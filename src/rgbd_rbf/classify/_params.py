@@ -111,6 +111,7 @@ PARAMETER_RULES: dict[str, list[Any]] = {
     "relative_margin": [None, Range(Real, 1, None, "left"), frozenset({"auto"})],
     "novelty": [None, frozenset(NOVELTIES)],
     "novelty_coverage": [Range(Real, 0, 1, "neither")],
+    "novelty_accept": [None, Range(Real, 0, 1, "neither")],
     "exemplars": [None, Range(Integral, 1, None, "left"), frozenset({"all"})],
     "membership": [frozenset(MEMBERSHIPS)],
     "cascade": ["boolean"],
@@ -233,6 +234,7 @@ class Options:
     relative_margin: float | str | None = None
     novelty: str | None = None
     novelty_coverage: float = 0.95
+    novelty_accept: float | None = None
     exemplars: int | str | None = None
     membership: str = "nodes"
     cascade: bool = False
@@ -306,6 +308,11 @@ class Options:
             raise InputError(
                 f"novelty={self.novelty!r} calibrates its threshold on the cross-fitted "
                 "calibration objects: it needs coverage=<float>; got coverage=None"
+            )
+        if self.novelty_accept is not None and self.novelty is None:
+            raise InputError(
+                f"novelty_accept={self.novelty_accept!r} bounds the novelty test's threshold: "
+                "it needs novelty='nearest-node' or 'nearest-exemplar'; got novelty=None"
             )
         self._check_exemplar_options()
 

@@ -16,10 +16,16 @@ import numpy as np
 from ..errors import InputError, TooFewSamplesError
 from ..rbf import estimate_sigma
 from ..rbf.exemplars import farthest_point_subset, nearest_exemplar_distances
-from ._calibrate import class_scale, conformal_threshold, cross_fit_folds, pooled_threshold
+from ._calibrate import (
+    class_balanced_quantile,
+    class_scale,
+    conformal_threshold,
+    cross_fit_folds,
+    pooled_threshold,
+)
 from ._decision import class_scores
-from ._exemplars import exemplar_calibration_scores, membership
-from ._novelty import calibration_scores, model_centres, nearest_node
+from ._exemplars import exemplar_calibration_scores, membership, other_class_distances
+from ._novelty import calibration_scores, model_centres, nearest_node, other_class_node_distances
 from ._params import Options
 from ._relative import auto_margin, normalised, ratios
 from ._scores import DISTANCE_COMBINES, class_components, nonconformity
@@ -117,19 +123,30 @@ class Trainer:
             state.novelty_threshold = self._novelty_threshold(Xm, fitted)
 
     def _novelty_threshold(self, Xm: np.ndarray, fitted: list[_Fitted]) -> float:
-        """Split-conformal threshold of the novelty score (first fit only; NaN when off)."""
+        """Threshold of the novelty score, set at the first fit (NaN when off).
+
+        The split-conformal quantile of the calibration objects' novelty; with
+        ``novelty_accept``, no larger than the quantile of each class's novelty against the
+        other classes alone (each class playing the unknown in turn).
+        """
         if self.options.novelty is None:
             return math.nan
         index = [f.index for f in fitted if f.index is not None]
         models = [f.model for f in fitted]  # every class is calibrated (coverage is set)
         if self.options.novelty == "nearest-exemplar":
-            own = [f.near_exemplar for f in fitted if f.near_exemplar is not None]
             group = self.state.column_groups
+            own = [f.near_exemplar for f in fitted if f.near_exemplar is not None]
             scores = exemplar_calibration_scores(Xm, own, index, models, group)
+            unknown = other_class_distances(Xm, index, models, group)
         else:
             near = [f.near for f in fitted if f.near is not None]
             scores = calibration_scores(Xm, near, index, models, self.state.groups)
-        return conformal_threshold(scores, self.options.novelty_coverage)[0]
+            parts = other_class_node_distances(Xm, index, models, self.state.groups)
+            unknown = [d.sum(axis=1) for d in parts]
+        threshold = conformal_threshold(scores, self.options.novelty_coverage)[0]
+        if self.options.novelty_accept is None:
+            return threshold
+        return min(threshold, class_balanced_quantile(unknown, self.options.novelty_accept))
 
     def _train_further(self, model: ClassModel, points: np.ndarray) -> None:
         """Bugmann's algorithm continued on more samples of a known class, sigma kept."""
