@@ -454,6 +454,30 @@ def render_select_robust(data: Node) -> str:
     )
 
 
+def render_select_robust3(data: Node) -> str:
+    part = data["selection"]
+    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side; the test sides were seen by earlier protocol runs and are "
+        "not read); the rule and its candidates (the novelty test, nearest exemplar or "
+        "nearest node, and its bound `novelty_accept`) are the docstring of "
+        f"`benchmarks/select_robust3.py`, committed before the run. Chosen: {code(part['chosen'])}.",
+        table_of(
+            rows,
+            [
+                ("candidate", lambda c: text(c["name"])),
+                ("score (worst rotation loss)", lambda c: fig(c["score_B"], 4)),
+                ("worst rotation coverage",
+                 lambda c: pct(derived("min", _each(c["validation"], "coverage")))),
+                ("worst known wrong",
+                 lambda c: pct(derived("max", _each(c["validation"], "known_wrong")))),
+                ("worst unknown accepted", lambda c: pct(derived("max", _each_value(c)))),
+            ],
+        ),
+    )  # fmt: skip
+
+
 def render_select_robust2(data: Node) -> str:
     part = data["selection"]
     rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
@@ -1267,6 +1291,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the robust preset's novelty bound was chosen",
+        ("select_robust3.json",),
+        "nice .venv/bin/python benchmarks/select_robust3.py --data ../shared/data",
+        render_select_robust3,
     ),
     Section(
         "How the robust preset was re-chosen: exemplars, representation, form cues",

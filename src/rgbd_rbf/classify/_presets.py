@@ -20,7 +20,11 @@ PRESETS: dict[str, dict[str, Any]] = {
     # 256 and every sample scored the same within the tie), no form cues (they scored
     # worse), the novelty test at 99 % (99.5 % scored worse). Figures:
     # benchmarks/select_robust.md and benchmarks/select_robust2.md. Every entry is a
-    # parameter whose default is the paper's.
+    # parameter whose default is the paper's. Then benchmarks/select_robust3.py (commit
+    # b7d9d8d, written before it was run; the same folds, loss and tie rule) bounded the
+    # novelty threshold by the unknown objects it accepts, each training class left out in
+    # turn: novelty_accept 0.5 among None, 0.5, 0.25, 0.15, 0.10, 0.05, with the exemplar
+    # test (the node test scored worse at every bound).
     "robust": {
         "shape_transform": "log-var",
         "scaling": "standard",
@@ -34,6 +38,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "membership": "exemplars",
         "novelty": "nearest-exemplar",
         "novelty_coverage": 0.99,
+        "novelty_accept": 0.5,
         "cascade": False,
     },
 }
