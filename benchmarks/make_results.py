@@ -302,7 +302,8 @@ def render_shift_protocol(data: Node) -> str:
         f"Command: {code(data['command'])} (preset {code(data['preset'])}, commit "
         f"{code(data['commit'])}). Every figure is of a test side, looked at once to report; "
         "the preset and each baseline's transform were chosen on the training sides' inner "
-        "folds (`benchmarks/select_robust.py`, then `benchmarks/select_robust2.py`); earlier "
+        "folds (`benchmarks/select_robust.py`, `benchmarks/select_robust2.py`, then "
+        "`benchmarks/select_robust3.py` for the novelty bound); earlier "
         "runs of the protocol saw the same test sides, no choice read them. Coverage: the "
         "true label is in the set; "
         "singleton-correct: the set is exactly the true label; known emptied / known wrong: "
@@ -462,7 +463,8 @@ def render_select_robust3(data: Node) -> str:
         "rotation's training side; the test sides were seen by earlier protocol runs and are "
         "not read); the rule and its candidates (the novelty test, nearest exemplar or "
         "nearest node, and its bound `novelty_accept`) are the docstring of "
-        f"`benchmarks/select_robust3.py`, committed before the run. Chosen: {code(part['chosen'])}.",
+        "`benchmarks/select_robust3.py`, committed before the run. "
+        f"Chosen: {code(part['chosen'])}.",
         table_of(
             rows,
             [

@@ -9,9 +9,10 @@ writes ``<out>.json`` (every figure), ``<out>.md`` (its tables, by
 :func:`rgbd_rbf.evaluation.protocol_markdown`) and ``<out>_rejection.png``.
 
 Nothing is chosen here: the preset comes from ``PRESETS[--preset]`` (the robust one chosen
-by ``benchmarks/select_robust.py``, then re-chosen by ``benchmarks/select_robust2.py``, on
-the training sides' inner folds), the baselines' transforms from the latest selection's
-JSON (``--selection``, stage D). The test sides are looked at once per preset, to report
+by ``benchmarks/select_robust.py``, then re-chosen by ``benchmarks/select_robust2.py``, its
+novelty bound by ``benchmarks/select_robust3.py``, on the training sides' inner folds), the
+baselines' transforms from the latest selection's JSON (``--selection``, stage D). The test
+sides are looked at once per preset, to report
 (earlier runs of this protocol, of earlier presets, saw them too; no choice reads them).
 
 Protocol

@@ -48,7 +48,8 @@ def protocol_markdown(result: dict[str, Any]) -> str:
         + (f", commit `{result['commit']}`" if result.get("commit") else "")
         + ". Protocol: the docstring of `benchmarks/shift_protocol.py`; the preset and the "
         "baselines' transforms were chosen on the training sides' inner folds "
-        "(`benchmarks/select_robust.py`, then `benchmarks/select_robust2.py`). Every figure "
+        "(`benchmarks/select_robust.py`, `benchmarks/select_robust2.py`, then "
+        "`benchmarks/select_robust3.py`). Every figure "
         "is a TEST figure (test sides of the rotations; earlier runs of this protocol saw "
         "them too, no choice read them). Percentages.",
         "",
