@@ -233,6 +233,10 @@ FOURTH RULE (written and committed before its run)
   (``max_cut`` 0.5): 0.041 lost (mOSD 0.038, desk 0.05; third rule 0.070), 0.31 of mOSD
   background and 0.72 of desk unlabelled marked (third rule 0.36, 0.72). The target,
   ≤ 0.02 lost with ≥ 0.9 of background marked, is still far on both report sides.
+- Run again (2026-12-20, load ~1.5) after the robust preset gained its novelty bound
+  (``novelty_accept=0.5``, ``benchmarks/select_robust3.py``), same rule and code: every
+  choice and every scene figure as before (the models trained on each rotation's side
+  already had a conformal novelty threshold below the bound).
 """
 
 from __future__ import annotations
