@@ -6,7 +6,6 @@ from sklearn.utils._param_validation import InvalidParameterError
 
 from rgbd_rbf import RBFSetClassifier, load_model, save_model
 from rgbd_rbf.classify._calibrate import class_balanced_quantile
-from rgbd_rbf.errors import InputError
 
 BASE = {"combine": "sum-centre-distance", "coverage": 0.9, "calibration": "global",
         "groups": [[0, 1]], "exemplars": 40, "membership": "exemplars"}  # fmt: skip
@@ -109,7 +108,6 @@ def test_the_bound_is_saved_and_loaded(tmp_path):
     [
         ({"novelty_accept": 0.0}, InvalidParameterError, r"'novelty_accept' parameter"),
         ({"novelty_accept": 1.0}, InvalidParameterError, r"'novelty_accept' parameter"),
-        ({"novelty_accept": 0.2, "novelty": None}, InputError, r"novelty_accept=0\.2 .* needs"),
     ],
 )
 def test_bad_parameters_raise(params, error, match):
@@ -118,6 +116,16 @@ def test_bad_parameters_raise(params, error, match):
         RBFSetClassifier(**{**BASE, "novelty": "nearest-exemplar", **params}).fit(
             X, y, groups=groups
         )
+
+
+def test_without_a_novelty_test_the_bound_changes_nothing():
+    X, y, groups = _data(7)
+    plain = RBFSetClassifier(**BASE).fit(X, y, groups=groups)
+    bound = RBFSetClassifier(**BASE, novelty_accept=0.2).fit(
+        X, y, groups=groups
+    )  # as novelty_coverage
+    assert np.isnan(bound.novelty_threshold_)
+    np.testing.assert_array_equal(bound.predict_set(X * 1.2), plain.predict_set(X * 1.2))
 
 
 def test_an_older_format_file_claiming_the_bound_is_refused(tmp_path):

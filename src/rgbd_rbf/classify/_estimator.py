@@ -152,6 +152,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         becomes the smaller of the conformal one and the ``novelty_accept`` quantile of
         those novelties (each class weighing the same), so that about this fraction of a
         class never trained on keeps a label. ``None``: the conformal threshold alone.
+        Without ``novelty`` it has no effect (as ``novelty_coverage``).
     exemplars : None, int ≥ 1 or "all", default None
         Keep at most this many training samples of each class beside its nodes (chosen by
         farthest-point sampling in model space, `rgbd_rbf.rbf.exemplars`): memory at most

@@ -309,11 +309,6 @@ class Options:
                 f"novelty={self.novelty!r} calibrates its threshold on the cross-fitted "
                 "calibration objects: it needs coverage=<float>; got coverage=None"
             )
-        if self.novelty_accept is not None and self.novelty is None:
-            raise InputError(
-                f"novelty_accept={self.novelty_accept!r} bounds the novelty test's threshold: "
-                "it needs novelty='nearest-node' or 'nearest-exemplar'; got novelty=None"
-            )
         self._check_exemplar_options()
 
     def _check_exemplar_options(self) -> None:
