@@ -302,7 +302,8 @@ def render_shift_protocol(data: Node) -> str:
         f"Command: {code(data['command'])} (preset {code(data['preset'])}, commit "
         f"{code(data['commit'])}). Every figure is of a test side, looked at once to report; "
         "the preset and each baseline's transform were chosen on the training sides' inner "
-        "folds (`benchmarks/select_robust.py`, then `benchmarks/select_robust2.py`); earlier "
+        "folds (`benchmarks/select_robust.py`, `benchmarks/select_robust2.py`, then "
+        "`benchmarks/select_robust3.py` for the novelty bound); earlier "
         "runs of the protocol saw the same test sides, no choice read them. Coverage: the "
         "true label is in the set; "
         "singleton-correct: the set is exactly the true label; known emptied / known wrong: "
@@ -452,6 +453,31 @@ def render_select_robust(data: Node) -> str:
         f"### Abstention (chosen: {code(stage_b['chosen'])})",
         rows(stage_b),
     )
+
+
+def render_select_robust3(data: Node) -> str:
+    part = data["selection"]
+    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side; the test sides were seen by earlier protocol runs and are "
+        "not read); the rule and its candidates (the novelty test, nearest exemplar or "
+        "nearest node, and its bound `novelty_accept`) are the docstring of "
+        "`benchmarks/select_robust3.py`, committed before the run. "
+        f"Chosen: {code(part['chosen'])}.",
+        table_of(
+            rows,
+            [
+                ("candidate", lambda c: text(c["name"])),
+                ("score (worst rotation loss)", lambda c: fig(c["score_B"], 4)),
+                ("worst rotation coverage",
+                 lambda c: pct(derived("min", _each(c["validation"], "coverage")))),
+                ("worst known wrong",
+                 lambda c: pct(derived("max", _each(c["validation"], "known_wrong")))),
+                ("worst unknown accepted", lambda c: pct(derived("max", _each_value(c)))),
+            ],
+        ),
+    )  # fmt: skip
 
 
 def render_select_robust2(data: Node) -> str:
@@ -1267,6 +1293,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the robust preset's novelty bound was chosen",
+        ("select_robust3.json",),
+        "nice .venv/bin/python benchmarks/select_robust3.py --data ../shared/data",
+        render_select_robust3,
     ),
     Section(
         "How the robust preset was re-chosen: exemplars, representation, form cues",
