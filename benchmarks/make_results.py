@@ -455,6 +455,22 @@ def render_select_robust(data: Node) -> str:
     )
 
 
+def _selection_table(rows: list[Node]) -> str:
+    """A selection's candidates scored by loss_B: score, worst coverage, wrong, accepted."""
+    return table_of(
+        rows,
+        [
+            ("candidate", lambda c: text(c["name"])),
+            ("score (worst rotation loss)", lambda c: fig(c["score_B"], 4)),
+            ("worst rotation coverage",
+             lambda c: pct(derived("min", _each(c["validation"], "coverage")))),
+            ("worst known wrong",
+             lambda c: pct(derived("max", _each(c["validation"], "known_wrong")))),
+            ("worst unknown accepted", lambda c: pct(derived("max", _each_value(c)))),
+        ],
+    )  # fmt: skip
+
+
 def render_select_robust3(data: Node) -> str:
     part = data["selection"]
     rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
@@ -465,19 +481,8 @@ def render_select_robust3(data: Node) -> str:
         "nearest node, and its bound `novelty_accept`) are the docstring of "
         "`benchmarks/select_robust3.py`, committed before the run. "
         f"Chosen: {code(part['chosen'])}.",
-        table_of(
-            rows,
-            [
-                ("candidate", lambda c: text(c["name"])),
-                ("score (worst rotation loss)", lambda c: fig(c["score_B"], 4)),
-                ("worst rotation coverage",
-                 lambda c: pct(derived("min", _each(c["validation"], "coverage")))),
-                ("worst known wrong",
-                 lambda c: pct(derived("max", _each(c["validation"], "known_wrong")))),
-                ("worst unknown accepted", lambda c: pct(derived("max", _each_value(c)))),
-            ],
-        ),
-    )  # fmt: skip
+        _selection_table(rows),
+    )
 
 
 def render_select_robust2(data: Node) -> str:
@@ -490,19 +495,8 @@ def render_select_robust2(data: Node) -> str:
         "not read); the rule and its candidates (exemplar bound, representation, form "
         "cues; then the novelty level) are the docstring of `benchmarks/select_robust2.py`, "
         f"committed before the run. Chosen: {code(part['chosen'])}.",
-        table_of(
-            rows,
-            [
-                ("candidate", lambda c: text(c["name"])),
-                ("score (worst rotation loss)", lambda c: fig(c["score_B"], 4)),
-                ("worst rotation coverage",
-                 lambda c: pct(derived("min", _each(c["validation"], "coverage")))),
-                ("worst known wrong",
-                 lambda c: pct(derived("max", _each(c["validation"], "known_wrong")))),
-                ("worst unknown accepted", lambda c: pct(derived("max", _each_value(c)))),
-            ],
-        ),
-    )  # fmt: skip
+        _selection_table(rows),
+    )
 
 
 def _each_value(row: Node) -> list[Node]:

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from _model_files import as_format
 
 from rgbd_rbf import load_model, load_predictor, save_model
 from rgbd_rbf.classify import FORM_CUE_NAMES, Options, RBFSetClassifier, skew_reducing_columns
@@ -129,14 +130,8 @@ def test_an_older_format_file_claiming_the_new_options_is_refused(tmp_path) -> N
     X, y, groups = _signatures()
     clf = RBFSetClassifier(**ROBUST, form_cues=True, exemplars=8).fit(X, y, groups=groups)
     path = save_model(clf, tmp_path / "m.npz")
-    with np.load(path) as npz:
-        arrays = {name: npz[name] for name in npz.files}
-    header = json.loads(arrays["header"].tobytes())
-    header["format_version"] = 5
-    arrays["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
-    np.savez(tmp_path / "old.npz", **arrays)
     with pytest.raises(ModelFileError, match="came with format 6"):
-        load_model(tmp_path / "old.npz")
+        load_model(as_format(path, tmp_path / "old.npz", 5))
 
 
 def test_log_skew_logs_the_columns_a_log_makes_symmetric() -> None:

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _model_files import as_format
 from sklearn.utils._param_validation import InvalidParameterError
 
 from rgbd_rbf import RBFSetClassifier, load_model, save_model
@@ -160,15 +161,10 @@ def test_model_file_round_trip(tmp_path):
 def test_an_old_format_file_claiming_novelty_is_refused(tmp_path):
     X, y, groups = _data(16)
     path = save_model(RBFSetClassifier(**PARAMS).fit(X, y, groups=groups), tmp_path / "m.npz")
-    with np.load(path) as npz:
-        arrays = {k: npz[k] for k in npz.files
-                  if k != "learned_novelty" and not k.startswith("exemplars_")}  # fmt: skip
-    header = json.loads(arrays["header"].tobytes())
-    header["format_version"] = 3
-    arrays["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
-    np.savez(tmp_path / "v3.npz", **arrays)
+    newer = ("learned_novelty", "exemplars_")  # entries format 3 did not have
+    old = as_format(path, tmp_path / "v3.npz", 3, drop=lambda name: name.startswith(newer))
     with pytest.raises(ModelFileError, match=r"novelty='nearest-node' but a format-3 file"):
-        load_model(tmp_path / "v3.npz")
+        load_model(old)
 
 
 def test_a_format_3_file_loads_with_novelty_off():

@@ -2,10 +2,12 @@
 
 import numpy as np
 import pytest
+from _model_files import as_format
 from sklearn.utils._param_validation import InvalidParameterError
 
 from rgbd_rbf import RBFSetClassifier, load_model, save_model
 from rgbd_rbf.classify._calibrate import class_balanced_quantile
+from rgbd_rbf.errors import ModelFileError
 
 BASE = {"combine": "sum-centre-distance", "coverage": 0.9, "calibration": "global",
         "groups": [[0, 1]], "exemplars": 40, "membership": "exemplars"}  # fmt: skip
@@ -129,18 +131,9 @@ def test_without_a_novelty_test_the_bound_changes_nothing():
 
 
 def test_an_older_format_file_claiming_the_bound_is_refused(tmp_path):
-    import json
-
-    from rgbd_rbf.errors import ModelFileError
-
     X, y, groups = _data(6)
     clf = RBFSetClassifier(**BASE, novelty="nearest-exemplar", novelty_accept=0.2)
     path = save_model(clf.fit(X, y, groups=groups), tmp_path / "m.npz")
-    with np.load(path) as npz:
-        arrays = {name: npz[name] for name in npz.files}
-    header = json.loads(arrays["header"].tobytes())
-    header["format_version"] = 6
-    arrays["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
-    np.savez(tmp_path / "old.npz", **arrays)
+    old = as_format(path, tmp_path / "old.npz", 6)
     with pytest.raises(ModelFileError, match=r"old\.npz.*came with format 7"):
-        load_model(tmp_path / "old.npz")
+        load_model(old)
