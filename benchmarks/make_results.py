@@ -1125,6 +1125,10 @@ def render_containers(data: Node) -> str:
     )
 
 
+def _point(point: Node) -> str:
+    return ", ".join(f"`{text(k)}` {fig(v, None)}" for k, v in point.items())
+
+
 def _container_rule(rule: Node) -> str:
     rows = []
     for key, rotation in rule["rotations"].items():
@@ -1136,10 +1140,10 @@ def _container_rule(rule: Node) -> str:
             for kind, n in best["per_kind"].items()
             if n.value < off["per_kind"][kind.value].value
         )
-        admissible = sum(1 for r in stage[1:] if r["admissible"].value)
+        clean = [_point(r["point"]) for r in stage[1:] if r["admissible"].value]
         rows.append([
             f"rotation {text(key)}", count(off["matched_80"]), count(best["matched_80"]),
-            lost or "none", f"{admissible} of {len(stage) - 1}",
+            lost or "none", "; ".join(clean) or "none",
             "off" if rotation["choice"]["container_depth"].value == 0 else "on",
         ])  # fmt: skip
     heads = ["rotation", "off", "best point", "lost at the best point",
@@ -1147,9 +1151,9 @@ def _container_rule(rule: Node) -> str:
     return paragraphs(
         "The container join (a region seen over another's rim joins it: a mug's inside) was "
         "put to the container rule of `benchmarks/bench_clutter.py`: each rotation may turn "
-        "it on only at a grid point that loses no object at IoU 0.8 on any scene kind of its "
-        "tuning half. Tuning-half objects matched with it off, at its best grid point, what "
-        "that point loses, and how many points qualify:",
+        "it on only at a grid point that loses no object at an IoU of four fifths on any scene "
+        "kind of its tuning half. Tuning-half objects matched with it off and at its best grid "
+        "point, what that point loses, and the points of the grid that lose nothing:",
         table(heads, rows),
     )
 
