@@ -182,6 +182,11 @@ def test_bad_container_options_are_refused(options, match):
         segment_convex(np.zeros((4, 5, 3), np.float32), **options)
 
 
+def test_a_support_that_is_no_plane_is_refused():
+    with pytest.raises(InputError, match=r"support must be a SupportPlane .* got tuple"):
+        segment_convex(np.zeros((4, 5, 3), np.float32), support=((0.0, -1.0, 0.0), 0.1))
+
+
 def test_a_support_without_a_finite_normal_is_refused():
     bad = SupportPlane(np.array([0.0, np.nan, 0.0]), 0.1, np.zeros((4, 5), bool), 0.0, True)
     with pytest.raises(InputError, match=r"support must be a plane with a finite \(3,\) normal"):

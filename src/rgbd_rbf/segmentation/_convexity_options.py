@@ -18,10 +18,19 @@ def plane_of(support: SupportPlane | None) -> NDArray[np.float32] | None:
     """Return the support's (normal, offset) as (4,) float32, or None."""
     if support is None:
         return None
+    if not isinstance(support, SupportPlane):
+        raise InputError(
+            "support must be a SupportPlane (one of remove_support_planes(...).planes) or "
+            f"None; got {type(support).__name__}"
+        )
     normal = np.asarray(support.normal, dtype=np.float64).reshape(-1)
-    if normal.shape != (3,) or not np.isfinite(normal).all() or not np.isfinite(support.offset):
-        raise InputError(f"support must be a plane with a finite (3,) normal; got {support!r}")
-    return np.array([*normal, support.offset], dtype=np.float32)
+    offset = float(support.offset)
+    if normal.shape != (3,) or not np.isfinite(normal).all() or not np.isfinite(offset):
+        raise InputError(
+            "support must be a plane with a finite (3,) normal and offset; got normal "
+            f"{support.normal!r}, offset {support.offset!r}"
+        )
+    return np.array([*normal, offset], dtype=np.float32)
 
 
 #: the options of `segment_convex` that `settings` checks, in its order
