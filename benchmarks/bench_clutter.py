@@ -1,7 +1,8 @@
 """Segmentation in clutter: depth gap vs convexity (the default) vs PCL supervoxels + LCCP.
 
 Run from the repository root: ``python benchmarks/bench_clutter.py`` (``--no-tune`` skips the
-tuning and uses the committed defaults; ``--no-pcl`` skips PCL). Writes its figures to
+tuning and uses the committed defaults; ``--no-pcl`` skips PCL; ``--containers`` runs only
+the container rule below, on the rotations the file records). Writes its figures to
 ``benchmarks/bench_clutter.json`` (``--json`` elsewhere), rendered into the docs by
 ``benchmarks/make_results.py``.
 
