@@ -82,30 +82,54 @@ def rim_links(
     height = labels.size // width
     n = 0
     for r in range(height):
-        for c in range(width):
-            i = r * width + c
-            a = labels[i]
+        c = 0
+        while c < width:
+            a = labels[r * width + c]
             if a == 0:
+                c += 1
                 continue
-            # the extents inline, and a link looked at only where the labels differ: most
-            # labelled pixels have their own region right and below
-            col = np.float32(c)
-            if col < extents[a, 0]:
-                extents[a, 0] = col
-            if col > extents[a, 1]:
-                extents[a, 1] = col
-            x = xyz[i, 0]
-            if x < extents[a, 2]:  # False for NaN: only points count
-                extents[a, 2] = x
-            if x > extents[a, 3]:
-                extents[a, 3] = x
-            h = _height(xyz, i, plane)
-            if h > extents[a, 4]:
-                extents[a, 4] = h
-            if c + 1 < width and labels[i + 1] != a and labels[i + 1] != 0:
+            # one run of region a along the row: its extents are kept locally and written
+            # once (a store per pixel into the region's row cost several times more)
+            first = c
+            low, high = np.float32(np.inf), np.float32(-np.inf)
+            top = np.float32(-np.inf)
+            while c < width and labels[r * width + c] == a:
+                i = r * width + c
+                x = xyz[i, 0]
+                if x < low:  # False for NaN: only points count
+                    low = x
+                if x > high:
+                    high = x
+                h = _height(xyz, i, plane)
+                if h > top:
+                    top = h
+                below = labels[i + width] if r + 1 < height else 0
+                if below != a and below != 0:
+                    n = _step(labels, xyz, i, i + width, gap, plane, n, out_far, out_near,
+                              out_step, out_rim)  # fmt: skip
+                c += 1
+            last = c - 1
+            if c < width and labels[r * width + c] != 0:  # the run's right neighbour
+                i = r * width + last
                 n = _step(labels, xyz, i, i + 1, gap, plane, n, out_far, out_near, out_step,
                           out_rim)  # fmt: skip
-            if r + 1 < height and labels[i + width] != a and labels[i + width] != 0:
-                n = _step(labels, xyz, i, i + width, gap, plane, n, out_far, out_near, out_step,
-                          out_rim)  # fmt: skip
+            _widen(extents, a, first, last, low, high, top)
     return n
+
+
+@kernel()
+def _widen(
+    extents: np.ndarray,
+    a: int,
+    first: int,
+    last: int,
+    low: np.float32,
+    high: np.float32,
+    top: np.float32,
+) -> None:
+    """Widen region a's extents by one run: columns first..last, x low..high, height top."""
+    extents[a, 0] = min(extents[a, 0], np.float32(first))
+    extents[a, 1] = max(extents[a, 1], np.float32(last))
+    extents[a, 2] = min(extents[a, 2], low)
+    extents[a, 3] = max(extents[a, 3], high)
+    extents[a, 4] = max(extents[a, 4], top)
