@@ -1,0 +1,135 @@
+"""Compiled kernel of the container join (private; see `_containers`).
+
+`rim_links` lists every grid link across which one region lies behind another (with the
+height of the near pixel above the support), and each region's column and x extents and
+its highest point, in one raster pass. Its numpy reference is
+`_containers.rim_links_reference` (tested equal). No ``fastmath``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rgbd_rbf._runtime.kernels import kernel
+
+__all__ = ["rim_links"]
+
+
+@kernel()
+def _step(
+    labels: np.ndarray,
+    xyz: np.ndarray,
+    i: int,
+    j: int,
+    gap: np.float32,
+    plane: np.ndarray,
+    n: int,
+    out_far: np.ndarray,
+    out_near: np.ndarray,
+    out_step: np.ndarray,
+    out_rim: np.ndarray,
+) -> int:
+    """Record link (i, j) when its two regions differ and lie over ``gap`` apart in depth."""
+    a, b = labels[i], labels[j]
+    if b == 0 or a == b:
+        return n
+    dz = xyz[j, 2] - xyz[i, 2]
+    if not (dz > gap or -dz > gap):  # NaN-safe: no point, no step
+        return n
+    if n < out_far.size:
+        near = i if dz > gap else j  # j lies behind i, or i behind j
+        out_far[n], out_near[n] = (b, a) if dz > gap else (a, b)
+        out_step[n] = abs(dz)
+        out_rim[n] = _height(xyz, near, plane)
+    return n + 1
+
+
+@kernel()
+def _height(xyz: np.ndarray, i: int, plane: np.ndarray) -> np.float32:
+    """Height of point i above the plane (normal, offset), float32 in a fixed order."""
+    h: np.float32 = (plane[0] * xyz[i, 0] + plane[1] * xyz[i, 1] + plane[2] * xyz[i, 2]) + plane[3]
+    return h
+
+
+@kernel("i4[::1], f4[:, ::1], i8, f4, f4[::1], i4[::1], i4[::1], f4[::1], f4[::1], f4[:, ::1]")
+def rim_links(
+    labels: np.ndarray,
+    xyz: np.ndarray,
+    width: int,
+    gap: np.float32,
+    plane: np.ndarray,
+    out_far: np.ndarray,
+    out_near: np.ndarray,
+    out_step: np.ndarray,
+    out_rim: np.ndarray,
+    extents: np.ndarray,
+) -> int:
+    """Write the (far, near, step, rim) of every step link; return how many.
+
+    ``labels`` (H * W,) int32 regions 1..R, 0 = none; ``xyz`` (H * W, 3) float32 points,
+    metres (z: depth). A *step link* joins a pixel to its right or lower neighbour of
+    another region, their depths more than ``gap`` apart: ``far`` is the region behind,
+    ``near`` the one in front, ``step`` the depth between them, ``rim`` the near pixel's
+    height above ``plane`` (4,) float32 (unit normal, offset), metres. Only the first
+    ``out_far.size`` are written (call again with more room when the count is larger).
+    ``extents`` (R + 1, 5) float32 receives each region's first and last column, the least
+    and greatest x of its points and its greatest height, metres (``width``, −1, +inf, −inf,
+    −inf when absent).
+    """
+    for k in range(extents.shape[0]):
+        extents[k, 0], extents[k, 1] = width, -1
+        extents[k, 2], extents[k, 3], extents[k, 4] = np.inf, -np.inf, -np.inf
+    height = labels.size // width
+    n = 0
+    for r in range(height):
+        c = 0
+        while c < width:
+            a = labels[r * width + c]
+            if a == 0:
+                c += 1
+                continue
+            # one run of region a along the row: its extents are kept locally and written
+            # once (a store per pixel into the region's row cost several times more)
+            first = c
+            low, high = np.float32(np.inf), np.float32(-np.inf)
+            top = np.float32(-np.inf)
+            while c < width and labels[r * width + c] == a:
+                i = r * width + c
+                x = xyz[i, 0]
+                if x < low:  # False for NaN: only points count
+                    low = x
+                if x > high:
+                    high = x
+                h = _height(xyz, i, plane)
+                if h > top:
+                    top = h
+                below = labels[i + width] if r + 1 < height else 0
+                if below != a and below != 0:
+                    n = _step(labels, xyz, i, i + width, gap, plane, n, out_far, out_near,
+                              out_step, out_rim)  # fmt: skip
+                c += 1
+            last = c - 1
+            if c < width and labels[r * width + c] != 0:  # the run's right neighbour
+                i = r * width + last
+                n = _step(labels, xyz, i, i + 1, gap, plane, n, out_far, out_near, out_step,
+                          out_rim)  # fmt: skip
+            _widen(extents, a, first, last, low, high, top)
+    return n
+
+
+@kernel()
+def _widen(
+    extents: np.ndarray,
+    a: int,
+    first: int,
+    last: int,
+    low: np.float32,
+    high: np.float32,
+    top: np.float32,
+) -> None:
+    """Widen region a's extents by one run: columns first..last, x low..high, height top."""
+    extents[a, 0] = min(extents[a, 0], np.float32(first))
+    extents[a, 1] = max(extents[a, 1], np.float32(last))
+    extents[a, 2] = min(extents[a, 2], low)
+    extents[a, 3] = max(extents[a, 3], high)
+    extents[a, 4] = max(extents[a, 4], top)
