@@ -302,7 +302,8 @@ def render_shift_protocol(data: Node) -> str:
         f"Command: {code(data['command'])} (preset {code(data['preset'])}, commit "
         f"{code(data['commit'])}). Every figure is of a test side, looked at once to report; "
         "the preset and each baseline's transform were chosen on the training sides' inner "
-        "folds (`benchmarks/select_robust.py`, then `benchmarks/select_robust2.py`); earlier "
+        "folds (`benchmarks/select_robust.py`, `benchmarks/select_robust2.py`, then "
+        "`benchmarks/select_robust3.py` for the novelty bound); earlier "
         "runs of the protocol saw the same test sides, no choice read them. Coverage: the "
         "true label is in the set; "
         "singleton-correct: the set is exactly the true label; known emptied / known wrong: "
@@ -454,6 +455,36 @@ def render_select_robust(data: Node) -> str:
     )
 
 
+def _selection_table(rows: list[Node]) -> str:
+    """A selection's candidates scored by loss_B: score, worst coverage, wrong, accepted."""
+    return table_of(
+        rows,
+        [
+            ("candidate", lambda c: text(c["name"])),
+            ("score (worst rotation loss)", lambda c: fig(c["score_B"], 4)),
+            ("worst rotation coverage",
+             lambda c: pct(derived("min", _each(c["validation"], "coverage")))),
+            ("worst known wrong",
+             lambda c: pct(derived("max", _each(c["validation"], "known_wrong")))),
+            ("worst unknown accepted", lambda c: pct(derived("max", _each_value(c)))),
+        ],
+    )  # fmt: skip
+
+
+def render_select_robust3(data: Node) -> str:
+    part = data["selection"]
+    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side; the test sides were seen by earlier protocol runs and are "
+        "not read); the rule and its candidates (the novelty test, nearest exemplar or "
+        "nearest node, and its bound `novelty_accept`) are the docstring of "
+        "`benchmarks/select_robust3.py`, committed before the run. "
+        f"Chosen: {code(part['chosen'])}.",
+        _selection_table(rows),
+    )
+
+
 def render_select_robust2(data: Node) -> str:
     part = data["selection"]
     rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
@@ -464,19 +495,8 @@ def render_select_robust2(data: Node) -> str:
         "not read); the rule and its candidates (exemplar bound, representation, form "
         "cues; then the novelty level) are the docstring of `benchmarks/select_robust2.py`, "
         f"committed before the run. Chosen: {code(part['chosen'])}.",
-        table_of(
-            rows,
-            [
-                ("candidate", lambda c: text(c["name"])),
-                ("score (worst rotation loss)", lambda c: fig(c["score_B"], 4)),
-                ("worst rotation coverage",
-                 lambda c: pct(derived("min", _each(c["validation"], "coverage")))),
-                ("worst known wrong",
-                 lambda c: pct(derived("max", _each(c["validation"], "known_wrong")))),
-                ("worst unknown accepted", lambda c: pct(derived("max", _each_value(c)))),
-            ],
-        ),
-    )  # fmt: skip
+        _selection_table(rows),
+    )
 
 
 def _each_value(row: Node) -> list[Node]:
@@ -1063,6 +1083,7 @@ def render_clutter(data: Node) -> str:
         f"{fig(speed['lccp_ms'], 1)} ms on the same points (ours over PCL's, both with our "
         f"supports: {fig(speed['ratio_with_supports'], 2)}×; regions alone: "
         f"{fig(speed['ratio_without_supports'], 2)}×).",
+        *([_container_rule(data["containers"])] if data.get("containers") else []),
     )
 
 
@@ -1084,18 +1105,56 @@ def headline_clutter(data: Node) -> list[Row]:
 
 
 def render_containers(data: Node) -> str:
-    desk = data["desk_mug"]
+    desk, joined = data["desk_mug"], data["desk_mug_join"]
     rows = [
-        [f"YCB {text(frame)}", text(obj), count(n)]
+        [f"YCB {text(frame)}", text(obj), count(n),
+         count(data["ycb_join"][frame.value]["pieces"][obj.value])]
         for frame, entry in data["ycb"].items()
         for obj, n in entry["pieces"].items()
-    ]
+    ]  # fmt: skip
+    shown = ", ".join(f"`{text(k)}` {fig(v, None)}" for k, v in data["join_shown"].items())
     return paragraphs(
         f"The UW desk mug is one region in {count(desk['one_region'])} of "
-        f"{count(desk['frames'])} desk frames with the default segmentation. Regions per "
-        "container or multi-part object on the YCB frames (boxes drawn by hand, see "
-        "`benchmarks/bench_containers.py` and [the overlays](segmentation.md)):",
-        table(["frame", "object", "regions"], rows),
+        f"{count(desk['frames'])} desk frames with the default segmentation, and in "
+        f"{count(joined['one_region'])} with the container join on ({shown}; an option, off "
+        "by default: see the container rule under [segmentation in clutter]"
+        "(#segmentation-in-clutter)). Regions per container or multi-part object on the YCB "
+        "frames (boxes drawn by hand, see `benchmarks/bench_containers.py` and "
+        "[the overlays](segmentation.md)):",
+        table(["frame", "object", "regions (default)", "regions (join on)"], rows),
+    )
+
+
+def _point(point: Node) -> str:
+    return ", ".join(f"`{text(k)}` {fig(v, None)}" for k, v in point.items())
+
+
+def _container_rule(rule: Node) -> str:
+    rows = []
+    for key, rotation in rule["rotations"].items():
+        stage = list(rotation["stage"])
+        off, best = stage[0], min(stage[1:], key=lambda r: (-r["matched_80"].value,
+                                                           -r["mean_best_iou"].value))  # fmt: skip
+        lost = ", ".join(
+            f"{text(kind)} {count(off['per_kind'][kind.value])} → {count(n)}"
+            for kind, n in best["per_kind"].items()
+            if n.value < off["per_kind"][kind.value].value
+        )
+        clean = [_point(r["point"]) for r in stage[1:] if r["admissible"].value]
+        rows.append([
+            f"rotation {text(key)}", count(off["matched_80"]), count(best["matched_80"]),
+            lost or "none", "; ".join(clean) or "none",
+            "off" if rotation["choice"]["container_depth"].value == 0 else "on",
+        ])  # fmt: skip
+    heads = ["rotation", "off", "best point", "lost at the best point",
+             "points without a loss", "chosen"]  # fmt: skip
+    return paragraphs(
+        "The container join (a region seen over another's rim joins it: a mug's inside) was "
+        "put to the container rule of `benchmarks/bench_clutter.py`: each rotation may turn "
+        "it on only at a grid point that loses no object at an IoU of four fifths on any scene "
+        "kind of its tuning half. Tuning-half objects matched with it off and at its best grid "
+        "point, what that point loses, and the points of the grid that lose nothing:",
+        table(heads, rows),
     )
 
 
@@ -1267,6 +1326,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the robust preset's novelty bound was chosen",
+        ("select_robust3.json",),
+        "nice .venv/bin/python benchmarks/select_robust3.py --data ../shared/data",
+        render_select_robust3,
     ),
     Section(
         "How the robust preset was re-chosen: exemplars, representation, form cues",

@@ -111,6 +111,7 @@ PARAMETER_RULES: dict[str, list[Any]] = {
     "relative_margin": [None, Range(Real, 1, None, "left"), frozenset({"auto"})],
     "novelty": [None, frozenset(NOVELTIES)],
     "novelty_coverage": [Range(Real, 0, 1, "neither")],
+    "novelty_accept": [None, Range(Real, 0, 1, "neither")],
     "exemplars": [None, Range(Integral, 1, None, "left"), frozenset({"all"})],
     "membership": [frozenset(MEMBERSHIPS)],
     "cascade": ["boolean"],
@@ -233,6 +234,7 @@ class Options:
     relative_margin: float | str | None = None
     novelty: str | None = None
     novelty_coverage: float = 0.95
+    novelty_accept: float | None = None
     exemplars: int | str | None = None
     membership: str = "nodes"
     cascade: bool = False

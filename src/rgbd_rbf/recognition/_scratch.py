@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from rgbd_rbf.recognition._segment_options import supports
+from rgbd_rbf.recognition._segment_options import dominant, supports
 
 __all__ = ["FrameScratch"]
 
@@ -58,7 +58,7 @@ class FrameScratch:
         t1 = perf_counter()
         labels = self.segmentation.labels
         segmenter = self._convex_segmenter(opts)
-        segmenter(xyz, found.valid, labels)
+        segmenter(xyz, found.valid, labels, dominant(found.planes))
         # the regions' pixels counting-sorted straight into the kept buffer (labels are
         # 0..R from segment_convex: no check, no int64 copy, no frame-sized order per frame),
         # scanning only the rows that may hold a label, then shifted to frame indices

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from rgbd_rbf.segmentation._containers import join_containers
 from rgbd_rbf.segmentation._merge import join_convex_neighbours, widen_creases_reference
 from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation._reference import segment_points_reference
@@ -163,8 +164,16 @@ def segment_convex_reference(
     bridge_gap: float = 0.01,
     crease_width: int = 0,
     merge_share: float = 0.0,
+    container_depth: float = 0.0,
+    container_width: float = 1.25,
+    container_share: float = 0.9,
+    container_rim: float = 0.01,
+    plane: np.ndarray | None = None,
 ) -> np.ndarray:
-    """(H, W) int32 regions of checked inputs, as `segment_convex` gives them."""
+    """(H, W) int32 regions of checked inputs, as `segment_convex` gives them.
+
+    ``plane`` (4,) float32: the support's normal and offset (`segment_convex`'s ``support``).
+    """
     pts = np.asarray(xyz, dtype=np.float32)
     gap2 = np.float32(max_gap) * np.float32(max_gap)
     link = np.float32(crease_gap)
@@ -184,7 +193,9 @@ def segment_convex_reference(
         grown.astype(np.int32), pts, normals, has, (rows, cols), stage, reference=True
     )
     finished = finish_reference(grown, min_size)
-    return join_occluded(
+    bridged = join_occluded(
         finished, pts, normals, has, crease_reach, min_bridges, reference=True,
         angle=bridge_angle, in_front=bridge_gap,
     )  # fmt: skip
+    containers = (container_depth, container_width, container_share, container_rim)
+    return join_containers(bridged, pts, max_gap, containers, plane, reference=True)

@@ -23,6 +23,9 @@ grid, where the pixel neighbourhoods are the patches and no supervoxels are need
    regions under ``min_size`` pixels are dropped.
 6. Regions that continue one surface behind an occluder are joined (``min_bridges``;
    `_occlusion`).
+7. A region seen over another's rim (a container's inside behind its near rim) joins it
+   (``container_depth``, ``container_width``, ``container_share``, ``container_rim``;
+   `_containers`), when the support it stands on is given (``support``).
 
 A plain numpy reference (`_convexity_reference`) gives the same labels pixel for pixel.
 """
@@ -39,10 +42,14 @@ from numpy.typing import ArrayLike, NDArray
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation import _components, _region_kernels
 from rgbd_rbf.segmentation import _convexity_kernels as kernels
+from rgbd_rbf.segmentation._containers import join_containers
 from rgbd_rbf.segmentation._convexity_buffers import ConvexityBuffers, CropArrays, usable_box
+from rgbd_rbf.segmentation._convexity_options import SETTINGS, plane_of
+from rgbd_rbf.segmentation._convexity_options import settings as settings_of
 from rgbd_rbf.segmentation._merge import join_convex_neighbours, widen_listed_into
 from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation.regions import _check_cloud
+from rgbd_rbf.segmentation.supports import SupportPlane
 
 __all__ = ["segment_convex"]
 
@@ -51,6 +58,7 @@ def segment_convex(
     xyz: ArrayLike,
     *,
     valid: ArrayLike | None = None,
+    support: SupportPlane | None = None,
     max_gap: float = 0.01,
     normal_step: int = 4,
     crease_reach: int = 10,
@@ -64,6 +72,10 @@ def segment_convex(
     bridge_gap: float = 0.01,
     crease_width: int = 1,
     merge_share: float = 0.65,
+    container_depth: float = 0.0,
+    container_width: float = 1.25,
+    container_share: float = 0.9,
+    container_rim: float = 0.01,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
 
@@ -73,6 +85,9 @@ def segment_convex(
         Organized points; NaN = no point. Computed in float32.
     valid : (H, W) bool, optional
         Pixels allowed in regions (e.g. off every support plane), combined with finiteness.
+    support : SupportPlane, optional
+        The plane the objects stand on (`remove_support_planes`' dominant one): the
+        container join measures heights above it, and joins nothing without it.
     max_gap : float, default 0.01
         Largest 3-D gap, metres, between grid neighbours of one region.
     normal_step : int, default 4
@@ -109,6 +124,18 @@ def segment_convex(
         Two touching regions join when at least this share (and three) of the links across
         their boundary meet convexly or continue one smooth surface, as LCCP joins over
         convex edges (`_merge.join_convex_neighbours`); 0 joins nothing.
+    container_depth : float, default 0.0
+        A region A lying behind a region B, across steps of at most this depth, metres,
+        and at most ``container_width`` times B's width, joins B when B hides
+        ``container_share`` of what hides A that way and A lies within B's columns: a mug's
+        inside seen over its near rim (`_containers.join_containers`); 0 joins nothing.
+    container_width : float, default 1.25
+        The largest step from B to A as a multiple of B's width (x extent), > 0.
+    container_share : float, default 0.9
+        The share, in (0, 1], of the steps behind which A lies that must lead to B.
+    container_rim : float, default 0.01
+        A's highest point lies within this height, metres, of the near rim's (B's pixels at
+        those steps, their median height above ``support``): the rim is level.
 
     Returns
     -------
@@ -145,12 +172,12 @@ def segment_convex(
     (2, True)
     """
     points, mask = _check_cloud(xyz, valid)
-    settings = _settings(
+    settings = settings_of(
         max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed,
         grow_iterations, min_size, min_bridges, bridge_angle, bridge_gap, crease_width,
-        merge_share,
+        merge_share, container_depth, container_width, container_share, container_rim,
     )  # fmt: skip
-    return _segment_checked(points, mask, *settings)
+    return _segment_checked(points, mask, *settings, plane=plane_of(support))
 
 
 class ConvexSegmenter:
@@ -178,127 +205,32 @@ class ConvexSegmenter:
         except TypeError as err:
             raise InputError(f"segment_convex options: {err}") from None
         bound.apply_defaults()
-        self.settings = _settings(*(bound.arguments[name] for name in _SETTINGS))
+        self.settings = settings_of(*(bound.arguments[name] for name in SETTINGS))
         self.buffers = ConvexityBuffers(size)
         #: the last frame's rows ``(r0, r1)`` outside which every label is 0, and its regions
         self.rows, self.count = (0, 0), 0
 
     def __call__(
-        self, xyz: ArrayLike, valid: ArrayLike | None, out: NDArray[np.int32]
+        self,
+        xyz: ArrayLike,
+        valid: ArrayLike | None,
+        out: NDArray[np.int32],
+        support: SupportPlane | None = None,
     ) -> NDArray[np.int32]:
         """Label ``xyz`` (H, W, 3) into ``out`` (H, W) int32, as `segment_convex`; return it."""
         points, mask = _check_cloud(xyz, valid)
         labels, self.rows, self.count = _segment_band(
-            points, mask, *self.settings, buffers=self.buffers, out=out
+            points, mask, *self.settings, plane=plane_of(support), buffers=self.buffers, out=out
         )
         return labels
 
 
-#: the options of `segment_convex` that `_settings` checks, in its order
-_SETTINGS = (
-    "max_gap",
-    "normal_step",
-    "crease_reach",
-    "crease_angle",
-    "crease_gap",
-    "min_seed",
-    "grow_iterations",
-    "min_size",
-    "min_bridges",
-    "bridge_angle",
-    "bridge_gap",
-    "crease_width",
-    "merge_share",
-)
-
-
-def _settings(
-    max_gap: float,
-    normal_step: int,
-    crease_reach: int,
-    crease_angle: float,
-    crease_gap: float,
-    min_seed: int,
-    grow_iterations: int | None,
-    min_size: int,
-    min_bridges: int,
-    bridge_angle: float,
-    bridge_gap: float,
-    crease_width: int,
-    merge_share: float,
-) -> tuple[float, int, int, float, float, int, int, int, int, float, float, int, float]:
-    """Check the options; return them in the order of `_segment_checked` (after the mask)."""
-    if grow_iterations is None:
-        grow_iterations = 2 * crease_reach + 4
-    opts = _check_convex_options(
-        max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed, grow_iterations
-    )
-    bridges = _check_bridges(min_bridges, bridge_angle, bridge_gap)
-    regions = _check_region_stages(crease_width, merge_share)
-    return (*opts, _check_count("min_size", min_size), *bridges, *regions)
-
-
-def _check_bridges(count: int, angle: float, gap: float) -> tuple[int, float, float]:
-    if int(count) != count or count < 0:
-        raise InputError(f"min_bridges must be an integer ≥ 0; got {count!r}")
-    if not 0 < angle < 90:
-        raise InputError(f"bridge_angle must be in (0, 90) degrees; got {angle!r}")
-    if not np.isfinite(gap) or gap < 0:
-        raise InputError(f"bridge_gap must be a distance ≥ 0 in metres; got {gap!r}")
-    return int(count), float(angle), float(gap)
-
-
-def _check_region_stages(width: int, share: float) -> tuple[int, float]:
-    if int(width) != width or width < 0:
-        raise InputError(f"crease_width must be an integer ≥ 0 (pixels); got {width!r}")
-    if not 0 <= share <= 1:
-        raise InputError(f"merge_share must be a share in [0, 1] (0: off); got {share!r}")
-    return int(width), float(share)
-
-
-def _check_count(name: str, value: int) -> int:
-    if int(value) != value or value < 1:
-        raise InputError(f"{name} must be an integer ≥ 1; got {value!r}")
-    return int(value)
-
-
-def _check_convex_options(
-    max_gap: float,
-    step: int,
-    reach: int,
-    angle: float,
-    crease_gap: float,
-    min_seed: int,
-    iterations: int,
-) -> tuple[float, int, int, float, float, int, int]:
-    for name, dist in (("max_gap", max_gap), ("crease_gap", crease_gap)):
-        if not np.isfinite(dist) or dist <= 0:
-            raise InputError(f"{name} must be a positive distance in metres; got {dist!r}")
-    if int(step) != step or step < 1:
-        raise InputError(f"normal_step must be an integer ≥ 1; got {step!r}")
-    if int(reach) != reach or reach <= step:
-        raise InputError(f"crease_reach must be an integer > normal_step ({step}); got {reach!r}")
-    if not 0 <= angle < 180:
-        raise InputError(f"crease_angle must be in [0, 180) degrees; got {angle!r}")
-    _check_count("min_seed", min_seed)
-    if int(iterations) != iterations or iterations < 0:
-        raise InputError(f"grow_iterations must be an integer ≥ 0; got {iterations!r}")
-    return (
-        float(max_gap),
-        int(step),
-        int(reach),
-        float(angle),
-        float(crease_gap),
-        int(min_seed),
-        int(iterations),
-    )
-
-
 def _segment_checked(
-    points: NDArray[np.float32], mask: NDArray[np.bool_] | None, *settings: Any
+    points: NDArray[np.float32], mask: NDArray[np.bool_] | None, *settings: Any, **kept: Any
 ) -> NDArray[np.int32]:
     """`segment_convex` on checked float32 points and an optional (H, W) pixel mask."""
-    return _segment_band(points, mask, *settings)[0]
+    labels: NDArray[np.int32] = _segment_band(points, mask, *settings, **kept)[0]
+    return labels
 
 
 def _segment_band(
@@ -317,6 +249,11 @@ def _segment_band(
     bridge_gap: float = 0.01,
     crease_width: int = 0,
     merge_share: float = 0.0,
+    container_depth: float = 0.0,
+    container_width: float = 1.25,
+    container_share: float = 0.9,
+    container_rim: float = 0.01,
+    plane: NDArray[np.float32] | None = None,
     buffers: ConvexityBuffers | None = None,
     out: NDArray[np.int32] | None = None,
 ) -> tuple[NDArray[np.int32], tuple[int, int], int]:
@@ -351,6 +288,7 @@ def _segment_band(
         crop, mask is not None, max_gap, step, reach, angle, crease_gap, min_seed,
         iterations, min_size, (min_bridges, bridge_angle, bridge_gap),
         (crease_width, merge_share),
+        (container_depth, container_width, container_share, container_rim), plane,
     )  # fmt: skip
     if out is not None:  # a new array is zero already
         labels[:r0] = 0
@@ -374,11 +312,15 @@ def _segment_crop(
     min_size: int,
     bridges: tuple[int, float, float],
     regions: tuple[int, float],
+    containers: tuple[float, float, float, float],
+    plane: NDArray[np.float32] | None,
 ) -> tuple[NDArray[np.int32], int]:
     """Label one crop's points into convexity regions: ``(labels 1..R, R)``.
 
     Its arrays are written in place. ``bridges``: ``(min_bridges, bridge_angle,
-    bridge_gap)``; ``regions``: ``(crease_width, merge_share)``.
+    bridge_gap)``; ``regions``: ``(crease_width, merge_share)``; ``containers``:
+    ``(container_depth, container_width, container_share, container_rim)``; ``plane`` (4,)
+    float32 the support's normal and offset, or None.
     """
     points = crop.points
     h, w = points.shape[:2]
@@ -433,4 +375,7 @@ def _segment_crop(
     )  # fmt: skip
     if bridged is not labels:  # renumbered 1..R' by the join
         kept = int(bridged.max(initial=0))
-    return bridged, kept
+    joined = join_containers(bridged, points, max_gap, containers, plane)
+    if joined is not bridged:  # renumbered 1..R' by the join
+        kept = int(joined.max(initial=0))
+    return joined, kept
