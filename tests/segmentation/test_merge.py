@@ -73,6 +73,21 @@ def test_wider_creases_equal_the_reference_on_random_masks():
     assert wider_creases(seeds, has, 0) is seeds
 
 
+def test_wider_creases_from_the_listed_crease_pixels_equal_the_reference():
+    from rgbd_rbf.segmentation._merge import widen_listed_into
+
+    rng = np.random.default_rng(1)
+    has = rng.random((50, 70)) > 0.2
+    seeds = has & (rng.random((50, 70)) > 0.1)
+    creases = np.flatnonzero(has & ~seeds)
+    room = np.full(seeds.size, -7, np.int64)  # a kept buffer: only the first n are read
+    room[: creases.size] = creases
+    for width in (0, 1, 2, 3):
+        got = seeds.copy()
+        widen_listed_into(got, room, creases.size, width)
+        np.testing.assert_array_equal(got, widen_creases_reference(seeds, has, width))
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_segment_convex_with_both_stages_equals_the_reference(seed):
     from rgbd_rbf.segmentation._convexity_reference import segment_convex_reference
@@ -118,3 +133,18 @@ def test_both_stages_equal_the_reference_on_a_mixed_scene(shared_data):
 def test_bad_options_raise(options, match):
     with pytest.raises(InputError, match=match):
         segment_convex(_planks(1.0), **options)
+
+
+@pytest.mark.parametrize("count", [2, 5])
+def test_a_known_label_count_gives_the_same_join(count):
+    # the caller's count (at least the largest label) spares the scan, not the result
+    for opening in (-1.0, 1.0):
+        xyz = _planks(opening)
+        ok = np.isfinite(xyz).all(axis=2)
+        rows, cols = gap_prefix_reference(xyz, ok, np.float32(0.05) ** 2)
+        normals, has = normals_reference(xyz, rows, cols, 4)
+        args = (_halves(xyz.shape[:2]), xyz, normals, has, (rows, cols), (8, 0.01, 30.0, 0.5))
+        want = join_convex_neighbours(*args)
+        got = join_convex_neighbours(*args, count=count)
+        np.testing.assert_array_equal(got, want)
+        assert (want.max() == 1) == (opening < 0)

@@ -86,8 +86,10 @@ def join_containers(
         when none join).
     """
     depth, width, share, rim = options
+    if depth <= 0 or plane is None:  # off: no pass over the labels
+        return labels
     n = int(labels.max(initial=0))
-    if depth <= 0 or n < 2 or plane is None:
+    if n < 2:
         return labels
     find = rim_links_reference if reference else _compiled_links
     links = find(labels, xyz, np.float32(max_gap), plane, n)

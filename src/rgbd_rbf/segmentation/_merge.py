@@ -20,13 +20,18 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from rgbd_rbf.segmentation._merge_kernels import boundary_links, widen_creases
+from rgbd_rbf.segmentation._merge_kernels import (
+    boundary_links,
+    widen_creases,
+    widen_listed_creases,
+)
 from rgbd_rbf.segmentation._occlusion import _merge
 
 __all__ = [
     "join_convex_neighbours",
     "widen_creases_into",
     "widen_creases_reference",
+    "widen_listed_into",
     "wider_creases",
 ]
 
@@ -63,6 +68,14 @@ def widen_creases_into(
         widen_creases(seeds, has_normal, width, scratch)
 
 
+def widen_listed_into(
+    seeds: NDArray[np.bool_], creases: NDArray[np.int64], n: int, width: int
+) -> None:
+    """`wider_creases` in place, the crease pixels given: ``creases[:n]`` flat indices."""
+    if width > 0:
+        widen_listed_creases(seeds, creases, n, width)
+
+
 def widen_creases_reference(
     seeds: NDArray[np.bool_], has_normal: NDArray[np.bool_], width: int
 ) -> NDArray[np.bool_]:
@@ -85,6 +98,7 @@ def join_convex_neighbours(
     prefix: tuple[NDArray[np.int32], NDArray[np.int32]],
     options: tuple[int, float, float, float],
     reference: bool = False,
+    count: int | None = None,
 ) -> NDArray[np.int32]:
     """Join touching regions whose boundary links mostly join (see the module docstring).
 
@@ -106,6 +120,8 @@ def join_convex_neighbours(
         share of joining links a pair needs (0 joins nothing).
     reference : bool, default False
         Classify the links with whole-array numpy instead of the compiled kernel.
+    count : int, optional
+        The largest label, when the caller knows it (spares a pass over the labels).
 
     Returns
     -------
@@ -113,7 +129,8 @@ def join_convex_neighbours(
         The joined regions under their smallest label (``labels`` itself when none join).
     """
     reach, max_gap, angle, share = options
-    if share <= 0 or labels.max(initial=0) < 2:
+    n = int(labels.max(initial=0)) if count is None else count
+    if share <= 0 or n < 2:
         return labels
     tol = (
         np.float32(max_gap) * np.float32(max_gap),
@@ -122,8 +139,8 @@ def join_convex_neighbours(
     )
     find = boundary_links_reference if reference else _compiled_links
     a, b, joins = find(labels, xyz, normals.reshape(-1, 3), has_normal, prefix, reach, tol)
-    pairs = _joined_pairs(a, b, joins, int(labels.max()), share)
-    return _merge(labels, pairs) if pairs else labels
+    pairs = _joined_pairs(a, b, joins, n, share)
+    return _merge(labels, pairs, n) if pairs else labels
 
 
 def _joined_pairs(

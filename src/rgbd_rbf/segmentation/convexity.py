@@ -46,7 +46,7 @@ from rgbd_rbf.segmentation._containers import join_containers
 from rgbd_rbf.segmentation._convexity_buffers import ConvexityBuffers, CropArrays, usable_box
 from rgbd_rbf.segmentation._convexity_options import SETTINGS, plane_of
 from rgbd_rbf.segmentation._convexity_options import settings as settings_of
-from rgbd_rbf.segmentation._merge import join_convex_neighbours, widen_creases_into
+from rgbd_rbf.segmentation._merge import join_convex_neighbours, widen_listed_into
 from rgbd_rbf.segmentation._occlusion import join_occluded
 from rgbd_rbf.segmentation.regions import _check_cloud
 from rgbd_rbf.segmentation.supports import SupportPlane
@@ -207,6 +207,8 @@ class ConvexSegmenter:
         bound.apply_defaults()
         self.settings = settings_of(*(bound.arguments[name] for name in SETTINGS))
         self.buffers = ConvexityBuffers(size)
+        #: the last frame's rows ``(r0, r1)`` outside which every label is 0, and its regions
+        self.rows, self.count = (0, 0), 0
 
     def __call__(
         self,
@@ -217,12 +219,21 @@ class ConvexSegmenter:
     ) -> NDArray[np.int32]:
         """Label ``xyz`` (H, W, 3) into ``out`` (H, W) int32, as `segment_convex`; return it."""
         points, mask = _check_cloud(xyz, valid)
-        return _segment_checked(
+        labels, self.rows, self.count = _segment_band(
             points, mask, *self.settings, plane=plane_of(support), buffers=self.buffers, out=out
         )
+        return labels
 
 
 def _segment_checked(
+    points: NDArray[np.float32], mask: NDArray[np.bool_] | None, *settings: Any, **kept: Any
+) -> NDArray[np.int32]:
+    """`segment_convex` on checked float32 points and an optional (H, W) pixel mask."""
+    labels: NDArray[np.int32] = _segment_band(points, mask, *settings, **kept)[0]
+    return labels
+
+
+def _segment_band(
     points: NDArray[np.float32],
     mask: NDArray[np.bool_] | None,
     max_gap: float,
@@ -245,20 +256,21 @@ def _segment_checked(
     plane: NDArray[np.float32] | None = None,
     buffers: ConvexityBuffers | None = None,
     out: NDArray[np.int32] | None = None,
-) -> NDArray[np.int32]:
-    """`segment_convex` on checked float32 points and an optional (H, W) pixel mask.
+) -> tuple[NDArray[np.int32], tuple[int, int], int]:
+    """`_segment_checked`, also returning the rows ``(r0, r1)`` and the count of regions.
 
     The work runs on the box of rows and columns that holds every usable pixel (outside it
     no pixel can be in a region, have a normal or part one): the labels are the same as on
     the whole grid, where every stretch reaching out of the box is broken. ``buffers``
     (reused by a stream) hold the box's arrays; ``out`` (H, W) int32 receives the labels.
+    Every label outside rows ``r0 ≤ r < r1`` is 0 (a caller may scan those rows only).
     """
     h, w = points.shape[:2]
     labels = np.zeros((h, w), dtype=np.int32) if out is None else out
     box = usable_box(points, mask)
     if box is None:
         labels[:] = 0
-        return labels
+        return labels, (0, 0), 0
     r0, r1, c0, c1 = box
     crop = (buffers or ConvexityBuffers((r1 - r0) * (c1 - c0))).crop(r1 - r0, c1 - c0)
     if (c0, c1) == (0, w):  # whole rows: views of the frame's arrays, nothing copied
@@ -272,7 +284,7 @@ def _segment_checked(
         np.copyto(crop.points, points[r0:r1, c0:c1])
         if mask is not None:
             np.copyto(crop.mask, mask[r0:r1, c0:c1])
-    found = _segment_crop(
+    found, count = _segment_crop(
         crop, mask is not None, max_gap, step, reach, angle, crease_gap, min_seed,
         iterations, min_size, (min_bridges, bridge_angle, bridge_gap),
         (crease_width, merge_share),
@@ -284,7 +296,7 @@ def _segment_checked(
         labels[r0:r1, :c0] = 0
         labels[r0:r1, c1:] = 0
     np.copyto(labels[r0:r1, c0:c1], found)
-    return labels
+    return labels, (r0, r1), count
 
 
 def _segment_crop(
@@ -302,12 +314,13 @@ def _segment_crop(
     regions: tuple[int, float],
     containers: tuple[float, float, float, float],
     plane: NDArray[np.float32] | None,
-) -> NDArray[np.int32]:
-    """Label one crop's points into convexity regions (its arrays are written in place).
+) -> tuple[NDArray[np.int32], int]:
+    """Label one crop's points into convexity regions: ``(labels 1..R, R)``.
 
-    ``bridges``: ``(min_bridges, bridge_angle, bridge_gap)``; ``regions``: ``(crease_width,
-    merge_share)``; ``containers``: ``(container_depth, container_width, container_share,
-    container_rim)``; ``plane`` (4,) float32 the support's normal and offset, or None.
+    Its arrays are written in place. ``bridges``: ``(min_bridges, bridge_angle,
+    bridge_gap)``; ``regions``: ``(crease_width, merge_share)``; ``containers``:
+    ``(container_depth, container_width, container_share, container_rim)``; ``plane`` (4,)
+    float32 the support's normal and offset, or None.
     """
     points = crop.points
     h, w = points.shape[:2]
@@ -324,33 +337,45 @@ def _segment_crop(
     # seeds: usable pixels with a normal and on no crease (a pixel with a normal is usable).
     # Pixels without a normal (next to silhouettes, holes, depth gaps) are no seeds: there a
     # crease cannot be seen, and two touching objects would stay joined around its end
-    kernels.seed_mask(flat, normals, has_normal, crop.rows, crop.cols, reach, cos_max, crop.seeds)
-    # the labels are scratch until the seeds are labelled (`label_seeds` writes them whole)
-    widen_creases_into(crop.seeds, has_normal, regions[0], crop.labels)
+    # the crease pixels are listed in the queue (only the leftovers' walks use it, later)
+    n_creases = kernels.seed_mask(
+        flat, normals, has_normal, crop.rows, crop.cols, reach, cos_max, crop.seeds, crop.queue
+    )
+    widen_listed_into(crop.seeds, crop.queue, n_creases, regions[0])
     labels = crop.labels
     lab = labels.ravel()
-    queue = crop.queue  # only the leftovers' walks write it
+    queue = crop.queue  # free again: the leftovers' walks reuse it
     # seed components under min_seed pixels get 0, the others 1..n (their numbers do not
     # matter: growing compares labels only, and `finish_regions` renumbers); a two-pass
     # union-find, which on frames full of seeds beat walks from each (1.6× on the desk)
     n = _components.label_components(
         points, crop.seeds, True, gap, False, False, min_seed, -1, labels, crop.parent
     )
-    kernels.grow_regions(lab, flat, okf, w, gap * gap, iterations)
+    # the pixels left to grow into are listed in the union-find's buffer (done with)
+    listed = kernels.grow_regions(lab, flat, okf, w, gap * gap, iterations, crop.parent)[1]
     # what no seed reached (small frames, objects without a normal anywhere) keeps its
     # depth-gap regions: where geometry cannot tell, the depth gap decides alone
-    n_left = _region_kernels.label_leftovers(points.reshape(-1), okf, lab, w, gap, n, queue)
+    n_left = _region_kernels.label_leftovers_listed(
+        points.reshape(-1), okf, lab, w, gap, n, queue, crop.parent, listed
+    )
     count = n + n_left
     stage = (reach, max_gap, angle, regions[1])
     prefix = (crop.rows, crop.cols)
-    joined = join_convex_neighbours(labels, points, normals, has_normal, prefix, stage)
+    # labels 1..count, each present: the seeds' components numbered densely, then the
+    # leftovers' (growing adds no label and removes none)
+    joined = join_convex_neighbours(labels, points, normals, has_normal, prefix, stage, count=count)
     if joined is not labels:  # renumbered 1..R' by the join
         labels, count = joined, int(joined.max(initial=0))
-    _region_kernels.finish_regions(labels.ravel(), count, min_size)
+    kept = _region_kernels.finish_regions(labels.ravel(), count, min_size)
     normals_grid = normals.reshape(h, w, 3)
     min_bridges, bridge_angle, bridge_gap = bridges
-    labels = join_occluded(
+    bridged = join_occluded(
         labels, points, normals_grid, has_normal, reach, min_bridges,
-        angle=bridge_angle, in_front=bridge_gap,
+        angle=bridge_angle, in_front=bridge_gap, count=kept,
     )  # fmt: skip
-    return join_containers(labels, points, max_gap, containers, plane)
+    if bridged is not labels:  # renumbered 1..R' by the join
+        kept = int(bridged.max(initial=0))
+    joined = join_containers(bridged, points, max_gap, containers, plane)
+    if joined is not bridged:  # renumbered 1..R' by the join
+        kept = int(joined.max(initial=0))
+    return joined, kept

@@ -23,7 +23,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation._convexity_buffers import usable_box
-from rgbd_rbf.segmentation._convexity_kernels import usable_points
 from rgbd_rbf.segmentation._enclosed import without_enclosed
 from rgbd_rbf.segmentation._masks import finite_into
 from rgbd_rbf.segmentation._ransac import DEFAULTS
@@ -214,6 +213,7 @@ def remove_support_planes(
     if max_planes == 0:
         finite_into(points, valid, inliers)
         return SupportSurfaces(valid, (), CAMERA_UP.copy())
+    removed = np.empty(shape, dtype=np.bool_)  # finite and not valid: the plane's pixels
     fit, reused = _remove_plane_into(
         points,
         valid,
@@ -223,12 +223,10 @@ def remove_support_planes(
         previous_plane=previous_plane,
         require_plane=False,
         rng=np.random.default_rng(random_state),
+        removed=removed,
     )
     if fit is None:
         return SupportSurfaces(valid, (), CAMERA_UP.copy())
-    removed = np.empty(shape, dtype=np.bool_)
-    usable_points(points.reshape(-1, 3), valid.ravel(), False, removed.ravel())
-    removed &= ~valid
     first = SupportPlane(fit.normal, fit.offset, removed, _area(points, removed), True)
     up = _up_direction(fit.normal, max_up_angle)
     more = _further_supports(
