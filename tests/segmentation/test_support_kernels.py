@@ -49,11 +49,13 @@ def _largest(xyz, mask):
 
 def _touching(xyz, valid, normal, offset, seed):
     queue = np.empty(valid.size, np.int64)
+    seen = np.zeros(valid.size, bool)
     flat_seed = seed.ravel()
     start, size = band_touching(
         xyz.reshape(-1), valid.ravel(), normal, offset, GAP, flat_seed, np.flatnonzero(flat_seed),
-        valid.shape[1], np.float32(GAP), queue,
+        valid.shape[1], np.float32(GAP), queue, seen,
     )  # fmt: skip
+    assert not seen.any()  # the scratch is left clear for the next call
     out = np.zeros(valid.size, bool)
     out[queue[start : start + size]] = True
     return out.reshape(valid.shape)

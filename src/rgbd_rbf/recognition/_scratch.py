@@ -32,6 +32,7 @@ class FrameScratch:
         self._cart = np.empty((0, 3))
         self._heights = np.empty(0, dtype=np.float32)
         self._convex: tuple[dict[str, Any], Any] | None = None
+        self._supports: Any = None
 
     @property
     def labels(self) -> np.ndarray:
@@ -47,14 +48,14 @@ class FrameScratch:
     ) -> tuple[int, Any]:
         """Segment in the convexity mode into these buffers; return ``(R, SupportSurfaces)``.
 
-        The regions' arrays are kept from frame to frame (`ConvexSegmenter`); the supports'
-        are allocated per frame (a fixed number of frame-sized arrays: the cost per frame
-        does not grow along a stream).
+        The regions' arrays are kept from frame to frame (`ConvexSegmenter`), and so are
+        the supports' (`SupportBuffers`: the planes' masks returned are views of them,
+        overwritten by the next frame).
         """
         from rgbd_rbf.segmentation.regions import region_order_into
 
         t0 = perf_counter()
-        found, opts = supports(xyz, options, previous_plane)
+        found, opts = supports(xyz, options, previous_plane, self._support_buffers())
         t1 = perf_counter()
         labels = self.segmentation.labels
         segmenter = self._convex_segmenter(opts)
@@ -69,6 +70,14 @@ class FrameScratch:
         self.segmentation.starts = starts
         self.segmentation.timings = {"plane": t1 - t0, "segmentation": perf_counter() - t1}
         return len(starts) - 1, found
+
+    def _support_buffers(self) -> Any:
+        """Return the supports' `SupportBuffers` (made on first need)."""
+        from rgbd_rbf.segmentation._support_buffers import SupportBuffers
+
+        if self._supports is None:
+            self._supports = SupportBuffers(self.shape)
+        return self._supports
 
     def _convex_segmenter(self, options: dict[str, Any]) -> Any:
         """Return the regions' `ConvexSegmenter` for these options (kept while they hold)."""

@@ -54,15 +54,25 @@ SUPPORT_KEYS = {
 }
 
 
-def supports(xyz: Any, options: dict[str, Any], previous_plane: Any = None) -> tuple[Any, ...]:
-    """Remove the supports: ``(SupportSurfaces, the options left for segment_convex)``."""
+def supports(
+    xyz: Any, options: dict[str, Any], previous_plane: Any = None, buffers: Any = None
+) -> tuple[Any, ...]:
+    """Remove the supports: ``(SupportSurfaces, the options left for segment_convex)``.
+
+    With ``buffers`` (a `SupportBuffers` of the frame's size, kept by a stream) the masks
+    are written there instead of new arrays.
+    """
     from rgbd_rbf.segmentation import remove_support_planes
+    from rgbd_rbf.segmentation.supports import remove_support_planes_into
 
     opts = dict(options)
     support = {key: opts.pop(name) for name, key in SUPPORT_KEYS.items() if name in opts}
     if not opts.pop("remove_plane", True):
         support["max_planes"] = 0
-    found = remove_support_planes(xyz, previous_plane=previous_plane, **support)
+    if buffers is not None:
+        found = remove_support_planes_into(buffers, xyz, previous_plane=previous_plane, **support)
+    else:
+        found = remove_support_planes(xyz, previous_plane=previous_plane, **support)
     return found, opts
 
 

@@ -290,6 +290,8 @@ class FrameRecognizer:
         Seconds per stage of the last frame (keys from `STAGES`).
     plane : PlaneFit or None
         The last frame's support plane; ``plane.inliers`` is a reused buffer.
+    planes : tuple of SupportPlane
+        The last frame's removed supports (convexity mode); their masks are reused buffers.
     plane_reused : bool
         Whether the last frame kept the previous frame's plane.
     labels : (H, W) int32 or None

@@ -30,6 +30,8 @@ def without_enclosed(
     distance: float,
     enclosed_share: float = ENCLOSED,
     neck: int = NECK,
+    *,
+    in_place: bool = False,
 ) -> NDArray[np.bool_]:
     """Return the support's pixels without the pieces an object's rim encloses.
 
@@ -40,7 +42,8 @@ def without_enclosed(
     ``enclosed_share`` of the points around them lie above the plane: they belong to the
     object standing there.
 
-    ``pixels`` and ``patch`` are (H, W) bool; the result is a new (H, W) bool mask.
+    ``pixels`` and ``patch`` are (H, W) bool; the result is a new (H, W) bool mask, or
+    ``pixels`` itself, changed in place, with ``in_place`` (nothing frame-sized is made).
     """
     from scipy import ndimage
 
@@ -72,6 +75,6 @@ def without_enclosed(
     high = np.bincount(ring[above], minlength=n + 1)
     enclosed = (around > 0) & (high >= enclosed_share * around)
     enclosed[0] = False
-    out: NDArray[np.bool_] = pixels.copy()
+    out: NDArray[np.bool_] = pixels if in_place else pixels.copy()
     out[r0:r1, c0:c1] &= ~enclosed[pieces]
     return out

@@ -99,13 +99,16 @@ def fit_params(
     if normal is None:
         raise NoPlaneFoundError(f"no plane found: the {len(sample)} sampled points are degenerate")
     near = np.abs(sample @ normal + offset) <= distance
-    if near.mean() < settings.min_inlier_fraction:
+    share = near.mean()
+    if share < settings.min_inlier_fraction:
         raise NoPlaneFoundError(
-            f"no dominant plane: the best plane holds {near.mean():.1%} of the sampled points, "
+            f"no dominant plane: the best plane holds {share:.1%} of the sampled points, "
             f"below min_inlier_fraction={settings.min_inlier_fraction}"
         )
-    normal, offset = _lstsq_plane(sample[near])
-    return _oriented(*_refit_on_frame(pts, normal, offset, distance, sample[near].mean(axis=0)))
+    # the inliers gathered once, centred in place: the plane and centroid of the reference
+    # (`_ransac_reference.fit_params_reference`) without its second gather and copy
+    normal, offset, centroid = _lstsq_plane_of_copy(sample[near])
+    return _oriented(*_refit_on_frame(pts, normal, offset, distance, centroid))
 
 
 def refine_params(
@@ -302,6 +305,17 @@ def _score_candidates(
                 count += 1
         scores[k] = count
     return scores
+
+
+def _lstsq_plane_of_copy(
+    inlier_points: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], float, NDArray[np.float64]]:
+    """`_lstsq_plane` and the centroid, centring ``inlier_points`` (a copy: it is overwritten)."""
+    centroid = inlier_points.mean(axis=0)
+    inlier_points -= centroid
+    _, vectors = np.linalg.eigh(inlier_points.T @ inlier_points)
+    normal = vectors[:, 0]
+    return normal, float(-normal @ centroid), centroid
 
 
 def _lstsq_plane(inlier_points: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:

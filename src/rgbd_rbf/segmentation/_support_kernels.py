@@ -151,7 +151,7 @@ def largest_patch(
     return best_start, best_size
 
 
-@kernel("f4[::1], b1[::1], f8[::1], f8, f8, b1[::1], i8[::1], i8, f4, i8[::1]")
+@kernel("f4[::1], b1[::1], f8[::1], f8, f8, b1[::1], i8[::1], i8, f4, i8[::1], b1[::1]")
 def band_touching(
     xyz: np.ndarray,
     valid: np.ndarray,
@@ -163,6 +163,7 @@ def band_touching(
     width: int,
     gap: np.float32,
     queue: np.ndarray,
+    seen: np.ndarray,
 ) -> tuple[int, int]:
     """Find the component of a plane's band holding the most ``patch`` pixels: (start, size).
 
@@ -171,10 +172,11 @@ def band_touching(
     (depth gap ``gap``, 4-connected). ``patch`` (N,) bool with ``patch_idx`` (M,) its pixels
     ascending. The chosen component's pixels are ``queue[start:start + size]``; ties go to
     the component whose first pixel in raster order comes first; ``size`` is 0 when no patch
-    pixel is in the band. ``xyz`` (3·N,) float32 flat points.
+    pixel is in the band. ``xyz`` (3·N,) float32 flat points; ``seen`` (N,) bool scratch,
+    all False on entry and again on return (a stream keeps it; only the walked pixels are
+    set and cleared, not the frame).
     """
     height = valid.size // width
-    seen = np.zeros(valid.size, dtype=np.bool_)
     best_start, best_size, best_overlap, best_first = 0, 0, 0, valid.size
     top = 0
     for k in range(patch_idx.size):
@@ -206,6 +208,8 @@ def band_touching(
                     top += 1
         if overlap > best_overlap or (overlap == best_overlap and first < best_first):
             best_start, best_size, best_overlap, best_first = start, top - start, overlap, first
+    for k in range(top):  # every walked pixel is in the queue once
+        seen[queue[k]] = False
     return best_start, best_size
 
 

@@ -15,6 +15,7 @@ through a few pixels) are given back to the objects (`_enclosed.without_enclosed
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -26,14 +27,14 @@ from rgbd_rbf.segmentation._convexity_buffers import usable_box
 from rgbd_rbf.segmentation._enclosed import without_enclosed
 from rgbd_rbf.segmentation._masks import finite_into
 from rgbd_rbf.segmentation._ransac import DEFAULTS
+from rgbd_rbf.segmentation._support_buffers import SupportBuffers
 from rgbd_rbf.segmentation._support_kernels import (
-    band_touching,
     cell_areas,
     every_nth,
     facing_normals,
     gather_rows64,
-    largest_patch,
 )
+from rgbd_rbf.segmentation._support_patch import patch_plane
 from rgbd_rbf.segmentation.planes import PlaneFit, _remove_plane_into
 from rgbd_rbf.segmentation.regions import _check_cloud
 
@@ -205,15 +206,48 @@ def remove_support_planes(
     (2, 0)
     """
     points, _ = _check_cloud(xyz, None)
+    return _remove_into(
+        SupportBuffers(points.shape[:2]), points, distance, max_planes, min_area, max_tilt,
+        max_up_angle, normal_step, previous_plane, random_state, enclosed, neck,
+    )  # fmt: skip
+
+
+def remove_support_planes_into(
+    buffers: SupportBuffers, xyz: ArrayLike, **options: Any
+) -> SupportSurfaces:
+    """`remove_support_planes` into kept ``buffers`` of the cloud's (H, W) (a stream's).
+
+    The same surfaces; ``valid`` and the planes' masks are views of ``buffers``, overwritten
+    by the next call (copy them to keep them), so no frame-sized array is made per call.
+    """
+    points, _ = _check_cloud(xyz, None)
+    bound = _OPTIONS.bind(points, **options)
+    bound.apply_defaults()
+    return _remove_into(buffers, *bound.arguments.values())
+
+
+def _remove_into(
+    buffers: SupportBuffers,
+    points: NDArray[np.float32],
+    distance: float,
+    max_planes: int,
+    min_area: float,
+    max_tilt: float,
+    max_up_angle: float,
+    normal_step: int,
+    previous_plane: PlaneFit | None,
+    random_state: int | np.random.Generator | None,
+    enclosed: float,
+    neck: int,
+) -> SupportSurfaces:
+    """`remove_support_planes` on checked points, into ``buffers``."""
     _check_support_options(distance, max_planes, min_area, max_tilt, max_up_angle, normal_step)
     enclosure = _check_enclosure(enclosed, neck)
-    shape = points.shape[:2]
-    valid = np.empty(shape, dtype=np.bool_)
-    inliers = np.empty(shape, dtype=np.bool_)
+    valid, inliers = buffers.valid, buffers.inliers
     if max_planes == 0:
         finite_into(points, valid, inliers)
         return SupportSurfaces(valid, (), CAMERA_UP.copy())
-    removed = np.empty(shape, dtype=np.bool_)  # finite and not valid: the plane's pixels
+    removed = buffers.removed  # finite and not valid: the plane's pixels
     fit, reused = _remove_plane_into(
         points,
         valid,
@@ -230,9 +264,13 @@ def remove_support_planes(
     first = SupportPlane(fit.normal, fit.offset, removed, _area(points, removed), True)
     up = _up_direction(fit.normal, max_up_angle)
     more = _further_supports(
-        points, valid, up, distance, max_planes - 1, min_area, max_tilt, normal_step, enclosure
-    )
+        points, valid, up, distance, max_planes - 1, min_area, max_tilt, normal_step, enclosure,
+        buffers,
+    )  # fmt: skip
     return SupportSurfaces(valid, (first, *more), up, fit, reused)
+
+
+_OPTIONS = inspect.signature(remove_support_planes)
 
 
 def _check_support_options(
@@ -308,23 +346,28 @@ def _further_supports(
     max_tilt: float,
     step: int,
     enclosure: tuple[float, int] = (0.9, 2),
+    buffers: SupportBuffers | None = None,
 ) -> list[SupportPlane]:
-    """Remove up to ``budget`` more supports from ``valid`` (in place); return them."""
+    """Remove up to ``budget`` more supports from ``valid`` (in place); return them.
+
+    Their masks are ``buffers.mask(k)`` (new buffers when none are given).
+    """
     if budget <= 0:
         return []
-    h, w = valid.shape
+    kept = SupportBuffers(valid.shape) if buffers is None else buffers
     flat = points.reshape(-1, 3)
-    cand = _facing_up(points, valid, up, distance, step, max_tilt)
+    cand = _facing_up(points, valid, up, distance, step, max_tilt, kept)
     heights = -(_gathered64(flat, cand) @ up)  # each horizontal surface: one height
     cells = np.nan_to_num(_cell_areas(points, cand))
     found: list[SupportPlane] = []
-    queue = np.empty(h * w, dtype=np.int64)  # the walks' pixels (only what they reach is written)
     while len(found) < budget and cand.size:
         window = _fullest_height(heights, cells, distance, min_area)
         if window is None:
             break
         inside = (heights >= window[0]) & (heights < window[1])
-        plane = _patch_plane(points, valid, cand[inside], distance, up, max_tilt, queue)
+        plane = patch_plane(
+            points, valid, cand[inside], distance, up, max_tilt, kept, kept.mask(len(found))
+        )
         tried = plane[2].ravel()[cand] | inside
         cand, heights, cells = cand[~tried], heights[~tried], cells[~tried]  # never again
         if plane[0] is None:
@@ -333,9 +376,10 @@ def _further_supports(
         # support's height, the object covering the support there); then those pieces go
         if _area(points, plane[2]) >= min_area:
             pixels = without_enclosed(
-                points, plane[2], plane[3], plane[0], plane[1], distance, *enclosure
-            )
-            valid &= ~pixels
+                points, plane[2], plane[3], plane[0], plane[1], distance, *enclosure,
+                in_place=True,
+            )  # fmt: skip
+            np.greater(valid, pixels, out=valid)  # valid &= ~pixels, with no temporary
             found.append(SupportPlane(plane[0], plane[1], pixels, _area(points, pixels), False))
     return found
 
@@ -352,6 +396,7 @@ def _facing_up(
     distance: float,
     step: int,
     max_tilt: float,
+    buffers: SupportBuffers | None = None,
 ) -> NDArray[np.int64]:
     """Return the pixels of ``valid`` whose normal is within ``max_tilt`` of ``up``.
 
@@ -360,15 +405,18 @@ def _facing_up(
     whole grid. The compiled pass (`facing_normals`) lists the pixels whose normal is within
     `FACING_SLACK` of the angle, walking only their stretches; the angle is then tested
     exactly on those, as ``normals @ up`` of every pixel with a normal would. Only the box
-    of rows and columns holding the valid pixels is scanned; no frame-sized array is made.
+    of rows and columns holding the valid pixels is scanned; the listed pixels and normals
+    go to ``buffers`` (new ones sized to the valid pixels when none are given).
     """
     box = usable_box(points, valid)
     if box is None:
         return np.empty(0, dtype=np.int64)
     r0, r1, c0, c1 = box
-    size = np.count_nonzero(valid)
-    index = np.empty(size, dtype=np.int64)
-    normals = np.empty((size, 3), dtype=np.float32)
+    if buffers is None:
+        size = np.count_nonzero(valid)
+        index, normals = np.empty(size, dtype=np.int64), np.empty((size, 3), dtype=np.float32)
+    else:
+        index, normals = buffers.index, buffers.normals
     cos_tilt = np.cos(np.radians(max_tilt))
     toward = np.ascontiguousarray(up, dtype=np.float64)
     gap2 = np.float32(distance) ** 2
@@ -409,52 +457,3 @@ def _fullest_height(
     if window[best] < 0.5 * min_area:
         return None
     return float(lo + (best + 1 - WINDOW_BINS) * distance), float(lo + (best + 1) * distance)
-
-
-def _patch_plane(
-    points: NDArray[np.float32],
-    valid: NDArray[np.bool_],
-    near: NDArray[np.int64],
-    distance: float,
-    up: NDArray[np.float64],
-    max_tilt: float,
-    queue: NDArray[np.int64],
-) -> tuple[NDArray[np.float64] | None, float, NDArray[np.bool_], NDArray[np.bool_]]:
-    """Refit the largest patch of ``near``: (normal, offset, the support's pixels, patch).
-
-    ``near`` (M,) ascending flat pixels, all with a point (M ≥ 1: a height window holds
-    area); ``queue`` (H·W,) int64 scratch. ``normal`` is None when the refit tilts past
-    ``max_tilt`` (then the pixels are the patch's, so the caller moves on).
-    """
-    flat = points.reshape(-1)
-    width = valid.shape[1]
-    gap = np.float32(distance)
-    members = np.zeros(valid.size, dtype=np.bool_)
-    members[near] = True
-    start, size = largest_patch(flat, members, near, width, gap, queue)
-    patch = np.zeros(valid.size, dtype=np.bool_)
-    patch[queue[start : start + size]] = True  # the walk reaches each pixel once
-    patch_idx = np.flatnonzero(patch)  # raster order, as a boolean index gives (no sort)
-    normal, offset = _refit(points.reshape(-1, 3)[patch_idx])
-    if float(normal @ up) < np.cos(np.radians(max_tilt)):
-        return None, 0.0, patch.reshape(valid.shape), patch.reshape(valid.shape)
-    # the connected part of the plane's band that holds most of the patch
-    vf = valid.ravel()
-    start, size = band_touching(
-        flat, vf, normal, offset, distance, patch, patch_idx, width, gap, queue
-    )
-    support = np.zeros(valid.size, dtype=np.bool_)
-    support[queue[start : start + size]] = True
-    pixels: NDArray[np.bool_] = ((support | patch) & vf).reshape(valid.shape)
-    return normal, offset, pixels, patch.reshape(valid.shape)
-
-
-def _refit(patch_points: NDArray[np.float32]) -> tuple[NDArray[np.float64], float]:
-    """Least-squares plane through points, oriented with the camera on the positive side."""
-    pts = patch_points.astype(np.float64)
-    centroid = pts.mean(axis=0)
-    normal = np.linalg.svd(pts - centroid, full_matrices=False)[2][-1]
-    offset = float(-normal @ centroid)
-    if offset < 0:
-        normal, offset = -normal, -offset
-    return normal, offset

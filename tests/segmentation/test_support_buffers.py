@@ -1,0 +1,104 @@
+"""Kept `SupportBuffers`: the same supports as `remove_support_planes`, no frame-sized array."""
+
+import tracemalloc
+
+import numpy as np
+import pytest
+
+from rgbd_rbf.segmentation import remove_support_planes
+from rgbd_rbf.segmentation._support_buffers import SupportBuffers
+from rgbd_rbf.segmentation.supports import remove_support_planes_into
+
+
+def _scene(h=120, w=160, table=(20, 70, 20, 140), bowl=False, tilt=0.0):
+    """A floor 0.6 m below the camera seen from above (3 mm cells), a table top 0.3 m high
+    over ``table`` (rows r0:r1, cols c0:c1), optionally tilted or with a walled bowl on it."""
+    xyz = np.zeros((h, w, 3), np.float32)
+    xyz[..., 0] = (np.arange(w) - w / 2) * 0.003
+    xyz[..., 2] = 1.4 - np.arange(h)[:, None] * 0.003
+    xyz[..., 1] = 0.6
+    r0, r1, c0, c1 = table
+    rows = np.arange(r0, r1)[:, None]
+    xyz[r0:r1, c0:c1, 1] = 0.3 + (rows - r0) * 0.003 * np.tan(np.radians(tilt))
+    if bowl:  # a wall 5 cm high around an inner bottom 4 mm above the table, a 2-px neck
+        xyz[35:55, 60:100, 1] = 0.25
+        xyz[38:52, 63:97, 1] = 0.296
+        xyz[52:55, 79:81, 1] = 0.3
+    xyz[5:9, 5:9] = np.nan  # a hole
+    return xyz
+
+
+def _assert_same(got, want):
+    np.testing.assert_array_equal(got.valid, want.valid)
+    np.testing.assert_array_equal(got.up, want.up)
+    assert got.reused == want.reused and len(got.planes) == len(want.planes)
+    for a, b in zip(got.planes, want.planes, strict=True):
+        np.testing.assert_array_equal(a.normal, b.normal)
+        np.testing.assert_array_equal(a.mask, b.mask)
+        assert (a.offset, a.area, a.dominant) == (b.offset, b.area, b.dominant)
+
+
+SCENES = [
+    dict(),
+    dict(bowl=True),
+    dict(tilt=30.0),
+    dict(table=(30, 60, 40, 90)),
+]
+
+
+def test_kept_buffers_give_the_allocating_supports_frame_after_frame():
+    buffers = SupportBuffers((120, 160))
+    for options in SCENES + SCENES[::-1]:  # each frame overwrites the previous one's masks
+        xyz = _scene(**options)
+        want = remove_support_planes(xyz, min_area=0.01)
+        _assert_same(remove_support_planes_into(buffers, xyz, min_area=0.01), want)
+
+
+def test_kept_masks_are_views_of_the_buffers_and_returned_ones_are_new():
+    buffers = SupportBuffers((120, 160))
+    found = remove_support_planes_into(buffers, _scene(), min_area=0.01)
+    assert found.valid is buffers.valid and found.planes[0].mask is buffers.removed
+    assert found.planes[1].mask is buffers.mask(0)
+    first, second = (remove_support_planes(_scene(), min_area=0.01) for _ in range(2))
+    for a, b in zip(first.planes, second.planes, strict=True):
+        assert not np.shares_memory(a.mask, b.mask)
+    assert not np.shares_memory(first.valid, second.valid)
+
+
+def test_no_frame_sized_allocation_after_the_first_frame():
+    h, w = 480, 640
+    xyz = _scene(h, w, table=(200, 230, 300, 360))  # the floor and a small table
+    buffers = SupportBuffers((h, w))
+    found = remove_support_planes_into(buffers, xyz, min_area=0.01)
+    assert len(found.planes) == 2  # the walks, the patch and the band all ran
+    tracemalloc.start()
+    try:
+        start = tracemalloc.get_traced_memory()[0]
+        again = remove_support_planes_into(buffers, xyz, min_area=0.01)
+        peak = tracemalloc.get_traced_memory()[1] - start
+    finally:
+        tracemalloc.stop()
+    assert len(again.planes) == 2
+    # one (H, W) bool mask is H·W bytes; what is left scales with the pixels facing up
+    assert peak < h * w, f"{peak} bytes traced at the peak"
+    tracemalloc.start()
+    try:
+        start = tracemalloc.get_traced_memory()[0]
+        remove_support_planes(xyz, min_area=0.01)  # the public path makes what it returns
+        allocating = tracemalloc.get_traced_memory()[1] - start
+    finally:
+        tracemalloc.stop()
+    assert allocating > 3 * h * w  # so the measure above can see frame-sized arrays
+
+
+def test_a_buffer_mask_is_made_once_per_index():
+    buffers = SupportBuffers((3, 4))
+    assert buffers.mask(2) is buffers.mask(2) and buffers.mask(0) is not buffers.mask(1)
+
+
+@pytest.mark.parametrize("max_planes", [0, 1])
+def test_few_planes_into_buffers_equal_the_allocating_path(max_planes):
+    buffers = SupportBuffers((120, 160))
+    xyz = _scene()
+    want = remove_support_planes(xyz, max_planes=max_planes)
+    _assert_same(remove_support_planes_into(buffers, xyz, max_planes=max_planes), want)
