@@ -65,3 +65,15 @@ def test_real_frames_fit_bit_identically(shared_data, name):
     for seed in range(3):
         (normal, offset), (ref_normal, ref_offset) = _both(xyz, DEFAULTS, seed)
         assert normal.tobytes() == ref_normal.tobytes() and offset == ref_offset
+
+
+def test_collinear_candidates_are_skipped_as_the_reference_does():
+    # a line with a few points off it: many triples are collinear, some give a plane
+    rng = np.random.default_rng(3)
+    pts = np.zeros((400, 3))
+    pts[:, 0] = rng.uniform(-1, 1, 400)
+    pts[:8] = rng.uniform(-1, 1, (8, 3))
+    settings = RansacSettings(min_inlier_fraction=0.0)
+    for seed in range(5):
+        (normal, offset), (ref_normal, ref_offset) = _both(pts.astype(np.float32), settings, seed)
+        assert normal.tobytes() == ref_normal.tobytes() and offset == ref_offset

@@ -270,10 +270,14 @@ def _best_candidate(
     normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     norms = np.linalg.norm(normals, axis=1)
     ok = norms > 1e-12  # collinear or repeated points give no plane
-    if not ok.any():
+    if ok.all():  # the usual case: the same values without the boolean gathers
+        normals /= norms[:, None]
+        offsets = -np.einsum("ij,ij->i", normals, tri[:, 0])
+    elif not ok.any():
         return None, 0.0
-    normals = normals[ok] / norms[ok, None]
-    offsets = -np.einsum("ij,ij->i", normals, tri[ok, 0])
+    else:
+        normals = normals[ok] / norms[ok, None]
+        offsets = -np.einsum("ij,ij->i", normals, tri[ok, 0])
     if len(sample) > _PREEMPT_POINTS and len(normals) > _PREEMPT_KEEP:
         first = _score_candidates(sample[:_PREEMPT_POINTS], normals, offsets, distance)
         keep = np.sort(np.argsort(-first, kind="stable")[:_PREEMPT_KEEP])
