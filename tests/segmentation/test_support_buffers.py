@@ -102,3 +102,20 @@ def test_few_planes_into_buffers_equal_the_allocating_path(max_planes):
     xyz = _scene()
     want = remove_support_planes(xyz, max_planes=max_planes)
     _assert_same(remove_support_planes_into(buffers, xyz, max_planes=max_planes), want)
+
+
+@pytest.mark.real
+@pytest.mark.shared
+@pytest.mark.parametrize("name", ["test/test60.pcd", "learn/learn22.pcd"])
+def test_facing_up_into_buffers_equals_the_allocating_pass_on_real_frames(shared_data, name):
+    from rgbd_rbf.io import read_pcd
+    from rgbd_rbf.segmentation.supports import _facing_up
+
+    xyz = np.ascontiguousarray(read_pcd(shared_data / "osd-mosd-pcl" / name).xyz, np.float32)
+    valid = np.isfinite(xyz).all(axis=2)
+    buffers = SupportBuffers(valid.shape)
+    table = remove_support_planes(xyz).up  # the frame's table faces this way
+    for up in (table, np.array([0.0, -1.0, 0.0])):
+        want = _facing_up(xyz, valid, up, 0.01, 6, 10.0)
+        np.testing.assert_array_equal(_facing_up(xyz, valid, up, 0.01, 6, 10.0, buffers), want)
+        assert up is not table or want.size > 1000

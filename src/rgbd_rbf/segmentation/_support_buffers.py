@@ -28,6 +28,8 @@ class SupportBuffers:
         A further support's refitted patch and its band's component.
     index : (H·W,) int64, normals : (H·W, 3) float32
         The pixels facing up and their normals (the first ones written).
+    normals64 : (H·W, 3) float64, dots : (H·W,) float64, facing : (H·W,) bool
+        Those normals widened, their dot products with ``up``, the exact angle test.
 
     Examples
     --------
@@ -49,6 +51,9 @@ class SupportBuffers:
         self.support: NDArray[np.bool_] = np.empty(size, dtype=np.bool_)
         self.index: NDArray[np.int64] = np.empty(size, dtype=np.int64)
         self.normals: NDArray[np.float32] = np.empty((size, 3), dtype=np.float32)
+        self.normals64: NDArray[np.float64] = np.empty((size, 3), dtype=np.float64)
+        self.dots: NDArray[np.float64] = np.empty(size, dtype=np.float64)
+        self.facing: NDArray[np.bool_] = np.empty(size, dtype=np.bool_)
         self._masks: list[NDArray[np.bool_]] = []
 
     def mask(self, k: int) -> NDArray[np.bool_]:

@@ -424,7 +424,15 @@ def _facing_up(
         points.reshape(-1, 3), valid.ravel(), valid.shape[1], r0, r1, c0, c1, gap2, step,
         toward, float(cos_tilt - FACING_SLACK), index, normals,
     )  # fmt: skip
-    facing: NDArray[np.int64] = index[:m][normals[:m].astype(np.float64) @ up >= cos_tilt]
+    if buffers is None:
+        facing: NDArray[np.int64] = index[:m][normals[:m].astype(np.float64) @ up >= cos_tilt]
+        return facing
+    # the same float64 products, in kept buffers
+    wide, dots, keep = buffers.normals64[:m], buffers.dots[:m], buffers.facing[:m]
+    np.copyto(wide, normals[:m])
+    np.matmul(wide, up, out=dots)
+    np.greater_equal(dots, cos_tilt, out=keep)
+    facing = index[:m][keep]
     return facing
 
 
