@@ -73,10 +73,10 @@ class FrameScratch:
 
     def _support_buffers(self) -> Any:
         """Return the supports' `SupportBuffers` (made on first need)."""
-        from rgbd_rbf.segmentation._support_buffers import SupportBuffers
+        from rgbd_rbf.segmentation.supports import support_buffers
 
         if self._supports is None:
-            self._supports = SupportBuffers(self.shape)
+            self._supports = support_buffers(self.shape)
         return self._supports
 
     def _convex_segmenter(self, options: dict[str, Any]) -> Any:

@@ -212,6 +212,11 @@ def remove_support_planes(
     )  # fmt: skip
 
 
+def support_buffers(shape: tuple[int, int]) -> SupportBuffers:
+    """Return the per-pixel buffers `remove_support_planes_into` writes, for (H, W) frames."""
+    return SupportBuffers(shape)
+
+
 def remove_support_planes_into(
     buffers: SupportBuffers, xyz: ArrayLike, **options: Any
 ) -> SupportSurfaces:
