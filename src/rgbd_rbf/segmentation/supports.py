@@ -362,7 +362,9 @@ def _further_supports(
     kept = SupportBuffers(valid.shape) if buffers is None else buffers
     flat = points.reshape(-1, 3)
     cand = _facing_up(points, valid, up, distance, step, max_tilt, kept)
-    heights = -(_gathered64(flat, cand) @ up)  # each horizontal surface: one height
+    # each horizontal surface: one height (the points widened into the normals' kept buffer,
+    # free again once the facing pixels are listed)
+    heights = -(_gathered64(flat, cand, kept.normals64[: cand.size]) @ up)
     cells = np.nan_to_num(_cell_areas(points, cand))
     found: list[SupportPlane] = []
     while len(found) < budget and cand.size:
@@ -441,9 +443,12 @@ def _facing_up(
     return facing
 
 
-def _gathered64(flat: NDArray[np.float32], idx: NDArray[np.int64]) -> NDArray[np.float64]:
-    """``flat[idx].astype(np.float64)`` in one compiled pass: (M, 3) float64."""
-    out: NDArray[np.float64] = np.empty((idx.size, 3), dtype=np.float64)
+def _gathered64(
+    flat: NDArray[np.float32], idx: NDArray[np.int64], out: NDArray[np.float64] | None = None
+) -> NDArray[np.float64]:
+    """``flat[idx].astype(np.float64)`` in one compiled pass: (M, 3) float64 (into ``out``)."""
+    if out is None:
+        out = np.empty((idx.size, 3), dtype=np.float64)
     gather_rows64(flat, idx, out)
     return out
 
