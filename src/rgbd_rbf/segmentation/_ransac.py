@@ -99,13 +99,16 @@ def fit_params(
     if normal is None:
         raise NoPlaneFoundError(f"no plane found: the {len(sample)} sampled points are degenerate")
     near = np.abs(sample @ normal + offset) <= distance
-    if near.mean() < settings.min_inlier_fraction:
+    share = near.mean()
+    if share < settings.min_inlier_fraction:
         raise NoPlaneFoundError(
-            f"no dominant plane: the best plane holds {near.mean():.1%} of the sampled points, "
+            f"no dominant plane: the best plane holds {share:.1%} of the sampled points, "
             f"below min_inlier_fraction={settings.min_inlier_fraction}"
         )
-    normal, offset = _lstsq_plane(sample[near])
-    return _oriented(*_refit_on_frame(pts, normal, offset, distance, sample[near].mean(axis=0)))
+    # the inliers gathered once, centred in place: the plane and centroid of the reference
+    # (`_ransac_reference.fit_params_reference`) without its second gather and copy
+    normal, offset, centroid = _lstsq_plane_of_copy(sample[near])
+    return _oriented(*_refit_on_frame(pts, normal, offset, distance, centroid))
 
 
 def refine_params(
@@ -267,10 +270,14 @@ def _best_candidate(
     normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     norms = np.linalg.norm(normals, axis=1)
     ok = norms > 1e-12  # collinear or repeated points give no plane
-    if not ok.any():
+    if ok.all():  # the usual case: the same values without the boolean gathers
+        normals /= norms[:, None]
+        offsets = -np.einsum("ij,ij->i", normals, tri[:, 0])
+    elif not ok.any():
         return None, 0.0
-    normals = normals[ok] / norms[ok, None]
-    offsets = -np.einsum("ij,ij->i", normals, tri[ok, 0])
+    else:
+        normals = normals[ok] / norms[ok, None]
+        offsets = -np.einsum("ij,ij->i", normals, tri[ok, 0])
     if len(sample) > _PREEMPT_POINTS and len(normals) > _PREEMPT_KEEP:
         first = _score_candidates(sample[:_PREEMPT_POINTS], normals, offsets, distance)
         keep = np.sort(np.argsort(-first, kind="stable")[:_PREEMPT_KEEP])
@@ -302,6 +309,17 @@ def _score_candidates(
                 count += 1
         scores[k] = count
     return scores
+
+
+def _lstsq_plane_of_copy(
+    inlier_points: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], float, NDArray[np.float64]]:
+    """`_lstsq_plane` and the centroid, centring ``inlier_points`` (a copy: it is overwritten)."""
+    centroid = inlier_points.mean(axis=0)
+    inlier_points -= centroid
+    _, vectors = np.linalg.eigh(inlier_points.T @ inlier_points)
+    normal = vectors[:, 0]
+    return normal, float(-normal @ centroid), centroid
 
 
 def _lstsq_plane(inlier_points: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
