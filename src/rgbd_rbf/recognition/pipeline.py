@@ -35,6 +35,7 @@ from rgbd_rbf.recognition._background import (
     check_background,
     support_of,
 )
+from rgbd_rbf.recognition._frames import frame_arrays, frame_points
 from rgbd_rbf.recognition._results import DetectedObject, Scene
 from rgbd_rbf.recognition._scratch import FrameScratch
 from rgbd_rbf.recognition._segment_options import (
@@ -95,40 +96,6 @@ SEGMENT_OPTIONS = (
     *CONVEXITY_OPTIONS,
 )
 SIGNATURE_OPTIONS = ("units", "colour")
-
-
-def frame_arrays(frame: Frame | PointCloud) -> tuple[np.ndarray, np.ndarray | None]:
-    """Return ``(xyz (H, W, 3) float32 metres, rgb (H, W, 3) uint8 or None)`` of a frame.
-
-    Parameters
-    ----------
-    frame : Frame or PointCloud
-        What ``read_frame`` returns (a depth frame is back-projected with its intrinsics), or
-        an organized cloud (``read_pcd``).
-
-    Raises
-    ------
-    InputError
-        If the cloud is not organized, or ``frame`` is neither kind.
-
-    Examples
-    --------
-    >>> from rgbd_rbf.io import PointCloud
-    >>> frame_arrays(PointCloud(xyz=np.zeros((2, 2, 3), np.float32)))[0].shape
-    (2, 2, 3)
-    """
-    frame = as_frame(frame)
-    return _points(frame), frame.color
-
-
-def _points(frame: Frame, out: np.ndarray | None = None) -> np.ndarray:
-    """``(H, W, 3)`` float32 metres: a cloud frame's points, or the depth back-projected."""
-    if frame.xyz is not None:
-        return frame.xyz
-    from rgbd_rbf.geometry import backproject
-
-    assert frame.depth is not None and frame.intrinsics is not None  # a depth frame has both
-    return backproject(frame.depth, frame.intrinsics, out=out)
 
 
 def segment(frame: Frame | PointCloud, **options: Any) -> Scene:
@@ -377,7 +344,7 @@ class FrameRecognizer:
         the frame was made.
         """
         out = None if frame.xyz is not None else buffers.xyz()
-        xyz = np.ascontiguousarray(_points(frame, out))
+        xyz = np.ascontiguousarray(frame_points(frame, out))
         if frame.color is None:
             return xyz, buffers.black()
         return xyz, np.ascontiguousarray(frame.color)
