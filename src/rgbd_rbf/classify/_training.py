@@ -133,20 +133,35 @@ class Trainer:
             return math.nan
         index = [f.index for f in fitted if f.index is not None]
         models = [f.model for f in fitted]  # every class is calibrated (coverage is set)
-        if self.options.novelty == "nearest-exemplar":
-            group = self.state.column_groups
-            own = [f.near_exemplar for f in fitted if f.near_exemplar is not None]
-            scores = exemplar_calibration_scores(Xm, own, index, models, group)
-            unknown = other_class_distances(Xm, index, models, group)
-        else:
-            near = [f.near for f in fitted if f.near is not None]
-            scores = calibration_scores(Xm, near, index, models, self.state.groups)
-            parts = other_class_node_distances(Xm, index, models, self.state.groups)
-            unknown = [d.sum(axis=1) for d in parts]
+        scores = self._calibration_novelty(Xm, fitted, index, models)
         threshold = conformal_threshold(scores, self.options.novelty_coverage)[0]
         if self.options.novelty_accept is None:
             return threshold
+        unknown = self._held_out_class_novelty(Xm, index, models)
         return min(threshold, class_balanced_quantile(unknown, self.options.novelty_accept))
+
+    def _calibration_novelty(
+        self,
+        Xm: np.ndarray,
+        fitted: list[_Fitted],
+        index: list[np.ndarray],
+        models: list[ClassModel],
+    ) -> np.ndarray:
+        """Cross-fitted novelty of the calibration objects, pooled (the test's own kind)."""
+        if self.options.novelty == "nearest-exemplar":
+            own = [f.near_exemplar for f in fitted if f.near_exemplar is not None]
+            return exemplar_calibration_scores(Xm, own, index, models, self.state.column_groups)
+        near = [f.near for f in fitted if f.near is not None]
+        return calibration_scores(Xm, near, index, models, self.state.groups)
+
+    def _held_out_class_novelty(
+        self, Xm: np.ndarray, index: list[np.ndarray], models: list[ClassModel]
+    ) -> list[np.ndarray]:
+        """Per class, its rows' novelty against the other classes alone."""
+        if self.options.novelty == "nearest-exemplar":
+            return other_class_distances(Xm, index, models, self.state.column_groups)
+        parts = other_class_node_distances(Xm, index, models, self.state.groups)
+        return [d.sum(axis=1) for d in parts]
 
     def _train_further(self, model: ClassModel, points: np.ndarray) -> None:
         """Bugmann's algorithm continued on more samples of a known class, sigma kept."""
