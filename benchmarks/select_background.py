@@ -99,3 +99,429 @@ SELECTION RULE (written and committed before any run of this script)
   already looked at, and those looks shaped the hand-set tests this script's features
   include. The learned candidates' report figures are their first look at those frames.
 """
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import bench_scenes as scenes  # the frames, roles, rotations and hand rule (same folder)
+import numpy as np
+from sklearn.ensemble import HistGradientBoostingClassifier
+from sklearn.linear_model import LogisticRegression
+
+import rgbd_rbf
+from rgbd_rbf.datasets import compute_features, layout_rows, write_manifest
+from rgbd_rbf.features import SIGNATURE_NAMES, RegionGeometry, box_thickness
+
+OUT = Path("benchmarks/select_background.json")
+FOLDS = 5
+MAX_LOST = scenes.MAX_LOST
+GEOMETRY = ("depth", "extent", "top", "base", "border", "thickness", "attached")
+FEATURES = (*GEOMETRY, *SIGNATURE_NAMES, "pixels")
+POSITIVE = (
+    "depth", "extent", "thickness", "size_1", "size_2", "size_3", "mass_1", "mass_2", "mass_3",
+    "colour_var_1", "colour_var_2", "colour_var_3", "pixels",
+)  # fmt: skip
+"""Columns on a log scale (positive scales)."""
+UNMEASURED_ON_CROPS = ("depth", "top", "base", "border", "attached", "pixels")
+LEARNED = ("logistic", "probe")
+BUDGETS = (0.0, 0.01, 0.02, 0.05, 0.1)
+LOG = Callable[[str], None]
+
+
+# ---------------------------------------------------------------------------------------------
+# regions of every frame, their features and folds
+
+
+@dataclass(frozen=True, eq=False)
+class Side:
+    """The regions of some frames: raw features ``X (N, F)``, roles, frames, folds."""
+
+    X: np.ndarray
+    regions: scenes.Regions
+    frame: np.ndarray  # (N,) str
+    fold: np.ndarray  # (N,) int, -1 outside the folds
+
+    def subset(self, mask: np.ndarray) -> Side:
+        g = self.regions.geometry
+        geometry = RegionGeometry(**{f.name: getattr(g, f.name)[mask] for f in fields(g)})
+        r = self.regions
+        regions = scenes.Regions(geometry, r.source[mask], r.role[mask], r.fragment[mask])
+        return Side(self.X[mask], regions, self.frame[mask], self.fold[mask])
+
+
+def region_features(rec: scenes.Recognized) -> np.ndarray:
+    """``(R, F)`` float64: one frame's regions in the order of :data:`FEATURES`."""
+    n = len(rec.sets)
+    g = rec.geometry
+    pixels = np.bincount(rec.labels.ravel(), minlength=n + 1)[1 : n + 1]
+    columns = [np.asarray(getattr(g, name), dtype=np.float64) for name in GEOMETRY]
+    sig = np.asarray(rec.signatures, dtype=np.float64).reshape(n, len(SIGNATURE_NAMES))
+    return np.column_stack([*columns, sig, pixels.astype(np.float64)])
+
+
+def fold_of_frames(recs: Sequence[scenes.Recognized]) -> dict[str, int]:
+    """Each frame's inner fold (the rule's grouping: desk blocks, mOSD frames dealt in turn)."""
+    desk = sorted((r.frame for r in recs if r.frame.kind == "desk"), key=lambda f: f.number)
+    mosd = sorted(
+        (r.frame for r in recs if r.frame.kind != "desk"),
+        key=lambda f: (f.split, f.kind, f.number),
+    )
+    out = {}
+    for k, block in enumerate(np.array_split(np.array(desk, dtype=object), FOLDS)):
+        out.update({f.name: k for f in block})
+    out.update({f.name: i % FOLDS for i, f in enumerate(mosd)})
+    return out
+
+
+def side_of(recs: Sequence[scenes.Recognized], folds: dict[str, int] | None = None) -> Side:
+    X = np.concatenate([region_features(r) for r in recs])
+    frame = np.concatenate([np.full(len(r.sets), r.frame.name) for r in recs])
+    fold = np.array([-1 if folds is None else folds[f] for f in frame], dtype=int)
+    return Side(X, scenes.Regions.of(recs), frame, fold)
+
+
+def crop_features(signatures: np.ndarray) -> np.ndarray:
+    """``(n, F)``: training rows as regions, the unmeasurable columns NaN (imputed later)."""
+    n = len(signatures)
+    X = np.full((n, len(FEATURES)), np.nan)
+    X[:, FEATURES.index("extent")] = signatures[:, 0]
+    X[:, FEATURES.index("thickness")] = box_thickness(signatures[:, :3])
+    X[:, len(GEOMETRY) : len(GEOMETRY) + len(SIGNATURE_NAMES)] = signatures
+    return X
+
+
+def training_signatures(rows: Sequence[Any], work: Path) -> dict[str, np.ndarray]:
+    """The 12-number signature of every training object (``all`` layout), per class."""
+    manifest = work / "classes.csv"
+    write_manifest([r for r in rows if r.label not in scenes.PROBE_LABELS], manifest)
+    table = compute_features(manifest, progress=False)
+    return {str(c): table.X[table.labels == c] for c in np.unique(table.labels)}
+
+
+# ---------------------------------------------------------------------------------------------
+# the learned scores
+
+
+@dataclass(frozen=True, eq=False)
+class Transform:
+    """The fixed transform of the module docstring, fitted on some rows."""
+
+    offset: np.ndarray  # (F,) added before the log (NaN: no log)
+    mean: np.ndarray
+    scale: np.ndarray
+    flagged: np.ndarray  # (K,) column indices with an indicator
+
+    @classmethod
+    def fit(cls, X: np.ndarray) -> Transform:
+        offset = np.full(X.shape[1], np.nan)
+        for name in POSITIVE:
+            j = FEATURES.index(name)
+            column = X[:, j][np.isfinite(X[:, j])]
+            median = float(np.median(column)) if column.size else 1.0
+            offset[j] = 0.01 * median if median > 0 else 1e-9
+        L = _logged(X, offset)
+        with np.errstate(invalid="ignore"):
+            mean = np.nanmean(np.where(np.isfinite(L), L, np.nan), axis=0)
+            scale = np.nanstd(np.where(np.isfinite(L), L, np.nan), axis=0)
+        mean = np.nan_to_num(mean)
+        scale = np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
+        flagged = np.flatnonzero(np.isnan(X).any(axis=0))
+        return cls(offset, mean, scale, flagged)
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        Z = (_logged(X, self.offset) - self.mean) / self.scale
+        missing = ~np.isfinite(Z)
+        return np.column_stack([np.where(missing, 0.0, Z), missing[:, self.flagged]])
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "features": list(FEATURES),
+            "log_offset": [None if np.isnan(v) else float(v) for v in self.offset],
+            "mean": self.mean.tolist(),
+            "scale": self.scale.tolist(),
+            "indicators": [FEATURES[j] for j in self.flagged],
+        }
+
+
+def _logged(X: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    logged = ~np.isnan(offset)
+    out = X.astype(np.float64, copy=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out[:, logged] = np.log(np.maximum(X[:, logged], 0.0) + offset[logged])
+    return out
+
+
+def fit_rows(side: Side) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(row mask, label 1 = background, weight) of the regions a score is fitted on."""
+    role, source = side.regions.role, side.regions.source
+    obj = role == "object"
+    bg = (role == "background") & (source == "mosd")
+    unl = (role == "unlabelled") & (source == "desk")
+    w = np.zeros(len(role))
+    for mask, total in ((obj, 1.0), (bg, 0.5), (unl, 0.5)):
+        if mask.any():
+            w[mask] = total / mask.sum()
+    use = obj | bg | unl
+    w = w / w[use].mean()
+    return use, (bg | unl).astype(int), w
+
+
+@dataclass(frozen=True, eq=False)
+class Scorer:
+    """A fitted learned score: transform, model, and the crop imputation."""
+
+    kind: str
+    transform: Transform
+    model: Any
+    impute: np.ndarray  # (F,) values for the columns crops cannot measure (NaN: measured)
+
+    @classmethod
+    def fit(cls, kind: str, side: Side) -> Scorer:
+        use, y, w = fit_rows(side)
+        X = side.X[use]
+        transform = Transform.fit(X)
+        Z = transform(X)
+        if kind == "logistic":
+            model: Any = LogisticRegression(C=1.0, max_iter=2000)
+        else:
+            model = HistGradientBoostingClassifier(random_state=0)
+        model.fit(Z, y[use], sample_weight=w[use])
+        objects = side.X[side.regions.role == "object"]
+        impute = np.full(len(FEATURES), np.nan)
+        for name in UNMEASURED_ON_CROPS:
+            j = FEATURES.index(name)
+            impute[j] = float(np.nanmedian(objects[:, j]))
+        return cls(kind, transform, model, impute)
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        """``(N,)`` probability of background."""
+        if len(X) == 0:
+            return np.zeros(0)
+        return np.asarray(self.model.predict_proba(self.transform(X))[:, 1], dtype=np.float64)
+
+    def crops(self, crops: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Each training class's rows scored, the unmeasurable columns imputed."""
+        out = {}
+        for label, X in crops.items():
+            filled = np.where(np.isnan(self.impute), X, self.impute)
+            out[label] = self(filled)
+        return out
+
+    def as_dict(self) -> dict[str, Any]:
+        assert self.kind == "logistic"
+        return {
+            "transform": self.transform.as_dict(),
+            "coefficients": self.model.coef_[0].tolist(),
+            "intercept": float(self.model.intercept_[0]),
+            "crop_imputation": {
+                n: float(self.impute[FEATURES.index(n)]) for n in UNMEASURED_ON_CROPS
+            },
+        }
+
+
+def lowest_threshold(
+    objects: np.ndarray, class_scores: Sequence[dict[str, np.ndarray]], candidates: np.ndarray
+) -> float:
+    """The lowest of ``candidates`` (ascending) meeting both constraints (inf: none does).
+
+    A region is marked when its score is at least the threshold; ``objects``: the objects'
+    scores (their share marked ≤ :data:`MAX_LOST`); ``class_scores``: per model, each
+    training class's scores (each class's share marked ≤ :data:`MAX_LOST`).
+    """
+    ok = _share_at_least(objects, candidates) <= MAX_LOST + 1e-12
+    for per_class in class_scores:
+        for scores in per_class.values():
+            ok &= _share_at_least(scores, candidates) <= MAX_LOST + 1e-12
+    hits = np.flatnonzero(ok)
+    return float(candidates[hits[0]]) if hits.size else float("inf")
+
+
+def _share_at_least(scores: np.ndarray, thresholds: np.ndarray) -> np.ndarray:
+    """``(T,)``: share of ``scores`` at or above each threshold (0 for no scores)."""
+    if scores.size == 0:
+        return np.zeros(thresholds.shape)
+    s = np.sort(scores)
+    return (s.size - np.searchsorted(s, thresholds, side="left")) / s.size
+
+
+def frontier(side: Side, scores: np.ndarray) -> dict[str, float]:
+    """Best score at each objects-lost budget, over every threshold (no per-class check)."""
+    role = side.regions.role
+    t = np.append(np.unique(scores), np.inf)
+    lost = _share_at_least(scores[role == "object"], t)
+    bg = _share_at_least(scores[role == "background"], t)
+    unl = _share_at_least(scores[role == "unlabelled"], t)
+    score = (bg + unl) / 2
+    return {str(b): round(float(score[lost <= b + 1e-12].max()), 4) for b in BUDGETS}
+
+
+def score_of(figures: dict[str, Any]) -> float:
+    """The rule's score: mean of mOSD background marked and desk unlabelled marked."""
+    return float(np.mean([figures["mosd_background_marked"], figures["desk_unlabelled_marked"]]))
+
+
+# ---------------------------------------------------------------------------------------------
+# the rule
+
+
+def oof_hand(
+    side: Side, sizes: dict[str, np.ndarray], log: LOG
+) -> tuple[np.ndarray, list[dict[str, Any]]]:
+    marked = np.zeros(len(side.frame), bool)
+    chosen = []
+    for k in range(FOLDS):
+        held = side.fold == k
+        rule, _, _ = scenes.select_rule(side.subset(~held).regions, sizes)
+        marked[held] = rule.reasons(side.subset(held).regions.geometry) != ""
+        chosen.append(scenes.rule_dict(rule))
+        log(f"    hand fold {k}: {rule.active()}")
+    return marked, chosen
+
+
+def oof_learned(
+    kind: str, side: Side, crops: dict[str, np.ndarray]
+) -> tuple[np.ndarray, list[dict[str, np.ndarray]]]:
+    scores = np.full(len(side.frame), np.nan)
+    per_fold = []
+    for k in range(FOLDS):
+        held = side.fold == k
+        scorer = Scorer.fit(kind, side.subset(~held))
+        scores[held] = scorer(side.X[held])
+        per_fold.append(scorer.crops(crops))
+    return scores, per_fold
+
+
+def class_shares(per_class: dict[str, np.ndarray], threshold: float) -> dict[str, float]:
+    return {c: round(float(np.mean(s >= threshold)), 4) for c, s in per_class.items()}
+
+
+def run_rotation(
+    name: str, tune: Side, report: Side, sizes: dict[str, np.ndarray],
+    crops: dict[str, np.ndarray], log: LOG,
+) -> dict[str, Any]:  # fmt: skip
+    """One filter rotation: OOF on the tuning side, the choice, the refit, the report."""
+    out: dict[str, Any] = {"name": name, "tuning_regions": len(tune.frame)}
+    log(f"{name}: hand rule, {FOLDS} inner folds")
+    t0 = time.perf_counter()
+    marked, fold_rules = oof_hand(tune, sizes, log)
+    oof = {"hand": scenes.filter_figures(tune.regions, marked)}
+    oof["hand"]["fold_rules"] = fold_rules
+    thresholds: dict[str, float] = {}
+    for kind in LEARNED:
+        log(f"{name}: {kind}, {FOLDS} inner folds")
+        scores, fold_crops = oof_learned(kind, tune, crops)
+        candidates = np.append(np.unique(scores), np.inf)
+        objects = scores[tune.regions.role == "object"]
+        t = lowest_threshold(objects, fold_crops, candidates)
+        thresholds[kind] = t
+        oof[kind] = scenes.filter_figures(tune.regions, scores >= t)
+        oof[kind]["threshold"] = None if np.isinf(t) else round(t, 6)
+        oof[kind]["frontier"] = frontier(tune, scores)
+    for fig in oof.values():
+        fig["score"] = round(score_of(fig), 4)
+    out["oof"] = oof
+    chosen = "logistic" if oof["logistic"]["score"] > oof["hand"]["score"] else "hand"
+    out["chosen"] = chosen
+    log(f"{name}: OOF score hand {oof['hand']['score']}, logistic {oof['logistic']['score']}, "
+        f"probe {oof['probe']['score']}: {chosen}")  # fmt: skip
+
+    rule, in_sample, _ = scenes.select_rule(tune.regions, sizes)
+    refit: dict[str, Any] = {"hand": {"rule": scenes.rule_dict(rule), "tuning": in_sample}}
+    report_marks = {"hand": rule.reasons(report.regions.geometry) != ""}
+    for kind in LEARNED:
+        scorer = Scorer.fit(kind, tune)
+        per_class = scorer.crops(crops)
+        everything = np.concatenate([np.unique(s) for s in per_class.values()])
+        candidates = np.unique(np.append(everything, [thresholds[kind], np.inf]))
+        floor = lowest_threshold(np.zeros(0), [per_class], candidates)
+        t = max(thresholds[kind], floor)
+        tuning = scenes.filter_figures(tune.regions, scorer(tune.X) >= t)
+        refit[kind] = {
+            "threshold": None if np.isinf(t) else round(t, 6),
+            "raised_for_classes": bool(floor > thresholds[kind]),
+            "tuning": tuning,
+            "class_marked": class_shares(per_class, t),
+        }
+        if kind == "logistic":
+            refit[kind]["model"] = scorer.as_dict()
+        report_marks[kind] = scorer(report.X) >= t
+    out["refit"] = refit
+    out["report"] = {}
+    for kind, marks in report_marks.items():
+        fig = scenes.filter_figures(report.regions, marks)
+        fig["score"] = round(score_of(fig), 4)
+        out["report"][kind] = fig
+    out["seconds"] = round(time.perf_counter() - t0, 1)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# running
+
+
+def recognize_all(data: Path, rows: Sequence[Any], work: Path, log: LOG) -> list[scenes.Recognized]:
+    """Every frame of ``bench_scenes`` recognized once (every test off)."""
+    rotation = scenes.rotations(data)[0]
+    log("training one model for its signature settings")
+    _, model = scenes.train_model(rows, rotation, work)
+    frames = scenes.desk_frames(data) + scenes.mosd_frames(data)
+    return scenes.recognize_frames(model, frames, log)
+
+
+def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
+    started = time.perf_counter()
+    rows = layout_rows(args.data, "all")
+    with tempfile.TemporaryDirectory(prefix="select_background_") as tmp:
+        recs = recognize_all(args.data, rows, Path(tmp), log)
+        sizes = scenes.training_sizes(rows, Path(tmp))
+        signatures = training_signatures(rows, Path(tmp))
+    crops = {c: crop_features(s) for c, s in signatures.items()}
+    out = []
+    for side in ("A", "B"):
+        tuning = [r for r in recs if r.frame.side == side]
+        reporting = [r for r in recs if r.frame.side != side]
+        tune, report = side_of(tuning, fold_of_frames(tuning)), side_of(reporting)
+        result = run_rotation(side, tune, report, sizes, crops, log)
+        result["tuning_frames"] = len(tuning)
+        result["report_frames"] = len(reporting)
+        result["fold_regions"] = np.bincount(tune.fold, minlength=FOLDS).tolist()
+        out.append(result)
+    return {
+        "benchmark": "select_background",
+        "date": datetime.date.today().isoformat(),
+        "version": rgbd_rbf.__version__,
+        "python": platform.python_version(),
+        "load_average": [round(v, 2) for v in os.getloadavg()],
+        "features": list(FEATURES),
+        "folds": FOLDS,
+        "max_lost": MAX_LOST,
+        "training_rows": {c: len(s) for c, s in signatures.items()},
+        "rotations": out,
+        "seconds": round(time.perf_counter() - started, 1),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", type=Path, default=Path("../shared/data"))
+    parser.add_argument("--out", type=Path, default=OUT)
+    args = parser.parse_args()
+    result = run(args, lambda text: print(text, file=sys.stderr, flush=True))
+    args.out.write_text(json.dumps(result, indent=1) + "\n")
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
