@@ -1016,6 +1016,90 @@ def render_scenes(data: Node) -> str:
     )
 
 
+BACKGROUND_CANDIDATES = {
+    "hand": "hand-set tests",
+    "logistic": "logistic regression",
+    "probe": "gradient boosting (probe)",
+}
+
+
+def _lost_split(f: Node) -> str:
+    return (
+        f"{pct(f['objects_lost'])} ({pct(f['mosd_objects_lost'])} · {pct(f['desk_objects_lost'])})"
+    )
+
+
+def render_select_background(data: Node) -> str:
+    rotations = list(data["rotations"])
+    rows = [(r, k) for r in rotations for k in BACKGROUND_CANDIDATES]
+    budgets = [key for key, _ in rotations[0]["oof"]["logistic"]["frontier"].items()]
+    chosen = "; ".join(
+        f"{text(r['name'])}: {BACKGROUND_CANDIDATES[r['chosen'].value]}" for r in rotations
+    )
+    return paragraphs(
+        "Can a score learned from a region's geometry and signature tell background regions "
+        "from objects better than the hand-set tests (each one threshold, combined by OR), "
+        f"losing at most {pct(data['max_lost'])} of the objects? Same frames, region roles "
+        "and filter rotations as the scenes benchmark; features: the background tests' "
+        "geometry, the signature and the pixel count; on each tuning side, "
+        f"{count(data['folds'])} inner folds grouped by frame (desk frames in contiguous "
+        "blocks) give out-of-fold (OOF) figures, the learned scores' threshold is the lowest "
+        "whose OOF objects lost and every training class's marked share stay within the "
+        "budget, and the candidate (hand-set tests or logistic regression) with the higher "
+        "OOF score is chosen; the boosting probe is reported only, to show where the frontier "
+        "of these features lies. Score: the mean of the mOSD background and desk "
+        "unlabelled shares marked. The rule and its history are the docstring of "
+        "`benchmarks/select_background.py`, committed before the run (the report sides were "
+        "seen by the hand rule's earlier runs). Chosen: "
+        f"{chosen}. Run: {fig(data['seconds'], 0)} s, load average "
+        f"{fig(data['load_average'][0], 1)} on two cores.",
+        table_of(
+            rows,
+            [
+                ("rotation", lambda p: text(p[0]["name"])),
+                ("candidate", lambda p: BACKGROUND_CANDIDATES[p[1]]),
+                ("OOF: objects lost", lambda p: pct(p[0]["oof"][p[1]]["objects_lost"])),
+                (
+                    "OOF: mOSD background · desk unlabelled marked",
+                    lambda p: (
+                        f"{pct(p[0]['oof'][p[1]]['mosd_background_marked'])} · "
+                        f"{pct(p[0]['oof'][p[1]]['desk_unlabelled_marked'])}"
+                    ),
+                ),
+                ("OOF score", lambda p: pct(p[0]["oof"][p[1]]["score"])),
+                (
+                    "report: objects lost (mOSD · desk)",
+                    lambda p: _lost_split(p[0]["report"][p[1]]),
+                ),
+                (
+                    "report: mOSD background · desk unlabelled marked",
+                    lambda p: (
+                        f"{pct(p[0]['report'][p[1]]['mosd_background_marked'])} · "
+                        f"{pct(p[0]['report'][p[1]]['desk_unlabelled_marked'])}"
+                    ),
+                ),
+                ("report score", lambda p: pct(p[0]["report"][p[1]]["score"])),
+            ],
+        ),
+        "The learned scores' OOF frontier: the best OOF score at each budget of objects lost "
+        "(every threshold, without the per-class constraint).",
+        table_of(
+            [(r, k) for r in rotations for k in ("logistic", "probe")],
+            [
+                ("rotation", lambda p: text(p[0]["name"])),
+                ("candidate", lambda p: BACKGROUND_CANDIDATES[p[1]]),
+                *[
+                    (
+                        f"lost ≤ {text(b)}",
+                        lambda p, b=b: pct(p[0]["oof"][p[1]]["frontier"][b.value]),
+                    )
+                    for b in budgets
+                ],
+            ],
+        ),
+    )
+
+
 def headline_scenes(data: Node) -> list[Row]:
     desk = data["summary"]["mark"]["desk"]
     return [
@@ -1247,6 +1331,12 @@ SECTIONS: list[Section] = [
         "nice .venv/bin/python benchmarks/bench_scenes.py --data ../shared/data",
         render_scenes,
         headline_scenes,
+    ),
+    Section(
+        "Background regions: a learned score beside the hand-set tests",
+        ("select_background.json",),
+        "nice .venv/bin/python benchmarks/select_background.py --data ../shared/data",
+        render_select_background,
     ),
     Section(
         "Segmentation in clutter",
