@@ -98,6 +98,36 @@ SELECTION RULE (written and committed before any run of this script)
   runs of the hand rule (four rule versions), so the ``hand`` report figures are of frames
   already looked at, and those looks shaped the hand-set tests this script's features
   include. The learned candidates' report figures are their first look at those frames.
+
+First run (2026-12-21, 280 s, load ~1–2.5 on 2 cores; the code of the commit after the
+rule's): ``A`` kept ``hand`` (OOF score 0.528 at 0.029 of objects lost — the grid's choice
+inside the folds overshoots the budget out of fold — against ``logistic`` 0.407 at 0), ``B``
+took ``logistic`` by 0.002 (0.452 at 0.017 lost, ``hand`` 0.450 at 0.023). Report sides:
+``hand`` 0.484 / 0.514 at 0.040 / 0.041 lost, ``logistic`` 0.362 / 0.468 at 0.006 / 0,
+``probe`` 0.684 / 0.872 at 0.017 / 0.023 (mOSD background 0.62 / 0.77, desk unlabelled
+0.75 / 0.97). No candidate reaches ≥ 0.9 of background marked within 0.02 of objects lost.
+
+Seen after that run, on the tuning sides and the training rows only: the logistic
+threshold is set by the per-class constraint, not by the objects — without it the lowest
+threshold within 0.02 of OOF objects lost is about 0.85 on both sides (OOF scores 0.855 /
+0.806, the frontier's), with it 0.998 / 0.989. One training row decides: a ``soda_can``
+crop of the desk frame 59 (object ``soda_can_6``) whose box is 0.50 m long (a can is about
+0.12 m), which every fold's model scores as background (0.69–0.998); with 33 soda-can rows,
+≤ 0.02 of them allows none. It is also the row that kept ``thin`` off in ``bench_scenes``.
+A defect of that crop, not of either candidate; left for the data's owners to look at.
+
+ADDED AFTER THE FIRST RUN (report only; no choice reads them; the choices above are
+deterministic and a second run must repeat them)
+----------------------------------------------------------------------------------
+- ``without_class_constraint``: each learned candidate refitted with the lowest threshold
+  meeting the objects' budget alone (OOF), its OOF and report figures and its training
+  classes' marked shares — a sensitivity figure for the crop above, not the rule's choice.
+- ``scenes``: ``bench_scenes``'s label-set figures (found, false sets per frame, per
+  rotation: the three desk blocks, mOSD both ways, each rotation's model trained by
+  ``rgbd-rbf train`` as there) with every region classified (``keep``) and with the regions
+  marked by each candidate, every frame by the candidate refitted on the filter rotation
+  that did not tune on it. The desk target they speak to: ≤ 0.5 false label sets per frame
+  with ≥ 0.9 of the labelled objects found.
 """
 
 from __future__ import annotations
@@ -136,8 +166,10 @@ POSITIVE = (
 """Columns on a log scale (positive scales)."""
 UNMEASURED_ON_CROPS = ("depth", "top", "base", "border", "attached", "pixels")
 LEARNED = ("logistic", "probe")
+CANDIDATES = ("hand", *LEARNED)
 BUDGETS = (0.0, 0.01, 0.02, 0.05, 0.1)
 LOG = Callable[[str], None]
+Marker = Callable[["Side"], np.ndarray]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -410,8 +442,11 @@ def class_shares(per_class: dict[str, np.ndarray], threshold: float) -> dict[str
 def run_rotation(
     name: str, tune: Side, report: Side, sizes: dict[str, np.ndarray],
     crops: dict[str, np.ndarray], log: LOG,
-) -> dict[str, Any]:  # fmt: skip
-    """One filter rotation: OOF on the tuning side, the choice, the refit, the report."""
+) -> tuple[dict[str, Any], dict[str, Marker]]:  # fmt: skip
+    """One filter rotation: OOF on the tuning side, the choice, the refit, the report.
+
+    Returns the figures and each candidate's refitted marker (regions -> marks).
+    """
     out: dict[str, Any] = {"name": name, "tuning_regions": len(tune.frame)}
     log(f"{name}: hand rule, {FOLDS} inner folds")
     t0 = time.perf_counter()
@@ -419,6 +454,8 @@ def run_rotation(
     oof = {"hand": scenes.filter_figures(tune.regions, marked)}
     oof["hand"]["fold_rules"] = fold_rules
     thresholds: dict[str, float] = {}
+    unconstrained: dict[str, float] = {}  # sensitivity: no per-class constraint
+    loose_oof: dict[str, Any] = {}
     for kind in LEARNED:
         log(f"{name}: {kind}, {FOLDS} inner folds")
         scores, fold_crops = oof_learned(kind, tune, crops)
@@ -426,6 +463,9 @@ def run_rotation(
         objects = scores[tune.regions.role == "object"]
         t = lowest_threshold(objects, fold_crops, candidates)
         thresholds[kind] = t
+        unconstrained[kind] = lowest_threshold(objects, [], candidates)
+        loose_oof[kind] = scenes.filter_figures(tune.regions, scores >= unconstrained[kind])
+        loose_oof[kind]["score"] = round(score_of(loose_oof[kind]), 4)
         oof[kind] = scenes.filter_figures(tune.regions, scores >= t)
         oof[kind]["threshold"] = None if np.isinf(t) else round(t, 6)
         oof[kind]["frontier"] = frontier(tune, scores)
@@ -440,6 +480,8 @@ def run_rotation(
     rule, in_sample, _ = scenes.select_rule(tune.regions, sizes)
     refit: dict[str, Any] = {"hand": {"rule": scenes.rule_dict(rule), "tuning": in_sample}}
     report_marks = {"hand": rule.reasons(report.regions.geometry) != ""}
+    markers: dict[str, Marker] = {"hand": lambda side: rule.reasons(side.regions.geometry) != ""}
+    sensitivity: dict[str, Any] = {}
     for kind in LEARNED:
         scorer = Scorer.fit(kind, tune)
         per_class = scorer.crops(crops)
@@ -457,14 +499,24 @@ def run_rotation(
         if kind == "logistic":
             refit[kind]["model"] = scorer.as_dict()
         report_marks[kind] = scorer(report.X) >= t
+        markers[kind] = lambda side, scorer=scorer, t=t: scorer(side.X) >= t
+        loose = unconstrained[kind]
+        sensitivity[kind] = {
+            "threshold": None if np.isinf(loose) else round(loose, 6),
+            "oof": loose_oof[kind],
+            "class_marked": class_shares(per_class, loose),
+            "report": scenes.filter_figures(report.regions, scorer(report.X) >= loose),
+        }
+        sensitivity[kind]["report"]["score"] = round(score_of(sensitivity[kind]["report"]), 4)
     out["refit"] = refit
+    out["without_class_constraint"] = sensitivity
     out["report"] = {}
     for kind, marks in report_marks.items():
         fig = scenes.filter_figures(report.regions, marks)
         fig["score"] = round(score_of(fig), 4)
         out["report"][kind] = fig
     out["seconds"] = round(time.perf_counter() - t0, 1)
-    return out
+    return out, markers
 
 
 # ---------------------------------------------------------------------------------------------
@@ -480,6 +532,41 @@ def recognize_all(data: Path, rows: Sequence[Any], work: Path, log: LOG) -> list
     return scenes.recognize_frames(model, frames, log)
 
 
+def scene_sets(
+    data: Path, rows: Sequence[Any], markers: dict[str, dict[str, Marker]], log: LOG
+) -> dict[str, Any]:
+    """Found and false label sets of ``bench_scenes``'s rotations under each candidate.
+
+    Each frame is marked by the candidate refitted on the filter rotation that did not tune
+    on it (report only; no choice reads these figures).
+    """
+    modes = ("keep", *CANDIDATES)
+    rotations = []
+    with tempfile.TemporaryDirectory(prefix="select_background_sets_") as tmp:
+        for rotation in scenes.rotations(data):
+            log(f"{rotation.name}: label sets")
+            _, model = scenes.train_model(rows, rotation, Path(tmp))
+            recs = scenes.recognize_frames(model, rotation.frames, lambda _: None)
+            entry: dict[str, Any] = {"name": rotation.name}
+            for mode in modes:
+                marks = [
+                    np.zeros(len(r.sets), bool)
+                    if mode == "keep"
+                    else markers["B" if r.frame.side == "A" else "A"][mode](side_of([r]))
+                    for r in recs
+                ]
+                entry[mode] = scenes.score_rotation(rotation.name, recs, marks)
+            rotations.append(entry)
+    summary = {
+        mode: {
+            source: scenes.summary([r[mode] for r in rotations if r["name"].startswith(source)])
+            for source in ("desk", "mosd")
+        }
+        for mode in modes
+    }
+    return {"rotations": rotations, "summary": summary}
+
+
 def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
     started = time.perf_counter()
     rows = layout_rows(args.data, "all")
@@ -488,16 +575,17 @@ def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
         sizes = scenes.training_sizes(rows, Path(tmp))
         signatures = training_signatures(rows, Path(tmp))
     crops = {c: crop_features(s) for c, s in signatures.items()}
-    out = []
+    out, markers = [], {}
     for side in ("A", "B"):
         tuning = [r for r in recs if r.frame.side == side]
         reporting = [r for r in recs if r.frame.side != side]
         tune, report = side_of(tuning, fold_of_frames(tuning)), side_of(reporting)
-        result = run_rotation(side, tune, report, sizes, crops, log)
+        result, markers[side] = run_rotation(side, tune, report, sizes, crops, log)
         result["tuning_frames"] = len(tuning)
         result["report_frames"] = len(reporting)
         result["fold_regions"] = np.bincount(tune.fold, minlength=FOLDS).tolist()
         out.append(result)
+    label_sets = scene_sets(args.data, rows, markers, log)
     return {
         "benchmark": "select_background",
         "date": datetime.date.today().isoformat(),
@@ -509,6 +597,7 @@ def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
         "max_lost": MAX_LOST,
         "training_rows": {c: len(s) for c, s in signatures.items()},
         "rotations": out,
+        "scenes": label_sets,
         "seconds": round(time.perf_counter() - started, 1),
     }
 
