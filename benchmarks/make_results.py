@@ -1029,6 +1029,10 @@ def _lost_split(f: Node) -> str:
     )
 
 
+def _marked_pair(f: Node) -> str:
+    return f"{pct(f['mosd_background_marked'])} · {pct(f['desk_unlabelled_marked'])}"
+
+
 def render_select_background(data: Node) -> str:
     rotations = list(data["rotations"])
     rows = [(r, k) for r in rotations for k in BACKGROUND_CANDIDATES]
@@ -1061,10 +1065,7 @@ def render_select_background(data: Node) -> str:
                 ("OOF: objects lost", lambda p: pct(p[0]["oof"][p[1]]["objects_lost"])),
                 (
                     "OOF: mOSD background · desk unlabelled marked",
-                    lambda p: (
-                        f"{pct(p[0]['oof'][p[1]]['mosd_background_marked'])} · "
-                        f"{pct(p[0]['oof'][p[1]]['desk_unlabelled_marked'])}"
-                    ),
+                    lambda p: _marked_pair(p[0]["oof"][p[1]]),
                 ),
                 ("OOF score", lambda p: pct(p[0]["oof"][p[1]]["score"])),
                 (
@@ -1073,10 +1074,7 @@ def render_select_background(data: Node) -> str:
                 ),
                 (
                     "report: mOSD background · desk unlabelled marked",
-                    lambda p: (
-                        f"{pct(p[0]['report'][p[1]]['mosd_background_marked'])} · "
-                        f"{pct(p[0]['report'][p[1]]['desk_unlabelled_marked'])}"
-                    ),
+                    lambda p: _marked_pair(p[0]["report"][p[1]]),
                 ),
                 ("report score", lambda p: pct(p[0]["report"][p[1]]["score"])),
             ],
@@ -1097,7 +1095,57 @@ def render_select_background(data: Node) -> str:
                 ],
             ],
         ),
+        "Sensitivity, not the rule's choice: the learned scores refitted with the lowest "
+        "threshold that meets the objects' budget alone (no per-class constraint on the "
+        "training rows), and the largest share of a training class they then mark.",
+        table_of(
+            [(r, k) for r in rotations for k in ("logistic", "probe")],
+            [
+                ("rotation", lambda p: text(p[0]["name"])),
+                ("candidate", lambda p: BACKGROUND_CANDIDATES[p[1]]),
+                (
+                    "OOF: objects lost · score",
+                    lambda p: (
+                        f"{pct(p[0]['without_class_constraint'][p[1]]['oof']['objects_lost'])}"
+                        f" · {pct(p[0]['without_class_constraint'][p[1]]['oof']['score'])}"
+                    ),
+                ),
+                (
+                    "report: objects lost (mOSD · desk)",
+                    lambda p: _lost_split(p[0]["without_class_constraint"][p[1]]["report"]),
+                ),
+                (
+                    "report: mOSD background · desk unlabelled marked",
+                    lambda p: _marked_pair(p[0]["without_class_constraint"][p[1]]["report"]),
+                ),
+                (
+                    "training class most marked",
+                    lambda p: _most_marked(p[0]["without_class_constraint"][p[1]]["class_marked"]),
+                ),
+            ],
+        ),
+        "Label sets in the scenes' rotations (each rotation's model trained without the tested "
+        "frames, as in the scenes benchmark), every region classified or the regions marked by "
+        "each candidate, each frame by the candidate refitted on the filter rotation that did "
+        "not tune on it: found · false label sets per frame.",
+        table_of(
+            list(data["scenes"]["rotations"]),
+            [
+                ("rotation", lambda r: text(r["name"])),
+                ("every region classified", _found_false("keep")),
+                *[
+                    (f"marked by {name}", _found_false(key))
+                    for key, name in BACKGROUND_CANDIDATES.items()
+                ],
+            ],
+        ),
     )
+
+
+def _most_marked(shares: Node) -> str:
+    """``class (12.3 %)``: the training class with the largest share marked."""
+    label, share = max(shares.items(), key=lambda pair: pair[1].value)
+    return f"{text(label)} ({pct(share)})"
 
 
 def headline_scenes(data: Node) -> list[Row]:

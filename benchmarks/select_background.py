@@ -128,6 +128,14 @@ deterministic and a second run must repeat them)
   marked by each candidate, every frame by the candidate refitted on the filter rotation
   that did not tune on it. The desk target they speak to: ≤ 0.5 false label sets per frame
   with ≥ 0.9 of the labelled objects found.
+- Second run (2026-12-21, 450 s with the label sets, load ~1.8): every choice, OOF, refit
+  and report figure of the first run repeated exactly. Without the per-class constraint
+  (sensitivity): ``logistic`` 0.818 / 0.861 on the report sides at 0.017 / 0.035 of objects
+  lost, marking 1 of the 33 soda-can rows; ``probe`` 0.886 / 0.872 at 0.029 / 0.023. Label
+  sets, desk blocks (mean · worst false sets per frame): every region classified 1.72 ·
+  2.29, ``hand`` 0.89 · 1.06 (``bench_scenes``'s own figures), ``logistic`` 1.34 · 1.82,
+  ``probe`` 0.48 · 0.75; found 0.836 (worst block 0.630) with every learned marking, 0.826
+  with ``hand``.
 """
 
 from __future__ import annotations
