@@ -10,7 +10,7 @@ The question: can a score learned from a region's geometry and signature tell ba
 regions (walls, table pieces, papers, fragments) from objects better than the hand-set tests of
 `rgbd_rbf.features.BackgroundRule` (each a threshold, combined by OR), under the same
 constraint — at most 2 % of objects lost? Frames, region roles, the two filter rotations and
-the score are ``benchmarks/bench_scenes.py``'s (imported, not copied).
+the score are ``benchmarks/bench_scenes.py``'s (shared through `rgbd_rbf.evaluation.scenes`).
 
 Regions and their features
 --------------------------
@@ -153,13 +153,13 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-import bench_scenes as scenes  # the frames, roles, rotations and hand rule (same folder)
 import numpy as np
 from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.linear_model import LogisticRegression
 
 import rgbd_rbf
 from rgbd_rbf.datasets import compute_features, layout_rows, write_manifest
+from rgbd_rbf.evaluation import scenes  # the frames, roles, rotations and hand-set grid
 from rgbd_rbf.features import SIGNATURE_NAMES, RegionGeometry, box_thickness
 
 OUT = Path("benchmarks/select_background.json")
