@@ -17,7 +17,7 @@ def _cart_by_table(rgb):
     order = np.arange(len(rgb))
     starts = np.array([0, len(rgb)])
     pts = np.zeros((len(rgb), 3))
-    _grouped._ordered_moments(pts, rgb, order, starts, out, _grouped._hue_table())
+    _grouped._ordered_moments(pts, rgb, order, starts, out, *_grouped._hue_tables())
     return out
 
 
@@ -78,3 +78,20 @@ def test_frame_signatures_equal_the_numpy_reference_on_real_frames(shared_data, 
     by_order = signatures_from_order(cloud.xyz.reshape(-1, 3), cloud.rgb.reshape(-1, 3), order,
                                      starts, "paper")  # fmt: skip
     np.testing.assert_allclose(by_order[:, :3], slow[:, :3] * 1e3, rtol=1e-8)
+
+
+def test_compact_hue_tables_hold_the_full_tables_values_bit_for_bit():
+    # the table as first written: indexed [n + 255, c], |n| <= c, c clipped to 1 from below
+    n = np.arange(-255, 256, dtype=np.float64)[:, None]
+    c = np.maximum(np.arange(256, dtype=np.float64), 1.0)[None, :]
+    angle = np.pi / 3.0 * (n / c)
+    trig, scale = _grouped._hue_tables()
+    for chroma in (0, 1, 2, 17, 128, 255):
+        at = chroma * chroma + chroma + np.arange(-chroma, chroma + 1)
+        rows = np.arange(-chroma, chroma + 1) + 255
+        np.testing.assert_array_equal(trig[at, 0], np.cos(angle[rows, chroma]))
+        np.testing.assert_array_equal(trig[at, 1], np.sin(angle[rows, chroma]))
+    assert trig.shape == (256 * 256, 2)
+    v = np.arange(256, dtype=np.float64)
+    np.testing.assert_array_equal(scale[:, 0], 1.0 / np.maximum(v, 1.0))
+    np.testing.assert_array_equal(scale[:, 1], v / 255.0)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..rbf import GaussianRBFNetwork
+from ..rbf.network import evaluate_networks
 
 __all__ = [
     "COMBINES",
@@ -20,8 +21,9 @@ __all__ = [
 def group_scores(X: np.ndarray, networks: list[GaussianRBFNetwork]) -> np.ndarray:
     """Evaluate one group's networks (one per class) on every row of ``X``.
 
-    Each class's network is evaluated on its own (vectorised over the rows), so a class's
-    scores depend only on its own networks, bit for bit, whatever other classes exist.
+    Each class's network is evaluated on its own nodes (all classes in one compiled call,
+    `rgbd_rbf.rbf.network.evaluate_networks`), so a class's scores depend only on its own
+    networks, bit for bit, whatever other classes exist.
 
     Parameters
     ----------
@@ -34,10 +36,7 @@ def group_scores(X: np.ndarray, networks: list[GaussianRBFNetwork]) -> np.ndarra
     (n, K) float64
         Column k is ``networks[k].predict(X)``.
     """
-    out = np.empty((len(X), len(networks)))
-    for k, net in enumerate(networks):
-        out[:, k] = net._evaluate(X)
-    return out
+    return evaluate_networks(X, networks)
 
 
 # How the groups of one class combine (the ``combine`` parameter of RBFSetClassifier).

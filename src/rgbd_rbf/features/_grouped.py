@@ -294,7 +294,7 @@ def ordered_shape_colour(
     if cart is None:
         cart = np.empty((order.shape[0], 3))
     counts, mean_p, cov_p, mean_c, cov_c, finite = _ordered_moments(
-        points, colours, order, starts, cart, _hue_table()
+        points, colours, order, starts, cart, *_hue_tables()
     )
     if not finite:
         raise InputError("xyz must be finite wherever labels > 0; got NaN or inf in a region")
@@ -304,36 +304,42 @@ def ordered_shape_colour(
     return -np.sort(-extents, axis=1), mass, mean_c, colour_var, counts
 
 
-_HUE_TABLE: list[np.ndarray] = []
+_HUE_TABLES: list[tuple[np.ndarray, np.ndarray]] = []
 
 
-def _hue_table() -> np.ndarray:
-    """``(511, 256, 3)`` float64: cos and sin of ``π/3 · n / c`` for n in −255..255, c in 0..255.
-
-    The third plane holds ``1 / v`` at ``[v, 0, 2]`` and ``v / 255`` at ``[v, 1, 2]`` for
-    v in 0..255 (divisions were a third of the conversion's time).
+def _hue_tables() -> tuple[np.ndarray, np.ndarray]:
+    """``trig (65536, 2)`` and ``scale (256, 2)`` float64: the tables of `_cart_table`.
 
     The hexagonal hue of a uint8 colour is ``π/3 · (offset + n / c)`` with integer ``n`` (a
-    difference of two channels) and ``c`` (the chroma), so a table of the base angle and a
-    rotation by the sector offset give the Cartesian colour without a ``cos``/``sin`` call per
-    pixel (3 MB, built once; entries agree with direct trigonometry to a few ulp).
+    difference of two channels) and ``c`` (the chroma), ``|n| ≤ c``, so a table of the base
+    angle and a rotation by the sector offset give the Cartesian colour without a
+    ``cos``/``sin`` call per pixel. ``trig[c² + c + n]`` holds ``cos`` and ``sin`` of
+    ``π/3 · n / max(c, 1)``: the pairs of one chroma side by side, low chromas (most pixels
+    of a real image) in the first kilobytes, so that the lookups stay in cache (a table
+    indexed ``[n + 255, c]`` put every chroma's pairs 6 kB apart). ``scale[v]`` holds
+    ``1 / max(v, 1)`` and ``v / 255`` (divisions were a third of the conversion's time).
+    Built once; entries agree with direct trigonometry to a few ulp.
     """
-    if not _HUE_TABLE:
-        n = np.arange(-255, 256, dtype=np.float64)[:, None]
-        c = np.maximum(np.arange(256, dtype=np.float64), 1.0)[None, :]
-        angle = np.pi / 3.0 * (n / c)
-        table = np.zeros((511, 256, 3))
-        table[..., 0], table[..., 1] = np.cos(angle), np.sin(angle)
+    if not _HUE_TABLES:
+        c = np.repeat(np.arange(256), 2 * np.arange(256) + 1)
+        n = np.arange(c.size) - c * c - c  # -c..c for each chroma c
+        angle = np.pi / 3.0 * (n.astype(np.float64) / np.maximum(c, 1).astype(np.float64))
+        trig = np.empty((c.size, 2))
+        trig[:, 0], trig[:, 1] = np.cos(angle), np.sin(angle)
         v = np.arange(256, dtype=np.float64)
-        table[:256, 0, 2] = 1.0 / np.maximum(v, 1.0)
-        table[:256, 1, 2] = v / 255.0
-        _HUE_TABLE.append(table)
-    return _HUE_TABLE[0]
+        scale = np.empty((256, 2))
+        scale[:, 0], scale[:, 1] = 1.0 / np.maximum(v, 1.0), v / 255.0
+        _HUE_TABLES.append((trig, scale))
+    return _HUE_TABLES[0]
 
 
 @kernel()
 def _cart_table(  # pragma: no cover - compiled
-    r8: np.uint8, g8: np.uint8, b8: np.uint8, table: NDArray[np.float64]
+    r8: np.uint8,
+    g8: np.uint8,
+    b8: np.uint8,
+    trig: NDArray[np.float64],
+    scale: NDArray[np.float64],
 ) -> tuple[float, float, float]:
     """Return (s·cos h, s·sin h, v) of one uint8 RGB, by table (the formulas of ``rgb_to_hsv``).
 
@@ -349,19 +355,21 @@ def _cart_table(  # pragma: no cover - compiled
     n = g - b if is_r else (b - r if is_g else r - g)
     co = 1.0 if is_r else -0.5
     so = 0.0 if is_r else (0.8660254037844386 if is_g else -0.8660254037844387)
-    s = chroma * table[hi, 0, 2]  # chroma / hi (0 for grey and black: no hue), by table
-    cb, sb = table[n + 255, chroma, 0], table[n + 255, chroma, 1]
-    return s * (cb * co - sb * so), s * (sb * co + cb * so), table[hi, 1, 2]
+    s = chroma * scale[hi, 0]  # chroma / hi (0 for grey and black: no hue), by table
+    at = chroma * chroma + chroma + n
+    cb, sb = trig[at, 0], trig[at, 1]
+    return s * (cb * co - sb * so), s * (sb * co + cb * so), scale[hi, 1]
 
 
-@kernel("f4[:, ::1], u1[:, ::1], i8[::1], i8[::1], f8[:, ::1], f8[:, :, ::1]")
+@kernel("f4[:, ::1], u1[:, ::1], i8[::1], i8[::1], f8[:, ::1], f8[:, ::1], f8[:, ::1]")
 def _ordered_moments(  # pragma: no cover - compiled
     points: NDArray[np.floating],
     colours: NDArray[np.uint8],
     order: NDArray[np.int64],
     starts: NDArray[np.int64],
     cart: NDArray[np.float64],
-    table: NDArray[np.float64],
+    trig: NDArray[np.float64],
+    scale: NDArray[np.float64],
 ) -> tuple[
     NDArray[np.int64],
     NDArray[np.float64],
@@ -389,7 +397,7 @@ def _ordered_moments(  # pragma: no cover - compiled
         sx = sy = sz = su = sv = sw = 0.0
         for k in range(lo, hi):
             i = order[k]
-            u, v, w = _cart_table(colours[i, 0], colours[i, 1], colours[i, 2], table)
+            u, v, w = _cart_table(colours[i, 0], colours[i, 1], colours[i, 2], trig, scale)
             cart[k, 0], cart[k, 1], cart[k, 2] = u, v, w
             sx += np.float64(points[i, 0])
             sy += np.float64(points[i, 1])

@@ -26,6 +26,7 @@ __all__ = [
     "log_network_outputs",
     "nearest_center_distances",
     "network_outputs",
+    "runs_outputs",
     "squared_distances",
     "train_numba",
 ]
@@ -155,6 +156,86 @@ def _weighted_sums(phi: np.ndarray, weights: np.ndarray, normalized: bool, out: 
         if normalized:
             total = total / total_phi if total_phi > 0.0 else 0.0
         out[i] = total
+
+
+@kernel("const f8[:, ::1], const f8[:, ::1], const i8[::1], const f8[::1], f8[:, ::1]", nogil=False)
+def _exp_arguments_runs(
+    X: np.ndarray, centers: np.ndarray, starts: np.ndarray, two_s2: np.ndarray, out: np.ndarray
+) -> None:
+    """`_exp_arguments` of several networks at once.
+
+    Network ``k``'s nodes are the rows ``starts[k] ≤ j < starts[k + 1]`` of ``centers``, its
+    ``two_s2`` is ``two_s2[k]``.
+    """
+    for i in range(X.shape[0]):
+        for net in range(starts.shape[0] - 1):
+            t = two_s2[net]
+            for j in range(starts[net], starts[net + 1]):
+                d2 = 0.0
+                for k in range(X.shape[1]):
+                    diff = X[i, k] - centers[j, k]
+                    d2 += diff * diff
+                out[i, j] = -d2 / t
+
+
+@kernel("const f8[:, ::1], const f8[::1], const i8[::1], const b1[::1], f8[:, ::1]", nogil=False)
+def _weighted_sums_runs(
+    phi: np.ndarray,
+    weights: np.ndarray,
+    starts: np.ndarray,
+    normalized: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """`_weighted_sums` of several networks at once (their nodes as in `_exp_arguments_runs`).
+
+    ``out[i, k]`` is network ``k``'s output at row ``i`` (0 for a network without nodes).
+    """
+    for i in range(phi.shape[0]):
+        for net in range(starts.shape[0] - 1):
+            total = 0.0
+            total_phi = 0.0
+            for j in range(starts[net], starts[net + 1]):
+                total += weights[j] * phi[i, j]
+                total_phi += phi[i, j]
+            if normalized[net]:
+                total = total / total_phi if total_phi > 0.0 else 0.0
+            out[i, net] = total
+
+
+def runs_outputs(
+    X: np.ndarray,
+    centers: np.ndarray,
+    starts: np.ndarray,
+    weights: np.ndarray,
+    two_s2: np.ndarray,
+    normalized: np.ndarray,
+) -> np.ndarray:
+    """Evaluate K networks at every row of ``X``, their nodes laid out one after the other.
+
+    Bit for bit `network_outputs` of each network (the same operations in the same order,
+    one exponential call over all of them), with two kernel calls for all K.
+
+    Parameters
+    ----------
+    X : (n, d) float64, C-contiguous
+    centers : (m, d) float64, C-contiguous
+        Network ``k``'s nodes are the rows ``starts[k]:starts[k + 1]``.
+    starts : (K + 1,) int64
+    weights : (m,) float64
+    two_s2 : (K,) float64
+        ``2 sigma²`` of each network.
+    normalized : (K,) bool
+
+    Returns
+    -------
+    (n, K) float64
+    """
+    phi = np.empty((len(X), len(centers)))
+    _exp_arguments_runs(X, centers, starts, two_s2, phi)
+    np.exp(phi, out=phi)
+    out = np.empty((len(X), len(starts) - 1))
+    _weighted_sums_runs(phi, weights, starts, normalized, out)
+    return out
 
 
 def squared_distances(X: np.ndarray, centers: np.ndarray) -> np.ndarray:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -12,10 +13,11 @@ from ._kernels import (
     log_network_outputs,
     nearest_center_distances,
     network_outputs,
+    runs_outputs,
     train_numba,
 )
 
-__all__ = ["GaussianRBFNetwork"]
+__all__ = ["GaussianRBFNetwork", "evaluate_networks"]
 
 # Elements of the (rows × nodes) activation block evaluated at once: 2**18 float64 = 2 MB.
 _BLOCK_ELEMENTS = 2**18
@@ -384,3 +386,51 @@ class GaussianRBFNetwork:
         if self.n_nodes == 0:
             return np.full(len(X), -np.inf)
         return log_network_outputs(X, self.centers_, self.weights_, self.sigma)
+
+
+def evaluate_networks(X: np.ndarray, networks: Sequence[GaussianRBFNetwork]) -> np.ndarray:
+    """Evaluate several trained networks at the same checked points: ``(n, K)`` float64.
+
+    Column ``k`` is bit for bit ``networks[k].predict(X)``: each network's nodes are
+    evaluated with the same operations in the same order, but all networks go through two
+    compiled calls and one exponential together (one call pair per network was most of the
+    cost of classifying a frame's few regions), in bounded-memory blocks of rows.
+
+    Parameters
+    ----------
+    X : (n, d) float64, finite
+    networks : sequence of K trained networks of dimension d
+
+    Returns
+    -------
+    (n, K) float64
+
+    Examples
+    --------
+    >>> a = GaussianRBFNetwork.from_nodes([[0.0]], [1.0], sigma=1.0)
+    >>> b = GaussianRBFNetwork.from_nodes([[1.0], [2.0]], [0.5, 0.5], sigma=0.5)
+    >>> X = np.array([[0.0], [1.5]])
+    >>> out = evaluate_networks(X, [a, b])
+    >>> bool((out[:, 0] == a.predict(X)).all() and (out[:, 1] == b.predict(X)).all())
+    True
+    """
+    nodes = [net._nodes() for net in networks]
+    counts = [len(weights) for _, weights in nodes]
+    starts = np.zeros(len(nodes) + 1, dtype=np.int64)
+    np.cumsum(counts, out=starts[1:])
+    d = X.shape[1]
+    centers = np.concatenate([np.reshape(c, (-1, d)) for c, _ in nodes] or [np.empty((0, d))])
+    centers = np.ascontiguousarray(centers, dtype=np.float64)
+    weights = np.ascontiguousarray(
+        np.concatenate([w for _, w in nodes] or [np.empty(0)]), dtype=np.float64
+    )
+    two_s2 = np.array([2.0 * net.sigma * net.sigma for net in networks], dtype=np.float64)
+    normalized = np.array([net.normalized for net in networks], dtype=bool)
+    out = np.empty((len(X), len(nodes)))
+    rows = max(1, _BLOCK_ELEMENTS // max(int(starts[-1]), 1))
+    for start in range(0, len(X), rows):
+        block = np.ascontiguousarray(X[start : start + rows], dtype=np.float64)
+        out[start : start + rows] = runs_outputs(
+            block, centers, starts, weights, two_s2, normalized
+        )
+    return out
