@@ -93,3 +93,22 @@ def test_the_options_defaults_are_the_estimators():
     # a model file records only the parameters it was saved with; loading without
     # scikit-learn fills the others from Options, which must be the estimator's defaults
     assert Options().params() == RBFSetClassifier().get_params()
+
+
+def test_predictor_of_our_estimator_answers_as_it_does():
+    from rgbd_rbf.classify import predictor_of
+
+    X, y, _ = _data()
+    clf = RBFSetClassifier().fit(X, y)
+    predictor = predictor_of(clf)
+    assert isinstance(predictor, SetPredictor) and predictor_of(predictor) is predictor
+    np.testing.assert_array_equal(predictor.decision_function(X), clf.decision_function(X))
+    clf.set_params(threshold=0.7)  # the current parameters, not those of an earlier call
+    np.testing.assert_array_equal(predictor_of(clf).predict_set(X), clf.predict_set(X))
+
+    class Subclass(RBFSetClassifier):
+        pass
+
+    assert predictor_of(Subclass().fit(X, y)) is None and predictor_of(object()) is None
+    with pytest.raises(InputError, match="NaN or infinity"):
+        predictor.decision_function(np.full((1, 12), np.nan))

@@ -210,6 +210,42 @@ def test_label_sets_follow_predict_set_for_every_combine():
         np.testing.assert_array_equal(scores, model.decision_function(Xq))
 
 
+def test_label_sets_answer_as_each_kind_of_model_does():
+    from rgbd_rbf.classify import SetPredictor
+    from rgbd_rbf.datasets import DEFAULT_SETTINGS
+    from rgbd_rbf.models.trained import TrainedModel
+    from rgbd_rbf.recognition.pipeline import label_sets
+
+    rng = np.random.default_rng(1)
+    X, y = rng.normal(size=(40, 12)), ["a", "b"] * 20
+    Xq = np.vstack([X[:5], rng.normal(size=(5, 12)) * 3])
+    clf = RBFSetClassifier().fit(X, y)
+
+    class Shifted(RBFSetClassifier):  # a subclass may answer otherwise: it is asked
+        def decision_function(self, X):
+            return super().decision_function(X) - 1.0
+
+    class Wrapper:  # a model that holds an estimator but answers itself
+        classes_ = clf.classes_
+        estimator = clf
+
+        def decision_function(self, X):
+            return np.zeros((len(X), 2))
+
+    shifted = Shifted().fit(X, y)
+    cases = [
+        (clf, clf.decision_function(Xq)),
+        (TrainedModel(clf, DEFAULT_SETTINGS), clf.decision_function(Xq)),
+        (SetPredictor(clf.state_, clf._options()), clf.decision_function(Xq)),
+        (shifted, shifted.decision_function(Xq)),
+        (Wrapper(), np.zeros((10, 2))),
+    ]
+    for model, expected in cases:
+        scores, sets = label_sets(model, Xq)
+        np.testing.assert_array_equal(scores, expected)
+        np.testing.assert_array_equal(sets, expected >= 0.5)
+
+
 def test_a_recognizer_follows_a_change_of_frame_size_and_rgbd_frames():
     from rgbd_rbf.recognition.pipeline import FrameRecognizer
 

@@ -46,7 +46,7 @@ from ._cues import FORM_CUE_NAMES
 from ._groups import SIGNATURE_GROUPS
 from ._layout import StateLayout
 from ._params import Options
-from ._predictor import SetPredictor
+from ._predictor import SetPredictor, predictor_of
 from ._presets import PRESETS
 from ._state import ClassifierState
 from ._transform import skew_reducing_columns
@@ -67,6 +67,7 @@ __all__ = [
     "SetPredictor",
     "StateError",
     "StateLayout",
+    "predictor_of",
     "skew_reducing_columns",
 ]
 

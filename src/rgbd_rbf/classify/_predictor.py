@@ -9,6 +9,7 @@ importing scikit-learn (seconds of start-up on a robot).
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 import numpy as np
@@ -26,7 +27,7 @@ from ._decision import (
 from ._params import Options
 from ._state import ClassifierState
 
-__all__ = ["SetPredictor"]
+__all__ = ["SetPredictor", "predictor_of"]
 
 
 class SetPredictor:
@@ -180,3 +181,33 @@ class SetPredictor:
         out = labels.astype(label_dtype(self.state.classes, outlier))
         out[~sets.any(axis=1)] = outlier
         return out
+
+
+def predictor_of(model: Any) -> SetPredictor | None:
+    """Return the `SetPredictor` that answers for ``model``, or None for another kind of model.
+
+    A `SetPredictor` is its own; a fitted `RBFSetClassifier` (exactly that class, not a
+    subclass, which may answer otherwise) gives the predictor of its state and current
+    parameters, whose answers are the estimator's without scikit-learn's input validation
+    (which costs more than scoring a frame's few regions). For callers that pass finite
+    float64 arrays they made themselves (the recognizer's signatures); the predictor still
+    checks the shape and finiteness.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import RBFSetClassifier
+    >>> clf = RBFSetClassifier().fit([[0.0], [0.1], [5.0], [5.1]], ["a", "a", "b", "b"])
+    >>> X = np.array([[0.05], [2.5]])
+    >>> bool((predictor_of(clf).decision_function(X) == clf.decision_function(X)).all())
+    True
+    >>> predictor_of("not a model") is None
+    True
+    """
+    if isinstance(model, SetPredictor):
+        return model
+    # an estimator exists only once its module is imported: no scikit-learn import here
+    estimator = sys.modules.get(f"{__package__}._estimator")
+    if estimator is not None and type(model) is estimator.RBFSetClassifier:
+        found: SetPredictor = model._predictor()
+        return found
+    return None
