@@ -119,3 +119,16 @@ def test_facing_up_into_buffers_equals_the_allocating_pass_on_real_frames(shared
         want = _facing_up(xyz, valid, up, 0.01, 6, 10.0)
         np.testing.assert_array_equal(_facing_up(xyz, valid, up, 0.01, 6, 10.0, buffers), want)
         assert up is not table or want.size > 1000
+
+
+def test_kept_buffers_take_every_option_and_refuse_unknown_ones():
+    buffers = SupportBuffers((120, 160))
+    xyz = _scene(bowl=True)
+    options = dict(
+        distance=0.012, max_planes=2, min_area=0.01, max_tilt=12.0, max_up_angle=50.0,
+        normal_step=4, random_state=3, enclosed=0.8, neck=3,
+    )  # fmt: skip
+    want = remove_support_planes(xyz, **options)
+    _assert_same(remove_support_planes_into(buffers, xyz, **options), want)
+    with pytest.raises(TypeError, match="min_aera"):
+        remove_support_planes_into(buffers, xyz, min_aera=0.01)

@@ -298,8 +298,10 @@ def ordered_shape_colour(
     )
     if not finite:
         raise InputError("xyz must be finite wherever labels > 0; got NaN or inf in a region")
-    mass, axes = _eig_descending(cov_p)
-    colour_var, _ = _eig_descending(cov_c)
+    # one batched eigh of both stacks (each matrix is solved on its own: the same values)
+    values, vectors = _eig_descending(np.concatenate([cov_p, cov_c]))
+    n = len(cov_p)
+    mass, axes, colour_var = values[:n], vectors[:n], values[n:]
     extents = _ordered_extents(points, order, starts, mean_p, np.ascontiguousarray(axes))
     return -np.sort(-extents, axis=1), mass, mean_c, colour_var, counts
 

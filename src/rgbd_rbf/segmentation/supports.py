@@ -226,9 +226,11 @@ def remove_support_planes_into(
     by the next call (copy them to keep them), so no frame-sized array is made per call.
     """
     points, _ = _check_cloud(xyz, None)
-    bound = _OPTIONS.bind(points, **options)
-    bound.apply_defaults()
-    return _remove_into(buffers, *bound.arguments.values())
+    if not options.keys() <= _DEFAULTS.keys():  # the signature's own TypeError
+        _OPTIONS.bind(points, **options)
+    # the defaults updated by the options, in the signature's order (as binding gives them,
+    # at a tenth of its cost per frame)
+    return _remove_into(buffers, points, *{**_DEFAULTS, **options}.values())
 
 
 def _remove_into(
@@ -276,6 +278,8 @@ def _remove_into(
 
 
 _OPTIONS = inspect.signature(remove_support_planes)
+#: every keyword option of `remove_support_planes` and its default, in the signature's order
+_DEFAULTS = {name: p.default for name, p in _OPTIONS.parameters.items() if name != "xyz"}
 
 
 def _check_support_options(
