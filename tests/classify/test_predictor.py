@@ -112,3 +112,17 @@ def test_predictor_of_our_estimator_answers_as_it_does():
     assert predictor_of(Subclass().fit(X, y)) is None and predictor_of(object()) is None
     with pytest.raises(InputError, match="NaN or infinity"):
         predictor.decision_function(np.full((1, 12), np.nan))
+
+
+def test_predictor_of_a_trained_model_is_its_estimators():
+    from rgbd_rbf.classify import predictor_of
+    from rgbd_rbf.datasets import DEFAULT_SETTINGS
+    from rgbd_rbf.models.trained import TrainedModel
+
+    X, y, _ = _data()
+    clf = RBFSetClassifier().fit(X, y)
+    predictor = predictor_of(TrainedModel(clf, DEFAULT_SETTINGS))
+    np.testing.assert_array_equal(predictor.decision_function(X), clf.decision_function(X))
+    kept = SetPredictor(clf.state_, clf._options())
+    assert predictor_of(TrainedModel(kept, DEFAULT_SETTINGS)) is kept
+    assert predictor_of(TrainedModel(object(), DEFAULT_SETTINGS)) is None

@@ -188,10 +188,11 @@ def predictor_of(model: Any) -> SetPredictor | None:
 
     A `SetPredictor` is its own; a fitted `RBFSetClassifier` (exactly that class, not a
     subclass, which may answer otherwise) gives the predictor of its state and current
-    parameters, whose answers are the estimator's without scikit-learn's input validation
-    (which costs more than scoring a frame's few regions). For callers that pass finite
-    float64 arrays they made themselves (the recognizer's signatures); the predictor still
-    checks the shape and finiteness.
+    parameters; a model with a ``set_predictor()`` method (`rgbd_rbf.TrainedModel`) the one
+    that method names. The predictor's answers are the estimator's, without scikit-learn's
+    input validation (which costs more than scoring a frame's few regions): for callers
+    that pass finite float64 arrays they made themselves (the recognizer's signatures); the
+    predictor still checks the shape and finiteness.
 
     Examples
     --------
@@ -210,4 +211,8 @@ def predictor_of(model: Any) -> SetPredictor | None:
     if estimator is not None and type(model) is estimator.RBFSetClassifier:
         found: SetPredictor = model._predictor()
         return found
+    own = getattr(model, "set_predictor", None)  # a wrapper that names its predictor
+    if callable(own):
+        named: SetPredictor | None = own()
+        return named
     return None

@@ -21,6 +21,7 @@ import numpy as np
 from rgbd_rbf.errors import InputError, ModelFileError
 
 if TYPE_CHECKING:
+    from rgbd_rbf.classify import SetPredictor
     from rgbd_rbf.datasets.table import FeatureSettings
 
 __all__ = ["TrainedModel", "TrainingRun", "model_settings"]
@@ -117,6 +118,26 @@ class TrainedModel:
         {'units': 'paper', 'colour': 'degrees'}
         """
         return {"units": self.settings.units, "colour": self.settings.colour}
+
+    def set_predictor(self) -> SetPredictor | None:
+        """Return the `SetPredictor` that answers for the estimator, or None for another kind.
+
+        `rgbd_rbf.classify.predictor_of` of the estimator: the recognizer scores a frame's
+        signatures through it, without scikit-learn's input validation.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from rgbd_rbf import RBFSetClassifier
+        >>> from rgbd_rbf.datasets import DEFAULT_SETTINGS
+        >>> X = np.array([[0.0], [0.1], [5.0], [5.1]])
+        >>> model = TrainedModel(RBFSetClassifier().fit(X, ["a", "a", "b", "b"]), DEFAULT_SETTINGS)
+        >>> bool((model.set_predictor().decision_function(X) == model.decision_function(X)).all())
+        True
+        """
+        from rgbd_rbf.classify import predictor_of
+
+        return predictor_of(self.estimator)
 
     def predict_set(self, X: Any) -> np.ndarray:
         """``(n, K)`` bool label sets of signatures ``X (n, 12)``, columns in `classes_` order.

@@ -468,11 +468,10 @@ def label_sets(model: Any, signatures: np.ndarray) -> tuple[np.ndarray, np.ndarr
     [[True, True], [False, False]]
     """
     from rgbd_rbf.classify import predictor_of
-    from rgbd_rbf.models.trained import TrainedModel
 
-    # a TrainedModel answers with its estimator's scores; our own estimator's predictor gives
-    # them without scikit-learn's input check, which cost more than the networks of a frame
-    predictor = predictor_of(model.estimator if type(model) is TrainedModel else model)
+    # our own estimator's predictor (a TrainedModel's too) gives the same scores without
+    # scikit-learn's input check, which cost more than the networks of a frame's regions
+    predictor = predictor_of(model)
     scorer = model if predictor is None else predictor
     scores = np.asarray(scorer.decision_function(signatures), dtype=float)
     return scores, scores >= 0.5
