@@ -467,5 +467,11 @@ def label_sets(model: Any, signatures: np.ndarray) -> tuple[np.ndarray, np.ndarr
     >>> label_sets(model, np.array([[0.15], [9.0]]))[1].tolist()
     [[True, True], [False, False]]
     """
-    scores = np.asarray(model.decision_function(signatures), dtype=float)
+    from rgbd_rbf.classify import predictor_of
+
+    # our own estimator's predictor (a TrainedModel's too) gives the same scores without
+    # scikit-learn's input check, which cost more than the networks of a frame's regions
+    predictor = predictor_of(model)
+    scorer = model if predictor is None else predictor
+    scores = np.asarray(scorer.decision_function(signatures), dtype=float)
     return scores, scores >= 0.5
