@@ -114,7 +114,10 @@ threshold within 0.02 of OOF objects lost is about 0.85 on both sides (OOF score
 crop of the desk frame 59 (object ``soda_can_6``) whose box is 0.50 m long (a can is about
 0.12 m), which every fold's model scores as background (0.69–0.998); with 33 soda-can rows,
 ≤ 0.02 of them allows none. It is also the row that kept ``thin`` off in ``bench_scenes``.
-A defect of that crop, not of either candidate; left for the data's owners to look at.
+A defect of that crop, not of either candidate, and ours: a box row's object is the largest
+region inside the box (`rgbd_rbf.datasets`), and there the can, cut by the frame's right
+border, is joined to the desk behind it (0.8–1.2 m deep), which outnumbers the can's pixels.
+Left as it is: mending the box rows changes every model trained on the ``all`` layout.
 
 ADDED AFTER THE FIRST RUN (report only; no choice reads them; the choices above are
 deterministic and a second run must repeat them)
