@@ -139,6 +139,43 @@ deterministic and a second run must repeat them)
   2.29, ``hand`` 0.89 · 1.06 (``bench_scenes``'s own figures), ``logistic`` 1.34 · 1.82,
   ``probe`` 0.48 · 0.75; found 0.836 (worst block 0.630) with every learned marking, 0.826
   with ``hand``.
+
+SECOND RULE (written and committed before its run; the first rule's text and records above
+are kept, and its choices are still computed and written)
+------------------------------------------------------------------------------------------
+- History, for honesty: the report sides of both rotations have now been seen by the learned
+  candidates too (the two runs above, ``probe`` among them: 0.615 / 0.770 of mOSD background
+  and 0.753 / 0.974 of desk unlabelled regions marked at 0.017 / 0.023 of objects lost, 0.48
+  false label sets per desk frame, worst block 0.75). The figures this rule reports on them
+  are therefore not first looks; the choice below reads OOF figures on the tuning sides only.
+- A new candidate (d) ``trees``: scikit-learn ``GradientBoostingClassifier`` with
+  ``n_estimators=200, max_depth=3, learning_rate=0.1, subsample=1.0, random_state=0`` and
+  every other parameter at scikit-learn's default (log-loss), fixed now and not tuned on any
+  side. Same features, fixed transform (fitted on the fitted rows), rows, row weights, inner
+  folds, threshold rule (the lowest OOF threshold meeting the objects' budget and the
+  per-class constraint under every fold's model; raised on the whole-side refit as for the
+  other learned candidates) and crop imputation as ``logistic`` and ``probe``. Unlike
+  ``probe`` it is a shipping candidate: its trees are plain arrays (the documented
+  ``tree_`` arrays of each estimator, the initial log-odds, the learning rate) that
+  `rgbd_rbf.features.BackgroundScore` evaluates in numpy, so the fitted score can be stored
+  as plain numbers.
+- Choice per rotation (the second rule's, written as ``chosen_second``): the candidate among
+  ``hand``, ``logistic`` and ``trees`` with the highest OOF score; a tie goes to the
+  simpler, in that order (``hand`` before ``logistic`` before ``trees``). ``probe`` stays
+  reported only. The first rule's ``chosen`` is written beside it, unchanged.
+- The package default: if ``trees`` is chosen on both rotations, the default background
+  score of `rgbd_rbf.recognition.FrameRecognizer` in the convexity mode becomes a ``trees``
+  score fitted by the same procedure on all frames of both sides: inner folds over all
+  frames (the same grouping: desk frames in 5 contiguous blocks, mOSD frames dealt in turn),
+  the threshold by the same OOF rule over all frames (objects' budget and per-class
+  constraint under every fold's model), the model refitted on all frames and the threshold
+  raised if needed to meet the per-class constraint under the refit; shipped as package data
+  (``rgbd_rbf/features/data/background_score.npz``). The depth-gap mode keeps ``"keep"``;
+  `rgbd_rbf.features.DEFAULT_BACKGROUND_RULE` stays available as an explicit
+  ``background_rule``. Otherwise (``trees`` not chosen on both) the default is unchanged. The
+  all-frames fit has no report side of its own: its figures are in-sample and OOF only.
+- The scene figures (``scenes``) keep marking each frame by the refit of the rotation that
+  did not tune on it, now for ``trees`` too; the shipped all-frames fit is not scored there.
 """
 
 from __future__ import annotations
