@@ -194,26 +194,32 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from sklearn.ensemble import HistGradientBoostingClassifier
+from sklearn.ensemble import GradientBoostingClassifier, HistGradientBoostingClassifier
 from sklearn.linear_model import LogisticRegression
 
 import rgbd_rbf
 from rgbd_rbf.datasets import compute_features, layout_rows, write_manifest
 from rgbd_rbf.evaluation import scenes  # the frames, roles, rotations and hand-set grid
-from rgbd_rbf.features import SIGNATURE_NAMES, RegionGeometry, box_thickness
+from rgbd_rbf.features import (
+    SCORE_FEATURES,
+    SIGNATURE_NAMES,
+    BackgroundScore,
+    RegionGeometry,
+    ScoreTransform,
+    box_thickness,
+    score_features,
+)
 
 OUT = Path("benchmarks/select_background.json")
 FOLDS = 5
 MAX_LOST = scenes.MAX_LOST
 GEOMETRY = ("depth", "extent", "top", "base", "border", "thickness", "attached")
-FEATURES = (*GEOMETRY, *SIGNATURE_NAMES, "pixels")
-POSITIVE = (
-    "depth", "extent", "thickness", "size_1", "size_2", "size_3", "mass_1", "mass_2", "mass_3",
-    "colour_var_1", "colour_var_2", "colour_var_3", "pixels",
-)  # fmt: skip
-"""Columns on a log scale (positive scales)."""
+FEATURES = SCORE_FEATURES  # (*GEOMETRY, *SIGNATURE_NAMES, "pixels")
 UNMEASURED_ON_CROPS = ("depth", "top", "base", "border", "attached", "pixels")
-LEARNED = ("logistic", "probe")
+LEARNED = ("logistic", "probe", "trees")
+SECOND_RULE = ("hand", "logistic", "trees")  # simplest first: ties go to the earlier
+TREES = {"n_estimators": 200, "max_depth": 3, "learning_rate": 0.1, "subsample": 1.0}
+DEFAULT_SCORE = Path("src/rgbd_rbf/features/data/background_score.npz")
 CANDIDATES = ("hand", *LEARNED)
 BUDGETS = (0.0, 0.01, 0.02, 0.05, 0.1)
 LOG = Callable[[str], None]
@@ -244,11 +250,8 @@ class Side:
 def region_features(rec: scenes.Recognized) -> np.ndarray:
     """``(R, F)`` float64: one frame's regions in the order of :data:`FEATURES`."""
     n = len(rec.sets)
-    g = rec.geometry
     pixels = np.bincount(rec.labels.ravel(), minlength=n + 1)[1 : n + 1]
-    columns = [np.asarray(getattr(g, name), dtype=np.float64) for name in GEOMETRY]
-    sig = np.asarray(rec.signatures, dtype=np.float64).reshape(n, len(SIGNATURE_NAMES))
-    return np.column_stack([*columns, sig, pixels.astype(np.float64)])
+    return score_features(rec.geometry, rec.signatures, pixels)
 
 
 def fold_of_frames(recs: Sequence[scenes.Recognized]) -> dict[str, int]:
@@ -294,53 +297,14 @@ def training_signatures(rows: Sequence[Any], work: Path) -> dict[str, np.ndarray
 # the learned scores
 
 
-@dataclass(frozen=True, eq=False)
-class Transform:
-    """The fixed transform of the module docstring, fitted on some rows."""
-
-    offset: np.ndarray  # (F,) added before the log (NaN: no log)
-    mean: np.ndarray
-    scale: np.ndarray
-    flagged: np.ndarray  # (K,) column indices with an indicator
-
-    @classmethod
-    def fit(cls, X: np.ndarray) -> Transform:
-        offset = np.full(X.shape[1], np.nan)
-        for name in POSITIVE:
-            j = FEATURES.index(name)
-            column = X[:, j][np.isfinite(X[:, j])]
-            median = float(np.median(column)) if column.size else 1.0
-            offset[j] = 0.01 * median if median > 0 else 1e-9
-        L = _logged(X, offset)
-        with np.errstate(invalid="ignore"):
-            mean = np.nanmean(np.where(np.isfinite(L), L, np.nan), axis=0)
-            scale = np.nanstd(np.where(np.isfinite(L), L, np.nan), axis=0)
-        mean = np.nan_to_num(mean)
-        scale = np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
-        flagged = np.flatnonzero(np.isnan(X).any(axis=0))
-        return cls(offset, mean, scale, flagged)
-
-    def __call__(self, X: np.ndarray) -> np.ndarray:
-        Z = (_logged(X, self.offset) - self.mean) / self.scale
-        missing = ~np.isfinite(Z)
-        return np.column_stack([np.where(missing, 0.0, Z), missing[:, self.flagged]])
-
-    def as_dict(self) -> dict[str, Any]:
-        return {
-            "features": list(FEATURES),
-            "log_offset": [None if np.isnan(v) else float(v) for v in self.offset],
-            "mean": self.mean.tolist(),
-            "scale": self.scale.tolist(),
-            "indicators": [FEATURES[j] for j in self.flagged],
-        }
-
-
-def _logged(X: np.ndarray, offset: np.ndarray) -> np.ndarray:
-    logged = ~np.isnan(offset)
-    out = X.astype(np.float64, copy=True)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        out[:, logged] = np.log(np.maximum(X[:, logged], 0.0) + offset[logged])
-    return out
+def transform_dict(t: ScoreTransform) -> dict[str, Any]:
+    return {
+        "features": list(FEATURES),
+        "log_offset": [None if np.isnan(v) else float(v) for v in t.offset],
+        "mean": t.mean.tolist(),
+        "scale": t.scale.tolist(),
+        "indicators": [FEATURES[j] for j in t.flagged],
+    }
 
 
 def fit_rows(side: Side) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -363,7 +327,7 @@ class Scorer:
     """A fitted learned score: transform, model, and the crop imputation."""
 
     kind: str
-    transform: Transform
+    transform: ScoreTransform
     model: Any
     impute: np.ndarray  # (F,) values for the columns crops cannot measure (NaN: measured)
 
@@ -371,10 +335,12 @@ class Scorer:
     def fit(cls, kind: str, side: Side) -> Scorer:
         use, y, w = fit_rows(side)
         X = side.X[use]
-        transform = Transform.fit(X)
+        transform = ScoreTransform.fit(X)
         Z = transform(X)
         if kind == "logistic":
             model: Any = LogisticRegression(C=1.0, max_iter=2000)
+        elif kind == "trees":
+            model = GradientBoostingClassifier(**TREES, random_state=0)
         else:
             model = HistGradientBoostingClassifier(random_state=0)
         model.fit(Z, y[use], sample_weight=w[use])
@@ -402,7 +368,7 @@ class Scorer:
     def as_dict(self) -> dict[str, Any]:
         assert self.kind == "logistic"
         return {
-            "transform": self.transform.as_dict(),
+            "transform": transform_dict(self.transform),
             "coefficients": self.model.coef_[0].tolist(),
             "intercept": float(self.model.intercept_[0]),
             "crop_imputation": {
@@ -487,6 +453,23 @@ def class_shares(per_class: dict[str, np.ndarray], threshold: float) -> dict[str
     return {c: round(float(np.mean(s >= threshold)), 4) for c, s in per_class.items()}
 
 
+def second_choice(oof: dict[str, Any]) -> str:
+    """The second rule's choice: highest OOF score, ties to the simpler (earlier)."""
+    best = max(oof[k]["score"] for k in SECOND_RULE)
+    return next(k for k in SECOND_RULE if oof[k]["score"] == best)
+
+
+def refit_threshold(
+    scorer: Scorer, crops: dict[str, np.ndarray], oof_threshold: float
+) -> tuple[float, float, dict[str, np.ndarray]]:
+    """(threshold, class floor, class scores): the OOF threshold raised for the classes."""
+    per_class = scorer.crops(crops)
+    everything = np.concatenate([np.unique(s) for s in per_class.values()])
+    candidates = np.unique(np.append(everything, [oof_threshold, np.inf]))
+    floor = lowest_threshold(np.zeros(0), [per_class], candidates)
+    return max(oof_threshold, floor), floor, per_class
+
+
 def run_rotation(
     name: str, tune: Side, report: Side, sizes: dict[str, np.ndarray],
     crops: dict[str, np.ndarray], log: LOG,
@@ -522,8 +505,10 @@ def run_rotation(
     out["oof"] = oof
     chosen = "logistic" if oof["logistic"]["score"] > oof["hand"]["score"] else "hand"
     out["chosen"] = chosen
+    out["chosen_second"] = second_choice(oof)
     log(f"{name}: OOF score hand {oof['hand']['score']}, logistic {oof['logistic']['score']}, "
-        f"probe {oof['probe']['score']}: {chosen}")  # fmt: skip
+        f"probe {oof['probe']['score']}, trees {oof['trees']['score']}: first rule {chosen}, "
+        f"second rule {out['chosen_second']}")  # fmt: skip
 
     rule, in_sample, _ = scenes.select_rule(tune.regions, sizes)
     refit: dict[str, Any] = {"hand": {"rule": scenes.rule_dict(rule), "tuning": in_sample}}
@@ -532,11 +517,7 @@ def run_rotation(
     sensitivity: dict[str, Any] = {}
     for kind in LEARNED:
         scorer = Scorer.fit(kind, tune)
-        per_class = scorer.crops(crops)
-        everything = np.concatenate([np.unique(s) for s in per_class.values()])
-        candidates = np.unique(np.append(everything, [thresholds[kind], np.inf]))
-        floor = lowest_threshold(np.zeros(0), [per_class], candidates)
-        t = max(thresholds[kind], floor)
+        t, floor, per_class = refit_threshold(scorer, crops, thresholds[kind])
         tuning = scenes.filter_figures(tune.regions, scorer(tune.X) >= t)
         refit[kind] = {
             "threshold": None if np.isinf(t) else round(t, 6),
@@ -615,6 +596,39 @@ def scene_sets(
     return {"rotations": rotations, "summary": summary}
 
 
+def fit_default(
+    recs: Sequence[scenes.Recognized], crops: dict[str, np.ndarray], log: LOG
+) -> tuple[dict[str, Any], BackgroundScore]:
+    """The ``trees`` score fitted by the rule's procedure on all frames of both sides."""
+    every = side_of(recs, fold_of_frames(recs))
+    log(f"all frames: trees, {FOLDS} inner folds")
+    scores, fold_crops = oof_learned("trees", every, crops)
+    objects = scores[every.regions.role == "object"]
+    oof_t = lowest_threshold(objects, fold_crops, np.append(np.unique(scores), np.inf))
+    scorer = Scorer.fit("trees", every)
+    t, floor, per_class = refit_threshold(scorer, crops, oof_t)
+    score = BackgroundScore.from_gradient_boosting(scorer.transform, scorer.model, t)
+    exported = score.probability(every.X)
+    deviation = float(np.max(np.abs(exported - scorer(every.X))))
+    assert deviation <= 1e-12, deviation  # the numpy trees are scikit-learn's
+    oof = scenes.filter_figures(every.regions, scores >= oof_t)
+    oof["score"] = round(score_of(oof), 4)
+    tuning = scenes.filter_figures(every.regions, exported >= t)
+    tuning["score"] = round(score_of(tuning), 4)
+    figures = {
+        "frames": len(recs),
+        "regions": len(every.frame),
+        "oof_threshold": None if np.isinf(oof_t) else round(oof_t, 6),
+        "threshold": None if np.isinf(t) else round(t, 6),
+        "raised_for_classes": bool(floor > oof_t),
+        "oof": oof,
+        "in_sample": tuning,
+        "class_marked": class_shares(per_class, t),
+        "max_deviation_from_sklearn": deviation,
+    }
+    return figures, score
+
+
 def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
     started = time.perf_counter()
     rows = layout_rows(args.data, "all")
@@ -634,6 +648,12 @@ def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
         result["fold_regions"] = np.bincount(tune.fold, minlength=FOLDS).tolist()
         out.append(result)
     label_sets = scene_sets(args.data, rows, markers, log)
+    default, score = fit_default(recs, crops, log)
+    fires = all(r["chosen_second"] == "trees" for r in out)
+    default["clause_fired"] = fires
+    if fires:
+        score.save(DEFAULT_SCORE)
+        default["written"] = str(DEFAULT_SCORE)
     return {
         "benchmark": "select_background",
         "date": datetime.date.today().isoformat(),
@@ -644,8 +664,10 @@ def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
         "folds": FOLDS,
         "max_lost": MAX_LOST,
         "training_rows": {c: len(s) for c, s in signatures.items()},
+        "trees_parameters": {**TREES, "random_state": 0},
         "rotations": out,
         "scenes": label_sets,
+        "default": default,
         "seconds": round(time.perf_counter() - started, 1),
     }
 

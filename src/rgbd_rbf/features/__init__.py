@@ -27,6 +27,13 @@ from rgbd_rbf.features.box import OrientedBox, oriented_box
 from rgbd_rbf.features.cleaning import clean_object_points, cleaned_points
 from rgbd_rbf.features.colour import circular_mean_hue, hsv_to_cartesian, rgb_to_hsv
 from rgbd_rbf.features.outline import attached_share, border_cut, frame_bounds, outline_shares
+from rgbd_rbf.features.score import (
+    SCORE_FEATURES,
+    BackgroundScore,
+    ScoreTransform,
+    load_default_background_score,
+    score_features,
+)
 from rgbd_rbf.features.shape import mass_variances, pca_box_extents, principal_axes
 from rgbd_rbf.features.signature import (
     FEATURE_GROUPS,
@@ -40,10 +47,13 @@ __all__ = [
     "BACKGROUND_REASONS",
     "DEFAULT_BACKGROUND_RULE",
     "FEATURE_GROUPS",
+    "SCORE_FEATURES",
     "SIGNATURE_NAMES",
     "BackgroundRule",
+    "BackgroundScore",
     "OrientedBox",
     "RegionGeometry",
+    "ScoreTransform",
     "attached_share",
     "border_cut",
     "box_thickness",
@@ -54,6 +64,7 @@ __all__ = [
     "compute_signatures",
     "frame_bounds",
     "hsv_to_cartesian",
+    "load_default_background_score",
     "mass_variances",
     "oriented_box",
     "outline_shares",
@@ -61,6 +72,7 @@ __all__ = [
     "principal_axes",
     "region_geometry",
     "rgb_to_hsv",
+    "score_features",
     "signatures_from_labels",
     "support_from_plane",
 ]
