@@ -296,16 +296,16 @@ class BackgroundScore:
         """
         path = Path(path)
         try:
-            with np.load(path, allow_pickle=False) as data:
+            # our own handle: numpy leaves its own open when the archive is damaged
+            with path.open("rb") as f, np.load(f, allow_pickle=False) as data:
                 header = json.loads(str(data["header"]))
                 arrays = {name: np.array(data[name]) for name in data.files if name != "header"}
             return cls._from_parts(header, arrays)
         except FileNotFoundError as err:
-            raise ModelFileError(
-                f"{path}: cannot read the background score ({err.strerror})"
-            ) from err
+            problem = f"cannot read the background score ({err.strerror})"
+            raise ModelFileError(path, problem) from err
         except (OSError, ValueError, KeyError, TypeError, zipfile.BadZipFile) as err:
-            raise ModelFileError(f"{path}: not a valid background score file ({err})") from err
+            raise ModelFileError(path, f"not a valid background score file ({err})") from err
 
     @classmethod
     def _from_parts(cls, header: dict[str, Any], arrays: dict[str, np.ndarray]) -> BackgroundScore:

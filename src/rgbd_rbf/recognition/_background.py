@@ -13,9 +13,15 @@ import numpy as np
 from rgbd_rbf.errors import InputError
 
 if TYPE_CHECKING:
-    from rgbd_rbf.features import BackgroundRule
+    from rgbd_rbf.features import BackgroundRule, BackgroundScore, RegionGeometry
 
-__all__ = ["BACKGROUND_MODES", "BACKGROUND_OPTIONS", "check_background", "support_of"]
+__all__ = [
+    "BACKGROUND_MODES",
+    "BACKGROUND_OPTIONS",
+    "check_background",
+    "region_reasons",
+    "support_of",
+]
 
 #: What ``recognize`` does with background regions (`rgbd_rbf.features.background`):
 #: ``"mark"`` returns them unclassified, with their reason (the convexity mode's default);
@@ -25,9 +31,15 @@ BACKGROUND_MODES = ("mark", "drop", "keep")
 BACKGROUND_OPTIONS = ("background", "background_rule")
 
 
-def check_background(background: Any, rule: Any, mode: str) -> tuple[str, BackgroundRule]:
-    """Return the checked ``(background mode, BackgroundRule)`` of `FrameRecognizer`."""
-    from rgbd_rbf.features import DEFAULT_BACKGROUND_RULE, BackgroundRule
+def check_background(
+    background: Any, rule: Any, mode: str, signature: dict[str, Any]
+) -> tuple[str, BackgroundRule | BackgroundScore]:
+    """Return the checked ``(background mode, rule or score)`` of `FrameRecognizer`.
+
+    A `rgbd_rbf.features.BackgroundScore` reads the regions' signatures, so they must be in
+    its units and colour (``signature``: the recognizer's signature options).
+    """
+    from rgbd_rbf.features import DEFAULT_BACKGROUND_RULE, BackgroundRule, BackgroundScore
 
     if background is None:
         background = "mark" if mode == "convexity" else "keep"
@@ -35,11 +47,34 @@ def check_background(background: Any, rule: Any, mode: str) -> tuple[str, Backgr
         raise InputError(f"background must be one of {list(BACKGROUND_MODES)}; got {background!r}")
     if rule is None:
         rule = DEFAULT_BACKGROUND_RULE
-    if not isinstance(rule, BackgroundRule):
+    if not isinstance(rule, BackgroundRule | BackgroundScore):
         raise InputError(
-            f"background_rule must be a rgbd_rbf.features.BackgroundRule; got {type(rule).__name__}"
+            "background_rule must be a rgbd_rbf.features.BackgroundRule or BackgroundScore; "
+            f"got {type(rule).__name__}"
         )
+    if isinstance(rule, BackgroundScore) and background != "keep":
+        units, colour = signature.get("units", "si"), signature.get("colour", "cartesian")
+        if (units, colour) != (rule.units, rule.colour):
+            raise InputError(
+                f"a BackgroundScore reads signatures in units={rule.units!r}, "
+                f"colour={rule.colour!r}; this model's are units={units!r}, colour={colour!r}: "
+                "pass a BackgroundRule as background_rule, or background='keep'"
+            )
     return background, rule
+
+
+def region_reasons(
+    rule: BackgroundRule | BackgroundScore,
+    geometry: RegionGeometry,
+    signatures: np.ndarray,
+    starts: np.ndarray,
+) -> np.ndarray:
+    """``(R,)`` str: each region's background reason (``starts``: the regions' offsets)."""
+    from rgbd_rbf.features import BackgroundRule
+
+    if isinstance(rule, BackgroundRule):
+        return rule.reasons(geometry)
+    return rule.region_reasons(geometry, signatures, np.diff(starts))
 
 
 def support_of(plane: Any) -> tuple[np.ndarray, float] | None:

@@ -84,8 +84,9 @@ class DetectedObject:
     background : str
         Why the region is no object (``"far"``, ``"large"``, ``"flat"``, ``"floating"``,
         ``"small"``, ``"cut"``, ``"thin"``, ``"attached"``:
-        `rgbd_rbf.features.BACKGROUND_REASONS`), or ``""`` for an object-like
-        region, which was classified.
+        `rgbd_rbf.features.BACKGROUND_REASONS`; ``"score"``: marked by a
+        `rgbd_rbf.features.BackgroundScore`), or ``""`` for an object-like region, which was
+        classified.
 
     Examples
     --------

@@ -33,6 +33,7 @@ from rgbd_rbf.recognition._background import (
     BACKGROUND_MODES,
     BACKGROUND_OPTIONS,
     check_background,
+    region_reasons,
     support_of,
 )
 from rgbd_rbf.recognition._frames import frame_arrays, frame_points
@@ -183,7 +184,8 @@ def recognize(frame: Frame | PointCloud, model: Any, **options: Any) -> list[Det
         (``"cartesian"``) of the signature, as in ``compute_signatures`` (given, they must be
         the model's own), and ``background`` (:data:`BACKGROUND_MODES`; default ``"mark"``,
         ``"keep"`` in the depth-gap mode) with ``background_rule`` (a
-        `rgbd_rbf.features.BackgroundRule`; default
+        `rgbd_rbf.features.BackgroundRule`, or a `rgbd_rbf.features.BackgroundScore`
+        whose marked regions get the reason ``"score"``; default
         `rgbd_rbf.features.DEFAULT_BACKGROUND_RULE`): regions that are no object (too far,
         too large, flat on the support, floating above it, too small, cut by the frame's
         border, thin, attached to other regions without a depth gap) are not classified.
@@ -293,7 +295,9 @@ class FrameRecognizer:
         background = options.pop("background", None)
         rule = options.pop("background_rule", None)
         self._mode, options = split_mode(options)
-        self._background, self._rule = check_background(background, rule, self._mode)
+        self._background, self._rule = check_background(
+            background, rule, self._mode, self._signature
+        )
         self._support: tuple[np.ndarray, float] | None = None
         self.geometry: RegionGeometry | None = None
         self.plane = options.pop("previous_plane", None)
@@ -426,7 +430,7 @@ class FrameRecognizer:
             points, starts, sigs[:, 0] * metres, self._support, out=buffers.heights(len(points)),
             border=border, thickness=box_thickness(sigs[:, :3]), attached=attached,
         )  # fmt: skip
-        return self._rule.reasons(self.geometry)
+        return region_reasons(self._rule, self.geometry, sigs, starts)
 
 
 def _classify_objects(
