@@ -1020,7 +1020,9 @@ BACKGROUND_CANDIDATES = {
     "hand": "hand-set tests",
     "logistic": "logistic regression",
     "probe": "gradient boosting (probe)",
+    "trees": "gradient-boosted trees",
 }
+LEARNED_BACKGROUND = ("logistic", "probe", "trees")
 
 
 def _lost_split(f: Node) -> str:
@@ -1040,6 +1042,10 @@ def render_select_background(data: Node) -> str:
     chosen = "; ".join(
         f"{text(r['name'])}: {BACKGROUND_CANDIDATES[r['chosen'].value]}" for r in rotations
     )
+    trees = data["trees_parameters"]
+    second = "; ".join(
+        f"{text(r['name'])}: {BACKGROUND_CANDIDATES[r['chosen_second'].value]}" for r in rotations
+    )
     return paragraphs(
         "Can a score learned from a region's geometry and signature tell background regions "
         "from objects better than the hand-set tests (each one threshold, combined by OR), "
@@ -1054,8 +1060,15 @@ def render_select_background(data: Node) -> str:
         "of these features lies. Score: the mean of the mOSD background and desk "
         "unlabelled shares marked. The rule and its history are the docstring of "
         "`benchmarks/select_background.py`, committed before the run (the report sides were "
-        "seen by the hand rule's earlier runs). Chosen: "
-        f"{chosen}. Run: {fig(data['seconds'], 0)} s, load average "
+        "seen by the hand rule's earlier runs). Chosen by that first rule: "
+        f"{chosen}. A second rule, committed before this run, adds fixed-parameter "
+        f"gradient-boosted trees ({count(trees['n_estimators'])} trees of depth "
+        f"{count(trees['max_depth'])}, learning rate {fig(trees['learning_rate'], 1)}; "
+        "storable as plain "
+        "numbers, `rgbd_rbf.features.BackgroundScore`) and chooses among hand-set tests, "
+        "logistic regression and the trees by OOF score (ties to the simpler); by then every "
+        "report side had been seen by the learned candidates too. Chosen by the second rule: "
+        f"{second}. Run: {fig(data['seconds'], 0)} s, load average "
         f"{fig(data['load_average'][0], 1)} on two cores.",
         table_of(
             rows,
@@ -1082,7 +1095,7 @@ def render_select_background(data: Node) -> str:
         "The learned scores' OOF frontier: the best OOF score at each budget of objects lost "
         "(every threshold, without the per-class constraint).",
         table_of(
-            [(r, k) for r in rotations for k in ("logistic", "probe")],
+            [(r, k) for r in rotations for k in LEARNED_BACKGROUND],
             [
                 ("rotation", lambda p: text(p[0]["name"])),
                 ("candidate", lambda p: BACKGROUND_CANDIDATES[p[1]]),
@@ -1099,7 +1112,7 @@ def render_select_background(data: Node) -> str:
         "threshold that meets the objects' budget alone (no per-class constraint on the "
         "training rows), and the largest share of a training class they then mark.",
         table_of(
-            [(r, k) for r in rotations for k in ("logistic", "probe")],
+            [(r, k) for r in rotations for k in LEARNED_BACKGROUND],
             [
                 ("rotation", lambda p: text(p[0]["name"])),
                 ("candidate", lambda p: BACKGROUND_CANDIDATES[p[1]]),
@@ -1139,6 +1152,28 @@ def render_select_background(data: Node) -> str:
                 ],
             ],
         ),
+        _background_default(data["default"]),
+    )
+
+
+def _background_default(d: Node) -> str:
+    """The second rule's package-default clause and the all-frames fit it names."""
+    fired = d["clause_fired"].value
+    what = (
+        "the trees were chosen on both rotations, so the convexity mode's default background "
+        "score is this fit, shipped as `rgbd_rbf/features/data/background_score.npz`"
+        if fired
+        else "the trees were not chosen on both rotations, so the default is unchanged"
+    )
+    return (
+        f"Package default: {what}. The trees fitted on all {count(d['frames'])} frames "
+        f"({count(d['regions'])} regions): OOF threshold {fig(d['oof_threshold'], 4)}, "
+        f"threshold {fig(d['threshold'], 4)} (raised for the training classes: "
+        f"{'yes' if d['raised_for_classes'].value else 'no'}); OOF over all frames "
+        f"{pct(d['oof']['objects_lost'])} of objects lost, "
+        f"{_marked_pair(d['oof'])} of mOSD background · desk unlabelled marked; in-sample "
+        f"{pct(d['in_sample']['objects_lost'])} lost, {_marked_pair(d['in_sample'])} marked. "
+        "These have no report side of their own (every frame tuned them)."
     )
 
 

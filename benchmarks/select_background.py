@@ -176,6 +176,25 @@ are kept, and its choices are still computed and written)
   all-frames fit has no report side of its own: its figures are in-sample and OOF only.
 - The scene figures (``scenes``) keep marking each frame by the refit of the rotation that
   did not tune on it, now for ``trees`` too; the shipped all-frames fit is not scored there.
+- Third run, the second rule's (2026-12-21, 940 s wall at ``nice -n 19``, load 2.3–4.6 on
+  2 cores shared with other work; the code of the commit after the rule's): every figure of
+  ``hand``, ``logistic`` and ``probe`` and the first rule's choices repeated exactly. OOF
+  scores, ``trees`` beside the others: ``A`` hand 0.528, logistic 0.407, trees 0.110 (at
+  0 objects lost, threshold 0.99999) → ``hand``; ``B`` hand 0.450, logistic 0.452, trees
+  0.584 (at 0.017 lost) → ``trees``. Not chosen on both rotations, so the package default is
+  unchanged. Report sides, ``trees``: 0.009 / 0.502 at 0 / 0.006 of objects lost (mOSD
+  background 0 / 0.31, desk unlabelled 0.02 / 0.69); desk label sets with its marks 1.36
+  false sets per frame (worst block 1.65), against ``hand`` 0.89 and ``probe`` 0.48. The
+  all-frames fit (written to the JSON, not shipped): threshold 0.981, OOF over all frames
+  0.017 of objects lost, 0.80 of mOSD background and 0.94 of desk unlabelled marked; its
+  numpy evaluation within 4e-16 of scikit-learn's.
+- Seen after that run (tuning sides and training rows only; no choice reads it): on ``A``
+  the trees' threshold is set by the per-class constraint, as the logistic one was — without
+  it the lowest threshold within the objects' budget is 0.987 (OOF score 0.893, the
+  frontier's at 0.02), where one ``cap`` training row in 44 (2.3 %) is marked; with it the
+  threshold goes to 0.99999 and almost nothing is marked. Trees of depth 3 grown to single
+  rows give probabilities near 0 or 1 for rows unlike the scene regions (the crops, with
+  their imputed columns), so one crop decides. ``B``'s trees threshold is the objects'.
 """
 
 from __future__ import annotations
