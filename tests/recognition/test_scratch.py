@@ -3,6 +3,7 @@
 import tracemalloc
 
 import numpy as np
+import pytest
 
 from rgbd_rbf.classify import RBFSetClassifier
 from rgbd_rbf.io import PointCloud
@@ -65,4 +66,69 @@ def test_the_recognizers_supports_stage_allocates_no_frame_sized_array_after_the
     finally:
         tracemalloc.stop()
     assert len(found.planes) == 2 and found.valid is buffers.valid
+    assert peak < xyz.shape[0] * xyz.shape[1], f"{peak} bytes traced at the peak"
+
+
+def _regions_peak_of_a_later_frame(rec, xyz, monkeypatch):
+    """Bytes traced at the peak of the stream's regions stage (its `ConvexSegmenter`) on
+    ``xyz``, after a first frame made the buffers; and the regions found."""
+    from rgbd_rbf.segmentation.convexity import ConvexSegmenter
+
+    rec(PointCloud(xyz=xyz))
+    peaks = []
+    run = ConvexSegmenter.__call__
+
+    def traced(self, *args):
+        tracemalloc.start()
+        try:
+            start = tracemalloc.get_traced_memory()[0]
+            labels = run(self, *args)
+            peaks.append(tracemalloc.get_traced_memory()[1] - start)
+        finally:
+            tracemalloc.stop()
+        return labels
+
+    monkeypatch.setattr(ConvexSegmenter, "__call__", traced)
+    rec(PointCloud(xyz=xyz))
+    monkeypatch.undo()
+    assert len(peaks) == 1
+    return peaks[0], int(rec.labels.max())
+
+
+def test_the_recognizers_regions_stage_allocates_no_frame_sized_array_after_the_first(
+    monkeypatch,
+):
+    xyz = _scene()
+    rec = FrameRecognizer(_model(), min_area=0.005)
+    peak, n = _regions_peak_of_a_later_frame(rec, xyz, monkeypatch)
+    assert n == 1  # the box
+    # one (H, W) bool mask is H·W bytes; what is left scales with the regions
+    assert peak < xyz.shape[0] * xyz.shape[1], f"{peak} bytes traced at the peak"
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_a_real_frames_joins_allocate_no_frame_sized_array_after_the_first(
+    shared_data, monkeypatch
+):
+    from rgbd_rbf.io import read_pcd
+    from rgbd_rbf.segmentation import convexity
+
+    xyz = read_pcd(shared_data / "osd-mosd-pcl" / "test" / "test60.pcd").xyz
+    seen: dict[str, int] = {}
+    pairs_of, bridges_of = convexity.convex_pairs, convexity.bridges_into
+
+    def counted_pairs(*args):
+        seen["pairs"] = len(pairs := pairs_of(*args))
+        return pairs
+
+    def counted_bridges(*args, **kwargs):
+        seen["bridges"] = len((found := bridges_of(*args, **kwargs))[0])
+        return found
+
+    monkeypatch.setattr(convexity, "convex_pairs", counted_pairs)
+    monkeypatch.setattr(convexity, "bridges_into", counted_bridges)
+    peak, n = _regions_peak_of_a_later_frame(FrameRecognizer(_model()), xyz, monkeypatch)
+    # the boundary links found pairs to join (and the merge ran), the bridges' scan found some
+    assert seen["pairs"] > 0 and seen["bridges"] > 0 and n > 5
     assert peak < xyz.shape[0] * xyz.shape[1], f"{peak} bytes traced at the peak"

@@ -190,9 +190,11 @@ def test_growing_lists_the_pixels_it_may_leave_unlabelled():
     unlabelled = np.full(labels.size + 1, -1, np.int32)
     before = np.flatnonzero(ok & (labels == 0))
     flat = labels.ravel()
+    scratch = (np.empty(flat.size, np.int64), np.empty(flat.size, np.int64))
     rings, m = grow_regions(
-        flat, xyz.reshape(-1, 3), ok.ravel(), 30, np.float32(1e-4), 50, unlabelled
-    )
+        flat, xyz.reshape(-1, 3), ok.ravel(), 30, np.float32(1e-4), 50, unlabelled,
+        *scratch, np.empty(flat.size, np.int32),
+    )  # fmt: skip
     assert m == before.size and np.array_equal(unlabelled[:m], before)
     assert rings > 0 and (labels[:, :15] > 0).sum() > 200 and not labels[:, 15:].any()
     assert np.isin(np.flatnonzero(ok & (labels == 0)), before).all()  # still 0: listed

@@ -10,11 +10,14 @@ def test_crops_are_contiguous_views_of_one_set_of_buffers():
     buffers = ConvexityBuffers(100)
     small, large = buffers.crop(2, 3), buffers.crop(10, 10)
     for arrays in (small, large):
-        for name in ("points", "mask", "ok", "rows", "labels", "normals", "queue"):
+        for name in ("points", "mask", "ok", "rows", "labels", "normals", "queue", "todo",
+                     "taken", "links_a", "links_b", "links_join", "keys"):  # fmt: skip
             assert getattr(arrays, name).flags.c_contiguous
     assert np.shares_memory(small.points, large.points)
     assert not np.shares_memory(large.points, large.normals)
     assert not np.shares_memory(large.rows, large.labels)
+    assert not np.shares_memory(large.links_a, large.links_b)
+    assert large.links_a.size == large.keys.size == 2 * large.todo.size == 200
 
 
 def test_a_crop_larger_than_the_buffers_raises():

@@ -10,7 +10,11 @@ from rgbd_rbf.io import read_pcd
 from rgbd_rbf.segmentation import remove_support_planes, segment_convex
 from rgbd_rbf.segmentation._convexity_reference import gap_prefix_reference, normals_reference
 from rgbd_rbf.segmentation._merge import (
+    DENSE_PAIRS,
+    MIN_LINKS,
     join_convex_neighbours,
+    joined_pairs,
+    joined_pairs_reference,
     widen_creases_reference,
     wider_creases,
 )
@@ -148,3 +152,29 @@ def test_a_known_label_count_gives_the_same_join(count):
         got = join_convex_neighbours(*args, count=count)
         np.testing.assert_array_equal(got, want)
         assert (want.max() == 1) == (opening < 0)
+
+
+@pytest.mark.parametrize(("n", "links"), [(5, 40), (60, 3000), (900, 5000), (20, 0)])
+def test_the_compiled_count_of_joined_pairs_equals_numpys(n, links):
+    rng = np.random.default_rng(n)
+    a = rng.integers(1, n + 1, links).astype(np.int32)
+    b = np.minimum(a + rng.integers(1, 4, links), n).astype(np.int32)  # neighbours' labels
+    b[: links // 3] = a[: links // 3] - 1  # either way round, some links to label 0
+    joins = rng.random(links) < rng.random(n + 1)[a]  # a share per region
+    assert (n + 1) ** 2 > DENSE_PAIRS or n < 100  # both of the reference's counts are met
+    for share in (0.0, 0.5, 0.65, 1.0):
+        want = joined_pairs_reference(a, b, joins, n, share)
+        assert joined_pairs(a, b, joins, n, share) == want
+        keys = np.full(2 * links + 3, -5, np.int64)  # a stream's scratch, dirty
+        assert joined_pairs(a, b, joins, n, share, keys) == want
+        assert links == 0 or len(want) > 0
+
+
+def test_a_pair_needs_its_share_of_at_least_min_links_links():
+    a = np.array([1] * MIN_LINKS + [2] * (MIN_LINKS - 1), np.int32)
+    b = a + 1
+    joins = np.ones(a.size, bool)
+    assert joined_pairs(a, b, joins, 3, 1.0) == [(1, 2)]  # (2, 3) has too few links
+    joins[0] = False
+    assert joined_pairs(a, b, joins, 3, 1.0) == []
+    assert joined_pairs(a, b, joins, 3, (MIN_LINKS - 1) / MIN_LINKS) == [(1, 2)]

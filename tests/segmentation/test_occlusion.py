@@ -182,6 +182,7 @@ def test_equals_the_numpy_reference_with_bridges_on_a_real_frame(shared_data):
 @pytest.mark.shared
 def test_compiled_and_numpy_bridges_agree_on_a_real_frame(shared_data):
     import collections
+    import functools
 
     from rgbd_rbf.segmentation import _occlusion
     from rgbd_rbf.segmentation._convexity_reference import gap_prefix_reference, normals_reference
@@ -193,11 +194,14 @@ def test_compiled_and_numpy_bridges_agree_on_a_real_frame(shared_data):
     rows, cols = gap_prefix_reference(xyz, ok, np.float32(0.05) ** 2)
     normals, has = normals_reference(xyz, rows, cols, 4)
     found = []
-    for find in (_occlusion._compiled_bridges, _occlusion._numpy_bridges):
+    room = (np.full(2 * labels.size, -7, np.int32), np.full(2 * labels.size, -7, np.int32))
+    kept = functools.partial(_occlusion._compiled_bridges, room=room)  # a stream's, reused
+    for find in (_occlusion._compiled_bridges, _occlusion._numpy_bridges, kept, kept):
         a, b = find(labels, xyz, normals, has, 8)
         found.append(collections.Counter(zip(a.tolist(), b.tolist(), strict=True)))
     assert sum(found[0].values()) >= 10
-    assert found[0] == found[1]
+    assert found[0] == found[1] == found[2] == found[3]
+    assert np.shares_memory(kept(labels, xyz, normals, has, 8)[0], room[0])
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -218,6 +222,8 @@ def test_roots_by_pointer_jumping_equal_a_walk_per_label(seed):
     labels = np.arange(12, dtype=np.int32).reshape(3, 4)
     merged = _merge(labels, [(2, 5), (5, 9), (1, 11)])
     assert merged.tolist() == [[0, 1, 2, 3], [4, 2, 5, 6], [7, 2, 8, 1]]
+    assert _merge(labels, [(2, 5), (5, 9), (1, 11)], 11, out=labels) is labels  # in place
+    np.testing.assert_array_equal(labels, merged)
 
 
 def test_a_known_region_count_gives_the_same_bridges():

@@ -3,7 +3,8 @@
 `segment_convex` works on the smallest box of the grid that holds every usable pixel (the
 rest can neither hold a region nor give a normal), in arrays of that box's shape. A stream
 keeps one `ConvexityBuffers` so that no frame allocates them again: each array is a view of a
-flat buffer made once, at the frame's size.
+flat buffer made once, at the frame's size: the regions stage's scratch too (the growing
+rings' pixels, the boundary links and the bridges), so that none is made per frame.
 """
 
 from __future__ import annotations
@@ -29,6 +30,13 @@ class CropArrays:
     normals : (h * w, 3) float32
     queue : (h * w,) int64
     parent : (h * w + 1,) int32
+    todo : (h * w,) int64, taken : (h * w,) int32
+        The growing rings' scratch (the pixels a ring labelled, the labels it gives).
+    links_a, links_b : (2 * h * w,) int32, links_join : (2 * h * w,) bool
+        Room for every link between grid neighbours (two per pixel): the boundary links'
+        regions and verdicts, then the bridges' regions.
+    keys : (2 * h * w,) int64
+        The links' region pairs, sorted to count them.
     """
 
     points: NDArray[np.float32]
@@ -42,6 +50,12 @@ class CropArrays:
     normals: NDArray[np.float32]
     queue: NDArray[np.int64]
     parent: NDArray[np.int32]
+    todo: NDArray[np.int64]
+    taken: NDArray[np.int32]
+    links_a: NDArray[np.int32]
+    links_b: NDArray[np.int32]
+    links_join: NDArray[np.bool_]
+    keys: NDArray[np.int64]
 
 
 class ConvexityBuffers:
@@ -51,8 +65,8 @@ class ConvexityBuffers:
     --------
     >>> buffers = ConvexityBuffers(12)
     >>> a = buffers.crop(3, 4)
-    >>> a.points.shape, a.normals.shape, a.points.flags.c_contiguous
-    ((3, 4, 3), (12, 3), True)
+    >>> a.points.shape, a.normals.shape, a.links_a.shape, a.points.flags.c_contiguous
+    ((3, 4, 3), (12, 3), (24,), True)
     """
 
     def __init__(self, size: int) -> None:
@@ -61,6 +75,11 @@ class ConvexityBuffers:
         self._b1 = np.empty(4 * size, dtype=np.bool_)  # mask, ok, has_normal, seeds
         self._i4 = np.empty(3 * size, dtype=np.int32)  # rows, cols, labels
         self._queue = np.empty(size, dtype=np.int64)
+        self._todo = np.empty(size, dtype=np.int64)
+        self._taken = np.empty(size, dtype=np.int32)
+        self._links = np.empty((2, 2 * size), dtype=np.int32)
+        self._joins = np.empty(2 * size, dtype=np.bool_)
+        self._keys = np.empty(2 * size, dtype=np.int64)
         self._parent = np.empty(size + 1, dtype=np.int32)  # union-find of the seeds' labels
 
     def crop(self, h: int, w: int) -> CropArrays:
@@ -81,6 +100,12 @@ class ConvexityBuffers:
             labels=i4[2 * n : 3 * n].reshape(h, w),
             queue=self._queue[:n],
             parent=self._parent[: n + 1],
+            todo=self._todo[:n],
+            taken=self._taken[:n],
+            links_a=self._links[0, : 2 * n],
+            links_b=self._links[1, : 2 * n],
+            links_join=self._joins[: 2 * n],
+            keys=self._keys[: 2 * n],
         )
 
 

@@ -328,7 +328,7 @@ def _next_ring(
     return m
 
 
-@kernel("i4[::1], f4[:, ::1], b1[::1], i8, f4, i8, i4[::1]")
+@kernel("i4[::1], f4[:, ::1], b1[::1], i8, f4, i8, i4[::1], i8[::1], i8[::1], i4[::1]")
 def grow_regions(
     labels: np.ndarray,
     xyz: np.ndarray,
@@ -337,6 +337,9 @@ def grow_regions(
     lim2: np.float32,
     iterations: int,
     unlabelled: np.ndarray,
+    cand: np.ndarray,
+    todo: np.ndarray,
+    taken: np.ndarray,
 ) -> tuple[int, int]:
     """Grow labelled regions into unlabelled usable pixels, one ring per iteration.
 
@@ -344,11 +347,12 @@ def grow_regions(
     its first labelled neighbour within ``sqrt(lim2)``, in the order left, up, right, down.
     ``labels`` flat int32 of H·W, in place. The first ring looks at every unlabelled usable
     pixel, each later one only at the neighbours of the pixels the ring before labelled (no
-    other pixel's answer can change), so the rings cost the pixels they grow, not the frame;
-    the scratch is sized by the unlabelled usable pixels, not the frame. ``unlabelled``
-    (≥ H·W,) int32 ← the pixels that were unlabelled and usable before growing, in raster
-    order (the only ones that may still be unlabelled after it: `label_leftovers_listed`
-    reads them). Returns ``(rings that changed something, how many were listed)``.
+    other pixel's answer can change), so the rings cost the pixels they grow, not the frame.
+    ``unlabelled`` (≥ H·W,) int32 ← the pixels that were unlabelled and usable before
+    growing, in raster order (the only ones that may still be unlabelled after it:
+    `label_leftovers_listed` reads them). ``cand``, ``todo`` (≥ H·W,) int64 and ``taken``
+    (≥ H·W,) int32 are the rings' scratch (a stream keeps them: nothing is allocated here).
+    Returns ``(rings that changed something, how many were listed)``.
     """
     size = labels.size
     height = size // width
@@ -359,9 +363,6 @@ def grow_regions(
             m += 1
     listed = m
     # every candidate of every ring is one of these m pixels, each at most once per ring
-    cand = np.empty(m, dtype=np.int64)
-    todo = np.empty(m, dtype=np.int64)
-    taken = np.empty(m, dtype=np.int32)
     for k in range(m):
         cand[k] = unlabelled[k]
     for it in range(iterations):

@@ -17,18 +17,27 @@ The compiled kernels (`_merge_kernels`) and the numpy references here agree exac
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import NDArray
 
 from rgbd_rbf.segmentation._merge_kernels import (
     boundary_links,
+    joined_pair_keys,
     widen_creases,
     widen_listed_creases,
 )
 from rgbd_rbf.segmentation._occlusion import _merge
 
+#: A function listing the boundary links, (A, B, joins), as `boundary_links_reference`.
+Links = Callable[..., tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.bool_]]]
+
 __all__ = [
+    "convex_pairs",
     "join_convex_neighbours",
+    "joined_pairs",
+    "joined_pairs_reference",
     "widen_creases_into",
     "widen_creases_reference",
     "widen_listed_into",
@@ -41,7 +50,7 @@ MIN_LINKS = 3
 #: Links the compiled scan first makes room for (a frame's boundaries between regions hold
 #: a few thousand; more, and it runs again with room for all).
 LINK_ROOM = 16384
-#: Region pairs up to which `_joined_pairs` counts links in a table of every pair (one
+#: Region pairs up to which `joined_pairs_reference` counts links in a table of every pair (one
 #: bincount) rather than sorting the links' pairs.
 DENSE_PAIRS = 1 << 18
 
@@ -128,22 +137,67 @@ def join_convex_neighbours(
     labels : (H, W) int32
         The joined regions under their smallest label (``labels`` itself when none join).
     """
-    reach, max_gap, angle, share = options
     n = int(labels.max(initial=0)) if count is None else count
-    if share <= 0 or n < 2:
-        return labels
+    args = (labels, xyz, normals, has_normal, prefix, options)
+    pairs = convex_pairs(*args, n, boundary_links_reference if reference else None)
+    return _merge(labels, pairs, n) if pairs else labels
+
+
+def convex_pairs(
+    labels: NDArray[np.int32],
+    xyz: NDArray[np.float32],
+    normals: NDArray[np.float32],
+    has_normal: NDArray[np.bool_],
+    prefix: tuple[NDArray[np.int32], NDArray[np.int32]],
+    options: tuple[int, float, float, float],
+    count: int,
+    find: Links | None = None,
+    keys: NDArray[np.int64] | None = None,
+) -> list[tuple[int, int]]:
+    """Return the region pairs `join_convex_neighbours` joins (labels 1..``count``).
+
+    ``find`` lists the boundary links: the compiled scan by default; a stream passes it
+    with its kept room for the links (`_compiled_links`' ``room``) and ``keys`` (≥ 2·H·W,)
+    int64, the pairs' count's scratch. With `boundary_links_reference` the pairs are
+    counted by numpy too (`joined_pairs_reference`).
+    """
+    reach, max_gap, angle, share = options
+    if share <= 0 or count < 2:
+        return []
     tol = (
         np.float32(max_gap) * np.float32(max_gap),
         np.float32(np.cos(np.radians(angle))),
         np.float32(np.sin(np.radians(angle))),
     )
-    find = boundary_links_reference if reference else _compiled_links
+    reference = find is boundary_links_reference
+    find = find or _compiled_links
     a, b, joins = find(labels, xyz, normals.reshape(-1, 3), has_normal, prefix, reach, tol)
-    pairs = _joined_pairs(a, b, joins, n, share)
-    return _merge(labels, pairs, n) if pairs else labels
+    if reference:
+        return joined_pairs_reference(a, b, joins, count, share)
+    return joined_pairs(a, b, joins, count, share, keys)
 
 
-def _joined_pairs(
+def joined_pairs(
+    a: NDArray[np.int32],
+    b: NDArray[np.int32],
+    joins: NDArray[np.bool_],
+    n: int,
+    share: float,
+    keys: NDArray[np.int64] | None = None,
+) -> list[tuple[int, int]]:
+    """`joined_pairs_reference` by the compiled count (`joined_pair_keys`), ascending.
+
+    ``keys`` (≥ links,) int64 is its scratch (a stream's, kept); by default a new one.
+    """
+    scratch = np.empty(a.size, np.int64) if keys is None else keys
+    found = joined_pair_keys(
+        np.ascontiguousarray(a, np.int32), np.ascontiguousarray(b, np.int32),
+        np.ascontiguousarray(joins, np.bool_), n, float(share), MIN_LINKS, scratch,
+    )  # fmt: skip
+    return [(int(k // (n + 1)), int(k % (n + 1))) for k in scratch[:found].tolist()]
+
+
+def joined_pairs_reference(
     a: NDArray[np.int32], b: NDArray[np.int32], joins: NDArray[np.bool_], n: int, share: float
 ) -> list[tuple[int, int]]:
     """Return the region pairs with `MIN_LINKS` links or more, ``share`` of them joining."""
@@ -170,19 +224,29 @@ def _compiled_links(
     prefix: tuple[NDArray[np.int32], NDArray[np.int32]],
     reach: int,
     tol: tuple[np.float32, np.float32, np.float32],
+    room: tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.bool_]] | None = None,
 ) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.bool_]]:
+    """`boundary_links`' links, as views of ``room`` (A, B, joins) when it is given.
+
+    Without ``room`` the scan first makes room for `LINK_ROOM` links (and runs again with
+    room for all when there are more); a stream's kept room holds two links per pixel, all
+    there can be.
+    """
     flat = np.ascontiguousarray(labels).ravel()
     pts = np.ascontiguousarray(xyz).reshape(-1, 3)
     args = (flat, pts, np.ascontiguousarray(normals), np.ascontiguousarray(has).ravel(),
             *prefix, labels.shape[1], reach, *tol)  # fmt: skip
-    room = LINK_ROOM
+    size = LINK_ROOM
     while True:
-        out_a, out_b = np.empty(room, np.int32), np.empty(room, np.int32)
-        out_join = np.empty(room, np.bool_)
+        out_a, out_b, out_join = room or (
+            np.empty(size, np.int32),
+            np.empty(size, np.int32),
+            np.empty(size, np.bool_),
+        )
         n = boundary_links(*args, out_a, out_b, out_join)
-        if n <= room:
+        if n <= out_a.size:
             return out_a[:n], out_b[:n], out_join[:n]
-        room = n
+        size, room = n, None
 
 
 def boundary_links_reference(

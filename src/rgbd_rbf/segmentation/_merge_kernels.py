@@ -3,7 +3,8 @@
 `widen_creases` widens the crease lines before the seeds are labelled; `boundary_links`
 classifies every grid link between two touching regions as joining or not. Both compute in
 float32 in the same order as their numpy references (`_merge.widen_creases_reference`,
-`_merge.boundary_links_reference`). No ``fastmath``.
+`_merge.boundary_links_reference`). `joined_pair_keys` counts the links per region pair as
+`_merge.joined_pairs_reference` does, in integers. No ``fastmath``.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import numpy as np
 
 from rgbd_rbf._runtime.kernels import kernel
 
-__all__ = ["boundary_links", "widen_creases", "widen_listed_creases"]
+__all__ = ["boundary_links", "joined_pair_keys", "widen_creases", "widen_listed_creases"]
 
 
 @kernel("b1[:, ::1], b1[:, ::1], i8, i4[:, ::1]")
@@ -181,3 +182,42 @@ def _record(
         out_a[n], out_b[n] = labels[i], labels[j]
         out_join[n] = _joins(xyz, normals, a, b, cos_max, sin_tol)
     return n + 1
+
+
+@kernel("i4[::1], i4[::1], b1[::1], i8, f8, i8, i8[::1]")
+def joined_pair_keys(
+    a: np.ndarray,
+    b: np.ndarray,
+    joins: np.ndarray,
+    n: int,
+    share: float,
+    min_links: int,
+    keys: np.ndarray,
+) -> int:
+    """Write the keys ``lo * (n + 1) + hi`` of the joined region pairs; return how many.
+
+    A pair (lo < hi of the labels 0..n of links ``a``, ``b``) is joined when it has at least
+    ``min_links`` links and at least ``share`` of them join (``joins``), the float64 test of
+    `_merge.joined_pairs_reference`. ``keys`` (≥ links,) int64 is the scratch: each link's
+    key and verdict are sorted there (so a pair's links lie side by side, without a table
+    of every possible pair), and the joined keys, ascending, end in its first slots.
+    """
+    m = a.size
+    for k in range(m):
+        lo, hi = min(a[k], b[k]), max(a[k], b[k])
+        keys[k] = (np.int64(lo) * (n + 1) + hi) * 2 + (1 if joins[k] else 0)
+    keys[:m].sort()
+    found = 0
+    k = 0
+    while k < m:
+        key = keys[k] >> 1
+        total = hits = 0
+        while k < m and keys[k] >> 1 == key:
+            total += 1
+            hits += keys[k] & 1
+            k += 1
+        # the slot written lies before every key still to read (one per pair, pairs ≤ k)
+        if total >= min_links and np.float64(hits) >= share * np.float64(total):
+            keys[found] = key
+            found += 1
+    return found

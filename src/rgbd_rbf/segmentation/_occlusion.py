@@ -16,13 +16,18 @@ tested equal.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import NDArray
 
 from rgbd_rbf.segmentation._occlusion_kernels import line_bridges
 from rgbd_rbf.segmentation._region_kernels import relabel
 
-__all__ = ["join_occluded"]
+__all__ = ["join_occluded", "occluded_pairs"]
+
+#: A function listing the bridges' (A, B) labels, as `_numpy_bridges`.
+Bridges = Callable[..., tuple[NDArray[np.int32], NDArray[np.int32]]]
 
 #: the two patches' normals within this angle, and the step between them within this angle
 #: of their plane, degrees (the default of `segment_convex`'s ``bridge_angle``)
@@ -78,19 +83,37 @@ def join_occluded(
         order (a new array when anything was joined, else ``labels`` itself).
     """
     n = int(labels.max(initial=0)) if count is None else count
-    if min_bridges < 1 or n < 3:
-        return labels
     h, w = labels.shape
-    a, b = (_numpy_bridges if reference else _compiled_bridges)(
-        labels, xyz, normals.reshape(h, w, 3), has_normal, reach, _Tolerances(angle, in_front)
-    )
-    counts: dict[tuple[int, int], int] = {}
-    for pair in zip(np.minimum(a, b).tolist(), np.maximum(a, b).tolist(), strict=True):
-        counts[pair] = counts.get(pair, 0) + 1
-    joined = [pair for pair, n in counts.items() if n >= min_bridges]
+    find = _numpy_bridges if reference else _compiled_bridges
+    tests = (reach, min_bridges, _Tolerances(angle, in_front))
+    joined = occluded_pairs(labels, xyz, normals.reshape(h, w, 3), has_normal, tests, n, find)
     if not joined:
         return labels
     return _merge(labels, joined, n)
+
+
+def occluded_pairs(
+    labels: NDArray[np.int32],
+    xyz: NDArray[np.float32],
+    normals: NDArray[np.float32],
+    has_normal: NDArray[np.bool_],
+    tests: tuple[int, int, _Tolerances],
+    count: int,
+    find: Bridges,
+) -> list[tuple[int, int]]:
+    """Return the pairs `join_occluded` joins; ``tests``: ``(reach, min_bridges, limits)``.
+
+    ``find`` (`_compiled_bridges` or `_numpy_bridges`, with its room bound by a stream)
+    lists the bridges; ``normals`` (H, W, 3).
+    """
+    reach, min_bridges, tol = tests
+    if min_bridges < 1 or count < 3:
+        return []
+    a, b = find(labels, xyz, normals, has_normal, reach, tol)
+    counts: dict[tuple[int, int], int] = {}
+    for pair in zip(np.minimum(a, b).tolist(), np.maximum(a, b).tolist(), strict=True):
+        counts[pair] = counts.get(pair, 0) + 1
+    return [pair for pair, n in counts.items() if n >= min_bridges]
 
 
 class _Tolerances:
@@ -109,8 +132,13 @@ def _compiled_bridges(
     has: NDArray[np.bool_],
     reach: int,
     tol: _Tolerances | None = None,
+    room: tuple[NDArray[np.int32], NDArray[np.int32]] | None = None,
 ) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
-    """Return the (A, B) labels of every row and column bridge, by `line_bridges`."""
+    """Return the (A, B) labels of every row and column bridge, by `line_bridges`.
+
+    ``room``: two (≥ 2·H·W,) int32 arrays (a stream's, kept) that receive them, the rows'
+    bridges then the columns' (at most one per run of a line); else new ones.
+    """
     tol = tol or _Tolerances()
     h, w = labels.shape
     flat = (
@@ -119,14 +147,12 @@ def _compiled_bridges(
         np.ascontiguousarray(normals).reshape(-1, 3),
         np.ascontiguousarray(has).ravel(),
     )
-    out_a = np.empty(h * w, dtype=np.int32)
-    out_b = np.empty(h * w, dtype=np.int32)
-    found = []
+    out_a, out_b = room or (np.empty(2 * h * w, np.int32), np.empty(2 * h * w, np.int32))
+    n = 0
     for lines, length, stride, step in ((h, w, w, 1), (w, h, 1, w)):
-        n = line_bridges(*flat, lines, length, stride, step, reach, tol.cos, tol.sin,
-                         tol.in_front, out_a, out_b)  # fmt: skip
-        found.append((out_a[:n].copy(), out_b[:n].copy()))
-    return np.concatenate([f[0] for f in found]), np.concatenate([f[1] for f in found])
+        n += line_bridges(*flat, lines, length, stride, step, reach, tol.cos, tol.sin,
+                          tol.in_front, out_a[n:], out_b[n:])  # fmt: skip
+    return out_a[:n], out_b[:n]
 
 
 def _numpy_bridges(
@@ -232,11 +258,15 @@ def _occluder_in_front(
 
 
 def _merge(
-    labels: NDArray[np.int32], pairs: list[tuple[int, int]], count: int | None = None
+    labels: NDArray[np.int32],
+    pairs: list[tuple[int, int]],
+    count: int | None = None,
+    out: NDArray[np.int32] | None = None,
 ) -> NDArray[np.int32]:
     """Join the label pairs; each set takes its smallest label, so raster order survives.
 
-    ``count``: the largest label, when the caller knows it.
+    ``count``: the largest label, when the caller knows it. ``out`` (H, W) int32 receives
+    the joined labels (it may be ``labels`` itself); by default a new array.
     """
     n = int(labels.max()) if count is None else count
     root = np.arange(n + 1)
@@ -253,8 +283,8 @@ def _merge(
     keep = final == np.arange(n + 1)
     number = np.cumsum(keep) - 1  # label 0 stays 0: it is its own root
     table = number[final].astype(np.int32)
-    merged: NDArray[np.int32] = np.empty(labels.shape, dtype=np.int32)
-    relabel(np.ascontiguousarray(labels).ravel(), table, merged.ravel())
+    merged = np.empty(labels.shape, dtype=np.int32) if out is None else out
+    relabel(np.ascontiguousarray(labels).ravel(), table, merged.reshape(-1))
     return merged
 
 

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import inspect
 from dataclasses import replace
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -46,8 +47,10 @@ from rgbd_rbf.segmentation._containers import join_containers
 from rgbd_rbf.segmentation._convexity_buffers import ConvexityBuffers, CropArrays, usable_box
 from rgbd_rbf.segmentation._convexity_options import SETTINGS, plane_of
 from rgbd_rbf.segmentation._convexity_options import settings as settings_of
-from rgbd_rbf.segmentation._merge import join_convex_neighbours, widen_listed_into
-from rgbd_rbf.segmentation._occlusion import join_occluded
+from rgbd_rbf.segmentation._merge import _compiled_links as boundary_links_into
+from rgbd_rbf.segmentation._merge import convex_pairs, widen_listed_into
+from rgbd_rbf.segmentation._occlusion import _compiled_bridges as bridges_into
+from rgbd_rbf.segmentation._occlusion import _merge, _Tolerances, occluded_pairs
 from rgbd_rbf.segmentation.regions import _check_cloud
 from rgbd_rbf.segmentation.supports import SupportPlane
 
@@ -352,30 +355,42 @@ def _segment_crop(
         points, crop.seeds, True, gap, False, False, min_seed, -1, labels, crop.parent
     )
     # the pixels left to grow into are listed in the union-find's buffer (done with)
-    listed = kernels.grow_regions(lab, flat, okf, w, gap * gap, iterations, crop.parent)[1]
+    listed = kernels.grow_regions(
+        lab, flat, okf, w, gap * gap, iterations, crop.parent, queue, crop.todo, crop.taken
+    )[1]
     # what no seed reached (small frames, objects without a normal anywhere) keeps its
     # depth-gap regions: where geometry cannot tell, the depth gap decides alone
     n_left = _region_kernels.label_leftovers_listed(
         points.reshape(-1), okf, lab, w, gap, n, queue, crop.parent, listed
     )
-    count = n + n_left
+    # labels 1..count, each present: the seeds' components numbered densely, then the
+    # leftovers' (growing adds no label and removes none); the joins relabel in place and
+    # list their links in the crop's kept room
+    links = (crop.links_a, crop.links_b, crop.links_join)
     stage = (reach, max_gap, angle, regions[1])
     prefix = (crop.rows, crop.cols)
-    # labels 1..count, each present: the seeds' components numbered densely, then the
-    # leftovers' (growing adds no label and removes none)
-    joined = join_convex_neighbours(labels, points, normals, has_normal, prefix, stage, count=count)
-    if joined is not labels:  # renumbered 1..R' by the join
-        labels, count = joined, int(joined.max(initial=0))
-    kept = _region_kernels.finish_regions(labels.ravel(), count, min_size)
-    normals_grid = normals.reshape(h, w, 3)
-    min_bridges, bridge_angle, bridge_gap = bridges
-    bridged = join_occluded(
-        labels, points, normals_grid, has_normal, reach, min_bridges,
-        angle=bridge_angle, in_front=bridge_gap, count=kept,
+    pairs = convex_pairs(
+        labels, points, normals, has_normal, prefix, stage, n + n_left,
+        partial(boundary_links_into, room=links), crop.keys,
     )  # fmt: skip
-    if bridged is not labels:  # renumbered 1..R' by the join
-        kept = int(bridged.max(initial=0))
-    joined = join_containers(bridged, points, max_gap, containers, plane)
-    if joined is not bridged:  # renumbered 1..R' by the join
+    count = _merged_in_place(labels, pairs, n + n_left)
+    kept = _region_kernels.finish_regions(lab, count, min_size)
+    min_bridges, bridge_angle, bridge_gap = bridges
+    tests = (reach, min_bridges, _Tolerances(bridge_angle, bridge_gap))
+    pairs = occluded_pairs(
+        labels, points, normals.reshape(h, w, 3), has_normal, tests, kept,
+        partial(bridges_into, room=links[:2]),
+    )  # fmt: skip
+    kept = _merged_in_place(labels, pairs, kept)
+    joined = join_containers(labels, points, max_gap, containers, plane)
+    if joined is not labels:  # renumbered 1..R' by the join
         kept = int(joined.max(initial=0))
     return joined, kept
+
+
+def _merged_in_place(labels: NDArray[np.int32], pairs: list[tuple[int, int]], count: int) -> int:
+    """Join the pairs of ``labels`` (1..``count``) in place; return the largest label after."""
+    if not pairs:
+        return count
+    _merge(labels, pairs, count, out=labels)  # renumbered 1..R' by the join
+    return int(labels.max(initial=0))
