@@ -346,8 +346,9 @@ def grow_regions(
     Synchronous (each ring reads the previous one): an unlabelled pixel takes the label of
     its first labelled neighbour within ``sqrt(lim2)``, in the order left, up, right, down.
     ``labels`` flat int32 of H·W, in place. The first ring looks at every unlabelled usable
-    pixel, each later one only at the neighbours of the pixels the ring before labelled (no
-    other pixel's answer can change), so the rings cost the pixels they grow, not the frame.
+    pixel with a labelled neighbour, each later one only at the neighbours of the pixels the
+    ring before labelled (no other pixel's answer can change), so the rings cost the pixels
+    they grow, not the frame.
     ``unlabelled`` (≥ H·W,) int32 ← the pixels that were unlabelled and usable before
     growing, in raster order (the only ones that may still be unlabelled after it:
     `label_leftovers_listed` reads them). ``cand``, ``todo`` (≥ H·W,) int64 and ``taken``
@@ -356,15 +357,24 @@ def grow_regions(
     """
     size = labels.size
     height = size // width
-    m = 0
-    for i in range(size):
-        if labels[i] == 0 and ok[i]:
-            unlabelled[m] = i
-            m += 1
-    listed = m
-    # every candidate of every ring is one of these m pixels, each at most once per ring
-    for k in range(m):
-        cand[k] = unlabelled[k]
+    listed = m = 0
+    for r in range(height):
+        for c in range(width):
+            i = r * width + c
+            if labels[i] == 0 and ok[i]:
+                unlabelled[listed] = i
+                listed += 1
+                # the first ring's candidates: a pixel without a labelled neighbour would
+                # take nothing (10 % of the growing on the desk, where most are such)
+                if (
+                    (c > 0 and labels[i - 1] != 0)
+                    or (r > 0 and labels[i - width] != 0)
+                    or (c + 1 < width and labels[i + 1] != 0)
+                    or (r + 1 < height and labels[i + width] != 0)
+                ):
+                    cand[m] = i
+                    m += 1
+    # every candidate of every ring is one of the listed pixels, each at most once per ring
     for it in range(iterations):
         got = _ring(labels, xyz, cand, m, width, height, lim2, taken, todo)
         if got == 0:
