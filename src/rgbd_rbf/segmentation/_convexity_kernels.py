@@ -328,7 +328,7 @@ def _next_ring(
     return m
 
 
-@kernel("i4[::1], f4[:, ::1], b1[::1], i8, f4, i8, i4[::1]")
+@kernel("i4[::1], f4[:, ::1], b1[::1], i8, f4, i8, i4[::1], i8[::1], i8[::1], i4[::1]")
 def grow_regions(
     labels: np.ndarray,
     xyz: np.ndarray,
@@ -337,33 +337,44 @@ def grow_regions(
     lim2: np.float32,
     iterations: int,
     unlabelled: np.ndarray,
+    cand: np.ndarray,
+    todo: np.ndarray,
+    taken: np.ndarray,
 ) -> tuple[int, int]:
     """Grow labelled regions into unlabelled usable pixels, one ring per iteration.
 
     Synchronous (each ring reads the previous one): an unlabelled pixel takes the label of
     its first labelled neighbour within ``sqrt(lim2)``, in the order left, up, right, down.
     ``labels`` flat int32 of H·W, in place. The first ring looks at every unlabelled usable
-    pixel, each later one only at the neighbours of the pixels the ring before labelled (no
-    other pixel's answer can change), so the rings cost the pixels they grow, not the frame;
-    the scratch is sized by the unlabelled usable pixels, not the frame. ``unlabelled``
-    (≥ H·W,) int32 ← the pixels that were unlabelled and usable before growing, in raster
-    order (the only ones that may still be unlabelled after it: `label_leftovers_listed`
-    reads them). Returns ``(rings that changed something, how many were listed)``.
+    pixel with a labelled neighbour, each later one only at the neighbours of the pixels the
+    ring before labelled (no other pixel's answer can change), so the rings cost the pixels
+    they grow, not the frame.
+    ``unlabelled`` (≥ H·W,) int32 ← the pixels that were unlabelled and usable before
+    growing, in raster order (the only ones that may still be unlabelled after it:
+    `label_leftovers_listed` reads them). ``cand``, ``todo`` (≥ H·W,) int64 and ``taken``
+    (≥ H·W,) int32 are the rings' scratch (a stream keeps them: nothing is allocated here).
+    Returns ``(rings that changed something, how many were listed)``.
     """
     size = labels.size
     height = size // width
-    m = 0
-    for i in range(size):
-        if labels[i] == 0 and ok[i]:
-            unlabelled[m] = i
-            m += 1
-    listed = m
-    # every candidate of every ring is one of these m pixels, each at most once per ring
-    cand = np.empty(m, dtype=np.int64)
-    todo = np.empty(m, dtype=np.int64)
-    taken = np.empty(m, dtype=np.int32)
-    for k in range(m):
-        cand[k] = unlabelled[k]
+    listed = m = 0
+    for r in range(height):
+        for c in range(width):
+            i = r * width + c
+            if labels[i] == 0 and ok[i]:
+                unlabelled[listed] = i
+                listed += 1
+                # the first ring's candidates: a pixel without a labelled neighbour would
+                # take nothing (10 % of the growing on the desk, where most are such)
+                if (
+                    (c > 0 and labels[i - 1] != 0)
+                    or (r > 0 and labels[i - width] != 0)
+                    or (c + 1 < width and labels[i + 1] != 0)
+                    or (r + 1 < height and labels[i + width] != 0)
+                ):
+                    cand[m] = i
+                    m += 1
+    # every candidate of every ring is one of the listed pixels, each at most once per ring
     for it in range(iterations):
         got = _ring(labels, xyz, cand, m, width, height, lim2, taken, todo)
         if got == 0:
