@@ -31,7 +31,6 @@ from rgbd_rbf.features.score import (
     SCORE_FEATURES,
     BackgroundScore,
     ScoreTransform,
-    load_default_background_score,
     score_features,
 )
 from rgbd_rbf.features.shape import mass_variances, pca_box_extents, principal_axes
@@ -64,7 +63,6 @@ __all__ = [
     "compute_signatures",
     "frame_bounds",
     "hsv_to_cartesian",
-    "load_default_background_score",
     "mass_variances",
     "oriented_box",
     "outline_shares",

@@ -19,8 +19,6 @@ import json
 import warnings
 import zipfile
 from dataclasses import dataclass
-from functools import cache
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -35,7 +33,6 @@ __all__ = [
     "SCORE_FEATURES",
     "BackgroundScore",
     "ScoreTransform",
-    "load_default_background_score",
     "score_features",
 ]
 
@@ -50,7 +47,6 @@ LOG_COLUMNS = (
 FORMAT = "rgbd_rbf.background_score"
 FORMAT_VERSION = 1
 _TREE_ARRAYS = ("children_left", "children_right", "feature", "threshold", "value")
-_DEFAULT = "data/background_score.npz"
 
 
 def score_features(
@@ -352,16 +348,3 @@ def _check_trees(nodes: dict[str, np.ndarray], width: int) -> None:
     bad = (left >= m) | (right >= m) | (inner & ((right < 0) | (feature < 0) | (feature >= width)))
     if bad.any() or not np.isfinite(nodes["value"]).all():
         raise ValueError("its tree arrays are inconsistent")
-
-
-@cache
-def load_default_background_score() -> BackgroundScore:
-    """Return the shipped background score (package data; read once).
-
-    Examples
-    --------
-    >>> load_default_background_score().threshold <= 1.0  # doctest: +SKIP
-    True
-    """
-    with resources.as_file(resources.files("rgbd_rbf.features") / _DEFAULT) as path:
-        return BackgroundScore.load(path)
