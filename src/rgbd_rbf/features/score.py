@@ -109,7 +109,14 @@ class ScoreTransform:
 
     @classmethod
     def fit(cls, X: np.ndarray) -> ScoreTransform:
-        """Return the transform fitted on ``X (N, F)`` (columns of :data:`SCORE_FEATURES`)."""
+        """Return the transform fitted on ``X (N, F)`` (columns of :data:`SCORE_FEATURES`).
+
+        Examples
+        --------
+        >>> X = np.ones((4, len(SCORE_FEATURES))); X[0, 2] = np.nan  # one region, no support
+        >>> [SCORE_FEATURES[j] for j in ScoreTransform.fit(X).flagged]
+        ['top']
+        """
         offset = np.full(X.shape[1], np.nan)
         for name in LOG_COLUMNS:
             j = SCORE_FEATURES.index(name)
@@ -196,6 +203,17 @@ class BackgroundScore:
 
         Reads only documented attributes: ``estimators_`` (each tree's ``tree_`` arrays),
         ``init_.class_prior_`` (the prior, ``init="zero"`` not supported), ``learning_rate``.
+
+        Examples
+        --------
+        >>> from sklearn.ensemble import GradientBoostingClassifier
+        >>> X = np.random.default_rng(0).random((40, len(SCORE_FEATURES)))
+        >>> y = (X[:, 0] > 0.5).astype(int)  # background: deeper than 0.5 m
+        >>> t = ScoreTransform.fit(X)
+        >>> gb = GradientBoostingClassifier(n_estimators=5, max_depth=2).fit(t(X), y)
+        >>> score = BackgroundScore.from_gradient_boosting(t, gb, threshold=0.5)
+        >>> bool(np.allclose(score.probability(X), gb.predict_proba(t(X))[:, 1], atol=1e-12))
+        True
         """
         prior = float(model.init_.class_prior_[1])
         trees = [est.tree_ for est in model.estimators_[:, 0]]
@@ -214,7 +232,19 @@ class BackgroundScore:
         )  # fmt: skip
 
     def probability(self, X: np.ndarray) -> np.ndarray:
-        """Return ``(N,)`` float64: each row's probability of background (``X (N, F)``)."""
+        """Return ``(N,)`` float64: each row's probability of background (``X (N, F)``).
+
+        Examples
+        --------
+        >>> from sklearn.ensemble import GradientBoostingClassifier
+        >>> X = np.random.default_rng(0).random((40, len(SCORE_FEATURES)))
+        >>> y = (X[:, 0] > 0.5).astype(int)  # background: deeper than 0.5 m
+        >>> t = ScoreTransform.fit(X)
+        >>> gb = GradientBoostingClassifier(n_estimators=5, max_depth=2).fit(t(X), y)
+        >>> score = BackgroundScore.from_gradient_boosting(t, gb, threshold=0.5)
+        >>> score.probability(X[:3]).shape
+        (3,)
+        """
         X = np.asarray(X, dtype=np.float64)
         if X.ndim != 2 or X.shape[1] != len(self.features):
             raise InputError(
@@ -248,21 +278,75 @@ class BackgroundScore:
         return node
 
     def marks(self, X: np.ndarray) -> np.ndarray:
-        """Return ``(N,)`` bool: rows whose probability is at least the threshold."""
+        """Return ``(N,)`` bool: rows whose probability is at least the threshold.
+
+        Examples
+        --------
+        >>> from sklearn.ensemble import GradientBoostingClassifier
+        >>> X = np.random.default_rng(0).random((40, len(SCORE_FEATURES)))
+        >>> y = (X[:, 0] > 0.5).astype(int)  # background: deeper than 0.5 m
+        >>> t = ScoreTransform.fit(X)
+        >>> gb = GradientBoostingClassifier(n_estimators=5, max_depth=2).fit(t(X), y)
+        >>> score = BackgroundScore.from_gradient_boosting(t, gb, threshold=0.5)
+        >>> bool((score.marks(X) == (score.probability(X) >= 0.5)).all())
+        True
+        """
         return self.probability(X) >= self.threshold
 
     def reasons(self, X: np.ndarray) -> np.ndarray:
-        """Return ``(N,)`` str: ``"score"`` for a marked row, ``""`` for an object-like one."""
+        """Return ``(N,)`` str: ``"score"`` for a marked row, ``""`` for an object-like one.
+
+        Examples
+        --------
+        >>> from sklearn.ensemble import GradientBoostingClassifier
+        >>> X = np.random.default_rng(0).random((40, len(SCORE_FEATURES)))
+        >>> y = (X[:, 0] > 0.5).astype(int)  # background: deeper than 0.5 m
+        >>> t = ScoreTransform.fit(X)
+        >>> gb = GradientBoostingClassifier(n_estimators=5, max_depth=2).fit(t(X), y)
+        >>> score = BackgroundScore.from_gradient_boosting(t, gb, threshold=0.5)
+        >>> sorted(set(score.reasons(X)))
+        ['', 'score']
+        """
         return np.where(self.marks(X), "score", "").astype(object)
 
     def region_reasons(
         self, geometry: RegionGeometry, signatures: np.ndarray, pixels: np.ndarray
     ) -> np.ndarray:
-        """Return ``(R,)`` str reasons of regions (see `score_features` for the inputs)."""
+        """Return ``(R,)`` str reasons of regions (see `score_features` for the inputs).
+
+        Examples
+        --------
+        >>> from sklearn.ensemble import GradientBoostingClassifier
+        >>> X = np.random.default_rng(0).random((40, len(SCORE_FEATURES)))
+        >>> y = (X[:, 0] > 0.5).astype(int)  # background: deeper than 0.5 m
+        >>> t = ScoreTransform.fit(X)
+        >>> gb = GradientBoostingClassifier(n_estimators=5, max_depth=2).fit(t(X), y)
+        >>> score = BackgroundScore.from_gradient_boosting(t, gb, threshold=0.5)
+        >>> g = RegionGeometry(np.array([0.2, 0.9]), np.full(2, 0.5), np.full(2, 0.5),
+        ...                    np.zeros(2))
+        >>> score.region_reasons(g, np.full((2, 12), 0.5), np.array([0.5, 0.5])).tolist()
+        ['', 'score']
+        """
         return self.reasons(score_features(geometry, signatures, pixels))
 
     def save(self, path: str | Path) -> None:
-        """Write the score to ``path`` (``.npz``, no pickle; a temporary file, then renamed)."""
+        """Write the score to ``path`` (``.npz``, no pickle; a temporary file, then renamed).
+
+        Examples
+        --------
+        >>> from sklearn.ensemble import GradientBoostingClassifier
+        >>> X = np.random.default_rng(0).random((40, len(SCORE_FEATURES)))
+        >>> y = (X[:, 0] > 0.5).astype(int)  # background: deeper than 0.5 m
+        >>> t = ScoreTransform.fit(X)
+        >>> gb = GradientBoostingClassifier(n_estimators=5, max_depth=2).fit(t(X), y)
+        >>> score = BackgroundScore.from_gradient_boosting(t, gb, threshold=0.5)
+        >>> import tempfile, pathlib
+        >>> with tempfile.TemporaryDirectory() as tmp:
+        ...     score.save(pathlib.Path(tmp) / "score.npz")
+        ...     back = BackgroundScore.load(pathlib.Path(tmp) / "score.npz")
+        >>> bool((back.probability(X) == score.probability(X)).all())
+        True
+        """
         path = Path(path)
         header = {
             "format": FORMAT, "version": FORMAT_VERSION, "features": list(self.features),
