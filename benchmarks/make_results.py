@@ -716,7 +716,7 @@ def times_c(node: Node) -> str:
     return f"{fig(node, 2)}×"
 
 
-def render_speed(data: Node) -> str:
+def render_speed(data: Node, previous: Node) -> str:
     frames = data["frames"]
     rows = [
         col("C single pass", milliseconds, "c_single_pass_ms"),
@@ -764,10 +764,28 @@ def render_speed(data: Node) -> str:
                 ],
             ),
         ]
+    parts += [
+        f"The same benchmark on the previous code (`bench_speed_previous.json`: the same "
+        f"command in a checkout of commit {text(previous['commit'])} with `--output`), run "
+        "minutes apart on the same machine, load average "
+        f"{fig(previous['load_before']['1min'], 1)}: the C pass's own time moves with the "
+        "machine's state from run to run, so the ratios of one code are compared only within "
+        "such a pair of runs.",
+        table_of(
+            [(key, node, previous["frames"][key.value]) for key, node in frames.items()],
+            [
+                ("frame", lambda r: text(r[0])),
+                ("previous: C", lambda r: milliseconds(r[2]["c_single_pass_ms"])),
+                ("previous: default / C", lambda r: times_c(r[2]["default"]["over_c"])),
+                ("now: C", lambda r: milliseconds(r[1]["c_single_pass_ms"])),
+                ("now: default / C", lambda r: times_c(r[1]["default"]["over_c"])),
+            ],
+        ),
+    ]
     return paragraphs(*parts)
 
 
-def headline_speed(data: Node) -> list[Row]:
+def headline_speed(data: Node, previous: Node) -> list[Row]:
     pcl = data["frames"]["pcl-kinect"]
     target = data["targets"]["default_over_c"]
     return [
@@ -778,7 +796,9 @@ def headline_speed(data: Node) -> list[Row]:
             f"({milliseconds(pcl['default']['cpu_ms']['median'])}); target "
             f"{times_c(target['target'])}",
             f"worst frame {times_c(target['worst_frame'])}, load "
-            f"{fig(data['load_before']['1min'], 1)}",
+            f"{fig(data['load_before']['1min'], 1)}; the previous code minutes apart "
+            f"{times_c(previous['frames']['pcl-kinect']['default']['over_c'])} (C pass "
+            f"{milliseconds(previous['frames']['pcl-kinect']['c_single_pass_ms'])})",
         )
     ]
 
@@ -1402,7 +1422,7 @@ SECTIONS: list[Section] = [
     ),
     Section(
         "Speed against a C baseline",
-        ("bench_speed.json",),
+        ("bench_speed.json", "bench_speed_previous.json"),
         "nice .venv/bin/python benchmarks/bench_speed.py",
         render_speed,
         headline_speed,
