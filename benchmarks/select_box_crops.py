@@ -17,7 +17,9 @@ crops (their geometry only, no result of any model) before this rule was written
 Candidates (committed with this rule, before its run)
 -----------------------------------------------------
 ``largest``
-    As above (the current reader).
+    As above (the reader until this rule's run: :func:`~rgbd_rbf.segmentation.remove_support_plane`
+    with a 0.015 m band, nothing removed below it, then the largest depth-gap region; written
+    out here so that the script gives the same figures after the package's reader moved).
 ``planes``
     The same, but the supports removed are every support surface of the frame, as the
     default pipeline removes them (:func:`rgbd_rbf.segmentation.remove_support_planes`,
@@ -58,11 +60,10 @@ from pathlib import Path
 import numpy as np
 
 from rgbd_rbf import read_frame, segment
-from rgbd_rbf.datasets import layout_rows, load_object, parse_region
+from rgbd_rbf.datasets import layout_rows, parse_region
 from rgbd_rbf.datasets.samples import BOX_SEGMENTATION, row_intrinsics
-from rgbd_rbf.errors import InputError
 from rgbd_rbf.geometry import backproject
-from rgbd_rbf.segmentation import remove_support_planes, segment_points
+from rgbd_rbf.segmentation import remove_support_plane, remove_support_planes, segment_points
 
 CANDIDATES = ("largest", "planes", "segmented")
 MAX_RATIO = 1.4
@@ -97,15 +98,13 @@ def _crop_masks(row, cache) -> dict[str, np.ndarray]:
     if key not in cache:
         xyz, colour, frame = _frame(row)
         planes = remove_support_planes(xyz).valid
+        dominant, _ = remove_support_plane(xyz, distance=0.015, remove_below=False)
         cache.clear()
-        cache[key] = (xyz, colour, planes, np.asarray(segment(frame).labels))
-    xyz, colour, planes, labels = cache[key]
+        cache[key] = (xyz, colour, planes, dominant, np.asarray(segment(frame).labels))
+    xyz, colour, planes, dominant, labels = cache[key]
     rows, cols = box.slices
     masks = {}
-    try:
-        masks["largest"], _ = load_object(row)
-    except InputError:  # the reader's "the object is empty"
-        masks["largest"] = np.zeros((0, 3))
+    masks["largest"] = xyz[_largest_region(xyz, dominant, box)].astype(np.float64)
     masks["planes"] = xyz[_largest_region(xyz, planes, box)].astype(np.float64)
     inside = np.zeros(labels.shape, dtype=bool)
     inside[rows, cols] = True
