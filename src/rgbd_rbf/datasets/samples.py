@@ -17,11 +17,15 @@ How each kind of ``path`` (see :func:`~rgbd_rbf.datasets.path_kind`) becomes one
     (:func:`rgbd_rbf.datasets.segmented.frame_segmentation`); a region whose size is not the
     row's (the segmentation changed since the manifest was written) is refused.
 ``rgbd-box`` / ``cloud-box``
-    The frame is back-projected (depth+colour) or read (organized PCD); the support plane of
-    the whole frame is removed (:func:`rgbd_rbf.segmentation.remove_support_plane`;
-    nothing is removed when no dominant plane is found); the box is segmented
+    The frame is back-projected (depth+colour) or read (organized PCD); every support surface
+    of the whole frame is removed as the default pipeline removes them
+    (:func:`rgbd_rbf.segmentation.remove_support_planes`, default parameters; nothing is
+    removed when no dominant plane is found); the box is segmented
     (:func:`rgbd_rbf.segmentation.segment_points`,
-    ``max_gap`` = :data:`BOX_SEGMENTATION`), and the object is the largest region.
+    ``max_gap`` = :data:`BOX_SEGMENTATION`), and the object is the largest region. Chosen by
+    the rule of ``benchmarks/select_box_crops.py`` over the dominant plane alone (whose
+    leftover bands of a desk joined a can or a mug to the desk behind it: training views
+    0.3–0.5 m long) and the frame's default segmentation.
 """
 
 from __future__ import annotations
@@ -49,11 +53,11 @@ __all__ = [
     "row_intrinsics",
 ]
 
-BOX_SEGMENTATION = {"max_gap": 0.01, "plane_distance": 0.015, "min_size": 50}
+BOX_SEGMENTATION = {"max_gap": 0.01, "min_size": 50, "supports": "remove_support_planes"}
 """Parameters for ``box:`` regions (metres, pixels): the gap of
-:func:`rgbd_rbf.segmentation.segment_points` and the plane band of
-:func:`~rgbd_rbf.segmentation.remove_support_plane`, as ``segment_frame``'s defaults
-(tuned on mOSD learn frames); ``min_size`` is lower because a box holds one object."""
+:func:`rgbd_rbf.segmentation.segment_points`, as ``segment_frame``'s default (tuned on mOSD
+learn frames); ``min_size`` is lower because a box holds one object; the supports removed
+first (:func:`~rgbd_rbf.segmentation.remove_support_planes` with its defaults)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -289,13 +293,15 @@ def _organized_frame(path: Path) -> _Arrays:
     cloud = _frame_cloud(path)
     if not cloud.is_organized:
         raise InputError(f"{path.name}: a box region needs an organized cloud")
-    return _with_plane_removed(path, _stamp(path), None, (0, 0))
+    return _with_supports_removed(path, _stamp(path), None, (0, 0))
 
 
 def _rgbd_frame(
     depth: Path, color: Path | None, intrinsics: CameraIntrinsics, encoding: str
 ) -> _Arrays:
-    return _with_plane_removed(depth, _stamp(depth), (color, intrinsics, encoding), _stamp(color))
+    return _with_supports_removed(
+        depth, _stamp(depth), (color, intrinsics, encoding), _stamp(color)
+    )
 
 
 # One frame often holds several objects (mOSD: 2–4, desk_1: up to 3): read it once.
@@ -305,25 +311,21 @@ def _frame_cloud_memo(path: Path, _stamp: tuple[int, int]) -> PointCloud:
 
 
 @functools.lru_cache(maxsize=2)
-def _with_plane_removed(
+def _with_supports_removed(
     path: Path,
     _stamp: tuple[int, int],
     rgbd: tuple[Path | None, CameraIntrinsics, str] | None,
     _color_stamp: tuple[int, int],
 ) -> _Arrays:
     """``(xyz (H, W, 3) float32, rgb (H, W, 3) uint8, valid (H, W) bool)`` of a frame."""
-    from rgbd_rbf.segmentation import remove_support_plane
+    from rgbd_rbf.segmentation import remove_support_planes
 
     if rgbd is None:
         cloud = _frame_cloud(path)
         xyz, rgb = np.asarray(cloud.xyz, dtype=np.float32), _cloud_colour(cloud, path)
     else:
         xyz, rgb = _read_rgbd_frame(path, *rgbd)
-    # remove_below=False: a box says where the object is, even off the table (desk_1 cap).
-    valid, _ = remove_support_plane(
-        xyz, distance=BOX_SEGMENTATION["plane_distance"], remove_below=False
-    )
-    return xyz, rgb, valid
+    return xyz, rgb, remove_support_planes(xyz).valid
 
 
 def _read_rgbd_frame(
