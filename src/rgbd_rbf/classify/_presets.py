@@ -24,7 +24,9 @@ PRESETS: dict[str, dict[str, Any]] = {
     # b7d9d8d, written before it was run; the same folds, loss and tie rule) bounded the
     # novelty threshold by the unknown objects it accepts, each training class left out in
     # turn: novelty_accept 0.5 among None, 0.5, 0.25, 0.15, 0.10, 0.05, with the exemplar
-    # test (the node test scored worse at every bound).
+    # test (the node test scored worse at every bound). Rerun, unchanged, once the desk
+    # boxes' training views stopped running into the desk (benchmarks/select_box_crops.py):
+    # novelty_accept 0.25.
     "robust": {
         "shape_transform": "log-var",
         "scaling": "standard",
@@ -38,7 +40,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "membership": "exemplars",
         "novelty": "nearest-exemplar",
         "novelty_coverage": 0.99,
-        "novelty_accept": 0.5,
+        "novelty_accept": 0.25,
         "cascade": False,
     },
 }
