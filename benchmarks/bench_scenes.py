@@ -237,6 +237,18 @@ FOURTH RULE (written and committed before its run)
   (``novelty_accept=0.5``, ``benchmarks/select_robust3.py``), same rule and code: every
   choice and every scene figure as before (the models trained on each rotation's side
   already had a conformal novelty threshold below the bound).
+- Run again (2026-12-21, load ~2) after the desk boxes' training views were mended (every
+  support surface removed before the box is segmented, ``benchmarks/select_box_crops.py``)
+  and the robust preset's bound re-chosen on them (``novelty_accept=0.25``), same rule and
+  code. The per-class constraint no longer holds ``thin`` off (the 0.5 m soda-can view is
+  gone): A chose 1.5, 0.4, 0.04, 0.25, off, 0.95, 0.08, 0.4 (tuning: 0.017 of objects lost,
+  0.39 of mOSD background and 0.74 of desk unlabelled marked; report: 0.029 lost, mOSD
+  0.032, desk 0.02, 0.29 and 0.67 marked); B 1.5, 0.4, 0.03, off, off, 0.5, 0.08, 0.4
+  (report: 0.041 lost, 0.36 and 0.73 marked). The package default follows A's new choice.
+  Desk, each frame marked by the rule that did not tune on it: 0.836 of labelled objects
+  found (worst block 0.630), 0.504 false label sets per frame (worst block 0.82; before
+  0.89 and 1.06); with every region classified 1.30 (before 1.72). Report sides already seen
+  by the earlier runs.
 """
 
 from __future__ import annotations

@@ -30,7 +30,7 @@ def test_robust_preset_covers_a_new_elevation(sample):
     p = set_metrics(paper.predict_set(test.X), test.y, paper.classes_).overall
     assert r.n == 26
     assert r.correct >= 24 and r.mean_labels <= 1.0
-    assert p.correct <= 15 < r.correct  # the paper's sets miss the new elevation
+    assert p.correct <= 16 < r.correct  # the paper's sets miss a third of the new elevation
     # the four turntable classes are all covered at the new elevation
     uw = np.isin(test.y, ["apple", "ball", "banana", "bowl"])
     sets = robust.predict_set(test.X[uw])
