@@ -113,3 +113,18 @@ def test_a_class_too_small_for_the_model_added_to_names_the_manifest(tmp_path, t
     few = _manifest_of(tmp_path / "few.csv", {"ball": 1, "apple": 3})
     with pytest.raises(TooFewSamplesError, match=r"few\.csv: .*class 'ball' has 1"):
         train(few, add=base, cache=False)
+
+
+def test_per_class_calibration_on_one_elevation_warns(table):
+    import warnings
+
+    part = table.select("train")
+    video = np.array([v.split("_")[0] for v in part.views])
+    assert {"1", "4"} <= set(video)  # the sample trains on two elevations
+    one = part.take(np.flatnonzero(~np.isin(video, ["4"])))
+    with pytest.warns(UserWarning, match="calibration='class' on turntable objects seen from"):
+        fit_table(one, calibration="class")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        fit_table(part, calibration="class")  # two elevations: a class's threshold sees both
+        fit_table(one)  # the preset's one global threshold

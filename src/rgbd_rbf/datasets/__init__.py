@@ -100,6 +100,7 @@ if TYPE_CHECKING:  # the names below are imported on first use (``__getattr__``)
         leave_one_instance_out,
         random_split,
         shift_rotations,
+        turntable_videos,
     )
     from .synthetic import PAPER_TRAINING_COUNTS, synthetic_clusters
 
@@ -132,6 +133,7 @@ _EXPORTS = {
     "SegmentRegion": "region_cells",
     "block_split": "splits",
     "calibration_groups": "splits",
+    "turntable_videos": "splits",
     "combine_manifests": "layouts",
     "compute_features": "cache",
     "default_cache_dir": "cache",
@@ -230,6 +232,7 @@ __all__ = [
     "shift_rotations",
     "split_counts",
     "synthetic_clusters",
+    "turntable_videos",
     "write_manifest",
     "write_manifest_for_layout",
 ]

@@ -34,6 +34,7 @@ import functools
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -53,7 +54,11 @@ __all__ = [
     "row_intrinsics",
 ]
 
-BOX_SEGMENTATION = {"max_gap": 0.01, "min_size": 50, "supports": "remove_support_planes"}
+BOX_SEGMENTATION: dict[str, Any] = {
+    "max_gap": 0.01,
+    "min_size": 50,
+    "supports": "remove_support_planes",
+}
 """Parameters for ``box:`` regions (metres, pixels): the gap of
 :func:`rgbd_rbf.segmentation.segment_points`, as ``segment_frame``'s default (tuned on mOSD
 learn frames); ``min_size`` is lower because a box holds one object; the supports removed

@@ -32,6 +32,7 @@ __all__ = [
     "leave_one_instance_out",
     "random_split",
     "shift_rotations",
+    "turntable_videos",
     "video_split",
 ]
 
@@ -210,10 +211,7 @@ def calibration_groups(
     if block < 1:
         raise InputError(f"block must be >= 1 frame; got {block}")
     parsed = [_view_parts(str(v)) for v in views]
-    videos: dict[str, set[str]] = defaultdict(set)
-    for obj, (video, _frame) in zip(objects, parsed, strict=True):
-        if video is not None:
-            videos[str(obj)].add(video)
+    videos = defaultdict(set, turntable_videos(objects, views))
     out = []
     for obj, view, (video, frame) in zip(objects, views, parsed, strict=True):
         if frame is None:
@@ -225,6 +223,27 @@ def calibration_groups(
         else:
             out.append(f"{obj}:{video}:{frame // block}")
     return np.array(out, dtype=str)
+
+
+def turntable_videos(
+    objects: Sequence[Hashable] | np.ndarray, views: Sequence[Hashable] | np.ndarray
+) -> dict[str, set[str]]:
+    """Return the videos (camera elevations) each turntable object is seen in, by object id.
+
+    Only turntable views (``<video>_<frame>``) count; sweep frames and scenes are left out.
+
+    Examples
+    --------
+    >>> videos = turntable_videos(["apple_1", "apple_1", "box#2"], ["1_5", "4_9", "learn3"])
+    >>> {obj: sorted(v) for obj, v in videos.items()}
+    {'apple_1': ['1', '4']}
+    """
+    videos: dict[str, set[str]] = defaultdict(set)
+    for obj, view in zip(objects, views, strict=True):
+        video, _frame = _view_parts(str(view))
+        if video is not None:
+            videos[str(obj)].add(video)
+    return dict(videos)
 
 
 def _view_parts(view: str) -> tuple[str | None, int | None]:

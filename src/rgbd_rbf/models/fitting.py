@@ -10,6 +10,7 @@ same model). `add_to_model` trains a table's classes into a fitted model, the ot
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 from rgbd_rbf.errors import InputError
@@ -82,7 +83,30 @@ def fit_table(
             table.X, table.y, 1 if n_jobs is None else n_jobs, client=client, **params
         )
     groups = calibration_groups(table.objects, table.views)
+    if params.get("calibration") == "class" and params.get("coverage") is not None:
+        _warn_if_one_elevation(table.objects, table.views)
     return RBFSetClassifier(**params).fit(table.X, table.y, groups=groups)
+
+
+def _warn_if_one_elevation(objects: Any, views: Any) -> None:
+    """Warn when per-class thresholds can only be calibrated within one camera elevation.
+
+    With one video per turntable object, `calibration_groups` falls back to frame blocks of
+    that video: a class's threshold then sees no other elevation, and its coverage on one is
+    lower than asked (one global threshold borrows from every class and holds better).
+    """
+    from rgbd_rbf.datasets import turntable_videos
+
+    videos = turntable_videos(objects, views)
+    if videos and all(len(v) == 1 for v in videos.values()):
+        warnings.warn(
+            "calibration='class' on turntable objects seen from one video each: every class's "
+            "threshold is calibrated on frame blocks of its own camera elevation, so coverage "
+            "on another elevation will be lower than asked; calibration='global' shares one "
+            "threshold across the classes",
+            UserWarning,
+            stacklevel=3,
+        )
 
 
 def add_to_model(model: Any, table: Any) -> Any:
