@@ -195,6 +195,20 @@ are kept, and its choices are still computed and written)
   threshold goes to 0.99999 and almost nothing is marked. Trees of depth 3 grown to single
   rows give probabilities near 0 or 1 for rows unlike the scene regions (the crops, with
   their imputed columns), so one crop decides. ``B``'s trees threshold is the objects'.
+- Fourth run (2026-12-21, 589 s, load ~3.3; rules and code unchanged) after the desk boxes'
+  training views were mended (``benchmarks/select_box_crops.py``: the 0.5 m soda-can view
+  is gone) and the robust preset's bound re-chosen on them. The per-class constraint no
+  longer holds the learned thresholds near 1. OOF scores: ``A`` hand 0.555, logistic 0.855,
+  trees 0.892 (probe 0.891); ``B`` hand 0.466, logistic 0.807, trees 0.584 (probe 0.831).
+  First rule: ``logistic`` on both rotations; second rule: ``trees`` on ``A``, ``logistic``
+  on ``B`` — ``trees`` is not chosen on both, so under the second rule's clause the package
+  default stays the hand-set tests. (No rule was written after seeing these figures.)
+  Report sides (mOSD background · desk unlabelled marked, objects lost): logistic
+  0.73 · 0.91 at 0.017 (A), 0.82 · 0.90 at 0.035 (B); trees 0.79 · 0.93 at 0.023 (A),
+  0.31 · 0.69 at 0.006 (B); hand 0.29 · 0.67 at 0.029, 0.36 · 0.73 at 0.041. Desk label
+  sets (mean · worst block false sets per frame): hand 0.50 · 0.82, logistic 0.40 · 0.59,
+  trees 0.68 · 1.29, probe 0.16 · 0.25; found 0.836 with each. The all-frames ``trees`` fit
+  (not shipped): threshold 0.981, OOF over all frames 0.80 · 0.94 marked at 0.017 lost.
 """
 
 from __future__ import annotations
