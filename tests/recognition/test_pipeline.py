@@ -11,9 +11,14 @@ K = CameraIntrinsics(100.0, 100.0, 39.5, 29.5, 80, 60)
 
 
 def _table_with_box():
-    """Depth of a camera looking down at a table 1 m away, a 0.2 m box block standing on it."""
+    """Depth of a camera looking down at a table 1 m away, a 0.2 m box block standing on it.
+
+    The block's top bulges 3 cm (a perfectly flat plate is what the default background tests
+    mark ``thin``).
+    """
     depth = np.full((60, 80), 1.0, np.float32)
-    depth[20:35, 30:50] = 0.8
+    u, v = np.linspace(-1, 1, 15)[:, None], np.linspace(-1, 1, 20)[None, :]
+    depth[20:35, 30:50] = 0.8 - 0.03 * (1 - u**2) * (1 - v**2)
     color = np.full((60, 80, 3), 90, np.uint8)
     color[20:35, 30:50] = (200, 30, 30)
     return RGBDFrame(depth, color, K)

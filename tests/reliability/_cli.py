@@ -76,11 +76,18 @@ def copy_sample(folder: Path) -> Path:
 
 
 def scene_xyz(height: int = 480, width: int = 640) -> np.ndarray:
-    """(H, W, 3) float32 metres: a table plane at z = 1 m, a box 10 cm nearer standing on it."""
+    """(H, W, 3) float32 metres: a table plane at z = 1 m, a box 10 cm nearer standing on it.
+
+    The box's face bulges 5 cm towards the camera: a perfectly flat plate would be a region
+    the default background tests mark ``thin``.
+    """
     rows, cols = np.mgrid[0:height, 0:width].astype(np.float32)
     x, y = (cols - width / 2) / 525.0, (rows - height / 2) / 525.0
     xyz = np.stack([x, y, np.ones_like(rows)], axis=-1)
-    xyz[height // 3 : 2 * height // 3, 3 * width // 8 : 5 * width // 8, 2] = 0.9
+    top, left = height // 3, 3 * width // 8
+    u = np.linspace(-1, 1, 2 * height // 3 - top)[:, None]
+    v = np.linspace(-1, 1, 5 * width // 8 - left)[None, :]
+    xyz[top : 2 * height // 3, left : 5 * width // 8, 2] = 0.9 - 0.05 * (1 - u**2) * (1 - v**2)
     return xyz.astype(np.float32)
 
 
