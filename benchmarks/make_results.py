@@ -303,7 +303,8 @@ def render_shift_protocol(data: Node) -> str:
         f"{code(data['commit'])}). Every figure is of a test side, looked at once to report; "
         "the preset and each baseline's transform were chosen on the training sides' inner "
         "folds (`benchmarks/select_robust.py`, `benchmarks/select_robust2.py`, then "
-        "`benchmarks/select_robust3.py` for the novelty bound); earlier "
+        "`benchmarks/select_robust3.py` for the novelty bound, kept by "
+        "`benchmarks/select_robust4.py`); earlier "
         "runs of the protocol saw the same test sides, no choice read them. Coverage: the "
         "true label is in the set; "
         "singleton-correct: the set is exactly the true label; known emptied / known wrong: "
@@ -482,6 +483,66 @@ def render_select_robust3(data: Node) -> str:
         "`benchmarks/select_robust3.py`, committed before the run. "
         f"Chosen: {code(part['chosen'])}.",
         _selection_table(rows),
+    )
+
+
+def render_select_robust4(data: Node) -> str:
+    part = data["selection"]
+    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    frontier = data["frontier"]
+    tests = [key for key, _ in next(iter(frontier)).items()]
+
+    def cell(rot: Node, name: Key) -> str:
+        best = rot[name.value]["best_at_known_0.95"]
+        shown = "–" if best.value is None else pct(best["unknown_rejected"])
+        return f"{shown} / {fig(rot[name.value]['auroc'], 3)}"
+
+    front = table(
+        ["novelty test", *(text(key) for key, _ in frontier.items())],
+        ([text(name), *(cell(rot, name) for rot in frontier)] for name in tests),
+    )
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side; the test sides were seen by earlier protocol runs and are "
+        "not read by the rule); the rule and its candidates (exemplars kept per class and the "
+        "novelty bound `novelty_accept`, after the novelty score study below) are the "
+        "docstring of `benchmarks/select_robust4.py`, committed before the run. "
+        f"Chosen: {code(part['chosen'])} (the preset unchanged).",
+        _selection_table(rows),
+        "### Frontier: other novelty tests on the same label sets (test sides, report only)",
+        "Leave-one-class-out on every rotation's test side, after the rule's run: the chosen "
+        "preset's label sets without its novelty test, then each novelty test at its best "
+        "threshold: the share of the hidden class rejected at the best threshold that keeps "
+        "known coverage at the protocol's floor (as in its leave-one-class-out table) / AUROC. "
+        "OneClassSVM and IsolationForest (scikit-learn) are fitted on every training row in "
+        "the preset's model space; the nearest-sample distance is on the standardised columns.",
+        front,
+    )
+
+
+def render_study_novelty(data: Node) -> str:
+    rotations = data["rotations"]
+    names = [key for key, _ in next(iter(rotations)).items()]
+
+    def cell(rot: Node, name: Key) -> str:
+        score = rot[name.value]
+        return f"{pct(score['rejected@0.95'])} / {fig(score['auroc'], 3)}"
+
+    rows = (
+        [text(name), *(cell(rot, name) for rot in rotations),
+         pct(derived("min", [rot[name.value]["rejected@0.95"] for rot in rotations]))]
+        for name in names
+    )  # fmt: skip
+    return paragraphs(
+        "Command: `benchmarks/study_novelty.py --data ../shared/data`. Inner folds of every "
+        "rotation's training side only (no test side read); a study, it chooses nothing. "
+        "Each class of a fold is left out in turn, the robust preset fitted on the others; "
+        "per candidate score, the share of the hidden class's validation objects above the "
+        f"threshold that keeps {pct(data['keep'], 0)} of the known validation objects (the "
+        "novelty test alone, "
+        "the best threshold) / AUROC, the mean over the hidden classes. The candidates are "
+        "listed in the script's docstring.",
+        table(["score", *(text(key) for key, _ in rotations.items()), "worst"], rows),
     )
 
 
@@ -1519,6 +1580,18 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the robust preset's exemplars and novelty bound were checked again",
+        ("select_robust4.json",),
+        "nice .venv/bin/python benchmarks/select_robust4.py --data ../shared/data",
+        render_select_robust4,
+    ),
+    Section(
+        "Novelty scores on the inner folds",
+        ("study_novelty.json",),
+        "nice .venv/bin/python benchmarks/study_novelty.py --data ../shared/data",
+        render_study_novelty,
     ),
     Section(
         "How the robust preset's novelty bound was chosen",

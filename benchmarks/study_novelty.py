@@ -67,8 +67,7 @@ from sklearn.svm import OneClassSVM
 
 from rgbd_rbf.classify import PRESETS
 from rgbd_rbf.datasets import shift_rotations
-from rgbd_rbf.evaluation import benchmark_table
-from rgbd_rbf.evaluation.protocol import fit_like_train
+from rgbd_rbf.evaluation import benchmark_table, fit_like_train
 from rgbd_rbf.rbf.exemplars import nearest_exemplar_distances
 
 KEEP = 0.95
