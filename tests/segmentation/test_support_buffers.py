@@ -132,3 +132,27 @@ def test_kept_buffers_take_every_option_and_refuse_unknown_ones():
     _assert_same(remove_support_planes_into(buffers, xyz, **options), want)
     with pytest.raises(TypeError, match="min_aera"):
         remove_support_planes_into(buffers, xyz, min_aera=0.01)
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_a_cluttered_frame_allocates_no_frame_sized_array_after_the_first(shared_data):
+    # test60: 40,000 pixels face up once the table is out (box tops, a shelf of clutter);
+    # what scaled with them (heights, cells, the window's pixels, the refit's copies) is kept
+    from rgbd_rbf.io import read_pcd
+
+    xyz = np.ascontiguousarray(
+        read_pcd(shared_data / "osd-mosd-pcl" / "test" / "test60.pcd").xyz, np.float32
+    )
+    h, w = xyz.shape[:2]
+    buffers = SupportBuffers((h, w))
+    assert remove_support_planes_into(buffers, xyz).planes  # the buffers made
+    tracemalloc.start()
+    try:
+        start = tracemalloc.get_traced_memory()[0]
+        again = remove_support_planes_into(buffers, xyz)
+        peak = tracemalloc.get_traced_memory()[1] - start
+    finally:
+        tracemalloc.stop()
+    _assert_same(again, remove_support_planes(xyz))
+    assert peak < h * w, f"{peak} bytes traced at the peak"

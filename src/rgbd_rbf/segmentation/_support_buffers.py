@@ -26,10 +26,15 @@ class SupportBuffers:
         All False between uses (each user clears what it set).
     patch, support : (H·W,) bool
         A further support's refitted patch and its band's component.
+    patch_index : (H·W,) int64
+        The patch's pixels, ascending.
     index : (H·W,) int64, normals : (H·W, 3) float32
         The pixels facing up and their normals (the first ones written).
     normals64 : (H·W, 3) float64, dots : (H·W,) float64, facing : (H·W,) bool
-        Those normals widened, their dot products with ``up``, the exact angle test.
+        Those normals widened, their dot products with ``up``, the exact angle test; then
+        the facing pixels' points widened, their heights, and a height window's pixels.
+    cells : (H·W,) float64, near : (H·W,) int64
+        The facing pixels' grid cells, m², and the pixels of a height window.
 
     Examples
     --------
@@ -49,11 +54,14 @@ class SupportBuffers:
         self.seen: NDArray[np.bool_] = np.zeros(size, dtype=np.bool_)
         self.patch: NDArray[np.bool_] = np.empty(size, dtype=np.bool_)
         self.support: NDArray[np.bool_] = np.empty(size, dtype=np.bool_)
+        self.patch_index: NDArray[np.int64] = np.empty(size, dtype=np.int64)
         self.index: NDArray[np.int64] = np.empty(size, dtype=np.int64)
         self.normals: NDArray[np.float32] = np.empty((size, 3), dtype=np.float32)
         self.normals64: NDArray[np.float64] = np.empty((size, 3), dtype=np.float64)
         self.dots: NDArray[np.float64] = np.empty(size, dtype=np.float64)
         self.facing: NDArray[np.bool_] = np.empty(size, dtype=np.bool_)
+        self.cells: NDArray[np.float64] = np.empty(size, dtype=np.float64)
+        self.near: NDArray[np.int64] = np.empty(size, dtype=np.int64)
         self._masks: list[NDArray[np.bool_]] = []
 
     def mask(self, k: int) -> NDArray[np.bool_]:

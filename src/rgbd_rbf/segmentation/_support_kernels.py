@@ -23,7 +23,11 @@ __all__ = [
     "every_nth",
     "facing_normals",
     "gather_rows64",
+    "height_area",
+    "height_window",
+    "keep_listed",
     "largest_patch",
+    "without_tried",
 ]
 
 
@@ -33,10 +37,13 @@ def cell_areas(xyz: np.ndarray, idx: np.ndarray, width: int, height: int, out: n
 
     The cell spans the pixel, its right and its lower neighbour: ``|(p→ − p) × (p↓ − p)|``.
     """
+    size, w32 = width * height, np.uint32(width)
     for k in range(idx.size):
         i = idx[k]
-        r, c = i // width, i % width
-        if c + 1 >= width or r + 1 >= height:
+        # the column by 32-bit unsigned division (a frame has under 2³² pixels), the last
+        # row by a comparison: cheaper than int64 floor division per pixel
+        c = np.int64(np.uint32(i) % w32)
+        if c + 1 >= width or i + width >= size:
             out[k] = np.nan
             continue
         ax = xyz[i + 1, 0] - xyz[i, 0]
@@ -106,7 +113,7 @@ def _walk(
     reached pixel is cleared). A neighbour joins when it is open and `_close` (the depth gap
     of `label_components`). Returns the new end of the queue.
     """
-    height = open_.size // width
+    size, w32 = open_.size, np.uint32(width)
     open_[start] = False
     queue[top] = start
     head, top = top, top + 1
@@ -114,9 +121,9 @@ def _walk(
         i = queue[head]
         head += 1
         x, y, z = xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]
-        r, c = i // width, i % width
-        for j, inside in ((i - 1, c > 0), (i - width, r > 0), (i + 1, c + 1 < width),
-                          (i + width, r + 1 < height)):  # fmt: skip
+        c = np.int64(np.uint32(i) % w32)  # as in `cell_areas`
+        for j, inside in ((i - 1, c > 0), (i - width, i >= width), (i + 1, c + 1 < width),
+                          (i + width, i + width < size)):  # fmt: skip
             if inside and open_[j] and _close(x, y, z, xyz, j, gap, False):
                 open_[j] = False
                 queue[top] = j
@@ -176,7 +183,7 @@ def band_touching(
     all False on entry and again on return (a stream keeps it; only the walked pixels are
     set and cleared, not the frame).
     """
-    height = valid.size // width
+    size, w32 = valid.size, np.uint32(width)
     best_start, best_size, best_overlap, best_first = 0, 0, 0, valid.size
     top = 0
     for k in range(patch_idx.size):
@@ -194,9 +201,9 @@ def band_touching(
             overlap += patch[i]
             first = min(first, i)
             x, y, z = xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]
-            r, c = i // width, i % width
-            for j, inside in ((i - 1, c > 0), (i - width, r > 0), (i + 1, c + 1 < width),
-                              (i + width, r + 1 < height)):  # fmt: skip
+            c = np.int64(np.uint32(i) % w32)  # as in `cell_areas`
+            for j, inside in ((i - 1, c > 0), (i - width, i >= width), (i + 1, c + 1 < width),
+                              (i + width, i + width < size)):  # fmt: skip
                 if (
                     inside
                     and not seen[j]
@@ -351,3 +358,70 @@ def gather_rows64(xyz: np.ndarray, idx: np.ndarray, out: np.ndarray) -> None:
         out[k, 0] = xyz[i, 0]
         out[k, 1] = xyz[i, 1]
         out[k, 2] = xyz[i, 2]
+
+
+@kernel("b1[::1], i8[::1]")
+def keep_listed(keep: np.ndarray, index: np.ndarray) -> int:
+    """Compact ``index`` (M,) int64 in place to its entries where ``keep`` (M,) bool; return K.
+
+    ``index[:K]`` becomes ``index[keep]`` (the order kept), with no new array.
+    """
+    k = 0
+    for i in range(keep.size):
+        if keep[i]:
+            index[k] = index[i]
+            k += 1
+    return k
+
+
+@kernel("f8[::1], f8[::1], f8, f8, f8[::1]")
+def height_area(
+    heights: np.ndarray, cells: np.ndarray, lo: float, distance: float, area: np.ndarray
+) -> None:
+    """``area[b] +=`` the ``cells`` (M,) of the ``heights`` (M,) in bin b (``distance`` wide).
+
+    As ``np.bincount(np.floor((heights - lo) / distance).astype(np.int64), weights=cells)``:
+    the same float64 operations, the weights added in the same order. ``area`` (B,) float64,
+    zero on entry, B the largest bin + 1; every height is at least ``lo``.
+    """
+    for k in range(heights.size):
+        area[np.int64(np.floor((heights[k] - lo) / distance))] += cells[k]
+
+
+@kernel("i8[::1], f8[::1], f8, f8, b1[::1], i8[::1]")
+def height_window(
+    cand: np.ndarray,
+    heights: np.ndarray,
+    lo: float,
+    hi: float,
+    inside: np.ndarray,
+    near: np.ndarray,
+) -> int:
+    """``inside`` (M,) ← ``lo ≤ heights < hi``; ``near[:K]`` ← ``cand[inside]``; return K."""
+    k = 0
+    for i in range(cand.size):
+        hit = heights[i] >= lo and heights[i] < hi
+        inside[i] = hit
+        if hit:
+            near[k] = cand[i]
+            k += 1
+    return k
+
+
+@kernel("i8[::1], f8[::1], f8[::1], b1[::1], b1[::1]")
+def without_tried(
+    cand: np.ndarray, heights: np.ndarray, cells: np.ndarray, taken: np.ndarray, inside: np.ndarray
+) -> int:
+    """Compact ``cand``, ``heights``, ``cells`` (M,) in place to the untried ones; return K.
+
+    A candidate is tried when it was ``inside`` (M,) bool the window or its pixel is set in
+    ``taken`` (H·W,) bool: ``keep = ~(taken[cand] | inside)``, the order kept.
+    """
+    k = 0
+    for i in range(cand.size):
+        if not (taken[cand[i]] or inside[i]):
+            cand[k] = cand[i]
+            heights[k] = heights[i]
+            cells[k] = cells[i]
+            k += 1
+    return k

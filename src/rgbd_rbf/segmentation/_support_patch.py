@@ -6,9 +6,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rgbd_rbf.segmentation._support_buffers import SupportBuffers
-from rgbd_rbf.segmentation._support_kernels import band_touching, largest_patch
+from rgbd_rbf.segmentation._support_kernels import (
+    band_touching,
+    every_nth,
+    gather_rows64,
+    largest_patch,
+)
 
-__all__ = ["patch_plane", "refit_patch"]
+__all__ = ["patch_plane", "refit_patch", "refit_patch_into"]
 
 
 def patch_plane(
@@ -24,7 +29,8 @@ def patch_plane(
     """Refit the largest patch of ``near``: (normal, offset, the support's pixels, patch).
 
     ``near`` (M,) ascending flat pixels, all with a point (M ≥ 1: a height window holds
-    area); the walks use ``buffers``' scratch, the patch is ``buffers.patch`` and the
+    area); the walks use ``buffers``' scratch, the patch is ``buffers.patch`` (its pixels
+    listed in ``buffers.patch_index``, their points widened in ``buffers.normals64``) and the
     support's pixels are written to ``out`` (H, W) bool. ``normal`` is None when the refit
     tilts past ``max_tilt`` (then the pixels are the patch's, so the caller moves on).
     """
@@ -36,8 +42,10 @@ def patch_plane(
     start, size = largest_patch(flat, members, near, width, gap, queue)  # clears them again
     patch.fill(False)
     patch[queue[start : start + size]] = True  # the walk reaches each pixel once
-    patch_idx = np.flatnonzero(patch)  # raster order, as a boolean index gives (no sort)
-    normal, offset = refit_patch(points.reshape(-1, 3)[patch_idx])
+    # raster order, as a boolean index gives (no sort): np.flatnonzero(patch), kept
+    patch_idx = buffers.patch_index[:size]
+    every_nth(patch, 1, patch_idx)
+    normal, offset = refit_patch_into(points.reshape(-1, 3), patch_idx, buffers.normals64[:size])
     if float(normal @ up) < np.cos(np.radians(max_tilt)):
         return None, 0.0, patch.reshape(valid.shape), patch.reshape(valid.shape)
     # the connected part of the plane's band that holds most of the patch
@@ -59,6 +67,24 @@ def refit_patch(patch_points: NDArray[np.float32]) -> tuple[NDArray[np.float64],
     pts = patch_points.astype(np.float64)
     centroid = pts.mean(axis=0)
     normal = np.linalg.svd(pts - centroid, full_matrices=False)[2][-1]
+    offset = float(-normal @ centroid)
+    if offset < 0:
+        normal, offset = -normal, -offset
+    return normal, offset
+
+
+def refit_patch_into(
+    flat: NDArray[np.float32], idx: NDArray[np.int64], room: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], float]:
+    """`refit_patch` of ``flat[idx]`` ((N, 3) float32 points, (M,) pixels), in ``room``.
+
+    ``room`` (M, 3) float64 receives the widened points, then their offsets from the
+    centroid: the same arithmetic as `refit_patch`, with no copy of the points made.
+    """
+    gather_rows64(flat, idx, room)  # as .astype(np.float64): every float32 is a float64
+    centroid = room.mean(axis=0)
+    np.subtract(room, centroid, out=room)
+    normal = np.linalg.svd(room, full_matrices=False)[2][-1]
     offset = float(-normal @ centroid)
     if offset < 0:
         normal, offset = -normal, -offset

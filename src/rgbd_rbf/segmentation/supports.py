@@ -28,11 +28,15 @@ from rgbd_rbf.segmentation._enclosed import without_enclosed
 from rgbd_rbf.segmentation._masks import finite_into
 from rgbd_rbf.segmentation._ransac import DEFAULTS
 from rgbd_rbf.segmentation._support_buffers import SupportBuffers
+from rgbd_rbf.segmentation._support_heights import fullest_height_compiled
 from rgbd_rbf.segmentation._support_kernels import (
     cell_areas,
     every_nth,
     facing_normals,
     gather_rows64,
+    height_window,
+    keep_listed,
+    without_tried,
 )
 from rgbd_rbf.segmentation._support_patch import patch_plane
 from rgbd_rbf.segmentation.planes import PlaneFit, _remove_plane_into
@@ -338,9 +342,13 @@ def _area(points: NDArray[np.float32], mask: NDArray[np.bool_]) -> float:
     return float(np.median(known) * count)
 
 
-def _cell_areas(points: NDArray[np.float32], idx: NDArray[np.int64]) -> NDArray[np.float64]:
+def _cell_areas(
+    points: NDArray[np.float32], idx: NDArray[np.int64], out: NDArray[np.float64] | None = None
+) -> NDArray[np.float64]:
+    """Each listed pixel's grid cell, m² (NaN where a corner is missing): (M,) float64."""
     h, w = points.shape[:2]
-    out: NDArray[np.float64] = np.empty(idx.size, dtype=np.float64)
+    if out is None:
+        out = np.empty(idx.size, dtype=np.float64)
     cell_areas(points.reshape(-1, 3), idx, w, h, out)
     return out
 
@@ -364,23 +372,26 @@ def _further_supports(
     if budget <= 0:
         return []
     kept = SupportBuffers(valid.shape) if buffers is None else buffers
-    flat = points.reshape(-1, 3)
-    cand = _facing_up(points, valid, up, distance, step, max_tilt, kept)
+    cand = _facing_up(points, valid, up, distance, step, max_tilt, kept)  # a view of kept.index
+    n = cand.size
     # each horizontal surface: one height (the points widened into the normals' kept buffer,
-    # free again once the facing pixels are listed)
-    heights = -(_gathered64(flat, cand, kept.normals64[: cand.size]) @ up)
-    cells = np.nan_to_num(_cell_areas(points, cand))
+    # free again once the facing pixels are listed; the heights into the dot products')
+    heights, cells = kept.dots[:n], kept.cells[:n]
+    np.matmul(_gathered64(points.reshape(-1, 3), cand, kept.normals64[:n]), up, out=heights)
+    np.negative(heights, out=heights)
+    np.nan_to_num(_cell_areas(points, cand, cells), copy=False)
     found: list[SupportPlane] = []
-    while len(found) < budget and cand.size:
-        window = _fullest_height(heights, cells, distance, min_area)
+    while len(found) < budget and n:
+        window = fullest_height_compiled(heights[:n], cells[:n], distance, min_area)
         if window is None:
             break
-        inside = (heights >= window[0]) & (heights < window[1])
+        inside = kept.facing[:n]
+        near = kept.near[: height_window(cand[:n], heights[:n], *window, inside, kept.near)]
         plane = patch_plane(
-            points, valid, cand[inside], distance, up, max_tilt, kept, kept.mask(len(found))
+            points, valid, near, distance, up, max_tilt, kept, kept.mask(len(found))
         )
-        tried = plane[2].ravel()[cand] | inside
-        cand, heights, cells = cand[~tried], heights[~tried], cells[~tried]  # never again
+        # the window's pixels and the plane's are never tried again
+        n = without_tried(cand[:n], heights[:n], cells[:n], plane[2].ravel(), inside)
         if plane[0] is None:
             continue
         # the band as found qualifies it (what an object's rim encloses lies at the
@@ -417,7 +428,8 @@ def _facing_up(
     `FACING_SLACK` of the angle, walking only their stretches; the angle is then tested
     exactly on those, as ``normals @ up`` of every pixel with a normal would. Only the box
     of rows and columns holding the valid pixels is scanned; the listed pixels and normals
-    go to ``buffers`` (new ones sized to the valid pixels when none are given).
+    go to ``buffers`` (new ones sized to the valid pixels when none are given), and then the
+    pixels returned are a view of ``buffers.index``.
     """
     box = usable_box(points, valid)
     if box is None:
@@ -443,8 +455,7 @@ def _facing_up(
     np.copyto(wide, normals[:m])
     np.matmul(wide, up, out=dots)
     np.greater_equal(dots, cos_tilt, out=keep)
-    facing = index[:m][keep]
-    return facing
+    return index[: keep_listed(keep, index[:m])]  # index[:m][keep], in place
 
 
 def _gathered64(
@@ -455,27 +466,3 @@ def _gathered64(
         out = np.empty((idx.size, 3), dtype=np.float64)
     gather_rows64(flat, idx, out)
     return out
-
-
-#: Height window, in bins of ``distance``, in which one support's pixels are gathered: a
-#: surface tilted by ``max_tilt`` (10°) from ``up`` spans ~5 cm of height over half a metre.
-WINDOW_BINS = 5
-
-
-def _fullest_height(
-    heights: NDArray[np.float64], cells: NDArray[np.float64], distance: float, min_area: float
-) -> tuple[float, float] | None:
-    """Return the (low, high) heights of the window holding the most area, or None.
-
-    The window is `WINDOW_BINS` bins of ``distance``; None when no window could hold a
-    support (under half of ``min_area``: the plane's band later adds the pixels without a
-    normal).
-    """
-    lo = heights.min()
-    bins = np.floor((heights - lo) / distance).astype(np.int64)
-    area = np.bincount(bins, weights=cells)
-    window = np.convolve(area, np.ones(WINDOW_BINS))[: area.size]  # bins k-4 … k
-    best = int(np.argmax(window))
-    if window[best] < 0.5 * min_area:
-        return None
-    return float(lo + (best + 1 - WINDOW_BINS) * distance), float(lo + (best + 1) * distance)
