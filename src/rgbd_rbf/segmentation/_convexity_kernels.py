@@ -257,21 +257,21 @@ def _ring(
     order left, up, right, down. The pixels labelled are written first in ``todo``. The
     neighbour tests are written out (a function called per candidate made the rings 2× slower).
     """
+    size, w32 = height * width, np.uint32(width)
     for k in range(m):
         i = cand[k]
-        r = i // width
-        c = i - r * width
+        c = np.int64(np.uint32(i) % w32)  # see `_next_ring`
         x, y, z = xyz[i, 0], xyz[i, 1], xyz[i, 2]
         lab = 0
         for d in range(4):
             if d == 0:
                 j, inside = i - 1, c > 0
             elif d == 1:
-                j, inside = i - width, r > 0
+                j, inside = i - width, i >= width
             elif d == 2:
                 j, inside = i + 1, c + 1 < width
             else:
-                j, inside = i + width, r + 1 < height
+                j, inside = i + width, i + width < size
             if inside and labels[j] != 0:
                 dx = x - xyz[j, 0]
                 dy = y - xyz[j, 1]
@@ -306,19 +306,21 @@ def _next_ring(
     frame-sized scratch is needed.
     """
     m = 0
+    size, w32 = height * width, np.uint32(width)
     for k in range(n_grown):
         i = grown[k]
-        r = i // width
-        c = i - r * width
+        # the column by 32-bit unsigned division (a frame has under 2³² pixels) and the row
+        # tests by comparisons: the int64 floor division per pixel cost a fifth of the rings
+        c = np.int64(np.uint32(i) % w32)
         for d in range(4):
             if d == 0:
                 j, inside = i - 1, c > 0
             elif d == 1:
-                j, inside = i - width, r > 0
+                j, inside = i - width, i >= width
             elif d == 2:
                 j, inside = i + 1, c + 1 < width
             else:
-                j, inside = i + width, r + 1 < height
+                j, inside = i + width, i + width < size
             if inside and labels[j] == 0 and ok[j]:
                 labels[j] = -1
                 cand[m] = j
