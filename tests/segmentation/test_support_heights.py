@@ -82,3 +82,16 @@ def test_refit_into_a_kept_room_equals_the_refit_of_the_gathered_points():
     want_normal, want_offset = refit_patch(flat[idx])
     np.testing.assert_array_equal(normal, want_normal)
     assert offset == want_offset and offset > 0
+
+
+def test_set_between_lists_the_span_as_flatnonzero():
+    from rgbd_rbf.segmentation._support_kernels import set_between
+
+    rng = np.random.default_rng(5)
+    mask = np.zeros(50_000, bool)
+    mask[rng.integers(12_000, 30_000, 900)] = True
+    idx = np.flatnonzero(mask)
+    out = np.empty(mask.size, np.int64)
+    k = set_between(mask, int(idx[0]), int(idx[-1]) + 1, out)
+    np.testing.assert_array_equal(out[:k], idx)
+    assert set_between(mask, 0, 12_000, out) == 0

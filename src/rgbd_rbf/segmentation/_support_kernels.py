@@ -27,6 +27,7 @@ __all__ = [
     "height_window",
     "keep_listed",
     "largest_patch",
+    "set_between",
     "without_tried",
 ]
 
@@ -423,5 +424,20 @@ def without_tried(
             cand[k] = cand[i]
             heights[k] = heights[i]
             cells[k] = cells[i]
+            k += 1
+    return k
+
+
+@kernel("b1[::1], i8, i8, i8[::1]")
+def set_between(mask: np.ndarray, lo: int, hi: int, out: np.ndarray) -> int:
+    """``out[:K]`` ← the set pixels of ``mask`` (N,) bool in ``lo ≤ i < hi``, ascending; return K.
+
+    ``np.flatnonzero(mask)`` when every set pixel lies in that span (a patch's walk gives
+    it), scanning the span only.
+    """
+    k = 0
+    for i in range(lo, hi):
+        if mask[i]:
+            out[k] = i
             k += 1
     return k

@@ -8,9 +8,9 @@ from numpy.typing import NDArray
 from rgbd_rbf.segmentation._support_buffers import SupportBuffers
 from rgbd_rbf.segmentation._support_kernels import (
     band_touching,
-    every_nth,
     gather_rows64,
     largest_patch,
+    set_between,
 )
 
 __all__ = ["patch_plane", "refit_patch", "refit_patch_into"]
@@ -41,10 +41,12 @@ def patch_plane(
     members[near] = True
     start, size = largest_patch(flat, members, near, width, gap, queue)  # clears them again
     patch.fill(False)
-    patch[queue[start : start + size]] = True  # the walk reaches each pixel once
-    # raster order, as a boolean index gives (no sort): np.flatnonzero(patch), kept
+    walked = queue[start : start + size]
+    patch[walked] = True  # the walk reaches each pixel once
+    # raster order, as a boolean index gives (no sort): np.flatnonzero(patch), kept, over
+    # the walk's span only
     patch_idx = buffers.patch_index[:size]
-    every_nth(patch, 1, patch_idx)
+    set_between(patch, int(walked.min()), int(walked.max()) + 1, patch_idx)
     normal, offset = refit_patch_into(points.reshape(-1, 3), patch_idx, buffers.normals64[:size])
     if float(normal @ up) < np.cos(np.radians(max_tilt)):
         return None, 0.0, patch.reshape(valid.shape), patch.reshape(valid.shape)
