@@ -65,21 +65,15 @@ import json
 import sys
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from rgbd_rbf.classify import PRESETS
-from rgbd_rbf.datasets import FeatureTable, Rotation, shift_rotations
+from rgbd_rbf.datasets import shift_rotations
 from rgbd_rbf.evaluation import (
-    ACCEPT_TARGET,
     SELECTION_TIE,
     benchmark_table,
-    earliest_best,
-    report_figures,
-    selection_loss,
-    unknown_accepted,
-    validation_figures,
+    run_candidates,
 )
 
 NOVELTIES = ("nearest-exemplar", "nearest-node")
@@ -94,31 +88,6 @@ def candidates() -> list[tuple[str, dict[str, Any]]]:
             params = {**PRESETS["robust"], "novelty": novelty, "novelty_accept": bound}
             out.append((f"{novelty} / accept {bound}", params))
     return out
-
-
-def scored(
-    name: str, params: dict[str, Any], table: FeatureTable, rotations: list[Rotation]
-) -> dict[str, Any]:
-    """One candidate's row: validation figures, acceptance, loss_A and loss_B per rotation."""
-    vals = [validation_figures(params, table, r) for r in rotations]
-    loss_a = [selection_loss(v) for v in vals]
-    accepted = [unknown_accepted(params, table, r) for r in rotations]
-    loss_b = [a + max(0.0, u - ACCEPT_TARGET) for a, u in zip(loss_a, accepted, strict=True)]
-    return {"name": name, "params": params, "loss_A": loss_a, "score_A": max(loss_a),
-            "accepted": accepted, "loss_B": loss_b, "score_B": max(loss_b),
-            "validation": [report_figures(v) for v in vals]}  # fmt: skip
-
-
-def run_selection(
-    table: FeatureTable, rotations: list[Rotation], log: Callable[[str], None]
-) -> dict[str, Any]:
-    rows = []
-    for name, params in candidates():
-        start = time.perf_counter()
-        rows.append(scored(name, params, table, rotations))
-        log(f"{name}: {rows[-1]['score_B']:.4f} ({time.perf_counter() - start:.0f} s)")
-    chosen = rows[earliest_best([r["score_B"] for r in rows])]
-    return {"candidates": rows, "chosen": chosen["name"], "chosen_params": chosen["params"]}
 
 
 def markdown(result: dict[str, Any]) -> str:
@@ -161,7 +130,7 @@ def main() -> None:
     rotations = shift_rotations(table)
     result: dict[str, Any] = {"command": " ".join(["benchmarks/select_robust3.py", *sys.argv[1:]]),
                               "tie": SELECTION_TIE}  # fmt: skip
-    result["selection"] = run_selection(table, rotations, log)
+    result["selection"] = run_candidates(candidates(), table, rotations, log)
     result["preset"] = result["selection"]["chosen_params"]
     result["seconds"] = time.perf_counter() - start
     Path(f"{args.out}.json").write_text(json.dumps(result, indent=1, default=str) + "\n")

@@ -74,7 +74,6 @@ import json
 import sys
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -85,18 +84,13 @@ from sklearn.svm import OneClassSVM
 from rgbd_rbf.classify import PRESETS
 from rgbd_rbf.datasets import FeatureTable, Rotation, leave_one_class_out, shift_rotations
 from rgbd_rbf.evaluation import (
-    ACCEPT_TARGET,
     KNOWN_FLOOR,
     SELECTION_TIE,
     PooledRejection,
     benchmark_table,
-    earliest_best,
     fit_like_train,
     nearest_sample_distance,
-    report_figures,
-    selection_loss,
-    unknown_accepted,
-    validation_figures,
+    run_candidates,
 )
 
 CHOICES: tuple[tuple[int | str, float], ...] = (
@@ -118,31 +112,6 @@ def candidates() -> list[tuple[str, dict[str, Any]]]:
         params = {**PRESETS["robust"], "exemplars": exemplars, "novelty_accept": bound}
         out.append((f"exemplars {exemplars} / accept {bound}", params))
     return out
-
-
-def scored(
-    name: str, params: dict[str, Any], table: FeatureTable, rotations: list[Rotation]
-) -> dict[str, Any]:
-    """One candidate's row: validation figures, acceptance, loss_A and loss_B per rotation."""
-    vals = [validation_figures(params, table, r) for r in rotations]
-    loss_a = [selection_loss(v) for v in vals]
-    accepted = [unknown_accepted(params, table, r) for r in rotations]
-    loss_b = [a + max(0.0, u - ACCEPT_TARGET) for a, u in zip(loss_a, accepted, strict=True)]
-    return {"name": name, "params": params, "loss_A": loss_a, "score_A": max(loss_a),
-            "accepted": accepted, "loss_B": loss_b, "score_B": max(loss_b),
-            "validation": [report_figures(v) for v in vals]}  # fmt: skip
-
-
-def run_selection(
-    table: FeatureTable, rotations: list[Rotation], log: Callable[[str], None]
-) -> dict[str, Any]:
-    rows = []
-    for name, params in candidates():
-        start = time.perf_counter()
-        rows.append(scored(name, params, table, rotations))
-        log(f"{name}: {rows[-1]['score_B']:.4f} ({time.perf_counter() - start:.0f} s)")
-    chosen = rows[earliest_best([r["score_B"] for r in rows])]
-    return {"candidates": rows, "chosen": chosen["name"], "chosen_params": chosen["params"]}
 
 
 def novelty_tests(model: Any, X_train: np.ndarray, X: np.ndarray) -> dict[str, np.ndarray]:
@@ -240,7 +209,7 @@ def main() -> None:
     rotations = shift_rotations(table)
     result: dict[str, Any] = {"command": " ".join(["benchmarks/select_robust4.py", *sys.argv[1:]]),
                               "tie": SELECTION_TIE}  # fmt: skip
-    result["selection"] = run_selection(table, rotations, log)
+    result["selection"] = run_candidates(candidates(), table, rotations, log)
     result["preset"] = result["selection"]["chosen_params"]
     result["frontier"] = {}
     for r in rotations:  # after the rule: the test sides, to report

@@ -88,6 +88,8 @@ from rgbd_rbf.evaluation.selection import (
     choose_baseline_transforms,
     earliest_best,
     report_figures,
+    run_candidates,
+    score_candidate,
     selection_loss,
     unknown_accepted,
 )
@@ -151,7 +153,9 @@ __all__ = [
     "relative_folds",
     "report_figures",
     "report_text",
+    "run_candidates",
     "run_experiment",
+    "score_candidate",
     "segmentation_quality",
     "selection_loss",
     "set_errors",

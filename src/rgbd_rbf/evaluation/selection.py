@@ -1,22 +1,25 @@
 """The pieces of the robust preset's selection rule that its selection scripts share.
 
-``benchmarks/select_robust.py`` and ``benchmarks/select_robust2.py`` choose the ``robust``
-preset on the inner folds of every rotation's training side; their docstrings state the rule.
-What both apply — the loss of one rotation, the tie rule, the unknown objects accepted
-leave-one-class-out, the baselines' transform, the benchmark's table — is here once, tested.
+``benchmarks/select_robust.py`` … ``select_robust4.py`` choose the ``robust`` preset on the
+inner folds of every rotation's training side; their docstrings state the rule. What they
+apply — the loss of one rotation, the tie rule, the unknown objects accepted
+leave-one-class-out, one candidate's scored row and the run over a candidate list, the
+baselines' transform, the benchmark's table — is here once, tested.
 
 Validation figures are those of :func:`rgbd_rbf.evaluation.validation_figures`.
 """
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from rgbd_rbf.evaluation.baselines import BASELINE_TRANSFORMS, transformed_baseline
-from rgbd_rbf.evaluation.protocol import LabelledTable, fit_like_train
+from rgbd_rbf.evaluation.protocol import LabelledTable, fit_like_train, validation_figures
 
 if TYPE_CHECKING:
     from rgbd_rbf.datasets import FeatureTable, Rotation
@@ -30,6 +33,8 @@ __all__ = [
     "choose_baseline_transforms",
     "earliest_best",
     "report_figures",
+    "run_candidates",
+    "score_candidate",
     "selection_loss",
     "unknown_accepted",
 ]
@@ -140,6 +145,71 @@ def report_figures(val: dict[str, Any]) -> dict[str, Any]:
     out = {k: val[k] for k in keys}
     out["per_class"] = {c: m["coverage"] for c, m in val["per_class"].items()}
     return out
+
+
+def score_candidate(
+    name: str, params: dict[str, Any], table: LabelledTable, rotations: Sequence[Rotation]
+) -> dict[str, Any]:
+    """Return one candidate's row: validation figures and losses on every rotation.
+
+    ``loss_A`` per rotation is :func:`selection_loss`; ``loss_B`` adds how far the unknown
+    objects accepted (:func:`unknown_accepted`) exceed :data:`ACCEPT_TARGET`; ``score_A`` and
+    ``score_B`` are their largest (the worst rotation decides).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from rgbd_rbf.datasets.rotations import Fold, Rotation
+    >>> table = SimpleNamespace(X=np.array([[0.0], [0.1], [0.2], [9.0], [9.1], [9.2]]),
+    ...                         labels=np.array(["a"] * 3 + ["b"] * 3),
+    ...                         objects=np.array(["a_1"] * 3 + ["b_1"] * 3),
+    ...                         views=np.array(["1_1", "1_2", "1_3"] * 2))
+    >>> fold = Fold("fold0", np.array([0, 1, 3, 4]), np.array([2, 5]))
+    >>> rotation = Rotation("r", np.arange(6), np.array([], np.int64), (fold,), None, 0, "")
+    >>> row = score_candidate("paper", {}, table, [rotation])
+    >>> row["accepted"], row["score_B"] == max(row["loss_B"]), len(row["validation"])
+    ([0.0], True, 1)
+    """
+    vals = [validation_figures(params, table, r) for r in rotations]
+    loss_a = [selection_loss(v) for v in vals]
+    accepted = [unknown_accepted(params, table, r) for r in rotations]
+    loss_b = [a + max(0.0, u - ACCEPT_TARGET) for a, u in zip(loss_a, accepted, strict=True)]
+    return {"name": name, "params": params, "loss_A": loss_a, "score_A": max(loss_a),
+            "accepted": accepted, "loss_B": loss_b, "score_B": max(loss_b),
+            "validation": [report_figures(v) for v in vals]}  # fmt: skip
+
+
+def run_candidates(
+    candidates: Sequence[tuple[str, dict[str, Any]]],
+    table: LabelledTable,
+    rotations: Sequence[Rotation],
+    log: Callable[[str], None] = lambda _text: None,
+) -> dict[str, Any]:
+    """Score every candidate (:func:`score_candidate`); the chosen one by :func:`earliest_best`.
+
+    Returns ``{"candidates": rows, "chosen": name, "chosen_params": params}``; ``log`` gets
+    one line per candidate (its ``score_B`` and seconds).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from rgbd_rbf.datasets.rotations import Fold, Rotation
+    >>> table = SimpleNamespace(X=np.array([[0.0], [0.1], [0.2], [9.0], [9.1], [9.2]]),
+    ...                         labels=np.array(["a"] * 3 + ["b"] * 3),
+    ...                         objects=np.array(["a_1"] * 3 + ["b_1"] * 3),
+    ...                         views=np.array(["1_1", "1_2", "1_3"] * 2))
+    >>> fold = Fold("fold0", np.array([0, 1, 3, 4]), np.array([2, 5]))
+    >>> rotation = Rotation("r", np.arange(6), np.array([], np.int64), (fold,), None, 0, "")
+    >>> run_candidates([("paper", {}), ("wide", {"sigma_coef": 3.0})], table, [rotation])["chosen"]
+    'paper'
+    """
+    rows = []
+    for name, params in candidates:
+        start = time.perf_counter()
+        rows.append(score_candidate(name, params, table, rotations))
+        log(f"{name}: {rows[-1]['score_B']:.4f} ({time.perf_counter() - start:.0f} s)")
+    chosen = rows[earliest_best([r["score_B"] for r in rows])]
+    return {"candidates": rows, "chosen": chosen["name"], "chosen_params": chosen["params"]}
 
 
 def choose_baseline_transforms(
