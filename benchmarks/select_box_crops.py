@@ -61,9 +61,9 @@ import numpy as np
 
 from rgbd_rbf import read_frame, segment
 from rgbd_rbf.datasets import layout_rows, parse_region
-from rgbd_rbf.datasets.samples import BOX_SEGMENTATION, row_intrinsics
+from rgbd_rbf.datasets.samples import largest_region_in_box, row_intrinsics
 from rgbd_rbf.geometry import backproject
-from rgbd_rbf.segmentation import remove_support_plane, remove_support_planes, segment_points
+from rgbd_rbf.segmentation import remove_support_plane, remove_support_planes
 
 CANDIDATES = ("largest", "planes", "segmented")
 MAX_RATIO = 1.4
@@ -74,22 +74,6 @@ def _frame(row):  # (xyz (H, W, 3) float32, colour (H, W, 3) uint8, the Frame)
         row.path, row.color, row_intrinsics(row), depth_encoding=row.depth_encoding or "mm"
     )
     return backproject(frame.depth, frame.intrinsics), frame.color, frame
-
-
-def _largest_region(xyz, valid, box) -> np.ndarray:
-    rows, cols = box.slices
-    labels = segment_points(
-        np.ascontiguousarray(xyz[rows, cols]),
-        valid=np.ascontiguousarray(valid[rows, cols]),
-        max_gap=BOX_SEGMENTATION["max_gap"],
-        min_size=int(BOX_SEGMENTATION["min_size"]),
-    )
-    counts = np.bincount(labels.ravel())
-    counts[0] = 0
-    keep = np.zeros(xyz.shape[:2], dtype=bool)
-    if counts.max() > 0:
-        keep[rows, cols] = labels == counts.argmax()
-    return keep
 
 
 def _crop_masks(row, cache) -> dict[str, np.ndarray]:
@@ -104,8 +88,8 @@ def _crop_masks(row, cache) -> dict[str, np.ndarray]:
     xyz, colour, planes, dominant, labels = cache[key]
     rows, cols = box.slices
     masks = {}
-    masks["largest"] = xyz[_largest_region(xyz, dominant, box)].astype(np.float64)
-    masks["planes"] = xyz[_largest_region(xyz, planes, box)].astype(np.float64)
+    masks["largest"] = xyz[largest_region_in_box(xyz, dominant, box)].astype(np.float64)
+    masks["planes"] = xyz[largest_region_in_box(xyz, planes, box)].astype(np.float64)
     inside = np.zeros(labels.shape, dtype=bool)
     inside[rows, cols] = True
     counts = np.bincount(labels[inside].ravel(), minlength=1)

@@ -49,6 +49,7 @@ from .segmented import frame_segmentation
 __all__ = [
     "BOX_SEGMENTATION",
     "LabelledObject",
+    "largest_region_in_box",
     "load_object",
     "load_samples",
     "row_intrinsics",
@@ -257,12 +258,44 @@ def _box_points(
 def _main_region_in_box(
     xyz: np.ndarray, valid: np.ndarray, box: BoxRegion, row: ManifestRow
 ) -> np.ndarray:
-    """``(H, W)`` bool: the largest segmented region inside ``box`` (all False if none)."""
-    from rgbd_rbf.segmentation import segment_points
-
     height, width = xyz.shape[:2]
     if box.bottom > height or box.right > width:
         raise InputError(f"{row.path.name}: {box} outside the {height}×{width} frame")
+    return largest_region_in_box(xyz, valid, box)
+
+
+def largest_region_in_box(xyz: np.ndarray, valid: np.ndarray, box: BoxRegion) -> np.ndarray:
+    """Return the largest depth-gap region of a box's valid pixels, as a frame mask.
+
+    Parameters
+    ----------
+    xyz : (H, W, 3) float array
+        Organized cloud, metres.
+    valid : (H, W) bool
+        The pixels that may belong to an object (finite, on no support).
+    box : BoxRegion
+        Inside the frame.
+
+    Returns
+    -------
+    (H, W) bool
+        The region (:func:`rgbd_rbf.segmentation.segment_points` with
+        :data:`BOX_SEGMENTATION`'s gap and least size, inside the box), all False if none.
+
+    Examples
+    --------
+    Two surfaces a metre apart; inside the box the nearer one (12 of its 16 columns) is larger:
+
+    >>> from rgbd_rbf.datasets import parse_region
+    >>> rows, cols = np.mgrid[0:12, 0:20].astype(np.float32)
+    >>> xyz = np.stack([cols * 0.002, rows * 0.002, np.ones_like(rows)], axis=-1)
+    >>> xyz[:, 12:, 2] = 2.0
+    >>> mask = largest_region_in_box(xyz, np.ones((12, 20), bool), parse_region("box:0,0,12,16"))
+    >>> int(mask.sum()), bool(mask[:, :12].all())
+    (144, True)
+    """
+    from rgbd_rbf.segmentation import segment_points
+
     rows, cols = box.slices
     labels = segment_points(
         np.ascontiguousarray(xyz[rows, cols]),
@@ -272,7 +305,7 @@ def _main_region_in_box(
     )
     counts = np.bincount(labels.ravel())
     counts[0] = 0
-    keep = np.zeros((height, width), dtype=bool)
+    keep = np.zeros(xyz.shape[:2], dtype=bool)
     if counts.max() > 0:
         keep[rows, cols] = labels == counts.argmax()
     return keep
