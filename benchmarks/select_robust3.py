@@ -73,6 +73,7 @@ from rgbd_rbf.datasets import shift_rotations
 from rgbd_rbf.evaluation import (
     SELECTION_TIE,
     benchmark_table,
+    candidates_table,
     run_candidates,
 )
 
@@ -97,20 +98,7 @@ def markdown(result: dict[str, Any]) -> str:
              "Validation figures only (inner folds of each rotation's training side; the "
              "test sides were seen by earlier protocol runs and are not read here). Scores = "
              "the largest rotation loss (see the script's docstring).", "",
-             "| candidate | score_A | score (loss_B) | worst-rotation coverage | "
-             "max labels | min worst class | max wrong non-empty | max unknown accepted | "
-             "chosen |", "|" + "---|" * 9]  # fmt: skip
-    part = result["selection"]
-    for row in part["candidates"]:
-        v = row["validation"]
-        cells = [row["name"], f"{row['score_A']:.4f}", f"{row['score_B']:.4f}",
-                 f"{min(x['coverage'] for x in v):.3f}",
-                 f"{max(x['mean_labels'] for x in v):.3f}",
-                 f"{min(x['worst_class'][1] for x in v):.2f}",
-                 f"{max(x['known_wrong'] for x in v):.3f}",
-                 f"{max(row['accepted']):.3f}",
-                 "**yes**" if row["name"] == part["chosen"] else ""]  # fmt: skip
-        lines.append("| " + " | ".join(cells) + " |")
+             *candidates_table(result["selection"])]  # fmt: skip
     lines += ["", f"Chosen preset: `{json.dumps(result['preset'])}`", ""]
     return "\n".join(lines)
 

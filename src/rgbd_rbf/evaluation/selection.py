@@ -30,6 +30,7 @@ __all__ = [
     "SELECTION_TARGETS",
     "SELECTION_TIE",
     "benchmark_table",
+    "candidates_table",
     "choose_baseline_transforms",
     "earliest_best",
     "report_figures",
@@ -210,6 +211,36 @@ def run_candidates(
         log(f"{name}: {rows[-1]['score_B']:.4f} ({time.perf_counter() - start:.0f} s)")
     chosen = rows[earliest_best([r["score_B"] for r in rows])]
     return {"candidates": rows, "chosen": chosen["name"], "chosen_params": chosen["params"]}
+
+
+def candidates_table(selection: dict[str, Any]) -> list[str]:
+    """Return :func:`run_candidates`'s result as the lines of a Markdown table.
+
+    Per candidate: ``score_A``, ``score_B``, and over the rotations the worst coverage, the
+    most labels per object, the worst class's coverage, the most wrong non-empty sets, the
+    most unknown objects accepted; the chosen one marked.
+
+    Examples
+    --------
+    >>> val = {"coverage": 0.9, "mean_labels": 1.0, "worst_class": ["a", 0.8], "known_wrong": 0.0}
+    >>> row = {"name": "c", "score_A": 0.1, "score_B": 0.2, "validation": [val], "accepted": [0.3]}
+    >>> candidates_table({"candidates": [row], "chosen": "c"})[-1]
+    '| c | 0.1000 | 0.2000 | 0.900 | 1.000 | 0.80 | 0.000 | 0.300 | **yes** |'
+    """
+    lines = ["| candidate | score_A | score (loss_B) | worst-rotation coverage | "
+             "max labels | min worst class | max wrong non-empty | max unknown accepted | "
+             "chosen |", "|" + "---|" * 9]  # fmt: skip
+    for row in selection["candidates"]:
+        v = row["validation"]
+        cells = [row["name"], f"{row['score_A']:.4f}", f"{row['score_B']:.4f}",
+                 f"{min(x['coverage'] for x in v):.3f}",
+                 f"{max(x['mean_labels'] for x in v):.3f}",
+                 f"{min(x['worst_class'][1] for x in v):.2f}",
+                 f"{max(x['known_wrong'] for x in v):.3f}",
+                 f"{max(row['accepted']):.3f}",
+                 "**yes**" if row["name"] == selection["chosen"] else ""]  # fmt: skip
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
 
 
 def choose_baseline_transforms(
