@@ -29,6 +29,7 @@ __all__ = [
     "BASELINE_KINDS",
     "SELECTION_TARGETS",
     "SELECTION_TIE",
+    "baseline_top1",
     "benchmark_table",
     "candidates_table",
     "choose_baseline_transforms",
@@ -243,6 +244,32 @@ def candidates_table(selection: dict[str, Any]) -> list[str]:
     return lines
 
 
+def baseline_top1(table: LabelledTable, rotation: Rotation, kind: str, transform: str) -> float:
+    """Return a baseline's top-1 on a rotation's inner folds, pooled (known classes only).
+
+    Each inner fold fits `transformed_baseline` ``(kind, transform)`` on its fit rows and
+    predicts its validation rows whose class the fit rows hold.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from rgbd_rbf.datasets.rotations import Fold, Rotation
+    >>> table = SimpleNamespace(X=np.array([[0.0], [0.1], [0.2], [9.0], [9.1], [9.2]]),
+    ...                         labels=np.array(["a"] * 3 + ["b"] * 3))
+    >>> fold = Fold("fold0", np.array([0, 1, 3, 4]), np.array([2, 5]))
+    >>> rotation = Rotation("r", np.arange(6), np.array([], np.int64), (fold,), None, 0, "")
+    >>> baseline_top1(table, rotation, "1-nn", "none")
+    1.0
+    """
+    y = np.asarray(table.labels).astype(str)
+    hits = []
+    for fold in rotation.inner:
+        model = transformed_baseline(kind, transform).fit(table.X[fold.fit], y[fold.fit])
+        val = fold.validation[np.isin(y[fold.validation], model.classes_)]
+        hits.append(np.asarray(model.predict(table.X[val])).astype(str) == y[val])
+    return float(np.concatenate(hits).mean())
+
+
 def choose_baseline_transforms(
     table: LabelledTable, rotations: list[Rotation], tie: float = SELECTION_TIE
 ) -> dict[str, Any]:
@@ -272,22 +299,11 @@ def choose_baseline_transforms(
     >>> chosen["1-NN"]["transform"], chosen["1-NN"]["worst_rotation_top1"]["none"]
     ('none', 1.0)
     """
-    y = table.labels.astype(str)
     out: dict[str, Any] = {}
     for label, kind in BASELINE_KINDS.items():
         worst = []
         for transform in BASELINE_TRANSFORMS:
-            tops = []
-            for r in rotations:
-                hits = []
-                for fold in r.inner:
-                    model = transformed_baseline(kind, transform).fit(
-                        table.X[fold.fit], y[fold.fit]
-                    )
-                    val = fold.validation[np.isin(y[fold.validation], model.classes_)]
-                    hits.append(np.asarray(model.predict(table.X[val])).astype(str) == y[val])
-                tops.append(float(np.concatenate(hits).mean()))
-            worst.append(min(tops))
+            worst.append(min(baseline_top1(table, r, kind, transform) for r in rotations))
         best = max(worst)
         index = next(i for i, w in enumerate(worst) if w >= best - tie)
         out[label] = {"worst_rotation_top1": dict(zip(BASELINE_TRANSFORMS, worst, strict=True)),

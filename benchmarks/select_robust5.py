@@ -1,0 +1,161 @@
+"""Choose the robust preset's novelty bound with the baselines in the loss (nested validation).
+
+Written and committed **before** it was run: the commit that adds this file precedes every
+figure it produces. It reads only the inner folds of each rotation's training side, with the
+folds, fits and figures of ``benchmarks/select_robust3.py`` (`rgbd_rbf.evaluation.selection`).
+
+Run (from the repository root; signatures cached)::
+
+    nice .venv/bin/python benchmarks/select_robust5.py [--data ../shared/data]
+        [--out benchmarks/select_robust5]
+
+writes ``<out>.json`` (every candidate's validation figures, the baselines' inner-fold top-1,
+the choice) and ``<out>.md``.
+
+Why
+---
+The issue's targets include "never below the best baseline in the same table, minus 0.01":
+the RBF set's coverage at its mean label count against the 1-NN, k-NN and SVM top-1 on the
+same features. The loss of the earlier rules (``select_robust2.py``'s stage B, reused by
+``select_robust3.py`` and ``select_robust4.py``) measures the other targets and the unknown
+objects accepted, but not this one. **With the test side in view**: the term is added after
+the protocol's test sides, once the desk boxes were mended and the third rule's rerun had set
+``novelty_accept=0.25``, showed the robust sets 1.1–1.35 points of coverage below 1-NN's
+top-1 on three of the six rotations (they were within 0.75 points before). The rule below
+reads the inner folds only.
+
+Data and folds
+--------------
+As ``select_robust3.py``: every labelled object of ``../shared/data``, the 6 rotations of
+:func:`rgbd_rbf.datasets.shift_rotations`, 2 inner folds per rotation, every fit
+:func:`rgbd_rbf.evaluation.fit_like_train`, a rotation's figures
+:func:`rgbd_rbf.evaluation.validation_figures`.
+
+The fixed part
+--------------
+Today's ``PRESETS["robust"]`` (``shape_transform="log-var"``, 64 exemplars, membership and
+novelty by the nearest exemplar, global threshold at 99 %, novelty at 99 %, no cascade, no
+form cues), except ``novelty_accept``.
+
+Candidates (6, in this order)
+-----------------------------
+``novelty_accept`` in (0.25, None, 0.5, 0.15, 0.10, 0.05): today's preset first, then the
+other bounds ``select_robust3.py`` weighed with the same test, loosest to tightest.
+
+The rule
+--------
+Per rotation ``loss_C(r) = loss_B(r) + max(0, top1(r) - 0.01 - coverage(r))``:
+``loss_B(r)`` is ``select_robust3.py``'s (the summed shortfalls from the coverage, worst
+class, labels and wrong-set targets, plus the unknown objects accepted beyond 0.15,
+leave-one-class-out on the rotation's first inner fold); ``coverage(r)`` is the candidate's
+pooled inner-fold coverage; ``top1(r)`` the largest pooled inner-fold top-1 of the three
+baselines (1-NN, k-NN, SVM; :func:`rgbd_rbf.evaluation.baseline_top1`), each on the
+transform the protocol gives it (``benchmarks/shift_protocol.json``'s
+``baseline_transforms``: ``log-var`` for all three), fitted on the same fit rows. Score =
+the largest ``loss_C`` over the 6 rotations. The smallest wins; a candidate within 0.005 of
+it listed earlier wins the tie. The winner becomes ``PRESETS["robust"]`` if it differs from
+today's; the protocol's test sides are then looked at once more, to report.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from rgbd_rbf.classify import PRESETS
+from rgbd_rbf.datasets import shift_rotations
+from rgbd_rbf.evaluation import (
+    BASELINE_KINDS,
+    SELECTION_TIE,
+    baseline_top1,
+    benchmark_table,
+    candidates_table,
+    earliest_best,
+    score_candidate,
+)
+
+BOUNDS = (0.25, None, 0.5, 0.15, 0.10, 0.05)
+BASELINE_TRANSFORM = "log-var"
+MARGIN = 0.01
+
+
+def candidates() -> list[tuple[str, dict[str, Any]]]:
+    """The 6 candidates, in the order of the rule."""
+    return [(f"accept {bound}", {**PRESETS["robust"], "novelty_accept": bound}) for bound in BOUNDS]
+
+
+def with_baselines(row: dict[str, Any], top1: list[float]) -> dict[str, Any]:
+    """A candidate's row with ``loss_C`` per rotation and its ``score_C``."""
+    coverage = [v["coverage"] for v in row["validation"]]
+    beaten = [max(0.0, t - MARGIN - c) for t, c in zip(top1, coverage, strict=True)]
+    loss_c = [b + x for b, x in zip(row["loss_B"], beaten, strict=True)]
+    return {**row, "below_baseline": beaten, "loss_C": loss_c, "score_C": max(loss_c)}
+
+
+def markdown(result: dict[str, Any]) -> str:
+    """The selection as Markdown (validation figures only: no test side was read)."""
+    part = result["selection"]
+    lines = ["# Robust preset: the novelty bound with the baselines in the loss "
+             "(benchmarks/select_robust5.py)", "",
+             "Validation figures only (inner folds of each rotation's training side). "
+             "score_C = the largest rotation loss with the baseline term (see the script's "
+             "docstring); the table's score columns are the earlier rules'.", "",
+             *candidates_table(part), "",
+             "| candidate | score_C | rotations below the best baseline − 0.01 |",
+             "|---|---|---|"]  # fmt: skip
+    for row in part["candidates"]:
+        below = sum(b > 0 for b in row["below_baseline"])
+        lines.append(f"| {row['name']} | {row['score_C']:.4f} | {below} of 6 |")
+    top = ", ".join(f"{r}: {t:.3f}" for r, t in result["baseline_top1"].items())
+    lines += ["", f"Best baseline top-1 per rotation (inner folds): {top}", "",
+              f"Chosen preset: `{json.dumps(result['preset'])}`", ""]  # fmt: skip
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", type=Path, default=Path("../shared/data"))
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/select_robust5"))
+    args = parser.parse_args()
+
+    def log(text: str) -> None:
+        print(text, file=sys.stderr, flush=True)
+
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        table = benchmark_table(args.data, tmp)
+    rotations = shift_rotations(table)
+    top1 = [
+        max(baseline_top1(table, r, kind, BASELINE_TRANSFORM) for kind in BASELINE_KINDS.values())
+        for r in rotations
+    ]
+    rows = []
+    for name, params in candidates():
+        begin = time.perf_counter()
+        rows.append(with_baselines(score_candidate(name, params, table, rotations), top1))
+        log(f"{name}: {rows[-1]['score_C']:.4f} ({time.perf_counter() - begin:.0f} s)")
+    chosen = rows[earliest_best([r["score_C"] for r in rows])]
+    result: dict[str, Any] = {
+        "command": " ".join(["benchmarks/select_robust5.py", *sys.argv[1:]]),
+        "tie": SELECTION_TIE,
+        "baseline_top1": {r.name: t for r, t in zip(rotations, top1, strict=True)},
+        "selection": {
+            "candidates": rows,
+            "chosen": chosen["name"],
+            "chosen_params": chosen["params"],
+        },
+    }
+    result["preset"] = chosen["params"]
+    result["seconds"] = time.perf_counter() - start
+    Path(f"{args.out}.json").write_text(json.dumps(result, indent=1, default=str) + "\n")
+    Path(f"{args.out}.md").write_text(markdown(result))
+    print(markdown(result))
+
+
+if __name__ == "__main__":
+    main()
