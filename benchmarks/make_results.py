@@ -520,6 +520,35 @@ def render_select_robust4(data: Node) -> str:
     )
 
 
+def render_select_robust5(data: Node) -> str:
+    part = data["selection"]
+    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    tops = ", ".join(f"{key} {pct(value)}" for key, value in data["baseline_top1"].items())
+    scored = table_of(
+        rows,
+        [
+            ("candidate", lambda c: text(c["name"])),
+            ("score with the baseline term (worst rotation loss)", lambda c: fig(c["score_C"], 4)),
+            ("score without it", lambda c: fig(c["score_B"], 4)),
+            ("worst rotation coverage",
+             lambda c: pct(derived("min", _each(c["validation"], "coverage")))),
+            ("largest shortfall below the best baseline − 1 point",
+             lambda c: pct(derived("max", list(c["below_baseline"])))),
+        ],
+    )  # fmt: skip
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side); the rule is the third rule's loss plus the coverage "
+        "shortfall below the best baseline's inner-fold top-1 (1-NN, k-NN, SVM on `log-var`) "
+        "minus one point, over the third rule's bounds; docstring of "
+        "`benchmarks/select_robust5.py`, committed before the run (the term was added after "
+        "the protocol's test sides showed the sets below 1-NN on three rotations). "
+        f"Chosen: {code(part['chosen'])} (the preset unchanged). Best baseline top-1 on the "
+        f"inner folds: {tops}.",
+        scored,
+    )
+
+
 def render_study_novelty(data: Node) -> str:
     rotations = data["rotations"]
     names = [key for key, _ in next(iter(rotations)).items()]
@@ -1580,6 +1609,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the robust preset's novelty bound was checked against the baselines",
+        ("select_robust5.json",),
+        "nice .venv/bin/python benchmarks/select_robust5.py --data ../shared/data",
+        render_select_robust5,
     ),
     Section(
         "How the robust preset's exemplars and novelty bound were checked again",
