@@ -523,7 +523,7 @@ def render_select_robust4(data: Node) -> str:
 def render_select_robust5(data: Node) -> str:
     part = data["selection"]
     rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
-    tops = ", ".join(f"{key} {pct(value)}" for key, value in data["baseline_top1"].items())
+    tops = ", ".join(f"{text(key)} {pct(value)}" for key, value in data["baseline_top1"].items())
     scored = table_of(
         rows,
         [
@@ -532,7 +532,7 @@ def render_select_robust5(data: Node) -> str:
             ("score without it", lambda c: fig(c["score_B"], 4)),
             ("worst rotation coverage",
              lambda c: pct(derived("min", _each(c["validation"], "coverage")))),
-            ("largest shortfall below the best baseline − 1 point",
+            ("largest shortfall below the best baseline less a point",
              lambda c: pct(derived("max", list(c["below_baseline"])))),
         ],
     )  # fmt: skip
