@@ -72,11 +72,12 @@ from rgbd_rbf.datasets import shift_rotations
 from rgbd_rbf.evaluation import (
     BASELINE_KINDS,
     SELECTION_TIE,
+    baseline_selection_markdown,
     baseline_top1,
     benchmark_table,
-    candidates_table,
     earliest_best,
     score_candidate,
+    with_baseline_term,
 )
 
 BOUNDS = (0.25, None, 0.5, 0.15, 0.10, 0.05)
@@ -89,32 +90,10 @@ def candidates() -> list[tuple[str, dict[str, Any]]]:
     return [(f"accept {bound}", {**PRESETS["robust"], "novelty_accept": bound}) for bound in BOUNDS]
 
 
-def with_baselines(row: dict[str, Any], top1: list[float]) -> dict[str, Any]:
-    """A candidate's row with ``loss_C`` per rotation and its ``score_C``."""
-    coverage = [v["coverage"] for v in row["validation"]]
-    beaten = [max(0.0, t - MARGIN - c) for t, c in zip(top1, coverage, strict=True)]
-    loss_c = [b + x for b, x in zip(row["loss_B"], beaten, strict=True)]
-    return {**row, "below_baseline": beaten, "loss_C": loss_c, "score_C": max(loss_c)}
-
-
-def markdown(result: dict[str, Any]) -> str:
-    """The selection as Markdown (validation figures only: no test side was read)."""
-    part = result["selection"]
-    lines = ["# Robust preset: the novelty bound with the baselines in the loss "
-             "(benchmarks/select_robust5.py)", "",
-             "Validation figures only (inner folds of each rotation's training side). "
-             "score_C = the largest rotation loss with the baseline term (see the script's "
-             "docstring); the table's score columns are the earlier rules'.", "",
-             *candidates_table(part), "",
-             "| candidate | score_C | rotations below the best baseline − 0.01 |",
-             "|---|---|---|"]  # fmt: skip
-    for row in part["candidates"]:
-        below = sum(b > 0 for b in row["below_baseline"])
-        lines.append(f"| {row['name']} | {row['score_C']:.4f} | {below} of 6 |")
-    top = ", ".join(f"{r}: {t:.3f}" for r, t in result["baseline_top1"].items())
-    lines += ["", f"Best baseline top-1 per rotation (inner folds): {top}", "",
-              f"Chosen preset: `{json.dumps(result['preset'])}`", ""]  # fmt: skip
-    return "\n".join(lines)
+TITLE = (
+    "# Robust preset: the novelty bound with the baselines in the loss "
+    "(benchmarks/select_robust5.py)"
+)
 
 
 def main() -> None:
@@ -137,7 +116,8 @@ def main() -> None:
     rows = []
     for name, params in candidates():
         begin = time.perf_counter()
-        rows.append(with_baselines(score_candidate(name, params, table, rotations), top1))
+        row = score_candidate(name, params, table, rotations)
+        rows.append(with_baseline_term(row, top1, MARGIN))
         log(f"{name}: {rows[-1]['score_C']:.4f} ({time.perf_counter() - begin:.0f} s)")
     chosen = rows[earliest_best([r["score_C"] for r in rows])]
     result: dict[str, Any] = {
@@ -153,8 +133,8 @@ def main() -> None:
     result["preset"] = chosen["params"]
     result["seconds"] = time.perf_counter() - start
     Path(f"{args.out}.json").write_text(json.dumps(result, indent=1, default=str) + "\n")
-    Path(f"{args.out}.md").write_text(markdown(result))
-    print(markdown(result))
+    Path(f"{args.out}.md").write_text(baseline_selection_markdown(TITLE, result))
+    print(baseline_selection_markdown(TITLE, result))
 
 
 if __name__ == "__main__":

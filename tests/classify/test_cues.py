@@ -118,7 +118,7 @@ def test_new_options_round_trip_through_the_model_file(tmp_path, params) -> None
     path = save_model(clf, tmp_path / "m.npz")
     with np.load(path) as npz:
         header = json.loads(npz["header"].tobytes())
-    assert header["n_features_in"] == 12 and header["format_version"] == 7
+    assert header["n_features_in"] == 12 and header["format_version"] == 8
     again, predictor = load_model(path), load_predictor(path)
     np.testing.assert_array_equal(again.decision_function(X), clf.decision_function(X))
     np.testing.assert_array_equal(predictor.decision_function(X), clf.decision_function(X))

@@ -13,6 +13,7 @@ from rgbd_rbf.evaluation import (
     report_figures,
     selection_loss,
     unknown_accepted,
+    with_baseline_term,
 )
 
 
@@ -55,3 +56,11 @@ def test_a_hidden_class_near_a_known_one_is_accepted():
     rotation = Rotation("r", np.arange(9), np.array([], np.int64), (fold,), None, 0, "")
     rate = unknown_accepted({}, table, rotation)
     assert 0.0 < rate <= 1.0
+
+
+def test_the_baseline_term_adds_only_the_shortfall_below_the_best_baseline():
+    row = {"loss_B": [0.0, 0.3, 0.1], "validation": [{"coverage": c} for c in (0.95, 0.99, 0.5)]}
+    out = with_baseline_term(row, [0.98, 0.98, 0.40], margin=0.01)
+    np.testing.assert_allclose(out["below_baseline"], [0.02, 0.0, 0.0])
+    np.testing.assert_allclose(out["loss_C"], [0.02, 0.3, 0.1])
+    assert out["score_C"] == 0.3 and out["loss_B"] == row["loss_B"]

@@ -262,6 +262,7 @@ def test_bad_metadata_is_refused(tmp_path, model_and_data):
         ("robust", "v4"),
         ("robust", "v5"),
         ("robust", "v6"),
+        ("robust", "v7"),
     ],
 )
 def test_files_of_older_formats_load_and_answer_identically(test_data, name, tag):

@@ -169,7 +169,8 @@ def novelty(
     """Novelty score ``(n,)`` of raw rows X: summed distance to any class's nearest node.
 
     With ``novelty="nearest-exemplar"``: the distance to the nearest exemplar of any class
-    (``near``: the rows' `exemplar_distances`, when already computed).
+    (``near``: the rows' `exemplar_distances`, when already computed); with
+    ``novelty_scale="class"`` each class's distance divided by its ``calibration_scale``.
 
     Examples
     --------
@@ -181,6 +182,8 @@ def novelty(
     if options.novelty == "nearest-exemplar":
         if near is None:
             near = state.exemplar_distances(state.model_space(X))
+        if options.novelty_scale == "class":  # each class's distance in its own spread
+            near = near / state.stacked("calibration_scale")
         out: np.ndarray = near.min(axis=1) if near.shape[1] else np.full(len(X), np.inf)
         return out
     return novelty_scores(state.model_space(X), state.models, state.groups)

@@ -153,6 +153,15 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         those novelties (each class weighing the same), so that about this fraction of a
         class never trained on keeps a label. ``None``: the conformal threshold alone.
         Without ``novelty`` it has no effect (as ``novelty_coverage``).
+    novelty_scale : None or "class", default None
+        With ``novelty="nearest-exemplar"``: ``"class"`` divides each class's
+        nearest-exemplar distance by its calibration scale (``calibration_scale_``, the 90th
+        percentile of the class's own cross-fitted distances) before the novelty takes the
+        smallest over the classes, and its threshold (conformal and ``novelty_accept``
+        bound) is taken on these scaled distances. "Far from every class" is then measured
+        in each class's own spread: a class whose training views vary much (several
+        physical boxes, several elevations) reaches further than a compact one. ``None``:
+        one distance for every class.
     exemplars : None, int ≥ 1 or "all", default None
         Keep at most this many training samples of each class beside its nodes (chosen by
         farthest-point sampling in model space, `rgbd_rbf.rbf.exemplars`): memory at most
@@ -280,6 +289,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         novelty: str | None = None,
         novelty_coverage: float = 0.95,
         novelty_accept: float | None = None,
+        novelty_scale: str | None = None,
         exemplars: int | None = None,
         membership: str = "nodes",
         cascade: bool = False,
@@ -309,6 +319,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         self.novelty = novelty
         self.novelty_coverage = novelty_coverage
         self.novelty_accept = novelty_accept
+        self.novelty_scale = novelty_scale
         self.exemplars = exemplars
         self.membership = membership
         self.cascade = cascade

@@ -283,6 +283,11 @@ def read_state_arrays(
             f"novelty_accept={options.novelty_accept!r} in a format-{version} file (the "
             "novelty bound came with format 7)"
         )
+    if version < 8 and options.novelty_scale is not None:
+        raise StateError(
+            f"novelty_scale={options.novelty_scale!r} in a format-{version} file (the "
+            "class-scaled novelty came with format 8)"
+        )
 
 
 def _read_learned(

@@ -112,6 +112,7 @@ PARAMETER_RULES: dict[str, list[Any]] = {
     "novelty": [None, frozenset(NOVELTIES)],
     "novelty_coverage": [Range(Real, 0, 1, "neither")],
     "novelty_accept": [None, Range(Real, 0, 1, "neither")],
+    "novelty_scale": [None, frozenset({"class"})],
     "exemplars": [None, Range(Integral, 1, None, "left"), frozenset({"all"})],
     "membership": [frozenset(MEMBERSHIPS)],
     "cascade": ["boolean"],
@@ -235,6 +236,7 @@ class Options:
     novelty: str | None = None
     novelty_coverage: float = 0.95
     novelty_accept: float | None = None
+    novelty_scale: str | None = None
     exemplars: int | str | None = None
     membership: str = "nodes"
     cascade: bool = False
@@ -308,6 +310,12 @@ class Options:
             raise InputError(
                 f"novelty={self.novelty!r} calibrates its threshold on the cross-fitted "
                 "calibration objects: it needs coverage=<float>; got coverage=None"
+            )
+        if self.novelty_scale is not None and self.novelty != "nearest-exemplar":
+            raise InputError(
+                f"novelty_scale={self.novelty_scale!r} divides each class's nearest-exemplar "
+                "distance by its calibration scale: it needs novelty='nearest-exemplar'; got "
+                f"novelty={self.novelty!r}"
             )
         self._check_exemplar_options()
 

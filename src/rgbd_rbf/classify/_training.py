@@ -127,7 +127,9 @@ class Trainer:
 
         The split-conformal quantile of the calibration objects' novelty; with
         ``novelty_accept``, no larger than the quantile of each class's novelty against the
-        other classes alone (each class playing the unknown in turn).
+        other classes alone (each class playing the unknown in turn). With
+        ``novelty_scale="class"`` both are taken on the scaled distances (each class's
+        divided by its ``calibration_scale``, set just before).
         """
         if self.options.novelty is None:
             return math.nan
@@ -150,7 +152,9 @@ class Trainer:
         """Cross-fitted novelty of the calibration objects, pooled (the test's own kind)."""
         if self.options.novelty == "nearest-exemplar":
             own = [f.near_exemplar for f in fitted if f.near_exemplar is not None]
-            return exemplar_calibration_scores(Xm, own, index, models, self.state.column_groups)
+            return exemplar_calibration_scores(
+                Xm, own, index, models, self.state.column_groups, self._novelty_scales(models)
+            )
         near = [f.near for f in fitted if f.near is not None]
         return calibration_scores(Xm, near, index, models, self.state.groups)
 
@@ -159,9 +163,16 @@ class Trainer:
     ) -> list[np.ndarray]:
         """Per class, its rows' novelty against the other classes alone."""
         if self.options.novelty == "nearest-exemplar":
-            return other_class_distances(Xm, index, models, self.state.column_groups)
+            scales = self._novelty_scales(models)
+            return other_class_distances(Xm, index, models, self.state.column_groups, scales)
         parts = other_class_node_distances(Xm, index, models, self.state.groups)
         return [d.sum(axis=1) for d in parts]
+
+    def _novelty_scales(self, models: list[ClassModel]) -> np.ndarray | None:
+        """Each class's novelty scale ``(K,)`` (``novelty_scale="class"``), else None."""
+        if self.options.novelty_scale != "class":
+            return None
+        return np.array([m.calibration_scale for m in models], dtype=np.float64)
 
     def _train_further(self, model: ClassModel, points: np.ndarray) -> None:
         """Bugmann's algorithm continued on more samples of a known class, sigma kept."""

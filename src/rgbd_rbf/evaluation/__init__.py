@@ -82,8 +82,10 @@ from rgbd_rbf.evaluation.segmentation import (
 from rgbd_rbf.evaluation.selection import (
     ACCEPT_TARGET,
     BASELINE_KINDS,
+    BASELINE_MARGIN,
     SELECTION_TARGETS,
     SELECTION_TIE,
+    baseline_selection_markdown,
     baseline_top1,
     benchmark_table,
     candidates_table,
@@ -94,6 +96,7 @@ from rgbd_rbf.evaluation.selection import (
     score_candidate,
     selection_loss,
     unknown_accepted,
+    with_baseline_term,
 )
 from rgbd_rbf.evaluation.sweep import SWEEP_COLUMNS, SweepResult, default_coefficients, sigma_sweep
 from rgbd_rbf.evaluation.tables import PAPER_TABLE_IV, TableIV, table_iv
@@ -101,6 +104,7 @@ from rgbd_rbf.evaluation.tables import PAPER_TABLE_IV, TableIV, table_iv
 __all__ = [
     "ACCEPT_TARGET",
     "BASELINE_KINDS",
+    "BASELINE_MARGIN",
     "BASELINE_TRANSFORMS",
     "FUSION_COLUMNS",
     "KNOWN_FLOOR",
@@ -126,6 +130,7 @@ __all__ = [
     "UnknownMetrics",
     "add_class_check",
     "association_report",
+    "baseline_selection_markdown",
     "baseline_top1",
     "benchmark_table",
     "calibration_split",
@@ -176,4 +181,5 @@ __all__ = [
     "transformed_baseline",
     "unknown_accepted",
     "validation_figures",
+    "with_baseline_term",
 ]

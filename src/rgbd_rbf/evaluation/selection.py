@@ -11,6 +11,7 @@ Validation figures are those of :func:`rgbd_rbf.evaluation.validation_figures`.
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -27,8 +28,10 @@ if TYPE_CHECKING:
 __all__ = [
     "ACCEPT_TARGET",
     "BASELINE_KINDS",
+    "BASELINE_MARGIN",
     "SELECTION_TARGETS",
     "SELECTION_TIE",
+    "baseline_selection_markdown",
     "baseline_top1",
     "benchmark_table",
     "candidates_table",
@@ -39,6 +42,7 @@ __all__ = [
     "score_candidate",
     "selection_loss",
     "unknown_accepted",
+    "with_baseline_term",
 ]
 
 SELECTION_TARGETS = {
@@ -54,6 +58,9 @@ ACCEPT_TARGET = 0.15
 
 SELECTION_TIE = 0.005
 """Scores within this of the best are a tie, won by the candidate listed first."""
+
+BASELINE_MARGIN = 0.01
+"""The issue's "never below the best baseline, minus 0.01" (a fraction of coverage)."""
 
 BASELINE_KINDS = {"1-NN": "1-nn", "k-NN": "k-nn", "SVM": "svm"}
 """Baseline label → its kind in :func:`rgbd_rbf.evaluation.transformed_baseline`."""
@@ -268,6 +275,63 @@ def baseline_top1(table: LabelledTable, rotation: Rotation, kind: str, transform
         val = fold.validation[np.isin(y[fold.validation], model.classes_)]
         hits.append(np.asarray(model.predict(table.X[val])).astype(str) == y[val])
     return float(np.concatenate(hits).mean())
+
+
+def with_baseline_term(
+    row: dict[str, Any], top1: Sequence[float], margin: float = BASELINE_MARGIN
+) -> dict[str, Any]:
+    """Return a :func:`score_candidate` row with the baseline term: ``loss_C``, ``score_C``.
+
+    Per rotation ``loss_C = loss_B + max(0, top1 - margin - coverage)``: how far the
+    candidate's pooled inner-fold coverage falls below the best baseline's inner-fold top-1
+    (``top1``, one per rotation, :func:`baseline_top1`) minus ``margin``;
+    ``below_baseline`` keeps that shortfall, ``score_C`` is the largest ``loss_C``.
+
+    Examples
+    --------
+    >>> row = {"loss_B": [0.1, 0.2], "validation": [{"coverage": 0.90}, {"coverage": 0.99}]}
+    >>> out = with_baseline_term(row, [0.96, 0.97])
+    >>> [round(v, 3) for v in out["loss_C"]], round(out["score_C"], 3)
+    ([0.15, 0.2], 0.2)
+    """
+    coverage = [v["coverage"] for v in row["validation"]]
+    beaten = [max(0.0, t - margin - c) for t, c in zip(top1, coverage, strict=True)]
+    loss_c = [b + x for b, x in zip(row["loss_B"], beaten, strict=True)]
+    return {**row, "below_baseline": beaten, "loss_C": loss_c, "score_C": max(loss_c)}
+
+
+def baseline_selection_markdown(title: str, result: dict[str, Any]) -> str:
+    """Return a selection with the baseline term as Markdown (validation figures only).
+
+    ``result`` holds ``selection`` (:func:`run_candidates`'s shape, each row through
+    :func:`with_baseline_term`), ``baseline_top1`` (rotation name → top-1) and ``preset``.
+
+    Examples
+    --------
+    >>> val = {"coverage": 0.9, "mean_labels": 1.0, "worst_class": ["a", 0.8], "known_wrong": 0.0}
+    >>> row = {"name": "c", "score_A": 0.1, "score_B": 0.2, "validation": [val],
+    ...        "accepted": [0.3], "below_baseline": [0.05], "score_C": 0.25}
+    >>> text = baseline_selection_markdown("# T", {"selection": {"candidates": [row],
+    ...     "chosen": "c"}, "baseline_top1": {"r": 0.96}, "preset": {}})
+    >>> "| c | 0.2500 | 1 of 1 |" in text
+    True
+    """
+    part = result["selection"]
+    lines = [title, "",
+             "Validation figures only (inner folds of each rotation's training side). "
+             "score_C = the largest rotation loss with the baseline term (see the script's "
+             "docstring); the table's score columns are the earlier rules'.", "",
+             *candidates_table(part), "",
+             "| candidate | score_C | rotations below the best baseline − 0.01 |",
+             "|---|---|---|"]  # fmt: skip
+    for row in part["candidates"]:
+        below = sum(b > 0 for b in row["below_baseline"])
+        lines.append(f"| {row['name']} | {row['score_C']:.4f} | {below} of "
+                     f"{len(row['below_baseline'])} |")  # fmt: skip
+    top = ", ".join(f"{r}: {t:.3f}" for r, t in result["baseline_top1"].items())
+    lines += ["", f"Best baseline top-1 per rotation (inner folds): {top}", "",
+              f"Chosen preset: `{json.dumps(result['preset'])}`", ""]  # fmt: skip
+    return "\n".join(lines)
 
 
 def choose_baseline_transforms(

@@ -32,6 +32,9 @@ The file is a plain numpy ``.npz`` (a zip of ``.npy`` arrays, each with a CRC-32
 * since format version 7 (same entries): the parameter ``novelty_accept`` (the novelty
   threshold ``learned_novelty`` is then bounded by the unknown objects it accepts; the
   file stores the bounded threshold). Older files have none, and answer as they did.
+* since format version 8 (same entries): the parameter ``novelty_scale`` (the novelty then
+  divides each class's distance by its stored ``calibration_scale``; ``learned_novelty``
+  is on that scale). Older files have none, and answer as they did.
 
 The arrays are those of `rgbd_rbf.classify.ClassifierState.to_arrays`, and loading rebuilds
 the state with `~rgbd_rbf.classify.ClassifierState.from_arrays`: this module knows the file,
@@ -79,7 +82,7 @@ __all__ = [
 ]
 
 FORMAT_NAME = "rgbd-rbf-model"
-FORMAT_VERSION = 7
+FORMAT_VERSION = 8
 # What zipfile, numpy's .npy reader and json document for damaged bytes (a flipped bit can
 # land in a size, a compression-method or a flags field as well as in the data, caught by
 # CRC-32): zipfile BadZipFile, NotImplementedError (unknown compression method), RuntimeError
