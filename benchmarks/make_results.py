@@ -549,6 +549,36 @@ def render_select_robust5(data: Node) -> str:
     )
 
 
+def render_select_robust6(data: Node) -> str:
+    part = data["selection"]
+    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    scored = table_of(
+        rows,
+        [
+            ("candidate", lambda c: text(c["name"])),
+            ("score with the baseline term (worst rotation loss)", lambda c: fig(c["score_C"], 4)),
+            ("worst rotation coverage",
+             lambda c: pct(derived("min", _each(c["validation"], "coverage")))),
+            ("most unknown objects accepted", lambda c: pct(derived("max", list(c["accepted"])))),
+            ("largest shortfall below the best baseline less a point",
+             lambda c: pct(derived("max", list(c["below_baseline"])))),
+        ],
+    )  # fmt: skip
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side); the fifth rule's loss and tie, unchanged, over the "
+        "novelty test with one distance for every class (today) and in each class's own "
+        'spread (`novelty_scale="class"`, with several bounds, and with the class thresholds '
+        "in each class's units too); docstring of `benchmarks/select_robust6.py`, committed "
+        "before the run. "
+        f"Chosen: {code(part['chosen'])} (the preset unchanged). In an inner fold a turntable "
+        "object is fitted on one elevation only, its calibration groups are blocks of one "
+        "video, and its own spread comes out small: scaled by it, the new elevation's views "
+        "of those classes are emptied.",
+        scored,
+    )
+
+
 def render_study_novelty(data: Node) -> str:
     rotations = data["rotations"]
     names = [key for key, _ in next(iter(rotations)).items()]
@@ -1609,6 +1639,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the novelty test in each class's own spread was weighed",
+        ("select_robust6.json",),
+        "nice .venv/bin/python benchmarks/select_robust6.py --data ../shared/data",
+        render_select_robust6,
     ),
     Section(
         "How the robust preset's novelty bound was checked against the baselines",

@@ -92,6 +92,12 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         added later do not move the others. ``"class"``: each class's columns scaled by that
         class's own mean and spread, i.e. per-axis (diagonal) widths of its Gaussians, the
         anisotropic extension the paper names as future work (§VII).
+    group_scale : None or dict of group name -> float > 0, default None
+        With ``scaling="standard"``: multiply the standardised columns of each named group
+        by its weight (e.g. ``{"colour_mean": 2.0}``), folded into the frozen scaling. Every
+        distance within the group (nodes, eq. (5)'s width, exemplars, novelty) grows by the
+        weight, so the group counts that much more in the summed group distances of the
+        distance combines. ``None``: every group as standardised.
     sigma_rule : "max-nn" or "median-nn", default "max-nn"
         Eq. (5)'s largest nearest-neighbour distance, or the median one.
     combine : {"and", "product", "mean", "sum-distance", "sum-centre-distance"}, default "and"
@@ -279,6 +285,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         outlier_label: Any = None,
         shape_transform: str | None = None,
         scaling: str | None = None,
+        group_scale: dict[str, float] | None = None,
         sigma_rule: str = "max-nn",
         combine: str = "and",
         coverage: float | None = None,
@@ -309,6 +316,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         self.outlier_label = outlier_label
         self.shape_transform = shape_transform
         self.scaling = scaling
+        self.group_scale = group_scale
         self.sigma_rule = sigma_rule
         self.combine = combine
         self.coverage = coverage

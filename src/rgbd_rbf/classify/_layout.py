@@ -283,10 +283,10 @@ def read_state_arrays(
             f"novelty_accept={options.novelty_accept!r} in a format-{version} file (the "
             "novelty bound came with format 7)"
         )
-    if version < 8 and options.novelty_scale is not None:
+    if version < 8 and (options.novelty_scale is not None or options.group_scale is not None):
         raise StateError(
-            f"novelty_scale={options.novelty_scale!r} in a format-{version} file (the "
-            "class-scaled novelty came with format 8)"
+            f"novelty_scale={options.novelty_scale!r}, group_scale={options.group_scale!r} in "
+            f"a format-{version} file (they came with format 8)"
         )
 
 

@@ -102,6 +102,7 @@ PARAMETER_RULES: dict[str, list[Any]] = {
     "outlier_label": [None, Real, str],
     "shape_transform": [None, frozenset(SHAPE_TRANSFORMS)],
     "scaling": [None, frozenset({"standard", "class"})],
+    "group_scale": [None, dict],
     "sigma_rule": [frozenset(SIGMA_RULES)],
     "combine": [frozenset(COMBINES)],
     "coverage": [None, Range(Real, 0, 1, "neither")],
@@ -226,6 +227,7 @@ class Options:
     outlier_label: Any = None
     shape_transform: str | None = None
     scaling: str | None = None
+    group_scale: dict[str, float] | None = None
     sigma_rule: str = "max-nn"
     combine: str = "and"
     coverage: float | None = None
@@ -311,6 +313,7 @@ class Options:
                 f"novelty={self.novelty!r} calibrates its threshold on the cross-fitted "
                 "calibration objects: it needs coverage=<float>; got coverage=None"
             )
+        self._check_group_scale()
         if self.novelty_scale is not None and self.novelty != "nearest-exemplar":
             raise InputError(
                 f"novelty_scale={self.novelty_scale!r} divides each class's nearest-exemplar "
@@ -318,6 +321,22 @@ class Options:
                 f"novelty={self.novelty!r}"
             )
         self._check_exemplar_options()
+
+    def _check_group_scale(self) -> None:
+        """Raise unless ``group_scale`` is None or positive weights on the global scaling."""
+        if self.group_scale is None:
+            return
+        if self.scaling != "standard":
+            raise InputError(
+                "group_scale weighs the globally standardised columns of each group: it needs "
+                f"scaling='standard'; got scaling={self.scaling!r}"
+            )
+        for name, weight in self.group_scale.items():
+            ok = isinstance(weight, Real) and not isinstance(weight, bool)
+            if not isinstance(name, str) or not ok or not 0 < float(weight) < math.inf:
+                raise InputError(
+                    f"group_scale must map group names to weights > 0; got {name!r}: {weight!r}"
+                )
 
     def _check_exemplar_options(self) -> None:
         """Raise for options that read exemplars without keeping any, or mix their units."""

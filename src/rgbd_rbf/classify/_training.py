@@ -87,6 +87,25 @@ class Trainer:
             self.state.log_columns = skew_reducing_columns(X)
         if self.options.scaling == "standard":
             self.state.input_shift, self.state.input_scale = standard_scaling(self.state.logged(X))
+        if self.options.group_scale is not None:
+            self.state.input_scale = self._weighted(self.state.input_scale)
+
+    def _weighted(self, scale: np.ndarray) -> np.ndarray:
+        """Return the global scale ``(F,)``, each weighted group's columns divided by its weight.
+
+        Folded into the frozen scaling, a weight ``w`` multiplies that group's model-space
+        columns, so every distance of the group (nodes, widths, exemplars) is ``w`` times
+        longer and counts ``w`` times more in the summed group distances.
+        """
+        weights = dict(self.options.group_scale or {})
+        names = self.state.group_names
+        unknown = sorted(set(weights) - set(names))
+        if unknown:
+            raise InputError(f"group_scale names groups {unknown} the model has not: {names}")
+        out = scale.copy()
+        for name, weight in weights.items():
+            out[self.state.groups[names.index(name)]] /= float(weight)
+        return out
 
     def add_classes(
         self, X: np.ndarray, y: np.ndarray, labels: np.ndarray, groups: np.ndarray | None

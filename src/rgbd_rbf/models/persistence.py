@@ -32,9 +32,10 @@ The file is a plain numpy ``.npz`` (a zip of ``.npy`` arrays, each with a CRC-32
 * since format version 7 (same entries): the parameter ``novelty_accept`` (the novelty
   threshold ``learned_novelty`` is then bounded by the unknown objects it accepts; the
   file stores the bounded threshold). Older files have none, and answer as they did.
-* since format version 8 (same entries): the parameter ``novelty_scale`` (the novelty then
+* since format version 8 (same entries): the parameters ``novelty_scale`` (the novelty then
   divides each class's distance by its stored ``calibration_scale``; ``learned_novelty``
-  is on that scale). Older files have none, and answer as they did.
+  is on that scale) and ``group_scale`` (its weights are folded into
+  ``learned_input_scale``). Older files have neither, and answer as they did.
 
 The arrays are those of `rgbd_rbf.classify.ClassifierState.to_arrays`, and loading rebuilds
 the state with `~rgbd_rbf.classify.ClassifierState.from_arrays`: this module knows the file,
