@@ -102,7 +102,7 @@ class Trainer:
         unknown = sorted(set(weights) - set(names))
         if unknown:
             raise InputError(f"group_scale names groups {unknown} the model has not: {names}")
-        out = scale.copy()
+        out: np.ndarray = scale.copy()
         for name, weight in weights.items():
             out[self.state.groups[names.index(name)]] /= float(weight)
         return out
