@@ -26,10 +26,16 @@ PRESETS: dict[str, dict[str, Any]] = {
     # turn: novelty_accept 0.5 among None, 0.5, 0.25, 0.15, 0.10, 0.05, with the exemplar
     # test (the node test scored worse at every bound). Rerun, unchanged, once the desk
     # boxes' training views stopped running into the desk (benchmarks/select_box_crops.py):
-    # novelty_accept 0.25.
+    # novelty_accept 0.25. Then benchmarks/select_robust7.py (commit 8631ffe, written before
+    # it was run; the same folds, the loss with the baseline term of select_robust5.py, the
+    # tie rule) weighed the feature groups over 65 weight vectors: size 0.5, variance of mass
+    # 2, mean colour 2, colour variance 1 (worst-rotation loss 0.382, today's equal weights
+    # 0.516). benchmarks/select_robust6.py (commit 78f413b) kept one novelty distance for
+    # every class (novelty_scale None).
     "robust": {
         "shape_transform": "log-var",
         "scaling": "standard",
+        "group_scale": {"size": 0.5, "mass": 2.0, "colour_mean": 2.0},
         "sigma_rule": "max-nn",
         "combine": "sum-centre-distance",
         "coverage": 0.99,
