@@ -579,6 +579,41 @@ def render_select_robust6(data: Node) -> str:
     )
 
 
+def render_select_robust7(data: Node) -> str:
+    part = data["selection"]
+    rows = sorted(
+        (part["candidates"][i] for i in range(len(part["candidates"].value))),
+        key=lambda c: float(c["score_C"].value),
+    )[:10]
+    scored = table_of(
+        rows,
+        [
+            ("weights: size / mass / mean colour / colour variance",
+             lambda c: text(c["name"])),
+            ("score with the baseline term (worst rotation loss)", lambda c: fig(c["score_C"], 4)),
+            ("worst rotation coverage",
+             lambda c: pct(derived("min", _each(c["validation"], "coverage")))),
+            ("most wrong non-empty sets",
+             lambda c: pct(derived("max", _each(c["validation"], "known_wrong")))),
+            ("most unknown objects accepted", lambda c: pct(derived("max", list(c["accepted"])))),
+        ],
+    )  # fmt: skip
+    today = next(
+        part["candidates"][i]
+        for i in range(len(part["candidates"].value))
+        if part["candidates"][i]["name"].value == "weights 1 / 1 / 1 / 1"
+    )
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side); the fifth rule's loss and tie, unchanged, over the "
+        "distinct weight vectors of the feature groups its docstring lists; docstring of "
+        "`benchmarks/select_robust7.py`, committed before the run. "
+        f"Chosen: {code(part['chosen'])}; equal weights (the preset before) scored "
+        f"{fig(today['score_C'], 4)}. The best candidates:",
+        scored,
+    )
+
+
 def render_study_novelty(data: Node) -> str:
     rotations = data["rotations"]
     names = [key for key, _ in next(iter(rotations)).items()]
@@ -1639,6 +1674,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the feature groups were weighed",
+        ("select_robust7.json",),
+        "nice .venv/bin/python benchmarks/select_robust7.py --data ../shared/data",
+        render_select_robust7,
     ),
     Section(
         "How the novelty test in each class's own spread was weighed",

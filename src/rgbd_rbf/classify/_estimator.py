@@ -36,14 +36,16 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
     elevation) use the named preset ``RBFSetClassifier.from_preset("robust")`` (see
     `rgbd_rbf.classify.PRESETS`; ``"paper"`` gives the defaults): the log of the size,
     variance-of-mass and colour-variance columns, one global standardization frozen at the
-    first fit, each class measured by the summed group distance to the nearest of 64 of its
+    first fit with the groups weighed (size 0.5, variance of mass 2, mean colour 2), each
+    class measured by the summed group distance to the nearest of 64 of its
     training samples kept beside the nodes (``membership="exemplars"``), one distance
     threshold for every class calibrated for 99 % coverage on held-out calibration groups
     (``calibration="global"``),
     the relative rule with margin 1.1 (a label 1.1 times further out than the best class's
     is dropped), and a novelty test (``novelty="nearest-exemplar"``, 99 % of held-out known
-    objects kept: an object far from every class's samples is unknown); chosen by nested
-    validation, ``benchmarks/select_robust.py`` and ``benchmarks/select_robust2.py``. The
+    objects kept, bounded by the unknown objects it accepts: an object far from every
+    class's samples is unknown); chosen by nested validation, ``benchmarks/select_robust.py``
+    to ``benchmarks/select_robust7.py``. The
     networks stay independent per class, trained on their own class only (in that preset
     they do not enter the sets).
 
