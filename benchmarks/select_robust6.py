@@ -77,14 +77,9 @@ from typing import Any
 from rgbd_rbf.classify import PRESETS
 from rgbd_rbf.datasets import shift_rotations
 from rgbd_rbf.evaluation import (
-    BASELINE_KINDS,
-    SELECTION_TIE,
     baseline_selection_markdown,
-    baseline_top1,
     benchmark_table,
-    earliest_best,
-    score_candidate,
-    with_baseline_term,
+    select_with_baselines,
 )
 
 BASELINE_TRANSFORM = "log-var"
@@ -123,28 +118,11 @@ def main() -> None:
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         table = benchmark_table(args.data, tmp)
-    rotations = shift_rotations(table)
-    top1 = [
-        max(baseline_top1(table, r, kind, BASELINE_TRANSFORM) for kind in BASELINE_KINDS.values())
-        for r in rotations
-    ]
-    rows = []
-    for name, params in candidates():
-        begin = time.perf_counter()
-        rows.append(with_baseline_term(score_candidate(name, params, table, rotations), top1))
-        log(f"{name}: {rows[-1]['score_C']:.4f} ({time.perf_counter() - begin:.0f} s)")
-    chosen = rows[earliest_best([r["score_C"] for r in rows])]
-    result: dict[str, Any] = {
-        "command": " ".join(["benchmarks/select_robust6.py", *sys.argv[1:]]),
-        "tie": SELECTION_TIE,
-        "baseline_top1": {r.name: t for r, t in zip(rotations, top1, strict=True)},
-        "selection": {
-            "candidates": rows,
-            "chosen": chosen["name"],
-            "chosen_params": chosen["params"],
-        },
-    }
-    result["preset"] = chosen["params"]
+    chosen = select_with_baselines(
+        candidates(), table, shift_rotations(table), transform=BASELINE_TRANSFORM, log=log
+    )
+    command = " ".join(["benchmarks/select_robust6.py", *sys.argv[1:]])
+    result: dict[str, Any] = {"command": command, **chosen}
     result["seconds"] = time.perf_counter() - start
     Path(f"{args.out}.json").write_text(json.dumps(result, indent=1, default=str) + "\n")
     Path(f"{args.out}.md").write_text(baseline_selection_markdown(TITLE, result))

@@ -334,6 +334,58 @@ def baseline_selection_markdown(title: str, result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def select_with_baselines(
+    candidates: Sequence[tuple[str, dict[str, Any]]],
+    table: LabelledTable,
+    rotations: Sequence[Rotation],
+    *,
+    transform: str = "log-var",
+    log: Callable[[str], None] = lambda _text: None,
+) -> dict[str, Any]:
+    """Score candidates with the baseline term and choose one (the fifth rule and its heirs).
+
+    Each candidate's row is :func:`score_candidate` through :func:`with_baseline_term`,
+    ``top1`` per rotation the largest :func:`baseline_top1` of the :data:`BASELINE_KINDS` on
+    ``transform``; the smallest ``score_C`` wins, :func:`earliest_best`'s tie. Returns
+    ``{"tie", "baseline_top1", "selection", "preset"}`` (``selection`` as
+    :func:`run_candidates`'s, ``preset`` the chosen parameters).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from rgbd_rbf.datasets.rotations import Fold, Rotation
+    >>> x = np.r_[np.arange(6) * 0.1, 9 + np.arange(6) * 0.1][:, None]
+    >>> table = SimpleNamespace(X=x, labels=np.array(["a"] * 6 + ["b"] * 6),
+    ...                         objects=np.array(["a_1"] * 6 + ["b_1"] * 6),
+    ...                         views=np.array([f"1_{i}" for i in range(6)] * 2))
+    >>> fold = Fold("fold0", np.r_[0:5, 6:11], np.array([5, 11]))
+    >>> rotation = Rotation("r", np.arange(12), np.array([], np.int64), (fold,), None, 0, "")
+    >>> out = select_with_baselines([("paper", {})], table, [rotation], transform="none")
+    >>> out["selection"]["chosen"], out["baseline_top1"]
+    ('paper', {'r': 1.0})
+    """
+    top1 = [
+        max(baseline_top1(table, r, kind, transform) for kind in BASELINE_KINDS.values())
+        for r in rotations
+    ]
+    rows = []
+    for name, params in candidates:
+        start = time.perf_counter()
+        rows.append(with_baseline_term(score_candidate(name, params, table, rotations), top1))
+        log(f"{name}: {rows[-1]['score_C']:.4f} ({time.perf_counter() - start:.0f} s)")
+    chosen = rows[earliest_best([r["score_C"] for r in rows])]
+    return {
+        "tie": SELECTION_TIE,
+        "baseline_top1": {r.name: t for r, t in zip(rotations, top1, strict=True)},
+        "selection": {
+            "candidates": rows,
+            "chosen": chosen["name"],
+            "chosen_params": chosen["params"],
+        },
+        "preset": chosen["params"],
+    }
+
+
 def choose_baseline_transforms(
     table: LabelledTable, rotations: list[Rotation], tie: float = SELECTION_TIE
 ) -> dict[str, Any]:
