@@ -520,11 +520,10 @@ def render_select_robust4(data: Node) -> str:
     )
 
 
-def render_select_robust5(data: Node) -> str:
-    part = data["selection"]
+def _baseline_rule_table(part: Node) -> str:
+    """The candidates of a rule with the baseline term: both scores, coverage, shortfall."""
     rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
-    tops = ", ".join(f"{text(key)} {pct(value)}" for key, value in data["baseline_top1"].items())
-    scored = table_of(
+    return table_of(
         rows,
         [
             ("candidate", lambda c: text(c["name"])),
@@ -536,6 +535,11 @@ def render_select_robust5(data: Node) -> str:
              lambda c: pct(derived("max", list(c["below_baseline"])))),
         ],
     )  # fmt: skip
+
+
+def render_select_robust5(data: Node) -> str:
+    part = data["selection"]
+    tops = ", ".join(f"{text(key)} {pct(value)}" for key, value in data["baseline_top1"].items())
     return paragraphs(
         f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
         "rotation's training side); the rule is the third rule's loss plus the coverage "
@@ -545,7 +549,18 @@ def render_select_robust5(data: Node) -> str:
         "the protocol's test sides showed the sets below 1-NN on three rotations). "
         f"Chosen: {code(part['chosen'])} (the preset unchanged). Best baseline top-1 on the "
         f"inner folds: {tops}.",
-        scored,
+        _baseline_rule_table(part),
+    )
+
+
+def render_select_robust8(data: Node) -> str:
+    part = data["selection"]
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side); the fifth rule's loss, tie and bounds, unchanged, once "
+        "the feature groups are weighed; docstring of `benchmarks/select_robust8.py`, "
+        f"committed before the run. Chosen: {code(part['chosen'])} (the bound unchanged).",
+        _baseline_rule_table(part),
     )
 
 
@@ -1674,6 +1689,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the novelty bound was checked again with the weighed groups",
+        ("select_robust8.json",),
+        "nice .venv/bin/python benchmarks/select_robust8.py --data ../shared/data",
+        render_select_robust8,
     ),
     Section(
         "How the feature groups were weighed",
