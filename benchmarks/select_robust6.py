@@ -67,20 +67,12 @@ the protocol's test sides are then looked at once more, to report.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-import tempfile
-import time
 from pathlib import Path
 from typing import Any
 
 from rgbd_rbf.classify import PRESETS
-from rgbd_rbf.datasets import shift_rotations
-from rgbd_rbf.evaluation import (
-    baseline_selection_markdown,
-    benchmark_table,
-    select_with_baselines,
-)
+from rgbd_rbf.evaluation import baseline_selection_markdown, write_baseline_rule
 
 BASELINE_TRANSFORM = "log-var"
 VARIANTS: tuple[tuple[str, dict[str, Any]], ...] = (
@@ -111,21 +103,11 @@ def main() -> None:
     parser.add_argument("--data", type=Path, default=Path("../shared/data"))
     parser.add_argument("--out", type=Path, default=Path("benchmarks/select_robust6"))
     args = parser.parse_args()
-
-    def log(text: str) -> None:
-        print(text, file=sys.stderr, flush=True)
-
-    start = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        table = benchmark_table(args.data, tmp)
-    chosen = select_with_baselines(
-        candidates(), table, shift_rotations(table), transform=BASELINE_TRANSFORM, log=log
-    )
-    command = " ".join(["benchmarks/select_robust6.py", *sys.argv[1:]])
-    result: dict[str, Any] = {"command": command, **chosen}
-    result["seconds"] = time.perf_counter() - start
-    Path(f"{args.out}.json").write_text(json.dumps(result, indent=1, default=str) + "\n")
-    Path(f"{args.out}.md").write_text(baseline_selection_markdown(TITLE, result))
+    result = write_baseline_rule(
+        candidates(), args.data, args.out, title=TITLE, transform=BASELINE_TRANSFORM,
+        command=" ".join(["benchmarks/select_robust6.py", *sys.argv[1:]]),
+        log=lambda text: print(text, file=sys.stderr, flush=True),
+    )  # fmt: skip
     print(baseline_selection_markdown(TITLE, result))
 
 

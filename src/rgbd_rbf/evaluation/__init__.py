@@ -98,6 +98,7 @@ from rgbd_rbf.evaluation.selection import (
     selection_loss,
     unknown_accepted,
     with_baseline_term,
+    write_baseline_rule,
 )
 from rgbd_rbf.evaluation.sweep import SWEEP_COLUMNS, SweepResult, default_coefficients, sigma_sweep
 from rgbd_rbf.evaluation.tables import PAPER_TABLE_IV, TableIV, table_iv
@@ -184,4 +185,5 @@ __all__ = [
     "unknown_accepted",
     "validation_figures",
     "with_baseline_term",
+    "write_baseline_rule",
 ]

@@ -12,6 +12,7 @@ Validation figures are those of :func:`rgbd_rbf.evaluation.validation_figures`.
 from __future__ import annotations
 
 import json
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -384,6 +385,39 @@ def select_with_baselines(
         },
         "preset": chosen["params"],
     }
+
+
+def write_baseline_rule(
+    candidates: Sequence[tuple[str, dict[str, Any]]],
+    data: str | Path,
+    out: str | Path,
+    *,
+    command: str,
+    title: str,
+    transform: str = "log-var",
+    log: Callable[[str], None] = lambda _text: None,
+) -> dict[str, Any]:
+    """Run a rule with the baseline term on the benchmark and write ``<out>.json`` / ``.md``.
+
+    The benchmark table of ``data`` (:func:`benchmark_table`), its rotations
+    (`rgbd_rbf.datasets.shift_rotations`), :func:`select_with_baselines`; the record holds
+    ``command`` and the run's ``seconds``, the Markdown is :func:`baseline_selection_markdown`
+    under ``title``. Returns the record.
+    """
+    from rgbd_rbf.datasets import shift_rotations
+
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        # a FeatureTable's columns are read-only properties; the protocols name attributes
+        table: Any = benchmark_table(data, tmp)
+    chosen = select_with_baselines(
+        candidates, table, shift_rotations(table), transform=transform, log=log
+    )
+    result: dict[str, Any] = {"command": command, **chosen}
+    result["seconds"] = time.perf_counter() - start
+    Path(f"{out}.json").write_text(json.dumps(result, indent=1, default=str) + "\n")
+    Path(f"{out}.md").write_text(baseline_selection_markdown(title, result))
+    return result
 
 
 def choose_baseline_transforms(
