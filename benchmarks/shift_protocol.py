@@ -10,8 +10,11 @@ writes ``<out>.json`` (every figure), ``<out>.md`` (its tables, by
 
 Nothing is chosen here: the preset comes from ``PRESETS[--preset]`` (the robust one chosen
 by ``benchmarks/select_robust.py``, then re-chosen by ``benchmarks/select_robust2.py``, its
-novelty bound by ``benchmarks/select_robust3.py``, on the training sides' inner folds), the
-baselines' transforms from the latest selection's JSON (``--selection``, stage D). The test
+novelty bound by ``benchmarks/select_robust3.py``, its group weights by
+``benchmarks/select_robust7.py``, on the training sides' inner folds), the baselines'
+transforms from the latest selection's JSON (``--selection``, stage D: since the preset weighs
+its groups, ``benchmarks/select_baselines.py``, whose candidates include that weighted
+representation; before, ``benchmarks/select_robust2.py``). The test
 sides are looked at once per preset, to report
 (earlier runs of this protocol, of earlier presets, saw them too; no choice reads them).
 
@@ -439,7 +442,7 @@ def main() -> None:
     parser.add_argument(
         "--selection",
         type=Path,
-        default=Path("benchmarks/select_robust2.json"),
+        default=Path("benchmarks/select_baselines.json"),
         help="the selection whose stage D names the baselines' transforms",
     )
     args = parser.parse_args()

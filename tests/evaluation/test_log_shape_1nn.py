@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from rgbd_rbf.evaluation import log_shape_1nn
+from rgbd_rbf.features import FEATURE_GROUPS
 
 
 def test_size_compared_in_log_not_linear():
@@ -47,3 +48,21 @@ def test_column_log_positive_logs_only_positive_columns() -> None:
     X = np.array([[1.0, -1.0, np.e], [np.e, 2.0, 1.0]])
     out = ColumnLog("log-positive").fit(X).transform(X)
     np.testing.assert_allclose(out, [[0.0, -1.0, 1.0], [1.0, 2.0, 0.0]])
+
+
+def test_the_weighted_representation_is_log_var_with_the_presets_group_weights():
+    from rgbd_rbf.classify import PRESETS
+    from rgbd_rbf.evaluation import transformed_baseline
+
+    rng = np.random.default_rng(3)
+    X = np.abs(rng.normal(1.0, 0.3, (30, 12))) + 0.1
+    y = np.repeat(["a", "b", "c"], 10)
+    plain = transformed_baseline("1-nn", "log-var").fit(X, y)
+    weighted = transformed_baseline("1-nn", "log-var-weighted").fit(X, y)
+    a = plain[:-1].transform(X)
+    b = weighted[:-1].transform(X)
+    expected = a.copy()
+    for name, weight in PRESETS["robust"]["group_scale"].items():
+        expected[:, list(FEATURE_GROUPS[name])] *= weight
+    np.testing.assert_allclose(b, expected)
+    assert not np.allclose(a, b)  # the preset weighs its groups

@@ -94,8 +94,9 @@ def log_shape_1nn() -> Pipeline:
 
 #: The monotone per-column transforms a baseline may use before standardisation (the
 #: classifier's ``shape_transform`` candidates, so that both are compared on the same terms).
-BASELINE_TRANSFORMS = ("none", "log", "log-var", "log-positive", "log-skew")
-_LOGGED_GROUPS = {"none": (), "log": ("size", "mass"), "log-var": ("size", "mass", "colour_var")}
+BASELINE_TRANSFORMS = ("none", "log", "log-var", "log-positive", "log-skew", "log-var-weighted")
+_LOGGED_GROUPS = {"none": (), "log": ("size", "mass"), "log-var": ("size", "mass", "colour_var"),
+                  "log-var-weighted": ("size", "mass", "colour_var")}  # fmt: skip
 
 
 class ColumnLog(TransformerMixin, BaseEstimator):  # type: ignore[misc, unused-ignore]
@@ -103,8 +104,10 @@ class ColumnLog(TransformerMixin, BaseEstimator):  # type: ignore[misc, unused-i
 
     Parameters
     ----------
-    kind : {"none", "log", "log-var", "log-positive", "log-skew"}
-        ``"log"``: the size and mass columns; ``"log-var"``: the colour-variance columns too;
+    kind : {"none", "log", "log-var", "log-positive", "log-skew", "log-var-weighted"}
+        ``"log"``: the size and mass columns; ``"log-var"`` (and ``"log-var-weighted"``,
+        whose weights `transformed_baseline` applies after the scaling): the colour-variance
+        columns too;
         ``"log-positive"``: every column whose fitted values are all > 0; ``"log-skew"``:
         those of them whose log is less skewed than the column (the classifier's
         ``shape_transform="log-skew"``).
@@ -154,6 +157,55 @@ class ColumnLog(TransformerMixin, BaseEstimator):  # type: ignore[misc, unused-i
         return out
 
 
+class GroupWeights(TransformerMixin, BaseEstimator):  # type: ignore[misc, unused-ignore]
+    """Multiply each named signature group's columns by a weight (the robust preset's).
+
+    Parameters
+    ----------
+    weights : dict of group name -> float or None
+        Groups of `rgbd_rbf.features.FEATURE_GROUPS`; ``None`` (or a group left out): 1.
+
+    Examples
+    --------
+    >>> X = np.ones((1, 12))
+    >>> GroupWeights({"size": 0.5}).fit(X).transform(X)[0, :4].tolist()
+    [0.5, 0.5, 0.5, 1.0]
+    """
+
+    def __init__(self, weights: dict[str, float] | None = None) -> None:
+        self.weights = weights
+
+    def fit(self, X: np.ndarray, y: Any = None) -> GroupWeights:
+        """Check the group names (nothing is learned)."""
+        unknown = sorted(set(self.weights or {}) - set(FEATURE_GROUPS))
+        if unknown:
+            raise InputError(f"weights name groups {unknown}; known: {sorted(FEATURE_GROUPS)}")
+        self.n_features_in_ = np.asarray(X).shape[1]
+        return self
+
+    def transform(self, X: np.ndarray) -> np.ndarray:
+        """Return a copy of X with each weighted group's columns multiplied by its weight."""
+        out = np.array(X, dtype=np.float64, copy=True)
+        for name, weight in (self.weights or {}).items():
+            out[:, list(FEATURE_GROUPS[name])] *= float(weight)
+        return out
+
+
+def preset_group_weights() -> dict[str, float] | None:
+    """Return the robust preset's group weights (``group_scale``), for ``"log-var-weighted"``.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.classify import PRESETS
+    >>> preset_group_weights() == PRESETS["robust"].get("group_scale")
+    True
+    """
+    from rgbd_rbf.classify import PRESETS
+
+    weights = PRESETS["robust"].get("group_scale")
+    return dict(weights) if weights else None
+
+
 def transformed_baseline(kind: str, transform: str, random_state: int = 0) -> Pipeline:
     """Return a baseline on log-transformed, standardised signatures.
 
@@ -163,7 +215,9 @@ def transformed_baseline(kind: str, transform: str, random_state: int = 0) -> Pi
         One nearest neighbour, k = 5 neighbours, an RBF-kernel SVC (C = 10), or that SVC
         with Platt probabilities (for conformal sets).
     transform : str
-        One of `BASELINE_TRANSFORMS` (see `ColumnLog`).
+        One of `BASELINE_TRANSFORMS` (see `ColumnLog`); ``"log-var-weighted"`` is
+        ``"log-var"`` with the robust preset's group weights applied to the standardised
+        columns (`GroupWeights`), the classifier's own representation.
 
     Examples
     --------
@@ -182,7 +236,10 @@ def transformed_baseline(kind: str, transform: str, random_state: int = 0) -> Pi
     }
     if kind not in models:
         raise InputError(f"kind must be one of {sorted(models)}; got {kind!r}")
-    return make_pipeline(ColumnLog(transform), StandardScaler(), models[kind]())
+    steps: list[Any] = [ColumnLog(transform), StandardScaler()]
+    if transform == "log-var-weighted":
+        steps.append(GroupWeights(preset_group_weights()))
+    return make_pipeline(*steps, models[kind]())
 
 
 class PlattSVC(ClassifierMixin, BaseEstimator):  # type: ignore[misc, unused-ignore]
