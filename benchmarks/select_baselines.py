@@ -23,14 +23,15 @@ standardised columns (`rgbd_rbf.evaluation.GroupWeights`).
 
 Rule
 ----
-Stage D of ``select_robust2.py``, unchanged (:func:`rgbd_rbf.evaluation.choose_baseline_transforms`):
-the 6 rotations of :func:`rgbd_rbf.datasets.shift_rotations`, 2 inner folds each; for each
-baseline (1-NN, k-NN with k = 5, SVM) every transform of ``BASELINE_TRANSFORMS`` (``none``,
-``log``, ``log-var``, ``log-positive``, ``log-skew``, ``log-var-weighted``) is fitted on each
-fold's fit rows and scored by its top-1 on the fold's validation rows of known classes
-(pooled per rotation); the transform of largest worst-rotation top-1 wins, ties within 0.005
-to the one listed earlier. The protocol then evaluates each baseline on its winner, test
-sides looked at once, to report.
+Stage D of ``select_robust2.py``, unchanged
+(:func:`rgbd_rbf.evaluation.choose_baseline_transforms`): the 6 rotations of
+:func:`rgbd_rbf.datasets.shift_rotations`, 2 inner folds each; for each baseline (1-NN, k-NN
+with k = 5, SVM) every transform of ``BASELINE_TRANSFORMS`` (``none``, ``log``, ``log-var``,
+``log-positive``, ``log-skew``, ``log-var-weighted``) is fitted on each fold's fit rows and
+scored by its top-1 on the fold's validation rows of known classes (pooled per rotation);
+the transform of largest worst-rotation top-1 wins, ties within 0.005 to the one listed
+earlier. The protocol then evaluates each baseline on its winner, test sides looked at once,
+to report.
 """
 
 from __future__ import annotations
