@@ -553,6 +553,20 @@ def render_select_robust5(data: Node) -> str:
     )
 
 
+def render_select_robust9(data: Node) -> str:
+    part = data["selection"]
+    tops = ", ".join(f"{text(key)} {pct(value)}" for key, value in data["baseline_top1"].items())
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side); the eighth rule with the baseline term measured on the "
+        "baselines' re-chosen representation (`log-var-weighted`); docstring of "
+        "`benchmarks/select_robust9.py`, committed before the run. "
+        f"Chosen: {code(part['chosen'])} (the bound unchanged). Best baseline top-1 on the "
+        f"inner folds: {tops}.",
+        _baseline_rule_table(part),
+    )
+
+
 def render_select_robust8(data: Node) -> str:
     part = data["selection"]
     return paragraphs(
@@ -1689,6 +1703,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the novelty bound was weighed against the baselines on their own representation",
+        ("select_robust9.json",),
+        "nice .venv/bin/python benchmarks/select_robust9.py --data ../shared/data",
+        render_select_robust9,
     ),
     Section(
         "How the novelty bound was checked again with the weighed groups",
