@@ -55,7 +55,7 @@ from rgbd_rbf.evaluation import baseline_selection_markdown, write_baseline_rule
 
 BASELINE_TRANSFORM = "log-var-weighted"
 BOUNDS = (0.25, None, 0.5, 0.15, 0.10, 0.05)
-TITLE = ("# Robust preset: the novelty bound with the weighed groups "
+TITLE = ("# Robust preset: the novelty bound against the weighted baselines "
          "(benchmarks/select_robust9.py)")  # fmt: skip
 
 
