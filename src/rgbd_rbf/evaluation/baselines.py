@@ -176,7 +176,13 @@ class GroupWeights(TransformerMixin, BaseEstimator):  # type: ignore[misc, unuse
         self.weights = weights
 
     def fit(self, X: np.ndarray, y: Any = None) -> GroupWeights:
-        """Check the group names (nothing is learned)."""
+        """Check the group names (nothing is learned but the width).
+
+        Examples
+        --------
+        >>> GroupWeights({"mass": 2.0}).fit(np.ones((2, 12))).n_features_in_
+        12
+        """
         unknown = sorted(set(self.weights or {}) - set(FEATURE_GROUPS))
         if unknown:
             raise InputError(f"weights name groups {unknown}; known: {sorted(FEATURE_GROUPS)}")
@@ -184,7 +190,14 @@ class GroupWeights(TransformerMixin, BaseEstimator):  # type: ignore[misc, unuse
         return self
 
     def transform(self, X: np.ndarray) -> np.ndarray:
-        """Return a copy of X with each weighted group's columns multiplied by its weight."""
+        """Return a copy of X with each weighted group's columns multiplied by its weight.
+
+        Examples
+        --------
+        >>> X = np.ones((1, 12))
+        >>> GroupWeights({"colour_var": 3.0}).fit(X).transform(X)[0, 9:].tolist()
+        [3.0, 3.0, 3.0]
+        """
         out = np.array(X, dtype=np.float64, copy=True)
         for name, weight in (self.weights or {}).items():
             out[:, list(FEATURE_GROUPS[name])] *= float(weight)

@@ -403,6 +403,15 @@ def write_baseline_rule(
     (`rgbd_rbf.datasets.shift_rotations`), :func:`select_with_baselines`; the record holds
     ``command`` and the run's ``seconds``, the Markdown is :func:`baseline_selection_markdown`
     under ``title``. Returns the record.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> out = Path(tempfile.mkdtemp()) / "rule"
+    >>> record = write_baseline_rule([("robust", {})], "../shared/data", out,
+    ...                              command="rule.py", title="# A rule")  # doctest: +SKIP
+    >>> record["selection"]["chosen"], out.with_suffix(".md").exists()  # doctest: +SKIP
+    ('robust', True)
     """
     from rgbd_rbf.datasets import shift_rotations
 
