@@ -4,6 +4,11 @@ Every kernel computes in float32 in the same order as `_convexity_reference`, so
 pixel for pixel. No ``fastmath``: it lets LLVM reorder sums and assume no NaN.
 Thresholds arrive as float32 scalars: a float64 literal in a float32 expression would promote
 it and change the rounding.
+
+The per-pixel passes index their arrays with unsigned (``np.uint64``) flat indices: numba adds
+a negative-index correction to every signed index, and on passes that read a dozen
+neighbours per pixel those corrections were a third of the work. Every unsigned operand is
+unsigned too (numba types an unsigned and a signed integer together as a float).
 """
 
 from __future__ import annotations
@@ -90,9 +95,11 @@ def usable_gap_prefix(
     the coordinates nor the neighbours need reading (25 % faster on the PCL scene).
     """
     height, width = rows.shape
+    rf, cf = rows.ravel(), cols.ravel()
+    one, w = np.uint64(1), np.uint64(width)
     for r in range(height):
         for c in range(width):
-            i = r * width + c
+            i = np.uint64(r * width + c)
             good = (
                 (not use_mask or mask[i])
                 and np.isfinite(xyz[i, 0])
@@ -101,15 +108,15 @@ def usable_gap_prefix(
             )
             ok[i] = good
             if c == 0:
-                rows[r, 0] = 0
+                rf[i] = 0
             else:
-                link = good and ok[i - 1] and _near(xyz, i - 1, i, gap2)
-                rows[r, c] = rows[r, c - 1] + (0 if link else 1)
+                link = good and ok[i - one] and _near(xyz, i - one, i, gap2)
+                rf[i] = rf[i - one] + (0 if link else 1)
             if r == 0:
-                cols[0, c] = 0
+                cf[i] = 0
             else:
-                link = good and ok[i - width] and _near(xyz, i - width, i, gap2)
-                cols[r, c] = cols[r - 1, c] + (0 if link else 1)
+                link = good and ok[i - w] and _near(xyz, i - w, i, gap2)
+                cf[i] = cf[i - w] + (0 if link else 1)
 
 
 @kernel()
@@ -120,15 +127,23 @@ def _normal_at(
 
     Returns False (writing nothing) when it is degenerate.
     """
-    i = r * width + c
-    left, right = i - step, i + step
-    up, down = i - step * width, i + step * width
+    return _normal_of(xyz, r * width + c, step, step * width, out, k)
+
+
+@kernel()
+def _normal_of(xyz: np.ndarray, i: int, across: int, down: int, out: np.ndarray, k: int) -> bool:
+    """`_normal_at` of flat pixel i, its points ``across`` and ``down`` flat steps away.
+
+    Integer arguments all signed or all unsigned (see the module's note).
+    """
+    left, right = i - across, i + across
+    up, below = i - down, i + down
     ux = xyz[right, 0] - xyz[left, 0]
     uy = xyz[right, 1] - xyz[left, 1]
     uz = xyz[right, 2] - xyz[left, 2]
-    vx = xyz[down, 0] - xyz[up, 0]
-    vy = xyz[down, 1] - xyz[up, 1]
-    vz = xyz[down, 2] - xyz[up, 2]
+    vx = xyz[below, 0] - xyz[up, 0]
+    vy = xyz[below, 1] - xyz[up, 1]
+    vz = xyz[below, 2] - xyz[up, 2]
     # v × u: the camera looks along +z with rows going down, so this faces the camera
     nx = vy * uz - vz * uy
     ny = vz * ux - vx * uz
@@ -159,15 +174,17 @@ def point_normals(
     looks at those only), so it may come uninitialised.
     """
     height, width = has_normal.shape
-    hn = has_normal.ravel()
+    hn, rf, cf = has_normal.ravel(), rows.ravel(), cols.ravel()
     hn[:] = False
+    across, down = np.uint64(step), np.uint64(step * width)
     n = 0
     for r in range(step, height - step):
         for c in range(step, width - step):
-            if rows[r, c + step] != rows[r, c - step] or cols[r + step, c] != cols[r - step, c]:
+            i = np.uint64(r * width + c)
+            if rf[i + across] != rf[i - across] or cf[i + down] != cf[i - down]:
                 continue
-            if _normal_at(xyz, r, c, width, step, normals, r * width + c):
-                hn[r * width + c] = True
+            if _normal_of(xyz, i, across, down, normals, i):
+                hn[i] = True
                 n += 1
     return n
 
@@ -215,22 +232,23 @@ def seed_mask(
     usable): elsewhere its answer could not change the seeds.
     """
     height, width = seeds.shape
-    hn, sf = has_normal.ravel(), seeds.ravel()
+    hn, sf, rf, cf = has_normal.ravel(), seeds.ravel(), rows.ravel(), cols.ravel()
     sf[:] = False
+    across, down = np.uint64(reach), np.uint64(reach * width)
     n = 0
     for r in range(height):
         for c in range(width):
-            i = r * width + c
+            i = np.uint64(r * width + c)
             if not hn[i]:
                 continue
-            if reach <= c < width - reach and rows[r, c + reach] == rows[r, c - reach]:
-                a, b = i - reach, i + reach
+            if reach <= c < width - reach and rf[i + across] == rf[i - across]:
+                a, b = i - across, i + across
                 if hn[a] and hn[b] and _concave(xyz, normals, a, b, cos_max):
                     creases[n] = i
                     n += 1
                     continue
-            if reach <= r < height - reach and cols[r + reach, c] == cols[r - reach, c]:
-                a, b = i - reach * width, i + reach * width
+            if reach <= r < height - reach and cf[i + down] == cf[i - down]:
+                a, b = i - down, i + down
                 if hn[a] and hn[b] and _concave(xyz, normals, a, b, cos_max):
                     creases[n] = i
                     n += 1
