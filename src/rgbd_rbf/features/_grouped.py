@@ -357,10 +357,12 @@ def _cart_table(  # pragma: no cover - compiled
     n = g - b if is_r else (b - r if is_g else r - g)
     co = 1.0 if is_r else -0.5
     so = 0.0 if is_r else (0.8660254037844386 if is_g else -0.8660254037844387)
-    s = chroma * scale[hi, 0]  # chroma / hi (0 for grey and black: no hue), by table
-    at = chroma * chroma + chroma + n
+    # unsigned table rows (never negative): numba corrects every signed index
+    top = np.uint64(hi)
+    s = chroma * scale[top, 0]  # chroma / hi (0 for grey and black: no hue), by table
+    at = np.uint64(chroma * chroma + chroma + n)
     cb, sb = trig[at, 0], trig[at, 1]
-    return s * (cb * co - sb * so), s * (sb * co + cb * so), scale[hi, 1]
+    return s * (cb * co - sb * so), s * (sb * co + cb * so), scale[top, 1]
 
 
 @kernel("f4[:, ::1], u1[:, ::1], i8[::1], i8[::1], f8[:, ::1], f8[:, ::1], f8[:, ::1]")
@@ -398,9 +400,9 @@ def _ordered_moments(  # pragma: no cover - compiled
         c = max(hi - lo, 1)
         sx = sy = sz = su = sv = sw = 0.0
         for k in range(lo, hi):
-            i = order[k]
+            i, kk = np.uint64(order[k]), np.uint64(k)  # unsigned: see `_cart_table`
             u, v, w = _cart_table(colours[i, 0], colours[i, 1], colours[i, 2], trig, scale)
-            cart[k, 0], cart[k, 1], cart[k, 2] = u, v, w
+            cart[kk, 0], cart[kk, 1], cart[kk, 2] = u, v, w
             sx += np.float64(points[i, 0])
             sy += np.float64(points[i, 1])
             sz += np.float64(points[i, 2])
@@ -413,7 +415,7 @@ def _ordered_moments(  # pragma: no cover - compiled
         pxx = pxy = pxz = pyy = pyz = pzz = 0.0
         cuu = cuv = cuw = cvv = cvw = cww = 0.0
         for k in range(lo, hi):
-            i = order[k]
+            i, kk = np.uint64(order[k]), np.uint64(k)
             dx = np.float64(points[i, 0]) - mx
             dy = np.float64(points[i, 1]) - my
             dz = np.float64(points[i, 2]) - mz
@@ -423,7 +425,7 @@ def _ordered_moments(  # pragma: no cover - compiled
             pyy += dy * dy
             pyz += dy * dz
             pzz += dz * dz
-            du, dv, dw = cart[k, 0] - mu, cart[k, 1] - mv, cart[k, 2] - mw
+            du, dv, dw = cart[kk, 0] - mu, cart[kk, 1] - mv, cart[kk, 2] - mw
             cuu += du * du
             cuv += du * dv
             cuw += du * dw
@@ -494,7 +496,7 @@ def gather_regions(  # pragma: no cover - compiled
     and sequential reads for the moment kernels).
     """
     for k in range(order.shape[0]):
-        i = order[k]
+        i, kk = np.uint64(order[k]), np.uint64(k)  # unsigned: see `_cart_table`
         for a in range(3):
-            points_out[k, a] = points[i, a]
-            colours_out[k, a] = colours[i, a]
+            points_out[kk, a] = points[i, a]
+            colours_out[kk, a] = colours[i, a]

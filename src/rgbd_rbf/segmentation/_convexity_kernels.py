@@ -120,21 +120,12 @@ def usable_gap_prefix(
 
 
 @kernel()
-def _normal_at(
-    xyz: np.ndarray, r: int, c: int, width: int, step: int, out: np.ndarray, k: int
-) -> bool:
-    """Write the unit normal at (r, c), from points ``step`` pixels away, to ``out[k]``.
-
-    Returns False (writing nothing) when it is degenerate.
-    """
-    return _normal_of(xyz, r * width + c, step, step * width, out, k)
-
-
-@kernel()
 def _normal_of(xyz: np.ndarray, i: int, across: int, down: int, out: np.ndarray, k: int) -> bool:
-    """`_normal_at` of flat pixel i, its points ``across`` and ``down`` flat steps away.
+    """Write the unit normal at flat pixel i to ``out[k]``; False (nothing written) if degenerate.
 
-    Integer arguments all signed or all unsigned (see the module's note).
+    From the points ``across`` flat steps left and right and ``down`` flat steps above and
+    below (``step`` and ``step * width``). Integer arguments are all signed or all unsigned
+    (see the module's note).
     """
     left, right = i - across, i + across
     up, below = i - down, i + down
@@ -275,21 +266,22 @@ def _ring(
     order left, up, right, down. The pixels labelled are written first in ``todo``. The
     neighbour tests are written out (a function called per candidate made the rings 2× slower).
     """
-    size, w32 = height * width, np.uint32(width)
+    w32, one, w = np.uint32(width), np.uint64(1), np.uint64(width)
+    size = np.uint64(height * width)
     for k in range(m):
-        i = cand[k]
+        i = np.uint64(cand[k])  # unsigned (a neighbour off the grid is never read)
         c = np.int64(np.uint32(i) % w32)  # see `_next_ring`
         x, y, z = xyz[i, 0], xyz[i, 1], xyz[i, 2]
         lab = 0
         for d in range(4):
             if d == 0:
-                j, inside = i - 1, c > 0
+                j, inside = i - one, c > 0
             elif d == 1:
-                j, inside = i - width, i >= width
+                j, inside = i - w, i >= w
             elif d == 2:
-                j, inside = i + 1, c + 1 < width
+                j, inside = i + one, c + 1 < width
             else:
-                j, inside = i + width, i + width < size
+                j, inside = i + w, i + w < size
             if inside and labels[j] != 0:
                 dx = x - xyz[j, 0]
                 dy = y - xyz[j, 1]
@@ -324,21 +316,22 @@ def _next_ring(
     frame-sized scratch is needed.
     """
     m = 0
-    size, w32 = height * width, np.uint32(width)
+    w32, one, w = np.uint32(width), np.uint64(1), np.uint64(width)
+    size = np.uint64(height * width)
     for k in range(n_grown):
-        i = grown[k]
+        i = np.uint64(grown[k])  # unsigned (a neighbour off the grid is never read)
         # the column by 32-bit unsigned division (a frame has under 2³² pixels) and the row
         # tests by comparisons: the int64 floor division per pixel cost a fifth of the rings
         c = np.int64(np.uint32(i) % w32)
         for d in range(4):
             if d == 0:
-                j, inside = i - 1, c > 0
+                j, inside = i - one, c > 0
             elif d == 1:
-                j, inside = i - width, i >= width
+                j, inside = i - w, i >= w
             elif d == 2:
-                j, inside = i + 1, c + 1 < width
+                j, inside = i + one, c + 1 < width
             else:
-                j, inside = i + width, i + width < size
+                j, inside = i + w, i + w < size
             if inside and labels[j] == 0 and ok[j]:
                 labels[j] = -1
                 cand[m] = j
@@ -378,19 +371,20 @@ def grow_regions(
     size = labels.size
     height = size // width
     listed = m = 0
+    one, w = np.uint64(1), np.uint64(width)
     for r in range(height):
         for c in range(width):
-            i = r * width + c
+            i = np.uint64(r * width + c)
             if labels[i] == 0 and ok[i]:
                 unlabelled[listed] = i
                 listed += 1
                 # the first ring's candidates: a pixel without a labelled neighbour would
                 # take nothing (10 % of the growing on the desk, where most are such)
                 if (
-                    (c > 0 and labels[i - 1] != 0)
-                    or (r > 0 and labels[i - width] != 0)
-                    or (c + 1 < width and labels[i + 1] != 0)
-                    or (r + 1 < height and labels[i + width] != 0)
+                    (c > 0 and labels[i - one] != 0)
+                    or (r > 0 and labels[i - w] != 0)
+                    or (c + 1 < width and labels[i + one] != 0)
+                    or (r + 1 < height and labels[i + w] != 0)
                 ):
                     cand[m] = i
                     m += 1

@@ -141,18 +141,20 @@ def boundary_links(
     """
     n = 0
     height = labels.size // width
+    one, w = np.uint64(1), np.uint64(width)  # unsigned: see `_convexity_kernels`' note
     for r in range(height):
         for c in range(width):
             i = r * width + c
-            if labels[i] == 0:
+            u = np.uint64(i)
+            if labels[u] == 0:
                 continue
-            if c + 1 < width and _linked(labels, xyz, i, i + 1, gap2):
+            if c + 1 < width and _linked(labels, xyz, u, u + one, gap2):
                 a = _patch(labels, has, i, -1, c, reach)
                 b = _patch(labels, has, i + 1, 1, width - 2 - c, reach)
                 if a >= 0 and b >= 0 and rows[r, a % width] == rows[r, b % width]:
                     n = _record(labels, xyz, normals, i, i + 1, a, b, cos_max, sin_tol, n,
                                 out_a, out_b, out_join)  # fmt: skip
-            if r + 1 < height and _linked(labels, xyz, i, i + width, gap2):
+            if r + 1 < height and _linked(labels, xyz, u, u + w, gap2):
                 a = _patch(labels, has, i, -width, r, reach)
                 b = _patch(labels, has, i + width, width, height - 2 - r, reach)
                 if a >= 0 and b >= 0 and cols[a // width, c] == cols[b // width, c]:

@@ -15,7 +15,7 @@ import numpy as np
 
 from rgbd_rbf._runtime.kernels import kernel
 from rgbd_rbf.segmentation._components import _close
-from rgbd_rbf.segmentation._convexity_kernels import _near, _normal_at
+from rgbd_rbf.segmentation._convexity_kernels import _near, _normal_of
 
 __all__ = [
     "band_touching",
@@ -246,16 +246,17 @@ UNNORMALISED_SLACK = 1e-5
 
 @kernel()
 def _may_face(
-    xyz: np.ndarray, i: int, width: int, step: int, up: np.ndarray, cos_min: float
+    xyz: np.ndarray, i: int, across: int, down: int, up: np.ndarray, cos_min: float
 ) -> bool:
     """Whether the normal at flat pixel i may lie within ``cos_min`` of ``up``.
 
-    The cross product of `_normal_at`, tested unnormalised in float64, with no square root
-    nor division: ``n · up ≥ (cos_min − UNNORMALISED_SLACK) |n|``. Every normal that passes
-    the normalised test passes this one (True whenever the limit is not positive).
+    The cross product of `_normal_of` (its points ``across`` and ``down`` flat steps away),
+    tested unnormalised in float64, with no square root nor division: ``n · up ≥ (cos_min −
+    UNNORMALISED_SLACK) |n|``. Every normal that passes the normalised test passes this one
+    (True whenever the limit is not positive).
     """
-    left, right = i - step, i + step
-    above, below = i - step * width, i + step * width
+    left, right = i - across, i + across
+    above, below = i - down, i + down
     ux = xyz[right, 0] - xyz[left, 0]
     uy = xyz[right, 1] - xyz[left, 1]
     uz = xyz[right, 2] - xyz[left, 2]
@@ -302,6 +303,8 @@ def facing_normals(
     ``normals`` (M, 3) float32 ← their normals, M at least the valid pixels.
     """
     n = 0
+    # unsigned flat steps for the per-pixel reads (see `_convexity_kernels`' note)
+    across, down = np.uint64(step), np.uint64(step * width)
     # per column: links (k, k + 1) down it are tested for k ≤ col_done; the last broken one
     col_done = np.full(width, r0 - 1, dtype=np.int64)
     col_break = np.full(width, r0 - 2 * step - 2, dtype=np.int64)
@@ -310,18 +313,19 @@ def facing_normals(
         row_break = c0 - 2 * step - 2
         for c in range(c0 + step, c1 - step):
             i = r * width + c
+            u = np.uint64(i)
             # the stretches' ends and middle must be valid before anything is computed
             if not (
-                valid[i]
-                and valid[i - step]
-                and valid[i + step]
-                and valid[i - step * width]
-                and valid[i + step * width]
+                valid[u]
+                and valid[u - across]
+                and valid[u + across]
+                and valid[u - down]
+                and valid[u + down]
             ):
                 continue
-            if not _may_face(xyz, i, width, step, up, cos_min):
+            if not _may_face(xyz, u, across, down, up, cos_min):
                 continue
-            if not _normal_at(xyz, r, c, width, step, normals, n):
+            if not _normal_of(xyz, u, across, down, normals, n):
                 continue
             dot = (
                 np.float64(normals[n, 0]) * up[0]
