@@ -42,6 +42,9 @@ def outline_counts(  # pragma: no cover - compiled
     box = np.empty((n + 1, 4), np.int64)
     box[:, 0], box[:, 1], box[:, 2], box[:, 3] = h, -1, w, -1
     below_empty = h == 0 or _empty_row(labels, 0)
+    # flat unsigned reads (numba corrects every signed index for negative values)
+    lf, zf = labels.ravel(), xyz.ravel()
+    one, step = np.uint64(1), np.uint64(w)
     for y in range(h):
         # a row without labels whose next row has none either adds no pair and no box
         here_empty = below_empty
@@ -49,8 +52,9 @@ def outline_counts(  # pragma: no cover - compiled
         if here_empty and below_empty:
             continue
         prev = -1  # the label on the left; a run of one label starts where it changes
+        u = np.uint64(y * w)  # the flat index of (y, x)
         for x in range(w):
-            a = labels[y, x]
+            a = lf[u]
             if a != prev:
                 if 0 < a <= n:  # rows come in order: the first one seen is the top one
                     if box[a, 1] < 0:
@@ -60,10 +64,11 @@ def outline_counts(  # pragma: no cover - compiled
                 if 0 < prev <= n:
                     box[prev, 3] = max(box[prev, 3], x - 1)
                 if x > 0:
-                    _count(xyz, prev, a, y, x - 1, y, x, n, gap, total, attached)
-            if y + 1 < h and labels[y + 1, x] != a:
-                _count(xyz, a, labels[y + 1, x], y, x, y + 1, x, n, gap, total, attached)
+                    _count(zf, prev, a, u - one, u, n, gap, total, attached)
+            if y + 1 < h and lf[u + step] != a:
+                _count(zf, a, lf[u + step], u, u + step, n, gap, total, attached)
             prev = a
+            u += one
         if 0 < prev <= n:
             box[prev, 3] = max(box[prev, 3], w - 1)
     cut = np.zeros((n + 1, 2), np.int64)
@@ -89,24 +94,26 @@ def _empty_row(labels: NDArray[np.int32], y: int) -> bool:  # pragma: no cover -
 
 @kernel()
 def _count(  # pragma: no cover - compiled
-    xyz: NDArray[np.float32],
+    zf: NDArray[np.float32],
     a: int,
     b: int,
-    y: int,
-    x: int,
-    qy: int,
-    qx: int,
+    p: int,
+    q: int,
     n: int,
     gap: float,
     total: NDArray[np.int64],
     attached: NDArray[np.int64],
 ) -> None:
-    """Count a 4-neighbour pair of different labels ``a``, ``b`` for both its sides."""
+    """Count a 4-neighbour pair of different labels ``a``, ``b`` for both its sides.
+
+    ``zf`` (3·H·W,) the flat points; ``p``, ``q`` the pair's flat pixels (unsigned).
+    """
     if a < 0 or a > n or b < 0 or b > n:
         return
     total[a] += 1
     total[b] += 1
-    if a > 0 and b > 0 and abs(xyz[y, x, 2] - xyz[qy, qx, 2]) < gap:  # NaN: not attached
+    three, two = np.uint64(3), np.uint64(2)
+    if a > 0 and b > 0 and abs(zf[three * p + two] - zf[three * q + two]) < gap:  # NaN: no
         attached[a] += 1
         attached[b] += 1
 

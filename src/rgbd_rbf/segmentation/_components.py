@@ -62,12 +62,15 @@ def _close(
     x: float, y: float, z: float, xyz: Flat32, j: int, gap: np.float32, depth_only: bool
 ) -> bool:
     """PCL's comparator between the centre point (x, y, z) and flat point ``j``."""
-    dz = z - xyz[3 * j + 2]
+    # unsigned offsets whatever ``j``'s type: numba corrects every signed index for
+    # negative values, a sizeable part of a pass that reads neighbours per pixel
+    k = np.uint64(j) * np.uint64(3)
+    dz = z - xyz[k + np.uint64(2)]
     if depth_only:
         near: bool = abs(dz) < gap
         return near
-    dx = x - xyz[3 * j]
-    dy = y - xyz[3 * j + 1]
+    dx = x - xyz[k]
+    dy = y - xyz[k + np.uint64(1)]
     close: bool = np.sqrt(dx * dx + dy * dy + dz * dz) < gap
     return close
 
@@ -115,23 +118,26 @@ def _first_pass(
     height, width = labels.shape
     xyz, lf, mf = xyz3.ravel(), labels.ravel(), mask.ravel()
     n = 0
+    one, two, three, w = np.uint64(1), np.uint64(2), np.uint64(3), np.uint64(width)
     for r in range(height):
         for c in range(width):
             i = r * width + c
+            u = np.uint64(i)  # unsigned reads: see `_close`
             # the mask first: a masked-out pixel's point is never read (the seeds of the
             # convexity regions are a small part of the frame)
-            if use_mask and not mf[i]:
-                lf[i] = 0
+            if use_mask and not mf[u]:
+                lf[u] = 0
                 continue
-            x, y, z = xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]
+            k = three * u
+            x, y, z = xyz[k], xyz[k + one], xyz[k + two]
             if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
-                lf[i] = 0
+                lf[u] = 0
                 continue
             lab = 0  # int64: an np.int32 here makes numba 5× slower (type unification)
-            if c > 0 and lf[i - 1] != 0 and _close(x, y, z, xyz, i - 1, gap, depth_only):
-                lab = lf[i - 1]
-            up = lf[i - width] if r > 0 else 0
-            if up != 0 and up != lab and _close(x, y, z, xyz, i - width, gap, depth_only):
+            if c > 0 and lf[u - one] != 0 and _close(x, y, z, xyz, u - one, gap, depth_only):
+                lab = lf[u - one]
+            up = lf[u - w] if r > 0 else 0
+            if up != 0 and up != lab and _close(x, y, z, xyz, u - w, gap, depth_only):
                 lab = up if lab == 0 else _unite(parent, lab, up)
             if eight and r > 0:
                 if c > 0:
@@ -142,7 +148,7 @@ def _first_pass(
                 n += 1
                 parent[n] = n
                 lab = n
-            lf[i] = lab
+            lf[u] = lab
     return n
 
 

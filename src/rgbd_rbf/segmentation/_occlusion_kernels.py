@@ -39,24 +39,29 @@ def line_bridges(
     ``normals`` (H * W, 3); ``out_*`` hold at least one slot per run.
     """
     found = 0
+    stride = np.uint64(step)  # unsigned reads: numba corrects every signed index
     for i in range(n_lines):
         base = i * line_stride
         # the last three runs A, C, B (label 0: none yet), first and last positions
         la = lc = lb = 0
         sa = ea = sc = ec = sb = eb = 0
         j = 0
+        at = np.uint64(base)  # the flat index of pixel j
         while j < length:
-            lab = labels[base + j * step]
+            lab = labels[at]
             if lab == 0:
                 j += 1
+                at += stride
                 continue
             start = j
-            while j + 1 < length and labels[base + (j + 1) * step] == lab:
+            while j + 1 < length and labels[at + stride] == lab:
                 j += 1
+                at += stride
             la, sa, ea = lc, sc, ec
             lc, sc, ec = lb, sb, eb
             lb, sb, eb = lab, start, j
             j += 1
+            at += stride
             if la == 0 or lc == 0 or la == lb or la == lc or lb == lc:  # noqa: SIM109 (plain ints for numba)
                 continue
             if _bridge(
