@@ -173,11 +173,10 @@ def _relabel_and_count(flat: Labels, final: Labels, n_roots: int) -> Index:
     # frame serialises on store-to-load forwarding (this pass ran as long as the first one).
     counts = np.zeros(n_roots + 1, dtype=np.int64)
     for i in range(flat.size):
-        lab = flat[i]
-        if lab != 0:
-            lab = final[lab]
+        if flat[i] != 0:
+            lab = final[np.uint64(flat[i])]  # unsigned: no negative-index correction
             flat[i] = lab
-            counts[lab] += 1
+            counts[np.uint64(lab)] += 1
     return counts
 
 
@@ -297,13 +296,14 @@ def region_order_into(flat_labels: NDArray[np.integer], n_regions: int, order: I
     for i in range(flat_labels.size):
         lab = flat_labels[i]
         if lab > 0:
-            starts[lab] += 1
+            starts[np.uint64(lab)] += 1  # unsigned: no negative-index correction
     for k in range(1, n_regions + 1):
         starts[k] += starts[k - 1]
     fill = starts[:-1].copy()
     for i in range(flat_labels.size):
         lab = flat_labels[i]
         if lab > 0:
-            order[fill[lab - 1]] = i
-            fill[lab - 1] += 1
+            slot = np.uint64(lab - 1)
+            order[np.uint64(fill[slot])] = i
+            fill[slot] += 1
     return starts

@@ -52,11 +52,16 @@ def widen_listed_creases(seeds: np.ndarray, creases: np.ndarray, n: int, width: 
     pixels are given, so the frame is not scanned for them.
     """
     height, w = seeds.shape
+    sf, w32 = seeds.ravel(), np.uint32(w)
     for k in range(n):
-        r, c = divmod(creases[k], w)
+        # the row by 32-bit unsigned division (a frame has under 2³² pixels; the int64
+        # division cost more than the writes), the writes by unsigned flat index
+        r = np.int64(np.uint32(creases[k]) // w32)
+        c = creases[k] - r * w
         for rr in range(max(r - width, 0), min(r + width + 1, height)):
+            row = rr * w
             for cc in range(max(c - width, 0), min(c + width + 1, w)):
-                seeds[rr, cc] = False
+                sf[np.uint64(row + cc)] = False
 
 
 @kernel()
@@ -73,18 +78,19 @@ def _linked(labels: np.ndarray, xyz: np.ndarray, i: int, j: int, gap2: np.float3
 
 
 @kernel()
-def _patch(
+def _patch_steps(
     labels: np.ndarray, has: np.ndarray, start: int, step: int, steps_left: int, reach: int
 ) -> int:
-    """Return start's region's farthest pixel (< ``reach`` steps) with a normal, or −1.
+    """Return the steps from ``start`` to its region's farthest pixel with a normal, < ``reach``.
 
-    ``steps_left``: how many steps the grid allows in that direction.
+    −1 when there is none. ``steps_left``: how many steps the grid allows in that direction
+    (so every pixel read lies on the grid, and its unsigned index is exact).
     """
-    lab = labels[start]
+    lab = labels[np.uint64(start)]
     for k in range(min(reach - 1, steps_left), -1, -1):
-        p = start + k * step
+        p = np.uint64(start + k * step)
         if labels[p] == lab and has[p]:
-            return p
+            return k
     return -1
 
 
@@ -141,7 +147,11 @@ def boundary_links(
     """
     n = 0
     height = labels.size // width
-    one, w = np.uint64(1), np.uint64(width)  # unsigned: see `_convexity_kernels`' note
+    # unsigned flat indices (see `_convexity_kernels`' note); a patch is given by its steps
+    # from the link, so that neither its row nor its column needs a division
+    one, w = np.uint64(1), np.uint64(width)
+    rf, cf = rows.ravel(), cols.ravel()
+    room = out_a.size
     for r in range(height):
         for c in range(width):
             i = r * width + c
@@ -149,41 +159,24 @@ def boundary_links(
             if labels[u] == 0:
                 continue
             if c + 1 < width and _linked(labels, xyz, u, u + one, gap2):
-                a = _patch(labels, has, i, -1, c, reach)
-                b = _patch(labels, has, i + 1, 1, width - 2 - c, reach)
-                if a >= 0 and b >= 0 and rows[r, a % width] == rows[r, b % width]:
-                    n = _record(labels, xyz, normals, i, i + 1, a, b, cos_max, sin_tol, n,
-                                out_a, out_b, out_join)  # fmt: skip
+                ka = _patch_steps(labels, has, i, -1, c, reach)
+                kb = _patch_steps(labels, has, i + 1, 1, width - 2 - c, reach)
+                a, b = u - np.uint64(ka), u + np.uint64(1 + kb)
+                if ka >= 0 and kb >= 0 and rf[a] == rf[b]:
+                    if n < room:  # only the first ``room`` are written
+                        out_a[n], out_b[n] = labels[u], labels[u + one]
+                        out_join[n] = _joins(xyz, normals, a, b, cos_max, sin_tol)
+                    n += 1
             if r + 1 < height and _linked(labels, xyz, u, u + w, gap2):
-                a = _patch(labels, has, i, -width, r, reach)
-                b = _patch(labels, has, i + width, width, height - 2 - r, reach)
-                if a >= 0 and b >= 0 and cols[a // width, c] == cols[b // width, c]:
-                    n = _record(labels, xyz, normals, i, i + width, a, b, cos_max, sin_tol, n,
-                                out_a, out_b, out_join)  # fmt: skip
+                ka = _patch_steps(labels, has, i, -width, r, reach)
+                kb = _patch_steps(labels, has, i + width, width, height - 2 - r, reach)
+                a, b = u - np.uint64(ka) * w, u + np.uint64(1 + kb) * w
+                if ka >= 0 and kb >= 0 and cf[a] == cf[b]:
+                    if n < room:
+                        out_a[n], out_b[n] = labels[u], labels[u + w]
+                        out_join[n] = _joins(xyz, normals, a, b, cos_max, sin_tol)
+                    n += 1
     return n
-
-
-@kernel()
-def _record(
-    labels: np.ndarray,
-    xyz: np.ndarray,
-    normals: np.ndarray,
-    i: int,
-    j: int,
-    a: int,
-    b: int,
-    cos_max: np.float32,
-    sin_tol: np.float32,
-    n: int,
-    out_a: np.ndarray,
-    out_b: np.ndarray,
-    out_join: np.ndarray,
-) -> int:
-    """Write link n (regions of i and j, patches a and b) when there is room; return n + 1."""
-    if n < out_a.size:
-        out_a[n], out_b[n] = labels[i], labels[j]
-        out_join[n] = _joins(xyz, normals, a, b, cos_max, sin_tol)
-    return n + 1
 
 
 @kernel("i4[::1], i4[::1], b1[::1], i8, f8, i8, i8[::1]")
