@@ -36,17 +36,20 @@ def _walk(
     union-find's component). The component's pixels end in ``queue[base:end]``, walk order;
     returns ``end``.
     """
-    height = labels.size // width
+    size, w32 = labels.size, np.uint32(width)
     labels[start] = mark
     queue[base] = start
     head, top = base, base + 1
     while head < top:
         i = queue[head]
         head += 1
-        x, y, z = xyz3[3 * i], xyz3[3 * i + 1], xyz3[3 * i + 2]
-        r, c = i // width, i % width
-        for j, inside in ((i - 1, c > 0), (i - width, r > 0), (i + 1, c + 1 < width),
-                          (i + width, r + 1 < height)):  # fmt: skip
+        k = np.uint64(3 * i)  # unsigned reads (see `_components._close`)
+        x, y, z = xyz3[k], xyz3[k + np.uint64(1)], xyz3[k + np.uint64(2)]
+        # the column by 32-bit unsigned division (a frame has under 2³² pixels), the rows by
+        # comparisons: no int64 division per walked pixel
+        c = np.int64(np.uint32(i) % w32)
+        for j, inside in ((i - 1, c > 0), (i - width, i >= width), (i + 1, c + 1 < width),
+                          (i + width, i + width < size)):  # fmt: skip
             if inside and labels[j] == 0 and open_[j] and _close(x, y, z, xyz3, j, gap, False):
                 labels[j] = mark
                 queue[top] = j

@@ -47,12 +47,14 @@ def cell_areas(xyz: np.ndarray, idx: np.ndarray, width: int, height: int, out: n
         if c + 1 >= width or i + width >= size:
             out[k] = np.nan
             continue
-        ax = xyz[i + 1, 0] - xyz[i, 0]
-        ay = xyz[i + 1, 1] - xyz[i, 1]
-        az = xyz[i + 1, 2] - xyz[i, 2]
-        bx = xyz[i + width, 0] - xyz[i, 0]
-        by = xyz[i + width, 1] - xyz[i, 1]
-        bz = xyz[i + width, 2] - xyz[i, 2]
+        # unsigned reads (see `_convexity_kernels`' note)
+        p, right, below = np.uint64(i), np.uint64(i + 1), np.uint64(i + width)
+        ax = xyz[right, 0] - xyz[p, 0]
+        ay = xyz[right, 1] - xyz[p, 1]
+        az = xyz[right, 2] - xyz[p, 2]
+        bx = xyz[below, 0] - xyz[p, 0]
+        by = xyz[below, 1] - xyz[p, 1]
+        bz = xyz[below, 2] - xyz[p, 2]
         cx = ay * bz - az * by
         cy = az * bx - ax * bz
         cz = ax * by - ay * bx
