@@ -36,14 +36,16 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
     elevation) use the named preset ``RBFSetClassifier.from_preset("robust")`` (see
     `rgbd_rbf.classify.PRESETS`; ``"paper"`` gives the defaults): the log of the size,
     variance-of-mass and colour-variance columns, one global standardization frozen at the
-    first fit, each class measured by the summed group distance to the nearest of 64 of its
+    first fit with the groups weighed (size 0.5, variance of mass 2, mean colour 2), each
+    class measured by the summed group distance to the nearest of 64 of its
     training samples kept beside the nodes (``membership="exemplars"``), one distance
     threshold for every class calibrated for 99 % coverage on held-out calibration groups
     (``calibration="global"``),
     the relative rule with margin 1.1 (a label 1.1 times further out than the best class's
     is dropped), and a novelty test (``novelty="nearest-exemplar"``, 99 % of held-out known
-    objects kept: an object far from every class's samples is unknown); chosen by nested
-    validation, ``benchmarks/select_robust.py`` and ``benchmarks/select_robust2.py``. The
+    objects kept, bounded by the unknown objects it accepts: an object far from every
+    class's samples is unknown); chosen by nested validation, ``benchmarks/select_robust.py``
+    to ``benchmarks/select_robust7.py``. The
     networks stay independent per class, trained on their own class only (in that preset
     they do not enter the sets).
 
@@ -92,6 +94,12 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         added later do not move the others. ``"class"``: each class's columns scaled by that
         class's own mean and spread, i.e. per-axis (diagonal) widths of its Gaussians, the
         anisotropic extension the paper names as future work (§VII).
+    group_scale : None or dict of group name -> float > 0, default None
+        With ``scaling="standard"``: multiply the standardised columns of each named group
+        by its weight (e.g. ``{"colour_mean": 2.0}``), folded into the frozen scaling. Every
+        distance within the group (nodes, eq. (5)'s width, exemplars, novelty) grows by the
+        weight, so the group counts that much more in the summed group distances of the
+        distance combines. ``None``: every group as standardised.
     sigma_rule : "max-nn" or "median-nn", default "max-nn"
         Eq. (5)'s largest nearest-neighbour distance, or the median one.
     combine : {"and", "product", "mean", "sum-distance", "sum-centre-distance"}, default "and"
@@ -153,6 +161,15 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         those novelties (each class weighing the same), so that about this fraction of a
         class never trained on keeps a label. ``None``: the conformal threshold alone.
         Without ``novelty`` it has no effect (as ``novelty_coverage``).
+    novelty_scale : None or "class", default None
+        With ``novelty="nearest-exemplar"``: ``"class"`` divides each class's
+        nearest-exemplar distance by its calibration scale (``calibration_scale_``, the 90th
+        percentile of the class's own cross-fitted distances) before the novelty takes the
+        smallest over the classes, and its threshold (conformal and ``novelty_accept``
+        bound) is taken on these scaled distances. "Far from every class" is then measured
+        in each class's own spread: a class whose training views vary much (several
+        physical boxes, several elevations) reaches further than a compact one. ``None``:
+        one distance for every class.
     exemplars : None, int ≥ 1 or "all", default None
         Keep at most this many training samples of each class beside its nodes (chosen by
         farthest-point sampling in model space, `rgbd_rbf.rbf.exemplars`): memory at most
@@ -270,6 +287,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         outlier_label: Any = None,
         shape_transform: str | None = None,
         scaling: str | None = None,
+        group_scale: dict[str, float] | None = None,
         sigma_rule: str = "max-nn",
         combine: str = "and",
         coverage: float | None = None,
@@ -280,6 +298,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         novelty: str | None = None,
         novelty_coverage: float = 0.95,
         novelty_accept: float | None = None,
+        novelty_scale: str | None = None,
         exemplars: int | None = None,
         membership: str = "nodes",
         cascade: bool = False,
@@ -299,6 +318,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         self.outlier_label = outlier_label
         self.shape_transform = shape_transform
         self.scaling = scaling
+        self.group_scale = group_scale
         self.sigma_rule = sigma_rule
         self.combine = combine
         self.coverage = coverage
@@ -309,6 +329,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         self.novelty = novelty
         self.novelty_coverage = novelty_coverage
         self.novelty_accept = novelty_accept
+        self.novelty_scale = novelty_scale
         self.exemplars = exemplars
         self.membership = membership
         self.cascade = cascade
