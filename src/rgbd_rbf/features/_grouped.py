@@ -468,7 +468,7 @@ def _ordered_extents(  # pragma: no cover - compiled
         h0 = h1 = h2 = -np.inf
         l0 = l1 = l2 = np.inf
         for k in range(starts[g], starts[g + 1]):
-            i = order[k]
+            i = np.uint64(order[k])  # unsigned: see `_cart_table`
             dx = np.float64(points[i, 0]) - mx
             dy = np.float64(points[i, 1]) - my
             dz = np.float64(points[i, 2]) - mz
