@@ -16,6 +16,7 @@ from rgbd_rbf.evaluation.baselines import (
     BASELINE_TRANSFORMS,
     BaselineRow,
     ColumnLog,
+    GroupWeights,
     compare_baselines,
     format_baselines,
     log_shape_1nn,
@@ -94,9 +95,11 @@ from rgbd_rbf.evaluation.selection import (
     report_figures,
     run_candidates,
     score_candidate,
+    select_with_baselines,
     selection_loss,
     unknown_accepted,
     with_baseline_term,
+    write_baseline_rule,
 )
 from rgbd_rbf.evaluation.sweep import SWEEP_COLUMNS, SweepResult, default_coefficients, sigma_sweep
 from rgbd_rbf.evaluation.tables import PAPER_TABLE_IV, TableIV, table_iv
@@ -117,6 +120,7 @@ __all__ = [
     "Evaluation",
     "ExperimentResult",
     "FoldConformalClassifier",
+    "GroupWeights",
     "PlaneAgreement",
     "PooledRejection",
     "RejectionCurve",
@@ -166,6 +170,7 @@ __all__ = [
     "run_experiment",
     "score_candidate",
     "segmentation_quality",
+    "select_with_baselines",
     "selection_loss",
     "set_errors",
     "set_figures",
@@ -182,4 +187,5 @@ __all__ = [
     "unknown_accepted",
     "validation_figures",
     "with_baseline_term",
+    "write_baseline_rule",
 ]
