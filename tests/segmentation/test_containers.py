@@ -47,7 +47,8 @@ def _mug(inside_cols=(15, 45), step=0.05, height=50, width=60, far_rim=0.0):
 
 
 def _join(labels, xyz, options, reference=False, plane=PLANE):
-    return join_containers(labels, xyz, 0.01, (*options, 0.01), plane, reference=reference)
+    options = (*options, 0.01, 0.0, 0.0)
+    return join_containers(labels, xyz, 0.01, options, plane, reference=reference)
 
 
 @pytest.mark.parametrize("reference", [False, True])
@@ -103,6 +104,44 @@ def test_a_far_rim_higher_or_lower_than_the_near_rim_does_not_join(reference):
         assert (out is not labels) == joined, far_rim
 
 
+def _beside():
+    """A region (1) 5 cm behind a wall (2), seen beside it: they meet across the grid's rows."""
+    xyz = np.full((50, 60, 3), np.nan, np.float32)
+    rows, cols = np.mgrid[0:50, 0:60]
+    labels = np.zeros((50, 60), np.int32)
+    labels[20:40, 10:50] = 2
+    labels[22:28, 3:10] = 1
+    xyz[..., 0] = (cols - 30) * 0.002
+    xyz[..., 1] = np.where(labels == 1, -0.001, (rows - 25) * 0.002)  # level with the links
+    xyz[..., 2] = np.where(labels == 1, 1.05, 1.0)
+    xyz[labels == 0] = np.nan
+    return labels, xyz
+
+
+@pytest.mark.parametrize("reference", [False, True])
+def test_a_region_beside_its_rim_joins_only_without_the_above_test(reference):
+    labels, xyz = _beside()
+    join = (0.08, 1.25, 0.9, 0.01)
+    beside = join_containers(labels, xyz, 0.01, (*join, 0.0, 0.0), PLANE, reference=reference)
+    assert beside.max() == 1
+    assert join_containers(labels, xyz, 0.01, (*join, 0.5, 0.0), PLANE, reference) is labels
+    labels, xyz = _mug()  # the inside over its rim: every link has it above
+    over = join_containers(labels, xyz, 0.01, (*join, 1.0, 0.0), PLANE, reference=reference)
+    assert over.max() == 1
+    # a camera looking straight down at the support sees no "up": nothing shows above
+    down = np.array([0.0, 0.0, -1.0, 1.0], np.float32)
+    assert join_containers(labels, xyz, 0.01, (*join, 0.5, 0.0), down, reference) is labels
+
+
+@pytest.mark.parametrize("reference", [False, True])
+def test_an_inside_shallower_than_min_step_widths_does_not_join(reference):
+    labels, xyz = _mug(step=0.05)  # the wall in front is 40 px × 2 mm = 7.8 cm wide: 0.64
+    join = (0.08, 1.25, 0.9, 0.01, 0.0)
+    out = join_containers(labels, xyz, 0.01, (*join, 0.6), PLANE, reference=reference)
+    assert out.max() == 1
+    assert join_containers(labels, xyz, 0.01, (*join, 0.7), PLANE, reference) is labels
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_the_scan_finds_the_reference_links_and_joins(seed):
     rng = np.random.default_rng(seed)
@@ -120,13 +159,15 @@ def test_the_scan_finds_the_reference_links_and_joins(seed):
     assert fast[0].size > 20
 
     def key(links):
-        return sorted(zip(*(column.tolist() for column in links[:4]), strict=True))
+        return sorted(zip(*(column.tolist() for column in links[:5]), strict=True))
 
     assert key(fast) == key(slow)
-    np.testing.assert_array_equal(fast[4], slow[4])
+    np.testing.assert_array_equal(fast[5], slow[5])
     joined = 0
-    for options in ((0.08, 1.25, 0.3, 0.05), (0.08, 1.25, 0.6, 0.02), (0.2, 0.5, 0.9, 0.1),
-                    (0.05, 3.0, 0.5, 0.5), (0.2, 3.0, 0.3, 1.0)):  # fmt: skip
+    for options in ((0.08, 1.25, 0.3, 0.05, 0.0, 0.0), (0.08, 1.25, 0.6, 0.02, 0.0, 0.0),
+                    (0.2, 0.5, 0.9, 0.1, 0.0, 0.0), (0.05, 3.0, 0.5, 0.5, 0.0, 0.0),
+                    (0.2, 3.0, 0.3, 1.0, 0.0, 0.0), (0.2, 3.0, 0.3, 1.0, 0.5, 0.0),
+                    (0.2, 3.0, 0.3, 1.0, 0.0, 0.3), (0.2, 3.0, 0.3, 1.0, 0.3, 0.2)):  # fmt: skip
         fast_labels = join_containers(labels, xyz, 0.01, options, plane)
         np.testing.assert_array_equal(
             fast_labels, join_containers(labels, xyz, 0.01, options, plane, reference=True)
@@ -140,22 +181,27 @@ def test_the_scan_makes_more_room_when_the_links_overflow(monkeypatch):
 
     labels, xyz = _mug()
     monkeypatch.setattr(_containers, "LINK_ROOM", 4)
-    far, near, step, rim, extents = _compiled_links(labels, xyz, np.float32(0.01), PLANE, 2)
+    far, near, step, rim, way, extents = _compiled_links(labels, xyz, np.float32(0.01), PLANE, 2)
     assert far.size == 30 and set(far.tolist()) == {1} and set(near.tolist()) == {2}
     np.testing.assert_allclose(step, 0.05, atol=1e-6)
     np.testing.assert_allclose(rim, 0.11, atol=1e-6)  # the wall's top row, 11 cm up
+    assert set(way.tolist()) == {-2}  # the inside lies above the wall on the grid
     np.testing.assert_array_equal(extents[1:, :2], [[15, 44], [10, 49]])
     np.testing.assert_allclose(extents[1:, 4], [0.11, 0.11], atol=1e-6)
 
 
 @pytest.mark.parametrize("seed", [0, 1])
-def test_segment_convex_with_the_join_equals_the_reference(seed):
+@pytest.mark.parametrize(
+    "tests", [{}, {"container_above": 0.5, "container_min_step": 0.3}], ids=["three", "five"]
+)
+def test_segment_convex_with_the_join_equals_the_reference(seed, tests):
     rng = np.random.default_rng(seed)
     _, xyz = _mug()
     xyz = np.where(np.isfinite(xyz), xyz, np.float32(1.3))  # a wall far behind
     xyz[..., 2] += rng.normal(0, 0.0005, xyz.shape[:2]).astype(np.float32)
     options = dict(min_size=5, normal_step=3, crease_reach=5, grow_iterations=8, min_seed=5,
-                   container_depth=0.08, container_share=0.9, container_rim=0.02)  # fmt: skip
+                   container_depth=0.08, container_share=0.9, container_rim=0.02,
+                   **tests)  # fmt: skip
     ok = np.isfinite(xyz).all(axis=2)
     support = SupportPlane(PLANE[:3].astype(np.float64), 0.1, np.zeros(ok.shape, bool), 0.0, True)
     labels = segment_convex(xyz, support=support, **options)
@@ -175,6 +221,10 @@ def test_segment_convex_with_the_join_equals_the_reference(seed):
         ({"container_share": 0.0}, r"container_share must be a share in \(0, 1\]"),
         ({"container_share": 1.5}, r"container_share must be a share in \(0, 1\]"),
         ({"container_rim": -0.01}, r"container_rim must be a height ≥ 0 in metres"),
+        ({"container_above": 1.5}, r"container_above must be a share in \[0, 1\]"),
+        ({"container_above": float("nan")}, r"container_above must be a share"),
+        ({"container_min_step": -0.1}, r"container_min_step must be a multiple ≥ 0"),
+        ({"container_min_step": float("inf")}, r"container_min_step must be a multiple"),
     ],
 )
 def test_bad_container_options_are_refused(options, match):

@@ -33,6 +33,8 @@ CONVEXITY_OPTIONS = (
     "container_width",
     "container_share",
     "container_rim",
+    "container_above",
+    "container_min_step",
     "max_planes",
     "min_area",
     "max_tilt",

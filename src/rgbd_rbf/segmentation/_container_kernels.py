@@ -1,8 +1,9 @@
 """Compiled kernel of the container join (private; see `_containers`).
 
 `rim_links` lists every grid link across which one region lies behind another (with the
-height of the near pixel above the support), and each region's column and x extents and
-its highest point, in one raster pass. Its numpy reference is
+height of the near pixel above the support, and which way the far pixel lies from the near
+one on the grid), and each region's column and x extents and its highest point, in one
+raster pass. Its numpy reference is
 `_containers.rim_links_reference` (tested equal). No ``fastmath``.
 """
 
@@ -21,6 +22,7 @@ def _step(
     xyz: np.ndarray,
     i: int,
     j: int,
+    way: int,
     gap: np.float32,
     plane: np.ndarray,
     n: int,
@@ -28,8 +30,13 @@ def _step(
     out_near: np.ndarray,
     out_step: np.ndarray,
     out_rim: np.ndarray,
+    out_way: np.ndarray,
 ) -> int:
-    """Record link (i, j) when its two regions differ and lie over ``gap`` apart in depth."""
+    """Record link (i, j) when its two regions differ and lie over ``gap`` apart in depth.
+
+    j is i's right (``way`` 1) or lower (``way`` 2) neighbour; ``out_way`` gets where the far
+    pixel lies from the near one: 1 right, −1 left, 2 below, −2 above.
+    """
     a, b = labels[i], labels[j]
     if b == 0 or a == b:
         return n
@@ -41,6 +48,7 @@ def _step(
         out_far[n], out_near[n] = (b, a) if dz > gap else (a, b)
         out_step[n] = abs(dz)
         out_rim[n] = _height(xyz, near, plane)
+        out_way[n] = way if dz > gap else -way
     return n + 1
 
 
@@ -51,7 +59,9 @@ def _height(xyz: np.ndarray, i: int, plane: np.ndarray) -> np.float32:
     return h
 
 
-@kernel("i4[::1], f4[:, ::1], i8, f4, f4[::1], i4[::1], i4[::1], f4[::1], f4[::1], f4[:, ::1]")
+@kernel(
+    "i4[::1], f4[:, ::1], i8, f4, f4[::1], i4[::1], i4[::1], f4[::1], f4[::1], i4[::1], f4[:, ::1]"
+)
 def rim_links(
     labels: np.ndarray,
     xyz: np.ndarray,
@@ -62,15 +72,17 @@ def rim_links(
     out_near: np.ndarray,
     out_step: np.ndarray,
     out_rim: np.ndarray,
+    out_way: np.ndarray,
     extents: np.ndarray,
 ) -> int:
-    """Write the (far, near, step, rim) of every step link; return how many.
+    """Write the (far, near, step, rim, way) of every step link; return how many.
 
     ``labels`` (H * W,) int32 regions 1..R, 0 = none; ``xyz`` (H * W, 3) float32 points,
     metres (z: depth). A *step link* joins a pixel to its right or lower neighbour of
     another region, their depths more than ``gap`` apart: ``far`` is the region behind,
     ``near`` the one in front, ``step`` the depth between them, ``rim`` the near pixel's
-    height above ``plane`` (4,) float32 (unit normal, offset), metres. Only the first
+    height above ``plane`` (4,) float32 (unit normal, offset), metres, ``way`` (int32) where
+    the far pixel lies from the near one (1 right, −1 left, 2 below, −2 above). Only the first
     ``out_far.size`` are written (call again with more room when the count is larger).
     ``extents`` (R + 1, 5) float32 receives each region's first and last column, the least
     and greatest x of its points and its greatest height, metres (``width``, −1, +inf, −inf,
@@ -105,14 +117,14 @@ def rim_links(
                     top = h
                 below = labels[i + width] if r + 1 < height else 0
                 if below != a and below != 0:
-                    n = _step(labels, xyz, i, i + width, gap, plane, n, out_far, out_near,
-                              out_step, out_rim)  # fmt: skip
+                    n = _step(labels, xyz, i, i + width, 2, gap, plane, n, out_far, out_near,
+                              out_step, out_rim, out_way)  # fmt: skip
                 c += 1
             last = c - 1
             if c < width and labels[r * width + c] != 0:  # the run's right neighbour
                 i = r * width + last
-                n = _step(labels, xyz, i, i + 1, gap, plane, n, out_far, out_near, out_step,
-                          out_rim)  # fmt: skip
+                n = _step(labels, xyz, i, i + 1, 1, gap, plane, n, out_far, out_near, out_step,
+                          out_rim, out_way)  # fmt: skip
             _widen(extents, a, first, last, low, high, top)
     return n
 

@@ -14,11 +14,20 @@ joins the region B when
 2. A lies within B from side to side: A's columns are inside B's, widened by `SIDE_SLACK`
    of B's columns on either side (the rim's sides rise either side of the opening);
 3. the rim is level: A's highest point above the support (the far rim) lies within ``rim``
-   metres of the near rim's height (the median height of B's pixels at those links).
+   metres of the near rim's height (the median height of B's pixels at those links);
+4. A shows *over* the rim: at least ``above`` of those links have A's pixel above B's on
+   the image (within 45° of the support's normal as the image shows it). A box standing
+   beside or half behind another meets it mostly on its side, across the grid's rows; an
+   inside meets its near rim from above (0: no such test);
+5. the inside is deep: the median step over those links is at least ``min_step`` times B's
+   width. The far inner wall lies about a container's diameter behind its near rim; a box
+   close behind a wide one lies much less than the front box's width behind it (0: no
+   such test).
 
-An object standing close behind a wider one of the same height meets the same tests; how
-often that costs an object is what the clutter benchmark's rule measures before this join
-is used. Without a support plane there are no heights, and nothing joins.
+An object standing close behind a wider one of the same height meets the first three
+tests (and, when its box is about as deep as wide, the last two); how often that costs an
+object is what the clutter benchmark's rule measures before this join is used. Without a
+support plane there are no heights, and nothing joins.
 
 The compiled scan (`_container_kernels.rim_links`) and the numpy reference here
 (`rim_links_reference`) give the same links (in another order) and hence the same labels.
@@ -43,11 +52,17 @@ SIDE_SLACK = 0.2
 #: links the compiled scan first makes room for (more, and it runs again with room for all)
 LINK_ROOM = 8192
 
-#: (far, near, step, rim height) per step link, then (R + 1, 5) float32 extents per region:
-#: first and last column, least and greatest x, greatest height (metres)
+#: the far pixel's offset (columns, rows) from the near one for the links' ``way`` codes −2
+#: (above), −1 (left), 1 (right), 2 (below), at index ``way + 2`` (2 unused)
+WAYS = np.array([[0, -1], [-1, 0], [0, 0], [1, 0], [0, 1]], np.float64)
+#: a link shows A over B when its way lies within this angle of the image's up, degrees
+ABOVE_ANGLE = 45.0
+
+#: (far, near, step, rim height, way) per step link, then (R + 1, 5) float32 extents per
+#: region: first and last column, least and greatest x, greatest height (metres)
 Links = tuple[
     NDArray[np.int32], NDArray[np.int32], NDArray[np.float32], NDArray[np.float32],
-    NDArray[np.float32],
+    NDArray[np.int32], NDArray[np.float32],
 ]  # fmt: skip
 
 
@@ -55,7 +70,7 @@ def join_containers(
     labels: NDArray[np.int32],
     xyz: NDArray[np.float32],
     max_gap: float,
-    options: tuple[float, float, float, float],
+    options: tuple[float, float, float, float, float, float],
     plane: NDArray[np.float32] | None,
     reference: bool = False,
 ) -> NDArray[np.int32]:
@@ -69,10 +84,12 @@ def join_containers(
         The frame's points (NaN = none).
     max_gap : float
         Depths further apart than this, metres, make a step.
-    options : (depth, width, share, rim)
+    options : (depth, width, share, rim, above, min_step)
         The largest step from a rim to the inside it hides, metres (0 joins nothing), and
         as a multiple of the rim's region's width; the share of the steps hiding A that
-        must lead to B within both; the rim's tolerance, metres.
+        must lead to B within both; the rim's tolerance, metres; the share of those steps
+        with A above B on the image (0: no test); the least median step as a multiple of
+        B's width (0: no test).
     plane : (4,) float32 or None
         The support: unit normal facing the camera and offset (height = n · p + offset);
         None joins nothing.
@@ -85,7 +102,7 @@ def join_containers(
         The joined regions under their smallest label, raster order kept (``labels`` itself
         when none join).
     """
-    depth, width, share, rim = options
+    depth, width, share, rim, above, min_step = options
     if depth <= 0 or plane is None:  # off: no pass over the labels
         return labels
     n = int(labels.max(initial=0))
@@ -95,14 +112,16 @@ def join_containers(
     links = find(labels, xyz, np.float32(max_gap), plane, n)
     limits = (np.float32(depth), np.float32(width), share, np.float32(rim))
     pairs = _container_pairs(links, n, limits)
+    if pairs and (above > 0 or min_step > 0):
+        pairs = _over_deep_rims(links, pairs, limits[:2], (above, min_step), plane)
     return _merge(labels, pairs) if pairs else labels
 
 
 def _container_pairs(
     links: Links, n: int, options: tuple[np.float32, np.float32, float, np.float32]
 ) -> list[tuple[int, int]]:
-    """Return the (A, B) pairs of the three tests, from the step links and the extents."""
-    far, near, step, rim, extents = links
+    """Return the (A, B) pairs of the first three tests, from the step links and extents."""
+    far, near, step, rim, _, extents = links
     depth, width, share, level = options
     hidden = np.bincount(far, minlength=n + 1)
     wide = extents[:, 3] - extents[:, 2]  # float32, metres (−inf for an absent region)
@@ -128,6 +147,30 @@ def _container_pairs(
     return pairs
 
 
+def _over_deep_rims(
+    links: Links,
+    pairs: list[tuple[int, int]],
+    limits: tuple[np.float32, np.float32],
+    options: tuple[float, float],
+    plane: NDArray[np.float32],
+) -> list[tuple[int, int]]:
+    """Keep the pairs where A shows over B's rim and lies deep behind it (tests 4 and 5)."""
+    far, near, step, _, way, extents = links
+    depth, width = limits
+    above, min_step = options
+    wide = extents[:, 3] - extents[:, 2]
+    up = np.array([plane[0], plane[1]], np.float64)  # the support's normal on the image
+    least = np.cos(np.radians(ABOVE_ANGLE)) * np.hypot(*up)
+    shows = WAYS[way.astype(np.intp) + 2] @ up > least  # no up on the image: none above
+    kept = []
+    for a, b in pairs:
+        these = (far == a) & (near == b) & (step <= depth) & (step <= width * wide[near])
+        over = np.count_nonzero(shows[these]) >= above * np.count_nonzero(these)
+        if over and np.median(step[these]) >= np.float32(min_step) * wide[b]:
+            kept.append((a, b))
+    return kept
+
+
 def _compiled_links(
     labels: NDArray[np.int32],
     xyz: NDArray[np.float32],
@@ -142,9 +185,12 @@ def _compiled_links(
     while True:
         far, near = np.empty(room, np.int32), np.empty(room, np.int32)
         step, rim = np.empty(room, np.float32), np.empty(room, np.float32)
-        count = rim_links(flat, pts, labels.shape[1], gap, plane, far, near, step, rim, extents)
+        way = np.empty(room, np.int32)
+        count = rim_links(
+            flat, pts, labels.shape[1], gap, plane, far, near, step, rim, way, extents
+        )
         if count <= room:
-            return far[:count], near[:count], step[:count], rim[:count], extents
+            return far[:count], near[:count], step[:count], rim[:count], way[:count], extents
         room = count
 
 
@@ -155,7 +201,7 @@ def rim_links_reference(
     plane: NDArray[np.float32],
     n: int,
 ) -> Links:
-    """`rim_links` by whole-array numpy: ``(far, near, step, rim, extents)``.
+    """`rim_links` by whole-array numpy: ``(far, near, step, rim, way, extents)``.
 
     The links come in another order than the scan's.
     """
@@ -166,10 +212,11 @@ def rim_links_reference(
             3
         ]
     found = []
-    for here, there, zh, zt, hh, ht in (
-        (labels[:, :-1], labels[:, 1:], grid[:, :-1], grid[:, 1:], height[:, :-1], height[:, 1:]),
-        (labels[:-1], labels[1:], grid[:-1], grid[1:], height[:-1], height[1:]),
-    ):
+    for code, here, there, zh, zt, hh, ht in (
+        (1, labels[:, :-1], labels[:, 1:], grid[:, :-1], grid[:, 1:], height[:, :-1],
+         height[:, 1:]),
+        (2, labels[:-1], labels[1:], grid[:-1], grid[1:], height[:-1], height[1:]),
+    ):  # fmt: skip
         dz = zt - zh
         with np.errstate(invalid="ignore"):
             step = (here != 0) & (there != 0) & (here != there) & ((dz > gap) | (-dz > gap))
@@ -177,7 +224,7 @@ def rim_links_reference(
         a, b = here[step], there[step]
         found.append((
             np.where(behind, b, a), np.where(behind, a, b), np.abs(dz[step]),
-            np.where(behind, hh[step], ht[step]),
+            np.where(behind, hh[step], ht[step]), np.where(behind, code, -code),
         ))  # fmt: skip
     rows, cols = np.nonzero(labels)
     which, x, h = labels[rows, cols], xyz[rows, cols, 0], height[rows, cols]
@@ -194,5 +241,6 @@ def rim_links_reference(
         np.concatenate([f[1] for f in found]).astype(np.int32),
         np.concatenate([f[2] for f in found]).astype(np.float32),
         np.concatenate([f[3] for f in found]).astype(np.float32),
+        np.concatenate([f[4] for f in found]).astype(np.int32),
         extents,
     )

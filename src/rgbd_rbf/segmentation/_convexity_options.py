@@ -52,6 +52,8 @@ SETTINGS = (
     "container_width",
     "container_share",
     "container_rim",
+    "container_above",
+    "container_min_step",
 )
 
 
@@ -73,6 +75,8 @@ def settings(
     container_width: float,
     container_share: float,
     container_rim: float,
+    container_above: float,
+    container_min_step: float,
 ) -> tuple[
     float,
     int,
@@ -91,6 +95,8 @@ def settings(
     float,
     float,
     float,
+    float,
+    float,
 ]:
     """Check the options; return them in the order of `_segment_checked` (after the mask)."""
     if grow_iterations is None:
@@ -100,13 +106,16 @@ def settings(
     )
     bridges = _check_bridges(min_bridges, bridge_angle, bridge_gap)
     regions = _check_region_stages(crease_width, merge_share)
-    containers = _check_containers(container_depth, container_width, container_share, container_rim)
+    containers = _check_containers(
+        container_depth, container_width, container_share, container_rim, container_above,
+        container_min_step,
+    )  # fmt: skip
     return (*opts, _check_count("min_size", min_size), *bridges, *regions, *containers)
 
 
 def _check_containers(
-    depth: float, width: float, share: float, rim: float
-) -> tuple[float, float, float, float]:
+    depth: float, width: float, share: float, rim: float, above: float, min_step: float
+) -> tuple[float, float, float, float, float, float]:
     if not np.isfinite(depth) or depth < 0:
         raise InputError(
             f"container_depth must be a distance ≥ 0 in metres (0: off); got {depth!r}"
@@ -117,7 +126,11 @@ def _check_containers(
         raise InputError(f"container_share must be a share in (0, 1]; got {share!r}")
     if not np.isfinite(rim) or rim < 0:
         raise InputError(f"container_rim must be a height ≥ 0 in metres; got {rim!r}")
-    return float(depth), float(width), float(share), float(rim)
+    if not 0 <= above <= 1:
+        raise InputError(f"container_above must be a share in [0, 1] (0: off); got {above!r}")
+    if not np.isfinite(min_step) or min_step < 0:
+        raise InputError(f"container_min_step must be a multiple ≥ 0 (0: off); got {min_step!r}")
+    return float(depth), float(width), float(share), float(rim), float(above), float(min_step)
 
 
 def _check_bridges(count: int, angle: float, gap: float) -> tuple[int, float, float]:

@@ -168,6 +168,8 @@ def segment_convex_reference(
     container_width: float = 1.25,
     container_share: float = 0.9,
     container_rim: float = 0.01,
+    container_above: float = 0.0,
+    container_min_step: float = 0.0,
     plane: np.ndarray | None = None,
 ) -> np.ndarray:
     """(H, W) int32 regions of checked inputs, as `segment_convex` gives them.
@@ -197,5 +199,8 @@ def segment_convex_reference(
         finished, pts, normals, has, crease_reach, min_bridges, reference=True,
         angle=bridge_angle, in_front=bridge_gap,
     )  # fmt: skip
-    containers = (container_depth, container_width, container_share, container_rim)
+    containers = (
+        container_depth, container_width, container_share, container_rim, container_above,
+        container_min_step,
+    )  # fmt: skip
     return join_containers(bridged, pts, max_gap, containers, plane, reference=True)

@@ -24,8 +24,9 @@ grid, where the pixel neighbourhoods are the patches and no supervoxels are need
 6. Regions that continue one surface behind an occluder are joined (``min_bridges``;
    `_occlusion`).
 7. A region seen over another's rim (a container's inside behind its near rim) joins it
-   (``container_depth``, ``container_width``, ``container_share``, ``container_rim``;
-   `_containers`), when the support it stands on is given (``support``).
+   (``container_depth``, ``container_width``, ``container_share``, ``container_rim``,
+   ``container_above``, ``container_min_step``; `_containers`), when the support it stands
+   on is given (``support``).
 
 A plain numpy reference (`_convexity_reference`) gives the same labels pixel for pixel.
 """
@@ -79,6 +80,8 @@ def segment_convex(
     container_width: float = 1.25,
     container_share: float = 0.9,
     container_rim: float = 0.01,
+    container_above: float = 0.0,
+    container_min_step: float = 0.0,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
 
@@ -139,6 +142,14 @@ def segment_convex(
     container_rim : float, default 0.01
         A's highest point lies within this height, metres, of the near rim's (B's pixels at
         those steps, their median height above ``support``): the rim is level.
+    container_above : float, default 0.0
+        At least this share, in [0, 1], of those steps has A's pixel above B's on the image
+        (within 45° of the support's normal as the image shows it): A shows over B's rim,
+        not beside it, as a box standing half behind another does; 0: no such test.
+    container_min_step : float, default 0.0
+        The median of those steps is at least this multiple of B's width: an inside lies
+        about its container's width behind the near rim, a box close behind a wide one
+        much less; 0: no such test.
 
     Returns
     -------
@@ -179,6 +190,7 @@ def segment_convex(
         max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed,
         grow_iterations, min_size, min_bridges, bridge_angle, bridge_gap, crease_width,
         merge_share, container_depth, container_width, container_share, container_rim,
+        container_above, container_min_step,
     )  # fmt: skip
     return _segment_checked(points, mask, *settings, plane=plane_of(support))
 
@@ -256,6 +268,8 @@ def _segment_band(
     container_width: float = 1.25,
     container_share: float = 0.9,
     container_rim: float = 0.01,
+    container_above: float = 0.0,
+    container_min_step: float = 0.0,
     plane: NDArray[np.float32] | None = None,
     buffers: ConvexityBuffers | None = None,
     out: NDArray[np.int32] | None = None,
@@ -291,7 +305,8 @@ def _segment_band(
         crop, mask is not None, max_gap, step, reach, angle, crease_gap, min_seed,
         iterations, min_size, (min_bridges, bridge_angle, bridge_gap),
         (crease_width, merge_share),
-        (container_depth, container_width, container_share, container_rim), plane,
+        (container_depth, container_width, container_share, container_rim, container_above,
+         container_min_step), plane,
     )  # fmt: skip
     if out is not None:  # a new array is zero already
         labels[:r0] = 0
@@ -315,14 +330,15 @@ def _segment_crop(
     min_size: int,
     bridges: tuple[int, float, float],
     regions: tuple[int, float],
-    containers: tuple[float, float, float, float],
+    containers: tuple[float, float, float, float, float, float],
     plane: NDArray[np.float32] | None,
 ) -> tuple[NDArray[np.int32], int]:
     """Label one crop's points into convexity regions: ``(labels 1..R, R)``.
 
     Its arrays are written in place. ``bridges``: ``(min_bridges, bridge_angle,
     bridge_gap)``; ``regions``: ``(crease_width, merge_share)``; ``containers``:
-    ``(container_depth, container_width, container_share, container_rim)``; ``plane`` (4,)
+    ``(container_depth, container_width, container_share, container_rim, container_above,
+    container_min_step)``; ``plane`` (4,)
     float32 the support's normal and offset, or None.
     """
     points = crop.points
