@@ -65,6 +65,28 @@ SELECTION RULE (this version written and committed on 2026-12-20 before any run 
   2026-12-15 beyond that study, but its boxes/cylinders test frames and odd learn frames were
   report frames of the earlier rule below, whose figures were published.
 
+CONTAINER RULE, third version (``--containers``; written and committed on 2026-12-21 before
+any run of it): the second version below, with two more tests of the join in the grid
+(`CONTAINER_GRID`, off first): ``container_above`` (0.5, 0.7: the share of the step links
+with the inside above its rim on the image) × ``container_min_step`` (0, 0.4, 0.5: the
+least median step as a multiple of the rim's width), beside its depth × width × share × rim.
+- Everything else as in the second version (the same rotations, recorded stages 1–5 and
+  LCCP parameters, the admissibility test and the criterion, the report side), except
+  that the package default is not changed by this run: each rotation's choice is recorded
+  and reported, and the join stays off by default (a default that turns it on waits for
+  the recognizer's figures with it, ``benchmarks/bench_scenes.py``). Written to
+  ``benchmarks/bench_clutter.json`` under ``containers``; the second version's record moves
+  to ``containers_second``.
+- What was seen before: the second version's figures (below), and, to design the two tests,
+  the pairs the join (0.12, 1.25, 0.9, 0.01) made on the boxes and stacked-boxes frames of
+  both halves (a box close behind a wider one: steps 0.14–0.41 of the front box's width,
+  against 0.45–0.97 for the desk mug's insides; two boxes meeting half behind each other,
+  mostly across rows), and, at that point, 12 settings of the two tests on both halves per
+  scene kind (half 1: 102 objects off, 98 with the join, 100–103 with the tests, none
+  below off on any kind at ``container_min_step`` 0.45 and 0.5; half 2: 162 off, 162 with
+  the join, 162–172 with the tests) and on the desk mug's frames. Each half is the other
+  rotation's report side, so both report sides were in view of this design.
+
 CONTAINER RULE, second version (``--containers``; written and committed on 2026-12-20 before
 any run of it): a sixth convexity stage, the container join (``container_depth`` ×
 ``container_width`` × ``container_share`` × ``container_rim``, `CONTAINER_GRID`, off first),
@@ -179,11 +201,12 @@ BRIDGE_GRID = [{"min_bridges": 0}] + [
 ]
 #: stage 6 (``--containers``): the container join, off first
 CONTAINER_GRID = [{"container_depth": 0.0}] + [
-    {"container_depth": d, "container_width": w, "container_share": s, "container_rim": r}
-    for d, w, s, r in itertools.product(
-        (0.08, 0.12, 0.2), (1.0, 1.25, 1.5), (0.9, 0.7), (0.01, 0.02)
+    {"container_depth": d, "container_width": w, "container_share": s, "container_rim": r,
+     "container_above": a, "container_min_step": m}
+    for d, w, s, r, a, m in itertools.product(
+        (0.08, 0.12, 0.2), (1.0, 1.25, 1.5), (0.9, 0.7), (0.01, 0.02), (0.5, 0.7), (0.0, 0.4, 0.5)
     )
-]
+]  # fmt: skip
 SUPPORT_KEYS = ("min_area", "enclosed", "neck")
 #: PCL LCCP: (voxel, seed, colour, spatial, normal importance, concavity tolerance (deg),
 #: smoothness, min segment (supervoxels), k-factor, sanity) — colour/spatial/normal and
@@ -583,9 +606,13 @@ def _containers_rule(args) -> None:
     from rgbd_rbf.segmentation import segment_frame
 
     out = json.loads(args.json.read_text())
+    if "containers" in out and "version" not in out["containers"]:
+        out["containers_second"] = out.pop("containers")
     frames = _frames(args.data / MOSD)
     halves = {h: [f for f in frames if f.half == h] for h in (1, 2)}
-    record: dict = {"load_average_start": round(os.getloadavg()[0], 1), "rotations": {}}
+    record: dict = {
+        "version": 3, "load_average_start": round(os.getloadavg()[0], 1), "rotations": {},
+    }  # fmt: skip
     use_pcl = not args.no_pcl and pcl_lccp_available()
     with tempfile.TemporaryDirectory() as tmp:
         lccp = LccpHarness(HARNESS, Path(tmp)) if use_pcl else None
