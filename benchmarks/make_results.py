@@ -1497,22 +1497,43 @@ def _container_rule(rule: Node) -> str:
             for kind, n in best["per_kind"].items()
             if n.value < off["per_kind"][kind.value].value
         )
-        clean = [_point(r["point"]) for r in stage[1:] if r["admissible"].value]
+        clean = [r for r in stage[1:] if r["admissible"].value]
+        listed = "; ".join(_point(r["point"]) for r in clean) or "none"
+        if len(clean) > 3:  # the count, and the best of them
+            top = min(clean, key=lambda r: (-r["matched_80"].value, -r["mean_best_iou"].value))
+            listed = (
+                f"more than three; the best: {_point(top['point'])} ({count(top['matched_80'])})"
+            )
         rows.append([
             f"rotation {text(key)}", count(off["matched_80"]), count(best["matched_80"]),
-            lost or "none", "; ".join(clean) or "none",
+            lost or "none", listed,
             "off" if rotation["choice"]["container_depth"].value == 0 else "on",
         ])  # fmt: skip
     heads = ["rotation", "off", "best point", "lost at the best point",
              "points without a loss", "chosen"]  # fmt: skip
-    return paragraphs(
+    parts = [
         "The container join (a region seen over another's rim joins it: a mug's inside) was "
         "put to the container rule of `benchmarks/bench_clutter.py`: each rotation may turn "
         "it on only at a grid point that loses no object at an IoU of four fifths on any scene "
         "kind of its tuning half. Tuning-half objects matched with it off and at its best grid "
         "point, what that point loses, and the points of the grid that lose nothing:",
         table(heads, rows),
-    )
+    ]
+    if rule.get("version") is not None:  # the version that records its choice only
+        report = [
+            [f"rotation {text(key)}", text(kind),
+             *(f"{count(m[k]['matched_80'])}/{count(m[k]['objects'])}"
+               for k in ("convexity-before", "convexity"))]
+            for key, rotation in rule["rotations"].items()
+            for kind, m in rotation["report"].items()
+        ]  # fmt: skip
+        parts += [
+            "The package default stays off (this version of the rule records its choice "
+            "only). Each rotation's choice on its report side (the other half), objects at an "
+            "IoU of four fifths, the join off and at the choice:",
+            table(["rotation", "scene kind", "join off", "join at the choice"], report),
+        ]
+    return paragraphs(*parts)
 
 
 def _p50_p95(node: Node) -> str:

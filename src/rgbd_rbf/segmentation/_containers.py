@@ -161,10 +161,16 @@ def _over_deep_rims(
     wide = extents[:, 3] - extents[:, 2]
     up = np.array([plane[0], plane[1]], np.float64)  # the support's normal on the image
     least = np.cos(np.radians(ABOVE_ANGLE)) * np.hypot(*up)
-    shows = WAYS[way.astype(np.intp) + 2] @ up > least  # no up on the image: none above
+    # the links of the pairs, within the first test's limits, picked in one pass
+    size = extents.shape[0]
+    key = far.astype(np.int64) * size + near
+    wanted = np.array([a * size + b for a, b in pairs], np.int64)
+    picked = np.isin(key, wanted) & (step <= depth) & (step <= width * wide[near])
+    key, step = key[picked], step[picked]
+    shows = WAYS[way[picked].astype(np.intp) + 2] @ up > least  # no up on the image: none
     kept = []
-    for a, b in pairs:
-        these = (far == a) & (near == b) & (step <= depth) & (step <= width * wide[near])
+    for (a, b), k in zip(pairs, wanted.tolist(), strict=True):
+        these = key == k
         over = np.count_nonzero(shows[these]) >= above * np.count_nonzero(these)
         if over and np.median(step[these]) >= np.float32(min_step) * wide[b]:
             kept.append((a, b))
