@@ -19,7 +19,9 @@ Writes ``benchmarks/bench_containers.json`` and the overlays ``docs/figures/segm
 Nothing here is tuned: it runs the package defaults. It is a benchmark, not a test. Beside
 the defaults it counts the same pieces with the container join on (`JOIN_SHOWN`, an option
 that is off by default: the container rule of ``benchmarks/bench_clutter.py`` left it off),
-and draws the desk overlay with it too (``segment_desk_1_25_join.png``).
+and draws the desk overlay with it too (``segment_desk_1_25_join.png``), and with the join at
+the choice of rotation 1 of the third container rule (`JOIN_RULE`, which adds the two tests
+``container_above`` and ``container_min_step``; recorded only, not the default).
 """
 
 from __future__ import annotations
@@ -56,6 +58,17 @@ JOIN_SHOWN = {
     "container_width": 1.25,
     "container_share": 0.9,
     "container_rim": 0.01,
+}
+
+#: the third container rule's choice on its rotation 1 (``benchmarks/bench_clutter.json``,
+#: ``containers``): shown, not the default (that rule records its choice only)
+JOIN_RULE = {
+    "container_depth": 0.2,
+    "container_width": 1.25,
+    "container_share": 0.7,
+    "container_rim": 0.02,
+    "container_above": 0.5,
+    "container_min_step": 0.5,
 }
 
 
@@ -146,6 +159,9 @@ def main() -> None:
         "join_shown": JOIN_SHOWN,
         "desk_mug_join": _desk(args.data, args.figures, JOIN_SHOWN, "_join"),
         "ycb_join": _ycb(args.data, None, JOIN_SHOWN),
+        "join_rule": JOIN_RULE,
+        "desk_mug_rule": _desk(args.data, args.figures, JOIN_RULE, "_rule"),
+        "ycb_rule": _ycb(args.data, None, JOIN_RULE),
     }
     args.json.write_text(json.dumps(result, indent=1) + "\n")
     print(f"figures written to {args.json} and {args.figures}")

@@ -1463,22 +1463,33 @@ def headline_clutter(data: Node) -> list[Row]:
 
 def render_containers(data: Node) -> str:
     desk, joined = data["desk_mug"], data["desk_mug_join"]
+    rule = data.get("desk_mug_rule")
     rows = [
         [f"YCB {text(frame)}", text(obj), count(n),
-         count(data["ycb_join"][frame.value]["pieces"][obj.value])]
+         count(data["ycb_join"][frame.value]["pieces"][obj.value]),
+         *([count(data["ycb_rule"][frame.value]["pieces"][obj.value])] if rule else [])]
         for frame, entry in data["ycb"].items()
         for obj, n in entry["pieces"].items()
     ]  # fmt: skip
     shown = ", ".join(f"`{text(k)}` {fig(v, None)}" for k, v in data["join_shown"].items())
+    heads = ["frame", "object", "regions (default)", "regions (join on)"]
+    ruled = ""
+    if rule is not None:
+        chosen = ", ".join(f"`{text(k)}` {fig(v, None)}" for k, v in data["join_rule"].items())
+        ruled = (
+            f", and in {count(rule['one_region'])} with the join at the container rule's "
+            f"choice on its first rotation ({chosen}; recorded, not the default)"
+        )
+        heads.append("regions (the rule's choice)")
     return paragraphs(
         f"The UW desk mug is one region in {count(desk['one_region'])} of "
-        f"{count(desk['frames'])} desk frames with the default segmentation, and in "
+        f"{count(desk['frames'])} desk frames with the default segmentation, in "
         f"{count(joined['one_region'])} with the container join on ({shown}; an option, off "
         "by default: see the container rule under [segmentation in clutter]"
-        "(#segmentation-in-clutter)). Regions per container or multi-part object on the YCB "
-        "frames (boxes drawn by hand, see `benchmarks/bench_containers.py` and "
+        f"(#segmentation-in-clutter)){ruled}. Regions per container or multi-part object on "
+        "the YCB frames (boxes drawn by hand, see `benchmarks/bench_containers.py` and "
         "[the overlays](segmentation.md)):",
-        table(["frame", "object", "regions (default)", "regions (join on)"], rows),
+        table(heads, rows),
     )
 
 
