@@ -4,6 +4,11 @@ Every kernel computes in float32 in the same order as `_convexity_reference`, so
 pixel for pixel. No ``fastmath``: it lets LLVM reorder sums and assume no NaN.
 Thresholds arrive as float32 scalars: a float64 literal in a float32 expression would promote
 it and change the rounding.
+
+The per-pixel passes index their arrays with unsigned (``np.uint64``) flat indices: numba adds
+a negative-index correction to every signed index, and on passes that read a dozen
+neighbours per pixel those corrections were a third of the work. Every unsigned operand is
+unsigned too (numba types an unsigned and a signed integer together as a float).
 """
 
 from __future__ import annotations
@@ -90,9 +95,11 @@ def usable_gap_prefix(
     the coordinates nor the neighbours need reading (25 % faster on the PCL scene).
     """
     height, width = rows.shape
+    rf, cf = rows.ravel(), cols.ravel()
+    one, w = np.uint64(1), np.uint64(width)
     for r in range(height):
         for c in range(width):
-            i = r * width + c
+            i = np.uint64(r * width + c)
             good = (
                 (not use_mask or mask[i])
                 and np.isfinite(xyz[i, 0])
@@ -101,34 +108,33 @@ def usable_gap_prefix(
             )
             ok[i] = good
             if c == 0:
-                rows[r, 0] = 0
+                rf[i] = 0
             else:
-                link = good and ok[i - 1] and _near(xyz, i - 1, i, gap2)
-                rows[r, c] = rows[r, c - 1] + (0 if link else 1)
+                link = good and ok[i - one] and _near(xyz, i - one, i, gap2)
+                rf[i] = rf[i - one] + (0 if link else 1)
             if r == 0:
-                cols[0, c] = 0
+                cf[i] = 0
             else:
-                link = good and ok[i - width] and _near(xyz, i - width, i, gap2)
-                cols[r, c] = cols[r - 1, c] + (0 if link else 1)
+                link = good and ok[i - w] and _near(xyz, i - w, i, gap2)
+                cf[i] = cf[i - w] + (0 if link else 1)
 
 
 @kernel()
-def _normal_at(
-    xyz: np.ndarray, r: int, c: int, width: int, step: int, out: np.ndarray, k: int
-) -> bool:
-    """Write the unit normal at (r, c), from points ``step`` pixels away, to ``out[k]``.
+def _normal_of(xyz: np.ndarray, i: int, across: int, down: int, out: np.ndarray, k: int) -> bool:
+    """Write the unit normal at flat pixel i to ``out[k]``; False (nothing written) if degenerate.
 
-    Returns False (writing nothing) when it is degenerate.
+    From the points ``across`` flat steps left and right and ``down`` flat steps above and
+    below (``step`` and ``step * width``). Integer arguments are all signed or all unsigned
+    (see the module's note).
     """
-    i = r * width + c
-    left, right = i - step, i + step
-    up, down = i - step * width, i + step * width
+    left, right = i - across, i + across
+    up, below = i - down, i + down
     ux = xyz[right, 0] - xyz[left, 0]
     uy = xyz[right, 1] - xyz[left, 1]
     uz = xyz[right, 2] - xyz[left, 2]
-    vx = xyz[down, 0] - xyz[up, 0]
-    vy = xyz[down, 1] - xyz[up, 1]
-    vz = xyz[down, 2] - xyz[up, 2]
+    vx = xyz[below, 0] - xyz[up, 0]
+    vy = xyz[below, 1] - xyz[up, 1]
+    vz = xyz[below, 2] - xyz[up, 2]
     # v × u: the camera looks along +z with rows going down, so this faces the camera
     nx = vy * uz - vz * uy
     ny = vz * ux - vx * uz
@@ -159,15 +165,17 @@ def point_normals(
     looks at those only), so it may come uninitialised.
     """
     height, width = has_normal.shape
-    hn = has_normal.ravel()
+    hn, rf, cf = has_normal.ravel(), rows.ravel(), cols.ravel()
     hn[:] = False
+    across, down = np.uint64(step), np.uint64(step * width)
     n = 0
     for r in range(step, height - step):
         for c in range(step, width - step):
-            if rows[r, c + step] != rows[r, c - step] or cols[r + step, c] != cols[r - step, c]:
+            i = np.uint64(r * width + c)
+            if rf[i + across] != rf[i - across] or cf[i + down] != cf[i - down]:
                 continue
-            if _normal_at(xyz, r, c, width, step, normals, r * width + c):
-                hn[r * width + c] = True
+            if _normal_of(xyz, i, across, down, normals, i):
+                hn[i] = True
                 n += 1
     return n
 
@@ -215,22 +223,23 @@ def seed_mask(
     usable): elsewhere its answer could not change the seeds.
     """
     height, width = seeds.shape
-    hn, sf = has_normal.ravel(), seeds.ravel()
+    hn, sf, rf, cf = has_normal.ravel(), seeds.ravel(), rows.ravel(), cols.ravel()
     sf[:] = False
+    across, down = np.uint64(reach), np.uint64(reach * width)
     n = 0
     for r in range(height):
         for c in range(width):
-            i = r * width + c
+            i = np.uint64(r * width + c)
             if not hn[i]:
                 continue
-            if reach <= c < width - reach and rows[r, c + reach] == rows[r, c - reach]:
-                a, b = i - reach, i + reach
+            if reach <= c < width - reach and rf[i + across] == rf[i - across]:
+                a, b = i - across, i + across
                 if hn[a] and hn[b] and _concave(xyz, normals, a, b, cos_max):
                     creases[n] = i
                     n += 1
                     continue
-            if reach <= r < height - reach and cols[r + reach, c] == cols[r - reach, c]:
-                a, b = i - reach * width, i + reach * width
+            if reach <= r < height - reach and cf[i + down] == cf[i - down]:
+                a, b = i - down, i + down
                 if hn[a] and hn[b] and _concave(xyz, normals, a, b, cos_max):
                     creases[n] = i
                     n += 1
@@ -257,21 +266,22 @@ def _ring(
     order left, up, right, down. The pixels labelled are written first in ``todo``. The
     neighbour tests are written out (a function called per candidate made the rings 2× slower).
     """
-    size, w32 = height * width, np.uint32(width)
+    w32, one, w = np.uint32(width), np.uint64(1), np.uint64(width)
+    size = np.uint64(height * width)
     for k in range(m):
-        i = cand[k]
+        i = np.uint64(cand[k])  # unsigned (a neighbour off the grid is never read)
         c = np.int64(np.uint32(i) % w32)  # see `_next_ring`
         x, y, z = xyz[i, 0], xyz[i, 1], xyz[i, 2]
         lab = 0
         for d in range(4):
             if d == 0:
-                j, inside = i - 1, c > 0
+                j, inside = i - one, c > 0
             elif d == 1:
-                j, inside = i - width, i >= width
+                j, inside = i - w, i >= w
             elif d == 2:
-                j, inside = i + 1, c + 1 < width
+                j, inside = i + one, c + 1 < width
             else:
-                j, inside = i + width, i + width < size
+                j, inside = i + w, i + w < size
             if inside and labels[j] != 0:
                 dx = x - xyz[j, 0]
                 dy = y - xyz[j, 1]
@@ -306,21 +316,22 @@ def _next_ring(
     frame-sized scratch is needed.
     """
     m = 0
-    size, w32 = height * width, np.uint32(width)
+    w32, one, w = np.uint32(width), np.uint64(1), np.uint64(width)
+    size = np.uint64(height * width)
     for k in range(n_grown):
-        i = grown[k]
+        i = np.uint64(grown[k])  # unsigned (a neighbour off the grid is never read)
         # the column by 32-bit unsigned division (a frame has under 2³² pixels) and the row
         # tests by comparisons: the int64 floor division per pixel cost a fifth of the rings
         c = np.int64(np.uint32(i) % w32)
         for d in range(4):
             if d == 0:
-                j, inside = i - 1, c > 0
+                j, inside = i - one, c > 0
             elif d == 1:
-                j, inside = i - width, i >= width
+                j, inside = i - w, i >= w
             elif d == 2:
-                j, inside = i + 1, c + 1 < width
+                j, inside = i + one, c + 1 < width
             else:
-                j, inside = i + width, i + width < size
+                j, inside = i + w, i + w < size
             if inside and labels[j] == 0 and ok[j]:
                 labels[j] = -1
                 cand[m] = j
@@ -360,19 +371,20 @@ def grow_regions(
     size = labels.size
     height = size // width
     listed = m = 0
+    one, w = np.uint64(1), np.uint64(width)
     for r in range(height):
         for c in range(width):
-            i = r * width + c
+            i = np.uint64(r * width + c)
             if labels[i] == 0 and ok[i]:
                 unlabelled[listed] = i
                 listed += 1
                 # the first ring's candidates: a pixel without a labelled neighbour would
                 # take nothing (10 % of the growing on the desk, where most are such)
                 if (
-                    (c > 0 and labels[i - 1] != 0)
-                    or (r > 0 and labels[i - width] != 0)
-                    or (c + 1 < width and labels[i + 1] != 0)
-                    or (r + 1 < height and labels[i + width] != 0)
+                    (c > 0 and labels[i - one] != 0)
+                    or (r > 0 and labels[i - w] != 0)
+                    or (c + 1 < width and labels[i + one] != 0)
+                    or (r + 1 < height and labels[i + w] != 0)
                 ):
                     cand[m] = i
                     m += 1
