@@ -74,3 +74,14 @@ def test_bad_weights_raise(params, match):
     X, y, groups = _data(4)
     with pytest.raises(InputError, match=match):
         RBFSetClassifier(**{**BASE, **params}).fit(X, y, groups=groups)
+
+
+def test_a_preset_estimator_does_not_share_the_presets_weights():
+    from rgbd_rbf.classify import PRESETS
+    from rgbd_rbf.models.fitting import preset_parameters
+
+    before = dict(PRESETS["robust"]["group_scale"])
+    clf = RBFSetClassifier.from_preset("robust")
+    clf.group_scale["size"] = 9.0
+    preset_parameters("robust")["group_scale"]["mass"] = 9.0
+    assert PRESETS["robust"]["group_scale"] == before

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from typing import Any, ClassVar
 
 import numpy as np
@@ -351,7 +352,8 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         """
         if name not in PRESETS:
             raise InputError(f"preset must be one of {sorted(PRESETS)}; got {name!r}")
-        return cls(**{**PRESETS[name], **overrides})
+        # a copy: the preset holds a dict (group_scale) that the estimator must not share
+        return cls(**copy.deepcopy({**PRESETS[name], **overrides}))
 
     def fit(self, X: Any, y: Any, groups: Any = None) -> RBFSetClassifier:
         """Train one network per class and feature group, each on that class's samples only.

@@ -10,6 +10,7 @@ same model). `add_to_model` trains a table's classes into a fitted model, the ot
 
 from __future__ import annotations
 
+import copy
 import warnings
 from typing import Any
 
@@ -32,7 +33,8 @@ def preset_parameters(preset: str, **overrides: Any) -> dict[str, Any]:
 
     if preset not in PRESETS:
         raise InputError(f"preset must be one of {', '.join(map(repr, PRESETS))}; got {preset!r}")
-    return {**PRESETS[preset], **overrides}
+    # a copy: the preset holds a dict (group_scale) that a model must not share
+    return copy.deepcopy({**PRESETS[preset], **overrides})
 
 
 def fit_table(
