@@ -60,29 +60,15 @@ today's; the protocol's test sides are then looked at once more, to report.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-import tempfile
-import time
 from pathlib import Path
 from typing import Any
 
 from rgbd_rbf.classify import PRESETS
-from rgbd_rbf.datasets import shift_rotations
-from rgbd_rbf.evaluation import (
-    BASELINE_KINDS,
-    SELECTION_TIE,
-    baseline_selection_markdown,
-    baseline_top1,
-    benchmark_table,
-    earliest_best,
-    score_candidate,
-    with_baseline_term,
-)
+from rgbd_rbf.evaluation import baseline_selection_markdown, write_baseline_rule
 
 BOUNDS = (0.25, None, 0.5, 0.15, 0.10, 0.05)
 BASELINE_TRANSFORM = "log-var"
-MARGIN = 0.01
 
 
 def candidates() -> list[tuple[str, dict[str, Any]]]:
@@ -101,39 +87,11 @@ def main() -> None:
     parser.add_argument("--data", type=Path, default=Path("../shared/data"))
     parser.add_argument("--out", type=Path, default=Path("benchmarks/select_robust5"))
     args = parser.parse_args()
-
-    def log(text: str) -> None:
-        print(text, file=sys.stderr, flush=True)
-
-    start = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        table = benchmark_table(args.data, tmp)
-    rotations = shift_rotations(table)
-    top1 = [
-        max(baseline_top1(table, r, kind, BASELINE_TRANSFORM) for kind in BASELINE_KINDS.values())
-        for r in rotations
-    ]
-    rows = []
-    for name, params in candidates():
-        begin = time.perf_counter()
-        row = score_candidate(name, params, table, rotations)
-        rows.append(with_baseline_term(row, top1, MARGIN))
-        log(f"{name}: {rows[-1]['score_C']:.4f} ({time.perf_counter() - begin:.0f} s)")
-    chosen = rows[earliest_best([r["score_C"] for r in rows])]
-    result: dict[str, Any] = {
-        "command": " ".join(["benchmarks/select_robust5.py", *sys.argv[1:]]),
-        "tie": SELECTION_TIE,
-        "baseline_top1": {r.name: t for r, t in zip(rotations, top1, strict=True)},
-        "selection": {
-            "candidates": rows,
-            "chosen": chosen["name"],
-            "chosen_params": chosen["params"],
-        },
-    }
-    result["preset"] = chosen["params"]
-    result["seconds"] = time.perf_counter() - start
-    Path(f"{args.out}.json").write_text(json.dumps(result, indent=1, default=str) + "\n")
-    Path(f"{args.out}.md").write_text(baseline_selection_markdown(TITLE, result))
+    result = write_baseline_rule(
+        candidates(), args.data, args.out, title=TITLE, transform=BASELINE_TRANSFORM,
+        command=" ".join(["benchmarks/select_robust5.py", *sys.argv[1:]]),
+        log=lambda text: print(text, file=sys.stderr, flush=True),
+    )  # fmt: skip
     print(baseline_selection_markdown(TITLE, result))
 
 
