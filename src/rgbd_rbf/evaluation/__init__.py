@@ -13,10 +13,7 @@ Examples
 from __future__ import annotations
 
 from rgbd_rbf.evaluation.baselines import (
-    BASELINE_TRANSFORMS,
     BaselineRow,
-    ColumnLog,
-    GroupWeights,
     compare_baselines,
     format_baselines,
     log_shape_1nn,
@@ -73,6 +70,7 @@ from rgbd_rbf.evaluation.rejection import (
     rejection_curve,
     rejection_table,
 )
+from rgbd_rbf.evaluation.representations import BASELINE_TRANSFORMS, ColumnLog, GroupWeights
 from rgbd_rbf.evaluation.segmentation import (
     PlaneAgreement,
     SegmentationQuality,

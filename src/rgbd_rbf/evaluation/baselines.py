@@ -12,17 +12,23 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from sklearn.base import BaseEstimator, ClassifierMixin, TransformerMixin, clone
+from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.calibration import CalibratedClassifierCV
 from sklearn.neighbors import KNeighborsClassifier
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import FunctionTransformer, StandardScaler
 from sklearn.svm import SVC
 
-from rgbd_rbf.classify import skew_reducing_columns
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.evaluation.conformal import SplitConformalClassifier
 from rgbd_rbf.evaluation.metrics import set_metrics, top1_accuracy
+from rgbd_rbf.evaluation.representations import (
+    BASELINE_TRANSFORMS,
+    LOG_FLOOR,
+    ColumnLog,
+    GroupWeights,
+    preset_group_weights,
+)
 from rgbd_rbf.features import FEATURE_GROUPS
 
 __all__ = [
@@ -58,14 +64,13 @@ def make_baselines(random_state: int = 0, n_neighbors: int = 5) -> dict[str, tup
 
 # Below any real size (m) or variance of mass (m²): a flat object's variance of exactly 0
 # would otherwise give -inf.
-_LOG_FLOOR = 1e-12
 
 
 def _log_shape_columns(X: np.ndarray) -> np.ndarray:
     """Return a copy of the 12-column signatures with the log of the size and mass columns."""
     out = np.array(X, dtype=np.float64, copy=True)
     columns = [*FEATURE_GROUPS["size"], *FEATURE_GROUPS["mass"]]
-    out[:, columns] = np.log(np.maximum(out[:, columns], _LOG_FLOOR))
+    out[:, columns] = np.log(np.maximum(out[:, columns], LOG_FLOOR))
     return out
 
 
@@ -94,131 +99,6 @@ def log_shape_1nn() -> Pipeline:
 
 #: The monotone per-column transforms a baseline may use before standardisation (the
 #: classifier's ``shape_transform`` candidates, so that both are compared on the same terms).
-BASELINE_TRANSFORMS = ("none", "log", "log-var", "log-positive", "log-skew", "log-var-weighted")
-_LOGGED_GROUPS = {"none": (), "log": ("size", "mass"), "log-var": ("size", "mass", "colour_var"),
-                  "log-var-weighted": ("size", "mass", "colour_var")}  # fmt: skip
-
-
-class ColumnLog(TransformerMixin, BaseEstimator):  # type: ignore[misc, unused-ignore]
-    """Log of some signature columns: a group list, or the columns positive in ``fit``.
-
-    Parameters
-    ----------
-    kind : {"none", "log", "log-var", "log-positive", "log-skew", "log-var-weighted"}
-        ``"log"``: the size and mass columns; ``"log-var"`` (and ``"log-var-weighted"``,
-        whose weights `transformed_baseline` applies after the scaling): the colour-variance
-        columns too;
-        ``"log-positive"``: every column whose fitted values are all > 0; ``"log-skew"``:
-        those of them whose log is less skewed than the column (the classifier's
-        ``shape_transform="log-skew"``).
-
-    Examples
-    --------
-    >>> X = np.array([[1.0, -1.0], [np.e, 2.0]])
-    >>> ColumnLog("log-positive").fit(X).transform(X).round(3).tolist()
-    [[0.0, -1.0], [1.0, 2.0]]
-    """
-
-    def __init__(self, kind: str = "log") -> None:
-        self.kind = kind
-
-    def fit(self, X: np.ndarray, y: Any = None) -> ColumnLog:
-        """Choose the columns (fitted only for ``"log-positive"``).
-
-        Examples
-        --------
-        >>> ColumnLog("log-positive").fit(np.array([[1.0, -1.0]])).columns_.tolist()
-        [0]
-        """
-        X = np.asarray(X, dtype=np.float64)
-        if self.kind not in BASELINE_TRANSFORMS:
-            raise InputError(f"kind must be one of {list(BASELINE_TRANSFORMS)}; got {self.kind!r}")
-        if self.kind == "log-positive":
-            self.columns_ = np.flatnonzero((X > 0.0).all(axis=0))
-        elif self.kind == "log-skew":
-            self.columns_ = skew_reducing_columns(np.asarray(X, dtype=np.float64))
-        else:
-            groups = _LOGGED_GROUPS[self.kind]
-            self.columns_ = np.array([c for g in groups for c in FEATURE_GROUPS[g]], dtype=int)
-        return self
-
-    def transform(self, X: np.ndarray) -> np.ndarray:
-        """Return a copy of X with ``ln(max(x, 1e-12))`` in the chosen columns.
-
-        Examples
-        --------
-        >>> X = np.array([[np.e, -1.0]])
-        >>> ColumnLog("log-positive").fit(X).transform(X).tolist()
-        [[1.0, -1.0]]
-        """
-        out = np.array(X, dtype=np.float64, copy=True)
-        cols = self.columns_
-        out[:, cols] = np.log(np.maximum(out[:, cols], _LOG_FLOOR))
-        return out
-
-
-class GroupWeights(TransformerMixin, BaseEstimator):  # type: ignore[misc, unused-ignore]
-    """Multiply each named signature group's columns by a weight (the robust preset's).
-
-    Parameters
-    ----------
-    weights : dict of group name -> float or None
-        Groups of `rgbd_rbf.features.FEATURE_GROUPS`; ``None`` (or a group left out): 1.
-
-    Examples
-    --------
-    >>> X = np.ones((1, 12))
-    >>> GroupWeights({"size": 0.5}).fit(X).transform(X)[0, :4].tolist()
-    [0.5, 0.5, 0.5, 1.0]
-    """
-
-    def __init__(self, weights: dict[str, float] | None = None) -> None:
-        self.weights = weights
-
-    def fit(self, X: np.ndarray, y: Any = None) -> GroupWeights:
-        """Check the group names (nothing is learned but the width).
-
-        Examples
-        --------
-        >>> GroupWeights({"mass": 2.0}).fit(np.ones((2, 12))).n_features_in_
-        12
-        """
-        unknown = sorted(set(self.weights or {}) - set(FEATURE_GROUPS))
-        if unknown:
-            raise InputError(f"weights name groups {unknown}; known: {sorted(FEATURE_GROUPS)}")
-        self.n_features_in_ = np.asarray(X).shape[1]
-        return self
-
-    def transform(self, X: np.ndarray) -> np.ndarray:
-        """Return a copy of X with each weighted group's columns multiplied by its weight.
-
-        Examples
-        --------
-        >>> X = np.ones((1, 12))
-        >>> GroupWeights({"colour_var": 3.0}).fit(X).transform(X)[0, 9:].tolist()
-        [3.0, 3.0, 3.0]
-        """
-        out = np.array(X, dtype=np.float64, copy=True)
-        for name, weight in (self.weights or {}).items():
-            out[:, list(FEATURE_GROUPS[name])] *= float(weight)
-        return out
-
-
-def preset_group_weights() -> dict[str, float] | None:
-    """Return the robust preset's group weights (``group_scale``), for ``"log-var-weighted"``.
-
-    Examples
-    --------
-    >>> from rgbd_rbf.classify import PRESETS
-    >>> preset_group_weights() == PRESETS["robust"].get("group_scale")
-    True
-    """
-    from rgbd_rbf.classify import PRESETS
-
-    weights = PRESETS["robust"].get("group_scale")
-    return dict(weights) if weights else None
-
-
 def transformed_baseline(kind: str, transform: str, random_state: int = 0) -> Pipeline:
     """Return a baseline on log-transformed, standardised signatures.
 

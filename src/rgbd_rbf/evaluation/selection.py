@@ -20,8 +20,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rgbd_rbf.evaluation.baselines import BASELINE_TRANSFORMS, transformed_baseline
+from rgbd_rbf.evaluation.baselines import transformed_baseline
 from rgbd_rbf.evaluation.protocol import LabelledTable, fit_like_train, validation_figures
+from rgbd_rbf.evaluation.representations import BASELINE_TRANSFORMS
 
 if TYPE_CHECKING:
     from rgbd_rbf.datasets import FeatureTable, Rotation
