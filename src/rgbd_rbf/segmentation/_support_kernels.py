@@ -235,12 +235,6 @@ def _in_band(
     return inside
 
 
-@kernel()
-def _holds(xyz: np.ndarray, valid: np.ndarray, a: int, b: int, gap2: np.float32) -> bool:
-    """Whether the grid link between flat pixels a and b holds (as `gap_prefix` counts it)."""
-    return bool(valid[a] and valid[b] and _near(xyz, a, b, gap2))
-
-
 #: How far below ``cos_min`` the unnormalised test of `_may_face` still passes a normal: the
 #: float32 unit normal's direction differs from its cross product's by ~1e-7.
 UNNORMALISED_SLACK = 1e-5
@@ -307,12 +301,14 @@ def facing_normals(
     n = 0
     # unsigned flat steps for the per-pixel reads (see `_convexity_kernels`' note)
     across, down = np.uint64(step), np.uint64(step * width)
+    one, w = np.uint64(1), np.uint64(width)
     # per column: links (k, k + 1) down it are tested for k ≤ col_done; the last broken one
     col_done = np.full(width, r0 - 1, dtype=np.int64)
     col_break = np.full(width, r0 - 2 * step - 2, dtype=np.int64)
     for r in range(r0 + step, r1 - step):
         row_done = c0 - 1
         row_break = c0 - 2 * step - 2
+        base = np.uint64(r * width)
         for c in range(c0 + step, c1 - step):
             i = r * width + c
             u = np.uint64(i)
@@ -340,17 +336,24 @@ def facing_normals(
             row_done = max(row_done, c - step - 1)
             while row_done < c + step - 1:
                 row_done += 1
-                if not _holds(xyz, valid, r * width + row_done, r * width + row_done + 1, gap2):
+                a = base + np.uint64(row_done)
+                # each link as `gap_prefix` counts it, written out (with the column's state
+                # in locals below: a call per link and a store per broken one made this pass
+                # twice as slow on a frame of many box tops)
+                if not (valid[a] and valid[a + one] and _near(xyz, a, a + one, gap2)):
                     row_break = row_done
             if row_break >= c - step:
                 continue
-            done = max(col_done[c], r - step - 1)
+            cu = np.uint64(c)
+            done = max(col_done[cu], r - step - 1)
+            broken = col_break[cu]
             while done < r + step - 1:
                 done += 1
-                if not _holds(xyz, valid, done * width + c, (done + 1) * width + c, gap2):
-                    col_break[c] = done
-            col_done[c] = done
-            if col_break[c] >= r - step:
+                a = np.uint64(done) * w + cu
+                if not (valid[a] and valid[a + w] and _near(xyz, a, a + w, gap2)):
+                    broken = done
+            col_done[cu], col_break[cu] = done, broken
+            if broken >= r - step:
                 continue
             index[n] = i
             n += 1
