@@ -229,6 +229,28 @@ def test_outline_shares_skip_empty_rows_exactly(rows):
     assert 0 < attached[0] < 1
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_outline_shares_skip_uniform_runs_exactly(seed):
+    # long runs of one label over the same label below are skipped eight pixels at a time:
+    # changes across and down at every offset within those eight
+    rng = np.random.default_rng(seed)
+    labels = np.zeros((30, 67), np.int32)
+    for r in range(30):
+        edges = np.sort(rng.choice(np.arange(1, 67), size=5, replace=False))
+        labels[r] = np.repeat(rng.integers(0, 4, 6), np.diff([0, *edges, 67]))
+    labels[10:20] = labels[10]  # rows alike: runs over the same label below
+    xyz = np.zeros((30, 67, 3), np.float32)
+    xyz[..., 2] = rng.choice([1.0, 1.005, 1.5], size=labels.shape)
+    present = np.unique(labels[labels > 0])
+    labels = (np.searchsorted(present, labels) + (labels > 0)).astype(np.int32)
+    n = int(labels.max())
+    pixels, starts = _regions(labels)
+    cut, attached = outline_shares(labels, xyz, n, band=2, margin=0)
+    bounds = frame_bounds(xyz[..., 2], margin=0)
+    assert cut == pytest.approx(border_cut(labels, pixels, starts, bounds, band=2))
+    assert attached == pytest.approx(attached_share(labels, xyz[..., 2], n))
+
+
 def test_outline_shares_errors():
     with pytest.raises(InputError, match=r"labels must be \(H, W\) and xyz \(H, W, 3\)"):
         outline_shares(np.zeros((3, 4), np.int32), np.zeros((4, 3, 3), np.float32), 0)

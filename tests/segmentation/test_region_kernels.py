@@ -73,3 +73,36 @@ def test_leftovers_from_a_list_equal_the_scan(seed):
     want, k_want = _leftovers(xyz, ok, labels, 3)
     assert k == k_want > 1
     assert np.array_equal(got, want)
+
+
+def _runs_of_labels(seed, n):
+    """(H, W) int32 labels 0..n in runs of every length 1..40 along the raster (labels recur)."""
+    rng = np.random.default_rng(seed)
+    flat = np.repeat(rng.integers(0, n + 1, 400), rng.integers(1, 41, 400))
+    return flat[: 48 * 61].astype(np.int32).reshape(48, 61)
+
+
+@pytest.mark.parametrize(("seed", "n", "min_size"), [(0, 3, 1), (1, 7, 30), (2, 25, 60)])
+def test_finish_regions_equals_the_reference_on_runs(seed, n, min_size):
+    from rgbd_rbf.segmentation._convexity_reference import finish_reference
+    from rgbd_rbf.segmentation._region_kernels import finish_regions
+
+    labels = _runs_of_labels(seed, n)
+    want = finish_reference(labels, min_size)
+    got = labels.copy()
+    kept = finish_regions(got.ravel(), n, min_size)
+    np.testing.assert_array_equal(got, want)
+    assert kept == int(want.max())
+
+
+@pytest.mark.parametrize(("seed", "n"), [(3, 1), (4, 6), (5, 30)])
+def test_region_order_into_sorts_runs_as_a_stable_argsort(seed, n):
+    from rgbd_rbf.segmentation._components import region_order_into
+
+    flat = _runs_of_labels(seed, n).ravel()
+    order = np.full(flat.size, -1, np.int64)
+    starts = region_order_into(flat, n, order)
+    by_label = np.argsort(flat, kind="stable")
+    labelled = by_label[flat[by_label] > 0]
+    assert starts.tolist() == [0, *np.cumsum(np.bincount(flat, minlength=n + 1)[1:]).tolist()]
+    np.testing.assert_array_equal(order[: starts[-1]], labelled)

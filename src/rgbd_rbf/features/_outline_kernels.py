@@ -53,7 +53,8 @@ def outline_counts(  # pragma: no cover - compiled
             continue
         prev = -1  # the label on the left; a run of one label starts where it changes
         u = np.uint64(y * w)  # the flat index of (y, x)
-        for x in range(w):
+        x = 0
+        while x < w:
             a = lf[u]
             if a != prev:
                 if 0 < a <= n:  # rows come in order: the first one seen is the top one
@@ -69,6 +70,9 @@ def outline_counts(  # pragma: no cover - compiled
                 _count(zf, a, lf[u + step], u, u + step, n, gap, total, attached)
             prev = a
             u += one
+            x += 1
+            if y + 1 < h:
+                u, x = _same_run(lf, a, u, x, w, step)
         if 0 < prev <= n:
             box[prev, 3] = max(box[prev, 3], w - 1)
     cut = np.zeros((n + 1, 2), np.int64)
@@ -81,6 +85,27 @@ def outline_counts(  # pragma: no cover - compiled
     _band_columns(labels, lo_left, hi_left, n, cut)
     _band_columns(labels, lo_right, hi_right, n, cut)
     return total, attached, box, cut
+
+
+@kernel()
+def _same_run(  # pragma: no cover - compiled
+    lf: NDArray[np.int32], a: int, u: np.uint64, x: int, w: int, step: np.uint64
+) -> tuple[np.uint64, int]:
+    """Skip the pixels from flat ``u`` (column ``x``) labelled ``a`` over ``a`` below: 8 at a time.
+
+    Such a pixel neither starts a run nor makes a pair, so the pass has nothing to do there
+    (most of a frame); return where it resumes, ``(u, x)``, at most 7 pixels early.
+    """
+    one = np.uint64(1)
+    while x + 8 <= w:
+        d = 0
+        for k in range(8):
+            d |= (lf[u + np.uint64(k)] ^ a) | (lf[u + step + np.uint64(k)] ^ a)
+        if d != 0:
+            return u, x
+        u += np.uint64(8) * one
+        x += 8
+    return u, x
 
 
 @kernel()

@@ -291,19 +291,35 @@ def region_order_into(flat_labels: NDArray[np.integer], n_regions: int, order: I
 
     Region ``k`` (1-based) holds ``order[starts[k - 1] : starts[k]]``, ascending flat indices;
     ``M = starts[R]`` pixels are labelled. ``order`` has at least as many slots as pixels.
+    Both passes go by runs of one label along the raster (a counter updated per pixel
+    waits on its own last store).
     """
     starts = np.zeros(n_regions + 1, dtype=np.int64)
+    prev, run = 0, 0  # the label of the run so far, and its length
     for i in range(flat_labels.size):
         lab = flat_labels[i]
-        if lab > 0:
-            starts[np.uint64(lab)] += 1  # unsigned: no negative-index correction
+        if lab != prev:
+            if prev > 0:
+                starts[np.uint64(prev)] += run  # unsigned: no negative-index correction
+            prev, run = lab, 0
+        run += 1
+    if prev > 0:
+        starts[np.uint64(prev)] += run
     for k in range(1, n_regions + 1):
         starts[k] += starts[k - 1]
     fill = starts[:-1].copy()
+    prev, at = 0, 0  # the run's label and its next slot
     for i in range(flat_labels.size):
         lab = flat_labels[i]
+        if lab != prev:
+            if prev > 0:
+                fill[np.uint64(prev - 1)] = at
+            prev = lab
+            if lab > 0:
+                at = fill[np.uint64(lab - 1)]
         if lab > 0:
-            slot = np.uint64(lab - 1)
-            order[np.uint64(fill[slot])] = i
-            fill[slot] += 1
+            order[np.uint64(at)] = i
+            at += 1
+    if prev > 0:
+        fill[np.uint64(prev - 1)] = at
     return starts

@@ -116,24 +116,35 @@ def finish_regions(labels: np.ndarray, n: int, min_size: int) -> int:
     ``labels`` flat int32 in place, values in 0..n. Returns R.
     """
     counts = np.zeros(n + 1, dtype=np.int64)
+    # counted by runs of one label along the raster: a counter incremented per pixel waits
+    # on its own last store (and label 0, most of the frame, is not counted)
+    prev, run = 0, 0
     for i in range(labels.size):
-        # label 0 is not counted: one counter incremented for most of the frame serialises
-        # on store-to-load forwarding
-        if labels[i] != 0:
-            counts[labels[i]] += 1
+        lab = labels[i]
+        if lab != prev:
+            if prev != 0:
+                counts[prev] += run
+            prev, run = lab, 0
+        run += 1
+    if prev != 0:
+        counts[prev] += run
     number = np.zeros(n + 1, dtype=np.int32)
     kept = 0
+    prev, value = 0, 0  # the run's label and its new number
     for i in range(labels.size):
         lab = labels[i]
         if lab == 0:
+            prev = 0
             continue
-        if number[lab] == 0:
-            if counts[lab] >= min_size:
-                kept += 1
-                number[lab] = kept
-            else:
-                number[lab] = -1
-        labels[i] = max(number[lab], 0)
+        if lab != prev:
+            if number[lab] == 0:
+                if counts[lab] >= min_size:
+                    kept += 1
+                    number[lab] = kept
+                else:
+                    number[lab] = -1
+            prev, value = lab, max(number[lab], 0)
+        labels[i] = value
     return kept
 
 
