@@ -178,3 +178,29 @@ def test_a_pair_needs_its_share_of_at_least_min_links_links():
     joins[0] = False
     assert joined_pairs(a, b, joins, 3, 1.0) == []
     assert joined_pairs(a, b, joins, 3, (MIN_LINKS - 1) / MIN_LINKS) == [(1, 2)]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_compiled_links_equal_the_reference_on_blocky_regions(seed):
+    from rgbd_rbf.segmentation._merge import _compiled_links, boundary_links_reference
+
+    # regions of every width across runs of eight (the scan skips uniform stretches), some
+    # touching the last row and column, on a bumpy surface with a few holes
+    rng = np.random.default_rng(seed)
+    xyz = _planks(0.3 * (seed - 1), height=37, width=75)
+    xyz[..., 2] += rng.normal(0, 0.0005, xyz.shape[:2]).astype(np.float32)
+    xyz[rng.random(xyz.shape[:2]) < 0.01] = np.nan
+    labels = np.zeros(xyz.shape[:2], np.int32)
+    for r in range(1, 12):
+        top, left = rng.integers(0, 33), rng.integers(0, 70)
+        h, w = rng.integers(3, 20), rng.integers(1, 30)
+        labels[top : top + h, left : left + w] = r
+    ok = np.isfinite(xyz).all(axis=2)
+    labels[~ok] = 0
+    rows, cols = gap_prefix_reference(xyz, ok, np.float32(0.05) ** 2)
+    normals, has = normals_reference(xyz, rows, cols, 4)
+    tol = (np.float32(0.01) ** 2, np.float32(np.cos(np.radians(30.0))), np.float32(0.5))
+    args = (labels, xyz, normals.reshape(-1, 3), has, (rows, cols), 8, tol)
+    got = sorted(zip(*(v.tolist() for v in _compiled_links(*args)), strict=True))
+    want = sorted(zip(*(v.tolist() for v in boundary_links_reference(*args)), strict=True))
+    assert got == want and len(got) > 20

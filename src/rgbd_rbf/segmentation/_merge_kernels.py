@@ -153,10 +153,18 @@ def boundary_links(
     rf, cf = rows.ravel(), cols.ravel()
     room = out_a.size
     for r in range(height):
-        for c in range(width):
+        last = r + 1 >= height
+        c = 0
+        while c < width:
             i = r * width + c
             u = np.uint64(i)
             if labels[u] == 0:
+                c += 1
+                continue
+            # inside a region, eight pixels whose right and lower neighbours hold their own
+            # label make no link (most labelled pixels of a frame): skipped at once
+            if c + 9 <= width and _uniform_eight(labels, u, w, last):
+                c += 8
                 continue
             if c + 1 < width and _linked(labels, xyz, u, u + one, gap2):
                 ka = _patch_steps(labels, has, i, -1, c, reach)
@@ -176,7 +184,20 @@ def boundary_links(
                         out_a[n], out_b[n] = labels[u], labels[u + w]
                         out_join[n] = _joins(xyz, normals, a, b, cos_max, sin_tol)
                     n += 1
+            c += 1
     return n
+
+
+@kernel()
+def _uniform_eight(labels: np.ndarray, u: np.uint64, w: np.uint64, last: bool) -> bool:
+    """Whether pixels ``u..u + 8`` (and ``u + w..u + w + 7`` unless ``last``) share one label."""
+    a = labels[u]
+    d = labels[u + np.uint64(8)] ^ a
+    for k in range(8):
+        d |= labels[u + np.uint64(k)] ^ a
+        if not last:
+            d |= labels[u + w + np.uint64(k)] ^ a
+    return d == 0
 
 
 @kernel("i4[::1], i4[::1], b1[::1], i8, f8, i8, i8[::1]")
