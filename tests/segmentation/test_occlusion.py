@@ -241,3 +241,27 @@ def test_a_known_region_count_gives_the_same_bridges():
     want = join_occluded(*args)
     assert want.max() == 2  # the far plank's halves joined
     np.testing.assert_array_equal(join_occluded(*args, count=3), want)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_compiled_and_numpy_bridges_agree_on_runs_of_every_length(seed):
+    import collections
+
+    from rgbd_rbf.segmentation import _occlusion
+    from rgbd_rbf.segmentation._convexity_reference import gap_prefix_reference, normals_reference
+
+    # the plank behind its occluder, its regions pierced by holes: runs of every length
+    # across and down, at every offset of the eight pixels the scan steps through runs
+    rng = np.random.default_rng(seed)
+    xyz = _occluded(height=57 + seed, width=117 + 5 * seed)
+    labels = segment_convex(xyz, min_bridges=0, min_size=10)
+    labels[rng.random(labels.shape) < 0.03] = 0
+    ok = np.isfinite(xyz).all(axis=2)
+    rows, cols = gap_prefix_reference(xyz, ok, np.float32(0.05) ** 2)
+    normals, has = normals_reference(xyz, rows, cols, 4)
+    found = []
+    for find in (_occlusion._compiled_bridges, _occlusion._numpy_bridges):
+        a, b = find(labels, xyz, normals, has, 8)
+        found.append(collections.Counter(zip(a.tolist(), b.tolist(), strict=True)))
+    assert found[0] == found[1]
+    assert sum(found[0].values()) >= 10

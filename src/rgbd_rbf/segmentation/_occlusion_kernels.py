@@ -49,11 +49,20 @@ def line_bridges(
         at = np.uint64(base)  # the flat index of pixel j
         while j < length:
             lab = labels[at]
+            # runs (of no region or of one) are crossed eight pixels at a time where they
+            # last: most of a line
+            if lab == 0 and j + 8 < length and _same_ahead(labels, at, stride, 0):
+                j += 8
+                at += np.uint64(8) * stride
+                continue
             if lab == 0:
                 j += 1
                 at += stride
                 continue
             start = j
+            while j + 8 < length and _same_ahead(labels, at, stride, lab):
+                j += 8
+                at += np.uint64(8) * stride
             while j + 1 < length and labels[at + stride] == lab:
                 j += 1
                 at += stride
@@ -72,6 +81,15 @@ def line_bridges(
                 out_b[found] = lb
                 found += 1
     return found
+
+
+@kernel()
+def _same_ahead(labels: np.ndarray, at: np.uint64, stride: np.uint64, lab: int) -> bool:
+    """Whether the eight pixels after flat ``at`` along the line (``stride`` apart) hold ``lab``."""
+    d = 0
+    for k in range(1, 9):
+        d |= labels[at + np.uint64(k) * stride] ^ lab
+    return d == 0
 
 
 @kernel()
