@@ -61,6 +61,24 @@ def test_gather_regions_lays_out_the_pixels_in_order():
     np.testing.assert_array_equal(out_c, rgb[[4, 0, 2]])
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_gather_regions_copies_stretches_of_consecutive_pixels_exactly(seed):
+    # runs of consecutive pixels (a region's rows) of every length, with jumps between them
+    rng = np.random.default_rng(seed)
+    pts = rng.normal(size=(900, 3)).astype(np.float32)
+    rgb = rng.integers(0, 256, (900, 3), dtype=np.uint8)
+    starts = rng.choice(880, 40)
+    order = np.concatenate([np.arange(a, a + rng.integers(1, 20)) for a in starts])
+    out_p, out_c = (
+        np.full((order.size + 2, 3), -1, np.float32),
+        np.zeros((order.size + 2, 3), np.uint8),
+    )
+    _grouped.gather_regions(pts, rgb, order, out_p, out_c)
+    np.testing.assert_array_equal(out_p[: order.size], pts[order])
+    np.testing.assert_array_equal(out_c[: order.size], rgb[order])
+    assert (out_p[order.size :] == -1).all()  # nothing written past the order
+
+
 @pytest.mark.real
 @pytest.mark.shared
 @pytest.mark.parametrize(

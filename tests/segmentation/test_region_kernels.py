@@ -106,3 +106,14 @@ def test_region_order_into_sorts_runs_as_a_stable_argsort(seed, n):
     labelled = by_label[flat[by_label] > 0]
     assert starts.tolist() == [0, *np.cumsum(np.bincount(flat, minlength=n + 1)[1:]).tolist()]
     np.testing.assert_array_equal(order[: starts[-1]], labelled)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_relabel_by_runs_equals_the_table_lookup(seed):
+    from rgbd_rbf.segmentation._region_kernels import relabel
+
+    labels = _runs_of_labels(seed, 9).ravel()
+    table = np.random.default_rng(seed).integers(0, 5, 10).astype(np.int32)
+    out = np.full(labels.size, -3, np.int32)
+    relabel(labels, table, out)
+    np.testing.assert_array_equal(out, table[labels])

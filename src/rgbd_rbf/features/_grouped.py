@@ -493,10 +493,19 @@ def gather_regions(  # pragma: no cover - compiled
     """``points_out[k] = points[order[k]]`` and the same for colours, for k < len(order).
 
     One compiled pass that lays every region's pixels out contiguously (the objects' arrays,
-    and sequential reads for the moment kernels).
+    and sequential reads for the moment kernels). Consecutive pixels (a region's row runs)
+    are copied as one stretch.
     """
-    for k in range(order.shape[0]):
-        i, kk = np.uint64(order[k]), np.uint64(k)  # unsigned: see `_cart_table`
-        for a in range(3):
-            points_out[kk, a] = points[i, a]
-            colours_out[kk, a] = colours[i, a]
+    m = order.shape[0]
+    p_in, p_out = points.reshape(-1), points_out.reshape(-1)
+    c_in, c_out = colours.reshape(-1), colours_out.reshape(-1)
+    k = 0
+    while k < m:
+        first, end = order[k], k + 1
+        while end < m and order[end] == first + (end - k):
+            end += 1
+        src, dst = np.uint64(3 * first), np.uint64(3 * k)  # unsigned: see `_cart_table`
+        for j in range(np.uint64(3 * (end - k))):
+            p_out[dst + j] = p_in[src + j]
+            c_out[dst + j] = c_in[src + j]
+        k = end

@@ -150,6 +150,13 @@ def finish_regions(labels: np.ndarray, n: int, min_size: int) -> int:
 
 @kernel("i4[::1], i4[::1], i4[::1]")
 def relabel(labels: np.ndarray, table: np.ndarray, out: np.ndarray) -> None:
-    """``out[i] = table[labels[i]]`` (flat int32; every label indexes ``table``)."""
+    """``out[i] = table[labels[i]]`` (flat int32; every label indexes ``table``).
+
+    The table is read once per run of one label along the raster, not per pixel.
+    """
+    prev, value = -1, 0  # no label is -1 (each indexes the table)
     for i in range(labels.size):
-        out[i] = table[labels[i]]
+        lab = labels[i]
+        if lab != prev:
+            prev, value = lab, table[lab]
+        out[i] = value
