@@ -553,6 +553,21 @@ def render_select_robust5(data: Node) -> str:
     )
 
 
+def render_select_robust10(data: Node) -> str:
+    part = data["selection"]
+    tops = ", ".join(f"{text(key)} {pct(value)}" for key, value in data["baseline_top1"].items())
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side); the ninth rule's loss and tie over the membership "
+        "coverage (the split-conformal level of the class thresholds, fixed since the first "
+        "rule) crossed with the novelty bound; docstring of `benchmarks/select_robust10.py`, "
+        "committed before the run (written after the protocol's test-side rejection curves "
+        f"were seen). Chosen: {code(part['chosen'])} (the preset unchanged). Best baseline "
+        f"top-1 on the inner folds: {tops}.",
+        _baseline_rule_table(part),
+    )
+
+
 def render_select_robust9(data: Node) -> str:
     part = data["selection"]
     tops = ", ".join(f"{text(key)} {pct(value)}" for key, value in data["baseline_top1"].items())
@@ -1735,6 +1750,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the membership coverage was weighed beside the novelty bound",
+        ("select_robust10.json",),
+        "nice .venv/bin/python benchmarks/select_robust10.py --data ../shared/data",
+        render_select_robust10,
     ),
     Section(
         "How the novelty bound was weighed against the baselines on their own representation",
