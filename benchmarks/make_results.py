@@ -285,6 +285,12 @@ def share_of(share: str) -> Callable[[Node], str]:
     return lambda node: f"{pct(node[share])} of {count(node['n'])}"
 
 
+def _at_floor(method: Node) -> str:
+    """Hidden-class objects rejected on a test curve at the protocol's known-coverage floor."""
+    best = next(node for key, node in method.items() if key.value.startswith("best_at_known_"))
+    return "unreachable" if best.value is None else pct(best["unknown_rejected"])
+
+
 def _baseline(methods: Node, kind: str) -> str:
     """The name of the first method of ``kind`` ("1-NN", "SVM conformal", ...) in a row."""
     return next(key.value for key, _ in methods.items() if key.value.startswith(kind))
@@ -296,6 +302,8 @@ def render_shift_protocol(data: Node) -> str:
     preset = f"rbf {data['preset'].value}"
     nn = _baseline(first["methods"], "1-NN top-1")
     equal = _baseline(first["methods"], "SVM conformal @")
+    conformal = _baseline(first["loco"], "SVM conformal")
+    nn_distance = _baseline(first["loco"], "1-NN distance")
     held_out = [(name, held) for name, rot in rotations.items() for held in rot["loio"]]
     other = [(key, text(key)) for key, _ in first["other"].items()]
     return paragraphs(
@@ -303,8 +311,8 @@ def render_shift_protocol(data: Node) -> str:
         f"{code(data['commit'])}). Every figure is of a test side, looked at once to report; "
         "the preset and each baseline's transform were chosen on the training sides' inner "
         "folds (`benchmarks/select_robust.py`, `benchmarks/select_robust2.py`, then "
-        "`benchmarks/select_robust3.py` for the novelty bound, kept by "
-        "`benchmarks/select_robust4.py`); earlier "
+        "`benchmarks/select_robust3.py` for the novelty bound, `benchmarks/select_robust7.py` "
+        "for the group weights, the rules since kept it: [defaults.md](defaults.md)); earlier "
         "runs of the protocol saw the same test sides, no choice read them. Coverage: the "
         "true label is in the set; "
         "singleton-correct: the set is exactly the true label; known emptied / known wrong: "
@@ -355,6 +363,26 @@ def render_shift_protocol(data: Node) -> str:
                 col("known wrong", pct, "loco/default_threshold/wrong"),
                 col("AUROC of the max score", fig, f"loco/{preset}/auroc"),
                 col("AUROC, nearest-sample distance", fig, "loco/nearest-sample distance/auroc"),
+            ],
+        ),
+        "The baselines on the same hidden classes and their chosen representation: the "
+        "split-conformal SVM's sets at their default level (calibrated on the inner folds "
+        "without the hidden class) as they are, and the AUROC of the nearest training "
+        "sample's distance in the nearest-neighbour baseline's representation; then, read "
+        "off each test curve (a frontier, not a default), the most hidden-class objects "
+        "rejected while known coverage stays at the protocol's floor, for the preset's max "
+        "score and for that distance (a known object counts as covered when the nearest "
+        "neighbour's answer is right).",
+        by_key(
+            rotations,
+            "rotation",
+            [
+                col("conformal SVM: hidden rejected", pct, f"loco/{conformal}/unknown_empty"),
+                col("conformal SVM: known coverage", pct, f"loco/{conformal}/known_coverage"),
+                col("AUROC, conformal SVM", fig, f"loco/{conformal}/auroc"),
+                col("AUROC, 1-NN distance", fig, f"loco/{nn_distance}/auroc"),
+                col("at the floor: preset's max score", _at_floor, f"loco/{preset}"),
+                col("at the floor: 1-NN distance", _at_floor, f"loco/{nn_distance}"),
             ],
         ),
         "### A physical object never seen: leave-one-instance-out",

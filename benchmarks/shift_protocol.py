@@ -51,8 +51,11 @@ and the time of each on the test side (same run, same process).
 Leave-one-class-out: each trained class hidden from the fit in turn; its test rows are the
 unknown objects. Per rotation pooled over the hidden classes, at the preset's own
 threshold: unknown objects given the empty set, known coverage, known wrong; the rejection
-curve (max of ``decision_function``) and its AUROC; the same for ``rbf paper`` and the
-class-free nearest-training-sample distance.
+curve (max of ``decision_function``) and its AUROC; the same for ``rbf paper``, for the
+split-conformal SVM at 95 % (its max probability; calibrated on the inner folds of the
+rotation without the hidden class) and the 1-NN's nearest-sample distance, both on their
+chosen transforms, and for the class-free nearest-training-sample distance on the
+standardised columns.
 
 Leave-one-instance-out: the caps (UW cap_1 turntable clouds, desk_1 cap_4), each hidden from
 training in turn (:func:`rgbd_rbf.datasets.leave_one_instance_out`); and the mOSD boxes and
@@ -245,12 +248,24 @@ def evaluate_rotation(
 
 
 def loco_rotation(
-    rotation: Rotation, table: FeatureTable, params: dict[str, Any], preset: str
+    rotation: Rotation,
+    table: FeatureTable,
+    params: dict[str, Any],
+    preset: str,
+    transforms: dict[str, str],
 ) -> dict[str, Any]:
-    """Leave-one-class-out on one rotation: the sets as they are, curves, AUROC."""
+    """Leave-one-class-out on one rotation: the sets as they are, curves, AUROC.
+
+    Beside the preset and the paper's classifier: the split-conformal SVM's sets at 95 %
+    (calibrated on the derived rotation's inner folds, its max probability the curve's
+    score) and the 1-NN's nearest-sample distance, both on their chosen transforms; and the
+    class-free nearest-sample distance on the standardised columns.
+    """
     y = table.labels.astype(str)
     known_labels = set(y[rotation.train])
-    names = [f"rbf {preset}", "rbf paper", "nearest-sample distance"]
+    conformal = f"SVM conformal 0.95 ({transforms['SVM']})"
+    nn_distance = f"1-NN distance ({transforms['1-NN']})"
+    names = [f"rbf {preset}", "rbf paper", "nearest-sample distance", conformal, nn_distance]
     pooled = {name: PooledRejection() for name in names}
     at_threshold: dict[str, list[np.ndarray]] = {"unknown_empty": [], "hit": [], "wrong": []}
     per_class: dict[str, dict[str, float]] = {}
@@ -277,6 +292,13 @@ def loco_rotation(
                 at_threshold["wrong"].append(~empty[~unknown] & ~hit[~unknown])
         distance = nearest_sample_distance(table.X[derived.train], table.X[te])
         pooled[names[2]].add(-distance, unknown, ~unknown, np.zeros(len(te), bool))
+        pooled[conformal].add(*conformal_rejection(table, derived, te, unknown, transforms["SVM"]))
+        nn = transformed_baseline("1-nn", transforms["1-NN"]).fit(
+            table.X[derived.train], y[derived.train]
+        )
+        nn_distance_te = nn[-1].kneighbors(nn[:-1].transform(table.X[te]))[0][:, 0]
+        nn_hit = ~unknown & (np.asarray(nn.predict(table.X[te])).astype(str) == y[te])
+        pooled[nn_distance].add(-nn_distance_te, unknown, nn_hit, np.zeros(len(te), bool))
     out: dict[str, Any] = {"per_class_unknown_empty": per_class}
     out["default_threshold"] = {k: float(np.concatenate(v).mean()) for k, v in at_threshold.items()}
     for name, p in pooled.items():
@@ -292,6 +314,20 @@ def loco_rotation(
             },
         }
     return out
+
+
+def conformal_rejection(
+    table: FeatureTable, derived: Rotation, te: np.ndarray, unknown: np.ndarray, transform: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The conformal SVM's rejection arrays on one hidden class: score, unknown, hit, empty."""
+    y = table.labels.astype(str)
+    cp = FoldConformalClassifier(transformed_baseline("svm-proba", transform), alpha=0.05)
+    cp.fit(table.X[derived.train], y[derived.train], relative_folds(derived))
+    classes = np.asarray(cp.classes_).astype(str)
+    sets = np.asarray(cp.predict_set(table.X[te]))
+    hit = ~unknown & (sets & (classes[None, :] == y[te][:, None])).any(axis=1)
+    score = np.asarray(cp.estimator_.predict_proba(table.X[te])).max(axis=1)
+    return score, unknown, hit, ~sets.any(axis=1)
 
 
 def instance_figures(sets: np.ndarray, classes: np.ndarray, label: str) -> dict[str, Any]:
@@ -413,7 +449,7 @@ def run(args: argparse.Namespace, log: Callable[[str], None]) -> dict[str, Any]:
             "cascade": cascade_figures(model, table.X[te], table.labels.astype(str)[te]),
         }
         log(f"{rotation.name}: leave-one-class-out")
-        entry["loco"] = loco_rotation(rotation, table, params, args.preset)
+        entry["loco"] = loco_rotation(rotation, table, params, args.preset, transforms)
         entry["loio"] = loio_rotation(rotation, table, params, model, transforms["1-NN"])
         entry["other"] = other_rotation(model, other, table, rotation)
         result["rotations"][rotation.name] = entry

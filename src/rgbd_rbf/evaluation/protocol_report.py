@@ -129,6 +129,9 @@ def _cascade_lines(result: dict[str, Any]) -> list[str]:
     return ["", title, "", *_table(head, rows)]
 
 
+_LOCO_META = ("per_class_unknown_empty", "default_threshold")
+
+
 def _rejection_lines(result: dict[str, Any], preset: str) -> list[str]:
     key = f"best_at_known_{KNOWN_FLOOR}"
     lines = [
@@ -143,9 +146,11 @@ def _rejection_lines(result: dict[str, Any], preset: str) -> list[str]:
         "",
     ]
     rows = []
-    methods = (f"rbf {preset}", "rbf paper", "nearest-sample distance")
     for name, rot in result["rotations"].items():
         d = rot["loco"].get("default_threshold", {})
+        # the preset first, then every other method the record holds (baselines included)
+        others = [m for m in rot["loco"] if m not in _LOCO_META and m != f"rbf {preset}"]
+        methods = (f"rbf {preset}", *others)
         for method in methods:
             r = rot["loco"][method]
             best = r[key]
