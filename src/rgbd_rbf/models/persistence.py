@@ -41,8 +41,9 @@ The arrays are those of `rgbd_rbf.classify.ClassifierState.to_arrays`, and loadi
 the state with `~rgbd_rbf.classify.ClassifierState.from_arrays`: this module knows the file,
 the classifier knows its state. Loading checks everything against the header, so a
 truncated, tampered or newer-format file gives a `ModelFileError` naming the file instead of
-a wrong model. It reads the zip members itself with numpy's ``.npy`` header parser rather
-than ``numpy.load``, so that sizes are checked before anything is inflated or allocated (the
+a wrong model. It reads the zip members itself (`rgbd_rbf.models._archive`) with numpy's
+``.npy`` header parser rather than ``numpy.load``, so that sizes are checked before anything
+is inflated or allocated (the
 members' declared sizes against the file's, each array's shape against its member's size): a
 header that lies, a zip bomb or an object array (which would need unpickling) is refused
 unread. Nothing is ever unpickled.
@@ -51,10 +52,6 @@ unread. Nothing is ever unpickled.
 from __future__ import annotations
 
 import json
-import os
-import tokenize
-import zipfile
-import zlib
 from dataclasses import asdict
 from os import PathLike
 from pathlib import Path
@@ -62,9 +59,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rgbd_rbf._runtime.limits import check_nesting, check_readable
+from rgbd_rbf._runtime.limits import check_nesting
 from rgbd_rbf._version import __version__
 from rgbd_rbf.errors import InputError, ModelFileError
+from rgbd_rbf.models._archive import read_archive
 from rgbd_rbf.models._header import build_state
 
 if TYPE_CHECKING:  # the classifier is imported when a model is read or written
@@ -84,26 +82,6 @@ __all__ = [
 
 FORMAT_NAME = "rgbd-rbf-model"
 FORMAT_VERSION = 8
-# What zipfile, numpy's .npy reader and json document for damaged bytes (a flipped bit can
-# land in a size, a compression-method or a flags field as well as in the data, caught by
-# CRC-32): zipfile BadZipFile, NotImplementedError (unknown compression method), RuntimeError
-# (an "encrypted" flag), EOFError and zlib.error (a truncated or damaged deflate stream),
-# OSError / ValueError / OverflowError (a seek to a damaged offset); numpy ValueError (magic,
-# header); json ValueError and RecursionError (a RuntimeError). numpy parses an .npy header
-# dict with the tokenizer: a damaged one raises TokenError or SyntaxError (found by atheris).
-# Sizes are checked before anything is allocated, so MemoryError is not among them; nor are
-# KeyError / IndexError / TypeError / struct.error, which would be bugs of this module.
-_CORRUPT_FILE_ERRORS = (
-    OSError, EOFError, ValueError, zipfile.BadZipFile, NotImplementedError, RuntimeError,
-    zlib.error, OverflowError, tokenize.TokenError, SyntaxError,
-)  # fmt: skip
-# A model's members unpack to about the file's size (np.savez stores them); compressed
-# arrays of real nodes shrink a little. More than this is a damaged size or a zip bomb.
-_MAX_INFLATION = 16
-#: The largest model file read (bytes): a model is read whole, and real ones are kilobytes to
-#: a few megabytes (300 classes of 10,000 nodes would be about 0.3 GB); more is not a model.
-MAX_MODEL_BYTES = 1 << 30
-_INFLATION_SLACK = 4 << 20
 _HEADER_KEYS = {
     "format", "format_version", "library_version", "estimator", "params", "classes",
     "classes_dtype", "groups", "group_names", "n_features_in", "sigma", "n_nodes",
@@ -250,87 +228,8 @@ def load_model(path: str | PathLike[str]) -> RBFSetClassifier:
     ...     print(type(err).__name__)
     ModelFileError
     """
-    header, arrays = _read_file(path)
+    header, arrays = read_archive(path, _read_header)
     return _build_model(path, header, arrays)
-
-
-def _read_file(path: str | PathLike[str]) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """Read and check the header, then every array of a model file."""
-    try:
-        check_readable(path, what="a model file", max_bytes=MAX_MODEL_BYTES, error=ModelFileError)
-        with open(path, "rb") as fh:  # opened here so that it is closed whatever happens
-            size = os.fstat(fh.fileno()).st_size
-            if size >= 4 and fh.read(4) != b"PK\x03\x04":
-                raise ModelFileError(path, "not an .npz archive: not an rgbd-rbf model file")
-            fh.seek(0)
-            with zipfile.ZipFile(fh) as zf:
-                return _read_entries(path, zf, size)
-    except ModelFileError:
-        raise
-    except FileNotFoundError:
-        raise ModelFileError(path, "no such file") from None
-    except _CORRUPT_FILE_ERRORS as err:
-        raise ModelFileError(path, f"cannot be read as a model file ({err!r})") from err
-
-
-def _read_entries(
-    path: str | PathLike[str], zf: zipfile.ZipFile, file_size: int
-) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """Read the header and every array of an open ``.npz`` zip, sizes checked first.
-
-    Nothing is inflated or allocated beyond what the file can hold: the members' declared
-    sizes are bounded by the file's size before reading (a zip bomb is refused unread), and
-    each array's ``.npy`` header is checked against its member's size before its data is
-    read. Object arrays are refused: nothing is ever unpickled.
-    """
-    infos = {info.filename: info for info in zf.infolist()}
-    if len(infos) != len(zf.infolist()) or not all(n.endswith(".npy") for n in infos):
-        raise ModelFileError(path, "not an .npz archive of distinct .npy members")
-    declared = sum(info.file_size for info in infos.values())
-    if declared > _MAX_INFLATION * file_size + _INFLATION_SLACK:
-        raise ModelFileError(
-            path,
-            f"its members claim {declared} bytes unpacked from a {file_size}-byte file: "
-            "refused unread (damaged, or a zip bomb)",
-        )
-    if "header.npy" not in infos:
-        raise ModelFileError(path, "no 'header' entry: not an rgbd-rbf model file")
-    header = _read_header(path, _read_npy(zf, infos["header.npy"]))
-    arrays = {
-        name[: -len(".npy")]: _read_npy(zf, info)
-        for name, info in infos.items()
-        if name != "header.npy"
-    }
-    return header, arrays
-
-
-def _read_npy(zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
-    """One ``.npy`` member: header parsed, size checked, data read (CRC checked at the end)."""
-    with zf.open(info) as fh:
-        version = np.lib.format.read_magic(fh)  # ValueError without the .npy magic
-        read_header = (
-            np.lib.format.read_array_header_1_0
-            if version == (1, 0)
-            else np.lib.format.read_array_header_2_0
-        )
-        shape, fortran, dtype = read_header(fh)
-        if dtype.hasobject:
-            raise ValueError(
-                f"member {info.filename!r} holds Python objects, which are never unpickled "
-                "(allow_pickle=False)"
-            )
-        n_bytes = int(np.prod(shape, dtype=object)) * dtype.itemsize
-        if n_bytes > info.file_size:
-            raise ValueError(
-                f"member {info.filename!r} claims {n_bytes} bytes of data but holds at most "
-                f"{info.file_size}"
-            )
-        data = fh.read(n_bytes)
-        if len(data) != n_bytes or fh.read(1):  # also reaches EOF, where the CRC is checked
-            raise ValueError(f"member {info.filename!r} does not hold exactly its array")
-    array = np.frombuffer(data, dtype=dtype).reshape(shape, order="F" if fortran else "C")
-    out: np.ndarray = array.copy()
-    return out
 
 
 def _read_header(path: str | PathLike[str], raw: np.ndarray) -> dict[str, Any]:
@@ -420,7 +319,7 @@ def load_model_and_metadata(
     >>> model.classes_.tolist(), meta
     (['a'], {'units': 'si'})
     """
-    header, arrays = _read_file(path)
+    header, arrays = read_archive(path, _read_header)
     return _build_model(path, header, arrays), dict(header.get("metadata", {}))
 
 
@@ -499,6 +398,6 @@ def load_predictor_and_metadata(
     """
     from rgbd_rbf.classify import SetPredictor
 
-    header, arrays = _read_file(path)
+    header, arrays = read_archive(path, _read_header)
     state, options = build_state(path, header, arrays)
     return SetPredictor(state, options), dict(header.get("metadata", {}))
