@@ -52,7 +52,7 @@ def main() -> None:
     from rgbd_rbf.geometry import backproject
     from rgbd_rbf.io import KINECT_V1, read_pcd
     from rgbd_rbf.segmentation import remove_support_plane, segment_points
-    from rgbd_rbf.segmentation._reference import segment_points_reference
+    from rgbd_rbf.segmentation.reference import segment_points_reference
 
     print(f"import: {(time.perf_counter() - t0) * 1e3:.0f} ms")
     rows = []

@@ -196,7 +196,7 @@ def _reference(frame, model, valid, repeats):
     from rgbd_rbf.features import signatures_from_labels
     from rgbd_rbf.geometry import backproject_reference
     from rgbd_rbf.io import KINECT_V1
-    from rgbd_rbf.segmentation._reference import (
+    from rgbd_rbf.segmentation.reference import (
         remove_support_plane_reference,
         segment_points_reference,
     )

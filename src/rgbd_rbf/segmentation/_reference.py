@@ -59,7 +59,18 @@ def segment_points_reference(
     max_size: int | None = None,
     depth_only: bool = False,
 ) -> np.ndarray:
-    """Label checked inputs the obvious way: (H, W) int32 as `segment_points` gives."""
+    """Label checked inputs the obvious way: (H, W) int32 as `segment_points` gives.
+
+    ``xyz`` (H, W, 3) float32 metres, ``ok`` (H, W) bool the usable pixels, ``max_gap``
+    metres; the keywords as `segment_points`'s (``depth_only``: its ``mode="depth"``).
+
+    Examples
+    --------
+    >>> xyz = np.zeros((2, 4, 3), np.float32)
+    >>> xyz[..., 2] = [1.0, 1.0, 1.5, 1.5]  # a depth gap between columns 1 and 2
+    >>> segment_points_reference(xyz, np.ones((2, 4), bool), 0.02, depth_only=True).tolist()
+    [[1, 1, 2, 2], [1, 1, 2, 2]]
+    """
     xyz = np.asarray(xyz, dtype=np.float32)
     gap = np.float32(max_gap)
     pairs = [_edges(xyz, ok, dr, dc, gap, depth_only) for dr, dc in _OFFSETS[connectivity]]
@@ -86,7 +97,13 @@ def segment_points_reference(
 
 
 def region_indices_reference(labels: np.ndarray) -> list[np.ndarray]:
-    """Flat pixel indices of each label 1..max, by a stable argsort."""
+    """Flat pixel indices of each label 1..max, by a stable argsort.
+
+    Examples
+    --------
+    >>> [i.tolist() for i in region_indices_reference(np.array([[1, 0], [2, 1]]))]
+    [[0, 3], [2]]
+    """
     flat = np.asarray(labels).ravel()
     n = int(flat.max(initial=0))
     order = np.argsort(flat, kind="stable")
@@ -108,6 +125,15 @@ def remove_support_plane_reference(
     matrix product, refit the best by SVD, then the off-plane mask by numpy over the frame
     (float32, like the fast path). Random like the fast path, so the two agree in plane and
     masks up to the sampling, not bit for bit.
+
+    Examples
+    --------
+    >>> u, v = np.meshgrid(np.linspace(-0.5, 0.5, 40), np.linspace(-0.5, 0.5, 30))
+    >>> xyz = np.dstack([u, v, np.full_like(u, 1.0)]).astype(np.float32)
+    >>> xyz[10:15, 10:15, 2] = 0.9  # a box standing 10 cm in front of the plane
+    >>> valid, normal, offset = remove_support_plane_reference(xyz)
+    >>> int(valid.sum()), np.round(np.abs(normal), 3).tolist(), round(offset, 3)
+    (25, [0.0, 0.0, 1.0], 1.0)
     """
     pts = np.asarray(xyz, dtype=np.float32)
     flat = pts.reshape(-1, 3)
