@@ -291,6 +291,12 @@ def _at_floor(method: Node) -> str:
     return "unreachable" if best.value is None else pct(best["unknown_rejected"])
 
 
+def _at_preset(method: Node) -> str:
+    """Hidden-class objects rejected at the preset's coverage of the new physical objects."""
+    best = method["best_at_preset_coverage"]
+    return "unreachable" if best.value is None else pct(best["unknown_rejected"])
+
+
 def _baseline(methods: Node, kind: str) -> str:
     """The name of the first method of ``kind`` ("1-NN", "SVM conformal", ...) in a row."""
     return next(key.value for key, _ in methods.items() if key.value.startswith(kind))
@@ -383,6 +389,28 @@ def render_shift_protocol(data: Node) -> str:
                 col("AUROC, 1-NN distance", fig, f"loco/{nn_distance}/auroc"),
                 col("at the floor: preset's max score", _at_floor, f"loco/{preset}"),
                 col("at the floor: 1-NN distance", _at_floor, f"loco/{nn_distance}"),
+            ],
+        ),
+        "The same hidden classes against the known objects seen on new physical objects "
+        "only (the test side's mOSD boxes and cylinders, other objects than the training "
+        "scenes'): the AUROC of telling the two apart, and the hidden-class objects each "
+        "score rejects, read off the test curve, while as many of those known objects keep "
+        "their label as the preset's sets keep (a frontier, not a default; unreachable where "
+        "the method covers fewer of them even with nothing rejected).",
+        by_key(
+            rotations,
+            "rotation",
+            [
+                col("preset's coverage of them", pct, "loco/new_instances/preset_coverage"),
+                col("AUROC: preset", fig, f"loco/new_instances/{preset}/auroc"),
+                col("AUROC: paper", fig, "loco/new_instances/rbf paper/auroc"),
+                col("AUROC: 1-NN distance", fig, f"loco/new_instances/{nn_distance}/auroc"),
+                col(
+                    "rejected at that coverage: preset", _at_preset, f"loco/new_instances/{preset}"
+                ),
+                col("paper", _at_preset, "loco/new_instances/rbf paper"),
+                col("1-NN distance", _at_preset, f"loco/new_instances/{nn_distance}"),
+                col("conformal SVM", _at_preset, f"loco/new_instances/{conformal}"),
             ],
         ),
         "### A physical object never seen: leave-one-instance-out",

@@ -55,7 +55,12 @@ curve (max of ``decision_function``) and its AUROC; the same for ``rbf paper``, 
 split-conformal SVM at 95 % (its max probability; calibrated on the inner folds of the
 rotation without the hidden class) and the 1-NN's nearest-sample distance, both on their
 chosen transforms, and for the class-free nearest-training-sample distance on the
-standardised columns.
+standardised columns. Then the same curves with the known side cut to the test side's mOSD
+objects (other physical boxes and cylinders than the training scenes'): can a score tell a
+class never trained from a known class seen on a new physical object? Per method the AUROC,
+its default point, and the most hidden-class objects rejected while ``NEW_INSTANCE_FLOOR``
+of those known objects keep their label, and while as many keep it as the preset's sets
+keep (read off the test side: a frontier, not a default).
 
 Leave-one-instance-out: the caps (UW cap_1 turntable clouds, desk_1 cap_4), each hidden from
 training in turn (:func:`rgbd_rbf.datasets.leave_one_instance_out`); and the mOSD boxes and
@@ -114,6 +119,8 @@ from rgbd_rbf.evaluation import (
 from rgbd_rbf.plots import plot_rejection_curves
 
 BASELINES = {"1-NN": "1-nn", "k-NN": "k-nn", "SVM": "svm"}
+# The coverage floor of the known objects seen anew (the targets' "every class >= 0.90")
+NEW_INSTANCE_FLOOR = 0.9
 
 # ------------------------------------------------------------------------------------ data
 
@@ -267,12 +274,22 @@ def loco_rotation(
     nn_distance = f"1-NN distance ({transforms['1-NN']})"
     names = [f"rbf {preset}", "rbf paper", "nearest-sample distance", conformal, nn_distance]
     pooled = {name: PooledRejection() for name in names}
+    # the same curves with the known side cut to the test side's mOSD objects: other
+    # physical boxes and cylinders than the training scenes' ("known, seen anew")
+    pooled_new = {name: PooledRejection() for name in names}
     at_threshold: dict[str, list[np.ndarray]] = {"unknown_empty": [], "hit": [], "wrong": []}
     per_class: dict[str, dict[str, float]] = {}
     for derived in leave_one_class_out(table, rotation):
         hidden = derived.unknown_labels[0]
         te = derived.test[np.isin(y[derived.test], list(known_labels))]  # no probe rows
         unknown = y[te] == hidden
+        mosd = np.array([str(v).startswith(("learn", "test")) for v in table.views[te]])
+        keep = unknown | mosd
+
+        def add(name: str, *arrays: np.ndarray, keep: np.ndarray = keep) -> None:
+            pooled[name].add(*arrays)
+            pooled_new[name].add(*(a[keep] for a in arrays))
+
         models = {
             names[0]: fit_like_train(params, table, derived.train),
             names[1]: RBFSetClassifier().fit(table.X[derived.train], y[derived.train]),
@@ -284,21 +301,21 @@ def loco_rotation(
             hit = ~unknown & (sets & (classes[None, :] == y[te][:, None])).any(axis=1)
             empty = ~sets.any(axis=1)
             score = np.asarray(model.decision_function(table.X[te])).max(axis=1)
-            pooled[name].add(score, unknown, hit, empty)
+            add(name, score, unknown, hit, empty)
             per_class[hidden][name] = float(empty[unknown].mean())
             if name == names[0]:
                 at_threshold["unknown_empty"].append(empty[unknown])
                 at_threshold["hit"].append(hit[~unknown])
                 at_threshold["wrong"].append(~empty[~unknown] & ~hit[~unknown])
         distance = nearest_sample_distance(table.X[derived.train], table.X[te])
-        pooled[names[2]].add(-distance, unknown, ~unknown, np.zeros(len(te), bool))
-        pooled[conformal].add(*conformal_rejection(table, derived, te, unknown, transforms["SVM"]))
+        add(names[2], -distance, unknown, ~unknown, np.zeros(len(te), bool))
+        add(conformal, *conformal_rejection(table, derived, te, unknown, transforms["SVM"]))
         nn = transformed_baseline("1-nn", transforms["1-NN"]).fit(
             table.X[derived.train], y[derived.train]
         )
         nn_distance_te = nn[-1].kneighbors(nn[:-1].transform(table.X[te]))[0][:, 0]
         nn_hit = ~unknown & (np.asarray(nn.predict(table.X[te])).astype(str) == y[te])
-        pooled[nn_distance].add(-nn_distance_te, unknown, nn_hit, np.zeros(len(te), bool))
+        add(nn_distance, -nn_distance_te, unknown, nn_hit, np.zeros(len(te), bool))
     out: dict[str, Any] = {"per_class_unknown_empty": per_class}
     out["default_threshold"] = {k: float(np.concatenate(v).mean()) for k, v in at_threshold.items()}
     for name, p in pooled.items():
@@ -312,6 +329,18 @@ def loco_rotation(
                 "known_coverage": thin_curve(c.known_coverage),
                 "unknown_rejected": thin_curve(c.unknown_rejected),
             },
+        }
+    curves = {name: p.curve() for name, p in pooled_new.items()}
+    ours = float(curves[names[0]].known_coverage[0])  # the preset's, as its sets are
+    out["new_instances"] = {"preset_coverage": ours}
+    for name, c in curves.items():
+        out["new_instances"][name] = {
+            "n_known": int(sum(int((~u).sum()) for u in pooled_new[name].unknown)),
+            "unknown_empty": float(c.unknown_rejected[0]),
+            "known_coverage": float(c.known_coverage[0]),
+            "auroc": c.auroc,
+            f"best_at_known_{NEW_INSTANCE_FLOOR}": c.best_rejection(NEW_INSTANCE_FLOOR),
+            "best_at_preset_coverage": c.best_rejection(ours),
         }
     return out
 

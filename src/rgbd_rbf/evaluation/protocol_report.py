@@ -129,7 +129,7 @@ def _cascade_lines(result: dict[str, Any]) -> list[str]:
     return ["", title, "", *_table(head, rows)]
 
 
-_LOCO_META = ("per_class_unknown_empty", "default_threshold")
+_LOCO_META = ("per_class_unknown_empty", "default_threshold", "new_instances")
 
 
 def _rejection_lines(result: dict[str, Any], preset: str) -> list[str]:
