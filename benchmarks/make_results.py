@@ -609,6 +609,19 @@ def render_select_robust5(data: Node) -> str:
     )
 
 
+def render_select_robust11(data: Node) -> str:
+    part = data["selection"]
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side); the ninth rule's loss and tie over the exemplars each "
+        "class keeps crossed with the novelty bound; docstring of "
+        "`benchmarks/select_robust11.py`, committed before the run (written after the "
+        "protocol's test-side curves against new physical objects were seen). "
+        f"Chosen: {code(part['chosen'])} (the preset unchanged).",
+        _baseline_rule_table(part),
+    )
+
+
 def render_select_robust10(data: Node) -> str:
     part = data["selection"]
     tops = ", ".join(f"{text(key)} {pct(value)}" for key, value in data["baseline_top1"].items())
@@ -1806,6 +1819,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the exemplars kept were weighed again",
+        ("select_robust11.json",),
+        "nice .venv/bin/python benchmarks/select_robust11.py --data ../shared/data",
+        render_select_robust11,
     ),
     Section(
         "How the membership coverage was weighed beside the novelty bound",
