@@ -477,7 +477,21 @@ def headline_shift_protocol(data: Node) -> list[Row]:
             f"{pct(nn['mean']['top1'])} correct (mean)",
             f"{pct(nn['worst_rotation'][1])} on {text(nn['worst_rotation'][0])}",
         ),
+        _headline_unknown(data["rotations"]),
     ]
+
+
+def _headline_unknown(rotations: Node) -> Row:
+    """Leave-one-class-out at the preset's own thresholds: mean and worst rotation."""
+    rejected = {
+        key: rot["loco"]["default_threshold"]["unknown_empty"] for key, rot in rotations.items()
+    }
+    worst = min(rejected, key=lambda key: rejected[key].value)
+    return Row(
+        "Classes never trained (each hidden in turn, every rotation), at the default",
+        f"given the empty set: {pct(derived('mean', rejected.values()))} (mean)",
+        f"{pct(rejected[worst])} on {text(worst)}",
+    )
 
 
 def _each(items: Node, key: str) -> list[Node]:
