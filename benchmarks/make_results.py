@@ -285,6 +285,18 @@ def share_of(share: str) -> Callable[[Node], str]:
     return lambda node: f"{pct(node[share])} of {count(node['n'])}"
 
 
+def _at_floor(method: Node) -> str:
+    """Hidden-class objects rejected on a test curve at the protocol's known-coverage floor."""
+    best = next(node for key, node in method.items() if key.value.startswith("best_at_known_"))
+    return "unreachable" if best.value is None else pct(best["unknown_rejected"])
+
+
+def _at_preset(method: Node) -> str:
+    """Hidden-class objects rejected at the preset's coverage of the new physical objects."""
+    best = method["best_at_preset_coverage"]
+    return "unreachable" if best.value is None else pct(best["unknown_rejected"])
+
+
 def _baseline(methods: Node, kind: str) -> str:
     """The name of the first method of ``kind`` ("1-NN", "SVM conformal", ...) in a row."""
     return next(key.value for key, _ in methods.items() if key.value.startswith(kind))
@@ -296,6 +308,8 @@ def render_shift_protocol(data: Node) -> str:
     preset = f"rbf {data['preset'].value}"
     nn = _baseline(first["methods"], "1-NN top-1")
     equal = _baseline(first["methods"], "SVM conformal @")
+    conformal = _baseline(first["loco"], "SVM conformal")
+    nn_distance = _baseline(first["loco"], "1-NN distance")
     held_out = [(name, held) for name, rot in rotations.items() for held in rot["loio"]]
     other = [(key, text(key)) for key, _ in first["other"].items()]
     return paragraphs(
@@ -303,8 +317,8 @@ def render_shift_protocol(data: Node) -> str:
         f"{code(data['commit'])}). Every figure is of a test side, looked at once to report; "
         "the preset and each baseline's transform were chosen on the training sides' inner "
         "folds (`benchmarks/select_robust.py`, `benchmarks/select_robust2.py`, then "
-        "`benchmarks/select_robust3.py` for the novelty bound, kept by "
-        "`benchmarks/select_robust4.py`); earlier "
+        "`benchmarks/select_robust3.py` for the novelty bound, `benchmarks/select_robust7.py` "
+        "for the group weights, the rules since kept it: [defaults.md](defaults.md)); earlier "
         "runs of the protocol saw the same test sides, no choice read them. Coverage: the "
         "true label is in the set; "
         "singleton-correct: the set is exactly the true label; known emptied / known wrong: "
@@ -355,6 +369,48 @@ def render_shift_protocol(data: Node) -> str:
                 col("known wrong", pct, "loco/default_threshold/wrong"),
                 col("AUROC of the max score", fig, f"loco/{preset}/auroc"),
                 col("AUROC, nearest-sample distance", fig, "loco/nearest-sample distance/auroc"),
+            ],
+        ),
+        "The baselines on the same hidden classes and their chosen representation: the "
+        "split-conformal SVM's sets at their default level (calibrated on the inner folds "
+        "without the hidden class) as they are, and the AUROC of the nearest training "
+        "sample's distance in the nearest-neighbour baseline's representation; then, read "
+        "off each test curve (a frontier, not a default), the most hidden-class objects "
+        "rejected while known coverage stays at the protocol's floor, for the preset's max "
+        "score and for that distance (a known object counts as covered when the nearest "
+        "neighbour's answer is right).",
+        by_key(
+            rotations,
+            "rotation",
+            [
+                col("conformal SVM: hidden rejected", pct, f"loco/{conformal}/unknown_empty"),
+                col("conformal SVM: known coverage", pct, f"loco/{conformal}/known_coverage"),
+                col("AUROC, conformal SVM", fig, f"loco/{conformal}/auroc"),
+                col("AUROC, 1-NN distance", fig, f"loco/{nn_distance}/auroc"),
+                col("at the floor: preset's max score", _at_floor, f"loco/{preset}"),
+                col("at the floor: 1-NN distance", _at_floor, f"loco/{nn_distance}"),
+            ],
+        ),
+        "The same hidden classes against the known objects seen on new physical objects "
+        "only (the test side's mOSD boxes and cylinders, other objects than the training "
+        "scenes'): the AUROC of telling the two apart, and the hidden-class objects each "
+        "score rejects, read off the test curve, while as many of those known objects keep "
+        "their label as the preset's sets keep (a frontier, not a default; unreachable where "
+        "the method covers fewer of them even with nothing rejected).",
+        by_key(
+            rotations,
+            "rotation",
+            [
+                col("preset's coverage of them", pct, "loco/new_instances/preset_coverage"),
+                col("AUROC: preset", fig, f"loco/new_instances/{preset}/auroc"),
+                col("AUROC: paper", fig, "loco/new_instances/rbf paper/auroc"),
+                col("AUROC: 1-NN distance", fig, f"loco/new_instances/{nn_distance}/auroc"),
+                col(
+                    "rejected at that coverage: preset", _at_preset, f"loco/new_instances/{preset}"
+                ),
+                col("paper", _at_preset, "loco/new_instances/rbf paper"),
+                col("1-NN distance", _at_preset, f"loco/new_instances/{nn_distance}"),
+                col("conformal SVM", _at_preset, f"loco/new_instances/{conformal}"),
             ],
         ),
         "### A physical object never seen: leave-one-instance-out",
@@ -421,7 +477,21 @@ def headline_shift_protocol(data: Node) -> list[Row]:
             f"{pct(nn['mean']['top1'])} correct (mean)",
             f"{pct(nn['worst_rotation'][1])} on {text(nn['worst_rotation'][0])}",
         ),
+        _headline_unknown(data["rotations"]),
     ]
+
+
+def _headline_unknown(rotations: Node) -> Row:
+    """Leave-one-class-out at the preset's own thresholds: mean and worst rotation."""
+    rejected = {
+        key: rot["loco"]["default_threshold"]["unknown_empty"] for key, rot in rotations.items()
+    }
+    worst = min(rejected, key=lambda key: rejected[key].value)
+    return Row(
+        "Classes never trained (each hidden in turn, every rotation), at the default",
+        f"given the empty set: {pct(derived('mean', rejected.values()))} (mean)",
+        f"{pct(rejected[worst])} on {text(worst)}",
+    )
 
 
 def _each(items: Node, key: str) -> list[Node]:
@@ -549,6 +619,34 @@ def render_select_robust5(data: Node) -> str:
         "the protocol's test sides showed the sets below 1-NN on three rotations). "
         f"Chosen: {code(part['chosen'])} (the preset unchanged). Best baseline top-1 on the "
         f"inner folds: {tops}.",
+        _baseline_rule_table(part),
+    )
+
+
+def render_select_robust11(data: Node) -> str:
+    part = data["selection"]
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side); the ninth rule's loss and tie over the exemplars each "
+        "class keeps crossed with the novelty bound; docstring of "
+        "`benchmarks/select_robust11.py`, committed before the run (written after the "
+        "protocol's test-side curves against new physical objects were seen). "
+        f"Chosen: {code(part['chosen'])} (the preset unchanged).",
+        _baseline_rule_table(part),
+    )
+
+
+def render_select_robust10(data: Node) -> str:
+    part = data["selection"]
+    tops = ", ".join(f"{text(key)} {pct(value)}" for key, value in data["baseline_top1"].items())
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side); the ninth rule's loss and tie over the membership "
+        "coverage (the split-conformal level of the class thresholds, fixed since the first "
+        "rule) crossed with the novelty bound; docstring of `benchmarks/select_robust10.py`, "
+        "committed before the run (written after the protocol's test-side rejection curves "
+        f"were seen). Chosen: {code(part['chosen'])} (the preset unchanged). Best baseline "
+        f"top-1 on the inner folds: {tops}.",
         _baseline_rule_table(part),
     )
 
@@ -1735,6 +1833,18 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the exemplars kept were weighed again",
+        ("select_robust11.json",),
+        "nice .venv/bin/python benchmarks/select_robust11.py --data ../shared/data",
+        render_select_robust11,
+    ),
+    Section(
+        "How the membership coverage was weighed beside the novelty bound",
+        ("select_robust10.json",),
+        "nice .venv/bin/python benchmarks/select_robust10.py --data ../shared/data",
+        render_select_robust10,
     ),
     Section(
         "How the novelty bound was weighed against the baselines on their own representation",

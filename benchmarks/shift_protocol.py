@@ -51,8 +51,16 @@ and the time of each on the test side (same run, same process).
 Leave-one-class-out: each trained class hidden from the fit in turn; its test rows are the
 unknown objects. Per rotation pooled over the hidden classes, at the preset's own
 threshold: unknown objects given the empty set, known coverage, known wrong; the rejection
-curve (max of ``decision_function``) and its AUROC; the same for ``rbf paper`` and the
-class-free nearest-training-sample distance.
+curve (max of ``decision_function``) and its AUROC; the same for ``rbf paper``, for the
+split-conformal SVM at 95 % (its max probability; calibrated on the inner folds of the
+rotation without the hidden class) and the 1-NN's nearest-sample distance, both on their
+chosen transforms, and for the class-free nearest-training-sample distance on the
+standardised columns. Then the same curves with the known side cut to the test side's mOSD
+objects (other physical boxes and cylinders than the training scenes'): can a score tell a
+class never trained from a known class seen on a new physical object? Per method the AUROC,
+its default point, and the most hidden-class objects rejected while ``NEW_INSTANCE_FLOOR``
+of those known objects keep their label, and while as many keep it as the preset's sets
+keep (read off the test side: a frontier, not a default).
 
 Leave-one-instance-out: the caps (UW cap_1 turntable clouds, desk_1 cap_4), each hidden from
 training in turn (:func:`rgbd_rbf.datasets.leave_one_instance_out`); and the mOSD boxes and
@@ -111,6 +119,8 @@ from rgbd_rbf.evaluation import (
 from rgbd_rbf.plots import plot_rejection_curves
 
 BASELINES = {"1-NN": "1-nn", "k-NN": "k-nn", "SVM": "svm"}
+# The coverage floor of the known objects seen anew (the targets' "every class >= 0.90")
+NEW_INSTANCE_FLOOR = 0.9
 
 # ------------------------------------------------------------------------------------ data
 
@@ -245,19 +255,41 @@ def evaluate_rotation(
 
 
 def loco_rotation(
-    rotation: Rotation, table: FeatureTable, params: dict[str, Any], preset: str
+    rotation: Rotation,
+    table: FeatureTable,
+    params: dict[str, Any],
+    preset: str,
+    transforms: dict[str, str],
 ) -> dict[str, Any]:
-    """Leave-one-class-out on one rotation: the sets as they are, curves, AUROC."""
+    """Leave-one-class-out on one rotation: the sets as they are, curves, AUROC.
+
+    Beside the preset and the paper's classifier: the split-conformal SVM's sets at 95 %
+    (calibrated on the derived rotation's inner folds, its max probability the curve's
+    score) and the 1-NN's nearest-sample distance, both on their chosen transforms; and the
+    class-free nearest-sample distance on the standardised columns.
+    """
     y = table.labels.astype(str)
     known_labels = set(y[rotation.train])
-    names = [f"rbf {preset}", "rbf paper", "nearest-sample distance"]
+    conformal = f"SVM conformal 0.95 ({transforms['SVM']})"
+    nn_distance = f"1-NN distance ({transforms['1-NN']})"
+    names = [f"rbf {preset}", "rbf paper", "nearest-sample distance", conformal, nn_distance]
     pooled = {name: PooledRejection() for name in names}
+    # the same curves with the known side cut to the test side's mOSD objects: other
+    # physical boxes and cylinders than the training scenes' ("known, seen anew")
+    pooled_new = {name: PooledRejection() for name in names}
     at_threshold: dict[str, list[np.ndarray]] = {"unknown_empty": [], "hit": [], "wrong": []}
     per_class: dict[str, dict[str, float]] = {}
     for derived in leave_one_class_out(table, rotation):
         hidden = derived.unknown_labels[0]
         te = derived.test[np.isin(y[derived.test], list(known_labels))]  # no probe rows
         unknown = y[te] == hidden
+        mosd = np.array([str(v).startswith(("learn", "test")) for v in table.views[te]])
+        keep = unknown | mosd
+
+        def add(name: str, *arrays: np.ndarray, keep: np.ndarray = keep) -> None:
+            pooled[name].add(*arrays)
+            pooled_new[name].add(*(a[keep] for a in arrays))
+
         models = {
             names[0]: fit_like_train(params, table, derived.train),
             names[1]: RBFSetClassifier().fit(table.X[derived.train], y[derived.train]),
@@ -269,14 +301,21 @@ def loco_rotation(
             hit = ~unknown & (sets & (classes[None, :] == y[te][:, None])).any(axis=1)
             empty = ~sets.any(axis=1)
             score = np.asarray(model.decision_function(table.X[te])).max(axis=1)
-            pooled[name].add(score, unknown, hit, empty)
+            add(name, score, unknown, hit, empty)
             per_class[hidden][name] = float(empty[unknown].mean())
             if name == names[0]:
                 at_threshold["unknown_empty"].append(empty[unknown])
                 at_threshold["hit"].append(hit[~unknown])
                 at_threshold["wrong"].append(~empty[~unknown] & ~hit[~unknown])
         distance = nearest_sample_distance(table.X[derived.train], table.X[te])
-        pooled[names[2]].add(-distance, unknown, ~unknown, np.zeros(len(te), bool))
+        add(names[2], -distance, unknown, ~unknown, np.zeros(len(te), bool))
+        add(conformal, *conformal_rejection(table, derived, te, unknown, transforms["SVM"]))
+        nn = transformed_baseline("1-nn", transforms["1-NN"]).fit(
+            table.X[derived.train], y[derived.train]
+        )
+        nn_distance_te = nn[-1].kneighbors(nn[:-1].transform(table.X[te]))[0][:, 0]
+        nn_hit = ~unknown & (np.asarray(nn.predict(table.X[te])).astype(str) == y[te])
+        add(nn_distance, -nn_distance_te, unknown, nn_hit, np.zeros(len(te), bool))
     out: dict[str, Any] = {"per_class_unknown_empty": per_class}
     out["default_threshold"] = {k: float(np.concatenate(v).mean()) for k, v in at_threshold.items()}
     for name, p in pooled.items():
@@ -291,7 +330,33 @@ def loco_rotation(
                 "unknown_rejected": thin_curve(c.unknown_rejected),
             },
         }
+    curves = {name: p.curve() for name, p in pooled_new.items()}
+    ours = float(curves[names[0]].known_coverage[0])  # the preset's, as its sets are
+    out["new_instances"] = {"preset_coverage": ours}
+    for name, c in curves.items():
+        out["new_instances"][name] = {
+            "n_known": int(sum(int((~u).sum()) for u in pooled_new[name].unknown)),
+            "unknown_empty": float(c.unknown_rejected[0]),
+            "known_coverage": float(c.known_coverage[0]),
+            "auroc": c.auroc,
+            f"best_at_known_{NEW_INSTANCE_FLOOR}": c.best_rejection(NEW_INSTANCE_FLOOR),
+            "best_at_preset_coverage": c.best_rejection(ours),
+        }
     return out
+
+
+def conformal_rejection(
+    table: FeatureTable, derived: Rotation, te: np.ndarray, unknown: np.ndarray, transform: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The conformal SVM's rejection arrays on one hidden class: score, unknown, hit, empty."""
+    y = table.labels.astype(str)
+    cp = FoldConformalClassifier(transformed_baseline("svm-proba", transform), alpha=0.05)
+    cp.fit(table.X[derived.train], y[derived.train], relative_folds(derived))
+    classes = np.asarray(cp.classes_).astype(str)
+    sets = np.asarray(cp.predict_set(table.X[te]))
+    hit = ~unknown & (sets & (classes[None, :] == y[te][:, None])).any(axis=1)
+    score = np.asarray(cp.estimator_.predict_proba(table.X[te])).max(axis=1)
+    return score, unknown, hit, ~sets.any(axis=1)
 
 
 def instance_figures(sets: np.ndarray, classes: np.ndarray, label: str) -> dict[str, Any]:
@@ -413,7 +478,7 @@ def run(args: argparse.Namespace, log: Callable[[str], None]) -> dict[str, Any]:
             "cascade": cascade_figures(model, table.X[te], table.labels.astype(str)[te]),
         }
         log(f"{rotation.name}: leave-one-class-out")
-        entry["loco"] = loco_rotation(rotation, table, params, args.preset)
+        entry["loco"] = loco_rotation(rotation, table, params, args.preset, transforms)
         entry["loio"] = loio_rotation(rotation, table, params, model, transforms["1-NN"])
         entry["other"] = other_rotation(model, other, table, rotation)
         result["rotations"][rotation.name] = entry
