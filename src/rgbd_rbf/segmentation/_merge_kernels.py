@@ -197,7 +197,8 @@ def _uniform_eight(labels: np.ndarray, u: np.uint64, w: np.uint64, last: bool) -
         d |= labels[u + np.uint64(k)] ^ a
         if not last:
             d |= labels[u + w + np.uint64(k)] ^ a
-    return d == 0
+    same: bool = d == 0
+    return same
 
 
 @kernel("i4[::1], i4[::1], b1[::1], i8, f8, i8, i8[::1]")
