@@ -183,7 +183,7 @@ def test_version_2_file_loads_with_the_rule_off(tmp_path):
     X, y, groups = _blobs()
     # format 2 predates the novelty test, the exemplars and the fitted log columns too
     old = {"relative_margin": None, "novelty": None, "novelty_accept": None, "exemplars": None,
-           "group_scale": None,
+           "group_scale": None, "form_cues": False,
            "membership": "nodes", "shape_transform": "log"}  # fmt: skip
     clf = RBFSetClassifier.from_preset("robust", **old)
     clf.fit(X, y, groups=groups)

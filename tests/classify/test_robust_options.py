@@ -55,7 +55,8 @@ def test_each_option_fits_and_predicts_its_own_classes(params):
     hit = sets[np.arange(90), np.searchsorted(clf.classes_, y)]
     assert hit.mean() >= 0.8
     assert (clf.predict(X) == y).mean() == 1.0
-    assert clf.thresholds_.shape == (3,) and clf.group_weights_.shape == (3, 4)
+    groups_of = 5 if clf.form_cues else 4  # the form cues are a fifth group
+    assert clf.thresholds_.shape == (3,) and clf.group_weights_.shape == (3, groups_of)
 
 
 @pytest.mark.parametrize("params", ROBUST_OPTIONS)

@@ -63,6 +63,7 @@ def test_the_weighted_representation_is_log_var_with_the_presets_group_weights()
     b = weighted[:-1].transform(X)
     expected = a.copy()
     for name, weight in PRESETS["robust"]["group_scale"].items():
-        expected[:, list(FEATURE_GROUPS[name])] *= weight
+        if name in FEATURE_GROUPS:  # the form group is the preset's own cues, not a column
+            expected[:, list(FEATURE_GROUPS[name])] *= weight
     np.testing.assert_allclose(b, expected)
     assert not np.allclose(a, b)  # the preset weighs its groups

@@ -31,11 +31,15 @@ PRESETS: dict[str, dict[str, Any]] = {
     # tie rule) weighed the feature groups over 65 weight vectors: size 0.5, variance of mass
     # 2, mean colour 2, colour variance 1 (worst-rotation loss 0.382, today's equal weights
     # 0.516). benchmarks/select_robust6.py (commit 78f413b) kept one novelty distance for
-    # every class (novelty_scale None).
+    # every class (novelty_scale None). benchmarks/select_robust12.py (commit 5c07bdd, written
+    # before it was run; the same folds, loss and tie) took the scale-free form cues as a
+    # fifth group at half weight (worst-rotation loss 0.307 against 0.382 without them);
+    # select_robust10.py and select_robust11.py had kept coverage 0.99 and 64 exemplars.
     "robust": {
         "shape_transform": "log-var",
         "scaling": "standard",
-        "group_scale": {"size": 0.5, "mass": 2.0, "colour_mean": 2.0},
+        "form_cues": True,
+        "group_scale": {"size": 0.5, "mass": 2.0, "colour_mean": 2.0, "form": 0.5},
         "sigma_rule": "max-nn",
         "combine": "sum-centre-distance",
         "coverage": 0.99,
