@@ -44,7 +44,11 @@ import time
 from pathlib import Path
 
 from rgbd_rbf.datasets import shift_rotations
-from rgbd_rbf.evaluation import BASELINE_TRANSFORMS, benchmark_table, choose_baseline_transforms
+from rgbd_rbf.evaluation import BASELINE_TRANSFORMS as ALL_TRANSFORMS
+from rgbd_rbf.evaluation import benchmark_table, choose_baseline_transforms
+
+# this rule's candidates, as committed: the six transforms before the form cues'
+BASELINE_TRANSFORMS = ALL_TRANSFORMS[:6]
 
 
 def markdown(result: dict) -> str:
@@ -72,7 +76,9 @@ def main() -> None:
     result = {
         "command": " ".join(["benchmarks/select_baselines.py", *sys.argv[1:]]),
         "transforms": list(BASELINE_TRANSFORMS),
-        "stage_D": choose_baseline_transforms(table, shift_rotations(table)),
+        "stage_D": choose_baseline_transforms(
+            table, shift_rotations(table), transforms=BASELINE_TRANSFORMS
+        ),
     }
     result["seconds"] = time.perf_counter() - start
     Path(f"{args.out}.json").write_text(json.dumps(result, indent=1) + "\n")

@@ -42,7 +42,7 @@ Examples
 from typing import TYPE_CHECKING, Any
 
 from ._class_model import CLASS_VALUES, ClassModel, ClassValue, StateError
-from ._cues import FORM_CUE_NAMES
+from ._cues import FORM_CUE_NAMES, append_form_cues
 from ._groups import SIGNATURE_GROUPS
 from ._layout import StateLayout
 from ._params import Options
@@ -67,6 +67,7 @@ __all__ = [
     "SetPredictor",
     "StateError",
     "StateLayout",
+    "append_form_cues",
     "predictor_of",
     "skew_reducing_columns",
 ]

@@ -70,7 +70,12 @@ from rgbd_rbf.evaluation.rejection import (
     rejection_curve,
     rejection_table,
 )
-from rgbd_rbf.evaluation.representations import BASELINE_TRANSFORMS, ColumnLog, GroupWeights
+from rgbd_rbf.evaluation.representations import (
+    BASELINE_TRANSFORMS,
+    ColumnLog,
+    FormCues,
+    GroupWeights,
+)
 from rgbd_rbf.evaluation.segmentation import (
     PlaneAgreement,
     SegmentationQuality,
@@ -118,6 +123,7 @@ __all__ = [
     "Evaluation",
     "ExperimentResult",
     "FoldConformalClassifier",
+    "FormCues",
     "GroupWeights",
     "PlaneAgreement",
     "PooledRejection",

@@ -26,6 +26,7 @@ from rgbd_rbf.evaluation.representations import (
     BASELINE_TRANSFORMS,
     LOG_FLOOR,
     ColumnLog,
+    FormCues,
     GroupWeights,
     preset_group_weights,
 )
@@ -109,8 +110,9 @@ def transformed_baseline(kind: str, transform: str, random_state: int = 0) -> Pi
         with Platt probabilities (for conformal sets).
     transform : str
         One of `BASELINE_TRANSFORMS` (see `ColumnLog`); ``"log-var-weighted"`` is
-        ``"log-var"`` with the robust preset's group weights applied to the standardised
-        columns (`GroupWeights`), the classifier's own representation.
+        ``"log-var"`` with the robust preset's weights of the signature's groups applied to
+        the standardised columns (`GroupWeights`); ``"log-var-weighted-form"`` first appends
+        the form cues (`FormCues`) and weighs their group too: the classifier's own columns.
 
     Examples
     --------
@@ -132,6 +134,8 @@ def transformed_baseline(kind: str, transform: str, random_state: int = 0) -> Pi
     steps: list[Any] = [ColumnLog(transform), StandardScaler()]
     if transform == "log-var-weighted":
         steps.append(GroupWeights(preset_group_weights()))
+    if transform == "log-var-weighted-form":  # the preset's own 19 columns, weighed as it does
+        steps = [FormCues(), *steps, GroupWeights(preset_group_weights(form=True))]
     return make_pipeline(*steps, models[kind]())
 
 

@@ -12,18 +12,28 @@ from typing import Any
 import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
 
-from rgbd_rbf.classify import skew_reducing_columns
+from rgbd_rbf.classify import append_form_cues, skew_reducing_columns
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.features import FEATURE_GROUPS
 
-__all__ = ["BASELINE_TRANSFORMS", "ColumnLog", "GroupWeights", "preset_group_weights"]
+__all__ = [
+    "BASELINE_TRANSFORMS",
+    "ColumnLog",
+    "FormCues",
+    "GroupWeights",
+    "preset_group_weights",
+]
 
 #: the floor under a logged value (a flat object's variance of mass is exactly 0)
 LOG_FLOOR = 1e-12
 
-BASELINE_TRANSFORMS = ("none", "log", "log-var", "log-positive", "log-skew", "log-var-weighted")
+BASELINE_TRANSFORMS = ("none", "log", "log-var", "log-positive", "log-skew", "log-var-weighted",
+                       "log-var-weighted-form")  # fmt: skip
 _LOGGED_GROUPS = {"none": (), "log": ("size", "mass"), "log-var": ("size", "mass", "colour_var"),
-                  "log-var-weighted": ("size", "mass", "colour_var")}  # fmt: skip
+                  "log-var-weighted": ("size", "mass", "colour_var"),
+                  "log-var-weighted-form": ("size", "mass", "colour_var")}  # fmt: skip
+#: the columns of the form cues once `FormCues` has appended them to the 12-column signature
+FORM_COLUMNS = tuple(range(12, 19))
 
 
 class ColumnLog(TransformerMixin, BaseEstimator):  # type: ignore[misc, unused-ignore]
@@ -31,10 +41,10 @@ class ColumnLog(TransformerMixin, BaseEstimator):  # type: ignore[misc, unused-i
 
     Parameters
     ----------
-    kind : {"none", "log", "log-var", "log-positive", "log-skew", "log-var-weighted"}
-        ``"log"``: the size and mass columns; ``"log-var"`` (and ``"log-var-weighted"``,
-        whose weights `transformed_baseline` applies after the scaling): the colour-variance
-        columns too;
+    kind : one of `BASELINE_TRANSFORMS`
+        ``"log"``: the size and mass columns; ``"log-var"`` (and ``"log-var-weighted"`` and
+        ``"log-var-weighted-form"``, whose weights `transformed_baseline` applies after the
+        scaling): the colour-variance columns too;
         ``"log-positive"``: every column whose fitted values are all > 0; ``"log-skew"``:
         those of them whose log is less skewed than the column (the classifier's
         ``shape_transform="log-skew"``).
@@ -90,7 +100,9 @@ class GroupWeights(TransformerMixin, BaseEstimator):  # type: ignore[misc, unuse
     Parameters
     ----------
     weights : dict of group name -> float or None
-        Groups of `rgbd_rbf.features.FEATURE_GROUPS`; ``None`` (or a group left out): 1.
+        Groups of `rgbd_rbf.features.FEATURE_GROUPS`, and ``"form"`` (the columns
+        `FORM_COLUMNS` that `FormCues` appends; then X must have them); ``None`` (or a group
+        left out): 1.
 
     Examples
     --------
@@ -110,10 +122,16 @@ class GroupWeights(TransformerMixin, BaseEstimator):  # type: ignore[misc, unuse
         >>> GroupWeights({"mass": 2.0}).fit(np.ones((2, 12))).n_features_in_
         12
         """
-        unknown = sorted(set(self.weights or {}) - set(FEATURE_GROUPS))
+        known = {**FEATURE_GROUPS, "form": FORM_COLUMNS}
+        unknown = sorted(set(self.weights or {}) - set(known))
         if unknown:
-            raise InputError(f"weights name groups {unknown}; known: {sorted(FEATURE_GROUPS)}")
+            raise InputError(f"weights name groups {unknown}; known: {sorted(known)}")
         self.n_features_in_ = np.asarray(X).shape[1]
+        if "form" in (self.weights or {}) and self.n_features_in_ <= FORM_COLUMNS[-1]:
+            raise InputError(
+                f"a weight for the form group needs the form cues' columns {FORM_COLUMNS[0]}-"
+                f"{FORM_COLUMNS[-1]} (FormCues first); X has {self.n_features_in_} columns"
+            )
         return self
 
     def transform(self, X: np.ndarray) -> np.ndarray:
@@ -126,21 +144,70 @@ class GroupWeights(TransformerMixin, BaseEstimator):  # type: ignore[misc, unuse
         [3.0, 3.0, 3.0]
         """
         out = np.array(X, dtype=np.float64, copy=True)
+        known = {**FEATURE_GROUPS, "form": FORM_COLUMNS}
         for name, weight in (self.weights or {}).items():
-            out[:, list(FEATURE_GROUPS[name])] *= float(weight)
+            out[:, list(known[name])] *= float(weight)
         return out
 
 
-def preset_group_weights() -> dict[str, float] | None:
-    """Return the robust preset's group weights (``group_scale``), for ``"log-var-weighted"``.
+class FormCues(TransformerMixin, BaseEstimator):  # type: ignore[misc, unused-ignore]
+    """Append the seven scale-free form cues to the 12-column signature (19 columns out).
+
+    The cues the classifier computes with ``form_cues=True``
+    (`rgbd_rbf.classify.append_form_cues`), from the raw signature, before any log: what
+    ``"log-var-weighted-form"`` offers a baseline so that it sees the robust preset's own
+    columns.
 
     Examples
     --------
-    >>> from rgbd_rbf.classify import PRESETS
-    >>> preset_group_weights() == PRESETS["robust"].get("group_scale")
-    True
+    >>> row = np.array([[4.0, 2.0, 1.0, 2.0, 0.5, 0.125, 0, 0, 0, 0, 0, 0]])
+    >>> FormCues().fit(row).transform(row)[0, 12:14].tolist()
+    [0.5, 0.25]
+    """
+
+    def fit(self, X: np.ndarray, y: Any = None) -> FormCues:
+        """Check that X is the 12-column signature.
+
+        Examples
+        --------
+        >>> FormCues().fit(np.ones((2, 12))).n_features_in_
+        12
+        """
+        self.n_features_in_ = np.asarray(X).shape[1]
+        if self.n_features_in_ != 12:
+            raise InputError(
+                f"the form cues read the 12-column signature; got {self.n_features_in_} columns"
+            )
+        return self
+
+    def transform(self, X: np.ndarray) -> np.ndarray:
+        """Return ``(n, 19)``: X and its cues.
+
+        Examples
+        --------
+        >>> FormCues().fit(np.ones((1, 12))).transform(np.ones((1, 12))).shape
+        (1, 19)
+        """
+        out: np.ndarray = append_form_cues(np.asarray(X, dtype=np.float64))
+        return out
+
+
+def preset_group_weights(form: bool = False) -> dict[str, float] | None:
+    """Return the robust preset's group weights, for the ``"log-var-weighted"`` transforms.
+
+    ``form=False``: the signature's groups only (``"log-var-weighted"``, 12 columns);
+    ``form=True``: the form group's weight too (``"log-var-weighted-form"``, after
+    `FormCues`).
+
+    Examples
+    --------
+    >>> preset_group_weights()
+    {'size': 0.5, 'mass': 2.0, 'colour_mean': 2.0}
+    >>> preset_group_weights(form=True)["form"]
+    0.5
     """
     from rgbd_rbf.classify import PRESETS
 
-    weights = PRESETS["robust"].get("group_scale")
-    return dict(weights) if weights else None
+    weights = PRESETS["robust"].get("group_scale") or {}
+    kept = {name: w for name, w in weights.items() if name in FEATURE_GROUPS or form}
+    return dict(kept) or None

@@ -431,13 +431,16 @@ def write_baseline_rule(
 
 
 def choose_baseline_transforms(
-    table: LabelledTable, rotations: list[Rotation], tie: float = SELECTION_TIE
+    table: LabelledTable,
+    rotations: list[Rotation],
+    tie: float = SELECTION_TIE,
+    transforms: Sequence[str] = BASELINE_TRANSFORMS,
 ) -> dict[str, Any]:
     """Return, per baseline kind, the transform of largest worst-rotation validation top-1.
 
-    Every transform of `BASELINE_TRANSFORMS` is fitted on each inner fold's fit rows and
-    scored on its validation rows of known classes (the folds of a rotation pooled); ties
-    within ``tie`` go to the transform listed first.
+    Every transform of ``transforms`` (default: all of `BASELINE_TRANSFORMS`) is fitted on
+    each inner fold's fit rows and scored on its validation rows of known classes (the folds
+    of a rotation pooled); ties within ``tie`` go to the transform listed first.
 
     Returns
     -------
@@ -462,12 +465,12 @@ def choose_baseline_transforms(
     out: dict[str, Any] = {}
     for label, kind in BASELINE_KINDS.items():
         worst = []
-        for transform in BASELINE_TRANSFORMS:
+        for transform in transforms:
             worst.append(min(baseline_top1(table, r, kind, transform) for r in rotations))
         best = max(worst)
         index = next(i for i, w in enumerate(worst) if w >= best - tie)
-        out[label] = {"worst_rotation_top1": dict(zip(BASELINE_TRANSFORMS, worst, strict=True)),
-                      "transform": BASELINE_TRANSFORMS[index]}  # fmt: skip
+        out[label] = {"worst_rotation_top1": dict(zip(transforms, worst, strict=True)),
+                      "transform": transforms[index]}  # fmt: skip
     return out
 
 
