@@ -11,10 +11,11 @@ writes ``<out>.json`` (every figure), ``<out>.md`` (its tables, by
 Nothing is chosen here: the preset comes from ``PRESETS[--preset]`` (the robust one chosen
 by ``benchmarks/select_robust.py``, then re-chosen by ``benchmarks/select_robust2.py``, its
 novelty bound by ``benchmarks/select_robust3.py``, its group weights by
-``benchmarks/select_robust7.py``, on the training sides' inner folds), the baselines'
-transforms from the latest selection's JSON (``--selection``, stage D: since the preset weighs
-its groups, ``benchmarks/select_baselines.py``, whose candidates include that weighted
-representation; before, ``benchmarks/select_robust2.py``). The test
+``benchmarks/select_robust7.py``, its form cues by ``benchmarks/select_robust12.py``, on the
+training sides' inner folds), the baselines' transforms from the latest selection's JSON
+(``--selection``, stage D: since the preset appends its form cues,
+``benchmarks/select_baselines2.py``, whose candidates include the preset's own columns;
+before, ``benchmarks/select_baselines.py`` and ``benchmarks/select_robust2.py``). The test
 sides are looked at once per preset, to report
 (earlier runs of this protocol, of earlier presets, saw them too; no choice reads them).
 
@@ -507,7 +508,7 @@ def main() -> None:
     parser.add_argument(
         "--selection",
         type=Path,
-        default=Path("benchmarks/select_baselines.json"),
+        default=Path("benchmarks/select_baselines2.json"),
         help="the selection whose stage D names the baselines' transforms",
     )
     args = parser.parse_args()
