@@ -318,7 +318,8 @@ def render_shift_protocol(data: Node) -> str:
         "the preset and each baseline's transform were chosen on the training sides' inner "
         "folds (`benchmarks/select_robust.py`, `benchmarks/select_robust2.py`, then "
         "`benchmarks/select_robust3.py` for the novelty bound, `benchmarks/select_robust7.py` "
-        "for the group weights, the rules since kept it: [defaults.md](defaults.md)); earlier "
+        "for the group weights, `benchmarks/select_robust12.py` for the form cues: "
+        "[defaults.md](defaults.md)); earlier "
         "runs of the protocol saw the same test sides, no choice read them. Coverage: the "
         "true label is in the set; "
         "singleton-correct: the set is exactly the true label; known emptied / known wrong: "
@@ -619,6 +620,18 @@ def render_select_robust5(data: Node) -> str:
         "the protocol's test sides showed the sets below 1-NN on three rotations). "
         f"Chosen: {code(part['chosen'])} (the preset unchanged). Best baseline top-1 on the "
         f"inner folds: {tops}.",
+        _baseline_rule_table(part),
+    )
+
+
+def render_select_robust12(data: Node) -> str:
+    part = data["selection"]
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side); the ninth rule's loss and tie over the scale-free form "
+        "cues as a fifth group at three weights, beside the preset without them, each with "
+        "two novelty bounds; docstring of `benchmarks/select_robust12.py`, committed before "
+        f"the run. Chosen: {code(part['chosen'])}, now the preset.",
         _baseline_rule_table(part),
     )
 
@@ -1833,6 +1846,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the form cues were weighed as a fifth group",
+        ("select_robust12.json",),
+        "nice .venv/bin/python benchmarks/select_robust12.py --data ../shared/data",
+        render_select_robust12,
     ),
     Section(
         "How the exemplars kept were weighed again",
