@@ -38,7 +38,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
     `rgbd_rbf.classify.PRESETS`; ``"paper"`` gives the defaults): the log of the size,
     variance-of-mass and colour-variance columns, the seven scale-free form cues as a fifth
     group (``form_cues=True``), one global standardization frozen at the first fit with the
-    groups weighed (size 0.5, variance of mass 2, mean colour 2, form 0.5), each
+    groups weighed (size 0.5, variance of mass 2, mean colour 2, form 0.25), each
     class measured by the summed group distance to the nearest of 64 of its
     training samples kept beside the nodes (``membership="exemplars"``), one distance
     threshold for every class calibrated for 99 % coverage on held-out calibration groups
@@ -47,7 +47,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
     is dropped), and a novelty test (``novelty="nearest-exemplar"``, 99 % of held-out known
     objects kept, bounded by the unknown objects it accepts: an object far from every
     class's samples is unknown); chosen by nested validation, ``benchmarks/select_robust.py``
-    to ``benchmarks/select_robust12.py``. The
+    to ``benchmarks/select_robust13.py``. The
     networks stay independent per class, trained on their own class only (in that preset
     they do not enter the sets).
 

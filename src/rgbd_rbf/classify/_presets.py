@@ -34,12 +34,14 @@ PRESETS: dict[str, dict[str, Any]] = {
     # every class (novelty_scale None). benchmarks/select_robust12.py (commit 5c07bdd, written
     # before it was run; the same folds, loss and tie) took the scale-free form cues as a
     # fifth group at half weight (worst-rotation loss 0.307 against 0.382 without them);
-    # select_robust10.py and select_robust11.py had kept coverage 0.99 and 64 exemplars.
+    # select_robust10.py and select_robust11.py had kept coverage 0.99 and 64 exemplars;
+    # select_robust13.py (commit a0b118c, written before it was run) moved the
+    # form group's weight to a quarter (0.266; 0.35 scored 0.294, 0.7 0.473).
     "robust": {
         "shape_transform": "log-var",
         "scaling": "standard",
         "form_cues": True,
-        "group_scale": {"size": 0.5, "mass": 2.0, "colour_mean": 2.0, "form": 0.5},
+        "group_scale": {"size": 0.5, "mass": 2.0, "colour_mean": 2.0, "form": 0.25},
         "sigma_rule": "max-nn",
         "combine": "sum-centre-distance",
         "coverage": 0.99,

@@ -204,7 +204,7 @@ def preset_group_weights(form: bool = False) -> dict[str, float] | None:
     >>> preset_group_weights()
     {'size': 0.5, 'mass': 2.0, 'colour_mean': 2.0}
     >>> preset_group_weights(form=True)["form"]
-    0.5
+    0.25
     """
     from rgbd_rbf.classify import PRESETS
 
