@@ -624,6 +624,18 @@ def render_select_robust5(data: Node) -> str:
     )
 
 
+def render_select_robust13(data: Node) -> str:
+    part = data["selection"]
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side); the twelfth rule's loss and tie over the form group's "
+        "weight around its choice, which lay at the edge of its grid; docstring of "
+        "`benchmarks/select_robust13.py`, committed before the run. "
+        f"Chosen: {code(part['chosen'])}, now the preset.",
+        _baseline_rule_table(part),
+    )
+
+
 def render_select_robust12(data: Node) -> str:
     part = data["selection"]
     return paragraphs(
@@ -631,7 +643,7 @@ def render_select_robust12(data: Node) -> str:
         "rotation's training side); the ninth rule's loss and tie over the scale-free form "
         "cues as a fifth group at three weights, beside the preset without them, each with "
         "two novelty bounds; docstring of `benchmarks/select_robust12.py`, committed before "
-        f"the run. Chosen: {code(part['chosen'])}, now the preset.",
+        f"the run. Chosen: {code(part['chosen'])} (its weight then moved by the next rule).",
         _baseline_rule_table(part),
     )
 
@@ -1846,6 +1858,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the form group's weight was set",
+        ("select_robust13.json",),
+        "nice .venv/bin/python benchmarks/select_robust13.py --data ../shared/data",
+        render_select_robust13,
     ),
     Section(
         "How the form cues were weighed as a fifth group",
