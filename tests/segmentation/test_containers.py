@@ -47,7 +47,7 @@ def _mug(inside_cols=(15, 45), step=0.05, height=50, width=60, far_rim=0.0):
 
 
 def _join(labels, xyz, options, reference=False, plane=PLANE):
-    options = (*options, 0.01, 0.0, 0.0)
+    options = (*options, 0.01, 0.0, 0.0, 0.0)
     return join_containers(labels, xyz, 0.01, options, plane, reference=reference)
 
 
@@ -122,24 +122,24 @@ def _beside():
 def test_a_region_beside_its_rim_joins_only_without_the_above_test(reference):
     labels, xyz = _beside()
     join = (0.08, 1.25, 0.9, 0.01)
-    beside = join_containers(labels, xyz, 0.01, (*join, 0.0, 0.0), PLANE, reference=reference)
+    beside = join_containers(labels, xyz, 0.01, (*join, 0.0, 0.0, 0.0), PLANE, reference=reference)
     assert beside.max() == 1
-    assert join_containers(labels, xyz, 0.01, (*join, 0.5, 0.0), PLANE, reference) is labels
+    assert join_containers(labels, xyz, 0.01, (*join, 0.5, 0.0, 0.0), PLANE, reference) is labels
     labels, xyz = _mug()  # the inside over its rim: every link has it above
-    over = join_containers(labels, xyz, 0.01, (*join, 1.0, 0.0), PLANE, reference=reference)
+    over = join_containers(labels, xyz, 0.01, (*join, 1.0, 0.0, 0.0), PLANE, reference=reference)
     assert over.max() == 1
     # a camera looking straight down at the support sees no "up": nothing shows above
     down = np.array([0.0, 0.0, -1.0, 1.0], np.float32)
-    assert join_containers(labels, xyz, 0.01, (*join, 0.5, 0.0), down, reference) is labels
+    assert join_containers(labels, xyz, 0.01, (*join, 0.5, 0.0, 0.0), down, reference) is labels
 
 
 @pytest.mark.parametrize("reference", [False, True])
 def test_an_inside_shallower_than_min_step_widths_does_not_join(reference):
     labels, xyz = _mug(step=0.05)  # the wall in front is 40 px × 2 mm = 7.8 cm wide: 0.64
     join = (0.08, 1.25, 0.9, 0.01, 0.0)
-    out = join_containers(labels, xyz, 0.01, (*join, 0.6), PLANE, reference=reference)
+    out = join_containers(labels, xyz, 0.01, (*join, 0.6, 0.0), PLANE, reference=reference)
     assert out.max() == 1
-    assert join_containers(labels, xyz, 0.01, (*join, 0.7), PLANE, reference) is labels
+    assert join_containers(labels, xyz, 0.01, (*join, 0.7, 0.0), PLANE, reference) is labels
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
@@ -164,10 +164,11 @@ def test_the_scan_finds_the_reference_links_and_joins(seed):
     assert key(fast) == key(slow)
     np.testing.assert_array_equal(fast[5], slow[5])
     joined = 0
-    for options in ((0.08, 1.25, 0.3, 0.05, 0.0, 0.0), (0.08, 1.25, 0.6, 0.02, 0.0, 0.0),
-                    (0.2, 0.5, 0.9, 0.1, 0.0, 0.0), (0.05, 3.0, 0.5, 0.5, 0.0, 0.0),
-                    (0.2, 3.0, 0.3, 1.0, 0.0, 0.0), (0.2, 3.0, 0.3, 1.0, 0.5, 0.0),
-                    (0.2, 3.0, 0.3, 1.0, 0.0, 0.3), (0.2, 3.0, 0.3, 1.0, 0.3, 0.2)):  # fmt: skip
+    for options in ((0.08, 1.25, 0.3, 0.05, 0.0, 0.0, 0.0),
+                    (0.08, 1.25, 0.6, 0.02, 0.0, 0.0, 0.0), (0.2, 0.5, 0.9, 0.1, 0.0, 0.0, 0.0),
+                    (0.05, 3.0, 0.5, 0.5, 0.0, 0.0, 0.0), (0.2, 3.0, 0.3, 1.0, 0.0, 0.0, 0.0),
+                    (0.2, 3.0, 0.3, 1.0, 0.5, 0.0, 0.0), (0.2, 3.0, 0.3, 1.0, 0.0, 0.3, 0.0),
+                    (0.2, 3.0, 0.3, 1.0, 0.3, 0.2, 0.0)):  # fmt: skip
         fast_labels = join_containers(labels, xyz, 0.01, options, plane)
         np.testing.assert_array_equal(
             fast_labels, join_containers(labels, xyz, 0.01, options, plane, reference=True)

@@ -35,6 +35,7 @@ CONVEXITY_OPTIONS = (
     "container_rim",
     "container_above",
     "container_min_step",
+    "container_bend",
     "max_planes",
     "min_area",
     "max_tilt",

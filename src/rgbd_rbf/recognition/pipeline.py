@@ -118,7 +118,8 @@ def segment(frame: Frame | PointCloud, **options: Any) -> Scene:
         ``min_seed``, ``grow_iterations``, ``min_bridges``, ``bridge_angle``,
         ``bridge_gap``, ``crease_width``, ``merge_share``, and the container join, off by
         default: ``container_depth``, ``container_width``, ``container_share``,
-        ``container_rim``, ``container_above``, ``container_min_step``, measured from the
+        ``container_rim``, ``container_above``, ``container_min_step``,
+        ``container_bend``, measured from the
         dominant support). ``"depth-gap"`` is the
         paper's PCL-identical segmentation (`rgbd_rbf.segmentation.segment_frame`:
         ``max_gap``, ``remove_plane``, ``plane_distance``, ``min_size``, ``max_size``,

@@ -3,8 +3,10 @@
 `rim_links` lists every grid link across which one region lies behind another (with the
 height of the near pixel above the support, and which way the far pixel lies from the near
 one on the grid), and each region's column and x extents and its highest point, in one
-raster pass. Its numpy reference is
-`_containers.rim_links_reference` (tested equal). No ``fastmath``.
+raster pass. `plan_moments` sums, for a few regions, the moments of a parabola fitted to
+their points seen from above the support (the bend test). Their numpy references are
+`_containers.rim_links_reference` and `_containers.plan_moments_reference` (tested equal).
+No ``fastmath``.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import numpy as np
 
 from rgbd_rbf._runtime.kernels import kernel
 
-__all__ = ["rim_links"]
+__all__ = ["plan_moments", "rim_links"]
 
 
 @kernel()
@@ -145,3 +147,35 @@ def _widen(
     extents[a, 2] = min(extents[a, 2], low)
     extents[a, 3] = max(extents[a, 3], high)
     extents[a, 4] = max(extents[a, 4], top)
+
+
+@kernel("i4[::1], f4[:, ::1], f8[:, ::1], i4[::1], f8[:, ::1]")
+def plan_moments(
+    labels: np.ndarray, xyz: np.ndarray, axes: np.ndarray, slot: np.ndarray, out: np.ndarray
+) -> None:
+    """Add up, per wanted region, the moments of its points' plan coordinates (u, v).
+
+    ``labels`` (H * W,) int32; ``xyz`` (H * W, 3) float32 points; ``axes`` (2, 3) float64
+    the plan's unit axes (u across the image, v away from the camera, both in the support);
+    ``slot`` (R + 1,) int32 the row of ``out`` of each region, −1 for one not wanted;
+    ``out`` (k, 8) float64, zeroed, receives 1, u, u², u³, u⁴, v, uv, u²v summed in raster
+    order over each region's points.
+    """
+    for i in range(labels.size):
+        k = slot[labels[i]]
+        if k < 0:
+            continue
+        x, y, z = np.float64(xyz[i, 0]), np.float64(xyz[i, 1]), np.float64(xyz[i, 2])
+        if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
+            continue
+        u = axes[0, 0] * x + axes[0, 1] * y + axes[0, 2] * z
+        v = axes[1, 0] * x + axes[1, 1] * y + axes[1, 2] * z
+        u2 = u * u
+        out[k, 0] += 1.0
+        out[k, 1] += u
+        out[k, 2] += u2
+        out[k, 3] += u2 * u
+        out[k, 4] += u2 * u2
+        out[k, 5] += v
+        out[k, 6] += u * v
+        out[k, 7] += u2 * v

@@ -22,15 +22,22 @@ joins the region B when
 5. the inside is deep: the median step over those links is at least ``min_step`` times B's
    width. The far inner wall lies about a container's diameter behind its near rim; a box
    close behind a wide one lies much less than the front box's width behind it (0: no
-   such test).
+   such test);
+6. the two bend apart, seen from above: fitted on the support's plane (u across the image,
+   v away from the camera) by a parabola v = c u² + …, B's c minus A's, times B's width,
+   is at least ``bend``. A cylinder's near outer wall bows towards the camera (c·width
+   about +1), the inner far wall away from it (about −1); a box's face, and a box behind
+   it, are flat (about 0) (0: no such test).
 
 An object standing close behind a wider one of the same height meets the first three
-tests (and, when its box is about as deep as wide, the last two); how often that costs an
+tests (and, when its box is about as deep as wide, the next two); how often that costs an
 object is what the clutter benchmark's rule measures before this join is used. Without a
 support plane there are no heights, and nothing joins.
 
 The compiled scan (`_container_kernels.rim_links`) and the numpy reference here
-(`rim_links_reference`) give the same links (in another order) and hence the same labels.
+(`rim_links_reference`) give the same links (in another order) and hence the same labels;
+the bend's sums (`_container_kernels.plan_moments`, `plan_moments_reference`) are equal
+bit for bit (both add up in raster order).
 """
 
 from __future__ import annotations
@@ -38,10 +45,16 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from rgbd_rbf.segmentation._container_kernels import rim_links
+from rgbd_rbf.segmentation._container_kernels import plan_moments, rim_links
 from rgbd_rbf.segmentation._occlusion import _merge
 
-__all__ = ["MIN_LINKS", "join_containers", "rim_links_reference"]
+__all__ = [
+    "MIN_LINKS",
+    "join_containers",
+    "plan_axes",
+    "plan_moments_reference",
+    "rim_links_reference",
+]
 
 #: step links from a region to the one hiding it before the pair decides anything
 MIN_LINKS = 5
@@ -70,7 +83,7 @@ def join_containers(
     labels: NDArray[np.int32],
     xyz: NDArray[np.float32],
     max_gap: float,
-    options: tuple[float, float, float, float, float, float],
+    options: tuple[float, float, float, float, float, float, float],
     plane: NDArray[np.float32] | None,
     reference: bool = False,
 ) -> NDArray[np.int32]:
@@ -84,12 +97,12 @@ def join_containers(
         The frame's points (NaN = none).
     max_gap : float
         Depths further apart than this, metres, make a step.
-    options : (depth, width, share, rim, above, min_step)
+    options : (depth, width, share, rim, above, min_step, bend)
         The largest step from a rim to the inside it hides, metres (0 joins nothing), and
         as a multiple of the rim's region's width; the share of the steps hiding A that
         must lead to B within both; the rim's tolerance, metres; the share of those steps
         with A above B on the image (0: no test); the least median step as a multiple of
-        B's width (0: no test).
+        B's width (0: no test); the least bend between B and A (0: no test).
     plane : (4,) float32 or None
         The support: unit normal facing the camera and offset (height = n · p + offset);
         None joins nothing.
@@ -102,7 +115,7 @@ def join_containers(
         The joined regions under their smallest label, raster order kept (``labels`` itself
         when none join).
     """
-    depth, width, share, rim, above, min_step = options
+    depth, width, share, rim, above, min_step, bend = options
     if depth <= 0 or plane is None:  # off: no pass over the labels
         return labels
     n = int(labels.max(initial=0))
@@ -114,6 +127,8 @@ def join_containers(
     pairs = _container_pairs(links, n, limits)
     if pairs and (above > 0 or min_step > 0):
         pairs = _over_deep_rims(links, pairs, limits[:2], (above, min_step), plane)
+    if pairs and bend > 0:
+        pairs = _bent_apart(labels, xyz, pairs, (bend, plane, links[5]), reference)
     return _merge(labels, pairs) if pairs else labels
 
 
@@ -175,6 +190,96 @@ def _over_deep_rims(
         if over and np.median(step[these]) >= np.float32(min_step) * wide[b]:
             kept.append((a, b))
     return kept
+
+
+def _bent_apart(
+    labels: NDArray[np.int32],
+    xyz: NDArray[np.float32],
+    pairs: list[tuple[int, int]],
+    test: tuple[float, NDArray[np.float32], NDArray[np.float32]],
+    reference: bool,
+) -> list[tuple[int, int]]:
+    """Keep the pairs whose B bows towards the camera and A away, seen from above (test 6).
+
+    ``test``: ``(bend, plane, extents)``. A parabola that cannot be fitted (a support seen
+    edge-on, too few distinct points) keeps no pair.
+    """
+    bend, plane, extents = test
+    axes = plan_axes(plane)
+    if axes is None:
+        return []
+    wanted = sorted({r for pair in pairs for r in pair})
+    slot = np.full(extents.shape[0], -1, np.int32)
+    slot[wanted] = np.arange(len(wanted), dtype=np.int32)
+    find = plan_moments_reference if reference else _compiled_moments
+    curve = _parabola(find(labels, xyz, axes, slot, len(wanted)))
+    wide = extents[:, 3] - extents[:, 2]
+    return [
+        (a, b) for a, b in pairs if (curve[slot[b]] - curve[slot[a]]) * wide[b] >= bend
+    ]  # NaN (no fit) keeps nothing
+
+
+def plan_axes(plane: NDArray[np.float32]) -> NDArray[np.float64] | None:
+    """(2, 3) float64 unit axes in the support: u (the camera's x laid on it), v = n × u.
+
+    v points away from the camera when the normal n faces it. None when the camera's x axis
+    is (nearly) the normal: no plan to fit in.
+    """
+    normal = plane[:3].astype(np.float64)
+    across = np.array([1.0, 0.0, 0.0]) - normal[0] * normal
+    size = float(np.sqrt(across @ across))
+    if size < 1e-6:
+        return None
+    across /= size
+    return np.stack([across, np.cross(normal, across)])
+
+
+def _parabola(sums: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return the u² coefficient, 1/metres, of each least-squares parabola v(u) of the sums.
+
+    ``sums`` (k, 8): 1, u, u², u³, u⁴, v, uv, u²v. Cramer's rule on the normal equations;
+    NaN or ±inf where they are singular.
+    """
+    s0, s1, s2, s3, s4, t0, t1, t2 = sums.T
+    system = np.stack([np.stack([s4, s3, s2], -1), np.stack([s3, s2, s1], -1),
+                       np.stack([s2, s1, s0], -1)], 1)  # fmt: skip
+    first = system.copy()
+    first[:, :, 0] = np.stack([t2, t1, t0], -1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        curve: NDArray[np.float64] = np.linalg.det(first) / np.linalg.det(system)
+    return curve
+
+
+def _compiled_moments(
+    labels: NDArray[np.int32],
+    xyz: NDArray[np.float32],
+    axes: NDArray[np.float64],
+    slot: NDArray[np.int32],
+    k: int,
+) -> NDArray[np.float64]:
+    out = np.zeros((k, 8), np.float64)
+    flat = np.ascontiguousarray(labels).ravel()
+    plan_moments(flat, np.ascontiguousarray(xyz).reshape(-1, 3), axes, slot, out)
+    return out
+
+
+def plan_moments_reference(
+    labels: NDArray[np.int32],
+    xyz: NDArray[np.float32],
+    axes: NDArray[np.float64],
+    slot: NDArray[np.int32],
+    k: int,
+) -> NDArray[np.float64]:
+    """`plan_moments` by whole-array numpy: (k, 8) float64, the same sums bit for bit."""
+    which = slot[labels]
+    pts = xyz.astype(np.float64)
+    ok = (which >= 0) & np.isfinite(pts).all(axis=-1)
+    x, y, z = pts[ok].T  # raster order, as the kernel adds them
+    u = axes[0, 0] * x + axes[0, 1] * y + axes[0, 2] * z
+    v = axes[1, 0] * x + axes[1, 1] * y + axes[1, 2] * z
+    u2 = u * u
+    terms = (np.ones_like(u), u, u2, u2 * u, u2 * u2, v, u * v, u2 * v)
+    return np.stack([np.bincount(which[ok], weights=t, minlength=k) for t in terms], axis=1)
 
 
 def _compiled_links(

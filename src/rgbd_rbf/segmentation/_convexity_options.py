@@ -54,6 +54,7 @@ SETTINGS = (
     "container_rim",
     "container_above",
     "container_min_step",
+    "container_bend",
 )
 
 
@@ -77,6 +78,7 @@ def settings(
     container_rim: float,
     container_above: float,
     container_min_step: float,
+    container_bend: float,
 ) -> tuple[
     float,
     int,
@@ -97,6 +99,7 @@ def settings(
     float,
     float,
     float,
+    float,
 ]:
     """Check the options; return them in the order of `_segment_checked` (after the mask)."""
     if grow_iterations is None:
@@ -108,14 +111,15 @@ def settings(
     regions = _check_region_stages(crease_width, merge_share)
     containers = _check_containers(
         container_depth, container_width, container_share, container_rim, container_above,
-        container_min_step,
+        container_min_step, container_bend,
     )  # fmt: skip
     return (*opts, _check_count("min_size", min_size), *bridges, *regions, *containers)
 
 
 def _check_containers(
-    depth: float, width: float, share: float, rim: float, above: float, min_step: float
-) -> tuple[float, float, float, float, float, float]:
+    depth: float, width: float, share: float, rim: float, above: float, min_step: float,
+    bend: float,
+) -> tuple[float, float, float, float, float, float, float]:  # fmt: skip
     if not np.isfinite(depth) or depth < 0:
         raise InputError(
             f"container_depth must be a distance ≥ 0 in metres (0: off); got {depth!r}"
@@ -130,7 +134,12 @@ def _check_containers(
         raise InputError(f"container_above must be a share in [0, 1] (0: off); got {above!r}")
     if not np.isfinite(min_step) or min_step < 0:
         raise InputError(f"container_min_step must be a multiple ≥ 0 (0: off); got {min_step!r}")
-    return float(depth), float(width), float(share), float(rim), float(above), float(min_step)
+    if not np.isfinite(bend) or bend < 0:
+        raise InputError(f"container_bend must be a multiple ≥ 0 (0: off); got {bend!r}")
+    return (
+        float(depth), float(width), float(share), float(rim), float(above), float(min_step),
+        float(bend),
+    )  # fmt: skip
 
 
 def _check_bridges(count: int, angle: float, gap: float) -> tuple[int, float, float]:

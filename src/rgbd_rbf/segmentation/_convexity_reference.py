@@ -170,6 +170,7 @@ def segment_convex_reference(
     container_rim: float = 0.01,
     container_above: float = 0.0,
     container_min_step: float = 0.0,
+    container_bend: float = 0.0,
     plane: np.ndarray | None = None,
 ) -> np.ndarray:
     """(H, W) int32 regions of checked inputs, as `segment_convex` gives them.
@@ -201,6 +202,6 @@ def segment_convex_reference(
     )  # fmt: skip
     containers = (
         container_depth, container_width, container_share, container_rim, container_above,
-        container_min_step,
+        container_min_step, container_bend,
     )  # fmt: skip
     return join_containers(bridged, pts, max_gap, containers, plane, reference=True)

@@ -25,8 +25,8 @@ grid, where the pixel neighbourhoods are the patches and no supervoxels are need
    `_occlusion`).
 7. A region seen over another's rim (a container's inside behind its near rim) joins it
    (``container_depth``, ``container_width``, ``container_share``, ``container_rim``,
-   ``container_above``, ``container_min_step``; `_containers`), when the support it stands
-   on is given (``support``).
+   ``container_above``, ``container_min_step``, ``container_bend``; `_containers`), when
+   the support it stands on is given (``support``).
 
 A plain numpy reference (`_convexity_reference`) gives the same labels pixel for pixel.
 """
@@ -82,6 +82,7 @@ def segment_convex(
     container_rim: float = 0.01,
     container_above: float = 0.0,
     container_min_step: float = 0.0,
+    container_bend: float = 0.0,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
 
@@ -150,6 +151,12 @@ def segment_convex(
         The median of those steps is at least this multiple of B's width: an inside lies
         about its container's width behind the near rim, a box close behind a wide one
         much less; 0: no such test.
+    container_bend : float, default 0.0
+        Seen from above the support, B's points bow towards the camera and A's away by at
+        least this much: the difference of the u² coefficients of parabolas fitted to each
+        in the support's plane, times B's width. A cylinder's near outer wall and its inner
+        far wall give about +1 and −1, the flat faces of a box and of one behind it about 0;
+        0: no such test.
 
     Returns
     -------
@@ -190,7 +197,7 @@ def segment_convex(
         max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed,
         grow_iterations, min_size, min_bridges, bridge_angle, bridge_gap, crease_width,
         merge_share, container_depth, container_width, container_share, container_rim,
-        container_above, container_min_step,
+        container_above, container_min_step, container_bend,
     )  # fmt: skip
     return _segment_checked(points, mask, *settings, plane=plane_of(support))
 
@@ -270,6 +277,7 @@ def _segment_band(
     container_rim: float = 0.01,
     container_above: float = 0.0,
     container_min_step: float = 0.0,
+    container_bend: float = 0.0,
     plane: NDArray[np.float32] | None = None,
     buffers: ConvexityBuffers | None = None,
     out: NDArray[np.int32] | None = None,
@@ -306,7 +314,7 @@ def _segment_band(
         iterations, min_size, (min_bridges, bridge_angle, bridge_gap),
         (crease_width, merge_share),
         (container_depth, container_width, container_share, container_rim, container_above,
-         container_min_step), plane,
+         container_min_step, container_bend), plane,
     )  # fmt: skip
     if out is not None:  # a new array is zero already
         labels[:r0] = 0
@@ -330,7 +338,7 @@ def _segment_crop(
     min_size: int,
     bridges: tuple[int, float, float],
     regions: tuple[int, float],
-    containers: tuple[float, float, float, float, float, float],
+    containers: tuple[float, float, float, float, float, float, float],
     plane: NDArray[np.float32] | None,
 ) -> tuple[NDArray[np.int32], int]:
     """Label one crop's points into convexity regions: ``(labels 1..R, R)``.
@@ -338,7 +346,7 @@ def _segment_crop(
     Its arrays are written in place. ``bridges``: ``(min_bridges, bridge_angle,
     bridge_gap)``; ``regions``: ``(crease_width, merge_share)``; ``containers``:
     ``(container_depth, container_width, container_share, container_rim, container_above,
-    container_min_step)``; ``plane`` (4,)
+    container_min_step, container_bend)``; ``plane`` (4,)
     float32 the support's normal and offset, or None.
     """
     points = crop.points
