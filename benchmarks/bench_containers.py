@@ -16,12 +16,11 @@ Writes ``benchmarks/bench_containers.json`` and the overlays ``docs/figures/segm
   the 640 × 480 frame), and are counted the same way. The overlays are described in
   ``docs/segmentation.md``.
 
-Nothing here is tuned: it runs the package defaults. It is a benchmark, not a test. Beside
-the defaults it counts the same pieces with the container join on (`JOIN_SHOWN`, an option
-that is off by default: the container rule of ``benchmarks/bench_clutter.py`` left it off),
-and draws the desk overlay with it too (``segment_desk_1_25_join.png``), and with the join at
-the choice of rotation 1 of the third container rule (`JOIN_RULE`, which adds the two tests
-``container_above`` and ``container_min_step``; recorded only, not the default).
+Nothing here is tuned: it runs the package defaults, whose container join (a container's
+inside seen over its near rim joins its outside) is the choice of the fourth container rule
+of ``benchmarks/bench_clutter.py``. It is a benchmark, not a test. Beside the defaults it
+counts the same pieces with the join off (`JOIN_OFF`), and draws the desk overlay with it
+off too (``segment_desk_1_25_off.png``).
 """
 
 from __future__ import annotations
@@ -51,25 +50,8 @@ UW_K = (570.3, 570.3, 319.0, 239.0)
 YCB_K = (1066.778, 1067.487, 312.9869, 241.3109)
 #: the desk frame of the package's demo, drawn as the desk overlay
 DEMO_DESK_FRAME = "desk_1_25"
-#: the container join's options shown beside the defaults: not chosen by any rule (the rule
-#: left the join off); the middle depth and width of the rule's grid, its first share and rim
-JOIN_SHOWN = {
-    "container_depth": 0.12,
-    "container_width": 1.25,
-    "container_share": 0.9,
-    "container_rim": 0.01,
-}
-
-#: the third container rule's choice on its rotation 1 (``benchmarks/bench_clutter.json``,
-#: ``containers``): shown, not the default (that rule records its choice only)
-JOIN_RULE = {
-    "container_depth": 0.2,
-    "container_width": 1.25,
-    "container_share": 0.7,
-    "container_rim": 0.02,
-    "container_above": 0.5,
-    "container_min_step": 0.5,
-}
+#: the defaults with the container join off, shown beside them
+JOIN_OFF = {"container_depth": 0.0}
 
 
 def _pieces(labels: np.ndarray, box: tuple[int, int, int, int], valid: np.ndarray) -> int:
@@ -156,12 +138,9 @@ def main() -> None:
     result = {
         "desk_mug": _desk(args.data, args.figures, {}, ""),
         "ycb": _ycb(args.data, args.figures, {}),
-        "join_shown": JOIN_SHOWN,
-        "desk_mug_join": _desk(args.data, args.figures, JOIN_SHOWN, "_join"),
-        "ycb_join": _ycb(args.data, None, JOIN_SHOWN),
-        "join_rule": JOIN_RULE,
-        "desk_mug_rule": _desk(args.data, args.figures, JOIN_RULE, "_rule"),
-        "ycb_rule": _ycb(args.data, None, JOIN_RULE),
+        "join_off": JOIN_OFF,
+        "desk_mug_off": _desk(args.data, args.figures, JOIN_OFF, "_off"),
+        "ycb_off": _ycb(args.data, None, JOIN_OFF),
     }
     args.json.write_text(json.dumps(result, indent=1) + "\n")
     print(f"figures written to {args.json} and {args.figures}")

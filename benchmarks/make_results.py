@@ -1454,6 +1454,7 @@ def render_clutter(data: Node) -> str:
         f"{fig(speed['lccp_ms'], 1)} ms on the same points (ours over PCL's, both with our "
         f"supports: {fig(speed['ratio_with_supports'], 2)}×; regions alone: "
         f"{fig(speed['ratio_without_supports'], 2)}×).",
+        *([_container_rule(data["containers_third"])] if data.get("containers_third") else []),
         *([_container_rule(data["containers"])] if data.get("containers") else []),
     )
 
@@ -1476,32 +1477,21 @@ def headline_clutter(data: Node) -> list[Row]:
 
 
 def render_containers(data: Node) -> str:
-    desk, joined = data["desk_mug"], data["desk_mug_join"]
-    rule = data.get("desk_mug_rule")
+    desk, off = data["desk_mug"], data["desk_mug_off"]
     rows = [
         [f"YCB {text(frame)}", text(obj), count(n),
-         count(data["ycb_join"][frame.value]["pieces"][obj.value]),
-         *([count(data["ycb_rule"][frame.value]["pieces"][obj.value])] if rule else [])]
+         count(data["ycb_off"][frame.value]["pieces"][obj.value])]
         for frame, entry in data["ycb"].items()
         for obj, n in entry["pieces"].items()
     ]  # fmt: skip
-    shown = ", ".join(f"`{text(k)}` {fig(v, None)}" for k, v in data["join_shown"].items())
-    heads = ["frame", "object", "regions (default)", "regions (join on)"]
-    ruled = ""
-    if rule is not None:
-        chosen = ", ".join(f"`{text(k)}` {fig(v, None)}" for k, v in data["join_rule"].items())
-        ruled = (
-            f", and in {count(rule['one_region'])} with the join at the container rule's "
-            f"choice on its first rotation ({chosen}; recorded, not the default)"
-        )
-        heads.append("regions (the rule's choice)")
+    heads = ["frame", "object", "regions (default)", "regions (container join off)"]
     return paragraphs(
         f"The UW desk mug is one region in {count(desk['one_region'])} of "
-        f"{count(desk['frames'])} desk frames with the default segmentation, in "
-        f"{count(joined['one_region'])} with the container join on ({shown}; an option, off "
-        "by default: see the container rule under [segmentation in clutter]"
-        f"(#segmentation-in-clutter)){ruled}. Regions per container or multi-part object on "
-        "the YCB frames (boxes drawn by hand, see `benchmarks/bench_containers.py` and "
+        f"{count(desk['frames'])} desk frames with the default segmentation (its container "
+        "join chosen by the container rule under [segmentation in clutter]"
+        f"(#segmentation-in-clutter)), in {count(off['one_region'])} with the join off "
+        "(`container_depth=0`). Regions per container or multi-part object on the YCB frames "
+        "(boxes drawn by hand, see `benchmarks/bench_containers.py` and "
         "[the overlays](segmentation.md)):",
         table(heads, rows),
     )
@@ -1536,15 +1526,19 @@ def _container_rule(rule: Node) -> str:
         ])  # fmt: skip
     heads = ["rotation", "off", "best point", "lost at the best point",
              "points without a loss", "chosen"]  # fmt: skip
+    version = rule["version"].value if rule.get("version") is not None else None
     parts = [
+        "The fourth version of the container rule, on the same tuning halves (per rotation: "
+        "the join off, the third version's choice with the bend test, and without it):"
+        if version == 4 else
         "The container join (a region seen over another's rim joins it: a mug's inside) was "
         "put to the container rule of `benchmarks/bench_clutter.py`: each rotation may turn "
         "it on only at a grid point that loses no object at an IoU of four fifths on any scene "
         "kind of its tuning half. Tuning-half objects matched with it off and at its best grid "
         "point, what that point loses, and the points of the grid that lose nothing:",
         table(heads, rows),
-    ]
-    if rule.get("version") is not None:  # the version that records its choice only
+    ]  # fmt: skip
+    if version is not None:  # the versions with a report side
         report = [
             [f"rotation {text(key)}", text(kind),
              *(f"{count(m[k]['matched_80'])}/{count(m[k]['objects'])}"
@@ -1552,9 +1546,17 @@ def _container_rule(rule: Node) -> str:
             for key, rotation in rule["rotations"].items()
             for kind, m in rotation["report"].items()
         ]  # fmt: skip
+        lead = (
+            "Its third version recorded its choice only (the package default stayed off). "
+            if version == 3 else
+            "Its fourth version puts the bend test (`container_bend`, "
+            f"{fig(rule['bend'], None)}: seen from above the support, the rim's region bows "
+            "towards the camera and the inside away from it) on the third version's choice "
+            "of each rotation, and both rotations chose the join with it: the package "
+            "defaults are rotation 1's choice. "
+        )  # fmt: skip
         parts += [
-            "The package default stays off (this version of the rule records its choice "
-            "only). Each rotation's choice on its report side (the other half), objects at an "
+            lead + "Each rotation's choice on its report side (the other half), objects at an "
             "IoU of four fifths, the join off and at the choice:",
             table(["rotation", "scene kind", "join off", "join at the choice"], report),
         ]

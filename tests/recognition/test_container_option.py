@@ -6,7 +6,9 @@ import pytest
 
 from rgbd_rbf import CameraIntrinsics, RBFSetClassifier, read_rgbd, segment
 
-JOIN = dict(container_depth=0.12, container_width=1.25, container_share=0.9, container_rim=0.01)
+#: the join's first three tests only (the package default adds three more)
+JOIN = dict(container_depth=0.12, container_width=1.25, container_share=0.9, container_rim=0.01,
+            container_above=0.0, container_min_step=0.0, container_bend=0.0)  # fmt: skip
 DESK = "uw-rgbd-scenes-v1-desk1-cv2015/rgbd-dataset/desk/desk_1"
 
 
@@ -23,7 +25,7 @@ def test_segment_and_a_recognizer_pass_the_support_to_the_join(desk_frame):
     from rgbd_rbf.recognition.pipeline import FrameRecognizer
     from rgbd_rbf.segmentation import remove_support_planes, segment_convex
 
-    joined, plain = segment(desk_frame, **JOIN), segment(desk_frame)
+    joined, plain = segment(desk_frame, **JOIN), segment(desk_frame, container_depth=0.0)
     assert joined.n_regions < plain.n_regions
     xyz = np.ascontiguousarray(plain.xyz, np.float32)
     found = remove_support_planes(xyz)

@@ -200,9 +200,10 @@ def test_segment_convex_with_the_join_equals_the_reference(seed, tests):
     _, xyz = _mug()
     xyz = np.where(np.isfinite(xyz), xyz, np.float32(1.3))  # a wall far behind
     xyz[..., 2] += rng.normal(0, 0.0005, xyz.shape[:2]).astype(np.float32)
-    options = dict(min_size=5, normal_step=3, crease_reach=5, grow_iterations=8, min_seed=5,
-                   container_depth=0.08, container_share=0.9, container_rim=0.02,
-                   **tests)  # fmt: skip
+    options = {**dict(min_size=5, normal_step=3, crease_reach=5, grow_iterations=8,
+                      min_seed=5, container_depth=0.08, container_share=0.9, container_rim=0.02,
+                      container_above=0.0, container_min_step=0.0, container_bend=0.0),
+               **tests}  # fmt: skip
     ok = np.isfinite(xyz).all(axis=2)
     support = SupportPlane(PLANE[:3].astype(np.float64), 0.1, np.zeros(ok.shape, bool), 0.0, True)
     labels = segment_convex(xyz, support=support, **options)
@@ -267,8 +268,9 @@ def test_the_desk_mug_inside_joins_its_body_and_the_scan_equals_the_reference(sh
     found = remove_support_planes(xyz)
     support = next(p for p in found.planes if p.dominant)
     options = dict(container_depth=0.12, container_width=1.25, container_share=0.9,
-                   container_rim=0.01)  # fmt: skip
-    off = segment_convex(xyz, valid=found.valid, support=support)
+                   container_rim=0.01, container_above=0.0, container_min_step=0.0,
+                   container_bend=0.0)  # fmt: skip
+    off = segment_convex(xyz, valid=found.valid, support=support, container_depth=0.0)
     on = segment_convex(xyz, valid=found.valid, support=support, **options)
     assert _mug_pieces(off) == 3 and _mug_pieces(on) == 1  # body, inside in two halves
     ok = np.isfinite(xyz).all(axis=2) & found.valid

@@ -116,11 +116,10 @@ def segment(frame: Frame | PointCloud, **options: Any) -> Scene:
         gaps and concave creases (`rgbd_rbf.segmentation.segment_convex`: ``max_gap``,
         ``min_size``, ``normal_step``, ``crease_reach``, ``crease_angle``, ``crease_gap``,
         ``min_seed``, ``grow_iterations``, ``min_bridges``, ``bridge_angle``,
-        ``bridge_gap``, ``crease_width``, ``merge_share``, and the container join, off by
-        default: ``container_depth``, ``container_width``, ``container_share``,
-        ``container_rim``, ``container_above``, ``container_min_step``,
-        ``container_bend``, measured from the
-        dominant support). ``"depth-gap"`` is the
+        ``bridge_gap``, ``crease_width``, ``merge_share``, and the container join,
+        ``container_depth``, ``container_width``, ``container_share``, ``container_rim``,
+        ``container_above``, ``container_min_step``, ``container_bend``, measured from the
+        dominant support; ``container_depth=0`` turns it off). ``"depth-gap"`` is the
         paper's PCL-identical segmentation (`rgbd_rbf.segmentation.segment_frame`:
         ``max_gap``, ``remove_plane``, ``plane_distance``, ``min_size``, ``max_size``,
         ``connectivity``, ``random_state``);

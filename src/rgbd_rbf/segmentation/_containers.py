@@ -50,6 +50,7 @@ from rgbd_rbf.segmentation._occlusion import _merge
 
 __all__ = [
     "MIN_LINKS",
+    "container_pairs",
     "join_containers",
     "plan_axes",
     "plan_moments_reference",
@@ -115,12 +116,29 @@ def join_containers(
         The joined regions under their smallest label, raster order kept (``labels`` itself
         when none join).
     """
+    pairs = container_pairs(labels, xyz, max_gap, options, plane, reference)
+    return _merge(labels, pairs) if pairs else labels
+
+
+def container_pairs(
+    labels: NDArray[np.int32],
+    xyz: NDArray[np.float32],
+    max_gap: float,
+    options: tuple[float, float, float, float, float, float, float],
+    plane: NDArray[np.float32] | None,
+    reference: bool = False,
+    count: int | None = None,
+) -> list[tuple[int, int]]:
+    """Return the (A, B) pairs `join_containers` joins, for a caller merging in place.
+
+    The parameters are `join_containers`'; ``count``: the largest label, when known.
+    """
     depth, width, share, rim, above, min_step, bend = options
     if depth <= 0 or plane is None:  # off: no pass over the labels
-        return labels
-    n = int(labels.max(initial=0))
+        return []
+    n = int(labels.max(initial=0)) if count is None else count
     if n < 2:
-        return labels
+        return []
     find = rim_links_reference if reference else _compiled_links
     links = find(labels, xyz, np.float32(max_gap), plane, n)
     limits = (np.float32(depth), np.float32(width), share, np.float32(rim))
@@ -129,7 +147,7 @@ def join_containers(
         pairs = _over_deep_rims(links, pairs, limits[:2], (above, min_step), plane)
     if pairs and bend > 0:
         pairs = _bent_apart(labels, xyz, pairs, (bend, plane, links[5]), reference)
-    return _merge(labels, pairs) if pairs else labels
+    return pairs
 
 
 def _container_pairs(

@@ -44,7 +44,7 @@ from numpy.typing import ArrayLike, NDArray
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation import _components, _region_kernels
 from rgbd_rbf.segmentation import _convexity_kernels as kernels
-from rgbd_rbf.segmentation._containers import join_containers
+from rgbd_rbf.segmentation._containers import container_pairs
 from rgbd_rbf.segmentation._convexity_buffers import ConvexityBuffers, CropArrays, usable_box
 from rgbd_rbf.segmentation._convexity_options import SETTINGS, plane_of
 from rgbd_rbf.segmentation._convexity_options import settings as settings_of
@@ -76,13 +76,13 @@ def segment_convex(
     bridge_gap: float = 0.01,
     crease_width: int = 1,
     merge_share: float = 0.65,
-    container_depth: float = 0.0,
+    container_depth: float = 0.2,
     container_width: float = 1.25,
-    container_share: float = 0.9,
-    container_rim: float = 0.01,
-    container_above: float = 0.0,
-    container_min_step: float = 0.0,
-    container_bend: float = 0.0,
+    container_share: float = 0.7,
+    container_rim: float = 0.02,
+    container_above: float = 0.5,
+    container_min_step: float = 0.5,
+    container_bend: float = 0.5,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
 
@@ -131,27 +131,27 @@ def segment_convex(
         Two touching regions join when at least this share (and three) of the links across
         their boundary meet convexly or continue one smooth surface, as LCCP joins over
         convex edges (`_merge.join_convex_neighbours`); 0 joins nothing.
-    container_depth : float, default 0.0
+    container_depth : float, default 0.2
         A region A lying behind a region B, across steps of at most this depth, metres,
         and at most ``container_width`` times B's width, joins B when B hides
         ``container_share`` of what hides A that way and A lies within B's columns: a mug's
         inside seen over its near rim (`_containers.join_containers`); 0 joins nothing.
     container_width : float, default 1.25
         The largest step from B to A as a multiple of B's width (x extent), > 0.
-    container_share : float, default 0.9
+    container_share : float, default 0.7
         The share, in (0, 1], of the steps behind which A lies that must lead to B.
-    container_rim : float, default 0.01
+    container_rim : float, default 0.02
         A's highest point lies within this height, metres, of the near rim's (B's pixels at
         those steps, their median height above ``support``): the rim is level.
-    container_above : float, default 0.0
+    container_above : float, default 0.5
         At least this share, in [0, 1], of those steps has A's pixel above B's on the image
         (within 45° of the support's normal as the image shows it): A shows over B's rim,
         not beside it, as a box standing half behind another does; 0: no such test.
-    container_min_step : float, default 0.0
+    container_min_step : float, default 0.5
         The median of those steps is at least this multiple of B's width: an inside lies
         about its container's width behind the near rim, a box close behind a wide one
         much less; 0: no such test.
-    container_bend : float, default 0.0
+    container_bend : float, default 0.5
         Seen from above the support, B's points bow towards the camera and A's away by at
         least this much: the difference of the u² coefficients of parabolas fitted to each
         in the support's plane, times B's width. A cylinder's near outer wall and its inner
@@ -170,6 +170,9 @@ def segment_convex(
     ``bridge_gap`` (46) are the choice of the first rotation of the rule in
     ``benchmarks/bench_clutter.py`` (most objects at IoU ≥ 0.8 on its 29 tuning frames of
     mOSD, every scene kind among them; run of 2026-12-20, ``benchmarks/bench_clutter.json``);
+    The container join's seven options are the choice of the first rotation of the fourth
+    container rule there (the third's choice, ``container_width`` to ``container_min_step``,
+    with the bend test; both rotations chose the join, run of 2026-12-21).
     ``max_gap``, ``min_seed`` and ``min_size`` are the depth gap's defaults and were not
     tuned.
 
@@ -406,10 +409,8 @@ def _segment_crop(
         partial(bridges_into, room=links[:2]),
     )  # fmt: skip
     kept = _merged_in_place(labels, pairs, kept)
-    joined = join_containers(labels, points, max_gap, containers, plane)
-    if joined is not labels:  # renumbered 1..R' by the join
-        kept = int(joined.max(initial=0))
-    return joined, kept
+    pairs = container_pairs(labels, points, max_gap, containers, plane, count=kept)
+    return labels, _merged_in_place(labels, pairs, kept)
 
 
 def _merged_in_place(labels: NDArray[np.int32], pairs: list[tuple[int, int]], count: int) -> int:
