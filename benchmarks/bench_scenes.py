@@ -249,6 +249,17 @@ FOURTH RULE (written and committed before its run)
   found (worst block 0.630), 0.504 false label sets per frame (worst block 0.82; before
   0.89 and 1.06); with every region classified 1.30 (before 1.72). Report sides already seen
   by the earlier runs.
+- Run again (2026-12-21, load ~2.8) once the default segmentation joins a container's inside
+  to its outside (the container join of ``benchmarks/bench_clutter.py``'s fourth container
+  rule), same rule and code: mOSD has fewer background regions (33 and 31 on the two sides,
+  was 61 and 52: insides and fragments joined). A chose 1.5, 0.4, 0.05, 0.25, off, 0.85,
+  0.08, 0.5 (tuning: 0.017 of objects lost, 0.73 of mOSD background and 0.73 of desk
+  unlabelled marked; report: 0.040 lost, mOSD 0.040, desk 0.04, 0.58 and 0.66 marked); B
+  as before, 1.5, 0.4, 0.03, off, off, 0.5, 0.08, 0.4 (report: 0.039 lost, 0.64 and 0.73
+  marked). The package default follows A's new choice. Scene figures, each frame marked by
+  the rule that did not tune on it: desk 0.836 of labelled objects found (worst block 0.630,
+  as before), 0.40 false label sets per frame (before 0.38); mOSD 0.708 found (before 0.661),
+  0.13 false sets per frame (before 0.21). Report sides already seen by the earlier runs.
 """
 
 from __future__ import annotations

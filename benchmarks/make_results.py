@@ -1489,8 +1489,8 @@ def render_containers(data: Node) -> str:
         f"The UW desk mug is one region in {count(desk['one_region'])} of "
         f"{count(desk['frames'])} desk frames with the default segmentation (its container "
         "join chosen by the container rule under [segmentation in clutter]"
-        f"(#segmentation-in-clutter)), in {count(off['one_region'])} with the join off "
-        "(`container_depth=0`). Regions per container or multi-part object on the YCB frames "
+        f"(#segmentation-in-clutter)), in {count(off['one_region'])} with the join off. "
+        "Regions per container or multi-part object on the YCB frames "
         "(boxes drawn by hand, see `benchmarks/bench_containers.py` and "
         "[the overlays](segmentation.md)):",
         table(heads, rows),
@@ -1553,7 +1553,7 @@ def _container_rule(rule: Node) -> str:
             f"{fig(rule['bend'], None)}: seen from above the support, the rim's region bows "
             "towards the camera and the inside away from it) on the third version's choice "
             "of each rotation, and both rotations chose the join with it: the package "
-            "defaults are rotation 1's choice. "
+            "defaults are the first rotation's choice. "
         )  # fmt: skip
         parts += [
             lead + "Each rotation's choice on its report side (the other half), objects at an "

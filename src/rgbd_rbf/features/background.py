@@ -372,12 +372,12 @@ class BackgroundRule:
 DEFAULT_BACKGROUND_RULE = BackgroundRule(
     max_depth=1.5,
     max_extent=0.4,
-    min_height=0.04,
+    min_height=0.05,
     max_base=0.25,
     min_extent=None,
-    max_cut=0.95,
+    max_cut=0.85,
     min_thickness=0.08,
-    max_attached=0.4,
+    max_attached=0.5,
 )
 """The default tests: what ``benchmarks/bench_scenes.py``'s fourth rule chose (rotation A), on its
 tuning frames (mOSD and UW desk_1), under the constraint that no training class loses more than
@@ -385,12 +385,15 @@ tuning frames (mOSD and UW desk_1), under the constraint that no training class 
 ball is 5–7 cm). Run again (2026-12-21) once the desk boxes' training views stopped running into
 the desk behind them (``benchmarks/select_box_crops.py``): the 0.5 m soda-can view that had kept
 ``thin`` off is gone, and the same rule chose ``thin`` at 0.08, ``max_extent`` 0.4,
-``min_height`` 0.04, ``max_cut`` 0.95 and ``max_attached`` 0.4. On the tuning side it lost 1.7 %
-of the objects; on the report side 2.9 % (mOSD 3.2 %, desk 2 %), above the 2 % aimed at.
+``min_height`` 0.04, ``max_cut`` 0.95 and ``max_attached`` 0.4. Run again (2026-12-21) once the
+default segmentation joined a container's inside to its outside: the same rule chose
+``min_height`` 0.05, ``max_cut`` 0.85 and ``max_attached`` 0.5 (the rest as before). On the
+tuning side it lost 1.7 % of the objects; on the report side 4.0 % (mOSD 4.0 %, desk 4 %), above
+the 2 % aimed at.
 ``thin`` marks a region whose depth relief is below 8 % of its length: the benchmark's objects
 show two faces or a curved side, but an object seen as one flat face (a book lying flat under a
 camera looking straight down, a box face seen square-on) is marked too; such a robot passes a
 rule without it (``min_thickness=None``). The benchmark's labelled objects all lie within 1.2 m
 of the camera, so nothing was measured beyond: a robot that looks at objects farther than 1.5 m
-passes its own rule, e.g. ``BackgroundRule(max_extent=0.4, min_height=0.04, max_base=0.25,
-max_cut=0.95, min_thickness=0.08, max_attached=0.4)``, or ``background="keep"``."""
+passes its own rule, e.g. ``BackgroundRule(max_extent=0.4, min_height=0.05, max_base=0.25,
+max_cut=0.85, min_thickness=0.08, max_attached=0.5)``, or ``background="keep"``."""
