@@ -1481,7 +1481,9 @@ def render_clutter(data: Node) -> str:
         "scenes) falls in one of two halves, both holding mixed and complex scenes; each "
         "rotation tunes every method on one half by the rule in `benchmarks/bench_clutter.py` "
         "and reports on the other. Share of the ground-truth objects whose best region reaches "
-        "the benchmark's match (IoU of four fifths or more):",
+        "the benchmark's match (IoU of four fifths or more; the convexity rows are the "
+        "defaults of that run, before the container join was turned on: the join's figures on "
+        "the same report sides are the container rule's, below):",
         table(["scene kind", "method", *heads, "worst"], rows),
         "Objects the default misses, by failure kind (merge: its best region holds another "
         "object too; split: two or more regions hold a tenth of it each; other: one region, "
