@@ -79,10 +79,16 @@ def test_the_kernel_sums_equal_the_reference_bit_for_bit(seed):
     axes = plan_axes(plane)
     slot = np.array([-1, 0, -1, 1, 2, -1, 3], np.int32)
     fast = np.zeros((4, 8), np.float64)
-    plan_moments(labels.ravel(), xyz.reshape(-1, 3), axes, slot, fast)
+    plan_moments(labels.ravel(), xyz.reshape(-1, 3), 40, 0, 39, axes, slot, fast)
     slow = plan_moments_reference(labels, xyz, axes, slot, 4)
     np.testing.assert_array_equal(fast, slow)
     assert fast[:, 0].min() > 50
+    # regions within columns 10..29 only: the kernel reading those columns sums the same
+    labels[:, :10] = 0
+    labels[:, 30:] = 0
+    part = np.zeros((4, 8), np.float64)
+    plan_moments(labels.ravel(), xyz.reshape(-1, 3), 40, 10, 29, axes, slot, part)
+    np.testing.assert_array_equal(part, plan_moments_reference(labels, xyz, axes, slot, 4))
 
 
 @pytest.mark.parametrize("reference", [False, True])
@@ -128,3 +134,31 @@ def test_segment_convex_with_the_bend_equals_the_reference(bend):
 def test_a_bad_bend_is_refused(bend):
     with pytest.raises(InputError, match=r"container_bend must be a multiple ≥ 0 \(0: off\)"):
         segment_convex(np.zeros((4, 5, 3), np.float32), container_bend=bend)
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_the_default_join_on_a_desk_frame_equals_the_reference(shared_data):
+    from rgbd_rbf import CameraIntrinsics, read_rgbd, segment
+    from rgbd_rbf.segmentation import remove_support_planes
+
+    desk = shared_data / "uw-rgbd-scenes-v1-desk1-cv2015/rgbd-dataset/desk/desk_1"
+    camera = CameraIntrinsics(570.3, 570.3, 319.0, 239.0, 640, 480)
+    frame = read_rgbd(desk / "desk_1_25_depth.png", desk / "desk_1_25.png", intrinsics=camera)
+    xyz = np.ascontiguousarray(segment(frame).xyz, np.float32)
+    found = remove_support_planes(xyz)
+    support = next(p for p in found.planes if p.dominant)
+    labels = segment_convex(xyz, valid=found.valid, support=support)  # the bend test on
+    off = segment_convex(xyz, valid=found.valid, support=support, container_depth=0.0)
+    assert labels.max() < off.max()
+    defaults = {
+        k: p.default
+        for k, p in inspect.signature(segment_convex).parameters.items()
+        if p.default is not inspect.Parameter.empty and k not in ("valid", "support")
+    }
+    defaults["grow_iterations"] = 2 * defaults["crease_reach"] + 4
+    ok = np.isfinite(xyz).all(axis=2) & found.valid
+    plane = np.array([*support.normal, support.offset], np.float32)
+    np.testing.assert_array_equal(
+        labels, segment_convex_reference(xyz, ok, **defaults, plane=plane)
+    )

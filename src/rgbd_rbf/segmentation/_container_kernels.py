@@ -149,33 +149,43 @@ def _widen(
     extents[a, 4] = max(extents[a, 4], top)
 
 
-@kernel("i4[::1], f4[:, ::1], f8[:, ::1], i4[::1], f8[:, ::1]")
+@kernel("i4[::1], f4[:, ::1], i8, i8, i8, f8[:, ::1], i4[::1], f8[:, ::1]")
 def plan_moments(
-    labels: np.ndarray, xyz: np.ndarray, axes: np.ndarray, slot: np.ndarray, out: np.ndarray
+    labels: np.ndarray,
+    xyz: np.ndarray,
+    width: int,
+    first: int,
+    last: int,
+    axes: np.ndarray,
+    slot: np.ndarray,
+    out: np.ndarray,
 ) -> None:
     """Add up, per wanted region, the moments of its points' plan coordinates (u, v).
 
-    ``labels`` (H * W,) int32; ``xyz`` (H * W, 3) float32 points; ``axes`` (2, 3) float64
-    the plan's unit axes (u across the image, v away from the camera, both in the support);
-    ``slot`` (R + 1,) int32 the row of ``out`` of each region, −1 for one not wanted;
-    ``out`` (k, 8) float64, zeroed, receives 1, u, u², u³, u⁴, v, uv, u²v summed in raster
-    order over each region's points.
+    ``labels`` (H * W,) int32, rows of ``width``; only columns ``first..last`` are read
+    (every wanted region lies within them); ``xyz`` (H * W, 3) float32 points; ``axes``
+    (2, 3) float64 the plan's unit axes (u across the image, v away from the camera, both
+    in the support); ``slot`` (R + 1,) int32 the row of ``out`` of each region, −1 for one
+    not wanted; ``out`` (k, 8) float64, zeroed, receives 1, u, u², u³, u⁴, v, uv, u²v summed
+    in raster order over each region's points.
     """
-    for i in range(labels.size):
-        k = slot[labels[i]]
-        if k < 0:
-            continue
-        x, y, z = np.float64(xyz[i, 0]), np.float64(xyz[i, 1]), np.float64(xyz[i, 2])
-        if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
-            continue
-        u = axes[0, 0] * x + axes[0, 1] * y + axes[0, 2] * z
-        v = axes[1, 0] * x + axes[1, 1] * y + axes[1, 2] * z
-        u2 = u * u
-        out[k, 0] += 1.0
-        out[k, 1] += u
-        out[k, 2] += u2
-        out[k, 3] += u2 * u
-        out[k, 4] += u2 * u2
-        out[k, 5] += v
-        out[k, 6] += u * v
-        out[k, 7] += u2 * v
+    for r in range(labels.size // width):
+        for c in range(first, last + 1):
+            i = r * width + c
+            k = slot[labels[i]]
+            if k < 0:
+                continue
+            x, y, z = np.float64(xyz[i, 0]), np.float64(xyz[i, 1]), np.float64(xyz[i, 2])
+            if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
+                continue
+            u = axes[0, 0] * x + axes[0, 1] * y + axes[0, 2] * z
+            v = axes[1, 0] * x + axes[1, 1] * y + axes[1, 2] * z
+            u2 = u * u
+            out[k, 0] += 1.0
+            out[k, 1] += u
+            out[k, 2] += u2
+            out[k, 3] += u2 * u
+            out[k, 4] += u2 * u2
+            out[k, 5] += v
+            out[k, 6] += u * v
+            out[k, 7] += u2 * v

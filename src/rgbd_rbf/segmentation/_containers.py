@@ -229,8 +229,12 @@ def _bent_apart(
     wanted = sorted({r for pair in pairs for r in pair})
     slot = np.full(extents.shape[0], -1, np.int32)
     slot[wanted] = np.arange(len(wanted), dtype=np.int32)
-    find = plan_moments_reference if reference else _compiled_moments
-    curve = _parabola(find(labels, xyz, axes, slot, len(wanted)))
+    if reference:
+        sums = plan_moments_reference(labels, xyz, axes, slot, len(wanted))
+    else:  # the columns the pairs' regions span: nothing outside holds them
+        span = (int(extents[wanted, 0].min()), int(extents[wanted, 1].max()))
+        sums = _compiled_moments(labels, xyz, axes, slot, span)
+    curve = _parabola(sums)
     wide = extents[:, 3] - extents[:, 2]
     return [
         (a, b) for a, b in pairs if (curve[slot[b]] - curve[slot[a]]) * wide[b] >= bend
@@ -273,11 +277,11 @@ def _compiled_moments(
     xyz: NDArray[np.float32],
     axes: NDArray[np.float64],
     slot: NDArray[np.int32],
-    k: int,
+    span: tuple[int, int],
 ) -> NDArray[np.float64]:
-    out = np.zeros((k, 8), np.float64)
-    flat = np.ascontiguousarray(labels).ravel()
-    plan_moments(flat, np.ascontiguousarray(xyz).reshape(-1, 3), axes, slot, out)
+    out = np.zeros((int(slot.max()) + 1, 8), np.float64)
+    flat, pts = np.ascontiguousarray(labels).ravel(), np.ascontiguousarray(xyz).reshape(-1, 3)
+    plan_moments(flat, pts, labels.shape[1], span[0], span[1], axes, slot, out)
     return out
 
 
