@@ -291,6 +291,12 @@ def _at_floor(method: Node) -> str:
     return "unreachable" if best.value is None else pct(best["unknown_rejected"])
 
 
+def _at_preset(method: Node) -> str:
+    """Hidden-class objects rejected at the preset's coverage of the new physical objects."""
+    best = method["best_at_preset_coverage"]
+    return "unreachable" if best.value is None else pct(best["unknown_rejected"])
+
+
 def _baseline(methods: Node, kind: str) -> str:
     """The name of the first method of ``kind`` ("1-NN", "SVM conformal", ...) in a row."""
     return next(key.value for key, _ in methods.items() if key.value.startswith(kind))
@@ -385,6 +391,28 @@ def render_shift_protocol(data: Node) -> str:
                 col("at the floor: 1-NN distance", _at_floor, f"loco/{nn_distance}"),
             ],
         ),
+        "The same hidden classes against the known objects seen on new physical objects "
+        "only (the test side's mOSD boxes and cylinders, other objects than the training "
+        "scenes'): the AUROC of telling the two apart, and the hidden-class objects each "
+        "score rejects, read off the test curve, while as many of those known objects keep "
+        "their label as the preset's sets keep (a frontier, not a default; unreachable where "
+        "the method covers fewer of them even with nothing rejected).",
+        by_key(
+            rotations,
+            "rotation",
+            [
+                col("preset's coverage of them", pct, "loco/new_instances/preset_coverage"),
+                col("AUROC: preset", fig, f"loco/new_instances/{preset}/auroc"),
+                col("AUROC: paper", fig, "loco/new_instances/rbf paper/auroc"),
+                col("AUROC: 1-NN distance", fig, f"loco/new_instances/{nn_distance}/auroc"),
+                col(
+                    "rejected at that coverage: preset", _at_preset, f"loco/new_instances/{preset}"
+                ),
+                col("paper", _at_preset, "loco/new_instances/rbf paper"),
+                col("1-NN distance", _at_preset, f"loco/new_instances/{nn_distance}"),
+                col("conformal SVM", _at_preset, f"loco/new_instances/{conformal}"),
+            ],
+        ),
         "### A physical object never seen: leave-one-instance-out",
         table_of(
             held_out,
@@ -449,7 +477,21 @@ def headline_shift_protocol(data: Node) -> list[Row]:
             f"{pct(nn['mean']['top1'])} correct (mean)",
             f"{pct(nn['worst_rotation'][1])} on {text(nn['worst_rotation'][0])}",
         ),
+        _headline_unknown(data["rotations"]),
     ]
+
+
+def _headline_unknown(rotations: Node) -> Row:
+    """Leave-one-class-out at the preset's own thresholds: mean and worst rotation."""
+    rejected = {
+        key: rot["loco"]["default_threshold"]["unknown_empty"] for key, rot in rotations.items()
+    }
+    worst = min(rejected, key=lambda key: rejected[key].value)
+    return Row(
+        "Classes never trained (each hidden in turn, every rotation), at the default",
+        f"given the empty set: {pct(derived('mean', rejected.values()))} (mean)",
+        f"{pct(rejected[worst])} on {text(worst)}",
+    )
 
 
 def _each(items: Node, key: str) -> list[Node]:
@@ -577,6 +619,19 @@ def render_select_robust5(data: Node) -> str:
         "the protocol's test sides showed the sets below 1-NN on three rotations). "
         f"Chosen: {code(part['chosen'])} (the preset unchanged). Best baseline top-1 on the "
         f"inner folds: {tops}.",
+        _baseline_rule_table(part),
+    )
+
+
+def render_select_robust11(data: Node) -> str:
+    part = data["selection"]
+    return paragraphs(
+        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
+        "rotation's training side); the ninth rule's loss and tie over the exemplars each "
+        "class keeps crossed with the novelty bound; docstring of "
+        "`benchmarks/select_robust11.py`, committed before the run (written after the "
+        "protocol's test-side curves against new physical objects were seen). "
+        f"Chosen: {code(part['chosen'])} (the preset unchanged).",
         _baseline_rule_table(part),
     )
 
@@ -1782,6 +1837,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "How the exemplars kept were weighed again",
+        ("select_robust11.json",),
+        "nice .venv/bin/python benchmarks/select_robust11.py --data ../shared/data",
+        render_select_robust11,
     ),
     Section(
         "How the membership coverage was weighed beside the novelty bound",
