@@ -47,7 +47,7 @@ def _mug(inside_cols=(15, 45), step=0.05, height=50, width=60, far_rim=0.0):
 
 
 def _join(labels, xyz, options, reference=False, plane=PLANE):
-    options = (*options, 0.01, 0.0, 0.0)
+    options = (*options, 0.01, 0.0, 0.0, 0.0)
     return join_containers(labels, xyz, 0.01, options, plane, reference=reference)
 
 
@@ -122,24 +122,24 @@ def _beside():
 def test_a_region_beside_its_rim_joins_only_without_the_above_test(reference):
     labels, xyz = _beside()
     join = (0.08, 1.25, 0.9, 0.01)
-    beside = join_containers(labels, xyz, 0.01, (*join, 0.0, 0.0), PLANE, reference=reference)
+    beside = join_containers(labels, xyz, 0.01, (*join, 0.0, 0.0, 0.0), PLANE, reference=reference)
     assert beside.max() == 1
-    assert join_containers(labels, xyz, 0.01, (*join, 0.5, 0.0), PLANE, reference) is labels
+    assert join_containers(labels, xyz, 0.01, (*join, 0.5, 0.0, 0.0), PLANE, reference) is labels
     labels, xyz = _mug()  # the inside over its rim: every link has it above
-    over = join_containers(labels, xyz, 0.01, (*join, 1.0, 0.0), PLANE, reference=reference)
+    over = join_containers(labels, xyz, 0.01, (*join, 1.0, 0.0, 0.0), PLANE, reference=reference)
     assert over.max() == 1
     # a camera looking straight down at the support sees no "up": nothing shows above
     down = np.array([0.0, 0.0, -1.0, 1.0], np.float32)
-    assert join_containers(labels, xyz, 0.01, (*join, 0.5, 0.0), down, reference) is labels
+    assert join_containers(labels, xyz, 0.01, (*join, 0.5, 0.0, 0.0), down, reference) is labels
 
 
 @pytest.mark.parametrize("reference", [False, True])
 def test_an_inside_shallower_than_min_step_widths_does_not_join(reference):
     labels, xyz = _mug(step=0.05)  # the wall in front is 40 px × 2 mm = 7.8 cm wide: 0.64
     join = (0.08, 1.25, 0.9, 0.01, 0.0)
-    out = join_containers(labels, xyz, 0.01, (*join, 0.6), PLANE, reference=reference)
+    out = join_containers(labels, xyz, 0.01, (*join, 0.6, 0.0), PLANE, reference=reference)
     assert out.max() == 1
-    assert join_containers(labels, xyz, 0.01, (*join, 0.7), PLANE, reference) is labels
+    assert join_containers(labels, xyz, 0.01, (*join, 0.7, 0.0), PLANE, reference) is labels
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
@@ -164,10 +164,11 @@ def test_the_scan_finds_the_reference_links_and_joins(seed):
     assert key(fast) == key(slow)
     np.testing.assert_array_equal(fast[5], slow[5])
     joined = 0
-    for options in ((0.08, 1.25, 0.3, 0.05, 0.0, 0.0), (0.08, 1.25, 0.6, 0.02, 0.0, 0.0),
-                    (0.2, 0.5, 0.9, 0.1, 0.0, 0.0), (0.05, 3.0, 0.5, 0.5, 0.0, 0.0),
-                    (0.2, 3.0, 0.3, 1.0, 0.0, 0.0), (0.2, 3.0, 0.3, 1.0, 0.5, 0.0),
-                    (0.2, 3.0, 0.3, 1.0, 0.0, 0.3), (0.2, 3.0, 0.3, 1.0, 0.3, 0.2)):  # fmt: skip
+    for options in ((0.08, 1.25, 0.3, 0.05, 0.0, 0.0, 0.0),
+                    (0.08, 1.25, 0.6, 0.02, 0.0, 0.0, 0.0), (0.2, 0.5, 0.9, 0.1, 0.0, 0.0, 0.0),
+                    (0.05, 3.0, 0.5, 0.5, 0.0, 0.0, 0.0), (0.2, 3.0, 0.3, 1.0, 0.0, 0.0, 0.0),
+                    (0.2, 3.0, 0.3, 1.0, 0.5, 0.0, 0.0), (0.2, 3.0, 0.3, 1.0, 0.0, 0.3, 0.0),
+                    (0.2, 3.0, 0.3, 1.0, 0.3, 0.2, 0.0)):  # fmt: skip
         fast_labels = join_containers(labels, xyz, 0.01, options, plane)
         np.testing.assert_array_equal(
             fast_labels, join_containers(labels, xyz, 0.01, options, plane, reference=True)
@@ -199,9 +200,10 @@ def test_segment_convex_with_the_join_equals_the_reference(seed, tests):
     _, xyz = _mug()
     xyz = np.where(np.isfinite(xyz), xyz, np.float32(1.3))  # a wall far behind
     xyz[..., 2] += rng.normal(0, 0.0005, xyz.shape[:2]).astype(np.float32)
-    options = dict(min_size=5, normal_step=3, crease_reach=5, grow_iterations=8, min_seed=5,
-                   container_depth=0.08, container_share=0.9, container_rim=0.02,
-                   **tests)  # fmt: skip
+    options = {**dict(min_size=5, normal_step=3, crease_reach=5, grow_iterations=8,
+                      min_seed=5, container_depth=0.08, container_share=0.9, container_rim=0.02,
+                      container_above=0.0, container_min_step=0.0, container_bend=0.0),
+               **tests}  # fmt: skip
     ok = np.isfinite(xyz).all(axis=2)
     support = SupportPlane(PLANE[:3].astype(np.float64), 0.1, np.zeros(ok.shape, bool), 0.0, True)
     labels = segment_convex(xyz, support=support, **options)
@@ -266,8 +268,9 @@ def test_the_desk_mug_inside_joins_its_body_and_the_scan_equals_the_reference(sh
     found = remove_support_planes(xyz)
     support = next(p for p in found.planes if p.dominant)
     options = dict(container_depth=0.12, container_width=1.25, container_share=0.9,
-                   container_rim=0.01)  # fmt: skip
-    off = segment_convex(xyz, valid=found.valid, support=support)
+                   container_rim=0.01, container_above=0.0, container_min_step=0.0,
+                   container_bend=0.0)  # fmt: skip
+    off = segment_convex(xyz, valid=found.valid, support=support, container_depth=0.0)
     on = segment_convex(xyz, valid=found.valid, support=support, **options)
     assert _mug_pieces(off) == 3 and _mug_pieces(on) == 1  # body, inside in two halves
     ok = np.isfinite(xyz).all(axis=2) & found.valid
