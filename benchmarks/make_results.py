@@ -1585,16 +1585,17 @@ def render_clutter(data: Node) -> str:
 
 
 def headline_clutter(data: Node) -> list[Row]:
-    rotations = [rotation for _, rotation in data["rotations"].items()]
-    kinds = [kind.value for kind, _ in rotations[0]["kinds"].items() if kind.value != "all"]
-    worst = derived(
-        "min", (r["kinds"][k]["convexity"]["rate_80"] for r in rotations for k in kinds)
-    )
-    every = derived("min", (r["kinds"]["all"]["convexity"]["rate_80"] for r in rotations))
-    lccp = derived("min", (r["kinds"]["all"]["pcl-lccp"]["rate_80"] for r in rotations))
+    # the default segmentation is the container rule's choice: its report sides are the
+    # default's (each rotation at its own choice, as every method in the main table)
+    rotations = [rotation["report"] for _, rotation in data["containers"]["rotations"].items()]
+    kinds = [kind.value for kind, _ in rotations[0].items() if kind.value != "all"]
+    worst = derived("min", (r[k]["convexity"]["rate_80"] for r in rotations for k in kinds))
+    every = derived("min", (r["all"]["convexity"]["rate_80"] for r in rotations))
+    lccp = derived("min", (r["all"]["pcl-lccp"]["rate_80"] for r in rotations))
     return [
         Row(
-            "Segmentation in clutter (mOSD, unseen half of each rotation), objects matched",
+            "Segmentation in clutter (mOSD, unseen half of each rotation, the default with its "
+            "container join), objects matched",
             f"{pct(every, 0)} of all objects on the worse rotation (PCL LCCP {pct(lccp, 0)})",
             f"worst scene kind {pct(worst, 0)}",
         )
