@@ -37,32 +37,15 @@ to report.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-import tempfile
-import time
 from pathlib import Path
 
-from rgbd_rbf.datasets import shift_rotations
 from rgbd_rbf.evaluation import BASELINE_TRANSFORMS as ALL_TRANSFORMS
-from rgbd_rbf.evaluation import benchmark_table, choose_baseline_transforms
+from rgbd_rbf.evaluation import transform_rule_markdown, write_transform_rule
 
 # this rule's candidates, as committed: the six transforms before the form cues'
 BASELINE_TRANSFORMS = ALL_TRANSFORMS[:6]
-
-
-def markdown(result: dict) -> str:
-    """The choice as Markdown (validation figures only)."""
-    lines = ["# Baselines' representations (benchmarks/select_baselines.py)", "",
-             "Worst-rotation inner-fold top-1 of each baseline on each transform (no test side "
-             "read); the chosen one in bold.", "",
-             "| baseline | " + " | ".join(BASELINE_TRANSFORMS) + " |",
-             "|---|" + "---|" * len(BASELINE_TRANSFORMS)]  # fmt: skip
-    for label, row in result["stage_D"].items():
-        cells = [f"**{v:.3f}**" if t == row["transform"] else f"{v:.3f}"
-                 for t, v in row["worst_rotation_top1"].items()]  # fmt: skip
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+TITLE = "# Baselines' representations (benchmarks/select_baselines.py)"
 
 
 def main() -> None:
@@ -70,20 +53,11 @@ def main() -> None:
     parser.add_argument("--data", type=Path, default=Path("../shared/data"))
     parser.add_argument("--out", type=Path, default=Path("benchmarks/select_baselines"))
     args = parser.parse_args()
-    start = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        table = benchmark_table(args.data, tmp)
-    result = {
-        "command": " ".join(["benchmarks/select_baselines.py", *sys.argv[1:]]),
-        "transforms": list(BASELINE_TRANSFORMS),
-        "stage_D": choose_baseline_transforms(
-            table, shift_rotations(table), transforms=BASELINE_TRANSFORMS
-        ),
-    }
-    result["seconds"] = time.perf_counter() - start
-    Path(f"{args.out}.json").write_text(json.dumps(result, indent=1) + "\n")
-    Path(f"{args.out}.md").write_text(markdown(result))
-    print(markdown(result))
+    result = write_transform_rule(
+        args.data, args.out, transforms=BASELINE_TRANSFORMS, title=TITLE,
+        command=" ".join(["benchmarks/select_baselines.py", *sys.argv[1:]]),
+    )  # fmt: skip
+    print(transform_rule_markdown(TITLE, result))
 
 
 if __name__ == "__main__":

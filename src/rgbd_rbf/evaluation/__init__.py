@@ -100,9 +100,11 @@ from rgbd_rbf.evaluation.selection import (
     score_candidate,
     select_with_baselines,
     selection_loss,
+    transform_rule_markdown,
     unknown_accepted,
     with_baseline_term,
     write_baseline_rule,
+    write_transform_rule,
 )
 from rgbd_rbf.evaluation.sweep import SWEEP_COLUMNS, SweepResult, default_coefficients, sigma_sweep
 from rgbd_rbf.evaluation.tables import PAPER_TABLE_IV, TableIV, table_iv
@@ -187,9 +189,11 @@ __all__ = [
     "table_iv",
     "thin_curve",
     "top1_accuracy",
+    "transform_rule_markdown",
     "transformed_baseline",
     "unknown_accepted",
     "validation_figures",
     "with_baseline_term",
     "write_baseline_rule",
+    "write_transform_rule",
 ]

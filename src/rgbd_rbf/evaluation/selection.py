@@ -43,8 +43,10 @@ __all__ = [
     "run_candidates",
     "score_candidate",
     "selection_loss",
+    "transform_rule_markdown",
     "unknown_accepted",
     "with_baseline_term",
+    "write_transform_rule",
 ]
 
 SELECTION_TARGETS = {
@@ -472,6 +474,71 @@ def choose_baseline_transforms(
         out[label] = {"worst_rotation_top1": dict(zip(transforms, worst, strict=True)),
                       "transform": transforms[index]}  # fmt: skip
     return out
+
+
+def transform_rule_markdown(title: str, result: dict[str, Any]) -> str:
+    """Return a baselines' transform rule's choice as Markdown (validation figures only).
+
+    Examples
+    --------
+    >>> result = {"transforms": ["none", "log"], "stage_D": {"1-NN": {
+    ...     "worst_rotation_top1": {"none": 0.5, "log": 0.9}, "transform": "log"}}}
+    >>> transform_rule_markdown("# A rule", result).splitlines()[-1]
+    '| 1-NN | 0.500 | **0.900** |'
+    """
+    transforms = result["transforms"]
+    lines = [title, "",
+             "Worst-rotation inner-fold top-1 of each baseline on each transform (no test side "
+             "read); the chosen one in bold.", "",
+             "| baseline | " + " | ".join(transforms) + " |",
+             "|---|" + "---|" * len(transforms)]  # fmt: skip
+    for label, row in result["stage_D"].items():
+        cells = [f"**{v:.3f}**" if t == row["transform"] else f"{v:.3f}"
+                 for t, v in row["worst_rotation_top1"].items()]  # fmt: skip
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_transform_rule(
+    data: str | Path,
+    out: str | Path,
+    *,
+    transforms: Sequence[str],
+    command: str,
+    title: str,
+) -> dict[str, Any]:
+    """Run a baselines' transform rule on the benchmark; write ``<out>.json`` and ``.md``.
+
+    The benchmark table of ``data`` (:func:`benchmark_table`), its rotations
+    (`rgbd_rbf.datasets.shift_rotations`), :func:`choose_baseline_transforms` over
+    ``transforms``; the record holds ``command``, the candidates, ``stage_D`` (what the shift
+    protocol's ``--selection`` reads) and the run's ``seconds``. Returns the record.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> out = Path(tempfile.mkdtemp()) / "rule"
+    >>> record = write_transform_rule("../shared/data", out, transforms=["log"],
+    ...                               command="rule.py", title="# A rule")  # doctest: +SKIP
+    >>> record["stage_D"]["1-NN"]["transform"]  # doctest: +SKIP
+    'log'
+    """
+    from rgbd_rbf.datasets import shift_rotations
+
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        table: Any = benchmark_table(data, tmp)
+    result: dict[str, Any] = {
+        "command": command,
+        "transforms": list(transforms),
+        "stage_D": choose_baseline_transforms(
+            table, shift_rotations(table), transforms=tuple(transforms)
+        ),
+    }
+    result["seconds"] = time.perf_counter() - start
+    Path(f"{out}.json").write_text(json.dumps(result, indent=1) + "\n")
+    Path(f"{out}.md").write_text(transform_rule_markdown(title, result))
+    return result
 
 
 def benchmark_table(data: str | Path, folder: str | Path) -> FeatureTable:
