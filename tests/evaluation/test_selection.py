@@ -13,7 +13,6 @@ from rgbd_rbf.evaluation import (
     report_figures,
     selection_loss,
     unknown_accepted,
-    with_baseline_term,
 )
 
 
@@ -56,37 +55,3 @@ def test_a_hidden_class_near_a_known_one_is_accepted():
     rotation = Rotation("r", np.arange(9), np.array([], np.int64), (fold,), None, 0, "")
     rate = unknown_accepted({}, table, rotation)
     assert 0.0 < rate <= 1.0
-
-
-def test_the_baseline_term_adds_only_the_shortfall_below_the_best_baseline():
-    row = {"loss_B": [0.0, 0.3, 0.1], "validation": [{"coverage": c} for c in (0.95, 0.99, 0.5)]}
-    out = with_baseline_term(row, [0.98, 0.98, 0.40], margin=0.01)
-    np.testing.assert_allclose(out["below_baseline"], [0.02, 0.0, 0.0])
-    np.testing.assert_allclose(out["loss_C"], [0.02, 0.3, 0.1])
-    assert out["score_C"] == 0.3 and out["loss_B"] == row["loss_B"]
-
-
-def test_a_rule_with_the_baseline_term_writes_its_record(tmp_path, monkeypatch):
-    import json
-
-    import rgbd_rbf.datasets
-    from rgbd_rbf.evaluation import selection
-
-    x = np.r_[np.arange(6) * 0.1, 9 + np.arange(6) * 0.1][:, None]
-    table = SimpleNamespace(X=x, labels=np.array(["a"] * 6 + ["b"] * 6),
-                            objects=np.array(["a_1"] * 6 + ["b_1"] * 6),
-                            views=np.array([f"1_{i}" for i in range(6)] * 2))  # fmt: skip
-    fold = Fold("fold0", np.r_[0:5, 6:11], np.array([5, 11]))
-    rotation = Rotation("r", np.arange(12), np.array([], np.int64), (fold,), None, 0, "")
-    monkeypatch.setattr(selection, "benchmark_table", lambda data, folder: table)
-    monkeypatch.setattr(rgbd_rbf.datasets, "shift_rotations", lambda t: [rotation])
-    lines = []
-    result = selection.write_baseline_rule(
-        [("paper", {}), ("wide", {"sigma_coef": 3.0})], "unused", tmp_path / "rule",
-        command="rule.py", title="# Rule", transform="none", log=lines.append,
-    )  # fmt: skip
-    record = json.loads((tmp_path / "rule.json").read_text())
-    assert record["command"] == "rule.py" and record["selection"]["chosen"] == "paper"
-    assert record["baseline_top1"] == {"r": 1.0} == result["baseline_top1"]
-    assert (tmp_path / "rule.md").read_text().startswith("# Rule")
-    assert [line.split(":")[0] for line in lines] == ["paper", "wide"]

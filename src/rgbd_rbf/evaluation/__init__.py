@@ -12,6 +12,18 @@ Examples
 
 from __future__ import annotations
 
+from rgbd_rbf.evaluation.baseline_rules import (
+    BASELINE_KINDS,
+    BASELINE_MARGIN,
+    baseline_selection_markdown,
+    baseline_top1,
+    choose_baseline_transforms,
+    select_with_baselines,
+    transform_rule_markdown,
+    with_baseline_term,
+    write_baseline_rule,
+    write_transform_rule,
+)
 from rgbd_rbf.evaluation.baselines import (
     BaselineRow,
     compare_baselines,
@@ -85,26 +97,16 @@ from rgbd_rbf.evaluation.segmentation import (
 )
 from rgbd_rbf.evaluation.selection import (
     ACCEPT_TARGET,
-    BASELINE_KINDS,
-    BASELINE_MARGIN,
     SELECTION_TARGETS,
     SELECTION_TIE,
-    baseline_selection_markdown,
-    baseline_top1,
     benchmark_table,
     candidates_table,
-    choose_baseline_transforms,
     earliest_best,
     report_figures,
     run_candidates,
     score_candidate,
-    select_with_baselines,
     selection_loss,
-    transform_rule_markdown,
     unknown_accepted,
-    with_baseline_term,
-    write_baseline_rule,
-    write_transform_rule,
 )
 from rgbd_rbf.evaluation.sweep import SWEEP_COLUMNS, SweepResult, default_coefficients, sigma_sweep
 from rgbd_rbf.evaluation.tables import PAPER_TABLE_IV, TableIV, table_iv
