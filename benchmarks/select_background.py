@@ -685,6 +685,7 @@ def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
     fires = all(r["chosen_second"] == "trees" for r in out)
     default["clause_fired"] = fires
     if fires:
+        DEFAULT_SCORE.parent.mkdir(parents=True, exist_ok=True)  # package data, new when it fires
         score.save(DEFAULT_SCORE)
         default["written"] = str(DEFAULT_SCORE)
     return {
