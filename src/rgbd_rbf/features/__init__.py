@@ -28,9 +28,11 @@ from rgbd_rbf.features.cleaning import clean_object_points, cleaned_points
 from rgbd_rbf.features.colour import circular_mean_hue, hsv_to_cartesian, rgb_to_hsv
 from rgbd_rbf.features.outline import attached_share, border_cut, frame_bounds, outline_shares
 from rgbd_rbf.features.score import (
+    DEFAULT_SCORE_FILE,
     SCORE_FEATURES,
     BackgroundScore,
     ScoreTransform,
+    default_background_score,
     score_features,
 )
 from rgbd_rbf.features.shape import mass_variances, pca_box_extents, principal_axes
@@ -45,6 +47,7 @@ from rgbd_rbf.features.signature import (
 __all__ = [
     "BACKGROUND_REASONS",
     "DEFAULT_BACKGROUND_RULE",
+    "DEFAULT_SCORE_FILE",
     "FEATURE_GROUPS",
     "SCORE_FEATURES",
     "SIGNATURE_NAMES",
@@ -61,6 +64,7 @@ __all__ = [
     "cleaned_points",
     "compute_signature",
     "compute_signatures",
+    "default_background_score",
     "frame_bounds",
     "hsv_to_cartesian",
     "mass_variances",

@@ -15,6 +15,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import json
 import warnings
 import zipfile
@@ -30,9 +31,11 @@ from rgbd_rbf.features.background import RegionGeometry
 from rgbd_rbf.features.signature import SIGNATURE_NAMES
 
 __all__ = [
+    "DEFAULT_SCORE_FILE",
     "SCORE_FEATURES",
     "BackgroundScore",
     "ScoreTransform",
+    "default_background_score",
     "score_features",
 ]
 
@@ -47,6 +50,9 @@ LOG_COLUMNS = (
 FORMAT = "rgbd_rbf.background_score"
 FORMAT_VERSION = 1
 _TREE_ARRAYS = ("children_left", "children_right", "feature", "threshold", "value")
+#: The shipped default score (``benchmarks/select_background.py`` writes it when its second
+#: rule chooses the trees on both rotations); absent, the hand-set tests are the default.
+DEFAULT_SCORE_FILE = Path(__file__).parent / "data" / "background_score.npz"
 
 
 def score_features(
@@ -432,3 +438,21 @@ def _check_trees(nodes: dict[str, np.ndarray], width: int) -> None:
     bad = (left >= m) | (right >= m) | (inner & ((right < 0) | (feature < 0) | (feature >= width)))
     if bad.any() or not np.isfinite(nodes["value"]).all():
         raise ValueError("its tree arrays are inconsistent")
+
+
+@functools.cache
+def default_background_score() -> BackgroundScore | None:
+    """Return the shipped background score (read once), or None when none is shipped.
+
+    `rgbd_rbf.recognition.FrameRecognizer` uses it in the convexity mode when no
+    ``background_rule`` is given and the model's signatures are in its units and colour.
+
+    Examples
+    --------
+    >>> score = default_background_score()
+    >>> score is None or score.features == SCORE_FEATURES
+    True
+    """
+    if not DEFAULT_SCORE_FILE.is_file():
+        return None
+    return BackgroundScore.load(DEFAULT_SCORE_FILE)

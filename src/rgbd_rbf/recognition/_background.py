@@ -19,6 +19,7 @@ __all__ = [
     "BACKGROUND_MODES",
     "BACKGROUND_OPTIONS",
     "check_background",
+    "default_rule",
     "region_reasons",
     "support_of",
 ]
@@ -39,14 +40,14 @@ def check_background(
     A `rgbd_rbf.features.BackgroundScore` reads the regions' signatures, so they must be in
     its units and colour (``signature``: the recognizer's signature options).
     """
-    from rgbd_rbf.features import DEFAULT_BACKGROUND_RULE, BackgroundRule, BackgroundScore
+    from rgbd_rbf.features import BackgroundRule, BackgroundScore
 
     if background is None:
         background = "mark" if mode == "convexity" else "keep"
     if background not in BACKGROUND_MODES:
         raise InputError(f"background must be one of {list(BACKGROUND_MODES)}; got {background!r}")
     if rule is None:
-        rule = DEFAULT_BACKGROUND_RULE
+        rule = default_rule(mode, signature)
     if not isinstance(rule, BackgroundRule | BackgroundScore):
         raise InputError(
             "background_rule must be a rgbd_rbf.features.BackgroundRule or BackgroundScore; "
@@ -61,6 +62,23 @@ def check_background(
                 "pass a BackgroundRule as background_rule, or background='keep'"
             )
     return background, rule
+
+
+def default_rule(mode: str, signature: dict[str, Any]) -> BackgroundRule | BackgroundScore:
+    """Return the background test used when none is given.
+
+    In the convexity mode it is the shipped score
+    (`rgbd_rbf.features.default_background_score`) when there is one and the model's
+    signatures are in its units and colour; otherwise, and in the depth-gap mode,
+    `rgbd_rbf.features.DEFAULT_BACKGROUND_RULE`.
+    """
+    from rgbd_rbf.features import DEFAULT_BACKGROUND_RULE, default_background_score
+
+    score = default_background_score() if mode == "convexity" else None
+    wanted = (signature.get("units", "si"), signature.get("colour", "cartesian"))
+    if score is not None and wanted == (score.units, score.colour):
+        return score
+    return DEFAULT_BACKGROUND_RULE
 
 
 def region_reasons(
