@@ -114,7 +114,22 @@ def _scene_model(frames, turns, sample_model_path, path):
 
 @pytest.mark.shared
 @pytest.mark.real
-def test_moving_camera_keeps_one_track_per_object(recordings, sample_model_path, capsys):
+def test_moving_camera_keeps_one_track_per_object(
+    recordings, sample_model_path, capsys, monkeypatch, tmp_path
+):
+    from rgbd_rbf.features import score
+
+    # the subject is the poses, not which regions are objects: the hand-set background tests
+    # leave enough object regions on these frames to count tracks (the shipped score fewer)
+    monkeypatch.setattr(score, "DEFAULT_SCORE_FILE", tmp_path / "no_score.npz")
+    score.default_background_score.cache_clear()
+    try:
+        _moving_camera_tracks(recordings, sample_model_path, capsys)
+    finally:
+        score.default_background_score.cache_clear()  # the shipped score again for the rest
+
+
+def _moving_camera_tracks(recordings, sample_model_path, capsys):
     moving, static, turns, cam0_in_odom, frames = recordings
     scene = _scene_model(frames, turns, sample_model_path, moving.parent / "scene.npz")
     model = ["--model", str(scene)]

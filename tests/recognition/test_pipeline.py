@@ -395,10 +395,13 @@ def test_watch_follows_objects_and_not_background_regions():
     assert [w.track_ids for w in out] == [[0], [0]] and len(tracker.tracks) == 1
 
 
-def test_a_perfectly_flat_plate_is_marked_thin_by_default():
+def test_a_perfectly_flat_plate_is_marked_thin_by_the_hand_rule():
+    from rgbd_rbf.features import DEFAULT_BACKGROUND_RULE
+
     frame = _table_with_box()
     flat = RGBDFrame(np.where(frame.depth < 0.95, np.float32(0.8), frame.depth), frame.color, K)
-    (obj,) = recognize(flat, _box_model(frame), min_size=50)
+    rule = DEFAULT_BACKGROUND_RULE  # the hand-set tests' thin test (the default is a score)
+    (obj,) = recognize(flat, _box_model(frame), min_size=50, background_rule=rule)
     assert not obj.is_object and obj.background == "thin" and obj.label_set == ()
     (kept,) = recognize(flat, _box_model(frame), min_size=50, background="keep")
     assert kept.is_object

@@ -186,7 +186,9 @@ def recognize(frame: Frame | PointCloud, model: Any, **options: Any) -> list[Det
         the model's own), and ``background`` (:data:`BACKGROUND_MODES`; default ``"mark"``,
         ``"keep"`` in the depth-gap mode) with ``background_rule`` (a
         `rgbd_rbf.features.BackgroundRule`, or a `rgbd_rbf.features.BackgroundScore`
-        whose marked regions get the reason ``"score"``; default
+        whose marked regions get the reason ``"score"``; default: in the convexity mode
+        the shipped score `rgbd_rbf.features.default_background_score` when the model's
+        signatures are in its units and colour, else
         `rgbd_rbf.features.DEFAULT_BACKGROUND_RULE`): regions that are no object (too far,
         too large, flat on the support, floating above it, too small, cut by the frame's
         border, thin, attached to other regions without a depth gap) are not classified.

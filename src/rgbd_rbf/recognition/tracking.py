@@ -217,11 +217,12 @@ def watch(
     >>> from rgbd_rbf.io import PointCloud
     >>> model = RBFSetClassifier().fit(np.random.default_rng(0).normal(size=(20, 12)),
     ...                                ["a", "b"] * 10)
+    >>> from rgbd_rbf.features import DEFAULT_BACKGROUND_RULE
     >>> xyz = np.full((6, 6, 3), [0.0, 0.0, 4.0], np.float32)  # a wall 4 m away: background
     >>> xyz[1:4, 1:4] = [0.0, 0.0, 1.0]
     >>> tracker = Tracker(model.classes_)
     >>> out = list(watch([("f0", PointCloud(xyz)), ("f1", PointCloud(xyz))], model, tracker,
-    ...                  remove_plane=False, min_size=1))
+    ...                  remove_plane=False, min_size=1, background_rule=DEFAULT_BACKGROUND_RULE))
     >>> [w.track_ids for w in out], len(tracker.tracks)
     ([[0], [0]], 1)
     """
