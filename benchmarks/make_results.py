@@ -1221,7 +1221,11 @@ def render_scenes(data: Node) -> str:
         "non-empty set on a region that is no labelled object, or a wrong label. Rotations, "
         "scoring, the background rule and its history are the docstring of "
         "`benchmarks/bench_scenes.py`, committed before each run; load average "
-        f"{fig(data['load_average'][0], 1)} on two cores.",
+        f"{fig(data['load_average'][0], 1)} on two cores. *Background marked* here is by the "
+        "hand-set tests (`rgbd_rbf.features.DEFAULT_BACKGROUND_RULE`, each frame by the rule "
+        "of the filter rotation that did not tune on it); the shipped background score, the "
+        "convexity mode's default when it was chosen, is measured on the same rotations in "
+        "the next section.",
         "### Found and false label sets per frame",
         table_of(
             rotations,
@@ -1510,17 +1514,25 @@ def _most_marked(shares: Node) -> str:
     return f"{text(label)} ({pct(share)})"
 
 
-def headline_scenes(data: Node) -> list[Row]:
-    desk = data["summary"]["mark"]["desk"]
-    return [
-        Row(
-            "Cluttered desk frames never trained on: labelled objects found, false label sets",
-            f"found {pct(desk['found_share_mean'])}, {fig(desk['false_per_frame_mean'])} false "
-            "sets per frame (mean)",
-            f"{fig(desk['false_per_frame_worst'])} per frame on "
-            f"{text(desk['false_per_frame_worst_rotation'])}",
-        )
-    ]
+def _desk_row(desk: Node, marks: str) -> Row:
+    return Row(
+        "Cluttered desk frames never trained on: labelled objects found, false label sets "
+        f"({marks})",
+        f"found {pct(desk['found_share_mean'])}, {fig(desk['false_per_frame_mean'])} false "
+        "sets per frame (mean)",
+        f"{fig(desk['false_per_frame_worst'])} per frame on "
+        f"{text(desk['false_per_frame_worst_rotation'])}",
+    )
+
+
+def headline_background(data: Node) -> list[Row]:
+    """The desk's label sets with the default background test: the shipped score when the
+    selection's clause put it in, each frame marked by the fit that did not tune on it."""
+    if data["default"]["clause_fired"].value:
+        desk, marks = data["scenes"]["summary"]["trees"]["desk"], "the shipped background score"
+    else:
+        desk, marks = data["scenes"]["summary"]["hand"]["desk"], "the hand-set background tests"
+    return [_desk_row(desk, marks)]
 
 
 CLUTTER_METHODS = (
@@ -1777,13 +1789,13 @@ SECTIONS: list[Section] = [
         ("bench_scenes.json",),
         "nice .venv/bin/python benchmarks/bench_scenes.py --data ../shared/data",
         render_scenes,
-        headline_scenes,
     ),
     Section(
         "Background regions: a learned score beside the hand-set tests",
         ("select_background.json",),
         "nice .venv/bin/python benchmarks/select_background.py --data ../shared/data",
         render_select_background,
+        headline_background,
     ),
     Section(
         "Segmentation in clutter",

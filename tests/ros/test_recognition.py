@@ -56,6 +56,7 @@ def live_store():
         ({"gate": 0.0}, "parameter 'gate' must be > 0"),
         ({"max_missed": -2}, "parameter 'max_missed'"),
         ({"fusion_rule": "vote"}, "parameter 'fusion_rule' must be one of"),
+        ({"background": "hide"}, "parameter 'background' must be one of"),
     ],
 )
 def test_settings_out_of_range_name_the_parameter(change, match, sample_model_path):
@@ -77,3 +78,14 @@ def test_min_size_reaches_the_segmentation(sample_model_path):
     n_small = len(small.step(frame, FrameHeader(1, "camera"))[0].objects)
     n_large = len(large.step(frame, FrameHeader(1, "camera"))[0].objects)
     assert n_large < n_small and np.isfinite(n_large)
+
+
+def test_background_reaches_the_recognizer(sample_model_path):
+    """``keep`` follows every region; the default marks some of the desk's as background."""
+    keep = LiveRecognition(RecognitionSettings(str(sample_model_path), background="keep"))
+    mark = LiveRecognition(RecognitionSettings(str(sample_model_path)))
+    frame = _frame(25)
+    kept = keep.step(frame, FrameHeader(1, "camera"))[0]
+    marked = mark.step(frame, FrameHeader(1, "camera"))[0]
+    assert all(o.is_object for o in kept.objects)
+    assert len(marked.track_ids) < len(kept.track_ids)

@@ -49,8 +49,13 @@ def run(views, sample_model_path, start_node, observer, ros_domain, tmp_path_fac
 
     one, two, _ = views
     model = str(sample_model_path)
+    # every region followed (the background tests are the recognizer's, tested with it), so
+    # that the two views share enough objects to count
     for robot in ("robot1", "robot2"):
-        start_node(["node", "--model", model, "--ros-args", "-r", f"__ns:=/{robot}"])
+        start_node(
+            ["node", "--model", model, "--ros-args", "-r", f"__ns:=/{robot}",
+             "-p", "background:=keep"]
+        )  # fmt: skip
     fuser = start_node(
         ["fuse-node", "--model", model, "--ros-args", "-p", "robots:=[robot1,robot2]",
          "-p", "fixed_frame:=map", "-p", f"gate:={GATE}"]

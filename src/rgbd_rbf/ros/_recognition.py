@@ -14,7 +14,7 @@ import numpy as np
 
 from rgbd_rbf.errors import InputError, ModelFileError
 from rgbd_rbf.io import Frame
-from rgbd_rbf.recognition.pipeline import MODES, FrameRecognizer
+from rgbd_rbf.recognition.pipeline import BACKGROUND_MODES, MODES, FrameRecognizer
 from rgbd_rbf.recognition.tracking import FUSION_RULES, FrameHeader, Tracker, WatchedFrame, follow
 from rgbd_rbf.ros.messages import frame_messages
 
@@ -69,6 +69,9 @@ class RecognitionSettings:
         Segmentation (as ``--mode``).
     min_size : int
         Smallest region kept, pixels; 0 = the segmentation's default.
+    background : {"", "mark", "drop", "keep"}
+        Background regions (as ``--background``; "" = the mode's default, ``"mark"`` in the
+        convexity mode, ``"keep"`` in the depth-gap mode); a marked region is not followed.
     fixed_frame : str
         ``/tf`` frame to track objects in; "" = the camera frame.
     gate : float
@@ -82,6 +85,7 @@ class RecognitionSettings:
     model: str
     mode: str = "convexity"
     min_size: int = 0
+    background: str = ""
     fixed_frame: str = ""
     gate: float = 0.1
     max_missed: int = 30
@@ -91,6 +95,11 @@ class RecognitionSettings:
         """Raise `InputError` naming the parameter that is out of range."""
         if self.mode not in MODES:
             raise InputError(f"parameter 'mode' must be one of {list(MODES)}; got {self.mode!r}")
+        if self.background and self.background not in BACKGROUND_MODES:
+            raise InputError(
+                f"parameter 'background' must be one of {list(BACKGROUND_MODES)}; "
+                f"got {self.background!r}"
+            )
         if self.min_size < 0:
             raise InputError(f"parameter 'min_size' must be ≥ 0; got {self.min_size}")
         if not (np.isfinite(self.gate) and self.gate > 0):
@@ -120,6 +129,8 @@ class LiveRecognition:
         if model is None:
             model, signature = load_model(settings.model)
         options: dict[str, Any] = {"mode": settings.mode, **signature}
+        if settings.background:
+            options["background"] = settings.background
         if settings.min_size:
             options["min_size"] = settings.min_size
         self.settings = settings

@@ -62,6 +62,7 @@ PARAMETERS: dict[str, Any] = {
     "model": "",
     "mode": "convexity",
     "min_size": 0,
+    "background": "",
     "fixed_frame": "",
     "gate": 0.1,
     "max_missed": 30,
@@ -80,7 +81,9 @@ _READ_ONLY = (
     "queue_size", "sync_queue_size", "slop", "depth_units_per_metre", "reliability",
     "color_transport", "depth_transport",
 )  # fmt: skip
-_RECOGNITION = ("model", "mode", "min_size", "fixed_frame", "gate", "max_missed", "fusion_rule")
+_RECOGNITION = (
+    "model", "mode", "min_size", "background", "fixed_frame", "gate", "max_missed", "fusion_rule",
+)  # fmt: skip
 
 
 class RecognizerNode:
