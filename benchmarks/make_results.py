@@ -624,6 +624,54 @@ def render_select_robust5(data: Node) -> str:
     )
 
 
+def render_select_robust14(data: Node) -> str:
+    part = data["selection"]
+    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    figures = list(data["instance_figures"].items())
+    today = rows[0]
+
+    def instance(c: Node, key: str) -> list[Node]:
+        return [c["instance"][i][key] for i in range(len(c["instance"].value))]
+
+    return paragraphs(
+        f"Command: {code(data['command'])}. Training sides only: the thirteenth rule's loss "
+        "on the inner folds, plus new physical objects hidden inside each training side: per "
+        "class with mOSD views there, three pseudo-instances (k-means on the log of the box "
+        "sides: a box's views share its size whatever its pose), each hidden in turn; the "
+        "term is how far the candidate's coverage of the hidden views falls below the best "
+        "baseline's top-1 less a point, plus its wrong singletons above 10 %; docstring of "
+        "`benchmarks/select_robust14.py`, committed before the run (written after the "
+        "protocol's test sides showed the preset emptying new physical boxes). "
+        f"Chosen: {code(part['chosen'])} (the preset unchanged).",
+        table_of(
+            rows,
+            [
+                ("candidate", lambda c: text(c["name"])),
+                ("score with the new-object term", lambda c: fig(c["score_D"], 4)),
+                ("score without it", lambda c: fig(c["score_C"], 4)),
+                ("new objects covered: worst rotation",
+                 lambda c: pct(derived("min", instance(c, "coverage")))),
+                ("most wrong singletons", lambda c: pct(derived("max", instance(c, "wrong_singletons")))),
+                ("most emptied", lambda c: pct(derived("max", instance(c, "empty")))),
+            ],
+        ),
+        "Per rotation, the hidden views and what the best baseline and today's preset make "
+        "of them:",
+        table_of(
+            range(len(figures)),
+            [
+                ("rotation", lambda i: text(figures[i][0])),
+                ("hidden views", lambda i: count(figures[i][1]["n"])),
+                ("best baseline", lambda i: text(figures[i][1]["baseline"])),
+                ("its top-1", lambda i: pct(figures[i][1]["baseline_top1"])),
+                ("preset: covered", lambda i: pct(today["instance"][i]["coverage"])),
+                ("wrong singletons", lambda i: pct(today["instance"][i]["wrong_singletons"])),
+                ("emptied", lambda i: pct(today["instance"][i]["empty"])),
+            ],
+        ),
+    )  # fmt: skip
+
+
 def render_select_robust13(data: Node) -> str:
     part = data["selection"]
     return paragraphs(
@@ -1875,6 +1923,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "New physical objects hidden inside the training sides",
+        ("select_robust14.json",),
+        "nice .venv/bin/python benchmarks/select_robust14.py --data ../shared/data",
+        render_select_robust14,
     ),
     Section(
         "How the form group's weight was set",
