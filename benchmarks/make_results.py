@@ -625,6 +625,31 @@ def render_select_robust5(data: Node) -> str:
 
 
 def render_select_robust14(data: Node) -> str:
+    return _instance_rule(
+        data,
+        "the thirteenth rule's loss on the inner folds, plus new physical objects hidden "
+        "inside each training side: per class with mOSD views there, three pseudo-instances "
+        "(k-means on the log of the box sides: a box's views share its size whatever its "
+        "pose), each hidden in turn; the term is how far the candidate's coverage of the "
+        "hidden views falls below the best baseline's top-1 less a point, plus its wrong "
+        "singletons above 10 %; docstring of `benchmarks/select_robust14.py`, committed "
+        "before the run (written after the protocol's test sides showed the preset emptying "
+        "new physical boxes)",
+    )
+
+
+def render_select_robust15(data: Node) -> str:
+    return _instance_rule(
+        data,
+        "the fourteenth rule's loss (with the new-object term) over the colour groups' "
+        "weights (scaled by 1, 0.5, 0.25) crossed with the size weight (0.5, 0.25); "
+        "docstring of `benchmarks/select_robust15.py`, committed before the run (written "
+        "after the fourteenth rule's training-side figures)",
+    )
+
+
+def _instance_rule(data: Node, what: str) -> str:
+    """A rule with the new-object term: its candidates and today's preset per rotation."""
     part = data["selection"]
     rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
     figures = list(data["instance_figures"].items())
@@ -634,14 +659,7 @@ def render_select_robust14(data: Node) -> str:
         return [c["instance"][i][key] for i in range(len(c["instance"].value))]
 
     return paragraphs(
-        f"Command: {code(data['command'])}. Training sides only: the thirteenth rule's loss "
-        "on the inner folds, plus new physical objects hidden inside each training side: per "
-        "class with mOSD views there, three pseudo-instances (k-means on the log of the box "
-        "sides: a box's views share its size whatever its pose), each hidden in turn; the "
-        "term is how far the candidate's coverage of the hidden views falls below the best "
-        "baseline's top-1 less a point, plus its wrong singletons above 10 %; docstring of "
-        "`benchmarks/select_robust14.py`, committed before the run (written after the "
-        "protocol's test sides showed the preset emptying new physical boxes). "
+        f"Command: {code(data['command'])}. Training sides only: {what}. "
         f"Chosen: {code(part['chosen'])} (the preset unchanged).",
         table_of(
             rows,
@@ -651,12 +669,13 @@ def render_select_robust14(data: Node) -> str:
                 ("score without it", lambda c: fig(c["score_C"], 4)),
                 ("new objects covered: worst rotation",
                  lambda c: pct(derived("min", instance(c, "coverage")))),
-                ("most wrong singletons", lambda c: pct(derived("max", instance(c, "wrong_singletons")))),
+                ("most wrong singletons",
+                 lambda c: pct(derived("max", instance(c, "wrong_singletons")))),
                 ("most emptied", lambda c: pct(derived("max", instance(c, "empty")))),
             ],
         ),
-        "Per rotation, the hidden views and what the best baseline and today's preset make "
-        "of them:",
+        "Per rotation, the hidden views and what the best baseline and today's preset (the "
+        "first candidate) make of them:",
         table_of(
             range(len(figures)),
             [
@@ -1923,6 +1942,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "Colour and size weights with new physical objects",
+        ("select_robust15.json",),
+        "nice .venv/bin/python benchmarks/select_robust15.py --data ../shared/data",
+        render_select_robust15,
     ),
     Section(
         "New physical objects hidden inside the training sides",
