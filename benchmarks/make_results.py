@@ -632,9 +632,9 @@ def render_select_robust14(data: Node) -> str:
         "(k-means on the log of the box sides: a box's views share its size whatever its "
         "pose), each hidden in turn; the term is how far the candidate's coverage of the "
         "hidden views falls below the best baseline's top-1 less a point, plus its wrong "
-        "singletons above 10 %; docstring of `benchmarks/select_robust14.py`, committed "
-        "before the run (written after the protocol's test sides showed the preset emptying "
-        "new physical boxes)",
+        "singletons above the leave-one-instance-out target; docstring of "
+        "`benchmarks/select_robust14.py`, committed before the run (written after the "
+        "protocol's test sides showed the preset emptying new physical boxes)",
     )
 
 
@@ -642,7 +642,8 @@ def render_select_robust15(data: Node) -> str:
     return _instance_rule(
         data,
         "the fourteenth rule's loss (with the new-object term) over the colour groups' "
-        "weights (scaled by 1, 0.5, 0.25) crossed with the size weight (0.5, 0.25); "
+        "weights (today's and two lighter) crossed with the size weight (today's and a "
+        "lighter one; the grid is the docstring's); "
         "docstring of `benchmarks/select_robust15.py`, committed before the run (written "
         "after the fourteenth rule's training-side figures)",
     )
