@@ -130,10 +130,12 @@ def add_background_option(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--background",
         choices=("mark", "drop", "keep"),
-        help="regions that are no object (too far, too large, flat on the support, floating "
-        "above it, too small, cut by the frame's border, thin, attached to other regions "
-        "without a depth gap): mark = listed, not classified (the default); drop = left out; "
-        "keep = classified like any region (the depth-gap mode's default)",
+        help="regions that are no object (in the convexity mode by the background score the "
+        "package ships, learned from their geometry and signature; otherwise by hand-set "
+        "tests: too far, too large, flat on the support, floating above it, too small, cut by "
+        "the frame's border, thin, attached to other regions without a depth gap): mark = "
+        "listed, not classified (the default); drop = left out; keep = classified like any "
+        "region (the depth-gap mode's default)",
     )
 
 
