@@ -39,6 +39,7 @@ __all__ = [
     "baseline_selection_markdown",
     "baseline_top1",
     "choose_baseline_transforms",
+    "run_rule",
     "select_with_baselines",
     "transform_rule_markdown",
     "with_baseline_term",
@@ -214,19 +215,53 @@ def write_baseline_rule(
     >>> record["selection"]["chosen"], out.with_suffix(".md").exists()  # doctest: +SKIP
     ('robust', True)
     """
+    return run_rule(
+        select_with_baselines, baseline_selection_markdown, candidates, data, out,
+        command=command, title=title, transform=transform, log=log,
+    )  # fmt: skip
+
+
+def run_rule(
+    select: Callable[..., dict[str, Any]],
+    markdown: Callable[[str, dict[str, Any]], str],
+    candidates: Sequence[tuple[str, dict[str, Any]]],
+    data: str | Path,
+    out: str | Path,
+    *,
+    command: str,
+    title: str,
+    transform: str,
+    log: Callable[[str], None],
+) -> dict[str, Any]:
+    """Run a selection rule on the benchmark and write its ``<out>.json`` / ``.md``.
+
+    The benchmark table of ``data`` (:func:`benchmark_table`), its rotations
+    (`rgbd_rbf.datasets.shift_rotations`), then ``select(candidates, table, rotations,
+    transform=, log=)``; the record adds ``command`` and the run's ``seconds``, the Markdown
+    is ``markdown(title, record)``. Returns the record.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> out = Path(tempfile.mkdtemp()) / "rule"
+    >>> record = run_rule(select_with_baselines, baseline_selection_markdown,
+    ...                   [("robust", {})], "../shared/data", out, command="rule.py",
+    ...                   title="# A rule", transform="log-var",
+    ...                   log=print)  # doctest: +SKIP
+    >>> record["selection"]["chosen"], out.with_suffix(".md").exists()  # doctest: +SKIP
+    ('robust', True)
+    """
     from rgbd_rbf.datasets import shift_rotations
 
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         # a FeatureTable's columns are read-only properties; the protocols name attributes
         table: Any = benchmark_table(data, tmp)
-    chosen = select_with_baselines(
-        candidates, table, shift_rotations(table), transform=transform, log=log
-    )
+    chosen = select(candidates, table, shift_rotations(table), transform=transform, log=log)
     result: dict[str, Any] = {"command": command, **chosen}
     result["seconds"] = time.perf_counter() - start
     Path(f"{out}.json").write_text(json.dumps(result, indent=1, default=str) + "\n")
-    Path(f"{out}.md").write_text(baseline_selection_markdown(title, result))
+    Path(f"{out}.md").write_text(markdown(title, result))
     return result
 
 

@@ -12,10 +12,7 @@ and asks the candidate and the baselines about it: is a *new* box still a box? T
 
 from __future__ import annotations
 
-import json
 import re
-import tempfile
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -26,11 +23,12 @@ from rgbd_rbf.evaluation.baseline_rules import (
     BASELINE_KINDS,
     BASELINE_MARGIN,
     baseline_selection_markdown,
+    run_rule,
     select_with_baselines,
 )
 from rgbd_rbf.evaluation.baselines import transformed_baseline
 from rgbd_rbf.evaluation.protocol import LabelledTable, fit_like_train
-from rgbd_rbf.evaluation.selection import benchmark_table, earliest_best
+from rgbd_rbf.evaluation.selection import earliest_best
 
 if TYPE_CHECKING:
     from rgbd_rbf.datasets import Rotation
@@ -366,17 +364,7 @@ def write_instance_rule(
     >>> record["selection"]["chosen"], out.with_suffix(".md").exists()  # doctest: +SKIP
     ('robust', True)
     """
-    from rgbd_rbf.datasets import shift_rotations
-
-    start = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        # a FeatureTable's columns are read-only properties; the protocols name attributes
-        table: Any = benchmark_table(data, tmp)
-    chosen = select_with_instances(
-        candidates, table, shift_rotations(table), transform=transform, log=log
-    )
-    result: dict[str, Any] = {"command": command, **chosen}
-    result["seconds"] = time.perf_counter() - start
-    Path(f"{out}.json").write_text(json.dumps(result, indent=1, default=str) + "\n")
-    Path(f"{out}.md").write_text(instance_selection_markdown(title, result))
-    return result
+    return run_rule(
+        select_with_instances, instance_selection_markdown, candidates, data, out,
+        command=command, title=title, transform=transform, log=log,
+    )  # fmt: skip
