@@ -1637,6 +1637,7 @@ def render_clutter(data: Node) -> str:
     ]  # fmt: skip
     speed = data["speed"]
     return paragraphs(
+        *([_clutter_default(data["containers"])] if data.get("containers") else []),
         "Every mOSD frame (boxes, stacked boxes, occluded objects, cylinders, mixed and complex "
         "scenes) falls in one of two halves, both holding mixed and complex scenes; each "
         "rotation tunes every method on one half by the rule in `benchmarks/bench_clutter.py` "
@@ -1661,6 +1662,27 @@ def render_clutter(data: Node) -> str:
         f"{fig(speed['ratio_without_supports'], 2)}×).",
         *([_container_rule(data["containers_third"])] if data.get("containers_third") else []),
         *([_container_rule(data["containers"])] if data.get("containers") else []),
+    )
+
+
+def _clutter_default(containers: Node) -> str:
+    """The default segmentation on each rotation's report side (the container rule's run)."""
+    rotations = list(containers["rotations"].items())
+    heads = [f"rotation {text(key)}: report side" for key, _ in rotations]
+    rows = []
+    for kind, _ in rotations[0][1]["report"].items():
+        cells = [rotation["report"][kind.value] for _, rotation in rotations]
+        for method, name in CLUTTER_METHODS:
+            worst = derived("min", (cell[method]["rate_80"] for cell in cells))
+            rows.append([text(kind), name, *(_matched(c[method]) for c in cells), pct(worst, 0)])
+    return paragraphs(
+        "### The default segmentation on the unseen half of each rotation",
+        "The package's default (convexity with its container join, each rotation at its own "
+        "choice of the container rule below) beside the depth gap and PCL supervoxels + "
+        "LCCP, each tuned on the other half: share of the ground-truth objects whose best "
+        "region reaches an IoU of four fifths or more.",
+        table(["scene kind", "method", *heads, "worst"], rows),
+        "### How the stages were tuned",
     )
 
 
