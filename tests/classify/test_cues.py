@@ -14,6 +14,7 @@ from rgbd_rbf.classify._cues import append_form_cues
 from rgbd_rbf.errors import InputError, ModelFileError
 from rgbd_rbf.evaluation import ColumnLog
 from rgbd_rbf.models.parallel import fit_parallel
+from rgbd_rbf.models.persistence import FORMAT_VERSION
 
 ROBUST = {"scaling": "standard", "combine": "sum-centre-distance", "coverage": 0.9,
           "calibration": "global", "membership": "exemplars", "novelty": "nearest-exemplar",
@@ -118,7 +119,7 @@ def test_new_options_round_trip_through_the_model_file(tmp_path, params) -> None
     path = save_model(clf, tmp_path / "m.npz")
     with np.load(path) as npz:
         header = json.loads(npz["header"].tobytes())
-    assert header["n_features_in"] == 12 and header["format_version"] == 8
+    assert header["n_features_in"] == 12 and header["format_version"] == FORMAT_VERSION
     again, predictor = load_model(path), load_predictor(path)
     np.testing.assert_array_equal(again.decision_function(X), clf.decision_function(X))
     np.testing.assert_array_equal(predictor.decision_function(X), clf.decision_function(X))

@@ -180,7 +180,9 @@ def novelty(
     [0.5, 4.0]
     """
     if options.novelty == "nearest-exemplar":
-        if near is None:
+        if options.novelty_metric == "euclidean":  # one norm: `near` (summed) does not serve
+            near = state.exemplar_distances(state.model_space(X), euclidean=True)
+        elif near is None:
             near = state.exemplar_distances(state.model_space(X))
         if options.novelty_scale == "class":  # each class's distance in its own spread
             near = near / state.stacked("calibration_scale")

@@ -172,6 +172,12 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         in each class's own spread: a class whose training views vary much (several
         physical boxes, several elevations) reaches further than a compact one. ``None``:
         one distance for every class.
+    novelty_metric : {"sum", "euclidean"}, default "sum"
+        With ``novelty="nearest-exemplar"`` (and ``novelty_scale=None``): how the distance
+        to the nearest exemplar is measured for the novelty test. ``"sum"``: the sum over
+        the groups of each group's norm (the units of membership); ``"euclidean"``: one
+        norm over every model-space column, as a nearest-neighbour search measures it (a
+        view far in one group but near in the rest stays nearer). Membership is unchanged.
     exemplars : None, int ≥ 1 or "all", default None
         Keep at most this many training samples of each class beside its nodes (chosen by
         farthest-point sampling in model space, `rgbd_rbf.rbf.exemplars`): memory at most
@@ -301,6 +307,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         novelty_coverage: float = 0.95,
         novelty_accept: float | None = None,
         novelty_scale: str | None = None,
+        novelty_metric: str = "sum",
         exemplars: int | None = None,
         membership: str = "nodes",
         cascade: bool = False,
@@ -332,6 +339,7 @@ class RBFSetClassifier(FittedViews, ClassifierMixin, BaseEstimator):  # type: ig
         self.novelty_coverage = novelty_coverage
         self.novelty_accept = novelty_accept
         self.novelty_scale = novelty_scale
+        self.novelty_metric = novelty_metric
         self.exemplars = exemplars
         self.membership = membership
         self.cascade = cascade

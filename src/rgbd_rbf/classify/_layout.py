@@ -288,6 +288,11 @@ def read_state_arrays(
             f"novelty_scale={options.novelty_scale!r}, group_scale={options.group_scale!r} in "
             f"a format-{version} file (they came with format 8)"
         )
+    if version < 9 and options.novelty_metric != "sum":
+        raise StateError(
+            f"novelty_metric={options.novelty_metric!r} in a format-{version} file (it came "
+            "with format 9)"
+        )
 
 
 def _read_learned(

@@ -86,6 +86,9 @@ SHAPE_TRANSFORMS = ("log", "log-var", "log-positive", "log-skew")
 # (a kept training sample), or the smaller of the two.
 MEMBERSHIPS = ("nodes", "exemplars", "nodes-or-exemplars")
 NOVELTIES = ("nearest-node", "nearest-exemplar")
+# How the nearest-exemplar novelty measures a distance: the sum of the groups' norms (the
+# units of the class distances) or one Euclidean norm over every model-space column.
+NOVELTY_METRICS = ("sum", "euclidean")
 
 PARAMETER_RULES: dict[str, list[Any]] = {
     "sigma_coef": [Range(Real, 0, None, "neither")],
@@ -114,6 +117,7 @@ PARAMETER_RULES: dict[str, list[Any]] = {
     "novelty_coverage": [Range(Real, 0, 1, "neither")],
     "novelty_accept": [None, Range(Real, 0, 1, "neither")],
     "novelty_scale": [None, frozenset({"class"})],
+    "novelty_metric": [frozenset(NOVELTY_METRICS)],
     "exemplars": [None, Range(Integral, 1, None, "left"), frozenset({"all"})],
     "membership": [frozenset(MEMBERSHIPS)],
     "cascade": ["boolean"],
@@ -239,6 +243,7 @@ class Options:
     novelty_coverage: float = 0.95
     novelty_accept: float | None = None
     novelty_scale: str | None = None
+    novelty_metric: str = "sum"
     exemplars: int | str | None = None
     membership: str = "nodes"
     cascade: bool = False
@@ -319,6 +324,14 @@ class Options:
                 f"novelty_scale={self.novelty_scale!r} divides each class's nearest-exemplar "
                 "distance by its calibration scale: it needs novelty='nearest-exemplar'; got "
                 f"novelty={self.novelty!r}"
+            )
+        if self.novelty_metric != "sum" and (
+            self.novelty != "nearest-exemplar" or self.novelty_scale is not None
+        ):
+            raise InputError(
+                f"novelty_metric={self.novelty_metric!r} measures the nearest-exemplar "
+                "novelty: it needs novelty='nearest-exemplar' and novelty_scale=None; got "
+                f"novelty={self.novelty!r}, novelty_scale={self.novelty_scale!r}"
             )
         self._check_exemplar_options()
 

@@ -199,10 +199,25 @@ class ClassifierState:
         """
         return column_groups(self.groups, self.n_features)
 
-    def exemplar_distances(self, Xm: np.ndarray) -> np.ndarray:
+    def metric_groups(self, euclidean: bool = False) -> np.ndarray:
+        """Return the column groups an exemplar distance sums over, ``(F,)`` int64.
+
+        `column_groups` (the sum of the groups' norms), or one group for every column
+        (``euclidean``: one norm over all of them).
+
+        Examples
+        --------
+        >>> ClassifierState.empty(Options(), 12).metric_groups(euclidean=True).tolist()[:4]
+        [0, 0, 0, 0]
+        """
+        groups = self.column_groups
+        return np.zeros_like(groups) if euclidean else groups
+
+    def exemplar_distances(self, Xm: np.ndarray, euclidean: bool = False) -> np.ndarray:
         """Distance ``(n, K)`` of model-space rows to each class's nearest exemplar.
 
-        ``inf`` for a class that keeps none.
+        ``inf`` for a class that keeps none. Summed over the groups' norms, or one norm
+        over every column (``euclidean``).
 
         Examples
         --------
@@ -212,7 +227,7 @@ class ClassifierState:
         [[0.2, 4.2]]
         """
         return nearest_exemplar_distances(
-            Xm, [m.exemplars for m in self.models], self.column_groups
+            Xm, [m.exemplars for m in self.models], self.metric_groups(euclidean)
         )
 
     @property

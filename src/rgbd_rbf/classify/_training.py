@@ -52,6 +52,7 @@ class _Fitted:
     scores: np.ndarray | None = None  # (n_cal,) nonconformity, None if uncalibrated
     index: np.ndarray | None = None  # (n_cal,) rows of fit's X behind ``scores``, in order
     near: np.ndarray | None = None  # (n_cal, G) own-fold nearest-node distances (novelty)
+    near_novelty: np.ndarray | None = None  # (n_cal,) own-fold exemplar distance, one norm
     near_exemplar: np.ndarray | None = None  # (n_cal,) own-fold nearest-exemplar distances
 
 
@@ -170,10 +171,13 @@ class Trainer:
     ) -> np.ndarray:
         """Cross-fitted novelty of the calibration objects, pooled (the test's own kind)."""
         if self.options.novelty == "nearest-exemplar":
-            own = [f.near_exemplar for f in fitted if f.near_exemplar is not None]
+            euclidean = self._euclidean_novelty
+            chosen = [f.near_novelty if euclidean else f.near_exemplar for f in fitted]
+            own = [d for d in chosen if d is not None]
             return exemplar_calibration_scores(
-                Xm, own, index, models, self.state.column_groups, self._novelty_scales(models)
-            )
+                Xm, own, index, models, self.state.metric_groups(euclidean),
+                self._novelty_scales(models),
+            )  # fmt: skip
         near = [f.near for f in fitted if f.near is not None]
         return calibration_scores(Xm, near, index, models, self.state.groups)
 
@@ -183,9 +187,15 @@ class Trainer:
         """Per class, its rows' novelty against the other classes alone."""
         if self.options.novelty == "nearest-exemplar":
             scales = self._novelty_scales(models)
-            return other_class_distances(Xm, index, models, self.state.column_groups, scales)
+            groups = self.state.metric_groups(self._euclidean_novelty)
+            return other_class_distances(Xm, index, models, groups, scales)
         parts = other_class_node_distances(Xm, index, models, self.state.groups)
         return [d.sum(axis=1) for d in parts]
+
+    @property
+    def _euclidean_novelty(self) -> bool:
+        """The novelty's exemplar distance is one norm over every column."""
+        return self.options.novelty_metric == "euclidean"
 
     def _novelty_scales(self, models: list[ClassModel]) -> np.ndarray | None:
         """Each class's novelty scale ``(K,)`` (``novelty_scale="class"``), else None."""
@@ -267,7 +277,7 @@ class Trainer:
             )
         folds = cross_fit_folds(None if groups is None else groups[index], len(index),
                                 self.options.calibration_folds)  # fmt: skip
-        parts, near, near_exemplar = [], [], []
+        parts, near, near_exemplar, near_novelty = [], [], [], []
         fitted.index = np.concatenate([index[hold] for hold in folds])
         combine = self.options.combine
         for hold in folds:
@@ -280,8 +290,12 @@ class Trainer:
                 near.append(self._fold_near(fold, Xm[index[hold]]))
             if self.options.exemplars is not None:  # the fold's own exemplars never saw these
                 near_exemplar.append(self._nearest_exemplar(fold, Xm[index[hold]]))
+            if self._euclidean_novelty:
+                near_novelty.append(self._nearest_exemplar(fold, Xm[index[hold]], True))
         if near:
             fitted.near = np.concatenate(near)
+        if near_novelty:
+            fitted.near_novelty = np.concatenate(near_novelty)
         components = np.concatenate(parts)
         fitted.model.group_weights = _group_weights(components, self.options.group_weights)
         scores = nonconformity(components, combine, fitted.model.group_weights)
@@ -290,9 +304,11 @@ class Trainer:
             scores = membership(scores, fitted.near_exemplar, self.options.membership)
         fitted.scores = scores
 
-    def _nearest_exemplar(self, fold: ClassModel, held: np.ndarray) -> np.ndarray:
+    def _nearest_exemplar(
+        self, fold: ClassModel, held: np.ndarray, euclidean: bool = False
+    ) -> np.ndarray:
         """Distance ``(n,)`` of held-out rows (model space) to a fold's nearest exemplar."""
-        group = self.state.column_groups
+        group = self.state.metric_groups(euclidean)
         return nearest_exemplar_distances(held, [fold.exemplars], group)[:, 0]
 
     def _fold_near(self, fold: ClassModel, held: np.ndarray) -> np.ndarray:

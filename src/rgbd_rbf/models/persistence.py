@@ -36,6 +36,9 @@ The file is a plain numpy ``.npz`` (a zip of ``.npy`` arrays, each with a CRC-32
   divides each class's distance by its stored ``calibration_scale``; ``learned_novelty``
   is on that scale) and ``group_scale`` (its weights are folded into
   ``learned_input_scale``). Older files have neither, and answer as they did.
+* since format version 9 (same entries): the parameter ``novelty_metric`` (``"euclidean"``:
+  the novelty's exemplar distance is one norm over every column, and ``learned_novelty`` is
+  in that norm). Older files have ``"sum"``, and answer as they did.
 
 The arrays are those of `rgbd_rbf.classify.ClassifierState.to_arrays`, and loading rebuilds
 the state with `~rgbd_rbf.classify.ClassifierState.from_arrays`: this module knows the file,
@@ -81,7 +84,7 @@ __all__ = [
 ]
 
 FORMAT_NAME = "rgbd-rbf-model"
-FORMAT_VERSION = 8
+FORMAT_VERSION = 9
 _HEADER_KEYS = {
     "format", "format_version", "library_version", "estimator", "params", "classes",
     "classes_dtype", "groups", "group_names", "n_features_in", "sigma", "n_nodes",
