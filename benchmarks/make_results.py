@@ -649,6 +649,18 @@ def render_select_robust15(data: Node) -> str:
     )
 
 
+def render_select_robust16(data: Node) -> str:
+    return _instance_rule(
+        data,
+        "the fourteenth rule's loss (with the new-object term) over the novelty test's "
+        "distance, the sum of the groups' norms (today's) or one Euclidean norm over every "
+        "model-space column (`novelty_metric`), the latter at three novelty bounds; "
+        "docstring of `benchmarks/select_robust16.py`, committed before the run (written "
+        "after a look at the training sides only: the Euclidean norm told new physical "
+        "objects from classes never trained better there, threshold-free)",
+    )
+
+
 def _instance_rule(data: Node, what: str) -> str:
     """A rule with the new-object term: its candidates and today's preset per rotation."""
     part = data["selection"]
@@ -1965,6 +1977,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "The novelty test's distance",
+        ("select_robust16.json",),
+        "nice .venv/bin/python benchmarks/select_robust16.py --data ../shared/data",
+        render_select_robust16,
     ),
     Section(
         "Colour and size weights with new physical objects",

@@ -37,6 +37,9 @@ PRESETS: dict[str, dict[str, Any]] = {
     # select_robust10.py and select_robust11.py had kept coverage 0.99 and 64 exemplars;
     # select_robust13.py (commit a0b118c, written before it was run) moved the
     # form group's weight to a quarter (0.266; 0.35 scored 0.294, 0.7 0.473).
+    # benchmarks/select_robust14.py, 15 and 16 (training sides with new physical objects
+    # hidden: pseudo-instances of the mOSD classes) kept it: exemplars, class-scaled
+    # novelty, colour and size weights, and the Euclidean novelty distance scored worse.
     "robust": {
         "shape_transform": "log-var",
         "scaling": "standard",
