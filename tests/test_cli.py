@@ -55,13 +55,13 @@ def test_evaluate_json_is_one_object_with_the_keys(model_file, capsys):
     doc = json.loads(out)  # exactly one JSON document
     assert out.strip().count("\n") == 0
     assert set(doc) == {"overall", "per_class", "unknown", "parameters"}
-    keys = {"n", "correct", "multi_labelled", "false_negatives", "empty", "singleton_correct",
-            "coverage", "mean_labels"}  # fmt: skip
+    keys = {"n", "correct", "multi_labelled", "false_negatives", "empty", "wrong",
+            "singleton_correct", "coverage", "mean_labels"}  # fmt: skip
     assert set(doc["overall"]) == keys
     assert all(set(m) == keys for m in doc["per_class"].values())
     assert set(doc["unknown"]) == {"n", "empty", "mean_labels"}
     o = doc["overall"]
-    assert o["false_negatives"] == o["n"] - o["correct"]
+    assert o["false_negatives"] == o["n"] - o["correct"] == o["empty"] + o["wrong"]
     assert doc["parameters"]["split"] == "test" and doc["parameters"]["sigma_coef"] == 2.1
 
 

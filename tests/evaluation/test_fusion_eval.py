@@ -110,7 +110,7 @@ def test_evaluate_fused_has_the_evaluate_json_structure():
     assert report["unknown"]["n"] == 2
     assert set(report["per_class"]) == {"a", "b"}
     assert set(report["overall"]) >= {
-        "n", "correct", "multi_labelled", "false_negatives", "empty", "singleton_correct",
+        "n", "correct", "multi_labelled", "false_negatives", "empty", "wrong", "singleton_correct",
         "coverage", "mean_labels",
     }  # fmt: skip
     assert report["parameters"]["fuse_views"] == 3

@@ -55,6 +55,7 @@ def test_to_dict_keys(report):
         "multi_labelled",
         "false_negatives",
         "empty",
+        "wrong",
         "singleton_correct",
         "coverage",
         "mean_labels",

@@ -35,7 +35,10 @@ class SetMetrics:
     false_negatives : int
         ``n - correct``: the true label is missing (the paper's false negative).
     empty : int
-        Objects with an empty set (rejected).
+        Objects with an empty set (rejected: a known object emptied).
+    wrong : int
+        Objects with a non-empty set without the true label (a known object given a wrong
+        set); ``false_negatives = empty + wrong``.
     singleton_correct : int
         Objects whose set is exactly the true label.
     coverage : float or None
@@ -55,6 +58,7 @@ class SetMetrics:
     multi_labelled: int
     false_negatives: int
     empty: int
+    wrong: int
     singleton_correct: int
     coverage: float | None
     mean_labels: float | None
@@ -67,8 +71,8 @@ class SetMetrics:
         --------
         >>> sets = np.array([[True, False], [False, False], [True, True]])
         >>> m = SetMetrics.from_sets(sets, np.array([0, 1, 1]))
-        >>> m.n, m.correct, m.empty, m.singleton_correct, m.mean_labels
-        (3, 2, 1, 1, 1.0)
+        >>> m.n, m.correct, m.empty, m.wrong, m.singleton_correct, m.mean_labels
+        (3, 2, 1, 0, 1, 1.0)
         """
         n = int(sets.shape[0])
         sizes = sets.sum(axis=1)
@@ -80,6 +84,7 @@ class SetMetrics:
             multi_labelled=int((hit & (sizes > 1)).sum()),
             false_negatives=n - correct,
             empty=int((sizes == 0).sum()),
+            wrong=int((~hit & (sizes > 0)).sum()),
             singleton_correct=int((hit & (sizes == 1)).sum()),
             coverage=correct / n if n else None,
             mean_labels=float(sizes.mean()) if n else None,

@@ -203,29 +203,30 @@ def report_text(report: SetReport) -> str:
     >>> from rgbd_rbf.evaluation import set_metrics
     >>> sets = np.array([[True, False], [True, True]])
     >>> print(report_text(set_metrics(sets, ["cup", "box"], ["cup", "box"])))
-    class                n  correct  multi  empty   cov %  labels
-    cup                  1        1      0      0   100.0    1.00
-    box                  1        1      1      0   100.0    2.00
-    OVERALL              2        2      1      0   100.0    1.50
+    class                n  correct  multi  empty  wrong   cov %  labels
+    cup                  1        1      0      0      0   100.0    1.00
+    box                  1        1      1      0      0   100.0    2.00
+    OVERALL              2        2      1      0      0   100.0    1.50
     """
 
     def pct(v: float | None) -> str:
         return "-" if v is None else f"{100 * v:.1f}"
 
     lines = [
-        f"{'class':<16}{'n':>6}{'correct':>9}{'multi':>7}{'empty':>7}{'cov %':>8}{'labels':>8}"
+        f"{'class':<16}{'n':>6}{'correct':>9}{'multi':>7}{'empty':>7}{'wrong':>7}{'cov %':>8}"
+        f"{'labels':>8}"
     ]
     for name, m in [*report.per_class.items(), ("OVERALL", report.overall)]:
         ml = "-" if m.mean_labels is None else f"{m.mean_labels:.2f}"
         lines.append(
-            f"{name:<16}{m.n:>6}{m.correct:>9}{m.multi_labelled:>7}{m.empty:>7}"
+            f"{name:<16}{m.n:>6}{m.correct:>9}{m.multi_labelled:>7}{m.empty:>7}{m.wrong:>7}"
             f"{pct(m.coverage):>8}{ml:>8}"
         )
     u = report.unknown
     if u.n:
         lines.append(
             f"unknown labels: {u.n} objects, {u.empty} rejected (empty set), "
-            f"{u.mean_labels:.2f} labels on average"
+            f"{u.n - u.empty} accepted, {u.mean_labels:.2f} labels on average"
         )
     return "\n".join(lines)
 
