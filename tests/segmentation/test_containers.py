@@ -9,6 +9,7 @@ from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation import SupportPlane, segment_convex
 from rgbd_rbf.segmentation._containers import (
     _compiled_links,
+    group_medians,
     join_containers,
     rim_links_reference,
 )
@@ -277,3 +278,22 @@ def test_the_desk_mug_inside_joins_its_body_and_the_scan_equals_the_reference(sh
     plane = np.array([*support.normal, support.offset], np.float32)
     reference = segment_convex_reference(xyz, ok, **{**DEFAULTS, **options}, plane=plane)
     np.testing.assert_array_equal(on, reference)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_group_medians_equal_numpy_median_per_group(seed):
+    rng = np.random.default_rng(seed)
+    keys = rng.integers(0, 12, 400).astype(np.int64)
+    values = rng.normal(size=400).astype(np.float32)
+    values[rng.integers(0, 400, 3)] = np.nan  # a group holding a NaN has a NaN median
+    values[:40] = np.round(values[:40], 1)  # ties
+    wanted = rng.permutation(np.unique(keys))
+    got = group_medians(keys, values, wanted)
+    want = np.array([np.median(values[keys == k]) for k in wanted], np.float32)
+    assert got.dtype == np.float32
+    # equal values, NaN where numpy gives NaN (a middle zero's sign may differ: the
+    # partition and the sort may order -0.0 and 0.0 apart, which no comparison sees)
+    np.testing.assert_array_equal(got, want)
+    assert np.isnan(want).any() and np.isfinite(want).any()
+    sizes = np.array([np.count_nonzero(keys == k) for k in wanted])
+    assert {0, 1} <= set(sizes % 2)  # both kinds of group were tested

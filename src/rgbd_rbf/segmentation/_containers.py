@@ -172,12 +172,45 @@ def _container_pairs(
     a, b = a[good], b[good]
     slack = np.float32(SIDE_SLACK) * (extents[b, 1] - extents[b, 0] + 1)
     inside = (extents[b, 0] - slack <= extents[a, 0]) & (extents[a, 1] <= extents[b, 1] + slack)
-    pairs = []
-    for x, y in zip(a[inside], b[inside], strict=True):
-        heights = rim[within & (far == x) & (near == y)]
-        if abs(extents[x, 4] - np.median(heights)) <= level:  # the same multiset: any order
-            pairs.append((int(x), int(y)))
-    return pairs
+    a, b = a[inside], b[inside]
+    if a.size == 0:
+        return []
+    # the near rim's height of each pair: the median over its links (one sort for all)
+    links_key = far[within].astype(np.int64) * (n + 1) + near[within]
+    heights = group_medians(links_key, rim[within], a * (n + 1) + b)
+    level_rim = np.abs(extents[a, 4] - heights) <= level
+    return [(int(x), int(y)) for x, y in zip(a[level_rim], b[level_rim], strict=True)]
+
+
+def group_medians(
+    keys: NDArray[np.int64], values: NDArray[np.float32], wanted: NDArray[np.int64]
+) -> NDArray[np.float32]:
+    """``np.median(values[keys == k])`` for each ``k`` of ``wanted``, in one sort.
+
+    ``keys`` (M,) int64 and ``values`` (M,) float32 pair up; every wanted key occurs.
+    Returns (K,) float32: the middle value, or the float32 mean of the two middle ones (as
+    `numpy.median` computes it), NaN where the group holds a NaN. Equal to numpy's
+    medians as numbers (a middle zero's sign may differ: no comparison sees it).
+
+    Examples
+    --------
+    >>> keys = np.array([3, 1, 3, 1, 1, 3, 3])
+    >>> values = np.array([4, 9, 1, 7, 8, 2, 3], np.float32)
+    >>> group_medians(keys, values, np.array([3, 1])).tolist()
+    [2.5, 8.0]
+    """
+    order = np.lexsort((values, keys))  # by key, then value (NaN last, as a sort puts it)
+    sorted_keys, sorted_values = keys[order], values[order]
+    lo = np.searchsorted(sorted_keys, wanted, side="left")
+    hi = np.searchsorted(sorted_keys, wanted, side="right")
+    size = hi - lo
+    upper = sorted_values[lo + size // 2]
+    lower = sorted_values[lo + (size - 1) // 2]  # the same value when the size is odd
+    middle: NDArray[np.float32] = np.where(
+        size % 2 == 1, upper, (lower + upper) / np.float32(2)
+    ).astype(np.float32, copy=False)
+    middle[np.isnan(sorted_values[hi - 1])] = np.nan
+    return middle
 
 
 def _over_deep_rims(
@@ -201,13 +234,15 @@ def _over_deep_rims(
     picked = np.isin(key, wanted) & (step <= depth) & (step <= width * wide[near])
     key, step = key[picked], step[picked]
     shows = WAYS[way[picked].astype(np.intp) + 2] @ up > least  # no up on the image: none
-    kept = []
-    for (a, b), k in zip(pairs, wanted.tolist(), strict=True):
-        these = key == k
-        over = np.count_nonzero(shows[these]) >= above * np.count_nonzero(these)
-        if over and np.median(step[these]) >= np.float32(min_step) * wide[b]:
-            kept.append((a, b))
-    return kept
+    # per pair: its links, those that show A over B, the median step (one sort for all)
+    ranked = np.sort(wanted)  # the pairs' keys are distinct: each link's pair by its rank
+    rank = np.searchsorted(ranked, key)
+    counted = np.bincount(rank, minlength=wanted.size)
+    showing = np.bincount(rank, weights=shows, minlength=wanted.size)
+    at = np.searchsorted(ranked, wanted)
+    deep = group_medians(key, step, wanted) >= np.float32(min_step) * wide[wanted % size]
+    keep = (showing[at] >= above * counted[at]) & deep
+    return [pair for pair, k in zip(pairs, keep.tolist(), strict=True) if k]
 
 
 def _bent_apart(
