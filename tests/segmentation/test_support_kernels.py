@@ -150,3 +150,14 @@ def test_every_nth_equals_flatnonzero_strided_on_runs_and_ragged_ends(size, step
     got = np.full(want.size, -1, np.int64)
     every_nth(mask, step, got)
     assert np.array_equal(got, want)
+
+
+def test_every_nth_stops_after_the_last_pixel_taken():
+    # set pixels in a short span of a long mask: the same indices, none written past them
+    mask = np.zeros(100_003, bool)
+    mask[40_001:40_950:3] = True
+    for step in (1, 4, 317):
+        want = np.flatnonzero(mask)[::step]
+        got = np.full(want.size + 1, -1, np.int64)  # one slot more than the pixels taken
+        every_nth(mask, step, got[:-1])
+        assert np.array_equal(got[:-1], want) and got[-1] == -1

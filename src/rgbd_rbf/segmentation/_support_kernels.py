@@ -67,13 +67,14 @@ def every_nth(mask: np.ndarray, step: int, out: np.ndarray) -> None:
 
     As ``np.flatnonzero(mask)[::step]``; ``out`` holds exactly that many. Eight pixels at a
     time: a block whose set pixels all fall before the next one taken is counted, not walked
-    (3× faster on a support's mask).
+    (3× faster on a support's mask). The scan stops once ``out`` is full: past the last
+    pixel taken nothing can be.
     """
     left = 0  # set pixels to skip before the next one taken (no modulo per pixel)
     j = 0
     size = mask.size
     i = 0
-    while i + 8 <= size:
+    while i + 8 <= size and j < out.size:
         s = np.int64(mask[i]) + np.int64(mask[i + 1]) + np.int64(mask[i + 2])
         s += np.int64(mask[i + 3]) + np.int64(mask[i + 4]) + np.int64(mask[i + 5])
         s += np.int64(mask[i + 6]) + np.int64(mask[i + 7])
@@ -82,7 +83,8 @@ def every_nth(mask: np.ndarray, step: int, out: np.ndarray) -> None:
         else:
             j, left = _take_every(mask, i, i + 8, step, out, j, left)
         i += 8
-    _take_every(mask, i, size, step, out, j, left)
+    if j < out.size:
+        _take_every(mask, i, size, step, out, j, left)
 
 
 @kernel()

@@ -331,9 +331,13 @@ def _area(points: NDArray[np.float32], mask: NDArray[np.bool_]) -> float:
     """
     flat = mask.ravel()
     count = int(np.count_nonzero(flat))
+    if count == 0:
+        return 0.0
     step = max(1, count // 2000)
     sample = np.empty(-(-count // step), dtype=np.int64)
-    every_nth(flat, step, sample)
+    first = int(np.argmax(flat))  # the scan starts at the first masked pixel (and stops
+    every_nth(flat[first:], step, sample)  # at the last taken): a small support's span
+    sample += first
     cells = _cell_areas(points, sample)
     known = cells[np.isfinite(cells)]
     if known.size == 0:
