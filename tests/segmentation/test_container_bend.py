@@ -57,6 +57,18 @@ def test_the_plan_axes_lie_in_the_support():
     assert plan_axes(np.array([1.0, 0.0, 0.0, 0.0], np.float32)) is None  # seen edge-on
 
 
+def test_the_plan_axes_second_axis_is_numpys_cross_product_bit_for_bit():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        plane = rng.normal(size=4).astype(np.float32)
+        plane[:3] /= np.linalg.norm(plane[:3])
+        axes = plan_axes(plane)
+        assert axes is not None
+        want = np.cross(plane[:3].astype(np.float64), axes[0])
+        assert axes.dtype == np.float64 and axes.shape == (2, 3)
+        assert np.array_equal(axes[1].view(np.uint64), want.view(np.uint64))
+
+
 def test_the_parabola_is_recovered_from_its_moments():
     u = np.linspace(-0.1, 0.1, 41)
     v = 3.0 * u * u - 0.5 * u + 0.8

@@ -288,7 +288,10 @@ def plan_axes(plane: NDArray[np.float32]) -> NDArray[np.float64] | None:
     if size < 1e-6:
         return None
     across /= size
-    return np.stack([across, np.cross(normal, across)])
+    (a0, a1, a2), (b0, b1, b2) = normal.tolist(), across.tolist()
+    # n × u written out: np.cross's own products and differences (the same float64 values)
+    # at a tenth of its cost on one pair of vectors
+    return np.array([across.tolist(), [a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0]])
 
 
 def _parabola(sums: NDArray[np.float64]) -> NDArray[np.float64]:
