@@ -624,6 +624,74 @@ def render_select_robust5(data: Node) -> str:
     )
 
 
+def render_select_robust14(data: Node) -> str:
+    return _instance_rule(
+        data,
+        "the thirteenth rule's loss on the inner folds, plus new physical objects hidden "
+        "inside each training side: per class with mOSD views there, three pseudo-instances "
+        "(k-means on the log of the box sides: a box's views share its size whatever its "
+        "pose), each hidden in turn; the term is how far the candidate's coverage of the "
+        "hidden views falls below the best baseline's top-1 less a point, plus its wrong "
+        "singletons above the leave-one-instance-out target; docstring of "
+        "`benchmarks/select_robust14.py`, committed before the run (written after the "
+        "protocol's test sides showed the preset emptying new physical boxes)",
+    )
+
+
+def render_select_robust15(data: Node) -> str:
+    return _instance_rule(
+        data,
+        "the fourteenth rule's loss (with the new-object term) over the colour groups' "
+        "weights (today's and two lighter) crossed with the size weight (today's and a "
+        "lighter one; the grid is the docstring's); "
+        "docstring of `benchmarks/select_robust15.py`, committed before the run (written "
+        "after the fourteenth rule's training-side figures)",
+    )
+
+
+def _instance_rule(data: Node, what: str) -> str:
+    """A rule with the new-object term: its candidates and today's preset per rotation."""
+    part = data["selection"]
+    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    figures = list(data["instance_figures"].items())
+    today = rows[0]
+
+    def instance(c: Node, key: str) -> list[Node]:
+        return [c["instance"][i][key] for i in range(len(c["instance"].value))]
+
+    return paragraphs(
+        f"Command: {code(data['command'])}. Training sides only: {what}. "
+        f"Chosen: {code(part['chosen'])} (the preset unchanged).",
+        table_of(
+            rows,
+            [
+                ("candidate", lambda c: text(c["name"])),
+                ("score with the new-object term", lambda c: fig(c["score_D"], 4)),
+                ("score without it", lambda c: fig(c["score_C"], 4)),
+                ("new objects covered: worst rotation",
+                 lambda c: pct(derived("min", instance(c, "coverage")))),
+                ("most wrong singletons",
+                 lambda c: pct(derived("max", instance(c, "wrong_singletons")))),
+                ("most emptied", lambda c: pct(derived("max", instance(c, "empty")))),
+            ],
+        ),
+        "Per rotation, the hidden views and what the best baseline and today's preset (the "
+        "first candidate) make of them:",
+        table_of(
+            range(len(figures)),
+            [
+                ("rotation", lambda i: text(figures[i][0])),
+                ("hidden views", lambda i: count(figures[i][1]["n"])),
+                ("best baseline", lambda i: text(figures[i][1]["baseline"])),
+                ("its top-1", lambda i: pct(figures[i][1]["baseline_top1"])),
+                ("preset: covered", lambda i: pct(today["instance"][i]["coverage"])),
+                ("wrong singletons", lambda i: pct(today["instance"][i]["wrong_singletons"])),
+                ("emptied", lambda i: pct(today["instance"][i]["empty"])),
+            ],
+        ),
+    )  # fmt: skip
+
+
 def render_select_robust13(data: Node) -> str:
     part = data["selection"]
     return paragraphs(
@@ -1221,7 +1289,11 @@ def render_scenes(data: Node) -> str:
         "non-empty set on a region that is no labelled object, or a wrong label. Rotations, "
         "scoring, the background rule and its history are the docstring of "
         "`benchmarks/bench_scenes.py`, committed before each run; load average "
-        f"{fig(data['load_average'][0], 1)} on two cores.",
+        f"{fig(data['load_average'][0], 1)} on two cores. *Background marked* here is by the "
+        "hand-set tests (`rgbd_rbf.features.DEFAULT_BACKGROUND_RULE`, each frame by the rule "
+        "of the filter rotation that did not tune on it); the shipped background score, the "
+        "convexity mode's default when it was chosen, is measured on the same rotations in "
+        "the next section.",
         "### Found and false label sets per frame",
         table_of(
             rotations,
@@ -1510,17 +1582,25 @@ def _most_marked(shares: Node) -> str:
     return f"{text(label)} ({pct(share)})"
 
 
-def headline_scenes(data: Node) -> list[Row]:
-    desk = data["summary"]["mark"]["desk"]
-    return [
-        Row(
-            "Cluttered desk frames never trained on: labelled objects found, false label sets",
-            f"found {pct(desk['found_share_mean'])}, {fig(desk['false_per_frame_mean'])} false "
-            "sets per frame (mean)",
-            f"{fig(desk['false_per_frame_worst'])} per frame on "
-            f"{text(desk['false_per_frame_worst_rotation'])}",
-        )
-    ]
+def _desk_row(desk: Node, marks: str) -> Row:
+    return Row(
+        "Cluttered desk frames never trained on: labelled objects found, false label sets "
+        f"({marks})",
+        f"found {pct(desk['found_share_mean'])}, {fig(desk['false_per_frame_mean'])} false "
+        "sets per frame (mean)",
+        f"{fig(desk['false_per_frame_worst'])} per frame on "
+        f"{text(desk['false_per_frame_worst_rotation'])}",
+    )
+
+
+def headline_background(data: Node) -> list[Row]:
+    """The desk's label sets with the default background test: the shipped score when the
+    selection's clause put it in, each frame marked by the fit that did not tune on it."""
+    if data["default"]["clause_fired"].value:
+        desk, marks = data["scenes"]["summary"]["trees"]["desk"], "the shipped background score"
+    else:
+        desk, marks = data["scenes"]["summary"]["hand"]["desk"], "the hand-set background tests"
+    return [_desk_row(desk, marks)]
 
 
 CLUTTER_METHODS = (
@@ -1557,6 +1637,7 @@ def render_clutter(data: Node) -> str:
     ]  # fmt: skip
     speed = data["speed"]
     return paragraphs(
+        *([_clutter_default(data["containers"])] if data.get("containers") else []),
         "Every mOSD frame (boxes, stacked boxes, occluded objects, cylinders, mixed and complex "
         "scenes) falls in one of two halves, both holding mixed and complex scenes; each "
         "rotation tunes every method on one half by the rule in `benchmarks/bench_clutter.py` "
@@ -1581,6 +1662,27 @@ def render_clutter(data: Node) -> str:
         f"{fig(speed['ratio_without_supports'], 2)}×).",
         *([_container_rule(data["containers_third"])] if data.get("containers_third") else []),
         *([_container_rule(data["containers"])] if data.get("containers") else []),
+    )
+
+
+def _clutter_default(containers: Node) -> str:
+    """The default segmentation on each rotation's report side (the container rule's run)."""
+    rotations = list(containers["rotations"].items())
+    heads = [f"rotation {text(key)}: report side" for key, _ in rotations]
+    rows = []
+    for kind, _ in rotations[0][1]["report"].items():
+        cells = [rotation["report"][kind.value] for _, rotation in rotations]
+        for method, name in CLUTTER_METHODS:
+            worst = derived("min", (cell[method]["rate_80"] for cell in cells))
+            rows.append([text(kind), name, *(_matched(c[method]) for c in cells), pct(worst, 0)])
+    return paragraphs(
+        "### The default segmentation on the unseen half of each rotation",
+        "The package's default (convexity with its container join, each rotation at its own "
+        "choice of the container rule below) beside the depth gap and PCL supervoxels + "
+        "LCCP, each tuned on the other half: share of the ground-truth objects whose best "
+        "region reaches an IoU of four fifths or more.",
+        table(["scene kind", "method", *heads, "worst"], rows),
+        "### How the stages were tuned",
     )
 
 
@@ -1777,13 +1879,13 @@ SECTIONS: list[Section] = [
         ("bench_scenes.json",),
         "nice .venv/bin/python benchmarks/bench_scenes.py --data ../shared/data",
         render_scenes,
-        headline_scenes,
     ),
     Section(
         "Background regions: a learned score beside the hand-set tests",
         ("select_background.json",),
         "nice .venv/bin/python benchmarks/select_background.py --data ../shared/data",
         render_select_background,
+        headline_background,
     ),
     Section(
         "Segmentation in clutter",
@@ -1863,6 +1965,18 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "Colour and size weights with new physical objects",
+        ("select_robust15.json",),
+        "nice .venv/bin/python benchmarks/select_robust15.py --data ../shared/data",
+        render_select_robust15,
+    ),
+    Section(
+        "New physical objects hidden inside the training sides",
+        ("select_robust14.json",),
+        "nice .venv/bin/python benchmarks/select_robust14.py --data ../shared/data",
+        render_select_robust14,
     ),
     Section(
         "How the form group's weight was set",
