@@ -297,3 +297,12 @@ def test_group_medians_equal_numpy_median_per_group(seed):
     assert np.isnan(want).any() and np.isfinite(want).any()
     sizes = np.array([np.count_nonzero(keys == k) for k in wanted])
     assert {0, 1} <= set(sizes % 2)  # both kinds of group were tested
+
+
+def test_group_medians_of_an_absent_key_are_nan():
+    """As ``np.median`` of an empty group: NaN (no comparison of the join holds for it)."""
+    keys = np.array([5, 5, 9], np.int64)
+    values = np.array([1.0, 3.0, 7.0], np.float32)
+    got = group_medians(keys, values, np.array([9, 2, 5, 12], np.int64))
+    np.testing.assert_array_equal(got, np.array([7.0, np.nan, 2.0, np.nan], np.float32))
+    assert np.isnan(group_medians(keys[:0], values[:0], np.array([1], np.int64))).all()

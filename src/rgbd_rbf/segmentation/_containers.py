@@ -187,9 +187,9 @@ def group_medians(
 ) -> NDArray[np.float32]:
     """``np.median(values[keys == k])`` for each ``k`` of ``wanted``, in one sort.
 
-    ``keys`` (M,) int64 and ``values`` (M,) float32 pair up; every wanted key occurs.
-    Returns (K,) float32: the middle value, or the float32 mean of the two middle ones (as
-    `numpy.median` computes it), NaN where the group holds a NaN. Equal to numpy's
+    ``keys`` (M,) int64 and ``values`` (M,) float32 pair up. Returns (K,) float32: the
+    middle value, or the float32 mean of the two middle ones (as `numpy.median` computes
+    it), NaN where the group holds a NaN or is empty (a key that does not occur). Equal to numpy's
     medians as numbers (a middle zero's sign may differ: no comparison sees it).
 
     Examples
@@ -204,12 +204,15 @@ def group_medians(
     lo = np.searchsorted(sorted_keys, wanted, side="left")
     hi = np.searchsorted(sorted_keys, wanted, side="right")
     size = hi - lo
-    upper = sorted_values[lo + size // 2]
-    lower = sorted_values[lo + (size - 1) // 2]  # the same value when the size is odd
+    if not sorted_values.size:
+        return np.full(wanted.shape, np.nan, np.float32)
+    last = sorted_values.size - 1  # an absent key (size 0) reads in range, then is NaN
+    upper = sorted_values[np.minimum(lo + size // 2, last)]
+    lower = sorted_values[np.minimum(lo + (size - 1) // 2, last)]  # the same when odd
     middle: NDArray[np.float32] = np.where(
         size % 2 == 1, upper, (lower + upper) / np.float32(2)
     ).astype(np.float32, copy=False)
-    middle[np.isnan(sorted_values[hi - 1])] = np.nan
+    middle[np.isnan(sorted_values[np.maximum(hi - 1, 0)]) | (size == 0)] = np.nan
     return middle
 
 
