@@ -134,3 +134,26 @@ def test_score_features_puts_missing_measurements_as_nan():
     assert np.isnan(X[:, SCORE_FEATURES.index("border")]).all()
     assert X[1, SCORE_FEATURES.index("size_1")] == 12.0
     assert X[:, -1].tolist() == [10.0, 20.0]
+
+
+def test_flat_leaves_are_the_reference_walk():
+    """The one-dimensional walk reaches the reference's leaf in every tree (NaN columns too)."""
+    X, _, _, score = _synthetic_score()
+    Z = score.transform(X).astype(np.float32).astype(np.float64)
+    Z[::7, 2] = np.nan  # a NaN goes right, in both
+    m = score.value.shape[1]
+    reference = score._leaves_reference(Z) + np.arange(score.value.shape[0]) * m
+    np.testing.assert_array_equal(score._leaves(Z), reference)
+    assert len(np.unique(reference % m)) > 3  # several leaves reached
+
+
+def test_the_shipped_score_walks_as_the_reference():
+    from rgbd_rbf.features import default_background_score
+
+    score = default_background_score()
+    assert score is not None
+    width = len(score.transform.mean) + len(score.transform.flagged)
+    Z = np.random.default_rng(3).normal(size=(50, width))
+    m = score.value.shape[1]
+    reference = score._leaves_reference(Z) + np.arange(score.value.shape[0]) * m
+    np.testing.assert_array_equal(score._leaves(Z), reference)

@@ -262,15 +262,39 @@ class BackgroundScore:
         # scikit-learn's trees compare the columns as float32 against float64 thresholds
         Z = self.transform(X).astype(np.float32).astype(np.float64)
         leaves = self._leaves(Z)
-        trees = np.arange(self.value.shape[0])
-        raw = self.init + self.learning_rate * self.value[trees, leaves].sum(axis=1)
+        raw = self.init + self.learning_rate * self.value.ravel()[leaves].sum(axis=1)
         return np.asarray(expit(raw), dtype=np.float64)
 
     def _leaves(self, Z: np.ndarray) -> np.ndarray:
-        """``(N, T)``: the leaf each row reaches in each tree, one depth level per step."""
+        """``(N, T)``: the leaf each row reaches in each tree, one depth level per step.
+
+        As flat node numbers ``tree × M + node`` into the ``(T, M)`` arrays: every step is
+        a few one-dimensional gathers (`_leaves_reference` walks the same nodes in two
+        dimensions).
+        """
+        n_trees, m = self.value.shape
+        offset = np.arange(n_trees, dtype=np.intp) * m
+        left_of = np.where(self.children_left >= 0, self.children_left + offset[:, None], -1)
+        right_of = self.children_right + offset[:, None]
+        column_of = np.maximum(self.feature, 0).ravel()  # a leaf's -2: any column, unused
+        left_of, right_of, split = left_of.ravel(), right_of.ravel(), self.threshold_node.ravel()
+        node: np.ndarray = np.broadcast_to(offset, (len(Z), n_trees)).copy()
+        row = (np.arange(len(Z), dtype=np.intp) * Z.shape[1])[:, None]
+        flat = Z.ravel()
+        for _ in range(m):  # a tree is never deeper than its nodes
+            left = left_of[node]
+            inner = left >= 0
+            if not inner.any():
+                break
+            x = flat[row + column_of[node]]
+            node = np.where(inner, np.where(x <= split[node], left, right_of[node]), node)
+        return node
+
+    def _leaves_reference(self, Z: np.ndarray) -> np.ndarray:
+        """`_leaves` in two dimensions, as local node numbers (the plain reference)."""
         trees = np.arange(self.value.shape[0])
         node = np.zeros((len(Z), trees.size), dtype=np.intp)
-        for _ in range(self.value.shape[1]):  # a tree is never deeper than its nodes
+        for _ in range(self.value.shape[1]):
             left = self.children_left[trees, node]
             inner = left >= 0
             if not inner.any():
