@@ -608,19 +608,30 @@ def _baseline_rule_table(part: Node) -> str:
     )  # fmt: skip
 
 
-def render_select_robust5(data: Node) -> str:
+def _inner_fold_rule(data: Node, what: str, outcome: str, tops: bool = False) -> str:
+    """A rule read on the inner folds only: its command, what it weighed, its choice, table."""
     part = data["selection"]
-    tops = ", ".join(f"{text(key)} {pct(value)}" for key, value in data["baseline_top1"].items())
+    best = ""
+    if tops:
+        listed = ", ".join(f"{text(k)} {pct(v)}" for k, v in data["baseline_top1"].items())
+        best = f" Best baseline top-1 on the inner folds: {listed}."
     return paragraphs(
         f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
-        "rotation's training side); the rule is the third rule's loss plus the coverage "
-        "shortfall below the best baseline's inner-fold top-1 (1-NN, k-NN, SVM on `log-var`) "
-        "minus one point, over the third rule's bounds; docstring of "
-        "`benchmarks/select_robust5.py`, committed before the run (the term was added after "
-        "the protocol's test sides showed the sets below 1-NN on three rotations). "
-        f"Chosen: {code(part['chosen'])} (the preset unchanged). Best baseline top-1 on the "
-        f"inner folds: {tops}.",
+        f"rotation's training side); {what}. Chosen: {code(part['chosen'])}{outcome}.{best}",
         _baseline_rule_table(part),
+    )
+
+
+def render_select_robust5(data: Node) -> str:
+    return _inner_fold_rule(
+        data,
+        "the rule is the third rule's loss plus the coverage shortfall below the best "
+        "baseline's inner-fold top-1 (1-NN, k-NN, SVM on `log-var`) minus one point, over"
+        " the third rule's bounds; docstring of `benchmarks/select_robust5.py`, committed"
+        " before the run (the term was added after the protocol's test sides showed the "
+        "sets below 1-NN on three rotations)",
+        " (the preset unchanged)",
+        tops=True,
     )
 
 
@@ -705,79 +716,65 @@ def _instance_rule(data: Node, what: str) -> str:
 
 
 def render_select_robust13(data: Node) -> str:
-    part = data["selection"]
-    return paragraphs(
-        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
-        "rotation's training side); the twelfth rule's loss and tie over the form group's "
-        "weight around its choice, which lay at the edge of its grid; docstring of "
-        "`benchmarks/select_robust13.py`, committed before the run. "
-        f"Chosen: {code(part['chosen'])}, now the preset.",
-        _baseline_rule_table(part),
+    return _inner_fold_rule(
+        data,
+        "the twelfth rule's loss and tie over the form group's weight around its choice, "
+        "which lay at the edge of its grid; docstring of `benchmarks/select_robust13.py`,"
+        " committed before the run",
+        ", now the preset",
     )
 
 
 def render_select_robust12(data: Node) -> str:
-    part = data["selection"]
-    return paragraphs(
-        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
-        "rotation's training side); the ninth rule's loss and tie over the scale-free form "
-        "cues as a fifth group at three weights, beside the preset without them, each with "
-        "two novelty bounds; docstring of `benchmarks/select_robust12.py`, committed before "
-        f"the run. Chosen: {code(part['chosen'])} (its weight then moved by the next rule).",
-        _baseline_rule_table(part),
+    return _inner_fold_rule(
+        data,
+        "the ninth rule's loss and tie over the scale-free form cues as a fifth group at "
+        "three weights, beside the preset without them, each with two novelty bounds; "
+        "docstring of `benchmarks/select_robust12.py`, committed before the run",
+        " (its weight then moved by the next rule)",
     )
 
 
 def render_select_robust11(data: Node) -> str:
-    part = data["selection"]
-    return paragraphs(
-        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
-        "rotation's training side); the ninth rule's loss and tie over the exemplars each "
-        "class keeps crossed with the novelty bound; docstring of "
-        "`benchmarks/select_robust11.py`, committed before the run (written after the "
-        "protocol's test-side curves against new physical objects were seen). "
-        f"Chosen: {code(part['chosen'])} (the preset unchanged).",
-        _baseline_rule_table(part),
+    return _inner_fold_rule(
+        data,
+        "the ninth rule's loss and tie over the exemplars each class keeps crossed with "
+        "the novelty bound; docstring of `benchmarks/select_robust11.py`, committed "
+        "before the run (written after the protocol's test-side curves against new "
+        "physical objects were seen)",
+        " (the preset unchanged)",
     )
 
 
 def render_select_robust10(data: Node) -> str:
-    part = data["selection"]
-    tops = ", ".join(f"{text(key)} {pct(value)}" for key, value in data["baseline_top1"].items())
-    return paragraphs(
-        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
-        "rotation's training side); the ninth rule's loss and tie over the membership "
-        "coverage (the split-conformal level of the class thresholds, fixed since the first "
-        "rule) crossed with the novelty bound; docstring of `benchmarks/select_robust10.py`, "
-        "committed before the run (written after the protocol's test-side rejection curves "
-        f"were seen). Chosen: {code(part['chosen'])} (the preset unchanged). Best baseline "
-        f"top-1 on the inner folds: {tops}.",
-        _baseline_rule_table(part),
+    return _inner_fold_rule(
+        data,
+        "the ninth rule's loss and tie over the membership coverage (the split-conformal "
+        "level of the class thresholds, fixed since the first rule) crossed with the "
+        "novelty bound; docstring of `benchmarks/select_robust10.py`, committed before "
+        "the run (written after the protocol's test-side rejection curves were seen)",
+        " (the preset unchanged)",
+        tops=True,
     )
 
 
 def render_select_robust9(data: Node) -> str:
-    part = data["selection"]
-    tops = ", ".join(f"{text(key)} {pct(value)}" for key, value in data["baseline_top1"].items())
-    return paragraphs(
-        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
-        "rotation's training side); the eighth rule with the baseline term measured on the "
-        "baselines' re-chosen representation (`log-var-weighted`); docstring of "
-        "`benchmarks/select_robust9.py`, committed before the run. "
-        f"Chosen: {code(part['chosen'])} (the bound unchanged). Best baseline top-1 on the "
-        f"inner folds: {tops}.",
-        _baseline_rule_table(part),
+    return _inner_fold_rule(
+        data,
+        "the eighth rule with the baseline term measured on the baselines' re-chosen "
+        "representation (`log-var-weighted`); docstring of "
+        "`benchmarks/select_robust9.py`, committed before the run",
+        " (the bound unchanged)",
+        tops=True,
     )
 
 
 def render_select_robust8(data: Node) -> str:
-    part = data["selection"]
-    return paragraphs(
-        f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
-        "rotation's training side); the fifth rule's loss, tie and bounds, unchanged, once "
-        "the feature groups are weighed; docstring of `benchmarks/select_robust8.py`, "
-        f"committed before the run. Chosen: {code(part['chosen'])} (the bound unchanged).",
-        _baseline_rule_table(part),
+    return _inner_fold_rule(
+        data,
+        "the fifth rule's loss, tie and bounds, unchanged, once the feature groups are "
+        "weighed; docstring of `benchmarks/select_robust8.py`, committed before the run",
+        " (the bound unchanged)",
     )
 
 
