@@ -279,6 +279,27 @@ def test_every_model_reading_command_uses_the_models_signature(tmp_path):
     assert model.estimator.coverage == 0.99 and model.estimator.novelty_coverage == 0.99
 
 
+def test_classify_background_rule_picks_the_test(model_file, capsys, tmp_path):
+    depth, color = _desk_frame()
+    base = ["classify", str(model_file), str(depth), "--color", str(color), "--intrinsics", "uw",
+            "--json"]  # fmt: skip
+    reasons = {}
+    for rule in ("score", "hand"):
+        assert main([*base, "--background-rule", rule]) == 0
+        objects = json.loads(capsys.readouterr().out)["results"][0]["objects"]
+        reasons[rule] = {o["background"] for o in objects if not o["is_object"]}
+    assert reasons["score"] == {"score"}  # the shipped score, the convexity default
+    assert reasons["hand"] and "score" not in reasons["hand"]  # the hand-set tests' reasons
+    assert main(base) == 0
+    default = json.loads(capsys.readouterr().out)["results"][0]["objects"]
+    assert {o["background"] for o in default if not o["is_object"]} == {"score"}
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a score")
+    assert main([*base, "--background-rule", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(bad) in err and "background score" in err
+
+
 def test_classify_marks_drops_or_keeps_background_regions(model_file, capsys):
     depth, color = _desk_frame()
     base = ["classify", str(model_file), str(depth), "--color", str(color), "--intrinsics", "uw"]

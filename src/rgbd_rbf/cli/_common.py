@@ -7,6 +7,7 @@ never leaves a half-written output behind.
 from __future__ import annotations
 
 import argparse
+import functools
 import io
 import json
 import sys
@@ -137,6 +138,13 @@ def add_background_option(p: argparse.ArgumentParser) -> None:
         "listed, not classified (the default); drop = left out; keep = classified like any "
         "region (the depth-gap mode's default)",
     )
+    p.add_argument(
+        "--background-rule",
+        metavar="score|hand|FILE",
+        help="the background test: score = the score the package ships (the convexity "
+        "mode's default), hand = the hand-set tests (the depth-gap mode's default), or a "
+        "background score file (.npz) written by rgbd_rbf.features.BackgroundScore.save",
+    )
 
 
 def progress(args: argparse.Namespace) -> bool:
@@ -190,7 +198,35 @@ def segment_options(args: argparse.Namespace) -> dict[str, Any]:
         opts["min_size"] = args.min_size
     if getattr(args, "background", None) is not None:  # classifying commands only
         opts["background"] = args.background
+    if getattr(args, "background_rule", None) is not None:
+        opts["background_rule"] = background_rule(args.background_rule)
     return opts
+
+
+@functools.cache
+def background_rule(name: str) -> Any:
+    """``--background-rule``: the shipped score, the hand-set tests or a score file (read once).
+
+    Examples
+    --------
+    >>> type(background_rule("hand")).__name__
+    'BackgroundRule'
+    """
+    from rgbd_rbf.errors import InputError
+    from rgbd_rbf.features import (
+        DEFAULT_BACKGROUND_RULE,
+        BackgroundScore,
+        default_background_score,
+    )
+
+    if name == "hand":
+        return DEFAULT_BACKGROUND_RULE
+    if name == "score":
+        score = default_background_score()
+        if score is None:
+            raise InputError("--background-rule score: this installation ships no background score")
+        return score
+    return BackgroundScore.load(name)  # a missing or damaged file: one ModelFileError line
 
 
 # ---------------------------------------------------------------------------------------------

@@ -75,6 +75,7 @@ def _read_frame(path: Path, args: argparse.Namespace) -> Any:
 def cmd_classify(args: argparse.Namespace) -> int:
     """``classify MODEL INPUT...``: objects directly, frames segmented first."""
     model = c.trained_model(args, args.model)  # with the signature settings it records
+    c.segment_options(args)  # a bad --background-rule fails before the first input
     results = []
     for name in args.inputs:
         path = Path(name)
