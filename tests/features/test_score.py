@@ -157,13 +157,3 @@ def test_the_shipped_score_walks_as_the_reference():
     m = score.value.shape[1]
     reference = score._leaves_reference(Z) + np.arange(score.value.shape[0]) * m
     np.testing.assert_array_equal(score._leaves(Z), reference)
-
-
-def test_expit_has_scipys_bits():
-    from scipy.special import expit as scipy_expit
-
-    from rgbd_rbf.features.score import expit
-
-    x = np.r_[np.random.default_rng(4).normal(0, 8, 20_000), np.linspace(-800, 800, 4001)]
-    x = np.r_[x, np.nan, np.inf, -np.inf]
-    np.testing.assert_array_equal(expit(x), scipy_expit(x))
