@@ -128,3 +128,40 @@ def test_per_class_calibration_on_one_elevation_warns(table):
         warnings.simplefilter("error", UserWarning)
         fit_table(part, calibration="class")  # two elevations: a class's threshold sees both
         fit_table(one)  # the preset's one global threshold
+
+
+def test_instance_grouping_changes_only_the_calibration_groups(table):
+    part = table.select("train")
+    views = fit_table(part)
+    instances = fit_table(part, grouping="instances")
+    # the sample has no scene frames: every row keeps its group, and the model is the same
+    X = part.X[:20]
+    assert np.array_equal(views.decision_function(X), instances.decision_function(X))
+
+
+def test_an_unknown_grouping_is_refused(table):
+    with pytest.raises(InputError, match="grouping must be one of"):
+        fit_table(table.select("train"), grouping="frames")
+
+
+def test_instance_grouping_reaches_the_fit(monkeypatch):
+    from types import SimpleNamespace
+
+    seen = {}
+
+    def fit(self, X, y, groups=None):
+        seen["groups"] = groups
+        return self
+
+    monkeypatch.setattr(RBFSetClassifier, "fit", fit)
+    rng = np.random.default_rng(0)
+    X = np.c_[np.r_[np.full((6, 3), 0.3), np.full((6, 3), 0.1)] * rng.uniform(0.98, 1.02, (12, 3)),
+              rng.uniform(size=(12, 9))]  # fmt: skip
+    part = SimpleNamespace(X=X, y=np.array(["box"] * 12),
+                           objects=np.array([f"box#{i}" for i in range(12)]),
+                           views=np.array([f"learn{i}" for i in range(12)]))  # fmt: skip
+    fit_table(part)
+    assert len(set(seen["groups"])) == 12  # each frame alone
+    fit_table(part, grouping="instances")
+    assert len(set(seen["groups"])) == 3
+    assert not set(seen["groups"][:6]) & set(seen["groups"][6:])  # the two boxes never share

@@ -58,6 +58,7 @@ if TYPE_CHECKING:  # the names below are imported on first use (``__getattr__``)
         default_cache_dir,
         read_feature_table,
     )
+    from .instances import INSTANCE_CLUSTERS, instance_calibration_groups, pseudo_instances
     from .layouts import (
         LAYOUT_FOLDERS,
         LAYOUTS,
@@ -115,6 +116,7 @@ _EXPORTS = {
     "FeatureSettings": "cache",
     "FeatureTable": "cache",
     "Fold": "splits",
+    "INSTANCE_CLUSTERS": "instances",
     "LAYOUTS": "layouts",
     "LAYOUT_FOLDERS": "layouts",
     "LabelRegion": "manifest",
@@ -138,6 +140,7 @@ _EXPORTS = {
     "compute_features": "cache",
     "default_cache_dir": "cache",
     "format_split_counts": "counts",
+    "instance_calibration_groups": "instances",
     "layout_rows": "layouts",
     "leave_one_class_out": "splits",
     "leave_one_instance_out": "splits",
@@ -148,6 +151,7 @@ _EXPORTS = {
     "match_regions": "segmented",
     "missed_objects": "layouts",
     "parse_region": "manifest",
+    "pseudo_instances": "instances",
     "random_split": "splits",
     "read_feature_table": "cache",
     "select_split": "manifest",
@@ -159,6 +163,7 @@ _EXPORTS = {
 }
 _SUBMODULES = (
     "cache",
+    "instances",
     "layouts",
     "manifest",
     "region_cells",
@@ -187,6 +192,7 @@ def __dir__() -> list[str]:
 __all__ = [
     "BACKGROUND_LABEL",
     "DEFAULT_SETTINGS",
+    "INSTANCE_CLUSTERS",
     "LAYOUTS",
     "LAYOUT_FOLDERS",
     "MATCH_IOU",
@@ -214,6 +220,7 @@ __all__ = [
     "compute_features",
     "default_cache_dir",
     "format_split_counts",
+    "instance_calibration_groups",
     "layout_rows",
     "leave_one_class_out",
     "leave_one_instance_out",
@@ -225,6 +232,7 @@ __all__ = [
     "match_regions",
     "missed_objects",
     "parse_region",
+    "pseudo_instances",
     "random_split",
     "read_feature_table",
     "sample_path",

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rgbd_rbf.datasets.instances import INSTANCE_CLUSTERS, pseudo_instances
 from rgbd_rbf.evaluation.baseline_rules import (
     BASELINE_KINDS,
     BASELINE_MARGIN,
@@ -45,14 +46,8 @@ __all__ = [
     "write_instance_rule",
 ]
 
-INSTANCE_CLUSTERS = 3
-"""Pseudo-instances per class (k of the k-means on the box sides)."""
-
 WRONG_SINGLETON_TARGET = 0.10
 """The leave-one-instance-out target: wrong singletons at most this share of new objects."""
-
-SIZE_COLUMNS = (0, 1, 2)
-"""The signature's PCA-aligned box sides (metres)."""
 
 # mOSD views are named after their frame ("learn12", "test3"); UW views are "1_22", "desk_1_3"
 _MOSD_VIEW = re.compile(r"(learn|test)\d+")
@@ -72,42 +67,6 @@ def mosd_rows(table: LabelledTable, rows: np.ndarray) -> np.ndarray:
     keep = np.array([_MOSD_VIEW.fullmatch(v) is not None for v in views], dtype=bool)
     out: np.ndarray = np.asarray(rows)[keep]
     return out
-
-
-def pseudo_instances(
-    X: np.ndarray, k: int = INSTANCE_CLUSTERS, random_state: int = 0
-) -> np.ndarray:
-    """Return ``(n,)`` int cluster ids: views grouped by the log of their box sides.
-
-    k-means (scikit-learn, 10 starts, fixed seed) on ``log`` of the signature's
-    `SIZE_COLUMNS`, each standardised over the rows given: views of one physical object
-    (whatever its pose) share a cluster. Fewer than ``2 k`` rows: one cluster.
-
-    Parameters
-    ----------
-    X : (n, F) float
-        Signatures (the size columns in metres, positive).
-    k : int
-        Clusters.
-    random_state : int
-
-    Examples
-    --------
-    >>> small = np.tile([0.10, 0.05, 0.02], (4, 1))
-    >>> large = np.tile([0.40, 0.20, 0.10], (4, 1))
-    >>> ids = pseudo_instances(np.r_[small, large], k=2)
-    >>> len(set(ids[:4])), len(set(ids[4:])), bool(ids[0] != ids[4])
-    (1, 1, True)
-    """
-    from sklearn.cluster import KMeans
-
-    X = np.asarray(X, dtype=np.float64)
-    if len(X) < 2 * k:
-        return np.zeros(len(X), dtype=np.int64)
-    Z = np.log(np.maximum(X[:, list(SIZE_COLUMNS)], 1e-6))
-    Z = (Z - Z.mean(axis=0)) / np.maximum(Z.std(axis=0), 1e-12)
-    ids = KMeans(n_clusters=k, n_init=10, random_state=random_state).fit_predict(Z)
-    return np.asarray(ids, dtype=np.int64)
 
 
 def _holdouts(table: LabelledTable, rotation: Rotation) -> list[tuple[str, np.ndarray]]:

@@ -31,7 +31,7 @@ import numpy as np
 from rgbd_rbf.classify import RBFSetClassifier
 from rgbd_rbf.evaluation.metrics import set_metrics
 from rgbd_rbf.evaluation.rejection_curve import RejectionCurve, rejection_curve
-from rgbd_rbf.models.fitting import fit_table
+from rgbd_rbf.models.fitting import DEFAULT_GROUPING, fit_table
 
 if TYPE_CHECKING:
     from rgbd_rbf.datasets.rotations import Rotation
@@ -86,8 +86,9 @@ def fit_like_train(
 ) -> RBFSetClassifier:
     """Fit ``RBFSetClassifier(**params)`` on ``rows`` as ``rgbd-rbf train`` does.
 
-    Through `rgbd_rbf.models.fitting.fit_table`: the calibration groups are those of
-    :func:`rgbd_rbf.datasets.calibration_groups` of the rows' objects and views.
+    Through `rgbd_rbf.models.fitting.fit_table`: the calibration groups are those of its
+    grouping (``params["grouping"]`` when given, else ``rgbd-rbf train``'s), the rest of
+    ``params`` the estimator's.
 
     Examples
     --------
@@ -106,7 +107,9 @@ def fit_like_train(
         objects=table.objects[rows],
         views=table.views[rows],
     )
-    model: RBFSetClassifier = fit_table(chosen, preset="paper", **params)
+    rest = {key: value for key, value in params.items() if key != "grouping"}
+    grouping = params.get("grouping", DEFAULT_GROUPING)
+    model: RBFSetClassifier = fit_table(chosen, preset="paper", grouping=grouping, **rest)
     return model
 
 

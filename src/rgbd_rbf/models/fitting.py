@@ -3,9 +3,11 @@
 `fit_table` trains an `~rgbd_rbf.classify.RBFSetClassifier` of a preset on a
 `~rgbd_rbf.datasets.FeatureTable`: calibrated presets get the calibration groups of
 `rgbd_rbf.datasets.calibration_groups` (a whole camera elevation held out, frame blocks where an
-object has one video); independent classes train on workers when asked (`fit_parallel`, the
-same model). `add_to_model` trains a table's classes into a fitted model, the others unchanged.
-`rgbd_rbf.train`, the benchmarks and the tests all fit through these two functions.
+object has one video; with ``grouping="instances"`` a scene's views of one physical object,
+`rgbd_rbf.datasets.instance_calibration_groups`); independent classes train on workers when
+asked (`fit_parallel`, the same model). `add_to_model` trains a table's classes into a fitted
+model, the others unchanged. `rgbd_rbf.train`, the benchmarks and the tests all fit through
+these two functions.
 """
 
 from __future__ import annotations
@@ -16,7 +18,13 @@ from typing import Any
 
 from rgbd_rbf.errors import InputError
 
-__all__ = ["add_to_model", "fit_table", "preset_parameters"]
+__all__ = ["DEFAULT_GROUPING", "GROUPINGS", "add_to_model", "fit_table", "preset_parameters"]
+
+GROUPINGS = ("views", "instances")
+"""How scene views are grouped for calibration: each view alone, or by pseudo-instance."""
+
+DEFAULT_GROUPING = "views"
+"""The grouping ``rgbd-rbf train`` uses (see `fit_table`)."""
 
 
 def preset_parameters(preset: str, **overrides: Any) -> dict[str, Any]:
@@ -43,6 +51,7 @@ def fit_table(
     preset: str = "robust",
     n_jobs: int | None = None,
     client: Any = None,
+    grouping: str = DEFAULT_GROUPING,
     **overrides: Any,
 ) -> Any:
     """Fit the preset's `RBFSetClassifier` on a feature table, as ``rgbd-rbf train`` does.
@@ -58,6 +67,13 @@ def fit_table(
         None or 1 trains in this process. Calibrated presets always train here, in one fit.
     client : distributed.Client, optional
         Train independent classes on this Dask cluster instead.
+    grouping : {"views", "instances"}, default DEFAULT_GROUPING
+        Calibration groups of the rows that only their view can group (scene frames, such as
+        mOSD's, which name no object across frames): each view alone
+        (`rgbd_rbf.datasets.calibration_groups`), or the views of each class grouped by
+        pseudo-instance, clusters of their box sides
+        (`rgbd_rbf.datasets.instance_calibration_groups`), so a held-out group is a physical
+        object the fit has not seen. Turntable and sweep rows keep their groups either way.
     **overrides
         `RBFSetClassifier` parameters over the preset's (``coverage``, ``sigma_coef``, …).
 
@@ -75,19 +91,38 @@ def fit_table(
     7
     """
     from rgbd_rbf.classify import RBFSetClassifier
-    from rgbd_rbf.datasets import calibration_groups
     from rgbd_rbf.models.parallel import coupled_options, fit_parallel
 
     params = preset_parameters(preset, **overrides)
+    if grouping not in GROUPINGS:
+        raise InputError(
+            f"grouping must be one of {', '.join(map(repr, GROUPINGS))}; got {grouping!r}"
+        )
     parallel = client is not None or n_jobs not in (None, 1)
     if parallel and not coupled_options(params):
         return fit_parallel(
             table.X, table.y, 1 if n_jobs is None else n_jobs, client=client, **params
         )
-    groups = calibration_groups(table.objects, table.views)
+    groups = _groups(table, grouping)
     if params.get("calibration") == "class" and params.get("coverage") is not None:
         _warn_if_one_elevation(table.objects, table.views)
     return RBFSetClassifier(**params).fit(table.X, table.y, groups=groups)
+
+
+def _groups(table: Any, grouping: str) -> Any:
+    """Return the calibration groups of ``table``'s rows under ``grouping`` (`GROUPINGS`)."""
+    from rgbd_rbf.datasets import calibration_groups, instance_calibration_groups
+
+    _check_grouping(grouping)
+    if grouping == "instances":
+        return instance_calibration_groups(table.objects, table.views, table.y, table.X)
+    return calibration_groups(table.objects, table.views)
+
+
+def _check_grouping(grouping: str) -> None:
+    if grouping not in GROUPINGS:
+        choices = ", ".join(map(repr, GROUPINGS))
+        raise InputError(f"grouping must be one of {choices}; got {grouping!r}")
 
 
 def _warn_if_one_elevation(objects: Any, views: Any) -> None:
@@ -111,11 +146,11 @@ def _warn_if_one_elevation(objects: Any, views: Any) -> None:
         )
 
 
-def add_to_model(model: Any, table: Any) -> Any:
+def add_to_model(model: Any, table: Any, *, grouping: str = DEFAULT_GROUPING) -> Any:
     """Train the table's classes into a fitted `RBFSetClassifier`; the other classes stay.
 
     The new classes get the model's own parameters and the calibration groups of
-    `rgbd_rbf.datasets.calibration_groups` (`RBFSetClassifier.partial_fit`).
+    `fit_table`'s ``grouping`` (`RBFSetClassifier.partial_fit`).
 
     Returns
     -------
@@ -133,7 +168,5 @@ def add_to_model(model: Any, table: Any) -> Any:
     >>> "apple" in add_to_model(model, apples).classes_
     True
     """
-    from rgbd_rbf.datasets import calibration_groups
-
-    model.partial_fit(table.X, table.y, groups=calibration_groups(table.objects, table.views))
+    model.partial_fit(table.X, table.y, groups=_groups(table, grouping))
     return model
