@@ -660,6 +660,17 @@ def render_select_robust15(data: Node) -> str:
     )
 
 
+def render_select_robust17(data: Node) -> str:
+    return _instance_rule(
+        data,
+        "the fourteenth rule's loss (with the new-object term) over the calibration groups "
+        "of the scene views, each frame alone (today's) or the views of one pseudo-instance "
+        "together (`grouping`), the latter also at a looser novelty bound; "
+        "docstring of `benchmarks/select_robust17.py`, committed before the run (written "
+        "from how the calibration groups are made, no figure looked at)",
+    )
+
+
 def render_select_robust16(data: Node) -> str:
     return _instance_rule(
         data,
@@ -682,9 +693,11 @@ def _instance_rule(data: Node, what: str) -> str:
     def instance(c: Node, key: str) -> list[Node]:
         return [c["instance"][i][key] for i in range(len(c["instance"].value))]
 
+    kept = part["chosen"].value == today["name"].value
+    outcome = "the preset unchanged" if kept else "the new default"
     return paragraphs(
         f"Command: {code(data['command'])}. Training sides only: {what}. "
-        f"Chosen: {code(part['chosen'])} (the preset unchanged).",
+        f"Chosen: {code(part['chosen'])} ({outcome}).",
         table_of(
             rows,
             [
@@ -1974,6 +1987,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "Calibration groups of the scene views",
+        ("select_robust17.json",),
+        "nice .venv/bin/python benchmarks/select_robust17.py --data ../shared/data",
+        render_select_robust17,
     ),
     Section(
         "The novelty test's distance",

@@ -132,7 +132,7 @@ def test_per_class_calibration_on_one_elevation_warns(table):
 
 def test_instance_grouping_changes_only_the_calibration_groups(table):
     part = table.select("train")
-    views = fit_table(part)
+    views = fit_table(part, grouping="views")
     instances = fit_table(part, grouping="instances")
     # the sample has no scene frames: every row keeps its group, and the model is the same
     X = part.X[:20]
@@ -160,8 +160,8 @@ def test_instance_grouping_reaches_the_fit(monkeypatch):
     part = SimpleNamespace(X=X, y=np.array(["box"] * 12),
                            objects=np.array([f"box#{i}" for i in range(12)]),
                            views=np.array([f"learn{i}" for i in range(12)]))  # fmt: skip
-    fit_table(part)
+    fit_table(part, grouping="views")
     assert len(set(seen["groups"])) == 12  # each frame alone
-    fit_table(part, grouping="instances")
+    fit_table(part)  # train's grouping: by pseudo-instance
     assert len(set(seen["groups"])) == 3
     assert not set(seen["groups"][:6]) & set(seen["groups"][6:])  # the two boxes never share

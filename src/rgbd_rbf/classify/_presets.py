@@ -40,6 +40,9 @@ PRESETS: dict[str, dict[str, Any]] = {
     # benchmarks/select_robust14.py, 15 and 16 (training sides with new physical objects
     # hidden: pseudo-instances of the mOSD classes) kept it: exemplars, class-scaled
     # novelty, colour and size weights, and the Euclidean novelty distance scored worse.
+    # benchmarks/select_robust17.py (commit 8890c73, the same loss) grouped the scene views
+    # by pseudo-instance for calibration, a training choice rather than a parameter:
+    # rgbd_rbf.models.fitting.DEFAULT_GROUPING.
     "robust": {
         "shape_transform": "log-var",
         "scaling": "standard",

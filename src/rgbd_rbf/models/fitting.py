@@ -23,8 +23,10 @@ __all__ = ["DEFAULT_GROUPING", "GROUPINGS", "add_to_model", "fit_table", "preset
 GROUPINGS = ("views", "instances")
 """How scene views are grouped for calibration: each view alone, or by pseudo-instance."""
 
-DEFAULT_GROUPING = "views"
-"""The grouping ``rgbd-rbf train`` uses (see `fit_table`)."""
+DEFAULT_GROUPING = "instances"
+"""The grouping ``rgbd-rbf train`` uses (see `fit_table`): chosen by
+``benchmarks/select_robust17.py`` (committed before it was run; training sides only) over
+``"views"``, the grouping before it."""
 
 
 def preset_parameters(preset: str, **overrides: Any) -> dict[str, Any]:
