@@ -660,6 +660,17 @@ def render_select_robust15(data: Node) -> str:
     )
 
 
+def render_select_robust18(data: Node) -> str:
+    return _instance_rule(
+        data,
+        "the fourteenth rule's loss (with the new-object term) over the novelty bound, "
+        "today's and two tighter ones, with the scene views calibrated by pseudo-instance; "
+        "docstring of `benchmarks/select_robust18.py`, committed before the run (written "
+        "after the protocol's test sides showed classes never trained emptied less often "
+        "under the new calibration groups)",
+    )
+
+
 def render_select_robust17(data: Node) -> str:
     return _instance_rule(
         data,
@@ -1987,6 +1998,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "The novelty bound under the new calibration groups",
+        ("select_robust18.json",),
+        "nice .venv/bin/python benchmarks/select_robust18.py --data ../shared/data",
+        render_select_robust18,
     ),
     Section(
         "Calibration groups of the scene views",
