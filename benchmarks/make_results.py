@@ -660,6 +660,51 @@ def render_select_robust15(data: Node) -> str:
     )
 
 
+def render_select_robust19(data: Node) -> str:
+    part = data["selection"]
+    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    pairs = [data["scene_pairs"][i] for i in range(len(data["scene_pairs"].value))]
+
+    def scene(c: Node, key: str) -> list[Node]:
+        return [c["scene"][i][key] for i in range(len(c["scene"].value))]
+
+    return paragraphs(
+        _instance_rule(
+            data,
+            "the fourteenth rule's loss (with the new-object term) plus a scene term: inside "
+            "the training side of each desk rotation of the scene benchmark, each other desk "
+            "block is held out in turn, and the term is its shortfall from the desk targets "
+            "(labelled objects found, false label sets per frame), the worst block deciding; "
+            "over the calibration groups of the scene views, by pseudo-instance (today's) or "
+            "each frame alone; docstring of `benchmarks/select_robust19.py`, committed before "
+            "the run (written after the previous calibration rule's outcome was looked at on "
+            "the protocol's test sides and the scene benchmark's report sides)",
+        ),
+        "The desk blocks held out inside the training sides, per candidate:",
+        table_of(
+            rows,
+            [
+                ("candidate", lambda c: text(c["name"])),
+                ("score with the scene term", lambda c: fig(c["score_E"], 4)),
+                ("without it", lambda c: fig(c["score_D"], 4)),
+                ("worst block: found", lambda c: pct(derived("min", scene(c, "found_share")))),
+                ("most false sets per frame",
+                 lambda c: fig(derived("max", scene(c, "false_per_frame")))),
+            ],
+        ),
+        table_of(
+            range(len(pairs)),
+            [("held-out block", lambda i: text(pairs[i]))]
+            + [
+                (f"{text(c['name'])}: found / false per frame",
+                 lambda i, c=c: f"{pct(c['scene'][i]['found_share'])} / "
+                                f"{fig(c['scene'][i]['false_per_frame'])}")
+                for c in rows
+            ],
+        ),
+    )  # fmt: skip
+
+
 def render_select_robust18(data: Node) -> str:
     return _instance_rule(
         data,
@@ -1998,6 +2043,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "Calibration groups with the desk in the loss",
+        ("select_robust19.json",),
+        "nice .venv/bin/python benchmarks/select_robust19.py --data ../shared/data",
+        render_select_robust19,
     ),
     Section(
         "The novelty bound under the new calibration groups",

@@ -160,8 +160,8 @@ def test_instance_grouping_reaches_the_fit(monkeypatch):
     part = SimpleNamespace(X=X, y=np.array(["box"] * 12),
                            objects=np.array([f"box#{i}" for i in range(12)]),
                            views=np.array([f"learn{i}" for i in range(12)]))  # fmt: skip
-    fit_table(part, grouping="views")
-    assert len(set(seen["groups"])) == 12  # each frame alone
-    fit_table(part)  # train's grouping: by pseudo-instance
+    fit_table(part)  # train's grouping: each frame alone
+    assert len(set(seen["groups"])) == 12
+    fit_table(part, grouping="instances")
     assert len(set(seen["groups"])) == 3
     assert not set(seen["groups"][:6]) & set(seen["groups"][6:])  # the two boxes never share

@@ -41,8 +41,10 @@ PRESETS: dict[str, dict[str, Any]] = {
     # hidden: pseudo-instances of the mOSD classes) kept it: exemplars, class-scaled
     # novelty, colour and size weights, and the Euclidean novelty distance scored worse.
     # benchmarks/select_robust17.py (commit 8890c73, the same loss) grouped the scene views
-    # by pseudo-instance for calibration, a training choice rather than a parameter:
-    # rgbd_rbf.models.fitting.DEFAULT_GROUPING.
+    # by pseudo-instance for calibration (a training choice, not a parameter:
+    # rgbd_rbf.models.fitting.DEFAULT_GROUPING); select_robust18.py kept the bound under it;
+    # select_robust19.py (commit 6b9fd7a, with the desk's scene honesty in the loss) kept
+    # each scene view alone.
     "robust": {
         "shape_transform": "log-var",
         "scaling": "standard",

@@ -23,10 +23,12 @@ __all__ = ["DEFAULT_GROUPING", "GROUPINGS", "add_to_model", "fit_table", "preset
 GROUPINGS = ("views", "instances")
 """How scene views are grouped for calibration: each view alone, or by pseudo-instance."""
 
-DEFAULT_GROUPING = "instances"
-"""The grouping ``rgbd-rbf train`` uses (see `fit_table`): chosen by
-``benchmarks/select_robust17.py`` (committed before it was run; training sides only) over
-``"views"``, the grouping before it."""
+DEFAULT_GROUPING = "views"
+"""The grouping ``rgbd-rbf train`` uses (see `fit_table`). ``benchmarks/select_robust17.py``
+chose ``"instances"``; ``benchmarks/select_robust19.py`` (its loss with a scene term: desk
+blocks held out inside the training sides) chose ``"views"`` again: by pseudo-instance, the
+one global threshold loosens for every class and the desk's regions of no labelled object
+get about twice the label sets. Both rules were committed before they were run."""
 
 
 def preset_parameters(preset: str, **overrides: Any) -> dict[str, Any]:
