@@ -660,7 +660,34 @@ def render_select_robust15(data: Node) -> str:
     )
 
 
+def render_select_robust20(data: Node) -> str:
+    return _scene_rule(
+        data,
+        "the nineteenth rule's loss (the new-object term and the desk's scene term) over "
+        "the thresholds: one for every class with each scene view alone (today's), or, "
+        "with the scene views grouped by pseudo-instance, one per class or the pooled one "
+        "scaled by each class's spread; docstring of `benchmarks/select_robust20.py`, "
+        "committed before the run (written after the nineteenth rule's outcome, from how "
+        "the one threshold is made)",
+    )
+
+
 def render_select_robust19(data: Node) -> str:
+    return _scene_rule(
+        data,
+        "the fourteenth rule's loss (with the new-object term) plus a scene term: inside "
+        "the training side of each desk rotation of the scene benchmark, each other desk "
+        "block is held out in turn, and the term is its shortfall from the desk targets "
+        "(labelled objects found, false label sets per frame), the worst block deciding; "
+        "over the calibration groups of the scene views, by pseudo-instance (today's) or "
+        "each frame alone; docstring of `benchmarks/select_robust19.py`, committed before "
+        "the run (written after the previous calibration rule's outcome was looked at on "
+        "the protocol's test sides and the scene benchmark's report sides)",
+    )
+
+
+def _scene_rule(data: Node, what: str) -> str:
+    """A rule with the new-object and scene terms: the instance rule's text, then the desk."""
     part = data["selection"]
     rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
     pairs = [data["scene_pairs"][i] for i in range(len(data["scene_pairs"].value))]
@@ -669,17 +696,7 @@ def render_select_robust19(data: Node) -> str:
         return [c["scene"][i][key] for i in range(len(c["scene"].value))]
 
     return paragraphs(
-        _instance_rule(
-            data,
-            "the fourteenth rule's loss (with the new-object term) plus a scene term: inside "
-            "the training side of each desk rotation of the scene benchmark, each other desk "
-            "block is held out in turn, and the term is its shortfall from the desk targets "
-            "(labelled objects found, false label sets per frame), the worst block deciding; "
-            "over the calibration groups of the scene views, by pseudo-instance (today's) or "
-            "each frame alone; docstring of `benchmarks/select_robust19.py`, committed before "
-            "the run (written after the previous calibration rule's outcome was looked at on "
-            "the protocol's test sides and the scene benchmark's report sides)",
-        ),
+        _instance_rule(data, what),
         "The desk blocks held out inside the training sides, per candidate:",
         table_of(
             rows,
@@ -2043,6 +2060,12 @@ SECTIONS: list[Section] = [
         "The paper's experiment on one split",
         ("experiment.json",),
         "benchmarks/run_experiment.sh",
+    ),
+    Section(
+        "Thresholds per class under the pseudo-instance groups",
+        ("select_robust20.json",),
+        "nice .venv/bin/python benchmarks/select_robust20.py --data ../shared/data",
+        render_select_robust20,
     ),
     Section(
         "Calibration groups with the desk in the loss",
