@@ -2,7 +2,7 @@
 
 Run from the repository root (the real captures in ../shared/data):
 
-    .venv/bin/python benchmarks/fusion_rejection.py [--data ../shared/data] [-o DIR]
+    nice .venv/bin/python benchmarks/fusion_rejection.py [--data ../shared/data]
 
 Studies, all on the honest split (mOSD learn/test, UW turntable by video, single
 videos and the desk_1 sweep by contiguous frame blocks), classifier RBFSetClassifier with the
@@ -16,15 +16,18 @@ given sigma coefficient (default 2.1, the paper's Table III 2nd configuration):
    ROC of the max analog score;
 3. add-a-class: train without a class, ``partial_fit`` it, compare the other outputs.
 
-Writes tables (Markdown), ``results.json`` and plots (PNG) to the output folder. Nothing here
-is tuned on the test split: the acceptance threshold stays 0.5; the ROC operating point that
-reaches 80 % rejection is *read off the test scores* and reported as such.
+Prints the tables (Markdown), writes the record to ``benchmarks/fusion_rejection.json`` (the
+figures of every table; no per-object scores) and the plots (PNG) to docs/figures/. Nothing
+here is tuned on the test split: the acceptance threshold stays 0.5; the ROC operating point
+that reaches 80 % rejection is *read off the test scores* and reported as such.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -86,7 +89,8 @@ KS = (1, 2, 3, 5, 10)
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=REPO.parent / "shared" / "data")
-    parser.add_argument("-o", "--output", type=Path, default=REPO / "fusion-rejection-output")
+    parser.add_argument("--out", type=Path, default=REPO / "benchmarks" / "fusion_rejection.json")
+    parser.add_argument("--figures", type=Path, default=REPO / "docs" / "figures")
     parser.add_argument(
         "--sigma-coef",
         type=float,
@@ -194,7 +198,7 @@ def rejection_study(model_params: dict, train: FeatureTable, test: FeatureTable)
     print("\n### Rejection, leave-one-class-out (threshold 0.5 = empty label set)\n")
     print(rejection_table(study))
     fpr, tpr, thresholds = study.roc()
-    point = _operating_point(study, thresholds, target=0.8)
+    point = _operating_point(study, thresholds, target=0.8) | {"target": 0.8}
     print(
         f"\nPooled ROC AUC {study.auc():.3f}. To reject >= 80 % of unknown objects the max-score"
         f" threshold must be {point['threshold']:.3g} (read off the test scores): known coverage"
@@ -245,10 +249,13 @@ def add_class_study(model_params: dict, train: FeatureTable, test: FeatureTable)
     return rows
 
 
-def plot(results: dict, out: Path) -> None:
+def plot(results: dict, out: Path) -> dict[str, str]:
+    """The fusion curves and the ROC as PNG files in ``out``; their paths relative to docs/."""
     from rgbd_rbf.plots import require_matplotlib
 
     plt = require_matplotlib()
+    out.mkdir(parents=True, exist_ok=True)
+    written = {}
     for name, rows in results["fusion"].items():
         fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
         for rule in RULES:
@@ -263,7 +270,7 @@ def plot(results: dict, out: Path) -> None:
         axes[0].legend(fontsize=8)
         fig.suptitle(f"Fusion of K views, {name} test split")
         fig.tight_layout()
-        fig.savefig(out / f"fusion_{name}.png", dpi=120)
+        written[f"fusion_{name}"] = _save(fig, out / f"fusion_{name}.png")
         plt.close(fig)
     roc = results["rejection"]["roc"]
     fig, ax = plt.subplots(figsize=(4.5, 4.5))
@@ -274,13 +281,66 @@ def plot(results: dict, out: Path) -> None:
     ax.set_title("Rejection by max analog score (LOCO)")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(out / "rejection_roc.png", dpi=120)
+    written["rejection_roc"] = _save(fig, out / "rejection_roc.png")
     plt.close(fig)
+    return written
+
+
+def _save(fig: Any, path: Path) -> str:
+    """Save ``fig`` to ``path``; return the path as docs/results.md links it."""
+    fig.savefig(path, dpi=120)
+    return Path(os.path.relpath(path.resolve(), REPO / "docs")).as_posix()
+
+
+def finite(value: Any) -> Any:
+    """``value`` with every NaN replaced by None (JSON has no NaN).
+
+    Examples
+    --------
+    >>> finite({"a": [1.0, float("nan")], "b": (2, np.float64("nan"))})
+    {'a': [1.0, None], 'b': [2, None]}
+    """
+    if isinstance(value, dict):
+        return {str(key): finite(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite(item) for item in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    return None if isinstance(value, float) and np.isnan(value) else value
+
+
+def record(results: dict, args: argparse.Namespace, seconds: float) -> dict:
+    """The committed record: the run's figures without the per-object ROC points.
+
+    Examples
+    --------
+    >>> args = argparse.Namespace(data=Path("d"), out=Path("o"), figures=Path("f"), cache=None,
+    ...                           preset="paper", seed=0)
+    >>> results = {"rejection": {"pooled": {"auc": 0.9}, "roc": {"fpr": [0.0], "tpr": [1.0]}}}
+    >>> doc = record(results, args, 1.5)
+    >>> sorted(doc["rejection"]), doc["parameters"]
+    (['pooled'], {'preset': 'paper', 'seed': 0})
+    """
+    paths = ("data", "out", "figures", "cache")  # where this machine keeps files: not results
+    kept = {key: value for key, value in vars(args).items() if key not in paths}
+    rejection = {key: value for key, value in results["rejection"].items() if key != "roc"}
+    return finite(
+        {
+            "date": time.strftime("%Y-%m-%d", time.gmtime()),
+            "command": " ".join(["benchmarks/fusion_rejection.py", *sys.argv[1:]]),
+            "commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO,
+                                     capture_output=True, text=True, check=False).stdout.strip(),
+            "seconds": seconds,
+            "load_average": list(os.getloadavg()),
+            "parameters": kept,
+            **results,
+            "rejection": rejection,
+        }
+    )  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    args.output.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         table, extra = load_benchmark(args, Path(tmp))
@@ -298,7 +358,9 @@ def main(argv: list[str] | None = None) -> int:
               f" features {args.features}, preset {args.preset} {params},"
               f" split rule {args.split_rule}")  # fmt: skip
         results = {
-            "parameters": vars(args) | {"data": str(args.data), "output": str(args.output)},
+            "classifier": model.get_params() | {"classes": model.classes_.tolist()},
+            "n_train": len(train),
+            "n_test": len(test),
             "fusion": fusion_study(model, test, extra["source"][test_mask], args),
             "association_desk_1": desk_association(
                 extra["manifests"]["uw-scenes-v1"], table.settings
@@ -306,10 +368,10 @@ def main(argv: list[str] | None = None) -> int:
             "rejection": rejection_study(params, train, test),
             "add_class": add_class_study(params, train, test),
         }
-    results["parameters"]["cache"] = str(args.cache)
-    (args.output / "results.json").write_text(json.dumps(results, indent=1, default=str))
-    plot(results, args.output)
-    print(f"\nwrote {args.output} in {time.perf_counter() - start:.1f} s", file=sys.stderr)
+    results["figures"] = plot(results, args.figures)
+    seconds = time.perf_counter() - start
+    args.out.write_text(json.dumps(record(results, args, seconds), indent=1) + "\n")
+    print(f"\nwrote {args.out} and {args.figures} in {seconds:.1f} s", file=sys.stderr)
     return 0
 
 
