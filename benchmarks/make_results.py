@@ -2111,6 +2111,8 @@ def render_fusion_rejection(data: Node) -> str:
     point, pooled = data["rejection"]["at_80pct_rejection"], data["rejection"]["pooled"]
     association = data["association_desk_1"]
     parts = [(key, rows) for key, rows in data["fusion"].items()]
+    single_part, single_rows = parts[0]
+    single = next(row for row in single_rows if row["k"].value == 1)
     figures = data["figures"]
     return paragraphs(
         f"Command: {code(data['command'])} (commit {code(data['commit'])}, {text(data['date'])}"
@@ -2119,7 +2121,12 @@ def render_fusion_rejection(data: Node) -> str:
         f"{fig(classifier['sigma_coef'], None)}) trained on the training side of the "
         f"{code(params['split_rule'])} split rule ({count(data['n_train'])} objects; the "
         f"{code(params['features'])} signature) and measured on its {count(data['n_test'])} "
-        "test objects. Nothing is tuned on the test side.",
+        "test objects. Nothing is tuned on the test side. On this split the paper's "
+        f"classifier holds the true label in {pct(single['coverage'])} of the single test "
+        f"views of {text(single_part)} (every test object: [the paper's "
+        "experiment](#the-papers-experiment-on-the-honest-and-the-random-split)); the "
+        "project's default, the robust preset, is measured on the same questions in [Label "
+        "sets on every rotation](#label-sets-on-every-rotation-of-the-honest-split).",
         "### Several views of one object",
         "Groups of K test views of one physical object (seeded, non-overlapping), their sets "
         f"fused by each rule; the intersection answers by {code(params['fallback'])} when the "
