@@ -2021,7 +2021,7 @@ def render_experiment(data: Node) -> str:
     first = next(iter(data["runs"]))
     return paragraphs(
         f"Command: {code(data['command'])} (commit {code(data['commit'])}, {text(data['date'])}"
-        f"; {fig(data['seconds'], 0)} s for every run, load average {fig(load[0], 1)}). It runs "
+        f"; {fig(data['seconds'], 0)} s in all, load average {fig(load[0], 1)}). It runs "
         "`benchmarks/run_experiment.sh`: `rgbd-rbf manifest … --layout all`, `train --preset "
         f"{text(classifier['preset'])} --sigma-coef {fig(classifier['sigma_coef'], None)}`, "
         "`evaluate --json` and `sweep`, once per split and signature. These are the paper's "
