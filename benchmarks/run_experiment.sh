@@ -10,6 +10,8 @@
 #   -> sweep (Fig. 10, Table IV, baselines).
 # Signatures are cached (RGBD_RBF_CACHE, default OUT_DIR/cache): the first run reads every
 # file (about half a minute), later runs take seconds.
+# benchmarks/experiment.py runs this script and keeps the small part of its output (the
+# record docs/results.md is rendered from) in benchmarks/experiment.json.
 set -euo pipefail
 HERE="$(cd "$(dirname "$0")/.." && pwd)"
 DATA="${1:-$HERE/../shared/data}"
