@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from rgbd_rbf.evaluation.tables import PAPER_TABLE_IV
+from rgbd_rbf.evaluation import PAPER_TABLE_IV
 
 REPO = Path(__file__).resolve().parents[1]
 SCRIPT = REPO / "benchmarks" / "run_experiment.sh"
