@@ -62,6 +62,7 @@ __all__ = [
 #: every file whose functions go through `kernel`, relative to the package
 KERNEL_FILES = (
     "features/_grouped.py",
+    "features/_ordered.py",
     "features/_outline_kernels.py",
     "geometry/camera.py",
     "rbf/_kernels.py",

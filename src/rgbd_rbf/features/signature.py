@@ -31,7 +31,7 @@ from typing import Literal
 import numpy as np
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.features import _grouped
+from rgbd_rbf.features import _grouped, _ordered
 from rgbd_rbf.features.colour import circular_mean_hue, hsv_to_cartesian, rgb_to_hsv
 from rgbd_rbf.features.shape import mass_variances, pca_box_extents, principal_axes
 from rgbd_rbf.segmentation import region_order
@@ -282,7 +282,7 @@ def signatures_from_order(
     ((1, 12), 0.1)
     """
     length, area = _check_options(units, "cartesian")
-    moments = _grouped.ordered_shape_colour(points, colours, order, starts, cart)
+    moments = _ordered.ordered_shape_colour(points, colours, order, starts, cart)
     extents, mass, colour_mean, colour_var, counts = moments
     out = np.concatenate([extents * length, mass * area, colour_mean, colour_var], axis=1)
     out[counts == 0] = np.nan
@@ -333,7 +333,7 @@ def gather_regions(
         points_out = np.empty((m, 3), dtype=points.dtype)
     if colours_out is None:
         colours_out = np.empty((m, 3), dtype=colours.dtype)
-    _grouped.gather_regions(points, colours, order, points_out, colours_out)
+    _ordered.gather_regions(points, colours, order, points_out, colours_out)
     return points_out, colours_out
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.features import _grouped, signatures_from_labels
+from rgbd_rbf.features import _ordered, signatures_from_labels
 from rgbd_rbf.features.colour import hsv_to_cartesian, rgb_to_hsv
 from rgbd_rbf.features.signature import signatures_from_order
 from rgbd_rbf.io import read_pcd
@@ -17,7 +17,7 @@ def _cart_by_table(rgb):
     order = np.arange(len(rgb))
     starts = np.array([0, len(rgb)])
     pts = np.zeros((len(rgb), 3))
-    _grouped._ordered_moments(pts, rgb, order, starts, out, *_grouped._hue_tables())
+    _ordered._ordered_moments(pts, rgb, order, starts, out, *_ordered._hue_tables())
     return out
 
 
@@ -56,7 +56,7 @@ def test_gather_regions_lays_out_the_pixels_in_order():
     pts = np.arange(15, dtype=np.float32).reshape(5, 3)
     rgb = np.arange(15, dtype=np.uint8).reshape(5, 3)
     out_p, out_c = np.empty((3, 3), np.float32), np.empty((3, 3), np.uint8)
-    _grouped.gather_regions(pts, rgb, np.array([4, 0, 2]), out_p, out_c)
+    _ordered.gather_regions(pts, rgb, np.array([4, 0, 2]), out_p, out_c)
     np.testing.assert_array_equal(out_p, pts[[4, 0, 2]])
     np.testing.assert_array_equal(out_c, rgb[[4, 0, 2]])
 
@@ -73,7 +73,7 @@ def test_gather_regions_copies_stretches_of_consecutive_pixels_exactly(seed):
         np.full((order.size + 2, 3), -1, np.float32),
         np.zeros((order.size + 2, 3), np.uint8),
     )
-    _grouped.gather_regions(pts, rgb, order, out_p, out_c)
+    _ordered.gather_regions(pts, rgb, order, out_p, out_c)
     np.testing.assert_array_equal(out_p[: order.size], pts[order])
     np.testing.assert_array_equal(out_c[: order.size], rgb[order])
     assert (out_p[order.size :] == -1).all()  # nothing written past the order
@@ -103,7 +103,7 @@ def test_compact_hue_tables_hold_the_full_tables_values_bit_for_bit():
     n = np.arange(-255, 256, dtype=np.float64)[:, None]
     c = np.maximum(np.arange(256, dtype=np.float64), 1.0)[None, :]
     angle = np.pi / 3.0 * (n / c)
-    trig, scale = _grouped._hue_tables()
+    trig, scale = _ordered._hue_tables()
     for chroma in (0, 1, 2, 17, 128, 255):
         at = chroma * chroma + chroma + np.arange(-chroma, chroma + 1)
         rows = np.arange(-chroma, chroma + 1) + 255
