@@ -8,8 +8,7 @@ from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import InvalidParameterError
 
 from rgbd_rbf.classify import PRESETS, Options, RBFSetClassifier, SetPredictor
-from rgbd_rbf.classify._params import PARAMETER_RULES, check_parameters
-from rgbd_rbf.classify._state import random_state
+from rgbd_rbf.classify._params import PARAMETER_RULES, check_parameters, random_state
 from rgbd_rbf.errors import InputError
 
 

@@ -32,6 +32,7 @@ __all__ = [
     "Options",
     "Range",
     "check_parameters",
+    "random_state",
     "sklearn_constraints",
 ]
 
@@ -193,6 +194,39 @@ def sklearn_constraints() -> dict[str, list[Any]]:
         return StrOptions(set(rule)) if isinstance(rule, frozenset) else rule
 
     return {name: [translated(r) for r in rules] for name, rules in PARAMETER_RULES.items()}
+
+
+def random_state(seed: Any) -> np.random.RandomState:
+    """Return the RandomState of a ``random_state`` parameter, as scikit-learn's estimators do.
+
+    None: numpy's global RandomState; an int: a new RandomState seeded with it; a
+    RandomState: itself. (scikit-learn's ``check_random_state``, here so that reading a saved
+    model needs no scikit-learn; `Options` has checked the value.)
+
+    Examples
+    --------
+    >>> random_state(0).randint(100) == np.random.RandomState(0).randint(100)
+    True
+    >>> random_state(None) is np.random.mtrand._rand
+    True
+    """
+    if seed is None or seed is np.random:
+        return np.random.mtrand._rand
+    if isinstance(seed, np.random.RandomState):
+        return seed
+    if isinstance(seed, Integral):
+        return np.random.RandomState(int(seed))
+    raise InputError(f"random_state must be None, an int or a RandomState; got {seed!r}")
+
+
+_SHARED_ARRAYS = (
+    "log_columns", "input_shift", "input_scale", "pooled_threshold", "pooled_exact",
+    "relative_margin", "novelty_threshold", "form_cues",
+)  # fmt: skip
+
+
+def _same_list(a: list[np.ndarray], b: list[np.ndarray]) -> bool:
+    return len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
 
 
 # Why each coupling option makes a class's result depend on the others (see `coupled`).

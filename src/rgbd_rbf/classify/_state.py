@@ -7,7 +7,8 @@ calibration results — and depends on that class's samples only (the paper's in
 the feature groups, the frozen input transform (log columns, global scaling), the pooled
 threshold and the relative margin. Persistence, `partial_fit` and parallel training all go
 through these two types: `ClassifierState.to_arrays` / `ClassifierState.from_arrays` give and
-take the arrays of a model file, `ClassifierState.merge` joins states of disjoint classes.
+take the arrays of a model file (`_layout`), `ClassifierState.merge` joins states of disjoint
+classes (`_state_merge`).
 
 Shapes: ``K`` classes, ``G`` groups, ``F`` input columns.
 """
@@ -15,20 +16,19 @@ Shapes: ``K`` classes, ``G`` groups, ``F`` input columns.
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
 from ..rbf import GaussianRBFNetwork
 from ..rbf.exemplars import column_groups, nearest_exemplar_distances
 from ._class_model import CLASS_VALUES, ClassModel, ClassValue, StateError
 from ._cues import FORM_CUE_NAMES, append_form_cues, model_groups
 from ._groups import resolve_groups
 from ._layout import StateLayout, read_state_arrays, state_arrays
-from ._params import Options
+from ._params import Options, random_state
+from ._state_merge import merge_states, shared_differences
 from ._transform import apply_log, log_columns
 
 __all__ = [
@@ -332,14 +332,7 @@ class ClassifierState:
         >>> a.shared_differences(b)
         ['input_scale']
         """
-        out = [] if _same_list(self.groups, other.groups) else ["groups"]
-        if self.group_names != other.group_names:
-            out.append("group_names")
-        for name in _SHARED_ARRAYS:
-            a, b = np.asarray(getattr(self, name)), np.asarray(getattr(other, name))
-            if not np.array_equal(a, b, equal_nan=a.dtype.kind == "f"):
-                out.append(name)
-        return out
+        return shared_differences(self, other)
 
     @classmethod
     def merge(cls, parts: list[ClassifierState]) -> ClassifierState:
@@ -358,20 +351,7 @@ class ClassifierState:
         >>> ClassifierState.merge([a, b]).classes.tolist()
         ['box', 'cup']
         """
-        import copy
-
-        classes = np.concatenate([p.classes for p in parts])
-        if len(np.unique(classes)) != len(classes):
-            raise InputError(f"a class is in several states: {classes.tolist()}")
-        for other in parts[1:]:
-            differ = parts[0].shared_differences(other)
-            if differ:
-                raise InputError(f"the states differ in their shared values {differ}")
-        merged = copy.deepcopy(parts[0])
-        merged.classes, merged.models = merged.classes[:0], []
-        for part in parts:
-            merged.add(part.classes, copy.deepcopy(part.models))
-        return merged
+        return merge_states(parts)
 
     # ---------------------------------------------------------------- file arrays
 
@@ -469,36 +449,3 @@ class ClassifierState:
         state = cls.neutral(layout, options)
         read_state_arrays(state, arrays, layout, options, version)
         return state
-
-
-def random_state(seed: Any) -> np.random.RandomState:
-    """Return the RandomState of a ``random_state`` parameter, as scikit-learn's estimators do.
-
-    None: numpy's global RandomState; an int: a new RandomState seeded with it; a
-    RandomState: itself. (scikit-learn's ``check_random_state``, here so that reading a saved
-    model needs no scikit-learn; `Options` has checked the value.)
-
-    Examples
-    --------
-    >>> random_state(0).randint(100) == np.random.RandomState(0).randint(100)
-    True
-    >>> random_state(None) is np.random.mtrand._rand
-    True
-    """
-    if seed is None or seed is np.random:
-        return np.random.mtrand._rand
-    if isinstance(seed, np.random.RandomState):
-        return seed
-    if isinstance(seed, numbers.Integral):
-        return np.random.RandomState(int(seed))
-    raise InputError(f"random_state must be None, an int or a RandomState; got {seed!r}")
-
-
-_SHARED_ARRAYS = (
-    "log_columns", "input_shift", "input_scale", "pooled_threshold", "pooled_exact",
-    "relative_margin", "novelty_threshold", "form_cues",
-)  # fmt: skip
-
-
-def _same_list(a: list[np.ndarray], b: list[np.ndarray]) -> bool:
-    return len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
