@@ -39,13 +39,21 @@ def _has_example(obj: object) -> bool:
 
 
 def _methods(cls: type) -> Iterator[tuple[str, object]]:
-    """Public methods the class itself defines (not inherited, not properties)."""
-    for name, value in vars(cls).items():
-        if name.startswith("_"):
-            continue
-        func = value.__func__ if isinstance(value, staticmethod | classmethod) else value
-        if inspect.isfunction(func):
-            yield name, func
+    """Public methods of the class: its own and those of the package's bases it inherits.
+
+    Methods from other libraries' bases (scikit-learn's ``get_params``, ``score`` …) are
+    theirs to document; properties are not methods.
+    """
+    resolved: set[str] = set()
+    for base in cls.__mro__:
+        ours = base is cls or base.__module__.split(".")[0] == "rgbd_rbf"
+        for name, value in vars(base).items():
+            if name.startswith("_") or name in resolved:
+                continue
+            resolved.add(name)  # the name resolves here, whoever defines it further down
+            func = value.__func__ if isinstance(value, staticmethod | classmethod) else value
+            if ours and inspect.isfunction(func):
+                yield name, func
 
 
 def _callables_without_examples() -> set[str]:
@@ -81,4 +89,9 @@ def test_the_enumeration_finds_the_public_surface():
     checked = {f"{m.__name__}.{n}" for m in _public_modules() for n in getattr(m, "__all__", ())}
     assert {"rgbd_rbf.segmentation.segment_points", "rgbd_rbf.geometry.backproject"} <= checked
     assert _has_example(segment_points) and dict(_methods(FrameBuffers)).keys() == {"segment"}
+    from rgbd_rbf.classify import RBFSetClassifier
+
+    methods = dict(_methods(RBFSetClassifier)).keys()  # inherited from the package's own bases
+    assert {"fit", "decision_function", "predict_set", "predict"} <= methods
+    assert "get_params" not in methods and "score" not in methods  # scikit-learn's
     assert not _has_example(lambda: None)  # a callable without a docstring is reported

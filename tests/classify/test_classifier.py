@@ -1,9 +1,9 @@
-"""RBFSetClassifier: groups, Algorithm 2 set semantics, scores, adding classes, bad input."""
+"""RBFSetClassifier: defaults, learned attributes, groups, adding classes, bad input."""
 
 import numpy as np
 import pytest
+from _synthetic import signatures
 from sklearn.datasets import make_blobs
-from sklearn.exceptions import NotFittedError
 from sklearn.preprocessing import StandardScaler
 
 from rgbd_rbf import RBFSetClassifier
@@ -11,20 +11,9 @@ from rgbd_rbf.errors import InputError
 from rgbd_rbf.rbf import estimate_sigma
 
 
-def _signatures(n_per_class=30, n_classes=4, seed=0):
-    """12-column synthetic signatures, one Gaussian cluster per class (paper-like scales)."""
-    rng = np.random.default_rng(seed)
-    means = rng.uniform(0, 300, size=(n_classes, 12))
-    X = np.concatenate([m + rng.normal(size=(n_per_class, 12)) * 15 for m in means])
-    y = np.repeat(
-        np.array(["chair", "box", "ball", "fan", "plant", "cup"][:n_classes]), n_per_class
-    )
-    return X, y
-
-
 @pytest.fixture(scope="module")
 def fitted():
-    X, y = _signatures()
+    X, y = signatures()
     return RBFSetClassifier().fit(X, y), X, y
 
 
@@ -45,56 +34,6 @@ def test_learned_attributes(fitted):
         for g, cols in enumerate(clf.groups_):
             assert clf.sigma_[k, g] == estimate_sigma(X[y == label][:, cols], 2.1)
             assert clf.n_nodes_[k, g] == clf.networks_[k][g].n_nodes >= 1
-
-
-def test_decision_function_is_min_over_group_networks(fitted):
-    clf, X, _ = fitted
-    Xq = X + np.random.default_rng(1).normal(size=X.shape) * 10
-    expected = np.stack(
-        [
-            np.min(
-                [net.predict(Xq[:, cols]) for net, cols in zip(row, clf.groups_, strict=True)],
-                axis=0,
-            )
-            for row in clf.networks_
-        ],
-        axis=1,
-    )
-    np.testing.assert_array_equal(clf.decision_function(Xq), expected)
-
-
-def test_predict_set_is_algorithm_2(fitted):
-    clf, X, _ = fitted
-    Xq = np.concatenate([X, X.mean(axis=0) + np.random.default_rng(2).normal(size=(50, 12)) * 60])
-    sets = clf.predict_set(Xq)
-    assert sets.dtype == bool and sets.shape == (len(Xq), 4)
-    np.testing.assert_array_equal(sets, clf.decision_function(Xq) >= 0.5)
-    # Algorithm 2 by hand: membership unless some group's network answers < 0.5
-    by_hand = np.ones_like(sets)
-    for k, row in enumerate(clf.networks_):
-        for net, cols in zip(row, clf.groups_, strict=True):
-            by_hand[:, k] &= ~(net.predict(Xq[:, cols]) < 0.5)
-    np.testing.assert_array_equal(sets, by_hand)
-
-
-def test_sets_can_be_empty_single_or_several():
-    X = np.array([[0.0], [0.1], [0.2], [0.3], [5.0], [5.1]])
-    clf = RBFSetClassifier().fit(X, [0, 0, 1, 1, 2, 2])
-    sets = clf.predict_set([[9.0], [5.05], [0.15]])
-    assert sets.sum(axis=1).tolist() == [0, 1, 2]
-
-
-def test_predict_is_argmax_and_outlier_label():
-    X = np.array([[0.0], [0.1], [5.0], [5.1]])
-    y = ["cup", "cup", "saucepan", "saucepan"]
-    plain = RBFSetClassifier().fit(X, y)
-    assert plain.predict([[0.05], [5.05], [50.0]]).tolist() == ["cup", "saucepan", "cup"]
-    clf = RBFSetClassifier(outlier_label="not-an-object").fit(X, y)
-    assert clf.predict([[0.05], [50.0]]).tolist() == ["cup", "not-an-object"]  # not truncated
-    numeric = RBFSetClassifier(outlier_label=-1).fit(X, [3, 3, 4, 4])
-    assert numeric.predict([[5.0], [50.0]]).tolist() == [4, -1]
-    mixed = RBFSetClassifier(outlier_label="unknown").fit(X, [3, 3, 4, 4])
-    assert mixed.predict([[5.0], [50.0]]).tolist() == [4, "unknown"]
 
 
 def test_sklearn_multiclass_train():
@@ -121,7 +60,7 @@ def _assert_same_nodes(a, b):
 
 
 def test_adding_a_class_leaves_others_bit_identical():
-    X, y = _signatures(n_classes=5, seed=3)
+    X, y = signatures(n_classes=5, seed=3)
     old = np.isin(y, ["box", "chair", "fan"])
     clf = RBFSetClassifier().fit(X[old], y[old])
     before = _nodes(clf)
@@ -135,7 +74,7 @@ def test_adding_a_class_leaves_others_bit_identical():
 
 
 def test_partial_fit_continues_a_known_class_only():
-    X, y = _signatures(n_classes=3, seed=4)
+    X, y = signatures(n_classes=3, seed=4)
     half = np.arange(len(y)) % 2 == 0
     clf = RBFSetClassifier().partial_fit(X[half], y[half], classes=np.unique(y))
     before = _nodes(clf)
@@ -216,12 +155,6 @@ def test_wrong_column_count_at_predict_raises(fitted):
         ValueError, match=r"X has 11 features, but RBFSetClassifier is expecting 12"
     ):
         clf.partial_fit(X[:, :11], ["new"] * len(X))
-
-
-@pytest.mark.parametrize("method", ["predict", "predict_set", "decision_function"])
-def test_predict_before_fit_raises(method):
-    with pytest.raises(NotFittedError, match=r"This RBFSetClassifier instance is not fitted yet"):
-        getattr(RBFSetClassifier(), method)([[0.0]])
 
 
 def test_empty_class_raises():
