@@ -22,11 +22,14 @@ def assert_same_model(a, b):
     assert a.get_params() == b.get_params()
 
     def names(model):  # learned attributes: set by the fit, or read-only views of state_
-        views = [k for k, v in vars(type(model)).items() if isinstance(v, property)]
+        # the views live on the estimator's bases (FittedViews), not on its own class
+        views = {
+            k for c in type(model).__mro__ for k, v in vars(c).items() if isinstance(v, property)
+        }
         return sorted(k for k in [*vars(model), *views] if k.endswith("_") and k[0] != "_")
 
     fitted = names(b)
-    assert names(a) == fitted
+    assert names(a) == fitted and {"networks_", "thresholds_", "exemplars_"} <= set(fitted)
     for name in (k for k in fitted if k != "state_"):  # state_: by its views
         va, vb = getattr(a, name), getattr(b, name)
         if name == "networks_":
