@@ -110,11 +110,17 @@ def _same_run(  # pragma: no cover - compiled
 
 @kernel()
 def _empty_row(labels: NDArray[np.int32], y: int) -> bool:  # pragma: no cover - compiled
-    """Whether row ``y`` holds label 0 only."""
-    for x in range(labels.shape[1]):  # noqa: SIM110 (a generator does not compile in numba)
-        if labels[y, x] != 0:
-            return False
-    return True
+    """Whether row ``y`` holds label 0 only.
+
+    An OR of the whole row, without an early exit: the integer reduction vectorizes (exact
+    in any order), which the test per pixel did not; a frame's rows are mostly empty, and
+    this scan was most of the pass on frames of few regions.
+    """
+    row = labels[y]
+    acc = np.int32(0)
+    for x in range(row.shape[0]):
+        acc |= row[x]
+    return bool(acc == 0)
 
 
 @kernel()

@@ -102,19 +102,28 @@ def _backproject_kernel(  # pragma: no cover - compiled
     cols: NDArray[np.float32],
     out: NDArray[np.float32],
 ) -> None:
-    """One pass: float32 pinhole products; NaN, 0 and negative depth → NaN in x, y, z."""
+    """One pass: float32 pinhole products; NaN, 0 and negative depth → NaN in x, y, z.
+
+    Branch-free over flat unsigned indices: the products are computed at every pixel and
+    selected, the same float32 values where the depth is positive. A branch per pixel
+    mispredicted at every edge of the depth's holes, and the signed 3-D indexing added a
+    negative-index correction per store; together they made the pass several times slower.
+    """
     nan = np.float32(np.nan)
-    for r in range(z.shape[0]):
-        for c in range(z.shape[1]):
-            d = np.float32(z[r, c])
-            if d > 0:  # False for NaN
-                out[r, c, 0] = d * cols[c]
-                out[r, c, 1] = d * rows[r]
-                out[r, c, 2] = d
-            else:
-                out[r, c, 0] = nan
-                out[r, c, 1] = nan
-                out[r, c, 2] = nan
+    h, w = z.shape
+    zf, of = z.ravel(), out.ravel()
+    one, two, three = np.uint64(1), np.uint64(2), np.uint64(3)
+    for r in range(h):
+        y = rows[r]
+        base = np.uint64(r * w)
+        for c in range(w):
+            i = base + np.uint64(c)
+            d = np.float32(zf[i])
+            ok = d > 0  # False for NaN
+            j = three * i
+            of[j] = d * cols[c] if ok else nan
+            of[j + one] = d * y if ok else nan
+            of[j + two] = d if ok else nan
 
 
 def backproject_reference(depth: ArrayLike, intrinsics: _Intrinsics) -> NDArray[np.float32]:
