@@ -229,6 +229,21 @@ def test_outline_shares_skip_empty_rows_exactly(rows):
     assert 0 < attached[0] < 1
 
 
+@pytest.mark.parametrize("column", [0, 7, 8, 29])
+def test_outline_shares_a_row_with_one_label_pixel_is_not_empty(column):
+    # the empty-row test ORs the whole row: one labelled pixel anywhere in it counts
+    labels = np.zeros((12, 30), np.int32)
+    labels[5, column] = 1
+    labels[9:11, 2:20] = 2
+    xyz = np.zeros((12, 30, 3), np.float32)
+    xyz[..., 2] = 1.0
+    pixels, starts = _regions(labels)
+    cut, attached = outline_shares(labels, xyz, 2, band=1, margin=0)
+    bounds = frame_bounds(xyz[..., 2], margin=0)
+    assert cut == pytest.approx(border_cut(labels, pixels, starts, bounds, band=1))
+    assert attached == pytest.approx(attached_share(labels, xyz[..., 2], 2))
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_outline_shares_skip_uniform_runs_exactly(seed):
     # long runs of one label over the same label below are skipped eight pixels at a time:

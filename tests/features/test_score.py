@@ -147,6 +147,45 @@ def test_flat_leaves_are_the_reference_walk():
     assert len(np.unique(reference % m)) > 3  # several leaves reached
 
 
+def test_compiled_leaves_are_the_flat_walk():
+    """The compiled walk reaches the numpy walk's leaf in every tree (NaN columns too)."""
+    from rgbd_rbf.features._score_kernels import compiled_leaves
+
+    X, _, _, score = _synthetic_score()
+    Z = score.transform(X).astype(np.float32).astype(np.float64)
+    Z[::5, 1] = np.nan
+    trees = (score.children_left, score.children_right, score.feature, score.threshold_node)
+    got = compiled_leaves(Z, *trees)
+    assert got is not None and got.dtype == np.int64
+    np.testing.assert_array_equal(got, score._leaves(Z))
+    assert compiled_leaves(Z[:0], *trees).shape == (0, score.value.shape[0])
+
+
+def test_compiled_leaves_leave_other_trees_to_the_numpy_walk():
+    from rgbd_rbf.features._score_kernels import compiled_leaves
+
+    left, right = np.array([[1, -1, -1]]), np.array([[2, -1, -1]])
+    feature, split = np.array([[0, -2, -2]]), np.array([[2.0, 0.0, 0.0]])
+    Z = np.array([[1.0], [3.0]])
+    assert compiled_leaves(Z, left, right, feature, split).tolist() == [[1], [2]]
+    assert compiled_leaves(Z, left.astype(np.int32), right, feature, split) is None  # type
+    assert compiled_leaves(Z, left, right, feature, split[:, :2]) is None  # shape
+    assert compiled_leaves(Z, left, right, np.array([[1, -2, -2]]), split) is None  # column
+    assert compiled_leaves(Z, left, np.array([[3, -1, -1]]), feature, split) is None  # child
+
+
+def test_probability_walks_hand_built_trees_with_numpy():
+    t = ScoreTransform(np.full(20, np.nan), np.zeros(20), np.ones(20), np.zeros(0, int))
+    stump = dict(children_left=np.array([[1, -1, -1]], np.int32),
+                 children_right=np.array([[2, -1, -1]], np.int32),
+                 feature=np.array([[0, -2, -2]], np.int32),
+                 threshold_node=np.array([[2.0, 0, 0]]), value=np.array([[0.0, -3.0, 3.0]]))  # fmt: skip
+    score = BackgroundScore(t, **stump, init=0.0, learning_rate=1.0, threshold=0.5)
+    X = np.zeros((2, 20))
+    X[1, 0] = 3.0
+    assert score.reasons(X).tolist() == ["", "score"]
+
+
 def test_the_shipped_score_walks_as_the_reference():
     from rgbd_rbf.features import default_background_score
 

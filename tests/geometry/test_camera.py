@@ -68,6 +68,20 @@ def test_backproject_kernel_equals_the_numpy_reference_on_a_real_depth(shared_da
     np.testing.assert_array_equal(got, backproject_reference(depth, KINECT_V1))
 
 
+@pytest.mark.parametrize("shape", [(1, 1), (3, 7), (17, 33)])
+def test_backproject_kernel_equals_the_numpy_reference_on_scattered_holes(shape):
+    # the branch-free pass selects the products: every kind of no reading, at any pixel
+    rng = np.random.default_rng(shape[1])
+    depth = rng.uniform(0.3, 4.0, shape).astype(np.float32)
+    kinds = np.array([0.0, -0.0, -1.0, np.inf, -np.inf, np.nan, 1e-30], np.float32)
+    holes = rng.random(shape) < 0.4
+    depth[holes] = rng.choice(kinds, size=int(holes.sum()))
+    got = backproject(depth, K)
+    with np.errstate(invalid="ignore"):  # inf depth on the centre column: inf · 0
+        want = backproject_reference(depth, K)
+    assert got.tobytes() == want.tobytes()  # NaN positions and signed zeros too
+
+
 def test_backproject_rejects_a_wrong_out_buffer():
     k = SimpleNamespace(fx=1.0, fy=1.0, cx=0.0, cy=0.0)
     with pytest.raises(InputError, match=r"out must be a C-contiguous float32 array of shape"):

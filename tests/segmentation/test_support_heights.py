@@ -84,6 +84,33 @@ def test_refit_into_a_kept_room_equals_the_refit_of_the_gathered_points():
     assert offset == want_offset and offset > 0
 
 
+@pytest.mark.parametrize("m", [1, 3, 1200, 150_001])
+def test_gather_centred_is_numpy_gather_mean_and_subtract(m):
+    from rgbd_rbf.segmentation._support_kernels import gather_centred
+
+    rng = np.random.default_rng(m)
+    flat = (rng.normal(0, 0.4, (m + 10, 3)) + [0.1, 0.5, 1.2]).astype(np.float32)
+    flat[: m // 2, 1] = -0.0  # signed zeros sum as numpy sums them, from 0.0
+    idx = np.sort(rng.choice(m + 10, size=m, replace=False)).astype(np.int64)
+    room, centroid = np.empty((m, 3)), np.empty(3)
+    gather_centred(flat, idx, room, centroid)
+    want = flat[idx].astype(np.float64)
+    want_centroid = want.mean(axis=0)
+    want -= want_centroid
+    assert centroid.tobytes() == want_centroid.tobytes()
+    assert room.tobytes() == want.tobytes()
+
+
+def test_gather_centred_of_negative_zeros_is_numpy_mean():
+    from rgbd_rbf.segmentation._support_kernels import gather_centred
+
+    flat = np.full((4, 3), -0.0, np.float32)
+    room, centroid = np.empty((4, 3)), np.empty(3)
+    gather_centred(flat, np.arange(4), room, centroid)
+    want = flat.astype(np.float64).mean(axis=0)
+    assert centroid.tobytes() == want.tobytes() and room.tobytes() == (flat - want).tobytes()
+
+
 def test_set_between_lists_the_span_as_flatnonzero():
     from rgbd_rbf.segmentation._support_kernels import set_between
 

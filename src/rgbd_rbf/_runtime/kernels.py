@@ -63,6 +63,7 @@ __all__ = [
 KERNEL_FILES = (
     "features/_grouped.py",
     "features/_outline_kernels.py",
+    "features/_score_kernels.py",
     "geometry/camera.py",
     "rbf/_kernels.py",
     "segmentation/_components.py",

@@ -260,8 +260,14 @@ class BackgroundScore:
         if len(X) == 0:
             return np.zeros(0)
         # scikit-learn's trees compare the columns as float32 against float64 thresholds
+        from rgbd_rbf.features._score_kernels import compiled_leaves
+
         Z = self.transform(X).astype(np.float32).astype(np.float64)
-        leaves = self._leaves(Z)
+        leaves = compiled_leaves(
+            Z, self.children_left, self.children_right, self.feature, self.threshold_node
+        )
+        if leaves is None:  # trees built by hand, of other types: the numpy walk
+            leaves = self._leaves(Z)
         raw = self.init + self.learning_rate * self.value.ravel()[leaves].sum(axis=1)
         return expit(raw)
 

@@ -22,6 +22,7 @@ __all__ = [
     "cell_areas",
     "every_nth",
     "facing_normals",
+    "gather_centred",
     "gather_rows64",
     "height_area",
     "height_window",
@@ -370,6 +371,33 @@ def gather_rows64(xyz: np.ndarray, idx: np.ndarray, out: np.ndarray) -> None:
         out[k, 0] = xyz[i, 0]
         out[k, 1] = xyz[i, 1]
         out[k, 2] = xyz[i, 2]
+
+
+@kernel("f4[:, ::1], i8[::1], f8[:, ::1], f8[::1]")
+def gather_centred(
+    xyz: np.ndarray, idx: np.ndarray, out: np.ndarray, centroid: np.ndarray
+) -> None:
+    """``out[k] = xyz[idx[k]] − centroid`` in float64, ``centroid`` ← the rows' mean (M ≥ 1).
+
+    `gather_rows64`, then ``out.mean(axis=0)`` and ``out -= centroid`` as numpy computes
+    them, in two passes instead of four: numpy sums an (M, 3) C-contiguous array down its
+    rows one row after another from 0.0 (tested bit for bit), then divides by the count.
+    """
+    s0 = s1 = s2 = 0.0
+    for k in range(idx.size):
+        i = idx[k]
+        x, y, z = np.float64(xyz[i, 0]), np.float64(xyz[i, 1]), np.float64(xyz[i, 2])
+        out[k, 0], out[k, 1], out[k, 2] = x, y, z
+        s0 += x
+        s1 += y
+        s2 += z
+    count = np.float64(idx.size)
+    c0, c1, c2 = s0 / count, s1 / count, s2 / count
+    centroid[0], centroid[1], centroid[2] = c0, c1, c2
+    for k in range(idx.size):
+        out[k, 0] -= c0
+        out[k, 1] -= c1
+        out[k, 2] -= c2
 
 
 @kernel("b1[::1], i8[::1]")

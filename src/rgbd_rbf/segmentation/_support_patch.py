@@ -8,7 +8,7 @@ from numpy.typing import NDArray
 from rgbd_rbf.segmentation._support_buffers import SupportBuffers
 from rgbd_rbf.segmentation._support_kernels import (
     band_touching,
-    gather_rows64,
+    gather_centred,
     largest_patch,
     set_between,
 )
@@ -78,14 +78,14 @@ def refit_patch(patch_points: NDArray[np.float32]) -> tuple[NDArray[np.float64],
 def refit_patch_into(
     flat: NDArray[np.float32], idx: NDArray[np.int64], room: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], float]:
-    """`refit_patch` of ``flat[idx]`` ((N, 3) float32 points, (M,) pixels), in ``room``.
+    """`refit_patch` of ``flat[idx]`` ((N, 3) float32 points, (M,) pixels, M ≥ 1), in ``room``.
 
-    ``room`` (M, 3) float64 receives the widened points, then their offsets from the
-    centroid: the same arithmetic as `refit_patch`, with no copy of the points made.
+    ``room`` (M, 3) float64 receives the points' offsets from their centroid: the same
+    arithmetic as `refit_patch` (the widening, numpy's mean and subtraction, in one
+    compiled gather, `gather_centred`), with no copy of the points made.
     """
-    gather_rows64(flat, idx, room)  # as .astype(np.float64): every float32 is a float64
-    centroid = room.mean(axis=0)
-    np.subtract(room, centroid, out=room)
+    centroid = np.empty(3)
+    gather_centred(flat, idx, room, centroid)
     normal = np.linalg.svd(room, full_matrices=False)[2][-1]
     offset = float(-normal @ centroid)
     if offset < 0:
