@@ -179,7 +179,8 @@ def test_probability_walks_hand_built_trees_with_numpy():
     stump = dict(children_left=np.array([[1, -1, -1]], np.int32),
                  children_right=np.array([[2, -1, -1]], np.int32),
                  feature=np.array([[0, -2, -2]], np.int32),
-                 threshold_node=np.array([[2.0, 0, 0]]), value=np.array([[0.0, -3.0, 3.0]]))  # fmt: skip
+                 threshold_node=np.array([[2.0, 0, 0]]),
+                 value=np.array([[0.0, -3.0, 3.0]]))  # fmt: skip
     score = BackgroundScore(t, **stump, init=0.0, learning_rate=1.0, threshold=0.5)
     X = np.zeros((2, 20))
     X[1, 0] = 3.0

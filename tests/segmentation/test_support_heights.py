@@ -89,7 +89,7 @@ def test_gather_centred_is_numpy_gather_mean_and_subtract(m):
     from rgbd_rbf.segmentation._support_kernels import gather_centred
 
     rng = np.random.default_rng(m)
-    flat = (rng.normal(0, 0.4, (m + 10, 3)) + [0.1, 0.5, 1.2]).astype(np.float32)
+    flat = (rng.normal(0, 0.4, (m + 10, 3)) + np.array([0.1, 0.5, 1.2])).astype(np.float32)
     flat[: m // 2, 1] = -0.0  # signed zeros sum as numpy sums them, from 0.0
     idx = np.sort(rng.choice(m + 10, size=m, replace=False)).astype(np.int64)
     room, centroid = np.empty((m, 3)), np.empty(3)

@@ -57,11 +57,7 @@ def tree_leaves(  # pragma: no cover - compiled
 
 
 def compiled_leaves(
-    Z: NDArray[np.float64],
-    left: NDArray[np.integer],
-    right: NDArray[np.integer],
-    feature: NDArray[np.integer],
-    split: NDArray[np.floating],
+    Z: np.ndarray, left: np.ndarray, right: np.ndarray, feature: np.ndarray, split: np.ndarray
 ) -> NDArray[np.int64] | None:
     """`tree_leaves` of C-contiguous int64/float64 trees, or None (then walk with numpy).
 

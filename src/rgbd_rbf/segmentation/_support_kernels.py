@@ -374,9 +374,7 @@ def gather_rows64(xyz: np.ndarray, idx: np.ndarray, out: np.ndarray) -> None:
 
 
 @kernel("f4[:, ::1], i8[::1], f8[:, ::1], f8[::1]")
-def gather_centred(
-    xyz: np.ndarray, idx: np.ndarray, out: np.ndarray, centroid: np.ndarray
-) -> None:
+def gather_centred(xyz: np.ndarray, idx: np.ndarray, out: np.ndarray, centroid: np.ndarray) -> None:
     """``out[k] = xyz[idx[k]] − centroid`` in float64, ``centroid`` ← the rows' mean (M ≥ 1).
 
     `gather_rows64`, then ``out.mean(axis=0)`` and ``out -= centroid`` as numpy computes
