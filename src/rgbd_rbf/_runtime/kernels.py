@@ -64,6 +64,7 @@ KERNEL_FILES = (
     "features/_grouped.py",
     "features/_ordered.py",
     "features/_outline_kernels.py",
+    "features/_score_kernels.py",
     "geometry/camera.py",
     "rbf/_kernels.py",
     "segmentation/_components.py",
