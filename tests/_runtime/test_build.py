@@ -133,7 +133,9 @@ def test_classify_answers_the_same_without_numba(cache, shared, models):
 
 
 def test_segment_and_watch_write_the_same_without_numba(cache, shared, tmp_path, models):
-    frames = _frames(shared)[1:] or [str(DATA / "pcd/cap_1_2_61.pcd")]
+    frames = _frames(shared)[1:]  # the organized ones: segment refuses a cloud without rows
+    if not frames:
+        pytest.skip("needs the organized frames of the real captures in ../shared/data")
     folder = tmp_path / "frames"
     folder.mkdir()
     for i, frame in enumerate(frames):
