@@ -27,9 +27,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-# the renderers live beside this script
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
+# the renderers' package lies beside this script, on the path Python gives a script it runs
 from results_pages.core import (  # noqa: F401
     HEADLINE_CLOSE,
     HEADLINE_OPEN,

@@ -31,11 +31,14 @@ def make_results() -> Iterator[ModuleType]:
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     sys.modules["make_results"] = module  # dataclasses look their module up while defining
+    # the script's folder, as Python puts it first on the path of a script it runs
+    sys.path.insert(0, str(GENERATOR.parent))
     try:
         spec.loader.exec_module(module)
         yield module
     finally:
         del sys.modules["make_results"]
+        sys.path.remove(str(GENERATOR.parent))
 
 
 # --- independent checks of a marked rendering ------------------------------------------------
