@@ -206,7 +206,7 @@ def test_compiled_and_numpy_bridges_agree_on_a_real_frame(shared_data):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_roots_by_pointer_jumping_equal_a_walk_per_label(seed):
-    from rgbd_rbf.segmentation._occlusion import _merge, _roots
+    from rgbd_rbf.segmentation._occlusion import _merge, _roots, join_table
 
     rng = np.random.default_rng(seed)
     parent = np.arange(300)
@@ -224,6 +224,9 @@ def test_roots_by_pointer_jumping_equal_a_walk_per_label(seed):
     assert merged.tolist() == [[0, 1, 2, 3], [4, 2, 5, 6], [7, 2, 8, 1]]
     assert _merge(labels, [(2, 5), (5, 9), (1, 11)], 11, out=labels) is labels  # in place
     np.testing.assert_array_equal(labels, merged)
+    table = join_table([(2, 5), (5, 9), (1, 11)], 11)  # what _merge relabels by
+    assert table.dtype == np.int32
+    assert table.tolist() == [0, 1, 2, 3, 4, 2, 5, 6, 7, 2, 8, 1]
 
 
 def test_a_known_region_count_gives_the_same_bridges():

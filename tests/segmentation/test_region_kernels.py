@@ -115,5 +115,29 @@ def test_relabel_by_runs_equals_the_table_lookup(seed):
     labels = _runs_of_labels(seed, 9).ravel()
     table = np.random.default_rng(seed).integers(0, 5, 10).astype(np.int32)
     out = np.full(labels.size, -3, np.int32)
-    relabel(labels, table, out)
+    largest = relabel(labels, table, out)
     np.testing.assert_array_equal(out, table[labels])
+    assert largest == int(out.max())
+
+
+@pytest.mark.parametrize(("seed", "n", "min_size"), [(6, 4, 1), (7, 12, 40), (8, 30, 90)])
+def test_finish_of_a_join_equals_relabel_then_finish(seed, n, min_size):
+    from rgbd_rbf.segmentation._occlusion import join_table
+    from rgbd_rbf.segmentation._region_kernels import (
+        finish_joined_regions,
+        finish_regions,
+        relabel,
+    )
+
+    labels = _runs_of_labels(seed, n).ravel()
+    rng = np.random.default_rng(seed)
+    pairs = [tuple(sorted(p)) for p in rng.integers(1, n + 1, (n // 2, 2)).tolist()]
+    table = join_table([p for p in pairs if p[0] != p[1]], n)
+    want = np.empty_like(labels)
+    largest = relabel(labels, table, want)
+    kept_want = finish_regions(want, largest, min_size)
+    got = labels.copy()
+    kept = finish_joined_regions(got, table, min_size)
+    np.testing.assert_array_equal(got, want)
+    assert kept == kept_want == int(want.max())
+    assert largest == int(table[labels].max())  # relabel's count: the largest value written

@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from rgbd_rbf.segmentation._occlusion_kernels import line_bridges
 from rgbd_rbf.segmentation._region_kernels import relabel
 
-__all__ = ["join_occluded", "occluded_pairs"]
+__all__ = ["join_occluded", "join_table", "occluded_pairs"]
 
 #: A function listing the bridges' (A, B) labels, as `_numpy_bridges`.
 Bridges = Callable[..., tuple[NDArray[np.int32], NDArray[np.int32]]]
@@ -269,6 +269,18 @@ def _merge(
     the joined labels (it may be ``labels`` itself); by default a new array.
     """
     n = int(labels.max()) if count is None else count
+    table = join_table(pairs, n)
+    merged = np.empty(labels.shape, dtype=np.int32) if out is None else out
+    relabel(np.ascontiguousarray(labels).ravel(), table, merged.reshape(-1))
+    return merged
+
+
+def join_table(pairs: list[tuple[int, int]], n: int) -> NDArray[np.int32]:
+    """(n + 1,) int32: each label 0..n's number after joining ``pairs`` (as `_merge` gives).
+
+    Each set of joined labels takes the number of its smallest label among the sets' least
+    labels, counted from 1 in ascending order (0 stays 0).
+    """
     root = np.arange(n + 1)
 
     def find(x: int) -> int:
@@ -282,10 +294,8 @@ def _merge(
     final = _roots(root)
     keep = final == np.arange(n + 1)
     number = np.cumsum(keep) - 1  # label 0 stays 0: it is its own root
-    table = number[final].astype(np.int32)
-    merged = np.empty(labels.shape, dtype=np.int32) if out is None else out
-    relabel(np.ascontiguousarray(labels).ravel(), table, merged.reshape(-1))
-    return merged
+    table: NDArray[np.int32] = number[final].astype(np.int32)
+    return table
 
 
 def _roots(parent: NDArray[np.int64]) -> NDArray[np.int64]:

@@ -14,7 +14,13 @@ import numpy as np
 from rgbd_rbf._runtime.kernels import kernel
 from rgbd_rbf.segmentation._components import _close
 
-__all__ = ["finish_regions", "label_leftovers", "label_leftovers_listed", "relabel"]
+__all__ = [
+    "finish_joined_regions",
+    "finish_regions",
+    "label_leftovers",
+    "label_leftovers_listed",
+    "relabel",
+]
 
 
 @kernel()
@@ -148,15 +154,65 @@ def finish_regions(labels: np.ndarray, n: int, min_size: int) -> int:
     return kept
 
 
+@kernel("i4[::1], i4[::1], i8")
+def finish_joined_regions(labels: np.ndarray, table: np.ndarray, min_size: int) -> int:
+    """`relabel` by ``table``, then `finish_regions`, in the two passes of the latter.
+
+    ``labels`` flat int32 in place, each a valid index of ``table`` (int32, ``table[0]`` 0,
+    values ≥ 0: a join's numbers, `_occlusion.join_table`). The regions are those of
+    ``table[labels]``: each is counted, and numbered in raster order of its first pixel, as
+    `finish_regions` would after `relabel` (the relabelling pass, and the scan for the
+    largest label that sized the counts, are spared). Returns R.
+    """
+    n = 0
+    for k in range(table.size):
+        n = max(n, table[k])
+    counts = np.zeros(n + 1, dtype=np.int64)
+    prev, run = 0, 0  # runs of one label before the table (a run maps to one region)
+    for i in range(labels.size):
+        lab = labels[i]
+        if lab != prev:
+            if prev != 0:
+                counts[table[prev]] += run
+            prev, run = lab, 0
+        run += 1
+    if prev != 0:
+        counts[table[prev]] += run
+    number = np.zeros(n + 1, dtype=np.int32)
+    kept = 0
+    prev, value = 0, 0  # the run's label (before the table) and its new number
+    for i in range(labels.size):
+        lab = labels[i]
+        if lab == 0:
+            prev = 0
+            continue
+        if lab != prev:
+            joined = table[lab]
+            if number[joined] == 0:
+                if counts[joined] >= min_size:
+                    kept += 1
+                    number[joined] = kept
+                else:
+                    number[joined] = -1
+            prev, value = lab, max(number[joined], 0)
+        labels[i] = value
+    return kept
+
+
 @kernel("i4[::1], i4[::1], i4[::1]")
-def relabel(labels: np.ndarray, table: np.ndarray, out: np.ndarray) -> None:
+def relabel(labels: np.ndarray, table: np.ndarray, out: np.ndarray) -> int:
     """``out[i] = table[labels[i]]`` (flat int32; every label indexes ``table``).
 
-    The table is read once per run of one label along the raster, not per pixel.
+    The table is read once per run of one label along the raster, not per pixel. Returns
+    the largest value written (0 for no pixel): the joined labels' count, without a pass
+    of its own.
     """
     prev, value = -1, 0  # no label is -1 (each indexes the table)
+    largest = 0
     for i in range(labels.size):
         lab = labels[i]
         if lab != prev:
             prev, value = lab, table[lab]
+            largest = max(largest, value)
         out[i] = value
+    return largest

@@ -51,7 +51,7 @@ from rgbd_rbf.segmentation._convexity_options import settings as settings_of
 from rgbd_rbf.segmentation._merge import _compiled_links as boundary_links_into
 from rgbd_rbf.segmentation._merge import convex_pairs, widen_listed_into
 from rgbd_rbf.segmentation._occlusion import _compiled_bridges as bridges_into
-from rgbd_rbf.segmentation._occlusion import _merge, _Tolerances, occluded_pairs
+from rgbd_rbf.segmentation._occlusion import _Tolerances, join_table, occluded_pairs
 from rgbd_rbf.segmentation.regions import _check_cloud
 from rgbd_rbf.segmentation.supports import SupportPlane
 
@@ -400,8 +400,11 @@ def _segment_crop(
         labels, points, normals, has_normal, prefix, stage, n + n_left,
         partial(boundary_links_into, room=links), crop.keys,
     )  # fmt: skip
-    count = _merged_in_place(labels, pairs, n + n_left)
-    kept = _region_kernels.finish_regions(lab, count, min_size)
+    if pairs:  # the join's relabelling done by the size filter's own passes
+        table = join_table(pairs, n + n_left)
+        kept = _region_kernels.finish_joined_regions(lab, table, min_size)
+    else:
+        kept = _region_kernels.finish_regions(lab, n + n_left, min_size)
     min_bridges, bridge_angle, bridge_gap = bridges
     tests = (reach, min_bridges, _Tolerances(bridge_angle, bridge_gap))
     pairs = occluded_pairs(
@@ -417,5 +420,7 @@ def _merged_in_place(labels: NDArray[np.int32], pairs: list[tuple[int, int]], co
     """Join the pairs of ``labels`` (1..``count``) in place; return the largest label after."""
     if not pairs:
         return count
-    _merge(labels, pairs, count, out=labels)  # renumbered 1..R' by the join
-    return int(labels.max(initial=0))
+    # renumbered 1..R' by the join; the relabelling pass also finds the largest label
+    flat = labels.reshape(-1)
+    largest: int = _region_kernels.relabel(flat, join_table(pairs, count), flat)
+    return largest
