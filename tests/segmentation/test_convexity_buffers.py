@@ -34,3 +34,28 @@ def test_the_box_holds_every_masked_or_finite_pixel():
     assert usable_box(xyz, mask) is None
     mask[0, 7] = True
     assert usable_box(xyz, mask) == (0, 1, 7, 8)
+
+
+def test_carved_arrays_are_aligned_apart_and_of_their_dtype():
+    from rgbd_rbf.segmentation._convexity_buffers import ALIGN, carved
+
+    parts = {"a": (7, np.int64), "b": (5, np.bool_), "c": (9, np.float32), "d": (0, np.int32)}
+    arrays = carved(parts)
+    assert list(arrays) == list(parts)
+    for name, (count, dtype) in parts.items():
+        assert arrays[name].shape == (count,)
+        assert arrays[name].dtype == dtype
+        assert arrays[name].flags.c_contiguous and arrays[name].flags.writeable
+        assert count == 0 or arrays[name].ctypes.data % ALIGN == 0
+    for a in "abc":
+        arrays[a][:] = 1
+        for b in "abc":
+            assert a == b or not np.shares_memory(arrays[a], arrays[b])
+
+
+def test_the_arrays_of_a_crop_overlap_none_of_the_others():
+    crop = ConvexityBuffers(50).crop(5, 10)
+    arrays = [getattr(crop, name) for name in crop.__dataclass_fields__]
+    for i, a in enumerate(arrays):
+        for b in arrays[i + 1 :]:
+            assert not np.shares_memory(a, b)

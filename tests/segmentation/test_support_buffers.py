@@ -91,6 +91,21 @@ def test_no_frame_sized_allocation_after_the_first_frame():
     assert allocating > 3 * h * w  # so the measure above can see frame-sized arrays
 
 
+def test_the_scratch_starts_clear_and_the_masks_kept_are_arrays_of_their_own():
+    buffers = SupportBuffers((6, 7))
+    assert not buffers.members.any() and not buffers.seen.any()  # "all False between uses"
+    scratch = [buffers.queue, buffers.members, buffers.seen, buffers.patch, buffers.support,
+               buffers.patch_index, buffers.index, buffers.normals, buffers.normals64,
+               buffers.dots, buffers.facing, buffers.cells, buffers.near]  # fmt: skip
+    for i, a in enumerate(scratch):
+        assert a.shape[0] == 42 and a.flags.c_contiguous
+        for b in scratch[i + 1 :]:
+            assert not np.shares_memory(a, b)
+    # what a caller may keep holds no view of the scratch's block (it is freed with them)
+    for mask in (buffers.valid, buffers.inliers, buffers.removed, buffers.mask(0)):
+        assert mask.base is None
+
+
 def test_a_buffer_mask_is_made_once_per_index():
     buffers = SupportBuffers((3, 4))
     assert buffers.mask(2) is buffers.mask(2) and buffers.mask(0) is not buffers.mask(1)

@@ -10,11 +10,12 @@ rings' pixels, the boundary links and the bridges), so that none is made per fra
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ConvexityBuffers", "CropArrays", "usable_box"]
+__all__ = ["ConvexityBuffers", "CropArrays", "carved", "usable_box"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,16 +72,22 @@ class ConvexityBuffers:
 
     def __init__(self, size: int) -> None:
         self.size = size
-        self._f4 = np.empty(6 * size, dtype=np.float32)  # points, normals
-        self._b1 = np.empty(4 * size, dtype=np.bool_)  # mask, ok, has_normal, seeds
-        self._i4 = np.empty(3 * size, dtype=np.int32)  # rows, cols, labels
-        self._queue = np.empty(size, dtype=np.int64)
-        self._todo = np.empty(size, dtype=np.int64)
-        self._taken = np.empty(size, dtype=np.int32)
-        self._links = np.empty((2, 2 * size), dtype=np.int32)
-        self._joins = np.empty(2 * size, dtype=np.bool_)
-        self._keys = np.empty(2 * size, dtype=np.int64)
-        self._parent = np.empty(size + 1, dtype=np.int32)  # union-find of the seeds' labels
+        view = carved({
+            "keys": (2 * size, np.int64),
+            "queue": (size, np.int64),
+            "todo": (size, np.int64),
+            "f4": (6 * size, np.float32),  # points, normals
+            "i4": (3 * size, np.int32),  # rows, cols, labels
+            "links": (4 * size, np.int32),
+            "taken": (size, np.int32),
+            "parent": (size + 1, np.int32),  # union-find of the seeds' labels
+            "b1": (4 * size, np.bool_),  # mask, ok, has_normal, seeds
+            "joins": (2 * size, np.bool_),
+        })  # fmt: skip
+        self._f4, self._b1, self._i4 = view["f4"], view["b1"], view["i4"]
+        self._queue, self._todo, self._taken = view["queue"], view["todo"], view["taken"]
+        self._links = view["links"].reshape(2, 2 * size)
+        self._joins, self._keys, self._parent = view["joins"], view["keys"], view["parent"]
 
     def crop(self, h: int, w: int) -> CropArrays:
         """Return views of the buffers shaped for an ``(h, w)`` crop (``h * w <= size``)."""
@@ -107,6 +114,37 @@ class ConvexityBuffers:
             links_join=self._joins[: 2 * n],
             keys=self._keys[: 2 * n],
         )
+
+
+#: bytes each array `carved` from a block starts on (a cache line)
+ALIGN = 64
+
+
+def carved(parts: dict[str, tuple[int, type]]) -> dict[str, NDArray[Any]]:
+    """Return new uninitialised 1-D arrays, ``name → (count, dtype)``, carved from one block.
+
+    One block rather than an array each: numpy asks the kernel for huge pages on an
+    allocation of 4 MB or more, so a call that makes its buffers for one frame (as
+    `segment_convex` and `remove_support_planes` do) faults a few pages in, not thousands
+    (the regions of a VGA frame took 4 ms more on their own than in a stream's buffers).
+    Each array starts on an `ALIGN`-byte boundary.
+
+    Examples
+    --------
+    >>> parts = carved({"a": (3, np.int64), "b": (5, np.bool_)})
+    >>> parts["a"].shape, parts["b"].dtype, np.shares_memory(parts["a"], parts["b"])
+    ((3,), dtype('bool'), False)
+    """
+    starts, end = {}, 0
+    for name, (count, dtype) in parts.items():
+        starts[name] = end
+        end += -(-count * np.dtype(dtype).itemsize // ALIGN) * ALIGN
+    block = np.empty(end + ALIGN, dtype=np.uint8)
+    base = -block.ctypes.data % ALIGN  # the first aligned byte
+    return {
+        name: block[base + at : base + at + count * np.dtype(dtype).itemsize].view(dtype)
+        for (name, (count, dtype)), at in zip(parts.items(), starts.values(), strict=True)
+    }
 
 
 #: A box whose columns span more than this share of the width takes whole rows: a band of

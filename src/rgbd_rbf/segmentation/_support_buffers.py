@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from rgbd_rbf.segmentation._convexity_buffers import carved
+
 __all__ = ["SupportBuffers"]
 
 
@@ -49,19 +51,38 @@ class SupportBuffers:
         self.valid: NDArray[np.bool_] = np.empty(shape, dtype=np.bool_)
         self.inliers: NDArray[np.bool_] = np.empty(shape, dtype=np.bool_)
         self.removed: NDArray[np.bool_] = np.empty(shape, dtype=np.bool_)
-        self.queue: NDArray[np.int64] = np.empty(size, dtype=np.int64)
-        self.members: NDArray[np.bool_] = np.zeros(size, dtype=np.bool_)
-        self.seen: NDArray[np.bool_] = np.zeros(size, dtype=np.bool_)
-        self.patch: NDArray[np.bool_] = np.empty(size, dtype=np.bool_)
-        self.support: NDArray[np.bool_] = np.empty(size, dtype=np.bool_)
-        self.patch_index: NDArray[np.int64] = np.empty(size, dtype=np.int64)
-        self.index: NDArray[np.int64] = np.empty(size, dtype=np.int64)
-        self.normals: NDArray[np.float32] = np.empty((size, 3), dtype=np.float32)
-        self.normals64: NDArray[np.float64] = np.empty((size, 3), dtype=np.float64)
-        self.dots: NDArray[np.float64] = np.empty(size, dtype=np.float64)
-        self.facing: NDArray[np.bool_] = np.empty(size, dtype=np.bool_)
-        self.cells: NDArray[np.float64] = np.empty(size, dtype=np.float64)
-        self.near: NDArray[np.int64] = np.empty(size, dtype=np.int64)
+        # the scratch in one block (`carved`: huge pages, for a call that makes its own);
+        # the masks a caller may keep are arrays of their own
+        part = carved({
+            "queue": (size, np.int64),
+            "patch_index": (size, np.int64),
+            "index": (size, np.int64),
+            "normals64": (3 * size, np.float64),
+            "dots": (size, np.float64),
+            "cells": (size, np.float64),
+            "near": (size, np.int64),
+            "normals": (3 * size, np.float32),
+            "members": (size, np.bool_),
+            "seen": (size, np.bool_),
+            "patch": (size, np.bool_),
+            "support": (size, np.bool_),
+            "facing": (size, np.bool_),
+        })  # fmt: skip
+        part["members"][:] = False
+        part["seen"][:] = False
+        self.queue: NDArray[np.int64] = part["queue"]
+        self.members: NDArray[np.bool_] = part["members"]
+        self.seen: NDArray[np.bool_] = part["seen"]
+        self.patch: NDArray[np.bool_] = part["patch"]
+        self.support: NDArray[np.bool_] = part["support"]
+        self.patch_index: NDArray[np.int64] = part["patch_index"]
+        self.index: NDArray[np.int64] = part["index"]
+        self.normals: NDArray[np.float32] = part["normals"].reshape(size, 3)
+        self.normals64: NDArray[np.float64] = part["normals64"].reshape(size, 3)
+        self.dots: NDArray[np.float64] = part["dots"]
+        self.facing: NDArray[np.bool_] = part["facing"]
+        self.cells: NDArray[np.float64] = part["cells"]
+        self.near: NDArray[np.int64] = part["near"]
         self._masks: list[NDArray[np.bool_]] = []
 
     def mask(self, k: int) -> NDArray[np.bool_]:
