@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from rgbd_rbf._runtime.kernels import kernel
 
-__all__ = ["finite_into", "nan_to_num_into", "plane_masks", "signed_distance32"]
+__all__ = ["finite_into", "plane_masks", "signed_distance32"]
 
 
 def plane_masks(
@@ -145,30 +145,3 @@ def finite_into(points: NDArray[np.float32], finite: np.ndarray, scratch: np.nda
     """
     # the plane 0·p + 1 = 0 is at infinity: every finite point is off it, on the camera side
     plane_masks(points, np.zeros(3), 1.0, 0.0, True, scratch, finite)
-
-
-def nan_to_num_into(values: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``np.nan_to_num(values, copy=False)`` of a 1-D float64 array, in one compiled pass.
-
-    NaN becomes 0, +inf and −inf the largest finite float64 of their sign, as numpy's (whose
-    three masked passes, each with a temporary of the array's size, cost ten times more on
-    the hundred thousand cells of a frame's facing pixels). Returns ``values``.
-
-    Examples
-    --------
-    >>> nan_to_num_into(np.array([1.5, np.nan, np.inf, -np.inf])).tolist()
-    [1.5, 0.0, 1.7976931348623157e+308, -1.7976931348623157e+308]
-    """
-    _nan_to_num_kernel(values, np.finfo(np.float64).max)
-    return values
-
-
-@kernel("f8[::1], f8")
-def _nan_to_num_kernel(values: NDArray[np.float64], largest: float) -> None:
-    """NaN → 0, ±inf → ±``largest``, in place."""
-    for i in range(values.size):
-        v = values[i]
-        if np.isnan(v):
-            values[i] = 0.0
-        elif np.isinf(v):
-            values[i] = largest if v > 0 else -largest

@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.segmentation._convexity_buffers import usable_box
 from rgbd_rbf.segmentation._enclosed import without_enclosed
-from rgbd_rbf.segmentation._masks import finite_into, nan_to_num_into
+from rgbd_rbf.segmentation._masks import finite_into
 from rgbd_rbf.segmentation._ransac import DEFAULTS
 from rgbd_rbf.segmentation._support_buffers import SupportBuffers
 from rgbd_rbf.segmentation._support_heights import fullest_height_compiled
@@ -383,7 +383,7 @@ def _further_supports(
     heights, cells = kept.dots[:n], kept.cells[:n]
     np.matmul(_gathered64(points.reshape(-1, 3), cand, kept.normals64[:n]), up, out=heights)
     np.negative(heights, out=heights)
-    nan_to_num_into(_cell_areas(points, cand, cells))  # np.nan_to_num, in one pass
+    np.nan_to_num(_cell_areas(points, cand, cells), copy=False)
     found: list[SupportPlane] = []
     while len(found) < budget and n:
         window = fullest_height_compiled(heights[:n], cells[:n], distance, min_area)
