@@ -183,3 +183,40 @@ def test_a_merged_view_keeps_the_state_bounded():
     assert sorted(t.tracks) == [0, 1] and t.n_closed == 0
     assert [(k.n_views, k.n_fused) for k in t.tracks.values()] == [(2000, 1000)] * 2
     assert all(k.votes.shape == (2,) for k in t.tracks.values())
+
+
+def _object(region, points, label_set=("mug",), background=""):
+    from rgbd_rbf.recognition.pipeline import DetectedObject
+
+    pts = np.asarray(points, np.float32)
+    n = len(pts)
+    scores = np.array([0.9, 0.1]) if not background else np.full(2, np.nan)
+    return DetectedObject(
+        region, np.arange(n), (1, max(n, 1)), pts, np.zeros((n, 3), np.uint8), np.zeros(12),
+        label_set, scores, np.array(["mug", "can"]), background,
+    )  # fmt: skip
+
+
+def test_follow_keeps_the_objects_with_a_centroid_and_their_boxes():
+    from rgbd_rbf.recognition.tracking import follow
+
+    rng = np.random.default_rng(5)
+    mug = _object(1, rng.normal([0, 0, 1], 0.02, (50, 3)))
+    wall = _object(2, rng.normal([0, 0, 2], 0.3, (80, 3)), (), background="flat")
+    holed = rng.normal([0.3, 0, 1], 0.02, (40, 3))
+    holed[::4, 0] = np.nan  # some rows without a reading: a box of the others
+    can = _object(3, holed, ("can",))
+    empty = _object(4, np.full((5, 3), np.nan))  # no centroid: not followed
+    objects = [mug, wall, can, empty]
+    with pytest.warns(RuntimeWarning, match="Mean of empty slice"):  # the empty one's
+        watched = follow(
+            Tracker(["mug", "can"]), np.array(["mug", "can"]), 0, "f", objects,
+            np.zeros((1, 1), np.int32), None, None,
+        )  # fmt: skip
+    assert watched.objects == [mug, can]
+    assert watched.track_ids == [0, 1]
+    assert len(watched.boxes) == 2
+    for obj, box in zip(watched.objects, watched.boxes, strict=True):
+        want = obj.box()
+        for name in ("centroid", "center", "axes", "size"):
+            assert getattr(box, name).tobytes() == getattr(want, name).tobytes()

@@ -24,11 +24,14 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ._tracker import FUSION_RULES, Track, Tracker
+
+if TYPE_CHECKING:
+    from rgbd_rbf.features import OrientedBox
 
 __all__ = [
     "FUSION_RULES",
@@ -90,6 +93,9 @@ class WatchedFrame:
         Tracks closed at this frame (not seen for ``max_missed`` frames).
     header : FrameHeader or None
         Stamp, camera frame and pose, when the source gave them.
+    boxes : list of OrientedBox
+        Each object's box (``obj.box()``, camera frame), as the tracker saw it; empty when
+        not given (`rgbd_rbf.ros.messages.frame_messages` then computes them).
 
     Examples
     --------
@@ -107,6 +113,7 @@ class WatchedFrame:
     fused_labels: list[tuple[str, ...]] = field(default_factory=list)
     closed: list[Track] = field(default_factory=list)
     header: FrameHeader | None = None
+    boxes: list[OrientedBox] = field(default_factory=list)
 
     def to_dict(self, tracker: Tracker | None = None) -> dict[str, Any]:
         """JSON form: per object region, size, centroid, labels, track and fused labels.
@@ -262,10 +269,11 @@ def follow(
     >>> follow(t, np.array(["a"]), 0, "f", [], np.zeros((1, 1), np.int32), None, None).track_ids
     []
     """
+    # background regions (walls, papers, fragments) are not followed: no label set, and no
+    # centroid either (most of a desk frame's regions are background)
+    objects = [o for o in objects if o.is_object]
     centroids = np.array([_centroid(o) for o in objects]).reshape(-1, 3)
-    # background regions (walls, papers, fragments) are not followed: no label set
-    objectlike = np.array([o.is_object for o in objects], dtype=bool)
-    keep = np.isfinite(centroids).all(axis=1) & objectlike
+    keep = np.isfinite(centroids).all(axis=1)
     objects = [o for o, k in zip(objects, keep, strict=True) if k]
     # (n, K) even when n = 0: a frame with no object (a blank frame) is a frame like another
     shape = (len(objects), len(classes))
@@ -277,5 +285,5 @@ def follow(
     ids = tracker.update(index, centroids[keep], sets, scores, cam2world=pose, boxes=boxes)
     fused = [tuple(tracker.labels(tracker.tracks[i])) for i in ids]
     return WatchedFrame(
-        index, name, objects, ids, labels, frame, fused, list(tracker.closed), header
+        index, name, objects, ids, labels, frame, fused, list(tracker.closed), header, boxes
     )

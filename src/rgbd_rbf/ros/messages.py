@@ -223,7 +223,8 @@ def frame_messages(watched: Any, period_ns: int = 33_333_333) -> tuple[int, Any,
     head = watched.header
     stamp = head.stamp_ns if head is not None else watched.index * period_ns
     frame_id = head.frame_id if head is not None else "camera"
-    boxes = [obj.box() for obj in watched.objects]
+    # `follow` computed the boxes for the tracker already
+    boxes = watched.boxes or [obj.box() for obj in watched.objects]
     detections = detection_array(stamp, frame_id, watched.objects, watched.track_ids, boxes)
     markers = marker_array(stamp, frame_id, watched.track_ids, boxes, watched.fused_labels)
     return stamp, detections, markers
