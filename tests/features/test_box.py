@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.features import oriented_box, pca_box_extents
+from rgbd_rbf.features import oriented_box, pca_box_extents, principal_axes
 from rgbd_rbf.geometry.quaternions import quaternion_to_matrix
 
 
@@ -47,3 +47,70 @@ def test_bad_points():
         oriented_box(np.zeros((4, 2)))
     with pytest.raises(InputError, match=r"points hold no finite row"):
         oriented_box(np.full((3, 3), np.nan))
+
+
+def _reference_box(points):
+    """The plain box: finite rows selected, mean and PCA on them, extents down the columns."""
+    pts = np.asarray(points, dtype=np.float64)
+    pts = pts[np.isfinite(pts).all(axis=1)]
+    centroid = pts.mean(axis=0)
+    _, axes = principal_axes(pts)
+    for k in (0, 1):
+        if axes[np.argmax(np.abs(axes[:, k])), k] < 0:
+            axes[:, k] = -axes[:, k]
+    axes[:, 2] = np.cross(axes[:, 0], axes[:, 1])
+    projected = (pts - centroid) @ axes
+    lo, hi = projected.min(axis=0), projected.max(axis=0)
+    return centroid, centroid + axes @ ((lo + hi) / 2), axes, hi - lo
+
+
+def _regions(seed):
+    """Regions as the pipeline gives them (float32 rows) and in other layouts and sizes."""
+    rng = np.random.default_rng(seed)
+    for n in (1, 2, 3, 7, 64, 1000, 4097):
+        pts = rng.normal([0.1, -0.2, 1.2], [0.05, 0.03, 0.01], (n, 3))
+        yield pts.astype(np.float32)
+        yield pts
+        yield np.asfortranarray(pts)
+        yield np.vstack([pts, pts])[::2]  # a strided view
+        holed = pts.copy()
+        holed[:: max(n // 3, 1), 1] = np.nan  # some rows left out
+        if np.isfinite(holed).all(axis=1).any():
+            yield holed
+    yield np.array([[0.0, 0.0, 1.0], [0.2, 0.0, 1.0]])  # flat: zero extents, signed zeros
+    yield np.array([[0.0, 0.0, 0.0], [-0.0, 0.0, -0.0], [0.0, -0.0, 0.0]])
+    yield _cuboid(np.array([0.3, 0.2, 0.0]), np.eye(3), np.zeros(3))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_box_is_the_plain_computation_bit_for_bit(seed):
+    for points in _regions(seed):
+        before = points.copy()
+        box = oriented_box(points)
+        for got, want in zip(
+            (box.centroid, box.center, box.axes, box.size), _reference_box(points), strict=True
+        ):
+            assert got.tobytes() == want.tobytes()
+        assert np.array_equal(points, before, equal_nan=True)  # the input is left alone
+
+
+def test_extents_keep_the_columns_order_for_zeros_and_nan():
+    from rgbd_rbf.features.box import _extents
+
+    cases = [
+        np.array([[0.0, -0.0, 1.0], [-0.0, 0.0, 2.0], [0.5, 0.0, -1.0]]),
+        np.array([[-0.0, 0.0, 0.0], [0.0, -0.0, -0.0]]),
+        np.array([[np.nan, 1.0, 2.0], [1.0, np.nan, 3.0]]),
+        np.random.default_rng(3).normal(size=(500, 3)),
+    ]
+    rng = np.random.default_rng(4)
+    for _ in range(200):  # zeros of both signs at the extremes: a row-wise min often differs
+        p = np.abs(rng.normal(size=(int(rng.integers(3, 300)), 3)))
+        zero = rng.random(p.shape) < 0.3
+        p[zero] = 0.0
+        p[zero & (rng.random(p.shape) < 0.5)] = -0.0
+        cases += [p, -p]
+    for projected in cases:
+        lo, hi = _extents(projected)
+        assert lo.tobytes() == projected.min(axis=0).tobytes()
+        assert hi.tobytes() == projected.max(axis=0).tobytes()

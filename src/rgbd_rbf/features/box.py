@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.features.shape import principal_axes
+from rgbd_rbf.features.shape import centred_axes
 
 __all__ = ["OrientedBox", "oriented_box"]
 
@@ -98,22 +98,40 @@ def oriented_box(points: np.ndarray) -> OrientedBox:
     [0.2, 0.0, 0.0]
     """
     pts = _check_points(points)
-    centroid = pts.mean(axis=0)
-    _, axes = principal_axes(pts)
+    # the mean and the centred points of the PCA, reused: the same numbers as computing them
+    # again, at a live node's rate of a dozen boxes a frame
+    centroid, centred, _, axes = centred_axes(pts)
     for k in (0, 1):  # a fixed sign: the box does not flip between frames
         if axes[np.argmax(np.abs(axes[:, k])), k] < 0:
             axes[:, k] = -axes[:, k]
     axes[:, 2] = np.cross(axes[:, 0], axes[:, 1])  # right-handed
-    projected = (pts - centroid) @ axes
-    lo, hi = projected.min(axis=0), projected.max(axis=0)
+    lo, hi = _extents(centred @ axes)
     return OrientedBox(centroid, centroid + axes @ ((lo + hi) / 2), axes, hi - lo)
+
+
+def _extents(projected: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``projected.min(axis=0), projected.max(axis=0)`` of ``(N, 3)`` points, bit for bit.
+
+    Over the rows of the transposed copy numpy's reductions run along contiguous memory, ten
+    times faster than down the columns of three. The extreme is the same number in any order,
+    and the same bits unless it is a zero (the sign of zero depends on which one is met first)
+    or a NaN: then the columns' own order decides, as it always did.
+    """
+    rows = np.ascontiguousarray(projected.T)
+    lo, hi = rows.min(axis=1), rows.max(axis=1)
+    if not (lo.all() and hi.all()) or np.isnan(lo).any() or np.isnan(hi).any():
+        lo, hi = projected.min(axis=0), projected.max(axis=0)
+    return lo, hi
 
 
 def _check_points(points: np.ndarray) -> np.ndarray:
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 3:
         raise InputError(f"points must have shape (N, 3) in metres; got shape {pts.shape}")
-    pts = pts[np.isfinite(pts).all(axis=1)]
+    # a region's points are all finite as a rule: then no row test nor copy, only the C order
+    # a selection gives (the order numpy's column sums follow)
+    finite = np.isfinite(pts)
+    pts = np.ascontiguousarray(pts) if finite.all() else pts[finite.all(axis=1)]
     if not len(pts):
         raise InputError("points hold no finite row: a box needs at least one point")
     return pts

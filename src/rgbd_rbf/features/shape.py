@@ -37,10 +37,28 @@ def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     >>> variances.tolist(), np.abs(axes[:, 0]).tolist()
     ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
     """
-    centred = points - points.mean(axis=0)
+    _, _, variances, axes = centred_axes(points)
+    return variances, axes
+
+
+def centred_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`principal_axes` with what it computes on the way: ``(mean, centred, variances, axes)``.
+
+    ``mean`` is ``(3,)`` and ``centred`` ``(N, 3)`` (the points minus their mean), so that a
+    caller which needs them too (`rgbd_rbf.features.oriented_box`) does not compute them again.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> mean, centred, variances, _ = centred_axes(np.array([[0.0, 0, 0], [0, 2, 0]]))
+    >>> mean.tolist(), centred[1].tolist(), variances.tolist()
+    ([0.0, 1.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0])
+    """
+    mean = points.mean(axis=0)
+    centred = points - mean
     cov = centred.T @ centred / len(points)
     eigval, eigvec = np.linalg.eigh(cov)
-    return np.clip(eigval[::-1], 0.0, None), eigvec[:, ::-1]
+    return mean, centred, np.clip(eigval[::-1], 0.0, None), eigvec[:, ::-1]
 
 
 def mass_variances(points: np.ndarray) -> np.ndarray:
