@@ -209,14 +209,34 @@ def test_follow_keeps_the_objects_with_a_centroid_and_their_boxes():
     empty = _object(4, np.full((5, 3), np.nan))  # no centroid: not followed
     objects = [mug, wall, can, empty]
     with pytest.warns(RuntimeWarning, match="Mean of empty slice"):  # the empty one's
+        tracker = Tracker(["mug", "can"])
         watched = follow(
-            Tracker(["mug", "can"]), np.array(["mug", "can"]), 0, "f", objects,
-            np.zeros((1, 1), np.int32), None, None,
+            tracker, np.array(["mug", "can"]), 0, "f", objects, np.zeros((1, 1), np.int32),
+            None, None,
         )  # fmt: skip
     assert watched.objects == [mug, can]
     assert watched.track_ids == [0, 1]
+    for obj, track in zip(watched.objects, tracker.tracks.values(), strict=True):
+        want = np.nanmean(obj.points.astype(np.float64), axis=0)  # the tracker's centroid
+        assert track.position.tobytes() == want.tobytes()
     assert len(watched.boxes) == 2
     for obj, box in zip(watched.objects, watched.boxes, strict=True):
         want = obj.box()
         for name in ("centroid", "center", "axes", "size"):
             assert getattr(box, name).tobytes() == getattr(want, name).tobytes()
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_a_box_centroid_is_the_nanmean_of_finite_points_bit_for_bit(dtype):
+    from rgbd_rbf.recognition.tracking import _centroid, _followed
+
+    rng = np.random.default_rng(7)
+    sizes = [1, 2, 3, 9, 17, 250, 3001, 12870]
+    objects = [
+        _object(k, rng.normal([0.1, -0.3, 1.5], [0.1, 0.05, 0.02], (n, 3)).astype(dtype))
+        for k, n in enumerate(sizes, start=1)
+    ]
+    kept, centroids, boxes = _followed(objects)
+    assert kept == objects
+    for obj, centroid, box in zip(objects, centroids, boxes, strict=True):
+        assert centroid.tobytes() == _centroid(obj).tobytes() == box.centroid.tobytes()

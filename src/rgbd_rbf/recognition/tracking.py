@@ -172,6 +172,32 @@ def track_summary(track: Track, tracker: Tracker) -> dict[str, Any]:
     }
 
 
+def _followed(objects: list[Any]) -> tuple[list[Any], np.ndarray, list[OrientedBox]]:
+    """Return the objects `follow` tracks: ``(objects, centroids (n, 3) float64, boxes)``.
+
+    Background regions (walls, papers, fragments) are not followed (no label set) and get no
+    centroid: most of a desk frame's regions are background. An object whose points are all
+    finite (as a rule) takes its centroid from its box, the same mean (`_centroid`'s
+    ``nanmean`` of finite points, bit for bit), computed once; the others keep `_centroid`,
+    and those without a finite one are left out.
+    """
+    objects = [o for o in objects if o.is_object]
+    whole = [_box_of_finite(o) for o in objects]
+    centroids = np.array(
+        [_centroid(o) if b is None else b.centroid for o, b in zip(objects, whole, strict=True)]
+    ).reshape(-1, 3)
+    keep = np.isfinite(centroids).all(axis=1)
+    kept = [(o, b) for o, b, k in zip(objects, whole, keep, strict=True) if k]
+    boxes = [o.box() if b is None else b for o, b in kept]
+    return [o for o, _ in kept], centroids[keep], boxes
+
+
+def _box_of_finite(obj: Any) -> OrientedBox | None:
+    """Return the object's box when it has points and all are finite, else None."""
+    points = np.asarray(obj.points)
+    return obj.box() if len(points) and np.isfinite(points).all() else None
+
+
 def _centroid(obj: Any) -> np.ndarray:
     points = np.asarray(obj.points, dtype=np.float64)
     return np.nanmean(points, axis=0) if len(points) else np.full(3, np.nan)
@@ -269,20 +295,14 @@ def follow(
     >>> follow(t, np.array(["a"]), 0, "f", [], np.zeros((1, 1), np.int32), None, None).track_ids
     []
     """
-    # background regions (walls, papers, fragments) are not followed: no label set, and no
-    # centroid either (most of a desk frame's regions are background)
-    objects = [o for o in objects if o.is_object]
-    centroids = np.array([_centroid(o) for o in objects]).reshape(-1, 3)
-    keep = np.isfinite(centroids).all(axis=1)
-    objects = [o for o, k in zip(objects, keep, strict=True) if k]
+    objects, centroids, boxes = _followed(objects)
     # (n, K) even when n = 0: a frame with no object (a blank frame) is a frame like another
     shape = (len(objects), len(classes))
     sets = np.array([np.isin(classes, o.label_set) for o in objects], bool).reshape(shape)
     scores = np.array([o.scores for o in objects], np.float64).reshape(shape)
     pose = None if header is None else header.cam2world
     # the boxes tell a region the segmentation merged from two tracked objects
-    boxes = [o.box() for o in objects]
-    ids = tracker.update(index, centroids[keep], sets, scores, cam2world=pose, boxes=boxes)
+    ids = tracker.update(index, centroids, sets, scores, cam2world=pose, boxes=boxes)
     fused = [tuple(tracker.labels(tracker.tracks[i])) for i in ids]
     return WatchedFrame(
         index, name, objects, ids, labels, frame, fused, list(tracker.closed), header, boxes
