@@ -24,11 +24,14 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ._tracker import FUSION_RULES, Track, Tracker
+
+if TYPE_CHECKING:
+    from rgbd_rbf.features import OrientedBox
 
 __all__ = [
     "FUSION_RULES",
@@ -90,6 +93,9 @@ class WatchedFrame:
         Tracks closed at this frame (not seen for ``max_missed`` frames).
     header : FrameHeader or None
         Stamp, camera frame and pose, when the source gave them.
+    boxes : list of OrientedBox
+        Each object's box (``obj.box()``, camera frame), as the tracker saw it; empty when
+        not given (`rgbd_rbf.ros.messages.frame_messages` then computes them).
 
     Examples
     --------
@@ -107,6 +113,7 @@ class WatchedFrame:
     fused_labels: list[tuple[str, ...]] = field(default_factory=list)
     closed: list[Track] = field(default_factory=list)
     header: FrameHeader | None = None
+    boxes: list[OrientedBox] = field(default_factory=list)
 
     def to_dict(self, tracker: Tracker | None = None) -> dict[str, Any]:
         """JSON form: per object region, size, centroid, labels, track and fused labels.
@@ -163,6 +170,32 @@ def track_summary(track: Track, tracker: Tracker) -> dict[str, Any]:
         "position_m": [round(float(v), 4) for v in track.position],
         "labels": tracker.labels(track),
     }
+
+
+def _followed(objects: list[Any]) -> tuple[list[Any], np.ndarray, list[OrientedBox]]:
+    """Return the objects `follow` tracks: ``(objects, centroids (n, 3) float64, boxes)``.
+
+    Background regions (walls, papers, fragments) are not followed (no label set) and get no
+    centroid: most of a desk frame's regions are background. An object whose points are all
+    finite (as a rule) takes its centroid from its box, the same mean (`_centroid`'s
+    ``nanmean`` of finite points, bit for bit), computed once; the others keep `_centroid`,
+    and those without a finite one are left out.
+    """
+    objects = [o for o in objects if o.is_object]
+    whole = [_box_of_finite(o) for o in objects]
+    centroids = np.array(
+        [_centroid(o) if b is None else b.centroid for o, b in zip(objects, whole, strict=True)]
+    ).reshape(-1, 3)
+    keep = np.isfinite(centroids).all(axis=1)
+    kept = [(o, b) for o, b, k in zip(objects, whole, keep, strict=True) if k]
+    boxes = [o.box() if b is None else b for o, b in kept]
+    return [o for o, _ in kept], centroids[keep], boxes
+
+
+def _box_of_finite(obj: Any) -> OrientedBox | None:
+    """Return the object's box when it has points and all are finite, else None."""
+    points = np.asarray(obj.points)
+    return obj.box() if len(points) and np.isfinite(points).all() else None
 
 
 def _centroid(obj: Any) -> np.ndarray:
@@ -262,20 +295,15 @@ def follow(
     >>> follow(t, np.array(["a"]), 0, "f", [], np.zeros((1, 1), np.int32), None, None).track_ids
     []
     """
-    centroids = np.array([_centroid(o) for o in objects]).reshape(-1, 3)
-    # background regions (walls, papers, fragments) are not followed: no label set
-    objectlike = np.array([o.is_object for o in objects], dtype=bool)
-    keep = np.isfinite(centroids).all(axis=1) & objectlike
-    objects = [o for o, k in zip(objects, keep, strict=True) if k]
+    objects, centroids, boxes = _followed(objects)
     # (n, K) even when n = 0: a frame with no object (a blank frame) is a frame like another
     shape = (len(objects), len(classes))
     sets = np.array([np.isin(classes, o.label_set) for o in objects], bool).reshape(shape)
     scores = np.array([o.scores for o in objects], np.float64).reshape(shape)
     pose = None if header is None else header.cam2world
     # the boxes tell a region the segmentation merged from two tracked objects
-    boxes = [o.box() for o in objects]
-    ids = tracker.update(index, centroids[keep], sets, scores, cam2world=pose, boxes=boxes)
+    ids = tracker.update(index, centroids, sets, scores, cam2world=pose, boxes=boxes)
     fused = [tuple(tracker.labels(tracker.tracks[i])) for i in ids]
     return WatchedFrame(
-        index, name, objects, ids, labels, frame, fused, list(tracker.closed), header
+        index, name, objects, ids, labels, frame, fused, list(tracker.closed), header, boxes
     )
