@@ -183,3 +183,51 @@ def test_a_merged_view_keeps_the_state_bounded():
     assert sorted(t.tracks) == [0, 1] and t.n_closed == 0
     assert [(k.n_views, k.n_fused) for k in t.tracks.values()] == [(2000, 1000)] * 2
     assert all(k.votes.shape == (2,) for k in t.tracks.values())
+
+
+def _scene(boxes):
+    """A 60 × 80 frame of a wall 1 m away with 12 × 14 pixel boxes 20 cm in front of it."""
+    from rgbd_rbf.io import CameraIntrinsics, RGBDFrame
+
+    depth = np.full((60, 80), 1.0, np.float32)
+    color = np.full((60, 80, 3), 90, np.uint8)
+    for row, col, rgb in boxes:
+        depth[row : row + 12, col : col + 14] = 0.8
+        color[row : row + 12, col : col + 14] = rgb
+    return RGBDFrame(depth, color, CameraIntrinsics(100.0, 100.0, 39.5, 29.5, 80, 60))
+
+
+@pytest.mark.slow
+def test_watch_keeps_no_state_that_grows_with_the_frames():
+    # the whole watch loop (recognizer, scratch buffers, compiled kernels' calls, tracker), not
+    # the tracker alone: three scenes in blocks of 10 frames, longer than max_missed, so tracks
+    # open and close all along. Memory, not time: what Python and NumPy hold (tracemalloc) after
+    # a warm-up, at the same point of the scene cycle, 300 frames apart. NumPy's caches of small
+    # blocks fill during the warm-up (about 40 KiB); a leak of one (3,) array a frame would add
+    # about 33 KiB over those 300 frames.
+    import gc
+    import tracemalloc
+
+    from rgbd_rbf.classify import RBFSetClassifier
+    from rgbd_rbf.recognition.tracking import watch
+
+    scenes = [
+        _scene([(10, 10, (200, 30, 30)), (30, 50, (30, 200, 30))]),
+        _scene([(20, 30, (30, 30, 200))]),
+        _scene([]),
+    ]
+    model = RBFSetClassifier().fit(np.random.default_rng(0).normal(size=(20, 12)), ["a", "b"] * 10)
+    tracker = Tracker(model.classes_, max_missed=3)
+    stream = ((f"f{i}", scenes[(i // 10) % 3]) for i in range(720))
+    held = {}
+    tracemalloc.start()
+    try:
+        for watched in watch(stream, model, tracker, min_size=20):
+            if watched.index in (419, 719):  # the last frame of a cycle, both times
+                gc.collect()
+                held[watched.index] = tracemalloc.get_traced_memory()[0]
+            assert len(tracker.tracks) <= 3
+    finally:
+        tracemalloc.stop()
+    assert tracker.n_closed >= 20  # tracks closed all along, not only at the end
+    assert held[719] - held[419] < 16 * 1024, held
