@@ -27,10 +27,10 @@ also keeps a trend and a control:
   average (``os.getloadavg``) when the block ends; and the least-squares slope of the blocks'
   CPU ms per frame (and of their p50) against the frame number, in ms per 10,000 frames;
 * right after the long run, the start window again in a fresh process (``fresh_*`` keys, the
-  same command on the first ``--warmup`` + ``--window`` frames of the same stream, unless
-  ``--no-fresh``): a fresh process as slow as the end of the long one says the machine changed,
-  not the process. Its CPU ms per frame beside the end window's is the comparison measured
-  minutes apart, not an hour apart.
+  same command on the first ``--warmup`` + ``--window`` + 1 frames of the same stream: the
+  window's last frame time ends at the next line; unless ``--no-fresh``): a fresh process as
+  slow as the end of the long one says the machine changed, not the process. Its CPU ms per
+  frame beside the end window's is the comparison measured minutes apart, not an hour apart.
 """
 
 from __future__ import annotations

@@ -82,3 +82,23 @@ def test_the_fusion_record_drops_the_roc_points_and_this_machines_paths():
     assert "roc" not in doc["rejection"] and doc["rejection"]["pooled"] == {"auc": 0.5}
     assert doc["parameters"] == {"preset": "paper", "seed": 0}
     assert {"date", "command", "commit", "seconds", "load_average"} <= set(doc)
+
+
+def test_the_watch_soak_keeps_every_block_and_the_slope_of_its_cpu_time():
+    from benchmarks import soak_watch
+
+    # 10 frames of warm-up, then blocks of 100: a frame costs 30 ms of CPU, plus 1 ms more
+    # every 100 frames after the warm-up; 2 ms of wall time each; the load climbs by block
+    args = argparse.Namespace(warmup=10, window=100)
+    n = 10 + 3 * 100 + 1  # the last block's last frame time ends at the line after it
+    extra = np.maximum(np.arange(n) - 10, 0) // 100 * 1e-3
+    cpu = np.cumsum(0.030 + extra)
+    loads = [(10 + 1 + k * 100, 1.0 + k) for k in range(4)]
+    run = {"arrivals": np.arange(n) * 0.002, "cpu": cpu, "loads": loads}
+    trend = soak_watch.trend(run, args)
+    assert trend["block_first_frames"] == [11, 111, 211]
+    assert trend["block_p50_ms"] == [2.0, 2.0, 2.0]
+    assert trend["block_load_avg_1min"] == [2.0, 3.0, 4.0]  # when each block ends
+    assert trend["block_cpu_ms_per_frame"] == [30.0, 31.0, 32.0]
+    assert trend["cpu_slope_ms_per_10k_frames"] == 100.0  # 1 ms per 100 frames
+    assert trend["p50_slope_ms_per_10k_frames"] == 0.0
