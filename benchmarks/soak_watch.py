@@ -194,7 +194,7 @@ def trend(run: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
         "block_first_frames": firsts,
         "block_cpu_ms_per_frame": cpu,
         "block_p50_ms": p50,
-        # the load when each block's last frame time arrived: the line after its first
+        # the load when the block's last frame time arrived (line f + window, see run_cli)
         "block_load_avg_1min": [round(loads[f + args.window], 2) for f in firsts],
         "cpu_slope_ms_per_10k_frames": slope_per_10k(middles, np.array(cpu)),
         "p50_slope_ms_per_10k_frames": slope_per_10k(middles, np.array(p50)),
