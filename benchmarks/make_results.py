@@ -1319,6 +1319,7 @@ def render_soak(watch_jit: Node, watch_compiled: Node, library: Node) -> str:
                 ("compiled", lambda row: row[1](watch_compiled)),
             ],
         ),
+        *filter(None, [render_watch_trend(watch_compiled)]),
         table_of(
             library_rows,
             [
@@ -1327,6 +1328,57 @@ def render_soak(watch_jit: Node, watch_compiled: Node, library: Node) -> str:
             ],
         ),
     )
+
+
+def _block_row(data: Node, name: str, i: int) -> list[str]:
+    """One block of a watch soak: where it starts, CPU ms and p50 per frame, load average."""
+    keys = ("block_cpu_ms_per_frame", "block_p50_ms", "block_load_avg_1min")
+    first = count(data["block_first_frames"][i])
+    return [name, first, *(fig(data[key][i], 1 if key != keys[2] else 2) for key in keys)]
+
+
+def _block_extremes(data: Node, op: str) -> list[str]:
+    """The lowest or highest block figures of a watch soak (each column on its own)."""
+    keys = ("block_cpu_ms_per_frame", "block_p50_ms", "block_load_avg_1min")
+    name = "lowest block" if op == "min" else "highest block"
+    cells = [fig(derived(op, _each_list(data[key])), 1 if key != keys[2] else 2) for key in keys]
+    return [name, "–", *cells]
+
+
+def _each_list(node: Node) -> list[Node]:
+    return [node[i] for i in range(len(node.value))]
+
+
+def render_watch_trend(data: Node) -> str:
+    """The trend of a watch soak over its blocks and the fresh process beside its end."""
+    if data.get("block_cpu_ms_per_frame") is None:
+        return ""
+    n = len(data["block_first_frames"].value)
+    rows = [_block_row(data, "first block (the start window)", 0)]
+    rows += [_block_row(data, "middle block", n // 2), _block_row(data, "last block", n - 1)]
+    rows += [_block_extremes(data, "min"), _block_extremes(data, "max")]
+    head = ["block", "from frame", "CPU ms per frame", "p50 ms", "load average, one minute"]
+    trend = (
+        f"The compiled run block by block ({count(data['block_frames'])} frames each after the "
+        "warm-up, the same scene mix in each; the load average is the machine's, this run "
+        "included, when the block ends). Least-squares slope over the blocks: CPU "
+        f"{fig(data['cpu_slope_ms_per_10k_frames'], 2)} ms per frame, p50 "
+        f"{fig(data['p50_slope_ms_per_10k_frames'], 2)} ms, per ten thousand frames."
+    )
+    parts = [trend, table(head, rows)]
+    if data.get("fresh_start_cpu_ms_per_frame") is not None:
+        parts.append(
+            "The start window again in a fresh process, right after the run "
+            f"({fig(data['fresh_minutes_after_end'], 1)} min after the end window): CPU "
+            f"{fig(data['fresh_start_cpu_ms_per_frame'], 1)} ms per frame, p50 "
+            f"{fig(data['fresh_start_p50_ms'], 1)} ms, load average "
+            f"{fig(data['fresh_load_avg_1min'], 2)}; the long run's end window: CPU "
+            f"{fig(data['end_cpu_ms_per_frame'], 1)} ms, p50 {fig(data['end_p50_ms'], 1)} ms, "
+            f"load average {fig(data['end_load_avg_1min'], 2)}; its own start window: "
+            f"CPU {fig(data['start_cpu_ms_per_frame'], 1)} ms, p50 "
+            f"{fig(data['start_p50_ms'], 1)} ms."
+        )
+    return paragraphs(*parts)
 
 
 def headline_soak(watch_jit: Node, watch_compiled: Node, library: Node) -> list[Row]:
