@@ -285,7 +285,18 @@ def headline_soak(watch_jit: Node, watch_compiled: Node, library: Node) -> list[
         Row(
             f"`rgbd-rbf watch`, {count(data['frames'])} real frames in one process",
             f"median {start_end('start_p50_ms', 'end_p50_ms')(data)} ms per frame, "
-            f"{start_end('rss_after_warmup_mib', 'rss_end_mib', 0)(data)} MiB",
+            f"{start_end('rss_after_warmup_mib', 'rss_end_mib', 0)(data)} MiB"
+            + _fresh_beside_end(data),
             f"p99 {fig(data['end_p99_ms'], 1)} ms at the end",
         )
     ]
+
+
+def _fresh_beside_end(data: Node) -> str:
+    """The fresh process's start window beside the long run's end, when the run has one."""
+    if data.get("fresh_start_p50_ms") is None:
+        return ""
+    return (
+        f"; the start window in a fresh process right after it: "
+        f"{fig(data['fresh_start_p50_ms'], 1)} ms"
+    )
