@@ -233,4 +233,4 @@ def _headline_unknown(rotations: Node) -> Row:
 
 def _each(items: Node, key: str) -> list[Node]:
     """The entry ``key`` of every element of a JSON list."""
-    return [items[i][key] for i in range(len(items.value))]
+    return [e[key] for e in items]

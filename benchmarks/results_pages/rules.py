@@ -11,7 +11,7 @@ def render_select_robust(data: Node) -> str:
 
     def rows(stage: Node) -> str:
         return table_of(
-            [stage["candidates"][i] for i in range(len(stage["candidates"].value))],
+            list(stage["candidates"]),
             [
                 ("candidate", lambda c: text(c["name"])),
                 ("score (worst rotation loss)", lambda c: fig(c["score"], 4)),
@@ -51,7 +51,7 @@ def _selection_table(rows: list[Node]) -> str:
 
 def render_select_robust3(data: Node) -> str:
     part = data["selection"]
-    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    rows = list(part["candidates"])
     return paragraphs(
         f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
         "rotation's training side; the test sides were seen by earlier protocol runs and are "
@@ -65,7 +65,7 @@ def render_select_robust3(data: Node) -> str:
 
 def render_select_robust4(data: Node) -> str:
     part = data["selection"]
-    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    rows = list(part["candidates"])
     frontier = data["frontier"]
     tests = [key for key, _ in next(iter(frontier)).items()]
 
@@ -99,7 +99,7 @@ def render_select_robust4(data: Node) -> str:
 
 def _baseline_rule_table(part: Node) -> str:
     """The candidates of a rule with the baseline term: both scores, coverage, shortfall."""
-    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    rows = list(part["candidates"])
     return table_of(
         rows,
         [
@@ -195,11 +195,11 @@ def render_select_robust19(data: Node) -> str:
 def _scene_rule(data: Node, what: str) -> str:
     """A rule with the new-object and scene terms: the instance rule's text, then the desk."""
     part = data["selection"]
-    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
-    pairs = [data["scene_pairs"][i] for i in range(len(data["scene_pairs"].value))]
+    rows = list(part["candidates"])
+    pairs = list(data["scene_pairs"])
 
     def scene(c: Node, key: str) -> list[Node]:
-        return [c["scene"][i][key] for i in range(len(c["scene"].value))]
+        return [e[key] for e in c["scene"]]
 
     return paragraphs(
         _instance_rule(data, what),
@@ -265,12 +265,12 @@ def render_select_robust16(data: Node) -> str:
 def _instance_rule(data: Node, what: str) -> str:
     """A rule with the new-object term: its candidates and today's preset per rotation."""
     part = data["selection"]
-    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    rows = list(part["candidates"])
     figures = list(data["instance_figures"].items())
     today = rows[0]
 
     def instance(c: Node, key: str) -> list[Node]:
-        return [c["instance"][i][key] for i in range(len(c["instance"].value))]
+        return [e[key] for e in c["instance"]]
 
     kept = part["chosen"].value == today["name"].value
     outcome = "the preset unchanged" if kept else "the new default"
@@ -372,7 +372,7 @@ def render_select_robust8(data: Node) -> str:
 
 def render_select_robust6(data: Node) -> str:
     part = data["selection"]
-    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
+    rows = list(part["candidates"])
     scored = table_of(
         rows,
         [
@@ -403,7 +403,7 @@ def render_select_robust6(data: Node) -> str:
 def render_select_robust7(data: Node) -> str:
     part = data["selection"]
     rows = sorted(
-        (part["candidates"][i] for i in range(len(part["candidates"].value))),
+        iter(part["candidates"]),
         key=lambda c: float(c["score_C"].value),
     )[:10]
     scored = table_of(
@@ -419,11 +419,7 @@ def render_select_robust7(data: Node) -> str:
             ("most unknown objects accepted", lambda c: pct(derived("max", list(c["accepted"])))),
         ],
     )  # fmt: skip
-    today = next(
-        part["candidates"][i]
-        for i in range(len(part["candidates"].value))
-        if part["candidates"][i]["name"].value == "weights 1 / 1 / 1 / 1"
-    )
+    today = next(c for c in part["candidates"] if c["name"].value == "weights 1 / 1 / 1 / 1")
     return paragraphs(
         f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
         "rotation's training side); the fifth rule's loss and tie, unchanged, over the "
@@ -463,8 +459,8 @@ def render_study_novelty(data: Node) -> str:
 
 def render_select_robust2(data: Node) -> str:
     part = data["selection"]
-    rows = [part["candidates"][i] for i in range(len(part["candidates"].value))]
-    rows += [part["novelty"][i] for i in range(len(part["novelty"].value))]
+    rows = list(part["candidates"])
+    rows += list(part["novelty"])
     return paragraphs(
         f"Command: {code(data['command'])}. Validation figures only (the inner folds of every "
         "rotation's training side; the test sides were seen by earlier protocol runs and are "
@@ -477,4 +473,4 @@ def render_select_robust2(data: Node) -> str:
 
 def _each_value(row: Node) -> list[Node]:
     """The leave-one-class-out acceptance of every rotation of a candidate row."""
-    return [row["accepted"][i] for i in range(len(row["accepted"].value))]
+    return list(row["accepted"])

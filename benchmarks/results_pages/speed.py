@@ -239,12 +239,8 @@ def _block_extremes(data: Node, op: str) -> list[str]:
     """The lowest or highest block figures of a watch soak (each column on its own)."""
     keys = ("block_cpu_ms_per_frame", "block_p50_ms", "block_load_avg_1min")
     name = "lowest block" if op == "min" else "highest block"
-    cells = [fig(derived(op, _each_list(data[key])), 1 if key != keys[2] else 2) for key in keys]
+    cells = [fig(derived(op, list(data[key])), 1 if key != keys[2] else 2) for key in keys]
     return [name, "–", *cells]
-
-
-def _each_list(node: Node) -> list[Node]:
-    return [node[i] for i in range(len(node.value))]
 
 
 def render_watch_trend(data: Node) -> str:
