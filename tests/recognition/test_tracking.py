@@ -259,9 +259,10 @@ def test_watch_keeps_no_state_that_grows_with_the_frames():
     # the whole watch loop (recognizer, scratch buffers, compiled kernels' calls, tracker), not
     # the tracker alone: three scenes in blocks of 10 frames, longer than max_missed, so tracks
     # open and close all along. Memory, not time: what Python and NumPy hold (tracemalloc) after
-    # a warm-up, at the same point of the scene cycle, 300 frames apart. NumPy's caches of small
-    # blocks fill during the warm-up (about 40 KiB); a leak of one (3,) array a frame would add
-    # about 33 KiB over those 300 frames.
+    # a warm-up, at the same point of the scene cycle, over two spans of 300 frames. NumPy's
+    # caches of small blocks fill during the warm-up (about 40 KiB), and allocators may still
+    # take a block of some 17 KiB once after it (seen on Python 3.13); a leak of one (3,) array
+    # a frame would add about 33 KiB to each span, so the smaller span's growth is tested.
     import gc
     import tracemalloc
 
@@ -275,16 +276,16 @@ def test_watch_keeps_no_state_that_grows_with_the_frames():
     ]
     model = RBFSetClassifier().fit(np.random.default_rng(0).normal(size=(20, 12)), ["a", "b"] * 10)
     tracker = Tracker(model.classes_, max_missed=3)
-    stream = ((f"f{i}", scenes[(i // 10) % 3]) for i in range(720))
+    stream = ((f"f{i}", scenes[(i // 10) % 3]) for i in range(1020))
     held = {}
     tracemalloc.start()
     try:
         for watched in watch(stream, model, tracker, min_size=20):
-            if watched.index in (419, 719):  # the last frame of a cycle, both times
+            if watched.index in (419, 719, 1019):  # the last frame of a cycle, each time
                 gc.collect()
                 held[watched.index] = tracemalloc.get_traced_memory()[0]
             assert len(tracker.tracks) <= 3
     finally:
         tracemalloc.stop()
     assert tracker.n_closed >= 20  # tracks closed all along, not only at the end
-    assert held[719] - held[419] < 16 * 1024, held
+    assert min(held[719] - held[419], held[1019] - held[719]) < 20 * 1024, held
