@@ -181,3 +181,15 @@ def test_new_option_values_out_of_range_are_refused(params, match) -> None:
         RBFSetClassifier(**params).fit(X, y, groups=groups)
     with pytest.raises(InputError, match=match):  # the same rule when a model file is read
         Options.from_params(params)
+
+
+def test_cues_read_the_signature_when_further_columns_follow_it() -> None:
+    X, y, _ = _signatures()
+    extra = np.random.default_rng(1).normal(size=(len(X), 2))
+    groups = {"size": [0, 1, 2], "mass": [3, 4, 5], "colour_mean": [6, 7, 8],
+              "colour_var": [9, 10, 11], "surface": [12, 13]}  # fmt: skip
+    clf = RBFSetClassifier(**ROBUST, exemplars=16, form_cues=True, groups=groups)
+    clf.fit(np.hstack([X, extra]), y)
+    assert clf.predict_set(np.hstack([X, extra])).shape == (len(X), len(clf.classes_))
+    np.testing.assert_array_equal(append_form_cues(np.hstack([X, extra]))[:, 14:],
+                                  append_form_cues(X)[:, 12:])  # fmt: skip

@@ -51,13 +51,16 @@ def form_columns(n_inputs: int) -> np.ndarray:
 
 
 def check_signature_width(n_inputs: int) -> None:
-    """Raise `InputError` unless the input has the 12 signature columns the cues read.
+    """Raise `InputError` unless the input starts with the 12 signature columns the cues read.
+
+    Further columns (other cues of the region) may follow the signature's twelve.
 
     Examples
     --------
     >>> check_signature_width(12)
+    >>> check_signature_width(17)
     """
-    if n_inputs != _SIGNATURE_WIDTH:
+    if n_inputs < _SIGNATURE_WIDTH:
         raise InputError(
             "form_cues=True computes ratios of the signature's size (columns 0-2) and "
             f"variance-of-mass (columns 3-5) blocks: it needs the 12-column signature; got "
@@ -66,7 +69,7 @@ def check_signature_width(n_inputs: int) -> None:
 
 
 def append_form_cues(X: np.ndarray) -> np.ndarray:
-    """Return ``X`` ``(n, 12)`` with its seven form cues appended, ``(n, 19)`` float64.
+    """Return ``X`` ``(n, F)``, ``F >= 12``, with its seven form cues appended, ``(n, F + 7)``.
 
     Examples
     --------

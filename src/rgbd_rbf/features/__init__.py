@@ -43,6 +43,7 @@ from rgbd_rbf.features.signature import (
     compute_signatures,
     signatures_from_labels,
 )
+from rgbd_rbf.features.surface import SURFACE_CUE_NAMES, surface_cues
 
 __all__ = [
     "BACKGROUND_REASONS",
@@ -51,6 +52,7 @@ __all__ = [
     "FEATURE_GROUPS",
     "SCORE_FEATURES",
     "SIGNATURE_NAMES",
+    "SURFACE_CUE_NAMES",
     "BackgroundRule",
     "BackgroundScore",
     "OrientedBox",
@@ -77,4 +79,5 @@ __all__ = [
     "score_features",
     "signatures_from_labels",
     "support_from_plane",
+    "surface_cues",
 ]

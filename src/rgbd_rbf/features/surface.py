@@ -1,0 +1,121 @@
+"""Surface cues of one region: how its visible surface bends, free of its size and colour.
+
+The signature's numbers (box sides, mass, colour) describe *this* object; another box of the
+same category is larger, another cylinder has another colour. What stays is the kind of
+surface the camera sees: a box shows flat faces (its normals gather in one or two
+directions), a cylinder a side that turns (its normals spread along an arc), a ball or an
+apple a dome (they spread every way).
+
+`surface_cues` measures that from the region's points alone. It takes `SURFACE_SAMPLES`
+points spread over the region (in the order given: for a region read off an image, pixel
+order), so a neighbourhood of `SURFACE_NEIGHBOURS` of them covers the same share of any
+region whatever its size or range: the cues are scale-free, and a large neighbourhood keeps
+the depth sensor's quantisation out of the normals. Each point's normal is the least
+principal axis of its neighbourhood (scipy's ``cKDTree``). Then:
+
+- ``normal_mu2``, ``normal_mu3``: the second and third eigenvalues of the normals' scatter
+  matrix (mean of n nᵀ; a normal's sign does not matter; the three sum to 1): a flat face
+  gives (≈0, ≈0), two faces or an arc a large ``mu2``, a dome a large ``mu3``;
+- ``flat_share_1``, ``flat_share_2``: the largest share of normals within
+  `SURFACE_FLAT_ANGLE` degrees of one direction, then of the rest around a second
+  direction: a box's faces, where a turning surface has none;
+- ``variation``: the median over the points of their neighbourhood's surface variation
+  (smallest eigenvalue over the sum, times 3, in [0, 1]): 0 on a plane.
+
+The neighbourhood size, the sample count and the angle are set by hand (not tuned on any
+data); the directions tried for the shares are `SURFACE_CANDIDATES` of the sampled normals.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from rgbd_rbf.errors import InputError
+
+__all__ = [
+    "SURFACE_CANDIDATES",
+    "SURFACE_CUE_NAMES",
+    "SURFACE_FLAT_ANGLE",
+    "SURFACE_NEIGHBOURS",
+    "SURFACE_SAMPLES",
+    "surface_cues",
+]
+
+SURFACE_CUE_NAMES = ("normal_mu2", "normal_mu3", "flat_share_1", "flat_share_2", "variation")
+SURFACE_SAMPLES = 600
+"""Points of a region the cues are computed on (every point when it has fewer)."""
+SURFACE_NEIGHBOURS = 16
+"""Neighbours (among the samples) whose principal axes give a point's normal."""
+SURFACE_FLAT_ANGLE = 12.0
+"""Degrees within which two normals count as one face's."""
+SURFACE_CANDIDATES = 150
+"""Sampled normals tried as a face's direction."""
+
+
+def _spread(n: int, count: int) -> np.ndarray:
+    """``count`` indices spread evenly over ``range(n)`` (all of them when ``n <= count``)."""
+    if n <= count:
+        return np.arange(n)
+    spread: np.ndarray = np.linspace(0, n - 1, count).round().astype(np.intp)
+    return spread
+
+
+def surface_cues(points: np.ndarray) -> np.ndarray:
+    """Return the five `SURFACE_CUE_NAMES` cues of one region's points, ``(5,)`` float64.
+
+    Parameters
+    ----------
+    points : (N, 3) float
+        The region's positions (any unit: the cues are scale-free); non-finite rows are
+        ignored. At least ``SURFACE_NEIGHBOURS + 1`` finite points.
+
+    Returns
+    -------
+    (5,) float64
+        ``normal_mu2, normal_mu3, flat_share_1, flat_share_2, variation``.
+
+    Raises
+    ------
+    InputError
+        ``points`` not ``(N, 3)``, or too few finite points.
+
+    Examples
+    --------
+    >>> u, v = np.meshgrid(np.linspace(0, 0.2, 30), np.linspace(0, 0.2, 30))
+    >>> plane = np.c_[u.ravel(), v.ravel(), np.full(u.size, 1.0)]
+    >>> cues = surface_cues(plane)
+    >>> [round(float(c), 3) for c in cues]
+    [0.0, 0.0, 1.0, 0.0, 0.0]
+    >>> t, h = np.meshgrid(np.linspace(-1.0, 1.0, 40), np.linspace(0, 0.2, 20))
+    >>> side = np.c_[0.05 * np.sin(t.ravel()), h.ravel(), 1 - 0.05 * np.cos(t.ravel())]
+    >>> bool(surface_cues(side)[2] < 0.5)  # a turning side has no dominant face
+    True
+    """
+    P = np.asarray(points, dtype=np.float64)
+    if P.ndim != 2 or P.shape[1] != 3:
+        raise InputError(f"surface cues need (N, 3) points; got shape {P.shape}")
+    P = P[np.isfinite(P).all(axis=1)]
+    if len(P) < SURFACE_NEIGHBOURS + 1:
+        raise InputError(
+            f"surface cues need at least {SURFACE_NEIGHBOURS + 1} finite points; got {len(P)}"
+        )
+    P = P[_spread(len(P), SURFACE_SAMPLES)]
+    _, near = cKDTree(P).query(P, SURFACE_NEIGHBOURS)
+    patches = P[near] - P[near].mean(axis=1, keepdims=True)
+    scatter = np.einsum("mki,mkj->mij", patches, patches) / SURFACE_NEIGHBOURS
+    values, vectors = np.linalg.eigh(scatter)  # ascending: column 0 is the normal
+    normals = vectors[:, :, 0]
+    total = values.sum(axis=1)
+    flat = total <= 0  # every neighbour on one point: no surface to bend
+    variation = np.where(flat, 0.0, 3.0 * values[:, 0] / np.where(flat, 1.0, total))
+    mu = np.linalg.eigvalsh(normals.T @ normals / len(P))[::-1]
+    close = np.abs(normals[_spread(len(P), SURFACE_CANDIDATES)] @ normals.T) > np.cos(
+        np.radians(SURFACE_FLAT_ANGLE)
+    )
+    share = close.mean(axis=1)
+    first = int(np.argmax(share))
+    rest = ~close[first]
+    second = float(close[:, rest].sum(axis=1).max()) / len(P) if rest.any() else 0.0
+    cues = [mu[1], mu[2], share[first], second, float(np.median(variation))]
+    return np.clip(np.array(cues, dtype=np.float64), 0.0, 1.0)
