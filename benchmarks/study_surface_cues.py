@@ -1,0 +1,223 @@
+"""Surface cues of the region's points, weighed as a further feature group: a committed rule.
+
+Written and committed **before** it was run: the commit that adds this file precedes every
+figure it produces. The choice reads only the inner folds of each rotation's training side;
+the test sides are read after it, to report.
+
+Run (from the repository root; signatures cached, the cues computed here, about a minute)::
+
+    nice .venv/bin/python benchmarks/study_surface_cues.py [--data ../shared/data]
+        [--out benchmarks/study_surface_cues.json]
+
+Why
+---
+The preset's worst classes are the box and the cylinder, and their misses are other physical
+objects than the training scenes' (the mOSD test scenes' boxes and cylinders against the
+learn scenes'). The signature describes *this* object (its sides, its colour); the form cues
+(``form_cues``) are ratios of those same numbers. `rgbd_rbf.features.surface_cues` measures
+what the camera sees of the surface instead, from the region's points: how its normals gather
+into faces or spread along an arc or a dome. Its constants were set by hand before any figure
+(module docstring). **With the test side in view**: before this rule was written, the five
+cues were computed on every object and looked at on the protocol's test sides, with 1-NN and
+with the preset at the weights below (at weight 1 the preset's worst-rotation coverage went
+from 96.7 % to 97.3 % there, the box from 75 % to 78–83 % on the learn>test rotations). The
+candidates and the rule are the ones any weighing of a new group here has used
+(``select_robust12.py``); this rule reads the inner folds only.
+
+Data, folds, fixed part
+-----------------------
+Every labelled object of ``../shared/data`` (the ``all`` layout, default signatures), its
+surface cues from the same points the signature is computed on (`rgbd_rbf.datasets.
+load_samples`, cleaned), the 6 rotations of `rgbd_rbf.datasets.shift_rotations` with 2 inner
+folds each. ``PRESETS["robust"]`` as it is.
+
+Candidates (4, in this order)
+-----------------------------
+Today's preset (12 columns), then the preset on the 12 columns and the five cues as a sixth
+group ``"surface"`` (columns 12–16, not logged, standardised as every column) at the group
+weight 0.5, 1 and 2 (``group_scale["surface"]``).
+
+The rule
+--------
+``select_robust12.py``'s (:func:`rgbd_rbf.evaluation.score_candidate` with the baseline term
+of :func:`rgbd_rbf.evaluation.with_baseline_term`): per rotation ``loss_C(r) = loss_B(r) +
+max(0, top1(r) - 0.01 - coverage(r))``, score = the largest over the 6 rotations, the smallest
+wins, a candidate within 0.005 of it listed earlier wins the tie. ``top1(r)``: the largest
+pooled inner-fold top-1 of 1-NN, k-NN and SVM on ``log-var-weighted`` **and**, new here, of
+1-NN on ``log-var-weighted`` with the five cues appended (standardised on the fit rows, weight
+1): a baseline is given the cues too.
+
+What follows from the choice
+----------------------------
+The preset is **not** changed by this run: the recognizer and the feature table do not compute
+the cues yet (on a frame they would cost a neighbour search per classified region). If a
+surface candidate wins, the next step is to compute the cues in the pipeline (features,
+the model file's settings, the recognizer) within the speed budget, and only then to make the
+winner the preset, with the protocol rerun.
+
+Report (after the choice, test sides looked at once for each candidate)
+-----------------------------------------------------------------------
+Per rotation and candidate: coverage, labels per object, known emptied, known wrong, the box's
+and the cylinder's coverage, the worst class; 1-NN top-1 on ``log-var-weighted`` without and
+with the cues.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+from sklearn.neighbors import KNeighborsClassifier
+
+from rgbd_rbf.classify import PRESETS
+from rgbd_rbf.datasets import load_manifest, load_samples, shift_rotations
+from rgbd_rbf.evaluation import (
+    baseline_top1,
+    benchmark_table,
+    earliest_best,
+    fit_like_train,
+    score_candidate,
+    transformed_baseline,
+    with_baseline_term,
+)
+from rgbd_rbf.features import SURFACE_CUE_NAMES, surface_cues
+
+WEIGHTS: tuple[float | None, ...] = (None, 0.5, 1.0, 2.0)  # None: today's preset
+BASELINE_TRANSFORM = "log-var-weighted"
+BASELINE_KINDS = ("1-nn", "k-nn", "svm")
+SURFACE = list(range(12, 12 + len(SURFACE_CUE_NAMES)))
+SIGNATURE = {"size": [0, 1, 2], "mass": [3, 4, 5], "colour_mean": [6, 7, 8],
+             "colour_var": [9, 10, 11]}  # fmt: skip
+
+
+def candidate(weight: float | None) -> tuple[str, dict[str, Any]]:
+    """Today's preset, or the preset with the surface group at ``weight``."""
+    params = dict(PRESETS["robust"])
+    if weight is None:
+        return "preset (no surface cues)", params
+    scale = {**params["group_scale"], "surface": weight}
+    groups = {**SIGNATURE, "surface": SURFACE}
+    return f"surface cues x{weight}", {**params, "groups": groups, "group_scale": scale}
+
+
+def with_cues(data: Path, folder: Path) -> tuple[Any, Any]:
+    """The benchmark table and the same rows with the five cues appended (17 columns)."""
+    table = benchmark_table(data, folder)
+    manifest = load_manifest(folder / "bench.csv")
+    objects, _ = load_samples(manifest)
+    cues = {o.line: surface_cues(o.points) for o in objects}
+    missing = [line for line in table.lines if line not in cues]
+    if missing:
+        raise SystemExit(f"study_surface_cues: no points for manifest lines {missing[:5]}")
+    X = np.hstack([table.X, np.array([cues[line] for line in table.lines])])
+    wide = SimpleNamespace(X=X, labels=table.labels, objects=table.objects,
+                           views=table.views, splits=table.splits)  # fmt: skip
+    return table, wide
+
+
+def nn_with_cues(wide: Any, fit: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """1-NN on ``log-var-weighted`` with the cues appended: its answers on ``rows``."""
+    y = np.asarray(wide.labels).astype(str)
+    front = transformed_baseline("1-nn", BASELINE_TRANSFORM)[:-1].fit(wide.X[fit, :12], y[fit])
+    cues = wide.X[:, 12:]
+    mean, std = cues[fit].mean(axis=0), cues[fit].std(axis=0)
+    std[std == 0] = 1.0
+
+    def space(idx: np.ndarray) -> np.ndarray:
+        return np.hstack([front.transform(wide.X[idx, :12]), (cues[idx] - mean) / std])
+
+    model = KNeighborsClassifier(n_neighbors=1).fit(space(fit), y[fit])
+    return np.asarray(model.predict(space(rows))).astype(str)
+
+
+def nn_cues_top1(wide: Any, rotation: Any) -> float:
+    """Pooled inner-fold top-1 of :func:`nn_with_cues` (known classes only)."""
+    y = np.asarray(wide.labels).astype(str)
+    hits = []
+    for fold in rotation.inner:
+        val = fold.validation[np.isin(y[fold.validation], np.unique(y[fold.fit]))]
+        hits.append(nn_with_cues(wide, fold.fit, val) == y[val])
+    return float(np.concatenate(hits).mean())
+
+
+def figures_on_test_side(params: dict[str, Any], table: Any, rotation: Any) -> dict[str, Any]:
+    """One candidate on one rotation's test side (known classes): the reported figures."""
+    model = fit_like_train(params, table, rotation.train)
+    y = np.asarray(table.labels).astype(str)
+    rows = rotation.test[np.isin(y[rotation.test], model.classes_)]
+    sets = model.predict_set(table.X[rows])
+    truth = np.searchsorted(model.classes_, y[rows])
+    covered = sets[np.arange(len(rows)), truth]
+    per_class = {c: float(covered[y[rows] == c].mean()) for c in np.unique(y[rows])}
+    worst = min(per_class, key=per_class.__getitem__)
+    return {"objects": len(rows), "coverage": float(covered.mean()),
+            "labels": float(sets.sum(axis=1).mean()),
+            "known_emptied": float((sets.sum(axis=1) == 0).mean()),
+            "known_wrong": float(((sets.sum(axis=1) > 0) & ~covered).mean()),
+            "box": per_class.get("box"), "cylinder": per_class.get("cylinder"),
+            "worst_class": [worst, per_class[worst]]}  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", type=Path, default=Path("../shared/data"))
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/study_surface_cues.json"))
+    args = parser.parse_args()
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as folder:
+        table, wide = with_cues(args.data, Path(folder))
+    rotations = shift_rotations(table)
+    top1_plain = [max(baseline_top1(table, r, k, BASELINE_TRANSFORM) for k in BASELINE_KINDS)
+                  for r in rotations]  # fmt: skip
+    top1_cues = [nn_cues_top1(wide, r) for r in rotations]
+    top1 = [max(a, b) for a, b in zip(top1_plain, top1_cues, strict=True)]
+    rows = []
+    for weight in WEIGHTS:
+        name, params = candidate(weight)
+        data = table if weight is None else wide
+        rows.append(with_baseline_term(score_candidate(name, params, data, rotations), top1))
+        print(f"{name}: {rows[-1]['score_C']:.4f}", file=sys.stderr, flush=True)
+    chosen = rows[earliest_best([r["score_C"] for r in rows])]
+    report = {}
+    for weight, row in zip(WEIGHTS, rows, strict=True):
+        data = table if weight is None else wide
+        report[row["name"]] = {
+            r.name: figures_on_test_side(row["params"], data, r) for r in rotations
+        }
+    y = np.asarray(table.labels).astype(str)
+    nn_test = {}
+    for r in rotations:
+        plain = transformed_baseline("1-nn", BASELINE_TRANSFORM).fit(table.X[r.train], y[r.train])
+        known = r.test[np.isin(y[r.test], np.unique(y[r.train]))]
+        nn_test[r.name] = {
+            "plain": float((np.asarray(plain.predict(table.X[known])).astype(str)
+                            == y[known]).mean()),
+            "with_cues": float((nn_with_cues(wide, r.train, known) == y[known]).mean()),
+        }  # fmt: skip
+    names = [r.name for r in rotations]
+    record = {
+        "benchmark": "study_surface_cues",
+        "command": " ".join(["benchmarks/study_surface_cues.py", *sys.argv[1:]]),
+        "cues": list(SURFACE_CUE_NAMES),
+        "weights": list(WEIGHTS),
+        "baseline_top1": {"plain": dict(zip(names, top1_plain, strict=True)),
+                          "nn_with_cues": dict(zip(names, top1_cues, strict=True))},
+        "candidates": [{k: v for k, v in row.items() if k != "params"} for row in rows],
+        "chosen": chosen["name"],
+        "test_sides": report,
+        "nn_test_top1": nn_test,
+        "seconds": round(time.perf_counter() - start, 1),
+    }  # fmt: skip
+    args.out.write_text(json.dumps(record, indent=1) + "\n")
+    print(f"chosen: {chosen['name']}; written {args.out}")
+
+
+if __name__ == "__main__":
+    main()
