@@ -60,6 +60,16 @@ Report (after the choice, test sides looked at once for each candidate)
 Per rotation and candidate: coverage, labels per object, known emptied, known wrong, the box's
 and the cylinder's coverage, the worst class; 1-NN top-1 on ``log-var-weighted`` without and
 with the cues.
+
+ADDED AFTER THE FIRST RUN (report only; no choice reads it, and a second run must repeat every
+figure above)
+------------------------------------------------------------------------------------------
+- ``cue_medians``: each cue's median per UW turntable class and camera elevation (video 1, 2,
+  4: about 30, 45 and 60 degrees), every row of the table: how far the cues move between the
+  elevations an inner fold trains and validates on.
+
+First run (2026-12-21, 88 s, load about 1.6 on two cores): the preset kept (worst-rotation
+loss 0.266, against 0.368, 0.416 and 0.513 at the weights 0.5, 1 and 2).
 """
 
 from __future__ import annotations
@@ -92,6 +102,7 @@ from rgbd_rbf.features import SURFACE_CUE_NAMES, surface_cues
 WEIGHTS: tuple[float | None, ...] = (None, 0.5, 1.0, 2.0)  # None: today's preset
 BASELINE_TRANSFORM = "log-var-weighted"
 BASELINE_KINDS = ("1-nn", "k-nn", "svm")
+TURNTABLE = ("apple", "ball", "bowl", "cap")  # the UW classes seen from three elevations
 SURFACE = list(range(12, 12 + len(SURFACE_CUE_NAMES)))
 SIGNATURE = {"size": [0, 1, 2], "mass": [3, 4, 5], "colour_mean": [6, 7, 8],
              "colour_var": [9, 10, 11]}  # fmt: skip
@@ -202,6 +213,16 @@ def main() -> None:
             "with_cues": float((nn_with_cues(wide, r.train, known) == y[known]).mean()),
         }  # fmt: skip
     names = [r.name for r in rotations]
+    medians: dict[str, dict[str, dict[str, float]]] = {}
+    videos = np.array([view.split("_")[0] for view in table.views])
+    for label in TURNTABLE:
+        for video in ("1", "2", "4"):
+            rows_lv = (y == label) & (videos == video)
+            if rows_lv.any():
+                medians.setdefault(label, {})[f"video{video}"] = {
+                    n: float(np.median(wide.X[rows_lv, 12 + i]))
+                    for i, n in enumerate(SURFACE_CUE_NAMES)
+                }
     record = {
         "benchmark": "study_surface_cues",
         "command": " ".join(["benchmarks/study_surface_cues.py", *sys.argv[1:]]),
@@ -213,6 +234,7 @@ def main() -> None:
         "chosen": chosen["name"],
         "test_sides": report,
         "nn_test_top1": nn_test,
+        "cue_medians": medians,
         "seconds": round(time.perf_counter() - start, 1),
     }  # fmt: skip
     args.out.write_text(json.dumps(record, indent=1) + "\n")
