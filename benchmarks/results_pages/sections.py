@@ -11,6 +11,7 @@ from .classifier import (
 )
 from .clutter import headline_clutter, render_clutter, render_containers
 from .core import Section
+from .cues import render_study_surface_cues
 from .experiment import headline_experiment, render_experiment, render_fusion_rejection
 from .live import headline_ros_node, render_node_stop, render_ros_node
 from .protocol import headline_shift_protocol, render_shift_protocol
@@ -156,6 +157,12 @@ SECTIONS: list[Section] = [
         "nice .venv/bin/python benchmarks/experiment.py --data ../shared/data",
         render_experiment,
         headline_experiment,
+    ),
+    Section(
+        "Surface cues of the region's points",
+        ("study_surface_cues.json",),
+        "nice .venv/bin/python benchmarks/study_surface_cues.py --data ../shared/data",
+        render_study_surface_cues,
     ),
     Section(
         "Thresholds per class under the pseudo-instance groups",

@@ -1,0 +1,101 @@
+"""The surface cues' section: the rule that weighed them, then the test sides it did not read."""
+
+from __future__ import annotations
+
+from .core import Node, code, derived, fig, paragraphs, pct, table, text, with_share
+from .rules import _baseline_rule_table
+
+
+def _inner_tops(data: Node) -> str:
+    """The baseline term's two 1-NN parts per rotation, on the inner folds."""
+    plain, cues = data["baseline_top1"]["plain"], data["baseline_top1"]["nn_with_cues"]
+    return table(
+        ["rotation", "best baseline without the cues (inner folds)", "1-NN with the cues"],
+        ([text(k), pct(v), pct(cues[k.value])] for k, v in plain.items()),
+    )
+
+
+def _test_sides(data: Node) -> str:
+    """Coverage of every candidate per rotation's test side, beside 1-NN with and without."""
+    sides = data["test_sides"]
+    names = [k for k, _ in sides.items()]
+    rotations = [k for k, _ in sides[names[0].value].items()]
+    nn = data["nn_test_top1"]
+    header = ["rotation", *(f"{text(n)}: coverage" for n in names),
+              "1-NN top-1", "1-NN top-1 with the cues"]  # fmt: skip
+    rows = [
+        [text(r), *(pct(sides[n.value][r.value]["coverage"]) for n in names),
+         pct(nn[r.value]["plain"]), pct(nn[r.value]["with_cues"])]
+        for r in rotations
+    ]  # fmt: skip
+    return table(header, rows)
+
+
+def _test_classes(data: Node) -> str:
+    """Per candidate over the test sides: the box, the cylinder, the worst class, the errors."""
+    rows = []
+    for name, sides in data["test_sides"].items():
+        each = [side for _, side in sides.items()]
+        rows.append([
+            text(name),
+            pct(derived("min", (s["box"] for s in each))),
+            pct(derived("min", (s["cylinder"] for s in each))),
+            with_share(min(each, key=lambda s: s["worst_class"][1].value)["worst_class"]),
+            pct(derived("max", (s["known_emptied"] for s in each))),
+            pct(derived("max", (s["known_wrong"] for s in each))),
+        ])  # fmt: skip
+    return table(
+        ["candidate", "box, worst rotation", "cylinder, worst rotation", "worst class",
+         "known emptied, worst", "known wrong, worst"],
+        rows,
+    )  # fmt: skip
+
+
+def _inner_worst(data: Node) -> str:
+    """Each candidate's worst class per rotation on the inner folds."""
+    candidates = list(data["candidates"])
+    rotations = [k for k, _ in data["baseline_top1"]["plain"].items()]
+    rows = [
+        [text(r), *(with_share(c["validation"][i]["worst_class"]) for c in candidates)]
+        for i, r in enumerate(rotations)
+    ]
+    return table(["rotation", *(text(c["name"]) for c in candidates)], rows)
+
+
+def _elevations(data: Node) -> str:
+    """Median of each cue per turntable class and camera elevation."""
+    names = list(data["cues"])
+    rows = []
+    for label, videos in data["cue_medians"].items():
+        for video, medians in videos.items():
+            rows.append([text(label), text(video), *(fig(medians[n.value]) for n in names)])
+    return table(["class", "elevation", *(text(n) for n in names)], rows)
+
+
+def render_study_surface_cues(data: Node) -> str:
+    chosen = data["chosen"]
+    return paragraphs(
+        f"Command: {code(data['command'])}. The five surface cues of a region's points "
+        "(`rgbd_rbf.features.surface_cues`: how its normals gather into faces or spread "
+        "along an arc or a dome, free of its size and colour) weighed as a sixth feature "
+        "group of the robust preset, by the twelfth rule's loss and tie with the baseline "
+        "term, a 1-NN given the cues being one of the baselines. The choice reads the inner "
+        f"folds only (docstring, committed before the run). Chosen: {code(chosen)}; the "
+        "preset is unchanged.",
+        _baseline_rule_table(data),
+        "The cues lose on the inner folds for the RBF sets, and the 1-NN given them is below "
+        "the best baseline without them on every rotation's inner folds:",
+        _inner_tops(data),
+        "An inner fold fits one half of a training side (one turntable elevation, one block "
+        "of the desk sweep) and validates on the other. With the cues, the inner folds' "
+        "worst classes are the desk sweep's can and mug and the mOSD cylinder:",
+        _inner_worst(data),
+        "How far the cues move between the turntable elevations (medians per class):",
+        _elevations(data),
+        "**The test sides, read once after the choice** (a frontier, not a default; the "
+        "cues were looked at there before the rule was written, docstring). With two "
+        "elevations trained, the 1-NN given the cues gains on every test side and is above "
+        "every candidate on each: a baseline the sets do not reach.",
+        _test_sides(data),
+        _test_classes(data),
+    )
