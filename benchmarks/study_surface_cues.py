@@ -68,6 +68,13 @@ figure above)
   4: about 30, 45 and 60 degrees), every row of the table: how far the cues move between the
   elevations an inner fold trains and validates on.
 
+ADDED AFTER THE SECOND RUN (report only, as above)
+--------------------------------------------------
+- ``instances``: leave-one-instance-out on the test sides' terms (the protocol's
+  `rgbd_rbf.datasets.leave_one_instance_out`: each cap object hidden from training in turn,
+  every row of it queried): per rotation, hidden object and candidate, coverage, wrong
+  singletons and empty sets; the same for 1-NN without and with the cues (singleton sets).
+
 First run (2026-12-21, 88 s, load about 1.6 on two cores): the preset kept (worst-rotation
 loss 0.266, against 0.368, 0.416 and 0.513 at the weights 0.5, 1 and 2).
 """
@@ -87,7 +94,12 @@ import numpy as np
 from sklearn.neighbors import KNeighborsClassifier
 
 from rgbd_rbf.classify import PRESETS
-from rgbd_rbf.datasets import load_manifest, load_samples, shift_rotations
+from rgbd_rbf.datasets import (
+    leave_one_instance_out,
+    load_manifest,
+    load_samples,
+    shift_rotations,
+)
 from rgbd_rbf.evaluation import (
     baseline_top1,
     benchmark_table,
@@ -176,6 +188,41 @@ def figures_on_test_side(params: dict[str, Any], table: Any, rotation: Any) -> d
             "worst_class": [worst, per_class[worst]]}  # fmt: skip
 
 
+def _instance_figures(own: np.ndarray, size: np.ndarray) -> dict[str, float]:
+    """Coverage, wrong singletons and empty sets of one hidden object's rows."""
+    return {"coverage": float(own.mean()),
+            "wrong_singletons": float(((size == 1) & ~own).mean()),
+            "empty": float((size == 0).mean())}  # fmt: skip
+
+
+def instance_report(table: Any, wide: Any, rotation: Any) -> dict[str, Any]:
+    """Each cap object hidden in turn: every candidate and 1-NN without and with the cues."""
+    y = np.asarray(table.labels).astype(str)
+    out: dict[str, Any] = {}
+    for derived in leave_one_instance_out(table, rotation):
+        obj = str(derived.new_objects[0])
+        rows = np.flatnonzero(table.objects == obj)
+        label = y[rows[0]]
+        figures: dict[str, Any] = {"n": len(rows)}
+        for weight in WEIGHTS:
+            name, params = candidate(weight)
+            data = table if weight is None else wide
+            model = fit_like_train(params, data, derived.train)
+            sets = np.asarray(model.predict_set(data.X[rows]))
+            own = sets[:, list(model.classes_).index(label)]
+            figures[name] = _instance_figures(own, sets.sum(axis=1))
+        plain = transformed_baseline("1-nn", BASELINE_TRANSFORM).fit(
+            table.X[derived.train], y[derived.train]
+        )
+        for name, answers in (
+            ("1-NN", np.asarray(plain.predict(table.X[rows])).astype(str)),
+            ("1-NN with the cues", nn_with_cues(wide, derived.train, rows)),
+        ):
+            figures[name] = _instance_figures(answers == label, np.ones(len(rows), int))
+        out[obj] = figures
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=Path("../shared/data"))
@@ -235,6 +282,7 @@ def main() -> None:
         "test_sides": report,
         "nn_test_top1": nn_test,
         "cue_medians": medians,
+        "instances": {r.name: instance_report(table, wide, r) for r in rotations},
         "seconds": round(time.perf_counter() - start, 1),
     }  # fmt: skip
     args.out.write_text(json.dumps(record, indent=1) + "\n")
