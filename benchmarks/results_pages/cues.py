@@ -72,6 +72,45 @@ def _elevations(data: Node) -> str:
     return table(["class", "elevation", *(text(n) for n in names)], rows)
 
 
+def _no_cover(data: Node) -> str:
+    """A clause when no method covers any hidden object on any rotation (a frontier)."""
+    covered = [
+        figures.value["coverage"]
+        for _, side in data["instances"].items()
+        for _, methods in side.items()
+        for name, figures in methods.items()
+        if name.value != "n"
+    ]
+    if covered and max(covered) == 0:
+        return (" (no method covers a hidden cap on any rotation, with or without the cues: "
+                "a frontier of these features, not of the sets alone)")  # fmt: skip
+    return ""
+
+
+def _instances(data: Node) -> str:
+    """Per hidden cap and method, over the rotations: coverage, wrong singletons, empty sets."""
+    per_rotation = [side for _, side in data["instances"].items()]
+    objects = [k for k, _ in per_rotation[0].items()]
+    rows = []
+    for obj in objects:
+        methods = [k for k, _ in per_rotation[0][obj.value].items() if k.value != "n"]
+        for method in methods:
+            each = [
+                side[obj.value][method.value] for side in per_rotation if obj.value in side.value
+            ]
+            rows.append([
+                text(obj), text(method),
+                pct(derived("min", (e["coverage"] for e in each))),
+                pct(derived("max", (e["wrong_singletons"] for e in each))),
+                pct(derived("max", (e["empty"] for e in each))),
+            ])  # fmt: skip
+    return table(
+        ["hidden object", "method", "coverage, worst rotation", "wrong singletons, worst",
+         "empty, worst"],
+        rows,
+    )  # fmt: skip
+
+
 def render_study_surface_cues(data: Node) -> str:
     chosen = data["chosen"]
     return paragraphs(
@@ -98,4 +137,9 @@ def render_study_surface_cues(data: Node) -> str:
         "every candidate on each: a baseline the sets do not reach.",
         _test_sides(data),
         _test_classes(data),
+        "A physical object never trained (leave-one-instance-out: each cap hidden from "
+        "training in turn, every view of it queried), the worst over the rotations"
+        + _no_cover(data)
+        + ":",
+        _instances(data),
     )
