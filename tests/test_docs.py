@@ -105,14 +105,14 @@ def test_committed_docs_are_what_the_json_gives() -> None:
     assert run.returncode == 0, run.stderr
 
 
-@pytest.mark.parametrize("part", ["results", "headline"])
+@pytest.mark.parametrize("part", ["results", "rules", "headline"])
 def test_every_shown_figure_is_its_json_value(make_results: ModuleType, part: str) -> None:
     marked = getattr(make_results, f"render_{part}")(ROOT)
     assert len(_marks(make_results, marked)) > 20
     assert wrong_marks(make_results, marked, ROOT) == []
 
 
-@pytest.mark.parametrize("part", ["results", "headline"])
+@pytest.mark.parametrize("part", ["results", "rules", "headline"])
 def test_no_figure_is_typed_into_the_text(make_results: ModuleType, part: str) -> None:
     marked = getattr(make_results, f"render_{part}")(ROOT)
     assert untraced_figures(make_results, marked) == []
@@ -127,6 +127,18 @@ def test_headline_table_links_to_the_results_page(make_results: ModuleType) -> N
             assert f"(docs/results.md#{section.anchor})" in headline
 
 
+def test_every_section_is_on_one_page_and_the_rules_are_apart(make_results: ModuleType) -> None:
+    results = make_results.strip_marks(make_results.render_results(ROOT))
+    rules = make_results.strip_marks(make_results.render_rules(ROOT))
+    for section in make_results.SECTIONS:
+        heading = f"\n## {section.title}\n"
+        on_results, on_rules = heading in results, heading in rules
+        assert on_results != on_rules, section.title
+        assert on_rules == (section.page == make_results.RULES)
+    assert "## How the robust preset was chosen" in rules
+    assert "## Label sets on every rotation of the honest split" in results
+
+
 # --- the checks themselves can fail -------------------------------------------------------------
 
 
@@ -136,12 +148,13 @@ def copy_of_docs(tmp_path: Path) -> Path:
     (tmp_path / "docs").mkdir()
     for path in (ROOT / "benchmarks").glob("*.json"):
         shutil.copy(path, tmp_path / "benchmarks" / path.name)
-    shutil.copy(ROOT / "docs" / "results.md", tmp_path / "docs" / "results.md")
+    for page in ("results.md", "rules.md"):
+        shutil.copy(ROOT / "docs" / page, tmp_path / "docs" / page)
     shutil.copy(ROOT / "README.md", tmp_path / "README.md")
     return tmp_path
 
 
-@pytest.mark.parametrize("name", ["docs/results.md", "README.md"])
+@pytest.mark.parametrize("name", ["docs/results.md", "docs/rules.md", "README.md"])
 def test_a_hand_edited_figure_fails_the_check(
     make_results: ModuleType, copy_of_docs: Path, name: str
 ) -> None:

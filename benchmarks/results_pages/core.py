@@ -11,6 +11,8 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULTS = Path("docs/results.md")
+#: the selection rules' records: how each default was weighed, beside docs/defaults.md
+RULES = Path("docs/rules.md")
 README = Path("README.md")
 HEADLINE_OPEN = "<!-- results:headline -->"
 HEADLINE_CLOSE = "<!-- /results:headline -->"
@@ -192,6 +194,8 @@ class Section:
     headline: Callable[..., list[Row]] | None = None
     #: whether the README's headline table names the section while it is not yet recorded
     in_headline: bool = False
+    #: the generated page the section is on (`RESULTS` or `RULES`)
+    page: Path = RESULTS
 
     @property
     def anchor(self) -> str:

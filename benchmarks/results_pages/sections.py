@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from .classifier import (
     headline_bench_classifier,
     render_bench_cascade,
@@ -10,7 +12,7 @@ from .classifier import (
     render_select_preset,
 )
 from .clutter import headline_clutter, render_clutter, render_containers
-from .core import Section
+from .core import RULES, Section
 from .cues import render_study_surface_cues
 from .experiment import headline_experiment, render_experiment, render_fusion_rejection
 from .live import headline_ros_node, render_node_stop, render_ros_node
@@ -158,6 +160,10 @@ SECTIONS: list[Section] = [
         render_experiment,
         headline_experiment,
     ),
+]
+
+# The selection rules' records (docs/rules.md): how each default was weighed.
+_RULE_SECTIONS: list[Section] = [
     Section(
         "Surface cues of the region's points",
         ("study_surface_cues.json",),
@@ -297,3 +303,5 @@ SECTIONS: list[Section] = [
         render_select_preset,
     ),
 ]
+
+SECTIONS += [replace(section, page=RULES) for section in _RULE_SECTIONS]
