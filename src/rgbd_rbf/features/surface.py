@@ -24,6 +24,8 @@ principal axis of its neighbourhood (scipy's ``cKDTree``). Then:
 
 The neighbourhood size, the sample count and the angle are set by hand (not tuned on any
 data); the directions tried for the shares are `SURFACE_CANDIDATES` of the sampled normals.
+Cost: about 5 ms of one core per region (the neighbour search and the 600 small
+eigen-decompositions), which is why neither the signature nor the recognizer computes them.
 """
 
 from __future__ import annotations
