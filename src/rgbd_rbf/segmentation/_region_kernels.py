@@ -115,48 +115,9 @@ def label_leftovers_listed(
     return k
 
 
-@kernel("i4[::1], i8, i8")
-def finish_regions(labels: np.ndarray, n: int, min_size: int) -> int:
-    """Drop regions under ``min_size`` pixels, renumber 1..R in raster order of first pixel.
-
-    ``labels`` flat int32 in place, values in 0..n. Returns R.
-    """
-    counts = np.zeros(n + 1, dtype=np.int64)
-    # counted by runs of one label along the raster: a counter incremented per pixel waits
-    # on its own last store (and label 0, most of the frame, is not counted)
-    prev, run = 0, 0
-    for i in range(labels.size):
-        lab = labels[i]
-        if lab != prev:
-            if prev != 0:
-                counts[prev] += run
-            prev, run = lab, 0
-        run += 1
-    if prev != 0:
-        counts[prev] += run
-    number = np.zeros(n + 1, dtype=np.int32)
-    kept = 0
-    prev, value = 0, 0  # the run's label and its new number
-    for i in range(labels.size):
-        lab = labels[i]
-        if lab == 0:
-            prev = 0
-            continue
-        if lab != prev:
-            if number[lab] == 0:
-                if counts[lab] >= min_size:
-                    kept += 1
-                    number[lab] = kept
-                else:
-                    number[lab] = -1
-            prev, value = lab, max(number[lab], 0)
-        labels[i] = value
-    return kept
-
-
 @kernel("i4[::1], i4[::1], i8")
 def finish_joined_regions(labels: np.ndarray, table: np.ndarray, min_size: int) -> int:
-    """`relabel` by ``table``, then `finish_regions`, in the two passes of the latter.
+    """`relabel` by ``table``, then `finish_regions`, in two passes over the labels.
 
     ``labels`` flat int32 in place, each a valid index of ``table`` (int32, ``table[0]`` 0,
     values ≥ 0: a join's numbers, `_occlusion.join_table`). The regions are those of
@@ -168,6 +129,8 @@ def finish_joined_regions(labels: np.ndarray, table: np.ndarray, min_size: int) 
     for k in range(table.size):
         n = max(n, table[k])
     counts = np.zeros(n + 1, dtype=np.int64)
+    # counted by runs of one label along the raster: a counter incremented per pixel waits
+    # on its own last store (and label 0, most of the frame, is not counted)
     prev, run = 0, 0  # runs of one label before the table (a run maps to one region)
     for i in range(labels.size):
         lab = labels[i]
@@ -197,6 +160,18 @@ def finish_joined_regions(labels: np.ndarray, table: np.ndarray, min_size: int) 
             prev, value = lab, max(number[joined], 0)
         labels[i] = value
     return kept
+
+
+@kernel("i4[::1], i8, i8")
+def finish_regions(labels: np.ndarray, n: int, min_size: int) -> int:
+    """Drop regions under ``min_size`` pixels, renumber 1..R in raster order of first pixel.
+
+    ``labels`` flat int32 in place, values in 0..n. Returns R.
+    """
+    # the joined kernel's passes by the identity table (one more read per run of one label).
+    # Not one inner kernel under both: out of line, numba's code for the passes ran 14-19 %
+    # slower on real frames, the joined kernel's too
+    return finish_joined_regions(labels, np.arange(n + 1, dtype=np.int32), min_size)
 
 
 @kernel("i4[::1], i4[::1], i4[::1]")
