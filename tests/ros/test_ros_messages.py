@@ -1,4 +1,5 @@
-"""`rgbd_rbf.ros.messages`: the boxes `follow` computed give the messages of boxes computed anew."""
+"""`rgbd_rbf.ros.messages`: the boxes `follow` computed give the messages of boxes computed anew;
+a frame's two messages built together are those of `detection_array` and `marker_array`."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import numpy as np
 
 from rgbd_rbf.recognition.pipeline import DetectedObject
 from rgbd_rbf.recognition.tracking import FrameHeader, Tracker, follow
-from rgbd_rbf.ros.messages import frame_messages
+from rgbd_rbf.ros.messages import detection_array, frame_messages, marker_array
 from rgbd_rbf.ros.typestore import detection_typestore
 
 CLASSES = np.array(["mug", "can"])
@@ -41,6 +42,22 @@ def test_messages_of_the_trackers_boxes_are_those_of_new_boxes():
         anew = frame_messages(replace(watched, boxes=[]))
         assert given[0] == anew[0]
         for a, b in zip(given[1:], anew[1:], strict=True):
+            assert store.serialize_cdr(a, a.__msgtype__).tobytes() == (
+                store.serialize_cdr(b, b.__msgtype__).tobytes()
+            )
+
+
+def test_frame_messages_are_those_of_the_two_public_functions():
+    store = detection_typestore()
+    for seed in range(5):
+        watched = _watched(seed)
+        _, detections, markers = frame_messages(watched)
+        stamp, frame_id = watched.header.stamp_ns, watched.header.frame_id
+        alone = (
+            detection_array(stamp, frame_id, watched.objects, watched.track_ids, watched.boxes),
+            marker_array(stamp, frame_id, watched.track_ids, watched.boxes, watched.fused_labels),
+        )
+        for a, b in zip((detections, markers), alone, strict=True):
             assert store.serialize_cdr(a, a.__msgtype__).tobytes() == (
                 store.serialize_cdr(b, b.__msgtype__).tobytes()
             )

@@ -18,7 +18,7 @@ import numpy as np
 from rgbd_rbf.features.box import OrientedBox
 from rgbd_rbf.geometry.quaternions import quaternion_to_matrix
 from rgbd_rbf.recognition.tracking import Tracker
-from rgbd_rbf.ros.messages import detection_array, marker_array
+from rgbd_rbf.ros.messages import _message_pair
 
 __all__ = ["WorldFusion", "WorldObject"]
 
@@ -137,5 +137,5 @@ class WorldFusion:
             objects.append(WorldObject(labels, mean, self.classes))
             fused.append(labels)
         boxes = [self.boxes[i] for i in ids]
-        detections = detection_array(stamp_ns, fixed_frame, objects, ids, boxes)
-        return detections, marker_array(stamp_ns, fixed_frame, ids, boxes, fused)
+        pair: tuple[Any, Any] = _message_pair(stamp_ns, fixed_frame, objects, ids, boxes, fused)
+        return pair

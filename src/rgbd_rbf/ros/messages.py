@@ -55,9 +55,13 @@ def _vector(v: Sequence[float] | np.ndarray) -> Any:
     return _types()["geometry_msgs/msg/Vector3"](x=x, y=y, z=z)
 
 
-def _detection(head: Any, obj: Any, track: int, box: Any) -> Any:
+def _orientations(boxes: Any) -> list[np.ndarray]:
+    """Each box's quaternion ``(x, y, z, w)``: one computation for both messages of a frame."""
+    return [box.quaternion() for box in boxes]
+
+
+def _detection(head: Any, obj: Any, track: int, box: Any, orientation: np.ndarray) -> Any:
     t = _types()
-    orientation = box.quaternion()
     pose = t["geometry_msgs/msg/PoseWithCovariance"](
         pose=_pose(box.centroid, orientation), covariance=np.zeros(36)
     )
@@ -100,11 +104,20 @@ def detection_array(
     >>> msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id, msg.detections
     (1, 500000000, 'camera', [])
     """
+    return _detections(stamp_ns, frame_id, objects, track_ids, boxes, _orientations(boxes))
+
+
+def _detections(
+    stamp_ns: int,
+    frame_id: str,
+    objects: Sequence[Any],
+    track_ids: Sequence[int],
+    boxes: Any,
+    orientations: Sequence[np.ndarray],
+) -> Any:
     head = header(stamp_ns, frame_id)
-    detections = [
-        _detection(head, obj, tid, box)
-        for obj, tid, box in zip(objects, track_ids, boxes, strict=True)
-    ]
+    parts = zip(objects, track_ids, boxes, orientations, strict=True)
+    detections = [_detection(head, obj, tid, box, q) for obj, tid, box, q in parts]
     return _types()[DETECTIONS](header=head, detections=detections)
 
 
@@ -178,11 +191,22 @@ def marker_array(
     >>> [m.ns for m in msg.markers], msg.markers[2].text
     (['', 'rgbd_rbf/boxes', 'rgbd_rbf/labels'], '#3 {mug}')
     """
+    return _markers(stamp_ns, frame_id, track_ids, boxes, fused_labels, _orientations(boxes))
+
+
+def _markers(
+    stamp_ns: int,
+    frame_id: str,
+    track_ids: Sequence[int],
+    boxes: Any,
+    fused_labels: Sequence[Sequence[str]],
+    orientations: Sequence[np.ndarray],
+) -> Any:
     head = header(stamp_ns, frame_id)
     kinds = _types()["visualization_msgs/msg/Marker"]
     markers = [_delete_all(head)]
-    for track, box, labels in zip(track_ids, boxes, fused_labels, strict=True):
-        orientation = box.quaternion()
+    parts = zip(track_ids, boxes, fused_labels, orientations, strict=True)
+    for track, box, labels, orientation in parts:
         size = np.maximum(box.size, 0.005)  # a flat region still shows
         markers.append(
             _marker(
@@ -200,6 +224,20 @@ def marker_array(
             )
         )  # fmt: skip
     return _types()[MARKERS](markers=markers)
+
+
+def _message_pair(
+    stamp_ns: int,
+    frame_id: str,
+    objects: Sequence[Any],
+    track_ids: Sequence[int],
+    boxes: Any,
+    fused_labels: Sequence[Sequence[str]],
+) -> tuple[Any, Any]:
+    """`detection_array` and `marker_array` of one frame, each box's orientation computed once."""
+    orientations = _orientations(boxes)
+    detections = _detections(stamp_ns, frame_id, objects, track_ids, boxes, orientations)
+    return detections, _markers(stamp_ns, frame_id, track_ids, boxes, fused_labels, orientations)
 
 
 def frame_messages(watched: Any, period_ns: int = 33_333_333) -> tuple[int, Any, Any]:
@@ -225,6 +263,7 @@ def frame_messages(watched: Any, period_ns: int = 33_333_333) -> tuple[int, Any,
     frame_id = head.frame_id if head is not None else "camera"
     # `follow` computed the boxes for the tracker already
     boxes = watched.boxes or [obj.box() for obj in watched.objects]
-    detections = detection_array(stamp, frame_id, watched.objects, watched.track_ids, boxes)
-    markers = marker_array(stamp, frame_id, watched.track_ids, boxes, watched.fused_labels)
+    detections, markers = _message_pair(
+        stamp, frame_id, watched.objects, watched.track_ids, boxes, watched.fused_labels
+    )
     return stamp, detections, markers
