@@ -75,6 +75,12 @@ ADDED AFTER THE SECOND RUN (report only, as above)
   every row of it queried): per rotation, hidden object and candidate, coverage, wrong
   singletons and empty sets; the same for 1-NN without and with the cues (singleton sets).
 
+ADDED AFTER THE THIRD RUN (report only, as above)
+-------------------------------------------------
+- ``desk_block_medians``: each cue's median per desk_1 class (mug, can, cap) and frame block
+  of the sweep (the block each position's rotations hold out: how far the cues move between
+  the blocks an inner fold trains and validates on), with the block's frame numbers.
+
 First run (2026-12-21, 88 s, load about 1.6 on two cores): the preset kept (worst-rotation
 loss 0.266, against 0.368, 0.416 and 0.513 at the weights 0.5, 1 and 2). The second and
 third runs (87 s; 137 s beside a soak of ``watch``) repeated every earlier figure exactly.
@@ -116,6 +122,7 @@ from rgbd_rbf.features import SURFACE_CUE_NAMES, surface_cues
 WEIGHTS: tuple[float | None, ...] = (None, 0.5, 1.0, 2.0)  # None: today's preset
 BASELINE_TRANSFORM = "log-var-weighted"
 BASELINE_KINDS = ("1-nn", "k-nn", "svm")
+DESK = ("coffee_mug", "soda_can", "cap")  # the desk_1 sweep's classes
 TURNTABLE = ("apple", "ball", "bowl", "cap")  # the UW classes seen from three elevations
 SURFACE = list(range(12, 12 + len(SURFACE_CUE_NAMES)))
 SIGNATURE = {"size": [0, 1, 2], "mass": [3, 4, 5], "colour_mean": [6, 7, 8],
@@ -225,6 +232,27 @@ def instance_report(table: Any, wide: Any, rotation: Any) -> dict[str, Any]:
     return out
 
 
+def desk_blocks(table: Any, wide: Any, rotations: Any) -> dict[str, Any]:
+    """Cue medians per desk_1 class and sweep block (the test block of each position)."""
+    y = np.asarray(table.labels).astype(str)
+    desk = np.array([str(v).startswith("desk_1_") for v in table.views])
+    out: dict[str, Any] = {}
+    for rotation in rotations:
+        position = rotation.name.split(":")[0]
+        if position in out:
+            continue  # both directions of a position hold out the same desk block
+        rows = rotation.test[desk[rotation.test]]
+        frames = sorted({int(str(table.views[i]).rsplit("_", 1)[1]) for i in rows})
+        block: dict[str, Any] = {"frames": [frames[0], frames[-1]] if frames else []}
+        for label in DESK:
+            mine = rows[y[rows] == label]
+            if len(mine):
+                block[label] = {n: float(np.median(wide.X[mine, 12 + i]))
+                                for i, n in enumerate(SURFACE_CUE_NAMES)}  # fmt: skip
+        out[position] = block
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=Path("../shared/data"))
@@ -285,6 +313,7 @@ def main() -> None:
         "nn_test_top1": nn_test,
         "cue_medians": medians,
         "instances": {r.name: instance_report(table, wide, r) for r in rotations},
+        "desk_block_medians": desk_blocks(table, wide, rotations),
         "seconds": round(time.perf_counter() - start, 1),
     }  # fmt: skip
     args.out.write_text(json.dumps(record, indent=1) + "\n")
