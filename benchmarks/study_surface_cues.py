@@ -84,7 +84,8 @@ ADDED AFTER THE THIRD RUN (report only, as above)
 First run (2026-12-21, 88 s, load about 1.6 on two cores): the preset kept (worst-rotation
 loss 0.266, against 0.368, 0.416 and 0.513 at the weights 0.5, 1 and 2). The second and
 third runs (87 s; 137 s beside a soak of ``watch``) repeated every earlier figure exactly.
-The hidden caps: no candidate and neither 1-NN covers one on any rotation.
+The hidden caps: no candidate and neither 1-NN covers one on any rotation. The fourth run
+(185 s, beside the soak) repeated every earlier figure and added the desk blocks' medians.
 """
 
 from __future__ import annotations

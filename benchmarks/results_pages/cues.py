@@ -62,6 +62,18 @@ def _inner_worst(data: Node) -> str:
     return table(["rotation", *(text(c["name"]) for c in candidates)], rows)
 
 
+def _desk_blocks(data: Node) -> str:
+    """Median of each cue per desk_1 class and sweep block (named by its rotations)."""
+    names = list(data["cues"])
+    rows = []
+    for position, block in data["desk_block_medians"].items():
+        for label, medians in block.items():
+            if label.value != "frames":
+                rows.append([text(position), text(label),
+                             *(fig(medians[n.value]) for n in names)])  # fmt: skip
+    return table(["desk block held out with", "class", *(text(n) for n in names)], rows)
+
+
 def _elevations(data: Node) -> str:
     """Median of each cue per turntable class and camera elevation."""
     names = list(data["cues"])
@@ -129,7 +141,11 @@ def render_study_surface_cues(data: Node) -> str:
         "of the desk sweep) and validates on the other. With the cues, the inner folds' "
         "worst classes are the desk sweep's can and mug and the mOSD cylinder:",
         _inner_worst(data),
-        "How far the cues move between the turntable elevations (medians per class):",
+        "How far the cues move between the blocks of the desk sweep, whose viewpoint changes "
+        "along it (medians per class; the can's third normal eigenvalue, the spread of the "
+        "normals over its side and its top as the camera sees them, moves the most):",
+        _desk_blocks(data),
+        "And between the turntable elevations:",
         _elevations(data),
         "**The test sides, read once after the choice** (a frontier, not a default; the "
         "cues were looked at there before the rule was written, docstring). With two "
