@@ -260,6 +260,11 @@ FOURTH RULE (written and committed before its run)
   the rule that did not tune on it: desk 0.836 of labelled objects found (worst block 0.630,
   as before), 0.40 false label sets per frame (before 0.38); mOSD 0.708 found (before 0.661),
   0.13 false sets per frame (before 0.21). Report sides already seen by the earlier runs.
+- Run again (2026-12-21, load ~1) with the robust preset's form cues (a fifth group at a
+  quarter weight), same rule and code: every choice as in the run before (the rule reads
+  geometry only). Scene figures, the JSON's: desk 0.873 of labelled objects found (worst
+  block 0.741), 0.40 false label sets per frame (worst block 0.65); mOSD 0.700 found, 0.14
+  false sets per frame. Report sides already seen by the earlier runs.
 """
 
 from __future__ import annotations
