@@ -209,6 +209,19 @@ are kept, and its choices are still computed and written)
   sets (mean · worst block false sets per frame): hand 0.50 · 0.82, logistic 0.40 · 0.59,
   trees 0.68 · 1.29, probe 0.16 · 0.25; found 0.836 with each. The all-frames ``trees`` fit
   (not shipped): threshold 0.981, OOF over all frames 0.80 · 0.94 marked at 0.017 lost.
+- Fifth run (2026-12-21, 859 s, load ~2.5; rules and code unchanged) on the default
+  segmentation with the container join and the robust preset with the form cues. OOF
+  scores: ``A`` hand 0.717, logistic 0.934, trees 0.954 (probe 0.913); ``B`` hand 0.541,
+  logistic 0.633, trees 0.774 (probe 0.865). First rule: ``logistic`` on both rotations;
+  second rule: ``trees`` on both — so, by its clause, the all-frames ``trees`` fit ships as
+  the convexity mode's default background score: threshold 0.9845, OOF over all 131 frames
+  0.020 of objects lost, 0.86 of mOSD background and 0.94 of desk unlabelled regions marked;
+  its numpy evaluation within 2.2e-16 of scikit-learn's. Report sides (mOSD background ·
+  desk unlabelled marked, objects lost): trees 0.81 · 0.94 at 0.017 (A), 0.70 · 0.79 at
+  0.006 (B); logistic 0.74 · 0.91 at 0.023, 0.67 · 0.64 at 0.006; hand 0.58 · 0.65 at 0.040,
+  0.64 · 0.73 at 0.039. Desk label sets (mean · worst block false sets per frame): every
+  region classified 0.83 · 1.35, hand 0.40 · 0.65, logistic 0.54 · 1.12, trees 0.46 · 0.94,
+  probe 0.13 · 0.31; found 0.886 with each learned marking, 0.873 with hand.
 """
 
 from __future__ import annotations
