@@ -1,8 +1,8 @@
 """Does ``coverage=c`` deliver ``c``? The robust preset at several nominal levels, every rotation.
 
-A report on the **test sides** of `rgbd_rbf.datasets.shift_rotations` (the issue-13
-target: achieved coverage within ``c ± 0.02`` on each rotation, every class at least
-``c - 0.10``). Nothing is chosen here; the preset and its default level come from
+A report on the **test sides** of `rgbd_rbf.datasets.shift_rotations` (the target:
+achieved coverage within ``c ± 0.02`` on each rotation, every class at least ``c - 0.10``).
+Nothing is chosen here; the preset and its default level come from
 ``benchmarks/select_preset.py``. Fitted as ``rgbd-rbf train`` fits (calibration groups of
 `rgbd_rbf.datasets.calibration_groups`), with ``from_preset("robust", coverage=c)``.
 
