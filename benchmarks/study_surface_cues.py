@@ -81,6 +81,29 @@ ADDED AFTER THE THIRD RUN (report only, as above)
   of the sweep (the block each position's rotations hold out: how far the cues move between
   the blocks an inner fold trains and validates on), with the block's frame numbers.
 
+SECOND RULE (written and committed before its run; the first rule's text, records and choice
+are kept, and its choice is still computed and written as ``chosen``)
+-----------------------------------------------------------------------------------------
+- Why: the first rule scored with the twelfth rule's loss. The rules since the fourteenth
+  (``select_robust14.py``) add a term for physical objects never trained: pseudo-instances of
+  the mOSD classes (k-means on the log of the box sides) hidden from each training side in
+  turn, the shift the cues are meant for. (The nineteenth and twentieth rules add a scene
+  term on held-out desk blocks; it needs the recognizer to compute the cues on frames, which
+  it does not, so it is left out here.) **With the test side in view**: the first rule's
+  inner-fold and test-side figures below were seen before this rule was written.
+- Candidates: the same four, in the same order.
+- Loss per rotation: ``loss_D(r) = loss_C(r) + max(0, top1_i(r) − 0.01 − coverage_i(r)) +
+  max(0, wrong_singletons_i(r) − 0.10)`` (`rgbd_rbf.evaluation.with_instance_term`), with
+  ``loss_C`` the first rule's (its baseline term included) and the ``_i`` figures pooled over
+  the rotation's hidden pseudo-instances (`rgbd_rbf.evaluation.instance_holdout_figures`):
+  the candidate's coverage and wrong singletons, and ``top1_i`` the larger of the best
+  baseline's top-1 (1-NN, k-NN, SVM on ``log-var-weighted``, fitted on the same rows) on the
+  twelve columns and on the seventeen with the cues. Score = the largest ``loss_D`` over the 6
+  rotations; the smallest wins, a candidate within 0.005 of it listed earlier wins the tie.
+  Written as ``chosen_second``, with every candidate's ``instance_term``, ``loss_D`` and
+  ``score_D`` and the hidden-instance figures.
+- What follows: as for the first rule, the preset is not changed by this run.
+
 First run (2026-12-21, 88 s, load about 1.6 on two cores): the preset kept (worst-rotation
 loss 0.266, against 0.368, 0.416 and 0.513 at the weights 0.5, 1 and 2). The second and
 third runs (87 s; 137 s beside a soak of ``watch``) repeated every earlier figure exactly.
@@ -114,9 +137,11 @@ from rgbd_rbf.evaluation import (
     benchmark_table,
     earliest_best,
     fit_like_train,
+    instance_holdout_figures,
     score_candidate,
     transformed_baseline,
     with_baseline_term,
+    with_instance_term,
 )
 from rgbd_rbf.features import SURFACE_CUE_NAMES, surface_cues
 
@@ -254,6 +279,36 @@ def desk_blocks(table: Any, wide: Any, rotations: Any) -> dict[str, Any]:
     return out
 
 
+def second_rule(rows: list[dict[str, Any]], table: Any, wide: Any, rotations: Any) -> dict:
+    """The second rule: each first-rule row with the new-instance term, and its choice."""
+    params = [row["params"] for row in rows]
+    per_rotation = []
+    for rotation in rotations:
+        plain = instance_holdout_figures(params[:1], table, rotation,
+                                         transform=BASELINE_TRANSFORM)  # fmt: skip
+        cues = instance_holdout_figures(params[1:], wide, rotation, transform=BASELINE_TRANSFORM)
+        tops = [t for t in (plain["baseline_top1"], cues["baseline_top1"]) if t is not None]
+        per_rotation.append({
+            "n": plain["n"], "holdouts": plain["holdouts"],
+            "baselines_plain": plain.get("baselines"), "baselines_cues": cues.get("baselines"),
+            "baseline_top1": max(tops) if tops else None,
+            "candidates": [*plain["candidates"], *cues["candidates"]],
+        })  # fmt: skip
+        print(f"{rotation.name}: {plain['n']} hidden views", file=sys.stderr, flush=True)
+    scored = []
+    for i, row in enumerate(rows):
+        figures = [{**f["candidates"][i], "baseline_top1": f["baseline_top1"]}
+                   for f in per_rotation]  # fmt: skip
+        out = with_instance_term(row, figures)
+        scored.append({"name": row["name"], "instance": figures,
+                       "instance_term": out["instance_term"], "loss_D": out["loss_D"],
+                       "score_D": out["score_D"]})  # fmt: skip
+    chosen = scored[earliest_best([r["score_D"] for r in scored])]["name"]
+    names = [r.name for r in rotations]
+    return {"candidates": scored, "chosen": chosen,
+            "instance_figures": dict(zip(names, per_rotation, strict=True))}  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=Path("../shared/data"))
@@ -274,6 +329,7 @@ def main() -> None:
         rows.append(with_baseline_term(score_candidate(name, params, data, rotations), top1))
         print(f"{name}: {rows[-1]['score_C']:.4f}", file=sys.stderr, flush=True)
     chosen = rows[earliest_best([r["score_C"] for r in rows])]
+    second = second_rule(rows, table, wide, rotations)
     report = {}
     for weight, row in zip(WEIGHTS, rows, strict=True):
         data = table if weight is None else wide
@@ -310,6 +366,8 @@ def main() -> None:
                           "nn_with_cues": dict(zip(names, top1_cues, strict=True))},
         "candidates": [{k: v for k, v in row.items() if k != "params"} for row in rows],
         "chosen": chosen["name"],
+        "second_rule": second,
+        "chosen_second": second["chosen"],
         "test_sides": report,
         "nn_test_top1": nn_test,
         "cue_medians": medians,
@@ -318,7 +376,7 @@ def main() -> None:
         "seconds": round(time.perf_counter() - start, 1),
     }  # fmt: skip
     args.out.write_text(json.dumps(record, indent=1) + "\n")
-    print(f"chosen: {chosen['name']}; written {args.out}")
+    print(f"chosen: {chosen['name']}; second rule: {second['chosen']}; written {args.out}")
 
 
 if __name__ == "__main__":
