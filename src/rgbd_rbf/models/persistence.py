@@ -3,9 +3,10 @@
 The file is a plain numpy ``.npz`` (a zip of ``.npy`` arrays, each with a CRC-32) holding
 
 * ``header``: a JSON document stored as a ``uint8`` array: ``format`` ("rgbd-rbf-model"),
-  ``format_version`` (1), ``library_version``, ``estimator`` ("RBFSetClassifier"),
-  ``params`` (``get_params()``), ``classes`` with their ``classes_dtype``, ``groups``,
-  ``group_names``, ``n_features_in``, ``sigma`` and ``n_nodes`` (n_classes × n_groups);
+  ``format_version`` (`FORMAT_VERSION`; older versions load, see below),
+  ``library_version``, ``estimator`` ("RBFSetClassifier"), ``params`` (``get_params()``),
+  ``classes`` with their ``classes_dtype``, ``groups``, ``group_names``, ``n_features_in``,
+  ``sigma`` and ``n_nodes`` (n_classes × n_groups);
 * ``centers_{k}_{g}`` ``(n_nodes, n_columns_g)`` float64 and ``weights_{k}_{g}``
   ``(n_nodes,)`` float64: the nodes of the network of class ``k`` and group ``g``;
 * since format version 2, the learned state of the options beyond the paper:
