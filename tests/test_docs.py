@@ -240,8 +240,14 @@ def test_the_project_text_speaks_of_the_project() -> None:
 
 
 def test_the_word_check_finds_the_words_and_spares_code() -> None:
-    for line in ["in this Session", "a helper", "round 2 of the", "issue 14", "Issue #3",
-                 "the issue-13 target"]:
+    for line in [
+        "in this Session",
+        "a helper",
+        "round 2 of the",
+        "issue 14",
+        "Issue #3",
+        "the issue-13 target",
+    ]:
         assert FORBIDDEN.search(line), line
     for line in ["start_new_session=True", "rounds of timing", "the issues are", "aroundabout"]:
         assert not FORBIDDEN.search(line), line
