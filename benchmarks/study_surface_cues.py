@@ -109,6 +109,10 @@ loss 0.266, against 0.368, 0.416 and 0.513 at the weights 0.5, 1 and 2). The sec
 third runs (87 s; 137 s beside a soak of ``watch``) repeated every earlier figure exactly.
 The hidden caps: no candidate and neither 1-NN covers one on any rotation. The fourth run
 (185 s, beside the soak) repeated every earlier figure and added the desk blocks' medians.
+The second rule's run (192 s, beside the soak; every earlier figure repeated) chose the cues
+at half weight: worst-rotation ``loss_D`` 0.740 against 0.755 for the preset (0.801 and 0.877
+at the weights 1 and 2); on the hidden pseudo-instances its wrong singletons fall on five of
+the six rotations. The preset is unchanged (above).
 """
 
 from __future__ import annotations

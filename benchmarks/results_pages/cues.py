@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .core import Node, code, derived, fig, paragraphs, pct, table, text, with_share
+from .core import Node, code, count, derived, fig, paragraphs, pct, table, text, with_share
 from .rules import _baseline_rule_table
 
 
@@ -84,6 +84,40 @@ def _elevations(data: Node) -> str:
     return table(["class", "elevation", *(text(n) for n in names)], rows)
 
 
+def _second_rule(data: Node) -> str:
+    """The second rule's candidates: the score with the new-instance term, its figures."""
+    rows = []
+    for c in data["second_rule"]["candidates"]:
+        each = list(c["instance"])
+        rows.append([
+            text(c["name"]), fig(c["score_D"], 4),
+            fig(derived("max", list(c["instance_term"])), 3),
+            pct(derived("min", (e["coverage"] for e in each))),
+            pct(derived("max", (e["wrong_singletons"] for e in each))),
+        ])  # fmt: skip
+    return table(
+        ["candidate", "score with the new-instance term (worst rotation)",
+         "largest new-instance term", "hidden pseudo-instances covered, worst rotation",
+         "wrong singletons on them, worst rotation"],
+        rows,
+    )  # fmt: skip
+
+
+def _second_baselines(data: Node) -> str:
+    """The best baseline on the hidden pseudo-instances, without and with the cues."""
+    rows = []
+    for rotation, f in data["second_rule"]["instance_figures"].items():
+        plain, cues = f["baselines_plain"], f["baselines_cues"]
+        rows.append([text(rotation), count(f["n"]),
+                     pct(derived("max", (v for _, v in plain.items()))),
+                     pct(derived("max", (v for _, v in cues.items())))])  # fmt: skip
+    return table(
+        ["rotation", "hidden views", "best baseline top-1 on them",
+         "best baseline top-1 with the cues"],
+        rows,
+    )  # fmt: skip
+
+
 def _no_cover(data: Node) -> str:
     """A clause when no method covers any hidden object on any rotation (a frontier)."""
     covered = [
@@ -153,6 +187,14 @@ def render_study_surface_cues(data: Node) -> str:
         "every candidate on each: a baseline the sets do not reach.",
         _test_sides(data),
         _test_classes(data),
+        "**The second rule** (docstring; written after the figures above were seen) scores "
+        "the same candidates with the fourteenth rule's new-instance term: pseudo-instances "
+        "of the mOSD classes (views grouped by their box sides) hidden from each training "
+        "side in turn. It reads the training sides only. Chosen: "
+        f"{code(data['chosen_second'])}; the preset is unchanged, because neither the "
+        "feature table nor the recognizer computes the cues.",
+        _second_rule(data),
+        _second_baselines(data),
         "A physical object never trained (leave-one-instance-out: each cap hidden from "
         "training in turn, every view of it queried), the worst over the rotations"
         + _no_cover(data)
