@@ -111,7 +111,7 @@ The hidden caps: no candidate and neither 1-NN covers one on any rotation. The f
 (185 s, beside the soak) repeated every earlier figure and added the desk blocks' medians.
 The second rule's run (192 s, beside the soak; every earlier figure repeated) chose the cues
 at half weight: worst-rotation ``loss_D`` 0.740 against 0.755 for the preset (0.801 and 0.877
-at the weights 1 and 2); on the hidden pseudo-instances its wrong singletons fall on five of
+at the weights 1 and 2); on the hidden pseudo-instances its wrong singletons fall on four of
 the six rotations. The preset is unchanged (above).
 """
 
