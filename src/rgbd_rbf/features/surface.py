@@ -104,7 +104,8 @@ def surface_cues(points: np.ndarray) -> np.ndarray:
         )
     P = P[_spread(len(P), SURFACE_SAMPLES)]
     _, near = cKDTree(P).query(P, SURFACE_NEIGHBOURS)
-    patches = P[near] - P[near].mean(axis=1, keepdims=True)
+    patches = P[near]
+    patches -= patches.mean(axis=1, keepdims=True)
     scatter = np.einsum("mki,mkj->mij", patches, patches) / SURFACE_NEIGHBOURS
     values, vectors = np.linalg.eigh(scatter)  # ascending: column 0 is the normal
     normals = vectors[:, :, 0]
