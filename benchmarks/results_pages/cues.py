@@ -165,8 +165,8 @@ def render_study_surface_cues(data: Node) -> str:
         "along an arc or a dome, free of its size and colour) weighed as a sixth feature "
         "group of the robust preset, by the twelfth rule's loss and tie with the baseline "
         "term, a 1-NN given the cues being one of the baselines. The choice reads the inner "
-        f"folds only (docstring, committed before the run). Chosen: {code(chosen)}; the "
-        "preset is unchanged.",
+        f"folds only (docstring, committed before the run). The first rule's choice: "
+        f"{code(chosen)}.",
         _baseline_rule_table(data),
         "The cues lose on the inner folds for the RBF sets, and the 1-NN given them is below "
         "the best baseline without them on every rotation's inner folds:",
