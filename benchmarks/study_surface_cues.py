@@ -143,6 +143,7 @@ from rgbd_rbf.evaluation import (
     fit_like_train,
     instance_holdout_figures,
     score_candidate,
+    set_figures,
     transformed_baseline,
     with_baseline_term,
     with_instance_term,
@@ -214,17 +215,13 @@ def figures_on_test_side(params: dict[str, Any], table: Any, rotation: Any) -> d
     model = fit_like_train(params, table, rotation.train)
     y = np.asarray(table.labels).astype(str)
     rows = rotation.test[np.isin(y[rotation.test], model.classes_)]
-    sets = model.predict_set(table.X[rows])
-    truth = np.searchsorted(model.classes_, y[rows])
-    covered = sets[np.arange(len(rows)), truth]
-    per_class = {c: float(covered[y[rows] == c].mean()) for c in np.unique(y[rows])}
-    worst = min(per_class, key=per_class.__getitem__)
-    return {"objects": len(rows), "coverage": float(covered.mean()),
-            "labels": float(sets.sum(axis=1).mean()),
-            "known_emptied": float((sets.sum(axis=1) == 0).mean()),
-            "known_wrong": float(((sets.sum(axis=1) > 0) & ~covered).mean()),
-            "box": per_class.get("box"), "cylinder": per_class.get("cylinder"),
-            "worst_class": [worst, per_class[worst]]}  # fmt: skip
+    f = set_figures(np.asarray(model.predict_set(table.X[rows])), model.classes_, y[rows])
+    per_class = f["per_class"]
+    return {"objects": f["n"], "coverage": f["coverage"], "labels": f["mean_labels"],
+            "known_emptied": f["known_emptied"], "known_wrong": f["known_wrong"],
+            "box": per_class["box"]["coverage"] if "box" in per_class else None,
+            "cylinder": per_class["cylinder"]["coverage"] if "cylinder" in per_class else None,
+            "worst_class": f["worst_class"]}  # fmt: skip
 
 
 def _instance_figures(own: np.ndarray, size: np.ndarray) -> dict[str, float]:
