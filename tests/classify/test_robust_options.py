@@ -42,7 +42,8 @@ def test_default_is_the_paper_and_presets():
     assert RBFSetClassifier().get_params() == RBFSetClassifier.from_preset("paper").get_params()
     robust = RBFSetClassifier.from_preset("robust", coverage=0.9)
     assert robust.coverage == 0.9 and robust.shape_transform == "log-var"
-    with pytest.raises(InputError, match=r"preset must be one of \['paper', 'robust'\]"):
+    expected = r"preset must be one of \['paper', 'robust', 'robust-surface'\]"
+    with pytest.raises(InputError, match=expected):
         RBFSetClassifier.from_preset("fast")
 
 

@@ -131,3 +131,35 @@ def test_read_feature_table_rejects_other_files(tmp_path):
         read_feature_table(path)
     with pytest.raises(InputError, match="cannot be read"):
         read_feature_table(tmp_path / "missing.csv")
+
+
+def test_the_surface_cues_follow_the_twelve_numbers(small_manifest, tmp_path, counter):
+    from rgbd_rbf.datasets import load_object
+    from rgbd_rbf.features import surface_cues
+
+    settings = FeatureSettings(surface=True)
+    plain = compute_features(small_manifest, cache=tmp_path / "c", progress=False)
+    wide = compute_features(small_manifest, settings=settings, cache=tmp_path / "c",
+                            progress=False)  # fmt: skip
+    assert wide.X.shape == (len(plain), 17) and wide.settings == settings
+    np.testing.assert_array_equal(wide.X[:, :12], plain.X)
+    manifest = load_manifest(small_manifest)
+    for row, x in zip(manifest.rows, wide.X, strict=True):
+        points, _ = load_object(row, clean=True, base=small_manifest.parent)
+        np.testing.assert_array_equal(x[12:], surface_cues(points))
+    assert len(counter) == 10  # the wide signatures are entries of their own
+    again = compute_features(small_manifest, settings=settings, cache=tmp_path / "c",
+                             progress=False)  # fmt: skip
+    assert len(counter) == 10
+    np.testing.assert_array_equal(again.X, wide.X)
+    back = read_feature_table(wide.save(tmp_path / "wide.csv"))
+    assert back.settings.surface and back.X.shape == wide.X.shape
+    np.testing.assert_array_equal(back.X, wide.X)
+
+
+def test_settings_without_the_surface_cues_keep_their_old_entry():
+    assert DEFAULT_SETTINGS.entry() == {"clean": True, "units": "si", "colour": "cartesian"}
+    assert FeatureSettings(surface=True).entry()["surface"] is True
+    assert (DEFAULT_SETTINGS.width, FeatureSettings(surface=True).width) == (12, 17)
+    with pytest.raises(InputError, match="surface must be True or False"):
+        FeatureSettings(surface="yes")

@@ -57,7 +57,7 @@ def test_a_file_saved_without_settings_is_refused_in_one_line(tmp_path):
 
 def test_save_model_records_the_settings_it_is_given(tmp_path):
     path = save_model(_toy(), tmp_path / "m.npz", settings=PAPER_SETTINGS, metadata={"a": 1})
-    assert read_model_metadata(path) == {"features": vars(PAPER_SETTINGS), "a": 1}
+    assert read_model_metadata(path) == {"features": PAPER_SETTINGS.entry(), "a": 1}
     assert TrainedModel.load(path).settings == PAPER_SETTINGS
     with pytest.raises(InputError, match=r"settings must be a rgbd_rbf\.datasets\.FeatureSettings"):
         save_model(_toy(), tmp_path / "x.npz", settings={"units": "si"})

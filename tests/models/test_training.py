@@ -75,7 +75,7 @@ def test_add_refuses_what_it_cannot_apply(kwargs, match, table):
 def test_errors_name_what_is_wrong():
     with pytest.raises(InputError, match=r"manifest\.csv: no object in split 'nope'"):
         train(MANIFEST, split="nope", cache=False)
-    with pytest.raises(InputError, match="preset must be one of 'paper', 'robust'; got 'fast'"):
+    with pytest.raises(InputError, match="one of 'paper', 'robust', 'robust-surface'; got 'fast'"):
         train(MANIFEST, preset="fast", cache=False)
     with pytest.raises(InputError, match="--coverage none needs --preset paper"):
         train(MANIFEST, coverage="none", cache=False)
@@ -165,3 +165,34 @@ def test_instance_grouping_reaches_the_fit(monkeypatch):
     fit_table(part, grouping="instances")
     assert len(set(seen["groups"])) == 3
     assert not set(seen["groups"][:6]) & set(seen["groups"][6:])  # the two boxes never share
+
+
+def test_the_surface_preset_trains_on_the_cues_and_its_file_says_so(tmp_path, table):
+    from rgbd_rbf.datasets import FeatureSettings
+    from rgbd_rbf.models import read_model_metadata
+
+    model = train(MANIFEST, preset="robust-surface", cache=False)
+    assert model.settings == FeatureSettings(surface=True)
+    assert model.signature_options == {"units": "si", "colour": "cartesian", "surface": True}
+    wide = compute_features(load_sample_manifest(), settings=model.settings, cache=False,
+                            progress=False)  # fmt: skip
+    part = wide.select("train")
+    groups = calibration_groups(part.objects, part.views)
+    by_hand = RBFSetClassifier(**PRESETS["robust-surface"]).fit(part.X, part.y, groups=groups)
+    X = wide.select("test").X
+    assert X.shape[1] == 17
+    assert np.array_equal(model.decision_function(X), by_hand.decision_function(X))
+    path = model.save(tmp_path / "surface.npz")
+    assert read_model_metadata(path)["features"]["surface"] is True
+    back = TrainedModel.load(path)
+    assert back.settings.surface and np.array_equal(back.decision_function(X),
+                                                    model.decision_function(X))  # fmt: skip
+    plain = train(MANIFEST, cache=False).save(tmp_path / "plain.npz")
+    assert "surface" not in read_model_metadata(plain)["features"]  # readable as before
+
+
+def test_a_preset_without_the_surface_group_refuses_signatures_with_it():
+    from rgbd_rbf.datasets import FeatureSettings
+
+    with pytest.raises(InputError, match="robust preset has no surface group"):
+        train(MANIFEST, settings=FeatureSettings(surface=True), cache=False)

@@ -64,3 +64,16 @@ PRESETS: dict[str, dict[str, Any]] = {
         "cascade": False,
     },
 }
+# The robust preset with the five surface cues of the region's points
+# (rgbd_rbf.features.surface_cues: how its normals gather into faces or spread) as a
+# sixth group, "surface", at half weight: the choice of the second rule of
+# benchmarks/study_surface_cues.py (commit 90dddc7, written before it was run; inner
+# folds and hidden pseudo-instances of every rotation's training side). Its signatures
+# have 17 columns (rgbd_rbf.datasets.FeatureSettings(surface=True)): rgbd-rbf train
+# computes the cues for it, and the recognizer for every region it classifies.
+PRESETS["robust-surface"] = {
+    **PRESETS["robust"],
+    "groups": {"size": [0, 1, 2], "mass": [3, 4, 5], "colour_mean": [6, 7, 8],
+               "colour_var": [9, 10, 11], "surface": [12, 13, 14, 15, 16]},
+    "group_scale": {**PRESETS["robust"]["group_scale"], "surface": 0.5},
+}  # fmt: skip

@@ -24,9 +24,11 @@ def register(sub: Any) -> None:
     p.add_argument("--split", default="train")
     p.add_argument(
         "--preset",
-        choices=("robust", "paper"),
+        choices=("robust", "paper", "robust-surface"),
         help="robust: calibrated sets that hold on new viewpoints (default; with --add, the "
-        "model's own); paper: the paper's classifier, Table III's 2nd configuration",
+        "model's own); paper: the paper's classifier, Table III's 2nd configuration; "
+        "robust-surface: robust with five surface cues of each region's points (how its "
+        "normals gather into faces or spread) as a further group",
     )
     p.add_argument(
         "--coverage",

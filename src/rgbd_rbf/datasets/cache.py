@@ -28,7 +28,6 @@ import json
 import os
 import sys
 from collections.abc import Callable
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -115,8 +114,8 @@ class FeatureCache:
     def _entry(self, key: str) -> Path:
         return self.folder / "signatures" / key[:2] / f"{key}.npy"
 
-    def get(self, key: str) -> np.ndarray | None:
-        """Return the cached ``(12,)`` signature, or None when absent or unreadable.
+    def get(self, key: str, width: int = 12) -> np.ndarray | None:
+        """Return the cached ``(width,)`` signature, or None when absent or unreadable.
 
         Examples
         --------
@@ -129,7 +128,7 @@ class FeatureCache:
             value: np.ndarray = np.load(entry, allow_pickle=False)
         except (OSError, ValueError, EOFError):
             return None
-        if value.shape != (12,) or value.dtype != np.float64:
+        if value.shape != (width,) or value.dtype != np.float64:
             return None
         return value
 
@@ -154,7 +153,7 @@ class FeatureCache:
         return None
 
     def put(self, key: str, value: np.ndarray) -> None:
-        """Store a ``(12,)`` signature (temporary file + rename).
+        """Store a ``(12,)`` or, with the surface cues, ``(17,)`` signature (file + rename).
 
         Examples
         --------
@@ -225,7 +224,7 @@ def cache_key(row: ManifestRow, settings: FeatureSettings, base: Path) -> str:
     spec = {
         "format": CACHE_FORMAT,
         "version": __version__,
-        "settings": asdict(settings),
+        "settings": settings.entry(),  # as before the surface cues when they are off
         "kind": row.kind,
         "region": row.region,
         "coords": row.coords.lower(),
@@ -242,7 +241,9 @@ def cache_key(row: ManifestRow, settings: FeatureSettings, base: Path) -> str:
 
 
 def row_signature(row: ManifestRow, settings: FeatureSettings, base: Path) -> np.ndarray:
-    """Read one row's object and compute its ``(12,)`` float64 signature (no cache).
+    """Read one row's object and compute its ``(settings.width,)`` float64 signature (no cache).
+
+    With ``settings.surface``, the five surface cues of the same points follow the twelve.
 
     Examples
     --------
@@ -255,6 +256,10 @@ def row_signature(row: ManifestRow, settings: FeatureSettings, base: Path) -> np
 
     points, colors = load_object(row, clean=settings.clean, base=base)
     signature = compute_signature(points, colors, units=settings.units, colour=settings.colour)
+    if settings.surface:
+        from rgbd_rbf.features import surface_cues
+
+        signature = np.concatenate([signature, surface_cues(points)])
     return np.asarray(signature, dtype=np.float64)
 
 
@@ -380,7 +385,7 @@ def _cached_signature(
 ) -> np.ndarray:
     """One row's signature: from the cache when there, else computed (and stored)."""
     key = cache_key(row, settings, base) if store is not None else ""
-    value = store.get(key) if store is not None else None
+    value = store.get(key, settings.width) if store is not None else None
     if value is None:
         value = row_signature(row, settings, base)
         if store is not None:
@@ -470,7 +475,7 @@ def _table(
         return np.array([get(r) for r in kept], dtype=str)
 
     return FeatureTable(
-        np.array(values, dtype=np.float64).reshape(-1, 12),
+        np.array(values, dtype=np.float64).reshape(-1, settings.width),
         column(lambda r: r.label),
         column(lambda r: r.object),
         column(lambda r: r.view),

@@ -24,10 +24,18 @@ from .manifest import ManifestReport, select_split
 __all__ = [
     "DEFAULT_SETTINGS",
     "PAPER_SETTINGS",
+    "SIGNATURE_WIDTH",
+    "SURFACE_WIDTH",
     "FeatureSettings",
     "FeatureTable",
     "read_feature_table",
 ]
+
+
+SIGNATURE_WIDTH = 12
+"""Columns of the paper's signature (`rgbd_rbf.features.SIGNATURE_NAMES`)."""
+SURFACE_WIDTH = 5
+"""Columns of the surface cues (`rgbd_rbf.features.SURFACE_CUE_NAMES`)."""
 
 
 @dataclass(frozen=True)
@@ -42,22 +50,53 @@ class FeatureSettings:
         Metres (default) or the paper's millimetres (Table II).
     colour : {"cartesian", "degrees"}
         Mean colour in the Cartesian HSV cylinder (default) or the paper's (H°, S, V).
+    surface : bool
+        Append the five surface cues of the region's points
+        (`rgbd_rbf.features.surface_cues`) to the twelve numbers: signatures of 17 columns.
+        Off by default; the ``robust-surface`` preset turns it on.
 
     Examples
     --------
     >>> PAPER_SETTINGS
-    FeatureSettings(clean=False, units='paper', colour='degrees')
+    FeatureSettings(clean=False, units='paper', colour='degrees', surface=False)
+    >>> FeatureSettings(surface=True).width
+    17
     """
 
     clean: bool = True
     units: Literal["si", "paper"] = "si"
     colour: Literal["cartesian", "degrees"] = "cartesian"
+    surface: bool = False
 
     def __post_init__(self) -> None:
         if self.units not in ("si", "paper"):
             raise InputError(f"units must be 'si' or 'paper'; got {self.units!r}")
         if self.colour not in ("cartesian", "degrees"):
             raise InputError(f"colour must be 'cartesian' or 'degrees'; got {self.colour!r}")
+        if not isinstance(self.surface, bool):
+            raise InputError(f"surface must be True or False; got {self.surface!r}")
+
+    @property
+    def width(self) -> int:
+        """Columns of a signature computed with these settings: 12, or 17 with ``surface``."""
+        return SIGNATURE_WIDTH + (SURFACE_WIDTH if self.surface else 0)
+
+    def entry(self) -> dict[str, object]:
+        """Return the settings as a JSON object, ``surface`` written only when on.
+
+        A model file or cache key of the twelve-number signature then reads as it did before
+        the surface cues existed (older versions of the library load such a file).
+
+        Examples
+        --------
+        >>> DEFAULT_SETTINGS.entry()
+        {'clean': True, 'units': 'si', 'colour': 'cartesian'}
+        """
+        entry: dict[str, object] = {"clean": self.clean, "units": self.units,
+                                    "colour": self.colour}  # fmt: skip
+        if self.surface:
+            entry["surface"] = True
+        return entry
 
 
 DEFAULT_SETTINGS = FeatureSettings()
@@ -73,8 +112,9 @@ class FeatureTable:
 
     Attributes
     ----------
-    X : (n, 12) float64
-        Signatures, columns in the order of :data:`rgbd_rbf.features.SIGNATURE_NAMES`.
+    X : (n, 12) or (n, 17) float64
+        Signatures, columns in the order of :data:`rgbd_rbf.features.SIGNATURE_NAMES`, then
+        (``settings.surface``) of :data:`rgbd_rbf.features.SURFACE_CUE_NAMES`.
     labels, objects, views, splits, paths : (n,) str arrays
         Per object, from the manifest (``paths`` as written in it, relative or absolute).
     lines : (n,) int64
@@ -157,7 +197,9 @@ class FeatureTable:
         )
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the table as CSV (``path,label,object,view,split,line`` + 12 signature columns).
+        """Write the table as CSV (``path,label,object,view,split,line`` + the signature columns).
+
+        The twelve signature columns, then the five surface cues' when the table has them.
 
         Floats are written with 17 significant digits, so :func:`read_feature_table` gives
         back the same numbers.
@@ -172,7 +214,10 @@ class FeatureTable:
         >>> out.read_text().splitlines()[0].split(",")[:7]
         ['path', 'label', 'object', 'view', 'split', 'line', 'size_1']
         """
-        from rgbd_rbf.features import SIGNATURE_NAMES  # here: features loads numba (~0.8 s)
+        # here: features loads numba (~0.8 s)
+        from rgbd_rbf.features import SIGNATURE_NAMES, SURFACE_CUE_NAMES
+
+        names = [*SIGNATURE_NAMES, *SURFACE_CUE_NAMES][: self.X.shape[1]]
 
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -181,7 +226,7 @@ class FeatureTable:
         )
         text = io.StringIO(newline="")
         writer = csv.writer(text)
-        writer.writerow(["path", "label", "object", "view", "split", "line", *SIGNATURE_NAMES])
+        writer.writerow(["path", "label", "object", "view", "split", "line", *names])
         for cells, x in zip(meta, self.X, strict=True):
             writer.writerow([*cells, *(f"{v:.17g}" for v in x)])
         payload = text.getvalue().encode("utf-8")
@@ -201,6 +246,9 @@ class _Split:
 
 def read_feature_table(path: str | os.PathLike[str]) -> FeatureTable:
     """Read a table written by :meth:`FeatureTable.save`.
+
+    A table with the surface cues' five columns reads with ``settings.surface`` on; the other
+    settings are not in the file, and read as the defaults.
 
     Examples
     --------
@@ -222,17 +270,19 @@ def read_feature_table(path: str | os.PathLike[str]) -> FeatureTable:
         raise InputError(f"feature table {path} cannot be read: {err}") from err
     if not records or records[0][:6] != ["path", "label", "object", "view", "split", "line"]:
         raise InputError(f"{path}: expected a feature table written by FeatureTable.save")
+    settings = FeatureSettings(surface=len(records[0]) == 6 + SIGNATURE_WIDTH + SURFACE_WIDTH)
     body = records[1:]
     try:
         meta = np.array([r[:6] for r in body], dtype=str).reshape(-1, 6)
-        X = np.array([[float(v) for v in r[6:]] for r in body], dtype=np.float64).reshape(-1, 12)
+        X = np.array([[float(v) for v in r[6:]] for r in body], dtype=np.float64)
+        X = X.reshape(-1, settings.width)
         lines = meta[:, 5].astype(np.int64)
     except (ValueError, OverflowError) as err:
         raise InputError(
-            f"{path}: expected rows of 6 names and 12 numbers (a table written by "
-            f"FeatureTable.save); got a damaged row ({err})"
+            f"{path}: expected rows of 6 names and {settings.width} numbers (a table written "
+            f"by FeatureTable.save); got a damaged row ({err})"
         ) from err
     return FeatureTable(
         X, meta[:, 1], meta[:, 2], meta[:, 3], meta[:, 4], meta[:, 0],
-        lines, ManifestReport(str(path), len(body)),
+        lines, ManifestReport(str(path), len(body)), settings,
     )  # fmt: skip

@@ -150,8 +150,6 @@ def evaluate(
     >>> result.report.overall.n, result.parameters["split"]
     (26, 'test')
     """
-    from dataclasses import asdict
-
     from rgbd_rbf.datasets.cache import split_features
     from rgbd_rbf.evaluation.fusion import evaluate_fused
     from rgbd_rbf.evaluation.metrics import set_metrics
@@ -167,7 +165,7 @@ def evaluate(
         "model": trained.path,
         "manifest": str(getattr(manifest, "path", manifest)),
         "split": split,
-        "features": asdict(trained.settings),
+        "features": trained.settings.entry(),
         **_model_parameters(trained.estimator),
     }
     problems = tuple(table.report.problems)

@@ -18,7 +18,14 @@ from typing import Any
 
 from rgbd_rbf.errors import InputError
 
-__all__ = ["DEFAULT_GROUPING", "GROUPINGS", "add_to_model", "fit_table", "preset_parameters"]
+__all__ = [
+    "DEFAULT_GROUPING",
+    "GROUPINGS",
+    "add_to_model",
+    "fit_table",
+    "preset_parameters",
+    "preset_settings",
+]
 
 GROUPINGS = ("views", "instances")
 """How scene views are grouped for calibration: each view alone, or by pseudo-instance."""
@@ -47,6 +54,37 @@ def preset_parameters(preset: str, **overrides: Any) -> dict[str, Any]:
         raise InputError(f"preset must be one of {', '.join(map(repr, PRESETS))}; got {preset!r}")
     # a copy: the preset holds a dict (group_scale) that a model must not share
     return copy.deepcopy({**PRESETS[preset], **overrides})
+
+
+def preset_settings(preset: str, settings: Any) -> Any:
+    """Return ``settings`` with the surface cues on exactly when ``preset`` weighs them.
+
+    A preset with a ``"surface"`` group (``robust-surface``) reads the five surface cues after
+    the twelve numbers, so its signatures are computed with them; the other presets read the
+    twelve only.
+
+    Raises
+    ------
+    InputError
+        Settings with the surface cues for a preset without the group, or an unknown preset.
+
+    Examples
+    --------
+    >>> from rgbd_rbf.datasets import DEFAULT_SETTINGS
+    >>> preset_settings("robust-surface", DEFAULT_SETTINGS).surface
+    True
+    >>> preset_settings("robust", DEFAULT_SETTINGS) == DEFAULT_SETTINGS
+    True
+    """
+    from dataclasses import replace
+
+    wanted = "surface" in (preset_parameters(preset).get("groups") or {})
+    if settings.surface and not wanted:
+        raise InputError(
+            f"the {preset} preset has no surface group: signatures with the surface cues "
+            "need the robust-surface preset"
+        )
+    return settings if settings.surface == wanted else replace(settings, surface=wanted)
 
 
 def fit_table(

@@ -56,7 +56,6 @@ unread. Nothing is ever unpickled.
 from __future__ import annotations
 
 import json
-from dataclasses import asdict
 from os import PathLike
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -194,14 +193,19 @@ def save_model(
 
 
 def _settings_entry(settings: FeatureSettings) -> dict[str, Any]:
-    """Return the ``features`` metadata entry of signature settings (clean, units, colour)."""
+    """Return the ``features`` metadata entry of signature settings (clean, units, colour).
+
+    ``surface`` is recorded only when on: a file of the twelve-number signature stays
+    readable by versions of the library from before the surface cues, and a file with them
+    is refused by those versions with their message about an unknown setting.
+    """
     from rgbd_rbf.datasets.table import FeatureSettings
 
     if not isinstance(settings, FeatureSettings):
         raise InputError(
             f"settings must be a rgbd_rbf.datasets.FeatureSettings; got {type(settings).__name__}"
         )
-    return asdict(settings)
+    return settings.entry()
 
 
 def load_model(path: str | PathLike[str]) -> RBFSetClassifier:

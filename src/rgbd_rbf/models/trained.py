@@ -108,8 +108,11 @@ class TrainedModel:
         return classes
 
     @property
-    def signature_options(self) -> dict[str, str]:
+    def signature_options(self) -> dict[str, Any]:
         """``units`` and ``colour`` of `rgbd_rbf.features.compute_signature` for this model.
+
+        And ``surface=True`` when its signatures end with the five surface cues (the
+        recognizer then computes them for every region it classifies).
 
         Examples
         --------
@@ -117,7 +120,10 @@ class TrainedModel:
         >>> TrainedModel(None, PAPER_SETTINGS).signature_options
         {'units': 'paper', 'colour': 'degrees'}
         """
-        return {"units": self.settings.units, "colour": self.settings.colour}
+        options: dict[str, Any] = {"units": self.settings.units, "colour": self.settings.colour}
+        if self.settings.surface:
+            options["surface"] = True
+        return options
 
     def set_predictor(self) -> SetPredictor | None:
         """Return the `SetPredictor` that answers for the estimator, or None for another kind.
@@ -190,7 +196,8 @@ class TrainedModel:
     def signature(self, points: np.ndarray, colors: np.ndarray) -> np.ndarray:
         """``(12,)`` the signature of one object's points ``(N, 3)`` and colours ``(N, 3)``.
 
-        Computed as the model's training signatures were (`signature_options`).
+        Computed as the model's training signatures were (`signature_options`): ``(17,)``,
+        the five surface cues of the points appended, for a model trained with them.
 
         Examples
         --------
@@ -204,7 +211,12 @@ class TrainedModel:
         from rgbd_rbf.features import compute_signature
 
         s = self.settings
-        return compute_signature(points, colors, units=s.units, colour=s.colour)
+        signature = compute_signature(points, colors, units=s.units, colour=s.colour)
+        if not s.surface:
+            return signature
+        from rgbd_rbf.features import surface_cues
+
+        return np.concatenate([signature, surface_cues(points)])
 
     def require_settings(self, settings: FeatureSettings | None) -> None:
         """Refuse signature settings that are not the model's own (None passes).
@@ -313,7 +325,7 @@ def model_settings(features: Any, path: str | PathLike[str]) -> FeatureSettings:
     Examples
     --------
     >>> model_settings({"clean": False, "units": "paper", "colour": "degrees"}, "m.npz")
-    FeatureSettings(clean=False, units='paper', colour='degrees')
+    FeatureSettings(clean=False, units='paper', colour='degrees', surface=False)
     >>> model_settings("si", "m.npz")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     rgbd_rbf.errors.ModelFileError: m.npz: its metadata 'features' entry 'si' is not a JSON...
@@ -333,10 +345,11 @@ def model_settings(features: Any, path: str | PathLike[str]) -> FeatureSettings:
     raise ModelFileError(
         path,
         f"its metadata 'features' entry {features!r} {problem}; the settings are "
-        "clean/units/colour (retrain the model with this version of rgbd-rbf)",
+        "clean/units/colour/surface (retrain the model with this version of rgbd-rbf)",
     )
 
 
 def _describe(settings: FeatureSettings) -> str:
     """``clean=True, units='si', colour='cartesian'``: settings as a user reads them."""
-    return f"clean={settings.clean}, units={settings.units!r}, colour={settings.colour!r}"
+    text = f"clean={settings.clean}, units={settings.units!r}, colour={settings.colour!r}"
+    return text + (", with the surface cues" if settings.surface else "")

@@ -46,8 +46,9 @@ def train(
         The labelled objects (a manifest CSV, see `rgbd_rbf.datasets.load_manifest`).
     split : str or None, default "train"
         The rows trained on (`rgbd_rbf.datasets.select_split`); an empty split is an error.
-    preset : {"robust", "paper"} or None, default "robust"
-        `rgbd_rbf.classify.PRESETS`. With ``add``, the saved model's parameters are kept: None
+    preset : {"robust", "paper", "robust-surface"} or None, default "robust"
+        `rgbd_rbf.classify.PRESETS` (``"robust-surface"`` computes the five surface cues too:
+        signatures of 17 columns). With ``add``, the saved model's parameters are kept: None
         (or the saved model's own preset) is accepted, another preset is refused.
     add : TrainedModel or path-like, optional
         A trained model (or its file) to add the manifest's classes to; its other classes
@@ -59,7 +60,8 @@ def train(
         The preset's sigma coefficient overridden.
     settings : FeatureSettings, optional
         The signature: `rgbd_rbf.datasets.DEFAULT_SETTINGS` (None) or
-        `~rgbd_rbf.datasets.PAPER_SETTINGS`. With ``add``, it must be the saved model's own.
+        `~rgbd_rbf.datasets.PAPER_SETTINGS`; its ``surface`` is set by the preset. With
+        ``add``, it must be the saved model's own.
     n_jobs : int, optional
         Worker processes for the signatures and, for independent classes, the fit.
     client : distributed.Client or str, optional
@@ -95,7 +97,7 @@ def train(
     kept = tuple(str(k) for k in base.classes_) if base is not None else ()  # before it grows
     preset = None if base is not None else preset or "robust"
     overrides = _overrides(preset, coverage, sigma_coef) if preset is not None else {}
-    settings = _settings(base, settings)
+    settings = _settings(base, settings, preset)
     options = {"cache": cache, "progress": progress, "strict": strict, "n_jobs": n_jobs}
     with _dask(client, n_jobs) as dask:
         table = split_features(manifest, split, settings=settings, client=dask, **options)
@@ -142,12 +144,17 @@ def _too_few_samples(manifest: str, err: TooFewSamplesError) -> str:
     )
 
 
-def _settings(base: TrainedModel | None, settings: FeatureSettings | None) -> FeatureSettings:
+def _settings(
+    base: TrainedModel | None, settings: FeatureSettings | None, preset: str | None
+) -> FeatureSettings:
+    """Return the signature settings trained on: the saved model's, or the given ones."""
     from rgbd_rbf.datasets import DEFAULT_SETTINGS
+    from rgbd_rbf.models.fitting import preset_settings
 
     if base is not None:
         return base.settings
-    return DEFAULT_SETTINGS if settings is None else settings
+    chosen = DEFAULT_SETTINGS if settings is None else settings
+    return preset_settings(preset or "robust", chosen)
 
 
 def _overrides(

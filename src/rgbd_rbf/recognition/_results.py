@@ -74,7 +74,9 @@ class DetectedObject:
         ``(H, W)`` of the frame.
     points : (n, 3) float32, metres, camera frame
     colors : (n, 3) uint8
-    signature : (12,) float64
+    signature : (12,) or (17,) float64
+        The region's signature as the model reads it (with the five surface cues appended
+        for a model trained on them; NaN cues for a region not classified).
     label_set : tuple of str
         Classes whose network accepts the object (may be empty: rejected).
     scores : (K,) float64

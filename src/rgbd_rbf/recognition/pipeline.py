@@ -96,7 +96,7 @@ SEGMENT_OPTIONS = (
     *DEPTH_GAP_OPTIONS,
     *CONVEXITY_OPTIONS,
 )
-SIGNATURE_OPTIONS = ("units", "colour")
+SIGNATURE_OPTIONS = ("units", "colour", "surface")
 
 
 def segment(frame: Frame | PointCloud, **options: Any) -> Scene:
@@ -295,6 +295,9 @@ class FrameRecognizer:
         self.model = model
         self.reuse_plane = reuse_plane
         self._signature = _signature_options(model, options)
+        # the surface cues are computed apart, for the regions classified only
+        self._surface = bool(self._signature.pop("surface", False))
+        _check_width(model, self._surface)
         background = options.pop("background", None)
         rule = options.pop("background_rule", None)
         self._mode, options = split_mode(options)
@@ -382,9 +385,12 @@ class FrameRecognizer:
         t1 = perf_counter()
         reasons = self._reasons(xyz, points, starts, sigs, buffers)
         t2 = perf_counter()
+        if self._surface:
+            sigs, reasons = _with_surface_cues(points, starts, sigs, reasons)
+        t3 = perf_counter()
         classes = np.asarray(self.model.classes_)
         scores, sets = _classify_objects(self.model, sigs, reasons == "", classes.size)
-        t3 = perf_counter()
+        t4 = perf_counter()
         names = [str(c) for c in classes]
         members = sets.tolist()  # one conversion, not a flatnonzero per region
         objects = []
@@ -407,10 +413,10 @@ class FrameRecognizer:
                 )
             )
         self.timings.update(
-            signatures=t1 - t0,
+            signatures=t1 - t0 + (t3 - t2),
             background=t2 - t1,
-            classification=t3 - t2,
-            objects=perf_counter() - t3,
+            classification=t4 - t3,
+            objects=perf_counter() - t4,
         )
         return objects
 
@@ -434,6 +440,43 @@ class FrameRecognizer:
             border=border, thickness=box_thickness(sigs[:, :3]), attached=attached,
         )  # fmt: skip
         return region_reasons(self._rule, self.geometry, sigs, starts)
+
+
+def _check_width(model: Any, surface: bool) -> None:
+    """Refuse a model that reads another number of columns than the regions' signatures."""
+    width = getattr(model, "n_features_in_", None)
+    if width is None:
+        width = getattr(getattr(model, "estimator", None), "n_features_in_", None)
+    given = 17 if surface else 12
+    if width is None or int(width) == given:
+        return
+    hint = " (a model trained with the surface cues: pass surface=True)" if width == 17 else ""
+    raise InputError(
+        f"the model reads {int(width)} numbers per object, but the regions' signatures have "
+        f"{given}{hint}"
+    )
+
+
+def _with_surface_cues(
+    points: np.ndarray, starts: np.ndarray, sigs: np.ndarray, reasons: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(R, 17)`` signatures with the surface cues of the object-like regions (NaN elsewhere).
+
+    A region too small for the cues (fewer finite points than a normal's neighbourhood
+    needs) is not classified: its reason becomes ``"small"``.
+    """
+    from rgbd_rbf.features.surface import SURFACE_NEIGHBOURS, surface_cues
+
+    cues = np.full((sigs.shape[0], 5), np.nan)
+    for r in np.flatnonzero(reasons == ""):
+        region = points[starts[r] : starts[r + 1]]
+        if np.isfinite(region).all(axis=1).sum() > SURFACE_NEIGHBOURS:
+            cues[r] = surface_cues(region)
+    unmeasured = (reasons == "") & np.isnan(cues[:, 0])
+    if unmeasured.any():
+        reasons = reasons.copy()
+        reasons[unmeasured] = "small"
+    return np.hstack([sigs, cues]), reasons
 
 
 def _classify_objects(

@@ -22,7 +22,7 @@ __all__ = ["LiveRecognition", "RecognitionSettings", "load_model"]
 
 
 def load_model(path: str) -> tuple[Any, dict[str, str]]:
-    """Return a model file's predictor and its signature settings (``units``, ``colour``).
+    """Return a model file's predictor and its signature options (units, colour, surface).
 
     Raises
     ------
@@ -54,7 +54,10 @@ def load_model(path: str) -> tuple[Any, dict[str, str]]:
         raise ModelFileError(path, f"its signature settings {features!r}: {err}") from err
     if settings is None:
         raise ModelFileError(path, f"its signature settings {features!r} are not an object")
-    return model, {"units": settings.units, "colour": settings.colour}
+    options: dict[str, Any] = {"units": settings.units, "colour": settings.colour}
+    if settings.surface:
+        options["surface"] = True
+    return model, options
 
 
 @dataclass(frozen=True)
