@@ -113,6 +113,33 @@ The second rule's run (192 s, beside the soak; every earlier figure repeated) ch
 at half weight: worst-rotation ``loss_D`` 0.740 against 0.755 for the preset (0.801 and 0.877
 at the weights 1 and 2); on the hidden pseudo-instances its wrong singletons fall on four of
 the six rotations. The preset is unchanged (above).
+THIRD RULE (written and committed before its run, after the second rule's figures were seen;
+the first two rules' text, records and choices are kept and still computed)
+------------------------------------------------------------------------------------------
+- Why: the second rule left out the nineteenth rule's scene term because the recognizer
+  could not compute the cues. It now can (``FeatureSettings(surface=True)``, the
+  ``robust-surface`` preset): the desk's regions of no labelled object are where a new
+  group could name more of what the model does not know.
+- Candidates: the same four, in the same order.
+- Loss: ``score_E = score_D + the largest scene term`` (`rgbd_rbf.evaluation.with_scene_term`)
+  over the desk validation pairs of `rgbd_rbf.evaluation.scene_holdout_figures` with
+  ``surface=True``: inside the training side of each of ``bench_scenes``'s desk rotations,
+  each other desk block held out in turn, every candidate fitted on the rest as ``rgbd-rbf
+  train`` does and asked about the same regions (the preset reads their 12 columns, the
+  surface candidates all 17), the hand-set background tests marking. The smallest
+  ``score_E`` wins; a candidate within 0.005 of it listed earlier wins the tie. Written as
+  ``chosen_third``.
+- Cost (measured in the same run, not a term of the loss): every desk frame recognized with
+  the defaults by a model of today's preset and by one of ``robust-surface``, alternating,
+  three times each; per model the median of the frames' median CPU seconds
+  (``time.process_time``), and their ratio.
+- What follows, decided now: if the preset wins, the default is unchanged and
+  ``robust-surface`` stays an option with the second rule's weight. If a surface candidate
+  wins, ``robust-surface`` takes its weight; it also becomes ``rgbd-rbf train``'s default
+  (the ``robust`` preset) only if the cues cost at most 10 % more CPU per desk frame than the
+  preset (the cost above), since the default frame is already above the speed target; then
+  the protocol and the scene benchmark are rerun and their test sides looked at once, to
+  report.
 """
 
 from __future__ import annotations
@@ -135,6 +162,7 @@ from rgbd_rbf.datasets import (
     load_manifest,
     load_samples,
     shift_rotations,
+    write_manifest_for_layout,
 )
 from rgbd_rbf.evaluation import (
     baseline_top1,
@@ -142,11 +170,13 @@ from rgbd_rbf.evaluation import (
     earliest_best,
     fit_like_train,
     instance_holdout_figures,
+    scene_holdout_figures,
     score_candidate,
     set_figures,
     transformed_baseline,
     with_baseline_term,
     with_instance_term,
+    with_scene_term,
 )
 from rgbd_rbf.features import SURFACE_CUE_NAMES, surface_cues
 
@@ -310,6 +340,44 @@ def second_rule(rows: list[dict[str, Any]], table: Any, wide: Any, rotations: An
             "instance_figures": dict(zip(names, per_rotation, strict=True))}  # fmt: skip
 
 
+def third_rule(second: dict[str, Any], data: Path) -> dict[str, Any]:
+    """The third rule: each candidate's ``score_D`` with the desk's scene term, its choice."""
+    params = [candidate(weight)[1] for weight in WEIGHTS]
+    scenes = scene_holdout_figures(params, data, lambda text: print(text, file=sys.stderr),
+                                   surface=True)  # fmt: skip
+    rows = [with_scene_term(row, figures) for row, figures in
+            zip(second["candidates"], scenes["candidates"], strict=True)]  # fmt: skip
+    chosen = rows[earliest_best([row["score_E"] for row in rows])]["name"]
+    return {"pairs": scenes["pairs"], "chosen": chosen,
+            "candidates": [{"name": r["name"], "scene": r["scene"], "scene_term": r["scene_term"],
+                            "score_E": r["score_E"]} for r in rows]}  # fmt: skip
+
+
+def frame_cost(data: Path) -> dict[str, Any]:
+    """Median CPU seconds per desk frame: today's preset against ``robust-surface``."""
+    from rgbd_rbf import train
+    from rgbd_rbf.evaluation.scenes import desk_frames, load_frame
+    from rgbd_rbf.recognition.pipeline import FrameRecognizer
+
+    with tempfile.TemporaryDirectory() as folder:
+        manifest = Path(folder) / "all.csv"
+        write_manifest_for_layout(data, "all", manifest)
+        models = {name: train(manifest, preset=name, progress=False)
+                  for name in ("robust", "robust-surface")}  # fmt: skip
+    frames = [load_frame(f) for f in desk_frames(data)]
+    runs = {name: FrameRecognizer(model) for name, model in models.items()}
+    seconds: dict[str, list[list[float]]] = {name: [[] for _ in frames] for name in runs}
+    for _ in range(3):
+        for i, frame in enumerate(frames):
+            for name, run in runs.items():
+                start = time.process_time()
+                run(frame)
+                seconds[name][i].append(time.process_time() - start)
+    medians = {name: float(np.median([np.median(f) for f in per])) for name, per in seconds.items()}
+    return {"frames": len(frames), "median_cpu_ms": {k: 1e3 * v for k, v in medians.items()},
+            "ratio": medians["robust-surface"] / medians["robust"]}  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=Path("../shared/data"))
@@ -331,6 +399,8 @@ def main() -> None:
         print(f"{name}: {rows[-1]['score_C']:.4f}", file=sys.stderr, flush=True)
     chosen = rows[earliest_best([r["score_C"] for r in rows])]
     second = second_rule(rows, table, wide, rotations)
+    third = third_rule(second, args.data)
+    cost = frame_cost(args.data)
     report = {}
     for weight, row in zip(WEIGHTS, rows, strict=True):
         data = table if weight is None else wide
@@ -369,6 +439,9 @@ def main() -> None:
         "chosen": chosen["name"],
         "second_rule": second,
         "chosen_second": second["chosen"],
+        "third_rule": third,
+        "chosen_third": third["chosen"],
+        "frame_cost": cost,
         "test_sides": report,
         "nn_test_top1": nn_test,
         "cue_medians": medians,
@@ -377,7 +450,10 @@ def main() -> None:
         "seconds": round(time.perf_counter() - start, 1),
     }  # fmt: skip
     args.out.write_text(json.dumps(record, indent=1) + "\n")
-    print(f"chosen: {chosen['name']}; second rule: {second['chosen']}; written {args.out}")
+    print(
+        f"chosen: {chosen['name']}; second rule: {second['chosen']}; third rule: "
+        f"{third['chosen']}; cost ratio {cost['ratio']:.3f}; written {args.out}"
+    )
 
 
 if __name__ == "__main__":

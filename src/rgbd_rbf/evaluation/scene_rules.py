@@ -126,7 +126,11 @@ def _desk_number(view: str) -> int | None:
 
 
 def scene_holdout_figures(
-    candidates: Sequence[dict[str, Any]], data: str | Path, log: Callable[[str], None]
+    candidates: Sequence[dict[str, Any]],
+    data: str | Path,
+    log: Callable[[str], None],
+    *,
+    surface: bool = False,
 ) -> dict[str, Any]:
     """Return each candidate's desk figures on every :func:`desk_validation_pairs` pair.
 
@@ -135,6 +139,10 @@ def scene_holdout_figures(
     (`fit_like_train`) on every labelled object of the ``all`` layout whose desk frame trains
     (the probe classes never), and its label sets replace the regions' sets. Only the
     rotations' training sides are read: no tested block ever enters a pair.
+
+    With ``surface``, the signatures carry the five surface cues (the frames recognized by a
+    model of those settings, the table computed with them): a candidate with a ``"surface"``
+    group reads all 17 columns, the others the first 12, of the same regions.
 
     Returns
     -------
@@ -148,8 +156,8 @@ def scene_holdout_figures(
     >>> len(out["pairs"])  # doctest: +SKIP
     6
     """
-    from rgbd_rbf.datasets import compute_features, layout_rows, write_manifest
-    from rgbd_rbf.datasets.cache import DEFAULT_SETTINGS
+    from rgbd_rbf.classify import RBFSetClassifier
+    from rgbd_rbf.datasets import FeatureSettings, compute_features, layout_rows, write_manifest
     from rgbd_rbf.evaluation.scenes import PROBE_LABELS, recognize_frames, score_rotation
     from rgbd_rbf.evaluation.scenes._frames import GAP, desk_blocks, desk_frames
     from rgbd_rbf.features import DEFAULT_BACKGROUND_RULE
@@ -163,11 +171,12 @@ def scene_holdout_figures(
     with tempfile.TemporaryDirectory(prefix="scene_rule_") as tmp:
         manifest = Path(tmp) / "all.csv"
         write_manifest(rows, manifest)
-        table: Any = compute_features(manifest, progress=False).select("train")
+        settings = FeatureSettings(surface=surface)
+        table: Any = compute_features(manifest, settings=settings, progress=False).select("train")
         model_path = Path(tmp) / "model.npz"
-        # any model of the default settings: the regions do not depend on its rows
-        TrainedModel(fit_like_train(dict(candidates[0]), table, np.arange(len(table))),
-                     DEFAULT_SETTINGS, {"preset": "robust"}).save(model_path)  # fmt: skip
+        # any model of these settings: the regions do not depend on its rows
+        TrainedModel(RBFSetClassifier().fit(table.X, table.labels), settings,
+                     {"preset": "paper"}).save(model_path)  # fmt: skip
         recs = recognize_frames(model_path, [f for b in blocks for f in b], lambda _t: None)
     by_number = {rec.frame.number: rec for rec in recs}
     numbers = [_desk_number(str(v)) for v in np.asarray(table.views).astype(str)]
@@ -177,9 +186,10 @@ def scene_holdout_figures(
         held = [by_number[n] for n in pair.frames]
         marks = [DEFAULT_BACKGROUND_RULE.reasons(r.geometry) != "" for r in held]
         for i, params in enumerate(candidates):
-            model = fit_like_train(dict(params), table, fit_rows)
+            width = 17 if "surface" in (params.get("groups") or {}) else 12
+            model = fit_like_train(dict(params), replace(table, X=table.X[:, :width]), fit_rows)
             classes = np.asarray(model.classes_).astype(str)
-            sets = [_label_sets(model, classes, r.signatures) for r in held]
+            sets = [_label_sets(model, classes, r.signatures[:, :width]) for r in held]
             scored = score_rotation(
                 pair.name, [replace(r, sets=s) for r, s in zip(held, sets, strict=True)], marks
             )["all"]
