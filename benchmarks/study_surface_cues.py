@@ -356,7 +356,8 @@ def third_rule(second: dict[str, Any], data: Path) -> dict[str, Any]:
 def frame_cost(data: Path) -> dict[str, Any]:
     """Median CPU seconds per desk frame: today's preset against ``robust-surface``."""
     from rgbd_rbf import train
-    from rgbd_rbf.evaluation.scenes import desk_frames, load_frame
+    from rgbd_rbf.evaluation.scenes import desk_frames
+    from rgbd_rbf.evaluation.scenes._frames import load_frame
     from rgbd_rbf.recognition.pipeline import FrameRecognizer
 
     with tempfile.TemporaryDirectory() as folder:
