@@ -157,6 +157,36 @@ def _instances(data: Node) -> str:
     )  # fmt: skip
 
 
+def _third_rule(data: Node) -> str:
+    """The third rule's candidates: the score with the desk's scene term, its figures."""
+    second = {c["name"].value: c for c in data["second_rule"]["candidates"]}
+    rows = []
+    for c in data["third_rule"]["candidates"]:
+        each = list(c["scene"])
+        rows.append([
+            text(c["name"]), fig(second[c["name"].value]["score_D"], 4), fig(c["score_E"], 4),
+            pct(derived("min", (e["found_share"] for e in each))),
+            fig(derived("max", (e["false_per_frame"] for e in each)), 2),
+        ])  # fmt: skip
+    return table(
+        ["candidate", "score with the new-instance term", "score with the scene term too",
+         "held-out desk block: worst found", "most false sets per frame"],
+        rows,
+    )  # fmt: skip
+
+
+def _frame_cost(data: Node) -> str:
+    """The cues' cost per desk frame beside the preset's, measured in the rule's run."""
+    cost = data["frame_cost"]
+    ms = cost["median_cpu_ms"]
+    return (
+        f"Cost, measured in the same run: {count(cost['frames'])} desk frames recognized with "
+        f"the defaults, alternating, three times each; median CPU per frame {fig(ms['robust'], 1)} "
+        f"ms with today's preset and {fig(ms['robust-surface'], 1)} ms with "
+        f"`robust-surface`, a ratio of {fig(cost['ratio'], 3)}."
+    )
+
+
 def render_study_surface_cues(data: Node) -> str:
     chosen = data["chosen"]
     return paragraphs(
@@ -191,10 +221,17 @@ def render_study_surface_cues(data: Node) -> str:
         "the same candidates with the fourteenth rule's new-instance term: pseudo-instances "
         "of the mOSD classes (views grouped by their box sides) hidden from each training "
         "side in turn. It reads the training sides only. Chosen: "
-        f"{code(data['chosen_second'])}; the preset is unchanged, because neither the "
-        "feature table nor the recognizer computes the cues.",
+        f"{code(data['chosen_second'])}; it left out the scene term, which needed the "
+        "recognizer to compute the cues.",
         _second_rule(data),
         _second_baselines(data),
+        "**The third rule** (docstring; written after the second rule's figures were seen, "
+        "once the pipeline computes the cues: `FeatureSettings(surface=True)`, the "
+        "`robust-surface` preset) adds the nineteenth rule's scene term: desk blocks held "
+        "out inside each desk rotation's training side, the same regions asked of every "
+        f"candidate. Chosen: {code(data['chosen_third'])}.",
+        _third_rule(data),
+        _frame_cost(data),
         "A physical object never trained (leave-one-instance-out: each cap hidden from "
         "training in turn, every view of it queried), the worst over the rotations"
         + _no_cover(data)
