@@ -141,7 +141,7 @@ the first two rules' text, records and choices are kept and still computed)
   the protocol and the scene benchmark are rerun and their test sides looked at once, to
   report.
 
-The third rule's run (2026-12-21, beside a helper's test runs; every earlier figure repeated)
+The third rule's run (2026-12-21, beside test runs; every earlier figure repeated)
 chose the cues at half weight: ``score_E`` 1.3436 against 1.3584 for the preset (1.4044 and
 1.4805 at the weights 1 and 2); on the held-out desk blocks the most false label sets per
 frame fell from 0.56 to 0.12. The cost, with the cues in numpy: 57.5 ms against 31.8 ms of CPU
