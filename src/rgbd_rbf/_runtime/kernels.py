@@ -65,6 +65,7 @@ KERNEL_FILES = (
     "features/_ordered.py",
     "features/_outline_kernels.py",
     "features/_score_kernels.py",
+    "features/_surface_kernels.py",
     "geometry/camera.py",
     "rbf/_kernels.py",
     "segmentation/_components.py",

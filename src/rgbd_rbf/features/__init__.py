@@ -43,7 +43,7 @@ from rgbd_rbf.features.signature import (
     compute_signatures,
     signatures_from_labels,
 )
-from rgbd_rbf.features.surface import SURFACE_CUE_NAMES, surface_cues
+from rgbd_rbf.features.surface import SURFACE_CUE_NAMES, surface_cues, surface_cues_of_regions
 
 __all__ = [
     "BACKGROUND_REASONS",
@@ -80,4 +80,5 @@ __all__ = [
     "signatures_from_labels",
     "support_from_plane",
     "surface_cues",
+    "surface_cues_of_regions",
 ]

@@ -30,7 +30,10 @@ eigen-decompositions), which is why neither the signature nor the recognizer com
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from rgbd_rbf.errors import InputError
@@ -42,6 +45,7 @@ __all__ = [
     "SURFACE_NEIGHBOURS",
     "SURFACE_SAMPLES",
     "surface_cues",
+    "surface_cues_of_regions",
 ]
 
 SURFACE_CUE_NAMES = ("normal_mu2", "normal_mu3", "flat_share_1", "flat_share_2", "variation")
@@ -122,3 +126,95 @@ def surface_cues(points: np.ndarray) -> np.ndarray:
     second = float(close[:, rest].sum(axis=1).max()) / len(P) if rest.any() else 0.0
     cues = [mu[1], mu[2], share[first], second, float(np.median(variation))]
     return np.clip(np.array(cues, dtype=np.float64), 0.0, 1.0)
+
+
+def surface_cues_of_regions(
+    points: ArrayLike,
+    starts: ArrayLike,
+    wanted: ArrayLike | None = None,
+    *,
+    engine: Literal["numba", "numpy"] = "numba",
+) -> np.ndarray:
+    """Return the cues of many regions of one frame, ``(n, 5)`` float64, in one pass.
+
+    Parameters
+    ----------
+    points : (M, 3) float
+        The regions' points one after another: region r is ``points[starts[r]:starts[r + 1]]``
+        (any unit; non-finite rows ignored). float32 is read as it is, anything else as float64.
+    starts : (n + 1,) int
+        Where each region starts, rising from ``starts[0] >= 0`` to ``starts[n] <= M``.
+    wanted : (n,) bool, optional
+        The regions to compute (default: all); the others cost nothing.
+    engine : {"numba", "numpy"}
+        The compiled kernel, or `surface_cues` region by region (the reference). They give
+        the same cues (within 1e-12) except where two samples are equally far from a point
+        as its 16th nearest: the kernel keeps the one earlier in the region, ``cKDTree`` the
+        one its tree meets first, which moves a cue by up to about 1e-2 (on the shipped
+        sample's 88 objects: at most 6e-4 on ``normal_mu2``, 4e-4 on ``normal_mu3`` and
+        ``variation``, 5 normals in 600 on the shares).
+
+    Returns
+    -------
+    (n, 5) float64
+        Row r is ``surface_cues`` of region r; NaN for a region not wanted or with fewer than
+        ``SURFACE_NEIGHBOURS + 1`` finite points.
+
+    Raises
+    ------
+    InputError
+        ``points`` not ``(M, 3)``, ``starts`` not rising within them, or ``wanted`` not one
+        bool per region.
+
+    Examples
+    --------
+    >>> u, v = np.meshgrid(np.linspace(0, 0.2, 30), np.linspace(0, 0.2, 30))
+    >>> plane = np.c_[u.ravel(), v.ravel(), np.full(u.size, 1.0)]
+    >>> points = np.vstack([plane, plane[:10]])  # a plane, then a region of 10 points
+    >>> cues = surface_cues_of_regions(points, [0, 900, 910])
+    >>> cues.round(3).tolist()[0], bool(np.isnan(cues[1]).all())
+    ([0.0, 0.0, 1.0, 0.0, 0.0], True)
+    """
+    P, bounds, chosen = _check_regions(points, starts, wanted)
+    if engine == "numba":
+        from rgbd_rbf.features._surface_kernels import compiled_surface_cues
+
+        cues = compiled_surface_cues(P, bounds, chosen)
+        if cues is not None:
+            return cues
+    elif engine != "numpy":
+        raise InputError(f"engine must be 'numba' or 'numpy'; got {engine!r}")
+    out = np.full((len(chosen), len(SURFACE_CUE_NAMES)), np.nan)
+    for r in np.flatnonzero(chosen):
+        region = P[bounds[r] : bounds[r + 1]]
+        if np.isfinite(region).all(axis=1).sum() > SURFACE_NEIGHBOURS:
+            out[r] = surface_cues(region)
+    return out
+
+
+def _check_regions(
+    points: ArrayLike, starts: ArrayLike, wanted: ArrayLike | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return the points (float32 or float64, C order), int64 starts and bool mask, checked."""
+    P = np.asarray(points)
+    if P.dtype != np.float32:
+        P = P.astype(np.float64, copy=False)
+    P = np.ascontiguousarray(P)
+    if P.ndim != 2 or P.shape[1] != 3:
+        raise InputError(f"surface cues need (M, 3) points; got shape {P.shape}")
+    bounds = np.ascontiguousarray(starts, dtype=np.int64)
+    if bounds.ndim != 1 or bounds.size == 0:
+        raise InputError(f"starts must be (n + 1,) region starts; got shape {bounds.shape}")
+    if bounds[0] < 0 or bounds[-1] > len(P) or (np.diff(bounds) < 0).any():
+        raise InputError(
+            f"starts must rise from 0 or more to at most {len(P)} (the number of points); "
+            f"got {bounds[:8].tolist()}{' ...' if bounds.size > 8 else ''}"
+        )
+    n = bounds.size - 1
+    chosen = np.ones(n, bool) if wanted is None else np.asarray(wanted)
+    if chosen.dtype != np.bool_ or chosen.shape != (n,):
+        raise InputError(
+            f"wanted must be ({n},) bool, one per region of starts; "
+            f"got {chosen.dtype} of shape {chosen.shape}"
+        )
+    return P, bounds, np.ascontiguousarray(chosen)
