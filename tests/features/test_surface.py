@@ -3,8 +3,10 @@
 import numpy as np
 import pytest
 
+import rgbd_rbf.features.surface as surface
 from rgbd_rbf.errors import InputError
-from rgbd_rbf.features import SURFACE_CUE_NAMES, surface_cues
+from rgbd_rbf.features import SURFACE_CUE_NAMES, surface_cues, surface_cues_of_regions
+from rgbd_rbf.features import _surface_kernels as kernels
 
 RNG = np.random.default_rng(0)
 
@@ -79,3 +81,179 @@ def test_non_finite_points_are_ignored() -> None:
 def test_bad_points_are_named(points: np.ndarray, message: str) -> None:
     with pytest.raises(InputError, match=message):
         surface_cues(points)
+
+
+# -- the compiled kernel (`surface_cues_of_regions`) against the numpy reference ----------------
+# The kernel and `surface_cues` differ in one choice: which of two samples equally far from a
+# point as its 16th nearest becomes its neighbour (the kernel: the one earlier in the region;
+# ``cKDTree``: the one its tree meets first). So the kernel is checked to 1e-12 against the
+# reference with ``cKDTree``'s ties replaced by a stable sort (`_StableTree`), and against the
+# reference itself within the bound the ties leave, and to 1e-12 where they leave nothing.
+
+EXACT = 1e-12
+# what the ties at the 16th neighbour move the cues by, at most, on the real regions below
+# (measured: 6e-4 and 2 normals in 600 on the sample, 3.3e-3 and 26 in 600 on desk_1)
+TIE_BOUND = np.array([5e-3, 5e-3, 30 / 600, 30 / 600, 5e-3])
+
+
+class _StableTree:
+    """``cKDTree``'s query by a full stable sort: ties go to the lower index, as the kernel's."""
+
+    def __init__(self, P: np.ndarray) -> None:
+        self.P = P
+
+    def query(self, Q: np.ndarray, k: int) -> tuple[None, np.ndarray]:
+        gap = Q[:, None, :] - self.P[None, :, :]
+        d = gap[..., 0] ** 2 + gap[..., 1] ** 2 + gap[..., 2] ** 2  # cKDTree's order
+        return None, np.argsort(d, axis=1, kind="stable")[:, :k]
+
+
+def _batch(regions: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    starts = np.r_[0, np.cumsum([len(r) for r in regions])].astype(np.int64)
+    return np.ascontiguousarray(np.concatenate(regions)), starts
+
+
+def _references(regions, monkeypatch) -> tuple[np.ndarray, np.ndarray]:
+    """(the reference's cues, the reference's with stable ties) of each region."""
+    plain = np.array([surface_cues(r) for r in regions])
+    with monkeypatch.context() as patch:
+        patch.setattr(surface, "cKDTree", _StableTree)
+        stable = np.array([surface_cues(r) for r in regions])
+    return plain, stable
+
+
+def _tied(region: np.ndarray) -> bool:
+    """Whether some sample's 16th and 17th nearest samples are equally far."""
+    P = np.asarray(region, np.float64)
+    P = P[np.isfinite(P).all(axis=1)]
+    P = P[surface._spread(len(P), surface.SURFACE_SAMPLES)]
+    gap = P[:, None, :] - P[None, :, :]
+    d = np.sort(gap[..., 0] ** 2 + gap[..., 1] ** 2 + gap[..., 2] ** 2, axis=1)
+    k = surface.SURFACE_NEIGHBOURS
+    return bool(len(P) > k and (d[:, k - 1] == d[:, k]).any())
+
+
+def _check_against_references(regions, monkeypatch) -> np.ndarray:
+    got = surface_cues_of_regions(*_batch(regions))
+    plain, stable = _references(regions, monkeypatch)
+    np.testing.assert_allclose(got, stable, rtol=0, atol=EXACT)
+    gap = np.abs(got - plain)
+    assert (gap <= TIE_BOUND).all(), gap.max(axis=0)
+    untied = np.array([not _tied(r) for r in regions])
+    assert (gap[untied] <= EXACT).all()
+    return gap
+
+
+def test_the_kernel_repeats_the_constants_of_surface():
+    assert kernels._SAMPLES == surface.SURFACE_SAMPLES
+    assert kernels._NEIGHBOURS == surface.SURFACE_NEIGHBOURS
+    assert kernels._CANDIDATES == surface.SURFACE_CANDIDATES
+    assert np.cos(np.radians(surface.SURFACE_FLAT_ANGLE)) == kernels._COS_FLAT
+
+
+def test_the_kernel_is_the_reference_on_exact_shapes(monkeypatch):
+    rng = np.random.default_rng(3)
+    noisy = _cylinder_side() + rng.normal(0, 1e-4, (1600, 3))
+    holed = np.vstack([_plane(), np.full((5, 3), np.nan)])
+    holed[[3, 70, 400], 1] = np.inf
+    small = _dome(n=12)  # 144 points: every one sampled, fewer than the candidates
+    shapes = [_plane(), _box_corner(), _cylinder_side(), _dome(), noisy, holed, small]
+    _check_against_references(shapes, monkeypatch)
+    # float32 points are read as they are, as the reference reads them
+    shapes32 = [s.astype(np.float32) for s in shapes]
+    _check_against_references(shapes32, monkeypatch)
+
+
+def test_the_numpy_engine_loops_the_reference():
+    regions = [_plane(), _dome(), _box_corner()]
+    got = surface_cues_of_regions(*_batch(regions), engine="numpy")
+    np.testing.assert_array_equal(got, np.array([surface_cues(r) for r in regions]))
+
+
+def test_regions_not_wanted_or_too_small_are_nan_rows():
+    regions = [_plane(), _dome()[:16], np.empty((0, 3)), _dome(), _dome()]
+    points, starts = _batch(regions)
+    wanted = np.array([True, True, True, False, True])
+    for engine in ("numba", "numpy"):
+        got = surface_cues_of_regions(points, starts, wanted, engine=engine)
+        assert got.shape == (5, len(SURFACE_CUE_NAMES))
+        assert np.isnan(got[1:4]).all() and np.isfinite(got[[0, 4]]).all()
+    assert surface_cues_of_regions(np.empty((0, 3)), [0]).shape == (0, 5)
+
+
+@pytest.mark.real
+def test_the_kernel_is_the_reference_on_the_sample_objects(monkeypatch):
+    from rgbd_rbf.datasets import load_sample_manifest, load_samples
+
+    objects, _ = load_samples(load_sample_manifest())
+    regions = [np.asarray(o.points, np.float64) for o in objects]
+    assert len(regions) == 88
+    gap = _check_against_references(regions, monkeypatch)
+    assert (gap.max(axis=1) > EXACT).sum() > 0  # the ties are real: the bound is needed
+    _check_against_references([r.astype(np.float32) for r in regions], monkeypatch)
+
+
+@pytest.mark.real
+@pytest.mark.shared
+def test_the_kernel_is_the_reference_on_desk_frame_regions(desk_folder, monkeypatch):
+    from rgbd_rbf.geometry.camera import backproject
+    from rgbd_rbf.io import read_frame
+    from rgbd_rbf.segmentation import segment_frame
+
+    regions = []
+    for n in (1, 3, 5):
+        frame = read_frame(desk_folder / f"desk_1_{n}_depth.png")
+        xyz = backproject(frame.depth, frame.intrinsics)
+        labels = segment_frame(xyz).labels.ravel()
+        regions += [xyz.reshape(-1, 3)[labels == r] for r in range(1, labels.max() + 1)]
+    assert len(regions) > 30 and regions[0].dtype == np.float32
+    _check_against_references(regions, monkeypatch)
+
+
+def test_jacobi_agrees_with_lapack():
+    rng = np.random.default_rng(0)
+    values, vectors = np.empty(3), np.empty((3, 3))
+    for scale in (1e-8, 1.0, 1e6):
+        for _ in range(200):
+            B = rng.normal(size=(3, 3))
+            A = scale * (B @ B.T)
+            kernels._jacobi3(A.copy(), values, vectors)
+            expected = np.linalg.eigvalsh(A)
+            np.testing.assert_allclose(values, expected, rtol=0, atol=1e-14 * expected[-1])
+            np.testing.assert_allclose(A @ vectors, vectors * values, atol=1e-14 * expected[-1])
+            np.testing.assert_allclose(vectors.T @ vectors, np.eye(3), atol=1e-14)
+    kernels._jacobi3(np.zeros((3, 3)), values, vectors)  # no surface: the reference's axes
+    assert values.tolist() == [0.0] * 3 and vectors.tolist() == np.eye(3).tolist()
+
+
+def test_other_arrays_are_left_to_the_numpy_loop():
+    points, starts = _batch([_plane()])
+    wanted = np.ones(1, bool)
+    assert kernels.compiled_surface_cues(points, starts, wanted) is not None
+    assert kernels.compiled_surface_cues(points.astype(np.float16), starts, wanted) is None
+    assert kernels.compiled_surface_cues(points, starts.astype(np.int32), wanted) is None
+    assert kernels.compiled_surface_cues(points, starts, wanted.astype(np.uint8)) is None
+    assert kernels.compiled_surface_cues(points, starts + 1, wanted) is None  # past the end
+
+
+@pytest.mark.parametrize(
+    ("points", "starts", "wanted", "message"),
+    [
+        (np.ones((20, 2)), [0, 20], None, r"\(M, 3\) points; got shape \(20, 2\)"),
+        (np.ones((20, 3)), [[0, 20]], None, r"starts must be \(n \+ 1,\)"),
+        (np.ones((20, 3)), [], None, r"starts must be \(n \+ 1,\)"),
+        (np.ones((20, 3)), [0, 21], None, r"at most 20 .*got \[0, 21\]"),
+        (np.ones((20, 3)), [-1, 20], None, r"rise from 0 or more"),
+        (np.ones((20, 3)), [0, 15, 10, 20], None, r"rise .*got \[0, 15, 10, 20\]"),
+        (np.ones((20, 3)), [0, 20], [1], r"wanted must be \(1,\) bool.*got int64"),
+        (np.ones((20, 3)), [0, 20], [True, False], r"wanted must be \(1,\) bool.*\(2,\)"),
+    ],
+)
+def test_bad_regions_are_named(points, starts, wanted, message):
+    with pytest.raises(InputError, match=message):
+        surface_cues_of_regions(points, starts, wanted)
+
+
+def test_a_bad_engine_is_named():
+    with pytest.raises(InputError, match="engine must be 'numba' or 'numpy'; got 'c'"):
+        surface_cues_of_regions(_plane(), [0, 1600], engine="c")  # type: ignore[arg-type]
