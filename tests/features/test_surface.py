@@ -92,7 +92,7 @@ def test_bad_points_are_named(points: np.ndarray, message: str) -> None:
 
 EXACT = 1e-12
 # what the ties at the 16th neighbour move the cues by, at most, on the real regions below
-# (measured: 6e-4 and 2 normals in 600 on the sample, 3.3e-3 and 26 in 600 on desk_1)
+# (measured: 6e-4 and 2 normals in 600 on the sample, 3.3e-3 and 0.043 on desk_1)
 TIE_BOUND = np.array([5e-3, 5e-3, 30 / 600, 30 / 600, 5e-3])
 
 

@@ -9,9 +9,10 @@ median, summed in the same order. Two things differ:
   summed ``dx² + dy² + dz²`` as ``cKDTree`` sums it, and a tie at the 16th distance keeps
   the sample earlier in the region, where ``cKDTree`` keeps the one its tree walk meets
   first. Depth images tie often, and the other neighbour moves that sample's normal: 409
-  of the 704 regions of the desk_1 frames get other cues, by up to 26 normals in 600 on a
-  share and 3e-3 on the other cues (as much as ``cKDTree`` itself moves them when its
-  leaves hold 8 points instead of 16: its choice is no better than the kernel's). With
+  of the 704 regions of the desk_1 frames get other cues, by up to 0.043 on a share and
+  3.3e-3 on the other cues: about as much as ``cKDTree`` itself moves them when its
+  leaves hold 8 points instead of 16 (392 regions, 0.030 and 2.1e-3), so its choice is no
+  better than the kernel's. With
   ``cKDTree``'s ties replaced by a stable sort, the reference and the kernel agree within
   1e-15 on every cue of the shipped sample and the desk_1 frames;
 * the 3 × 3 eigen-decompositions are cyclic Jacobi rotations (`_jacobi3`), accurate to a

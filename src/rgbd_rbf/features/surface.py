@@ -24,8 +24,11 @@ principal axis of its neighbourhood (scipy's ``cKDTree``). Then:
 
 The neighbourhood size, the sample count and the angle are set by hand (not tuned on any
 data); the directions tried for the shares are `SURFACE_CANDIDATES` of the sampled normals.
-Cost: about 5 ms of one core per region (the neighbour search and the 600 small
-eigen-decompositions), which is why neither the signature nor the recognizer computes them.
+Cost: about 6 ms of one core per region here (the neighbour search and the 600 small
+eigen-decompositions). `surface_cues_of_regions` computes the regions of a frame in one
+compiled pass at about 1.1-1.4 ms each (``benchmarks/bench_surface.py``: 4.6-5.7 times less
+on the shipped sample's objects and the desk_1 frames' regions), the same cues except where
+two samples are equally far from a point as its 16th nearest (see its ``engine``).
 """
 
 from __future__ import annotations
@@ -150,9 +153,10 @@ def surface_cues_of_regions(
         The compiled kernel, or `surface_cues` region by region (the reference). They give
         the same cues (within 1e-12) except where two samples are equally far from a point
         as its 16th nearest: the kernel keeps the one earlier in the region, ``cKDTree`` the
-        one its tree meets first, which moves a cue by up to about 1e-2 (on the shipped
-        sample's 88 objects: at most 6e-4 on ``normal_mu2``, 4e-4 on ``normal_mu3`` and
-        ``variation``, 5 normals in 600 on the shares).
+        one its tree meets first (depth images tie often). On the shipped sample's 88
+        objects that moves ``normal_mu2``, ``normal_mu3`` and ``variation`` by at most 6e-4
+        and a share by 2 normals in 600; on the 704 regions of the desk_1 frames, by 3.3e-3
+        and 0.043. Train and recognize with the same engine.
 
     Returns
     -------
