@@ -16,7 +16,9 @@ median, summed in the same order. Two things differ:
   ``cKDTree``'s ties replaced by a stable sort, the reference and the kernel agree within
   1e-15 on every cue of the shipped sample and the desk_1 frames;
 * the 3 × 3 eigen-decompositions are cyclic Jacobi rotations (`_jacobi3`), accurate to a
-  few units of the last place like LAPACK's, not bit for bit the same.
+  few units of the last place like LAPACK's, not bit for bit the same. Where a normal is
+  not defined (a neighbourhood on one straight line: any direction across it will do) the
+  two pick different ones.
 """
 
 from __future__ import annotations
@@ -101,12 +103,18 @@ def _nearest(
     the same as a full stable sort's. Returns the 16th squared distance (the next guess).
     """
     x, y, z = S[0, i], S[1, i], S[2, i]
+    count = 0  # within the guess, counted in the same pass
     for j in range(m):
         dx, dy, dz = S[0, j] - x, S[1, j] - y, S[2, j] - z
-        d[j] = dx * dx + dy * dy + dz * dz  # summed in cKDTree's order
+        dj = dx * dx + dy * dy + dz * dz  # summed in cKDTree's order
+        d[j] = dj
+        count += dj <= guess
     bound, enough = guess, np.inf  # enough: a bound known to keep enough samples
-    for _ in range(8):  # a few tries; any bound that keeps enough will do
-        count = _within(d, m, bound)
+    for attempt in range(8):  # a few tries; any bound that keeps enough will do
+        if attempt:
+            count = 0
+            for j in range(m):
+                count += d[j] <= bound
         if count >= _NEIGHBOURS:
             enough = bound
             if count <= 2 * _NEIGHBOURS:
@@ -138,16 +146,6 @@ def _nearest(
             pos -= 1
         dist[pos], near[pos] = dj, j
     return dist[last]
-
-
-@kernel()
-def _within(d: NDArray[np.float64], m: int, bound: float) -> int:  # pragma: no cover - compiled
-    """Count the first ``m`` squared distances of ``d`` within ``bound``."""
-    count = 0
-    for j in range(m):
-        if d[j] <= bound:
-            count += 1
-    return count
 
 
 @kernel()
