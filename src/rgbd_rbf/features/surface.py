@@ -24,10 +24,10 @@ principal axis of its neighbourhood (scipy's ``cKDTree``). Then:
 
 The neighbourhood size, the sample count and the angle are set by hand (not tuned on any
 data); the directions tried for the shares are `SURFACE_CANDIDATES` of the sampled normals.
-Cost: about 6 ms of one core per region here (the neighbour search and the 600 small
+Cost: about 4.5 ms of one core per region here (the neighbour search and the 600 small
 eigen-decompositions). `surface_cues_of_regions` computes the regions of a frame in one
-compiled pass at about 1.1-1.4 ms each (``benchmarks/bench_surface.py``: 4.6-5.7 times less
-on the shipped sample's objects and the desk_1 frames' regions), the same cues except where
+compiled pass at about 1.1 ms each (``benchmarks/bench_surface.json``: 4.2 times less on
+the shipped sample's objects and the desk_1 frames' regions), the same cues except where
 two samples are equally far from a point as its 16th nearest (see its ``engine``).
 """
 
