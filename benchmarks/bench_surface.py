@@ -104,7 +104,8 @@ def main() -> None:
     from rgbd_rbf._runtime.kernels import kernels_compiled
 
     print(f"compiled kernels: {kernels_compiled()}; load average {os.getloadavg()[0]:.2f}")
-    out = {"compiled": kernels_compiled(), "desk_folder": str(desk)}
+    where = DESK_SHARED if desk != DESK_SAMPLE else "the shipped sample's desk_1"
+    out = {"compiled": kernels_compiled(), "desk_frames": where}
     out |= {name: _compare(name, batches, args.repeats) for name, batches in sets.items()}
     if args.json:
         args.json.write_text(json.dumps(out, indent=2) + "\n", encoding="utf-8")
