@@ -145,7 +145,7 @@ def _nearest(
             dist[pos], near[pos] = dist[pos - 1], near[pos - 1]
             pos -= 1
         dist[pos], near[pos] = dj, j
-    return dist[last]
+    return float(dist[last])
 
 
 @kernel()
@@ -160,7 +160,7 @@ def _scale(d: NDArray[np.float64], m: int) -> float:  # pragma: no cover - compi
 @kernel()
 def _jacobi3(
     a: NDArray[np.float64], values: NDArray[np.float64], vectors: NDArray[np.float64]
-):  # pragma: no cover - compiled
+) -> None:  # pragma: no cover - compiled
     """Eigen-decompose the symmetric 3 × 3 ``a`` (overwritten): ascending, vectors as columns.
 
     Cyclic Jacobi (Golub & Van Loan, Algorithm 8.5.3) with the stable rotation of their
