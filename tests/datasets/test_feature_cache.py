@@ -146,7 +146,7 @@ def test_the_surface_cues_follow_the_twelve_numbers(small_manifest, tmp_path, co
     manifest = load_manifest(small_manifest)
     for row, x in zip(manifest.rows, wide.X, strict=True):
         points, _ = load_object(row, clean=True, base=small_manifest.parent)
-        np.testing.assert_array_equal(x[12:], surface_cues(points))
+        np.testing.assert_allclose(x[12:], surface_cues(points), rtol=0, atol=1e-12)
     assert len(counter) == 10  # the wide signatures are entries of their own
     again = compute_features(small_manifest, settings=settings, cache=tmp_path / "c",
                              progress=False)  # fmt: skip

@@ -7,6 +7,7 @@ import rgbd_rbf.features.surface as surface
 from rgbd_rbf.errors import InputError
 from rgbd_rbf.features import SURFACE_CUE_NAMES, surface_cues, surface_cues_of_regions
 from rgbd_rbf.features import _surface_kernels as kernels
+from rgbd_rbf.features.surface import region_surface_cues
 
 RNG = np.random.default_rng(0)
 
@@ -84,28 +85,11 @@ def test_bad_points_are_named(points: np.ndarray, message: str) -> None:
 
 
 # -- the compiled kernel (`surface_cues_of_regions`) against the numpy reference ----------------
-# The kernel and `surface_cues` differ in one choice: which of two samples equally far from a
-# point as its 16th nearest becomes its neighbour (the kernel: the one earlier in the region;
-# ``cKDTree``: the one its tree meets first). So the kernel is checked to 1e-12 against the
-# reference with ``cKDTree``'s ties replaced by a stable sort (`_StableTree`), and against the
-# reference itself within the bound the ties leave, and to 1e-12 where they leave nothing.
+# Both pick the same neighbours (ties at the 16th distance to the earlier sample); the cues agree
+# to 1e-12 (Jacobi rotations against LAPACK). Depth images tie often, so the real regions below
+# check the tie rule too.
 
 EXACT = 1e-12
-# what the ties at the 16th neighbour move the cues by, at most, on the real regions below
-# (measured: 6e-4 and 2 normals in 600 on the sample, 3.3e-3 and 0.043 on desk_1)
-TIE_BOUND = np.array([5e-3, 5e-3, 30 / 600, 30 / 600, 5e-3])
-
-
-class _StableTree:
-    """``cKDTree``'s query by a full stable sort: ties go to the lower index, as the kernel's."""
-
-    def __init__(self, P: np.ndarray) -> None:
-        self.P = P
-
-    def query(self, Q: np.ndarray, k: int) -> tuple[None, np.ndarray]:
-        gap = Q[:, None, :] - self.P[None, :, :]
-        d = gap[..., 0] ** 2 + gap[..., 1] ** 2 + gap[..., 2] ** 2  # cKDTree's order
-        return None, np.argsort(d, axis=1, kind="stable")[:, :k]
 
 
 def _batch(regions: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -113,35 +97,53 @@ def _batch(regions: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(np.concatenate(regions)), starts
 
 
-def _references(regions, monkeypatch) -> tuple[np.ndarray, np.ndarray]:
-    """(the reference's cues, the reference's with stable ties) of each region."""
-    plain = np.array([surface_cues(r) for r in regions])
-    with monkeypatch.context() as patch:
-        patch.setattr(surface, "cKDTree", _StableTree)
-        stable = np.array([surface_cues(r) for r in regions])
-    return plain, stable
-
-
-def _tied(region: np.ndarray) -> bool:
-    """Whether some sample's 16th and 17th nearest samples are equally far."""
+def _samples(region: np.ndarray) -> np.ndarray:
     P = np.asarray(region, np.float64)
     P = P[np.isfinite(P).all(axis=1)]
-    P = P[surface._spread(len(P), surface.SURFACE_SAMPLES)]
+    return P[surface._spread(len(P), surface.SURFACE_SAMPLES)]
+
+
+def _stable_nearest(P: np.ndarray) -> np.ndarray:
+    """Every distance sorted, stable: the definition `nearest_samples` must meet."""
+    gap = P[None, :, :] - P[:, None, :]
+    d = gap[..., 0] ** 2 + gap[..., 1] ** 2 + gap[..., 2] ** 2
+    return np.argsort(d, axis=1, kind="stable")[:, : surface.SURFACE_NEIGHBOURS]
+
+
+def _tied(P: np.ndarray) -> bool:
+    """Whether some sample's 16th and 17th nearest samples are equally far."""
     gap = P[:, None, :] - P[None, :, :]
     d = np.sort(gap[..., 0] ** 2 + gap[..., 1] ** 2 + gap[..., 2] ** 2, axis=1)
     k = surface.SURFACE_NEIGHBOURS
     return bool(len(P) > k and (d[:, k - 1] == d[:, k]).any())
 
 
-def _check_against_references(regions, monkeypatch) -> np.ndarray:
+def _check_against_reference(regions) -> int:
+    """Kernel = reference to 1e-12, neighbours = a full stable sort; returns the tied regions."""
     got = surface_cues_of_regions(*_batch(regions))
-    plain, stable = _references(regions, monkeypatch)
-    np.testing.assert_allclose(got, stable, rtol=0, atol=EXACT)
-    gap = np.abs(got - plain)
-    assert (gap <= TIE_BOUND).all(), gap.max(axis=0)
-    untied = np.array([not _tied(r) for r in regions])
-    assert (gap[untied] <= EXACT).all()
-    return gap
+    reference = np.array([surface_cues(r) for r in regions])
+    np.testing.assert_allclose(got, reference, rtol=0, atol=EXACT)
+    tied = 0
+    for region in regions:
+        P = _samples(region)
+        np.testing.assert_array_equal(surface.nearest_samples(P), _stable_nearest(P))
+        tied += _tied(P)
+    return tied
+
+
+def test_ties_go_to_the_earlier_sample_even_past_the_candidates():
+    # 36 samples exactly as far from the first (squared distance 50): more ties than the
+    # tree's 32 candidates, and farther ones after them
+    from itertools import permutations, product
+
+    shell = {p for a, b in ((1, 7), (5, 5)) for p in permutations((a, b, 0))}
+    ring = sorted({(sx * x, sy * y, sz * z) for x, y, z in shell
+                   for sx, sy, sz in product((1, -1), repeat=3)}, reverse=True)  # fmt: skip
+    assert len(ring) == 36
+    P = np.vstack([[0.0, 0.0, 0.0], np.array(ring, float), np.array(ring, float) * 3])
+    near = surface.nearest_samples(P)
+    np.testing.assert_array_equal(near, _stable_nearest(P))
+    assert near[0].tolist() == list(range(16))
 
 
 def test_the_kernel_repeats_the_constants_of_surface():
@@ -151,17 +153,16 @@ def test_the_kernel_repeats_the_constants_of_surface():
     assert np.cos(np.radians(surface.SURFACE_FLAT_ANGLE)) == kernels._COS_FLAT
 
 
-def test_the_kernel_is_the_reference_on_exact_shapes(monkeypatch):
+def test_the_kernel_is_the_reference_on_exact_shapes():
     rng = np.random.default_rng(3)
     noisy = _cylinder_side() + rng.normal(0, 1e-4, (1600, 3))
     holed = np.vstack([_plane(), np.full((5, 3), np.nan)])
     holed[[3, 70, 400], 1] = np.inf
     small = _dome(n=12)  # 144 points: every one sampled, fewer than the candidates
     shapes = [_plane(), _box_corner(), _cylinder_side(), _dome(), noisy, holed, small]
-    _check_against_references(shapes, monkeypatch)
+    assert _check_against_reference(shapes) > 0  # the grids tie
     # float32 points are read as they are, as the reference reads them
-    shapes32 = [s.astype(np.float32) for s in shapes]
-    _check_against_references(shapes32, monkeypatch)
+    _check_against_reference([s.astype(np.float32) for s in shapes])
 
 
 def test_the_numpy_engine_loops_the_reference():
@@ -182,20 +183,21 @@ def test_regions_not_wanted_or_too_small_are_nan_rows():
 
 
 @pytest.mark.real
-def test_the_kernel_is_the_reference_on_the_sample_objects(monkeypatch):
+def test_the_kernel_is_the_reference_on_the_sample_objects():
     from rgbd_rbf.datasets import load_sample_manifest, load_samples
 
     objects, _ = load_samples(load_sample_manifest())
     regions = [np.asarray(o.points, np.float64) for o in objects]
     assert len(regions) == 88
-    gap = _check_against_references(regions, monkeypatch)
-    assert (gap.max(axis=1) > EXACT).sum() > 0  # the ties are real: the bound is needed
-    _check_against_references([r.astype(np.float32) for r in regions], monkeypatch)
+    assert _check_against_reference(regions) > 40  # depth images tie often
+    _check_against_reference([r.astype(np.float32) for r in regions])
+    one = region_surface_cues(regions[0])  # one region, as the feature table computes it
+    np.testing.assert_allclose(one, surface_cues(regions[0]), rtol=0, atol=EXACT)
 
 
 @pytest.mark.real
 @pytest.mark.shared
-def test_the_kernel_is_the_reference_on_desk_frame_regions(desk_folder, monkeypatch):
+def test_the_kernel_is_the_reference_on_desk_frame_regions(desk_folder):
     from rgbd_rbf.geometry.camera import backproject
     from rgbd_rbf.io import read_frame
     from rgbd_rbf.segmentation import segment_frame
@@ -207,7 +209,7 @@ def test_the_kernel_is_the_reference_on_desk_frame_regions(desk_folder, monkeypa
         labels = segment_frame(xyz).labels.ravel()
         regions += [xyz.reshape(-1, 3)[labels == r] for r in range(1, labels.max() + 1)]
     assert len(regions) > 30 and regions[0].dtype == np.float32
-    _check_against_references(regions, monkeypatch)
+    assert _check_against_reference(regions) > 10
 
 
 def test_jacobi_agrees_with_lapack():

@@ -31,7 +31,7 @@ def test_the_classified_regions_carry_their_cues_and_sets(desk_frame, surface_mo
     for obj in objects:
         assert obj.signature.shape == (17,)
         if obj.is_object:
-            np.testing.assert_array_equal(obj.signature[12:], surface_cues(obj.points))
+            np.testing.assert_allclose(obj.signature[12:], surface_cues(obj.points), atol=1e-12)
         else:
             assert np.isnan(obj.signature[12:]).all()
     X = np.array([o.signature for o in classified])

@@ -232,6 +232,8 @@ def cache_key(row: ManifestRow, settings: FeatureSettings, base: Path) -> str:
         "encoding": row.depth_encoding.lower(),
         "box": BOX_SEGMENTATION if row.kind.endswith("-box") else None,
     }
+    if settings.surface:  # the cues' neighbours: ties to the earlier sample, not cKDTree's order
+        spec["surface_neighbours"] = "stable"
     if row.kind == "segmented-frame":  # the region's points are what the segmentation gives
         spec["segmentation"] = segmentation_digest(row.path)
     digest = hashlib.sha256(json.dumps(spec, sort_keys=True).encode())
@@ -257,9 +259,9 @@ def row_signature(row: ManifestRow, settings: FeatureSettings, base: Path) -> np
     points, colors = load_object(row, clean=settings.clean, base=base)
     signature = compute_signature(points, colors, units=settings.units, colour=settings.colour)
     if settings.surface:
-        from rgbd_rbf.features import surface_cues
+        from rgbd_rbf.features.surface import region_surface_cues
 
-        signature = np.concatenate([signature, surface_cues(points)])
+        signature = np.concatenate([signature, region_surface_cues(points)])
     return np.asarray(signature, dtype=np.float64)
 
 

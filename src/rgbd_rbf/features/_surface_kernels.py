@@ -3,18 +3,14 @@
 :func:`region_surface_cues` computes, for every wanted region of a frame, what
 `rgbd_rbf.features.surface.surface_cues` computes with numpy and scipy (it is the reference;
 the tests check that the cues agree): the same samples, neighbourhoods, normals, shares and
-median, summed in the same order. Two things differ:
+median, summed in the same order, and the same neighbours. Two things differ in how:
 
 * the 16 nearest samples come from all 600 × 600 squared distances (`_nearest`), each
-  summed ``dx² + dy² + dz²`` as ``cKDTree`` sums it, and a tie at the 16th distance keeps
-  the sample earlier in the region, where ``cKDTree`` keeps the one its tree walk meets
-  first. Depth images tie often, and the other neighbour moves that sample's normal: 409
-  of the 704 regions of the desk_1 frames get other cues, by up to 0.043 on a share and
-  3.3e-3 on the other cues: about as much as ``cKDTree`` itself moves them when its
-  leaves hold 8 points instead of 16 (392 regions, 0.030 and 2.1e-3), so its choice is no
-  better than the kernel's. With
-  ``cKDTree``'s ties replaced by a stable sort, the reference and the kernel agree within
-  1e-15 on every cue of the shipped sample and the desk_1 frames;
+  summed ``dx² + dy² + dz²`` as the reference sums them, a tie at the 16th distance keeping
+  the sample earlier in the region, as the reference's stable order does (it searches
+  candidates with scipy's ``cKDTree`` first). Depth images tie often: on the desk_1
+  frames, 409 of 704 regions have such a tie, and a tree's own order would move their cues
+  by up to 0.043 on a share;
 * the 3 × 3 eigen-decompositions are cyclic Jacobi rotations (`_jacobi3`), accurate to a
   few units of the last place like LAPACK's, not bit for bit the same. Where a normal is
   not defined (a neighbourhood on one straight line: any direction across it will do) the
@@ -106,7 +102,7 @@ def _nearest(
     count = 0  # within the guess, counted in the same pass
     for j in range(m):
         dx, dy, dz = S[0, j] - x, S[1, j] - y, S[2, j] - z
-        dj = dx * dx + dy * dy + dz * dz  # summed in cKDTree's order
+        dj = dx * dx + dy * dy + dz * dz  # summed in the reference's order
         d[j] = dj
         count += dj <= guess
     bound, enough = guess, np.inf  # enough: a bound known to keep enough samples

@@ -11,7 +11,10 @@ points spread over the region (in the order given: for a region read off an imag
 order), so a neighbourhood of `SURFACE_NEIGHBOURS` of them covers the same share of any
 region whatever its size or range: the cues are scale-free, and a large neighbourhood keeps
 the depth sensor's quantisation out of the normals. Each point's normal is the least
-principal axis of its neighbourhood (scipy's ``cKDTree``). Then:
+principal axis of its neighbourhood: its `SURFACE_NEIGHBOURS` nearest samples (itself
+included), a tie at the last distance going to the sample earlier in the region, so the
+neighbourhood is defined by the points alone (a tree search's own order would pick another
+of two equally far samples, and depth images tie often). Then:
 
 - ``normal_mu2``, ``normal_mu3``: the second and third eigenvalues of the normals' scatter
   matrix (mean of n nᵀ; a normal's sign does not matter; the three sum to 1): a flat face
@@ -24,11 +27,9 @@ principal axis of its neighbourhood (scipy's ``cKDTree``). Then:
 
 The neighbourhood size, the sample count and the angle are set by hand (not tuned on any
 data); the directions tried for the shares are `SURFACE_CANDIDATES` of the sampled normals.
-Cost: about 4.5 ms of one core per region here (the neighbour search and the 600 small
+Cost: about 5–10 ms of one core per region here (the neighbour search and the 600 small
 eigen-decompositions). `surface_cues_of_regions` computes the regions of a frame in one
-compiled pass at about 1.1 ms each (``benchmarks/bench_surface.json``: 4.2 times less on
-the shipped sample's objects and the desk_1 frames' regions), the same cues except where
-two samples are equally far from a point as its 16th nearest (see its ``engine``).
+compiled pass at about 1.1 ms each (``benchmarks/bench_surface.json``), the same cues.
 """
 
 from __future__ import annotations
@@ -47,6 +48,8 @@ __all__ = [
     "SURFACE_FLAT_ANGLE",
     "SURFACE_NEIGHBOURS",
     "SURFACE_SAMPLES",
+    "nearest_samples",
+    "region_surface_cues",
     "surface_cues",
     "surface_cues_of_regions",
 ]
@@ -110,8 +113,7 @@ def surface_cues(points: np.ndarray) -> np.ndarray:
             f"surface cues need at least {SURFACE_NEIGHBOURS + 1} finite points; got {len(P)}"
         )
     P = P[_spread(len(P), SURFACE_SAMPLES)]
-    _, near = cKDTree(P).query(P, SURFACE_NEIGHBOURS)
-    patches = P[near]
+    patches = P[nearest_samples(P)]
     patches -= patches.mean(axis=1, keepdims=True)
     scatter = np.einsum("mki,mkj->mij", patches, patches) / SURFACE_NEIGHBOURS
     values, vectors = np.linalg.eigh(scatter)  # ascending: column 0 is the normal
@@ -129,6 +131,68 @@ def surface_cues(points: np.ndarray) -> np.ndarray:
     second = float(close[:, rest].sum(axis=1).max()) / len(P) if rest.any() else 0.0
     cues = [mu[1], mu[2], share[first], second, float(np.median(variation))]
     return np.clip(np.array(cues, dtype=np.float64), 0.0, 1.0)
+
+
+def region_surface_cues(points: np.ndarray) -> np.ndarray:
+    """Return `surface_cues` of one region through the compiled kernel when there is one.
+
+    The cues a model trains on and those the recognizer gives a region of a frame
+    (`surface_cues_of_regions`) come from one implementation. Too few points raise the
+    reference's `InputError`.
+
+    Examples
+    --------
+    >>> u, v = np.meshgrid(np.linspace(0, 0.2, 30), np.linspace(0, 0.2, 30))
+    >>> plane = np.c_[u.ravel(), v.ravel(), np.full(u.size, 1.0)]
+    >>> region_surface_cues(plane).round(3).tolist()
+    [0.0, 0.0, 1.0, 0.0, 0.0]
+    """
+    P = np.asarray(points)
+    cues: np.ndarray = surface_cues_of_regions(P, [0, len(P)])[0] if P.ndim == 2 else P
+    if P.ndim != 2 or np.isnan(cues).any():
+        return surface_cues(P)  # the reference names what is wrong
+    return cues
+
+
+def nearest_samples(P: np.ndarray) -> np.ndarray:
+    """Return ``(m, SURFACE_NEIGHBOURS)`` int: each row's nearest rows of ``P (m, 3)``, in order.
+
+    By squared distance (summed ``dx² + dy² + dz²``), ties by the lower row: what a stable
+    sort of every row's distances gives. A row is its own nearest. scipy's ``cKDTree`` finds
+    twice as many candidates; a row whose candidates might not hold every sample as near as
+    its last neighbour (more ties than candidates) is sorted in full.
+
+    Examples
+    --------
+    >>> P = np.array([[0.0, 0, 0], [1, 0, 0], [-1, 0, 0]] + [[9.0, 9, k] for k in range(15)])
+    >>> nearest_samples(P)[0, :3].tolist()  # the two at distance 1: the earlier first
+    [0, 1, 2]
+    """
+    k, m = SURFACE_NEIGHBOURS, len(P)
+    wide = min(m, 2 * k)
+    _, found = cKDTree(P).query(P, wide)
+    found = np.sort(found.reshape(m, wide), axis=1)  # index order: a stable sort keeps it
+    order, kth, far = _by_distance(P, P, found, k)
+    near: np.ndarray = np.take_along_axis(found, order[:, :k], axis=1)
+    if wide < m:  # cKDTree's distances round otherwise: a margin far above rounding proves
+        every = np.arange(m)[None, :]  # that no sample left out is as near as the k-th
+        for i in np.flatnonzero(far <= kth * (1.0 + 1e-9)):
+            near[i] = _by_distance(P, P[i : i + 1], every, k)[0][0, :k]
+    return near
+
+
+def _by_distance(
+    P: np.ndarray, centres: np.ndarray, candidates: np.ndarray, k: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each centre's candidate rows of ``P`` in stable order of squared distance.
+
+    Returns the order, the k-th distance and the largest, one per centre.
+    """
+    gap = P[candidates] - centres[:, None, :]
+    d = gap[..., 0] ** 2 + gap[..., 1] ** 2 + gap[..., 2] ** 2
+    order = np.argsort(d, axis=1, kind="stable")
+    kth = np.take_along_axis(d, order[:, k - 1 : k], axis=1)[:, 0]
+    return order, kth, d.max(axis=1)
 
 
 def surface_cues_of_regions(
@@ -150,13 +214,10 @@ def surface_cues_of_regions(
     wanted : (n,) bool, optional
         The regions to compute (default: all); the others cost nothing.
     engine : {"numba", "numpy"}
-        The compiled kernel, or `surface_cues` region by region (the reference). They give
-        the same cues (within 1e-12) except where two samples are equally far from a point
-        as its 16th nearest: the kernel keeps the one earlier in the region, ``cKDTree`` the
-        one its tree meets first (depth images tie often). On the shipped sample's 88
-        objects that moves ``normal_mu2``, ``normal_mu3`` and ``variation`` by at most 6e-4
-        and a share by 2 normals in 600; on the 704 regions of the desk_1 frames, by 3.3e-3
-        and 0.043. Train and recognize with the same engine.
+        The compiled kernel, or `surface_cues` region by region (the reference). They pick
+        the same neighbours (ties at the last distance to the earlier sample) and give the
+        same cues within 1e-12 (the kernel's 3 × 3 eigen-decompositions are Jacobi
+        rotations, the reference's LAPACK's).
 
     Returns
     -------

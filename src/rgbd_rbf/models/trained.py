@@ -214,9 +214,9 @@ class TrainedModel:
         signature = compute_signature(points, colors, units=s.units, colour=s.colour)
         if not s.surface:
             return signature
-        from rgbd_rbf.features import surface_cues
+        from rgbd_rbf.features.surface import region_surface_cues
 
-        return np.concatenate([signature, surface_cues(points)])
+        return np.concatenate([signature, region_surface_cues(points)])
 
     def require_settings(self, settings: FeatureSettings | None) -> None:
         """Refuse signature settings that are not the model's own (None passes).

@@ -462,16 +462,13 @@ def _with_surface_cues(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``(R, 17)`` signatures with the surface cues of the object-like regions (NaN elsewhere).
 
-    A region too small for the cues (fewer finite points than a normal's neighbourhood
-    needs) is not classified: its reason becomes ``"small"``.
+    One pass of `rgbd_rbf.features.surface_cues_of_regions` over the wanted regions. A region
+    too small for the cues (fewer finite points than a normal's neighbourhood needs) is not
+    classified: its reason becomes ``"small"``.
     """
-    from rgbd_rbf.features.surface import SURFACE_NEIGHBOURS, surface_cues
+    from rgbd_rbf.features.surface import surface_cues_of_regions
 
-    cues = np.full((sigs.shape[0], 5), np.nan)
-    for r in np.flatnonzero(reasons == ""):
-        region = points[starts[r] : starts[r + 1]]
-        if np.isfinite(region).all(axis=1).sum() > SURFACE_NEIGHBOURS:
-            cues[r] = surface_cues(region)
+    cues = surface_cues_of_regions(points, starts, reasons == "")
     unmeasured = (reasons == "") & np.isnan(cues[:, 0])
     if unmeasured.any():
         reasons = reasons.copy()
