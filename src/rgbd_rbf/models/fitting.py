@@ -14,9 +14,12 @@ from __future__ import annotations
 
 import copy
 import warnings
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rgbd_rbf.errors import InputError
+
+if TYPE_CHECKING:
+    from rgbd_rbf.datasets.table import FeatureSettings
 
 __all__ = [
     "DEFAULT_GROUPING",
@@ -56,7 +59,7 @@ def preset_parameters(preset: str, **overrides: Any) -> dict[str, Any]:
     return copy.deepcopy({**PRESETS[preset], **overrides})
 
 
-def preset_settings(preset: str, settings: Any) -> Any:
+def preset_settings(preset: str, settings: FeatureSettings) -> FeatureSettings:
     """Return ``settings`` with the surface cues on exactly when ``preset`` weighs them.
 
     A preset with a ``"surface"`` group (``robust-surface``) reads the five surface cues after
