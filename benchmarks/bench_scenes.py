@@ -4,7 +4,10 @@ Run from the repository root (real captures in ../shared/data; signatures cached
 
     nice .venv/bin/python benchmarks/bench_scenes.py [--data ../shared/data]
 
-It writes ``benchmarks/bench_scenes.json``; ``benchmarks/make_results.py`` renders it.
+It writes ``benchmarks/bench_scenes.json``; ``benchmarks/make_results.py`` renders it. With
+``--preset robust-surface --out benchmarks/bench_scenes_surface.json`` the models are trained
+with that preset instead (the surface cues of each region, not the default): a report beside
+the default's, which no choice reads.
 
 A robot looking at a desk states a label set for every region of the frame. A set that holds
 the object's label is what it is for; a non-empty set on anything else (the desk, papers, a
@@ -399,10 +402,11 @@ def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="bench_scenes_") as tmp:
         for rotation in rotations(args.data):
             log(f"{rotation.name}: training")
-            manifest, model = train_model(rows, rotation, Path(tmp))
+            manifest, model = train_model(rows, rotation, Path(tmp), args.preset)
             recs = recognize_frames(model, rotation.frames, log)
             nearest = NearestSets.fit(manifest)
-            baseline = [replace(r, sets=nearest.sets(r.signatures)) for r in recs]
+            # the baseline's own twelve numbers (a model of the surface cues has 17)
+            baseline = [replace(r, sets=nearest.sets(r.signatures[:, :12])) for r in recs]
             results.append((rotation.name, recs, baseline, nearest.threshold))
         sizes = training_sizes(rows, Path(tmp))
     seen: dict[str, Recognized] = {}
@@ -432,7 +436,8 @@ def run(args: argparse.Namespace, log: LOG) -> dict[str, Any]:
         "version": rgbd_rbf.__version__,
         "python": platform.python_version(),
         "load_average": [round(v, 2) for v in os.getloadavg()],
-        "model": "rgbd-rbf train, default preset",
+        "model": "rgbd-rbf train, "
+        + ("default preset" if args.preset is None else f"--preset {args.preset}"),
         "segmentation": "default (convexity)",
         "rotations": scenes,
         "summary": {
@@ -457,6 +462,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=Path("../shared/data"))
     parser.add_argument("--out", type=Path, default=OUT)
+    parser.add_argument("--preset", help="train's preset (default: train's own)")
     args = parser.parse_args()
     result = run(args, lambda text: print(text, file=sys.stderr, flush=True))
     args.out.write_text(json.dumps(result, indent=1) + "\n")

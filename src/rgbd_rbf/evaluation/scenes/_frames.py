@@ -229,12 +229,13 @@ def rotations(data: Path) -> list[SceneRotation]:
 
 
 def train_model(
-    rows: Sequence[ManifestRow], rotation: SceneRotation, work: Path
+    rows: Sequence[ManifestRow], rotation: SceneRotation, work: Path, preset: str | None = None
 ) -> tuple[Path, Path]:
     """Write the rotation's manifest and train it with ``rgbd-rbf train``: (manifest, model).
 
     Every row the rotation trains on, except :data:`PROBE_LABELS`, is marked ``train``; the
-    command runs with its defaults (the package's preset) in a subprocess.
+    command runs with its defaults (the package's preset, or ``--preset preset``) in a
+    subprocess.
 
     Examples
     --------
@@ -251,5 +252,6 @@ def train_model(
     manifest, model = work / f"{slug}.csv", work / f"{slug}.npz"
     write_manifest(chosen, manifest)
     command = [sys.executable, "-m", "rgbd_rbf", "train", str(manifest), "-o", str(model), "-q"]
+    command += ["--preset", preset] if preset is not None else []
     subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
     return manifest, model
