@@ -147,6 +147,13 @@ chose the cues at half weight: ``score_E`` 1.3436 against 1.3584 for the preset 
 frame fell from 0.56 to 0.12. The cost, with the cues in numpy: 57.5 ms against 31.8 ms of CPU
 per desk frame, a ratio of 1.807, above the bound; ``robust-surface`` keeps its half weight
 and the default is unchanged by this run.
+
+Run again (2026-12-22, 263 s) once a point's neighbours break ties by the sample's place in
+the region instead of ``cKDTree``'s tree order (``surface.nearest_samples``) and the cues come
+from the compiled kernel: every rule's worst-rotation score and choice repeated; 67 of the
+record's 1,598 figures moved (the cues' medians, one rotation's figures of some candidates).
+The cost with the kernel: 46.9 ms against 39.3 ms of CPU per desk frame, a ratio of 1.192,
+still above the bound: the default is unchanged.
 """
 
 from __future__ import annotations
