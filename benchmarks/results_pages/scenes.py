@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from .core import Node, Row, count, fig, paragraphs, pct, table_of, text
+from .core import Node, Row, count, fig, paragraphs, pct, table, table_of, text
 
 
 def _found_false(mode: str) -> Callable[[Node], str]:
@@ -362,3 +362,43 @@ def headline_background(data: Node) -> list[Row]:
     else:
         desk, marks = data["scenes"]["summary"]["hand"]["desk"], "the hand-set background tests"
     return [_desk_row(desk, marks)]
+
+
+def render_scenes_surface(surface: Node, default: Node) -> str:
+    """The scene benchmark with the ``robust-surface`` preset beside the default's run."""
+    theirs = {r["name"].value: r for r in default["rotations"]}
+    rows = [
+        [text(r["name"]), count(r["mark"]["all"]["frames"]),
+         _found_false("mark")(theirs[r["name"].value]), _found_false("mark")(r),
+         _found_false("keep")(theirs[r["name"].value]), _found_false("keep")(r)]
+        for r in surface["rotations"]
+    ]  # fmt: skip
+    summary = [
+        [{"desk": "UW desk", "mosd": "mOSD"}[source],
+         _mean_worst(default, "mark", source, "found_share", pct),
+         _mean_worst(surface, "mark", source, "found_share", pct),
+         _mean_worst(default, "mark", source, "false_per_frame", fig),
+         _mean_worst(surface, "mark", source, "false_per_frame", fig)]
+        for source in ("desk", "mosd")
+    ]  # fmt: skip
+    return paragraphs(
+        "The scene benchmark run again with `rgbd-rbf train --preset robust-surface` (the "
+        "five surface cues of each region as a sixth group, `FeatureSettings(surface=True)`), "
+        "the same rotations, frames and scoring, beside the default preset's run of the "
+        "section above. A report: no choice reads it (the third surface-cue rule, on the "
+        "training sides, chose the cues; their cost kept them out of the default; "
+        f"[rules.md](rules.md#surface-cues-of-the-regions-points)). Load average "
+        f"{fig(surface['load_average'][0], 1)}.",
+        table(
+            ["rotation", "frames", "default, background marked: found · false",
+             "robust-surface, background marked: found · false",
+             "default, every region classified", "robust-surface, every region classified"],
+            rows,
+        ),
+        table(
+            ["frames", "default: found, mean · worst", "robust-surface: found, mean · worst",
+             "default: false / frame, mean · worst",
+             "robust-surface: false / frame, mean · worst"],
+            summary,
+        ),
+    )  # fmt: skip

@@ -40,7 +40,12 @@ from .rules import (
     render_select_robust20,
     render_study_novelty,
 )
-from .scenes import headline_background, render_scenes, render_select_background
+from .scenes import (
+    headline_background,
+    render_scenes,
+    render_scenes_surface,
+    render_select_background,
+)
 from .speed import (
     headline_soak,
     headline_speed,
@@ -70,6 +75,13 @@ SECTIONS: list[Section] = [
         ("bench_scenes.json",),
         "nice .venv/bin/python benchmarks/bench_scenes.py --data ../shared/data",
         render_scenes,
+    ),
+    Section(
+        "Scenes with the surface cues",
+        ("bench_scenes_surface.json", "bench_scenes.json"),
+        "nice .venv/bin/python benchmarks/bench_scenes.py --data ../shared/data "
+        "--preset robust-surface --out benchmarks/bench_scenes_surface.json",
+        render_scenes_surface,
     ),
     Section(
         "Background regions: a learned score beside the hand-set tests",
