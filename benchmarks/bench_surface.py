@@ -3,15 +3,17 @@
     python benchmarks/bench_surface.py [--repeats 3] [--data ../shared/data] [--json OUT.json]
 
 `rgbd_rbf.features.surface_cues_of_regions` with ``engine="numpy"`` (`surface_cues`, one
-region at a time: scipy's ``cKDTree`` and numpy's batched ``eigh``) and with the default
+region at a time: scipy's ``cKDTree`` for candidates, a stable order by distance, numpy's
+batched ``eigh``) and with the default
 compiled kernel, on the same regions in the same process: the shipped sample's 88 objects,
 and every region `segment_frame` finds on the UW desk_1 frames of ``--data`` (all 49 when
 ``../shared/data`` is there, else the sample's four). Per set, the minimum over
 ``--repeats`` passes of the thread CPU time (``time.thread_time``) over all its regions,
 divided by their count, and the ratio; compile time is excluded (one untimed pass of each
-dtype first). The cues are compared too: the largest difference per cue (the ties at the
-16th neighbour, see `rgbd_rbf.features._surface_kernels`) and how many regions differ by
-more than 1e-12. This is a benchmark, not a test.
+dtype first). The cues are compared too: the largest difference per cue and how many regions
+differ by more than 1e-12 (both pick the same neighbours, ties to the earlier sample; before
+the reference did, cKDTree's tree order moved 409 of the 704 desk_1 regions). This is a
+benchmark, not a test.
 """
 
 from __future__ import annotations
@@ -86,7 +88,7 @@ def _compare(name: str, batches: list[Regions], repeats: int) -> dict:
     print(
         f"{name}: {row['regions']} regions, numpy {row['numpy_ms_per_region']} ms, kernel "
         f"{row['kernel_ms_per_region']} ms per region (x{row['ratio']}); "
-        f"{row['regions_differing']} regions differ (ties at the 16th neighbour)"
+        f"{row['regions_differing']} regions differ by more than 1e-12"
     )
     return row
 

@@ -29,7 +29,7 @@ The neighbourhood size, the sample count and the angle are set by hand (not tune
 data); the directions tried for the shares are `SURFACE_CANDIDATES` of the sampled normals.
 Cost: about 5–10 ms of one core per region here (the neighbour search and the 600 small
 eigen-decompositions). `surface_cues_of_regions` computes the regions of a frame in one
-compiled pass at about 1.1 ms each (``benchmarks/bench_surface.json``), the same cues.
+compiled pass at about 1 ms each (``benchmarks/bench_surface.json``), the same cues.
 """
 
 from __future__ import annotations
