@@ -89,3 +89,17 @@ def test_background_reaches_the_recognizer(sample_model_path):
     marked = mark.step(frame, FrameHeader(1, "camera"))[0]
     assert all(o.is_object for o in kept.objects)
     assert len(marked.track_ids) < len(kept.track_ids)
+
+
+def test_a_model_of_the_surface_cues_brings_the_option(tmp_path):
+    from rgbd_rbf import train
+    from rgbd_rbf.datasets import sample_path
+
+    path = train(sample_path() / "manifest.csv", preset="robust-surface", cache=False).save(
+        tmp_path / "surface.npz"
+    )
+    _, signature = load_model(str(path))
+    assert signature == {"units": "si", "colour": "cartesian", "surface": True}
+    live = LiveRecognition(RecognitionSettings(str(path)))
+    objects = live.step(_frame(61), FrameHeader(10**18, "camera"))[0].objects
+    assert any(o.label_set for o in objects) and objects[0].signature.shape == (17,)
