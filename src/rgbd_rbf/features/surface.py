@@ -148,10 +148,11 @@ def region_surface_cues(points: np.ndarray) -> np.ndarray:
     [0.0, 0.0, 1.0, 0.0, 0.0]
     """
     P = np.asarray(points)
-    cues: np.ndarray = surface_cues_of_regions(P, [0, len(P)])[0] if P.ndim == 2 else P
-    if P.ndim != 2 or np.isnan(cues).any():
-        return surface_cues(P)  # the reference names what is wrong
-    return cues
+    if P.ndim == 2 and P.shape[1] == 3:
+        cues: np.ndarray = surface_cues_of_regions(P, [0, len(P)])[0]
+        if not np.isnan(cues).any():
+            return cues
+    return surface_cues(P)  # the reference names what is wrong
 
 
 def nearest_samples(P: np.ndarray) -> np.ndarray:
@@ -160,7 +161,8 @@ def nearest_samples(P: np.ndarray) -> np.ndarray:
     By squared distance (summed ``dx² + dy² + dz²``), ties by the lower row: what a stable
     sort of every row's distances gives. A row is its own nearest. scipy's ``cKDTree`` finds
     twice as many candidates; a row whose candidates might not hold every sample as near as
-    its last neighbour (more ties than candidates) is sorted in full.
+    its last neighbour (more ties than candidates) is sorted in full. At least
+    ``SURFACE_NEIGHBOURS`` rows.
 
     Examples
     --------
@@ -169,6 +171,8 @@ def nearest_samples(P: np.ndarray) -> np.ndarray:
     [0, 1, 2]
     """
     k, m = SURFACE_NEIGHBOURS, len(P)
+    if m < k:
+        raise InputError(f"nearest samples need at least {k} rows; got {m}")
     wide = min(m, 2 * k)
     _, found = cKDTree(P).query(P, wide)
     found = np.sort(found.reshape(m, wide), axis=1)  # index order: a stable sort keeps it
