@@ -402,3 +402,21 @@ def render_scenes_surface(surface: Node, default: Node) -> str:
             summary,
         ),
     )  # fmt: skip
+
+
+def headline_scenes_surface(surface: Node, default: Node) -> list[Row]:
+    """The desk with the ``robust-surface`` preset beside the default's, the same marks."""
+    mine, theirs = surface["summary"]["mark"]["desk"], default["summary"]["mark"]["desk"]
+    return [
+        Row(
+            "Cluttered desk frames never trained on, `--preset robust-surface` (surface cues; "
+            "the hand-set background tests; a report)",
+            f"found {pct(mine['found_share_mean'])}, {fig(mine['false_per_frame_mean'])} false "
+            f"sets per frame (mean); the default preset, same tests: "
+            f"{pct(theirs['found_share_mean'])}, {fig(theirs['false_per_frame_mean'])}",
+            f"found {pct(mine['found_share_worst'])} on "
+            f"{text(mine['found_share_worst_rotation'])}; "
+            f"{fig(mine['false_per_frame_worst'])} per frame on "
+            f"{text(mine['false_per_frame_worst_rotation'])}",
+        )
+    ]

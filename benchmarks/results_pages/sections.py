@@ -42,6 +42,7 @@ from .rules import (
 )
 from .scenes import (
     headline_background,
+    headline_scenes_surface,
     render_scenes,
     render_scenes_surface,
     render_select_background,
@@ -82,6 +83,7 @@ SECTIONS: list[Section] = [
         "nice .venv/bin/python benchmarks/bench_scenes.py --data ../shared/data "
         "--preset robust-surface --out benchmarks/bench_scenes_surface.json",
         render_scenes_surface,
+        headline_scenes_surface,
     ),
     Section(
         "Background regions: a learned score beside the hand-set tests",
