@@ -47,6 +47,12 @@ from rgbd_rbf.recognition._segment_options import (
     segment_convex_mode,
     split_mode,
 )
+from rgbd_rbf.recognition._signatures import (
+    SIGNATURE_OPTIONS,
+    check_width,
+    signature_options,
+    with_surface_cues,
+)
 
 if TYPE_CHECKING:
     from rgbd_rbf.features import RegionGeometry
@@ -96,7 +102,6 @@ SEGMENT_OPTIONS = (
     *DEPTH_GAP_OPTIONS,
     *CONVEXITY_OPTIONS,
 )
-SIGNATURE_OPTIONS = ("units", "colour", "surface")
 
 
 def segment(frame: Frame | PointCloud, **options: Any) -> Scene:
@@ -221,24 +226,6 @@ def recognize(frame: Frame | PointCloud, model: Any, **options: Any) -> list[Det
     return FrameRecognizer(model, **options)(frame)
 
 
-def _signature_options(model: Any, options: dict[str, Any]) -> dict[str, Any]:
-    """Pop ``units``/``colour`` from ``options``; a trained model's own fill the rest.
-
-    A `rgbd_rbf.TrainedModel` carries the settings of its training signatures
-    (``signature_options``): an option that contradicts them is refused, since the networks
-    would then be asked about a signature they never saw.
-    """
-    given = {k: options.pop(k) for k in SIGNATURE_OPTIONS if k in options}
-    own: dict[str, Any] = dict(getattr(model, "signature_options", None) or {})
-    for key, value in given.items():
-        if key in own and own[key] != value:
-            raise InputError(
-                f"{key}={value!r}: the model was trained on signatures with {key}="
-                f"{own[key]!r}; leave {key} out (the model brings its own)"
-            )
-    return {**own, **given}
-
-
 class FrameRecognizer:
     """`recognize` with its per-pixel buffers kept from one frame to the next.
 
@@ -294,10 +281,10 @@ class FrameRecognizer:
         _check_options(options, SEGMENT_OPTIONS + SIGNATURE_OPTIONS + BACKGROUND_OPTIONS)
         self.model = model
         self.reuse_plane = reuse_plane
-        self._signature = _signature_options(model, options)
+        self._signature = signature_options(model, options)
         # the surface cues are computed apart, for the regions classified only
         self._surface = bool(self._signature.pop("surface", False))
-        _check_width(model, self._surface)
+        check_width(model, self._surface)
         background = options.pop("background", None)
         rule = options.pop("background_rule", None)
         self._mode, options = split_mode(options)
@@ -386,7 +373,7 @@ class FrameRecognizer:
         reasons = self._reasons(xyz, points, starts, sigs, buffers)
         t2 = perf_counter()
         if self._surface:
-            sigs, reasons = _with_surface_cues(points, starts, sigs, reasons)
+            sigs, reasons = with_surface_cues(points, starts, sigs, reasons)
         t3 = perf_counter()
         classes = np.asarray(self.model.classes_)
         scores, sets = _classify_objects(self.model, sigs, reasons == "", classes.size)
@@ -440,40 +427,6 @@ class FrameRecognizer:
             border=border, thickness=box_thickness(sigs[:, :3]), attached=attached,
         )  # fmt: skip
         return region_reasons(self._rule, self.geometry, sigs, starts)
-
-
-def _check_width(model: Any, surface: bool) -> None:
-    """Refuse a model that reads another number of columns than the regions' signatures."""
-    width = getattr(model, "n_features_in_", None)
-    if width is None:
-        width = getattr(getattr(model, "estimator", None), "n_features_in_", None)
-    given = 17 if surface else 12
-    if width is None or int(width) == given:
-        return
-    hint = " (a model trained with the surface cues: pass surface=True)" if width == 17 else ""
-    raise InputError(
-        f"the model reads {int(width)} numbers per object, but the regions' signatures have "
-        f"{given}{hint}"
-    )
-
-
-def _with_surface_cues(
-    points: np.ndarray, starts: np.ndarray, sigs: np.ndarray, reasons: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(R, 17)`` signatures with the surface cues of the object-like regions (NaN elsewhere).
-
-    One pass of `rgbd_rbf.features.surface_cues_of_regions` over the wanted regions. A region
-    too small for the cues (fewer finite points than a normal's neighbourhood needs) is not
-    classified: its reason becomes ``"small"``.
-    """
-    from rgbd_rbf.features.surface import surface_cues_of_regions
-
-    cues = surface_cues_of_regions(points, starts, reasons == "")
-    unmeasured = (reasons == "") & np.isnan(cues[:, 0])
-    if unmeasured.any():
-        reasons = reasons.copy()
-        reasons[unmeasured] = "small"
-    return np.hstack([sigs, cues]), reasons
 
 
 def _classify_objects(
