@@ -74,6 +74,7 @@ KERNEL_FILES = (
     "segmentation/_masks.py",
     "segmentation/_merge_kernels.py",
     "segmentation/_occlusion_kernels.py",
+    "segmentation/_part_kernels.py",
     "segmentation/_ransac.py",
     "segmentation/_region_kernels.py",
     "segmentation/_support_kernels.py",

@@ -55,6 +55,9 @@ SETTINGS = (
     "container_above",
     "container_min_step",
     "container_bend",
+    "part_share",
+    "part_lift",
+    "part_rise",
 )
 
 
@@ -79,6 +82,9 @@ def settings(
     container_above: float,
     container_min_step: float,
     container_bend: float,
+    part_share: float,
+    part_lift: float,
+    part_rise: float,
 ) -> tuple[
     float,
     int,
@@ -100,6 +106,9 @@ def settings(
     float,
     float,
     float,
+    float,
+    float,
+    float,
 ]:
     """Check the options; return them in the order of `_segment_checked` (after the mask)."""
     if grow_iterations is None:
@@ -113,7 +122,17 @@ def settings(
         container_depth, container_width, container_share, container_rim, container_above,
         container_min_step, container_bend,
     )  # fmt: skip
-    return (*opts, _check_count("min_size", min_size), *bridges, *regions, *containers)
+    parts = _check_parts(part_share, part_lift, part_rise)
+    return (*opts, _check_count("min_size", min_size), *bridges, *regions, *containers, *parts)
+
+
+def _check_parts(share: float, lift: float, rise: float) -> tuple[float, float, float]:
+    if not 0 <= share <= 1:
+        raise InputError(f"part_share must be a share in [0, 1] (0: off); got {share!r}")
+    for name, value in (("part_lift", lift), ("part_rise", rise)):
+        if not np.isfinite(value) or value < 0:
+            raise InputError(f"{name} must be a height ≥ 0 in metres; got {value!r}")
+    return float(share), float(lift), float(rise)
 
 
 def _check_containers(

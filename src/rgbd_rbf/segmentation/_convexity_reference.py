@@ -14,6 +14,7 @@ import numpy as np
 from rgbd_rbf.segmentation._containers import join_containers
 from rgbd_rbf.segmentation._merge import join_convex_neighbours, widen_creases_reference
 from rgbd_rbf.segmentation._occlusion import join_occluded
+from rgbd_rbf.segmentation._parts import join_parts
 from rgbd_rbf.segmentation._reference import segment_points_reference
 
 __all__ = ["segment_convex_reference"]
@@ -171,6 +172,9 @@ def segment_convex_reference(
     container_above: float = 0.0,
     container_min_step: float = 0.0,
     container_bend: float = 0.0,
+    part_share: float = 0.0,
+    part_lift: float = 0.02,
+    part_rise: float = 0.005,
     plane: np.ndarray | None = None,
 ) -> np.ndarray:
     """(H, W) int32 regions of checked inputs, as `segment_convex` gives them.
@@ -204,4 +208,6 @@ def segment_convex_reference(
         container_depth, container_width, container_share, container_rim, container_above,
         container_min_step, container_bend,
     )  # fmt: skip
-    return join_containers(bridged, pts, max_gap, containers, plane, reference=True)
+    joined = join_containers(bridged, pts, max_gap, containers, plane, reference=True)
+    parts = (part_share, part_lift, part_rise)
+    return join_parts(joined, pts, max_gap, parts, plane, reference=True)

@@ -27,6 +27,8 @@ grid, where the pixel neighbourhoods are the patches and no supervoxels are need
    (``container_depth``, ``container_width``, ``container_share``, ``container_rim``,
    ``container_above``, ``container_min_step``, ``container_bend``; `_containers`), when
    the support it stands on is given (``support``).
+8. A small part floating within the height of the one region it touches (a mug's handle)
+   joins it (``part_share``, ``part_lift``, ``part_rise``; `_parts`), on the same support.
 
 A plain numpy reference (`_convexity_reference`) gives the same labels pixel for pixel.
 """
@@ -52,6 +54,7 @@ from rgbd_rbf.segmentation._merge import _compiled_links as boundary_links_into
 from rgbd_rbf.segmentation._merge import convex_pairs, widen_listed_into
 from rgbd_rbf.segmentation._occlusion import _compiled_bridges as bridges_into
 from rgbd_rbf.segmentation._occlusion import _Tolerances, join_table, occluded_pairs
+from rgbd_rbf.segmentation._parts import part_pairs
 from rgbd_rbf.segmentation.regions import _check_cloud
 from rgbd_rbf.segmentation.supports import SupportPlane
 
@@ -83,6 +86,9 @@ def segment_convex(
     container_above: float = 0.5,
     container_min_step: float = 0.5,
     container_bend: float = 0.5,
+    part_share: float = 0.0,
+    part_lift: float = 0.02,
+    part_rise: float = 0.005,
 ) -> NDArray[np.int32]:
     """Label an organized cloud into regions parted by depth gaps and concave creases.
 
@@ -157,6 +163,15 @@ def segment_convex(
         in the support's plane, times B's width. A cylinder's near outer wall and its inner
         far wall give about +1 and −1, the flat faces of a box and of one behind it about 0;
         0: no such test.
+    part_share : float, default 0.0
+        A region A joins the one region B it touches in 3-D (its points within ``max_gap``
+        of B's over a few pixels) when A has at most this share of B's pixels and floats
+        within B's height: a mug's handle, a piece of its inside (`_parts.join_parts`);
+        0 joins nothing.
+    part_lift : float, default 0.02
+        A's lowest point lies at least this high above ``support``, metres.
+    part_rise : float, default 0.005
+        A's lowest point lies at least this much higher than B's, metres.
 
     Returns
     -------
@@ -200,7 +215,7 @@ def segment_convex(
         max_gap, normal_step, crease_reach, crease_angle, crease_gap, min_seed,
         grow_iterations, min_size, min_bridges, bridge_angle, bridge_gap, crease_width,
         merge_share, container_depth, container_width, container_share, container_rim,
-        container_above, container_min_step, container_bend,
+        container_above, container_min_step, container_bend, part_share, part_lift, part_rise,
     )  # fmt: skip
     return _segment_checked(points, mask, *settings, plane=plane_of(support))
 
@@ -281,6 +296,9 @@ def _segment_band(
     container_above: float = 0.0,
     container_min_step: float = 0.0,
     container_bend: float = 0.0,
+    part_share: float = 0.0,
+    part_lift: float = 0.02,
+    part_rise: float = 0.005,
     plane: NDArray[np.float32] | None = None,
     buffers: ConvexityBuffers | None = None,
     out: NDArray[np.int32] | None = None,
@@ -317,7 +335,7 @@ def _segment_band(
         iterations, min_size, (min_bridges, bridge_angle, bridge_gap),
         (crease_width, merge_share),
         (container_depth, container_width, container_share, container_rim, container_above,
-         container_min_step, container_bend), plane,
+         container_min_step, container_bend), (part_share, part_lift, part_rise), plane,
     )  # fmt: skip
     if out is not None:  # a new array is zero already
         labels[:r0] = 0
@@ -342,6 +360,7 @@ def _segment_crop(
     bridges: tuple[int, float, float],
     regions: tuple[int, float],
     containers: tuple[float, float, float, float, float, float, float],
+    parts: tuple[float, float, float],
     plane: NDArray[np.float32] | None,
 ) -> tuple[NDArray[np.int32], int]:
     """Label one crop's points into convexity regions: ``(labels 1..R, R)``.
@@ -349,7 +368,8 @@ def _segment_crop(
     Its arrays are written in place. ``bridges``: ``(min_bridges, bridge_angle,
     bridge_gap)``; ``regions``: ``(crease_width, merge_share)``; ``containers``:
     ``(container_depth, container_width, container_share, container_rim, container_above,
-    container_min_step, container_bend)``; ``plane`` (4,)
+    container_min_step, container_bend)``; ``parts``: ``(part_share, part_lift, part_rise)``;
+    ``plane`` (4,)
     float32 the support's normal and offset, or None.
     """
     points = crop.points
@@ -413,6 +433,8 @@ def _segment_crop(
     )  # fmt: skip
     kept = _merged_in_place(labels, pairs, kept)
     pairs = container_pairs(labels, points, max_gap, containers, plane, count=kept)
+    kept = _merged_in_place(labels, pairs, kept)
+    pairs = part_pairs(labels, points, max_gap, parts, plane, count=kept)
     return labels, _merged_in_place(labels, pairs, kept)
 
 

@@ -1,0 +1,86 @@
+"""Compiled kernels of the part join (private; see `_parts`).
+
+`part_stats` gives each region's pixel count and its lowest and highest point above the
+support in one raster pass; `part_contacts` counts, for the candidate parts only, the pixel
+pairs within a few pixels on the grid and within a gap in 3-D that link them to every other
+region. Their numpy references are `_parts.part_stats_reference` and
+`_parts.part_contacts_reference` (tested equal). No ``fastmath``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rgbd_rbf._runtime.kernels import kernel
+
+__all__ = ["part_contacts", "part_stats"]
+
+
+@kernel("i4[::1], f4[:, ::1], f4[::1], i8[::1], f4[::1], f4[::1]")
+def part_stats(
+    labels: np.ndarray,
+    xyz: np.ndarray,
+    plane: np.ndarray,
+    count: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """``count``, ``low``, ``high`` (R + 1,) ← each region's pixels and height range.
+
+    ``labels`` (N,) int32 regions 1..R, 0 = none; ``xyz`` (N, 3) float32 metres; ``plane``
+    (4,) float32 unit normal facing the camera and offset: a point's height is
+    ``(n0 x + n1 y + n2 z) + offset``, float32 in that order. Pixels without a point count
+    but have no height; a region without any height keeps +inf / −inf.
+    """
+    count[:] = 0
+    low[:] = np.inf
+    high[:] = -np.inf
+    for i in range(labels.size):
+        a = labels[i]
+        if a == 0:
+            continue
+        count[a] += 1
+        h = (plane[0] * xyz[i, 0] + plane[1] * xyz[i, 1] + plane[2] * xyz[i, 2]) + plane[3]
+        if h < low[a]:  # False for NaN: only points count
+            low[a] = h
+        if h > high[a]:
+            high[a] = h
+
+
+@kernel("i4[::1], f4[:, ::1], i8, i8, f4, i4[::1], i4[:, ::1]")
+def part_contacts(
+    labels: np.ndarray,
+    xyz: np.ndarray,
+    width: int,
+    reach: int,
+    gap2: np.float32,
+    row: np.ndarray,
+    out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """``out[row[a], b]`` ← the contacts of each candidate region a with region b.
+
+    A contact is a pixel p of a and a pixel q of another region b (not 0) at most ``reach``
+    rows and columns apart whose points lie closer than ``sqrt(gap2)``, metres (squared
+    distance ``dx² + dy² + dz²`` in float32, in that order). ``row`` (R + 1,) int32: the
+    candidate's row of ``out``, −1 for every other region; ``out`` (n_candidates, R + 1)
+    int32 is zeroed first.
+    """
+    out[:] = 0
+    height = labels.size // width
+    for r in range(height):
+        for c in range(width):
+            i = r * width + c
+            a = labels[i]
+            if a == 0 or row[a] < 0:
+                continue
+            k = row[a]
+            x, y, z = xyz[i, 0], xyz[i, 1], xyz[i, 2]
+            for rr in range(max(r - reach, 0), min(r + reach + 1, height)):
+                for cc in range(max(c - reach, 0), min(c + reach + 1, width)):
+                    j = rr * width + cc
+                    b = labels[j]
+                    if b == 0 or b == a:
+                        continue
+                    dx, dy, dz = xyz[j, 0] - x, xyz[j, 1] - y, xyz[j, 2] - z
+                    if dx * dx + dy * dy + dz * dz < gap2:  # False for NaN
+                        out[k, b] += 1
