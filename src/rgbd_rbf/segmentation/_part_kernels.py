@@ -64,23 +64,66 @@ def part_contacts(
     distance ``dx² + dy² + dz²`` in float32, in that order). ``row`` (R + 1,) int32: the
     candidate's row of ``out``, −1 for every other region; ``out`` (n_candidates, R + 1)
     int32 is zeroed first.
+
+    Along each run of a candidate's pixels in a row, the other regions' pixels in each
+    column of the window's rows are counted once, and the window's count slides along the
+    run: only windows holding some are searched, and in them only the columns holding
+    some (most of a region's pixels lie farther than ``reach`` from any other region).
+    Written out in one loop: calls per pixel cost more than the search.
     """
     out[:] = 0
     height = labels.size // width
+    column = np.zeros(width + 2 * reach + 1, np.int32)  # other regions' pixels per column
     for r in range(height):
-        for c in range(width):
-            i = r * width + c
-            a = labels[i]
+        r0, r1 = max(r - reach, 0), min(r + reach + 1, height)
+        c = 0
+        while c < width:
+            a = labels[r * width + c]
             if a == 0 or row[a] < 0:
+                c += 1
                 continue
-            k = row[a]
-            x, y, z = xyz[i, 0], xyz[i, 1], xyz[i, 2]
-            for rr in range(max(r - reach, 0), min(r + reach + 1, height)):
-                for cc in range(max(c - reach, 0), min(c + reach + 1, width)):
-                    j = rr * width + cc
-                    b = labels[j]
-                    if b == 0 or b == a:
-                        continue
-                    dx, dy, dz = xyz[j, 0] - x, xyz[j, 1] - y, xyz[j, 2] - z
-                    if dx * dx + dy * dy + dz * dz < gap2:  # False for NaN
-                        out[k, b] += 1
+            k, start = row[a], c
+            end = c
+            while end < width and labels[r * width + end] == a:
+                end += 1
+            lo, hi = max(start - reach, 0), min(end + reach, width)
+            for cc in range(lo, hi):  # column cc at column[cc + reach]
+                n = 0
+                for rr in range(r0, r1):
+                    b = labels[rr * width + cc]
+                    n += b != 0 and b != a
+                column[cc + reach] = n
+            foreign = 0
+            for cc in range(start - reach, min(start + reach + 1, width)):
+                if cc >= 0:
+                    foreign += column[cc + reach]
+            for c in range(start, end):
+                if foreign > 0:
+                    i = r * width + c
+                    x, y, z = xyz[i, 0], xyz[i, 1], xyz[i, 2]
+                    # counted in a register while the region stays the same: an increment
+                    # in memory per contact made the search several times slower
+                    last, run = -1, 0
+                    for cc in range(max(c - reach, 0), min(c + reach + 1, width)):
+                        if column[cc + reach] == 0:  # no other region's pixel there
+                            continue
+                        for rr in range(r0, r1):
+                            j = rr * width + cc
+                            b = labels[j]
+                            if b == 0 or b == a:
+                                continue
+                            dx, dy, dz = xyz[j, 0] - x, xyz[j, 1] - y, xyz[j, 2] - z
+                            if dx * dx + dy * dy + dz * dz < gap2:  # False for NaN
+                                if b == last:
+                                    run += 1
+                                else:
+                                    if last > 0:
+                                        out[k, last] += run
+                                    last, run = b, 1
+                    if last > 0:
+                        out[k, last] += run
+                if c + reach + 1 < hi:  # slide: column c + reach + 1 in, c − reach out
+                    foreign += column[c + reach + 1 + reach]
+                if c - reach >= 0:
+                    foreign -= column[c - reach + reach]
+            c = end
