@@ -7,26 +7,25 @@ Writes ``benchmarks/bench_containers.json`` and the overlays ``docs/figures/segm
 
 - UW RGB-D Scenes desk_1: every frame whose annotation holds the coffee mug (37 frames; the
   annotation is a bounding box). The mug's *pieces* are the regions (default
-  `rgbd_rbf.segment`, 200-pixel minimum) with at least half their pixels inside its box and
-  at least 5 % of the box's valid pixels: one piece = the mug is one region. Regions of
-  other objects reaching into the box count too when they fill half their pixels there, so
-  a count above one is read on the overlay before it is called a split.
+  `rgbd_rbf.segment`, 200-pixel minimum) counted by
+  `rgbd_rbf.evaluation.containers.pieces_in_box`: at least half their pixels inside its box
+  and at least 5 % of the box's valid pixels; one piece = the mug is one region.
 - YCB (PoseCNN demo) 000001–000005: no annotation ships, so the containers and multi-part
-  objects have boxes drawn by hand on the colour images (`HAND_BOXES`, rows and columns of
-  the 640 × 480 frame), and are counted the same way. The overlays are described in
-  ``docs/segmentation.md``.
+  objects have boxes drawn by hand on the colour images
+  (`rgbd_rbf.evaluation.containers.YCB_HAND_BOXES`), and are counted the same way. The
+  overlays are described in ``docs/segmentation.md``.
 
 Nothing here is tuned: it runs the package defaults, whose container join (a container's
 inside seen over its near rim joins its outside) is the choice of the fourth container rule
-of ``benchmarks/bench_clutter.py``. It is a benchmark, not a test. Beside the defaults it
-counts the same pieces with the join off (`JOIN_OFF`), and draws the desk overlay with it
-off too (``segment_desk_1_25_off.png``).
+of ``benchmarks/bench_clutter.py`` and whose part join (a small part floating within the one
+region it touches joins it: a handle) the choice of its part rule (``--parts``). It is a
+benchmark, not a test. Beside the defaults it counts the same pieces with both joins off
+(`JOIN_OFF`), and draws the desk overlay with them off too (``segment_desk_1_25_off.png``).
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 from pathlib import Path
 
@@ -36,43 +35,10 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
 JSON_OUT = Path(__file__).resolve().parent / "bench_containers.json"
 FIGURES = ROOT / "docs" / "figures"
-DESK = Path("uw-rgbd-scenes-v1-desk1-cv2015")
-YCB = Path("posecnn-demo-ycb-objects")
-#: (frame, object): (top, bottom, left, right) pixels, drawn by hand on the colour images
-HAND_BOXES = {
-    ("000001", "drill"): (120, 370, 40, 270),
-    ("000002", "mug"): (10, 130, 495, 590),
-    ("000003", "bowl"): (190, 410, 325, 540),
-    ("000004", "pitcher"): (70, 360, 235, 455),
-    ("000005", "drill"): (195, 420, 255, 490),
-}
-UW_K = (570.3, 570.3, 319.0, 239.0)
-YCB_K = (1066.778, 1067.487, 312.9869, 241.3109)
 #: the desk frame of the package's demo, drawn as the desk overlay
 DEMO_DESK_FRAME = "desk_1_25"
-#: the defaults with the container join off, shown beside them
-JOIN_OFF = {"container_depth": 0.0}
-
-
-def _pieces(labels: np.ndarray, box: tuple[int, int, int, int], valid: np.ndarray) -> int:
-    """Regions with half their pixels in the box and 5 % of the box's valid pixels."""
-    top, bottom, left, right = box
-    inside = np.zeros(labels.shape, bool)
-    inside[top:bottom, left:right] = True
-    total = np.bincount(labels.ravel())
-    within = np.bincount(labels[inside], minlength=total.size)
-    area = np.count_nonzero(valid[inside])
-    ids = np.arange(total.size)
-    ok = (ids > 0) & (2 * within >= total) & (within >= 0.05 * max(area, 1))
-    return int(np.count_nonzero(ok))
-
-
-def _frame(depth: Path, color: Path, k: tuple[float, ...], encoding: str | None):
-    from rgbd_rbf import CameraIntrinsics, read_rgbd
-
-    cam = CameraIntrinsics(*k, 640, 480)
-    extra = {} if encoding is None else {"depth_encoding": encoding}
-    return read_rgbd(depth, color, intrinsics=cam, **extra)
+#: the defaults with the container and part joins off, shown beside them
+JOIN_OFF = {"container_depth": 0.0, "part_share": 0.0}
 
 
 def _overlay(scene, path: Path) -> None:
@@ -88,18 +54,14 @@ def _overlay(scene, path: Path) -> None:
 
 def _desk(data: Path, figures: Path, options: dict, suffix: str) -> dict:
     from rgbd_rbf import segment
+    from rgbd_rbf.evaluation.containers import desk_mug_frames, pieces_in_box
 
-    folder = data / DESK
-    with (folder / "objects_index.csv").open() as fh:
-        rows = [r for r in csv.DictReader(fh) if r["category"] == "coffee_mug"]
     counts = {}
-    for row in rows:
-        frame = _frame(folder / row["depth_file"], folder / row["file"], UW_K, None)
+    for name, frame, box in desk_mug_frames(data):
         scene = segment(frame, **options)
-        box = tuple(int(row[k]) for k in ("top", "bottom", "left", "right"))
         valid = np.isfinite(scene.xyz).all(axis=2)
-        counts[Path(row["file"]).stem] = _pieces(scene.labels, box, valid)  # type: ignore[arg-type]
-        if Path(row["file"]).stem == DEMO_DESK_FRAME:
+        counts[name] = pieces_in_box(scene.labels, box, valid)
+        if name == DEMO_DESK_FRAME:
             _overlay(scene, figures / f"segment_desk_1_25{suffix}.png")
     one = sum(n == 1 for n in counts.values())
     print(f"desk_1 mug {options}: one region in {one} of {len(counts)} frames; pieces {counts}")
@@ -108,17 +70,16 @@ def _desk(data: Path, figures: Path, options: dict, suffix: str) -> dict:
 
 def _ycb(data: Path, figures: Path | None, options: dict) -> dict:
     from rgbd_rbf import segment
+    from rgbd_rbf.evaluation.containers import YCB_HAND_BOXES, pieces_in_box, ycb_frame
 
     out = {}
     for k in range(1, 6):
         name = f"{k:06d}"
-        frame = _frame(data / YCB / f"{name}-depth.png", data / YCB / f"{name}-color.png",
-                       YCB_K, "ycb")  # fmt: skip
-        scene = segment(frame, **options)
+        scene = segment(ycb_frame(data, name), **options)
         valid = np.isfinite(scene.xyz).all(axis=2)
         pieces = {
-            obj: _pieces(scene.labels, box, valid)
-            for (frame_name, obj), box in HAND_BOXES.items()
+            obj: pieces_in_box(scene.labels, box, valid)
+            for (frame_name, obj), box in YCB_HAND_BOXES.items()
             if frame_name == name
         }
         if figures is not None:
