@@ -149,12 +149,15 @@ def test_a_recognizer_reuses_its_buffers_and_the_plane(pcl_scene, mode):
 
 def _convex_reference_objects(cloud):
     """The plain route of the convexity mode: supports' valid mask, the numpy reference of
-    the regions, one compute_signature per region."""
+    the regions on the dominant support, one compute_signature per region."""
     from rgbd_rbf.segmentation import remove_support_planes
     from rgbd_rbf.segmentation._convexity_reference import segment_convex_reference
     from rgbd_rbf.segmentation._reference import region_indices_reference
 
-    valid = remove_support_planes(cloud.xyz).valid & np.isfinite(cloud.xyz).all(axis=2)
+    found = remove_support_planes(cloud.xyz)
+    valid = found.valid & np.isfinite(cloud.xyz).all(axis=2)
+    support = next(p for p in found.planes if p.dominant)  # the joins measure heights on it
+    plane = np.array([*support.normal, support.offset], np.float32)
     import inspect
 
     from rgbd_rbf.segmentation import segment_convex
@@ -165,7 +168,7 @@ def _convex_reference_objects(cloud):
         if p.default is not inspect.Parameter.empty and k not in ("valid", "support")
     }
     options["grow_iterations"] = 2 * options["crease_reach"] + 4
-    labels = segment_convex_reference(cloud.xyz, valid, **options)
+    labels = segment_convex_reference(cloud.xyz, valid, **options, plane=plane)
     pixels = region_indices_reference(labels)
     flat_xyz, flat_rgb = cloud.xyz.reshape(-1, 3), cloud.rgb.reshape(-1, 3)
     return pixels, [compute_signature(flat_xyz[p], flat_rgb[p]) for p in pixels]

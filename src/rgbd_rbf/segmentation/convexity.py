@@ -86,7 +86,7 @@ def segment_convex(
     container_above: float = 0.5,
     container_min_step: float = 0.5,
     container_bend: float = 0.5,
-    part_share: float = 0.0,
+    part_share: float = 0.2,
     part_lift: float = 0.02,
     part_rise: float = 0.005,
 ) -> NDArray[np.int32]:
@@ -163,7 +163,7 @@ def segment_convex(
         in the support's plane, times B's width. A cylinder's near outer wall and its inner
         far wall give about +1 and −1, the flat faces of a box and of one behind it about 0;
         0: no such test.
-    part_share : float, default 0.0
+    part_share : float, default 0.2
         A region A joins the one region B it touches in 3-D (its points within ``max_gap``
         of B's over a few pixels) when A has at most this share of B's pixels and floats
         within B's height: a mug's handle, a piece of its inside (`_parts.join_parts`);
@@ -187,7 +187,10 @@ def segment_convex(
     mOSD, every scene kind among them; run of 2026-12-20, ``benchmarks/bench_clutter.json``);
     The container join's seven options are the choice of the first rotation of the fourth
     container rule there (the third's choice, ``container_width`` to ``container_min_step``,
-    with the bend test; both rotations chose the join, run of 2026-12-21).
+    with the bend test; both rotations chose the join, run of 2026-12-21). The part join's
+    three options are the choice of the first rotation of the part rule in
+    ``benchmarks/bench_clutter.py`` (``--parts``; both rotations chose the same point; run of
+    2026-12-22).
     ``max_gap``, ``min_seed`` and ``min_size`` are the depth gap's defaults and were not
     tuned.
 
