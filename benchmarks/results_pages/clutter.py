@@ -78,31 +78,14 @@ def _clutter_default(containers: Node) -> str:
             rows.append([text(kind), name, *(_matched(c[method]) for c in cells), pct(worst, 0)])
     return paragraphs(
         "### The default segmentation on the unseen half of each rotation",
-        "The package's default (convexity with its container join, each rotation at its own "
-        "choice of the container rule below) beside the depth gap and PCL supervoxels + "
-        "LCCP, each tuned on the other half: share of the ground-truth objects whose best "
-        "region reaches an IoU of four fifths or more.",
+        "Convexity with its container join (each rotation at its own choice of the container "
+        "rule below; the package's default before the part join, whose figures with the join "
+        "are in [the part join](#the-part-join-a-handle-joins-its-mug)) beside the depth gap "
+        "and PCL supervoxels + LCCP, each tuned on the other half: share of the ground-truth "
+        "objects whose best region reaches an IoU of four fifths or more.",
         table(["scene kind", "method", *heads, "worst"], rows),
         "### How the stages were tuned",
     )
-
-
-def headline_clutter(data: Node) -> list[Row]:
-    # the default segmentation is the container rule's choice: its report sides are the
-    # default's (each rotation at its own choice, as every method in the main table)
-    rotations = [rotation["report"] for _, rotation in data["containers"]["rotations"].items()]
-    kinds = [kind.value for kind, _ in rotations[0].items() if kind.value != "all"]
-    worst = derived("min", (r[k]["convexity"]["rate_80"] for r in rotations for k in kinds))
-    every = derived("min", (r["all"]["convexity"]["rate_80"] for r in rotations))
-    lccp = derived("min", (r["all"]["pcl-lccp"]["rate_80"] for r in rotations))
-    return [
-        Row(
-            "Segmentation in clutter (mOSD, unseen half of each rotation, the default with its "
-            "container join), objects matched",
-            f"{pct(every, 0)} of all objects on the worse rotation (PCL LCCP {pct(lccp, 0)})",
-            f"worst scene kind {pct(worst, 0)}",
-        )
-    ]
 
 
 def render_containers(data: Node) -> str:
@@ -190,3 +173,97 @@ def _container_rule(rule: Node) -> str:
             table(["rotation", "scene kind", "join off", "join at the choice"], report),
         ]
     return paragraphs(*parts)
+
+
+PART_METHODS = (
+    ("depth-gap", "depth gap"),
+    ("convexity-off", "convexity, part join off"),
+    ("convexity", "default (convexity, part join at the choice)"),
+    ("pcl-lccp", "PCL supervoxels + LCCP"),
+)
+
+
+def render_parts(data: Node) -> str:
+    rotations = list(data["rotations"].items())
+    tuning = []
+    for key, rotation in rotations:
+        stage = list(rotation["stage"])
+        off = stage[0]
+        chosen = next(r for r in stage if r["point"].value == rotation["choice"].value)
+        tuning.append([
+            f"rotation {text(key)}", count(off["matched_80"]), count(chosen["matched_80"]),
+            f"{count(off['desk_one_region'])} → {count(chosen['desk_one_region'])} of "
+            f"{count(chosen['desk_frames'])}",
+            _point(rotation["choice"]),
+        ])  # fmt: skip
+    heads = [f"rotation {text(key)}: report side" for key, _ in rotations]
+    rows = []
+    for kind, _ in rotations[0][1]["report"]["per_kind"].items():
+        cells = [rotation["report"]["per_kind"][kind.value] for _, rotation in rotations]
+        for method, name in PART_METHODS:
+            if any(cell.get(method) is None for cell in cells):
+                continue
+            worst = derived("min", (cell[method]["rate_80"] for cell in cells))
+            rows.append([text(kind), name, *(_matched(c[method]) for c in cells), pct(worst, 0)])
+    desk = [
+        [f"rotation {text(key)}", count(mug["frames"]), count(mug["one_region_off"]),
+         count(mug["one_region"])]
+        for key, mug in ((key, r["report"]["desk_mug"]) for key, r in rotations)
+    ]  # fmt: skip
+    first = f"rotation {rotations[0][0].value}"
+    ycb = [
+        [f"YCB {text(frame)}", text(obj), count(n),
+         count(data["ycb"][first][frame.value]["pieces"][obj.value])]
+        for frame, entry in data["ycb"]["off"].items()
+        for obj, n in entry["pieces"].items()
+    ]  # fmt: skip
+    outcome = (
+        "Both rotations chose the join, so the package default is the first rotation's choice."
+        if data["both_on"].value else "The rotations did not both choose the join: it stays off."
+    )  # fmt: skip
+    return paragraphs(
+        "A small region that touches one region only (its points close to that region's), "
+        "floats above the support and lies within that region's height joins it "
+        "(`segment_convex`'s `part_share`, `part_lift`, `part_rise`): a mug's handle, a piece "
+        "of its inside. The part rule of `benchmarks/bench_clutter.py` (`--parts`, committed "
+        "before its run) puts its grid on the two rotations of the mOSD halves above, each "
+        "with its own earlier choices, and on the desk mug's frames in two blocks; a point is "
+        "allowed when it loses no object at an IoU of four fifths on any scene kind of the "
+        "tuning half; the most tuning objects win, then the most desk frames with the mug in "
+        f"one region. {outcome} The tuning sides:",
+        table(
+            [
+                "rotation",
+                "mOSD objects, off",
+                "at the choice",
+                "desk mug in one region",
+                "choice",
+            ],
+            tuning,
+        ),
+        "Each rotation's report side (the other half), share of the ground-truth objects whose "
+        "best region reaches an IoU of four fifths or more:",
+        table(["scene kind", "method", *heads, "worst"], rows),
+        "The desk mug on each rotation's report frames, and the YCB objects with boxes drawn by "
+        "hand (no rotation tunes on them), regions per object, the join off and at the package "
+        "default:",
+        table(["rotation", "desk frames", "mug in one region, off", "with the join"], desk),
+        table(["frame", "object", "regions, join off", "regions, default"], ycb),
+    )
+
+
+def headline_parts(data: Node) -> list[Row]:
+    # the default segmentation now ends with the part join: its report sides are the default's
+    rotations = [rotation["report"]["per_kind"] for _, rotation in data["rotations"].items()]
+    kinds = [kind.value for kind, _ in rotations[0].items() if kind.value != "all"]
+    worst = derived("min", (r[k]["convexity"]["rate_80"] for r in rotations for k in kinds))
+    every = derived("min", (r["all"]["convexity"]["rate_80"] for r in rotations))
+    lccp = derived("min", (r["all"]["pcl-lccp"]["rate_80"] for r in rotations))
+    return [
+        Row(
+            "Segmentation in clutter (mOSD, unseen half of each rotation, the default with its "
+            "container and part joins), objects matched",
+            f"{pct(every, 0)} of all objects on the worse rotation (PCL LCCP {pct(lccp, 0)})",
+            f"worst scene kind {pct(worst, 0)}",
+        )
+    ]

@@ -11,7 +11,7 @@ from .classifier import (
     render_segmented,
     render_select_preset,
 )
-from .clutter import headline_clutter, render_clutter, render_containers
+from .clutter import headline_parts, render_clutter, render_containers, render_parts
 from .core import RULES, Section
 from .cues import render_study_surface_cues
 from .experiment import headline_experiment, render_experiment, render_fusion_rejection
@@ -97,14 +97,20 @@ SECTIONS: list[Section] = [
         ("bench_clutter.json",),
         "nice .venv/bin/python benchmarks/bench_clutter.py",
         render_clutter,
-        headline_clutter,
-        in_headline=True,
     ),
     Section(
         "Containers and objects of several parts",
         ("bench_containers.json",),
         "python benchmarks/bench_containers.py",
         render_containers,
+    ),
+    Section(
+        "The part join: a handle joins its mug",
+        ("bench_parts.json",),
+        "nice .venv/bin/python benchmarks/bench_clutter.py --parts",
+        render_parts,
+        headline_parts,
+        in_headline=True,
     ),
     Section(
         "Speed against a C baseline",
