@@ -770,6 +770,18 @@ def _count_failures(counts: dict[str, int], labels, frame, quality) -> None:
         counts[kind] = counts.get(kind, 0) + 1
 
 
+def _grid_point(tuning, supports, options) -> tuple[list, dict[str, int], int, float]:
+    """One grid point on the tuning frames: qualities, failure kinds, matched at 0.8, mean IoU."""
+    failures: dict[str, int] = {}
+    qs = []
+    for f, s in zip(tuning, supports, strict=True):
+        labels = _convexity(f, s, options)
+        qs.append(_quality(labels, f))
+        _count_failures(failures, labels, f, qs[-1])
+    matched, mean = _score(qs)
+    return qs, failures, matched, mean
+
+
 def _container_stage(tuning, recorded, grid) -> dict:
     """The container stage on one rotation's tuning half: the table, the admissible points,
     the choice (the fourth version's criterion: most objects, then the earlier point)."""
@@ -777,13 +789,7 @@ def _container_stage(tuning, recorded, grid) -> dict:
     supports = [_supports(f, sup_kw) for f in tuning]
     rows = []
     for k, point in enumerate(grid):
-        failures: dict[str, int] = {}
-        qs = []
-        for f, s in zip(tuning, supports, strict=True):
-            labels = _convexity(f, s, {**conv_kw, **point})
-            qs.append(_quality(labels, f))
-            _count_failures(failures, labels, f, qs[-1])
-        matched, mean = _score(qs)
+        qs, failures, matched, mean = _grid_point(tuning, supports, {**conv_kw, **point})
         rows.append({"point": point, "matched_80": matched, "mean_best_iou": round(mean, 4),
                      "per_kind": _kind_counts(qs, tuning),
                      "failures": dict(sorted(failures.items())), "order": k})  # fmt: skip
@@ -1003,13 +1009,7 @@ def _part_stage(tuning: list, desk: list, options: dict) -> dict:
     supports = [_supports(f, sup_kw) for f in tuning]
     rows = []
     for k, point in enumerate(PART_GRID):
-        failures: dict[str, int] = {}
-        qs = []
-        for f, s in zip(tuning, supports, strict=True):
-            labels = _convexity(f, s, {**conv_kw, **point})
-            qs.append(_quality(labels, f))
-            _count_failures(failures, labels, f, qs[-1])
-        matched, mean = _score(qs)
+        qs, failures, matched, mean = _grid_point(tuning, supports, {**conv_kw, **point})
         pieces = _mug_pieces(desk, {**options, **point})
         rows.append({
             "point": point, "matched_80": matched, "mean_best_iou": round(mean, 4),

@@ -150,27 +150,11 @@ def test_a_bad_bend_is_refused(bend):
 
 @pytest.mark.real
 @pytest.mark.shared
-def test_the_default_join_on_a_desk_frame_equals_the_reference(shared_data):
-    from rgbd_rbf import CameraIntrinsics, read_rgbd, segment
-    from rgbd_rbf.segmentation import remove_support_planes
-
-    desk = shared_data / "uw-rgbd-scenes-v1-desk1-cv2015/rgbd-dataset/desk/desk_1"
-    camera = CameraIntrinsics(570.3, 570.3, 319.0, 239.0, 640, 480)
-    frame = read_rgbd(desk / "desk_1_25_depth.png", desk / "desk_1_25.png", intrinsics=camera)
-    xyz = np.ascontiguousarray(segment(frame).xyz, np.float32)
-    found = remove_support_planes(xyz)
-    support = next(p for p in found.planes if p.dominant)
-    labels = segment_convex(xyz, valid=found.valid, support=support)  # the bend test on
-    off = segment_convex(xyz, valid=found.valid, support=support, container_depth=0.0)
+def test_the_default_join_on_a_desk_frame_equals_the_reference(desk_frame_25):
+    d = desk_frame_25
+    labels = segment_convex(d.xyz, valid=d.found.valid, support=d.support)  # the bend test on
+    off = segment_convex(d.xyz, valid=d.found.valid, support=d.support, container_depth=0.0)
     assert labels.max() < off.max()
-    defaults = {
-        k: p.default
-        for k, p in inspect.signature(segment_convex).parameters.items()
-        if p.default is not inspect.Parameter.empty and k not in ("valid", "support")
-    }
-    defaults["grow_iterations"] = 2 * defaults["crease_reach"] + 4
-    ok = np.isfinite(xyz).all(axis=2) & found.valid
-    plane = np.array([*support.normal, support.offset], np.float32)
     np.testing.assert_array_equal(
-        labels, segment_convex_reference(xyz, ok, **defaults, plane=plane)
+        labels, segment_convex_reference(d.xyz, d.ok, **d.defaults, plane=d.plane)
     )

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from rgbd_rbf.errors import InputError
+from rgbd_rbf.evaluation.containers import pieces_in_box
 from rgbd_rbf.segmentation import SupportPlane, segment_convex
 from rgbd_rbf.segmentation._containers import (
     _compiled_links,
@@ -246,37 +247,24 @@ def test_a_support_without_a_finite_normal_is_refused():
         segment_convex(np.zeros((4, 5, 3), np.float32), support=bad)
 
 
-def _mug_pieces(labels, box=(173, 272, 383, 482)):
-    """Regions with half their pixels in the desk mug's annotated box and 5 % of the box."""
-    top, bottom, left, right = box
-    total = np.bincount(labels.ravel())
-    within = np.bincount(labels[top:bottom, left:right].ravel(), minlength=total.size)
-    area = (bottom - top) * (right - left)
-    ok = (np.arange(total.size) > 0) & (2 * within >= total) & (within >= 0.05 * area)
-    return int(np.count_nonzero(ok))
+#: the desk mug's annotated box on frame 25 (top, bottom, left, right)
+MUG_BOX = (173, 272, 383, 482)
 
 
 @pytest.mark.real
 @pytest.mark.shared
-def test_the_desk_mug_inside_joins_its_body_and_the_scan_equals_the_reference(shared_data):
-    from rgbd_rbf import CameraIntrinsics, read_rgbd, segment
-    from rgbd_rbf.segmentation import remove_support_planes
-
-    desk = shared_data / "uw-rgbd-scenes-v1-desk1-cv2015/rgbd-dataset/desk/desk_1"
-    camera = CameraIntrinsics(570.3, 570.3, 319.0, 239.0, 640, 480)
-    frame = read_rgbd(desk / "desk_1_25_depth.png", desk / "desk_1_25.png", intrinsics=camera)
-    xyz = np.ascontiguousarray(segment(frame).xyz, np.float32)  # the back-projected depth
-    found = remove_support_planes(xyz)
-    support = next(p for p in found.planes if p.dominant)
+def test_the_desk_mug_inside_joins_its_body_and_the_scan_equals_the_reference(desk_frame_25):
+    d = desk_frame_25
     options = dict(container_depth=0.12, container_width=1.25, container_share=0.9,
                    container_rim=0.01, container_above=0.0, container_min_step=0.0,
-                   container_bend=0.0)  # fmt: skip
-    off = segment_convex(xyz, valid=found.valid, support=support, container_depth=0.0)
-    on = segment_convex(xyz, valid=found.valid, support=support, **options)
-    assert _mug_pieces(off) == 3 and _mug_pieces(on) == 1  # body, inside in two halves
-    ok = np.isfinite(xyz).all(axis=2) & found.valid
-    plane = np.array([*support.normal, support.offset], np.float32)
-    reference = segment_convex_reference(xyz, ok, **{**DEFAULTS, **options}, plane=plane)
+                   container_bend=0.0, part_share=0.0)  # fmt: skip
+    off = segment_convex(d.xyz, valid=d.found.valid, support=d.support, container_depth=0.0,
+                         part_share=0.0)  # fmt: skip
+    on = segment_convex(d.xyz, valid=d.found.valid, support=d.support, **options)
+    every = np.ones(off.shape, bool)
+    # body, inside in two halves; the join brings both halves to the body
+    assert pieces_in_box(off, MUG_BOX, every) == 3 and pieces_in_box(on, MUG_BOX, every) == 1
+    reference = segment_convex_reference(d.xyz, d.ok, **{**d.defaults, **options}, plane=d.plane)
     np.testing.assert_array_equal(on, reference)
 
 

@@ -1,11 +1,10 @@
 """`_parts`: a small part floating within the one region it touches joins it; kernels = numpy."""
 
-import inspect
-
 import numpy as np
 import pytest
 
 from rgbd_rbf.errors import InputError
+from rgbd_rbf.evaluation.containers import pieces_in_box
 from rgbd_rbf.segmentation import segment_convex
 from rgbd_rbf.segmentation._convexity_reference import segment_convex_reference
 from rgbd_rbf.segmentation._part_kernels import part_contacts, part_stats
@@ -145,44 +144,21 @@ def test_bad_part_options_are_refused(options, match):
         segment_convex(np.zeros((4, 5, 3), np.float32), **options)
 
 
-DEFAULTS = {
-    k: p.default
-    for k, p in inspect.signature(segment_convex).parameters.items()
-    if p.default is not inspect.Parameter.empty and k not in ("valid", "support")
-}
-DEFAULTS["grow_iterations"] = 2 * DEFAULTS["crease_reach"] + 4
-
-
-def _mug_pieces(labels, box=(173, 272, 383, 482)):
-    """Regions with half their pixels in the desk mug's annotated box and 5 % of the box."""
-    top, bottom, left, right = box
-    total = np.bincount(labels.ravel())
-    within = np.bincount(labels[top:bottom, left:right].ravel(), minlength=total.size)
-    area = (bottom - top) * (right - left)
-    ok = (np.arange(total.size) > 0) & (2 * within >= total) & (within >= 0.05 * area)
-    return int(np.count_nonzero(ok))
+#: the desk mug's annotated box on frame 25 (top, bottom, left, right)
+MUG_BOX = (173, 272, 383, 482)
 
 
 @pytest.mark.real
 @pytest.mark.shared
-def test_the_desk_mug_handle_joins_its_body_and_the_passes_equal_the_reference(shared_data):
-    from rgbd_rbf import CameraIntrinsics, read_rgbd, segment
-    from rgbd_rbf.segmentation import remove_support_planes
-
-    desk = shared_data / "uw-rgbd-scenes-v1-desk1-cv2015/rgbd-dataset/desk/desk_1"
-    camera = CameraIntrinsics(570.3, 570.3, 319.0, 239.0, 640, 480)
-    frame = read_rgbd(desk / "desk_1_25_depth.png", desk / "desk_1_25.png", intrinsics=camera)
-    xyz = np.ascontiguousarray(segment(frame).xyz, np.float32)  # the back-projected depth
-    found = remove_support_planes(xyz)
-    support = next(p for p in found.planes if p.dominant)
+def test_the_desk_mug_handle_joins_its_body_and_the_passes_equal_the_reference(desk_frame_25):
+    d = desk_frame_25
     options = dict(part_share=0.35, part_lift=0.02, part_rise=0.005)
-    off = segment_convex(xyz, valid=found.valid, support=support, part_share=0.0)
-    on = segment_convex(xyz, valid=found.valid, support=support, **options)
-    assert _mug_pieces(off) == 2 and _mug_pieces(on) == 1  # the body and its handle
+    off = segment_convex(d.xyz, valid=d.found.valid, support=d.support, part_share=0.0)
+    on = segment_convex(d.xyz, valid=d.found.valid, support=d.support, **options)
+    every = np.ones(off.shape, bool)
+    assert pieces_in_box(off, MUG_BOX, every) == 2 and pieces_in_box(on, MUG_BOX, every) == 1
     assert on.max() < off.max()
-    ok = np.isfinite(xyz).all(axis=2) & found.valid
-    plane = np.array([*support.normal, support.offset], np.float32)
-    reference = segment_convex_reference(xyz, ok, **{**DEFAULTS, **options}, plane=plane)
+    reference = segment_convex_reference(d.xyz, d.ok, **{**d.defaults, **options}, plane=d.plane)
     np.testing.assert_array_equal(on, reference)
-    without = segment_convex(xyz, valid=found.valid, **options)  # no support: no heights
-    np.testing.assert_array_equal(without, segment_convex(xyz, valid=found.valid))
+    without = segment_convex(d.xyz, valid=d.found.valid, **options)  # no support: no heights
+    np.testing.assert_array_equal(without, segment_convex(d.xyz, valid=d.found.valid))
