@@ -259,3 +259,78 @@ def test_bad_regions_are_named(points, starts, wanted, message):
 def test_a_bad_engine_is_named():
     with pytest.raises(InputError, match="engine must be 'numba' or 'numpy'; got 'c'"):
         surface_cues_of_regions(_plane(), [0, 1600], engine="c")  # type: ignore[arg-type]
+
+
+# -- the neighbours: the reference and the kernel against a full stable sort ------------------
+# Adversarial sets: exact ties everywhere, duplicates, the fewest points allowed, a line, and
+# coordinates of very different scales; the real regions above check the tie rule as well.
+
+
+def _kernel_nearest(P: np.ndarray) -> np.ndarray:
+    """Each row's neighbours through the kernel's `_nearest`, guessing as `_normals` does."""
+    S = np.ascontiguousarray(P.T, dtype=np.float64)
+    m = S.shape[1]
+    d, keep = np.empty(m), np.empty(m, np.int64)
+    k = surface.SURFACE_NEIGHBOURS
+    near, dist = np.empty((m, k), np.int64), np.empty(k)
+    guess = np.inf
+    for i in range(m):
+        guess = 1.5 * kernels._nearest(S, m, i, guess, d, keep, dist, near[i])
+    return near
+
+
+def _shell() -> np.ndarray:
+    """A point, 36 points exactly as far from it (squared 50), then 36 three times as far."""
+    from itertools import permutations, product
+
+    pairs = {p for a, b in ((1, 7), (5, 5)) for p in permutations((a, b, 0))}
+    ring = sorted({(sx * x, sy * y, sz * z) for x, y, z in pairs
+                   for sx, sy, sz in product((1, -1), repeat=3)}, reverse=True)  # fmt: skip
+    return np.vstack([[0.0, 0.0, 0.0], np.array(ring, float), 3 * np.array(ring, float)])
+
+
+_R = np.random.default_rng(5)
+ADVERSARIAL = {
+    "regular grid": np.stack(np.meshgrid(np.arange(20.0), np.arange(30.0), [0.0]), -1).reshape(
+        -1, 3
+    ),
+    "cubic lattice": np.stack(np.meshgrid(*[np.arange(8.0)] * 3), -1).reshape(-1, 3)[:600],
+    "shell of equal distances": _shell(),
+    "duplicate points": np.repeat(_R.normal(size=(40, 3)), 15, axis=0),
+    "every point the same": np.ones((30, 3)),
+    "17 points": _R.normal(size=(17, 3)),
+    "long thin line": np.c_[np.linspace(0, 100, 600), np.zeros(600), 1e-9 * np.arange(600)],
+    "line with ties": np.c_[np.arange(600.0) % 97, np.zeros(600), np.zeros(600)],
+    "very different scales": np.vstack(
+        [1e-9 * _R.normal(size=(500, 3)), 1e6 * _R.normal(size=(100, 3))]
+    ),
+    "far from the origin": 1e7 + _R.normal(size=(600, 3)) * 1e-3,
+    "a cluster and outliers": np.vstack([_R.normal(size=(590, 3)), 1e3 + np.eye(10, 3) * 50]),
+    "quantised depth": np.round(_R.normal(size=(600, 3)) * 20) / 20,
+}
+
+
+@pytest.mark.parametrize("name", list(ADVERSARIAL))
+def test_the_neighbours_are_a_stable_sort_on_adversarial_points(name):
+    P = ADVERSARIAL[name]
+    expected = _stable_nearest(P)
+    np.testing.assert_array_equal(surface.nearest_samples(P), expected)
+    np.testing.assert_array_equal(_kernel_nearest(P), expected)
+
+
+def test_the_kernel_neighbours_are_a_stable_sort_when_distances_overflow():
+    # inf distances tie, to the earlier sample (the reference's tree search finds no
+    # neighbour there: only the kernel is checked)
+    P = _R.normal(size=(100, 3)) * 1e307
+    with np.errstate(over="ignore", invalid="ignore"):
+        np.testing.assert_array_equal(_kernel_nearest(P), _stable_nearest(P))
+
+
+@pytest.mark.real
+def test_the_kernel_neighbours_are_a_stable_sort_on_the_sample_objects():
+    from rgbd_rbf.datasets import load_sample_manifest, load_samples
+
+    objects, _ = load_samples(load_sample_manifest())
+    for o in objects:
+        P = _samples(o.points)
+        np.testing.assert_array_equal(_kernel_nearest(P), _stable_nearest(P))

@@ -66,7 +66,6 @@ KERNEL_FILES = (
     "features/_outline_kernels.py",
     "features/_score_kernels.py",
     "features/_surface_kernels.py",
-    "features/_surface_neighbours.py",
     "geometry/camera.py",
     "rbf/_kernels.py",
     "segmentation/_components.py",

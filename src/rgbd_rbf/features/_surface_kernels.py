@@ -10,7 +10,10 @@ median, summed in the same order, and the same neighbours. Two things differ in 
   the sample earlier in the region, as the reference's stable order does (it searches
   candidates with scipy's ``cKDTree`` first). Depth images tie often: on the desk_1
   frames, 409 of 704 regions have such a tie, and a tree's own order would move their cues
-  by up to 0.043 on a share;
+  by up to 0.043 on a share. A uniform grid (the distances of a few cells around each
+  sample, a provable stop, the same ties) finds the same neighbours but was measured no
+  faster at 600 samples: choosing and ordering the 16, not the distances, is most of the
+  pass's cost;
 * the 3 × 3 eigen-decompositions are cyclic Jacobi rotations (`_jacobi3`), accurate to a
   few units of the last place like LAPACK's, not bit for bit the same. Where a normal is
   not defined (a neighbourhood on one straight line: any direction across it will do) the
@@ -23,7 +26,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rgbd_rbf._runtime.kernels import kernel
-from rgbd_rbf.features._surface_neighbours import Grid, _grid, _nearest, scratch
 
 __all__ = ["compiled_surface_cues", "region_surface_cues"]
 
@@ -77,6 +79,81 @@ def _sample(
             want = _spread_index(s, finite, _SAMPLES)
         k += 1
     return m
+
+
+@kernel()
+def _nearest(
+    S: NDArray[np.float64],
+    m: int,
+    i: int,
+    guess: float,
+    d: NDArray[np.float64],
+    keep: NDArray[np.int64],
+    dist: NDArray[np.float64],
+    near: NDArray[np.int64],
+) -> float:  # pragma: no cover - compiled
+    """``near`` ← the `_NEIGHBOURS` samples nearest sample i, by distance, then by index.
+
+    The samples are the columns of ``S`` (3, m); ``guess`` is a squared distance that
+    about `_NEIGHBOURS` of them may be within (1.5 times the last sample's). All m squared
+    distances are computed (one vectorised pass), then a bound that keeps at least
+    `_NEIGHBOURS` and not many more is found by counting, and only the samples within it are
+    sorted: the 16 smallest of those are the 16 smallest of all, so the result is exact and
+    the same as a full stable sort's. Returns the 16th squared distance (the next guess).
+    """
+    x, y, z = S[0, i], S[1, i], S[2, i]
+    count = 0  # within the guess, counted in the same pass
+    for j in range(m):
+        dx, dy, dz = S[0, j] - x, S[1, j] - y, S[2, j] - z
+        dj = dx * dx + dy * dy + dz * dz  # summed in the reference's order
+        d[j] = dj
+        count += dj <= guess
+    bound, enough = guess, np.inf  # enough: a bound known to keep enough samples
+    for attempt in range(8):  # a few tries; any bound that keeps enough will do
+        if attempt:
+            count = 0
+            for j in range(m):
+                count += d[j] <= bound
+        if count >= _NEIGHBOURS:
+            enough = bound
+            if count <= 2 * _NEIGHBOURS:
+                break
+            # on a surface the count grows about as the squared radius: aim at 1.5 times enough
+            bound = bound * 1.5 * _NEIGHBOURS / count if bound < np.inf else _scale(d, m)
+        elif 4.0 * bound >= enough or bound == 0.0:
+            break
+        else:
+            bound *= 4.0
+    bound = enough
+    kept = 0
+    for j in range(m):  # the samples within, in order: written always, kept when within
+        keep[kept] = j
+        kept += d[j] <= bound
+    filled, last = 0, _NEIGHBOURS - 1
+    for c in range(kept):
+        j = keep[c]
+        dj = d[j]
+        if filled < _NEIGHBOURS:
+            pos = filled
+            filled += 1
+        elif dj < dist[last]:  # equal ones come later in j: the earlier stays
+            pos = last
+        else:
+            continue
+        while pos > 0 and dist[pos - 1] > dj:
+            dist[pos], near[pos] = dist[pos - 1], near[pos - 1]
+            pos -= 1
+        dist[pos], near[pos] = dj, j
+    return float(dist[last])
+
+
+@kernel()
+def _scale(d: NDArray[np.float64], m: int) -> float:  # pragma: no cover - compiled
+    """Return a first bound: the mean squared distance, shrunk to keep about 1.5 × 16 samples."""
+    total = 0.0
+    for j in range(m):
+        total += d[j]
+    return total / m * 1.5 * _NEIGHBOURS / m
 
 
 @kernel()
@@ -139,22 +216,19 @@ def _normals(
     m: int,
     normals: NDArray[np.float64],
     variation: NDArray[np.float64],
-    grid: Grid,
 ) -> None:  # pragma: no cover - compiled
-    """Each sample's normal (a column of ``normals``) and surface variation, from its scatter.
-
-    ``grid`` is the neighbour search's scratch (`_surface_neighbours.scratch`).
-    """
+    """Each sample's normal (a column of ``normals``) and surface variation, from its scatter."""
     dist = np.empty(_NEIGHBOURS)
     near = np.empty(_NEIGHBOURS, np.int64)
     patch = np.empty((3, _NEIGHBOURS))
     scatter = np.empty((3, 3))
     values = np.empty(3)
     vectors = np.empty((3, 3))
-    _grid(S, m, grid)
-    guess = np.inf  # the samples run in pixel order: a sample's neighbours are about as far
+    d = np.empty(m)
+    keep = np.empty(m, np.int64)
+    guess = np.inf
     for i in range(m):
-        guess = 1.5 * _nearest(S, i, grid, guess, dist, near)
+        guess = 1.5 * _nearest(S, m, i, guess, d, keep, dist, near)
         for c in range(3):  # numpy's mean over the neighbours: summed in order, then divided
             total = 0.0
             for k in range(_NEIGHBOURS):
@@ -209,11 +283,10 @@ def _cues(
     normals: NDArray[np.float64],
     variation: NDArray[np.float64],
     close: NDArray[np.bool_],
-    grid: Grid,
     out: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
     """``out`` (5,) ← the cues of the ``m`` samples ``S[:, :m]`` (m > `_NEIGHBOURS`)."""
-    _normals(S, m, normals, variation, grid)
+    _normals(S, m, normals, variation)
     scatter = np.zeros((3, 3))
     for i in range(m):
         for a in range(3):
@@ -254,7 +327,6 @@ def region_surface_cues(
     normals = np.empty((3, _SAMPLES))
     variation = np.empty(_SAMPLES)
     close = np.empty((_CANDIDATES, _SAMPLES), np.bool_)
-    grid = scratch(_SAMPLES)  # the neighbour search's, once per frame
     for r in range(wanted.size):
         for k in range(5):
             out[r, k] = np.nan
@@ -262,7 +334,7 @@ def region_surface_cues(
             continue
         m = _sample(points, starts[r], starts[r + 1], S)
         if m > _NEIGHBOURS:
-            _cues(S, m, normals, variation, close, grid, out[r])
+            _cues(S, m, normals, variation, close, out[r])
 
 
 def compiled_surface_cues(
