@@ -99,15 +99,22 @@ def _nearest(
     distances are computed (one vectorised pass), then a bound that keeps at least
     `_NEIGHBOURS` and not many more is found by counting, and only the samples within it are
     sorted: the 16 smallest of those are the 16 smallest of all, so the result is exact and
-    the same as a full stable sort's. Returns the 16th squared distance (the next guess).
+    the same as a full stable sort's. When the bound is the guess or below, only the samples
+    from the first to the last within the guess are scanned for them (samples in pixel order:
+    a sample's neighbours are a few rows of the region apart). Returns the 16th squared
+    distance (the next guess).
     """
     x, y, z = S[0, i], S[1, i], S[2, i]
     count = 0  # within the guess, counted in the same pass
+    first, final = m, -1  # the first and last samples within the guess, found there too
     for j in range(m):
         dx, dy, dz = S[0, j] - x, S[1, j] - y, S[2, j] - z
         dj = dx * dx + dy * dy + dz * dz  # summed in the reference's order
         d[j] = dj
-        count += dj <= guess
+        within = dj <= guess
+        count += within
+        first = min(first, j if within else m)
+        final = max(final, j if within else -1)
     bound, enough = guess, np.inf  # enough: a bound known to keep enough samples
     for attempt in range(8):  # a few tries; any bound that keeps enough will do
         if attempt:
@@ -124,9 +131,11 @@ def _nearest(
             break
         else:
             bound *= 4.0
+    if not enough <= guess:  # a wider bound: the samples within may lie past the window
+        first, final = 0, m - 1
     bound = enough
     kept = 0
-    for j in range(m):  # the samples within, in order: written always, kept when within
+    for j in range(first, final + 1):  # those within, in order: written always, kept if within
         keep[kept] = j
         kept += d[j] <= bound
     filled, last = 0, _NEIGHBOURS - 1
