@@ -119,11 +119,19 @@ def test_the_compiled_passes_equal_the_numpy_references(seed):
     row = np.full(n + 1, -1, np.int32)
     row[1::2] = np.arange(row[1::2].size, dtype=np.int32)  # every other region a candidate
     gap2 = np.float32(0.008) ** 2
-    out = np.empty((row[1::2].size, n + 1), np.int32)
-    part_contacts(flat, pts, labels.shape[1], REACH, gap2, row, out)
-    want = part_contacts_reference(flat, pts, labels.shape[1], gap2, row, out.shape[0])
-    np.testing.assert_array_equal(out, want)
-    assert out.sum() > 0
+    want = part_contacts_reference(flat, pts, labels.shape[1], gap2, row, row[1::2].size)
+    assert want.sum() > 0
+    everything = np.empty_like(want)  # no candidate decided early: every count complete
+    part_contacts(flat, pts, labels.shape[1], REACH, gap2, row, np.iinfo(np.int32).max, everything)
+    np.testing.assert_array_equal(everything, want)
+    for enough in (1, 3, 10):
+        out = np.empty_like(want)
+        part_contacts(flat, pts, labels.shape[1], REACH, gap2, row, enough, out)
+        decided = (want >= enough).sum(axis=1) >= 2  # they touch two regions
+        np.testing.assert_array_equal(out[~decided], want[~decided])
+        assert ((out[decided] >= enough).sum(axis=1) >= 2).all()
+        assert (out <= want).all()
+        assert decided.any() and not decided.all()
     options = (0.9, 0.0, 0.0)
     assert part_pairs(labels, xyz, 0.008, options, plane) == part_pairs(
         labels, xyz, 0.008, options, plane, reference=True

@@ -47,7 +47,7 @@ def part_stats(
             high[a] = h
 
 
-@kernel("i4[::1], f4[:, ::1], i8, i8, f4, i4[::1], i4[:, ::1]")
+@kernel("i4[::1], f4[:, ::1], i8, i8, f4, i4[::1], i8, i4[:, ::1]")
 def part_contacts(
     labels: np.ndarray,
     xyz: np.ndarray,
@@ -55,6 +55,7 @@ def part_contacts(
     reach: int,
     gap2: np.float32,
     row: np.ndarray,
+    enough: int,
     out: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     """``out[row[a], b]`` ← the contacts of each candidate region a with region b.
@@ -65,6 +66,10 @@ def part_contacts(
     candidate's row of ``out``, −1 for every other region; ``out`` (n_candidates, R + 1)
     int32 is zeroed first.
 
+    A candidate whose contacts with two regions have reached ``enough`` is searched no
+    further: it touches more than one region, which is all the join asks of it, so its row
+    holds those counts so far (every other row is complete).
+
     Along each run of a candidate's pixels in a row, the other regions' pixels in each
     column of the window's rows are counted once, and the window's count slides along the
     run: only windows holding some are searched, and in them only the columns holding
@@ -72,6 +77,7 @@ def part_contacts(
     Written out in one loop: calls per pixel cost more than the search.
     """
     out[:] = 0
+    touching = np.zeros(out.shape[0], np.int32)  # regions each candidate has enough with
     height = labels.size // width
     column = np.zeros(width + 2 * reach + 1, np.int32)  # other regions' pixels per column
     for r in range(height):
@@ -86,6 +92,9 @@ def part_contacts(
             end = c
             while end < width and labels[r * width + end] == a:
                 end += 1
+            if touching[k] >= 2:  # decided: it touches two regions
+                c = end
+                continue
             lo, hi = max(start - reach, 0), min(end + reach, width)
             for cc in range(lo, hi):  # column cc at column[cc + reach]
                 n = 0
@@ -118,10 +127,16 @@ def part_contacts(
                                     run += 1
                                 else:
                                     if last > 0:
-                                        out[k, last] += run
+                                        before = out[k, last]
+                                        out[k, last] = before + run
+                                        touching[k] += before < enough <= before + run
                                     last, run = b, 1
                     if last > 0:
-                        out[k, last] += run
+                        before = out[k, last]
+                        out[k, last] = before + run
+                        touching[k] += before < enough <= before + run
+                    if touching[k] >= 2:
+                        break
                 if c + reach + 1 < hi:  # slide: column c + reach + 1 in, c − reach out
                     foreign += column[c + reach + 1 + reach]
                 if c - reach >= 0:

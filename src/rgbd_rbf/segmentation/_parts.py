@@ -22,7 +22,8 @@ a support plane there are no heights, and nothing joins.
 
 The compiled passes (`_part_kernels.part_stats`, `_part_kernels.part_contacts`) and the
 numpy references here (`part_stats_reference`, `part_contacts_reference`) give the same
-counts and heights, bit for bit, hence the same labels.
+heights and the same counts, bit for bit, but for a candidate the compiled search leaves
+once it touches two regions (its counts so far), hence the same labels.
 """
 
 from __future__ import annotations
@@ -132,7 +133,7 @@ def part_pairs(
         contacts = part_contacts_reference(flat, pts, width, gap2, row, candidates.size)
     else:
         contacts = np.empty((candidates.size, n + 1), np.int32)
-        part_contacts(flat, pts, width, REACH, gap2, row, contacts)
+        part_contacts(flat, pts, width, REACH, gap2, row, MIN_CONTACTS, contacts)
     return _decide(candidates, contacts, stats, share, rise)
 
 
