@@ -222,6 +222,17 @@ are kept, and its choices are still computed and written)
   0.64 · 0.73 at 0.039. Desk label sets (mean · worst block false sets per frame): every
   region classified 0.83 · 1.35, hand 0.40 · 0.65, logistic 0.54 · 1.12, trees 0.46 · 0.94,
   probe 0.13 · 0.31; found 0.886 with each learned marking, 0.873 with hand.
+- Sixth run (2026-12-22, 786 s, load ~2.7; rules and code unchanged) on the default
+  segmentation with the part join (fewer regions: 2,546 on the 131 frames against 2,728).
+  OOF scores: ``A`` hand 0.745, logistic 0.924, trees 0.941 (probe 0.899); ``B`` hand
+  0.496, logistic 0.645, trees 0.788 (probe 0.843). First rule: ``logistic`` on both;
+  second rule: ``trees`` on both, so the shipped score is refitted on all frames:
+  threshold 0.9648, OOF over all frames 0.020 of objects lost, 0.84 of mOSD background and
+  0.95 of desk unlabelled regions marked. Report sides (mOSD background · desk unlabelled
+  marked, objects lost): trees 0.74 · 0.93 at 0.017 (A), 0.85 · 0.86 at 0.011 (B). Desk
+  label sets (mean · worst block false sets per frame): every region classified 0.87 ·
+  1.35, hand 0.49 · 0.59, trees 0.54 · 0.94, probe 0.21 · 0.50; found 0.875 with trees,
+  0.873 with hand.
 """
 
 from __future__ import annotations
