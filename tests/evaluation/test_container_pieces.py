@@ -46,7 +46,7 @@ def test_only_valid_pixels_make_the_box_s_area():
 def test_the_desk_mug_frames_and_the_ycb_frames_load(shared_data):
     frames = desk_mug_frames(shared_data)
     assert len(frames) == 37 and frames[0][0] == "desk_1_5"
-    name, frame, (top, bottom, left, right) = frames[0]
+    _, frame, (top, bottom, left, right) = frames[0]
     assert frame.depth.shape == (480, 640) and 0 <= top < bottom <= 480 and left < right
     assert {name for name, _ in YCB_HAND_BOXES} == {f"{k:06d}" for k in range(1, 6)}
     ycb = ycb_frame(shared_data, "000001")
