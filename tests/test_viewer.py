@@ -30,7 +30,10 @@ def test_watch_rerun_file_reads_back(sample_model_path, desk_folder, tmp_path, c
     for ch in chunks:
         if ch.entity_path == "/world/objects":
             batch = ch.to_record_batch()
-            labels += batch.column("Points3D:labels").to_pylist()
+            if "Points3D:labels" in batch.schema.names:
+                labels += batch.column("Points3D:labels").to_pylist()
+            else:  # a frame without objects logs no labels
+                labels += [[] for _ in range(batch.num_rows)]
     assert len(labels) == 2
     for texts, frame in zip(labels, frames, strict=True):
         assert [t.split(" ")[0] for t in texts] == [f"#{o['track']}" for o in frame["objects"]]

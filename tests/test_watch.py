@@ -19,7 +19,10 @@ def _json_lines(out: str) -> list[dict]:
 @pytest.mark.shared
 @pytest.mark.real
 def test_watch_folder_json(sample_model_path, desk_folder, capsys):
-    args = ["watch", str(desk_folder), "--model", str(sample_model_path), "--intrinsics", "uw"]
+    # every region classified, so that the frames share objects to follow whatever the
+    # background score marks
+    args = ["watch", str(desk_folder), "--model", str(sample_model_path), "--intrinsics", "uw",
+            "--background", "keep"]  # fmt: skip
     assert main([*args, "--json", "-q"]) == 0
     docs = _json_lines(capsys.readouterr().out)
     frames, summary = docs[:-1], docs[-1]["summary"]

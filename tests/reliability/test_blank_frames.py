@@ -106,6 +106,8 @@ def _run(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str,
     return code, out, err
 
 
+#: the synthetic scene's regions classified whatever the learned background score makes of them
+KEEP = ("--background", "keep")
 FOLDERS = {"clouds": _cloud_folder, "clouds of zeros": _zero_cloud_folder,
            "depth PNGs": _depth_folder}  # fmt: skip
 
@@ -119,7 +121,7 @@ def test_watch_cli_reports_blank_frames_and_goes_on(tmp_path, capsys, model, lay
     folder = FOLDERS[layout](tmp_path / "frames")
     before = _snapshot([folder])
     code, out, err = _run(
-        ["watch", str(folder), "-m", str(model_file), "--json", "-q"],
+        ["watch", str(folder), "-m", str(model_file), "--json", "-q", *KEEP],
         capsys,
     )
     assert code == 0, err
@@ -144,7 +146,7 @@ def test_watch_record_and_rerun_keep_blank_frames(tmp_path, capsys, model):
     model_file = save_model(model, tmp_path / "m.npz", settings=DEFAULT_SETTINGS)
     folder = _cloud_folder(tmp_path / "frames")
     record, rrd = tmp_path / "detections", tmp_path / "run.rrd"
-    argv = ["watch", str(folder), "-m", str(model_file), "-q"]
+    argv = ["watch", str(folder), "-m", str(model_file), "-q", *KEEP]
     code, out, err = _run([*argv, "--record", str(record), "--rerun", str(rrd)], capsys)
     assert code == 0, err
     assert "3 frames in" in out

@@ -97,7 +97,8 @@ def test_labels_with_control_characters_are_escaped(tmp_path, frame, capsys):
     x = np.random.default_rng(0).normal(size=(20, 12))
     fitted = RBFSetClassifier().fit(x, ["cup\nevil", "mug\u202elive"] * 10)
     odd = save_model(fitted, tmp_path / "o", settings=DEFAULT_SETTINGS)
-    result = run(["classify", odd, frame], capsys)
+    # the region classified whatever the learned background score makes of the synthetic box
+    result = run(["classify", odd, frame, "--background", "keep"], capsys)
     assert result.code == 0, result.err
     assert "\u202e" not in result.out
     assert "cup\\nevil" in result.out and "mug\\u202elive" in result.out, result.out

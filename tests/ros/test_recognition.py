@@ -72,8 +72,13 @@ def test_damaged_model_file_is_one_error(tmp_path):
 
 
 def test_min_size_reaches_the_segmentation(sample_model_path):
-    small = LiveRecognition(RecognitionSettings(str(sample_model_path), min_size=50))
-    large = LiveRecognition(RecognitionSettings(str(sample_model_path), min_size=2000))
+    # every region classified: the count is the segmentation's, not the background score's
+    small = LiveRecognition(
+        RecognitionSettings(str(sample_model_path), min_size=50, background="keep")
+    )
+    large = LiveRecognition(
+        RecognitionSettings(str(sample_model_path), min_size=2000, background="keep")
+    )
     frame = _frame(25)
     n_small = len(small.step(frame, FrameHeader(1, "camera"))[0].objects)
     n_large = len(large.step(frame, FrameHeader(1, "camera"))[0].objects)
