@@ -53,7 +53,8 @@ def frames(tmp_path_factory):
 
 def _classify(model, folder, i, capsys) -> list[list[str]]:
     argv = ["classify", str(model), str(folder / f"f{i}_depth.png"), "--color",
-            str(folder / f"f{i}.png"), "--intrinsics", "uw", "--json", "-q"]  # fmt: skip
+            str(folder / f"f{i}.png"), "--intrinsics", "uw", "--json", "-q",
+            "--background", "keep"]  # fmt: skip
     assert main(argv) == 0
     doc = json.loads(capsys.readouterr().out)
     (result,) = doc["results"]
@@ -67,9 +68,12 @@ def run(frames, sample_model_path, start_node, observer, ros_domain, tmp_path_fa
     from vision_msgs.msg import Detection3DArray
 
     npz, _, _ = frames
+    # every region classified: the tracks and the sets are the node's, whatever the learned
+    # background score makes of these frames (the marks are the recognizer's, tested with it)
     node = start_node(
-        ["node", "--model", str(sample_model_path), "--ros-args", "-p", "fixed_frame:=map"]
-    )
+        ["node", "--model", str(sample_model_path), "--ros-args", "-p", "fixed_frame:=map",
+         "-p", "background:=keep"]
+    )  # fmt: skip
     got = observer.collect(Detection3DArray, "/detections")
     observer.wait_for_publisher("/detections")
     spec = {

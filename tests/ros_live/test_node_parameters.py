@@ -21,7 +21,10 @@ def setup(sample_model_path, start_node, observer, ros_domain, tmp_path_factory)
     folder = tmp_path_factory.mktemp("params")
     depth, rgb = sample_frame(25)
     npz = write_frames(folder / "frame.npz", [depth], [rgb], [np.eye(4)])
-    node = start_node(["node", "--model", str(sample_model_path)])
+    # every region classified: min_size's effect, not the learned background score's marks
+    node = start_node(
+        ["node", "--model", str(sample_model_path), "--ros-args", "-p", "background:=keep"]
+    )
     got = observer.collect(Detection3DArray, "/detections")
     observer.wait_for_publisher("/detections")
     client = AsyncParameterClient(observer.node, "rgbd_rbf")
