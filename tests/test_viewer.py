@@ -20,7 +20,10 @@ def test_watch_rerun_file_reads_back(sample_model_path, desk_folder, tmp_path, c
     from rerun.chunk import RrdReader
 
     out = tmp_path / "run.rrd"
-    args = ["watch", str(desk_folder), "--model", str(sample_model_path), "--intrinsics", "uw"]
+    # every region classified, so that each frame logs objects whatever the background score
+    # marks
+    args = ["watch", str(desk_folder), "--model", str(sample_model_path), "--intrinsics", "uw",
+            "--background", "keep"]  # fmt: skip
     assert main([*args, "--rerun", str(out), "--limit", "2", "--json", "-q"]) == 0
     frames = _json_lines(capsys.readouterr().out)[:-1]
     chunks = RrdReader(out).stream().to_chunks()
@@ -30,10 +33,7 @@ def test_watch_rerun_file_reads_back(sample_model_path, desk_folder, tmp_path, c
     for ch in chunks:
         if ch.entity_path == "/world/objects":
             batch = ch.to_record_batch()
-            if "Points3D:labels" in batch.schema.names:
-                labels += batch.column("Points3D:labels").to_pylist()
-            else:  # a frame without objects logs no labels
-                labels += [[] for _ in range(batch.num_rows)]
+            labels += batch.column("Points3D:labels").to_pylist()
     assert len(labels) == 2
     for texts, frame in zip(labels, frames, strict=True):
         assert [t.split(" ")[0] for t in texts] == [f"#{o['track']}" for o in frame["objects"]]
