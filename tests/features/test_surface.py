@@ -326,6 +326,14 @@ def test_the_kernel_neighbours_are_a_stable_sort_when_distances_overflow():
         np.testing.assert_array_equal(_kernel_nearest(P), _stable_nearest(P))
 
 
+def test_points_whose_squared_distances_overflow_are_one_error():
+    P = _R.normal(size=(100, 3)) * 1e200
+    with pytest.raises(InputError, match=r"squared distances are finite; got a spread of"):
+        surface.nearest_samples(P)
+    with pytest.raises(InputError, match=r"squared distances are finite"):
+        surface.surface_cues(P)
+
+
 @pytest.mark.real
 def test_the_kernel_neighbours_are_a_stable_sort_on_the_sample_objects():
     from rgbd_rbf.datasets import load_sample_manifest, load_samples

@@ -162,7 +162,8 @@ def nearest_samples(P: np.ndarray) -> np.ndarray:
     sort of every row's distances gives. A row is its own nearest. scipy's ``cKDTree`` finds
     twice as many candidates; a row whose candidates might not hold every sample as near as
     its last neighbour (more ties than candidates) is sorted in full. At least
-    ``SURFACE_NEIGHBOURS`` rows.
+    ``SURFACE_NEIGHBOURS`` rows, whose squared distances are finite (an `InputError`
+    otherwise).
 
     Examples
     --------
@@ -173,6 +174,14 @@ def nearest_samples(P: np.ndarray) -> np.ndarray:
     k, m = SURFACE_NEIGHBOURS, len(P)
     if m < k:
         raise InputError(f"nearest samples need at least {k} rows; got {m}")
+    spread = np.ptp(P, axis=0)
+    with np.errstate(over="ignore"):
+        finite = bool(np.isfinite(spread @ spread))
+    if not finite:  # the tree reports no neighbour past an infinite distance
+        raise InputError(
+            "nearest samples need points whose squared distances are finite; got a spread of "
+            f"{float(spread.max()):.3g} along an axis"
+        )
     wide = min(m, 2 * k)
     _, found = cKDTree(P).query(P, wide)
     found = np.sort(found.reshape(m, wide), axis=1)  # index order: a stable sort keeps it
